@@ -1,0 +1,428 @@
+//! The AutoMoDe controller string (`--nstates 2 --s0 1 --brd0 85 --n0 1 --n0x0 0 --c0x0 5 ...`),
+//! read and written as the reference `AutoMoDeFsmBuilder` does.
+//!
+//! Grammar (tokens separated by whitespace; keys found by exact token search, so their order
+//! inside a block does not matter, but state blocks come in increasing order):
+//!
+//! ```text
+//! FSM        := --nstates N  STATE_0 .. STATE_{N-1}
+//! STATE_i    := --s<i> BEHAVIOUR [--rwm<i> | --att<i> | --rep<i> | --brd<i> | --mes<i> VALUE]*
+//!               [--n<i> K  TRANSITION_i_0 .. TRANSITION_i_{K-1}]
+//! TRANSITION := --n<i>x<j> IDX  --c<i>x<j> CONDITION [--p | --w | --m | --t <i>x<j> VALUE]*
+//! ```
+//! IDX indexes the states other than i in increasing order (target = IDX if IDX < i, else
+//! IDX + 1). Message parameters (`brd`, `mes`, `m`) carry payload bytes; they become message ids
+//! here. Which keys a module takes, and which are mandatory, come from
+//! [`Method::behaviour_params`] and [`Method::condition_params`].
+//!
+//! Where the reference is lenient we are strict or say so: malformed numbers are errors (the
+//! reference's `atoi`/`strtod` read `7x` as 7), a fractional value of an integer parameter is
+//! truncated as the reference's casts do, with a warning, and a key the method does not use is
+//! ignored with a warning (an error with [`Options::strict`]).
+
+use std::collections::HashMap;
+use std::fmt;
+
+use crate::method::{MAX_STATES, MAX_TRANSITIONS, MessageCounting, Method};
+use crate::model::{Behaviour, Body, Controller, ParamError, Pfsm, State, Transition};
+use crate::modules::{BehaviourKind, ConditionKind, Domain, Key, ParamSpec};
+
+/// How to read a string.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Options {
+    /// Turn every warning (ignored key, truncated value) into an error.
+    pub strict: bool,
+}
+
+/// Where in the string something is: a token (1-based index and column) or the end.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Position {
+    /// 1-based token index, or `None` for the end of the string.
+    pub token: Option<usize>,
+    /// 1-based character column of the token (one past the end for the end).
+    pub column: usize,
+    /// The token text (empty for the end).
+    pub text: String,
+}
+
+impl fmt::Display for Position {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.token {
+            Some(i) => write!(f, "token {i} `{}` (column {})", self.text, self.column),
+            None => write!(f, "end of string (column {})", self.column),
+        }
+    }
+}
+
+/// A string the reader refuses.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("AutoMoDe string, {at}: {message}")]
+pub struct ParseError {
+    /// Where.
+    pub at: Position,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+/// Something the reader ignored or changed, as the reference does silently.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Warning {
+    /// Where.
+    pub at: Position,
+    /// What happened.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.at, self.message)
+    }
+}
+
+/// A controller read from a string, and what the reader ignored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parsed {
+    /// The controller (valid for its method).
+    pub controller: Controller,
+    /// Ignored keys, truncated values.
+    pub warnings: Vec<Warning>,
+}
+
+struct Token<'a> {
+    text: &'a str,
+    column: usize,
+}
+
+struct Reader<'a> {
+    method: Method,
+    tokens: Vec<Token<'a>>,
+    used: Vec<bool>,
+    end_column: usize,
+    warnings: Vec<Warning>,
+    strict: bool,
+}
+
+/// Reads `string` as a controller of `method`.
+pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, ParseError> {
+    if method.architecture() != crate::Architecture::Pfsm {
+        return Err(ParseError {
+            at: Position { token: None, column: 1, text: String::new() },
+            message: format!("{method} designs networks; AutoMoDe strings describe PFSMs"),
+        });
+    }
+    let mut tokens = Vec::new();
+    let mut column = 1;
+    let mut start: Option<(usize, usize)> = None;
+    for (offset, c) in string.char_indices() {
+        if c.is_whitespace() {
+            if let Some((s, col)) = start.take() {
+                tokens.push(Token { text: &string[s..offset], column: col });
+            }
+        } else if start.is_none() {
+            start = Some((offset, column));
+        }
+        column += 1;
+    }
+    if let Some((s, col)) = start {
+        tokens.push(Token { text: &string[s..], column: col });
+    }
+    let used = vec![false; tokens.len()];
+    let mut reader = Reader { method, tokens, used, end_column: column, warnings: Vec::new(), strict: options.strict };
+    let pfsm = reader.fsm()?;
+    reader.warn_unused()?;
+    let controller = Controller { method, body: Body::Pfsm(pfsm) };
+    controller.validate().map_err(|e| ParseError { at: reader.end(), message: e.to_string() })?;
+    Ok(Parsed { controller, warnings: reader.warnings })
+}
+
+impl<'a> Reader<'a> {
+    fn at(&self, i: usize) -> Position {
+        match self.tokens.get(i) {
+            Some(t) => Position { token: Some(i + 1), column: t.column, text: t.text.to_string() },
+            None => self.end(),
+        }
+    }
+
+    fn end(&self) -> Position {
+        Position { token: None, column: self.end_column, text: String::new() }
+    }
+
+    fn error<T>(&self, i: usize, message: impl Into<String>) -> Result<T, ParseError> {
+        Err(ParseError { at: self.at(i), message: message.into() })
+    }
+
+    fn warn(&mut self, i: usize, message: String) -> Result<(), ParseError> {
+        if self.strict {
+            return self.error(i, format!("{message} (strict mode)"));
+        }
+        self.warnings.push(Warning { at: self.at(i), message });
+        Ok(())
+    }
+
+    /// Index of the first token equal to `key` in `range`.
+    fn find(&self, range: std::ops::Range<usize>, key: &str) -> Option<usize> {
+        range.clone().find(|&i| self.tokens[i].text == key)
+    }
+
+    /// The value token after key token `i` (within `limit`), marking both used.
+    fn value(&mut self, i: usize, limit: usize) -> Result<usize, ParseError> {
+        let v = i + 1;
+        if v >= limit || self.tokens[v].text.starts_with("--") {
+            return self.error(i, format!("`{}` has no value", self.tokens[i].text));
+        }
+        self.used[i] = true;
+        self.used[v] = true;
+        Ok(v)
+    }
+
+    fn integer(&self, i: usize, what: &str) -> Result<i64, ParseError> {
+        let text = self.tokens[i].text;
+        let digits = text.strip_prefix(['+', '-']).unwrap_or(text);
+        if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            return self.error(i, format!("expected {what} (an integer), found `{text}`"));
+        }
+        text.parse().or_else(|_| self.error(i, format!("{what} `{text}` is out of range")))
+    }
+
+    fn real(&self, i: usize) -> Result<f64, ParseError> {
+        let text = self.tokens[i].text;
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() && !text.contains(['i', 'I', 'n', 'N']) => Ok(v),
+            _ => self.error(i, format!("expected a number, found `{text}`")),
+        }
+    }
+
+    fn fsm(&mut self) -> Result<Pfsm, ParseError> {
+        let all = 0..self.tokens.len();
+        let Some(k) = self.find(all.clone(), "--nstates") else {
+            return self.error(self.tokens.len(), "missing `--nstates N`");
+        };
+        let v = self.value(k, self.tokens.len())?;
+        let n = self.integer(v, "the number of states")?;
+        if !(1..=MAX_STATES as i64).contains(&n) {
+            return self.error(v, format!("{n} states, expected 1 to {MAX_STATES}"));
+        }
+        let n = n as usize;
+        let mut starts = Vec::with_capacity(n);
+        for i in 0..n {
+            let key = format!("--s{i}");
+            let Some(s) = self.find(all.clone(), &key) else {
+                return self.error(self.tokens.len(), format!("state {i}: missing `{key}` (--nstates says {n} states)"));
+            };
+            if let Some(&previous) = starts.last() {
+                if s < previous {
+                    return self.error(s, format!("state blocks must come in order, but `{key}` comes before `--s{}`", i - 1));
+                }
+            }
+            starts.push(s);
+        }
+        let mut states = Vec::with_capacity(n);
+        for i in 0..n {
+            let end = starts.get(i + 1).copied().unwrap_or(self.tokens.len());
+            states.push(self.state(i, n, starts[i]..end)?);
+        }
+        Ok(Pfsm { states })
+    }
+
+    fn state(&mut self, i: usize, n: usize, block: std::ops::Range<usize>) -> Result<State, ParseError> {
+        let s = block.start;
+        let v = self.value(s, block.end)?;
+        let code = self.integer(v, "a behaviour code")?;
+        let kind = u8::try_from(code)
+            .ok()
+            .and_then(BehaviourKind::from_code)
+            .filter(|k| self.method.behaviours().contains(k));
+        let Some(kind) = kind else {
+            let allowed: Vec<String> = self.method.behaviours().iter().map(|b| b.to_string()).collect();
+            return self.error(v, format!("behaviour code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")));
+        };
+        let specs = self.method.behaviour_params(kind);
+        let values = self.params(&specs, &format!("{i}"), block.clone())?;
+        let behaviour = Behaviour::from_params(self.method, kind, |key| values.get(&key).map(|&(v, _)| v))
+            .or_else(|e| self.param_error(&e, &values, s, &format!("state {i}: behaviour {kind}"), &format!("{i}")))?;
+
+        let mut transitions = Vec::new();
+        if let Some(k) = self.find(block.clone(), &format!("--n{i}")) {
+            let v = self.value(k, block.end)?;
+            let count = self.integer(v, "the number of transitions")?;
+            if !(0..=MAX_TRANSITIONS as i64).contains(&count) {
+                return self.error(v, format!("state {i}: {count} transitions, expected 0 to {MAX_TRANSITIONS}"));
+            }
+            if count > 0 && n == 1 {
+                return self.error(v, "a single-state PFSM has no other state to go to");
+            }
+            let mut starts = Vec::new();
+            for j in 0..count as usize {
+                let key = format!("--n{i}x{j}");
+                let Some(t) = self.find(block.clone(), &key) else {
+                    return self.error(block.end, format!("state {i}: missing `{key}` (`--n{i}` says {count} transitions)"));
+                };
+                starts.push(t);
+            }
+            for j in 0..starts.len() {
+                let end = starts.get(j + 1).copied().filter(|&e| e > starts[j]).unwrap_or(block.end);
+                transitions.push(self.transition(i, j, n, starts[j]..end)?);
+            }
+        }
+        Ok(State { behaviour, transitions })
+    }
+
+    fn transition(&mut self, i: usize, j: usize, n: usize, slice: std::ops::Range<usize>) -> Result<Transition, ParseError> {
+        let t = slice.start;
+        let v = self.value(t, slice.end)?;
+        let idx = self.integer(v, "a transition target index")?;
+        if !(0..n as i64 - 1).contains(&idx) {
+            return self.error(
+                v,
+                format!(
+                    "target index {idx} is out of range: it indexes the {} states other than {i}, so it must be in 0..={}",
+                    n - 1,
+                    n - 2
+                ),
+            );
+        }
+        let target = if (idx as usize) < i { idx as u8 } else { idx as u8 + 1 };
+        let key = format!("--c{i}x{j}");
+        let Some(c) = self.find(slice.clone(), &key) else {
+            return self.error(t, format!("state {i}, transition {j}: missing `{key}`"));
+        };
+        let v = self.value(c, slice.end)?;
+        let code = self.integer(v, "a condition code")?;
+        let kind = u8::try_from(code)
+            .ok()
+            .and_then(ConditionKind::from_code)
+            .filter(|k| self.method.conditions().contains(k));
+        let Some(kind) = kind else {
+            let allowed: Vec<String> = self.method.conditions().iter().map(|c| c.to_string()).collect();
+            return self.error(v, format!("condition code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")));
+        };
+        let suffix = format!("{i}x{j}");
+        let specs = self.method.condition_params(kind);
+        let values = self.params(&specs, &suffix, slice.clone())?;
+        if kind.counts_messages() && self.method.message_counting() == MessageCounting::Threshold {
+            // AutoMoDe-Gianduja requires `p` here although method 2 never reads it; accept it silently.
+            if let Some(k) = self.find(slice.clone(), &format!("--p{suffix}")) {
+                self.value(k, slice.end)?;
+            }
+        }
+        Transition::from_params(self.method, target, kind, |key| values.get(&key).map(|&(v, _)| v))
+            .or_else(|e| self.param_error(&e, &values, c, &format!("state {i}, transition {j}: condition {kind}"), &suffix))
+    }
+
+    /// Reads the values of `specs` (keys suffixed with `suffix`) from `range`: numbers for
+    /// numeric domains, payload bytes turned into message ids for message domains.
+    fn params(&mut self, specs: &[ParamSpec], suffix: &str, range: std::ops::Range<usize>) -> Result<HashMap<Key, (f64, usize)>, ParseError> {
+        let mut values = HashMap::new();
+        for spec in specs.iter().filter(|s| !s.implicit) {
+            let key = format!("--{}{suffix}", spec.key.automode());
+            let Some(k) = self.find(range.clone(), &key) else { continue };
+            let v = self.value(k, range.end)?;
+            let value = match spec.domain {
+                Domain::Real { .. } => self.real(v)?,
+                Domain::Integer { .. } => {
+                    let x = self.real(v)?;
+                    if x.fract() != 0.0 {
+                        self.warn(v, format!("`{key}` {x} truncated to {} (AutoMoDe stores it as an integer)", x.trunc()))?;
+                    }
+                    x.trunc()
+                }
+                Domain::Message { with_none, .. } => {
+                    let byte = self.integer(v, "a message byte")?;
+                    let h = u8::try_from(byte).ok().and_then(|b| self.method.message_id_on_import(b));
+                    match h {
+                        Some(h) if h > 0 || with_none => f64::from(h),
+                        _ => {
+                            let mut allowed = self.method.message_bytes();
+                            if with_none {
+                                allowed.insert(0, 0);
+                            }
+                            return self.error(
+                                v,
+                                format!("`{key}` {byte} is not a message byte of {} (allowed: {allowed:?})", self.method),
+                            );
+                        }
+                    }
+                }
+            };
+            values.insert(spec.key, (value, v));
+        }
+        Ok(values)
+    }
+
+    fn param_error<T>(&self, e: &ParamError, values: &HashMap<Key, (f64, usize)>, module_token: usize, module: &str, suffix: &str) -> Result<T, ParseError> {
+        match *e {
+            ParamError::Missing(key) => {
+                self.error(module_token, format!("{module} needs `--{}{suffix}`", key.automode()))
+            }
+            ParamError::OutOfDomain { key, .. } => {
+                let at = values.get(&key).map_or(module_token, |&(_, v)| v);
+                self.error(at, format!("{module}: {e}"))
+            }
+        }
+    }
+
+    fn warn_unused(&mut self) -> Result<(), ParseError> {
+        let mut i = 0;
+        while i < self.tokens.len() {
+            if self.used[i] {
+                i += 1;
+                continue;
+            }
+            let text = self.tokens[i].text;
+            let pair = text.starts_with("--") && self.tokens.get(i + 1).is_some_and(|t| !t.text.starts_with("--")) && !self.used[i + 1];
+            if pair {
+                let message = format!("`{text} {}` ignored: {} does not use it here", self.tokens[i + 1].text, self.method);
+                self.warn(i, message)?;
+                i += 2;
+            } else {
+                self.warn(i, format!("`{text}` ignored: not part of the grammar"))?;
+                i += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A string error for a controller that has no AutoMoDe form.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0} controllers are networks; only PFSMs have an AutoMoDe string")]
+pub struct NotAPfsm(pub Method);
+
+/// Writes a PFSM as an AutoMoDe string that the reference builder for the method's `-m`
+/// switch (or the Chocolate build) reads back to the same machine.
+pub fn write(controller: &Controller) -> Result<String, NotAPfsm> {
+    let method = controller.method;
+    let pfsm = controller.pfsm().ok_or(NotAPfsm(method))?;
+    let mut out = vec!["--nstates".to_string(), pfsm.states.len().to_string()];
+    let value = |spec: &ParamSpec, v: f64| match spec.domain {
+        Domain::Message { .. } => method.message_byte(v as u8).unwrap_or(0).to_string(),
+        Domain::Integer { .. } => format!("{}", v as i64),
+        Domain::Real { .. } => format!("{v}"),
+    };
+    for (i, state) in pfsm.states.iter().enumerate() {
+        out.push(format!("--s{i}"));
+        out.push(state.behaviour.kind().code().to_string());
+        for (spec, v) in state.behaviour.params(method) {
+            out.push(format!("--{}{i}", spec.key.automode()));
+            out.push(value(&spec, v));
+        }
+        if state.transitions.is_empty() {
+            continue;
+        }
+        out.push(format!("--n{i}"));
+        out.push(state.transitions.len().to_string());
+        for (j, t) in state.transitions.iter().enumerate() {
+            let idx = if usize::from(t.target) < i { t.target } else { t.target - 1 };
+            out.extend([format!("--n{i}x{j}"), idx.to_string(), format!("--c{i}x{j}"), t.condition.kind().code().to_string()]);
+            if t.condition.kind().counts_messages() && method.message_counting() == MessageCounting::Threshold {
+                // Filler the reference method-2 builder insists on; never read.
+                out.extend([format!("--p{i}x{j}"), "0".to_string()]);
+            }
+            for (spec, v) in t.params(method) {
+                out.push(format!("--{}{i}x{j}", spec.key.automode()));
+                out.push(value(&spec, v));
+            }
+        }
+    }
+    Ok(out.join(" "))
+}

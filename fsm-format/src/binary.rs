@@ -1,0 +1,176 @@
+//! The binary controller file (`.gfsm`): a fixed header, a postcard body and a CRC-32.
+//!
+//! ```text
+//! offset  size  field
+//! 0       4     magic "GFSM"
+//! 4       2     format version, little-endian (this build writes and reads 1)
+//! 6       1     kind: 0 = PFSM, 1 = network
+//! 7       1     method code (Method::code)
+//! 8       4     body length n, little-endian
+//! 12      n     body: postcard encoding of `Body`
+//! 12+n    4     CRC-32 (IEEE) of bytes 0..12+n, little-endian
+//! ```
+//! Decoding checks, in order: length, magic, version, checksum, kind and method, the body, and
+//! finally that the controller is valid for its method.
+
+use crate::method::{Architecture, Method};
+use crate::model::{Body, Controller};
+use crate::validate::Invalid;
+
+/// First bytes of every controller file.
+pub const MAGIC: [u8; 4] = *b"GFSM";
+
+/// The format version this build writes; it reads this one and every older one.
+pub const FORMAT_VERSION: u16 = 1;
+
+const HEADER_LEN: usize = 12;
+const TRAILER_LEN: usize = 4;
+
+/// Why bytes are not a controller file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BinaryError {
+    /// Fewer bytes than the header and trailer, or than the header's body length says.
+    #[error("truncated controller file: {len} bytes, expected {expected}")]
+    Truncated {
+        /// Bytes present.
+        len: usize,
+        /// Bytes needed.
+        expected: usize,
+    },
+    /// The file does not start with the magic bytes.
+    #[error("not a gianduja controller file (starts with {found:02x?}, expected \"GFSM\")")]
+    NotAController {
+        /// The first bytes found.
+        found: Vec<u8>,
+    },
+    /// Written by a newer gianduja.
+    #[error("controller file format version {found} is newer than this build reads (version {FORMAT_VERSION}); update gianduja")]
+    FutureVersion {
+        /// The version in the file.
+        found: u16,
+    },
+    /// Version 0 never existed.
+    #[error("controller file format version 0 is not a valid version")]
+    BadVersion,
+    /// Bytes after the trailer.
+    #[error("controller file has {0} unexpected bytes after its checksum")]
+    TrailingBytes(usize),
+    /// The content does not match its checksum.
+    #[error("controller file is corrupt: checksum {found:08x}, content gives {computed:08x}")]
+    Checksum {
+        /// Stored checksum.
+        found: u32,
+        /// Checksum of the content.
+        computed: u32,
+    },
+    /// A method code this build does not know.
+    #[error("unknown method code {0} in controller file")]
+    UnknownMethod(u8),
+    /// A kind byte that is neither PFSM nor network.
+    #[error("unknown controller kind {0} in controller file (0 = PFSM, 1 = network)")]
+    UnknownKind(u8),
+    /// Header kind and method disagree, or header and body.
+    #[error("controller file header says {header}, but {found}")]
+    Mismatch {
+        /// What the header says.
+        header: String,
+        /// What was found.
+        found: String,
+    },
+    /// The body does not decode.
+    #[error("controller file body does not decode: {0}")]
+    Body(String),
+    /// The controller decodes but its method does not allow it.
+    #[error("controller file holds an invalid controller: {0}")]
+    Invalid(#[from] Invalid),
+}
+
+fn kind_code(a: Architecture) -> u8 {
+    match a {
+        Architecture::Pfsm => 0,
+        Architecture::Network => 1,
+    }
+}
+
+/// Encodes `controller` as a binary controller file. The controller should be valid
+/// ([`Controller::validate`]); decoding refuses invalid ones.
+pub fn encode(controller: &Controller) -> Vec<u8> {
+    let body = postcard::to_allocvec(&controller.body).expect("postcard encodes every Body into a Vec");
+    let mut out = Vec::with_capacity(HEADER_LEN + body.len() + TRAILER_LEN);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.push(kind_code(controller.architecture()));
+    out.push(controller.method.code());
+    out.extend_from_slice(&(body.len() as u32).to_le_bytes());
+    out.extend_from_slice(&body);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// Decodes and validates a binary controller file.
+pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
+    let minimum = HEADER_LEN + TRAILER_LEN;
+    if bytes.len() >= MAGIC.len() && bytes[..MAGIC.len()] != MAGIC {
+        return Err(BinaryError::NotAController { found: bytes[..MAGIC.len()].to_vec() });
+    }
+    if bytes.len() < minimum {
+        if bytes.len() < MAGIC.len() && !MAGIC.starts_with(bytes) {
+            return Err(BinaryError::NotAController { found: bytes.to_vec() });
+        }
+        return Err(BinaryError::Truncated { len: bytes.len(), expected: minimum });
+    }
+    let version = u16::from_le_bytes([bytes[4], bytes[5]]);
+    if version == 0 {
+        return Err(BinaryError::BadVersion);
+    }
+    if version > FORMAT_VERSION {
+        return Err(BinaryError::FutureVersion { found: version });
+    }
+    let body_len = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes")) as usize;
+    let expected = HEADER_LEN.saturating_add(body_len).saturating_add(TRAILER_LEN);
+    if bytes.len() < expected {
+        return Err(BinaryError::Truncated { len: bytes.len(), expected });
+    }
+    if bytes.len() > expected {
+        return Err(BinaryError::TrailingBytes(bytes.len() - expected));
+    }
+    let content = &bytes[..HEADER_LEN + body_len];
+    let found = u32::from_le_bytes(bytes[HEADER_LEN + body_len..].try_into().expect("4 bytes"));
+    let computed = crc32fast::hash(content);
+    if found != computed {
+        return Err(BinaryError::Checksum { found, computed });
+    }
+    let method = Method::from_code(bytes[7]).ok_or(BinaryError::UnknownMethod(bytes[7]))?;
+    let kind = bytes[6];
+    if kind > 1 {
+        return Err(BinaryError::UnknownKind(kind));
+    }
+    if kind != kind_code(method.architecture()) {
+        return Err(BinaryError::Mismatch {
+            header: format!("method {method}"),
+            found: format!("kind {kind} ({})", if kind == 0 { "PFSM" } else { "network" }),
+        });
+    }
+    let (body, rest): (Body, &[u8]) =
+        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| BinaryError::Body(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(BinaryError::Body(format!("{} bytes left after the controller", rest.len())));
+    }
+    let controller = Controller { method, body };
+    if kind_code(controller.architecture()) != kind {
+        return Err(BinaryError::Mismatch {
+            header: format!("kind {kind}"),
+            found: "the body is of the other kind".to_string(),
+        });
+    }
+    controller.validate()?;
+    Ok(controller)
+}
+
+/// The CRC-32 that identifies a controller's encoding (the file's trailer): what `verify` prints
+/// and what the robot's status file reports.
+pub fn checksum(controller: &Controller) -> u32 {
+    let bytes = encode(controller);
+    u32::from_le_bytes(bytes[bytes.len() - TRAILER_LEN..].try_into().expect("4 bytes"))
+}

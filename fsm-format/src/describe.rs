@@ -1,0 +1,179 @@
+//! Human-readable renderings: a plain-text account of a controller and a Graphviz DOT graph.
+
+use std::fmt::Write as _;
+
+use crate::method::{MessageCounting, Method};
+use crate::model::{Behaviour, Body, Condition, Controller, Gate, Transition};
+
+fn message(method: Method, h: u8) -> String {
+    match method.message_byte(h) {
+        Some(byte) if h > 0 => format!("message {h} (byte {byte})"),
+        _ => format!("message {h}"),
+    }
+}
+
+/// One line saying what a behaviour does, with its parameters.
+pub fn behaviour(method: Method, b: &Behaviour) -> String {
+    let what = match *b {
+        Behaviour::Exploration { rwm, .. } => {
+            format!("exploration: drive straight; after an obstacle in front, turn on the spot for up to {} steps", rwm.saturating_sub(1).max(1))
+        }
+        Behaviour::Stop { .. } => "stop: stand still".to_string(),
+        Behaviour::Phototaxis { .. } => "phototaxis: go toward the light, avoiding obstacles".to_string(),
+        Behaviour::AntiPhototaxis { .. } => "anti-phototaxis: go away from the light, avoiding obstacles".to_string(),
+        Behaviour::Attraction { att, .. } => format!("attraction (α = {}): go toward neighbours", att.trunc()),
+        Behaviour::Repulsion { rep, .. } => format!("repulsion (α = {}): go away from neighbours", rep.trunc()),
+        Behaviour::AttractionToMessage { att, message: m } => {
+            format!("attraction-to-message (α = {}): go toward neighbours sending {}", att.trunc(), message(method, m))
+        }
+        Behaviour::RepulsionFromMessage { rep, message: m } => {
+            format!("repulsion-from-message (α = {}): go away from neighbours sending {}", rep.trunc(), message(method, m))
+        }
+    };
+    match b.broadcast() {
+        0 => what,
+        h => format!("{what}; broadcasts {}", message(method, h)),
+    }
+}
+
+/// One line saying when a condition fires, with its parameters and gate.
+pub fn condition(method: Method, t: &Transition) -> String {
+    let when = match t.condition {
+        Condition::BlackFloor { p } => format!("black-floor: on black floor, with probability {p}"),
+        Condition::GrayFloor { p } => format!("gray-floor: on gray floor, with probability {p}"),
+        Condition::WhiteFloor { p } => format!("white-floor: on white floor, with probability {p}"),
+        Condition::FixedProbability { p } => format!("fixed-probability: with probability {p}"),
+        Condition::NeighborCount { xi, eta } => {
+            format!("neighbor-count: with probability 1/(1+e^({eta}·({xi}−n))), n = neighbours heard now")
+        }
+        Condition::InvertedNeighborCount { xi, eta } => {
+            format!("inverted-neighbor-count: with probability 1 − 1/(1+e^({eta}·({xi}−n)))")
+        }
+        Condition::MessageCount { xi, eta, message: m } => match method.message_counting() {
+            MessageCounting::Threshold => {
+                format!("message-count: when more than {eta} recent packets carry {}", message(method, m))
+            }
+            _ => format!("message-count: with probability 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}", message(method, m)),
+        },
+        Condition::InvertedMessageCount { xi, eta, message: m } => match method.message_counting() {
+            MessageCounting::Threshold => {
+                format!("inverted-message-count: when fewer than {eta} recent packets carry {}", message(method, m))
+            }
+            _ => format!("inverted-message-count: with probability 1 − 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}", message(method, m)),
+        },
+    };
+    match t.gate {
+        Gate { message: 0, .. } => when,
+        Gate { message: m, threshold } => {
+            format!("{when}, only while more than {threshold} recent packets carry {}", message(method, m))
+        }
+    }
+}
+
+/// A multi-line account of the controller: method, states, transitions, what each module does.
+pub fn describe(controller: &Controller) -> String {
+    let method = controller.method;
+    let mut out = String::new();
+    match &controller.body {
+        Body::Pfsm(pfsm) => {
+            let _ = writeln!(
+                out,
+                "{} PFSM ({}), {} states, {} transitions",
+                method.paper_name(),
+                method.reference_model(),
+                pfsm.states.len(),
+                pfsm.transition_count()
+            );
+            for (i, s) in pfsm.states.iter().enumerate() {
+                let initial = if i == 0 { " (initial)" } else { "" };
+                let _ = writeln!(out, "state {i}{initial}: {}", behaviour(method, &s.behaviour));
+                if s.transitions.is_empty() {
+                    let _ = writeln!(out, "  absorbing: no outgoing transition");
+                }
+                for t in &s.transitions {
+                    let _ = writeln!(out, "  → state {}: {}", t.target, condition(method, t));
+                }
+            }
+        }
+        Body::Network(net) => {
+            let (inputs, outputs) = (method.network_inputs(), method.network_outputs());
+            let _ = writeln!(
+                out,
+                "{} network, {inputs} inputs → {outputs} outputs (left wheel, right wheel, {} message bits), no hidden layer",
+                method.paper_name(),
+                method.message_bits()
+            );
+            for (o, row) in net.weights.chunks(inputs).enumerate() {
+                let weights: Vec<String> = row.iter().map(|w| format!("{w:+.2}")).collect();
+                let _ = writeln!(out, "output {o}: {}", weights.join(" "));
+            }
+        }
+    }
+    out
+}
+
+fn escape(s: &str) -> String {
+    // Labels carry `\n` line breaks on purpose; only quotes need escaping.
+    s.replace('"', "\\\"")
+}
+
+/// A short label for a state box: `S1: stop` and its parameters on further lines.
+pub fn behaviour_label(method: Method, index: usize, b: &Behaviour) -> String {
+    let mut lines = vec![format!("S{index}: {}", b.kind().name())];
+    for (spec, v) in b.params(method) {
+        lines.push(match spec.key {
+            crate::Key::Brd if v == 0.0 => continue,
+            crate::Key::Brd => format!("sends {}", short_message(method, v as u8)),
+            crate::Key::Mes => format!("follows {}", short_message(method, v as u8)),
+            key => format!("{} = {v}", key.automode()),
+        });
+    }
+    lines.join("\\n")
+}
+
+/// A short label for a transition arrow: `white-floor p = 0.5` and its gate.
+pub fn condition_label(method: Method, t: &Transition) -> String {
+    let params: Vec<String> = t
+        .params(method)
+        .into_iter()
+        .filter(|(spec, _)| !(method.embedded_gate() && matches!(spec.key, crate::Key::M | crate::Key::T)))
+        .map(|(spec, v)| match (t.condition.kind().counts_messages(), spec.key) {
+            (true, crate::Key::M) => short_message(method, v as u8),
+            (_, crate::Key::P) if matches!(spec.domain, crate::Domain::Integer { .. }) => format!("ξ = {v}"),
+            (_, crate::Key::W) => format!("η = {v}"),
+            (_, key) => format!("{} = {v}", key.automode()),
+        })
+        .collect();
+    let mut label = format!("{} {}", t.condition.kind().name(), params.join(", "));
+    if t.gate.message > 0 {
+        label.push_str(&format!("\\nif {} > {}", short_message(method, t.gate.message), t.gate.threshold));
+    }
+    label
+}
+
+fn short_message(method: Method, h: u8) -> String {
+    match method.message_byte(h) {
+        Some(byte) if method.message_bits() > 1 => format!("m{h} ({byte})"),
+        _ => format!("m{h}"),
+    }
+}
+
+/// The PFSM as a Graphviz digraph (states as boxes labelled with their behaviour, arrows with
+/// their conditions); `None` for networks.
+pub fn dot(controller: &Controller) -> Option<String> {
+    let method = controller.method;
+    let pfsm = controller.pfsm()?;
+    let mut out = String::from("digraph pfsm {\n  rankdir=LR;\n  node [shape=box, style=rounded, fontname=\"Helvetica\"];\n  edge [fontname=\"Helvetica\", fontsize=10];\n");
+    for (i, s) in pfsm.states.iter().enumerate() {
+        let label = behaviour_label(method, i, &s.behaviour);
+        let extra = if i == 0 { ", penwidth=2" } else { "" };
+        let _ = writeln!(out, "  s{i} [label=\"{}\"{extra}];", escape(&label));
+    }
+    for (i, s) in pfsm.states.iter().enumerate() {
+        for t in &s.transitions {
+            let _ = writeln!(out, "  s{i} -> s{} [label=\"{}\"];", t.target, escape(&condition_label(method, t)));
+        }
+    }
+    out.push_str("}\n");
+    Some(out)
+}

@@ -1,0 +1,146 @@
+//! gianduja controller files: what a controller is, which controllers each design method
+//! allows, and the three forms they are stored in.
+//!
+//! A [`Controller`] is a [`Method`] and a body, either a probabilistic finite-state machine
+//! ([`Pfsm`]) of behaviour and condition modules or an EvoCom [`Network`]. Every controller that
+//! leaves this crate has been checked against its method ([`Controller::validate`]).
+//!
+//! The forms, all lossless:
+//! - binary `.gfsm` ([`binary`]): magic, version, method, postcard body, CRC-32; what robots load;
+//! - text `.toml` ([`text`]): for reading and hand editing;
+//! - AutoMoDe string `.automode` ([`automode`]): what AutoMoDe's `automode_main --fsm-config`
+//!   and irace exchange, so controllers move between the reference stack and ours unchanged.
+//!
+//! This crate does no I/O: bytes and strings in, bytes and strings out.
+//!
+//! # Layout
+//! - [`method`]: the design methods, their module sets and message alphabets.
+//! - [`modules`]: behaviour and condition modules and their parameter domains per method.
+//! - [`model`]: the controller types.
+//! - [`validate`]: checks against the method, with errors that say where.
+//! - [`binary`], [`text`], [`automode`]: the three forms.
+//! - [`describe`]: plain-text account and Graphviz DOT.
+
+pub mod automode;
+pub mod binary;
+pub mod describe;
+pub mod method;
+pub mod model;
+pub mod modules;
+pub mod text;
+pub mod validate;
+
+pub use method::{Architecture, MessageCounting, Method};
+pub use model::{Behaviour, Body, Condition, Controller, Gate, Network, Pfsm, State, Transition};
+pub use modules::{BehaviourKind, ConditionKind, Domain, Key, ParamSpec};
+pub use validate::{Invalid, Location};
+
+/// The three file forms, chosen by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    /// `.gfsm`
+    Binary,
+    /// `.toml`
+    Text,
+    /// `.automode`
+    AutoMoDe,
+}
+
+impl Form {
+    /// The form of a file named `path`, from its extension.
+    pub fn from_path(path: &str) -> Option<Form> {
+        let ext = path.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase())?;
+        match ext.as_str() {
+            "gfsm" => Some(Form::Binary),
+            "toml" => Some(Form::Text),
+            "automode" => Some(Form::AutoMoDe),
+            _ => None,
+        }
+    }
+
+    /// The usual extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Form::Binary => "gfsm",
+            Form::Text => "toml",
+            Form::AutoMoDe => "automode",
+        }
+    }
+}
+
+/// Why a file could not be read as a controller.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    /// Binary form.
+    #[error(transparent)]
+    Binary(#[from] binary::BinaryError),
+    /// Text form.
+    #[error(transparent)]
+    Text(#[from] text::TextError),
+    /// AutoMoDe string.
+    #[error(transparent)]
+    AutoMoDe(#[from] automode::ParseError),
+    /// An `.automode` file that names no method, read without one.
+    #[error("an AutoMoDe string does not say its method: give one (e.g. --method gianduja) or start the file with `# method: NAME`")]
+    NoMethod,
+    /// The file's `# method:` line names no method we know.
+    #[error(transparent)]
+    UnknownMethod(#[from] method::UnknownMethod),
+    /// Not UTF-8 where text was expected.
+    #[error("not UTF-8 text: {0}")]
+    NotText(String),
+}
+
+/// A decoded controller and the warnings of the AutoMoDe reader (empty for other forms).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoded {
+    /// The controller.
+    pub controller: Controller,
+    /// What the AutoMoDe reader ignored or truncated.
+    pub warnings: Vec<automode::Warning>,
+}
+
+/// Decodes the bytes of a file of form `form`. For `.automode` files the method comes from
+/// `method`, else from a `# method: NAME` comment line in the file.
+pub fn decode(form: Form, bytes: &[u8], method: Option<Method>, options: automode::Options) -> Result<Decoded, DecodeError> {
+    let text = || std::str::from_utf8(bytes).map_err(|e| DecodeError::NotText(e.to_string()));
+    let controller = match form {
+        Form::Binary => binary::decode(bytes)?,
+        Form::Text => text::parse(text()?)?,
+        Form::AutoMoDe => {
+            let text = text()?;
+            let mut named = None;
+            let mut string = String::new();
+            for line in text.lines() {
+                match line.trim_start().strip_prefix('#') {
+                    Some(comment) => {
+                        if let Some(name) = comment.trim().strip_prefix("method:") {
+                            named = Some(name.trim().parse::<Method>()?);
+                        }
+                    }
+                    None => {
+                        string.push_str(line);
+                        string.push(' ');
+                    }
+                }
+            }
+            let method = method.or(named).ok_or(DecodeError::NoMethod)?;
+            let parsed = automode::parse(method, &string, options)?;
+            return Ok(Decoded { controller: parsed.controller, warnings: parsed.warnings });
+        }
+    };
+    Ok(Decoded { controller, warnings: Vec::new() })
+}
+
+/// Encodes `controller` in form `form`. `.automode` files start with a `# method:` line so they
+/// read back without `--method`; networks have no AutoMoDe form.
+pub fn encode(form: Form, controller: &Controller) -> Result<Vec<u8>, automode::NotAPfsm> {
+    Ok(match form {
+        Form::Binary => binary::encode(controller),
+        Form::Text => text::write(controller).into_bytes(),
+        Form::AutoMoDe => {
+            let string = automode::write(controller)?;
+            format!("# method: {}\n{string}\n", controller.method).into_bytes()
+        }
+    })
+}

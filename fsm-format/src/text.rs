@@ -1,0 +1,300 @@
+//! The readable text form (`.toml`), for hand editing.
+//!
+//! ```toml
+//! method = "gianduja"
+//!
+//! [[state]]
+//! behaviour = "exploration"
+//! rwm = 7
+//! broadcast = 1            # message id h (0 = none), not a payload byte
+//!
+//! [[state.transition]]
+//! to = 1
+//! condition = "neighbor-count"
+//! xi = 4
+//! eta = 9.67
+//! # gate = { message = 1, threshold = 3 }   (E methods only)
+//!
+//! # or, for EvoCom:
+//! # [network]
+//! # weights = [[...], [...], [...]]         one row per output, one column per input
+//! ```
+//! Unknown fields are errors, as are fields the module does not take.
+
+use serde::{Deserialize, Serialize};
+
+use crate::method::{Architecture, Method};
+use crate::model::{Behaviour, Body, Controller, Network, Pfsm, State, Transition};
+use crate::modules::{BehaviourKind, ConditionKind, Key};
+use crate::validate::Invalid;
+
+/// Version of the text form this build reads and writes.
+pub const TEXT_VERSION: u32 = 1;
+
+/// Why a text is not a controller.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TextError {
+    /// Not TOML, or not the expected fields (the message gives line and column).
+    #[error("controller text: {0}")]
+    Syntax(String),
+    /// Structurally readable but wrong (the message names the state or transition).
+    #[error("controller text, {0}")]
+    Content(String),
+    /// Readable but not valid for its method.
+    #[error("controller text: {0}")]
+    Invalid(#[from] Invalid),
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextController {
+    #[serde(default = "default_version", skip_serializing_if = "is_default_version")]
+    version: u32,
+    method: Method,
+    #[serde(default, rename = "state", skip_serializing_if = "Vec::is_empty")]
+    states: Vec<TextState>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    network: Option<TextNetwork>,
+}
+
+fn default_version() -> u32 {
+    TEXT_VERSION
+}
+
+fn is_default_version(v: &u32) -> bool {
+    *v == TEXT_VERSION
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextState {
+    behaviour: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rwm: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    att: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rep: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    broadcast: Option<u8>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    message: Option<u8>,
+    #[serde(default, rename = "transition", skip_serializing_if = "Vec::is_empty")]
+    transitions: Vec<TextTransition>,
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextTransition {
+    to: u8,
+    condition: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    p: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    xi: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    eta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    message: Option<u8>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    gate: Option<TextGate>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextGate {
+    message: u8,
+    threshold: u8,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextNetwork {
+    weights: Vec<Vec<f64>>,
+}
+
+/// The text field that holds parameter `key` of a behaviour (`broadcast`, `message`, ...).
+fn behaviour_field(key: Key) -> &'static str {
+    match key {
+        Key::Rwm => "rwm",
+        Key::Att => "att",
+        Key::Rep => "rep",
+        Key::Brd => "broadcast",
+        _ => "message",
+    }
+}
+
+/// The text field that holds parameter `key` of a condition.
+fn condition_field(kind: ConditionKind, key: Key) -> &'static str {
+    match key {
+        Key::P if matches!(kind, ConditionKind::NeighborCount | ConditionKind::InvertedNeighborCount) || kind.counts_messages() => "xi",
+        Key::P => "p",
+        Key::W => "eta",
+        Key::M => "message",
+        _ => "gate",
+    }
+}
+
+/// Writes `controller` in the text form.
+pub fn write(controller: &Controller) -> String {
+    let method = controller.method;
+    let mut text = TextController { version: TEXT_VERSION, method, states: Vec::new(), network: None };
+    match &controller.body {
+        Body::Pfsm(pfsm) => {
+            for state in &pfsm.states {
+                let kind = state.behaviour.kind();
+                let mut s = TextState { behaviour: kind.name().to_string(), ..TextState::default() };
+                for (spec, v) in state.behaviour.params(method) {
+                    match spec.key {
+                        Key::Rwm => s.rwm = Some(v as i64),
+                        Key::Att => s.att = Some(v),
+                        Key::Rep => s.rep = Some(v),
+                        Key::Brd => s.broadcast = Some(v as u8),
+                        _ => s.message = Some(v as u8),
+                    }
+                }
+                for t in &state.transitions {
+                    let kind = t.condition.kind();
+                    let mut tt = TextTransition { to: t.target, condition: kind.name().to_string(), ..TextTransition::default() };
+                    for (spec, v) in t.params(method) {
+                        match (spec.key, condition_field(kind, spec.key)) {
+                            (Key::M | Key::T, _) if method.embedded_gate() => {}
+                            (_, "xi") => tt.xi = Some(v as i64),
+                            (_, "p") => tt.p = Some(v),
+                            (_, "eta") => tt.eta = Some(v),
+                            _ => tt.message = Some(v as u8),
+                        }
+                    }
+                    if method.embedded_gate() {
+                        tt.gate = Some(TextGate { message: t.gate.message, threshold: t.gate.threshold });
+                    }
+                    s.transitions.push(tt);
+                }
+                text.states.push(s);
+            }
+        }
+        Body::Network(network) => {
+            let inputs = method.network_inputs();
+            text.network = Some(TextNetwork { weights: network.weights.chunks(inputs).map(<[f64]>::to_vec).collect() });
+        }
+    }
+    let header = format!(
+        "# gianduja controller ({}). Message ids are the paper's h (0 = none); on the air they are bytes {:?}.\n",
+        method.paper_name(),
+        method.message_bytes()
+    );
+    header + &toml::to_string(&text).expect("controller text serialises")
+}
+
+/// Reads a controller from the text form and validates it.
+pub fn parse(text: &str) -> Result<Controller, TextError> {
+    let t: TextController = toml::from_str(text).map_err(|e| TextError::Syntax(e.to_string().trim_end().to_string()))?;
+    if t.version > TEXT_VERSION {
+        return Err(TextError::Content(format!(
+            "version {} is newer than this build reads (version {TEXT_VERSION}); update gianduja",
+            t.version
+        )));
+    }
+    let method = t.method;
+    let body = match method.architecture() {
+        Architecture::Pfsm => {
+            if t.network.is_some() {
+                return Err(TextError::Content(format!("{method} designs PFSMs, but the text has a [network] table")));
+            }
+            let mut states = Vec::new();
+            for (i, s) in t.states.iter().enumerate() {
+                states.push(state(method, i, s)?);
+            }
+            Body::Pfsm(Pfsm { states })
+        }
+        Architecture::Network => {
+            if !t.states.is_empty() {
+                return Err(TextError::Content(format!("{method} designs networks, but the text has [[state]] tables")));
+            }
+            let Some(net) = t.network else {
+                return Err(TextError::Content(format!("{method} needs a [network] table with `weights`")));
+            };
+            let (inputs, outputs) = (method.network_inputs(), method.network_outputs());
+            if net.weights.len() != outputs {
+                return Err(TextError::Content(format!(
+                    "network: {} rows of weights, expected {outputs} (left wheel, right wheel, then {} message bits)",
+                    net.weights.len(),
+                    method.message_bits()
+                )));
+            }
+            if let Some((r, row)) = net.weights.iter().enumerate().find(|(_, row)| row.len() != inputs) {
+                return Err(TextError::Content(format!("network: row {r} has {} weights, expected {inputs}", row.len())));
+            }
+            Body::Network(Network { weights: net.weights.concat() })
+        }
+    };
+    let controller = Controller { method, body };
+    controller.validate()?;
+    Ok(controller)
+}
+
+fn state(method: Method, i: usize, s: &TextState) -> Result<State, TextError> {
+    let Some(kind) = BehaviourKind::from_name(&s.behaviour) else {
+        let names: Vec<&str> = method.behaviours().iter().map(|b| b.name()).collect();
+        return Err(TextError::Content(format!("state {i}: unknown behaviour `{}` (expected one of: {})", s.behaviour, names.join(", "))));
+    };
+    let specs = method.behaviour_params(kind);
+    let fields = [
+        ("rwm", s.rwm.map(|v| v as f64)),
+        ("att", s.att),
+        ("rep", s.rep),
+        ("broadcast", s.broadcast.map(f64::from)),
+        ("message", s.message.map(f64::from)),
+    ];
+    for (name, value) in fields {
+        let taken = specs.iter().any(|spec| !spec.implicit && behaviour_field(spec.key) == name);
+        if value.is_some() && !taken {
+            return Err(TextError::Content(format!("state {i}: behaviour `{}` takes no `{name}` in {method}", kind.name())));
+        }
+    }
+    let lookup = |key: Key| fields.iter().find(|(name, _)| *name == behaviour_field(key)).and_then(|(_, v)| *v);
+    let behaviour = Behaviour::from_params(method, kind, lookup)
+        .map_err(|e| TextError::Content(format!("state {i}: behaviour `{}`: {}", kind.name(), field_names(&e.to_string(), behaviour_field))))?;
+    let mut transitions = Vec::new();
+    for (j, t) in s.transitions.iter().enumerate() {
+        transitions.push(transition(method, i, j, t)?);
+    }
+    Ok(State { behaviour, transitions })
+}
+
+fn transition(method: Method, i: usize, j: usize, t: &TextTransition) -> Result<Transition, TextError> {
+    let at = format!("state {i}, transition {j}");
+    let Some(kind) = ConditionKind::from_name(&t.condition) else {
+        let names: Vec<&str> = method.conditions().iter().map(|c| c.name()).collect();
+        return Err(TextError::Content(format!("{at}: unknown condition `{}` (expected one of: {})", t.condition, names.join(", "))));
+    };
+    let specs = method.condition_params(kind);
+    let fields = [
+        ("p", t.p),
+        ("xi", t.xi.map(|v| v as f64)),
+        ("eta", t.eta),
+        ("message", t.message.map(f64::from)),
+        ("gate", t.gate.as_ref().map(|_| 0.0)),
+    ];
+    for (name, value) in fields {
+        let taken = specs.iter().any(|spec| {
+            !spec.implicit && condition_field(kind, spec.key) == name && !(method.embedded_gate() && spec.key == Key::M)
+        }) || (name == "gate" && method.embedded_gate());
+        if value.is_some() && !taken {
+            return Err(TextError::Content(format!("{at}: condition `{}` takes no `{name}` in {method}", kind.name())));
+        }
+    }
+    let lookup = |key: Key| match key {
+        Key::M if method.embedded_gate() => t.gate.as_ref().map(|g| f64::from(g.message)),
+        Key::T => t.gate.as_ref().map(|g| f64::from(g.threshold)),
+        _ => fields.iter().find(|(name, _)| *name == condition_field(kind, key)).and_then(|(_, v)| *v),
+    };
+    Transition::from_params(method, t.to, kind, lookup)
+        .map_err(|e| TextError::Content(format!("{at}: condition `{}`: {}", kind.name(), field_names(&e.to_string(), |k| condition_field(kind, k)))))
+}
+
+/// Rewrites the AutoMoDe key names in a parameter error into the text form's field names.
+fn field_names(message: &str, field: impl Fn(Key) -> &'static str) -> String {
+    let keys = [Key::Rwm, Key::Att, Key::Rep, Key::Brd, Key::Mes, Key::P, Key::W, Key::M, Key::T];
+    keys.iter().fold(message.to_string(), |m, &k| m.replace(&format!("`{}`", k.automode()), &format!("`{}`", field(k))))
+}

@@ -1,0 +1,161 @@
+//! Bad input gets a clear error that names what and where.
+
+use fsm_format::automode::{self, Options};
+use fsm_format::{Behaviour, Condition, Gate, Method, binary, text};
+
+fn parse(method: Method, s: &str) -> Result<automode::Parsed, automode::ParseError> {
+    automode::parse(method, s, Options::default())
+}
+
+fn err(method: Method, s: &str) -> String {
+    parse(method, s).expect_err(s).to_string()
+}
+
+#[test]
+fn target_indices_skip_the_source_state() {
+    // State 1's index 0 is state 0, index 1 is state 2; state 0's index 0 is state 1.
+    let s = "--nstates 3 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 \
+             --s1 1 --brd1 0 --n1 2 --n1x0 0 --c1x0 5 --p1x0 0.5 --n1x1 1 --c1x1 5 --p1x1 0.5 \
+             --s2 1 --brd2 0 --n2 1 --n2x0 1 --c2x0 5 --p2x0 0.5";
+    let c = parse(Method::Gianduja, s).unwrap().controller;
+    let targets: Vec<Vec<u8>> =
+        c.pfsm().unwrap().states.iter().map(|s| s.transitions.iter().map(|t| t.target).collect()).collect();
+    assert_eq!(targets, [vec![1], vec![0, 2], vec![1]]);
+    assert_eq!(automode::write(&c).unwrap(), s.split_whitespace().collect::<Vec<_>>().join(" "));
+}
+
+#[test]
+fn an_index_past_the_other_states_is_refused_like_the_reference() {
+    // The 2017 absolute form `--n0x0 1` in a 2-state machine: the reference's vector::at throws.
+    let e = err(Method::Chocolate, "--nstates 2 --s0 1 --n0 1 --n0x0 1 --c0x0 5 --p0x0 0.3 --s1 1");
+    assert!(e.contains("token 8 `1` (column 34)") && e.contains("target index 1 is out of range"), "{e}");
+}
+
+#[test]
+fn malformed_numbers_name_the_token_and_column() {
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 7x");
+    assert!(e.contains("token 6 `7x` (column 27)") && e.contains("expected a number"), "{e}");
+    let e = err(Method::Chocolate, "--nstates two --s0 1");
+    assert!(e.contains("token 2 `two`") && e.contains("number of states"), "{e}");
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 nan");
+    assert!(e.contains("expected a number, found `nan`"), "{e}");
+}
+
+#[test]
+fn missing_pieces_are_named() {
+    assert!(err(Method::Chocolate, "--s0 1").contains("missing `--nstates N`"));
+    assert!(err(Method::Chocolate, "--nstates 2 --s0 1").contains("state 1: missing `--s1`"));
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0");
+    assert!(e.contains("behaviour 0 (exploration) needs `--rwm0`"), "{e}");
+    let e = err(Method::Chocolate, "--nstates 2 --s0 1 --n0 2 --n0x0 0 --c0x0 5 --p0x0 1 --s1 1");
+    assert!(e.contains("missing `--n0x1`"), "{e}");
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0");
+    assert!(e.contains("`--rwm0` has no value"), "{e}");
+}
+
+#[test]
+fn brd_is_mandatory_in_gianduja_and_absent_in_chocolate() {
+    let e = err(Method::Gianduja, "--nstates 1 --s0 1");
+    assert!(e.contains("needs `--brd0`"), "{e}");
+    // Behaviours 6 and 7 take no brd.
+    assert!(parse(Method::Gianduja, "--nstates 1 --s0 6 --att0 2").is_ok());
+    let p = parse(Method::Chocolate, "--nstates 1 --s0 1 --brd0 0").unwrap();
+    assert_eq!(p.warnings.len(), 1);
+    assert!(p.warnings[0].to_string().contains("`--brd0 0` ignored: chocolate does not use it"), "{}", p.warnings[0]);
+    let strict = automode::parse(Method::Chocolate, "--nstates 1 --s0 1 --brd0 0", Options { strict: true });
+    assert!(strict.unwrap_err().to_string().contains("strict mode"));
+}
+
+#[test]
+fn message_bytes_become_ids_and_foreign_bytes_are_refused() {
+    let c = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 85").unwrap().controller;
+    assert_eq!(c.pfsm().unwrap().states[0].behaviour, Behaviour::Stop { broadcast: 1 });
+    // The 2017 value 1 is message 1 as well, and is written back as 85.
+    let legacy = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 1").unwrap().controller;
+    assert_eq!(legacy, c);
+    assert_eq!(automode::write(&legacy).unwrap(), "--nstates 1 --s0 1 --brd0 85");
+    let e = err(Method::Gianduja2, "--nstates 1 --s0 1 --brd0 85");
+    assert!(e.contains("85 is not a message byte of gianduja2 (allowed: [0, 10, 160, 170])"), "{e}");
+    let c = parse(Method::Gianduja3, "--nstates 1 --s0 7 --rep0 2.5 --mes0 120").unwrap().controller;
+    assert_eq!(c.pfsm().unwrap().states[0].behaviour, Behaviour::RepulsionFromMessage { rep: 2.5, message: 7 });
+    let e = err(Method::Gianduja3, "--nstates 1 --s0 7 --rep0 2.5 --mes0 0");
+    assert!(e.contains("`--mes0` 0 is not a message byte"), "{e}");
+}
+
+#[test]
+fn method_two_message_counts_need_no_xi_and_get_the_reference_filler_back() {
+    let s = "--nstates 2 --s0 1 --brd0 10 --n0 1 --n0x0 0 --c0x0 6 --w0x0 3.5 --m0x0 160 --s1 1 --brd1 0";
+    let p = parse(Method::Gianduja2, s).unwrap();
+    assert!(p.warnings.is_empty());
+    let t = &p.controller.pfsm().unwrap().states[0].transitions[0];
+    assert_eq!(t.condition, Condition::MessageCount { xi: 0, eta: 3.5, message: 2 });
+    let out = automode::write(&p.controller).unwrap();
+    assert!(out.contains("--c0x0 6 --p0x0 0 --w0x0 3.5 --m0x0 160"), "{out}");
+    assert_eq!(parse(Method::Gianduja2, &out).unwrap().controller, p.controller);
+}
+
+#[test]
+fn e_gates_read_m_and_t_and_other_methods_ignore_them_with_a_warning() {
+    let s = "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 --m0x0 85 --t0x0 3 --s1 1 --brd1 85";
+    let c = parse(Method::GiandujaE, s).unwrap().controller;
+    assert_eq!(c.pfsm().unwrap().states[0].transitions[0].gate, Gate { message: 1, threshold: 3 });
+    let e = err(Method::GiandujaE, "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 --s1 1 --brd1 0");
+    assert!(e.contains("needs `--m0x0`"), "{e}");
+    let p = parse(Method::Gianduja, s).unwrap();
+    assert_eq!(p.warnings.len(), 2, "{:?}", p.warnings);
+    let e = err(Method::GiandujaE, "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 6 --p0x0 1 --w0x0 1 --s1 1 --brd1 0");
+    assert!(e.contains("condition code 6 is not available in gianduja-e"), "{e}");
+}
+
+#[test]
+fn integer_parameters_are_truncated_as_the_reference_casts_them() {
+    let p = parse(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 7.9").unwrap();
+    assert_eq!(p.controller.pfsm().unwrap().states[0].behaviour, Behaviour::Exploration { rwm: 7, broadcast: 0 });
+    assert!(p.warnings[0].message.contains("truncated to 7"));
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 0");
+    assert!(e.contains("parameter `rwm` is 0, expected an integer in [1, 100]"), "{e}");
+}
+
+#[test]
+fn unknown_tokens_are_reported_with_their_position() {
+    let p = parse(Method::Chocolate, "--nstates 1 --s0 1 --bogus 3 stray").unwrap();
+    let w: Vec<String> = p.warnings.iter().map(ToString::to_string).collect();
+    assert_eq!(w, [
+        "token 5 `--bogus` (column 20): `--bogus 3` ignored: chocolate does not use it here",
+        "token 7 `stray` (column 30): `stray` ignored: not part of the grammar",
+    ]);
+}
+
+#[test]
+fn binary_refusals_say_why() {
+    let c = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 85").unwrap().controller;
+    let good = binary::encode(&c);
+    let mut future = good.clone();
+    future[4] = 9;
+    assert!(binary::decode(&future).unwrap_err().to_string().contains("version 9 is newer"));
+    assert!(binary::decode(&good[..good.len() - 1]).unwrap_err().to_string().contains("truncated"));
+    let png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR";
+    assert!(binary::decode(png).unwrap_err().to_string().contains("not a gianduja controller file"));
+    let mut corrupt = good.clone();
+    corrupt[13] ^= 0xff;
+    assert!(binary::decode(&corrupt).unwrap_err().to_string().contains("corrupt: checksum"));
+    let mut longer = good.clone();
+    longer.push(0);
+    assert!(binary::decode(&longer).unwrap_err().to_string().contains("unexpected bytes"));
+}
+
+#[test]
+fn text_refusals_name_the_field() {
+    let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nspeed = 3\n").unwrap_err();
+    assert!(e.to_string().contains("unknown field `speed`") && e.to_string().contains("line 5"), "{e}");
+    let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nrwm = 3\n").unwrap_err();
+    assert!(e.to_string().contains("state 0: behaviour `stop` takes no `rwm`"), "{e}");
+    let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\n").unwrap_err();
+    assert!(e.to_string().contains("missing parameter `broadcast`"), "{e}");
+    let e = text::parse("method = \"vanilla\"\n").unwrap_err();
+    assert!(e.to_string().contains("unknown method `vanilla`"), "{e}");
+    let e = text::parse("method = \"evocom\"\n[network]\nweights = [[1.0], [2.0], [3.0]]\n").unwrap_err();
+    assert!(e.to_string().contains("row 0 has 1 weights, expected 30"), "{e}");
+    let e = text::parse("method = \"chocolate\"\n[[state]]\nbehaviour = \"stop\"\n[[state.transition]]\nto = 0\ncondition = \"fixed-probability\"\np = 0.5\n").unwrap_err();
+    assert!(e.to_string().contains("state 0, transition 0: goes to state 0"), "{e}");
+}

@@ -1,0 +1,161 @@
+//! The boundary between a controller and an e-puck, simulated or real.
+//!
+//! Everything that crosses it is plain data: [`Readings`] come in, a [`Command`] goes out, once
+//! per control step, through one [`Robot`] trait. The same controller code runs against the
+//! simulator (`sim-hal`) and the real robot, so this crate fixes the contract both honour:
+//! units, ranges, frames and timing.
+//!
+//! # Frames and units
+//! The robot frame has x forward, y to the left (toward the left wheel), angles counter-clockwise
+//! from the front, in radians. Wheel speeds are linear speeds of the wheel rims in m/s. The
+//! range-and-bearing board reports ranges in centimetres, edge to edge (centre distance minus the
+//! two body radii), as the e-puck and the ARGoS model do.
+//!
+//! # Timing
+//! One control step every [`CONTROL_PERIOD`] (100 ms, 10 steps/s). In a step the caller first
+//! calls [`Robot::sense`], which returns what the robot perceived since the previous command took
+//! effect, then [`Robot::act`], whose command holds until the next `act`. A message broadcast by
+//! one robot in step k is received by its neighbours in step k + 1.
+//!
+//! # Layout
+//! - [`Readings`], [`RabPacket`], [`Command`]: the data that crosses the boundary.
+//! - [`Robot`]: the trait every back end implements.
+//! - [`sensors`]: the fixed sensor layout (the angles the e-puck reports).
+//! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
+
+pub mod rng;
+pub mod sensors;
+
+use std::time::Duration;
+
+/// Period of the control loop: 100 ms, as on the e-puck and in the reference experiments.
+pub const CONTROL_PERIOD: Duration = Duration::from_millis(100);
+
+/// Control steps per second of simulated or real time.
+pub const STEPS_PER_SECOND: u32 = 10;
+
+/// Fastest wheel speed a controller may command, in m/s (AutoMoDe's 12 cm/s).
+pub const MAX_WHEEL_SPEED_M_S: f32 = 0.12;
+
+/// One packet received by the range-and-bearing board in the last control period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RabPacket {
+    /// The 4-byte payload as sent: byte 0 is the sender's robot id, byte 1 its message byte
+    /// (0 = no message), bytes 2 and 3 are 0 for every AutoMoDe controller.
+    pub payload: [u8; 4],
+    /// Distance to the sender in cm, edge to edge. May be slightly negative for touching robots
+    /// or under noise; the runtime ignores packets with a range ≤ 0 where the reference does.
+    pub range_cm: f32,
+    /// Direction of the sender in the robot frame, radians in (−π, π]. Exactly 0 means the board
+    /// could not compute a bearing (the reference treats such a packet from a new sender as invalid).
+    pub bearing_rad: f32,
+}
+
+impl RabPacket {
+    /// The sender's robot id (payload byte 0).
+    pub fn sender_id(&self) -> u8 {
+        self.payload[0]
+    }
+
+    /// The sender's message byte (payload byte 1); 0 means no message.
+    pub fn message(&self) -> u8 {
+        self.payload[1]
+    }
+}
+
+/// What the robot perceived, sampled once per control step, after the previous command acted.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Readings {
+    /// Infrared proximity, in [0, 1]: 0 = nothing within ~5 cm, 1 = touching. Index i is the sensor
+    /// at [`sensors::PROXIMITY_ANGLES_RAD`]`[i]`, counter-clockwise from front-left.
+    pub proximity: [f32; 8],
+    /// Ambient light, in [0, 1], same sensors and order as `proximity`.
+    pub light: [f32; 8],
+    /// Floor reflectance under the three ground sensors, in [0, 1] (0 = black, 1 = white),
+    /// order: left, centre, right.
+    pub ground: [f32; 3],
+    /// Range-and-bearing packets received since the previous step, in arrival order, possibly
+    /// several from one sender and possibly one's own echo (the runtime filters both).
+    pub packets: Vec<RabPacket>,
+}
+
+/// What the robot does until the next command.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Command {
+    /// Left wheel speed in m/s, within ±[`MAX_WHEEL_SPEED_M_S`].
+    pub left_m_s: f32,
+    /// Right wheel speed in m/s, within ±[`MAX_WHEEL_SPEED_M_S`].
+    pub right_m_s: f32,
+    /// The message byte to broadcast (payload byte 1); 0 = no message. The back end sends
+    /// `[robot id, broadcast, 0, 0]` on every step.
+    pub broadcast: u8,
+}
+
+impl Command {
+    /// Wheels stopped, nothing broadcast: what every back end applies on exit.
+    pub const STOP: Command = Command { left_m_s: 0.0, right_m_s: 0.0, broadcast: 0 };
+
+    /// This command with both wheel speeds clamped to ±[`MAX_WHEEL_SPEED_M_S`] (NaN becomes 0).
+    pub fn clamped(self) -> Command {
+        let clamp = |v: f32| {
+            if v.is_nan() { 0.0 } else { v.clamp(-MAX_WHEEL_SPEED_M_S, MAX_WHEEL_SPEED_M_S) }
+        };
+        Command { left_m_s: clamp(self.left_m_s), right_m_s: clamp(self.right_m_s), ..self }
+    }
+}
+
+/// An e-puck, simulated or real, seen from the controller.
+///
+/// A back end must be safe to stop: after an error from either method the caller sends
+/// [`Command::STOP`] (best effort) and gives up; back ends never retry silently.
+pub trait Robot {
+    /// Why sensing or acting failed (a dead link, a short frame, ...).
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// This robot's id, as sent in payload byte 0 (the number in its `epuckNN` hostname).
+    fn id(&self) -> u8;
+
+    /// Samples every sensor for this control step. The returned readings stay valid until the
+    /// next call to `sense`.
+    fn sense(&mut self) -> Result<&Readings, Self::Error>;
+
+    /// Applies `command` until the next call. Speeds outside ±0.12 m/s are clamped by the caller
+    /// ([`Command::clamped`]); a back end may clamp again to its own hardware limits.
+    fn act(&mut self, command: &Command) -> Result<(), Self::Error>;
+}
+
+impl<R: Robot + ?Sized> Robot for &mut R {
+    type Error = R::Error;
+
+    fn id(&self) -> u8 {
+        (**self).id()
+    }
+
+    fn sense(&mut self) -> Result<&Readings, Self::Error> {
+        (**self).sense()
+    }
+
+    fn act(&mut self, command: &Command) -> Result<(), Self::Error> {
+        (**self).act(command)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamping_limits_speeds_and_zeroes_nan() {
+        let c = Command { left_m_s: 0.5, right_m_s: f32::NAN, broadcast: 7 }.clamped();
+        assert_eq!(c, Command { left_m_s: MAX_WHEEL_SPEED_M_S, right_m_s: 0.0, broadcast: 7 });
+        let c = Command { left_m_s: -1.0, right_m_s: 0.05, broadcast: 0 }.clamped();
+        assert_eq!(c.left_m_s, -MAX_WHEEL_SPEED_M_S);
+        assert_eq!(c.right_m_s, 0.05);
+    }
+
+    #[test]
+    fn packet_accessors_read_the_payload_bytes() {
+        let p = RabPacket { payload: [7, 160, 0, 0], range_cm: 10.0, bearing_rad: 0.5 };
+        assert_eq!((p.sender_id(), p.message()), (7, 160));
+    }
+}
