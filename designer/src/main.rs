@@ -1,1 +1,5 @@
-fn main() {}
+//! The `gianduja` command line.
+
+fn main() -> std::process::ExitCode {
+    designer::cli::main()
+}

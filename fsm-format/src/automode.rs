@@ -207,12 +207,14 @@ impl<'a> Reader<'a> {
         for i in 0..n {
             let key = format!("--s{i}");
             let Some(s) = self.find(all.clone(), &key) else {
-                return self.error(self.tokens.len(), format!("state {i}: missing `{key}` (--nstates says {n} states)"));
+                return self
+                    .error(self.tokens.len(), format!("state {i}: missing `{key}` (--nstates says {n} states)"));
             };
-            if let Some(&previous) = starts.last() {
-                if s < previous {
-                    return self.error(s, format!("state blocks must come in order, but `{key}` comes before `--s{}`", i - 1));
-                }
+            if let Some(&previous) = starts.last()
+                && s < previous
+            {
+                return self
+                    .error(s, format!("state blocks must come in order, but `{key}` comes before `--s{}`", i - 1));
             }
             starts.push(s);
         }
@@ -228,13 +230,14 @@ impl<'a> Reader<'a> {
         let s = block.start;
         let v = self.value(s, block.end)?;
         let code = self.integer(v, "a behaviour code")?;
-        let kind = u8::try_from(code)
-            .ok()
-            .and_then(BehaviourKind::from_code)
-            .filter(|k| self.method.behaviours().contains(k));
+        let kind =
+            u8::try_from(code).ok().and_then(BehaviourKind::from_code).filter(|k| self.method.behaviours().contains(k));
         let Some(kind) = kind else {
             let allowed: Vec<String> = self.method.behaviours().iter().map(|b| b.to_string()).collect();
-            return self.error(v, format!("behaviour code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")));
+            return self.error(
+                v,
+                format!("behaviour code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")),
+            );
         };
         let specs = self.method.behaviour_params(kind);
         let values = self.params(&specs, &format!("{i}"), block.clone())?;
@@ -255,7 +258,8 @@ impl<'a> Reader<'a> {
             for j in 0..count as usize {
                 let key = format!("--n{i}x{j}");
                 let Some(t) = self.find(block.clone(), &key) else {
-                    return self.error(block.end, format!("state {i}: missing `{key}` (`--n{i}` says {count} transitions)"));
+                    return self
+                        .error(block.end, format!("state {i}: missing `{key}` (`--n{i}` says {count} transitions)"));
                 };
                 starts.push(t);
             }
@@ -267,7 +271,13 @@ impl<'a> Reader<'a> {
         Ok(State { behaviour, transitions })
     }
 
-    fn transition(&mut self, i: usize, j: usize, n: usize, slice: std::ops::Range<usize>) -> Result<Transition, ParseError> {
+    fn transition(
+        &mut self,
+        i: usize,
+        j: usize,
+        n: usize,
+        slice: std::ops::Range<usize>,
+    ) -> Result<Transition, ParseError> {
         let t = slice.start;
         let v = self.value(t, slice.end)?;
         let idx = self.integer(v, "a transition target index")?;
@@ -288,13 +298,14 @@ impl<'a> Reader<'a> {
         };
         let v = self.value(c, slice.end)?;
         let code = self.integer(v, "a condition code")?;
-        let kind = u8::try_from(code)
-            .ok()
-            .and_then(ConditionKind::from_code)
-            .filter(|k| self.method.conditions().contains(k));
+        let kind =
+            u8::try_from(code).ok().and_then(ConditionKind::from_code).filter(|k| self.method.conditions().contains(k));
         let Some(kind) = kind else {
             let allowed: Vec<String> = self.method.conditions().iter().map(|c| c.to_string()).collect();
-            return self.error(v, format!("condition code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")));
+            return self.error(
+                v,
+                format!("condition code {code} is not available in {} (allowed: {})", self.method, allowed.join(", ")),
+            );
         };
         let suffix = format!("{i}x{j}");
         let specs = self.method.condition_params(kind);
@@ -305,13 +316,19 @@ impl<'a> Reader<'a> {
                 self.value(k, slice.end)?;
             }
         }
-        Transition::from_params(self.method, target, kind, |key| values.get(&key).map(|&(v, _)| v))
-            .or_else(|e| self.param_error(&e, &values, c, &format!("state {i}, transition {j}: condition {kind}"), &suffix))
+        Transition::from_params(self.method, target, kind, |key| values.get(&key).map(|&(v, _)| v)).or_else(|e| {
+            self.param_error(&e, &values, c, &format!("state {i}, transition {j}: condition {kind}"), &suffix)
+        })
     }
 
     /// Reads the values of `specs` (keys suffixed with `suffix`) from `range`: numbers for
     /// numeric domains, payload bytes turned into message ids for message domains.
-    fn params(&mut self, specs: &[ParamSpec], suffix: &str, range: std::ops::Range<usize>) -> Result<HashMap<Key, (f64, usize)>, ParseError> {
+    fn params(
+        &mut self,
+        specs: &[ParamSpec],
+        suffix: &str,
+        range: std::ops::Range<usize>,
+    ) -> Result<HashMap<Key, (f64, usize)>, ParseError> {
         let mut values = HashMap::new();
         for spec in specs.iter().filter(|s| !s.implicit) {
             let key = format!("--{}{suffix}", spec.key.automode());
@@ -322,7 +339,10 @@ impl<'a> Reader<'a> {
                 Domain::Integer { .. } => {
                     let x = self.real(v)?;
                     if x.fract() != 0.0 {
-                        self.warn(v, format!("`{key}` {x} truncated to {} (AutoMoDe stores it as an integer)", x.trunc()))?;
+                        self.warn(
+                            v,
+                            format!("`{key}` {x} truncated to {} (AutoMoDe stores it as an integer)", x.trunc()),
+                        )?;
                     }
                     x.trunc()
                 }
@@ -338,7 +358,10 @@ impl<'a> Reader<'a> {
                             }
                             return self.error(
                                 v,
-                                format!("`{key}` {byte} is not a message byte of {} (allowed: {allowed:?})", self.method),
+                                format!(
+                                    "`{key}` {byte} is not a message byte of {} (allowed: {allowed:?})",
+                                    self.method
+                                ),
                             );
                         }
                     }
@@ -349,7 +372,14 @@ impl<'a> Reader<'a> {
         Ok(values)
     }
 
-    fn param_error<T>(&self, e: &ParamError, values: &HashMap<Key, (f64, usize)>, module_token: usize, module: &str, suffix: &str) -> Result<T, ParseError> {
+    fn param_error<T>(
+        &self,
+        e: &ParamError,
+        values: &HashMap<Key, (f64, usize)>,
+        module_token: usize,
+        module: &str,
+        suffix: &str,
+    ) -> Result<T, ParseError> {
         match *e {
             ParamError::Missing(key) => {
                 self.error(module_token, format!("{module} needs `--{}{suffix}`", key.automode()))
@@ -369,9 +399,12 @@ impl<'a> Reader<'a> {
                 continue;
             }
             let text = self.tokens[i].text;
-            let pair = text.starts_with("--") && self.tokens.get(i + 1).is_some_and(|t| !t.text.starts_with("--")) && !self.used[i + 1];
+            let pair = text.starts_with("--")
+                && self.tokens.get(i + 1).is_some_and(|t| !t.text.starts_with("--"))
+                && !self.used[i + 1];
             if pair {
-                let message = format!("`{text} {}` ignored: {} does not use it here", self.tokens[i + 1].text, self.method);
+                let message =
+                    format!("`{text} {}` ignored: {} does not use it here", self.tokens[i + 1].text, self.method);
                 self.warn(i, message)?;
                 i += 2;
             } else {
@@ -413,7 +446,12 @@ pub fn write(controller: &Controller) -> Result<String, NotAPfsm> {
         out.push(state.transitions.len().to_string());
         for (j, t) in state.transitions.iter().enumerate() {
             let idx = if usize::from(t.target) < i { t.target } else { t.target - 1 };
-            out.extend([format!("--n{i}x{j}"), idx.to_string(), format!("--c{i}x{j}"), t.condition.kind().code().to_string()]);
+            out.extend([
+                format!("--n{i}x{j}"),
+                idx.to_string(),
+                format!("--c{i}x{j}"),
+                t.condition.kind().code().to_string(),
+            ]);
             if t.condition.kind().counts_messages() && method.message_counting() == MessageCounting::Threshold {
                 // Filler the reference method-2 builder insists on; never read.
                 out.extend([format!("--p{i}x{j}"), "0".to_string()]);

@@ -44,7 +44,9 @@ pub enum BinaryError {
         found: Vec<u8>,
     },
     /// Written by a newer gianduja.
-    #[error("controller file format version {found} is newer than this build reads (version {FORMAT_VERSION}); update gianduja")]
+    #[error(
+        "controller file format version {found} is newer than this build reads (version {FORMAT_VERSION}); update gianduja"
+    )]
     FutureVersion {
         /// The version in the file.
         found: u16,
@@ -152,8 +154,8 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
             found: format!("kind {kind} ({})", if kind == 0 { "PFSM" } else { "network" }),
         });
     }
-    let (body, rest): (Body, &[u8]) =
-        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| BinaryError::Body(e.to_string()))?;
+    let (body, rest): (Body, &[u8]) = postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len])
+        .map_err(|e| BinaryError::Body(e.to_string()))?;
     if !rest.is_empty() {
         return Err(BinaryError::Body(format!("{} bytes left after the controller", rest.len())));
     }

@@ -16,7 +16,10 @@ fn message(method: Method, h: u8) -> String {
 pub fn behaviour(method: Method, b: &Behaviour) -> String {
     let what = match *b {
         Behaviour::Exploration { rwm, .. } => {
-            format!("exploration: drive straight; after an obstacle in front, turn on the spot for up to {} steps", rwm.saturating_sub(1).max(1))
+            format!(
+                "exploration: drive straight; after an obstacle in front, turn on the spot for up to {} steps",
+                rwm.saturating_sub(1).max(1)
+            )
         }
         Behaviour::Stop { .. } => "stop: stand still".to_string(),
         Behaviour::Phototaxis { .. } => "phototaxis: go toward the light, avoiding obstacles".to_string(),
@@ -27,7 +30,11 @@ pub fn behaviour(method: Method, b: &Behaviour) -> String {
             format!("attraction-to-message (α = {}): go toward neighbours sending {}", att.trunc(), message(method, m))
         }
         Behaviour::RepulsionFromMessage { rep, message: m } => {
-            format!("repulsion-from-message (α = {}): go away from neighbours sending {}", rep.trunc(), message(method, m))
+            format!(
+                "repulsion-from-message (α = {}): go away from neighbours sending {}",
+                rep.trunc(),
+                message(method, m)
+            )
         }
     };
     match b.broadcast() {
@@ -53,13 +60,19 @@ pub fn condition(method: Method, t: &Transition) -> String {
             MessageCounting::Threshold => {
                 format!("message-count: when more than {eta} recent packets carry {}", message(method, m))
             }
-            _ => format!("message-count: with probability 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}", message(method, m)),
+            _ => format!(
+                "message-count: with probability 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}",
+                message(method, m)
+            ),
         },
         Condition::InvertedMessageCount { xi, eta, message: m } => match method.message_counting() {
             MessageCounting::Threshold => {
                 format!("inverted-message-count: when fewer than {eta} recent packets carry {}", message(method, m))
             }
-            _ => format!("inverted-message-count: with probability 1 − 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}", message(method, m)),
+            _ => format!(
+                "inverted-message-count: with probability 1 − 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}",
+                message(method, m)
+            ),
         },
     };
     match t.gate {
@@ -163,7 +176,9 @@ fn short_message(method: Method, h: u8) -> String {
 pub fn dot(controller: &Controller) -> Option<String> {
     let method = controller.method;
     let pfsm = controller.pfsm()?;
-    let mut out = String::from("digraph pfsm {\n  rankdir=LR;\n  node [shape=box, style=rounded, fontname=\"Helvetica\"];\n  edge [fontname=\"Helvetica\", fontsize=10];\n");
+    let mut out = String::from(
+        "digraph pfsm {\n  rankdir=LR;\n  node [shape=box, style=rounded, fontname=\"Helvetica\"];\n  edge [fontname=\"Helvetica\", fontsize=10];\n",
+    );
     for (i, s) in pfsm.states.iter().enumerate() {
         let label = behaviour_label(method, i, &s.behaviour);
         let extra = if i == 0 { ", penwidth=2" } else { "" };

@@ -81,7 +81,9 @@ pub enum DecodeError {
     #[error(transparent)]
     AutoMoDe(#[from] automode::ParseError),
     /// An `.automode` file that names no method, read without one.
-    #[error("an AutoMoDe string does not say its method: give one (e.g. --method gianduja) or start the file with `# method: NAME`")]
+    #[error(
+        "an AutoMoDe string does not say its method: give one (e.g. --method gianduja) or start the file with `# method: NAME`"
+    )]
     NoMethod,
     /// The file's `# method:` line names no method we know.
     #[error(transparent)]
@@ -102,7 +104,12 @@ pub struct Decoded {
 
 /// Decodes the bytes of a file of form `form`. For `.automode` files the method comes from
 /// `method`, else from a `# method: NAME` comment line in the file.
-pub fn decode(form: Form, bytes: &[u8], method: Option<Method>, options: automode::Options) -> Result<Decoded, DecodeError> {
+pub fn decode(
+    form: Form,
+    bytes: &[u8],
+    method: Option<Method>,
+    options: automode::Options,
+) -> Result<Decoded, DecodeError> {
     let text = || std::str::from_utf8(bytes).map_err(|e| DecodeError::NotText(e.to_string()));
     let controller = match form {
         Form::Binary => binary::decode(bytes)?,

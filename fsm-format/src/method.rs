@@ -194,9 +194,7 @@ impl Method {
     pub fn conditions(self) -> &'static [ConditionKind] {
         match self {
             Method::Gianduja | Method::Gianduja2 | Method::Gianduja3 => &ConditionKind::ALL,
-            Method::Chocolate | Method::GiandujaE | Method::Gianduja2E | Method::Gianduja3E => {
-                &ConditionKind::ALL[..6]
-            }
+            Method::Chocolate | Method::GiandujaE | Method::Gianduja2E | Method::Gianduja3E => &ConditionKind::ALL[..6],
             Method::EvoCom | Method::EvoCom2 | Method::EvoCom3 => &[],
         }
     }
@@ -270,11 +268,8 @@ impl FromStr for Method {
     /// Accepts the canonical names and the paper's spellings, case-insensitively, with or
     /// without `-`/`_` (`gianduja2-e`, `Gianduja2E`, `gianduja_2e`).
     fn from_str(s: &str) -> Result<Method, UnknownMethod> {
-        let folded: String = s
-            .chars()
-            .filter(|c| !matches!(c, '-' | '_' | ' '))
-            .map(|c| c.to_ascii_lowercase())
-            .collect();
+        let folded: String =
+            s.chars().filter(|c| !matches!(c, '-' | '_' | ' ')).map(|c| c.to_ascii_lowercase()).collect();
         Method::ALL
             .into_iter()
             .find(|m| m.name().replace('-', "") == folded)

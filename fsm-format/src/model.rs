@@ -310,12 +310,8 @@ impl Behaviour {
             BehaviourKind::Stop => Behaviour::Stop { broadcast: r.small(Key::Brd)? },
             BehaviourKind::Phototaxis => Behaviour::Phototaxis { broadcast: r.small(Key::Brd)? },
             BehaviourKind::AntiPhototaxis => Behaviour::AntiPhototaxis { broadcast: r.small(Key::Brd)? },
-            BehaviourKind::Attraction => {
-                Behaviour::Attraction { att: r.get(Key::Att)?, broadcast: r.small(Key::Brd)? }
-            }
-            BehaviourKind::Repulsion => {
-                Behaviour::Repulsion { rep: r.get(Key::Rep)?, broadcast: r.small(Key::Brd)? }
-            }
+            BehaviourKind::Attraction => Behaviour::Attraction { att: r.get(Key::Att)?, broadcast: r.small(Key::Brd)? },
+            BehaviourKind::Repulsion => Behaviour::Repulsion { rep: r.get(Key::Rep)?, broadcast: r.small(Key::Brd)? },
             BehaviourKind::AttractionToMessage => {
                 Behaviour::AttractionToMessage { att: r.get(Key::Att)?, message: r.small(Key::Mes)? }
             }
@@ -351,8 +347,7 @@ impl Condition {
             Condition::NeighborCount { xi, eta } | Condition::InvertedNeighborCount { xi, eta } => {
                 vec![(Key::P, f64::from(xi)), (Key::W, eta)]
             }
-            Condition::MessageCount { xi, eta, message }
-            | Condition::InvertedMessageCount { xi, eta, message } => {
+            Condition::MessageCount { xi, eta, message } | Condition::InvertedMessageCount { xi, eta, message } => {
                 vec![(Key::P, f64::from(xi)), (Key::W, eta), (Key::M, f64::from(message))]
             }
         }
@@ -374,22 +369,16 @@ impl Transition {
             ConditionKind::GrayFloor => Condition::GrayFloor { p: r.get(Key::P)? },
             ConditionKind::WhiteFloor => Condition::WhiteFloor { p: r.get(Key::P)? },
             ConditionKind::FixedProbability => Condition::FixedProbability { p: r.get(Key::P)? },
-            ConditionKind::NeighborCount => {
-                Condition::NeighborCount { xi: r.small(Key::P)?, eta: r.get(Key::W)? }
-            }
+            ConditionKind::NeighborCount => Condition::NeighborCount { xi: r.small(Key::P)?, eta: r.get(Key::W)? },
             ConditionKind::InvertedNeighborCount => {
                 Condition::InvertedNeighborCount { xi: r.small(Key::P)?, eta: r.get(Key::W)? }
             }
-            ConditionKind::MessageCount => Condition::MessageCount {
-                xi: r.small(Key::P)?,
-                eta: r.get(Key::W)?,
-                message: r.small(Key::M)?,
-            },
-            ConditionKind::InvertedMessageCount => Condition::InvertedMessageCount {
-                xi: r.small(Key::P)?,
-                eta: r.get(Key::W)?,
-                message: r.small(Key::M)?,
-            },
+            ConditionKind::MessageCount => {
+                Condition::MessageCount { xi: r.small(Key::P)?, eta: r.get(Key::W)?, message: r.small(Key::M)? }
+            }
+            ConditionKind::InvertedMessageCount => {
+                Condition::InvertedMessageCount { xi: r.small(Key::P)?, eta: r.get(Key::W)?, message: r.small(Key::M)? }
+            }
         };
         let gate = if method.embedded_gate() {
             Gate { message: r.small(Key::M)?, threshold: r.small(Key::T)? }

@@ -231,9 +231,7 @@ impl Domain {
     /// Whether `value` belongs to the domain.
     pub fn contains(self, value: f64) -> bool {
         match self {
-            Domain::Integer { min, max } => {
-                value.fract() == 0.0 && value >= min as f64 && value <= max as f64
-            }
+            Domain::Integer { min, max } => value.fract() == 0.0 && value >= min as f64 && value <= max as f64,
             Domain::Real { min, max } => value >= min && value <= max,
             Domain::Message { max, with_none } => {
                 value.fract() == 0.0 && value >= if with_none { 0.0 } else { 1.0 } && value <= f64::from(max)
@@ -249,11 +247,7 @@ impl fmt::Display for Domain {
             Domain::Real { min, max } => write!(f, "a number in [{min}, {max}]"),
             Domain::Message { max, with_none } => {
                 let lo = if with_none { 0 } else { 1 };
-                if lo == max {
-                    write!(f, "message {max}")
-                } else {
-                    write!(f, "a message id in {lo}..={max}")
-                }
+                if lo == max { write!(f, "message {max}") } else { write!(f, "a message id in {lo}..={max}") }
             }
         }
     }
@@ -300,9 +294,7 @@ impl Method {
             BehaviourKind::Repulsion | BehaviourKind::RepulsionFromMessage => {
                 vec![ParamSpec::new(Key::Rep, STRENGTH)]
             }
-            BehaviourKind::Stop | BehaviourKind::Phototaxis | BehaviourKind::AntiPhototaxis => {
-                Vec::new()
-            }
+            BehaviourKind::Stop | BehaviourKind::Phototaxis | BehaviourKind::AntiPhototaxis => Vec::new(),
         };
         let messages = Domain::Message { max: self.max_message(), with_none: false };
         if kind.follows_message() {
@@ -329,19 +321,17 @@ impl Method {
             ConditionKind::NeighborCount | ConditionKind::InvertedNeighborCount => {
                 vec![ParamSpec::new(Key::P, XI), ParamSpec::new(Key::W, ETA)]
             }
-            ConditionKind::MessageCount | ConditionKind::InvertedMessageCount => {
-                match self.message_counting() {
-                    MessageCounting::Logistic => vec![
-                        ParamSpec::new(Key::P, XI),
-                        ParamSpec::new(Key::W, ETA),
-                        ParamSpec { key: Key::M, domain: messages, implicit: true },
-                    ],
-                    MessageCounting::Threshold => {
-                        vec![ParamSpec::new(Key::W, ETA), ParamSpec::new(Key::M, messages)]
-                    }
-                    MessageCounting::None => unreachable!("conditions() excludes 6/7 here"),
+            ConditionKind::MessageCount | ConditionKind::InvertedMessageCount => match self.message_counting() {
+                MessageCounting::Logistic => vec![
+                    ParamSpec::new(Key::P, XI),
+                    ParamSpec::new(Key::W, ETA),
+                    ParamSpec { key: Key::M, domain: messages, implicit: true },
+                ],
+                MessageCounting::Threshold => {
+                    vec![ParamSpec::new(Key::W, ETA), ParamSpec::new(Key::M, messages)]
                 }
-            }
+                MessageCounting::None => unreachable!("conditions() excludes 6/7 here"),
+            },
         };
         if self.embedded_gate() {
             specs.push(ParamSpec::new(Key::M, Domain::Message { max: self.max_message(), with_none: true }));

@@ -127,7 +127,12 @@ fn behaviour_field(key: Key) -> &'static str {
 /// The text field that holds parameter `key` of a condition.
 fn condition_field(kind: ConditionKind, key: Key) -> &'static str {
     match key {
-        Key::P if matches!(kind, ConditionKind::NeighborCount | ConditionKind::InvertedNeighborCount) || kind.counts_messages() => "xi",
+        Key::P
+            if matches!(kind, ConditionKind::NeighborCount | ConditionKind::InvertedNeighborCount)
+                || kind.counts_messages() =>
+        {
+            "xi"
+        }
         Key::P => "p",
         Key::W => "eta",
         Key::M => "message",
@@ -155,7 +160,11 @@ pub fn write(controller: &Controller) -> String {
                 }
                 for t in &state.transitions {
                     let kind = t.condition.kind();
-                    let mut tt = TextTransition { to: t.target, condition: kind.name().to_string(), ..TextTransition::default() };
+                    let mut tt = TextTransition {
+                        to: t.target,
+                        condition: kind.name().to_string(),
+                        ..TextTransition::default()
+                    };
                     for (spec, v) in t.params(method) {
                         match (spec.key, condition_field(kind, spec.key)) {
                             (Key::M | Key::T, _) if method.embedded_gate() => {}
@@ -188,7 +197,8 @@ pub fn write(controller: &Controller) -> String {
 
 /// Reads a controller from the text form and validates it.
 pub fn parse(text: &str) -> Result<Controller, TextError> {
-    let t: TextController = toml::from_str(text).map_err(|e| TextError::Syntax(e.to_string().trim_end().to_string()))?;
+    let t: TextController =
+        toml::from_str(text).map_err(|e| TextError::Syntax(e.to_string().trim_end().to_string()))?;
     if t.version > TEXT_VERSION {
         return Err(TextError::Content(format!(
             "version {} is newer than this build reads (version {TEXT_VERSION}); update gianduja",
@@ -209,7 +219,9 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
         }
         Architecture::Network => {
             if !t.states.is_empty() {
-                return Err(TextError::Content(format!("{method} designs networks, but the text has [[state]] tables")));
+                return Err(TextError::Content(format!(
+                    "{method} designs networks, but the text has [[state]] tables"
+                )));
             }
             let Some(net) = t.network else {
                 return Err(TextError::Content(format!("{method} needs a [network] table with `weights`")));
@@ -223,7 +235,10 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
                 )));
             }
             if let Some((r, row)) = net.weights.iter().enumerate().find(|(_, row)| row.len() != inputs) {
-                return Err(TextError::Content(format!("network: row {r} has {} weights, expected {inputs}", row.len())));
+                return Err(TextError::Content(format!(
+                    "network: row {r} has {} weights, expected {inputs}",
+                    row.len()
+                )));
             }
             Body::Network(Network { weights: net.weights.concat() })
         }
@@ -236,7 +251,11 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
 fn state(method: Method, i: usize, s: &TextState) -> Result<State, TextError> {
     let Some(kind) = BehaviourKind::from_name(&s.behaviour) else {
         let names: Vec<&str> = method.behaviours().iter().map(|b| b.name()).collect();
-        return Err(TextError::Content(format!("state {i}: unknown behaviour `{}` (expected one of: {})", s.behaviour, names.join(", "))));
+        return Err(TextError::Content(format!(
+            "state {i}: unknown behaviour `{}` (expected one of: {})",
+            s.behaviour,
+            names.join(", ")
+        )));
     };
     let specs = method.behaviour_params(kind);
     let fields = [
@@ -249,12 +268,20 @@ fn state(method: Method, i: usize, s: &TextState) -> Result<State, TextError> {
     for (name, value) in fields {
         let taken = specs.iter().any(|spec| !spec.implicit && behaviour_field(spec.key) == name);
         if value.is_some() && !taken {
-            return Err(TextError::Content(format!("state {i}: behaviour `{}` takes no `{name}` in {method}", kind.name())));
+            return Err(TextError::Content(format!(
+                "state {i}: behaviour `{}` takes no `{name}` in {method}",
+                kind.name()
+            )));
         }
     }
     let lookup = |key: Key| fields.iter().find(|(name, _)| *name == behaviour_field(key)).and_then(|(_, v)| *v);
-    let behaviour = Behaviour::from_params(method, kind, lookup)
-        .map_err(|e| TextError::Content(format!("state {i}: behaviour `{}`: {}", kind.name(), field_names(&e.to_string(), behaviour_field))))?;
+    let behaviour = Behaviour::from_params(method, kind, lookup).map_err(|e| {
+        TextError::Content(format!(
+            "state {i}: behaviour `{}`: {}",
+            kind.name(),
+            field_names(&e.to_string(), behaviour_field)
+        ))
+    })?;
     let mut transitions = Vec::new();
     for (j, t) in s.transitions.iter().enumerate() {
         transitions.push(transition(method, i, j, t)?);
@@ -266,7 +293,11 @@ fn transition(method: Method, i: usize, j: usize, t: &TextTransition) -> Result<
     let at = format!("state {i}, transition {j}");
     let Some(kind) = ConditionKind::from_name(&t.condition) else {
         let names: Vec<&str> = method.conditions().iter().map(|c| c.name()).collect();
-        return Err(TextError::Content(format!("{at}: unknown condition `{}` (expected one of: {})", t.condition, names.join(", "))));
+        return Err(TextError::Content(format!(
+            "{at}: unknown condition `{}` (expected one of: {})",
+            t.condition,
+            names.join(", ")
+        )));
     };
     let specs = method.condition_params(kind);
     let fields = [
@@ -289,8 +320,13 @@ fn transition(method: Method, i: usize, j: usize, t: &TextTransition) -> Result<
         Key::T => t.gate.as_ref().map(|g| f64::from(g.threshold)),
         _ => fields.iter().find(|(name, _)| *name == condition_field(kind, key)).and_then(|(_, v)| *v),
     };
-    Transition::from_params(method, t.to, kind, lookup)
-        .map_err(|e| TextError::Content(format!("{at}: condition `{}`: {}", kind.name(), field_names(&e.to_string(), |k| condition_field(kind, k)))))
+    Transition::from_params(method, t.to, kind, lookup).map_err(|e| {
+        TextError::Content(format!(
+            "{at}: condition `{}`: {}",
+            kind.name(),
+            field_names(&e.to_string(), |k| condition_field(kind, k))
+        ))
+    })
 }
 
 /// Rewrites the AutoMoDe key names in a parameter error into the text form's field names.

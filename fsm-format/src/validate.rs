@@ -3,7 +3,7 @@
 use std::fmt;
 
 use crate::method::{Architecture, MAX_STATES, MAX_TRANSITIONS, Method};
-use crate::model::{Body, Controller, Gate, MAX_WEIGHT, Network, Pfsm, ParamError, Transition};
+use crate::model::{Body, Controller, Gate, MAX_WEIGHT, Network, ParamError, Pfsm, Transition};
 use crate::modules::{Key, ParamSpec};
 
 /// Where in a controller a problem is.
@@ -142,14 +142,18 @@ fn validate_pfsm(method: Method, pfsm: &Pfsm) -> Result<(), Invalid> {
     Ok(())
 }
 
-fn validate_transition(method: Method, states: usize, at: Location, from: usize, t: &Transition) -> Result<(), Invalid> {
+fn validate_transition(
+    method: Method,
+    states: usize,
+    at: Location,
+    from: usize,
+    t: &Transition,
+) -> Result<(), Invalid> {
     let target = usize::from(t.target);
     if target == from || target >= states {
         return Err(Invalid::new(
             at,
-            format!(
-                "goes to state {target}, expected another state of the {states} (0..{states}, not {from} itself)"
-            ),
+            format!("goes to state {target}, expected another state of the {states} (0..{states}, not {from} itself)"),
         ));
     }
     let kind = t.condition.kind();
@@ -174,7 +178,10 @@ fn validate_transition(method: Method, states: usize, at: Location, from: usize,
         if t.gate != Gate::NONE {
             return Err(Invalid::new(
                 at,
-                format!("has a message gate (ν = {}, τ = {}), but only the E methods have gates", t.gate.message, t.gate.threshold),
+                format!(
+                    "has a message gate (ν = {}, τ = {}), but only the E methods have gates",
+                    t.gate.message, t.gate.threshold
+                ),
             ));
         }
         Ok(())

@@ -103,7 +103,10 @@ fn e_gates_read_m_and_t_and_other_methods_ignore_them_with_a_warning() {
     assert!(e.contains("needs `--m0x0`"), "{e}");
     let p = parse(Method::Gianduja, s).unwrap();
     assert_eq!(p.warnings.len(), 2, "{:?}", p.warnings);
-    let e = err(Method::GiandujaE, "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 6 --p0x0 1 --w0x0 1 --s1 1 --brd1 0");
+    let e = err(
+        Method::GiandujaE,
+        "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 6 --p0x0 1 --w0x0 1 --s1 1 --brd1 0",
+    );
     assert!(e.contains("condition code 6 is not available in gianduja-e"), "{e}");
 }
 
@@ -120,10 +123,13 @@ fn integer_parameters_are_truncated_as_the_reference_casts_them() {
 fn unknown_tokens_are_reported_with_their_position() {
     let p = parse(Method::Chocolate, "--nstates 1 --s0 1 --bogus 3 stray").unwrap();
     let w: Vec<String> = p.warnings.iter().map(ToString::to_string).collect();
-    assert_eq!(w, [
-        "token 5 `--bogus` (column 20): `--bogus 3` ignored: chocolate does not use it here",
-        "token 7 `stray` (column 30): `stray` ignored: not part of the grammar",
-    ]);
+    assert_eq!(
+        w,
+        [
+            "token 5 `--bogus` (column 20): `--bogus 3` ignored: chocolate does not use it here",
+            "token 7 `stray` (column 30): `stray` ignored: not part of the grammar",
+        ]
+    );
 }
 
 #[test]
@@ -146,9 +152,11 @@ fn binary_refusals_say_why() {
 
 #[test]
 fn text_refusals_name_the_field() {
-    let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nspeed = 3\n").unwrap_err();
+    let e =
+        text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nspeed = 3\n").unwrap_err();
     assert!(e.to_string().contains("unknown field `speed`") && e.to_string().contains("line 5"), "{e}");
-    let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nrwm = 3\n").unwrap_err();
+    let e =
+        text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nrwm = 3\n").unwrap_err();
     assert!(e.to_string().contains("state 0: behaviour `stop` takes no `rwm`"), "{e}");
     let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\n").unwrap_err();
     assert!(e.to_string().contains("missing parameter `broadcast`"), "{e}");

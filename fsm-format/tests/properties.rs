@@ -32,7 +32,7 @@ impl Source {
             // Half the time a 2-digit value as irace writes, else full precision.
             Domain::Real { min, max } => {
                 let v = min + (max - min) * self.unit();
-                if self.next() % 2 == 0 { ((v * 100.0).round() / 100.0).clamp(min, max) } else { v }
+                if self.next().is_multiple_of(2) { ((v * 100.0).round() / 100.0).clamp(min, max) } else { v }
             }
             Domain::Message { max, with_none } => {
                 let lo = u64::from(!with_none);
@@ -71,7 +71,8 @@ fn random_controller(method: Method, seed: u64) -> Controller {
                     let kind = kinds[src.below(kinds.len())];
                     let values: HashMap<Key, f64> =
                         method.condition_params(kind).iter().map(|s| (s.key, src.value(s.domain))).collect();
-                    transitions.push(Transition::from_params(method, target, kind, |k| values.get(&k).copied()).unwrap());
+                    transitions
+                        .push(Transition::from_params(method, target, kind, |k| values.get(&k).copied()).unwrap());
                 }
                 states.push(State { behaviour, transitions });
             }

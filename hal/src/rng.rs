@@ -48,18 +48,13 @@ pub trait Draw: Rng {
         lo + (hi - lo) * self.uniform()
     }
 
-    /// Uniform integer in [0, n), without modulo bias (Lemire's method). `n = 0` gives 0.
+    /// Uniform integer in [0, n): ⌊uniform()·n⌋ (bias below 2⁻⁵³ n, one draw). `n = 0` gives 0.
     fn below(&mut self, n: u32) -> u32 {
         if n == 0 {
             return 0;
         }
-        let threshold = n.wrapping_neg() % n;
-        loop {
-            let m = u64::from(self.next_u32()) * u64::from(n);
-            if (m as u32) >= threshold {
-                return (m >> 32) as u32;
-            }
-        }
+        // The product can round up to n for u just below 1.
+        ((self.uniform() * f64::from(n)) as u32).min(n - 1)
     }
 
     /// True with probability `p` (`uniform() < p`, as ARGoS's `Bernoulli`).
@@ -143,5 +138,79 @@ mod tests {
         let mut sorted = v.clone();
         sorted.sort();
         assert_eq!(sorted, (0..10).collect::<Vec<_>>());
+    }
+}
+
+/// A generator that replays given uniforms, for tests that script each random draw.
+///
+/// Each draw consumes the next scripted value u: `uniform()` returns u (to 53 bits) and
+/// `below(n)` returns ⌊u·n⌋. It panics when the script runs out, so a test also checks
+/// that a module draws exactly as often as it should.
+#[derive(Debug, Clone)]
+pub struct Scripted {
+    values: std::collections::VecDeque<f64>,
+}
+
+impl Scripted {
+    /// A generator that yields `uniforms` (each in [0, 1)) and then panics.
+    pub fn new(uniforms: &[f64]) -> Scripted {
+        assert!(uniforms.iter().all(|u| (0.0..1.0).contains(u)), "scripted uniforms must be in [0, 1)");
+        Scripted { values: uniforms.iter().copied().collect() }
+    }
+
+    /// A generator that panics on any draw.
+    pub fn none() -> Scripted {
+        Scripted::new(&[])
+    }
+
+    /// Draws not yet made.
+    pub fn remaining(&self) -> usize {
+        self.values.len()
+    }
+
+    fn next_word(&mut self) -> u64 {
+        let u = self.values.pop_front().expect("scripted generator exhausted: an unexpected random draw");
+        ((u * (1u64 << 53) as f64) as u64) << 11
+    }
+}
+
+impl rand_core::TryRng for Scripted {
+    type Error = std::convert::Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        Ok((self.next_word() >> 32) as u32)
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        Ok(self.next_word())
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        for chunk in dst.chunks_mut(8) {
+            let word = self.next_word().to_le_bytes();
+            chunk.copy_from_slice(&word[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod scripted_tests {
+    use super::*;
+
+    #[test]
+    fn scripted_draws_replay_the_script() {
+        let mut s = Scripted::new(&[0.25, 0.5, 0.999, 0.0]);
+        assert_eq!(s.uniform(), 0.25);
+        assert_eq!(s.below(7), 3);
+        assert_eq!(s.below(7), 6);
+        assert_eq!(s.below(7), 0);
+        assert_eq!(s.remaining(), 0);
+    }
+
+    #[test]
+    #[should_panic(expected = "unexpected random draw")]
+    fn an_unscripted_draw_panics() {
+        Scripted::none().uniform();
     }
 }

@@ -7,16 +7,8 @@ use std::f32::consts::PI;
 /// 310°, 343°. These are the angles the e-puck control interface reports with each reading and
 /// that the reference models use to build the proximity and light vectors
 /// (argos3-epuck `ci_epuck_proximity_sensor.cpp`). Index 0 is front-left, 7 front-right.
-pub const PROXIMITY_ANGLES_RAD: [f32; 8] = [
-    PI / 10.5884,
-    PI / 3.5999,
-    PI / 2.0,
-    PI / 1.2,
-    PI / 0.8571,
-    PI / 0.6667,
-    PI / 0.5806,
-    PI / 0.5247,
-];
+pub const PROXIMITY_ANGLES_RAD: [f32; 8] =
+    [PI / 10.5884, PI / 3.5999, PI / 2.0, PI / 1.2, PI / 0.8571, PI / 0.6667, PI / 0.5806, PI / 0.5247];
 
 /// Same as [`PROXIMITY_ANGLES_RAD`]: the light readings come from the same receivers.
 pub const LIGHT_ANGLES_RAD: [f32; 8] = PROXIMITY_ANGLES_RAD;
@@ -30,8 +22,7 @@ mod tests {
 
     #[test]
     fn reported_angles_are_the_documented_degrees() {
-        let degrees: Vec<i32> =
-            PROXIMITY_ANGLES_RAD.iter().map(|a| a.to_degrees().round() as i32).collect();
+        let degrees: Vec<i32> = PROXIMITY_ANGLES_RAD.iter().map(|a| a.to_degrees().round() as i32).collect();
         assert_eq!(degrees, [17, 50, 90, 150, 210, 270, 310, 343]);
     }
 }

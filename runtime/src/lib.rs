@@ -1,1 +1,113 @@
+//! Executes gianduja controllers: the one executor the designer, the simulator and the robot
+//! share.
+//!
+//! An [`Executor`] holds one robot's running controller: the reference model's state (floor
+//! filter, message buffer) and the PFSM's or network's. [`Executor::step`] is pure: readings and
+//! a seeded generator in, a command out; no clock, no I/O. [`tick`] does sense → step → act on a
+//! [`hal::Robot`], and [`run::run`] repeats it every 100 ms on a real robot.
+//!
+//! Message ids cross into payload bytes here and only here: the executor turns the bytes of
+//! received packets into the paper's message ids h and the id it broadcasts back into a byte
+//! ([`fsm_format::Method::message_byte`]).
+//!
+//! # Layout
+//! - [`mod@reference`]: the RM2.x preprocessing ([`reference::Perception`]).
+//! - [`behaviours`], [`conditions`]: the modules.
+//! - [`pfsm`], [`network`]: the two architectures.
+//! - [`mod@run`]: [`tick`], the timed loop and its stop guarantees.
+//! - [`vector`]: a small 2-D vector.
 
+pub mod behaviours;
+pub mod conditions;
+pub mod network;
+pub mod pfsm;
+pub mod reference;
+pub mod run;
+pub mod vector;
+
+use fsm_format::{BehaviourKind, Body, Controller, Invalid, Method};
+use hal::rng::Draw;
+use hal::{Command, Readings};
+
+pub use run::{RunError, RunOptions, RunReport, run, tick};
+
+use crate::behaviours::Wheels;
+use crate::network::NetworkExecutor;
+use crate::pfsm::PfsmExecutor;
+use crate::reference::{Perception, ReferenceModel};
+
+#[derive(Debug, Clone)]
+enum Architecture {
+    Pfsm(PfsmExecutor),
+    Network(NetworkExecutor),
+}
+
+/// One robot's running controller.
+#[derive(Debug, Clone)]
+pub struct Executor {
+    method: Method,
+    model: ReferenceModel,
+    architecture: Architecture,
+    last: Option<Perception>,
+}
+
+impl Executor {
+    /// Prepares `controller` to run on the robot with id `robot_id`, after checking it against
+    /// its method.
+    pub fn new(controller: &Controller, robot_id: u8) -> Result<Executor, Invalid> {
+        controller.validate()?;
+        let method = controller.method;
+        let architecture = match &controller.body {
+            Body::Pfsm(p) => Architecture::Pfsm(PfsmExecutor::new(method, p.clone())),
+            Body::Network(n) => Architecture::Network(NetworkExecutor::new(method, n.clone())),
+        };
+        Ok(Executor { method, model: ReferenceModel::new(method, robot_id), architecture, last: None })
+    }
+
+    /// The method of the running controller.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// One control step. Every random draw comes from `rng`.
+    pub fn step<R: Draw + ?Sized>(&mut self, readings: &Readings, rng: &mut R) -> Command {
+        let perception = self.model.perceive(readings);
+        let (wheels, h) = match &mut self.architecture {
+            Architecture::Pfsm(p) => p.step(&perception, rng),
+            Architecture::Network(n) => n.step(readings, &perception),
+        };
+        self.last = Some(perception);
+        self.command(wheels, h)
+    }
+
+    fn command(&self, wheels: Wheels, h: u8) -> Command {
+        let to_m_s = |cm_s: f64| (cm_s * 0.01) as f32;
+        Command {
+            left_m_s: to_m_s(wheels.left_cm_s),
+            right_m_s: to_m_s(wheels.right_cm_s),
+            broadcast: self.method.message_byte(h).unwrap_or(0),
+        }
+        .clamped()
+    }
+
+    /// The PFSM state whose behaviour runs next (`None` for networks).
+    pub fn current_state(&self) -> Option<usize> {
+        match &self.architecture {
+            Architecture::Pfsm(p) => Some(p.current_state()),
+            Architecture::Network(_) => None,
+        }
+    }
+
+    /// The behaviour of [`current_state`](Self::current_state) (`None` for networks).
+    pub fn current_behaviour(&self) -> Option<BehaviourKind> {
+        match &self.architecture {
+            Architecture::Pfsm(p) => Some(p.pfsm().states[p.current_state()].behaviour.kind()),
+            Architecture::Network(_) => None,
+        }
+    }
+
+    /// What the reference model perceived in the last step, for tracing and tests.
+    pub fn last_perception(&self) -> Option<&Perception> {
+        self.last.as_ref()
+    }
+}

@@ -1,0 +1,140 @@
+//! `gianduja controller ...` end to end, and the robot binary accepting what it writes: every
+//! public AutoMoDe string of the fixture file goes through import → export → re-import, and
+//! `epuck-runtime verify` accepts the imported file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use fsm_format::{Method, automode};
+
+fn gianduja(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gianduja")).args(args).output().expect("gianduja runs")
+}
+
+/// The `epuck-runtime` binary of the same build (built on demand when testing this crate alone).
+fn epuck_runtime() -> PathBuf {
+    let path = Path::new(env!("CARGO_BIN_EXE_gianduja")).with_file_name("epuck-runtime");
+    if !path.exists() {
+        let profile_dir = path.parent().unwrap().file_name().unwrap().to_string_lossy().to_string();
+        let mut build = Command::new(env!("CARGO"));
+        build.args(["build", "-p", "runtime", "--bin", "epuck-runtime"]);
+        if profile_dir != "debug" {
+            build.args(["--profile", &profile_dir]);
+        }
+        assert!(build.status().unwrap().success(), "building epuck-runtime");
+    }
+    path
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gianduja-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fixture_strings() -> Vec<(Method, String)> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/automode-strings.txt");
+    let mut method = None;
+    let mut out = Vec::new();
+    for line in std::fs::read_to_string(path).unwrap().lines().map(str::trim) {
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        if let Some(group) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            method = Some(group.parse().unwrap());
+        } else {
+            out.push((method.unwrap(), line.to_string()));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_fixture_imports_exports_and_verifies_on_the_robot_binary() {
+    let dir = temp_dir("fixtures");
+    let runtime = epuck_runtime();
+    for (k, (method, string)) in fixture_strings().into_iter().enumerate() {
+        let file = dir.join(format!("fixture-{k}.gfsm"));
+        let file = file.to_str().unwrap();
+        let out = gianduja(&["controller", "import", "--method", method.name(), "--automode", &string, "-o", file]);
+        assert!(out.status.success(), "import {k}: {}", String::from_utf8_lossy(&out.stderr));
+        let out = gianduja(&["controller", "export", file, "--format", "automode"]);
+        assert!(out.status.success(), "export {k}: {}", String::from_utf8_lossy(&out.stderr));
+        let exported = String::from_utf8(out.stdout).unwrap();
+        let original = automode::parse(method, &string, Default::default()).unwrap().controller;
+        let again = automode::parse(method, exported.trim(), automode::Options { strict: true }).unwrap().controller;
+        assert_eq!(again, original, "fixture {k}");
+        let out = Command::new(&runtime).args(["verify", file]).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && stdout.starts_with("ok: "),
+            "verify {k}: {stdout} {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(stdout.contains(method.name()), "{stdout}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn convert_goes_through_every_form_and_show_draws_the_machine() {
+    let dir = temp_dir("convert");
+    let s = "--nstates 2 --s0 0 --rwm0 12 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 0.9 --s1 1 --brd1 85 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.01";
+    let gfsm = dir.join("c.gfsm");
+    let toml = dir.join("c.toml");
+    let auto = dir.join("c.automode");
+    let back = dir.join("back.gfsm");
+    let p = |p: &PathBuf| p.to_str().unwrap().to_string();
+    assert!(
+        gianduja(&["controller", "import", "--method", "Gianduja", "--automode", s, "-o", &p(&gfsm)]).status.success()
+    );
+    assert!(gianduja(&["controller", "convert", &p(&gfsm), &p(&toml)]).status.success());
+    assert!(gianduja(&["controller", "convert", &p(&toml), &p(&auto)]).status.success());
+    assert!(gianduja(&["controller", "convert", &p(&auto), &p(&back)]).status.success());
+    assert_eq!(std::fs::read(&gfsm).unwrap(), std::fs::read(&back).unwrap());
+    let out = gianduja(&["controller", "show", &p(&toml), "--dot"]);
+    let dot = String::from_utf8(out.stdout).unwrap();
+    assert!(dot.starts_with("digraph") && dot.contains("s0 -> s1") && dot.contains("white-floor p = 0.9"), "{dot}");
+    let out = gianduja(&["controller", "show", &p(&gfsm)]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("state 1: stop: stand still; broadcasts message 1 (byte 85)"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_fails_with_a_clear_message_and_no_file() {
+    let dir = temp_dir("bad");
+    let out_file = dir.join("x.gfsm");
+    let out = gianduja(&[
+        "controller",
+        "import",
+        "--method",
+        "chocolate",
+        "--automode",
+        "--nstates 1 --s0 0 --rwm0 abc",
+        "-o",
+        out_file.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("token 6 `abc` (column 27): expected a number"), "{stderr}");
+    assert!(!out_file.exists());
+    let out =
+        gianduja(&["controller", "import", "--method", "vanilla", "--automode", "--nstates 1 --s0 1", "-o", "x.gfsm"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("unknown method `vanilla`"));
+    let corrupt = dir.join("corrupt.gfsm");
+    std::fs::write(&corrupt, b"GFSM\x01\x00\x00\x01\x05\x00\x00\x00hello\x00\x00\x00\x00").unwrap();
+    let out = gianduja(&["controller", "show", corrupt.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.contains("corrupt.gfsm is not a valid controller")
+            && stderr.contains("checksum"),
+        "{stderr}"
+    );
+    let out = Command::new(epuck_runtime()).args(["verify", corrupt.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("checksum"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,122 @@
+//! Executing an EvoCom network.
+//!
+//! Inputs, in order (30 / 35 / 40 for ℓ = 1 / 2 / 3):
+//! - 8 proximity readings, 8 light readings (raw, in [0, 1]);
+//! - 3 ground values, each 0 (≤ 0.1), 1 (≥ 0.95) or 0.5;
+//! - z(n) = 1 − 2 / (1 + eⁿ), then V projected on the unit vectors at 45°, 135°, 225°, 315°;
+//! - for each bit p < ℓ: z(γ_p), where γ_p = Σ b(h) over the messages h with bit p set; then for
+//!   each bit p: the 4 projections of Γ_p = Σ V_h over the same messages;
+//! - the bias, 1.
+//!
+//! Outputs o = 1 / (1 + e^(−w·x)): left and right wheel speeds mapped linearly from [0, 1] to
+//! [−12, 12] cm/s, then one output per message bit, set when above 0.5. The bits form the id
+//! h = Σ bit_p·2^p of the message broadcast (Table 3 of the paper).
+
+use fsm_format::{Method, Network};
+
+use crate::behaviours::{MAX_SPEED_CM_S, Wheels};
+use crate::reference::Perception;
+use crate::vector::Vec2;
+use hal::Readings;
+
+/// Largest input count (EvoCom3).
+const MAX_INPUTS: usize = 40;
+
+/// z(x) = 1 − 2 / (1 + eˣ): 0 for no one, toward 1 for many.
+fn squash(x: f64) -> f64 {
+    1.0 - 2.0 / (1.0 + x.exp())
+}
+
+/// The unit vectors the neighbour and message vectors are projected on.
+fn projection_axes() -> [Vec2; 4] {
+    [45.0f64, 135.0, 225.0, 315.0].map(|deg| Vec2::polar(1.0, deg.to_radians()))
+}
+
+fn ground_level(v: f32) -> f64 {
+    if v <= 0.1 {
+        0.0
+    } else if v >= 0.95 {
+        1.0
+    } else {
+        0.5
+    }
+}
+
+/// A network ready to run.
+#[derive(Debug, Clone)]
+pub struct NetworkExecutor {
+    network: Network,
+    bits: usize,
+    inputs: usize,
+    axes: [Vec2; 4],
+}
+
+impl NetworkExecutor {
+    /// Prepares `network` (already valid for `method`).
+    pub fn new(method: Method, network: Network) -> NetworkExecutor {
+        NetworkExecutor {
+            network,
+            bits: usize::from(method.message_bits()),
+            inputs: method.network_inputs(),
+            axes: projection_axes(),
+        }
+    }
+
+    /// The network.
+    pub fn network(&self) -> &Network {
+        &self.network
+    }
+
+    /// The input vector for this step (see the module documentation for the order).
+    pub fn inputs(&self, readings: &Readings, p: &Perception) -> Vec<f64> {
+        let mut x = [0.0; MAX_INPUTS];
+        self.fill_inputs(readings, p, &mut x);
+        x[..self.inputs].to_vec()
+    }
+
+    fn fill_inputs(&self, readings: &Readings, p: &Perception, x: &mut [f64; MAX_INPUTS]) {
+        let mut k = 0;
+        let mut push = |v: f64| {
+            x[k] = v;
+            k += 1;
+        };
+        readings.proximity.iter().for_each(|&v| push(f64::from(v)));
+        readings.light.iter().for_each(|&v| push(f64::from(v)));
+        readings.ground.iter().for_each(|&v| push(ground_level(v)));
+        push(squash(f64::from(p.neighbours)));
+        self.axes.iter().for_each(|a| push(p.attraction.dot(*a)));
+        let mut gamma = [0u32; 3];
+        let mut big_gamma = [Vec2::ZERO; 3];
+        for h in 1..(1usize << self.bits) {
+            let m = p.message(h as u8);
+            for bit in 0..self.bits {
+                if h & (1 << bit) != 0 {
+                    gamma[bit] += m.count;
+                    big_gamma[bit] += m.vector;
+                }
+            }
+        }
+        gamma[..self.bits].iter().for_each(|&g| push(squash(f64::from(g))));
+        for v in &big_gamma[..self.bits] {
+            self.axes.iter().for_each(|a| push(v.dot(*a)));
+        }
+        push(1.0);
+        debug_assert_eq!(k, self.inputs);
+    }
+
+    /// One control step: the wheels and the message id to broadcast.
+    pub fn step(&self, readings: &Readings, p: &Perception) -> (Wheels, u8) {
+        let mut x = [0.0; MAX_INPUTS];
+        self.fill_inputs(readings, p, &mut x);
+        let x = &x[..self.inputs];
+        let output = |o: usize| {
+            let row = &self.network.weights[o * self.inputs..(o + 1) * self.inputs];
+            let s: f64 = row.iter().zip(x).map(|(w, v)| w * v).sum();
+            1.0 / (1.0 + (-s).exp())
+        };
+        let speed = |o: f64| (2.0 * o - 1.0) * MAX_SPEED_CM_S;
+        let wheels = Wheels { left_cm_s: speed(output(0)), right_cm_s: speed(output(1)) };
+        let h = (0..self.bits).filter(|&bit| output(2 + bit) > 0.5).fold(0u8, |h, bit| h | (1 << bit));
+        (wheels, h)
+    }
+}

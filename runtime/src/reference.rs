@@ -1,0 +1,210 @@
+//! The reference model (RM2.x): what the modules see of the raw readings.
+//!
+//! Every step the model ingests the [`Readings`] and produces a [`Perception`]:
+//! - proximity: Σ polar(valueᵢ, angleᵢ) over the 8 sensors, length capped at 1;
+//! - light: the direction of Σ polar(valueᵢ, angleᵢ), with the length of sensor 7's value alone
+//!   (the reference's loop overwrites the value on each iteration; kept, see docs/semantics.md);
+//! - ground: 0 (black), 0.5 (gray) or 1 (white) by majority over the last 5 readings of the 3
+//!   sensors: black if more than 10 of the 15 values are < 0.03, else white if more than 10 are
+//!   > 0.85, else gray;
+//! - range-and-bearing: own packets dropped; one packet per sender this step (a later packet
+//!   replaces an earlier one; a new sender's packet counts only if its bearing is not exactly 0);
+//!   n = senders kept this step; kept packets enter a buffer where they stay 11 steps (this one
+//!   and the next 10); V, b(h) and V_h are computed over the buffer, V and V_h over packets with
+//!   a range > 0 only.
+
+use fsm_format::Method;
+use hal::Readings;
+use hal::sensors::PROXIMITY_ANGLES_RAD;
+
+use crate::vector::Vec2;
+
+/// Steps a received packet stays in the message buffer.
+pub const BUFFER_STEPS: usize = 11;
+
+/// Ground readings kept by the floor filter.
+pub const GROUND_WINDOW: usize = 5;
+
+/// Largest message id of any method (h ≤ 7).
+pub const MAX_MESSAGES: usize = 7;
+
+/// Counts and directions of buffered packets carrying one message.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MessageStats {
+    /// b(h): buffered packets (not distinct robots) carrying the message.
+    pub count: u32,
+    /// V_h with α = 1: Σ polar(1 / (1 + range_cm), bearing) over those with range > 0.
+    pub vector: Vec2,
+}
+
+/// What the modules perceive in one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Perception {
+    /// Proximity vector, length ≤ 1, pointing at the obstacle.
+    pub proximity: Vec2,
+    /// Light vector, pointing at the light.
+    pub light: Vec2,
+    /// Filtered floor colour: 0 black, 0.5 gray, 1 white.
+    pub ground: f64,
+    /// n: distinct neighbours heard this step.
+    pub neighbours: u32,
+    /// V with α = 1: Σ polar(1 / (1 + range_cm), bearing) over buffered packets with range > 0.
+    pub attraction: Vec2,
+    /// Index h − 1: b(h) and V_h of message h.
+    pub messages: [MessageStats; MAX_MESSAGES],
+}
+
+impl Perception {
+    /// b(h) and V_h of message `h` (1-based); zero for h = 0 or beyond the method's messages.
+    pub fn message(&self, h: u8) -> MessageStats {
+        match h {
+            1..=7 => self.messages[usize::from(h) - 1],
+            _ => MessageStats::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Kept {
+    sender: u8,
+    range_cm: f64,
+    bearing_rad: f64,
+    message: u8,
+}
+
+/// Aggregates of the packets kept in one step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slot {
+    attraction: Vec2,
+    messages: [MessageStats; MAX_MESSAGES],
+}
+
+/// The per-robot state of the reference model.
+#[derive(Debug, Clone)]
+pub struct ReferenceModel {
+    own_id: u8,
+    /// The method's number of messages (2^ℓ − 1): only these are counted.
+    messages: usize,
+    /// Unit vectors at the sensors' reported angles.
+    sensor_axes: [Vec2; 8],
+    /// Payload byte → message id h (0 = none or not one of the method's).
+    message_of_byte: [u8; 256],
+    ground: [[f32; 3]; GROUND_WINDOW],
+    ground_filled: usize,
+    ground_next: usize,
+    slots: [Slot; BUFFER_STEPS],
+    clock: usize,
+    kept: Vec<Kept>,
+}
+
+impl ReferenceModel {
+    /// A fresh model for robot `own_id` running a controller of `method`.
+    pub fn new(method: Method, own_id: u8) -> ReferenceModel {
+        let mut message_of_byte = [0u8; 256];
+        for (byte, h) in message_of_byte.iter_mut().enumerate() {
+            *h = method.message_id(byte as u8).unwrap_or(0);
+        }
+        ReferenceModel {
+            own_id,
+            messages: usize::from(method.max_message()),
+            sensor_axes: PROXIMITY_ANGLES_RAD.map(|a| Vec2::polar(1.0, f64::from(a))),
+            message_of_byte,
+            ground: [[0.0; 3]; GROUND_WINDOW],
+            ground_filled: 0,
+            ground_next: 0,
+            slots: [Slot::default(); BUFFER_STEPS],
+            clock: 0,
+            kept: Vec::with_capacity(32),
+        }
+    }
+
+    /// Ingests one step's readings and returns what the modules perceive.
+    pub fn perceive(&mut self, readings: &Readings) -> Perception {
+        let mut proximity = Vec2::ZERO;
+        let mut light = Vec2::ZERO;
+        for (i, &axis) in self.sensor_axes.iter().enumerate() {
+            proximity += f64::from(readings.proximity[i]) * axis;
+            light += f64::from(readings.light[i]) * axis;
+        }
+        let length = proximity.length();
+        if length > 1.0 {
+            proximity = (1.0 / length) * proximity;
+        }
+        // polar(light₇, angle(Σ)); the angle of the zero vector is 0.
+        let sum_length = light.length();
+        let direction = if sum_length > 0.0 { (1.0 / sum_length) * light } else { Vec2 { x: 1.0, y: 0.0 } };
+        let light = f64::from(readings.light[7]) * direction;
+
+        let ground = self.filter_ground(readings.ground);
+        let neighbours = self.ingest_packets(readings);
+        let mut attraction = Vec2::ZERO;
+        let mut messages = [MessageStats::default(); MAX_MESSAGES];
+        for slot in &self.slots {
+            attraction += slot.attraction;
+            for (total, m) in messages[..self.messages].iter_mut().zip(&slot.messages) {
+                total.count += m.count;
+                total.vector += m.vector;
+            }
+        }
+        Perception { proximity, light, ground, neighbours, attraction, messages }
+    }
+
+    fn filter_ground(&mut self, ground: [f32; 3]) -> f64 {
+        self.ground[self.ground_next] = ground;
+        self.ground_next = (self.ground_next + 1) % GROUND_WINDOW;
+        self.ground_filled = (self.ground_filled + 1).min(GROUND_WINDOW);
+        let values = self.ground[..self.ground_filled].iter().flatten();
+        let (mut black, mut white) = (0, 0);
+        for &v in values {
+            if v < 0.03 {
+                black += 1;
+            } else if v > 0.85 {
+                white += 1;
+            }
+        }
+        if black > 10 {
+            0.0
+        } else if white > 10 {
+            1.0
+        } else {
+            0.5
+        }
+    }
+
+    /// Keeps one packet per sender, writes this step's slot of the buffer, returns n.
+    fn ingest_packets(&mut self, readings: &Readings) -> u32 {
+        self.kept.clear();
+        for p in &readings.packets {
+            let sender = p.sender_id();
+            if sender == self.own_id {
+                continue;
+            }
+            let packet = Kept {
+                sender,
+                range_cm: f64::from(p.range_cm),
+                bearing_rad: f64::from(p.bearing_rad),
+                message: self.message_of_byte[usize::from(p.message())],
+            };
+            if let Some(k) = self.kept.iter_mut().find(|k| k.sender == sender) {
+                *k = packet;
+            } else if p.bearing_rad != 0.0 {
+                self.kept.push(packet);
+            }
+        }
+        // Overwriting the oldest slot drops the packets of 11 steps ago.
+        let slot = &mut self.slots[self.clock % BUFFER_STEPS];
+        *slot = Slot::default();
+        for k in &self.kept {
+            let contribution =
+                if k.range_cm > 0.0 { Vec2::polar(1.0 / (1.0 + k.range_cm), k.bearing_rad) } else { Vec2::ZERO };
+            slot.attraction += contribution;
+            if k.message > 0 {
+                let m = &mut slot.messages[usize::from(k.message) - 1];
+                m.count += 1;
+                m.vector += contribution;
+            }
+        }
+        self.clock += 1;
+        self.kept.len() as u32
+    }
+}

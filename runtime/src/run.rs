@@ -1,0 +1,182 @@
+//! The control loop: [`tick`] once, or [`run`] every 100 ms until told to stop.
+//!
+//! Whatever ends a run (the step budget, the stop flag, an error of the robot, a panic), the
+//! last thing sent to the robot is [`Command::STOP`]: a guard sends it when the loop unwinds.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use hal::rng::Draw;
+use hal::{Command, Robot};
+
+use crate::Executor;
+
+/// Sense, step, act: one control step on `robot`.
+pub fn tick<R: Robot + ?Sized, G: Draw + ?Sized>(
+    robot: &mut R,
+    executor: &mut Executor,
+    rng: &mut G,
+) -> Result<Command, R::Error> {
+    let readings = robot.sense()?;
+    let command = executor.step(readings, rng);
+    robot.act(&command)?;
+    Ok(command)
+}
+
+/// Where time comes from: the system clock on a robot, a scripted one in tests.
+pub trait Clock {
+    /// Time since an arbitrary origin fixed for the clock's life.
+    fn now(&self) -> Duration;
+    /// Returns at or after `deadline` (immediately if it has passed).
+    fn sleep_until(&self, deadline: Duration);
+}
+
+/// The monotonic system clock.
+#[derive(Debug, Clone, Copy)]
+pub struct SystemClock {
+    origin: Instant,
+}
+
+impl SystemClock {
+    /// A clock whose origin is now.
+    pub fn new() -> SystemClock {
+        SystemClock { origin: Instant::now() }
+    }
+}
+
+impl Default for SystemClock {
+    fn default() -> Self {
+        SystemClock::new()
+    }
+}
+
+impl Clock for SystemClock {
+    fn now(&self) -> Duration {
+        self.origin.elapsed()
+    }
+
+    fn sleep_until(&self, deadline: Duration) {
+        if let Some(wait) = deadline.checked_sub(self.now()) {
+            std::thread::sleep(wait);
+        }
+    }
+}
+
+/// How long and how fast to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Control period (100 ms on the e-puck).
+    pub period: Duration,
+    /// Stop after this many steps (`None`: until the stop flag).
+    pub max_steps: Option<u64>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { period: hal::CONTROL_PERIOD, max_steps: None }
+    }
+}
+
+/// Why a run ended normally.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// The step budget was used up.
+    Steps,
+    /// The stop flag was raised.
+    Stopped,
+}
+
+/// What a finished run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunReport {
+    /// Steps executed.
+    pub steps: u64,
+    /// Steps that ended after their period's deadline.
+    pub overruns: u64,
+    /// The largest lateness of an overrun step.
+    pub worst_overrun: Duration,
+    /// Why it ended.
+    pub ended: Ended,
+}
+
+/// A run that ended on a robot error; the wheels were sent a stop command.
+#[derive(Debug)]
+pub struct RunError<E> {
+    /// The step at which it failed.
+    pub step: u64,
+    /// What the robot reported.
+    pub source: E,
+}
+
+impl<E: std::fmt::Display> std::fmt::Display for RunError<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "robot failed at step {}: {}", self.step, self.source)
+    }
+}
+
+impl<E: std::error::Error + 'static> std::error::Error for RunError<E> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
+
+/// Sends [`Command::STOP`] to the robot when dropped, on every exit path including panics.
+struct StopGuard<'a, R: Robot + ?Sized>(&'a mut R);
+
+impl<R: Robot + ?Sized> Drop for StopGuard<'_, R> {
+    fn drop(&mut self) {
+        // Best effort: if the link is dead the error was already reported.
+        let _ = self.0.act(&Command::STOP);
+    }
+}
+
+/// Runs `executor` on `robot`, one [`tick`] per period, on absolute deadlines (start + k·period)
+/// so that the schedule does not drift. A step that ends after its deadline is an overrun: the
+/// next step starts at once, and if a whole period was lost the schedule restarts from now
+/// instead of catching up in a burst.
+pub fn run<R, G, C>(
+    robot: &mut R,
+    executor: &mut Executor,
+    rng: &mut G,
+    clock: &C,
+    options: RunOptions,
+    stop: &AtomicBool,
+) -> Result<RunReport, RunError<R::Error>>
+where
+    R: Robot + ?Sized,
+    G: Draw + ?Sized,
+    C: Clock + ?Sized,
+{
+    let guard = StopGuard(robot);
+    let mut report = RunReport { steps: 0, overruns: 0, worst_overrun: Duration::ZERO, ended: Ended::Steps };
+    let mut origin = clock.now();
+    let mut k: u32 = 0;
+    loop {
+        if options.max_steps.is_some_and(|max| report.steps >= max) {
+            report.ended = Ended::Steps;
+            break;
+        }
+        if stop.load(Ordering::SeqCst) {
+            report.ended = Ended::Stopped;
+            break;
+        }
+        tick(&mut *guard.0, executor, rng).map_err(|source| RunError { step: report.steps, source })?;
+        report.steps += 1;
+        k += 1;
+        let deadline = origin + options.period * k;
+        let now = clock.now();
+        if now > deadline {
+            let late = now - deadline;
+            report.overruns += 1;
+            report.worst_overrun = report.worst_overrun.max(late);
+            if late >= options.period {
+                origin = now;
+                k = 0;
+            }
+        } else {
+            clock.sleep_until(deadline);
+        }
+    }
+    drop(guard);
+    Ok(report)
+}

@@ -1,0 +1,237 @@
+//! The PFSM step rules and the EvoCom network, through the public executor.
+
+use fsm_format::{Body, Controller, Method, Network, automode};
+use hal::rng::Scripted;
+use hal::{Command, RabPacket, Readings};
+use runtime::Executor;
+use runtime::network::NetworkExecutor;
+use runtime::reference::ReferenceModel;
+
+const ID: u8 = 9;
+
+fn pfsm(method: Method, s: &str) -> Executor {
+    let c = automode::parse(method, s, automode::Options { strict: true }).unwrap().controller;
+    Executor::new(&c, ID).unwrap()
+}
+
+fn packet(sender: u8, byte: u8, range_cm: f32, bearing_deg: f32) -> RabPacket {
+    RabPacket { payload: [sender, byte, 0, 0], range_cm, bearing_rad: bearing_deg.to_radians() }
+}
+
+const STRAIGHT: (f32, f32) = (0.12, 0.12);
+const STILL: (f32, f32) = (0.0, 0.0);
+
+/// Wheel speeds rounded to 0.1 mm/s (cos 90° is not exactly 0).
+fn wheels(c: Command) -> (f32, f32) {
+    let round = |v: f32| (v * 10_000.0).round() / 10_000.0 + 0.0;
+    (round(c.left_m_s), round(c.right_m_s))
+}
+
+#[test]
+fn no_transition_is_evaluated_on_the_step_a_state_is_entered() {
+    let mut e = pfsm(
+        Method::Gianduja,
+        "--nstates 2 --s0 1 --brd0 85 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --s1 0 --rwm1 5 --brd1 0 --n1 1 --n1x0 0 --c1x0 5 --p1x0 1",
+    );
+    let r = Readings::default();
+    // Step 1 enters state 0: Stop runs, broadcasting 85; nothing is drawn.
+    let c = e.step(&r, &mut Scripted::none());
+    assert_eq!((wheels(c), c.broadcast, e.current_state()), (STILL, 85, Some(0)));
+    // Step 2: state 0 still runs, then its transition (p = 1) fires: one draw.
+    let c = e.step(&r, &mut Scripted::new(&[0.99]));
+    assert_eq!((wheels(c), c.broadcast, e.current_state()), (STILL, 85, Some(1)));
+    // Step 3 enters state 1: exploration runs (straight, broadcasting nothing), no evaluation.
+    let c = e.step(&r, &mut Scripted::none());
+    assert_eq!((wheels(c), c.broadcast, e.current_state()), (STRAIGHT, 0, Some(1)));
+    assert_eq!(e.current_behaviour(), Some(fsm_format::BehaviourKind::Exploration));
+    let c = e.step(&r, &mut Scripted::new(&[0.0]));
+    assert_eq!((wheels(c), e.current_state()), (STRAIGHT, Some(0)));
+}
+
+#[test]
+fn transitions_are_tried_in_a_shuffled_order_and_the_first_that_fires_wins() {
+    let s = "--nstates 3 --s0 1 --brd0 0 --n0 2 --n0x0 0 --c0x0 5 --p0x0 1 --n0x1 1 --c0x1 5 --p0x1 1 --s1 1 --brd1 0 --s2 1 --brd2 0";
+    // Shuffle draw ⌊0.9·2⌋ = 1 keeps the order [0, 1]: transition 0 (to state 1) wins, and
+    // transition 1 is not evaluated (exactly 2 draws).
+    let mut e = pfsm(Method::Gianduja, s);
+    e.step(&Readings::default(), &mut Scripted::none());
+    let mut rng = Scripted::new(&[0.9, 0.5]);
+    e.step(&Readings::default(), &mut rng);
+    assert_eq!((e.current_state(), rng.remaining()), (Some(1), 0));
+    // Shuffle draw 0 swaps them: transition 1 (to state 2) is tried first.
+    let mut e = pfsm(Method::Gianduja, s);
+    e.step(&Readings::default(), &mut Scripted::none());
+    e.step(&Readings::default(), &mut Scripted::new(&[0.0, 0.5]));
+    assert_eq!(e.current_state(), Some(2));
+    // When the first tried does not fire, the next one is evaluated.
+    let s = "--nstates 3 --s0 1 --brd0 0 --n0 2 --n0x0 0 --c0x0 5 --p0x0 0.2 --n0x1 1 --c0x1 5 --p0x1 1 --s1 1 --brd1 0 --s2 1 --brd2 0";
+    let mut e = pfsm(Method::Gianduja, s);
+    e.step(&Readings::default(), &mut Scripted::none());
+    e.step(&Readings::default(), &mut Scripted::new(&[0.9, 0.5, 0.5]));
+    assert_eq!(e.current_state(), Some(2));
+}
+
+#[test]
+fn a_state_without_transitions_is_absorbing() {
+    let mut e = pfsm(Method::Chocolate, "--nstates 2 --s0 1 --s1 0 --rwm1 3 --n1 1 --n1x0 0 --c1x0 5 --p1x0 1");
+    for _ in 0..20 {
+        e.step(&Readings::default(), &mut Scripted::none());
+    }
+    assert_eq!(e.current_state(), Some(0));
+}
+
+#[test]
+fn multi_message_methods_broadcast_their_bytes() {
+    let cases = [
+        (Method::Gianduja2, "--nstates 1 --s0 1 --brd0 170", 170),
+        (Method::Gianduja2E, "--nstates 1 --s0 0 --rwm0 3 --brd0 160", 160),
+        (Method::Gianduja3, "--nstates 1 --s0 2 --brd0 120", 120),
+        (Method::Gianduja3E, "--nstates 1 --s0 4 --att0 2 --brd0 20", 20),
+        (Method::GiandujaE, "--nstates 1 --s0 1 --brd0 85", 85),
+        (Method::Gianduja3, "--nstates 1 --s0 6 --att0 2 --mes0 50", 0),
+        (Method::Chocolate, "--nstates 1 --s0 1", 0),
+    ];
+    for (method, s, byte) in cases {
+        let c = pfsm(method, s).step(&Readings::default(), &mut Scripted::none());
+        assert_eq!(c.broadcast, byte, "{method}: {s}");
+    }
+}
+
+#[test]
+fn message_behaviours_hear_the_bytes_of_their_method() {
+    // Gianduja2: attraction to message 2 (byte 160); a sender of 160 on the left pulls.
+    let mut e = pfsm(Method::Gianduja2, "--nstates 1 --s0 6 --att0 3 --mes0 160");
+    let left = Readings { packets: vec![packet(1, 160, 10.0, 90.0)], ..Readings::default() };
+    assert_eq!(wheels(e.step(&left, &mut Scripted::none())), (0.0, 0.12));
+    // Byte 10 (message 1) is ignored by this behaviour: straight ahead.
+    let mut e = pfsm(Method::Gianduja2, "--nstates 1 --s0 6 --att0 3 --mes0 160");
+    let other = Readings { packets: vec![packet(1, 10, 10.0, 90.0)], ..Readings::default() };
+    assert_eq!(wheels(e.step(&other, &mut Scripted::none())), STRAIGHT);
+    // Gianduja listens to 85 only: the 2017 byte 1 is not its message on the air.
+    let mut e = pfsm(Method::Gianduja, "--nstates 1 --s0 6 --att0 3");
+    let legacy = Readings { packets: vec![packet(1, 1, 10.0, 90.0)], ..Readings::default() };
+    assert_eq!(wheels(e.step(&legacy, &mut Scripted::none())), STRAIGHT);
+}
+
+#[test]
+fn an_invalid_controller_is_refused() {
+    let c = Controller { method: Method::EvoCom, body: Body::Network(Network { weights: vec![0.0; 3] }) };
+    assert!(Executor::new(&c, 0).unwrap_err().to_string().contains("expected 3 outputs × 30 inputs"));
+}
+
+// --- EvoCom -------------------------------------------------------------------------------
+
+fn readings(packets: Vec<RabPacket>) -> Readings {
+    let mut r = Readings { packets, ..Readings::default() };
+    for i in 0..8 {
+        r.proximity[i] = 0.1 * i as f32;
+        r.light[i] = 0.05 * i as f32;
+    }
+    r.ground = [0.05, 0.5, 0.97];
+    r
+}
+
+fn inputs(method: Method, r: &Readings) -> Vec<f64> {
+    let p = ReferenceModel::new(method, ID).perceive(r);
+    NetworkExecutor::new(method, Network::zeros(method)).inputs(r, &p)
+}
+
+/// z(x) = 1 − 2 / (1 + eˣ)
+fn z(x: f64) -> f64 {
+    1.0 - 2.0 / (1.0 + x.exp())
+}
+
+/// Projections of (x, y) on the unit vectors at 45°, 135°, 225°, 315°.
+fn projections(x: f64, y: f64) -> [f64; 4] {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    [h * (x + y), h * (-x + y), h * (-x - y), h * (x - y)]
+}
+
+fn sensor_inputs() -> Vec<f64> {
+    let mut v: Vec<f64> = (0..8).map(|i| f64::from(0.1 * i as f32)).collect();
+    v.extend((0..8).map(|i| f64::from(0.05 * i as f32)));
+    v.extend([0.0, 0.5, 1.0]);
+    v
+}
+
+fn assert_inputs(actual: &[f64], expected: &[f64]) {
+    assert_eq!(actual.len(), expected.len());
+    for (k, (a, e)) in actual.iter().zip(expected).enumerate() {
+        assert!((a - e).abs() < 1e-6, "input {k}: {a} != {e}\n{actual:?}");
+    }
+}
+
+#[test]
+fn evocom_inputs_for_one_bit() {
+    // A sender of 85 10 cm to the left, a silent one 30 cm to the right, and our own echo.
+    // (Not straight ahead: a bearing of exactly 0 marks an invalid packet.)
+    let r = readings(vec![packet(1, 85, 10.0, 90.0), packet(2, 0, 30.0, -90.0), packet(ID, 85, 5.0, 45.0)]);
+    let mut expected = sensor_inputs();
+    expected.push(z(2.0));
+    expected.extend(projections(0.0, 1.0 / 11.0 - 1.0 / 31.0));
+    expected.push(z(1.0));
+    expected.extend(projections(0.0, 1.0 / 11.0));
+    expected.push(1.0);
+    assert_eq!(expected.len(), 30);
+    assert_inputs(&inputs(Method::EvoCom, &r), &expected);
+}
+
+#[test]
+fn evocom2_inputs_combine_messages_by_bit() {
+    // h = 3 (byte 170, bits 0 and 1) on the left at 10 cm, h = 2 (160, bit 1) on the right at
+    // 30 cm, h = 1 (10, bit 0) behind at 20 cm.
+    let r = readings(vec![packet(1, 170, 10.0, 90.0), packet(2, 160, 30.0, -90.0), packet(4, 10, 20.0, 180.0)]);
+    let mut expected = sensor_inputs();
+    expected.push(z(3.0));
+    expected.extend(projections(-1.0 / 21.0, 1.0 / 11.0 - 1.0 / 31.0));
+    expected.extend([z(2.0), z(2.0)]); // γ0 = b1 + b3, γ1 = b2 + b3
+    expected.extend(projections(-1.0 / 21.0, 1.0 / 11.0)); // Γ0 = V1 + V3
+    expected.extend(projections(0.0, 1.0 / 11.0 - 1.0 / 31.0)); // Γ1 = V2 + V3
+    expected.push(1.0);
+    assert_eq!(expected.len(), 35);
+    assert_inputs(&inputs(Method::EvoCom2, &r), &expected);
+}
+
+#[test]
+fn evocom3_inputs_combine_messages_by_bit() {
+    // h = 7 (byte 120, bits 0-2) left at 10 cm, h = 4 (20, bit 2) right at 30 cm, h = 5 (50,
+    // bits 0 and 2) behind at 20 cm.
+    let r = readings(vec![packet(1, 120, 10.0, 90.0), packet(2, 20, 30.0, -90.0), packet(4, 50, 20.0, 180.0)]);
+    let mut expected = sensor_inputs();
+    expected.push(z(3.0));
+    expected.extend(projections(-1.0 / 21.0, 1.0 / 11.0 - 1.0 / 31.0));
+    expected.extend([z(2.0), z(1.0), z(3.0)]); // γ0 = b7 + b5, γ1 = b7, γ2 = b7 + b4 + b5
+    expected.extend(projections(-1.0 / 21.0, 1.0 / 11.0)); // Γ0 = V7 + V5
+    expected.extend(projections(0.0, 1.0 / 11.0)); // Γ1 = V7
+    expected.extend(projections(-1.0 / 21.0, 1.0 / 11.0 - 1.0 / 31.0)); // Γ2 = V7 + V4 + V5
+    expected.push(1.0);
+    assert_eq!(expected.len(), 40);
+    assert_inputs(&inputs(Method::EvoCom3, &r), &expected);
+}
+
+#[test]
+fn evocom_outputs_are_logistic_wheels_and_message_bits() {
+    let method = Method::EvoCom2;
+    let n = method.network_inputs();
+    let mut net = Network::zeros(method);
+    let bias = n - 1;
+    net.weights[n + bias] = 5.0; // right wheel: o = 1/(1 + e^−5) → (2o − 1)·0.12
+    net.weights[2 * n + bias] = 3.0; // bit 0 set
+    net.weights[3 * n + bias] = -3.0; // bit 1 clear
+    net.weights[0] = 2.0; // left wheel: 2 · prox0 (0.5) = 1 → o = 0.731 → (2o − 1)·0.12
+    let c = Controller { method, body: Body::Network(net) };
+    let mut e = Executor::new(&c, ID).unwrap();
+    let mut r = Readings::default();
+    r.proximity[0] = 0.5;
+    let cmd = e.step(&r, &mut Scripted::none());
+    let o = 1.0 / (1.0 + (-1.0f64).exp());
+    assert!((f64::from(cmd.left_m_s) - (2.0 * o - 1.0) * 0.12).abs() < 1e-6, "{cmd:?}");
+    let o5 = 1.0 / (1.0 + (-5.0f64).exp());
+    assert!((f64::from(cmd.right_m_s) - (2.0 * o5 - 1.0) * 0.12).abs() < 1e-6, "{cmd:?}");
+    assert_eq!(cmd.broadcast, 10); // h = 1
+    assert_eq!(e.current_state(), None);
+    // All-zero weights: every output 0.5, wheels still, no bit above 0.5.
+    let zero = Controller { method: Method::EvoCom3, body: Body::Network(Network::zeros(Method::EvoCom3)) };
+    let cmd = Executor::new(&zero, ID).unwrap().step(&Readings::default(), &mut Scripted::none());
+    assert_eq!(cmd, Command { left_m_s: 0.0, right_m_s: 0.0, broadcast: 0 });
+}

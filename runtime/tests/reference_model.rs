@@ -1,0 +1,155 @@
+//! The reference model's preprocessing against values worked out by hand.
+
+use fsm_format::Method;
+use hal::sensors::PROXIMITY_ANGLES_RAD;
+use hal::{RabPacket, Readings};
+use runtime::reference::{Perception, ReferenceModel};
+use runtime::vector::Vec2;
+
+const OWN_ID: u8 = 3;
+
+fn packet(sender: u8, message: u8, range_cm: f32, bearing_deg: f32) -> RabPacket {
+    RabPacket { payload: [sender, message, 0, 0], range_cm, bearing_rad: bearing_deg.to_radians() }
+}
+
+fn with_packets(packets: Vec<RabPacket>) -> Readings {
+    Readings { packets, ..Readings::default() }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-6
+}
+
+#[test]
+fn proximity_vector_sums_the_sensors_at_their_reported_angles_and_caps_at_one() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut r = Readings::default();
+    r.proximity[0] = 0.5;
+    let p = model.perceive(&r);
+    assert!(close(p.proximity.length(), 0.5));
+    assert!((p.proximity.angle().to_degrees() - 17.0).abs() < 1e-3, "{}", p.proximity.angle().to_degrees());
+
+    // Sensors 0 (17°) and 7 (343.05°) at 1: |sum| = 2·cos(≈17°) ≈ 1.91, capped to 1, pointing
+    // almost straight ahead (the two angles are not exactly symmetric).
+    r.proximity = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let p = model.perceive(&r);
+    let (a0, a7) = (f64::from(PROXIMITY_ANGLES_RAD[0]), f64::from(PROXIMITY_ANGLES_RAD[7]));
+    assert!(close(p.proximity.length(), 1.0));
+    assert!(close(p.proximity.angle(), (a0.sin() + a7.sin()).atan2(a0.cos() + a7.cos())));
+}
+
+#[test]
+fn light_vector_takes_the_sum_direction_and_sensor_seven_length() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut r = Readings::default();
+    r.light[2] = 0.9; // at 90°
+    r.light[7] = 0.3; // at 343.05°
+    let p = model.perceive(&r);
+    let a7 = f64::from(PROXIMITY_ANGLES_RAD[7]);
+    let expected_angle = (0.9 + 0.3 * a7.sin()).atan2(0.3 * a7.cos());
+    assert!(close(p.light.length(), 0.3), "{}", p.light.length());
+    assert!(close(p.light.angle(), expected_angle));
+    // Light only on sensor 2: sensor 7 reads 0, so the light vector vanishes (the reference quirk).
+    r.light = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    assert!(close(model.perceive(&r).light.length(), 0.0));
+}
+
+fn ground_sequence(model: &mut ReferenceModel, values: &[f32]) -> Vec<f64> {
+    values.iter().map(|&v| model.perceive(&Readings { ground: [v; 3], ..Readings::default() }).ground).collect()
+}
+
+#[test]
+fn ground_filter_needs_more_than_ten_of_fifteen_values() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    // 3, 6, 9 black values: not yet more than 10; the 4th reading makes 12.
+    assert_eq!(ground_sequence(&mut model, &[0.0, 0.0, 0.0, 0.0, 0.0]), [0.5, 0.5, 0.5, 0.0, 0.0]);
+    // Whites replace blacks one reading at a time: 12 black, 9 black, 6, 3 (12 white), 0.
+    assert_eq!(ground_sequence(&mut model, &[1.0, 1.0, 1.0, 1.0, 1.0]), [0.0, 0.5, 0.5, 1.0, 1.0]);
+    // Gray floor (0.498) never counts.
+    assert_eq!(ground_sequence(&mut model, &[0.498; 3]), [1.0, 0.5, 0.5]);
+}
+
+#[test]
+fn ground_thresholds_are_strict() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    assert_eq!(ground_sequence(&mut model, &[0.03; 5]), [0.5; 5]);
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    assert_eq!(ground_sequence(&mut model, &[0.0299; 4]), [0.5, 0.5, 0.5, 0.0]);
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    assert_eq!(ground_sequence(&mut model, &[0.85; 5]), [0.5; 5]);
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    assert_eq!(ground_sequence(&mut model, &[0.8501; 4]), [0.5, 0.5, 0.5, 1.0]);
+}
+
+#[test]
+fn one_packet_per_sender_own_packets_dropped_zero_bearing_rejected() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let p = model.perceive(&with_packets(vec![
+        packet(OWN_ID, 85, 5.0, 10.0), // own echo: dropped
+        packet(1, 0, 20.0, 90.0),      // replaced below
+        packet(2, 85, 10.0, 0.0),      // new sender with bearing exactly 0: rejected
+        packet(1, 85, 10.0, 90.0),     // replaces sender 1's first packet
+        packet(4, 0, 30.0, -90.0),
+    ]));
+    assert_eq!(p.neighbours, 2);
+    assert_eq!(p.message(1).count, 1);
+    // V = polar(1/11, 90°) + polar(1/31, -90°)
+    assert!(close(p.attraction.x, 0.0) && close(p.attraction.y, 1.0 / 11.0 - 1.0 / 31.0), "{:?}", p.attraction);
+    assert!(close(p.message(1).vector.y, 1.0 / 11.0));
+}
+
+#[test]
+fn a_later_packet_with_zero_bearing_still_replaces_the_kept_one() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let p = model.perceive(&with_packets(vec![packet(1, 0, 20.0, 90.0), packet(1, 85, 10.0, 0.0)]));
+    assert_eq!(p.neighbours, 1);
+    assert_eq!(p.message(1).count, 1);
+    assert!(close(p.attraction.x, 1.0 / 11.0) && close(p.attraction.y, 0.0));
+}
+
+#[test]
+fn packets_stay_in_the_buffer_for_eleven_steps_and_count_as_packets() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let heard = with_packets(vec![packet(1, 85, 10.0, 90.0)]);
+    let silent = Readings::default();
+    // Heard on steps 0, 1 and 2: b counts packets, not robots.
+    let mut counts = Vec::new();
+    let mut neighbours = Vec::new();
+    for step in 0..15 {
+        let p: Perception = model.perceive(if step < 3 { &heard } else { &silent });
+        counts.push(p.message(1).count);
+        neighbours.push(p.neighbours);
+    }
+    assert_eq!(counts, [1, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3, 2, 1, 0, 0]);
+    // n counts only this step's senders.
+    assert_eq!(neighbours, [1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+}
+
+#[test]
+fn packets_without_positive_range_count_but_do_not_pull() {
+    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let p = model.perceive(&with_packets(vec![packet(1, 85, -2.0, 45.0), packet(2, 85, 0.0, 45.0)]));
+    assert_eq!((p.neighbours, p.message(1).count), (2, 2));
+    assert_eq!(p.attraction, Vec2::ZERO);
+    assert_eq!(p.message(1).vector, Vec2::ZERO);
+}
+
+#[test]
+fn message_bytes_map_to_the_methods_ids() {
+    let packets = vec![
+        packet(1, 10, 10.0, 90.0),
+        packet(2, 160, 10.0, 90.0),
+        packet(5, 160, 10.0, 90.0),
+        packet(6, 120, 10.0, 90.0),
+        packet(7, 85, 10.0, 90.0),
+    ];
+    let counts = |method: Method| {
+        let p = ReferenceModel::new(method, OWN_ID).perceive(&with_packets(packets.clone()));
+        (1..=7).map(|h| p.message(h).count).collect::<Vec<_>>()
+    };
+    assert_eq!(counts(Method::Gianduja2), [1, 2, 0, 0, 0, 0, 0]);
+    assert_eq!(counts(Method::Gianduja3), [1, 2, 0, 0, 0, 0, 1]);
+    assert_eq!(counts(Method::Gianduja), [1, 0, 0, 0, 0, 0, 0]);
+    // Every sender is a neighbour, whatever its message.
+    assert_eq!(ReferenceModel::new(Method::Gianduja, OWN_ID).perceive(&with_packets(packets)).neighbours, 5);
+}

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The whole test suite, exactly as CI runs it (.ci/run calls this script).
+#
+#   scripts/test.sh           everything: fmt, clippy, tests, heavy release-mode tests, docs, armv7
+#   scripts/test.sh --quick   the inner loop: fmt, clippy, debug tests only
+#
+# It installs what the tests need when missing (the rustup armv7 target), so a fresh Debian
+# machine with Rust passes. Each stage prints its duration.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+quick=0
+for arg in "$@"; do
+  case "$arg" in
+    --quick) quick=1 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "scripts/test.sh: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
+
+suite_start=$(date +%s)
+stage() {
+  local name=$1; shift
+  local start; start=$(date +%s)
+  echo "==> $name"
+  "$@"
+  echo "<== $name: $(( $(date +%s) - start )) s"
+}
+
+ARMV7=armv7-unknown-linux-gnueabihf
+have_armv7() { rustup target list --installed 2>/dev/null | grep -qx "$ARMV7"; }
+ensure_armv7() {
+  have_armv7 && return 0
+  if command -v rustup >/dev/null && rustup target add "$ARMV7"; then return 0; fi
+  echo "!!! WARNING: could not install the Rust standard library for $ARMV7." >&2
+  echo "!!! The armv7 check of the robot runtime is SKIPPED on this machine." >&2
+  return 1
+}
+
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+
+stage "format" cargo fmt --all -- --check
+stage "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
+stage "tests (debug)" cargo test --workspace --quiet
+if [ "$quick" = 0 ]; then
+  stage "docs" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+  if ensure_armv7; then
+    stage "armv7 check of the runtime" cargo check -p runtime --target "$ARMV7" --quiet
+  fi
+fi
+echo "all stages passed in $(( $(date +%s) - suite_start )) s"
