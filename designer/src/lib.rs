@@ -5,8 +5,10 @@
 //! methods, and runs experiments.
 //!
 //! # Layout
+//! - [`evaluate`]: running a controller on a mission in the simulator.
 //! - [`files`]: reading controller files of any form, writing files atomically.
 //! - [`cli`]: the `gianduja` commands.
 
 pub mod cli;
+pub mod evaluate;
 pub mod files;

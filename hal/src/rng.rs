@@ -43,6 +43,27 @@ pub trait Draw: Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Two uniforms in [0, 1) with 32 random bits each, from one 64-bit draw (sensor noise,
+    /// where 32 bits are plenty and draws are the hot path).
+    fn uniform_pair(&mut self) -> (f64, f64) {
+        let x = self.next_u64();
+        let scale = 1.0 / (1u64 << 32) as f64;
+        ((x >> 32) as f64 * scale, (x & 0xFFFF_FFFF) as f64 * scale)
+    }
+
+    /// `N` uniforms in [lo, hi) with 32 random bits each, two per 64-bit draw.
+    fn uniforms_in<const N: usize>(&mut self, lo: f64, hi: f64) -> [f64; N] {
+        let mut out = [0.0; N];
+        for pair in out.chunks_mut(2) {
+            let (a, b) = self.uniform_pair();
+            pair[0] = lo + (hi - lo) * a;
+            if let Some(second) = pair.get_mut(1) {
+                *second = lo + (hi - lo) * b;
+            }
+        }
+        out
+    }
+
     /// Uniform in [lo, hi).
     fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
@@ -67,6 +88,19 @@ pub trait Draw: Rng {
         // 1 - uniform() is in (0, 1], so the logarithm is finite.
         let r = (-2.0 * (1.0 - self.uniform()).ln()).sqrt();
         r * (std::f64::consts::TAU * self.uniform()).cos()
+    }
+
+    /// Two independent standard normal samples (Marsaglia's polar method: no trigonometry).
+    fn standard_normal_pair(&mut self) -> (f64, f64) {
+        loop {
+            let u = 2.0 * self.uniform() - 1.0;
+            let v = 2.0 * self.uniform() - 1.0;
+            let s = u * u + v * v;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                return (u * f, v * f);
+            }
+        }
     }
 
     /// Shuffles `items` uniformly in place (Fisher–Yates).
@@ -115,6 +149,16 @@ mod tests {
     }
 
     #[test]
+    fn uniform_arrays_stay_in_range() {
+        let mut g = generator(7);
+        let xs: [f64; 3] = g.uniforms_in(-0.5, 0.5);
+        assert!(xs.iter().all(|x| (-0.5..0.5).contains(x)));
+        let many: Vec<f64> = (0..5000).flat_map(|_| g.uniforms_in::<8>(0.0, 1.0)).collect();
+        let mean = many.iter().sum::<f64>() / many.len() as f64;
+        assert!((mean - 0.5).abs() < 0.01, "{mean}");
+    }
+
+    #[test]
     fn bernoulli_extremes_are_certain() {
         let mut g = generator(3);
         assert!((0..100).all(|_| g.bernoulli(1.0)));
@@ -128,6 +172,17 @@ mod tests {
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
         assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{mean} {var}");
+    }
+
+    #[test]
+    fn normal_pairs_are_uncorrelated_with_unit_variance() {
+        let mut g = generator(6);
+        let pairs: Vec<(f64, f64)> = (0..20_000).map(|_| g.standard_normal_pair()).collect();
+        let n = pairs.len() as f64;
+        let var_a = pairs.iter().map(|p| p.0 * p.0).sum::<f64>() / n;
+        let var_b = pairs.iter().map(|p| p.1 * p.1).sum::<f64>() / n;
+        let cov = pairs.iter().map(|p| p.0 * p.1).sum::<f64>() / n;
+        assert!((var_a - 1.0).abs() < 0.05 && (var_b - 1.0).abs() < 0.05 && cov.abs() < 0.03, "{var_a} {var_b} {cov}");
     }
 
     #[test]

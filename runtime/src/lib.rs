@@ -48,7 +48,7 @@ pub struct Executor {
     method: Method,
     model: ReferenceModel,
     architecture: Architecture,
-    last: Option<Perception>,
+    perception: Perception,
 }
 
 impl Executor {
@@ -61,7 +61,12 @@ impl Executor {
             Body::Pfsm(p) => Architecture::Pfsm(PfsmExecutor::new(method, p.clone())),
             Body::Network(n) => Architecture::Network(NetworkExecutor::new(method, n.clone())),
         };
-        Ok(Executor { method, model: ReferenceModel::new(method, robot_id), architecture, last: None })
+        Ok(Executor {
+            method,
+            model: ReferenceModel::new(method, robot_id),
+            architecture,
+            perception: Perception::default(),
+        })
     }
 
     /// The method of the running controller.
@@ -71,12 +76,11 @@ impl Executor {
 
     /// One control step. Every random draw comes from `rng`.
     pub fn step<R: Draw + ?Sized>(&mut self, readings: &Readings, rng: &mut R) -> Command {
-        let perception = self.model.perceive(readings);
+        self.model.perceive_into(readings, &mut self.perception);
         let (wheels, h) = match &mut self.architecture {
-            Architecture::Pfsm(p) => p.step(&perception, rng),
-            Architecture::Network(n) => n.step(readings, &perception),
+            Architecture::Pfsm(p) => p.step(&self.perception, rng),
+            Architecture::Network(n) => n.step(readings, &self.perception),
         };
-        self.last = Some(perception);
         self.command(wheels, h)
     }
 
@@ -107,7 +111,7 @@ impl Executor {
     }
 
     /// What the reference model perceived in the last step, for tracing and tests.
-    pub fn last_perception(&self) -> Option<&Perception> {
-        self.last.as_ref()
+    pub fn last_perception(&self) -> &Perception {
+        &self.perception
     }
 }

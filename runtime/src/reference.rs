@@ -72,11 +72,41 @@ struct Kept {
     message: u8,
 }
 
-/// Aggregates of the packets kept in one step.
+/// Aggregates of the packets kept in one step (or, summed, in the whole buffer).
 #[derive(Debug, Clone, Copy, Default)]
 struct Slot {
+    packets: u32,
     attraction: Vec2,
     messages: [MessageStats; MAX_MESSAGES],
+}
+
+impl Slot {
+    /// Adds `other`'s packets (only the first `messages` message ids are tracked).
+    fn add(&mut self, other: &Slot, messages: usize) {
+        self.packets += other.packets;
+        self.attraction += other.attraction;
+        for (total, m) in self.messages[..messages].iter_mut().zip(&other.messages) {
+            total.count += m.count;
+            total.vector += m.vector;
+        }
+    }
+
+    /// Back to no packets (only the first `messages` ids are ever used).
+    fn clear(&mut self, messages: usize) {
+        self.packets = 0;
+        self.attraction = Vec2::ZERO;
+        self.messages[..messages].fill(MessageStats::default());
+    }
+
+    /// Removes `other`'s packets, previously added.
+    fn remove(&mut self, other: &Slot, messages: usize) {
+        self.packets -= other.packets;
+        self.attraction = self.attraction - other.attraction;
+        for (total, m) in self.messages[..messages].iter_mut().zip(&other.messages) {
+            total.count -= m.count;
+            total.vector = total.vector - m.vector;
+        }
+    }
 }
 
 /// The per-robot state of the reference model.
@@ -89,10 +119,15 @@ pub struct ReferenceModel {
     sensor_axes: [Vec2; 8],
     /// Payload byte → message id h (0 = none or not one of the method's).
     message_of_byte: [u8; 256],
-    ground: [[f32; 3]; GROUND_WINDOW],
-    ground_filled: usize,
+    /// (black, white) counts of the last readings; empty slots count (0, 0).
+    ground: [(u8, u8); GROUND_WINDOW],
     ground_next: usize,
+    ground_black: u8,
+    ground_white: u8,
     slots: [Slot; BUFFER_STEPS],
+    /// Σ of the slots, kept up to date as slots enter and leave (reset to exact zeros whenever
+    /// the buffer empties, so rounding never leaves a phantom vector).
+    total: Slot,
     clock: usize,
     kept: Vec<Kept>,
 }
@@ -109,10 +144,12 @@ impl ReferenceModel {
             messages: usize::from(method.max_message()),
             sensor_axes: PROXIMITY_ANGLES_RAD.map(|a| Vec2::polar(1.0, f64::from(a))),
             message_of_byte,
-            ground: [[0.0; 3]; GROUND_WINDOW],
-            ground_filled: 0,
+            ground: [(0, 0); GROUND_WINDOW],
             ground_next: 0,
+            ground_black: 0,
+            ground_white: 0,
             slots: [Slot::default(); BUFFER_STEPS],
+            total: Slot::default(),
             clock: 0,
             kept: Vec::with_capacity(32),
         }
@@ -120,6 +157,13 @@ impl ReferenceModel {
 
     /// Ingests one step's readings and returns what the modules perceive.
     pub fn perceive(&mut self, readings: &Readings) -> Perception {
+        let mut p = Perception::default();
+        self.perceive_into(readings, &mut p);
+        p
+    }
+
+    /// As [`perceive`](Self::perceive), writing into `out`.
+    pub fn perceive_into(&mut self, readings: &Readings, out: &mut Perception) {
         let mut proximity = Vec2::ZERO;
         let mut light = Vec2::ZERO;
         for (i, &axis) in self.sensor_axes.iter().enumerate() {
@@ -135,36 +179,27 @@ impl ReferenceModel {
         let direction = if sum_length > 0.0 { (1.0 / sum_length) * light } else { Vec2 { x: 1.0, y: 0.0 } };
         let light = f64::from(readings.light[7]) * direction;
 
-        let ground = self.filter_ground(readings.ground);
-        let neighbours = self.ingest_packets(readings);
-        let mut attraction = Vec2::ZERO;
-        let mut messages = [MessageStats::default(); MAX_MESSAGES];
-        for slot in &self.slots {
-            attraction += slot.attraction;
-            for (total, m) in messages[..self.messages].iter_mut().zip(&slot.messages) {
-                total.count += m.count;
-                total.vector += m.vector;
-            }
-        }
-        Perception { proximity, light, ground, neighbours, attraction, messages }
+        out.proximity = proximity;
+        out.light = light;
+        out.ground = self.filter_ground(readings.ground);
+        out.neighbours = self.ingest_packets(readings);
+        out.attraction = self.total.attraction;
+        out.messages[..self.messages].copy_from_slice(&self.total.messages[..self.messages]);
     }
 
     fn filter_ground(&mut self, ground: [f32; 3]) -> f64 {
-        self.ground[self.ground_next] = ground;
+        // Counts per reading, and running totals over the window (the oldest reading leaves as
+        // the newest enters).
+        let black = ground.iter().filter(|&&v| v < 0.03).count() as u8;
+        let white = ground.iter().filter(|&&v| v > 0.85).count() as u8;
+        let (old_black, old_white) = self.ground[self.ground_next];
+        self.ground[self.ground_next] = (black, white);
         self.ground_next = (self.ground_next + 1) % GROUND_WINDOW;
-        self.ground_filled = (self.ground_filled + 1).min(GROUND_WINDOW);
-        let values = self.ground[..self.ground_filled].iter().flatten();
-        let (mut black, mut white) = (0, 0);
-        for &v in values {
-            if v < 0.03 {
-                black += 1;
-            } else if v > 0.85 {
-                white += 1;
-            }
-        }
-        if black > 10 {
+        self.ground_black = self.ground_black + black - old_black;
+        self.ground_white = self.ground_white + white - old_white;
+        if self.ground_black > 10 {
             0.0
-        } else if white > 10 {
+        } else if self.ground_white > 10 {
             1.0
         } else {
             0.5
@@ -192,17 +227,29 @@ impl ReferenceModel {
             }
         }
         // Overwriting the oldest slot drops the packets of 11 steps ago.
-        let slot = &mut self.slots[self.clock % BUFFER_STEPS];
-        *slot = Slot::default();
+        let index = self.clock % BUFFER_STEPS;
+        let messages = self.messages;
+        let slot = &mut self.slots[index];
+        if slot.packets > 0 {
+            self.total.remove(slot, messages);
+            slot.clear(messages);
+        }
         for k in &self.kept {
             let contribution =
                 if k.range_cm > 0.0 { Vec2::polar(1.0 / (1.0 + k.range_cm), k.bearing_rad) } else { Vec2::ZERO };
+            slot.packets += 1;
             slot.attraction += contribution;
             if k.message > 0 {
                 let m = &mut slot.messages[usize::from(k.message) - 1];
                 m.count += 1;
                 m.vector += contribution;
             }
+        }
+        if slot.packets > 0 {
+            self.total.add(slot, messages);
+        }
+        if self.total.packets == 0 {
+            self.total.clear(messages);
         }
         self.clock += 1;
         self.kept.len() as u32

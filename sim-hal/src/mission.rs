@@ -1,0 +1,708 @@
+//! Missions: arena, floor, lights, start area, beacon, per-run cases and objective, read from
+//! TOML. The six missions of the paper ship as such files (`sim-hal/missions/`), so users can
+//! write new ones without code.
+
+use std::collections::BTreeMap;
+
+use nalgebra::Vector2;
+use serde::Deserialize;
+
+use crate::SimError;
+use crate::model::{Model, merge};
+
+/// The built-in missions, by name, with their TOML text.
+pub const BUILTIN: [(&str, &str); 6] = [
+    ("aggregation", include_str!("../missions/aggregation.toml")),
+    ("stop", include_str!("../missions/stop.toml")),
+    ("decision", include_str!("../missions/decision.toml")),
+    ("beacon-aggregation", include_str!("../missions/beacon-aggregation.toml")),
+    ("beacon-stop", include_str!("../missions/beacon-stop.toml")),
+    ("beacon-decision", include_str!("../missions/beacon-decision.toml")),
+];
+
+/// Suffix that selects a mission's `[reference_objective]`: the objective as the reference loop
+/// functions compute it (the paper's published scores).
+pub const REFERENCE_SUFFIX: &str = "@reference";
+
+/// Apothem of the reference arena's walls (their centres), metres.
+pub const DODECAGON_APOTHEM_M: f64 = 1.231;
+/// Thickness of the reference arena's walls, metres.
+pub const WALL_THICKNESS_M: f64 = 0.01;
+/// Height of the reference arena's walls, metres.
+pub const WALL_HEIGHT_M: f64 = 0.08;
+
+// ---- file schema -------------------------------------------------------------------------
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MissionFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    robots: usize,
+    duration_s: f64,
+    #[serde(default)]
+    messages: Vec<u8>,
+    arena: ArenaFile,
+    #[serde(default)]
+    regions: Vec<RegionFile>,
+    #[serde(default)]
+    floor: Vec<FloorFile>,
+    #[serde(default)]
+    lights: Vec<LightFile>,
+    start: StartFile,
+    beacon: Option<BeaconFile>,
+    #[serde(default)]
+    cases: Vec<CaseFile>,
+    #[serde(default)]
+    model: toml::Table,
+    objective: ObjectiveFile,
+    reference_objective: Option<ObjectiveFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArenaFile {
+    kind: String,
+    #[serde(default)]
+    apothem_m: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RegionFile {
+    name: String,
+    disc: Option<DiscFile>,
+    half_plane: Option<HalfPlaneFile>,
+    band: Option<BandFile>,
+    outside: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DiscFile {
+    center_m: [f64; 2],
+    radius_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HalfPlaneFile {
+    point_m: [f64; 2],
+    normal: [f64; 2],
+    #[serde(default)]
+    inclusive: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BandFile {
+    point_m: [f64; 2],
+    normal: [f64; 2],
+    width_m: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FloorFile {
+    region: String,
+    color: Color,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightFile {
+    position_m: [f64; 3],
+    intensity: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartFile {
+    x_m: [f64; 2],
+    y_m: [f64; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum StepFile {
+    Fixed(u32),
+    Uniform([u32; 2]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BeaconFile {
+    position_m: [f64; 2],
+    range_m: f64,
+    start_step: StepFile,
+    #[serde(default)]
+    switch_step: Option<u32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CaseFile {
+    name: String,
+    #[serde(default)]
+    floor: Vec<FloorFile>,
+    #[serde(default)]
+    beacon_message: Option<u8>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectiveFile {
+    kind: String,
+    constant: f64,
+    #[serde(default)]
+    target: Option<String>,
+    #[serde(default)]
+    target_by_case: Option<BTreeMap<String, String>>,
+    #[serde(default)]
+    target_by_message: Option<BTreeMap<String, String>>,
+    #[serde(default)]
+    count_beacon: bool,
+    #[serde(default)]
+    trigger: Option<String>,
+    #[serde(default)]
+    time_penalty: Option<bool>,
+    #[serde(default)]
+    motion: Option<Motion>,
+    #[serde(default)]
+    threshold_m: Option<f64>,
+    #[serde(default)]
+    accounting: Option<Accounting>,
+}
+
+// ---- compiled mission --------------------------------------------------------------------
+
+/// A floor colour, as the reference loop functions paint it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Color {
+    /// ARGoS BLACK: grey level 0.
+    Black,
+    /// ARGoS GRAY50: grey level 127/255.
+    Gray,
+    /// ARGoS WHITE: grey level 1.
+    White,
+}
+
+impl Color {
+    /// What a ground sensor reads on this colour before noise.
+    pub fn level(self) -> f64 {
+        match self {
+            Color::Black => 0.0,
+            Color::Gray => 127.0 / 255.0,
+            Color::White => 1.0,
+        }
+    }
+}
+
+/// A region of the floor plane.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Region {
+    /// Points closer than `radius` to `center`.
+    Disc {
+        /// Centre, m.
+        center: Vector2<f64>,
+        /// Radius, m.
+        radius: f64,
+    },
+    /// Points p with (p − point)·normal > 0 (≥ 0 when inclusive).
+    HalfPlane {
+        /// A point on the boundary, m.
+        point: Vector2<f64>,
+        /// Unit normal pointing into the region.
+        normal: Vector2<f64>,
+        /// Whether the boundary line belongs to the region.
+        inclusive: bool,
+    },
+    /// Points p with 0 ≤ (p − point)·normal < width.
+    Band {
+        /// A point on the first edge, m.
+        point: Vector2<f64>,
+        /// Unit normal across the band.
+        normal: Vector2<f64>,
+        /// Width, m.
+        width: f64,
+    },
+    /// The complement of another region (by index).
+    Outside(usize),
+}
+
+/// A light source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Position (x, y, z), m.
+    pub position: [f64; 3],
+    /// ARGoS intensity (0 = off).
+    pub intensity: f64,
+}
+
+/// When the beacon starts broadcasting: its control step s (from 0) must exceed this.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartStep {
+    /// Always this value.
+    Fixed(u32),
+    /// Uniform integer in [lo, hi), drawn per run.
+    Uniform(u32, u32),
+}
+
+/// The beacon of the Study B missions: an e-puck that never moves and broadcasts on a schedule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Beacon {
+    /// Where it stands, m.
+    pub position: Vector2<f64>,
+    /// Its emission range, m.
+    pub range_m: f64,
+    /// TBar.
+    pub start_step: StartStep,
+    /// If set, at the objective step t > this (t from 0) the message flips to the other of the
+    /// mission's two messages.
+    pub switch_step: Option<u32>,
+}
+
+/// One equally likely variant of a run: floor colours painted first, the beacon's message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Its name.
+    pub name: String,
+    /// Floor regions painted over the mission's (first match wins).
+    pub floor: Vec<(usize, Color)>,
+    /// The beacon's first message byte.
+    pub beacon_message: Option<u8>,
+}
+
+/// How "moving" is tested by the stop objectives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Motion {
+    /// Travelled more than the threshold (Euclidean) in the last step (the paper).
+    Euclidean,
+    /// Moving iff |Δx| and |Δy| both exceed it, still iff both are below (the loop functions).
+    PerAxis,
+}
+
+/// Details of the stop objectives' accounting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Accounting {
+    /// The paper's formula: phase 0 up to and including the trigger step, previous positions
+    /// from the start poses.
+    Paper,
+    /// The reference loop functions: previous positions start at the origin; at the trigger step
+    /// the triggering robots (STOP: those on the spot; BEACON STOP: all) are not charged.
+    Reference,
+}
+
+/// What triggers the second phase of a stop objective.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Trigger {
+    /// A robot inside this region.
+    Region(usize),
+    /// The beacon starting to broadcast.
+    Beacon,
+}
+
+/// Which region robots should be in.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// Always this region.
+    Fixed(usize),
+    /// Per case (indexed like `Mission::cases`).
+    ByCase(Vec<usize>),
+    /// Per current beacon message byte.
+    ByMessage(Vec<(u8, usize)>),
+}
+
+/// A mission's objective.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Objective {
+    /// Score = constant − Σ_t Σ_i [i not in the target region].
+    InRegion {
+        /// The constant.
+        constant: f64,
+        /// The target.
+        target: Target,
+        /// Whether the beacon is counted among the robots (the loop functions do).
+        count_beacon: bool,
+    },
+    /// Score = constant − (time_penalty·t̄N + Σ_{t≤t̄} [still] + Σ_{t>t̄} [moving]).
+    Stop {
+        /// The constant.
+        constant: f64,
+        /// The trigger of phase 1.
+        trigger: Trigger,
+        /// Whether each robot-step of phase 0 costs 1 on top (STOP's t̄N).
+        time_penalty: bool,
+        /// The motion test.
+        motion: Motion,
+        /// Its threshold, m per step.
+        threshold_m: f64,
+        /// Accounting details.
+        accounting: Accounting,
+        /// Whether the beacon is counted among the robots.
+        count_beacon: bool,
+    },
+}
+
+/// A mission, ready to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    /// Its name (with `@reference` when the reference objective was selected).
+    pub name: String,
+    /// One line saying what the robots must do.
+    pub description: String,
+    /// Swarm size.
+    pub robots: usize,
+    /// Control steps per run (duration × 10).
+    pub steps: u32,
+    /// Payload bytes the mission's beacon broadcasts: controllers must be able to hear them.
+    pub messages: Vec<u8>,
+    /// Apothem of the dodecagonal arena's walls (centres), m.
+    pub apothem_m: f64,
+    /// Named regions.
+    pub regions: Vec<Region>,
+    /// Region names, indexed like `regions`.
+    pub region_names: Vec<String>,
+    /// Floor paint, first match wins; gray elsewhere.
+    pub floor: Vec<(usize, Color)>,
+    /// Light sources.
+    pub lights: Vec<Light>,
+    /// Start rectangle: x range and y range, m.
+    pub start: ([f64; 2], [f64; 2]),
+    /// The beacon, if any.
+    pub beacon: Option<Beacon>,
+    /// Per-run cases (one drawn uniformly); at least one.
+    pub cases: Vec<Case>,
+    /// Values the mission sets on any model (a TOML table shaped like a model file).
+    pub model_overrides: toml::Table,
+    /// The objective.
+    pub objective: Objective,
+    /// The TOML text it was read from.
+    pub source: String,
+}
+
+impl Region {
+    /// Whether point `p` is in the region (`regions` resolves `Outside`).
+    pub fn contains(&self, regions: &[Region], p: Vector2<f64>) -> bool {
+        match *self {
+            Region::Disc { center, radius } => (p - center).norm_squared() < radius * radius,
+            Region::HalfPlane { point, normal, inclusive } => {
+                let s = (p - point).dot(&normal);
+                if inclusive { s >= 0.0 } else { s > 0.0 }
+            }
+            Region::Band { point, normal, width } => {
+                let s = (p - point).dot(&normal);
+                (0.0..width).contains(&s)
+            }
+            Region::Outside(other) => !regions[other].contains(regions, p),
+        }
+    }
+}
+
+fn unit(v: [f64; 2], what: &str) -> Result<Vector2<f64>, String> {
+    let v = Vector2::new(v[0], v[1]);
+    let n = v.norm();
+    if !(n.is_finite() && n > 0.0) {
+        return Err(format!("{what}: the normal must be a non-zero vector"));
+    }
+    Ok(v / n)
+}
+
+impl Mission {
+    /// The names of the built-in missions, without and with `@reference`.
+    pub fn builtin_names() -> Vec<String> {
+        let mut names: Vec<String> = BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
+        for (n, text) in BUILTIN {
+            if text.contains("[reference_objective]") {
+                names.push(format!("{n}{REFERENCE_SUFFIX}"));
+            }
+        }
+        names
+    }
+
+    /// The built-in mission `name` (`stop`, `beacon-stop@reference`, ...).
+    pub fn builtin(name: &str) -> Option<Result<Mission, SimError>> {
+        let (base, reference) = match name.strip_suffix(REFERENCE_SUFFIX) {
+            Some(base) => (base, true),
+            None => (name, false),
+        };
+        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == base)?;
+        Some(Mission::parse(text, &format!("built-in mission {base}"), reference))
+    }
+
+    /// Reads a mission from TOML text (`origin` names the file in errors); `reference` selects
+    /// its `[reference_objective]`.
+    pub fn parse(text: &str, origin: &str, reference: bool) -> Result<Mission, SimError> {
+        let file: MissionFile = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
+        compile(file, text, reference).map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })
+    }
+
+    /// `model` with this mission's overrides applied (e.g. beacon stop's 0.6 m range).
+    pub fn effective_model(&self, model: &Model) -> Result<Model, SimError> {
+        if self.model_overrides.is_empty() {
+            return Ok(model.clone());
+        }
+        let mut table = model.table.clone();
+        merge(&mut table, &self.model_overrides);
+        Model::from_table(table, &format!("model {} with the overrides of mission {}", model.name, self.name))
+    }
+
+    /// The region index named `name`.
+    pub fn region(&self, name: &str) -> Option<usize> {
+        self.region_names.iter().position(|n| n == name)
+    }
+
+    /// The floor grey level at `p` in case `case`, before sensor noise.
+    pub fn floor_level(&self, case: usize, p: Vector2<f64>) -> f64 {
+        let painted = self.cases[case].floor.iter().chain(&self.floor);
+        for &(region, color) in painted {
+            if self.regions[region].contains(&self.regions, p) {
+                return color.level();
+            }
+        }
+        Color::Gray.level()
+    }
+}
+
+fn compile(f: MissionFile, source: &str, reference: bool) -> Result<Mission, String> {
+    if f.arena.kind != "dodecagon" {
+        return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
+    }
+    let apothem_m = f.arena.apothem_m.unwrap_or(DODECAGON_APOTHEM_M);
+    if !(apothem_m > 0.2) {
+        return Err(format!("arena.apothem_m is {apothem_m}, expected more than 0.2 m"));
+    }
+    if f.robots == 0 || f.robots > 200 {
+        return Err(format!("robots = {}, expected 1 to 200", f.robots));
+    }
+    let steps = (f.duration_s * f64::from(hal::STEPS_PER_SECOND)).round();
+    if !(1.0..=1e6).contains(&steps) {
+        return Err(format!("duration_s = {}, expected a positive duration", f.duration_s));
+    }
+    let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
+    let find = |name: &str, what: &str| {
+        names.iter().position(|n| n == name).ok_or_else(|| {
+            format!("{what} names region `{name}`, which is not defined (regions: {})", names.join(", "))
+        })
+    };
+    let mut regions = Vec::new();
+    for r in &f.regions {
+        let what = format!("region `{}`", r.name);
+        let kinds = [r.disc.is_some(), r.half_plane.is_some(), r.band.is_some(), r.outside.is_some()];
+        if kinds.iter().filter(|&&k| k).count() != 1 {
+            return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
+        }
+        regions.push(if let Some(d) = &r.disc {
+            if !(d.radius_m > 0.0) {
+                return Err(format!("{what}: radius_m must be > 0"));
+            }
+            Region::Disc { center: Vector2::new(d.center_m[0], d.center_m[1]), radius: d.radius_m }
+        } else if let Some(h) = &r.half_plane {
+            Region::HalfPlane {
+                point: Vector2::from(h.point_m),
+                normal: unit(h.normal, &what)?,
+                inclusive: h.inclusive,
+            }
+        } else if let Some(b) = &r.band {
+            Region::Band { point: Vector2::from(b.point_m), normal: unit(b.normal, &what)?, width: b.width_m }
+        } else {
+            let other = find(r.outside.as_deref().unwrap_or_default(), &what)?;
+            if names[other] == r.name {
+                return Err(format!("{what} cannot be outside itself"));
+            }
+            Region::Outside(other)
+        });
+    }
+    let floor_of = |list: &[FloorFile], what: &str| -> Result<Vec<(usize, Color)>, String> {
+        list.iter().map(|fl| Ok((find(&fl.region, what)?, fl.color))).collect()
+    };
+    let floor = floor_of(&f.floor, "a floor entry")?;
+    let lights = f
+        .lights
+        .iter()
+        .map(|l| {
+            if l.intensity < 0.0 {
+                Err("a light's intensity must be ≥ 0".to_string())
+            } else {
+                Ok(Light { position: l.position_m, intensity: l.intensity })
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for (axis, [lo, hi]) in [("x_m", f.start.x_m), ("y_m", f.start.y_m)] {
+        if !(lo < hi) {
+            return Err(format!("start.{axis} = [{lo}, {hi}] is empty"));
+        }
+    }
+    let beacon = match f.beacon {
+        None => None,
+        Some(b) => {
+            let start_step = match b.start_step {
+                StepFile::Fixed(s) => StartStep::Fixed(s),
+                StepFile::Uniform([lo, hi]) if lo < hi => StartStep::Uniform(lo, hi),
+                StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
+            };
+            Some(Beacon {
+                position: Vector2::from(b.position_m),
+                range_m: b.range_m,
+                start_step,
+                switch_step: b.switch_step,
+            })
+        }
+    };
+    if beacon.as_ref().is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
+        return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());
+    }
+    let mut cases = Vec::new();
+    for c in &f.cases {
+        let what = format!("case `{}`", c.name);
+        if let Some(m) = c.beacon_message {
+            if beacon.is_none() {
+                return Err(format!("{what} sets a beacon message, but the mission has no [beacon]"));
+            }
+            if !f.messages.contains(&m) {
+                return Err(format!("{what}: beacon_message {m} is not among the mission's messages {:?}", f.messages));
+            }
+        } else if beacon.is_some() {
+            return Err(format!("{what} must set beacon_message (the mission has a beacon)"));
+        }
+        cases.push(Case { name: c.name.clone(), floor: floor_of(&c.floor, &what)?, beacon_message: c.beacon_message });
+    }
+    if cases.is_empty() {
+        if beacon.is_some() {
+            return Err("a mission with a beacon needs [[cases]] giving its message".to_string());
+        }
+        cases.push(Case { name: "default".to_string(), floor: Vec::new(), beacon_message: None });
+    }
+    let (objective_file, name) = match (reference, f.reference_objective) {
+        (false, _) => (f.objective, f.name.clone()),
+        (true, Some(r)) => (r, format!("{}{REFERENCE_SUFFIX}", f.name)),
+        (true, None) => return Err(format!("mission {} has no [reference_objective]", f.name)),
+    };
+    let objective = objective(objective_file, &names, &cases, &f.messages, beacon.is_some())?;
+    Ok(Mission {
+        name,
+        description: f.description,
+        robots: f.robots,
+        steps: steps as u32,
+        messages: f.messages,
+        apothem_m,
+        regions,
+        region_names: names,
+        floor,
+        lights,
+        start: (f.start.x_m, f.start.y_m),
+        beacon,
+        cases,
+        model_overrides: f.model,
+        objective,
+        source: source.to_string(),
+    })
+}
+
+fn objective(
+    o: ObjectiveFile,
+    names: &[String],
+    cases: &[Case],
+    messages: &[u8],
+    has_beacon: bool,
+) -> Result<Objective, String> {
+    let find = |name: &str| {
+        names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| format!("objective names region `{name}`, which is not defined"))
+    };
+    if o.count_beacon && !has_beacon {
+        return Err("objective.count_beacon is set, but the mission has no beacon".to_string());
+    }
+    let in_region_only = [
+        ("target", o.target.is_some()),
+        ("target_by_case", o.target_by_case.is_some()),
+        ("target_by_message", o.target_by_message.is_some()),
+    ];
+    let stop_only = [
+        ("trigger", o.trigger.is_some()),
+        ("time_penalty", o.time_penalty.is_some()),
+        ("motion", o.motion.is_some()),
+        ("threshold_m", o.threshold_m.is_some()),
+        ("accounting", o.accounting.is_some()),
+    ];
+    match o.kind.as_str() {
+        "in-region" => {
+            if let Some((field, _)) = stop_only.iter().find(|(_, set)| *set) {
+                return Err(format!("objective kind \"in-region\" takes no `{field}`"));
+            }
+            let target =
+                match (o.target, o.target_by_case, o.target_by_message) {
+                    (Some(t), None, None) => Target::Fixed(find(&t)?),
+                    (None, Some(by_case), None) => {
+                        let mut v = Vec::new();
+                        for c in cases {
+                            let region = by_case
+                                .get(&c.name)
+                                .ok_or_else(|| format!("target_by_case has no entry for case `{}`", c.name))?;
+                            v.push(find(region)?);
+                        }
+                        if let Some(extra) = by_case.keys().find(|k| !cases.iter().any(|c| &c.name == *k)) {
+                            return Err(format!("target_by_case names case `{extra}`, which is not defined"));
+                        }
+                        Target::ByCase(v)
+                    }
+                    (None, None, Some(by_message)) => {
+                        if !has_beacon {
+                            return Err("target_by_message needs a [beacon]".to_string());
+                        }
+                        let mut v = Vec::new();
+                        for (byte, region) in &by_message {
+                            let b: u8 =
+                                byte.parse().map_err(|_| format!("target_by_message key `{byte}` is not a byte"))?;
+                            if !messages.contains(&b) {
+                                return Err(format!(
+                                    "target_by_message key {b} is not among the mission's messages {messages:?}"
+                                ));
+                            }
+                            v.push((b, find(region)?));
+                        }
+                        if let Some(m) = messages.iter().find(|m| !v.iter().any(|(b, _)| b == *m)) {
+                            return Err(format!("target_by_message has no entry for message {m}"));
+                        }
+                        Target::ByMessage(v)
+                    }
+                    _ => return Err(
+                        "objective kind \"in-region\" needs exactly one of target, target_by_case, target_by_message"
+                            .to_string(),
+                    ),
+                };
+            Ok(Objective::InRegion { constant: o.constant, target, count_beacon: o.count_beacon })
+        }
+        "stop" => {
+            if let Some((field, _)) = in_region_only.iter().find(|(_, set)| *set) {
+                return Err(format!("objective kind \"stop\" takes no `{field}`"));
+            }
+            let trigger = match o.trigger.as_deref() {
+                Some("beacon") if has_beacon => Trigger::Beacon,
+                Some("beacon") => return Err("trigger = \"beacon\" needs a [beacon]".to_string()),
+                Some(region) => Trigger::Region(find(region)?),
+                None => return Err("objective kind \"stop\" needs a trigger (a region name or \"beacon\")".to_string()),
+            };
+            let threshold_m = o.threshold_m.ok_or("objective kind \"stop\" needs threshold_m")?;
+            if !(threshold_m > 0.0) {
+                return Err(format!("threshold_m = {threshold_m}, expected > 0"));
+            }
+            Ok(Objective::Stop {
+                constant: o.constant,
+                trigger,
+                time_penalty: o.time_penalty.unwrap_or(false),
+                motion: o.motion.ok_or("objective kind \"stop\" needs motion (\"euclidean\" or \"per-axis\")")?,
+                threshold_m,
+                accounting: o.accounting.unwrap_or(Accounting::Paper),
+                count_beacon: o.count_beacon,
+            })
+        }
+        other => Err(format!("objective kind `{other}` is not known (expected \"in-region\" or \"stop\")")),
+    }
+}

@@ -1,0 +1,246 @@
+//! Simulation models: noise levels, range-and-bearing settings and pseudo-reality perturbations,
+//! read from TOML files whose every value carries its unit.
+
+use serde::Deserialize;
+
+use crate::SimError;
+
+/// The design model's file (values of the reference Gianduja experiment files).
+pub const DESIGN: &str = include_str!("../models/design.toml");
+/// The pseudo-reality's file.
+pub const PSEUDO_REALITY: &str = include_str!("../models/pseudo-reality.toml");
+
+/// A simulation model.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Short name (`design`, `pseudo-reality`).
+    pub name: String,
+    /// One line saying what it is.
+    #[serde(default)]
+    pub description: String,
+    /// Wheel actuation.
+    pub wheels: Wheels,
+    /// Proximity sensors.
+    pub proximity: Noise,
+    /// Light sensors.
+    pub light: Noise,
+    /// Ground sensors.
+    pub ground: Noise,
+    /// Range-and-bearing board.
+    pub rab: Rab,
+    /// Per-run perturbations (pseudo-realities only).
+    #[serde(default)]
+    pub perturbation: Perturbation,
+    /// The TOML table it was read from, for applying a mission's overrides.
+    #[serde(skip)]
+    pub(crate) table: toml::Table,
+}
+
+/// Wheel actuation noise.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wheels {
+    /// σ of the multiplicative Gaussian noise: each wheel v ← v + v·N(0, σ) every step.
+    pub noise_std_dev: f64,
+}
+
+/// Uniform sensor noise.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    /// L: U(−L, L) added to every reading every step, then clamped to [0, 1].
+    pub noise_level: f64,
+}
+
+/// Range-and-bearing settings of the robots.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rab {
+    /// Emission range of a robot, in metres (centre to centre).
+    pub range_m: f64,
+    /// Probability that a packet in range is lost.
+    pub loss_probability: f64,
+    /// σ, in metres, of the random 3-D vector added to the sender's relative position.
+    pub noise_std_dev_m: f64,
+    /// Largest number of packets delivered per step (0 = no limit).
+    pub max_packets: u32,
+}
+
+/// The warp T(x) of a pseudo-reality: convex or concave (½ each), α = max_alpha·U(0, 1).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Warp {
+    /// Largest α (0 = no warp, 1 = strongest).
+    pub max_alpha: f64,
+    /// M for range warps, in cm.
+    #[serde(default)]
+    pub scale_cm: Option<f64>,
+    /// M for wheel warps, in m/s.
+    #[serde(default)]
+    pub scale_m_s: Option<f64>,
+}
+
+/// Per-packet bearing offsets of a pseudo-reality.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BearingOffset {
+    /// σ of the normal offset, degrees.
+    pub std_dev_deg: f64,
+    /// Truncation of the offset to ±limit, degrees.
+    pub limit_deg: f64,
+}
+
+/// The per-run perturbations of a pseudo-reality; absent ones are off.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Perturbation {
+    /// Warp of the reported range (needs `scale_cm`).
+    pub rab_range: Option<Warp>,
+    /// Offset of each packet's bearing.
+    pub rab_bearing: Option<BearingOffset>,
+    /// Warp of each wheel's speed (needs `scale_m_s`).
+    pub wheels: Option<Warp>,
+    /// Warp of each proximity reading (M = 1).
+    pub proximity: Option<Warp>,
+}
+
+impl Model {
+    /// The built-in model named `name` (`design` or `pseudo-reality`).
+    pub fn builtin(name: &str) -> Option<Model> {
+        let text = match name {
+            "design" => DESIGN,
+            "pseudo-reality" => PSEUDO_REALITY,
+            _ => return None,
+        };
+        Some(Model::parse(text, &format!("built-in model {name}")).expect("built-in models are valid"))
+    }
+
+    /// The design model.
+    pub fn design() -> Model {
+        Model::builtin("design").expect("built in")
+    }
+
+    /// Reads a model from TOML text; `origin` names the file in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Model, SimError> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
+        Model::from_table(table, origin)
+    }
+
+    /// Reads a model from a TOML table, then checks its values.
+    pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<Model, SimError> {
+        let mut model: Model = Model::deserialize(table.clone()).map_err(|e| SimError::file(origin, e))?;
+        model.table = table;
+        model.check().map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })?;
+        Ok(model)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let non_negative = [
+            ("wheels.noise_std_dev", self.wheels.noise_std_dev),
+            ("proximity.noise_level", self.proximity.noise_level),
+            ("light.noise_level", self.light.noise_level),
+            ("ground.noise_level", self.ground.noise_level),
+            ("rab.range_m", self.rab.range_m),
+            ("rab.noise_std_dev_m", self.rab.noise_std_dev_m),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("`{name}` is {v}, expected a number ≥ 0"));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.rab.loss_probability) {
+            return Err(format!(
+                "`rab.loss_probability` is {}, expected a probability in [0, 1]",
+                self.rab.loss_probability
+            ));
+        }
+        let p = &self.perturbation;
+        for (name, warp) in [("rab_range", p.rab_range), ("wheels", p.wheels), ("proximity", p.proximity)] {
+            if let Some(w) = warp
+                && !(0.0..=1.0).contains(&w.max_alpha)
+            {
+                return Err(format!("`perturbation.{name}.max_alpha` is {}, expected [0, 1]", w.max_alpha));
+            }
+        }
+        if p.rab_range.is_some_and(|w| w.scale_cm.is_none_or(|m| m <= 0.0)) {
+            return Err("`perturbation.rab_range` needs `scale_cm` > 0".to_string());
+        }
+        if p.wheels.is_some_and(|w| w.scale_m_s.is_none_or(|m| m <= 0.0)) {
+            return Err("`perturbation.wheels` needs `scale_m_s` > 0".to_string());
+        }
+        if let Some(b) = p.rab_bearing
+            && !(b.std_dev_deg >= 0.0 && b.limit_deg >= 0.0)
+        {
+            return Err("`perturbation.rab_bearing` needs std_dev_deg ≥ 0 and limit_deg ≥ 0".to_string());
+        }
+        Ok(())
+    }
+}
+
+/// Merges `overrides` into `base`, table by table (a mission's `[model]` over a model file).
+pub(crate) fn merge(base: &mut toml::Table, overrides: &toml::Table) {
+    for (key, value) in overrides {
+        match (base.get_mut(key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            _ => {
+                base.insert(key.clone(), value.clone());
+            }
+        }
+    }
+}
+
+impl Warp {
+    /// T(x) for this run's α and shape (`convex` or its inverse), scale `m`; x ≥ 0.
+    pub fn apply(alpha: f64, convex: bool, m: f64, x: f64) -> f64 {
+        if alpha <= 0.0 {
+            return x;
+        }
+        let u = x / m;
+        let y = if convex {
+            (1.0 - alpha) * u + alpha * u * u
+        } else {
+            (-(1.0 - alpha) + ((1.0 - alpha).powi(2) + 4.0 * alpha * u).max(0.0).sqrt()) / (2.0 * alpha)
+        };
+        (m * y).max(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_models_carry_the_reference_values() {
+        let d = Model::design();
+        assert_eq!((d.wheels.noise_std_dev, d.rab.range_m, d.rab.loss_probability), (0.05, 0.5, 0.8));
+        assert_eq!((d.ground.noise_level, d.rab.noise_std_dev_m, d.rab.max_packets), (0.002, 0.0, 0));
+        assert_eq!(d.perturbation, Perturbation::default());
+        let p = Model::builtin("pseudo-reality").unwrap();
+        assert_eq!((p.wheels.noise_std_dev, p.rab.loss_probability, p.light.noise_level), (0.15, 0.9, 0.9));
+        assert!(p.perturbation.rab_range.is_some() && p.perturbation.proximity.is_some());
+    }
+
+    #[test]
+    fn unknown_and_bad_fields_are_refused_with_their_name() {
+        let typo = DESIGN.replace("noise_std_dev_m", "nois_std_deviation");
+        let e = Model::parse(&typo, "typo.toml").unwrap_err().to_string();
+        assert!(e.contains("typo.toml") && e.contains("unknown field `nois_std_deviation`"), "{e}");
+        let bad = DESIGN.replace("loss_probability = 0.8", "loss_probability = 1.8");
+        let e = Model::parse(&bad, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains("rab.loss_probability") && e.contains("1.8"), "{e}");
+    }
+
+    #[test]
+    fn warps_fix_the_ends_and_invert_each_other() {
+        for convex in [true, false] {
+            assert!((Warp::apply(0.5, convex, 100.0, 0.0)).abs() < 1e-12);
+            assert!((Warp::apply(0.5, convex, 100.0, 100.0) - 100.0).abs() < 1e-9);
+        }
+        let x = 37.0;
+        let y = Warp::apply(0.4, true, 100.0, x);
+        assert!(y < x);
+        assert!((Warp::apply(0.4, false, 100.0, y) - x).abs() < 1e-9);
+        assert_eq!(Warp::apply(0.0, true, 100.0, x), x);
+    }
+}
