@@ -39,6 +39,14 @@ impl Account {
         Account { objective: mission.objective.clone(), cost: 0.0, previous, second_phase: false }
     }
 
+    /// Makes `p` the start position of body `i` (before the first step).
+    pub fn set_start(&mut self, i: usize, p: Vector2<f64>) {
+        let from_origin = matches!(self.objective, Objective::Stop { accounting: Accounting::Reference, .. });
+        if !from_origin && i < self.previous.len() {
+            self.previous[i] = p;
+        }
+    }
+
     /// The score so far: the objective's constant minus the cost accumulated so far.
     pub fn score(&self) -> f64 {
         match self.objective {

@@ -300,9 +300,13 @@ impl<'a> World<'a> {
         self.account.score()
     }
 
-    /// Places body `i` (robots, then beacon) at `pose`, for scenario tests and tools.
+    /// Places body `i` (robots, then beacon) at `pose`, for scenario tests and tools. Before the
+    /// first step this is also the body's start pose for the objective.
     pub fn set_pose(&mut self, i: usize, pose: Pose) {
         self.poses[i] = pose;
+        if self.tick == 0 {
+            self.account.set_start(i, pose.position);
+        }
         self.update_frames();
         self.update_distances();
     }

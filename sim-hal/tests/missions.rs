@@ -1,0 +1,215 @@
+//! Mission objectives against scores worked out by hand.
+
+mod common;
+
+use common::*;
+use hal::Command;
+use sim_hal::mission::REFERENCE_SUFFIX;
+use sim_hal::world::Pose;
+use sim_hal::{BEACON_ID, Mission, Model, World};
+
+fn builtin(name: &str) -> Mission {
+    Mission::builtin(name).unwrap_or_else(|| panic!("no mission {name}")).unwrap()
+}
+
+fn model_for(mission: &Mission) -> Model {
+    mission.effective_model(&Model::design()).unwrap()
+}
+
+/// Runs `mission` with every robot standing still, after `setup`; returns the world at the end.
+fn still<'a>(mission: &'a Mission, model: &'a Model, seed: u64, setup: impl FnOnce(&mut World<'a>)) -> World<'a> {
+    let mut world = World::new(mission, model, seed).unwrap();
+    setup(&mut world);
+    world.run(drive(Command::STOP));
+    world
+}
+
+#[test]
+fn every_builtin_mission_loads_with_its_reference_variant() {
+    let names = Mission::builtin_names();
+    for base in ["aggregation", "stop", "decision", "beacon-aggregation", "beacon-stop", "beacon-decision"] {
+        let m = builtin(base);
+        assert_eq!((m.robots, m.steps), (20, 1200), "{base}");
+        assert!(names.contains(&base.to_string()));
+    }
+    for name in ["stop", "beacon-aggregation", "beacon-stop", "beacon-decision"] {
+        let full = format!("{name}{REFERENCE_SUFFIX}");
+        assert!(names.contains(&full), "{full}");
+        assert_eq!(builtin(&full).name, full);
+    }
+    assert!(Mission::builtin("aggregation@reference").unwrap().is_err());
+    assert!(Mission::builtin("foraging").is_none());
+    assert_eq!(builtin("beacon-stop").messages, [10, 160]);
+    assert!((model_for(&builtin("beacon-stop")).rab.range_m - 0.6).abs() < 1e-12);
+    assert!((model_for(&builtin("stop")).rab.range_m - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn standing_still_scores_zero_where_robots_start_off_target() {
+    for name in ["aggregation", "stop", "beacon-aggregation"] {
+        let mission = builtin(name);
+        let model = model_for(&mission);
+        for seed in 0..3 {
+            let world = still(&mission, &model, seed, |_| {});
+            assert_eq!(world.score(), 0.0, "{name} seed {seed}");
+        }
+    }
+    // The reference objective counts the beacon (never on target) and subtracts from 25201.
+    let mission = builtin("beacon-aggregation@reference");
+    let model = model_for(&mission);
+    assert_eq!(still(&mission, &model, 0, |_| {}).score(), 1.0);
+}
+
+/// 20 non-overlapping poses inside a disc of radius 0.26 around (cx, cy).
+fn cluster(cx: f64, cy: f64) -> Vec<Pose> {
+    let mut out = Vec::new();
+    for i in -2..=2 {
+        for j in -2..=1 {
+            out.push(pose(cx + 0.08 * i as f64, cy + 0.08 * j as f64 + 0.04, 0.0));
+        }
+    }
+    assert!(out.iter().all(|p| ((p.position.x - cx).powi(2) + (p.position.y - cy).powi(2)).sqrt() < 0.26));
+    out
+}
+
+#[test]
+fn robots_on_the_white_spot_score_every_step() {
+    let mission = builtin("aggregation");
+    let model = model_for(&mission);
+    let world = still(&mission, &model, 0, |w| {
+        for (i, p) in cluster(0.5, 0.5).into_iter().enumerate() {
+            w.set_pose(i, p);
+        }
+    });
+    assert_eq!(world.score(), 24000.0);
+}
+
+#[test]
+fn stop_charges_time_and_stillness_until_the_spot_is_found() {
+    let mission = builtin("stop");
+    let model = model_for(&mission);
+    // Nobody finds the spot: every robot-step costs 1 (time) + 1 (not moving).
+    assert_eq!(still(&mission, &model, 4, |_| {}).score(), 0.0);
+    // Robot 0 starts on the spot: step 1 is the trigger step (20 time + 20 still), then standing
+    // still costs nothing.
+    let world = still(&mission, &model, 4, |w| w.set_pose(0, pose(0.6, 0.8, 0.0)));
+    assert_eq!(world.score(), 48000.0 - 40.0);
+    // The reference accounting starts from the origin (everyone "moved" at step 1 unless near an
+    // axis) and spares the robot on the spot at the trigger step.
+    let reference = builtin("stop@reference");
+    let model = model_for(&reference);
+    let world = still(&reference, &model, 4, |w| w.set_pose(0, pose(0.6, 0.8, 0.0)));
+    let near_axis =
+        world.poses()[..20].iter().filter(|p| p.position.x.abs() < 0.0005 && p.position.y.abs() < 0.0005).count();
+    assert_eq!(world.score(), 48000.0 - 20.0 - near_axis as f64);
+}
+
+#[test]
+fn beacon_stop_charges_stillness_until_the_beacon_speaks() {
+    let mission = builtin("beacon-stop");
+    let model = model_for(&mission);
+    for seed in 0..4 {
+        let world = still(&mission, &model, seed, |_| {});
+        let start = world.beacon().unwrap().start_step;
+        assert!((400..600).contains(&start));
+        // The beacon's broadcast condition first holds at step start + 2: steps 1..=start + 2 are
+        // phase 0, every robot still.
+        assert_eq!(world.score(), 24000.0 - 20.0 * f64::from(start + 2), "seed {seed}");
+    }
+}
+
+#[test]
+fn beacon_stop_reference_counts_the_beacon_and_tests_each_axis() {
+    let mission = builtin("beacon-stop@reference");
+    let model = model_for(&mission);
+    let world = still(&mission, &model, 1, |_| {});
+    let start = world.beacon().unwrap().start_step;
+    // Step 1 compares with the origin: only entities near both axes count as still (the beacon at
+    // (0, 0.5) is neither still nor moving). Steps 2..=start + 1: all 21 still. Trigger step spared.
+    let step1 = world.poses().iter().filter(|p| p.position.x.abs() < 0.0005 && p.position.y.abs() < 0.0005).count();
+    assert_eq!(world.score(), 24000.0 - step1 as f64 - 21.0 * f64::from(start));
+}
+
+#[test]
+fn decision_counts_robots_in_the_wrong_half() {
+    let mission = builtin("decision");
+    let model = model_for(&mission);
+    let mut cases = std::collections::BTreeSet::new();
+    for seed in 0..8 {
+        let world = still(&mission, &model, seed, |_| {});
+        let case = &mission.cases[world.case()].name;
+        cases.insert(case.clone());
+        // Black: the cost counts y <= 0; white: y >= 0.
+        let wrong = world
+            .poses()
+            .iter()
+            .filter(|p| if case == "black" { p.position.y <= 0.0 } else { p.position.y >= 0.0 })
+            .count();
+        assert_eq!(world.score(), 24000.0 - 1200.0 * wrong as f64, "seed {seed}");
+    }
+    assert_eq!(cases.len(), 2, "both spot colours occur");
+}
+
+#[test]
+fn beacon_decision_switches_target_after_sixty_seconds() {
+    let mission = builtin("beacon-decision");
+    let model = model_for(&mission);
+    for seed in 0..6 {
+        let world = still(&mission, &model, seed, |_| {});
+        let first = mission.cases[world.case()].beacon_message.unwrap();
+        let on_black = world.poses()[..20].iter().filter(|p| p.position.y <= -0.5).count() as f64;
+        let wrong = |message: u8| if message == 160 { 20.0 - on_black } else { on_black };
+        let second = if first == 160 { 10 } else { 160 };
+        // The switch follows the accounting of step 602 (t = 601 > 600).
+        let expected = 24000.0 - 602.0 * wrong(first) - 598.0 * wrong(second);
+        assert_eq!(world.score(), expected, "seed {seed}");
+        assert_eq!(world.beacon().unwrap().message, second);
+    }
+}
+
+#[test]
+fn the_beacon_speaks_from_step_three_with_its_own_id() {
+    let mission = builtin("beacon-aggregation");
+    let model = mission.effective_model(&exact_model()).unwrap();
+    let mut world = World::new(&mission, &model, 5).unwrap();
+    let message = mission.cases[world.case()].beacon_message.unwrap();
+    // A robot 20 cm from the beacon, no one in between.
+    world.set_pose(0, pose(0.0, 0.3, 90.0));
+    let mut first_heard = None;
+    for step in 1..=10 {
+        world.step(drive(Command::STOP));
+        let heard = world.readings(0).packets.iter().find(|p| p.sender_id() == BEACON_ID).copied();
+        if let (Some(p), None) = (heard, first_heard) {
+            first_heard = Some(step);
+            assert_eq!(p.message(), message);
+        }
+    }
+    // TBar = 0: the beacon's control step 2 (s = 1 > 0) sets its payload, on the air in step 3.
+    assert_eq!(first_heard, Some(3));
+    let mut world = World::new(&mission, &model, 5).unwrap();
+    world.set_pose(0, pose(0.0, 0.3, 90.0));
+    for _ in 0..2 {
+        world.step(drive(Command::STOP));
+        assert!(world.readings(0).packets.iter().all(|p| p.sender_id() != BEACON_ID));
+    }
+}
+
+#[test]
+fn mission_files_with_mistakes_are_refused_with_their_place() {
+    let bad = |text: &str| Mission::parse(text, "my.toml", false).unwrap_err().to_string();
+    let base = sim_hal::mission::BUILTIN[0].1;
+    let e = bad(&base.replace("robots = 20", "robots = 20\nrobot_count = 3"));
+    assert!(e.contains("my.toml") && e.contains("unknown field `robot_count`"), "{e}");
+    let e = bad(&base.replace("target = \"white-spot\"", "target = \"white\""));
+    assert!(e.contains("region `white`, which is not defined"), "{e}");
+    let e = bad(&base.replace("kind = \"in-region\"", "kind = \"foraging\""));
+    assert!(e.contains("objective kind `foraging` is not known"), "{e}");
+    let e = bad(&base.replace(
+        "radius_m = 0.3 }\n\n[[regions]]\nname = \"black-spot\"",
+        "radius_m = -1 }\n\n[[regions]]\nname = \"black-spot\"",
+    ));
+    assert!(e.contains("radius_m must be > 0"), "{e}");
+    let stop = sim_hal::mission::BUILTIN[1].1;
+    let e = bad(&stop.replace("threshold_m = 0.005\n", ""));
+    assert!(e.contains("needs threshold_m"), "{e}");
+}
