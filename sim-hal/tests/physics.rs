@@ -131,7 +131,7 @@ fn a_crowded_swarm_keeps_bodies_apart_and_inside() {
         let t = world.tick();
         world.step(|i, robot| {
             use hal::Robot;
-            let turn = if (t / 30 + i as u32) % 3 == 0 { 0.06 } else { 0.12 };
+            let turn = if (t / 30 + i as u32).is_multiple_of(3) { 0.06 } else { 0.12 };
             robot.act(&wheels(0.12, turn)).unwrap();
         });
         let poses = world.poses();
