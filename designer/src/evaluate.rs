@@ -35,9 +35,24 @@ pub fn swarm(controller: &Controller, robots: usize, run_seed: u64) -> Result<(V
 /// Runs `controller` once on `mission` under `model` (already carrying the mission's
 /// overrides) with run seed `run_seed`, and returns the score.
 pub fn run_once(controller: &Controller, mission: &Mission, model: &Model, run_seed: u64) -> Result<f64> {
+    run_observed(controller, mission, model, run_seed, |_, _| {})
+}
+
+/// As [`run_once`], calling `observe(world, executors)` after every step (for traces).
+pub fn run_observed(
+    controller: &Controller,
+    mission: &Mission,
+    model: &Model,
+    run_seed: u64,
+    mut observe: impl FnMut(&World<'_>, &[Executor]),
+) -> Result<f64> {
     let mut world = World::new(mission, model, run_seed)?;
     let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed)?;
-    Ok(world.run(|i, robot| {
-        let Ok(_) = runtime::tick(robot, &mut executors[i], &mut generators[i]);
-    }))
+    while !world.is_done() {
+        world.step(|i, robot| {
+            let Ok(_) = runtime::tick(robot, &mut executors[i], &mut generators[i]);
+        });
+        observe(&world, &executors);
+    }
+    Ok(world.score())
 }

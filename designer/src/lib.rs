@@ -5,10 +5,22 @@
 //! methods, and runs experiments.
 //!
 //! # Layout
-//! - [`evaluate`]: running a controller on a mission in the simulator.
+//! - [`scenario`]: missions and models by name or file.
+//! - [`evaluate`]: running a controller on a mission in the simulator; seeds.
+//! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`].
+//! - [`stats`]: summaries of scores.
+//! - [`trace`]: JSON Lines traces of a run.
+//! - [`bench`]: simulator timing on the paper's missions.
+//! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
 //! - [`files`]: reading controller files of any form, writing files atomically.
 //! - [`cli`]: the `gianduja` commands.
 
+pub mod bench;
 pub mod cli;
+pub mod engine;
 pub mod evaluate;
 pub mod files;
+pub mod scenario;
+pub mod serve;
+pub mod stats;
+pub mod trace;

@@ -2,36 +2,13 @@
 //! public AutoMoDe string of the fixture file goes through import → export → re-import, and
 //! `epuck-runtime verify` accepts the imported file.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::{epuck_runtime, gianduja, temp_dir};
 use fsm_format::{Method, automode};
-
-fn gianduja(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gianduja")).args(args).output().expect("gianduja runs")
-}
-
-/// The `epuck-runtime` binary of the same build (built on demand when testing this crate alone).
-fn epuck_runtime() -> PathBuf {
-    let path = Path::new(env!("CARGO_BIN_EXE_gianduja")).with_file_name("epuck-runtime");
-    if !path.exists() {
-        let profile_dir = path.parent().unwrap().file_name().unwrap().to_string_lossy().to_string();
-        let mut build = Command::new(env!("CARGO"));
-        build.args(["build", "-p", "runtime", "--bin", "epuck-runtime"]);
-        if profile_dir != "debug" {
-            build.args(["--profile", &profile_dir]);
-        }
-        assert!(build.status().unwrap().success(), "building epuck-runtime");
-    }
-    path
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gianduja-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn fixture_strings() -> Vec<(Method, String)> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/automode-strings.txt");

@@ -22,7 +22,12 @@
 //! - [`Robot`]: the trait every back end implements.
 //! - [`sensors`]: the fixed sensor layout (the angles the e-puck reports).
 //! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
+//! - [`null`]: a robot without hardware, for dry runs.
+//! - `lockstep` (feature `lockstep`): the wire protocol between the simulator and robot processes.
 
+#[cfg(feature = "lockstep")]
+pub mod lockstep;
+pub mod null;
 pub mod rng;
 pub mod sensors;
 

@@ -106,6 +106,11 @@ pub struct Perturbation {
 }
 
 impl Model {
+    /// The TOML table this model was read from (with any overrides applied).
+    pub fn table(&self) -> &toml::Table {
+        &self.table
+    }
+
     /// The built-in model named `name` (`design` or `pseudo-reality`).
     pub fn builtin(name: &str) -> Option<Model> {
         let text = match name {

@@ -640,37 +640,44 @@ impl<'a> World<'a> {
                 }
             }
         }
-        let mut values = [0.0f64; 8];
-        if near_wall || !near.is_empty() {
-            for (j, value) in values.iter_mut().enumerate() {
+        let mut hits = [f64::INFINITY; 8];
+        // A ray's line passes through the robot's centre, so it can hit a body only if the body
+        // subtends it: at most the ray nearest the body's direction and one neighbour (the body's
+        // half-width is below 30°, the rays 45° apart). Test those three.
+        for &k in near {
+            let rel = self.poses[k].position - pose.position;
+            let local = Vector2::new(c * rel.x + s * rel.y, -s * rel.x + c * rel.y);
+            let sector = ((atan2(local.y, local.x) - PI / 16.0) / (PI / 4.0)).round() as i64;
+            for offset in [-1, 0, 1] {
+                let j = (sector + offset).rem_euclid(8) as usize;
+                let dir = self.ring[j];
+                let oc = dir * PROXIMITY_RING_M - local;
+                let b = dir.dot(&oc);
+                let cc = oc.norm_squared() - BODY_RADIUS_M * BODY_RADIUS_M;
+                let disc = b * b - cc;
+                if disc < 0.0 {
+                    continue;
+                }
+                let t = if cc <= 0.0 { 0.0 } else { -b - disc.sqrt() };
+                if t >= 0.0 {
+                    hits[j] = hits[j].min(t);
+                }
+            }
+        }
+        for n in &walls[..wall_count] {
+            for (j, hit) in hits.iter_mut().enumerate() {
                 let dir = rotate(self.ring[j]);
-                let origin = pose.position + dir * PROXIMITY_RING_M;
-                let mut hit = f64::INFINITY;
-                for &k in near {
-                    let oc = origin - self.poses[k].position;
-                    let b = dir.dot(&oc);
-                    let cc = oc.norm_squared() - BODY_RADIUS_M * BODY_RADIUS_M;
-                    let disc = b * b - cc;
-                    if disc < 0.0 {
-                        continue;
-                    }
-                    let t = if cc <= 0.0 { 0.0 } else { -b - disc.sqrt() };
-                    if t >= 0.0 {
-                        hit = hit.min(t);
-                    }
+                let towards = n.dot(&dir);
+                if towards > 0.0 {
+                    let origin = pose.position + dir * PROXIMITY_RING_M;
+                    *hit = hit.min(((self.inner_apothem - n.dot(&origin)) / towards).max(0.0));
                 }
-                if near_wall {
-                    for n in &walls[..wall_count] {
-                        let towards = n.dot(&dir);
-                        if towards > 0.0 {
-                            let t = ((self.inner_apothem - n.dot(&origin)) / towards).max(0.0);
-                            hit = hit.min(t);
-                        }
-                    }
-                }
-                if hit <= PROXIMITY_RANGE_M {
-                    *value = (298.701 * hit * hit - 36.8961 * hit + 1.08212).clamp(0.0, 1.0);
-                }
+            }
+        }
+        let mut values = [0.0f64; 8];
+        for (value, &hit) in values.iter_mut().zip(&hits) {
+            if hit <= PROXIMITY_RANGE_M {
+                *value = (298.701 * hit * hit - 36.8961 * hit + 1.08212).clamp(0.0, 1.0);
             }
         }
         let level = self.model.proximity.noise_level;
@@ -699,10 +706,11 @@ impl<'a> World<'a> {
         let rise = light[2] / horizontal;
         // Bodies: the ray enters body k at horizontal distance t, at height rise·t.
         let body_reach = BODY_HEIGHT_M / rise.max(1e-12) + BODY_RADIUS_M;
-        let candidates: &[usize] = self.near(i);
         let everyone: Vec<usize>;
-        let candidates = if body_reach <= self.near_radius {
-            candidates
+        let candidates = if body_reach <= CLOSE_M {
+            self.close(i)
+        } else if body_reach <= self.near_radius {
+            self.near(i)
         } else {
             everyone = (0..self.poses.len()).filter(|&k| k != i).collect();
             &everyone

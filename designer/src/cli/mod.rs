@@ -1,6 +1,9 @@
 //! The `gianduja` command line: argument parsing and dispatch.
 
+mod bench;
 mod controller;
+mod evaluate;
+mod sim_serve;
 
 use std::process::ExitCode;
 
@@ -19,6 +22,12 @@ enum Command {
     /// Import, export, convert and show controller files.
     #[command(subcommand)]
     Controller(controller::Command),
+    /// Score a controller over simulated runs of a mission.
+    Evaluate(evaluate::Evaluate),
+    /// Time the simulator on the paper's missions (ms per run, robot-steps per second).
+    Bench(bench::Bench),
+    /// Host a simulated world for `epuck-runtime run --backend sim=HOST:PORT` processes.
+    SimServe(sim_serve::SimServe),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -26,6 +35,9 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Controller(c) => controller::run(c),
+        Command::Evaluate(e) => evaluate::run(e),
+        Command::Bench(b) => bench::run(b),
+        Command::SimServe(s) => sim_serve::run(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

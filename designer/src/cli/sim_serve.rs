@@ -1,0 +1,54 @@
+//! `gianduja sim-serve`: host a simulated world for robot processes.
+
+use std::net::TcpListener;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use crate::scenario::Scenario;
+use crate::serve::{Timeouts, serve};
+
+#[derive(Debug, Args)]
+pub(super) struct SimServe {
+    /// The mission (built-in name or file).
+    #[arg(long)]
+    mission: String,
+    /// The simulation model: design, pseudo-reality, or a model file.
+    #[arg(long, default_value = "design")]
+    model: String,
+    /// Evaluation seed; the run is run `--run` of it, as in `gianduja evaluate`.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Which run of the seed.
+    #[arg(long, default_value_t = 0)]
+    run: u64,
+    /// TCP port (0 = any free one; the chosen port is printed).
+    #[arg(long)]
+    port: u16,
+    /// Address to listen on.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+    /// Seconds to wait for all robots to join.
+    #[arg(long, default_value_t = 60.0)]
+    join_timeout: f64,
+    /// Seconds to wait for one robot's command in a step.
+    #[arg(long, default_value_t = 5.0)]
+    step_timeout: f64,
+}
+
+pub(super) fn run(a: SimServe) -> Result<()> {
+    let scenario = Scenario::load(&a.mission, &a.model)?;
+    let listener = TcpListener::bind((a.host.as_str(), a.port))
+        .with_context(|| format!("cannot listen on {}:{}", a.host, a.port))?;
+    let address = listener.local_addr()?;
+    println!("listening on {address}");
+    let timeouts =
+        Timeouts { join: Duration::from_secs_f64(a.join_timeout), step: Duration::from_secs_f64(a.step_timeout) };
+    let served = serve(&listener, &scenario, a.seed, a.run, timeouts, &mut std::io::stderr())?;
+    println!("score {}", served.score);
+    if !served.failures.is_empty() {
+        bail!("{} robot(s) failed during the run; the score does not reflect the controller", served.failures.len());
+    }
+    Ok(())
+}

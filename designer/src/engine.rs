@@ -1,0 +1,79 @@
+//! Evaluation engines: where the simulations of a design run.
+//!
+//! An [`Engine`] turns a batch of [`Task`]s (a controller and a run seed) into scores, in task
+//! order. Every task is a pure function of its inputs, so any engine, on any number of threads
+//! or machines, returns the same scores; [`Local`] runs them on this machine's cores.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::Result;
+use fsm_format::Controller;
+
+use crate::evaluate::run_once;
+use crate::scenario::Scenario;
+
+/// One simulation run to score.
+#[derive(Debug, Clone, Copy)]
+pub struct Task<'a> {
+    /// The controller every robot runs.
+    pub controller: &'a Controller,
+    /// The run seed (see [`crate::evaluate::run_seed`]).
+    pub run_seed: u64,
+}
+
+/// Scores batches of runs.
+pub trait Engine: Sync {
+    /// The scenario the runs are in.
+    fn scenario(&self) -> &Scenario;
+    /// The score of every task, in task order.
+    fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>>;
+}
+
+/// Runs tasks on this machine's threads.
+#[derive(Debug, Clone)]
+pub struct Local {
+    scenario: Scenario,
+    threads: usize,
+}
+
+impl Local {
+    /// An engine for `scenario` on `threads` threads (0 = one per core).
+    pub fn new(scenario: Scenario, threads: usize) -> Local {
+        let threads = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
+        Local { scenario, threads }
+    }
+
+    /// The number of worker threads.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+}
+
+impl Engine for Local {
+    fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {
+        let run = |t: &Task<'_>| run_once(t.controller, &self.scenario.mission, &self.scenario.model, t.run_seed);
+        if self.threads <= 1 || tasks.len() <= 1 {
+            return tasks.iter().map(run).collect();
+        }
+        let next = AtomicUsize::new(0);
+        let results: Mutex<Vec<Option<Result<f64>>>> = Mutex::new((0..tasks.len()).map(|_| None).collect());
+        std::thread::scope(|scope| {
+            for _ in 0..self.threads.min(tasks.len()) {
+                scope.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(task) = tasks.get(i) else { break };
+                        let score = run(task);
+                        results.lock().expect("no worker panics while holding the lock")[i] = Some(score);
+                    }
+                });
+            }
+        });
+        results.into_inner().expect("workers finished").into_iter().map(|r| r.expect("every task ran")).collect()
+    }
+}

@@ -1,0 +1,137 @@
+//! `gianduja sim-serve`: a simulated world whose robots are driven by separate processes over
+//! the lockstep protocol ([`hal::lockstep`]), so the real robot binary runs in the loop.
+//!
+//! The server accepts one connection per robot, hands out robot ids in connection order with
+//! the controller seeds the in-process evaluation uses for those ids, then steps the world:
+//! each step it sends every robot its readings and waits (with a timeout) for its command. A
+//! robot whose process dies, stalls or sends garbage is reported and stands still for the rest
+//! of the run; the server never hangs.
+
+use std::io::Write;
+use std::net::{TcpListener, TcpStream};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use hal::Command;
+use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, WireReadings, read_frame, write_frame};
+use sim_hal::World;
+
+use crate::evaluate::{robot_seed, run_seed};
+use crate::scenario::Scenario;
+
+/// How long to wait for the robots and for each command.
+#[derive(Debug, Clone, Copy)]
+pub struct Timeouts {
+    /// For all robots to connect.
+    pub join: Duration,
+    /// For one robot's command in a step.
+    pub step: Duration,
+}
+
+/// What a served run ended with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Served {
+    /// The mission's score.
+    pub score: f64,
+    /// Robots that failed, with why and at which step.
+    pub failures: Vec<(u8, u32, String)>,
+}
+
+struct Client {
+    stream: TcpStream,
+    alive: bool,
+}
+
+/// Serves run `run` of evaluation seed `seed` of `scenario` on `listener`, reporting progress
+/// on `log`.
+pub fn serve(
+    listener: &TcpListener,
+    scenario: &Scenario,
+    seed: u64,
+    run: u64,
+    timeouts: Timeouts,
+    log: &mut impl Write,
+) -> Result<Served> {
+    let run_seed = run_seed(seed, run);
+    let robots = scenario.mission.robots;
+    let mut world = World::new(&scenario.mission, &scenario.model, run_seed)?;
+    let mut clients: Vec<Client> = Vec::with_capacity(robots);
+    listener.set_nonblocking(true)?;
+    let deadline = Instant::now() + timeouts.join;
+    while clients.len() < robots {
+        match listener.accept() {
+            Ok((mut stream, peer)) => {
+                stream.set_nonblocking(false)?;
+                stream.set_nodelay(true)?;
+                stream.set_read_timeout(Some(timeouts.step))?;
+                let id = clients.len() as u8;
+                match read_frame::<ClientMessage>(&mut stream) {
+                    Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
+                        let welcome = ServerMessage::Welcome {
+                            robot_id: id,
+                            controller_seed: robot_seed(run_seed, usize::from(id)),
+                            steps: scenario.mission.steps,
+                        };
+                        write_frame(&mut stream, &welcome)?;
+                        writeln!(log, "robot {id} joined from {peer}")?;
+                        clients.push(Client { stream, alive: true });
+                    }
+                    Ok(ClientMessage::Hello { protocol }) => {
+                        let reason = format!("protocol {protocol}, this server speaks {PROTOCOL}");
+                        let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
+                        writeln!(log, "refused {peer}: {reason}")?;
+                    }
+                    Ok(other) => writeln!(log, "refused {peer}: {other:?} instead of Hello")?,
+                    Err(e) => writeln!(log, "refused {peer}: {e}")?,
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if Instant::now() > deadline {
+                    bail!("only {} of {robots} robots joined within {:?}", clients.len(), timeouts.join);
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(e) => return Err(e).context("accepting robots"),
+        }
+    }
+    writeln!(log, "all {robots} robots joined; running {} steps of {}", scenario.mission.steps, scenario.mission.name)?;
+    let mut failures = Vec::new();
+    while !world.is_done() {
+        let tick = world.tick() + 1;
+        world.step(|i, robot| {
+            use hal::Robot;
+            let client = &mut clients[i];
+            let command = if client.alive {
+                let readings = WireReadings::from(robot.sense().expect("simulated sensing cannot fail"));
+                let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
+                    .and_then(|()| read_frame::<ClientMessage>(&mut client.stream));
+                match exchange {
+                    Ok(ClientMessage::Act { left_m_s, right_m_s, broadcast }) => {
+                        Command { left_m_s, right_m_s, broadcast }
+                    }
+                    Ok(other) => {
+                        client.alive = false;
+                        failures.push((i as u8, tick, format!("sent {other:?} instead of a command")));
+                        Command::STOP
+                    }
+                    Err(e) => {
+                        client.alive = false;
+                        failures.push((i as u8, tick, e.to_string()));
+                        Command::STOP
+                    }
+                }
+            } else {
+                Command::STOP
+            };
+            robot.act(&command).expect("simulated actuation cannot fail");
+        });
+        for (id, step, why) in failures.iter().filter(|(_, step, _)| *step == tick) {
+            writeln!(log, "robot {id} failed at step {step}: {why}; it stands still from now on")?;
+        }
+    }
+    let score = world.score();
+    for c in clients.iter_mut().filter(|c| c.alive) {
+        let _ = write_frame(&mut c.stream, &ServerMessage::End { score });
+    }
+    Ok(Served { score, failures })
+}

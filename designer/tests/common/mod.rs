@@ -1,0 +1,42 @@
+//! Helpers shared by the command-line tests.
+#![allow(dead_code, unreachable_pub)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs `gianduja` with `args`.
+pub fn gianduja(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gianduja")).args(args).output().expect("gianduja runs")
+}
+
+/// The `epuck-runtime` binary of the same build (built on demand when testing this crate alone).
+pub fn epuck_runtime() -> PathBuf {
+    let path = Path::new(env!("CARGO_BIN_EXE_gianduja")).with_file_name("epuck-runtime");
+    if !path.exists() {
+        let profile_dir = path.parent().unwrap().file_name().unwrap().to_string_lossy().to_string();
+        let mut build = Command::new(env!("CARGO"));
+        build.args(["build", "-p", "runtime", "--bin", "epuck-runtime"]);
+        if profile_dir != "debug" {
+            build.args(["--profile", &profile_dir]);
+        }
+        assert!(build.status().unwrap().success(), "building epuck-runtime");
+    }
+    path
+}
+
+/// A fresh empty directory under the system's temporary directory.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gianduja-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Imports an AutoMoDe string of `method` into `dir/name.gfsm` and returns the path.
+pub fn import(dir: &Path, name: &str, method: &str, string: &str) -> String {
+    let file = dir.join(format!("{name}.gfsm"));
+    let out =
+        gianduja(&["controller", "import", "--method", method, "--automode", string, "-o", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    file.to_str().unwrap().to_string()
+}

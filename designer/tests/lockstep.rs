@@ -1,0 +1,139 @@
+//! The real robot binary in the loop: 20 `epuck-runtime` processes driving a `sim-serve` world
+//! reproduce the in-process score; dead or garbled robots are reported and the server finishes.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use common::{epuck_runtime, gianduja, import, temp_dir};
+use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, read_frame, write_frame};
+
+const STOP_CONTROLLER: &str = "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 1 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 1 --brd1 85";
+
+/// Starts `sim-serve` and returns it with the port it listens on.
+fn serve(args: &[&str]) -> (Child, u16) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .args(["sim-serve", "--port", "0"])
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.as_mut().unwrap()).read_line(&mut first).unwrap();
+    let port = first.trim().rsplit(':').next().unwrap().parse().unwrap();
+    (child, port)
+}
+
+fn score_line(stdout: &str) -> f64 {
+    stdout.lines().find_map(|l| l.strip_prefix("score ")).expect("a score line").parse().unwrap()
+}
+
+fn evaluate_score(controller: &str, mission: &str, seed: &str) -> f64 {
+    let out =
+        gianduja(&["evaluate", controller, "--mission", mission, "--runs", "1", "--seed", seed, "--format", "csv"]);
+    String::from_utf8(out.stdout).unwrap().lines().nth(1).unwrap().rsplit(',').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn twenty_robot_processes_reproduce_the_in_process_score() {
+    let dir = temp_dir("lockstep");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
+    for (mission, seed) in [("stop", "7"), ("aggregation", "3")] {
+        let (server, port) = serve(&["--mission", mission, "--seed", seed]);
+        let address = format!("sim=127.0.0.1:{port}");
+        let robots: Vec<Child> = (0..20)
+            .map(|_| {
+                Command::new(epuck_runtime())
+                    .args(["run", &controller, "--backend", &address])
+                    .stdout(Stdio::piped())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for r in robots {
+            let out = r.wait_with_output().unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(String::from_utf8_lossy(&out.stdout).contains("run over, mission score"));
+        }
+        let out = server.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let served = score_line(&String::from_utf8_lossy(&out.stdout));
+        assert_eq!(served, evaluate_score(&controller, mission, seed), "{mission}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A robot process that joins, answers `steps` steps, then misbehaves.
+fn rogue(port: u16, steps: usize, garbage: bool) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+        let _: ServerMessage = read_frame(&mut s).unwrap();
+        for _ in 0..steps {
+            let _: ServerMessage = read_frame(&mut s).unwrap();
+            write_frame(&mut s, &ClientMessage::Act { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 }).unwrap();
+        }
+        if garbage {
+            let _: ServerMessage = read_frame(&mut s).unwrap();
+            use std::io::Write;
+            s.write_all(&[5, 0, 0, 0, 0xde, 0xad, 0xbe, 0xef, 0xff]).unwrap();
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        // Dropping the stream is the process dying.
+    })
+}
+
+#[test]
+fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
+    let dir = temp_dir("lockstep-faults");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
+    let (server, port) = serve(&["--mission", "stop", "--seed", "1", "--step-timeout", "2"]);
+    let dead = rogue(port, 10, false);
+    std::thread::sleep(Duration::from_millis(100));
+    let garbled = rogue(port, 20, true);
+    std::thread::sleep(Duration::from_millis(100));
+    let address = format!("sim=127.0.0.1:{port}");
+    let robots: Vec<Child> = (0..18)
+        .map(|_| {
+            Command::new(epuck_runtime())
+                .args(["run", &controller, "--backend", &address])
+                .stdout(Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    dead.join().unwrap();
+    garbled.join().unwrap();
+    for mut r in robots {
+        assert!(r.wait().unwrap().success());
+    }
+    let out = server.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a run with failed robots must not pass as valid");
+    assert!(stderr.contains("robot 0 failed at step 11"), "{stderr}");
+    assert!(stderr.contains("robot 1 failed at step 21") && stderr.contains("bad frame"), "{stderr}");
+    assert!(stderr.contains("2 robot(s) failed"), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("score "));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
+    let (server, port) = serve(&["--mission", "stop", "--join-timeout", "1"]);
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write_frame(&mut s, &ClientMessage::Hello { protocol: 99 }).unwrap();
+    let reply: ServerMessage = read_frame(&mut s).unwrap();
+    assert!(matches!(reply, ServerMessage::Refused { ref reason } if reason.contains("protocol 99")), "{reply:?}");
+    let out = server.wait_with_output().unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("only 0 of 20 robots joined"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -1,0 +1,264 @@
+//! The lockstep wire protocol between `gianduja sim-serve` (a simulated world) and
+//! `epuck-runtime run --backend sim=HOST:PORT` (one process per simulated robot).
+//!
+//! Over one TCP connection per robot, frames are a 4-byte little-endian length followed by a
+//! postcard body, at most [`MAX_FRAME`] bytes. The exchange:
+//!
+//! ```text
+//! client → server  Hello { protocol }
+//! server → client  Welcome { robot_id, controller_seed, steps }   (or Refused { reason })
+//! then each step:
+//! server → client  Sense(readings)
+//! client → server  Act(command)
+//! at the end:
+//! server → client  End { score }
+//! ```
+//! The server derives robot ids and controller seeds exactly as the in-process evaluation does,
+//! so a swarm of processes reproduces its score. [`LockstepRobot`] is the client side, a
+//! [`Robot`]: `sense` waits for the next `Sense` (or reports the end), `act` sends `Act`.
+
+use std::io::{self, Read, Write};
+use std::net::TcpStream;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Command, RabPacket, Readings, Robot};
+
+/// Version of this protocol.
+pub const PROTOCOL: u16 = 1;
+
+/// Largest frame accepted, bytes (a step's readings with hundreds of packets fit easily).
+pub const MAX_FRAME: u32 = 64 * 1024;
+
+/// A packet on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WirePacket {
+    /// Payload.
+    pub payload: [u8; 4],
+    /// Range, cm.
+    pub range_cm: f32,
+    /// Bearing, rad.
+    pub bearing_rad: f32,
+}
+
+/// Readings on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WireReadings {
+    /// Proximity.
+    pub proximity: [f32; 8],
+    /// Light.
+    pub light: [f32; 8],
+    /// Ground.
+    pub ground: [f32; 3],
+    /// Packets.
+    pub packets: Vec<WirePacket>,
+}
+
+/// Server to client.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ServerMessage {
+    /// Accepted: this process drives robot `robot_id`, drawing from `controller_seed`.
+    Welcome {
+        /// Robot id.
+        robot_id: u8,
+        /// Seed of the controller's generator.
+        controller_seed: u64,
+        /// Steps the run lasts.
+        steps: u32,
+    },
+    /// Not accepted.
+    Refused {
+        /// Why.
+        reason: String,
+    },
+    /// This step's readings.
+    Sense(WireReadings),
+    /// The run is over.
+    End {
+        /// The mission's score.
+        score: f64,
+    },
+}
+
+/// Client to server.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ClientMessage {
+    /// First message.
+    Hello {
+        /// [`PROTOCOL`].
+        protocol: u16,
+    },
+    /// The command for this step.
+    Act {
+        /// Left wheel, m/s.
+        left_m_s: f32,
+        /// Right wheel, m/s.
+        right_m_s: f32,
+        /// Byte broadcast.
+        broadcast: u8,
+    },
+}
+
+impl From<&Readings> for WireReadings {
+    fn from(r: &Readings) -> WireReadings {
+        WireReadings {
+            proximity: r.proximity,
+            light: r.light,
+            ground: r.ground,
+            packets: r
+                .packets
+                .iter()
+                .map(|p| WirePacket { payload: p.payload, range_cm: p.range_cm, bearing_rad: p.bearing_rad })
+                .collect(),
+        }
+    }
+}
+
+impl WireReadings {
+    /// Writes these readings into `out`, reusing its packet buffer.
+    pub fn into_readings(self, out: &mut Readings) {
+        out.proximity = self.proximity;
+        out.light = self.light;
+        out.ground = self.ground;
+        out.packets.clear();
+        out.packets.extend(self.packets.iter().map(|p| RabPacket {
+            payload: p.payload,
+            range_cm: p.range_cm,
+            bearing_rad: p.bearing_rad,
+        }));
+    }
+}
+
+/// What went wrong on a lockstep link.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// The socket failed or timed out.
+    #[error("lockstep link: {0}")]
+    Io(#[from] io::Error),
+    /// A frame that does not decode or is too long.
+    #[error("lockstep link: bad frame: {0}")]
+    BadFrame(String),
+    /// The peer said something out of turn.
+    #[error("lockstep link: unexpected message: {0}")]
+    Unexpected(String),
+    /// The server refused this client.
+    #[error("lockstep server refused the robot: {0}")]
+    Refused(String),
+    /// The run is over (not a failure: the final score is attached).
+    #[error("the simulated run is over (score {0})")]
+    Finished(f64),
+}
+
+/// Writes one frame.
+pub fn write_frame<T: Serialize>(w: &mut impl Write, message: &T) -> Result<(), LinkError> {
+    let body = postcard::to_allocvec(message).map_err(|e| LinkError::BadFrame(e.to_string()))?;
+    w.write_all(&(body.len() as u32).to_le_bytes())?;
+    w.write_all(&body)?;
+    w.flush()?;
+    Ok(())
+}
+
+/// Reads one frame.
+pub fn read_frame<T: for<'de> Deserialize<'de>>(r: &mut impl Read) -> Result<T, LinkError> {
+    let mut len = [0u8; 4];
+    r.read_exact(&mut len)?;
+    let len = u32::from_le_bytes(len);
+    if len > MAX_FRAME {
+        return Err(LinkError::BadFrame(format!("{len} bytes, more than the {MAX_FRAME} allowed")));
+    }
+    let mut body = vec![0u8; len as usize];
+    r.read_exact(&mut body)?;
+    postcard::from_bytes(&body).map_err(|e| LinkError::BadFrame(e.to_string()))
+}
+
+/// A simulated robot driven over the lockstep protocol.
+#[derive(Debug)]
+pub struct LockstepRobot {
+    stream: TcpStream,
+    id: u8,
+    controller_seed: u64,
+    steps: u32,
+    readings: Readings,
+}
+
+impl LockstepRobot {
+    /// Connects to a `sim-serve` at `address` and completes the handshake. Every later read
+    /// waits at most `timeout`.
+    pub fn connect(address: &str, timeout: Duration) -> Result<LockstepRobot, LinkError> {
+        let mut stream = TcpStream::connect(address)?;
+        stream.set_nodelay(true)?;
+        stream.set_read_timeout(Some(timeout))?;
+        write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL })?;
+        match read_frame(&mut stream)? {
+            ServerMessage::Welcome { robot_id, controller_seed, steps } => {
+                Ok(LockstepRobot { stream, id: robot_id, controller_seed, steps, readings: Readings::default() })
+            }
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(reason)),
+            other => Err(LinkError::Unexpected(format!("{other:?} instead of Welcome"))),
+        }
+    }
+
+    /// The seed the server assigned to this robot's controller generator.
+    pub fn controller_seed(&self) -> u64 {
+        self.controller_seed
+    }
+
+    /// Steps of the run.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+}
+
+impl Robot for LockstepRobot {
+    type Error = LinkError;
+
+    fn id(&self) -> u8 {
+        self.id
+    }
+
+    fn sense(&mut self) -> Result<&Readings, LinkError> {
+        match read_frame(&mut self.stream)? {
+            ServerMessage::Sense(r) => {
+                r.into_readings(&mut self.readings);
+                Ok(&self.readings)
+            }
+            ServerMessage::End { score } => Err(LinkError::Finished(score)),
+            other => Err(LinkError::Unexpected(format!("{other:?} instead of Sense"))),
+        }
+    }
+
+    fn act(&mut self, command: &Command) -> Result<(), LinkError> {
+        let c = command.clamped();
+        write_frame(
+            &mut self.stream,
+            &ClientMessage::Act { left_m_s: c.left_m_s, right_m_s: c.right_m_s, broadcast: c.broadcast },
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_round_trip_and_oversized_ones_are_refused() {
+        let mut buf = Vec::new();
+        let r = Readings {
+            proximity: [0.5; 8],
+            packets: vec![RabPacket { payload: [1, 85, 0, 0], range_cm: 12.5, bearing_rad: -0.3 }],
+            ..Readings::default()
+        };
+        write_frame(&mut buf, &ServerMessage::Sense(WireReadings::from(&r))).unwrap();
+        let back: ServerMessage = read_frame(&mut buf.as_slice()).unwrap();
+        let ServerMessage::Sense(w) = back else { panic!("not Sense") };
+        let mut out = Readings::default();
+        w.into_readings(&mut out);
+        assert_eq!(out, r);
+        let mut huge = (MAX_FRAME + 1).to_le_bytes().to_vec();
+        huge.extend([0; 8]);
+        assert!(matches!(read_frame::<ServerMessage>(&mut huge.as_slice()), Err(LinkError::BadFrame(_))));
+        let garbage = [3u8, 0, 0, 0, 0xff, 0xff, 0xff];
+        assert!(matches!(read_frame::<ServerMessage>(&mut &garbage[..]), Err(LinkError::BadFrame(_))));
+    }
+}
