@@ -14,17 +14,17 @@ pub fn representative(mission: &str) -> Controller {
         // Explore; on white stop and call; callers attract the others.
         "aggregation" => (
             Method::Gianduja,
-            "--nstates 3 --s0 0 --rwm0 50 --brd0 0 --n0 2 --n0x0 1 --c0x0 2 --p0x0 0.9 --n0x1 0 --c0x1 6 --p0x1 2 --w0x1 5 --s1 6 --att1 4 --n1 2 --n1x0 1 --c1x0 2 --p1x0 0.9 --n1x1 0 --c1x1 5 --p1x1 0.05 --s2 1 --brd2 85 --n2 1 --n2x0 0 --c2x0 1 --p2x0 0.2",
+            "--nstates 3 --s0 0 --rwm0 50 --brd0 0 --n0 2 --n0x0 1 --c0x0 2 --p0x0 0.9 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 6 --att1 4 --n1 2 --n1x0 1 --c1x0 2 --p1x0 0.9 --n1x1 0 --c1x1 5 --p1x1 0.05 --s2 1 --brd2 85 --n2 1 --n2x0 0 --c2x0 1 --p2x0 0.2",
         ),
         // Explore; stop on white or on hearing the message, and relay it.
         "stop" => (
             Method::Gianduja,
-            "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 1 --n0x1 0 --c0x1 6 --p0x1 1 --w0x1 5 --s1 1 --brd1 85",
+            "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 1 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 1 --brd1 85",
         ),
         // Anti-phototaxis; on white or on the message switch to phototaxis and relay.
         "decision" => (
             Method::Gianduja,
-            "--nstates 2 --s0 3 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 1 --n0x1 0 --c0x1 6 --p0x1 1 --w0x1 5 --s1 2 --brd1 85",
+            "--nstates 2 --s0 3 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 1 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 2 --brd1 85",
         ),
         // Explore; stop on the spot the beacon names (E gates on its bytes).
         "beacon-aggregation" => (

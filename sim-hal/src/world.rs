@@ -151,6 +151,8 @@ pub struct World<'a> {
     close_flat: Vec<usize>,
     close_len: Vec<usize>,
     near_radius: f64,
+    /// The same for pairs with the beacon, whose range may be longer.
+    beacon_radius: f64,
     /// Pairs closer than `CLOSE_M` after the last step: the only ones that can touch in the
     /// next (a step moves a robot by 12 mm at most).
     contacts: Vec<(usize, usize)>,
@@ -211,8 +213,9 @@ impl<'a> World<'a> {
             close_flat: vec![0; (robots + 1) * (robots + 1)],
             close_len: vec![0; robots + 1],
             contacts: Vec::with_capacity(4 * robots),
-            near_radius: model.rab.range_m.max(mission.beacon.as_ref().map_or(0.0, |b| b.range_m)).max(0.2)
+            beacon_radius: model.rab.range_m.max(mission.beacon.as_ref().map_or(0.0, |b| b.range_m)).max(0.2)
                 + BODY_RADIUS_M,
+            near_radius: model.rab.range_m.max(0.2) + BODY_RADIUS_M,
             frames: Vec::new(),
 
             candidates: Vec::with_capacity(robots + 1),
@@ -463,6 +466,7 @@ impl<'a> World<'a> {
         self.update_clearances();
         let n = self.poses.len();
         let near2 = self.near_radius * self.near_radius;
+        let beacon2 = self.beacon_radius * self.beacon_radius;
         self.near_len[..n].fill(0);
         self.close_len[..n].fill(0);
         self.contacts.clear();
@@ -472,7 +476,8 @@ impl<'a> World<'a> {
                 let d2 = (self.poses[j].position - p).norm_squared();
                 self.distance2[i * n + j] = d2;
                 self.distance2[j * n + i] = d2;
-                if d2 >= near2 {
+                // The beacon, if any, is the last body.
+                if d2 >= if j < self.robots { near2 } else { beacon2 } {
                     continue;
                 }
                 self.near_flat[i * n + self.near_len[i]] = j;
@@ -704,8 +709,10 @@ impl<'a> World<'a> {
         }
         let dir = to / horizontal;
         let rise = light[2] / horizontal;
+        // How far the ray travels horizontally per metre of height.
+        let run = horizontal / light[2].max(1e-12);
         // Bodies: the ray enters body k at horizontal distance t, at height rise·t.
-        let body_reach = BODY_HEIGHT_M / rise.max(1e-12) + BODY_RADIUS_M;
+        let body_reach = BODY_HEIGHT_M * run + BODY_RADIUS_M;
         let everyone: Vec<usize>;
         let candidates = if body_reach <= CLOSE_M {
             self.close(i)
@@ -715,24 +722,25 @@ impl<'a> World<'a> {
             everyone = (0..self.poses.len()).filter(|&k| k != i).collect();
             &everyone
         };
+        // Only bodies ahead, within a radius of the ray and before the light, can block it.
+        // Tested without branches: most candidates fail, unpredictably.
+        let mut blocked = false;
         for &k in candidates {
-            // Only bodies ahead, within a radius of the ray and before the light, can block it.
             let oc = self.poses[k].position - p;
             let along = oc.dot(&dir);
-            if along < -BODY_RADIUS_M || along > body_reach || along - BODY_RADIUS_M > horizontal {
-                continue;
-            }
             let across = dir.x * oc.y - dir.y * oc.x;
-            if across.abs() >= BODY_RADIUS_M {
-                continue;
-            }
-            let enter = along - (BODY_RADIUS_M * BODY_RADIUS_M - across * across).sqrt();
-            if rise * enter.max(0.0) < BODY_HEIGHT_M {
-                return true;
-            }
+            let enter = along - (BODY_RADIUS_M * BODY_RADIUS_M - across * across).max(0.0).sqrt();
+            blocked |= (across.abs() < BODY_RADIUS_M)
+                & (along > -BODY_RADIUS_M)
+                & (along <= body_reach)
+                & (along - BODY_RADIUS_M <= horizontal)
+                & (rise * enter.max(0.0) < BODY_HEIGHT_M);
+        }
+        if blocked {
+            return true;
         }
         // Walls: the ray leaves the arena through an inner face at horizontal distance t.
-        let wall_reach = WALL_HEIGHT_M / rise.max(1e-12);
+        let wall_reach = WALL_HEIGHT_M * run;
         if self.frames[i].clearance < wall_reach {
             // Only faces the ray can reach while still lower than the walls matter.
             let exit = self
@@ -775,7 +783,7 @@ impl<'a> World<'a> {
                     delta = TAU - delta;
                 }
                 if delta < FRAC_PI_2 {
-                    *value += g * (1.0 - 2.0 * delta / PI);
+                    *value += g * (1.0 - delta * (2.0 / PI));
                 }
             }
         }
@@ -868,11 +876,17 @@ fn atan2(y: f64, x: f64) -> f64 {
         return if x.is_sign_negative() { if y.is_sign_negative() { -PI } else { PI } } else { y };
     }
     let (a, swapped) = if ay > ax { (ax / ay, true) } else { (ay / ax, false) };
+    // Estrin's scheme: a shallow dependency chain instead of Horner's nine sequential steps.
     let t = a * a;
-    let mut p = C[9];
-    for &c in C[..9].iter().rev() {
-        p = p * t + c;
-    }
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let p01 = C[0] + C[1] * t;
+    let p23 = C[2] + C[3] * t;
+    let p45 = C[4] + C[5] * t;
+    let p67 = C[6] + C[7] * t;
+    let p89 = C[8] + C[9] * t;
+    let p = (p01 + p23 * t2) + (p45 + p67 * t2) * t4 + p89 * t8;
     let mut r = a * p;
     if swapped {
         r = FRAC_PI_2 - r;
