@@ -6,9 +6,13 @@
 //!
 //! # Layout
 //! - [`scenario`]: missions and models by name or file.
+//! - [`space`]: the design spaces of the PFSM methods (irace's grammars).
+//! - [`irace`]: iterated F-race over a space.
+//! - [`evolution`]: EvoCom's evolutionary algorithm.
 //! - [`evaluate`]: running a controller on a mission in the simulator; seeds.
 //! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`].
 //! - [`stats`]: summaries of scores.
+//! - [`design`]: a design from mission and method to controller, with checkpoints.
 //! - [`trace`]: JSON Lines traces of a run.
 //! - [`bench`]: simulator timing on the paper's missions.
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
@@ -17,10 +21,14 @@
 
 pub mod bench;
 pub mod cli;
+pub mod design;
 pub mod engine;
 pub mod evaluate;
+pub mod evolution;
 pub mod files;
+pub mod irace;
 pub mod scenario;
 pub mod serve;
+pub mod space;
 pub mod stats;
 pub mod trace;

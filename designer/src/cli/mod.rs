@@ -2,6 +2,7 @@
 
 mod bench;
 mod controller;
+mod design;
 mod evaluate;
 mod sim_serve;
 
@@ -19,6 +20,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Design a controller for a mission with a method (the main job).
+    Design(design::Design),
     /// Import, export, convert and show controller files.
     #[command(subcommand)]
     Controller(controller::Command),
@@ -34,6 +37,7 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Design(d) => design::run(d),
         Command::Controller(c) => controller::run(c),
         Command::Evaluate(e) => evaluate::run(e),
         Command::Bench(b) => bench::run(b),

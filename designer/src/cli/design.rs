@@ -1,0 +1,198 @@
+//! `gianduja design`: the main job.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use fsm_format::{Method, automode, describe};
+
+use crate::design::{self, Interrupted, Optimizer, Progress, Request, RunOptions, minimum_budgets_text};
+
+/// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
+#[derive(Debug, Args)]
+#[command(after_help = minimum_budgets_text())]
+pub(super) struct Design {
+    /// The mission: aggregation, stop, decision, beacon-aggregation, beacon-stop, beacon-decision
+    /// (each also NAME@reference), or a mission file.
+    #[arg(long, required_unless_present = "resume")]
+    mission: Option<String>,
+    /// The design method: chocolate, gianduja, gianduja-e, gianduja2, gianduja2-e, gianduja3,
+    /// gianduja3-e, evocom, evocom2, evocom3 (the paper's spellings work too).
+    #[arg(long, required_unless_present = "resume")]
+    method: Option<Method>,
+    /// Simulations to spend (the paper: 200000).
+    #[arg(long, default_value_t = 200_000)]
+    budget: u64,
+    /// Seed of every random choice of the design.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (0 = one per core); the result does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// The design model: design (default), pseudo-reality, or a model file.
+    #[arg(long, default_value = "design")]
+    model: String,
+    /// The search: the method's own (iterated F-race or evolution) or uniform random search.
+    #[arg(long, value_enum, default_value_t = OptimizerArg::Method)]
+    optimizer: OptimizerArg,
+    /// Where to write the controller (.gfsm, .toml or .automode).
+    #[arg(short, long, required_unless_present = "resume")]
+    output: Option<PathBuf>,
+    /// Write one JSON line per iteration (elites and scores) to this file.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Checkpoint file (default: the output file with `.checkpoint` appended).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Continue the design saved in this checkpoint (its settings are used).
+    #[arg(long, conflicts_with_all = ["mission", "method", "output"])]
+    resume: Option<PathBuf>,
+    /// Stop as on Ctrl-C after this many simulations (for testing resumption).
+    #[arg(long, hide = true)]
+    stop_after: Option<u64>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum OptimizerArg {
+    /// Iterated F-race (PFSM methods) or evolution (EvoCom).
+    Method,
+    /// Uniform random search: budget/10 candidates on the same 10 seeds.
+    Random,
+}
+
+/// A progress line on stderr: redrawn in place on a terminal, every 15 s otherwise.
+struct Line {
+    start: Instant,
+    last: Option<Instant>,
+    tty: bool,
+}
+
+impl Progress for Line {
+    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>) {
+        let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
+        if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
+            return;
+        }
+        self.last = Some(Instant::now());
+        let fraction = used as f64 / budget.max(1) as f64;
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
+        let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
+        let best = best.map_or(String::from("-"), |b| format!("{b:.1}"));
+        let text = format!(
+            "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
+            fraction * 100.0,
+            clock(elapsed),
+            clock(eta)
+        );
+        let mut err = std::io::stderr();
+        if self.tty {
+            let _ = write!(err, "\r{text}\x1b[K");
+        } else {
+            let _ = writeln!(err, "{text}");
+        }
+        let _ = err.flush();
+    }
+}
+
+fn clock(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    if s >= 3600 { format!("{}h{:02}m", s / 3600, (s % 3600) / 60) } else { format!("{}m{:02}s", s / 60, s % 60) }
+}
+
+pub(super) fn run(a: Design) -> Result<()> {
+    let (request, checkpoint, resume) = match &a.resume {
+        Some(path) => (design::read_checkpoint(path)?, path.clone(), true),
+        None => {
+            let output = a.output.clone().expect("required without --resume");
+            let request = Request {
+                mission: a.mission.clone().expect("required without --resume"),
+                method: a.method.expect("required without --resume"),
+                budget: a.budget,
+                seed: a.seed,
+                model: a.model.clone(),
+                optimizer: match a.optimizer {
+                    OptimizerArg::Method => Optimizer::Method,
+                    OptimizerArg::Random => Optimizer::Random,
+                },
+                output: output.clone(),
+                log: a.log.clone(),
+            };
+            let checkpoint = a.checkpoint.clone().unwrap_or_else(|| {
+                let mut name = output.into_os_string();
+                name.push(".checkpoint");
+                PathBuf::from(name)
+            });
+            (request, checkpoint, false)
+        }
+    };
+    // Refuse bad requests before anything starts.
+    design::check(&request)?;
+    if !resume && checkpoint.exists() {
+        bail!(
+            "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
+            checkpoint.display(),
+            checkpoint.display()
+        );
+    }
+    let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
+    let tty = std::io::stderr().is_terminal();
+    eprintln!(
+        "designing {} for {} under the {} model: {} simulations, seed {} (checkpoint {})",
+        request.method,
+        request.mission,
+        request.model,
+        request.budget,
+        request.seed,
+        checkpoint.display()
+    );
+    let mut progress = Line { start: Instant::now(), last: None, tty };
+    let options = RunOptions {
+        threads: a.threads,
+        checkpoint: checkpoint.clone(),
+        resume,
+        interrupt: &INTERRUPT,
+        stop_after: a.stop_after,
+    };
+    let outcome = match design::design(&request, options, &mut progress) {
+        Ok(o) => o,
+        Err(e) => {
+            if tty {
+                eprintln!();
+            }
+            if let Some(i) = e.downcast_ref::<Interrupted>() {
+                eprintln!("{i}");
+                eprintln!("continue with: gianduja design --resume {}", i.checkpoint.display());
+                std::process::exit(130);
+            }
+            return Err(e).context("design failed");
+        }
+    };
+    if tty {
+        eprintln!();
+    }
+    let c = &outcome.controller;
+    println!(
+        "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
+        request.output.display(),
+        outcome.used,
+        if outcome.replayed > 0 { format!(", {} read from the checkpoint", outcome.replayed) } else { String::new() },
+        outcome.mean_score
+    );
+    let (sim, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());
+    eprintln!(
+        "time: {total:.1} s in all, {sim:.1} s simulating; optimiser and bookkeeping {:.1} s ({:.1} %)",
+        total - sim,
+        100.0 * (total - sim) / total.max(1e-9)
+    );
+    print!("{}", describe::describe(c));
+    if let Ok(s) = automode::write(c) {
+        println!("AutoMoDe string: {s}");
+    }
+    Ok(())
+}

@@ -1,0 +1,472 @@
+//! `gianduja design`: from a mission and a method to a controller file.
+//!
+//! PFSM methods are designed by iterated F-race ([`crate::irace`]) over the method's space
+//! ([`crate::space`]); EvoCom methods by evolution ([`crate::evolution`]); both can be replaced
+//! by uniform random search, the baseline. Every run goes through the evaluation engine.
+//!
+//! Checkpoints: every evaluation is journaled. The optimisers are deterministic functions of
+//! the seed and the scores, so resuming replays the design from the start, taking the scores of
+//! the journal instead of simulating them, and continues where it stopped: the final
+//! controller is the one an uninterrupted run gives. The journal is written atomically every
+//! few seconds, on Ctrl-C and at the end.
+
+use std::collections::HashMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow, bail};
+use fsm_format::{Architecture, Body, Controller, Method, Network, automode};
+use hal::rng::{Draw, derive_seed, generator};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::engine::{Engine, Local, Task};
+use crate::evolution::{self, Individual, Run, Scorer};
+use crate::files::write_atomic;
+use crate::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
+use crate::scenario::{Scenario, cannot_hear};
+use crate::space::Space;
+
+/// How a design searches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimizer {
+    /// The method's own: iterated F-race for PFSMs, evolution for networks.
+    Method,
+    /// Uniform random search: budget/10 candidates, each on the same 10 seeds; best mean wins.
+    Random,
+}
+
+/// Everything that determines a design's result (threads do not).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// Mission name or file.
+    pub mission: String,
+    /// Method name.
+    pub method: Method,
+    /// Simulations allowed.
+    pub budget: u64,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Design model name or file.
+    pub model: String,
+    /// Search.
+    pub optimizer: Optimizer,
+    /// Controller file to write.
+    pub output: PathBuf,
+    /// Optional JSON Lines log of iterations.
+    pub log: Option<PathBuf>,
+}
+
+/// The result of a design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The designed controller.
+    pub controller: Controller,
+    /// Its mean score over the runs the optimiser gave it.
+    pub mean_score: f64,
+    /// Simulations used.
+    pub used: u64,
+    /// Simulations read back from the checkpoint instead of run.
+    pub replayed: u64,
+    /// Wall time spent simulating, and in total.
+    pub simulating: Duration,
+    /// Wall time of the whole design.
+    pub total: Duration,
+}
+
+/// The design stopped on Ctrl-C; the checkpoint holds everything done.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("design interrupted after {used} of {budget} simulations; checkpoint saved to {}", checkpoint.display())]
+pub struct Interrupted {
+    /// Simulations done.
+    pub used: u64,
+    /// Budget.
+    pub budget: u64,
+    /// Where the state is.
+    pub checkpoint: PathBuf,
+}
+
+/// Where a design reports progress.
+pub trait Progress {
+    /// `used` of `budget` simulations done; `phase` says which iteration or generation; `best`
+    /// is the best mean score so far.
+    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>);
+}
+
+/// Progress that goes nowhere.
+#[derive(Debug)]
+pub struct Silent;
+
+impl Progress for Silent {
+    fn update(&mut self, _: u64, _: u64, _: &str, _: Option<f64>) {}
+}
+
+/// The smallest budget `optimizer` accepts for `method`.
+pub fn minimum_budget(method: Method, optimizer: Optimizer) -> u64 {
+    match (optimizer, method.architecture()) {
+        (Optimizer::Random, _) => 10,
+        (Optimizer::Method, Architecture::Network) => evolution::minimum_budget(),
+        (Optimizer::Method, Architecture::Pfsm) => {
+            let d = Space::of(method).expect("PFSM methods have spaces").dimension();
+            irace::minimum_budget(d, &Settings::new(0))
+        }
+    }
+}
+
+/// One line per method: its minimum budget, for `--help` and errors.
+pub fn minimum_budgets_text() -> String {
+    let lines: Vec<String> = Method::ALL
+        .iter()
+        .map(|&m| {
+            let how = if m.architecture() == Architecture::Pfsm { "iterated F-race" } else { "evolution" };
+            format!("  {:<12} {:>6} simulations ({how})", m.name(), minimum_budget(m, Optimizer::Method))
+        })
+        .collect();
+    format!("Smallest budgets:\n{}", lines.join("\n"))
+}
+
+/// Checks a request before any work: mission, model, method against the mission's messages,
+/// budget against the optimiser's minimum, output file form.
+pub fn check(request: &Request) -> Result<Scenario> {
+    let scenario = Scenario::load(&request.mission, &request.model)?;
+    if let Some(why) = cannot_hear(request.method, &scenario.mission) {
+        bail!("cannot design {} controllers for {}: {why}", request.method, scenario.mission.name);
+    }
+    let minimum = minimum_budget(request.method, request.optimizer);
+    if request.budget < minimum {
+        bail!(
+            "budget {} is too small: {} needs at least {minimum} simulations for {}\n{}",
+            request.budget,
+            match request.optimizer {
+                Optimizer::Method if request.method.architecture() == Architecture::Pfsm => "iterated F-race",
+                Optimizer::Method => "evolution (one generation and the final re-evaluation)",
+                Optimizer::Random => "random search",
+            },
+            request.method,
+            minimum_budgets_text()
+        );
+    }
+    let form = crate::files::form_of(&request.output)?;
+    if form == fsm_format::Form::AutoMoDe && request.method.architecture() == Architecture::Network {
+        bail!("{}: networks have no AutoMoDe form; write .gfsm or .toml", request.output.display());
+    }
+    Ok(scenario)
+}
+
+// ---- the journal ---------------------------------------------------------------------------
+
+const MAGIC: &[u8; 4] = b"GDCK";
+const JOURNAL_VERSION: u32 = 1;
+const SAVE_EVERY: Duration = Duration::from_secs(5);
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Checkpoint {
+    version: u32,
+    request: Request,
+    /// (candidate, run index, score), in the order they were run.
+    evaluations: Vec<(u32, u32, f64)>,
+}
+
+/// Reads the request of a checkpoint file.
+pub fn read_checkpoint(path: &Path) -> Result<Request> {
+    Ok(load_checkpoint(path)?.request)
+}
+
+fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
+    if bytes.len() < 8 || &bytes[..4] != MAGIC {
+        return Err(bad("wrong magic bytes"));
+    }
+    let (body, crc) = bytes[4..].split_at(bytes.len() - 8);
+    if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().expect("4 bytes")) {
+        return Err(bad("checksum mismatch (corrupt or truncated)"));
+    }
+    let checkpoint: Checkpoint = postcard::from_bytes(body).map_err(|e| bad(&e.to_string()))?;
+    if checkpoint.version != JOURNAL_VERSION {
+        return Err(bad(&format!("version {}, this build reads {JOURNAL_VERSION}", checkpoint.version)));
+    }
+    Ok(checkpoint)
+}
+
+struct Journal {
+    path: PathBuf,
+    request: Request,
+    known: HashMap<(u32, u32), f64>,
+    evaluations: Vec<(u32, u32, f64)>,
+    last_save: Instant,
+    replayed: u64,
+}
+
+impl Journal {
+    fn open(path: PathBuf, request: &Request, resume: bool) -> Result<Journal> {
+        let mut journal = Journal {
+            path,
+            request: request.clone(),
+            known: HashMap::new(),
+            evaluations: Vec::new(),
+            last_save: Instant::now(),
+            replayed: 0,
+        };
+        if resume {
+            let c = load_checkpoint(&journal.path)?;
+            if c.request != *request {
+                bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
+            }
+            journal.known = c.evaluations.iter().map(|&(a, b, s)| ((a, b), s)).collect();
+        }
+        Ok(journal)
+    }
+
+    fn save(&mut self) -> Result<()> {
+        // Everything known, replayed or new, so that a resumed design can be resumed again.
+        let mut evaluations = self.evaluations.clone();
+        let fresh: std::collections::HashSet<(u32, u32)> = evaluations.iter().map(|&(a, b, _)| (a, b)).collect();
+        evaluations.extend(self.known.iter().filter(|(k, _)| !fresh.contains(k)).map(|(&(a, b), &s)| (a, b, s)));
+        let body = postcard::to_allocvec(&Checkpoint {
+            version: JOURNAL_VERSION,
+            request: self.request.clone(),
+            evaluations,
+        })?;
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&body);
+        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+        write_atomic(&self.path, &bytes)?;
+        self.last_save = Instant::now();
+        Ok(())
+    }
+}
+
+/// Runs the simulations of a design through the engine and the journal.
+struct Runner<'a> {
+    engine: &'a Local,
+    journal: Journal,
+    interrupt: &'a AtomicBool,
+    progress: &'a mut dyn Progress,
+    space: Option<Space>,
+    method: Method,
+    budget: u64,
+    used: u64,
+    controllers: HashMap<usize, Controller>,
+    stop_after: Option<u64>,
+    simulating: Duration,
+}
+
+impl Runner<'_> {
+    /// Scores of `(key, controller, run seed)` items, from the journal when known.
+    fn scores(
+        &mut self,
+        items: Vec<((u32, u32), Controller, u64)>,
+        phase: &str,
+        best: Option<f64>,
+    ) -> Result<Vec<f64>> {
+        let interrupted = self.interrupt.load(Ordering::SeqCst) || self.stop_after.is_some_and(|n| self.used >= n);
+        let mut out = vec![f64::NAN; items.len()];
+        let mut todo = Vec::new();
+        for (i, (key, _, _)) in items.iter().enumerate() {
+            match self.journal.known.get(key) {
+                Some(&s) => {
+                    out[i] = s;
+                    self.journal.replayed += 1;
+                }
+                None => todo.push(i),
+            }
+        }
+        if !todo.is_empty() && interrupted {
+            self.journal.save()?;
+            return Err(
+                Interrupted { used: self.used, budget: self.budget, checkpoint: self.journal.path.clone() }.into()
+            );
+        }
+        let tasks: Vec<Task<'_>> =
+            todo.iter().map(|&i| Task { controller: &items[i].1, run_seed: items[i].2 }).collect();
+        let start = Instant::now();
+        let scores = self.engine.scores(&tasks)?;
+        self.simulating += start.elapsed();
+        for (&i, s) in todo.iter().zip(scores) {
+            out[i] = s;
+            let (a, b) = items[i].0;
+            self.journal.evaluations.push((a, b, s));
+            self.journal.known.insert((a, b), s);
+        }
+        self.used += items.len() as u64;
+        if self.journal.last_save.elapsed() > SAVE_EVERY {
+            self.journal.save()?;
+        }
+        self.progress.update(self.used, self.budget, phase, best);
+        Ok(out)
+    }
+
+    fn controller_of(&mut self, id: usize, values: &[Option<f64>]) -> Result<Controller> {
+        if let Some(c) = self.controllers.get(&id) {
+            return Ok(c.clone());
+        }
+        let c = self.space.as_ref().expect("PFSM design").controller(values)?;
+        self.controllers.insert(id, c.clone());
+        Ok(c)
+    }
+}
+
+fn phase_text(p: &Phase) -> String {
+    format!("{} {}/{}", p.name, p.index, p.of)
+}
+
+impl Evaluator for Runner<'_> {
+    fn costs(&mut self, jobs: &[Job], configs: &[Configuration], phase: Phase) -> Result<Vec<f64>> {
+        let mut items = Vec::with_capacity(jobs.len());
+        for j in jobs {
+            let c = self.controller_of(j.config, &configs[j.config].values)?;
+            items.push(((j.config as u32, j.row as u32), c, j.run_seed));
+        }
+        let scores = self.scores(items, &phase_text(&phase), phase.best_cost.map(|c| -c))?;
+        Ok(scores.into_iter().map(|s| -s).collect())
+    }
+}
+
+impl Scorer for Runner<'_> {
+    fn scores(&mut self, runs: &[Run], population: &[Individual], phase: Phase) -> Result<Vec<f64>> {
+        let method = self.method;
+        let items = runs
+            .iter()
+            .map(|r| {
+                let ind = population.iter().find(|i| i.id == r.individual).expect("run of a member");
+                let c = Controller { method, body: Body::Network(Network { weights: ind.weights.clone() }) };
+                ((r.individual as u32, r.seed_index as u32), c, r.run_seed)
+            })
+            .collect();
+        Runner::scores(self, items, &phase_text(&phase), phase.best_cost.map(|c| -c))
+    }
+}
+
+/// Writes the JSON Lines log, truncated at the start of a (re)run.
+struct Log(Option<std::fs::File>);
+
+impl Log {
+    fn open(path: Option<&Path>) -> Result<Log> {
+        Ok(Log(match path {
+            Some(p) => Some(std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))?),
+            None => None,
+        }))
+    }
+
+    fn line(&mut self, value: serde_json::Value) {
+        if let Some(f) = &mut self.0 {
+            let _ = writeln!(f, "{value}");
+            let _ = f.flush();
+        }
+    }
+}
+
+/// Options that do not change the result.
+#[derive(Debug)]
+pub struct RunOptions<'a> {
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    /// The checkpoint file.
+    pub checkpoint: PathBuf,
+    /// Continue from the checkpoint.
+    pub resume: bool,
+    /// Raised by Ctrl-C.
+    pub interrupt: &'a AtomicBool,
+    /// Stop (as on Ctrl-C) once this many simulations are done: for testing resumption.
+    pub stop_after: Option<u64>,
+}
+
+/// Designs a controller as `request` says and writes it to `request.output`.
+pub fn design(request: &Request, options: RunOptions<'_>, progress: &mut dyn Progress) -> Result<Outcome> {
+    let scenario = check(request)?;
+    let engine = Local::new(scenario, options.threads);
+    let journal = Journal::open(options.checkpoint, request, options.resume)?;
+    let space = (request.method.architecture() == Architecture::Pfsm).then(|| Space::of(request.method)).transpose()?;
+    let mut runner = Runner {
+        engine: &engine,
+        journal,
+        interrupt: options.interrupt,
+        progress,
+        space,
+        method: request.method,
+        budget: request.budget,
+        used: 0,
+        controllers: HashMap::new(),
+        stop_after: options.stop_after,
+        simulating: Duration::ZERO,
+    };
+    let start = Instant::now();
+    let mut log = Log::open(request.log.as_deref())?;
+    let (controller, mean_score) = match (request.optimizer, request.method.architecture()) {
+        (Optimizer::Method, Architecture::Pfsm) => race(request, &mut runner, &mut log)?,
+        (Optimizer::Method, Architecture::Network) => evolve(request, &mut runner, &mut log)?,
+        (Optimizer::Random, _) => random_search(request, &mut runner, &mut log)?,
+    };
+    runner.journal.save()?;
+    crate::files::write_controller(&request.output, &controller)?;
+    Ok(Outcome {
+        controller,
+        mean_score,
+        used: runner.used,
+        replayed: runner.journal.replayed,
+        simulating: runner.simulating,
+        total: start.elapsed(),
+    })
+}
+
+fn race(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Controller, f64)> {
+    let space = runner.space.clone().expect("PFSM");
+    let mut irace = Irace::new(&space, Settings::new(request.budget), request.seed);
+    let elites = irace.run(runner, |r| {
+        let elites: Vec<serde_json::Value> = r
+            .elites
+            .iter()
+            .map(|e| json!({"id": e.id, "mean_score": -e.mean_cost, "runs": e.runs, "automode": e.command_line}))
+            .collect();
+        log.line(
+            json!({"iteration": r.iteration, "configurations": r.configurations, "used": r.used, "elites": elites}),
+        );
+    })?;
+    let best = elites.first().ok_or_else(|| anyhow!("the race ended without survivors"))?;
+    Ok((space.controller(&irace.configs[best.id].values)?, -best.mean_cost))
+}
+
+fn evolve(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Controller, f64)> {
+    let method = request.method;
+    let genes = method.network_inputs() * method.network_outputs();
+    let (best, score) = evolution::evolve(genes, request.budget, request.seed, runner, |g| {
+        let elites: Vec<serde_json::Value> =
+            g.elites.iter().map(|&(id, s)| json!({"id": id, "mean_score": s})).collect();
+        log.line(json!({"generation": g.generation, "of": g.of, "used": g.used, "elites": elites}));
+    })?;
+    Ok((Controller { method, body: Body::Network(Network { weights: best.weights }) }, score))
+}
+
+fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Controller, f64)> {
+    const RUNS: u64 = 10;
+    let method = request.method;
+    let mut rng = generator(derive_seed(request.seed, 1));
+    let seeds: Vec<u64> = (0..RUNS).map(|r| derive_seed(derive_seed(request.seed, 2), r)).collect();
+    let mut best: Option<(Controller, f64)> = None;
+    let candidates = request.budget / RUNS;
+    for k in 0..candidates {
+        let controller = match &runner.space {
+            Some(space) => space.controller(&space.sample_uniform(&mut rng))?,
+            None => {
+                let n = method.network_inputs() * method.network_outputs();
+                Controller {
+                    method,
+                    body: Body::Network(Network { weights: (0..n).map(|_| rng.uniform_in(-5.0, 5.0)).collect() }),
+                }
+            }
+        };
+        let items = seeds.iter().enumerate().map(|(r, &s)| ((k as u32, r as u32), controller.clone(), s)).collect();
+        let phase = format!("candidate {}/{candidates}", k + 1);
+        let mean = runner.scores(items, &phase, best.as_ref().map(|(_, b)| *b))?.iter().sum::<f64>() / RUNS as f64;
+        if best.as_ref().is_none_or(|(_, b)| mean > *b) {
+            best = Some((controller, mean));
+        }
+    }
+    let (controller, score) = best.ok_or_else(|| anyhow!("no candidate"))?;
+    log.line(json!({"candidates": candidates, "used": runner.used, "best_mean_score": score, "automode": automode::write(&controller).ok()}));
+    Ok((controller, score))
+}

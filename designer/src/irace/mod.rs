@@ -1,0 +1,691 @@
+//! Iterated F-race, as irace 3.5 does it with its default settings (the version nearest the
+//! paper): uniform initial sampling, elitist racing, no post-selection
+//! (`optimizers-and-statistics.md` §A).
+//!
+//! Costs are minimised (the designer passes −score). An instance is a (mission, seed) pair; with
+//! one mission, the rows of the race are seeds.
+
+pub mod tests;
+pub mod tnorm;
+
+use std::collections::{HashMap, HashSet};
+
+use anyhow::Result;
+use hal::rng::{Draw, Generator, derive_seed, generator};
+
+use crate::space::{Kind, Space, Values};
+
+/// irace's settings (defaults of irace 3.5; `digits` comes from the space).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Total number of runs (maxExperiments).
+    pub budget: u64,
+    /// mu.
+    pub mu: u64,
+    /// Rows before the first elimination test.
+    pub first_test: usize,
+    /// Rows between tests.
+    pub each_test: usize,
+    /// Confidence of the tests.
+    pub confidence: f64,
+    /// New rows at the front of each elitist race.
+    pub elitist_new_instances: usize,
+    /// Consecutive tests without elimination that end a race (0 = no limit).
+    pub elitist_limit: usize,
+    /// Soft restart of the sampling model.
+    pub soft_restart: bool,
+    /// Largest number of configurations per race.
+    pub max_configurations: u64,
+}
+
+impl Settings {
+    /// The defaults, for `budget` runs.
+    pub fn new(budget: u64) -> Settings {
+        Settings {
+            budget,
+            mu: 5,
+            first_test: 5,
+            each_test: 1,
+            confidence: 0.95,
+            elitist_new_instances: 1,
+            elitist_limit: 2,
+            soft_restart: true,
+            max_configurations: 1024,
+        }
+    }
+}
+
+/// floor(2 + log2 d): irace's number of iterations, and its number of survivors.
+pub fn iterations(d: usize) -> usize {
+    (2.0 + (d.max(1) as f64).log2()).floor() as usize
+}
+
+/// The smallest budget irace accepts for a space of dimension `d`.
+pub fn minimum_budget(d: usize, s: &Settings) -> u64 {
+    let i = iterations(d) as u64;
+    let survival = iterations(d) as u64;
+    let (te, tn) = (s.each_test as u64, s.elitist_new_instances as u64);
+    if i > 5 {
+        (survival + 1) * i * (s.mu + te + (i - 5) * tn + 5 * te.max(tn))
+    } else {
+        (survival + 1) * i * (s.mu + te + (i - 1) * te.max(tn))
+    }
+}
+
+/// A candidate configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Configuration {
+    /// Its id (0, 1, ... in creation order).
+    pub id: usize,
+    /// Its parameter values.
+    pub values: Values,
+    /// The elite it was sampled around (none for the first iteration's uniform ones).
+    pub parent: Option<usize>,
+}
+
+/// One batch of runs to evaluate: (configuration, row, run seed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    /// Configuration id.
+    pub config: usize,
+    /// Row of the race (instance index).
+    pub row: usize,
+    /// Seed of the simulation run for that row.
+    pub run_seed: u64,
+}
+
+/// Where an optimiser is, for progress displays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// "iteration" or "generation".
+    pub name: &'static str,
+    /// 1-based.
+    pub index: usize,
+    /// Planned (an iterated race may add iterations while budget is left).
+    pub of: usize,
+    /// Best mean cost known so far (lower is better).
+    pub best_cost: Option<f64>,
+}
+
+/// Evaluates batches of jobs: the cost (−score) of each, in order.
+pub trait Evaluator {
+    /// Costs of `jobs`; `configs` holds every configuration by id.
+    fn costs(&mut self, jobs: &[Job], configs: &[Configuration], phase: Phase) -> Result<Vec<f64>>;
+}
+
+/// An elite at the end of an iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Elite {
+    /// Configuration id.
+    pub id: usize,
+    /// Its parameters as irace prints them (the AutoMoDe string).
+    pub command_line: String,
+    /// Mean cost over its runs.
+    pub mean_cost: f64,
+    /// Its number of runs.
+    pub runs: usize,
+}
+
+/// What an iteration did, for logs and progress.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationReport {
+    /// Iteration (1-based).
+    pub iteration: usize,
+    /// Configurations raced.
+    pub configurations: usize,
+    /// Runs used so far.
+    pub used: u64,
+    /// Elites, best first.
+    pub elites: Vec<Elite>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Entry {
+    Categorical(Vec<f64>),
+    Numeric { sd: f64, mean: Option<f64> },
+}
+
+/// The state of a run of iterated racing.
+#[derive(Debug)]
+pub struct Irace<'s> {
+    space: &'s Space,
+    settings: Settings,
+    rng: Generator,
+    rows_seed: u64,
+    d: usize,
+    min_survival: usize,
+    nb_iterations: usize,
+    /// Every configuration ever created, by id.
+    pub configs: Vec<Configuration>,
+    results: HashMap<(usize, usize), f64>,
+    rows_total: usize,
+    rows_seen: usize,
+    models: HashMap<usize, Vec<Entry>>,
+    initial_sd: Vec<f64>,
+    elites: Vec<usize>,
+    used: u64,
+    new_instances: usize,
+}
+
+impl<'s> Irace<'s> {
+    /// A run over `space` with `settings`, every random choice from `seed`.
+    pub fn new(space: &'s Space, settings: Settings, seed: u64) -> Irace<'s> {
+        let d = space.dimension();
+        let initial_sd = space
+            .params
+            .iter()
+            .map(|p| match p.kind {
+                _ if p.dependent => 0.5,
+                Kind::Integer { lo, hi } => (hi - lo) as f64 / 2.0,
+                Kind::Real { lo, hi } => (hi - lo) / 2.0,
+                Kind::Categorical(_) => 0.0,
+            })
+            .collect();
+        Irace {
+            space,
+            settings,
+            rng: generator(derive_seed(seed, 1)),
+            rows_seed: derive_seed(seed, 2),
+            d,
+            min_survival: iterations(d),
+            nb_iterations: iterations(d),
+            configs: Vec::new(),
+            results: HashMap::new(),
+            rows_total: 0,
+            rows_seen: 0,
+            models: HashMap::new(),
+            initial_sd,
+            elites: Vec::new(),
+            used: 0,
+            new_instances: settings.elitist_new_instances,
+        }
+    }
+
+    /// The run seed of row `row`.
+    pub fn row_seed(&self, row: usize) -> u64 {
+        derive_seed(self.rows_seed, row as u64)
+    }
+
+    /// Runs used so far.
+    pub fn used(&self) -> u64 {
+        self.used
+    }
+
+    /// The number of iterations planned (it grows if budget is left).
+    pub fn planned_iterations(&self) -> usize {
+        self.nb_iterations
+    }
+
+    fn n_configurations(&self, b_j: u64, j: usize, mu: u64, new: usize) -> u64 {
+        let te = self.settings.each_test as u64;
+        let per_config = mu + te * j.min(5) as u64;
+        let n = if j == 1 || self.elites.is_empty() {
+            b_j / per_config
+        } else {
+            let n_old = self.rows_seen as u64;
+            let n_elite = self.elites.len() as u64;
+            let denominator = per_config.max(round_up(n_old + new as u64, te));
+            (b_j + n_elite * n_old) / denominator
+        };
+        n.min(self.settings.max_configurations)
+    }
+
+    /// Runs iterated racing to the end of the budget; `report` is called after every
+    /// iteration. Returns the final elites, best first.
+    pub fn run(
+        &mut self,
+        evaluator: &mut impl Evaluator,
+        mut report: impl FnMut(&IterationReport),
+    ) -> Result<Vec<Elite>> {
+        let mut remaining = self.settings.budget;
+        let mut j = 1;
+        loop {
+            if remaining == 0 {
+                break;
+            }
+            if j > self.nb_iterations {
+                self.nb_iterations = j;
+            }
+            let b_j = remaining / (self.nb_iterations - j + 1) as u64;
+            let mut mu = self.settings.mu;
+            let mut n_j = self.n_configurations(b_j, j, mu, self.new_instances);
+            if j > 1 && n_j <= self.min_survival as u64 {
+                self.new_instances = 0;
+                n_j = self.n_configurations(b_j, j, mu, 0);
+                if n_j <= self.min_survival as u64 {
+                    mu = 1;
+                    n_j = self.n_configurations(b_j, 1, mu, 0);
+                }
+            }
+            let n_elite = self.elites.len() as u64;
+            if n_j <= self.min_survival as u64 || (j > 1 && n_j <= n_elite) {
+                break;
+            }
+            let needed = (n_j - n_elite) * mu + n_elite * (self.new_instances as u64).min(mu);
+            if needed > b_j {
+                break;
+            }
+            let race_set = self.sample(j, (n_j - n_elite) as usize);
+            let order = self.race_order(j, remaining);
+            let before = self.used;
+            let best_cost = self.elite_report().first().map(|e| e.mean_cost);
+            let phase = Phase { name: "iteration", index: j, of: self.nb_iterations, best_cost };
+            let survivors = self.race(&race_set, &order, b_j, evaluator, phase)?;
+            remaining = remaining.saturating_sub(self.used - before);
+            self.select_elites(&survivors);
+            let elites = self.elite_report();
+            report(&IterationReport { iteration: j, configurations: race_set.len(), used: self.used, elites });
+            j += 1;
+        }
+        Ok(self.elite_report())
+    }
+
+    fn elite_report(&self) -> Vec<Elite> {
+        self.elites
+            .iter()
+            .map(|&id| {
+                let costs: Vec<f64> = self.results.iter().filter(|((c, _), _)| *c == id).map(|(_, v)| *v).collect();
+                Elite {
+                    id,
+                    command_line: self.space.command_line(&self.configs[id].values),
+                    mean_cost: costs.iter().sum::<f64>() / costs.len().max(1) as f64,
+                    runs: costs.len(),
+                }
+            })
+            .collect()
+    }
+
+    /// The configurations of iteration `j`'s race: elites first, then `new` new ones.
+    fn sample(&mut self, j: usize, new: usize) -> Vec<usize> {
+        if j == 1 {
+            let mut set = Vec::with_capacity(new);
+            for _ in 0..new {
+                let values = self.space.sample_uniform(&mut self.rng);
+                set.push(self.push_config(values, None));
+            }
+            return set;
+        }
+        self.update_models(j, new);
+        let parents = self.draw_parents(new);
+        let mut fresh: Vec<usize> = parents.iter().map(|&p| self.sample_from(p)).collect();
+        if self.settings.soft_restart && self.soft_restart(&fresh, new) {
+            // Every new configuration is drawn again once, from the restarted models.
+            for (slot, &p) in fresh.iter_mut().zip(&parents) {
+                let values = self.sample_values(p);
+                self.configs[*slot].values = values;
+            }
+        }
+        let mut set = self.elites.clone();
+        set.append(&mut fresh);
+        set
+    }
+
+    fn push_config(&mut self, values: Values, parent: Option<usize>) -> usize {
+        let id = self.configs.len();
+        self.configs.push(Configuration { id, values, parent });
+        id
+    }
+
+    /// Parents by rank weight: the elite at position r of N_e has weight (N_e − r + 1) /
+    /// (N_e(N_e + 1)/2).
+    fn draw_parents(&mut self, count: usize) -> Vec<usize> {
+        let ne = self.elites.len();
+        let total = (ne * (ne + 1) / 2) as f64;
+        (0..count)
+            .map(|_| {
+                let mut u = self.rng.uniform() * total;
+                for (r, &id) in self.elites.iter().enumerate() {
+                    let w = (ne - r) as f64;
+                    if u < w {
+                        return id;
+                    }
+                    u -= w;
+                }
+                *self.elites.last().expect("elites exist after the first race")
+            })
+            .collect()
+    }
+
+    fn sample_from(&mut self, parent: usize) -> usize {
+        let values = self.sample_values(parent);
+        self.push_config(values, Some(parent))
+    }
+
+    fn sample_values(&mut self, parent: usize) -> Values {
+        let space = self.space;
+        let model = self.models[&parent].clone();
+        let mut values: Values = vec![None; space.params.len()];
+        for k in 0..space.params.len() {
+            if !space.active(k, &values) {
+                continue;
+            }
+            let p = &space.params[k];
+            values[k] = Some(match (&p.kind, &model[k]) {
+                (Kind::Categorical(levels), _) if levels.len() == 1 => levels[0],
+                (Kind::Categorical(levels), Entry::Categorical(probs)) => {
+                    let mut u = self.rng.uniform();
+                    let mut pick = levels.len() - 1;
+                    for (i, &q) in probs.iter().enumerate() {
+                        if u < q {
+                            pick = i;
+                            break;
+                        }
+                        u -= q;
+                    }
+                    levels[pick]
+                }
+                (Kind::Real { lo, hi }, Entry::Numeric { sd, mean: Some(m) }) => {
+                    space.round(tnorm::sample(&mut self.rng, *m, *sd, *lo, *hi)).clamp(*lo, *hi)
+                }
+                (Kind::Integer { .. }, Entry::Numeric { sd, mean: Some(m) }) => {
+                    let (lo, hi) = space.bounds(k, &values).expect("numeric");
+                    let sd = if p.dependent { sd * (hi - lo) } else { *sd };
+                    (tnorm::sample(&mut self.rng, m + 0.5, sd, lo, hi + 1.0).floor()).clamp(lo, hi)
+                }
+                // The lineage never had this parameter active: uniform.
+                _ => {
+                    self.uniform_one(k, &mut values);
+                    values[k].expect("drawn")
+                }
+            });
+        }
+        values
+    }
+
+    /// Draws parameter `k` uniformly into `values`.
+    fn uniform_one(&mut self, k: usize, values: &mut Values) {
+        let space = self.space;
+        values[k] = Some(match &space.params[k].kind {
+            Kind::Categorical(levels) => levels[self.rng.below(levels.len() as u32) as usize],
+            Kind::Integer { .. } => {
+                let (lo, hi) = space.bounds(k, values).expect("numeric");
+                (lo + (self.rng.uniform() * (hi - lo + 1.0)).floor()).min(hi)
+            }
+            Kind::Real { lo, hi } => space.round(self.rng.uniform_in(*lo, *hi)).clamp(*lo, *hi),
+        });
+    }
+
+    fn initial_entry(&self, id: usize) -> Vec<Entry> {
+        self.space
+            .params
+            .iter()
+            .enumerate()
+            .map(|(k, p)| match &p.kind {
+                Kind::Categorical(levels) => Entry::Categorical(vec![1.0 / levels.len() as f64; levels.len()]),
+                _ => Entry::Numeric { sd: self.initial_sd[k], mean: self.configs[id].values[k] },
+            })
+            .collect()
+    }
+
+    /// Start of iteration j ≥ 2: models of new elites from their parents (or fresh after the
+    /// first race), then every elite's model moves toward it.
+    fn update_models(&mut self, j: usize, new: usize) {
+        for &id in &self.elites.clone() {
+            if !self.models.contains_key(&id) {
+                // First-race elites get fresh models; later ones their parent's. Either way the
+                // update below follows at once, as in irace.
+                let entry = match self.configs[id].parent.and_then(|p| self.models.get(&p)) {
+                    Some(parent) => parent.clone(),
+                    None => self.initial_entry(id),
+                };
+                self.models.insert(id, entry);
+            }
+        }
+        let d = self.d as f64;
+        let shrink = (1.0 / new.max(1) as f64).powf(1.0 / d);
+        let weight = (j - 1) as f64 / self.nb_iterations as f64;
+        let cap = 0.2f64.powf(1.0 / d);
+        for &id in &self.elites.clone() {
+            let values = self.configs[id].values.clone();
+            let model = self.models.get_mut(&id).expect("just inserted");
+            for (k, entry) in model.iter_mut().enumerate() {
+                let Some(v) = values[k] else { continue };
+                match entry {
+                    Entry::Categorical(probs) => {
+                        let Kind::Categorical(levels) = &self.space.params[k].kind else { continue };
+                        let chosen = levels.iter().position(|&l| l == v).expect("a level");
+                        for q in probs.iter_mut() {
+                            *q *= 1.0 - weight;
+                        }
+                        probs[chosen] += weight;
+                        normalise(probs);
+                        for q in probs.iter_mut() {
+                            *q = q.min(cap);
+                        }
+                        normalise(probs);
+                    }
+                    Entry::Numeric { sd, mean } => {
+                        *sd *= shrink;
+                        *mean = Some(v);
+                    }
+                }
+            }
+        }
+    }
+
+    /// irace's soft restart: if two configurations of the race set are nearly identical, widen
+    /// the models involved. Returns whether it happened.
+    fn soft_restart(&mut self, fresh: &[usize], new: usize) -> bool {
+        let set: Vec<usize> = self.elites.iter().chain(fresh).copied().collect();
+        let threshold = 10f64.powi(-self.space.digits);
+        let mut involved: HashSet<usize> = HashSet::new();
+        for a in 0..set.len() {
+            for b in (a + 1)..set.len() {
+                if self.similar(set[a], set[b], threshold) {
+                    involved.insert(set[a]);
+                    involved.insert(set[b]);
+                }
+            }
+        }
+        if involved.is_empty() {
+            return false;
+        }
+        let d = self.d as f64;
+        let n = new.max(1) as f64;
+        let owners: HashSet<usize> = involved
+            .iter()
+            .map(|&c| if self.elites.contains(&c) { c } else { self.configs[c].parent.expect("sampled") })
+            .collect();
+        for owner in owners {
+            let Some(model) = self.models.get_mut(&owner) else { continue };
+            for (k, entry) in model.iter_mut().enumerate() {
+                match entry {
+                    Entry::Categorical(probs) => {
+                        let max = probs.iter().copied().fold(0.0, f64::max);
+                        for q in probs.iter_mut() {
+                            *q = 0.9 * *q + 0.1 * max;
+                        }
+                        normalise(probs);
+                    }
+                    Entry::Numeric { sd, .. } => {
+                        *sd = (*sd * n.powf(2.0 / d)).min(self.initial_sd[k] * (1.0 / n).powf(1.0 / d));
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    fn similar(&self, a: usize, b: usize, threshold: f64) -> bool {
+        let (va, vb) = (&self.configs[a].values, &self.configs[b].values);
+        self.space.params.iter().enumerate().all(|(k, p)| match (&p.kind, va[k], vb[k]) {
+            (Kind::Categorical(l), _, _) if l.len() == 1 => true,
+            (Kind::Categorical(_), x, y) => x == y,
+            (_, None, None) => true,
+            (Kind::Integer { lo, hi }, Some(x), Some(y)) => (x - y).abs() / (*hi - *lo).max(1) as f64 <= threshold,
+            (Kind::Real { lo, hi }, Some(x), Some(y)) => (x - y).abs() / (hi - lo) <= threshold,
+            _ => false,
+        })
+    }
+
+    /// The rows of iteration j's race: new rows, then the rows seen before (shuffled), then the
+    /// rest; more rows are generated when the unseen ones run short.
+    fn race_order(&mut self, j: usize, remaining: u64) -> Vec<usize> {
+        let wanted = remaining.div_ceil(self.min_survival as u64) as usize;
+        if self.rows_total == 0 {
+            self.rows_total = (self.settings.budget.div_ceil(self.min_survival as u64) as usize).max(wanted);
+        }
+        if self.rows_total - self.rows_seen < wanted {
+            self.rows_total = self.rows_seen + wanted;
+        }
+        if j == 1 {
+            return (0..self.rows_total).collect();
+        }
+        let new_end = (self.rows_seen + self.new_instances).min(self.rows_total);
+        let mut order: Vec<usize> = (self.rows_seen..new_end).collect();
+        let mut old: Vec<usize> = (0..self.rows_seen).collect();
+        self.rng.shuffle(&mut old);
+        order.extend(old);
+        order.extend(new_end..self.rows_total);
+        order
+    }
+
+    /// One elitist race; returns the survivors ranked best first.
+    fn race(
+        &mut self,
+        set: &[usize],
+        order: &[usize],
+        budget: u64,
+        evaluator: &mut impl Evaluator,
+        phase: Phase,
+    ) -> Result<Vec<usize>> {
+        let s = self.settings;
+        let alpha = 1.0 - s.confidence;
+        let mut alive = vec![true; set.len()];
+        let mut protected: Vec<usize> = set
+            .iter()
+            .map(|&c| {
+                if self.elites.contains(&c) {
+                    order.iter().filter(|&&r| self.results.contains_key(&(c, r))).count()
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let mut no_elimination = 0;
+        let mut used = 0u64;
+        let mut ran = vec![false; set.len()];
+        for (t0, &row) in order.iter().enumerate() {
+            let t = t0 + 1;
+            let to_run: Vec<usize> =
+                (0..set.len()).filter(|&i| alive[i] && !self.results.contains_key(&(set[i], row))).collect();
+            if to_run.is_empty() {
+                for (i, p) in protected.iter_mut().enumerate() {
+                    if alive[i] && *p > 0 {
+                        *p -= 1;
+                    }
+                }
+                continue;
+            }
+            let nb_alive = alive.iter().filter(|&&a| a).count();
+            if nb_alive <= self.min_survival {
+                break;
+            }
+            if t > s.first_test && (t - 1) % s.each_test == 0 && used + (to_run.len() * s.each_test) as u64 > budget {
+                break;
+            }
+            if s.elitist_limit != 0 && no_elimination >= s.elitist_limit {
+                break;
+            }
+            // The total budget is a hard limit (irace may overshoot it in its last race).
+            if self.used + to_run.len() as u64 > s.budget {
+                break;
+            }
+            let jobs: Vec<Job> =
+                to_run.iter().map(|&i| Job { config: set[i], row, run_seed: self.row_seed(row) }).collect();
+            let costs = evaluator.costs(&jobs, &self.configs, phase)?;
+            for (job, cost) in jobs.iter().zip(costs) {
+                self.results.insert((job.config, row), cost);
+            }
+            used += jobs.len() as u64;
+            self.used += jobs.len() as u64;
+            self.rows_seen = self.rows_seen.max(row + 1);
+            ran.iter_mut().for_each(|r| *r = false);
+            to_run.iter().for_each(|&i| ran[i] = true);
+            for (i, p) in protected.iter_mut().enumerate() {
+                if alive[i] && !ran[i] && *p > 0 {
+                    *p -= 1;
+                }
+            }
+            if t >= s.first_test && t % s.each_test == 0 && nb_alive > 1 {
+                let columns: Vec<usize> = (0..set.len()).filter(|&i| alive[i]).collect();
+                let matrix: Vec<Vec<f64>> =
+                    order[..t].iter().map(|&r| columns.iter().map(|&i| self.results[&(set[i], r)]).collect()).collect();
+                let keep: Vec<bool> = if columns.len() == 2 {
+                    let a: Vec<f64> = matrix.iter().map(|row| row[0]).collect();
+                    let b: Vec<f64> = matrix.iter().map(|row| row[1]).collect();
+                    tests::two_survivors(&a, &b, alpha).to_vec()
+                } else {
+                    tests::friedman(&matrix).survivors(alpha)
+                };
+                for (c, &i) in columns.iter().enumerate() {
+                    alive[i] = keep[c] || protected[i] > 0;
+                }
+                let after = alive.iter().filter(|&&a| a).count();
+                if protected.iter().all(|&p| p == 0) && t > s.first_test {
+                    no_elimination = if after == nb_alive { no_elimination + 1 } else { 0 };
+                }
+            }
+        }
+        Ok(self.rank(set, &alive, order))
+    }
+
+    /// irace's final ranking: more rows evaluated first; within equal counts, by rank sum over
+    /// the rows all of them have; ties keep the race order.
+    fn rank(&self, set: &[usize], alive: &[bool], order: &[usize]) -> Vec<usize> {
+        let survivors: Vec<usize> = set.iter().zip(alive).filter(|(_, a)| **a).map(|(&c, _)| c).collect();
+        let count = |c: usize| order.iter().filter(|&&r| self.results.contains_key(&(c, r))).count();
+        let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+        for &c in &survivors {
+            let n = count(c);
+            match groups.iter_mut().find(|(m, _)| *m == n) {
+                Some((_, g)) => g.push(c),
+                None => groups.push((n, vec![c])),
+            }
+        }
+        groups.sort_by_key(|g| std::cmp::Reverse(g.0));
+        let mut ranked = Vec::new();
+        for (_, group) in groups {
+            let rows: Vec<usize> =
+                order.iter().copied().filter(|&r| group.iter().all(|&c| self.results.contains_key(&(c, r)))).collect();
+            if group.len() == 1 || rows.is_empty() {
+                ranked.extend(group);
+                continue;
+            }
+            let matrix: Vec<Vec<f64>> =
+                rows.iter().map(|&r| group.iter().map(|&c| self.results[&(c, r)]).collect()).collect();
+            let sums = tests::friedman(&matrix).rank_sums;
+            let mut order: Vec<usize> = (0..group.len()).collect();
+            order.sort_by(|&a, &b| sums[a].total_cmp(&sums[b]));
+            ranked.extend(order.into_iter().map(|i| group[i]));
+        }
+        ranked
+    }
+
+    fn select_elites(&mut self, ranked: &[usize]) {
+        let mut elites: Vec<usize> = Vec::new();
+        for &c in ranked {
+            if elites.iter().any(|&e| self.configs[e].values == self.configs[c].values) {
+                continue;
+            }
+            elites.push(c);
+            if elites.len() == self.min_survival {
+                break;
+            }
+        }
+        self.elites = elites;
+    }
+}
+
+fn round_up(x: u64, m: u64) -> u64 {
+    if x == 0 { 0 } else { x + m - 1 - ((x - 1) % m) }
+}
+
+fn normalise(p: &mut [f64]) {
+    let total: f64 = p.iter().sum();
+    if total > 0.0 {
+        for q in p.iter_mut() {
+            *q /= total;
+        }
+    }
+}

@@ -1,0 +1,122 @@
+//! `gianduja design`: the same controller whatever the threads, after an interruption and a
+//! resume as without, and clear refusals before any work.
+
+mod common;
+
+use common::{gianduja, temp_dir};
+
+fn design(dir: &std::path::Path, name: &str, extra: &[&str]) -> std::process::Output {
+    let out = dir.join(name);
+    let mut args = vec![
+        "design",
+        "--mission",
+        "stop",
+        "--method",
+        "gianduja",
+        "--budget",
+        "1500",
+        "--seed",
+        "3",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    gianduja(&args)
+}
+
+#[test]
+fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
+    let dir = temp_dir("design");
+    let one = design(&dir, "one.gfsm", &["--threads", "1"]);
+    assert!(one.status.success(), "{}", String::from_utf8_lossy(&one.stderr));
+    let two = design(&dir, "two.gfsm", &["--threads", "2", "--log", dir.join("two.log").to_str().unwrap()]);
+    assert!(two.status.success());
+    let a = std::fs::read(dir.join("one.gfsm")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("two.gfsm")).unwrap());
+    // The log has one line per iteration with its elites.
+    let log = std::fs::read_to_string(dir.join("two.log")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(log.lines().next().unwrap()).unwrap();
+    assert_eq!(first["iteration"], 1);
+    assert!(first["elites"][0]["automode"].as_str().unwrap().starts_with("--nstates"));
+
+    // Interrupted after 600 simulations: exit code 130, a checkpoint, no controller yet.
+    let cut = design(&dir, "cut.gfsm", &["--stop-after", "600"]);
+    assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    let stderr = String::from_utf8_lossy(&cut.stderr);
+    assert!(stderr.contains("continue with: gianduja design --resume"), "{stderr}");
+    let checkpoint = dir.join("cut.gfsm.checkpoint");
+    assert!(checkpoint.exists() && !dir.join("cut.gfsm").exists());
+    // Starting over on top of it is refused; resuming finishes with the same controller.
+    let again = design(&dir, "cut.gfsm", &[]);
+    assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "--threads", "2"]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));
+    assert_eq!(a, std::fs::read(dir.join("cut.gfsm")).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_interrupted_evolution_resumes_to_the_same_network() {
+    let dir = temp_dir("design-evo");
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "design",
+            "--mission",
+            "aggregation",
+            "--method",
+            "EvoCom",
+            "--budget",
+            "1200",
+            "--seed",
+            "5",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        gianduja(&args)
+    };
+    assert!(run("full.toml", &[]).status.success());
+    assert_eq!(run("cut.toml", &["--stop-after", "500"]).status.code(), Some(130));
+    let resumed = gianduja(&["design", "--resume", dir.join("cut.toml.checkpoint").to_str().unwrap()]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let full = std::fs::read_to_string(dir.join("full.toml")).unwrap();
+    assert!(full.contains("method = \"evocom\"") && full.contains("[network]"));
+    assert_eq!(full, std::fs::read_to_string(dir.join("cut.toml")).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_requests_are_refused_before_any_work() {
+    let dir = temp_dir("design-bad");
+    let o = dir.join("x.gfsm");
+    let o = o.to_str().unwrap();
+    let fails = |args: &[&str], expected: &str| {
+        let out = gianduja(args);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && e.contains(expected), "{args:?}: {e}");
+    };
+    fails(&["design", "--mission", "foraging", "--method", "gianduja", "-o", o], "unknown mission `foraging`");
+    fails(
+        &["design", "--mission", "beacon-stop", "--method", "gianduja", "-o", o],
+        "needs robots that hear message bytes [10, 160]",
+    );
+    fails(
+        &["design", "--mission", "stop", "--method", "gianduja", "--budget", "1000", "-o", o],
+        "needs at least 1350 simulations",
+    );
+    fails(&["design", "--mission", "stop", "--method", "evocom", "--budget", "900", "-o", o], "needs at least 1200");
+    fails(
+        &["design", "--mission", "stop", "--method", "evocom", "-o", dir.join("n.automode").to_str().unwrap()],
+        "networks have no AutoMoDe form",
+    );
+    fails(&["design", "--mission", "stop", "--method", "vanilla", "-o", o], "unknown method `vanilla`");
+    let corrupt = dir.join("c.checkpoint");
+    std::fs::write(&corrupt, b"GDCKjunk").unwrap();
+    fails(&["design", "--resume", corrupt.to_str().unwrap()], "not a usable design checkpoint");
+    assert!(!dir.join("x.gfsm").exists());
+    let help = String::from_utf8(gianduja(&["design", "--help"]).stdout).unwrap();
+    assert!(help.contains("Smallest budgets:") && help.contains("gianduja-e") && help.contains("1350"), "{help}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
