@@ -47,6 +47,8 @@ pub fn run_observed(
     mut observe: impl FnMut(&World<'_>, &[Executor]),
 ) -> Result<f64> {
     let mut world = World::new(mission, model, run_seed)?;
+    // Sensors the controller never reads are not simulated; the others read the same.
+    world.set_sensing(runtime::sensing(controller));
     let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed)?;
     while !world.is_done() {
         world.step(|i, robot| {

@@ -109,6 +109,25 @@ impl Command {
     }
 }
 
+/// Which sensors a controller reads. A simulator may skip the others (they read zeros); a real
+/// robot reads everything anyway.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sensing {
+    /// Proximity sensors.
+    pub proximity: bool,
+    /// Light sensors.
+    pub light: bool,
+    /// Ground sensors.
+    pub ground: bool,
+    /// Range-and-bearing packets.
+    pub packets: bool,
+}
+
+impl Sensing {
+    /// Every sensor.
+    pub const ALL: Sensing = Sensing { proximity: true, light: true, ground: true, packets: true };
+}
+
 /// An e-puck, simulated or real, seen from the controller.
 ///
 /// A back end must be safe to stop: after an error from either method the caller sends

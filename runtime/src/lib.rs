@@ -25,9 +25,9 @@ pub mod reference;
 pub mod run;
 pub mod vector;
 
-use fsm_format::{BehaviourKind, Body, Controller, Invalid, Method};
+use fsm_format::{Behaviour, BehaviourKind, Body, Condition, Controller, Invalid, Method};
 use hal::rng::Draw;
-use hal::{Command, Readings};
+use hal::{Command, Readings, Sensing};
 
 pub use run::{RunError, RunOptions, RunReport, run, tick};
 
@@ -35,6 +35,44 @@ use crate::behaviours::Wheels;
 use crate::network::NetworkExecutor;
 use crate::pfsm::PfsmExecutor;
 use crate::reference::{Perception, ReferenceModel};
+
+/// The sensors `controller` reads: networks read everything; a PFSM reads proximity unless all
+/// its behaviours are Stop, light only through (anti-)phototaxis, the floor only through the
+/// floor conditions, and packets through attraction, repulsion, the message behaviours, the
+/// count conditions and the E gates.
+pub fn sensing(controller: &Controller) -> Sensing {
+    let Some(pfsm) = controller.pfsm() else { return Sensing::ALL };
+    let behaviours = || pfsm.states.iter().map(|s| &s.behaviour);
+    let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
+    Sensing {
+        proximity: behaviours().any(|b| !matches!(b, Behaviour::Stop { .. })),
+        light: behaviours().any(|b| matches!(b, Behaviour::Phototaxis { .. } | Behaviour::AntiPhototaxis { .. })),
+        ground: transitions().any(|t| {
+            matches!(
+                t.condition,
+                Condition::BlackFloor { .. } | Condition::GrayFloor { .. } | Condition::WhiteFloor { .. }
+            )
+        }),
+        packets: behaviours().any(|b| {
+            matches!(
+                b,
+                Behaviour::Attraction { .. }
+                    | Behaviour::Repulsion { .. }
+                    | Behaviour::AttractionToMessage { .. }
+                    | Behaviour::RepulsionFromMessage { .. }
+            )
+        }) || transitions().any(|t| {
+            t.gate.message > 0
+                || matches!(
+                    t.condition,
+                    Condition::NeighborCount { .. }
+                        | Condition::InvertedNeighborCount { .. }
+                        | Condition::MessageCount { .. }
+                        | Condition::InvertedMessageCount { .. }
+                )
+        }),
+    }
+}
 
 #[derive(Debug, Clone)]
 enum Architecture {

@@ -23,7 +23,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use hal::rng::{Draw, Generator, derive_seed, generator};
 use hal::sensors::PROXIMITY_ANGLES_RAD;
-use hal::{Command, RabPacket, Readings, Robot};
+use hal::{Command, RabPacket, Readings, Robot, Sensing};
 use nalgebra::Vector2;
 
 use crate::SimError;
@@ -73,6 +73,24 @@ struct Frame {
     cos: f64,
     /// Distance to the nearest inner wall face.
     clearance: f64,
+}
+
+/// One random stream per kind of noise, so that leaving a sensor out (see [`Sensing`]) does not
+/// change what the others draw.
+#[derive(Debug, Clone)]
+struct NoiseStreams {
+    wheels: Generator,
+    proximity: Generator,
+    light: Generator,
+    ground: Generator,
+    packets: Generator,
+}
+
+impl NoiseStreams {
+    fn new(seed: u64) -> NoiseStreams {
+        let s = |k| generator(derive_seed(seed, k));
+        NoiseStreams { wheels: s(1), proximity: s(2), light: s(3), ground: s(4), packets: s(5) }
+    }
 }
 
 /// Per-robot pseudo-reality warps: (α, convex).
@@ -135,7 +153,8 @@ pub struct World<'a> {
     commands: Vec<Command>,
     payloads: Vec<u8>,
     readings: Vec<Readings>,
-    noise: Generator,
+    noise: NoiseStreams,
+    sensing: Sensing,
     warps: Vec<Warps>,
     beacon: Option<BeaconState>,
     account: Account,
@@ -172,7 +191,7 @@ impl<'a> World<'a> {
     /// and the pseudo-reality's warps, each from its own stream of `seed`.
     pub fn new(mission: &'a Mission, model: &'a Model, seed: u64) -> Result<World<'a>, SimError> {
         let mut placement = generator(derive_seed(seed, 1));
-        let noise = generator(derive_seed(seed, 2));
+        let noise = NoiseStreams::new(derive_seed(seed, 2));
         let mut perturbation = generator(derive_seed(seed, 3));
         let robots = mission.robots;
         let case = placement.below(mission.cases.len() as u32) as usize;
@@ -202,6 +221,7 @@ impl<'a> World<'a> {
             payloads: vec![0; robots],
             readings: vec![Readings::default(); robots],
             noise,
+            sensing: Sensing::ALL,
             warps: Vec::new(),
             beacon,
             account: Account::new(mission, &[]),
@@ -256,6 +276,13 @@ impl<'a> World<'a> {
         let starts: Vec<Vector2<f64>> = world.poses.iter().map(|p| p.position).collect();
         world.account = Account::new(mission, &starts);
         Ok(world)
+    }
+
+    /// Simulates only the sensors `sensing` names (all by default). A sensor left out reads
+    /// zeros (no packets), costs nothing and draws nothing: every noise kind has its own random
+    /// stream, so the other sensors read exactly what they read with everything on.
+    pub fn set_sensing(&mut self, sensing: Sensing) {
+        self.sensing = sensing;
     }
 
     /// The mission.
@@ -320,11 +347,20 @@ impl<'a> World<'a> {
         self.tick += 1;
         self.act_and_move();
         self.update_distances();
+        let sensing = self.sensing;
         for i in 0..self.robots {
-            self.sense_packets(i);
-            self.sense_proximity(i);
-            self.sense_light(i);
-            self.sense_ground(i);
+            if sensing.packets {
+                self.sense_packets(i);
+            }
+            if sensing.proximity {
+                self.sense_proximity(i);
+            }
+            if sensing.light {
+                self.sense_light(i);
+            }
+            if sensing.ground {
+                self.sense_ground(i);
+            }
         }
         for i in 0..self.robots {
             let mut robot = SimRobot { id: i as u8, readings: &self.readings[i], command: &mut self.commands[i] };
@@ -358,7 +394,8 @@ impl<'a> World<'a> {
                 }
                 v
             };
-            let (noise_left, noise_right) = if sigma > 0.0 { self.noise.standard_normal_pair() } else { (0.0, 0.0) };
+            let (noise_left, noise_right) =
+                if sigma > 0.0 { self.noise.wheels.standard_normal_pair() } else { (0.0, 0.0) };
             let left = wheel(c.left_m_s, 0, noise_left);
             let right = wheel(c.right_m_s, 1, noise_right);
             self.payloads[i] = c.broadcast;
@@ -557,7 +594,7 @@ impl<'a> World<'a> {
             let mut kept = 0;
             for k in 0..self.near_len[receiver] {
                 let sender = self.near_flat[receiver * n + k];
-                let survives = self.noise.uniform() >= loss;
+                let survives = self.noise.packets.uniform() >= loss;
                 self.candidates[kept] = sender;
                 kept += usize::from(survives & in_range(self, sender));
             }
@@ -578,7 +615,7 @@ impl<'a> World<'a> {
                 }
             }
             let mut order = std::mem::take(&mut self.candidates);
-            self.noise.shuffle(&mut order);
+            self.noise.packets.shuffle(&mut order);
             let mut budget = max_packets;
             for &sender in &order {
                 if budget == 0 {
@@ -588,7 +625,7 @@ impl<'a> World<'a> {
                     continue;
                 }
                 budget -= 1;
-                if loss > 0.0 && self.noise.bernoulli(loss) {
+                if loss > 0.0 && self.noise.packets.bernoulli(loss) {
                     continue;
                 }
                 packets.push(self.packet(sender, receiver));
@@ -603,9 +640,9 @@ impl<'a> World<'a> {
         let mut vz = 0.0;
         let sigma = self.model.rab.noise_std_dev_m;
         if sigma > 0.0 {
-            let length = sigma * self.noise.standard_normal();
-            let inclination = self.noise.uniform_in(0.0, PI);
-            let azimuth = self.noise.uniform_in(0.0, TAU);
+            let length = sigma * self.noise.packets.standard_normal();
+            let inclination = self.noise.packets.uniform_in(0.0, PI);
+            let azimuth = self.noise.packets.uniform_in(0.0, TAU);
             v += Vector2::new(azimuth.cos(), azimuth.sin()) * (length * inclination.sin());
             vz = length * inclination.cos();
         }
@@ -618,7 +655,8 @@ impl<'a> World<'a> {
         }
         let mut bearing = normalize(atan2(v.y, v.x) - self.poses[receiver].heading);
         if let Some(b) = self.model.perturbation.rab_bearing {
-            bearing = normalize(bearing + truncated_normal(&mut self.noise, b.std_dev_deg, b.limit_deg).to_radians());
+            bearing =
+                normalize(bearing + truncated_normal(&mut self.noise.packets, b.std_dev_deg, b.limit_deg).to_radians());
         }
         let (id, byte) = if sender < self.robots {
             (sender as u8, self.payloads[sender])
@@ -687,7 +725,7 @@ impl<'a> World<'a> {
         }
         let level = self.model.proximity.noise_level;
         let warp = self.model.perturbation.proximity;
-        let noise: [f64; 8] = if level > 0.0 { self.noise.uniforms_in(-level, level) } else { [0.0; 8] };
+        let noise: [f64; 8] = if level > 0.0 { self.noise.proximity.uniforms_in(-level, level) } else { [0.0; 8] };
         let readings = &mut self.readings[i].proximity;
         for j in 0..8 {
             let mut v = (values[j] + noise[j]).clamp(0.0, 1.0);
@@ -788,7 +826,7 @@ impl<'a> World<'a> {
             }
         }
         let level = self.model.light.noise_level;
-        let noise: [f64; 8] = if level > 0.0 { self.noise.uniforms_in(-level, level) } else { [0.0; 8] };
+        let noise: [f64; 8] = if level > 0.0 { self.noise.light.uniforms_in(-level, level) } else { [0.0; 8] };
         for j in 0..8 {
             self.readings[i].light[j] = (values[j] + noise[j]).clamp(0.0, 1.0) as f32;
         }
@@ -798,7 +836,7 @@ impl<'a> World<'a> {
         let pose = self.poses[i];
         let Frame { sin: s, cos: c, .. } = self.frames[i];
         let level = self.model.ground.noise_level;
-        let noise: [f64; 3] = if level > 0.0 { self.noise.uniforms_in(-level, level) } else { [0.0; 3] };
+        let noise: [f64; 3] = if level > 0.0 { self.noise.ground.uniforms_in(-level, level) } else { [0.0; 3] };
         for (j, local) in self.ground_points.iter().enumerate() {
             let p = pose.position + Vector2::new(c * local.x - s * local.y, s * local.x + c * local.y);
             let v = self.mission.floor_level(self.case, p) + noise[j];

@@ -231,3 +231,22 @@ fn a_packet_limit_caps_deliveries_per_step() {
     // Shuffled each step: every neighbour gets through sometimes.
     assert_eq!(senders.into_iter().collect::<Vec<_>>(), [1, 2, 3, 4]);
 }
+
+#[test]
+fn leaving_a_sensor_out_does_not_change_the_others() {
+    let mission = mission(6, LIGHT);
+    let model = sim_hal::Model::design();
+    let mut full = World::new(&mission, &model, 11).unwrap();
+    let mut part = World::new(&mission, &model, 11).unwrap();
+    part.set_sensing(hal::Sensing { light: false, ground: false, ..hal::Sensing::ALL });
+    for _ in 0..200 {
+        full.step(drive(wheels(0.1, 0.12)));
+        part.step(drive(wheels(0.1, 0.12)));
+        for i in 0..6 {
+            let (a, b) = (full.readings(i), part.readings(i));
+            assert_eq!((a.proximity, &a.packets), (b.proximity, &b.packets));
+            assert_eq!((b.light, b.ground), ([0.0; 8], [0.0; 3]));
+        }
+    }
+    assert!(full.readings(0).light.iter().any(|&v| v > 0.0));
+}
