@@ -13,7 +13,12 @@
 //! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`].
 //! - [`stats`]: summaries of scores.
 //! - [`design`]: a design from mission and method to controller, with checkpoints.
+//! - [`experiment`]: plans of many designs and their evaluations (the paper's protocol).
+//! - [`diagram`]: controllers as SVG diagrams and their messages in plain language.
+//! - [`plots`]: boxplots and average-rank plots (SVG and PNG).
+//! - [`report`]: an experiment's tables, figures and report.
 //! - [`trace`]: JSON Lines traces of a run.
+//! - [`tracking`]: scoring tracked runs of real robots.
 //! - [`bench`]: simulator timing on the paper's missions.
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
 //! - [`files`]: reading controller files of any form, writing files atomically.
@@ -22,13 +27,18 @@
 pub mod bench;
 pub mod cli;
 pub mod design;
+pub mod diagram;
 pub mod engine;
 pub mod evaluate;
 pub mod evolution;
+pub mod experiment;
 pub mod files;
 pub mod irace;
+pub mod plots;
+pub mod report;
 pub mod scenario;
 pub mod serve;
 pub mod space;
 pub mod stats;
 pub mod trace;
+pub mod tracking;

@@ -7,6 +7,7 @@
 //!  "model": {"name": "...", "toml": "<the model, with the mission's overrides>"},
 //!  "controller": {"method": "gianduja", "file": "..."},
 //!  "seed": S, "run": i, "run_seed": s, "robots": 20, "case": "black", "steps": 1200,
+//!  "beacon_start_step": TBar | null,
 //!  "geometry": {"apothem_m": 1.231, "floor": [...], "lights": [...], "beacon": {...} | null}}
 //! ```
 //! `geometry.floor` lists the painted regions of this run in paint order (first match wins,
@@ -20,7 +21,9 @@
 //!  "beacon": [x_m, y_m, byte] | null}
 //! ```
 //! `score` is the objective so far; `state` and `behaviour` are null for networks; `byte` is the
-//! payload byte broadcast in that step (0 = none). Positions are rounded to 10 µm.
+//! payload byte broadcast in that step (0 = none). Positions are exact (shortest decimal that
+//! reads back to the same double), so a trace rescored as a tracked run gives the same score;
+//! headings are rounded to 10⁻⁵ rad.
 
 use serde_json::{Value, json};
 use sim_hal::World;
@@ -90,16 +93,16 @@ impl Recorder {
         Recorder { lines: vec![header.to_string()] }
     }
 
-    /// The header for run `run` (run seed `run_seed`) of evaluation seed `seed`.
+    /// The header for run `run` of evaluation seed `seed`; `world` is that run, set up.
     pub fn header(
         scenario: &Scenario,
         controller: &fsm_format::Controller,
         file: &str,
         seed: u64,
         run: u64,
-        run_seed: u64,
-        case: usize,
+        world: &World<'_>,
     ) -> Value {
+        let case = world.case();
         let model_toml = toml::to_string(&scenario.model.table()).unwrap_or_default();
         json!({
             "format": "gianduja-trace",
@@ -109,17 +112,18 @@ impl Recorder {
             "controller": {"method": controller.method.name(), "file": file},
             "seed": seed,
             "run": run,
-            "run_seed": run_seed,
+            "run_seed": crate::evaluate::run_seed(seed, run),
             "robots": scenario.mission.robots,
             "case": scenario.mission.cases[case].name,
             "steps": scenario.mission.steps,
+            "beacon_start_step": world.beacon().map(|b| b.schedule.start_step),
             "geometry": geometry(scenario, case),
         })
     }
 
     /// Records the step just done.
     pub fn record(&mut self, world: &World<'_>, executors: &[runtime::Executor]) {
-        let pose = |p: &Pose| (round(p.position.x, 5), round(p.position.y, 5), round(p.heading, 4));
+        let pose = |p: &Pose| (p.position.x, p.position.y, round(p.heading, 5));
         let robots: Vec<Value> = executors
             .iter()
             .enumerate()

@@ -243,11 +243,20 @@ fn a_pfsm_needs_only_the_sensors_its_modules_read() {
     };
     let stop_only = needs(Method::Chocolate, "--nstates 1 --s0 1");
     assert_eq!(stop_only, hal::Sensing { proximity: false, light: false, ground: false, packets: false });
-    let explorer = needs(Method::Gianduja, "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1 --brd1 85");
+    let explorer = needs(
+        Method::Gianduja,
+        "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1 --brd1 85",
+    );
     assert_eq!(explorer, hal::Sensing { proximity: true, light: false, ground: true, packets: false });
-    let phototaxis = needs(Method::Gianduja, "--nstates 2 --s0 2 --brd0 0 --n0 1 --n0x0 0 --c0x0 3 --p0x0 2 --w0x0 1 --s1 1 --brd1 0");
+    let phototaxis = needs(
+        Method::Gianduja,
+        "--nstates 2 --s0 2 --brd0 0 --n0 1 --n0x0 0 --c0x0 3 --p0x0 2 --w0x0 1 --s1 1 --brd1 0",
+    );
     assert_eq!(phototaxis, hal::Sensing { proximity: true, light: true, ground: false, packets: true });
-    let gated = needs(Method::GiandujaE, "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 85 --t0x0 0 --s1 1 --brd1 0");
+    let gated = needs(
+        Method::GiandujaE,
+        "--nstates 2 --s0 1 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 85 --t0x0 0 --s1 1 --brd1 0",
+    );
     assert!(gated.packets && !gated.ground);
     let net = Controller { method: Method::EvoCom, body: Body::Network(Network::zeros(Method::EvoCom)) };
     assert_eq!(runtime::sensing(&net), hal::Sensing::ALL);

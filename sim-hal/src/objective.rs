@@ -4,6 +4,72 @@ use nalgebra::Vector2;
 
 use crate::mission::{Accounting, Mission, Motion, Objective, Target, Trigger};
 
+/// The beacon's schedule as the mission sees it: when it starts broadcasting and which message
+/// it sends (which may switch once).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BeaconSchedule {
+    /// TBar: the beacon broadcasts once its control step s (from 0) exceeds it.
+    pub start_step: u32,
+    /// The message the mission considers current.
+    pub message: u8,
+    switched: bool,
+}
+
+impl BeaconSchedule {
+    /// A schedule starting after `start_step` with `message`.
+    pub fn new(start_step: u32, message: u8) -> BeaconSchedule {
+        BeaconSchedule { start_step, message, switched: false }
+    }
+
+    /// Whether the broadcast condition holds at step `tick` (1-based): s = tick − 1 > TBar.
+    pub fn broadcasting(&self, tick: u32) -> bool {
+        tick.saturating_sub(1) > self.start_step
+    }
+
+    /// The mission's end-of-step bookkeeping: after the step where t = tick − 1 exceeds the
+    /// mission's switch step, the message flips (once) to the mission's other message.
+    pub fn end_of_step(&mut self, mission: &Mission, tick: u32) {
+        let Some(switch) = mission.beacon.as_ref().and_then(|b| b.switch_step) else { return };
+        if tick - 1 > switch && !self.switched {
+            self.switched = true;
+            self.message = mission.messages.iter().copied().find(|&m| m != self.message).unwrap_or(self.message);
+        }
+    }
+}
+
+/// Scores a run from recorded robot positions, one slice per step (robots in id order), with the
+/// same accounting as the simulator: for tracked runs of real robots. The beacon, if the mission
+/// has one, stands at its position; `case` and `start_step` say what it broadcast and when.
+pub fn score_positions<'a>(
+    mission: &Mission,
+    case: usize,
+    start_step: u32,
+    steps: impl IntoIterator<Item = &'a [Vector2<f64>]>,
+) -> f64 {
+    let mut steps = steps.into_iter().peekable();
+    let beacon = mission.beacon.as_ref().map(|b| b.position);
+    let with_beacon = |p: &[Vector2<f64>]| -> Vec<Vector2<f64>> { p.iter().copied().chain(beacon).collect() };
+    let first = steps.peek().map(|p| with_beacon(p)).unwrap_or_default();
+    let mut account = Account::new(mission, &first);
+    let mut schedule = mission.cases[case].beacon_message.map(|m| BeaconSchedule::new(start_step, m));
+    for (k, positions) in steps.enumerate() {
+        let tick = k as u32 + 1;
+        let positions = with_beacon(positions);
+        let context = StepContext {
+            positions: &positions,
+            robots: positions.len() - usize::from(beacon.is_some()),
+            case,
+            beacon_message: schedule.map(|s| s.message),
+            beacon_broadcasting: schedule.is_some_and(|s| s.broadcasting(tick)),
+        };
+        account.step(mission, context);
+        if let Some(s) = &mut schedule {
+            s.end_of_step(mission, tick);
+        }
+    }
+    account.score()
+}
+
 /// What the objective needs to know about one step.
 #[derive(Debug, Clone, Copy)]
 pub struct StepContext<'a> {

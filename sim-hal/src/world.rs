@@ -29,7 +29,7 @@ use nalgebra::Vector2;
 use crate::SimError;
 use crate::mission::{Mission, StartStep, WALL_HEIGHT_M, WALL_THICKNESS_M};
 use crate::model::{Model, Warp};
-use crate::objective::{Account, StepContext};
+use crate::objective::{Account, BeaconSchedule, StepContext};
 
 /// Radius of an e-puck body, m.
 pub const BODY_RADIUS_M: f64 = 0.035;
@@ -104,15 +104,12 @@ struct Warps {
 /// The beacon's state during a run.
 #[derive(Debug, Clone, Copy)]
 pub struct BeaconState {
-    /// TBar: the beacon broadcasts once its control step s (from 0) exceeds it.
-    pub start_step: u32,
-    /// The message as the mission sees it (it may switch).
-    pub message: u8,
+    /// When it speaks and what, as the mission sees it.
+    pub schedule: BeaconSchedule,
     /// What its control step wants to send (`None` while silent).
     desired: Option<u8>,
     /// What it sends this step (applied at the act phase, as any robot's payload).
     pub on_air: Option<u8>,
-    switched: bool,
 }
 
 /// One robot as its controller sees it during [`World::step`].
@@ -208,7 +205,7 @@ impl<'a> World<'a> {
                 StartStep::Uniform(lo, hi) => lo + placement.below(hi - lo),
             };
             let message = mission.cases[case].beacon_message.expect("missions with a beacon give its message per case");
-            BeaconState { start_step, message, desired: None, on_air: None, switched: false }
+            BeaconState { schedule: BeaconSchedule::new(start_step, message), desired: None, on_air: None }
         });
         let mut world = World {
             mission,
@@ -849,13 +846,13 @@ impl<'a> World<'a> {
     /// Whether the beacon's broadcast condition holds at this step (control step s = tick − 1
     /// exceeds TBar).
     fn beacon_broadcasting(&self) -> bool {
-        self.beacon.is_some_and(|b| self.tick - 1 > b.start_step)
+        self.beacon.is_some_and(|b| b.schedule.broadcasting(self.tick))
     }
 
     fn beacon_control(&mut self) {
         let broadcasting = self.beacon_broadcasting();
         if let Some(b) = &mut self.beacon {
-            b.desired = broadcasting.then_some(b.message);
+            b.desired = broadcasting.then_some(b.schedule.message);
         }
     }
 
@@ -866,19 +863,13 @@ impl<'a> World<'a> {
             positions: &self.positions,
             robots: self.robots,
             case: self.case,
-            beacon_message: self.beacon.map(|b| b.message),
+            beacon_message: self.beacon.map(|b| b.schedule.message),
             beacon_broadcasting: self.beacon_broadcasting(),
         };
         self.account.step(self.mission, context);
         // The mission's message switch comes after the step's accounting, as in the reference.
-        let t = self.tick - 1;
-        if let (Some(b), Some(switch)) = (&mut self.beacon, self.mission.beacon.as_ref().and_then(|b| b.switch_step))
-            && t > switch
-            && !b.switched
-        {
-            b.switched = true;
-            let other = self.mission.messages.iter().copied().find(|&m| m != b.message);
-            b.message = other.unwrap_or(b.message);
+        if let Some(b) = &mut self.beacon {
+            b.schedule.end_of_step(self.mission, self.tick);
         }
     }
 }

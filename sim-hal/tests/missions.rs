@@ -110,7 +110,7 @@ fn beacon_stop_charges_stillness_until_the_beacon_speaks() {
     let model = model_for(&mission);
     for seed in 0..4 {
         let world = still(&mission, &model, seed, |_| {});
-        let start = world.beacon().unwrap().start_step;
+        let start = world.beacon().unwrap().schedule.start_step;
         assert!((400..600).contains(&start));
         // The beacon's broadcast condition first holds at step start + 2: steps 1..=start + 2 are
         // phase 0, every robot still.
@@ -123,7 +123,7 @@ fn beacon_stop_reference_counts_the_beacon_and_tests_each_axis() {
     let mission = builtin("beacon-stop@reference");
     let model = model_for(&mission);
     let world = still(&mission, &model, 1, |_| {});
-    let start = world.beacon().unwrap().start_step;
+    let start = world.beacon().unwrap().schedule.start_step;
     // Step 1 compares with the origin: only entities near both axes count as still (the beacon at
     // (0, 0.5) is neither still nor moving). Steps 2..=start + 1: all 21 still. Trigger step spared.
     let step1 = world.poses().iter().filter(|p| p.position.x.abs() < 0.0005 && p.position.y.abs() < 0.0005).count();
@@ -163,7 +163,7 @@ fn beacon_decision_switches_target_after_sixty_seconds() {
         // The switch follows the accounting of step 602 (t = 601 > 600).
         let expected = 24000.0 - 602.0 * wrong(first) - 598.0 * wrong(second);
         assert_eq!(world.score(), expected, "seed {seed}");
-        assert_eq!(world.beacon().unwrap().message, second);
+        assert_eq!(world.beacon().unwrap().schedule.message, second);
     }
 }
 

@@ -1,18 +1,18 @@
 //! `gianduja design`: the main job.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use fsm_format::{Method, automode, describe};
 
-use crate::design::{self, Interrupted, Optimizer, Progress, Request, RunOptions, minimum_budgets_text};
+use super::progress::Line;
+use crate::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
-static INTERRUPT: AtomicBool = AtomicBool::new(false);
+pub(super) static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
 #[derive(Debug, Args)]
 #[command(after_help = minimum_budgets_text())]
@@ -65,46 +65,6 @@ enum OptimizerArg {
     Random,
 }
 
-/// A progress line on stderr: redrawn in place on a terminal, every 15 s otherwise.
-struct Line {
-    start: Instant,
-    last: Option<Instant>,
-    tty: bool,
-}
-
-impl Progress for Line {
-    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>) {
-        let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
-        if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
-            return;
-        }
-        self.last = Some(Instant::now());
-        let fraction = used as f64 / budget.max(1) as f64;
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
-        let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
-        let best = best.map_or(String::from("-"), |b| format!("{b:.1}"));
-        let text = format!(
-            "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
-            fraction * 100.0,
-            clock(elapsed),
-            clock(eta)
-        );
-        let mut err = std::io::stderr();
-        if self.tty {
-            let _ = write!(err, "\r{text}\x1b[K");
-        } else {
-            let _ = writeln!(err, "{text}");
-        }
-        let _ = err.flush();
-    }
-}
-
-fn clock(seconds: f64) -> String {
-    let s = seconds.round() as u64;
-    if s >= 3600 { format!("{}h{:02}m", s / 3600, (s % 3600) / 60) } else { format!("{}m{:02}s", s / 60, s % 60) }
-}
-
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = match &a.resume {
         Some(path) => (design::read_checkpoint(path)?, path.clone(), true),
@@ -151,7 +111,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         request.seed,
         checkpoint.display()
     );
-    let mut progress = Line { start: Instant::now(), last: None, tty };
+    let mut progress = Line::new(tty);
     let options = RunOptions {
         threads: a.threads,
         checkpoint: checkpoint.clone(),

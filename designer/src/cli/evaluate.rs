@@ -74,16 +74,9 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
             bail!("--trace-run {} is not one of the {} runs", a.trace_run, a.runs);
         }
         let traced_seed = run_seed(a.seed, a.trace_run);
-        let case = sim_hal::World::new(&scenario.mission, &scenario.model, traced_seed)?.case();
-        let header = Recorder::header(
-            scenario,
-            &controller,
-            &a.controller.display().to_string(),
-            a.seed,
-            a.trace_run,
-            traced_seed,
-            case,
-        );
+        let world = sim_hal::World::new(&scenario.mission, &scenario.model, traced_seed)?;
+        let header =
+            Recorder::header(scenario, &controller, &a.controller.display().to_string(), a.seed, a.trace_run, &world);
         let mut recorder = Recorder::new(header);
         let score =
             run_observed(&controller, &scenario.mission, &scenario.model, traced_seed, |w, e| recorder.record(w, e))?;

@@ -4,6 +4,8 @@ mod bench;
 mod controller;
 mod design;
 mod evaluate;
+mod experiment;
+mod progress;
 mod sim_serve;
 
 use std::process::ExitCode;
@@ -27,6 +29,12 @@ enum Command {
     Controller(controller::Command),
     /// Score a controller over simulated runs of a mission.
     Evaluate(evaluate::Evaluate),
+    /// Run an experiment plan: many designs and their evaluations (resumable).
+    Experiment(experiment::Experiment),
+    /// Merge an experiment's results into tables, figures and a report.
+    Report(experiment::Report),
+    /// Score a tracked run of real robots (CSV of poses) with the mission's objective.
+    ScoreTracking(experiment::ScoreTracking),
     /// Time the simulator on the paper's missions (ms per run, robot-steps per second).
     Bench(bench::Bench),
     /// Host a simulated world for `epuck-runtime run --backend sim=HOST:PORT` processes.
@@ -41,6 +49,9 @@ pub fn main() -> ExitCode {
         Command::Controller(c) => controller::run(c),
         Command::Evaluate(e) => evaluate::run(e),
         Command::Bench(b) => bench::run(b),
+        Command::Experiment(e) => experiment::run(e),
+        Command::Report(r) => experiment::report(r),
+        Command::ScoreTracking(s) => experiment::score_tracking(s),
         Command::SimServe(s) => sim_serve::run(s),
     };
     match result {

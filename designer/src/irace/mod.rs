@@ -5,7 +5,7 @@
 //! Costs are minimised (the designer passes −score). An instance is a (mission, seed) pair; with
 //! one mission, the rows of the race are seeds.
 
-pub mod tests;
+pub mod elimination;
 pub mod tnorm;
 
 use std::collections::{HashMap, HashSet};
@@ -614,9 +614,9 @@ impl<'s> Irace<'s> {
                 let keep: Vec<bool> = if columns.len() == 2 {
                     let a: Vec<f64> = matrix.iter().map(|row| row[0]).collect();
                     let b: Vec<f64> = matrix.iter().map(|row| row[1]).collect();
-                    tests::two_survivors(&a, &b, alpha).to_vec()
+                    elimination::two_survivors(&a, &b, alpha).to_vec()
                 } else {
-                    tests::friedman(&matrix).survivors(alpha)
+                    elimination::friedman(&matrix).survivors(alpha)
                 };
                 for (c, &i) in columns.iter().enumerate() {
                     alive[i] = keep[c] || protected[i] > 0;
@@ -654,7 +654,7 @@ impl<'s> Irace<'s> {
             }
             let matrix: Vec<Vec<f64>> =
                 rows.iter().map(|&r| group.iter().map(|&c| self.results[&(c, r)]).collect()).collect();
-            let sums = tests::friedman(&matrix).rank_sums;
+            let sums = elimination::friedman(&matrix).rank_sums;
             let mut order: Vec<usize> = (0..group.len()).collect();
             order.sort_by(|&a, &b| sums[a].total_cmp(&sums[b]));
             ranked.extend(order.into_iter().map(|i| group[i]));

@@ -1,88 +1,11 @@
-//! Elimination tests of the race, as irace applies them.
+//! Elimination tests of the race, as irace applies them: Friedman with Conover's post-hoc
+//! against the best, and the rule for two candidates.
 //!
-//! Costs are minimised: rank 1 is the lowest cost. Ties get average ranks.
+//! Costs are minimised: rank 1 is the lowest cost.
 
-use statrs::distribution::{ChiSquared, ContinuousCDF, Normal, StudentsT};
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
-/// Average ranks (1-based) of `values`, ties sharing the mean of their positions.
-pub fn ranks(values: &[f64]) -> Vec<f64> {
-    let mut order: Vec<usize> = (0..values.len()).collect();
-    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-    let mut r = vec![0.0; values.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let mut j = i;
-        while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
-            j += 1;
-        }
-        let rank = (i + j) as f64 / 2.0 + 1.0;
-        for &k in &order[i..=j] {
-            r[k] = rank;
-        }
-        i = j + 1;
-    }
-    r
-}
-
-/// Sizes of the groups of tied values (only groups of 2 or more).
-pub fn tie_groups(values: &[f64]) -> Vec<usize> {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let mut groups = Vec::new();
-    let mut i = 0;
-    while i < sorted.len() {
-        let mut j = i;
-        while j + 1 < sorted.len() && sorted[j + 1] == sorted[i] {
-            j += 1;
-        }
-        if j > i {
-            groups.push(j - i + 1);
-        }
-        i = j + 1;
-    }
-    groups
-}
-
-/// The Friedman test of `rows` (blocks) × k treatments.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Friedman {
-    /// Tie-corrected statistic T, χ² with k − 1 degrees of freedom.
-    pub statistic: f64,
-    /// P(χ²_{k−1} > T); NaN when every row is all ties.
-    pub p_value: f64,
-    /// Rank sums R_j.
-    pub rank_sums: Vec<f64>,
-    /// A = Σ r_ij².
-    pub sum_squared_ranks: f64,
-    /// Blocks.
-    pub n: usize,
-    /// Treatments.
-    pub k: usize,
-}
-
-/// The Friedman test on a rectangular matrix (`rows[i][j]` = cost of treatment j in block i).
-pub fn friedman(rows: &[Vec<f64>]) -> Friedman {
-    let n = rows.len();
-    let k = rows.first().map_or(0, Vec::len);
-    let mut rank_sums = vec![0.0; k];
-    let mut a = 0.0;
-    let mut ties = 0.0;
-    for row in rows {
-        for (j, r) in ranks(row).into_iter().enumerate() {
-            rank_sums[j] += r;
-            a += r * r;
-        }
-        ties += tie_groups(row).iter().map(|&t| (t * t * t - t) as f64).sum::<f64>();
-    }
-    let (nf, kf) = (n as f64, k as f64);
-    let centre = nf * (kf + 1.0) / 2.0;
-    let numerator = 12.0 * rank_sums.iter().map(|r| (r - centre).powi(2)).sum::<f64>();
-    let denominator = nf * kf * (kf + 1.0) - ties / (kf - 1.0);
-    let statistic = numerator / denominator;
-    let p_value =
-        if statistic.is_finite() && k > 1 { ChiSquared::new(kf - 1.0).expect("k > 1").sf(statistic) } else { f64::NAN };
-    Friedman { statistic, p_value, rank_sums, sum_squared_ranks: a, n, k }
-}
+pub use crate::stats::{Friedman, friedman, pseudo_median, ranks, signed_rank, tie_groups};
 
 impl Friedman {
     /// Conover's critical difference of rank sums at confidence 1 − α:
@@ -110,62 +33,6 @@ impl Friedman {
     }
 }
 
-/// The two-sided Wilcoxon signed-rank test of paired differences `d` (R's `wilcox.test(paired =
-/// TRUE)` with `exact = NULL`, `correct = TRUE`): zeros dropped; exact p-value when fewer than 50
-/// remain and there are neither zeros nor tied magnitudes, else the normal approximation with
-/// continuity correction.
-pub fn signed_rank_p(d: &[f64]) -> f64 {
-    let had_zero = d.contains(&0.0);
-    let nonzero: Vec<f64> = d.iter().copied().filter(|&x| x != 0.0).collect();
-    let n = nonzero.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let magnitudes: Vec<f64> = nonzero.iter().map(|x| x.abs()).collect();
-    let r = ranks(&magnitudes);
-    let v: f64 = nonzero.iter().zip(&r).filter(|(x, _)| **x > 0.0).map(|(_, r)| r).sum();
-    let ties = tie_groups(&magnitudes);
-    let nf = n as f64;
-    if n < 50 && !had_zero && ties.is_empty() {
-        // Null distribution of V: counts of subsets of {1..n} by sum.
-        let max = n * (n + 1) / 2;
-        let mut counts = vec![0f64; max + 1];
-        counts[0] = 1.0;
-        for i in 1..=n {
-            for s in (i..=max).rev() {
-                counts[s] += counts[s - i];
-            }
-        }
-        let total: f64 = counts.iter().sum();
-        let v = v.round() as usize;
-        let p = if (v as f64) > nf * (nf + 1.0) / 4.0 {
-            counts[v..].iter().sum::<f64>() / total
-        } else {
-            counts[..=v].iter().sum::<f64>() / total
-        };
-        return (2.0 * p).min(1.0);
-    }
-    let mean = nf * (nf + 1.0) / 4.0;
-    let correction: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum::<f64>() / 48.0;
-    let sigma = (nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - correction).sqrt();
-    let diff = v - mean;
-    let z = (diff - 0.5 * diff.signum()) / sigma;
-    let phi = Normal::new(0.0, 1.0).expect("standard normal").cdf(z);
-    2.0 * phi.min(1.0 - phi)
-}
-
-/// Hodges–Lehmann pseudo-median of `d`: the median of the Walsh averages (d_i + d_j)/2, i ≤ j.
-pub fn pseudo_median(d: &[f64]) -> f64 {
-    let mut walsh = Vec::with_capacity(d.len() * (d.len() + 1) / 2);
-    for i in 0..d.len() {
-        for j in i..d.len() {
-            walsh.push((d[i] + d[j]) / 2.0);
-        }
-    }
-    walsh.sort_by(f64::total_cmp);
-    crate::stats::quantile(&walsh, 0.5)
-}
-
 /// irace's rule for two survivors (costs `a` and `b` on the same rows): which survive.
 pub fn two_survivors(a: &[f64], b: &[f64], alpha: f64) -> [bool; 2] {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
@@ -175,7 +42,7 @@ pub fn two_survivors(a: &[f64], b: &[f64], alpha: f64) -> [bool; 2] {
     if d.iter().all(|&x| x >= 0.0) {
         return [false, true];
     }
-    let p = signed_rank_p(&d);
+    let p = signed_rank(&d).p_value;
     if !(p < alpha) {
         return [true, true];
     }
@@ -186,6 +53,7 @@ pub fn two_survivors(a: &[f64], b: &[f64], alpha: f64) -> [bool; 2] {
 #[cfg(test)]
 mod unit {
     use super::*;
+    use statrs::distribution::Normal;
 
     #[test]
     fn ranks_average_ties() {
@@ -257,10 +125,10 @@ mod unit {
         let x = [1.83, 0.50, 1.62, 2.48, 1.68, 1.88, 1.55, 3.06, 1.30];
         let y = [0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29];
         let d: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a - b).collect();
-        assert!((signed_rank_p(&d) - 0.0390625).abs() < 1e-9, "{}", signed_rank_p(&d));
+        assert!((signed_rank(&d).p_value - 0.0390625).abs() < 1e-9);
         // With ties, the normal approximation: d = (1, 1, 2, −3, 4): ranks 1.5, 1.5, 3, 4, 5;
         // V = 11, mean 7.5, σ² = 13.75 − 6/48 = 13.625, z = (11 − 7.5 − 0.5)/3.691 = 0.8127.
-        let p = signed_rank_p(&[1.0, 1.0, 2.0, -3.0, 4.0]);
+        let p = signed_rank(&[1.0, 1.0, 2.0, -3.0, 4.0]).p_value;
         let z = 3.0 / 13.625f64.sqrt();
         let expected = 2.0 * (1.0 - Normal::new(0.0, 1.0).unwrap().cdf(z));
         assert!((p - expected).abs() < 1e-12, "{p} {expected}");

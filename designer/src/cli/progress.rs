@@ -1,0 +1,60 @@
+//! A progress line on stderr for long commands.
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use crate::design::Progress;
+
+/// A progress line on stderr: redrawn in place on a terminal, every 15 s otherwise.
+pub(super) struct Line {
+    start: Instant,
+    last: Option<Instant>,
+    tty: bool,
+}
+
+impl Progress for Line {
+    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>) {
+        let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
+        if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
+            return;
+        }
+        self.last = Some(Instant::now());
+        let fraction = used as f64 / budget.max(1) as f64;
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
+        let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
+        let best = best.map_or(String::from("-"), |b| format!("{b:.1}"));
+        let text = format!(
+            "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
+            fraction * 100.0,
+            clock(elapsed),
+            clock(eta)
+        );
+        let mut err = std::io::stderr();
+        if self.tty {
+            let _ = write!(err, "\r{text}\x1b[K");
+        } else {
+            let _ = writeln!(err, "{text}");
+        }
+        let _ = err.flush();
+    }
+}
+
+impl Line {
+    /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
+    pub(super) fn new(tty: bool) -> Line {
+        Line { start: Instant::now(), last: None, tty }
+    }
+
+    /// Restarts the clock (a new design of an experiment).
+    pub(super) fn restart(&mut self) {
+        self.start = Instant::now();
+        self.last = None;
+    }
+}
+
+/// Hours and minutes, or minutes and seconds.
+pub(super) fn clock(seconds: f64) -> String {
+    let s = seconds.round() as u64;
+    if s >= 3600 { format!("{}h{:02}m", s / 3600, (s % 3600) / 60) } else { format!("{}m{:02}s", s / 60, s % 60) }
+}

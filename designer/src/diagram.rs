@@ -1,0 +1,339 @@
+//! Controllers as pictures and prose: a PFSM drawn as an SVG state diagram (our own layout, no
+//! Graphviz needed), a network as a heat map of its weights, and a plain-language account of
+//! what a PFSM's messages mean: who sends them and who reacts.
+
+use std::fmt::Write as _;
+
+use fsm_format::describe::{behaviour_label, condition_label};
+use fsm_format::{Behaviour, Body, Condition, Controller, Method};
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+const BOX_W: f64 = 210.0;
+const LINE_H: f64 = 17.0;
+
+/// The controller as a standalone SVG document.
+pub fn svg(controller: &Controller) -> String {
+    match &controller.body {
+        Body::Pfsm(_) => pfsm_svg(controller),
+        Body::Network(n) => network_svg(controller.method, &n.weights),
+    }
+}
+
+fn pfsm_svg(c: &Controller) -> String {
+    let method = c.method;
+    let pfsm = c.pfsm().expect("a PFSM");
+    let n = pfsm.states.len();
+    let labels: Vec<Vec<String>> = pfsm
+        .states
+        .iter()
+        .enumerate()
+        .map(|(i, s)| behaviour_label(method, i, &s.behaviour).split("\\n").map(String::from).collect())
+        .collect();
+    // States on a circle (a row for two), wide enough for the labels.
+    let radius = if n <= 1 {
+        0.0
+    } else if n == 2 {
+        240.0
+    } else {
+        270.0
+    };
+    let (width, height) = (2.0 * radius + BOX_W + 240.0, 2.0 * radius + 200.0 + if n == 2 { -200.0 } else { 0.0 });
+    let (cx, cy) = (width / 2.0, height / 2.0);
+    let centre = |i: usize| -> (f64, f64) {
+        if n == 1 {
+            return (cx, cy);
+        }
+        let a = if n == 2 {
+            std::f64::consts::PI * i as f64
+        } else {
+            -std::f64::consts::FRAC_PI_2 + std::f64::consts::TAU * i as f64 / n as f64
+        };
+        (cx - radius * a.cos() * if n == 2 { 1.0 } else { -1.0 }, cy + radius * a.sin())
+    };
+    let box_h = |i: usize| 14.0 + LINE_H * labels[i].len() as f64;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif" font-size="13">"#
+    );
+    let _ = writeln!(
+        out,
+        r##"<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>"##
+    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    // Edges first, under the boxes.
+    for (i, s) in pfsm.states.iter().enumerate() {
+        let mut seen: Vec<(u8, usize)> = Vec::new();
+        for t in &s.transitions {
+            let k = match seen.iter_mut().find(|(target, _)| *target == t.target) {
+                Some(e) => {
+                    e.1 += 1;
+                    e.1 - 1
+                }
+                None => {
+                    seen.push((t.target, 1));
+                    0
+                }
+            };
+            let j = usize::from(t.target);
+            let ((x1, y1), (x2, y2)) = (centre(i), centre(j));
+            let (dx, dy) = (x2 - x1, y2 - y1);
+            let len = dx.hypot(dy).max(1.0);
+            let (ux, uy) = (dx / len, dy / len);
+            // Curve to the left of the direction of travel, more for each parallel edge, so
+            // that opposite edges and parallel ones do not overlap.
+            let bend = 40.0 + 45.0 * k as f64;
+            let (mx, my) = ((x1 + x2) / 2.0 - uy * bend, (y1 + y2) / 2.0 + ux * bend);
+            let clip = |x: f64, y: f64, towards: (f64, f64), h: f64| {
+                // Leave the box around (x, y) in the direction of `towards`.
+                let (vx, vy) = (towards.0 - x, towards.1 - y);
+                let s = (BOX_W / 2.0 / vx.abs().max(1e-9)).min(h / 2.0 / vy.abs().max(1e-9)).min(1.0);
+                (x + vx * s, y + vy * s)
+            };
+            let (sx, sy) = clip(x1, y1, (mx, my), box_h(i));
+            let (ex, ey) = clip(x2, y2, (mx, my), box_h(j));
+            let _ = writeln!(
+                out,
+                r##"<path d="M {sx:.1} {sy:.1} Q {mx:.1} {my:.1} {ex:.1} {ey:.1}" fill="none" stroke="#333" stroke-width="1.6" marker-end="url(#arrow)"/>"##
+            );
+            let (lx, ly) = (0.25 * sx + 0.5 * mx + 0.25 * ex, 0.25 * sy + 0.5 * my + 0.25 * ey);
+            for (line, text) in condition_label(method, t).split("\\n").enumerate() {
+                let _ = writeln!(
+                    out,
+                    r##"<text x="{lx:.1}" y="{:.1}" text-anchor="middle" fill="#104080" stroke="white" stroke-width="4" paint-order="stroke">{}</text>"##,
+                    ly + LINE_H * line as f64,
+                    escape(text)
+                );
+            }
+        }
+    }
+    for (i, state_lines) in labels.iter().enumerate() {
+        let (x, y) = centre(i);
+        let h = box_h(i);
+        let stroke = if i == 0 { 3.0 } else { 1.5 };
+        let fill = if pfsm.states[i].behaviour.broadcast() > 0 { "#fff2cc" } else { "#eef3f8" };
+        let _ = writeln!(
+            out,
+            r##"<rect x="{:.1}" y="{:.1}" width="{BOX_W}" height="{h:.1}" rx="12" fill="{fill}" stroke="#222" stroke-width="{stroke}"/>"##,
+            x - BOX_W / 2.0,
+            y - h / 2.0
+        );
+        for (line, text) in state_lines.iter().enumerate() {
+            let weight = if line == 0 { "bold" } else { "normal" };
+            let _ = writeln!(
+                out,
+                r#"<text x="{x:.1}" y="{:.1}" text-anchor="middle" font-weight="{weight}">{}</text>"#,
+                y - h / 2.0 + 20.0 + LINE_H * line as f64,
+                escape(text)
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        r##"<text x="10" y="{:.0}" fill="#555">{} PFSM; initial state S0 has the thick border; states that broadcast are yellow.</text>"##,
+        height - 10.0,
+        method.paper_name()
+    );
+    out.push_str("</svg>\n");
+    out
+}
+
+/// Input names of an EvoCom network, in order.
+pub fn network_inputs(method: Method) -> Vec<String> {
+    let mut names: Vec<String> = (0..8).map(|i| format!("prox{i}")).collect();
+    names.extend((0..8).map(|i| format!("light{i}")));
+    names.extend(["ground L", "ground C", "ground R", "z(n)"].map(String::from));
+    names.extend(["V·45°", "V·135°", "V·225°", "V·315°"].map(String::from));
+    let bits = usize::from(method.message_bits());
+    names.extend((0..bits).map(|p| format!("z(γ{p})")));
+    for p in 0..bits {
+        names.extend(["45°", "135°", "225°", "315°"].map(|a| format!("Γ{p}·{a}")));
+    }
+    names.push("bias".into());
+    names
+}
+
+fn network_svg(method: Method, weights: &[f64]) -> String {
+    let inputs = network_inputs(method);
+    let outputs: Vec<String> = ["left wheel".to_string(), "right wheel".to_string()]
+        .into_iter()
+        .chain((0..method.message_bits()).map(|p| format!("bit {p}")))
+        .collect();
+    let (cell, left, top) = (22.0, 110.0, 90.0);
+    let width = left + cell * inputs.len() as f64 + 30.0;
+    let height = top + cell * outputs.len() as f64 + 70.0;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif" font-size="11"><rect width="100%" height="100%" fill="white"/>"#
+    );
+    for (j, name) in inputs.iter().enumerate() {
+        let x = left + cell * (j as f64 + 0.5);
+        let _ = writeln!(
+            out,
+            r#"<text transform="translate({x:.1},{:.1}) rotate(-60)">{}</text>"#,
+            top - 6.0,
+            escape(name)
+        );
+    }
+    for (o, name) in outputs.iter().enumerate() {
+        let y = top + cell * (o as f64 + 0.65);
+        let _ = writeln!(out, r#"<text x="{:.1}" y="{y:.1}" text-anchor="end">{}</text>"#, left - 8.0, escape(name));
+        for j in 0..inputs.len() {
+            let w = weights[o * inputs.len() + j];
+            // Blue for negative, red for positive, intensity |w| / 5.
+            let a = (w.abs() / 5.0).min(1.0);
+            let (r, g, b) = if w >= 0.0 {
+                (255.0, 255.0 * (1.0 - a), 255.0 * (1.0 - a))
+            } else {
+                (255.0 * (1.0 - a), 255.0 * (1.0 - a), 255.0)
+            };
+            let _ = writeln!(
+                out,
+                r##"<rect x="{:.1}" y="{:.1}" width="{cell}" height="{cell}" fill="rgb({r:.0},{g:.0},{b:.0})" stroke="#ccc"><title>{} → {}: {w:.3}</title></rect>"##,
+                left + cell * j as f64,
+                top + cell * o as f64,
+                escape(&inputs[j]),
+                escape(name)
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        r##"<text x="10" y="{:.0}" fill="#555">{} network weights: red positive, blue negative, full colour at ±5.</text>"##,
+        height - 14.0,
+        method.paper_name()
+    );
+    out.push_str("</svg>\n");
+    out
+}
+
+fn message_name(method: Method, h: u8) -> String {
+    match method.message_byte(h) {
+        Some(b) if h > 0 => format!("message {h} (byte {b})"),
+        _ => format!("message {h}"),
+    }
+}
+
+/// A plain-language account of a PFSM's messages: in which states each is sent, which
+/// transitions react to it and which behaviours follow or flee its senders. Empty for methods
+/// without messages and for networks.
+pub fn message_account(c: &Controller) -> Vec<String> {
+    let method = c.method;
+    let Some(pfsm) = c.pfsm() else { return Vec::new() };
+    let name = |i: usize| format!("S{i} ({})", pfsm.states[i].behaviour.kind().name());
+    let mut lines = Vec::new();
+    for h in 1..=method.max_message() {
+        let senders: Vec<String> = pfsm
+            .states
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.behaviour.broadcast() == h)
+            .map(|(i, _)| name(i))
+            .collect();
+        let mut reactions = Vec::new();
+        for (i, s) in pfsm.states.iter().enumerate() {
+            match s.behaviour {
+                Behaviour::AttractionToMessage { message, .. } if message == h => {
+                    reactions.push(format!("robots in {} move toward its senders", name(i)))
+                }
+                Behaviour::RepulsionFromMessage { message, .. } if message == h => {
+                    reactions.push(format!("robots in {} move away from its senders", name(i)))
+                }
+                _ => {}
+            }
+            for t in &s.transitions {
+                let to = name(usize::from(t.target));
+                match t.condition {
+                    Condition::MessageCount { message, .. } if message == h => {
+                        reactions.push(format!("robots in {} switch to {to} when many send it", name(i)))
+                    }
+                    Condition::InvertedMessageCount { message, .. } if message == h => {
+                        reactions.push(format!("robots in {} switch to {to} when few send it", name(i)))
+                    }
+                    _ => {}
+                }
+                if t.gate.message == h {
+                    reactions.push(format!(
+                        "robots in {} may switch to {to} ({}) only while hearing it more than {} times",
+                        name(i),
+                        t.condition.kind().name(),
+                        t.gate.threshold
+                    ));
+                }
+            }
+        }
+        if senders.is_empty() && reactions.is_empty() {
+            continue;
+        }
+        let sent = if senders.is_empty() {
+            "is sent by no state (only a beacon could send it)".to_string()
+        } else {
+            format!("is sent in {}", senders.join(", "))
+        };
+        let heard = if reactions.is_empty() {
+            "; no module reacts to it".to_string()
+        } else {
+            format!("; {}", reactions.join("; "))
+        };
+        let mut line = format!("{} {sent}{heard}.", capitalise(&message_name(method, h)));
+        if !senders.is_empty() && !reactions.is_empty() {
+            let _ = write!(
+                line,
+                " For a sender it means \"I am in {}\"; for a receiver, a cue to change what it does.",
+                senders.join(" or ")
+            );
+        }
+        lines.push(line);
+    }
+    lines
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map(|f| f.to_uppercase().collect::<String>() + c.as_str()).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fsm_format::automode;
+
+    fn parse(method: Method, s: &str) -> Controller {
+        automode::parse(method, s, Default::default()).unwrap().controller
+    }
+
+    #[test]
+    fn the_account_names_senders_and_reactions() {
+        let c = parse(
+            Method::Gianduja,
+            "--nstates 3 --s0 0 --rwm0 7 --brd0 0 --n0 2 --n0x0 0 --c0x0 2 --p0x0 0.9 --n0x1 1 --c0x1 6 --p0x1 3 --w0x1 5 --s1 1 --brd1 85 --s2 6 --att2 3",
+        );
+        let lines = message_account(&c);
+        assert_eq!(lines.len(), 1);
+        assert!(lines[0].starts_with("Message 1 (byte 85) is sent in S1 (stop)"), "{}", lines[0]);
+        assert!(lines[0].contains("robots in S0 (exploration) switch to S2 (attraction-to-message) when many send it"));
+        assert!(lines[0].contains("robots in S2 (attraction-to-message) move toward its senders"));
+        assert!(message_account(&parse(Method::Chocolate, "--nstates 1 --s0 1")).is_empty());
+    }
+
+    #[test]
+    fn diagrams_are_svg_with_every_state_and_edge() {
+        let c = parse(
+            Method::Gianduja2E,
+            "--nstates 2 --s0 2 --brd0 0 --n0 2 --n0x0 0 --c0x0 1 --p0x0 0.21 --m0x0 10 --t0x0 0 --n0x1 0 --c0x1 5 --p0x1 0.5 --m0x1 0 --t0x1 0 --s1 1 --brd1 160 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.55 --m1x0 170 --t1x0 7",
+        );
+        let s = svg(&c);
+        assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
+        assert_eq!(s.matches("marker-end").count(), 3);
+        assert!(s.contains("S0: phototaxis") && s.contains("S1: stop") && s.contains("sends m2 (160)"));
+        let net =
+            Controller { method: Method::EvoCom2, body: Body::Network(fsm_format::Network::zeros(Method::EvoCom2)) };
+        let s = svg(&net);
+        assert_eq!(s.matches("<rect x=").count(), 35 * 4);
+        assert_eq!(network_inputs(Method::EvoCom3).len(), 40);
+    }
+}

@@ -1,0 +1,328 @@
+//! Experiments: the paper's protocol from one plan file.
+//!
+//! A plan names methods, missions, the number of independent designs per (method, mission),
+//! the budget of each, a seed, the number of evaluation runs per designed controller and model,
+//! and the models. Design i (ids in the order mission, method, design index) has seed
+//! `derive_seed(S, i)`. Every finished design leaves its own directory with the controller, its
+//! design log and a `result.json`; re-running the plan skips finished designs and resumes a
+//! design from its checkpoint, so nothing is recomputed or lost after a crash.
+//!
+//! Evaluation runs use common seeds across methods: run e of design index k on mission m under
+//! model j has seed `derive_seed(derive_seed(derive_seed(derive_seed(S, 2⁴⁰), m·10⁵ + k), j), e)`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use fsm_format::Method;
+use hal::rng::{Draw, derive_seed, generator};
+use serde::{Deserialize, Serialize};
+
+use crate::design::{self, Optimizer, Progress, Request, RunOptions};
+use crate::engine::{Engine, Local, Task};
+use crate::files::write_atomic;
+use crate::scenario::{Scenario, cannot_hear};
+
+/// A plan file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    /// Optional title.
+    #[serde(default)]
+    pub name: String,
+    /// Design methods.
+    pub methods: Vec<Method>,
+    /// Missions (built-in names or files).
+    pub missions: Vec<String>,
+    /// Independent designs per (method, mission) (the paper: 14).
+    pub designs: u32,
+    /// Simulations per design (the paper: 200000).
+    pub budget: u64,
+    /// Seed of the whole experiment.
+    pub seed: u64,
+    /// Evaluation runs per designed controller and model (the paper: 1).
+    #[serde(default = "one")]
+    pub evaluations: u32,
+    /// Models to evaluate in (the paper: design, pseudo-reality).
+    #[serde(default = "default_models")]
+    pub models: Vec<String>,
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn default_models() -> Vec<String> {
+    vec!["design".into(), "pseudo-reality".into()]
+}
+
+/// One design of a plan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Planned {
+    /// Its id.
+    pub id: usize,
+    /// Method.
+    pub method: Method,
+    /// Mission (as the plan names it).
+    pub mission: String,
+    /// Index of the mission in the plan.
+    pub mission_index: usize,
+    /// Design index within its (method, mission), from 0.
+    pub index: u32,
+}
+
+impl Planned {
+    /// The design's directory name: `0007-stop-gianduja-3`.
+    pub fn directory(&self) -> String {
+        let mission =
+            Path::new(&self.mission).file_stem().map_or(self.mission.clone(), |s| s.to_string_lossy().into_owned());
+        format!("{:04}-{}-{}-{}", self.id, mission.replace('@', "-"), self.method.name(), self.index)
+    }
+}
+
+/// A design's result file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesignResult {
+    /// Design id.
+    pub id: usize,
+    /// Method.
+    pub method: Method,
+    /// Mission.
+    pub mission: String,
+    /// Design index within (method, mission).
+    pub index: u32,
+    /// Design seed.
+    pub seed: u64,
+    /// Budget.
+    pub budget: u64,
+    /// Controller file (relative to the design's directory).
+    pub controller: String,
+    /// Mean score over its design runs.
+    pub design_mean_score: f64,
+    /// Evaluation scores per model (`design`, `pseudo-reality`, and `real` once imported).
+    pub scores: std::collections::BTreeMap<String, Vec<f64>>,
+    /// Wall time of the design, seconds.
+    pub seconds: f64,
+}
+
+impl Plan {
+    /// Reads and checks a plan file.
+    pub fn load(path: &Path) -> Result<Plan> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read plan {}", path.display()))?;
+        let plan: Plan = toml::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("plan {}: {}", path.display(), e.to_string().trim_end()))?;
+        plan.check().with_context(|| format!("plan {}", path.display()))?;
+        Ok(plan)
+    }
+
+    /// Checks every (method, mission) pair and model before any work.
+    pub fn check(&self) -> Result<()> {
+        if self.methods.is_empty()
+            || self.missions.is_empty()
+            || self.designs == 0
+            || self.evaluations == 0
+            || self.models.is_empty()
+        {
+            bail!("methods, missions, models must not be empty and designs, evaluations must be at least 1");
+        }
+        for mission in &self.missions {
+            for model in &self.models {
+                Scenario::load(mission, model)?;
+            }
+            let scenario = Scenario::load(mission, "design")?;
+            for &method in &self.methods {
+                if let Some(why) = cannot_hear(method, &scenario.mission) {
+                    bail!("{why}");
+                }
+                let minimum = design::minimum_budget(method, Optimizer::Method);
+                if self.budget < minimum {
+                    bail!("budget {} is below the {minimum} simulations {method} needs", self.budget);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every design of the plan, in id order.
+    pub fn designs(&self) -> Vec<Planned> {
+        let mut out = Vec::new();
+        for (mission_index, mission) in self.missions.iter().enumerate() {
+            for &method in &self.methods {
+                for index in 0..self.designs {
+                    out.push(Planned { id: out.len(), method, mission: mission.clone(), mission_index, index });
+                }
+            }
+        }
+        out
+    }
+
+    /// The seed of evaluation run `run` of design index `index` on mission `mission_index`
+    /// under model `model` (common to every method).
+    pub fn evaluation_seed(&self, mission_index: usize, index: u32, model: usize, run: u32) -> u64 {
+        let base = derive_seed(derive_seed(self.seed, 1 << 40), mission_index as u64 * 100_000 + u64::from(index));
+        derive_seed(derive_seed(base, model as u64), u64::from(run))
+    }
+}
+
+/// Where an experiment keeps its files.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// The experiment directory.
+    pub root: PathBuf,
+}
+
+impl Layout {
+    /// The directory of design `p`.
+    pub fn design_dir(&self, p: &Planned) -> PathBuf {
+        self.root.join("designs").join(p.directory())
+    }
+
+    /// The result file of design `p`.
+    pub fn result(&self, p: &Planned) -> PathBuf {
+        self.design_dir(p).join("result.json")
+    }
+
+    /// Every result present.
+    pub fn results(&self) -> Result<Vec<DesignResult>> {
+        let dir = self.root.join("designs");
+        let mut out = Vec::new();
+        let Ok(entries) = std::fs::read_dir(&dir) else { return Ok(out) };
+        let mut paths: Vec<PathBuf> =
+            entries.filter_map(|e| e.ok()).map(|e| e.path().join("result.json")).filter(|p| p.exists()).collect();
+        paths.sort();
+        for p in paths {
+            let text = std::fs::read_to_string(&p)?;
+            out.push(serde_json::from_str(&text).with_context(|| format!("{} is not a result file", p.display()))?);
+        }
+        Ok(out)
+    }
+
+    /// The plan the directory holds, after checking that it is `plan` (or recording it).
+    pub fn adopt(&self, plan: &Plan) -> Result<()> {
+        std::fs::create_dir_all(self.root.join("designs"))
+            .with_context(|| format!("cannot create {}", self.root.display()))?;
+        let path = self.root.join("plan.toml");
+        if path.exists() {
+            let held: Plan =
+                toml::from_str(&std::fs::read_to_string(&path)?).context("the experiment directory's plan.toml")?;
+            if held != *plan {
+                bail!("{} already holds another plan; use another directory", self.root.display());
+            }
+        } else {
+            write_atomic(&path, toml::to_string(plan)?.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Reports an experiment's progress.
+pub trait Status {
+    /// Design `p` starts; `done` designs are finished out of `total`.
+    fn starting(&mut self, p: &Planned, done: usize, total: usize, eta_seconds: Option<f64>);
+    /// Progress inside the current design.
+    fn design(&mut self) -> &mut dyn Progress;
+}
+
+/// Runs `plan` in `layout` (or only design `only`), skipping finished designs and resuming
+/// interrupted ones.
+pub fn run(
+    plan: &Plan,
+    layout: &Layout,
+    only: Option<usize>,
+    threads: usize,
+    interrupt: &AtomicBool,
+    status: &mut dyn Status,
+) -> Result<()> {
+    plan.check()?;
+    layout.adopt(plan)?;
+    let all = plan.designs();
+    if let Some(id) = only
+        && id >= all.len()
+    {
+        bail!("design {id} does not exist: the plan has designs 0 to {}", all.len() - 1);
+    }
+    let todo: Vec<&Planned> = all.iter().filter(|p| only.is_none_or(|id| p.id == id)).collect();
+    let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
+    let started = Instant::now();
+    let mut ran = 0;
+    for p in todo.iter().copied() {
+        if layout.result(p).exists() {
+            continue;
+        }
+        let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done) as f64);
+        status.starting(p, done, todo.len(), eta);
+        run_design(plan, layout, p, threads, interrupt, status.design())?;
+        done += 1;
+        ran += 1;
+    }
+    Ok(())
+}
+
+fn run_design(
+    plan: &Plan,
+    layout: &Layout,
+    p: &Planned,
+    threads: usize,
+    interrupt: &AtomicBool,
+    progress: &mut dyn Progress,
+) -> Result<()> {
+    let dir = layout.design_dir(p);
+    std::fs::create_dir_all(&dir)?;
+    let checkpoint = dir.join("design.checkpoint");
+    let request = Request {
+        mission: p.mission.clone(),
+        method: p.method,
+        budget: plan.budget,
+        seed: derive_seed(plan.seed, p.id as u64),
+        model: "design".into(),
+        optimizer: Optimizer::Method,
+        output: dir.join("controller.gfsm"),
+        log: Some(dir.join("design.jsonl")),
+    };
+    let start = Instant::now();
+    let resume = checkpoint.exists();
+    let outcome = design::design(
+        &request,
+        RunOptions { threads, checkpoint: checkpoint.clone(), resume, interrupt, stop_after: None },
+        progress,
+    )?;
+    let mut scores = std::collections::BTreeMap::new();
+    for (m, model) in plan.models.iter().enumerate() {
+        let engine = Local::new(Scenario::load(&p.mission, model)?, threads);
+        let seeds: Vec<u64> =
+            (0..plan.evaluations).map(|e| plan.evaluation_seed(p.mission_index, p.index, m, e)).collect();
+        let tasks: Vec<Task<'_>> =
+            seeds.iter().map(|&s| Task { controller: &outcome.controller, run_seed: s }).collect();
+        scores.insert(model.clone(), engine.scores(&tasks)?);
+    }
+    let result = DesignResult {
+        id: p.id,
+        method: p.method,
+        mission: p.mission.clone(),
+        index: p.index,
+        seed: request.seed,
+        budget: plan.budget,
+        controller: "controller.gfsm".into(),
+        design_mean_score: outcome.mean_score,
+        scores,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    write_atomic(&layout.result(p), serde_json::to_string_pretty(&result)?.as_bytes())?;
+    let _ = std::fs::remove_file(&checkpoint);
+    Ok(())
+}
+
+/// The randomized list of real-robot runs: one per designed controller of the plan, in a random
+/// order fixed by the plan's seed. CSV: `order,design,method,mission,run,controller`.
+pub fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<String> {
+    let mut designs = plan.designs();
+    let mut rng = generator(derive_seed(plan.seed, 1 << 41));
+    rng.shuffle(&mut designs);
+    let mut out = String::from("order,design,method,mission,run,controller\n");
+    for (order, p) in designs.iter().enumerate() {
+        let controller = layout.design_dir(p).join("controller.gfsm");
+        out.push_str(&format!("{order},{},{},{},0,{}\n", p.id, p.method, p.mission, controller.display()));
+    }
+    Ok(out)
+}

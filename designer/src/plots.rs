@@ -1,0 +1,292 @@
+//! The paper's figures: boxplots per mission and Friedman average-rank plots, as SVG and PNG,
+//! with a bundled font (DejaVu Sans) so a fresh machine renders the same text.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::stats::quantile;
+
+/// DejaVu Sans, bundled (its licence is `assets/DejaVuSans-LICENSE.txt`).
+pub const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Registers the bundled font under "sans-serif" (once).
+pub fn register_font() -> Result<()> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    if ok { Ok(()) } else { Err(anyhow!("cannot load the bundled font")) }
+}
+
+/// How a box is drawn: the paper's conventions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoxKind {
+    /// Design model: thin grey box.
+    Design,
+    /// Pseudo-reality: thick grey box.
+    PseudoReality,
+    /// Real robots: thick white box.
+    Real,
+}
+
+impl BoxKind {
+    /// The kind for a model name.
+    pub fn of(model: &str) -> BoxKind {
+        match model {
+            "design" => BoxKind::Design,
+            "real" => BoxKind::Real,
+            _ => BoxKind::PseudoReality,
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            BoxKind::Design => "design model",
+            BoxKind::PseudoReality => "pseudo-reality",
+            BoxKind::Real => "robots",
+        }
+    }
+}
+
+/// A group of boxes (one method): its label and one sample per kind.
+pub type Group = (String, Vec<(BoxKind, Vec<f64>)>);
+
+fn draw_boxplot<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, groups: &[Group]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let values: Vec<f64> = groups.iter().flat_map(|(_, b)| b.iter().flat_map(|(_, v)| v.iter().copied())).collect();
+    let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = ((hi - lo) * 0.08).max(1.0);
+    let n = groups.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(14)
+        .x_label_area_size(46)
+        .y_label_area_size(76)
+        .build_cartesian_2d(0.0..n, (lo - pad)..(hi + pad))
+        .map_err(|e| anyhow!("{e}"))?;
+    let labels: Vec<String> = groups.iter().map(|(l, _)| l.clone()).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(groups.len() * 2 + 1)
+        .x_label_formatter(&|x| {
+            let i = x.floor() as usize;
+            if (x - x.floor() - 0.5).abs() < 1e-6 { labels.get(i).cloned().unwrap_or_default() } else { String::new() }
+        })
+        .y_desc("score (higher is better)")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    let grey = RGBColor(190, 190, 190);
+    for (g, (_, boxes)) in groups.iter().enumerate() {
+        let slots = boxes.len().max(1) as f64;
+        for (b, (kind, sample)) in boxes.iter().enumerate() {
+            if sample.is_empty() {
+                continue;
+            }
+            let mut s = sample.clone();
+            s.sort_by(f64::total_cmp);
+            let (q1, med, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
+            let iqr = q3 - q1;
+            let low = s.iter().copied().find(|&v| v >= q1 - 1.5 * iqr).unwrap_or(q1);
+            let high = s.iter().rev().copied().find(|&v| v <= q3 + 1.5 * iqr).unwrap_or(q3);
+            let centre = g as f64 + (b as f64 + 0.5) / slots * 0.8 + 0.1;
+            let half = match kind {
+                BoxKind::Design => 0.06,
+                _ => 0.14,
+            } * (3.0 / slots.max(2.0)).min(1.5);
+            let fill = match kind {
+                BoxKind::Real => WHITE,
+                _ => grey,
+            };
+            let line = ShapeStyle::from(&BLACK).stroke_width(2);
+            let draw = |e: Result<(), _>| e.map_err(|e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}"));
+            draw(
+                chart
+                    .draw_series(std::iter::once(PathElement::new(vec![(centre, low), (centre, q1)], line)))
+                    .map(|_| ()),
+            )?;
+            draw(
+                chart
+                    .draw_series(std::iter::once(PathElement::new(vec![(centre, q3), (centre, high)], line)))
+                    .map(|_| ()),
+            )?;
+            for y in [low, high] {
+                draw(
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(centre - half / 2.0, y), (centre + half / 2.0, y)],
+                            line,
+                        )))
+                        .map(|_| ()),
+                )?;
+            }
+            draw(
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(centre - half, q1), (centre + half, q3)],
+                        fill.filled(),
+                    )))
+                    .map(|_| ()),
+            )?;
+            draw(
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(centre - half, q1), (centre + half, q3)], line)))
+                    .map(|_| ()),
+            )?;
+            draw(
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(centre - half, med), (centre + half, med)],
+                        BLACK.stroke_width(3),
+                    )))
+                    .map(|_| ()),
+            )?;
+            let outliers: Vec<(f64, f64)> = s.iter().filter(|&&v| v < low || v > high).map(|&v| (centre, v)).collect();
+            draw(
+                chart.draw_series(outliers.into_iter().map(|p| Circle::new(p, 3, BLACK.stroke_width(1)))).map(|_| ()),
+            )?;
+        }
+    }
+    // Legend: which box is which model.
+    let kinds: Vec<BoxKind> = {
+        let mut k: Vec<BoxKind> = groups.iter().flat_map(|(_, b)| b.iter().map(|(k, _)| *k)).collect();
+        k.dedup();
+        let mut unique = Vec::new();
+        for x in k {
+            if !unique.contains(&x) {
+                unique.push(x);
+            }
+        }
+        unique
+    };
+    for kind in kinds {
+        let (fill, width) = match kind {
+            BoxKind::Design => (grey, 5),
+            BoxKind::PseudoReality => (grey, 12),
+            BoxKind::Real => (WHITE, 12),
+        };
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(|e| anyhow!("{e}"))?
+            .label(kind.label())
+            .legend(move |(x, y)| {
+                Rectangle::new(
+                    [(x, y - 8), (x + width, y + 8)],
+                    ShapeStyle { color: fill.to_rgba(), filled: true, stroke_width: 1 },
+                )
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    area.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+/// A method's average rank and the half-width of its 95 % interval.
+pub type RankRow = (String, f64, f64);
+
+fn draw_ranks<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    rows: &[RankRow],
+    methods: usize,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let n = rows.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 24))
+        .margin(14)
+        .x_label_area_size(46)
+        .y_label_area_size(130)
+        .build_cartesian_2d(0.5..(methods as f64 + 0.5), 0.0..n)
+        .map_err(|e| anyhow!("{e}"))?;
+    let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(rows.len() * 2 + 1)
+        .y_label_formatter(&|y| {
+            let i = y.floor() as usize;
+            if (y - y.floor() - 0.5).abs() < 1e-6 { labels.get(i).cloned().unwrap_or_default() } else { String::new() }
+        })
+        .x_desc("average rank (lower is better), 95 % interval")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    for (i, (_, mean, half)) in rows.iter().enumerate() {
+        let y = i as f64 + 0.5;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(mean - half, y), (mean + half, y)],
+                BLACK.stroke_width(3),
+            )))
+            .map_err(|e| anyhow!("{e}"))?;
+        for x in [mean - half, mean + half] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, y - 0.15), (x, y + 0.15)],
+                    BLACK.stroke_width(3),
+                )))
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        chart.draw_series(std::iter::once(Circle::new((*mean, y), 6, BLACK.filled()))).map_err(|e| anyhow!("{e}"))?;
+    }
+    area.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+const BOX_SIZE: (u32, u32) = (1000, 600);
+const RANK_SIZE: (u32, u32) = (900, 420);
+
+/// Writes a boxplot as `base.svg` and `base.png`; returns the SVG text.
+pub fn boxplot(base: &Path, title: &str, groups: &[Group]) -> Result<String> {
+    register_font()?;
+    let mut svg = String::new();
+    draw_boxplot(&SVGBackend::with_string(&mut svg, BOX_SIZE).into_drawing_area(), title, groups)?;
+    write_png(base, BOX_SIZE, |area| draw_boxplot(area, title, groups))?;
+    crate::files::write_atomic(&base.with_extension("svg"), svg.as_bytes())?;
+    Ok(svg)
+}
+
+/// Writes an average-rank plot as `base.svg` and `base.png`; returns the SVG text.
+pub fn rank_plot(base: &Path, title: &str, rows: &[RankRow], methods: usize) -> Result<String> {
+    register_font()?;
+    let mut svg = String::new();
+    draw_ranks(&SVGBackend::with_string(&mut svg, RANK_SIZE).into_drawing_area(), title, rows, methods)?;
+    write_png(base, RANK_SIZE, |area| draw_ranks(area, title, rows, methods))?;
+    crate::files::write_atomic(&base.with_extension("svg"), svg.as_bytes())?;
+    Ok(svg)
+}
+
+fn write_png(
+    base: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    let png = base.with_extension("png");
+    let tmp = base.with_extension("png.tmp.png");
+    {
+        let backend = BitMapBackend::new(&tmp, size);
+        draw(&backend.into_drawing_area())?;
+    }
+    std::fs::rename(&tmp, &png)?;
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! Scoring tracked runs of real robots with the simulator's objective code.
+//!
+//! A tracking file is CSV with a header line and one line per robot per step:
+//!
+//! ```text
+//! step,robot,x_m,y_m[,heading_rad]
+//! 1,0,0.4312,-0.8821,1.57
+//! 1,1,...
+//! ```
+//! Steps are the control steps (10 per second) from 1, robots their ids from 0, positions in
+//! the mission's frame (metres, the arena centred at the origin). Every step must list every
+//! robot. Lines starting with `#` are comments. Extra columns are an error.
+
+use anyhow::{Result, bail};
+use nalgebra::Vector2;
+use sim_hal::Mission;
+
+/// Per-step positions read from a tracking file, robots in id order.
+pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let Some((_, header)) = lines.next() else { bail!("{origin}: empty tracking file") };
+    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    if columns[..columns.len().min(4)] != ["step", "robot", "x_m", "y_m"]
+        || columns.len() > 5
+        || (columns.len() == 5 && columns[4] != "heading_rad")
+    {
+        bail!("{origin}: header must be `step,robot,x_m,y_m` or `step,robot,x_m,y_m,heading_rad`, found `{header}`");
+    }
+    let mut steps: Vec<Vec<Option<Vector2<f64>>>> = Vec::new();
+    for (n, line) in lines {
+        let at = || format!("{origin}, line {}", n + 1);
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != columns.len() {
+            bail!("{}: {} fields, expected {}", at(), fields.len(), columns.len());
+        }
+        let int = |s: &str, what: &str| {
+            s.parse::<usize>().map_err(|_| anyhow::anyhow!("{}: {what} `{s}` is not an integer", at()))
+        };
+        let real = |s: &str, what: &str| match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(anyhow::anyhow!("{}: {what} `{s}` is not a number", at())),
+        };
+        let (step, robot) = (int(fields[0], "step")?, int(fields[1], "robot")?);
+        if step == 0 {
+            bail!("{}: steps count from 1", at());
+        }
+        let p = Vector2::new(real(fields[2], "x_m")?, real(fields[3], "y_m")?);
+        if steps.len() < step {
+            steps.resize(step, Vec::new());
+        }
+        let row = &mut steps[step - 1];
+        if row.len() <= robot {
+            row.resize(robot + 1, None);
+        }
+        if row[robot].replace(p).is_some() {
+            bail!("{}: robot {robot} appears twice in step {step}", at());
+        }
+    }
+    let robots = steps.first().map_or(0, Vec::len);
+    steps
+        .into_iter()
+        .enumerate()
+        .map(|(s, row)| {
+            if row.len() != robots || row.iter().any(Option::is_none) {
+                bail!("{origin}: step {} does not list every robot 0..{robots}", s + 1);
+            }
+            Ok(row.into_iter().map(|p| p.expect("checked")).collect())
+        })
+        .collect()
+}
+
+/// The score of a tracked run of `mission` in case `case` (its name), the beacon (if any)
+/// starting after `beacon_start` steps.
+pub fn score(
+    mission: &Mission,
+    steps: &[Vec<Vector2<f64>>],
+    case: Option<&str>,
+    beacon_start: Option<u32>,
+) -> Result<f64> {
+    let names: Vec<&str> = mission.cases.iter().map(|c| c.name.as_str()).collect();
+    let case = match case {
+        Some(name) => names.iter().position(|n| *n == name).ok_or_else(|| {
+            anyhow::anyhow!("mission {} has no case `{name}` (cases: {})", mission.name, names.join(", "))
+        })?,
+        None if names.len() == 1 => 0,
+        None => bail!(
+            "mission {} varies between runs: say which case this run was (--case {})",
+            mission.name,
+            names.join(" or ")
+        ),
+    };
+    let start = match (&mission.beacon, beacon_start) {
+        (None, _) => 0,
+        (Some(b), None) => match b.start_step {
+            sim_hal::mission::StartStep::Fixed(s) => s,
+            sim_hal::mission::StartStep::Uniform(..) => {
+                bail!("mission {}'s beacon starts at a random step: give it with --beacon-start", mission.name)
+            }
+        },
+        (Some(_), Some(s)) => s,
+    };
+    if let Some(first) = steps.first()
+        && first.len() != mission.robots
+    {
+        bail!("the tracking file has {} robots, mission {} has {}", first.len(), mission.name, mission.robots);
+    }
+    if steps.len() != mission.steps as usize {
+        eprintln!("warning: the tracking file has {} steps, the mission lasts {}", steps.len(), mission.steps);
+    }
+    Ok(sim_hal::objective::score_positions(mission, case, start, steps.iter().map(Vec::as_slice)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn malformed_files_say_where() {
+        let e = read("step,robot,x,y\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("header must be"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,0,0.1,abc\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 2") && e.contains("y_m `abc`"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n1,1,0.1,0.2\n2,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("step 2 does not list every robot"), "{e}");
+        let ok = read("# tracker v2\nstep,robot,x_m,y_m,heading_rad\n1,1,0.3,0.4,0\n1,0,0.1,0.2,0\n", "t.csv").unwrap();
+        assert_eq!(ok, vec![vec![Vector2::new(0.1, 0.2), Vector2::new(0.3, 0.4)]]);
+    }
+}
