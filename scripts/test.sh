@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, exactly as CI runs it (.ci/run calls this script).
 #
-#   scripts/test.sh           everything: fmt, clippy, tests, heavy release-mode tests, docs, armv7
-#   scripts/test.sh --quick   the inner loop: fmt, clippy, debug tests only
+#   scripts/test.sh           everything: fmt, clippy, tests, docs, the armv7 build of the runtime
+#   scripts/test.sh --quick   the inner loop: fmt, clippy, the tests but the experiment end to end
 #
 # It installs what the tests need when missing (the rustup armv7 target), so a fresh Debian
 # machine with Rust passes. Each stage prints its duration.
@@ -41,7 +41,11 @@ export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
 
 stage "format" cargo fmt --all -- --check
 stage "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
-stage "tests (debug)" cargo test --workspace --quiet
+if [ "$quick" = 0 ]; then
+  stage "tests" cargo test --workspace --quiet
+else
+  stage "tests (quick)" cargo test --workspace --quiet -- --skip a_killed_experiment_resumes
+fi
 if [ "$quick" = 0 ]; then
   stage "docs" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
   if ensure_armv7; then

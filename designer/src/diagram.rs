@@ -218,12 +218,18 @@ fn message_name(method: Method, h: u8) -> String {
     }
 }
 
-/// A plain-language account of a PFSM's messages: in which states each is sent, which
-/// transitions react to it and which behaviours follow or flee its senders. Empty for methods
-/// without messages and for networks.
+/// A plain-language account of a controller's messages. For a PFSM: in which states each is
+/// sent, which transitions react to it and which behaviours follow or flee its senders. For a
+/// network: how much of its weight rests on what it hears, per output.
 pub fn message_account(c: &Controller) -> Vec<String> {
     let method = c.method;
-    let Some(pfsm) = c.pfsm() else { return Vec::new() };
+    if method.max_message() == 0 {
+        return vec![format!("{} robots do not communicate.", method.paper_name())];
+    }
+    let pfsm = match &c.body {
+        Body::Pfsm(p) => p,
+        Body::Network(n) => return network_account(method, &n.weights),
+    };
     let name = |i: usize| format!("S{i} ({})", pfsm.states[i].behaviour.kind().name());
     let mut lines = Vec::new();
     for h in 1..=method.max_message() {
@@ -289,7 +295,46 @@ pub fn message_account(c: &Controller) -> Vec<String> {
         }
         lines.push(line);
     }
+    if lines.is_empty() {
+        lines.push("No state sends a message and no module listens for one: these robots do not communicate.".into());
+    }
     lines
+}
+
+/// For each output of a network, the share of its weight magnitude (bias excluded) on the inputs
+/// that come from messages (z(γ) and the Γ projections): 0 % means the output ignores messages.
+fn network_account(method: Method, weights: &[f64]) -> Vec<String> {
+    let inputs = network_inputs(method);
+    let heard = |name: &str| name.starts_with("z(γ") || name.starts_with('Γ');
+    let outputs: Vec<String> = ["the left wheel".to_string(), "the right wheel".to_string()]
+        .into_iter()
+        .chain((0..method.message_bits()).map(|p| format!("message bit {p}")))
+        .collect();
+    let shares: Vec<String> = outputs
+        .iter()
+        .enumerate()
+        .map(|(o, name)| {
+            let row = &weights[o * inputs.len()..(o + 1) * inputs.len()];
+            let (mut from_messages, mut total) = (0.0, 0.0);
+            for (w, input) in row.iter().zip(&inputs).filter(|(_, i)| i.as_str() != "bias") {
+                total += w.abs();
+                if heard(input) {
+                    from_messages += w.abs();
+                }
+            }
+            let share = if total > 0.0 { 100.0 * from_messages / total } else { 0.0 };
+            format!("{name} {share:.0} %")
+        })
+        .collect();
+    let bits = method.message_bits();
+    vec![format!(
+        "A network sends message h = Σ 2^p over the bits p whose output exceeds 0.5 ({bits} bit{}). \
+         Share of each output's weight on what the robot hears (the {} message inputs of {}): {}.",
+        if bits == 1 { "" } else { "s" },
+        inputs.iter().filter(|i| heard(i)).count(),
+        inputs.len() - 1,
+        shares.join(", ")
+    )]
 }
 
 fn capitalise(s: &str) -> String {
@@ -317,7 +362,22 @@ mod tests {
         assert!(lines[0].starts_with("Message 1 (byte 85) is sent in S1 (stop)"), "{}", lines[0]);
         assert!(lines[0].contains("robots in S0 (exploration) switch to S2 (attraction-to-message) when many send it"));
         assert!(lines[0].contains("robots in S2 (attraction-to-message) move toward its senders"));
-        assert!(message_account(&parse(Method::Chocolate, "--nstates 1 --s0 1")).is_empty());
+        assert_eq!(
+            message_account(&parse(Method::Chocolate, "--nstates 1 --s0 1")),
+            ["Chocolate robots do not communicate."]
+        );
+        let silent = message_account(&parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 0"));
+        assert!(silent[0].starts_with("No state sends a message"), "{silent:?}");
+        // A network whose left wheel listens only to messages, the rest to nothing but light.
+        let mut n = fsm_format::Network::zeros(Method::EvoCom);
+        let inputs = network_inputs(Method::EvoCom);
+        let at = |o: usize, name: &str| o * inputs.len() + inputs.iter().position(|i| i == name).unwrap();
+        n.weights[at(0, "z(γ0)")] = 2.0;
+        n.weights[at(1, "light3")] = 1.0;
+        n.weights[at(2, "Γ0·45°")] = 1.0;
+        n.weights[at(2, "prox0")] = -3.0;
+        let net = message_account(&Controller { method: Method::EvoCom, body: Body::Network(n) });
+        assert!(net[0].contains("the left wheel 100 %, the right wheel 0 %, message bit 0 25 %"), "{net:?}");
     }
 
     #[test]

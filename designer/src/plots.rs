@@ -7,6 +7,7 @@ use std::sync::OnceLock;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::stats::quantile;
 
@@ -23,7 +24,7 @@ pub fn register_font() -> Result<()> {
 /// How a box is drawn: the paper's conventions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BoxKind {
-    /// Design model: thin grey box.
+    /// Design model: thin white box.
     Design,
     /// Pseudo-reality: thick grey box.
     PseudoReality,
@@ -45,7 +46,7 @@ impl BoxKind {
         match self {
             BoxKind::Design => "design model",
             BoxKind::PseudoReality => "pseudo-reality",
-            BoxKind::Real => "robots",
+            BoxKind::Real => "real robots",
         }
     }
 }
@@ -62,28 +63,33 @@ where
     let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     let pad = ((hi - lo) * 0.08).max(1.0);
-    let n = groups.len().max(1) as f64;
+    // Headroom above the highest box for the legend.
+    let top = hi + pad + (hi - lo + 2.0 * pad) * 0.14;
+    let n = groups.len().max(1);
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 26))
         .margin(14)
         .x_label_area_size(46)
-        .y_label_area_size(76)
-        .build_cartesian_2d(0.0..n, (lo - pad)..(hi + pad))
+        .y_label_area_size(96)
+        .build_cartesian_2d(0.0..n as f64, (lo - pad)..top)
         .map_err(|e| anyhow!("{e}"))?;
     let labels: Vec<String> = groups.iter().map(|(l, _)| l.clone()).collect();
+    let span = hi - lo;
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(groups.len() * 2 + 1)
-        .x_label_formatter(&|x| {
-            let i = x.floor() as usize;
-            if (x - x.floor() - 0.5).abs() < 1e-6 { labels.get(i).cloned().unwrap_or_default() } else { String::new() }
-        })
+        .x_labels(0)
+        .light_line_style(TRANSPARENT)
+        .y_label_formatter(&|y| score_label(*y, span))
         .y_desc("score (higher is better)")
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
+    for (g, label) in labels.iter().enumerate() {
+        let (x, y) = chart.backend_coord(&(g as f64 + 0.5, lo - pad));
+        label_at(area, label, (x, y + 10), Pos::new(HPos::Center, VPos::Top))?;
+    }
     let grey = RGBColor(190, 190, 190);
     for (g, (_, boxes)) in groups.iter().enumerate() {
         let slots = boxes.len().max(1) as f64;
@@ -103,8 +109,8 @@ where
                 _ => 0.14,
             } * (3.0 / slots.max(2.0)).min(1.5);
             let fill = match kind {
-                BoxKind::Real => WHITE,
-                _ => grey,
+                BoxKind::PseudoReality => grey,
+                _ => WHITE,
             };
             let line = ShapeStyle::from(&BLACK).stroke_width(2);
             let draw = |e: Result<(), _>| e.map_err(|e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}"));
@@ -169,7 +175,7 @@ where
     };
     for kind in kinds {
         let (fill, width) = match kind {
-            BoxKind::Design => (grey, 5),
+            BoxKind::Design => (WHITE, 5),
             BoxKind::PseudoReality => (grey, 12),
             BoxKind::Real => (WHITE, 12),
         };
@@ -178,10 +184,9 @@ where
             .map_err(|e| anyhow!("{e}"))?
             .label(kind.label())
             .legend(move |(x, y)| {
-                Rectangle::new(
-                    [(x, y - 8), (x + width, y + 8)],
-                    ShapeStyle { color: fill.to_rgba(), filled: true, stroke_width: 1 },
-                )
+                EmptyElement::at((x, y))
+                    + Rectangle::new([(0, -8), (width, 8)], fill.filled())
+                    + Rectangle::new([(0, -8), (width, 8)], BLACK.stroke_width(1))
             });
     }
     chart
@@ -189,7 +194,7 @@ where
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     area.present().map_err(|e| anyhow!("{e}"))?;
@@ -209,28 +214,29 @@ where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let n = rows.len().max(1) as f64;
+    let n = rows.len().max(1);
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 24))
         .margin(14)
         .x_label_area_size(46)
         .y_label_area_size(130)
-        .build_cartesian_2d(0.5..(methods as f64 + 0.5), 0.0..n)
+        .build_cartesian_2d(0.5..(methods as f64 + 0.5), 0.0..n as f64)
         .map_err(|e| anyhow!("{e}"))?;
     let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
     chart
         .configure_mesh()
         .disable_y_mesh()
-        .y_labels(rows.len() * 2 + 1)
-        .y_label_formatter(&|y| {
-            let i = y.floor() as usize;
-            if (y - y.floor() - 0.5).abs() < 1e-6 { labels.get(i).cloned().unwrap_or_default() } else { String::new() }
-        })
+        .y_labels(0)
+        .light_line_style(TRANSPARENT)
         .x_desc("average rank (lower is better), 95 % interval")
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
+    for (i, label) in labels.iter().enumerate() {
+        let (x, y) = chart.backend_coord(&(0.5, i as f64 + 0.5));
+        label_at(area, label, (x - 10, y), Pos::new(HPos::Right, VPos::Center))?;
+    }
     for (i, (_, mean, half)) in rows.iter().enumerate() {
         let y = i as f64 + 0.5;
         chart
@@ -251,6 +257,26 @@ where
     }
     area.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+/// Draws an axis label at pixel `at` of the whole figure (outside the plotting area).
+fn label_at<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, at: (i32, i32), pos: Pos) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let style = TextStyle::from(("sans-serif", 16).into_font()).color(&BLACK).pos(pos);
+    area.draw(&Text::new(text.to_string(), at, style)).map_err(|e| anyhow!("{e}"))
+}
+
+/// A score axis label: whole numbers when the scores span more than a hundred.
+fn score_label(y: f64, span: f64) -> String {
+    if span > 100.0 {
+        format!("{y:.0}")
+    } else if span > 1.0 {
+        format!("{y:.1}")
+    } else {
+        format!("{y:.3}")
+    }
 }
 
 const BOX_SIZE: (u32, u32) = (1000, 600);

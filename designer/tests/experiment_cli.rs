@@ -1,0 +1,241 @@
+//! `gianduja experiment`, `report` and `score-tracking`: a reduced plan end to end, killed midway
+//! and resumed to the same results; real-robot runs from tracking files scored as the simulator
+//! scores them.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{gianduja, temp_dir};
+
+/// The smoke plan shipped in `plans/` (2 methods, 1 mission, 3 designs, the smallest budget).
+const SMOKE: &str = include_str!("../../plans/smoke.toml");
+
+fn design_dirs(root: &Path) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root.join("designs")).unwrap().map(|e| e.unwrap().path()).collect();
+    dirs.sort();
+    dirs
+}
+
+/// A design's result without its wall time, and its controller file.
+fn outcome(design: &Path) -> (serde_json::Value, Vec<u8>) {
+    let mut result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(design.join("result.json")).unwrap()).unwrap();
+    result.as_object_mut().unwrap().remove("seconds");
+    (result, std::fs::read(design.join("controller.gfsm")).unwrap())
+}
+
+fn experiment(plan: &Path, dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["experiment", plan.to_str().unwrap(), "-o", dir.to_str().unwrap(), "--threads", "2"];
+    args.extend_from_slice(extra);
+    gianduja(&args)
+}
+
+/// Converts a simulated trace into the tracking CSV a camera system would export.
+fn tracking_csv(trace: &str) -> (String, serde_json::Value) {
+    let mut lines = trace.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap());
+    let header = lines.next().unwrap();
+    let mut csv = String::from("# exported from a gianduja trace\nstep,robot,x_m,y_m,heading_rad\n");
+    for step in lines {
+        for (robot, r) in step["robots"].as_array().unwrap().iter().enumerate() {
+            csv.push_str(&format!("{},{robot},{},{},{}\n", step["tick"], r[0], r[1], r[2]));
+        }
+    }
+    (csv, header)
+}
+
+/// Traces run `run` of `controller` on `mission` and returns (tracking CSV, header, the score).
+fn traced(dir: &Path, controller: &str, mission: &str, run: u32) -> (String, serde_json::Value, f64) {
+    let trace = dir.join(format!("{mission}-{run}.jsonl"));
+    let runs = (run + 1).to_string();
+    let out = gianduja(&[
+        "evaluate",
+        controller,
+        "--mission",
+        mission,
+        "--runs",
+        &runs,
+        "--seed",
+        "31",
+        "--format",
+        "json",
+        "--trace",
+        trace.to_str().unwrap(),
+        "--trace-run",
+        &run.to_string(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let score = v["scores"][run as usize].as_f64().unwrap();
+    let (csv, header) = tracking_csv(&std::fs::read_to_string(trace).unwrap());
+    (csv, header, score)
+}
+
+fn score_tracking(file: &Path, args: &[&str]) -> f64 {
+    let mut all = vec!["score-tracking", file.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let out = gianduja(&all);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.trim().strip_prefix("score ").unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_killed_experiment_resumes_to_the_same_results_and_reports() {
+    let dir = temp_dir("experiment");
+    let plan = dir.join("smoke.toml");
+    std::fs::write(&plan, SMOKE).unwrap();
+    let cut = dir.join("cut");
+
+    // Kill the experiment (SIGKILL, no chance to clean up) once design 1 is under way.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .args(["experiment", plan.to_str().unwrap(), "-o", cut.to_str().unwrap(), "--threads", "2"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let checkpoint_of_1 = || {
+        cut.join("designs").exists()
+            && design_dirs(&cut)
+                .iter()
+                .any(|d| d.ends_with("0001-stop-gianduja-1") && d.join("design.checkpoint").exists())
+    };
+    while !checkpoint_of_1() {
+        assert!(started.elapsed() < Duration::from_secs(600), "design 1 never started");
+        assert!(child.try_wait().unwrap().is_none(), "the experiment ended before it could be killed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let finished_before = design_dirs(&cut).iter().filter(|d| d.join("result.json").exists()).count();
+    assert!(finished_before < 6, "the kill came too late to test anything");
+
+    // Re-running finishes the plan; design 1 resumes from its checkpoint.
+    let out = experiment(&plan, &cut, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("6 of 6 designs finished"));
+    let dirs = design_dirs(&cut);
+    assert_eq!(dirs.len(), 6);
+    assert!(dirs.iter().all(|d| !d.join("design.checkpoint").exists()));
+    // Running it again recomputes nothing.
+    let out = experiment(&plan, &cut, &[]);
+    assert!(out.status.success() && String::from_utf8_lossy(&out.stderr).lines().all(|l| !l.starts_with("design ")));
+
+    // The interrupted design and a later one, run alone (as cluster jobs would) in a fresh
+    // directory, give the same controllers and scores.
+    let fresh = dir.join("fresh");
+    for id in ["1", "4"] {
+        let out = experiment(&plan, &fresh, &["--only", id]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let alone = design_dirs(&fresh);
+    assert_eq!(alone.len(), 2);
+    for d in &alone {
+        let twin = cut.join("designs").join(d.file_name().unwrap());
+        assert_eq!(outcome(d), outcome(&twin), "{}", d.display());
+    }
+    let out = experiment(&plan, &fresh, &["--only", "6"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("designs 0 to 5"));
+    // Another plan in the same directory is refused.
+    let other = dir.join("other.toml");
+    std::fs::write(&other, SMOKE.replace("seed = 7", "seed = 8")).unwrap();
+    let out = experiment(&other, &cut, &[]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("already holds another plan"));
+
+    // Real robots: the schedule lists every controller once, in a random order; tracked runs
+    // (here, simulated traces exported as tracking CSV) come back as the model "real".
+    let out = experiment(&plan, &cut, &["--robot-schedule"]);
+    assert!(out.status.success());
+    let schedule = std::fs::read_to_string(cut.join("robot-schedule.csv")).unwrap();
+    let mut ids: Vec<usize> = schedule.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert_ne!(ids, (0..6).collect::<Vec<_>>(), "not shuffled");
+    ids.sort_unstable();
+    assert_eq!(ids, (0..6).collect::<Vec<_>>());
+    let real = dir.join("real");
+    std::fs::create_dir_all(&real).unwrap();
+    let mut manifest = String::from("design,file,case,beacon_start_step\n");
+    let mut simulated = Vec::new();
+    for (id, d) in dirs.iter().enumerate() {
+        let (csv, _, score) = traced(&real, d.join("controller.gfsm").to_str().unwrap(), "stop", 0);
+        std::fs::write(real.join(format!("run-{id}.csv")), csv).unwrap();
+        manifest.push_str(&format!("{id},run-{id}.csv,,\n"));
+        simulated.push(score);
+    }
+    std::fs::write(real.join("runs.csv"), manifest).unwrap();
+    let out = experiment(&plan, &cut, &["--import-real", real.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (k, d) in dirs.iter().enumerate() {
+        let result: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("result.json")).unwrap()).unwrap();
+        assert_eq!(result["scores"]["real"][0].as_f64(), Some(simulated[k]), "{}", d.display());
+    }
+
+    // The report: CSV, figures (SVG and PNG) and the documents.
+    let out = gianduja(&["report", cut.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(cut.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("design,method,mission,index,model,run,score"));
+    // 6 designs × 2 models × 2 evaluations, and 6 real runs.
+    assert_eq!(csv.lines().count(), 1 + 24 + 6);
+    assert_eq!(csv.lines().filter(|l| l.contains(",real,")).count(), 6);
+    for figure in ["boxplot-stop", "friedman-design", "friedman-pseudo-reality", "friedman-real"] {
+        let png = std::fs::read(cut.join("figures").join(format!("{figure}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{figure}.png");
+        let svg = std::fs::read_to_string(cut.join("figures").join(format!("{figure}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{figure}.svg");
+    }
+    let md = std::fs::read_to_string(cut.join("report.md")).unwrap();
+    for needle in ["Smoke test", "Wilcoxon", "Friedman", "Table 4", "figures/controller-0000.svg"] {
+        assert!(md.contains(needle), "report.md lacks {needle}");
+    }
+    let html = std::fs::read_to_string(cut.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && !html.contains("src=\"figures/"), "report.html is not self-contained");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn tracked_runs_score_as_the_simulator_scored_them() {
+    let dir = temp_dir("tracking");
+    let controller = common::import(
+        &dir,
+        "c",
+        "gianduja2",
+        "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1 --brd1 10",
+    );
+    // One case (stop), a case to name (decision: the spot colour), a beacon starting at random
+    // (beacon-stop).
+    for (mission, run) in [("stop", 1), ("decision", 0), ("decision", 1), ("beacon-stop", 2)] {
+        let (csv, header, score) = traced(&dir, &controller, mission, run);
+        let file = dir.join(format!("{mission}-{run}.csv"));
+        std::fs::write(&file, &csv).unwrap();
+        let case = header["case"].as_str().unwrap().to_string();
+        let mut args = vec!["--mission", mission, "--case", &case];
+        let start = header["beacon_start_step"].as_u64().map(|s| s.to_string());
+        if let Some(s) = &start {
+            args.extend(["--beacon-start", s]);
+        }
+        assert_eq!(score_tracking(&file, &args), score, "{mission} run {run}");
+        // Without the case or the beacon's start, the run cannot be scored and we say why.
+        let path = file.to_str().unwrap();
+        let (missing, without) = match mission {
+            "decision" => ("--case", vec!["score-tracking", path, "--mission", mission]),
+            "beacon-stop" => ("--beacon-start", vec!["score-tracking", path, "--mission", mission, "--case", &case]),
+            _ => continue,
+        };
+        let out = gianduja(&without);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && e.contains(missing), "{e}");
+    }
+    // A truncated file (a robot missing from the last step) is refused, naming the step.
+    let (csv, _, _) = traced(&dir, &controller, "stop", 0);
+    let file = dir.join("cut.csv");
+    std::fs::write(&file, &csv[..csv.trim_end().rfind('\n').unwrap()]).unwrap();
+    let out = gianduja(&["score-tracking", file.to_str().unwrap(), "--mission", "stop"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("step 1200 does not list every robot"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
