@@ -24,7 +24,10 @@
 //! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
 //! - [`null`]: a robot without hardware, for dry runs.
 //! - `lockstep` (feature `lockstep`): the wire protocol between the simulator and robot processes.
+//! - `epuck` (feature `epuck`): the real robot's boards, calibration and Linux transports.
 
+#[cfg(feature = "epuck")]
+pub mod epuck;
 #[cfg(feature = "lockstep")]
 pub mod lockstep;
 pub mod null;

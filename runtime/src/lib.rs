@@ -15,11 +15,13 @@
 //! - [`behaviours`], [`conditions`]: the modules.
 //! - [`pfsm`], [`network`]: the two architectures.
 //! - [`mod@run`]: [`tick`], the timed loop and its stop guarantees.
+//! - [`onboard`]: around a run on a real e-puck: robot id, start time, status file, self-test.
 //! - [`vector`]: a small 2-D vector.
 
 pub mod behaviours;
 pub mod conditions;
 pub mod network;
+pub mod onboard;
 pub mod pfsm;
 pub mod reference;
 pub mod run;

@@ -130,6 +130,19 @@ impl<R: Robot + ?Sized> Drop for StopGuard<'_, R> {
     }
 }
 
+/// What one step of [`run_observed`] did, for logs and status files.
+#[derive(Debug)]
+pub struct StepDone<'a> {
+    /// Steps executed so far, this one included.
+    pub steps: u64,
+    /// The command sent.
+    pub command: Command,
+    /// The executor after the step (its current state, ...).
+    pub executor: &'a Executor,
+    /// How late the step ended, if it overran its period.
+    pub late: Option<Duration>,
+}
+
 /// Runs `executor` on `robot`, one [`tick`] per period, on absolute deadlines (start + k·period)
 /// so that the schedule does not drift. A step that ends after its deadline is an overrun: the
 /// next step starts at once, and if a whole period was lost the schedule restarts from now
@@ -141,6 +154,24 @@ pub fn run<R, G, C>(
     clock: &C,
     options: RunOptions,
     stop: &AtomicBool,
+) -> Result<RunReport, RunError<R::Error>>
+where
+    R: Robot + ?Sized,
+    G: Draw + ?Sized,
+    C: Clock + ?Sized,
+{
+    run_observed(robot, executor, rng, clock, options, stop, &mut |_| {})
+}
+
+/// [`run`], calling `observe` after every step.
+pub fn run_observed<R, G, C>(
+    robot: &mut R,
+    executor: &mut Executor,
+    rng: &mut G,
+    clock: &C,
+    options: RunOptions,
+    stop: &AtomicBool,
+    observe: &mut dyn FnMut(&StepDone<'_>),
 ) -> Result<RunReport, RunError<R::Error>>
 where
     R: Robot + ?Sized,
@@ -160,13 +191,14 @@ where
             report.ended = Ended::Stopped;
             break;
         }
-        tick(&mut *guard.0, executor, rng).map_err(|source| RunError { step: report.steps, source })?;
+        let command = tick(&mut *guard.0, executor, rng).map_err(|source| RunError { step: report.steps, source })?;
         report.steps += 1;
         k += 1;
         let deadline = origin + options.period * k;
         let now = clock.now();
-        if now > deadline {
-            let late = now - deadline;
+        let late = (now > deadline).then(|| now - deadline);
+        observe(&StepDone { steps: report.steps, command, executor, late });
+        if let Some(late) = late {
             report.overruns += 1;
             report.worst_overrun = report.worst_overrun.max(late);
             if late >= options.period {

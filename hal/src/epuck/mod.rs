@@ -1,0 +1,343 @@
+//! The real e-puck (feature `epuck`): the dsPIC base over the serial port, the ground sensor,
+//! range-and-bearing and RGB LED boards over I2C, and per-robot calibration, behind the
+//! [`Robot`] trait.
+//!
+//! [`EpuckRobot`] is generic over its transports, a serial link (`Read + Write`) and an I2C bus
+//! ([`embedded_hal::i2c::I2c`]): on the Overo they are `/dev/ttyS0` and `/dev/i2c-3`
+//! ([`linux`]); in tests, byte-exact emulators.
+//!
+//! # A control step
+//! [`Robot::sense`] reads the sensor frame the base sent after the previous actuator frame
+//! (waiting at most [`Settings::frame_timeout`]), then the ground module, then up to
+//! `packets_per_step` packets from the range-and-bearing board. [`Robot::act`] shows the message
+//! on the RGB LEDs, queues the payload `[id, message, 0, 0]` `sends_per_step` times on the
+//! range-and-bearing board, and writes the actuator frame last; the base answers it with the
+//! next sensor frame.
+//!
+//! # Failures
+//! A frame that does not arrive in time, a short frame, a frame with impossible values, or an
+//! I2C transaction that fails [`Settings::i2c_attempts`] times is an [`Error`]; the caller stops
+//! the robot (the run loop sends [`crate::Command::STOP`]) and gives up. The actuator frame is
+//! written even when the I2C part of [`Robot::act`] failed, so a stop command always reaches the
+//! wheels. Dropping the robot sends the base the reset frame: wheels stopped, LEDs off, the base
+//! back to waiting for a wake-up byte (so the next run starts without a power cycle).
+//!
+//! # Layout
+//! - [`base`]: the serial frames and the wheel conversion.
+//! - [`boards`]: the I2C boards' registers and transactions.
+//! - [`calibration`]: raw values to readings, per robot, from TOML files.
+//! - [`linux`]: opening the Overo's serial port and I2C bus.
+
+pub mod base;
+pub mod boards;
+pub mod calibration;
+#[cfg(target_os = "linux")]
+pub mod linux;
+
+use std::io::{Read, Write};
+use std::time::{Duration, Instant};
+
+pub use embedded_hal::i2c::I2c;
+
+use crate::{Command, RabPacket, Readings, Robot};
+use base::{ActuatorFrame, CONFIGURATION, Garbled, SENSOR_FRAME_LEN, SensorFrame, WAKE_UP};
+use boards::{Board, Device, I2cFailure};
+use calibration::Calibration;
+
+/// How a robot talks to its boards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// The robot id sent in payload byte 0.
+    pub id: u8,
+    /// Longest wait for the base's first sensor frame after the wake-up byte, before trying to
+    /// bring a base left mid-session back in step.
+    pub startup_timeout: Duration,
+    /// Longest wait for a sensor frame during the run. The base sends it right after our
+    /// actuator frame, so it is normally waiting already when we read it.
+    pub frame_timeout: Duration,
+    /// Attempts per I2C transaction (argos3-epuck tries 10 times, without noticing failures).
+    pub i2c_attempts: u32,
+    /// Show the message on the RGB LEDs.
+    pub leds: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            id: 0,
+            startup_timeout: Duration::from_secs(3),
+            frame_timeout: Duration::from_millis(300),
+            i2c_attempts: 3,
+            leds: true,
+        }
+    }
+}
+
+/// Why the real robot cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The serial port failed.
+    #[error("serial link to the dsPIC base: {operation}: {source}")]
+    Serial {
+        /// What was being done.
+        operation: &'static str,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// A sensor frame did not arrive, or only part of it, in time.
+    #[error(
+        "the dsPIC base sent {got} of {expected} bytes of its sensor frame in {} ms: the serial link stalled",
+        waited.as_millis()
+    )]
+    Stalled {
+        /// Bytes received.
+        got: usize,
+        /// Bytes expected.
+        expected: usize,
+        /// How long we waited.
+        waited: Duration,
+    },
+    /// The base never answered the wake-up.
+    #[error(
+        "the dsPIC base does not answer: no sensor frame {} s after the wake-up byte, nor after \
+         completing a pending actuator frame. Is the robot switched on (its LEDs blink while the \
+         base waits), and is the serial port the base's?",
+        waited.as_secs()
+    )]
+    NoBase {
+        /// How long we waited in all.
+        waited: Duration,
+    },
+    /// A sensor frame with impossible values.
+    #[error("garbled sensor frame from the dsPIC base: {0} (corrupted bytes, or the link is out of step)")]
+    Garbled(Garbled),
+    /// An I2C board failed.
+    #[error(transparent)]
+    I2c(#[from] I2cFailure),
+}
+
+/// The raw values of the last step, before calibration (for the self-test and calibration).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Raw {
+    /// The base's sensor frame.
+    pub frame: SensorFrame,
+    /// The ground module's values, left, centre, right.
+    pub ground: [u16; 3],
+}
+
+/// A real e-puck.
+#[derive(Debug)]
+pub struct EpuckRobot<S: Read + Write, B: I2c> {
+    serial: S,
+    /// `None` on a bare e-puck without the extension boards.
+    bus: Option<B>,
+    calibration: Calibration,
+    settings: Settings,
+    ground: Device,
+    rab: Device,
+    leds: Device,
+    /// The first frame, read while starting, for the first `sense`.
+    pending: Option<SensorFrame>,
+    raw: Raw,
+    readings: Readings,
+    /// The message byte the LEDs show.
+    shown: Option<u8>,
+}
+
+impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
+    /// Wakes the base up, receives its first sensor frame and sets the range-and-bearing board
+    /// up. A base left waiting in the middle of an actuator frame (its last process died) is
+    /// brought back in step by completing that frame with zero bytes.
+    ///
+    /// Without a `bus` (a bare e-puck), the ground readings are 0 and no packet is received or
+    /// sent.
+    pub fn start(serial: S, bus: Option<B>, calibration: Calibration, settings: Settings) -> Result<Self, Error> {
+        let attempts = settings.i2c_attempts;
+        let mut robot = EpuckRobot {
+            serial,
+            bus,
+            calibration,
+            settings,
+            ground: Device::new(Board::Ground, attempts),
+            rab: Device::new(Board::RangeAndBearing, attempts),
+            leds: Device::new(Board::Leds, attempts),
+            pending: None,
+            raw: Raw::default(),
+            readings: Readings::default(),
+            shown: None,
+        };
+        robot.discard_input(Duration::from_millis(50))?;
+        let mut hello = vec![WAKE_UP];
+        hello.extend_from_slice(&CONFIGURATION);
+        robot.write_all(&hello, "sending the wake-up byte")?;
+        let started = Instant::now();
+        let frame = match robot.read_frame(robot.settings.startup_timeout) {
+            Ok(frame) => frame,
+            Err(Error::Stalled { got: 0, .. }) => robot.resynchronise(started)?,
+            Err(e) => return Err(e),
+        };
+        robot.pending = Some(frame);
+        if let Some(bus) = &mut robot.bus {
+            boards::init_rab(bus, &robot.rab, robot.calibration.range_and_bearing.tx_power, || {
+                std::thread::sleep(Duration::from_millis(20))
+            })?;
+            if robot.settings.leds {
+                boards::set_leds(bus, &robot.leds, [[0; 3]; 3])?;
+                robot.shown = Some(0);
+            }
+        }
+        Ok(robot)
+    }
+
+    /// The calibration in use.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// The raw values behind the last readings.
+    pub fn raw(&self) -> &Raw {
+        &self.raw
+    }
+
+    /// Whether the base reported a low battery in the last frame.
+    pub fn battery_low(&self) -> bool {
+        self.raw.frame.battery_ok == 0
+    }
+
+    /// Sends zero bytes one at a time until the base answers with a frame: a base waiting for
+    /// the rest of an actuator frame needs at most 12.
+    fn resynchronise(&mut self, started: Instant) -> Result<SensorFrame, Error> {
+        for _ in 0..base::ACTUATOR_FRAME_LEN {
+            self.write_all(&[0], "completing a pending actuator frame")?;
+            match self.read_frame(Duration::from_millis(100)) {
+                Ok(frame) => return Ok(frame),
+                Err(Error::Stalled { got: 0, .. }) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Err(Error::NoBase { waited: started.elapsed() })
+    }
+
+    fn write_all(&mut self, bytes: &[u8], operation: &'static str) -> Result<(), Error> {
+        self.serial
+            .write_all(bytes)
+            .and_then(|()| self.serial.flush())
+            .map_err(|source| Error::Serial { operation, source })
+    }
+
+    fn write_frame(&mut self, frame: &ActuatorFrame) -> Result<(), Error> {
+        self.write_all(&frame.encode(), "sending an actuator frame")
+    }
+
+    /// Reads and drops whatever is waiting (a previous process's last frame), for `quiet`.
+    fn discard_input(&mut self, quiet: Duration) -> Result<(), Error> {
+        let mut buf = [0u8; 256];
+        let mut last = Instant::now();
+        while last.elapsed() < quiet {
+            match self.serial.read(&mut buf) {
+                Ok(0) => std::thread::sleep(Duration::from_millis(1)),
+                Ok(_) => last = Instant::now(),
+                Err(e) if transient(&e) => {}
+                Err(source) => return Err(Error::Serial { operation: "draining old input", source }),
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads one sensor frame within `timeout` and checks it.
+    fn read_frame(&mut self, timeout: Duration) -> Result<SensorFrame, Error> {
+        let mut buf = [0u8; SENSOR_FRAME_LEN];
+        let start = Instant::now();
+        let mut got = 0;
+        while got < SENSOR_FRAME_LEN {
+            match self.serial.read(&mut buf[got..]) {
+                Ok(0) => std::thread::sleep(Duration::from_millis(1)),
+                Ok(n) => got += n,
+                Err(e) if transient(&e) => {}
+                Err(source) => return Err(Error::Serial { operation: "reading a sensor frame", source }),
+            }
+            if got < SENSOR_FRAME_LEN && start.elapsed() >= timeout {
+                return Err(Error::Stalled { got, expected: SENSOR_FRAME_LEN, waited: start.elapsed() });
+            }
+        }
+        let frame = SensorFrame::decode(&buf);
+        frame.check().map_err(Error::Garbled)?;
+        Ok(frame)
+    }
+
+    fn packet(&self, raw: &boards::RawPacket) -> RabPacket {
+        RabPacket {
+            payload: raw.payload,
+            range_cm: self.calibration.range_cm(raw.range),
+            bearing_rad: self.calibration.bearing_rad(raw.bearing),
+        }
+    }
+
+    fn show_and_send(&mut self, broadcast: u8) -> Result<(), Error> {
+        let Some(bus) = &mut self.bus else { return Ok(()) };
+        if self.settings.leds && self.shown != Some(broadcast) {
+            boards::set_leds(bus, &self.leds, [boards::message_colour(broadcast); 3])?;
+            self.shown = Some(broadcast);
+        }
+        for _ in 0..self.calibration.range_and_bearing.sends_per_step {
+            boards::send_rab(bus, &self.rab, [self.settings.id, broadcast, 0, 0])?;
+        }
+        Ok(())
+    }
+}
+
+/// Read errors that only mean "nothing yet".
+fn transient(e: &std::io::Error) -> bool {
+    matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted)
+}
+
+impl<S: Read + Write, B: I2c> Robot for EpuckRobot<S, B> {
+    type Error = Error;
+
+    fn id(&self) -> u8 {
+        self.settings.id
+    }
+
+    fn sense(&mut self) -> Result<&Readings, Error> {
+        let frame = match self.pending.take() {
+            Some(frame) => frame,
+            None => self.read_frame(self.settings.frame_timeout)?,
+        };
+        let (ground, raw_packets) = match &mut self.bus {
+            Some(bus) => {
+                let max = usize::from(self.calibration.range_and_bearing.packets_per_step);
+                (boards::read_ground(bus, &self.ground)?, boards::receive_rab(bus, &self.rab, max)?)
+            }
+            None => ([0; 3], Vec::new()),
+        };
+        let packets = raw_packets.iter().map(|p| self.packet(p)).collect();
+        self.raw = Raw { frame, ground };
+        self.readings = Readings {
+            proximity: self.calibration.proximity(&frame.proximity),
+            light: self.calibration.light(&frame.light),
+            ground: if self.bus.is_some() { self.calibration.ground(&ground) } else { [0.0; 3] },
+            packets,
+        };
+        Ok(&self.readings)
+    }
+
+    fn act(&mut self, command: &Command) -> Result<(), Error> {
+        let command = command.clamped();
+        // The wheels come first in importance: the frame goes out whatever the boards did.
+        let boards = self.show_and_send(command.broadcast);
+        self.write_frame(&ActuatorFrame::wheels(command.left_m_s, command.right_m_s))?;
+        boards
+    }
+}
+
+impl<S: Read + Write, B: I2c> Drop for EpuckRobot<S, B> {
+    fn drop(&mut self) {
+        // Best effort: the link may be what failed.
+        let _ = self.write_frame(&ActuatorFrame::RESET);
+        if let Some(bus) = &mut self.bus
+            && self.settings.leds
+        {
+            let _ = boards::set_leds(bus, &self.leds, [[0; 3]; 3]);
+        }
+    }
+}
