@@ -173,7 +173,7 @@ pub fn read_ground<I: I2c>(bus: &mut I, device: &Device) -> Result<[u16; 3], I2c
 }
 
 /// A packet as the range-and-bearing board reports it, before calibration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RawPacket {
     /// Payload bytes 0..3 (byte 0 = bits 7..0).
     pub payload: [u8; 4],

@@ -391,10 +391,11 @@ mod epuck {
             "none" => {
                 if let Some(c) = controller {
                     let needs = runtime::sensing(c);
-                    if needs.ground || needs.packets {
+                    let broadcasts = c.pfsm().is_none_or(|p| p.states.iter().any(|s| s.behaviour.broadcast() > 0));
+                    if needs.ground || needs.packets || broadcasts {
                         return Err(usage(
-                            "--i2c none: this controller reads the ground sensors or the range-and-bearing board, \
-                             which are on the I2C bus",
+                            "--i2c none: this controller reads the ground sensors or uses the range-and-bearing \
+                             board, which are on the I2C bus",
                         ));
                     }
                 }

@@ -1,0 +1,318 @@
+//! `epuck-runtime` as a process on an emulated dsPIC base (a pseudo-terminal): a signal, a
+//! stalled link, a garbled frame or a missing base end the process with the wheels stopped, the
+//! base reset, a clear message and the right exit status; the start time and the status file.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use gianduja_tests::emulator::{Dspic, Link, garbage};
+use hal::Readings;
+use hal::epuck::base::{ActuatorFrame, NORMAL, RESET, SensorFrame};
+use hal::epuck::calibration::Calibration;
+use serialport::{SerialPort, TTYPort};
+
+const BIN: &str = env!("CARGO_BIN_EXE_epuck-runtime");
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("epuck-runtime-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Chocolate, one state: exploration. It reads only the proximity sensors and sends nothing,
+/// so it runs on a bare e-puck (`--i2c none`).
+fn explorer(dir: &Path) -> String {
+    let path = dir.join("explore.automode");
+    std::fs::write(&path, "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n").unwrap();
+    path.display().to_string()
+}
+
+/// The base's side of a pty, the path of the robot's side, and a handle that keeps the robot's
+/// side open until the test ends (so that nothing the process wrote last is lost).
+fn pty() -> (TTYPort, String, TTYPort) {
+    let (mut master, slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(10)).unwrap();
+    let path = slave.name().expect("the slave's path");
+    (master, path, slave)
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(BIN).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+fn finish(child: Child) -> (Output, Duration) {
+    let started = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    (out, started.elapsed())
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A base that answers `frames` exchanges with a wall ahead, then does `then`, then answers on
+/// if `serve_on`; returns the frames it received.
+fn base(master: TTYPort, frames: usize, then: impl FnOnce(&mut Dspic<TTYPort>), serve_on: bool) -> Vec<ActuatorFrame> {
+    let mut dspic = Dspic::new(master);
+    dspic.handshake(Duration::from_secs(10)).expect("the wake-up");
+    let readings = Readings { proximity: [0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.4], ..Readings::default() };
+    let frame = SensorFrame {
+        proximity: Calibration::default().proximity_raw(&readings.proximity),
+        battery_ok: 1,
+        ..SensorFrame::default()
+    };
+    let mut then = Some(then);
+    for k in 0.. {
+        if k == frames {
+            (then.take().expect("once"))(&mut dspic);
+            if !serve_on {
+                break;
+            }
+        }
+        dspic.send_frame(&frame);
+        match dspic.receive(Duration::from_secs(5)) {
+            Ok(f) if f.reset == RESET => return dspic.received,
+            Ok(_) => {}
+            Err(Link::Closed) => return dspic.received,
+            Err(e) => panic!("the process went quiet: {e:?}"),
+        }
+    }
+    dspic.drain(Duration::from_millis(800));
+    dspic.received
+}
+
+fn assert_stopped_and_reset(frames: &[ActuatorFrame]) {
+    let n = frames.len();
+    assert!(n >= 2, "{frames:?}");
+    assert_eq!((frames[n - 2].left_steps_s, frames[n - 2].right_steps_s, frames[n - 2].reset), (0, 0, NORMAL));
+    assert_eq!(frames[n - 1], ActuatorFrame::RESET);
+    assert!(frames[..n - 2].iter().all(|f| f.reset == NORMAL));
+}
+
+fn status(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap()
+}
+
+#[test]
+fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
+    let dir = temp_dir("signal");
+    let controller = explorer(&dir);
+    let status_file = dir.join("status.toml");
+    let (master, path, _keep) = pty();
+    let child = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "epuck",
+        "--serial",
+        &path,
+        "--i2c",
+        "none",
+        "--id",
+        "4",
+        "--calibration",
+        dir.to_str().unwrap(),
+        "--status",
+        status_file.to_str().unwrap(),
+    ]);
+    let pid = child.id().to_string();
+    let frames = std::thread::scope(|scope| {
+        let base = scope.spawn(|| {
+            base(
+                master,
+                30,
+                |_| {
+                    // A running robot: SIGTERM it, as `kill` or a swarm tool would.
+                    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+                },
+                true,
+            )
+        });
+        base.join().unwrap()
+    });
+    let (out, _) = finish(child);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("robot 4: stopped by a signal"), "{}", text(&out.stdout));
+    assert!(text(&out.stderr).contains("uncalibrated defaults"), "{}", text(&out.stderr));
+    assert_stopped_and_reset(&frames);
+    // The explorer drove before the signal.
+    assert!(frames.iter().any(|f| f.left_steps_s != f.right_steps_s || f.left_steps_s > 0));
+    let s = status(&status_file);
+    assert!(
+        s.contains("robot = 4\n") && s.contains("state = \"stopped\"") && s.contains("method = \"chocolate\""),
+        "{s}"
+    );
+    let verify = Command::new(BIN).args(["verify", &controller]).output().unwrap();
+    let checksum = text(&verify.stdout).split("checksum ").nth(1).unwrap()[..8].to_string();
+    assert!(s.contains(&format!("checksum = \"{checksum}\"")), "{s}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
+    let dir = temp_dir("stall");
+    let controller = explorer(&dir);
+    let status_file = dir.join("status.toml");
+    let (master, path, _keep) = pty();
+    let child = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "epuck",
+        "--serial",
+        &path,
+        "--i2c",
+        "none",
+        "--id",
+        "2",
+        "--status",
+        status_file.to_str().unwrap(),
+        "--calibration",
+        dir.to_str().unwrap(),
+    ]);
+    let frames = base(master, 12, |_| {}, false);
+    let (out, waited) = finish(child);
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("robot 2: robot failed at step 12: the dsPIC base sent 0 of 72 bytes"), "{e}");
+    assert!(e.contains("the serial link stalled; wheels stopped"), "{e}");
+    assert!(waited < Duration::from_secs(5), "{waited:?}");
+    assert_stopped_and_reset(&frames);
+    assert!(status(&status_file).contains("state = \"failed\""));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_garbled_first_frame_fails_at_once_and_resets_the_base() {
+    let dir = temp_dir("garbled");
+    let controller = explorer(&dir);
+    let (master, path, _keep) = pty();
+    let child = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "epuck",
+        "--serial",
+        &path,
+        "--i2c",
+        "none",
+        "--id",
+        "1",
+        "--calibration",
+        dir.to_str().unwrap(),
+    ]);
+    let frames = base(master, 0, |dspic| dspic.send(&garbage(3)), false);
+    let (out, _) = finish(child);
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("garbled sensor frame from the dsPIC base") && e.contains(&format!("(on {path})")), "{e}");
+    assert_eq!(frames, [ActuatorFrame::RESET]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_missing_base_or_bus_is_reported_clearly() {
+    let dir = temp_dir("missing");
+    let controller = explorer(&dir);
+    // Nobody on the serial port: the wake-up, then 12 filler bytes, go unanswered.
+    let (mut master, path, _keep) = pty();
+    let (out, _) = finish(spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "epuck",
+        "--serial",
+        &path,
+        "--i2c",
+        "none",
+        "--id",
+        "1",
+        "--calibration",
+        dir.to_str().unwrap(),
+    ]));
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("the dsPIC base does not answer") && e.contains("Is the robot switched on"), "{e}");
+    let mut sent = Vec::new();
+    let mut buf = [0u8; 64];
+    while let Ok(n) = master.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        sent.extend_from_slice(&buf[..n]);
+    }
+    assert_eq!(&sent[..5], &[1, 0, 0, 0, 0], "wake-up and configuration first");
+    assert_eq!(sent.len(), 5 + 12 + 12, "12 fillers, then the reset frame");
+    assert_eq!(sent[sent.len() - 12..], ActuatorFrame::RESET.encode());
+    // No such serial port, no such bus.
+    let out = Command::new(BIN)
+        .args(["run", &controller, "--backend", "epuck", "--serial", "/dev/ttyNOPE", "--id", "1"])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(1) && e.contains("cannot open the serial port /dev/ttyNOPE"), "{e}");
+    let (_m, path, _keep) = pty();
+    let out = Command::new(BIN)
+        .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/i2c-99", "--id", "1"])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(1) && e.contains("cannot open the I2C bus /dev/i2c-99"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_runs_are_refused_before_touching_the_robot() {
+    let dir = temp_dir("refused");
+    let floor = dir.join("floor.automode");
+    std::fs::write(
+        &floor,
+        "# method: chocolate\n--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.5 --s1 2\n",
+    )
+    .unwrap();
+    let (_m, path, _keep) = pty();
+    let run = |args: &[&str]| Command::new(BIN).args(args).output().unwrap();
+    let out =
+        run(&["run", floor.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--i2c none: this controller reads the ground sensors"), "{e}");
+    let controller = explorer(&dir);
+    if runtime::onboard::hostname().and_then(|h| runtime::onboard::id_from_hostname(&h)).is_none() {
+        let out = run(&["run", &controller, "--backend", "epuck", "--serial", &path]);
+        let e = text(&out.stderr);
+        assert!(out.status.code() == Some(2) && e.contains("cannot tell the robot id from the hostname"), "{e}");
+    }
+    let out = run(&["run", &controller, "--backend", "null", "--start-at", "1765600000000000"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("more than a day away") && e.contains("milliseconds"), "{e}");
+    let out = run(&["run", &controller, "--backend", "null", "--duration", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_dry_run_waits_for_its_start_time_and_keeps_its_status() {
+    let dir = temp_dir("start");
+    let controller = explorer(&dir);
+    let status_file = dir.join("status.toml");
+    let now = runtime::onboard::unix_ms();
+    let start = now + 600;
+    let started = Instant::now();
+    let out = Command::new(BIN)
+        .args(["run", &controller, "--backend", "null", "--duration", "0.3", "--id", "9"])
+        .args(["--start-at", &start.to_string(), "--status", status_file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // It did not start before the start time, then ran its 3 steps.
+    assert!(started.elapsed() >= Duration::from_millis(600 + 300 - 50), "{:?}", started.elapsed());
+    assert!(text(&out.stdout).contains("robot 9: ran its duration: 3 steps"), "{}", text(&out.stdout));
+    let s = status(&status_file);
+    assert!(s.contains("state = \"finished\"") && s.contains("step = 3\n") && s.contains("pfsm_state = 0"), "{s}");
+    let started_ms: u64 = s.lines().find_map(|l| l.strip_prefix("started_unix_ms = ")).unwrap().parse().unwrap();
+    assert!(started_ms >= start, "{started_ms} < {start}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
