@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The whole test suite, exactly as CI runs it (.ci/run calls this script).
 #
-#   scripts/test.sh           everything: fmt, clippy, tests, docs, the armv7 build of the runtime
+#   scripts/test.sh           everything: fmt, clippy, tests, docs, the static armv7 robot binary
+#                             and the robot-side tests under qemu (scripts/build-robot.sh)
 #   scripts/test.sh --quick   the inner loop: fmt, clippy, the tests but the experiment end to end
 #
-# It installs what the tests need when missing (the rustup armv7 target), so a fresh Debian
-# machine with Rust passes. Each stage prints its duration.
+# It installs what the tests need when missing (the rustup armv7 target; the cross linker and
+# qemu through scripts/build-robot.sh), so a fresh Debian machine with Rust passes. Each stage
+# prints its duration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,7 +15,7 @@ quick=0
 for arg in "$@"; do
   case "$arg" in
     --quick) quick=1 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "scripts/test.sh: unknown option $arg" >&2; exit 2 ;;
   esac
 done
@@ -33,7 +35,7 @@ ensure_armv7() {
   have_armv7 && return 0
   if command -v rustup >/dev/null && rustup target add "$ARMV7"; then return 0; fi
   echo "!!! WARNING: could not install the Rust standard library for $ARMV7." >&2
-  echo "!!! The armv7 check of the robot runtime is SKIPPED on this machine." >&2
+  echo "!!! The armv7 robot binary and its tests under qemu are SKIPPED on this machine." >&2
   return 1
 }
 
@@ -49,7 +51,7 @@ fi
 if [ "$quick" = 0 ]; then
   stage "docs" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
   if ensure_armv7; then
-    stage "armv7 check of the runtime" cargo check -p runtime --target "$ARMV7" --quiet
+    stage "armv7 robot binary, tests under qemu" scripts/build-robot.sh
   fi
 fi
 echo "all stages passed in $(( $(date +%s) - suite_start )) s"

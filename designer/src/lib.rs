@@ -19,7 +19,7 @@
 //! - [`report`]: an experiment's tables, figures and report.
 //! - [`trace`]: JSON Lines traces of a run.
 //! - [`tracking`]: scoring tracked runs of real robots.
-//! - [`bench`]: simulator timing on the paper's missions.
+//! - [`mod@bench`]: simulator timing on the paper's missions.
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
 //! - [`files`]: reading controller files of any form, writing files atomically.
 //! - [`cli`]: the `gianduja` commands.

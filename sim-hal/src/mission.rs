@@ -329,7 +329,7 @@ pub enum Objective {
         /// Whether the beacon is counted among the robots (the loop functions do).
         count_beacon: bool,
     },
-    /// Score = constant − (time_penalty·t̄N + Σ_{t≤t̄} [still] + Σ_{t>t̄} [moving]).
+    /// Score = constant − (time_penalty·t̄N + Σ_{t≤t̄} \[still\] + Σ_{t>t̄} \[moving\]).
     Stop {
         /// The constant.
         constant: f64,

@@ -194,9 +194,7 @@ fn run(o: &Options) -> Result<(), Failure> {
     match backend {
         "null" => {
             let mut robot = NullRobot::new(run.id);
-            run.go(&mut robot, &controller)?;
-            println!("last command {:?}", robot.last);
-            Ok(())
+            run.go(&mut robot, &controller)
         }
         "epuck" => epuck::run(o, &run, &controller),
         other => Err(usage(format!("unknown backend `{other}` (expected epuck, sim=HOST:PORT or null)"))),
