@@ -217,7 +217,7 @@ fn a_garbled_first_frame_fails_at_once_and_resets_the_base() {
 fn a_missing_base_or_bus_is_reported_clearly() {
     let dir = temp_dir("missing");
     let controller = explorer(&dir);
-    // Nobody on the serial port: the wake-up, then 12 filler bytes, go unanswered.
+    // Nobody on the serial port: 12 zero bytes, enough to wake any base, go unanswered.
     let (mut master, path, _keep) = pty();
     let (out, _) = finish(spawn(&[
         "run",
@@ -244,8 +244,8 @@ fn a_missing_base_or_bus_is_reported_clearly() {
         }
         sent.extend_from_slice(&buf[..n]);
     }
-    assert_eq!(&sent[..5], &[1, 0, 0, 0, 0], "wake-up and configuration first");
-    assert_eq!(sent.len(), 5 + 12 + 12, "12 fillers, then the reset frame");
+    assert_eq!(sent.len(), 12 + 12, "12 zero bytes one at a time, then the reset frame");
+    assert_eq!(&sent[..12], &[0; 12]);
     assert_eq!(sent[sent.len() - 12..], ActuatorFrame::RESET.encode());
     // No such serial port, no such bus.
     let out = Command::new(BIN)

@@ -54,6 +54,9 @@ pub struct Boards {
     pub fail_from: Option<usize>,
     /// How many fail from `fail_from` (`usize::MAX`: all of them, a dead board).
     pub fail_count: usize,
+    /// Failing transactions take effect on the board before reporting the error (a lost
+    /// acknowledgement), instead of failing before anything happens.
+    pub fail_after_effect: bool,
 }
 
 impl Boards {
@@ -152,16 +155,20 @@ impl I2c for EmulatedBus {
         let mut b = self.0.lock().expect("boards");
         let counted = b.fail_board.unwrap_or(0xff);
         let n = b.transactions.get(&counted).copied().unwrap_or(0);
+        let mut fails = false;
         if b.fail_board.is_none_or(|a| a == address) {
             b.transactions.insert(counted, n + 1);
-            if let Some(from) = b.fail_from
-                && n >= from
-                && n - from < b.fail_count
-            {
-                return Err(Nak);
-            }
+            fails = b.fail_from.is_some_and(|from| n >= from && n - from < b.fail_count);
+        }
+        if fails && !b.fail_after_effect {
+            return Err(Nak);
         }
         if ![GROUND_ADDRESS, RAB_ADDRESS, LEDS_ADDRESS].contains(&address) {
+            return Err(Nak);
+        }
+        // The boards' firmware handles one operation per transaction: a write, or a read of
+        // the register the previous write selected (argos3-epuck never uses a repeated start).
+        if operations.len() != 1 {
             return Err(Nak);
         }
         for op in operations {
@@ -178,7 +185,7 @@ impl I2c for EmulatedBus {
                 }
             }
         }
-        Ok(())
+        if fails { Err(Nak) } else { Ok(()) }
     }
 }
 

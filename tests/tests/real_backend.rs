@@ -140,7 +140,7 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
         let world_side = scope.spawn(|| {
             let mut dspic = Dspic::new(master);
             let hello = dspic.handshake(Duration::from_secs(5)).expect("wake-up and configuration");
-            assert_eq!(hello, [0x01, 0, 0, 0, 0]);
+            assert_eq!(hello, [0; 5]);
             let mut world = World::new(&mission, &model, SEED).unwrap();
             world.set_sensing(Sensing::ALL);
             let (mut executors, mut rngs) = executors(&c, mission.robots);
@@ -422,51 +422,118 @@ fn a_panic_in_the_loop_still_stops_the_wheels_and_resets_the_base() {
 }
 
 #[test]
-fn a_base_left_in_the_middle_of_a_frame_is_brought_back_in_step() {
-    // The base's last process died without a reset: it is waiting for an actuator frame and
-    // takes the wake-up and configuration bytes as its first five bytes.
+fn a_base_left_anywhere_in_a_frame_is_brought_back_in_step() {
+    // The base's last process was killed after sending `k` bytes of a frame (k = 0: a whole
+    // frame, the usual case after `kill -9`): the base waits for the 12 − k others, and answers
+    // only then.
+    for k in [0usize, 3, 8, 11] {
+        let (master, slave, _keep) = pty();
+        let bus = EmulatedBus::default();
+        let boards = bus.0.clone();
+        let cal = calibration();
+        std::thread::scope(|scope| {
+            let base = scope.spawn(|| {
+                let mut dspic = Dspic::new(master);
+                let mut rest = vec![0u8; 12 - k];
+                dspic.read_exact(&mut rest, Duration::from_secs(10)).expect("the bytes the base waits for");
+                assert!(rest.iter().all(|&b| b == 0), "k = {k}: {rest:?}");
+                let readings = constant_readings();
+                loop {
+                    boards.lock().unwrap().load(&readings, &cal);
+                    dspic.send_frame(&sensor_frame(&readings, &cal));
+                    match dspic.receive(Duration::from_secs(5)) {
+                        Ok(f) if f.reset == RESET => break,
+                        Ok(_) => {}
+                        Err(e) => panic!("k = {k}: {e:?}"),
+                    }
+                }
+                dspic.received
+            });
+            let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
+            assert_eq!(robot.sense().unwrap().ground, [0.5; 3]);
+            robot.act(&Command { left_m_s: 0.1, right_m_s: -0.1, broadcast: 0 }).unwrap();
+            drop(robot);
+            // In step: our frame arrives whole, then the reset.
+            let frames = base.join().unwrap();
+            assert_eq!(frames.len(), 2, "k = {k}: {frames:?}");
+            assert_eq!((frames[0].left_steps_s, frames[0].right_steps_s, frames[0].reset), (769, -769, NORMAL));
+            assert_eq!(frames[1], ActuatorFrame::RESET);
+        });
+    }
+}
+
+#[test]
+fn a_board_that_loses_acknowledgements_corrupts_nothing() {
+    // Range-and-bearing transactions that take effect but report a failure: retries must not
+    // shift the send buffer twice (a corrupt payload).
     let (master, slave, _keep) = pty();
     let bus = EmulatedBus::default();
+    {
+        let mut b = bus.0.lock().unwrap();
+        b.fail_board = Some(hal::epuck::boards::RAB_ADDRESS);
+        b.fail_after_effect = true;
+    }
     let boards = bus.0.clone();
     let cal = calibration();
-    let settings = Settings { startup_timeout: Duration::from_millis(300), ..Settings::default() };
-    std::thread::scope(|scope| {
+    let sent = std::thread::scope(|scope| {
         let base = scope.spawn(|| {
             let mut dspic = Dspic::new(master);
-            let pending = dspic.receive(Duration::from_secs(10)).expect("12 bytes, handshake and fillers");
-            assert_eq!(pending.encode()[..5], [1, 0, 0, 0, 0]);
-            let readings = constant_readings();
-            for _ in 0..3 {
-                boards.lock().unwrap().load(&readings, &cal);
-                dspic.send_frame(&sensor_frame(&readings, &cal));
-                if dspic.receive(Duration::from_secs(5)).unwrap().reset == RESET {
+            dspic.handshake(Duration::from_secs(10)).unwrap();
+            let mut sent = Vec::new();
+            for step in 0..40 {
+                {
+                    let mut b = boards.lock().unwrap();
+                    b.load(&constant_readings(), &cal);
+                    // From step 5 on, one lost acknowledgement per step: on the pop (the
+                    // step's transactions start with 20 for popping one packet), then on each
+                    // of the 4 writes of the first send in turn.
+                    let n = b.transactions.get(&hal::epuck::boards::RAB_ADDRESS).copied().unwrap_or(0);
+                    let offset = [0, 20, 21, 22, 23][step % 5];
+                    b.fail_from = (step >= 5).then_some(n + offset);
+                    b.fail_count = 1;
+                }
+                dspic.send_frame(&sensor_frame(&constant_readings(), &cal));
+                let frame = dspic.receive(Duration::from_secs(5)).unwrap();
+                sent.append(&mut boards.lock().unwrap().rab_sent);
+                if frame.reset == RESET {
                     break;
                 }
             }
             dspic.drain(Duration::from_millis(300));
-            dspic.received
+            sent
         });
-        let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), settings).unwrap();
-        let r = robot.sense().unwrap();
-        assert_eq!(r.ground, [0.5; 3]);
-        robot.act(&Command { left_m_s: 0.1, right_m_s: -0.1, broadcast: 0 }).unwrap();
+        let robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
+        let mut executor = Executor::new(&controller(), 0).unwrap();
+        let options = RunOptions { period: Duration::from_millis(1), max_steps: Some(39) };
+        let mut robot = robot;
+        runtime::run(
+            &mut robot,
+            &mut executor,
+            &mut generator(1),
+            &SystemClock::new(),
+            options,
+            &AtomicBool::new(false),
+        )
+        .expect("transient failures are retried");
         drop(robot);
-        let frames = base.join().unwrap();
-        // In step: the frame after the recovery is ours, whole.
-        assert_eq!((frames[1].left_steps_s, frames[1].right_steps_s, frames[1].reset), (769, -769, NORMAL));
-        assert_eq!(*frames.last().unwrap(), ActuatorFrame::RESET);
+        base.join().unwrap()
     });
+    // Every payload that went out is well formed: our id, a message byte of the method, zeros.
+    assert!(sent.len() >= 39 * 5, "{}", sent.len());
+    assert!(sent.iter().any(|p| p[1] == 85), "the robot never relayed the message: the test misses its point");
+    for p in &sent {
+        assert!(p[0] == 0 && (p[1] == 0 || p[1] == 85) && p[2] == 0 && p[3] == 0, "corrupt payload {p:?}");
+    }
 }
 
 #[test]
 fn a_base_that_never_answers_is_reported() {
     let (master, slave, _keep) = pty();
-    let settings = Settings { startup_timeout: Duration::from_millis(300), ..Settings::default() };
     let started = Instant::now();
-    let e = EpuckRobot::start(slave, Some(EmulatedBus::default()), calibration(), settings).unwrap_err();
+    let e = EpuckRobot::start(slave, Some(EmulatedBus::default()), calibration(), Settings::default()).unwrap_err();
     assert!(matches!(e, Error::NoBase { .. }), "{e}");
-    assert!(e.to_string().contains("the dsPIC base does not answer"), "{e}");
-    // 300 ms, then 12 filler bytes 100 ms apart.
+    assert!(e.to_string().contains("the dsPIC base does not answer: no sensor frame after 12 bytes"), "{e}");
+    // 12 bytes, 100 ms apart.
     assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
     drop(master);
 }

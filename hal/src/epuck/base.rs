@@ -6,13 +6,17 @@
 //! little-endian (ARM and dsPIC), floats are IEEE-754 single precision, and the layout is the C
 //! struct of argos3-epuck's `real_epuck_base.h` (every 4-byte field 4-aligned, so no hidden
 //! padding).
+//!
+//! # The handshake
+//! The base waits for one wake-up byte (any value; argos3-epuck sends 1), then the 4-byte
+//! sensor configuration (range-and-bearing range, enabled, 2 bytes of padding; all zero here:
+//! Linux drives the range-and-bearing board itself), then sends its first sensor frame. From
+//! then on each actuator frame it receives is answered by a sensor frame; an actuator frame with
+//! [`RESET`] sends it back to waiting for a wake-up byte.
 
-/// The byte that wakes the base up (any byte would do; argos3-epuck sends 1).
-pub const WAKE_UP: u8 = 0x01;
-
-/// The 4-byte sensor configuration sent after the wake-up byte: range-and-bearing range, enabled,
-/// two bytes of padding. All zero: the Linux side drives the range-and-bearing board itself.
-pub const CONFIGURATION: [u8; 4] = [0; 4];
+/// Bytes the base needs after waking up before its first sensor frame: the wake-up byte and
+/// the 4 configuration bytes.
+pub const HANDSHAKE_LEN: usize = 5;
 
 /// Size of the sensor frame, base to Linux.
 pub const SENSOR_FRAME_LEN: usize = 72;

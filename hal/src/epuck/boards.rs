@@ -183,32 +183,48 @@ pub struct RawPacket {
     pub range: u16,
 }
 
-/// Sets the range-and-bearing board up as argos3-epuck's sensor then actuator do: range and
-/// bearing computed on the board, the ambient baseline stored, 32-bit payloads; transmission
-/// power `tx_power`, 32-bit payloads again. `pause` is called after each of the first two
+/// Sets the range-and-bearing board up as argos3-epuck's actuator then sensor do: transmission
+/// power `tx_power`, 32-bit payloads; then range and bearing computed on the board, the ambient
+/// baseline stored, 32-bit payloads again. `pause` is called after each of the sensor's first two
 /// writes (argos3-epuck waits 20 ms there).
 pub fn init_rab<I: I2c>(bus: &mut I, device: &Device, tx_power: u8, mut pause: impl FnMut()) -> Result<(), I2cFailure> {
     use rab_register::*;
+    device.write_register(bus, TX_POWER, tx_power)?;
+    device.write_register(bus, PAYLOAD_BITS, 32)?;
     device.write_register(bus, ON_BOARD, 0)?;
     pause();
     device.write_register(bus, STORE_AMBIENT, 0)?;
     pause();
-    device.write_register(bus, PAYLOAD_BITS, 32)?;
-    device.write_register(bus, TX_POWER, tx_power)?;
     device.write_register(bus, PAYLOAD_BITS, 32)
 }
 
 /// Queues `payload` for sending on all emitters: bytes 3, 2, 1 into the buffer, then byte 0,
-/// which sends it.
+/// which sends it. The buffer shifts on every write, so a failed write is not retried alone:
+/// the whole sequence starts again from byte 3, which resets the buffer.
 pub fn send_rab<I: I2c>(bus: &mut I, device: &Device, payload: [u8; 4]) -> Result<(), I2cFailure> {
     use rab_register::*;
-    device.write_register(bus, SEND_BYTE_3, payload[3])?;
-    device.write_register(bus, SEND_BYTE_2, payload[2])?;
-    device.write_register(bus, SEND_BYTE_1, payload[1])?;
-    device.write_register(bus, SEND, payload[0])
+    let once = Device { attempts: 1, ..*device };
+    let mut last = None;
+    for _ in 0..device.attempts {
+        let attempt = once
+            .write_register(bus, SEND_BYTE_3, payload[3])
+            .and_then(|()| once.write_register(bus, SEND_BYTE_2, payload[2]))
+            .and_then(|()| once.write_register(bus, SEND_BYTE_1, payload[1]))
+            .and_then(|()| once.write_register(bus, SEND, payload[0]));
+        match attempt {
+            Ok(()) => return Ok(()),
+            Err(e) => last = Some(e),
+        }
+    }
+    let mut e = last.expect("at least one attempt");
+    e.attempts = device.attempts;
+    e.operation = format!("sending a payload ({})", e.operation);
+    Err(e)
 }
 
-/// Pops at most `max` received packets from the board, oldest first.
+/// Pops at most `max` received packets from the board, oldest first. (A pop whose read fails
+/// after the board popped is retried and loses that packet: one more loss among the many the
+/// medium already has.)
 pub fn receive_rab<I: I2c>(bus: &mut I, device: &Device, max: usize) -> Result<Vec<RawPacket>, I2cFailure> {
     use rab_register::*;
     let mut packets = Vec::new();
@@ -260,6 +276,9 @@ mod tests {
         log: Vec<(u8, Vec<u8>)>,
         answers: std::collections::VecDeque<u8>,
         fail_first: u32,
+        /// Transaction number (from 0) that fails once.
+        fail_at: Option<usize>,
+        count: usize,
     }
 
     #[derive(Debug)]
@@ -276,6 +295,10 @@ mod tests {
 
     impl I2c for Recorder {
         fn transaction(&mut self, address: u8, operations: &mut [Operation<'_>]) -> Result<(), Nak> {
+            self.count += 1;
+            if self.fail_at == Some(self.count - 1) {
+                return Err(Nak);
+            }
             if self.fail_first > 0 {
                 self.fail_first -= 1;
                 return Err(Nak);
@@ -338,10 +361,10 @@ mod tests {
         assert_eq!(
             writes,
             [
+                vec![12, 115],
+                vec![21, 32],
                 vec![17, 0],
                 vec![16, 0],
-                vec![21, 32],
-                vec![12, 115],
                 vec![21, 32],
                 vec![13, 0],
                 vec![19, 0],
@@ -350,6 +373,20 @@ mod tests {
             ]
         );
         assert_eq!(pauses, 2);
+    }
+
+    #[test]
+    fn a_failed_send_starts_again_from_the_top_byte() {
+        // The write of byte 1 (the third) fails once: the buffer may have shifted already, so
+        // the whole sequence is written again.
+        let mut bus = Recorder { fail_at: Some(2), ..Default::default() };
+        send_rab(&mut bus, &Device::new(Board::RangeAndBearing, 3), [7, 160, 0, 0]).unwrap();
+        let registers: Vec<u8> = bus.log.iter().map(|(_, w)| w[0]).collect();
+        assert_eq!(registers, [13, 19, 13, 19, 20, 14]);
+        let mut bus = Recorder { fail_first: 100, ..Default::default() };
+        let e = send_rab(&mut bus, &Device::new(Board::RangeAndBearing, 3), [7, 160, 0, 0]).unwrap_err();
+        assert_eq!(e.attempts, 3);
+        assert!(e.to_string().contains("sending a payload (writing 0 to register 13)"), "{e}");
     }
 
     #[test]

@@ -40,7 +40,7 @@ use std::time::{Duration, Instant};
 pub use embedded_hal::i2c::I2c;
 
 use crate::{Command, RabPacket, Readings, Robot};
-use base::{ActuatorFrame, CONFIGURATION, Garbled, SENSOR_FRAME_LEN, SensorFrame, WAKE_UP};
+use base::{ACTUATOR_FRAME_LEN, ActuatorFrame, Garbled, SENSOR_FRAME_LEN, SensorFrame};
 use boards::{Board, Device, I2cFailure};
 use calibration::Calibration;
 
@@ -49,9 +49,9 @@ use calibration::Calibration;
 pub struct Settings {
     /// The robot id sent in payload byte 0.
     pub id: u8,
-    /// Longest wait for the base's first sensor frame after the wake-up byte, before trying to
-    /// bring a base left mid-session back in step.
-    pub startup_timeout: Duration,
+    /// While starting, how long to wait for an answer after each byte sent to the base (see
+    /// [`EpuckRobot::start`]); the base answers within milliseconds.
+    pub probe_wait: Duration,
     /// Longest wait for a sensor frame during the run. The base sends it right after our
     /// actuator frame, so it is normally waiting already when we read it.
     pub frame_timeout: Duration,
@@ -65,7 +65,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             id: 0,
-            startup_timeout: Duration::from_secs(3),
+            probe_wait: Duration::from_millis(100),
             frame_timeout: Duration::from_millis(300),
             i2c_attempts: 3,
             leds: true,
@@ -99,10 +99,11 @@ pub enum Error {
     },
     /// The base never answered the wake-up.
     #[error(
-        "the dsPIC base does not answer: no sensor frame {} s after the wake-up byte, nor after \
-         completing a pending actuator frame. Is the robot switched on (its LEDs blink while the \
-         base waits), and is the serial port the base's?",
-        waited.as_secs()
+        "the dsPIC base does not answer: no sensor frame after {} bytes in {:.1} s, enough to wake \
+         it and to complete any frame it was waiting for. Is the robot switched on (its LEDs blink \
+         while the base waits), and is the serial port the base's?",
+        ACTUATOR_FRAME_LEN,
+        waited.as_secs_f64()
     )]
     NoBase {
         /// How long we waited in all.
@@ -146,8 +147,16 @@ pub struct EpuckRobot<S: Read + Write, B: I2c> {
 
 impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
     /// Wakes the base up, receives its first sensor frame and sets the range-and-bearing board
-    /// up. A base left waiting in the middle of an actuator frame (its last process died) is
-    /// brought back in step by completing that frame with zero bytes.
+    /// up.
+    ///
+    /// The base may be waiting for its wake-up byte (the normal case: its last run ended with
+    /// the reset frame), in the middle of the 4 configuration bytes, or anywhere in an actuator
+    /// frame (its last process was killed). Whatever the case, it answers with a sensor frame as
+    /// soon as it has what it waits for, and the link is in step exactly then. So the robot
+    /// sends zero bytes one at a time (a zero is a valid wake-up byte, configuration byte and
+    /// actuator byte), waits [`Settings::probe_wait`] after each, and stops at the first answer:
+    /// 5 bytes for a waiting base, at most 12 for one in a frame (which then gets zero wheel
+    /// speeds for the bytes it still needed).
     ///
     /// Without a `bus` (a bare e-puck), the ground readings are 0 and no packet is received or
     /// sent.
@@ -167,16 +176,7 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
             shown: None,
         };
         robot.discard_input(Duration::from_millis(50))?;
-        let mut hello = vec![WAKE_UP];
-        hello.extend_from_slice(&CONFIGURATION);
-        robot.write_all(&hello, "sending the wake-up byte")?;
-        let started = Instant::now();
-        let frame = match robot.read_frame(robot.settings.startup_timeout) {
-            Ok(frame) => frame,
-            Err(Error::Stalled { got: 0, .. }) => robot.resynchronise(started)?,
-            Err(e) => return Err(e),
-        };
-        robot.pending = Some(frame);
+        robot.pending = Some(robot.wake_up()?);
         if let Some(bus) = &mut robot.bus {
             boards::init_rab(bus, &robot.rab, robot.calibration.range_and_bearing.tx_power, || {
                 std::thread::sleep(Duration::from_millis(20))
@@ -204,14 +204,16 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
         self.raw.frame.battery_ok == 0
     }
 
-    /// Sends zero bytes one at a time until the base answers with a frame: a base waiting for
-    /// the rest of an actuator frame needs at most 12.
-    fn resynchronise(&mut self, started: Instant) -> Result<SensorFrame, Error> {
-        for _ in 0..base::ACTUATOR_FRAME_LEN {
-            self.write_all(&[0], "completing a pending actuator frame")?;
-            match self.read_frame(Duration::from_millis(100)) {
+    /// Sends zero bytes one at a time until the base answers (see [`EpuckRobot::start`]).
+    fn wake_up(&mut self) -> Result<SensorFrame, Error> {
+        let started = Instant::now();
+        for _ in 0..ACTUATOR_FRAME_LEN {
+            self.write_all(&[0], "waking the base up")?;
+            match self.read_frame(self.settings.probe_wait) {
                 Ok(frame) => return Ok(frame),
+                // Nothing yet: the base wants another byte.
                 Err(Error::Stalled { got: 0, .. }) => {}
+                // An answer that began but did not finish in time is a stall like any other.
                 Err(e) => return Err(e),
             }
         }
