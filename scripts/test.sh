@@ -5,9 +5,9 @@
 #                             and the robot-side tests under qemu (scripts/build-robot.sh)
 #   scripts/test.sh --quick   the inner loop: fmt, clippy, the tests but the experiment end to end
 #
-# It installs what the tests need when missing (the rustup armv7 target; the cross linker and
-# qemu through scripts/build-robot.sh), so a fresh Debian machine with Rust passes. Each stage
-# prints its duration.
+# It installs what the tests need when missing (openssh-server for the swarm tests; the rustup
+# armv7 target, the cross linker and qemu through scripts/build-robot.sh), so a fresh Debian
+# machine with Rust passes. Each stage prints its duration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -38,6 +38,20 @@ ensure_armv7() {
   echo "!!! The armv7 robot binary and its tests under qemu are SKIPPED on this machine." >&2
   return 1
 }
+
+# Debian packages the tests use: openssh-server (the swarm tests run real sshd on loopback).
+ensure_package() {
+  local probe=$1; shift
+  [ -e "$probe" ] && return 0
+  echo "==> installing $* (needed by the tests)"
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@"
+  else
+    echo "scripts/test.sh: the tests need $* (run as root on Debian, or install them)" >&2
+    exit 1
+  fi
+}
+ensure_package /usr/sbin/sshd openssh-server
 
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
 

@@ -21,6 +21,7 @@
 //! - [`tracking`]: scoring tracked runs of real robots.
 //! - [`mod@bench`]: simulator timing on the paper's missions.
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
+//! - [`robots`], [`swarm`]: the robots file; flashing, starting, stopping a swarm over ssh.
 //! - [`files`]: reading controller files of any form, writing files atomically.
 //! - [`cli`]: the `gianduja` commands.
 
@@ -36,9 +37,11 @@ pub mod files;
 pub mod irace;
 pub mod plots;
 pub mod report;
+pub mod robots;
 pub mod scenario;
 pub mod serve;
 pub mod space;
 pub mod stats;
+pub mod swarm;
 pub mod trace;
 pub mod tracking;

@@ -7,6 +7,7 @@ mod evaluate;
 mod experiment;
 mod progress;
 mod sim_serve;
+mod swarm;
 
 use std::process::ExitCode;
 
@@ -39,6 +40,11 @@ enum Command {
     Bench(bench::Bench),
     /// Host a simulated world for `epuck-runtime run --backend sim=HOST:PORT` processes.
     SimServe(sim_serve::SimServe),
+    /// Install a controller (and the robot binary) on robots over ssh, or roll it back.
+    Flash(swarm::Flash),
+    /// Start, stop or query the runtime on every robot.
+    #[command(subcommand)]
+    Swarm(swarm::Swarm),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -53,6 +59,8 @@ pub fn main() -> ExitCode {
         Command::Report(r) => experiment::report(r),
         Command::ScoreTracking(s) => experiment::score_tracking(s),
         Command::SimServe(s) => sim_serve::run(s),
+        Command::Flash(f) => swarm::flash(f),
+        Command::Swarm(s) => swarm::swarm(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

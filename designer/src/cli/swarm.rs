@@ -1,0 +1,186 @@
+//! `gianduja flash` and `gianduja swarm`: controllers onto robots, runs started and stopped
+//! together, over ssh.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use crate::files::read_controller;
+use crate::robots::{self, RobotSpec};
+use crate::swarm::{self, Board, Operation, Payload, Row, Start};
+
+/// Which robots.
+#[derive(Debug, Args)]
+pub(super) struct Which {
+    /// A robot's host (repeatable); it gets the default settings (docs/robot.md).
+    #[arg(long = "robot", value_name = "HOST", required_unless_present = "robots")]
+    hosts: Vec<String>,
+    /// The robots file (TOML): names, hosts, ids, directories, ssh options.
+    #[arg(long, value_name = "FILE", conflicts_with = "hosts")]
+    robots: Option<PathBuf>,
+    /// At most this many robots at once.
+    #[arg(long, default_value_t = 10)]
+    jobs: usize,
+}
+
+impl Which {
+    fn resolve(&self) -> Result<Vec<RobotSpec>> {
+        match &self.robots {
+            Some(file) => robots::load(file),
+            None => robots::from_hosts(&self.hosts),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub(super) struct Flash {
+    /// The controller (.gfsm, .toml or .automode); installed on the robots as controller.gfsm.
+    #[arg(required_unless_present = "rollback")]
+    controller: Option<PathBuf>,
+    #[command(flatten)]
+    which: Which,
+    /// Also install this robot binary where a robot's differs (target/robot/epuck-runtime).
+    #[arg(long, value_name = "PATH")]
+    runtime: Option<PathBuf>,
+    /// Restore each robot's previous controller instead.
+    #[arg(long, conflicts_with_all = ["controller", "runtime"])]
+    rollback: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub(super) enum Swarm {
+    /// Start the installed controller on every robot at one agreed time.
+    Start {
+        #[command(flatten)]
+        which: Which,
+        /// Seconds from now to the common start (time for every robot to be reached).
+        #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0)]
+        delay_s: f64,
+        /// Stop after this long (default: until `gianduja swarm stop`).
+        #[arg(long, value_name = "SECONDS")]
+        duration: Option<f64>,
+        /// The swarm seed (robot i draws from derive_seed(S, i)).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Stop every robot (SIGTERM: the wheels stop, the base is reset).
+    Stop {
+        #[command(flatten)]
+        which: Which,
+    },
+    /// Which robot has which controller installed, and what runs.
+    Status {
+        #[command(flatten)]
+        which: Which,
+    },
+}
+
+/// Runs `operation` with a progress line, prints the table, fails if any robot failed.
+fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) -> Result<()> {
+    let board = Board::new(robots.len());
+    let names: Vec<String> = robots.iter().map(|r| r.name.clone()).collect();
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting tokio")?;
+    let tty = std::io::stderr().is_terminal();
+    let rows: Vec<Row> = runtime.block_on(async {
+        let ticker = {
+            let board = board.clone();
+            let what = what.to_string();
+            tokio::spawn(async move {
+                loop {
+                    tokio::time::sleep(Duration::from_millis(200)).await;
+                    let (done, failed, running) = board.counts();
+                    let busy = {
+                        let phases = board.phases.lock().expect("board");
+                        let finished = board.finished.lock().expect("board");
+                        phases
+                            .iter()
+                            .zip(&names)
+                            .zip(finished.iter())
+                            .filter(|((p, _), f)| f.is_none() && p.as_str() != "waiting")
+                            .map(|((p, n), _)| format!("{n}: {p}"))
+                            .take(3)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    };
+                    if tty {
+                        eprint!("\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K");
+                        let _ = std::io::stderr().flush();
+                    }
+                }
+            })
+        };
+        let rows = swarm::run_all(robots, operation, jobs, board.clone()).await;
+        ticker.abort();
+        rows
+    });
+    if tty {
+        eprintln!("\r\x1b[K");
+    }
+    print!("{}", swarm::table(&rows));
+    let failed = rows.iter().filter(|r| !r.ok).count();
+    if failed > 0 {
+        bail!("{what}: {failed} of {} robots failed (see above); the others are done", rows.len());
+    }
+    Ok(())
+}
+
+pub(super) fn flash(a: Flash) -> Result<()> {
+    let robots = a.which.resolve()?;
+    if a.rollback {
+        return execute("rollback", &robots, Operation::Rollback, a.which.jobs);
+    }
+    let path = a.controller.as_ref().expect("clap requires it without --rollback");
+    let controller = read_controller(path, None, false)?;
+    let runtime = match &a.runtime {
+        Some(p) => Some(std::fs::read(p).with_context(|| format!("cannot read the runtime {}", p.display()))?),
+        None => None,
+    };
+    let payload = Payload {
+        controller: fsm_format::binary::encode(&controller),
+        checksum: fsm_format::binary::checksum(&controller),
+        runtime,
+    };
+    println!(
+        "flashing {} ({} {}, checksum {:08x}) to {} robots",
+        path.display(),
+        controller.method,
+        if controller.pfsm().is_some() { "PFSM" } else { "network" },
+        payload.checksum,
+        robots.len()
+    );
+    execute("flash", &robots, Operation::Flash(Arc::new(payload)), a.which.jobs)
+}
+
+pub(super) fn swarm(s: Swarm) -> Result<()> {
+    match s {
+        Swarm::Start { which, delay_s, duration, seed } => {
+            let robots = which.resolve()?;
+            if !(delay_s >= 0.0) || !delay_s.is_finite() {
+                bail!("--in needs a number of seconds, not {delay_s}");
+            }
+            let at_unix_ms = runtime::onboard::unix_ms() + (delay_s * 1000.0) as u64;
+            println!("starting {} robots at {at_unix_ms} (in {delay_s} s)", robots.len());
+            let start = Start { at_unix_ms, duration_s: duration, seed };
+            let result = execute("start", &robots, Operation::Start(start), which.jobs);
+            let late = runtime::onboard::unix_ms().saturating_sub(at_unix_ms);
+            if late > 0 {
+                eprintln!(
+                    "warning: the last robot was reached {late} ms after the start time; robots reached late start on arrival (use --in)"
+                );
+            }
+            result
+        }
+        Swarm::Stop { which } => {
+            let robots = which.resolve()?;
+            execute("stop", &robots, Operation::Stop, which.jobs)
+        }
+        Swarm::Status { which } => {
+            let robots = which.resolve()?;
+            execute("status", &robots, Operation::Status, which.jobs)
+        }
+    }
+}

@@ -1,0 +1,218 @@
+//! The robots file: which e-pucks make up the swarm and how to reach them.
+//!
+//! ```toml
+//! # Defaults for every robot; each robot may override any of them.
+//! [defaults]
+//! user = "root"
+//! port = 22
+//! install_dir = "/home/root/gianduja"            # the runtime, the controller, the status file
+//! calibration_dir = "/home/root/gianduja/calibration"
+//! backend = "epuck"                              # "null" for a dry run without hardware
+//! ssh_options = ["-i", "~/.ssh/epuck"]           # extra options for ssh, e.g. a key
+//!
+//! [[robots]]
+//! name = "epuck07"
+//! host = "10.0.1.7"
+//! # id = 7        # the robot id; default: NN of a name `epuckNN`, else the host's last number
+//! ```
+//! Unknown fields are errors. `--robot HOST` on the command line stands for a robot with the
+//! defaults, named after its host.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use serde::Deserialize;
+
+/// Settings every robot has, from `[defaults]` or its own table.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Settings {
+    user: Option<String>,
+    port: Option<u16>,
+    install_dir: Option<String>,
+    calibration_dir: Option<String>,
+    backend: Option<String>,
+    ssh_options: Option<Vec<String>>,
+}
+
+/// A `[[robots]]` entry: its name, host and id, and any setting of its own. (Spelled out
+/// rather than flattened: serde cannot deny unknown fields through a flattened struct.)
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotEntry {
+    name: String,
+    host: String,
+    id: Option<u8>,
+    user: Option<String>,
+    port: Option<u16>,
+    install_dir: Option<String>,
+    calibration_dir: Option<String>,
+    backend: Option<String>,
+    ssh_options: Option<Vec<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(default)]
+    defaults: Settings,
+    robots: Vec<RobotEntry>,
+}
+
+/// One robot of the swarm, every setting resolved.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RobotSpec {
+    /// Its name in tables (the hostname, e.g. `epuck07`).
+    pub name: String,
+    /// Where ssh reaches it.
+    pub host: String,
+    /// The ssh port.
+    pub port: u16,
+    /// The login.
+    pub user: String,
+    /// The robot id it runs with.
+    pub id: u8,
+    /// Where the runtime, the controller and the status file live on the robot.
+    pub install_dir: String,
+    /// The robot's calibration directory.
+    pub calibration_dir: String,
+    /// `epuck` or `null`.
+    pub backend: String,
+    /// Extra ssh options.
+    pub ssh_options: Vec<String>,
+}
+
+/// The robot id a name or host implies: `epuckNN` → NN, else the last number in the host
+/// (robots sit at 10.0.1.N, N the number on the robot).
+fn implied_id(name: &str, host: &str) -> Option<u8> {
+    runtime::onboard::id_from_hostname(name).or_else(|| {
+        let digits: String =
+            host.chars().rev().take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
+        digits.parse().ok()
+    })
+}
+
+fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults: &Settings) -> Result<RobotSpec> {
+    let pick = |a: &Option<String>, b: &Option<String>, default: &str| {
+        a.clone().or_else(|| b.clone()).unwrap_or_else(|| default.to_string())
+    };
+    let install_dir = pick(&own.install_dir, &defaults.install_dir, "/home/root/gianduja");
+    let calibration_dir = own
+        .calibration_dir
+        .clone()
+        .or_else(|| defaults.calibration_dir.clone())
+        .unwrap_or_else(|| format!("{install_dir}/calibration"));
+    let backend = pick(&own.backend, &defaults.backend, "epuck");
+    if backend != "epuck" && backend != "null" {
+        bail!("robot {name}: backend `{backend}` is not `epuck` or `null`");
+    }
+    let id = match id.or_else(|| implied_id(&name, &host)) {
+        Some(id) => id,
+        None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
+    };
+    Ok(RobotSpec {
+        port: own.port.or(defaults.port).unwrap_or(22),
+        user: pick(&own.user, &defaults.user, "root"),
+        id,
+        install_dir,
+        calibration_dir,
+        backend,
+        ssh_options: own.ssh_options.clone().or_else(|| defaults.ssh_options.clone()).unwrap_or_default(),
+        name,
+        host,
+    })
+}
+
+/// Reads a robots file.
+pub fn load(path: &Path) -> Result<Vec<RobotSpec>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read the robots file {}", path.display()))?;
+    parse(&text, &path.display().to_string())
+}
+
+/// Parses a robots file's text (`origin` names it in errors).
+pub fn parse(text: &str, origin: &str) -> Result<Vec<RobotSpec>> {
+    let file: File =
+        toml::from_str(text).map_err(|e| anyhow::anyhow!("robots file {origin}: {}", e.to_string().trim_end()))?;
+    if file.robots.is_empty() {
+        bail!("robots file {origin}: no [[robots]]");
+    }
+    let mut out = Vec::new();
+    for r in file.robots {
+        let own = Settings {
+            user: r.user,
+            port: r.port,
+            install_dir: r.install_dir,
+            calibration_dir: r.calibration_dir,
+            backend: r.backend,
+            ssh_options: r.ssh_options,
+        };
+        let spec =
+            resolve(r.name, r.host, r.id, &own, &file.defaults).with_context(|| format!("robots file {origin}"))?;
+        if out.iter().any(|o: &RobotSpec| o.name == spec.name) {
+            bail!("robots file {origin}: robot {} is listed twice", spec.name);
+        }
+        if let Some(o) = out.iter().find(|o: &&RobotSpec| o.id == spec.id) {
+            bail!("robots file {origin}: robots {} and {} both have id {}", o.name, spec.name, spec.id);
+        }
+        out.push(spec);
+    }
+    Ok(out)
+}
+
+/// Robots named on the command line, with the default settings.
+pub fn from_hosts(hosts: &[String]) -> Result<Vec<RobotSpec>> {
+    hosts.iter().map(|h| resolve(h.clone(), h.clone(), None, &Settings::default(), &Settings::default())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_apply_and_robots_override_them() {
+        let robots = parse(
+            r#"
+[defaults]
+user = "root"
+install_dir = "/opt/g"
+ssh_options = ["-i", "key"]
+
+[[robots]]
+name = "epuck07"
+host = "10.0.1.7"
+
+[[robots]]
+name = "lab-b"
+host = "10.0.1.31"
+port = 2222
+install_dir = "/data/g"
+backend = "null"
+"#,
+            "robots.toml",
+        )
+        .unwrap();
+        assert_eq!(robots[0].id, 7);
+        assert_eq!(
+            (robots[0].install_dir.as_str(), robots[0].calibration_dir.as_str()),
+            ("/opt/g", "/opt/g/calibration")
+        );
+        assert_eq!((robots[1].id, robots[1].port, robots[1].backend.as_str()), (31, 2222, "null"));
+        assert_eq!(robots[1].install_dir, "/data/g");
+        assert_eq!(robots[1].ssh_options, ["-i", "key"]);
+        assert_eq!(from_hosts(&["10.0.1.12".into()]).unwrap()[0].id, 12);
+    }
+
+    #[test]
+    fn mistakes_are_named() {
+        let e = parse("[[robots]]\nname = \"a\"\nhost = \"h\"\nid = 1\ninstall_dri = \"/x\"\n", "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("unknown field `install_dri`"), "{e:#}");
+        let e = parse("[[robots]]\nname = \"a\"\nhost = \"h\"\n", "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("robot a: cannot tell its id"), "{e:#}");
+        let two = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n[[robots]]\nname = \"b\"\nhost = \"c\"\nid = 1\n";
+        let e = parse(two, "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("both have id 1"), "{e:#}");
+        let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\nbackend = \"sim\"\n", "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("backend `sim`"), "{e:#}");
+    }
+}

@@ -1,0 +1,468 @@
+//! Putting controllers on a swarm and running them: every robot at once over the system's
+//! OpenSSH client, each robot's failure its own.
+//!
+//! On every robot, `install_dir` holds `epuck-runtime`, `controller.gfsm` (the active
+//! controller), `controller.previous.gfsm` (the one before, for rollback), `status.toml` (the
+//! running runtime's status file) and `run.log`. Uploads go to hidden temporary names, are
+//! checked on the robot (the runtime runs there and prints its version; the controller passes
+//! `epuck-runtime verify` with the expected checksum) and only then renamed into place, so an
+//! interrupted or corrupted transfer leaves the robot as it was.
+//!
+//! ssh runs with `BatchMode=yes` (never a password prompt) and the user's own keys and
+//! `known_hosts`: host keys are always checked.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use tokio::io::AsyncWriteExt;
+use tokio::process::Command;
+
+use crate::robots::RobotSpec;
+
+/// How long one remote step may take before it is abandoned.
+const STEP_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// Single-quotes `s` for a POSIX shell.
+pub fn quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// POSIX `cksum` of `data`: the CRC the robot's coreutils or busybox print, as
+/// `"CRC LENGTH"`.
+pub fn cksum(data: &[u8]) -> String {
+    fn feed(crc: u32, byte: u8) -> u32 {
+        let mut c = crc ^ (u32::from(byte) << 24);
+        for _ in 0..8 {
+            c = if c & 0x8000_0000 != 0 { (c << 1) ^ 0x04c1_1db7 } else { c << 1 };
+        }
+        c
+    }
+    let mut crc = data.iter().fold(0u32, |c, &b| feed(c, b));
+    let mut n = data.len();
+    while n > 0 {
+        crc = feed(crc, (n & 0xff) as u8);
+        n >>= 8;
+    }
+    format!("{} {}", !crc, data.len())
+}
+
+/// What each robot is doing, for a progress display.
+#[derive(Debug, Default)]
+pub struct Board {
+    /// Per robot, in the order given: its current step.
+    pub phases: Mutex<Vec<String>>,
+    /// Per robot: `Some(ok)` once finished.
+    pub finished: Mutex<Vec<Option<bool>>>,
+}
+
+impl Board {
+    /// A board for `n` robots, all waiting.
+    pub fn new(n: usize) -> Arc<Board> {
+        Arc::new(Board { phases: Mutex::new(vec!["waiting".into(); n]), finished: Mutex::new(vec![None; n]) })
+    }
+
+    fn set(&self, i: usize, phase: impl Into<String>) {
+        self.phases.lock().expect("board")[i] = phase.into();
+    }
+
+    /// (done, failed, running) counts.
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let f = self.finished.lock().expect("board");
+        let done = f.iter().filter(|x| **x == Some(true)).count();
+        let failed = f.iter().filter(|x| **x == Some(false)).count();
+        (done, failed, f.len() - done - failed)
+    }
+}
+
+/// One robot's line in the final table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Row {
+    /// The robot's name.
+    pub robot: String,
+    /// Whether its operation succeeded.
+    pub ok: bool,
+    /// What happened.
+    pub text: String,
+}
+
+/// Prints the rows as an aligned table.
+pub fn table(rows: &[Row]) -> String {
+    let width = rows.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
+    let mut out = format!("{:width$}  result\n", "robot");
+    for r in rows {
+        out.push_str(&format!("{:width$}  {}{}\n", r.robot, if r.ok { "" } else { "FAILED: " }, r.text));
+    }
+    out
+}
+
+/// A remote step that failed: the last meaningful line of its error output.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Failed(String);
+
+/// Runs `script` on `robot` through ssh, feeding it `input` (reporting upload progress as
+/// `label NN%`), and returns its standard output.
+async fn remote(
+    robot: &RobotSpec,
+    script: &str,
+    input: Option<(&[u8], &str)>,
+    board: &Board,
+    index: usize,
+) -> Result<String, Failed> {
+    let mut ssh = Command::new("ssh");
+    ssh.args(["-p", &robot.port.to_string()])
+        .args(["-o", "BatchMode=yes", "-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5"])
+        .args(["-o", "ServerAliveCountMax=3"])
+        .args(&robot.ssh_options)
+        .arg(format!("{}@{}", robot.user, robot.host))
+        .arg("--")
+        .arg(script)
+        .stdin(if input.is_some() { std::process::Stdio::piped() } else { std::process::Stdio::null() })
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .kill_on_drop(true);
+    let mut child = ssh.spawn().map_err(|e| Failed(format!("cannot run ssh: {e}")))?;
+    let stdin = child.stdin.take();
+    let feeding = async {
+        if let (Some((data, label)), Some(mut stdin)) = (input, stdin) {
+            for (k, chunk) in data.chunks(64 * 1024).enumerate() {
+                if stdin.write_all(chunk).await.is_err() {
+                    // The connection went: ssh's exit status and message say why.
+                    return;
+                }
+                let sent = ((k + 1) * 64 * 1024).min(data.len());
+                board.set(index, format!("{label} {}%", 100 * sent / data.len().max(1)));
+            }
+            let _ = stdin.shutdown().await;
+        }
+    };
+    let run = async {
+        feeding.await;
+        child.wait_with_output().await
+    };
+    let output = match tokio::time::timeout(STEP_TIMEOUT, run).await {
+        Ok(Ok(o)) => o,
+        Ok(Err(e)) => return Err(Failed(format!("ssh failed: {e}"))),
+        Err(_) => return Err(Failed(format!("no answer within {} s", STEP_TIMEOUT.as_secs()))),
+    };
+    if output.status.success() {
+        return Ok(String::from_utf8_lossy(&output.stdout).into_owned());
+    }
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let message = stderr
+        .lines()
+        .map(str::trim)
+        .rev()
+        .find(|l| !l.is_empty() && !l.starts_with("@@@") && !l.starts_with("Warning: Permanently added"))
+        .unwrap_or("")
+        .to_string();
+    Err(Failed(match output.status.code() {
+        Some(255) if message.is_empty() => "ssh could not connect".into(),
+        Some(255) => format!("ssh: {}{}", message.trim_start_matches("ssh: "), ssh_hint(&message)),
+        Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
+        _ => message,
+    }))
+}
+
+/// What to do about the usual ssh failures.
+fn ssh_hint(message: &str) -> &'static str {
+    if message.contains("Host key verification failed") {
+        " (its host key is not the one in known_hosts: a reinstalled robot, or another machine at \
+         that address; check, then update known_hosts with ssh-keygen -R)"
+    } else if message.contains("Connection refused") {
+        " (is the robot on, and its ssh server running?)"
+    } else if message.contains("timed out") || message.contains("No route to host") {
+        " (is the robot on this network?)"
+    } else if message.contains("Permission denied") {
+        " (install your key on it: ssh-copy-id)"
+    } else {
+        ""
+    }
+}
+
+/// The shell function `active`: true when status.toml names a live epuck-runtime process
+/// (its pid in `$p`).
+const ACTIVE: &str = r#"active() { [ -e status.toml ] || return 1; p=$(sed -n 's/^pid = //p' status.toml); [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
+
+/// What to install.
+#[derive(Debug, Clone)]
+pub struct Payload {
+    /// The controller, binary form.
+    pub controller: Vec<u8>,
+    /// Its checksum, as `epuck-runtime verify` prints it.
+    pub checksum: u32,
+    /// The robot binary, when given.
+    pub runtime: Option<Vec<u8>>,
+}
+
+async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize) -> Result<String, Failed> {
+    let dir = quote(&robot.install_dir);
+    board.set(i, "connecting");
+    let prepare = format!(
+        "set -e; mkdir -p {dir}; cd {dir}; {ACTIVE}; rm -f .epuck-runtime.new .controller.new.gfsm; \
+         if [ -e epuck-runtime ]; then cksum < epuck-runtime; else echo none; fi; \
+         if active; then echo active; else echo idle; fi"
+    );
+    let state = remote(robot, &prepare, None, board, i).await?;
+    let mut lines = state.lines();
+    let installed = lines.next().unwrap_or("none").trim().to_string();
+    let running = lines.next().is_some_and(|l| l.trim() == "active");
+    let mut notes = Vec::new();
+    match &payload.runtime {
+        Some(runtime) if cksum(runtime) != installed => {
+            let expected = cksum(runtime);
+            let script = format!(
+                "set -e; cd {dir}; cat > .epuck-runtime.new; \
+                 if [ \"$(cksum < .epuck-runtime.new)\" != {} ]; then rm -f .epuck-runtime.new; \
+                 echo 'the runtime arrived corrupted (cksum differs); nothing changed' >&2; exit 3; fi; \
+                 chmod 755 .epuck-runtime.new; \
+                 if ! v=$(./.epuck-runtime.new --version 2>&1); then rm -f .epuck-runtime.new; \
+                 echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
+                 mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
+                quote(&expected)
+            );
+            let version = remote(robot, &script, Some((runtime, "uploading the runtime")), board, i).await?;
+            notes.push(format!("runtime updated ({})", version.trim()));
+        }
+        Some(_) => notes.push("runtime unchanged".into()),
+        None if installed == "none" => {
+            return Err(Failed(format!(
+                "no epuck-runtime in {} on the robot: give --runtime target/robot/epuck-runtime",
+                robot.install_dir
+            )));
+        }
+        None => {}
+    }
+    let want = format!("checksum {:08x}", payload.checksum);
+    let script = format!(
+        "set -e; cd {dir}; cat > .controller.new.gfsm; \
+         if ! out=$(./epuck-runtime verify .controller.new.gfsm 2>&1); then rm -f .controller.new.gfsm; \
+         echo \"the controller arrived corrupted, nothing changed: $out\" >&2; exit 3; fi; \
+         case \"$out\" in *{}*) ;; *) rm -f .controller.new.gfsm; \
+         echo \"the controller arrived altered ($out), nothing changed\" >&2; exit 3;; esac; \
+         if [ -e controller.gfsm ]; then cp -p controller.gfsm .controller.previous.tmp; \
+         mv -f .controller.previous.tmp controller.previous.gfsm; fi; \
+         mv -f .controller.new.gfsm controller.gfsm; sync 2>/dev/null || true; echo \"$out\"",
+        quote(&want)
+    );
+    remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await?;
+    notes.insert(0, format!("installed controller {:08x}", payload.checksum));
+    if running {
+        notes.push("a run is active: the new controller applies from the next start".into());
+    }
+    Ok(notes.join("; "))
+}
+
+async fn rollback_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+    let dir = quote(&robot.install_dir);
+    board.set(i, "rolling back");
+    let script = format!(
+        "set -e; cd {dir}; \
+         if [ ! -e controller.previous.gfsm ]; then echo 'no previous controller to roll back to' >&2; exit 3; fi; \
+         cp -p controller.previous.gfsm .p.tmp.gfsm; cp -p controller.gfsm .c.tmp.gfsm; \
+         if ! out=$(./epuck-runtime verify .p.tmp.gfsm 2>&1); then rm -f .p.tmp.gfsm .c.tmp.gfsm; \
+         echo \"the previous controller is damaged: $out\" >&2; exit 3; fi; \
+         mv -f .p.tmp.gfsm controller.gfsm; mv -f .c.tmp.gfsm controller.previous.gfsm; echo \"$out\""
+    );
+    let out = remote(robot, &script, None, board, i).await?;
+    let checksum = out.split("checksum ").nth(1).map_or("?", |s| &s[..s.len().min(8)]).to_string();
+    Ok(format!("restored controller {checksum} (the replaced one is now the previous)"))
+}
+
+/// How to start a run.
+#[derive(Debug, Clone)]
+pub struct Start {
+    /// When, ms since the Unix epoch.
+    pub at_unix_ms: u64,
+    /// `--duration`, seconds.
+    pub duration_s: Option<f64>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+}
+
+async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) -> Result<String, Failed> {
+    let dir = quote(&robot.install_dir);
+    board.set(i, "starting");
+    let mut args = format!(
+        "run controller.gfsm --backend {} --id {} --calibration {} --start-at {} --status {}",
+        quote(&robot.backend),
+        robot.id,
+        quote(&robot.calibration_dir),
+        start.at_unix_ms,
+        quote(&format!("{}/status.toml", robot.install_dir))
+    );
+    if let Some(d) = start.duration_s {
+        args.push_str(&format!(" --duration {d}"));
+    }
+    if let Some(s) = start.seed {
+        args.push_str(&format!(" --seed {s}"));
+    }
+    let script = format!(
+        "cd {dir} || exit 3; {ACTIVE}; \
+         [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
+         [ -x epuck-runtime ] || {{ echo 'no epuck-runtime installed: flash with --runtime' >&2; exit 3; }}; \
+         if active; then echo \"already running (pid $p): stop it first\" >&2; exit 4; fi; \
+         rm -f status.toml; date +%s; \
+         if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
+         $d nohup ./epuck-runtime {args} > run.log 2>&1 < /dev/null & \
+         pid=$!; sleep 1; \
+         if ! kill -0 $pid 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
+         echo $pid"
+    );
+    let out = remote(robot, &script, None, board, i).await?;
+    let mut lines = out.lines();
+    let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
+    let pid = lines.next().unwrap_or("?").trim().to_string();
+    let mut text = format!("pid {pid}, starts at {}", start.at_unix_ms);
+    if let Some(remote_s) = clock {
+        let local_s = (runtime::onboard::unix_ms() / 1000) as i64;
+        let offset = remote_s - local_s;
+        if offset.abs() > 2 {
+            text.push_str(&format!(
+                "; WARNING: its clock is {offset:+} s off this machine's: it will start that much off (sync it with NTP)"
+            ));
+        }
+    }
+    Ok(text)
+}
+
+async fn stop_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+    let dir = quote(&robot.install_dir);
+    board.set(i, "stopping");
+    let script = format!(
+        "cd {dir} || exit 3; {ACTIVE}; \
+         if ! active; then echo 'not running'; exit 0; fi; \
+         kill -TERM \"$p\"; i=0; \
+         while kill -0 \"$p\" 2>/dev/null; do i=$((i+1)); \
+         if [ $i -gt 50 ]; then echo \"pid $p did not stop within 5 s\" >&2; exit 6; fi; \
+         sleep 0.1 2>/dev/null || sleep 1; done; \
+         sed -n 's/^message = //p' status.toml"
+    );
+    let out = remote(robot, &script, None, board, i).await?;
+    let out = out.trim().trim_matches('"');
+    Ok(if out == "not running" { "was not running".into() } else { format!("stopped: {out}") })
+}
+
+async fn status_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+    let dir = quote(&robot.install_dir);
+    board.set(i, "asking");
+    let script = format!(
+        "cd {dir} 2>/dev/null || {{ echo 'nothing installed'; exit 0; }}; {ACTIVE}; \
+         if [ -e controller.gfsm ] && [ -x epuck-runtime ]; then ./epuck-runtime verify controller.gfsm 2>&1 | head -n 1; \
+         else echo 'no controller installed'; fi; \
+         if active; then echo alive; else echo dead; fi; \
+         cat status.toml 2>/dev/null || true"
+    );
+    let out = remote(robot, &script, None, board, i).await?;
+    let mut lines = out.lines();
+    let installed = lines.next().unwrap_or("").trim().to_string();
+    if installed == "nothing installed" {
+        return Ok(installed);
+    }
+    let installed = installed
+        .split("checksum ")
+        .nth(1)
+        .map_or(installed.clone(), |s| format!("installed {}", &s[..s.len().min(8)]));
+    let alive = lines.next().is_some_and(|l| l.trim() == "alive");
+    let status: String = lines.collect::<Vec<_>>().join("\n");
+    if status.trim().is_empty() {
+        return Ok(format!("{installed}; never run"));
+    }
+    let table: toml::Table = toml::from_str(&status).map_err(|e| Failed(format!("unreadable status file: {e}")))?;
+    let get = |k: &str| table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default();
+    let state = get("state");
+    let shown = if !alive && (state == "running" || state == "waiting") {
+        format!("{state} in the status file but its process is gone (killed?)")
+    } else {
+        state
+    };
+    let mut text = format!("{installed}; {shown}: {} {} at step {}", get("method"), get("checksum"), get("step"));
+    if let Some(p) = table.get("pfsm_state") {
+        text.push_str(&format!(", state S{p}"));
+    }
+    let message = get("message");
+    if !message.is_empty() {
+        text.push_str(&format!(" ({message})"));
+    }
+    Ok(text)
+}
+
+/// An operation on every robot.
+#[derive(Debug, Clone)]
+pub enum Operation {
+    /// Install a controller (and the runtime).
+    Flash(Arc<Payload>),
+    /// Restore the previous controller.
+    Rollback,
+    /// Start the runtime.
+    Start(Start),
+    /// Stop it.
+    Stop,
+    /// Report what runs.
+    Status,
+}
+
+/// Runs `operation` on every robot, at most `jobs` at once, and returns one row per robot in
+/// their order. A robot's failure never touches the others.
+pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, board: Arc<Board>) -> Vec<Row> {
+    let permits = Arc::new(tokio::sync::Semaphore::new(jobs.max(1)));
+    let mut tasks = tokio::task::JoinSet::new();
+    for (i, robot) in robots.iter().cloned().enumerate() {
+        let (permits, board, operation) = (permits.clone(), board.clone(), operation.clone());
+        tasks.spawn(async move {
+            let _permit = permits.acquire_owned().await.expect("semaphore open");
+            let result = match &operation {
+                Operation::Flash(p) => flash_one(&robot, p, &board, i).await,
+                Operation::Rollback => rollback_one(&robot, &board, i).await,
+                Operation::Start(s) => start_one(&robot, s, &board, i).await,
+                Operation::Stop => stop_one(&robot, &board, i).await,
+                Operation::Status => status_one(&robot, &board, i).await,
+            };
+            board.finished.lock().expect("board")[i] = Some(result.is_ok());
+            board.set(i, if result.is_ok() { "done" } else { "failed" });
+            let (ok, text) = match result {
+                Ok(t) => (true, t),
+                Err(Failed(t)) => (false, t),
+            };
+            (i, Row { robot: robot.name.clone(), ok, text })
+        });
+    }
+    let mut rows: Vec<Option<Row>> = vec![None; robots.len()];
+    while let Some(done) = tasks.join_next().await {
+        match done {
+            Ok((i, row)) => rows[i] = Some(row),
+            Err(e) => eprintln!("gianduja: internal error in a robot's task: {e}"),
+        }
+    }
+    rows.into_iter()
+        .zip(robots)
+        .map(|(r, robot)| r.unwrap_or_else(|| Row { robot: robot.name.clone(), ok: false, text: "task lost".into() }))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cksum_is_posix_cksum() {
+        // Values from coreutils' `cksum`.
+        assert_eq!(cksum(b""), "4294967295 0");
+        assert_eq!(cksum(b"abc"), "1219131554 3");
+        assert_eq!(cksum(b"123456789"), "930766865 9");
+        assert_eq!(cksum(&[0u8; 1000]), "2610763910 1000");
+    }
+
+    #[test]
+    fn quoting_survives_quotes() {
+        assert_eq!(quote("/home/root/it's here"), r"'/home/root/it'\''s here'");
+    }
+
+    #[test]
+    fn tables_align_and_mark_failures() {
+        let rows = [
+            Row { robot: "epuck01".into(), ok: true, text: "installed".into() },
+            Row { robot: "b".into(), ok: false, text: "ssh: Connection refused".into() },
+        ];
+        assert_eq!(table(&rows), "robot    result\nepuck01  installed\nb        FAILED: ssh: Connection refused\n");
+    }
+}
