@@ -242,7 +242,7 @@ impl Journal {
 
 /// Runs the simulations of a design through the engine and the journal.
 struct Runner<'a> {
-    engine: &'a Local,
+    engine: &'a dyn Engine,
     journal: Journal,
     interrupt: &'a AtomicBool,
     progress: &'a mut dyn Progress,
@@ -375,14 +375,27 @@ pub struct RunOptions<'a> {
     pub stop_after: Option<u64>,
 }
 
-/// Designs a controller as `request` says and writes it to `request.output`.
+/// Designs a controller as `request` says and writes it to `request.output`, simulating on
+/// this machine's threads.
 pub fn design(request: &Request, options: RunOptions<'_>, progress: &mut dyn Progress) -> Result<Outcome> {
     let scenario = check(request)?;
     let engine = Local::new(scenario, options.threads);
+    design_on(request, options, progress, &engine)
+}
+
+/// [`design`], simulating through `engine` (which must hold the request's scenario): the
+/// result is the same whatever the engine.
+pub fn design_on(
+    request: &Request,
+    options: RunOptions<'_>,
+    progress: &mut dyn Progress,
+    engine: &dyn Engine,
+) -> Result<Outcome> {
+    check(request)?;
     let journal = Journal::open(options.checkpoint, request, options.resume)?;
     let space = (request.method.architecture() == Architecture::Pfsm).then(|| Space::of(request.method)).transpose()?;
     let mut runner = Runner {
-        engine: &engine,
+        engine,
         journal,
         interrupt: options.interrupt,
         progress,

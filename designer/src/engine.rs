@@ -23,7 +23,7 @@ pub struct Task<'a> {
 }
 
 /// Scores batches of runs.
-pub trait Engine: Sync {
+pub trait Engine {
     /// The scenario the runs are in.
     fn scenario(&self) -> &Scenario;
     /// The score of every task, in task order.

@@ -224,12 +224,38 @@ pub trait Status {
     fn design(&mut self) -> &mut dyn Progress;
 }
 
-/// Runs `plan` in `layout` (or only design `only`), skipping finished designs and resuming
+/// Which designs of a plan a process runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Share {
+    /// All of them.
+    All,
+    /// Only this one (a cluster job).
+    Only(usize),
+    /// Those whose id is `rank` modulo `ranks` (one MPI rank of several).
+    Rank {
+        /// This process's rank.
+        rank: usize,
+        /// How many ranks.
+        ranks: usize,
+    },
+}
+
+impl Share {
+    fn includes(self, id: usize) -> bool {
+        match self {
+            Share::All => true,
+            Share::Only(only) => id == only,
+            Share::Rank { rank, ranks } => id % ranks.max(1) == rank,
+        }
+    }
+}
+
+/// Runs `plan` in `layout` (the designs of `share`), skipping finished designs and resuming
 /// interrupted ones.
 pub fn run(
     plan: &Plan,
     layout: &Layout,
-    only: Option<usize>,
+    share: Share,
     threads: usize,
     interrupt: &AtomicBool,
     status: &mut dyn Status,
@@ -237,12 +263,12 @@ pub fn run(
     plan.check()?;
     layout.adopt(plan)?;
     let all = plan.designs();
-    if let Some(id) = only
+    if let Share::Only(id) = share
         && id >= all.len()
     {
         bail!("design {id} does not exist: the plan has designs 0 to {}", all.len() - 1);
     }
-    let todo: Vec<&Planned> = all.iter().filter(|p| only.is_none_or(|id| p.id == id)).collect();
+    let todo: Vec<&Planned> = all.iter().filter(|p| share.includes(p.id)).collect();
     let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
     let started = Instant::now();
     let mut ran = 0;

@@ -10,7 +10,8 @@
 //! - [`irace`]: iterated F-race over a space.
 //! - [`evolution`]: EvoCom's evolutionary algorithm.
 //! - [`evaluate`]: running a controller on a mission in the simulator; seeds.
-//! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`].
+//! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`];
+//!   `mpi` (feature `mpi`): over MPI ranks.
 //! - [`stats`]: summaries of scores.
 //! - [`design`]: a design from mission and method to controller, with checkpoints.
 //! - [`experiment`]: plans of many designs and their evaluations (the paper's protocol).
@@ -35,6 +36,8 @@ pub mod evolution;
 pub mod experiment;
 pub mod files;
 pub mod irace;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod plots;
 pub mod report;
 pub mod robots;

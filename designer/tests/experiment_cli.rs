@@ -239,3 +239,36 @@ fn tracked_runs_score_as_the_simulator_scored_them() {
     assert!(!out.status.success() && e.contains("step 1200 does not list every robot"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
+    let dir = temp_dir("slurm");
+    let plan = dir.join("smoke.toml");
+    std::fs::write(&plan, SMOKE).unwrap();
+    let out_dir = dir.join("exp");
+    let out = experiment(&plan, &out_dir, &["--slurm", "--cpus-per-task", "2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("6 tasks of 2 cores"));
+    let slurm = out_dir.join("slurm");
+    let designs = std::fs::read_to_string(slurm.join("designs.sh")).unwrap();
+    assert!(designs.contains("#SBATCH --array=0-5") && designs.contains("#SBATCH --cpus-per-task=2"), "{designs}");
+    for script in ["designs.sh", "report.sh", "submit.sh"] {
+        let ok = Command::new("bash").arg("-n").arg(slurm.join(script)).status().unwrap();
+        assert!(ok.success(), "{script} is not valid bash");
+    }
+    // Play Slurm: task 4 of the array, then the merge step.
+    let task = Command::new("bash")
+        .arg(slurm.join("designs.sh"))
+        .env("SLURM_ARRAY_TASK_ID", "4")
+        .env("SLURM_CPUS_PER_TASK", "2")
+        .output()
+        .unwrap();
+    assert!(task.status.success(), "{}", String::from_utf8_lossy(&task.stderr));
+    let dirs = design_dirs(&out_dir);
+    assert_eq!(dirs.len(), 1);
+    assert!(dirs[0].ends_with("0004-stop-evocom-1") && dirs[0].join("result.json").exists(), "{dirs:?}");
+    let report = Command::new("bash").arg(slurm.join("report.sh")).output().unwrap();
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
+    assert!(out_dir.join("report.md").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

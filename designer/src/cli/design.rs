@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use fsm_format::{Method, automode, describe};
 
 use super::progress::Line;
+use super::ranks;
 use crate::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
@@ -55,6 +56,10 @@ pub(super) struct Design {
     /// Stop as on Ctrl-C after this many simulations (for testing resumption).
     #[arg(long, hide = true)]
     stop_after: Option<u64>,
+    /// Run under `mpirun -n K`: the optimizer on rank 0, simulations on every rank (same
+    /// controller as one process). Needs a build with `--features mpi`.
+    #[arg(long)]
+    mpi: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -92,7 +97,13 @@ pub(super) fn run(a: Design) -> Result<()> {
         }
     };
     // Refuse bad requests before anything starts.
-    design::check(&request)?;
+    let scenario = design::check(&request)?;
+    let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
+    let mpi = ranks::start(a.mpi)?;
+    if let Some(worker) = mpi.as_ref().and_then(|m| m.worker()) {
+        // Not rank 0: simulate what rank 0 asks, until it is done.
+        return worker.serve(crate::engine::Local::new(scenario, a.threads));
+    }
     if !resume && checkpoint.exists() {
         bail!(
             "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
@@ -100,8 +111,15 @@ pub(super) fn run(a: Design) -> Result<()> {
             checkpoint.display()
         );
     }
-    let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
     let tty = std::io::stderr().is_terminal();
+    if let Some(m) = &mpi {
+        eprintln!(
+            "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
+             resume with gianduja design --resume {}",
+            m.ranks(),
+            checkpoint.display()
+        );
+    }
     eprintln!(
         "designing {} for {} under the {} model: {} simulations, seed {} (checkpoint {})",
         request.method,
@@ -119,7 +137,11 @@ pub(super) fn run(a: Design) -> Result<()> {
         interrupt: &INTERRUPT,
         stop_after: a.stop_after,
     };
-    let outcome = match design::design(&request, options, &mut progress) {
+    let result = match &mpi {
+        Some(m) => m.design(&request, options, &mut progress, crate::engine::Local::new(scenario, a.threads)),
+        None => design::design(&request, options, &mut progress),
+    };
+    let outcome = match result {
         Ok(o) => o,
         Err(e) => {
             if tty {

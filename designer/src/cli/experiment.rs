@@ -33,6 +33,15 @@ pub(super) struct Experiment {
     /// (`design,file,case,beacon_start_step`) as the model "real", and stop.
     #[arg(long, value_name = "DIR")]
     import_real: Option<PathBuf>,
+    /// Run under `mpirun -n K`: rank r runs the designs whose id is r modulo K.
+    #[arg(long, conflicts_with = "only")]
+    mpi: bool,
+    /// Write a Slurm job array (one design per task) and its merge step to DIR/slurm/, and stop.
+    #[arg(long)]
+    slurm: bool,
+    /// With --slurm: cores per task.
+    #[arg(long, default_value_t = 16, requires = "slurm")]
+    cpus_per_task: usize,
 }
 
 struct Display {
@@ -75,11 +84,42 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     if let Some(dir) = &a.import_real {
         return import_real(&plan, &layout, dir);
     }
+    if a.slurm {
+        layout.adopt(&plan)?;
+        return write_slurm(&a, &plan, &root);
+    }
     let _ = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst));
+    let mpi = super::ranks::start(a.mpi)?;
+    let share = match (&mpi, a.only) {
+        (Some(m), _) => experiment::Share::Rank { rank: m.rank(), ranks: m.ranks() },
+        (None, Some(id)) => experiment::Share::Only(id),
+        (None, None) => experiment::Share::All,
+    };
     let total = plan.designs().len();
-    eprintln!("experiment {} in {}: {total} designs of {} simulations", a.plan.display(), root.display(), plan.budget);
+    let lead = mpi.as_ref().is_none_or(|m| m.rank() == 0);
+    if lead {
+        eprintln!(
+            "experiment {} in {}: {total} designs of {} simulations{}",
+            a.plan.display(),
+            root.display(),
+            plan.budget,
+            mpi.as_ref().map_or(String::new(), |m| format!(", spread over {} MPI ranks", m.ranks()))
+        );
+    }
     let mut display = Display { line: Line::new(std::io::stderr().is_terminal()) };
-    match experiment::run(&plan, &layout, a.only, a.threads, &INTERRUPT, &mut display) {
+    let outcome = experiment::run(&plan, &layout, share, a.threads, &INTERRUPT, &mut display);
+    if let Some(m) = &mpi {
+        if let Err(e) = &outcome {
+            // A failed rank must not leave the others waiting at the barrier.
+            eprintln!("gianduja: rank {}: {e:#}", m.rank());
+            std::process::exit(1);
+        }
+        m.barrier();
+        if !lead {
+            return Ok(());
+        }
+    }
+    match outcome {
         Ok(()) => {}
         Err(e) if e.downcast_ref::<crate::design::Interrupted>().is_some() => {
             eprintln!("\n{e}\nrun the same command again to continue");
@@ -93,6 +133,81 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         "{done} of {total} designs finished in {}; `gianduja report {}` merges them",
         root.display(),
         root.display()
+    );
+    Ok(())
+}
+
+/// The Slurm job array of a plan: one design per task, then the merge.
+fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()> {
+    let dir = root.join("slurm");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let root = std::fs::canonicalize(root)?;
+    let exe = std::env::current_exe().context("locating the gianduja binary")?;
+    let plan_file = root.join("plan.toml");
+    let n = plan.designs().len();
+    // A generous bound: 15 ms per simulation on one core, plus the evaluations, doubled.
+    let seconds = (plan.budget as f64 * 0.015 * 2.0 / a.cpus_per_task as f64).max(600.0) as u64 + 600;
+    let time = format!("{:02}:{:02}:00", seconds / 3600, (seconds % 3600) / 60);
+    let name: String = plan.name.chars().filter(|c| c.is_ascii_alphanumeric()).take(16).collect();
+    let name = if name.is_empty() { "gianduja".to_string() } else { name };
+    let designs = format!(
+        "#!/bin/bash
+# One design of the plan per task: {n} designs of {budget} simulations. Written by
+# `gianduja experiment --slurm`; submit with {submit}.
+#SBATCH --job-name={name}
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task={cpus}
+#SBATCH --time={time}
+#SBATCH --requeue
+#SBATCH --output={out}/slurm/design-%a.log
+# A requeued or resubmitted task resumes its design from its checkpoint.
+exec {exe} experiment {plan} -o {out} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
+",
+        budget = plan.budget,
+        submit = dir.join("submit.sh").display(),
+        last = n - 1,
+        cpus = a.cpus_per_task,
+        out = root.display(),
+        exe = exe.display(),
+        plan = plan_file.display(),
+    );
+    let report = format!(
+        "#!/bin/bash
+# Merges whatever designs finished (run after the array: submit.sh makes it wait for it).
+#SBATCH --job-name={name}-report
+#SBATCH --cpus-per-task=1
+#SBATCH --time=00:30:00
+#SBATCH --output={out}/slurm/report.log
+exec {exe} report {out}
+",
+        out = root.display(),
+        exe = exe.display(),
+    );
+    let submit = format!(
+        "#!/bin/bash
+# Submits the design array, then the report once every task has ended (however it ended).
+set -euo pipefail
+array=$(sbatch --parsable {designs})
+sbatch --dependency=afterany:\"${{array%%;*}}\" {report}
+echo \"submitted designs (job $array) and the report after them\"
+",
+        designs = dir.join("designs.sh").display(),
+        report = dir.join("report.sh").display(),
+    );
+    for (file, text) in [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)] {
+        let path = dir.join(file);
+        write_atomic(&path, text.as_bytes())?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
+        }
+    }
+    println!(
+        "wrote {}/{{designs,report,submit}}.sh: {n} tasks of {} cores, at most {time} each; run {}",
+        dir.display(),
+        a.cpus_per_task,
+        dir.join("submit.sh").display()
     );
     Ok(())
 }

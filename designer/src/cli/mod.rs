@@ -6,6 +6,7 @@ mod design;
 mod evaluate;
 mod experiment;
 mod progress;
+mod ranks;
 mod sim_serve;
 mod swarm;
 
