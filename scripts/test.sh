@@ -3,11 +3,12 @@
 #
 #   scripts/test.sh           everything: fmt, clippy, tests, docs, the static armv7 robot binary
 #                             and the robot-side tests under qemu (scripts/build-robot.sh)
-#   scripts/test.sh --quick   the inner loop: fmt, clippy, the tests but the experiment end to end
+#   scripts/test.sh --quick   the inner loop: fmt, clippy, the tests but the slowest (the experiment
+#                             end to end, the irace run, the swarm workflow) and the MPI run
 #
-# It installs what the tests need when missing (openssh-server for the swarm tests; the rustup
-# armv7 target, the cross linker and qemu through scripts/build-robot.sh), so a fresh Debian
-# machine with Rust passes. Each stage prints its duration.
+# It installs what the tests need when missing (Debian packages, below; the rustup armv7
+# target, the cross linker and qemu through scripts/build-robot.sh), so a fresh Debian machine
+# with Rust passes. Each stage prints its duration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,7 +16,7 @@ quick=0
 for arg in "$@"; do
   case "$arg" in
     --quick) quick=1 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "scripts/test.sh: unknown option $arg" >&2; exit 2 ;;
   esac
 done
@@ -39,19 +40,24 @@ ensure_armv7() {
   return 1
 }
 
-# Debian packages the tests use: openssh-server (the swarm tests run real sshd on loopback).
-ensure_package() {
-  local probe=$1; shift
-  [ -e "$probe" ] && return 0
-  echo "==> installing $* (needed by the tests)"
+# Debian packages the tests use, installed when missing: openssh-server (the swarm tests run
+# real sshd on loopback), r-cran-irace (the irace round trip), Open MPI and libclang (the MPI
+# design; the mpi crate's bindings are generated at build time).
+missing=()
+[ -x /usr/sbin/sshd ] || missing+=(openssh-server)
+Rscript -e 'quit(status = !requireNamespace("irace", quietly = TRUE))' >/dev/null 2>&1 || missing+=(r-cran-irace)
+command -v mpirun >/dev/null || missing+=(openmpi-bin libopenmpi-dev)
+[ -n "$(ls /usr/lib/llvm-*/lib/libclang*.so* 2>/dev/null)" ] || missing+=(libclang-dev clang)
+command -v pkg-config >/dev/null || missing+=(pkg-config)
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "==> installing ${missing[*]} (needed by the tests)"
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
   else
-    echo "scripts/test.sh: the tests need $* (run as root on Debian, or install them)" >&2
+    echo "scripts/test.sh: the tests need ${missing[*]} (run as root on Debian, or install them)" >&2
     exit 1
   fi
-}
-ensure_package /usr/sbin/sshd openssh-server
+fi
 
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
 
@@ -59,8 +65,10 @@ stage "format" cargo fmt --all -- --check
 stage "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 if [ "$quick" = 0 ]; then
   stage "tests" cargo test --workspace --quiet
+  stage "MPI: 3 ranks on loopback" cargo test -p designer --features mpi --test mpi --quiet
 else
-  stage "tests (quick)" cargo test --workspace --quiet -- --skip a_killed_experiment_resumes
+  stage "tests (quick)" cargo test --workspace --quiet -- \
+    --skip a_killed_experiment_resumes --skip irace_tunes_through --skip flash_start_status
 fi
 if [ "$quick" = 0 ]; then
   stage "docs" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet

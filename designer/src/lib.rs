@@ -7,7 +7,7 @@
 //! # Layout
 //! - [`scenario`]: missions and models by name or file.
 //! - [`space`]: the design spaces of the PFSM methods (irace's grammars).
-//! - [`irace`]: iterated F-race over a space.
+//! - [`irace`]: iterated F-race over a space; [`interop`]: scenarios for the real irace.
 //! - [`evolution`]: EvoCom's evolutionary algorithm.
 //! - [`evaluate`]: running a controller on a mission in the simulator; seeds.
 //! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`];
@@ -35,6 +35,7 @@ pub mod evaluate;
 pub mod evolution;
 pub mod experiment;
 pub mod files;
+pub mod interop;
 pub mod irace;
 #[cfg(feature = "mpi")]
 pub mod mpi;

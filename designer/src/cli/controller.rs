@@ -16,8 +16,11 @@ pub(super) enum Command {
         #[arg(long)]
         method: Method,
         /// The string, as given to automode_main --fsm-config.
-        #[arg(long, allow_hyphen_values = true)]
-        automode: String,
+        #[arg(long, allow_hyphen_values = true, required_unless_present = "irace_line")]
+        automode: Option<String>,
+        /// A configuration line as irace prints its best ones (`ID  --nstates ...`).
+        #[arg(long, allow_hyphen_values = true, conflicts_with = "automode")]
+        irace_line: Option<String>,
         /// Output file; the extension chooses the form (.gfsm, .toml, .automode).
         #[arg(short, long)]
         output: PathBuf,
@@ -69,14 +72,21 @@ pub(super) enum ExportFormat {
 
 pub(super) fn run(command: Command) -> Result<()> {
     match command {
-        Command::Import { method, automode: string, output, strict } => {
-            let parsed = automode::parse(method, &string, automode::Options { strict })
-                .context("cannot import the AutoMoDe string")?;
-            for w in &parsed.warnings {
-                eprintln!("warning: {w}");
-            }
-            write_controller(&output, &parsed.controller)?;
-            eprintln!("wrote {} ({})", output.display(), summary(&parsed.controller));
+        Command::Import { method, automode: string, irace_line, output, strict } => {
+            let controller = match (string, irace_line) {
+                (Some(string), _) => {
+                    let parsed = automode::parse(method, &string, automode::Options { strict })
+                        .context("cannot import the AutoMoDe string")?;
+                    for w in &parsed.warnings {
+                        eprintln!("warning: {w}");
+                    }
+                    parsed.controller
+                }
+                (None, Some(line)) => crate::interop::from_irace_line(method, &line)?,
+                (None, None) => unreachable!("clap requires one"),
+            };
+            write_controller(&output, &controller)?;
+            eprintln!("wrote {} ({})", output.display(), summary(&controller));
             Ok(())
         }
         Command::Export { file, format, method } => {

@@ -5,6 +5,7 @@ mod controller;
 mod design;
 mod evaluate;
 mod experiment;
+mod irace;
 mod progress;
 mod ranks;
 mod sim_serve;
@@ -46,6 +47,9 @@ enum Command {
     /// Start, stop or query the runtime on every robot.
     #[command(subcommand)]
     Swarm(swarm::Swarm),
+    /// Work with the real irace (R): export a scenario that tunes a method with our simulator.
+    #[command(subcommand)]
+    Irace(irace::Irace),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -62,6 +66,7 @@ pub fn main() -> ExitCode {
         Command::SimServe(s) => sim_serve::run(s),
         Command::Flash(f) => swarm::flash(f),
         Command::Swarm(s) => swarm::swarm(s),
+        Command::Irace(i) => irace::run(i),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,57 @@
+//! `gianduja irace export`: a scenario for the real irace with our simulator as target runner.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Subcommand;
+use fsm_format::Method;
+
+use crate::interop::{self, Export};
+
+#[derive(Debug, Subcommand)]
+pub(super) enum Irace {
+    /// Write parameters.txt, scenario.txt, instances.txt and target-runner into DIR.
+    Export {
+        /// The PFSM method to tune.
+        #[arg(long)]
+        method: Method,
+        /// The mission (name or file).
+        #[arg(long)]
+        mission: String,
+        /// The model (name or file).
+        #[arg(long, default_value = "design")]
+        model: String,
+        /// irace's maxExperiments (simulations).
+        #[arg(long, default_value_t = 200_000)]
+        budget: u64,
+        /// irace's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Target runs at once (irace's `parallel`).
+        #[arg(long, default_value_t = 1)]
+        parallel: usize,
+        /// How many instances (simulation seeds) to list.
+        #[arg(long, default_value_t = 2000)]
+        instances: usize,
+        /// The scenario directory.
+        dir: PathBuf,
+    },
+}
+
+pub(super) fn run(command: Irace) -> Result<()> {
+    match command {
+        Irace::Export { method, mission, model, budget, seed, parallel, instances, dir } => {
+            // Check the mission and model now, not in irace's first run.
+            crate::scenario::Scenario::load(&mission, &model)?;
+            let exe = std::env::current_exe().context("locating the gianduja binary")?;
+            let e = Export { method, mission, model, budget, seed, parallel, instances };
+            interop::export(&dir, &e, &exe)?;
+            println!(
+                "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: cd {} && irace --scenario scenario.txt",
+                dir.display(),
+                dir.display()
+            );
+            Ok(())
+        }
+    }
+}

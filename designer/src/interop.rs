@@ -1,0 +1,203 @@
+//! irace interoperability: a scenario for the real irace (R) that tunes a PFSM method with our
+//! simulator as its target runner, and irace's printed configurations read back as controllers.
+//!
+//! `gianduja irace export` writes, in one directory:
+//! - `parameters.txt`: the method's design space ([`Space`]) in irace ≥ 3.5 syntax, the
+//!   transition targets with the dependent domain `(0, "NumStates-2")`;
+//! - `scenario.txt`: the budget, 2 digits as the AutoMoDe scenarios, the parallelism, the seed;
+//! - `instances.txt`: one simulation seed per line (irace's instances);
+//! - `target-runner`: runs `gianduja evaluate` on one seed and prints the negated score, since
+//!   irace minimises.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use fsm_format::{Controller, Method, automode};
+use hal::rng::derive_seed;
+
+use crate::files::write_atomic;
+use crate::space::{Condition, Kind, Param, Role, Space};
+
+/// The values irace sees for parameter `p`: message ids become payload bytes, since irace's
+/// printed configurations are AutoMoDe strings.
+fn shown(space: &Space, p: &Param, v: f64) -> String {
+    let message = matches!(
+        p.role,
+        Role::BehaviourParam(_, fsm_format::Key::Brd | fsm_format::Key::Mes)
+            | Role::ConditionParam(_, _, fsm_format::Key::M)
+    );
+    if message { space.method.message_byte(v as u8).unwrap_or(0).to_string() } else { format!("{v}") }
+}
+
+/// `parameters.txt` for `space`.
+pub fn parameters(space: &Space) -> String {
+    let mut out = format!(
+        "# irace parameters of {} (written by gianduja irace export): name, switch, type, domain, condition.\n",
+        space.method.paper_name()
+    );
+    for p in &space.params {
+        let (kind, domain) = match &p.kind {
+            Kind::Categorical(values) => {
+                ("c", format!("({})", values.iter().map(|&v| shown(space, p, v)).collect::<Vec<_>>().join(",")))
+            }
+            Kind::Integer { lo, .. } if p.dependent => ("i", format!("({lo}, \"NumStates-2\")")),
+            Kind::Integer { lo, hi } => ("i", format!("({lo},{hi})")),
+            Kind::Real { lo, hi } => ("r", format!("({lo},{hi})")),
+        };
+        let condition = match &p.condition {
+            Condition::Always => String::new(),
+            Condition::Greater { param, than } => format!(" | {} > {than}", space.params[*param].name),
+            Condition::In { param, values } => {
+                let parent = &space.params[*param];
+                let quoted: Vec<String> = values.iter().map(|&v| format!("\"{}\"", shown(space, parent, v))).collect();
+                format!(" | {} %in% c({})", parent.name, quoted.join(","))
+            }
+        };
+        let _ = writeln!(out, "{:<16} \"{}\" {kind} {domain}{condition}", p.name, p.switch);
+    }
+    out
+}
+
+/// What to tune.
+#[derive(Debug, Clone)]
+pub struct Export {
+    /// The PFSM method.
+    pub method: Method,
+    /// The mission (name or file).
+    pub mission: String,
+    /// The model (name or file).
+    pub model: String,
+    /// irace's `maxExperiments`: simulations.
+    pub budget: u64,
+    /// irace's seed, and the seed the instances are drawn from.
+    pub seed: u64,
+    /// Target runs at once.
+    pub parallel: usize,
+    /// Instances (simulation seeds) to list.
+    pub instances: usize,
+}
+
+/// Writes the scenario into `dir`; `gianduja` is the binary the target runner calls.
+pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
+    if e.method.architecture() != fsm_format::Architecture::Pfsm {
+        bail!("{}: irace tunes the PFSM methods; EvoCom's networks are designed by evolution", e.method);
+    }
+    let space = Space::of(e.method)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomic(&dir.join("parameters.txt"), parameters(&space).as_bytes())?;
+    // irace seeds and instance names are integers below 2^31.
+    let instances: String = (0..e.instances)
+        .map(|i| format!("{}\n", derive_seed(derive_seed(e.seed, 7), i as u64) % 2_147_483_647 + 1))
+        .collect();
+    write_atomic(&dir.join("instances.txt"), instances.as_bytes())?;
+    let scenario = format!(
+        "## irace scenario written by gianduja: {method} on {mission} under the {model} model.
+## Run it here: irace --scenario scenario.txt (Debian: /usr/lib/R/site-library/irace/bin/irace).
+parameterFile = \"parameters.txt\"
+trainInstancesFile = \"instances.txt\"
+trainInstancesDir = \"\"
+targetRunner = \"./target-runner\"
+execDir = \".\"
+maxExperiments = {budget}
+digits = {digits}
+parallel = {parallel}
+seed = {seed}
+",
+        method = e.method.paper_name(),
+        mission = e.mission,
+        model = e.model,
+        budget = e.budget,
+        digits = space.digits,
+        parallel = e.parallel.max(1),
+        seed = e.seed % 2_147_483_647,
+    );
+    write_atomic(&dir.join("scenario.txt"), scenario.as_bytes())?;
+    let quote = crate::swarm::quote;
+    let runner = format!(
+        "#!/bin/sh
+# irace target runner written by gianduja: evaluates one configuration on one instance.
+# Arguments: configuration id, instance id, irace's seed, the instance (our simulation seed),
+# then the configuration as an AutoMoDe string. Prints the cost: the negated score.
+GIANDUJA=${{GIANDUJA:-{exe}}}
+# The instance is a seed; strip any directory irace may have put in front.
+config=$1; instance=${{4##*/}}
+shift 4
+file=c$config-$instance-$$.automode
+printf '# method: %s\\n%s\\n' {method} \"$*\" > \"$file\"
+if ! out=$(\"$GIANDUJA\" evaluate \"$file\" --mission {mission} --model {model} --runs 1 --seed \"$instance\" --threads 1 --format csv 2>&1); then
+  rm -f \"$file\"
+  echo \"gianduja evaluate failed on configuration $config: $out\" >&2
+  exit 1
+fi
+rm -f \"$file\"
+printf '%s\\n' \"$out\" | awk -F, 'NR == 2 {{ print -$3 }}'
+",
+        exe = quote(&gianduja.display().to_string()),
+        method = quote(e.method.name()),
+        mission = quote(&e.mission),
+        model = quote(&e.model),
+    );
+    let path = dir.join("target-runner");
+    write_atomic(&path, runner.as_bytes())?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
+    }
+    Ok(())
+}
+
+/// A controller from one of irace's printed configuration lines: an optional configuration id,
+/// then the command line (`1234  --nstates 2 --s0 ...`).
+pub fn from_irace_line(method: Method, line: &str) -> Result<Controller> {
+    let line = line.trim();
+    let string = match line.split_once(char::is_whitespace) {
+        Some((first, rest)) if first.chars().all(|c| c.is_ascii_digit()) => rest.trim(),
+        _ => line,
+    };
+    if !string.starts_with("--") {
+        bail!("not an irace configuration line (expected `[ID] --nstates ...`): {line}");
+    }
+    let parsed = automode::parse(method, string, automode::Options::default())
+        .context("cannot read the configuration as an AutoMoDe string")?;
+    for w in &parsed.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(parsed.controller)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_follow_the_reference_grammar_lines() {
+        let text = parameters(&Space::of(Method::Chocolate).unwrap());
+        let line = |name: &str| {
+            text.lines()
+                .find(|l| l.split_whitespace().next() == Some(name))
+                .unwrap_or_else(|| panic!("{name}"))
+                .to_string()
+        };
+        let squash = |s: String| s.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert_eq!(squash(line("NumStates")), "NumStates \"--nstates \" i (1,4)");
+        assert_eq!(squash(line("S1")), "S1 \"--s1 \" c (0,1,2,3,4,5) | NumStates > 1");
+        assert_eq!(squash(line("RWM0")), "RWM0 \"--rwm0 \" i (1,100) | S0 %in% c(\"0\")");
+        assert_eq!(squash(line("N0x1")), "N0x1 \"--n0x1 \" i (0, \"NumStates-2\") | NumConnections0 > 1");
+        assert_eq!(squash(line("P0x0")), "P0x0 \"--p0x0 \" r (0,1) | C0x0 %in% c(\"0\",\"1\",\"2\",\"5\")");
+        assert_eq!(text.lines().filter(|l| !l.starts_with('#')).count(), 133);
+        // Message parameters are payload bytes, as in the AutoMoDe string.
+        let g2 = parameters(&Space::of(Method::Gianduja2).unwrap());
+        assert!(g2.lines().any(|l| l.starts_with("BRD0") && l.contains("c (0,10,160,170)")), "{g2}");
+    }
+
+    #[test]
+    fn irace_lines_become_controllers() {
+        let c = from_irace_line(Method::Gianduja, "  17   --nstates 1 --s0 0 --rwm0 5 --brd0 85").unwrap();
+        assert_eq!(automode::write(&c).unwrap(), "--nstates 1 --s0 0 --rwm0 5 --brd0 85");
+        assert!(from_irace_line(Method::Gianduja, "--nstates 1 --s0 1 --brd0 0").is_ok());
+        let e = from_irace_line(Method::Gianduja, "Best configurations:").unwrap_err();
+        assert!(e.to_string().contains("not an irace configuration line"), "{e}");
+    }
+}
