@@ -42,13 +42,15 @@ ensure_armv7() {
 
 # Debian packages the tests use, installed when missing: openssh-server (the swarm tests run
 # real sshd on loopback), r-cran-irace (the irace round trip), Open MPI and libclang (the MPI
-# design; the mpi crate's bindings are generated at build time).
+# design; the mpi crate's bindings are generated at build time), chromium (the replay page is
+# opened headless).
 missing=()
 [ -x /usr/sbin/sshd ] || missing+=(openssh-server)
 Rscript -e 'quit(status = !requireNamespace("irace", quietly = TRUE))' >/dev/null 2>&1 || missing+=(r-cran-irace)
 command -v mpirun >/dev/null || missing+=(openmpi-bin libopenmpi-dev)
 [ -n "$(ls /usr/lib/llvm-*/lib/libclang*.so* 2>/dev/null)" ] || missing+=(libclang-dev clang)
 command -v pkg-config >/dev/null || missing+=(pkg-config)
+command -v chromium >/dev/null || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "==> installing ${missing[*]} (needed by the tests)"
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then

@@ -22,6 +22,9 @@ pub fn svg(controller: &Controller) -> String {
     }
 }
 
+/// A transition's label: its states, its curve (start, control point, end), its text.
+type EdgeLabel = (usize, usize, [(f64, f64); 3], String);
+
 fn pfsm_svg(c: &Controller) -> String {
     let method = c.method;
     let pfsm = c.pfsm().expect("a PFSM");
@@ -64,7 +67,8 @@ fn pfsm_svg(c: &Controller) -> String {
         r##"<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>"##
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    // Edges first, under the boxes.
+    // Edges first, under the boxes; their labels after every edge, so that no edge crosses a label.
+    let mut edge_labels: Vec<EdgeLabel> = Vec::new();
     for (i, s) in pfsm.states.iter().enumerate() {
         let mut seen: Vec<(u8, usize)> = Vec::new();
         for t in &s.transitions {
@@ -99,15 +103,37 @@ fn pfsm_svg(c: &Controller) -> String {
                 out,
                 r##"<path d="M {sx:.1} {sy:.1} Q {mx:.1} {my:.1} {ex:.1} {ey:.1}" fill="none" stroke="#333" stroke-width="1.6" marker-end="url(#arrow)"/>"##
             );
-            let (lx, ly) = (0.25 * sx + 0.5 * mx + 0.25 * ex, 0.25 * sy + 0.5 * my + 0.25 * ey);
-            for (line, text) in condition_label(method, t).split("\\n").enumerate() {
-                let _ = writeln!(
-                    out,
-                    r##"<text x="{lx:.1}" y="{:.1}" text-anchor="middle" fill="#104080" stroke="white" stroke-width="4" paint-order="stroke">{}</text>"##,
-                    ly + LINE_H * line as f64,
-                    escape(text)
-                );
-            }
+            edge_labels.push((i, j, [(sx, sy), (mx, my), (ex, ey)], condition_label(method, t)));
+        }
+    }
+    // The labels of the edges between one pair of states (either way) are spread along their
+    // edges, so that they do not sit on top of each other.
+    let pair = |i: usize, j: usize| (i.min(j), i.max(j));
+    for (n, (i, j, [(sx, sy), (mx, my), (ex, ey)], label)) in edge_labels.iter().enumerate() {
+        let siblings: Vec<usize> =
+            (0..edge_labels.len()).filter(|&m| pair(edge_labels[m].0, edge_labels[m].1) == pair(*i, *j)).collect();
+        let rank = siblings.iter().position(|&m| m == n).unwrap_or(0) as f64;
+        let spread = (rank - (siblings.len() as f64 - 1.0) / 2.0) * 0.16;
+        // Along the direction i → j of the pair's first edge, whichever way this one runs.
+        let t = (0.5 + if i < j { spread } else { -spread }).clamp(0.15, 0.85);
+        let point = |a: f64, b: f64, c: f64| (1.0 - t) * (1.0 - t) * a + 2.0 * (1.0 - t) * t * b + t * t * c;
+        let (lx, ly) = (point(*sx, *mx, *ex), point(*sy, *my, *ey));
+        let lines: Vec<&str> = label.split("\\n").collect();
+        let width = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 7.4 + 8.0;
+        let _ = writeln!(
+            out,
+            r##"<rect x="{:.1}" y="{:.1}" width="{width:.1}" height="{:.1}" rx="3" fill="white" fill-opacity="0.9"/>"##,
+            lx - width / 2.0,
+            ly - 13.0,
+            LINE_H * lines.len() as f64 + 4.0
+        );
+        for (line, text) in lines.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                r##"<text x="{lx:.1}" y="{:.1}" text-anchor="middle" fill="#104080">{}</text>"##,
+                ly + LINE_H * line as f64,
+                escape(text)
+            );
         }
     }
     for (i, state_lines) in labels.iter().enumerate() {

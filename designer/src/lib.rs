@@ -18,7 +18,7 @@
 //! - [`diagram`]: controllers as SVG diagrams and their messages in plain language.
 //! - [`plots`]: boxplots and average-rank plots (SVG and PNG).
 //! - [`report`]: an experiment's tables, figures and report.
-//! - [`trace`]: JSON Lines traces of a run.
+//! - [`trace`]: JSON Lines traces of a run; [`replay`]: traces as an animated page or PNG frames.
 //! - [`tracking`]: scoring tracked runs of real robots.
 //! - [`mod@bench`]: simulator timing on the paper's missions.
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
@@ -40,6 +40,7 @@ pub mod irace;
 #[cfg(feature = "mpi")]
 pub mod mpi;
 pub mod plots;
+pub mod replay;
 pub mod report;
 pub mod robots;
 pub mod scenario;

@@ -115,3 +115,23 @@ fn bad_input_fails_with_a_clear_message_and_no_file() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("checksum"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_gianduja_quietly() {
+    // `gianduja controller show ... | head -1`: once the reader has gone, stdout is a broken
+    // pipe; the process must end with the SIGPIPE status, without a panic message.
+    let dir = temp_dir("pipe");
+    let file = common::import(&dir, "c", "gianduja", "--nstates 1 --s0 0 --rwm0 5 --brd0 85");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .args(["controller", "show", &file])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(matches!(out.status.code(), Some(0) | Some(141)), "{:?}", out.status);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -16,6 +16,7 @@
 //! - [`pfsm`], [`network`]: the two architectures.
 //! - [`mod@run`]: [`tick`], the timed loop and its stop guarantees.
 //! - [`onboard`]: around a run on a real e-puck: robot id, start time, status file, self-test.
+//! - [`shell`]: behaving in a shell pipeline (both command lines).
 //! - [`vector`]: a small 2-D vector.
 
 pub mod behaviours;
@@ -25,6 +26,7 @@ pub mod onboard;
 pub mod pfsm;
 pub mod reference;
 pub mod run;
+pub mod shell;
 pub mod vector;
 
 use fsm_format::{Behaviour, BehaviourKind, Body, Condition, Controller, Invalid, Method};

@@ -56,10 +56,27 @@ pub(super) enum Command {
         /// Print the PFSM as a Graphviz DOT graph instead.
         #[arg(long)]
         dot: bool,
+        /// Draw the controller as an SVG file: a PFSM's states and transitions, a network's
+        /// weights as a heat map.
+        #[arg(long, value_name = "OUT", conflicts_with = "dot")]
+        svg: Option<PathBuf>,
+        /// Who draws a PFSM: Graphviz when installed (auto), or gianduja's own layout.
+        #[arg(long, value_enum, default_value_t = Renderer::Auto, requires = "svg")]
+        renderer: Renderer,
         /// Method of an .automode input without a `# method:` line.
         #[arg(long)]
         method: Option<Method>,
     },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(super) enum Renderer {
+    /// Graphviz's `dot` if it is on the PATH, else our own.
+    Auto,
+    /// Graphviz's `dot` (an error if it is missing).
+    Graphviz,
+    /// gianduja's own layout.
+    Own,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -108,8 +125,14 @@ pub(super) fn run(command: Command) -> Result<()> {
             eprintln!("wrote {} ({})", output.display(), summary(&c));
             Ok(())
         }
-        Command::Show { file, dot, method } => {
+        Command::Show { file, dot, svg, renderer, method } => {
             let c = read_controller(&file, method, false)?;
+            if let Some(out) = svg {
+                let (text, by) = draw_svg(&c, renderer)?;
+                crate::files::write_atomic(&out, text.as_bytes())?;
+                println!("wrote {} (drawn by {by})", out.display());
+                return Ok(());
+            }
             if dot {
                 match describe::dot(&c) {
                     Some(d) => print!("{d}"),
@@ -125,6 +148,35 @@ pub(super) fn run(command: Command) -> Result<()> {
                 }
             }
             Ok(())
+        }
+    }
+}
+
+/// The controller's SVG and who drew it.
+fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &'static str)> {
+    let dot = describe::dot(c);
+    let graphviz = || std::process::Command::new("dot").arg("-V").output().is_ok_and(|o| o.status.success());
+    match (dot, renderer) {
+        (None, _) => Ok((crate::diagram::svg(c), "gianduja (a network: its weight matrix as a heat map)")),
+        (Some(_), Renderer::Own) => Ok((crate::diagram::svg(c), "gianduja's own layout")),
+        (Some(_), Renderer::Auto) if !graphviz() => {
+            Ok((crate::diagram::svg(c), "gianduja's own layout (Graphviz is not installed)"))
+        }
+        (Some(dot), _) => {
+            use std::io::Write;
+            let mut child = std::process::Command::new("dot")
+                .arg("-Tsvg")
+                .stdin(std::process::Stdio::piped())
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .context("--renderer graphviz: cannot run Graphviz's `dot` (Debian: apt install graphviz)")?;
+            child.stdin.take().expect("piped").write_all(dot.as_bytes())?;
+            let out = child.wait_with_output()?;
+            if !out.status.success() {
+                bail!("Graphviz failed: {}", String::from_utf8_lossy(&out.stderr).trim());
+            }
+            Ok((String::from_utf8(out.stdout).context("Graphviz wrote something that is not UTF-8")?, "Graphviz (dot)"))
         }
     }
 }

@@ -39,9 +39,12 @@ pub(super) struct Evaluate {
     /// Write a trace of one run to this file (JSON Lines, see docs/formats.md).
     #[arg(long)]
     trace: Option<PathBuf>,
-    /// The run to trace.
-    #[arg(long, default_value_t = 0, requires = "trace")]
+    /// The run to trace (or to replay).
+    #[arg(long, default_value_t = 0)]
     trace_run: u64,
+    /// Write an animated replay of that run (a self-contained HTML page).
+    #[arg(long, value_name = "PAGE")]
+    replay: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -69,7 +72,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     let scores = engine.scores(&tasks)?;
     let scenario = engine.scenario();
 
-    if let Some(path) = &a.trace {
+    if a.trace.is_some() || a.replay.is_some() {
         if a.trace_run >= a.runs {
             bail!("--trace-run {} is not one of the {} runs", a.trace_run, a.runs);
         }
@@ -81,9 +84,15 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         let score =
             run_observed(&controller, &scenario.mission, &scenario.model, traced_seed, |w, e| recorder.record(w, e))?;
         debug_assert_eq!(score, scores[a.trace_run as usize]);
-        write_atomic(path, recorder.into_text().as_bytes())
-            .with_context(|| format!("cannot write trace {}", path.display()))?;
-        eprintln!("wrote trace of run {} to {}", a.trace_run, path.display());
+        let text = recorder.into_text();
+        if let Some(path) = &a.trace {
+            write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write trace {}", path.display()))?;
+            eprintln!("wrote trace of run {} to {}", a.trace_run, path.display());
+        }
+        if let Some(page) = &a.replay {
+            let trace = crate::replay::read(&text, "the traced run")?;
+            super::replay::write_page(&trace, page)?;
+        }
     }
 
     let summary = Summary::of(&scores).expect("at least one run");

@@ -8,6 +8,7 @@ mod experiment;
 mod irace;
 mod progress;
 mod ranks;
+mod replay;
 mod sim_serve;
 mod swarm;
 
@@ -36,6 +37,8 @@ enum Command {
     Experiment(experiment::Experiment),
     /// Merge an experiment's results into tables, figures and a report.
     Report(experiment::Report),
+    /// Animate a trace as a self-contained HTML page, or draw it as PNG frames.
+    Replay(replay::Replay),
     /// Score a tracked run of real robots (CSV of poses) with the mission's objective.
     ScoreTracking(experiment::ScoreTracking),
     /// Time the simulator on the paper's missions (ms per run, robot-steps per second).
@@ -63,6 +66,7 @@ pub fn main() -> ExitCode {
         Command::Experiment(e) => experiment::run(e),
         Command::Report(r) => experiment::report(r),
         Command::ScoreTracking(s) => experiment::score_tracking(s),
+        Command::Replay(r) => replay::run(r),
         Command::SimServe(s) => sim_serve::run(s),
         Command::Flash(f) => swarm::flash(f),
         Command::Swarm(s) => swarm::swarm(s),

@@ -78,6 +78,7 @@ struct Options {
 }
 
 fn main() -> ExitCode {
+    runtime::shell::quiet_on_closed_pipe();
     match parse().and_then(dispatch) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {

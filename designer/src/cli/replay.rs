@@ -1,0 +1,65 @@
+//! `gianduja replay`: a trace as an animated page, or as PNG frames.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use crate::files::write_atomic;
+use crate::replay;
+
+#[derive(Debug, Args)]
+pub(super) struct Replay {
+    /// The trace (`gianduja evaluate ... --trace FILE`).
+    trace: PathBuf,
+    /// Write the self-contained animated page here.
+    #[arg(short, long, required_unless_present = "frames")]
+    output: Option<PathBuf>,
+    /// Write PNG frames (frame-TICK.png) into this directory.
+    #[arg(long, value_name = "DIR")]
+    frames: Option<PathBuf>,
+    /// With --frames: one frame every N ticks.
+    #[arg(long, default_value_t = 10, requires = "frames")]
+    every: usize,
+    /// With --frames: draw each robot's last 15 s as a trail.
+    #[arg(long, requires = "frames")]
+    trails: bool,
+}
+
+pub(super) fn run(a: Replay) -> Result<()> {
+    let origin = a.trace.display().to_string();
+    let text = std::fs::read_to_string(&a.trace).with_context(|| format!("cannot read {origin}"))?;
+    let trace = replay::read(&text, &origin)?;
+    if let Some(path) = &a.output {
+        write_page(&trace, path)?;
+    }
+    if let Some(dir) = &a.frames {
+        let written = replay::frames(&trace, dir, a.every, a.trails)?;
+        println!(
+            "wrote {} frames ({}x{} PNG) to {}; a video: ffmpeg -framerate 10 -pattern_type glob -i '{}/frame-*.png' run.mp4",
+            written.len(),
+            replay::SIZE,
+            replay::SIZE,
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Writes the page of `trace` to `path`.
+pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Result<()> {
+    if path.extension().is_some_and(|e| e != "html" && e != "htm") {
+        bail!("{}: the replay is an HTML page; name it .html", path.display());
+    }
+    let page = replay::html(trace)?;
+    write_atomic(path, page.as_bytes())?;
+    // On stderr: `evaluate --format json --replay` keeps stdout for its JSON.
+    eprintln!(
+        "wrote {} ({} ticks, {} KiB); open it in a browser",
+        path.display(),
+        trace.steps.len(),
+        page.len() / 1024
+    );
+    Ok(())
+}

@@ -1,0 +1,568 @@
+//! Replays of traces: a self-contained HTML page that animates a run, and PNG frames of the same
+//! drawing.
+//!
+//! Both draw from one [`View`] (world metres to pixels) and one palette, and both paint the floor
+//! with the simulator's own [`sim_hal::Mission::floor_level`] (the trace carries its mission
+//! file), so what the page shows is where the simulator put things. The page embeds the floor
+//! as a PNG and the poses as integers (millimetres, milliradians); it needs no network and opens
+//! a 20-robot, 1200-tick trace in well under a second.
+//!
+//! Robots are discs coloured by their current behaviour (networks: one colour), with a heading
+//! tick; a coloured ring marks a robot while it broadcasts, one colour per message. The page
+//! honours `#tick=N`: it opens paused at tick N (1 = the first step).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use fsm_format::Method;
+use nalgebra::Vector2;
+use plotters::prelude::*;
+use serde_json::Value;
+use sim_hal::Mission;
+
+use crate::plots::register_font;
+
+/// One robot in one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotAt {
+    /// Position, m.
+    pub x: f64,
+    /// Position, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub heading: f64,
+    /// The behaviour it runs (None for networks).
+    pub behaviour: Option<String>,
+    /// The byte it broadcasts (0: none).
+    pub byte: u8,
+}
+
+/// One step of a trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// The tick (from 1).
+    pub tick: u32,
+    /// The objective so far.
+    pub score: f64,
+    /// Every robot, in id order.
+    pub robots: Vec<RobotAt>,
+    /// The beacon: position and byte on air.
+    pub beacon: Option<(f64, f64, u8)>,
+}
+
+/// A trace, read.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    /// The mission, from the trace's own copy of its file.
+    pub mission: Mission,
+    /// Which case of it the run was.
+    pub case: usize,
+    /// The controller's method.
+    pub method: Option<Method>,
+    /// The header, as written.
+    pub header: Value,
+    /// The steps.
+    pub steps: Vec<Step>,
+}
+
+/// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors).
+pub fn read(text: &str, origin: &str) -> Result<Trace> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, first)) = lines.next() else { bail!("{origin}: empty trace") };
+    let header: Value = serde_json::from_str(first).with_context(|| format!("{origin}, line 1: not JSON"))?;
+    if header["format"] != "gianduja-trace" {
+        bail!("{origin}: not a gianduja trace (line 1 has no \"format\": \"gianduja-trace\")");
+    }
+    let name = header["mission"]["name"].as_str().unwrap_or("");
+    let source = header["mission"]["toml"].as_str().with_context(|| format!("{origin}: the header has no mission"))?;
+    let mission = Mission::parse(source, &format!("{origin} (its mission)"), name.ends_with("@reference"))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let case_name = header["case"].as_str().unwrap_or("");
+    let case = mission.cases.iter().position(|c| c.name == case_name).unwrap_or(0);
+    let method = header["controller"]["method"].as_str().and_then(|m| m.parse().ok());
+    let mut steps = Vec::new();
+    for (n, line) in lines {
+        let at = || format!("{origin}, line {}", n + 1);
+        let v: Value = serde_json::from_str(line).with_context(at)?;
+        let num = |v: &Value| v.as_f64().with_context(at);
+        let robots = v["robots"]
+            .as_array()
+            .with_context(at)?
+            .iter()
+            .map(|r| {
+                Ok(RobotAt {
+                    x: num(&r[0])?,
+                    y: num(&r[1])?,
+                    heading: num(&r[2])?,
+                    behaviour: r[4].as_str().map(str::to_string),
+                    byte: r[5].as_u64().unwrap_or(0) as u8,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let beacon = match &v["beacon"] {
+            Value::Array(b) => Some((num(&b[0])?, num(&b[1])?, b[2].as_u64().unwrap_or(0) as u8)),
+            _ => None,
+        };
+        steps.push(Step {
+            tick: v["tick"].as_u64().with_context(at)? as u32,
+            score: v["score"].as_f64().unwrap_or(f64::NAN),
+            robots,
+            beacon,
+        });
+    }
+    if steps.is_empty() {
+        bail!("{origin}: the trace has a header but no steps");
+    }
+    Ok(Trace { mission, case, method, header, steps })
+}
+
+/// The behaviours, in palette order (their names in traces).
+pub const BEHAVIOURS: [&str; 8] = [
+    "exploration",
+    "stop",
+    "phototaxis",
+    "anti-phototaxis",
+    "attraction",
+    "repulsion",
+    "attraction-to-message",
+    "repulsion-from-message",
+];
+
+/// Body colour of each behaviour, then of a network-controlled robot.
+pub const BODY_COLOURS: [[u8; 3]; 9] = [
+    [67, 99, 216],  // exploration: blue
+    [230, 25, 75],  // stop: red
+    [255, 200, 25], // phototaxis: yellow
+    [145, 30, 180], // anti-phototaxis: purple
+    [60, 180, 75],  // attraction: green
+    [245, 130, 49], // repulsion: orange
+    [66, 212, 244], // attraction-to-message: cyan
+    [240, 50, 230], // repulsion-from-message: magenta
+    [154, 99, 36],  // a network: brown
+];
+
+/// The body colour of a robot running `behaviour`.
+pub fn body_colour(behaviour: Option<&str>) -> [u8; 3] {
+    behaviour.and_then(|b| BEHAVIOURS.iter().position(|n| *n == b)).map_or(BODY_COLOURS[8], |i| BODY_COLOURS[i])
+}
+
+/// The ring colour of a broadcast byte (the colours of the robots' LEDs, black for 120).
+pub fn ring_colour(byte: u8) -> [u8; 3] {
+    match byte {
+        85 | 10 => [0, 160, 0],
+        160 => [0, 60, 255],
+        170 => [220, 0, 0],
+        20 => [200, 160, 0],
+        50 => [0, 150, 150],
+        100 => [200, 0, 200],
+        _ => [0, 0, 0],
+    }
+}
+
+/// Where the world is drawn: a square of `size` pixels centred on the arena.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Width and height, px.
+    pub size: u32,
+    /// Pixels per metre.
+    pub scale: f64,
+}
+
+impl View {
+    /// The view of `mission` in `size` pixels: the arena, its lights and its beacon, with a margin.
+    pub fn of(mission: &Mission, size: u32) -> View {
+        let circumradius = mission.apothem_m / (std::f64::consts::PI / 12.0).cos();
+        let mut extent = circumradius;
+        for l in &mission.lights {
+            extent = extent.max(l.position[0].hypot(l.position[1]));
+        }
+        if let Some(b) = &mission.beacon {
+            extent = extent.max(b.position.norm());
+        }
+        View { size, scale: f64::from(size) / 2.0 / (extent + 0.08) }
+    }
+
+    /// The pixel of world point (x, y): x to the right, y up.
+    pub fn pixel(&self, x: f64, y: f64) -> (f64, f64) {
+        let half = f64::from(self.size) / 2.0;
+        (half + x * self.scale, half - y * self.scale)
+    }
+
+    /// The world point at the centre of pixel (i, j).
+    pub fn world(&self, i: u32, j: u32) -> Vector2<f64> {
+        let half = f64::from(self.size) / 2.0;
+        Vector2::new((f64::from(i) + 0.5 - half) / self.scale, (half - f64::from(j) - 0.5) / self.scale)
+    }
+}
+
+/// The floor of case `case` of `mission` as RGB pixels: the simulator's floor levels inside the
+/// arena, the wall, a pale outside.
+pub fn floor(mission: &Mission, case: usize, view: View) -> Vec<u8> {
+    let faces: Vec<Vector2<f64>> = (0..12)
+        .map(|k| {
+            let a = f64::from(k) * std::f64::consts::PI / 6.0;
+            Vector2::new(a.cos(), a.sin())
+        })
+        .collect();
+    let mut rgb = Vec::with_capacity((view.size * view.size * 3) as usize);
+    for j in 0..view.size {
+        for i in 0..view.size {
+            let p = view.world(i, j);
+            let reach = faces.iter().map(|n| p.dot(n)).fold(f64::NEG_INFINITY, f64::max);
+            let c = if reach <= mission.apothem_m {
+                let level = mission.floor_level(case, p);
+                let v = (40.0 + level * 215.0).round() as u8;
+                [v, v, v]
+            } else if reach <= mission.apothem_m + 0.012 {
+                [60, 60, 72]
+            } else {
+                [226, 228, 236]
+            };
+            rgb.extend_from_slice(&c);
+        }
+    }
+    rgb
+}
+
+fn png_bytes(rgb: &[u8], size: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, size, size);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.write_header()?.write_image_data(rgb)?;
+    }
+    Ok(out)
+}
+
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                s.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+fn hex(c: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+/// The size of the drawing, in pixels.
+pub const SIZE: u32 = 720;
+
+/// A label for a message byte under `method` (`m1 (byte 85)`).
+fn message_label(method: Option<Method>, byte: u8) -> String {
+    match method.and_then(|m| m.message_id(byte)) {
+        Some(h) if h > 0 => format!("m{h} (byte {byte})"),
+        _ => format!("byte {byte}"),
+    }
+}
+
+/// The self-contained HTML page that animates `trace`.
+pub fn html(trace: &Trace) -> Result<String> {
+    let view = View::of(&trace.mission, SIZE);
+    let floor = png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?;
+    let robots = trace.steps[0].robots.len();
+    let mut frames = String::with_capacity(trace.steps.len() * robots * 24);
+    let mut beacon = String::new();
+    let mut scores = String::new();
+    let mut bytes_seen: Vec<u8> = Vec::new();
+    let mut behaviours_seen: Vec<usize> = Vec::new();
+    for (k, s) in trace.steps.iter().enumerate() {
+        if s.robots.len() != robots {
+            bail!("tick {}: {} robots, the first step has {robots}", s.tick, s.robots.len());
+        }
+        for r in &s.robots {
+            let b = r.behaviour.as_deref().and_then(|b| BEHAVIOURS.iter().position(|n| *n == b)).unwrap_or(8);
+            if !behaviours_seen.contains(&b) {
+                behaviours_seen.push(b);
+            }
+            if r.byte != 0 && !bytes_seen.contains(&r.byte) {
+                bytes_seen.push(r.byte);
+            }
+            let _ = write!(
+                frames,
+                "{},{},{},{},{},",
+                (r.x * 1000.0).round() as i64,
+                (r.y * 1000.0).round() as i64,
+                (r.heading * 1000.0).round() as i64,
+                b,
+                r.byte
+            );
+        }
+        if let Some((x, y, byte)) = s.beacon {
+            if byte != 0 && !bytes_seen.contains(&byte) {
+                bytes_seen.push(byte);
+            }
+            let _ = write!(beacon, "{},{},{},", (x * 1000.0).round() as i64, (y * 1000.0).round() as i64, byte);
+        }
+        let _ = write!(scores, "{}{}", if k > 0 { "," } else { "" }, (s.score * 10.0).round() / 10.0);
+    }
+    frames.pop();
+    beacon.pop();
+    bytes_seen.sort_unstable();
+    behaviours_seen.sort_unstable();
+    let colours: Vec<String> = BODY_COLOURS.iter().map(|&c| format!("\"{}\"", hex(c))).collect();
+    let rings: Vec<String> = (0..=255u8).map(|b| format!("\"{}\"", hex(ring_colour(b)))).collect();
+    let lights: Vec<String> = trace
+        .mission
+        .lights
+        .iter()
+        .filter(|l| l.intensity > 0.0)
+        .map(|l| {
+            let (x, y) = view.pixel(l.position[0], l.position[1]);
+            format!("[{x:.1},{y:.1}]")
+        })
+        .collect();
+    let legend: String = behaviours_seen
+        .iter()
+        .map(|&b| {
+            format!(
+                "<li><span class=dot style=\"background:{}\"></span>{}</li>",
+                hex(BODY_COLOURS[b]),
+                BEHAVIOURS.get(b).copied().unwrap_or("network")
+            )
+        })
+        .chain(bytes_seen.iter().map(|&b| {
+            format!(
+                "<li><span class=ring style=\"border-color:{}\"></span>broadcasting {}</li>",
+                hex(ring_colour(b)),
+                message_label(trace.method, b)
+            )
+        }))
+        .collect();
+    let h = &trace.header;
+    let title = format!(
+        "{} on {} ({}), run {} of seed {}",
+        h["controller"]["file"].as_str().unwrap_or("controller"),
+        trace.mission.name,
+        h["model"]["name"].as_str().unwrap_or("model"),
+        h["run"],
+        h["seed"]
+    );
+    let escape = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let (cx, cy) = view.pixel(0.0, 0.0);
+    Ok(format!(
+        r##"<!doctype html>
+<html lang=en><head><meta charset=utf-8><title>{title}</title>
+<style>
+body {{ margin: 0; font: 14px DejaVu Sans, Helvetica, Arial, sans-serif; color: #222; }}
+#arena {{ position: absolute; left: 0; top: 0; }}
+#panel {{ position: absolute; left: {panel}px; top: 8px; width: 330px; }}
+#panel h1 {{ font-size: 15px; margin: 0 0 8px; }}
+#panel button {{ width: 70px; }}
+#slider {{ width: 320px; }}
+ul {{ list-style: none; padding: 0; }}
+li {{ margin: 3px 0; }}
+.dot, .ring {{ display: inline-block; width: 12px; height: 12px; border-radius: 50%; margin-right: 6px; vertical-align: -2px; }}
+.ring {{ width: 8px; height: 8px; border: 3px solid; }}
+#readout {{ font: 15px monospace; margin: 8px 0; }}
+</style></head><body>
+<canvas id=arena width={size} height={size}></canvas>
+<div id=panel>
+<h1>{title}</h1>
+<div><button id=play>play</button>
+<select id=speed><option value=0.25>¼×</option><option value=0.5>½×</option><option value=1 selected>1×</option><option value=2>2×</option><option value=5>5×</option><option value=20>20×</option></select>
+<label><input type=checkbox id=trails> trails</label></div>
+<input type=range id=slider min=0 max={last} value=0>
+<div id=readout></div>
+<ul>{legend}</ul>
+<p>Case “{case}”. Discs are robots ({robots}), coloured by behaviour, with a tick toward their heading; a ring marks a broadcast. Open with <code>#tick=N</code> to start at tick N.</p>
+</div>
+<script>
+"use strict";
+const D = {{ n: {robots}, ticks: {ticks}, scale: {scale}, cx: {cx}, cy: {cy}, radius: {radius},
+  first: {first_tick}, colours: [{colours}], rings: [{rings}], lights: [{lights}],
+  frames: new Int32Array([{frames}]), beacon: [{beacon}], scores: [{scores}] }};
+const canvas = document.getElementById("arena"), g = canvas.getContext("2d");
+const slider = document.getElementById("slider"), readout = document.getElementById("readout");
+const playButton = document.getElementById("play"), speed = document.getElementById("speed");
+const trails = document.getElementById("trails");
+const floor = new Image();
+let at = 0, playing = false, last = null, carry = 0;
+const px = (mm) => D.cx + mm / 1000 * D.scale, py = (mm) => D.cy - mm / 1000 * D.scale;
+function robot(k, i) {{ const o = (k * D.n + i) * 5; return D.frames.subarray(o, o + 5); }}
+function disc(x, y, r, colour) {{ g.fillStyle = colour; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.fill(); }}
+function ring(x, y, r, colour) {{ g.strokeStyle = colour; g.lineWidth = 3; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.stroke(); }}
+function draw() {{
+  if (floor.complete) g.drawImage(floor, 0, 0);
+  for (const [x, y] of D.lights) {{ disc(x, y, 9, "#ffd400"); ring(x, y, 12, "#b08a00"); }}
+  const r = D.radius * D.scale;
+  if (trails.checked) {{
+    g.lineWidth = 1.5; g.strokeStyle = "rgba(40,40,120,0.45)";
+    for (let i = 0; i < D.n; i++) {{
+      g.beginPath();
+      for (let k = Math.max(0, at - 150); k <= at; k++) {{ const p = robot(k, i); k === Math.max(0, at - 150) ? g.moveTo(px(p[0]), py(p[1])) : g.lineTo(px(p[0]), py(p[1])); }}
+      g.stroke();
+    }}
+  }}
+  for (let i = 0; i < D.n; i++) {{
+    const [x, y, h, b, byte] = robot(at, i), X = px(x), Y = py(y), a = h / 1000;
+    if (byte) ring(X, Y, r * 1.45, D.rings[byte]);
+    disc(X, Y, r, D.colours[b]);
+    g.strokeStyle = "#111"; g.lineWidth = 2; g.beginPath();
+    g.moveTo(X + 0.45 * r * Math.cos(a), Y - 0.45 * r * Math.sin(a)); g.lineTo(X + r * Math.cos(a), Y - r * Math.sin(a)); g.stroke();
+  }}
+  if (D.beacon.length) {{
+    const o = at * 3, X = px(D.beacon[o]), Y = py(D.beacon[o + 1]), byte = D.beacon[o + 2];
+    if (byte) ring(X, Y, r * 1.8, D.rings[byte]);
+    g.fillStyle = "#111"; g.beginPath(); g.moveTo(X, Y - r); g.lineTo(X + r, Y); g.lineTo(X, Y + r); g.lineTo(X - r, Y); g.closePath(); g.fill();
+  }}
+  const tick = D.first + at;
+  readout.textContent = "tick " + tick + " / " + (D.first + D.ticks - 1) + "   t = " + (tick / 10).toFixed(1) + " s   score " + D.scores[at];
+  slider.value = at;
+}}
+function show(k) {{ at = Math.max(0, Math.min(D.ticks - 1, k)); draw(); }}
+function frame(now) {{
+  if (!playing) return;
+  if (last !== null) {{ carry += (now - last) / 100 * parseFloat(speed.value); const step = Math.floor(carry); carry -= step; if (step) show(at + step); }}
+  last = now;
+  if (at >= D.ticks - 1) {{ playing = false; playButton.textContent = "play"; }}
+  else requestAnimationFrame(frame);
+}}
+function play(on) {{ playing = on; last = null; carry = 0; playButton.textContent = on ? "pause" : "play"; if (on) {{ if (at >= D.ticks - 1) at = 0; requestAnimationFrame(frame); }} }}
+playButton.onclick = () => play(!playing);
+slider.oninput = () => {{ play(false); show(parseInt(slider.value, 10)); }};
+trails.onchange = draw;
+floor.onload = draw;
+floor.src = "data:image/png;base64,{floor}";
+const wanted = /tick=(\d+)/.exec(location.hash);
+if (wanted) show(parseInt(wanted[1], 10) - D.first); else {{ show(0); play(true); }}
+</script></body></html>
+"##,
+        title = escape(&title),
+        panel = SIZE + 16,
+        size = SIZE,
+        last = trace.steps.len() - 1,
+        legend = legend,
+        case = escape(&trace.mission.cases[trace.case].name),
+        robots = robots,
+        ticks = trace.steps.len(),
+        scale = view.scale,
+        cx = cx,
+        cy = cy,
+        radius = sim_hal::world::BODY_RADIUS_M,
+        first_tick = trace.steps[0].tick,
+        colours = colours.join(","),
+        rings = rings.join(","),
+        lights = lights.join(","),
+        frames = frames,
+        beacon = beacon,
+        scores = scores,
+        floor = base64(&floor),
+    ))
+}
+
+/// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it.
+pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<()> {
+    register_font()?;
+    let view = View::of(&trace.mission, SIZE);
+    let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e}", path.display());
+    let rgb = |c: [u8; 3]| RGBColor(c[0], c[1], c[2]);
+    let mut backend = BitMapBackend::new(path, (SIZE, SIZE));
+    backend.blit_bitmap((0, 0), (SIZE, SIZE), floor_rgb).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let area = backend.into_drawing_area();
+    let r = sim_hal::world::BODY_RADIUS_M * view.scale;
+    let at = |x: f64, y: f64| {
+        let (i, j) = view.pixel(x, y);
+        (i.round() as i32, j.round() as i32)
+    };
+    for l in trace.mission.lights.iter().filter(|l| l.intensity > 0.0) {
+        let p = at(l.position[0], l.position[1]);
+        area.draw(&Circle::new(p, 9, rgb([255, 212, 0]).filled())).map_err(e)?;
+        area.draw(&Circle::new(p, 12, rgb([176, 138, 0]).stroke_width(3))).map_err(e)?;
+    }
+    let step = &trace.steps[index];
+    if trails {
+        for i in 0..step.robots.len() {
+            let points: Vec<(i32, i32)> = trace.steps[index.saturating_sub(150)..=index]
+                .iter()
+                .map(|s| at(s.robots[i].x, s.robots[i].y))
+                .collect();
+            area.draw(&PathElement::new(points, RGBColor(40, 40, 120).mix(0.45).stroke_width(2))).map_err(e)?;
+        }
+    }
+    for robot in &step.robots {
+        let p = at(robot.x, robot.y);
+        if robot.byte != 0 {
+            area.draw(&Circle::new(p, (r * 1.45).round() as i32, rgb(ring_colour(robot.byte)).stroke_width(3)))
+                .map_err(e)?;
+        }
+        area.draw(&Circle::new(p, r.round() as i32, rgb(body_colour(robot.behaviour.as_deref())).filled()))
+            .map_err(e)?;
+        let (c, s) = (robot.heading.cos(), robot.heading.sin());
+        let tip = |f: f64| {
+            at(robot.x + f * sim_hal::world::BODY_RADIUS_M * c, robot.y + f * sim_hal::world::BODY_RADIUS_M * s)
+        };
+        area.draw(&PathElement::new(vec![tip(0.45), tip(1.0)], RGBColor(17, 17, 17).stroke_width(2))).map_err(e)?;
+    }
+    if let Some((x, y, byte)) = step.beacon {
+        let (cx, cy) = at(x, y);
+        if byte != 0 {
+            area.draw(&Circle::new((cx, cy), (r * 1.8).round() as i32, rgb(ring_colour(byte)).stroke_width(3)))
+                .map_err(e)?;
+        }
+        let ri = r.round() as i32;
+        area.draw(&Polygon::new(vec![(cx, cy - ri), (cx + ri, cy), (cx, cy + ri), (cx - ri, cy)], BLACK.filled()))
+            .map_err(e)?;
+    }
+    let text = format!("tick {}   t = {:.1} s   score {:.1}", step.tick, f64::from(step.tick) / 10.0, step.score);
+    area.draw(&Text::new(text, (10, 8), ("sans-serif", 18).into_font().color(&BLACK))).map_err(e)?;
+    area.present().map_err(e)?;
+    Ok(())
+}
+
+/// Writes every `every`-th step of `trace` (from the first) as `DIR/frame-TTTT.png`, TTTT the
+/// tick; returns the files.
+pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<Vec<std::path::PathBuf>> {
+    if every == 0 {
+        bail!("--every must be at least 1");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let view = View::of(&trace.mission, SIZE);
+    let floor_rgb = floor(&trace.mission, trace.case, view);
+    let mut written = Vec::new();
+    for index in (0..trace.steps.len()).step_by(every) {
+        let path = dir.join(format!("frame-{:04}.png", trace.steps[index].tick));
+        frame(trace, index, &floor_rgb, &path, trails)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_the_rfc_vectors() {
+        let cases =
+            [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE=")];
+        for (plain, encoded) in cases {
+            assert_eq!(base64(plain.as_bytes()), encoded);
+        }
+    }
+
+    #[test]
+    fn the_view_holds_the_arena_and_its_light() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let view = View::of(&mission, 720);
+        assert_eq!(view.pixel(0.0, 0.0), (360.0, 360.0));
+        let (_, top) = view.pixel(0.0, mission.apothem_m);
+        assert!(top > 0.0 && top < 40.0, "{top}");
+        let p = view.world(360, 100);
+        assert!((p.x - 0.5 / view.scale).abs() < 1e-12 && p.y > 0.9);
+        assert_eq!(body_colour(Some("stop")), [230, 25, 75]);
+        assert_eq!(body_colour(None), BODY_COLOURS[8]);
+    }
+}
