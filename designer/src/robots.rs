@@ -102,6 +102,13 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
         .clone()
         .or_else(|| defaults.calibration_dir.clone())
         .unwrap_or_else(|| format!("{install_dir}/calibration"));
+    for (what, dir) in [("install_dir", &install_dir), ("calibration_dir", &calibration_dir)] {
+        if !dir.starts_with('/') {
+            bail!(
+                "robot {name}: {what} `{dir}` must be an absolute path (no `~`: the robot's shell does not expand it here)"
+            );
+        }
+    }
     let backend = pick(&own.backend, &defaults.backend, "epuck");
     if backend != "epuck" && backend != "null" {
         bail!("robot {name}: backend `{backend}` is not `epuck` or `null`");
@@ -152,6 +159,16 @@ pub fn parse(text: &str, origin: &str) -> Result<Vec<RobotSpec>> {
         if out.iter().any(|o: &RobotSpec| o.name == spec.name) {
             bail!("robots file {origin}: robot {} is listed twice", spec.name);
         }
+        if let Some(o) = out
+            .iter()
+            .find(|o: &&RobotSpec| (&o.host, o.port, &o.install_dir) == (&spec.host, spec.port, &spec.install_dir))
+        {
+            bail!(
+                "robots file {origin}: robots {} and {} are the same robot (host, port and install_dir)",
+                o.name,
+                spec.name
+            );
+        }
         if let Some(o) = out.iter().find(|o: &&RobotSpec| o.id == spec.id) {
             bail!("robots file {origin}: robots {} and {} both have id {}", o.name, spec.name, spec.id);
         }
@@ -162,7 +179,14 @@ pub fn parse(text: &str, origin: &str) -> Result<Vec<RobotSpec>> {
 
 /// Robots named on the command line, with the default settings.
 pub fn from_hosts(hosts: &[String]) -> Result<Vec<RobotSpec>> {
-    hosts.iter().map(|h| resolve(h.clone(), h.clone(), None, &Settings::default(), &Settings::default())).collect()
+    let mut out: Vec<RobotSpec> = Vec::new();
+    for h in hosts {
+        if out.iter().any(|o| &o.host == h) {
+            bail!("--robot {h} is given twice");
+        }
+        out.push(resolve(h.clone(), h.clone(), None, &Settings::default(), &Settings::default())?);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -214,5 +238,11 @@ backend = "null"
         assert!(format!("{e:#}").contains("both have id 1"), "{e:#}");
         let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\nbackend = \"sim\"\n", "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("backend `sim`"), "{e:#}");
+        let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\ninstall_dir = \"~/g\"\n", "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("must be an absolute path"), "{e:#}");
+        let same = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n[[robots]]\nname = \"epuck02\"\nhost = \"a\"\n";
+        let e = parse(same, "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");
+        assert!(from_hosts(&["10.0.1.3".into(), "10.0.1.3".into()]).is_err());
     }
 }

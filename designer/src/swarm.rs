@@ -135,10 +135,8 @@ async fn remote(
             let _ = stdin.shutdown().await;
         }
     };
-    let run = async {
-        feeding.await;
-        child.wait_with_output().await
-    };
+    // Read the output while feeding the input, so that neither side can fill a pipe and wait.
+    let run = async { tokio::join!(feeding, child.wait_with_output()).1 };
     let output = match tokio::time::timeout(STEP_TIMEOUT, run).await {
         Ok(Ok(o)) => o,
         Ok(Err(e)) => return Err(Failed(format!("ssh failed: {e}"))),
@@ -181,7 +179,7 @@ fn ssh_hint(message: &str) -> &'static str {
 
 /// The shell function `active`: true when status.toml names a live epuck-runtime process
 /// (its pid in `$p`).
-const ACTIVE: &str = r#"active() { [ -e status.toml ] || return 1; p=$(sed -n 's/^pid = //p' status.toml); [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
+const ACTIVE: &str = r#"active() { [ -e status.toml ] || return 1; p=$(sed -n 's/^pid = //p' status.toml); s=$(sed -n 's/^state = "\(.*\)"/\1/p' status.toml); case "$s" in starting|waiting|running) ;; *) return 1;; esac; [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
 
 /// What to install.
 #[derive(Debug, Clone)]
@@ -198,7 +196,7 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
     let dir = quote(&robot.install_dir);
     board.set(i, "connecting");
     let prepare = format!(
-        "set -e; mkdir -p {dir}; cd {dir}; {ACTIVE}; rm -f .epuck-runtime.new .controller.new.gfsm; \
+        "set -e; mkdir -p {dir}; cd {dir}; {ACTIVE}; rm -f .epuck-runtime.new .controller.new.gfsm .controller.previous.tmp .p.tmp.gfsm .c.tmp.gfsm; \
          if [ -e epuck-runtime ]; then cksum < epuck-runtime; else echo none; fi; \
          if active; then echo active; else echo idle; fi"
     );
@@ -217,7 +215,7 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
                  chmod 755 .epuck-runtime.new; \
                  if ! v=$(./.epuck-runtime.new --version 2>&1); then rm -f .epuck-runtime.new; \
                  echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
-                 mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
+                 sync 2>/dev/null || true; mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
                 quote(&expected)
             );
             let version = remote(robot, &script, Some((runtime, "uploading the runtime")), board, i).await?;
@@ -239,12 +237,18 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
          echo \"the controller arrived corrupted, nothing changed: $out\" >&2; exit 3; fi; \
          case \"$out\" in *{}*) ;; *) rm -f .controller.new.gfsm; \
          echo \"the controller arrived altered ($out), nothing changed\" >&2; exit 3;; esac; \
-         if [ -e controller.gfsm ]; then cp -p controller.gfsm .controller.previous.tmp; \
+         if [ -e controller.gfsm ] && ! cmp -s controller.gfsm .controller.new.gfsm; then \
+         cp -p controller.gfsm .controller.previous.tmp; \
          mv -f .controller.previous.tmp controller.previous.gfsm; fi; \
          mv -f .controller.new.gfsm controller.gfsm; sync 2>/dev/null || true; echo \"$out\"",
         quote(&want)
     );
-    remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await?;
+    if let Err(Failed(why)) =
+        remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await
+    {
+        // The runtime may have been replaced already: say so, the robot is not as it was.
+        return Err(Failed(if notes.is_empty() { why } else { format!("{why} (but {})", notes.join("; ")) }));
+    }
     notes.insert(0, format!("installed controller {:08x}", payload.checksum));
     if running {
         notes.push("a run is active: the new controller applies from the next start".into());
@@ -258,6 +262,7 @@ async fn rollback_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<Stri
     let script = format!(
         "set -e; cd {dir}; \
          if [ ! -e controller.previous.gfsm ]; then echo 'no previous controller to roll back to' >&2; exit 3; fi; \
+         if [ ! -e controller.gfsm ]; then echo 'no current controller (a broken install?): flash one' >&2; exit 3; fi; \
          cp -p controller.previous.gfsm .p.tmp.gfsm; cp -p controller.gfsm .c.tmp.gfsm; \
          if ! out=$(./epuck-runtime verify .p.tmp.gfsm 2>&1); then rm -f .p.tmp.gfsm .c.tmp.gfsm; \
          echo \"the previous controller is damaged: $out\" >&2; exit 3; fi; \
@@ -288,7 +293,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
         robot.id,
         quote(&robot.calibration_dir),
         start.at_unix_ms,
-        quote(&format!("{}/status.toml", robot.install_dir))
+        quote("status.toml")
     );
     if let Some(d) = start.duration_s {
         args.push_str(&format!(" --duration {d}"));
@@ -301,20 +306,38 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
          [ -x epuck-runtime ] || {{ echo 'no epuck-runtime installed: flash with --runtime' >&2; exit 3; }}; \
          if active; then echo \"already running (pid $p): stop it first\" >&2; exit 4; fi; \
-         rm -f status.toml; date +%s; \
+         rm -f status.toml; \
          if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
          $d nohup ./epuck-runtime {args} > run.log 2>&1 < /dev/null & \
-         pid=$!; sleep 1; \
-         if ! kill -0 $pid 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
-         echo $pid"
+         pid=$!; i=0; \
+         while :; do \
+           s=$(sed -n 's/^state = \"\\(.*\\)\"/\\1/p' status.toml 2>/dev/null); \
+           case \"$s\" in \
+             waiting|running) [ \"$(sed -n 's/^pid = //p' status.toml)\" = \"$pid\" ] && break;; \
+             starting) ;; \
+             failed|finished|stopped) echo \"the runtime ended at once: $(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
+           esac; \
+           if ! kill -0 $pid 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
+           i=$((i+1)); if [ $i -gt 30 ]; then echo 'the runtime wrote no status in 3 s' >&2; exit 5; fi; \
+           sleep 0.1 2>/dev/null || sleep 1; \
+         done; \
+         date +%s; echo $pid"
     );
     let out = remote(robot, &script, None, board, i).await?;
     let mut lines = out.lines();
     let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
     let pid = lines.next().unwrap_or("?").trim().to_string();
-    let mut text = format!("pid {pid}, starts at {}", start.at_unix_ms);
+    let now_ms = runtime::onboard::unix_ms();
+    let mut text = if now_ms > start.at_unix_ms {
+        format!(
+            "pid {pid}, reached {} ms after the start time: it started on arrival (give more time with --in)",
+            now_ms - start.at_unix_ms
+        )
+    } else {
+        format!("pid {pid}, starts at {}", start.at_unix_ms)
+    };
     if let Some(remote_s) = clock {
-        let local_s = (runtime::onboard::unix_ms() / 1000) as i64;
+        let local_s = (now_ms / 1000) as i64;
         let offset = remote_s - local_s;
         if offset.abs() > 2 {
             text.push_str(&format!(
@@ -333,7 +356,7 @@ async fn stop_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, 
          if ! active; then echo 'not running'; exit 0; fi; \
          kill -TERM \"$p\"; i=0; \
          while kill -0 \"$p\" 2>/dev/null; do i=$((i+1)); \
-         if [ $i -gt 50 ]; then echo \"pid $p did not stop within 5 s\" >&2; exit 6; fi; \
+         if [ $i -gt 50 ]; then echo \"pid $p did not stop after SIGTERM (50 checks); it may still be driving\" >&2; exit 6; fi; \
          sleep 0.1 2>/dev/null || sleep 1; done; \
          sed -n 's/^message = //p' status.toml"
     );
@@ -347,7 +370,8 @@ async fn status_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String
     board.set(i, "asking");
     let script = format!(
         "cd {dir} 2>/dev/null || {{ echo 'nothing installed'; exit 0; }}; {ACTIVE}; \
-         if [ -e controller.gfsm ] && [ -x epuck-runtime ]; then ./epuck-runtime verify controller.gfsm 2>&1 | head -n 1; \
+         if [ -e controller.gfsm ] && [ -x epuck-runtime ]; then \
+         ./epuck-runtime verify controller.gfsm 2>/dev/null | grep '^ok:' || echo 'a damaged controller'; \
          else echo 'no controller installed'; fi; \
          if active; then echo alive; else echo dead; fi; \
          cat status.toml 2>/dev/null || true"

@@ -200,6 +200,9 @@ fn flash_start_status_stop_and_roll_back_three_robots() {
     assert!(row(&stdout(&out), "epuck02").contains("runtime unchanged"), "{}", stdout(&out));
     let out = gianduja(&["flash", &c2, "--robots", &robots]);
     assert!(out.status.success(), "{}", stdout(&out));
+    // Flashing the same controller again keeps the one before as the rollback target.
+    let out = gianduja(&["flash", &c2, "--robots", &robots]);
+    assert!(out.status.success(), "{}", stdout(&out));
     for n in names {
         let dir = lab.install_dir(n);
         assert_eq!(std::fs::read(dir.join("controller.gfsm")).unwrap(), c2_bytes);
@@ -211,6 +214,13 @@ fn flash_start_status_stop_and_roll_back_three_robots() {
     assert!(out.status.success(), "{}{}", stdout(&out), String::from_utf8_lossy(&out.stderr));
     let start_line = stdout(&out);
     let at: u64 = start_line.split(" at ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    // The pid each robot reports is the one its status file names.
+    for n in names {
+        let pid = row(&start_line, n).split("pid ").nth(1).unwrap().split(',').next().unwrap().to_string();
+        let status = std::fs::read_to_string(lab.install_dir(n).join("status.toml")).unwrap();
+        assert!(status.contains(&format!("pid = {pid}\n")), "{n}: {pid} vs\n{status}");
+        assert!(row(&start_line, n).contains(&format!("starts at {at}")), "{start_line}");
+    }
     std::thread::sleep(Duration::from_millis(1800));
     let out = gianduja(&["swarm", "status", "--robots", &robots]);
     let table = stdout(&out);

@@ -4,6 +4,7 @@
 
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use hal::epuck::EpuckRobot;
@@ -37,24 +38,32 @@ pub fn unix_ms() -> u64 {
 /// microseconds rather than milliseconds.
 pub const MAX_START_DELAY: Duration = Duration::from_secs(24 * 3600);
 
-/// Keeps the robot still, its link alive, until `start_unix_ms`: sense, then stop, every
-/// `period`. Returns how many idle steps it made.
-pub fn idle_until<R: Robot + ?Sized>(robot: &mut R, start_unix_ms: u64, period: Duration) -> Result<u64, R::Error> {
-    let mut steps = 0;
+/// Keeps the robot still, its link alive, until `start_unix_ms` or until `stop` is raised:
+/// sense, then stop, every `period`. Returns whether the start time came (`false`: stopped).
+pub fn idle_until<R: Robot + ?Sized>(
+    robot: &mut R,
+    start_unix_ms: u64,
+    period: Duration,
+    stop: &AtomicBool,
+) -> Result<bool, R::Error> {
     while unix_ms() < start_unix_ms {
+        if stop.load(Ordering::SeqCst) {
+            return Ok(false);
+        }
         robot.sense()?;
         robot.act(&Command::STOP)?;
-        steps += 1;
         let left = Duration::from_millis(start_unix_ms.saturating_sub(unix_ms()));
         std::thread::sleep(left.min(period));
     }
-    Ok(steps)
+    Ok(true)
 }
 
 /// Where a run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum State {
-    /// Waiting for the start time.
+    /// Opening the robot's links (waking the base up).
+    Starting,
+    /// Waiting for the start time, the robot ready.
     Waiting,
     /// Running the controller.
     Running,
@@ -70,6 +79,7 @@ impl State {
     /// The word in the status file.
     pub fn name(self) -> &'static str {
         match self {
+            State::Starting => "starting",
             State::Waiting => "waiting",
             State::Running => "running",
             State::Finished => "finished",
@@ -88,7 +98,7 @@ impl State {
 /// controller = "/home/root/gianduja/controller.gfsm"
 /// method = "gianduja"
 /// checksum = "5d41402a"
-/// state = "running"
+/// state = "running"      # starting | waiting | running | finished | stopped | failed
 /// step = 532
 /// pfsm_state = 1
 /// started_unix_ms = 1765600000000

@@ -316,3 +316,32 @@ fn a_dry_run_waits_for_its_start_time_and_keeps_its_status() {
     assert!(started_ms >= start, "{started_ms} < {start}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_signal_while_waiting_for_the_start_time_stops_the_run_at_once() {
+    let dir = temp_dir("wait-stop");
+    let controller = explorer(&dir);
+    let status_file = dir.join("status.toml");
+    let start = runtime::onboard::unix_ms() + 30_000;
+    let child = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "null",
+        "--id",
+        "5",
+        "--start-at",
+        &start.to_string(),
+        "--status",
+        status_file.to_str().unwrap(),
+    ]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(status(&status_file).contains("state = \"waiting\""));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let (out, waited) = finish(child);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(waited < Duration::from_secs(3), "it waited {waited:?} for its start time");
+    assert!(text(&out.stdout).contains("robot 5: stopped by a signal before its start time"), "{}", text(&out.stdout));
+    assert!(status(&status_file).contains("state = \"stopped\""));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -165,14 +165,8 @@ pub(super) fn swarm(s: Swarm) -> Result<()> {
             let at_unix_ms = runtime::onboard::unix_ms() + (delay_s * 1000.0) as u64;
             println!("starting {} robots at {at_unix_ms} (in {delay_s} s)", robots.len());
             let start = Start { at_unix_ms, duration_s: duration, seed };
-            let result = execute("start", &robots, Operation::Start(start), which.jobs);
-            let late = runtime::onboard::unix_ms().saturating_sub(at_unix_ms);
-            if late > 0 {
-                eprintln!(
-                    "warning: the last robot was reached {late} ms after the start time; robots reached late start on arrival (use --in)"
-                );
-            }
-            result
+            // Every robot at once: a start must not wait for a batch ahead of it.
+            execute("start", &robots, Operation::Start(start), robots.len())
         }
         Swarm::Stop { which } => {
             let robots = which.resolve()?;

@@ -245,7 +245,7 @@ impl Run {
             controller: std::fs::canonicalize(path).map_or(path.to_string(), |p| p.display().to_string()),
             method: controller.method.name().to_string(),
             checksum: binary::checksum(controller),
-            state: State::Waiting,
+            state: State::Starting,
             step: 0,
             pfsm_state: None,
             started_unix_ms: o.start_at_ms.unwrap_or_else(onboard::unix_ms),
@@ -288,18 +288,31 @@ impl Run {
             });
             failed(e)
         };
+        let mut late_note = String::new();
         if let Some(at) = self.start_at_ms {
+            self.update(|s| s.state = State::Waiting);
+            let came = onboard::idle_until(robot, at, hal::CONTROL_PERIOD, stop)
+                .map_err(|e| fail(format!("robot {} failed while waiting to start: {e}", self.id)))?;
+            if !came {
+                let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
+                self.update(|s| {
+                    s.state = State::Stopped;
+                    s.message = message.clone();
+                });
+                println!("{message}");
+                return Ok(());
+            }
             let late = onboard::unix_ms().saturating_sub(at);
             if late > 1000 {
+                late_note = format!("started {late} ms after the agreed start time; ");
                 eprintln!("epuck-runtime: warning: the start time passed {late} ms ago; starting now");
             }
-            onboard::idle_until(robot, at, hal::CONTROL_PERIOD)
-                .map_err(|e| fail(format!("robot {} failed while waiting to start: {e}", self.id)))?;
         }
         let mut executor = Executor::new(controller, self.id).map_err(|e| failed(e.to_string()))?;
         self.update(|s| {
             s.state = State::Running;
             s.started_unix_ms = onboard::unix_ms();
+            s.message = late_note.clone();
         });
         let mut overruns = 0u64;
         let mut observe = |done: &StepDone<'_>| {
@@ -331,7 +344,7 @@ impl Run {
             Ended::Stopped => (State::Stopped, "stopped by a signal"),
         };
         let message = format!(
-            "robot {}: {how}: {} steps, {} overruns (worst {} ms); wheels stopped",
+            "robot {}: {late_note}{how}: {} steps, {} overruns (worst {} ms); wheels stopped",
             self.id,
             report.steps,
             report.overruns,
