@@ -554,6 +554,20 @@ mod tests {
     }
 
     #[test]
+    fn bad_traces_are_refused_naming_the_line() {
+        assert!(read("", "t.jsonl").unwrap_err().to_string().contains("empty trace"));
+        let e = read("{\"format\": \"other\"}\n", "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("not a gianduja trace"), "{e}");
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let header =
+            serde_json::json!({"format": "gianduja-trace", "mission": {"name": "stop", "toml": mission.source}});
+        let e = read(&format!("{header}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("no steps"), "{e}");
+        let e = read(&format!("{header}\n{{\"tick\": 1, \"robots\": [[0.1]]}}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("t.jsonl, line 2"), "{e:#}");
+    }
+
+    #[test]
     fn the_view_holds_the_arena_and_its_light() {
         let mission = Mission::builtin("stop").unwrap().unwrap();
         let view = View::of(&mission, 720);
