@@ -68,11 +68,18 @@ pub struct Written {
     pub designs: usize,
 }
 
+/// A designed controller's score under `model`: the mean of its evaluation runs. The statistics
+/// compare design instances, so a design counts once however many runs the plan gives it.
+fn design_score(r: &DesignResult, model: &str) -> Option<f64> {
+    let runs = r.scores.get(model).filter(|runs| !runs.is_empty())?;
+    Some(runs.iter().sum::<f64>() / runs.len() as f64)
+}
+
 fn scores_of(results: &[DesignResult], method: Method, mission: &str, model: &str) -> Vec<f64> {
     results
         .iter()
         .filter(|r| r.method == method && r.mission == mission)
-        .flat_map(|r| r.scores.get(model).into_iter().flatten().copied())
+        .filter_map(|r| design_score(r, model))
         .collect()
 }
 
@@ -124,7 +131,7 @@ pub fn report(dir: &Path) -> Result<Written> {
     let _ = writeln!(md, "# {title}\n");
     let _ = writeln!(
         md,
-        "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}).\n",
+        "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.\n",
         plan.methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", "),
         plan.missions.join(", "),
         plan.designs,
@@ -202,29 +209,24 @@ pub fn report(dir: &Path) -> Result<Written> {
         }
     }
 
-    // Aggregate Friedman test per model, blocks = (mission, design index, run).
+    // Aggregate Friedman test per model, blocks = (mission, design index).
     let _ = writeln!(md, "## Aggregate: Friedman test over missions\n");
     let _ = writeln!(html_body, "<h2>Aggregate: Friedman test over missions</h2>");
     for model in &models {
         let mut blocks = Vec::new();
         for mission in &plan.missions {
             for index in 0..plan.designs {
-                let per_method: Vec<Option<&Vec<f64>>> = plan
+                let block: Option<Vec<f64>> = plan
                     .methods
                     .iter()
                     .map(|&m| {
                         results
                             .iter()
                             .find(|r| r.method == m && &r.mission == mission && r.index == index)
-                            .and_then(|r| r.scores.get(model))
+                            .and_then(|r| design_score(r, model))
                     })
                     .collect();
-                if per_method.iter().all(|s| s.is_some()) {
-                    let runs = per_method.iter().map(|s| s.unwrap().len()).min().unwrap_or(0);
-                    for e in 0..runs {
-                        blocks.push(per_method.iter().map(|s| s.unwrap()[e]).collect::<Vec<f64>>());
-                    }
-                }
+                blocks.extend(block);
             }
         }
         let Some(ranks) = average_ranks(&plan.methods, &blocks) else {
@@ -428,5 +430,28 @@ mod tests {
         let r = average_ranks(&methods, &blocks).unwrap();
         assert!((r.ranks[0] - 4.0 / 3.0).abs() < 1e-12 && (r.ranks[1] - 5.0 / 3.0).abs() < 1e-12);
         assert!((r.half_width - 2.776445 * 2f64.sqrt() / 6.0).abs() < 1e-5, "{}", r.half_width);
+    }
+
+    fn result(index: u32, design_runs: &[f64]) -> DesignResult {
+        DesignResult {
+            id: index as usize,
+            method: Method::Gianduja,
+            mission: "stop".into(),
+            index,
+            seed: 1,
+            budget: 1350,
+            controller: "controller.gfsm".into(),
+            design_mean_score: 0.0,
+            scores: [("design".to_string(), design_runs.to_vec())].into(),
+            seconds: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_design_counts_once_with_the_mean_of_its_runs() {
+        let results = [result(0, &[1.0, 3.0]), result(1, &[10.0]), result(2, &[])];
+        assert_eq!(scores_of(&results, Method::Gianduja, "stop", "design"), [2.0, 10.0]);
+        assert!(scores_of(&results, Method::Gianduja, "stop", "pseudo-reality").is_empty());
+        assert!(scores_of(&results, Method::Chocolate, "stop", "design").is_empty());
     }
 }
