@@ -53,6 +53,11 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));
     assert_eq!(a, std::fs::read(dir.join("cut.gfsm")).unwrap());
+    // A finished design leaves no checkpoint behind, so the same command runs again.
+    assert!(!checkpoint.exists() && !dir.join("one.gfsm.checkpoint").exists());
+    let rerun = design(&dir, "one.gfsm", &["--threads", "2"]);
+    assert!(rerun.status.success(), "{}", String::from_utf8_lossy(&rerun.stderr));
+    assert_eq!(a, std::fs::read(dir.join("one.gfsm")).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

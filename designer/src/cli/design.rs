@@ -158,6 +158,13 @@ pub(super) fn run(a: Design) -> Result<()> {
     if tty {
         eprintln!();
     }
+    // The controller is written: the checkpoint has served, and keeping it would make the same
+    // command refuse to run again.
+    if let Err(e) = std::fs::remove_file(&checkpoint)
+        && e.kind() != std::io::ErrorKind::NotFound
+    {
+        eprintln!("warning: could not remove the finished design's checkpoint {}: {e}", checkpoint.display());
+    }
     let c = &outcome.controller;
     println!(
         "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
