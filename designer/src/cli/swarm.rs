@@ -22,9 +22,14 @@ pub(super) struct Which {
     /// The robots file (TOML): names, hosts, ids, directories, ssh options.
     #[arg(long, value_name = "FILE", conflicts_with = "hosts")]
     robots: Option<PathBuf>,
+}
+
+/// How many robots are worked on at once (a start reaches them all at once).
+#[derive(Debug, Args)]
+pub(super) struct Jobs {
     /// At most this many robots at once.
-    #[arg(long, default_value_t = 10)]
-    jobs: usize,
+    #[arg(long = "jobs", default_value_t = 10)]
+    at_once: usize,
 }
 
 impl Which {
@@ -43,6 +48,8 @@ pub(super) struct Flash {
     controller: Option<PathBuf>,
     #[command(flatten)]
     which: Which,
+    #[command(flatten)]
+    jobs: Jobs,
     /// Also install this robot binary where a robot's differs (target/robot/epuck-runtime).
     #[arg(long, value_name = "PATH")]
     runtime: Option<PathBuf>,
@@ -71,11 +78,15 @@ pub(super) enum Swarm {
     Stop {
         #[command(flatten)]
         which: Which,
+        #[command(flatten)]
+        jobs: Jobs,
     },
     /// Which robot has which controller installed, and what runs.
     Status {
         #[command(flatten)]
         which: Which,
+        #[command(flatten)]
+        jobs: Jobs,
     },
 }
 
@@ -131,7 +142,7 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
 pub(super) fn flash(a: Flash) -> Result<()> {
     let robots = a.which.resolve()?;
     if a.rollback {
-        return execute("rollback", &robots, Operation::Rollback, a.which.jobs);
+        return execute("rollback", &robots, Operation::Rollback, a.jobs.at_once);
     }
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
     let controller = read_controller(path, None, false)?;
@@ -152,7 +163,7 @@ pub(super) fn flash(a: Flash) -> Result<()> {
         payload.checksum,
         robots.len()
     );
-    execute("flash", &robots, Operation::Flash(Arc::new(payload)), a.which.jobs)
+    execute("flash", &robots, Operation::Flash(Arc::new(payload)), a.jobs.at_once)
 }
 
 pub(super) fn swarm(s: Swarm) -> Result<()> {
@@ -168,13 +179,13 @@ pub(super) fn swarm(s: Swarm) -> Result<()> {
             // Every robot at once: a start must not wait for a batch ahead of it.
             execute("start", &robots, Operation::Start(start), robots.len())
         }
-        Swarm::Stop { which } => {
+        Swarm::Stop { which, jobs } => {
             let robots = which.resolve()?;
-            execute("stop", &robots, Operation::Stop, which.jobs)
+            execute("stop", &robots, Operation::Stop, jobs.at_once)
         }
-        Swarm::Status { which } => {
+        Swarm::Status { which, jobs } => {
             let robots = which.resolve()?;
-            execute("status", &robots, Operation::Status, which.jobs)
+            execute("status", &robots, Operation::Status, jobs.at_once)
         }
     }
 }
