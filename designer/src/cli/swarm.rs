@@ -28,7 +28,7 @@ pub(super) struct Which {
 #[derive(Debug, Args)]
 pub(super) struct Jobs {
     /// At most this many robots at once.
-    #[arg(long = "jobs", default_value_t = 10)]
+    #[arg(long = "jobs", value_name = "N", default_value_t = 10)]
     at_once: usize,
 }
 
