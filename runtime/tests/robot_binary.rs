@@ -345,3 +345,25 @@ fn a_signal_while_waiting_for_the_start_time_stops_the_run_at_once() {
     assert!(status(&status_file).contains("state = \"stopped\""));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_file_that_is_not_an_i2c_bus_is_refused_before_the_base_is_touched() {
+    // /dev/null opens, but the kernel refuses it every I2C request. (A bus that fails in the
+    // middle of a run is tested on the library, against an emulated bus: tests/tests/real_backend.rs.)
+    let dir = temp_dir("not-i2c");
+    let controller = explorer(&dir);
+    let (mut master, path, _keep) = pty();
+    let started = Instant::now();
+    let out = Command::new(BIN)
+        .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/null", "--id", "3"])
+        .args(["--calibration", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("cannot open the I2C bus /dev/null") && e.contains("not an I2C adapter"), "{e}");
+    assert!(started.elapsed() < Duration::from_secs(5));
+    let mut buf = [0u8; 16];
+    assert!(matches!(master.read(&mut buf), Err(_) | Ok(0)), "the base was written to");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -38,5 +38,12 @@ pub fn open_serial(path: &str) -> Result<TTYPort, OpenError> {
 
 /// Opens the I2C bus.
 pub fn open_i2c(path: &str) -> Result<I2cdev, OpenError> {
-    I2cdev::new(path).map_err(|e| OpenError { what: "the I2C bus", path: path.into(), message: e.to_string() })
+    I2cdev::new(path).map_err(|e| {
+        let mut message = e.to_string();
+        // The kernel's answer when the file is not an I2C adapter.
+        if message.starts_with("ENOTTY") {
+            message.push_str(" (not an I2C adapter; the e-puck's boards are on /dev/i2c-3)");
+        }
+        OpenError { what: "the I2C bus", path: path.into(), message }
+    })
 }
