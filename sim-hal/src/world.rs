@@ -748,19 +748,10 @@ impl<'a> World<'a> {
         let run = horizontal / light[2].max(1e-12);
         // Bodies: the ray enters body k at horizontal distance t, at height rise·t.
         let body_reach = BODY_HEIGHT_M * run + BODY_RADIUS_M;
-        let everyone: Vec<usize>;
-        let candidates = if body_reach <= CLOSE_M {
-            self.close(i)
-        } else if body_reach <= self.near_radius {
-            self.near(i)
-        } else {
-            everyone = (0..self.poses.len()).filter(|&k| k != i).collect();
-            &everyone
-        };
         // Only bodies ahead, within a radius of the ray and before the light, can block it.
         // Tested without branches: most candidates fail, unpredictably.
         let mut blocked = false;
-        for &k in candidates {
+        let mut test = |k: usize| {
             let oc = self.poses[k].position - p;
             let along = oc.dot(&dir);
             let across = dir.x * oc.y - dir.y * oc.x;
@@ -770,6 +761,13 @@ impl<'a> World<'a> {
                 & (along <= body_reach)
                 & (along - BODY_RADIUS_M <= horizontal)
                 & (rise * enter.max(0.0) < BODY_HEIGHT_M);
+        };
+        if body_reach <= CLOSE_M {
+            self.close(i).iter().for_each(|&k| test(k));
+        } else if body_reach <= self.near_radius {
+            self.near(i).iter().for_each(|&k| test(k));
+        } else {
+            (0..self.poses.len()).filter(|&k| k != i).for_each(test);
         }
         if blocked {
             return true;
