@@ -16,16 +16,25 @@ const LINE_H: f64 = 17.0;
 
 /// The controller as a standalone SVG document.
 pub fn svg(controller: &Controller) -> String {
+    svg_with_ids(controller, "arrow")
+}
+
+/// [`svg`], its arrowhead marker named `marker_id`: SVGs inlined in one HTML page need ids of
+/// their own.
+pub fn svg_with_ids(controller: &Controller, marker_id: &str) -> String {
     match &controller.body {
-        Body::Pfsm(_) => pfsm_svg(controller),
+        Body::Pfsm(_) => pfsm_svg(controller, marker_id),
         Body::Network(n) => network_svg(controller.method, &n.weights),
     }
 }
 
+/// Wide enough for the footnote under a one-state machine.
+const MIN_WIDTH: f64 = 700.0;
+
 /// A transition's label: its states, its curve (start, control point, end), its text.
 type EdgeLabel = (usize, usize, [(f64, f64); 3], String);
 
-fn pfsm_svg(c: &Controller) -> String {
+fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
     let method = c.method;
     let pfsm = c.pfsm().expect("a PFSM");
     let n = pfsm.states.len();
@@ -35,26 +44,25 @@ fn pfsm_svg(c: &Controller) -> String {
         .enumerate()
         .map(|(i, s)| behaviour_label(method, i, &s.behaviour).split("\\n").map(String::from).collect())
         .collect();
-    // States on a circle (a row for two), wide enough for the labels.
-    let radius = if n <= 1 {
-        0.0
-    } else if n == 2 {
-        240.0
-    } else {
-        270.0
+    // One state in the middle, two in a row (S0 on the left), more on a circle clockwise from
+    // the top; wide enough for the labels.
+    let radius = match n {
+        0 | 1 => 0.0,
+        2 => 240.0,
+        _ => 270.0,
     };
-    let (width, height) = (2.0 * radius + BOX_W + 240.0, 2.0 * radius + 200.0 + if n == 2 { -200.0 } else { 0.0 });
+    let width = (2.0 * radius + BOX_W + 240.0).max(MIN_WIDTH);
+    let height = if n == 2 { 2.0 * radius } else { 2.0 * radius + 200.0 };
     let (cx, cy) = (width / 2.0, height / 2.0);
     let centre = |i: usize| -> (f64, f64) {
-        if n == 1 {
-            return (cx, cy);
+        match n {
+            0 | 1 => (cx, cy),
+            2 => (if i == 0 { cx - radius } else { cx + radius }, cy),
+            _ => {
+                let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::TAU * i as f64 / n as f64;
+                (cx + radius * a.cos(), cy + radius * a.sin())
+            }
         }
-        let a = if n == 2 {
-            std::f64::consts::PI * i as f64
-        } else {
-            -std::f64::consts::FRAC_PI_2 + std::f64::consts::TAU * i as f64 / n as f64
-        };
-        (cx - radius * a.cos() * if n == 2 { 1.0 } else { -1.0 }, cy + radius * a.sin())
     };
     let box_h = |i: usize| 14.0 + LINE_H * labels[i].len() as f64;
     let mut out = String::new();
@@ -64,7 +72,7 @@ fn pfsm_svg(c: &Controller) -> String {
     );
     let _ = writeln!(
         out,
-        r##"<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>"##
+        r##"<defs><marker id="{marker_id}" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>"##
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
     // Edges first, under the boxes; their labels after every edge, so that no edge crosses a label.
@@ -101,7 +109,7 @@ fn pfsm_svg(c: &Controller) -> String {
             let (ex, ey) = clip(x2, y2, (mx, my), box_h(j));
             let _ = writeln!(
                 out,
-                r##"<path d="M {sx:.1} {sy:.1} Q {mx:.1} {my:.1} {ex:.1} {ey:.1}" fill="none" stroke="#333" stroke-width="1.6" marker-end="url(#arrow)"/>"##
+                r##"<path d="M {sx:.1} {sy:.1} Q {mx:.1} {my:.1} {ex:.1} {ey:.1}" fill="none" stroke="#333" stroke-width="1.6" marker-end="url(#{marker_id})"/>"##
             );
             edge_labels.push((i, j, [(sx, sy), (mx, my), (ex, ey)], condition_label(method, t)));
         }
@@ -194,7 +202,7 @@ fn network_svg(method: Method, weights: &[f64]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif" font-size="11"><rect width="100%" height="100%" fill="white"/>"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif" font-size="11"><rect width="100%" height="100%" fill="white"/>"#
     );
     for (j, name) in inputs.iter().enumerate() {
         let x = left + cell * (j as f64 + 0.5);

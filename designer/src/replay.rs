@@ -15,13 +15,15 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use fsm_format::Method;
+use fsm_format::{BehaviourKind, Method};
 use nalgebra::Vector2;
 use plotters::prelude::*;
 use serde_json::Value;
 use sim_hal::Mission;
+use sim_hal::mission::REFERENCE_SUFFIX;
 
 use crate::plots::register_font;
+use crate::trace::TRACE_VERSION;
 
 /// One robot in one step.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,26 +68,41 @@ pub struct Trace {
     pub steps: Vec<Step>,
 }
 
-/// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors).
+/// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors). Every
+/// step must follow the one before (tick + 1) with the same robots and the same beacon presence,
+/// so that a step's index and its tick agree in the page and in the frames.
 pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let Some((_, first)) = lines.next() else { bail!("{origin}: empty trace") };
-    let header: Value = serde_json::from_str(first).with_context(|| format!("{origin}, line 1: not JSON"))?;
+    let Some((h, first)) = lines.next() else { bail!("{origin}: empty trace") };
+    let header: Value = serde_json::from_str(first).with_context(|| format!("{origin}, line {}: not JSON", h + 1))?;
     if header["format"] != "gianduja-trace" {
-        bail!("{origin}: not a gianduja trace (line 1 has no \"format\": \"gianduja-trace\")");
+        bail!("{origin}: not a gianduja trace (line {} has no \"format\": \"gianduja-trace\")", h + 1);
+    }
+    if header["version"].as_u64() != Some(u64::from(TRACE_VERSION)) {
+        bail!("{origin}: trace version {} is not one this gianduja reads ({TRACE_VERSION})", header["version"]);
     }
     let name = header["mission"]["name"].as_str().unwrap_or("");
     let source = header["mission"]["toml"].as_str().with_context(|| format!("{origin}: the header has no mission"))?;
-    let mission = Mission::parse(source, &format!("{origin} (its mission)"), name.ends_with("@reference"))
+    let mission = Mission::parse(source, &format!("{origin} (its mission)"), name.ends_with(REFERENCE_SUFFIX))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let case_name = header["case"].as_str().unwrap_or("");
-    let case = mission.cases.iter().position(|c| c.name == case_name).unwrap_or(0);
-    let method = header["controller"]["method"].as_str().and_then(|m| m.parse().ok());
-    let mut steps = Vec::new();
+    let Some(case) = mission.cases.iter().position(|c| c.name == case_name) else {
+        bail!("{origin}: the header's case {} is not one of the mission's", header["case"]);
+    };
+    let method = match header["controller"]["method"].as_str() {
+        Some(m) => Some(m.parse::<Method>().map_err(|e| anyhow::anyhow!("{origin}: the header's method: {e}"))?),
+        None => None,
+    };
+    let mut steps: Vec<Step> = Vec::new();
+    let mut line_of = Vec::new();
     for (n, line) in lines {
         let at = || format!("{origin}, line {}", n + 1);
         let v: Value = serde_json::from_str(line).with_context(at)?;
         let num = |v: &Value| v.as_f64().with_context(at);
+        let byte = |v: &Value| match v {
+            Value::Null => Ok(0),
+            v => v.as_u64().and_then(|b| u8::try_from(b).ok()).with_context(|| format!("{}: {v} is not a byte", at())),
+        };
         let robots = v["robots"]
             .as_array()
             .with_context(at)?
@@ -96,40 +113,67 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
                     y: num(&r[1])?,
                     heading: num(&r[2])?,
                     behaviour: r[4].as_str().map(str::to_string),
-                    byte: r[5].as_u64().unwrap_or(0) as u8,
+                    byte: byte(&r[5])?,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
         let beacon = match &v["beacon"] {
-            Value::Array(b) => Some((num(&b[0])?, num(&b[1])?, b[2].as_u64().unwrap_or(0) as u8)),
+            Value::Array(b) => Some((num(&b[0])?, num(&b[1])?, byte(&b[2])?)),
             _ => None,
         };
-        steps.push(Step {
-            tick: v["tick"].as_u64().with_context(at)? as u32,
-            score: v["score"].as_f64().unwrap_or(f64::NAN),
-            robots,
-            beacon,
-        });
+        let tick =
+            v["tick"].as_u64().and_then(|t| u32::try_from(t).ok()).with_context(|| format!("{}: no tick", at()))?;
+        steps.push(Step { tick, score: v["score"].as_f64().unwrap_or(f64::NAN), robots, beacon });
+        line_of.push(n + 1);
     }
     if steps.is_empty() {
         bail!("{origin}: the trace has a header but no steps");
     }
-    Ok(Trace { mission, case, method, header, steps })
+    let trace = Trace { mission, case, method, header, steps };
+    trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
+    Ok(trace)
 }
 
-/// The behaviours, in palette order (their names in traces).
-pub const BEHAVIOURS: [&str; 8] = [
-    "exploration",
-    "stop",
-    "phototaxis",
-    "anti-phototaxis",
-    "attraction",
-    "repulsion",
-    "attraction-to-message",
-    "repulsion-from-message",
-];
+impl Trace {
+    /// Whether every step follows the one before (tick + 1) with as many robots and the same
+    /// beacon presence: the page and the frames index steps by tick. Else the step and why.
+    fn check(&self) -> Result<(), (usize, String)> {
+        let Some(first) = self.steps.first() else { return Err((0, "the trace has no steps".into())) };
+        for (k, pair) in self.steps.windows(2).enumerate() {
+            let (before, step) = (&pair[0], &pair[1]);
+            if step.tick != before.tick + 1 {
+                return Err((
+                    k + 1,
+                    format!("tick {} follows tick {}; a trace has every step, in order", step.tick, before.tick),
+                ));
+            }
+            if step.robots.len() != first.robots.len() {
+                return Err((
+                    k + 1,
+                    format!("{} robots, the first step has {}", step.robots.len(), first.robots.len()),
+                ));
+            }
+            if step.beacon.is_some() != first.beacon.is_some() {
+                return Err((k + 1, "the beacon appears or vanishes".into()));
+            }
+        }
+        Ok(())
+    }
 
-/// Body colour of each behaviour, then of a network-controlled robot.
+    /// [`Trace::check`] for traces built in code.
+    fn checked(&self) -> Result<()> {
+        self.check().map_err(|(k, e)| anyhow::anyhow!("step {k} of the trace: {e}"))
+    }
+}
+
+/// A behaviour's place in the palette (its AutoMoDe code), from its name in a trace; None for a
+/// network-controlled robot.
+fn palette_index(behaviour: Option<&str>) -> Option<usize> {
+    let name = behaviour?;
+    BehaviourKind::ALL.iter().position(|b| b.name() == name)
+}
+
+/// Body colour of each behaviour (by AutoMoDe code), then of a network-controlled robot.
 pub const BODY_COLOURS: [[u8; 3]; 9] = [
     [67, 99, 216],  // exploration: blue
     [230, 25, 75],  // stop: red
@@ -144,7 +188,7 @@ pub const BODY_COLOURS: [[u8; 3]; 9] = [
 
 /// The body colour of a robot running `behaviour`.
 pub fn body_colour(behaviour: Option<&str>) -> [u8; 3] {
-    behaviour.and_then(|b| BEHAVIOURS.iter().position(|n| *n == b)).map_or(BODY_COLOURS[8], |i| BODY_COLOURS[i])
+    palette_index(behaviour).map_or(BODY_COLOURS[8], |i| BODY_COLOURS[i])
 }
 
 /// The ring colour of a broadcast byte (the colours of the robots' LEDs, black for 120).
@@ -270,6 +314,7 @@ fn message_label(method: Option<Method>, byte: u8) -> String {
 
 /// The self-contained HTML page that animates `trace`.
 pub fn html(trace: &Trace) -> Result<String> {
+    trace.checked()?;
     let view = View::of(&trace.mission, SIZE);
     let floor = png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?;
     let robots = trace.steps[0].robots.len();
@@ -279,11 +324,8 @@ pub fn html(trace: &Trace) -> Result<String> {
     let mut bytes_seen: Vec<u8> = Vec::new();
     let mut behaviours_seen: Vec<usize> = Vec::new();
     for (k, s) in trace.steps.iter().enumerate() {
-        if s.robots.len() != robots {
-            bail!("tick {}: {} robots, the first step has {robots}", s.tick, s.robots.len());
-        }
         for r in &s.robots {
-            let b = r.behaviour.as_deref().and_then(|b| BEHAVIOURS.iter().position(|n| *n == b)).unwrap_or(8);
+            let b = palette_index(r.behaviour.as_deref()).unwrap_or(8);
             if !behaviours_seen.contains(&b) {
                 behaviours_seen.push(b);
             }
@@ -330,7 +372,7 @@ pub fn html(trace: &Trace) -> Result<String> {
             format!(
                 "<li><span class=dot style=\"background:{}\"></span>{}</li>",
                 hex(BODY_COLOURS[b]),
-                BEHAVIOURS.get(b).copied().unwrap_or("network")
+                BehaviourKind::ALL.get(b).map_or("network", |k| k.name())
             )
         })
         .chain(bytes_seen.iter().map(|&b| {
@@ -395,6 +437,7 @@ function robot(k, i) {{ const o = (k * D.n + i) * 5; return D.frames.subarray(o,
 function disc(x, y, r, colour) {{ g.fillStyle = colour; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.fill(); }}
 function ring(x, y, r, colour) {{ g.strokeStyle = colour; g.lineWidth = 3; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.stroke(); }}
 function draw() {{
+  g.clearRect(0, 0, canvas.width, canvas.height);
   if (floor.complete) g.drawImage(floor, 0, 0);
   for (const [x, y] of D.lights) {{ disc(x, y, 9, "#ffd400"); ring(x, y, 12, "#b08a00"); }}
   const r = D.radius * D.scale;
@@ -465,6 +508,9 @@ if (wanted) show(parseInt(wanted[1], 10) - D.first); else {{ show(0); play(true)
 
 /// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it.
 pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<()> {
+    if index >= trace.steps.len() {
+        bail!("the trace has {} steps, not a step {index}", trace.steps.len());
+    }
     register_font()?;
     let view = View::of(&trace.mission, SIZE);
     let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e}", path.display());
@@ -528,12 +574,28 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     if every == 0 {
         bail!("--every must be at least 1");
     }
+    trace.checked()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's).
+    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+        let path = entry?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with("frame-") && name.ends_with(".png") {
+            std::fs::remove_file(&path).with_context(|| format!("cannot remove the old frame {}", path.display()))?;
+        }
+    }
     let view = View::of(&trace.mission, SIZE);
     let floor_rgb = floor(&trace.mission, trace.case, view);
+    let last = trace.steps.len() - 1;
+    // Zero-padded to the last tick's digits, so that names sort as ticks do.
+    let digits = trace.steps[last].tick.to_string().len().max(4);
+    let mut indices: Vec<usize> = (0..trace.steps.len()).step_by(every).collect();
+    if indices.last() != Some(&last) {
+        indices.push(last); // the final step, with the final score
+    }
     let mut written = Vec::new();
-    for index in (0..trace.steps.len()).step_by(every) {
-        let path = dir.join(format!("frame-{:04}.png", trace.steps[index].tick));
+    for index in indices {
+        let path = dir.join(format!("frame-{:0digits$}.png", trace.steps[index].tick));
         frame(trace, index, &floor_rgb, &path, trails)?;
         written.push(path);
     }
@@ -559,12 +621,36 @@ mod tests {
         let e = read("{\"format\": \"other\"}\n", "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("not a gianduja trace"), "{e}");
         let mission = Mission::builtin("stop").unwrap().unwrap();
-        let header =
-            serde_json::json!({"format": "gianduja-trace", "mission": {"name": "stop", "toml": mission.source}});
-        let e = read(&format!("{header}\n"), "t.jsonl").unwrap_err().to_string();
+        let header = |version: u32, case: &str| {
+            serde_json::json!({"format": "gianduja-trace", "version": version, "case": case,
+                "mission": {"name": "stop", "toml": mission.source}})
+        };
+        let case = mission.cases[0].name.as_str();
+        let e = read(&format!("{}\n", header(1, case)), "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("no steps"), "{e}");
-        let e = read(&format!("{header}\n{{\"tick\": 1, \"robots\": [[0.1]]}}\n"), "t.jsonl").unwrap_err();
+        let e = read(&format!("{}\n", header(2, case)), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("trace version 2"), "{e}");
+        let e = read(&format!("{}\n", header(1, "purple")), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("case \"purple\""), "{e}");
+        let h = header(1, case);
+        let e = read(&format!("{h}\n{{\"tick\": 1, \"robots\": [[0.1]]}}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("t.jsonl, line 2"), "{e:#}");
+        // A step must follow the one before, with the same robots; a byte is a byte.
+        let step = |tick: u32, robots: usize, byte: u32| {
+            let robot = serde_json::json!([0.1, 0.2, 0.0, 0, "stop", byte]);
+            serde_json::json!({"tick": tick, "score": 0.0, "robots": vec![robot; robots], "beacon": null})
+        };
+        let trace = |steps: &[serde_json::Value]| {
+            let body: Vec<String> = steps.iter().map(|s| s.to_string()).collect();
+            read(&format!("{h}\n{}\n", body.join("\n")), "t.jsonl").map(|t| t.steps.len())
+        };
+        assert_eq!(trace(&[step(1, 2, 0), step(2, 2, 85)]).unwrap(), 2);
+        let e = trace(&[step(1, 2, 0), step(3, 2, 0)]).unwrap_err().to_string();
+        assert!(e.contains("line 3: tick 3 follows tick 1"), "{e}");
+        let e = trace(&[step(1, 2, 0), step(2, 3, 0)]).unwrap_err().to_string();
+        assert!(e.contains("line 3: 3 robots, the first step has 2"), "{e}");
+        let e = trace(&[step(1, 2, 300)]).unwrap_err().to_string();
+        assert!(e.contains("line 2: 300 is not a byte"), "{e}");
     }
 
     #[test]
@@ -578,5 +664,8 @@ mod tests {
         assert!((p.x - 0.5 / view.scale).abs() < 1e-12 && p.y > 0.9);
         assert_eq!(body_colour(Some("stop")), [230, 25, 75]);
         assert_eq!(body_colour(None), BODY_COLOURS[8]);
+        for k in BehaviourKind::ALL {
+            assert_eq!(body_colour(Some(k.name())), BODY_COLOURS[usize::from(k.code())], "{}", k.name());
+        }
     }
 }

@@ -308,7 +308,7 @@ pub fn report(dir: &Path) -> Result<Written> {
         let path = layout.root.join("designs").join(dir_name(&layout, r)).join(&r.controller);
         let Ok(bytes) = std::fs::read(&path) else { continue };
         let Ok(c) = fsm_format::binary::decode(&bytes) else { continue };
-        let svg = diagram::svg(&c);
+        let svg = diagram::svg_with_ids(&c, &format!("arrow-{}", r.id));
         let file = figures_dir.join(format!("controller-{:04}.svg", r.id));
         write_atomic(&file, svg.as_bytes())?;
         figures.push(file.clone());

@@ -142,13 +142,25 @@ fn frames_and_diagrams_are_drawn() {
     let out =
         gianduja(&["replay", trace_file.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "400"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let mut names: Vec<String> =
-        std::fs::read_dir(&frames).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    names.sort();
-    assert_eq!(names, ["frame-0001.png", "frame-0401.png", "frame-0801.png"]);
+    let names = || {
+        let mut names: Vec<String> = std::fs::read_dir(&frames)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    // Every 400th step, and the last one (its final score).
+    assert_eq!(names(), ["frame-0001.png", "frame-0401.png", "frame-0801.png", "frame-1200.png"]);
     let image = decode(&frames.join("frame-0401.png"));
     assert_eq!((image.0, image.1), (replay::SIZE, replay::SIZE));
     assert!(robots_drawn(&image, &trace, 400) >= 19);
+    // Another stride replaces the frames instead of mixing with them; other files stay.
+    std::fs::write(frames.join("notes.txt"), "mine").unwrap();
+    let out =
+        gianduja(&["replay", trace_file.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "600"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(names(), ["frame-0001.png", "frame-0601.png", "frame-1200.png", "notes.txt"]);
 
     // Diagrams: a PFSM by our own layout, a network as its weights.
     let c = common::import(&dir, "d", "gianduja2", STRING);

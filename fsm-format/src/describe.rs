@@ -89,14 +89,7 @@ pub fn describe(controller: &Controller) -> String {
     let mut out = String::new();
     match &controller.body {
         Body::Pfsm(pfsm) => {
-            let _ = writeln!(
-                out,
-                "{} PFSM ({}), {} states, {} transitions",
-                method.paper_name(),
-                method.reference_model(),
-                pfsm.states.len(),
-                pfsm.transition_count()
-            );
+            let _ = writeln!(out, "{} PFSM ({}), {}", method.paper_name(), method.reference_model(), pfsm.size_text());
             for (i, s) in pfsm.states.iter().enumerate() {
                 let initial = if i == 0 { " (initial)" } else { "" };
                 let _ = writeln!(out, "state {i}{initial}: {}", behaviour(method, &s.behaviour));

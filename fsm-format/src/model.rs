@@ -431,6 +431,12 @@ impl Pfsm {
     pub fn transition_count(&self) -> usize {
         self.states.iter().map(|s| s.transitions.len()).sum()
     }
+
+    /// Its size in words: "1 state, 2 transitions".
+    pub fn size_text(&self) -> String {
+        let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+        format!("{}, {}", plural(self.states.len(), "state"), plural(self.transition_count(), "transition"))
+    }
 }
 
 impl Network {

@@ -68,3 +68,18 @@ fn exports_of_the_fixtures_match_their_sources_token_for_token_up_to_message_byt
         assert_eq!(ours, theirs, "line {line}");
     }
 }
+
+#[test]
+fn a_machine_tells_its_size_in_words() {
+    let size = |s: &str| {
+        let parsed = automode::parse(Method::Chocolate, s, automode::Options { strict: true }).unwrap();
+        parsed.controller.pfsm().unwrap().size_text()
+    };
+    assert_eq!(size("--nstates 1 --s0 0 --rwm0 5"), "1 state, 0 transitions");
+    assert_eq!(
+        size(
+            "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.5 --s1 1 --n1 1 --n1x0 0 --c1x0 1 --p1x0 0.5"
+        ),
+        "2 states, 2 transitions"
+    );
+}

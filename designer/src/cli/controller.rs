@@ -183,7 +183,7 @@ fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &
 
 fn summary(c: &fsm_format::Controller) -> String {
     match c.pfsm() {
-        Some(p) => format!("{} PFSM, {} states, {} transitions", c.method, p.states.len(), p.transition_count()),
+        Some(p) => format!("{} PFSM, {}", c.method, p.size_text()),
         None => format!("{} network", c.method),
     }
 }

@@ -469,7 +469,7 @@ fn load(path: &str, method: Option<Method>) -> Result<Controller, Failure> {
 
 fn summary(c: &Controller) -> String {
     let body = match (c.pfsm(), c.network()) {
-        (Some(p), _) => format!("PFSM, {} states, {} transitions", p.states.len(), p.transition_count()),
+        (Some(p), _) => format!("PFSM, {}", p.size_text()),
         (None, Some(_)) => {
             format!("network, {} inputs × {} outputs", c.method.network_inputs(), c.method.network_outputs())
         }
