@@ -75,7 +75,7 @@ fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
         r##"<defs><marker id="{marker_id}" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>"##
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    // Edges first, under the boxes; their labels after every edge, so that no edge crosses a label.
+    // Edges first, then the boxes over them, then every label on top (no edge or box hides one).
     let mut edge_labels: Vec<EdgeLabel> = Vec::new();
     for (i, s) in pfsm.states.iter().enumerate() {
         let mut seen: Vec<(u8, usize)> = Vec::new();
@@ -114,36 +114,7 @@ fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
             edge_labels.push((i, j, [(sx, sy), (mx, my), (ex, ey)], condition_label(method, t)));
         }
     }
-    // The labels of the edges between one pair of states (either way) are spread along their
-    // edges, so that they do not sit on top of each other.
-    let pair = |i: usize, j: usize| (i.min(j), i.max(j));
-    for (n, (i, j, [(sx, sy), (mx, my), (ex, ey)], label)) in edge_labels.iter().enumerate() {
-        let siblings: Vec<usize> =
-            (0..edge_labels.len()).filter(|&m| pair(edge_labels[m].0, edge_labels[m].1) == pair(*i, *j)).collect();
-        let rank = siblings.iter().position(|&m| m == n).unwrap_or(0) as f64;
-        let spread = (rank - (siblings.len() as f64 - 1.0) / 2.0) * 0.16;
-        // Along the direction i → j of the pair's first edge, whichever way this one runs.
-        let t = (0.5 + if i < j { spread } else { -spread }).clamp(0.15, 0.85);
-        let point = |a: f64, b: f64, c: f64| (1.0 - t) * (1.0 - t) * a + 2.0 * (1.0 - t) * t * b + t * t * c;
-        let (lx, ly) = (point(*sx, *mx, *ex), point(*sy, *my, *ey));
-        let lines: Vec<&str> = label.split("\\n").collect();
-        let width = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 7.4 + 8.0;
-        let _ = writeln!(
-            out,
-            r##"<rect x="{:.1}" y="{:.1}" width="{width:.1}" height="{:.1}" rx="3" fill="white" fill-opacity="0.9"/>"##,
-            lx - width / 2.0,
-            ly - 13.0,
-            LINE_H * lines.len() as f64 + 4.0
-        );
-        for (line, text) in lines.iter().enumerate() {
-            let _ = writeln!(
-                out,
-                r##"<text x="{lx:.1}" y="{:.1}" text-anchor="middle" fill="#104080">{}</text>"##,
-                ly + LINE_H * line as f64,
-                escape(text)
-            );
-        }
-    }
+    // The boxes over the edges, the labels over both (a crowded pair pushes labels near a box).
     for (i, state_lines) in labels.iter().enumerate() {
         let (x, y) = centre(i);
         let h = box_h(i);
@@ -161,6 +132,36 @@ fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
                 out,
                 r#"<text x="{x:.1}" y="{:.1}" text-anchor="middle" font-weight="{weight}">{}</text>"#,
                 y - h / 2.0 + 20.0 + LINE_H * line as f64,
+                escape(text)
+            );
+        }
+    }
+    // The labels of the edges between one pair of states (either way) are spread along their
+    // edges, so that they do not sit on top of each other.
+    let pair = |i: usize, j: usize| (i.min(j), i.max(j));
+    for (e, (i, j, [(sx, sy), (mx, my), (ex, ey)], label)) in edge_labels.iter().enumerate() {
+        let siblings: Vec<usize> =
+            (0..edge_labels.len()).filter(|&m| pair(edge_labels[m].0, edge_labels[m].1) == pair(*i, *j)).collect();
+        let rank = siblings.iter().position(|&m| m == e).unwrap_or(0) as f64;
+        let spread = (rank - (siblings.len() as f64 - 1.0) / 2.0) * 0.16;
+        // Spread along the pair's curves from the lower-numbered state, whichever way this edge runs.
+        let t = (0.5 + if i < j { spread } else { -spread }).clamp(0.15, 0.85);
+        let point = |a: f64, b: f64, c: f64| (1.0 - t) * (1.0 - t) * a + 2.0 * (1.0 - t) * t * b + t * t * c;
+        let (lx, ly) = (point(*sx, *mx, *ex), point(*sy, *my, *ey));
+        let lines: Vec<&str> = label.split("\\n").collect();
+        let width = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 7.4 + 8.0;
+        let _ = writeln!(
+            out,
+            r##"<rect x="{:.1}" y="{:.1}" width="{width:.1}" height="{:.1}" rx="3" fill="white" fill-opacity="0.9"/>"##,
+            lx - width / 2.0,
+            ly - 13.0,
+            LINE_H * lines.len() as f64 + 4.0
+        );
+        for (line, text) in lines.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                r##"<text x="{lx:.1}" y="{:.1}" text-anchor="middle" fill="#104080">{}</text>"##,
+                ly + LINE_H * line as f64,
                 escape(text)
             );
         }
