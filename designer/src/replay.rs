@@ -442,7 +442,7 @@ function draw() {{
   for (const [x, y] of D.lights) {{ disc(x, y, 9, "#ffd400"); ring(x, y, 12, "#b08a00"); }}
   const r = D.radius * D.scale;
   if (trails.checked) {{
-    g.lineWidth = 1.5; g.strokeStyle = "rgba(40,40,120,0.45)";
+    g.lineWidth = 2; g.strokeStyle = "rgba(40,40,120,0.45)";
     for (let i = 0; i < D.n; i++) {{
       g.beginPath();
       for (let k = Math.max(0, at - 150); k <= at; k++) {{ const p = robot(k, i); k === Math.max(0, at - 150) ? g.moveTo(px(p[0]), py(p[1])) : g.lineTo(px(p[0]), py(p[1])); }}
@@ -462,7 +462,7 @@ function draw() {{
     g.fillStyle = "#111"; g.beginPath(); g.moveTo(X, Y - r); g.lineTo(X + r, Y); g.lineTo(X, Y + r); g.lineTo(X - r, Y); g.closePath(); g.fill();
   }}
   const tick = D.first + at;
-  readout.textContent = "tick " + tick + " / " + (D.first + D.ticks - 1) + "   t = " + (tick / 10).toFixed(1) + " s   score " + D.scores[at];
+  readout.textContent = "tick " + tick + " / " + (D.first + D.ticks - 1) + "   t = " + (tick / 10).toFixed(1) + " s   score " + (Number.isFinite(D.scores[at]) ? D.scores[at].toFixed(1) : "–");
   slider.value = at;
 }}
 function show(k) {{ at = Math.max(0, Math.min(D.ticks - 1, k)); draw(); }}
@@ -562,7 +562,8 @@ pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails:
         area.draw(&Polygon::new(vec![(cx, cy - ri), (cx + ri, cy), (cx, cy + ri), (cx - ri, cy)], BLACK.filled()))
             .map_err(e)?;
     }
-    let text = format!("tick {}   t = {:.1} s   score {:.1}", step.tick, f64::from(step.tick) / 10.0, step.score);
+    let score = if step.score.is_finite() { format!("{:.1}", step.score) } else { "–".into() };
+    let text = format!("tick {}   t = {:.1} s   score {score}", step.tick, f64::from(step.tick) / 10.0);
     area.draw(&Text::new(text, (10, 8), ("sans-serif", 18).into_font().color(&BLACK))).map_err(e)?;
     area.present().map_err(e)?;
     Ok(())
