@@ -223,7 +223,11 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
     // Every step the payload [id, message, 0, 0] went out five times, with the message the
     // controller chose; the actuator frames carry its wheel speeds.
     for (k, (sent, command)) in emulated.sent.iter().zip(&commands).enumerate() {
-        assert_eq!(sent, &vec![[0, command.broadcast, 0, 0]; 5], "step {k}");
+        let (this_step, later) = sent.split_at(sent.len().min(5));
+        assert_eq!(this_step, vec![[0, command.broadcast, 0, 0]; 5], "step {k}");
+        // The world may read the last step's sends after the run has ended with its stop command
+        // (wheels still, message 0), whose payloads then follow.
+        assert!(later.is_empty() || (k == STEPS - 1 && later.iter().all(|p| *p == [0; 4])), "step {k}: {sent:?}");
         let frame = &emulated.frames[k];
         assert_eq!(frame.reset, NORMAL);
         assert_eq!(
