@@ -16,6 +16,19 @@ pub const LIGHT_ANGLES_RAD: [f32; 8] = PROXIMITY_ANGLES_RAD;
 /// Number of ground sensors (left, centre, right).
 pub const GROUND_SENSORS: usize = 3;
 
+/// An angle brought into (−π, π], as argos3-epuck reports range-and-bearing bearings (for
+/// angles within a few turns of it: no `fmod`).
+#[inline]
+pub fn normalize_angle(mut a: f64) -> f64 {
+    while a > std::f64::consts::PI {
+        a -= std::f64::consts::TAU;
+    }
+    while a <= -std::f64::consts::PI {
+        a += std::f64::consts::TAU;
+    }
+    a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -24,5 +37,14 @@ mod tests {
     fn reported_angles_are_the_documented_degrees() {
         let degrees: Vec<i32> = PROXIMITY_ANGLES_RAD.iter().map(|a| a.to_degrees().round() as i32).collect();
         assert_eq!(degrees, [17, 50, 90, 150, 210, 270, 310, 343]);
+    }
+
+    #[test]
+    fn angles_come_into_the_half_open_turn() {
+        use std::f64::consts::PI;
+        assert_eq!(normalize_angle(PI), PI);
+        assert_eq!(normalize_angle(-PI), PI);
+        assert!((normalize_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert_eq!(normalize_angle(0.25), 0.25);
     }
 }

@@ -22,7 +22,7 @@ use std::convert::Infallible;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use hal::rng::{Draw, Generator, derive_seed, generator};
-use hal::sensors::PROXIMITY_ANGLES_RAD;
+use hal::sensors::{PROXIMITY_ANGLES_RAD, normalize_angle};
 use hal::{Command, RabPacket, Readings, Robot, Sensing};
 use nalgebra::Vector2;
 
@@ -650,10 +650,11 @@ impl<'a> World<'a> {
                 range_cm = Warp::apply(alpha, convex, w.scale_cm.unwrap_or(100.0), range_cm);
             }
         }
-        let mut bearing = normalize(atan2(v.y, v.x) - self.poses[receiver].heading);
+        let mut bearing = normalize_angle(atan2(v.y, v.x) - self.poses[receiver].heading);
         if let Some(b) = self.model.perturbation.rab_bearing {
-            bearing =
-                normalize(bearing + truncated_normal(&mut self.noise.packets, b.std_dev_deg, b.limit_deg).to_radians());
+            bearing = normalize_angle(
+                bearing + truncated_normal(&mut self.noise.packets, b.std_dev_deg, b.limit_deg).to_radians(),
+            );
         }
         let (id, byte) = if sender < self.robots {
             (sender as u8, self.payloads[sender])
@@ -870,17 +871,6 @@ impl<'a> World<'a> {
             b.schedule.end_of_step(self.mission, self.tick);
         }
     }
-}
-
-/// An angle in (−π, π] (for inputs within a few turns of it; no `fmod`).
-fn normalize(mut a: f64) -> f64 {
-    while a > PI {
-        a -= TAU;
-    }
-    while a <= -PI {
-        a += TAU;
-    }
-    a
 }
 
 /// atan2(y, x) in (−π, π] to within 1e-9 rad, about three times cheaper than libm's: the

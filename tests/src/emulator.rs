@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, NoAcknowledgeSource, Operation};
 use hal::Readings;
-use hal::epuck::base::{ACTUATOR_FRAME_LEN, ActuatorFrame, SENSOR_FRAME_LEN, SensorFrame};
+use hal::epuck::base::{ACTUATOR_FRAME_LEN, ActuatorFrame, HANDSHAKE_LEN, SENSOR_FRAME_LEN, SensorFrame};
 use hal::epuck::boards::{GROUND_ADDRESS, LEDS_ADDRESS, RAB_ADDRESS, RawPacket, rab_register};
 use hal::epuck::calibration::Calibration;
 
@@ -246,8 +246,8 @@ impl<P: Read + Write> Dspic<P> {
     }
 
     /// Waits for the wake-up byte and the 4 configuration bytes; returns them.
-    pub fn handshake(&mut self, timeout: Duration) -> Result<[u8; 5], Link> {
-        let mut hello = [0u8; 5];
+    pub fn handshake(&mut self, timeout: Duration) -> Result<[u8; HANDSHAKE_LEN], Link> {
+        let mut hello = [0u8; HANDSHAKE_LEN];
         self.read_exact(&mut hello, timeout)?;
         Ok(hello)
     }

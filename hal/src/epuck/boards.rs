@@ -65,14 +65,25 @@ pub enum Board {
     Leds,
 }
 
+impl Board {
+    /// Its 7-bit I2C address.
+    pub const fn address(self) -> u8 {
+        match self {
+            Board::Ground => GROUND_ADDRESS,
+            Board::RangeAndBearing => RAB_ADDRESS,
+            Board::Leds => LEDS_ADDRESS,
+        }
+    }
+}
+
 impl std::fmt::Display for Board {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (name, address) = match self {
-            Board::Ground => ("ground sensor module", GROUND_ADDRESS),
-            Board::RangeAndBearing => ("range-and-bearing board", RAB_ADDRESS),
-            Board::Leds => ("RGB LEDs", LEDS_ADDRESS),
+        let name = match self {
+            Board::Ground => "ground sensor module",
+            Board::RangeAndBearing => "range-and-bearing board",
+            Board::Leds => "RGB LEDs",
         };
-        write!(f, "{name} (I2C 0x{address:02x})")
+        write!(f, "{name} (I2C 0x{:02x})", self.address())
     }
 }
 
@@ -104,12 +115,7 @@ pub struct Device {
 impl Device {
     /// The device of `board` with `attempts` attempts per transaction.
     pub fn new(board: Board, attempts: u32) -> Device {
-        let address = match board {
-            Board::Ground => GROUND_ADDRESS,
-            Board::RangeAndBearing => RAB_ADDRESS,
-            Board::Leds => LEDS_ADDRESS,
-        };
-        Device { board, address, attempts: attempts.max(1) }
+        Device { board, address: board.address(), attempts: attempts.max(1) }
     }
 
     fn retry<I: I2c, T>(

@@ -169,7 +169,7 @@ pub const FILES: [&str; 4] = ["proximity.toml", "light.toml", "ground.toml", "ra
 
 fn read<T: for<'de> Deserialize<'de>>(
     dir: &Path,
-    name: &str,
+    name: &'static str,
     missing: &mut Vec<&'static str>,
 ) -> Result<Option<T>, CalibrationError> {
     let path = dir.join(name);
@@ -179,7 +179,7 @@ fn read<T: for<'de> Deserialize<'de>>(
             .map(Some)
             .map_err(|e| CalibrationError { file, message: e.to_string().trim_end().replace('\n', " ") }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            missing.push(FILES.iter().find(|f| **f == name).copied().unwrap_or("?"));
+            missing.push(name);
             Ok(None)
         }
         Err(e) => Err(CalibrationError { file, message: e.to_string() }),
@@ -274,14 +274,7 @@ impl Calibration {
             BearingEncoding::Unsigned => f64::from(raw),
         } * 1e-4;
         // argos3-epuck normalises to (−π, π] after reading.
-        let mut a = value;
-        while a > std::f64::consts::PI {
-            a -= std::f64::consts::TAU;
-        }
-        while a <= -std::f64::consts::PI {
-            a += std::f64::consts::TAU;
-        }
-        a as f32
+        crate::sensors::normalize_angle(value) as f32
     }
 
     // The inverses, for emulators: the raw values a board would report for given readings.
