@@ -7,7 +7,8 @@ use std::fmt::Write as _;
 use fsm_format::describe::{behaviour_label, condition_label};
 use fsm_format::{Behaviour, Body, Condition, Controller, Method};
 
-fn escape(s: &str) -> String {
+/// `s` as XML/HTML text or attribute value.
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 

@@ -162,17 +162,12 @@ where
         }
     }
     // Legend: which box is which model.
-    let kinds: Vec<BoxKind> = {
-        let mut k: Vec<BoxKind> = groups.iter().flat_map(|(_, b)| b.iter().map(|(k, _)| *k)).collect();
-        k.dedup();
-        let mut unique = Vec::new();
-        for x in k {
-            if !unique.contains(&x) {
-                unique.push(x);
-            }
+    let mut kinds: Vec<BoxKind> = Vec::new();
+    for &(kind, _) in groups.iter().flat_map(|(_, b)| b) {
+        if !kinds.contains(&kind) {
+            kinds.push(kind);
         }
-        unique
-    };
+    }
     for kind in kinds {
         let (fill, width) = match kind {
             BoxKind::Design => (WHITE, 5),

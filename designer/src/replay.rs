@@ -86,7 +86,7 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let mission = Mission::parse(source, &format!("{origin} (its mission)"), name.ends_with(REFERENCE_SUFFIX))
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let case_name = header["case"].as_str().unwrap_or("");
-    let Some(case) = mission.cases.iter().position(|c| c.name == case_name) else {
+    let Some(case) = mission.case_index(case_name) else {
         bail!("{origin}: the header's case {} is not one of the mission's", header["case"]);
     };
     let method = match header["controller"]["method"].as_str() {
@@ -392,7 +392,6 @@ pub fn html(trace: &Trace) -> Result<String> {
         h["run"],
         h["seed"]
     );
-    let escape = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
     let (cx, cy) = view.pixel(0.0, 0.0);
     Ok(format!(
         r##"<!doctype html>
@@ -483,12 +482,12 @@ const wanted = /tick=(\d+)/.exec(location.hash);
 if (wanted) show(parseInt(wanted[1], 10) - D.first); else {{ show(0); play(true); }}
 </script></body></html>
 "##,
-        title = escape(&title),
+        title = crate::diagram::escape(&title),
         panel = SIZE + 16,
         size = SIZE,
         last = trace.steps.len() - 1,
         legend = legend,
-        case = escape(&trace.mission.cases[trace.case].name),
+        case = crate::diagram::escape(&trace.mission.cases[trace.case].name),
         robots = robots,
         ticks = trace.steps.len(),
         scale = view.scale,

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fsm_format::{Method, automode};
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::diagram;
 use crate::experiment::{DesignResult, Layout, Plan};
@@ -40,10 +39,7 @@ pub fn average_ranks(methods: &[Method], blocks: &[Vec<f64>]) -> Option<AverageR
     }
     let costs: Vec<Vec<f64>> = blocks.iter().map(|row| row.iter().map(|s| -s).collect()).collect();
     let f = friedman(&costs);
-    let df = ((b - 1) * (k - 1)) as f64;
-    let t = StudentsT::new(0.0, 1.0, df).ok()?.inverse_cdf(0.975);
-    let sum_r2: f64 = f.rank_sums.iter().map(|r| r * r).sum();
-    let cd = t * (2.0 * (b as f64 * f.sum_squared_ranks - sum_r2).max(0.0) / df).sqrt();
+    let cd = f.critical_difference(0.05);
     Some(AverageRanks {
         methods: methods.to_vec(),
         ranks: f.rank_sums.iter().map(|r| r / b as f64).collect(),
@@ -304,8 +300,10 @@ pub fn report(dir: &Path) -> Result<Written> {
     // The designed controllers: diagrams and the meaning of their messages.
     let _ = writeln!(md, "## Designed controllers\n");
     let _ = writeln!(html_body, "<h2>Designed controllers</h2>");
+    let planned = plan.designs();
     for r in &results {
-        let path = layout.root.join("designs").join(dir_name(&layout, r)).join(&r.controller);
+        let Some(p) = planned.get(r.id) else { continue };
+        let path = layout.design_dir(p).join(&r.controller);
         let Ok(bytes) = std::fs::read(&path) else { continue };
         let Ok(c) = fsm_format::binary::decode(&bytes) else { continue };
         let svg = diagram::svg_with_ids(&c, &format!("arrow-{}", r.id));
@@ -337,23 +335,10 @@ pub fn report(dir: &Path) -> Result<Written> {
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures, designs: results.len() })
 }
 
-fn dir_name(layout: &Layout, r: &DesignResult) -> String {
-    // The directory is named after the design; find it by id prefix.
-    let prefix = format!("{:04}-", r.id);
-    std::fs::read_dir(layout.root.join("designs"))
-        .ok()
-        .and_then(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .find(|n| n.starts_with(&prefix))
-        })
-        .unwrap_or_default()
-}
-
 /// A small Markdown-to-HTML conversion for the report's own Markdown: headings, tables, lists,
 /// paragraphs and inline code. Images are skipped (the HTML has the figures inline).
 fn markdown_to_html(md: &str) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let esc = diagram::escape;
     let inline = |s: &str| {
         let mut out = String::new();
         for (i, part) in esc(s).split('`').enumerate() {

@@ -77,6 +77,11 @@ pub fn ranks(values: &[f64]) -> Vec<f64> {
     r
 }
 
+/// Σ(t³ − t) over tie groups of sizes `ties`: the tie correction of the rank tests.
+fn tie_term(ties: &[usize]) -> f64 {
+    ties.iter().map(|&t| (t * t * t - t) as f64).sum()
+}
+
 /// Sizes of the groups of tied values (only groups of 2 or more).
 pub fn tie_groups(values: &[f64]) -> Vec<usize> {
     let mut sorted = values.to_vec();
@@ -125,7 +130,7 @@ pub fn friedman(rows: &[Vec<f64>]) -> Friedman {
             rank_sums[j] += r;
             a += r * r;
         }
-        ties += tie_groups(row).iter().map(|&t| (t * t * t - t) as f64).sum::<f64>();
+        ties += tie_term(&tie_groups(row));
     }
     let (nf, kf) = (n as f64, k as f64);
     let centre = nf * (kf + 1.0) / 2.0;
@@ -184,7 +189,7 @@ pub fn signed_rank(d: &[f64]) -> Test {
         return Test { statistic: v, p_value: (2.0 * p).min(1.0), exact: true };
     }
     let mean = nf * (nf + 1.0) / 4.0;
-    let correction: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum::<f64>() / 48.0;
+    let correction = tie_term(&ties) / 48.0;
     let sigma = (nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - correction).sqrt();
     let diff = v - mean;
     let z = (diff - 0.5 * diff.signum()) / sigma;
@@ -243,7 +248,7 @@ pub fn rank_sum(x: &[f64], y: &[f64]) -> Test {
     }
     let n = nxf + nyf;
     let mean = nxf * nyf / 2.0;
-    let correction: f64 = ties.iter().map(|&t| (t * t * t - t) as f64).sum::<f64>() / (n * (n - 1.0));
+    let correction = tie_term(&ties) / (n * (n - 1.0));
     let sigma = (nxf * nyf / 12.0 * ((n + 1.0) - correction)).sqrt();
     let diff = w - mean;
     let z = (diff - 0.5 * diff.signum()) / sigma;

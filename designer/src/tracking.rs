@@ -79,7 +79,7 @@ pub fn score(
 ) -> Result<f64> {
     let names: Vec<&str> = mission.cases.iter().map(|c| c.name.as_str()).collect();
     let case = match case {
-        Some(name) => names.iter().position(|n| *n == name).ok_or_else(|| {
+        Some(name) => mission.case_index(name).ok_or_else(|| {
             anyhow::anyhow!("mission {} has no case `{name}` (cases: {})", mission.name, names.join(", "))
         })?,
         None if names.len() == 1 => 0,

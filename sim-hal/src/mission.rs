@@ -456,6 +456,11 @@ impl Mission {
         self.region_names.iter().position(|n| n == name)
     }
 
+    /// The index of the case named `name`.
+    pub fn case_index(&self, name: &str) -> Option<usize> {
+        self.cases.iter().position(|c| c.name == name)
+    }
+
     /// The floor grey level at `p` in case `case`, before sensor noise.
     pub fn floor_level(&self, case: usize, p: Vector2<f64>) -> f64 {
         let painted = self.cases[case].floor.iter().chain(&self.floor);
