@@ -189,7 +189,29 @@ pub struct Payload {
     /// Its checksum, as `epuck-runtime verify` prints it.
     pub checksum: u32,
     /// The robot binary, when given.
-    pub runtime: Option<Vec<u8>>,
+    pub runtime: Option<RobotBinary>,
+}
+
+/// The robot binary to install, with its `cksum` (compared with each robot's).
+#[derive(Debug, Clone)]
+pub struct RobotBinary {
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// `cksum` of them.
+    pub cksum: String,
+}
+
+impl RobotBinary {
+    /// The binary `bytes`.
+    pub fn new(bytes: Vec<u8>) -> RobotBinary {
+        let cksum = cksum(&bytes);
+        RobotBinary { bytes, cksum }
+    }
+}
+
+/// The controller checksum in the output of `epuck-runtime verify` ("... checksum 1a2b3c4d ...").
+fn verified_checksum(out: &str) -> Option<&str> {
+    out.split("checksum ").nth(1).map(|s| &s[..s.len().min(8)])
 }
 
 async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize) -> Result<String, Failed> {
@@ -206,8 +228,7 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
     let running = lines.next().is_some_and(|l| l.trim() == "active");
     let mut notes = Vec::new();
     match &payload.runtime {
-        Some(runtime) if cksum(runtime) != installed => {
-            let expected = cksum(runtime);
+        Some(runtime) if runtime.cksum != installed => {
             let script = format!(
                 "set -e; cd {dir}; cat > .epuck-runtime.new; \
                  if [ \"$(cksum < .epuck-runtime.new)\" != {} ]; then rm -f .epuck-runtime.new; \
@@ -216,9 +237,9 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
                  if ! v=$(./.epuck-runtime.new --version 2>&1); then rm -f .epuck-runtime.new; \
                  echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
                  sync 2>/dev/null || true; mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
-                quote(&expected)
+                quote(&runtime.cksum)
             );
-            let version = remote(robot, &script, Some((runtime, "uploading the runtime")), board, i).await?;
+            let version = remote(robot, &script, Some((&runtime.bytes, "uploading the runtime")), board, i).await?;
             notes.push(format!("runtime updated ({})", version.trim()));
         }
         Some(_) => notes.push("runtime unchanged".into()),
@@ -269,7 +290,7 @@ async fn rollback_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<Stri
          mv -f .p.tmp.gfsm controller.gfsm; mv -f .c.tmp.gfsm controller.previous.gfsm; echo \"$out\""
     );
     let out = remote(robot, &script, None, board, i).await?;
-    let checksum = out.split("checksum ").nth(1).map_or("?", |s| &s[..s.len().min(8)]).to_string();
+    let checksum = verified_checksum(&out).unwrap_or("?");
     Ok(format!("restored controller {checksum} (the replaced one is now the previous)"))
 }
 
@@ -382,10 +403,7 @@ async fn status_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String
     if installed == "nothing installed" {
         return Ok(installed);
     }
-    let installed = installed
-        .split("checksum ")
-        .nth(1)
-        .map_or(installed.clone(), |s| format!("installed {}", &s[..s.len().min(8)]));
+    let installed = verified_checksum(&installed).map_or(installed.clone(), |c| format!("installed {c}"));
     let alive = lines.next().is_some_and(|l| l.trim() == "alive");
     let status: String = lines.collect::<Vec<_>>().join("\n");
     if status.trim().is_empty() {

@@ -11,7 +11,7 @@ use clap::{Args, Subcommand};
 
 use crate::files::read_controller;
 use crate::robots::{self, RobotSpec};
-use crate::swarm::{self, Board, Operation, Payload, Row, Start};
+use crate::swarm::{self, Board, Operation, Payload, RobotBinary, Row, Start};
 
 /// Which robots.
 #[derive(Debug, Args)]
@@ -97,7 +97,8 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting tokio")?;
     let tty = std::io::stderr().is_terminal();
     let rows: Vec<Row> = runtime.block_on(async {
-        let ticker = {
+        // The progress line, on a terminal only.
+        let ticker = tty.then(|| {
             let board = board.clone();
             let what = what.to_string();
             tokio::spawn(async move {
@@ -117,15 +118,15 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
                             .collect::<Vec<_>>()
                             .join(", ")
                     };
-                    if tty {
-                        eprint!("\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K");
-                        let _ = std::io::stderr().flush();
-                    }
+                    eprint!("\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K");
+                    let _ = std::io::stderr().flush();
                 }
             })
-        };
+        });
         let rows = swarm::run_all(robots, operation, jobs, board.clone()).await;
-        ticker.abort();
+        if let Some(t) = ticker {
+            t.abort();
+        }
         rows
     });
     if tty {
@@ -147,7 +148,9 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
     let controller = read_controller(path, None, false)?;
     let runtime = match &a.runtime {
-        Some(p) => Some(std::fs::read(p).with_context(|| format!("cannot read the runtime {}", p.display()))?),
+        Some(p) => Some(RobotBinary::new(
+            std::fs::read(p).with_context(|| format!("cannot read the runtime {}", p.display()))?,
+        )),
         None => None,
     };
     let payload = Payload {
