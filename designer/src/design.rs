@@ -132,6 +132,12 @@ pub fn minimum_budgets_text() -> String {
 /// budget against the optimiser's minimum, output file form.
 pub fn check(request: &Request) -> Result<Scenario> {
     let scenario = Scenario::load(&request.mission, &request.model)?;
+    check_with(request, &scenario)?;
+    Ok(scenario)
+}
+
+/// [`check`] against a scenario already loaded.
+fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
     if let Some(why) = cannot_hear(request.method, &scenario.mission) {
         bail!("cannot design {} controllers for {}: {why}", request.method, scenario.mission.name);
     }
@@ -153,7 +159,7 @@ pub fn check(request: &Request) -> Result<Scenario> {
     if form == fsm_format::Form::AutoMoDe && request.method.architecture() == Architecture::Network {
         bail!("{}: networks have no AutoMoDe form; write .gfsm or .toml", request.output.display());
     }
-    Ok(scenario)
+    Ok(())
 }
 
 // ---- the journal ---------------------------------------------------------------------------
@@ -391,7 +397,7 @@ pub fn design_on(
     progress: &mut dyn Progress,
     engine: &dyn Engine,
 ) -> Result<Outcome> {
-    check(request)?;
+    check_with(request, engine.scenario())?;
     let journal = Journal::open(options.checkpoint, request, options.resume)?;
     let space = (request.method.architecture() == Architecture::Pfsm).then(|| Space::of(request.method)).transpose()?;
     let mut runner = Runner {

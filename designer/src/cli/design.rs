@@ -97,12 +97,12 @@ pub(super) fn run(a: Design) -> Result<()> {
         }
     };
     // Refuse bad requests before anything starts.
-    let scenario = design::check(&request)?;
+    let local = crate::engine::Local::new(design::check(&request)?, a.threads);
     let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
     let mpi = ranks::start(a.mpi)?;
     if let Some(worker) = mpi.as_ref().and_then(|m| m.worker()) {
         // Not rank 0: simulate what rank 0 asks, until it is done.
-        return worker.serve(crate::engine::Local::new(scenario, a.threads));
+        return worker.serve(local);
     }
     if !resume && checkpoint.exists() {
         bail!(
@@ -138,8 +138,8 @@ pub(super) fn run(a: Design) -> Result<()> {
         stop_after: a.stop_after,
     };
     let result = match &mpi {
-        Some(m) => m.design(&request, options, &mut progress, crate::engine::Local::new(scenario, a.threads)),
-        None => design::design(&request, options, &mut progress),
+        Some(m) => m.design(&request, options, &mut progress, local),
+        None => design::design_on(&request, options, &mut progress, &local),
     };
     let outcome = match result {
         Ok(o) => o,
