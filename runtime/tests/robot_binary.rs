@@ -39,6 +39,26 @@ fn pty() -> (TTYPort, String, TTYPort) {
     (master, path, slave)
 }
 
+/// `run CONTROLLER --backend epuck --serial SERIAL --i2c none --id ID --calibration DIR`: a bare
+/// e-puck on an emulated base.
+fn bare_epuck<'a>(controller: &'a str, serial: &'a str, id: &'a str, calibration: &'a Path) -> Vec<&'a str> {
+    let calibration = calibration.to_str().unwrap();
+    vec![
+        "run",
+        controller,
+        "--backend",
+        "epuck",
+        "--serial",
+        serial,
+        "--i2c",
+        "none",
+        "--id",
+        id,
+        "--calibration",
+        calibration,
+    ]
+}
+
 fn spawn(args: &[&str]) -> Child {
     Command::new(BIN).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
 }
@@ -102,22 +122,8 @@ fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
     let (master, path, _keep) = pty();
-    let child = spawn(&[
-        "run",
-        &controller,
-        "--backend",
-        "epuck",
-        "--serial",
-        &path,
-        "--i2c",
-        "none",
-        "--id",
-        "4",
-        "--calibration",
-        dir.to_str().unwrap(),
-        "--status",
-        status_file.to_str().unwrap(),
-    ]);
+    let child =
+        spawn(&[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
     let pid = child.id().to_string();
     let frames = std::thread::scope(|scope| {
         let base = scope.spawn(|| {
@@ -157,22 +163,8 @@ fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
     let (master, path, _keep) = pty();
-    let child = spawn(&[
-        "run",
-        &controller,
-        "--backend",
-        "epuck",
-        "--serial",
-        &path,
-        "--i2c",
-        "none",
-        "--id",
-        "2",
-        "--status",
-        status_file.to_str().unwrap(),
-        "--calibration",
-        dir.to_str().unwrap(),
-    ]);
+    let child =
+        spawn(&[bare_epuck(&controller, &path, "2", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
     let frames = base(master, 12, |_| {}, false);
     let (out, waited) = finish(child);
     let e = text(&out.stderr);
@@ -190,20 +182,7 @@ fn a_garbled_first_frame_fails_at_once_and_resets_the_base() {
     let dir = temp_dir("garbled");
     let controller = explorer(&dir);
     let (master, path, _keep) = pty();
-    let child = spawn(&[
-        "run",
-        &controller,
-        "--backend",
-        "epuck",
-        "--serial",
-        &path,
-        "--i2c",
-        "none",
-        "--id",
-        "1",
-        "--calibration",
-        dir.to_str().unwrap(),
-    ]);
+    let child = spawn(&bare_epuck(&controller, &path, "1", &dir));
     let frames = base(master, 0, |dspic| dspic.send(&garbage(3)), false);
     let (out, _) = finish(child);
     let e = text(&out.stderr);
@@ -219,20 +198,7 @@ fn a_missing_base_or_bus_is_reported_clearly() {
     let controller = explorer(&dir);
     // Nobody on the serial port: 12 zero bytes, enough to wake any base, go unanswered.
     let (mut master, path, _keep) = pty();
-    let (out, _) = finish(spawn(&[
-        "run",
-        &controller,
-        "--backend",
-        "epuck",
-        "--serial",
-        &path,
-        "--i2c",
-        "none",
-        "--id",
-        "1",
-        "--calibration",
-        dir.to_str().unwrap(),
-    ]));
+    let (out, _) = finish(spawn(&bare_epuck(&controller, &path, "1", &dir)));
     let e = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{e}");
     assert!(e.contains("the dsPIC base does not answer") && e.contains("Is the robot switched on"), "{e}");

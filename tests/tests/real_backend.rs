@@ -27,6 +27,16 @@ fn controller() -> Controller {
     automode::parse(Method::Gianduja, s, automode::Options::default()).unwrap().controller
 }
 
+/// Runs the test controller on `robot` fast (1 ms periods, seed 1) for at most `max_steps`.
+fn run_fast<R: Robot + ?Sized>(
+    robot: &mut R,
+    max_steps: Option<u64>,
+) -> Result<runtime::run::RunReport, runtime::run::RunError<R::Error>> {
+    let mut executor = Executor::new(&controller(), 0).unwrap();
+    let options = RunOptions { period: Duration::from_millis(1), max_steps };
+    runtime::run(robot, &mut executor, &mut generator(1), &SystemClock::new(), options, &AtomicBool::new(false))
+}
+
 /// A plausible robot's calibration; all packets taken every step, so that the real back end
 /// sees exactly the simulator's packets.
 fn calibration() -> Calibration {
@@ -333,11 +343,7 @@ fn run_until_failure(fault: Fault, at: usize, ground_fails_from: Option<usize>) 
         let base = scope.spawn(move || base_side(master, boards, fault, at));
         let robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings::default()).unwrap();
         let mut robot = Recording { inner: robot, readings: vec![], commands: vec![] };
-        let mut executor = Executor::new(&controller(), 0).unwrap();
-        let options = RunOptions { period: Duration::from_millis(1), max_steps: Some(10_000) };
-        let stop = AtomicBool::new(false);
-        let result = runtime::run(&mut robot, &mut executor, &mut generator(1), &SystemClock::new(), options, &stop);
-        let message = result.expect_err("the run must fail").to_string();
+        let message = run_fast(&mut robot, Some(10_000)).expect_err("the run must fail").to_string();
         drop(robot);
         (message, base.join().unwrap())
     })
@@ -406,17 +412,7 @@ fn a_panic_in_the_loop_still_stops_the_wheels_and_resets_the_base() {
         let base = scope.spawn(move || base_side(master, boards, Fault::None, 0));
         let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
             let robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings::default()).unwrap();
-            let mut robot = Bug(robot, 0);
-            let mut executor = Executor::new(&controller(), 0).unwrap();
-            let options = RunOptions { period: Duration::from_millis(1), max_steps: None };
-            let _ = runtime::run(
-                &mut robot,
-                &mut executor,
-                &mut generator(1),
-                &SystemClock::new(),
-                options,
-                &AtomicBool::new(false),
-            );
+            let _ = run_fast(&mut Bug(robot, 0), None);
         }));
         assert!(outcome.is_err());
         base.join().unwrap()
@@ -506,19 +502,8 @@ fn a_board_that_loses_acknowledgements_corrupts_nothing() {
             dspic.drain(Duration::from_millis(300));
             sent
         });
-        let robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
-        let mut executor = Executor::new(&controller(), 0).unwrap();
-        let options = RunOptions { period: Duration::from_millis(1), max_steps: Some(39) };
-        let mut robot = robot;
-        runtime::run(
-            &mut robot,
-            &mut executor,
-            &mut generator(1),
-            &SystemClock::new(),
-            options,
-            &AtomicBool::new(false),
-        )
-        .expect("transient failures are retried");
+        let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
+        run_fast(&mut robot, Some(39)).expect("transient failures are retried");
         drop(robot);
         base.join().unwrap()
     });

@@ -305,19 +305,21 @@ impl<S: Read + Write, B: I2c> Robot for EpuckRobot<S, B> {
             Some(frame) => frame,
             None => self.read_frame(self.settings.frame_timeout)?,
         };
-        let (ground, raw_packets) = match &mut self.bus {
+        let (ground, ground_levels, raw_packets) = match &mut self.bus {
             Some(bus) => {
                 let max = usize::from(self.calibration.range_and_bearing.packets_per_step);
-                (boards::read_ground(bus, &self.ground)?, boards::receive_rab(bus, &self.rab, max)?)
+                let ground = boards::read_ground(bus, &self.ground)?;
+                let packets = boards::receive_rab(bus, &self.rab, max)?;
+                (ground, self.calibration.ground(&ground), packets)
             }
-            None => ([0; 3], Vec::new()),
+            None => ([0; 3], [0.0; 3], Vec::new()),
         };
         let packets = raw_packets.iter().map(|p| self.packet(p)).collect();
         self.raw = Raw { frame, ground };
         self.readings = Readings {
             proximity: self.calibration.proximity(&frame.proximity),
             light: self.calibration.light(&frame.light),
-            ground: if self.bus.is_some() { self.calibration.ground(&ground) } else { [0.0; 3] },
+            ground: ground_levels,
             packets,
         };
         Ok(&self.readings)

@@ -274,6 +274,14 @@ impl Run {
         }
     }
 
+    /// Records that the run failed, and why.
+    fn record_failure(&self, message: &str) {
+        self.update(|s| {
+            s.state = State::Failed;
+            s.message = message.to_string();
+        });
+    }
+
     /// Waits for the start time, then runs `controller` on `robot` until the duration, a signal
     /// or an error; the wheels are stopped whatever happens.
     fn go<R: Robot>(&self, robot: &mut R, controller: &Controller) -> Result<(), Failure>
@@ -282,10 +290,7 @@ impl Run {
     {
         let stop = &*STOP;
         let fail = |e: String| {
-            self.update(|s| {
-                s.state = State::Failed;
-                s.message = e.clone();
-            });
+            self.record_failure(&e);
             failed(e)
         };
         let mut late_note = String::new();
@@ -403,7 +408,8 @@ mod epuck {
             "none" => {
                 if let Some(c) = controller {
                     let needs = runtime::sensing(c);
-                    let broadcasts = c.pfsm().is_none_or(|p| p.states.iter().any(|s| s.behaviour.broadcast() > 0));
+                    // (A network senses everything, so `needs` already refuses it.)
+                    let broadcasts = c.pfsm().is_some_and(|p| p.states.iter().any(|s| s.behaviour.broadcast() > 0));
                     if needs.ground || needs.packets || broadcasts {
                         return Err(usage(
                             "--i2c none: this controller reads the ground sensors or uses the range-and-bearing \
@@ -423,12 +429,7 @@ mod epuck {
     pub(super) fn run(o: &Options, run: &Run, controller: &Controller) -> Result<(), Failure> {
         // Install the signal handlers before touching the hardware.
         let _ = &*STOP;
-        let mut robot = start(o, run.id, Some(controller)).inspect_err(|f| {
-            run.update(|s| {
-                s.state = State::Failed;
-                s.message = f.message.clone();
-            })
-        })?;
+        let mut robot = start(o, run.id, Some(controller)).inspect_err(|f| run.record_failure(&f.message))?;
         run.go(&mut robot, controller)
         // Dropping the robot sends the base its reset frame.
     }
