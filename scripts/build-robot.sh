@@ -22,6 +22,7 @@ for arg in "$@"; do
   esac
 done
 
+. scripts/lib.sh
 TARGET=armv7-unknown-linux-gnueabihf
 PACKAGES=(gcc-arm-linux-gnueabihf libc6-dev-armhf-cross binutils-arm-linux-gnueabihf qemu-user-static)
 
@@ -31,12 +32,7 @@ if ! rustup target list --installed 2>/dev/null | grep -qx "$TARGET"; then
 fi
 if ! command -v arm-linux-gnueabihf-gcc >/dev/null || ! command -v qemu-arm-static >/dev/null; then
   echo "==> installing the cross linker and qemu (${PACKAGES[*]})"
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${PACKAGES[@]}"
-  else
-    echo "scripts/build-robot.sh: need ${PACKAGES[*]}: run as root on Debian, or install them" >&2
-    exit 1
-  fi
+  apt_install scripts/build-robot.sh "${PACKAGES[@]}"
 fi
 
 # Everything for the target goes through these, so that no cargo configuration file is needed

@@ -21,6 +21,7 @@ for arg in "$@"; do
   esac
 done
 
+. scripts/lib.sh
 suite_start=$(date +%s)
 stage() {
   local name=$1; shift
@@ -53,12 +54,7 @@ command -v pkg-config >/dev/null || missing+=(pkg-config)
 command -v chromium >/dev/null || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "==> installing ${missing[*]} (needed by the tests)"
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
-  else
-    echo "scripts/test.sh: the tests need ${missing[*]} (run as root on Debian, or install them)" >&2
-    exit 1
-  fi
+  apt_install "scripts/test.sh (the tests)" "${missing[@]}"
 fi
 
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
@@ -68,14 +64,12 @@ stage "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 if [ "$quick" = 0 ]; then
   stage "tests" cargo test --workspace --quiet
   stage "MPI: 3 ranks on loopback" cargo test -p designer --features mpi --test mpi --quiet
-else
-  stage "tests (quick)" cargo test --workspace --quiet -- \
-    --skip a_killed_experiment_resumes --skip irace_tunes_through --skip flash_start_status
-fi
-if [ "$quick" = 0 ]; then
   stage "docs" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
   if ensure_armv7; then
     stage "armv7 robot binary, tests under qemu" scripts/build-robot.sh
   fi
+else
+  stage "tests (quick)" cargo test --workspace --quiet -- \
+    --skip a_killed_experiment_resumes --skip irace_tunes_through --skip flash_start_status
 fi
 echo "all stages passed in $(( $(date +%s) - suite_start )) s"

@@ -130,9 +130,9 @@ impl Plan {
             for model in &self.models {
                 Scenario::load(mission, model)?;
             }
-            let scenario = Scenario::load(mission, "design")?;
+            let mission = crate::scenario::load_mission(mission)?;
             for &method in &self.methods {
-                if let Some(why) = cannot_hear(method, &scenario.mission) {
+                if let Some(why) = cannot_hear(method, &mission) {
                     bail!("{why}");
                 }
                 let minimum = design::minimum_budget(method, Optimizer::Method);
@@ -192,10 +192,31 @@ impl Layout {
             entries.filter_map(|e| e.ok()).map(|e| e.path().join("result.json")).filter(|p| p.exists()).collect();
         paths.sort();
         for p in paths {
-            let text = std::fs::read_to_string(&p)?;
-            out.push(serde_json::from_str(&text).with_context(|| format!("{} is not a result file", p.display()))?);
+            out.push(read_result_file(&p)?);
         }
         Ok(out)
+    }
+
+    /// The result of design `p`.
+    pub fn read_result(&self, p: &Planned) -> Result<DesignResult> {
+        let path = self.result(p);
+        if !path.exists() {
+            bail!("design {} has no result yet ({})", p.id, path.display());
+        }
+        read_result_file(&path)
+    }
+
+    /// Writes the result of design `p`, atomically.
+    pub fn write_result(&self, p: &Planned, result: &DesignResult) -> Result<()> {
+        write_atomic(&self.result(p), serde_json::to_string_pretty(result)?.as_bytes())
+    }
+
+    /// The plan the directory holds.
+    pub fn plan(&self) -> Result<Plan> {
+        let path = self.root.join("plan.toml");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("{} has no plan.toml: not an experiment directory", self.root.display()))?;
+        toml::from_str(&text).with_context(|| format!("{} is not a plan", path.display()))
     }
 
     /// The plan the directory holds, after checking that it is `plan` (or recording it).
@@ -204,9 +225,7 @@ impl Layout {
             .with_context(|| format!("cannot create {}", self.root.display()))?;
         let path = self.root.join("plan.toml");
         if path.exists() {
-            let held: Plan =
-                toml::from_str(&std::fs::read_to_string(&path)?).context("the experiment directory's plan.toml")?;
-            if held != *plan {
+            if self.plan()? != *plan {
                 bail!("{} already holds another plan; use another directory", self.root.display());
             }
         } else {
@@ -214,6 +233,11 @@ impl Layout {
         }
         Ok(())
     }
+}
+
+fn read_result_file(path: &Path) -> Result<DesignResult> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a result file", path.display()))
 }
 
 /// Reports an experiment's progress.
@@ -334,7 +358,7 @@ fn run_design(
         scores,
         seconds: start.elapsed().as_secs_f64(),
     };
-    write_atomic(&layout.result(p), serde_json::to_string_pretty(&result)?.as_bytes())?;
+    layout.write_result(p, &result)?;
     let _ = std::fs::remove_file(&checkpoint);
     Ok(())
 }

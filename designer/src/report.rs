@@ -4,11 +4,11 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use fsm_format::{Method, automode};
 
 use crate::diagram;
-use crate::experiment::{DesignResult, Layout, Plan};
+use crate::experiment::{DesignResult, Layout};
 use crate::files::write_atomic;
 use crate::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
 use crate::stats::{Summary, friedman, rank_sum};
@@ -91,12 +91,8 @@ fn p_text(p: f64) -> String {
 
 /// Builds the report of the experiment in `dir` from whatever result files exist.
 pub fn report(dir: &Path) -> Result<Written> {
-    let plan_path = dir.join("plan.toml");
-    let plan: Plan = toml::from_str(
-        &std::fs::read_to_string(&plan_path)
-            .with_context(|| format!("{} has no plan.toml: not an experiment directory", dir.display()))?,
-    )?;
     let layout = Layout { root: dir.to_path_buf() };
+    let plan = layout.plan()?;
     let results = layout.results()?;
     if results.is_empty() {
         bail!("{} has no finished designs yet", dir.display());

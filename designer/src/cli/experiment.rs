@@ -9,7 +9,7 @@ use clap::Args;
 use super::design::INTERRUPT;
 use super::progress::{Line, clock};
 use crate::design::Progress;
-use crate::experiment::{self, DesignResult, Layout, Plan, Planned, Status};
+use crate::experiment::{self, Layout, Plan, Planned, Status};
 use crate::files::write_atomic;
 use crate::scenario::load_mission;
 
@@ -237,14 +237,10 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
         scores.entry(id).or_default().push(crate::tracking::score(&mission, &steps, case, start)?);
     }
     for (id, real) in scores {
-        let path = layout.result(&designs[id]);
-        let mut result: DesignResult = serde_json::from_str(
-            &std::fs::read_to_string(&path)
-                .with_context(|| format!("design {id} has no result yet ({})", path.display()))?,
-        )?;
+        let mut result = layout.read_result(&designs[id])?;
         println!("design {id}: real scores {real:?}");
         result.scores.insert("real".into(), real);
-        write_atomic(&path, serde_json::to_string_pretty(&result)?.as_bytes())?;
+        layout.write_result(&designs[id], &result)?;
     }
     Ok(())
 }
