@@ -44,6 +44,16 @@ pub fn read_controller(path: &Path, method: Option<Method>, strict: bool) -> Res
     Ok(decoded.controller)
 }
 
+/// Reads an AutoMoDe string as a `method` controller (`what` names it in errors); its warnings
+/// go to stderr.
+pub fn controller_from_automode(method: Method, string: &str, strict: bool, what: &str) -> Result<Controller> {
+    let parsed = automode::parse(method, string, automode::Options { strict }).with_context(|| what.to_string())?;
+    for w in &parsed.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(parsed.controller)
+}
+
 /// Writes `controller` to `path` in the form its extension names, atomically.
 pub fn write_controller(path: &Path, controller: &Controller) -> Result<()> {
     let form = form_of(path)?;

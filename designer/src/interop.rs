@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use fsm_format::{Controller, Method, automode};
+use fsm_format::{Controller, Method};
 use hal::rng::derive_seed;
 
 use crate::files::write_atomic;
@@ -159,12 +159,7 @@ pub fn from_irace_line(method: Method, line: &str) -> Result<Controller> {
     if !string.starts_with("--") {
         bail!("not an irace configuration line (expected `[ID] --nstates ...`): {line}");
     }
-    let parsed = automode::parse(method, string, automode::Options::default())
-        .context("cannot read the configuration as an AutoMoDe string")?;
-    for w in &parsed.warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(parsed.controller)
+    crate::files::controller_from_automode(method, string, false, "cannot read the configuration as an AutoMoDe string")
 }
 
 #[cfg(test)]
@@ -195,7 +190,7 @@ mod tests {
     #[test]
     fn irace_lines_become_controllers() {
         let c = from_irace_line(Method::Gianduja, "  17   --nstates 1 --s0 0 --rwm0 5 --brd0 85").unwrap();
-        assert_eq!(automode::write(&c).unwrap(), "--nstates 1 --s0 0 --rwm0 5 --brd0 85");
+        assert_eq!(fsm_format::automode::write(&c).unwrap(), "--nstates 1 --s0 0 --rwm0 5 --brd0 85");
         assert!(from_irace_line(Method::Gianduja, "--nstates 1 --s0 1 --brd0 0").is_ok());
         let e = from_irace_line(Method::Gianduja, "Best configurations:").unwrap_err();
         assert!(e.to_string().contains("not an irace configuration line"), "{e}");

@@ -76,18 +76,7 @@ fn irace_tunes_through_our_target_runner_and_its_best_configuration_imports() {
         .nth(1)
         .unwrap_or_else(|| panic!("no best configuration in irace's output:\n{log}"))
         .to_string();
-    let file = dir.join("best.gfsm");
-    let out = gianduja(&[
-        "controller",
-        "import",
-        "--method",
-        "gianduja",
-        "--irace-line",
-        &best,
-        "-o",
-        file.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let file = PathBuf::from(common::import_from(&dir, "best", "gianduja", "--irace-line", &best));
     // The controller is irace's configuration, parameter for parameter.
     let exported = gianduja(&["controller", "export", file.to_str().unwrap(), "--format", "automode"]);
     let configuration = best.split_once(' ').unwrap().1.trim();

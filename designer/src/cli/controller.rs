@@ -91,14 +91,12 @@ pub(super) fn run(command: Command) -> Result<()> {
     match command {
         Command::Import { method, automode: string, irace_line, output, strict } => {
             let controller = match (string, irace_line) {
-                (Some(string), _) => {
-                    let parsed = automode::parse(method, &string, automode::Options { strict })
-                        .context("cannot import the AutoMoDe string")?;
-                    for w in &parsed.warnings {
-                        eprintln!("warning: {w}");
-                    }
-                    parsed.controller
-                }
+                (Some(string), _) => crate::files::controller_from_automode(
+                    method,
+                    &string,
+                    strict,
+                    "cannot import the AutoMoDe string",
+                )?,
                 (None, Some(line)) => crate::interop::from_irace_line(method, &line)?,
                 (None, None) => unreachable!("clap requires one"),
             };

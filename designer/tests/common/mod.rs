@@ -34,9 +34,13 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// Imports an AutoMoDe string of `method` into `dir/name.gfsm` and returns the path.
 pub fn import(dir: &Path, name: &str, method: &str, string: &str) -> String {
+    import_from(dir, name, method, "--automode", string)
+}
+
+/// [`import`] from `source` given as `flag` (`--automode`, `--irace-line`).
+pub fn import_from(dir: &Path, name: &str, method: &str, flag: &str, source: &str) -> String {
     let file = dir.join(format!("{name}.gfsm"));
-    let out =
-        gianduja(&["controller", "import", "--method", method, "--automode", string, "-o", file.to_str().unwrap()]);
+    let out = gianduja(&["controller", "import", "--method", method, flag, source, "-o", file.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     file.to_str().unwrap().to_string()
 }
