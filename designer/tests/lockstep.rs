@@ -68,12 +68,15 @@ fn twenty_robot_processes_reproduce_the_in_process_score() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A robot process that joins, answers `steps` steps, then misbehaves.
+/// A robot process that joins, answers `steps` steps, then misbehaves. Returns once it has
+/// joined, so rogues started one after the other get ids in that order.
 fn rogue(port: u16, steps: usize, garbage: bool) -> std::thread::JoinHandle<()> {
-    std::thread::spawn(move || {
+    let (joined, has_joined) = std::sync::mpsc::channel();
+    let handle = std::thread::spawn(move || {
         let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
         write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
         let _: ServerMessage = read_frame(&mut s).unwrap();
+        joined.send(()).unwrap();
         for _ in 0..steps {
             let _: ServerMessage = read_frame(&mut s).unwrap();
             write_frame(&mut s, &ClientMessage::Act { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 }).unwrap();
@@ -85,7 +88,9 @@ fn rogue(port: u16, steps: usize, garbage: bool) -> std::thread::JoinHandle<()> 
             std::thread::sleep(Duration::from_millis(200));
         }
         // Dropping the stream is the process dying.
-    })
+    });
+    has_joined.recv().expect("the rogue robot joined");
+    handle
 }
 
 #[test]
@@ -94,9 +99,7 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
     let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
     let (server, port) = serve(&["--mission", "stop", "--seed", "1", "--step-timeout", "2"]);
     let dead = rogue(port, 10, false);
-    std::thread::sleep(Duration::from_millis(100));
     let garbled = rogue(port, 20, true);
-    std::thread::sleep(Duration::from_millis(100));
     let address = format!("sim=127.0.0.1:{port}");
     let robots: Vec<Child> = (0..18)
         .map(|_| {

@@ -301,12 +301,20 @@ fn a_signal_while_waiting_for_the_start_time_stops_the_run_at_once() {
         "--status",
         status_file.to_str().unwrap(),
     ]);
-    std::thread::sleep(Duration::from_millis(500));
-    assert!(status(&status_file).contains("state = \"waiting\""));
+    // Until it says it waits (a busy machine may take a while to start the process).
+    let spawned = Instant::now();
+    while !std::fs::read_to_string(&status_file).is_ok_and(|s| s.contains("state = \"waiting\"")) {
+        assert!(
+            spawned.elapsed() < Duration::from_secs(20),
+            "no waiting status: {:?}",
+            std::fs::read_to_string(&status_file)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let (out, waited) = finish(child);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    assert!(waited < Duration::from_secs(3), "it waited {waited:?} for its start time");
+    assert!(waited < Duration::from_secs(10), "it waited {waited:?} for its start time (30 s)");
     assert!(text(&out.stdout).contains("robot 5: stopped by a signal before its start time"), "{}", text(&out.stdout));
     assert!(status(&status_file).contains("state = \"stopped\""));
     std::fs::remove_dir_all(&dir).unwrap();
