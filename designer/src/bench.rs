@@ -1,12 +1,22 @@
-//! `gianduja bench`: how fast the simulator runs the paper's missions.
+//! `gianduja bench`: how fast the simulator runs the paper's missions, how it scales with
+//! threads, and how a build compares with an older one (speed, interleaved; score
+//! distributions, run for run).
 
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use fsm_format::{Body, Controller, Method, Network, automode};
 
-use crate::evaluate::{run_once, run_seed};
+use crate::engine::{Engine, Local, Task};
+use crate::evaluate::run_seed;
 use crate::scenario::Scenario;
+use crate::stats::{Summary, rank_sum};
+
+/// The six missions of the paper.
+pub const MISSIONS: [&str; 6] =
+    ["aggregation", "stop", "decision", "beacon-aggregation", "beacon-stop", "beacon-decision"];
 
 /// A representative controller per built-in mission: the kind of PFSM the paper reports.
 pub fn representative(mission: &str) -> Controller {
@@ -45,6 +55,16 @@ pub fn representative(mission: &str) -> Controller {
     automode::parse(method, s, Default::default()).expect("representative controllers are valid").controller
 }
 
+/// The EvoCom network the benchmark times (fixed weights, so that robots move).
+pub fn network() -> Controller {
+    let method = Method::EvoCom;
+    let mut net = Network::zeros(method);
+    for (k, w) in net.weights.iter_mut().enumerate() {
+        *w = ((k * 37 % 101) as f64) / 20.2 - 2.5;
+    }
+    Controller { method, body: Body::Network(net) }
+}
+
 /// One line of the benchmark.
 #[derive(Debug, Clone)]
 pub struct Row {
@@ -52,28 +72,33 @@ pub struct Row {
     pub mission: String,
     /// Method of the controller.
     pub method: Method,
-    /// Milliseconds per run (one core).
+    /// Worker threads.
+    pub threads: usize,
+    /// Milliseconds of one core per run: wall time × threads / runs.
     pub ms_per_run: f64,
-    /// Robot-steps per second.
+    /// Runs per second of wall time, all threads together.
+    pub runs_per_s: f64,
+    /// Robot-steps per second of wall time, all threads together.
     pub robot_steps_per_s: f64,
     /// Median score, to show the controllers do something.
     pub median_score: f64,
 }
 
-fn time(scenario: &Scenario, controller: &Controller, runs: u64) -> Result<Row> {
+fn time(scenario: &Scenario, controller: &Controller, runs: u64, threads: usize) -> Result<Row> {
+    let engine = Local::new(scenario.clone(), threads);
+    let tasks: Vec<Task<'_>> = (0..runs).map(|i| Task { controller, run_seed: run_seed(1, i) }).collect();
     let start = Instant::now();
-    let mut scores = Vec::new();
-    for i in 0..runs {
-        scores.push(run_once(controller, &scenario.mission, &scenario.model, run_seed(1, i))?);
-    }
+    let scores = engine.scores(&tasks)?;
     let seconds = start.elapsed().as_secs_f64();
     let steps = runs as f64 * f64::from(scenario.mission.steps) * scenario.mission.robots as f64;
     Ok(Row {
         mission: scenario.mission.name.clone(),
         method: controller.method,
-        ms_per_run: seconds * 1000.0 / runs as f64,
+        threads: engine.threads(),
+        ms_per_run: seconds * 1000.0 * engine.threads() as f64 / runs as f64,
+        runs_per_s: runs as f64 / seconds,
         robot_steps_per_s: steps / seconds,
-        median_score: crate::stats::Summary::of(&scores).map_or(0.0, |s| s.median),
+        median_score: Summary::of(&scores).map_or(0.0, |s| s.median),
     })
 }
 
@@ -84,22 +109,235 @@ pub fn rss_mib() -> Option<f64> {
     Some(pages * 4096.0 / (1024.0 * 1024.0))
 }
 
-/// Times `runs` runs of each mission (on one core) with its representative controller, plus an
-/// EvoCom network on the first mission.
-pub fn bench(missions: &[String], runs: u64) -> Result<Vec<Row>> {
+/// Times `runs` runs of each mission with its representative controller, plus the EvoCom
+/// network on the first mission, on `threads` threads.
+pub fn bench(missions: &[String], runs: u64, threads: usize) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for name in missions {
         let scenario = Scenario::load(name, "design")?;
-        rows.push(time(&scenario, &representative(name.split('@').next().unwrap_or(name)), runs)?);
+        rows.push(time(&scenario, &representative(name.split('@').next().unwrap_or(name)), runs, threads)?);
     }
     if let Some(first) = missions.first() {
-        let scenario = Scenario::load(first, "design")?;
-        let method = Method::EvoCom;
-        let mut net = Network::zeros(method);
-        for (k, w) in net.weights.iter_mut().enumerate() {
-            *w = ((k * 37 % 101) as f64) / 20.2 - 2.5;
-        }
-        rows.push(time(&scenario, &Controller { method, body: Body::Network(net) }, runs)?);
+        rows.push(time(&Scenario::load(first, "design")?, &network(), runs, threads)?);
     }
     Ok(rows)
+}
+
+// ---- against an older binary ---------------------------------------------------------------
+
+/// One line of a speed comparison: the same benchmark line under two binaries.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// Mission.
+    pub mission: String,
+    /// Method name, as the binaries print it.
+    pub method: String,
+    /// Milliseconds per run of each round, older binary.
+    pub old_ms: Vec<f64>,
+    /// The same, this binary.
+    pub new_ms: Vec<f64>,
+}
+
+impl Comparison {
+    /// Old over new, per round, and their median: the speed-up.
+    pub fn ratio(&self) -> f64 {
+        let ratios: Vec<f64> = self.old_ms.iter().zip(&self.new_ms).map(|(o, n)| o / n).collect();
+        Summary::of(&ratios).map_or(f64::NAN, |s| s.median)
+    }
+}
+
+/// The (mission, method, ms/run) lines of a `gianduja bench` output.
+fn parse_bench(text: &str) -> Vec<(String, String, f64)> {
+    text.lines()
+        .filter_map(|line| {
+            let mut words = line.split_whitespace();
+            let (mission, method, ms) = (words.next()?, words.next()?, words.next()?.parse().ok()?);
+            (MISSIONS.contains(&mission.split('@').next()?)).then(|| (mission.to_string(), method.to_string(), ms))
+        })
+        .collect()
+}
+
+fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
+    let out = Command::new(binary)
+        .args(["bench", "--mission", mission, "--runs", &runs.to_string()])
+        .output()
+        .with_context(|| format!("cannot run {}", binary.display()))?;
+    if !out.status.success() {
+        bail!("{} bench --mission {mission} failed: {}", binary.display(), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let rows = parse_bench(&String::from_utf8_lossy(&out.stdout));
+    if rows.is_empty() {
+        bail!("{} bench --mission {mission} printed no benchmark line", binary.display());
+    }
+    Ok(rows)
+}
+
+/// Times each mission under `old` and this binary, `rounds` times, alternating (old, new, old,
+/// new...), each in its own process on one core: the machine's load hits both alike.
+pub fn compare(
+    old: &Path,
+    missions: &[String],
+    runs: u64,
+    rounds: usize,
+    mut progress: impl FnMut(&str),
+) -> Result<Vec<Comparison>> {
+    let new = std::env::current_exe().context("cannot find this binary")?;
+    let mut out: Vec<Comparison> = Vec::new();
+    for round in 0..rounds {
+        for mission in missions {
+            progress(&format!("round {}/{rounds}: {mission}", round + 1));
+            let (o, n) = (bench_process(old, mission, runs)?, bench_process(&new, mission, runs)?);
+            for (mission, method, ms) in o {
+                let Some((_, _, new_ms)) = n.iter().find(|(m, k, _)| *m == mission && *k == method) else {
+                    bail!("this binary's bench has no line for {mission} {method}");
+                };
+                match out.iter_mut().find(|c| c.mission == mission && c.method == method) {
+                    Some(c) => {
+                        c.old_ms.push(ms);
+                        c.new_ms.push(*new_ms);
+                    }
+                    None => out.push(Comparison { mission, method, old_ms: vec![ms], new_ms: vec![*new_ms] }),
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+// ---- score distributions against an older binary ------------------------------------------
+
+/// One controller's scores under two binaries, run for run (same seeds).
+#[derive(Debug, Clone)]
+pub struct Distributions {
+    /// Mission.
+    pub mission: String,
+    /// Which controller.
+    pub label: String,
+    /// Scores under the older binary.
+    pub old: Vec<f64>,
+    /// Scores under this binary.
+    pub new: Vec<f64>,
+}
+
+impl Distributions {
+    /// The two-sided rank-sum p-value.
+    pub fn p(&self) -> f64 {
+        rank_sum(&self.old, &self.new).p_value
+    }
+
+    /// New median over old median, less 1.
+    pub fn median_change(&self) -> f64 {
+        let median = |v: &[f64]| Summary::of(v).map_or(f64::NAN, |s| s.median);
+        median(&self.new) / median(&self.old) - 1.0
+    }
+
+    /// Whether the distributions agree: p > 0.01 and medians within 1%.
+    pub fn agree(&self) -> bool {
+        self.p() > 0.01 && self.median_change().abs() <= 0.01
+    }
+}
+
+/// Three controllers per mission: the benchmark's, and the first design of two of the paper's
+/// methods for it.
+pub fn check_controllers(mission: &str) -> Result<Vec<(String, Controller)>> {
+    let methods: [Method; 2] = if mission.starts_with("beacon") {
+        [Method::Gianduja2, Method::Gianduja3E]
+    } else {
+        [Method::Chocolate, Method::Gianduja]
+    };
+    let mut out = vec![(format!("bench {}", representative(mission).method.name()), representative(mission))];
+    for method in methods {
+        let design = crate::paper::of(mission, method)?.into_iter().next().context("no paper design")?;
+        out.push((format!("paper {} #1", method.name()), design.controller));
+    }
+    Ok(out)
+}
+
+/// Scores each controller of [`check_controllers`] `runs` times (seed 1) under `old` and this
+/// binary.
+pub fn distributions(
+    old: &Path,
+    missions: &[String],
+    runs: u64,
+    threads: usize,
+    mut progress: impl FnMut(&str),
+) -> Result<Vec<Distributions>> {
+    let dir = std::env::temp_dir().join(format!("gianduja-distributions-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let result = (|| {
+        let mut out = Vec::new();
+        for mission in missions {
+            let scenario = Scenario::load(mission, "design")?;
+            let engine = Local::new(scenario, threads);
+            for (k, (label, controller)) in check_controllers(mission)?.into_iter().enumerate() {
+                progress(&format!("{mission}: {label}"));
+                let file = dir.join(format!("{mission}-{k}.gfsm"));
+                crate::files::write_atomic(&file, &fsm_format::binary::encode(&controller))?;
+                let old_scores = old_scores(old, &file, mission, runs, threads)?;
+                let tasks: Vec<Task<'_>> =
+                    (0..runs).map(|i| Task { controller: &controller, run_seed: run_seed(1, i) }).collect();
+                out.push(Distributions {
+                    mission: mission.clone(),
+                    label,
+                    old: old_scores,
+                    new: engine.scores(&tasks)?,
+                });
+            }
+        }
+        Ok(out)
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usize) -> Result<Vec<f64>> {
+    let out = Command::new(old)
+        .arg("evaluate")
+        .arg(file)
+        .args(["--mission", mission, "--runs", &runs.to_string(), "--seed", "1"])
+        .args(["--threads", &threads.to_string(), "--format", "json"])
+        .output()
+        .with_context(|| format!("cannot run {}", old.display()))?;
+    if !out.status.success() {
+        bail!("{} evaluate failed: {}", old.display(), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).context("the older binary's JSON")?;
+    json["scores"]
+        .as_array()
+        .context("no scores in the older binary's JSON")?
+        .iter()
+        .map(|v| v.as_f64().context("a score that is not a number"))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bench_lines_are_read_back_with_their_missions_and_times() {
+        let text = "200 runs per line, one core\nmission method ms/run\nstop                   gianduja           6.58          3646436          88x      34456\naggregation evocom 9.49 2529652 61x 102\nresident memory: 4.6 MiB\n";
+        assert_eq!(
+            parse_bench(text),
+            [("stop".to_string(), "gianduja".to_string(), 6.58), ("aggregation".into(), "evocom".into(), 9.49)]
+        );
+    }
+
+    #[test]
+    fn a_comparison_is_the_median_of_its_rounds() {
+        let c = Comparison {
+            mission: "stop".into(),
+            method: "gianduja".into(),
+            old_ms: vec![8.0, 9.0, 30.0],
+            new_ms: vec![2.0, 3.0, 3.0],
+        };
+        assert_eq!(c.ratio(), 4.0);
+    }
+
+    #[test]
+    fn every_mission_has_three_controllers_to_check() {
+        for mission in MISSIONS {
+            assert_eq!(check_controllers(mission).unwrap().len(), 3, "{mission}");
+        }
+    }
 }

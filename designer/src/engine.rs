@@ -4,8 +4,9 @@
 //! order. Every task is a pure function of its inputs, so any engine, on any number of threads
 //! or machines, returns the same scores; [`Local`] runs them on this machine's cores.
 
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use fsm_format::Controller;
@@ -35,13 +36,21 @@ pub trait Engine {
 pub struct Local {
     scenario: Scenario,
     threads: usize,
+    /// Nanoseconds the workers spent in simulations, summed over threads.
+    busy_ns: Arc<AtomicU64>,
 }
 
 impl Local {
     /// An engine for `scenario` on `threads` threads (0 = one per core).
     pub fn new(scenario: Scenario, threads: usize) -> Local {
         let threads = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
-        Local { scenario, threads }
+        Local { scenario, threads, busy_ns: Arc::new(AtomicU64::new(0)) }
+    }
+
+    /// Time the workers have spent simulating so far, summed over threads (core time, less
+    /// what threads spent waiting for work).
+    pub fn busy(&self) -> Duration {
+        Duration::from_nanos(self.busy_ns.load(Ordering::Relaxed))
     }
 
     /// The number of worker threads.
@@ -56,7 +65,12 @@ impl Engine for Local {
     }
 
     fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {
-        let run = |t: &Task<'_>| run_once(t.controller, &self.scenario.mission, &self.scenario.model, t.run_seed);
+        let run = |t: &Task<'_>| {
+            let start = Instant::now();
+            let score = run_once(t.controller, &self.scenario.mission, &self.scenario.model, t.run_seed);
+            self.busy_ns.fetch_add(start.elapsed().as_nanos() as u64, Ordering::Relaxed);
+            score
+        };
         if self.threads <= 1 || tasks.len() <= 1 {
             return tasks.iter().map(run).collect();
         }

@@ -8,6 +8,7 @@
 
 use anyhow::{Context, Result};
 use fsm_format::Controller;
+use hal::Sensing;
 use hal::rng::{Generator, derive_seed, generator};
 use runtime::Executor;
 use sim_hal::{Mission, Model, World};
@@ -47,14 +48,71 @@ pub fn run_observed(
     mut observe: impl FnMut(&World<'_>, &[Executor]),
 ) -> Result<f64> {
     let mut world = World::new(mission, model, run_seed)?;
-    // Sensors the controller never reads are not simulated; the others read the same.
-    world.set_sensing(runtime::sensing(controller));
     let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed)?;
+    // Each step simulates only the sensors each robot's current state reads; the others would
+    // read the same (the simulator's noise is counter-based).
+    // A robot whose controller is frozen (a Stop it cannot leave) keeps its command and is left
+    // out; once every robot is frozen and nothing moves, the world coasts to the end (only the
+    // objective runs). Both are exact: see `Executor::is_frozen` and `World::coast`.
+    let mut needs = Vec::with_capacity(mission.robots);
+    let mut frozen = vec![false; mission.robots];
     while !world.is_done() {
-        world.step(|i, robot| {
-            let Ok(_) = runtime::tick(robot, &mut executors[i], &mut generators[i]);
-        });
+        if frozen.iter().all(|&f| f) && world.coast() {
+            observe(&world, &executors);
+            continue;
+        }
+        needs.clear();
+        needs.extend(executors.iter().zip(&frozen).map(|(e, &f)| if f { Sensing::NONE } else { e.needs() }));
+        world.step_with(
+            |i| needs[i],
+            |i, robot| {
+                if !frozen[i] {
+                    let Ok(_) = runtime::tick(robot, &mut executors[i], &mut generators[i]);
+                    frozen[i] = executors[i].is_frozen();
+                }
+            },
+        );
         observe(&world, &executors);
     }
     Ok(world.score())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::{MISSIONS, check_controllers};
+    use crate::scenario::Scenario;
+
+    /// Every sensor simulated and every controller run at every step, no coasting.
+    fn run_plainly(controller: &Controller, mission: &Mission, model: &Model, run_seed: u64) -> f64 {
+        let mut world = World::new(mission, model, run_seed).unwrap();
+        let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed).unwrap();
+        while !world.is_done() {
+            world.step(|i, robot| {
+                let Ok(_) = runtime::tick(robot, &mut executors[i], &mut generators[i]);
+            });
+        }
+        world.score()
+    }
+
+    #[test]
+    fn leaving_out_unread_sensors_and_frozen_robots_changes_no_score() {
+        let mut frozen_steps = 0;
+        for mission in MISSIONS {
+            let scenario = Scenario::load(mission, "design").unwrap();
+            for (label, controller) in check_controllers(mission).unwrap() {
+                for run in 0..2 {
+                    let seed = run_seed(7, run);
+                    let fast = run_observed(&controller, &scenario.mission, &scenario.model, seed, |_, e| {
+                        frozen_steps += usize::from(e.iter().all(Executor::is_frozen));
+                    })
+                    .unwrap();
+                    let plain = run_plainly(&controller, &scenario.mission, &scenario.model, seed);
+                    assert_eq!(fast, plain, "{mission}, {label}, run {run}");
+                }
+            }
+        }
+        // Some runs did coast: the test covers it.
+        assert!(frozen_steps > 100, "{frozen_steps}");
+    }
 }

@@ -10,6 +10,7 @@
 //! - [`irace`]: iterated F-race over a space; [`interop`]: scenarios for the real irace.
 //! - [`evolution`]: EvoCom's evolutionary algorithm.
 //! - [`evaluate`]: running a controller on a mission in the simulator; seeds.
+//! - [`argos`]: ARGoS3 + AutoMoDe-Gianduja as an optional evaluation engine.
 //! - [`engine`]: batches of runs over threads ([`engine::Local`]), behind [`engine::Engine`];
 //!   `mpi` (feature `mpi`): over MPI ranks.
 //! - [`stats`]: summaries of scores.
@@ -20,12 +21,14 @@
 //! - [`report`]: an experiment's tables, figures and report.
 //! - [`trace`]: JSON Lines traces of a run; [`replay`]: traces as an animated page or PNG frames.
 //! - [`tracking`]: scoring tracked runs of real robots.
-//! - [`mod@bench`]: simulator timing on the paper's missions.
+//! - [`mod@bench`]: simulator timing on the paper's missions, against an older binary too.
+//! - [`paper`]: the paper's own designs (a reference group, realistic benchmark controllers).
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
 //! - [`robots`], [`swarm`]: the robots file; flashing, starting, stopping a swarm over ssh.
 //! - [`files`]: reading controller files of any form, writing files atomically.
 //! - [`cli`]: the `gianduja` commands.
 
+pub mod argos;
 pub mod bench;
 pub mod cli;
 pub mod design;
@@ -39,6 +42,7 @@ pub mod interop;
 pub mod irace;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod paper;
 pub mod plots;
 pub mod replay;
 pub mod report;

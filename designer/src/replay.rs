@@ -20,7 +20,7 @@ use nalgebra::Vector2;
 use plotters::prelude::*;
 use serde_json::Value;
 use sim_hal::Mission;
-use sim_hal::mission::REFERENCE_SUFFIX;
+use sim_hal::mission::Variant;
 
 use crate::plots::register_font;
 use crate::trace::TRACE_VERSION;
@@ -83,7 +83,7 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     }
     let name = header["mission"]["name"].as_str().unwrap_or("");
     let source = header["mission"]["toml"].as_str().with_context(|| format!("{origin}: the header has no mission"))?;
-    let mission = Mission::parse(source, &format!("{origin} (its mission)"), name.ends_with(REFERENCE_SUFFIX))
+    let mission = Mission::parse(source, &format!("{origin} (its mission)"), Variant::of(name).1)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let case_name = header["case"].as_str().unwrap_or("");
     let Some(case) = mission.case_index(case_name) else {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use fsm_format::Method;
-use sim_hal::mission::REFERENCE_SUFFIX;
+use sim_hal::mission::Variant;
 use sim_hal::{Mission, Model};
 
 /// A mission with the model it runs under (the model already carries the mission's overrides).
@@ -29,16 +29,13 @@ impl Scenario {
     }
 }
 
-/// A built-in mission (`stop`, `beacon-stop@reference`, ...) or a mission file (optionally with
-/// `@reference` after the path).
+/// A built-in mission (`stop`, `beacon-stop@reference`, `stop@argos`, ...) or a mission file
+/// (optionally with `@reference` or `@argos` after the path).
 pub fn load_mission(name: &str) -> Result<Mission> {
     if let Some(builtin) = Mission::builtin(name) {
         return Ok(builtin?);
     }
-    let (path, reference) = match name.strip_suffix(REFERENCE_SUFFIX) {
-        Some(p) => (p, true),
-        None => (name, false),
-    };
+    let (path, variant) = Variant::of(name);
     if !Path::new(path).exists() {
         bail!(
             "unknown mission `{name}`: not a built-in mission ({}) and no such file",
@@ -46,7 +43,7 @@ pub fn load_mission(name: &str) -> Result<Mission> {
         );
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read mission file {path}"))?;
-    Ok(Mission::parse(&text, path, reference)?)
+    Ok(Mission::parse(&text, path, variant)?)
 }
 
 /// A built-in model (`design`, `pseudo-reality`) or a model file.

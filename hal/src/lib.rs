@@ -129,6 +129,28 @@ pub struct Sensing {
 impl Sensing {
     /// Every sensor.
     pub const ALL: Sensing = Sensing { proximity: true, light: true, ground: true, packets: true };
+    /// No sensor.
+    pub const NONE: Sensing = Sensing { proximity: false, light: false, ground: false, packets: false };
+
+    /// The sensors either names.
+    pub fn union(self, other: Sensing) -> Sensing {
+        Sensing {
+            proximity: self.proximity | other.proximity,
+            light: self.light | other.light,
+            ground: self.ground | other.ground,
+            packets: self.packets | other.packets,
+        }
+    }
+
+    /// The sensors `self` names and `other` does not.
+    pub fn without(self, other: Sensing) -> Sensing {
+        Sensing {
+            proximity: self.proximity & !other.proximity,
+            light: self.light & !other.light,
+            ground: self.ground & !other.ground,
+            packets: self.packets & !other.packets,
+        }
+    }
 }
 
 /// An e-puck, simulated or real, seen from the controller.
@@ -146,6 +168,14 @@ pub trait Robot {
     /// next call to `sense`.
     fn sense(&mut self) -> Result<&Readings, Self::Error>;
 
+    /// Samples at least the sensors `needs` names for this control step: the others may keep
+    /// older values. A simulator computes only what is asked (the controller says what its
+    /// current state reads); a real robot reads everything, which is the default.
+    fn sense_for(&mut self, needs: Sensing) -> Result<&Readings, Self::Error> {
+        let _ = needs;
+        self.sense()
+    }
+
     /// Applies `command` until the next call. Speeds outside ±0.12 m/s are clamped by the caller
     /// ([`Command::clamped`]); a back end may clamp again to its own hardware limits.
     fn act(&mut self, command: &Command) -> Result<(), Self::Error>;
@@ -160,6 +190,10 @@ impl<R: Robot + ?Sized> Robot for &mut R {
 
     fn sense(&mut self) -> Result<&Readings, Self::Error> {
         (**self).sense()
+    }
+
+    fn sense_for(&mut self, needs: Sensing) -> Result<&Readings, Self::Error> {
+        (**self).sense_for(needs)
     }
 
     fn act(&mut self, command: &Command) -> Result<(), Self::Error> {

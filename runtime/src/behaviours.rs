@@ -39,19 +39,28 @@ impl Wheels {
 /// (cos θ, 1), anything else (cos θ on the right wheel) gives (1, cos θ), scaled so that the
 /// faster wheel runs at 12 cm/s. The zero vector stops.
 pub fn wheels_toward(v: Vec2) -> Wheels {
+    toward(v, v.length())
+}
+
+/// [`wheels_toward`] for a `v` whose length is known.
+fn toward(v: Vec2, length: f64) -> Wheels {
     if v == Vec2::ZERO {
         return Wheels::STOPPED;
     }
     // cos θ without trigonometry; 0 < θ < π exactly when y > 0.
-    let c = v.x / v.length();
+    let c = v.x / length;
     let (l, r) = if v.y > 0.0 { (c, 1.0) } else { (1.0, c) };
-    let scale = MAX_SPEED_CM_S / l.abs().max(r.abs());
+    // One wheel is at 1, the other at |cos θ| ≤ 1: the scale is 12 but where rounding makes
+    // |cos θ| exceed 1 (the division is kept for that case only, so the result is the same).
+    let largest = l.abs().max(r.abs());
+    let scale = if largest == 1.0 { MAX_SPEED_CM_S } else { MAX_SPEED_CM_S / largest };
     Wheels { left_cm_s: l * scale, right_cm_s: r * scale }
 }
 
-/// `v`, or straight ahead if `v` is shorter than 0.1.
-fn or_straight(v: Vec2) -> Vec2 {
-    if v.length() < SHORT_VECTOR { Vec2 { x: 1.0, y: 0.0 } } else { v }
+/// Steers toward `v`, or straight ahead if `v` is shorter than 0.1.
+fn steer(v: Vec2) -> Wheels {
+    let length = v.length();
+    if length < SHORT_VECTOR { Wheels::STRAIGHT } else { toward(v, length) }
 }
 
 /// α as the reference uses it: `att`/`rep` are stored in an 8-bit integer, so truncated.
@@ -98,19 +107,15 @@ pub fn step<R: Draw + ?Sized>(
     match *behaviour {
         Behaviour::Exploration { rwm, .. } => explore(rwm, state, p, rng),
         Behaviour::Stop { .. } => Wheels::STOPPED,
-        Behaviour::Phototaxis { .. } => wheels_toward(or_straight(p.light - 5.0 * p.proximity)),
-        Behaviour::AntiPhototaxis { .. } => wheels_toward(or_straight(-p.light - 5.0 * p.proximity)),
-        Behaviour::Attraction { att, .. } => {
-            wheels_toward(or_straight(strength(att) * p.attraction - 6.0 * p.proximity))
-        }
-        Behaviour::Repulsion { rep, .. } => {
-            wheels_toward(or_straight(-(strength(rep) * p.attraction) - 5.0 * p.proximity))
-        }
+        Behaviour::Phototaxis { .. } => steer(p.light - 5.0 * p.proximity),
+        Behaviour::AntiPhototaxis { .. } => steer(-p.light - 5.0 * p.proximity),
+        Behaviour::Attraction { att, .. } => steer(strength(att) * p.attraction - 6.0 * p.proximity),
+        Behaviour::Repulsion { rep, .. } => steer(-(strength(rep) * p.attraction) - 5.0 * p.proximity),
         Behaviour::AttractionToMessage { att, message } => {
-            wheels_toward(or_straight(strength(att) * p.message(message).vector - 6.0 * p.proximity))
+            steer(strength(att) * p.message(message).vector - 6.0 * p.proximity)
         }
         Behaviour::RepulsionFromMessage { rep, message } => {
-            wheels_toward(or_straight(-(strength(rep) * p.message(message).vector) - 6.0 * p.proximity))
+            steer(-(strength(rep) * p.message(message).vector) - 6.0 * p.proximity)
         }
     }
 }

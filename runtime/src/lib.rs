@@ -40,17 +40,35 @@ use crate::network::NetworkExecutor;
 use crate::pfsm::PfsmExecutor;
 use crate::reference::{Perception, ReferenceModel};
 
-/// The sensors `controller` reads: networks read everything; a PFSM reads proximity unless all
-/// its behaviours are Stop, light only through (anti-)phototaxis, the floor only through the
-/// floor conditions, and packets through attraction, repulsion, the message behaviours, the
-/// count conditions and the E gates.
+/// The sensors `controller` reads at some point: networks read everything; a PFSM reads
+/// proximity unless all its behaviours are Stop, light only through (anti-)phototaxis, the floor
+/// only through the floor conditions, and packets through attraction, repulsion, the message
+/// behaviours, the count conditions and the E gates.
 pub fn sensing(controller: &Controller) -> Sensing {
     let Some(pfsm) = controller.pfsm() else { return Sensing::ALL };
+    pfsm.states.iter().map(|s| behaviour_sensing(&s.behaviour)).fold(history_sensing(pfsm), Sensing::union)
+}
+
+/// What a behaviour reads in the step it runs. Proximity and light are read afresh each step;
+/// the packets feed the reference model's 11-step buffer (see [`history_sensing`]).
+fn behaviour_sensing(behaviour: &Behaviour) -> Sensing {
+    Sensing {
+        proximity: !matches!(behaviour, Behaviour::Stop { .. }),
+        light: matches!(behaviour, Behaviour::Phototaxis { .. } | Behaviour::AntiPhototaxis { .. }),
+        ground: false,
+        packets: false,
+    }
+}
+
+/// The sensors whose readings the reference model keeps across steps (the floor filter's 5
+/// readings, the 11-step packet buffer): a machine that reads them anywhere reads them every
+/// step, so that the state that needs them sees the same history as on the robot.
+fn history_sensing(pfsm: &fsm_format::Pfsm) -> Sensing {
     let behaviours = || pfsm.states.iter().map(|s| &s.behaviour);
     let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
     Sensing {
-        proximity: behaviours().any(|b| !matches!(b, Behaviour::Stop { .. })),
-        light: behaviours().any(|b| matches!(b, Behaviour::Phototaxis { .. } | Behaviour::AntiPhototaxis { .. })),
+        proximity: false,
+        light: false,
         ground: transitions().any(|t| {
             matches!(
                 t.condition,
@@ -91,6 +109,8 @@ pub struct Executor {
     model: ReferenceModel,
     architecture: Architecture,
     perception: Perception,
+    /// What each PFSM state's step reads (one entry, everything, for a network).
+    needs: Vec<Sensing>,
 }
 
 impl Executor {
@@ -99,21 +119,46 @@ impl Executor {
     pub fn new(controller: &Controller, robot_id: u8) -> Result<Executor, Invalid> {
         controller.validate()?;
         let method = controller.method;
-        let architecture = match &controller.body {
-            Body::Pfsm(p) => Architecture::Pfsm(PfsmExecutor::new(method, p.clone())),
-            Body::Network(n) => Architecture::Network(NetworkExecutor::new(method, n.clone())),
+        let (architecture, needs) = match &controller.body {
+            Body::Pfsm(p) => {
+                let history = history_sensing(p);
+                let needs = p.states.iter().map(|s| behaviour_sensing(&s.behaviour).union(history)).collect();
+                (Architecture::Pfsm(PfsmExecutor::new(method, p.clone())), needs)
+            }
+            Body::Network(n) => (Architecture::Network(NetworkExecutor::new(method, n.clone())), vec![Sensing::ALL]),
         };
         Ok(Executor {
             method,
             model: ReferenceModel::new(method, robot_id),
             architecture,
             perception: Perception::default(),
+            needs,
         })
     }
 
     /// The method of the running controller.
     pub fn method(&self) -> Method {
         self.method
+    }
+
+    /// The sensors the next [`step`](Self::step) reads: the current state's behaviour's, plus
+    /// the floor and packets every step if the machine reads them anywhere (their history is
+    /// kept); everything for a network. A simulator may leave the others out for that step.
+    pub fn needs(&self) -> Sensing {
+        match &self.architecture {
+            Architecture::Pfsm(p) => self.needs[p.current_state()],
+            Architecture::Network(_) => Sensing::ALL,
+        }
+    }
+
+    /// Whether every later [`step`](Self::step) would give the last command again, without
+    /// reading anything or drawing: a PFSM in a Stop state with no transitions, after that Stop
+    /// has run. A simulator may then leave the robot out of its steps.
+    pub fn is_frozen(&self) -> bool {
+        match &self.architecture {
+            Architecture::Pfsm(p) => p.is_frozen(),
+            Architecture::Network(_) => false,
+        }
     }
 
     /// One control step. Every random draw comes from `rng`.

@@ -43,6 +43,14 @@ impl PfsmExecutor {
         self.current
     }
 
+    /// Whether the machine can no longer change what it does: its state is a Stop with no way
+    /// out, and that Stop has run (so the last command stopped the wheels). Every later step
+    /// gives the same command, draws nothing and reads nothing.
+    pub fn is_frozen(&self) -> bool {
+        let state = &self.pfsm.states[self.current];
+        !self.entering && state.transitions.is_empty() && matches!(state.behaviour, fsm_format::Behaviour::Stop { .. })
+    }
+
     /// The machine.
     pub fn pfsm(&self) -> &Pfsm {
         &self.pfsm

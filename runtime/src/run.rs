@@ -17,7 +17,7 @@ pub fn tick<R: Robot + ?Sized, G: Draw + ?Sized>(
     executor: &mut Executor,
     rng: &mut G,
 ) -> Result<Command, R::Error> {
-    let readings = robot.sense()?;
+    let readings = robot.sense_for(executor.needs())?;
     let command = executor.step(readings, rng);
     robot.act(&command)?;
     Ok(command)

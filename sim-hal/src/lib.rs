@@ -11,11 +11,17 @@
 //! # Layout
 //! - [`model`]: simulation models (noise, range and loss, pseudo-reality perturbations).
 //! - [`mission`]: missions and their objectives, from TOML; the six built-in ones.
+//! - [`floor`]: the floor as a lookup table for the ground sensors.
 //! - [`world`]: bodies, physics, sensors, the range-and-bearing medium, the step.
 //! - [`objective`]: per-step accounting of the mission's score.
+//! - `noise`: the counter-based noise every sensor and actuator draws from.
+//! - `fastmath`: the short polynomials (atan2, sin and cos, ln) a step uses instead of libm.
 
+mod fastmath;
+pub mod floor;
 pub mod mission;
 pub mod model;
+mod noise;
 pub mod objective;
 pub mod world;
 

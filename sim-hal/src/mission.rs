@@ -8,6 +8,7 @@ use nalgebra::Vector2;
 use serde::Deserialize;
 
 use crate::SimError;
+use crate::floor::{FloorMap, Grid};
 use crate::model::{Model, merge};
 
 /// The built-in missions, by name, with their TOML text.
@@ -21,8 +22,46 @@ pub const BUILTIN: [(&str, &str); 6] = [
 ];
 
 /// Suffix that selects a mission's `[reference_objective]`: the objective as the reference loop
-/// functions compute it (the paper's published scores).
+/// functions computed it while the paper's experiments ran (the published scores).
 pub const REFERENCE_SUFFIX: &str = "@reference";
+
+/// Suffix that selects a mission's `[argos_objective]`, else its `[reference_objective]`, else
+/// its objective: the objective as the loop functions of the ARGoS3 reference stack compute it
+/// today (experiments-loop-functions 02333bd; see docs/fidelity.md), for side-by-side runs.
+pub const ARGOS_SUFFIX: &str = "@argos";
+
+/// Which of a mission file's objectives a mission scores with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// `[objective]`: the paper's formula.
+    Paper,
+    /// `[reference_objective]` (`@reference`): the published scores.
+    Reference,
+    /// `[argos_objective]`, falling back to the reference then the paper's (`@argos`).
+    Argos,
+}
+
+impl Variant {
+    /// The variant a mission name's suffix selects, and the name without it.
+    pub fn of(name: &str) -> (&str, Variant) {
+        if let Some(base) = name.strip_suffix(REFERENCE_SUFFIX) {
+            (base, Variant::Reference)
+        } else if let Some(base) = name.strip_suffix(ARGOS_SUFFIX) {
+            (base, Variant::Argos)
+        } else {
+            (name, Variant::Paper)
+        }
+    }
+
+    /// The suffix of the variant's mission names.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Variant::Paper => "",
+            Variant::Reference => REFERENCE_SUFFIX,
+            Variant::Argos => ARGOS_SUFFIX,
+        }
+    }
+}
 
 /// Apothem of the reference arena's walls (their centres), metres.
 pub const DODECAGON_APOTHEM_M: f64 = 1.231;
@@ -58,6 +97,7 @@ struct MissionFile {
     model: toml::Table,
     objective: ObjectiveFile,
     reference_objective: Option<ObjectiveFile>,
+    argos_objective: Option<ObjectiveFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -383,6 +423,19 @@ pub struct Mission {
     pub objective: Objective,
     /// The TOML text it was read from.
     pub source: String,
+    /// The floor maps of the cases, built on first use.
+    floor_maps: FloorMaps,
+}
+
+/// A mission's floor maps, one per case: derived from the other fields, so they take no part
+/// in comparisons.
+#[derive(Debug, Clone, Default)]
+struct FloorMaps(std::sync::OnceLock<Vec<Grid>>);
+
+impl PartialEq for FloorMaps {
+    fn eq(&self, _: &FloorMaps) -> bool {
+        true
+    }
 }
 
 impl Region {
@@ -413,7 +466,8 @@ fn unit(v: [f64; 2], what: &str) -> Result<Vector2<f64>, String> {
 }
 
 impl Mission {
-    /// The names of the built-in missions, without and with `@reference`.
+    /// The names of the built-in missions, without and with `@reference` (where they have a
+    /// reference objective); every one also takes `@argos`.
     pub fn builtin_names() -> Vec<String> {
         let mut names: Vec<String> = BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
         for (n, text) in BUILTIN {
@@ -424,21 +478,18 @@ impl Mission {
         names
     }
 
-    /// The built-in mission `name` (`stop`, `beacon-stop@reference`, ...).
+    /// The built-in mission `name` (`stop`, `beacon-stop@reference`, `stop@argos`, ...).
     pub fn builtin(name: &str) -> Option<Result<Mission, SimError>> {
-        let (base, reference) = match name.strip_suffix(REFERENCE_SUFFIX) {
-            Some(base) => (base, true),
-            None => (name, false),
-        };
+        let (base, variant) = Variant::of(name);
         let (_, text) = BUILTIN.iter().find(|(n, _)| *n == base)?;
-        Some(Mission::parse(text, &format!("built-in mission {base}"), reference))
+        Some(Mission::parse(text, &format!("built-in mission {base}"), variant))
     }
 
-    /// Reads a mission from TOML text (`origin` names the file in errors); `reference` selects
-    /// its `[reference_objective]`.
-    pub fn parse(text: &str, origin: &str, reference: bool) -> Result<Mission, SimError> {
+    /// Reads a mission from TOML text (`origin` names the file in errors), scoring with the
+    /// objective `variant` selects.
+    pub fn parse(text: &str, origin: &str, variant: Variant) -> Result<Mission, SimError> {
         let file: MissionFile = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
-        compile(file, text, reference).map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })
+        compile(file, text, variant).map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })
     }
 
     /// `model` with this mission's overrides applied (e.g. beacon stop's 0.6 m range).
@@ -461,6 +512,13 @@ impl Mission {
         self.cases.iter().position(|c| c.name == name)
     }
 
+    /// The floor of case `case` as the ground sensors read it (a lookup table, built on first
+    /// use and kept).
+    pub fn floor_map(&self, case: usize) -> FloorMap<'_> {
+        let grids = self.floor_maps.0.get_or_init(|| (0..self.cases.len()).map(|c| Grid::new(self, c)).collect());
+        FloorMap::new(self, case, &grids[case])
+    }
+
     /// The floor grey level at `p` in case `case`, before sensor noise.
     pub fn floor_level(&self, case: usize, p: Vector2<f64>) -> f64 {
         let painted = self.cases[case].floor.iter().chain(&self.floor);
@@ -473,7 +531,7 @@ impl Mission {
     }
 }
 
-fn compile(f: MissionFile, source: &str, reference: bool) -> Result<Mission, String> {
+fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, String> {
     if f.arena.kind != "dodecagon" {
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
     }
@@ -582,10 +640,13 @@ fn compile(f: MissionFile, source: &str, reference: bool) -> Result<Mission, Str
         }
         cases.push(Case { name: "default".to_string(), floor: Vec::new(), beacon_message: None });
     }
-    let (objective_file, name) = match (reference, f.reference_objective) {
-        (false, _) => (f.objective, f.name.clone()),
-        (true, Some(r)) => (r, format!("{}{REFERENCE_SUFFIX}", f.name)),
-        (true, None) => return Err(format!("mission {} has no [reference_objective]", f.name)),
+    let name = format!("{}{}", f.name, variant.suffix());
+    let objective_file = match (variant, f.argos_objective, f.reference_objective) {
+        (Variant::Paper, _, _) => f.objective,
+        (Variant::Reference, _, Some(r)) => r,
+        (Variant::Reference, _, None) => return Err(format!("mission {} has no [reference_objective]", f.name)),
+        (Variant::Argos, Some(a), _) | (Variant::Argos, None, Some(a)) => a,
+        (Variant::Argos, None, None) => f.objective,
     };
     let objective = objective(objective_file, &names, &cases, &f.messages, beacon.is_some())?;
     Ok(Mission {
@@ -605,6 +666,7 @@ fn compile(f: MissionFile, source: &str, reference: bool) -> Result<Mission, Str
         model_overrides: f.model,
         objective,
         source: source.to_string(),
+        floor_maps: FloorMaps::default(),
     })
 }
 

@@ -196,7 +196,7 @@ fn the_beacon_speaks_from_step_three_with_its_own_id() {
 
 #[test]
 fn mission_files_with_mistakes_are_refused_with_their_place() {
-    let bad = |text: &str| Mission::parse(text, "my.toml", false).unwrap_err().to_string();
+    let bad = |text: &str| Mission::parse(text, "my.toml", sim_hal::mission::Variant::Paper).unwrap_err().to_string();
     let base = sim_hal::mission::BUILTIN[0].1;
     let e = bad(&base.replace("robots = 20", "robots = 20\nrobot_count = 3"));
     assert!(e.contains("my.toml") && e.contains("unknown field `robot_count`"), "{e}");

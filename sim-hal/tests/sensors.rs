@@ -105,6 +105,32 @@ fn light_follows_distance_and_angle_and_is_occluded_by_robots() {
     assert!(world.readings(0).light[3] > 0.2);
 }
 
+/// Regression: the angle between the light and a sensor is wrapped into [0, π] whatever the
+/// heading (an earlier simulator wrapped it once, so that for some headings a sensor got more
+/// than the light's full value).
+#[test]
+fn light_shares_follow_the_wrapped_angle_at_every_heading() {
+    let (mission, model) = (mission(1, LIGHT), exact_model());
+    let distance = (0.9f64.powi(2) + 0.4f64.powi(2)).sqrt();
+    for step in 0..48 {
+        let heading = step as f64 * 7.5;
+        let mut world = World::new(&mission, &model, 1).unwrap();
+        world.set_pose(0, pose(0.0, -0.4, heading));
+        world.step(drive(wheels(0.0, 0.0)));
+        let l = world.readings(0).light;
+        // The light is straight below: at −90° in the world.
+        for j in 0..8 {
+            let relative = -std::f64::consts::FRAC_PI_2 - heading.to_radians() - f64::from(PROXIMITY_ANGLES_RAD[j]);
+            let delta = relative.sin().atan2(relative.cos()).abs();
+            assert!(
+                (f64::from(l[j]) - light_response(distance, 3.0, delta)).abs() < 1e-5,
+                "heading {heading}°, sensor {j}: {l:?}"
+            );
+        }
+        assert!(l.iter().all(|&v| f64::from(v) <= (-2.0 * distance / 3.0).exp() + 1e-6), "{l:?}");
+    }
+}
+
 #[test]
 fn light_is_occluded_by_a_wall_when_the_robot_hugs_it() {
     let low = "[[lights]]\nposition_m = [0.0, -1.5, 0.4]\nintensity = 3.0\n";

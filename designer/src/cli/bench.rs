@@ -1,52 +1,130 @@
-//! `gianduja bench`: simulator speed on the paper's missions.
+//! `gianduja bench`: simulator speed on the paper's missions, scaling with threads, and the
+//! comparison with an older binary (speed, and score distributions).
 
-use anyhow::Result;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
 use clap::Args;
 
-use crate::bench::{bench, rss_mib};
-
-/// Median CPU time of ARGoS3 3.0.0-beta48 + argos3-epuck for one 120 s run of 20 e-pucks on
-/// these machines (200 runs of published controllers), seconds.
-const ARGOS_SECONDS_PER_RUN: f64 = 0.58;
+use crate::bench::{MISSIONS, bench, compare, distributions, rss_mib};
 
 #[derive(Debug, Args)]
 pub(super) struct Bench {
-    /// Runs per mission.
-    #[arg(long, default_value_t = 200)]
-    runs: u64,
+    /// Runs per mission (per round with --compare; per controller with --distributions, where
+    /// the default is 1000).
+    #[arg(long)]
+    runs: Option<u64>,
     /// Missions to time (default: the six of the paper).
     #[arg(long)]
     mission: Vec<String>,
+    /// Worker threads; several (1,2,4) print how throughput scales.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    threads: Vec<usize>,
+    /// Time an older `gianduja` binary and this one alternately, one process each per mission
+    /// and round, and print the speed-up per mission.
+    #[arg(long, value_name = "OLD_BINARY", conflicts_with = "distributions")]
+    compare: Option<PathBuf>,
+    /// Rounds of --compare.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
+    /// Score three controllers per mission under an older `gianduja` binary and this one, run
+    /// for run, and test that the distributions agree (rank-sum p > 0.01, medians within 1%).
+    #[arg(long, value_name = "OLD_BINARY")]
+    distributions: Option<PathBuf>,
 }
 
 pub(super) fn run(a: Bench) -> Result<()> {
-    let missions = if a.mission.is_empty() {
-        ["aggregation", "stop", "decision", "beacon-aggregation", "beacon-stop", "beacon-decision"]
-            .map(String::from)
-            .to_vec()
-    } else {
-        a.mission
-    };
-    let before = rss_mib();
-    let rows = bench(&missions, a.runs)?;
-    println!("{} runs per line, one core, design model, 20 robots, 120 s", a.runs);
-    println!(
-        "{:<22} {:<12} {:>10} {:>16} {:>12} {:>10}",
-        "mission", "method", "ms/run", "robot-steps/s", "vs ARGoS3", "median"
-    );
-    for r in &rows {
+    let missions = if a.mission.is_empty() { MISSIONS.map(String::from).to_vec() } else { a.mission.clone() };
+    if a.threads.contains(&0) {
+        bail!("--threads must be at least 1");
+    }
+    if let Some(old) = &a.compare {
+        let runs = a.runs.unwrap_or(100);
+        let rows = compare(old, &missions, runs, a.rounds.max(1), |what| eprintln!("bench: {what}"))?;
+        println!("{runs} runs per mission and round, {} rounds, one core each, interleaved", a.rounds.max(1));
+        println!("older binary: {}", old.display());
+        println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
+        for c in &rows {
+            let median = |v: &[f64]| crate::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
+            println!(
+                "{:<22} {:<12} {:>12.2} {:>12.2} {:>8.2}x",
+                c.mission,
+                c.method,
+                median(&c.old_ms),
+                median(&c.new_ms),
+                c.ratio()
+            );
+        }
+        return Ok(());
+    }
+    if let Some(old) = &a.distributions {
+        let runs = a.runs.unwrap_or(1000);
+        let threads = *a.threads.iter().max().unwrap_or(&1);
+        let rows = distributions(old, &missions, runs, threads, |what| eprintln!("bench: {what}"))?;
+        println!("{runs} runs per controller (evaluation seed 1, the same run seeds under both binaries)");
+        println!("older binary: {}", old.display());
         println!(
-            "{:<22} {:<12} {:>10.2} {:>16.0} {:>11.0}x {:>10}",
+            "{:<20} {:<24} {:>10} {:>10} {:>8} {:>10} {:>10} {:>8}  agree",
+            "mission", "controller", "old med", "new med", "change", "old mean", "new mean", "p"
+        );
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let median = |v: &[f64]| crate::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
+        for d in &rows {
+            println!(
+                "{:<20} {:<24} {:>10.1} {:>10.1} {:>+7.2}% {:>10.1} {:>10.1} {:>8.3}  {}",
+                d.mission,
+                d.label,
+                median(&d.old),
+                median(&d.new),
+                d.median_change() * 100.0,
+                mean(&d.old),
+                mean(&d.new),
+                d.p(),
+                if d.agree() { "yes" } else { "NO" }
+            );
+        }
+        let agreeing = rows.iter().filter(|d| d.agree()).count();
+        println!("{agreeing} of {} agree", rows.len());
+        return Ok(());
+    }
+    let runs = a.runs.unwrap_or(200);
+    let before = rss_mib();
+    let mut all = Vec::new();
+    for &threads in &a.threads {
+        all.push(bench(&missions, runs, threads)?);
+    }
+    let first = &all[0];
+    println!("{runs} runs per line, design model, 20 robots, 120 s; {} thread(s)", a.threads[0]);
+    println!("{:<22} {:<12} {:>10} {:>16} {:>10}", "mission", "method", "ms/run", "robot-steps/s", "median");
+    for r in first {
+        println!(
+            "{:<22} {:<12} {:>10.2} {:>16.0} {:>10}",
             r.mission,
             r.method.name(),
             r.ms_per_run,
             r.robot_steps_per_s,
-            ARGOS_SECONDS_PER_RUN * 1000.0 / r.ms_per_run,
             r.median_score
         );
     }
+    if all.len() > 1 {
+        println!();
+        println!("throughput by threads (runs per second of wall time, all threads together)");
+        print!("{:<22} {:<12}", "mission", "method");
+        for &t in &a.threads {
+            print!(" {:>9}", format!("{t} thr"));
+        }
+        println!(" {:>10}", "scaling");
+        for (k, r) in first.iter().enumerate() {
+            print!("{:<22} {:<12}", r.mission, r.method.name());
+            for rows in &all {
+                print!(" {:>9.1}", rows[k].runs_per_s);
+            }
+            let last = &all[all.len() - 1][k];
+            println!(" {:>9.2}x", last.runs_per_s / r.runs_per_s);
+        }
+    }
     if let (Some(before), Some(after)) = (before, rss_mib()) {
-        println!("resident memory: {before:.1} MiB before, {after:.1} MiB after {} runs", a.runs * rows.len() as u64);
+        println!("resident memory: {before:.1} MiB before, {after:.1} MiB after");
     }
     Ok(())
 }

@@ -138,7 +138,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         stop_after: a.stop_after,
     };
     let result = match &mpi {
-        Some(m) => m.design(&request, options, &mut progress, local),
+        Some(m) => m.design(&request, options, &mut progress, local.clone()),
         None => design::design_on(&request, options, &mut progress, &local),
     };
     let outcome = match result {
@@ -173,15 +173,37 @@ pub(super) fn run(a: Design) -> Result<()> {
         if outcome.replayed > 0 { format!(", {} read from the checkpoint", outcome.replayed) } else { String::new() },
         outcome.mean_score
     );
-    let (sim, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());
-    eprintln!(
-        "time: {total:.1} s in all, {sim:.1} s simulating; optimiser and bookkeeping {:.1} s ({:.1} %)",
-        total - sim,
-        100.0 * (total - sim) / total.max(1e-9)
-    );
+    report_time(&outcome, &local, mpi.is_some());
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");
     }
     Ok(())
+}
+
+/// Where the design's wall time went: the simulations themselves (core time over threads),
+/// the optimiser and bookkeeping, and threads waiting for each other at the end of a batch.
+fn report_time(outcome: &design::Outcome, local: &crate::engine::Local, mpi: bool) {
+    let (inside, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());
+    if mpi {
+        eprintln!(
+            "time: {total:.1} s in all, {inside:.1} s in batches of simulations; optimiser and bookkeeping {:.1} s ({:.1} %)",
+            total - inside,
+            100.0 * (total - inside) / total.max(1e-9)
+        );
+        return;
+    }
+    let threads = local.threads() as f64;
+    let ideal = local.busy().as_secs_f64() / threads;
+    let overhead = (total - ideal).max(0.0);
+    eprintln!(
+        "time: {total:.1} s wall on {} thread(s); the simulations took {:.1} core-s, {ideal:.1} s per thread; \
+         overhead {overhead:.1} s ({:.1} % of the wall time): optimiser and bookkeeping {:.1} s, threads \
+         waiting at the ends of batches {:.1} s",
+        local.threads(),
+        local.busy().as_secs_f64(),
+        100.0 * overhead / total.max(1e-9),
+        (total - inside).max(0.0),
+        (inside - ideal).max(0.0)
+    );
 }

@@ -45,6 +45,22 @@ pub(super) struct Evaluate {
     /// Write an animated replay of that run (a self-contained HTML page).
     #[arg(long, value_name = "PAGE")]
     replay: Option<PathBuf>,
+    /// Where the runs happen: our simulator, or the user's ARGoS3 + AutoMoDe-Gianduja (the
+    /// controller exported as its AutoMoDe string; scored by the reference loop functions).
+    #[arg(long, value_enum, default_value_t = EngineKind::Gianduja)]
+    engine: EngineKind,
+    /// The ARGoS3 installation's configuration (default: $GIANDUJA_ARGOS, then
+    /// ~/.config/gianduja/argos.toml; see docs/fidelity.md).
+    #[arg(long, value_name = "FILE")]
+    argos_config: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum EngineKind {
+    /// Our simulator.
+    Gianduja,
+    /// ARGoS3 with AutoMoDe-Gianduja's `automode_main`.
+    Argos,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -67,6 +83,9 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         eprintln!("warning: {why}");
     }
     let seeds: Vec<u64> = (0..a.runs).map(|i| run_seed(a.seed, i)).collect();
+    if a.engine == EngineKind::Argos {
+        return run_argos(&a, &controller, &scenario, &seeds);
+    }
     let tasks: Vec<Task<'_>> = seeds.iter().map(|&s| Task { controller: &controller, run_seed: s }).collect();
     let engine = Local::new(scenario, a.threads);
     let scores = engine.scores(&tasks)?;
@@ -135,6 +154,84 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
                 "median {}  q1 {}  q3 {}  min {}  max {}  mean {:.2}",
                 summary.median, summary.q1, summary.q3, summary.min, summary.max, summary.mean
             );
+        }
+    }
+    Ok(())
+}
+
+/// `evaluate --engine argos`: the runs in ARGoS3, printed as our own are (marked `engine:
+/// argos3`), with each run's case where the loop functions print it.
+fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scenario, seeds: &[u64]) -> Result<()> {
+    if a.trace.is_some() || a.replay.is_some() {
+        bail!("--trace and --replay need our simulator (--engine gianduja)");
+    }
+    if scenario.model.name != "design" {
+        bail!("the ARGoS3 engine runs the mission files' own model (the design model), not `{}`", a.model);
+    }
+    let config = crate::argos::ArgosConfig::load(a.argos_config.as_deref())?;
+    let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
+    let (runs, cpu) = crate::argos::evaluate(&config, controller, &scenario.mission, seeds, threads, &mut |w| {
+        eprintln!("warning: {w}")
+    })?;
+    let scores: Vec<f64> = runs.iter().map(|r| r.printed.score).collect();
+    let summary = Summary::of(&scores).expect("at least one run");
+    let cpu_per_run = cpu.as_secs_f64() / runs.len() as f64;
+    let mission = &scenario.mission.name;
+    let compare_with = format!("{}{}", sim_hal::mission::Variant::of(mission).0, sim_hal::mission::ARGOS_SUFFIX);
+    match a.format {
+        Format::Json => {
+            let list: Vec<_> = runs
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    json!({"run": i, "seed": r.run_seed, "argos_seed": r.seed, "score": r.printed.score, "case": r.printed.case})
+                })
+                .collect();
+            let out = json!({
+                "engine": "argos3",
+                "controller": a.controller.display().to_string(),
+                "method": controller.method.name(),
+                "mission": mission,
+                "compare_with": compare_with,
+                "model": "design",
+                "seed": a.seed,
+                "runs": list,
+                "scores": scores,
+                "summary": summary,
+                "cpu_s_per_run": cpu_per_run,
+                "argos_config": config.origin,
+            });
+            println!("{}", serde_json::to_string_pretty(&out)?);
+        }
+        Format::Csv => {
+            println!("run,seed,argos_seed,score,case");
+            for (i, r) in runs.iter().enumerate() {
+                println!(
+                    "{i},{},{},{},{}",
+                    r.run_seed,
+                    r.seed,
+                    r.printed.score,
+                    r.printed.case.as_deref().unwrap_or("")
+                );
+            }
+        }
+        Format::Text => {
+            println!(
+                "{} ({}) on {mission} in ARGoS3 (engine: argos3; scored by ARGoS's loop functions: compare with {compare_with}), {} runs, seed {}",
+                a.controller.display(),
+                controller.method,
+                a.runs,
+                a.seed
+            );
+            for (i, r) in runs.iter().enumerate() {
+                let case = r.printed.case.as_deref().map_or(String::new(), |c| format!("  case {c}"));
+                println!("  run {i:>4}  argos seed {:>10}  score {}{case}", r.seed, r.printed.score);
+            }
+            println!(
+                "median {}  q1 {}  q3 {}  min {}  max {}  mean {:.2}",
+                summary.median, summary.q1, summary.q3, summary.min, summary.max, summary.mean
+            );
+            println!("CPU {cpu_per_run:.3} s per run ({} processes at a time)", threads.min(runs.len()));
         }
     }
     Ok(())

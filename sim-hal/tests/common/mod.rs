@@ -29,7 +29,7 @@ pub fn mission(robots: usize, extra: &str) -> Mission {
             "{text}\n[[regions]]\nname = \"nowhere\"\ndisc = {{ center_m = [5.0, 5.0], radius_m = 0.1 }}\n[objective]\nkind = \"in-region\"\nconstant = 0\ntarget = \"nowhere\"\n"
         )
     };
-    Mission::parse(&text, "test mission", false).unwrap()
+    Mission::parse(&text, "test mission", sim_hal::mission::Variant::Paper).unwrap()
 }
 
 pub fn pose(x: f64, y: f64, heading_deg: f64) -> Pose {

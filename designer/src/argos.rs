@@ -1,0 +1,408 @@
+//! ARGoS3 as an evaluation engine: the same controller, as its AutoMoDe string, run in the
+//! user's own ARGoS3 + AutoMoDe-Gianduja installation (`automode_main`), one process per run.
+//!
+//! The installation is described by a small TOML file (see [`ArgosConfig`] and
+//! docs/fidelity.md): the `automode_main` binary, optionally a second build with the E rule of
+//! the experiment period (released AutoMoDe-Gianduja never fires an E transition whose threshold
+//! is 0), and a folder of `.argos` mission files named after the built-in missions
+//! (`beacon_stop.argos`, ...). ARGoS scores a run with today's loop functions, so its scores
+//! compare with our `MISSION@argos` variants.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use fsm_format::{Controller, Method, automode};
+use serde::Deserialize;
+use sim_hal::Mission;
+
+/// Where the config is looked for when no `--argos-config` is given: `$GIANDUJA_ARGOS`, then
+/// this file under `$HOME`.
+pub const DEFAULT_CONFIG: &str = ".config/gianduja/argos.toml";
+
+/// How to run ARGoS3 (the `argos.toml` file).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArgosConfig {
+    /// `automode_main` of AutoMoDe-Gianduja (KenN7/argos3-AutoMoDe, branch giandujaNeo), or a
+    /// wrapper that sets its library path.
+    pub automode_main: PathBuf,
+    /// The same built with the experiment period's E rule (`if (n > m_unThreshold)`), for the
+    /// E methods. Without it, E methods run with the released rule, and a warning says so.
+    #[serde(default)]
+    pub automode_main_e: Option<PathBuf>,
+    /// The folder of mission files: `aggregation.argos`, `stop.argos`, `decision.argos`,
+    /// `beacon_aggregation.argos`, `beacon_stop.argos`, `beacon_decision.argos`.
+    pub missions: PathBuf,
+    /// Longest a run may take, seconds (default 300).
+    #[serde(default = "default_timeout")]
+    pub timeout_s: f64,
+    /// Where the config came from, for messages.
+    #[serde(skip)]
+    pub origin: String,
+}
+
+fn default_timeout() -> f64 {
+    300.0
+}
+
+impl ArgosConfig {
+    /// Reads the config: `explicit`, or `$GIANDUJA_ARGOS`, or `~/.config/gianduja/argos.toml`;
+    /// relative paths in it are relative to the file. Says exactly what is missing.
+    pub fn load(explicit: Option<&Path>) -> Result<ArgosConfig> {
+        let path = match explicit {
+            Some(p) => p.to_path_buf(),
+            None => match std::env::var_os("GIANDUJA_ARGOS") {
+                Some(p) => PathBuf::from(p),
+                None => match std::env::var_os("HOME") {
+                    Some(home) => Path::new(&home).join(DEFAULT_CONFIG),
+                    None => bail!("no ARGoS3 configuration: pass --argos-config FILE or set GIANDUJA_ARGOS"),
+                },
+            },
+        };
+        if !path.is_file() {
+            bail!(
+                "no ARGoS3 configuration at {}: write one (see docs/fidelity.md) with\n  \
+                 automode_main = \"/path/to/automode_main\"\n  automode_main_e = \"/path/to/automode_main_e\"   # optional\n  \
+                 missions = \"/path/to/folder/of/.argos/files\"\n\
+                 and pass it with --argos-config or GIANDUJA_ARGOS",
+                path.display()
+            );
+        }
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let mut config: ArgosConfig =
+            toml::from_str(&text).with_context(|| format!("{}: not an ARGoS3 configuration", path.display()))?;
+        config.origin = path.display().to_string();
+        let base = path.parent().unwrap_or(Path::new("."));
+        for p in [Some(&mut config.automode_main), config.automode_main_e.as_mut(), Some(&mut config.missions)]
+            .into_iter()
+            .flatten()
+        {
+            if p.is_relative() {
+                *p = base.join(&*p);
+            }
+        }
+        if !(config.timeout_s.is_finite() && config.timeout_s > 0.0) {
+            bail!("{}: timeout_s = {}, expected a positive number of seconds", config.origin, config.timeout_s);
+        }
+        for (what, p) in
+            [("automode_main", Some(&config.automode_main)), ("automode_main_e", config.automode_main_e.as_ref())]
+        {
+            if let Some(p) = p
+                && !p.is_file()
+            {
+                bail!("{}: {what} = {} does not exist", config.origin, p.display());
+            }
+        }
+        if !config.missions.is_dir() {
+            bail!("{}: missions = {} is not a folder", config.origin, config.missions.display());
+        }
+        Ok(config)
+    }
+
+    /// The mission file for built-in mission `mission` (with or without `@reference`).
+    pub fn mission_file(&self, mission: &str) -> Result<PathBuf> {
+        let base = sim_hal::mission::Variant::of(mission).0;
+        if Mission::builtin(base).is_none() {
+            bail!("the ARGoS3 engine runs the built-in missions only, not `{mission}`");
+        }
+        let file = self.missions.join(format!("{}.argos", base.replace('-', "_")));
+        if !file.is_file() {
+            bail!("{}: no mission file {} for mission {base}", self.origin, file.display());
+        }
+        Ok(file)
+    }
+
+    /// The binary for `method`, and a warning when an E method runs with the released E rule.
+    pub fn binary(&self, method: Method) -> (&Path, Option<String>) {
+        match (method.embedded_gate(), &self.automode_main_e) {
+            (true, Some(e)) => (e, None),
+            (true, None) => (
+                &self.automode_main,
+                Some(format!(
+                    "{}: no automode_main_e: the E method {} runs with the released E rule, under which a \
+                     transition with threshold 0 never fires (the paper's experiments fired it)",
+                    self.origin,
+                    method.name()
+                )),
+            ),
+            (false, _) => (&self.automode_main, None),
+        }
+    }
+}
+
+/// AutoMoDe-Gianduja's `-m` flag for `method`. Chocolate runs as Gianduja with nothing
+/// broadcast (the paper's Chocolate designs were made that way); networks cannot run.
+pub fn method_flag(method: Method) -> Result<&'static str> {
+    match method {
+        Method::Chocolate => Ok("1"),
+        m => m.automode_switch().with_context(|| {
+            format!("the ARGoS3 engine runs PFSM methods only: {} controllers need EvoCom's own controller", m.name())
+        }),
+    }
+}
+
+/// The controller's tokens for AutoMoDe-Gianduja's `--fsm-config`: our AutoMoDe string, with
+/// `--brdI 0` added to every Chocolate state (giandujaNeo's parser needs it).
+pub fn fsm_tokens(controller: &Controller) -> Result<Vec<String>> {
+    let string = automode::write(controller).context("the controller has no AutoMoDe string")?;
+    let mut tokens: Vec<String> = string.split_whitespace().map(String::from).collect();
+    if controller.method == Method::Chocolate {
+        let mut out = Vec::with_capacity(tokens.len() + 8);
+        let mut k = 0;
+        while k < tokens.len() {
+            out.push(tokens[k].clone());
+            if let Some(state) = tokens[k].strip_prefix("--s")
+                && state.chars().all(|c| c.is_ascii_digit())
+                && k + 1 < tokens.len()
+            {
+                out.push(tokens[k + 1].clone());
+                out.push(format!("--brd{state}"));
+                out.push("0".to_string());
+                k += 2;
+                continue;
+            }
+            k += 1;
+        }
+        tokens = out;
+    }
+    Ok(tokens)
+}
+
+/// ARGoS's seed for our run seed (ARGoS takes a positive 32-bit seed).
+pub fn argos_seed(run_seed: u64) -> u32 {
+    (run_seed % 2_147_483_646) as u32 + 1
+}
+
+/// The arguments of one run.
+pub fn arguments(mission_file: &Path, seed: u32, method: Method, tokens: &[String]) -> Result<Vec<String>> {
+    let mut args = vec![
+        "-n".to_string(),
+        "-c".to_string(),
+        mission_file.display().to_string(),
+        "--seed".to_string(),
+        seed.to_string(),
+        "-m".to_string(),
+        method_flag(method)?.to_string(),
+        "--fsm-config".to_string(),
+    ];
+    args.extend(tokens.iter().cloned());
+    Ok(args)
+}
+
+/// What one ARGoS run printed that we use: the score, and the case where the loop functions
+/// say it (DECISION prints CCBLACK or CCWHITE; BEACON DECISION's beacon prints its first
+/// message).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Printed {
+    /// The `Score` line's value.
+    pub score: f64,
+    /// The run's case, as a case name of `mission`.
+    pub case: Option<String>,
+}
+
+/// Reads the output of a run of `mission`.
+pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
+    let score =
+        stdout.lines().rev().find_map(|l| l.trim().strip_prefix("Score ")).context("ARGoS3 printed no `Score` line")?;
+    let score: f64 = score.trim().parse().with_context(|| format!("ARGoS3's score `{score}` is not a number"))?;
+    if !score.is_finite() {
+        bail!("ARGoS3's score {score} is not finite");
+    }
+    let case = if stdout.lines().any(|l| l.contains("CCBLACK")) {
+        Some("black".to_string())
+    } else if stdout.lines().any(|l| l.contains("CCWHITE")) {
+        Some("white".to_string())
+    } else {
+        stdout.lines().find_map(|l| l.trim().strip_prefix("becmes:")).and_then(|m| {
+            let byte: u8 = m.trim().parse().ok()?;
+            mission.cases.iter().find(|c| c.beacon_message == Some(byte)).map(|c| c.name.clone())
+        })
+    };
+    Ok(Printed { score, case })
+}
+
+/// One run in ARGoS3.
+#[derive(Debug, Clone)]
+pub struct ArgosRun {
+    /// Our run seed, and ARGoS's.
+    pub run_seed: u64,
+    /// ARGoS's seed.
+    pub seed: u32,
+    /// What it printed.
+    pub printed: Printed,
+    /// Wall time of the process.
+    pub wall: Duration,
+}
+
+/// Runs `controller` on built-in mission `mission` once per run seed, `threads` processes at a
+/// time, each in its own scratch folder. Returns the runs in seed order and the CPU time of all
+/// the processes together (user + system).
+pub fn evaluate(
+    config: &ArgosConfig,
+    controller: &Controller,
+    mission: &Mission,
+    run_seeds: &[u64],
+    threads: usize,
+    warn: &mut dyn FnMut(&str),
+) -> Result<(Vec<ArgosRun>, Duration)> {
+    let file = config.mission_file(&mission.name)?;
+    let tokens = fsm_tokens(controller)?;
+    let (binary, warning) = config.binary(controller.method);
+    if let Some(w) = warning {
+        warn(&w);
+    }
+    let scratch = std::env::temp_dir().join(format!("gianduja-argos-{}", std::process::id()));
+    let timeout = Duration::from_secs_f64(config.timeout_s);
+    let cpu_before = children_cpu();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<ArgosRun>>>> = Mutex::new((0..run_seeds.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1).min(run_seeds.len()) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&run_seed) = run_seeds.get(i) else { break };
+                    let run = one_run(
+                        binary,
+                        &file,
+                        &scratch.join(i.to_string()),
+                        run_seed,
+                        controller.method,
+                        &tokens,
+                        mission,
+                        timeout,
+                    );
+                    results.lock().expect("no worker panics holding the lock")[i] = Some(run);
+                }
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&scratch);
+    let runs = results
+        .into_inner()
+        .expect("workers finished")
+        .into_iter()
+        .map(|r| r.expect("every run ran"))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((runs, children_cpu().saturating_sub(cpu_before)))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn one_run(
+    binary: &Path,
+    file: &Path,
+    scratch: &Path,
+    run_seed: u64,
+    method: Method,
+    tokens: &[String],
+    mission: &Mission,
+    timeout: Duration,
+) -> Result<ArgosRun> {
+    std::fs::create_dir_all(scratch).with_context(|| format!("cannot create {}", scratch.display()))?;
+    let seed = argos_seed(run_seed);
+    let start = Instant::now();
+    let mut child = Command::new(binary)
+        .args(arguments(file, seed, method, tokens)?)
+        .current_dir(scratch)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("cannot start {}", binary.display()))?;
+    // Read both pipes while waiting, so that a chatty run cannot fill one and stall.
+    let mut stdout = child.stdout.take().expect("piped");
+    let mut stderr = child.stderr.take().expect("piped");
+    let out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut stdout, &mut s);
+        s
+    });
+    let err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut stderr, &mut s);
+        s
+    });
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let wall = start.elapsed();
+    let (stdout, stderr) = (out.join().unwrap_or_default(), err.join().unwrap_or_default());
+    if !status.success() {
+        let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.trim().is_empty()).collect();
+        bail!(
+            "ARGoS3 run with seed {seed} failed ({status}): {}",
+            tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | ")
+        );
+    }
+    let printed = parse_output(&stdout, mission).with_context(|| format!("ARGoS3 run with seed {seed}"))?;
+    Ok(ArgosRun { run_seed, seed, printed, wall })
+}
+
+/// CPU time (user + system) of this process's waited-for children so far.
+fn children_cpu() -> Duration {
+    match nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_CHILDREN) {
+        Ok(u) => {
+            let t = |tv: nix::sys::time::TimeVal| Duration::new(tv.tv_sec() as u64, tv.tv_usec() as u32 * 1000);
+            t(u.user_time()) + t(u.system_time())
+        }
+        Err(_) => Duration::ZERO,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(method: Method, s: &str) -> Controller {
+        automode::parse(method, s, automode::Options::default()).unwrap().controller
+    }
+
+    #[test]
+    fn methods_map_to_automode_flags_and_networks_are_refused() {
+        assert_eq!(method_flag(Method::Chocolate).unwrap(), "1");
+        assert_eq!(method_flag(Method::Gianduja).unwrap(), "1");
+        assert_eq!(method_flag(Method::GiandujaE).unwrap(), "1E");
+        assert_eq!(method_flag(Method::Gianduja3E).unwrap(), "2E");
+        assert!(method_flag(Method::EvoCom).unwrap_err().to_string().contains("PFSM methods only"));
+    }
+
+    #[test]
+    fn chocolate_states_get_the_broadcast_giandujaneo_needs() {
+        let c = parse(Method::Chocolate, "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1");
+        let tokens = fsm_tokens(&c).unwrap().join(" ");
+        assert!(tokens.starts_with("--nstates 2 --s0 0 --brd0 0 --rwm0 5"), "{tokens}");
+        assert!(tokens.ends_with("--s1 1 --brd1 0"), "{tokens}");
+    }
+
+    #[test]
+    fn the_score_and_the_case_are_read_from_the_output() {
+        let decision = Mission::builtin("decision").unwrap().unwrap();
+        let out = "[INFO] Loaded\nCostI :840 / CostO :0\nCCWHITE\n23160\nScore 23160\n";
+        assert_eq!(parse_output(out, &decision).unwrap(), Printed { score: 23160.0, case: Some("white".into()) });
+        let beacon = Mission::builtin("beacon-decision").unwrap().unwrap();
+        let out = "becmes: 160\ntime1 triggered.\nbecmes: 10\n13127\nScore 13127\n";
+        let case = parse_output(out, &beacon).unwrap().case.unwrap();
+        assert_eq!(beacon.cases.iter().find(|c| c.name == case).unwrap().beacon_message, Some(160));
+        assert!(parse_output("nothing\n", &beacon).unwrap_err().to_string().contains("no `Score` line"));
+        assert!(parse_output("Score NaN\n", &beacon).is_err());
+    }
+
+    #[test]
+    fn seeds_are_positive_32_bit_numbers() {
+        assert_eq!(argos_seed(0), 1);
+        assert!(argos_seed(u64::MAX) >= 1);
+        assert_eq!(argos_seed(2_147_483_646), 1);
+    }
+}

@@ -1,0 +1,166 @@
+//! `gianduja evaluate --engine argos` against a fake `automode_main`: the arguments it is given,
+//! the scores and cases read back, the warnings, and what a missing installation says.
+
+mod common;
+
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
+
+use common::{gianduja, temp_dir};
+
+/// A stand-in for AutoMoDe-Gianduja's `automode_main`: it appends its arguments to `args.log`
+/// and prints what the beacon-decision loop functions print, with a score made from the seed.
+fn fake_automode(dir: &Path, name: &str) -> PathBuf {
+    let path = dir.join(name);
+    let log = dir.join(format!("{name}.log"));
+    let script = format!(
+        "#!/bin/sh\nprintf '%s\\n' \"$*\" >> {}\nwhile [ \"$1\" != --seed ]; do shift; done\necho '[INFO] loaded'\necho 'becmes: 160'\necho 'Score' $(( $2 % 1000 ))\n",
+        log.display()
+    );
+    std::fs::write(&path, script).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+fn installation(dir: &Path, with_e: bool) -> PathBuf {
+    let missions = dir.join("missions");
+    std::fs::create_dir_all(&missions).unwrap();
+    for m in ["aggregation", "stop", "decision", "beacon_aggregation", "beacon_stop", "beacon_decision"] {
+        std::fs::write(missions.join(format!("{m}.argos")), "<argos-configuration/>").unwrap();
+    }
+    let main = fake_automode(dir, "automode_main");
+    let mut config = format!("automode_main = \"{}\"\nmissions = \"missions\"\n", main.display());
+    if with_e {
+        config.push_str(&format!("automode_main_e = \"{}\"\n", fake_automode(dir, "automode_main_e").display()));
+    }
+    let file = dir.join("argos.toml");
+    std::fs::write(&file, config).unwrap();
+    file
+}
+
+fn import(dir: &Path, method: &str, s: &str) -> String {
+    let file = dir.join(format!("{method}.gfsm"));
+    let out = gianduja(&["controller", "import", "--method", method, "--automode", s, "-o", file.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    file.to_str().unwrap().to_string()
+}
+
+const GIANDUJA2E: &str = "--nstates 2 --s0 2 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 10 --t0x0 0 --s1 3 --brd1 10 --n1 1 --n1x0 0 --c1x0 5 --p1x0 1 --m1x0 160 --t1x0 0";
+
+#[test]
+fn runs_go_to_automode_main_with_the_controllers_string_and_come_back_as_our_own() {
+    let dir = temp_dir("argos-fake");
+    let config = installation(&dir, true);
+    let c = import(&dir, "gianduja2-e", GIANDUJA2E);
+    let out = gianduja(&[
+        "evaluate",
+        &c,
+        "--mission",
+        "beacon-decision",
+        "--engine",
+        "argos",
+        "--argos-config",
+        config.to_str().unwrap(),
+        "--runs",
+        "3",
+        "--seed",
+        "4",
+        "--threads",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["engine"], "argos3");
+    assert_eq!(v["compare_with"], "beacon-decision@argos");
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 3);
+    for r in runs {
+        let seed = r["argos_seed"].as_u64().unwrap();
+        assert_eq!(r["score"].as_f64().unwrap(), (seed % 1000) as f64);
+        assert_eq!(r["case"], "black-first", "the beacon's first message 160 names BEACON DECISION's case");
+    }
+    // The E method went to the experiment-period build, with the mission file, seed, method flag
+    // and the string as separate tokens.
+    let log = std::fs::read_to_string(dir.join("automode_main_e.log")).unwrap();
+    assert!(!dir.join("automode_main.log").exists());
+    let first = log.lines().next().unwrap();
+    let mission = dir.join("missions/beacon_decision.argos");
+    assert!(first.starts_with(&format!("-n -c {} --seed ", mission.display())), "{first}");
+    assert!(first.contains(" -m 2E --fsm-config --nstates 2 --s0 2 --brd0 0 --n0 1"), "{first}");
+    assert_eq!(log.lines().count(), 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn chocolate_gets_the_broadcasts_giandujaneo_needs_and_e_methods_warn_without_their_build() {
+    let dir = temp_dir("argos-flags");
+    let config = installation(&dir, false);
+    let config = config.to_str().unwrap();
+    let c = import(&dir, "chocolate", "--nstates 1 --s0 1");
+    let out =
+        gianduja(&["evaluate", &c, "--mission", "stop", "--engine", "argos", "--argos-config", config, "--runs", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("engine: argos3") && text.contains("compare with stop@argos"), "{text}");
+    let log = std::fs::read_to_string(dir.join("automode_main.log")).unwrap();
+    assert!(log.contains("-m 1 --fsm-config --nstates 1 --s0 1 --brd0 0"), "{log}");
+    let e = import(&dir, "gianduja2-e", GIANDUJA2E);
+    let out =
+        gianduja(&["evaluate", &e, "--mission", "stop", "--engine", "argos", "--argos-config", config, "--runs", "1"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no automode_main_e") && err.contains("released E rule"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_missing_installation_says_what_is_missing() {
+    let dir = temp_dir("argos-missing");
+    let c = import(&dir, "gianduja2-e", GIANDUJA2E);
+    let nowhere = dir.join("nowhere.toml");
+    let out = gianduja(&[
+        "evaluate",
+        &c,
+        "--mission",
+        "stop",
+        "--engine",
+        "argos",
+        "--argos-config",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no ARGoS3 configuration at") && err.contains("automode_main ="), "{err}");
+    // A configuration naming a binary that is not there.
+    std::fs::write(&nowhere, "automode_main = \"/no/such/automode_main\"\nmissions = \".\"\n").unwrap();
+    let out = gianduja(&[
+        "evaluate",
+        &c,
+        "--mission",
+        "stop",
+        "--engine",
+        "argos",
+        "--argos-config",
+        nowhere.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("automode_main = /no/such/automode_main does not exist"), "{err}");
+    // Networks cannot run there, and neither can mission files or other models.
+    let config = installation(&dir, true);
+    let out = gianduja(&[
+        "evaluate",
+        &c,
+        "--mission",
+        "stop",
+        "--model",
+        "pseudo-reality",
+        "--engine",
+        "argos",
+        "--argos-config",
+        config.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("the mission files' own model"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

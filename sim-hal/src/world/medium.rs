@@ -1,0 +1,201 @@
+//! The range-and-bearing medium: what one robot receives in a step.
+//!
+//! A sender is heard if the receiver is within the sender's range and no other body cuts the
+//! line between the two; each packet is then lost with the model's loss probability. Without a
+//! packet budget (every built-in model) packets arrive in sender order. With a budget, as
+//! argos3-epuck: senders in random order, occluded ones not using the budget, lost ones using it.
+
+use std::f64::consts::{PI, TAU};
+
+use hal::RabPacket;
+use hal::rng::{Draw, generator};
+use hal::sensors::normalize_angle;
+use nalgebra::Vector2;
+
+use wide::{CmpGt, CmpLt, f32x8, i16x8};
+
+use super::geometry::{LANES, bit_of, for_each_bit, mask};
+use super::{BEACON_ID, BODY_RADIUS_M, RAB_RANGE_OFFSET_CM, Scene};
+use crate::fastmath::{atan2, atan2_f32};
+use crate::model::Warp;
+use crate::noise::{StepKey, counter, truncated_normal};
+
+/// Most chunks of lanes a world has (200 robots and a beacon).
+const MAX_CHUNKS: usize = 201usize.div_ceil(LANES);
+
+/// The packets robot `receiver` hears this step, into `packets`; `order` and `near` are
+/// scratch.
+///
+/// Per chunk of senders at once: in range (a sender's own range decides: the beacon's may be
+/// longer, and counts only while it speaks) and lost. Then each sender left is tested against
+/// the bodies near the receiver: every body that can cut the line of sight to a sender in range
+/// is within the largest range plus a radius of the receiver.
+pub(super) fn receive(
+    scene: &Scene<'_>,
+    receiver: usize,
+    packets: &mut Vec<RabPacket>,
+    order: &mut Vec<usize>,
+    near: &mut Vec<(f32x8, f32x8)>,
+) {
+    packets.clear();
+    let arena = scene.arena;
+    let rab = &arena.model.rab;
+    let bodies = scene.bodies;
+    let (xr, yr) = (bodies.xs[receiver], bodies.ys[receiver]);
+    let chunks = bodies.x.len();
+    let near2 = f32x8::splat(bodies.near * bodies.near);
+    let beacon_silent = u32::from(scene.beacon_on_air.is_none());
+    let mut in_range = [0u32; MAX_CHUNKS];
+    let in_range = &mut in_range[..chunks];
+    // The bodies near the receiver, relative to it, gathered into lanes; padding lanes sit at
+    // the receiver itself, which cuts no segment (see below).
+    near.clear();
+    let mut gathered = 0;
+    for (chunk, heard) in in_range.iter_mut().enumerate() {
+        let (dx, dy) = bodies.relative(chunk, xr, yr);
+        let d2 = dx * dx + dy * dy;
+        let others = !bit_of(receiver, chunk) & bodies.real(chunk);
+        *heard = mask(d2.cmp_lt(bodies.range2[chunk])) & others & !(beacon_silent * bodies.beacon_bit(chunk));
+        let (xs, ys) = (dx.as_array_ref(), dy.as_array_ref());
+        for_each_bit(mask(d2.cmp_lt(near2)) & others, 0, |lane| {
+            if gathered % LANES == 0 {
+                near.push((f32x8::ZERO, f32x8::ZERO));
+            }
+            let last = near.len() - 1;
+            near[last].0.as_array_mut()[gathered % LANES] = xs[lane];
+            near[last].1.as_array_mut()[gathered % LANES] = ys[lane];
+            gathered += 1;
+        });
+    }
+    let r2 = (BODY_RADIUS_M * BODY_RADIUS_M) as f32;
+    // Whether a near body cuts the segment from the receiver to `sender`. Bodies stand at least
+    // two radii apart (less the physics' fraction of a millimetre), so a body can only cut the
+    // segment where it projects strictly between its ends: there, at a distance |k × j| / |j|
+    // from it. The sender projects onto its own end, the receiver onto the other: neither
+    // counts.
+    let near = &near[..];
+    let occluded = |sender: usize| {
+        let (jx, jy) = (bodies.xs[sender] - xr, bodies.ys[sender] - yr);
+        let length2 = jx * jx + jy * jy;
+        let (length2, reach) = (f32x8::splat(length2), f32x8::splat(r2 * length2));
+        near.iter().any(|&(kx, ky)| {
+            let along = kx * jx + ky * jy;
+            let across = kx * jy - ky * jx;
+            mask(along.cmp_gt(f32x8::ZERO) & along.cmp_lt(length2) & (across * across).cmp_lt(reach)) != 0
+        })
+    };
+    let threshold = loss_threshold(rab.loss_probability);
+    let loss = scene.keys.loss;
+    if rab.max_packets == 0 {
+        for (chunk, &heard) in in_range.iter().enumerate() {
+            if heard == 0 {
+                continue;
+            }
+            let survivors = heard & !lost(loss, receiver, chunk, threshold);
+            for_each_bit(survivors, chunk, |sender| {
+                if !occluded(sender) {
+                    packets.push(packet(scene, sender, receiver));
+                }
+            });
+        }
+        return;
+    }
+    order.clear();
+    for (chunk, &heard) in in_range.iter().enumerate() {
+        for_each_bit(heard, chunk, |sender| order.push(sender));
+    }
+    generator(scene.keys.order.bits(counter(receiver, 0, 0))).shuffle(order);
+    let mut left = rab.max_packets;
+    for &sender in order.iter() {
+        if left == 0 {
+            break;
+        }
+        if occluded(sender) {
+            continue;
+        }
+        left -= 1;
+        let chunk = sender / LANES;
+        if lost(loss, receiver, chunk, threshold) & bit_of(sender, chunk) != 0 {
+            continue;
+        }
+        packets.push(packet(scene, sender, receiver));
+    }
+}
+
+/// The loss probability in 16-bit steps: a packet is lost when its 16-bit uniform is below this
+/// (so probabilities are resolved to 1/65536).
+fn loss_threshold(p: f64) -> u32 {
+    (p.clamp(0.0, 1.0) * 65536.0 + 0.5) as u32
+}
+
+/// Which packets to `receiver` from the senders of chunk `chunk` are lost: 8 uniforms of 16
+/// bits, from two 64-bit values, compared at once.
+#[inline(always)]
+fn lost(key: StepKey, receiver: usize, chunk: usize, threshold: u32) -> u32 {
+    match threshold {
+        0 => 0,
+        65536.. => (1 << LANES) - 1,
+        _ => {
+            let words = [key.bits(counter(receiver, 2 * chunk, 0)), key.bits(counter(receiver, 2 * chunk + 1, 0))];
+            // Unsigned order through the signed comparison: flip the top bit of both sides.
+            let values = i16x8::new(std::array::from_fn(|l| ((words[l / 4] >> (16 * (l % 4))) as u16 ^ 0x8000) as i16));
+            let bound = i16x8::splat((threshold as u16 ^ 0x8000) as i16);
+            values.cmp_lt(bound).move_mask() as u32
+        }
+    }
+}
+
+/// The packet `receiver` gets from `sender`: range and bearing with the model's noise and the
+/// pseudo-reality's warps, the sender's payload.
+fn packet(scene: &Scene<'_>, sender: usize, receiver: usize) -> RabPacket {
+    let arena = scene.arena;
+    let model = arena.model;
+    let bodies = scene.bodies;
+    let (id, byte) = if sender < arena.robots {
+        (sender as u8, scene.payloads[sender])
+    } else {
+        (BEACON_ID, scene.beacon_on_air.unwrap_or(0))
+    };
+    let payload = [id, byte, 0, 0];
+    let (vx, vy) = (bodies.xs[sender] - bodies.xs[receiver], bodies.ys[sender] - bodies.ys[receiver]);
+    let (s, c) = (bodies.sin[receiver], bodies.cos[receiver]);
+    let perturbed = model.rab.noise_std_dev_m > 0.0
+        || model.perturbation.rab_range.is_some()
+        || model.perturbation.rab_bearing.is_some();
+    if !perturbed {
+        // The design model: the exact range, and the bearing in the receiver's frame.
+        let range_cm = 100.0 * (vx * vx + vy * vy).sqrt() - RAB_RANGE_OFFSET_CM as f32;
+        let bearing_rad = atan2_f32(c * vy - s * vx, c * vx + s * vy);
+        return RabPacket { payload, range_cm, bearing_rad };
+    }
+    let key = scene.keys.packet;
+    // Value 0: the noise's normal; 1: its inclination and azimuth; 2: the bearing offset.
+    let draw = |k: usize| key.uniform_pair(counter(receiver, sender, k));
+    let receiver_pose = scene.poses[receiver];
+    let mut v = scene.poses[sender].position - receiver_pose.position;
+    let mut vz = 0.0;
+    let sigma = model.rab.noise_std_dev_m;
+    if sigma > 0.0 {
+        // A random 3-D vector: length N(0, σ), inclination U(0, π), azimuth U(0, 2π).
+        let (normal, _) = key.normal_pair(counter(receiver, sender, 0));
+        let length = sigma * f64::from(normal);
+        let (a, b) = draw(1);
+        let inclination = PI * f64::from(a);
+        let azimuth = TAU * f64::from(b);
+        v += Vector2::new(azimuth.cos(), azimuth.sin()) * (length * inclination.sin());
+        vz = length * inclination.cos();
+    }
+    let mut range_cm = 100.0 * (v.norm_squared() + vz * vz).sqrt() - RAB_RANGE_OFFSET_CM;
+    if let Some(w) = model.perturbation.rab_range {
+        let (alpha, convex) = arena.warps[receiver].range;
+        if range_cm > 0.0 {
+            range_cm = Warp::apply(alpha, convex, w.scale_cm.unwrap_or(100.0), range_cm);
+        }
+    }
+    let mut bearing = normalize_angle(atan2(v.y, v.x) - receiver_pose.heading);
+    if let Some(b) = model.perturbation.rab_bearing {
+        let offset_deg = truncated_normal(f64::from(draw(2).0), b.std_dev_deg, b.limit_deg);
+        bearing = normalize_angle(bearing + offset_deg.to_radians());
+    }
+    RabPacket { payload, range_cm: range_cm as f32, bearing_rad: bearing as f32 }
+}
