@@ -72,6 +72,13 @@ pub struct Planned {
     pub index: u32,
 }
 
+/// Most designs a plan may hold, all pairs together (the paper's two studies: 420).
+pub const MAX_DESIGNS: u64 = 100_000;
+/// Most evaluation runs per design and model.
+pub const MAX_EVALUATIONS: u64 = 100_000;
+/// Most simulations of one design.
+pub const MAX_BUDGET: u64 = 1_000_000_000;
+
 impl Planned {
     /// The design's directory name: `0007-stop-gianduja-3`.
     pub fn directory(&self) -> String {
@@ -116,7 +123,7 @@ impl Plan {
         Ok(plan)
     }
 
-    /// Checks every (method, mission) pair and model before any work.
+    /// Checks the plan's sizes and every (method, mission) pair and model before any work.
     pub fn check(&self) -> Result<()> {
         if self.methods.is_empty()
             || self.missions.is_empty()
@@ -125,6 +132,19 @@ impl Plan {
             || self.models.is_empty()
         {
             bail!("methods, missions, models must not be empty and designs, evaluations must be at least 1");
+        }
+        // Sizes bounded before anything is allocated from them.
+        let limits = [
+            ("designs", u64::from(self.designs), MAX_DESIGNS),
+            ("evaluations", u64::from(self.evaluations), MAX_EVALUATIONS),
+            ("budget", self.budget, MAX_BUDGET),
+        ];
+        for (name, value, max) in limits {
+            hal::limits::count(name, value, max)?;
+        }
+        let total = self.methods.len() as u64 * self.missions.len() as u64 * u64::from(self.designs);
+        if total > MAX_DESIGNS {
+            bail!("the plan has {total} designs in all, more than the {MAX_DESIGNS} a plan may hold");
         }
         for mission in &self.missions {
             for model in &self.models {

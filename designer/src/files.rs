@@ -9,7 +9,24 @@ use fsm_format::{Controller, Form, Method, automode};
 
 /// Writes `bytes` to `path` atomically: to a temporary file beside it, flushed to disk, then
 /// renamed over `path`. A crash leaves either the old file or the new one, never a mix.
+///
+/// A `path` that is not a regular file (a device such as /dev/stdout, a FIFO, a socket) is
+/// written straight to, never replaced: its reader gets the bytes, and a write that fails
+/// (/dev/full) is an error. A directory is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Ok(meta) = fs::metadata(path) {
+        if meta.is_dir() {
+            bail!("{} is a directory, not a file to write", path.display());
+        }
+        if !meta.is_file() {
+            let mut f = fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .with_context(|| format!("cannot open {} for writing", path.display()))?;
+            f.write_all(bytes).and_then(|()| f.flush()).with_context(|| format!("cannot write {}", path.display()))?;
+            return Ok(());
+        }
+    }
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
     let tmp: PathBuf = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));

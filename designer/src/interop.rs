@@ -83,6 +83,15 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     if e.method.architecture() != fsm_format::Architecture::Pfsm {
         bail!("{}: irace tunes the PFSM methods; EvoCom's networks are designed by evolution", e.method);
     }
+    // The names reach irace's scenario (R code) in comments and the runner (a shell script,
+    // quoted): a newline would start a line of R. Refuse any control character.
+    for (what, name) in [("mission", &e.mission), ("model", &e.model)] {
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            bail!(
+                "the {what} name {name:?} holds the control character {c:?}: refused, since it would reach irace's R scenario file"
+            );
+        }
+    }
     let space = Space::of(e.method)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_atomic(&dir.join("parameters.txt"), parameters(&space).as_bytes())?;

@@ -22,6 +22,7 @@
 //! - [`trace`]: JSON Lines traces of a run; [`replay`]: traces as an animated page or PNG frames.
 //! - [`tracking`]: scoring tracked runs of real robots.
 //! - [`mod@bench`]: simulator timing on the paper's missions, against an older binary too.
+//! - [`parity`]: the same controllers in our simulator and in ARGoS3, compared.
 //! - [`paper`]: the paper's own designs (a reference group, realistic benchmark controllers).
 //! - [`serve`]: the lockstep server for robot processes (`sim-serve`).
 //! - [`robots`], [`swarm`]: the robots file; flashing, starting, stopping a swarm over ssh.
@@ -43,6 +44,7 @@ pub mod irace;
 #[cfg(feature = "mpi")]
 pub mod mpi;
 pub mod paper;
+pub mod parity;
 pub mod plots;
 pub mod replay;
 pub mod report;

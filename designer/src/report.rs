@@ -91,6 +91,7 @@ fn p_text(p: f64) -> String {
 
 /// Builds the report of the experiment in `dir` from whatever result files exist.
 pub fn report(dir: &Path) -> Result<Written> {
+    let esc = diagram::escape;
     let layout = Layout { root: dir.to_path_buf() };
     let plan = layout.plan()?;
     let results = layout.results()?;
@@ -148,12 +149,12 @@ pub fn report(dir: &Path) -> Result<Written> {
                 )
             })
             .collect();
-        let base = figures_dir.join(format!("boxplot-{}", mission.replace(['/', '@'], "-")));
+        let base = figures_dir.join(format!("boxplot-{}", file_stem(mission)));
         let svg = boxplot(&base, mission, &groups)?;
         figures.push(base.with_extension("svg"));
         figures.push(base.with_extension("png"));
         let _ = writeln!(md, "![{mission}](figures/{}.png)\n", base.file_name().unwrap().to_string_lossy());
-        let _ = writeln!(html_body, "<h2>{mission}</h2>\n<figure>{svg}</figure>");
+        let _ = writeln!(html_body, "<h2>{}</h2>\n<figure>{svg}</figure>", esc(mission));
         let _ = writeln!(
             md,
             "| method | {} |",
@@ -231,11 +232,11 @@ pub fn report(dir: &Path) -> Result<Written> {
             .zip(&ranks.ranks)
             .map(|(m, &r)| (m.paper_name().to_string(), r, ranks.half_width))
             .collect();
-        let base = figures_dir.join(format!("friedman-{model}"));
+        let base = figures_dir.join(format!("friedman-{}", file_stem(model)));
         let svg = rank_plot(&base, &format!("Friedman, {model} ({} blocks)", ranks.blocks), &rows, plan.methods.len())?;
         figures.push(base.with_extension("svg"));
         figures.push(base.with_extension("png"));
-        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{model}.png)\n");
+        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{}.png)\n", file_stem(model));
         let _ = writeln!(
             md,
             "{} complete blocks, Friedman p = {}. Average ranks (lower is better) ± {:.3}:\n",
@@ -247,7 +248,7 @@ pub fn report(dir: &Path) -> Result<Written> {
             let _ = writeln!(md, "- {}: {r:.3}", m.paper_name());
         }
         md.push('\n');
-        let _ = writeln!(html_body, "<h3>{model}</h3>\n<figure>{svg}</figure>");
+        let _ = writeln!(html_body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(model));
     }
 
     // Table 4: relative medians.
@@ -308,27 +309,34 @@ pub fn report(dir: &Path) -> Result<Written> {
         figures.push(file.clone());
         let heading = format!("Design {} — {} on {} (#{})", r.id, r.method.paper_name(), r.mission, r.index);
         let _ = writeln!(md, "### {heading}\n\n![design {}](figures/controller-{:04}.svg)\n", r.id, r.id);
-        let _ = writeln!(html_body, "<h3>{heading}</h3>\n<figure>{svg}</figure>");
+        let _ = writeln!(html_body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(&heading));
         if let Ok(s) = automode::write(&c) {
             let _ = writeln!(md, "`{s}`\n");
-            let _ = writeln!(html_body, "<p><code>{s}</code></p>");
+            let _ = writeln!(html_body, "<p><code>{}</code></p>", esc(&s));
         }
         for line in diagram::message_account(&c) {
             let _ = writeln!(md, "- {line}");
-            let _ = writeln!(html_body, "<p>{line}</p>");
+            let _ = writeln!(html_body, "<p>{}</p>", esc(&line));
         }
         md.push('\n');
     }
     let md_path = dir.join("report.md");
     write_atomic(&md_path, md.as_bytes())?;
     let html = format!(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{title}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} figure{{margin:0}} table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style></head><body>\n{}\n<hr>\n{}\n</body></html>\n",
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} figure{{margin:0}} table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style></head><body>\n{}\n<hr>\n{}\n</body></html>\n",
+        esc(&title),
         markdown_to_html(&md),
         html_body
     );
     let html_path = dir.join("report.html");
     write_atomic(&html_path, html.as_bytes())?;
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures, designs: results.len() })
+}
+
+/// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
+/// (mission and model names may be paths).
+fn file_stem(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect()
 }
 
 /// A small Markdown-to-HTML conversion for the report's own Markdown: headings, tables, lists,

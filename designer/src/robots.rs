@@ -85,7 +85,7 @@ pub struct RobotSpec {
 /// The robot id a name or host implies: `epuckNN` → NN, else the last number in the host
 /// (robots sit at 10.0.1.N, N the number on the robot).
 fn implied_id(name: &str, host: &str) -> Option<u8> {
-    runtime::onboard::id_from_hostname(name).or_else(|| {
+    hal::host::id_from_hostname(name).or_else(|| {
         let digits: String =
             host.chars().rev().take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
         digits.parse().ok()
@@ -117,9 +117,23 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
         Some(id) => id,
         None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
     };
+    let user = pick(&own.user, &defaults.user, "root");
+    // The user and host go to ssh as arguments: one starting with `-` would be read as an
+    // option (`-oProxyCommand=...`), and spaces, `@` or control characters have no business in
+    // them. (`ssh_options` are options on purpose: the robots file is trusted configuration.)
+    for (what, value) in [("name", &name), ("host", &host), ("user", &user)] {
+        if value.is_empty()
+            || value.starts_with('-')
+            || value.chars().any(|c| c.is_whitespace() || c.is_control() || c == '@')
+        {
+            bail!(
+                "robot {name:?}: {what} {value:?} is refused: it must not be empty, start with `-`, or hold spaces, `@` or control characters"
+            );
+        }
+    }
     Ok(RobotSpec {
         port: own.port.or(defaults.port).unwrap_or(22),
-        user: pick(&own.user, &defaults.user, "root"),
+        user,
         id,
         install_dir,
         calibration_dir,

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use hal::Command;
-use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, WireReadings, read_frame, write_frame};
+use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, WireReadings, read_frame_by, write_frame};
 use sim_hal::World;
 
 use crate::evaluate::{robot_seed, run_seed};
@@ -61,18 +61,30 @@ pub fn serve(
     while clients.len() < robots {
         match listener.accept() {
             Ok((mut stream, peer)) => {
-                stream.set_nonblocking(false)?;
-                stream.set_nodelay(true)?;
-                stream.set_read_timeout(Some(timeouts.step))?;
+                // A client that cannot be set up, stalls, trickles its Hello or resets is
+                // refused; the others keep joining. Its Hello must come whole before the join
+                // deadline and within a step's timeout.
+                let setup = stream
+                    .set_nonblocking(false)
+                    .and_then(|()| stream.set_nodelay(true))
+                    .and_then(|()| stream.set_write_timeout(Some(timeouts.step)));
+                if let Err(e) = setup {
+                    writeln!(log, "refused {peer}: {e}")?;
+                    continue;
+                }
                 let id = clients.len() as u8;
-                match read_frame::<ClientMessage>(&mut stream) {
+                let by = deadline.min(Instant::now() + timeouts.step);
+                match read_frame_by::<ClientMessage>(&mut stream, by) {
                     Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
                         let welcome = ServerMessage::Welcome {
                             robot_id: id,
                             controller_seed: robot_seed(run_seed, usize::from(id)),
                             steps: scenario.mission.steps,
                         };
-                        write_frame(&mut stream, &welcome)?;
+                        if let Err(e) = write_frame(&mut stream, &welcome) {
+                            writeln!(log, "refused {peer}: it left before its welcome: {e}")?;
+                            continue;
+                        }
                         writeln!(log, "robot {id} joined from {peer}")?;
                         clients.push(Client { stream, alive: true });
                     }
@@ -104,7 +116,7 @@ pub fn serve(
             let command = if client.alive {
                 let readings = WireReadings::from(robot.sense().expect("simulated sensing cannot fail"));
                 let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
-                    .and_then(|()| read_frame::<ClientMessage>(&mut client.stream));
+                    .and_then(|()| read_frame_by::<ClientMessage>(&mut client.stream, Instant::now() + timeouts.step));
                 match exchange {
                     Ok(ClientMessage::Act { left_m_s, right_m_s, broadcast }) => {
                         Command { left_m_s, right_m_s, broadcast }

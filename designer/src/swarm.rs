@@ -113,7 +113,8 @@ async fn remote(
         .args(["-o", "BatchMode=yes", "-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5"])
         .args(["-o", "ServerAliveCountMax=3"])
         .args(&robot.ssh_options)
-        .arg(format!("{}@{}", robot.user, robot.host))
+        .args(["-l", &robot.user])
+        .arg(&robot.host)
         .arg("--")
         .arg(script)
         .stdin(if input.is_some() { std::process::Stdio::piped() } else { std::process::Stdio::null() })
@@ -142,10 +143,11 @@ async fn remote(
         Ok(Err(e)) => return Err(Failed(format!("ssh failed: {e}"))),
         Err(_) => return Err(Failed(format!("no answer within {} s", STEP_TIMEOUT.as_secs()))),
     };
+    // What a robot prints reaches the user's terminal: no escape sequences from it.
     if output.status.success() {
-        return Ok(String::from_utf8_lossy(&output.stdout).into_owned());
+        return Ok(printable(&String::from_utf8_lossy(&output.stdout)));
     }
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = printable(&String::from_utf8_lossy(&output.stderr));
     let message = stderr
         .lines()
         .map(str::trim)
@@ -159,6 +161,16 @@ async fn remote(
         Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
         _ => message,
     }))
+}
+
+/// `text` with every control character but newlines and tabs shown as `\u{..}`, so that a
+/// robot's output cannot move the cursor or recolour the user's terminal.
+pub fn printable(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| {
+            if c.is_control() && c != '\n' && c != '\t' { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
+        })
+        .collect()
 }
 
 /// What to do about the usual ssh failures.
@@ -322,6 +334,13 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
     if let Some(s) = start.seed {
         args.push_str(&format!(" --seed {s}"));
     }
+    // The supervisor: if the runtime dies by a signal it cannot catch (SIGKILL, the OOM
+    // killer), the dsPIC would keep the last wheel speeds: stop them (docs/robot.md).
+    let supervisor = quote(&format!(
+        "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] && [ {backend} = epuck ]; then \
+         echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c",
+        backend = quote(&robot.backend)
+    ));
     let script = format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
@@ -329,17 +348,21 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
          if active; then echo \"already running (pid $p): stop it first\" >&2; exit 4; fi; \
          rm -f status.toml; \
          if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
-         $d nohup ./epuck-runtime {args} > run.log 2>&1 < /dev/null & \
-         pid=$!; i=0; \
+         $d nohup sh -c {supervisor} supervise {args} > run.log 2>&1 < /dev/null & \
+         sup=$!; i=0; \
          while :; do \
            s=$(sed -n 's/^state = \"\\(.*\\)\"/\\1/p' status.toml 2>/dev/null); \
+           pid=$(sed -n 's/^pid = //p' status.toml 2>/dev/null); \
            case \"$s\" in \
-             waiting|running) [ \"$(sed -n 's/^pid = //p' status.toml)\" = \"$pid\" ] && break;; \
+             waiting|running) [ -n \"$pid\" ] && kill -0 \"$pid\" 2>/dev/null && break;; \
              starting) ;; \
              failed|finished|stopped) echo \"the runtime ended at once: $(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
            esac; \
-           if ! kill -0 $pid 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
-           i=$((i+1)); if [ $i -gt 30 ]; then echo 'the runtime wrote no status in 3 s' >&2; exit 5; fi; \
+           if ! kill -0 $sup 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
+           i=$((i+1)); if [ $i -gt 30 ]; then \
+             kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
+             echo 'the runtime wrote no status in 3 s: stopped it' >&2; exit 5; \
+           fi; \
            sleep 0.1 2>/dev/null || sleep 1; \
          done; \
          date +%s; echo $pid"
@@ -348,7 +371,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
     let mut lines = out.lines();
     let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
     let pid = lines.next().unwrap_or("?").trim().to_string();
-    let now_ms = runtime::onboard::unix_ms();
+    let now_ms = hal::host::unix_ms();
     let mut text = if now_ms > start.at_unix_ms {
         format!(
             "pid {pid}, reached {} ms after the start time: it started on arrival (give more time with --in)",

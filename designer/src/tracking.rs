@@ -15,6 +15,9 @@ use anyhow::{Result, bail};
 use nalgebra::Vector2;
 use sim_hal::Mission;
 
+/// Most steps a tracking file may hold (a day of control steps).
+pub const MAX_STEPS: usize = 864_000;
+
 /// Per-step positions read from a tracking file, robots in id order.
 pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
@@ -44,6 +47,13 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         if step == 0 {
             bail!("{}: steps count from 1", at());
         }
+        // Bounded before the table grows to them.
+        if step > MAX_STEPS {
+            bail!("{}: step {step} is beyond the {MAX_STEPS} steps a tracked run may have", at());
+        }
+        if robot > usize::from(u8::MAX) {
+            bail!("{}: robot {robot} is not a robot id (0 to 255)", at());
+        }
         let p = Vector2::new(real(fields[2], "x_m")?, real(fields[3], "y_m")?);
         if steps.len() < step {
             steps.resize(step, Vec::new());
@@ -55,6 +65,9 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         if row[robot].replace(p).is_some() {
             bail!("{}: robot {robot} appears twice in step {step}", at());
         }
+    }
+    if steps.is_empty() {
+        bail!("{origin}: the tracking file has a header but no positions");
     }
     let robots = steps.first().map_or(0, Vec::len);
     steps
@@ -104,8 +117,17 @@ pub fn score(
     {
         bail!("the tracking file has {} robots, mission {} has {}", first.len(), mission.name, mission.robots);
     }
+    // A short file would score the missing steps as perfect: refuse it, and a long one too
+    // (which steps would count is not for us to guess).
     if steps.len() != mission.steps as usize {
-        eprintln!("warning: the tracking file has {} steps, the mission lasts {}", steps.len(), mission.steps);
+        bail!(
+            "the tracking file has {} steps, mission {} lasts {}: a tracked run must cover the whole mission, \
+             one line per robot for each step 1 to {}",
+            steps.len(),
+            mission.name,
+            mission.steps,
+            mission.steps
+        );
     }
     Ok(sim_hal::objective::score_positions(mission, case, start, steps.iter().map(Vec::as_slice)))
 }
@@ -124,5 +146,20 @@ mod tests {
         assert!(e.contains("step 2 does not list every robot"), "{e}");
         let ok = read("# tracker v2\nstep,robot,x_m,y_m,heading_rad\n1,1,0.3,0.4,0\n1,0,0.1,0.2,0\n", "t.csv").unwrap();
         assert_eq!(ok, vec![vec![Vector2::new(0.1, 0.2), Vector2::new(0.3, 0.4)]]);
+        // Regression: nothing or absurd ids are refused before any table is built.
+        let e = read("step,robot,x_m,y_m\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("no positions"), "{e}");
+        let e = read("step,robot,x_m,y_m\n4294967295,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("beyond the 864000 steps"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,4294967295,0.1,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("not a robot id"), "{e}");
+    }
+
+    #[test]
+    fn a_truncated_run_is_refused_not_scored_as_perfect() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let one_step = vec![vec![Vector2::new(0.0, 0.0); 20]];
+        let e = score(&mission, &one_step, None, None).unwrap_err().to_string();
+        assert!(e.contains("has 1 steps, mission stop lasts 1200"), "{e}");
     }
 }

@@ -22,12 +22,16 @@
 //! - [`Robot`]: the trait every back end implements.
 //! - [`sensors`]: the fixed sensor layout (the angles the e-puck reports).
 //! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
+//! - [`limits`]: numbers from users, checked where they are read.
+//! - [`host`]: the robot's machine: hostname, the robot id it gives, Unix time.
 //! - [`null`]: a robot without hardware, for dry runs.
 //! - `lockstep` (feature `lockstep`): the wire protocol between the simulator and robot processes.
 //! - `epuck` (feature `epuck`): the real robot's boards, calibration and Linux transports.
 
 #[cfg(feature = "epuck")]
 pub mod epuck;
+pub mod host;
+pub mod limits;
 #[cfg(feature = "lockstep")]
 pub mod lockstep;
 pub mod null;

@@ -19,7 +19,7 @@
 
 use std::io::{self, Read, Write};
 use std::net::TcpStream;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
@@ -148,6 +148,12 @@ pub enum LinkError {
     /// The run is over (not a failure: the final score is attached).
     #[error("the simulated run is over (score {0})")]
     Finished(f64),
+    /// No whole frame arrived in time.
+    #[error("lockstep link: no whole message within {0:.1} s")]
+    TimedOut(f64),
+    /// The peer closed the connection.
+    #[error("lockstep link: the other side closed the connection")]
+    Closed,
 }
 
 /// Writes one frame.
@@ -172,10 +178,49 @@ pub fn read_frame<T: for<'de> Deserialize<'de>>(r: &mut impl Read) -> Result<T, 
     postcard::from_bytes(&body).map_err(|e| LinkError::BadFrame(e.to_string()))
 }
 
+/// Reads one frame from `stream`, all of it by `deadline`, however slowly its bytes come: a
+/// peer that trickles a frame cannot hold the reader past the deadline.
+pub fn read_frame_by<T: for<'de> Deserialize<'de>>(stream: &mut TcpStream, deadline: Instant) -> Result<T, LinkError> {
+    let waited = deadline.saturating_duration_since(Instant::now()).as_secs_f64();
+    let mut len = [0u8; 4];
+    read_exact_by(stream, &mut len, deadline, waited)?;
+    let len = u32::from_le_bytes(len);
+    if len > MAX_FRAME {
+        return Err(LinkError::BadFrame(format!("{len} bytes, more than the {MAX_FRAME} allowed")));
+    }
+    let mut body = vec![0u8; len as usize];
+    read_exact_by(stream, &mut body, deadline, waited)?;
+    postcard::from_bytes(&body).map_err(|e| LinkError::BadFrame(e.to_string()))
+}
+
+fn read_exact_by(stream: &mut TcpStream, buf: &mut [u8], deadline: Instant, waited: f64) -> Result<(), LinkError> {
+    let mut filled = 0;
+    while filled < buf.len() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(LinkError::TimedOut(waited));
+        }
+        stream.set_read_timeout(Some(left))?;
+        match stream.read(&mut buf[filled..]) {
+            Ok(0) => return Err(LinkError::Closed),
+            Ok(n) => filled += n,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(())
+}
+
 /// A simulated robot driven over the lockstep protocol.
 #[derive(Debug)]
 pub struct LockstepRobot {
     stream: TcpStream,
+    /// Longest wait for each message from the server.
+    timeout: Duration,
     id: u8,
     controller_seed: u64,
     steps: u32,
@@ -188,12 +233,16 @@ impl LockstepRobot {
     pub fn connect(address: &str, timeout: Duration) -> Result<LockstepRobot, LinkError> {
         let mut stream = TcpStream::connect(address)?;
         stream.set_nodelay(true)?;
-        stream.set_read_timeout(Some(timeout))?;
         write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL })?;
-        match read_frame(&mut stream)? {
-            ServerMessage::Welcome { robot_id, controller_seed, steps } => {
-                Ok(LockstepRobot { stream, id: robot_id, controller_seed, steps, readings: Readings::default() })
-            }
+        match read_frame_by(&mut stream, Instant::now() + timeout)? {
+            ServerMessage::Welcome { robot_id, controller_seed, steps } => Ok(LockstepRobot {
+                stream,
+                timeout,
+                id: robot_id,
+                controller_seed,
+                steps,
+                readings: Readings::default(),
+            }),
             ServerMessage::Refused { reason } => Err(LinkError::Refused(reason)),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Welcome"))),
         }
@@ -218,7 +267,7 @@ impl Robot for LockstepRobot {
     }
 
     fn sense(&mut self) -> Result<&Readings, LinkError> {
-        match read_frame(&mut self.stream)? {
+        match read_frame_by(&mut self.stream, Instant::now() + self.timeout)? {
             ServerMessage::Sense(r) => {
                 r.into_readings(&mut self.readings);
                 Ok(&self.readings)

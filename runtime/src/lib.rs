@@ -15,18 +15,14 @@
 //! - [`behaviours`], [`conditions`]: the modules.
 //! - [`pfsm`], [`network`]: the two architectures.
 //! - [`mod@run`]: [`tick`], the timed loop and its stop guarantees.
-//! - [`onboard`]: around a run on a real e-puck: robot id, start time, status file, self-test.
-//! - [`shell`]: behaving in a shell pipeline (both command lines).
 //! - [`vector`]: a small 2-D vector.
 
 pub mod behaviours;
 pub mod conditions;
 pub mod network;
-pub mod onboard;
 pub mod pfsm;
 pub mod reference;
 pub mod run;
-pub mod shell;
 pub mod vector;
 
 use fsm_format::{Behaviour, BehaviourKind, Body, Condition, Controller, Invalid, Method};

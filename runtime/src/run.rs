@@ -135,6 +135,8 @@ impl<R: Robot + ?Sized> Drop for StopGuard<'_, R> {
 pub struct StepDone<'a> {
     /// Steps executed so far, this one included.
     pub steps: u64,
+    /// What the robot sensed for this step.
+    pub readings: &'a hal::Readings,
     /// The command sent.
     pub command: Command,
     /// The executor after the step (its current state, ...).
@@ -182,6 +184,7 @@ where
     let mut report = RunReport { steps: 0, overruns: 0, worst_overrun: Duration::ZERO, ended: Ended::Steps };
     let mut origin = clock.now();
     let mut k: u32 = 0;
+    let mut readings = hal::Readings::default();
     loop {
         if options.max_steps.is_some_and(|max| report.steps >= max) {
             report.ended = Ended::Steps;
@@ -191,13 +194,18 @@ where
             report.ended = Ended::Stopped;
             break;
         }
-        let command = tick(&mut *guard.0, executor, rng).map_err(|source| RunError { step: report.steps, source })?;
+        // tick(), keeping the readings for `observe`.
+        let at = report.steps;
+        let sensed = guard.0.sense_for(executor.needs()).map_err(|source| RunError { step: at, source })?;
+        readings.clone_from(sensed);
+        let command = executor.step(&readings, rng);
+        guard.0.act(&command).map_err(|source| RunError { step: at, source })?;
         report.steps += 1;
         k += 1;
         let deadline = origin + options.period * k;
         let now = clock.now();
         let late = (now > deadline).then(|| now - deadline);
-        observe(&StepDone { steps: report.steps, command, executor, late });
+        observe(&StepDone { steps: report.steps, readings: &readings, command, executor, late });
         if let Some(late) = late {
             report.overruns += 1;
             report.worst_overrun = report.worst_overrun.max(late);

@@ -246,7 +246,7 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--i2c none: this controller reads the ground sensors"), "{e}");
     let controller = explorer(&dir);
-    if runtime::onboard::hostname().and_then(|h| runtime::onboard::id_from_hostname(&h)).is_none() {
+    if hal::host::hostname().and_then(|h| hal::host::id_from_hostname(&h)).is_none() {
         let out = run(&["run", &controller, "--backend", "epuck", "--serial", &path]);
         let e = text(&out.stderr);
         assert!(out.status.code() == Some(2) && e.contains("cannot tell the robot id from the hostname"), "{e}");
@@ -264,7 +264,7 @@ fn a_dry_run_waits_for_its_start_time_and_keeps_its_status() {
     let dir = temp_dir("start");
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
-    let now = runtime::onboard::unix_ms();
+    let now = hal::host::unix_ms();
     let start = now + 600;
     let started = Instant::now();
     let out = Command::new(BIN)
@@ -288,7 +288,7 @@ fn a_signal_while_waiting_for_the_start_time_stops_the_run_at_once() {
     let dir = temp_dir("wait-stop");
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
-    let start = runtime::onboard::unix_ms() + 30_000;
+    let start = hal::host::unix_ms() + 30_000;
     let child = spawn(&[
         "run",
         &controller,

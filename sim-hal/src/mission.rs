@@ -536,17 +536,31 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
     }
     let apothem_m = f.arena.apothem_m.unwrap_or(DODECAGON_APOTHEM_M);
-    if !(apothem_m > 0.2) {
-        return Err(format!("arena.apothem_m is {apothem_m}, expected more than 0.2 m"));
+    if !(apothem_m.is_finite() && apothem_m > 0.2 && apothem_m <= 100.0) {
+        return Err(format!("arena.apothem_m is {apothem_m}, expected more than 0.2 m and at most 100 m"));
     }
     if f.robots == 0 || f.robots > 200 {
         return Err(format!("robots = {}, expected 1 to 200", f.robots));
     }
     let steps = (f.duration_s * f64::from(hal::STEPS_PER_SECOND)).round();
     if !(1.0..=1e6).contains(&steps) {
-        return Err(format!("duration_s = {}, expected a positive duration", f.duration_s));
+        return Err(format!("duration_s = {}, expected from 0.1 s (one control step) to 100000 s", f.duration_s));
     }
     let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
+    if let Some((k, name)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {
+        return Err(format!(
+            "region `{name}` is defined twice (regions {} and {})",
+            names[..k].iter().position(|n| n == name).unwrap_or(0) + 1,
+            k + 1
+        ));
+    }
+    let point = |v: [f64; 2], what: &str| -> Result<Vector2<f64>, String> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(Vector2::from(v))
+        } else {
+            Err(format!("{what} is [{}, {}], expected finite coordinates in metres", v[0], v[1]))
+        }
+    };
     let find = |name: &str, what: &str| {
         names.iter().position(|n| n == name).ok_or_else(|| {
             format!("{what} names region `{name}`, which is not defined (regions: {})", names.join(", "))
@@ -560,18 +574,25 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
         }
         regions.push(if let Some(d) = &r.disc {
-            if !(d.radius_m > 0.0) {
-                return Err(format!("{what}: radius_m must be > 0"));
+            if !(d.radius_m.is_finite() && d.radius_m > 0.0) {
+                return Err(format!("{what}: radius_m must be > 0 and finite, found {}", d.radius_m));
             }
-            Region::Disc { center: Vector2::new(d.center_m[0], d.center_m[1]), radius: d.radius_m }
+            Region::Disc { center: point(d.center_m, &format!("{what}: center_m"))?, radius: d.radius_m }
         } else if let Some(h) = &r.half_plane {
             Region::HalfPlane {
-                point: Vector2::from(h.point_m),
+                point: point(h.point_m, &format!("{what}: point_m"))?,
                 normal: unit(h.normal, &what)?,
                 inclusive: h.inclusive,
             }
         } else if let Some(b) = &r.band {
-            Region::Band { point: Vector2::from(b.point_m), normal: unit(b.normal, &what)?, width: b.width_m }
+            if !(b.width_m.is_finite() && b.width_m > 0.0) {
+                return Err(format!("{what}: width_m must be > 0 and finite, found {}", b.width_m));
+            }
+            Region::Band {
+                point: point(b.point_m, &format!("{what}: point_m"))?,
+                normal: unit(b.normal, &what)?,
+                width: b.width_m,
+            }
         } else {
             let other = find(r.outside.as_deref().unwrap_or_default(), &what)?;
             if names[other] == r.name {
@@ -579,6 +600,18 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             }
             Region::Outside(other)
         });
+    }
+    // `outside` chains must end in a region of their own: a cycle would never be decided.
+    for (k, name) in names.iter().enumerate() {
+        let mut at = k;
+        let mut path = vec![name.as_str()];
+        while let Region::Outside(next) = regions[at] {
+            path.push(&names[next]);
+            if path.len() > regions.len() {
+                return Err(format!("regions `outside` each other in a cycle: {}", path.join(" → ")));
+            }
+            at = next;
+        }
     }
     let floor_of = |list: &[FloorFile], what: &str| -> Result<Vec<(usize, Color)>, String> {
         list.iter().map(|fl| Ok((find(&fl.region, what)?, fl.color))).collect()
@@ -588,16 +621,18 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         .lights
         .iter()
         .map(|l| {
-            if l.intensity < 0.0 {
-                Err("a light's intensity must be ≥ 0".to_string())
+            if !(l.intensity.is_finite() && l.intensity >= 0.0) {
+                Err(format!("a light's intensity is {}, expected a finite number ≥ 0", l.intensity))
+            } else if !l.position_m.iter().all(|x| x.is_finite()) {
+                Err(format!("a light's position_m is {:?}, expected finite coordinates in metres", l.position_m))
             } else {
                 Ok(Light { position: l.position_m, intensity: l.intensity })
             }
         })
         .collect::<Result<Vec<_>, _>>()?;
     for (axis, [lo, hi]) in [("x_m", f.start.x_m), ("y_m", f.start.y_m)] {
-        if !(lo < hi) {
-            return Err(format!("start.{axis} = [{lo}, {hi}] is empty"));
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(format!("start.{axis} = [{lo}, {hi}], expected a finite range with lo < hi"));
         }
     }
     let beacon = match f.beacon {
@@ -608,8 +643,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
                 StepFile::Uniform([lo, hi]) if lo < hi => StartStep::Uniform(lo, hi),
                 StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
             };
+            if !(b.range_m.is_finite() && b.range_m >= 0.0) {
+                return Err(format!("beacon.range_m is {}, expected a finite number ≥ 0", b.range_m));
+            }
             Some(Beacon {
-                position: Vector2::from(b.position_m),
+                position: point(b.position_m, "beacon.position_m")?,
                 range_m: b.range_m,
                 start_step,
                 switch_step: b.switch_step,
@@ -620,8 +658,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());
     }
     let mut cases = Vec::new();
-    for c in &f.cases {
+    for (k, c) in f.cases.iter().enumerate() {
         let what = format!("case `{}`", c.name);
+        if f.cases[..k].iter().any(|o| o.name == c.name) {
+            return Err(format!("{what} is defined twice"));
+        }
         if let Some(m) = c.beacon_message {
             if beacon.is_none() {
                 return Err(format!("{what} sets a beacon message, but the mission has no [beacon]"));
@@ -698,6 +739,9 @@ fn objective(
         ("threshold_m", o.threshold_m.is_some()),
         ("accounting", o.accounting.is_some()),
     ];
+    if !o.constant.is_finite() {
+        return Err(format!("objective constant is {}, expected a finite number", o.constant));
+    }
     match o.kind.as_str() {
         "in-region" => {
             if let Some((field, _)) = stop_only.iter().find(|(_, set)| *set) {
@@ -757,8 +801,8 @@ fn objective(
                 None => return Err("objective kind \"stop\" needs a trigger (a region name or \"beacon\")".to_string()),
             };
             let threshold_m = o.threshold_m.ok_or("objective kind \"stop\" needs threshold_m")?;
-            if !(threshold_m > 0.0) {
-                return Err(format!("threshold_m = {threshold_m}, expected > 0"));
+            if !(threshold_m.is_finite() && threshold_m > 0.0) {
+                return Err(format!("threshold_m = {threshold_m}, expected a finite number > 0"));
             }
             Ok(Objective::Stop {
                 constant: o.constant,

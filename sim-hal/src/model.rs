@@ -168,16 +168,23 @@ impl Model {
                 return Err(format!("`perturbation.{name}.max_alpha` is {}, expected [0, 1]", w.max_alpha));
             }
         }
-        if p.rab_range.is_some_and(|w| w.scale_cm.is_none_or(|m| m <= 0.0)) {
-            return Err("`perturbation.rab_range` needs `scale_cm` > 0".to_string());
+        let scale = |name: &str, m: Option<f64>| match m {
+            Some(m) => hal::limits::positive(&format!("`{name}`"), m).map(|_| ()).map_err(|e| e.to_string()),
+            None => Err(format!("`{name}` is missing: the warp needs its scale, a finite number above 0")),
+        };
+        if let Some(w) = p.rab_range {
+            scale("perturbation.rab_range.scale_cm", w.scale_cm)?;
         }
-        if p.wheels.is_some_and(|w| w.scale_m_s.is_none_or(|m| m <= 0.0)) {
-            return Err("`perturbation.wheels` needs `scale_m_s` > 0".to_string());
+        if let Some(w) = p.wheels {
+            scale("perturbation.wheels.scale_m_s", w.scale_m_s)?;
         }
-        if let Some(b) = p.rab_bearing
-            && !(b.std_dev_deg >= 0.0 && b.limit_deg >= 0.0)
-        {
-            return Err("`perturbation.rab_bearing` needs std_dev_deg ≥ 0 and limit_deg ≥ 0".to_string());
+        if let Some(b) = p.rab_bearing {
+            // A limit of 0 is no offset at all; the offsets are drawn by the inverse distribution
+            // function, so no truncation can make the draw loop.
+            for (name, v) in [("std_dev_deg", b.std_dev_deg), ("limit_deg", b.limit_deg)] {
+                hal::limits::non_negative(&format!("`perturbation.rab_bearing.{name}`"), v)
+                    .map_err(|e| e.to_string())?;
+            }
         }
         Ok(())
     }

@@ -537,7 +537,7 @@ fn the_self_test_reports_what_the_boards_see_and_spins_each_wheel() {
         let mut robot =
             EpuckRobot::start(slave, Some(bus), calibration(), Settings { id: 3, ..Settings::default() }).unwrap();
         let mut out = Vec::new();
-        runtime::onboard::selftest(&mut robot, &mut out).unwrap();
+        hal::epuck::selftest::selftest(&mut robot, &mut out).unwrap();
         drop(robot);
         (String::from_utf8(out).unwrap(), base.join().unwrap())
     });

@@ -12,20 +12,20 @@ use crate::bench::{MISSIONS, bench, compare, distributions, rss_mib};
 pub(super) struct Bench {
     /// Runs per mission (per round with --compare; per controller with --distributions, where
     /// the default is 1000).
-    #[arg(long)]
+    #[arg(long, value_parser = super::values::runs)]
     runs: Option<u64>,
     /// Missions to time (default: the six of the paper).
     #[arg(long)]
     mission: Vec<String>,
     /// Worker threads; several (1,2,4) print how throughput scales.
-    #[arg(long, value_delimiter = ',', default_value = "1")]
+    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = super::values::threads)]
     threads: Vec<usize>,
     /// Time an older `gianduja` binary and this one alternately, one process each per mission
     /// and round, and print the speed-up per mission.
     #[arg(long, value_name = "OLD_BINARY", conflicts_with = "distributions")]
     compare: Option<PathBuf>,
     /// Rounds of --compare.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = super::values::count)]
     rounds: usize,
     /// Score three controllers per mission under an older `gianduja` binary and this one, run
     /// for run, and test that the distributions agree (rank-sum p > 0.01, medians within 1%).

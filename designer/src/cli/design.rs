@@ -27,13 +27,13 @@ pub(super) struct Design {
     #[arg(long, required_unless_present = "resume")]
     method: Option<Method>,
     /// Simulations to spend (the paper: 200000).
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = 200_000, value_parser = super::values::budget)]
     budget: u64,
     /// Seed of every random choice of the design.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Worker threads (0 = one per core); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
     threads: usize,
     /// The design model: design (default), pseudo-reality, or a model file.
     #[arg(long, default_value = "design")]

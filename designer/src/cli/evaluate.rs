@@ -25,13 +25,13 @@ pub(super) struct Evaluate {
     #[arg(long, default_value = "design")]
     model: String,
     /// Number of runs.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::values::runs)]
     runs: u64,
     /// Evaluation seed: run i uses run seed derive_seed(seed, i).
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Worker threads (0 = one per core). The scores do not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
     threads: usize,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]

@@ -24,7 +24,7 @@ pub(super) struct Experiment {
     #[arg(long)]
     only: Option<usize>,
     /// Worker threads per design (0 = one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
     threads: usize,
     /// Write the randomized list of real-robot runs (robot-schedule.csv) and stop.
     #[arg(long)]
@@ -40,7 +40,7 @@ pub(super) struct Experiment {
     #[arg(long)]
     slurm: bool,
     /// With --slurm: cores per task.
-    #[arg(long, default_value_t = 16, requires = "slurm")]
+    #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::count)]
     cpus_per_task: usize,
 }
 

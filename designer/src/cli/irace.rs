@@ -22,16 +22,16 @@ pub(super) enum Irace {
         #[arg(long, default_value = "design")]
         model: String,
         /// irace's maxExperiments (simulations).
-        #[arg(long, default_value_t = 200_000)]
+        #[arg(long, default_value_t = 200_000, value_parser = super::values::budget)]
         budget: u64,
         /// irace's seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Target runs at once (irace's `parallel`).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = super::values::count)]
         parallel: usize,
         /// How many instances (simulation seeds) to list.
-        #[arg(long, default_value_t = 2000)]
+        #[arg(long, default_value_t = 2000, value_parser = super::values::count)]
         instances: usize,
         /// The scenario directory.
         dir: PathBuf,

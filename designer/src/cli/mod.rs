@@ -6,11 +6,13 @@ mod design;
 mod evaluate;
 mod experiment;
 mod irace;
+mod parity;
 mod progress;
 mod ranks;
 mod replay;
 mod sim_serve;
 mod swarm;
+mod values;
 
 use std::process::ExitCode;
 
@@ -43,6 +45,8 @@ enum Command {
     ScoreTracking(experiment::ScoreTracking),
     /// Time the simulator on the paper's missions (ms per run, robot-steps per second).
     Bench(bench::Bench),
+    /// Score the same controllers in our simulator and in ARGoS3, side by side.
+    Parity(parity::Parity),
     /// Host a simulated world for `epuck-runtime run --backend sim=HOST:PORT` processes.
     SimServe(sim_serve::SimServe),
     /// Install a controller (and the robot binary) on robots over ssh, or roll it back.
@@ -57,12 +61,14 @@ enum Command {
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Design(d) => design::run(d),
         Command::Controller(c) => controller::run(c),
         Command::Evaluate(e) => evaluate::run(e),
         Command::Bench(b) => bench::run(b),
+        Command::Parity(p) => parity::run(p),
         Command::Experiment(e) => experiment::run(e),
         Command::Report(r) => experiment::report(r),
         Command::ScoreTracking(s) => experiment::score_tracking(s),
@@ -79,4 +85,22 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `gianduja ... | head` closes our stdout early, and `println!` then panics. End quietly
+/// instead, as command-line tools do (status 141, as if killed by SIGPIPE).
+fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }

@@ -19,7 +19,7 @@ pub(super) struct Replay {
     #[arg(long, value_name = "DIR")]
     frames: Option<PathBuf>,
     /// With --frames: one frame every N ticks.
-    #[arg(long, default_value_t = 10, requires = "frames")]
+    #[arg(long, default_value_t = 10, requires = "frames", value_parser = super::values::count)]
     every: usize,
     /// With --frames: draw each robot's last 15 s as a trail.
     #[arg(long, requires = "frames")]

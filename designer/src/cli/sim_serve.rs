@@ -29,12 +29,12 @@ pub(super) struct SimServe {
     /// Address to listen on.
     #[arg(long, default_value = "127.0.0.1")]
     host: String,
-    /// Seconds to wait for all robots to join.
-    #[arg(long, default_value_t = 60.0)]
-    join_timeout: f64,
-    /// Seconds to wait for one robot's command in a step.
-    #[arg(long, default_value_t = 5.0)]
-    step_timeout: f64,
+    /// Seconds to wait for all robots to join (each robot's Hello must come whole by then).
+    #[arg(long, default_value = "60", value_parser = super::values::timeout)]
+    join_timeout: Duration,
+    /// Seconds to wait for one robot's whole command in a step.
+    #[arg(long, default_value = "5", value_parser = super::values::timeout)]
+    step_timeout: Duration,
 }
 
 pub(super) fn run(a: SimServe) -> Result<()> {
@@ -43,8 +43,7 @@ pub(super) fn run(a: SimServe) -> Result<()> {
         .with_context(|| format!("cannot listen on {}:{}", a.host, a.port))?;
     let address = listener.local_addr()?;
     println!("listening on {address}");
-    let timeouts =
-        Timeouts { join: Duration::from_secs_f64(a.join_timeout), step: Duration::from_secs_f64(a.step_timeout) };
+    let timeouts = Timeouts { join: a.join_timeout, step: a.step_timeout };
     let served = serve(&listener, &scenario, a.seed, a.run, timeouts, &mut std::io::stderr())?;
     println!("score {}", served.score);
     if !served.failures.is_empty() {

@@ -28,7 +28,7 @@ pub(super) struct Which {
 #[derive(Debug, Args)]
 pub(super) struct Jobs {
     /// At most this many robots at once.
-    #[arg(long = "jobs", value_name = "N", default_value_t = 10)]
+    #[arg(long = "jobs", value_name = "N", default_value_t = 10, value_parser = super::values::count)]
     at_once: usize,
 }
 
@@ -65,10 +65,10 @@ pub(super) enum Swarm {
         #[command(flatten)]
         which: Which,
         /// Seconds from now to the common start (time for every robot to be reached).
-        #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0)]
+        #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0, value_parser = super::values::seconds)]
         delay_s: f64,
         /// Stop after this long (default: until `gianduja swarm stop`).
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", value_parser = super::values::seconds)]
         duration: Option<f64>,
         /// The swarm seed (robot i draws from derive_seed(S, i)).
         #[arg(long)]
@@ -176,7 +176,7 @@ pub(super) fn swarm(s: Swarm) -> Result<()> {
             if !(delay_s >= 0.0) || !delay_s.is_finite() {
                 bail!("--in needs a number of seconds, not {delay_s}");
             }
-            let at_unix_ms = runtime::onboard::unix_ms() + (delay_s * 1000.0) as u64;
+            let at_unix_ms = hal::host::unix_ms() + (delay_s * 1000.0) as u64;
             println!("starting {} robots at {at_unix_ms} (in {delay_s} s)", robots.len());
             let start = Start { at_unix_ms, duration_s: duration, seed };
             // Every robot at once: a start must not wait for a batch ahead of it.

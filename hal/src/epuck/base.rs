@@ -31,9 +31,10 @@ pub const NORMAL: u8 = b'N';
 /// wake-up byte, so that the next process can start without power-cycling the robot.
 pub const RESET: u8 = b'R';
 
-/// Motor steps per second for one cm/s of wheel speed (1.29/0.0147 × 5/5.7, argos3-epuck's
-/// `real_epuck_wheels_actuator.cpp`).
-pub const STEPS_PER_CM: f64 = 76.978;
+/// Motor steps per second for one cm/s of wheel speed: argos3-epuck's value
+/// (`real_epuck_wheels_actuator.cpp`, 1000 steps per turn over a 12.99 cm wheel perimeter):
+/// 76.978157. (An earlier 76.978 put 0.11% of speeds within ±13 cm/s one step off.)
+pub const STEPS_PER_CM: f64 = 76.978157;
 
 /// The base's speed limit, in steps per second (≈ 12.99 cm/s).
 pub const MAX_STEPS_PER_S: i16 = 1000;
@@ -371,7 +372,10 @@ mod tests {
 
     #[test]
     fn wheel_speeds_become_truncated_clamped_steps() {
-        // 12 cm/s × 76.978 = 923.7 → 923; −5 cm/s → −384.89 → −384 (toward zero).
+        // 12 cm/s × 76.978157 = 923.7 → 923; −5 cm/s → −384.89 → −384 (toward zero); the
+        // regression of an earlier factor (76.978): 11.691629 cm/s is 900.00006 steps, not 899.998.
+        assert_eq!(steps_per_s(0.116_916_29), 900);
+        assert_eq!(steps_per_s(-0.116_916_29), -900);
         assert_eq!(steps_per_s(0.12), 923);
         assert_eq!(steps_per_s(-0.05), -384);
         assert_eq!(steps_per_s(0.0), 0);

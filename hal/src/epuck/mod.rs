@@ -27,12 +27,15 @@
 //! - [`boards`]: the I2C boards' registers and transactions.
 //! - [`calibration`]: raw values to readings, per robot, from TOML files.
 //! - [`linux`]: opening the Overo's serial port and I2C bus.
+//! - [`selftest`]: the technician's check of every sensor, the LEDs and each wheel;
+//!   [`stop_wheels`]: stop a base that a killed process left turning.
 
 pub mod base;
 pub mod boards;
 pub mod calibration;
 #[cfg(target_os = "linux")]
 pub mod linux;
+pub mod selftest;
 
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -189,6 +192,12 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
         Ok(robot)
     }
 
+    /// Whether the extension boards (ground sensors, range-and-bearing, LEDs) are on an I2C
+    /// bus: false for a bare e-puck (`--i2c none`).
+    pub fn has_boards(&self) -> bool {
+        self.bus.is_some()
+    }
+
     /// The calibration in use.
     pub fn calibration(&self) -> &Calibration {
         &self.calibration
@@ -331,6 +340,32 @@ impl<S: Read + Write, B: I2c> Robot for EpuckRobot<S, B> {
         let boards = self.show_and_send(command.broadcast);
         self.write_frame(&ActuatorFrame::wheels(command.left_m_s, command.right_m_s))?;
         boards
+    }
+}
+
+/// Stops a base that a killed process left turning (the dsPIC keeps the last wheel speeds
+/// until told otherwise): wakes it up wherever it is in its protocol, sends it a stop, then the
+/// reset frame. Touches no I2C board.
+pub fn stop_wheels<S: Read + Write>(serial: S, settings: Settings) -> Result<(), Error> {
+    // No bus: the boards are left as they are; the type of the absent bus is any I2C bus.
+    let mut robot: EpuckRobot<S, NoBus> =
+        EpuckRobot::start(serial, None, calibration::Calibration::default(), Settings { leds: false, ..settings })?;
+    robot.act(&crate::Command::STOP)?;
+    Ok(())
+    // Dropping the robot sends the reset frame.
+}
+
+/// The I2C bus of a robot without one.
+#[derive(Debug)]
+pub enum NoBus {}
+
+impl embedded_hal::i2c::ErrorType for NoBus {
+    type Error = core::convert::Infallible;
+}
+
+impl I2c for NoBus {
+    fn transaction(&mut self, _: u8, _: &mut [embedded_hal::i2c::Operation<'_>]) -> Result<(), Self::Error> {
+        match *self {}
     }
 }
 

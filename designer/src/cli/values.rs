@@ -1,0 +1,76 @@
+//! Parsers of the command lines' numbers, on `hal::limits`: a flag's value is checked when it
+//! is read (finite, in range, sizes bounded), so that `--runs 18446744073709551615` or
+//! `--join-timeout nan` is refused at once with the flag's name instead of failing later.
+
+use std::time::Duration;
+
+use hal::limits;
+
+/// Most runs of one evaluation (their scores and seeds take 16 bytes each).
+pub(super) const MAX_RUNS: u64 = 10_000_000;
+/// Most simulations of one design.
+pub(super) const MAX_BUDGET: u64 = 1_000_000_000;
+/// Most worker threads.
+pub(super) const MAX_THREADS: u64 = 4096;
+/// Longest timeout or delay, seconds (a week).
+pub(super) const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
+
+fn whole(text: &str, max: u64) -> Result<u64, String> {
+    let n: u64 = limits::parse("the value", text, "a whole number").map_err(|e| e.to_string())?;
+    limits::count("the value", n, max).map_err(|e| e.to_string())
+}
+
+/// A number of runs: 1 to 10 million.
+pub(super) fn runs(text: &str) -> Result<u64, String> {
+    whole(text, MAX_RUNS)
+}
+
+/// A simulation budget: 1 to a billion.
+pub(super) fn budget(text: &str) -> Result<u64, String> {
+    whole(text, MAX_BUDGET)
+}
+
+/// A number of threads: 0 (one per core) to 4096.
+pub(super) fn threads(text: &str) -> Result<usize, String> {
+    if text.trim() == "0" {
+        return Ok(0);
+    }
+    whole(text, MAX_THREADS).map(|n| n as usize)
+}
+
+/// A positive count of at most a million (rounds, instances, frames, parallel jobs...).
+pub(super) fn count(text: &str) -> Result<usize, String> {
+    whole(text, 1_000_000).map(|n| n as usize)
+}
+
+/// A timeout: more than a millisecond, at most a week.
+pub(super) fn timeout(text: &str) -> Result<Duration, String> {
+    let s: f64 = limits::parse("the value", text, "a number of seconds").map_err(|e| e.to_string())?;
+    limits::seconds("the value", s, 0.001, MAX_SECONDS).map_err(|e| e.to_string())
+}
+
+/// A delay or a duration in seconds: 0 to a week.
+pub(super) fn seconds(text: &str) -> Result<f64, String> {
+    let s: f64 = limits::parse("the value", text, "a number of seconds").map_err(|e| e.to_string())?;
+    limits::within("the value", s, 0.0, MAX_SECONDS).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absurd_numbers_are_refused_when_read() {
+        assert_eq!(runs("10"), Ok(10));
+        assert!(runs("0").is_err() && runs("18446744073709551615").is_err() && runs("4000000000").is_err());
+        assert!(runs("-1").unwrap_err().contains("expected a whole number"));
+        assert!(budget("18446744073709551615").is_err());
+        assert_eq!(threads("0"), Ok(0));
+        assert!(threads("100000").is_err());
+        for bad in ["nan", "inf", "-1", "0", "1e300"] {
+            assert!(timeout(bad).is_err(), "{bad}");
+        }
+        assert_eq!(timeout("2.5"), Ok(Duration::from_millis(2500)));
+        assert!(seconds("inf").is_err() && seconds("-5").is_err() && seconds("0") == Ok(0.0));
+    }
+}

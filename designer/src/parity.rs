@@ -1,0 +1,272 @@
+//! Side by side with ARGoS3: the same controllers scored by our simulator and by the user's
+//! ARGoS3 + AutoMoDe-Gianduja, with the statistics that say whether they agree.
+//!
+//! Each controller runs `runs` times in each engine (different random streams: no engine
+//! reproduces the other seed for seed), on the mission variant ARGoS's loop functions compute
+//! (`MISSION@argos`). Two engines agree on a controller when the rank-sum test cannot tell
+//! their scores apart (p > 0.01) and their means are within 5%; on DECISION and BEACON
+//! DECISION, whose runs succeed or fail on the case drawn, the test is made per case.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use fsm_format::{Controller, Method, automode};
+
+use crate::argos::{self, ArgosConfig};
+use crate::engine::{Engine, Local};
+use crate::evaluate::run_seed;
+use crate::scenario::Scenario;
+use crate::stats::{Summary, rank_sum};
+
+/// A controller to compare, with the mission it was made for.
+#[derive(Debug, Clone)]
+pub struct Entry {
+    /// What it is (its source and place).
+    pub label: String,
+    /// The built-in mission (without suffix).
+    pub mission: String,
+    /// The controller.
+    pub controller: Controller,
+}
+
+/// Reads `[MISSION METHOD]` groups of AutoMoDe strings (the format of `data/paper-designs.txt`),
+/// keeping the first `per_group` of each group (all if `None`).
+pub fn read_groups(text: &str, origin: &str, per_group: Option<usize>) -> Result<Vec<Entry>> {
+    let mut out = Vec::new();
+    let mut group: Option<(String, Method, usize)> = None;
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            let words: Vec<&str> = header.split_whitespace().collect();
+            let [mission, method] = words[..] else {
+                bail!("{origin}, line {}: expected `[MISSION METHOD]`, found `{line}`", n + 1);
+            };
+            if sim_hal::Mission::builtin(mission).is_none() {
+                bail!("{origin}, line {}: `{mission}` is not a built-in mission", n + 1);
+            }
+            let method: Method = method.parse().with_context(|| format!("{origin}, line {}", n + 1))?;
+            group = Some((mission.to_string(), method, 0));
+            continue;
+        }
+        let Some((mission, method, index)) = &mut group else {
+            bail!("{origin}, line {}: a controller before any `[MISSION METHOD]` group", n + 1);
+        };
+        *index += 1;
+        if per_group.is_some_and(|k| *index > k) {
+            continue;
+        }
+        let controller = automode::parse(*method, line, automode::Options::default())
+            .with_context(|| format!("{origin}, line {}", n + 1))?
+            .controller;
+        out.push(Entry {
+            label: format!("{origin} {mission} {} #{index}", method.name()),
+            mission: mission.clone(),
+            controller,
+        });
+    }
+    Ok(out)
+}
+
+/// One engine's scores of one controller, with each run's case.
+#[derive(Debug, Clone, Default)]
+pub struct Scores {
+    /// Score and case name of every run.
+    pub runs: Vec<(f64, Option<String>)>,
+    /// CPU time per run.
+    pub cpu_per_run: Duration,
+}
+
+impl Scores {
+    fn values(&self, case: Option<&str>) -> Vec<f64> {
+        self.runs.iter().filter(|(_, c)| case.is_none() || c.as_deref() == case).map(|(s, _)| *s).collect()
+    }
+}
+
+/// The two engines on one controller (and, on the decision missions, on each case).
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// The controller.
+    pub entry: Entry,
+    /// Our scores.
+    pub ours: Scores,
+    /// ARGoS3's.
+    pub argos: Scores,
+}
+
+/// How two samples compare.
+#[derive(Debug, Clone, Copy)]
+pub struct Comparison {
+    /// Runs in each sample.
+    pub n: (usize, usize),
+    /// Medians.
+    pub median: (f64, f64),
+    /// Means.
+    pub mean: (f64, f64),
+    /// Rank-sum p-value.
+    pub p: f64,
+}
+
+impl Comparison {
+    fn of(a: &[f64], b: &[f64]) -> Option<Comparison> {
+        let (sa, sb) = (Summary::of(a)?, Summary::of(b)?);
+        let p = if a.len() > 1 && b.len() > 1 { rank_sum(a, b).p_value } else { f64::NAN };
+        Some(Comparison { n: (a.len(), b.len()), median: (sa.median, sb.median), mean: (sa.mean, sb.mean), p })
+    }
+
+    /// Ours over ARGoS3's, for the means.
+    pub fn ratio(&self) -> f64 {
+        self.mean.0 / self.mean.1
+    }
+
+    /// p > 0.01 and means within 5% (of the larger absolute mean, so that scores near 0 do
+    /// not make any difference look huge).
+    pub fn agree(&self) -> bool {
+        let scale = self.mean.0.abs().max(self.mean.1.abs()).max(1.0);
+        self.p > 0.01 && (self.mean.0 - self.mean.1).abs() <= 0.05 * scale
+    }
+}
+
+impl Row {
+    /// Whether the decision is made per case (the case decides how a run ends).
+    pub fn per_case(&self) -> bool {
+        self.entry.mission.ends_with("decision")
+    }
+
+    /// All runs, then each case in order of its name.
+    pub fn comparisons(&self) -> Vec<(Option<String>, Option<Comparison>)> {
+        let mut out = vec![(None, Comparison::of(&self.ours.values(None), &self.argos.values(None)))];
+        if self.per_case() {
+            let mut cases: Vec<String> =
+                self.ours.runs.iter().chain(&self.argos.runs).filter_map(|(_, c)| c.clone()).collect();
+            cases.sort();
+            cases.dedup();
+            for case in cases {
+                out.push((
+                    Some(case.clone()),
+                    Comparison::of(&self.ours.values(Some(&case)), &self.argos.values(Some(&case))),
+                ));
+            }
+        }
+        out
+    }
+
+    /// Whether the engines agree: on all runs, or on every case for the decision missions.
+    pub fn agree(&self) -> bool {
+        let comparisons = self.comparisons();
+        if self.per_case() {
+            comparisons.len() > 1 && comparisons[1..].iter().all(|(_, c)| c.is_some_and(|c| c.agree()))
+        } else {
+            comparisons[0].1.is_some_and(|c| c.agree())
+        }
+    }
+}
+
+/// Scores every entry `runs` times in both engines (ARGoS runs `threads` processes at a time).
+pub fn compare(
+    config: &ArgosConfig,
+    entries: &[Entry],
+    runs: u64,
+    seed: u64,
+    threads: usize,
+    mut progress: impl FnMut(usize, &Entry),
+    warn: &mut dyn FnMut(&str),
+) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    let seeds: Vec<u64> = (0..runs).map(|i| run_seed(seed, i)).collect();
+    for (k, entry) in entries.iter().enumerate() {
+        progress(k, entry);
+        let scenario = Scenario::load(&format!("{}{}", entry.mission, sim_hal::mission::ARGOS_SUFFIX), "design")?;
+        let ours = ours(&scenario, &entry.controller, &seeds, threads)?;
+        let (argos_runs, cpu) = argos::evaluate(config, &entry.controller, &scenario.mission, &seeds, threads, warn)
+            .with_context(|| format!("{}: ARGoS3", entry.label))?;
+        let argos = Scores {
+            runs: argos_runs.into_iter().map(|r| (r.printed.score, r.printed.case)).collect(),
+            cpu_per_run: cpu / runs.max(1) as u32,
+        };
+        rows.push(Row { entry: entry.clone(), ours, argos });
+    }
+    Ok(rows)
+}
+
+fn ours(scenario: &Scenario, controller: &Controller, seeds: &[u64], threads: usize) -> Result<Scores> {
+    let engine = Local::new(scenario.clone(), threads);
+    let tasks: Vec<_> = seeds.iter().map(|&s| crate::engine::Task { controller, run_seed: s }).collect();
+    let scores = engine.scores(&tasks)?;
+    // The case of each run, from its start (cheap: the world draws it first).
+    let mut runs = Vec::with_capacity(seeds.len());
+    for (&s, score) in seeds.iter().zip(scores) {
+        let world = sim_hal::World::new(&scenario.mission, &scenario.model, s)?;
+        runs.push((score, Some(scenario.mission.cases[world.case()].name.clone())));
+    }
+    Ok(Scores { runs, cpu_per_run: engine.busy() / seeds.len().max(1) as u32 })
+}
+
+/// The table as Markdown: one line per controller (and per case on the decision missions).
+pub fn markdown(rows: &[Row]) -> String {
+    let mut s = String::new();
+    s.push_str("| controller | mission | case | n | median ours | median ARGoS3 | mean ours | mean ARGoS3 | ratio | p | ms/run ours | ms/run ARGoS3 | agree |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for row in rows {
+        let agree = if row.agree() { "yes" } else { "**no**" };
+        for (k, (case, c)) in row.comparisons().into_iter().enumerate() {
+            let Some(c) = c else { continue };
+            let (label, cpu_ours, cpu_argos, verdict) = if k == 0 {
+                (
+                    row.entry.label.clone(),
+                    format!("{:.1}", row.ours.cpu_per_run.as_secs_f64() * 1000.0),
+                    format!("{:.0}", row.argos.cpu_per_run.as_secs_f64() * 1000.0),
+                    agree.to_string(),
+                )
+            } else {
+                (String::new(), String::new(), String::new(), if c.agree() { "yes" } else { "no" }.to_string())
+            };
+            s.push_str(&format!(
+                "| {label} | {} | {} | {}/{} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {cpu_ours} | {cpu_argos} | {verdict} |\n",
+                if k == 0 { row.entry.mission.as_str() } else { "" },
+                case.as_deref().unwrap_or("all"),
+                c.n.0,
+                c.n.1,
+                c.median.0,
+                c.median.1,
+                c.mean.0,
+                c.mean.1,
+                c.ratio(),
+                c.p,
+            ));
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_are_read_with_their_missions_and_limited() {
+        let text = "# c\n[stop gianduja]\n--nstates 1 --s0 1 --brd0 0\n--nstates 1 --s0 0 --rwm0 5 --brd0 0\n[aggregation chocolate]\n--nstates 1 --s0 1\n";
+        let all = read_groups(text, "t", None).unwrap();
+        assert_eq!(all.len(), 3);
+        assert_eq!((all[0].mission.as_str(), all[2].mission.as_str()), ("stop", "aggregation"));
+        assert_eq!(read_groups(text, "t", Some(1)).unwrap().len(), 2);
+        assert!(
+            read_groups("[nowhere gianduja]\n", "t", None).unwrap_err().to_string().contains("not a built-in mission")
+        );
+        assert!(read_groups("--nstates 1 --s0 1\n", "t", None).is_err());
+    }
+
+    #[test]
+    fn agreement_needs_close_means_and_an_indistinct_rank_sum() {
+        let a: Vec<f64> = (0..100).map(|i| 1000.0 + f64::from(i)).collect();
+        let b: Vec<f64> = (0..100).map(|i| 1002.0 + f64::from(i)).collect();
+        assert!(Comparison::of(&a, &b).unwrap().agree());
+        let far: Vec<f64> = a.iter().map(|x| x * 1.2).collect();
+        assert!(!Comparison::of(&a, &far).unwrap().agree());
+        let shifted: Vec<f64> = a.iter().map(|x| x + 30.0).collect();
+        let c = Comparison::of(&a, &shifted).unwrap();
+        assert!(c.p < 0.01 && !c.agree(), "{c:?}");
+    }
+}

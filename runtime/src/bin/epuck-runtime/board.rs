@@ -1,0 +1,133 @@
+//! The real e-puck: its transports, its calibration, the technician's self-test, and stopping a
+//! base that a killed run left turning. Linux only (the Overo's serial port and I2C bus).
+
+use crate::cli::{BoardArgs, Failure, failed};
+
+#[cfg(target_os = "linux")]
+pub(crate) use self::linux::{selftest, start, stop_wheels};
+
+#[cfg(target_os = "linux")]
+mod linux {
+    use std::path::PathBuf;
+
+    use fsm_format::Controller;
+    use hal::epuck::calibration::Calibration;
+    use hal::epuck::linux::{I2C_BUS, I2cdev, SERIAL_PORT, TTYPort, open_i2c, open_serial};
+    use hal::epuck::{EpuckRobot, Settings};
+    use hal::host::{hostname, id_from_hostname};
+
+    use super::*;
+    use crate::cli::usage;
+
+    /// Opens the transports, reads the calibration and wakes the base up.
+    pub(crate) fn start(
+        a: &BoardArgs,
+        id: u8,
+        controller: Option<&Controller>,
+    ) -> Result<EpuckRobot<TTYPort, I2cdev>, Failure> {
+        let dir = a.calibration.clone().unwrap_or_else(|| {
+            PathBuf::from(std::env::var_os("HOME").unwrap_or_else(|| "/home/root".into())).join("gianduja/calibration")
+        });
+        let calibration = if dir.is_dir() {
+            let (calibration, missing) = Calibration::load(&dir).map_err(|e| failed(e.to_string()))?;
+            if !missing.is_empty() {
+                tracing::warn!(
+                    "{} has no {}: those sensors use uncalibrated defaults (docs/robot.md)",
+                    dir.display(),
+                    missing.join(", ")
+                );
+            }
+            calibration
+        } else {
+            tracing::warn!(
+                "no calibration directory {}: every sensor uses uncalibrated defaults (docs/robot.md)",
+                dir.display()
+            );
+            Calibration::default()
+        };
+        let serial_path = a.serial.as_deref().unwrap_or(SERIAL_PORT);
+        let serial = open_serial(serial_path).map_err(|e| failed(e.to_string()))?;
+        let bus = match a.i2c.as_deref().unwrap_or(I2C_BUS) {
+            "none" => {
+                if let Some(c) = controller {
+                    refuse_without_boards(c)?;
+                }
+                None
+            }
+            path => Some(open_i2c(path).map_err(|e| failed(e.to_string()))?),
+        };
+        let settings = Settings { id, ..Settings::default() };
+        EpuckRobot::start(serial, bus, calibration, settings)
+            .map_err(|e| failed(format!("robot {id}: {e} (on {serial_path})")))
+    }
+
+    /// A bare e-puck (no I2C bus) cannot run a controller that needs the boards: say which
+    /// board and why.
+    fn refuse_without_boards(c: &Controller) -> Result<(), Failure> {
+        let needs = runtime::sensing(c);
+        // (A network senses everything, so `needs` already refuses it.)
+        let broadcasts = c.pfsm().is_some_and(|p| p.states.iter().any(|s| s.behaviour.broadcast() > 0));
+        let mut reasons = Vec::new();
+        if needs.ground {
+            reasons.push("reads the ground sensors");
+        }
+        if needs.packets {
+            reasons.push("listens to the range-and-bearing board");
+        }
+        if broadcasts {
+            reasons.push("broadcasts messages on the range-and-bearing board");
+        }
+        if reasons.is_empty() {
+            return Ok(());
+        }
+        Err(usage(format!(
+            "--i2c none: this controller {}, which is on the I2C bus (give the bus, e.g. --i2c {I2C_BUS})",
+            reasons.join(" and ")
+        )))
+    }
+
+    /// `epuck-runtime selftest`.
+    pub(crate) fn selftest(a: &BoardArgs) -> Result<(), Failure> {
+        crate::signals::install().map_err(failed)?;
+        let id = a.id.or_else(|| hostname().and_then(|h| id_from_hostname(&h))).unwrap_or(0);
+        let mut robot = start(a, id, None)?;
+        let mut text = Vec::new();
+        let result = hal::epuck::selftest::selftest(&mut robot, &mut text);
+        crate::out(&String::from_utf8_lossy(&text))?;
+        result.map_err(|e| failed(format!("self-test: {e}")))
+    }
+
+    /// `epuck-runtime stop-wheels`: the base stopped and reset, whatever a killed run left.
+    pub(crate) fn stop_wheels(serial: Option<&str>) -> Result<(), Failure> {
+        let path = serial.unwrap_or(SERIAL_PORT);
+        let port = open_serial(path).map_err(|e| failed(e.to_string()))?;
+        hal::epuck::stop_wheels(port, Settings::default())
+            .map_err(|e| failed(format!("cannot stop the wheels on {path}: {e}")))?;
+        crate::out(&format!("wheels stopped, base reset (on {path})\n"))
+    }
+}
+
+/// Without Linux there is no serial port or I2C bus to drive.
+#[cfg(not(target_os = "linux"))]
+mod elsewhere {
+    use super::*;
+
+    pub(crate) fn start(
+        _: &BoardArgs,
+        _: u8,
+        _: Option<&fsm_format::Controller>,
+    ) -> Result<hal::null::NullRobot, Failure> {
+        Err(failed("the epuck backend needs Linux (the Overo's serial port and I2C bus)"))
+    }
+
+    pub(crate) fn selftest(_: &BoardArgs) -> Result<(), Failure> {
+        Err(failed("selftest needs Linux (the Overo's serial port and I2C bus)"))
+    }
+
+    pub(crate) fn stop_wheels(_: Option<&str>) -> Result<(), Failure> {
+        Err(failed("stop-wheels needs Linux (the Overo's serial port)"))
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+pub(crate) use self::elsewhere::{selftest, start, stop_wheels};

@@ -1,0 +1,231 @@
+//! The command line: one typed command, its own options only, every number checked as it is
+//! read (`hal::limits`).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use fsm_format::Method;
+use hal::limits;
+
+pub(crate) const USAGE: &str = "\
+usage: epuck-runtime [-v|-q] [--log-format text|json] <command> [options]
+
+commands:
+  verify FILE [--method M]     decode and validate a controller file; prints a one-line summary
+  inspect FILE [--method M]    print the controller readably
+  run FILE --backend BACKEND   run the controller
+      --backend epuck          the real e-puck: dsPIC base on --serial, boards on --i2c
+      --backend sim=HOST:PORT  drive one robot of a `gianduja sim-serve` world, in lockstep
+      --backend null           no hardware: zero readings, commands dropped (dry run)
+      --seed S                 swarm seed: robot i draws from derive_seed(S, i) (default 0;
+                               the sim backend gets its seed from the simulator)
+      --duration SECONDS       stop after this long (default: until SIGINT or SIGTERM)
+      --id N                   robot id (default: NN of the hostname epuckNN; 0 for null)
+      --start-at UNIX_TIME_MS  start the controller at this time, robot still until then
+      --status FILE            keep a status file (pid, controller checksum, state, step); if it
+                               cannot be written, the robot does not start, or stops
+      --steps FILE             write every step's readings and command (JSON Lines), to tell a
+                               dead sensor from a wrong controller on the bench
+      --calibration DIR        the robot's calibration files (default ~/gianduja/calibration)
+      --serial PATH            the dsPIC base's serial port (default /dev/ttyS0)
+      --i2c PATH|none          the extension boards' I2C bus (default /dev/i2c-3); `none` for a
+                               bare e-puck, allowed for controllers that read no ground sensor,
+                               hear nothing and send nothing
+      --timeout SECONDS        longest wait for the simulator (sim backend; default 30)
+  selftest                     read every sensor, show the LED colours, spin each wheel
+      [--serial PATH] [--i2c PATH|none] [--calibration DIR] [--id N]
+  stop-wheels [--serial PATH]  stop a base that a killed run left turning (wake-up, stop, reset)
+  --version                    print the runtime and controller format versions
+
+  -v, -vv                      more diagnostics on stderr (info, debug); -q: errors only.
+                               RUST_LOG works too. --log-format json: one JSON object per line.
+
+FILE is .gfsm (binary), .toml (text) or .automode (AutoMoDe string; --method names its method
+when the file has no `# method:` line). Exit status: 0 done or stopped by a signal, 1 failure,
+2 bad usage.";
+
+/// A failure with its exit code: 1 for a bad controller or a failed run, 2 for bad usage.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    pub(crate) code: u8,
+    pub(crate) message: String,
+}
+
+pub(crate) fn usage(message: impl Into<String>) -> Failure {
+    Failure { code: 2, message: format!("{}\n\n{USAGE}", message.into()) }
+}
+
+pub(crate) fn failed(message: impl Into<String>) -> Failure {
+    Failure { code: 1, message: message.into() }
+}
+
+/// How diagnostics are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum LogFormat {
+    Text,
+    Json,
+}
+
+/// What the command line asks.
+#[derive(Debug)]
+pub(crate) struct Invocation {
+    /// −1 quiet, 0 warnings, 1 info, 2 debug.
+    pub(crate) verbosity: i8,
+    pub(crate) log_format: LogFormat,
+    pub(crate) command: Cmd,
+}
+
+/// The commands.
+#[derive(Debug)]
+pub(crate) enum Cmd {
+    Verify { file: String, method: Option<Method> },
+    Inspect { file: String, method: Option<Method> },
+    Run(RunArgs),
+    Selftest(BoardArgs),
+    StopWheels { serial: Option<String> },
+    Version,
+    Help,
+}
+
+/// Where the real robot's boards are.
+#[derive(Debug, Default)]
+pub(crate) struct BoardArgs {
+    pub(crate) id: Option<u8>,
+    pub(crate) calibration: Option<PathBuf>,
+    pub(crate) serial: Option<String>,
+    pub(crate) i2c: Option<String>,
+}
+
+/// The back end of a run.
+#[derive(Debug)]
+pub(crate) enum Backend {
+    Epuck,
+    Sim(String),
+    Null,
+}
+
+/// `run`'s options.
+#[derive(Debug)]
+pub(crate) struct RunArgs {
+    pub(crate) file: String,
+    pub(crate) method: Option<Method>,
+    pub(crate) backend: Backend,
+    pub(crate) seed: u64,
+    /// Steps to run (from `--duration`).
+    pub(crate) max_steps: Option<u64>,
+    pub(crate) start_at_ms: Option<u64>,
+    pub(crate) status: Option<PathBuf>,
+    pub(crate) steps_log: Option<PathBuf>,
+    pub(crate) timeout: Duration,
+    pub(crate) board: BoardArgs,
+}
+
+/// Longest simulator timeout and run, seconds (a week).
+const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
+
+/// Reads the command line.
+pub(crate) fn parse() -> Result<Invocation, Failure> {
+    use lexopt::prelude::*;
+    let mut parser = lexopt::Parser::from_env();
+    let mut verbosity = 0i8;
+    let mut log_format = LogFormat::Text;
+    let mut words: Vec<String> = Vec::new();
+    let mut method = None;
+    let mut backend: Option<String> = None;
+    let (mut seed, mut duration, mut start_at_ms, mut timeout) = (0u64, None, None, Duration::from_secs(30));
+    let (mut status, mut steps_log) = (None, None);
+    let mut board = BoardArgs::default();
+    fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
+        let v = parser.value().map_err(|e| usage(e.to_string()))?;
+        v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))
+    }
+    fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
+        let text = value(parser, name)?;
+        limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
+    }
+    while let Some(arg) = parser.next().map_err(|e| usage(e.to_string()))? {
+        match arg {
+            Long("version") | Short('V') => words.insert(0, "version".into()),
+            Long("help") | Short('h') => words.insert(0, "help".into()),
+            Short('v') => verbosity += 1,
+            Short('q') => verbosity = -1,
+            Long("log-format") => {
+                log_format = match value(&mut parser, "--log-format")?.as_str() {
+                    "text" => LogFormat::Text,
+                    "json" => LogFormat::Json,
+                    other => return Err(usage(format!("--log-format is `{other}`, expected text or json"))),
+                }
+            }
+            Long("method") => {
+                method = Some(
+                    value(&mut parser, "--method")?
+                        .parse()
+                        .map_err(|e: fsm_format::method::UnknownMethod| usage(e.to_string()))?,
+                )
+            }
+            Long("backend") => backend = Some(value(&mut parser, "--backend")?),
+            Long("seed") => seed = number(&mut parser, "--seed", "a whole number")?,
+            Long("duration") => {
+                let s: f64 = number(&mut parser, "--duration", "a number of seconds")?;
+                duration = Some(limits::within("--duration", s, 0.1, MAX_SECONDS).map_err(|e| usage(e.to_string()))?);
+            }
+            Long("id") => board.id = Some(number(&mut parser, "--id", "a robot id from 0 to 255")?),
+            Long("timeout") => {
+                let s: f64 = number(&mut parser, "--timeout", "a number of seconds")?;
+                timeout = limits::seconds("--timeout", s, 0.001, MAX_SECONDS).map_err(|e| usage(e.to_string()))?;
+            }
+            Long("start-at") => start_at_ms = Some(number(&mut parser, "--start-at", "a Unix time in milliseconds")?),
+            Long("status") => status = Some(PathBuf::from(value(&mut parser, "--status")?)),
+            Long("steps") => steps_log = Some(PathBuf::from(value(&mut parser, "--steps")?)),
+            Long("calibration") => board.calibration = Some(value(&mut parser, "--calibration")?.into()),
+            Long("serial") => board.serial = Some(value(&mut parser, "--serial")?),
+            Long("i2c") => board.i2c = Some(value(&mut parser, "--i2c")?),
+            Value(v) => words.push(v.into_string().map_err(|_| usage("arguments must be UTF-8"))?),
+            other => return Err(usage(other.unexpected().to_string())),
+        }
+    }
+    if matches!(words.first().map(String::as_str), Some("help" | "version")) {
+        words.truncate(1);
+    }
+    let mut words = words.into_iter();
+    let name = words.next().ok_or_else(|| usage("no command given"))?;
+    let file = words.next();
+    if let Some(extra) = words.next() {
+        return Err(usage(format!("unexpected argument `{extra}`")));
+    }
+    let needs_file = |what: &str| file.clone().ok_or_else(|| usage(format!("{what} needs a controller FILE")));
+    let command = match name.as_str() {
+        "version" => Cmd::Version,
+        "help" => Cmd::Help,
+        "verify" => Cmd::Verify { file: needs_file("verify")?, method },
+        "inspect" => Cmd::Inspect { file: needs_file("inspect")?, method },
+        "selftest" => Cmd::Selftest(board),
+        "stop-wheels" => Cmd::StopWheels { serial: board.serial },
+        "run" => {
+            let backend = match backend.as_deref() {
+                Some("epuck") => Backend::Epuck,
+                Some("null") => Backend::Null,
+                Some(b) if b.starts_with("sim=") => Backend::Sim(b["sim=".len()..].to_string()),
+                Some(other) => {
+                    return Err(usage(format!("unknown backend `{other}` (expected epuck, sim=HOST:PORT or null)")));
+                }
+                None => return Err(usage("run needs --backend (epuck, sim=HOST:PORT or null)")),
+            };
+            let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
+            Cmd::Run(RunArgs {
+                file: needs_file("run")?,
+                method,
+                backend,
+                seed,
+                max_steps,
+                start_at_ms,
+                status,
+                steps_log,
+                timeout,
+                board,
+            })
+        }
+        other => return Err(usage(format!("unknown command `{other}`"))),
+    };
+    Ok(Invocation { verbosity, log_format, command })
+}

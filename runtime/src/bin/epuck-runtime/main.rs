@@ -1,0 +1,138 @@
+//! `epuck-runtime`: the robot's binary. Checks and shows controller files, and runs them on a
+//! back end: the real e-puck, the simulator over the lockstep protocol, or no hardware at all.
+//!
+//! # Layout
+//! - [`cli`]: the typed command line;
+//! - [`mission`]: a run with its status file, on any back end (`run`);
+//! - [`board`]: the real e-puck's transports and calibration (`--backend epuck`, `selftest`,
+//!   `stop-wheels`);
+//! - [`status`]: the status file and the wait for a start time;
+//! - [`signals`]: every signal that must stop the wheels;
+//! - [`steplog`]: `--steps`, each step's readings and command.
+
+mod board;
+mod cli;
+mod mission;
+mod signals;
+mod status;
+mod steplog;
+
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+
+use fsm_format::{Controller, Method, automode, binary, describe};
+
+use crate::cli::{Cmd, Failure, Invocation, LogFormat, USAGE, failed};
+
+fn main() -> ExitCode {
+    let result = cli::parse().and_then(|i| {
+        logging(&i);
+        dispatch(i.command)
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            tracing::error!("{}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+/// Diagnostics on stderr through `tracing`: warnings by default, `-v` info, `-vv` debug, `-q`
+/// errors only, or `RUST_LOG`; one line per event, or JSON objects with `--log-format json`
+/// (a robot's journal, a cluster's collector).
+fn logging(i: &Invocation) {
+    use std::io::IsTerminal;
+    use tracing_subscriber::filter::LevelFilter;
+    let from_flags = match i.verbosity {
+        ..0 => LevelFilter::ERROR,
+        0 => LevelFilter::WARN,
+        1 => LevelFilter::INFO,
+        _ => LevelFilter::DEBUG,
+    };
+    // RUST_LOG as a plain level (error, warn, info, debug, trace) when no flag is given.
+    let level = match std::env::var("RUST_LOG").ok().and_then(|v| v.trim().parse::<LevelFilter>().ok()) {
+        Some(env) if i.verbosity == 0 => env,
+        _ => from_flags,
+    };
+    let builder = tracing_subscriber::fmt()
+        .with_max_level(level)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false);
+    let _ = match i.log_format {
+        LogFormat::Text => builder.without_time().try_init(),
+        LogFormat::Json => builder.json().try_init(),
+    };
+}
+
+fn dispatch(command: Cmd) -> Result<(), Failure> {
+    match command {
+        Cmd::Version => out(&format!(
+            "epuck-runtime {} (controller format {}, text form {}, lockstep protocol {})\n",
+            env!("CARGO_PKG_VERSION"),
+            binary::FORMAT_VERSION,
+            fsm_format::text::TEXT_VERSION,
+            hal::lockstep::PROTOCOL
+        )),
+        Cmd::Help => out(&format!("{USAGE}\n")),
+        Cmd::Verify { file, method } => {
+            let controller = load(&file, method)?;
+            out(&format!("ok: {file}: {}\n", summary(&controller)))
+        }
+        Cmd::Inspect { file, method } => {
+            let controller = load(&file, method)?;
+            out(&format!("{file}: {}\n{}", summary(&controller), describe::describe(&controller)))
+        }
+        Cmd::Run(args) => mission::run(&args),
+        Cmd::Selftest(args) => board::selftest(&args),
+        Cmd::StopWheels { serial } => board::stop_wheels(serial.as_deref()),
+    }
+}
+
+/// Prints `text` on stdout; a closed pipe (`... | head`) ends the process quietly, with the
+/// status of a process killed by SIGPIPE, as command-line tools do.
+pub(crate) fn out(text: &str) -> Result<(), Failure> {
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(141),
+        Err(e) => Err(failed(format!("cannot write to stdout: {e}"))),
+    }
+}
+
+/// Most bytes a controller file may have (the largest controllers are a few kilobytes).
+const MAX_CONTROLLER_BYTES: u64 = 1 << 20;
+
+/// Reads and decodes a controller file, printing its warnings.
+pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Failure> {
+    let form = fsm_format::Form::from_path(path)
+        .ok_or_else(|| failed(format!("{path}: unknown extension (expected .gfsm, .toml or .automode)")))?;
+    let file = std::fs::File::open(Path::new(path)).map_err(|e| failed(format!("{path}: {e}")))?;
+    // Bounded: a path to /dev/zero or a huge file is refused, not read into memory.
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_CONTROLLER_BYTES + 1), &mut bytes)
+        .map_err(|e| failed(format!("{path}: {e}")))?;
+    if bytes.len() as u64 > MAX_CONTROLLER_BYTES {
+        return Err(failed(format!("{path}: more than {MAX_CONTROLLER_BYTES} bytes: not a controller file")));
+    }
+    let decoded = fsm_format::decode(form, &bytes, method, automode::Options::default())
+        .map_err(|e| failed(format!("{path}: {e}")))?;
+    for w in &decoded.warnings {
+        tracing::warn!("{path}: {w}");
+    }
+    Ok(decoded.controller)
+}
+
+/// One line saying what a controller is.
+fn summary(c: &Controller) -> String {
+    let body = match (c.pfsm(), c.network()) {
+        (Some(p), _) => format!("PFSM, {}", p.size_text()),
+        (None, Some(_)) => {
+            format!("network, {} inputs × {} outputs", c.method.network_inputs(), c.method.network_outputs())
+        }
+        (None, None) => unreachable!("a controller is a PFSM or a network"),
+    };
+    format!("{} {body}, checksum {:08x} (format v{})", c.method, binary::checksum(c), binary::FORMAT_VERSION)
+}

@@ -1,0 +1,265 @@
+//! `run`: a controller on a back end, until its duration, a signal or an error, with its status
+//! file and its step log; the wheels stop whatever happens.
+
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+
+use fsm_format::{Controller, binary};
+use hal::Robot;
+use hal::host::{hostname, id_from_hostname, unix_ms};
+use hal::lockstep::{LinkError, LockstepRobot};
+use hal::null::NullRobot;
+use hal::rng::{derive_seed, generator};
+use runtime::run::{Ended, RunOptions, StepDone, SystemClock};
+use runtime::{Executor, tick};
+
+use crate::cli::{Backend, Failure, RunArgs, failed, usage};
+use crate::signals::STOP;
+use crate::status::{MAX_START_DELAY, State, Status, idle_until};
+use crate::steplog::StepLog;
+
+/// `epuck-runtime run`.
+pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
+    let controller = crate::load(&a.file, a.method)?;
+    if let Backend::Sim(address) = &a.backend {
+        return lockstep(address, a, &controller);
+    }
+    // Before anything moves: a signal must be able to stop the wheels.
+    crate::signals::install().map_err(failed)?;
+    let run = Run::new(a, &controller)?;
+    match a.backend {
+        Backend::Null => {
+            let mut robot = NullRobot::new(run.id);
+            run.go(&mut robot, &controller)
+        }
+        Backend::Epuck => {
+            let mut robot = crate::board::start(&a.board, run.id, Some(&controller))
+                .inspect_err(|f| run.record_failure(&f.message))?;
+            run.go(&mut robot, &controller)
+            // Dropping the robot sends the base its reset frame.
+        }
+        Backend::Sim(_) => unreachable!("handled above"),
+    }
+}
+
+/// One robot of a `gianduja sim-serve` world: the simulator sets the pace.
+fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), Failure> {
+    let mut robot = LockstepRobot::connect(address, a.timeout)
+        .map_err(|e| failed(format!("cannot join the simulator at {address}: {e}")))?;
+    let mut executor = Executor::new(controller, robot.id()).map_err(|e| failed(e.to_string()))?;
+    let mut rng = generator(robot.controller_seed());
+    loop {
+        match tick(&mut robot, &mut executor, &mut rng) {
+            Ok(_) => {}
+            Err(LinkError::Finished(score)) => {
+                return crate::out(&format!("robot {}: run over, mission score {score}\n", robot.id()));
+            }
+            Err(e) => return Err(failed(format!("robot {}: {e}", robot.id()))),
+        }
+    }
+}
+
+/// A timed run on a robot of this process (null or real), with its status file.
+struct Run {
+    id: u8,
+    seed: u64,
+    max_steps: Option<u64>,
+    start_at_ms: Option<u64>,
+    status_path: Option<PathBuf>,
+    status: RefCell<Status>,
+    /// Why the status file could not be written, once it could not: the run stops (a robot
+    /// whose status nobody can read must not keep moving).
+    status_broken: RefCell<Option<String>>,
+    steps_log: Option<RefCell<StepLog>>,
+}
+
+impl Run {
+    fn new(a: &RunArgs, controller: &Controller) -> Result<Run, Failure> {
+        let id = match (a.board.id, &a.backend) {
+            (Some(id), _) => id,
+            (None, Backend::Null) => 0,
+            (None, _) => {
+                let name = hostname().unwrap_or_default();
+                id_from_hostname(&name).ok_or_else(|| {
+                    usage(format!("cannot tell the robot id from the hostname `{name}` (expected epuckNN): give --id"))
+                })?
+            }
+        };
+        if let Some(at) = a.start_at_ms {
+            let now = unix_ms();
+            if at > now + MAX_START_DELAY.as_millis() as u64 {
+                return Err(usage(format!(
+                    "--start-at {at} is more than a day away (it is now {now}): is it in milliseconds?"
+                )));
+            }
+        }
+        let steps_log = match &a.steps_log {
+            Some(path) => Some(RefCell::new(
+                StepLog::create(path)
+                    .map_err(|e| failed(format!("cannot create the step log {}: {e}", path.display())))?,
+            )),
+            None => None,
+        };
+        let status = Status {
+            pid: std::process::id(),
+            robot: id,
+            controller: std::fs::canonicalize(&a.file).map_or(a.file.clone(), |p| p.display().to_string()),
+            method: controller.method.name().to_string(),
+            checksum: binary::checksum(controller),
+            state: State::Starting,
+            step: 0,
+            pfsm_state: None,
+            started_unix_ms: a.start_at_ms.unwrap_or_else(unix_ms),
+            message: String::new(),
+        };
+        let run = Run {
+            id,
+            seed: a.seed,
+            max_steps: a.max_steps,
+            start_at_ms: a.start_at_ms,
+            status_path: a.status.clone(),
+            status: RefCell::new(status),
+            status_broken: RefCell::new(None),
+            steps_log,
+        };
+        run.update(|_| {});
+        if let Some(why) = run.status_broken.borrow().as_ref() {
+            return Err(failed(format!(
+                "robot {id}: {why}: refusing to run where nobody could see it; the wheels did not move"
+            )));
+        }
+        Ok(run)
+    }
+
+    /// Changes the status and rewrites the file. If the file cannot be written, the run is
+    /// stopped (the wheels stop) and ends as a failure: see docs/robot.md, "The status file".
+    fn update(&self, change: impl FnOnce(&mut Status)) {
+        let mut status = self.status.borrow_mut();
+        change(&mut status);
+        if let Some(path) = &self.status_path
+            && let Err(e) = status.write(path)
+            && self.status_broken.borrow().is_none()
+        {
+            *self.status_broken.borrow_mut() = Some(format!("cannot write the status file {}: {e}", path.display()));
+            STOP.store(true, Ordering::SeqCst);
+        }
+    }
+
+    /// Records that the run failed, and why.
+    fn record_failure(&self, message: &str) {
+        self.update(|s| {
+            s.state = State::Failed;
+            s.message = message.to_string();
+        });
+    }
+
+    /// Waits for the start time, then runs `controller` on `robot` until the duration, a signal
+    /// or an error; the wheels are stopped whatever happens.
+    fn go<R: Robot>(&self, robot: &mut R, controller: &Controller) -> Result<(), Failure>
+    where
+        R::Error: std::fmt::Display,
+    {
+        let fail = |e: String| {
+            self.record_failure(&e);
+            failed(e)
+        };
+        let mut late_note = String::new();
+        if let Some(at) = self.start_at_ms {
+            self.update(|s| s.state = State::Waiting);
+            tracing::info!(robot = self.id, start_unix_ms = at, "waiting for the start time");
+            let came = idle_until(robot, at, hal::CONTROL_PERIOD, &STOP)
+                .map_err(|e| fail(format!("robot {} failed while waiting to start: {e}", self.id)))?;
+            if !came {
+                if let Some(why) = self.status_broken.borrow().clone() {
+                    return Err(failed(format!("robot {}: {why}, while waiting to start; wheels stopped", self.id)));
+                }
+                let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
+                self.update(|s| {
+                    s.state = State::Stopped;
+                    s.message = message.clone();
+                });
+                return crate::out(&format!("{message}\n"));
+            }
+            let late = unix_ms().saturating_sub(at);
+            if late > 1000 {
+                late_note = format!("started {late} ms after the agreed start time; ");
+                tracing::warn!("the start time passed {late} ms ago; starting now");
+            }
+        }
+        let mut executor = Executor::new(controller, self.id).map_err(|e| failed(e.to_string()))?;
+        self.update(|s| {
+            s.state = State::Running;
+            s.started_unix_ms = unix_ms();
+            s.message = late_note.clone();
+        });
+        tracing::info!(robot = self.id, method = controller.method.name(), "running");
+        let mut overruns = 0u64;
+        let mut log_failed = None;
+        let mut observe = |done: &StepDone<'_>| {
+            tracing::debug!(
+                step = done.steps,
+                state = done.executor.current_state(),
+                left_m_s = done.command.left_m_s,
+                right_m_s = done.command.right_m_s,
+                broadcast = done.command.broadcast,
+                packets = done.readings.packets.len(),
+                "step"
+            );
+            if let Some(log) = &self.steps_log
+                && log_failed.is_none()
+                && let Err(e) =
+                    log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command)
+            {
+                tracing::warn!("the step log stopped: {e}");
+                log_failed = Some(e);
+            }
+            if let Some(late) = done.late {
+                overruns += 1;
+                // The first ten, then one in a hundred: enough to see a pattern, not a flood.
+                if overruns <= 10 || overruns.is_multiple_of(100) {
+                    tracing::warn!(
+                        "step {} overran its 100 ms period by {} ms ({overruns} overruns so far)",
+                        done.steps,
+                        late.as_millis()
+                    );
+                }
+            }
+            if done.steps.is_multiple_of(10) {
+                self.update(|s| {
+                    s.step = done.steps;
+                    s.pfsm_state = done.executor.current_state();
+                });
+            }
+        };
+        let rng = &mut generator(derive_seed(self.seed, u64::from(self.id)));
+        let options = RunOptions { period: hal::CONTROL_PERIOD, max_steps: self.max_steps };
+        let report =
+            runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
+                .map_err(|e| fail(format!("robot {}: {e}; wheels stopped", self.id)))?;
+        if let Some(log) = &self.steps_log {
+            let _ = log.borrow_mut().flush();
+        }
+        if let Some(why) = self.status_broken.borrow().clone() {
+            return Err(failed(format!("robot {}: {why}; stopped at step {}, wheels stopped", self.id, report.steps)));
+        }
+        let (state, how) = match report.ended {
+            Ended::Steps => (State::Finished, "ran its duration"),
+            Ended::Stopped => (State::Stopped, "stopped by a signal"),
+        };
+        let message = format!(
+            "robot {}: {late_note}{how}: {} steps, {} overruns (worst {} ms); wheels stopped",
+            self.id,
+            report.steps,
+            report.overruns,
+            report.worst_overrun.as_millis()
+        );
+        self.update(|s| {
+            s.state = state;
+            s.step = report.steps;
+            s.pfsm_state = executor.current_state();
+            s.message = message.clone();
+        });
+        crate::out(&format!("{message}\n"))
+    }
+}

@@ -1,0 +1,188 @@
+//! The status file of a run, which remote tools (`gianduja swarm status`, `swarm stop`) read,
+//! and the wait for a swarm-wide start time.
+//!
+//! The contract: the file is rewritten atomically at every change of state and about once a
+//! second; if it cannot be written, the run does not start, or stops at once with its wheels
+//! stopped, and the process ends as a failure (a robot nobody can see must not move).
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use hal::host::unix_ms;
+use hal::{Command, Robot};
+
+/// The furthest in the future a start time may be: a larger value is probably in seconds or
+/// microseconds rather than milliseconds.
+pub(crate) const MAX_START_DELAY: Duration = Duration::from_secs(24 * 3600);
+
+/// Keeps the robot still, its link alive, until `start_unix_ms` or until `stop` is raised:
+/// sense, then stop, every `period`. Returns whether the start time came (`false`: stopped).
+pub(crate) fn idle_until<R: Robot + ?Sized>(
+    robot: &mut R,
+    start_unix_ms: u64,
+    period: Duration,
+    stop: &AtomicBool,
+) -> Result<bool, R::Error> {
+    while unix_ms() < start_unix_ms {
+        if stop.load(Ordering::SeqCst) {
+            return Ok(false);
+        }
+        robot.sense()?;
+        robot.act(&Command::STOP)?;
+        let left = Duration::from_millis(start_unix_ms.saturating_sub(unix_ms()));
+        std::thread::sleep(left.min(period));
+    }
+    Ok(true)
+}
+
+/// Where a run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum State {
+    /// Opening the robot's links (waking the base up).
+    Starting,
+    /// Waiting for the start time, the robot ready.
+    Waiting,
+    /// Running the controller.
+    Running,
+    /// Ran its duration.
+    Finished,
+    /// Stopped by a signal.
+    Stopped,
+    /// Failed; `message` says why.
+    Failed,
+}
+
+impl State {
+    /// The word in the status file.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            State::Starting => "starting",
+            State::Waiting => "waiting",
+            State::Running => "running",
+            State::Finished => "finished",
+            State::Stopped => "stopped",
+            State::Failed => "failed",
+        }
+    }
+}
+
+/// The status file of a run: TOML, rewritten atomically about once a second and at every change
+/// of state, so that `kill -TERM $(pid)` and remote status queries can rely on it.
+///
+/// ```toml
+/// pid = 1234
+/// robot = 7
+/// controller = "/home/root/gianduja/controller.gfsm"
+/// method = "gianduja"
+/// checksum = "5d41402a"
+/// state = "running"      # starting | waiting | running | finished | stopped | failed
+/// step = 532
+/// pfsm_state = 1
+/// started_unix_ms = 1765600000000
+/// updated_unix_ms = 1765600053200
+/// message = ""
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Status {
+    /// The process id.
+    pub(crate) pid: u32,
+    /// The robot id.
+    pub(crate) robot: u8,
+    /// The controller file.
+    pub(crate) controller: String,
+    /// The controller's method.
+    pub(crate) method: String,
+    /// The controller's checksum (as `epuck-runtime verify` prints it).
+    pub(crate) checksum: u32,
+    /// Where the run is.
+    pub(crate) state: State,
+    /// Control steps done.
+    pub(crate) step: u64,
+    /// The PFSM's current state (none for networks).
+    pub(crate) pfsm_state: Option<usize>,
+    /// When the controller started (or will start), ms since the epoch.
+    pub(crate) started_unix_ms: u64,
+    /// Why it failed, or how it ended.
+    pub(crate) message: String,
+}
+
+fn quoted(s: &str) -> String {
+    let mut out = String::from('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+impl Status {
+    /// The file's text.
+    pub(crate) fn render(&self) -> String {
+        let mut s = format!(
+            "pid = {}\nrobot = {}\ncontroller = {}\nmethod = {}\nchecksum = \"{:08x}\"\nstate = \"{}\"\nstep = {}\n",
+            self.pid,
+            self.robot,
+            quoted(&self.controller),
+            quoted(&self.method),
+            self.checksum,
+            self.state.name(),
+            self.step
+        );
+        if let Some(p) = self.pfsm_state {
+            s.push_str(&format!("pfsm_state = {p}\n"));
+        }
+        s.push_str(&format!(
+            "started_unix_ms = {}\nupdated_unix_ms = {}\nmessage = {}\n",
+            self.started_unix_ms,
+            unix_ms(),
+            quoted(&self.message)
+        ));
+        s
+    }
+
+    /// Writes the file atomically (a temporary file next to it, then a rename).
+    pub(crate) fn write(&self, path: &Path) -> std::io::Result<()> {
+        let tmp = path.with_extension("tmp");
+        std::fs::write(&tmp, self.render())?;
+        std::fs::rename(&tmp, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_files_are_toml_with_quoted_strings() {
+        let s = Status {
+            pid: 42,
+            robot: 7,
+            controller: "/home/root/a \"b\".gfsm".into(),
+            method: "gianduja".into(),
+            checksum: 0xdead_beef,
+            state: State::Failed,
+            step: 12,
+            pfsm_state: Some(2),
+            started_unix_ms: 1000,
+            message: "the dsPIC base stalled\nsecond line".into(),
+        };
+        let text = s.render();
+        assert!(text.contains("controller = \"/home/root/a \\\"b\\\".gfsm\"\n"), "{text}");
+        assert!(text.contains("checksum = \"deadbeef\"\nstate = \"failed\"\nstep = 12\npfsm_state = 2\n"), "{text}");
+        assert!(text.contains("message = \"the dsPIC base stalled\\nsecond line\"\n"), "{text}");
+        let dir = std::env::temp_dir().join(format!("runtime-status-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("status.toml");
+        s.write(&path).unwrap();
+        assert!(std::fs::read_to_string(&path).unwrap().starts_with("pid = 42\n"));
+        assert!(!path.with_extension("tmp").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

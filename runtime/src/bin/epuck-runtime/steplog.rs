@@ -1,0 +1,61 @@
+//! `run --steps FILE`: every step's readings and command as a line of JSON, written as the run
+//! goes (flushed each second), so that on the bench a dead sensor can be told from a wrong
+//! controller: `{"step":12,"state":1,"proximity":[...],"light":[...],"ground":[...],
+//! "packets":[[sender,byte,range_cm,bearing_rad],...],"left_m_s":0.12,"right_m_s":0.08,"broadcast":85}`.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::Path;
+
+use hal::{Command, Readings};
+
+/// An open step log.
+pub(crate) struct StepLog {
+    out: std::io::BufWriter<std::fs::File>,
+    line: String,
+}
+
+impl StepLog {
+    /// Creates (or truncates) the log at `path`.
+    pub(crate) fn create(path: &Path) -> std::io::Result<StepLog> {
+        Ok(StepLog { out: std::io::BufWriter::new(std::fs::File::create(path)?), line: String::new() })
+    }
+
+    /// Appends step `step`.
+    pub(crate) fn write(&mut self, step: u64, state: Option<usize>, r: &Readings, c: &Command) -> std::io::Result<()> {
+        let list = |v: &[f32]| v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(",");
+        self.line.clear();
+        let _ = write!(self.line, "{{\"step\":{step},\"state\":");
+        let _ = match state {
+            Some(s) => write!(self.line, "{s}"),
+            None => write!(self.line, "null"),
+        };
+        let _ = write!(
+            self.line,
+            ",\"proximity\":[{}],\"light\":[{}],\"ground\":[{}],\"packets\":[",
+            list(&r.proximity),
+            list(&r.light),
+            list(&r.ground)
+        );
+        for (k, p) in r.packets.iter().enumerate() {
+            let sep = if k == 0 { "" } else { "," };
+            let _ =
+                write!(self.line, "{sep}[{},{},{:.2},{:.4}]", p.sender_id(), p.message(), p.range_cm, p.bearing_rad);
+        }
+        let _ = writeln!(
+            self.line,
+            "],\"left_m_s\":{},\"right_m_s\":{},\"broadcast\":{}}}",
+            c.left_m_s, c.right_m_s, c.broadcast
+        );
+        self.out.write_all(self.line.as_bytes())?;
+        if step.is_multiple_of(10) {
+            self.out.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes out what is buffered.
+    pub(crate) fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
