@@ -3,6 +3,7 @@
 # under emulation.
 #
 #   scripts/build-robot.sh            build target/robot/epuck-runtime (static, stripped), run it
+#                                     ($CARGO_TARGET_DIR/robot/ when CARGO_TARGET_DIR is set)
 #                                     and the robot-side tests under qemu-arm-static -cpu cortex-a8
 #   scripts/build-robot.sh --no-tests build and run the binary only
 #
@@ -17,7 +18,7 @@ tests=1
 for arg in "$@"; do
   case "$arg" in
     --no-tests) tests=0 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "scripts/build-robot.sh: unknown option $arg" >&2; exit 2 ;;
   esac
 done
@@ -45,10 +46,16 @@ QEMU=(qemu-arm-static -cpu cortex-a8)
 echo "==> building epuck-runtime for $TARGET (static)"
 start=$(date +%s)
 cargo build --release --quiet -p runtime --bin epuck-runtime --target "$TARGET"
-built=target/$TARGET/release/epuck-runtime
-mkdir -p target/robot
-arm-linux-gnueabihf-strip -o target/robot/epuck-runtime "$built"
-robot=target/robot/epuck-runtime
+# Cargo's output folder: CARGO_TARGET_DIR when set, as cargo itself does.
+target_dir=${CARGO_TARGET_DIR:-target}
+built=$target_dir/$TARGET/release/epuck-runtime
+if [ ! -f "$built" ]; then
+  echo "scripts/build-robot.sh: cargo built no $built (is the target folder elsewhere, e.g. in a cargo config's build.target-dir?)" >&2
+  exit 1
+fi
+mkdir -p "$target_dir/robot"
+robot=$target_dir/robot/epuck-runtime
+arm-linux-gnueabihf-strip -o "$robot" "$built"
 echo "    built in $(( $(date +%s) - start )) s"
 
 echo "==> what was built"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/fidelity.md: every controller of plans/parity/*.txt and the first two of each
 # group of the paper's designs, 100 runs each in our simulator and in the user's ARGoS3 +
-# AutoMoDe-Gianduja (about 20 minutes on 2 cores).
+# AutoMoDe-Gianduja (about 70 minutes on 2 cores, nearly all of it in ARGoS3).
 #
 #   scripts/parity.sh [--argos-config FILE] [--runs N]
 #

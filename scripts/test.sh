@@ -23,12 +23,30 @@ done
 
 . scripts/lib.sh
 suite_start=$(date +%s)
+timings=()
+# stage NAME COMMAND...: runs one stage and records its time; a failing stage is named, with the
+# times of the stages before it, and ends the suite.
 stage() {
   local name=$1; shift
   local start; start=$(date +%s)
   echo "==> $name"
-  "$@"
-  echo "<== $name: $(( $(date +%s) - start )) s"
+  local status=0
+  "$@" || status=$?
+  local took=$(( $(date +%s) - start ))
+  if [ "$status" != 0 ]; then
+    timings+=("$name: FAILED (exit $status) after $took s")
+    echo "!!! stage \"$name\" failed (exit $status) after $took s" >&2
+    summary >&2
+    exit 1
+  fi
+  timings+=("$name: $took s")
+  echo "<== $name: $took s"
+}
+summary() {
+  echo "stages:"
+  local t
+  for t in "${timings[@]}"; do echo "  $t"; done
+  echo "suite time so far: $(( $(date +%s) - suite_start )) s"
 }
 
 ARMV7=armv7-unknown-linux-gnueabihf
@@ -49,7 +67,16 @@ missing=()
 [ -x /usr/sbin/sshd ] || missing+=(openssh-server)
 Rscript -e 'quit(status = !requireNamespace("irace", quietly = TRUE))' >/dev/null 2>&1 || missing+=(r-cran-irace)
 command -v mpirun >/dev/null || missing+=(openmpi-bin libopenmpi-dev)
-[ -n "$(ls /usr/lib/llvm-*/lib/libclang*.so* 2>/dev/null)" ] || missing+=(libclang-dev clang)
+# The library bindgen (clang-sys) loads is libclang.so or libclang-N.so, not libclang-cpp.so.
+have_libclang() {
+  local f
+  for f in /usr/lib/llvm-*/lib/libclang.so* /usr/lib/llvm-*/lib/libclang-[0-9]*.so* \
+           /usr/lib/*-linux-gnu/libclang.so* /usr/lib/*-linux-gnu/libclang-[0-9]*.so*; do
+    [ -e "$f" ] && return 0
+  done
+  [ -n "${LIBCLANG_PATH:-}" ] && [ -d "$LIBCLANG_PATH" ]
+}
+have_libclang || missing+=(libclang-dev clang)
 command -v pkg-config >/dev/null || missing+=(pkg-config)
 command -v chromium >/dev/null || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
@@ -72,4 +99,5 @@ else
   stage "tests (quick)" cargo test --workspace --quiet -- \
     --skip a_killed_experiment_resumes --skip irace_tunes_through --skip flash_start_status
 fi
+summary
 echo "all stages passed in $(( $(date +%s) - suite_start )) s"

@@ -72,7 +72,7 @@ impl ArgosConfig {
                 path.display()
             );
         }
-        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "ARGoS3 configuration")?;
         let mut config: ArgosConfig =
             toml::from_str(&text).with_context(|| format!("{}: not an ARGoS3 configuration", path.display()))?;
         config.origin = path.display().to_string();

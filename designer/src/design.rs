@@ -182,7 +182,7 @@ pub fn read_checkpoint(path: &Path) -> Result<Request> {
 }
 
 fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let bytes = crate::files::read_bounded(path, crate::files::limit::DATA, "checkpoint")?;
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
     if bytes.len() < 8 || &bytes[..4] != MAGIC {
         return Err(bad("wrong magic bytes"));

@@ -116,7 +116,7 @@ pub struct DesignResult {
 impl Plan {
     /// Reads and checks a plan file.
     pub fn load(path: &Path) -> Result<Plan> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read plan {}", path.display()))?;
+        let text = crate::files::read_text(path, crate::files::limit::CONFIG, "plan")?;
         let plan: Plan = toml::from_str(&text)
             .map_err(|e| anyhow::anyhow!("plan {}: {}", path.display(), e.to_string().trim_end()))?;
         plan.check().with_context(|| format!("plan {}", path.display()))?;
@@ -234,8 +234,10 @@ impl Layout {
     /// The plan the directory holds.
     pub fn plan(&self) -> Result<Plan> {
         let path = self.root.join("plan.toml");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{} has no plan.toml: not an experiment directory", self.root.display()))?;
+        if !path.exists() {
+            bail!("{} has no plan.toml: not an experiment directory", self.root.display());
+        }
+        let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "plan")?;
         toml::from_str(&text).with_context(|| format!("{} is not a plan", path.display()))
     }
 
@@ -256,7 +258,7 @@ impl Layout {
 }
 
 fn read_result_file(path: &Path) -> Result<DesignResult> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = crate::files::read_text(path, crate::files::limit::LIST, "result file")?;
     serde_json::from_str(&text).with_context(|| format!("{} is not a result file", path.display()))
 }
 

@@ -42,6 +42,31 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Upper bounds on the files users hand us, so that a path to `/dev/zero` or a wrong file gives
+/// an error instead of filling the memory.
+pub mod limit {
+    /// Controllers, missions, models, plans, robots files: a few kilobytes each.
+    pub const CONFIG: u64 = 1 << 20;
+    /// Lists and manifests naming many files.
+    pub const LIST: u64 = 64 << 20;
+    /// Traces, tracking files and checkpoints: the largest a long run of 255 robots writes.
+    pub const DATA: u64 = 4 << 30;
+    /// A runtime binary to copy to the robots.
+    pub const BINARY: u64 = 256 << 20;
+}
+
+/// Reads `path`, refusing files longer than `limit` bytes (see [`limit`]); `what` names the file
+/// in errors ("mission file", "plan").
+pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    hal::host::read_bounded(path, limit).with_context(|| format!("cannot read {what} {}", path.display()))
+}
+
+/// [`read_bounded`] for text files.
+pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
+    String::from_utf8(read_bounded(path, limit, what)?)
+        .map_err(|e| anyhow!("{what} {} is not UTF-8 text: {e}", path.display()))
+}
+
 /// The form of `path`, from its extension, or an error listing the known ones.
 pub fn form_of(path: &Path) -> Result<Form> {
     Form::from_path(&path.to_string_lossy()).ok_or_else(|| {
@@ -52,13 +77,31 @@ pub fn form_of(path: &Path) -> Result<Form> {
 /// Reads a controller file of any form. Warnings of the AutoMoDe reader go to stderr.
 pub fn read_controller(path: &Path, method: Option<Method>, strict: bool) -> Result<Controller> {
     let form = form_of(path)?;
-    let bytes = fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bytes = read_bounded(path, limit::CONFIG, "controller")?;
     let decoded = fsm_format::decode(form, &bytes, method, automode::Options { strict })
         .with_context(|| format!("{} is not a valid controller", path.display()))?;
     for w in &decoded.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
     Ok(decoded.controller)
+}
+
+/// Warns on stderr about the states of `controller` that never run (no transition leads to them
+/// from the initial state); `what` names the controller.
+pub fn warn_unreachable(controller: &Controller, what: &str) {
+    if let Some(message) = unreachable_warning(controller, what) {
+        eprintln!("{message}");
+    }
+}
+
+fn unreachable_warning(controller: &Controller, what: &str) -> Option<String> {
+    let unreachable = controller.pfsm()?.unreachable_states();
+    let list: Vec<String> = unreachable.iter().map(|s| format!("state {s}")).collect();
+    match list.len() {
+        0 => None,
+        1 => Some(format!("warning: {what}: {} is unreachable from state 0: it never runs", list[0])),
+        _ => Some(format!("warning: {what}: {} are unreachable from state 0: they never run", list.join(", "))),
+    }
 }
 
 /// Reads an AutoMoDe string as a `method` controller (`what` names it in errors); its warnings
@@ -84,6 +127,21 @@ pub fn write_controller(path: &Path, controller: &Controller) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unreachable_states_are_named() {
+        // State 2 has a transition to state 1, but nothing leads to state 2.
+        let s =
+            "--nstates 3 --s0 1 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 --s1 1 --s2 1 --n2 1 --n2x0 1 --c2x0 5 --p2x0 0.5";
+        let c = controller_from_automode(Method::Chocolate, s, false, "test").unwrap();
+        assert_eq!(
+            unreachable_warning(&c, "x.gfsm").as_deref(),
+            Some("warning: x.gfsm: state 2 is unreachable from state 0: it never runs")
+        );
+        let all = controller_from_automode(Method::Chocolate, "--nstates 1 --s0 1", false, "test").unwrap();
+        assert_eq!(unreachable_warning(&all, "y"), None);
+        assert!(fsm_format::describe::describe(&c).contains("state 2 (unreachable: no transition leads here"));
+    }
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {

@@ -68,6 +68,9 @@ pub struct Trace {
     pub steps: Vec<Step>,
 }
 
+/// The largest position (m) or heading (rad) a trace may hold: larger ones are not a run.
+const MAX_COORDINATE_M: f64 = 10_000.0;
+
 /// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors). Every
 /// step must follow the one before (tick + 1) with the same robots and the same beacon presence,
 /// so that a step's index and its tick agree in the page and in the frames.
@@ -99,6 +102,14 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
         let at = || format!("{origin}, line {}", n + 1);
         let v: Value = serde_json::from_str(line).with_context(at)?;
         let num = |v: &Value| v.as_f64().with_context(at);
+        // Positions and headings go into the page as millimetres and milliradians in 32 bits.
+        let coordinate = |v: &Value| {
+            let x = num(v)?;
+            if !x.is_finite() || x.abs() > MAX_COORDINATE_M {
+                bail!("{}: {v} is not a position or heading (at most {MAX_COORDINATE_M} in size)", at());
+            }
+            Ok(x)
+        };
         let byte = |v: &Value| match v {
             Value::Null => Ok(0),
             v => v.as_u64().and_then(|b| u8::try_from(b).ok()).with_context(|| format!("{}: {v} is not a byte", at())),
@@ -109,16 +120,16 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
             .iter()
             .map(|r| {
                 Ok(RobotAt {
-                    x: num(&r[0])?,
-                    y: num(&r[1])?,
-                    heading: num(&r[2])?,
+                    x: coordinate(&r[0])?,
+                    y: coordinate(&r[1])?,
+                    heading: coordinate(&r[2])?,
                     behaviour: r[4].as_str().map(str::to_string),
                     byte: byte(&r[5])?,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
         let beacon = match &v["beacon"] {
-            Value::Array(b) => Some((num(&b[0])?, num(&b[1])?, byte(&b[2])?)),
+            Value::Array(b) => Some((coordinate(&b[0])?, coordinate(&b[1])?, byte(&b[2])?)),
             _ => None,
         };
         let tick =
@@ -348,7 +359,10 @@ pub fn html(trace: &Trace) -> Result<String> {
             }
             let _ = write!(beacon, "{},{},{},", (x * 1000.0).round() as i64, (y * 1000.0).round() as i64, byte);
         }
-        let _ = write!(scores, "{}{}", if k > 0 { "," } else { "" }, (s.score * 10.0).round() / 10.0);
+        let score = (s.score * 10.0).round() / 10.0;
+        // JavaScript has no `inf` or `NaN` literal of Rust's spelling; the page shows null as "–".
+        let score = if score.is_finite() { score.to_string() } else { "null".into() };
+        let _ = write!(scores, "{}{score}", if k > 0 { "," } else { "" });
     }
     frames.pop();
     beacon.pop();
@@ -651,6 +665,13 @@ mod tests {
         assert!(e.contains("line 3: 3 robots, the first step has 2"), "{e}");
         let e = trace(&[step(1, 2, 300)]).unwrap_err().to_string();
         assert!(e.contains("line 2: 300 is not a byte"), "{e}");
+        // Issue 15, item 13: 1e308 became `inf` in the page's script, and huge positions wrapped.
+        let far = serde_json::json!({"tick": 1, "score": 0.0, "robots": [[1e308, 0.0, 0.0, 0, "stop", 0]]});
+        let e = read(&format!("{h}\n{far}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("line 2: 1e+308 is not a position"), "{e}");
+        let huge = serde_json::json!({"tick": 1, "score": 1e308, "robots": [[0.1, 0.2, 0.0, 0, "stop", 0]]});
+        let page = html(&read(&format!("{h}\n{huge}\n"), "t.jsonl").unwrap()).unwrap();
+        assert!(page.contains("scores: [null]") && !page.contains("inf"), "the score is written as null");
     }
 
     #[test]

@@ -146,8 +146,7 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
 
 /// Reads a robots file.
 pub fn load(path: &Path) -> Result<Vec<RobotSpec>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read the robots file {}", path.display()))?;
+    let text = crate::files::read_text(path, crate::files::limit::CONFIG, "the robots file")?;
     parse(&text, &path.display().to_string())
 }
 

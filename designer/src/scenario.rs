@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use fsm_format::Method;
 use sim_hal::mission::Variant;
 use sim_hal::{Mission, Model};
@@ -37,12 +37,14 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     }
     let (path, variant) = Variant::of(name);
     if !Path::new(path).exists() {
+        let names = Mission::builtin_names();
         bail!(
-            "unknown mission `{name}`: not a built-in mission ({}) and no such file",
-            Mission::builtin_names().join(", ")
+            "unknown mission `{name}`{}: not a built-in mission ({}) and no such file",
+            did_you_mean(path, names.iter().map(String::as_str)),
+            names.join(", ")
         );
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read mission file {path}"))?;
+    let text = crate::files::read_text(Path::new(path), crate::files::limit::CONFIG, "mission file")?;
     Ok(Mission::parse(&text, path, variant)?)
 }
 
@@ -52,9 +54,12 @@ pub fn load_model(name: &str) -> Result<Model> {
         return Ok(m);
     }
     if !Path::new(name).exists() {
-        bail!("unknown model `{name}`: expected design, pseudo-reality or a model file");
+        bail!(
+            "unknown model `{name}`{}: expected design, pseudo-reality or a model file",
+            did_you_mean(name, ["design", "pseudo-reality"])
+        );
     }
-    let text = std::fs::read_to_string(name).with_context(|| format!("cannot read model file {name}"))?;
+    let text = crate::files::read_text(Path::new(name), crate::files::limit::CONFIG, "model file")?;
     Ok(Model::parse(&text, name)?)
 }
 
@@ -77,4 +82,58 @@ pub fn cannot_hear(method: Method, mission: &Mission) -> Option<String> {
         method.message_bytes(),
         capable.join(", ")
     ))
+}
+
+/// " (did you mean `stop`?)" when one of `candidates` is a typo away from `name` (at most one
+/// edit per three characters, two at most), else nothing.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let limit = (name.chars().count() / 3).clamp(1, 2);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|&(d, _)| d <= limit)
+        .min()
+        .map_or_else(String::new, |(_, c)| format!(" (did you mean `{c}`?)"))
+}
+
+/// Levenshtein distance, by characters, counting a swap of neighbours as one edit.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn typos_get_a_suggestion_and_other_names_do_not() {
+        let e = load_mission("stpo").unwrap_err().to_string();
+        assert!(e.contains("unknown mission `stpo` (did you mean `stop`?)"), "{e}");
+        let e = load_mission("becon-stop").unwrap_err().to_string();
+        assert!(e.contains("(did you mean `beacon-stop`?)"), "{e}");
+        let e = load_mission("foraging").unwrap_err().to_string();
+        assert!(!e.contains("did you mean"), "{e}");
+        let e = load_model("pseudo-realty").unwrap_err().to_string();
+        assert!(e.contains("(did you mean `pseudo-reality`?)"), "{e}");
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("ab", "ba"), 1);
+    }
 }

@@ -317,6 +317,17 @@ pub struct Start {
     pub seed: Option<u64>,
 }
 
+/// The shell script that runs `./epuck-runtime "$@"` on a robot and, if the runtime dies by a
+/// signal it cannot catch (SIGKILL, the OOM killer) on the real `backend`, stops the wheels the
+/// dsPIC would otherwise keep turning (docs/robot.md). It exits with the runtime's status.
+fn supervisor(backend: &str) -> String {
+    format!(
+        "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] && [ {backend} = epuck ]; then \
+         echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c",
+        backend = quote(backend)
+    )
+}
+
 async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "starting");
@@ -334,13 +345,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
     if let Some(s) = start.seed {
         args.push_str(&format!(" --seed {s}"));
     }
-    // The supervisor: if the runtime dies by a signal it cannot catch (SIGKILL, the OOM
-    // killer), the dsPIC would keep the last wheel speeds: stop them (docs/robot.md).
-    let supervisor = quote(&format!(
-        "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] && [ {backend} = epuck ]; then \
-         echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c",
-        backend = quote(&robot.backend)
-    ));
+    let supervisor = quote(&supervisor(&robot.backend));
     let script = format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
@@ -432,8 +437,12 @@ async fn status_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String
     if status.trim().is_empty() {
         return Ok(format!("{installed}; never run"));
     }
-    let table: toml::Table = toml::from_str(&status).map_err(|e| Failed(format!("unreadable status file: {e}")))?;
-    let get = |k: &str| table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default();
+    let table: toml::Table =
+        toml::from_str(&status).map_err(|e| Failed(printable(&format!("unreadable status file: {e}"))))?;
+    // TOML escapes (`\u001b`) decode to control characters: make the values printable too.
+    let get = |k: &str| {
+        printable(&table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default())
+    };
     let state = get("state");
     let shown = if !alive && (state == "running" || state == "waiting") {
         format!("{state} in the status file but its process is gone (killed?)")
@@ -507,6 +516,35 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_supervisor_stops_the_wheels_when_the_runtime_is_killed() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join(format!("gianduja-supervisor-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A stand-in runtime: `stop-wheels` leaves a mark; `run` dies by SIGKILL, `ok` exits 0.
+        let fake = dir.join("epuck-runtime");
+        std::fs::write(
+            &fake,
+            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; *) exit 0;; esac\n",
+        )
+        .unwrap();
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let supervise = |backend: &str, command: &str| {
+            let _ = std::fs::remove_file(dir.join("wheels"));
+            let status = std::process::Command::new("sh")
+                .current_dir(&dir)
+                .args(["-c", &supervisor(backend), "supervise", command])
+                .stderr(std::process::Stdio::null())
+                .status()
+                .unwrap();
+            (status.code(), dir.join("wheels").exists())
+        };
+        assert_eq!(supervise("epuck", "run"), (Some(137), true), "killed on a real robot: wheels stopped");
+        assert_eq!(supervise("null", "run"), (Some(137), false), "no wheels to stop without a base");
+        assert_eq!(supervise("epuck", "ok"), (Some(0), false), "a clean exit stopped them itself");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn cksum_is_posix_cksum() {

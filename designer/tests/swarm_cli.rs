@@ -407,3 +407,56 @@ fn bad_robot_lists_are_refused_before_any_connection() {
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--robot"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The processes whose working directory is `dir`.
+fn processes_in(dir: &Path) -> Vec<String> {
+    let dir = dir.canonicalize().unwrap();
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().bytes().all(|b| b.is_ascii_digit()))
+        .filter(|e| std::fs::read_link(e.path().join("cwd")).is_ok_and(|cwd| cwd == dir))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+#[test]
+fn hostile_robots_are_stopped_and_their_text_made_printable() {
+    // Issue 15: a runtime that could not write its status kept running, unseen by `swarm stop`
+    // and `swarm status` (item 5); a robot's status text reached the terminal raw, escape
+    // sequences included (item 14).
+    let mut lab = Lab::new("hostile");
+    let ports = [lab.server(""), lab.server("")];
+    let entries = vec![lab.entry("blocked", 1, ports[0]), lab.entry("noisy", 2, ports[1])];
+    let robots = lab.robots_file(&entries);
+    let (c1, _, _) = controller(&lab.dir, "c1", C1);
+    let runtime = epuck_runtime().display().to_string();
+    let out = gianduja(&["flash", &c1, "--robots", &robots, "--runtime", &runtime]);
+    assert!(out.status.success(), "{}", stdout(&out));
+    let blocked = lab.install_dir("blocked");
+    std::fs::create_dir(blocked.join("status.toml")).unwrap();
+    let noisy = lab.install_dir("noisy");
+    std::fs::write(
+        noisy.join("status.toml"),
+        "robot = 2\npid = 1\nstate = \"stopped\"\nmessage = \"\\u001b[2J\\u001b[31mred\\u0007\"\nstep = 3\n",
+    )
+    .unwrap();
+    let out = gianduja(&["swarm", "status", "--robots", &robots]);
+    let table = stdout(&out);
+    assert!(!table.contains('\u{1b}') && !table.contains('\u{7}'), "raw control characters: {table:?}");
+    assert!(row(&table, "noisy").contains("red"), "{table}");
+    let only_blocked = lab.robots_file(&entries[..1]);
+    let out = gianduja(&["swarm", "start", "--robots", &only_blocked, "--duration", "60"]);
+    let table = stdout(&out);
+    assert!(!out.status.success(), "{table}");
+    assert!(row(&table, "blocked").contains("FAILED"), "{table}");
+    assert!(row(&table, "blocked").contains("status"), "{table}");
+    // Nothing is left running in the robot's directory.
+    let started = Instant::now();
+    while !processes_in(&blocked).is_empty() {
+        assert!(started.elapsed() < Duration::from_secs(10), "left running: {:?}", processes_in(&blocked));
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    drop(lab.servers);
+    std::fs::remove_dir_all(&lab.dir).unwrap();
+}

@@ -126,6 +126,7 @@ pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, P
     if let Some((s, col)) = start {
         tokens.push(Token { text: &string[s..], column: col });
     }
+    refuse_repeated_keys(&tokens)?;
     let used = vec![false; tokens.len()];
     let mut reader = Reader { method, tokens, used, end_column: column, warnings: Vec::new(), strict: options.strict };
     let pfsm = reader.fsm()?;
@@ -133,6 +134,27 @@ pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, P
     let controller = Controller { method, body: Body::Pfsm(pfsm) };
     controller.validate().map_err(|e| ParseError { at: reader.end(), message: e.to_string() })?;
     Ok(Parsed { controller, warnings: reader.warnings })
+}
+
+/// Every key of the grammar names one state or transition, so a key given twice is a typo or a
+/// splice: AutoMoDe would read the first silently, and we refuse it (docs/semantics.md, S6).
+fn refuse_repeated_keys(tokens: &[Token<'_>]) -> Result<(), ParseError> {
+    let mut first: HashMap<&str, usize> = HashMap::new();
+    for (i, token) in tokens.iter().enumerate().filter(|(_, t)| t.text.starts_with("--")) {
+        if let Some(&earlier) = first.get(token.text) {
+            return Err(ParseError {
+                at: Position { token: Some(i + 1), column: token.column, text: token.text.to_string() },
+                message: format!(
+                    "`{}` is given twice (tokens {} and {}); AutoMoDe would read the first silently, so keep one",
+                    token.text,
+                    earlier + 1,
+                    i + 1
+                ),
+            });
+        }
+        first.insert(token.text, i);
+    }
+    Ok(())
 }
 
 impl<'a> Reader<'a> {
@@ -350,7 +372,22 @@ impl<'a> Reader<'a> {
                     let byte = self.integer(v, "a message byte")?;
                     let h = u8::try_from(byte).ok().and_then(|b| self.method.message_id_on_import(b));
                     match h {
-                        Some(h) if h > 0 || with_none => f64::from(h),
+                        Some(h) if h > 0 || with_none => {
+                            if h > 0 && self.method.message_byte(h) != u8::try_from(byte).ok() {
+                                // The 2017 Gianduja byte: kept as the message it meant, but
+                                // the user should know it leaves as another byte (even --strict).
+                                let on_air = self.method.message_byte(h).unwrap_or(0);
+                                self.warnings.push(Warning {
+                                    at: self.at(v),
+                                    message: format!(
+                                        "`{key} {byte}` read as message {h}, which {} sends as byte {on_air}: \
+                                         exported strings say `{key} {on_air}` (docs/semantics.md, M4)",
+                                        self.method
+                                    ),
+                                });
+                            }
+                            f64::from(h)
+                        }
                         _ => {
                             let mut allowed = self.method.message_bytes();
                             if with_none {

@@ -84,7 +84,15 @@ pub enum BinaryError {
     Body(String),
     /// The controller decodes but its method does not allow it.
     #[error("controller file holds an invalid controller: {0}")]
-    Invalid(#[from] Invalid),
+    Invalid(Invalid),
+}
+
+// Not `#[from]`: that would make the message also the error's source, and chains printed with
+// `{:#}` would say it twice.
+impl From<Invalid> for BinaryError {
+    fn from(e: Invalid) -> Self {
+        BinaryError::Invalid(e)
+    }
 }
 
 fn kind_code(a: Architecture) -> u8 {

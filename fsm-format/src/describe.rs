@@ -12,27 +12,41 @@ fn message(method: Method, h: u8) -> String {
     }
 }
 
+/// "α = 3", or "α = 3, from rep = 3.98 truncated" when the module truncates the designed value.
+fn alpha(key: &str, value: f64) -> String {
+    if value.fract() == 0.0 {
+        format!("α = {value}")
+    } else {
+        format!("α = {}, from {key} = {value} truncated", value.trunc())
+    }
+}
+
 /// One line saying what a behaviour does, with its parameters.
 pub fn behaviour(method: Method, b: &Behaviour) -> String {
     let what = match *b {
         Behaviour::Exploration { rwm, .. } => {
+            let turn = rwm.saturating_sub(1).max(1);
             format!(
-                "exploration: drive straight; after an obstacle in front, turn on the spot for up to {} steps",
-                rwm.saturating_sub(1).max(1)
+                "exploration: drive straight; after an obstacle in front, turn on the spot for up to {turn} step{}",
+                if turn == 1 { "" } else { "s" }
             )
         }
         Behaviour::Stop { .. } => "stop: stand still".to_string(),
         Behaviour::Phototaxis { .. } => "phototaxis: go toward the light, avoiding obstacles".to_string(),
         Behaviour::AntiPhototaxis { .. } => "anti-phototaxis: go away from the light, avoiding obstacles".to_string(),
-        Behaviour::Attraction { att, .. } => format!("attraction (α = {}): go toward neighbours", att.trunc()),
-        Behaviour::Repulsion { rep, .. } => format!("repulsion (α = {}): go away from neighbours", rep.trunc()),
+        Behaviour::Attraction { att, .. } => format!("attraction ({}): go toward neighbours", alpha("att", att)),
+        Behaviour::Repulsion { rep, .. } => format!("repulsion ({}): go away from neighbours", alpha("rep", rep)),
         Behaviour::AttractionToMessage { att, message: m } => {
-            format!("attraction-to-message (α = {}): go toward neighbours sending {}", att.trunc(), message(method, m))
+            format!(
+                "attraction-to-message ({}): go toward neighbours sending {}",
+                alpha("att", att),
+                message(method, m)
+            )
         }
         Behaviour::RepulsionFromMessage { rep, message: m } => {
             format!(
-                "repulsion-from-message (α = {}): go away from neighbours sending {}",
-                rep.trunc(),
+                "repulsion-from-message ({}): go away from neighbours sending {}",
+                alpha("rep", rep),
                 message(method, m)
             )
         }
@@ -90,9 +104,16 @@ pub fn describe(controller: &Controller) -> String {
     match &controller.body {
         Body::Pfsm(pfsm) => {
             let _ = writeln!(out, "{} PFSM ({}), {}", method.paper_name(), method.reference_model(), pfsm.size_text());
+            let unreachable = pfsm.unreachable_states();
             for (i, s) in pfsm.states.iter().enumerate() {
-                let initial = if i == 0 { " (initial)" } else { "" };
-                let _ = writeln!(out, "state {i}{initial}: {}", behaviour(method, &s.behaviour));
+                let note = if i == 0 {
+                    " (initial)"
+                } else if unreachable.contains(&i) {
+                    " (unreachable: no transition leads here from state 0, so it never runs)"
+                } else {
+                    ""
+                };
+                let _ = writeln!(out, "state {i}{note}: {}", behaviour(method, &s.behaviour));
                 if s.transitions.is_empty() {
                     let _ = writeln!(out, "  absorbing: no outgoing transition");
                 }
@@ -184,4 +205,23 @@ pub fn dot(controller: &Controller) -> Option<String> {
     }
     out.push_str("}\n");
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_read_as_the_modules_use_them() {
+        let m = Method::Gianduja;
+        let one = behaviour(m, &Behaviour::Exploration { rwm: 2, broadcast: 0 });
+        assert!(one.ends_with("for up to 1 step"), "{one}");
+        let many = behaviour(m, &Behaviour::Exploration { rwm: 20, broadcast: 0 });
+        assert!(many.ends_with("for up to 19 steps"), "{many}");
+        // The designed value and the one the module uses, when they differ.
+        let r = behaviour(m, &Behaviour::Repulsion { rep: 3.98, broadcast: 0 });
+        assert!(r.starts_with("repulsion (α = 3, from rep = 3.98 truncated):"), "{r}");
+        let r = behaviour(m, &Behaviour::Repulsion { rep: 3.0, broadcast: 0 });
+        assert!(r.starts_with("repulsion (α = 3):"), "{r}");
+    }
 }

@@ -88,6 +88,14 @@ pub enum DecodeError {
     /// The file's `# method:` line names no method we know.
     #[error(transparent)]
     UnknownMethod(#[from] method::UnknownMethod),
+    /// An `.automode` file with more than one `# method:` line.
+    #[error("the file has two `# method:` lines (lines {first} and {second}); keep one")]
+    TwoMethods {
+        /// 1-based line of the first.
+        first: usize,
+        /// 1-based line of the second.
+        second: usize,
+    },
     /// Not UTF-8 where text was expected.
     #[error("not UTF-8 text: {0}")]
     NotText(String),
@@ -116,13 +124,16 @@ pub fn decode(
         Form::Text => text::parse(text()?)?,
         Form::AutoMoDe => {
             let text = text()?;
-            let mut named = None;
+            let mut named: Option<(usize, Method)> = None;
             let mut string = String::new();
-            for line in text.lines() {
+            for (i, line) in text.lines().enumerate() {
                 match line.trim_start().strip_prefix('#') {
                     Some(comment) => {
                         if let Some(name) = comment.trim().strip_prefix("method:") {
-                            named = Some(name.trim().parse::<Method>()?);
+                            if let Some((first, _)) = named {
+                                return Err(DecodeError::TwoMethods { first: first + 1, second: i + 1 });
+                            }
+                            named = Some((i, name.trim().parse::<Method>()?));
                         }
                     }
                     None => {
@@ -131,7 +142,7 @@ pub fn decode(
                     }
                 }
             }
-            let method = method.or(named).ok_or(DecodeError::NoMethod)?;
+            let method = method.or(named.map(|(_, m)| m)).ok_or(DecodeError::NoMethod)?;
             let parsed = automode::parse(method, &string, options)?;
             return Ok(Decoded { controller: parsed.controller, warnings: parsed.warnings });
         }

@@ -427,6 +427,19 @@ impl Behaviour {
 }
 
 impl Pfsm {
+    /// The states no chain of transitions leads to from the initial state: they never run.
+    pub fn unreachable_states(&self) -> Vec<usize> {
+        let mut reached = vec![false; self.states.len()];
+        let mut todo = vec![0usize];
+        while let Some(i) = todo.pop() {
+            if i >= reached.len() || std::mem::replace(&mut reached[i], true) {
+                continue;
+            }
+            todo.extend(self.states[i].transitions.iter().map(|t| usize::from(t.target)));
+        }
+        reached.iter().enumerate().filter(|&(_, &r)| !r).map(|(i, _)| i).collect()
+    }
+
     /// Total number of transitions.
     pub fn transition_count(&self) -> usize {
         self.states.iter().map(|s| s.transitions.len()).sum()

@@ -42,7 +42,15 @@ pub enum TextError {
     Content(String),
     /// Readable but not valid for its method.
     #[error("controller text: {0}")]
-    Invalid(#[from] Invalid),
+    Invalid(Invalid),
+}
+
+// Not `#[from]`: that would make the message also the error's source, and chains printed with
+// `{:#}` would say it twice.
+impl From<Invalid> for TextError {
+    fn from(e: Invalid) -> Self {
+        TextError::Invalid(e)
+    }
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -199,6 +207,9 @@ pub fn write(controller: &Controller) -> String {
 pub fn parse(text: &str) -> Result<Controller, TextError> {
     let t: TextController =
         toml::from_str(text).map_err(|e| TextError::Syntax(e.to_string().trim_end().to_string()))?;
+    if t.version == 0 {
+        return Err(TextError::Content("version 0 is not a valid version (the first is 1)".into()));
+    }
     if t.version > TEXT_VERSION {
         return Err(TextError::Content(format!(
             "version {} is newer than this build reads (version {TEXT_VERSION}); update gianduja",

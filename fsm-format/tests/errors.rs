@@ -71,8 +71,16 @@ fn message_bytes_become_ids_and_foreign_bytes_are_refused() {
     let c = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 85").unwrap().controller;
     assert_eq!(c.pfsm().unwrap().states[0].behaviour, Behaviour::Stop { broadcast: 1 });
     // The 2017 value 1 is message 1 as well, and is written back as 85.
-    let legacy = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 1").unwrap().controller;
+    let parsed = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 1").unwrap();
+    let w: Vec<String> = parsed.warnings.iter().map(|w| w.to_string()).collect();
+    assert!(
+        w.len() == 1 && w[0].contains("`--brd0 1` read as message 1, which gianduja sends as byte 85"),
+        "the user is told of the new byte: {w:?}"
+    );
+    let legacy = parsed.controller;
     assert_eq!(legacy, c);
+    // Even in strict mode: the 2017 byte is legal, not a stray key.
+    assert!(automode::parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 1", Options { strict: true }).is_ok());
     assert_eq!(automode::write(&legacy).unwrap(), "--nstates 1 --s0 1 --brd0 85");
     let e = err(Method::Gianduja2, "--nstates 1 --s0 1 --brd0 85");
     assert!(e.contains("85 is not a message byte of gianduja2 (allowed: [0, 10, 160, 170])"), "{e}");
@@ -166,4 +174,28 @@ fn text_refusals_name_the_field() {
     assert!(e.to_string().contains("row 0 has 1 weights, expected 30"), "{e}");
     let e = text::parse("method = \"chocolate\"\n[[state]]\nbehaviour = \"stop\"\n[[state.transition]]\nto = 0\ncondition = \"fixed-probability\"\np = 0.5\n").unwrap_err();
     assert!(e.to_string().contains("state 0, transition 0: goes to state 0"), "{e}");
+}
+
+#[test]
+fn a_key_given_twice_is_refused() {
+    // Issue 15, item 13: the first used to win silently, and the warning named the wrong cause.
+    let e = err(Method::Gianduja, "--nstates 1 --s0 2 --rep0 1 --brd0 0 --rep0 4");
+    assert!(e.contains("`--rep0` is given twice (tokens 5 and 9)"), "{e}");
+}
+
+#[test]
+fn two_method_lines_are_refused() {
+    let bytes = b"# method: gianduja\n# method: chocolate\n--nstates 1 --s0 1\n";
+    let e = fsm_format::decode(fsm_format::Form::AutoMoDe, bytes, None, Options::default()).unwrap_err().to_string();
+    assert!(e.contains("two `# method:` lines (lines 1 and 2)"), "{e}");
+}
+
+#[test]
+fn text_version_zero_is_refused() {
+    let c = parse(Method::Chocolate, "--nstates 1 --s0 1").unwrap().controller;
+    let written = text::write(&c);
+    assert!(text::parse(&written).is_ok());
+    let zero = format!("version = 0\n{written}");
+    let e = text::parse(&zero).unwrap_err().to_string();
+    assert!(e.contains("version 0 is not a valid version"), "{e}");
 }

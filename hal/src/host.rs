@@ -1,7 +1,25 @@
 //! The machine a robot's process runs on: its hostname, the robot id the hostname gives
-//! (`epuckNN`), and the wall clock in Unix milliseconds, by which a swarm agrees on a start time.
+//! (`epuckNN`), the wall clock in Unix milliseconds, by which a swarm agrees on a start time, and
+//! bounded reads of the files users hand us.
 
+use std::io::Read;
+use std::path::Path;
 use std::time::{SystemTime, UNIX_EPOCH};
+
+/// Reads at most `limit` bytes of `path`; a longer file (or `/dev/zero`) is an `InvalidData`
+/// error saying so, not an allocation without bound.
+pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let file = std::fs::File::open(path)?;
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("longer than {limit} bytes, more than such a file can be"),
+        ));
+    }
+    Ok(bytes)
+}
 
 /// The robot id in a hostname of the form `epuckNN` (AutoMoDe takes the characters after the
 /// fifth): `epuck07` → 7. `None` for other hostnames or numbers above 255.
@@ -30,6 +48,22 @@ pub fn unix_ms() -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reads_are_bounded() {
+        let dir = std::env::temp_dir().join(format!("hal-host-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("f");
+        std::fs::write(&path, b"12345").unwrap();
+        assert_eq!(read_bounded(&path, 5).unwrap(), b"12345");
+        let e = read_bounded(&path, 4).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("longer than 4 bytes"), "{e}");
+        if Path::new("/dev/zero").exists() {
+            assert!(read_bounded(Path::new("/dev/zero"), 1 << 16).is_err());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn ids_come_from_epuck_hostnames() {

@@ -23,7 +23,7 @@
 //! - [`sensors`]: the fixed sensor layout (the angles the e-puck reports).
 //! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
 //! - [`limits`]: numbers from users, checked where they are read.
-//! - [`host`]: the robot's machine: hostname, the robot id it gives, Unix time.
+//! - [`host`]: the robot's machine: hostname, the robot id it gives, Unix time; bounded file reads.
 //! - [`null`]: a robot without hardware, for dry runs.
 //! - `lockstep` (feature `lockstep`): the wire protocol between the simulator and robot processes.
 //! - `epuck` (feature `epuck`): the real robot's boards, calibration and Linux transports.

@@ -135,7 +135,7 @@ impl WireReadings {
 pub enum LinkError {
     /// The socket failed or timed out.
     #[error("lockstep link: {0}")]
-    Io(#[from] io::Error),
+    Io(io::Error),
     /// A frame that does not decode or is too long.
     #[error("lockstep link: bad frame: {0}")]
     BadFrame(String),
@@ -154,6 +154,13 @@ pub enum LinkError {
     /// The peer closed the connection.
     #[error("lockstep link: the other side closed the connection")]
     Closed,
+}
+
+// Not `#[from]`, which would make the message also the source and say it twice in `{:#}` chains.
+impl From<io::Error> for LinkError {
+    fn from(e: io::Error) -> Self {
+        LinkError::Io(e)
+    }
 }
 
 /// Writes one frame.

@@ -341,3 +341,154 @@ fn a_file_that_is_not_an_i2c_bus_is_refused_before_the_base_is_touched() {
     assert!(matches!(master.read(&mut buf), Err(_) | Ok(0)), "the base was written to");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Waits until the status file at `path` says `state`, at most 20 s (a busy machine is slow to
+/// start processes).
+fn wait_for_state(path: &Path, state: &str) {
+    let started = Instant::now();
+    while !std::fs::read_to_string(path).is_ok_and(|s| s.contains(&format!("state = \"{state}\""))) {
+        assert!(started.elapsed() < Duration::from_secs(20), "no {state} status: {:?}", std::fs::read_to_string(path));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn a_status_that_cannot_be_written_stops_the_robot() {
+    // Issue 15, item 5: the runtime kept running, unseen by the swarm commands.
+    let dir = temp_dir("status-unwritable");
+    let controller = explorer(&dir);
+    let taken = dir.join("status.toml");
+    std::fs::create_dir(&taken).unwrap();
+    let out = Command::new(BIN)
+        .args(["run", &controller, "--backend", "null", "--duration", "30", "--status", taken.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("status") && e.contains(taken.to_str().unwrap()), "{e}");
+    // Writable at the start, gone in the middle: the run stops.
+    let sub = dir.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let status_file = sub.join("status.toml");
+    let child = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "null",
+        "--duration",
+        "60",
+        "--status",
+        status_file.to_str().unwrap(),
+    ]);
+    wait_for_state(&status_file, "running");
+    std::fs::remove_dir_all(&sub).unwrap();
+    let (out, waited) = finish(child);
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
+    assert!(e.contains("cannot write the status file"), "{e}");
+    assert!(waited < Duration::from_secs(30), "it ran on for {waited:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_terminating_signal_stops_the_wheels() {
+    // Issue 15, item 14: SIGUSR1 (and the other signals whose default is to terminate) killed
+    // the process with the wheels turning and the status left at "running".
+    for signal in ["USR1", "QUIT", "ALRM"] {
+        let dir = temp_dir(&format!("signal-{signal}"));
+        let controller = explorer(&dir);
+        let status_file = dir.join("status.toml");
+        let (master, path, _keep) = pty();
+        let child = spawn(
+            &[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat(),
+        );
+        let pid = child.id().to_string();
+        let frames = base(
+            master,
+            20,
+            |_| assert!(Command::new("kill").args([&format!("-{signal}"), &pid]).status().unwrap().success()),
+            true,
+        );
+        let (out, _) = finish(child);
+        assert_eq!(out.status.code(), Some(0), "SIG{signal}: {}", text(&out.stderr));
+        assert_stopped_and_reset(&frames);
+        assert!(status(&status_file).contains("state = \"stopped\""), "SIG{signal}: {}", status(&status_file));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn a_bare_epuck_is_told_why_and_tested_as_bare() {
+    // Issue 15, item 15: `--i2c none` refused a broadcasting controller without saying why, and
+    // the self-test printed board lines as if a bus were there.
+    let dir = temp_dir("bare");
+    let talker = dir.join("talker.automode");
+    std::fs::write(&talker, "# method: gianduja\n--nstates 1 --s0 1 --brd0 85\n").unwrap();
+    let (_m, path, _keep) = pty();
+    let out = Command::new(BIN)
+        .args(["run", talker.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("broadcasts messages on the range-and-bearing board"), "{e}");
+    let (master, path, _keep) = pty();
+    let child =
+        spawn(&["selftest", "--serial", &path, "--i2c", "none", "--id", "2", "--calibration", dir.to_str().unwrap()]);
+    let frames = base(master, usize::MAX, |_| {}, true);
+    let (out, _) = finish(child);
+    let shown = text(&out.stdout);
+    assert!(out.status.success(), "{}{shown}", text(&out.stderr));
+    assert!(shown.contains("not tested (no I2C bus"), "{shown}");
+    let board_lines = ["ground raw", "ground (", "range-and-bearing:", "LEDs:"];
+    assert!(!shown.lines().any(|l| board_lines.iter().any(|b| l.starts_with(b))), "{shown}");
+    assert!(shown.contains("self-test done: wheels stopped"), "{shown}");
+    assert_eq!(frames.last(), Some(&ActuatorFrame::RESET));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn stop_wheels_stops_a_base_left_turning() {
+    // Issue 15, item 16: after SIGKILL the dsPIC keeps the last speeds; `stop-wheels` (which the
+    // swarm supervisor runs when the runtime dies by a signal) wakes it, stops it and resets it.
+    let (master, path, _keep) = pty();
+    let child = spawn(&["stop-wheels", "--serial", &path]);
+    let frames = base(master, usize::MAX, |_| {}, true);
+    let (out, waited) = finish(child);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_stopped_and_reset(&frames);
+    assert!(waited < Duration::from_secs(10), "{waited:?}");
+    // Nobody there: a clear failure, not a hang.
+    let (_master, path, _keep) = pty();
+    let out = Command::new(BIN).args(["stop-wheels", "--serial", &path]).output().unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
+}
+
+#[test]
+fn steps_are_logged_for_the_bench() {
+    // Issue 15, item 17: each step's readings and command, to tell a dead sensor from a wrong
+    // controller.
+    let dir = temp_dir("steps");
+    let controller = explorer(&dir);
+    let log = dir.join("steps.jsonl");
+    let (master, path, _keep) = pty();
+    let child = spawn(&[bare_epuck(&controller, &path, "3", &dir), vec!["--steps", log.to_str().unwrap()]].concat());
+    let pid = child.id().to_string();
+    let frames =
+        base(master, 25, |_| assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success()), true);
+    let (out, _) = finish(child);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let lines: Vec<String> = std::fs::read_to_string(&log).unwrap().lines().map(str::to_string).collect();
+    assert!(lines.len() >= 20, "{} lines", lines.len());
+    for (k, line) in lines.iter().enumerate() {
+        assert!(line.starts_with(&format!("{{\"step\":{}", k + 1)) && line.ends_with('}'), "{line}");
+    }
+    // The wall ahead the base reports is in the readings (front sensors 0 and 7, calibrated to
+    // about 0.4), and the commands are the frames the base received.
+    let first = &lines[0];
+    assert!(first.contains("\"proximity\":[0.4"), "{first}");
+    let sent = frames.iter().filter(|f| f.reset == NORMAL && (f.left_steps_s, f.right_steps_s) != (0, 0)).count();
+    let moving = lines.iter().filter(|l| !l.contains("\"left_m_s\":0,\"right_m_s\":0,")).count();
+    assert!(sent > 0 && moving > 0, "{sent} moving frames, {moving} moving steps");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -102,6 +102,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             };
             write_controller(&output, &controller)?;
             eprintln!("wrote {} ({})", output.display(), summary(&controller));
+            crate::files::warn_unreachable(&controller, &output.display().to_string());
             Ok(())
         }
         Command::Export { file, format, method } => {

@@ -174,6 +174,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         outcome.mean_score
     );
     report_time(&outcome, &local, mpi.is_some());
+    crate::files::warn_unreachable(c, &request.output.display().to_string());
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");

@@ -214,7 +214,7 @@ echo \"submitted designs (job $array) and the report after them\"
 
 fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()> {
     let manifest = dir.join("runs.csv");
-    let text = std::fs::read_to_string(&manifest).with_context(|| format!("cannot read {}", manifest.display()))?;
+    let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     let designs = plan.designs();
     let mut scores: std::collections::BTreeMap<usize, Vec<f64>> = std::collections::BTreeMap::new();
     for (n, line) in text.lines().enumerate().skip(1).filter(|(_, l)| !l.trim().is_empty()) {
@@ -229,12 +229,14 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
         let mission = load_mission(&p.mission)?;
         let file = dir.join(f[1]);
         let steps = crate::tracking::read(
-            &std::fs::read_to_string(&file).with_context(|| format!("cannot read {}", file.display()))?,
+            &crate::files::read_text(&file, crate::files::limit::DATA, "tracking file")?,
             &file.display().to_string(),
         )?;
         let start = if f[3].is_empty() { None } else { Some(f[3].parse().context("beacon_start_step")?) };
         let case = if f[2].is_empty() { None } else { Some(f[2]) };
-        scores.entry(id).or_default().push(crate::tracking::score(&mission, &steps, case, start)?);
+        let score = crate::tracking::score(&mission, &steps, case, start)
+            .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
+        scores.entry(id).or_default().push(score);
     }
     for (id, real) in scores {
         let mut result = layout.read_result(&designs[id])?;
@@ -283,10 +285,11 @@ pub(super) fn score_tracking(a: ScoreTracking) -> Result<()> {
     let mission = load_mission(&a.mission)?;
     let origin = a.track.display().to_string();
     let steps = crate::tracking::read(
-        &std::fs::read_to_string(&a.track).with_context(|| format!("cannot read {origin}"))?,
+        &crate::files::read_text(&a.track, crate::files::limit::DATA, "tracking file")?,
         &origin,
     )?;
-    let score = crate::tracking::score(&mission, &steps, a.case.as_deref(), a.beacon_start)?;
+    let score =
+        crate::tracking::score(&mission, &steps, a.case.as_deref(), a.beacon_start).with_context(|| origin.clone())?;
     println!("score {score}");
     Ok(())
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::argos::ArgosConfig;
@@ -38,7 +38,7 @@ pub(super) struct Parity {
 pub(super) fn run(a: Parity) -> Result<()> {
     let mut entries: Vec<Entry> = Vec::new();
     for list in &a.lists {
-        let text = std::fs::read_to_string(list).with_context(|| format!("cannot read {}", list.display()))?;
+        let text = crate::files::read_text(list, crate::files::limit::LIST, "controller list")?;
         let name = list.file_name().map_or_else(|| list.display().to_string(), |n| n.to_string_lossy().into_owned());
         entries.extend(read_groups(&text, &name, None)?);
     }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::files::write_atomic;
@@ -28,7 +28,7 @@ pub(super) struct Replay {
 
 pub(super) fn run(a: Replay) -> Result<()> {
     let origin = a.trace.display().to_string();
-    let text = std::fs::read_to_string(&a.trace).with_context(|| format!("cannot read {origin}"))?;
+    let text = crate::files::read_text(&a.trace, crate::files::limit::DATA, "trace")?;
     let trace = replay::read(&text, &origin)?;
     if let Some(path) = &a.output {
         write_page(&trace, path)?;

@@ -148,9 +148,7 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
     let controller = read_controller(path, None, false)?;
     let runtime = match &a.runtime {
-        Some(p) => Some(RobotBinary::new(
-            std::fs::read(p).with_context(|| format!("cannot read the runtime {}", p.display()))?,
-        )),
+        Some(p) => Some(RobotBinary::new(crate::files::read_bounded(p, crate::files::limit::BINARY, "the runtime")?)),
         None => None,
     };
     let payload = Payload {

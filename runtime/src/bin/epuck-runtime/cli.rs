@@ -52,7 +52,7 @@ pub(crate) struct Failure {
 }
 
 pub(crate) fn usage(message: impl Into<String>) -> Failure {
-    Failure { code: 2, message: format!("{}\n\n{USAGE}", message.into()) }
+    Failure { code: 2, message: message.into() }
 }
 
 pub(crate) fn failed(message: impl Into<String>) -> Failure {

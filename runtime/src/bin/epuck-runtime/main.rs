@@ -26,11 +26,16 @@ use fsm_format::{Controller, Method, automode, binary, describe};
 use crate::cli::{Cmd, Failure, Invocation, LogFormat, USAGE, failed};
 
 fn main() -> ExitCode {
-    let result = cli::parse().and_then(|i| {
-        logging(&i);
-        dispatch(i.command)
-    });
-    match result {
+    let invocation = match cli::parse() {
+        Ok(i) => i,
+        Err(f) => {
+            // Before the logger exists (its level is one of the flags being read).
+            eprintln!("epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)", f.message);
+            return ExitCode::from(f.code);
+        }
+    };
+    logging(&invocation);
+    match dispatch(invocation.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
             tracing::error!("{}", f.message);
@@ -109,14 +114,9 @@ const MAX_CONTROLLER_BYTES: u64 = 1 << 20;
 pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Failure> {
     let form = fsm_format::Form::from_path(path)
         .ok_or_else(|| failed(format!("{path}: unknown extension (expected .gfsm, .toml or .automode)")))?;
-    let file = std::fs::File::open(Path::new(path)).map_err(|e| failed(format!("{path}: {e}")))?;
     // Bounded: a path to /dev/zero or a huge file is refused, not read into memory.
-    let mut bytes = Vec::new();
-    std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_CONTROLLER_BYTES + 1), &mut bytes)
-        .map_err(|e| failed(format!("{path}: {e}")))?;
-    if bytes.len() as u64 > MAX_CONTROLLER_BYTES {
-        return Err(failed(format!("{path}: more than {MAX_CONTROLLER_BYTES} bytes: not a controller file")));
-    }
+    let bytes =
+        hal::host::read_bounded(Path::new(path), MAX_CONTROLLER_BYTES).map_err(|e| failed(format!("{path}: {e}")))?;
     let decoded = fsm_format::decode(form, &bytes, method, automode::Options::default())
         .map_err(|e| failed(format!("{path}: {e}")))?;
     for w in &decoded.warnings {

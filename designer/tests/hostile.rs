@@ -1,0 +1,601 @@
+//! Hostile and careless input, one test per defect of issue 15: every command spawned with a
+//! time limit, so that a hang fails its test instead of stalling the suite, and every refusal
+//! checked to be a clear message with a non-zero exit, never a panic.
+//!
+//! Where each item is tested:
+//!
+//! | item | defect | test |
+//! |---|---|---|
+//! | 1 | a bearing perturbation that cannot be drawn hung | [`item_01_bearing_perturbations_are_checked_and_never_hang`] |
+//! | 2 | regions `outside` each other hung `evaluate` and `replay` | [`item_02_outside_cycles_are_refused`] |
+//! | 3 | a client resetting the connection ended `sim-serve` | [`item_03_a_reset_client_does_not_end_sim_serve`] |
+//! | 4 | a trickling client held `sim-serve` past its join timeout | [`item_04_a_trickling_client_cannot_hold_the_join_phase`] |
+//! | 5 | a runtime that cannot write its status kept running | `runtime/tests/robot_binary.rs::a_status_that_cannot_be_written_stops_the_robot`, `swarm_cli.rs::hostile_robots_are_stopped_and_their_text_made_printable` |
+//! | 6 | HTML injection in `report.html` | [`item_06_and_11_reports_escape_names_and_take_model_paths`] |
+//! | 7 | special files replaced by a rename | [`item_07_special_files_are_written_to_not_replaced`] |
+//! | 8 | an empty tracking file scored the maximum | [`item_08_empty_or_truncated_tracking_files_are_errors`] |
+//! | 9 | ssh option injection through the robots file | [`item_09_robot_users_and_hosts_cannot_be_ssh_options`] |
+//! | 10 | R code injection through `irace export` | [`item_10_names_that_would_inject_r_are_refused`] |
+//! | 11 | `report` failed on a model given as a path | [`item_06_and_11_reports_escape_names_and_take_model_paths`] |
+//! | 12 | panics and aborts on absurd numbers | [`item_12_absurd_numbers_are_refused_at_parse_time`] |
+//! | 13 | nonsense accepted silently | [`item_13_nonsense_in_files_is_refused`] |
+//! | 14 | rough edges (repeated chains, timeouts, raw status text, signals) | [`item_14_messages_say_what_happened_once`], `swarm_cli.rs::hostile_robots_are_stopped_and_their_text_made_printable`, `robot_binary.rs::every_terminating_signal_stops_the_wheels` |
+//! | 15 | wheel factor, `--i2c none` reasons, `selftest --i2c none` | `hal/src/epuck/base.rs::wheel_speeds_become_truncated_clamped_steps`, `robot_binary.rs::a_bare_epuck_is_told_why_and_tested_as_bare` |
+//! | 16 | a killed runtime left the wheels turning | `robot_binary.rs::stop_wheels_stops_a_base_left_turning`, `swarm_cli.rs::hostile_robots_are_stopped_and_their_text_made_printable` |
+//! | 17 | `run` could not show what it senses and does | `robot_binary.rs::steps_are_logged_for_the_bench` |
+
+mod common;
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{epuck_runtime, import, temp_dir};
+use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, read_frame, write_frame};
+
+/// The `gianduja` under test: this build's, or the one `GIANDUJA_UNDER_TEST` names (to check that
+/// these tests catch the defects in an older build; `EPUCK_RUNTIME_UNDER_TEST` likewise).
+fn gianduja_bin() -> PathBuf {
+    std::env::var_os("GIANDUJA_UNDER_TEST").map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_gianduja")), PathBuf::from)
+}
+
+fn runtime_bin() -> PathBuf {
+    std::env::var_os("EPUCK_RUNTIME_UNDER_TEST").map_or_else(epuck_runtime, PathBuf::from)
+}
+/// Longest any refusal below may take (generous for a loaded machine; a hang is for ever).
+const LIMIT: Duration = Duration::from_secs(60);
+const EXPLORER: &str = "--nstates 1 --s0 0 --rwm0 5 --brd0 0";
+
+/// Waits for `child` at most `limit`, killing it and failing the test if it is still running.
+fn wait_limited(mut child: Child, limit: Duration, what: &str) -> Output {
+    let mut stdout = child.stdout.take().unwrap();
+    let mut stderr = child.stderr.take().unwrap();
+    let out = std::thread::spawn(move || {
+        let mut b = Vec::new();
+        let _ = stdout.read_to_end(&mut b);
+        b
+    });
+    let err = std::thread::spawn(move || {
+        let mut b = Vec::new();
+        let _ = stderr.read_to_end(&mut b);
+        b
+    });
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {limit:?} (a hang)");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Output { status, stdout: out.join().unwrap(), stderr: err.join().unwrap() }
+}
+
+/// Runs `program args` with stdin closed, within [`LIMIT`].
+fn run(program: &Path, args: &[&str]) -> Output {
+    let child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_limited(child, LIMIT, &format!("{} {}", program.display(), args.join(" ")))
+}
+
+fn gianduja(args: &[&str]) -> Output {
+    run(&gianduja_bin(), args)
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts a clean refusal: a non-zero exit that is not a panic's, and `needle` in the message.
+#[track_caller]
+fn refused(out: &Output, needle: &str) {
+    let e = stderr(out);
+    assert!(!out.status.success(), "accepted, expected a refusal naming {needle:?}\n{e}");
+    assert_ne!(out.status.code(), Some(101), "a panic: {e}");
+    assert!(out.status.code().is_some(), "killed by a signal: {e}");
+    assert!(!e.contains("panicked"), "a panic: {e}");
+    assert!(e.contains(needle), "the message does not say {needle:?}:\n{e}");
+}
+
+#[track_caller]
+fn succeeded(out: &Output) {
+    assert!(out.status.success(), "{}", stderr(out));
+}
+
+/// The built-in file `kind/name.toml` of sim-hal (missions, models), as text.
+fn builtin(kind: &str, name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim-hal").join(kind).join(format!("{name}.toml"));
+    std::fs::read_to_string(path).unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+/// `text` with the line starting with `key` replaced by `line`.
+fn with_line(text: &str, key: &str, line: &str) -> String {
+    assert!(text.lines().any(|l| l.starts_with(key)), "no line {key}");
+    text.lines().map(|l| if l.starts_with(key) { line } else { l }).collect::<Vec<_>>().join("\n") + "\n"
+}
+
+fn evaluate(controller: &str, mission: &str, model: &str) -> Output {
+    gianduja(&["evaluate", controller, "--mission", mission, "--model", model, "--runs", "2", "--threads", "1"])
+}
+
+#[test]
+fn item_01_bearing_perturbations_are_checked_and_never_hang() {
+    let dir = temp_dir("hostile-01");
+    // Attraction: it reads the packets, so every step draws bearing offsets.
+    let controller = import(&dir, "c", "gianduja", "--nstates 1 --s0 4 --att0 3 --brd0 85");
+    let model = builtin("models", "pseudo-reality");
+    // A limit of 0 is no offset at all: it runs (the rejection loop of old never ended).
+    let zero = write(&dir, "zero.toml", &with_line(&model, "limit_deg", "limit_deg = 0.0"));
+    succeeded(&evaluate(&controller, "stop", &zero));
+    let inf = write(&dir, "inf.toml", &with_line(&model, "std_dev_deg", "std_dev_deg = inf"));
+    refused(&evaluate(&controller, "stop", &inf), "perturbation.rab_bearing.std_dev_deg");
+    let negative = write(&dir, "neg.toml", &with_line(&model, "limit_deg", "limit_deg = -1.0"));
+    refused(&evaluate(&controller, "stop", &negative), "perturbation.rab_bearing.limit_deg");
+    // The same through a mission's [model] overrides.
+    let mission =
+        builtin("missions", "stop") + "\n[model.perturbation.rab_bearing]\nstd_dev_deg = inf\nlimit_deg = 0.0\n";
+    let mission = write(&dir, "stop-inf.toml", &mission);
+    refused(&evaluate(&controller, &mission, "pseudo-reality"), "std_dev_deg");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_02_outside_cycles_are_refused() {
+    let dir = temp_dir("hostile-02");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let stop = builtin("missions", "stop");
+    let cycle = stop.replace(
+        "[[regions]]\nname = \"white-spot\"\ndisc = { center_m = [0.6, 0.8], radius_m = 0.1 }\n",
+        "[[regions]]\nname = \"white-spot\"\noutside = \"other\"\n\n[[regions]]\nname = \"other\"\noutside = \"white-spot\"\n",
+    );
+    assert_ne!(cycle, stop);
+    let mission = write(&dir, "cycle.toml", &cycle);
+    refused(&evaluate(&controller, &mission, "design"), "outside");
+    // A trace that embeds such a mission: replay refuses it too.
+    let trace = dir.join("t.jsonl");
+    let good = dir.join("good.jsonl");
+    succeeded(&gianduja(&[
+        "evaluate",
+        &controller,
+        "--mission",
+        "stop",
+        "--runs",
+        "1",
+        "--trace",
+        good.to_str().unwrap(),
+    ]));
+    let text = std::fs::read_to_string(&good).unwrap();
+    let (header, steps) = text.split_once('\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_str(header).unwrap();
+    header["mission"]["toml"] = serde_json::Value::String(cycle);
+    std::fs::write(&trace, format!("{header}\n{steps}")).unwrap();
+    let page = dir.join("page.html");
+    refused(&gianduja(&["replay", trace.to_str().unwrap(), "-o", page.to_str().unwrap()]), "outside");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Starts `sim-serve` on any free port with `args`; returns it and its port.
+fn serve(args: &[&str]) -> (Child, u16) {
+    let mut child = Command::new(gianduja_bin())
+        .args(["sim-serve", "--port", "0"])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = Vec::new();
+    let stdout = child.stdout.as_mut().unwrap();
+    let mut byte = [0u8; 1];
+    while stdout.read(&mut byte).unwrap() == 1 && byte[0] != b'\n' {
+        first.push(byte[0]);
+    }
+    let first = String::from_utf8(first).unwrap();
+    let port = first.trim().rsplit(':').next().unwrap().parse().unwrap_or_else(|_| panic!("{first}"));
+    (child, port)
+}
+
+/// Connects, says Hello, and returns the stream with the server's answer.
+fn hello(port: u16) -> (TcpStream, ServerMessage) {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+    let reply = read_frame(&mut s).expect("an answer to Hello within 10 s");
+    (s, reply)
+}
+
+#[test]
+fn item_03_a_reset_client_does_not_end_sim_serve() {
+    let (server, port) = serve(&["--mission", "stop", "--join-timeout", "3"]);
+    // Hello, then at once a reset (SO_LINGER 0 makes close send RST), before the server has
+    // answered: "Connection reset by peer" used to end the whole session.
+    for _ in 0..3 {
+        let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+        let linger = nix::libc::linger { l_onoff: 1, l_linger: 0 };
+        nix::sys::socket::setsockopt(&s, nix::sys::socket::sockopt::Linger, &linger).unwrap();
+        drop(s);
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    // The server still takes robots.
+    let (_second, reply) = hello(port);
+    assert!(matches!(reply, ServerMessage::Welcome { .. }), "{reply:?}");
+    let out = wait_limited(server, LIMIT, "sim-serve");
+    let e = stderr(&out);
+    assert!(!out.status.success());
+    assert!(e.contains("of 20 robots joined"), "it must end by its join timeout, not by the reset:\n{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn item_04_a_trickling_client_cannot_hold_the_join_phase() {
+    let (server, port) = serve(&["--mission", "stop", "--join-timeout", "2"]);
+    let started = Instant::now();
+    let trickler = std::thread::spawn(move || {
+        let Ok(mut s) = TcpStream::connect(("127.0.0.1", port)) else { return };
+        // A length prefix of 65536, then one byte a second.
+        if s.write_all(&65536u32.to_le_bytes()).is_err() {
+            return;
+        }
+        for _ in 0..30 {
+            std::thread::sleep(Duration::from_secs(1));
+            if s.write_all(&[0]).is_err() {
+                return;
+            }
+        }
+    });
+    let out = wait_limited(server, LIMIT, "sim-serve");
+    let took = started.elapsed();
+    let e = stderr(&out);
+    assert!(!out.status.success() && e.contains("only 0 of 20 robots joined"), "{e}");
+    assert!(took < Duration::from_secs(10), "the join phase lasted {took:?} with a 2 s timeout");
+    drop(trickler);
+}
+
+/// A plan whose two methods' results are written by hand (no design runs): the report of it.
+fn fabricated_experiment(dir: &Path, name: &str, models: &[&str]) -> PathBuf {
+    let root = dir.join("experiment");
+    let designs = root.join("designs");
+    std::fs::create_dir_all(&designs).unwrap();
+    let quoted: Vec<String> = models.iter().map(|m| format!("{m:?}")).collect();
+    std::fs::write(
+        root.join("plan.toml"),
+        format!(
+            "name = {name:?}\nmethods = [\"chocolate\", \"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 2\n\
+             budget = 1000\nseed = 1\nevaluations = 1\nmodels = [{}]\n",
+            quoted.join(", ")
+        ),
+    )
+    .unwrap();
+    let mut id = 0;
+    for method in ["chocolate", "gianduja"] {
+        for index in 0..2 {
+            let d = designs.join(format!("{id:04}-stop-{method}-{index}"));
+            std::fs::create_dir_all(&d).unwrap();
+            let string = if method == "chocolate" { "--nstates 1 --s0 0 --rwm0 5" } else { EXPLORER };
+            let file = d.join("controller.gfsm");
+            succeeded(&gianduja(&[
+                "controller",
+                "import",
+                "--method",
+                method,
+                "--automode",
+                string,
+                "-o",
+                file.to_str().unwrap(),
+            ]));
+            let scores: serde_json::Map<String, serde_json::Value> = models
+                .iter()
+                .enumerate()
+                .map(|(k, m)| (m.to_string(), serde_json::json!([1000.0 * (id + k + 1) as f64])))
+                .collect();
+            let result = serde_json::json!({
+                "id": id, "method": method, "mission": "stop", "index": index, "seed": id, "budget": 1000,
+                "controller": "controller.gfsm", "design_mean_score": 100.0, "scores": scores, "seconds": 1.0,
+            });
+            std::fs::write(d.join("result.json"), result.to_string()).unwrap();
+            id += 1;
+        }
+    }
+    root
+}
+
+#[test]
+fn item_06_and_11_reports_escape_names_and_take_model_paths() {
+    let dir = temp_dir("hostile-06");
+    let model = write(&dir, "x.toml", &builtin("models", "design"));
+    let relative = format!("../{}", Path::new(&model).file_name().unwrap().to_string_lossy());
+    let root = fabricated_experiment(&dir, "<script>alert(1)</script> & co", &["design", &relative]);
+    let out = gianduja(&["report", root.to_str().unwrap()]);
+    succeeded(&out);
+    let html = std::fs::read_to_string(root.join("report.html")).unwrap();
+    assert!(!html.contains("<script>alert(1)"), "the plan's name went raw into the page");
+    assert!(html.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp; co"));
+    // The model given as a path got a figure whose name has no `/`.
+    let figures: Vec<String> = std::fs::read_dir(root.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(figures.iter().any(|f| f.starts_with("friedman-") && f.contains("x-toml")), "{figures:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn mkfifo(path: &Path) {
+    assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
+}
+
+/// Reads everything written to the FIFO at `path`, on a thread.
+fn drain(path: &Path) -> std::thread::JoinHandle<Vec<u8>> {
+    let path = path.to_path_buf();
+    std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        std::fs::File::open(&path).unwrap().read_to_end(&mut bytes).unwrap();
+        bytes
+    })
+}
+
+/// What the reader of [`drain`] got, once the writer is done. If the writer never opened the
+/// FIFO (it replaced it, say), the reader is still waiting in `open`: open it for writing once,
+/// without blocking, so that the reader sees an empty stream instead of waiting for ever.
+fn drained(path: &Path, reader: std::thread::JoinHandle<Vec<u8>>) -> Vec<u8> {
+    std::thread::sleep(Duration::from_millis(100));
+    if !reader.is_finished() {
+        use std::os::unix::fs::OpenOptionsExt;
+        let _ = std::fs::OpenOptions::new().write(true).custom_flags(nix::libc::O_NONBLOCK).open(path);
+    }
+    reader.join().unwrap()
+}
+
+fn is_fifo(path: &Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(path).unwrap().file_type().is_fifo()
+}
+
+#[test]
+fn item_07_special_files_are_written_to_not_replaced() {
+    let dir = temp_dir("hostile-07");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // `controller convert` into a FIFO: its reader gets the text, and the FIFO stays.
+    let fifo = dir.join("out.toml");
+    mkfifo(&fifo);
+    let reader = drain(&fifo);
+    succeeded(&gianduja(&["controller", "convert", &controller, fifo.to_str().unwrap()]));
+    assert!(is_fifo(&fifo), "the FIFO was replaced");
+    let got = drained(&fifo, reader);
+    let file = dir.join("plain.toml");
+    succeeded(&gianduja(&["controller", "convert", &controller, file.to_str().unwrap()]));
+    assert_eq!(got, std::fs::read(&file).unwrap());
+    // A trace into a FIFO, likewise.
+    let trace = dir.join("trace.jsonl");
+    mkfifo(&trace);
+    let reader = drain(&trace);
+    succeeded(&gianduja(&[
+        "evaluate",
+        &controller,
+        "--mission",
+        "stop",
+        "--runs",
+        "1",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]));
+    assert!(is_fifo(&trace), "the FIFO was replaced");
+    let got = String::from_utf8(drained(&trace, reader)).unwrap();
+    assert!(got.starts_with('{') && got.contains("gianduja-trace"), "{}", &got[..got.len().min(200)]);
+    // A directory is refused, not replaced.
+    let target = dir.join("adir.toml");
+    std::fs::create_dir(&target).unwrap();
+    refused(&gianduja(&["controller", "convert", &controller, target.to_str().unwrap()]), "adir.toml");
+    assert!(target.is_dir());
+    // /dev/full: the write fails and says so (the device is left alone).
+    if Path::new("/dev/full").exists() {
+        let out = gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", "/dev/full"]);
+        refused(&out, "/dev/full");
+        assert!(!std::fs::symlink_metadata("/dev/full").unwrap().is_file());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn score_tracking(file: &str) -> Output {
+    gianduja(&["score-tracking", "--mission", "stop", file])
+}
+
+#[test]
+fn item_08_empty_or_truncated_tracking_files_are_errors() {
+    let dir = temp_dir("hostile-08");
+    refused(&score_tracking(&write(&dir, "empty.csv", "")), "empty.csv");
+    refused(&score_tracking(&write(&dir, "header.csv", "step,robot,x_m,y_m\n")), "no positions");
+    // Two steps of a 1200-step mission: truncated.
+    let mut short = String::from("step,robot,x_m,y_m\n");
+    for step in 1..=2 {
+        for robot in 0..20 {
+            short.push_str(&format!("{step},{robot},0.1,{}\n", f64::from(robot) / 10.0));
+        }
+    }
+    let out = score_tracking(&write(&dir, "short.csv", &short));
+    refused(&out, "short.csv");
+    refused(&out, "has 2 steps, mission stop lasts 1200");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_09_robot_users_and_hosts_cannot_be_ssh_options() {
+    let dir = temp_dir("hostile-09");
+    for (field, value) in [
+        ("user", "-oProxyCommand=touch /tmp/pwned"),
+        ("host", "-oProxyCommand=x"),
+        ("name", "-epuck01"),
+        ("user", "a b"),
+    ] {
+        let mut entry = std::collections::BTreeMap::from([
+            ("name", "epuck01".to_string()),
+            ("host", "127.0.0.1".to_string()),
+            ("user", "pi".to_string()),
+        ]);
+        entry.insert(field, value.to_string());
+        let toml: String = entry.iter().map(|(k, v)| format!("{k} = {v:?}\n")).collect();
+        let robots = write(&dir, "robots.toml", &format!("[[robots]]\nid = 1\n{toml}"));
+        let out = gianduja(&["swarm", "status", "--robots", &robots]);
+        refused(&out, field);
+        assert!(String::from_utf8_lossy(&out.stdout).is_empty(), "nothing may be tried on any robot");
+    }
+    assert!(!Path::new("/tmp/pwned").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_10_names_that_would_inject_r_are_refused() {
+    let dir = temp_dir("hostile-10");
+    let name = dir.join("m\nsystem(\"touch pwned\")\n.toml");
+    std::fs::write(&name, builtin("missions", "stop")).unwrap();
+    let out = gianduja(&[
+        "irace",
+        "export",
+        "--method",
+        "gianduja",
+        "--mission",
+        name.to_str().unwrap(),
+        dir.join("scenario").to_str().unwrap(),
+    ]);
+    refused(&out, "mission");
+    assert!(!dir.join("scenario").join("scenario.txt").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_12_absurd_numbers_are_refused_at_parse_time() {
+    let dir = temp_dir("hostile-12");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let huge = "18446744073709551615";
+    for runs in [huge, "4000000000"] {
+        refused(&gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", runs]), "--runs");
+    }
+    refused(&gianduja(&["design", "--mission", "stop", "--method", "gianduja", "--budget", huge]), "--budget");
+    let plan = write(
+        &dir,
+        "plan.toml",
+        "methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 4294967295\nbudget = 2000\nseed = 1\n",
+    );
+    refused(&gianduja(&["experiment", &plan, "-o", dir.join("e").to_str().unwrap()]), "designs");
+    let track = write(&dir, "t.csv", "step,robot,x_m,y_m\n4294967295,4294967295,0,0\n");
+    refused(&score_tracking(&track), "t.csv");
+    for (flag, value) in [
+        ("--join-timeout", "nan"),
+        ("--join-timeout", "inf"),
+        ("--join-timeout", "-1"),
+        ("--step-timeout", "-1"),
+        ("--step-timeout", "0"),
+    ] {
+        refused(&gianduja(&["sim-serve", "--mission", "stop", "--port", "0", &format!("{flag}={value}")]), flag);
+    }
+    let runtime = runtime_bin();
+    let out = run(&runtime, &["run", &controller, "--backend", "sim=127.0.0.1:9", "--timeout", "inf"]);
+    refused(&out, "--timeout");
+    assert_eq!(out.status.code(), Some(2), "bad usage");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_13_nonsense_in_files_is_refused() {
+    let dir = temp_dir("hostile-13");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let stop = builtin("missions", "stop");
+    let missions = [
+        ("apothem", stop.replace("kind = \"dodecagon\"", "kind = \"dodecagon\"\napothem_m = inf"), "apothem"),
+        ("centre", stop.replace("center_m = [0.6, 0.8]", "center_m = [nan, 0.8]"), "center_m"),
+        ("radius", stop.replace("radius_m = 0.1", "radius_m = nan"), "radius_m"),
+        ("constant", with_line(&stop, "constant = 48000", "constant = nan"), "constant"),
+        (
+            "twice",
+            stop.replace(
+                "[[floor]]",
+                "[[regions]]\nname = \"white-spot\"\ndisc = { center_m = [0.0, 0.0], radius_m = 0.1 }\n\n[[floor]]",
+            ),
+            "white-spot",
+        ),
+    ];
+    for (name, text, needle) in missions {
+        let path = write(&dir, &format!("{name}.toml"), &text);
+        refused(&evaluate(&controller, &path, "design"), needle);
+    }
+    let band = stop.replace(
+        "[[floor]]",
+        "[[regions]]\nname = \"band\"\nband = { point_m = [0.0, 0.0], normal = [0.0, 1.0], width_m = nan }\n\n[[floor]]",
+    );
+    refused(&evaluate(&controller, &write(&dir, "band.toml", &band), "design"), "width_m");
+    let light = with_line(&builtin("missions", "decision"), "intensity", "intensity = nan");
+    refused(&evaluate(&controller, &write(&dir, "light.toml", &light), "design"), "intensity");
+    let model = builtin("models", "pseudo-reality");
+    let scale = write(&dir, "scale.toml", &with_line(&model, "scale_cm", "scale_cm = nan"));
+    refused(&evaluate(&controller, "stop", &scale), "scale_cm");
+    let speed = write(&dir, "speed.toml", &with_line(&model, "scale_m_s", "scale_m_s = inf"));
+    refused(&evaluate(&controller, "stop", &speed), "scale_m_s");
+    // Controllers: text version 0, two method lines, a key twice, /dev/zero.
+    let text = dir.join("c.toml");
+    succeeded(&gianduja(&["controller", "convert", &controller, text.to_str().unwrap()]));
+    let zero = write(&dir, "zero.toml", &format!("version = 0\n{}", std::fs::read_to_string(&text).unwrap()));
+    refused(&evaluate(&zero, "stop", "design"), "version 0");
+    let two = write(&dir, "two.automode", &format!("# method: gianduja\n# method: chocolate\n{EXPLORER}\n"));
+    refused(&evaluate(&two, "stop", "design"), "two `# method:` lines");
+    let twice = write(&dir, "twice.automode", "# method: gianduja\n--nstates 1 --s0 2 --rep0 1 --brd0 0 --rep0 4\n");
+    refused(&evaluate(&twice, "stop", "design"), "`--rep0` is given twice");
+    if Path::new("/dev/zero").exists() {
+        let endless = dir.join("endless.gfsm");
+        std::os::unix::fs::symlink("/dev/zero", &endless).unwrap();
+        refused(&evaluate(endless.to_str().unwrap(), "stop", "design"), "longer than");
+        refused(&run(&runtime_bin(), &["verify", endless.to_str().unwrap()]), "longer than");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn item_14_messages_say_what_happened_once() {
+    let dir = temp_dir("hostile-14");
+    // A chain that repeated itself: "at most 4: state 0: 5 outgoing ...".
+    let controller = import(&dir, "c", "chocolate", "--nstates 2 --s0 1 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.3 --s1 1");
+    let text = dir.join("c.toml");
+    succeeded(&gianduja(&["controller", "convert", &controller, text.to_str().unwrap()]));
+    let t = std::fs::read_to_string(&text).unwrap();
+    let (head, tail) = t.split_at(t.find("[[state.transition]]").unwrap());
+    let (block, rest) = tail.split_at(tail.find("[[state]]").unwrap());
+    let five = write(&dir, "five.toml", &format!("{head}{}{rest}", block.repeat(5)));
+    let out = evaluate(&five, "stop", "design");
+    refused(&out, "5 outgoing transitions");
+    assert_eq!(stderr(&out).matches("5 outgoing transitions").count(), 1, "{}", stderr(&out));
+    // A duration shorter than a step says so.
+    let short = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 0.04");
+    let out = evaluate(&controller, &write(&dir, "short.toml", &short), "design");
+    refused(&out, "duration_s");
+    assert!(!stderr(&out).contains("expected a positive duration"), "{}", stderr(&out));
+    // A simulator that never answers: a timeout in words, not "Resource temporarily unavailable".
+    let silent = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = silent.local_addr().unwrap().port();
+    let keep = std::thread::spawn(move || {
+        let (connection, _) = silent.accept().unwrap();
+        std::thread::sleep(Duration::from_secs(5));
+        drop(connection);
+    });
+    let out =
+        run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "1"]);
+    refused(&out, "within 1.0 s");
+    assert!(!stderr(&out).contains("os error"), "{}", stderr(&out));
+    keep.join().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
