@@ -92,8 +92,18 @@ pub struct Interrupted {
 /// Where a design reports progress.
 pub trait Progress {
     /// `used` of `budget` simulations done; `phase` says which iteration or generation; `best`
-    /// is the best mean score so far.
-    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>);
+    /// is the best mean score so far, with the number of runs it is the mean of.
+    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>);
+}
+
+/// The best candidate's mean score, and over how many runs: an elite's mean over more
+/// instances can fall, which the progress line should not leave unexplained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Best {
+    /// Mean score.
+    pub score: f64,
+    /// Runs it is the mean of.
+    pub runs: usize,
 }
 
 /// Progress that goes nowhere.
@@ -101,7 +111,7 @@ pub trait Progress {
 pub struct Silent;
 
 impl Progress for Silent {
-    fn update(&mut self, _: u64, _: u64, _: &str, _: Option<f64>) {}
+    fn update(&mut self, _: u64, _: u64, _: &str, _: Option<Best>) {}
 }
 
 /// The smallest budget `optimizer` accepts for `method`.
@@ -267,7 +277,7 @@ impl Runner<'_> {
         &mut self,
         items: Vec<((u32, u32), Controller, u64)>,
         phase: &str,
-        best: Option<f64>,
+        best: Option<Best>,
     ) -> Result<Vec<f64>> {
         let interrupted = self.interrupt.load(Ordering::SeqCst) || self.stop_after.is_some_and(|n| self.used >= n);
         let mut out = vec![f64::NAN; items.len()];
@@ -316,8 +326,17 @@ impl Runner<'_> {
     }
 }
 
+/// "iteration 3/9", or "iteration 11 (past the 9 planned)" when budget was left over.
 fn phase_text(p: &Phase) -> String {
-    format!("{} {}/{}", p.name, p.index, p.of)
+    if p.index > p.of {
+        format!("{} {} (past the {} planned)", p.name, p.index, p.of)
+    } else {
+        format!("{} {}/{}", p.name, p.index, p.of)
+    }
+}
+
+fn best_of(p: &Phase) -> Option<Best> {
+    p.best_cost.map(|c| Best { score: -c, runs: p.best_runs })
 }
 
 impl Evaluator for Runner<'_> {
@@ -327,7 +346,7 @@ impl Evaluator for Runner<'_> {
             let c = self.controller_of(j.config, &configs[j.config].values)?;
             items.push(((j.config as u32, j.row as u32), c, j.run_seed));
         }
-        let scores = self.scores(items, &phase_text(&phase), phase.best_cost.map(|c| -c))?;
+        let scores = self.scores(items, &phase_text(&phase), best_of(&phase))?;
         Ok(scores.into_iter().map(|s| -s).collect())
     }
 }
@@ -343,7 +362,7 @@ impl Scorer for Runner<'_> {
                 ((r.individual as u32, r.seed_index as u32), c, r.run_seed)
             })
             .collect();
-        Runner::scores(self, items, &phase_text(&phase), phase.best_cost.map(|c| -c))
+        Runner::scores(self, items, &phase_text(&phase), best_of(&phase))
     }
 }
 
@@ -480,7 +499,11 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
         };
         let items = seeds.iter().enumerate().map(|(r, &s)| ((k as u32, r as u32), controller.clone(), s)).collect();
         let phase = format!("candidate {}/{candidates}", k + 1);
-        let mean = runner.scores(items, &phase, best.as_ref().map(|(_, b)| *b))?.iter().sum::<f64>() / RUNS as f64;
+        let mean = runner
+            .scores(items, &phase, best.as_ref().map(|&(_, score)| Best { score, runs: RUNS as usize }))?
+            .iter()
+            .sum::<f64>()
+            / RUNS as f64;
         if best.as_ref().is_none_or(|(_, b)| mean > *b) {
             best = Some((controller, mean));
         }
@@ -488,4 +511,17 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
     let (controller, score) = best.ok_or_else(|| anyhow!("no candidate"))?;
     log.line(json!({"candidates": candidates, "used": runner.used, "best_mean_score": score, "automode": automode::write(&controller).ok()}));
     Ok((controller, score))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iterations_past_the_plan_say_so() {
+        let phase = |index, of| Phase { name: "iteration", index, of, best_cost: Some(-3.0), best_runs: 5 };
+        assert_eq!(phase_text(&phase(3, 9)), "iteration 3/9");
+        assert_eq!(phase_text(&phase(11, 9)), "iteration 11 (past the 9 planned)");
+        assert_eq!(best_of(&phase(1, 9)), Some(Best { score: 3.0, runs: 5 }));
+    }
 }

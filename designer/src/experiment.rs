@@ -117,9 +117,14 @@ impl Plan {
     /// Reads and checks a plan file.
     pub fn load(path: &Path) -> Result<Plan> {
         let text = crate::files::read_text(path, crate::files::limit::CONFIG, "plan")?;
-        let plan: Plan = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("plan {}: {}", path.display(), e.to_string().trim_end()))?;
-        plan.check().with_context(|| format!("plan {}", path.display()))?;
+        Plan::parse(&text, &path.display().to_string())
+    }
+
+    /// Reads and checks the text of a plan file (`origin` names it in errors).
+    pub fn parse(text: &str, origin: &str) -> Result<Plan> {
+        let plan: Plan =
+            toml::from_str(text).map_err(|e| anyhow::anyhow!("plan {origin}: {}", e.to_string().trim_end()))?;
+        plan.check().with_context(|| format!("plan {origin}"))?;
         Ok(plan)
     }
 

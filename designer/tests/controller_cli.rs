@@ -68,6 +68,8 @@ fn convert_goes_through_every_form_and_show_draws_the_machine() {
     );
     assert!(gianduja(&["controller", "convert", &p(&gfsm), &p(&toml)]).status.success());
     assert!(gianduja(&["controller", "convert", &p(&toml), &p(&auto)]).status.success());
+    let written = std::fs::read_to_string(&auto).unwrap();
+    assert_eq!(written, format!("# method: gianduja\n{s}\n"), "a method line, the string, a final newline");
     assert!(gianduja(&["controller", "convert", &p(&auto), &p(&back)]).status.success());
     assert_eq!(std::fs::read(&gfsm).unwrap(), std::fs::read(&back).unwrap());
     let out = gianduja(&["controller", "show", &p(&toml), "--dot"]);

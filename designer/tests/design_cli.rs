@@ -28,7 +28,13 @@ fn design(dir: &std::path::Path, name: &str, extra: &[&str]) -> std::process::Ou
 fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     let dir = temp_dir("design");
     let one = design(&dir, "one.gfsm", &["--threads", "1"]);
-    assert!(one.status.success(), "{}", String::from_utf8_lossy(&one.stderr));
+    let said = String::from_utf8_lossy(&one.stderr);
+    assert!(one.status.success(), "{said}");
+    // What a good score is, and what the best on the progress line is a mean of.
+    assert!(said.contains("a run scores at most 48000 (higher is better"), "{said}");
+    assert!(said.contains(" runs)  elapsed"), "{said}");
+    // A log by default, next to the output, as irace keeps one.
+    assert!(std::fs::read_to_string(dir.join("one.gfsm.log")).unwrap().lines().count() >= 1);
     let two = design(&dir, "two.gfsm", &["--threads", "2", "--log", dir.join("two.log").to_str().unwrap()]);
     assert!(two.status.success());
     let a = std::fs::read(dir.join("one.gfsm")).unwrap();

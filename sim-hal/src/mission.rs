@@ -388,6 +388,15 @@ pub enum Objective {
     },
 }
 
+impl Objective {
+    /// The best score a run can get: the constant, from which every objective only subtracts.
+    pub fn ceiling(&self) -> f64 {
+        match *self {
+            Objective::InRegion { constant, .. } | Objective::Stop { constant, .. } => constant,
+        }
+    }
+}
+
 /// A mission, ready to simulate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {

@@ -44,7 +44,8 @@ pub(super) struct Design {
     /// Where to write the controller (.gfsm, .toml or .automode).
     #[arg(short, long, required_unless_present = "resume")]
     output: Option<PathBuf>,
-    /// Write one JSON line per iteration (elites and scores) to this file.
+    /// The log: one JSON line per iteration or generation (elites and scores), as irace keeps
+    /// one (default: the output file with `.log` appended).
     #[arg(long)]
     log: Option<PathBuf>,
     /// Checkpoint file (default: the output file with `.checkpoint` appended).
@@ -70,6 +71,13 @@ enum OptimizerArg {
     Random,
 }
 
+/// `path` with `suffix` appended to its file name (`stop.gfsm` → `stop.gfsm.log`).
+fn appended(path: &std::path::Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = match &a.resume {
         Some(path) => (design::read_checkpoint(path)?, path.clone(), true),
@@ -86,13 +94,9 @@ pub(super) fn run(a: Design) -> Result<()> {
                     OptimizerArg::Random => Optimizer::Random,
                 },
                 output: output.clone(),
-                log: a.log.clone(),
+                log: Some(a.log.clone().unwrap_or_else(|| appended(&output, ".log"))),
             };
-            let checkpoint = a.checkpoint.clone().unwrap_or_else(|| {
-                let mut name = output.into_os_string();
-                name.push(".checkpoint");
-                PathBuf::from(name)
-            });
+            let checkpoint = a.checkpoint.clone().unwrap_or_else(|| appended(&output, ".checkpoint"));
             (request, checkpoint, false)
         }
     };
@@ -129,6 +133,15 @@ pub(super) fn run(a: Design) -> Result<()> {
         request.seed,
         checkpoint.display()
     );
+    if let Ok(mission) = crate::scenario::load_mission(&request.mission) {
+        eprintln!(
+            "{}: {}; a run scores at most {} (higher is better; the progress line's best is the mean \
+             of the best candidate's runs so far, and moves as it gets more)",
+            mission.name,
+            mission.description,
+            mission.objective.ceiling()
+        );
+    }
     let mut progress = Line::new(tty);
     let options = RunOptions {
         threads: a.threads,

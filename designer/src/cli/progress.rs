@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use crate::design::Progress;
+use crate::design::{Best, Progress};
 
 /// A progress line on stderr: redrawn in place on a terminal, every 15 s otherwise.
 pub(super) struct Line {
@@ -13,7 +13,7 @@ pub(super) struct Line {
 }
 
 impl Progress for Line {
-    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<f64>) {
+    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>) {
         let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
         if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
             return;
@@ -23,7 +23,7 @@ impl Progress for Line {
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
         let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
-        let best = best.map_or(String::from("-"), |b| format!("{b:.1}"));
+        let best = best_text(best);
         let text = format!(
             "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
             fraction * 100.0,
@@ -53,8 +53,32 @@ impl Line {
     }
 }
 
+/// "best 31293.4 (mean of 24 runs)": the elite's mean, which moves as it gets more runs.
+fn best_text(best: Option<Best>) -> String {
+    match best {
+        None => "-".into(),
+        Some(Best { score, runs: 0 }) => format!("{score:.1}"),
+        Some(Best { score, runs: 1 }) => format!("{score:.1} (1 run)"),
+        Some(Best { score, runs }) => format!("{score:.1} (mean of {runs} runs)"),
+    }
+}
+
 /// Hours and minutes, or minutes and seconds.
 pub(super) fn clock(seconds: f64) -> String {
     let s = seconds.round() as u64;
     if s >= 3600 { format!("{}h{:02}m", s / 3600, (s % 3600) / 60) } else { format!("{}m{:02}s", s / 60, s % 60) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_best_says_what_it_is_a_mean_of() {
+        assert_eq!(best_text(None), "-");
+        assert_eq!(best_text(Some(Best { score: 31293.44, runs: 24 })), "31293.4 (mean of 24 runs)");
+        assert_eq!(best_text(Some(Best { score: 5.0, runs: 1 })), "5.0 (1 run)");
+        assert_eq!(clock(3725.0), "1h02m");
+        assert_eq!(clock(61.0), "1m01s");
+    }
 }

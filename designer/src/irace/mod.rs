@@ -105,6 +105,9 @@ pub struct Phase {
     pub of: usize,
     /// Best mean cost known so far (lower is better).
     pub best_cost: Option<f64>,
+    /// How many runs that mean is over (it moves as runs are added: an elite's mean over more
+    /// instances can fall).
+    pub best_runs: usize,
 }
 
 /// Evaluates batches of jobs: the cost (−score) of each, in order.
@@ -268,8 +271,15 @@ impl<'s> Irace<'s> {
             let race_set = self.sample(j, (n_j - n_elite) as usize);
             let order = self.race_order(j, remaining);
             let before = self.used;
-            let best_cost = self.elite_report().first().map(|e| e.mean_cost);
-            let phase = Phase { name: "iteration", index: j, of: self.nb_iterations, best_cost };
+            let best = self.elite_report().first().map(|e| (e.mean_cost, e.runs));
+            // `of` is the plan made at the start; iterations past it use budget left over.
+            let phase = Phase {
+                name: "iteration",
+                index: j,
+                of: iterations(self.d),
+                best_cost: best.map(|b| b.0),
+                best_runs: best.map_or(0, |b| b.1),
+            };
             let survivors = self.race(&race_set, &order, b_j, evaluator, phase)?;
             remaining = remaining.saturating_sub(self.used - before);
             self.select_elites(&survivors);
