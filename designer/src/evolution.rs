@@ -137,13 +137,7 @@ pub fn evolve(
             .collect();
         seed_index += RUNS;
         let best_cost = ranked.first().map(|&(_, s)| -s);
-        let phase = Phase {
-            name: "generation",
-            index: g as usize + 1,
-            of: g_max as usize,
-            best_cost,
-            best_runs: RUNS as usize,
-        };
+        let phase = Phase { name: "generation", index: g as usize + 1, of: g_max as usize, best_cost, best_runs: RUNS };
         let scores = scorer.scores(&runs, &population, phase)?;
         used += runs.len() as u64;
         ranked = population
@@ -189,7 +183,7 @@ pub fn evolve(
         index: g_max as usize,
         of: g_max as usize,
         best_cost: ranked.first().map(|&(_, s)| -s),
-        best_runs: RUNS as usize,
+        best_runs: RUNS,
     };
     let scores = scorer.scores(&runs, &finalists, phase)?;
     let means: Vec<f64> = (0..finalists.len())
