@@ -1,8 +1,8 @@
 //! Iterated racing on a synthetic target with a known optimum (no simulation): it finds the
 //! optimum within a small budget and beats uniform random search at equal budget.
 
-use designer::irace::{Configuration, Evaluator, Irace, Job, Phase, Settings, minimum_budget};
-use designer::space::{Space, Values};
+use designer::optimise::irace::{Configuration, Evaluator, Irace, Job, Phase, Settings, minimum_budget};
+use designer::optimise::space::{Space, Values};
 use fsm_format::{Behaviour, Condition, Controller, Method};
 use hal::rng::{Draw, derive_seed, generator};
 
@@ -89,7 +89,7 @@ fn minimum_budgets_follow_irace() {
     // d = 137 for Gianduja: I = floor(2 + log2 137) = 9 iterations and survivors;
     // (9 + 1)·9·(5 + 1 + (9 − 5)·1 + 5·1) = 1350.
     let space = Space::of(Method::Gianduja).unwrap();
-    assert_eq!(designer::irace::iterations(space.dimension()), 9);
+    assert_eq!(designer::optimise::irace::iterations(space.dimension()), 9);
     assert_eq!(minimum_budget(space.dimension(), &Settings::new(0)), 1350);
     // d = 3: I = floor(2 + 1.58) = 3 ≤ 5: (3 + 1)·3·(5 + 1 + 2·1) = 96.
     assert_eq!(minimum_budget(3, &Settings::new(0)), 96);

@@ -3,7 +3,9 @@
 //! error or a value, never a panic, and never an allocation sized by a number in the file.
 
 use designer::experiment::Plan;
-use designer::{replay, robots, tracking};
+use designer::experiment::tracking;
+use designer::fleet::robots;
+use designer::view::replay;
 use proptest::prelude::*;
 
 /// Values a careless or hostile file could hold where a number is expected.

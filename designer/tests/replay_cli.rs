@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{gianduja, temp_dir};
-use designer::replay::{self, Trace, View};
+use designer::view::replay::{self, Trace, View};
 
 /// A Gianduja2 controller for beacon-stop: explore, stop on white and broadcast there.
 const STRING: &str = "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1 --brd1 10";

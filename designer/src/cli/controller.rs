@@ -97,7 +97,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                     strict,
                     "cannot import the AutoMoDe string",
                 )?,
-                (None, Some(line)) => crate::interop::from_irace_line(method, &line)?,
+                (None, Some(line)) => crate::optimise::interop::from_irace_line(method, &line)?,
                 (None, None) => unreachable!("clap requires one"),
             };
             write_controller(&output, &controller)?;
@@ -156,10 +156,10 @@ fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &
     let dot = describe::dot(c);
     let graphviz = || std::process::Command::new("dot").arg("-V").output().is_ok_and(|o| o.status.success());
     match (dot, renderer) {
-        (None, _) => Ok((crate::diagram::svg(c), "gianduja (a network: its weight matrix as a heat map)")),
-        (Some(_), Renderer::Own) => Ok((crate::diagram::svg(c), "gianduja's own layout")),
+        (None, _) => Ok((crate::view::diagram::svg(c), "gianduja (a network: its weight matrix as a heat map)")),
+        (Some(_), Renderer::Own) => Ok((crate::view::diagram::svg(c), "gianduja's own layout")),
         (Some(_), Renderer::Auto) if !graphviz() => {
-            Ok((crate::diagram::svg(c), "gianduja's own layout (Graphviz is not installed)"))
+            Ok((crate::view::diagram::svg(c), "gianduja's own layout (Graphviz is not installed)"))
         }
         (Some(dot), _) => {
             use std::io::Write;

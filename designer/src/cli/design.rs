@@ -8,9 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use fsm_format::{Method, automode, describe};
 
+use super::mpi;
 use super::progress::Line;
-use super::ranks;
-use crate::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
+use crate::optimise::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
 pub(super) static INTERRUPT: AtomicBool = AtomicBool::new(false);
@@ -101,10 +101,10 @@ pub(super) fn run(a: Design) -> Result<()> {
         }
     };
     // Refuse bad requests before anything starts.
-    let local = crate::engine::Local::new(design::check(&request)?, a.threads);
+    let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
     let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
-    let mpi = ranks::start(a.mpi)?;
-    if let Some(worker) = mpi.as_ref().and_then(|m| m.worker()) {
+    let ranks = mpi::start(a.mpi)?;
+    if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {
         // Not rank 0: simulate what rank 0 asks, until it is done.
         return worker.serve(local);
     }
@@ -116,7 +116,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         );
     }
     let tty = std::io::stderr().is_terminal();
-    if let Some(m) = &mpi {
+    if let Some(m) = &ranks {
         eprintln!(
             "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
              resume with gianduja design --resume {}",
@@ -133,7 +133,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         request.seed,
         checkpoint.display()
     );
-    if let Ok(mission) = crate::scenario::load_mission(&request.mission) {
+    if let Ok(mission) = crate::evaluate::scenario::load_mission(&request.mission) {
         eprintln!(
             "{}: {}; a run scores at most {} (higher is better; the progress line's best is the mean \
              of the best candidate's runs so far, and moves as it gets more)",
@@ -150,7 +150,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         interrupt: &INTERRUPT,
         stop_after: a.stop_after,
     };
-    let result = match &mpi {
+    let result = match &ranks {
         Some(m) => m.design(&request, options, &mut progress, local.clone()),
         None => design::design_on(&request, options, &mut progress, &local),
     };
@@ -186,7 +186,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         if outcome.replayed > 0 { format!(", {} read from the checkpoint", outcome.replayed) } else { String::new() },
         outcome.mean_score
     );
-    report_time(&outcome, &local, mpi.is_some());
+    report_time(&outcome, &local, ranks.is_some());
     crate::files::warn_unreachable(c, &request.output.display().to_string());
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
@@ -197,7 +197,7 @@ pub(super) fn run(a: Design) -> Result<()> {
 
 /// Where the design's wall time went: the simulations themselves (core time over threads),
 /// the optimiser and bookkeeping, and threads waiting for each other at the end of a batch.
-fn report_time(outcome: &design::Outcome, local: &crate::engine::Local, mpi: bool) {
+fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threads, mpi: bool) {
     let (inside, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());
     if mpi {
         eprintln!(

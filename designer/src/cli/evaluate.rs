@@ -6,12 +6,12 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use serde_json::json;
 
-use crate::engine::{Engine, Local, Task};
+use crate::evaluate::engine::{Engine, Task, Threads};
+use crate::evaluate::scenario::{Scenario, cannot_hear};
 use crate::evaluate::{run_observed, run_seed};
+use crate::experiment::stats::Summary;
 use crate::files::{read_controller, write_atomic};
-use crate::scenario::{Scenario, cannot_hear};
-use crate::stats::Summary;
-use crate::trace::Recorder;
+use crate::view::trace::Recorder;
 
 #[derive(Debug, Args)]
 pub(super) struct Evaluate {
@@ -87,7 +87,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         return run_argos(&a, &controller, &scenario, &seeds);
     }
     let tasks: Vec<Task<'_>> = seeds.iter().map(|&s| Task { controller: &controller, run_seed: s }).collect();
-    let engine = Local::new(scenario, a.threads);
+    let engine = Threads::new(scenario, a.threads);
     let scores = engine.scores(&tasks)?;
     let scenario = engine.scenario();
 
@@ -109,7 +109,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
             eprintln!("wrote trace of run {} to {}", a.trace_run, path.display());
         }
         if let Some(page) = &a.replay {
-            let trace = crate::replay::read(&text, "the traced run")?;
+            let trace = crate::view::replay::read(&text, "the traced run")?;
             super::replay::write_page(&trace, page)?;
         }
     }
@@ -168,11 +168,12 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
     if scenario.model.name != "design" {
         bail!("the ARGoS3 engine runs the mission files' own model (the design model), not `{}`", a.model);
     }
-    let config = crate::argos::ArgosConfig::load(a.argos_config.as_deref())?;
+    let config = crate::evaluate::argos::ArgosConfig::load(a.argos_config.as_deref())?;
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
-    let (runs, cpu) = crate::argos::evaluate(&config, controller, &scenario.mission, seeds, threads, &mut |w| {
-        eprintln!("warning: {w}")
-    })?;
+    let (runs, cpu) =
+        crate::evaluate::argos::evaluate(&config, controller, &scenario.mission, seeds, threads, &mut |w| {
+            eprintln!("warning: {w}")
+        })?;
     let scores: Vec<f64> = runs.iter().map(|r| r.printed.score).collect();
     let summary = Summary::of(&scores).expect("at least one run");
     let cpu_per_run = cpu.as_secs_f64() / runs.len() as f64;

@@ -8,10 +8,10 @@ use clap::Args;
 
 use super::design::INTERRUPT;
 use super::progress::{Line, clock};
-use crate::design::Progress;
+use crate::evaluate::scenario::load_mission;
 use crate::experiment::{self, Layout, Plan, Planned, Status};
 use crate::files::write_atomic;
-use crate::scenario::load_mission;
+use crate::optimise::design::Progress;
 
 #[derive(Debug, Args)]
 pub(super) struct Experiment {
@@ -89,7 +89,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         return write_slurm(&a, &plan, &root);
     }
     let _ = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst));
-    let mpi = super::ranks::start(a.mpi)?;
+    let mpi = super::mpi::start(a.mpi)?;
     let share = match (&mpi, a.only) {
         (Some(m), _) => experiment::Share::Rank { rank: m.rank(), ranks: m.ranks() },
         (None, Some(id)) => experiment::Share::Only(id),
@@ -121,7 +121,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     }
     match outcome {
         Ok(()) => {}
-        Err(e) if e.downcast_ref::<crate::design::Interrupted>().is_some() => {
+        Err(e) if e.downcast_ref::<crate::optimise::design::Interrupted>().is_some() => {
             eprintln!("\n{e}\nrun the same command again to continue");
             std::process::exit(130);
         }
@@ -228,13 +228,13 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
         let mission = load_mission(&p.mission)?;
         let file = dir.join(f[1]);
-        let steps = crate::tracking::read(
+        let steps = crate::experiment::tracking::read(
             &crate::files::read_text(&file, crate::files::limit::DATA, "tracking file")?,
             &file.display().to_string(),
         )?;
         let start = if f[3].is_empty() { None } else { Some(f[3].parse().context("beacon_start_step")?) };
         let case = if f[2].is_empty() { None } else { Some(f[2]) };
-        let score = crate::tracking::score(&mission, &steps, case, start)
+        let score = crate::experiment::tracking::score(&mission, &steps, case, start)
             .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
         scores.entry(id).or_default().push(score);
     }
@@ -254,7 +254,7 @@ pub(super) struct Report {
 }
 
 pub(super) fn report(a: Report) -> Result<()> {
-    let w = crate::report::report(&a.dir)?;
+    let w = crate::experiment::report::report(&a.dir)?;
     println!(
         "{} designs merged: {}, {}, {}, {} figures",
         w.designs,
@@ -284,12 +284,12 @@ pub(super) struct ScoreTracking {
 pub(super) fn score_tracking(a: ScoreTracking) -> Result<()> {
     let mission = load_mission(&a.mission)?;
     let origin = a.track.display().to_string();
-    let steps = crate::tracking::read(
+    let steps = crate::experiment::tracking::read(
         &crate::files::read_text(&a.track, crate::files::limit::DATA, "tracking file")?,
         &origin,
     )?;
-    let score =
-        crate::tracking::score(&mission, &steps, a.case.as_deref(), a.beacon_start).with_context(|| origin.clone())?;
+    let score = crate::experiment::tracking::score(&mission, &steps, a.case.as_deref(), a.beacon_start)
+        .with_context(|| origin.clone())?;
     println!("score {score}");
     Ok(())
 }

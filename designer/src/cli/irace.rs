@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Subcommand;
 use fsm_format::Method;
 
-use crate::interop::{self, Export};
+use crate::optimise::interop::{self, Export};
 
 #[derive(Debug, Subcommand)]
 pub(super) enum Irace {
@@ -42,7 +42,7 @@ pub(super) fn run(command: Irace) -> Result<()> {
     match command {
         Irace::Export { method, mission, model, budget, seed, parallel, instances, dir } => {
             // Check the mission and model now, not in irace's first run.
-            crate::scenario::Scenario::load(&mission, &model)?;
+            crate::evaluate::scenario::Scenario::load(&mission, &model)?;
             let exe = std::env::current_exe().context("locating the gianduja binary")?;
             let e = Export { method, mission, model, budget, seed, parallel, instances };
             interop::export(&dir, &e, &exe)?;

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use crate::argos::ArgosConfig;
+use crate::evaluate::argos::ArgosConfig;
+use crate::evaluate::parity::{Entry, compare, markdown, read_groups};
 use crate::files::write_atomic;
-use crate::parity::{Entry, compare, markdown, read_groups};
 
 #[derive(Debug, Args)]
 pub(super) struct Parity {
@@ -43,7 +43,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
         entries.extend(read_groups(&text, &name, None)?);
     }
     if let Some(n) = a.paper {
-        entries.extend(read_groups(crate::paper::TEXT, "paper", Some(n))?);
+        entries.extend(read_groups(crate::experiment::paper::TEXT, "paper", Some(n))?);
     }
     if entries.is_empty() {
         bail!("no controllers: give lists of `[MISSION METHOD]` groups, or --paper N");

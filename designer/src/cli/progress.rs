@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use crate::design::{Best, Progress};
+use crate::optimise::design::{Best, Progress};
 
 /// A progress line on stderr: redrawn in place on a terminal, every 15 s otherwise.
 pub(super) struct Line {

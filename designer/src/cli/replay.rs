@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::files::write_atomic;
-use crate::replay;
+use crate::view::replay;
 
 #[derive(Debug, Args)]
 pub(super) struct Replay {

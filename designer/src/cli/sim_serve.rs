@@ -6,8 +6,8 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::scenario::Scenario;
-use crate::serve::{Timeouts, serve};
+use crate::evaluate::scenario::Scenario;
+use crate::evaluate::serve::{Timeouts, serve};
 
 #[derive(Debug, Args)]
 pub(super) struct SimServe {

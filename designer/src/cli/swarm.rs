@@ -10,8 +10,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use crate::files::read_controller;
-use crate::robots::{self, RobotSpec};
-use crate::swarm::{self, Board, Operation, Payload, RobotBinary, Row, Start};
+use crate::fleet::robots::{self, RobotSpec};
+use crate::fleet::swarm::{self, Operation, Payload, RobotBinary, RobotProgress, Row, Start};
 
 /// Which robots.
 #[derive(Debug, Args)]
@@ -92,7 +92,7 @@ pub(super) enum Swarm {
 
 /// Runs `operation` with a progress line, prints the table, fails if any robot failed.
 fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) -> Result<()> {
-    let board = Board::new(robots.len());
+    let board = RobotProgress::new(robots.len());
     let names: Vec<String> = robots.iter().map(|r| r.name.clone()).collect();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting tokio")?;
     let tty = std::io::stderr().is_terminal();

@@ -12,11 +12,11 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use fsm_format::{Controller, Method, automode};
 
-use crate::argos::{self, ArgosConfig};
-use crate::engine::{Engine, Local};
+use crate::evaluate::argos::{self, ArgosConfig};
+use crate::evaluate::engine::{Engine, Threads};
 use crate::evaluate::run_seed;
-use crate::scenario::Scenario;
-use crate::stats::{Summary, rank_sum};
+use crate::evaluate::scenario::Scenario;
+use crate::experiment::stats::{Summary, rank_sum};
 
 /// A controller to compare, with the mission it was made for.
 #[derive(Debug, Clone)]
@@ -192,8 +192,8 @@ pub fn compare(
 }
 
 fn ours(scenario: &Scenario, controller: &Controller, seeds: &[u64], threads: usize) -> Result<Scores> {
-    let engine = Local::new(scenario.clone(), threads);
-    let tasks: Vec<_> = seeds.iter().map(|&s| crate::engine::Task { controller, run_seed: s }).collect();
+    let engine = Threads::new(scenario.clone(), threads);
+    let tasks: Vec<_> = seeds.iter().map(|&s| crate::evaluate::engine::Task { controller, run_seed: s }).collect();
     let scores = engine.scores(&tasks)?;
     // The case of each run, from its start (cheap: the world draws it first).
     let mut runs = Vec::with_capacity(seeds.len());

@@ -15,8 +15,8 @@ use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{Engine, Local, Task};
-use crate::scenario::Scenario;
+use crate::evaluate::engine::{Engine, Task, Threads};
+use crate::evaluate::scenario::Scenario;
 
 /// What rank 0 and the others say to each other.
 #[derive(Debug, Serialize, Deserialize)]
@@ -44,7 +44,7 @@ fn receive(world: &SimpleCommunicator, rank: i32) -> Result<Message> {
 
 /// Rank 0's engine: shares every batch with the other ranks.
 pub struct MpiEngine<'w> {
-    local: Local,
+    local: Threads,
     world: &'w SimpleCommunicator,
 }
 
@@ -56,7 +56,7 @@ impl std::fmt::Debug for MpiEngine<'_> {
 
 impl<'w> MpiEngine<'w> {
     /// The engine of rank 0 of `world`, simulating its own share with `local`.
-    pub fn new(local: Local, world: &'w SimpleCommunicator) -> MpiEngine<'w> {
+    pub fn new(local: Threads, world: &'w SimpleCommunicator) -> MpiEngine<'w> {
         MpiEngine { local, world }
     }
 
@@ -116,7 +116,7 @@ impl Drop for MpiEngine<'_> {
 }
 
 /// A rank other than 0: simulates what rank 0 sends, on `local`'s threads, until told to stop.
-pub fn serve(local: &Local, world: &SimpleCommunicator) -> Result<()> {
+pub fn serve(local: &Threads, world: &SimpleCommunicator) -> Result<()> {
     loop {
         match receive(world, 0)? {
             Message::Stop => return Ok(()),

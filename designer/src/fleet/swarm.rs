@@ -17,7 +17,7 @@ use std::time::Duration;
 use tokio::io::AsyncWriteExt;
 use tokio::process::Command;
 
-use crate::robots::RobotSpec;
+use crate::fleet::robots::RobotSpec;
 
 /// How long one remote step may take before it is abandoned.
 const STEP_TIMEOUT: Duration = Duration::from_secs(300);
@@ -48,17 +48,17 @@ pub fn cksum(data: &[u8]) -> String {
 
 /// What each robot is doing, for a progress display.
 #[derive(Debug, Default)]
-pub struct Board {
+pub struct RobotProgress {
     /// Per robot, in the order given: its current step.
     pub phases: Mutex<Vec<String>>,
     /// Per robot: `Some(ok)` once finished.
     pub finished: Mutex<Vec<Option<bool>>>,
 }
 
-impl Board {
+impl RobotProgress {
     /// A board for `n` robots, all waiting.
-    pub fn new(n: usize) -> Arc<Board> {
-        Arc::new(Board { phases: Mutex::new(vec!["waiting".into(); n]), finished: Mutex::new(vec![None; n]) })
+    pub fn new(n: usize) -> Arc<RobotProgress> {
+        Arc::new(RobotProgress { phases: Mutex::new(vec!["waiting".into(); n]), finished: Mutex::new(vec![None; n]) })
     }
 
     fn set(&self, i: usize, phase: impl Into<String>) {
@@ -105,7 +105,7 @@ async fn remote(
     robot: &RobotSpec,
     script: &str,
     input: Option<(&[u8], &str)>,
-    board: &Board,
+    board: &RobotProgress,
     index: usize,
 ) -> Result<String, Failed> {
     let mut ssh = Command::new("ssh");
@@ -226,7 +226,7 @@ fn verified_checksum(out: &str) -> Option<&str> {
     out.split("checksum ").nth(1).map(|s| &s[..s.len().min(8)])
 }
 
-async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize) -> Result<String, Failed> {
+async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "connecting");
     let prepare = format!(
@@ -289,7 +289,7 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &Board, i: usize
     Ok(notes.join("; "))
 }
 
-async fn rollback_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "rolling back");
     let script = format!(
@@ -328,7 +328,7 @@ fn supervisor(backend: &str) -> String {
     )
 }
 
-async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) -> Result<String, Failed> {
+async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "starting");
     let mut args = format!(
@@ -397,7 +397,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &Board, i: usize) ->
     Ok(text)
 }
 
-async fn stop_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+async fn stop_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "stopping");
     let script = format!(
@@ -414,7 +414,7 @@ async fn stop_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, 
     Ok(if out == "not running" { "was not running".into() } else { format!("stopped: {out}") })
 }
 
-async fn status_one(robot: &RobotSpec, board: &Board, i: usize) -> Result<String, Failed> {
+async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "asking");
     let script = format!(
@@ -477,7 +477,7 @@ pub enum Operation {
 
 /// Runs `operation` on every robot, at most `jobs` at once, and returns one row per robot in
 /// their order. A robot's failure never touches the others.
-pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, board: Arc<Board>) -> Vec<Row> {
+pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, board: Arc<RobotProgress>) -> Vec<Row> {
     let permits = Arc::new(tokio::sync::Semaphore::new(jobs.max(1)));
     let mut tasks = tokio::task::JoinSet::new();
     for (i, robot) in robots.iter().cloned().enumerate() {

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use fsm_format::{Controller, Method, automode};
 
 /// The data file: `[mission method]` groups of AutoMoDe strings, `#` comments.
-pub const TEXT: &str = include_str!("../data/paper-designs.txt");
+pub const TEXT: &str = include_str!("../../data/paper-designs.txt");
 
 /// One design of the paper.
 #[derive(Debug, Clone)]

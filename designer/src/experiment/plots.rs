@@ -9,10 +9,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::stats::quantile;
+use crate::experiment::stats::quantile;
 
 /// DejaVu Sans, bundled (its licence is `assets/DejaVuSans-LICENSE.txt`).
-pub const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+pub const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Registers the bundled font under "sans-serif" (once).
 pub fn register_font() -> Result<()> {

@@ -22,8 +22,8 @@ use serde_json::Value;
 use sim_hal::Mission;
 use sim_hal::mission::Variant;
 
-use crate::plots::register_font;
-use crate::trace::TRACE_VERSION;
+use crate::experiment::plots::register_font;
+use crate::view::trace::TRACE_VERSION;
 
 /// One robot in one step.
 #[derive(Debug, Clone, PartialEq)]
@@ -496,12 +496,12 @@ const wanted = /tick=(\d+)/.exec(location.hash);
 if (wanted) show(parseInt(wanted[1], 10) - D.first); else {{ show(0); play(true); }}
 </script></body></html>
 "##,
-        title = crate::diagram::escape(&title),
+        title = crate::view::diagram::escape(&title),
         panel = SIZE + 16,
         size = SIZE,
         last = trace.steps.len() - 1,
         legend = legend,
-        case = crate::diagram::escape(&trace.mission.cases[trace.case].name),
+        case = crate::view::diagram::escape(&trace.mission.cases[trace.case].name),
         robots = robots,
         ticks = trace.steps.len(),
         scale = view.scale,

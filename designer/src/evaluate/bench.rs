@@ -9,10 +9,10 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use fsm_format::{Body, Controller, Method, Network, automode};
 
-use crate::engine::{Engine, Local, Task};
+use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::run_seed;
-use crate::scenario::Scenario;
-use crate::stats::{Summary, rank_sum};
+use crate::evaluate::scenario::Scenario;
+use crate::experiment::stats::{Summary, rank_sum};
 
 /// The six missions of the paper.
 pub const MISSIONS: [&str; 6] =
@@ -85,7 +85,7 @@ pub struct Row {
 }
 
 fn time(scenario: &Scenario, controller: &Controller, runs: u64, threads: usize) -> Result<Row> {
-    let engine = Local::new(scenario.clone(), threads);
+    let engine = Threads::new(scenario.clone(), threads);
     let tasks: Vec<Task<'_>> = (0..runs).map(|i| Task { controller, run_seed: run_seed(1, i) }).collect();
     let start = Instant::now();
     let scores = engine.scores(&tasks)?;
@@ -247,7 +247,7 @@ pub fn check_controllers(mission: &str) -> Result<Vec<(String, Controller)>> {
     };
     let mut out = vec![(format!("bench {}", representative(mission).method.name()), representative(mission))];
     for method in methods {
-        let design = crate::paper::of(mission, method)?.into_iter().next().context("no paper design")?;
+        let design = crate::experiment::paper::of(mission, method)?.into_iter().next().context("no paper design")?;
         out.push((format!("paper {} #1", method.name()), design.controller));
     }
     Ok(out)
@@ -268,7 +268,7 @@ pub fn distributions(
         let mut out = Vec::new();
         for mission in missions {
             let scenario = Scenario::load(mission, "design")?;
-            let engine = Local::new(scenario, threads);
+            let engine = Threads::new(scenario, threads);
             for (k, (label, controller)) in check_controllers(mission)?.into_iter().enumerate() {
                 progress(&format!("{mission}: {label}"));
                 let file = dir.join(format!("{mission}-{k}.gfsm"));

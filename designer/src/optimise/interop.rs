@@ -17,7 +17,7 @@ use fsm_format::{Controller, Method};
 use hal::rng::derive_seed;
 
 use crate::files::write_atomic;
-use crate::space::{Condition, Kind, Param, Role, Space};
+use crate::optimise::space::{Condition, Kind, Param, Role, Space};
 
 /// The values irace sees for parameter `p`: message ids become payload bytes, since irace's
 /// printed configurations are AutoMoDe strings.
@@ -122,7 +122,7 @@ seed = {seed}
         seed = e.seed % 2_147_483_647,
     );
     write_atomic(&dir.join("scenario.txt"), scenario.as_bytes())?;
-    let quote = crate::swarm::quote;
+    let quote = crate::fleet::swarm::quote;
     let runner = format!(
         "#!/bin/sh
 # irace target runner written by gianduja: evaluates one configuration on one instance.

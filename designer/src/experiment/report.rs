@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use fsm_format::{Method, automode};
 
-use crate::diagram;
+use crate::experiment::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
+use crate::experiment::stats::{Summary, friedman, rank_sum};
 use crate::experiment::{DesignResult, Layout};
 use crate::files::write_atomic;
-use crate::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
-use crate::stats::{Summary, friedman, rank_sum};
+use crate::view::diagram;
 
 /// A method's average rank in a Friedman test over blocks, with its 95 % interval half-width.
 #[derive(Debug, Clone, PartialEq)]

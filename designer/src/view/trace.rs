@@ -30,7 +30,7 @@ use sim_hal::World;
 use sim_hal::mission::{Color, Region};
 use sim_hal::world::Pose;
 
-use crate::scenario::Scenario;
+use crate::evaluate::scenario::Scenario;
 
 /// Trace format version.
 pub const TRACE_VERSION: u32 = 1;

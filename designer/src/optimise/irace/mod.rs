@@ -13,7 +13,7 @@ use std::collections::{HashMap, HashSet};
 use anyhow::Result;
 use hal::rng::{Draw, Generator, derive_seed, generator};
 
-use crate::space::{Kind, Space, Values};
+use crate::optimise::space::{Kind, Space, Values};
 
 /// irace's settings (defaults of irace 3.5; `digits` comes from the space).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,7 @@
 //!
 //! An [`Engine`] turns a batch of [`Task`]s (a controller and a run seed) into scores, in task
 //! order. Every task is a pure function of its inputs, so any engine, on any number of threads
-//! or machines, returns the same scores; [`Local`] runs them on this machine's cores.
+//! or machines, returns the same scores; [`Threads`] runs them on this machine's cores.
 
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -12,7 +12,7 @@ use anyhow::Result;
 use fsm_format::Controller;
 
 use crate::evaluate::run_once;
-use crate::scenario::Scenario;
+use crate::evaluate::scenario::Scenario;
 
 /// One simulation run to score.
 #[derive(Debug, Clone, Copy)]
@@ -33,18 +33,18 @@ pub trait Engine {
 
 /// Runs tasks on this machine's threads.
 #[derive(Debug, Clone)]
-pub struct Local {
+pub struct Threads {
     scenario: Scenario,
     threads: usize,
     /// Nanoseconds the workers spent in simulations, summed over threads.
     busy_ns: Arc<AtomicU64>,
 }
 
-impl Local {
+impl Threads {
     /// An engine for `scenario` on `threads` threads (0 = one per core).
-    pub fn new(scenario: Scenario, threads: usize) -> Local {
+    pub fn new(scenario: Scenario, threads: usize) -> Threads {
         let threads = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
-        Local { scenario, threads, busy_ns: Arc::new(AtomicU64::new(0)) }
+        Threads { scenario, threads, busy_ns: Arc::new(AtomicU64::new(0)) }
     }
 
     /// Time the workers have spent simulating so far, summed over threads (core time, less
@@ -59,7 +59,7 @@ impl Local {
     }
 }
 
-impl Engine for Local {
+impl Engine for Threads {
     fn scenario(&self) -> &Scenario {
         &self.scenario
     }

@@ -1,3 +1,10 @@
+//! Scoring controllers. This folder holds: [`scenario`] (missions and models by name or file),
+//! [`engine`] (batches of runs over threads, behind [`engine::Engine`]), `mpi` (feature `mpi`:
+//! over MPI ranks), [`argos`] (ARGoS3 + AutoMoDe-Gianduja as an optional engine), [`parity`]
+//! (the same controllers in both engines, compared), [`mod@bench`] (the simulator's timing, also
+//! against an older binary) and [`serve`] (the lockstep server for robot processes). This file:
+//!
+//!
 //! Evaluating a controller: runs of a mission in the simulator, each robot driven by the
 //! runtime's executor, the code the real robots run.
 //!
@@ -5,6 +12,15 @@
 //! run, robot j's controller draws from `derive_seed(run_seed, 1000 + j)`, and the world uses
 //! streams 1 to 3 of the run seed (placement, noise, perturbations). A run is therefore a pure
 //! function of (controller, mission, model, S, i), whatever thread or process runs it.
+
+pub mod argos;
+pub mod bench;
+pub mod engine;
+#[cfg(feature = "mpi")]
+pub mod mpi;
+pub mod parity;
+pub mod scenario;
+pub mod serve;
 
 use anyhow::{Context, Result};
 use fsm_format::Controller;
@@ -80,8 +96,8 @@ pub fn run_observed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::{MISSIONS, check_controllers};
-    use crate::scenario::Scenario;
+    use crate::evaluate::bench::{MISSIONS, check_controllers};
+    use crate::evaluate::scenario::Scenario;
 
     /// Every sensor simulated and every controller run at every step, no coasting.
     fn run_plainly(controller: &Controller, mission: &Mission, model: &Model, run_seed: u64) -> f64 {

@@ -262,7 +262,7 @@ mod tests {
     /// (name, statistic, p-value) computed by R: `designer/tests/r/vectors.R`, whose output is
     /// `designer/tests/r/vectors.txt`.
     fn r_vector(name: &str) -> (f64, f64) {
-        let text = include_str!("../tests/r/vectors.txt");
+        let text = include_str!("../../tests/r/vectors.txt");
         let line = text.lines().find(|l| l.split_whitespace().next() == Some(name)).expect("vector present");
         let f: Vec<f64> = line.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
         (f[0], *f.get(1).unwrap_or(&f64::NAN))

@@ -1,7 +1,7 @@
 //! `gianduja design`: from a mission and a method to a controller file.
 //!
-//! PFSM methods are designed by iterated F-race ([`crate::irace`]) over the method's space
-//! ([`crate::space`]); EvoCom methods by evolution ([`crate::evolution`]); both can be replaced
+//! PFSM methods are designed by iterated F-race ([`crate::optimise::irace`]) over the method's space
+//! ([`crate::optimise::space`]); EvoCom methods by evolution ([`crate::optimise::evolution`]); both can be replaced
 //! by uniform random search, the baseline. Every run goes through the evaluation engine.
 //!
 //! Checkpoints: every evaluation is journaled. The optimisers are deterministic functions of
@@ -22,12 +22,12 @@ use hal::rng::{Draw, derive_seed, generator};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::engine::{Engine, Local, Task};
-use crate::evolution::{self, Individual, Run, Scorer};
+use crate::evaluate::engine::{Engine, Task, Threads};
+use crate::evaluate::scenario::{Scenario, cannot_hear};
 use crate::files::write_atomic;
-use crate::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
-use crate::scenario::{Scenario, cannot_hear};
-use crate::space::Space;
+use crate::optimise::evolution::{self, Individual, Run, Scorer};
+use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
+use crate::optimise::space::Space;
 
 /// How a design searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -404,7 +404,7 @@ pub struct RunOptions<'a> {
 /// this machine's threads.
 pub fn design(request: &Request, options: RunOptions<'_>, progress: &mut dyn Progress) -> Result<Outcome> {
     let scenario = check(request)?;
-    let engine = Local::new(scenario, options.threads);
+    let engine = Threads::new(scenario, options.threads);
     design_on(request, options, progress, &engine)
 }
 

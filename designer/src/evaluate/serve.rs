@@ -16,8 +16,8 @@ use hal::Command;
 use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, WireReadings, read_frame_by, write_frame};
 use sim_hal::World;
 
+use crate::evaluate::scenario::Scenario;
 use crate::evaluate::{robot_seed, run_seed};
-use crate::scenario::Scenario;
 
 /// How long to wait for the robots and for each command.
 #[derive(Debug, Clone, Copy)]

@@ -1,3 +1,9 @@
+//! The paper's protocol. This folder holds: [`report`] (an experiment's tables, figures and
+//! report), [`stats`] (Wilcoxon, Friedman, summaries), [`plots`] (boxplots and average-rank
+//! plots), [`tracking`] (scoring tracked runs of real robots) and [`paper`] (the paper's own
+//! designs). This file:
+//!
+//!
 //! Experiments: the paper's protocol from one plan file.
 //!
 //! A plan names methods, missions, the number of independent designs per (method, mission),
@@ -10,6 +16,12 @@
 //! Evaluation runs use common seeds across methods: run e of design index k on mission m under
 //! model j has seed `derive_seed(derive_seed(derive_seed(derive_seed(S, 2⁴⁰), m·10⁵ + k), j), e)`.
 
+pub mod paper;
+pub mod plots;
+pub mod report;
+pub mod stats;
+pub mod tracking;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -19,10 +31,10 @@ use fsm_format::Method;
 use hal::rng::{Draw, derive_seed, generator};
 use serde::{Deserialize, Serialize};
 
-use crate::design::{self, Optimizer, Progress, Request, RunOptions};
-use crate::engine::{Engine, Local, Task};
+use crate::evaluate::engine::{Engine, Task, Threads};
+use crate::evaluate::scenario::{Scenario, cannot_hear};
 use crate::files::write_atomic;
-use crate::scenario::{Scenario, cannot_hear};
+use crate::optimise::design::{self, Optimizer, Progress, Request, RunOptions};
 
 /// A plan file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -155,7 +167,7 @@ impl Plan {
             for model in &self.models {
                 Scenario::load(mission, model)?;
             }
-            let mission = crate::scenario::load_mission(mission)?;
+            let mission = crate::evaluate::scenario::load_mission(mission)?;
             for &method in &self.methods {
                 if let Some(why) = cannot_hear(method, &mission) {
                     bail!("{why}");
@@ -366,7 +378,7 @@ fn run_design(
     )?;
     let mut scores = std::collections::BTreeMap::new();
     for (m, model) in plan.models.iter().enumerate() {
-        let engine = Local::new(Scenario::load(&p.mission, model)?, threads);
+        let engine = Threads::new(Scenario::load(&p.mission, model)?, threads);
         let seeds: Vec<u64> =
             (0..plan.evaluations).map(|e| plan.evaluation_seed(p.mission_index, p.index, m, e)).collect();
         let tasks: Vec<Task<'_>> =

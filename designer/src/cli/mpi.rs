@@ -2,8 +2,8 @@
 
 use anyhow::Result;
 
-use crate::design::{Outcome, Progress, Request, RunOptions};
-use crate::engine::Local;
+use crate::evaluate::engine::Threads;
+use crate::optimise::design::{Outcome, Progress, Request, RunOptions};
 
 #[cfg(feature = "mpi")]
 pub(super) struct Mpi {
@@ -64,17 +64,17 @@ impl Mpi {
         request: &Request,
         options: RunOptions<'_>,
         progress: &mut dyn Progress,
-        local: Local,
+        local: Threads,
     ) -> Result<Outcome> {
-        let engine = crate::mpi::MpiEngine::new(local, &self.world);
-        crate::design::design_on(request, options, progress, &engine)
+        let engine = crate::evaluate::mpi::MpiEngine::new(local, &self.world);
+        crate::optimise::design::design_on(request, options, progress, &engine)
     }
 }
 
 #[cfg(feature = "mpi")]
 impl Worker<'_> {
-    pub(super) fn serve(self, local: Local) -> Result<()> {
-        crate::mpi::serve(&local, &self.0.world)
+    pub(super) fn serve(self, local: Threads) -> Result<()> {
+        crate::evaluate::mpi::serve(&local, &self.0.world)
     }
 }
 
@@ -96,14 +96,14 @@ impl Mpi {
         match *self {}
     }
 
-    pub(super) fn design(&self, _: &Request, _: RunOptions<'_>, _: &mut dyn Progress, _: Local) -> Result<Outcome> {
+    pub(super) fn design(&self, _: &Request, _: RunOptions<'_>, _: &mut dyn Progress, _: Threads) -> Result<Outcome> {
         match *self {}
     }
 }
 
 #[cfg(not(feature = "mpi"))]
 impl Worker<'_> {
-    pub(super) fn serve(self, _: Local) -> Result<()> {
+    pub(super) fn serve(self, _: Threads) -> Result<()> {
         match *self.0 {}
     }
 }

@@ -5,7 +5,7 @@
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-pub use crate::stats::{Friedman, friedman, pseudo_median, ranks, signed_rank, tie_groups};
+pub use crate::experiment::stats::{Friedman, friedman, pseudo_median, ranks, signed_rank, tie_groups};
 
 impl Friedman {
     /// Conover's critical difference of rank sums at confidence 1 − α:
