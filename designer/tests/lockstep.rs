@@ -79,7 +79,8 @@ fn rogue(port: u16, steps: usize, garbage: bool) -> std::thread::JoinHandle<()> 
         joined.send(()).unwrap();
         for _ in 0..steps {
             let _: ServerMessage = read_frame(&mut s).unwrap();
-            write_frame(&mut s, &ClientMessage::Act { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 }).unwrap();
+            write_frame(&mut s, &ClientMessage::Act(hal::Command { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 }))
+                .unwrap();
         }
         if garbage {
             let _: ServerMessage = read_frame(&mut s).unwrap();

@@ -46,10 +46,15 @@ pub const CONTROL_PERIOD: Duration = Duration::from_millis(100);
 /// Control steps per second of simulated or real time.
 pub const STEPS_PER_SECOND: u32 = 10;
 
-/// Fastest wheel speed a controller may command, in m/s (AutoMoDe's 12 cm/s).
-pub const MAX_WHEEL_SPEED_M_S: f32 = 0.12;
+/// Fastest wheel speed a controller may command, in cm/s (AutoMoDe's 12 cm/s): the unit of the
+/// reference models' behaviours.
+pub const MAX_WHEEL_SPEED_CM_S: f64 = 12.0;
+
+/// [`MAX_WHEEL_SPEED_CM_S`] in m/s, the unit of [`Command`].
+pub const MAX_WHEEL_SPEED_M_S: f32 = (MAX_WHEEL_SPEED_CM_S / 100.0) as f32;
 
 /// One packet received by the range-and-bearing board in the last control period.
+#[cfg_attr(any(feature = "lockstep", feature = "epuck"), derive(serde::Serialize, serde::Deserialize))]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RabPacket {
     /// The 4-byte payload as sent: byte 0 is the sender's robot id, byte 1 its message byte
@@ -76,6 +81,7 @@ impl RabPacket {
 }
 
 /// What the robot perceived, sampled once per control step, after the previous command acted.
+#[cfg_attr(any(feature = "lockstep", feature = "epuck"), derive(serde::Serialize, serde::Deserialize))]
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Readings {
     /// Infrared proximity, in [0, 1]: 0 = nothing within ~5 cm, 1 = touching. Index i is the sensor
@@ -92,6 +98,7 @@ pub struct Readings {
 }
 
 /// What the robot does until the next command.
+#[cfg_attr(any(feature = "lockstep", feature = "epuck"), derive(serde::Serialize, serde::Deserialize))]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Command {
     /// Left wheel speed in m/s, within ±[`MAX_WHEEL_SPEED_M_S`].
@@ -208,6 +215,12 @@ impl<R: Robot + ?Sized> Robot for &mut R {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_top_speed_is_automode_s_in_both_units() {
+        assert_eq!(MAX_WHEEL_SPEED_M_S, 0.12_f32);
+        assert_eq!(MAX_WHEEL_SPEED_CM_S, 12.0);
+    }
 
     #[test]
     fn clamping_limits_speeds_and_zeroes_nan() {

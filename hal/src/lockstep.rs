@@ -23,37 +23,13 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Command, RabPacket, Readings, Robot};
+use crate::{Command, Readings, Robot};
 
 /// Version of this protocol.
 pub const PROTOCOL: u16 = 1;
 
 /// Largest frame accepted, bytes (a step's readings with hundreds of packets fit easily).
 pub const MAX_FRAME: u32 = 64 * 1024;
-
-/// A packet on the wire.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct WirePacket {
-    /// Payload.
-    pub payload: [u8; 4],
-    /// Range, cm.
-    pub range_cm: f32,
-    /// Bearing, rad.
-    pub bearing_rad: f32,
-}
-
-/// Readings on the wire.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct WireReadings {
-    /// Proximity.
-    pub proximity: [f32; 8],
-    /// Light.
-    pub light: [f32; 8],
-    /// Ground.
-    pub ground: [f32; 3],
-    /// Packets.
-    pub packets: Vec<WirePacket>,
-}
 
 /// Server to client.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,8 +48,8 @@ pub enum ServerMessage {
         /// Why.
         reason: String,
     },
-    /// This step's readings.
-    Sense(WireReadings),
+    /// This step's readings (the wire form is the type's own).
+    Sense(Readings),
     /// The run is over.
     End {
         /// The mission's score.
@@ -90,44 +66,7 @@ pub enum ClientMessage {
         protocol: u16,
     },
     /// The command for this step.
-    Act {
-        /// Left wheel, m/s.
-        left_m_s: f32,
-        /// Right wheel, m/s.
-        right_m_s: f32,
-        /// Byte broadcast.
-        broadcast: u8,
-    },
-}
-
-impl From<&Readings> for WireReadings {
-    fn from(r: &Readings) -> WireReadings {
-        WireReadings {
-            proximity: r.proximity,
-            light: r.light,
-            ground: r.ground,
-            packets: r
-                .packets
-                .iter()
-                .map(|p| WirePacket { payload: p.payload, range_cm: p.range_cm, bearing_rad: p.bearing_rad })
-                .collect(),
-        }
-    }
-}
-
-impl WireReadings {
-    /// Writes these readings into `out`, reusing its packet buffer.
-    pub fn into_readings(self, out: &mut Readings) {
-        out.proximity = self.proximity;
-        out.light = self.light;
-        out.ground = self.ground;
-        out.packets.clear();
-        out.packets.extend(self.packets.iter().map(|p| RabPacket {
-            payload: p.payload,
-            range_cm: p.range_cm,
-            bearing_rad: p.bearing_rad,
-        }));
-    }
+    Act(Command),
 }
 
 /// What went wrong on a lockstep link.
@@ -276,7 +215,7 @@ impl Robot for LockstepRobot {
     fn sense(&mut self) -> Result<&Readings, LinkError> {
         match read_frame_by(&mut self.stream, Instant::now() + self.timeout)? {
             ServerMessage::Sense(r) => {
-                r.into_readings(&mut self.readings);
+                self.readings = r;
                 Ok(&self.readings)
             }
             ServerMessage::End { score } => Err(LinkError::Finished(score)),
@@ -285,17 +224,14 @@ impl Robot for LockstepRobot {
     }
 
     fn act(&mut self, command: &Command) -> Result<(), LinkError> {
-        let c = command.clamped();
-        write_frame(
-            &mut self.stream,
-            &ClientMessage::Act { left_m_s: c.left_m_s, right_m_s: c.right_m_s, broadcast: c.broadcast },
-        )
+        write_frame(&mut self.stream, &ClientMessage::Act(command.clamped()))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::RabPacket;
 
     #[test]
     fn frames_round_trip_and_oversized_ones_are_refused() {
@@ -305,12 +241,11 @@ mod tests {
             packets: vec![RabPacket { payload: [1, 85, 0, 0], range_cm: 12.5, bearing_rad: -0.3 }],
             ..Readings::default()
         };
-        write_frame(&mut buf, &ServerMessage::Sense(WireReadings::from(&r))).unwrap();
+        write_frame(&mut buf, &ServerMessage::Sense(r.clone())).unwrap();
+        // The wire form of protocol 1: the enum tag, then the fields in order, varint lengths.
+        assert_eq!(buf[4], 2, "Sense is the third message");
         let back: ServerMessage = read_frame(&mut buf.as_slice()).unwrap();
-        let ServerMessage::Sense(w) = back else { panic!("not Sense") };
-        let mut out = Readings::default();
-        w.into_readings(&mut out);
-        assert_eq!(out, r);
+        assert_eq!(back, ServerMessage::Sense(r));
         let mut huge = (MAX_FRAME + 1).to_le_bytes().to_vec();
         huge.extend([0; 8]);
         assert!(matches!(read_frame::<ServerMessage>(&mut huge.as_slice()), Err(LinkError::BadFrame(_))));

@@ -20,6 +20,13 @@ pub fn generator(seed: u64) -> Generator {
     Generator::seed_from_u64(seed)
 }
 
+/// The seed of robot `robot`'s controller generator in a run (or a real swarm's run) with seed
+/// `seed`: `derive_seed(seed, 1000 + robot)`. The simulator, the lockstep server and the robot
+/// binary all use this one convention, so a robot draws the same in each.
+pub fn robot_seed(seed: u64, robot: u64) -> u64 {
+    derive_seed(seed, 1000 + robot)
+}
+
 /// The seed of sub-stream `stream` of `seed`: `splitmix64(seed ^ splitmix64(stream))`.
 ///
 /// This is the documented derivation used for run seeds (`derive_seed(S, i)` is run i of an

@@ -10,8 +10,8 @@ use hal::rng::Draw;
 use crate::reference::Perception;
 use crate::vector::Vec2;
 
-/// The reference models' top wheel speed, in cm/s.
-pub const MAX_SPEED_CM_S: f64 = 12.0;
+/// The reference models' top wheel speed, in cm/s (the hal's, one home for the fact).
+pub const MAX_SPEED_CM_S: f64 = hal::MAX_WHEEL_SPEED_CM_S;
 
 /// Below this length a steering vector is replaced by "straight ahead".
 const SHORT_VECTOR: f64 = 0.1;

@@ -42,6 +42,22 @@ fn ground_level(v: f32) -> f64 {
     }
 }
 
+/// The names of a `method` network's inputs, in the order [`NetworkExecutor::inputs`] fills
+/// them (for diagrams and logs).
+pub fn input_names(method: Method) -> Vec<String> {
+    let mut names: Vec<String> = (0..8).map(|i| format!("prox{i}")).collect();
+    names.extend((0..8).map(|i| format!("light{i}")));
+    names.extend(["ground L", "ground C", "ground R", "z(n)"].map(String::from));
+    names.extend(["V·45°", "V·135°", "V·225°", "V·315°"].map(String::from));
+    let bits = usize::from(method.message_bits());
+    names.extend((0..bits).map(|p| format!("z(γ{p})")));
+    for p in 0..bits {
+        names.extend(["45°", "135°", "225°", "315°"].map(|a| format!("Γ{p}·{a}")));
+    }
+    names.push("bias".into());
+    names
+}
+
 /// A network ready to run.
 #[derive(Debug, Clone)]
 pub struct NetworkExecutor {
@@ -118,5 +134,29 @@ impl NetworkExecutor {
         let wheels = Wheels { left_cm_s: speed(output(0)), right_cm_s: speed(output(1)) };
         let h = (0..self.bits).filter(|&bit| output(2 + bit) > 0.5).fold(0u8, |h, bit| h | (1 << bit));
         (wheels, h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_names_follow_the_inputs() {
+        for method in [Method::EvoCom, Method::EvoCom2, Method::EvoCom3] {
+            let names = input_names(method);
+            assert_eq!(names.len(), method.network_inputs(), "{method}");
+            let exec = NetworkExecutor::new(method, Network::zeros(method));
+            let mut readings = Readings::default();
+            readings.light[3] = 0.75;
+            readings.ground[2] = 1.0;
+            let p = Perception { neighbours: 0, ..Perception::default() };
+            let x = exec.inputs(&readings, &p);
+            let at = |name: &str| x[names.iter().position(|n| n == name).unwrap()];
+            assert_eq!(at("light3"), 0.75);
+            assert_eq!(at("ground R"), 1.0);
+            assert_eq!(at("bias"), 1.0);
+            assert_eq!(names.last().map(String::as_str), Some("bias"));
+        }
     }
 }

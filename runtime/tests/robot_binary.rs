@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use gianduja_tests::emulator::{Dspic, Link, garbage};
+use gianduja_tests::emulator::{Dspic, Link, garbage, pty};
 use hal::Readings;
 use hal::epuck::base::{ActuatorFrame, NORMAL, RESET, SensorFrame};
 use hal::epuck::calibration::Calibration;
-use serialport::{SerialPort, TTYPort};
+use serialport::TTYPort;
 
 const BIN: &str = env!("CARGO_BIN_EXE_epuck-runtime");
 
@@ -28,15 +28,6 @@ fn explorer(dir: &Path) -> String {
     let path = dir.join("explore.automode");
     std::fs::write(&path, "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n").unwrap();
     path.display().to_string()
-}
-
-/// The base's side of a pty, the path of the robot's side, and a handle that keeps the robot's
-/// side open until the test ends (so that nothing the process wrote last is lost).
-fn pty() -> (TTYPort, String, TTYPort) {
-    let (mut master, slave) = TTYPort::pair().unwrap();
-    master.set_timeout(Duration::from_millis(10)).unwrap();
-    let path = slave.name().expect("the slave's path");
-    (master, path, slave)
 }
 
 /// `run CONTROLLER --backend epuck --serial SERIAL --i2c none --id ID --calibration DIR`: a bare
@@ -121,7 +112,7 @@ fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
     let dir = temp_dir("signal");
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child =
         spawn(&[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
     let pid = child.id().to_string();
@@ -162,7 +153,7 @@ fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
     let dir = temp_dir("stall");
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child =
         spawn(&[bare_epuck(&controller, &path, "2", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
     let frames = base(master, 12, |_| {}, false);
@@ -181,7 +172,7 @@ fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
 fn a_garbled_first_frame_fails_at_once_and_resets_the_base() {
     let dir = temp_dir("garbled");
     let controller = explorer(&dir);
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child = spawn(&bare_epuck(&controller, &path, "1", &dir));
     let frames = base(master, 0, |dspic| dspic.send(&garbage(3)), false);
     let (out, _) = finish(child);
@@ -197,7 +188,7 @@ fn a_missing_base_or_bus_is_reported_clearly() {
     let dir = temp_dir("missing");
     let controller = explorer(&dir);
     // Nobody on the serial port: 12 zero bytes, enough to wake any base, go unanswered.
-    let (mut master, path, _keep) = pty();
+    let (mut master, _keep, path) = pty();
     let (out, _) = finish(spawn(&bare_epuck(&controller, &path, "1", &dir)));
     let e = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{e}");
@@ -220,7 +211,7 @@ fn a_missing_base_or_bus_is_reported_clearly() {
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("cannot open the serial port /dev/ttyNOPE"), "{e}");
-    let (_m, path, _keep) = pty();
+    let (_m, _keep, path) = pty();
     let out = Command::new(BIN)
         .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/i2c-99", "--id", "1"])
         .output()
@@ -239,7 +230,7 @@ fn bad_runs_are_refused_before_touching_the_robot() {
         "# method: chocolate\n--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.5 --s1 2\n",
     )
     .unwrap();
-    let (_m, path, _keep) = pty();
+    let (_m, _keep, path) = pty();
     let run = |args: &[&str]| Command::new(BIN).args(args).output().unwrap();
     let out =
         run(&["run", floor.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"]);
@@ -326,7 +317,7 @@ fn a_file_that_is_not_an_i2c_bus_is_refused_before_the_base_is_touched() {
     // middle of a run is tested on the library, against an emulated bus: tests/tests/real_backend.rs.)
     let dir = temp_dir("not-i2c");
     let controller = explorer(&dir);
-    let (mut master, path, _keep) = pty();
+    let (mut master, _keep, path) = pty();
     let started = Instant::now();
     let out = Command::new(BIN)
         .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/null", "--id", "3"])
@@ -398,7 +389,7 @@ fn every_terminating_signal_stops_the_wheels() {
         let dir = temp_dir(&format!("signal-{signal}"));
         let controller = explorer(&dir);
         let status_file = dir.join("status.toml");
-        let (master, path, _keep) = pty();
+        let (master, _keep, path) = pty();
         let child = spawn(
             &[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat(),
         );
@@ -424,14 +415,14 @@ fn a_bare_epuck_is_told_why_and_tested_as_bare() {
     let dir = temp_dir("bare");
     let talker = dir.join("talker.automode");
     std::fs::write(&talker, "# method: gianduja\n--nstates 1 --s0 1 --brd0 85\n").unwrap();
-    let (_m, path, _keep) = pty();
+    let (_m, _keep, path) = pty();
     let out = Command::new(BIN)
         .args(["run", talker.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"])
         .output()
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("broadcasts messages on the range-and-bearing board"), "{e}");
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child =
         spawn(&["selftest", "--serial", &path, "--i2c", "none", "--id", "2", "--calibration", dir.to_str().unwrap()]);
     let frames = base(master, usize::MAX, |_| {}, true);
@@ -450,7 +441,7 @@ fn a_bare_epuck_is_told_why_and_tested_as_bare() {
 fn stop_wheels_stops_a_base_left_turning() {
     // Issue 15, item 16: after SIGKILL the dsPIC keeps the last speeds; `stop-wheels` (which the
     // swarm supervisor runs when the runtime dies by a signal) wakes it, stops it and resets it.
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child = spawn(&["stop-wheels", "--serial", &path]);
     let frames = base(master, usize::MAX, |_| {}, true);
     let (out, waited) = finish(child);
@@ -458,7 +449,7 @@ fn stop_wheels_stops_a_base_left_turning() {
     assert_stopped_and_reset(&frames);
     assert!(waited < Duration::from_secs(10), "{waited:?}");
     // Nobody there: a clear failure, not a hang.
-    let (_master, path, _keep) = pty();
+    let (_master, _keep, path) = pty();
     let out = Command::new(BIN).args(["stop-wheels", "--serial", &path]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
@@ -471,7 +462,7 @@ fn steps_are_logged_for_the_bench() {
     let dir = temp_dir("steps");
     let controller = explorer(&dir);
     let log = dir.join("steps.jsonl");
-    let (master, path, _keep) = pty();
+    let (master, _keep, path) = pty();
     let child = spawn(&[bare_epuck(&controller, &path, "3", &dir), vec!["--steps", log.to_str().unwrap()]].concat());
     let pid = child.id().to_string();
     let frames =

@@ -9,6 +9,7 @@
 //!   read quirk), and injectable faults.
 //! - [`sensor_frame`] and [`Boards::load`]: what the boards report for given readings, through a
 //!   calibration's inverse conversions.
+//! - [`pty`]: the pseudo-terminal pair the base and the back end talk over.
 
 use std::collections::{HashMap, VecDeque};
 use std::io::{Read, Write};
@@ -20,6 +21,19 @@ use hal::Readings;
 use hal::epuck::base::{ACTUATOR_FRAME_LEN, ActuatorFrame, HANDSHAKE_LEN, SENSOR_FRAME_LEN, SensorFrame};
 use hal::epuck::boards::{GROUND_ADDRESS, LEDS_ADDRESS, RAB_ADDRESS, RawPacket, rab_register};
 use hal::epuck::calibration::Calibration;
+
+/// A pseudo-terminal pair standing in for the e-puck's serial link: the base's side, the
+/// robot's side (both reading with a 10 ms timeout) and the robot side's path, which a process
+/// can open as it would `/dev/ttyS0`. Keep the robot's side (or a clone of it) open until the
+/// test ends, so that nothing written last is lost.
+pub fn pty() -> (serialport::TTYPort, serialport::TTYPort, String) {
+    use serialport::SerialPort;
+    let (mut base, mut robot) = serialport::TTYPort::pair().expect("a pseudo-terminal pair");
+    base.set_timeout(Duration::from_millis(10)).unwrap();
+    robot.set_timeout(Duration::from_millis(10)).unwrap();
+    let path = robot.name().expect("the robot side's path");
+    (base, robot, path)
+}
 
 /// Packets the range-and-bearing board keeps before it drops new ones.
 pub const RAB_QUEUE: usize = 10;

@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use fsm_format::{Controller, Method, automode};
-use gianduja_tests::emulator::{Boards, Dspic, EmulatedBus, Link, garbage, sensor_frame};
+use gianduja_tests::emulator::{Boards, Dspic, EmulatedBus, Link, garbage, pty, sensor_frame};
 use hal::epuck::base::{self, ActuatorFrame, NORMAL, RESET};
 use hal::epuck::calibration::{Calibration, Ground, Light, Proximity};
 use hal::epuck::{EpuckRobot, Error, Settings};
@@ -16,7 +16,7 @@ use hal::rng::{derive_seed, generator};
 use hal::{Command, Readings, Robot, Sensing};
 use runtime::run::{RunOptions, SystemClock};
 use runtime::{Executor, tick};
-use serialport::{SerialPort, TTYPort};
+use serialport::TTYPort;
 use sim_hal::{Mission, Model, World};
 
 const SEED: u64 = 20;
@@ -48,17 +48,6 @@ fn calibration() -> Calibration {
     };
     c.range_and_bearing.packets_per_step = 10;
     c
-}
-
-/// A pseudo-terminal pair: the base's side, the robot's side, and a second handle on the
-/// robot's side to keep until the test ends: Linux drops what a pty's slave wrote just before
-/// its last close, and the emulator must see the reset frame, as a real UART delivers it.
-fn pty() -> (TTYPort, TTYPort, TTYPort) {
-    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal pair");
-    master.set_timeout(Duration::from_millis(10)).unwrap();
-    slave.set_timeout(Duration::from_millis(10)).unwrap();
-    let keep = slave.try_clone_native().expect("a second handle on the pty");
-    (master, slave, keep)
 }
 
 /// The robot as seen through the real back end, recording what it read.
@@ -142,7 +131,8 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
     let (mission, model) = scenario();
     let c = controller();
     let cal = calibration();
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let bus = EmulatedBus::default();
     let boards = bus.0.clone();
 
@@ -330,7 +320,8 @@ fn base_side(
 /// Runs the test controller on the emulated base until it fails; returns the error and the
 /// frames the base received.
 fn run_until_failure(fault: Fault, at: usize, ground_fails_from: Option<usize>) -> (String, Vec<ActuatorFrame>) {
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let bus = EmulatedBus::default();
     {
         let mut b = bus.0.lock().unwrap();
@@ -405,7 +396,8 @@ fn a_panic_in_the_loop_still_stops_the_wheels_and_resets_the_base() {
             self.0.act(c)
         }
     }
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let bus = EmulatedBus::default();
     let boards = bus.0.clone();
     let frames = std::thread::scope(|scope| {
@@ -427,7 +419,8 @@ fn a_base_left_anywhere_in_a_frame_is_brought_back_in_step() {
     // frame, the usual case after `kill -9`): the base waits for the 12 − k others, and answers
     // only then.
     for k in [0usize, 3, 8, 11] {
-        let (master, slave, _keep) = pty();
+        let (master, slave, _) = pty();
+        let _keep = slave.try_clone_native().expect("a second handle on the pty");
         let bus = EmulatedBus::default();
         let boards = bus.0.clone();
         let cal = calibration();
@@ -466,7 +459,8 @@ fn a_base_left_anywhere_in_a_frame_is_brought_back_in_step() {
 fn a_board_that_loses_acknowledgements_corrupts_nothing() {
     // Range-and-bearing transactions that take effect but report a failure: retries must not
     // shift the send buffer twice (a corrupt payload).
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let bus = EmulatedBus::default();
     {
         let mut b = bus.0.lock().unwrap();
@@ -517,7 +511,8 @@ fn a_board_that_loses_acknowledgements_corrupts_nothing() {
 
 #[test]
 fn a_base_that_never_answers_is_reported() {
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let started = Instant::now();
     let e = EpuckRobot::start(slave, Some(EmulatedBus::default()), calibration(), Settings::default()).unwrap_err();
     assert!(matches!(e, Error::NoBase { .. }), "{e}");
@@ -529,7 +524,8 @@ fn a_base_that_never_answers_is_reported() {
 
 #[test]
 fn the_self_test_reports_what_the_boards_see_and_spins_each_wheel() {
-    let (master, slave, _keep) = pty();
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
     let bus = EmulatedBus::default();
     let boards = bus.0.clone();
     let (output, frames) = std::thread::scope(|scope| {

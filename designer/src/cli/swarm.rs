@@ -70,7 +70,7 @@ pub(super) enum Swarm {
         /// Stop after this long (default: until `gianduja swarm stop`).
         #[arg(long, value_name = "SECONDS", value_parser = super::values::seconds)]
         duration: Option<f64>,
-        /// The swarm seed (robot i draws from derive_seed(S, i)).
+        /// The swarm seed (robot i draws from robot_seed(S, i), as robot i of a simulated run).
         #[arg(long)]
         seed: Option<u64>,
     },

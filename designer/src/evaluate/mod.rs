@@ -9,7 +9,8 @@
 //! runtime's executor, the code the real robots run.
 //!
 //! Seeds: run i of an evaluation with seed S uses `derive_seed(S, i)` as its run seed; within a
-//! run, robot j's controller draws from `derive_seed(run_seed, 1000 + j)`, and the world uses
+//! run, robot j's controller draws from `hal::rng::robot_seed(run_seed, j)` (=
+//! `derive_seed(run_seed, 1000 + j)`, as on the real robots), and the world uses
 //! streams 1 to 3 of the run seed (placement, noise, perturbations). A run is therefore a pure
 //! function of (controller, mission, model, S, i), whatever thread or process runs it.
 
@@ -25,7 +26,7 @@ pub mod serve;
 use anyhow::{Context, Result};
 use fsm_format::Controller;
 use hal::Sensing;
-use hal::rng::{Generator, derive_seed, generator};
+use hal::rng::{Generator, derive_seed, generator, robot_seed};
 use runtime::Executor;
 use sim_hal::{Mission, Model, World};
 
@@ -34,18 +35,13 @@ pub fn run_seed(seed: u64, run: u64) -> u64 {
     derive_seed(seed, run)
 }
 
-/// The seed of robot `robot`'s controller generator in the run with seed `run_seed`.
-pub fn robot_seed(run_seed: u64, robot: usize) -> u64 {
-    derive_seed(run_seed, 1000 + robot as u64)
-}
-
 /// The robots' executors and generators for one run.
 pub fn swarm(controller: &Controller, robots: usize, run_seed: u64) -> Result<(Vec<Executor>, Vec<Generator>)> {
     let executors = (0..robots)
         .map(|i| Executor::new(controller, i as u8))
         .collect::<Result<Vec<_>, _>>()
         .context("the controller is not valid for its method")?;
-    let generators = (0..robots).map(|i| generator(robot_seed(run_seed, i))).collect();
+    let generators = (0..robots).map(|i| generator(robot_seed(run_seed, i as u64))).collect();
     Ok((executors, generators))
 }
 

@@ -13,11 +13,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use hal::Command;
-use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, WireReadings, read_frame_by, write_frame};
+use hal::lockstep::{ClientMessage, PROTOCOL, ServerMessage, read_frame_by, write_frame};
 use sim_hal::World;
 
+use crate::evaluate::run_seed;
 use crate::evaluate::scenario::Scenario;
-use crate::evaluate::{robot_seed, run_seed};
+use hal::rng::robot_seed;
 
 /// How long to wait for the robots and for each command.
 #[derive(Debug, Clone, Copy)]
@@ -78,7 +79,7 @@ pub fn serve(
                     Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
                         let welcome = ServerMessage::Welcome {
                             robot_id: id,
-                            controller_seed: robot_seed(run_seed, usize::from(id)),
+                            controller_seed: robot_seed(run_seed, u64::from(id)),
                             steps: scenario.mission.steps,
                         };
                         if let Err(e) = write_frame(&mut stream, &welcome) {
@@ -114,13 +115,11 @@ pub fn serve(
             use hal::Robot;
             let client = &mut clients[i];
             let command = if client.alive {
-                let readings = WireReadings::from(robot.sense().expect("simulated sensing cannot fail"));
+                let readings = robot.sense().expect("simulated sensing cannot fail").clone();
                 let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
                     .and_then(|()| read_frame_by::<ClientMessage>(&mut client.stream, Instant::now() + timeouts.step));
                 match exchange {
-                    Ok(ClientMessage::Act { left_m_s, right_m_s, broadcast }) => {
-                        Command { left_m_s, right_m_s, broadcast }
-                    }
+                    Ok(ClientMessage::Act(command)) => command,
                     Ok(other) => {
                         client.alive = false;
                         failures.push((i as u8, tick, format!("sent {other:?} instead of a command")));

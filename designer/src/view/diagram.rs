@@ -332,19 +332,9 @@ fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
     render(&layout(c), marker_id)
 }
 
-/// Input names of an EvoCom network, in order.
+/// Input names of an EvoCom network, in order (the runtime's, which computes them).
 pub fn network_inputs(method: Method) -> Vec<String> {
-    let mut names: Vec<String> = (0..8).map(|i| format!("prox{i}")).collect();
-    names.extend((0..8).map(|i| format!("light{i}")));
-    names.extend(["ground L", "ground C", "ground R", "z(n)"].map(String::from));
-    names.extend(["V·45°", "V·135°", "V·225°", "V·315°"].map(String::from));
-    let bits = usize::from(method.message_bits());
-    names.extend((0..bits).map(|p| format!("z(γ{p})")));
-    for p in 0..bits {
-        names.extend(["45°", "135°", "225°", "315°"].map(|a| format!("Γ{p}·{a}")));
-    }
-    names.push("bias".into());
-    names
+    runtime::network::input_names(method)
 }
 
 fn network_svg(method: Method, weights: &[f64]) -> String {

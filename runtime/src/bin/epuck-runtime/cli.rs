@@ -17,7 +17,7 @@ commands:
       --backend epuck          the real e-puck: dsPIC base on --serial, boards on --i2c
       --backend sim=HOST:PORT  drive one robot of a `gianduja sim-serve` world, in lockstep
       --backend null           no hardware: zero readings, commands dropped (dry run)
-      --seed S                 swarm seed: robot i draws from derive_seed(S, i) (default 0;
+      --seed S                 swarm seed: robot i draws from robot_seed(S, i) (default 0;
                                the sim backend gets its seed from the simulator)
       --duration SECONDS       stop after this long (default: until SIGINT or SIGTERM)
       --id N                   robot id (default: NN of the hostname epuckNN; 0 for null)

@@ -10,7 +10,7 @@ use hal::Robot;
 use hal::host::{hostname, id_from_hostname, unix_ms};
 use hal::lockstep::{LinkError, LockstepRobot};
 use hal::null::NullRobot;
-use hal::rng::{derive_seed, generator};
+use hal::rng::{generator, robot_seed};
 use runtime::run::{Ended, RunOptions, StepDone, SystemClock};
 use runtime::{Executor, tick};
 
@@ -232,7 +232,7 @@ impl Run {
                 });
             }
         };
-        let rng = &mut generator(derive_seed(self.seed, u64::from(self.id)));
+        let rng = &mut generator(robot_seed(self.seed, u64::from(self.id)));
         let options = RunOptions { period: hal::CONTROL_PERIOD, max_steps: self.max_steps };
         let report =
             runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
