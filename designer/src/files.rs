@@ -81,7 +81,7 @@ pub fn read_controller(path: &Path, method: Option<Method>, strict: bool) -> Res
     let decoded = fsm_format::decode(form, &bytes, method, automode::Options { strict })
         .with_context(|| format!("{} is not a valid controller", path.display()))?;
     for w in &decoded.warnings {
-        eprintln!("warning: {}: {w}", path.display());
+        tracing::warn!("{}: {w}", path.display());
     }
     Ok(decoded.controller)
 }
@@ -90,7 +90,7 @@ pub fn read_controller(path: &Path, method: Option<Method>, strict: bool) -> Res
 /// from the initial state); `what` names the controller.
 pub fn warn_unreachable(controller: &Controller, what: &str) {
     if let Some(message) = unreachable_warning(controller, what) {
-        eprintln!("{message}");
+        tracing::warn!("{message}");
     }
 }
 
@@ -99,8 +99,8 @@ fn unreachable_warning(controller: &Controller, what: &str) -> Option<String> {
     let list: Vec<String> = unreachable.iter().map(|s| format!("state {s}")).collect();
     match list.len() {
         0 => None,
-        1 => Some(format!("warning: {what}: {} is unreachable from state 0: it never runs", list[0])),
-        _ => Some(format!("warning: {what}: {} are unreachable from state 0: they never run", list.join(", "))),
+        1 => Some(format!("{what}: {} is unreachable from state 0: it never runs", list[0])),
+        _ => Some(format!("{what}: {} are unreachable from state 0: they never run", list.join(", "))),
     }
 }
 
@@ -109,7 +109,7 @@ fn unreachable_warning(controller: &Controller, what: &str) -> Option<String> {
 pub fn controller_from_automode(method: Method, string: &str, strict: bool, what: &str) -> Result<Controller> {
     let parsed = automode::parse(method, string, automode::Options { strict }).with_context(|| what.to_string())?;
     for w in &parsed.warnings {
-        eprintln!("warning: {w}");
+        tracing::warn!("{w}");
     }
     Ok(parsed.controller)
 }
@@ -136,7 +136,7 @@ mod tests {
         let c = controller_from_automode(Method::Chocolate, s, false, "test").unwrap();
         assert_eq!(
             unreachable_warning(&c, "x.gfsm").as_deref(),
-            Some("warning: x.gfsm: state 2 is unreachable from state 0: it never runs")
+            Some("x.gfsm: state 2 is unreachable from state 0: it never runs")
         );
         let all = controller_from_automode(Method::Chocolate, "--nstates 1 --s0 1", false, "test").unwrap();
         assert_eq!(unreachable_warning(&all, "y"), None);

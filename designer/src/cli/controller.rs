@@ -101,7 +101,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                 (None, None) => unreachable!("clap requires one"),
             };
             write_controller(&output, &controller)?;
-            eprintln!("wrote {} ({})", output.display(), summary(&controller));
+            tracing::info!("wrote {} ({})", output.display(), summary(&controller));
             crate::files::warn_unreachable(&controller, &output.display().to_string());
             Ok(())
         }
@@ -121,7 +121,7 @@ pub(super) fn run(command: Command) -> Result<()> {
         Command::Convert { input, output, method } => {
             let c = read_controller(&input, method, false)?;
             write_controller(&output, &c)?;
-            eprintln!("wrote {} ({})", output.display(), summary(&c));
+            tracing::info!("wrote {} ({})", output.display(), summary(&c));
             Ok(())
         }
         Command::Show { file, dot, svg, renderer, method } => {

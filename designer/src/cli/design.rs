@@ -117,14 +117,14 @@ pub(super) fn run(a: Design) -> Result<()> {
     }
     let tty = std::io::stderr().is_terminal();
     if let Some(m) = &ranks {
-        eprintln!(
+        tracing::info!(
             "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
              resume with gianduja design --resume {}",
             m.ranks(),
             checkpoint.display()
         );
     }
-    eprintln!(
+    tracing::info!(
         "designing {} for {} under the {} model: {} simulations, seed {} (checkpoint {})",
         request.method,
         request.mission,
@@ -134,7 +134,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         checkpoint.display()
     );
     if let Ok(mission) = crate::evaluate::scenario::load_mission(&request.mission) {
-        eprintln!(
+        tracing::info!(
             "{}: {}; a run scores at most {} (higher is better; the progress line's best is the mean \
              of the best candidate's runs so far, and moves as it gets more)",
             mission.name,
@@ -176,7 +176,7 @@ pub(super) fn run(a: Design) -> Result<()> {
     if let Err(e) = std::fs::remove_file(&checkpoint)
         && e.kind() != std::io::ErrorKind::NotFound
     {
-        eprintln!("warning: could not remove the finished design's checkpoint {}: {e}", checkpoint.display());
+        tracing::warn!("could not remove the finished design's checkpoint {}: {e}", checkpoint.display());
     }
     let c = &outcome.controller;
     println!(
@@ -200,7 +200,7 @@ pub(super) fn run(a: Design) -> Result<()> {
 fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threads, mpi: bool) {
     let (inside, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());
     if mpi {
-        eprintln!(
+        tracing::info!(
             "time: {total:.1} s in all, {inside:.1} s in batches of simulations; optimiser and bookkeeping {:.1} s ({:.1} %)",
             total - inside,
             100.0 * (total - inside) / total.max(1e-9)
@@ -210,7 +210,7 @@ fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threa
     let threads = local.threads() as f64;
     let ideal = local.busy().as_secs_f64() / threads;
     let overhead = (total - ideal).max(0.0);
-    eprintln!(
+    tracing::info!(
         "time: {total:.1} s wall on {} thread(s); the simulations took {:.1} core-s, {ideal:.1} s per thread; \
          overhead {overhead:.1} s ({:.1} % of the wall time): optimiser and bookkeeping {:.1} s, threads \
          waiting at the ends of batches {:.1} s",

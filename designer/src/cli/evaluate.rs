@@ -80,7 +80,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {
-        eprintln!("warning: {why}");
+        tracing::warn!("{why}");
     }
     let seeds: Vec<u64> = (0..a.runs).map(|i| run_seed(a.seed, i)).collect();
     if a.engine == EngineKind::Argos {
@@ -106,7 +106,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         let text = recorder.into_text();
         if let Some(path) = &a.trace {
             write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write trace {}", path.display()))?;
-            eprintln!("wrote trace of run {} to {}", a.trace_run, path.display());
+            tracing::info!("wrote trace of run {} to {}", a.trace_run, path.display());
         }
         if let Some(page) = &a.replay {
             let trace = crate::view::replay::read(&text, "the traced run")?;
@@ -172,7 +172,7 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
     let (runs, cpu) =
         crate::evaluate::argos::evaluate(&config, controller, &scenario.mission, seeds, threads, &mut |w| {
-            eprintln!("warning: {w}")
+            tracing::warn!("{w}")
         })?;
     let scores: Vec<f64> = runs.iter().map(|r| r.printed.score).collect();
     let summary = Summary::of(&scores).expect("at least one run");

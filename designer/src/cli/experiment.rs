@@ -111,7 +111,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     if let Some(m) = &mpi {
         if let Err(e) = &outcome {
             // A failed rank must not leave the others waiting at the barrier.
-            eprintln!("gianduja: rank {}: {e:#}", m.rank());
+            tracing::error!("rank {}: {e:#}", m.rank());
             std::process::exit(1);
         }
         m.barrier();

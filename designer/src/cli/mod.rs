@@ -6,6 +6,7 @@ mod design;
 mod evaluate;
 mod experiment;
 mod irace;
+mod logging;
 mod mpi;
 mod parity;
 mod progress;
@@ -24,6 +25,15 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More diagnostics on stderr: -v debug, -vv trace (RUST_LOG works too).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Only warnings and errors on stderr (progress lines stay).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Diagnostics as lines of text, or one JSON object per line for a cluster's log collector.
+    #[arg(long, value_enum, global = true, default_value_t = logging::LogFormat::Text)]
+    log_format: logging::LogFormat,
 }
 
 #[derive(Debug, Subcommand)]
@@ -63,6 +73,7 @@ enum Command {
 pub fn main() -> ExitCode {
     quiet_on_closed_pipe();
     let cli = Cli::parse();
+    logging::init(cli.verbose, cli.quiet, cli.log_format);
     let result = match cli.command {
         Command::Design(d) => design::run(d),
         Command::Controller(c) => controller::run(c),

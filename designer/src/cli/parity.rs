@@ -67,7 +67,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
         },
     )?;
     for w in &warnings {
-        eprintln!("warning: {w}");
+        tracing::warn!("{w}");
     }
     let table = markdown(&rows);
     let agreeing = rows.iter().filter(|r| r.agree()).count();
@@ -106,7 +106,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
             let mut body = doc;
             body.push_str(FOOTER);
             write_atomic(path, body.as_bytes())?;
-            eprintln!("wrote {} ({summary})", path.display());
+            tracing::info!("wrote {} ({summary})", path.display());
         }
     }
     Ok(())

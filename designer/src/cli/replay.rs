@@ -55,7 +55,7 @@ pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Resul
     let page = replay::html(trace)?;
     write_atomic(path, page.as_bytes())?;
     // On stderr: `evaluate --format json --replay` keeps stdout for its JSON.
-    eprintln!(
+    tracing::info!(
         "wrote {} ({} ticks, {} KiB); open it in a browser",
         path.display(),
         trace.steps.len(),

@@ -504,7 +504,7 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
     while let Some(done) = tasks.join_next().await {
         match done {
             Ok((i, row)) => rows[i] = Some(row),
-            Err(e) => eprintln!("gianduja: internal error in a robot's task: {e}"),
+            Err(e) => tracing::error!("internal error in a robot's task: {e}"),
         }
     }
     rows.into_iter()
