@@ -18,19 +18,19 @@
 //! then separates overlapping bodies (equal shares; the beacon does not move) and projects robots
 //! back inside the walls, so no robot ever crosses a wall or another robot.
 //!
-//! How a step is computed: the motion in f64 ([`physics`]); then the bodies are copied into f32
-//! lanes ([`geometry`]), where each sensor tests a robot against all bodies at once
-//! ([`sensors`], [`medium`]). Sensing happens when a controller asks for it
+//! How a step is computed: the motion in f64 (`physics`); then the bodies are copied into f32
+//! lanes (`geometry`), where each sensor tests a robot against all bodies at once
+//! (`sensors`, `medium`). Sensing happens when a controller asks for it
 //! ([`hal::Robot::sense_for`]): a robot is sensed just before its controller runs, and only the
 //! sensors it reads this step are simulated. Every random number comes from counter-based
-//! noise ([`crate::noise`]), so what is simulated, and in which order, changes no value.
+//! noise (`crate::noise`), so what is simulated, and in which order, changes no value.
 //!
 //! # Layout
 //! - this file: [`World`], the step, [`SimRobot`];
-//! - [`physics`]: acting, motion, collisions, walls;
-//! - [`geometry`]: the bodies in f32 lanes;
-//! - [`sensors`]: proximity, light, ground;
-//! - [`medium`]: the range-and-bearing medium (loss, occlusion, packets).
+//! - `physics`: acting, motion, collisions, walls;
+//! - `geometry`: the bodies in f32 lanes;
+//! - `sensors`: proximity, light, ground;
+//! - `medium`: the range-and-bearing medium (loss, occlusion, packets).
 
 mod geometry;
 mod medium;
