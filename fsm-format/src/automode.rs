@@ -23,8 +23,8 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use crate::controller::{Behaviour, Body, Controller, ParamError, Pfsm, State, Transition};
 use crate::method::{MAX_STATES, MAX_TRANSITIONS, MessageCounting, Method};
-use crate::model::{Behaviour, Body, Controller, ParamError, Pfsm, State, Transition};
 use crate::modules::{BehaviourKind, ConditionKind, Domain, Key, ParamSpec};
 
 /// How to read a string.

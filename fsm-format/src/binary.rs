@@ -13,8 +13,8 @@
 //! Decoding checks, in order: length, magic, version, checksum, kind and method, the body, and
 //! finally that the controller is valid for its method.
 
+use crate::controller::{Body, Controller};
 use crate::method::{Architecture, Method};
-use crate::model::{Body, Controller};
 use crate::validate::Invalid;
 
 /// First bytes of every controller file.

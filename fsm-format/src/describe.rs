@@ -2,8 +2,8 @@
 
 use std::fmt::Write as _;
 
+use crate::controller::{Behaviour, Body, Condition, Controller, Gate, Transition};
 use crate::method::{MessageCounting, Method};
-use crate::model::{Behaviour, Body, Condition, Controller, Gate, Transition};
 
 fn message(method: Method, h: u8) -> String {
     match method.message_byte(h) {

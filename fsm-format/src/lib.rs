@@ -16,22 +16,22 @@
 //! # Layout
 //! - [`method`]: the design methods, their module sets and message alphabets.
 //! - [`modules`]: behaviour and condition modules and their parameter domains per method.
-//! - [`model`]: the controller types.
+//! - [`controller`]: the controller types.
 //! - [`validate`]: checks against the method, with errors that say where.
 //! - [`binary`], [`text`], [`automode`]: the three forms.
 //! - [`describe`]: plain-text account and Graphviz DOT.
 
 pub mod automode;
 pub mod binary;
+pub mod controller;
 pub mod describe;
 pub mod method;
-pub mod model;
 pub mod modules;
 pub mod text;
 pub mod validate;
 
+pub use controller::{Behaviour, Body, Condition, Controller, Gate, Network, Pfsm, State, Transition};
 pub use method::{Architecture, MessageCounting, Method};
-pub use model::{Behaviour, Body, Condition, Controller, Gate, Network, Pfsm, State, Transition};
 pub use modules::{BehaviourKind, ConditionKind, Domain, Key, ParamSpec};
 pub use validate::{Invalid, Location};
 

@@ -23,8 +23,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::controller::{Behaviour, Body, Controller, Network, Pfsm, State, Transition};
 use crate::method::{Architecture, Method};
-use crate::model::{Behaviour, Body, Controller, Network, Pfsm, State, Transition};
 use crate::modules::{BehaviourKind, ConditionKind, Key};
 use crate::validate::Invalid;
 

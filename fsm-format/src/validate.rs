@@ -2,8 +2,8 @@
 
 use std::fmt;
 
+use crate::controller::{Body, Controller, Gate, MAX_WEIGHT, Network, ParamError, Pfsm, Transition};
 use crate::method::{Architecture, MAX_STATES, MAX_TRANSITIONS, Method};
-use crate::model::{Body, Controller, Gate, MAX_WEIGHT, Network, ParamError, Pfsm, Transition};
 use crate::modules::{Key, ParamSpec};
 
 /// Where in a controller a problem is.

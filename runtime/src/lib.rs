@@ -34,7 +34,7 @@ pub use run::{RunError, RunOptions, RunReport, run, tick};
 use crate::behaviours::Wheels;
 use crate::network::NetworkExecutor;
 use crate::pfsm::PfsmExecutor;
-use crate::reference::{Perception, ReferenceModel};
+use crate::reference::{Perceiver, Perception};
 
 /// The sensors `controller` reads at some point: networks read everything; a PFSM reads
 /// proximity unless all its behaviours are Stop, light only through (anti-)phototaxis, the floor
@@ -102,7 +102,7 @@ enum Architecture {
 #[derive(Debug, Clone)]
 pub struct Executor {
     method: Method,
-    model: ReferenceModel,
+    perceiver: Perceiver,
     architecture: Architecture,
     perception: Perception,
     /// What each PFSM state's step reads (one entry, everything, for a network).
@@ -125,7 +125,7 @@ impl Executor {
         };
         Ok(Executor {
             method,
-            model: ReferenceModel::new(method, robot_id),
+            perceiver: Perceiver::new(method, robot_id),
             architecture,
             perception: Perception::default(),
             needs,
@@ -159,7 +159,7 @@ impl Executor {
 
     /// One control step. Every random draw comes from `rng`.
     pub fn step<R: Draw + ?Sized>(&mut self, readings: &Readings, rng: &mut R) -> Command {
-        self.model.perceive_into(readings, &mut self.perception);
+        self.perceiver.perceive_into(readings, &mut self.perception);
         let (wheels, h) = match &mut self.architecture {
             Architecture::Pfsm(p) => p.step(&self.perception, rng),
             Architecture::Network(n) => n.step(readings, &self.perception),

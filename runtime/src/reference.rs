@@ -109,9 +109,10 @@ impl Slot {
     }
 }
 
-/// The per-robot state of the reference model.
+/// One robot's reference model (RM2.x) at work: turns each step's readings into the
+/// [`Perception`] the modules see, keeping the floor and message buffers between steps.
 #[derive(Debug, Clone)]
-pub struct ReferenceModel {
+pub struct Perceiver {
     own_id: u8,
     /// The method's number of messages (2^ℓ − 1): only these are counted.
     messages: usize,
@@ -132,14 +133,14 @@ pub struct ReferenceModel {
     kept: Vec<Kept>,
 }
 
-impl ReferenceModel {
+impl Perceiver {
     /// A fresh model for robot `own_id` running a controller of `method`.
-    pub fn new(method: Method, own_id: u8) -> ReferenceModel {
+    pub fn new(method: Method, own_id: u8) -> Perceiver {
         let mut message_of_byte = [0u8; 256];
         for (byte, h) in message_of_byte.iter_mut().enumerate() {
             *h = method.message_id(byte as u8).unwrap_or(0);
         }
-        ReferenceModel {
+        Perceiver {
             own_id,
             messages: usize::from(method.max_message()),
             sensor_axes: PROXIMITY_ANGLES_RAD.map(|a| Vec2::polar(1.0, f64::from(a))),

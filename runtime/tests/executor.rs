@@ -5,7 +5,7 @@ use hal::rng::Scripted;
 use hal::{Command, RabPacket, Readings};
 use runtime::Executor;
 use runtime::network::NetworkExecutor;
-use runtime::reference::ReferenceModel;
+use runtime::reference::Perceiver;
 
 const ID: u8 = 9;
 
@@ -132,7 +132,7 @@ fn readings(packets: Vec<RabPacket>) -> Readings {
 }
 
 fn inputs(method: Method, r: &Readings) -> Vec<f64> {
-    let p = ReferenceModel::new(method, ID).perceive(r);
+    let p = Perceiver::new(method, ID).perceive(r);
     NetworkExecutor::new(method, Network::zeros(method)).inputs(r, &p)
 }
 

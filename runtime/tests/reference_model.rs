@@ -3,7 +3,7 @@
 use fsm_format::Method;
 use hal::sensors::PROXIMITY_ANGLES_RAD;
 use hal::{RabPacket, Readings};
-use runtime::reference::{Perception, ReferenceModel};
+use runtime::reference::{Perceiver, Perception};
 use runtime::vector::Vec2;
 
 const OWN_ID: u8 = 3;
@@ -22,7 +22,7 @@ fn close(a: f64, b: f64) -> bool {
 
 #[test]
 fn proximity_vector_sums_the_sensors_at_their_reported_angles_and_caps_at_one() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let mut r = Readings::default();
     r.proximity[0] = 0.5;
     let p = model.perceive(&r);
@@ -40,7 +40,7 @@ fn proximity_vector_sums_the_sensors_at_their_reported_angles_and_caps_at_one() 
 
 #[test]
 fn light_vector_takes_the_sum_direction_and_sensor_seven_length() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let mut r = Readings::default();
     r.light[2] = 0.9; // at 90°
     r.light[7] = 0.3; // at 343.05°
@@ -54,13 +54,13 @@ fn light_vector_takes_the_sum_direction_and_sensor_seven_length() {
     assert!(close(model.perceive(&r).light.length(), 0.0));
 }
 
-fn ground_sequence(model: &mut ReferenceModel, values: &[f32]) -> Vec<f64> {
+fn ground_sequence(model: &mut Perceiver, values: &[f32]) -> Vec<f64> {
     values.iter().map(|&v| model.perceive(&Readings { ground: [v; 3], ..Readings::default() }).ground).collect()
 }
 
 #[test]
 fn ground_filter_needs_more_than_ten_of_fifteen_values() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     // 3, 6, 9 black values: not yet more than 10; the 4th reading makes 12.
     assert_eq!(ground_sequence(&mut model, &[0.0, 0.0, 0.0, 0.0, 0.0]), [0.5, 0.5, 0.5, 0.0, 0.0]);
     // Whites replace blacks one reading at a time: 12 black, 9 black, 6, 3 (12 white), 0.
@@ -71,19 +71,19 @@ fn ground_filter_needs_more_than_ten_of_fifteen_values() {
 
 #[test]
 fn ground_thresholds_are_strict() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     assert_eq!(ground_sequence(&mut model, &[0.03; 5]), [0.5; 5]);
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     assert_eq!(ground_sequence(&mut model, &[0.0299; 4]), [0.5, 0.5, 0.5, 0.0]);
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     assert_eq!(ground_sequence(&mut model, &[0.85; 5]), [0.5; 5]);
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     assert_eq!(ground_sequence(&mut model, &[0.8501; 4]), [0.5, 0.5, 0.5, 1.0]);
 }
 
 #[test]
 fn one_packet_per_sender_own_packets_dropped_zero_bearing_rejected() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let p = model.perceive(&with_packets(vec![
         packet(OWN_ID, 85, 5.0, 10.0), // own echo: dropped
         packet(1, 0, 20.0, 90.0),      // replaced below
@@ -100,7 +100,7 @@ fn one_packet_per_sender_own_packets_dropped_zero_bearing_rejected() {
 
 #[test]
 fn a_later_packet_with_zero_bearing_still_replaces_the_kept_one() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let p = model.perceive(&with_packets(vec![packet(1, 0, 20.0, 90.0), packet(1, 85, 10.0, 0.0)]));
     assert_eq!(p.neighbours, 1);
     assert_eq!(p.message(1).count, 1);
@@ -109,7 +109,7 @@ fn a_later_packet_with_zero_bearing_still_replaces_the_kept_one() {
 
 #[test]
 fn packets_stay_in_the_buffer_for_eleven_steps_and_count_as_packets() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let heard = with_packets(vec![packet(1, 85, 10.0, 90.0)]);
     let silent = Readings::default();
     // Heard on steps 0, 1 and 2: b counts packets, not robots.
@@ -127,7 +127,7 @@ fn packets_stay_in_the_buffer_for_eleven_steps_and_count_as_packets() {
 
 #[test]
 fn packets_without_positive_range_count_but_do_not_pull() {
-    let mut model = ReferenceModel::new(Method::Gianduja, OWN_ID);
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
     let p = model.perceive(&with_packets(vec![packet(1, 85, -2.0, 45.0), packet(2, 85, 0.0, 45.0)]));
     assert_eq!((p.neighbours, p.message(1).count), (2, 2));
     assert_eq!(p.attraction, Vec2::ZERO);
@@ -144,12 +144,12 @@ fn message_bytes_map_to_the_methods_ids() {
         packet(7, 85, 10.0, 90.0),
     ];
     let counts = |method: Method| {
-        let p = ReferenceModel::new(method, OWN_ID).perceive(&with_packets(packets.clone()));
+        let p = Perceiver::new(method, OWN_ID).perceive(&with_packets(packets.clone()));
         (1..=7).map(|h| p.message(h).count).collect::<Vec<_>>()
     };
     assert_eq!(counts(Method::Gianduja2), [1, 2, 0, 0, 0, 0, 0]);
     assert_eq!(counts(Method::Gianduja3), [1, 2, 0, 0, 0, 0, 1]);
     assert_eq!(counts(Method::Gianduja), [1, 0, 0, 0, 0, 0, 0]);
     // Every sender is a neighbour, whatever its message.
-    assert_eq!(ReferenceModel::new(Method::Gianduja, OWN_ID).perceive(&with_packets(packets)).neighbours, 5);
+    assert_eq!(Perceiver::new(Method::Gianduja, OWN_ID).perceive(&with_packets(packets)).neighbours, 5);
 }

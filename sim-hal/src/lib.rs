@@ -1,7 +1,7 @@
 //! The simulated world: a fast 2-D model of e-puck swarms in the AutoMoDe arena, faithful to
 //! ARGoS3 + argos3-epuck where the paper's controllers depend on it.
 //!
-//! A [`World`] is one run of a [`Mission`] under a simulation [`Model`]: the dodecagonal walled
+//! A [`World`] is one run of a [`Mission`] under a simulation [`SimulationModel`]: the dodecagonal walled
 //! arena, floor colours, lights, an optional beacon, and the robots. [`World::step`] advances one
 //! control step (100 ms) in ARGoS's order (act → physics → range-and-bearing medium → sense +
 //! control → objective) and hands each robot to the caller as a [`SimRobot`], a
@@ -26,7 +26,7 @@ pub mod objective;
 pub mod world;
 
 pub use mission::Mission;
-pub use model::Model;
+pub use model::SimulationModel;
 pub use world::{BEACON_ID, SimRobot, World};
 
 /// Why a mission, a model or a run could not be set up.

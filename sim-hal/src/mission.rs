@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 use crate::SimError;
 use crate::floor::{FloorMap, Grid};
-use crate::model::{Model, merge};
+use crate::model::{SimulationModel, merge};
 
 /// The built-in missions, by name, with their TOML text.
 pub const BUILTIN: [(&str, &str); 6] = [
@@ -502,13 +502,13 @@ impl Mission {
     }
 
     /// `model` with this mission's overrides applied (e.g. beacon stop's 0.6 m range).
-    pub fn effective_model(&self, model: &Model) -> Result<Model, SimError> {
+    pub fn effective_model(&self, model: &SimulationModel) -> Result<SimulationModel, SimError> {
         if self.model_overrides.is_empty() {
             return Ok(model.clone());
         }
         let mut table = model.table.clone();
         merge(&mut table, &self.model_overrides);
-        Model::from_table(table, &format!("model {} with the overrides of mission {}", model.name, self.name))
+        SimulationModel::from_table(table, &format!("model {} with the overrides of mission {}", model.name, self.name))
     }
 
     /// The region index named `name`.

@@ -10,10 +10,11 @@ pub const DESIGN: &str = include_str!("../models/design.toml");
 /// The pseudo-reality's file.
 pub const PSEUDO_REALITY: &str = include_str!("../models/pseudo-reality.toml");
 
-/// A simulation model.
+/// A simulation model, in the paper's sense: the noise, losses and perturbations under which
+/// the simulated robots sense and act (the design model, a pseudo-reality).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Model {
+pub struct SimulationModel {
     /// Short name (`design`, `pseudo-reality`).
     pub name: String,
     /// One line saying what it is.
@@ -105,36 +106,37 @@ pub struct Perturbation {
     pub proximity: Option<Warp>,
 }
 
-impl Model {
+impl SimulationModel {
     /// The TOML table this model was read from (with any overrides applied).
     pub fn table(&self) -> &toml::Table {
         &self.table
     }
 
     /// The built-in model named `name` (`design` or `pseudo-reality`).
-    pub fn builtin(name: &str) -> Option<Model> {
+    pub fn builtin(name: &str) -> Option<SimulationModel> {
         let text = match name {
             "design" => DESIGN,
             "pseudo-reality" => PSEUDO_REALITY,
             _ => return None,
         };
-        Some(Model::parse(text, &format!("built-in model {name}")).expect("built-in models are valid"))
+        Some(SimulationModel::parse(text, &format!("built-in model {name}")).expect("built-in models are valid"))
     }
 
     /// The design model.
-    pub fn design() -> Model {
-        Model::builtin("design").expect("built in")
+    pub fn design() -> SimulationModel {
+        SimulationModel::builtin("design").expect("built in")
     }
 
     /// Reads a model from TOML text; `origin` names the file in errors.
-    pub fn parse(text: &str, origin: &str) -> Result<Model, SimError> {
+    pub fn parse(text: &str, origin: &str) -> Result<SimulationModel, SimError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
-        Model::from_table(table, origin)
+        SimulationModel::from_table(table, origin)
     }
 
     /// Reads a model from a TOML table, then checks its values.
-    pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<Model, SimError> {
-        let mut model: Model = Model::deserialize(table.clone()).map_err(|e| SimError::file(origin, e))?;
+    pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<SimulationModel, SimError> {
+        let mut model: SimulationModel =
+            SimulationModel::deserialize(table.clone()).map_err(|e| SimError::file(origin, e))?;
         model.table = table;
         model.check().map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })?;
         Ok(model)
@@ -224,11 +226,11 @@ mod tests {
 
     #[test]
     fn builtin_models_carry_the_reference_values() {
-        let d = Model::design();
+        let d = SimulationModel::design();
         assert_eq!((d.wheels.noise_std_dev, d.rab.range_m, d.rab.loss_probability), (0.05, 0.5, 0.8));
         assert_eq!((d.ground.noise_level, d.rab.noise_std_dev_m, d.rab.max_packets), (0.002, 0.0, 0));
         assert_eq!(d.perturbation, Perturbation::default());
-        let p = Model::builtin("pseudo-reality").unwrap();
+        let p = SimulationModel::builtin("pseudo-reality").unwrap();
         assert_eq!((p.wheels.noise_std_dev, p.rab.loss_probability, p.light.noise_level), (0.15, 0.9, 0.9));
         assert!(p.perturbation.rab_range.is_some() && p.perturbation.proximity.is_some());
     }
@@ -236,10 +238,10 @@ mod tests {
     #[test]
     fn unknown_and_bad_fields_are_refused_with_their_name() {
         let typo = DESIGN.replace("noise_std_dev_m", "nois_std_deviation");
-        let e = Model::parse(&typo, "typo.toml").unwrap_err().to_string();
+        let e = SimulationModel::parse(&typo, "typo.toml").unwrap_err().to_string();
         assert!(e.contains("typo.toml") && e.contains("unknown field `nois_std_deviation`"), "{e}");
         let bad = DESIGN.replace("loss_probability = 0.8", "loss_probability = 1.8");
-        let e = Model::parse(&bad, "bad.toml").unwrap_err().to_string();
+        let e = SimulationModel::parse(&bad, "bad.toml").unwrap_err().to_string();
         assert!(e.contains("rab.loss_probability") && e.contains("1.8"), "{e}");
     }
 

@@ -6,18 +6,23 @@ use common::*;
 use hal::Command;
 use sim_hal::mission::REFERENCE_SUFFIX;
 use sim_hal::world::Pose;
-use sim_hal::{BEACON_ID, Mission, Model, World};
+use sim_hal::{BEACON_ID, Mission, SimulationModel, World};
 
 fn builtin(name: &str) -> Mission {
     Mission::builtin(name).unwrap_or_else(|| panic!("no mission {name}")).unwrap()
 }
 
-fn model_for(mission: &Mission) -> Model {
-    mission.effective_model(&Model::design()).unwrap()
+fn model_for(mission: &Mission) -> SimulationModel {
+    mission.effective_model(&SimulationModel::design()).unwrap()
 }
 
 /// Runs `mission` with every robot standing still, after `setup`; returns the world at the end.
-fn still<'a>(mission: &'a Mission, model: &'a Model, seed: u64, setup: impl FnOnce(&mut World<'a>)) -> World<'a> {
+fn still<'a>(
+    mission: &'a Mission,
+    model: &'a SimulationModel,
+    seed: u64,
+    setup: impl FnOnce(&mut World<'a>),
+) -> World<'a> {
     let mut world = World::new(mission, model, seed).unwrap();
     setup(&mut world);
     world.run(drive(Command::STOP));

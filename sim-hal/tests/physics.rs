@@ -124,11 +124,11 @@ fn a_crowded_swarm_keeps_bodies_apart_and_inside() {
     // 20 noisy robots turning and driving for two minutes: no pair overlaps by more than a
     // millimetre, nobody leaves the arena.
     let mission = mission(20, "");
-    let model = sim_hal::Model::design();
+    let model = sim_hal::SimulationModel::design();
     let mut world = World::new(&mission, &model, 7).unwrap();
     let mut worst = 0.0f64;
     while !world.is_done() {
-        let t = world.tick();
+        let t = world.steps_done();
         world.step(|i, robot| {
             use hal::Robot;
             let turn = if (t / 30 + i as u32).is_multiple_of(3) { 0.06 } else { 0.12 };

@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use sim_hal::mission::{BUILTIN, Variant};
-use sim_hal::{Mission, Model, World};
+use sim_hal::{Mission, SimulationModel, World};
 
 /// Odd values a careless or hostile file could hold where a number is expected.
 const ODD: [&str; 10] = ["nan", "inf", "-inf", "1e308", "-1e308", "0", "-0.0", "1e-300", "4294967295", "-1"];
@@ -34,7 +34,7 @@ fn replace_number(text: &str, k: usize, value: &str) -> String {
 }
 
 /// Runs a few steps of `mission` under `model`, returning normally (the point is not to panic).
-fn run_briefly(mission: &Mission, model: &Model) {
+fn run_briefly(mission: &Mission, model: &SimulationModel) {
     if let Ok(model) = mission.effective_model(model)
         && let Ok(mut world) = World::new(mission, &model, 3)
     {
@@ -57,7 +57,7 @@ proptest! {
         let text = replace_number(BUILTIN[which].1, k, ODD[v]);
         let variant = if reference { Variant::Reference } else { Variant::Paper };
         if let Ok(mission) = Mission::parse(&text, "damaged", variant) {
-            run_briefly(&mission, &Model::design());
+            run_briefly(&mission, &SimulationModel::design());
         }
     }
 
@@ -68,14 +68,14 @@ proptest! {
             if repeat { lines.insert(line, lines[line]); } else { lines.remove(line); }
         }
         if let Ok(mission) = Mission::parse(&lines.join("\n"), "damaged", Variant::Argos) {
-            run_briefly(&mission, &Model::design());
+            run_briefly(&mission, &SimulationModel::design());
         }
     }
 
     #[test]
     fn models_with_an_odd_number_are_refused_or_run(pseudo in any::<bool>(), k in 0usize..40, v in 0usize..ODD.len()) {
         let base = if pseudo { sim_hal::model::PSEUDO_REALITY } else { sim_hal::model::DESIGN };
-        if let Ok(model) = Model::parse(&replace_number(base, k, ODD[v]), "damaged") {
+        if let Ok(model) = SimulationModel::parse(&replace_number(base, k, ODD[v]), "damaged") {
             run_briefly(&Mission::builtin("beacon-decision").unwrap().unwrap(), &model);
         }
     }
@@ -84,7 +84,7 @@ proptest! {
     fn random_text_is_refused_without_a_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
         let text = String::from_utf8_lossy(&bytes);
         prop_assert!(Mission::parse(&text, "noise", Variant::Paper).is_err());
-        prop_assert!(Model::parse(&text, "noise").is_err());
+        prop_assert!(SimulationModel::parse(&text, "noise").is_err());
     }
 }
 

@@ -53,7 +53,7 @@ fn proximity_sees_walls_along_each_ray() {
 #[test]
 fn proximity_noise_is_uniform_and_clamped() {
     let mission = mission(1, "");
-    let model = sim_hal::Model::design();
+    let model = sim_hal::SimulationModel::design();
     let mut world = World::new(&mission, &model, 3).unwrap();
     world.set_pose(0, pose(0.0, 0.0, 0.0));
     let mut values = Vec::new();
@@ -223,7 +223,7 @@ fn packets_stop_at_the_senders_range_and_behind_other_robots() {
 #[test]
 fn packets_are_lost_with_the_loss_probability() {
     let mission = mission(2, "");
-    let model = sim_hal::Model::design();
+    let model = sim_hal::SimulationModel::design();
     let mut world = World::new(&mission, &model, 9).unwrap();
     world.set_pose(0, pose(0.0, 0.0, 0.0));
     world.set_pose(1, pose(0.2, 0.0, 0.0));
@@ -242,7 +242,7 @@ fn a_packet_limit_caps_deliveries_per_step() {
     let text = sim_hal::model::DESIGN
         .replace("max_packets = 0", "max_packets = 2")
         .replace("loss_probability = 0.8", "loss_probability = 0.0");
-    let model = sim_hal::Model::parse(&text, "limited").unwrap();
+    let model = sim_hal::SimulationModel::parse(&text, "limited").unwrap();
     let mission = mission(5, "");
     let mut world = World::new(&mission, &model, 2).unwrap();
     for (i, (x, y)) in [(0.0, 0.0), (0.2, 0.0), (-0.2, 0.0), (0.0, 0.2), (0.0, -0.2)].into_iter().enumerate() {
@@ -261,7 +261,7 @@ fn a_packet_limit_caps_deliveries_per_step() {
 #[test]
 fn leaving_a_sensor_out_does_not_change_the_others() {
     let mission = mission(6, LIGHT);
-    let model = sim_hal::Model::design();
+    let model = sim_hal::SimulationModel::design();
     let mut full = World::new(&mission, &model, 11).unwrap();
     let mut part = World::new(&mission, &model, 11).unwrap();
     part.set_sensing(hal::Sensing { light: false, ground: false, ..hal::Sensing::ALL });

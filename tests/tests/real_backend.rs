@@ -12,12 +12,12 @@ use gianduja_tests::emulator::{Boards, Dspic, EmulatedBus, Link, garbage, pty, s
 use hal::epuck::base::{self, ActuatorFrame, NORMAL, RESET};
 use hal::epuck::calibration::{Calibration, Ground, Light, Proximity};
 use hal::epuck::{EpuckRobot, Error, Settings};
-use hal::rng::{derive_seed, generator};
+use hal::rng::{generator, robot_seed};
 use hal::{Command, Readings, Robot, Sensing};
 use runtime::run::{RunOptions, SystemClock};
 use runtime::{Executor, tick};
 use serialport::TTYPort;
-use sim_hal::{Mission, Model, World};
+use sim_hal::{Mission, SimulationModel, World};
 
 const SEED: u64 = 20;
 
@@ -73,46 +73,30 @@ impl<R: Robot> Robot for Recording<R> {
     }
 }
 
-fn scenario() -> (Mission, Model) {
+fn scenario() -> (Mission, SimulationModel) {
     let mission = Mission::builtin("stop").unwrap().unwrap();
-    let model = mission.effective_model(&Model::design()).unwrap();
+    let model = mission.effective_model(&SimulationModel::design()).unwrap();
     (mission, model)
-}
-
-fn executors(c: &Controller, robots: usize) -> (Vec<Executor>, Vec<hal::rng::Generator>) {
-    (
-        (0..robots).map(|i| Executor::new(c, i as u8).unwrap()).collect(),
-        (0..robots).map(|i| generator(derive_seed(SEED, i as u64))).collect(),
-    )
 }
 
 struct Trajectory {
     commands: Vec<Command>,
-    readings: Vec<Readings>,
     positions: Vec<(f64, f64)>,
 }
 
-/// Robot 0 on the simulated back end, as the designer evaluates it.
+/// Robot 0's first `steps` commands and positions, evaluated as the designer evaluates (run
+/// seed `SEED`).
 fn simulated(steps: usize) -> Trajectory {
     let (mission, model) = scenario();
-    let c = controller();
-    let mut world = World::new(&mission, &model, SEED).unwrap();
-    world.set_sensing(Sensing::ALL);
-    let (mut executors, mut rngs) = executors(&c, mission.robots);
-    let mut t = Trajectory { commands: vec![], readings: vec![], positions: vec![] };
-    for _ in 0..steps {
-        world.step(|i, robot| {
-            if i == 0 {
-                t.readings.push(robot.sense().unwrap().clone());
-            }
-            let command = tick(robot, &mut executors[i], &mut rngs[i]).unwrap();
-            if i == 0 {
-                t.commands.push(command);
-            }
-        });
-        let p = world.poses()[0].position;
-        t.positions.push((p.x, p.y));
-    }
+    let mut t = Trajectory { commands: vec![], positions: vec![] };
+    designer::evaluate::run_observed(&controller(), &mission, &model, SEED, |world, _| {
+        if t.commands.len() < steps {
+            t.commands.push(*world.command(0));
+            let p = world.poses()[0].position;
+            t.positions.push((p.x, p.y));
+        }
+    })
+    .unwrap();
     t
 }
 
@@ -143,7 +127,7 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
             assert_eq!(hello, [0; 5]);
             let mut world = World::new(&mission, &model, SEED).unwrap();
             world.set_sensing(Sensing::ALL);
-            let (mut executors, mut rngs) = executors(&c, mission.robots);
+            let (mut executors, mut rngs) = designer::evaluate::swarm(&c, mission.robots, SEED).unwrap();
             let mut e = Emulated { readings: vec![], positions: vec![], frames: vec![], sent: vec![] };
             let mut broadcast = 0;
             for _ in 0..STEPS {
@@ -185,7 +169,7 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
         let mut executor = Executor::new(&c, 0).unwrap();
         let options = RunOptions { period: Duration::from_millis(1), max_steps: Some(STEPS as u64) };
         let stop = AtomicBool::new(false);
-        let rng = &mut generator(derive_seed(SEED, 0));
+        let rng = &mut generator(robot_seed(SEED, 0));
         let report = runtime::run(&mut robot, &mut executor, rng, &SystemClock::new(), options, &stop).unwrap();
         assert_eq!(report.steps, STEPS as u64);
         drop(robot.inner);

@@ -28,7 +28,7 @@ use fsm_format::Controller;
 use hal::Sensing;
 use hal::rng::{Generator, derive_seed, generator, robot_seed};
 use runtime::Executor;
-use sim_hal::{Mission, Model, World};
+use sim_hal::{Mission, SimulationModel, World};
 
 /// The seed of run `run` of an evaluation with seed `seed`.
 pub fn run_seed(seed: u64, run: u64) -> u64 {
@@ -47,7 +47,7 @@ pub fn swarm(controller: &Controller, robots: usize, run_seed: u64) -> Result<(V
 
 /// Runs `controller` once on `mission` under `model` (already carrying the mission's
 /// overrides) with run seed `run_seed`, and returns the score.
-pub fn run_once(controller: &Controller, mission: &Mission, model: &Model, run_seed: u64) -> Result<f64> {
+pub fn run_once(controller: &Controller, mission: &Mission, model: &SimulationModel, run_seed: u64) -> Result<f64> {
     run_observed(controller, mission, model, run_seed, |_, _| {})
 }
 
@@ -55,7 +55,7 @@ pub fn run_once(controller: &Controller, mission: &Mission, model: &Model, run_s
 pub fn run_observed(
     controller: &Controller,
     mission: &Mission,
-    model: &Model,
+    model: &SimulationModel,
     run_seed: u64,
     mut observe: impl FnMut(&World<'_>, &[Executor]),
 ) -> Result<f64> {
@@ -96,7 +96,7 @@ mod tests {
     use crate::evaluate::scenario::Scenario;
 
     /// Every sensor simulated and every controller run at every step, no coasting.
-    fn run_plainly(controller: &Controller, mission: &Mission, model: &Model, run_seed: u64) -> f64 {
+    fn run_plainly(controller: &Controller, mission: &Mission, model: &SimulationModel, run_seed: u64) -> f64 {
         let mut world = World::new(mission, model, run_seed).unwrap();
         let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed).unwrap();
         while !world.is_done() {

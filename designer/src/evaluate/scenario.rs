@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Result, bail};
 use fsm_format::Method;
 use sim_hal::mission::Variant;
-use sim_hal::{Mission, Model};
+use sim_hal::{Mission, SimulationModel};
 
 /// A mission with the model it runs under (the model already carries the mission's overrides).
 #[derive(Debug, Clone)]
@@ -13,12 +13,12 @@ pub struct Scenario {
     /// The mission.
     pub mission: Mission,
     /// The effective model.
-    pub model: Model,
+    pub model: SimulationModel,
 }
 
 impl Scenario {
     /// `mission` under `model`, with the mission's model overrides applied.
-    pub fn new(mission: Mission, model: &Model) -> Result<Scenario> {
+    pub fn new(mission: Mission, model: &SimulationModel) -> Result<Scenario> {
         let model = mission.effective_model(model)?;
         Ok(Scenario { mission, model })
     }
@@ -49,8 +49,8 @@ pub fn load_mission(name: &str) -> Result<Mission> {
 }
 
 /// A built-in model (`design`, `pseudo-reality`) or a model file.
-pub fn load_model(name: &str) -> Result<Model> {
-    if let Some(m) = Model::builtin(name) {
+pub fn load_model(name: &str) -> Result<SimulationModel> {
+    if let Some(m) = SimulationModel::builtin(name) {
         return Ok(m);
     }
     if !Path::new(name).exists() {
@@ -60,7 +60,7 @@ pub fn load_model(name: &str) -> Result<Model> {
         );
     }
     let text = crate::files::read_text(Path::new(name), crate::files::limit::CONFIG, "model file")?;
-    Ok(Model::parse(&text, name)?)
+    Ok(SimulationModel::parse(&text, name)?)
 }
 
 /// Why `method` cannot design for `mission`, if it cannot: the mission's beacon speaks bytes

@@ -110,7 +110,7 @@ pub fn serve(
     writeln!(log, "all {robots} robots joined; running {} steps of {}", scenario.mission.steps, scenario.mission.name)?;
     let mut failures = Vec::new();
     while !world.is_done() {
-        let tick = world.tick() + 1;
+        let tick = world.steps_done() + 1;
         world.step(|i, robot| {
             use hal::Robot;
             let client = &mut clients[i];

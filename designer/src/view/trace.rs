@@ -137,7 +137,7 @@ impl Recorder {
             json!([x, y, b.on_air.unwrap_or(0)])
         });
         self.lines.push(
-            json!({"tick": world.tick(), "score": world.score(), "robots": robots, "beacon": beacon}).to_string(),
+            json!({"tick": world.steps_done(), "score": world.score(), "robots": robots, "beacon": beacon}).to_string(),
         );
     }
 

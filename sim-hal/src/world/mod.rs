@@ -46,7 +46,7 @@ use nalgebra::Vector2;
 
 use crate::SimError;
 use crate::mission::{Mission, StartStep, WALL_THICKNESS_M};
-use crate::model::Model;
+use crate::model::SimulationModel;
 use crate::noise::{Kind, Noise, StepKey};
 use crate::objective::{Account, BeaconSchedule, StepContext};
 
@@ -109,7 +109,7 @@ pub struct BeaconState {
 #[derive(Debug, Clone)]
 struct Arena<'a> {
     mission: &'a Mission,
-    model: &'a Model,
+    model: &'a SimulationModel,
     case: usize,
     robots: usize,
     /// Unit normals of the wall faces and the distance of the inner faces from the centre.
@@ -335,7 +335,7 @@ impl<'a> World<'a> {
     /// Sets up run `seed` of `mission` under `model` (already carrying the mission's overrides,
     /// see [`Mission::effective_model`]): draws the case, the beacon's schedule, the start poses
     /// and the pseudo-reality's warps, each from its own stream of `seed`.
-    pub fn new(mission: &'a Mission, model: &'a Model, seed: u64) -> Result<World<'a>, SimError> {
+    pub fn new(mission: &'a Mission, model: &'a SimulationModel, seed: u64) -> Result<World<'a>, SimError> {
         let mut placement = generator(derive_seed(seed, 1));
         let noise = Noise::new(derive_seed(seed, 2));
         let mut perturbation = generator(derive_seed(seed, 3));
@@ -444,7 +444,7 @@ impl<'a> World<'a> {
     }
 
     /// Steps done so far.
-    pub fn tick(&self) -> u32 {
+    pub fn steps_done(&self) -> u32 {
         self.tick
     }
 
@@ -486,6 +486,11 @@ impl<'a> World<'a> {
         let mut robot = SimRobot { id: i as u8, scene: &scene, slot: &mut self.slots[i], simulated: self.simulated };
         robot.ensure(Sensing::ALL);
         &self.slots[i].readings
+    }
+
+    /// The command robot `i` gave at the last step (a frozen robot's stays in force).
+    pub fn command(&self, i: usize) -> &Command {
+        &self.slots[i].command
     }
 
     /// The score so far (the final score once [`is_done`](Self::is_done)).
@@ -631,7 +636,7 @@ impl Arena<'_> {
     }
 }
 
-fn draw_warps(model: &Model, rng: &mut Generator) -> RobotWarps {
+fn draw_warps(model: &SimulationModel, rng: &mut Generator) -> RobotWarps {
     let mut draw = |max_alpha: Option<f64>| match max_alpha {
         Some(m) => (m * rng.uniform(), rng.bernoulli(0.5)),
         None => (0.0, true),
@@ -653,7 +658,7 @@ mod costs {
 
     use super::*;
 
-    fn crowded<'a>(mission: &'a Mission, model: &'a Model, seed: u64) -> World<'a> {
+    fn crowded<'a>(mission: &'a Mission, model: &'a SimulationModel, seed: u64) -> World<'a> {
         let mut world = World::new(mission, model, seed).unwrap();
         let mut rng = generator(seed);
         let mut placed: Vec<Vector2<f64>> = Vec::new();
@@ -674,7 +679,7 @@ mod costs {
     #[ignore]
     fn component_costs() {
         let mission = Mission::builtin("decision").unwrap().unwrap();
-        let model = Model::design();
+        let model = SimulationModel::design();
         let rounds = 20_000u32;
         let per = |t: Instant, calls: u32| t.elapsed().as_nanos() as f64 / f64::from(calls);
         let mut world = crowded(&mission, &model, 3);

@@ -4,16 +4,16 @@
 use hal::{Command, Readings, Robot};
 use nalgebra::Vector2;
 use sim_hal::world::Pose;
-use sim_hal::{Mission, Model, SimRobot};
+use sim_hal::{Mission, SimRobot, SimulationModel};
 
 /// The design model without any noise or loss.
-pub fn exact_model() -> Model {
+pub fn exact_model() -> SimulationModel {
     let text = sim_hal::model::DESIGN
         .replace("noise_std_dev = 0.05", "noise_std_dev = 0.0")
         .replace("noise_level = 0.05", "noise_level = 0.0")
         .replace("noise_level = 0.002", "noise_level = 0.0")
         .replace("loss_probability = 0.8", "loss_probability = 0.0");
-    Model::parse(&text, "exact model").unwrap()
+    SimulationModel::parse(&text, "exact model").unwrap()
 }
 
 /// A mission of `robots` robots in the reference arena with `extra` TOML appended (regions,
