@@ -11,13 +11,13 @@
 //! tick; a coloured ring marks a robot while it broadcasts, one colour per message. The page
 //! honours `#tick=N`: it opens paused at tick N (1 = the first step).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use fsm_format::{BehaviourKind, Method};
 use nalgebra::Vector2;
 use plotters::prelude::*;
+use serde::Serialize;
 use serde_json::Value;
 use sim_hal::Mission;
 use sim_hal::mission::Variant;
@@ -323,200 +323,139 @@ fn message_label(method: Option<Method>, byte: u8) -> String {
     }
 }
 
-/// The self-contained HTML page that animates `trace`.
+/// The page template; [`html`] puts the data in place of its `/*DATA*/` marker.
+const PAGE: &str = include_str!("../../assets/replay.html");
+
+/// What the replay page draws, as the page reads it (the JSON of its `data` element).
+#[derive(Serialize)]
+struct PageData {
+    title: String,
+    case: String,
+    /// The canvas's side, in pixels.
+    size: u32,
+    /// Robots.
+    n: usize,
+    ticks: usize,
+    /// The tick of the first step.
+    first: u32,
+    /// Pixels per metre, and where the arena's origin falls.
+    scale: f64,
+    cx: f64,
+    cy: f64,
+    radius: f64,
+    /// Body colour per behaviour (index 8: a network).
+    colours: Vec<String>,
+    /// Ring colour per payload byte.
+    rings: Vec<String>,
+    /// The lit lights, in pixels.
+    lights: Vec<[f64; 2]>,
+    legend: Vec<LegendEntry>,
+    /// Per step, per robot: x, y (mm), heading (mrad), behaviour, byte.
+    frames: Vec<i64>,
+    /// Per step: the beacon's x, y (mm) and byte; empty without a beacon.
+    beacon: Vec<i64>,
+    /// Per step, to 0.1; null where not finite.
+    scores: Vec<Option<f64>>,
+    /// The floor, a base64 PNG.
+    floor: String,
+}
+
+#[derive(Serialize)]
+struct LegendEntry {
+    /// `dot` (a behaviour's colour) or `ring` (a broadcast's).
+    kind: &'static str,
+    colour: String,
+    label: String,
+}
+
+fn millis(v: f64) -> i64 {
+    (v * 1000.0).round() as i64
+}
+
+impl PageData {
+    fn of(trace: &Trace) -> Result<PageData> {
+        let view = View::of(&trace.mission, SIZE);
+        let robots = trace.steps[0].robots.len();
+        let mut frames = Vec::with_capacity(trace.steps.len() * robots * 5);
+        let mut beacon = Vec::new();
+        let mut bytes_seen: Vec<u8> = Vec::new();
+        let mut behaviours_seen: Vec<usize> = Vec::new();
+        for s in &trace.steps {
+            for r in &s.robots {
+                let b = palette_index(r.behaviour.as_deref()).unwrap_or(8);
+                if !behaviours_seen.contains(&b) {
+                    behaviours_seen.push(b);
+                }
+                if r.byte != 0 && !bytes_seen.contains(&r.byte) {
+                    bytes_seen.push(r.byte);
+                }
+                frames.extend([millis(r.x), millis(r.y), millis(r.heading), b as i64, i64::from(r.byte)]);
+            }
+            if let Some((x, y, byte)) = s.beacon {
+                if byte != 0 && !bytes_seen.contains(&byte) {
+                    bytes_seen.push(byte);
+                }
+                beacon.extend([millis(x), millis(y), i64::from(byte)]);
+            }
+        }
+        bytes_seen.sort_unstable();
+        behaviours_seen.sort_unstable();
+        let behaviours = behaviours_seen.iter().map(|&b| LegendEntry {
+            kind: "dot",
+            colour: hex(BODY_COLOURS[b]),
+            label: BehaviourKind::ALL.get(b).map_or("network", |k| k.name()).to_string(),
+        });
+        let broadcasts = bytes_seen.iter().map(|&b| LegendEntry {
+            kind: "ring",
+            colour: hex(ring_colour(b)),
+            label: format!("broadcasting {}", message_label(trace.method, b)),
+        });
+        let h = &trace.header;
+        let title = format!(
+            "{} on {} ({}), run {} of seed {}",
+            h["controller"]["file"].as_str().unwrap_or("controller"),
+            trace.mission.name,
+            h["model"]["name"].as_str().unwrap_or("model"),
+            h["run"],
+            h["seed"]
+        );
+        let (cx, cy) = view.pixel(0.0, 0.0);
+        Ok(PageData {
+            title,
+            case: trace.mission.cases[trace.case].name.clone(),
+            size: SIZE,
+            n: robots,
+            ticks: trace.steps.len(),
+            first: trace.steps[0].tick,
+            scale: view.scale,
+            cx,
+            cy,
+            radius: sim_hal::world::BODY_RADIUS_M,
+            colours: BODY_COLOURS.iter().map(|&c| hex(c)).collect(),
+            rings: (0..=255u8).map(|b| hex(ring_colour(b))).collect(),
+            lights: (trace.mission.lights.iter().filter(|l| l.intensity > 0.0))
+                .map(|l| {
+                    let (x, y) = view.pixel(l.position[0], l.position[1]);
+                    [x, y]
+                })
+                .collect(),
+            legend: behaviours.chain(broadcasts).collect(),
+            frames,
+            beacon,
+            scores: trace.steps.iter().map(|s| Some((s.score * 10.0).round() / 10.0).filter(|v| v.is_finite())).collect(),
+            floor: base64(&png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?),
+        })
+    }
+}
+
+/// The self-contained HTML page that animates `trace`: the page asset with the trace's data as
+/// JSON, where `<`, `>` and `&` are written as `\u` escapes so that no text of the trace can
+/// end the script element.
 pub fn html(trace: &Trace) -> Result<String> {
     trace.checked()?;
-    let view = View::of(&trace.mission, SIZE);
-    let floor = png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?;
-    let robots = trace.steps[0].robots.len();
-    let mut frames = String::with_capacity(trace.steps.len() * robots * 24);
-    let mut beacon = String::new();
-    let mut scores = String::new();
-    let mut bytes_seen: Vec<u8> = Vec::new();
-    let mut behaviours_seen: Vec<usize> = Vec::new();
-    for (k, s) in trace.steps.iter().enumerate() {
-        for r in &s.robots {
-            let b = palette_index(r.behaviour.as_deref()).unwrap_or(8);
-            if !behaviours_seen.contains(&b) {
-                behaviours_seen.push(b);
-            }
-            if r.byte != 0 && !bytes_seen.contains(&r.byte) {
-                bytes_seen.push(r.byte);
-            }
-            let _ = write!(
-                frames,
-                "{},{},{},{},{},",
-                (r.x * 1000.0).round() as i64,
-                (r.y * 1000.0).round() as i64,
-                (r.heading * 1000.0).round() as i64,
-                b,
-                r.byte
-            );
-        }
-        if let Some((x, y, byte)) = s.beacon {
-            if byte != 0 && !bytes_seen.contains(&byte) {
-                bytes_seen.push(byte);
-            }
-            let _ = write!(beacon, "{},{},{},", (x * 1000.0).round() as i64, (y * 1000.0).round() as i64, byte);
-        }
-        let score = (s.score * 10.0).round() / 10.0;
-        // JavaScript has no `inf` or `NaN` literal of Rust's spelling; the page shows null as "–".
-        let score = if score.is_finite() { score.to_string() } else { "null".into() };
-        let _ = write!(scores, "{}{score}", if k > 0 { "," } else { "" });
-    }
-    frames.pop();
-    beacon.pop();
-    bytes_seen.sort_unstable();
-    behaviours_seen.sort_unstable();
-    let colours: Vec<String> = BODY_COLOURS.iter().map(|&c| format!("\"{}\"", hex(c))).collect();
-    let rings: Vec<String> = (0..=255u8).map(|b| format!("\"{}\"", hex(ring_colour(b)))).collect();
-    let lights: Vec<String> = trace
-        .mission
-        .lights
-        .iter()
-        .filter(|l| l.intensity > 0.0)
-        .map(|l| {
-            let (x, y) = view.pixel(l.position[0], l.position[1]);
-            format!("[{x:.1},{y:.1}]")
-        })
-        .collect();
-    let legend: String = behaviours_seen
-        .iter()
-        .map(|&b| {
-            format!(
-                "<li><span class=dot style=\"background:{}\"></span>{}</li>",
-                hex(BODY_COLOURS[b]),
-                BehaviourKind::ALL.get(b).map_or("network", |k| k.name())
-            )
-        })
-        .chain(bytes_seen.iter().map(|&b| {
-            format!(
-                "<li><span class=ring style=\"border-color:{}\"></span>broadcasting {}</li>",
-                hex(ring_colour(b)),
-                message_label(trace.method, b)
-            )
-        }))
-        .collect();
-    let h = &trace.header;
-    let title = format!(
-        "{} on {} ({}), run {} of seed {}",
-        h["controller"]["file"].as_str().unwrap_or("controller"),
-        trace.mission.name,
-        h["model"]["name"].as_str().unwrap_or("model"),
-        h["run"],
-        h["seed"]
-    );
-    let (cx, cy) = view.pixel(0.0, 0.0);
-    Ok(format!(
-        r##"<!doctype html>
-<html lang=en><head><meta charset=utf-8><title>{title}</title>
-<style>
-body {{ margin: 0; font: 14px DejaVu Sans, Helvetica, Arial, sans-serif; color: #222; }}
-#arena {{ position: absolute; left: 0; top: 0; }}
-#panel {{ position: absolute; left: {panel}px; top: 8px; width: 330px; }}
-#panel h1 {{ font-size: 15px; margin: 0 0 8px; }}
-#panel button {{ width: 70px; }}
-#slider {{ width: 320px; }}
-ul {{ list-style: none; padding: 0; }}
-li {{ margin: 3px 0; }}
-.dot, .ring {{ display: inline-block; width: 12px; height: 12px; border-radius: 50%; margin-right: 6px; vertical-align: -2px; }}
-.ring {{ width: 8px; height: 8px; border: 3px solid; }}
-#readout {{ font: 15px monospace; margin: 8px 0; }}
-</style></head><body>
-<canvas id=arena width={size} height={size}></canvas>
-<div id=panel>
-<h1>{title}</h1>
-<div><button id=play>play</button>
-<select id=speed><option value=0.25>¼×</option><option value=0.5>½×</option><option value=1 selected>1×</option><option value=2>2×</option><option value=5>5×</option><option value=20>20×</option></select>
-<label><input type=checkbox id=trails> trails</label></div>
-<input type=range id=slider min=0 max={last} value=0>
-<div id=readout></div>
-<ul>{legend}</ul>
-<p>Case “{case}”. Discs are robots ({robots}), coloured by behaviour, with a tick toward their heading; a ring marks a broadcast. Open with <code>#tick=N</code> to start at tick N.</p>
-</div>
-<script>
-"use strict";
-const D = {{ n: {robots}, ticks: {ticks}, scale: {scale}, cx: {cx}, cy: {cy}, radius: {radius},
-  first: {first_tick}, colours: [{colours}], rings: [{rings}], lights: [{lights}],
-  frames: new Int32Array([{frames}]), beacon: [{beacon}], scores: [{scores}] }};
-const canvas = document.getElementById("arena"), g = canvas.getContext("2d");
-const slider = document.getElementById("slider"), readout = document.getElementById("readout");
-const playButton = document.getElementById("play"), speed = document.getElementById("speed");
-const trails = document.getElementById("trails");
-const floor = new Image();
-let at = 0, playing = false, last = null, carry = 0;
-const px = (mm) => D.cx + mm / 1000 * D.scale, py = (mm) => D.cy - mm / 1000 * D.scale;
-function robot(k, i) {{ const o = (k * D.n + i) * 5; return D.frames.subarray(o, o + 5); }}
-function disc(x, y, r, colour) {{ g.fillStyle = colour; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.fill(); }}
-function ring(x, y, r, colour) {{ g.strokeStyle = colour; g.lineWidth = 3; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.stroke(); }}
-function draw() {{
-  g.clearRect(0, 0, canvas.width, canvas.height);
-  if (floor.complete) g.drawImage(floor, 0, 0);
-  for (const [x, y] of D.lights) {{ disc(x, y, 9, "#ffd400"); ring(x, y, 12, "#b08a00"); }}
-  const r = D.radius * D.scale;
-  if (trails.checked) {{
-    g.lineWidth = 2; g.strokeStyle = "rgba(40,40,120,0.45)";
-    for (let i = 0; i < D.n; i++) {{
-      g.beginPath();
-      for (let k = Math.max(0, at - 150); k <= at; k++) {{ const p = robot(k, i); k === Math.max(0, at - 150) ? g.moveTo(px(p[0]), py(p[1])) : g.lineTo(px(p[0]), py(p[1])); }}
-      g.stroke();
-    }}
-  }}
-  for (let i = 0; i < D.n; i++) {{
-    const [x, y, h, b, byte] = robot(at, i), X = px(x), Y = py(y), a = h / 1000;
-    if (byte) ring(X, Y, r * 1.45, D.rings[byte]);
-    disc(X, Y, r, D.colours[b]);
-    g.strokeStyle = "#111"; g.lineWidth = 2; g.beginPath();
-    g.moveTo(X + 0.45 * r * Math.cos(a), Y - 0.45 * r * Math.sin(a)); g.lineTo(X + r * Math.cos(a), Y - r * Math.sin(a)); g.stroke();
-  }}
-  if (D.beacon.length) {{
-    const o = at * 3, X = px(D.beacon[o]), Y = py(D.beacon[o + 1]), byte = D.beacon[o + 2];
-    if (byte) ring(X, Y, r * 1.8, D.rings[byte]);
-    g.fillStyle = "#111"; g.beginPath(); g.moveTo(X, Y - r); g.lineTo(X + r, Y); g.lineTo(X, Y + r); g.lineTo(X - r, Y); g.closePath(); g.fill();
-  }}
-  const tick = D.first + at;
-  readout.textContent = "tick " + tick + " / " + (D.first + D.ticks - 1) + "   t = " + (tick / 10).toFixed(1) + " s   score " + (Number.isFinite(D.scores[at]) ? D.scores[at].toFixed(1) : "–");
-  slider.value = at;
-}}
-function show(k) {{ at = Math.max(0, Math.min(D.ticks - 1, k)); draw(); }}
-function frame(now) {{
-  if (!playing) return;
-  if (last !== null) {{ carry += (now - last) / 100 * parseFloat(speed.value); const step = Math.floor(carry); carry -= step; if (step) show(at + step); }}
-  last = now;
-  if (at >= D.ticks - 1) {{ playing = false; playButton.textContent = "play"; }}
-  else requestAnimationFrame(frame);
-}}
-function play(on) {{ playing = on; last = null; carry = 0; playButton.textContent = on ? "pause" : "play"; if (on) {{ if (at >= D.ticks - 1) at = 0; requestAnimationFrame(frame); }} }}
-playButton.onclick = () => play(!playing);
-slider.oninput = () => {{ play(false); show(parseInt(slider.value, 10)); }};
-trails.onchange = draw;
-floor.onload = draw;
-floor.src = "data:image/png;base64,{floor}";
-const wanted = /tick=(\d+)/.exec(location.hash);
-if (wanted) show(parseInt(wanted[1], 10) - D.first); else {{ show(0); play(true); }}
-</script></body></html>
-"##,
-        title = crate::view::diagram::escape(&title),
-        panel = SIZE + 16,
-        size = SIZE,
-        last = trace.steps.len() - 1,
-        legend = legend,
-        case = crate::view::diagram::escape(&trace.mission.cases[trace.case].name),
-        robots = robots,
-        ticks = trace.steps.len(),
-        scale = view.scale,
-        cx = cx,
-        cy = cy,
-        radius = sim_hal::world::BODY_RADIUS_M,
-        first_tick = trace.steps[0].tick,
-        colours = colours.join(","),
-        rings = rings.join(","),
-        lights = lights.join(","),
-        frames = frames,
-        beacon = beacon,
-        scores = scores,
-        floor = base64(&floor),
-    ))
+    let json = serde_json::to_string(&PageData::of(trace)?)?;
+    let json = json.replace('<', "\\u003c").replace('>', "\\u003e").replace('&', "\\u0026");
+    Ok(PAGE.replacen("/*DATA*/", &json, 1))
 }
 
 /// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it.
@@ -671,7 +610,25 @@ mod tests {
         assert!(e.contains("line 2: 1e+308 is not a position"), "{e}");
         let huge = serde_json::json!({"tick": 1, "score": 1e308, "robots": [[0.1, 0.2, 0.0, 0, "stop", 0]]});
         let page = html(&read(&format!("{h}\n{huge}\n"), "t.jsonl").unwrap()).unwrap();
-        assert!(page.contains("scores: [null]") && !page.contains("inf"), "the score is written as null");
+        assert!(page.contains("\"scores\":[null]") && !page.contains("inf"), "the score is written as null");
+    }
+
+    #[test]
+    fn the_trace_texts_reach_the_page_as_data_only() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let evil = "</script><script>alert(1)</script> & <b>";
+        let header = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": mission.cases[0].name,
+            "mission": {"name": "stop", "toml": mission.source}, "controller": {"file": evil}});
+        let step = serde_json::json!({"tick": 1, "score": 0.0, "robots": [[0.1, 0.2, 0.0, 0, "stop", 0]]});
+        let page = html(&read(&format!("{header}\n{step}\n"), "t.jsonl").unwrap()).unwrap();
+        assert!(!page.contains("alert(1)</script>") && !page.contains("<b>"), "markup from the trace reached the page");
+        assert_eq!(page.matches("</script>").count(), 2, "only the page's own script elements end");
+        // The data element holds JSON that reads back to the same title.
+        let start = page.find("type=application/json>").unwrap() + "type=application/json>".len();
+        let end = start + page[start..].find("</script>").unwrap();
+        let data: Value = serde_json::from_str(&page[start..end]).unwrap();
+        assert!(data["title"].as_str().unwrap().starts_with(evil), "{}", data["title"]);
+        assert_eq!(data["frames"], serde_json::json!([100, 200, 0, 1, 0]), "x, y, heading, behaviour (stop), byte");
     }
 
     #[test]
