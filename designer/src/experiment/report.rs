@@ -89,153 +89,361 @@ fn p_text(p: f64) -> String {
     }
 }
 
-/// Builds the report of the experiment in `dir` from whatever result files exist.
-pub fn report(dir: &Path) -> Result<Written> {
-    let esc = diagram::escape;
-    let layout = Layout { root: dir.to_path_buf() };
-    let plan = layout.plan()?;
-    let results = layout.results()?;
-    if results.is_empty() {
-        bail!("{} has no finished designs yet", dir.display());
-    }
-    let figures_dir = dir.join("figures");
-    std::fs::create_dir_all(&figures_dir)?;
-    let mut figures = Vec::new();
-    let mut models: Vec<String> = plan.models.clone();
-    if results.iter().any(|r| r.scores.contains_key("real")) {
-        models.push("real".into());
-    }
+/// A table of text cells, as both renderings show it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// The first row.
+    pub header: Vec<String>,
+    /// The other rows, each as long as the header.
+    pub rows: Vec<Vec<String>>,
+}
 
-    // results.csv
-    let mut csv = String::from("design,method,mission,index,model,run,score\n");
-    for r in &results {
-        for (model, scores) in &r.scores {
-            for (e, s) in scores.iter().enumerate() {
-                let _ = writeln!(csv, "{},{},{},{},{model},{e},{s}", r.id, r.method, r.mission, r.index);
-            }
+/// One mission's section: its scores per method and model, their medians and the pairwise
+/// Wilcoxon rank-sum tests per model.
+#[derive(Debug, Clone)]
+pub struct MissionSection {
+    /// The mission's name (a built-in name or a path, as the plan gives it).
+    pub mission: String,
+    /// Per method: the design scores per model, as the boxplot draws them.
+    pub groups: Vec<Group>,
+    /// Median per method and model.
+    pub medians: Table,
+    /// Per model: the p-value of each pair of methods, the better one named where significant.
+    pub tests: Vec<(String, Table)>,
+}
+
+/// The Friedman test over missions under one model (blocks: mission × design index).
+#[derive(Debug, Clone)]
+pub struct Aggregate {
+    /// The model.
+    pub model: String,
+    /// The test, when there are enough complete blocks.
+    pub ranks: Option<AverageRanks>,
+}
+
+/// A designed controller, as the report shows it.
+#[derive(Debug, Clone)]
+pub struct DesignSection {
+    /// The design's id in the plan.
+    pub id: usize,
+    /// "Design 3 — Gianduja on stop (#1)".
+    pub heading: String,
+    /// The controller.
+    pub controller: fsm_format::Controller,
+    /// Its AutoMoDe string, for a PFSM.
+    pub automode: Option<String>,
+    /// What each of its messages means (see [`diagram::message_account`]).
+    pub messages: Vec<String>,
+}
+
+/// An experiment's report as data: everything [`report`] renders, computed from the result
+/// files and nothing else.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The plan's name, or "Experiment report".
+    pub title: String,
+    /// One line on the plan: methods, missions, designs, budget, seed, evaluation.
+    pub plan: String,
+    /// Designs finished and planned.
+    pub finished: (usize, usize),
+    /// The plan's models, then `real` if any result has real-robot scores.
+    pub models: Vec<String>,
+    /// One section per mission.
+    pub missions: Vec<MissionSection>,
+    /// One Friedman test per model.
+    pub aggregates: Vec<Aggregate>,
+    /// The paper's Table 4: under which model, and the table.
+    pub relative: (String, Table),
+    /// The designed controllers that could be read.
+    pub designs: Vec<DesignSection>,
+    /// Every run's score, one row per run.
+    pub runs: Vec<RunRow>,
+}
+
+/// One evaluation run, as `results.csv` holds it.
+#[derive(Debug, Clone)]
+pub struct RunRow {
+    /// Design id, method, mission, design index.
+    pub design: usize,
+    pub method: Method,
+    pub mission: String,
+    pub index: u32,
+    /// The model, the run's number and its score.
+    pub model: String,
+    pub run: usize,
+    pub score: f64,
+}
+
+impl Report {
+    /// Computes the report of the experiment in `dir` from whatever result files exist.
+    pub fn build(dir: &Path) -> Result<Report> {
+        let layout = Layout { root: dir.to_path_buf() };
+        let plan = layout.plan()?;
+        let results = layout.results()?;
+        if results.is_empty() {
+            bail!("{} has no finished designs yet", dir.display());
         }
-    }
-    let csv_path = dir.join("results.csv");
-    write_atomic(&csv_path, csv.as_bytes())?;
-
-    let mut md = String::new();
-    let mut html_body = String::new();
-    let title = if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() };
-    let _ = writeln!(md, "# {title}\n");
-    let _ = writeln!(
-        md,
-        "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.\n",
-        plan.methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", "),
-        plan.missions.join(", "),
-        plan.designs,
-        plan.budget,
-        plan.seed,
-        plan.evaluations,
-        models.join(", ")
-    );
-    let total = plan.designs().len();
-    let _ = writeln!(md, "Designs finished: {} of {total}.\n", results.len());
-
-    // Per mission: boxplots and pairwise Wilcoxon rank-sum tests.
-    for mission in &plan.missions {
-        let _ = writeln!(md, "## {mission}\n");
-        let groups: Vec<Group> = plan
-            .methods
+        let mut models: Vec<String> = plan.models.clone();
+        if results.iter().any(|r| r.scores.contains_key("real")) {
+            models.push("real".into());
+        }
+        let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
+        let plan_line = format!(
+            "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
+            names(&plan.methods),
+            plan.missions.join(", "),
+            plan.designs,
+            plan.budget,
+            plan.seed,
+            plan.evaluations,
+            models.join(", ")
+        );
+        let runs = results
             .iter()
-            .map(|&m| {
-                (
-                    m.paper_name().to_string(),
-                    models.iter().map(|model| (BoxKind::of(model), scores_of(&results, m, mission, model))).collect(),
-                )
+            .flat_map(|r| {
+                r.scores.iter().flat_map(move |(model, scores)| {
+                    scores.iter().enumerate().map(move |(run, &score)| RunRow {
+                        design: r.id,
+                        method: r.method,
+                        mission: r.mission.clone(),
+                        index: r.index,
+                        model: model.clone(),
+                        run,
+                        score,
+                    })
+                })
             })
             .collect();
-        let base = figures_dir.join(format!("boxplot-{}", file_stem(mission)));
-        let svg = boxplot(&base, mission, &groups)?;
-        figures.push(base.with_extension("svg"));
-        figures.push(base.with_extension("png"));
-        let _ = writeln!(md, "![{mission}](figures/{}.png)\n", base.file_name().unwrap().to_string_lossy());
-        let _ = writeln!(html_body, "<h2>{}</h2>\n<figure>{svg}</figure>", esc(mission));
-        let _ = writeln!(
-            md,
-            "| method | {} |",
-            models.iter().map(|m| format!("median ({m})")).collect::<Vec<_>>().join(" | ")
-        );
-        let _ = writeln!(md, "|---|{}", "---|".repeat(models.len()));
-        for &m in &plan.methods {
-            let medians: Vec<String> = models
-                .iter()
-                .map(|model| {
-                    Summary::of(&scores_of(&results, m, mission, model))
+        Ok(Report {
+            title: if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
+            plan: plan_line,
+            finished: (results.len(), plan.designs().len()),
+            missions: plan.missions.iter().map(|m| mission_section(&results, &plan.methods, &models, m)).collect(),
+            aggregates: models.iter().map(|model| aggregate(&results, &plan, model)).collect(),
+            relative: relative_medians(&results, &plan.methods, &plan.missions, &models),
+            designs: design_sections(&layout, &plan, &results),
+            models,
+            runs,
+        })
+    }
+}
+
+fn mission_section(results: &[DesignResult], methods: &[Method], models: &[String], mission: &str) -> MissionSection {
+    let groups = methods
+        .iter()
+        .map(|&m| {
+            let boxes =
+                models.iter().map(|model| (BoxKind::of(model), scores_of(results, m, mission, model))).collect();
+            (m.paper_name().to_string(), boxes)
+        })
+        .collect();
+    let medians = Table {
+        header: std::iter::once("method".to_string()).chain(models.iter().map(|m| format!("median ({m})"))).collect(),
+        rows: methods
+            .iter()
+            .map(|&m| {
+                let medians = models.iter().map(|model| {
+                    Summary::of(&scores_of(results, m, mission, model))
                         .map_or("–".into(), |s| format!("{:.1}", s.median))
+                });
+                std::iter::once(m.paper_name().to_string()).chain(medians).collect()
+            })
+            .collect(),
+    };
+    let tests = models.iter().map(|model| (model.clone(), pairwise_tests(results, methods, mission, model))).collect();
+    MissionSection { mission: mission.to_string(), groups, medians, tests }
+}
+
+/// Two-sided rank-sum p-values of every pair of methods; `*` and the better method where
+/// p < 0.05.
+fn pairwise_tests(results: &[DesignResult], methods: &[Method], mission: &str, model: &str) -> Table {
+    let rows = methods
+        .iter()
+        .map(|&a| {
+            let cells = methods.iter().map(|&b| {
+                let (x, y) = (scores_of(results, a, mission, model), scores_of(results, b, mission, model));
+                if a == b || x.is_empty() || y.is_empty() {
+                    return String::new();
+                }
+                let t = rank_sum(&x, &y);
+                let better = if Summary::of(&x).unwrap().median >= Summary::of(&y).unwrap().median { a } else { b };
+                if t.p_value < 0.05 {
+                    format!("{}* ({})", p_text(t.p_value), better.paper_name())
+                } else {
+                    p_text(t.p_value)
+                }
+            });
+            std::iter::once(a.paper_name().to_string()).chain(cells).collect()
+        })
+        .collect();
+    Table {
+        header: std::iter::once(String::new()).chain(methods.iter().map(|m| m.paper_name().to_string())).collect(),
+        rows,
+    }
+}
+
+fn aggregate(results: &[DesignResult], plan: &crate::experiment::Plan, model: &str) -> Aggregate {
+    let mut blocks = Vec::new();
+    for mission in &plan.missions {
+        for index in 0..plan.designs {
+            let block: Option<Vec<f64>> = plan
+                .methods
+                .iter()
+                .map(|&m| {
+                    results
+                        .iter()
+                        .find(|r| r.method == m && &r.mission == mission && r.index == index)
+                        .and_then(|r| design_score(r, model))
                 })
                 .collect();
-            let _ = writeln!(md, "| {} | {} |", m.paper_name(), medians.join(" | "));
+            blocks.extend(block);
         }
-        md.push('\n');
-        for model in &models {
+    }
+    Aggregate { model: model.to_string(), ranks: average_ranks(&plan.methods, &blocks) }
+}
+
+/// The paper's Table 4 under the pseudo-reality (else the first model): each method's median
+/// relative to Gianduja2's and Gianduja2E's (else to the first method's).
+fn relative_medians(
+    results: &[DesignResult],
+    methods: &[Method],
+    missions: &[String],
+    models: &[String],
+) -> (String, Table) {
+    let model = if models.iter().any(|m| m == "pseudo-reality") { "pseudo-reality" } else { models[0].as_str() };
+    let references: Vec<Method> = {
+        let r: Vec<Method> =
+            [Method::Gianduja2, Method::Gianduja2E].into_iter().filter(|m| methods.contains(m)).collect();
+        if r.is_empty() { vec![methods[0]] } else { r }
+    };
+    let pairs: Vec<(Method, Method)> =
+        references.iter().flat_map(|&r| methods.iter().filter(move |&&m| m != r).map(move |&m| (m, r))).collect();
+    let median = |m: Method, mission: &str| Summary::of(&scores_of(results, m, mission, model)).map(|s| s.median);
+    let header = std::iter::once("mission".to_string())
+        .chain(pairs.iter().map(|(m, r)| format!("{} vs {}", m.paper_name(), r.paper_name())))
+        .collect();
+    let rows = missions
+        .iter()
+        .map(|mission| {
+            let cells = pairs.iter().map(|&(m, r)| match (median(m, mission), median(r, mission)) {
+                (Some(v), Some(r)) if r != 0.0 => format!("{:+.2} %", 100.0 * (v - r) / r.abs()),
+                _ => "–".into(),
+            });
+            std::iter::once(mission.clone()).chain(cells).collect()
+        })
+        .collect();
+    (model.to_string(), Table { header, rows })
+}
+
+/// The finished designs whose controller file reads back.
+fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[DesignResult]) -> Vec<DesignSection> {
+    let planned = plan.designs();
+    results
+        .iter()
+        .filter_map(|r| {
+            let p = planned.get(r.id)?;
+            let bytes = std::fs::read(layout.design_dir(p).join(&r.controller)).ok()?;
+            let controller = fsm_format::binary::decode(&bytes).ok()?;
+            Some(DesignSection {
+                id: r.id,
+                heading: format!("Design {} — {} on {} (#{})", r.id, r.method.paper_name(), r.mission, r.index),
+                automode: automode::write(&controller).ok(),
+                messages: diagram::message_account(&controller),
+                controller,
+            })
+        })
+        .collect()
+}
+
+/// The figures of a report, drawn: SVG text for the HTML, files (SVG and PNG) beside it.
+struct Figures {
+    /// One boxplot per mission section.
+    boxplots: Vec<String>,
+    /// One rank plot per aggregate that has a test.
+    ranks: Vec<Option<String>>,
+    /// One diagram per design section.
+    diagrams: Vec<String>,
+    files: Vec<PathBuf>,
+}
+
+impl Figures {
+    fn draw(report: &Report, dir: &Path) -> Result<Figures> {
+        std::fs::create_dir_all(dir)?;
+        let mut files = Vec::new();
+        let mut both = |base: &Path| {
+            files.push(base.with_extension("svg"));
+            files.push(base.with_extension("png"));
+        };
+        let mut boxplots = Vec::new();
+        for section in &report.missions {
+            let base = dir.join(format!("boxplot-{}", file_stem(&section.mission)));
+            boxplots.push(boxplot(&base, &section.mission, &section.groups)?);
+            both(&base);
+        }
+        let mut ranks = Vec::new();
+        for a in &report.aggregates {
+            let Some(r) = &a.ranks else {
+                ranks.push(None);
+                continue;
+            };
+            let rows: Vec<RankRow> = r
+                .methods
+                .iter()
+                .zip(&r.ranks)
+                .map(|(m, &rank)| (m.paper_name().to_string(), rank, r.half_width))
+                .collect();
+            let base = dir.join(format!("friedman-{}", file_stem(&a.model)));
+            let title = format!("Friedman, {} ({} blocks)", a.model, r.blocks);
+            ranks.push(Some(rank_plot(&base, &title, &rows, r.methods.len())?));
+            both(&base);
+        }
+        let mut diagrams = Vec::new();
+        for d in &report.designs {
+            let svg = diagram::svg_with_ids(&d.controller, &format!("arrow-{}", d.id));
+            let file = dir.join(format!("controller-{:04}.svg", d.id));
+            write_atomic(&file, svg.as_bytes())?;
+            files.push(file);
+            diagrams.push(svg);
+        }
+        Ok(Figures { boxplots, ranks, diagrams, files })
+    }
+}
+
+fn markdown_table(md: &mut String, t: &Table) {
+    let _ = writeln!(md, "| {} |", t.header.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---|".repeat(t.header.len() - 1));
+    for row in &t.rows {
+        let _ = writeln!(md, "| {} |", row.join(" | "));
+    }
+    md.push('\n');
+}
+
+/// The report as Markdown; its figures are the PNGs (and controller SVGs) in `figures/`.
+pub fn markdown(report: &Report) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# {}\n", report.title);
+    let _ = writeln!(md, "{}\n", report.plan);
+    let _ = writeln!(md, "Designs finished: {} of {}.\n", report.finished.0, report.finished.1);
+    for section in &report.missions {
+        let mission = &section.mission;
+        let _ = writeln!(md, "## {mission}\n");
+        let _ = writeln!(md, "![{mission}](figures/boxplot-{}.png)\n", file_stem(mission));
+        markdown_table(&mut md, &section.medians);
+        for (model, table) in &section.tests {
             let _ = writeln!(
                 md,
                 "Wilcoxon rank-sum tests, {model} (two-sided; * = significant at 95 %, the better method named):\n"
             );
-            let _ =
-                writeln!(md, "| | {} |", plan.methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(" | "));
-            let _ = writeln!(md, "|---|{}", "---|".repeat(plan.methods.len()));
-            for &a in &plan.methods {
-                let mut row = vec![a.paper_name().to_string()];
-                for &b in &plan.methods {
-                    let (x, y) = (scores_of(&results, a, mission, model), scores_of(&results, b, mission, model));
-                    if a == b || x.is_empty() || y.is_empty() {
-                        row.push("".into());
-                        continue;
-                    }
-                    let t = rank_sum(&x, &y);
-                    let better = if Summary::of(&x).unwrap().median >= Summary::of(&y).unwrap().median { a } else { b };
-                    row.push(if t.p_value < 0.05 {
-                        format!("{}* ({})", p_text(t.p_value), better.paper_name())
-                    } else {
-                        p_text(t.p_value)
-                    });
-                }
-                let _ = writeln!(md, "| {} |", row.join(" | "));
-            }
-            md.push('\n');
+            markdown_table(&mut md, table);
         }
     }
-
-    // Aggregate Friedman test per model, blocks = (mission, design index).
     let _ = writeln!(md, "## Aggregate: Friedman test over missions\n");
-    let _ = writeln!(html_body, "<h2>Aggregate: Friedman test over missions</h2>");
-    for model in &models {
-        let mut blocks = Vec::new();
-        for mission in &plan.missions {
-            for index in 0..plan.designs {
-                let block: Option<Vec<f64>> = plan
-                    .methods
-                    .iter()
-                    .map(|&m| {
-                        results
-                            .iter()
-                            .find(|r| r.method == m && &r.mission == mission && r.index == index)
-                            .and_then(|r| design_score(r, model))
-                    })
-                    .collect();
-                blocks.extend(block);
-            }
-        }
-        let Some(ranks) = average_ranks(&plan.methods, &blocks) else {
+    for a in &report.aggregates {
+        let model = &a.model;
+        let Some(ranks) = &a.ranks else {
             let _ = writeln!(md, "{model}: not enough complete blocks for a Friedman test.\n");
             continue;
         };
-        let rows: Vec<RankRow> = plan
-            .methods
-            .iter()
-            .zip(&ranks.ranks)
-            .map(|(m, &r)| (m.paper_name().to_string(), r, ranks.half_width))
-            .collect();
-        let base = figures_dir.join(format!("friedman-{}", file_stem(model)));
-        let svg = rank_plot(&base, &format!("Friedman, {model} ({} blocks)", ranks.blocks), &rows, plan.methods.len())?;
-        figures.push(base.with_extension("svg"));
-        figures.push(base.with_extension("png"));
         let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{}.png)\n", file_stem(model));
         let _ = writeln!(
             md,
@@ -244,93 +452,91 @@ pub fn report(dir: &Path) -> Result<Written> {
             p_text(ranks.p_value),
             ranks.half_width
         );
-        for (m, r) in plan.methods.iter().zip(&ranks.ranks) {
+        for (m, r) in ranks.methods.iter().zip(&ranks.ranks) {
             let _ = writeln!(md, "- {}: {r:.3}", m.paper_name());
         }
         md.push('\n');
-        let _ = writeln!(html_body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(model));
     }
-
-    // Table 4: relative medians.
-    let table_model = if models.iter().any(|m| m == "pseudo-reality") { "pseudo-reality" } else { models[0].as_str() };
-    let references: Vec<Method> = {
-        let r: Vec<Method> =
-            [Method::Gianduja2, Method::Gianduja2E].into_iter().filter(|m| plan.methods.contains(m)).collect();
-        if r.is_empty() { vec![plan.methods[0]] } else { r }
-    };
-    let _ = writeln!(md, "## Relative medians ({table_model})\n");
+    let (model, table) = &report.relative;
+    let _ = writeln!(md, "## Relative medians ({model})\n");
     let _ = writeln!(
         md,
         "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4.\n"
     );
-    let _ = writeln!(
-        md,
-        "| mission | {} |",
-        references
-            .iter()
-            .flat_map(|r| plan.methods.iter().filter(move |m| *m != r).map(move |m| format!(
-                "{} vs {}",
-                m.paper_name(),
-                r.paper_name()
-            )))
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    let columns = references.iter().map(|r| plan.methods.len() - usize::from(plan.methods.contains(r))).sum::<usize>();
-    let _ = writeln!(md, "|---|{}", "---|".repeat(columns));
-    for mission in &plan.missions {
-        let mut row = vec![mission.clone()];
-        for &r in &references {
-            let reference = Summary::of(&scores_of(&results, r, mission, table_model)).map(|s| s.median);
-            for &m in plan.methods.iter().filter(|&&m| m != r) {
-                let value = Summary::of(&scores_of(&results, m, mission, table_model)).map(|s| s.median);
-                row.push(match (value, reference) {
-                    (Some(v), Some(r)) if r != 0.0 => format!("{:+.2} %", 100.0 * (v - r) / r.abs()),
-                    _ => "–".into(),
-                });
-            }
-        }
-        let _ = writeln!(md, "| {} |", row.join(" | "));
-    }
-    md.push('\n');
-
-    // The designed controllers: diagrams and the meaning of their messages.
+    markdown_table(&mut md, table);
     let _ = writeln!(md, "## Designed controllers\n");
-    let _ = writeln!(html_body, "<h2>Designed controllers</h2>");
-    let planned = plan.designs();
-    for r in &results {
-        let Some(p) = planned.get(r.id) else { continue };
-        let path = layout.design_dir(p).join(&r.controller);
-        let Ok(bytes) = std::fs::read(&path) else { continue };
-        let Ok(c) = fsm_format::binary::decode(&bytes) else { continue };
-        let svg = diagram::svg_with_ids(&c, &format!("arrow-{}", r.id));
-        let file = figures_dir.join(format!("controller-{:04}.svg", r.id));
-        write_atomic(&file, svg.as_bytes())?;
-        figures.push(file.clone());
-        let heading = format!("Design {} — {} on {} (#{})", r.id, r.method.paper_name(), r.mission, r.index);
-        let _ = writeln!(md, "### {heading}\n\n![design {}](figures/controller-{:04}.svg)\n", r.id, r.id);
-        let _ = writeln!(html_body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(&heading));
-        if let Ok(s) = automode::write(&c) {
+    for d in &report.designs {
+        let _ = writeln!(md, "### {}\n\n![design {}](figures/controller-{:04}.svg)\n", d.heading, d.id, d.id);
+        if let Some(s) = &d.automode {
             let _ = writeln!(md, "`{s}`\n");
-            let _ = writeln!(html_body, "<p><code>{}</code></p>", esc(&s));
         }
-        for line in diagram::message_account(&c) {
+        for line in &d.messages {
             let _ = writeln!(md, "- {line}");
-            let _ = writeln!(html_body, "<p>{}</p>", esc(&line));
         }
         md.push('\n');
     }
+    md
+}
+
+/// The report as one HTML page, readable offline: the Markdown's text, then every figure
+/// inline. Every text from the plan or the results is escaped.
+fn html(report: &Report, md: &str, figures: &Figures) -> String {
+    let esc = diagram::escape;
+    let mut body = String::new();
+    for (section, svg) in report.missions.iter().zip(&figures.boxplots) {
+        let _ = writeln!(body, "<h2>{}</h2>\n<figure>{svg}</figure>", esc(&section.mission));
+    }
+    let _ = writeln!(body, "<h2>Aggregate: Friedman test over missions</h2>");
+    for (a, svg) in report.aggregates.iter().zip(&figures.ranks) {
+        if let Some(svg) = svg {
+            let _ = writeln!(body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(&a.model));
+        }
+    }
+    let _ = writeln!(body, "<h2>Designed controllers</h2>");
+    for (d, svg) in report.designs.iter().zip(&figures.diagrams) {
+        let _ = writeln!(body, "<h3>{}</h3>\n<figure>{svg}</figure>", esc(&d.heading));
+        if let Some(s) = &d.automode {
+            let _ = writeln!(body, "<p><code>{}</code></p>", esc(s));
+        }
+        for line in &d.messages {
+            let _ = writeln!(body, "<p>{}</p>", esc(line));
+        }
+    }
+    format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} figure{{margin:0}} table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style></head><body>\n{}\n<hr>\n{}\n</body></html>\n",
+        esc(&report.title),
+        markdown_to_html(md),
+        body
+    )
+}
+
+fn csv(report: &Report) -> String {
+    let mut csv = String::from("design,method,mission,index,model,run,score\n");
+    for r in &report.runs {
+        let _ = writeln!(csv, "{},{},{},{},{},{},{}", r.design, r.method, r.mission, r.index, r.model, r.run, r.score);
+    }
+    csv
+}
+
+/// Builds the report of the experiment in `dir` ([`Report::build`]) and writes it:
+/// `results.csv`, the figures, `report.md` and `report.html`.
+pub fn report(dir: &Path) -> Result<Written> {
+    let report = Report::build(dir)?;
+    let csv_path = dir.join("results.csv");
+    write_atomic(&csv_path, csv(&report).as_bytes())?;
+    let figures = Figures::draw(&report, &dir.join("figures"))?;
+    let md = markdown(&report);
     let md_path = dir.join("report.md");
     write_atomic(&md_path, md.as_bytes())?;
-    let html = format!(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{}</title><style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} figure{{margin:0}} table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style></head><body>\n{}\n<hr>\n{}\n</body></html>\n",
-        esc(&title),
-        markdown_to_html(&md),
-        html_body
-    );
     let html_path = dir.join("report.html");
-    write_atomic(&html_path, html.as_bytes())?;
-    Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures, designs: results.len() })
+    write_atomic(&html_path, html(&report, &md, &figures).as_bytes())?;
+    Ok(Written {
+        markdown: md_path,
+        html: html_path,
+        csv: csv_path,
+        figures: figures.files,
+        designs: report.finished.0,
+    })
 }
 
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`

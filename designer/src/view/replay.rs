@@ -442,7 +442,11 @@ impl PageData {
             legend: behaviours.chain(broadcasts).collect(),
             frames,
             beacon,
-            scores: trace.steps.iter().map(|s| Some((s.score * 10.0).round() / 10.0).filter(|v| v.is_finite())).collect(),
+            scores: trace
+                .steps
+                .iter()
+                .map(|s| Some((s.score * 10.0).round() / 10.0).filter(|v| v.is_finite()))
+                .collect(),
             floor: base64(&png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?),
         })
     }
