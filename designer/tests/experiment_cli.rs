@@ -82,6 +82,59 @@ fn score_tracking(file: &Path, args: &[&str]) -> f64 {
     text.trim().strip_prefix("score ").unwrap().parse().unwrap()
 }
 
+/// Real robots: the schedule lists every controller once, in a random order; tracked runs
+/// (here, simulated traces exported as tracking CSV) come back as the model "real".
+fn import_simulated_real_runs(plan: &Path, cut: &Path, dir: &Path, dirs: &[PathBuf]) {
+    let out = experiment(plan, cut, &["--robot-schedule"]);
+    assert!(out.status.success());
+    let schedule = std::fs::read_to_string(cut.join("robot-schedule.csv")).unwrap();
+    let mut ids: Vec<usize> = schedule.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert_ne!(ids, (0..6).collect::<Vec<_>>(), "not shuffled");
+    ids.sort_unstable();
+    assert_eq!(ids, (0..6).collect::<Vec<_>>());
+    let real = dir.join("real");
+    std::fs::create_dir_all(&real).unwrap();
+    let mut manifest = String::from("design,file,case,beacon_start_step\n");
+    let mut simulated = Vec::new();
+    for (id, d) in dirs.iter().enumerate() {
+        let (csv, _, score) = traced(&real, d.join("controller.gfsm").to_str().unwrap(), "stop", 0);
+        std::fs::write(real.join(format!("run-{id}.csv")), csv).unwrap();
+        manifest.push_str(&format!("{id},run-{id}.csv,,\n"));
+        simulated.push(score);
+    }
+    std::fs::write(real.join("runs.csv"), manifest).unwrap();
+    let out = experiment(plan, cut, &["--import-real", real.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (k, d) in dirs.iter().enumerate() {
+        let result: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("result.json")).unwrap()).unwrap();
+        assert_eq!(result["scores"]["real"][0].as_f64(), Some(simulated[k]), "{}", d.display());
+    }
+}
+
+/// The report of the experiment in `cut`: CSV, figures (SVG and PNG) and the documents.
+fn assert_report(cut: &Path) {
+    let out = gianduja(&["report", cut.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(cut.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("design,method,mission,index,model,run,score"));
+    // 6 designs × 2 models × 2 evaluations, and 6 real runs.
+    assert_eq!(csv.lines().count(), 1 + 24 + 6);
+    assert_eq!(csv.lines().filter(|l| l.contains(",real,")).count(), 6);
+    for figure in ["boxplot-stop", "friedman-design", "friedman-pseudo-reality", "friedman-real"] {
+        let png = std::fs::read(cut.join("figures").join(format!("{figure}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{figure}.png");
+        let svg = std::fs::read_to_string(cut.join("figures").join(format!("{figure}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{figure}.svg");
+    }
+    let md = std::fs::read_to_string(cut.join("report.md")).unwrap();
+    for needle in ["Smoke test", "Wilcoxon", "Friedman", "Table 4", "figures/controller-0000.svg"] {
+        assert!(md.contains(needle), "report.md lacks {needle}");
+    }
+    let html = std::fs::read_to_string(cut.join("report.html")).unwrap();
+    assert!(html.contains("<svg") && !html.contains("src=\"figures/"), "report.html is not self-contained");
+}
+
 #[test]
 fn a_killed_experiment_resumes_to_the_same_results_and_reports() {
     let dir = temp_dir("experiment");
@@ -146,54 +199,8 @@ fn a_killed_experiment_resumes_to_the_same_results_and_reports() {
     let out = experiment(&other, &cut, &[]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("already holds another plan"));
 
-    // Real robots: the schedule lists every controller once, in a random order; tracked runs
-    // (here, simulated traces exported as tracking CSV) come back as the model "real".
-    let out = experiment(&plan, &cut, &["--robot-schedule"]);
-    assert!(out.status.success());
-    let schedule = std::fs::read_to_string(cut.join("robot-schedule.csv")).unwrap();
-    let mut ids: Vec<usize> = schedule.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
-    assert_ne!(ids, (0..6).collect::<Vec<_>>(), "not shuffled");
-    ids.sort_unstable();
-    assert_eq!(ids, (0..6).collect::<Vec<_>>());
-    let real = dir.join("real");
-    std::fs::create_dir_all(&real).unwrap();
-    let mut manifest = String::from("design,file,case,beacon_start_step\n");
-    let mut simulated = Vec::new();
-    for (id, d) in dirs.iter().enumerate() {
-        let (csv, _, score) = traced(&real, d.join("controller.gfsm").to_str().unwrap(), "stop", 0);
-        std::fs::write(real.join(format!("run-{id}.csv")), csv).unwrap();
-        manifest.push_str(&format!("{id},run-{id}.csv,,\n"));
-        simulated.push(score);
-    }
-    std::fs::write(real.join("runs.csv"), manifest).unwrap();
-    let out = experiment(&plan, &cut, &["--import-real", real.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for (k, d) in dirs.iter().enumerate() {
-        let result: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("result.json")).unwrap()).unwrap();
-        assert_eq!(result["scores"]["real"][0].as_f64(), Some(simulated[k]), "{}", d.display());
-    }
-
-    // The report: CSV, figures (SVG and PNG) and the documents.
-    let out = gianduja(&["report", cut.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let csv = std::fs::read_to_string(cut.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().next(), Some("design,method,mission,index,model,run,score"));
-    // 6 designs × 2 models × 2 evaluations, and 6 real runs.
-    assert_eq!(csv.lines().count(), 1 + 24 + 6);
-    assert_eq!(csv.lines().filter(|l| l.contains(",real,")).count(), 6);
-    for figure in ["boxplot-stop", "friedman-design", "friedman-pseudo-reality", "friedman-real"] {
-        let png = std::fs::read(cut.join("figures").join(format!("{figure}.png"))).unwrap();
-        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{figure}.png");
-        let svg = std::fs::read_to_string(cut.join("figures").join(format!("{figure}.svg"))).unwrap();
-        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{figure}.svg");
-    }
-    let md = std::fs::read_to_string(cut.join("report.md")).unwrap();
-    for needle in ["Smoke test", "Wilcoxon", "Friedman", "Table 4", "figures/controller-0000.svg"] {
-        assert!(md.contains(needle), "report.md lacks {needle}");
-    }
-    let html = std::fs::read_to_string(cut.join("report.html")).unwrap();
-    assert!(html.contains("<svg") && !html.contains("src=\"figures/"), "report.html is not self-contained");
+    import_simulated_real_runs(&plan, &cut, &dir, &dirs);
+    assert_report(&cut);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

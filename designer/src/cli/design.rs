@@ -1,7 +1,7 @@
 //! `gianduja design`: the main job.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
@@ -78,45 +78,32 @@ fn appended(path: &std::path::Path, suffix: &str) -> PathBuf {
     PathBuf::from(name)
 }
 
-pub(super) fn run(a: Design) -> Result<()> {
-    let (request, checkpoint, resume) = match &a.resume {
-        Some(path) => (design::read_checkpoint(path)?, path.clone(), true),
-        None => {
-            let output = a.output.clone().expect("required without --resume");
-            let request = Request {
-                mission: a.mission.clone().expect("required without --resume"),
-                method: a.method.expect("required without --resume"),
-                budget: a.budget,
-                seed: a.seed,
-                model: a.model.clone(),
-                optimizer: match a.optimizer {
-                    OptimizerArg::Method => Optimizer::Method,
-                    OptimizerArg::Random => Optimizer::Random,
-                },
-                output: output.clone(),
-                log: Some(a.log.clone().unwrap_or_else(|| appended(&output, ".log"))),
-            };
-            let checkpoint = a.checkpoint.clone().unwrap_or_else(|| appended(&output, ".checkpoint"));
-            (request, checkpoint, false)
-        }
+/// The request, its checkpoint's path, and whether it resumes one.
+fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
+    if let Some(path) = &a.resume {
+        return Ok((design::read_checkpoint(path)?, path.clone(), true));
+    }
+    let output = a.output.clone().expect("required without --resume");
+    let request = Request {
+        mission: a.mission.clone().expect("required without --resume"),
+        method: a.method.expect("required without --resume"),
+        budget: a.budget,
+        seed: a.seed,
+        model: a.model.clone(),
+        optimizer: match a.optimizer {
+            OptimizerArg::Method => Optimizer::Method,
+            OptimizerArg::Random => Optimizer::Random,
+        },
+        output: output.clone(),
+        log: Some(a.log.clone().unwrap_or_else(|| appended(&output, ".log"))),
     };
-    // Refuse bad requests before anything starts.
-    let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
-    let _ = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst));
-    let ranks = mpi::start(a.mpi)?;
-    if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {
-        // Not rank 0: simulate what rank 0 asks, until it is done.
-        return worker.serve(local);
-    }
-    if !resume && checkpoint.exists() {
-        bail!(
-            "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
-            checkpoint.display(),
-            checkpoint.display()
-        );
-    }
-    let tty = std::io::stderr().is_terminal();
-    if let Some(m) = &ranks {
+    let checkpoint = a.checkpoint.clone().unwrap_or_else(|| appended(&output, ".checkpoint"));
+    Ok((request, checkpoint, false))
+}
+
+/// What is about to happen, and what a good score is on this mission.
+fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
+    if let Some(m) = ranks {
         tracing::info!(
             "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
              resume with gianduja design --resume {}",
@@ -142,6 +129,29 @@ pub(super) fn run(a: Design) -> Result<()> {
             mission.objective.ceiling()
         );
     }
+}
+
+pub(super) fn run(a: Design) -> Result<()> {
+    let (request, checkpoint, resume) = request(&a)?;
+    // Refuse bad requests before anything starts.
+    let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
+    if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst)) {
+        tracing::warn!("Ctrl-C will end the design without a last checkpoint (the handler failed: {e})");
+    }
+    let ranks = mpi::start(a.mpi)?;
+    if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {
+        // Not rank 0: simulate what rank 0 asks, until it is done.
+        return worker.serve(local);
+    }
+    if !resume && checkpoint.exists() {
+        bail!(
+            "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
+            checkpoint.display(),
+            checkpoint.display()
+        );
+    }
+    let tty = std::io::stderr().is_terminal();
+    announce(&request, &checkpoint, ranks.as_ref());
     let mut progress = Line::new(tty);
     let options = RunOptions {
         threads: a.threads,
@@ -178,6 +188,13 @@ pub(super) fn run(a: Design) -> Result<()> {
     {
         tracing::warn!("could not remove the finished design's checkpoint {}: {e}", checkpoint.display());
     }
+    print_outcome(&request, &outcome);
+    report_time(&outcome, &local, ranks.is_some());
+    Ok(())
+}
+
+/// What was written, and the controller: its description and AutoMoDe string.
+fn print_outcome(request: &Request, outcome: &design::Outcome) {
     let c = &outcome.controller;
     println!(
         "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
@@ -186,13 +203,11 @@ pub(super) fn run(a: Design) -> Result<()> {
         if outcome.replayed > 0 { format!(", {} read from the checkpoint", outcome.replayed) } else { String::new() },
         outcome.mean_score
     );
-    report_time(&outcome, &local, ranks.is_some());
     crate::files::warn_unreachable(c, &request.output.display().to_string());
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");
     }
-    Ok(())
 }
 
 /// Where the design's wall time went: the simulations themselves (core time over threads),

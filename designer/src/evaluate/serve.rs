@@ -43,19 +43,16 @@ struct Client {
     alive: bool,
 }
 
-/// Serves run `run` of evaluation seed `seed` of `scenario` on `listener`, reporting progress
-/// on `log`.
-pub fn serve(
+/// Accepts the mission's robots, one Hello each, before the join deadline; refuses (and logs)
+/// clients that stall, trickle, reset or speak another protocol.
+fn join(
     listener: &TcpListener,
     scenario: &Scenario,
-    seed: u64,
-    run: u64,
+    run_seed: u64,
     timeouts: Timeouts,
     log: &mut impl Write,
-) -> Result<Served> {
-    let run_seed = run_seed(seed, run);
+) -> Result<Vec<Client>> {
     let robots = scenario.mission.robots;
-    let mut world = World::new(&scenario.mission, &scenario.model, run_seed)?;
     let mut clients: Vec<Client> = Vec::with_capacity(robots);
     listener.set_nonblocking(true)?;
     let deadline = Instant::now() + timeouts.join;
@@ -107,6 +104,23 @@ pub fn serve(
             Err(e) => return Err(e).context("accepting robots"),
         }
     }
+    Ok(clients)
+}
+
+/// Serves run `run` of evaluation seed `seed` of `scenario` on `listener`, reporting progress
+/// on `log`.
+pub fn serve(
+    listener: &TcpListener,
+    scenario: &Scenario,
+    seed: u64,
+    run: u64,
+    timeouts: Timeouts,
+    log: &mut impl Write,
+) -> Result<Served> {
+    let run_seed = run_seed(seed, run);
+    let robots = scenario.mission.robots;
+    let mut world = World::new(&scenario.mission, &scenario.model, run_seed)?;
+    let mut clients = join(listener, scenario, run_seed, timeouts, log)?;
     writeln!(log, "all {robots} robots joined; running {} steps of {}", scenario.mission.steps, scenario.mission.name)?;
     let mut failures = Vec::new();
     while !world.is_done() {

@@ -90,78 +90,88 @@ where
         let (x, y) = chart.backend_coord(&(g as f64 + 0.5, lo - pad));
         label_at(area, label, (x, y + 10), Pos::new(HPos::Center, VPos::Top))?;
     }
-    let grey = RGBColor(190, 190, 190);
     for (g, (_, boxes)) in groups.iter().enumerate() {
         let slots = boxes.len().max(1) as f64;
         for (b, (kind, sample)) in boxes.iter().enumerate() {
-            if sample.is_empty() {
-                continue;
-            }
-            let mut s = sample.clone();
-            s.sort_by(f64::total_cmp);
-            let (q1, med, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
-            let iqr = q3 - q1;
-            let low = s.iter().copied().find(|&v| v >= q1 - 1.5 * iqr).unwrap_or(q1);
-            let high = s.iter().rev().copied().find(|&v| v <= q3 + 1.5 * iqr).unwrap_or(q3);
+            let Some(tukey) = Tukey::of(sample) else { continue };
             let centre = g as f64 + (b as f64 + 0.5) / slots * 0.8 + 0.1;
             let half = match kind {
                 BoxKind::Design => 0.06,
                 _ => 0.14,
             } * (3.0 / slots.max(2.0)).min(1.5);
-            let fill = match kind {
-                BoxKind::PseudoReality => grey,
-                _ => WHITE,
-            };
-            let line = ShapeStyle::from(&BLACK).stroke_width(2);
-            let draw = |e: Result<(), _>| e.map_err(|e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}"));
-            draw(
-                chart
-                    .draw_series(std::iter::once(PathElement::new(vec![(centre, low), (centre, q1)], line)))
-                    .map(|_| ()),
-            )?;
-            draw(
-                chart
-                    .draw_series(std::iter::once(PathElement::new(vec![(centre, q3), (centre, high)], line)))
-                    .map(|_| ()),
-            )?;
-            for y in [low, high] {
-                draw(
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            vec![(centre - half / 2.0, y), (centre + half / 2.0, y)],
-                            line,
-                        )))
-                        .map(|_| ()),
-                )?;
-            }
-            draw(
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(centre - half, q1), (centre + half, q3)],
-                        fill.filled(),
-                    )))
-                    .map(|_| ()),
-            )?;
-            draw(
-                chart
-                    .draw_series(std::iter::once(Rectangle::new([(centre - half, q1), (centre + half, q3)], line)))
-                    .map(|_| ()),
-            )?;
-            draw(
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(centre - half, med), (centre + half, med)],
-                        BLACK.stroke_width(3),
-                    )))
-                    .map(|_| ()),
-            )?;
-            let outliers: Vec<(f64, f64)> = s.iter().filter(|&&v| v < low || v > high).map(|&v| (centre, v)).collect();
-            draw(
-                chart.draw_series(outliers.into_iter().map(|p| Circle::new(p, 3, BLACK.stroke_width(1)))).map(|_| ()),
-            )?;
+            draw_box(&mut chart, centre, half, *kind, &tukey)?;
         }
     }
-    // Legend: which box is which model.
+    draw_legend(&mut chart, groups)?;
+    area.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+/// The grey of the pseudo-reality's boxes.
+const GREY: RGBColor = RGBColor(190, 190, 190);
+
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// A Tukey box: quartiles, whiskers at the last values within 1.5 IQR, the values beyond.
+#[derive(Debug, Clone, PartialEq)]
+struct Tukey {
+    low: f64,
+    q1: f64,
+    median: f64,
+    q3: f64,
+    high: f64,
+    outliers: Vec<f64>,
+}
+
+impl Tukey {
+    fn of(sample: &[f64]) -> Option<Tukey> {
+        if sample.is_empty() {
+            return None;
+        }
+        let mut s = sample.to_vec();
+        s.sort_by(f64::total_cmp);
+        let (q1, median, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
+        let iqr = q3 - q1;
+        let low = s.iter().copied().find(|&v| v >= q1 - 1.5 * iqr).unwrap_or(q1);
+        let high = s.iter().rev().copied().find(|&v| v <= q3 + 1.5 * iqr).unwrap_or(q3);
+        let outliers = s.iter().copied().filter(|&v| v < low || v > high).collect();
+        Some(Tukey { low, q1, median, q3, high, outliers })
+    }
+}
+
+/// One box centred at `centre`, `half` wide on each side: white for the design model and real
+/// robots, grey for a pseudo-reality.
+fn draw_box<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    centre: f64,
+    half: f64,
+    kind: BoxKind,
+    t: &Tukey,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let fill = if kind == BoxKind::PseudoReality { GREY } else { WHITE };
+    let line = ShapeStyle::from(&BLACK).stroke_width(2);
+    let cap = |y: f64| vec![(centre - half / 2.0, y), (centre + half / 2.0, y)];
+    let whiskers =
+        [vec![(centre, t.low), (centre, t.q1)], vec![(centre, t.q3), (centre, t.high)], cap(t.low), cap(t.high)];
+    let corners = [(centre - half, t.q1), (centre + half, t.q3)];
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    chart.draw_series(whiskers.into_iter().map(|w| PathElement::new(w, line))).map_err(fail)?;
+    chart.draw_series([Rectangle::new(corners, fill.filled()), Rectangle::new(corners, line)]).map_err(fail)?;
+    let median = vec![(centre - half, t.median), (centre + half, t.median)];
+    chart.draw_series(std::iter::once(PathElement::new(median, BLACK.stroke_width(3)))).map_err(fail)?;
+    chart.draw_series(t.outliers.iter().map(|&v| Circle::new((centre, v), 3, BLACK.stroke_width(1)))).map_err(fail)?;
+    Ok(())
+}
+
+/// The legend: which box is which model, in the order they first appear.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, groups: &[Group]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let mut kinds: Vec<BoxKind> = Vec::new();
     for &(kind, _) in groups.iter().flat_map(|(_, b)| b) {
         if !kinds.contains(&kind) {
@@ -171,7 +181,7 @@ where
     for kind in kinds {
         let (fill, width) = match kind {
             BoxKind::Design => (WHITE, 5),
-            BoxKind::PseudoReality => (grey, 12),
+            BoxKind::PseudoReality => (GREY, 12),
             BoxKind::Real => (WHITE, 12),
         };
         chart
@@ -192,7 +202,6 @@ where
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
-    area.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
 }
 

@@ -137,57 +137,116 @@ fn kind_of(domain: Domain) -> Kind {
     }
 }
 
+fn codes(kinds: impl Iterator<Item = u8>) -> Vec<f64> {
+    kinds.map(f64::from).collect()
+}
+
+/// One design parameter per behaviour key, with the codes of the behaviours that take it, in
+/// AutoMoDe's order (rwm, att, rep, brd, mes).
+fn behaviour_keys(method: Method) -> Vec<(Key, Domain, Vec<u8>)> {
+    let mut by_key: Vec<(Key, Domain, Vec<u8>)> = Vec::new();
+    for &b in method.behaviours() {
+        for spec in method.behaviour_params(b).into_iter().filter(|s| !s.implicit) {
+            match by_key.iter_mut().find(|(k, _, _)| *k == spec.key) {
+                Some((_, domain, users)) => {
+                    assert_eq!(*domain, spec.domain, "{method}: {} has one domain", spec.key.automode());
+                    users.push(b.code());
+                }
+                None => by_key.push((spec.key, spec.domain, vec![b.code()])),
+            }
+        }
+    }
+    let order = [Key::Rwm, Key::Att, Key::Rep, Key::Brd, Key::Mes];
+    by_key.sort_by_key(|(k, _, _)| order.iter().position(|o| o == k));
+    by_key
+}
+
+/// Condition parameters by (slot, irace name), with the codes of the conditions that take
+/// them: one parameter per name, in AutoMoDe's order (P, B, W, BI, WI, M, T).
+type ConditionKeys = BTreeMap<(usize, &'static str), (Key, Domain, Vec<u8>)>;
+
+fn condition_keys(method: Method) -> ConditionKeys {
+    let mut by_name = ConditionKeys::new();
+    for &cond in method.conditions() {
+        for (order, spec) in method.condition_params(cond).into_iter().filter(|s| !s.implicit).enumerate() {
+            let name = condition_param_name(cond, spec.key, spec.domain);
+            let slot = ["P", "B", "W", "BI", "WI", "M", "T"].iter().position(|n| *n == name).unwrap_or(order);
+            let entry = by_name.entry((slot, name)).or_insert((spec.key, spec.domain, Vec::new()));
+            assert_eq!(entry.1, spec.domain, "{method}: {name} has one domain");
+            entry.2.push(cond.code());
+        }
+    }
+    by_name
+}
+
+/// Transition j of state i: its target, its condition and the condition's parameters; `n` is
+/// the index of the state's NumConnections.
+fn push_transition(params: &mut Vec<Param>, method: Method, (i, j): (usize, usize), n: usize, keys: &ConditionKeys) {
+    params.push(Param {
+        name: format!("N{i}x{j}"),
+        switch: format!("--n{i}x{j} "),
+        kind: Kind::Integer { lo: 0, hi: MAX_STATES as i64 - 2 },
+        dependent: true,
+        condition: Condition::Greater { param: n, than: j as f64 },
+        role: Role::Target(i, j),
+    });
+    let c = params.len();
+    params.push(Param {
+        name: format!("C{i}x{j}"),
+        switch: format!("--c{i}x{j} "),
+        kind: Kind::Categorical(codes(method.conditions().iter().map(|c| c.code()))),
+        dependent: false,
+        condition: Condition::Greater { param: n, than: j as f64 },
+        role: Role::ConditionOf(i, j),
+    });
+    for ((_, name), (key, domain, users)) in keys {
+        params.push(Param {
+            name: format!("{name}{i}x{j}"),
+            switch: format!("--{}{i}x{j} ", key.automode()),
+            kind: kind_of(*domain),
+            dependent: false,
+            condition: Condition::In { param: c, values: codes(users.iter().copied()) },
+            role: Role::ConditionParam(i, j, *key),
+        });
+    }
+}
+
 impl Space {
-    /// The space of PFSM method `method`.
+    /// The space of PFSM method `method`: the number of states, then per state its behaviour,
+    /// the behaviour's parameters, its number of transitions, and per transition its target,
+    /// condition and the condition's parameters, as AutoMoDe's irace files lay them out.
     pub fn of(method: Method) -> Result<Space> {
         if method.architecture() != fsm_format::Architecture::Pfsm {
             bail!("{method} designs networks; it has no PFSM design space");
         }
-        let mut params: Vec<Param> = Vec::new();
-        let codes = |kinds: Vec<u8>| kinds.into_iter().map(f64::from).collect::<Vec<f64>>();
-        params.push(Param {
+        let mut params = vec![Param {
             name: "NumStates".into(),
             switch: "--nstates ".into(),
             kind: Kind::Integer { lo: 1, hi: MAX_STATES as i64 },
             dependent: false,
             condition: Condition::Always,
             role: Role::States,
-        });
-        let behaviours = method.behaviours();
-        let conditions = method.conditions();
+        }];
+        let behaviour_keys = behaviour_keys(method);
+        let condition_keys = condition_keys(method);
         for i in 0..MAX_STATES {
             let s = params.len();
             params.push(Param {
                 name: format!("S{i}"),
                 switch: format!("--s{i} "),
-                kind: Kind::Categorical(codes(behaviours.iter().map(|b| b.code()).collect())),
+                kind: Kind::Categorical(codes(method.behaviours().iter().map(|b| b.code()))),
                 dependent: false,
                 condition: Condition::Greater { param: 0, than: i as f64 },
                 role: Role::Behaviour(i),
             });
-            // One parameter per key, active for the behaviours that take it.
-            let mut by_key: Vec<(Key, Domain, Vec<u8>)> = Vec::new();
-            for &b in behaviours {
-                for spec in method.behaviour_params(b).into_iter().filter(|s| !s.implicit) {
-                    match by_key.iter_mut().find(|(k, _, _)| *k == spec.key) {
-                        Some((_, domain, users)) => {
-                            assert_eq!(*domain, spec.domain, "{method}: {} has one domain", spec.key.automode());
-                            users.push(b.code());
-                        }
-                        None => by_key.push((spec.key, spec.domain, vec![b.code()])),
-                    }
-                }
-            }
-            let order = [Key::Rwm, Key::Att, Key::Rep, Key::Brd, Key::Mes];
-            by_key.sort_by_key(|(k, _, _)| order.iter().position(|o| o == k));
-            for (key, domain, users) in by_key {
+            for (key, domain, users) in &behaviour_keys {
                 params.push(Param {
                     name: format!("{}{i}", key.automode().to_uppercase()),
                     switch: format!("--{}{i} ", key.automode()),
-                    kind: kind_of(domain),
+                    kind: kind_of(*domain),
                     dependent: false,
-                    condition: Condition::In { param: s, values: codes(users) },
-                    role: Role::BehaviourParam(i, key),
+                    condition: Condition::In { param: s, values: codes(users.iter().copied()) },
+                    role: Role::BehaviourParam(i, *key),
                 });
             }
             let n = params.len();
@@ -200,44 +259,7 @@ impl Space {
                 role: Role::Connections(i),
             });
             for j in 0..MAX_TRANSITIONS {
-                params.push(Param {
-                    name: format!("N{i}x{j}"),
-                    switch: format!("--n{i}x{j} "),
-                    kind: Kind::Integer { lo: 0, hi: MAX_STATES as i64 - 2 },
-                    dependent: true,
-                    condition: Condition::Greater { param: n, than: j as f64 },
-                    role: Role::Target(i, j),
-                });
-                let c = params.len();
-                params.push(Param {
-                    name: format!("C{i}x{j}"),
-                    switch: format!("--c{i}x{j} "),
-                    kind: Kind::Categorical(codes(conditions.iter().map(|c| c.code()).collect())),
-                    dependent: false,
-                    condition: Condition::Greater { param: n, than: j as f64 },
-                    role: Role::ConditionOf(i, j),
-                });
-                let mut by_name: BTreeMap<(usize, &'static str), (Key, Domain, Vec<u8>)> = BTreeMap::new();
-                for &cond in conditions {
-                    for (order, spec) in method.condition_params(cond).into_iter().filter(|s| !s.implicit).enumerate() {
-                        let name = condition_param_name(cond, spec.key, spec.domain);
-                        let slot =
-                            ["P", "B", "W", "BI", "WI", "M", "T"].iter().position(|n| *n == name).unwrap_or(order);
-                        let entry = by_name.entry((slot, name)).or_insert((spec.key, spec.domain, Vec::new()));
-                        assert_eq!(entry.1, spec.domain, "{method}: {name} has one domain");
-                        entry.2.push(cond.code());
-                    }
-                }
-                for ((_, name), (key, domain, users)) in by_name {
-                    params.push(Param {
-                        name: format!("{name}{i}x{j}"),
-                        switch: format!("--{}{i}x{j} ", key.automode()),
-                        kind: kind_of(domain),
-                        dependent: false,
-                        condition: Condition::In { param: c, values: codes(users) },
-                        role: Role::ConditionParam(i, j, key),
-                    });
-                }
+                push_transition(&mut params, method, (i, j), n, &condition_keys);
             }
         }
         Ok(Space { method, params, digits: 2 })

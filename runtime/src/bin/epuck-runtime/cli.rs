@@ -123,67 +123,105 @@ pub(crate) struct RunArgs {
 /// Longest simulator timeout and run, seconds (a week).
 const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
 
+/// The command line's flags and words, read but not yet checked against the command.
+struct Flags {
+    verbosity: i8,
+    log_format: LogFormat,
+    words: Vec<String>,
+    method: Option<Method>,
+    backend: Option<String>,
+    seed: u64,
+    /// Seconds.
+    duration: Option<f64>,
+    start_at_ms: Option<u64>,
+    timeout: Duration,
+    status: Option<PathBuf>,
+    steps_log: Option<PathBuf>,
+    board: BoardArgs,
+}
+
+impl Flags {
+    fn read(parser: &mut lexopt::Parser) -> Result<Flags, Failure> {
+        use lexopt::prelude::*;
+        let mut f = Flags {
+            verbosity: 0,
+            log_format: LogFormat::Text,
+            words: Vec::new(),
+            method: None,
+            backend: None,
+            seed: 0,
+            duration: None,
+            start_at_ms: None,
+            timeout: Duration::from_secs(30),
+            status: None,
+            steps_log: None,
+            board: BoardArgs::default(),
+        };
+        fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
+            let v = parser.value().map_err(|e| usage(e.to_string()))?;
+            v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))
+        }
+        fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
+            let text = value(parser, name)?;
+            limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
+        }
+        while let Some(arg) = parser.next().map_err(|e| usage(e.to_string()))? {
+            match arg {
+                Long("version") | Short('V') => f.words.insert(0, "version".into()),
+                Long("help") | Short('h') => f.words.insert(0, "help".into()),
+                Short('v') => f.verbosity += 1,
+                Short('q') => f.verbosity = -1,
+                Long("log-format") => {
+                    f.log_format = match value(parser, "--log-format")?.as_str() {
+                        "text" => LogFormat::Text,
+                        "json" => LogFormat::Json,
+                        other => return Err(usage(format!("--log-format is `{other}`, expected text or json"))),
+                    }
+                }
+                Long("method") => {
+                    f.method = Some(
+                        value(parser, "--method")?
+                            .parse()
+                            .map_err(|e: fsm_format::method::UnknownMethod| usage(e.to_string()))?,
+                    )
+                }
+                Long("backend") => f.backend = Some(value(parser, "--backend")?),
+                Long("seed") => f.seed = number(parser, "--seed", "a whole number")?,
+                Long("duration") => {
+                    let s: f64 = number(parser, "--duration", "a number of seconds")?;
+                    f.duration =
+                        Some(limits::within("--duration", s, 0.1, MAX_SECONDS).map_err(|e| usage(e.to_string()))?);
+                }
+                Long("id") => f.board.id = Some(number(parser, "--id", "a robot id from 0 to 255")?),
+                Long("timeout") => {
+                    let s: f64 = number(parser, "--timeout", "a number of seconds")?;
+                    f.timeout =
+                        limits::seconds("--timeout", s, 0.001, MAX_SECONDS).map_err(|e| usage(e.to_string()))?;
+                }
+                Long("start-at") => f.start_at_ms = Some(number(parser, "--start-at", "a Unix time in milliseconds")?),
+                Long("status") => f.status = Some(PathBuf::from(value(parser, "--status")?)),
+                Long("steps") => f.steps_log = Some(PathBuf::from(value(parser, "--steps")?)),
+                Long("calibration") => f.board.calibration = Some(value(parser, "--calibration")?.into()),
+                Long("serial") => f.board.serial = Some(value(parser, "--serial")?),
+                Long("i2c") => f.board.i2c = Some(value(parser, "--i2c")?),
+                Value(v) => f.words.push(v.into_string().map_err(|_| usage("arguments must be UTF-8"))?),
+                other => return Err(usage(other.unexpected().to_string())),
+            }
+        }
+        Ok(f)
+    }
+}
+
 /// Reads the command line.
 pub(crate) fn parse() -> Result<Invocation, Failure> {
-    use lexopt::prelude::*;
-    let mut parser = lexopt::Parser::from_env();
-    let mut verbosity = 0i8;
-    let mut log_format = LogFormat::Text;
-    let mut words: Vec<String> = Vec::new();
-    let mut method = None;
-    let mut backend: Option<String> = None;
-    let (mut seed, mut duration, mut start_at_ms, mut timeout) = (0u64, None, None, Duration::from_secs(30));
-    let (mut status, mut steps_log) = (None, None);
-    let mut board = BoardArgs::default();
-    fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
-        let v = parser.value().map_err(|e| usage(e.to_string()))?;
-        v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))
-    }
-    fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
-        let text = value(parser, name)?;
-        limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
-    }
-    while let Some(arg) = parser.next().map_err(|e| usage(e.to_string()))? {
-        match arg {
-            Long("version") | Short('V') => words.insert(0, "version".into()),
-            Long("help") | Short('h') => words.insert(0, "help".into()),
-            Short('v') => verbosity += 1,
-            Short('q') => verbosity = -1,
-            Long("log-format") => {
-                log_format = match value(&mut parser, "--log-format")?.as_str() {
-                    "text" => LogFormat::Text,
-                    "json" => LogFormat::Json,
-                    other => return Err(usage(format!("--log-format is `{other}`, expected text or json"))),
-                }
-            }
-            Long("method") => {
-                method = Some(
-                    value(&mut parser, "--method")?
-                        .parse()
-                        .map_err(|e: fsm_format::method::UnknownMethod| usage(e.to_string()))?,
-                )
-            }
-            Long("backend") => backend = Some(value(&mut parser, "--backend")?),
-            Long("seed") => seed = number(&mut parser, "--seed", "a whole number")?,
-            Long("duration") => {
-                let s: f64 = number(&mut parser, "--duration", "a number of seconds")?;
-                duration = Some(limits::within("--duration", s, 0.1, MAX_SECONDS).map_err(|e| usage(e.to_string()))?);
-            }
-            Long("id") => board.id = Some(number(&mut parser, "--id", "a robot id from 0 to 255")?),
-            Long("timeout") => {
-                let s: f64 = number(&mut parser, "--timeout", "a number of seconds")?;
-                timeout = limits::seconds("--timeout", s, 0.001, MAX_SECONDS).map_err(|e| usage(e.to_string()))?;
-            }
-            Long("start-at") => start_at_ms = Some(number(&mut parser, "--start-at", "a Unix time in milliseconds")?),
-            Long("status") => status = Some(PathBuf::from(value(&mut parser, "--status")?)),
-            Long("steps") => steps_log = Some(PathBuf::from(value(&mut parser, "--steps")?)),
-            Long("calibration") => board.calibration = Some(value(&mut parser, "--calibration")?.into()),
-            Long("serial") => board.serial = Some(value(&mut parser, "--serial")?),
-            Long("i2c") => board.i2c = Some(value(&mut parser, "--i2c")?),
-            Value(v) => words.push(v.into_string().map_err(|_| usage("arguments must be UTF-8"))?),
-            other => return Err(usage(other.unexpected().to_string())),
-        }
-    }
+    let f = Flags::read(&mut lexopt::Parser::from_env())?;
+    let (verbosity, log_format) = (f.verbosity, f.log_format);
+    Ok(Invocation { verbosity, log_format, command: command(f)? })
+}
+
+/// The command the words name, with the flags it takes.
+fn command(f: Flags) -> Result<Cmd, Failure> {
+    let Flags { mut words, method, backend, seed, duration, start_at_ms, timeout, status, steps_log, board, .. } = f;
     if matches!(words.first().map(String::as_str), Some("help" | "version")) {
         words.truncate(1);
     }
@@ -227,5 +265,5 @@ pub(crate) fn parse() -> Result<Invocation, Failure> {
         }
         other => return Err(usage(format!("unknown command `{other}`"))),
     };
-    Ok(Invocation { verbosity, log_format, command })
+    Ok(command)
 }

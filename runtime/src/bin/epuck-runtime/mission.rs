@@ -154,6 +154,40 @@ impl Run {
         });
     }
 
+    /// Waits for the start time, if there is one. `Some(note)` to start now (the note says how
+    /// late, if it is), `None` if a signal came first (the status then says so).
+    fn wait_for_start<R: Robot>(&self, robot: &mut R) -> Result<Option<String>, Failure>
+    where
+        R::Error: std::fmt::Display,
+    {
+        let Some(at) = self.start_at_ms else { return Ok(Some(String::new())) };
+        self.update(|s| s.state = State::Waiting);
+        tracing::info!(robot = self.id, start_unix_ms = at, "waiting for the start time");
+        let came = idle_until(robot, at, hal::CONTROL_PERIOD, &STOP).map_err(|e| {
+            let e = format!("robot {} failed while waiting to start: {e}", self.id);
+            self.record_failure(&e);
+            failed(e)
+        })?;
+        if !came {
+            if let Some(why) = self.status_broken.borrow().clone() {
+                return Err(failed(format!("robot {}: {why}, while waiting to start; wheels stopped", self.id)));
+            }
+            let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
+            self.update(|s| {
+                s.state = State::Stopped;
+                s.message = message.clone();
+            });
+            crate::out(&format!("{message}\n"))?;
+            return Ok(None);
+        }
+        let late = unix_ms().saturating_sub(at);
+        if late <= 1000 {
+            return Ok(Some(String::new()));
+        }
+        tracing::warn!("the start time passed {late} ms ago; starting now");
+        Ok(Some(format!("started {late} ms after the agreed start time; ")))
+    }
+
     /// Waits for the start time, then runs `controller` on `robot` until the duration, a signal
     /// or an error; the wheels are stopped whatever happens.
     fn go<R: Robot>(&self, robot: &mut R, controller: &Controller) -> Result<(), Failure>
@@ -164,29 +198,7 @@ impl Run {
             self.record_failure(&e);
             failed(e)
         };
-        let mut late_note = String::new();
-        if let Some(at) = self.start_at_ms {
-            self.update(|s| s.state = State::Waiting);
-            tracing::info!(robot = self.id, start_unix_ms = at, "waiting for the start time");
-            let came = idle_until(robot, at, hal::CONTROL_PERIOD, &STOP)
-                .map_err(|e| fail(format!("robot {} failed while waiting to start: {e}", self.id)))?;
-            if !came {
-                if let Some(why) = self.status_broken.borrow().clone() {
-                    return Err(failed(format!("robot {}: {why}, while waiting to start; wheels stopped", self.id)));
-                }
-                let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
-                self.update(|s| {
-                    s.state = State::Stopped;
-                    s.message = message.clone();
-                });
-                return crate::out(&format!("{message}\n"));
-            }
-            let late = unix_ms().saturating_sub(at);
-            if late > 1000 {
-                late_note = format!("started {late} ms after the agreed start time; ");
-                tracing::warn!("the start time passed {late} ms ago; starting now");
-            }
-        }
+        let Some(late_note) = self.wait_for_start(robot)? else { return Ok(()) };
         let mut executor = Executor::new(controller, self.id).map_err(|e| failed(e.to_string()))?;
         self.update(|s| {
             s.state = State::Running;
