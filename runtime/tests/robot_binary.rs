@@ -13,7 +13,11 @@ use hal::epuck::base::{ActuatorFrame, NORMAL, RESET, SensorFrame};
 use hal::epuck::calibration::Calibration;
 use serialport::TTYPort;
 
-const BIN: &str = env!("CARGO_BIN_EXE_epuck-runtime");
+/// The `epuck-runtime` under test: this build's, or the one `EPUCK_RUNTIME_UNDER_TEST` names (to
+/// check that these tests catch the defects of an older build).
+fn bin() -> std::ffi::OsString {
+    std::env::var_os("EPUCK_RUNTIME_UNDER_TEST").unwrap_or_else(|| env!("CARGO_BIN_EXE_epuck-runtime").into())
+}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("epuck-runtime-{name}-{}", std::process::id()));
@@ -51,7 +55,7 @@ fn bare_epuck<'a>(controller: &'a str, serial: &'a str, id: &'a str, calibration
 }
 
 fn spawn(args: &[&str]) -> Child {
-    Command::new(BIN).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+    Command::new(bin()).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
 }
 
 fn finish(child: Child) -> (Output, Duration) {
@@ -142,7 +146,7 @@ fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
         s.contains("robot = 4\n") && s.contains("state = \"stopped\"") && s.contains("method = \"chocolate\""),
         "{s}"
     );
-    let verify = Command::new(BIN).args(["verify", &controller]).output().unwrap();
+    let verify = Command::new(bin()).args(["verify", &controller]).output().unwrap();
     let checksum = text(&verify.stdout).split("checksum ").nth(1).unwrap()[..8].to_string();
     assert!(s.contains(&format!("checksum = \"{checksum}\"")), "{s}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -205,14 +209,14 @@ fn a_missing_base_or_bus_is_reported_clearly() {
     assert_eq!(&sent[..12], &[0; 12]);
     assert_eq!(sent[sent.len() - 12..], ActuatorFrame::RESET.encode());
     // No such serial port, no such bus.
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", &controller, "--backend", "epuck", "--serial", "/dev/ttyNOPE", "--id", "1"])
         .output()
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("cannot open the serial port /dev/ttyNOPE"), "{e}");
     let (_m, _keep, path) = pty();
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/i2c-99", "--id", "1"])
         .output()
         .unwrap();
@@ -231,7 +235,7 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     )
     .unwrap();
     let (_m, _keep, path) = pty();
-    let run = |args: &[&str]| Command::new(BIN).args(args).output().unwrap();
+    let run = |args: &[&str]| Command::new(bin()).args(args).output().unwrap();
     let out =
         run(&["run", floor.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"]);
     let e = text(&out.stderr);
@@ -258,7 +262,7 @@ fn a_dry_run_waits_for_its_start_time_and_keeps_its_status() {
     let now = hal::host::unix_ms();
     let start = now + 600;
     let started = Instant::now();
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", &controller, "--backend", "null", "--duration", "0.3", "--id", "9"])
         .args(["--start-at", &start.to_string(), "--status", status_file.to_str().unwrap()])
         .output()
@@ -319,7 +323,7 @@ fn a_file_that_is_not_an_i2c_bus_is_refused_before_the_base_is_touched() {
     let controller = explorer(&dir);
     let (mut master, _keep, path) = pty();
     let started = Instant::now();
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", &controller, "--backend", "epuck", "--serial", &path, "--i2c", "/dev/null", "--id", "3"])
         .args(["--calibration", dir.to_str().unwrap()])
         .output()
@@ -350,7 +354,7 @@ fn a_status_that_cannot_be_written_stops_the_robot() {
     let controller = explorer(&dir);
     let taken = dir.join("status.toml");
     std::fs::create_dir(&taken).unwrap();
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", &controller, "--backend", "null", "--duration", "30", "--status", taken.to_str().unwrap()])
         .output()
         .unwrap();
@@ -416,7 +420,7 @@ fn a_bare_epuck_is_told_why_and_tested_as_bare() {
     let talker = dir.join("talker.automode");
     std::fs::write(&talker, "# method: gianduja\n--nstates 1 --s0 1 --brd0 85\n").unwrap();
     let (_m, _keep, path) = pty();
-    let out = Command::new(BIN)
+    let out = Command::new(bin())
         .args(["run", talker.to_str().unwrap(), "--backend", "epuck", "--serial", &path, "--i2c", "none", "--id", "1"])
         .output()
         .unwrap();
@@ -450,7 +454,7 @@ fn stop_wheels_stops_a_base_left_turning() {
     assert!(waited < Duration::from_secs(10), "{waited:?}");
     // Nobody there: a clear failure, not a hang.
     let (_master, _keep, path) = pty();
-    let out = Command::new(BIN).args(["stop-wheels", "--serial", &path]).output().unwrap();
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
 }
