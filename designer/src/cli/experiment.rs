@@ -33,6 +33,11 @@ pub(super) struct Experiment {
     /// (`design,file,case,beacon_start_step`) as the model "real", and stop.
     #[arg(long, value_name = "DIR")]
     import_real: Option<PathBuf>,
+    /// Score the paper's own designs (data/paper-designs.txt) for the plan's methods and
+    /// missions on the runs that score the plan's designs, as a reference group for `report`,
+    /// and stop. Groups scored before are kept.
+    #[arg(long, conflicts_with_all = ["only", "robot_schedule", "import_real", "slurm"])]
+    paper: bool,
     /// Run under `mpirun -n K`: rank r runs the designs whose id is r modulo K.
     #[arg(long, conflicts_with = "only")]
     mpi: bool,
@@ -83,6 +88,18 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     }
     if let Some(dir) = &a.import_real {
         return import_real(&plan, &layout, dir);
+    }
+    if a.paper {
+        let scored = experiment::paper::score(&plan, &layout, a.threads, |what| eprintln!("scoring {what}"))?;
+        let runs: usize =
+            scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
+        println!(
+            "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
+            scored.len(),
+            root.join("paper").display(),
+            root.display()
+        );
+        return Ok(());
     }
     if a.slurm {
         layout.adopt(&plan)?;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use fsm_format::{Method, automode};
 
+use crate::experiment::paper::PaperScores;
 use crate::experiment::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
 use crate::experiment::stats::{Summary, friedman, rank_sum};
 use crate::experiment::{DesignResult, Layout};
@@ -110,6 +111,9 @@ pub struct MissionSection {
     pub medians: Table,
     /// Per model: the p-value of each pair of methods, the better one named where significant.
     pub tests: Vec<(String, Table)>,
+    /// Per model, when the experiment scored the paper's designs (`experiment --paper`): each
+    /// method's designs against the paper's of the same method, on the same runs.
+    pub versus_paper: Vec<(String, Table)>,
 }
 
 /// The Friedman test over missions under one model (blocks: mission × design index).
@@ -198,6 +202,7 @@ impl Report {
             plan.evaluations,
             models.join(", ")
         );
+        let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
         let runs = results
             .iter()
             .flat_map(|r| {
@@ -218,7 +223,11 @@ impl Report {
             title: if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
             plan: plan_line,
             finished: (results.len(), plan.designs().len()),
-            missions: plan.missions.iter().map(|m| mission_section(&results, &plan.methods, &models, m)).collect(),
+            missions: plan
+                .missions
+                .iter()
+                .map(|m| mission_section(&results, &paper, &plan.methods, &models, m))
+                .collect(),
             aggregates: models.iter().map(|model| aggregate(&results, &plan, model)).collect(),
             relative: relative_medians(&results, &plan.methods, &plan.missions, &models),
             designs: design_sections(&layout, &plan, &results),
@@ -228,30 +237,71 @@ impl Report {
     }
 }
 
-fn mission_section(results: &[DesignResult], methods: &[Method], models: &[String], mission: &str) -> MissionSection {
-    let groups = methods
-        .iter()
-        .map(|&m| {
-            let boxes =
-                models.iter().map(|model| (BoxKind::of(model), scores_of(results, m, mission, model))).collect();
-            (m.paper_name().to_string(), boxes)
-        })
-        .collect();
+fn mission_section(
+    results: &[DesignResult],
+    paper: &[PaperScores],
+    methods: &[Method],
+    models: &[String],
+    mission: &str,
+) -> MissionSection {
+    let paper: Vec<&PaperScores> = paper.iter().filter(|p| p.mission == mission).collect();
+    let ours = methods.iter().map(|&m| {
+        let boxes = models.iter().map(|model| (BoxKind::of(model), scores_of(results, m, mission, model))).collect();
+        (m.paper_name().to_string(), boxes)
+    });
+    let theirs = paper.iter().map(|p| {
+        let boxes = models.iter().map(|model| (BoxKind::of(model), p.means(model))).collect();
+        (format!("{} (paper)", p.method.paper_name()), boxes)
+    });
+    let groups: Vec<Group> = ours.chain(theirs).collect();
     let medians = Table {
         header: std::iter::once("method".to_string()).chain(models.iter().map(|m| format!("median ({m})"))).collect(),
-        rows: methods
+        rows: groups
             .iter()
-            .map(|&m| {
-                let medians = models.iter().map(|model| {
-                    Summary::of(&scores_of(results, m, mission, model))
-                        .map_or("–".into(), |s| format!("{:.1}", s.median))
-                });
-                std::iter::once(m.paper_name().to_string()).chain(medians).collect()
+            .map(|(name, boxes)| {
+                let medians =
+                    boxes.iter().map(|(_, v)| Summary::of(v).map_or("–".into(), |s| format!("{:.1}", s.median)));
+                std::iter::once(name.clone()).chain(medians).collect()
             })
             .collect(),
     };
     let tests = models.iter().map(|model| (model.clone(), pairwise_tests(results, methods, mission, model))).collect();
-    MissionSection { mission: mission.to_string(), groups, medians, tests }
+    let versus_paper = if paper.is_empty() {
+        Vec::new()
+    } else {
+        models.iter().map(|model| (model.clone(), versus_paper(results, &paper, mission, model))).collect()
+    };
+    MissionSection { mission: mission.to_string(), groups, medians, tests, versus_paper }
+}
+
+/// Each method's designs against the paper's: both medians, the rank-sum p-value, and which
+/// group is better where p < 0.05.
+fn versus_paper(results: &[DesignResult], paper: &[&PaperScores], mission: &str, model: &str) -> Table {
+    let rows = paper
+        .iter()
+        .map(|p| {
+            let (ours, theirs) = (scores_of(results, p.method, mission, model), p.means(model));
+            let median = |v: &[f64]| Summary::of(v).map_or("–".into(), |s| format!("{:.1}", s.median));
+            let test = match (Summary::of(&ours), Summary::of(&theirs)) {
+                (Some(a), Some(b)) => {
+                    let t = rank_sum(&ours, &theirs);
+                    let better = if a.median >= b.median { "ours" } else { "the paper's" };
+                    if t.p_value < 0.05 { format!("{}* ({better})", p_text(t.p_value)) } else { p_text(t.p_value) }
+                }
+                _ => String::new(),
+            };
+            vec![
+                p.method.paper_name().to_string(),
+                format!("{} ({})", median(&ours), ours.len()),
+                format!("{} ({})", median(&theirs), theirs.len()),
+                test,
+            ]
+        })
+        .collect();
+    Table {
+        header: ["method", "ours: median (designs)", "the paper's: median (designs)", "p"].map(String::from).to_vec(),
+        rows,
+    }
 }
 
 /// Two-sided rank-sum p-values of every pair of methods; `*` and the better method where
@@ -436,6 +486,13 @@ pub fn markdown(report: &Report) -> String {
             );
             markdown_table(&mut md, table);
         }
+        for (model, table) in &section.versus_paper {
+            let _ = writeln!(
+                md,
+                "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):\n"
+            );
+            markdown_table(&mut md, table);
+        }
     }
     let _ = writeln!(md, "## Aggregate: Friedman test over missions\n");
     for a in &report.aggregates {
@@ -541,7 +598,7 @@ pub fn report(dir: &Path) -> Result<Written> {
 
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
 /// (mission and model names may be paths).
-fn file_stem(name: &str) -> String {
+pub(crate) fn file_stem(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect()
 }
 
@@ -607,6 +664,8 @@ fn markdown_to_html(md: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+    use std::collections::BTreeMap;
+
     use super::*;
 
     #[test]
@@ -648,5 +707,29 @@ mod tests {
         assert_eq!(scores_of(&results, Method::Gianduja, "stop", "design"), [2.0, 10.0]);
         assert!(scores_of(&results, Method::Gianduja, "stop", "pseudo-reality").is_empty());
         assert!(scores_of(&results, Method::Chocolate, "stop", "design").is_empty());
+    }
+
+    #[test]
+    fn the_papers_designs_join_the_mission_as_a_reference_group() {
+        let results: Vec<DesignResult> = (0..5).map(|k| result(k, &[100.0 + f64::from(k)])).collect();
+        let runs = |v: f64| BTreeMap::from([("design".to_string(), vec![v, v + 2.0])]);
+        let paper = PaperScores {
+            mission: "stop".into(),
+            method: Method::Gianduja,
+            designs: (0..14).map(|k| runs(200.0 + f64::from(k))).collect(),
+        };
+        let elsewhere = PaperScores { mission: "decision".into(), ..paper.clone() };
+        let models = ["design".to_string()];
+        let section = mission_section(&results, &[paper, elsewhere], &[Method::Gianduja], &models, "stop");
+        assert_eq!(section.groups.len(), 2, "ours, then the paper's for this mission only");
+        assert_eq!(section.groups[1].0, "Gianduja (paper)");
+        assert_eq!(section.groups[1].1[0].1.len(), 14);
+        assert_eq!(section.medians.rows[1], ["Gianduja (paper)", "207.5"]);
+        let (model, table) = &section.versus_paper[0];
+        assert_eq!(model, "design");
+        assert_eq!(table.rows[0][..3], ["Gianduja", "102.0 (5)", "207.5 (14)"]);
+        assert!(table.rows[0][3].ends_with("* (the paper's)"), "{:?}", table.rows[0]);
+        // Without the paper's scores, no such table.
+        assert!(mission_section(&results, &[], &[Method::Gianduja], &models, "stop").versus_paper.is_empty());
     }
 }
