@@ -36,7 +36,7 @@ pub(super) struct Experiment {
     /// Score the paper's own designs (data/paper-designs.txt) for the plan's methods and
     /// missions on the runs that score the plan's designs, as a reference group for `report`,
     /// and stop. Groups scored before are kept.
-    #[arg(long, conflicts_with_all = ["only", "robot_schedule", "import_real", "slurm"])]
+    #[arg(long, conflicts_with_all = ["only", "robot_schedule", "import_real", "slurm", "mpi"])]
     paper: bool,
     /// Run under `mpirun -n K`: rank r runs the designs whose id is r modulo K.
     #[arg(long, conflicts_with = "only")]
@@ -105,7 +105,9 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         layout.adopt(&plan)?;
         return write_slurm(&a, &plan, &root);
     }
-    let _ = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst));
+    if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst)) {
+        tracing::warn!("Ctrl-C will end the experiment without a last checkpoint (the handler failed: {e})");
+    }
     let mpi = super::mpi::start(a.mpi)?;
     let share = match (&mpi, a.only) {
         (Some(m), _) => experiment::Share::Rank { rank: m.rank(), ranks: m.ranks() },

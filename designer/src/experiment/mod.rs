@@ -142,6 +142,28 @@ impl Plan {
 
     /// Checks the plan's sizes and every (method, mission) pair and model before any work.
     pub fn check(&self) -> Result<()> {
+        self.check_sizes()?;
+        for mission in &self.missions {
+            for model in &self.models {
+                Scenario::load(mission, model)?;
+            }
+            let mission = crate::evaluate::scenario::load_mission(mission)?;
+            for &method in &self.methods {
+                if let Some(why) = cannot_hear(method, &mission) {
+                    bail!("{why}");
+                }
+                let minimum = design::minimum_budget(method, Optimizer::Method);
+                if self.budget < minimum {
+                    bail!("budget {} is below the {minimum} simulations {method} needs", self.budget);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks what can be checked without loading missions and models: nothing empty, every
+    /// size within bounds.
+    fn check_sizes(&self) -> Result<()> {
         if self.methods.is_empty()
             || self.missions.is_empty()
             || self.designs == 0
@@ -162,21 +184,6 @@ impl Plan {
         let total = self.methods.len() as u64 * self.missions.len() as u64 * u64::from(self.designs);
         if total > MAX_DESIGNS {
             bail!("the plan has {total} designs in all, more than the {MAX_DESIGNS} a plan may hold");
-        }
-        for mission in &self.missions {
-            for model in &self.models {
-                Scenario::load(mission, model)?;
-            }
-            let mission = crate::evaluate::scenario::load_mission(mission)?;
-            for &method in &self.methods {
-                if let Some(why) = cannot_hear(method, &mission) {
-                    bail!("{why}");
-                }
-                let minimum = design::minimum_budget(method, Optimizer::Method);
-                if self.budget < minimum {
-                    bail!("budget {} is below the {minimum} simulations {method} needs", self.budget);
-                }
-            }
         }
         Ok(())
     }
@@ -200,6 +207,12 @@ impl Plan {
         let base = derive_seed(derive_seed(self.seed, 1 << 40), mission_index as u64 * 100_000 + u64::from(index));
         derive_seed(derive_seed(base, model as u64), u64::from(run))
     }
+}
+
+/// A design's score under `model`: the mean of its evaluation runs there, if it has any.
+pub fn mean_score(scores: &std::collections::BTreeMap<String, Vec<f64>>, model: &str) -> Option<f64> {
+    let runs = scores.get(model).filter(|runs| !runs.is_empty())?;
+    Some(runs.iter().sum::<f64>() / runs.len() as f64)
 }
 
 /// Where an experiment keeps its files.
@@ -255,7 +268,9 @@ impl Layout {
             bail!("{} has no plan.toml: not an experiment directory", self.root.display());
         }
         let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "plan")?;
-        toml::from_str(&text).with_context(|| format!("{} is not a plan", path.display()))
+        let plan: Plan = toml::from_str(&text).with_context(|| format!("{} is not a plan", path.display()))?;
+        plan.check_sizes().with_context(|| format!("{}", path.display()))?;
+        Ok(plan)
     }
 
     /// The plan the directory holds, after checking that it is `plan` (or recording it).

@@ -82,12 +82,47 @@ pub struct PaperScores {
 impl PaperScores {
     /// Each design's mean score under `model` (designs without runs there left out).
     pub fn means(&self, model: &str) -> Vec<f64> {
-        self.designs
-            .iter()
-            .filter_map(|d| d.get(model).filter(|runs| !runs.is_empty()))
-            .map(|runs| runs.iter().sum::<f64>() / runs.len() as f64)
-            .collect()
+        self.designs.iter().filter_map(|d| crate::experiment::mean_score(d, model)).collect()
     }
+
+    /// Whether these are the scores `plan` would give (mission, method), every design with
+    /// each of the plan's models and evaluation runs; else what differs.
+    fn mismatch(&self, plan: &Plan, mission: &str, method: Method, designs: usize) -> Option<String> {
+        if self.mission != mission || self.method != method {
+            return Some(format!("it holds {} on {}", self.method, self.mission));
+        }
+        if self.designs.len() != designs {
+            return Some(format!("it holds {} designs, the data file {designs}", self.designs.len()));
+        }
+        let runs = plan.evaluations as usize;
+        for model in &plan.models {
+            if self.designs.iter().any(|d| d.get(model).is_none_or(|r| r.len() != runs)) {
+                return Some(format!("not every design has {runs} runs under {model}"));
+            }
+        }
+        None
+    }
+}
+
+/// The paper's designs for a plan's mission: those of its base name (`stop@reference` is STOP).
+fn of_mission(mission: &str, method: Method) -> Result<Vec<PaperDesign>> {
+    of(sim_hal::mission::Variant::of(mission).0, method)
+}
+
+/// Reads the scores file of (mission, method), refusing one that does not match the plan.
+fn read_scores_file(file: &std::path::Path, plan: &Plan, mission: &str, method: Method) -> Result<PaperScores> {
+    let text = crate::files::read_text(file, crate::files::limit::DATA, "paper scores")?;
+    let scores: PaperScores =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a paper scores file", file.display()))?;
+    let designs = of_mission(mission, method)?.len();
+    if let Some(why) = scores.mismatch(plan, mission, method, designs) {
+        bail!(
+            "{}: not the scores of the paper's {method} designs for {mission} under this plan ({why}); \
+             remove it and run `gianduja experiment PLAN -o DIR --paper` again",
+            file.display()
+        );
+    }
+    Ok(scores)
 }
 
 /// Where an experiment keeps the scores of the paper's designs for (mission, method).
@@ -105,8 +140,13 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
     for (mission_index, mission) in plan.missions.iter().enumerate() {
         for &method in &plan.methods {
             let file = scores_file(layout, mission, method);
-            let group = of(mission, method)?;
-            if group.is_empty() || file.exists() {
+            let group = of_mission(mission, method)?;
+            if group.is_empty() {
+                tracing::info!("the paper has no {} designs for {mission}", method.paper_name());
+                continue;
+            }
+            if file.exists() {
+                read_scores_file(&file, plan, mission, method)?;
                 continue;
             }
             progress(&format!("the paper's {} {} designs for {mission}", group.len(), method.paper_name()));
@@ -142,10 +182,7 @@ pub fn read_scores(layout: &Layout, plan: &Plan) -> Result<Vec<PaperScores>> {
             if !file.exists() {
                 continue;
             }
-            let text = crate::files::read_text(&file, crate::files::limit::DATA, "paper scores")?;
-            let scores: PaperScores = serde_json::from_str(&text)
-                .with_context(|| format!("{} is not a paper scores file", file.display()))?;
-            out.push(scores);
+            out.push(read_scores_file(&file, plan, mission, method)?);
         }
     }
     Ok(out)
@@ -169,5 +206,37 @@ mod tests {
                 assert_eq!(of(mission, method).unwrap().len(), 14, "{mission} {method:?}");
             }
         }
+    }
+
+    #[test]
+    fn paper_scores_are_kept_and_checked_against_the_plan() {
+        let dir = std::env::temp_dir().join(format!("gianduja-paper-scores-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let plan = Plan::parse(
+            "name = \"p\"\nmethods = [\"gianduja\"]\nmissions = [\"stop@reference\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n",
+            "test",
+        )
+        .unwrap();
+        let layout = Layout { root: dir.clone() };
+        // `stop@reference` is STOP: the paper's 14 Gianduja designs, one run each.
+        let scored = score(&plan, &layout, 1, |_| {}).unwrap();
+        assert_eq!(scored.len(), 1);
+        assert_eq!(scored[0].means("design").len(), 14);
+        assert_eq!(read_scores(&layout, &plan).unwrap(), scored);
+        // Scored groups are kept, not scored again.
+        assert!(score(&plan, &layout, 1, |_| {}).unwrap().is_empty());
+        // A file that is not what the plan would write is refused, naming it and the way out.
+        let file = scores_file(&layout, "stop@reference", Method::Gianduja);
+        let text = std::fs::read_to_string(&file).unwrap();
+        std::fs::write(&file, text.replace("\"stop@reference\"", "\"decision\"")).unwrap();
+        let e = format!("{:#}", read_scores(&layout, &plan).unwrap_err());
+        assert!(e.contains("stop-reference-gianduja.json") && e.contains("remove it"), "{e}");
+        assert!(score(&plan, &layout, 1, |_| {}).is_err(), "a bad file is not silently kept");
+        std::fs::write(&file, "{").unwrap();
+        assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a paper scores file"));
+        // A hand-edited plan with no methods is refused when read back, not left to panic later.
+        std::fs::write(dir.join("plan.toml"), "name = \"p\"\nmethods = []\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n").unwrap();
+        assert!(format!("{:#}", layout.plan().unwrap_err()).contains("must not be empty"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

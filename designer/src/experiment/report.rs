@@ -68,8 +68,7 @@ pub struct Written {
 /// A designed controller's score under `model`: the mean of its evaluation runs. The statistics
 /// compare design instances, so a design counts once however many runs the plan gives it.
 fn design_score(r: &DesignResult, model: &str) -> Option<f64> {
-    let runs = r.scores.get(model).filter(|runs| !runs.is_empty())?;
-    Some(runs.iter().sum::<f64>() / runs.len() as f64)
+    crate::experiment::mean_score(&r.scores, model)
 }
 
 fn scores_of(results: &[DesignResult], method: Method, mission: &str, model: &str) -> Vec<f64> {
@@ -78,6 +77,11 @@ fn scores_of(results: &[DesignResult], method: Method, mission: &str, model: &st
         .filter(|r| r.method == method && r.mission == mission)
         .filter_map(|r| design_score(r, model))
         .collect()
+}
+
+/// A sample's median to 0.1, or "–" for none.
+fn median_text(sample: &[f64]) -> String {
+    Summary::of(sample).map_or("–".into(), |s| format!("{:.1}", s.median))
 }
 
 fn p_text(p: f64) -> String {
@@ -259,8 +263,7 @@ fn mission_section(
         rows: groups
             .iter()
             .map(|(name, boxes)| {
-                let medians =
-                    boxes.iter().map(|(_, v)| Summary::of(v).map_or("–".into(), |s| format!("{:.1}", s.median)));
+                let medians = boxes.iter().map(|(_, v)| median_text(v));
                 std::iter::once(name.clone()).chain(medians).collect()
             })
             .collect(),
@@ -281,7 +284,6 @@ fn versus_paper(results: &[DesignResult], paper: &[&PaperScores], mission: &str,
         .iter()
         .map(|p| {
             let (ours, theirs) = (scores_of(results, p.method, mission, model), p.means(model));
-            let median = |v: &[f64]| Summary::of(v).map_or("–".into(), |s| format!("{:.1}", s.median));
             let test = match (Summary::of(&ours), Summary::of(&theirs)) {
                 (Some(a), Some(b)) => {
                     let t = rank_sum(&ours, &theirs);
@@ -292,8 +294,8 @@ fn versus_paper(results: &[DesignResult], paper: &[&PaperScores], mission: &str,
             };
             vec![
                 p.method.paper_name().to_string(),
-                format!("{} ({})", median(&ours), ours.len()),
-                format!("{} ({})", median(&theirs), theirs.len()),
+                format!("{} ({})", median_text(&ours), ours.len()),
+                format!("{} ({})", median_text(&theirs), theirs.len()),
                 test,
             ]
         })
