@@ -82,6 +82,40 @@ fn convert_goes_through_every_form_and_show_draws_the_machine() {
 }
 
 #[test]
+fn a_string_in_a_file_or_on_standard_input_imports_as_the_string_does() {
+    let dir = temp_dir("import-file");
+    let s = "--nstates 2 --s0 0 --rwm0 12 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 0.9 --s1 1 --brd1 85 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.01";
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    std::fs::write(dir.join("best.txt"), format!("# irace's best, 2019\n\n  {s}  \n")).unwrap();
+    assert!(
+        gianduja(&["controller", "import", "--method", "gianduja", "--automode", s, "-o", &p("a.gfsm")])
+            .status
+            .success()
+    );
+    assert!(
+        gianduja(&["controller", "import", &p("best.txt"), "--method", "gianduja", "-o", &p("b.gfsm")])
+            .status
+            .success()
+    );
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .args(["controller", "import", "-", "--method", "gianduja", "-o", &p("c.gfsm")])
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::io::Write::write_all(&mut child.stdin.take().unwrap(), s.as_bytes()).unwrap();
+    assert!(child.wait().unwrap().success());
+    let a = std::fs::read(dir.join("a.gfsm")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("b.gfsm")).unwrap());
+    assert_eq!(a, std::fs::read(dir.join("c.gfsm")).unwrap());
+    // Two strings in one file: which one? Refused, and nothing written.
+    std::fs::write(dir.join("two.txt"), format!("{s}\n{s}\n")).unwrap();
+    let out = gianduja(&["controller", "import", &p("two.txt"), "--method", "gianduja", "-o", &p("d.gfsm")]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("expected one AutoMoDe string"));
+    assert!(!dir.join("d.gfsm").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bad_input_fails_with_a_clear_message_and_no_file() {
     let dir = temp_dir("bad");
     let out_file = dir.join("x.gfsm");

@@ -15,8 +15,12 @@ pub(super) enum Command {
         /// The method whose parser reads the string (chocolate, gianduja, gianduja-e, gianduja2, ...).
         #[arg(long)]
         method: Method,
+        /// A file holding the string (`-`: standard input); blank lines and `#` comments are
+        /// skipped.
+        #[arg(conflicts_with_all = ["automode", "irace_line"])]
+        file: Option<PathBuf>,
         /// The string, as given to automode_main --fsm-config.
-        #[arg(long, allow_hyphen_values = true, required_unless_present = "irace_line")]
+        #[arg(long, allow_hyphen_values = true, required_unless_present_any = ["irace_line", "file"])]
         automode: Option<String>,
         /// A configuration line as irace prints its best ones (`ID  --nstates ...`).
         #[arg(long, allow_hyphen_values = true, conflicts_with = "automode")]
@@ -87,9 +91,40 @@ pub(super) enum ExportFormat {
     Text,
 }
 
+/// The AutoMoDe string that `file` holds (`-`: standard input): its one line that is neither
+/// blank nor a `#` comment.
+fn string_in(file: &std::path::Path) -> Result<String> {
+    use std::io::Read as _;
+    let limit = crate::files::limit::CONFIG;
+    let text = if file.as_os_str() == "-" {
+        let mut bytes = Vec::new();
+        std::io::stdin().take(limit + 1).read_to_end(&mut bytes).context("cannot read standard input")?;
+        if bytes.len() as u64 > limit {
+            bail!("standard input holds more than {limit} bytes: not an AutoMoDe string");
+        }
+        String::from_utf8(bytes).context("standard input is not UTF-8 text")?
+    } else {
+        crate::files::read_text(file, limit, "AutoMoDe string file")?
+    };
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
+    let (Some(line), None) = (lines.next(), lines.next()) else {
+        bail!(
+            "{}: expected one AutoMoDe string (one line; blank lines and # comments aside); \
+             for a file of several, import them one by one",
+            file.display()
+        );
+    };
+    Ok(line.to_string())
+}
+
 pub(super) fn run(command: Command) -> Result<()> {
     match command {
-        Command::Import { method, automode: string, irace_line, output, strict } => {
+        Command::Import { method, file, automode: string, irace_line, output, strict } => {
+            let string = match (string, file) {
+                (Some(s), _) => Some(s),
+                (None, Some(file)) => Some(string_in(&file)?),
+                (None, None) => None,
+            };
             let controller = match (string, irace_line) {
                 (Some(string), _) => crate::files::controller_from_automode(
                     method,
