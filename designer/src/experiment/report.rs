@@ -268,7 +268,13 @@ fn mission_section(
             })
             .collect(),
     };
-    let tests = models.iter().map(|model| (model.clone(), pairwise_tests(results, methods, mission, model))).collect();
+    let samples = |model: &str, paper_too: bool| -> Vec<(String, Vec<f64>)> {
+        let ours = methods.iter().map(|&m| (m.paper_name().to_string(), scores_of(results, m, mission, model)));
+        let theirs = paper.iter().map(|p| (format!("{} (paper)", p.method.paper_name()), p.means(model)));
+        ours.chain(theirs.filter(|_| paper_too)).collect()
+    };
+    let tests =
+        models.iter().map(|model| (model.clone(), pairwise_tests(&samples(model, !paper.is_empty())))).collect();
     let versus_paper = if paper.is_empty() {
         Vec::new()
     } else {
@@ -306,32 +312,26 @@ fn versus_paper(results: &[DesignResult], paper: &[&PaperScores], mission: &str,
     }
 }
 
-/// Two-sided rank-sum p-values of every pair of methods; `*` and the better method where
+/// Two-sided rank-sum p-values of every pair of named samples; `*` and the better one where
 /// p < 0.05.
-fn pairwise_tests(results: &[DesignResult], methods: &[Method], mission: &str, model: &str) -> Table {
-    let rows = methods
+fn pairwise_tests(samples: &[(String, Vec<f64>)]) -> Table {
+    let rows = samples
         .iter()
-        .map(|&a| {
-            let cells = methods.iter().map(|&b| {
-                let (x, y) = (scores_of(results, a, mission, model), scores_of(results, b, mission, model));
-                if a == b || x.is_empty() || y.is_empty() {
+        .enumerate()
+        .map(|(i, (a, x))| {
+            let cells = samples.iter().enumerate().map(|(j, (b, y))| {
+                let (Some(sx), Some(sy)) = (Summary::of(x), Summary::of(y)) else { return String::new() };
+                if i == j {
                     return String::new();
                 }
-                let t = rank_sum(&x, &y);
-                let better = if Summary::of(&x).unwrap().median >= Summary::of(&y).unwrap().median { a } else { b };
-                if t.p_value < 0.05 {
-                    format!("{}* ({})", p_text(t.p_value), better.paper_name())
-                } else {
-                    p_text(t.p_value)
-                }
+                let t = rank_sum(x, y);
+                let better = if sx.median >= sy.median { a } else { b };
+                if t.p_value < 0.05 { format!("{}* ({better})", p_text(t.p_value)) } else { p_text(t.p_value) }
             });
-            std::iter::once(a.paper_name().to_string()).chain(cells).collect()
+            std::iter::once(a.clone()).chain(cells).collect()
         })
         .collect();
-    Table {
-        header: std::iter::once(String::new()).chain(methods.iter().map(|m| m.paper_name().to_string())).collect(),
-        rows,
-    }
+    Table { header: std::iter::once(String::new()).chain(samples.iter().map(|(name, _)| name.clone())).collect(), rows }
 }
 
 fn aggregate(results: &[DesignResult], plan: &crate::experiment::Plan, model: &str) -> Aggregate {
@@ -727,6 +727,7 @@ mod tests {
         assert_eq!(section.groups[1].0, "Gianduja (paper)");
         assert_eq!(section.groups[1].1[0].1.len(), 14);
         assert_eq!(section.medians.rows[1], ["Gianduja (paper)", "207.5"]);
+        assert_eq!(section.tests[0].1.header, ["", "Gianduja", "Gianduja (paper)"], "the paper's group is tested too");
         let (model, table) = &section.versus_paper[0];
         assert_eq!(model, "design");
         assert_eq!(table.rows[0][..3], ["Gianduja", "102.0 (5)", "207.5 (14)"]);
