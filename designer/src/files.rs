@@ -55,6 +55,20 @@ pub mod limit {
     pub const BINARY: u64 = 256 << 20;
 }
 
+/// Refuses `path` unless its first byte that is not white space is `first`: a cheap look before
+/// reading a large file whole (a JSON Lines trace begins with `{`).
+pub fn check_starts_with(path: &Path, first: u8, what: &str) -> Result<()> {
+    use std::io::Read as _;
+    let mut head = [0u8; 4096];
+    let mut file = std::fs::File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let n = file.read(&mut head).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    match head[..n].iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(&b) if b == first => Ok(()),
+        None if n == 0 => bail!("{what} {} is empty", path.display()),
+        _ => bail!("{} is not a {what}: it does not begin with `{}`", path.display(), first as char),
+    }
+}
+
 /// Reads `path`, refusing files longer than `limit` bytes (see [`limit`]); `what` names the file
 /// in errors ("mission file", "plan").
 pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {

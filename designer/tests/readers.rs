@@ -101,7 +101,8 @@ fn read_all(text: &str) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    // A case that runs past the timeout (a hang) fails the test instead of stalling the suite.
+    #![proptest_config(ProptestConfig { cases: 200, timeout: 60_000, ..ProptestConfig::default() })]
 
     #[test]
     fn odd_numbers_are_refused_or_read(k in 0usize..40, odd in 0usize..ODD.len(), which in 0usize..4) {

@@ -89,7 +89,8 @@ fn any_method() -> impl Strategy<Value = Method> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    // A case that runs past the timeout (a hang) fails the test instead of stalling the suite.
+    #![proptest_config(ProptestConfig { cases: 400, timeout: 60_000, ..ProptestConfig::default() })]
 
     #[test]
     fn valid_controllers_round_trip_through_every_form(method in any_method(), seed in any::<u64>()) {

@@ -16,10 +16,18 @@ pub const LIGHT_ANGLES_RAD: [f32; 8] = PROXIMITY_ANGLES_RAD;
 /// Number of ground sensors (left, centre, right).
 pub const GROUND_SENSORS: usize = 3;
 
-/// An angle brought into (−π, π], as argos3-epuck reports range-and-bearing bearings (for
-/// angles within a few turns of it: no `fmod`).
+/// An angle brought into (−π, π], as argos3-epuck reports range-and-bearing bearings: whole
+/// turns taken off one by one, as it does, for angles within two turns; an exact remainder first
+/// beyond that, so that no angle, however large, makes it loop long. Not a number for infinities
+/// and NaN.
 #[inline]
 pub fn normalize_angle(mut a: f64) -> f64 {
+    if !a.is_finite() {
+        return f64::NAN;
+    }
+    if a.abs() > 2.0 * std::f64::consts::TAU {
+        a %= std::f64::consts::TAU;
+    }
     while a > std::f64::consts::PI {
         a -= std::f64::consts::TAU;
     }
@@ -32,6 +40,18 @@ pub fn normalize_angle(mut a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn any_angle_is_brought_into_a_half_turn_at_once() {
+        use std::f64::consts::PI;
+        assert_eq!(normalize_angle(3.0 * PI / 2.0), -PI / 2.0);
+        assert_eq!(normalize_angle(-PI), PI);
+        for a in [-2.67e16, 1e300, -1e308, 4294967295.0, 1e9 + 0.5] {
+            let n = normalize_angle(a);
+            assert!(n > -PI && n <= PI, "{a} gave {n}");
+        }
+        assert!(normalize_angle(f64::INFINITY).is_nan() && normalize_angle(f64::NAN).is_nan());
+    }
 
     #[test]
     fn reported_angles_are_the_documented_degrees() {

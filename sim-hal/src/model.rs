@@ -187,6 +187,13 @@ impl SimulationModel {
                 hal::limits::non_negative(&format!("`perturbation.rab_bearing.{name}`"), v)
                     .map_err(|e| e.to_string())?;
             }
+            // An offset beyond half a turn is another, smaller one.
+            if b.limit_deg > 180.0 {
+                return Err(format!(
+                    "`perturbation.rab_bearing.limit_deg` is {}, expected at most 180 (half a turn)",
+                    b.limit_deg
+                ));
+            }
         }
         Ok(())
     }

@@ -50,7 +50,8 @@ fn run_briefly(mission: &Mission, model: &SimulationModel) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    // A case that runs past the timeout (a hang) fails the test instead of stalling the suite.
+    #![proptest_config(ProptestConfig { cases: 96, timeout: 60_000, ..ProptestConfig::default() })]
 
     #[test]
     fn missions_with_an_odd_number_are_refused_or_run(which in 0usize..6, k in 0usize..60, v in 0usize..ODD.len(), reference in any::<bool>()) {
@@ -92,4 +93,24 @@ proptest! {
 fn the_number_replacer_replaces_the_numbers_it_counts() {
     assert_eq!(replace_number("a = 1\nb = [2.5, 3]\nc2 = 4", 1, "nan"), "a = 1\nb = [nan, 3]\nc2 = 4");
     assert_eq!(replace_number("a = 1e3", 0, "inf"), "a = inf");
+}
+
+/// Found by the property test above: a bearing-offset limit of 4294967295° made every packet's
+/// bearing a huge angle, and bringing it into a half turn one turn at a time never ended.
+#[test]
+fn huge_bearing_offsets_are_refused_and_huge_spreads_run() {
+    let with = |name: &str, value: &str| {
+        let text = sim_hal::model::PSEUDO_REALITY
+            .lines()
+            .map(|l| if l.starts_with(name) { format!("{name} = {value}") } else { l.to_string() })
+            .collect::<Vec<_>>()
+            .join("\n");
+        SimulationModel::parse(&text, "damaged")
+    };
+    for limit in ["4294967295", "1e308", "181"] {
+        let e = with("limit_deg", limit).unwrap_err().to_string();
+        assert!(e.contains("limit_deg") && e.contains("at most 180"), "{e}");
+    }
+    let spread = with("std_dev_deg", "1e308").unwrap();
+    run_briefly(&Mission::builtin("beacon-decision").unwrap().unwrap(), &spread);
 }

@@ -11,6 +11,7 @@ use crate::files::{read_controller, write_controller};
 #[derive(Debug, Subcommand)]
 pub(super) enum Command {
     /// Read an AutoMoDe controller string and write it as a controller file.
+    #[command(group(clap::ArgGroup::new("input").required(true).args(["file", "automode", "irace_line"])))]
     Import {
         /// The method whose parser reads the string (chocolate, gianduja, gianduja-e, gianduja2, ...).
         #[arg(long)]
@@ -20,7 +21,7 @@ pub(super) enum Command {
         #[arg(conflicts_with_all = ["automode", "irace_line"])]
         file: Option<PathBuf>,
         /// The string, as given to automode_main --fsm-config.
-        #[arg(long, allow_hyphen_values = true, required_unless_present_any = ["irace_line", "file"])]
+        #[arg(long, allow_hyphen_values = true)]
         automode: Option<String>,
         /// A configuration line as irace prints its best ones (`ID  --nstates ...`).
         #[arg(long, allow_hyphen_values = true, conflicts_with = "automode")]
@@ -106,15 +107,19 @@ fn string_in(file: &std::path::Path) -> Result<String> {
     } else {
         crate::files::read_text(file, limit, "AutoMoDe string file")?
     };
-    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
-    let (Some(line), None) = (lines.next(), lines.next()) else {
-        bail!(
-            "{}: expected one AutoMoDe string (one line; blank lines and # comments aside); \
+    // Editors on some systems begin a text file with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
+    match lines[..] {
+        [line] => Ok(line.to_string()),
+        [] => bail!("{}: no AutoMoDe string in it (only blank lines and # comments)", file.display()),
+        _ => bail!(
+            "{}: {} lines, expected one AutoMoDe string (blank lines and # comments aside); \
              for a file of several, import them one by one",
-            file.display()
-        );
-    };
-    Ok(line.to_string())
+            file.display(),
+            lines.len()
+        ),
+    }
 }
 
 pub(super) fn run(command: Command) -> Result<()> {

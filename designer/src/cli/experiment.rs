@@ -93,12 +93,16 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         let scored = experiment::paper::score(&plan, &layout, a.threads, |what| eprintln!("scoring {what}"))?;
         let runs: usize =
             scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
-        println!(
-            "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
-            scored.len(),
-            root.join("paper").display(),
-            root.display()
-        );
+        if scored.is_empty() {
+            println!("the paper's designs were scored before, in {}; nothing to do", root.join("paper").display());
+        } else {
+            println!(
+                "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
+                scored.len(),
+                root.join("paper").display(),
+                root.display()
+            );
+        }
         return Ok(());
     }
     if a.slurm {

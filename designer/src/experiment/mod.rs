@@ -164,13 +164,31 @@ impl Plan {
     /// Checks what can be checked without loading missions and models: nothing empty, every
     /// size within bounds.
     fn check_sizes(&self) -> Result<()> {
-        if self.methods.is_empty()
-            || self.missions.is_empty()
-            || self.designs == 0
-            || self.evaluations == 0
-            || self.models.is_empty()
-        {
-            bail!("methods, missions, models must not be empty and designs, evaluations must be at least 1");
+        for (field, empty) in [
+            ("methods", self.methods.is_empty()),
+            ("missions", self.missions.is_empty()),
+            ("models", self.models.is_empty()),
+        ] {
+            if empty {
+                bail!("`{field}` is empty: a plan needs at least one");
+            }
+        }
+        for (field, value) in [("designs", self.designs), ("evaluations", self.evaluations)] {
+            if value == 0 {
+                bail!("`{field}` is 0: a plan needs at least 1");
+            }
+        }
+        let twice = |names: Vec<String>| {
+            names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)).map(|(_, n)| n.clone())
+        };
+        for (field, names) in [
+            ("methods", self.methods.iter().map(|m| m.name().to_string()).collect()),
+            ("missions", self.missions.clone()),
+            ("models", self.models.clone()),
+        ] {
+            if let Some(name) = twice(names) {
+                bail!("`{field}` names {name} twice");
+            }
         }
         // Sizes bounded before anything is allocated from them.
         let limits = [
@@ -291,7 +309,24 @@ impl Layout {
 
 fn read_result_file(path: &Path) -> Result<DesignResult> {
     let text = crate::files::read_text(path, crate::files::limit::LIST, "result file")?;
-    serde_json::from_str(&text).with_context(|| format!("{} is not a result file", path.display()))
+    let result: DesignResult =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a result file", path.display()))?;
+    check_scores(&result.scores).with_context(|| format!("{}", path.display()))?;
+    Ok(result)
+}
+
+/// Largest score magnitude a result may hold: far above any mission's (tens of thousands), far
+/// below where sums and plot scales overflow.
+pub const MAX_SCORE: f64 = 1e12;
+
+/// Refuses scores that are not finite or beyond [`MAX_SCORE`] (a corrupt or hand-edited file).
+pub fn check_scores(scores: &std::collections::BTreeMap<String, Vec<f64>>) -> Result<()> {
+    for (model, runs) in scores {
+        if let Some((run, s)) = runs.iter().enumerate().find(|(_, s)| !(s.abs() <= MAX_SCORE)) {
+            bail!("run {run} under {model} scores {s:e}, not a score (at most {MAX_SCORE:e} in magnitude)");
+        }
+    }
+    Ok(())
 }
 
 /// Reports an experiment's progress.
@@ -339,13 +374,13 @@ pub fn run(
     status: &mut dyn Status,
 ) -> Result<()> {
     plan.check()?;
-    layout.adopt(plan)?;
     let all = plan.designs();
     if let Share::Only(id) = share
         && id >= all.len()
     {
         bail!("design {id} does not exist: the plan has designs 0 to {}", all.len() - 1);
     }
+    layout.adopt(plan)?;
     let todo: Vec<&Planned> = all.iter().filter(|p| share.includes(p.id)).collect();
     let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
     let started = Instant::now();

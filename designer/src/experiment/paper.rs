@@ -75,6 +75,8 @@ pub struct PaperScores {
     pub mission: String,
     /// The method.
     pub method: Method,
+    /// The plan's seed, from which the evaluation runs' seeds come.
+    pub seed: u64,
     /// Per design, in the data file's order: the evaluation scores per model.
     pub designs: Vec<BTreeMap<String, Vec<f64>>>,
 }
@@ -91,16 +93,19 @@ impl PaperScores {
         if self.mission != mission || self.method != method {
             return Some(format!("it holds {} on {}", self.method, self.mission));
         }
+        if self.seed != plan.seed {
+            return Some(format!("its runs come from seed {}, the plan's seed is {}", self.seed, plan.seed));
+        }
         if self.designs.len() != designs {
             return Some(format!("it holds {} designs, the data file {designs}", self.designs.len()));
         }
         let runs = plan.evaluations as usize;
         for model in &plan.models {
             if self.designs.iter().any(|d| d.get(model).is_none_or(|r| r.len() != runs)) {
-                return Some(format!("not every design has {runs} runs under {model}"));
+                return Some(format!("not every design has {runs} run(s) under {model}"));
             }
         }
-        None
+        self.designs.iter().find_map(|d| crate::experiment::check_scores(d).err().map(|e| e.to_string()))
     }
 }
 
@@ -118,7 +123,7 @@ fn read_scores_file(file: &std::path::Path, plan: &Plan, mission: &str, method: 
     if let Some(why) = scores.mismatch(plan, mission, method, designs) {
         bail!(
             "{}: not the scores of the paper's {method} designs for {mission} under this plan ({why}); \
-             remove it and run `gianduja experiment PLAN -o DIR --paper` again",
+             remove it and score them again with `gianduja experiment` and `--paper`",
             file.display()
         );
     }
@@ -137,16 +142,18 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
     plan.check()?;
     layout.adopt(plan)?;
     let mut scored = Vec::new();
+    let mut kept = 0;
     for (mission_index, mission) in plan.missions.iter().enumerate() {
         for &method in &plan.methods {
             let file = scores_file(layout, mission, method);
             let group = of_mission(mission, method)?;
             if group.is_empty() {
-                tracing::info!("the paper has no {} designs for {mission}", method.paper_name());
+                tracing::warn!("the paper has no {} designs for {mission}", method.paper_name());
                 continue;
             }
             if file.exists() {
                 read_scores_file(&file, plan, mission, method)?;
+                kept += 1;
                 continue;
             }
             progress(&format!("the paper's {} {} designs for {mission}", group.len(), method.paper_name()));
@@ -163,11 +170,18 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
                     designs[k].insert(model.clone(), engine.scores(&tasks)?);
                 }
             }
-            let scores = PaperScores { mission: mission.clone(), method, designs };
+            let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
             std::fs::create_dir_all(file.parent().expect("in paper/"))?;
             write_atomic(&file, serde_json::to_string_pretty(&scores)?.as_bytes())?;
             scored.push(scores);
         }
+    }
+    if scored.is_empty() && kept == 0 {
+        bail!(
+            "the paper has no designs for any method and mission of this plan (it has Chocolate, \
+             Gianduja and GiandujaE on aggregation, stop and decision; Gianduja2, 2E, 3 and 3E on the \
+             three beacon missions)"
+        );
     }
     Ok(scored)
 }
@@ -223,6 +237,10 @@ mod tests {
         assert_eq!(scored.len(), 1);
         assert_eq!(scored[0].means("design").len(), 14);
         assert_eq!(read_scores(&layout, &plan).unwrap(), scored);
+        // A report of the paper's designs alone, before any design of ours has finished.
+        let report = crate::experiment::report::Report::build(&dir).unwrap();
+        assert_eq!(report.missions[0].groups.len(), 2, "ours (none yet) and the paper's");
+        assert_eq!(report.missions[0].groups[1].1[0].1.len(), 14);
         // Scored groups are kept, not scored again.
         assert!(score(&plan, &layout, 1, |_| {}).unwrap().is_empty());
         // A file that is not what the plan would write is refused, naming it and the way out.
@@ -232,11 +250,17 @@ mod tests {
         let e = format!("{:#}", read_scores(&layout, &plan).unwrap_err());
         assert!(e.contains("stop-reference-gianduja.json") && e.contains("remove it"), "{e}");
         assert!(score(&plan, &layout, 1, |_| {}).is_err(), "a bad file is not silently kept");
+        std::fs::write(&file, text.replace("\"seed\": 3", "\"seed\": 4")).unwrap();
+        assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("from seed 4"));
+        let mut huge: serde_json::Value = serde_json::from_str(&text).unwrap();
+        huge["designs"][0]["design"][0] = serde_json::json!(1e308);
+        std::fs::write(&file, huge.to_string()).unwrap();
+        assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a score"));
         std::fs::write(&file, "{").unwrap();
         assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a paper scores file"));
         // A hand-edited plan with no methods is refused when read back, not left to panic later.
         std::fs::write(dir.join("plan.toml"), "name = \"p\"\nmethods = []\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n").unwrap();
-        assert!(format!("{:#}", layout.plan().unwrap_err()).contains("must not be empty"));
+        assert!(format!("{:#}", layout.plan().unwrap_err()).contains("`methods` is empty"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

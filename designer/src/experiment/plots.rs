@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -62,6 +62,9 @@ where
     let values: Vec<f64> = groups.iter().flat_map(|(_, b)| b.iter().flat_map(|(_, v)| v.iter().copied())).collect();
     let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    if !(hi - lo).is_finite() || hi.abs() > crate::experiment::MAX_SCORE || lo.abs() > crate::experiment::MAX_SCORE {
+        bail!("{title}: scores from {lo} to {hi} cannot be plotted");
+    }
     let pad = ((hi - lo) * 0.08).max(1.0);
     // Headroom above the highest box for the legend.
     let top = hi + pad + (hi - lo + 2.0 * pad) * 0.14;

@@ -188,8 +188,24 @@ impl Report {
         let layout = Layout { root: dir.to_path_buf() };
         let plan = layout.plan()?;
         let results = layout.results()?;
-        if results.is_empty() {
-            bail!("{} has no finished designs yet", dir.display());
+        let planned = plan.designs();
+        for r in &results {
+            let fits =
+                planned.get(r.id).is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
+            if !fits {
+                bail!(
+                    "{}: a result for design {} ({} on {}, #{}), which is not that design of this plan",
+                    dir.display(),
+                    r.id,
+                    r.method,
+                    r.mission,
+                    r.index
+                );
+            }
+        }
+        let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
+        if results.is_empty() && paper.is_empty() {
+            bail!("{} has no finished designs yet (and no scores of the paper's designs)", dir.display());
         }
         let mut models: Vec<String> = plan.models.clone();
         if results.iter().any(|r| r.scores.contains_key("real")) {
@@ -206,7 +222,6 @@ impl Report {
             plan.evaluations,
             models.join(", ")
         );
-        let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
         let runs = results
             .iter()
             .flat_map(|r| {
@@ -718,6 +733,7 @@ mod tests {
         let paper = PaperScores {
             mission: "stop".into(),
             method: Method::Gianduja,
+            seed: 0,
             designs: (0..14).map(|k| runs(200.0 + f64::from(k))).collect(),
         };
         let elsewhere = PaperScores { mission: "decision".into(), ..paper.clone() };
