@@ -85,6 +85,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+# The property tests draw their cases from this seed here, so that a run of the suite can be
+# repeated exactly; `cargo test` alone draws new cases each time (how they found the defects
+# they did). A case that fails is printed with the values that make it fail.
+export PROPTEST_RNG_SEED=${PROPTEST_RNG_SEED:-2020}
 
 stage "format" cargo fmt --all -- --check
 stage "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings

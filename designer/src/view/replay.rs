@@ -152,7 +152,7 @@ impl Trace {
         let Some(first) = self.steps.first() else { return Err((0, "the trace has no steps".into())) };
         for (k, pair) in self.steps.windows(2).enumerate() {
             let (before, step) = (&pair[0], &pair[1]);
-            if step.tick != before.tick + 1 {
+            if before.tick.checked_add(1) != Some(step.tick) {
                 return Err((
                     k + 1,
                     format!("tick {} follows tick {}; a trace has every step, in order", step.tick, before.tick),
@@ -602,6 +602,9 @@ mod tests {
             read(&format!("{h}\n{}\n", body.join("\n")), "t.jsonl").map(|t| t.steps.len())
         };
         assert_eq!(trace(&[step(1, 2, 0), step(2, 2, 85)]).unwrap(), 2);
+        // Found by designer/tests/readers.rs: the last tick a u32 holds has no next one.
+        let e = trace(&[step(u32::MAX, 2, 0), step(0, 2, 0)]).unwrap_err().to_string();
+        assert!(e.contains("tick 0 follows tick 4294967295"), "{e}");
         let e = trace(&[step(1, 2, 0), step(3, 2, 0)]).unwrap_err().to_string();
         assert!(e.contains("line 3: tick 3 follows tick 1"), "{e}");
         let e = trace(&[step(1, 2, 0), step(2, 3, 0)]).unwrap_err().to_string();
