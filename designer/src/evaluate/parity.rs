@@ -9,8 +9,8 @@
 
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
-use fsm_format::{Controller, Method, automode};
+use anyhow::{Context, Result};
+use fsm_format::Controller;
 
 use crate::evaluate::argos::{self, ArgosConfig};
 use crate::evaluate::engine::{Engine, Threads};
@@ -29,45 +29,20 @@ pub struct Entry {
     pub controller: Controller,
 }
 
-/// Reads `[MISSION METHOD]` groups of AutoMoDe strings (the format of `data/paper-designs.txt`),
-/// keeping the first `per_group` of each group (all if `None`).
+/// Reads `[MISSION METHOD]` groups of AutoMoDe strings (the format of `data/paper-designs.txt`,
+/// see [`crate::experiment::paper::read_groups`]), keeping the first `per_group` of each group
+/// (all if `None`).
 pub fn read_groups(text: &str, origin: &str, per_group: Option<usize>) -> Result<Vec<Entry>> {
-    let mut out = Vec::new();
-    let mut group: Option<(String, Method, usize)> = None;
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            let words: Vec<&str> = header.split_whitespace().collect();
-            let [mission, method] = words[..] else {
-                bail!("{origin}, line {}: expected `[MISSION METHOD]`, found `{line}`", n + 1);
-            };
-            if sim_hal::Mission::builtin(mission).is_none() {
-                bail!("{origin}, line {}: `{mission}` is not a built-in mission", n + 1);
-            }
-            let method: Method = method.parse().with_context(|| format!("{origin}, line {}", n + 1))?;
-            group = Some((mission.to_string(), method, 0));
-            continue;
-        }
-        let Some((mission, method, index)) = &mut group else {
-            bail!("{origin}, line {}: a controller before any `[MISSION METHOD]` group", n + 1);
-        };
-        *index += 1;
-        if per_group.is_some_and(|k| *index > k) {
-            continue;
-        }
-        let controller = automode::parse(*method, line, automode::Options::default())
-            .with_context(|| format!("{origin}, line {}", n + 1))?
-            .controller;
-        out.push(Entry {
-            label: format!("{origin} {mission} {} #{index}", method.name()),
-            mission: mission.clone(),
-            controller,
-        });
-    }
-    Ok(out)
+    let designs = crate::experiment::paper::read_groups(text, origin)?;
+    Ok(designs
+        .into_iter()
+        .filter(|d| per_group.is_none_or(|k| d.index < k))
+        .map(|d| Entry {
+            label: format!("{origin} {} {} #{}", d.mission, d.method.name(), d.index + 1),
+            mission: d.mission,
+            controller: d.controller,
+        })
+        .collect())
 }
 
 /// One engine's scores of one controller, with each run's case.

@@ -33,27 +33,36 @@ pub struct PaperDesign {
 
 /// Every design of the data file, in file order.
 pub fn designs() -> Result<Vec<PaperDesign>> {
+    read_groups(TEXT, "paper designs")
+}
+
+/// Reads `[MISSION METHOD]` groups of AutoMoDe strings (the format of the data file; `#` starts
+/// a comment line), each design with its place in its group. `origin` names the text in errors.
+pub fn read_groups(text: &str, origin: &str) -> Result<Vec<PaperDesign>> {
     let mut out = Vec::new();
     let mut group: Option<(String, Method, usize)> = None;
-    for (n, line) in TEXT.lines().enumerate() {
+    for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
         if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            let mut words = header.split_whitespace();
-            let (Some(mission), Some(method), None) = (words.next(), words.next(), words.next()) else {
-                bail!("paper designs, line {}: expected `[MISSION METHOD]`, found `{line}`", n + 1);
+            let words: Vec<&str> = header.split_whitespace().collect();
+            let [mission, method] = words[..] else {
+                bail!("{origin}, line {}: expected `[MISSION METHOD]`, found `{line}`", n + 1);
             };
-            let method: Method = method.parse().with_context(|| format!("paper designs, line {}", n + 1))?;
+            if sim_hal::Mission::builtin(mission).is_none() {
+                bail!("{origin}, line {}: `{mission}` is not a built-in mission", n + 1);
+            }
+            let method: Method = method.parse().with_context(|| format!("{origin}, line {}", n + 1))?;
             group = Some((mission.to_string(), method, 0));
             continue;
         }
         let Some((mission, method, index)) = &mut group else {
-            bail!("paper designs, line {}: a controller before any `[MISSION METHOD]` group", n + 1);
+            bail!("{origin}, line {}: a controller before any `[MISSION METHOD]` group", n + 1);
         };
         let controller = automode::parse(*method, line, automode::Options::default())
-            .with_context(|| format!("paper designs, line {}", n + 1))?
+            .with_context(|| format!("{origin}, line {}", n + 1))?
             .controller;
         out.push(PaperDesign { mission: mission.clone(), method: *method, index: *index, controller });
         *index += 1;
