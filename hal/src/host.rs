@@ -9,9 +9,13 @@ use std::time::{SystemTime, UNIX_EPOCH};
 /// Reads at most `limit` bytes of `path`; a longer file (or `/dev/zero`) is an `InvalidData`
 /// error saying so, not an allocation without bound.
 pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    let file = std::fs::File::open(path)?;
+    read_bounded_from(std::fs::File::open(path)?, limit)
+}
+
+/// [`read_bounded`] from any reader (standard input, a pipe).
+pub fn read_bounded_from(reader: impl Read, limit: u64) -> std::io::Result<Vec<u8>> {
     let mut bytes = Vec::new();
-    file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    reader.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,

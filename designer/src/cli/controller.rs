@@ -95,14 +95,9 @@ pub(super) enum ExportFormat {
 /// The AutoMoDe string that `file` holds (`-`: standard input): its one line that is neither
 /// blank nor a `#` comment.
 fn string_in(file: &std::path::Path) -> Result<String> {
-    use std::io::Read as _;
     let limit = crate::files::limit::CONFIG;
     let text = if file.as_os_str() == "-" {
-        let mut bytes = Vec::new();
-        std::io::stdin().take(limit + 1).read_to_end(&mut bytes).context("cannot read standard input")?;
-        if bytes.len() as u64 > limit {
-            bail!("standard input holds more than {limit} bytes: not an AutoMoDe string");
-        }
+        let bytes = hal::host::read_bounded_from(std::io::stdin(), limit).context("cannot read standard input")?;
         String::from_utf8(bytes).context("standard input is not UTF-8 text")?
     } else {
         crate::files::read_text(file, limit, "AutoMoDe string file")?
