@@ -60,6 +60,16 @@ pub struct Request {
     pub log: Option<PathBuf>,
 }
 
+impl Request {
+    /// Whether `other` asks for the same design: everything but where the results go, so that
+    /// an experiment directory moved to another place or machine resumes from its checkpoints.
+    pub fn same_design(&self, other: &Request) -> bool {
+        let Request { mission, method, budget, seed, model, optimizer, output: _, log: _ } = self;
+        (mission, method, budget, seed, model, optimizer)
+            == (&other.mission, &other.method, &other.budget, &other.seed, &other.model, &other.optimizer)
+    }
+}
+
 /// The result of a design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
@@ -229,7 +239,7 @@ impl Journal {
         };
         if resume {
             let c = load_checkpoint(&journal.path)?;
-            if c.request != *request {
+            if !c.request.same_design(request) {
                 bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
             }
             journal.known = c.evaluations.iter().map(|&(a, b, s)| ((a, b), s)).collect();
@@ -523,5 +533,32 @@ mod tests {
         assert_eq!(phase_text(&phase(3, 9)), "iteration 3/9");
         assert_eq!(phase_text(&phase(11, 9)), "iteration 11 (past the 9 planned)");
         assert_eq!(best_of(&phase(1, 9)), Some(Best { score: 3.0, runs: 5 }));
+    }
+
+    #[test]
+    fn a_checkpoint_resumes_wherever_its_directory_went_but_not_for_another_design() {
+        let dir = std::env::temp_dir().join(format!("gianduja-moved-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let at = |place: &str| Request {
+            mission: "stop".into(),
+            method: Method::Gianduja,
+            budget: 20_000,
+            seed: 7,
+            model: "design".into(),
+            optimizer: Optimizer::Method,
+            output: PathBuf::from(place).join("controller.gfsm"),
+            log: Some(PathBuf::from(place).join("design.jsonl")),
+        };
+        let path = dir.join("design.checkpoint");
+        let mut journal = Journal::open(path.clone(), &at("/cluster/scratch/study"), false).unwrap();
+        journal.evaluations.push((3, 0, 1234.5));
+        journal.save().unwrap();
+        let moved = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
+        assert_eq!(moved.known.get(&(3, 0)), Some(&1234.5));
+        assert_eq!(moved.request.output, PathBuf::from("/home/me/study/controller.gfsm"));
+        let other = Request { seed: 8, ..at("/home/me/study") };
+        let refused = Journal::open(path, &other, true).err().expect("another seed is another design");
+        assert!(refused.to_string().contains("belongs to another design"), "{refused}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
