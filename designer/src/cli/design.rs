@@ -222,6 +222,12 @@ fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threa
         );
         return;
     }
+    if !outcome.earlier.is_zero() {
+        tracing::info!(
+            "the design's earlier runs, before this resume, took {:.1} s of wall time; the figures below are this run's",
+            outcome.earlier.as_secs_f64()
+        );
+    }
     let threads = local.threads() as f64;
     let ideal = local.busy().as_secs_f64() / threads;
     let overhead = (total - ideal).max(0.0);

@@ -121,7 +121,8 @@ pub struct DesignResult {
     pub design_mean_score: f64,
     /// Evaluation scores per model (`design`, `pseudo-reality`, and `real` once imported).
     pub scores: std::collections::BTreeMap<String, Vec<f64>>,
-    /// Wall time of the design, seconds.
+    /// Wall time of the design and its evaluations, seconds, summed over the processes that
+    /// resumed it (checkpoints from before version 2 of the journal did not record theirs).
     pub seconds: f64,
 }
 
@@ -445,7 +446,7 @@ fn run_design(
         controller: "controller.gfsm".into(),
         design_mean_score: outcome.mean_score,
         scores,
-        seconds: start.elapsed().as_secs_f64(),
+        seconds: (outcome.earlier + start.elapsed()).as_secs_f64(),
     };
     layout.write_result(p, &result)?;
     let _ = std::fs::remove_file(&checkpoint);

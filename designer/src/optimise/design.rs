@@ -81,10 +81,13 @@ pub struct Outcome {
     pub used: u64,
     /// Simulations read back from the checkpoint instead of run.
     pub replayed: u64,
-    /// Wall time spent simulating, and in total.
+    /// Wall time spent simulating, and in total, by this process.
     pub simulating: Duration,
-    /// Wall time of the whole design.
+    /// Wall time of the whole design, by this process.
     pub total: Duration,
+    /// Wall time of the earlier processes that the checkpoint resumed from (zero without a
+    /// resume, and for checkpoints of version 1, which did not record it).
+    pub earlier: Duration,
 }
 
 /// The design stopped on Ctrl-C; the checkpoint holds everything done.
@@ -185,7 +188,9 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
 // ---- the journal ---------------------------------------------------------------------------
 
 const MAGIC: &[u8; 4] = b"GDCK";
-const JOURNAL_VERSION: u32 = 1;
+/// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
+/// version 1 files, without it, still resume.
+const JOURNAL_VERSION: u32 = 2;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -198,10 +203,10 @@ struct Checkpoint {
 
 /// Reads the request of a checkpoint file.
 pub fn read_checkpoint(path: &Path) -> Result<Request> {
-    Ok(load_checkpoint(path)?.request)
+    Ok(load_checkpoint(path)?.0.request)
 }
 
-fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
+fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration)> {
     let bytes = crate::files::read_bounded(path, crate::files::limit::DATA, "checkpoint")?;
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
     if bytes.len() < 8 || &bytes[..4] != MAGIC {
@@ -211,11 +216,14 @@ fn load_checkpoint(path: &Path) -> Result<Checkpoint> {
     if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().expect("4 bytes")) {
         return Err(bad("checksum mismatch (corrupt or truncated)"));
     }
-    let checkpoint: Checkpoint = postcard::from_bytes(body).map_err(|e| bad(&e.to_string()))?;
-    if checkpoint.version != JOURNAL_VERSION {
-        return Err(bad(&format!("version {}, this build reads {JOURNAL_VERSION}", checkpoint.version)));
-    }
-    Ok(checkpoint)
+    let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(&e.to_string()))?;
+    let earlier_s = match checkpoint.version {
+        1 if rest.is_empty() => 0.0,
+        2 => postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?,
+        v => return Err(bad(&format!("version {v}, this build reads 1 and {JOURNAL_VERSION}"))),
+    };
+    let earlier = Duration::try_from_secs_f64(earlier_s).map_err(|_| bad(&format!("wall time {earlier_s} s")))?;
+    Ok((checkpoint, earlier))
 }
 
 struct Journal {
@@ -225,6 +233,9 @@ struct Journal {
     evaluations: Vec<(u32, u32, f64)>,
     last_save: Instant,
     replayed: u64,
+    /// Wall time of the processes before this one, and when this one opened the journal.
+    earlier: Duration,
+    opened: Instant,
 }
 
 impl Journal {
@@ -236,9 +247,12 @@ impl Journal {
             evaluations: Vec::new(),
             last_save: Instant::now(),
             replayed: 0,
+            earlier: Duration::ZERO,
+            opened: Instant::now(),
         };
         if resume {
-            let c = load_checkpoint(&journal.path)?;
+            let (c, earlier) = load_checkpoint(&journal.path)?;
+            journal.earlier = earlier;
             if !c.request.same_design(request) {
                 bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
             }
@@ -252,11 +266,12 @@ impl Journal {
         let mut evaluations = self.evaluations.clone();
         let fresh: std::collections::HashSet<(u32, u32)> = evaluations.iter().map(|&(a, b, _)| (a, b)).collect();
         evaluations.extend(self.known.iter().filter(|(k, _)| !fresh.contains(k)).map(|(&(a, b), &s)| (a, b, s)));
-        let body = postcard::to_allocvec(&Checkpoint {
+        let mut body = postcard::to_allocvec(&Checkpoint {
             version: JOURNAL_VERSION,
             request: self.request.clone(),
             evaluations,
         })?;
+        body.extend_from_slice(&postcard::to_allocvec(&(self.earlier + self.opened.elapsed()).as_secs_f64())?);
         let mut bytes = MAGIC.to_vec();
         bytes.extend_from_slice(&body);
         bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
@@ -458,6 +473,7 @@ pub fn design_on(
         replayed: runner.journal.replayed,
         simulating: runner.simulating,
         total: start.elapsed(),
+        earlier: runner.journal.earlier,
     })
 }
 
@@ -553,12 +569,58 @@ mod tests {
         let mut journal = Journal::open(path.clone(), &at("/cluster/scratch/study"), false).unwrap();
         journal.evaluations.push((3, 0, 1234.5));
         journal.save().unwrap();
-        let moved = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
+        let mut moved = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
         assert_eq!(moved.known.get(&(3, 0)), Some(&1234.5));
+        // The wall time adds up over the processes.
+        moved.earlier = Duration::from_secs(600);
+        moved.save().unwrap();
+        let again = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
+        assert!(
+            again.earlier >= Duration::from_secs(600) && again.earlier < Duration::from_secs(660),
+            "{:?}",
+            again.earlier
+        );
+        let moved = again;
         assert_eq!(moved.request.output, PathBuf::from("/home/me/study/controller.gfsm"));
         let other = Request { seed: 8, ..at("/home/me/study") };
         let refused = Journal::open(path, &other, true).err().expect("another seed is another design");
         assert!(refused.to_string().contains("belongs to another design"), "{refused}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_version_1_checkpoint_resumes_without_a_wall_time() {
+        let dir = std::env::temp_dir().join(format!("gianduja-v1-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let request = Request {
+            mission: "stop".into(),
+            method: Method::Chocolate,
+            budget: 20_000,
+            seed: 1,
+            model: "design".into(),
+            optimizer: Optimizer::Method,
+            output: dir.join("c.gfsm"),
+            log: None,
+        };
+        let body =
+            postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
+                .unwrap();
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&body);
+        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+        let path = dir.join("old.checkpoint");
+        std::fs::write(&path, &bytes).unwrap();
+        let journal = Journal::open(path.clone(), &request, true).unwrap();
+        assert_eq!((journal.known.get(&(1, 2)), journal.earlier), (Some(&3.0), Duration::ZERO));
+        // A version this build does not know is refused by name.
+        let body =
+            postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&body);
+        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let refused = Journal::open(path, &request, true).err().expect("version 9");
+        assert!(refused.to_string().contains("version 9"), "{refused}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
