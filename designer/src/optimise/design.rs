@@ -192,6 +192,17 @@ const MAGIC: &[u8; 4] = b"GDCK";
 /// version 1 files, without it, still resume.
 const JOURNAL_VERSION: u32 = 2;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
+/// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
+/// overflow when this process's time is added.
+const MAX_WALL_S: f64 = 3.2e8;
+
+/// A checkpoint file's bytes: the magic, `body`, and the body's CRC-32.
+fn framed(body: &[u8]) -> Vec<u8> {
+    let mut bytes = MAGIC.to_vec();
+    bytes.extend_from_slice(body);
+    bytes.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
+    bytes
+}
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Checkpoint {
@@ -222,7 +233,10 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration)> {
         2 => postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?,
         v => return Err(bad(&format!("version {v}, this build reads 1 and {JOURNAL_VERSION}"))),
     };
-    let earlier = Duration::try_from_secs_f64(earlier_s).map_err(|_| bad(&format!("wall time {earlier_s} s")))?;
+    if !(0.0..=MAX_WALL_S).contains(&earlier_s) {
+        return Err(bad(&format!("wall time {earlier_s} s, expected 0 to {MAX_WALL_S} s")));
+    }
+    let earlier = Duration::from_secs_f64(earlier_s);
     Ok((checkpoint, earlier))
 }
 
@@ -272,10 +286,7 @@ impl Journal {
             evaluations,
         })?;
         body.extend_from_slice(&postcard::to_allocvec(&(self.earlier + self.opened.elapsed()).as_secs_f64())?);
-        let mut bytes = MAGIC.to_vec();
-        bytes.extend_from_slice(&body);
-        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
-        write_atomic(&self.path, &bytes)?;
+        write_atomic(&self.path, &framed(&body))?;
         self.last_save = Instant::now();
         Ok(())
     }
@@ -580,8 +591,7 @@ mod tests {
             "{:?}",
             again.earlier
         );
-        let moved = again;
-        assert_eq!(moved.request.output, PathBuf::from("/home/me/study/controller.gfsm"));
+        assert_eq!(again.request.output, PathBuf::from("/home/me/study/controller.gfsm"));
         let other = Request { seed: 8, ..at("/home/me/study") };
         let refused = Journal::open(path, &other, true).err().expect("another seed is another design");
         assert!(refused.to_string().contains("belongs to another design"), "{refused}");
@@ -605,20 +615,14 @@ mod tests {
         let body =
             postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
                 .unwrap();
-        let mut bytes = MAGIC.to_vec();
-        bytes.extend_from_slice(&body);
-        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
         let path = dir.join("old.checkpoint");
-        std::fs::write(&path, &bytes).unwrap();
+        std::fs::write(&path, framed(&body)).unwrap();
         let journal = Journal::open(path.clone(), &request, true).unwrap();
         assert_eq!((journal.known.get(&(1, 2)), journal.earlier), (Some(&3.0), Duration::ZERO));
         // A version this build does not know is refused by name.
         let body =
             postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
-        let mut bytes = MAGIC.to_vec();
-        bytes.extend_from_slice(&body);
-        bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
-        std::fs::write(&path, &bytes).unwrap();
+        std::fs::write(&path, framed(&body)).unwrap();
         let refused = Journal::open(path, &request, true).err().expect("version 9");
         assert!(refused.to_string().contains("version 9"), "{refused}");
         let _ = std::fs::remove_dir_all(&dir);
