@@ -9,7 +9,7 @@ use fsm_format::{Method, automode};
 
 use crate::experiment::paper::PaperScores;
 use crate::experiment::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
-use crate::experiment::stats::{Summary, friedman, rank_sum};
+use crate::experiment::stats::{Summary, friedman, rank_sum, subsample_power};
 use crate::experiment::{DesignResult, Layout};
 use crate::files::write_atomic;
 use crate::view::diagram;
@@ -118,6 +118,10 @@ pub struct MissionSection {
     /// Per model, when the experiment scored the paper's designs (`experiment --paper`): each
     /// method's designs against the paper's of the same method, on the same runs.
     pub versus_paper: Vec<(String, Table)>,
+    /// Per model, when the paper's designs of two methods or more were scored: how often a
+    /// study of a few designs per method would see the difference between the paper's groups
+    /// (see [`power_table`]).
+    pub power: Vec<(String, Table)>,
 }
 
 /// The Friedman test over missions under one model (blocks: mission × design index).
@@ -245,7 +249,7 @@ impl Report {
             missions: plan
                 .missions
                 .iter()
-                .map(|m| mission_section(&results, &paper, &plan.methods, &models, m))
+                .map(|m| mission_section(&results, &paper, &plan.methods, &models, m, plan.designs as usize))
                 .collect(),
             aggregates: models.iter().map(|model| aggregate(&results, &plan, model)).collect(),
             relative: relative_medians(&results, &plan.methods, &plan.missions, &models),
@@ -262,6 +266,7 @@ fn mission_section(
     methods: &[Method],
     models: &[String],
     mission: &str,
+    designs: usize,
 ) -> MissionSection {
     let paper: Vec<&PaperScores> = paper.iter().filter(|p| p.mission == mission).collect();
     let ours = methods.iter().map(|&m| {
@@ -295,8 +300,50 @@ fn mission_section(
     } else {
         models.iter().map(|model| (model.clone(), versus_paper(results, &paper, mission, model))).collect()
     };
-    MissionSection { mission: mission.to_string(), groups, medians, tests, versus_paper }
+    let power = if paper.len() < 2 {
+        Vec::new()
+    } else {
+        models.iter().map(|model| (model.clone(), power_table(&paper, model, designs))).collect()
+    };
+    MissionSection { mission: mission.to_string(), groups, medians, tests, versus_paper, power }
 }
+
+/// Subsamples drawn per cell of a power table: the share is then known to about ±1 %.
+const POWER_DRAWS: usize = 2000;
+
+/// For each pair of the paper's groups (the one with the higher median first): the share of
+/// studies with n designs per method, drawn from the paper's designs, in which the first is
+/// significantly better (two-sided rank-sum p < 0.05). Columns: the plan's number of designs and
+/// 5, 8 and 10, each below the smaller group's size (a subsample of a whole group is no draw).
+fn power_table(paper: &[&PaperScores], model: &str, designs: usize) -> Table {
+    let groups: Vec<(&str, Vec<f64>)> = paper.iter().map(|p| (p.method.paper_name(), p.means(model))).collect();
+    let smallest = groups.iter().map(|(_, v)| v.len()).min().unwrap_or(0);
+    let mut sizes: Vec<usize> = [designs, 5, 8, 10].into_iter().filter(|&n| n > 0 && n < smallest).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    let median = |v: &[f64]| Summary::of(v).map_or(f64::NEG_INFINITY, |s| s.median);
+    let mut rows = Vec::new();
+    for (i, a) in groups.iter().enumerate() {
+        for b in &groups[i + 1..] {
+            let (better, worse) = if median(&a.1) >= median(&b.1) { (a, b) } else { (b, a) };
+            let cells = sizes.iter().map(|&n| {
+                let seed = hal::rng::derive_seed(POWER_SEED, n as u64);
+                subsample_power(&better.1, &worse.1, n, POWER_DRAWS, seed)
+                    .map_or(String::new(), |p| format!("{:.0} %", 100.0 * p))
+            });
+            rows.push(std::iter::once(format!("{} over {}", better.0, worse.0)).chain(cells).collect());
+        }
+    }
+    Table {
+        header: std::iter::once("the paper's designs".to_string())
+            .chain(sizes.iter().map(|n| format!("{n} designs per method")))
+            .collect(),
+        rows,
+    }
+}
+
+/// The seed of the power tables' subsamples: fixed, so that a report depends on its data only.
+const POWER_SEED: u64 = 2020;
 
 /// Each method's designs against the paper's: both medians, the rank-sum p-value, and which
 /// group is better where p < 0.05.
@@ -477,6 +524,9 @@ impl Figures {
 }
 
 fn markdown_table(md: &mut String, t: &Table) {
+    if t.header.is_empty() {
+        return;
+    }
     let _ = writeln!(md, "| {} |", t.header.join(" | "));
     let _ = writeln!(md, "|---|{}", "---|".repeat(t.header.len() - 1));
     for row in &t.rows {
@@ -507,6 +557,13 @@ pub fn markdown(report: &Report) -> String {
             let _ = writeln!(
                 md,
                 "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):\n"
+            );
+            markdown_table(&mut md, table);
+        }
+        for (model, table) in &section.power {
+            let _ = writeln!(
+                md,
+                "How often a study would see the paper's difference, {model}: the share of {POWER_DRAWS} studies, their designs drawn from the paper's without replacement, in which the first group is significantly better (p < 0.05):\n"
             );
             markdown_table(&mut md, table);
         }
@@ -738,7 +795,7 @@ mod tests {
         };
         let elsewhere = PaperScores { mission: "decision".into(), ..paper.clone() };
         let models = ["design".to_string()];
-        let section = mission_section(&results, &[paper, elsewhere], &[Method::Gianduja], &models, "stop");
+        let section = mission_section(&results, &[paper, elsewhere], &[Method::Gianduja], &models, "stop", 5);
         assert_eq!(section.groups.len(), 2, "ours, then the paper's for this mission only");
         assert_eq!(section.groups[1].0, "Gianduja (paper)");
         assert_eq!(section.groups[1].1[0].1.len(), 14);
@@ -749,6 +806,50 @@ mod tests {
         assert_eq!(table.rows[0][..3], ["Gianduja", "102.0 (5)", "207.5 (14)"]);
         assert!(table.rows[0][3].ends_with("* (the paper's)"), "{:?}", table.rows[0]);
         // Without the paper's scores, no such table.
-        assert!(mission_section(&results, &[], &[Method::Gianduja], &models, "stop").versus_paper.is_empty());
+        assert!(mission_section(&results, &[], &[Method::Gianduja], &models, "stop", 5).versus_paper.is_empty());
+    }
+
+    #[test]
+    fn the_power_table_pairs_the_papers_groups_better_one_first() {
+        let runs = |v: f64| BTreeMap::from([("design".to_string(), vec![v])]);
+        let group = |method, offset: f64| PaperScores {
+            mission: "stop".into(),
+            method,
+            seed: 0,
+            designs: (0..14).map(|k| runs(f64::from(k) + offset)).collect(),
+        };
+        let (chocolate, gianduja) = (group(Method::Chocolate, 0.0), group(Method::Gianduja, 6.0));
+        let models = ["design".to_string()];
+        let section = mission_section(&[], &[chocolate.clone(), gianduja.clone()], &[], &models, "stop", 7);
+        let (model, table) = &section.power[0];
+        assert_eq!(model, "design");
+        assert_eq!(
+            table.header,
+            [
+                "the paper's designs",
+                "5 designs per method",
+                "7 designs per method",
+                "8 designs per method",
+                "10 designs per method"
+            ]
+        );
+        assert_eq!(table.rows.len(), 1);
+        assert_eq!(table.rows[0][0], "Gianduja over Chocolate");
+        let shares: Vec<f64> = table.rows[0][1..].iter().map(|c| c.trim_end_matches(" %").parse().unwrap()).collect();
+        assert!(shares.windows(2).all(|w| w[0] <= w[1]) && shares[0] > 0.0 && shares[3] <= 100.0, "{shares:?}");
+        // A group alone has no pair; the table is in the Markdown.
+        assert!(mission_section(&[], &[gianduja], &[], &models, "stop", 7).power.is_empty());
+        let report = Report {
+            title: "t".into(),
+            plan: String::new(),
+            finished: (0, 0),
+            models: models.to_vec(),
+            missions: vec![section],
+            aggregates: Vec::new(),
+            relative: ("design".into(), Table::default()),
+            designs: Vec::new(),
+            runs: Vec::new(),
+        };
+        assert!(markdown(&report).contains("| Gianduja over Chocolate |"));
     }
 }

@@ -4,6 +4,7 @@
 //! Ranks are ascending (rank 1 = smallest value) with ties averaged; feed negated scores where
 //! rank 1 must be the best.
 
+use hal::rng::{Draw, generator};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
 
@@ -255,6 +256,34 @@ pub fn rank_sum(x: &[f64], y: &[f64]) -> Test {
     Test { statistic: w, p_value: two_sided_normal(z), exact: false }
 }
 
+/// How often a study with `n` designs per group would find the group `better` significantly
+/// better than `worse` (two-sided rank-sum p < 0.05, `better`'s median the higher), if its
+/// designs were like these: the share of `draws` subsamples, `n` of each group drawn without
+/// replacement, that do. `None` unless 0 < `n` ≤ both groups' sizes and `draws` > 0.
+///
+/// Subsamples of a finite group vary less than fresh designs would, the more so as `n` nears
+/// the group's size, so this overstates the power of a larger `n`.
+pub fn subsample_power(better: &[f64], worse: &[f64], n: usize, draws: usize, seed: u64) -> Option<f64> {
+    if n == 0 || n > better.len() || n > worse.len() || draws == 0 {
+        return None;
+    }
+    let mut rng = generator(seed);
+    let (mut a, mut b) = (better.to_vec(), worse.to_vec());
+    let found = (0..draws)
+        .filter(|_| {
+            rng.shuffle(&mut a);
+            rng.shuffle(&mut b);
+            let (x, y) = (&a[..n], &b[..n]);
+            let higher = match (Summary::of(x), Summary::of(y)) {
+                (Some(sx), Some(sy)) => sx.median > sy.median,
+                _ => false,
+            };
+            higher && rank_sum(x, y).p_value < 0.05
+        })
+        .count();
+    Some(found as f64 / draws as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -361,5 +390,24 @@ mod tests {
         let s = Summary::of(&[4.0, 3.0, 2.0, 1.0]).unwrap();
         assert_eq!((s.q1, s.median, s.q3), (1.75, 2.5, 3.25));
         assert!(Summary::of(&[]).is_none());
+    }
+
+    #[test]
+    fn subsample_power_grows_with_the_sample_and_needs_a_real_difference() {
+        let worse: Vec<f64> = (0..14).map(f64::from).collect();
+        let better: Vec<f64> = (0..14).map(|v| f64::from(v) + 6.0).collect();
+        let power = |n| subsample_power(&better, &worse, n, 2000, 7).unwrap();
+        let (p3, p5, p10) = (power(3), power(5), power(10));
+        // Three against three can never reach p < 0.05 (its smallest two-sided p is 0.1).
+        assert_eq!(p3, 0.0);
+        assert!(0.05 < p5 && p5 < p10 && p10 <= 1.0, "{p5} {p10}");
+        // The whole groups, or the groups swapped.
+        assert_eq!(power(14), if rank_sum(&better, &worse).p_value < 0.05 { 1.0 } else { 0.0 });
+        assert_eq!(subsample_power(&worse, &better, 10, 2000, 7), Some(0.0));
+        // The same seed draws the same subsamples; impossible sizes give nothing.
+        assert_eq!(subsample_power(&better, &worse, 5, 2000, 7), Some(p5));
+        assert_eq!(subsample_power(&better, &worse, 15, 10, 7), None);
+        assert_eq!(subsample_power(&better, &worse, 0, 10, 7), None);
+        assert_eq!(subsample_power(&better, &worse, 5, 0, 7), None);
     }
 }
