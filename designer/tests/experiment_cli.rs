@@ -252,7 +252,12 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
     let dir = temp_dir("slurm");
     let plan = dir.join("smoke.toml");
     std::fs::write(&plan, SMOKE).unwrap();
-    let out_dir = dir.join("exp");
+    // Found by a hostile-input probe: the scripts' paths were not quoted, so a directory whose
+    // name the shell reads as code ran that code. `#SBATCH` lines cannot quote: a space is refused.
+    let spaced = experiment(&plan, &dir.join("my exp"), &["--slurm"]);
+    let e = String::from_utf8_lossy(&spaced.stderr);
+    assert!(!spaced.status.success() && e.contains("cannot name a directory with ' '"), "{e}");
+    let out_dir = dir.join("exp;$(touch${IFS}pwned)");
     let out = experiment(&plan, &out_dir, &["--slurm", "--cpus-per-task", "2"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("6 tasks of 2 cores"));
@@ -264,7 +269,10 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
         assert!(ok.success(), "{script} is not valid bash");
     }
     // Play Slurm: task 4 of the array, then the merge step.
+    let submit = std::fs::read_to_string(slurm.join("submit.sh")).unwrap();
+    assert!(submit.contains("sbatch --parsable '/"), "absolute, quoted paths: {submit}");
     let task = Command::new("bash")
+        .current_dir(&dir)
         .arg(slurm.join("designs.sh"))
         .env("SLURM_ARRAY_TASK_ID", "4")
         .env("SLURM_CPUS_PER_TASK", "2")
@@ -277,5 +285,6 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
     let report = Command::new("bash").arg(slurm.join("report.sh")).output().unwrap();
     assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
     assert!(out_dir.join("report.md").exists());
+    assert!(!dir.join("pwned").exists() && !Path::new("pwned").exists(), "the path ran as code");
     std::fs::remove_dir_all(&dir).unwrap();
 }

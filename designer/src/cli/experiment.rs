@@ -106,6 +106,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         return Ok(());
     }
     if a.slurm {
+        let root = slurm_root(&root)?;
         layout.adopt(&plan)?;
         return write_slurm(&a, &plan, &root);
     }
@@ -160,13 +161,30 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     Ok(())
 }
 
-/// The Slurm job array of a plan: one design per task, then the merge.
+/// The experiment directory as the Slurm scripts name it: absolute, so that they run from
+/// anywhere, and without the characters an `#SBATCH` line cannot hold (it is not shell, so a
+/// path there cannot be quoted, and `%` starts one of Slurm's patterns).
+fn slurm_root(root: &std::path::Path) -> Result<std::path::PathBuf> {
+    let absolute = std::path::absolute(root).with_context(|| format!("cannot resolve {}", root.display()))?;
+    let Some(text) = absolute.to_str() else {
+        bail!("{}: Slurm's #SBATCH lines need a path in UTF-8", absolute.display());
+    };
+    if let Some(c) = text.chars().find(|&c| c.is_whitespace() || c.is_control() || "\"'\\%".contains(c)) {
+        bail!(
+            "{text}: Slurm's #SBATCH lines cannot name a directory with {c:?} in its path; move the experiment to a plain path"
+        );
+    }
+    Ok(absolute)
+}
+
+/// The Slurm job array of a plan (in `root`, absolute): one design per task, then the merge.
 fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()> {
     let dir = root.join("slurm");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let root = std::fs::canonicalize(root)?;
     let exe = std::env::current_exe().context("locating the gianduja binary")?;
     let plan_file = root.join("plan.toml");
+    // Every path the shell reads is quoted.
+    let sh = |p: &std::path::Path| crate::fleet::swarm::quote(&p.to_string_lossy());
     let n = plan.designs().len();
     // A generous bound: 15 ms per simulation on one core, plus the evaluations, doubled.
     let seconds = (plan.budget as f64 * 0.015 * 2.0 / a.cpus_per_task as f64).max(600.0) as u64 + 600;
@@ -184,15 +202,16 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
 #SBATCH --requeue
 #SBATCH --output={out}/slurm/design-%a.log
 # A requeued or resubmitted task resumes its design from its checkpoint.
-exec {exe} experiment {plan} -o {out} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
+exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
 ",
         budget = plan.budget,
         submit = dir.join("submit.sh").display(),
         last = n - 1,
         cpus = a.cpus_per_task,
         out = root.display(),
-        exe = exe.display(),
-        plan = plan_file.display(),
+        out_sh = sh(&root),
+        exe = sh(&exe),
+        plan = sh(&plan_file),
     );
     let report = format!(
         "#!/bin/bash
@@ -201,10 +220,11 @@ exec {exe} experiment {plan} -o {out} --only \"$SLURM_ARRAY_TASK_ID\" --threads 
 #SBATCH --cpus-per-task=1
 #SBATCH --time=00:30:00
 #SBATCH --output={out}/slurm/report.log
-exec {exe} report {out}
+exec {exe} report {out_sh}
 ",
         out = root.display(),
-        exe = exe.display(),
+        out_sh = sh(&root),
+        exe = sh(&exe),
     );
     let submit = format!(
         "#!/bin/bash
@@ -214,8 +234,8 @@ array=$(sbatch --parsable {designs})
 sbatch --dependency=afterany:\"${{array%%;*}}\" {report}
 echo \"submitted designs (job $array) and the report after them\"
 ",
-        designs = dir.join("designs.sh").display(),
-        report = dir.join("report.sh").display(),
+        designs = sh(&dir.join("designs.sh")),
+        report = sh(&dir.join("report.sh")),
     );
     for (file, text) in [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)] {
         let path = dir.join(file);

@@ -101,7 +101,7 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     for (n, line) in lines {
         let at = || format!("{origin}, line {}", n + 1);
         let v: Value = serde_json::from_str(line).with_context(at)?;
-        let num = |v: &Value| v.as_f64().with_context(at);
+        let num = |v: &Value| v.as_f64().with_context(|| format!("{}: {v} is not a number", at()));
         // Positions and headings go into the page as millimetres and milliradians in 32 bits.
         let coordinate = |v: &Value| {
             let x = num(v)?;
@@ -116,9 +116,12 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
         };
         let robots = v["robots"]
             .as_array()
-            .with_context(at)?
+            .with_context(|| format!("{}: no \"robots\" array", at()))?
             .iter()
             .map(|r| {
+                if r.as_array().is_none_or(|r| r.len() != 6) {
+                    bail!("{}: a robot is {r}, not [x, y, heading, state, behaviour, byte]", at());
+                }
                 Ok(RobotAt {
                     x: coordinate(&r[0])?,
                     y: coordinate(&r[1])?,
@@ -129,7 +132,8 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
             })
             .collect::<Result<Vec<_>>>()?;
         let beacon = match &v["beacon"] {
-            Value::Array(b) => Some((coordinate(&b[0])?, coordinate(&b[1])?, byte(&b[2])?)),
+            Value::Array(b) if b.len() == 3 => Some((coordinate(&b[0])?, coordinate(&b[1])?, byte(&b[2])?)),
+            Value::Array(_) => bail!("{}: the beacon is {}, not [x, y, byte]", at(), v["beacon"]),
             _ => None,
         };
         let tick =
@@ -591,7 +595,18 @@ mod tests {
         assert!(e.contains("case \"purple\""), "{e}");
         let h = header(1, case);
         let e = read(&format!("{h}\n{{\"tick\": 1, \"robots\": [[0.1]]}}\n"), "t.jsonl").unwrap_err();
-        assert!(format!("{e:#}").contains("t.jsonl, line 2"), "{e:#}");
+        assert!(format!("{e:#}").contains("t.jsonl, line 2: a robot is [0.1], not [x, y"), "{e:#}");
+        let e = read(&format!("{h}\n{{\"tick\": 1, \"robots\": 3}}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("line 2: no \"robots\" array"), "{e:#}");
+        // Found by a hostile-input probe: a short beacon panicked (index out of bounds).
+        for beacon in ["[]", "[0.1]", "[0.1, 0.2, 0, 4]"] {
+            let line = format!("{{\"tick\": 1, \"robots\": [], \"beacon\": {beacon}}}");
+            let e = read(&format!("{h}\n{line}\n"), "t.jsonl").unwrap_err().to_string();
+            assert!(e.contains("line 2: the beacon is") && e.contains("not [x, y, byte]"), "{e}");
+        }
+        let line = "{\"tick\": 1, \"robots\": [[\"a\", 0, 0, 0, \"stop\", 0]]}";
+        let e = read(&format!("{h}\n{line}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("line 2: \"a\" is not a number"), "{e}");
         // A step must follow the one before, with the same robots; a byte is a byte.
         let step = |tick: u32, robots: usize, byte: u32| {
             let robot = serde_json::json!([0.1, 0.2, 0.0, 0, "stop", byte]);
