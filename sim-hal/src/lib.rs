@@ -49,7 +49,9 @@ pub enum SimError {
         problem: String,
     },
     /// No free start pose for a robot after many tries.
-    #[error("cannot place robot {robot} in the start area of mission {mission} after {tries} tries (too crowded?)")]
+    #[error(
+        "cannot place robot {robot} in the start area of mission {mission} after {tries} tries (is the start area too small for the robots, or mostly outside the arena?)"
+    )]
     Placement {
         /// The mission.
         mission: String,

@@ -69,6 +69,10 @@ pub const DODECAGON_APOTHEM_M: f64 = 1.231;
 pub const WALL_THICKNESS_M: f64 = 0.01;
 /// Height of the reference arena's walls, metres.
 pub const WALL_HEIGHT_M: f64 = 0.08;
+/// The largest objective constant a mission may give, in magnitude. With at most 200 robots and
+/// 10⁶ steps every score then stays within ±2·10⁹, well inside what result files accept
+/// (designer's `MAX_SCORE`, 10¹²); the paper's constants are below 10⁵.
+pub const MAX_CONSTANT: f64 = 1e9;
 
 // ---- file schema -------------------------------------------------------------------------
 
@@ -644,6 +648,16 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             return Err(format!("start.{axis} = [{lo}, {hi}], expected a finite range with lo < hi"));
         }
     }
+    // The start area's point nearest the centre must be inside the arena's corners at least.
+    let nearest = |[lo, hi]: [f64; 2]| 0f64.clamp(lo, hi);
+    let gap = nearest(f.start.x_m).hypot(nearest(f.start.y_m));
+    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
+    if gap >= corner {
+        return Err(format!(
+            "start.x_m = {:?} and start.y_m = {:?} lie outside the arena: their nearest point is {gap:.3} m from the centre, the arena's corners {corner:.3} m",
+            f.start.x_m, f.start.y_m
+        ));
+    }
     let beacon = match f.beacon {
         None => None,
         Some(b) => {
@@ -748,8 +762,11 @@ fn objective(
         ("threshold_m", o.threshold_m.is_some()),
         ("accounting", o.accounting.is_some()),
     ];
-    if !o.constant.is_finite() {
-        return Err(format!("objective constant is {}, expected a finite number", o.constant));
+    if !(o.constant.abs() <= MAX_CONSTANT) {
+        return Err(format!(
+            "objective constant is {:e}, expected a finite number of at most {MAX_CONSTANT:e} in magnitude",
+            o.constant
+        ));
     }
     match o.kind.as_str() {
         "in-region" => {

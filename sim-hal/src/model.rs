@@ -143,17 +143,20 @@ impl SimulationModel {
     }
 
     fn check(&self) -> Result<(), String> {
-        let non_negative = [
-            ("wheels.noise_std_dev", self.wheels.noise_std_dev),
-            ("proximity.noise_level", self.proximity.noise_level),
-            ("light.noise_level", self.light.noise_level),
-            ("ground.noise_level", self.ground.noise_level),
-            ("rab.range_m", self.rab.range_m),
-            ("rab.noise_std_dev_m", self.rab.noise_std_dev_m),
+        // Upper bounds far beyond any real robot's, low enough that no value can carry a body out
+        // of the arena's numbers: a wheel's relative noise of 10 turns a robot at most about
+        // 4.5 rad in a step, and readings are clamped to [0, 1].
+        let bounded = [
+            ("wheels.noise_std_dev", self.wheels.noise_std_dev, 10.0),
+            ("proximity.noise_level", self.proximity.noise_level, 1.0),
+            ("light.noise_level", self.light.noise_level, 1.0),
+            ("ground.noise_level", self.ground.noise_level, 1.0),
+            ("rab.range_m", self.rab.range_m, 300.0),
+            ("rab.noise_std_dev_m", self.rab.noise_std_dev_m, 10.0),
         ];
-        for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("`{name}` is {v}, expected a number ≥ 0"));
+        for (name, v, most) in bounded {
+            if !(v.is_finite() && (0.0..=most).contains(&v)) {
+                return Err(format!("`{name}` is {v:e}, expected a number from 0 to {most}"));
             }
         }
         if !(0.0..=1.0).contains(&self.rab.loss_probability) {
@@ -250,6 +253,11 @@ mod tests {
         let bad = DESIGN.replace("loss_probability = 0.8", "loss_probability = 1.8");
         let e = SimulationModel::parse(&bad, "bad.toml").unwrap_err().to_string();
         assert!(e.contains("rab.loss_probability") && e.contains("1.8"), "{e}");
+        // Found by a hostile-input probe: a wheel noise of 1e300 sent headings to 1e298, which the
+        // trace reader then refused.
+        let huge = DESIGN.replace("noise_std_dev = 0.05", "noise_std_dev = 1e300");
+        let e = SimulationModel::parse(&huge, "huge.toml").unwrap_err().to_string();
+        assert!(e.contains("`wheels.noise_std_dev` is 1e300, expected a number from 0 to 10"), "{e}");
     }
 
     #[test]

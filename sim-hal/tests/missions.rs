@@ -217,4 +217,18 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     let stop = sim_hal::mission::BUILTIN[1].1;
     let e = bad(&stop.replace("threshold_m = 0.005\n", ""));
     assert!(e.contains("needs threshold_m"), "{e}");
+    // Found by a hostile-input probe: a huge constant made scores no result file accepts, and a
+    // start area beyond the walls failed only when the first run placed its robots.
+    let e = bad(&stop.replace("constant = 48000", "constant = 1e13"));
+    assert!(e.contains("objective constant is 1e13, expected a finite number of at most 1e9"), "{e}");
+    assert!(
+        Mission::parse(
+            &stop.replace("constant = 48000", "constant = -1e9"),
+            "my.toml",
+            sim_hal::mission::Variant::Paper
+        )
+        .is_ok()
+    );
+    let e = bad(&base.replace("x_m = [-0.8, 0.8]", "x_m = [50, 60]"));
+    assert!(e.contains("start.x_m = [50.0, 60.0]") && e.contains("lie outside the arena"), "{e}");
 }
