@@ -114,6 +114,13 @@ fn traces_are_identical_on_repeats_and_end_on_the_runs_score() {
     let robot = &last["robots"][0];
     assert!(robot[3].is_u64() && robot[4].is_string() && robot[5].is_u64(), "{robot}");
     assert!(last["beacon"].is_array());
+    // A page that is not named .html is refused before the runs, leaving no trace behind.
+    let (trace, page) = (dir.join("c.jsonl"), dir.join("page.txt"));
+    let (trace, page) = (trace.to_str().unwrap(), page.to_str().unwrap());
+    let out = gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "2", "--trace", trace, "--replay", page]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("name it .html"), "{e}");
+    assert!(!Path::new(trace).exists(), "the trace was written before the refusal");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -23,6 +23,15 @@
 //! | 15 | wheel factor, `--i2c none` reasons, `selftest --i2c none` | `hal/src/epuck/base.rs::wheel_speeds_become_truncated_clamped_steps`, `robot_binary.rs::a_bare_epuck_is_told_why_and_tested_as_bare` |
 //! | 16 | a killed runtime left the wheels turning | `robot_binary.rs::stop_wheels_stops_a_base_left_turning`, `swarm_cli.rs::hostile_robots_are_stopped_and_their_text_made_printable` |
 //! | 17 | `run` could not show what it senses and does | `robot_binary.rs::steps_are_logged_for_the_bench` |
+//!
+//! Found by a later probe of the binaries (issue 17's session):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a copied design directory counted twice in `report`; a missing controller vanished silently | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
+//! | Slurm scripts ran their paths as shell code | `experiment_cli.rs::a_slurm_array_task_runs_one_design_and_the_merge_step_reports` |
+//! | a short beacon in a trace panicked `replay` | `designer/src/view/replay.rs::bad_traces_are_refused_naming_the_line` |
+//! | a huge objective constant or a start area beyond the walls failed late | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 
 mod common;
 
@@ -334,6 +343,24 @@ fn item_06_and_11_reports_escape_names_and_take_model_paths() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(figures.iter().any(|f| f.starts_with("friedman-") && f.contains("x-toml")), "{figures:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
+    let dir = temp_dir("hostile-twice");
+    let root = fabricated_experiment(&dir, "twice", &["design"]);
+    let designs = root.join("designs");
+    let copy = designs.join("zzz-copy");
+    std::fs::create_dir_all(&copy).unwrap();
+    std::fs::copy(designs.join("0000-stop-chocolate-0/result.json"), copy.join("result.json")).unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "both hold the result of design 0");
+    std::fs::remove_dir_all(&copy).unwrap();
+    std::fs::remove_file(designs.join("0001-stop-chocolate-1/controller.gfsm")).unwrap();
+    let out = gianduja(&["report", root.to_str().unwrap()]);
+    succeeded(&out);
+    let e = stderr(&out);
+    assert!(e.contains("0001-stop-chocolate-1/controller.gfsm") && e.contains("leaves design 1 out"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

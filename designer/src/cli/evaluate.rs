@@ -77,6 +77,15 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
+    // Checked before the runs, so that a mistake costs nothing and leaves no trace file behind.
+    if a.trace.is_some() || a.replay.is_some() {
+        if a.trace_run >= a.runs {
+            bail!("--trace-run {} is not one of the {} runs", a.trace_run, a.runs);
+        }
+        if let Some(page) = &a.replay {
+            super::replay::check_page_name(page)?;
+        }
+    }
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {
@@ -92,9 +101,6 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     let scenario = engine.scenario();
 
     if a.trace.is_some() || a.replay.is_some() {
-        if a.trace_run >= a.runs {
-            bail!("--trace-run {} is not one of the {} runs", a.trace_run, a.runs);
-        }
         let traced_seed = run_seed(a.seed, a.trace_run);
         let world = sim_hal::World::new(&scenario.mission, &scenario.model, traced_seed)?;
         let header =

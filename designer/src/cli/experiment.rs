@@ -209,7 +209,7 @@ exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threa
         last = n - 1,
         cpus = a.cpus_per_task,
         out = root.display(),
-        out_sh = sh(&root),
+        out_sh = sh(root),
         exe = sh(&exe),
         plan = sh(&plan_file),
     );
@@ -223,7 +223,7 @@ exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threa
 exec {exe} report {out_sh}
 ",
         out = root.display(),
-        out_sh = sh(&root),
+        out_sh = sh(root),
         exe = sh(&exe),
     );
     let submit = format!(
@@ -275,7 +275,12 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             &crate::files::read_text(&file, crate::files::limit::DATA, "tracking file")?,
             &file.display().to_string(),
         )?;
-        let start = if f[3].is_empty() { None } else { Some(f[3].parse().context("beacon_start_step")?) };
+        let start = match f[3] {
+            "" => None,
+            step => Some(step.parse().with_context(|| {
+                format!("{}, line {}: beacon_start_step {step:?} is not a step number", manifest.display(), n + 1)
+            })?),
+        };
         let case = if f[2].is_empty() { None } else { Some(f[2]) };
         let score = crate::experiment::tracking::score(&mission, &steps, case, start)
             .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;

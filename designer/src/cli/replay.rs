@@ -48,11 +48,17 @@ pub(super) fn run(a: Replay) -> Result<()> {
     Ok(())
 }
 
-/// Writes the page of `trace` to `path`.
-pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Result<()> {
+/// Refuses a page name whose extension says it is not HTML (before any work goes into it).
+pub(super) fn check_page_name(path: &std::path::Path) -> Result<()> {
     if path.extension().is_some_and(|e| e != "html" && e != "htm") {
         bail!("{}: the replay is an HTML page; name it .html", path.display());
     }
+    Ok(())
+}
+
+/// Writes the page of `trace` to `path`.
+pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Result<()> {
+    check_page_name(path)?;
     let page = replay::html(trace)?;
     write_atomic(path, page.as_bytes())?;
     // On stderr: `evaluate --format json --replay` keeps stdout for its JSON.

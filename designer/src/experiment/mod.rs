@@ -22,6 +22,7 @@ pub mod report;
 pub mod stats;
 pub mod tracking;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -120,7 +121,7 @@ pub struct DesignResult {
     /// Mean score over its design runs.
     pub design_mean_score: f64,
     /// Evaluation scores per model (`design`, `pseudo-reality`, and `real` once imported).
-    pub scores: std::collections::BTreeMap<String, Vec<f64>>,
+    pub scores: BTreeMap<String, Vec<f64>>,
     /// Wall time of the design and its evaluations, seconds, summed over the processes that
     /// resumed it (checkpoints from before version 2 of the journal did not record theirs).
     pub seconds: f64,
@@ -229,7 +230,7 @@ impl Plan {
 }
 
 /// A design's score under `model`: the mean of its evaluation runs there, if it has any.
-pub fn mean_score(scores: &std::collections::BTreeMap<String, Vec<f64>>, model: &str) -> Option<f64> {
+pub fn mean_score(scores: &BTreeMap<String, Vec<f64>>, model: &str) -> Option<f64> {
     let runs = scores.get(model).filter(|runs| !runs.is_empty())?;
     Some(runs.iter().sum::<f64>() / runs.len() as f64)
 }
@@ -260,8 +261,18 @@ impl Layout {
         let mut paths: Vec<PathBuf> =
             entries.filter_map(|e| e.ok()).map(|e| e.path().join("result.json")).filter(|p| p.exists()).collect();
         paths.sort();
+        let mut seen: BTreeMap<usize, PathBuf> = BTreeMap::new();
         for p in paths {
-            out.push(read_result_file(&p)?);
+            let result = read_result_file(&p)?;
+            if let Some(first) = seen.insert(result.id, p.clone()) {
+                bail!(
+                    "{} and {} both hold the result of design {}; keep the one in the design's own directory",
+                    first.display(),
+                    p.display(),
+                    result.id
+                );
+            }
+            out.push(result);
         }
         Ok(out)
     }
@@ -321,7 +332,7 @@ fn read_result_file(path: &Path) -> Result<DesignResult> {
 pub const MAX_SCORE: f64 = 1e12;
 
 /// Refuses scores that are not finite or beyond [`MAX_SCORE`] (a corrupt or hand-edited file).
-pub fn check_scores(scores: &std::collections::BTreeMap<String, Vec<f64>>) -> Result<()> {
+pub fn check_scores(scores: &BTreeMap<String, Vec<f64>>) -> Result<()> {
     for (model, runs) in scores {
         if let Some((run, s)) = runs.iter().enumerate().find(|(_, s)| !(s.abs() <= MAX_SCORE)) {
             bail!("run {run} under {model} scores {s:e}, not a score (at most {MAX_SCORE:e} in magnitude)");

@@ -456,8 +456,15 @@ fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[D
         .iter()
         .filter_map(|r| {
             let p = planned.get(r.id)?;
-            let bytes = std::fs::read(layout.design_dir(p).join(&r.controller)).ok()?;
-            let controller = fsm_format::binary::decode(&bytes).ok()?;
+            let path = layout.design_dir(p).join(&r.controller);
+            let read = std::fs::read(&path).map_err(anyhow::Error::from);
+            let controller = match read.and_then(|bytes| Ok(fsm_format::binary::decode(&bytes)?)) {
+                Ok(c) => c,
+                Err(e) => {
+                    tracing::warn!("{}: {e}; the report leaves design {} out of its controllers", path.display(), r.id);
+                    return None;
+                }
+            };
             Some(DesignSection {
                 id: r.id,
                 heading: format!("Design {} — {} on {} (#{})", r.id, r.method.paper_name(), r.mission, r.index),
@@ -644,9 +651,20 @@ fn html(report: &Report, md: &str, figures: &Figures) -> String {
 fn csv(report: &Report) -> String {
     let mut csv = String::from("design,method,mission,index,model,run,score\n");
     for r in &report.runs {
-        let _ = writeln!(csv, "{},{},{},{},{},{},{}", r.design, r.method, r.mission, r.index, r.model, r.run, r.score);
+        let (mission, model) = (csv_field(&r.mission), csv_field(&r.model));
+        let _ = writeln!(csv, "{},{},{mission},{},{model},{},{}", r.design, r.method, r.index, r.run, r.score);
     }
     csv
+}
+
+/// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
+/// break (a mission's path may).
+fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
 }
 
 /// Builds the report of the experiment in `dir` ([`Report::build`]) and writes it:
@@ -851,5 +869,11 @@ mod tests {
             runs: Vec::new(),
         };
         assert!(markdown(&report).contains("| Gianduja over Chocolate |"));
+    }
+
+    #[test]
+    fn csv_fields_with_commas_quotes_or_line_breaks_are_quoted() {
+        assert_eq!(csv_field("stop"), "stop");
+        assert_eq!(csv_field("my,\"odd\"\nmission"), "\"my,\"\"odd\"\"\nmission\"");
     }
 }
