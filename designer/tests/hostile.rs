@@ -361,6 +361,12 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     succeeded(&out);
     let e = stderr(&out);
     assert!(e.contains("0001-stop-chocolate-1/controller.gfsm") && e.contains("leaves design 1 out"), "{e}");
+    // A figures "directory" that is a file, and a directory that does not exist, are named.
+    std::fs::remove_dir_all(root.join("figures")).unwrap();
+    std::fs::write(root.join("figures"), "").unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "cannot create the figures' directory");
+    let missing = dir.join("nowhere");
+    refused(&gianduja(&["report", missing.to_str().unwrap()]), "nowhere: no such directory");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

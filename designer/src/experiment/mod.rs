@@ -295,6 +295,9 @@ impl Layout {
     pub fn plan(&self) -> Result<Plan> {
         let path = self.root.join("plan.toml");
         if !path.exists() {
+            if !self.root.is_dir() {
+                bail!("{}: no such directory (an experiment directory holds plan.toml)", self.root.display());
+            }
             bail!("{} has no plan.toml: not an experiment directory", self.root.display());
         }
         let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "plan")?;

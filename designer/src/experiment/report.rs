@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use fsm_format::{Method, automode};
 
 use crate::experiment::paper::PaperScores;
@@ -489,7 +489,8 @@ struct Figures {
 
 impl Figures {
     fn draw(report: &Report, dir: &Path) -> Result<Figures> {
-        std::fs::create_dir_all(dir)?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the figures' directory {}", dir.display()))?;
         let mut files = Vec::new();
         let mut both = |base: &Path| {
             files.push(base.with_extension("svg"));
@@ -691,8 +692,18 @@ pub fn report(dir: &Path) -> Result<Written> {
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
 /// (mission and model names may be paths).
 pub(crate) fn file_stem(name: &str) -> String {
-    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect()
+    let stem: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect();
+    // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
+    // keeps its end, where the file's own name is, and a checksum of the whole.
+    if stem.len() <= MAX_STEM {
+        return stem;
+    }
+    format!("{:08x}-{}", crc32fast::hash(name.as_bytes()), &stem[stem.len() - (MAX_STEM - 9)..])
 }
+
+/// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
+const MAX_STEM: usize = 120;
 
 /// A small Markdown-to-HTML conversion for the report's own Markdown: headings, tables, lists,
 /// paragraphs and inline code. Images are skipped (the HTML has the figures inline).
@@ -875,5 +886,15 @@ mod tests {
     fn csv_fields_with_commas_quotes_or_line_breaks_are_quoted() {
         assert_eq!(csv_field("stop"), "stop");
         assert_eq!(csv_field("my,\"odd\"\nmission"), "\"my,\"\"odd\"\"\nmission\"");
+    }
+
+    #[test]
+    fn file_stems_are_plain_and_short_enough_for_any_file_system() {
+        assert_eq!(file_stem("stop"), "stop");
+        assert_eq!(file_stem("../my missions/stop.toml"), "---my-missions-stop-toml");
+        let deep = format!("{}/stop.toml", "very-long-folder/".repeat(20));
+        let stem = file_stem(&deep);
+        assert!(stem.len() == MAX_STEM && stem.ends_with("-stop-toml"), "{stem}");
+        assert_ne!(stem, file_stem(&deep.replacen("very", "vary", 1)), "the checksum tells long names apart");
     }
 }
