@@ -18,6 +18,9 @@ use sim_hal::Mission;
 /// Most steps a tracking file may hold (a day of control steps).
 pub const MAX_STEPS: usize = 864_000;
 
+/// The largest coordinate a tracked position may have: ten times the largest arena.
+const MAX_POSITION_M: f64 = 1000.0;
+
 /// Per-step positions read from a tracking file, robots in id order.
 pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
@@ -55,6 +58,12 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
             bail!("{}: robot {robot} is not a robot id (0 to 255)", at());
         }
         let p = Vector2::new(real(fields[2], "x_m")?, real(fields[3], "y_m")?);
+        if p.x.abs().max(p.y.abs()) > MAX_POSITION_M {
+            bail!("{}: position ({:e}, {:e}) m is beyond any arena (at most {MAX_POSITION_M} m)", at(), p.x, p.y);
+        }
+        if let Some(h) = fields.get(4) {
+            real(h, "heading_rad")?;
+        }
         if steps.len() < step {
             steps.resize(step, Vec::new());
         }
@@ -74,6 +83,9 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         .into_iter()
         .enumerate()
         .map(|(s, row)| {
+            if row.is_empty() {
+                bail!("{origin}: step {} lists no robot (steps run from 1 without gaps)", s + 1);
+            }
             if row.len() != robots || row.iter().any(Option::is_none) {
                 bail!("{origin}: step {} does not list every robot 0..{robots}", s + 1);
             }
@@ -153,6 +165,35 @@ mod tests {
         assert!(e.contains("beyond the 864000 steps"), "{e}");
         let e = read("step,robot,x_m,y_m\n1,4294967295,0.1,0.2\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("not a robot id"), "{e}");
+        // Found by a hostile-input probe: gaps were reported as missing robots, absurd positions
+        // and a NaN heading were scored.
+        let e = read(
+            "step,robot,x_m,y_m
+3,0,0.1,0.2
+",
+            "t.csv",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("step 1 lists no robot (steps run from 1 without gaps)"), "{e}");
+        let e = read(
+            "step,robot,x_m,y_m
+1,0,1e300,0.2
+",
+            "t.csv",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("line 2: position (1e300, 2e-1) m is beyond any arena"), "{e}");
+        let e = read(
+            "step,robot,x_m,y_m,heading_rad
+1,0,0.1,0.2,NaN
+",
+            "t.csv",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("line 2: heading_rad `NaN` is not a number"), "{e}");
     }
 
     #[test]
