@@ -167,33 +167,14 @@ mod tests {
         assert!(e.contains("not a robot id"), "{e}");
         // Found by a hostile-input probe: gaps were reported as missing robots, absurd positions
         // and a NaN heading were scored.
-        let e = read(
-            "step,robot,x_m,y_m
-3,0,0.1,0.2
-",
-            "t.csv",
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("step 1 lists no robot (steps run from 1 without gaps)"), "{e}");
-        let e = read(
-            "step,robot,x_m,y_m
-1,0,1e300,0.2
-",
-            "t.csv",
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("line 2: position (1e300, 2e-1) m is beyond any arena"), "{e}");
-        let e = read(
-            "step,robot,x_m,y_m,heading_rad
-1,0,0.1,0.2,NaN
-",
-            "t.csv",
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("line 2: heading_rad `NaN` is not a number"), "{e}");
+        for (text, needle) in [
+            ("step,robot,x_m,y_m\n3,0,0.1,0.2\n", "step 1 lists no robot (steps run from 1 without gaps)"),
+            ("step,robot,x_m,y_m\n1,0,1e300,0.2\n", "line 2: position (1e300, 2e-1) m is beyond any arena"),
+            ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,NaN\n", "line 2: heading_rad `NaN` is not a number"),
+        ] {
+            let e = read(text, "t.csv").unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        }
     }
 
     #[test]
