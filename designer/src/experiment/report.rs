@@ -118,6 +118,9 @@ pub struct MissionSection {
     /// Per model, when the experiment scored the paper's designs (`experiment --paper`): each
     /// method's designs against the paper's of the same method, on the same runs.
     pub versus_paper: Vec<(String, Table)>,
+    /// Per model after the first, when the paper's designs were scored: what each design loses
+    /// from the first model (the design model) to it, ours against the paper's.
+    pub transfer: Vec<(String, Table)>,
     /// Per model, when the paper's designs of two methods or more were scored: how often a
     /// study of a few designs per method would see the difference between the paper's groups
     /// (see [`power_table`]).
@@ -305,7 +308,14 @@ fn mission_section(
     } else {
         models.iter().map(|model| (model.clone(), power_table(&paper, model, designs))).collect()
     };
-    MissionSection { mission: mission.to_string(), groups, medians, tests, versus_paper, power }
+    // The reality gap: from the first model (the design model) to each other one.
+    let transfer = match models.split_first() {
+        Some((from, others)) if !paper.is_empty() => {
+            others.iter().map(|to| (to.clone(), transfer_versus_paper(results, &paper, mission, from, to))).collect()
+        }
+        _ => Vec::new(),
+    };
+    MissionSection { mission: mission.to_string(), groups, medians, tests, versus_paper, transfer, power }
 }
 
 /// Subsamples drawn per cell of a power table: the share is then known to about ±1 %.
@@ -345,17 +355,48 @@ fn power_table(paper: &[&PaperScores], model: &str, designs: usize) -> Table {
 /// The seed of the power tables' subsamples: fixed, so that a report depends on its data only.
 const POWER_SEED: u64 = 2020;
 
-/// Each method's designs against the paper's: both medians, the rank-sum p-value, and which
-/// group is better where p < 0.05.
+/// Each method's designs against the paper's under `model`: see [`ours_against_the_papers`].
 fn versus_paper(results: &[DesignResult], paper: &[&PaperScores], mission: &str, model: &str) -> Table {
+    ours_against_the_papers(paper, true, |p| (scores_of(results, p.method, mission, model), p.means(model)))
+}
+
+/// What each design loses from model `from` to model `to` (its mean score in `from` less its
+/// mean score in `to`), each method's designs against the paper's: the reality gap, where `to`
+/// stands for reality. A smaller loss is the better.
+fn transfer_versus_paper(
+    results: &[DesignResult],
+    paper: &[&PaperScores],
+    mission: &str,
+    from: &str,
+    to: &str,
+) -> Table {
+    let loss = |scores: &std::collections::BTreeMap<String, Vec<f64>>| {
+        Some(crate::experiment::mean_score(scores, from)? - crate::experiment::mean_score(scores, to)?)
+    };
+    ours_against_the_papers(paper, false, |p| {
+        let ours =
+            results.iter().filter(|r| r.method == p.method && r.mission == mission).filter_map(|r| loss(&r.scores));
+        (ours.collect(), p.designs.iter().filter_map(loss).collect())
+    })
+}
+
+/// One row per paper group: the method, the medians of our sample and the paper's (from
+/// `samples`), the two-sided rank-sum p-value, and which group is better where p < 0.05 (the
+/// higher median if `higher_is_better`, else the lower).
+fn ours_against_the_papers(
+    paper: &[&PaperScores],
+    higher_is_better: bool,
+    samples: impl Fn(&PaperScores) -> (Vec<f64>, Vec<f64>),
+) -> Table {
     let rows = paper
         .iter()
         .map(|p| {
-            let (ours, theirs) = (scores_of(results, p.method, mission, model), p.means(model));
+            let (ours, theirs) = samples(p);
             let test = match (Summary::of(&ours), Summary::of(&theirs)) {
                 (Some(a), Some(b)) => {
                     let t = rank_sum(&ours, &theirs);
-                    let better = if a.median >= b.median { "ours" } else { "the paper's" };
+                    let ours_better = (a.median >= b.median) == higher_is_better;
+                    let better = if ours_better { "ours" } else { "the paper's" };
                     if t.p_value < 0.05 { format!("{}* ({better})", p_text(t.p_value)) } else { p_text(t.p_value) }
                 }
                 _ => String::new(),
@@ -565,6 +606,14 @@ pub fn markdown(report: &Report) -> String {
             let _ = writeln!(
                 md,
                 "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):\n"
+            );
+            markdown_table(&mut md, table);
+        }
+        for (model, table) in &section.transfer {
+            let from = report.models.first().map_or("", String::as_str);
+            let _ = writeln!(
+                md,
+                "What each design loses from {from} to {model} (its mean score in {from} less its mean score in {model}; the smaller the better), against the paper's designs (two-sided rank-sum):\n"
             );
             markdown_table(&mut md, table);
         }
@@ -896,5 +945,35 @@ mod tests {
         let stem = file_stem(&deep);
         assert!(stem.len() == MAX_STEM && stem.ends_with("-stop-toml"), "{stem}");
         assert_ne!(stem, file_stem(&deep.replacen("very", "vary", 1)), "the checksum tells long names apart");
+    }
+
+    #[test]
+    fn the_reality_gap_compares_what_each_design_loses_smaller_being_better() {
+        // Ours lose 100 each from the design model to the pseudo-reality, the paper's 10 each.
+        let results: Vec<DesignResult> = (0..5)
+            .map(|k| {
+                let mut r = result(k, &[1000.0 + f64::from(k)]);
+                r.scores.insert("pseudo-reality".into(), vec![900.0 + f64::from(k)]);
+                r
+            })
+            .collect();
+        let runs =
+            |v: f64| BTreeMap::from([("design".to_string(), vec![v]), ("pseudo-reality".to_string(), vec![v - 10.0])]);
+        let paper = PaperScores {
+            mission: "stop".into(),
+            method: Method::Gianduja,
+            seed: 0,
+            designs: (0..14).map(|k| runs(2000.0 + f64::from(k) * 0.5)).collect(),
+        };
+        let models = ["design".to_string(), "pseudo-reality".to_string()];
+        let section = mission_section(&results, &[paper], &[Method::Gianduja], &models, "stop", 5);
+        assert_eq!(section.transfer.len(), 1, "one gap: design model to pseudo-reality");
+        let (model, table) = &section.transfer[0];
+        assert_eq!(model, "pseudo-reality");
+        assert_eq!(table.rows[0][..3], ["Gianduja", "100.0 (5)", "10.0 (14)"]);
+        assert!(table.rows[0][3].ends_with("* (the paper's)"), "the smaller loss is the better: {:?}", table.rows[0]);
+        // One model: no gap to show.
+        let section = mission_section(&results, &[], &[Method::Gianduja], &models[..1], "stop", 5);
+        assert!(section.transfer.is_empty());
     }
 }
