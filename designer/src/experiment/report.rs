@@ -123,7 +123,7 @@ pub struct MissionSection {
     pub transfer: Vec<(String, Table)>,
     /// Per model, when the paper's designs of two methods or more were scored: how often a
     /// study of a few designs per method would see the difference between the paper's groups
-    /// (see [`power_table`]).
+    /// (a share per pair of groups and number of designs, from subsamples of the paper's designs).
     pub power: Vec<(String, Table)>,
 }
 
