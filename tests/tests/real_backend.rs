@@ -39,6 +39,15 @@ fn run_fast<R: Robot + ?Sized>(
 
 /// A plausible robot's calibration; all packets taken every step, so that the real back end
 /// sees exactly the simulator's packets.
+/// The robot's settings against the emulated base. Waking the base up relies on it answering
+/// within `probe_wait` (a real dsPIC takes microseconds); the emulated base is a thread that a
+/// loaded machine can hold back for more than the default 100 ms, and a robot that sends one
+/// zero byte too many then leaves the base a byte out of step (seen once in the suite, with the
+/// machine at load 6). Half a second keeps the emulation's assumption true.
+fn settings() -> Settings {
+    Settings { probe_wait: Duration::from_millis(500), ..Settings::default() }
+}
+
 fn calibration() -> Calibration {
     let mut c = Calibration {
         proximity: Proximity { base: [50.0; 8], max: [3500.0; 8], disabled: [false; 8] },
@@ -164,7 +173,7 @@ fn the_real_back_end_moves_the_robot_as_the_simulated_back_end_does() {
             e.frames = dspic.received;
             e
         });
-        let robot = EpuckRobot::start(slave, Some(bus.clone()), cal.clone(), Settings::default()).unwrap();
+        let robot = EpuckRobot::start(slave, Some(bus.clone()), cal.clone(), settings()).unwrap();
         let mut robot = Recording { inner: robot, readings: vec![], commands: vec![] };
         let mut executor = Executor::new(&c, 0).unwrap();
         let options = RunOptions { period: Duration::from_millis(1), max_steps: Some(STEPS as u64) };
@@ -316,7 +325,7 @@ fn run_until_failure(fault: Fault, at: usize, ground_fails_from: Option<usize>) 
     let boards = bus.0.clone();
     std::thread::scope(|scope| {
         let base = scope.spawn(move || base_side(master, boards, fault, at));
-        let robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings::default()).unwrap();
+        let robot = EpuckRobot::start(slave, Some(bus), calibration(), settings()).unwrap();
         let mut robot = Recording { inner: robot, readings: vec![], commands: vec![] };
         let message = run_fast(&mut robot, Some(10_000)).expect_err("the run must fail").to_string();
         drop(robot);
@@ -387,7 +396,7 @@ fn a_panic_in_the_loop_still_stops_the_wheels_and_resets_the_base() {
     let frames = std::thread::scope(|scope| {
         let base = scope.spawn(move || base_side(master, boards, Fault::None, 0));
         let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-            let robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings::default()).unwrap();
+            let robot = EpuckRobot::start(slave, Some(bus), calibration(), settings()).unwrap();
             let _ = run_fast(&mut Bug(robot, 0), None);
         }));
         assert!(outcome.is_err());
@@ -426,7 +435,7 @@ fn a_base_left_anywhere_in_a_frame_is_brought_back_in_step() {
                 }
                 dspic.received
             });
-            let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
+            let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), settings()).unwrap();
             assert_eq!(robot.sense().unwrap().ground, [0.5; 3]);
             robot.act(&Command { left_m_s: 0.1, right_m_s: -0.1, broadcast: 0 }).unwrap();
             drop(robot);
@@ -480,7 +489,7 @@ fn a_board_that_loses_acknowledgements_corrupts_nothing() {
             dspic.drain(Duration::from_millis(300));
             sent
         });
-        let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), Settings::default()).unwrap();
+        let mut robot = EpuckRobot::start(slave, Some(bus), cal.clone(), settings()).unwrap();
         run_fast(&mut robot, Some(39)).expect("transient failures are retried");
         drop(robot);
         base.join().unwrap()
@@ -514,8 +523,7 @@ fn the_self_test_reports_what_the_boards_see_and_spins_each_wheel() {
     let boards = bus.0.clone();
     let (output, frames) = std::thread::scope(|scope| {
         let base = scope.spawn(move || base_side(master, boards, Fault::None, 0));
-        let mut robot =
-            EpuckRobot::start(slave, Some(bus), calibration(), Settings { id: 3, ..Settings::default() }).unwrap();
+        let mut robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings { id: 3, ..settings() }).unwrap();
         let mut out = Vec::new();
         hal::epuck::selftest::selftest(&mut robot, &mut out).unwrap();
         drop(robot);
