@@ -584,6 +584,14 @@ fn markdown_table(md: &mut String, t: &Table) {
     md.push('\n');
 }
 
+/// One table per model, each after its caption.
+fn captioned(md: &mut String, tables: &[(String, Table)], caption: impl Fn(&str) -> String) {
+    for (model, table) in tables {
+        let _ = writeln!(md, "{}\n", caption(model));
+        markdown_table(md, table);
+    }
+}
+
 /// The report as Markdown; its figures are the PNGs (and controller SVGs) in `figures/`.
 pub fn markdown(report: &Report) -> String {
     let mut md = String::new();
@@ -595,35 +603,25 @@ pub fn markdown(report: &Report) -> String {
         let _ = writeln!(md, "## {mission}\n");
         let _ = writeln!(md, "![{mission}](figures/boxplot-{}.png)\n", file_stem(mission));
         markdown_table(&mut md, &section.medians);
-        for (model, table) in &section.tests {
-            let _ = writeln!(
-                md,
-                "Wilcoxon rank-sum tests, {model} (two-sided; * = significant at 95 %, the better method named):\n"
-            );
-            markdown_table(&mut md, table);
-        }
-        for (model, table) in &section.versus_paper {
-            let _ = writeln!(
-                md,
-                "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):\n"
-            );
-            markdown_table(&mut md, table);
-        }
-        for (model, table) in &section.transfer {
-            let from = report.models.first().map_or("", String::as_str);
-            let _ = writeln!(
-                md,
-                "What each design loses from {from} to {model} (its mean score in {from} less its mean score in {model}; the smaller the better), against the paper's designs (two-sided rank-sum):\n"
-            );
-            markdown_table(&mut md, table);
-        }
-        for (model, table) in &section.power {
-            let _ = writeln!(
-                md,
-                "How often a study would see the paper's difference, {model}: the share of {POWER_DRAWS} studies, their designs drawn from the paper's without replacement, in which the first group is significantly better (p < 0.05):\n"
-            );
-            markdown_table(&mut md, table);
-        }
+        let from = report.models.first().map_or("", String::as_str);
+        captioned(&mut md, &section.tests, |model| {
+            format!("Wilcoxon rank-sum tests, {model} (two-sided; * = significant at 95 %, the better method named):")
+        });
+        captioned(&mut md, &section.versus_paper, |model| {
+            format!(
+                "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):"
+            )
+        });
+        captioned(&mut md, &section.transfer, |model| {
+            format!(
+                "What each design loses from {from} to {model} (its mean score in {from} less its mean score in {model}; the smaller the better), against the paper's designs (two-sided rank-sum):"
+            )
+        });
+        captioned(&mut md, &section.power, |model| {
+            format!(
+                "How often a study would see the paper's difference, {model}: the share of {POWER_DRAWS} studies, their designs drawn from the paper's without replacement, in which the first group is significantly better (p < 0.05):"
+            )
+        });
     }
     let _ = writeln!(md, "## Aggregate: Friedman test over missions\n");
     for a in &report.aggregates {
