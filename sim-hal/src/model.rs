@@ -143,9 +143,9 @@ impl SimulationModel {
     }
 
     fn check(&self) -> Result<(), String> {
-        // Upper bounds far beyond any real robot's, low enough that no value can carry a body out
-        // of the arena's numbers: a wheel's relative noise of 10 turns a robot at most about
-        // 4.5 rad in a step, and readings are clamped to [0, 1].
+        // Upper bounds far beyond any real robot's, low enough to keep every pose a finite,
+        // modest number: with a wheel's relative noise of 10, a one-sigma draw turns a robot
+        // about 4.5 rad in a step; readings are clamped to [0, 1] anyway.
         let bounded = [
             ("wheels.noise_std_dev", self.wheels.noise_std_dev, 10.0),
             ("proximity.noise_level", self.proximity.noise_level, 1.0),
