@@ -162,8 +162,13 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
             found: format!("kind {kind} ({})", if kind == 0 { "PFSM" } else { "network" }),
         });
     }
-    let (body, rest): (Body, &[u8]) = postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len])
-        .map_err(|e| BinaryError::Body(e.to_string()))?;
+    let (body, rest): (Body, &[u8]) =
+        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| {
+            BinaryError::Body(format!(
+                "{e} (the {body_len}-byte body has a correct checksum, so the file is intact but was \
+                 not written by this version of the format: re-export it with the gianduja that made it)"
+            ))
+        })?;
     if !rest.is_empty() {
         return Err(BinaryError::Body(format!("{} bytes left after the controller", rest.len())));
     }

@@ -195,6 +195,12 @@ pub struct Network {
     pub weights: Vec<f64>,
 }
 
+/// A number as an error shows it: as written at everyday sizes, in scientific notation beyond
+/// (a weight of `1e308` given by mistake does not print as three hundred digits).
+pub(crate) fn shown(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 || (1e-4..1e9).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") }
+}
+
 /// Bound of every network weight.
 pub const MAX_WEIGHT: f64 = 5.0;
 
@@ -205,7 +211,7 @@ pub enum ParamError {
     #[error("missing parameter `{}`", .0.automode())]
     Missing(Key),
     /// A value outside its domain.
-    #[error("parameter `{}` is {value}, expected {domain}", key.automode())]
+    #[error("parameter `{}` is {}, expected {domain}", key.automode(), shown(*value))]
     OutOfDomain {
         /// Which parameter.
         key: Key,

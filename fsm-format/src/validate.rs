@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use crate::controller::{Body, Controller, Gate, MAX_WEIGHT, Network, ParamError, Pfsm, Transition};
+use crate::controller::{Body, Controller, Gate, MAX_WEIGHT, Network, ParamError, Pfsm, Transition, shown};
 use crate::method::{Architecture, MAX_STATES, MAX_TRANSITIONS, Method};
 use crate::modules::{Key, ParamSpec};
 
@@ -102,7 +102,11 @@ fn check_values(method: Method, at: Location, specs: &[ParamSpec], values: &[(Ke
             None if value != 0.0 => {
                 return Err(Invalid::new(
                     at,
-                    format!("parameter `{}` is {value}, but {method} does not use it here (must be 0)", key.automode()),
+                    format!(
+                        "parameter `{}` is {}, but {method} does not use it here (must be 0)",
+                        key.automode(),
+                        shown(value)
+                    ),
                 ));
             }
             None => {}
@@ -204,7 +208,7 @@ fn validate_network(method: Method, network: &Network) -> Result<(), Invalid> {
         if !(w.is_finite() && w.abs() <= MAX_WEIGHT) {
             return Err(Invalid::new(
                 Location::Weight { output: k / inputs, input: k % inputs },
-                format!("is {w}, expected a number in [-{MAX_WEIGHT}, {MAX_WEIGHT}]"),
+                format!("is {}, expected a number in [-{MAX_WEIGHT}, {MAX_WEIGHT}]", shown(w)),
             ));
         }
     }

@@ -156,6 +156,15 @@ fn binary_refusals_say_why() {
     let mut longer = good.clone();
     longer.push(0);
     assert!(binary::decode(&longer).unwrap_err().to_string().contains("unexpected bytes"));
+    // An intact file (its checksum recomputed) whose body is not this format's: the error says
+    // that the file is not damaged but foreign, not only postcard's own words.
+    let mut foreign = good.clone();
+    let body_end = foreign.len() - 4;
+    foreign[12] = 0xff;
+    let crc = crc32fast::hash(&foreign[..body_end]);
+    foreign[body_end..].copy_from_slice(&crc.to_le_bytes());
+    let message = binary::decode(&foreign).unwrap_err().to_string();
+    assert!(message.contains("does not decode") && message.contains("correct checksum"), "{message}");
 }
 
 #[test]
@@ -172,6 +181,13 @@ fn text_refusals_name_the_field() {
     assert!(e.to_string().contains("unknown method `vanilla`"), "{e}");
     let e = text::parse("method = \"evocom\"\n[network]\nweights = [[1.0], [2.0], [3.0]]\n").unwrap_err();
     assert!(e.to_string().contains("row 0 has 1 weights, expected 30"), "{e}");
+    let row = |w: &str| format!("[{}]", vec![w; 30].join(", "));
+    let huge =
+        format!("method = \"evocom\"\n[network]\nweights = [{}, {}, {}]\n", row("1e308"), row("0.5"), row("0.5"));
+    let e = text::parse(&huge).unwrap_err();
+    assert!(e.to_string().contains("[output 0, input 0]: is 1e308, expected"), "{e}");
+    let e = text::parse("method = \"chocolate\"\n[[state]]\nbehaviour = \"stop\"\n[[state.transition]]\nto = 1\ncondition = \"fixed-probability\"\np = 1e300\n[[state]]\nbehaviour = \"stop\"\n").unwrap_err();
+    assert!(e.to_string().contains("`p` is 1e300, expected"), "{e}");
     let e = text::parse("method = \"chocolate\"\n[[state]]\nbehaviour = \"stop\"\n[[state.transition]]\nto = 0\ncondition = \"fixed-probability\"\np = 0.5\n").unwrap_err();
     assert!(e.to_string().contains("state 0, transition 0: goes to state 0"), "{e}");
 }

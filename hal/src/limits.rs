@@ -17,13 +17,30 @@ pub struct Refused {
     pub expected: String,
 }
 
+/// A number as an error message shows it: as written when it is of a size people write
+/// (`35.5`, `0.001`), in scientific notation beyond that (`1e308`, `2.5e-12`), so that a huge
+/// number given by mistake does not print as three hundred digits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let size = self.0.abs();
+        if !self.0.is_finite() || size == 0.0 || (1e-4..1e9).contains(&size) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 fn refuse(what: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> Refused {
     Refused { what: what.to_string(), value: value.to_string(), expected: expected.into() }
 }
 
 /// `v` if it is finite.
 pub fn finite(what: &str, v: f64) -> Result<f64, Refused> {
-    if v.is_finite() { Ok(v) } else { Err(refuse(what, v, "a finite number")) }
+    if v.is_finite() { Ok(v) } else { Err(refuse(what, Shown(v), "a finite number")) }
 }
 
 /// `v` if it is finite and in [lo, hi].
@@ -31,18 +48,18 @@ pub fn within(what: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Refused> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        Err(refuse(what, v, format!("a number from {lo} to {hi}")))
+        Err(refuse(what, Shown(v), format!("a number from {lo} to {hi}")))
     }
 }
 
 /// `v` if it is finite and above 0.
 pub fn positive(what: &str, v: f64) -> Result<f64, Refused> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(refuse(what, v, "a finite number above 0")) }
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(refuse(what, Shown(v), "a finite number above 0")) }
 }
 
 /// `v` if it is finite and at least 0.
 pub fn non_negative(what: &str, v: f64) -> Result<f64, Refused> {
-    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(refuse(what, v, "a finite number ≥ 0")) }
+    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(refuse(what, Shown(v), "a finite number ≥ 0")) }
 }
 
 /// `n` if it is from 1 to `max` (a count that sizes something).
@@ -55,7 +72,7 @@ pub fn seconds(what: &str, seconds: f64, min: f64, max: f64) -> Result<Duration,
     if seconds.is_finite() && seconds >= min && seconds <= max {
         Ok(Duration::from_secs_f64(seconds))
     } else {
-        Err(refuse(what, seconds, format!("a number of seconds from {min} to {max}")))
+        Err(refuse(what, Shown(seconds), format!("a number of seconds from {min} to {max}")))
     }
 }
 
@@ -83,5 +100,20 @@ mod tests {
         assert_eq!(seconds("t", 2.5, 0.001, 10.0), Ok(Duration::from_millis(2500)));
         let e = parse::<u64>("--runs", "many", "a whole number").unwrap_err().to_string();
         assert_eq!(e, "--runs is `many`, expected a whole number");
+        let e = within("p", 1e308, 0.0, 1.0).unwrap_err().to_string();
+        assert_eq!(e, "p is 1e308, expected a number from 0 to 1");
+    }
+
+    #[test]
+    fn numbers_of_everyday_size_are_shown_as_written_and_others_in_scientific_notation() {
+        let shown = |x: f64| Shown(x).to_string();
+        assert_eq!(shown(35.5), "35.5");
+        assert_eq!(shown(-0.001), "-0.001");
+        assert_eq!(shown(0.0), "0");
+        assert_eq!(shown(123_456_789.0), "123456789");
+        assert_eq!(shown(1e12), "1e12");
+        assert_eq!(shown(-2.5e-12), "-2.5e-12");
+        assert_eq!(shown(f64::NAN), "NaN");
+        assert_eq!(shown(f64::NEG_INFINITY), "-inf");
     }
 }

@@ -4,6 +4,7 @@
 
 use std::collections::BTreeMap;
 
+use hal::limits::Shown;
 use nalgebra::Vector2;
 use serde::Deserialize;
 
@@ -550,14 +551,17 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     }
     let apothem_m = f.arena.apothem_m.unwrap_or(DODECAGON_APOTHEM_M);
     if !(apothem_m.is_finite() && apothem_m > 0.2 && apothem_m <= 100.0) {
-        return Err(format!("arena.apothem_m is {apothem_m}, expected more than 0.2 m and at most 100 m"));
+        return Err(format!("arena.apothem_m is {}, expected more than 0.2 m and at most 100 m", Shown(apothem_m)));
     }
     if f.robots == 0 || f.robots > 200 {
         return Err(format!("robots = {}, expected 1 to 200", f.robots));
     }
     let steps = (f.duration_s * f64::from(hal::STEPS_PER_SECOND)).round();
     if !(1.0..=1e6).contains(&steps) {
-        return Err(format!("duration_s = {}, expected from 0.1 s (one control step) to 100000 s", f.duration_s));
+        return Err(format!(
+            "duration_s = {}, expected from 0.1 s (one control step) to 100000 s",
+            Shown(f.duration_s)
+        ));
     }
     let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
     if let Some((k, name)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {
@@ -635,7 +639,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         .iter()
         .map(|l| {
             if !(l.intensity.is_finite() && l.intensity >= 0.0) {
-                Err(format!("a light's intensity is {}, expected a finite number ≥ 0", l.intensity))
+                Err(format!("a light's intensity is {}, expected a finite number ≥ 0", Shown(l.intensity)))
             } else if !l.position_m.iter().all(|x| x.is_finite()) {
                 Err(format!("a light's position_m is {:?}, expected finite coordinates in metres", l.position_m))
             } else {
@@ -667,7 +671,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
                 StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
             };
             if !(b.range_m.is_finite() && b.range_m >= 0.0) {
-                return Err(format!("beacon.range_m is {}, expected a finite number ≥ 0", b.range_m));
+                return Err(format!("beacon.range_m is {}, expected a finite number ≥ 0", Shown(b.range_m)));
             }
             Some(Beacon {
                 position: point(b.position_m, "beacon.position_m")?,
@@ -828,7 +832,7 @@ fn objective(
             };
             let threshold_m = o.threshold_m.ok_or("objective kind \"stop\" needs threshold_m")?;
             if !(threshold_m.is_finite() && threshold_m > 0.0) {
-                return Err(format!("threshold_m = {threshold_m}, expected a finite number > 0"));
+                return Err(format!("threshold_m = {}, expected a finite number > 0", Shown(threshold_m)));
             }
             Ok(Objective::Stop {
                 constant: o.constant,

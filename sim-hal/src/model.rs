@@ -1,6 +1,7 @@
 //! Simulation models: noise levels, range-and-bearing settings and pseudo-reality perturbations,
 //! read from TOML files whose every value carries its unit.
 
+use hal::limits::Shown;
 use serde::Deserialize;
 
 use crate::SimError;
@@ -162,7 +163,7 @@ impl SimulationModel {
         if !(0.0..=1.0).contains(&self.rab.loss_probability) {
             return Err(format!(
                 "`rab.loss_probability` is {}, expected a probability in [0, 1]",
-                self.rab.loss_probability
+                Shown(self.rab.loss_probability)
             ));
         }
         let p = &self.perturbation;
@@ -170,7 +171,7 @@ impl SimulationModel {
             if let Some(w) = warp
                 && !(0.0..=1.0).contains(&w.max_alpha)
             {
-                return Err(format!("`perturbation.{name}.max_alpha` is {}, expected [0, 1]", w.max_alpha));
+                return Err(format!("`perturbation.{name}.max_alpha` is {}, expected [0, 1]", Shown(w.max_alpha)));
             }
         }
         let scale = |name: &str, m: Option<f64>| match m {
@@ -194,7 +195,7 @@ impl SimulationModel {
             if b.limit_deg > 180.0 {
                 return Err(format!(
                     "`perturbation.rab_bearing.limit_deg` is {}, expected at most 180 (half a turn)",
-                    b.limit_deg
+                    Shown(b.limit_deg)
                 ));
             }
         }

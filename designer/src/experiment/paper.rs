@@ -149,48 +149,52 @@ fn scores_file(layout: &Layout, mission: &str, method: Method) -> PathBuf {
 /// kept. `progress` hears of each group before it starts.
 pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl FnMut(&str)) -> Result<Vec<PaperScores>> {
     plan.check()?;
-    layout.adopt(plan)?;
-    let mut scored = Vec::new();
-    let mut kept = 0;
+    let mut groups = Vec::new();
     for (mission_index, mission) in plan.missions.iter().enumerate() {
         for &method in &plan.methods {
-            let file = scores_file(layout, mission, method);
             let group = of_mission(mission, method)?;
             if group.is_empty() {
                 tracing::warn!("the paper has no {} designs for {mission}", method.paper_name());
-                continue;
+            } else {
+                groups.push((mission_index, mission, method, group));
             }
-            if file.exists() {
-                read_scores_file(&file, plan, mission, method)?;
-                kept += 1;
-                continue;
-            }
-            progress(&format!("the paper's {} {} designs for {mission}", group.len(), method.paper_name()));
-            let mut designs = vec![BTreeMap::new(); group.len()];
-            for (m, model) in plan.models.iter().enumerate() {
-                let engine = Threads::new(Scenario::load(mission, model)?, threads);
-                for (k, d) in group.iter().enumerate() {
-                    let tasks: Vec<Task<'_>> = (0..plan.evaluations)
-                        .map(|e| Task {
-                            controller: &d.controller,
-                            run_seed: plan.evaluation_seed(mission_index, k as u32, m, e),
-                        })
-                        .collect();
-                    designs[k].insert(model.clone(), engine.scores(&tasks)?);
-                }
-            }
-            let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
-            std::fs::create_dir_all(file.parent().expect("in paper/"))?;
-            write_atomic(&file, serde_json::to_string_pretty(&scores)?.as_bytes())?;
-            scored.push(scores);
         }
     }
-    if scored.is_empty() && kept == 0 {
+    // Refused before the experiment's directory is made, so that a plan with nothing to score
+    // leaves nothing behind.
+    if groups.is_empty() {
         bail!(
             "the paper has no designs for any method and mission of this plan (it has Chocolate, \
              Gianduja and GiandujaE on aggregation, stop and decision; Gianduja2, 2E, 3 and 3E on the \
              three beacon missions)"
         );
+    }
+    layout.adopt(plan)?;
+    let mut scored = Vec::new();
+    for (mission_index, mission, method, group) in groups {
+        let file = scores_file(layout, mission, method);
+        if file.exists() {
+            read_scores_file(&file, plan, mission, method)?;
+            continue;
+        }
+        progress(&format!("the paper's {} {} designs for {mission}", group.len(), method.paper_name()));
+        let mut designs = vec![BTreeMap::new(); group.len()];
+        for (m, model) in plan.models.iter().enumerate() {
+            let engine = Threads::new(Scenario::load(mission, model)?, threads);
+            for (k, d) in group.iter().enumerate() {
+                let tasks: Vec<Task<'_>> = (0..plan.evaluations)
+                    .map(|e| Task {
+                        controller: &d.controller,
+                        run_seed: plan.evaluation_seed(mission_index, k as u32, m, e),
+                    })
+                    .collect();
+                designs[k].insert(model.clone(), engine.scores(&tasks)?);
+            }
+        }
+        let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
+        std::fs::create_dir_all(file.parent().expect("in paper/"))?;
+        write_atomic(&file, serde_json::to_string_pretty(&scores)?.as_bytes())?;
+        scored.push(scores);
     }
     Ok(scored)
 }
@@ -271,5 +275,20 @@ mod tests {
         std::fs::write(dir.join("plan.toml"), "name = \"p\"\nmethods = []\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n").unwrap();
         assert!(format!("{:#}", layout.plan().unwrap_err()).contains("`methods` is empty"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_plan_with_no_paper_designs_is_refused_before_its_directory_is_made() {
+        // Found by a hostile-input probe: the refusal came after the directory was made.
+        let dir = std::env::temp_dir().join(format!("gianduja-paper-none-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let plan = Plan::parse(
+            "name = \"p\"\nmethods = [\"evocom\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n",
+            "test",
+        )
+        .unwrap();
+        let e = format!("{:#}", score(&plan, &Layout { root: dir.clone() }, 1, |_| {}).unwrap_err());
+        assert!(e.contains("the paper has no designs for any method and mission of this plan"), "{e}");
+        assert!(!dir.exists(), "nothing is left behind");
     }
 }

@@ -739,14 +739,20 @@ pub fn report(dir: &Path) -> Result<Written> {
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
 /// (mission and model names may be paths).
 pub(crate) fn file_stem(name: &str) -> String {
-    let stem: String =
-        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' }).collect();
+    let plain = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
+    let stem: String = name.chars().map(|c| if plain(c) { c } else { '-' }).collect();
+    let checksum = crc32fast::hash(name.as_bytes());
     // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
     // keeps its end, where the file's own name is, and a checksum of the whole.
-    if stem.len() <= MAX_STEM {
+    if stem.len() > MAX_STEM {
+        return format!("{checksum:08x}-{}", &stem[stem.len() - (MAX_STEM - 9)..]);
+    }
+    // A built-in name and its `@` variant stay as they read (`stop-reference`); a path gets a
+    // checksum too, so that `a/b.toml`, `a-b.toml` and `a-b-toml` do not share a figure.
+    if name.chars().all(|c| plain(c) || c == '@') {
         return stem;
     }
-    format!("{:08x}-{}", crc32fast::hash(name.as_bytes()), &stem[stem.len() - (MAX_STEM - 9)..])
+    format!("{stem}-{:04x}", checksum & 0xffff)
 }
 
 /// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
@@ -938,7 +944,12 @@ mod tests {
     #[test]
     fn file_stems_are_plain_and_short_enough_for_any_file_system() {
         assert_eq!(file_stem("stop"), "stop");
-        assert_eq!(file_stem("../my missions/stop.toml"), "---my-missions-stop-toml");
+        assert_eq!(file_stem("stop@reference"), "stop-reference");
+        let path = file_stem("../my missions/stop.toml");
+        assert!(path.starts_with("---my-missions-stop-toml-") && path.len() == 24 + 5, "{path}");
+        let names = ["a/b.toml", "a-b.toml", "a-b-toml", "a.b.toml"];
+        let stems: std::collections::BTreeSet<String> = names.iter().map(|n| file_stem(n)).collect();
+        assert_eq!(stems.len(), names.len(), "names that differ only in punctuation keep apart: {stems:?}");
         let deep = format!("{}/stop.toml", "very-long-folder/".repeat(20));
         let stem = file_stem(&deep);
         assert!(stem.len() == MAX_STEM && stem.ends_with("-stop-toml"), "{stem}");

@@ -234,7 +234,7 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration)> {
         v => return Err(bad(&format!("version {v}, this build reads 1 and {JOURNAL_VERSION}"))),
     };
     if !(0.0..=MAX_WALL_S).contains(&earlier_s) {
-        return Err(bad(&format!("wall time {earlier_s} s, expected 0 to {MAX_WALL_S} s")));
+        return Err(bad(&format!("wall time {} s, expected 0 to {MAX_WALL_S} s", hal::limits::Shown(earlier_s))));
     }
     let earlier = Duration::from_secs_f64(earlier_s);
     Ok((checkpoint, earlier))

@@ -144,6 +144,11 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     if steps.is_empty() {
         bail!("{origin}: the trace has a header but no steps");
     }
+    if let Some(declared) = header["robots"].as_u64()
+        && steps[0].robots.len() as u64 != declared
+    {
+        bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
+    }
     let trace = Trace { mission, case, method, header, steps };
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
     Ok(trace)
@@ -598,6 +603,11 @@ mod tests {
         assert!(format!("{e:#}").contains("t.jsonl, line 2: a robot is [0.1], not [x, y"), "{e:#}");
         let e = read(&format!("{h}\n{{\"tick\": 1, \"robots\": 3}}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("line 2: no \"robots\" array"), "{e:#}");
+        let mut declared = header(1, case);
+        declared["robots"] = serde_json::json!(20);
+        let e =
+            read(&format!("{declared}\n{{\"tick\": 1, \"robots\": [[0.1, 0.2, 0.0, 0, \"stop\", 0]]}}\n"), "t.jsonl");
+        assert!(format!("{:#}", e.unwrap_err()).contains("line 2: 1 robots, the header says 20"));
         // Found by a hostile-input probe: a short beacon panicked (index out of bounds).
         for beacon in ["[]", "[0.1]", "[0.1, 0.2, 0, 4]"] {
             let line = format!("{{\"tick\": 1, \"robots\": [], \"beacon\": {beacon}}}");
