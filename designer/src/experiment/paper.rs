@@ -235,15 +235,19 @@ mod tests {
         }
     }
 
+    /// A plan of one method on one mission, seed 3, that scores each design once.
+    fn one_run_plan(method: &str, mission: &str) -> Plan {
+        let text = format!(
+            "name = \"p\"\nmethods = [\"{method}\"]\nmissions = [\"{mission}\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n"
+        );
+        Plan::parse(&text, "test").unwrap()
+    }
+
     #[test]
     fn paper_scores_are_kept_and_checked_against_the_plan() {
         let dir = std::env::temp_dir().join(format!("gianduja-paper-scores-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let plan = Plan::parse(
-            "name = \"p\"\nmethods = [\"gianduja\"]\nmissions = [\"stop@reference\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n",
-            "test",
-        )
-        .unwrap();
+        let plan = one_run_plan("gianduja", "stop@reference");
         let layout = Layout { root: dir.clone() };
         // `stop@reference` is STOP: the paper's 14 Gianduja designs, one run each.
         let scored = score(&plan, &layout, 1, |_| {}).unwrap();
@@ -282,11 +286,7 @@ mod tests {
         // Found by a hostile-input probe: the refusal came after the directory was made.
         let dir = std::env::temp_dir().join(format!("gianduja-paper-none-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let plan = Plan::parse(
-            "name = \"p\"\nmethods = [\"evocom\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n",
-            "test",
-        )
-        .unwrap();
+        let plan = one_run_plan("evocom", "stop");
         let e = format!("{:#}", score(&plan, &Layout { root: dir.clone() }, 1, |_| {}).unwrap_err());
         assert!(e.contains("the paper has no designs for any method and mission of this plan"), "{e}");
         assert!(!dir.exists(), "nothing is left behind");
