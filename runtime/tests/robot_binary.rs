@@ -36,6 +36,11 @@ fn explorer(dir: &Path) -> String {
 
 /// `run CONTROLLER --backend epuck --serial SERIAL --i2c none --id ID --calibration DIR`: a bare
 /// e-puck on an emulated base.
+///
+/// `--serial-wait 0.5`: while waking the base up, the robot sends a byte and waits this long for
+/// an answer before it sends the next. A real dsPIC answers in microseconds; the emulated base
+/// is a thread that a loaded machine can hold back beyond the default 0.1 s, and one byte too
+/// many leaves it a byte out of step (tests/tests/real_backend.rs had that flake).
 fn bare_epuck<'a>(controller: &'a str, serial: &'a str, id: &'a str, calibration: &'a Path) -> Vec<&'a str> {
     let calibration = calibration.to_str().unwrap();
     vec![
@@ -51,6 +56,8 @@ fn bare_epuck<'a>(controller: &'a str, serial: &'a str, id: &'a str, calibration
         id,
         "--calibration",
         calibration,
+        "--serial-wait",
+        "0.5",
     ]
 }
 
@@ -427,8 +434,19 @@ fn a_bare_epuck_is_told_why_and_tested_as_bare() {
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("broadcasts messages on the range-and-bearing board"), "{e}");
     let (master, _keep, path) = pty();
-    let child =
-        spawn(&["selftest", "--serial", &path, "--i2c", "none", "--id", "2", "--calibration", dir.to_str().unwrap()]);
+    let child = spawn(&[
+        "selftest",
+        "--serial",
+        &path,
+        "--serial-wait",
+        "0.5",
+        "--i2c",
+        "none",
+        "--id",
+        "2",
+        "--calibration",
+        dir.to_str().unwrap(),
+    ]);
     let frames = base(master, usize::MAX, |_| {}, true);
     let (out, _) = finish(child);
     let shown = text(&out.stdout);
@@ -446,7 +464,7 @@ fn stop_wheels_stops_a_base_left_turning() {
     // Issue 15, item 16: after SIGKILL the dsPIC keeps the last speeds; `stop-wheels` (which the
     // swarm supervisor runs when the runtime dies by a signal) wakes it, stops it and resets it.
     let (master, _keep, path) = pty();
-    let child = spawn(&["stop-wheels", "--serial", &path]);
+    let child = spawn(&["stop-wheels", "--serial", &path, "--serial-wait", "0.5"]);
     let frames = base(master, usize::MAX, |_| {}, true);
     let (out, waited) = finish(child);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -454,9 +472,12 @@ fn stop_wheels_stops_a_base_left_turning() {
     assert!(waited < Duration::from_secs(10), "{waited:?}");
     // Nobody there: a clear failure, not a hang.
     let (_master, _keep, path) = pty();
-    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path]).output().unwrap();
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.02"]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0"]).output().unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--serial-wait is 0, expected a number of seconds"), "{e}");
 }
 
 #[test]

@@ -9,6 +9,7 @@ pub(crate) use self::linux::{selftest, start, stop_wheels};
 #[cfg(target_os = "linux")]
 mod linux {
     use std::path::PathBuf;
+    use std::time::Duration;
 
     use fsm_format::Controller;
     use hal::epuck::calibration::Calibration;
@@ -56,8 +57,7 @@ mod linux {
             }
             path => Some(open_i2c(path).map_err(|e| failed(e.to_string()))?),
         };
-        let settings = Settings { id, ..Settings::default() };
-        EpuckRobot::start(serial, bus, calibration, settings)
+        EpuckRobot::start(serial, bus, calibration, settings(id, a.serial_wait))
             .map_err(|e| failed(format!("robot {id}: {e} (on {serial_path})")))
     }
 
@@ -97,11 +97,17 @@ mod linux {
         result.map_err(|e| failed(format!("self-test: {e}")))
     }
 
+    /// The link's settings for robot `id`, with `--serial-wait` if given.
+    fn settings(id: u8, serial_wait: Option<Duration>) -> Settings {
+        let defaults = Settings::default();
+        Settings { id, probe_wait: serial_wait.unwrap_or(defaults.probe_wait), ..defaults }
+    }
+
     /// `epuck-runtime stop-wheels`: the base stopped and reset, whatever a killed run left.
-    pub(crate) fn stop_wheels(serial: Option<&str>) -> Result<(), Failure> {
+    pub(crate) fn stop_wheels(serial: Option<&str>, serial_wait: Option<Duration>) -> Result<(), Failure> {
         let path = serial.unwrap_or(SERIAL_PORT);
         let port = open_serial(path).map_err(|e| failed(e.to_string()))?;
-        hal::epuck::stop_wheels(port, Settings::default())
+        hal::epuck::stop_wheels(port, settings(0, serial_wait))
             .map_err(|e| failed(format!("cannot stop the wheels on {path}: {e}")))?;
         crate::out(&format!("wheels stopped, base reset (on {path})\n"))
     }
@@ -124,7 +130,7 @@ mod elsewhere {
         Err(failed("selftest needs Linux (the Overo's serial port and I2C bus)"))
     }
 
-    pub(crate) fn stop_wheels(_: Option<&str>) -> Result<(), Failure> {
+    pub(crate) fn stop_wheels(_: Option<&str>, _: Option<std::time::Duration>) -> Result<(), Failure> {
         Err(failed("stop-wheels needs Linux (the Overo's serial port)"))
     }
 }

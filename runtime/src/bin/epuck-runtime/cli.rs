@@ -28,13 +28,16 @@ commands:
                                dead sensor from a wrong controller on the bench
       --calibration DIR        the robot's calibration files (default ~/gianduja/calibration)
       --serial PATH            the dsPIC base's serial port (default /dev/ttyS0)
+      --serial-wait SECONDS    how long to wait for the base's answer to each byte sent to
+                               wake it up (default 0.1; a dsPIC answers in microseconds)
       --i2c PATH|none          the extension boards' I2C bus (default /dev/i2c-3); `none` for a
                                bare e-puck, allowed for controllers that read no ground sensor,
                                hear nothing and send nothing
       --timeout SECONDS        longest wait for the simulator (sim backend; default 30)
   selftest                     read every sensor, show the LED colours, spin each wheel
-      [--serial PATH] [--i2c PATH|none] [--calibration DIR] [--id N]
-  stop-wheels [--serial PATH]  stop a base that a killed run left turning (wake-up, stop, reset)
+      [--serial PATH] [--serial-wait SECONDS] [--i2c PATH|none] [--calibration DIR] [--id N]
+  stop-wheels [--serial PATH] [--serial-wait SECONDS]
+                               stop a base that a killed run left turning (wake-up, stop, reset)
   --version                    print the runtime and controller format versions
 
   -v, -vv                      more diagnostics on stderr (info, debug); -q: errors only.
@@ -82,7 +85,7 @@ pub(crate) enum Cmd {
     Inspect { file: String, method: Option<Method> },
     Run(RunArgs),
     Selftest(BoardArgs),
-    StopWheels { serial: Option<String> },
+    StopWheels { serial: Option<String>, serial_wait: Option<Duration> },
     Version,
     Help,
 }
@@ -93,6 +96,8 @@ pub(crate) struct BoardArgs {
     pub(crate) id: Option<u8>,
     pub(crate) calibration: Option<PathBuf>,
     pub(crate) serial: Option<String>,
+    /// How long to wait for each answer while waking the base up (`--serial-wait`).
+    pub(crate) serial_wait: Option<Duration>,
     pub(crate) i2c: Option<String>,
 }
 
@@ -203,6 +208,11 @@ impl Flags {
                 Long("steps") => f.steps_log = Some(PathBuf::from(value(parser, "--steps")?)),
                 Long("calibration") => f.board.calibration = Some(value(parser, "--calibration")?.into()),
                 Long("serial") => f.board.serial = Some(value(parser, "--serial")?),
+                Long("serial-wait") => {
+                    let s: f64 = number(parser, "--serial-wait", "a number of seconds")?;
+                    f.board.serial_wait =
+                        Some(limits::seconds("--serial-wait", s, 0.001, 10.0).map_err(|e| usage(e.to_string()))?);
+                }
                 Long("i2c") => f.board.i2c = Some(value(parser, "--i2c")?),
                 Value(v) => f.words.push(v.into_string().map_err(|_| usage("arguments must be UTF-8"))?),
                 other => return Err(usage(other.unexpected().to_string())),
@@ -238,7 +248,7 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
         "verify" => Cmd::Verify { file: needs_file("verify")?, method },
         "inspect" => Cmd::Inspect { file: needs_file("inspect")?, method },
         "selftest" => Cmd::Selftest(board),
-        "stop-wheels" => Cmd::StopWheels { serial: board.serial },
+        "stop-wheels" => Cmd::StopWheels { serial: board.serial, serial_wait: board.serial_wait },
         "run" => {
             let backend = match backend.as_deref() {
                 Some("epuck") => Backend::Epuck,

@@ -92,7 +92,7 @@ fn dispatch(command: Cmd) -> Result<(), Failure> {
         }
         Cmd::Run(args) => mission::run(&args),
         Cmd::Selftest(args) => board::selftest(&args),
-        Cmd::StopWheels { serial } => board::stop_wheels(serial.as_deref()),
+        Cmd::StopWheels { serial, serial_wait } => board::stop_wheels(serial.as_deref(), serial_wait),
     }
 }
 
