@@ -162,15 +162,19 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
             found: format!("kind {kind} ({})", if kind == 0 { "PFSM" } else { "network" }),
         });
     }
+    // The checksum is right, so the file is intact: a body that does not decode was laid out by
+    // another program or build than this one, under the same version number.
+    let foreign = |what: String| {
+        BinaryError::Body(format!(
+            "{what} (the {body_len}-byte body has a correct checksum, so the file is intact, but it is \
+             not this build's layout of format version {version}: write it again from its .toml or \
+             AutoMoDe string with this gianduja)"
+        ))
+    };
     let (body, rest): (Body, &[u8]) =
-        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| {
-            BinaryError::Body(format!(
-                "{e} (the {body_len}-byte body has a correct checksum, so the file is intact but was \
-                 not written by this version of the format: re-export it with the gianduja that made it)"
-            ))
-        })?;
+        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| foreign(e.to_string()))?;
     if !rest.is_empty() {
-        return Err(BinaryError::Body(format!("{} bytes left after the controller", rest.len())));
+        return Err(foreign(format!("{} bytes left after the controller", rest.len())));
     }
     let controller = Controller { method, body };
     if kind_code(controller.architecture()) != kind {

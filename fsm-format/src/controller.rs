@@ -196,7 +196,8 @@ pub struct Network {
 }
 
 /// A number as an error shows it: as written at everyday sizes, in scientific notation beyond
-/// (a weight of `1e308` given by mistake does not print as three hundred digits).
+/// (a weight of `1e308` given by mistake does not print as three hundred digits). The same rule
+/// as `hal::limits::Shown`, which the other crates use; this crate does not depend on hal.
 pub(crate) fn shown(x: f64) -> String {
     if !x.is_finite() || x == 0.0 || (1e-4..1e9).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") }
 }

@@ -19,7 +19,8 @@ pub struct Refused {
 
 /// A number as an error message shows it: as written when it is of a size people write
 /// (`35.5`, `0.001`), in scientific notation beyond that (`1e308`, `2.5e-12`), so that a huge
-/// number given by mistake does not print as three hundred digits.
+/// number given by mistake does not print as three hundred digits. (fsm-format, which does not
+/// depend on this crate, has the same rule in `fsm_format::controller::shown`.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shown(pub f64);
 

@@ -38,7 +38,7 @@ fn explorer(dir: &Path) -> String {
 /// e-puck on an emulated base.
 ///
 /// `--serial-wait 0.5`: while waking the base up, the robot sends a byte and waits this long for
-/// an answer before it sends the next. A real dsPIC answers in microseconds; the emulated base
+/// an answer before it sends the next. A real dsPIC answers within milliseconds; the emulated base
 /// is a thread that a loaded machine can hold back beyond the default 0.1 s, and one byte too
 /// many leaves it a byte out of step (tests/tests/real_backend.rs had that flake).
 fn bare_epuck<'a>(controller: &'a str, serial: &'a str, id: &'a str, calibration: &'a Path) -> Vec<&'a str> {
@@ -472,9 +472,13 @@ fn stop_wheels_stops_a_base_left_turning() {
     assert!(waited < Duration::from_secs(10), "{waited:?}");
     // Nobody there: a clear failure, not a hang.
     let (_master, _keep, path) = pty();
-    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.02"]).output().unwrap();
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.01"]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
+    // The wait is a floor: 12 bytes 0.01 s apart take at least 0.12 s, and at least 1.2 s at the
+    // default 0.1 s, however loaded the machine.
+    let waited: f64 = e.split("after 12 bytes in ").nth(1).and_then(|t| t.split(' ').next()).unwrap().parse().unwrap();
+    assert!((0.1..1.2).contains(&waited), "the flag's wait was not used: {e}");
     let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0"]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--serial-wait is 0, expected a number of seconds"), "{e}");

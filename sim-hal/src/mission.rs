@@ -575,7 +575,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         if v.iter().all(|x| x.is_finite()) {
             Ok(Vector2::from(v))
         } else {
-            Err(format!("{what} is [{}, {}], expected finite coordinates in metres", v[0], v[1]))
+            Err(format!("{what} is [{}, {}], expected finite coordinates in metres", Shown(v[0]), Shown(v[1])))
         }
     };
     let find = |name: &str, what: &str| {
@@ -592,7 +592,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         }
         regions.push(if let Some(d) = &r.disc {
             if !(d.radius_m.is_finite() && d.radius_m > 0.0) {
-                return Err(format!("{what}: radius_m must be > 0 and finite, found {}", d.radius_m));
+                return Err(format!("{what}: radius_m must be > 0 and finite, found {}", Shown(d.radius_m)));
             }
             Region::Disc { center: point(d.center_m, &format!("{what}: center_m"))?, radius: d.radius_m }
         } else if let Some(h) = &r.half_plane {
@@ -603,7 +603,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             }
         } else if let Some(b) = &r.band {
             if !(b.width_m.is_finite() && b.width_m > 0.0) {
-                return Err(format!("{what}: width_m must be > 0 and finite, found {}", b.width_m));
+                return Err(format!("{what}: width_m must be > 0 and finite, found {}", Shown(b.width_m)));
             }
             Region::Band {
                 point: point(b.point_m, &format!("{what}: point_m"))?,
@@ -649,7 +649,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         .collect::<Result<Vec<_>, _>>()?;
     for (axis, [lo, hi]) in [("x_m", f.start.x_m), ("y_m", f.start.y_m)] {
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(format!("start.{axis} = [{lo}, {hi}], expected a finite range with lo < hi"));
+            return Err(format!("start.{axis} = [{}, {}], expected a finite range with lo < hi", Shown(lo), Shown(hi)));
         }
     }
     // The start area's point nearest the centre must be inside the arena's corners at least.
@@ -658,8 +658,12 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
     if gap >= corner {
         return Err(format!(
-            "start.x_m = {:?} and start.y_m = {:?} lie outside the arena: their nearest point is {gap:.3} m from the centre, the arena's corners {corner:.3} m",
-            f.start.x_m, f.start.y_m
+            "start.x_m = [{}, {}] and start.y_m = [{}, {}] lie outside the arena: their nearest point is {} m from the centre, the arena's corners {corner:.3} m",
+            Shown(f.start.x_m[0]),
+            Shown(f.start.x_m[1]),
+            Shown(f.start.y_m[0]),
+            Shown(f.start.y_m[1]),
+            Shown((gap * 1000.0).round() / 1000.0),
         ));
     }
     let beacon = match f.beacon {

@@ -157,7 +157,7 @@ impl SimulationModel {
         ];
         for (name, v, most) in bounded {
             if !(v.is_finite() && (0.0..=most).contains(&v)) {
-                return Err(format!("`{name}` is {v:e}, expected a number from 0 to {most}"));
+                return Err(format!("`{name}` is {}, expected a number from 0 to {most}", Shown(v)));
             }
         }
         if !(0.0..=1.0).contains(&self.rab.loss_probability) {

@@ -230,7 +230,7 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
         .is_ok()
     );
     let e = bad(&base.replace("x_m = [-0.8, 0.8]", "x_m = [50, 60]"));
-    assert!(e.contains("start.x_m = [50.0, 60.0]") && e.contains("lie outside the arena"), "{e}");
+    assert!(e.contains("start.x_m = [50, 60]") && e.contains("lie outside the arena"), "{e}");
     // A huge number given by mistake is shown in scientific notation, not as 300 digits.
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");

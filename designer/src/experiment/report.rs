@@ -741,18 +741,17 @@ pub fn report(dir: &Path) -> Result<Written> {
 pub(crate) fn file_stem(name: &str) -> String {
     let plain = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
     let stem: String = name.chars().map(|c| if plain(c) { c } else { '-' }).collect();
-    let checksum = crc32fast::hash(name.as_bytes());
-    // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
-    // keeps its end, where the file's own name is, and a checksum of the whole.
-    if stem.len() > MAX_STEM {
-        return format!("{checksum:08x}-{}", &stem[stem.len() - (MAX_STEM - 9)..]);
-    }
     // A built-in name and its `@` variant stay as they read (`stop-reference`); a path gets a
     // checksum too, so that `a/b.toml`, `a-b.toml` and `a-b-toml` do not share a figure.
-    if name.chars().all(|c| plain(c) || c == '@') {
+    let as_read = name.chars().all(|c| plain(c) || c == '@');
+    if as_read && stem.len() <= MAX_STEM {
         return stem;
     }
-    format!("{stem}-{:04x}", checksum & 0xffff)
+    let checksum = crc32fast::hash(name.as_bytes());
+    // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
+    // keeps its end, where the file's own name is.
+    let keep = stem.len().min(MAX_STEM - 9);
+    format!("{}-{checksum:08x}", &stem[stem.len() - keep..])
 }
 
 /// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
@@ -946,13 +945,17 @@ mod tests {
         assert_eq!(file_stem("stop"), "stop");
         assert_eq!(file_stem("stop@reference"), "stop-reference");
         let path = file_stem("../my missions/stop.toml");
-        assert!(path.starts_with("---my-missions-stop-toml-") && path.len() == 24 + 5, "{path}");
+        assert!(path.starts_with("---my-missions-stop-toml-") && path.len() == 24 + 9, "{path}");
+        for n in 100..=130 {
+            let stem = file_stem(&format!("{}.toml", "m".repeat(n)));
+            assert!(stem.len() <= MAX_STEM && stem.contains("-toml-"), "{n}: {stem}");
+        }
         let names = ["a/b.toml", "a-b.toml", "a-b-toml", "a.b.toml"];
         let stems: std::collections::BTreeSet<String> = names.iter().map(|n| file_stem(n)).collect();
         assert_eq!(stems.len(), names.len(), "names that differ only in punctuation keep apart: {stems:?}");
         let deep = format!("{}/stop.toml", "very-long-folder/".repeat(20));
         let stem = file_stem(&deep);
-        assert!(stem.len() == MAX_STEM && stem.ends_with("-stop-toml"), "{stem}");
+        assert!(stem.len() == MAX_STEM && stem[..MAX_STEM - 9].ends_with("-stop-toml"), "{stem}");
         assert_ne!(stem, file_stem(&deep.replacen("very", "vary", 1)), "the checksum tells long names apart");
     }
 

@@ -73,7 +73,8 @@ const MAX_COORDINATE_M: f64 = 10_000.0;
 
 /// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors). Every
 /// step must follow the one before (tick + 1) with the same robots and the same beacon presence,
-/// so that a step's index and its tick agree in the page and in the frames.
+/// so that a step's index and its tick agree in the page and in the frames, and the steps have as
+/// many robots as the header's `robots` says, when it says.
 pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let Some((h, first)) = lines.next() else { bail!("{origin}: empty trace") };
@@ -144,10 +145,16 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     if steps.is_empty() {
         bail!("{origin}: the trace has a header but no steps");
     }
-    if let Some(declared) = header["robots"].as_u64()
-        && steps[0].robots.len() as u64 != declared
-    {
-        bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
+    match &header["robots"] {
+        Value::Null => {}
+        declared => {
+            let Some(declared) = declared.as_u64() else {
+                bail!("{origin}, line {}: the header's robots is {declared}, not a count", h + 1);
+            };
+            if steps[0].robots.len() as u64 != declared {
+                bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
+            }
+        }
     }
     let trace = Trace { mission, case, method, header, steps };
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
@@ -608,6 +615,9 @@ mod tests {
         let e =
             read(&format!("{declared}\n{{\"tick\": 1, \"robots\": [[0.1, 0.2, 0.0, 0, \"stop\", 0]]}}\n"), "t.jsonl");
         assert!(format!("{:#}", e.unwrap_err()).contains("line 2: 1 robots, the header says 20"));
+        declared["robots"] = serde_json::json!("20");
+        let e = read(&format!("{declared}\n{{\"tick\": 1, \"robots\": []}}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("line 1: the header's robots is \"20\", not a count"), "{e:#}");
         // Found by a hostile-input probe: a short beacon panicked (index out of bounds).
         for beacon in ["[]", "[0.1]", "[0.1, 0.2, 0, 4]"] {
             let line = format!("{{\"tick\": 1, \"robots\": [], \"beacon\": {beacon}}}");

@@ -29,7 +29,7 @@ commands:
       --calibration DIR        the robot's calibration files (default ~/gianduja/calibration)
       --serial PATH            the dsPIC base's serial port (default /dev/ttyS0)
       --serial-wait SECONDS    how long to wait for the base's answer to each byte sent to
-                               wake it up (default 0.1; a dsPIC answers in microseconds)
+                               wake it up (default 0.1; a dsPIC answers within milliseconds)
       --i2c PATH|none          the extension boards' I2C bus (default /dev/i2c-3); `none` for a
                                bare e-puck, allowed for controllers that read no ground sensor,
                                hear nothing and send nothing
