@@ -45,6 +45,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Refuses, before any work starts, outputs that cannot be written or would destroy a file the
+/// command reads or writes: an output that is a directory or lies in a directory that does not
+/// exist, and an output that is one of the `inputs` or another output (`-o mission.toml`, or
+/// the same file for `--checkpoint` and `-o`). Each path comes with its role, which the error
+/// names. Inputs given by name (a built-in mission) are left out by the caller.
+pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    for &(what, path) in outputs {
+        if path.is_dir() {
+            bail!("{what} {} is a directory, not a file to write", path.display());
+        }
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!("{what} {}: the directory {} does not exist", path.display(), dir.display());
+        }
+    }
+    hal::host::distinct_files(outputs).map_err(|e| anyhow!(e))?;
+    for &input in inputs {
+        for &output in outputs {
+            hal::host::distinct_files(&[input, output]).map_err(|e| anyhow!(e))?;
+        }
+    }
+    Ok(())
+}
+
 /// Upper bounds on the files users hand us, so that a path to `/dev/zero` or a wrong file gives
 /// an error instead of filling the memory.
 pub mod limit {
@@ -158,6 +182,26 @@ mod tests {
         let all = controller_from_automode(Method::Chocolate, "--nstates 1 --s0 1", false, "test").unwrap();
         assert_eq!(unreachable_warning(&all, "y"), None);
         assert!(fsm_format::describe::describe(&c).contains("state 2 (unreachable: no transition leads here"));
+    }
+
+    #[test]
+    fn outputs_may_not_overwrite_inputs_or_each_other() {
+        let dir = std::env::temp_dir().join(format!("gianduja-outputs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mission = dir.join("m.toml");
+        std::fs::write(&mission, "x").unwrap();
+        let out = dir.join("c.gfsm");
+        let e = check_outputs(&[("the mission", &mission)], &[("-o", &mission)]).unwrap_err().to_string();
+        assert!(e.contains("the mission and -o are the same file"), "{e}");
+        let e = check_outputs(&[], &[("-o", &out), ("--checkpoint", &out)]).unwrap_err().to_string();
+        assert!(e.contains("-o and --checkpoint are the same file"), "{e}");
+        let e = check_outputs(&[], &[("-o", &dir)]).unwrap_err().to_string();
+        assert!(e.contains("is a directory"), "{e}");
+        let e = check_outputs(&[], &[("--log", &dir.join("no/such/run.log"))]).unwrap_err().to_string();
+        assert!(e.contains("does not exist"), "{e}");
+        // Two inputs may be one file; distinct outputs beside the inputs are fine.
+        assert!(check_outputs(&[("a", &mission), ("b", &mission)], &[("-o", &out), ("--log", &dir.join("l"))]).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -126,6 +126,23 @@ fn bad_requests_are_refused_before_any_work() {
     let corrupt = dir.join("c.checkpoint");
     std::fs::write(&corrupt, b"GDCKjunk").unwrap();
     fails(&["design", "--resume", corrupt.to_str().unwrap()], "not a usable design checkpoint");
+    // Found by a hostile-input probe: each of these ran, and destroyed a file or failed only at
+    // the end of the budget.
+    fn stop<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+        [&["design", "--mission", "stop", "--method", "chocolate"][..], extra].concat()
+    }
+    fails(&stop(&["-o", o, "--checkpoint", o]), "the controller (-o) and the checkpoint are the same file");
+    fails(&stop(&["-o", o, "--log", o]), "the controller (-o) and the log are the same file");
+    let mission = dir.join("m.toml");
+    std::fs::write(&mission, sim_hal::mission::BUILTIN[1].1).unwrap();
+    let m = mission.to_str().unwrap();
+    fails(
+        &["design", "--mission", m, "--method", "chocolate", "-o", m],
+        "the mission and the controller (-o) are the same file",
+    );
+    fails(&stop(&["-o", dir.to_str().unwrap()]), "is a directory");
+    fails(&stop(&["-o", dir.join("no/such/x.gfsm").to_str().unwrap()]), "does not exist");
+    assert_eq!(std::fs::read_to_string(&mission).unwrap(), sim_hal::mission::BUILTIN[1].1, "the mission is intact");
     assert!(!dir.join("x.gfsm").exists());
     let help = String::from_utf8(gianduja(&["design", "--help"]).stdout).unwrap();
     assert!(help.contains("Smallest budgets:") && help.contains("gianduja-e") && help.contains("1350"), "{help}");

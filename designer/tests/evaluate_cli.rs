@@ -121,6 +121,12 @@ fn traces_are_identical_on_repeats_and_end_on_the_runs_score() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && e.contains("name it .html"), "{e}");
     assert!(!Path::new(trace).exists(), "the trace was written before the refusal");
+    // A trace written over the controller it traces is refused before the runs.
+    let before = std::fs::read(&c).unwrap();
+    let out = gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "2", "--trace", &c]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("the controller and --trace are the same file"), "{e}");
+    assert_eq!(std::fs::read(&c).unwrap(), before);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -25,6 +25,36 @@ pub fn read_bounded_from(reader: impl Read, limit: u64) -> std::io::Result<Vec<u
     Ok(bytes)
 }
 
+/// Refuses two of `files` (each with the name of its role: "the controller", "--status") that
+/// are the same file, so that writing one does not destroy the other (a status file written
+/// over the controller it runs). Files that do not exist yet are compared by their directory
+/// and name; symbolic links and `./` detours are followed.
+pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
+    let resolved: Vec<Option<std::path::PathBuf>> = files.iter().map(|(_, p)| resolve(p)).collect();
+    for (i, a) in resolved.iter().enumerate() {
+        for (j, b) in resolved.iter().enumerate().skip(i + 1) {
+            if a.is_some() && a == b {
+                return Err(format!(
+                    "{} and {} are the same file, {}: writing one would destroy the other",
+                    files[i].0,
+                    files[j].0,
+                    files[j].1.display()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `path` made absolute with its links followed, or its directory's if it does not exist yet.
+fn resolve(path: &Path) -> Option<std::path::PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    Some(dir.canonicalize().ok()?.join(path.file_name()?))
+}
+
 /// The robot id in a hostname of the form `epuckNN` (AutoMoDe takes the characters after the
 /// fifth): `epuck07` → 7. `None` for other hostnames or numbers above 255.
 pub fn id_from_hostname(hostname: &str) -> Option<u8> {
@@ -66,6 +96,30 @@ mod tests {
         if Path::new("/dev/zero").exists() {
             assert!(read_bounded(Path::new("/dev/zero"), 1 << 16).is_err());
         }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_same_file_under_two_names_is_refused() {
+        let dir = std::env::temp_dir().join(format!("hal-host-same-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let controller = dir.join("c.gfsm");
+        std::fs::write(&controller, b"x").unwrap();
+        let detour = dir.join("sub").join("..").join("c.gfsm");
+        let e = distinct_files(&[("the controller", &controller), ("--status", &detour)]).unwrap_err();
+        assert!(e.starts_with("the controller and --status are the same file"), "{e}");
+        // Not there yet: compared by directory and name.
+        let log = dir.join("run.log");
+        assert!(distinct_files(&[("--steps", &log), ("--status", &dir.join("sub/../run.log"))]).is_err());
+        assert!(distinct_files(&[("the controller", &controller), ("--status", &log)]).is_ok());
+        #[cfg(unix)]
+        {
+            let link = dir.join("link.gfsm");
+            std::os::unix::fs::symlink(&controller, &link).unwrap();
+            assert!(distinct_files(&[("a", &controller), ("b", &link)]).is_err(), "a link is the file it names");
+        }
+        // A directory that does not exist resolves to nothing, and nothing is compared.
+        assert!(distinct_files(&[("a", Path::new("/no/such/x")), ("b", Path::new("/no/such/x"))]).is_ok());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -258,6 +258,31 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     assert!(out.status.code() == Some(2) && e.contains("more than a day away") && e.contains("milliseconds"), "{e}");
     let out = run(&["run", &controller, "--backend", "null", "--duration", "-1"]);
     assert_eq!(out.status.code(), Some(2));
+    // Found by a hostile-input probe: each of these ran, and lost a file or ignored a flag.
+    let before = std::fs::read(&controller).unwrap();
+    for flag in ["--status", "--steps"] {
+        let out = run(&["run", &controller, "--backend", "null", "--duration", "0.2", flag, &controller]);
+        let e = text(&out.stderr);
+        assert!(
+            out.status.code() == Some(2) && e.contains(&format!("the controller and {flag} are the same file")),
+            "{e}"
+        );
+    }
+    assert_eq!(std::fs::read(&controller).unwrap(), before, "the controller is intact");
+    let out = run(&["run", &controller, "--backend", "null", "--start-at", "1797623896"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("is it in seconds?"), "{e}");
+    let out = run(&["run", &controller, "--backend", "sim=127.0.0.1:9", "--status", "st.toml"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--status does not apply to --backend sim"), "{e}");
+    // A status path that is not a regular file is refused, not replaced (as root, a rename
+    // would have put a status file where a device node was).
+    let fifo = dir.join("fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let out = run(&["run", &controller, "--backend", "null", "--duration", "0.2", "--status", fifo.to_str().unwrap()]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(1) && e.contains("not a regular file"), "{e}");
+    assert!(std::os::unix::fs::FileTypeExt::is_fifo(&std::fs::metadata(&fifo).unwrap().file_type()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

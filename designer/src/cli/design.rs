@@ -101,6 +101,22 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     Ok((request, checkpoint, false))
 }
 
+/// Refuses a design whose controller, log or checkpoint could not be written at its end, or
+/// would be written over the mission, the model or each other (found by a hostile-input probe:
+/// `--checkpoint` equal to `-o` deleted the finished controller, `-o` a directory failed only
+/// after the whole budget).
+fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
+    let mut inputs = Vec::new();
+    for (what, name) in [("the mission", &request.mission), ("the model", &request.model)] {
+        if Path::new(name).is_file() {
+            inputs.push((what, Path::new(name)));
+        }
+    }
+    let mut outputs = vec![("the controller (-o)", request.output.as_path()), ("the checkpoint", checkpoint)];
+    outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
+    crate::files::check_outputs(&inputs, &outputs)
+}
+
 /// What is about to happen, and what a good score is on this mission.
 fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
     if let Some(m) = ranks {
@@ -133,6 +149,7 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
 
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = request(&a)?;
+    check_files(&request, &checkpoint)?;
     // Refuse bad requests before anything starts.
     let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
     if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst)) {

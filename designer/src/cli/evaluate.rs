@@ -86,6 +86,17 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
             super::replay::check_page_name(page)?;
         }
     }
+    let mut inputs = vec![("the controller", a.controller.as_path())];
+    for (what, name) in [("the mission", &a.mission), ("the model", &a.model)] {
+        if std::path::Path::new(name).is_file() {
+            inputs.push((what, std::path::Path::new(name)));
+        }
+    }
+    let outputs: Vec<(&str, &std::path::Path)> = [("--trace", &a.trace), ("--replay", &a.replay)]
+        .into_iter()
+        .filter_map(|(w, p)| Some((w, p.as_deref()?)))
+        .collect();
+    crate::files::check_outputs(&inputs, &outputs)?;
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {

@@ -15,10 +15,12 @@ commands:
   inspect FILE [--method M]    print the controller readably
   run FILE --backend BACKEND   run the controller
       --backend epuck          the real e-puck: dsPIC base on --serial, boards on --i2c
-      --backend sim=HOST:PORT  drive one robot of a `gianduja sim-serve` world, in lockstep
+      --backend sim=HOST:PORT  drive one robot of a `gianduja sim-serve` world, in lockstep;
+                               the simulator gives the id, seed and duration and records
+                               the run, so --id, --seed, --duration, --start-at, --status
+                               and --steps are refused there
       --backend null           no hardware: zero readings, commands dropped (dry run)
-      --seed S                 swarm seed: robot i draws from robot_seed(S, i) (default 0;
-                               the sim backend gets its seed from the simulator)
+      --seed S                 swarm seed: robot i draws from robot_seed(S, i) (default 0)
       --duration SECONDS       stop after this long (default: until SIGINT or SIGTERM)
       --id N                   robot id (default: NN of the hostname epuckNN; 0 for null)
       --start-at UNIX_TIME_MS  start the controller at this time, robot still until then
@@ -135,7 +137,7 @@ struct Flags {
     words: Vec<String>,
     method: Option<Method>,
     backend: Option<String>,
-    seed: u64,
+    seed: Option<u64>,
     /// Seconds.
     duration: Option<f64>,
     start_at_ms: Option<u64>,
@@ -154,7 +156,7 @@ impl Flags {
             words: Vec::new(),
             method: None,
             backend: None,
-            seed: 0,
+            seed: None,
             duration: None,
             start_at_ms: None,
             timeout: Duration::from_secs(30),
@@ -191,7 +193,7 @@ impl Flags {
                     )
                 }
                 Long("backend") => f.backend = Some(value(parser, "--backend")?),
-                Long("seed") => f.seed = number(parser, "--seed", "a whole number")?,
+                Long("seed") => f.seed = Some(number(parser, "--seed", "a whole number")?),
                 Long("duration") => {
                     let s: f64 = number(parser, "--duration", "a number of seconds")?;
                     f.duration =
@@ -259,12 +261,30 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                 }
                 None => return Err(usage("run needs --backend (epuck, sim=HOST:PORT or null)")),
             };
+            if let Backend::Sim(_) = backend {
+                // The simulator gives each robot its id, seed and duration, and keeps the
+                // account of the run: a flag here would be ignored without a word.
+                let given = [
+                    ("--id", board.id.is_some()),
+                    ("--seed", seed.is_some()),
+                    ("--duration", duration.is_some()),
+                    ("--start-at", start_at_ms.is_some()),
+                    ("--status", status.is_some()),
+                    ("--steps", steps_log.is_some()),
+                ];
+                if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
+                    return Err(usage(format!(
+                        "{flag} does not apply to --backend sim: the simulator (gianduja sim-serve) gives each \
+                         robot its id, seed and duration, and records the run"
+                    )));
+                }
+            }
             let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
             Cmd::Run(RunArgs {
                 file: needs_file("run")?,
                 method,
                 backend,
-                seed,
+                seed: seed.unwrap_or(0),
                 max_steps,
                 start_at_ms,
                 status,

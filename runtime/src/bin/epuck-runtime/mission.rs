@@ -88,12 +88,24 @@ impl Run {
         };
         if let Some(at) = a.start_at_ms {
             let now = unix_ms();
+            // 10¹² ms is September 2001: a smaller number is a time in seconds, or no time.
+            if at < 1_000_000_000_000 {
+                return Err(usage(format!(
+                    "--start-at {at} is before September 2001 in milliseconds (it is now {now}): is it in seconds?"
+                )));
+            }
             if at > now + MAX_START_DELAY.as_millis() as u64 {
                 return Err(usage(format!(
                     "--start-at {at} is more than a day away (it is now {now}): is it in milliseconds?"
                 )));
             }
         }
+        // A status file or step log written over the controller (or over each other) would
+        // destroy it.
+        let mut files: Vec<(&str, &std::path::Path)> = vec![("the controller", std::path::Path::new(&a.file))];
+        files.extend(a.status.as_deref().map(|p| ("--status", p)));
+        files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
+        hal::host::distinct_files(&files).map_err(usage)?;
         let steps_log = match &a.steps_log {
             Some(path) => Some(RefCell::new(
                 StepLog::create(path)

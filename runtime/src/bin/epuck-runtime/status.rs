@@ -147,8 +147,17 @@ impl Status {
         s
     }
 
-    /// Writes the file atomically (a temporary file next to it, then a rename).
+    /// Writes the file atomically (a temporary file next to it, then a rename). A path that
+    /// is there but is not a regular file (a directory, a device) is refused, not replaced.
     pub(crate) fn write(&self, path: &Path) -> std::io::Result<()> {
+        if let Ok(meta) = std::fs::metadata(path)
+            && !meta.is_file()
+        {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "it is not a regular file (a status file is replaced at every update)",
+            ));
+        }
         let tmp = path.with_extension("tmp");
         std::fs::write(&tmp, self.render())?;
         std::fs::rename(&tmp, path)
