@@ -86,3 +86,26 @@ fn irace_tunes_through_our_target_runner_and_its_best_configuration_imports() {
     assert!(evaluated.status.success() && score(&evaluated.stdout).is_finite());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_mission_file_named_relative_to_here_is_found_by_the_target_runner() {
+    // Found by a hostile-input probe: the export wrote `--mission 'm.toml'` and the target
+    // runner, run by irace inside the scenario directory, could not find it.
+    let dir = temp_dir("irace-relative");
+    std::fs::write(dir.join("m.toml"), sim_hal::mission::BUILTIN[1].1).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .current_dir(&dir)
+        .args(["irace", "export", "--method", "chocolate", "--mission", "m.toml", "--budget", "1350", "scenario"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("run: cd -- 'scenario' && irace"));
+    let cost = Command::new(dir.join("scenario/target-runner"))
+        .current_dir(dir.join("scenario"))
+        .args(["1", "1", "77", "12345", "--nstates", "1", "--s0", "0", "--rwm0", "5"])
+        .output()
+        .unwrap();
+    assert!(cost.status.success(), "{}", String::from_utf8_lossy(&cost.stderr));
+    assert!(String::from_utf8_lossy(&cost.stdout).trim().parse::<f64>().is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

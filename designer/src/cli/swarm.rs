@@ -64,11 +64,12 @@ pub(super) enum Swarm {
     Start {
         #[command(flatten)]
         which: Which,
-        /// Seconds from now to the common start (time for every robot to be reached).
-        #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0, value_parser = super::values::seconds)]
+        /// Seconds from now to the common start (time for every robot to be reached; at most a
+        /// day).
+        #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0, value_parser = super::values::start_delay)]
         delay_s: f64,
         /// Stop after this long (default: until `gianduja swarm stop`).
-        #[arg(long, value_name = "SECONDS", value_parser = super::values::seconds)]
+        #[arg(long, value_name = "SECONDS", value_parser = super::values::run_duration)]
         duration: Option<f64>,
         /// The swarm seed (robot i draws from robot_seed(S, i), as robot i of a simulated run).
         #[arg(long)]

@@ -49,15 +49,35 @@ pub(super) fn timeout(text: &str) -> Result<Duration, String> {
     limits::seconds("the value", s, 0.001, MAX_SECONDS).map_err(|e| e.to_string())
 }
 
-/// A delay or a duration in seconds: 0 to a week.
-pub(super) fn seconds(text: &str) -> Result<f64, String> {
+/// Seconds from `lo` to `hi`.
+fn seconds_within(text: &str, lo: f64, hi: f64) -> Result<f64, String> {
     let s: f64 = limits::parse("the value", text, "a number of seconds").map_err(|e| e.to_string())?;
-    limits::within("the value", s, 0.0, MAX_SECONDS).map_err(|e| e.to_string())
+    limits::within("the value", s, lo, hi).map_err(|e| e.to_string())
+}
+
+/// The delay to a swarm's start: 0 to a day, the furthest start a robot accepts
+/// (`epuck-runtime run --start-at`).
+pub(super) fn start_delay(text: &str) -> Result<f64, String> {
+    seconds_within(text, 0.0, 24.0 * 3600.0)
+}
+
+/// How long a robot runs: one control step (0.1 s) to a week, what the robot accepts
+/// (`epuck-runtime run --duration`).
+pub(super) fn run_duration(text: &str) -> Result<f64, String> {
+    seconds_within(text, 0.1, MAX_SECONDS)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_swarm_start_is_refused_where_the_robots_would_refuse_it() {
+        assert_eq!(start_delay("5"), Ok(5.0));
+        assert!(start_delay("100000").unwrap_err().contains("from 0 to 86400"));
+        assert!(run_duration("0").unwrap_err().contains("from 0.1 to"));
+        assert_eq!(run_duration("120"), Ok(120.0));
+    }
 
     #[test]
     fn absurd_numbers_are_refused_when_read() {
@@ -71,6 +91,6 @@ mod tests {
             assert!(timeout(bad).is_err(), "{bad}");
         }
         assert_eq!(timeout("2.5"), Ok(Duration::from_millis(2500)));
-        assert!(seconds("inf").is_err() && seconds("-5").is_err() && seconds("0") == Ok(0.0));
+        assert!(start_delay("inf").is_err() && start_delay("-5").is_err() && start_delay("0") == Ok(0.0));
     }
 }

@@ -163,12 +163,24 @@ async fn remote(
     }))
 }
 
-/// `text` with every control character but newlines and tabs shown as `\u{..}`, so that a
-/// robot's output cannot move the cursor or recolour the user's terminal.
+/// `text` with every control character but newlines and tabs, and every bidirectional-text
+/// override, shown as `\u{..}`, so that a robot's (or a program's) output cannot move the
+/// cursor, recolour the user's terminal, or show itself in another order than it is.
 pub fn printable(text: &str) -> String {
+    shown(text, |c| c == '\n' || c == '\t')
+}
+
+/// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
+/// so that a status file's message cannot add rows of its own.
+pub fn printable_line(text: &str) -> String {
+    shown(text, |_| false)
+}
+
+fn shown(text: &str, kept: impl Fn(char) -> bool) -> String {
+    let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
     text.chars()
         .flat_map(|c| {
-            if c.is_control() && c != '\n' && c != '\t' { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
+            if (c.is_control() || bidi(c)) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
         })
         .collect()
 }
@@ -441,7 +453,7 @@ async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Resul
         toml::from_str(&status).map_err(|e| Failed(printable(&format!("unreadable status file: {e}"))))?;
     // TOML escapes (`\u001b`) decode to control characters: make the values printable too.
     let get = |k: &str| {
-        printable(&table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default())
+        printable_line(&table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default())
     };
     let state = get("state");
     let shown = if !alive && (state == "running" || state == "waiting") {
@@ -553,6 +565,15 @@ mod tests {
         assert_eq!(cksum(b"abc"), "1219131554 3");
         assert_eq!(cksum(b"123456789"), "930766865 9");
         assert_eq!(cksum(&[0u8; 1000]), "2610763910 1000");
+    }
+
+    #[test]
+    fn text_from_robots_cannot_steer_the_terminal_or_add_rows() {
+        assert_eq!(printable("a\u{1b}[31mb\nc\td"), "a\\u{1b}[31mb\nc\td");
+        assert_eq!(printable("x\u{202e}yz"), "x\\u{202e}yz", "a right-to-left override");
+        let forged = "stalled\nepuck02  running";
+        assert_eq!(printable_line(forged), "stalled\\u{a}epuck02  running");
+        assert!(!printable_line("a\tb\r").contains(['\t', '\r']));
     }
 
     #[test]
