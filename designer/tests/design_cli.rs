@@ -148,3 +148,26 @@ fn bad_requests_are_refused_before_any_work() {
     assert!(help.contains("Smallest budgets:") && help.contains("gianduja-e") && help.contains("1350"), "{help}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
+    // Found by a hostile-input probe: the resumed design mixed the runs of two missions.
+    let dir = temp_dir("design-edited");
+    let mission = dir.join("m.toml");
+    let stop = sim_hal::mission::BUILTIN[1].1;
+    std::fs::write(&mission, stop).unwrap();
+    let out = dir.join("c.gfsm");
+    let args = ["design", "--mission", mission.to_str().unwrap(), "--method", "chocolate", "--budget", "1500"];
+    let cut = gianduja(&[&args[..], &["-o", out.to_str().unwrap(), "--stop-after", "300"]].concat());
+    assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    std::fs::write(&mission, stop.replace("robots = 20", "robots = 3")).unwrap();
+    let checkpoint = dir.join("c.gfsm.checkpoint");
+    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&resumed.stderr);
+    assert!(!resumed.status.success() && e.contains("has changed since checkpoint"), "{e}");
+    // Restored, it resumes.
+    std::fs::write(&mission, stop).unwrap();
+    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -189,8 +189,9 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
 
 const MAGIC: &[u8; 4] = b"GDCK";
 /// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
-/// version 1 files, without it, still resume.
-const JOURNAL_VERSION: u32 = 2;
+/// version 3 appends a fingerprint of the mission and model files after that (u32, see
+/// [`inputs_fingerprint`]). Version 1 and 2 files still resume.
+const JOURNAL_VERSION: u32 = 3;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
 /// overflow when this process's time is added.
@@ -217,7 +218,25 @@ pub fn read_checkpoint(path: &Path) -> Result<Request> {
     Ok(load_checkpoint(path)?.0.request)
 }
 
-fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration)> {
+/// A CRC-32 of what the design's mission and model say: the bytes of each that is a file, the
+/// name of each that is built in. A resumed design whose mission file was edited since its
+/// checkpoint would otherwise mix the runs of two missions without a word.
+fn inputs_fingerprint(request: &Request) -> u32 {
+    let mut hasher = crc32fast::Hasher::new();
+    for name in [&request.mission, &request.model] {
+        let path = Path::new(name);
+        let bytes = path.is_file().then(|| crate::files::read_bounded(path, crate::files::limit::CONFIG, "file").ok());
+        match bytes.flatten() {
+            Some(bytes) => hasher.update(&bytes),
+            None => hasher.update(name.as_bytes()),
+        }
+        hasher.update(&[0]);
+    }
+    hasher.finalize()
+}
+
+/// A checkpoint, the wall time it records, and the fingerprint of its inputs (version 3 on).
+fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
     let bytes = crate::files::read_bounded(path, crate::files::limit::DATA, "checkpoint")?;
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
     if bytes.len() < 8 || &bytes[..4] != MAGIC {
@@ -228,16 +247,20 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration)> {
         return Err(bad("checksum mismatch (corrupt or truncated)"));
     }
     let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(&e.to_string()))?;
-    let earlier_s = match checkpoint.version {
-        1 if rest.is_empty() => 0.0,
-        2 => postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?,
-        v => return Err(bad(&format!("version {v}, this build reads 1 and {JOURNAL_VERSION}"))),
+    let (earlier_s, fingerprint) = match checkpoint.version {
+        1 if rest.is_empty() => (0.0, None),
+        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?, None),
+        3 => {
+            let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(&e.to_string()))?;
+            (s, Some(f))
+        }
+        v => return Err(bad(&format!("version {v}, this build reads 1 to {JOURNAL_VERSION}"))),
     };
     if !(0.0..=MAX_WALL_S).contains(&earlier_s) {
         return Err(bad(&format!("wall time {} s, expected 0 to {MAX_WALL_S} s", hal::limits::Shown(earlier_s))));
     }
     let earlier = Duration::from_secs_f64(earlier_s);
-    Ok((checkpoint, earlier))
+    Ok((checkpoint, earlier, fingerprint))
 }
 
 struct Journal {
@@ -265,10 +288,20 @@ impl Journal {
             opened: Instant::now(),
         };
         if resume {
-            let (c, earlier) = load_checkpoint(&journal.path)?;
+            let (c, earlier, fingerprint) = load_checkpoint(&journal.path)?;
             journal.earlier = earlier;
             if !c.request.same_design(request) {
                 bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
+            }
+            if fingerprint.is_some_and(|f| f != inputs_fingerprint(request)) {
+                bail!(
+                    "the mission `{}` or the model `{}` has changed since checkpoint {} was written: the \
+                     resumed design would mix runs of both. Restore the file, or remove the checkpoint to \
+                     start over",
+                    request.mission,
+                    request.model,
+                    journal.path.display()
+                );
             }
             journal.known = c.evaluations.iter().map(|&(a, b, s)| ((a, b), s)).collect();
         }
@@ -285,7 +318,8 @@ impl Journal {
             request: self.request.clone(),
             evaluations,
         })?;
-        body.extend_from_slice(&postcard::to_allocvec(&(self.earlier + self.opened.elapsed()).as_secs_f64())?);
+        let wall_s = (self.earlier + self.opened.elapsed()).as_secs_f64();
+        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, inputs_fingerprint(&self.request)))?);
         write_atomic(&self.path, &framed(&body))?;
         self.last_save = Instant::now();
         Ok(())
