@@ -157,17 +157,29 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     let stop = sim_hal::mission::BUILTIN[1].1;
     std::fs::write(&mission, stop).unwrap();
     let out = dir.join("c.gfsm");
-    let args = ["design", "--mission", mission.to_str().unwrap(), "--method", "chocolate", "--budget", "1500"];
-    let cut = gianduja(&[&args[..], &["-o", out.to_str().unwrap(), "--stop-after", "300"]].concat());
+    // Begun with paths relative to its directory.
+    let cut = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .current_dir(&dir)
+        .args(["design", "--mission", "m.toml", "--method", "chocolate", "--budget", "1500"])
+        .args(["-o", "c.gfsm", "--stop-after", "300"])
+        .output()
+        .unwrap();
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
     std::fs::write(&mission, stop.replace("robots = 20", "robots = 3")).unwrap();
     let checkpoint = dir.join("c.gfsm.checkpoint");
     let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&resumed.stderr);
     assert!(!resumed.status.success() && e.contains("has changed since checkpoint"), "{e}");
-    // Restored, it resumes.
+    // Restored, it resumes, from another directory too: the controller goes where the design
+    // began, not into the directory it was resumed from.
     std::fs::write(&mission, stop).unwrap();
-    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    std::fs::create_dir_all(dir.join("other")).unwrap();
+    let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .current_dir(dir.join("other"))
+        .args(["design", "--resume", "../c.gfsm.checkpoint"])
+        .output()
+        .unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert!(out.exists() && !dir.join("other/c.gfsm").exists() && !checkpoint.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

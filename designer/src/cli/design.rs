@@ -83,21 +83,39 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     if let Some(path) = &a.resume {
         return Ok((design::read_checkpoint(path)?, path.clone(), true));
     }
-    let output = a.output.clone().expect("required without --resume");
+    // Absolute, so that `design --resume` from another directory writes where the design began
+    // (the checkpoint keeps these paths).
+    let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
+    let output = absolute(a.output.as_deref().expect("required without --resume"))?;
     let request = Request {
-        mission: a.mission.clone().expect("required without --resume"),
+        mission: {
+            let mission = a.mission.clone().expect("required without --resume");
+            match Path::new(&mission).is_file() {
+                true => absolute(Path::new(&mission))?.to_string_lossy().into_owned(),
+                false => mission,
+            }
+        },
         method: a.method.expect("required without --resume"),
         budget: a.budget,
         seed: a.seed,
-        model: a.model.clone(),
+        model: match Path::new(&a.model).is_file() {
+            true => absolute(Path::new(&a.model))?.to_string_lossy().into_owned(),
+            false => a.model.clone(),
+        },
         optimizer: match a.optimizer {
             OptimizerArg::Method => Optimizer::Method,
             OptimizerArg::Random => Optimizer::Random,
         },
         output: output.clone(),
-        log: Some(a.log.clone().unwrap_or_else(|| appended(&output, ".log"))),
+        log: Some(match &a.log {
+            Some(log) => absolute(log)?,
+            None => appended(&output, ".log"),
+        }),
     };
-    let checkpoint = a.checkpoint.clone().unwrap_or_else(|| appended(&output, ".checkpoint"));
+    let checkpoint = match &a.checkpoint {
+        Some(c) => absolute(c)?,
+        None => appended(&output, ".checkpoint"),
+    };
     Ok((request, checkpoint, false))
 }
 
