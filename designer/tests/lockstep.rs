@@ -141,3 +141,34 @@ fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_signal_ends_a_simulated_robot_cleanly() {
+    // Found by a hostile-input probe: SIGTERM killed a sim-backend runtime with status 143 and
+    // no word, where a real robot's runtime stops and exits 0.
+    let dir = temp_dir("lockstep-signal");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
+    let mission = dir.join("one.toml");
+    let one = sim_hal::mission::BUILTIN[1]
+        .1
+        .replace("robots = 20", "robots = 1")
+        .replace("duration_s = 120", "duration_s = 100000");
+    std::fs::write(&mission, one).unwrap();
+    let (mut server, port) = serve(&["--mission", mission.to_str().unwrap()]);
+    let robot = Command::new(epuck_runtime())
+        .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A run of 10⁶ steps in lockstep lasts minutes; the robot is well inside it after two
+    // seconds (a signal before it installed its handlers would end it by default).
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(Command::new("kill").args(["-TERM", &robot.id().to_string()]).status().unwrap().success());
+    let out = robot.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"));
+    let _ = server.kill();
+    let _ = server.wait();
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -45,11 +45,19 @@ pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
 
 /// One robot of a `gianduja sim-serve` world: the simulator sets the pace.
 fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), Failure> {
+    // A signal ends this robot's part between steps, with exit status 0 as on a real robot.
+    crate::signals::install().map_err(failed)?;
     let mut robot = LockstepRobot::connect(address, a.timeout)
         .map_err(|e| failed(format!("cannot join the simulator at {address}: {e}")))?;
     let mut executor = Executor::new(controller, robot.id()).map_err(|e| failed(e.to_string()))?;
     let mut rng = generator(robot.controller_seed());
     loop {
+        if STOP.load(Ordering::SeqCst) {
+            return crate::out(&format!(
+                "robot {}: stopped by a signal; the simulator goes on without it\n",
+                robot.id()
+            ));
+        }
         match tick(&mut robot, &mut executor, &mut rng) {
             Ok(_) => {}
             Err(LinkError::Finished(score)) => {
