@@ -630,5 +630,17 @@ fn item_14_messages_say_what_happened_once() {
     refused(&out, "within 1.0 s");
     assert!(!stderr(&out).contains("os error"), "{}", stderr(&out));
     keep.join().unwrap();
+    // Another kind of server (here one answering as HTTP does) is named as such.
+    let web = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = web.local_addr().unwrap().port();
+    let keep = std::thread::spawn(move || {
+        let (mut connection, _) = web.accept().unwrap();
+        let _ = std::io::Write::write_all(&mut connection, b"HTTP/1.1 400 Bad Request\r\n\r\n");
+        std::thread::sleep(Duration::from_millis(500));
+    });
+    let out =
+        run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "5"]);
+    refused(&out, "does not speak the lockstep protocol; is it a `gianduja sim-serve`?");
+    keep.join().unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -143,7 +143,7 @@ fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
 }
 
 #[test]
-fn a_signal_ends_a_simulated_robot_cleanly() {
+fn a_signal_ends_a_simulated_robot_cleanly_and_a_robot_too_many_is_refused() {
     // Found by a hostile-input probe: SIGTERM killed a sim-backend runtime with status 143 and
     // no word, where a real robot's runtime stops and exits 0.
     let dir = temp_dir("lockstep-signal");
@@ -164,6 +164,13 @@ fn a_signal_ends_a_simulated_robot_cleanly() {
     // A run of 10⁶ steps in lockstep lasts minutes; the robot is well inside it after two
     // seconds (a signal before it installed its handlers would end it by default).
     std::thread::sleep(Duration::from_secs(2));
+    // A robot more than the world holds is told so at once, not left waiting for its timeout.
+    let late = Command::new(epuck_runtime())
+        .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "20"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&late.stderr);
+    assert!(late.status.code() == Some(1) && e.contains("the world is full: its 1 robots joined"), "{e}");
     assert!(Command::new("kill").args(["-TERM", &robot.id().to_string()]).status().unwrap().success());
     let out = robot.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));

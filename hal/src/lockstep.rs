@@ -180,7 +180,14 @@ impl LockstepRobot {
         let mut stream = TcpStream::connect(address)?;
         stream.set_nodelay(true)?;
         write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL })?;
-        match read_frame_by(&mut stream, Instant::now() + timeout)? {
+        let first = read_frame_by(&mut stream, Instant::now() + timeout).map_err(|e| match e {
+            // Another kind of server (HTTP answers `HTTP/1.1 ...`, which reads as a huge length).
+            LinkError::BadFrame(why) => LinkError::BadFrame(format!(
+                "{why}: {address} does not speak the lockstep protocol; is it a `gianduja sim-serve`?"
+            )),
+            e => e,
+        })?;
+        match first {
             ServerMessage::Welcome { robot_id, controller_seed, steps } => Ok(LockstepRobot {
                 stream,
                 timeout,

@@ -136,7 +136,11 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
     print!("{}", swarm::table(&rows));
     let failed = rows.iter().filter(|r| !r.ok).count();
     if failed > 0 {
-        bail!("{what}: {failed} of {} robots failed (see above); the others are done", rows.len());
+        if failed == rows.len() {
+            bail!("{what}: every robot failed ({failed}, see above)");
+        }
+        let others = if rows.len() - failed == 1 { "the other is done" } else { "the others are done" };
+        bail!("{what}: {failed} of {} robots failed (see above); {others}", rows.len());
     }
     Ok(())
 }

@@ -107,6 +107,24 @@ fn join(
     Ok(clients)
 }
 
+/// Tells a robot that connects once the run has begun that the world is full, instead of
+/// leaving it to wait for a welcome until its timeout. (The listener is non-blocking since
+/// [`join`].)
+fn refuse_latecomers(listener: &TcpListener, robots: usize, log: &mut impl Write) -> Result<()> {
+    while let Ok((mut stream, peer)) = listener.accept() {
+        let reason = format!("the world is full: its {robots} robots joined and the run has begun");
+        let setup = stream.set_nonblocking(false).and_then(|()| stream.set_write_timeout(Some(Duration::from_secs(1))));
+        let refused = setup.map_err(|e| e.to_string()).and_then(|()| {
+            write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() }).map_err(|e| e.to_string())
+        });
+        match refused {
+            Ok(()) => writeln!(log, "refused {peer}: {reason}")?,
+            Err(e) => writeln!(log, "refused {peer}: {e}")?,
+        }
+    }
+    Ok(())
+}
+
 /// Serves run `run` of evaluation seed `seed` of `scenario` on `listener`, reporting progress
 /// on `log`.
 pub fn serve(
@@ -153,6 +171,7 @@ pub fn serve(
         for (id, step, why) in failures.iter().filter(|(_, step, _)| *step == tick) {
             writeln!(log, "robot {id} failed at step {step}: {why}; it stands still from now on")?;
         }
+        refuse_latecomers(listener, robots, log)?;
     }
     let score = world.score();
     for c in clients.iter_mut().filter(|c| c.alive) {
