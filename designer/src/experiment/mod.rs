@@ -404,6 +404,18 @@ pub fn run(
         if layout.result(p).exists() {
             continue;
         }
+        std::fs::create_dir_all(layout.design_dir(p))?;
+        let _lock = match DesignLock::take(&layout.design_dir(p))? {
+            Ok(lock) => lock,
+            Err(holder) => {
+                tracing::warn!("design {} is being run by {holder}: left to it", p.id);
+                continue;
+            }
+        };
+        // Another process may have finished it between the two looks.
+        if layout.result(p).exists() {
+            continue;
+        }
         let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done) as f64);
         status.starting(p, done, todo.len(), eta);
         run_design(plan, layout, p, threads, interrupt, status.design())?;
@@ -411,6 +423,64 @@ pub fn run(
         ran += 1;
     }
     Ok(())
+}
+
+/// The claim of a process on a design it runs: `lock` in the design's directory, holding the
+/// process id and the host's name, removed when the design ends (or fails, or is interrupted).
+/// Two processes on one experiment directory (two terminals, two machines on a shared disk)
+/// so share its designs instead of both running each one.
+struct DesignLock {
+    path: PathBuf,
+}
+
+impl DesignLock {
+    /// Takes the lock of the design in `dir`, or says who holds it. A lock whose process is gone
+    /// (one of this host, no longer running: a process killed with SIGKILL) or that names no
+    /// process is taken over.
+    fn take(dir: &Path) -> Result<Result<DesignLock, String>> {
+        use std::io::Write as _;
+        let path = dir.join("lock");
+        let host = hal::host::hostname().unwrap_or_default().trim().to_string();
+        let me = format!("{} {host}\n", std::process::id());
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut file) => {
+                    file.write_all(me.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+                    return Ok(Ok(DesignLock { path }));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let mut words = holder.split_whitespace();
+                    let (pid, their_host) = (words.next().and_then(|w| w.parse::<u32>().ok()), words.next());
+                    let gone = match (pid, their_host) {
+                        (Some(pid), Some(h)) if h == host => !process_alive(pid),
+                        (Some(_), Some(_)) => false,
+                        _ => true,
+                    };
+                    if !gone {
+                        let (pid, h) = (pid.unwrap_or(0), their_host.unwrap_or(""));
+                        return Ok(Err(format!("process {pid} on {h} (if it is gone, remove {})", path.display())));
+                    }
+                    tracing::warn!("taking over {}: its process ({}) is gone", path.display(), holder.trim());
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
+            }
+        }
+        bail!("cannot take {}: other processes keep taking it", path.display())
+    }
+}
+
+impl Drop for DesignLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Whether process `pid` of this host runs (always true where /proc cannot tell).
+fn process_alive(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.join("self").exists() || proc.join(pid.to_string()).exists()
 }
 
 fn run_design(
@@ -479,4 +549,32 @@ pub fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<String> {
         out.push_str(&format!("{order},{},{},{},0,{}\n", p.id, p.method, p.mission, controller.display()));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over() {
+        let dir = std::env::temp_dir().join(format!("gianduja-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let first = DesignLock::take(&dir).unwrap().expect("free");
+        let held = DesignLock::take(&dir).unwrap().err().expect("held by this (living) process");
+        assert!(held.starts_with(&format!("process {} on ", std::process::id())), "{held}");
+        drop(first);
+        assert!(!dir.join("lock").exists(), "released when dropped");
+        // A claim of a process of this host that is gone, or an empty one, is taken over.
+        let host = hal::host::hostname().unwrap_or_default().trim().to_string();
+        for stale in [format!("4000000000 {host}\n"), String::new()] {
+            std::fs::write(dir.join("lock"), stale).unwrap();
+            let lock = DesignLock::take(&dir).unwrap().expect("taken over");
+            drop(lock);
+        }
+        // Another host's claim is left alone: nothing here can tell whether it still runs.
+        std::fs::write(dir.join("lock"), "12 some-other-host\n").unwrap();
+        let held = DesignLock::take(&dir).unwrap().err().expect("held elsewhere");
+        assert!(held.contains("process 12 on some-other-host") && held.contains("remove"), "{held}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
