@@ -154,16 +154,21 @@ fn a_signal_ends_a_simulated_robot_cleanly_and_a_robot_too_many_is_refused() {
         .replace("robots = 20", "robots = 1")
         .replace("duration_s = 120", "duration_s = 100000");
     std::fs::write(&mission, one).unwrap();
-    let (mut server, port) = serve(&["--mission", mission.to_str().unwrap()]);
+    let args = ["--mission", mission.to_str().unwrap(), "--join-timeout", "20", "--step-timeout", "30"];
+    let (mut server, port) = serve(&args);
+    // A connection that never says Hello, ahead of the robot: it is dropped after a short wait,
+    // not after the step timeout, which would use up the join timeout.
+    let _idle = TcpStream::connect(("127.0.0.1", port)).unwrap();
     let robot = Command::new(epuck_runtime())
         .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // A run of 10⁶ steps in lockstep lasts minutes; the robot is well inside it after two
-    // seconds (a signal before it installed its handlers would end it by default).
-    std::thread::sleep(Duration::from_secs(2));
+    // A run of 10⁶ steps in lockstep lasts minutes; the robot is well inside it after four
+    // seconds, two of them for the idle connection (a signal before the robot installed its
+    // handlers would end it by default).
+    std::thread::sleep(Duration::from_secs(4));
     // A robot more than the world holds is told so at once, not left waiting for its timeout.
     let late = Command::new(epuck_runtime())
         .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "20"])

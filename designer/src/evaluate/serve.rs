@@ -43,6 +43,9 @@ struct Client {
     alive: bool,
 }
 
+/// The longest a joining client may take to say Hello.
+const HELLO_WAIT: Duration = Duration::from_secs(2);
+
 /// Accepts the mission's robots, one Hello each, before the join deadline; refuses (and logs)
 /// clients that stall, trickle, reset or speak another protocol.
 fn join(
@@ -71,7 +74,9 @@ fn join(
                     continue;
                 }
                 let id = clients.len() as u8;
-                let by = deadline.min(Instant::now() + timeouts.step);
+                // A robot says Hello as soon as it connects: a connection that stays silent
+                // longer is not one, and must not hold the door for the robots behind it.
+                let by = deadline.min(Instant::now() + timeouts.step.min(HELLO_WAIT));
                 match read_frame_by::<ClientMessage>(&mut stream, by) {
                     Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
                         let welcome = ServerMessage::Welcome {

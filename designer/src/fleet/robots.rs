@@ -113,10 +113,6 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     if backend != "epuck" && backend != "null" {
         bail!("robot {name}: backend `{backend}` is not `epuck` or `null`");
     }
-    let id = match id.or_else(|| implied_id(&name, &host)) {
-        Some(id) => id,
-        None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
-    };
     let user = pick(&own.user, &defaults.user, "root");
     // The user and host go to ssh as arguments: one starting with `-` would be read as an
     // option (`-oProxyCommand=...`), and spaces, `@` or control characters have no business in
@@ -131,6 +127,10 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
             );
         }
     }
+    let id = match id.or_else(|| implied_id(&name, &host)) {
+        Some(id) => id,
+        None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
+    };
     Ok(RobotSpec {
         port: own.port.or(defaults.port).unwrap_or(22),
         user,
