@@ -73,6 +73,22 @@ enum Format {
     Csv,
 }
 
+/// Refuses a trace or replay page that would be written over the controller, the mission, the
+/// model or each other, or cannot be written, before any run.
+fn check_files(a: &Evaluate) -> Result<()> {
+    let mut inputs = vec![("the controller", a.controller.as_path())];
+    for (what, name) in [("the mission", &a.mission), ("the model", &a.model)] {
+        if std::path::Path::new(name).is_file() {
+            inputs.push((what, std::path::Path::new(name)));
+        }
+    }
+    let outputs: Vec<(&str, &std::path::Path)> = [("--trace", &a.trace), ("--replay", &a.replay)]
+        .into_iter()
+        .filter_map(|(w, p)| Some((w, p.as_deref()?)))
+        .collect();
+    crate::files::check_outputs(&inputs, &outputs)
+}
+
 pub(super) fn run(a: Evaluate) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
@@ -86,17 +102,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
             super::replay::check_page_name(page)?;
         }
     }
-    let mut inputs = vec![("the controller", a.controller.as_path())];
-    for (what, name) in [("the mission", &a.mission), ("the model", &a.model)] {
-        if std::path::Path::new(name).is_file() {
-            inputs.push((what, std::path::Path::new(name)));
-        }
-    }
-    let outputs: Vec<(&str, &std::path::Path)> = [("--trace", &a.trace), ("--replay", &a.replay)]
-        .into_iter()
-        .filter_map(|(w, p)| Some((w, p.as_deref()?)))
-        .collect();
-    crate::files::check_outputs(&inputs, &outputs)?;
+    check_files(&a)?;
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {
