@@ -156,7 +156,7 @@ pub fn compare(
         let scenario = Scenario::load(&format!("{}{}", entry.mission, sim_hal::mission::ARGOS_SUFFIX), "design")?;
         let ours = ours(&scenario, &entry.controller, &seeds, threads)?;
         let (argos_runs, cpu) = argos::evaluate(config, &entry.controller, &scenario.mission, &seeds, threads, warn)
-            .with_context(|| format!("{}: ARGoS3", entry.label))?;
+            .with_context(|| entry.label.clone())?;
         let argos = Scores {
             runs: argos_runs.into_iter().map(|r| (r.printed.score, r.printed.case)).collect(),
             cpu_per_run: cpu / runs.max(1) as u32,

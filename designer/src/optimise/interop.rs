@@ -93,6 +93,9 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
         }
     }
     let space = Space::of(e.method)?;
+    if dir.join("scenario.txt").exists() {
+        tracing::warn!("{} holds a scenario already: its files are replaced", dir.display());
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_atomic(&dir.join("parameters.txt"), parameters(&space).as_bytes())?;
     // irace seeds and instance names are integers below 2^31.
