@@ -27,7 +27,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             return Ok(());
         }
     }
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = hal::host::directory_of(path);
     let name = path.file_name().ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
     let tmp: PathBuf = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     let result = (|| {
@@ -49,24 +49,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// command reads or writes: an output that is a directory or lies in a directory that does not
 /// exist, and an output that is one of the `inputs` or another output (`-o mission.toml`, or
 /// the same file for `--checkpoint` and `-o`). Each path comes with its role, which the error
-/// names. Inputs given by name (a built-in mission) are left out by the caller.
+/// names. An input that is no file (a built-in mission's name, `stop`) is left out.
 pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     for &(what, path) in outputs {
         if path.is_dir() {
             bail!("{what} {} is a directory, not a file to write", path.display());
         }
-        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let dir = hal::host::directory_of(path);
         if !dir.is_dir() {
             bail!("{what} {}: the directory {} does not exist", path.display(), dir.display());
         }
     }
     hal::host::distinct_files(outputs).map_err(|e| anyhow!(e))?;
-    for &input in inputs {
+    for &input in inputs.iter().filter(|(_, p)| p.is_file()) {
         for &output in outputs {
             hal::host::distinct_files(&[input, output]).map_err(|e| anyhow!(e))?;
         }
     }
     Ok(())
+}
+
+/// `name` made absolute if it names a file (a mission or model file), else as it is (a built-in
+/// name): for a process that runs elsewhere or later (irace's target runner, a resumed design).
+pub fn absolute_if_file(name: &str) -> Result<String> {
+    if !Path::new(name).is_file() {
+        return Ok(name.to_string());
+    }
+    let path = std::path::absolute(name).with_context(|| format!("locating {name}"))?;
+    path.to_str().map(str::to_string).with_context(|| format!("{}: not UTF-8", path.display()))
 }
 
 /// Upper bounds on the files users hand us, so that a path to `/dev/zero` or a wrong file gives

@@ -51,8 +51,12 @@ fn resolve(path: &Path) -> Option<std::path::PathBuf> {
     if let Ok(p) = path.canonicalize() {
         return Some(p);
     }
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    Some(dir.canonicalize().ok()?.join(path.file_name()?))
+    Some(directory_of(path).canonicalize().ok()?.join(path.file_name()?))
+}
+
+/// The directory a file `path` is in: its parent, or `.` for a bare file name.
+pub fn directory_of(path: &Path) -> &Path {
+    path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// The robot id in a hostname of the form `epuckNN` (AutoMoDe takes the characters after the

@@ -88,20 +88,11 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
     let output = absolute(a.output.as_deref().expect("required without --resume"))?;
     let request = Request {
-        mission: {
-            let mission = a.mission.clone().expect("required without --resume");
-            match Path::new(&mission).is_file() {
-                true => absolute(Path::new(&mission))?.to_string_lossy().into_owned(),
-                false => mission,
-            }
-        },
+        mission: crate::files::absolute_if_file(a.mission.as_deref().expect("required without --resume"))?,
         method: a.method.expect("required without --resume"),
         budget: a.budget,
         seed: a.seed,
-        model: match Path::new(&a.model).is_file() {
-            true => absolute(Path::new(&a.model))?.to_string_lossy().into_owned(),
-            false => a.model.clone(),
-        },
+        model: crate::files::absolute_if_file(&a.model)?,
         optimizer: match a.optimizer {
             OptimizerArg::Method => Optimizer::Method,
             OptimizerArg::Random => Optimizer::Random,
@@ -124,12 +115,7 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
 /// `--checkpoint` equal to `-o` deleted the finished controller, `-o` a directory failed only
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
-    let mut inputs = Vec::new();
-    for (what, name) in [("the mission", &request.mission), ("the model", &request.model)] {
-        if Path::new(name).is_file() {
-            inputs.push((what, Path::new(name)));
-        }
-    }
+    let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
     let mut outputs = vec![("the controller (-o)", request.output.as_path()), ("the checkpoint", checkpoint)];
     outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
     crate::files::check_outputs(&inputs, &outputs)

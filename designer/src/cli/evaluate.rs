@@ -76,12 +76,11 @@ enum Format {
 /// Refuses a trace or replay page that would be written over the controller, the mission, the
 /// model or each other, or cannot be written, before any run.
 fn check_files(a: &Evaluate) -> Result<()> {
-    let mut inputs = vec![("the controller", a.controller.as_path())];
-    for (what, name) in [("the mission", &a.mission), ("the model", &a.model)] {
-        if std::path::Path::new(name).is_file() {
-            inputs.push((what, std::path::Path::new(name)));
-        }
-    }
+    let inputs = [
+        ("the controller", a.controller.as_path()),
+        ("the mission", std::path::Path::new(&a.mission)),
+        ("the model", std::path::Path::new(&a.model)),
+    ];
     let outputs: Vec<(&str, &std::path::Path)> = [("--trace", &a.trace), ("--replay", &a.replay)]
         .into_iter()
         .filter_map(|(w, p)| Some((w, p.as_deref()?)))

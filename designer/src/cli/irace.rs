@@ -45,14 +45,8 @@ pub(super) fn run(command: Irace) -> Result<()> {
             crate::evaluate::scenario::Scenario::load(&mission, &model)?;
             // irace runs the target runner inside `dir`: a mission or model file named
             // relative to here must be named absolutely there.
-            let absolute = |name: String| -> Result<String> {
-                if !std::path::Path::new(&name).is_file() {
-                    return Ok(name);
-                }
-                let path = std::fs::canonicalize(&name).with_context(|| format!("locating {name}"))?;
-                path.to_str().map(str::to_string).with_context(|| format!("{}: not UTF-8", path.display()))
-            };
-            let (mission, model) = (absolute(mission)?, absolute(model)?);
+            let mission = crate::files::absolute_if_file(&mission)?;
+            let model = crate::files::absolute_if_file(&model)?;
             let exe = std::env::current_exe().context("locating the gianduja binary")?;
             let e = Export { method, mission, model, budget, seed, parallel, instances };
             interop::export(&dir, &e, &exe)?;

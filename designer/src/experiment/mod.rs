@@ -491,8 +491,8 @@ fn run_design(
     interrupt: &AtomicBool,
     progress: &mut dyn Progress,
 ) -> Result<()> {
+    // The directory is made by `run`, which claims the design there first.
     let dir = layout.design_dir(p);
-    std::fs::create_dir_all(&dir)?;
     let checkpoint = dir.join("design.checkpoint");
     let request = Request {
         mission: p.mission.clone(),

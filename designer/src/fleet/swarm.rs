@@ -167,16 +167,17 @@ async fn remote(
 /// override, shown as `\u{..}`, so that a robot's (or a program's) output cannot move the
 /// cursor, recolour the user's terminal, or show itself in another order than it is.
 pub fn printable(text: &str) -> String {
-    shown(text, |c| c == '\n' || c == '\t')
+    escaped_except(text, |c| c == '\n' || c == '\t')
 }
 
 /// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
 /// so that a status file's message cannot add rows of its own.
 pub fn printable_line(text: &str) -> String {
-    shown(text, |_| false)
+    escaped_except(text, |_| false)
 }
 
-fn shown(text: &str, kept: impl Fn(char) -> bool) -> String {
+/// `text` with its control characters and bidi overrides escaped, but those `kept`.
+fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
     let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
     text.chars()
         .flat_map(|c| {

@@ -273,6 +273,9 @@ struct Journal {
     /// Wall time of the processes before this one, and when this one opened the journal.
     earlier: Duration,
     opened: Instant,
+    /// [`inputs_fingerprint`] of the request when the journal was opened, which every save
+    /// records: the files the design runs on, not any later edit of them.
+    fingerprint: u32,
 }
 
 impl Journal {
@@ -286,6 +289,7 @@ impl Journal {
             replayed: 0,
             earlier: Duration::ZERO,
             opened: Instant::now(),
+            fingerprint: inputs_fingerprint(request),
         };
         if resume {
             let (c, earlier, fingerprint) = load_checkpoint(&journal.path)?;
@@ -293,7 +297,7 @@ impl Journal {
             if !c.request.same_design(request) {
                 bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
             }
-            if fingerprint.is_some_and(|f| f != inputs_fingerprint(request)) {
+            if fingerprint.is_some_and(|f| f != journal.fingerprint) {
                 bail!(
                     "the mission `{}` or the model `{}` has changed since checkpoint {} was written: the \
                      resumed design would mix runs of both. Restore the file, or remove the checkpoint to \
@@ -319,7 +323,7 @@ impl Journal {
             evaluations,
         })?;
         let wall_s = (self.earlier + self.opened.elapsed()).as_secs_f64();
-        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, inputs_fingerprint(&self.request)))?);
+        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, self.fingerprint))?);
         write_atomic(&self.path, &framed(&body))?;
         self.last_save = Instant::now();
         Ok(())
