@@ -12,6 +12,8 @@
 //! [−12, 12] cm/s, then one output per message bit, set when above 0.5. The bits form the id
 //! h = Σ bit_p·2^p of the message broadcast (Table 3 of the paper).
 
+use std::sync::LazyLock;
+
 use fsm_format::{Method, Network};
 
 use crate::behaviours::{MAX_SPEED_CM_S, Wheels};
@@ -25,6 +27,27 @@ const MAX_INPUTS: usize = 40;
 /// z(x) = 1 − 2 / (1 + eˣ): 0 for no one, toward 1 for many.
 fn squash(x: f64) -> f64 {
     1.0 - 2.0 / (1.0 + x.exp())
+}
+
+/// [`squash`] of a count: from a table below 256 (the same values, computed once).
+fn squash_count(count: u32) -> f64 {
+    static TABLE: LazyLock<[f64; 256]> = LazyLock::new(|| std::array::from_fn(|k| squash(k as f64)));
+    match TABLE.get(count as usize) {
+        Some(&z) => z,
+        None => squash(f64::from(count)),
+    }
+}
+
+/// Whether the output 1 / (1 + e^(−s)) is above 0.5, without the exponential where the sign
+/// of `s` decides: e^(−s) ≥ 1 for s ≤ 0, and clearly below 1 from 1e−9 on.
+fn above_half(s: f64) -> bool {
+    if s <= 0.0 {
+        false
+    } else if s >= 1e-9 {
+        true
+    } else {
+        1.0 / (1.0 + (-s).exp()) > 0.5
+    }
 }
 
 /// The unit vectors the neighbour and message vectors are projected on.
@@ -99,7 +122,7 @@ impl NetworkExecutor {
         readings.proximity.iter().for_each(|&v| push(f64::from(v)));
         readings.light.iter().for_each(|&v| push(f64::from(v)));
         readings.ground.iter().for_each(|&v| push(ground_level(v)));
-        push(squash(f64::from(p.neighbours)));
+        push(squash_count(p.neighbours));
         self.axes.iter().for_each(|a| push(p.attraction.dot(*a)));
         let mut gamma = [0u32; 3];
         let mut big_gamma = [Vec2::ZERO; 3];
@@ -112,7 +135,7 @@ impl NetworkExecutor {
                 }
             }
         }
-        gamma[..self.bits].iter().for_each(|&g| push(squash(f64::from(g))));
+        gamma[..self.bits].iter().for_each(|&g| push(squash_count(g)));
         for v in &big_gamma[..self.bits] {
             self.axes.iter().for_each(|a| push(v.dot(*a)));
         }
@@ -125,14 +148,13 @@ impl NetworkExecutor {
         let mut x = [0.0; MAX_INPUTS];
         self.fill_inputs(readings, p, &mut x);
         let x = &x[..self.inputs];
-        let output = |o: usize| {
+        let sum = |o: usize| -> f64 {
             let row = &self.network.weights[o * self.inputs..(o + 1) * self.inputs];
-            let s: f64 = row.iter().zip(x).map(|(w, v)| w * v).sum();
-            1.0 / (1.0 + (-s).exp())
+            row.iter().zip(x).map(|(w, v)| w * v).sum()
         };
-        let speed = |o: f64| (2.0 * o - 1.0) * MAX_SPEED_CM_S;
-        let wheels = Wheels { left_cm_s: speed(output(0)), right_cm_s: speed(output(1)) };
-        let h = (0..self.bits).filter(|&bit| output(2 + bit) > 0.5).fold(0u8, |h, bit| h | (1 << bit));
+        let speed = |s: f64| (2.0 * (1.0 / (1.0 + (-s).exp())) - 1.0) * MAX_SPEED_CM_S;
+        let wheels = Wheels { left_cm_s: speed(sum(0)), right_cm_s: speed(sum(1)) };
+        let h = (0..self.bits).filter(|&bit| above_half(sum(2 + bit))).fold(0u8, |h, bit| h | (1 << bit));
         (wheels, h)
     }
 }
@@ -140,6 +162,22 @@ impl NetworkExecutor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shortcuts_give_what_the_exponentials_give() {
+        for count in [0, 1, 2, 7, 20, 255, 256, 300, 5000] {
+            assert_eq!(squash_count(count), squash(f64::from(count)), "{count}");
+        }
+        let sigmoid = |s: f64| 1.0 / (1.0 + (-s).exp()) > 0.5;
+        let mut values = vec![0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-9, -1e-9, 5.0, -5.0];
+        for k in 0..400 {
+            let tiny = 10f64.powf(-(k as f64) / 10.0);
+            values.extend([tiny, -tiny, f64::MIN_POSITIVE * tiny]);
+        }
+        for s in values {
+            assert_eq!(above_half(s), sigmoid(s), "{s:e}");
+        }
+    }
 
     #[test]
     fn the_names_follow_the_inputs() {

@@ -36,6 +36,8 @@ pub(super) struct Bodies {
     pub(super) clearance: Vec<f32x8>,
     /// The square of each lane's emission range, m² (−1 for padding).
     pub(super) range2: Vec<f32x8>,
+    /// Per chunk, the lanes that hold real bodies, as bits.
+    real: Vec<u32>,
     /// The beacon's index, if the mission has one.
     pub(super) beacon: Option<usize>,
     /// The largest emission range plus a body radius: only bodies this close to a receiver can
@@ -74,8 +76,7 @@ impl Bodies {
     /// The mask of real bodies in chunk `chunk`.
     #[inline(always)]
     pub(super) fn real(&self, chunk: usize) -> u32 {
-        let left = self.count.saturating_sub(chunk * LANES);
-        if left >= LANES { (1 << LANES) - 1 } else { (1 << left) - 1 }
+        self.real[chunk]
     }
 
     /// The bit of the beacon in chunk `chunk` (0 if it is not there, or there is none).
@@ -87,6 +88,8 @@ impl Bodies {
     /// Copies `poses` (with their heading sines and cosines) into the lanes.
     pub(super) fn update(&mut self, poses: &[Pose], turns: &[(f64, f64)], arena: &Arena<'_>) {
         let n = poses.len();
+        // What depends only on the bodies' number and kinds is set once per run.
+        let fresh = self.count != n || self.range2.is_empty();
         self.count = n;
         self.xs.clear();
         self.ys.clear();
@@ -119,7 +122,7 @@ impl Bodies {
                 nearest.fast_min(apothem - (x * n.x as f32 + y * n.y as f32))
             })
         }));
-        if self.range2.len() != chunks {
+        if fresh {
             // Ranges are fixed for the run: the robots' model range, the mission's beacon range.
             let robot = arena.model.rab.range_m;
             let beacon = arena.mission.beacon.as_ref().map_or(0.0, |b| b.range_m);
@@ -134,6 +137,12 @@ impl Bodies {
                         let r = range(c * LANES + l);
                         if r < 0.0 { -1.0 } else { (r * r) as f32 }
                     }))
+                })
+                .collect();
+            self.real = (0..chunks)
+                .map(|c| {
+                    let left = n.saturating_sub(c * LANES);
+                    if left >= LANES { (1 << LANES) - 1 } else { (1 << left) - 1 }
                 })
                 .collect();
             self.beacon = arena.mission.beacon.as_ref().map(|_| arena.robots);

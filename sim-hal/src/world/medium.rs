@@ -138,7 +138,17 @@ fn lost(key: StepKey, receiver: usize, chunk: usize, threshold: u32) -> u32 {
         _ => {
             let words = [key.bits(counter(receiver, 2 * chunk, 0)), key.bits(counter(receiver, 2 * chunk + 1, 0))];
             // Unsigned order through the signed comparison: flip the top bit of both sides.
-            let values = i16x8::new(std::array::from_fn(|l| ((words[l / 4] >> (16 * (l % 4))) as u16 ^ 0x8000) as i16));
+            let [a, b] = words.map(|w| w ^ 0x8000_8000_8000_8000);
+            let values = i16x8::new([
+                a as i16,
+                (a >> 16) as i16,
+                (a >> 32) as i16,
+                (a >> 48) as i16,
+                b as i16,
+                (b >> 16) as i16,
+                (b >> 32) as i16,
+                (b >> 48) as i16,
+            ]);
             let bound = i16x8::splat((threshold as u16 ^ 0x8000) as i16);
             values.cmp_lt(bound).move_mask() as u32
         }

@@ -218,6 +218,9 @@ impl SimRobot<'_> {
             ground: missing.ground & self.simulated.ground,
             packets: missing.packets & self.simulated.packets,
         };
+        if missing == Sensing::NONE {
+            return;
+        }
         let i = usize::from(self.id);
         let bit = |on: bool| u32::from(on) << (i % LANES);
         let lanes = [bit(missing.proximity), bit(missing.light), bit(missing.ground)];

@@ -32,7 +32,10 @@ impl World<'_> {
                 }
                 v
             };
-            let (noise_left, noise_right) = if sigma > 0.0 { key.normal_pair(counter(i, 0, 0)) } else { (0.0, 0.0) };
+            // Noise scales the speed: a stopped robot's draw would change nothing.
+            let moving = c.left_m_s != 0.0 || c.right_m_s != 0.0;
+            let (noise_left, noise_right) =
+                if sigma > 0.0 && moving { key.normal_pair(counter(i, 0, 0)) } else { (0.0, 0.0) };
             let left = wheel(c.left_m_s, 0, noise_left);
             let right = wheel(c.right_m_s, 1, noise_right);
             self.payloads[i] = c.broadcast;
@@ -103,12 +106,19 @@ impl World<'_> {
             if pose.position.norm_squared() <= limit * limit {
                 continue;
             }
+            // Two rounds (a corner pushes back along two faces); a round that corrects
+            // nothing would be followed by one that corrects nothing either.
             for _ in 0..2 {
+                let mut moved = false;
                 for n in &self.arena.faces {
                     let excess = n.dot(&pose.position) - limit;
                     if excess > 0.0 {
                         pose.position -= n * excess;
+                        moved = true;
                     }
+                }
+                if !moved {
+                    break;
                 }
             }
         }

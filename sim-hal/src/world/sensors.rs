@@ -174,13 +174,18 @@ fn blocked(
         let (ox, oy) = (f32x8::splat(bodies.xs[k]) - px, f32x8::splat(bodies.ys[k]) - py);
         let along = ox * ux + oy * uy;
         let across = oy * ux - ox * uy;
-        let enter = along - (radius * radius - across * across).fast_max(f32x8::ZERO).sqrt();
-        let hit = across.abs().cmp_lt(radius)
+        let beside = across.abs().cmp_lt(radius)
             & along.cmp_gt(-radius)
             & along.cmp_le(body_reach)
-            & (along - radius).cmp_le(horizontal)
-            & (enter.fast_max(f32x8::ZERO) * rise).cmp_lt(body_height);
-        hit_lanes |= mask(hit) & !own(k, chunk);
+            & (along - radius).cmp_le(horizontal);
+        // Most bodies are nowhere near the ray: the height test only for those that are.
+        let candidates = mask(beside) & !own(k, chunk) & !hit_lanes;
+        if candidates == 0 {
+            continue;
+        }
+        let enter = along - (radius * radius - across * across).fast_max(f32x8::ZERO).sqrt();
+        let hit = beside & (enter.fast_max(f32x8::ZERO) * rise).cmp_lt(body_height);
+        hit_lanes |= mask(hit) & candidates;
     }
     // Walls: the ray leaves the arena through an inner face at horizontal distance t; only
     // faces the ray reaches while still lower than the walls matter.
