@@ -95,13 +95,10 @@ pub mod limit {
 /// Refuses `path` unless its first byte that is not white space is `first`: a cheap look before
 /// reading a large file whole (a JSON Lines trace begins with `{`).
 pub fn check_starts_with(path: &Path, first: u8, what: &str) -> Result<()> {
-    use std::io::Read as _;
-    let mut head = [0u8; 4096];
-    let mut file = std::fs::File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
-    let n = file.read(&mut head).with_context(|| format!("cannot read {what} {}", path.display()))?;
-    match head[..n].iter().find(|b| !b.is_ascii_whitespace()) {
+    let head = head(path, what)?;
+    match head.iter().find(|b| !b.is_ascii_whitespace()) {
         Some(&b) if b == first => Ok(()),
-        None if n == 0 => bail!("{what} {} is empty", path.display()),
+        None if head.is_empty() => bail!("{what} {} is empty", path.display()),
         _ => bail!("{} is not a {what}: it does not begin with `{}`", path.display(), first as char),
     }
 }
@@ -112,10 +109,42 @@ pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     hal::host::read_bounded(path, limit).with_context(|| format!("cannot read {what} {}", path.display()))
 }
 
-/// [`read_bounded`] for text files.
+/// [`read_bounded`] for text files. A file whose first 4 KiB hold a NUL byte is refused before
+/// the rest is read: no text file has one, and `/dev/zero` or a binary file of gigabytes would
+/// otherwise be read up to the limit first.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
-    String::from_utf8(read_bounded(path, limit, what)?)
-        .map_err(|e| anyhow!("{what} {} is not UTF-8 text: {e}", path.display()))
+    let bytes = read_checked(path, limit, what, |head| {
+        if head.contains(&0) {
+            bail!("{what} {} is not a text file (it holds NUL bytes)", path.display());
+        }
+        Ok(())
+    })?;
+    String::from_utf8(bytes).map_err(|e| anyhow!("{what} {} is not UTF-8 text: {e}", path.display()))
+}
+
+/// Reads `path` as [`read_bounded`] does, in one pass (so that a pipe works too), letting
+/// `check` refuse the file from its first 4 KiB before the rest is read.
+pub fn read_checked(path: &Path, limit: u64, what: &str, check: impl FnOnce(&[u8]) -> Result<()>) -> Result<Vec<u8>> {
+    use std::io::Read as _;
+    let cannot = || format!("cannot read {what} {}", path.display());
+    let mut reader = std::fs::File::open(path).with_context(cannot)?.take(limit.saturating_add(1));
+    let mut bytes = Vec::new();
+    (&mut reader).take(4096).read_to_end(&mut bytes).with_context(cannot)?;
+    check(&bytes)?;
+    reader.read_to_end(&mut bytes).with_context(cannot)?;
+    if bytes.len() as u64 > limit {
+        bail!("{}: longer than {limit} bytes, more than such a file can be", cannot());
+    }
+    Ok(bytes)
+}
+
+/// The first 4 KiB of `path` (fewer if it is shorter).
+fn head(path: &Path, what: &str) -> Result<Vec<u8>> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let mut head = Vec::with_capacity(4096);
+    file.take(4096).read_to_end(&mut head).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    Ok(head)
 }
 
 /// The form of `path`, from its extension, or an error listing the known ones.

@@ -32,6 +32,18 @@
 //! | Slurm scripts ran their paths as shell code | `experiment_cli.rs::a_slurm_array_task_runs_one_design_and_the_merge_step_reports` |
 //! | a short beacon in a trace panicked `replay` | `designer/src/view/replay.rs::bad_traces_are_refused_naming_the_line` |
 //! | a huge objective constant or a start area beyond the walls failed late | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//!
+//! Found by a third probe (issue 13's session):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `controller show --svg`, `replay -o`, `convert` and `import` wrote over their own input | [`outputs_never_replace_the_file_they_read`] |
+//! | `/dev/zero` as a tracking file or a checkpoint was read up to 4 GiB first | [`binary_files_are_refused_from_their_first_bytes`] |
+//! | `epuck-runtime` took the last of a repeated option: `--backend null --backend epuck` ran the robot | [`repeated_runtime_options_are_refused`] |
+//! | `report` took results of another budget, seed or evaluation count, or of unknown models | [`reports_refuse_results_the_plan_would_not_have_written`] |
+//! | beacons that never speak, switch before they start or stand outside the arena; durations between steps; lists too long; a beacon start the mission cannot draw | [`missions_and_tracked_runs_that_cannot_be_are_refused`] |
+//! | `--engine argos` took a pseudo-reality renamed `design` for the design model | [`a_renamed_pseudo_reality_is_not_the_design_model_for_argos`] |
+//! | a trace cut short was replayed without a word; a header of 1e15 steps was taken | `designer/src/view/replay.rs::bad_traces_are_refused_naming_the_line` |
 
 mod common;
 
@@ -316,7 +328,8 @@ fn fabricated_experiment(dir: &Path, name: &str, models: &[&str]) -> PathBuf {
                 .map(|(k, m)| (m.to_string(), serde_json::json!([1000.0 * (id + k + 1) as f64])))
                 .collect();
             let result = serde_json::json!({
-                "id": id, "method": method, "mission": "stop", "index": index, "seed": id, "budget": 1000,
+                "id": id, "method": method, "mission": "stop", "index": index,
+                "seed": hal::rng::derive_seed(1, id as u64), "budget": 1000,
                 "controller": "controller.gfsm", "design_mean_score": 100.0, "scores": scores, "seconds": 1.0,
             });
             std::fs::write(d.join("result.json"), result.to_string()).unwrap();
@@ -642,5 +655,158 @@ fn item_14_messages_say_what_happened_once() {
         run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "5"]);
     refused(&out, "does not speak the lockstep protocol; is it a `gianduja sim-serve`?");
     keep.join().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn outputs_never_replace_the_file_they_read() {
+    let dir = temp_dir("hostile-same");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let before = std::fs::read(&controller).unwrap();
+    refused(&gianduja(&["controller", "show", &controller, "--svg", &controller]), "are the same file");
+    refused(&gianduja(&["controller", "convert", &controller, &controller]), "are the same file");
+    let string = write(&dir, "s.automode", &format!("# method: gianduja\n{EXPLORER}\n"));
+    refused(&gianduja(&["controller", "import", "--method", "gianduja", &string, "-o", &string]), "are the same file");
+    assert_eq!(std::fs::read(&controller).unwrap(), before, "the controller was written over");
+    let trace = dir.join("t.html");
+    let out = gianduja(&[
+        "evaluate",
+        &controller,
+        "--mission",
+        "stop",
+        "--runs",
+        "1",
+        "--threads",
+        "1",
+        "--trace",
+        dir.join("t.jsonl").to_str().unwrap(),
+    ]);
+    succeeded(&out);
+    std::fs::copy(dir.join("t.jsonl"), &trace).unwrap();
+    let text = std::fs::read(&trace).unwrap();
+    refused(&gianduja(&["replay", trace.to_str().unwrap(), "-o", trace.to_str().unwrap()]), "are the same file");
+    assert_eq!(std::fs::read(&trace).unwrap(), text, "the trace was written over");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn binary_files_are_refused_from_their_first_bytes() {
+    let dir = temp_dir("hostile-binary");
+    let nul = write(&dir, "nul.csv", "step,robot,x_m,y_m\n\0\0\0\n");
+    refused(&score_tracking(&nul), "not a text file");
+    if Path::new("/dev/zero").exists() {
+        let start = Instant::now();
+        refused(&score_tracking("/dev/zero"), "not a text file");
+        let checkpoint = dir.join("zero.checkpoint");
+        std::os::unix::fs::symlink("/dev/zero", &checkpoint).unwrap();
+        refused(&gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]), "wrong magic bytes");
+        // Read 4 KiB, not 4 GiB (which took seconds and as many gigabytes of memory).
+        assert!(start.elapsed() < Duration::from_secs(30), "{:?}", start.elapsed());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn repeated_runtime_options_are_refused() {
+    let dir = temp_dir("hostile-repeated");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let twice = |args: &[&str], needle: &str| {
+        let mut all = vec!["run", controller.as_str()];
+        all.extend_from_slice(args);
+        refused(&run(&runtime_bin(), &all), needle);
+    };
+    twice(&["--backend", "null", "--backend", "epuck", "--duration", "0.5"], "--backend is given more than once");
+    twice(&["--backend", "null", "--duration", "0.5", "--duration", "1"], "--duration is given more than once");
+    twice(&["--backend", "null", "--duration", "0.5", "-v", "-q"], "-v and -q cannot be used together");
+    // A single -q, and -vv, are still fine.
+    succeeded(&run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.2", "-q"]));
+    succeeded(&run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.2", "-vv"]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn reports_refuse_results_the_plan_would_not_have_written() {
+    let dir = temp_dir("hostile-results");
+    let root = fabricated_experiment(&dir, "edited", &["design"]);
+    let file = root.join("designs/0001-stop-chocolate-1/result.json");
+    let original = std::fs::read_to_string(&file).unwrap();
+    let edit = |change: &dyn Fn(&mut serde_json::Value)| {
+        let mut result: serde_json::Value = serde_json::from_str(&original).unwrap();
+        change(&mut result);
+        std::fs::write(&file, result.to_string()).unwrap();
+        gianduja(&["report", root.to_str().unwrap()])
+    };
+    refused(&edit(&|r| r["budget"] = 5.into()), "designed with 5 simulations, the plan says 1000");
+    refused(&edit(&|r| r["seed"] = 1.into()), "designed with seed 1");
+    refused(&edit(&|r| r["scores"]["design"] = serde_json::json!([1.0, 2.0])), "2 runs under `design`");
+    refused(&edit(&|r| r["scores"]["design"] = serde_json::json!([])), "0 runs under `design`");
+    refused(&edit(&|r| r["scores"] = serde_json::json!({})), "no scores under `design`");
+    refused(&edit(&|r| r["scores"]["<b>m</b>"] = serde_json::json!([1.0])), "a model the plan does not evaluate in");
+    refused(&edit(&|r| r["seconds"] = (-5.0).into()), "not a design's");
+    // Real-robot runs, imported later, may number anything but none.
+    succeeded(&edit(&|r| r["scores"]["real"] = serde_json::json!([1.0, 2.0, 3.0])));
+    refused(&edit(&|r| r["scores"]["real"] = serde_json::json!([])), "empty list of real-robot runs");
+    std::fs::write(&file, &original).unwrap();
+    succeeded(&gianduja(&["report", root.to_str().unwrap()]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn missions_and_tracked_runs_that_cannot_be_are_refused() {
+    let dir = temp_dir("hostile-impossible");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let beacon_stop = builtin("missions", "beacon-stop");
+    let beacon_decision = builtin("missions", "beacon-decision");
+    let stop = builtin("missions", "stop");
+    let missions = [
+        ("late", with_line(&beacon_stop, "duration_s", "duration_s = 50"), "the beacon would not speak"),
+        ("switch", with_line(&beacon_decision, "switch_step", "switch_step = 5000"), "beacon.switch_step = 5000"),
+        ("away", with_line(&beacon_stop, "position_m = [0.0, 0.5]", "position_m = [100.0, 0.5]"), "outside the arena"),
+        ("between", with_line(&stop, "duration_s", "duration_s = 0.15"), "a whole number of control steps"),
+        ("long", stop.replace("center_m = [0.6, 0.8]", "center_m = [0.6, 0.8, 0.5]"), "a list of 2 numbers"),
+    ];
+    for (name, text, needle) in missions {
+        let path = write(&dir, &format!("{name}.toml"), &text);
+        refused(&evaluate(&controller, &path, "design"), needle);
+    }
+    // A tracked run of a beacon mission whose beacon started where the mission never starts it,
+    // or a beacon start for a mission without a beacon.
+    let mut csv = String::from("step,robot,x_m,y_m\n");
+    for step in 1..=1200 {
+        for robot in 0..20 {
+            csv.push_str(&format!("{step},{robot},{},0.0\n", f64::from(robot) / 20.0 - 0.5));
+        }
+    }
+    let track = write(&dir, "track.csv", &csv);
+    let tracked = |mission: &str, start: &str| {
+        gianduja(&["score-tracking", "--mission", mission, "--case", "black", "--beacon-start", start, &track])
+    };
+    refused(&tracked("beacon-stop", "99999"), "outside the steps mission beacon-stop draws it from, 400 to 599");
+    refused(&tracked("beacon-stop", "0"), "400 to 599");
+    succeeded(&tracked("beacon-stop", "450"));
+    let out = gianduja(&["score-tracking", "--mission", "stop", "--beacon-start", "5", &track]);
+    refused(&out, "has no beacon");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_renamed_pseudo_reality_is_not_the_design_model_for_argos() {
+    let dir = temp_dir("hostile-renamed");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let renamed = with_line(&builtin("models", "pseudo-reality"), "name", "name = \"design\"");
+    let model = write(&dir, "renamed.toml", &renamed);
+    let out = gianduja(&[
+        "evaluate",
+        &controller,
+        "--mission",
+        "stop",
+        "--model",
+        &model,
+        "--engine",
+        "argos",
+        "--runs",
+        "1",
+    ]);
+    refused(&out, "the ARGoS3 engine runs the mission files' own model");
     std::fs::remove_dir_all(&dir).unwrap();
 }

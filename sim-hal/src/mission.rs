@@ -123,9 +123,22 @@ struct RegionFile {
     outside: Option<String>,
 }
 
+/// A list of exactly `N` values, for the fixed-size fields (a coordinate pair, a light's three
+/// coordinates): serde's arrays let a longer list through, dropping what follows.
+fn exact<'de, D, T, const N: usize>(deserializer: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let values = Vec::<T>::deserialize(deserializer)?;
+    let found = values.len();
+    values.try_into().map_err(|_| serde::de::Error::invalid_length(found, &format!("a list of {N} numbers").as_str()))
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DiscFile {
+    #[serde(deserialize_with = "exact")]
     center_m: [f64; 2],
     radius_m: f64,
 }
@@ -133,7 +146,9 @@ struct DiscFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct HalfPlaneFile {
+    #[serde(deserialize_with = "exact")]
     point_m: [f64; 2],
+    #[serde(deserialize_with = "exact")]
     normal: [f64; 2],
     #[serde(default)]
     inclusive: bool,
@@ -142,7 +157,9 @@ struct HalfPlaneFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BandFile {
+    #[serde(deserialize_with = "exact")]
     point_m: [f64; 2],
+    #[serde(deserialize_with = "exact")]
     normal: [f64; 2],
     width_m: f64,
 }
@@ -157,6 +174,7 @@ struct FloorFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LightFile {
+    #[serde(deserialize_with = "exact")]
     position_m: [f64; 3],
     intensity: f64,
 }
@@ -164,7 +182,9 @@ struct LightFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct StartFile {
+    #[serde(deserialize_with = "exact")]
     x_m: [f64; 2],
+    #[serde(deserialize_with = "exact")]
     y_m: [f64; 2],
 }
 
@@ -172,12 +192,13 @@ struct StartFile {
 #[serde(untagged)]
 enum StepFile {
     Fixed(u32),
-    Uniform([u32; 2]),
+    Uniform(#[serde(deserialize_with = "exact")] [u32; 2]),
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct BeaconFile {
+    #[serde(deserialize_with = "exact")]
     position_m: [f64; 2],
     range_m: f64,
     start_step: StepFile,
@@ -545,6 +566,28 @@ impl Mission {
     }
 }
 
+/// Refuses a beacon that would never speak, or would switch before it speaks, within the
+/// mission's `steps` (it speaks once the control step exceeds its start step).
+fn check_beacon_steps(start: StartStep, switch: Option<u32>, steps: u32) -> Result<(), String> {
+    let latest = match start {
+        StartStep::Fixed(s) => s,
+        StartStep::Uniform(_, hi) => hi - 1,
+    };
+    if latest.saturating_add(1) >= steps {
+        return Err(format!(
+            "beacon.start_step reaches step {latest}, but the mission lasts {steps} steps: the beacon would not speak"
+        ));
+    }
+    if let Some(switch) = switch
+        && !(latest < switch && switch < steps)
+    {
+        return Err(format!(
+            "beacon.switch_step = {switch}, expected after the latest start step ({latest}) and before the end ({steps} steps)"
+        ));
+    }
+    Ok(())
+}
+
 fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, String> {
     if f.arena.kind != "dodecagon" {
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
@@ -556,10 +599,17 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     if f.robots == 0 || f.robots > 200 {
         return Err(format!("robots = {}, expected 1 to 200", f.robots));
     }
-    let steps = (f.duration_s * f64::from(hal::STEPS_PER_SECOND)).round();
+    let exact_steps = f.duration_s * f64::from(hal::STEPS_PER_SECOND);
+    let steps = exact_steps.round();
     if !(1.0..=1e6).contains(&steps) {
         return Err(format!(
             "duration_s = {}, expected from 0.1 s (one control step) to 100000 s",
+            Shown(f.duration_s)
+        ));
+    }
+    if (exact_steps - steps).abs() > 1e-6 * steps {
+        return Err(format!(
+            "duration_s = {}, expected a whole number of control steps (0.1 s each)",
             Shown(f.duration_s)
         ));
     }
@@ -677,12 +727,16 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             if !(b.range_m.is_finite() && b.range_m >= 0.0) {
                 return Err(format!("beacon.range_m is {}, expected a finite number ≥ 0", Shown(b.range_m)));
             }
-            Some(Beacon {
-                position: point(b.position_m, "beacon.position_m")?,
-                range_m: b.range_m,
-                start_step,
-                switch_step: b.switch_step,
-            })
+            check_beacon_steps(start_step, b.switch_step, steps as u32)?;
+            let position = point(b.position_m, "beacon.position_m")?;
+            if position.norm() >= corner {
+                return Err(format!(
+                    "beacon.position_m = [{}, {}] is outside the arena (its corners are {corner:.3} m from the centre)",
+                    Shown(position.x),
+                    Shown(position.y)
+                ));
+            }
+            Some(Beacon { position, range_m: b.range_m, start_step, switch_step: b.switch_step })
         }
     };
     if beacon.as_ref().is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {

@@ -128,6 +128,13 @@ impl SimulationModel {
         SimulationModel::builtin("design").expect("built in")
     }
 
+    /// Whether `self` and `other` simulate the same (noise, losses, perturbations), whatever
+    /// their names and descriptions.
+    pub fn simulates_as(&self, other: &SimulationModel) -> bool {
+        (self.wheels, self.proximity, self.light, self.ground, &self.rab, &self.perturbation)
+            == (other.wheels, other.proximity, other.light, other.ground, &other.rab, &other.perturbation)
+    }
+
     /// Reads a model from TOML text; `origin` names the file in errors.
     pub fn parse(text: &str, origin: &str) -> Result<SimulationModel, SimError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;

@@ -94,16 +94,21 @@ pub(super) fn run(a: Bench) -> Result<()> {
         all.push(bench(&missions, runs, threads)?);
     }
     let first = &all[0];
-    println!("{runs} runs per line, design model, 20 robots, 120 s; {} thread(s)", a.threads[0]);
-    println!("{:<22} {:<12} {:>10} {:>16} {:>10}", "mission", "method", "ms/run", "robot-steps/s", "median");
+    println!("{runs} runs per line, design model; {} thread(s)", a.threads[0]);
+    println!(
+        "{:<22} {:<12} {:>10} {:>16} {:>10} {:>7} {:>7}",
+        "mission", "method", "ms/run", "robot-steps/s", "median", "robots", "s/run"
+    );
     for r in first {
         println!(
-            "{:<22} {:<12} {:>10.2} {:>16.0} {:>10}",
+            "{:<22} {:<12} {:>10.2} {:>16.0} {:>10} {:>7} {:>7}",
             r.mission,
             r.method.name(),
             r.ms_per_run,
             r.robot_steps_per_s,
-            r.median_score
+            r.median_score,
+            r.robots,
+            r.seconds
         );
     }
     if all.len() > 1 {

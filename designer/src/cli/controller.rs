@@ -122,7 +122,10 @@ pub(super) fn run(command: Command) -> Result<()> {
         Command::Import { method, file, automode: string, irace_line, output, strict } => {
             let string = match (string, file) {
                 (Some(s), _) => Some(s),
-                (None, Some(file)) => Some(string_in(&file)?),
+                (None, Some(file)) => {
+                    crate::files::check_outputs(&[("the string file", &file)], &[("-o", &output)])?;
+                    Some(string_in(&file)?)
+                }
                 (None, None) => None,
             };
             let controller = match (string, irace_line) {
@@ -154,12 +157,16 @@ pub(super) fn run(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Convert { input, output, method } => {
+            crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
             let c = read_controller(&input, method, false)?;
             write_controller(&output, &c)?;
             tracing::info!("wrote {} ({})", output.display(), summary(&c));
             Ok(())
         }
         Command::Show { file, dot, svg, renderer, method } => {
+            if let Some(out) = &svg {
+                crate::files::check_outputs(&[("the controller", &file)], &[("--svg", out)])?;
+            }
             let c = read_controller(&file, method, false)?;
             if let Some(out) = svg {
                 let (text, by) = draw_svg(&c, renderer)?;

@@ -187,7 +187,9 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
     if a.trace.is_some() || a.replay.is_some() {
         bail!("--trace and --replay need our simulator (--engine gianduja)");
     }
-    if scenario.model.name != "design" {
+    // By what the model simulates, not its name: a renamed pseudo-reality is not the design model.
+    let design = scenario.mission.effective_model(&sim_hal::SimulationModel::design())?;
+    if !scenario.model.simulates_as(&design) {
         bail!("the ARGoS3 engine runs the mission files' own model (the design model), not `{}`", a.model);
     }
     let config = crate::evaluate::argos::ArgosConfig::load(a.argos_config.as_deref())?;

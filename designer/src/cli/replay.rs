@@ -28,6 +28,9 @@ pub(super) struct Replay {
 
 pub(super) fn run(a: Replay) -> Result<()> {
     let origin = a.trace.display().to_string();
+    if let Some(page) = &a.output {
+        crate::files::check_outputs(&[("the trace", &a.trace)], &[("-o", page)])?;
+    }
     crate::files::check_starts_with(&a.trace, b'{', "trace")?;
     let text = crate::files::read_text(&a.trace, crate::files::limit::DATA, "trace")?;
     let trace = replay::read(&text, &origin)?;

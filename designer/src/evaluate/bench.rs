@@ -18,11 +18,12 @@ use crate::experiment::stats::{Summary, rank_sum};
 pub const MISSIONS: [&str; 6] =
     ["aggregation", "stop", "decision", "beacon-aggregation", "beacon-stop", "beacon-decision"];
 
-/// A representative controller per built-in mission: the kind of PFSM the paper reports.
+/// A representative controller per built-in mission: the kind of PFSM the paper reports (for
+/// another mission, AGGREGATION's, which reads every sensor but the light).
 pub fn representative(mission: &str) -> Controller {
     let (method, s) = match mission {
         // Explore; on white stop and call; callers attract the others.
-        "aggregation" => (
+        "aggregation" | "other" => (
             Method::Gianduja,
             "--nstates 3 --s0 0 --rwm0 50 --brd0 0 --n0 2 --n0x0 1 --c0x0 2 --p0x0 0.9 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 6 --att1 4 --n1 2 --n1x0 1 --c1x0 2 --p1x0 0.9 --n1x1 0 --c1x1 5 --p1x1 0.05 --s2 1 --brd2 85 --n2 1 --n2x0 0 --c2x0 1 --p2x0 0.2",
         ),
@@ -47,10 +48,11 @@ pub fn representative(mission: &str) -> Controller {
             "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 2 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 10 --t0x0 0 --n0x1 0 --c0x1 5 --p0x1 1 --m0x1 160 --t0x1 0 --s1 1 --brd1 170",
         ),
         // Phototaxis while 160 is heard, anti-phototaxis while 10 is.
-        _ => (
+        "beacon-decision" => (
             Method::Gianduja2E,
             "--nstates 2 --s0 2 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 10 --t0x0 0 --s1 3 --brd1 10 --n1 1 --n1x0 0 --c1x0 5 --p1x0 1 --m1x0 160 --t1x0 0",
         ),
+        _ => return representative("other"),
     };
     automode::parse(method, s, Default::default()).expect("representative controllers are valid").controller
 }
@@ -82,6 +84,10 @@ pub struct Row {
     pub robot_steps_per_s: f64,
     /// Median score, to show the controllers do something.
     pub median_score: f64,
+    /// Robots of the mission.
+    pub robots: usize,
+    /// Simulated seconds of one run.
+    pub seconds: f64,
 }
 
 fn time(scenario: &Scenario, controller: &Controller, runs: u64, threads: usize) -> Result<Row> {
@@ -99,6 +105,8 @@ fn time(scenario: &Scenario, controller: &Controller, runs: u64, threads: usize)
         runs_per_s: runs as f64 / seconds,
         robot_steps_per_s: steps / seconds,
         median_score: Summary::of(&scores).map_or(0.0, |s| s.median),
+        robots: scenario.mission.robots,
+        seconds: f64::from(scenario.mission.steps) * sim_hal::world::STEP_S,
     })
 }
 
@@ -115,7 +123,9 @@ pub fn bench(missions: &[String], runs: u64, threads: usize) -> Result<Vec<Row>>
     let mut rows = Vec::new();
     for name in missions {
         let scenario = Scenario::load(name, "design")?;
-        rows.push(time(&scenario, &representative(name.split('@').next().unwrap_or(name)), runs, threads)?);
+        // By the mission's own name: a mission file is benchmarked as the built-in it copies.
+        let base = scenario.mission.name.split('@').next().unwrap_or(name).to_string();
+        rows.push(time(&scenario, &representative(&base), runs, threads)?);
     }
     if let Some(first) = missions.first() {
         rows.push(time(&Scenario::load(first, "design")?, &network(), runs, threads)?);

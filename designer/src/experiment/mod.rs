@@ -330,6 +330,54 @@ fn read_result_file(path: &Path) -> Result<DesignResult> {
     Ok(result)
 }
 
+impl Plan {
+    /// Refuses a result that is not what this plan's design `r.id` would have written: another
+    /// design, budget or seed, a model the plan does not evaluate in, or not the plan's number
+    /// of evaluation runs per model (a hand-edited or misplaced file would otherwise move the
+    /// statistics without a word). The `real` model, imported from tracked runs, may hold any
+    /// number of runs but none.
+    pub fn check_result(&self, r: &DesignResult) -> Result<()> {
+        let fits = self
+            .designs()
+            .get(r.id)
+            .is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
+        if !fits {
+            bail!(
+                "a result for design {} ({} on {}, #{}), which is not that design of this plan",
+                r.id,
+                r.method,
+                r.mission,
+                r.index
+            );
+        }
+        let what = format!("the result of design {}", r.id);
+        if r.budget != self.budget {
+            bail!("{what} was designed with {} simulations, the plan says {}", r.budget, self.budget);
+        }
+        if r.seed != derive_seed(self.seed, r.id as u64) {
+            bail!("{what} was designed with seed {}, not the one the plan gives it", r.seed);
+        }
+        for model in &self.models {
+            match r.scores.get(model).map(Vec::len) {
+                Some(n) if n == self.evaluations as usize => {}
+                Some(n) => bail!("{what} has {n} runs under `{model}`, the plan says {}", self.evaluations),
+                None => bail!("{what} has no scores under `{model}`"),
+            }
+        }
+        if let Some(model) = r.scores.keys().find(|m| !self.models.contains(m) && *m != "real") {
+            bail!("{what} has scores under `{}`, a model the plan does not evaluate in", model.escape_debug());
+        }
+        if r.scores.get("real").is_some_and(Vec::is_empty) {
+            bail!("{what} has an empty list of real-robot runs");
+        }
+        let plausible = r.seconds.is_finite() && r.seconds >= 0.0 && r.design_mean_score.abs() <= MAX_SCORE;
+        if !plausible {
+            bail!("{what} records {} s and a mean of {:e}: not a design's", r.seconds, r.design_mean_score);
+        }
+        Ok(())
+    }
+}
+
 /// Largest score magnitude a result may hold: far above any mission's (tens of thousands), far
 /// below where sums and plot scales overflow.
 pub const MAX_SCORE: f64 = 1e12;

@@ -195,20 +195,8 @@ impl Report {
         let layout = Layout { root: dir.to_path_buf() };
         let plan = layout.plan()?;
         let results = layout.results()?;
-        let planned = plan.designs();
         for r in &results {
-            let fits =
-                planned.get(r.id).is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
-            if !fits {
-                bail!(
-                    "{}: a result for design {} ({} on {}, #{}), which is not that design of this plan",
-                    dir.display(),
-                    r.id,
-                    r.method,
-                    r.mission,
-                    r.index
-                );
-            }
+            plan.check_result(r).with_context(|| format!("{}", dir.display()))?;
         }
         let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
         if results.is_empty() && paper.is_empty() {

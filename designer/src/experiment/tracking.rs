@@ -87,7 +87,7 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
                 bail!("{origin}: step {} lists no robot (steps run from 1 without gaps)", s + 1);
             }
             if row.len() != robots || row.iter().any(Option::is_none) {
-                bail!("{origin}: step {} does not list every robot 0..{robots}", s + 1);
+                bail!("{origin}: step {} does not list every robot, 0 to {}", s + 1, robots.saturating_sub(1));
             }
             Ok(row.into_iter().map(|p| p.expect("checked")).collect())
         })
@@ -114,15 +114,28 @@ pub fn score(
             names.join(" or ")
         ),
     };
+    use sim_hal::mission::StartStep;
     let start = match (&mission.beacon, beacon_start) {
-        (None, _) => 0,
+        (None, None) => 0,
+        (None, Some(_)) => bail!("mission {} has no beacon: a beacon start step does not apply to it", mission.name),
         (Some(b), None) => match b.start_step {
-            sim_hal::mission::StartStep::Fixed(s) => s,
-            sim_hal::mission::StartStep::Uniform(..) => {
+            StartStep::Fixed(s) => s,
+            StartStep::Uniform(..) => {
                 bail!("mission {}'s beacon starts at a random step: give it with --beacon-start", mission.name)
             }
         },
-        (Some(_), Some(s)) => s,
+        // The run must have been one the mission can produce.
+        (Some(b), Some(s)) => match b.start_step {
+            StartStep::Fixed(f) if s != f => {
+                bail!("mission {}'s beacon starts at step {f}, not {s}", mission.name)
+            }
+            StartStep::Uniform(lo, hi) if !(lo..hi).contains(&s) => bail!(
+                "beacon start step {s} is outside the steps mission {} draws it from, {lo} to {} (steps of 0.1 s)",
+                mission.name,
+                hi - 1
+            ),
+            _ => s,
+        },
     };
     if let Some(first) = steps.first()
         && first.len() != mission.robots

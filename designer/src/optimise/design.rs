@@ -237,8 +237,11 @@ fn inputs_fingerprint(request: &Request) -> u32 {
 
 /// A checkpoint, the wall time it records, and the fingerprint of its inputs (version 3 on).
 fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
-    let bytes = crate::files::read_bounded(path, crate::files::limit::DATA, "checkpoint")?;
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
+    // The magic bytes are looked at first: a wrong file is refused before it is read whole.
+    let bytes = crate::files::read_checked(path, crate::files::limit::DATA, "checkpoint", |head| {
+        if head.starts_with(MAGIC) { Ok(()) } else { Err(bad("wrong magic bytes")) }
+    })?;
     if bytes.len() < 8 || &bytes[..4] != MAGIC {
         return Err(bad("wrong magic bytes"));
     }

@@ -68,6 +68,9 @@ pub struct Trace {
     pub steps: Vec<Step>,
 }
 
+/// The most steps a trace may say it holds: the longest mission's (100,000 s).
+const MAX_STEPS: u64 = 1_000_000;
+
 /// The largest position (m) or heading (rad) a trace may hold: larger ones are not a run.
 const MAX_COORDINATE_M: f64 = 10_000.0;
 
@@ -155,6 +158,21 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
                 bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
             }
         }
+    }
+    match &header["steps"] {
+        Value::Null => {}
+        declared => match declared.as_u64().filter(|&n| n <= MAX_STEPS) {
+            None => bail!("{origin}, line {}: the header's steps is {declared}, not a mission's length", h + 1),
+            Some(n) if steps.len() as u64 > n => {
+                bail!("{origin}: {} steps, more than the {n} the header says", steps.len())
+            }
+            // A run stopped early (or a file cut short) can still be watched, but not unawares.
+            Some(n) if (steps.len() as u64) < n => tracing::warn!(
+                "{origin} holds {} of the {n} steps its header says: the run was stopped early, or the file cut short",
+                steps.len()
+            ),
+            Some(_) => {}
+        },
     }
     let trace = Trace { mission, case, method, header, steps };
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
@@ -618,6 +636,17 @@ mod tests {
         declared["robots"] = serde_json::json!("20");
         let e = read(&format!("{declared}\n{{\"tick\": 1, \"robots\": []}}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("line 1: the header's robots is \"20\", not a count"), "{e:#}");
+        // The header's steps: a count within a mission's length, not fewer than the trace holds.
+        let one = "{\"tick\": 1, \"robots\": []}";
+        let mut counted = header(1, case);
+        counted["steps"] = serde_json::json!(1e15);
+        let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("line 1: the header's steps is"), "{e}");
+        counted["steps"] = serde_json::json!(0);
+        let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("1 steps, more than the 0 the header says"), "{e}");
+        counted["steps"] = serde_json::json!(1200);
+        assert_eq!(read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap().steps.len(), 1, "short: a warning");
         // Found by a hostile-input probe: a short beacon panicked (index out of bounds).
         for beacon in ["[]", "[0.1]", "[0.1, 0.2, 0, 4]"] {
             let line = format!("{{\"tick\": 1, \"robots\": [], \"beacon\": {beacon}}}");

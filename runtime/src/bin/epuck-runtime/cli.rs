@@ -172,12 +172,22 @@ impl Flags {
             let text = value(parser, name)?;
             limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
         }
+        // An option given twice is refused, not settled by the last one: `--backend null
+        // --backend epuck` must not quietly turn a dry run into a run of the real robot.
+        let mut given: Vec<String> = Vec::new();
         while let Some(arg) = parser.next().map_err(|e| usage(e.to_string()))? {
+            if let Long(name) = &arg {
+                if given.iter().any(|g| g == name) {
+                    return Err(usage(format!("--{name} is given more than once")));
+                }
+                given.push(name.to_string());
+            }
             match arg {
                 Long("version") | Short('V') => f.words.insert(0, "version".into()),
                 Long("help") | Short('h') => f.words.insert(0, "help".into()),
-                Short('v') => f.verbosity += 1,
-                Short('q') => f.verbosity = -1,
+                Short('v') if f.verbosity >= 0 => f.verbosity += 1,
+                Short('q') if f.verbosity <= 0 => f.verbosity = -1,
+                Short('v' | 'q') => return Err(usage("-v and -q cannot be used together")),
                 Long("log-format") => {
                     f.log_format = match value(parser, "--log-format")?.as_str() {
                         "text" => LogFormat::Text,
