@@ -70,6 +70,9 @@ pub const DODECAGON_APOTHEM_M: f64 = 1.231;
 pub const WALL_THICKNESS_M: f64 = 0.01;
 /// Height of the reference arena's walls, metres.
 pub const WALL_HEIGHT_M: f64 = 0.08;
+/// The most control steps a mission may last (100,000 s).
+pub const MAX_STEPS: u32 = 1_000_000;
+
 /// The largest objective constant a mission may give, in magnitude. With at most 200 robots and
 /// 10⁶ steps every score then stays within ±2·10⁹, well inside what result files accept
 /// (designer's `MAX_SCORE`, 10¹²); the paper's constants are below 10⁵.
@@ -601,7 +604,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     }
     let exact_steps = f.duration_s * f64::from(hal::STEPS_PER_SECOND);
     let steps = exact_steps.round();
-    if !(1.0..=1e6).contains(&steps) {
+    if !(1.0..=f64::from(MAX_STEPS)).contains(&steps) {
         return Err(format!(
             "duration_s = {}, expected from 0.1 s (one control step) to 100000 s",
             Shown(f.duration_s)
@@ -729,9 +732,14 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             }
             check_beacon_steps(start_step, b.switch_step, steps as u32)?;
             let position = point(b.position_m, "beacon.position_m")?;
-            if position.norm() >= corner {
+            // Inside every wall face of the dodecagon (faces at k·30°, `apothem_m` from the centre).
+            let inside = (0..12).all(|k| {
+                let a = f64::from(k) * std::f64::consts::PI / 6.0;
+                a.cos() * position.x + a.sin() * position.y < apothem_m
+            });
+            if !inside {
                 return Err(format!(
-                    "beacon.position_m = [{}, {}] is outside the arena (its corners are {corner:.3} m from the centre)",
+                    "beacon.position_m = [{}, {}] is outside the arena's walls ({apothem_m} m from the centre)",
                     Shown(position.x),
                     Shown(position.y)
                 ));

@@ -23,7 +23,7 @@ pub const MISSIONS: [&str; 6] =
 pub fn representative(mission: &str) -> Controller {
     let (method, s) = match mission {
         // Explore; on white stop and call; callers attract the others.
-        "aggregation" | "other" => (
+        "aggregation" => (
             Method::Gianduja,
             "--nstates 3 --s0 0 --rwm0 50 --brd0 0 --n0 2 --n0x0 1 --c0x0 2 --p0x0 0.9 --n0x1 0 --c0x1 6 --p0x1 3 --w0x1 10 --s1 6 --att1 4 --n1 2 --n1x0 1 --c1x0 2 --p1x0 0.9 --n1x1 0 --c1x1 5 --p1x1 0.05 --s2 1 --brd2 85 --n2 1 --n2x0 0 --c2x0 1 --p2x0 0.2",
         ),
@@ -52,7 +52,7 @@ pub fn representative(mission: &str) -> Controller {
             Method::Gianduja2E,
             "--nstates 2 --s0 2 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --m0x0 10 --t0x0 0 --s1 3 --brd1 10 --n1 1 --n1x0 0 --c1x0 5 --p1x0 1 --m1x0 160 --t1x0 0",
         ),
-        _ => return representative("other"),
+        _ => return representative("aggregation"),
     };
     automode::parse(method, s, Default::default()).expect("representative controllers are valid").controller
 }

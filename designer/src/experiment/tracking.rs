@@ -14,6 +14,7 @@
 use anyhow::{Result, bail};
 use nalgebra::Vector2;
 use sim_hal::Mission;
+use sim_hal::mission::StartStep;
 
 /// Most steps a tracking file may hold (a day of control steps).
 pub const MAX_STEPS: usize = 864_000;
@@ -114,7 +115,6 @@ pub fn score(
             names.join(" or ")
         ),
     };
-    use sim_hal::mission::StartStep;
     let start = match (&mission.beacon, beacon_start) {
         (None, None) => 0,
         (None, Some(_)) => bail!("mission {} has no beacon: a beacon start step does not apply to it", mission.name),

@@ -242,8 +242,8 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
     let bytes = crate::files::read_checked(path, crate::files::limit::DATA, "checkpoint", |head| {
         if head.starts_with(MAGIC) { Ok(()) } else { Err(bad("wrong magic bytes")) }
     })?;
-    if bytes.len() < 8 || &bytes[..4] != MAGIC {
-        return Err(bad("wrong magic bytes"));
+    if bytes.len() < 8 {
+        return Err(bad("truncated"));
     }
     let (body, crc) = bytes[4..].split_at(bytes.len() - 8);
     if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().expect("4 bytes")) {

@@ -68,9 +68,6 @@ pub struct Trace {
     pub steps: Vec<Step>,
 }
 
-/// The most steps a trace may say it holds: the longest mission's (100,000 s).
-const MAX_STEPS: u64 = 1_000_000;
-
 /// The largest position (m) or heading (rad) a trace may hold: larger ones are not a run.
 const MAX_COORDINATE_M: f64 = 10_000.0;
 
@@ -161,7 +158,7 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     }
     match &header["steps"] {
         Value::Null => {}
-        declared => match declared.as_u64().filter(|&n| n <= MAX_STEPS) {
+        declared => match declared.as_u64().filter(|&n| n <= u64::from(sim_hal::mission::MAX_STEPS)) {
             None => bail!("{origin}, line {}: the header's steps is {declared}, not a mission's length", h + 1),
             Some(n) if steps.len() as u64 > n => {
                 bail!("{origin}: {} steps, more than the {n} the header says", steps.len())
