@@ -39,7 +39,7 @@
 //! |---|---|
 //! | `controller show --svg`, `replay -o`, `convert` and `import` wrote over their own input | [`outputs_never_replace_the_file_they_read`] |
 //! | `/dev/zero` as a tracking file or a checkpoint was read up to 4 GiB first | [`binary_files_are_refused_from_their_first_bytes`] |
-//! | `epuck-runtime` took the last of a repeated option: `--backend null --backend epuck` ran the robot | [`repeated_runtime_options_are_refused`] |
+//! | `epuck-runtime` took the last of a repeated option: `--backend null --backend epuck` ran the robot; a missing controller was called an unknown extension | [`repeated_runtime_options_are_refused`] |
 //! | `report` took results of another budget, seed or evaluation count, or of unknown models | [`reports_refuse_results_the_plan_would_not_have_written`] |
 //! | beacons that never speak, switch before they start or stand outside the arena; durations between steps; lists too long; a beacon start the mission cannot draw | [`missions_and_tracked_runs_that_cannot_be_are_refused`] |
 //! | `--engine argos` took a pseudo-reality renamed `design` for the design model | [`a_renamed_pseudo_reality_is_not_the_design_model_for_argos`] |
@@ -718,6 +718,8 @@ fn repeated_runtime_options_are_refused() {
     twice(&["--backend", "null", "--backend", "epuck", "--duration", "0.5"], "--backend is given more than once");
     twice(&["--backend", "null", "--duration", "0.5", "--duration", "1"], "--duration is given more than once");
     twice(&["--backend", "null", "--duration", "0.5", "-v", "-q"], "-v and -q cannot be used together");
+    // A missing controller is named as missing, whatever its extension.
+    refused(&run(&runtime_bin(), &["verify", "/nonexistent/c.png"]), "/nonexistent/c.png: no such file");
     // A single -q, and -vv, are still fine.
     succeeded(&run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.2", "-q"]));
     succeeded(&run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.2", "-vv"]));

@@ -24,6 +24,8 @@ const MAX_POSITION_M: f64 = 1000.0;
 
 /// Per-step positions read from a tracking file, robots in id order.
 pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
+    // Spreadsheets on some systems begin a CSV with a byte-order mark.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
     let Some((_, header)) = lines.next() else { bail!("{origin}: empty tracking file") };
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
@@ -171,6 +173,11 @@ mod tests {
         assert!(e.contains("step 2 does not list every robot"), "{e}");
         let ok = read("# tracker v2\nstep,robot,x_m,y_m,heading_rad\n1,1,0.3,0.4,0\n1,0,0.1,0.2,0\n", "t.csv").unwrap();
         assert_eq!(ok, vec![vec![Vector2::new(0.1, 0.2), Vector2::new(0.3, 0.4)]]);
+        // A spreadsheet's byte-order mark before the header is no part of it.
+        let marked = read("\u{feff}step,robot,x_m,y_m\n1,0,0.1,0.2\n", "t.csv").unwrap();
+        assert_eq!(marked, vec![vec![Vector2::new(0.1, 0.2)]]);
+        let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n1,1,0.1,0.2\n2,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("every robot, 0 to 1"), "{e}");
         // Regression: nothing or absurd ids are refused before any table is built.
         let e = read("step,robot,x_m,y_m\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("no positions"), "{e}");

@@ -112,6 +112,9 @@ const MAX_CONTROLLER_BYTES: u64 = 1 << 20;
 
 /// Reads and decodes a controller file, printing its warnings.
 pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Failure> {
+    if !Path::new(path).exists() {
+        return Err(failed(format!("{path}: no such file")));
+    }
     let form = fsm_format::Form::from_path(path)
         .ok_or_else(|| failed(format!("{path}: unknown extension (expected .gfsm, .toml or .automode)")))?;
     // Bounded: a path to /dev/zero or a huge file is refused, not read into memory.
