@@ -92,17 +92,6 @@ pub mod limit {
     pub const BINARY: u64 = 256 << 20;
 }
 
-/// Refuses `path` unless its first byte that is not white space is `first`: a cheap look before
-/// reading a large file whole (a JSON Lines trace begins with `{`).
-pub fn check_starts_with(path: &Path, first: u8, what: &str) -> Result<()> {
-    let head = head(path, what)?;
-    match head.iter().find(|b| !b.is_ascii_whitespace()) {
-        Some(&b) if b == first => Ok(()),
-        None if head.is_empty() => bail!("{what} {} is empty", path.display()),
-        _ => bail!("{} is not a {what}: it does not begin with `{}`", path.display(), first as char),
-    }
-}
-
 /// Reads `path`, refusing files longer than `limit` bytes (see [`limit`]); `what` names the file
 /// in errors ("mission file", "plan").
 pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
@@ -113,7 +102,23 @@ pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
 /// the rest is read: no text file has one, and `/dev/zero` or a binary file of gigabytes would
 /// otherwise be read up to the limit first.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> Result<String> {
+    read_text_with(path, limit, what, |_| Ok(()))
+}
+
+/// [`read_text`], refusing the file from its first 4 KiB unless its first byte that is not white
+/// space is `first` (a JSON Lines trace begins with `{`).
+pub fn read_text_starting_with(path: &Path, first: u8, limit: u64, what: &str) -> Result<String> {
+    read_text_with(path, limit, what, |head| match head.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(&b) if b == first => Ok(()),
+        None if head.is_empty() => bail!("{what} {} is empty", path.display()),
+        _ => bail!("{} is not a {what}: it does not begin with `{}`", path.display(), first as char),
+    })
+}
+
+/// [`read_text`] with `check` looking at the first 4 KiB first.
+fn read_text_with(path: &Path, limit: u64, what: &str, check: impl FnOnce(&[u8]) -> Result<()>) -> Result<String> {
     let bytes = read_checked(path, limit, what, |head| {
+        check(head)?;
         if head.contains(&0) {
             bail!("{what} {} is not a text file (it holds NUL bytes)", path.display());
         }
@@ -136,15 +141,6 @@ pub fn read_checked(path: &Path, limit: u64, what: &str, check: impl FnOnce(&[u8
         bail!("{}: longer than {limit} bytes, more than such a file can be", cannot());
     }
     Ok(bytes)
-}
-
-/// The first 4 KiB of `path` (fewer if it is shorter).
-fn head(path: &Path, what: &str) -> Result<Vec<u8>> {
-    use std::io::Read as _;
-    let file = std::fs::File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
-    let mut head = Vec::with_capacity(4096);
-    file.take(4096).read_to_end(&mut head).with_context(|| format!("cannot read {what} {}", path.display()))?;
-    Ok(head)
 }
 
 /// The form of `path`, from its extension, or an error listing the known ones.

@@ -70,6 +70,14 @@ pub const DODECAGON_APOTHEM_M: f64 = 1.231;
 pub const WALL_THICKNESS_M: f64 = 0.01;
 /// Height of the reference arena's walls, metres.
 pub const WALL_HEIGHT_M: f64 = 0.08;
+/// The outward unit normals of the dodecagon arena's 12 wall faces, at k·30°.
+pub fn wall_normals() -> [Vector2<f64>; 12] {
+    std::array::from_fn(|k| {
+        let a = k as f64 * std::f64::consts::PI / 6.0;
+        Vector2::new(a.cos(), a.sin())
+    })
+}
+
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
 
@@ -732,11 +740,8 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             }
             check_beacon_steps(start_step, b.switch_step, steps as u32)?;
             let position = point(b.position_m, "beacon.position_m")?;
-            // Inside every wall face of the dodecagon (faces at k·30°, `apothem_m` from the centre).
-            let inside = (0..12).all(|k| {
-                let a = f64::from(k) * std::f64::consts::PI / 6.0;
-                a.cos() * position.x + a.sin() * position.y < apothem_m
-            });
+            // Inside every wall face (each `apothem_m` from the centre).
+            let inside = wall_normals().iter().all(|n| n.dot(&position) < apothem_m);
             if !inside {
                 return Err(format!(
                     "beacon.position_m = [{}, {}] is outside the arena's walls ({apothem_m} m from the centre)",

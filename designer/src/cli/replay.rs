@@ -31,8 +31,7 @@ pub(super) fn run(a: Replay) -> Result<()> {
     if let Some(page) = &a.output {
         crate::files::check_outputs(&[("the trace", &a.trace)], &[("-o", page)])?;
     }
-    crate::files::check_starts_with(&a.trace, b'{', "trace")?;
-    let text = crate::files::read_text(&a.trace, crate::files::limit::DATA, "trace")?;
+    let text = crate::files::read_text_starting_with(&a.trace, b'{', crate::files::limit::DATA, "trace")?;
     let trace = replay::read(&text, &origin)?;
     if let Some(path) = &a.output {
         write_page(&trace, path)?;

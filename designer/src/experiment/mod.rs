@@ -331,16 +331,20 @@ fn read_result_file(path: &Path) -> Result<DesignResult> {
 }
 
 impl Plan {
-    /// Refuses a result that is not what this plan's design `r.id` would have written: another
+    /// Refuses any of `results` that is not what the plan's design of its id would have written: another
     /// design, budget or seed, a model the plan does not evaluate in, or not the plan's number
     /// of evaluation runs per model (a hand-edited or misplaced file would otherwise move the
     /// statistics without a word). The `real` model, imported from tracked runs, may hold any
     /// number of runs but none.
-    pub fn check_result(&self, r: &DesignResult) -> Result<()> {
-        let fits = self
-            .designs()
-            .get(r.id)
-            .is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
+    pub fn check_results(&self, results: &[DesignResult]) -> Result<()> {
+        let planned = self.designs();
+        results.iter().try_for_each(|r| self.check_result(&planned, r))
+    }
+
+    /// [`check_results`](Self::check_results) for one result, `planned` being this plan's designs.
+    fn check_result(&self, planned: &[Planned], r: &DesignResult) -> Result<()> {
+        let fits =
+            planned.get(r.id).is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
         if !fits {
             bail!(
                 "a result for design {} ({} on {}, #{}), which is not that design of this plan",

@@ -195,9 +195,7 @@ impl Report {
         let layout = Layout { root: dir.to_path_buf() };
         let plan = layout.plan()?;
         let results = layout.results()?;
-        for r in &results {
-            plan.check_result(r).with_context(|| format!("{}", dir.display()))?;
-        }
+        plan.check_results(&results).with_context(|| format!("{}", dir.display()))?;
         let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
         if results.is_empty() && paper.is_empty() {
             bail!("{} has no finished designs yet (and no scores of the paper's designs)", dir.display());

@@ -285,12 +285,7 @@ impl View {
 /// The floor of case `case` of `mission` as RGB pixels: the simulator's floor levels inside the
 /// arena, the wall, a pale outside.
 pub fn floor(mission: &Mission, case: usize, view: View) -> Vec<u8> {
-    let faces: Vec<Vector2<f64>> = (0..12)
-        .map(|k| {
-            let a = f64::from(k) * std::f64::consts::PI / 6.0;
-            Vector2::new(a.cos(), a.sin())
-        })
-        .collect();
+    let faces = sim_hal::mission::wall_normals();
     let mut rgb = Vec::with_capacity((view.size * view.size * 3) as usize);
     for j in 0..view.size {
         for i in 0..view.size {

@@ -38,7 +38,7 @@ mod physics;
 mod sensors;
 
 use std::convert::Infallible;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 
 use hal::rng::{Draw, Generator, derive_seed, generator};
 use hal::{Command, Readings, Robot, Sensing};
@@ -344,10 +344,7 @@ impl<'a> World<'a> {
         let mut perturbation = generator(derive_seed(seed, 3));
         let robots = mission.robots;
         let case = placement.below(mission.cases.len() as u32) as usize;
-        let faces = std::array::from_fn(|k| {
-            let a = (k as f64) * PI / 6.0;
-            Vector2::new(a.cos(), a.sin())
-        });
+        let faces = crate::mission::wall_normals();
         let inner_apothem = mission.apothem_m - WALL_THICKNESS_M / 2.0;
         let mut placed: Vec<Pose> = Vec::with_capacity(robots + 1);
         let beacon = mission.beacon.as_ref().map(|b| {
