@@ -56,6 +56,18 @@ fn behaviour_sensing(behaviour: &Behaviour) -> Sensing {
     }
 }
 
+/// Whether `behaviour` steers by the attraction or a message's vector (conditions read only
+/// counts).
+fn reads_vectors(behaviour: &Behaviour) -> bool {
+    matches!(
+        behaviour,
+        Behaviour::Attraction { .. }
+            | Behaviour::Repulsion { .. }
+            | Behaviour::AttractionToMessage { .. }
+            | Behaviour::RepulsionFromMessage { .. }
+    )
+}
+
 /// The sensors whose readings the reference model keeps across steps (the floor filter's 5
 /// readings, the 11-step packet buffer): a machine that reads them anywhere reads them every
 /// step, so that the state that needs them sees the same history as on the robot.
@@ -71,24 +83,17 @@ fn history_sensing(pfsm: &fsm_format::Pfsm) -> Sensing {
                 Condition::BlackFloor { .. } | Condition::GrayFloor { .. } | Condition::WhiteFloor { .. }
             )
         }),
-        packets: behaviours().any(|b| {
-            matches!(
-                b,
-                Behaviour::Attraction { .. }
-                    | Behaviour::Repulsion { .. }
-                    | Behaviour::AttractionToMessage { .. }
-                    | Behaviour::RepulsionFromMessage { .. }
-            )
-        }) || transitions().any(|t| {
-            t.gate.message > 0
-                || matches!(
-                    t.condition,
-                    Condition::NeighborCount { .. }
-                        | Condition::InvertedNeighborCount { .. }
-                        | Condition::MessageCount { .. }
-                        | Condition::InvertedMessageCount { .. }
-                )
-        }),
+        packets: behaviours().any(reads_vectors)
+            || transitions().any(|t| {
+                t.gate.message > 0
+                    || matches!(
+                        t.condition,
+                        Condition::NeighborCount { .. }
+                            | Condition::InvertedNeighborCount { .. }
+                            | Condition::MessageCount { .. }
+                            | Condition::InvertedMessageCount { .. }
+                    )
+            }),
     }
 }
 
@@ -115,21 +120,23 @@ impl Executor {
     pub fn new(controller: &Controller, robot_id: u8) -> Result<Executor, Invalid> {
         controller.validate()?;
         let method = controller.method;
-        let (architecture, needs) = match &controller.body {
+        let perceiver = Perceiver::new(method, robot_id);
+        let (architecture, needs, perceiver) = match &controller.body {
             Body::Pfsm(p) => {
                 let history = history_sensing(p);
                 let needs = p.states.iter().map(|s| behaviour_sensing(&s.behaviour).union(history)).collect();
-                (Architecture::Pfsm(PfsmExecutor::new(method, p.clone())), needs)
+                let perceiver = if p.states.iter().any(|s| reads_vectors(&s.behaviour)) {
+                    perceiver
+                } else {
+                    perceiver.counts_only()
+                };
+                (Architecture::Pfsm(PfsmExecutor::new(method, p.clone())), needs, perceiver)
             }
-            Body::Network(n) => (Architecture::Network(NetworkExecutor::new(method, n.clone())), vec![Sensing::ALL]),
+            Body::Network(n) => {
+                (Architecture::Network(NetworkExecutor::new(method, n.clone())), vec![Sensing::ALL], perceiver)
+            }
         };
-        Ok(Executor {
-            method,
-            perceiver: Perceiver::new(method, robot_id),
-            architecture,
-            perception: Perception::default(),
-            needs,
-        })
+        Ok(Executor { method, perceiver, architecture, perception: Perception::default(), needs })
     }
 
     /// The method of the running controller.
@@ -159,7 +166,7 @@ impl Executor {
 
     /// One control step. Every random draw comes from `rng`.
     pub fn step<R: Draw + ?Sized>(&mut self, readings: &Readings, rng: &mut R) -> Command {
-        self.perceiver.perceive_into(readings, &mut self.perception);
+        self.perceiver.perceive_into(readings, self.needs(), &mut self.perception);
         let (wheels, h) = match &mut self.architecture {
             Architecture::Pfsm(p) => p.step(&self.perception, rng),
             Architecture::Network(n) => n.step(readings, &self.perception),
@@ -193,7 +200,8 @@ impl Executor {
         }
     }
 
-    /// What the reference model perceived in the last step, for tracing and tests.
+    /// What the reference model perceived in the last step, for tracing and tests: what the
+    /// step did not read ([`needs`](Self::needs)) keeps its value from an earlier step.
     pub fn last_perception(&self) -> &Perception {
         &self.perception
     }

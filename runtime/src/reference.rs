@@ -14,8 +14,8 @@
 //!   a range > 0 only.
 
 use fsm_format::Method;
-use hal::Readings;
 use hal::sensors::PROXIMITY_ANGLES_RAD;
+use hal::{Readings, Sensing};
 
 use crate::vector::Vec2;
 
@@ -131,6 +131,9 @@ pub struct Perceiver {
     total: Slot,
     clock: usize,
     kept: Vec<Kept>,
+    /// Whether the attraction and message vectors are summed (a machine none of whose
+    /// behaviours reads them leaves them at zero and keeps only the counts).
+    vectors: bool,
 }
 
 impl Perceiver {
@@ -153,39 +156,52 @@ impl Perceiver {
             total: Slot::default(),
             clock: 0,
             kept: Vec::with_capacity(32),
+            vectors: true,
         }
+    }
+
+    /// The same model for a controller that reads only the counts of neighbours and messages:
+    /// the attraction and message vectors stay zero, and no packet's vector is computed.
+    pub fn counts_only(self) -> Perceiver {
+        Perceiver { vectors: false, ..self }
     }
 
     /// Ingests one step's readings and returns what the modules perceive.
     pub fn perceive(&mut self, readings: &Readings) -> Perception {
         let mut p = Perception::default();
-        self.perceive_into(readings, &mut p);
+        self.perceive_into(readings, Sensing::ALL, &mut p);
         p
     }
 
-    /// As [`perceive`](Self::perceive), writing into `out`.
-    pub fn perceive_into(&mut self, readings: &Readings, out: &mut Perception) {
-        let mut proximity = Vec2::ZERO;
-        let mut light = Vec2::ZERO;
-        for (i, &axis) in self.sensor_axes.iter().enumerate() {
-            proximity += f64::from(readings.proximity[i]) * axis;
-            light += f64::from(readings.light[i]) * axis;
+    /// As [`perceive`](Self::perceive), writing into `out`, for a step that reads only what
+    /// `needs` says: the vectors of sensors it does not read are left as they were. The floor's
+    /// and the packets' histories advance whenever they are read, so `needs` must name them
+    /// every step if any step reads them (as [`Executor::needs`](crate::Executor::needs) does).
+    #[inline]
+    pub fn perceive_into(&mut self, readings: &Readings, needs: Sensing, out: &mut Perception) {
+        if needs.proximity || needs.light {
+            // One pass for both sums: cheaper than two, even where only one is read.
+            let mut proximity = Vec2::ZERO;
+            let mut light = Vec2::ZERO;
+            for (i, &axis) in self.sensor_axes.iter().enumerate() {
+                proximity += f64::from(readings.proximity[i]) * axis;
+                light += f64::from(readings.light[i]) * axis;
+            }
+            let length = proximity.length();
+            out.proximity = if length > 1.0 { (1.0 / length) * proximity } else { proximity };
+            // polar(light₇, angle(Σ)); the angle of the zero vector is 0.
+            let sum_length = light.length();
+            let direction = if sum_length > 0.0 { (1.0 / sum_length) * light } else { Vec2 { x: 1.0, y: 0.0 } };
+            out.light = f64::from(readings.light[7]) * direction;
         }
-        let length = proximity.length();
-        if length > 1.0 {
-            proximity = (1.0 / length) * proximity;
+        if needs.ground {
+            out.ground = self.filter_ground(readings.ground);
         }
-        // polar(light₇, angle(Σ)); the angle of the zero vector is 0.
-        let sum_length = light.length();
-        let direction = if sum_length > 0.0 { (1.0 / sum_length) * light } else { Vec2 { x: 1.0, y: 0.0 } };
-        let light = f64::from(readings.light[7]) * direction;
-
-        out.proximity = proximity;
-        out.light = light;
-        out.ground = self.filter_ground(readings.ground);
-        out.neighbours = self.ingest_packets(readings);
-        out.attraction = self.total.attraction;
-        out.messages[..self.messages].copy_from_slice(&self.total.messages[..self.messages]);
+        if needs.packets {
+            out.neighbours = self.ingest_packets(readings);
+            out.attraction = self.total.attraction;
+            out.messages[..self.messages].copy_from_slice(&self.total.messages[..self.messages]);
+        }
     }
 
     fn filter_ground(&mut self, ground: [f32; 3]) -> f64 {
@@ -236,8 +252,11 @@ impl Perceiver {
             slot.clear(messages);
         }
         for k in &self.kept {
-            let contribution =
-                if k.range_cm > 0.0 { Vec2::polar(1.0 / (1.0 + k.range_cm), k.bearing_rad) } else { Vec2::ZERO };
+            let contribution = if self.vectors && k.range_cm > 0.0 {
+                Vec2::polar(1.0 / (1.0 + k.range_cm), k.bearing_rad)
+            } else {
+                Vec2::ZERO
+            };
             slot.packets += 1;
             slot.attraction += contribution;
             if k.message > 0 {

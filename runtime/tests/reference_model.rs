@@ -153,3 +153,22 @@ fn message_bytes_map_to_the_methods_ids() {
     // Every sender is a neighbour, whatever its message.
     assert_eq!(Perceiver::new(Method::Gianduja, OWN_ID).perceive(&with_packets(packets)).neighbours, 5);
 }
+
+#[test]
+fn a_counts_only_model_counts_as_the_full_one_and_sums_no_vector() {
+    let steps = [
+        vec![packet(1, 85, 10.0, 90.0), packet(4, 0, 30.0, -90.0), packet(5, 85, 12.0, 45.0)],
+        vec![packet(1, 0, 20.0, 90.0)],
+        vec![],
+        vec![packet(2, 85, 40.0, 10.0), packet(4, 85, 15.0, -30.0)],
+    ];
+    let mut full = Perceiver::new(Method::Gianduja, OWN_ID);
+    let mut counts = Perceiver::new(Method::Gianduja, OWN_ID).counts_only();
+    for packets in steps {
+        let (f, c) = (full.perceive(&with_packets(packets.clone())), counts.perceive(&with_packets(packets)));
+        assert_eq!(c.neighbours, f.neighbours);
+        assert_eq!(c.message(1).count, f.message(1).count);
+        assert_eq!((c.attraction, c.message(1).vector), (Vec2::ZERO, Vec2::ZERO));
+        assert!(f.attraction.length() > 0.0, "the full model did sum vectors: {:?}", f.attraction);
+    }
+}
