@@ -45,6 +45,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Refuses an output whose extension says it holds something else than it will (`--svg
+/// out.png`): `kind` says what it holds ("an HTML page"), `extensions` the names it may end in,
+/// the first being the one to suggest. A name without an extension is left alone.
+pub fn check_extension(path: &Path, kind: &str, extensions: &[&str]) -> Result<()> {
+    if path.extension().is_some_and(|e| !extensions.iter().any(|x| e.eq_ignore_ascii_case(x))) {
+        bail!("{}: this output is {kind}; name it .{}", path.display(), extensions[0]);
+    }
+    Ok(())
+}
+
 /// Refuses, before any work starts, outputs that cannot be written or would destroy a file the
 /// command reads or writes: an output that is a directory or lies in a directory that does not
 /// exist, and an output that is one of the `inputs` or another output (`-o mission.toml`, or

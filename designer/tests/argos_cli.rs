@@ -147,6 +147,12 @@ fn a_missing_installation_says_what_is_missing() {
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("automode_main = /no/such/automode_main does not exist"), "{err}");
+    // A directory or a device is not a configuration that is missing, but the wrong file.
+    for special in [dir.to_str().unwrap(), "/dev/zero"] {
+        let out = gianduja(&["evaluate", &c, "--mission", "stop", "--engine", "argos", "--argos-config", special]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(&format!("{special} is not a regular file")), "{err}");
+    }
     // Networks cannot run there, and neither can mission files or other models.
     let config = installation(&dir, true);
     let out = gianduja(&[

@@ -44,6 +44,15 @@
 //! | beacons that never speak, switch before they start or stand outside the arena; durations between steps; lists too long; a beacon start the mission cannot draw | [`missions_and_tracked_runs_that_cannot_be_are_refused`] |
 //! | `--engine argos` took a pseudo-reality renamed `design` for the design model | [`a_renamed_pseudo_reality_is_not_the_design_model_for_argos`] |
 //! | a trace cut short was replayed without a word; a header of 1e15 steps was taken | `designer/src/view/replay.rs::bad_traces_are_refused_naming_the_line` |
+//!
+//! Left from the third probe, fixed in a later session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | `controller show --svg out.png` wrote SVG under a PNG's name | [`outputs_never_replace_the_file_they_read`] |
+//! | `--argos-config /dev/zero` or a directory was called a missing configuration | `argos_cli.rs::a_missing_installation_says_what_is_missing` |
+//! | `epuck-runtime run --backend null --calibration DIR` ignored the board option | `runtime/tests/robot_binary.rs` (the run options' test) |
+//! | a region radius or a warp scale of 1e308 was taken; a cycle of `outside` regions was named twice round | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place`, `sim-hal/src/model.rs::unknown_and_bad_fields_are_refused_with_their_name` |
 
 mod common;
 
@@ -668,6 +677,12 @@ fn outputs_never_replace_the_file_they_read() {
     let string = write(&dir, "s.automode", &format!("# method: gianduja\n{EXPLORER}\n"));
     refused(&gianduja(&["controller", "import", "--method", "gianduja", &string, "-o", &string]), "are the same file");
     assert_eq!(std::fs::read(&controller).unwrap(), before, "the controller was written over");
+    let png = dir.join("drawing.png");
+    refused(
+        &gianduja(&["controller", "show", &controller, "--svg", png.to_str().unwrap()]),
+        "this output is an SVG drawing; name it .svg",
+    );
+    assert!(!png.exists());
     let trace = dir.join("t.html");
     let out = gianduja(&[
         "evaluate",

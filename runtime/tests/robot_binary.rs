@@ -275,6 +275,13 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let out = run(&["run", &controller, "--backend", "sim=127.0.0.1:9", "--status", "st.toml"]);
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--status does not apply to --backend sim"), "{e}");
+    // Board options are for the real robot only.
+    let out = run(&["run", &controller, "--backend", "null", "--calibration", "/no/such/dir"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--calibration does not apply to --backend null"), "{e}");
+    let out = run(&["run", &controller, "--backend", "sim=127.0.0.1:9", "--i2c", "none"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--i2c does not apply to --backend sim"), "{e}");
     // A status path that is not a regular file is refused, not replaced (as root, a rename
     // would have put a status file where a device node was).
     let fifo = dir.join("fifo");

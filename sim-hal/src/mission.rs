@@ -78,6 +78,10 @@ pub fn wall_normals() -> [Vector2<f64>; 12] {
     })
 }
 
+/// The largest arena apothem, and the largest size any region of the floor may have, metres:
+/// a disc or band of this size already covers any arena.
+pub const MAX_EXTENT_M: f64 = 100.0;
+
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
 
@@ -604,8 +608,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
     }
     let apothem_m = f.arena.apothem_m.unwrap_or(DODECAGON_APOTHEM_M);
-    if !(apothem_m.is_finite() && apothem_m > 0.2 && apothem_m <= 100.0) {
-        return Err(format!("arena.apothem_m is {}, expected more than 0.2 m and at most 100 m", Shown(apothem_m)));
+    if !(apothem_m > 0.2 && apothem_m <= MAX_EXTENT_M) {
+        return Err(format!(
+            "arena.apothem_m is {}, expected more than 0.2 m and at most {MAX_EXTENT_M} m",
+            Shown(apothem_m)
+        ));
     }
     if f.robots == 0 || f.robots > 200 {
         return Err(format!("robots = {}, expected 1 to 200", f.robots));
@@ -652,8 +659,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
         }
         regions.push(if let Some(d) = &r.disc {
-            if !(d.radius_m.is_finite() && d.radius_m > 0.0) {
-                return Err(format!("{what}: radius_m must be > 0 and finite, found {}", Shown(d.radius_m)));
+            if !(d.radius_m > 0.0 && d.radius_m <= MAX_EXTENT_M) {
+                return Err(format!(
+                    "{what}: radius_m must be > 0 and at most {MAX_EXTENT_M}, found {}",
+                    Shown(d.radius_m)
+                ));
             }
             Region::Disc { center: point(d.center_m, &format!("{what}: center_m"))?, radius: d.radius_m }
         } else if let Some(h) = &r.half_plane {
@@ -663,8 +673,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
                 inclusive: h.inclusive,
             }
         } else if let Some(b) = &r.band {
-            if !(b.width_m.is_finite() && b.width_m > 0.0) {
-                return Err(format!("{what}: width_m must be > 0 and finite, found {}", Shown(b.width_m)));
+            if !(b.width_m > 0.0 && b.width_m <= MAX_EXTENT_M) {
+                return Err(format!(
+                    "{what}: width_m must be > 0 and at most {MAX_EXTENT_M}, found {}",
+                    Shown(b.width_m)
+                ));
             }
             Region::Band {
                 point: point(b.point_m, &format!("{what}: point_m"))?,
@@ -680,15 +693,15 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         });
     }
     // `outside` chains must end in a region of their own: a cycle would never be decided.
-    for (k, name) in names.iter().enumerate() {
-        let mut at = k;
-        let mut path = vec![name.as_str()];
-        while let Region::Outside(next) = regions[at] {
-            path.push(&names[next]);
-            if path.len() > regions.len() {
-                return Err(format!("regions `outside` each other in a cycle: {}", path.join(" → ")));
+    for k in 0..regions.len() {
+        let mut path = vec![k];
+        while let Region::Outside(next) = regions[path[path.len() - 1]] {
+            if let Some(first) = path.iter().position(|&p| p == next) {
+                // Each region of the cycle once, and the first again to close it.
+                let cycle: Vec<&str> = path[first..].iter().chain([&next]).map(|&p| names[p].as_str()).collect();
+                return Err(format!("regions `outside` each other in a cycle: {}", cycle.join(" → ")));
             }
-            at = next;
+            path.push(next);
         }
     }
     let floor_of = |list: &[FloorFile], what: &str| -> Result<Vec<(usize, Color)>, String> {

@@ -181,15 +181,18 @@ impl SimulationModel {
                 return Err(format!("`perturbation.{name}.max_alpha` is {}, expected [0, 1]", Shown(w.max_alpha)));
             }
         }
-        let scale = |name: &str, m: Option<f64>| match m {
-            Some(m) => hal::limits::positive(&format!("`{name}`"), m).map(|_| ()).map_err(|e| e.to_string()),
-            None => Err(format!("`{name}` is missing: the warp needs its scale, a finite number above 0")),
+        // A scale is where the warp meets the identity: beyond any range the board reports or
+        // any speed a wheel reaches, the warp would change nothing that can be measured.
+        let scale = |name: &str, m: Option<f64>, most: f64| match m {
+            Some(m) if m > 0.0 && m <= most => Ok(()),
+            Some(m) => Err(format!("`{name}` is {}, expected a number above 0 and at most {most}", Shown(m))),
+            None => Err(format!("`{name}` is missing: the warp needs its scale, a number above 0")),
         };
         if let Some(w) = p.rab_range {
-            scale("perturbation.rab_range.scale_cm", w.scale_cm)?;
+            scale("perturbation.rab_range.scale_cm", w.scale_cm, 30_000.0)?;
         }
         if let Some(w) = p.wheels {
-            scale("perturbation.wheels.scale_m_s", w.scale_m_s)?;
+            scale("perturbation.wheels.scale_m_s", w.scale_m_s, 10.0)?;
         }
         if let Some(b) = p.rab_bearing {
             // A limit of 0 is no offset at all; the offsets are drawn by the inverse distribution
@@ -266,6 +269,13 @@ mod tests {
         let huge = DESIGN.replace("noise_std_dev = 0.05", "noise_std_dev = 1e300");
         let e = SimulationModel::parse(&huge, "huge.toml").unwrap_err().to_string();
         assert!(e.contains("`wheels.noise_std_dev` is 1e300, expected a number from 0 to 10"), "{e}");
+        // A warp's scale far beyond any speed the wheels reach would warp nothing.
+        let far = PSEUDO_REALITY.replace("scale_m_s = 0.16", "scale_m_s = 1e308");
+        let e = SimulationModel::parse(&far, "far.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("`perturbation.wheels.scale_m_s` is 1e308, expected a number above 0 and at most 10"),
+            "{e}"
+        );
     }
 
     #[test]

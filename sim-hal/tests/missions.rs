@@ -214,6 +214,11 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
         "radius_m = -1 }\n\n[[regions]]\nname = \"black-spot\"",
     ));
     assert!(e.contains("radius_m must be > 0"), "{e}");
+    let e = bad(&base.replace(
+        "radius_m = 0.3 }\n\n[[regions]]\nname = \"black-spot\"",
+        "radius_m = 1e308 }\n\n[[regions]]\nname = \"black-spot\"",
+    ));
+    assert!(e.contains("radius_m must be > 0 and at most 100, found 1e308"), "{e}");
     let stop = sim_hal::mission::BUILTIN[1].1;
     let e = bad(&stop.replace("threshold_m = 0.005\n", ""));
     assert!(e.contains("needs threshold_m"), "{e}");
@@ -231,6 +236,13 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     );
     let e = bad(&base.replace("x_m = [-0.8, 0.8]", "x_m = [50, 60]"));
     assert!(e.contains("start.x_m = [50, 60]") && e.contains("lie outside the arena"), "{e}");
+    // A chain that runs into a cycle names the cycle, each region once.
+    let e = bad(&stop.replace(
+        "[[regions]]\nname = \"white-spot\"\ndisc = { center_m = [0.6, 0.8], radius_m = 0.1 }\n",
+        "[[regions]]\nname = \"white-spot\"\noutside = \"b\"\n\n[[regions]]\nname = \"b\"\noutside = \"c\"\n\n\
+         [[regions]]\nname = \"c\"\noutside = \"b\"\n",
+    ));
+    assert!(e.ends_with("regions `outside` each other in a cycle: b → c → b"), "{e}");
     // A huge number given by mistake is shown in scientific notation, not as 300 digits.
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");

@@ -166,6 +166,7 @@ pub(super) fn run(command: Command) -> Result<()> {
         Command::Show { file, dot, svg, renderer, method } => {
             if let Some(out) = &svg {
                 crate::files::check_outputs(&[("the controller", &file)], &[("--svg", out)])?;
+                crate::files::check_extension(out, "an SVG drawing", &["svg"])?;
             }
             let c = read_controller(&file, method, false)?;
             if let Some(out) = svg {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 
 use crate::files::write_atomic;
@@ -52,10 +52,7 @@ pub(super) fn run(a: Replay) -> Result<()> {
 
 /// Refuses a page name whose extension says it is not HTML (before any work goes into it).
 pub(super) fn check_page_name(path: &std::path::Path) -> Result<()> {
-    if path.extension().is_some_and(|e| e != "html" && e != "htm") {
-        bail!("{}: the replay is an HTML page; name it .html", path.display());
-    }
-    Ok(())
+    crate::files::check_extension(path, "an HTML page", &["html", "htm"])
 }
 
 /// Writes the page of `trace` to `path`.

@@ -63,6 +63,9 @@ impl ArgosConfig {
                 },
             },
         };
+        if path.exists() && !path.is_file() {
+            bail!("the ARGoS3 configuration {} is not a regular file: give the path of a TOML file", path.display());
+        }
         if !path.is_file() {
             bail!(
                 "no ARGoS3 configuration at {}: write one (see docs/fidelity.md) with\n  \

@@ -289,6 +289,23 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                     )));
                 }
             }
+            if !matches!(backend, Backend::Epuck) {
+                // Only the real robot has boards: a calibration or a port given to a dry run or a
+                // simulated one would be ignored without a word.
+                let given = [
+                    ("--calibration", board.calibration.is_some()),
+                    ("--serial", board.serial.is_some()),
+                    ("--serial-wait", board.serial_wait.is_some()),
+                    ("--i2c", board.i2c.is_some()),
+                ];
+                if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
+                    let name = if let Backend::Null = backend { "null" } else { "sim" };
+                    return Err(usage(format!(
+                        "{flag} does not apply to --backend {name}: only the real e-puck (--backend epuck) has \
+                         boards to open"
+                    )));
+                }
+            }
             let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
             Cmd::Run(RunArgs {
                 file: needs_file("run")?,
