@@ -154,6 +154,47 @@ impl Executor {
         }
     }
 
+    /// The payload bytes whose packets can change what this controller does, or `None` when
+    /// every packet can: a network, or a PFSM that counts neighbours or steers by the
+    /// attraction of all of them. A PFSM that reads only some messages (their counts, gates or
+    /// vectors) ignores every packet of another byte, so a simulator may leave those out; the
+    /// perception then counts only the packets of these bytes, which is all such a PFSM reads.
+    pub fn heard_bytes(&self) -> Option<[bool; 256]> {
+        let Architecture::Pfsm(p) = &self.architecture else { return None };
+        let pfsm = p.pfsm();
+        let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
+        let counts_neighbours = transitions()
+            .any(|t| matches!(t.condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. }));
+        let steers_by_all = pfsm
+            .states
+            .iter()
+            .any(|s| matches!(s.behaviour, Behaviour::Attraction { .. } | Behaviour::Repulsion { .. }));
+        if counts_neighbours || steers_by_all {
+            return None;
+        }
+        let mut read = [false; 256];
+        let behaviours = pfsm.states.iter().filter_map(|s| match s.behaviour {
+            Behaviour::AttractionToMessage { message, .. } | Behaviour::RepulsionFromMessage { message, .. } => {
+                Some(message)
+            }
+            _ => None,
+        });
+        let conditions = transitions().flat_map(|t| {
+            let counted = match t.condition {
+                Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => {
+                    Some(message)
+                }
+                _ => None,
+            };
+            counted.into_iter().chain(Some(t.gate.message))
+        });
+        let ids: Vec<u8> = behaviours.chain(conditions).filter(|&h| h > 0).collect();
+        for byte in 0..=u8::MAX {
+            read[usize::from(byte)] = self.method.message_id(byte).is_some_and(|h| ids.contains(&h));
+        }
+        Some(read)
+    }
+
     /// Whether every later [`step`](Self::step) would give the last command again, without
     /// reading anything or drawing: a PFSM in a Stop state with no transitions, after that Stop
     /// has run. A simulator may then leave the robot out of its steps.

@@ -261,3 +261,34 @@ fn a_pfsm_needs_only_the_sensors_its_modules_read() {
     let net = Controller { method: Method::EvoCom, body: Body::Network(Network::zeros(Method::EvoCom)) };
     assert_eq!(runtime::sensing(&net), hal::Sensing::ALL);
 }
+
+/// The bytes `heard_bytes` lets through, or `None` for all.
+fn heard(method: Method, s: &str) -> Option<Vec<u8>> {
+    let bytes = pfsm(method, s).heard_bytes()?;
+    Some((0..=u8::MAX).filter(|&b| bytes[usize::from(b)]).collect())
+}
+
+#[test]
+fn a_pfsm_that_reads_some_messages_hears_only_their_bytes() {
+    // A message count (Gianduja's one message, 85) and nothing else: only 85.
+    let count = "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 6 --p0x0 3 --w0x0 10 --s1 1 --brd1 85";
+    assert_eq!(heard(Method::Gianduja, count), Some(vec![85]));
+    // Reading no packet at all: none.
+    assert_eq!(heard(Method::Gianduja, "--nstates 1 --s0 0 --rwm0 5 --brd0 85"), Some(vec![]));
+    // Gianduja2: attraction to message 2 (byte 160) and a count of message 3 (byte 170).
+    let messages = "--nstates 2 --s0 6 --att0 3 --mes0 160 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 \
+                    --s1 1 --brd1 170 --n1 1 --n1x0 0 --c1x0 6 --w1x0 2 --m1x0 170";
+    assert_eq!(heard(Method::Gianduja2, messages), Some(vec![160, 170]));
+    // Gianduja2E: a floor condition gated on message 1 (byte 10).
+    let gated =
+        "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 --m0x0 10 --t0x0 0 --s1 1 --brd1 170";
+    assert_eq!(heard(Method::Gianduja2E, gated), Some(vec![10]));
+    // A neighbour count or the attraction of all neighbours reads every packet.
+    let neighbours =
+        "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 3 --p0x0 2 --w0x0 5 --s1 1 --brd1 85";
+    assert_eq!(heard(Method::Gianduja, neighbours), None);
+    assert_eq!(heard(Method::Gianduja, "--nstates 1 --s0 4 --att0 3 --brd0 0"), None);
+    // A network reads them all.
+    let network = Controller { method: Method::EvoCom, body: Body::Network(Network::zeros(Method::EvoCom)) };
+    assert!(Executor::new(&network, ID).unwrap().heard_bytes().is_none());
+}

@@ -61,8 +61,11 @@ pub fn run_observed(
 ) -> Result<f64> {
     let mut world = World::new(mission, model, run_seed)?;
     let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed)?;
-    // Each step simulates only the sensors each robot's current state reads; the others would
-    // read the same (the simulator's noise is counter-based).
+    // Each step simulates only the sensors each robot's current state reads, and only the
+    // packets of the messages its controller reads (the swarm is homogeneous: the packets one
+    // robot ignores, all ignore); the others would read the same (the simulator's noise is
+    // counter-based).
+    world.set_heard_bytes(executors.first().and_then(Executor::heard_bytes));
     // A robot whose controller is frozen (a Stop it cannot leave) keeps its command and is left
     // out; once every robot is frozen and nothing moves, the world coasts to the end (only the
     // objective runs). Both are exact: see `Executor::is_frozen` and `World::coast`.
@@ -110,9 +113,11 @@ mod tests {
     #[test]
     fn leaving_out_unread_sensors_and_frozen_robots_changes_no_score() {
         let mut frozen_steps = 0;
+        let mut filtered = 0;
         for mission in MISSIONS {
             let scenario = Scenario::load(mission, "design").unwrap();
             for (label, controller) in check_controllers(mission).unwrap() {
+                filtered += usize::from(Executor::new(&controller, 0).unwrap().heard_bytes().is_some());
                 for run in 0..2 {
                     let seed = run_seed(7, run);
                     let fast = run_observed(&controller, &scenario.mission, &scenario.model, seed, |_, e| {
@@ -124,7 +129,8 @@ mod tests {
                 }
             }
         }
-        // Some runs did coast: the test covers it.
+        // Some runs did coast, and some controllers heard only some packets: the test covers both.
         assert!(frozen_steps > 100, "{frozen_steps}");
+        assert!(filtered >= 6, "{filtered} controllers ignore some packets");
     }
 }

@@ -38,6 +38,9 @@ pub(super) fn receive(
     near: &mut Vec<(f32x8, f32x8)>,
 ) {
     packets.clear();
+    if scene.silent {
+        return;
+    }
     let arena = scene.arena;
     let rab = &arena.model.rab;
     let bodies = scene.bodies;
@@ -51,11 +54,11 @@ pub(super) fn receive(
     // the receiver itself, which cuts no segment (see below).
     near.clear();
     let mut gathered = 0;
-    for (chunk, heard) in in_range.iter_mut().enumerate() {
+    for ((chunk, heard), &audible) in in_range.iter_mut().enumerate().zip(scene.audible) {
         let (dx, dy) = bodies.relative(chunk, xr, yr);
         let d2 = dx * dx + dy * dy;
         let others = !bit_of(receiver, chunk) & bodies.real(chunk);
-        *heard = mask(d2.cmp_lt(bodies.range2[chunk])) & others & !(beacon_silent * bodies.beacon_bit(chunk));
+        *heard = mask(d2.cmp_lt(bodies.range2[chunk])) & others & !(beacon_silent * bodies.beacon_bit(chunk)) & audible;
         let (xs, ys) = (dx.as_array_ref(), dy.as_array_ref());
         for_each_bit(mask(d2.cmp_lt(near2)) & others, 0, |lane| {
             if gathered % LANES == 0 {

@@ -170,6 +170,11 @@ struct Scene<'w> {
     payloads: &'w [u8],
     /// The beacon's byte on air this step, if it speaks.
     beacon_on_air: Option<u8>,
+    /// Per chunk, the bodies whose packets this step can matter to a receiver (see
+    /// [`World::set_heard_bytes`]).
+    audible: &'w [u32],
+    /// No body's packets matter this step.
+    silent: bool,
     keys: StepKeys,
 }
 
@@ -322,6 +327,10 @@ pub struct World<'a> {
     payloads: Vec<u8>,
     slots: Vec<Slot>,
     simulated: Sensing,
+    /// The payload bytes whose packets are simulated (`None`: all), and per chunk the bodies
+    /// sending one of them this step.
+    heard_bytes: Option<Box<[bool; 256]>>,
+    audible: Vec<u32>,
     beacon: Option<BeaconState>,
     account: Account,
     /// Pairs closer than `CLOSE_M` after the last step: the only ones that can touch in the
@@ -416,6 +425,8 @@ impl<'a> World<'a> {
             payloads: vec![0; robots],
             slots: vec![Slot::default(); robots],
             simulated: Sensing::ALL,
+            heard_bytes: None,
+            audible: Vec::new(),
             beacon,
             account: Account::new(mission, &starts),
             contacts: Vec::with_capacity(4 * robots),
@@ -424,6 +435,7 @@ impl<'a> World<'a> {
         };
         world.update_turns();
         world.update_bodies();
+        world.update_audible();
         Ok(world)
     }
 
@@ -436,6 +448,16 @@ impl<'a> World<'a> {
             slot.readings = Readings::default();
             slot.sensed = Sensing::NONE;
         }
+    }
+
+    /// Simulates only the packets whose payload byte `bytes` holds (`None`, the default: every
+    /// packet), for controllers that ignore the others (`runtime::Executor::heard_bytes`): the
+    /// packets of those bytes are exactly what they are with every packet simulated (loss draws
+    /// are counter-based, and lines of sight are cut by every body, heard or not). With a packet
+    /// budget (`rab.max_packets`) every packet takes its share of it, so all are simulated.
+    pub fn set_heard_bytes(&mut self, bytes: Option<[bool; 256]>) {
+        self.heard_bytes = bytes.filter(|_| self.arena.model.rab.max_packets == 0).map(Box::new);
+        self.update_audible();
     }
 
     /// The mission.
@@ -481,6 +503,8 @@ impl<'a> World<'a> {
             bodies: &self.bodies,
             payloads: &self.payloads,
             beacon_on_air: self.beacon.and_then(|b| b.on_air),
+            audible: &self.audible,
+            silent: self.audible.iter().all(|&a| a == 0),
             keys: self.keys,
         };
         let mut robot = SimRobot { id: i as u8, scene: &scene, slot: &mut self.slots[i], simulated: self.simulated };
@@ -527,6 +551,7 @@ impl<'a> World<'a> {
         self.tick += 1;
         self.act_and_move();
         self.update_bodies();
+        self.update_audible();
         self.keys = StepKeys::new(&self.arena.noise, self.tick);
         let scene = Scene {
             arena: &self.arena,
@@ -534,6 +559,8 @@ impl<'a> World<'a> {
             bodies: &self.bodies,
             payloads: &self.payloads,
             beacon_on_air: self.beacon.and_then(|b| b.on_air),
+            audible: &self.audible,
+            silent: self.audible.iter().all(|&a| a == 0),
             keys: self.keys,
         };
         sense_all(&scene, &mut self.slots, self.simulated, needs);
@@ -588,6 +615,21 @@ impl<'a> World<'a> {
             self.step(&mut control);
         }
         self.score()
+    }
+
+    /// Marks, per chunk, the bodies whose byte on air this step is one of the heard bytes.
+    fn update_audible(&mut self) {
+        let chunks = self.bodies.x.len();
+        self.audible.clear();
+        let Some(heard) = &self.heard_bytes else {
+            self.audible.resize(chunks, u32::MAX);
+            return;
+        };
+        self.audible.resize(chunks, 0);
+        let beacon = self.beacon.and_then(|b| b.on_air).map(|byte| (self.arena.robots, byte));
+        for (k, byte) in self.payloads.iter().copied().enumerate().chain(beacon) {
+            self.audible[k / LANES] |= u32::from(heard[usize::from(byte)]) << (k % LANES);
+        }
     }
 
     /// Copies the bodies into the sensors' lanes and lists the pairs that may touch next step.
@@ -692,6 +734,8 @@ mod costs {
             bodies: &world.bodies,
             payloads: &world.payloads,
             beacon_on_air: None,
+            audible: &world.audible,
+            silent: false,
             keys: world.keys,
         };
         let robots = mission.robots;
