@@ -170,3 +170,37 @@ fn a_missing_installation_says_what_is_missing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("the mission files' own model"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_relative_configuration_works_from_its_directory_and_a_timeout_stops_the_whole_run() {
+    let dir = temp_dir("argos-relative");
+    installation(&dir, false);
+    // Paths relative to the configuration, the configuration relative to the working directory.
+    std::fs::write(dir.join("relative.toml"), "automode_main = \"automode_main\"\nmissions = \"missions\"\n").unwrap();
+    let c = import(&dir, "chocolate", "--nstates 1 --s0 1");
+    let run = |config: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+            .args(["evaluate", &c, "--mission", "stop", "--engine", "argos", "--argos-config", config, "--runs", "1"])
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = run("./relative.toml");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A wrapper that starts the simulator as a child of its own: on a timeout both are stopped.
+    let wrapper = dir.join("wrapper.sh");
+    std::fs::write(&wrapper, format!("#!/bin/sh\nsleep 30 &\necho $! > {}\nwait\n", dir.join("child.pid").display()))
+        .unwrap();
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::write(dir.join("slow.toml"), "automode_main = \"wrapper.sh\"\nmissions = \"missions\"\ntimeout_s = 1\n")
+        .unwrap();
+    let out = run("slow.toml");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("took longer than 1 s"), "{err}");
+    let child = std::fs::read_to_string(dir.join("child.pid")).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let alive = Path::new(&format!("/proc/{}", child.trim())).exists()
+        && !std::fs::read_to_string(format!("/proc/{}/stat", child.trim())).unwrap_or_default().contains(") Z ");
+    assert!(!alive, "the wrapper's child {} outlived the timeout", child.trim());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

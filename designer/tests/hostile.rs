@@ -53,6 +53,19 @@
 //! | `--argos-config /dev/zero` or a directory was called a missing configuration | `argos_cli.rs::a_missing_installation_says_what_is_missing` |
 //! | `epuck-runtime run --backend null --calibration DIR` ignored the board option | `runtime/tests/robot_binary.rs` (the run options' test) |
 //! | a region radius or a warp scale of 1e308 was taken; a cycle of `outside` regions was named twice round | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place`, `sim-hal/src/model.rs::unknown_and_bad_fields_are_refused_with_their_name` |
+//!
+//! Found by a fourth probe (issue 13's second session):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `irace export` and `--import-real` wrote some files before failing on another | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | a mission file edited between two runs of an experiment: designs scored on two missions, merged | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | a hard link let `--log`, `--steps` or an output write over an input | [`outputs_never_replace_the_file_they_read`], `hal/src/host.rs::the_same_file_under_two_names_is_refused` |
+//! | a model named `real`; a tracked run listed twice; a tracked robot 4 m beyond the walls | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | `--method` read over a file's own `# method:`; settings given with `--resume` ignored | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `fsm-format/tests/errors.rs::a_method_other_than_the_files_is_refused` |
+//! | `--only` of a design locked by a dead host's process exited 0 | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | ARGoS: relative paths run from the scratch directory, a wrapper's child outlived the timeout, absurd or repeated scores taken | `argos_cli.rs::a_relative_configuration_works_from_its_directory_and_a_timeout_stops_the_whole_run`, `evaluate/argos.rs::the_score_and_the_case_are_read_from_the_output` |
+//! | control characters in mission names reached the terminal; a region 100 m away was accepted | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 
 mod common;
 
@@ -674,6 +687,10 @@ fn outputs_never_replace_the_file_they_read() {
     let before = std::fs::read(&controller).unwrap();
     refused(&gianduja(&["controller", "show", &controller, "--svg", &controller]), "are the same file");
     refused(&gianduja(&["controller", "convert", &controller, &controller]), "are the same file");
+    // Two names of one file (a hard link) are one file too.
+    let hard = dir.join("hard.gfsm");
+    std::fs::hard_link(&controller, &hard).unwrap();
+    refused(&gianduja(&["controller", "convert", &controller, hard.to_str().unwrap()]), "are the same file");
     let string = write(&dir, "s.automode", &format!("# method: gianduja\n{EXPLORER}\n"));
     refused(&gianduja(&["controller", "import", "--method", "gianduja", &string, "-o", &string]), "are the same file");
     assert_eq!(std::fs::read(&controller).unwrap(), before, "the controller was written over");
@@ -825,5 +842,106 @@ fn a_renamed_pseudo_reality_is_not_the_design_model_for_argos() {
         "1",
     ]);
     refused(&out, "the ARGoS3 engine runs the mission files' own model");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A tracking file of `mission`'s 1200 steps with the robots on a line across the arena; robot 0
+/// at `first` in step 1.
+fn tracked_line(first: (f64, f64)) -> String {
+    let mut csv = String::from("step,robot,x_m,y_m\n");
+    for step in 1..=1200 {
+        for robot in 0..20 {
+            let (x, y) = if step == 1 && robot == 0 { first } else { (f64::from(robot) / 20.0 - 0.5, 0.0) };
+            csv.push_str(&format!("{step},{robot},{x},{y}\n"));
+        }
+    }
+    csv
+}
+
+#[test]
+fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
+    let dir = temp_dir("hostile-fourth");
+    let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    // irace export checks every file before it writes one.
+    let scenario = dir.join("scenario");
+    std::fs::create_dir_all(scenario.join("target-runner")).unwrap();
+    std::fs::write(scenario.join("parameters.txt"), "mine").unwrap();
+    refused(
+        &gianduja(&["irace", "export", "--method", "gianduja", "--mission", "stop", &d("scenario")]),
+        "a directory",
+    );
+    assert_eq!(std::fs::read_to_string(scenario.join("parameters.txt")).unwrap(), "mine");
+    // A tracked position far beyond the walls, and a run listed twice, are refused.
+    let good = write(&dir, "good.csv", &tracked_line((-0.5, 0.0)));
+    let away = write(&dir, "away.csv", &tracked_line((0.0, 5.0)));
+    refused(&score_tracking(&away), "step 1, robot 0 is at (0, 5), beyond the arena's walls");
+    succeeded(&score_tracking(&good));
+    // --import-real: all rows are checked before any result is written.
+    let root = fabricated_experiment(&dir, "real", &["design"]);
+    // The budget an experiment may run (the fabricated results say 1000).
+    let plan = root.join("plan.toml").to_str().unwrap().to_string();
+    std::fs::write(&plan, std::fs::read_to_string(&plan).unwrap().replace("budget = 1000", "budget = 1400")).unwrap();
+    for entry in std::fs::read_dir(root.join("designs")).unwrap() {
+        let file = entry.unwrap().path().join("result.json");
+        let text = std::fs::read_to_string(&file).unwrap().replace("\"budget\":1000", "\"budget\":1400");
+        std::fs::write(&file, text).unwrap();
+    }
+    let result = root.join("designs/0000-stop-chocolate-0/result.json");
+    let before = std::fs::read_to_string(&result).unwrap();
+    let real = dir.join("real");
+    std::fs::create_dir_all(&real).unwrap();
+    std::fs::copy(&good, real.join("good.csv")).unwrap();
+    let import_real = |rows: &str| {
+        std::fs::write(real.join("runs.csv"), format!("design,file,case,beacon_start_step\n{rows}")).unwrap();
+        gianduja(&["experiment", &plan, "-o", root.to_str().unwrap(), "--import-real", real.to_str().unwrap()])
+    };
+    std::fs::remove_file(root.join("designs/0001-stop-chocolate-1/result.json")).unwrap();
+    refused(&import_real("0,good.csv,,\n1,good.csv,,\n"), "design 1 has no result yet");
+    assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
+    refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "design 0's run good.csv is listed twice");
+    // A model named `real` would pass simulated runs off as the robots'.
+    let named_real = write(
+        &dir,
+        "real-plan.toml",
+        &with_line(&std::fs::read_to_string(&plan).unwrap(), "models", "models = [\"design\", \"real\"]"),
+    );
+    refused(&gianduja(&["experiment", &named_real, "-o", &d("named-real")]), "reserved for the real robots");
+    // A mission file edited between two runs of an experiment.
+    let short_stop = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 5");
+    let mission = write(&dir, "m.toml", &short_stop);
+    let edited_plan = write(
+        &dir,
+        "m-plan.toml",
+        &format!(
+            "methods = [\"gianduja\"]\nmissions = [{mission:?}]\ndesigns = 2\nbudget = 1400\nseed = 1\nmodels = [\"design\"]\n"
+        ),
+    );
+    let experiment = |extra: &[&str]| {
+        let mut args = vec![
+            "experiment",
+            edited_plan.as_str(),
+            "-o",
+            dir.join("edited").to_str().unwrap().to_owned().leak(),
+            "--threads",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        gianduja(&args)
+    };
+    succeeded(&experiment(&["--only", "0"]));
+    std::fs::write(&mission, with_line(&short_stop, "robots", "robots = 4")).unwrap();
+    refused(&experiment(&[]), "is not the file this experiment began with");
+    assert!(!dir.join("edited/designs/0001-m-gianduja-1/result.json").exists());
+    // A cluster task whose one design is locked by another host fails.
+    std::fs::write(&mission, &short_stop).unwrap();
+    let lock_dir = dir.join("edited/designs/0001-m-gianduja-1");
+    std::fs::create_dir_all(&lock_dir).unwrap();
+    std::fs::write(lock_dir.join("lock"), "12 some-other-host\n").unwrap();
+    refused(&experiment(&["--only", "1"]), "is being run by");
+    // A method given for a file that names another; settings given with --resume.
+    let chocolate = write(&dir, "c.automode", "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n");
+    refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
+    refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
+    refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -99,6 +99,14 @@ pub enum DecodeError {
     /// Not UTF-8 where text was expected.
     #[error("not UTF-8 text: {0}")]
     NotText(String),
+    /// A method given for a file that names another.
+    #[error("the file holds a {file} controller, not a {given} one: leave the method out, or give {file}")]
+    OtherMethod {
+        /// The method given (`--method`).
+        given: Method,
+        /// The method the file names.
+        file: Method,
+    },
 }
 
 /// A decoded controller and the warnings of the AutoMoDe reader (empty for other forms).
@@ -111,7 +119,9 @@ pub struct Decoded {
 }
 
 /// Decodes the bytes of a file of form `form`. For `.automode` files the method comes from
-/// `method`, else from a `# method: NAME` comment line in the file.
+/// `method`, else from a `# method: NAME` comment line in the file. A `method` other than the
+/// one the file names (its `# method:` line, or the controller's own in the other forms) is an
+/// error: the file would otherwise be read as a controller it is not.
 pub fn decode(
     form: Form,
     bytes: &[u8],
@@ -142,12 +152,18 @@ pub fn decode(
                     }
                 }
             }
-            let method = method.or(named.map(|(_, m)| m)).ok_or(DecodeError::NoMethod)?;
+            let method = match (method, named.map(|(_, m)| m)) {
+                (Some(given), Some(file)) if given != file => return Err(DecodeError::OtherMethod { given, file }),
+                (given, file) => given.or(file).ok_or(DecodeError::NoMethod)?,
+            };
             let parsed = automode::parse(method, &string, options)?;
             return Ok(Decoded { controller: parsed.controller, warnings: parsed.warnings });
         }
     };
-    Ok(Decoded { controller, warnings: Vec::new() })
+    match method {
+        Some(given) if given != controller.method => Err(DecodeError::OtherMethod { given, file: controller.method }),
+        _ => Ok(Decoded { controller, warnings: Vec::new() }),
+    }
 }
 
 /// Encodes `controller` in form `form`. `.automode` files start with a `# method:` line so they

@@ -207,6 +207,24 @@ fn two_method_lines_are_refused() {
 }
 
 #[test]
+fn a_method_other_than_the_files_is_refused() {
+    use fsm_format::Form;
+    let bytes = b"# method: chocolate\n--nstates 1 --s0 1\n";
+    let e = fsm_format::decode(Form::AutoMoDe, bytes, Some(Method::Gianduja), Options::default()).unwrap_err();
+    assert!(e.to_string().contains("holds a chocolate controller, not a gianduja one"), "{e}");
+    // The same method, or none, reads it; a file without the line takes the one given.
+    assert!(fsm_format::decode(Form::AutoMoDe, bytes, Some(Method::Chocolate), Options::default()).is_ok());
+    let bare = b"--nstates 1 --s0 1 --brd0 0\n";
+    let read = fsm_format::decode(Form::AutoMoDe, bare, Some(Method::Gianduja), Options::default()).unwrap();
+    assert_eq!(read.controller.method, Method::Gianduja);
+    // A binary controller carries its method.
+    let c = parse(Method::Chocolate, "--nstates 1 --s0 1").unwrap().controller;
+    let binary = fsm_format::encode(Form::Binary, &c).unwrap();
+    let e = fsm_format::decode(Form::Binary, &binary, Some(Method::Gianduja), Options::default()).unwrap_err();
+    assert!(e.to_string().contains("holds a chocolate controller"), "{e}");
+}
+
+#[test]
 fn text_version_zero_is_refused() {
     let c = parse(Method::Chocolate, "--nstates 1 --s0 1").unwrap().controller;
     let written = text::write(&c);

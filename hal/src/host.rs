@@ -28,12 +28,16 @@ pub fn read_bounded_from(reader: impl Read, limit: u64) -> std::io::Result<Vec<u
 /// Refuses two of `files` (each with the name of its role: "the controller", "--status") that
 /// are the same file, so that writing one does not destroy the other (a status file written
 /// over the controller it runs). Files that do not exist yet are compared by their directory
-/// and name; symbolic links and `./` detours are followed.
+/// and name; symbolic links and `./` detours are followed, and two names of one file (a hard
+/// link) are the same file.
 pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
     let resolved: Vec<Option<std::path::PathBuf>> = files.iter().map(|(_, p)| resolve(p)).collect();
-    for (i, a) in resolved.iter().enumerate() {
-        for (j, b) in resolved.iter().enumerate().skip(i + 1) {
-            if a.is_some() && a == b {
+    let inodes: Vec<Option<(u64, u64)>> = files.iter().map(|(_, p)| inode(p)).collect();
+    for i in 0..files.len() {
+        for j in i + 1..files.len() {
+            let same_name = resolved[i].is_some() && resolved[i] == resolved[j];
+            let same_inode = inodes[i].is_some() && inodes[i] == inodes[j];
+            if same_name || same_inode {
                 return Err(format!(
                     "{} and {} are the same file, {}: writing one would destroy the other",
                     files[i].0,
@@ -44,6 +48,12 @@ pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The device and inode of an existing file: the same for every name of it.
+fn inode(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
 }
 
 /// `path` made absolute with its links followed, or its directory's if it does not exist yet.
@@ -121,6 +131,10 @@ mod tests {
             let link = dir.join("link.gfsm");
             std::os::unix::fs::symlink(&controller, &link).unwrap();
             assert!(distinct_files(&[("a", &controller), ("b", &link)]).is_err(), "a link is the file it names");
+            let hard = dir.join("hard.jsonl");
+            std::fs::hard_link(&controller, &hard).unwrap();
+            let e = distinct_files(&[("the controller", &controller), ("--steps", &hard)]).unwrap_err();
+            assert!(e.contains("the controller and --steps are the same file"), "{e}");
         }
         // A directory that does not exist resolves to nothing, and nothing is compared.
         assert!(distinct_files(&[("a", Path::new("/no/such/x")), ("b", Path::new("/no/such/x"))]).is_ok());

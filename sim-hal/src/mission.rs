@@ -603,7 +603,25 @@ fn check_beacon_steps(start: StartStep, switch: Option<u32>, steps: u32) -> Resu
     Ok(())
 }
 
+/// Refuses control characters in the names and text of a mission: they reach terminals, logs
+/// and reports, where an escape sequence would act instead of being read.
+fn check_text(f: &MissionFile) -> Result<(), String> {
+    let names = std::iter::once(("the mission's name", &f.name))
+        .chain(f.regions.iter().map(|r| ("a region's name", &r.name)))
+        .chain(f.cases.iter().map(|c| ("a case's name", &c.name)));
+    for (what, name) in names {
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            return Err(format!("{what} {name:?} holds the control character {c:?}"));
+        }
+    }
+    if let Some(c) = f.description.chars().find(|&c| c.is_control() && c != '\n' && c != '\t') {
+        return Err(format!("the description holds the control character {c:?}"));
+    }
+    Ok(())
+}
+
 fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, String> {
+    check_text(&f)?;
     if f.arena.kind != "dodecagon" {
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
     }
@@ -692,6 +710,25 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             Region::Outside(other)
         });
     }
+    // A region beyond the arena's corners can never hold a robot: a mistake in its numbers.
+    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
+    for (r, region) in f.regions.iter().zip(&regions) {
+        let beyond = match *region {
+            Region::Disc { center, radius } => center.norm() - radius >= corner,
+            Region::HalfPlane { point, normal, .. } => point.dot(&normal) >= corner,
+            Region::Band { point, normal, width } => {
+                let offset = point.dot(&normal);
+                offset >= corner || offset + width <= -corner
+            }
+            Region::Outside(_) => false,
+        };
+        if beyond {
+            return Err(format!(
+                "region `{}` lies wholly outside the arena (whose corners are {corner:.3} m from the centre): no robot can ever be in it",
+                r.name
+            ));
+        }
+    }
     // `outside` chains must end in a region of their own: a cycle would never be decided.
     for k in 0..regions.len() {
         let mut path = vec![k];
@@ -729,7 +766,6 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     // The start area's point nearest the centre must be inside the arena's corners at least.
     let nearest = |[lo, hi]: [f64; 2]| 0f64.clamp(lo, hi);
     let gap = nearest(f.start.x_m).hypot(nearest(f.start.y_m));
-    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
     if gap >= corner {
         return Err(format!(
             "start.x_m = [{}, {}] and start.y_m = [{}, {}] lie outside the arena: their nearest point is {} m from the centre, the arena's corners {corner:.3} m",

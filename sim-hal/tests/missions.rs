@@ -243,6 +243,12 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
          [[regions]]\nname = \"c\"\noutside = \"b\"\n",
     ));
     assert!(e.ends_with("regions `outside` each other in a cycle: b → c → b"), "{e}");
+    // A region no robot can reach.
+    let e = bad(&stop.replace("center_m = [0.6, 0.8], radius_m = 0.1", "center_m = [60, 80], radius_m = 0.1"));
+    assert!(e.contains("region `white-spot` lies wholly outside the arena"), "{e}");
+    // Escape sequences would act on the terminal that prints the name.
+    let e = bad(&stop.replacen("name = \"stop\"", "name = \"\\u001b[31mRED\\u0007\"", 1));
+    assert!(e.contains("the mission's name \"\\u{1b}[31mRED\\u{7}\" holds the control character '\\u{1b}'"), "{e}");
     // A huge number given by mistake is shown in scientific notation, not as 300 digits.
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");

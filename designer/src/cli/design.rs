@@ -51,8 +51,12 @@ pub(super) struct Design {
     /// Checkpoint file (default: the output file with `.checkpoint` appended).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Continue the design saved in this checkpoint (its settings are used).
-    #[arg(long, conflicts_with_all = ["mission", "method", "output"])]
+    /// Continue the design saved in this checkpoint (its settings are used: a setting given
+    /// with it is refused, not ignored; only --threads may change).
+    #[arg(
+        long,
+        conflicts_with_all = ["mission", "method", "output", "budget", "seed", "model", "optimizer", "log", "checkpoint"]
+    )]
     resume: Option<PathBuf>,
     /// Stop as on Ctrl-C after this many simulations (for testing resumption).
     #[arg(long, hide = true)]

@@ -9,7 +9,7 @@ use clap::Args;
 use super::design::INTERRUPT;
 use super::progress::{Line, clock};
 use crate::evaluate::scenario::load_mission;
-use crate::experiment::{self, Layout, Plan, Planned, Status};
+use crate::experiment::{self, Layout, Plan, Planned, REAL_MODEL, Status};
 use crate::files::write_atomic;
 use crate::optimise::design::Progress;
 
@@ -260,12 +260,17 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     let designs = plan.designs();
     let mut scores: std::collections::BTreeMap<usize, Vec<f64>> = std::collections::BTreeMap::new();
+    let mut listed = std::collections::BTreeMap::new();
     for (n, line) in text.lines().enumerate().skip(1).filter(|(_, l)| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != 4 {
             bail!("{}, line {}: expected design,file,case,beacon_start_step", manifest.display(), n + 1);
         }
         let id: usize = f[0].parse().with_context(|| format!("{}, line {}: design id", manifest.display(), n + 1))?;
+        // One tracked run counted twice would weigh twice in the statistics.
+        if let Some(first) = listed.insert((id, f[1]), n + 1) {
+            bail!("{}, lines {first} and {}: design {id}'s run {} is listed twice", manifest.display(), n + 1, f[1]);
+        }
         let p = designs
             .get(id)
             .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
@@ -286,11 +291,16 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
         scores.entry(id).or_default().push(score);
     }
+    // Every result read before any is written: an import that fails changes nothing.
+    let mut results = Vec::new();
     for (id, real) in scores {
         let mut result = layout.read_result(&designs[id])?;
-        println!("design {id}: real scores {real:?}");
-        result.scores.insert("real".into(), real);
+        result.scores.insert(REAL_MODEL.into(), real);
+        results.push((id, result));
+    }
+    for (id, result) in results {
         layout.write_result(&designs[id], &result)?;
+        println!("design {id}: real scores {:?}", result.scores[REAL_MODEL]);
     }
     Ok(())
 }

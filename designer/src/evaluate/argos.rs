@@ -8,6 +8,7 @@
 //! (`beacon_stop.argos`, ...). ARGoS scores a run with today's loop functions, so its scores
 //! compare with our `MISSION@argos` variants.
 
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
@@ -16,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use fsm_format::{Controller, Method, automode};
+use hal::limits::Shown;
 use serde::Deserialize;
 use sim_hal::Mission;
 
@@ -79,7 +81,9 @@ impl ArgosConfig {
         let mut config: ArgosConfig =
             toml::from_str(&text).with_context(|| format!("{}: not an ARGoS3 configuration", path.display()))?;
         config.origin = path.display().to_string();
-        let base = path.parent().unwrap_or(Path::new("."));
+        // Absolute: the runs start in scratch directories of their own.
+        let base = std::path::absolute(hal::host::directory_of(&path))
+            .with_context(|| format!("locating the directory of {}", path.display()))?;
         for p in [Some(&mut config.automode_main), config.automode_main_e.as_mut(), Some(&mut config.missions)]
             .into_iter()
             .flatten()
@@ -209,11 +213,19 @@ pub struct Printed {
 
 /// Reads the output of a run of `mission`.
 pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
-    let score =
-        stdout.lines().rev().find_map(|l| l.trim().strip_prefix("Score ")).context("ARGoS3 printed no `Score` line")?;
+    let scores: Vec<&str> = stdout.lines().filter_map(|l| l.trim().strip_prefix("Score ")).collect();
+    let score = match scores[..] {
+        [] => bail!("ARGoS3 printed no `Score` line"),
+        [one] => one,
+        _ => bail!("ARGoS3 printed {} `Score` lines ({}): which one is the run's?", scores.len(), scores.join(", ")),
+    };
     let score: f64 = score.trim().parse().with_context(|| format!("ARGoS3's score `{score}` is not a number"))?;
-    if !score.is_finite() {
-        bail!("ARGoS3's score {score} is not finite");
+    if !(score.abs() <= crate::experiment::MAX_SCORE) {
+        bail!(
+            "ARGoS3's score {} is not a score: expected a finite number of at most {:e} in magnitude",
+            Shown(score),
+            crate::experiment::MAX_SCORE
+        );
     }
     let case = if stdout.lines().any(|l| l.contains("CCBLACK")) {
         Some("black".to_string())
@@ -308,8 +320,10 @@ fn one_run(
     std::fs::create_dir_all(scratch).with_context(|| format!("cannot create {}", scratch.display()))?;
     let seed = argos_seed(run_seed);
     let start = Instant::now();
+    // A group of its own, so that a timeout stops what a wrapper script started too.
     let mut child = Command::new(binary)
         .args(arguments(file, seed, method, tokens)?)
+        .process_group(0)
         .current_dir(scratch)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -334,6 +348,8 @@ fn one_run(
             break status;
         }
         if start.elapsed() > timeout {
+            let group = nix::unistd::Pid::from_raw(child.id() as i32);
+            let _ = nix::sys::signal::killpg(group, nix::sys::signal::Signal::SIGKILL);
             let _ = child.kill();
             let _ = child.wait();
             bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64());
@@ -402,6 +418,11 @@ mod tests {
         assert_eq!(beacon.cases.iter().find(|c| c.name == case).unwrap().beacon_message, Some(160));
         assert!(parse_output("nothing\n", &beacon).unwrap_err().to_string().contains("no `Score` line"));
         assert!(parse_output("Score NaN\n", &beacon).is_err());
+        // A score no mission can give, or two of them, is refused.
+        let e = parse_output("Score 1e308\n", &beacon).unwrap_err().to_string();
+        assert!(e.contains("score 1e308 is not a score"), "{e}");
+        let e = parse_output("Score 5\nScore 7\n", &beacon).unwrap_err().to_string();
+        assert!(e.contains("printed 2 `Score` lines (5, 7)"), "{e}");
     }
 
     #[test]

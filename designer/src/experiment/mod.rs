@@ -192,6 +192,13 @@ impl Plan {
                 bail!("`{field}` names {name} twice");
             }
         }
+        // Results key real-robot runs by `real`: a model of that name would pass its simulated
+        // runs off as the robots'.
+        if self.models.iter().any(|m| m == REAL_MODEL) {
+            bail!(
+                "`models` names `{REAL_MODEL}`, which is reserved for the real robots' runs (--import-real); rename the file"
+            );
+        }
         // Sizes bounded before anything is allocated from them.
         let limits = [
             ("designs", u64::from(self.designs), MAX_DESIGNS),
@@ -295,6 +302,9 @@ impl Layout {
     pub fn plan(&self) -> Result<Plan> {
         let path = self.root.join("plan.toml");
         if !path.exists() {
+            if self.root.is_file() {
+                bail!("{} is a file, not an experiment directory (which holds plan.toml)", self.root.display());
+            }
             if !self.root.is_dir() {
                 bail!("{}: no such directory (an experiment directory holds plan.toml)", self.root.display());
             }
@@ -312,14 +322,73 @@ impl Layout {
             .with_context(|| format!("cannot create {}", self.root.display()))?;
         let path = self.root.join("plan.toml");
         if path.exists() {
-            if self.plan()? != *plan {
-                bail!("{} already holds another plan; use another directory", self.root.display());
+            let held = self.plan()?;
+            if held != *plan {
+                bail!(
+                    "{} already holds another plan (it differs in {}); use another directory",
+                    self.root.display(),
+                    differing_fields(&held, plan)?.join(", ")
+                );
             }
         } else {
             write_atomic(&path, toml::to_string(plan)?.as_bytes())?;
         }
+        self.check_inputs(plan)
+    }
+
+    /// Refuses to go on when a mission or model file the plan names is not the file the
+    /// experiment began with (edited since, or another file of that name seen from another
+    /// directory): its designs would be scored on two missions and merged as one. The first
+    /// call records each file's size and checksum in `inputs.toml`.
+    pub fn check_inputs(&self, plan: &Plan) -> Result<()> {
+        let path = self.root.join(INPUTS);
+        let now = fingerprints(plan)?;
+        if !path.exists() {
+            return write_atomic(&path, toml::to_string(&now)?.as_bytes());
+        }
+        let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "list of input files")?;
+        let then: BTreeMap<String, String> =
+            toml::from_str(&text).with_context(|| format!("{} is not a list of input files", path.display()))?;
+        for (name, was) in &then {
+            match now.get(name) {
+                Some(is) if is == was => {}
+                Some(is) => bail!(
+                    "{name} is not the file this experiment began with ({was}; now {is}): its designs would be \
+                     scored on two different files. Restore it, or run the changed plan in another directory"
+                ),
+                None => bail!(
+                    "{name}, a file this experiment began with ({was}), is not there (from this directory); run from \
+                     the directory the experiment was started in"
+                ),
+            }
+        }
         Ok(())
     }
+}
+
+/// The file of an experiment directory that records its mission and model files.
+const INPUTS: &str = "inputs.toml";
+
+/// The model name under which results hold real-robot runs (imported from tracked runs).
+pub const REAL_MODEL: &str = "real";
+
+/// "1234 bytes, crc32 0a1b2c3d" for each mission and model of `plan` that is a file.
+fn fingerprints(plan: &Plan) -> Result<BTreeMap<String, String>> {
+    let mut out = BTreeMap::new();
+    for name in plan.missions.iter().chain(&plan.models) {
+        if Path::new(name).is_file() {
+            let bytes = crate::files::read_bounded(Path::new(name), crate::files::limit::CONFIG, "mission or model")?;
+            out.insert(name.clone(), format!("{} bytes, crc32 {:08x}", bytes.len(), crc32fast::hash(&bytes)));
+        }
+    }
+    Ok(out)
+}
+
+/// The top-level fields in which two plans differ.
+fn differing_fields(a: &Plan, b: &Plan) -> Result<Vec<String>> {
+    let (a, b) = (toml::Table::try_from(a)?, toml::Table::try_from(b)?);
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    Ok(keys.into_iter().filter(|k| a.get(*k) != b.get(*k)).map(|k| format!("`{k}`")).collect())
 }
 
 fn read_result_file(path: &Path) -> Result<DesignResult> {
@@ -368,10 +437,10 @@ impl Plan {
                 None => bail!("{what} has no scores under `{model}`"),
             }
         }
-        if let Some(model) = r.scores.keys().find(|m| !self.models.contains(m) && *m != "real") {
+        if let Some(model) = r.scores.keys().find(|m| !self.models.contains(m) && *m != REAL_MODEL) {
             bail!("{what} has scores under `{}`, a model the plan does not evaluate in", model.escape_debug());
         }
-        if r.scores.get("real").is_some_and(Vec::is_empty) {
+        if r.scores.get(REAL_MODEL).is_some_and(Vec::is_empty) {
             bail!("{what} has an empty list of real-robot runs");
         }
         let plausible = r.seconds.is_finite() && r.seconds >= 0.0 && r.design_mean_score.abs() <= MAX_SCORE;
@@ -459,6 +528,14 @@ pub fn run(
         std::fs::create_dir_all(layout.design_dir(p))?;
         let _lock = match DesignLock::take(&layout.design_dir(p))? {
             Ok(lock) => lock,
+            // The one design a cluster task was given is not done: its task must not succeed
+            // (a requeued task whose node died would otherwise end as if it had run it).
+            Err(holder) if matches!(share, Share::Only(_)) => bail!(
+                "design {} is being run by {holder}, or was by a process that died there: not run. If \
+                 no process runs it, remove {} and run again",
+                p.id,
+                layout.design_dir(p).join("lock").display()
+            ),
             Err(holder) => {
                 tracing::warn!("design {} is being run by {holder}: left to it", p.id);
                 continue;

@@ -37,7 +37,7 @@ impl BoxKind {
     pub fn of(model: &str) -> BoxKind {
         match model {
             "design" => BoxKind::Design,
-            "real" => BoxKind::Real,
+            super::REAL_MODEL => BoxKind::Real,
             _ => BoxKind::PseudoReality,
         }
     }

@@ -201,8 +201,8 @@ impl Report {
             bail!("{} has no finished designs yet (and no scores of the paper's designs)", dir.display());
         }
         let mut models: Vec<String> = plan.models.clone();
-        if results.iter().any(|r| r.scores.contains_key("real")) {
-            models.push("real".into());
+        if results.iter().any(|r| r.scores.contains_key(super::REAL_MODEL)) {
+            models.push(super::REAL_MODEL.into());
         }
         let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
         let plan_line = format!(

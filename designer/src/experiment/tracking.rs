@@ -156,8 +156,28 @@ pub fn score(
             mission.steps
         );
     }
+    // A tracker's error is centimetres; a robot well beyond the walls is a wrong file or frame.
+    let faces = sim_hal::mission::wall_normals();
+    let limit = mission.apothem_m + OUTSIDE_TOLERANCE_M;
+    for (k, robots) in steps.iter().enumerate() {
+        for (i, p) in robots.iter().enumerate() {
+            if faces.iter().any(|n| n.dot(p) > limit) {
+                bail!(
+                    "step {}, robot {i} is at ({}, {}), beyond the arena's walls ({} m from the centre) by more than \
+                     {OUTSIDE_TOLERANCE_M} m: is the file in the arena's frame, in metres?",
+                    k + 1,
+                    p.x,
+                    p.y,
+                    mission.apothem_m
+                );
+            }
+        }
+    }
     Ok(sim_hal::objective::score_positions(mission, case, start, steps.iter().map(Vec::as_slice)))
 }
+
+/// How far beyond the walls a tracked position may lie (tracker error), m.
+const OUTSIDE_TOLERANCE_M: f64 = 0.1;
 
 #[cfg(test)]
 mod tests {

@@ -345,13 +345,16 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     let dir = quote(&robot.install_dir);
     board.set(i, "starting");
     let mut args = format!(
-        "run controller.gfsm --backend {} --id {} --calibration {} --start-at {} --status {}",
+        "run controller.gfsm --backend {} --id {} --start-at {} --status {}",
         quote(&robot.backend),
         robot.id,
-        quote(&robot.calibration_dir),
         start.at_unix_ms,
         quote("status.toml")
     );
+    // Only the real robot has boards to calibrate (the runtime refuses the option otherwise).
+    if robot.backend == "epuck" {
+        args.push_str(&format!(" --calibration {}", quote(&robot.calibration_dir)));
+    }
     if let Some(d) = start.duration_s {
         args.push_str(&format!(" --duration {d}"));
     }

@@ -78,6 +78,9 @@ pub struct Export {
     pub instances: usize,
 }
 
+/// The files of a scenario.
+const FILES: [&str; 4] = ["parameters.txt", "instances.txt", "scenario.txt", "target-runner"];
+
 /// Writes the scenario into `dir`; `gianduja` is the binary the target runner calls.
 pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     if e.method.architecture() != fsm_format::Architecture::Pfsm {
@@ -96,7 +99,14 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     if dir.join("scenario.txt").exists() {
         tracing::warn!("{} holds a scenario already: its files are replaced", dir.display());
     }
+    if dir.exists() && !dir.is_dir() {
+        bail!("{} is a file, not a directory for the scenario", dir.display());
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    // Every file checked before any is written: a failed export leaves the directory as it was.
+    let files = FILES.map(|name| dir.join(name));
+    let outputs: Vec<(&str, &Path)> = FILES.iter().zip(&files).map(|(name, path)| (*name, path.as_path())).collect();
+    crate::files::check_outputs(&[], &outputs)?;
     write_atomic(&dir.join("parameters.txt"), parameters(&space).as_bytes())?;
     // irace seeds and instance names are integers below 2^31.
     let instances: String = (0..e.instances)

@@ -17,7 +17,7 @@ pub fn exact_model() -> SimulationModel {
 }
 
 /// A mission of `robots` robots in the reference arena with `extra` TOML appended (regions,
-/// floor, lights...), objective: in-region on a far-away disc.
+/// floor, lights...), objective: in-region on a tiny disc by a wall (no test here scores).
 pub fn mission(robots: usize, extra: &str) -> Mission {
     let text = format!(
         "name = \"test\"\nrobots = {robots}\nduration_s = 120\n[arena]\nkind = \"dodecagon\"\n[start]\nx_m = [-0.8, 0.8]\ny_m = [-0.8, 0.8]\n{extra}\n"
@@ -26,7 +26,7 @@ pub fn mission(robots: usize, extra: &str) -> Mission {
         text
     } else {
         format!(
-            "{text}\n[[regions]]\nname = \"nowhere\"\ndisc = {{ center_m = [5.0, 5.0], radius_m = 0.1 }}\n[objective]\nkind = \"in-region\"\nconstant = 0\ntarget = \"nowhere\"\n"
+            "{text}\n[[regions]]\nname = \"nowhere\"\ndisc = {{ center_m = [1.2, 0.0], radius_m = 0.001 }}\n[objective]\nkind = \"in-region\"\nconstant = 0\ntarget = \"nowhere\"\n"
         )
     };
     Mission::parse(&text, "test mission", sim_hal::mission::Variant::Paper).unwrap()
