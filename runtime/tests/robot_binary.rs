@@ -542,5 +542,12 @@ fn steps_are_logged_for_the_bench() {
     let sent = frames.iter().filter(|f| f.reset == NORMAL && (f.left_steps_s, f.right_steps_s) != (0, 0)).count();
     let moving = lines.iter().filter(|l| !l.contains("\"left_m_s\":0,\"right_m_s\":0,")).count();
     assert!(sent > 0 && moving > 0, "{sent} moving frames, {moving} moving steps");
+    // A log that cannot be written fails the run (after it ends, wheels stopped).
+    let out = Command::new(bin())
+        .args(["run", &controller, "--backend", "null", "--duration", "0.5", "--steps", "/dev/full"])
+        .output()
+        .unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(1) && e.contains("the step log (--steps) could not be written"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

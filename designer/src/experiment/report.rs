@@ -562,10 +562,11 @@ fn markdown_table(md: &mut String, t: &Table) {
     if t.header.is_empty() {
         return;
     }
-    let _ = writeln!(md, "| {} |", t.header.join(" | "));
+    let cells = |row: &[String]| row.iter().map(|c| md_text(c)).collect::<Vec<_>>().join(" | ");
+    let _ = writeln!(md, "| {} |", cells(&t.header));
     let _ = writeln!(md, "|---|{}", "---|".repeat(t.header.len() - 1));
     for row in &t.rows {
-        let _ = writeln!(md, "| {} |", row.join(" | "));
+        let _ = writeln!(md, "| {} |", cells(row));
     }
     md.push('\n');
 }
@@ -573,7 +574,7 @@ fn markdown_table(md: &mut String, t: &Table) {
 /// One table per model, each after its caption.
 fn captioned(md: &mut String, tables: &[(String, Table)], caption: impl Fn(&str) -> String) {
     for (model, table) in tables {
-        let _ = writeln!(md, "{}\n", caption(model));
+        let _ = writeln!(md, "{}\n", md_text(&caption(model)));
         markdown_table(md, table);
     }
 }
@@ -581,13 +582,13 @@ fn captioned(md: &mut String, tables: &[(String, Table)], caption: impl Fn(&str)
 /// The report as Markdown; its figures are the PNGs (and controller SVGs) in `figures/`.
 pub fn markdown(report: &Report) -> String {
     let mut md = String::new();
-    let _ = writeln!(md, "# {}\n", report.title);
-    let _ = writeln!(md, "{}\n", report.plan);
+    let _ = writeln!(md, "# {}\n", md_text(&report.title));
+    let _ = writeln!(md, "{}\n", md_text(&report.plan));
     let _ = writeln!(md, "Designs finished: {} of {}.\n", report.finished.0, report.finished.1);
     for section in &report.missions {
-        let mission = &section.mission;
+        let mission = md_text(&section.mission);
         let _ = writeln!(md, "## {mission}\n");
-        let _ = writeln!(md, "![{mission}](figures/boxplot-{}.png)\n", file_stem(mission));
+        let _ = writeln!(md, "![{mission}](figures/boxplot-{}.png)\n", file_stem(&section.mission));
         markdown_table(&mut md, &section.medians);
         let from = report.models.first().map_or("", String::as_str);
         captioned(&mut md, &section.tests, |model| {
@@ -611,12 +612,12 @@ pub fn markdown(report: &Report) -> String {
     }
     let _ = writeln!(md, "## Aggregate: Friedman test over missions\n");
     for a in &report.aggregates {
-        let model = &a.model;
+        let model = &md_text(&a.model);
         let Some(ranks) = &a.ranks else {
             let _ = writeln!(md, "{model}: not enough complete blocks for a Friedman test.\n");
             continue;
         };
-        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{}.png)\n", file_stem(model));
+        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{}.png)\n", file_stem(&a.model));
         let _ = writeln!(
             md,
             "{} complete blocks, Friedman p = {}. Average ranks (lower is better) ± {:.3}:\n",
@@ -630,7 +631,7 @@ pub fn markdown(report: &Report) -> String {
         md.push('\n');
     }
     let (model, table) = &report.relative;
-    let _ = writeln!(md, "## Relative medians ({model})\n");
+    let _ = writeln!(md, "## Relative medians ({})\n", md_text(model));
     let _ = writeln!(
         md,
         "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4.\n"
@@ -638,16 +639,67 @@ pub fn markdown(report: &Report) -> String {
     markdown_table(&mut md, table);
     let _ = writeln!(md, "## Designed controllers\n");
     for d in &report.designs {
-        let _ = writeln!(md, "### {}\n\n![design {}](figures/controller-{:04}.svg)\n", d.heading, d.id, d.id);
+        let _ = writeln!(md, "### {}\n\n![design {}](figures/controller-{:04}.svg)\n", md_text(&d.heading), d.id, d.id);
         if let Some(s) = &d.automode {
             let _ = writeln!(md, "`{s}`\n");
         }
         for line in &d.messages {
-            let _ = writeln!(md, "- {line}");
+            let _ = writeln!(md, "- {}", md_text(line));
         }
         md.push('\n');
     }
     md
+}
+
+/// The characters of a name that Markdown could act on (a tag, a link, a table cell, code).
+const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|'];
+
+/// `text` (a name from the plan or the results) as literal Markdown: its special characters
+/// escaped with a backslash, line breaks and other control characters made spaces.
+fn md_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.push(' ');
+            continue;
+        }
+        if MARKDOWN_SPECIAL.contains(&c) {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `md` cut at each `separator` that no backslash escapes.
+fn split_unescaped(md: &str, separator: char) -> Vec<&str> {
+    let mut parts = Vec::new();
+    let (mut start, mut escaped) = (0, false);
+    for (i, c) in md.char_indices() {
+        if c == separator && !escaped {
+            parts.push(&md[start..i]);
+            start = i + c.len_utf8();
+        }
+        escaped = c == '\\' && !escaped;
+    }
+    parts.push(&md[start..]);
+    parts
+}
+
+/// The text [`md_text`] escaped.
+fn md_unescape(md: &str) -> String {
+    let mut out = String::with_capacity(md.len());
+    let mut chars = md.chars().peekable();
+    while let Some(c) = chars.next() {
+        match chars.peek() {
+            Some(&next) if c == '\\' && MARKDOWN_SPECIAL.contains(&next) => {
+                out.push(next);
+                chars.next();
+            }
+            _ => out.push(c),
+        }
+    }
+    out
 }
 
 /// The report as one HTML page, readable offline: the Markdown's text, then every figure
@@ -749,11 +801,11 @@ fn markdown_to_html(md: &str) -> String {
     let esc = diagram::escape;
     let inline = |s: &str| {
         let mut out = String::new();
-        for (i, part) in esc(s).split('`').enumerate() {
+        for (i, part) in split_unescaped(s, '`').into_iter().map(|p| esc(&md_unescape(p))).enumerate() {
             if i % 2 == 1 {
                 let _ = write!(out, "<code>{part}</code>");
             } else {
-                out.push_str(part);
+                out.push_str(&part);
             }
         }
         out
@@ -769,7 +821,9 @@ fn markdown_to_html(md: &str) -> String {
                 out.push_str("<table>\n");
                 in_table = true;
             }
-            let cells: Vec<&str> = line.trim_matches('|').split('|').collect();
+            let row = line.strip_prefix('|').unwrap_or(line);
+            let row = row.strip_suffix('|').unwrap_or(row);
+            let cells = split_unescaped(row, '|');
             let _ = writeln!(
                 out,
                 "<tr>{}</tr>",
@@ -808,6 +862,19 @@ mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
+
+    #[test]
+    fn names_reach_markdown_as_text_and_html_unchanged() {
+        let name = "T\n<img src=x onerror=alert(1)> [click](javascript:x) a|b `c`";
+        let md = md_text(name);
+        assert_eq!(md, "T \\<img src=x onerror=alert(1)\\> \\[click\\](javascript:x) a\\|b \\`c\\`");
+        assert_eq!(md_unescape(&md), name.replace('\n', " "));
+        // In a table cell and a heading the HTML page shows the name itself, escaped.
+        let html = markdown_to_html(&format!("## {md}\n\n| {md} | 1 |\n|---|---|\n"));
+        assert!(html.contains("<h3>T &lt;img src=x onerror=alert(1)&gt; [click](javascript:x) a|b `c`</h3>"), "{html}");
+        assert!(html.contains("<td>T &lt;img"), "{html}");
+        assert_eq!(html.matches("<td>").count(), 2, "{html}");
+    }
 
     #[test]
     fn average_ranks_and_intervals_worked_by_hand() {

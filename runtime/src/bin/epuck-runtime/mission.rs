@@ -269,8 +269,10 @@ impl Run {
         let report =
             runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
                 .map_err(|e| fail(format!("robot {}: {e}; wheels stopped", self.id)))?;
-        if let Some(log) = &self.steps_log {
-            let _ = log.borrow_mut().flush();
+        if let Some(log) = &self.steps_log
+            && let Err(e) = log.borrow_mut().flush()
+        {
+            log_failed.get_or_insert(e);
         }
         if let Some(why) = self.status_broken.borrow().clone() {
             return Err(failed(format!("robot {}: {why}; stopped at step {}, wheels stopped", self.id, report.steps)));
@@ -292,6 +294,11 @@ impl Run {
             s.pfsm_state = executor.current_state();
             s.message = message.clone();
         });
-        crate::out(&format!("{message}\n"))
+        crate::out(&format!("{message}\n"))?;
+        // The run went on without its log (the wheels matter more), but the bench asked for one.
+        match log_failed {
+            Some(e) => Err(failed(format!("robot {}: the step log (--steps) could not be written: {e}", self.id))),
+            None => Ok(()),
+        }
     }
 }
