@@ -66,6 +66,10 @@
 //! | `--only` of a design locked by a dead host's process exited 0 | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | ARGoS: relative paths run from the scratch directory, a wrapper's child outlived the timeout, absurd or repeated scores taken | `argos_cli.rs::a_relative_configuration_works_from_its_directory_and_a_timeout_stops_the_whole_run`, `evaluate/argos.rs::the_score_and_the_case_are_read_from_the_output` |
 //! | control characters in mission names reached the terminal; a region 100 m away was accepted | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | a robot that said Hello and left kept its place in `sim-serve`; a failed run printed a score on stdout | [`a_robot_that_leaves_before_the_run_frees_its_place`], `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
+//! | a step log that could not be written (`--steps /dev/full`) ended the run with success | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
+//! | names went raw into report.md (a heading, a tag, a link) | `experiment/report.rs::names_reach_markdown_as_text_and_html_unchanged` |
+//! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\u{d}`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
 
 mod common;
 
@@ -943,5 +947,42 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
     refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
     refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_robot_that_leaves_before_the_run_frees_its_place() {
+    let dir = temp_dir("hostile-left");
+    let mission = write(
+        &dir,
+        "two.toml",
+        &with_line(&with_line(&builtin("missions", "stop"), "robots", "robots = 2"), "duration_s", "duration_s = 1"),
+    );
+    let (server, port) = serve(&["--mission", &mission, "--join-timeout", "20"]);
+    // Robot 0 joins and leaves at once.
+    let (gone, reply) = hello(port);
+    assert!(matches!(reply, ServerMessage::Welcome { robot_id: 0, .. }), "{reply:?}");
+    drop(gone);
+    std::thread::sleep(Duration::from_millis(100));
+    // Two runtimes then take both places and the run ends with a score.
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let backend = format!("sim=127.0.0.1:{port}");
+    let robots: Vec<Child> = (0..2)
+        .map(|_| {
+            Command::new(runtime_bin())
+                .args(["run", &controller, "--backend", &backend])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let out = wait_limited(server, LIMIT, "sim-serve");
+    for robot in robots {
+        assert!(wait_limited(robot, LIMIT, "epuck-runtime").status.success());
+    }
+    let e = stderr(&out);
+    assert!(out.status.success() && e.contains("robot 0 left before the run began"), "{e}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("score "), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -122,7 +122,9 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
     assert!(stderr.contains("robot 0 failed at step 11"), "{stderr}");
     assert!(stderr.contains("robot 1 failed at step 21") && stderr.contains("bad frame"), "{stderr}");
     assert!(stderr.contains("2 robot(s) failed"), "{stderr}");
-    assert!(String::from_utf8_lossy(&out.stdout).contains("score "));
+    // The score of such a run is in the message, not on stdout, where scripts read scores.
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("score "));
+    assert!(stderr.contains("its score ("), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

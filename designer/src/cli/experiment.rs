@@ -27,11 +27,11 @@ pub(super) struct Experiment {
     #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
     threads: usize,
     /// Write the randomized list of real-robot runs (robot-schedule.csv) and stop.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["only", "import_real", "slurm", "mpi"])]
     robot_schedule: bool,
     /// Add the real-robot scores of the tracked runs listed in DIR/runs.csv
     /// (`design,file,case,beacon_start_step`) as the model "real", and stop.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["only", "slurm", "mpi"])]
     import_real: Option<PathBuf>,
     /// Score the paper's own designs (data/paper-designs.txt) for the plan's methods and
     /// missions on the runs that score the plan's designs, as a reference group for `report`,

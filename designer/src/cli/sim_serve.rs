@@ -45,9 +45,14 @@ pub(super) fn run(a: SimServe) -> Result<()> {
     println!("listening on {address}");
     let timeouts = Timeouts { join: a.join_timeout, step: a.step_timeout };
     let served = serve(&listener, &scenario, a.seed, a.run, timeouts, &mut std::io::stderr())?;
-    println!("score {}", served.score);
+    // A run whose robots failed has no score to give: stdout, which scripts read, says nothing.
     if !served.failures.is_empty() {
-        bail!("{} robot(s) failed during the run; the score does not reflect the controller", served.failures.len());
+        bail!(
+            "{} robot(s) failed during the run; its score ({}) does not reflect the controller",
+            served.failures.len(),
+            served.score
+        );
     }
+    println!("score {}", served.score);
     Ok(())
 }

@@ -39,7 +39,8 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     if !Path::new(path).exists() {
         let names = Mission::builtin_names();
         bail!(
-            "unknown mission `{name}`{}: not a built-in mission ({}) and no such file",
+            "unknown mission `{name}`{}: not a built-in mission ({}; each also with @argos, ARGoS3's \
+             objective) and no such file",
             did_you_mean(path, names.iter().map(String::as_str)),
             names.join(", ")
         );

@@ -56,10 +56,19 @@ fn join(
     log: &mut impl Write,
 ) -> Result<Vec<Client>> {
     let robots = scenario.mission.robots;
-    let mut clients: Vec<Client> = Vec::with_capacity(robots);
+    // One place per robot id; a robot that leaves before the run frees its place (and its id)
+    // for the next to join.
+    let mut places: Vec<Option<Client>> = (0..robots).map(|_| None).collect();
     listener.set_nonblocking(true)?;
     let deadline = Instant::now() + timeouts.join;
-    while clients.len() < robots {
+    loop {
+        for (id, place) in places.iter_mut().enumerate() {
+            if place.as_ref().is_some_and(|c| has_left(&c.stream)) {
+                writeln!(log, "robot {id} left before the run began: its place is free again")?;
+                *place = None;
+            }
+        }
+        let Some(id) = places.iter().position(Option::is_none) else { break };
         match listener.accept() {
             Ok((mut stream, peer)) => {
                 // A client that cannot be set up, stalls, trickles its Hello or resets is
@@ -73,7 +82,7 @@ fn join(
                     writeln!(log, "refused {peer}: {e}")?;
                     continue;
                 }
-                let id = clients.len() as u8;
+                let id = id as u8;
                 // A robot says Hello as soon as it connects: a connection that stays silent
                 // longer is not one, and must not hold the door for the robots behind it.
                 let by = deadline.min(Instant::now() + timeouts.step.min(HELLO_WAIT));
@@ -89,7 +98,7 @@ fn join(
                             continue;
                         }
                         writeln!(log, "robot {id} joined from {peer}")?;
-                        clients.push(Client { stream, alive: true });
+                        places[usize::from(id)] = Some(Client { stream, alive: true });
                     }
                     Ok(ClientMessage::Hello { protocol }) => {
                         let reason = format!("protocol {protocol}, this server speaks {PROTOCOL}");
@@ -102,14 +111,29 @@ fn join(
             }
             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                 if Instant::now() > deadline {
-                    bail!("only {} of {robots} robots joined within {:?}", clients.len(), timeouts.join);
+                    let joined = places.iter().filter(|p| p.is_some()).count();
+                    bail!("only {joined} of {robots} robots joined within {:?}", timeouts.join);
                 }
                 std::thread::sleep(Duration::from_millis(5));
             }
             Err(e) => return Err(e).context("accepting robots"),
         }
     }
-    Ok(clients)
+    Ok(places.into_iter().flatten().collect())
+}
+
+/// Whether the peer of `stream` has closed it (or it failed): a robot that said Hello and left.
+fn has_left(stream: &TcpStream) -> bool {
+    if stream.set_nonblocking(true).is_err() {
+        return true;
+    }
+    let peeked = stream.peek(&mut [0u8; 1]);
+    let left = match peeked {
+        Ok(0) => true,
+        Ok(_) => false,
+        Err(e) => e.kind() != std::io::ErrorKind::WouldBlock,
+    };
+    stream.set_nonblocking(false).is_err() || left
 }
 
 /// Tells a robot that connects once the run has begun that the world is full, instead of

@@ -127,12 +127,16 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
             );
         }
     }
+    let port = own.port.or(defaults.port).unwrap_or(22);
+    if port == 0 {
+        bail!("robot {name}: port 0 is no ssh port (give 1 to 65535, or leave it out for 22)");
+    }
     let id = match id.or_else(|| implied_id(&name, &host)) {
         Some(id) => id,
         None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
     };
     Ok(RobotSpec {
-        port: own.port.or(defaults.port).unwrap_or(22),
+        port,
         user,
         id,
         install_dir,
@@ -257,5 +261,7 @@ backend = "null"
         let e = parse(same, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");
         assert!(from_hosts(&["10.0.1.3".into(), "10.0.1.3".into()]).is_err());
+        let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\nport = 0\n", "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("port 0 is no ssh port"), "{e:#}");
     }
 }

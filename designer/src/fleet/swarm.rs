@@ -173,7 +173,8 @@ pub fn printable(text: &str) -> String {
 /// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
 /// so that a status file's message cannot add rows of its own.
 pub fn printable_line(text: &str) -> String {
-    escaped_except(text, |_| false)
+    // The line ends that ssh and shells leave at the end are not part of the message.
+    escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
 }
 
 /// `text` with its control characters and bidi overrides escaped, but those `kept`.
@@ -577,7 +578,9 @@ mod tests {
         assert_eq!(printable("x\u{202e}yz"), "x\\u{202e}yz", "a right-to-left override");
         let forged = "stalled\nepuck02  running";
         assert_eq!(printable_line(forged), "stalled\\u{a}epuck02  running");
-        assert!(!printable_line("a\tb\r").contains(['\t', '\r']));
+        assert!(!printable_line("a\tb\rc").contains(['\t', '\r']));
+        // ssh's own line end is not shown as an escape.
+        assert_eq!(printable_line("Connection refused\r\n"), "Connection refused");
     }
 
     #[test]

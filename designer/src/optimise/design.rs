@@ -61,6 +61,18 @@ pub struct Request {
 }
 
 impl Request {
+    /// "gianduja on stop under design, 1350 simulations, seed 3": what is designed.
+    pub fn summary(&self) -> String {
+        let search = match self.optimizer {
+            Optimizer::Method => "",
+            Optimizer::Random => ", random search",
+        };
+        format!(
+            "{} on {} under {}, {} simulations, seed {}{search}",
+            self.method, self.mission, self.model, self.budget, self.seed
+        )
+    }
+
     /// Whether `other` asks for the same design: everything but where the results go, so that
     /// an experiment directory moved to another place or machine resumes from its checkpoints.
     pub fn same_design(&self, other: &Request) -> bool {
@@ -298,7 +310,13 @@ impl Journal {
             let (c, earlier, fingerprint) = load_checkpoint(&journal.path)?;
             journal.earlier = earlier;
             if !c.request.same_design(request) {
-                bail!("checkpoint {} belongs to another design ({:?})", journal.path.display(), c.request);
+                bail!(
+                    "checkpoint {} belongs to another design ({}), not this one ({}): remove it to start this \
+                     design afresh",
+                    journal.path.display(),
+                    c.request.summary(),
+                    request.summary()
+                );
             }
             if fingerprint.is_some_and(|f| f != journal.fingerprint) {
                 bail!(
@@ -636,6 +654,8 @@ mod tests {
         let other = Request { seed: 8, ..at("/home/me/study") };
         let refused = Journal::open(path, &other, true).err().expect("another seed is another design");
         assert!(refused.to_string().contains("belongs to another design"), "{refused}");
+        let text = refused.to_string();
+        assert!(text.contains("seed 7") && text.contains("seed 8") && text.contains("remove it"), "{text}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
