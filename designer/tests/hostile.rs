@@ -69,6 +69,7 @@
 //! | a robot that said Hello and left kept its place in `sim-serve`; a failed run printed a score on stdout | [`a_robot_that_leaves_before_the_run_frees_its_place`], `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | a step log that could not be written (`--steps /dev/full`) ended the run with success | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
 //! | names went raw into report.md (a heading, a tag, a link) | `experiment/report.rs::names_reach_markdown_as_text_and_html_unchanged` |
+//! | `report` wrote some files before failing on another; paper scores with a model the plan lacks were taken; a frame with bytes after its message was read | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `experiment/paper.rs` (the scores file's test), `hal/src/lockstep.rs::frames_round_trip_and_oversized_ones_are_refused` |
 //! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\u{d}`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
 
 mod common;
@@ -899,10 +900,17 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
         std::fs::write(real.join("runs.csv"), format!("design,file,case,beacon_start_step\n{rows}")).unwrap();
         gianduja(&["experiment", &plan, "-o", root.to_str().unwrap(), "--import-real", real.to_str().unwrap()])
     };
-    std::fs::remove_file(root.join("designs/0001-stop-chocolate-1/result.json")).unwrap();
+    let second = root.join("designs/0001-stop-chocolate-1/result.json");
+    let second_text = std::fs::read_to_string(&second).unwrap();
+    std::fs::remove_file(&second).unwrap();
     refused(&import_real("0,good.csv,,\n1,good.csv,,\n"), "design 1 has no result yet");
     assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
     refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "design 0's run good.csv is listed twice");
+    // A report whose page cannot be written writes none of its files.
+    std::fs::write(&second, second_text).unwrap();
+    std::fs::create_dir(root.join("report.html")).unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "report.html");
+    assert!(!root.join("report.md").exists() && !root.join("results.csv").exists());
     // A model named `real` would pass simulated runs off as the robots'.
     let named_real = write(
         &dir,

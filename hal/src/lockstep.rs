@@ -121,7 +121,17 @@ pub fn read_frame<T: for<'de> Deserialize<'de>>(r: &mut impl Read) -> Result<T, 
     }
     let mut body = vec![0u8; len as usize];
     r.read_exact(&mut body)?;
-    postcard::from_bytes(&body).map_err(|e| LinkError::BadFrame(e.to_string()))
+    decode(&body)
+}
+
+/// The message a frame's body holds, all of it: bytes left over mean a peer that speaks
+/// something else.
+fn decode<T: for<'de> Deserialize<'de>>(body: &[u8]) -> Result<T, LinkError> {
+    match postcard::take_from_bytes(body) {
+        Ok((message, [])) => Ok(message),
+        Ok((_, rest)) => Err(LinkError::BadFrame(format!("{} bytes after the message", rest.len()))),
+        Err(e) => Err(LinkError::BadFrame(e.to_string())),
+    }
 }
 
 /// Reads one frame from `stream`, all of it by `deadline`, however slowly its bytes come: a
@@ -136,7 +146,7 @@ pub fn read_frame_by<T: for<'de> Deserialize<'de>>(stream: &mut TcpStream, deadl
     }
     let mut body = vec![0u8; len as usize];
     read_exact_by(stream, &mut body, deadline, waited)?;
-    postcard::from_bytes(&body).map_err(|e| LinkError::BadFrame(e.to_string()))
+    decode(&body)
 }
 
 fn read_exact_by(stream: &mut TcpStream, buf: &mut [u8], deadline: Instant, waited: f64) -> Result<(), LinkError> {
@@ -258,5 +268,13 @@ mod tests {
         assert!(matches!(read_frame::<ServerMessage>(&mut huge.as_slice()), Err(LinkError::BadFrame(_))));
         let garbage = [3u8, 0, 0, 0, 0xff, 0xff, 0xff];
         assert!(matches!(read_frame::<ServerMessage>(&mut &garbage[..]), Err(LinkError::BadFrame(_))));
+        // A Hello with bytes after it is not a Hello.
+        let mut hello = Vec::new();
+        write_frame(&mut hello, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+        let mut longer = ((hello.len() - 4 + 2) as u32).to_le_bytes().to_vec();
+        longer.extend(&hello[4..]);
+        longer.extend([0, 0]);
+        let e = read_frame::<ClientMessage>(&mut longer.as_slice()).unwrap_err();
+        assert!(e.to_string().contains("2 bytes after the message"), "{e}");
     }
 }

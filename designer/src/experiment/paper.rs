@@ -114,6 +114,9 @@ impl PaperScores {
                 return Some(format!("not every design has {runs} run(s) under {model}"));
             }
         }
+        if let Some(model) = self.designs.iter().flat_map(|d| d.keys()).find(|m| !plan.models.contains(m)) {
+            return Some(format!("it has runs under {model}, a model the plan does not evaluate in"));
+        }
         self.designs.iter().find_map(|d| crate::experiment::check_scores(d).err().map(|e| e.to_string()))
     }
 }
@@ -273,6 +276,11 @@ mod tests {
         huge["designs"][0]["design"][0] = serde_json::json!(1e308);
         std::fs::write(&file, huge.to_string()).unwrap();
         assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a score"));
+        let mut other: serde_json::Value = serde_json::from_str(&text).unwrap();
+        other["designs"][0]["pseudo-reality"] = serde_json::json!([5.0]);
+        std::fs::write(&file, other.to_string()).unwrap();
+        let e = format!("{:#}", read_scores(&layout, &plan).unwrap_err());
+        assert!(e.contains("runs under pseudo-reality, a model the plan does not evaluate in"), "{e}");
         std::fs::write(&file, "{").unwrap();
         assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a paper scores file"));
         // A hand-edited plan with no methods is refused when read back, not left to panic later.

@@ -757,13 +757,19 @@ fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
 /// `results.csv`, the figures, `report.md` and `report.html`.
 pub fn report(dir: &Path) -> Result<Written> {
     let report = Report::build(dir)?;
-    let csv_path = dir.join("results.csv");
+    let (csv_path, md_path, html_path) = (dir.join("results.csv"), dir.join("report.md"), dir.join("report.html"));
+    // All checked before any is written: a report that fails leaves the last one whole.
+    crate::files::check_outputs(
+        &[],
+        &[("results.csv", &csv_path), ("report.md", &md_path), ("report.html", &html_path)],
+    )?;
+    if dir.join("figures").exists() && !dir.join("figures").is_dir() {
+        anyhow::bail!("{} is not a directory for the figures", dir.join("figures").display());
+    }
     write_atomic(&csv_path, csv(&report).as_bytes())?;
     let figures = Figures::draw(&report, &dir.join("figures"))?;
     let md = markdown(&report);
-    let md_path = dir.join("report.md");
     write_atomic(&md_path, md.as_bytes())?;
-    let html_path = dir.join("report.html");
     write_atomic(&html_path, html(&report, &md, &figures).as_bytes())?;
     Ok(Written {
         markdown: md_path,
