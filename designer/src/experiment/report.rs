@@ -763,11 +763,12 @@ pub fn report(dir: &Path) -> Result<Written> {
         &[],
         &[("results.csv", &csv_path), ("report.md", &md_path), ("report.html", &html_path)],
     )?;
-    if dir.join("figures").exists() && !dir.join("figures").is_dir() {
-        anyhow::bail!("{} is not a directory for the figures", dir.join("figures").display());
+    let figures = dir.join("figures");
+    if figures.exists() && !figures.is_dir() {
+        anyhow::bail!("cannot create the figures' directory {}: a file of that name is there", figures.display());
     }
     write_atomic(&csv_path, csv(&report).as_bytes())?;
-    let figures = Figures::draw(&report, &dir.join("figures"))?;
+    let figures = Figures::draw(&report, &figures)?;
     let md = markdown(&report);
     write_atomic(&md_path, md.as_bytes())?;
     write_atomic(&html_path, html(&report, &md, &figures).as_bytes())?;
