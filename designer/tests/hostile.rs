@@ -69,6 +69,7 @@
 //! | a robot that said Hello and left kept its place in `sim-serve`; a failed run printed a score on stdout | [`a_robot_that_leaves_before_the_run_frees_its_place`], `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | a step log that could not be written (`--steps /dev/full`) ended the run with success | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
 //! | names went raw into report.md (a heading, a tag, a link) | `experiment/report.rs::names_reach_markdown_as_text_and_html_unchanged` |
+//! | `evaluate --trace-run` without a trace, `experiment --robot-schedule --only` ignored an option | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | `report` wrote some files before failing on another; paper scores with a model the plan lacks were taken; a frame with bytes after its message was read | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `experiment/paper.rs` (the scores file's test), `hal/src/lockstep.rs::frames_round_trip_and_oversized_ones_are_refused` |
 //! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\u{d}`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
 
@@ -955,6 +956,9 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
     refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
     refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
+    // Options that would be ignored: a run to trace without a trace, a schedule for one design.
+    refused(&gianduja(&["evaluate", &chocolate, "--mission", "stop", "--trace-run", "1"]), "--trace");
+    refused(&gianduja(&["experiment", &plan, "-o", &d("sched"), "--robot-schedule", "--only", "0"]), "--only");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -14,6 +14,7 @@ use crate::files::{read_controller, write_atomic};
 use crate::view::trace::Recorder;
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("traced").args(["trace", "replay"]).multiple(true)))]
 pub(super) struct Evaluate {
     /// The controller file (.gfsm, .toml or .automode).
     controller: PathBuf,
@@ -40,7 +41,7 @@ pub(super) struct Evaluate {
     #[arg(long)]
     trace: Option<PathBuf>,
     /// The run to trace (or to replay).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, requires = "traced")]
     trace_run: u64,
     /// Write an animated replay of that run (a self-contained HTML page).
     #[arg(long, value_name = "PAGE")]

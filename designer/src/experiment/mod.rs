@@ -375,10 +375,12 @@ pub const REAL_MODEL: &str = "real";
 /// "1234 bytes, crc32 0a1b2c3d" for each mission and model of `plan` that is a file.
 fn fingerprints(plan: &Plan) -> Result<BTreeMap<String, String>> {
     let mut out = BTreeMap::new();
-    for name in plan.missions.iter().chain(&plan.models) {
+    // A mission file may carry a variant after its path (`m.toml@reference`).
+    let missions = plan.missions.iter().map(|m| sim_hal::mission::Variant::of(m).0);
+    for name in missions.chain(plan.models.iter().map(String::as_str)) {
         if Path::new(name).is_file() {
             let bytes = crate::files::read_bounded(Path::new(name), crate::files::limit::CONFIG, "mission or model")?;
-            out.insert(name.clone(), format!("{} bytes, crc32 {:08x}", bytes.len(), crc32fast::hash(&bytes)));
+            out.insert(name.to_string(), format!("{} bytes, crc32 {:08x}", bytes.len(), crc32fast::hash(&bytes)));
         }
     }
     Ok(out)
