@@ -906,7 +906,8 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     std::fs::remove_file(&second).unwrap();
     refused(&import_real("0,good.csv,,\n1,good.csv,,\n"), "design 1 has no result yet");
     assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
-    refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "design 0's run good.csv is listed twice");
+    refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "the tracked run good.csv is listed twice");
+    refused(&import_real("0,good.csv,,\n1,./good.csv,,\n"), "the tracked run ./good.csv is listed twice");
     // A report whose page cannot be written writes none of its files.
     std::fs::write(&second, second_text).unwrap();
     std::fs::create_dir(root.join("report.html")).unwrap();

@@ -155,40 +155,32 @@ impl Executor {
     }
 
     /// The payload bytes whose packets can change what this controller does, or `None` when
-    /// every packet can: a network, or a PFSM that counts neighbours or steers by the
-    /// attraction of all of them. A PFSM that reads only some messages (their counts, gates or
-    /// vectors) ignores every packet of another byte, so a simulator may leave those out; the
-    /// perception then counts only the packets of these bytes, which is all such a PFSM reads.
+    /// every packet can: a network, a PFSM that counts neighbours, or one that steers by any
+    /// vector. A PFSM that reads only the counts of some messages (conditions and gates) ignores
+    /// every packet of another byte, so a simulator may leave those out: the counts it reads
+    /// are integers of those packets alone. (A vector would not be exact: the reference model's
+    /// running sums are reset to zero only when its buffer empties, which other packets delay,
+    /// so their rounding would differ.)
     pub fn heard_bytes(&self) -> Option<[bool; 256]> {
         let Architecture::Pfsm(p) = &self.architecture else { return None };
         let pfsm = p.pfsm();
         let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
         let counts_neighbours = transitions()
             .any(|t| matches!(t.condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. }));
-        let steers_by_all = pfsm
-            .states
-            .iter()
-            .any(|s| matches!(s.behaviour, Behaviour::Attraction { .. } | Behaviour::Repulsion { .. }));
-        if counts_neighbours || steers_by_all {
+        if counts_neighbours || pfsm.states.iter().any(|s| reads_vectors(&s.behaviour)) {
             return None;
         }
-        let mut read = [false; 256];
-        let behaviours = pfsm.states.iter().filter_map(|s| match s.behaviour {
-            Behaviour::AttractionToMessage { message, .. } | Behaviour::RepulsionFromMessage { message, .. } => {
-                Some(message)
-            }
-            _ => None,
-        });
-        let conditions = transitions().flat_map(|t| {
-            let counted = match t.condition {
+        let counted = transitions().flat_map(|t| {
+            let condition = match t.condition {
                 Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => {
                     Some(message)
                 }
                 _ => None,
             };
-            counted.into_iter().chain(Some(t.gate.message))
+            condition.into_iter().chain(Some(t.gate.message))
         });
-        let ids: Vec<u8> = behaviours.chain(conditions).filter(|&h| h > 0).collect();
+        let ids: Vec<u8> = counted.filter(|&h| h > 0).collect();
+        let mut read = [false; 256];
         for byte in 0..=u8::MAX {
             read[usize::from(byte)] = self.method.message_id(byte).is_some_and(|h| ids.contains(&h));
         }

@@ -275,10 +275,15 @@ fn a_pfsm_that_reads_some_messages_hears_only_their_bytes() {
     assert_eq!(heard(Method::Gianduja, count), Some(vec![85]));
     // Reading no packet at all: none.
     assert_eq!(heard(Method::Gianduja, "--nstates 1 --s0 0 --rwm0 5 --brd0 85"), Some(vec![]));
-    // Gianduja2: attraction to message 2 (byte 160) and a count of message 3 (byte 170).
-    let messages = "--nstates 2 --s0 6 --att0 3 --mes0 160 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 \
+    // Gianduja2: counts of message 2 (byte 160) and message 3 (byte 170).
+    let messages = "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 7 --w0x0 2 --m0x0 160 \
                     --s1 1 --brd1 170 --n1 1 --n1x0 0 --c1x0 6 --w1x0 2 --m1x0 170";
     assert_eq!(heard(Method::Gianduja2, messages), Some(vec![160, 170]));
+    // Steering by a message's vector reads every packet: the reference model's sums are reset
+    // when its whole buffer empties, which the other packets delay.
+    let vector = "--nstates 2 --s0 6 --att0 3 --mes0 160 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 \
+                  --s1 1 --brd1 170 --n1 1 --n1x0 0 --c1x0 6 --w1x0 2 --m1x0 170";
+    assert_eq!(heard(Method::Gianduja2, vector), None);
     // Gianduja2E: a floor condition gated on message 1 (byte 10).
     let gated =
         "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 --m0x0 10 --t0x0 0 --s1 1 --brd1 170";

@@ -267,15 +267,16 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             bail!("{}, line {}: expected design,file,case,beacon_start_step", manifest.display(), n + 1);
         }
         let id: usize = f[0].parse().with_context(|| format!("{}, line {}: design id", manifest.display(), n + 1))?;
-        // One tracked run counted twice would weigh twice in the statistics.
-        if let Some(first) = listed.insert((id, f[1]), n + 1) {
-            bail!("{}, lines {first} and {}: design {id}'s run {} is listed twice", manifest.display(), n + 1, f[1]);
+        // One tracked run counted twice would weigh twice in the statistics (or count for two
+        // designs): the same file, however it is named, is refused on a second line.
+        let file = dir.join(f[1]);
+        if let Some(first) = listed.insert(file.canonicalize().unwrap_or_else(|_| file.clone()), n + 1) {
+            bail!("{}, lines {first} and {}: the tracked run {} is listed twice", manifest.display(), n + 1, f[1]);
         }
         let p = designs
             .get(id)
             .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
         let mission = load_mission(&p.mission)?;
-        let file = dir.join(f[1]);
         let steps = crate::experiment::tracking::read(
             &crate::files::read_text(&file, crate::files::limit::DATA, "tracking file")?,
             &file.display().to_string(),
@@ -291,7 +292,8 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
         scores.entry(id).or_default().push(score);
     }
-    // Every result read before any is written: an import that fails changes nothing.
+    // Every row scored and every result read before any is written: an import that fails on
+    // its input changes nothing.
     let mut results = Vec::new();
     for (id, real) in scores {
         let mut result = layout.read_result(&designs[id])?;

@@ -8,7 +8,6 @@
 //! (`beacon_stop.argos`, ...). ARGoS scores a run with today's loop functions, so its scores
 //! compare with our `MISSION@argos` variants.
 
-use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
@@ -211,6 +210,28 @@ pub struct Printed {
     pub case: Option<String>,
 }
 
+/// Kills every process descended from process `pid` (not `pid` itself), as /proc lists them.
+fn kill_descendants(pid: u32) {
+    let Ok(entries) = std::fs::read_dir("/proc") else { return };
+    // (parent, child) of every process: the parent is the field after the name in `stat`, whose
+    // name may hold spaces and parentheses, so it is read after the last `)`.
+    let links: Vec<(u32, u32)> = entries
+        .filter_map(|e| {
+            let child: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+            let stat = std::fs::read_to_string(format!("/proc/{child}/stat")).ok()?;
+            let parent = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
+            Some((parent, child))
+        })
+        .collect();
+    let mut todo = vec![pid];
+    while let Some(parent) = todo.pop() {
+        for &(_, child) in links.iter().filter(|(p, _)| *p == parent) {
+            let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(child as i32), nix::sys::signal::Signal::SIGKILL);
+            todo.push(child);
+        }
+    }
+}
+
 /// Reads the output of a run of `mission`.
 pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
     let scores: Vec<&str> = stdout.lines().filter_map(|l| l.trim().strip_prefix("Score ")).collect();
@@ -320,10 +341,8 @@ fn one_run(
     std::fs::create_dir_all(scratch).with_context(|| format!("cannot create {}", scratch.display()))?;
     let seed = argos_seed(run_seed);
     let start = Instant::now();
-    // A group of its own, so that a timeout stops what a wrapper script started too.
     let mut child = Command::new(binary)
         .args(arguments(file, seed, method, tokens)?)
-        .process_group(0)
         .current_dir(scratch)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -348,8 +367,9 @@ fn one_run(
             break status;
         }
         if start.elapsed() > timeout {
-            let group = nix::unistd::Pid::from_raw(child.id() as i32);
-            let _ = nix::sys::signal::killpg(group, nix::sys::signal::Signal::SIGKILL);
+            // What a wrapper script started goes too (the run stays in our process group, so
+            // that Ctrl-C at the terminal reaches it as well).
+            kill_descendants(child.id());
             let _ = child.kill();
             let _ = child.wait();
             bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64());

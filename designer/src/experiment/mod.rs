@@ -375,9 +375,15 @@ pub const REAL_MODEL: &str = "real";
 /// "1234 bytes, crc32 0a1b2c3d" for each mission and model of `plan` that is a file.
 fn fingerprints(plan: &Plan) -> Result<BTreeMap<String, String>> {
     let mut out = BTreeMap::new();
-    // A mission file may carry a variant after its path (`m.toml@reference`).
-    let missions = plan.missions.iter().map(|m| sim_hal::mission::Variant::of(m).0);
-    for name in missions.chain(plan.models.iter().map(String::as_str)) {
+    // A mission file may carry a variant after its path (`m.toml@reference`); a built-in name
+    // is never read from a file, even where a file of that name lies about.
+    let missions = plan
+        .missions
+        .iter()
+        .filter(|m| sim_hal::Mission::builtin(m).is_none())
+        .map(|m| sim_hal::mission::Variant::of(m).0);
+    let models = plan.models.iter().filter(|m| sim_hal::SimulationModel::builtin(m).is_none());
+    for name in missions.chain(models.map(String::as_str)) {
         if Path::new(name).is_file() {
             let bytes = crate::files::read_bounded(Path::new(name), crate::files::limit::CONFIG, "mission or model")?;
             out.insert(name.to_string(), format!("{} bytes, crc32 {:08x}", bytes.len(), crc32fast::hash(&bytes)));
@@ -532,12 +538,9 @@ pub fn run(
             Ok(lock) => lock,
             // The one design a cluster task was given is not done: its task must not succeed
             // (a requeued task whose node died would otherwise end as if it had run it).
-            Err(holder) if matches!(share, Share::Only(_)) => bail!(
-                "design {} is being run by {holder}, or was by a process that died there: not run. If \
-                 no process runs it, remove {} and run again",
-                p.id,
-                layout.design_dir(p).join("lock").display()
-            ),
+            Err(holder) if matches!(share, Share::Only(_)) => {
+                bail!("design {} is being run by {holder}, or was by a process that died there: not run", p.id)
+            }
             Err(holder) => {
                 tracing::warn!("design {} is being run by {holder}: left to it", p.id);
                 continue;

@@ -651,8 +651,9 @@ pub fn markdown(report: &Report) -> String {
     md
 }
 
-/// The characters of a name that Markdown could act on (a tag, a link, a table cell, code).
-const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|'];
+/// The characters of a name that Markdown could act on (a tag, a link, an image, a table cell,
+/// code, emphasis, an entity).
+const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|', '*', '_', '&', '!'];
 
 /// `text` (a name from the plan or the results) as literal Markdown: its special characters
 /// escaped with a backslash, line breaks and other control characters made spaces.
@@ -872,13 +873,16 @@ mod tests {
 
     #[test]
     fn names_reach_markdown_as_text_and_html_unchanged() {
-        let name = "T\n<img src=x onerror=alert(1)> [click](javascript:x) a|b `c`";
+        let name = "T\n<img src=x onerror=alert(1)> [click](javascript:x) a|b `c` *d* &lt;";
         let md = md_text(name);
-        assert_eq!(md, "T \\<img src=x onerror=alert(1)\\> \\[click\\](javascript:x) a\\|b \\`c\\`");
+        assert_eq!(md, "T \\<img src=x onerror=alert(1)\\> \\[click\\](javascript:x) a\\|b \\`c\\` \\*d\\* \\&lt;");
         assert_eq!(md_unescape(&md), name.replace('\n', " "));
         // In a table cell and a heading the HTML page shows the name itself, escaped.
         let html = markdown_to_html(&format!("## {md}\n\n| {md} | 1 |\n|---|---|\n"));
-        assert!(html.contains("<h3>T &lt;img src=x onerror=alert(1)&gt; [click](javascript:x) a|b `c`</h3>"), "{html}");
+        assert!(
+            html.contains("<h3>T &lt;img src=x onerror=alert(1)&gt; [click](javascript:x) a|b `c` *d* &amp;lt;</h3>"),
+            "{html}"
+        );
         assert!(html.contains("<td>T &lt;img"), "{html}");
         assert_eq!(html.matches("<td>").count(), 2, "{html}");
     }
