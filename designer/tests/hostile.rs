@@ -897,6 +897,7 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     let real = dir.join("real");
     std::fs::create_dir_all(&real).unwrap();
     std::fs::copy(&good, real.join("good.csv")).unwrap();
+    std::fs::copy(&good, real.join("again.csv")).unwrap();
     let import_real = |rows: &str| {
         std::fs::write(real.join("runs.csv"), format!("design,file,case,beacon_start_step\n{rows}")).unwrap();
         gianduja(&["experiment", &plan, "-o", root.to_str().unwrap(), "--import-real", real.to_str().unwrap()])
@@ -904,7 +905,7 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     let second = root.join("designs/0001-stop-chocolate-1/result.json");
     let second_text = std::fs::read_to_string(&second).unwrap();
     std::fs::remove_file(&second).unwrap();
-    refused(&import_real("0,good.csv,,\n1,good.csv,,\n"), "design 1 has no result yet");
+    refused(&import_real("0,good.csv,,\n1,again.csv,,\n"), "design 1 has no result yet");
     assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
     refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "the tracked run good.csv is listed twice");
     refused(&import_real("0,good.csv,,\n1,./good.csv,,\n"), "the tracked run ./good.csv is listed twice");
