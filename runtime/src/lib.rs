@@ -68,6 +68,19 @@ fn reads_vectors(behaviour: &Behaviour) -> bool {
     )
 }
 
+/// Whether `condition` counts every neighbour heard (not only those of a message).
+fn counts_neighbours(condition: &Condition) -> bool {
+    matches!(condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. })
+}
+
+/// The message whose packets `condition` counts, if it counts one.
+fn counted_message(condition: &Condition) -> Option<u8> {
+    match *condition {
+        Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => Some(message),
+        _ => None,
+    }
+}
+
 /// The sensors whose readings the reference model keeps across steps (the floor filter's 5
 /// readings, the 11-step packet buffer): a machine that reads them anywhere reads them every
 /// step, so that the state that needs them sees the same history as on the robot.
@@ -85,14 +98,7 @@ fn history_sensing(pfsm: &fsm_format::Pfsm) -> Sensing {
         }),
         packets: behaviours().any(reads_vectors)
             || transitions().any(|t| {
-                t.gate.message > 0
-                    || matches!(
-                        t.condition,
-                        Condition::NeighborCount { .. }
-                            | Condition::InvertedNeighborCount { .. }
-                            | Condition::MessageCount { .. }
-                            | Condition::InvertedMessageCount { .. }
-                    )
+                t.gate.message > 0 || counts_neighbours(&t.condition) || counted_message(&t.condition).is_some()
             }),
     }
 }
@@ -165,20 +171,12 @@ impl Executor {
         let Architecture::Pfsm(p) = &self.architecture else { return None };
         let pfsm = p.pfsm();
         let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
-        let counts_neighbours = transitions()
-            .any(|t| matches!(t.condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. }));
-        if counts_neighbours || pfsm.states.iter().any(|s| reads_vectors(&s.behaviour)) {
+        if transitions().any(|t| counts_neighbours(&t.condition))
+            || pfsm.states.iter().any(|s| reads_vectors(&s.behaviour))
+        {
             return None;
         }
-        let counted = transitions().flat_map(|t| {
-            let condition = match t.condition {
-                Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => {
-                    Some(message)
-                }
-                _ => None,
-            };
-            condition.into_iter().chain(Some(t.gate.message))
-        });
+        let counted = transitions().flat_map(|t| counted_message(&t.condition).into_iter().chain(Some(t.gate.message)));
         let ids: Vec<u8> = counted.filter(|&h| h > 0).collect();
         let mut read = [false; 256];
         for byte in 0..=u8::MAX {
