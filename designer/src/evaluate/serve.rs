@@ -144,6 +144,9 @@ fn refuse_latecomers(listener: &TcpListener, robots: usize, log: &mut impl Write
         let reason = format!("the world is full: its {robots} robots joined and the run has begun");
         let setup = stream.set_nonblocking(false).and_then(|()| stream.set_write_timeout(Some(Duration::from_secs(1))));
         let refused = setup.map_err(|e| e.to_string()).and_then(|()| {
+            // Its Hello is read first: closing with it unread would reset the connection, and
+            // the robot could see the reset before the refusal.
+            let _ = read_frame_by::<ClientMessage>(&mut stream, Instant::now() + HELLO_WAIT);
             write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() }).map_err(|e| e.to_string())
         });
         match refused {
