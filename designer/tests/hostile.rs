@@ -72,6 +72,13 @@
 //! | `evaluate --trace-run` without a trace, `experiment --robot-schedule --only` ignored an option | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | `report` wrote some files before failing on another; paper scores with a model the plan lacks were taken; a frame with bytes after its message was read | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `experiment/paper.rs` (the scores file's test), `hal/src/lockstep.rs::frames_round_trip_and_oversized_ones_are_refused` |
 //! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\u{d}`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
+//!
+//! Left from the fourth probe, fixed in a later session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | a plan naming one mission (or model) twice, by its built-in name and by a copy of its file or by two paths, counted it twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | a `designs` that is a file was reported as an experiment with no finished designs yet | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
 
 mod common;
 
@@ -408,6 +415,10 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     refused(&gianduja(&["report", root.to_str().unwrap()]), "cannot create the figures' directory");
     let missing = dir.join("nowhere");
     refused(&gianduja(&["report", missing.to_str().unwrap()]), "nowhere: no such directory");
+    // A `designs` that is a file is named, not taken for an experiment with no designs yet.
+    std::fs::remove_dir_all(&designs).unwrap();
+    std::fs::write(&designs, "").unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "cannot list the designs");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -921,6 +932,23 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
         &with_line(&std::fs::read_to_string(&plan).unwrap(), "models", "models = [\"design\", \"real\"]"),
     );
     refused(&gianduja(&["experiment", &named_real, "-o", &d("named-real")]), "reserved for the real robots");
+    // One mission or model under two names: a built-in and a copy of its file, two paths to
+    // one file.
+    let plan_text = std::fs::read_to_string(&plan).unwrap();
+    let copy = write(&dir, "stop-copy.toml", &builtin("missions", "stop"));
+    let dotted = format!("{}/./stop-copy.toml", dir.display());
+    for (field, line, needle) in [
+        ("missions", format!("missions = [\"stop\", \"{copy}\"]"), "one mission twice: `stop` and"),
+        ("missions", format!("missions = [\"{copy}\", \"{dotted}\"]"), "are the same mission"),
+        (
+            "models",
+            format!("models = [\"design\", \"{}\"]", write(&dir, "d.toml", &builtin("models", "design"))),
+            "one model twice: `design` and",
+        ),
+    ] {
+        let twice = write(&dir, "twice-plan.toml", &with_line(&plan_text, field, &line));
+        refused(&gianduja(&["experiment", &twice, "-o", &d("twice")]), needle);
+    }
     // A mission file edited between two runs of an experiment.
     let short_stop = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 5");
     let mission = write(&dir, "m.toml", &short_stop);

@@ -145,6 +145,7 @@ impl Plan {
     /// Checks the plan's sizes and every (method, mission) pair and model before any work.
     pub fn check(&self) -> Result<()> {
         self.check_sizes()?;
+        self.check_distinct()?;
         for mission in &self.missions {
             for model in &self.models {
                 Scenario::load(mission, model)?;
@@ -159,6 +160,30 @@ impl Plan {
                     bail!("budget {} is below the {minimum} simulations {method} needs", self.budget);
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// Checks that no two entries name the same mission or the same model under two names (a
+    /// built-in and a copy of its file, two paths to one file): the report would count it twice.
+    fn check_distinct(&self) -> Result<()> {
+        let missions: Vec<_> =
+            self.missions.iter().map(|m| crate::evaluate::scenario::load_mission(m)).collect::<Result<_>>()?;
+        if let Some((first, second)) = first_repeat(&missions) {
+            bail!(
+                "`missions` names one mission twice: `{}` and `{}` are the same mission",
+                self.missions[first],
+                self.missions[second]
+            );
+        }
+        let models: Vec<_> =
+            self.models.iter().map(|m| crate::evaluate::scenario::load_model(m)).collect::<Result<_>>()?;
+        if let Some((first, second)) = first_repeat(&models) {
+            bail!(
+                "`models` names one model twice: `{}` and `{}` are the same model",
+                self.models[first],
+                self.models[second]
+            );
         }
         Ok(())
     }
@@ -180,16 +205,13 @@ impl Plan {
                 bail!("`{field}` is 0: a plan needs at least 1");
             }
         }
-        let twice = |names: Vec<String>| {
-            names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)).map(|(_, n)| n.clone())
-        };
         for (field, names) in [
             ("methods", self.methods.iter().map(|m| m.name().to_string()).collect()),
             ("missions", self.missions.clone()),
             ("models", self.models.clone()),
         ] {
-            if let Some(name) = twice(names) {
-                bail!("`{field}` names {name} twice");
+            if let Some((_, second)) = first_repeat(&names) {
+                bail!("`{field}` names {} twice", names[second]);
             }
         }
         // Results key real-robot runs by `real`: a model of that name would pass its simulated
@@ -236,6 +258,11 @@ impl Plan {
     }
 }
 
+/// The indices of the first item equal to an earlier one, and of that earlier one.
+fn first_repeat<T: PartialEq>(items: &[T]) -> Option<(usize, usize)> {
+    (0..items.len()).find_map(|i| items[..i].iter().position(|x| *x == items[i]).map(|first| (first, i)))
+}
+
 /// A design's score under `model`: the mean of its evaluation runs there, if it has any.
 pub fn mean_score(scores: &BTreeMap<String, Vec<f64>>, model: &str) -> Option<f64> {
     let runs = scores.get(model).filter(|runs| !runs.is_empty())?;
@@ -264,7 +291,11 @@ impl Layout {
     pub fn results(&self) -> Result<Vec<DesignResult>> {
         let dir = self.root.join("designs");
         let mut out = Vec::new();
-        let Ok(entries) = std::fs::read_dir(&dir) else { return Ok(out) };
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(entries) => entries,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
+            Err(e) => bail!("{}: cannot list the designs: {e}", dir.display()),
+        };
         let mut paths: Vec<PathBuf> =
             entries.filter_map(|e| e.ok()).map(|e| e.path().join("result.json")).filter(|p| p.exists()).collect();
         paths.sort();
