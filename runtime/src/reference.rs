@@ -139,15 +139,11 @@ pub struct Perceiver {
 impl Perceiver {
     /// A fresh model for robot `own_id` running a controller of `method`.
     pub fn new(method: Method, own_id: u8) -> Perceiver {
-        let mut message_of_byte = [0u8; 256];
-        for (byte, h) in message_of_byte.iter_mut().enumerate() {
-            *h = method.message_id(byte as u8).unwrap_or(0);
-        }
         Perceiver {
             own_id,
             messages: usize::from(method.max_message()),
             sensor_axes: PROXIMITY_ANGLES_RAD.map(|a| Vec2::polar(1.0, f64::from(a))),
-            message_of_byte,
+            message_of_byte: message_of_byte(method),
             ground: [(0, 0); GROUND_WINDOW],
             ground_next: 0,
             ground_black: 0,
@@ -273,5 +269,33 @@ impl Perceiver {
         }
         self.clock += 1;
         self.kept.len() as u32
+    }
+}
+
+/// Payload byte → message id h of `method` (0 = none), as [`Method::message_id`] maps them, from
+/// the method's few messages rather than a search per byte (a run builds one per robot).
+fn message_of_byte(method: Method) -> [u8; 256] {
+    let mut table = [0u8; 256];
+    // Backwards, so that where two ids shared a byte the lower would win, as the search finds it.
+    for h in (0..=method.max_message()).rev() {
+        if let Some(byte) = method.message_byte(h) {
+            table[usize::from(byte)] = h;
+        }
+    }
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_message_table_maps_every_byte_as_the_method_does() {
+        for method in Method::ALL {
+            let table = message_of_byte(method);
+            for byte in 0..=255u8 {
+                assert_eq!(table[usize::from(byte)], method.message_id(byte).unwrap_or(0), "{method}, byte {byte}");
+            }
+        }
     }
 }
