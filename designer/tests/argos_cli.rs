@@ -204,3 +204,45 @@ fn a_relative_configuration_works_from_its_directory_and_a_timeout_stops_the_who
     assert!(!alive, "the wrapper's child {} outlived the timeout", child.trim());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
+    let dir = temp_dir("parity-report");
+    let config = installation(&dir, false);
+    let log = dir.join("automode_main.log");
+    // A list whose name a Markdown table or code span would act on.
+    let list = dir.join("a|b <img src=x onerror=alert(1)> `tick`.txt");
+    let text = "[stop gianduja]\n--nstates 1 --s0 1 --brd0 0\n";
+    std::fs::write(&list, text).unwrap();
+    let parity = |markdown: &Path| {
+        let args = ["parity", list.to_str().unwrap(), "--runs", "2", "--threads", "1", "--argos-config"];
+        let mut args: Vec<&str> = args.to_vec();
+        args.extend([config.to_str().unwrap(), "--markdown", markdown.to_str().unwrap()]);
+        gianduja(&args)
+    };
+    // Refused before any run: the list itself, a directory, a directory that does not exist.
+    std::fs::create_dir_all(dir.join("a-dir")).unwrap();
+    for (markdown, needle) in [
+        (list.clone(), "same file"),
+        (dir.join("a-dir"), "is a directory"),
+        (dir.join("no/such/x.md"), "does not exist"),
+    ] {
+        let out = parity(&markdown);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(needle), "{}: {stderr}", markdown.display());
+        assert!(!log.exists(), "{}: ARGoS3 ran before the refusal", markdown.display());
+    }
+    assert_eq!(std::fs::read_to_string(&list).unwrap(), text, "the list was written over");
+    assert!(!dir.join("no").exists(), "a missing directory was created");
+    let report = dir.join("parity.md");
+    let out = parity(&report);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(&report).unwrap();
+    let row = md.lines().find(|l| l.contains("stop gianduja #1")).expect("the controller's row");
+    assert!(row.starts_with(r"| a\|b \<img src=x onerror=alert(1)\> \`tick\`.txt stop"), "{row}");
+    // The command sits in an indented code block, where Markdown acts on nothing, on one line.
+    let command = md.lines().find(|l| l.starts_with("    ") && l.contains(" parity ")).expect("the command");
+    assert!(command.contains("'") && command.contains("--markdown"), "{command}");
+    let raw = |l: &str| !l.starts_with("    ") && l.replace(r"\<", "").contains('<');
+    assert!(!md.lines().any(raw), "raw markup:\n{md}");
+}

@@ -79,6 +79,20 @@
 //! |---|---|
 //! | a plan naming one mission (or model) twice, by its built-in name and by a copy of its file or by two paths, counted it twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | a `designs` that is a file was reported as an experiment with no finished designs yet | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
+//!
+//! The fifth probe (2026-12-23):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a robot's `verify` output with a multi-byte character at byte 8 panicked `flash --rollback` (after the swap, reported as failed) and `swarm status` | `fleet/swarm.rs::a_checksum_is_read_only_where_the_robot_printed_eight_hex_digits` |
+//! | a status file with two `message` lines added a row to `swarm stop`'s table; an unreadable one spanned several rows of `swarm status` | `fleet/swarm.rs::a_stopped_robot_is_one_row_whatever_its_status_file_says` |
+//! | `--robot 10.0.1.7 --robot 10.0.2.7` made two robots with id 7 (one seed stream) | `fleet/robots.rs::defaults_apply_and_robots_override_them` |
+//! | an ARGoS3 configuration's `timeout_s = 1e300` panicked; `1e-300` failed every run | `evaluate/argos.rs::a_timeout_beyond_a_week_or_below_a_second_is_refused_when_read` |
+//! | `parity --markdown`: a non-UTF-8 argument panicked after all the runs; its own input list written over; the path checked after the runs, missing directories created; names and the command line in Markdown raw | `argos_cli.rs::a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text` |
+//! | a checkpoint's budget of 10¹⁸ (valid CRC) aborted on a failed allocation; NaN scores, one run with two scores taken | `optimise/design.rs::a_version_1_checkpoint_resumes_without_a_wall_time` |
+//! | `--import-real` took the first run of a manifest without a header for the header; an empty one imported nothing and succeeded | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | `bench --distributions` exited 0 when distributions differed and took any number of the older binary's scores; `bench --compare` tabulated NaN or negative times; a bare file name was looked up on `PATH` | `evaluate/bench.rs::an_older_binary_that_gives_no_time_or_not_one_score_per_run_is_refused` (the bare name: `older`, checked by hand) |
+//! | `--budget 99999999999999999999` was "not a whole number"; `--threads 100000` did not say 0 is allowed | `cli/values.rs::absurd_numbers_are_refused_when_read` |
 
 mod common;
 
@@ -920,6 +934,17 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
     refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "the tracked run good.csv is listed twice");
     refused(&import_real("0,good.csv,,\n1,./good.csv,,\n"), "the tracked run ./good.csv is listed twice");
+    // The header first (without it the first run was taken for it, and dropped), then runs.
+    for (manifest, needle) in [
+        ("0,good.csv,,\n", "line 1: expected the header `design,file,case,beacon_start_step`, found `0,good.csv,,`"),
+        ("# no runs yet\n", "no runs listed"),
+        ("design,file,case,beacon_start_step\n", "no runs listed after the header"),
+    ] {
+        std::fs::write(real.join("runs.csv"), manifest).unwrap();
+        let out =
+            gianduja(&["experiment", &plan, "-o", root.to_str().unwrap(), "--import-real", real.to_str().unwrap()]);
+        refused(&out, needle);
+    }
     // A report whose page cannot be written writes none of its files.
     std::fs::write(&second, second_text).unwrap();
     std::fs::create_dir(root.join("report.html")).unwrap();

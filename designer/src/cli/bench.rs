@@ -85,6 +85,14 @@ pub(super) fn run(a: Bench) -> Result<()> {
         }
         let agreeing = rows.iter().filter(|d| d.agree()).count();
         println!("{agreeing} of {} agree", rows.len());
+        // A check: scripts read its verdict from the exit status.
+        if agreeing < rows.len() {
+            bail!(
+                "the score distributions differ for {} of {} controllers (the rows marked NO)",
+                rows.len() - agreeing,
+                rows.len()
+            );
+        }
         return Ok(());
     }
     let runs = a.runs.unwrap_or(200);

@@ -255,16 +255,35 @@ echo \"submitted designs (job $array) and the report after them\"
     Ok(())
 }
 
+/// The first line of `runs.csv`, the manifest of real runs.
+const MANIFEST_HEADER: &str = "design,file,case,beacon_start_step";
+
 fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()> {
     let manifest = dir.join("runs.csv");
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     let designs = plan.designs();
     let mut scores: std::collections::BTreeMap<usize, Vec<f64>> = std::collections::BTreeMap::new();
     let mut listed = std::collections::BTreeMap::new();
-    for (n, line) in text.lines().enumerate().skip(1).filter(|(_, l)| !l.trim().is_empty()) {
+    // Blank lines and `#` comments aside, the header comes first: without it, the first run
+    // would be taken for one and dropped.
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    match lines.next() {
+        Some((_, header)) if header.split(',').map(str::trim).eq(MANIFEST_HEADER.split(',')) => {}
+        Some((n, found)) => bail!(
+            "{}, line {}: expected the header `{MANIFEST_HEADER}`, found `{}`",
+            manifest.display(),
+            n + 1,
+            crate::fleet::swarm::printable_line(found)
+        ),
+        None => bail!(
+            "{}: no runs listed (expected the header `{MANIFEST_HEADER}`, then one run per line)",
+            manifest.display()
+        ),
+    }
+    for (n, line) in lines {
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != 4 {
-            bail!("{}, line {}: expected design,file,case,beacon_start_step", manifest.display(), n + 1);
+            bail!("{}, line {}: expected {MANIFEST_HEADER}", manifest.display(), n + 1);
         }
         let id: usize = f[0].parse().with_context(|| format!("{}, line {}: design id", manifest.display(), n + 1))?;
         // One tracked run counted twice would weigh twice in the statistics (or count for two
@@ -291,6 +310,9 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
         let score = crate::experiment::tracking::score(&mission, &steps, case, start)
             .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
         scores.entry(id).or_default().push(score);
+    }
+    if scores.is_empty() {
+        bail!("{}: no runs listed after the header", manifest.display());
     }
     // Every row scored and every result read before any is written: an import that fails on
     // its input changes nothing.

@@ -16,7 +16,9 @@ pub(super) const MAX_THREADS: u64 = 4096;
 pub(super) const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
 
 fn whole(text: &str, max: u64) -> Result<u64, String> {
-    let n: u64 = limits::parse("the value", text, "a whole number").map_err(|e| e.to_string())?;
+    // The range in both messages: a number past u64 fails to parse, but is a whole number.
+    let expected = format!("a whole number from 1 to {max}");
+    let n: u64 = limits::parse("the value", text, &expected).map_err(|e| e.to_string())?;
     limits::count("the value", n, max).map_err(|e| e.to_string())
 }
 
@@ -35,7 +37,7 @@ pub(super) fn threads(text: &str) -> Result<usize, String> {
     if text.trim() == "0" {
         return Ok(0);
     }
-    whole(text, MAX_THREADS).map(|n| n as usize)
+    whole(text, MAX_THREADS).map(|n| n as usize).map_err(|e| format!("{e} (or 0: one per core)"))
 }
 
 /// A positive count of at most a million (rounds, instances, frames, parallel jobs...).
@@ -85,6 +87,8 @@ mod tests {
         assert!(runs("0").is_err() && runs("18446744073709551615").is_err() && runs("4000000000").is_err());
         assert!(runs("-1").unwrap_err().contains("expected a whole number"));
         assert!(budget("18446744073709551615").is_err());
+        assert!(budget("99999999999999999999").unwrap_err().contains("from 1 to 1000000000"), "past u64");
+        assert!(threads("100000").unwrap_err().contains("or 0: one per core"));
         assert_eq!(threads("0"), Ok(0));
         assert!(threads("100000").is_err());
         for bad in ["nan", "inf", "-1", "0", "1e300"] {

@@ -46,6 +46,9 @@ pub struct ArgosConfig {
     pub origin: String,
 }
 
+/// Longest `timeout_s`: a week.
+const MAX_TIMEOUT_S: f64 = 7.0 * 24.0 * 3600.0;
+
 fn default_timeout() -> f64 {
     300.0
 }
@@ -91,8 +94,9 @@ impl ArgosConfig {
                 *p = base.join(&*p);
             }
         }
-        if !(config.timeout_s.is_finite() && config.timeout_s > 0.0) {
-            bail!("{}: timeout_s = {}, expected a positive number of seconds", config.origin, config.timeout_s);
+        // A second to a week: less is no ARGoS3 run, more is no timeout (and no `Duration`).
+        if let Err(e) = hal::limits::seconds("timeout_s", config.timeout_s, 1.0, MAX_TIMEOUT_S) {
+            bail!("{}: {e}", config.origin);
         }
         for (what, p) in
             [("automode_main", Some(&config.automode_main)), ("automode_main_e", config.automode_main_e.as_ref())]
@@ -408,6 +412,21 @@ mod tests {
 
     fn parse(method: Method, s: &str) -> Controller {
         automode::parse(method, s, automode::Options::default()).unwrap().controller
+    }
+
+    #[test]
+    fn a_timeout_beyond_a_week_or_below_a_second_is_refused_when_read() {
+        let dir = std::env::temp_dir().join(format!("gianduja-argos-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (timeout, refused) in [("1e300", true), ("1e-300", true), ("nan", true), ("300", false)] {
+            let path = dir.join("argos.toml");
+            let text = format!("automode_main = \"automode_main\"\nmissions = \"m\"\ntimeout_s = {timeout}\n");
+            std::fs::write(&path, text).unwrap();
+            // (The missing binary is named after the timeout: a refused timeout comes first.)
+            let e = format!("{:#}", ArgosConfig::load(Some(&path)).unwrap_err());
+            assert_eq!(e.contains("timeout_s"), refused, "timeout_s = {timeout}: {e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

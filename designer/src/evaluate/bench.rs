@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use fsm_format::{Body, Controller, Method, Network, automode};
+use hal::limits::Shown;
 
 use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::run_seed;
@@ -167,8 +168,18 @@ fn parse_bench(text: &str) -> Vec<(String, String, f64)> {
         .collect()
 }
 
+/// A command for the older binary `path`: a bare name of a file here runs that file, as the
+/// user means, not a program of that name on `PATH`.
+fn older(path: &Path) -> Command {
+    if path.components().count() == 1 && path.is_file() {
+        Command::new(Path::new(".").join(path))
+    } else {
+        Command::new(path)
+    }
+}
+
 fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
-    let out = Command::new(binary)
+    let out = older(binary)
         .args(["bench", "--mission", mission, "--runs", &runs.to_string()])
         .output()
         .with_context(|| format!("cannot run {}", binary.display()))?;
@@ -178,6 +189,13 @@ fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String,
     let rows = parse_bench(&String::from_utf8_lossy(&out.stdout));
     if rows.is_empty() {
         bail!("{} bench --mission {mission} printed no benchmark line", binary.display());
+    }
+    if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(ms.is_finite() && *ms > 0.0)) {
+        bail!(
+            "{} bench --mission {mission}: {m} {method} took {} ms per run, not a time",
+            binary.display(),
+            Shown(*ms)
+        );
     }
     Ok(rows)
 }
@@ -257,7 +275,9 @@ pub fn check_controllers(mission: &str) -> Result<Vec<(String, Controller)>> {
     };
     let mut out = vec![(format!("bench {}", representative(mission).method.name()), representative(mission))];
     for method in methods {
-        let design = crate::experiment::paper::of(mission, method)?.into_iter().next().context("no paper design")?;
+        let design = crate::experiment::paper::of(mission, method)?.into_iter().next().with_context(|| {
+            format!("no paper design of {method} for {mission} (the check takes the six built-in missions, without @variant)")
+        })?;
         out.push((format!("paper {} #1", method.name()), design.controller));
     }
     Ok(out)
@@ -301,7 +321,7 @@ pub fn distributions(
 }
 
 fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usize) -> Result<Vec<f64>> {
-    let out = Command::new(old)
+    let out = older(old)
         .arg("evaluate")
         .arg(file)
         .args(["--mission", mission, "--runs", &runs.to_string(), "--seed", "1"])
@@ -312,12 +332,17 @@ fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usi
         bail!("{} evaluate failed: {}", old.display(), String::from_utf8_lossy(&out.stderr).trim());
     }
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).context("the older binary's JSON")?;
-    json["scores"]
+    let scores: Vec<f64> = json["scores"]
         .as_array()
         .context("no scores in the older binary's JSON")?
         .iter()
         .map(|v| v.as_f64().context("a score that is not a number"))
-        .collect()
+        .collect::<Result<_>>()?;
+    // Run for run: one score per seed, or the comparison compares nothing.
+    if scores.len() as u64 != runs {
+        bail!("{} evaluate --runs {runs} on {mission} returned {} scores", old.display(), scores.len());
+    }
+    Ok(scores)
 }
 
 #[cfg(test)]
@@ -342,6 +367,35 @@ mod tests {
             new_ms: vec![2.0, 3.0, 3.0],
         };
         assert_eq!(c.ratio(), 4.0);
+    }
+
+    /// An "older binary" that prints `text`, whatever it is asked.
+    fn fake_binary(dir: &Path, name: &str, text: &str) -> PathBuf {
+        use std::os::unix::fs::PermissionsExt;
+        let path = dir.join(name);
+        std::fs::write(&path, format!("#!/bin/sh\ncat <<'END'\n{text}\nEND\n")).unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+        path
+    }
+
+    #[test]
+    fn an_older_binary_that_gives_no_time_or_not_one_score_per_run_is_refused() {
+        let dir = std::env::temp_dir().join(format!("gianduja-bench-fakes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (name, line) in [("nan", "stop gianduja NaN"), ("negative", "stop evocom -5")] {
+            let old = fake_binary(&dir, name, line);
+            let e = format!("{:#}", bench_process(&old, "stop", 2).unwrap_err());
+            assert!(e.contains("ms per run, not a time"), "{name}: {e}");
+        }
+        let controller = dir.join("c.gfsm");
+        for (name, json, scores) in [("none", r#"{"scores": []}"#, 0), ("many", r#"{"scores": [1, 2, 3]}"#, 3)] {
+            let old = fake_binary(&dir, name, json);
+            let e = format!("{:#}", old_scores(&old, &controller, "stop", 2, 1).unwrap_err());
+            assert!(e.contains(&format!("--runs 2 on stop returned {scores} scores")), "{name}: {e}");
+        }
+        let old = fake_binary(&dir, "two", r#"{"scores": [1, 2]}"#);
+        assert_eq!(old_scores(&old, &controller, "stop", 2, 1).unwrap(), [1.0, 2.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

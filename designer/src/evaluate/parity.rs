@@ -16,6 +16,7 @@ use crate::evaluate::argos::{self, ArgosConfig};
 use crate::evaluate::engine::{Engine, Threads};
 use crate::evaluate::run_seed;
 use crate::evaluate::scenario::Scenario;
+use crate::experiment::report::md_text;
 use crate::experiment::stats::{Summary, rank_sum};
 
 /// A controller to compare, with the mission it was made for.
@@ -190,7 +191,7 @@ pub fn markdown(rows: &[Row]) -> String {
             let Some(c) = c else { continue };
             let (label, cpu_ours, cpu_argos, verdict) = if k == 0 {
                 (
-                    row.entry.label.clone(),
+                    md_text(&row.entry.label),
                     format!("{:.1}", row.ours.cpu_per_run.as_secs_f64() * 1000.0),
                     format!("{:.0}", row.argos.cpu_per_run.as_secs_f64() * 1000.0),
                     agree.to_string(),
@@ -200,7 +201,7 @@ pub fn markdown(rows: &[Row]) -> String {
             };
             s.push_str(&format!(
                 "| {label} | {} | {} | {}/{} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {cpu_ours} | {cpu_argos} | {verdict} |\n",
-                if k == 0 { row.entry.mission.as_str() } else { "" },
+                if k == 0 { md_text(&row.entry.mission) } else { String::new() },
                 case.as_deref().unwrap_or("all"),
                 c.n.0,
                 c.n.1,

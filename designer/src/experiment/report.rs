@@ -657,7 +657,7 @@ const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|', '*', '_'
 
 /// `text` (a name from the plan or the results) as literal Markdown: its special characters
 /// escaped with a backslash, line breaks and other control characters made spaces.
-fn md_text(text: &str) -> String {
+pub(crate) fn md_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         if c.is_control() {

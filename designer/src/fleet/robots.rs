@@ -201,7 +201,12 @@ pub fn from_hosts(hosts: &[String]) -> Result<Vec<RobotSpec>> {
         if out.iter().any(|o| &o.host == h) {
             bail!("--robot {h} is given twice");
         }
-        out.push(resolve(h.clone(), h.clone(), None, &Settings::default(), &Settings::default())?);
+        let spec = resolve(h.clone(), h.clone(), None, &Settings::default(), &Settings::default())?;
+        // The id seeds the robot's draws: two robots with one id would run the same stream.
+        if let Some(o) = out.iter().find(|o| o.id == spec.id) {
+            bail!("--robot {} and --robot {h} both have id {} (use a robots file to give ids)", o.host, spec.id);
+        }
+        out.push(spec);
     }
     Ok(out)
 }
@@ -242,6 +247,8 @@ backend = "null"
         assert_eq!(robots[1].install_dir, "/data/g");
         assert_eq!(robots[1].ssh_options, ["-i", "key"]);
         assert_eq!(from_hosts(&["10.0.1.12".into()]).unwrap()[0].id, 12);
+        let e = from_hosts(&["10.0.1.7".into(), "10.0.2.7".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("both have id 7"), "{e:#}");
     }
 
     #[test]

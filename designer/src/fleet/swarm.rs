@@ -235,9 +235,11 @@ impl RobotBinary {
     }
 }
 
-/// The controller checksum in the output of `epuck-runtime verify` ("... checksum 1a2b3c4d ...").
+/// The controller checksum in the output of `epuck-runtime verify` ("... checksum 1a2b3c4d ..."):
+/// 8 hexadecimal digits, or `None` when the robot printed anything else there.
 fn verified_checksum(out: &str) -> Option<&str> {
-    out.split("checksum ").nth(1).map(|s| &s[..s.len().min(8)])
+    let digits = out.split("checksum ").nth(1)?.get(..8)?;
+    digits.bytes().all(|b| b.is_ascii_hexdigit()).then_some(digits)
 }
 
 async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, i: usize) -> Result<String, Failed> {
@@ -316,8 +318,12 @@ async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Res
          mv -f .p.tmp.gfsm controller.gfsm; mv -f .c.tmp.gfsm controller.previous.gfsm; echo \"$out\""
     );
     let out = remote(robot, &script, None, board, i).await?;
-    let checksum = verified_checksum(&out).unwrap_or("?");
-    Ok(format!("restored controller {checksum} (the replaced one is now the previous)"))
+    Ok(match verified_checksum(&out) {
+        Some(checksum) => format!("restored controller {checksum} (the replaced one is now the previous)"),
+        None => "restored the previous controller, which the robot printed no checksum for (the replaced one is now \
+                 the previous)"
+            .into(),
+    })
 }
 
 /// How to start a run.
@@ -427,8 +433,18 @@ async fn stop_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<
          sed -n 's/^message = //p' status.toml"
     );
     let out = remote(robot, &script, None, board, i).await?;
-    let out = out.trim().trim_matches('"');
-    Ok(if out == "not running" { "was not running".into() } else { format!("stopped: {out}") })
+    Ok(if out.trim() == "not running" { "was not running".into() } else { stopped(&out) })
+}
+
+/// The row of a stopped robot, from the `message` values of its status file (`sed`'s output):
+/// the first only, decoded as the TOML string it is, on one line (one robot, one row).
+fn stopped(messages: &str) -> String {
+    let line = messages.trim().lines().next().unwrap_or_default();
+    let message = toml::from_str::<toml::Table>(&format!("message = {line}"))
+        .ok()
+        .and_then(|t| t.get("message").and_then(|v| v.as_str().map(str::to_string)))
+        .unwrap_or_else(|| line.to_string());
+    format!("stopped: {}", printable_line(&message))
 }
 
 async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
@@ -454,8 +470,8 @@ async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Resul
     if status.trim().is_empty() {
         return Ok(format!("{installed}; never run"));
     }
-    let table: toml::Table =
-        toml::from_str(&status).map_err(|e| Failed(printable(&format!("unreadable status file: {e}"))))?;
+    let table: toml::Table = toml::from_str(&status)
+        .map_err(|e| Failed(printable_line(&format!("unreadable status file: {}", e.message()))))?;
     // TOML escapes (`\u001b`) decode to control characters: make the values printable too.
     let get = |k: &str| {
         printable_line(&table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default())
@@ -581,6 +597,25 @@ mod tests {
         assert!(!printable_line("a\tb\rc").contains(['\t', '\r']));
         // ssh's own line end is not shown as an escape.
         assert_eq!(printable_line("Connection refused\r\n"), "Connection refused");
+    }
+
+    #[test]
+    fn a_checksum_is_read_only_where_the_robot_printed_eight_hex_digits() {
+        assert_eq!(verified_checksum("ok: c.gfsm chocolate PFSM checksum 8e0cef65\n"), Some("8e0cef65"));
+        // Anything else, a character cut at byte 8 among it, is no checksum (and no panic).
+        for out in ["ok: checksum a\u{e9}\u{e9}\u{e9}\u{e9}", "ok: checksum 12", "ok: checksum 8e0cef6z", "ok: no sum"]
+        {
+            assert_eq!(verified_checksum(out), None, "{out}");
+        }
+    }
+
+    #[test]
+    fn a_stopped_robot_is_one_row_whatever_its_status_file_says() {
+        assert_eq!(stopped("\"stopped after 1200 steps\"\n"), "stopped: stopped after 1200 steps");
+        let forged = "\"ok\"\nepuck99  stopped: FORGED ROW\n";
+        assert_eq!(stopped(forged), "stopped: ok");
+        assert_eq!(stopped("\"a\\u001b[2Jb\"\n"), "stopped: a\\u{1b}[2Jb", "a TOML escape decoded, then shown");
+        assert_eq!(stopped("not toml\tat all\n"), "stopped: not toml\\u{9}at all");
     }
 
     #[test]

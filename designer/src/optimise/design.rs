@@ -274,8 +274,32 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
     if !(0.0..=MAX_WALL_S).contains(&earlier_s) {
         return Err(bad(&format!("wall time {} s, expected 0 to {MAX_WALL_S} s", hal::limits::Shown(earlier_s))));
     }
+    check_contents(&checkpoint).map_err(|why| bad(&why))?;
     let earlier = Duration::from_secs_f64(earlier_s);
     Ok((checkpoint, earlier, fingerprint))
+}
+
+/// What the CRC cannot vouch for (a checkpoint written by hand, or by a tool): a budget the
+/// command line would refuse, a score no simulation gives, one run recorded with two scores
+/// (runs are deterministic: a run recorded twice has one score).
+fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
+    let budget = checkpoint.request.budget;
+    if !(1..=crate::experiment::MAX_BUDGET).contains(&budget) {
+        return Err(format!("budget {budget}, expected 1 to {}", crate::experiment::MAX_BUDGET));
+    }
+    let mut seen = HashMap::new();
+    for &(candidate, run, score) in &checkpoint.evaluations {
+        if !(score.abs() <= crate::experiment::MAX_SCORE) {
+            return Err(format!(
+                "candidate {candidate}, run {run}: score {}, not a simulation's",
+                hal::limits::Shown(score)
+            ));
+        }
+        if let Some(first) = seen.insert((candidate, run), score).filter(|&first| first != score) {
+            return Err(format!("candidate {candidate}, run {run} is recorded with two scores, {first} and {score}"));
+        }
+    }
+    Ok(())
 }
 
 struct Journal {
@@ -684,8 +708,22 @@ mod tests {
         let body =
             postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
         std::fs::write(&path, framed(&body)).unwrap();
-        let refused = Journal::open(path, &request, true).err().expect("version 9");
+        let refused = Journal::open(path.clone(), &request, true).err().expect("version 9");
         assert!(refused.to_string().contains("version 9"), "{refused}");
+        // What the CRC cannot vouch for: a budget the command line refuses (it was allocated
+        // for), a score no simulation gives, one run with two scores.
+        let too_big = Request { budget: 1_000_000_000_000_000_000, ..request.clone() };
+        for (request, evaluations, needle) in [
+            (too_big, vec![], "budget 1000000000000000000, expected 1 to 1000000000"),
+            (request.clone(), vec![(1, 2, f64::NAN)], "candidate 1, run 2: score NaN"),
+            (request.clone(), vec![(1, 2, 3.0), (1, 2, 4.0)], "recorded with two scores, 3 and 4"),
+        ] {
+            let body =
+                postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations }).unwrap();
+            std::fs::write(&path, framed(&body)).unwrap();
+            let refused = Journal::open(path.clone(), &request, true).err().expect(needle);
+            assert!(refused.to_string().contains(needle), "{refused}");
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
