@@ -220,10 +220,13 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
         args.extend([config.to_str().unwrap(), "--markdown", markdown.to_str().unwrap()]);
         gianduja(&args)
     };
-    // Refused before any run: the list itself, a directory, a directory that does not exist.
+    // Refused before any run: the list itself, the configuration or the program it names, a
+    // directory, a directory that does not exist.
     std::fs::create_dir_all(dir.join("a-dir")).unwrap();
     for (markdown, needle) in [
         (list.clone(), "same file"),
+        (config.clone(), "same file"),
+        (dir.join("automode_main"), "same file"),
         (dir.join("a-dir"), "is a directory"),
         (dir.join("no/such/x.md"), "does not exist"),
     ] {

@@ -938,7 +938,7 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     for (manifest, needle) in [
         ("0,good.csv,,\n", "line 1: expected the header `design,file,case,beacon_start_step`, found `0,good.csv,,`"),
         ("# no runs yet\n", "no runs listed"),
-        ("design,file,case,beacon_start_step\n", "no runs listed after the header"),
+        ("\u{feff}design,file,case,beacon_start_step\n", "no runs listed after the header"),
     ] {
         std::fs::write(real.join("runs.csv"), manifest).unwrap();
         let out =

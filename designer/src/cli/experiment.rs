@@ -261,6 +261,8 @@ const MANIFEST_HEADER: &str = "design,file,case,beacon_start_step";
 fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()> {
     let manifest = dir.join("runs.csv");
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
+    // Spreadsheets on some systems begin a CSV with a byte-order mark: no part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let designs = plan.designs();
     let mut scores: std::collections::BTreeMap<usize, Vec<f64>> = std::collections::BTreeMap::new();
     let mut listed = std::collections::BTreeMap::new();

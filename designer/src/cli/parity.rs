@@ -56,7 +56,9 @@ pub(super) fn run(a: Parity) -> Result<()> {
     // The report's path is checked before the runs (hours of ARGoS3), not after them.
     if let Some(path) = &a.markdown {
         let mut inputs: Vec<(&str, &Path)> = a.lists.iter().map(|l| ("controller list", l.as_path())).collect();
-        inputs.extend(a.argos_config.as_deref().map(|c| ("--argos-config", c)));
+        inputs.push(("the ARGoS3 configuration", Path::new(&config.origin)));
+        inputs.push(("automode_main", &config.automode_main));
+        inputs.extend(config.automode_main_e.as_deref().map(|e| ("automode_main_e", e)));
         check_outputs(&inputs, &[("--markdown", path)])?;
     }
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
