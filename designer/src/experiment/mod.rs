@@ -167,25 +167,8 @@ impl Plan {
     /// Checks that no two entries name the same mission or the same model under two names (a
     /// built-in and a copy of its file, two paths to one file): the report would count it twice.
     fn check_distinct(&self) -> Result<()> {
-        let missions: Vec<_> =
-            self.missions.iter().map(|m| crate::evaluate::scenario::load_mission(m)).collect::<Result<_>>()?;
-        if let Some((first, second)) = first_repeat(&missions) {
-            bail!(
-                "`missions` names one mission twice: `{}` and `{}` are the same mission",
-                self.missions[first],
-                self.missions[second]
-            );
-        }
-        let models: Vec<_> =
-            self.models.iter().map(|m| crate::evaluate::scenario::load_model(m)).collect::<Result<_>>()?;
-        if let Some((first, second)) = first_repeat(&models) {
-            bail!(
-                "`models` names one model twice: `{}` and `{}` are the same model",
-                self.models[first],
-                self.models[second]
-            );
-        }
-        Ok(())
+        named_once("missions", "mission", &self.missions, crate::evaluate::scenario::load_mission)?;
+        named_once("models", "model", &self.models, crate::evaluate::scenario::load_model)
     }
 
     /// Checks what can be checked without loading missions and models: nothing empty, every
@@ -259,6 +242,15 @@ impl Plan {
 }
 
 /// The indices of the first item equal to an earlier one, and of that earlier one.
+/// Refuses two of `names` (the plan's `field`) that `load` to the same `what`.
+fn named_once<T: PartialEq>(field: &str, what: &str, names: &[String], load: fn(&str) -> Result<T>) -> Result<()> {
+    let loaded: Vec<T> = names.iter().map(|n| load(n)).collect::<Result<_>>()?;
+    if let Some((first, second)) = first_repeat(&loaded) {
+        bail!("`{field}` names one {what} twice: `{}` and `{}` are the same {what}", names[first], names[second]);
+    }
+    Ok(())
+}
+
 fn first_repeat<T: PartialEq>(items: &[T]) -> Option<(usize, usize)> {
     (0..items.len()).find_map(|i| items[..i].iter().position(|x| *x == items[i]).map(|first| (first, i)))
 }
