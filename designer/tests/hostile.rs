@@ -974,11 +974,25 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
         let twice = write(&dir, "twice-plan.toml", &with_line(&plan_text, field, &line));
         refused(&gianduja(&["experiment", &twice, "-o", &d("twice")]), needle);
     }
-    // A mission file edited between two runs of an experiment.
+    edited_missions_and_locked_designs_are_refused(&dir);
+    // A method given for a file that names another; settings given with --resume.
+    let chocolate = write(&dir, "c.automode", "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n");
+    refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
+    refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
+    refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
+    // Options that would be ignored: a run to trace without a trace, a schedule for one design.
+    refused(&gianduja(&["evaluate", &chocolate, "--mission", "stop", "--trace-run", "1"]), "--trace");
+    refused(&gianduja(&["experiment", &plan, "-o", &d("sched"), "--robot-schedule", "--only", "0"]), "--only");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A mission file edited between two runs of an experiment, and a cluster task whose one design
+/// another host has locked (part of [`failed_commands_change_nothing_and_inputs_stay_what_they_were`]).
+fn edited_missions_and_locked_designs_are_refused(dir: &Path) {
     let short_stop = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 5");
-    let mission = write(&dir, "m.toml", &short_stop);
+    let mission = write(dir, "m.toml", &short_stop);
     let edited_plan = write(
-        &dir,
+        dir,
         "m-plan.toml",
         &format!(
             "methods = [\"gianduja\"]\nmissions = [{mission:?}]\ndesigns = 2\nbudget = 1400\nseed = 1\nmodels = [\"design\"]\n"
@@ -1006,15 +1020,6 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     std::fs::create_dir_all(&lock_dir).unwrap();
     std::fs::write(lock_dir.join("lock"), "12 some-other-host\n").unwrap();
     refused(&experiment(&["--only", "1"]), "is being run by");
-    // A method given for a file that names another; settings given with --resume.
-    let chocolate = write(&dir, "c.automode", "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n");
-    refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
-    refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
-    refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
-    // Options that would be ignored: a run to trace without a trace, a schedule for one design.
-    refused(&gianduja(&["evaluate", &chocolate, "--mission", "stop", "--trace-run", "1"]), "--trace");
-    refused(&gianduja(&["experiment", &plan, "-o", &d("sched"), "--robot-schedule", "--only", "0"]), "--only");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `gianduja bench`: simulator speed on the paper's missions, scaling with threads, and the
 //! comparison with an older binary (speed, and score distributions).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::Args;
@@ -58,42 +58,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
         return Ok(());
     }
     if let Some(old) = &a.distributions {
-        let runs = a.runs.unwrap_or(1000);
-        let threads = *a.threads.iter().max().unwrap_or(&1);
-        let rows = distributions(old, &missions, runs, threads, |what| eprintln!("bench: {what}"))?;
-        println!("{runs} runs per controller (evaluation seed 1, the same run seeds under both binaries)");
-        println!("older binary: {}", old.display());
-        println!(
-            "{:<20} {:<24} {:>10} {:>10} {:>8} {:>10} {:>10} {:>8}  agree",
-            "mission", "controller", "old med", "new med", "change", "old mean", "new mean", "p"
-        );
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-        let median = |v: &[f64]| crate::experiment::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
-        for d in &rows {
-            println!(
-                "{:<20} {:<24} {:>10.1} {:>10.1} {:>+7.2}% {:>10.1} {:>10.1} {:>8.3}  {}",
-                d.mission,
-                d.label,
-                median(&d.old),
-                median(&d.new),
-                d.median_change() * 100.0,
-                mean(&d.old),
-                mean(&d.new),
-                d.p(),
-                if d.agree() { "yes" } else { "NO" }
-            );
-        }
-        let agreeing = rows.iter().filter(|d| d.agree()).count();
-        println!("{agreeing} of {} agree", rows.len());
-        // A check: scripts read its verdict from the exit status.
-        if agreeing < rows.len() {
-            bail!(
-                "the score distributions differ for {} of {} controllers (the rows marked NO)",
-                rows.len() - agreeing,
-                rows.len()
-            );
-        }
-        return Ok(());
+        return check_distributions(old, &missions, a.runs.unwrap_or(1000), *a.threads.iter().max().unwrap_or(&1));
     }
     let runs = a.runs.unwrap_or(200);
     let before = rss_mib();
@@ -138,6 +103,44 @@ pub(super) fn run(a: Bench) -> Result<()> {
     }
     if let (Some(before), Some(after)) = (before, rss_mib()) {
         println!("resident memory: {before:.1} MiB before, {after:.1} MiB after");
+    }
+    Ok(())
+}
+
+/// `--distributions`: the table of [`distributions`], and an error when any pair differs.
+fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usize) -> Result<()> {
+    let rows = distributions(old, missions, runs, threads, |what| eprintln!("bench: {what}"))?;
+    println!("{runs} runs per controller (evaluation seed 1, the same run seeds under both binaries)");
+    println!("older binary: {}", old.display());
+    println!(
+        "{:<20} {:<24} {:>10} {:>10} {:>8} {:>10} {:>10} {:>8}  agree",
+        "mission", "controller", "old med", "new med", "change", "old mean", "new mean", "p"
+    );
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let median = |v: &[f64]| crate::experiment::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
+    for d in &rows {
+        println!(
+            "{:<20} {:<24} {:>10.1} {:>10.1} {:>+7.2}% {:>10.1} {:>10.1} {:>8.3}  {}",
+            d.mission,
+            d.label,
+            median(&d.old),
+            median(&d.new),
+            d.median_change() * 100.0,
+            mean(&d.old),
+            mean(&d.new),
+            d.p(),
+            if d.agree() { "yes" } else { "NO" }
+        );
+    }
+    let agreeing = rows.iter().filter(|d| d.agree()).count();
+    println!("{agreeing} of {} agree", rows.len());
+    // A check: scripts read its verdict from the exit status.
+    if agreeing < rows.len() {
+        bail!(
+            "the score distributions differ for {} of {} controllers (the rows marked NO)",
+            rows.len() - agreeing,
+            rows.len()
+        );
     }
     Ok(())
 }
