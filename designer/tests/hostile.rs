@@ -93,6 +93,7 @@
 //! | `--import-real` took the first run of a manifest without a header for the header; an empty one imported nothing and succeeded | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | `bench --distributions` exited 0 when distributions differed and took any number of the older binary's scores; `bench --compare` tabulated NaN or negative times; a bare file name was looked up on `PATH` | `evaluate/bench.rs::an_older_binary_that_gives_no_time_or_not_one_score_per_run_is_refused` (the bare name: `older`, checked by hand) |
 //! | `--budget 99999999999999999999` was "not a whole number"; `--threads 100000` did not say 0 is allowed | `cli/values.rs::absurd_numbers_are_refused_when_read` |
+//! | `bench --threads 0` was a late error, not a usage error; `--threads 1,1` measured twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 
 mod common;
 
@@ -983,6 +984,9 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     // Options that would be ignored: a run to trace without a trace, a schedule for one design.
     refused(&gianduja(&["evaluate", &chocolate, "--mission", "stop", "--trace-run", "1"]), "--trace");
     refused(&gianduja(&["experiment", &plan, "-o", &d("sched"), "--robot-schedule", "--only", "0"]), "--only");
+    // A thread count `bench` would measure twice, or a count of none.
+    refused(&gianduja(&["bench", "--threads", "1,1", "--runs", "1"]), "--threads names 1 twice");
+    refused(&gianduja(&["bench", "--threads", "0"]), "from 1 to 4096");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -18,7 +18,7 @@ pub(super) struct Bench {
     #[arg(long)]
     mission: Vec<String>,
     /// Worker threads; several (1,2,4) print how throughput scales.
-    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = super::values::threads)]
+    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = super::values::some_threads)]
     threads: Vec<usize>,
     /// Time an older `gianduja` binary and this one alternately, one process each per mission
     /// and round, and print the speed-up per mission.
@@ -35,8 +35,8 @@ pub(super) struct Bench {
 
 pub(super) fn run(a: Bench) -> Result<()> {
     let missions = if a.mission.is_empty() { MISSIONS.map(String::from).to_vec() } else { a.mission.clone() };
-    if a.threads.contains(&0) {
-        bail!("--threads must be at least 1");
+    if let Some(k) = (1..a.threads.len()).find(|&k| a.threads[..k].contains(&a.threads[k])) {
+        bail!("--threads names {} twice: each count is measured once", a.threads[k]);
     }
     if let Some(old) = &a.compare {
         let runs = a.runs.unwrap_or(100);

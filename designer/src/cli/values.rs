@@ -40,6 +40,11 @@ pub(super) fn threads(text: &str) -> Result<usize, String> {
     whole(text, MAX_THREADS).map(|n| n as usize).map_err(|e| format!("{e} (or 0: one per core)"))
 }
 
+/// A number of threads that is one (`bench` measures each count it is given): 1 to 4096.
+pub(super) fn some_threads(text: &str) -> Result<usize, String> {
+    whole(text, MAX_THREADS).map(|n| n as usize)
+}
+
 /// A positive count of at most a million (rounds, instances, frames, parallel jobs...).
 pub(super) fn count(text: &str) -> Result<usize, String> {
     whole(text, 1_000_000).map(|n| n as usize)
@@ -89,6 +94,7 @@ mod tests {
         assert!(budget("18446744073709551615").is_err());
         assert!(budget("99999999999999999999").unwrap_err().contains("from 1 to 1000000000"), "past u64");
         assert!(threads("100000").unwrap_err().contains("or 0: one per core"));
+        assert!(some_threads("0").unwrap_err().contains("from 1 to 4096"));
         assert_eq!(threads("0"), Ok(0));
         assert!(threads("100000").is_err());
         for bad in ["nan", "inf", "-1", "0", "1e300"] {

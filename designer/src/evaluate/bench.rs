@@ -190,7 +190,8 @@ fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String,
     if rows.is_empty() {
         bail!("{} bench --mission {mission} printed no benchmark line", binary.display());
     }
-    if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(ms.is_finite() && *ms > 0.0)) {
+    // A run of 20 robots takes milliseconds: more than an hour is no time a bench measured.
+    if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(*ms > 0.0 && *ms <= 3.6e6)) {
         bail!(
             "{} bench --mission {mission}: {m} {method} took {} ms per run, not a time",
             binary.display(),
@@ -382,7 +383,9 @@ mod tests {
     fn an_older_binary_that_gives_no_time_or_not_one_score_per_run_is_refused() {
         let dir = std::env::temp_dir().join(format!("gianduja-bench-fakes-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        for (name, line) in [("nan", "stop gianduja NaN"), ("negative", "stop evocom -5")] {
+        for (name, line) in
+            [("nan", "stop gianduja NaN"), ("negative", "stop evocom -5"), ("huge", "stop evocom 1e300")]
+        {
             let old = fake_binary(&dir, name, line);
             let e = format!("{:#}", bench_process(&old, "stop", 2).unwrap_err());
             assert!(e.contains("ms per run, not a time"), "{name}: {e}");
