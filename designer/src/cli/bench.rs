@@ -45,7 +45,6 @@ pub(super) fn run(a: Bench) -> Result<()> {
         println!("older binary: {}", old.display());
         println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
         for c in &rows {
-            let median = |v: &[f64]| crate::experiment::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
             println!(
                 "{:<22} {:<12} {:>12.2} {:>12.2} {:>8.2}x",
                 c.mission,
@@ -117,7 +116,6 @@ fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usiz
         "mission", "controller", "old med", "new med", "change", "old mean", "new mean", "p"
     );
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let median = |v: &[f64]| crate::experiment::stats::Summary::of(v).map_or(f64::NAN, |s| s.median);
     for d in &rows {
         println!(
             "{:<20} {:<24} {:>10.1} {:>10.1} {:>+7.2}% {:>10.1} {:>10.1} {:>8.3}  {}",
@@ -143,4 +141,9 @@ fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usiz
         );
     }
     Ok(())
+}
+
+/// The median of `v` (NaN for none).
+fn median(v: &[f64]) -> f64 {
+    crate::experiment::stats::Summary::of(v).map_or(f64::NAN, |s| s.median)
 }
