@@ -5,6 +5,10 @@
 
 use std::time::Duration;
 
+/// Longest timeout, delay or run a user may give, in seconds: a week (beyond it, no timeout is
+/// meant, and a `Duration` of it may not exist).
+pub const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
+
 /// A number that is not acceptable where it was given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{what} is {value}, expected {expected}")]

@@ -35,7 +35,7 @@ pub(super) struct Bench {
 
 pub(super) fn run(a: Bench) -> Result<()> {
     let missions = if a.mission.is_empty() { MISSIONS.map(String::from).to_vec() } else { a.mission.clone() };
-    if let Some(k) = (1..a.threads.len()).find(|&k| a.threads[..k].contains(&a.threads[k])) {
+    if let Some((_, k)) = crate::experiment::first_repeat(&a.threads) {
         bail!("--threads names {} twice: each count is measured once", a.threads[k]);
     }
     if let Some(old) = &a.compare {

@@ -12,8 +12,6 @@ pub(super) const MAX_RUNS: u64 = 10_000_000;
 pub(super) const MAX_BUDGET: u64 = 1_000_000_000;
 /// Most worker threads.
 pub(super) const MAX_THREADS: u64 = 4096;
-/// Longest timeout or delay, seconds (a week).
-pub(super) const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
 
 fn whole(text: &str, max: u64) -> Result<u64, String> {
     // The range in both messages: a number past u64 fails to parse, but is a whole number.
@@ -53,7 +51,7 @@ pub(super) fn count(text: &str) -> Result<usize, String> {
 /// A timeout: more than a millisecond, at most a week.
 pub(super) fn timeout(text: &str) -> Result<Duration, String> {
     let s: f64 = limits::parse("the value", text, "a number of seconds").map_err(|e| e.to_string())?;
-    limits::seconds("the value", s, 0.001, MAX_SECONDS).map_err(|e| e.to_string())
+    limits::seconds("the value", s, 0.001, limits::MAX_SECONDS).map_err(|e| e.to_string())
 }
 
 /// Seconds from `lo` to `hi`.
@@ -71,7 +69,7 @@ pub(super) fn start_delay(text: &str) -> Result<f64, String> {
 /// How long a robot runs: one control step (0.1 s) to a week, what the robot accepts
 /// (`epuck-runtime run --duration`).
 pub(super) fn run_duration(text: &str) -> Result<f64, String> {
-    seconds_within(text, 0.1, MAX_SECONDS)
+    seconds_within(text, 0.1, limits::MAX_SECONDS)
 }
 
 #[cfg(test)]

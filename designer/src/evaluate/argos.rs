@@ -46,9 +46,6 @@ pub struct ArgosConfig {
     pub origin: String,
 }
 
-/// Longest `timeout_s`: a week.
-const MAX_TIMEOUT_S: f64 = 7.0 * 24.0 * 3600.0;
-
 fn default_timeout() -> f64 {
     300.0
 }
@@ -95,7 +92,7 @@ impl ArgosConfig {
             }
         }
         // A second to a week: less is no ARGoS3 run, more is no timeout (and no `Duration`).
-        if let Err(e) = hal::limits::seconds("timeout_s", config.timeout_s, 1.0, MAX_TIMEOUT_S) {
+        if let Err(e) = hal::limits::seconds("timeout_s", config.timeout_s, 1.0, hal::limits::MAX_SECONDS) {
             bail!("{}: {e}", config.origin);
         }
         for (what, p) in

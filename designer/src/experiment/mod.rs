@@ -241,7 +241,6 @@ impl Plan {
     }
 }
 
-/// The indices of the first item equal to an earlier one, and of that earlier one.
 /// Refuses two of `names` (the plan's `field`) that `load` to the same `what`.
 fn named_once<T: PartialEq>(field: &str, what: &str, names: &[String], load: fn(&str) -> Result<T>) -> Result<()> {
     let loaded: Vec<T> = names.iter().map(|n| load(n)).collect::<Result<_>>()?;
@@ -251,7 +250,8 @@ fn named_once<T: PartialEq>(field: &str, what: &str, names: &[String], load: fn(
     Ok(())
 }
 
-fn first_repeat<T: PartialEq>(items: &[T]) -> Option<(usize, usize)> {
+/// The first item equal to an earlier one: the index of that earlier one, then its own.
+pub(crate) fn first_repeat<T: PartialEq>(items: &[T]) -> Option<(usize, usize)> {
     (0..items.len()).find_map(|i| items[..i].iter().position(|x| *x == items[i]).map(|first| (first, i)))
 }
 

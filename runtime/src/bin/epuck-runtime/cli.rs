@@ -127,8 +127,8 @@ pub(crate) struct RunArgs {
     pub(crate) board: BoardArgs,
 }
 
-/// Longest simulator timeout and run, seconds (a week).
-const MAX_SECONDS: f64 = 7.0 * 24.0 * 3600.0;
+/// Longest simulator timeout and run, seconds (a week, as every crate's).
+const MAX_SECONDS: f64 = limits::MAX_SECONDS;
 
 /// The command line's flags and words, read but not yet checked against the command.
 struct Flags {
