@@ -225,7 +225,7 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
         "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
         request.output.display(),
         outcome.used,
-        if outcome.replayed > 0 { format!(", {} read from the checkpoint", outcome.replayed) } else { String::new() },
+        spared_text(outcome),
         outcome.mean_score
     );
     crate::files::warn_unreachable(c, &request.output.display().to_string());
@@ -233,6 +233,21 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");
     }
+}
+
+/// ", 1,200 read from the checkpoint, 3,000 taken from twins": the simulations not run.
+fn spared_text(outcome: &design::Outcome) -> String {
+    let mut text = String::new();
+    if outcome.replayed > 0 {
+        text += &format!(", {} read from the checkpoint", outcome.replayed);
+    }
+    if outcome.reused > 0 {
+        text += &format!(
+            ", {} not run: a candidate identical but for its unreachable states had run on the seed",
+            outcome.reused
+        );
+    }
+    text
 }
 
 /// Where the design's wall time went: the simulations themselves (core time over threads),

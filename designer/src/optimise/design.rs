@@ -28,6 +28,7 @@ use crate::files::write_atomic;
 use crate::optimise::evolution::{self, Individual, Run, Scorer};
 use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
 use crate::optimise::space::Space;
+use crate::optimise::twins::Twins;
 
 /// How a design searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -93,6 +94,9 @@ pub struct Outcome {
     pub used: u64,
     /// Simulations read back from the checkpoint instead of run.
     pub replayed: u64,
+    /// Simulations not run because a candidate identical but for its unreachable states had run
+    /// on the same seed ([`crate::optimise::twins`]).
+    pub reused: u64,
     /// Wall time spent simulating, and in total, by this process.
     pub simulating: Duration,
     /// Wall time of the whole design, by this process.
@@ -388,10 +392,13 @@ struct Runner<'a> {
     controllers: HashMap<usize, Controller>,
     stop_after: Option<u64>,
     simulating: Duration,
+    twins: Twins,
+    reused: u64,
 }
 
 impl Runner<'_> {
-    /// Scores of `(key, controller, run seed)` items, from the journal when known.
+    /// Scores of `(key, controller, run seed)` items: from the journal when known, from a twin
+    /// that has run on the same seed, and otherwise simulated (a twin within the batch once).
     fn scores(
         &mut self,
         items: Vec<((u32, u32), Controller, u64)>,
@@ -400,14 +407,28 @@ impl Runner<'_> {
     ) -> Result<Vec<f64>> {
         let interrupted = self.interrupt.load(Ordering::SeqCst) || self.stop_after.is_some_and(|n| self.used >= n);
         let mut out = vec![f64::NAN; items.len()];
+        let forms: Vec<_> = items.iter().map(|(_, c, _)| self.twins.form(c)).collect();
+        // Items to simulate, and items that take the score of an earlier item of this batch.
         let mut todo = Vec::new();
-        for (i, (key, _, _)) in items.iter().enumerate() {
-            match self.journal.known.get(key) {
-                Some(&s) => {
-                    out[i] = s;
-                    self.journal.replayed += 1;
+        let mut copies = Vec::new();
+        let mut first_of = HashMap::new();
+        for (i, ((key, _, seed), form)) in items.iter().zip(&forms).enumerate() {
+            if let Some(&s) = self.journal.known.get(key) {
+                out[i] = s;
+                self.journal.replayed += 1;
+                if let Some(f) = *form {
+                    self.twins.record(f, *seed, s);
                 }
-                None => todo.push(i),
+            } else if let Some(s) = form.and_then(|f| self.twins.score(f, *seed)) {
+                out[i] = s;
+                self.reused += 1;
+            } else if let Some(&first) = form.and_then(|f| first_of.get(&(f, *seed))) {
+                copies.push((i, first));
+            } else {
+                if let Some(f) = *form {
+                    first_of.insert((f, *seed), i);
+                }
+                todo.push(i);
             }
         }
         if !todo.is_empty() && interrupted {
@@ -423,9 +444,20 @@ impl Runner<'_> {
         self.simulating += start.elapsed();
         for (&i, s) in todo.iter().zip(scores) {
             out[i] = s;
-            let (a, b) = items[i].0;
-            self.journal.evaluations.push((a, b, s));
-            self.journal.known.insert((a, b), s);
+            if let Some(f) = forms[i] {
+                self.twins.record(f, items[i].2, s);
+            }
+        }
+        for &(i, first) in &copies {
+            out[i] = out[first];
+            self.reused += 1;
+        }
+        // Every score is journaled, spared or not: a resumed design replays them all.
+        for (i, (key, _, _)) in items.iter().enumerate() {
+            if !self.journal.known.contains_key(key) {
+                self.journal.evaluations.push((key.0, key.1, out[i]));
+                self.journal.known.insert(*key, out[i]);
+            }
         }
         self.used += items.len() as u64;
         if self.journal.last_save.elapsed() > SAVE_EVERY {
@@ -550,6 +582,8 @@ pub fn design_on(
         controllers: HashMap::new(),
         stop_after: options.stop_after,
         simulating: Duration::ZERO,
+        twins: Twins::default(),
+        reused: 0,
     };
     let start = Instant::now();
     let mut log = Log::open(request.log.as_deref())?;
@@ -565,6 +599,7 @@ pub fn design_on(
         mean_score,
         used: runner.used,
         replayed: runner.journal.replayed,
+        reused: runner.reused,
         simulating: runner.simulating,
         total: start.elapsed(),
         earlier: runner.journal.earlier,
