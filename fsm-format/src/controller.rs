@@ -447,17 +447,6 @@ impl Pfsm {
         reached.iter().enumerate().filter(|&(_, &r)| !r).map(|(i, _)| i).collect()
     }
 
-    /// The same machine with every unreachable state emptied (a Stop that sends nothing and has
-    /// no transitions): it runs exactly as this one, step for step and draw for draw, since
-    /// those states never run. Two machines with the same running part behave the same.
-    pub fn running_part(&self) -> Pfsm {
-        let mut part = self.clone();
-        for i in self.unreachable_states() {
-            part.states[i] = State { behaviour: Behaviour::Stop { broadcast: 0 }, transitions: Vec::new() };
-        }
-        part
-    }
-
     /// Total number of transitions.
     pub fn transition_count(&self) -> usize {
         self.states.iter().map(|s| s.transitions.len()).sum()
@@ -500,45 +489,5 @@ impl Controller {
             Body::Pfsm(_) => Architecture::Pfsm,
             Body::Network(_) => Architecture::Network,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn state(behaviour: Behaviour, targets: &[u8]) -> State {
-        let transitions = targets
-            .iter()
-            .map(|&target| Transition { target, condition: Condition::BlackFloor { p: 0.5 }, gate: Gate::NONE })
-            .collect();
-        State { behaviour, transitions }
-    }
-
-    #[test]
-    fn the_running_part_empties_only_unreachable_states() {
-        // 0 → 2 → 0; state 1 leads to 3 but nothing leads to 1, so 1 and 3 never run.
-        let pfsm = Pfsm {
-            states: vec![
-                state(Behaviour::Exploration { rwm: 5, broadcast: 1 }, &[2]),
-                state(Behaviour::Exploration { rwm: 9, broadcast: 0 }, &[3]),
-                state(Behaviour::Stop { broadcast: 1 }, &[0]),
-                state(Behaviour::Exploration { rwm: 2, broadcast: 1 }, &[0]),
-            ],
-        };
-        let part = pfsm.running_part();
-        let empty = State { behaviour: Behaviour::Stop { broadcast: 0 }, transitions: Vec::new() };
-        assert_eq!(part.states[0], pfsm.states[0]);
-        assert_eq!(part.states[2], pfsm.states[2]);
-        assert_eq!(part.states[1], empty);
-        assert_eq!(part.states[3], empty);
-        // A machine whose states all run is its own running part.
-        let all = Pfsm {
-            states: vec![
-                state(Behaviour::Exploration { rwm: 5, broadcast: 1 }, &[1]),
-                state(Behaviour::Stop { broadcast: 1 }, &[0]),
-            ],
-        };
-        assert_eq!(all.running_part(), all);
     }
 }

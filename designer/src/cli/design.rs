@@ -235,17 +235,14 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
     }
 }
 
-/// ", 1,200 read from the checkpoint, 3,000 taken from twins": the simulations not run.
+/// ", 1200 read from the checkpoint, 3000 not run: ...": the simulations not run.
 fn spared_text(outcome: &design::Outcome) -> String {
     let mut text = String::new();
     if outcome.replayed > 0 {
         text += &format!(", {} read from the checkpoint", outcome.replayed);
     }
     if outcome.reused > 0 {
-        text += &format!(
-            ", {} not run: a candidate identical but for its unreachable states had run on the seed",
-            outcome.reused
-        );
+        text += &format!(", {} not run: an earlier candidate with the same PFSM had run on the seed", outcome.reused);
     }
     text
 }

@@ -27,8 +27,8 @@ use crate::evaluate::scenario::{Scenario, cannot_hear};
 use crate::files::write_atomic;
 use crate::optimise::evolution::{self, Individual, Run, Scorer};
 use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
+use crate::optimise::repeats::Repeats;
 use crate::optimise::space::Space;
-use crate::optimise::twins::Twins;
 
 /// How a design searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,8 +94,8 @@ pub struct Outcome {
     pub used: u64,
     /// Simulations read back from the checkpoint instead of run.
     pub replayed: u64,
-    /// Simulations not run because a candidate identical but for its unreachable states had run
-    /// on the same seed ([`crate::optimise::twins`]).
+    /// Simulations not run because the same PFSM, an earlier candidate, had run on the seed
+    /// ([`crate::optimise::repeats`]).
     pub reused: u64,
     /// Wall time spent simulating, and in total, by this process.
     pub simulating: Duration,
@@ -392,13 +392,14 @@ struct Runner<'a> {
     controllers: HashMap<usize, Controller>,
     stop_after: Option<u64>,
     simulating: Duration,
-    twins: Twins,
+    repeats: Repeats,
     reused: u64,
 }
 
 impl Runner<'_> {
-    /// Scores of `(key, controller, run seed)` items: from the journal when known, from a twin
-    /// that has run on the same seed, and otherwise simulated (a twin within the batch once).
+    /// Scores of `(key, controller, run seed)` items: from the journal when known, from an
+    /// earlier candidate's run when the controller repeats it, and otherwise simulated (once
+    /// for repeats within the batch).
     fn scores(
         &mut self,
         items: Vec<((u32, u32), Controller, u64)>,
@@ -407,26 +408,26 @@ impl Runner<'_> {
     ) -> Result<Vec<f64>> {
         let interrupted = self.interrupt.load(Ordering::SeqCst) || self.stop_after.is_some_and(|n| self.used >= n);
         let mut out = vec![f64::NAN; items.len()];
-        let forms: Vec<_> = items.iter().map(|(_, c, _)| self.twins.form(c)).collect();
-        // Items to simulate, and items that take the score of an earlier item of this batch.
+        let machines: Vec<_> = items.iter().map(|(_, c, _)| self.repeats.machine(c)).collect();
+        // Items to simulate, and repeats that take the score of an earlier item of this batch.
         let mut todo = Vec::new();
         let mut copies = Vec::new();
         let mut first_of = HashMap::new();
-        for (i, ((key, _, seed), form)) in items.iter().zip(&forms).enumerate() {
+        for (i, ((key, _, seed), machine)) in items.iter().zip(&machines).enumerate() {
             if let Some(&s) = self.journal.known.get(key) {
                 out[i] = s;
                 self.journal.replayed += 1;
-                if let Some(f) = *form {
-                    self.twins.record(f, *seed, s);
+                if let Some(m) = *machine {
+                    self.repeats.record(m, *seed, s);
                 }
-            } else if let Some(s) = form.and_then(|f| self.twins.score(f, *seed)) {
+            } else if let Some(s) = machine.and_then(|m| self.repeats.score(m, *seed)) {
                 out[i] = s;
                 self.reused += 1;
-            } else if let Some(&first) = form.and_then(|f| first_of.get(&(f, *seed))) {
+            } else if let Some(&first) = machine.and_then(|m| first_of.get(&(m, *seed))) {
                 copies.push((i, first));
             } else {
-                if let Some(f) = *form {
-                    first_of.insert((f, *seed), i);
+                if let Some(m) = *machine {
+                    first_of.insert((m, *seed), i);
                 }
                 todo.push(i);
             }
@@ -444,8 +445,8 @@ impl Runner<'_> {
         self.simulating += start.elapsed();
         for (&i, s) in todo.iter().zip(scores) {
             out[i] = s;
-            if let Some(f) = forms[i] {
-                self.twins.record(f, items[i].2, s);
+            if let Some(m) = machines[i] {
+                self.repeats.record(m, items[i].2, s);
             }
         }
         for &(i, first) in &copies {
@@ -582,7 +583,7 @@ pub fn design_on(
         controllers: HashMap::new(),
         stop_after: options.stop_after,
         simulating: Duration::ZERO,
-        twins: Twins::default(),
+        repeats: Repeats::default(),
         reused: 0,
     };
     let start = Instant::now();
@@ -671,6 +672,85 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An engine that counts the simulations it runs.
+    struct Counting {
+        threads: Threads,
+        runs: std::cell::Cell<usize>,
+    }
+
+    impl Engine for Counting {
+        fn scenario(&self) -> &Scenario {
+            self.threads.scenario()
+        }
+
+        fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {
+            self.runs.set(self.runs.get() + tasks.len());
+            self.threads.scores(tasks)
+        }
+    }
+
+    #[test]
+    fn a_repeated_candidate_takes_the_scores_of_its_earlier_runs() {
+        let dir = std::env::temp_dir().join(format!("gianduja-repeats-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let request = Request {
+            mission: "stop".into(),
+            method: Method::Gianduja,
+            budget: 20_000,
+            seed: 1,
+            model: "design".into(),
+            optimizer: Optimizer::Method,
+            output: dir.join("c.gfsm"),
+            log: None,
+        };
+        let engine = Counting { threads: Threads::new(check(&request).unwrap(), 2), runs: 0.into() };
+        let interrupt = AtomicBool::new(false);
+        let mut progress = Silent;
+        let mut runner = Runner {
+            engine: &engine,
+            journal: Journal::open(dir.join("design.checkpoint"), &request, false).unwrap(),
+            interrupt: &interrupt,
+            progress: &mut progress,
+            space: None,
+            method: request.method,
+            budget: request.budget,
+            used: 0,
+            controllers: HashMap::new(),
+            stop_after: None,
+            simulating: Duration::ZERO,
+            repeats: Repeats::default(),
+            reused: 0,
+        };
+        let space = Space::of(Method::Gianduja).unwrap();
+        let mut rng = generator(5);
+        let (a, b) = (
+            space.controller(&space.sample_uniform(&mut rng)).unwrap(),
+            space.controller(&space.sample_uniform(&mut rng)).unwrap(),
+        );
+        // Candidate 2 repeats candidate 0 within the batch; seeds 10 and 11.
+        let first =
+            vec![((0, 0), a.clone(), 10), ((1, 0), b.clone(), 10), ((2, 0), a.clone(), 10), ((0, 1), a.clone(), 11)];
+        let scores = runner.scores(first, "test", None).unwrap();
+        assert_eq!(engine.runs.get(), 3);
+        assert_eq!(scores[2], scores[0]);
+        assert_ne!(scores[0], scores[1], "two different candidates");
+        // Candidate 3 repeats candidate 1, on a seed 1 has run on and on a new one.
+        let second = vec![((3, 0), b.clone(), 10), ((3, 1), b.clone(), 12)];
+        let again = runner.scores(second, "test", None).unwrap();
+        assert_eq!(engine.runs.get(), 4);
+        assert_eq!(again[0], scores[1]);
+        // Every run counts in the budget and is journaled, spared or not; and the spared scores
+        // are what simulating gives.
+        assert_eq!((runner.used, runner.reused), (6, 2));
+        assert_eq!(runner.journal.known.len(), 6);
+        let simulated = engine
+            .threads
+            .scores(&[Task { controller: &a, run_seed: 10 }, Task { controller: &b, run_seed: 10 }])
+            .unwrap();
+        assert_eq!([scores[2], again[0]], [simulated[0], simulated[1]]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn iterations_past_the_plan_say_so() {

@@ -1,11 +1,11 @@
 //! Designing a controller, from mission and method to a controller file: [`space`] (the design
 //! spaces of the PFSM methods, irace's grammars), [`irace`] (iterated F-race over a space),
 //! [`evolution`] (EvoCom's evolutionary algorithm), [`design`] (one design, its engine,
-//! checkpoints and log, and the runs it can spare, [`twins`]) and [`interop`] (scenarios and configuration lines of the real irace).
+//! checkpoints and log, and the runs it can spare, [`repeats`]) and [`interop`] (scenarios and configuration lines of the real irace).
 
 pub mod design;
 pub mod evolution;
 pub mod interop;
 pub mod irace;
+pub(crate) mod repeats;
 pub mod space;
-pub(crate) mod twins;
