@@ -16,6 +16,8 @@ use std::f32::consts::FRAC_1_SQRT_2;
 
 use hal::rng::derive_seed;
 
+use wide::{f32x8, u32x8};
+
 use crate::fastmath::{ln_f32, sin_cos_quarter};
 
 /// What a draw is for. Each kind has its own keys, so kinds never share values.
@@ -87,6 +89,19 @@ impl StepKey {
         out
     }
 
+    /// [`symmetric`](Self::symmetric) for 8 values, computed in lanes: the same values, in the
+    /// same order.
+    #[inline(always)]
+    pub(crate) fn symmetric_lanes(self, first: u32, level: f32) -> f32x8 {
+        // A pair's first uniform comes from the high half of its word: swap the halves, so that
+        // the words' 32-bit fields, low to high, are the values in order.
+        let words: [u64; 4] = std::array::from_fn(|k| self.bits(first + k as u32).rotate_left(32));
+        let bits = u32x8::new(thirty_two_bit_lanes(words)) >> 8;
+        // Below 2²⁴, so the signed conversion is exact, as `to_unit`'s.
+        let unit = f32x8::from_i32x8(bytemuck::cast(bits)) * f32x8::splat(1.0 / 16_777_216.0);
+        f32x8::splat(level) * (f32x8::splat(2.0) * unit - f32x8::splat(1.0))
+    }
+
     /// Two independent standard normals (Box–Muller) from the value at `counter`. The radius
     /// comes from a uniform in [2⁻²⁴, 1], so |z| ≤ 5.8: tails beyond that (a probability of
     /// 7·10⁻⁹) are cut.
@@ -97,6 +112,27 @@ impl StepKey {
         let r = (-2.0 * ln_f32(u)).sqrt();
         let (s, c) = uniform_angle(b as u32);
         (r * c, r * s)
+    }
+}
+
+/// The eight 16-bit fields of two words, low to high: the first word's four, then the second's.
+#[inline(always)]
+pub(crate) fn sixteen_bit_lanes(words: [u64; 2]) -> [i16; 8] {
+    if cfg!(target_endian = "little") {
+        // The words' bytes in memory are those fields in order: one load, no shifts.
+        bytemuck::cast(words)
+    } else {
+        std::array::from_fn(|k| (words[k / 4] >> (16 * (k % 4))) as i16)
+    }
+}
+
+/// The eight 32-bit fields of four words, low to high, as [`sixteen_bit_lanes`].
+#[inline(always)]
+fn thirty_two_bit_lanes(words: [u64; 4]) -> [u32; 8] {
+    if cfg!(target_endian = "little") {
+        bytemuck::cast(words)
+    } else {
+        std::array::from_fn(|k| (words[k / 2] >> (32 * (k % 2))) as u32)
     }
 }
 
@@ -219,6 +255,28 @@ impl Noise {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn words_split_into_their_fields_low_to_high() {
+        let words = [0x0123_4567_89ab_cdef_u64, 0xfedc_ba98_7654_3210];
+        let sixteen = [0xcdef_u16, 0x89ab, 0x4567, 0x0123, 0x3210, 0x7654, 0xba98, 0xfedc].map(|v| v as i16);
+        assert_eq!(sixteen_bit_lanes(words), sixteen);
+        let four = [words[0], words[1], 1, u64::MAX];
+        assert_eq!(
+            thirty_two_bit_lanes(four),
+            [0x89ab_cdef, 0x0123_4567, 0x7654_3210, 0xfedc_ba98, 1, 0, u32::MAX, u32::MAX]
+        );
+    }
+
+    #[test]
+    fn symmetric_values_in_lanes_are_the_scalar_ones() {
+        for first in [0, 17, 4096 * 3 + 5] {
+            for level in [0.0, 0.05, 1.0] {
+                let lanes = key().symmetric_lanes(first, level);
+                assert_eq!(lanes.to_array(), key().symmetric::<8>(first, level), "first {first}, level {level}");
+            }
+        }
+    }
 
     fn key() -> StepKey {
         Noise::new(42).key(Kind::Proximity, 7)

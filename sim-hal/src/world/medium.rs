@@ -18,7 +18,7 @@ use super::geometry::{LANES, bit_of, for_each_bit, mask};
 use super::{BEACON_ID, BODY_RADIUS_M, RAB_RANGE_OFFSET_CM, Scene};
 use crate::fastmath::{atan2, atan2_f32};
 use crate::model::Warp;
-use crate::noise::{StepKey, counter, truncated_normal};
+use crate::noise::{StepKey, counter, sixteen_bit_lanes, truncated_normal};
 
 /// Most chunks of lanes a world has (200 robots and a beacon).
 const MAX_CHUNKS: usize = 201usize.div_ceil(LANES);
@@ -140,18 +140,9 @@ fn lost(key: StepKey, receiver: usize, chunk: usize, threshold: u32) -> u32 {
         65536.. => (1 << LANES) - 1,
         _ => {
             let words = [key.bits(counter(receiver, 2 * chunk, 0)), key.bits(counter(receiver, 2 * chunk + 1, 0))];
-            // Unsigned order through the signed comparison: flip the top bit of both sides.
-            let [a, b] = words.map(|w| w ^ 0x8000_8000_8000_8000);
-            let values = i16x8::new([
-                a as i16,
-                (a >> 16) as i16,
-                (a >> 32) as i16,
-                (a >> 48) as i16,
-                b as i16,
-                (b >> 16) as i16,
-                (b >> 32) as i16,
-                (b >> 48) as i16,
-            ]);
+            // Unsigned order through the signed comparison: flip the top bit of both sides. Lane
+            // k holds bits 16k to 16k + 15 of the pair (the first word's low half first).
+            let values = i16x8::new(sixteen_bit_lanes(words.map(|w| w ^ 0x8000_8000_8000_8000)));
             let bound = i16x8::splat((threshold as u16 ^ 0x8000) as i16);
             values.cmp_lt(bound).move_mask() as u32
         }

@@ -97,7 +97,7 @@ pub(super) fn proximity(scene: &Scene<'_>, chunk: usize, lanes: u32) -> [[f32; 8
         let h = hits[lane];
         let value = (h * h * 298.701 - h * 36.8961 + 1.08212).fast_max(f32x8::ZERO).fast_min(f32x8::ONE);
         let value = h.cmp_le(f32x8::splat(REACH)).blend(value, f32x8::ZERO);
-        let noise = f32x8::new(scene.keys.proximity.symmetric(counter(i, 0, 0), level));
+        let noise = scene.keys.proximity.symmetric_lanes(counter(i, 0, 0), level);
         out[lane] = (value + noise).fast_max(f32x8::ZERO).fast_min(f32x8::ONE).to_array();
         if model.perturbation.proximity.is_some() {
             for (j, v) in out[lane].iter_mut().enumerate() {
@@ -142,7 +142,7 @@ pub(super) fn light(scene: &Scene<'_>, chunk: usize, lanes: u32) -> [[f32; 8]; L
     let level = arena.model.light.noise_level as f32;
     let mut out = [[0.0; 8]; LANES];
     for_each_bit(lanes, 0, |lane| {
-        let noise = f32x8::new(scene.keys.light.symmetric(counter(chunk * LANES + lane, 0, 0), level));
+        let noise = scene.keys.light.symmetric_lanes(counter(chunk * LANES + lane, 0, 0), level);
         out[lane] = (per_robot[lane] + noise).fast_max(f32x8::ZERO).fast_min(f32x8::ONE).to_array();
     });
     out
