@@ -95,7 +95,7 @@ pub struct Outcome {
     /// Simulations read back from the checkpoint instead of run.
     pub replayed: u64,
     /// Simulations not run because the same PFSM, an earlier candidate, had run on the seed
-    /// ([`crate::optimise::repeats`]).
+    /// (module `optimise::repeats`).
     pub reused: u64,
     /// Wall time spent simulating, and in total, by this process.
     pub simulating: Duration,
@@ -690,13 +690,13 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_repeated_candidate_takes_the_scores_of_its_earlier_runs() {
-        let dir = std::env::temp_dir().join(format!("gianduja-repeats-{}", std::process::id()));
+    /// A fresh directory for a test, and a STOP design of `method` that writes into it.
+    fn design_in(name: &str, method: Method) -> (PathBuf, Request) {
+        let dir = std::env::temp_dir().join(format!("gianduja-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let request = Request {
             mission: "stop".into(),
-            method: Method::Gianduja,
+            method,
             budget: 20_000,
             seed: 1,
             model: "design".into(),
@@ -704,6 +704,12 @@ mod tests {
             output: dir.join("c.gfsm"),
             log: None,
         };
+        (dir, request)
+    }
+
+    #[test]
+    fn a_repeated_candidate_takes_the_scores_of_its_earlier_runs() {
+        let (dir, request) = design_in("repeats", Method::Gianduja);
         let engine = Counting { threads: Threads::new(check(&request).unwrap(), 2), runs: 0.into() };
         let interrupt = AtomicBool::new(false);
         let mut progress = Silent;
@@ -800,18 +806,7 @@ mod tests {
 
     #[test]
     fn a_version_1_checkpoint_resumes_without_a_wall_time() {
-        let dir = std::env::temp_dir().join(format!("gianduja-v1-checkpoint-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let request = Request {
-            mission: "stop".into(),
-            method: Method::Chocolate,
-            budget: 20_000,
-            seed: 1,
-            model: "design".into(),
-            optimizer: Optimizer::Method,
-            output: dir.join("c.gfsm"),
-            log: None,
-        };
+        let (dir, request) = design_in("v1-checkpoint", Method::Chocolate);
         let body =
             postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
                 .unwrap();
