@@ -38,7 +38,7 @@ pub(super) fn threads(text: &str) -> Result<usize, String> {
     whole(text, MAX_THREADS).map(|n| n as usize).map_err(|e| format!("{e} (or 0: one per core)"))
 }
 
-/// A number of threads that is one (`bench` measures each count it is given): 1 to 4096.
+/// A number of threads, at least one (`bench` measures each count it is given): 1 to 4096.
 pub(super) fn some_threads(text: &str) -> Result<usize, String> {
     whole(text, MAX_THREADS).map(|n| n as usize)
 }

@@ -168,6 +168,10 @@ fn parse_bench(text: &str) -> Vec<(String, String, f64)> {
         .collect()
 }
 
+/// The longest time per run an older binary's bench may report, ms: a run of 20 robots takes
+/// milliseconds, so more than an hour is no time a bench measured.
+const MAX_MS_PER_RUN: f64 = 3.6e6;
+
 /// A command for the older binary `path`: a bare name of a file here runs that file, as the
 /// user means, not a program of that name on `PATH`.
 fn older(path: &Path) -> Command {
@@ -190,8 +194,7 @@ fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String,
     if rows.is_empty() {
         bail!("{} bench --mission {mission} printed no benchmark line", binary.display());
     }
-    // A run of 20 robots takes milliseconds: more than an hour is no time a bench measured.
-    if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(*ms > 0.0 && *ms <= 3.6e6)) {
+    if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(*ms > 0.0 && *ms <= MAX_MS_PER_RUN)) {
         bail!(
             "{} bench --mission {mission}: {m} {method} took {} ms per run, not a time",
             binary.display(),

@@ -127,9 +127,6 @@ pub(crate) struct RunArgs {
     pub(crate) board: BoardArgs,
 }
 
-/// Longest simulator timeout and run, seconds (a week, as every crate's).
-const MAX_SECONDS: f64 = limits::MAX_SECONDS;
-
 /// The command line's flags and words, read but not yet checked against the command.
 struct Flags {
     verbosity: i8,
@@ -206,14 +203,15 @@ impl Flags {
                 Long("seed") => f.seed = Some(number(parser, "--seed", "a whole number")?),
                 Long("duration") => {
                     let s: f64 = number(parser, "--duration", "a number of seconds")?;
-                    f.duration =
-                        Some(limits::within("--duration", s, 0.1, MAX_SECONDS).map_err(|e| usage(e.to_string()))?);
+                    f.duration = Some(
+                        limits::within("--duration", s, 0.1, limits::MAX_SECONDS).map_err(|e| usage(e.to_string()))?,
+                    );
                 }
                 Long("id") => f.board.id = Some(number(parser, "--id", "a robot id from 0 to 255")?),
                 Long("timeout") => {
                     let s: f64 = number(parser, "--timeout", "a number of seconds")?;
-                    f.timeout =
-                        limits::seconds("--timeout", s, 0.001, MAX_SECONDS).map_err(|e| usage(e.to_string()))?;
+                    f.timeout = limits::seconds("--timeout", s, 0.001, limits::MAX_SECONDS)
+                        .map_err(|e| usage(e.to_string()))?;
                 }
                 Long("start-at") => f.start_at_ms = Some(number(parser, "--start-at", "a Unix time in milliseconds")?),
                 Long("status") => f.status = Some(PathBuf::from(value(parser, "--status")?)),
