@@ -248,4 +248,5 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
     assert!(command.contains("'") && command.contains("--markdown"), "{command}");
     let raw = |l: &str| !l.starts_with("    ") && l.replace(r"\<", "").contains('<');
     assert!(!md.lines().any(raw), "raw markup:\n{md}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
