@@ -15,6 +15,7 @@
 //! - [`view`]: looking at controllers and runs: diagrams, traces, replays.
 //! - [`fleet`]: real robots: the robots file; flashing, starting and stopping a swarm over ssh.
 //! - [`files`]: reading controller files of any form, bounded reads, atomic writes.
+//! - [`text`]: text for a terminal or a shell: made printable, quoted.
 //! - [`cli`]: the `gianduja` commands, one file per subcommand.
 
 pub mod cli;
@@ -23,4 +24,5 @@ pub mod experiment;
 pub mod files;
 pub mod fleet;
 pub mod optimise;
+pub mod text;
 pub mod view;

@@ -94,6 +94,20 @@
 //! | `bench --distributions` exited 0 when distributions differed and took any number of the older binary's scores; `bench --compare` tabulated NaN or negative times; a bare file name was looked up on `PATH` | `evaluate/bench.rs::an_older_binary_that_gives_no_time_or_not_one_score_per_run_is_refused` (the bare name: `older`, checked by hand) |
 //! | `--budget 99999999999999999999` was "not a whole number"; `--threads 100000` did not say 0 is allowed | `cli/values.rs::absurd_numbers_are_refused_when_read` |
 //! | `bench --threads 0` was a late error, not a usage error; `--threads 1,1` measured twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//!
+//! The sixth probe (2026-12-23, issue 13's fourth session):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a wheel or range warp's scale of 1e-300 sent every pose to NaN: every run scored 0, exit 0 | `sim-hal/src/model.rs::unknown_and_bad_fields_are_refused_with_their_name` |
+//! | control characters of an input file (a TOML snippet, a CSV header) reached the terminal in `gianduja`'s errors; model and plan names took them | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`], `sim-hal/src/model.rs` (the same test as above) |
+//! | "copy and run this" hints (`replay --frames`, `experiment`, `design --resume`) printed paths unquoted | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
+//! | Graphviz's `dot` was waited for without a limit; one that failed was called not installed | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] (the time limit: checked by hand, 30 s) |
+//! | calibration values no board reports (`k = 1e308`, raw values beyond 0..4095) were taken | `hal/src/epuck/calibration.rs::files_load_with_defaults_for_missing_ones_and_errors_name_the_file` |
+//! | `epuck-runtime run --timeout` was taken with `--backend null` or `epuck`; a `--calibration` directory that does not exist ran the robot uncalibrated | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
+//! | a beacon's `start_step` of the wrong shape was "data did not match any variant of untagged enum StepFile"; a message listed twice was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | a probability of `-0` was written back as `-0` | `fsm-format/tests/errors.rs::a_negative_zero_is_read_as_zero` |
+//! | `irace export --budget 1` was taken; an emptied `inputs.toml` let edited missions pass; a result's controller path led `report` out of the experiment | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], [`reports_refuse_results_the_plan_would_not_have_written`] |
 
 mod common;
 
@@ -809,6 +823,10 @@ fn reports_refuse_results_the_plan_would_not_have_written() {
     refused(&edit(&|r| r["scores"] = serde_json::json!({})), "no scores under `design`");
     refused(&edit(&|r| r["scores"]["<b>m</b>"] = serde_json::json!([1.0])), "a model the plan does not evaluate in");
     refused(&edit(&|r| r["seconds"] = (-5.0).into()), "not a design's");
+    // Found by the sixth probe: the report followed a controller path out of the experiment.
+    for path in ["../../../../etc/passwd", "/etc/passwd", "..", "sub/controller.gfsm"] {
+        refused(&edit(&|r| r["controller"] = path.into()), "expected a file name in the design's directory");
+    }
     // Real-robot runs, imported later, may number anything but none.
     succeeded(&edit(&|r| r["scores"]["real"] = serde_json::json!([1.0, 2.0, 3.0])));
     refused(&edit(&|r| r["scores"]["real"] = serde_json::json!([])), "empty list of real-robot runs");
@@ -1018,6 +1036,13 @@ fn edited_missions_and_locked_designs_are_refused(dir: &Path) {
     std::fs::write(&mission, with_line(&short_stop, "robots", "robots = 4")).unwrap();
     refused(&experiment(&[]), "is not the file this experiment began with");
     assert!(!dir.join("edited/designs/0001-m-gianduja-1/result.json").exists());
+    // The record emptied: nothing left to check the mission against (found by the sixth probe).
+    std::fs::write(&mission, &short_stop).unwrap();
+    let inputs = dir.join("edited/inputs.toml");
+    let record = std::fs::read_to_string(&inputs).unwrap();
+    std::fs::write(&inputs, "").unwrap();
+    refused(&experiment(&[]), "does not record");
+    std::fs::write(&inputs, record).unwrap();
     // A cluster task whose one design is locked by another host fails.
     std::fs::write(&mission, &short_stop).unwrap();
     let lock_dir = dir.join("edited/designs/0001-m-gianduja-1");
@@ -1060,5 +1085,80 @@ fn a_robot_that_leaves_before_the_run_frees_its_place() {
     let e = stderr(&out);
     assert!(out.status.success() && e.contains("robot 0 left before the run began"), "{e}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("score "), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Whether `bytes` hold an ESC or BEL byte: text that would act on a terminal.
+fn acts_on_a_terminal(bytes: &[u8]) -> bool {
+    bytes.iter().any(|&b| b == 0x1b || b == 0x07)
+}
+
+#[test]
+fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
+    let dir = temp_dir("hostile-terminal");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // An input file's text quoted in an error: its escape sequences shown, not sent.
+    let mission = write(&dir, "esc.toml", "name = \"x\"\n\u{1b}]0;PWNED\u{7} = = \n");
+    let out = evaluate(&controller, &mission, "design");
+    refused(&out, "esc.toml");
+    assert!(!acts_on_a_terminal(&out.stderr) && stderr(&out).contains("\\u{1b}]0;PWNED\\u{7}"), "{}", stderr(&out));
+    let tracking = write(&dir, "esc.csv", "step\u{1b}[2J,robot\n");
+    let out = score_tracking(&tracking);
+    assert!(!out.status.success() && !acts_on_a_terminal(&out.stderr), "{}", stderr(&out));
+    // A plan's name is the report's title: no control characters.
+    let plan = write(
+        &dir,
+        "p.toml",
+        "name = \"a\\u001b[2Jb\"\nmethods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n",
+    );
+    let out = gianduja(&["experiment", &plan, "-o", dir.join("ex").to_str().unwrap()]);
+    refused(&out, "the plan's name \"a\\u{1b}[2Jb\" holds the control character");
+    assert!(!acts_on_a_terminal(&out.stderr));
+    // Hints to copy into a shell quote what the shell would act on.
+    let trace = dir.join("run.jsonl");
+    let args = ["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", trace.to_str().unwrap()];
+    succeeded(&gianduja(&args));
+    let frames = dir.join("q'b $(id)");
+    let out = gianduja(&["replay", "--frames", frames.to_str().unwrap(), "--every", "600", trace.to_str().unwrap()]);
+    succeeded(&out);
+    let said = String::from_utf8_lossy(&out.stdout).to_string();
+    let quoted = format!("-i '{}/q'\\''b $(id)/frame-*.png' run.mp4", dir.display());
+    assert!(said.contains(&quoted), "{said}");
+    // irace stops at once on a budget below its first race's: so do we, before writing.
+    let scenario = dir.join("scenario");
+    let out = gianduja(&[
+        "irace",
+        "export",
+        "--method",
+        "gianduja",
+        "--mission",
+        "stop",
+        "--budget",
+        "1",
+        scenario.to_str().unwrap(),
+    ]);
+    refused(&out, "budget 1 is too small: irace needs at least");
+    assert!(!scenario.join("scenario.txt").exists());
+    // A Graphviz that fails is not "not installed"; asked for by name, its failure is an error.
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::write(bin.join("dot"), "#!/bin/sh\nexit 3\n").unwrap();
+    std::fs::set_permissions(bin.join("dot"), std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let svg = dir.join("c.svg");
+    let show = |renderer: &str| {
+        let args = ["controller", "show", "--svg", svg.to_str().unwrap(), "--renderer", renderer, &controller];
+        let mut command = Command::new(gianduja_bin());
+        command.args(args).env("PATH", &path).stdout(Stdio::piped()).stderr(Stdio::piped());
+        wait_limited(command.spawn().unwrap(), Duration::from_secs(60), "controller show")
+    };
+    let out = show("auto");
+    succeeded(&out);
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("Graphviz's `dot -V` failed"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    refused(&show("graphviz"), "Graphviz's `dot` failed (exit status: 3)");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -209,7 +209,8 @@ impl<'a> Reader<'a> {
     fn real(&self, i: usize) -> Result<f64, ParseError> {
         let text = self.tokens[i].text;
         match text.parse::<f64>() {
-            Ok(v) if v.is_finite() && !text.contains(['i', 'I', 'n', 'N']) => Ok(v),
+            // `-0` is 0 (adding +0 clears the sign), so that it is written back as `0`.
+            Ok(v) if v.is_finite() && !text.contains(['i', 'I', 'n', 'N']) => Ok(v + 0.0),
             _ => self.error(i, format!("expected a number, found `{text}`")),
         }
     }

@@ -25,6 +25,15 @@ fn target_indices_skip_the_source_state() {
 }
 
 #[test]
+fn a_negative_zero_is_read_as_zero() {
+    // Found by a hostile-input probe: `-0` was written back as `-0` ("with probability -0").
+    let s = "--nstates 2 --s0 1 --n0 1 --n0x0 0 --c0x0 5 --p0x0 -0 --s1 1";
+    let c = parse(Method::Chocolate, s).unwrap().controller;
+    let written = automode::write(&c).unwrap();
+    assert!(written.contains("--p0x0 0 ") && !written.contains("-0"), "{written}");
+}
+
+#[test]
 fn an_index_past_the_other_states_is_refused_like_the_reference() {
     // The 2017 absolute form `--n0x0 1` in a 2-state machine: the reference's vector::at throws.
     let e = err(Method::Chocolate, "--nstates 2 --s0 1 --n0 1 --n0x0 1 --c0x0 5 --p0x0 0.3 --s1 1");

@@ -282,6 +282,23 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let out = run(&["run", &controller, "--backend", "sim=127.0.0.1:9", "--i2c", "none"]);
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--i2c does not apply to --backend sim"), "{e}");
+    // The simulator's wait is for the sim backend only; a calibration named on the command line
+    // must exist (found by a hostile-input probe: both were taken, the second with a warning).
+    for backend in ["null", "epuck"] {
+        let out = run(&["run", &controller, "--backend", backend, "--timeout", "5"]);
+        let e = text(&out.stderr);
+        assert!(
+            out.status.code() == Some(2) && e.contains(&format!("--timeout does not apply to --backend {backend}")),
+            "{e}"
+        );
+    }
+    for calibration in ["/no/such/dir".to_string(), controller.clone()] {
+        let args = ["run", &controller, "--backend", "epuck", "--id", "1", "--serial", "/no/such/tty", "--calibration"];
+        let out = run(&[&args[..], &[calibration.as_str()]].concat());
+        let e = text(&out.stderr);
+        assert!(!out.status.success() && e.contains(&format!("--calibration {calibration}: ")), "{e}");
+        assert!(e.contains("does not exist") || e.contains("is not a directory"), "{e}");
+    }
     // A status path that is not a regular file is refused, not replaced (as root, a rename
     // would have put a status file where a device node was).
     let fifo = dir.join("fifo");

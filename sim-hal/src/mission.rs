@@ -203,11 +203,47 @@ struct StartFile {
     y_m: [f64; 2],
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+/// A beacon's start step: one step, or `[first, last]` to draw it from.
+#[derive(Debug)]
 enum StepFile {
     Fixed(u32),
-    Uniform(#[serde(deserialize_with = "exact")] [u32; 2]),
+    Uniform([u32; 2]),
+}
+
+impl<'de> Deserialize<'de> for StepFile {
+    // By hand rather than untagged, so that a mistake is told what is expected.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<StepFile, D::Error> {
+        struct Steps;
+        impl<'de> serde::de::Visitor<'de> for Steps {
+            type Value = StepFile;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a step (a whole number from 0) or a range [FIRST, LAST] of two steps")
+            }
+
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<StepFile, E> {
+                u32::try_from(v)
+                    .map(StepFile::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+            }
+
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<StepFile, E> {
+                u32::try_from(v)
+                    .map(StepFile::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Unsigned(v), &self))
+            }
+
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<StepFile, A::Error> {
+                let mut steps = Vec::new();
+                while let Some(step) = seq.next_element::<u32>()? {
+                    steps.push(step);
+                }
+                let found = steps.len();
+                steps.try_into().map(StepFile::Uniform).map_err(|_| serde::de::Error::invalid_length(found, &self))
+            }
+        }
+        deserializer.deserialize_any(Steps)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -801,6 +837,9 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             Some(Beacon { position, range_m: b.range_m, start_step, switch_step: b.switch_step })
         }
     };
+    if let Some(m) = f.messages.iter().enumerate().find_map(|(k, m)| f.messages[..k].contains(m).then_some(m)) {
+        return Err(format!("`messages` names {m} twice: each of the beacon's messages once"));
+    }
     if beacon.as_ref().is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
         return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());
     }

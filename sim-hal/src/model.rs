@@ -151,6 +151,14 @@ impl SimulationModel {
     }
 
     fn check(&self) -> Result<(), String> {
+        // Names and descriptions reach terminals and reports, where a control character would
+        // act instead of being read.
+        if let Some(c) = self.name.chars().find(|c| c.is_control()) {
+            return Err(format!("the model's name {:?} holds the control character {c:?}", self.name));
+        }
+        if let Some(c) = self.description.chars().find(|c| c.is_control()) {
+            return Err(format!("the description holds the control character {c:?}"));
+        }
         // Upper bounds far beyond any real robot's, low enough to keep every pose a finite,
         // modest number: with a wheel's relative noise of 10, a one-sigma draw turns a robot
         // about 4.5 rad in a step; readings are clamped to [0, 1] anyway.
@@ -182,17 +190,18 @@ impl SimulationModel {
             }
         }
         // A scale is where the warp meets the identity: beyond any range the board reports or
-        // any speed a wheel reaches, the warp would change nothing that can be measured.
-        let scale = |name: &str, m: Option<f64>, most: f64| match m {
-            Some(m) if m > 0.0 && m <= most => Ok(()),
-            Some(m) => Err(format!("`{name}` is {}, expected a number above 0 and at most {most}", Shown(m))),
-            None => Err(format!("`{name}` is missing: the warp needs its scale, a number above 0")),
+        // any speed a wheel reaches, the warp would change nothing that can be measured; far
+        // below the smallest it resolves, the warp would blow every reading up to infinity.
+        let scale = |name: &str, m: Option<f64>, least: f64, most: f64| match m {
+            Some(m) if (least..=most).contains(&m) => Ok(()),
+            Some(m) => Err(format!("`{name}` is {}, expected a number from {least} to {most}", Shown(m))),
+            None => Err(format!("`{name}` is missing: the warp needs its scale, a number from {least} to {most}")),
         };
         if let Some(w) = p.rab_range {
-            scale("perturbation.rab_range.scale_cm", w.scale_cm, 30_000.0)?;
+            scale("perturbation.rab_range.scale_cm", w.scale_cm, 1.0, 30_000.0)?;
         }
         if let Some(w) = p.wheels {
-            scale("perturbation.wheels.scale_m_s", w.scale_m_s, 10.0)?;
+            scale("perturbation.wheels.scale_m_s", w.scale_m_s, 0.001, 10.0)?;
         }
         if let Some(b) = p.rab_bearing {
             // A limit of 0 is no offset at all; the offsets are drawn by the inverse distribution
@@ -272,10 +281,18 @@ mod tests {
         // A warp's scale far beyond any speed the wheels reach would warp nothing.
         let far = PSEUDO_REALITY.replace("scale_m_s = 0.16", "scale_m_s = 1e308");
         let e = SimulationModel::parse(&far, "far.toml").unwrap_err().to_string();
-        assert!(
-            e.contains("`perturbation.wheels.scale_m_s` is 1e308, expected a number above 0 and at most 10"),
-            "{e}"
-        );
+        assert!(e.contains("`perturbation.wheels.scale_m_s` is 1e308, expected a number from 0.001 to 10"), "{e}");
+        let named = DESIGN.replace("name = \"design\"", "name = \"a\\u001b[2J\"");
+        assert_ne!(named, DESIGN);
+        let e = SimulationModel::parse(&named, "named.toml").unwrap_err().to_string();
+        assert!(e.contains("the model's name \"a\\u{1b}[2J\" holds the control character '\\u{1b}'"), "{e}");
+        // Found by a hostile-input probe: a scale of 1e-300 warped every speed to infinity, the
+        // poses to NaN and every score to 0.
+        for (line, tiny) in [("scale_m_s = 0.16", "scale_m_s = 1e-300"), ("scale_cm = 100.0", "scale_cm = 1e-300")] {
+            assert!(PSEUDO_REALITY.contains(line), "{line}");
+            let e = SimulationModel::parse(&PSEUDO_REALITY.replace(line, tiny), "tiny.toml").unwrap_err().to_string();
+            assert!(e.contains("is 1e-300, expected a number from"), "{e}");
+        }
     }
 
     #[test]

@@ -236,6 +236,24 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     );
     let e = bad(&base.replace("x_m = [-0.8, 0.8]", "x_m = [50, 60]"));
     assert!(e.contains("start.x_m = [50, 60]") && e.contains("lie outside the arena"), "{e}");
+    // Found by a hostile-input probe: a start step of the wrong shape was "data did not match
+    // any variant of untagged enum StepFile".
+    let beacon_stop = sim_hal::mission::BUILTIN.iter().find(|(n, _)| *n == "beacon-stop").unwrap().1;
+    assert!(beacon_stop.contains("start_step = [400, 600]"));
+    for (shape, needle) in [
+        ("-3", "invalid value: integer `-3`, expected a step (a whole number from 0) or a range [FIRST, LAST]"),
+        ("[400.5, 600]", "invalid type: floating point `400.5`"),
+        ("[400, 600, 700]", "invalid length 3, expected a step (a whole number from 0) or a range"),
+        ("\"soon\"", "invalid type: string \"soon\", expected a step"),
+    ] {
+        let e = bad(&beacon_stop.replace("start_step = [400, 600]", &format!("start_step = {shape}")));
+        assert!(e.contains("start_step") && e.contains(needle), "{shape}: {e}");
+        assert!(!e.contains("StepFile"), "{e}");
+    }
+    let messages = beacon_stop.lines().find(|l| l.starts_with("messages = ")).expect("beacon-stop's messages");
+    let first = messages.trim_start_matches("messages = [").split(',').next().unwrap();
+    let e = bad(&beacon_stop.replace(messages, &format!("messages = [{first}, {first}]")));
+    assert!(e.contains(&format!("`messages` names {first} twice")), "{e}");
     // A chain that runs into a cycle names the cycle, each region once.
     let e = bad(&stop.replace(
         "[[regions]]\nname = \"white-spot\"\ndisc = { center_m = [0.6, 0.8], radius_m = 0.1 }\n",

@@ -1,6 +1,8 @@
 //! `gianduja controller ...`: controller files in and out of every form.
 
+use std::io::ErrorKind;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::{Subcommand, ValueEnum};
@@ -197,30 +199,80 @@ pub(super) fn run(command: Command) -> Result<()> {
 /// The controller's SVG and who drew it.
 fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &'static str)> {
     let dot = describe::dot(c);
-    let graphviz = || std::process::Command::new("dot").arg("-V").output().is_ok_and(|o| o.status.success());
     match (dot, renderer) {
         (None, _) => Ok((crate::view::diagram::svg(c), "gianduja (a network: its weight matrix as a heat map)")),
         (Some(_), Renderer::Own) => Ok((crate::view::diagram::svg(c), "gianduja's own layout")),
-        (Some(_), Renderer::Auto) if !graphviz() => {
-            Ok((crate::view::diagram::svg(c), "gianduja's own layout (Graphviz is not installed)"))
-        }
-        (Some(dot), _) => {
-            use std::io::Write;
-            let mut child = std::process::Command::new("dot")
-                .arg("-Tsvg")
-                .stdin(std::process::Stdio::piped())
-                .stdout(std::process::Stdio::piped())
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .context("--renderer graphviz: cannot run Graphviz's `dot` (Debian: apt install graphviz)")?;
-            child.stdin.take().expect("piped").write_all(dot.as_bytes())?;
-            let out = child.wait_with_output()?;
-            if !out.status.success() {
-                bail!("Graphviz failed: {}", String::from_utf8_lossy(&out.stderr).trim());
+        (Some(dot), Renderer::Auto) => match graphviz(&["-V"], "") {
+            Ok(_) => Ok((svg_by_graphviz(&dot)?, "Graphviz (dot)")),
+            Err(e) => {
+                tracing::debug!("{e:#}");
+                let missing = e.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == ErrorKind::NotFound);
+                let who = if missing {
+                    "gianduja's own layout (Graphviz is not installed)"
+                } else {
+                    "gianduja's own layout (Graphviz's `dot -V` failed)"
+                };
+                Ok((crate::view::diagram::svg(c), who))
             }
-            Ok((String::from_utf8(out.stdout).context("Graphviz wrote something that is not UTF-8")?, "Graphviz (dot)"))
-        }
+        },
+        (Some(dot), Renderer::Graphviz) => Ok((svg_by_graphviz(&dot)?, "Graphviz (dot)")),
     }
+}
+
+/// How long Graphviz may take to lay out a controller of a few states.
+const GRAPHVIZ_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// `dot`'s SVG of the graph `dot`.
+fn svg_by_graphviz(dot: &str) -> Result<String> {
+    let out = graphviz(&["-Tsvg"], dot).context("--renderer graphviz")?;
+    String::from_utf8(out).context("Graphviz wrote something that is not UTF-8")
+}
+
+/// Runs Graphviz's `dot` with `args` and `input` on its standard input, within
+/// [`GRAPHVIZ_TIMEOUT`]: its standard output, or why there is none (a spawn error keeps its
+/// `io::Error`, so that a missing program can be told apart).
+fn graphviz(args: &[&str], input: &str) -> Result<Vec<u8>> {
+    use std::io::{Read, Write};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new("dot")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| anyhow::Error::new(e).context("cannot run Graphviz's `dot` (Debian: apt install graphviz)"))?;
+    // Feed and drain the pipes beside the wait, so that neither side can fill one and stall.
+    let mut stdin = child.stdin.take().expect("piped");
+    let input = input.as_bytes().to_vec();
+    let feeder = std::thread::spawn(move || stdin.write_all(&input));
+    let drain = |mut pipe: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = pipe.read_to_end(&mut bytes);
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().expect("piped")));
+    let stderr = drain(Box::new(child.stderr.take().expect("piped")));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if start.elapsed() > GRAPHVIZ_TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("Graphviz's `dot` gave no answer in {} s: stopped", GRAPHVIZ_TIMEOUT.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let _ = feeder.join();
+    let (stdout, stderr) = (stdout.join().unwrap_or_default(), stderr.join().unwrap_or_default());
+    if !status.success() {
+        let said = crate::text::printable_line(String::from_utf8_lossy(&stderr).trim());
+        bail!("Graphviz's `dot` failed ({status}){}{said}", if said.is_empty() { "" } else { ": " });
+    }
+    Ok(stdout)
 }
 
 fn summary(c: &fsm_format::Controller) -> String {

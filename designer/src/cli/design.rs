@@ -132,7 +132,7 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
             "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
              resume with gianduja design --resume {}",
             m.ranks(),
-            checkpoint.display()
+            crate::text::shell_word(&checkpoint.to_string_lossy())
         );
     }
     tracing::info!(
@@ -172,7 +172,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         bail!(
             "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
             checkpoint.display(),
-            checkpoint.display()
+            crate::text::shell_word(&checkpoint.to_string_lossy())
         );
     }
     let tty = std::io::stderr().is_terminal();
@@ -197,7 +197,10 @@ pub(super) fn run(a: Design) -> Result<()> {
             }
             if let Some(i) = e.downcast_ref::<Interrupted>() {
                 eprintln!("{i}");
-                eprintln!("continue with: gianduja design --resume {}", i.checkpoint.display());
+                eprintln!(
+                    "continue with: gianduja design --resume {}",
+                    crate::text::shell_word(&i.checkpoint.to_string_lossy())
+                );
                 std::process::exit(130);
             }
             return Err(e).context("design failed");

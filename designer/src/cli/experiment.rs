@@ -156,7 +156,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     println!(
         "{done} of {total} designs finished in {}; `gianduja report {}` merges them",
         root.display(),
-        root.display()
+        crate::text::shell_word(&root.to_string_lossy())
     );
     Ok(())
 }
@@ -184,7 +184,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
     let exe = std::env::current_exe().context("locating the gianduja binary")?;
     let plan_file = root.join("plan.toml");
     // Every path the shell reads is quoted.
-    let sh = |p: &std::path::Path| crate::fleet::swarm::quote(&p.to_string_lossy());
+    let sh = |p: &std::path::Path| crate::text::quote(&p.to_string_lossy());
     let n = plan.designs().len();
     // A generous bound: 15 ms per simulation on one core, plus the evaluations, doubled.
     let seconds = (plan.budget as f64 * 0.015 * 2.0 / a.cpus_per_task as f64).max(600.0) as u64 + 600;
@@ -250,7 +250,7 @@ echo \"submitted designs (job $array) and the report after them\"
         "wrote {}/{{designs,report,submit}}.sh: {n} tasks of {} cores, at most {time} each; run {}",
         dir.display(),
         a.cpus_per_task,
-        dir.join("submit.sh").display()
+        crate::text::shell_word(&dir.join("submit.sh").to_string_lossy())
     );
     Ok(())
 }
@@ -275,7 +275,7 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             "{}, line {}: expected the header `{MANIFEST_HEADER}`, found `{}`",
             manifest.display(),
             n + 1,
-            crate::fleet::swarm::printable_line(found)
+            crate::text::printable_line(found)
         ),
         None => bail!(
             "{}: no runs listed (expected the header `{MANIFEST_HEADER}`, then one run per line)",

@@ -53,7 +53,7 @@ pub(super) fn run(command: Irace) -> Result<()> {
             println!(
                 "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: cd -- {} && irace --scenario scenario.txt",
                 dir.display(),
-                crate::fleet::swarm::quote(&dir.to_string_lossy())
+                crate::text::quote(&dir.to_string_lossy())
             );
             Ok(())
         }

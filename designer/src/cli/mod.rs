@@ -92,7 +92,9 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("gianduja: error: {e:#}");
+            // An error may quote an input file (a TOML snippet, a CSV header): its control
+            // characters are shown, not sent to the terminal.
+            eprintln!("gianduja: error: {}", crate::text::printable(&format!("{e:#}")));
             ExitCode::FAILURE
         }
     }

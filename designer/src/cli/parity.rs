@@ -8,7 +8,7 @@ use clap::Args;
 use crate::evaluate::argos::ArgosConfig;
 use crate::evaluate::parity::{Entry, compare, markdown, read_groups};
 use crate::files::{check_outputs, write_atomic};
-use crate::fleet::swarm::quote;
+use crate::text::shell_word;
 
 #[derive(Debug, Args)]
 pub(super) struct Parity {
@@ -120,11 +120,9 @@ pub(super) fn run(a: Parity) -> Result<()> {
 /// nothing: one line (control characters as spaces), each argument shell-quoted unless plain,
 /// so that it can be pasted back.
 fn command_line() -> String {
-    let plain = |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:@,+%".contains(c));
     std::env::args_os()
         .map(|a| {
-            let a: String = a.to_string_lossy().chars().map(|c| if c.is_control() { ' ' } else { c }).collect();
-            if plain(&a) { a } else { quote(&a) }
+            shell_word(&a.to_string_lossy().chars().map(|c| if c.is_control() { ' ' } else { c }).collect::<String>())
         })
         .collect::<Vec<_>>()
         .join(" ")

@@ -39,12 +39,12 @@ pub(super) fn run(a: Replay) -> Result<()> {
     if let Some(dir) = &a.frames {
         let written = replay::frames(&trace, dir, a.every, a.trails)?;
         println!(
-            "wrote {} frames ({}x{} PNG) to {}; a video: ffmpeg -framerate 10 -pattern_type glob -i '{}/frame-*.png' run.mp4",
+            "wrote {} frames ({}x{} PNG) to {}; a video: ffmpeg -framerate 10 -pattern_type glob -i {} run.mp4",
             written.len(),
             replay::SIZE,
             replay::SIZE,
             dir.display(),
-            dir.display()
+            crate::text::quote(&format!("{}/frame-*.png", dir.to_string_lossy()))
         );
     }
     Ok(())

@@ -383,9 +383,7 @@ fn one_run(
         let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.trim().is_empty()).collect();
         bail!(
             "ARGoS3 run with seed {seed} failed ({status}): {}",
-            crate::fleet::swarm::printable_line(
-                &tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | ")
-            )
+            crate::text::printable_line(&tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | "))
         );
     }
     let printed = parse_output(&stdout, mission).with_context(|| format!("ARGoS3 run with seed {seed}"))?;

@@ -144,6 +144,10 @@ impl Plan {
 
     /// Checks the plan's sizes and every (method, mission) pair and model before any work.
     pub fn check(&self) -> Result<()> {
+        // The name is the report's title and the progress lines' label.
+        if let Some(c) = self.name.chars().find(|c| c.is_control()) {
+            bail!("the plan's name {:?} holds the control character {c:?}", self.name);
+        }
         self.check_sizes()?;
         self.check_distinct()?;
         for mission in &self.missions {
@@ -385,6 +389,14 @@ impl Layout {
                 ),
             }
         }
+        // An entry missing (an emptied or edited record) would let that file change unseen.
+        if let Some(name) = now.keys().find(|n| !then.contains_key(*n)) {
+            bail!(
+                "{} does not record {name}, a file the plan reads: the record was edited, so this experiment's \
+                 inputs cannot be checked. Restore it, or run the plan in another directory",
+                path.display()
+            );
+        }
         Ok(())
     }
 }
@@ -455,6 +467,11 @@ impl Plan {
             );
         }
         let what = format!("the result of design {}", r.id);
+        // A path would lead the report out of the design's directory.
+        let file = Path::new(&r.controller);
+        if file.file_name().is_none_or(|name| name != file.as_os_str()) {
+            bail!("{what} names its controller {:?}: expected a file name in the design's directory", r.controller);
+        }
         if r.budget != self.budget {
             bail!("{what} was designed with {} simulations, the plan says {}", r.budget, self.budget);
         }

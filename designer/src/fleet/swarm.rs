@@ -18,14 +18,10 @@ use tokio::io::AsyncWriteExt;
 use tokio::process::Command;
 
 use crate::fleet::robots::RobotSpec;
+use crate::text::{printable, printable_line, quote};
 
 /// How long one remote step may take before it is abandoned.
 const STEP_TIMEOUT: Duration = Duration::from_secs(300);
-
-/// Single-quotes `s` for a POSIX shell.
-pub fn quote(s: &str) -> String {
-    format!("'{}'", s.replace('\'', r"'\''"))
-}
 
 /// POSIX `cksum` of `data`: the CRC the robot's coreutils or busybox print, as
 /// `"CRC LENGTH"`.
@@ -161,30 +157,6 @@ async fn remote(
         Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
         _ => message,
     }))
-}
-
-/// `text` with every control character but newlines and tabs, and every bidirectional-text
-/// override, shown as `\u{..}`, so that a robot's (or a program's) output cannot move the
-/// cursor, recolour the user's terminal, or show itself in another order than it is.
-pub fn printable(text: &str) -> String {
-    escaped_except(text, |c| c == '\n' || c == '\t')
-}
-
-/// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
-/// so that a status file's message cannot add rows of its own.
-pub fn printable_line(text: &str) -> String {
-    // The line ends that ssh and shells leave at the end are not part of the message.
-    escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
-}
-
-/// `text` with its control characters and bidi overrides escaped, but those `kept`.
-fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
-    let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
-    text.chars()
-        .flat_map(|c| {
-            if (c.is_control() || bidi(c)) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
-        })
-        .collect()
 }
 
 /// What to do about the usual ssh failures.
@@ -589,17 +561,6 @@ mod tests {
     }
 
     #[test]
-    fn text_from_robots_cannot_steer_the_terminal_or_add_rows() {
-        assert_eq!(printable("a\u{1b}[31mb\nc\td"), "a\\u{1b}[31mb\nc\td");
-        assert_eq!(printable("x\u{202e}yz"), "x\\u{202e}yz", "a right-to-left override");
-        let forged = "stalled\nepuck02  running";
-        assert_eq!(printable_line(forged), "stalled\\u{a}epuck02  running");
-        assert!(!printable_line("a\tb\rc").contains(['\t', '\r']));
-        // ssh's own line end is not shown as an escape.
-        assert_eq!(printable_line("Connection refused\r\n"), "Connection refused");
-    }
-
-    #[test]
     fn a_checksum_is_read_only_where_the_robot_printed_eight_hex_digits() {
         assert_eq!(verified_checksum("ok: c.gfsm chocolate PFSM checksum 8e0cef65\n"), Some("8e0cef65"));
         // Anything else, a character cut at byte 8 among it, is no checksum (and no panic).
@@ -616,11 +577,6 @@ mod tests {
         assert_eq!(stopped(forged), "stopped: ok");
         assert_eq!(stopped("\"a\\u001b[2Jb\"\n"), "stopped: a\\u{1b}[2Jb", "a TOML escape decoded, then shown");
         assert_eq!(stopped("not toml\tat all\n"), "stopped: not toml\\u{9}at all");
-    }
-
-    #[test]
-    fn quoting_survives_quotes() {
-        assert_eq!(quote("/home/root/it's here"), r"'/home/root/it'\''s here'");
     }
 
     #[test]

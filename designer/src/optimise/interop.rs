@@ -95,6 +95,11 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
             );
         }
     }
+    // irace itself stops at once on a budget below its first race's ("Insufficient budget").
+    let minimum = crate::optimise::design::minimum_budget(e.method, crate::optimise::design::Optimizer::Method);
+    if e.budget < minimum {
+        bail!("budget {} is too small: irace needs at least {minimum} simulations to tune {}", e.budget, e.method);
+    }
     let space = Space::of(e.method)?;
     if dir.join("scenario.txt").exists() {
         tracing::warn!("{} holds a scenario already: its files are replaced", dir.display());
@@ -135,7 +140,7 @@ seed = {seed}
         seed = e.seed % 2_147_483_647,
     );
     write_atomic(&dir.join("scenario.txt"), scenario.as_bytes())?;
-    let quote = crate::fleet::swarm::quote;
+    let quote = crate::text::quote;
     let runner = format!(
         "#!/bin/sh
 # irace target runner written by gianduja: evaluates one configuration on one instance.

@@ -38,12 +38,17 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::limits::Shown;
+
 /// `a` of the range formula (argos3-epuck).
 pub const RANGE_A: f64 = 9.064_221_812_833_87;
 /// `b` of the range formula (argos3-epuck).
 pub const RANGE_B: f64 = -0.005_650_748_796_771_67;
 /// argos3-epuck's default `k`.
 pub const DEFAULT_K: f64 = 0.086_743_855_9;
+/// The largest `k` taken: a range of 863 m at the board's strongest signal, far beyond any
+/// robot's (a larger one is a mistake, and overflows the f32 range beyond 4·10³⁴).
+pub const MAX_K: f64 = 10.0;
 
 /// Proximity calibration.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -202,27 +207,41 @@ impl Calibration {
         Ok((c, missing))
     }
 
-    /// Checks that every conversion is defined: `max > base`, `white > black`, `base < 4096`,
-    /// `k > 0`, and at least one packet and one send per step.
+    /// Checks that every conversion is defined and within what the hardware can give: raw
+    /// proximity and light values in 0..=4095 with `max > base` and `base < 4096`, ground values
+    /// in 0..=65535 with `white > black`, `k` in (0, [`MAX_K`]], and at least one packet and
+    /// one send per step.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let within = |file, name: &str, i: usize, v: f64, most: f64| {
+            if (0.0..=most).contains(&v) {
+                Ok(())
+            } else {
+                Err((file, format!("{name}[{i}] = {v} must be from 0 to {most}")))
+            }
+        };
         for i in 0..8 {
             let (b, m) = (self.proximity.base[i], self.proximity.max[i]);
+            within(FILES[0], "base", i, b, 4095.0)?;
+            within(FILES[0], "max", i, m, 4095.0)?;
             if !(m > b) {
                 return Err((FILES[0], format!("max[{i}] = {m} must be greater than base[{i}] = {b}")));
             }
-            if !(self.light.base[i] < 4096.0) {
-                return Err((FILES[1], format!("base[{i}] = {} must be below 4096", self.light.base[i])));
-            }
+            within(FILES[1], "base", i, self.light.base[i], 4095.0)?;
         }
         for i in 0..3 {
             let (b, w) = (self.ground.black[i], self.ground.white[i]);
+            within(FILES[2], "black", i, b, 65535.0)?;
+            within(FILES[2], "white", i, w, 65535.0)?;
             if !(w > b) {
                 return Err((FILES[2], format!("white[{i}] = {w} must be greater than black[{i}] = {b}")));
             }
         }
         let rab = &self.range_and_bearing;
-        if !(rab.k > 0.0) || !rab.k.is_finite() {
-            return Err((FILES[3], format!("k = {} must be positive", rab.k)));
+        if !(rab.k > 0.0 && rab.k <= MAX_K) {
+            return Err((
+                FILES[3],
+                format!("k = {} must be above 0 and at most {MAX_K} (argos3-epuck's: {DEFAULT_K})", Shown(rab.k)),
+            ));
         }
         if rab.packets_per_step == 0 || rab.sends_per_step == 0 {
             return Err((FILES[3], "packets_per_step and sends_per_step must be at least 1".into()));
@@ -414,6 +433,24 @@ mod tests {
         std::fs::write(dir.join("light.toml"), "base = [0, 0, 0, 0, 0, 0, 0, 0]\nbias = 3\n").unwrap();
         let e = Calibration::load(&dir).unwrap_err().to_string();
         assert!(e.contains("light.toml") && e.contains("unknown field `bias`"), "{e}");
+        std::fs::remove_file(dir.join("light.toml")).unwrap();
+        std::fs::write(dir.join("ground.toml"), "black = [300, 310, 320]\nwhite = [900, 910, 920]\n").unwrap();
+        // Found by a hostile-input probe: values no board reports were taken (a k of 1e308 made
+        // every range infinite).
+        for (file, text, needle) in [
+            ("range-and-bearing.toml", "k = 1e308\n", "k = 1e308 must be above 0 and at most 10"),
+            ("proximity.toml", "base = [-1, 0, 0, 0, 0, 0, 0, 0]\nmax = [9, 9, 9, 9, 9, 9, 9, 9]\n", "base[0] = -1"),
+            (
+                "proximity.toml",
+                "base = [0, 0, 0, 0, 0, 0, 0, 0]\nmax = [99999, 9, 9, 9, 9, 9, 9, 9]\n",
+                "max[0] = 99999",
+            ),
+        ] {
+            std::fs::write(dir.join(file), text).unwrap();
+            let e = Calibration::load(&dir).unwrap_err().to_string();
+            assert!(e.contains(file) && e.contains(needle), "{e}");
+            std::fs::remove_file(dir.join(file)).unwrap();
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

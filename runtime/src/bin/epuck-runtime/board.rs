@@ -26,6 +26,11 @@ mod linux {
         id: u8,
         controller: Option<&Controller>,
     ) -> Result<EpuckRobot<TTYPort, I2cdev>, Failure> {
+        if let Some(dir) = a.calibration.as_ref().filter(|d| !d.is_dir()) {
+            // Named on the command line: a mistyped path must not run the robot uncalibrated.
+            let what = if dir.exists() { "is not a directory" } else { "does not exist" };
+            return Err(failed(format!("--calibration {}: {what}", dir.display())));
+        }
         let dir = a.calibration.clone().unwrap_or_else(|| {
             PathBuf::from(std::env::var_os("HOME").unwrap_or_else(|| "/home/root".into())).join("gianduja/calibration")
         });

@@ -127,6 +127,9 @@ pub(crate) struct RunArgs {
     pub(crate) board: BoardArgs,
 }
 
+/// How long the sim backend waits for the simulator unless `--timeout` says otherwise.
+const SIM_TIMEOUT: Duration = Duration::from_secs(30);
+
 /// The command line's flags and words, read but not yet checked against the command.
 struct Flags {
     verbosity: i8,
@@ -138,7 +141,7 @@ struct Flags {
     /// Seconds.
     duration: Option<f64>,
     start_at_ms: Option<u64>,
-    timeout: Duration,
+    timeout: Option<Duration>,
     status: Option<PathBuf>,
     steps_log: Option<PathBuf>,
     board: BoardArgs,
@@ -156,7 +159,7 @@ impl Flags {
             seed: None,
             duration: None,
             start_at_ms: None,
-            timeout: Duration::from_secs(30),
+            timeout: None,
             status: None,
             steps_log: None,
             board: BoardArgs::default(),
@@ -210,8 +213,10 @@ impl Flags {
                 Long("id") => f.board.id = Some(number(parser, "--id", "a robot id from 0 to 255")?),
                 Long("timeout") => {
                     let s: f64 = number(parser, "--timeout", "a number of seconds")?;
-                    f.timeout = limits::seconds("--timeout", s, 0.001, limits::MAX_SECONDS)
-                        .map_err(|e| usage(e.to_string()))?;
+                    f.timeout = Some(
+                        limits::seconds("--timeout", s, 0.001, limits::MAX_SECONDS)
+                            .map_err(|e| usage(e.to_string()))?,
+                    );
                 }
                 Long("start-at") => f.start_at_ms = Some(number(parser, "--start-at", "a Unix time in milliseconds")?),
                 Long("status") => f.status = Some(PathBuf::from(value(parser, "--status")?)),
@@ -304,6 +309,13 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                     )));
                 }
             }
+            if timeout.is_some() && !matches!(backend, Backend::Sim(_)) {
+                let name = if let Backend::Null = backend { "null" } else { "epuck" };
+                return Err(usage(format!(
+                    "--timeout does not apply to --backend {name}: it bounds the wait for the simulator \
+                     (--backend sim=HOST:PORT)"
+                )));
+            }
             let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
             Cmd::Run(RunArgs {
                 file: needs_file("run")?,
@@ -314,7 +326,7 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                 start_at_ms,
                 status,
                 steps_log,
-                timeout,
+                timeout: timeout.unwrap_or(SIM_TIMEOUT),
                 board,
             })
         }

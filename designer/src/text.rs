@@ -1,0 +1,62 @@
+//! Text that reaches a terminal or a shell: made printable, or quoted as one shell word.
+
+/// Single-quotes `s` for a POSIX shell.
+pub fn quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// `s` as one word of a command line a user copies: as it is when it holds only characters no
+/// shell acts on, else [`quote`]d.
+pub fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:@,+%".contains(c));
+    if plain { s.to_string() } else { quote(s) }
+}
+
+/// `text` with every control character but newlines and tabs, and every bidirectional-text
+/// override, shown as `\u{..}`, so that a robot's (or a program's, or an input file's) text
+/// cannot move the cursor, recolour the user's terminal, or show itself in another order than
+/// it is.
+pub fn printable(text: &str) -> String {
+    escaped_except(text, |c| c == '\n' || c == '\t')
+}
+
+/// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
+/// so that a status file's message cannot add rows of its own.
+pub fn printable_line(text: &str) -> String {
+    // The line ends that ssh and shells leave at the end are not part of the message.
+    escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
+}
+
+/// `text` with its control characters and bidi overrides escaped, but those `kept`.
+fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
+    let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    text.chars()
+        .flat_map(|c| {
+            if (c.is_control() || bidi(c)) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_from_robots_cannot_steer_the_terminal_or_add_rows() {
+        assert_eq!(printable("a\u{1b}[31mb\nc\td"), "a\\u{1b}[31mb\nc\td");
+        assert_eq!(printable("x\u{202e}yz"), "x\\u{202e}yz", "a right-to-left override");
+        let forged = "stalled\nepuck02  running";
+        assert_eq!(printable_line(forged), "stalled\\u{a}epuck02  running");
+        assert!(!printable_line("a\tb\rc").contains(['\t', '\r']));
+        // ssh's own line end is not shown as an escape.
+        assert_eq!(printable_line("Connection refused\r\n"), "Connection refused");
+    }
+
+    #[test]
+    fn quoting_survives_quotes() {
+        assert_eq!(quote("/home/root/it's here"), r"'/home/root/it'\''s here'");
+        assert_eq!(shell_word("runs/stop-1.gfsm"), "runs/stop-1.gfsm");
+        assert_eq!(shell_word("q'b $(id)"), r"'q'\''b $(id)'");
+        assert_eq!(shell_word(""), "''");
+    }
+}
