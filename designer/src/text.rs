@@ -29,10 +29,9 @@ pub fn printable_line(text: &str) -> String {
 
 /// `text` with its control characters and bidi overrides escaped, but those `kept`.
 fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
-    let bidi = |c: char| matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
     text.chars()
         .flat_map(|c| {
-            if (c.is_control() || bidi(c)) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
+            if sim_hal::acts_on_terminal(c) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
         })
         .collect()
 }

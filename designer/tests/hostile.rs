@@ -104,7 +104,7 @@
 //! | "copy and run this" hints (`replay --frames`, `experiment`, `design --resume`) printed paths unquoted | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
 //! | Graphviz's `dot` was waited for without a limit; one that failed was called not installed | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] (the time limit: checked by hand, 30 s) |
 //! | calibration values no board reports (`k = 1e308`, raw values beyond 0..4095) were taken | `hal/src/epuck/calibration.rs::files_load_with_defaults_for_missing_ones_and_errors_name_the_file` |
-//! | `epuck-runtime run --timeout` was taken with `--backend null` or `epuck`; a `--calibration` directory that does not exist ran the robot uncalibrated | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
+//! | `epuck-runtime run --timeout` was taken with `--backend null` or `epuck`, and by `selftest`; a calibration "directory" that is a file ran the robot uncalibrated | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
 //! | a beacon's `start_step` of the wrong shape was "data did not match any variant of untagged enum StepFile"; a message listed twice was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | a probability of `-0` was written back as `-0` | `fsm-format/tests/errors.rs::a_negative_zero_is_read_as_zero` |
 //! | `irace export --budget 1` was taken; an emptied `inputs.toml` let edited missions pass; a result's controller path led `report` out of the experiment | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], [`reports_refuse_results_the_plan_would_not_have_written`] |
@@ -1104,7 +1104,8 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
     assert!(!acts_on_a_terminal(&out.stderr) && stderr(&out).contains("\\u{1b}]0;PWNED\\u{7}"), "{}", stderr(&out));
     let tracking = write(&dir, "esc.csv", "step\u{1b}[2J,robot\n");
     let out = score_tracking(&tracking);
-    assert!(!out.status.success() && !acts_on_a_terminal(&out.stderr), "{}", stderr(&out));
+    refused(&out, "found `step\\u{1b}[2J,robot`");
+    assert!(!acts_on_a_terminal(&out.stderr), "{}", stderr(&out));
     // A plan's name is the report's title: no control characters.
     let plan = write(
         &dir,

@@ -282,8 +282,7 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let out = run(&["run", &controller, "--backend", "sim=127.0.0.1:9", "--i2c", "none"]);
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--i2c does not apply to --backend sim"), "{e}");
-    // The simulator's wait is for the sim backend only; a calibration named on the command line
-    // must exist (found by a hostile-input probe: both were taken, the second with a warning).
+    // The simulator's wait is for the sim backend only (found by a hostile-input probe).
     for backend in ["null", "epuck"] {
         let out = run(&["run", &controller, "--backend", backend, "--timeout", "5"]);
         let e = text(&out.stderr);
@@ -292,13 +291,22 @@ fn bad_runs_are_refused_before_touching_the_robot() {
             "{e}"
         );
     }
-    for calibration in ["/no/such/dir".to_string(), controller.clone()] {
-        let args = ["run", &controller, "--backend", "epuck", "--id", "1", "--serial", "/no/such/tty", "--calibration"];
-        let out = run(&[&args[..], &[calibration.as_str()]].concat());
-        let e = text(&out.stderr);
-        assert!(!out.status.success() && e.contains(&format!("--calibration {calibration}: ")), "{e}");
-        assert!(e.contains("does not exist") || e.contains("is not a directory"), "{e}");
-    }
+    let out = run(&["selftest", "--timeout", "5"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--timeout does not apply to selftest"), "{e}");
+    // A calibration directory that is a file is a mistake; one that does not exist, a robot not
+    // yet calibrated (`swarm start` names every robot's), which runs with a warning.
+    let args = ["run", &controller, "--backend", "epuck", "--id", "1", "--serial", "/no/such/tty", "--calibration"];
+    let out = run(&[&args[..], &[controller.as_str()]].concat());
+    let e = text(&out.stderr);
+    assert!(
+        !out.status.success() && e.contains(&format!("calibration directory {controller}: not a directory")),
+        "{e}"
+    );
+    assert!(!e.contains("/no/such/tty"), "the serial port was opened first: {e}");
+    let out = run(&[&args[..], &["/no/such/dir"]].concat());
+    let e = text(&out.stderr);
+    assert!(e.contains("no calibration directory /no/such/dir: every sensor uses uncalibrated defaults"), "{e}");
     // A status path that is not a regular file is refused, not replaced (as root, a rename
     // would have put a status file where a device node was).
     let fifo = dir.join("fifo");

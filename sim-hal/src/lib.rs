@@ -62,6 +62,20 @@ pub enum SimError {
     },
 }
 
+/// Whether `c` would act on a terminal instead of being read: a control character, or an
+/// override of the direction of bidirectional text (which shows text in another order than it
+/// is).
+pub fn acts_on_terminal(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// The first character of `text` that [acts on a terminal](acts_on_terminal), line breaks and
+/// tabs left out where `lines`: names and descriptions (of missions, models, plans) reach
+/// terminals, logs and reports, and are refused with one.
+pub fn unprintable(text: &str, lines: bool) -> Option<char> {
+    text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
+}
+
 impl SimError {
     pub(crate) fn file(origin: &str, e: impl std::fmt::Display) -> SimError {
         SimError::File { origin: origin.to_string(), message: e.to_string().trim_end().to_string() }

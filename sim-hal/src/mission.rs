@@ -203,7 +203,7 @@ struct StartFile {
     y_m: [f64; 2],
 }
 
-/// A beacon's start step: one step, or `[first, last]` to draw it from.
+/// A beacon's start step: one step, or `[from, to)` to draw it from.
 #[derive(Debug)]
 enum StepFile {
     Fixed(u32),
@@ -218,7 +218,7 @@ impl<'de> Deserialize<'de> for StepFile {
             type Value = StepFile;
 
             fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a step (a whole number from 0) or a range [FIRST, LAST] of two steps")
+                f.write_str("a step (a whole number from 0) or a range [FROM, TO) of two steps, TO left out")
             }
 
             fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<StepFile, E> {
@@ -639,18 +639,19 @@ fn check_beacon_steps(start: StartStep, switch: Option<u32>, steps: u32) -> Resu
     Ok(())
 }
 
-/// Refuses control characters in the names and text of a mission: they reach terminals, logs
-/// and reports, where an escape sequence would act instead of being read.
+/// Refuses control characters (and bidirectional overrides) in the names and text of a mission:
+/// they reach terminals, logs and reports, where an escape sequence would act instead of being
+/// read.
 fn check_text(f: &MissionFile) -> Result<(), String> {
     let names = std::iter::once(("the mission's name", &f.name))
         .chain(f.regions.iter().map(|r| ("a region's name", &r.name)))
         .chain(f.cases.iter().map(|c| ("a case's name", &c.name)));
     for (what, name) in names {
-        if let Some(c) = name.chars().find(|c| c.is_control()) {
+        if let Some(c) = crate::unprintable(name, false) {
             return Err(format!("{what} {name:?} holds the control character {c:?}"));
         }
     }
-    if let Some(c) = f.description.chars().find(|&c| c.is_control() && c != '\n' && c != '\t') {
+    if let Some(c) = crate::unprintable(&f.description, true) {
         return Err(format!("the description holds the control character {c:?}"));
     }
     Ok(())

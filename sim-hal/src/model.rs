@@ -153,10 +153,10 @@ impl SimulationModel {
     fn check(&self) -> Result<(), String> {
         // Names and descriptions reach terminals and reports, where a control character would
         // act instead of being read.
-        if let Some(c) = self.name.chars().find(|c| c.is_control()) {
+        if let Some(c) = crate::unprintable(&self.name, false) {
             return Err(format!("the model's name {:?} holds the control character {c:?}", self.name));
         }
-        if let Some(c) = self.description.chars().find(|c| c.is_control()) {
+        if let Some(c) = crate::unprintable(&self.description, true) {
             return Err(format!("the description holds the control character {c:?}"));
         }
         // Upper bounds far beyond any real robot's, low enough to keep every pose a finite,
@@ -286,6 +286,11 @@ mod tests {
         assert_ne!(named, DESIGN);
         let e = SimulationModel::parse(&named, "named.toml").unwrap_err().to_string();
         assert!(e.contains("the model's name \"a\\u{1b}[2J\" holds the control character '\\u{1b}'"), "{e}");
+        let described = DESIGN.replace("description = \"", "description = \"two\\nlines, \\u202e reversed? ");
+        let e = SimulationModel::parse(&described, "described.toml").unwrap_err().to_string();
+        assert!(e.contains("the description holds the control character '\\u{202e}'"), "{e}");
+        let described = DESIGN.replace("description = \"", "description = \"two\\nlines\\tand a tab: ");
+        assert!(SimulationModel::parse(&described, "described.toml").is_ok());
         // Found by a hostile-input probe: a scale of 1e-300 warped every speed to infinity, the
         // poses to NaN and every score to 0.
         for (line, tiny) in [("scale_m_s = 0.16", "scale_m_s = 1e-300"), ("scale_cm = 100.0", "scale_cm = 1e-300")] {

@@ -241,7 +241,7 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     let beacon_stop = sim_hal::mission::BUILTIN.iter().find(|(n, _)| *n == "beacon-stop").unwrap().1;
     assert!(beacon_stop.contains("start_step = [400, 600]"));
     for (shape, needle) in [
-        ("-3", "invalid value: integer `-3`, expected a step (a whole number from 0) or a range [FIRST, LAST]"),
+        ("-3", "invalid value: integer `-3`, expected a step (a whole number from 0) or a range [FROM, TO)"),
         ("[400.5, 600]", "invalid type: floating point `400.5`"),
         ("[400, 600, 700]", "invalid length 3, expected a step (a whole number from 0) or a range"),
         ("\"soon\"", "invalid type: string \"soon\", expected a step"),

@@ -202,7 +202,7 @@ fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &
     match (dot, renderer) {
         (None, _) => Ok((crate::view::diagram::svg(c), "gianduja (a network: its weight matrix as a heat map)")),
         (Some(_), Renderer::Own) => Ok((crate::view::diagram::svg(c), "gianduja's own layout")),
-        (Some(dot), Renderer::Auto) => match graphviz(&["-V"], "") {
+        (Some(dot), Renderer::Auto) => match graphviz(&["-V"], "", GRAPHVIZ_VERSION_TIMEOUT) {
             Ok(_) => Ok((svg_by_graphviz(&dot)?, "Graphviz (dot)")),
             Err(e) => {
                 tracing::debug!("{e:#}");
@@ -215,25 +215,29 @@ fn draw_svg(c: &fsm_format::Controller, renderer: Renderer) -> Result<(String, &
                 Ok((crate::view::diagram::svg(c), who))
             }
         },
-        (Some(dot), Renderer::Graphviz) => Ok((svg_by_graphviz(&dot)?, "Graphviz (dot)")),
+        (Some(dot), Renderer::Graphviz) => {
+            Ok((svg_by_graphviz(&dot).context("--renderer graphviz")?, "Graphviz (dot)"))
+        }
     }
 }
 
-/// How long Graphviz may take to lay out a controller of a few states.
+/// How long Graphviz may take to say its version, and to lay out a controller of a few states.
+const GRAPHVIZ_VERSION_TIMEOUT: Duration = Duration::from_secs(5);
 const GRAPHVIZ_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// `dot`'s SVG of the graph `dot`.
 fn svg_by_graphviz(dot: &str) -> Result<String> {
-    let out = graphviz(&["-Tsvg"], dot).context("--renderer graphviz")?;
+    let out = graphviz(&["-Tsvg"], dot, GRAPHVIZ_TIMEOUT)?;
     String::from_utf8(out).context("Graphviz wrote something that is not UTF-8")
 }
 
-/// Runs Graphviz's `dot` with `args` and `input` on its standard input, within
-/// [`GRAPHVIZ_TIMEOUT`]: its standard output, or why there is none (a spawn error keeps its
-/// `io::Error`, so that a missing program can be told apart).
-fn graphviz(args: &[&str], input: &str) -> Result<Vec<u8>> {
+/// Runs Graphviz's `dot` with `args` and `input` on its standard input, within `limit`: its
+/// standard output, or why there is none (a spawn error keeps its `io::Error`, so that a missing
+/// program can be told apart).
+fn graphviz(args: &[&str], input: &str, limit: Duration) -> Result<Vec<u8>> {
     use std::io::{Read, Write};
     use std::process::{Command, Stdio};
+    let start = Instant::now();
     let mut child = Command::new("dot")
         .args(args)
         .stdin(Stdio::piped())
@@ -241,33 +245,39 @@ fn graphviz(args: &[&str], input: &str) -> Result<Vec<u8>> {
         .stderr(Stdio::piped())
         .spawn()
         .map_err(|e| anyhow::Error::new(e).context("cannot run Graphviz's `dot` (Debian: apt install graphviz)"))?;
-    // Feed and drain the pipes beside the wait, so that neither side can fill one and stall.
+    // Feed and drain the pipes beside the wait, so that neither side can fill one and stall; a
+    // pipe that a child of `dot` keeps open is given up at the limit too.
     let mut stdin = child.stdin.take().expect("piped");
     let input = input.as_bytes().to_vec();
-    let feeder = std::thread::spawn(move || stdin.write_all(&input));
+    std::thread::spawn(move || stdin.write_all(&input));
     let drain = |mut pipe: Box<dyn Read + Send>| {
+        let (sender, receiver) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let mut bytes = Vec::new();
             let _ = pipe.read_to_end(&mut bytes);
-            bytes
-        })
+            let _ = sender.send(bytes);
+        });
+        receiver
     };
     let stdout = drain(Box::new(child.stdout.take().expect("piped")));
     let stderr = drain(Box::new(child.stderr.take().expect("piped")));
-    let start = Instant::now();
+    let gave_up = || anyhow::anyhow!("Graphviz's `dot` gave no answer in {} s: stopped", limit.as_secs());
     let status = loop {
-        if let Some(status) = child.try_wait()? {
-            break status;
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) if start.elapsed() <= limit => std::thread::sleep(Duration::from_millis(5)),
+            waited => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(waited
+                    .map_or_else(|e| anyhow::Error::new(e).context("waiting for Graphviz's `dot`"), |_| gave_up()));
+            }
         }
-        if start.elapsed() > GRAPHVIZ_TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            bail!("Graphviz's `dot` gave no answer in {} s: stopped", GRAPHVIZ_TIMEOUT.as_secs());
-        }
-        std::thread::sleep(Duration::from_millis(5));
     };
-    let _ = feeder.join();
-    let (stdout, stderr) = (stdout.join().unwrap_or_default(), stderr.join().unwrap_or_default());
+    // What is left of the limit, and at least a second for the pipes of a `dot` that just ended.
+    let left = || limit.saturating_sub(start.elapsed()).max(Duration::from_secs(1));
+    let stdout = stdout.recv_timeout(left()).map_err(|_| gave_up())?;
+    let stderr = stderr.recv_timeout(left()).unwrap_or_default();
     if !status.success() {
         let said = crate::text::printable_line(String::from_utf8_lossy(&stderr).trim());
         bail!("Graphviz's `dot` failed ({status}){}{said}", if said.is_empty() { "" } else { ": " });

@@ -144,10 +144,6 @@ impl Plan {
 
     /// Checks the plan's sizes and every (method, mission) pair and model before any work.
     pub fn check(&self) -> Result<()> {
-        // The name is the report's title and the progress lines' label.
-        if let Some(c) = self.name.chars().find(|c| c.is_control()) {
-            bail!("the plan's name {:?} holds the control character {c:?}", self.name);
-        }
         self.check_sizes()?;
         self.check_distinct()?;
         for mission in &self.missions {
@@ -175,9 +171,13 @@ impl Plan {
         named_once("models", "model", &self.models, crate::evaluate::scenario::load_model)
     }
 
-    /// Checks what can be checked without loading missions and models: nothing empty, every
-    /// size within bounds.
+    /// Checks what can be checked without loading missions and models: a printable name,
+    /// nothing empty, every size within bounds.
     fn check_sizes(&self) -> Result<()> {
+        // The name is the report's title and the progress lines' label.
+        if let Some(c) = sim_hal::unprintable(&self.name, false) {
+            bail!("the plan's name {:?} holds the control character {c:?}", self.name);
+        }
         for (field, empty) in [
             ("methods", self.methods.is_empty()),
             ("missions", self.missions.is_empty()),

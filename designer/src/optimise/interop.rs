@@ -89,13 +89,13 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     // The names reach irace's scenario (R code) in comments and the runner (a shell script,
     // quoted): a newline would start a line of R. Refuse any control character.
     for (what, name) in [("mission", &e.mission), ("model", &e.model)] {
-        if let Some(c) = name.chars().find(|c| c.is_control()) {
+        if let Some(c) = sim_hal::unprintable(name, false) {
             bail!(
                 "the {what} name {name:?} holds the control character {c:?}: refused, since it would reach irace's R scenario file"
             );
         }
     }
-    // irace itself stops at once on a budget below its first race's ("Insufficient budget").
+    // irace itself stops at once on a budget below its minimum ("Insufficient budget").
     let minimum = crate::optimise::design::minimum_budget(e.method, crate::optimise::design::Optimizer::Method);
     if e.budget < minimum {
         bail!("budget {} is too small: irace needs at least {minimum} simulations to tune {}", e.budget, e.method);

@@ -7,7 +7,7 @@
 //! the hardware order of the base.
 //!
 //! ```toml
-//! # proximity.toml: raw values (ambient minus lit ADC reading, 0..4095)
+//! # proximity.toml: raw values (ambient minus lit ADC reading, within ±4095)
 //! base = [52, 40, 38, 45, 61, 44, 39, 50]          # mean with nothing within 10 cm
 //! max = [3600, 3450, 3500, 3300, 3400, 3550, 3600, 3700]   # largest, touching a wall
 //! disabled = [false, false, false, false, false, false, false, false]   # optional
@@ -38,6 +38,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use super::base::{MAX_RAW_LIGHT, MAX_RAW_PROXIMITY};
 use crate::limits::Shown;
 
 /// `a` of the range formula (argos3-epuck).
@@ -208,30 +209,31 @@ impl Calibration {
     }
 
     /// Checks that every conversion is defined and within what the hardware can give: raw
-    /// proximity and light values in 0..=4095 with `max > base` and `base < 4096`, ground values
-    /// in 0..=65535 with `white > black`, `k` in (0, [`MAX_K`]], and at least one packet and
-    /// one send per step.
+    /// proximity values within ±4095 (the base's 12-bit differences) with `max > base`, light
+    /// `base` within 0..=4095, ground values within 0..=65535 with `white > black`, `k` in
+    /// (0, [`MAX_K`]], and at least one packet and one send per step.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        let within = |file, name: &str, i: usize, v: f64, most: f64| {
-            if (0.0..=most).contains(&v) {
+        let within = |file, name: &str, i: usize, v: f64, (lo, hi): (i32, i32)| {
+            if (f64::from(lo)..=f64::from(hi)).contains(&v) {
                 Ok(())
             } else {
-                Err((file, format!("{name}[{i}] = {v} must be from 0 to {most}")))
+                Err((file, format!("{name}[{i}] = {} must be from {lo} to {hi}", Shown(v))))
             }
         };
+        let proximity = (-i32::from(MAX_RAW_PROXIMITY), i32::from(MAX_RAW_PROXIMITY));
         for i in 0..8 {
             let (b, m) = (self.proximity.base[i], self.proximity.max[i]);
-            within(FILES[0], "base", i, b, 4095.0)?;
-            within(FILES[0], "max", i, m, 4095.0)?;
+            within(FILES[0], "base", i, b, proximity)?;
+            within(FILES[0], "max", i, m, proximity)?;
             if !(m > b) {
                 return Err((FILES[0], format!("max[{i}] = {m} must be greater than base[{i}] = {b}")));
             }
-            within(FILES[1], "base", i, self.light.base[i], 4095.0)?;
+            within(FILES[1], "base", i, self.light.base[i], (0, i32::from(MAX_RAW_LIGHT)))?;
         }
         for i in 0..3 {
             let (b, w) = (self.ground.black[i], self.ground.white[i]);
-            within(FILES[2], "black", i, b, 65535.0)?;
-            within(FILES[2], "white", i, w, 65535.0)?;
+            within(FILES[2], "black", i, b, (0, i32::from(u16::MAX)))?;
+            within(FILES[2], "white", i, w, (0, i32::from(u16::MAX)))?;
             if !(w > b) {
                 return Err((FILES[2], format!("white[{i}] = {w} must be greater than black[{i}] = {b}")));
             }
@@ -439,11 +441,21 @@ mod tests {
         // every range infinite).
         for (file, text, needle) in [
             ("range-and-bearing.toml", "k = 1e308\n", "k = 1e308 must be above 0 and at most 10"),
-            ("proximity.toml", "base = [-1, 0, 0, 0, 0, 0, 0, 0]\nmax = [9, 9, 9, 9, 9, 9, 9, 9]\n", "base[0] = -1"),
+            (
+                "proximity.toml",
+                "base = [-9999, 0, 0, 0, 0, 0, 0, 0]\nmax = [9, 9, 9, 9, 9, 9, 9, 9]\n",
+                "base[0] = -9999 must be from -4095 to 4095",
+            ),
             (
                 "proximity.toml",
                 "base = [0, 0, 0, 0, 0, 0, 0, 0]\nmax = [99999, 9, 9, 9, 9, 9, 9, 9]\n",
                 "max[0] = 99999",
+            ),
+            ("light.toml", "base = [0, 0, 0, 4096, 0, 0, 0, 0]\n", "base[3] = 4096 must be from 0 to 4095"),
+            (
+                "ground.toml",
+                "black = [300, 310, 320]\nwhite = [900, 70000, 920]\n",
+                "white[1] = 70000 must be from 0 to 65535",
             ),
         ] {
             std::fs::write(dir.join(file), text).unwrap();
@@ -451,6 +463,10 @@ mod tests {
             assert!(e.contains(file) && e.contains(needle), "{e}");
             std::fs::remove_file(dir.join(file)).unwrap();
         }
+        // A base slightly below zero is what a real robot may measure with nothing near.
+        let text = "base = [-3, 0, 0, 0, 0, 0, 0, 0]\nmax = [3600, 3600, 3600, 3600, 3600, 3600, 3600, 3600]\n";
+        std::fs::write(dir.join("proximity.toml"), text).unwrap();
+        assert_eq!(Calibration::load(&dir).unwrap().0.proximity.base[0], -3.0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

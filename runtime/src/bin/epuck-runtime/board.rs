@@ -26,11 +26,6 @@ mod linux {
         id: u8,
         controller: Option<&Controller>,
     ) -> Result<EpuckRobot<TTYPort, I2cdev>, Failure> {
-        if let Some(dir) = a.calibration.as_ref().filter(|d| !d.is_dir()) {
-            // Named on the command line: a mistyped path must not run the robot uncalibrated.
-            let what = if dir.exists() { "is not a directory" } else { "does not exist" };
-            return Err(failed(format!("--calibration {}: {what}", dir.display())));
-        }
         let dir = a.calibration.clone().unwrap_or_else(|| {
             PathBuf::from(std::env::var_os("HOME").unwrap_or_else(|| "/home/root".into())).join("gianduja/calibration")
         });
@@ -44,6 +39,10 @@ mod linux {
                 );
             }
             calibration
+        } else if dir.exists() {
+            // A file where the directory should be is a mistake, not a robot left uncalibrated
+            // (which `gianduja swarm start`, naming every robot's directory, must allow).
+            return Err(failed(format!("calibration directory {}: not a directory", dir.display())));
         } else {
             tracing::warn!(
                 "no calibration directory {}: every sensor uses uncalibrated defaults (docs/robot.md)",

@@ -257,6 +257,11 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
         return Err(usage(format!("unexpected argument `{extra}`")));
     }
     let needs_file = |what: &str| file.clone().ok_or_else(|| usage(format!("{what} needs a controller FILE")));
+    if timeout.is_some() && name != "run" {
+        return Err(usage(format!(
+            "--timeout does not apply to {name}: it bounds `run --backend sim`'s wait for the simulator"
+        )));
+    }
     let command = match name.as_str() {
         "version" => Cmd::Version,
         "help" => Cmd::Help,
