@@ -16,6 +16,7 @@
 //! - [`fleet`]: real robots: the robots file; flashing, starting and stopping a swarm over ssh.
 //! - [`files`]: reading controller files of any form, bounded reads, atomic writes.
 //! - [`text`]: text for a terminal or a shell: made printable, quoted.
+//! - [`process`]: programs this one runs (Graphviz, an older build), within a time limit.
 //! - [`cli`]: the `gianduja` commands, one file per subcommand.
 
 pub mod cli;
@@ -24,5 +25,6 @@ pub mod experiment;
 pub mod files;
 pub mod fleet;
 pub mod optimise;
+pub mod process;
 pub mod text;
 pub mod view;

@@ -27,6 +27,15 @@ pub fn printable_line(text: &str) -> String {
     escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
 }
 
+/// `text` cut to its first `chars` characters, marked as cut, if it is longer: what a robot or
+/// another program says, shown on one line of a table or an error.
+pub fn shortened(text: &str, chars: usize) -> String {
+    match text.char_indices().nth(chars) {
+        Some((cut, _)) => format!("{} … (cut)", &text[..cut]),
+        None => text.to_string(),
+    }
+}
+
 /// `text` with its control characters and bidi overrides escaped, but those `kept`.
 fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
     text.chars()
@@ -57,5 +66,11 @@ mod tests {
         assert_eq!(shell_word("runs/stop-1.gfsm"), "runs/stop-1.gfsm");
         assert_eq!(shell_word("q'b $(id)"), r"'q'\''b $(id)'");
         assert_eq!(shell_word(""), "''");
+    }
+
+    #[test]
+    fn long_text_is_cut_on_a_character() {
+        assert_eq!(shortened("abc", 3), "abc");
+        assert_eq!(shortened("ééééé", 2), "éé … (cut)");
     }
 }

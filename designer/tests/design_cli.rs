@@ -68,6 +68,41 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
 }
 
 #[test]
+fn a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does() {
+    use nix::sys::signal::{Signal, kill};
+    use nix::unistd::Pid;
+    // Slurm ends a preempted or timed-out task with SIGTERM; a closed terminal sends SIGHUP.
+    let dir = temp_dir("design-signals");
+    for signal in [Signal::SIGTERM, Signal::SIGHUP] {
+        let out = dir.join(format!("{signal}.gfsm"));
+        let args = ["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"];
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+            .args(args)
+            .args(["-o", out.to_str().unwrap()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        kill(Pid::from_raw(child.id() as i32), signal).unwrap();
+        let start = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if start.elapsed() > std::time::Duration::from_secs(60) {
+                child.kill().unwrap();
+                panic!("{signal} did not end the design");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let ended = child.wait_with_output().unwrap();
+        let said = String::from_utf8_lossy(&ended.stderr);
+        assert_eq!(ended.status.code(), Some(130), "{signal}: {said}");
+        assert!(said.contains("continue with: gianduja design --resume"), "{signal}: {said}");
+        assert!(dir.join(format!("{signal}.gfsm.checkpoint")).exists(), "{signal}: no checkpoint");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn an_interrupted_evolution_resumes_to_the_same_network() {
     let dir = temp_dir("design-evo");
     let run = |name: &str, extra: &[&str]| {

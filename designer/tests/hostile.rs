@@ -108,6 +108,18 @@
 //! | a beacon's `start_step` of the wrong shape was "data did not match any variant of untagged enum StepFile"; a message listed twice was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | a probability of `-0` was written back as `-0` | `fsm-format/tests/errors.rs::a_negative_zero_is_read_as_zero` |
 //! | `irace export --budget 1` was taken; an emptied `inputs.toml` let edited missions pass; a result's controller path led `report` out of the experiment | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], [`reports_refuse_results_the_plan_would_not_have_written`] |
+//!
+//! The seventh probe (the same session, swarms, experiments, benchmarks, the robot's commands):
+//!
+//! | defect | test |
+//! |---|---|
+//! | SIGTERM (Slurm's preemption, time limit, `scancel`) and SIGHUP killed a design or an experiment without its checkpoint, leaving its lock | `design_cli.rs::a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does` |
+//! | `epuck-runtime selftest` and `stop-wheels` ignored options and arguments they do not take (`selftest --backend null` opened the board) | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
+//! | `flash --runtime` installed any program (`/bin/ls`) or ran a text file as a script on the robot | `swarm_cli.rs::flash_start_status_stop_and_roll_back_three_robots` |
+//! | a robot printing without end filled this machine's memory and one row of the table | `fleet/swarm.rs::a_remote_step_keeps_the_start_of_its_output_and_the_end_of_its_errors`, `fleet/swarm.rs::tables_align_and_mark_failures` |
+//! | `bench --compare` and `--distributions` waited for ever on an older binary that hangs; a failure without a message said "failed: " | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` (the bench's limit of a minute and two seconds per run: checked by hand) |
+//! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` |
+//! | `experiment --slurm` ignored `--only` and `--mpi` | [`options_a_command_would_ignore_are_refused`] |
 
 mod common;
 
@@ -1161,5 +1173,25 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
         String::from_utf8_lossy(&out.stdout)
     );
     refused(&show("graphviz"), "Graphviz's `dot` failed (exit status: 3)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn options_a_command_would_ignore_are_refused() {
+    let dir = temp_dir("hostile-ignored");
+    let plan = write(
+        &dir,
+        "p.toml",
+        "methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n",
+    );
+    let out = dir.join("ex");
+    for extra in [&["--only", "0"][..], &["--mpi"][..]] {
+        let mut args = vec!["experiment", plan.as_str(), "-o", out.to_str().unwrap(), "--slurm"];
+        args.extend_from_slice(extra);
+        let ran = gianduja(&args);
+        assert_eq!(ran.status.code(), Some(2), "{args:?}: {}", stderr(&ran));
+        assert!(stderr(&ran).contains("cannot be used with"), "{}", stderr(&ran));
+    }
+    assert!(!out.join("slurm").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

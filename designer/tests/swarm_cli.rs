@@ -163,6 +163,21 @@ fn row<'a>(table: &'a str, robot: &str) -> &'a str {
 const C1: &str = "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 2 --p0x0 1 --s1 1 --brd1 85";
 const C2: &str = "--nstates 1 --s0 0 --rwm0 7 --brd0 85";
 
+/// Not a runtime (found by a hostile-input probe: `/bin/ls` replaced it, a text file ran as a
+/// script on the robot): a file that is no program is refused here, a program that is not an
+/// epuck-runtime on the robot, and every robot keeps its runtime.
+fn no_runtime_is_installed_but_a_runtime(lab: &Lab, robots: &str, c1: &str, names: &[&str], runtime_bytes: &[u8]) {
+    let out = gianduja(&["flash", c1, "--robots", robots, "--runtime", robots]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a program"));
+    let out = gianduja(&["flash", c1, "--robots", robots, "--runtime", "/bin/true"]);
+    assert!(!out.status.success(), "{}", stdout(&out));
+    for n in names {
+        let said = stdout(&out);
+        assert!(row(&said, n).contains("FAILED: not an epuck-runtime (its --version says: true"), "{said}");
+        assert_eq!(std::fs::read(lab.install_dir(n).join("epuck-runtime")).unwrap(), runtime_bytes);
+    }
+}
+
 #[test]
 fn flash_start_status_stop_and_roll_back_three_robots() {
     let mut lab = Lab::new("swarm");
@@ -195,6 +210,7 @@ fn flash_start_status_stop_and_roll_back_three_robots() {
         assert_eq!(std::fs::read(dir.join("epuck-runtime")).unwrap(), runtime_bytes);
         assert!(!dir.join(".controller.new.gfsm").exists() && !dir.join(".epuck-runtime.new").exists());
     }
+    no_runtime_is_installed_but_a_runtime(&lab, &robots, &c1, &names, &runtime_bytes);
     // Again: the runtime is the same and is not sent; then a second controller.
     let out = gianduja(&["flash", &c1, "--robots", &robots, "--runtime", &runtime]);
     assert!(row(&stdout(&out), "epuck02").contains("runtime unchanged"), "{}", stdout(&out));

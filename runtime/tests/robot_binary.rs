@@ -291,9 +291,20 @@ fn bad_runs_are_refused_before_touching_the_robot() {
             "{e}"
         );
     }
-    let out = run(&["selftest", "--timeout", "5"]);
-    let e = text(&out.stderr);
-    assert!(out.status.code() == Some(2) && e.contains("--timeout does not apply to selftest"), "{e}");
+    // Whatever a command does not take is refused, not ignored: `selftest --backend null` would
+    // still open the real board, `stop-wheels extra` wrote to this machine's serial port.
+    for (args, needle) in [
+        (&["selftest", "--timeout", "5"][..], "--timeout does not apply to selftest"),
+        (&["selftest", "--backend", "null", "--i2c", "none"][..], "--backend does not apply to selftest"),
+        (&["selftest", "extra"][..], "unexpected argument `extra`: selftest takes no FILE"),
+        (&["stop-wheels", "extra"][..], "unexpected argument `extra`: stop-wheels takes no FILE"),
+        (&["stop-wheels", "--id", "3", "--serial", "/no/such/tty"][..], "--id does not apply to stop-wheels"),
+        (&["verify", &controller, "--duration", "5"][..], "--duration does not apply to verify"),
+    ] {
+        let out = run(args);
+        let e = text(&out.stderr);
+        assert!(out.status.code() == Some(2) && e.contains(needle), "{args:?}: {e}");
+    }
     // A calibration directory that is a file is a mistake; one that does not exist, a robot not
     // yet calibrated (`swarm start` names every robot's), which runs with a warning.
     let args = ["run", &controller, "--backend", "epuck", "--id", "1", "--serial", "/no/such/tty", "--calibration"];

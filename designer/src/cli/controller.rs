@@ -2,7 +2,7 @@
 
 use std::io::ErrorKind;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::{Subcommand, ValueEnum};
@@ -235,54 +235,19 @@ fn svg_by_graphviz(dot: &str) -> Result<String> {
 /// standard output, or why there is none (a spawn error keeps its `io::Error`, so that a missing
 /// program can be told apart).
 fn graphviz(args: &[&str], input: &str, limit: Duration) -> Result<Vec<u8>> {
-    use std::io::{Read, Write};
-    use std::process::{Command, Stdio};
-    let start = Instant::now();
-    let mut child = Command::new("dot")
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .map_err(|e| anyhow::Error::new(e).context("cannot run Graphviz's `dot` (Debian: apt install graphviz)"))?;
-    // Feed and drain the pipes beside the wait, so that neither side can fill one and stall; a
-    // pipe that a child of `dot` keeps open is given up at the limit too.
-    let mut stdin = child.stdin.take().expect("piped");
-    let input = input.as_bytes().to_vec();
-    std::thread::spawn(move || stdin.write_all(&input));
-    let drain = |mut pipe: Box<dyn Read + Send>| {
-        let (sender, receiver) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut bytes = Vec::new();
-            let _ = pipe.read_to_end(&mut bytes);
-            let _ = sender.send(bytes);
-        });
-        receiver
-    };
-    let stdout = drain(Box::new(child.stdout.take().expect("piped")));
-    let stderr = drain(Box::new(child.stderr.take().expect("piped")));
-    let gave_up = || anyhow::anyhow!("Graphviz's `dot` gave no answer in {} s: stopped", limit.as_secs());
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(status)) => break status,
-            Ok(None) if start.elapsed() <= limit => std::thread::sleep(Duration::from_millis(5)),
-            waited => {
-                let _ = child.kill();
-                let _ = child.wait();
-                return Err(waited
-                    .map_or_else(|e| anyhow::Error::new(e).context("waiting for Graphviz's `dot`"), |_| gave_up()));
-            }
+    use crate::process::{Unfinished, run_within};
+    let done = match run_within(std::process::Command::new("dot").args(args), input.as_bytes(), limit) {
+        Ok(done) => done,
+        Err(Unfinished::Spawn(e)) => {
+            return Err(anyhow::Error::new(e).context("cannot run Graphviz's `dot` (Debian: apt install graphviz)"));
         }
+        Err(e) => bail!("Graphviz's `dot`: {e}"),
     };
-    // What is left of the limit, and at least a second for the pipes of a `dot` that just ended.
-    let left = || limit.saturating_sub(start.elapsed()).max(Duration::from_secs(1));
-    let stdout = stdout.recv_timeout(left()).map_err(|_| gave_up())?;
-    let stderr = stderr.recv_timeout(left()).unwrap_or_default();
-    if !status.success() {
-        let said = crate::text::printable_line(String::from_utf8_lossy(&stderr).trim());
-        bail!("Graphviz's `dot` failed ({status}){}{said}", if said.is_empty() { "" } else { ": " });
+    if !done.status.success() {
+        let said = crate::text::printable_line(String::from_utf8_lossy(&done.stderr).trim());
+        bail!("Graphviz's `dot` failed ({}){}{said}", done.status, if said.is_empty() { "" } else { ": " });
     }
-    Ok(stdout)
+    Ok(done.stdout)
 }
 
 fn summary(c: &fsm_format::Controller) -> String {

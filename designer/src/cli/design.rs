@@ -161,7 +161,9 @@ pub(super) fn run(a: Design) -> Result<()> {
     // Refuse bad requests before anything starts.
     let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
     if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst)) {
-        tracing::warn!("Ctrl-C will end the design without a last checkpoint (the handler failed: {e})");
+        tracing::warn!(
+            "Ctrl-C, SIGTERM or SIGHUP will end the design without a last checkpoint (the handler failed: {e})"
+        );
     }
     let ranks = mpi::start(a.mpi)?;
     if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {

@@ -42,7 +42,7 @@ pub(super) struct Experiment {
     #[arg(long, conflicts_with = "only")]
     mpi: bool,
     /// Write a Slurm job array (one design per task) and its merge step to DIR/slurm/, and stop.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["only", "mpi"])]
     slurm: bool,
     /// With --slurm: cores per task.
     #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::count)]
@@ -111,7 +111,9 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         return write_slurm(&a, &plan, &root);
     }
     if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst)) {
-        tracing::warn!("Ctrl-C will end the experiment without a last checkpoint (the handler failed: {e})");
+        tracing::warn!(
+            "Ctrl-C, SIGTERM or SIGHUP will end the experiment without a last checkpoint (the handler failed: {e})"
+        );
     }
     let mpi = super::mpi::start(a.mpi)?;
     let share = match (&mpi, a.only) {

@@ -153,7 +153,14 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
     let controller = read_controller(path, None, false)?;
     let runtime = match &a.runtime {
-        Some(p) => Some(RobotBinary::new(crate::files::read_bounded(p, crate::files::limit::BINARY, "the runtime")?)),
+        Some(p) => {
+            let bytes = crate::files::read_bounded(p, crate::files::limit::BINARY, "the runtime")?;
+            // A text file would run as a shell script on the robot.
+            if !bytes.starts_with(b"\x7fELF") {
+                bail!("--runtime {}: not a program (the robot's epuck-runtime is an ELF executable)", p.display());
+            }
+            Some(RobotBinary::new(bytes))
+        }
         None => None,
     };
     let payload = Payload {

@@ -383,7 +383,10 @@ fn one_run(
         let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.trim().is_empty()).collect();
         bail!(
             "ARGoS3 run with seed {seed} failed ({status}): {}",
-            crate::text::printable_line(&tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | "))
+            crate::text::shortened(
+                &crate::text::printable_line(&tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | ")),
+                400
+            )
         );
     }
     let printed = parse_output(&stdout, mission).with_context(|| format!("ARGoS3 run with seed {seed}"))?;

@@ -182,13 +182,30 @@ fn older(path: &Path) -> Command {
     }
 }
 
+/// How long an older binary may take for `runs` runs: a minute, and two seconds per run (a bench
+/// times two controllers), fifty times what a run takes on a slow machine.
+fn older_limit(runs: u64) -> std::time::Duration {
+    std::time::Duration::from_secs(60 + 2 * runs)
+}
+
+/// Runs the older binary's `command` within [`older_limit`] of `runs`.
+fn run_older(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::process::Finished> {
+    crate::process::run_within(command, b"", older_limit(runs)).with_context(|| format!("{}", binary.display()))
+}
+
+/// How a program ended and the last it said, on one line: `(exit status: 1): the message`.
+fn how_it_failed(out: &crate::process::Finished) -> String {
+    let said = String::from_utf8_lossy(&out.stderr);
+    let last = said.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+    let last = crate::text::printable_line(last.trim());
+    if last.is_empty() { format!("({})", out.status) } else { format!("({}): {last}", out.status) }
+}
+
 fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
-    let out = older(binary)
-        .args(["bench", "--mission", mission, "--runs", &runs.to_string()])
-        .output()
-        .with_context(|| format!("cannot run {}", binary.display()))?;
+    let out =
+        run_older(binary, older(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]), runs)?;
     if !out.status.success() {
-        bail!("{} bench --mission {mission} failed: {}", binary.display(), String::from_utf8_lossy(&out.stderr).trim());
+        bail!("{} bench --mission {mission} failed {}", binary.display(), how_it_failed(&out));
     }
     let rows = parse_bench(&String::from_utf8_lossy(&out.stdout));
     if rows.is_empty() {
@@ -325,15 +342,11 @@ pub fn distributions(
 }
 
 fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usize) -> Result<Vec<f64>> {
-    let out = older(old)
-        .arg("evaluate")
-        .arg(file)
-        .args(["--mission", mission, "--runs", &runs.to_string(), "--seed", "1"])
-        .args(["--threads", &threads.to_string(), "--format", "json"])
-        .output()
-        .with_context(|| format!("cannot run {}", old.display()))?;
+    let mut command = older(old);
+    command.arg("evaluate").arg(file).args(["--mission", mission, "--runs", &runs.to_string(), "--seed", "1"]);
+    let out = run_older(old, command.args(["--threads", &threads.to_string(), "--format", "json"]), runs)?;
     if !out.status.success() {
-        bail!("{} evaluate failed: {}", old.display(), String::from_utf8_lossy(&out.stderr).trim());
+        bail!("{} evaluate failed {}", old.display(), how_it_failed(&out));
     }
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).context("the older binary's JSON")?;
     let scores: Vec<f64> = json["scores"]

@@ -615,7 +615,9 @@ impl DesignLock {
         use std::io::Write as _;
         let path = dir.join("lock");
         let host = hal::host::hostname().unwrap_or_default().trim().to_string();
-        let me = format!("{} {host}\n", std::process::id());
+        // The start time tells this process from a later one given the same number.
+        let started = process_state("self").flatten().map_or(String::new(), |t| format!(" {t}"));
+        let me = format!("{} {host}{started}\n", std::process::id());
         for _ in 0..3 {
             match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(mut file) => {
@@ -626,8 +628,9 @@ impl DesignLock {
                     let holder = std::fs::read_to_string(&path).unwrap_or_default();
                     let mut words = holder.split_whitespace();
                     let (pid, their_host) = (words.next().and_then(|w| w.parse::<u32>().ok()), words.next());
+                    let started = words.next().and_then(|w| w.parse::<u64>().ok());
                     let gone = match (pid, their_host) {
-                        (Some(pid), Some(h)) if h == host => !process_alive(pid),
+                        (Some(pid), Some(h)) if h == host => !process_alive(pid, started),
                         (Some(_), Some(_)) => false,
                         _ => true,
                     };
@@ -651,10 +654,31 @@ impl Drop for DesignLock {
     }
 }
 
-/// Whether process `pid` of this host runs (always true where /proc cannot tell).
-fn process_alive(pid: u32) -> bool {
+/// What /proc says of process `pid` of this host: `None` where there is no /proc to ask, else
+/// whether it runs (not a zombie: killed, not yet reaped) and when it started (in clock ticks
+/// since boot: two processes given the same number one after the other differ in it).
+fn process_state(pid: &str) -> Option<Option<u64>> {
     let proc = Path::new("/proc");
-    !proc.join("self").exists() || proc.join(pid.to_string()).exists()
+    if !proc.join("self").exists() {
+        return None;
+    }
+    let Ok(stat) = std::fs::read_to_string(proc.join(pid).join("stat")) else { return Some(None) };
+    // The fields after the command's name, `(...)`: the state first, the start time 20th.
+    let fields: Vec<&str> = stat.rsplit_once(')').map_or(vec![], |(_, rest)| rest.split_whitespace().collect());
+    if matches!(fields.first(), Some(&"Z" | &"X")) {
+        return Some(None);
+    }
+    Some(Some(fields.get(19).and_then(|t| t.parse().ok()).unwrap_or(0)))
+}
+
+/// Whether the process that wrote a lock of this host, `pid` started at `started` (when the
+/// lock says), still runs: always true where /proc cannot tell.
+fn process_alive(pid: u32, started: Option<u64>) -> bool {
+    match process_state(&pid.to_string()) {
+        None => true,
+        Some(None) => false,
+        Some(Some(now)) => started.is_none_or(|s| s == now),
+    }
 }
 
 fn run_design(
@@ -745,6 +769,15 @@ mod tests {
             let lock = DesignLock::take(&dir).unwrap().expect("taken over");
             drop(lock);
         }
+        // A claim with this process's number but another start time is of a process gone since
+        // (its number given again to this one), as is one of a zombie; with its own, it holds.
+        let started = process_state("self").flatten().expect("this process's start time");
+        let me = std::process::id();
+        std::fs::write(dir.join("lock"), format!("{me} {host} {}\n", started + 1)).unwrap();
+        drop(DesignLock::take(&dir).unwrap().expect("taken over from a process of the same number"));
+        std::fs::write(dir.join("lock"), format!("{me} {host} {started}\n")).unwrap();
+        assert!(DesignLock::take(&dir).unwrap().is_err(), "this process's own claim");
+        std::fs::remove_file(dir.join("lock")).unwrap();
         // Another host's claim is left alone: nothing here can tell whether it still runs.
         std::fs::write(dir.join("lock"), "12 some-other-host\n").unwrap();
         let held = DesignLock::take(&dir).unwrap().err().expect("held elsewhere");

@@ -81,12 +81,16 @@ pub struct Row {
     pub text: String,
 }
 
+/// The longest text of a row, in characters: what a robot says is cut there.
+const ROW_CHARS: usize = 400;
+
 /// Prints the rows as an aligned table.
 pub fn table(rows: &[Row]) -> String {
     let width = rows.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
     let mut out = format!("{:width$}  result\n", "robot");
     for r in rows {
-        out.push_str(&format!("{:width$}  {}{}\n", r.robot, if r.ok { "" } else { "FAILED: " }, r.text));
+        let text = crate::text::shortened(&r.text, ROW_CHARS);
+        out.push_str(&format!("{:width$}  {}{text}\n", r.robot, if r.ok { "" } else { "FAILED: " }));
     }
     out
 }
@@ -132,8 +136,14 @@ async fn remote(
             let _ = stdin.shutdown().await;
         }
     };
-    // Read the output while feeding the input, so that neither side can fill a pipe and wait.
-    let run = async { tokio::join!(feeding, child.wait_with_output()).1 };
+    // Read the output while feeding the input, so that neither side can fill a pipe and wait;
+    // keep only so much of it (a robot printing without end must not fill this machine's memory).
+    let (stdout, stderr) = (child.stdout.take().expect("piped"), child.stderr.take().expect("piped"));
+    let run = async {
+        let (_, stdout, stderr, status) =
+            tokio::join!(feeding, kept(stdout, Keep::First), kept(stderr, Keep::Last), child.wait());
+        status.map(|status| std::process::Output { status, stdout, stderr })
+    };
     let output = match tokio::time::timeout(STEP_TIMEOUT, run).await {
         Ok(Ok(o)) => o,
         Ok(Err(e)) => return Err(Failed(format!("ssh failed: {e}"))),
@@ -157,6 +167,36 @@ async fn remote(
         Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
         _ => message,
     }))
+}
+
+/// The most of a remote step's output kept: far more than any step prints.
+const KEPT_BYTES: usize = 64 * 1024;
+
+/// Which end of a long output [`kept`] keeps: the start of what a step prints, the end of its
+/// errors (where the message is).
+#[derive(Debug, Clone, Copy)]
+enum Keep {
+    First,
+    Last,
+}
+
+/// Reads `pipe` to its end, keeping [`KEPT_BYTES`] of it at the end `keep` says.
+async fn kept(mut pipe: impl tokio::io::AsyncRead + Unpin, keep: Keep) -> Vec<u8> {
+    use tokio::io::AsyncReadExt;
+    let mut out = Vec::new();
+    let mut buffer = vec![0u8; 16 * 1024];
+    while let Ok(n @ 1..) = pipe.read(&mut buffer).await {
+        out.extend_from_slice(&buffer[..n]);
+        if out.len() > KEPT_BYTES {
+            match keep {
+                Keep::First => out.truncate(KEPT_BYTES),
+                Keep::Last => {
+                    out.drain(..out.len() - KEPT_BYTES);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// What to do about the usual ssh failures.
@@ -236,11 +276,14 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, 
                  chmod 755 .epuck-runtime.new; \
                  if ! v=$(./.epuck-runtime.new --version 2>&1); then rm -f .epuck-runtime.new; \
                  echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
+                 v=$(printf '%s\\n' \"$v\" | head -n 1); \
+                 case \"$v\" in 'epuck-runtime '*) ;; *) rm -f .epuck-runtime.new; \
+                 echo \"not an epuck-runtime (its --version says: $v); nothing changed\" >&2; exit 3;; esac; \
                  sync 2>/dev/null || true; mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
                 quote(&runtime.cksum)
             );
             let version = remote(robot, &script, Some((&runtime.bytes, "uploading the runtime")), board, i).await?;
-            notes.push(format!("runtime updated ({})", version.trim()));
+            notes.push(format!("runtime updated ({})", version.lines().next().unwrap_or("").trim()));
         }
         Some(_) => notes.push("runtime unchanged".into()),
         None if installed == "none" => {
@@ -586,5 +629,20 @@ mod tests {
             Row { robot: "b".into(), ok: false, text: "ssh: Connection refused".into() },
         ];
         assert_eq!(table(&rows), "robot    result\nepuck01  installed\nb        FAILED: ssh: Connection refused\n");
+        // Found by a hostile-input probe: a robot's megabytes of output made one row of them.
+        let long = [Row { robot: "b".into(), ok: false, text: "é".repeat(5000) }];
+        let row = table(&long).lines().nth(1).unwrap().to_string();
+        assert!(row.ends_with(" … (cut)") && row.chars().count() < ROW_CHARS + 30, "{row}");
+    }
+
+    #[test]
+    fn a_remote_step_keeps_the_start_of_its_output_and_the_end_of_its_errors() {
+        let output: Vec<u8> = (0..KEPT_BYTES * 3).map(|i| (i % 251) as u8).collect();
+        let runtime = tokio::runtime::Builder::new_current_thread().build().unwrap();
+        let first = runtime.block_on(kept(&output[..], Keep::First));
+        let last = runtime.block_on(kept(&output[..], Keep::Last));
+        assert_eq!(first, output[..KEPT_BYTES]);
+        assert_eq!(last, output[output.len() - KEPT_BYTES..]);
+        assert_eq!(runtime.block_on(kept(&b"short"[..], Keep::Last)), b"short");
     }
 }

@@ -148,6 +148,26 @@ struct Flags {
 }
 
 impl Flags {
+    /// Which of the flags a command may not take were given.
+    fn given(&self) -> [(&'static str, bool); 13] {
+        let board = &self.board;
+        [
+            ("--method", self.method.is_some()),
+            ("--backend", self.backend.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--duration", self.duration.is_some()),
+            ("--start-at", self.start_at_ms.is_some()),
+            ("--status", self.status.is_some()),
+            ("--steps", self.steps_log.is_some()),
+            ("--timeout", self.timeout.is_some()),
+            ("--id", board.id.is_some()),
+            ("--calibration", board.calibration.is_some()),
+            ("--serial", board.serial.is_some()),
+            ("--serial-wait", board.serial_wait.is_some()),
+            ("--i2c", board.i2c.is_some()),
+        ]
+    }
+
     fn read(parser: &mut lexopt::Parser) -> Result<Flags, Failure> {
         use lexopt::prelude::*;
         let mut f = Flags {
@@ -244,8 +264,29 @@ pub(crate) fn parse() -> Result<Invocation, Failure> {
     Ok(Invocation { verbosity, log_format, command: command(f)? })
 }
 
+/// Refuses a FILE or a flag (of the `given` ones) that the command `name` does not take: it
+/// would be ignored without a word, and `selftest --backend null` would still open the real
+/// board. `run` checks its flags against its back end itself.
+fn refuse_what_does_not_apply(name: &str, file: Option<&str>, given: &[(&str, bool)]) -> Result<(), Failure> {
+    let (takes_file, flags): (bool, &[&str]) = match name {
+        "verify" | "inspect" => (true, &["--method"]),
+        "selftest" => (false, &["--id", "--calibration", "--serial", "--serial-wait", "--i2c"]),
+        "stop-wheels" => (false, &["--serial", "--serial-wait"]),
+        "version" | "help" => (false, &[]),
+        _ => return Ok(()),
+    };
+    if let (false, Some(file)) = (takes_file, file) {
+        return Err(usage(format!("unexpected argument `{file}`: {name} takes no FILE")));
+    }
+    match given.iter().find(|(flag, on)| *on && !flags.contains(flag)) {
+        Some((flag, _)) => Err(usage(format!("{flag} does not apply to {name}"))),
+        None => Ok(()),
+    }
+}
+
 /// The command the words name, with the flags it takes.
 fn command(f: Flags) -> Result<Cmd, Failure> {
+    let given = f.given();
     let Flags { mut words, method, backend, seed, duration, start_at_ms, timeout, status, steps_log, board, .. } = f;
     if matches!(words.first().map(String::as_str), Some("help" | "version")) {
         words.truncate(1);
@@ -257,11 +298,7 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
         return Err(usage(format!("unexpected argument `{extra}`")));
     }
     let needs_file = |what: &str| file.clone().ok_or_else(|| usage(format!("{what} needs a controller FILE")));
-    if timeout.is_some() && name != "run" {
-        return Err(usage(format!(
-            "--timeout does not apply to {name}: it bounds `run --backend sim`'s wait for the simulator"
-        )));
-    }
+    refuse_what_does_not_apply(&name, file.as_deref(), &given)?;
     let command = match name.as_str() {
         "version" => Cmd::Version,
         "help" => Cmd::Help,

@@ -1,0 +1,100 @@
+//! Programs this one runs (Graphviz, an older gianduja for a benchmark), given a time limit, so
+//! that one that hangs is stopped instead of holding the command for ever.
+
+use std::io::{Read, Write};
+use std::process::{Command, ExitStatus, Stdio};
+use std::sync::mpsc::Receiver;
+use std::time::{Duration, Instant};
+
+/// What a program run to its end printed, and how it ended.
+#[derive(Debug)]
+pub struct Finished {
+    /// How it ended.
+    pub status: ExitStatus,
+    /// Its standard output.
+    pub stdout: Vec<u8>,
+    /// Its standard error.
+    pub stderr: Vec<u8>,
+}
+
+/// Why a program gave no [`Finished`].
+#[derive(Debug, thiserror::Error)]
+pub enum Unfinished {
+    /// It could not be started (`NotFound`: no such program).
+    #[error("cannot run it: {0}")]
+    Spawn(#[source] std::io::Error),
+    /// It ran past the limit, and was stopped.
+    #[error("it gave no answer in {} s: stopped", .0.as_secs_f64())]
+    TimedOut(Duration),
+    /// Waiting for it failed.
+    #[error("waiting for it failed: {0}")]
+    Wait(#[source] std::io::Error),
+}
+
+/// Runs `command` with `input` on its standard input, within `limit`. Both output pipes are
+/// drained beside the wait (neither side can fill one and stall), and a pipe that a child of the
+/// program keeps open after it ends is given up at the limit too.
+pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Result<Finished, Unfinished> {
+    let start = Instant::now();
+    let mut child = command
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(Unfinished::Spawn)?;
+    let mut stdin = child.stdin.take().expect("piped");
+    let input = input.to_vec();
+    // A program that does not read its input ends the write with a broken pipe: nothing to do.
+    std::thread::spawn(move || stdin.write_all(&input));
+    let stdout = drain(Box::new(child.stdout.take().expect("piped")));
+    let stderr = drain(Box::new(child.stderr.take().expect("piped")));
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) if start.elapsed() <= limit => std::thread::sleep(Duration::from_millis(5)),
+            waited => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(waited.map_or_else(Unfinished::Wait, |_| Unfinished::TimedOut(limit)));
+            }
+        }
+    };
+    // What is left of the limit, and at least a second for the pipes of a program that just ended.
+    let left = || limit.saturating_sub(start.elapsed()).max(Duration::from_secs(1));
+    let stdout = stdout.recv_timeout(left()).map_err(|_| Unfinished::TimedOut(limit))?;
+    let stderr = stderr.recv_timeout(left()).unwrap_or_default();
+    Ok(Finished { status, stdout, stderr })
+}
+
+/// Reads `pipe` to its end on a thread of its own; the bytes arrive on the receiver.
+fn drain(mut pipe: Box<dyn Read + Send>) -> Receiver<Vec<u8>> {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        let _ = pipe.read_to_end(&mut bytes);
+        let _ = sender.send(bytes);
+    });
+    receiver
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_program_is_heard_out_or_stopped_at_the_limit() {
+        let done =
+            run_within(Command::new("sh").args(["-c", "cat; echo err >&2; exit 3"]), b"in", Duration::from_secs(20))
+                .unwrap();
+        assert_eq!((done.status.code(), &done.stdout[..], &done.stderr[..]), (Some(3), &b"in"[..], &b"err\n"[..]));
+        let start = Instant::now();
+        let hung = run_within(Command::new("sleep").arg("30"), b"", Duration::from_millis(300));
+        assert!(matches!(hung, Err(Unfinished::TimedOut(_))), "{hung:?}");
+        // A child of the program holding its output open is given up too.
+        let held = run_within(Command::new("sh").args(["-c", "(sleep 5 &); echo hi"]), b"", Duration::from_millis(300));
+        assert!(matches!(held, Err(Unfinished::TimedOut(_))), "{held:?}");
+        assert!(start.elapsed() < Duration::from_secs(10));
+        let missing = run_within(&mut Command::new("/no/such/program"), b"", Duration::from_secs(1));
+        assert!(matches!(missing, Err(Unfinished::Spawn(ref e)) if e.kind() == std::io::ErrorKind::NotFound));
+    }
+}
