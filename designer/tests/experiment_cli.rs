@@ -243,7 +243,7 @@ fn tracked_runs_score_as_the_simulator_scored_them() {
     std::fs::write(&file, &csv[..csv.trim_end().rfind('\n').unwrap()]).unwrap();
     let out = gianduja(&["score-tracking", file.to_str().unwrap(), "--mission", "stop"]);
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && e.contains("step 1200 does not list every robot"), "{e}");
+    assert!(!out.status.success() && e.contains("step 1200 does not list robot "), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

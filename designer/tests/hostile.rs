@@ -120,6 +120,7 @@
 //! | `bench --compare` and `--distributions` waited for ever on an older binary that hangs; a failure without a message said "failed: " | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` (the bench's limit of a minute and two seconds per run: checked by hand) |
 //! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` |
 //! | `experiment --slurm` ignored `--only` and `--mpi` | [`options_a_command_would_ignore_are_refused`] |
+//! | `score-tracking` said a step "does not list every robot" without which (robots numbered from 1); `--import-real` did not name the manifest's line of an unreadable tracking file; the report's plan line counted the real runs as the plan's evaluations; a tick beyond any step was "no tick"; `replay --frames` removed old frames without a word | `experiment/tracking.rs::malformed_files_say_where`, `view/replay.rs::bad_traces_are_refused_naming_the_line` (the line, the plan line and the warning: checked by hand) |
 
 mod common;
 
@@ -586,20 +587,20 @@ fn item_09_robot_users_and_hosts_cannot_be_ssh_options() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `gianduja irace export` of Gianduja on `mission` into `scenario`, with `extra` options.
+fn irace_export(mission: &str, extra: &[&str], scenario: &Path) -> Output {
+    let mut args = vec!["irace", "export", "--method", "gianduja", "--mission", mission];
+    args.extend_from_slice(extra);
+    args.push(scenario.to_str().unwrap());
+    gianduja(&args)
+}
+
 #[test]
 fn item_10_names_that_would_inject_r_are_refused() {
     let dir = temp_dir("hostile-10");
     let name = dir.join("m\nsystem(\"touch pwned\")\n.toml");
     std::fs::write(&name, builtin("missions", "stop")).unwrap();
-    let out = gianduja(&[
-        "irace",
-        "export",
-        "--method",
-        "gianduja",
-        "--mission",
-        name.to_str().unwrap(),
-        dir.join("scenario").to_str().unwrap(),
-    ]);
+    let out = irace_export(name.to_str().unwrap(), &[], &dir.join("scenario"));
     refused(&out, "mission");
     assert!(!dir.join("scenario").join("scenario.txt").exists());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -1137,19 +1138,9 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
     let said = String::from_utf8_lossy(&out.stdout).to_string();
     let quoted = format!("-i '{}/q'\\''b $(id)/frame-*.png' run.mp4", dir.display());
     assert!(said.contains(&quoted), "{said}");
-    // irace stops at once on a budget below its first race's: so do we, before writing.
+    // irace stops at once on a budget below its minimum: so do we, before writing.
     let scenario = dir.join("scenario");
-    let out = gianduja(&[
-        "irace",
-        "export",
-        "--method",
-        "gianduja",
-        "--mission",
-        "stop",
-        "--budget",
-        "1",
-        scenario.to_str().unwrap(),
-    ]);
+    let out = irace_export("stop", &["--budget", "1"], &scenario);
     refused(&out, "budget 1 is too small: irace needs at least");
     assert!(!scenario.join("scenario.txt").exists());
     // A Graphviz that fails is not "not installed"; asked for by name, its failure is an error.

@@ -300,10 +300,9 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             .get(id)
             .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
         let mission = load_mission(&p.mission)?;
-        let steps = crate::experiment::tracking::read(
-            &crate::files::read_text(&file, crate::files::limit::DATA, "tracking file")?,
-            &file.display().to_string(),
-        )?;
+        let line = || format!("{}, line {}", manifest.display(), n + 1);
+        let text = crate::files::read_text(&file, crate::files::limit::DATA, "tracking file").with_context(line)?;
+        let steps = crate::experiment::tracking::read(&text, &file.display().to_string()).with_context(line)?;
         let start = match f[3] {
             "" => None,
             step => Some(step.parse().with_context(|| {

@@ -201,9 +201,12 @@ impl Report {
             bail!("{} has no finished designs yet (and no scores of the paper's designs)", dir.display());
         }
         let mut models: Vec<String> = plan.models.clone();
-        if results.iter().any(|r| r.scores.contains_key(super::REAL_MODEL)) {
+        let real = results.iter().any(|r| r.scores.contains_key(super::REAL_MODEL));
+        if real {
             models.push(super::REAL_MODEL.into());
         }
+        // Real runs are as many as were tracked, not the plan's evaluations.
+        let evaluated = plan.models.join(", ") + if real { "; and the runs of the real robots" } else { "" };
         let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
         let plan_line = format!(
             "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
@@ -213,7 +216,7 @@ impl Report {
             plan.budget,
             plan.seed,
             plan.evaluations,
-            models.join(", ")
+            evaluated
         );
         let runs = results
             .iter()

@@ -89,10 +89,21 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
             if row.is_empty() {
                 bail!("{origin}: step {} lists no robot (steps run from 1 without gaps)", s + 1);
             }
-            if row.len() != robots || row.iter().any(Option::is_none) {
-                bail!("{origin}: step {} does not list every robot, 0 to {}", s + 1, robots.saturating_sub(1));
-            }
-            Ok(row.into_iter().map(|p| p.expect("checked")).collect())
+            // Robots are numbered from 0; the highest id of step 1 says how many there are.
+            let missing = (0..robots).find(|&k| row.get(k).is_none_or(Option::is_none));
+            let extra = (robots..row.len()).find(|&k| row[k].is_some());
+            let (what, k) = match (missing, extra) {
+                (Some(k), _) => ("does not list", k),
+                (None, Some(k)) => ("lists", k),
+                (None, None) => return Ok(row.into_iter().map(|p| p.expect("checked")).collect()),
+            };
+            bail!(
+                "{origin}: step {} {what} robot {k}: ids start at 0 and the highest in step 1 is {}, so every step \
+                 lists each robot from 0 to {}",
+                s + 1,
+                robots - 1,
+                robots - 1
+            )
         })
         .collect()
 }
@@ -190,14 +201,19 @@ mod tests {
         let e = read("step,robot,x_m,y_m\n1,0,0.1,abc\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("t.csv, line 2") && e.contains("y_m `abc`"), "{e}");
         let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n1,1,0.1,0.2\n2,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();
-        assert!(e.contains("step 2 does not list every robot"), "{e}");
+        assert!(e.contains("step 2 does not list robot 1: ids start at 0 and the highest in step 1 is 1"), "{e}");
+        // Found by a hostile-input probe: robots numbered from 1 were told "0 to 2" only.
+        let e = read("step,robot,x_m,y_m\n1,1,0.1,0.2\n1,2,0.3,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("step 1 does not list robot 0: ids start at 0"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n2,0,0.1,0.2\n2,1,0.3,0.2\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("step 2 lists robot 1: ids start at 0 and the highest in step 1 is 0"), "{e}");
         let ok = read("# tracker v2\nstep,robot,x_m,y_m,heading_rad\n1,1,0.3,0.4,0\n1,0,0.1,0.2,0\n", "t.csv").unwrap();
         assert_eq!(ok, vec![vec![Vector2::new(0.1, 0.2), Vector2::new(0.3, 0.4)]]);
         // A spreadsheet's byte-order mark before the header is no part of it.
         let marked = read("\u{feff}step,robot,x_m,y_m\n1,0,0.1,0.2\n", "t.csv").unwrap();
         assert_eq!(marked, vec![vec![Vector2::new(0.1, 0.2)]]);
         let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n1,1,0.1,0.2\n2,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();
-        assert!(e.contains("every robot, 0 to 1"), "{e}");
+        assert!(e.contains("every step lists each robot from 0 to 1"), "{e}");
         // Regression: nothing or absurd ids are refused before any table is built.
         let e = read("step,robot,x_m,y_m\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("no positions"), "{e}");

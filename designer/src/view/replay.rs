@@ -71,6 +71,17 @@ pub struct Trace {
 /// The largest position (m) or heading (rad) a trace may hold: larger ones are not a run.
 const MAX_COORDINATE_M: f64 = 10_000.0;
 
+/// The tick of a trace's step `v`.
+fn tick_of(v: &Value) -> Result<u32> {
+    match &v["tick"] {
+        Value::Null => bail!("no tick"),
+        t => t
+            .as_u64()
+            .and_then(|t| u32::try_from(t).ok())
+            .with_context(|| format!("tick {t} is not a step number (a whole number below 2³²)")),
+    }
+}
+
 /// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors). Every
 /// step must follow the one before (tick + 1) with the same robots and the same beacon presence,
 /// so that a step's index and its tick agree in the page and in the frames, and the steps have as
@@ -137,8 +148,7 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
             Value::Array(_) => bail!("{}: the beacon is {}, not [x, y, byte]", at(), v["beacon"]),
             _ => None,
         };
-        let tick =
-            v["tick"].as_u64().and_then(|t| u32::try_from(t).ok()).with_context(|| format!("{}: no tick", at()))?;
+        let tick = tick_of(&v).with_context(at)?;
         steps.push(Step { tick, score: v["score"].as_f64().unwrap_or(f64::NAN), robots, beacon });
         line_of.push(n + 1);
     }
@@ -560,12 +570,17 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     trace.checked()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's).
+    let mut removed = 0;
     for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
         let path = entry?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
         if name.starts_with("frame-") && name.ends_with(".png") {
             std::fs::remove_file(&path).with_context(|| format!("cannot remove the old frame {}", path.display()))?;
+            removed += 1;
         }
+    }
+    if removed > 0 {
+        tracing::warn!("removed {removed} frame-*.png of an earlier replay from {}", dir.display());
     }
     let view = View::of(&trace.mission, SIZE);
     let floor_rgb = floor(&trace.mission, trace.case, view);
@@ -620,6 +635,9 @@ mod tests {
         assert!(format!("{e:#}").contains("t.jsonl, line 2: a robot is [0.1], not [x, y"), "{e:#}");
         let e = read(&format!("{h}\n{{\"tick\": 1, \"robots\": 3}}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("line 2: no \"robots\" array"), "{e:#}");
+        // Found by a hostile-input probe: a tick beyond any step was "no tick".
+        let e = read(&format!("{h}\n{{\"tick\": 999999999999, \"robots\": []}}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("line 2: tick 999999999999 is not a step number"), "{e:#}");
         let mut declared = header(1, case);
         declared["robots"] = serde_json::json!(20);
         let e =
