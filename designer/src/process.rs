@@ -23,8 +23,8 @@ pub enum Unfinished {
     /// It could not be started (`NotFound`: no such program).
     #[error("cannot run it: {0}")]
     Spawn(#[source] std::io::Error),
-    /// It ran past the limit, and was stopped.
-    #[error("it gave no answer in {} s: stopped", .0.as_secs_f64())]
+    /// It ran past the limit, or a program it started held its output open past it: stopped.
+    #[error("it had not finished in {} s: stopped", .0.as_secs_f64())]
     TimedOut(Duration),
     /// Waiting for it failed.
     #[error("waiting for it failed: {0}")]
@@ -53,6 +53,8 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
             Ok(Some(status)) => break status,
             Ok(None) if start.elapsed() <= limit => std::thread::sleep(Duration::from_millis(5)),
             waited => {
+                // What a wrapper script started goes too.
+                kill_descendants(child.id());
                 let _ = child.kill();
                 let _ = child.wait();
                 return Err(waited.map_or_else(Unfinished::Wait, |_| Unfinished::TimedOut(limit)));
@@ -64,6 +66,28 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
     let stdout = stdout.recv_timeout(left()).map_err(|_| Unfinished::TimedOut(limit))?;
     let stderr = stderr.recv_timeout(left()).unwrap_or_default();
     Ok(Finished { status, stdout, stderr })
+}
+
+/// Kills every process descended from process `pid` (not `pid` itself), as /proc lists them.
+pub fn kill_descendants(pid: u32) {
+    let Ok(entries) = std::fs::read_dir("/proc") else { return };
+    // (parent, child) of every process: the parent is the field after the name in `stat`, whose
+    // name may hold spaces and parentheses, so it is read after the last `)`.
+    let links: Vec<(u32, u32)> = entries
+        .filter_map(|e| {
+            let child: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+            let stat = std::fs::read_to_string(format!("/proc/{child}/stat")).ok()?;
+            let parent = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
+            Some((parent, child))
+        })
+        .collect();
+    let mut todo = vec![pid];
+    while let Some(parent) = todo.pop() {
+        for &(_, child) in links.iter().filter(|(p, _)| *p == parent) {
+            let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(child as i32), nix::sys::signal::Signal::SIGKILL);
+            todo.push(child);
+        }
+    }
 }
 
 /// Reads `pipe` to its end on a thread of its own; the bytes arrive on the receiver.
@@ -90,6 +114,12 @@ mod tests {
         let start = Instant::now();
         let hung = run_within(Command::new("sleep").arg("30"), b"", Duration::from_millis(300));
         assert!(matches!(hung, Err(Unfinished::TimedOut(_))), "{hung:?}");
+        // A wrapper script's own child is stopped with it (it held the output open before).
+        let wrapped = run_within(Command::new("sh").args(["-c", "sleep 31.25; true"]), b"", Duration::from_millis(300));
+        assert!(matches!(wrapped, Err(Unfinished::TimedOut(_))), "{wrapped:?}");
+        let commands =
+            std::fs::read_dir("/proc").unwrap().filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok());
+        assert!(!commands.into_iter().any(|c| c == b"sleep\x0031.25\x00"), "the wrapper's child outlived it");
         // A child of the program holding its output open is given up too.
         let held = run_within(Command::new("sh").args(["-c", "(sleep 5 &); echo hi"]), b"", Duration::from_millis(300));
         assert!(matches!(held, Err(Unfinished::TimedOut(_))), "{held:?}");

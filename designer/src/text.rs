@@ -27,6 +27,9 @@ pub fn printable_line(text: &str) -> String {
     escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
 }
 
+/// The longest a message of another program (a robot's, ARGoS3's) is shown on one line.
+pub const LINE_CHARS: usize = 400;
+
 /// `text` cut to its first `chars` characters, marked as cut, if it is longer: what a robot or
 /// another program says, shown on one line of a table or an error.
 pub fn shortened(text: &str, chars: usize) -> String {

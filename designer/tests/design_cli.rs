@@ -67,38 +67,63 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Starts a design of the paper's budget into `dir/name.gfsm` (`nohup` first, if `nohup`), and
+/// lets it run a moment.
+fn long_design(dir: &std::path::Path, name: &str, nohup: bool) -> std::process::Child {
+    let out = dir.join(format!("{name}.gfsm"));
+    let gianduja = env!("CARGO_BIN_EXE_gianduja");
+    let mut command = std::process::Command::new(if nohup { "nohup" } else { gianduja });
+    if nohup {
+        command.arg(gianduja);
+    }
+    let args = ["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"];
+    let child = command
+        .args(args)
+        .args(["-o", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    child
+}
+
+/// Waits up to a minute for `child` to end after `what`.
+fn ended(mut child: std::process::Child, what: &str) -> std::process::Output {
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("{what} did not end the design");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does() {
     use nix::sys::signal::{Signal, kill};
     use nix::unistd::Pid;
     // Slurm ends a preempted or timed-out task with SIGTERM; a closed terminal sends SIGHUP.
     let dir = temp_dir("design-signals");
+    let send = |child: &std::process::Child, signal| kill(Pid::from_raw(child.id() as i32), signal).unwrap();
     for signal in [Signal::SIGTERM, Signal::SIGHUP] {
-        let out = dir.join(format!("{signal}.gfsm"));
-        let args = ["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"];
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
-            .args(args)
-            .args(["-o", out.to_str().unwrap()])
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(1500));
-        kill(Pid::from_raw(child.id() as i32), signal).unwrap();
-        let start = std::time::Instant::now();
-        while child.try_wait().unwrap().is_none() {
-            if start.elapsed() > std::time::Duration::from_secs(60) {
-                child.kill().unwrap();
-                panic!("{signal} did not end the design");
-            }
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        let ended = child.wait_with_output().unwrap();
-        let said = String::from_utf8_lossy(&ended.stderr);
-        assert_eq!(ended.status.code(), Some(130), "{signal}: {said}");
+        let child = long_design(&dir, signal.as_str(), false);
+        send(&child, signal);
+        let out = ended(child, signal.as_str());
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{signal}: {said}");
         assert!(said.contains("continue with: gianduja design --resume"), "{signal}: {said}");
         assert!(dir.join(format!("{signal}.gfsm.checkpoint")).exists(), "{signal}: no checkpoint");
     }
+    // Under nohup, a hangup changes nothing; SIGTERM still stops it with its checkpoint.
+    let mut child = long_design(&dir, "nohup", true);
+    send(&child, Signal::SIGHUP);
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "a hangup ended a design under nohup");
+    send(&child, Signal::SIGTERM);
+    assert_eq!(ended(child, "SIGTERM under nohup").status.code(), Some(130));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

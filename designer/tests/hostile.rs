@@ -113,12 +113,12 @@
 //!
 //! | defect | test |
 //! |---|---|
-//! | SIGTERM (Slurm's preemption, time limit, `scancel`) and SIGHUP killed a design or an experiment without its checkpoint, leaving its lock | `design_cli.rs::a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does` |
+//! | SIGTERM (Slurm's preemption, time limit, `scancel`) and SIGHUP killed a design or an experiment without its checkpoint, leaving its lock (a SIGHUP ignored under `nohup` stays ignored) | `design_cli.rs::a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does` |
 //! | `epuck-runtime selftest` and `stop-wheels` ignored options and arguments they do not take (`selftest --backend null` opened the board) | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
 //! | `flash --runtime` installed any program (`/bin/ls`) or ran a text file as a script on the robot | `swarm_cli.rs::flash_start_status_stop_and_roll_back_three_robots` |
 //! | a robot printing without end filled this machine's memory and one row of the table | `fleet/swarm.rs::a_remote_step_keeps_the_start_of_its_output_and_the_end_of_its_errors`, `fleet/swarm.rs::tables_align_and_mark_failures` |
 //! | `bench --compare` and `--distributions` waited for ever on an older binary that hangs; a failure without a message said "failed: " | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` (the bench's limit of a minute and two seconds per run: checked by hand) |
-//! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` |
+//! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` (the reused number; the zombie's state is read, untested) |
 //! | `experiment --slurm` ignored `--only` and `--mpi` | [`options_a_command_would_ignore_are_refused`] |
 //! | `score-tracking` said a step "does not list every robot" without which (robots numbered from 1); `--import-real` did not name the manifest's line of an unreadable tracking file; the report's plan line counted the real runs as the plan's evaluations; a tick beyond any step was "no tick"; `replay --frames` removed old frames without a word | `experiment/tracking.rs::malformed_files_say_where`, `view/replay.rs::bad_traces_are_refused_naming_the_line` (the line, the plan line and the warning: checked by hand) |
 

@@ -2,7 +2,7 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -160,11 +160,7 @@ pub(super) fn run(a: Design) -> Result<()> {
     check_files(&request, &checkpoint)?;
     // Refuse bad requests before anything starts.
     let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
-    if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, Ordering::SeqCst)) {
-        tracing::warn!(
-            "Ctrl-C, SIGTERM or SIGHUP will end the design without a last checkpoint (the handler failed: {e})"
-        );
-    }
+    super::interrupt_on_signals(&INTERRUPT, "design");
     let ranks = mpi::start(a.mpi)?;
     if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {
         // Not rank 0: simulate what rank 0 asks, until it is done.

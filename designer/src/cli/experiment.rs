@@ -110,11 +110,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         layout.adopt(&plan)?;
         return write_slurm(&a, &plan, &root);
     }
-    if let Err(e) = ctrlc::set_handler(|| INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst)) {
-        tracing::warn!(
-            "Ctrl-C, SIGTERM or SIGHUP will end the experiment without a last checkpoint (the handler failed: {e})"
-        );
-    }
+    super::interrupt_on_signals(&INTERRUPT, "experiment");
     let mpi = super::mpi::start(a.mpi)?;
     let share = match (&mpi, a.only) {
         (Some(m), _) => experiment::Share::Rank { rank: m.rank(), ranks: m.ranks() },

@@ -100,6 +100,36 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// Makes Ctrl-C (SIGINT), SIGTERM (Slurm's preemption, time limit and `scancel`) and SIGHUP (a
+/// closed terminal) set `flag`, so that a long job saves its checkpoint and stops; `job` names it
+/// in the warning if that fails. A SIGHUP that is ignored (`nohup gianduja ...`) stays ignored.
+pub(super) fn interrupt_on_signals(flag: &'static std::sync::atomic::AtomicBool, job: &str) {
+    use signal_hook::consts::{SIGHUP, SIGTERM};
+    let set = || flag.store(true, std::sync::atomic::Ordering::SeqCst);
+    let mut signals = vec![SIGTERM];
+    if !hangup_ignored() {
+        signals.push(SIGHUP);
+    }
+    let installed = ctrlc::set_handler(set).map_err(|e| e.to_string()).and_then(|()| {
+        let mut caught = signal_hook::iterator::Signals::new(&signals).map_err(|e| e.to_string())?;
+        std::thread::spawn(move || caught.forever().for_each(|_| set()));
+        Ok(())
+    });
+    if let Err(e) = installed {
+        tracing::warn!(
+            "Ctrl-C, SIGTERM or SIGHUP will end the {job} without a last checkpoint (the handler failed: {e})"
+        );
+    }
+}
+
+/// Whether this process ignores SIGHUP (as `nohup` starts it), from /proc/self/status.
+fn hangup_ignored() -> bool {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let ignored = status.lines().find_map(|l| l.strip_prefix("SigIgn:")).map(str::trim);
+    // Signal n is bit n − 1; SIGHUP is signal 1.
+    ignored.and_then(|mask| u64::from_str_radix(mask, 16).ok()).is_some_and(|mask| mask & 1 != 0)
+}
+
 /// `gianduja ... | head` closes our stdout early, and `println!` then panics. End quietly
 /// instead, as command-line tools do (status 141, as if killed by SIGPIPE).
 fn quiet_on_closed_pipe() {

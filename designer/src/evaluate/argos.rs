@@ -211,28 +211,6 @@ pub struct Printed {
     pub case: Option<String>,
 }
 
-/// Kills every process descended from process `pid` (not `pid` itself), as /proc lists them.
-fn kill_descendants(pid: u32) {
-    let Ok(entries) = std::fs::read_dir("/proc") else { return };
-    // (parent, child) of every process: the parent is the field after the name in `stat`, whose
-    // name may hold spaces and parentheses, so it is read after the last `)`.
-    let links: Vec<(u32, u32)> = entries
-        .filter_map(|e| {
-            let child: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
-            let stat = std::fs::read_to_string(format!("/proc/{child}/stat")).ok()?;
-            let parent = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
-            Some((parent, child))
-        })
-        .collect();
-    let mut todo = vec![pid];
-    while let Some(parent) = todo.pop() {
-        for &(_, child) in links.iter().filter(|(p, _)| *p == parent) {
-            let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(child as i32), nix::sys::signal::Signal::SIGKILL);
-            todo.push(child);
-        }
-    }
-}
-
 /// Reads the output of a run of `mission`.
 pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
     let scores: Vec<&str> = stdout.lines().filter_map(|l| l.trim().strip_prefix("Score ")).collect();
@@ -370,7 +348,7 @@ fn one_run(
         if start.elapsed() > timeout {
             // What a wrapper script started goes too (the run stays in our process group, so
             // that Ctrl-C at the terminal reaches it as well).
-            kill_descendants(child.id());
+            crate::process::kill_descendants(child.id());
             let _ = child.kill();
             let _ = child.wait();
             bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64());
@@ -385,7 +363,7 @@ fn one_run(
             "ARGoS3 run with seed {seed} failed ({status}): {}",
             crate::text::shortened(
                 &crate::text::printable_line(&tail.iter().rev().take(3).rev().copied().collect::<Vec<_>>().join(" | ")),
-                400
+                crate::text::LINE_CHARS
             )
         );
     }

@@ -616,7 +616,10 @@ impl DesignLock {
         let path = dir.join("lock");
         let host = hal::host::hostname().unwrap_or_default().trim().to_string();
         // The start time tells this process from a later one given the same number.
-        let started = process_state("self").flatten().map_or(String::new(), |t| format!(" {t}"));
+        let started = match process_state("self") {
+            Process::Started(ticks) => format!(" {ticks}"),
+            _ => String::new(),
+        };
         let me = format!("{} {host}{started}\n", std::process::id());
         for _ in 0..3 {
             match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
@@ -654,30 +657,44 @@ impl Drop for DesignLock {
     }
 }
 
-/// What /proc says of process `pid` of this host: `None` where there is no /proc to ask, else
-/// whether it runs (not a zombie: killed, not yet reaped) and when it started (in clock ticks
-/// since boot: two processes given the same number one after the other differ in it).
-fn process_state(pid: &str) -> Option<Option<u64>> {
+/// What /proc says of a process of this host.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Process {
+    /// Nothing to ask, or not allowed to (no /proc, or one that hides others' processes).
+    Unknown,
+    /// No such process, or one killed and not yet reaped (a zombie).
+    Gone,
+    /// It runs, started at this many clock ticks after boot: two processes given the same
+    /// number one after the other differ in it.
+    Started(u64),
+}
+
+/// What /proc says of process `pid` (a number, or `self`).
+fn process_state(pid: &str) -> Process {
     let proc = Path::new("/proc");
     if !proc.join("self").exists() {
-        return None;
+        return Process::Unknown;
     }
-    let Ok(stat) = std::fs::read_to_string(proc.join(pid).join("stat")) else { return Some(None) };
+    let stat = match std::fs::read_to_string(proc.join(pid).join("stat")) {
+        Ok(stat) => stat,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Process::Gone,
+        Err(_) => return Process::Unknown,
+    };
     // The fields after the command's name, `(...)`: the state first, the start time 20th.
     let fields: Vec<&str> = stat.rsplit_once(')').map_or(vec![], |(_, rest)| rest.split_whitespace().collect());
     if matches!(fields.first(), Some(&"Z" | &"X")) {
-        return Some(None);
+        return Process::Gone;
     }
-    Some(Some(fields.get(19).and_then(|t| t.parse().ok()).unwrap_or(0)))
+    fields.get(19).and_then(|t| t.parse().ok()).map_or(Process::Unknown, Process::Started)
 }
 
 /// Whether the process that wrote a lock of this host, `pid` started at `started` (when the
 /// lock says), still runs: always true where /proc cannot tell.
 fn process_alive(pid: u32, started: Option<u64>) -> bool {
     match process_state(&pid.to_string()) {
-        None => true,
-        Some(None) => false,
-        Some(Some(now)) => started.is_none_or(|s| s == now),
+        Process::Unknown => true,
+        Process::Gone => false,
+        Process::Started(now) => started.is_none_or(|s| s == now),
     }
 }
 
@@ -770,8 +787,8 @@ mod tests {
             drop(lock);
         }
         // A claim with this process's number but another start time is of a process gone since
-        // (its number given again to this one), as is one of a zombie; with its own, it holds.
-        let started = process_state("self").flatten().expect("this process's start time");
+        // (its number given again to this one); with its own, it holds.
+        let Process::Started(started) = process_state("self") else { panic!("no start time of this process") };
         let me = std::process::id();
         std::fs::write(dir.join("lock"), format!("{me} {host} {}\n", started + 1)).unwrap();
         drop(DesignLock::take(&dir).unwrap().expect("taken over from a process of the same number"));

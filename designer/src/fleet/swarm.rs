@@ -81,15 +81,12 @@ pub struct Row {
     pub text: String,
 }
 
-/// The longest text of a row, in characters: what a robot says is cut there.
-const ROW_CHARS: usize = 400;
-
 /// Prints the rows as an aligned table.
 pub fn table(rows: &[Row]) -> String {
     let width = rows.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
     let mut out = format!("{:width$}  result\n", "robot");
     for r in rows {
-        let text = crate::text::shortened(&r.text, ROW_CHARS);
+        let text = crate::text::shortened(&r.text, crate::text::LINE_CHARS);
         out.push_str(&format!("{:width$}  {}{text}\n", r.robot, if r.ok { "" } else { "FAILED: " }));
     }
     out
@@ -632,7 +629,7 @@ mod tests {
         // Found by a hostile-input probe: a robot's megabytes of output made one row of them.
         let long = [Row { robot: "b".into(), ok: false, text: "é".repeat(5000) }];
         let row = table(&long).lines().nth(1).unwrap().to_string();
-        assert!(row.ends_with(" … (cut)") && row.chars().count() < ROW_CHARS + 30, "{row}");
+        assert!(row.ends_with(" … (cut)") && row.chars().count() < crate::text::LINE_CHARS + 30, "{row}");
     }
 
     #[test]

@@ -150,21 +150,35 @@ struct Flags {
 impl Flags {
     /// Which of the flags a command may not take were given.
     fn given(&self) -> [(&'static str, bool); 13] {
-        let board = &self.board;
+        // Every field named, so that a flag added later cannot be left out of the list.
+        let Flags {
+            verbosity: _,
+            log_format: _,
+            words: _,
+            method,
+            backend,
+            seed,
+            duration,
+            start_at_ms,
+            timeout,
+            status,
+            steps_log,
+            board: BoardArgs { id, calibration, serial, serial_wait, i2c },
+        } = self;
         [
-            ("--method", self.method.is_some()),
-            ("--backend", self.backend.is_some()),
-            ("--seed", self.seed.is_some()),
-            ("--duration", self.duration.is_some()),
-            ("--start-at", self.start_at_ms.is_some()),
-            ("--status", self.status.is_some()),
-            ("--steps", self.steps_log.is_some()),
-            ("--timeout", self.timeout.is_some()),
-            ("--id", board.id.is_some()),
-            ("--calibration", board.calibration.is_some()),
-            ("--serial", board.serial.is_some()),
-            ("--serial-wait", board.serial_wait.is_some()),
-            ("--i2c", board.i2c.is_some()),
+            ("--method", method.is_some()),
+            ("--backend", backend.is_some()),
+            ("--seed", seed.is_some()),
+            ("--duration", duration.is_some()),
+            ("--start-at", start_at_ms.is_some()),
+            ("--status", status.is_some()),
+            ("--steps", steps_log.is_some()),
+            ("--timeout", timeout.is_some()),
+            ("--id", id.is_some()),
+            ("--calibration", calibration.is_some()),
+            ("--serial", serial.is_some()),
+            ("--serial-wait", serial_wait.is_some()),
+            ("--i2c", i2c.is_some()),
         ]
     }
 
@@ -266,13 +280,14 @@ pub(crate) fn parse() -> Result<Invocation, Failure> {
 
 /// Refuses a FILE or a flag (of the `given` ones) that the command `name` does not take: it
 /// would be ignored without a word, and `selftest --backend null` would still open the real
-/// board. `run` checks its flags against its back end itself.
+/// board. `run` checks its flags against its back end itself; `help` and `version` take none
+/// but are given whatever else the line holds.
 fn refuse_what_does_not_apply(name: &str, file: Option<&str>, given: &[(&str, bool)]) -> Result<(), Failure> {
     let (takes_file, flags): (bool, &[&str]) = match name {
         "verify" | "inspect" => (true, &["--method"]),
         "selftest" => (false, &["--id", "--calibration", "--serial", "--serial-wait", "--i2c"]),
         "stop-wheels" => (false, &["--serial", "--serial-wait"]),
-        "version" | "help" => (false, &[]),
+        // Help is given whatever else the line holds.
         _ => return Ok(()),
     };
     if let (false, Some(file)) = (takes_file, file) {
