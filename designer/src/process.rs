@@ -53,7 +53,10 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
             Ok(Some(status)) => break status,
             Ok(None) if start.elapsed() <= limit => std::thread::sleep(Duration::from_millis(5)),
             waited => {
-                // What a wrapper script started goes too.
+                // What a wrapper script started goes too: stopped first, it forks no more while
+                // its children are looked for.
+                let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+                let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGSTOP);
                 kill_descendants(child.id());
                 let _ = child.kill();
                 let _ = child.wait();
@@ -117,13 +120,21 @@ mod tests {
         // A wrapper script's own child is stopped with it (it held the output open before).
         let wrapped = run_within(Command::new("sh").args(["-c", "sleep 31.25; true"]), b"", Duration::from_millis(300));
         assert!(matches!(wrapped, Err(Unfinished::TimedOut(_))), "{wrapped:?}");
-        let commands =
-            std::fs::read_dir("/proc").unwrap().filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok());
-        assert!(!commands.into_iter().any(|c| c == b"sleep\x0031.25\x00"), "the wrapper's child outlived it");
+        // Killed, it leaves /proc once the kernel has ended it: give it a few seconds.
+        let running = || {
+            let mut commands =
+                std::fs::read_dir("/proc").unwrap().filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok());
+            commands.any(|c| c == b"sleep\x0031.25\x00")
+        };
+        let killed = Instant::now();
+        while running() && killed.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(!running(), "the wrapper's child outlived it");
         // A child of the program holding its output open is given up too.
         let held = run_within(Command::new("sh").args(["-c", "(sleep 5 &); echo hi"]), b"", Duration::from_millis(300));
         assert!(matches!(held, Err(Unfinished::TimedOut(_))), "{held:?}");
-        assert!(start.elapsed() < Duration::from_secs(10));
+        assert!(start.elapsed() < Duration::from_secs(15));
         let missing = run_within(&mut Command::new("/no/such/program"), b"", Duration::from_secs(1));
         assert!(matches!(missing, Err(Unfinished::Spawn(ref e)) if e.kind() == std::io::ErrorKind::NotFound));
     }
