@@ -9,7 +9,7 @@
 //! compare with our `MISSION@argos` variants.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -320,43 +320,23 @@ fn one_run(
     std::fs::create_dir_all(scratch).with_context(|| format!("cannot create {}", scratch.display()))?;
     let seed = argos_seed(run_seed);
     let start = Instant::now();
-    let mut child = Command::new(binary)
-        .args(arguments(file, seed, method, tokens)?)
-        .current_dir(scratch)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .with_context(|| format!("cannot start {}", binary.display()))?;
-    // Read both pipes while waiting, so that a chatty run cannot fill one and stall.
-    let mut stdout = child.stdout.take().expect("piped");
-    let mut stderr = child.stderr.take().expect("piped");
-    let out = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = std::io::Read::read_to_string(&mut stdout, &mut s);
-        s
-    });
-    let err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = std::io::Read::read_to_string(&mut stderr, &mut s);
-        s
-    });
-    let status = loop {
-        if let Some(status) = child.try_wait()? {
-            break status;
+    let mut command = Command::new(binary);
+    command.args(arguments(file, seed, method, tokens)?).current_dir(scratch);
+    // Past the limit, what a wrapper script started goes too (the run stays in our process
+    // group, so that Ctrl-C at the terminal reaches it as well).
+    let done = match crate::process::run_within(&mut command, b"", timeout) {
+        Ok(done) => done,
+        Err(crate::process::Unfinished::TimedOut(_)) => {
+            bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64())
         }
-        if start.elapsed() > timeout {
-            // What a wrapper script started goes too (the run stays in our process group, so
-            // that Ctrl-C at the terminal reaches it as well).
-            crate::process::kill_descendants(child.id());
-            let _ = child.kill();
-            let _ = child.wait();
-            bail!("ARGoS3 run with seed {seed} took longer than {:.0} s: stopped", timeout.as_secs_f64());
+        Err(crate::process::Unfinished::Spawn(e)) => {
+            return Err(e).with_context(|| format!("cannot start {}", binary.display()));
         }
-        std::thread::sleep(Duration::from_millis(5));
+        Err(e) => return Err(e).context("ARGoS3"),
     };
     let wall = start.elapsed();
-    let (stdout, stderr) = (out.join().unwrap_or_default(), err.join().unwrap_or_default());
+    let status = done.status;
+    let (stdout, stderr) = (String::from_utf8_lossy(&done.stdout), String::from_utf8_lossy(&done.stderr));
     if !status.success() {
         let tail: Vec<&str> = stderr.lines().chain(stdout.lines()).filter(|l| !l.trim().is_empty()).collect();
         bail!(

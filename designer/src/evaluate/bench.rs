@@ -197,7 +197,7 @@ fn run_older(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::p
 fn how_it_failed(out: &crate::process::Finished) -> String {
     let said = String::from_utf8_lossy(&out.stderr);
     let last = said.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
-    let last = crate::text::printable_line(last.trim());
+    let last = crate::text::shortened(&crate::text::printable_line(last.trim()), crate::text::LINE_CHARS);
     if last.is_empty() { format!("({})", out.status) } else { format!("({}): {last}", out.status) }
 }
 

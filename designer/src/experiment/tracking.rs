@@ -97,12 +97,10 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
                 (None, Some(k)) => ("lists", k),
                 (None, None) => return Ok(row.into_iter().map(|p| p.expect("checked")).collect()),
             };
+            let (step, last) = (s + 1, robots - 1);
             bail!(
-                "{origin}: step {} {what} robot {k}: ids start at 0 and the highest in step 1 is {}, so every step \
-                 lists each robot from 0 to {}",
-                s + 1,
-                robots - 1,
-                robots - 1
+                "{origin}: step {step} {what} robot {k}: ids start at 0 and the highest in step 1 is {last}, so every \
+                 step lists each robot from 0 to {last}"
             )
         })
         .collect()
