@@ -446,6 +446,12 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     std::fs::copy(designs.join("0000-stop-chocolate-0/result.json"), copy.join("result.json")).unwrap();
     refused(&gianduja(&["report", root.to_str().unwrap()]), "both hold the result of design 0");
     std::fs::remove_dir_all(&copy).unwrap();
+    // A design's directory renamed by hand: its result was found, its controller was not.
+    let (own, renamed) = (designs.join("0000-stop-chocolate-0"), designs.join("0000-renamed"));
+    std::fs::rename(&own, &renamed).unwrap();
+    let e = stderr(&gianduja(&["report", root.to_str().unwrap()]));
+    assert!(e.contains("0000-renamed/result.json holds the result of design 0") && e.contains("move it back"), "{e}");
+    std::fs::rename(&renamed, &own).unwrap();
     std::fs::remove_file(designs.join("0001-stop-chocolate-1/controller.gfsm")).unwrap();
     let out = gianduja(&["report", root.to_str().unwrap()]);
     succeeded(&out);

@@ -45,7 +45,7 @@ pub(super) struct Experiment {
     #[arg(long, conflicts_with_all = ["only", "mpi"])]
     slurm: bool,
     /// With --slurm: cores per task.
-    #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::count)]
+    #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::cores)]
     cpus_per_task: usize,
 }
 
@@ -82,8 +82,16 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     if a.robot_schedule {
         layout.adopt(&plan)?;
         let path = root.join("robot-schedule.csv");
-        write_atomic(&path, experiment::robot_schedule(&plan, &layout)?.as_bytes())?;
-        println!("wrote {} ({} runs in random order)", path.display(), plan.designs().len());
+        let schedule = experiment::robot_schedule(&plan, &layout);
+        write_atomic(&path, schedule.csv.as_bytes())?;
+        println!("wrote {} ({} runs in random order)", path.display(), schedule.runs);
+        if schedule.undesigned > 0 {
+            tracing::warn!(
+                "{} of the {} controllers it lists are not designed yet (no result.json): run the experiment before the robots",
+                schedule.undesigned,
+                schedule.runs
+            );
+        }
         return Ok(());
     }
     if let Some(dir) = &a.import_real {

@@ -28,7 +28,7 @@ pub(super) enum Irace {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Target runs at once (irace's `parallel`).
-        #[arg(long, default_value_t = 1, value_parser = super::values::count)]
+        #[arg(long, default_value_t = 1, value_parser = super::values::cores)]
         parallel: usize,
         /// How many instances (simulation seeds) to list.
         #[arg(long, default_value_t = 2000, value_parser = super::values::count)]

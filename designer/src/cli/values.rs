@@ -43,7 +43,13 @@ pub(super) fn some_threads(text: &str) -> Result<usize, String> {
     whole(text, MAX_THREADS).map(|n| n as usize)
 }
 
-/// A positive count of at most a million (rounds, instances, frames, parallel jobs...).
+/// A number of cores or of jobs at once, as `--threads` (a cluster's task or irace's
+/// `parallel`): 1 to 4096.
+pub(super) fn cores(text: &str) -> Result<usize, String> {
+    some_threads(text)
+}
+
+/// A positive count of at most a million (rounds, instances, frames...).
 pub(super) fn count(text: &str) -> Result<usize, String> {
     whole(text, 1_000_000).map(|n| n as usize)
 }
@@ -95,6 +101,9 @@ mod tests {
         assert!(some_threads("0").unwrap_err().contains("from 1 to 4096"));
         assert_eq!(threads("0"), Ok(0));
         assert!(threads("100000").is_err());
+        // `--parallel` and `--cpus-per-task` (left from the seventh probe: 100000 was taken).
+        assert!(cores("100000").unwrap_err().contains("from 1 to 4096"));
+        assert_eq!(cores("16"), Ok(16));
         for bad in ["nan", "inf", "-1", "0", "1e300"] {
             assert!(timeout(bad).is_err(), "{bad}");
         }

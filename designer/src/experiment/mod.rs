@@ -95,10 +95,14 @@ pub const MAX_BUDGET: u64 = 1_000_000_000;
 impl Planned {
     /// The design's directory name: `0007-stop-gianduja-3`.
     pub fn directory(&self) -> String {
-        let mission =
-            Path::new(&self.mission).file_stem().map_or(self.mission.clone(), |s| s.to_string_lossy().into_owned());
-        format!("{:04}-{}-{}-{}", self.id, mission.replace('@', "-"), self.method.name(), self.index)
+        design_directory(self.id, &self.mission, self.method, self.index)
     }
+}
+
+/// The directory name of design `id`, the `index`th of `method` on `mission`.
+fn design_directory(id: usize, mission: &str, method: Method, index: u32) -> String {
+    let stem = Path::new(mission).file_stem().map_or(mission.to_string(), |s| s.to_string_lossy().into_owned());
+    format!("{id:04}-{}-{}-{index}", stem.replace('@', "-"), method.name())
 }
 
 /// A design's result file.
@@ -307,6 +311,19 @@ impl Layout {
                 );
             }
             out.push(result);
+        }
+        // The report reads each controller from its design's own directory.
+        for result in &out {
+            let path = &seen[&result.id];
+            let own = design_directory(result.id, &result.mission, result.method, result.index);
+            if path.parent().and_then(Path::file_name).is_none_or(|name| *name != *own) {
+                bail!(
+                    "{} holds the result of design {}, whose directory is {}: move it back there",
+                    path.display(),
+                    result.id,
+                    dir.join(&own).display()
+                );
+            }
         }
         Ok(out)
     }
@@ -752,18 +769,31 @@ fn run_design(
     Ok(())
 }
 
-/// The randomized list of real-robot runs: one per designed controller of the plan, in a random
-/// order fixed by the plan's seed. CSV: `order,design,method,mission,run,controller`.
-pub fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<String> {
+/// The randomized list of real-robot runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotSchedule {
+    /// CSV: `order,design,method,mission,run,controller`.
+    pub csv: String,
+    /// Runs listed.
+    pub runs: usize,
+    /// Designs of the plan without a result yet: their controller is listed where it will be.
+    pub undesigned: usize,
+}
+
+/// The randomized list of real-robot runs: one per design of the plan, in a random order fixed
+/// by the plan's seed (so that it can be written before the designs end, and is the same after).
+pub fn robot_schedule(plan: &Plan, layout: &Layout) -> RobotSchedule {
     let mut designs = plan.designs();
     let mut rng = generator(derive_seed(plan.seed, 1 << 41));
     rng.shuffle(&mut designs);
-    let mut out = String::from("order,design,method,mission,run,controller\n");
+    let mut csv = String::from("order,design,method,mission,run,controller\n");
     for (order, p) in designs.iter().enumerate() {
-        let controller = layout.design_dir(p).join("controller.gfsm");
-        out.push_str(&format!("{order},{},{},{},0,{}\n", p.id, p.method, p.mission, controller.display()));
+        let controller = layout.design_dir(p).join("controller.gfsm").display().to_string();
+        let (mission, controller) = (report::csv_field(&p.mission), report::csv_field(&controller));
+        csv.push_str(&format!("{order},{},{},{mission},0,{controller}\n", p.id, p.method));
     }
-    Ok(out)
+    let undesigned = designs.iter().filter(|p| !layout.result(p).is_file()).count();
+    RobotSchedule { csv, runs: designs.len(), undesigned }
 }
 
 #[cfg(test)]
@@ -800,5 +830,24 @@ mod tests {
         let held = DesignLock::take(&dir).unwrap().err().expect("held elsewhere");
         assert!(held.contains("process 12 on some-other-host") && held.contains("remove"), "{held}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_robot_schedule_counts_what_is_not_designed_and_quotes_its_paths() {
+        let text = "name = \"p\"\nmethods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 3\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n";
+        let plan = Plan::parse(text, "test").unwrap();
+        let root = std::env::temp_dir().join(format!("gianduja-schedule-{},\"x\"", std::process::id()));
+        let layout = Layout { root: root.clone() };
+        let schedule = robot_schedule(&plan, &layout);
+        assert_eq!((schedule.runs, schedule.undesigned), (3, 3));
+        let rows: Vec<&str> = schedule.csv.lines().skip(1).collect();
+        assert_eq!(rows.len(), 3);
+        assert!(rows.iter().all(|r| r.ends_with("controller.gfsm\"") && r.contains(",\"\"x\"\"/designs/")), "{rows:?}");
+        let done = &plan.designs()[1];
+        std::fs::create_dir_all(layout.design_dir(done)).unwrap();
+        std::fs::write(layout.result(done), "{}").unwrap();
+        assert_eq!(robot_schedule(&plan, &layout).undesigned, 2, "a result file counts as designed");
+        assert_eq!(robot_schedule(&plan, &layout).csv, schedule.csv, "the same order before and after");
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

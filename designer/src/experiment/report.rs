@@ -749,7 +749,7 @@ fn csv(report: &Report) -> String {
 
 /// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
 /// break (a mission's path may).
-fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+pub(crate) fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
     if text.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", text.replace('"', "\"\"")).into()
     } else {
