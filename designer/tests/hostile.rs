@@ -121,6 +121,14 @@
 //! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` (the reused number; the zombie's state is read, untested) |
 //! | `experiment --slurm` ignored `--only` and `--mpi` | [`options_a_command_would_ignore_are_refused`] |
 //! | `score-tracking` said a step "does not list every robot" without which (robots numbered from 1); `--import-real` did not name the manifest's line of an unreadable tracking file; the report's plan line counted the real runs as the plan's evaluations; a tick beyond any step was "no tick"; `replay --frames` removed old frames without a word | `experiment/tracking.rs::malformed_files_say_where`, `view/replay.rs::bad_traces_are_refused_naming_the_line` (the line, the plan line and the warning: checked by hand) |
+//!
+//! Left from the seventh probe, fixed in a later session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | `irace export --parallel 100000` and `experiment --slurm --cpus-per-task 100000` were taken | `cli/values.rs::absurd_numbers_are_refused_when_read` |
+//! | `--robot-schedule` listed controllers not designed yet without a word; its paths went raw into the CSV | `experiment/mod.rs::a_robot_schedule_counts_what_is_not_designed_and_quotes_its_paths` |
+//! | a design directory renamed by hand: `report` found its result and missed its controller | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
 
 mod common;
 
