@@ -81,6 +81,26 @@ pub fn input_names(method: Method) -> Vec<String> {
     names
 }
 
+/// Most outputs (EvoCom3: 2 wheels, 3 bits), as lanes.
+const MAX_OUTPUTS: usize = 8;
+
+/// The weighted sums of all outputs at once: `columns` holds, input by input, the weight of each
+/// of `L` outputs (zeros past the real ones). Each lane adds its products in input order from
+/// −0.0, as `Iterator::sum` does along a row, so every sum is bit for bit the row's; the lanes
+/// only let the processor add several outputs in one instruction.
+#[inline(always)]
+fn sums<const L: usize>(columns: &[f64], x: &[f64]) -> [f64; MAX_OUTPUTS] {
+    let mut acc = [-0.0; L];
+    for (column, &v) in columns.chunks_exact(L).zip(x) {
+        for (a, &w) in acc.iter_mut().zip(column) {
+            *a += w * v;
+        }
+    }
+    let mut out = [0.0; MAX_OUTPUTS];
+    out[..L].copy_from_slice(&acc);
+    out
+}
+
 /// A network ready to run.
 #[derive(Debug, Clone)]
 pub struct NetworkExecutor {
@@ -88,16 +108,30 @@ pub struct NetworkExecutor {
     bits: usize,
     inputs: usize,
     axes: [Vec2; 4],
+    /// The weights input by input, [`lanes`](Self::lanes) outputs each (see [`sums`]).
+    columns: Vec<f64>,
+    /// Outputs rounded up to 4 or 8.
+    lanes: usize,
 }
 
 impl NetworkExecutor {
     /// Prepares `network` (already valid for `method`).
     pub fn new(method: Method, network: Network) -> NetworkExecutor {
+        let (inputs, outputs) = (method.network_inputs(), method.network_outputs());
+        let lanes = if outputs <= 4 { 4 } else { MAX_OUTPUTS };
+        let mut columns = vec![0.0; inputs * lanes];
+        for (k, column) in columns.chunks_exact_mut(lanes).enumerate() {
+            for (o, w) in column[..outputs].iter_mut().enumerate() {
+                *w = network.weights[o * inputs + k];
+            }
+        }
         NetworkExecutor {
             network,
             bits: usize::from(method.message_bits()),
-            inputs: method.network_inputs(),
+            inputs,
             axes: projection_axes(),
+            columns,
+            lanes,
         }
     }
 
@@ -143,18 +177,23 @@ impl NetworkExecutor {
         debug_assert_eq!(k, self.inputs);
     }
 
+    /// The weighted sums of the outputs for inputs `x` (the first `outputs` lanes).
+    fn sums(&self, x: &[f64]) -> [f64; MAX_OUTPUTS] {
+        match self.lanes {
+            4 => sums::<4>(&self.columns, x),
+            _ => sums::<MAX_OUTPUTS>(&self.columns, x),
+        }
+    }
+
     /// One control step: the wheels and the message id to broadcast.
     pub fn step(&self, readings: &Readings, p: &Perception) -> (Wheels, u8) {
         let mut x = [0.0; MAX_INPUTS];
         self.fill_inputs(readings, p, &mut x);
         let x = &x[..self.inputs];
-        let sum = |o: usize| -> f64 {
-            let row = &self.network.weights[o * self.inputs..(o + 1) * self.inputs];
-            row.iter().zip(x).map(|(w, v)| w * v).sum()
-        };
+        let sum = self.sums(x);
         let speed = |s: f64| (2.0 * (1.0 / (1.0 + (-s).exp())) - 1.0) * MAX_SPEED_CM_S;
-        let wheels = Wheels { left_cm_s: speed(sum(0)), right_cm_s: speed(sum(1)) };
-        let h = (0..self.bits).filter(|&bit| above_half(sum(2 + bit))).fold(0u8, |h, bit| h | (1 << bit));
+        let wheels = Wheels { left_cm_s: speed(sum[0]), right_cm_s: speed(sum[1]) };
+        let h = (0..self.bits).filter(|&bit| above_half(sum[2 + bit])).fold(0u8, |h, bit| h | (1 << bit));
         (wheels, h)
     }
 }
@@ -176,6 +215,37 @@ mod tests {
         }
         for s in values {
             assert_eq!(above_half(s), sigmoid(s), "{s:e}");
+        }
+    }
+
+    #[test]
+    fn the_outputs_sums_are_each_rows_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            // Some exact zeros and negative weights, so that signed zeros are met too.
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            if u < 0.1 { 0.0 } else { (u - 0.5) * 7.0 }
+        };
+        for method in [Method::EvoCom, Method::EvoCom2, Method::EvoCom3] {
+            let (inputs, outputs) = (method.network_inputs(), method.network_outputs());
+            for _ in 0..200 {
+                let mut net = Network::zeros(method);
+                net.weights.iter_mut().for_each(|w| *w = next());
+                let x: Vec<f64> = (0..inputs).map(|_| next().abs() / 3.5).collect();
+                let sum = NetworkExecutor::new(method, net.clone()).sums(&x);
+                for (o, row) in net.weights.chunks_exact(inputs).enumerate() {
+                    let expected: f64 = row.iter().zip(&x).map(|(w, v)| w * v).sum();
+                    assert_eq!(sum[o].to_bits(), expected.to_bits(), "{method} output {o}");
+                }
+                assert_eq!(net.weights.len(), inputs * outputs);
+            }
+            // All products −0.0: the sum is −0.0 both ways.
+            let mut net = Network::zeros(method);
+            net.weights.iter_mut().for_each(|w| *w = -1.0);
+            let sum = NetworkExecutor::new(method, net).sums(&vec![0.0; inputs]);
+            let expected: f64 = vec![-1.0; inputs].iter().map(|w| w * 0.0).sum();
+            assert_eq!(sum[0].to_bits(), expected.to_bits(), "{method}");
         }
     }
 
