@@ -15,6 +15,7 @@
 //! - [`view`]: looking at controllers and runs: diagrams, traces, replays.
 //! - [`fleet`]: real robots: the robots file; flashing, starting and stopping a swarm over ssh.
 //! - [`files`]: reading controller files of any form, bounded reads, atomic writes.
+//! - [`lock`]: one process at a time on a design (of an experiment, or a single output).
 //! - [`text`]: text for a terminal or a shell: made printable, quoted.
 //! - [`process`]: programs this one runs (Graphviz, an older build), within a time limit.
 //! - [`cli`]: the `gianduja` commands, one file per subcommand.
@@ -24,6 +25,7 @@ pub mod evaluate;
 pub mod experiment;
 pub mod files;
 pub mod fleet;
+pub mod lock;
 pub mod optimise;
 pub mod process;
 pub mod text;

@@ -156,11 +156,14 @@ const EXPLORER: &str = "--nstates 1 --s0 0 --rwm0 5 --brd0 0";
 
 /// Waits for `child` at most `limit`, killing it and failing the test if it is still running.
 fn wait_limited(mut child: Child, limit: Duration, what: &str) -> Output {
-    let mut stdout = child.stdout.take().unwrap();
+    // Stdout may be a file or a device instead of a pipe.
+    let stdout = child.stdout.take();
     let mut stderr = child.stderr.take().unwrap();
     let out = std::thread::spawn(move || {
         let mut b = Vec::new();
-        let _ = stdout.read_to_end(&mut b);
+        if let Some(mut stdout) = stdout {
+            let _ = stdout.read_to_end(&mut b);
+        }
         b
     });
     let err = std::thread::spawn(move || {
@@ -461,10 +464,35 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     assert!(e.contains("0000-renamed/result.json holds the result of design 0") && e.contains("move it back"), "{e}");
     std::fs::rename(&renamed, &own).unwrap();
     std::fs::remove_file(designs.join("0001-stop-chocolate-1/controller.gfsm")).unwrap();
+    // Found by the eighth probe: a controller of another method swapped in was shown as the design's.
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/golden/evocom2-v1.gfsm");
+    let swapped = designs.join("0000-stop-chocolate-0/controller.gfsm");
+    std::fs::copy(&golden, &swapped).unwrap();
     let out = gianduja(&["report", root.to_str().unwrap()]);
     succeeded(&out);
     let e = stderr(&out);
     assert!(e.contains("0001-stop-chocolate-1/controller.gfsm") && e.contains("leaves design 1 out"), "{e}");
+    assert!(e.contains("its method is evocom2, design 0's is chocolate") && e.contains("leaves design 0 out"), "{e}");
+    // Found by the eighth probe: a figure that could not be written was "Is a directory" after
+    // results.csv and other figures were; an earlier report's figures stayed beside the new.
+    let figures = root.join("figures");
+    std::fs::remove_file(root.join("results.csv")).unwrap();
+    std::fs::remove_file(figures.join("boxplot-stop.png")).unwrap();
+    std::fs::create_dir(figures.join("boxplot-stop.png")).unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "figures/boxplot-stop.png is a directory");
+    assert!(!root.join("results.csv").exists(), "written before the refusal");
+    std::fs::remove_dir(figures.join("boxplot-stop.png")).unwrap();
+    std::fs::write(figures.join("controller-0099.svg"), "<svg/>").unwrap();
+    std::fs::write(figures.join("notes.txt"), "mine").unwrap();
+    succeeded(&gianduja(&["report", root.to_str().unwrap()]));
+    assert!(!figures.join("controller-0099.svg").exists(), "a figure of no design of this report");
+    assert!(figures.join("notes.txt").exists() && figures.join("boxplot-stop.png").is_file());
+    let left: Vec<String> = std::fs::read_dir(&figures)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
     // A figures "directory" that is a file, and a directory that does not exist, are named.
     std::fs::remove_dir_all(root.join("figures")).unwrap();
     std::fs::write(root.join("figures"), "").unwrap();
@@ -1198,5 +1226,69 @@ fn options_a_command_would_ignore_are_refused() {
         assert!(stderr(&ran).contains("cannot be used with"), "{}", stderr(&ran));
     }
     assert!(!out.join("slurm").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs `gianduja args` with its standard output on `/dev/full` (a full disk), within [`LIMIT`].
+fn gianduja_to_full_disk(args: &[&str]) -> Output {
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let child = Command::new(gianduja_bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(full)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_limited(child, LIMIT, &format!("gianduja {} > /dev/full", args.join(" ")))
+}
+
+#[test]
+fn the_eighth_probe_stdout_logs_locks_and_marks() {
+    let dir = temp_dir("hostile-eighth");
+    let controller = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/golden/chocolate-v1.gfsm");
+    let controller = controller.to_str().unwrap();
+    // A standard output that cannot be written was a panic (status 101); help was status 0.
+    for args in [
+        vec!["controller", "show", controller],
+        vec!["evaluate", controller, "--mission", "stop", "--runs", "1", "--threads", "1"],
+        vec!["--help"],
+    ] {
+        refused(&gianduja_to_full_disk(&args), "cannot write to standard output: No space left on device");
+    }
+    // A design log that cannot be written was given up without a word.
+    let out = dir.join("logged.gfsm");
+    let logged = gianduja(&[
+        "design",
+        "--mission",
+        "stop",
+        "--method",
+        "chocolate",
+        "--optimizer",
+        "random",
+        "--budget",
+        "20",
+        "--threads",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+        "--log",
+        "/dev/full",
+    ]);
+    succeeded(&logged);
+    assert!(stderr(&logged).contains("the design log /dev/full could not be written"), "{}", stderr(&logged));
+    // Two designs of one output ran at once, over each other's checkpoint and log.
+    let held = dir.join("held.gfsm");
+    let host = hal::host::hostname().unwrap_or_default().trim().to_string();
+    std::fs::write(dir.join("held.gfsm.checkpoint.lock"), format!("{} {host}\n", std::process::id())).unwrap();
+    let design = ["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "--threads", "1", "-o"];
+    let mut args = design.to_vec();
+    args.push(held.to_str().unwrap());
+    refused(&gianduja(&args), "is being run by process");
+    assert!(!held.exists() && !dir.join("held.gfsm.log").exists(), "the refused design wrote something");
+    // A byte-order mark hid an `.automode` file's method line.
+    let marked = write(&dir, "marked.automode", "\u{feff}# method: chocolate\r\n--nstates 1 --s0 1\r\n");
+    let shown = gianduja(&["controller", "show", &marked]);
+    succeeded(&shown);
+    assert!(!stderr(&shown).contains('\u{feff}'), "{}", stderr(&shown));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -133,7 +133,9 @@ pub fn decode(
         Form::Binary => binary::decode(bytes)?,
         Form::Text => text::parse(text()?)?,
         Form::AutoMoDe => {
+            // An editor on some systems begins a text file with a byte-order mark.
             let text = text()?;
+            let text = text.strip_prefix('\u{feff}').unwrap_or(text);
             let mut named: Option<(usize, Method)> = None;
             let mut string = String::new();
             for (i, line) in text.lines().enumerate() {

@@ -242,3 +242,17 @@ fn text_version_zero_is_refused() {
     let e = text::parse(&zero).unwrap_err().to_string();
     assert!(e.contains("version 0 is not a valid version"), "{e}");
 }
+
+#[test]
+fn an_automode_file_may_begin_with_a_byte_order_mark() {
+    // Found by the eighth probe: the mark was read as part of the first token, so the file's
+    // `# method:` line, or its `--nstates`, went unseen.
+    let file = "\u{feff}# method: chocolate\r\n--nstates 1 --s0 1\r\n";
+    let decoded = fsm_format::decode(fsm_format::Form::AutoMoDe, file.as_bytes(), None, Default::default()).unwrap();
+    assert_eq!(decoded.controller.method, Method::Chocolate);
+    assert!(decoded.warnings.is_empty(), "{:?}", decoded.warnings);
+    let bare = "\u{feff}--nstates 1 --s0 1";
+    let decoded =
+        fsm_format::decode(fsm_format::Form::AutoMoDe, bare.as_bytes(), Some(Method::Chocolate), Default::default());
+    assert!(decoded.is_ok_and(|d| d.warnings.is_empty()));
+}

@@ -166,6 +166,13 @@ pub(super) fn run(a: Design) -> Result<()> {
         // Not rank 0: simulate what rank 0 asks, until it is done.
         return worker.serve(local);
     }
+    // Two designs of one output would write over each other's checkpoint and log.
+    let mut lock_path = checkpoint.clone().into_os_string();
+    lock_path.push(".lock");
+    let lock = match crate::lock::DesignLock::take(Path::new(&lock_path))? {
+        Ok(lock) => lock,
+        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", request.output.display()),
+    };
     if !resume && checkpoint.exists() {
         bail!(
             "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
@@ -199,6 +206,7 @@ pub(super) fn run(a: Design) -> Result<()> {
                     "continue with: gianduja design --resume {}",
                     crate::text::shell_word(&i.checkpoint.to_string_lossy())
                 );
+                drop(lock);
                 std::process::exit(130);
             }
             return Err(e).context("design failed");

@@ -71,8 +71,17 @@ enum Command {
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
-    quiet_on_closed_pipe();
-    let cli = Cli::parse();
+    stdout_failures_end_plainly();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and the version go to stdout, usage errors to stderr: either may fail.
+            return match e.print().and_then(|()| std::io::Write::flush(&mut std::io::stdout())) {
+                Ok(()) => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+                Err(why) => unwritable_stdout(&why.to_string()),
+            };
+        }
+    };
     logging::init(cli.verbose, cli.quiet, cli.log_format);
     let result = match cli.command {
         Command::Design(d) => design::run(d),
@@ -89,6 +98,8 @@ pub fn main() -> ExitCode {
         Command::Swarm(s) => swarm::swarm(s),
         Command::Irace(i) => irace::run(i),
     };
+    // What `print!` left in the buffer: its write error would otherwise be lost at exit.
+    let result = result.and_then(|()| std::io::Write::flush(&mut std::io::stdout()).map_err(Into::into));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -130,9 +141,17 @@ fn hangup_ignored() -> bool {
     ignored.and_then(|mask| u64::from_str_radix(mask, 16).ok()).is_some_and(|mask| mask & 1 != 0)
 }
 
+/// Says that standard output cannot be written (a full disk, `> /dev/full`), as an error.
+fn unwritable_stdout(why: &str) -> ExitCode {
+    eprintln!("gianduja: error: cannot write to standard output: {why}");
+    ExitCode::FAILURE
+}
+
 /// `gianduja ... | head` closes our stdout early, and `println!` then panics. End quietly
-/// instead, as command-line tools do (status 141, as if killed by SIGPIPE).
-fn quiet_on_closed_pipe() {
+/// instead, as command-line tools do (status 141, as if killed by SIGPIPE). Any other failure
+/// to write stdout (a full disk) ends the command where the panic would have, with a message
+/// and status 1.
+fn stdout_failures_end_plainly() {
     let default = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         let message = info
@@ -141,8 +160,12 @@ fn quiet_on_closed_pipe() {
             .map(String::as_str)
             .or_else(|| info.payload().downcast_ref::<&str>().copied())
             .unwrap_or("");
-        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
-            std::process::exit(141);
+        if let Some(why) = message.strip_prefix("failed printing to stdout") {
+            if why.contains("Broken pipe") {
+                std::process::exit(141);
+            }
+            unwritable_stdout(why.trim_start_matches([':', ' ']));
+            std::process::exit(1);
         }
         default(info);
     }));

@@ -1,7 +1,6 @@
 //! The paper's figures: boxplots per mission and Friedman average-rank plots, as SVG and PNG,
 //! with a bundled font (DejaVu Sans) so a fresh machine renders the same text.
 
-use std::path::Path;
 use std::sync::OnceLock;
 
 use anyhow::{Result, anyhow, bail};
@@ -289,37 +288,49 @@ fn score_label(y: f64, span: f64) -> String {
 const BOX_SIZE: (u32, u32) = (1000, 600);
 const RANK_SIZE: (u32, u32) = (900, 420);
 
-/// Writes a boxplot as `base.svg` and `base.png`; returns the SVG text.
-pub fn boxplot(base: &Path, title: &str, groups: &[Group]) -> Result<String> {
+/// A figure drawn in memory, as SVG text and as PNG bytes, for the caller to write (all of a
+/// report's files are checked before any is written).
+#[derive(Debug, Clone)]
+pub struct Drawn {
+    /// The SVG document.
+    pub svg: String,
+    /// The PNG file.
+    pub png: Vec<u8>,
+}
+
+/// A boxplot of `groups`.
+pub fn boxplot(title: &str, groups: &[Group]) -> Result<Drawn> {
     register_font()?;
     let mut svg = String::new();
     draw_boxplot(&SVGBackend::with_string(&mut svg, BOX_SIZE).into_drawing_area(), title, groups)?;
-    write_png(base, BOX_SIZE, |area| draw_boxplot(area, title, groups))?;
-    crate::files::write_atomic(&base.with_extension("svg"), svg.as_bytes())?;
-    Ok(svg)
+    let png = png(BOX_SIZE, |area| draw_boxplot(area, title, groups))?;
+    Ok(Drawn { svg, png })
 }
 
-/// Writes an average-rank plot as `base.svg` and `base.png`; returns the SVG text.
-pub fn rank_plot(base: &Path, title: &str, rows: &[RankRow], methods: usize) -> Result<String> {
+/// An average-rank plot of `rows`.
+pub fn rank_plot(title: &str, rows: &[RankRow], methods: usize) -> Result<Drawn> {
     register_font()?;
     let mut svg = String::new();
     draw_ranks(&SVGBackend::with_string(&mut svg, RANK_SIZE).into_drawing_area(), title, rows, methods)?;
-    write_png(base, RANK_SIZE, |area| draw_ranks(area, title, rows, methods))?;
-    crate::files::write_atomic(&base.with_extension("svg"), svg.as_bytes())?;
-    Ok(svg)
+    let png = png(RANK_SIZE, |area| draw_ranks(area, title, rows, methods))?;
+    Ok(Drawn { svg, png })
 }
 
-fn write_png(
-    base: &Path,
-    size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
-) -> Result<()> {
-    let png = base.with_extension("png");
-    let tmp = base.with_extension("png.tmp.png");
+/// `draw` on a bitmap of `size`, encoded as PNG.
+fn png(size: (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>) -> Result<Vec<u8>> {
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    draw(&BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area())?;
+    png_bytes(&rgb, size)
+}
+
+/// RGB pixels, `size.0` by `size.1`, row by row, as a PNG file.
+pub(crate) fn png_bytes(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
     {
-        let backend = BitMapBackend::new(&tmp, size);
-        draw(&backend.into_drawing_area())?;
+        let mut encoder = png::Encoder::new(&mut out, size.0, size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.write_header()?.write_image_data(rgb)?;
     }
-    std::fs::rename(&tmp, &png)?;
-    Ok(())
+    Ok(out)
 }

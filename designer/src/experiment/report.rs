@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use fsm_format::{Method, automode};
 
 use crate::experiment::paper::PaperScores;
-use crate::experiment::plots::{BoxKind, Group, RankRow, boxplot, rank_plot};
+use crate::experiment::plots::{self, BoxKind, Group, RankRow, boxplot, rank_plot};
 use crate::experiment::stats::{Summary, friedman, rank_sum, subsample_power};
 use crate::experiment::{DesignResult, Layout};
 use crate::files::write_atomic;
@@ -488,7 +488,15 @@ fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[D
             let p = planned.get(r.id)?;
             let path = layout.design_dir(p).join(&r.controller);
             let read = std::fs::read(&path).map_err(anyhow::Error::from);
-            let controller = match read.and_then(|bytes| Ok(fsm_format::binary::decode(&bytes)?)) {
+            let decoded = read.and_then(|bytes| Ok(fsm_format::binary::decode(&bytes)?));
+            // A controller of another method is not the one this design made (a file swapped in).
+            let controller = match decoded.and_then(|c| {
+                if c.method == r.method {
+                    Ok(c)
+                } else {
+                    Err(anyhow::anyhow!("its method is {}, design {}'s is {}", c.method, r.id, r.method))
+                }
+            }) {
                 Ok(c) => c,
                 Err(e) => {
                     tracing::warn!("{}: {e}; the report leaves design {} out of its controllers", path.display(), r.id);
@@ -506,7 +514,8 @@ fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[D
         .collect()
 }
 
-/// The figures of a report, drawn: SVG text for the HTML, files (SVG and PNG) beside it.
+/// The figures of a report, drawn: SVG text for the HTML, and the files (SVG and PNG) to write
+/// in `figures/`.
 struct Figures {
     /// One boxplot per mission section.
     boxplots: Vec<String>,
@@ -514,23 +523,22 @@ struct Figures {
     ranks: Vec<Option<String>>,
     /// One diagram per design section.
     diagrams: Vec<String>,
-    files: Vec<PathBuf>,
+    /// File names in `figures/` and their contents.
+    files: Vec<(String, Vec<u8>)>,
 }
 
 impl Figures {
-    fn draw(report: &Report, dir: &Path) -> Result<Figures> {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the figures' directory {}", dir.display()))?;
+    fn draw(report: &Report) -> Result<Figures> {
         let mut files = Vec::new();
-        let mut both = |base: &Path| {
-            files.push(base.with_extension("svg"));
-            files.push(base.with_extension("png"));
+        let mut both = |stem: String, drawn: plots::Drawn| {
+            files.push((format!("{stem}.svg"), drawn.svg.clone().into_bytes()));
+            files.push((format!("{stem}.png"), drawn.png));
+            drawn.svg
         };
         let mut boxplots = Vec::new();
         for section in &report.missions {
-            let base = dir.join(format!("boxplot-{}", file_stem(&section.mission)));
-            boxplots.push(boxplot(&base, &section.mission, &section.groups)?);
-            both(&base);
+            let drawn = boxplot(&section.mission, &section.groups)?;
+            boxplots.push(both(format!("boxplot-{}", file_stem(&section.mission)), drawn));
         }
         let mut ranks = Vec::new();
         for a in &report.aggregates {
@@ -544,21 +552,25 @@ impl Figures {
                 .zip(&r.ranks)
                 .map(|(m, &rank)| (m.paper_name().to_string(), rank, r.half_width))
                 .collect();
-            let base = dir.join(format!("friedman-{}", file_stem(&a.model)));
             let title = format!("Friedman, {} ({} blocks)", a.model, r.blocks);
-            ranks.push(Some(rank_plot(&base, &title, &rows, r.methods.len())?));
-            both(&base);
+            let drawn = rank_plot(&title, &rows, r.methods.len())?;
+            ranks.push(Some(both(format!("friedman-{}", file_stem(&a.model)), drawn)));
         }
         let mut diagrams = Vec::new();
         for d in &report.designs {
             let svg = diagram::svg_with_ids(&d.controller, &format!("arrow-{}", d.id));
-            let file = dir.join(format!("controller-{:04}.svg", d.id));
-            write_atomic(&file, svg.as_bytes())?;
-            files.push(file);
+            files.push((format!("controller-{:04}.svg", d.id), svg.clone().into_bytes()));
             diagrams.push(svg);
         }
         Ok(Figures { boxplots, ranks, diagrams, files })
     }
+}
+
+/// Whether `name` in `figures/` is one of the kinds a report writes (the others are left alone).
+fn is_report_figure(name: &str) -> bool {
+    let drawn = ["boxplot-", "friedman-"].iter().any(|p| name.starts_with(p))
+        && (name.ends_with(".svg") || name.ends_with(".png"));
+    drawn || (name.starts_with("controller-") && name.ends_with(".svg"))
 }
 
 fn markdown_table(md: &mut String, t: &Table) {
@@ -762,27 +774,45 @@ pub(crate) fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
 pub fn report(dir: &Path) -> Result<Written> {
     let report = Report::build(dir)?;
     let (csv_path, md_path, html_path) = (dir.join("results.csv"), dir.join("report.md"), dir.join("report.html"));
-    // All checked before any is written: a report that fails leaves the last one whole.
-    crate::files::check_outputs(
-        &[],
-        &[("results.csv", &csv_path), ("report.md", &md_path), ("report.html", &html_path)],
-    )?;
-    let figures = dir.join("figures");
-    if figures.exists() && !figures.is_dir() {
-        anyhow::bail!("cannot create the figures' directory {}: a file of that name is there", figures.display());
+    let figures_dir = dir.join("figures");
+    if figures_dir.exists() && !figures_dir.is_dir() {
+        bail!("cannot create the figures' directory {}: a file of that name is there", figures_dir.display());
     }
+    let figures = Figures::draw(&report)?;
+    let figure_paths: Vec<PathBuf> = figures.files.iter().map(|(name, _)| figures_dir.join(name)).collect();
+    // All checked before any is written: a report that fails leaves the last one whole.
+    let mut outputs = vec![("results.csv", csv_path.as_path()), ("report.md", &md_path), ("report.html", &html_path)];
+    if figures_dir.is_dir() {
+        outputs.extend(figure_paths.iter().map(|p| ("figure", p.as_path())));
+    }
+    crate::files::check_outputs(&[], &outputs)?;
+    std::fs::create_dir_all(&figures_dir)
+        .with_context(|| format!("cannot create the figures' directory {}", figures_dir.display()))?;
     write_atomic(&csv_path, csv(&report).as_bytes())?;
-    let figures = Figures::draw(&report, &figures)?;
+    for (path, (_, bytes)) in figure_paths.iter().zip(&figures.files) {
+        write_atomic(path, bytes)?;
+    }
+    remove_stale_figures(&figures_dir, &figures);
     let md = markdown(&report);
     write_atomic(&md_path, md.as_bytes())?;
     write_atomic(&html_path, html(&report, &md, &figures).as_bytes())?;
-    Ok(Written {
-        markdown: md_path,
-        html: html_path,
-        csv: csv_path,
-        figures: figures.files,
-        designs: report.finished.0,
-    })
+    Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })
+}
+
+/// Removes the figures of an earlier report that this one did not draw (a design whose result
+/// was removed since, a test no longer possible), so that `figures/` shows this report only.
+fn remove_stale_figures(dir: &Path, figures: &Figures) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let drawn = figures.files.iter().any(|(n, _)| *n == name);
+        if !drawn && is_report_figure(&name) && entry.path().is_file() {
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => tracing::info!("removed {}: this report has no such figure", entry.path().display()),
+                Err(e) => tracing::warn!("could not remove the old figure {}: {e}", entry.path().display()),
+            }
+        }
+    }
 }
 
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`

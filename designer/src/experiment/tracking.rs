@@ -35,7 +35,9 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     {
         bail!("{origin}: header must be `step,robot,x_m,y_m` or `step,robot,x_m,y_m,heading_rad`, found `{header}`");
     }
-    let mut steps: Vec<Vec<Option<Vector2<f64>>>> = Vec::new();
+    // Each step's robots as listed, with their lines: as large as the file, whatever ids it
+    // gives (a table indexed by id would grow with the largest id on every step).
+    let mut steps: Vec<Vec<(usize, Vector2<f64>, usize)>> = Vec::new();
     for (n, line) in lines {
         let at = || format!("{origin}, line {}", n + 1);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -70,18 +72,19 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         if steps.len() < step {
             steps.resize(step, Vec::new());
         }
-        let row = &mut steps[step - 1];
-        if row.len() <= robot {
-            row.resize(robot + 1, None);
-        }
-        if row[robot].replace(p).is_some() {
-            bail!("{}: robot {robot} appears twice in step {step}", at());
-        }
+        steps[step - 1].push((robot, p, n + 1));
     }
     if steps.is_empty() {
         bail!("{origin}: the tracking file has a header but no positions");
     }
-    let robots = steps.first().map_or(0, Vec::len);
+    for (s, row) in steps.iter_mut().enumerate() {
+        row.sort_by_key(|&(robot, _, line)| (robot, line));
+        if let Some(w) = row.windows(2).find(|w| w[0].0 == w[1].0) {
+            bail!("{origin}, line {}: robot {} appears twice in step {}", w[1].2, w[1].0, s + 1);
+        }
+    }
+    // Robots are numbered from 0; the highest id of step 1 says how many there are.
+    let robots = steps[0].last().map_or(0, |&(robot, _, _)| robot + 1);
     steps
         .into_iter()
         .enumerate()
@@ -89,13 +92,14 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
             if row.is_empty() {
                 bail!("{origin}: step {} lists no robot (steps run from 1 without gaps)", s + 1);
             }
-            // Robots are numbered from 0; the highest id of step 1 says how many there are.
-            let missing = (0..robots).find(|&k| row.get(k).is_none_or(Option::is_none));
-            let extra = (robots..row.len()).find(|&k| row[k].is_some());
-            let (what, k) = match (missing, extra) {
-                (Some(k), _) => ("does not list", k),
-                (None, Some(k)) => ("lists", k),
-                (None, None) => return Ok(row.into_iter().map(|p| p.expect("checked")).collect()),
+            // Sorted and without repeats: places 0 to `gap` − 1 hold robots 0 to `gap` − 1.
+            let gap = row.iter().enumerate().position(|(k, &(robot, _, _))| robot != k).unwrap_or(row.len());
+            let (what, k) = if gap < robots {
+                ("does not list", gap)
+            } else if row.len() > robots {
+                ("lists", row[robots].0)
+            } else {
+                return Ok(row.into_iter().map(|(_, p, _)| p).collect());
             };
             let (step, last) = (s + 1, robots - 1);
             bail!(
@@ -229,6 +233,18 @@ mod tests {
             let e = read(text, "t.csv").unwrap_err().to_string();
             assert!(e.contains(needle), "{e}");
         }
+        let e = read("step,robot,x_m,y_m\n1,0,0,0\n1,1,0,0\n1,0,0,0\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 4: robot 0 appears twice in step 1"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,0,0,0\n1,1,0,0\n2,5,0,0\n2,1,0,0\n2,3,0,0\n2,0,0,0\n", "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("step 2 lists robot 3"), "the smallest extra id: {e}");
+        // Found by the eighth probe: robot 255 on each of 864,000 steps took 5 GB before this
+        // error; the table is now as large as the file.
+        let mut amplified = String::from("step,robot,x_m,y_m\n");
+        (1..=200_000).for_each(|s| amplified.push_str(&format!("{s},255,0,0\n")));
+        let e = read(&amplified, "t.csv").unwrap_err().to_string();
+        assert!(e.contains("step 1 does not list robot 0"), "{e}");
     }
 
     #[test]

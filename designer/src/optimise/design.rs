@@ -519,20 +519,30 @@ impl Scorer for Runner<'_> {
 }
 
 /// Writes the JSON Lines log, truncated at the start of a (re)run.
-struct Log(Option<std::fs::File>);
+/// The design's log (`--log`), if any: one JSON object per line. A log that cannot be written
+/// (a full disk) is given up with a warning naming it; the design goes on.
+struct Log(Option<(std::fs::File, PathBuf)>);
 
 impl Log {
     fn open(path: Option<&Path>) -> Result<Log> {
         Ok(Log(match path {
-            Some(p) => Some(std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))?),
+            Some(p) => Some((
+                std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))?,
+                p.to_path_buf(),
+            )),
             None => None,
         }))
     }
 
     fn line(&mut self, value: serde_json::Value) {
-        if let Some(f) = &mut self.0 {
-            let _ = writeln!(f, "{value}");
-            let _ = f.flush();
+        if let Some((f, path)) = &mut self.0
+            && let Err(e) = writeln!(f, "{value}").and_then(|()| f.flush())
+        {
+            tracing::warn!(
+                "the design log {} could not be written ({e}); the design goes on without it",
+                path.display()
+            );
+            self.0 = None;
         }
     }
 }

@@ -22,7 +22,7 @@ use serde_json::Value;
 use sim_hal::Mission;
 use sim_hal::mission::Variant;
 
-use crate::experiment::plots::register_font;
+use crate::experiment::plots::{png_bytes, register_font};
 use crate::view::trace::TRACE_VERSION;
 
 /// One robot in one step.
@@ -316,17 +316,6 @@ pub fn floor(mission: &Mission, case: usize, view: View) -> Vec<u8> {
     rgb
 }
 
-fn png_bytes(rgb: &[u8], size: u32) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
-    {
-        let mut encoder = png::Encoder::new(&mut out, size, size);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.write_header()?.write_image_data(rgb)?;
-    }
-    Ok(out)
-}
-
 fn base64(bytes: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
@@ -483,7 +472,7 @@ impl PageData {
                 .iter()
                 .map(|s| Some((s.score * 10.0).round() / 10.0).filter(|v| v.is_finite()))
                 .collect(),
-            floor: base64(&png_bytes(&floor(&trace.mission, trace.case, view), SIZE)?),
+            floor: base64(&png_bytes(&floor(&trace.mission, trace.case, view), (SIZE, SIZE))?),
         })
     }
 }
