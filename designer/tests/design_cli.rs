@@ -234,6 +234,8 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     // began, not into the directory it was resumed from.
     std::fs::write(&mission, stop).unwrap();
     std::fs::create_dir_all(dir.join("other")).unwrap();
+    let copy = dir.join("other/copy.checkpoint");
+    std::fs::copy(&checkpoint, &copy).unwrap();
     let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
         .current_dir(dir.join("other"))
         .args(["design", "--resume", "../c.gfsm.checkpoint"])
@@ -241,5 +243,17 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         .unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(out.exists() && !dir.join("other/c.gfsm").exists() && !checkpoint.exists());
+    // Found by the eighth probe: a copy of the checkpoint, resumed, wrote over the finished
+    // design's controller and log. It is refused; with -o it writes there, the same design.
+    let designed = std::fs::read(&out).unwrap();
+    let again = gianduja(&["design", "--resume", copy.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && e.contains("is already written") && e.contains("give -o"), "{e}");
+    let elsewhere = dir.join("other/again.gfsm");
+    let again = gianduja(&["design", "--resume", copy.to_str().unwrap(), "-o", elsewhere.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(std::fs::read(&elsewhere).unwrap(), designed, "the same design, written elsewhere");
+    assert_eq!(std::fs::read(&out).unwrap(), designed, "the first one untouched");
+    assert!(dir.join("other/again.gfsm.log").is_file() && !copy.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

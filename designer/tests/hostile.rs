@@ -129,6 +129,19 @@
 //! | `irace export --parallel 100000` and `experiment --slurm --cpus-per-task 100000` were taken | `cli/values.rs::absurd_numbers_are_refused_when_read` |
 //! | `--robot-schedule` listed controllers not designed yet without a word; its paths went raw into the CSV | `experiment/mod.rs::a_robot_schedule_counts_what_is_not_designed_and_quotes_its_paths` |
 //! | a design directory renamed by hand: `report` found its result and missed its controller | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
+//!
+//! The eighth probe (2026-12-24: controller files, reports, tracking files, resuming):
+//!
+//! | defect | test |
+//! |---|---|
+//! | two `design` runs of one output ran at once, over each other's checkpoint and log | [`the_eighth_probe_stdout_logs_locks_and_marks`], `lock.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` |
+//! | a standard output that cannot be written (`> /dev/full`) panicked; `--help` then exited 0 | [`the_eighth_probe_stdout_logs_locks_and_marks`] |
+//! | `report`: a figure that could not be written was "Is a directory" after other files were written, leaving a temporary file; an earlier report's figures stayed; a controller of another method swapped in was shown as the design's | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
+//! | a tracking file naming robot 255 on every step took 400 times its size in memory before its error | `experiment/tracking.rs::malformed_files_say_where` |
+//! | `design --log /dev/full` lost the log without a word | [`the_eighth_probe_stdout_logs_locks_and_marks`] |
+//! | a copied checkpoint, resumed, wrote over the finished design's controller; a moved one could not be resumed (`-o` refused with `--resume`) | `design_cli.rs::a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint` |
+//! | a byte-order mark before an `.automode` file hid its `# method:` line | `fsm-format/tests/errors.rs::an_automode_file_may_begin_with_a_byte_order_mark`, [`the_eighth_probe_stdout_logs_locks_and_marks`] |
+//! | a start area the robots fill on most seeds only failed late, naming no run | [`the_eighth_probe_stdout_logs_locks_and_marks`] |
 
 mod common;
 
@@ -1285,6 +1298,13 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     args.push(held.to_str().unwrap());
     refused(&gianduja(&args), "is being run by process");
     assert!(!held.exists() && !dir.join("held.gfsm.log").exists(), "the refused design wrote something");
+    // A start area robots fill only on most seeds failed late, naming no run.
+    let cramped = builtin("missions", "stop");
+    let cramped = with_line(&with_line(&cramped, "x_m", "x_m = [0.0, 0.37]"), "y_m", "y_m = [0.0, 0.37]");
+    let cramped = write(&dir, "cramped.toml", &cramped);
+    let out = gianduja(&["evaluate", controller, "--mission", &cramped, "--runs", "10", "--threads", "1"]);
+    refused(&out, "run seed 17027085370592858547: cannot place robot 19");
+    assert!(stderr(&out).contains("cover 40% of the start area: placing them may fail"), "{}", stderr(&out));
     // A byte-order mark hid an `.automode` file's method line.
     let marked = write(&dir, "marked.automode", "\u{feff}# method: chocolate\r\n--nstates 1 --s0 1\r\n");
     let shown = gianduja(&["controller", "show", &marked]);

@@ -52,11 +52,9 @@ pub(super) struct Design {
     #[arg(long)]
     checkpoint: Option<PathBuf>,
     /// Continue the design saved in this checkpoint (its settings are used: a setting given
-    /// with it is refused, not ignored; only --threads may change).
-    #[arg(
-        long,
-        conflicts_with_all = ["mission", "method", "output", "budget", "seed", "model", "optimizer", "log", "checkpoint"]
-    )]
+    /// with it is refused, not ignored; only --threads may change, and -o and --log, for a
+    /// checkpoint moved or copied from where its design began).
+    #[arg(long, conflicts_with_all = ["mission", "method", "budget", "seed", "model", "optimizer", "checkpoint"])]
     resume: Option<PathBuf>,
     /// Stop as on Ctrl-C after this many simulations (for testing resumption).
     #[arg(long, hide = true)]
@@ -84,12 +82,34 @@ fn appended(path: &std::path::Path, suffix: &str) -> PathBuf {
 
 /// The request, its checkpoint's path, and whether it resumes one.
 fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
-    if let Some(path) = &a.resume {
-        return Ok((design::read_checkpoint(path)?, path.clone(), true));
-    }
     // Absolute, so that `design --resume` from another directory writes where the design began
     // (the checkpoint keeps these paths).
     let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
+    if let Some(path) = &a.resume {
+        let mut request = design::read_checkpoint(path)?;
+        match &a.output {
+            Some(output) => {
+                request.output = absolute(output)?;
+                request.log = Some(match &a.log {
+                    Some(log) => absolute(log)?,
+                    None => appended(&request.output, ".log"),
+                });
+            }
+            // A design writes its controller when it ends, and removes its checkpoint: a
+            // controller already there is of a finished design, and this checkpoint a copy.
+            None if request.output.is_file() => bail!(
+                "{} is already written, by the design this checkpoint was taken from (or a copy of it): \
+                 give -o to write the resumed design elsewhere",
+                request.output.display()
+            ),
+            None => {
+                if let Some(log) = &a.log {
+                    request.log = Some(absolute(log)?);
+                }
+            }
+        }
+        return Ok((request, path.clone(), true));
+    }
     let output = absolute(a.output.as_deref().expect("required without --resume"))?;
     let request = Request {
         mission: crate::files::absolute_if_file(a.mission.as_deref().expect("required without --resume"))?,
@@ -157,7 +177,12 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
 
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = request(&a)?;
-    check_files(&request, &checkpoint)?;
+    let checked = check_files(&request, &checkpoint);
+    if resume {
+        checked.context("the design cannot go on where it began: give -o (and --log) to write it elsewhere")?;
+    } else {
+        checked?;
+    }
     // Refuse bad requests before anything starts.
     let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
     super::interrupt_on_signals(&INTERRUPT, "design");

@@ -59,7 +59,8 @@ pub fn run_observed(
     run_seed: u64,
     mut observe: impl FnMut(&World<'_>, &[Executor]),
 ) -> Result<f64> {
-    let mut world = World::new(mission, model, run_seed)?;
+    // A start area that can hold the robots on most seeds only: say which run failed.
+    let mut world = World::new(mission, model, run_seed).with_context(|| format!("run seed {run_seed}"))?;
     let (mut executors, mut generators) = swarm(controller, mission.robots, run_seed)?;
     // Each step simulates only the sensors each robot's current state reads, and only the
     // packets of the messages its controller reads (the swarm is homogeneous: the packets one

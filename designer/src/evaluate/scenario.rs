@@ -46,7 +46,26 @@ pub fn load_mission(name: &str) -> Result<Mission> {
         );
     }
     let text = crate::files::read_text(Path::new(path), crate::files::limit::CONFIG, "mission file")?;
-    Ok(Mission::parse(&text, path, variant)?)
+    let mission = Mission::parse(&text, path, variant)?;
+    if let Some(share) = crowded_start(&mission) {
+        tracing::warn!(
+            "{path}: the robots' bodies cover {:.0}% of the start area: placing them may fail on some \
+             run seeds (a design fails at the first); the built-in missions cover at most 10%",
+            100.0 * share
+        );
+    }
+    Ok(mission)
+}
+
+/// The share of the start rectangle the robots' bodies cover, where it is above a quarter: robots
+/// placed one by one at random (as the reference does) then jam on some seeds.
+fn crowded_start(mission: &Mission) -> Option<f64> {
+    let ([x0, x1], [y0, y1]) = mission.start;
+    let r = sim_hal::world::BODY_RADIUS_M;
+    // A body may stand out of the rectangle by its radius.
+    let area = (x1 - x0 + 2.0 * r) * (y1 - y0 + 2.0 * r);
+    let share = mission.robots as f64 * std::f64::consts::PI * r * r / area;
+    (share > 0.25).then_some(share)
 }
 
 /// A built-in model (`design`, `pseudo-reality`) or a model file.
