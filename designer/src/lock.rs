@@ -10,7 +10,8 @@ use anyhow::{Context, Result, bail};
 /// processes on one experiment directory (two terminals, two machines on a shared disk) so share
 /// its designs instead of both running each one, and two designs of one output cannot run at
 /// once.
-pub(crate) struct DesignLock {
+#[derive(Debug)]
+pub struct DesignLock {
     path: PathBuf,
 }
 
@@ -18,7 +19,7 @@ impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL) or that names no process is
     /// taken over.
-    pub(crate) fn take(path: &Path) -> Result<Result<DesignLock, String>> {
+    pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         use std::io::Write as _;
         let path = path.to_path_buf();
         let host = hal::host::hostname().unwrap_or_default().trim().to_string();
@@ -114,7 +115,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("gianduja-lock-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let first = DesignLock::take(&dir.join("lock")).unwrap().expect("free");
-        let held = DesignLock::take(&dir.join("lock")).unwrap().err().expect("held by this (living) process");
+        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("held by this (living) process");
         assert!(held.starts_with(&format!("process {} on ", std::process::id())), "{held}");
         drop(first);
         assert!(!dir.join("lock").exists(), "released when dropped");
@@ -136,7 +137,7 @@ mod tests {
         std::fs::remove_file(dir.join("lock")).unwrap();
         // Another host's claim is left alone: nothing here can tell whether it still runs.
         std::fs::write(dir.join("lock"), "12 some-other-host\n").unwrap();
-        let held = DesignLock::take(&dir.join("lock")).unwrap().err().expect("held elsewhere");
+        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("held elsewhere");
         assert!(held.contains("process 12 on some-other-host") && held.contains("remove"), "{held}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
