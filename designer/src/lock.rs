@@ -17,8 +17,8 @@ pub struct DesignLock {
 
 impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
-    /// this host, no longer running: a process killed with SIGKILL) or that names no process is
-    /// taken over.
+    /// this host, no longer running: a process killed with SIGKILL) or an empty one is taken
+    /// over; a file there that is not a lock is an error.
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         use std::io::Write as _;
         let path = path.to_path_buf();
@@ -43,7 +43,10 @@ impl DesignLock {
                     let gone = match (pid, their_host) {
                         (Some(pid), Some(h)) if h == host => !process_alive(pid, started),
                         (Some(_), Some(_)) => false,
-                        _ => true,
+                        // A claim cut short while it was written.
+                        _ if holder.trim().is_empty() => true,
+                        // Some other file under the lock's name (a controller `-o X.lock`).
+                        _ => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
                     };
                     if !gone {
                         let (pid, h) = (pid.unwrap_or(0), their_host.unwrap_or(""));
@@ -126,6 +129,12 @@ mod tests {
             let lock = DesignLock::take(&dir.join("lock")).unwrap().expect("taken over");
             drop(lock);
         }
+        // A file of another kind under the lock's name is neither taken over nor removed.
+        std::fs::write(dir.join("lock"), "GFSM\u{1}binary controller").unwrap();
+        let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
+        assert!(e.contains("is not a design's lock"), "{e}");
+        assert_eq!(std::fs::read(dir.join("lock")).unwrap(), b"GFSM\x01binary controller");
+        std::fs::remove_file(dir.join("lock")).unwrap();
         // A claim with this process's number but another start time is of a process gone since
         // (its number given again to this one); with its own, it holds.
         let Process::Started(started) = process_state("self") else { panic!("no start time of this process") };

@@ -225,6 +225,7 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         .output()
         .unwrap();
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    assert!(!dir.join("c.gfsm.lock").exists(), "an interrupted design keeps no lock");
     std::fs::write(&mission, stop.replace("robots = 20", "robots = 3")).unwrap();
     let checkpoint = dir.join("c.gfsm.checkpoint");
     let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
@@ -242,18 +243,39 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         .output()
         .unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert!(!String::from_utf8_lossy(&resumed.stderr).contains("taking over"), "no lock was left to take over");
     assert!(out.exists() && !dir.join("other/c.gfsm").exists() && !checkpoint.exists());
     // Found by the eighth probe: a copy of the checkpoint, resumed, wrote over the finished
     // design's controller and log. It is refused; with -o it writes there, the same design.
     let designed = std::fs::read(&out).unwrap();
     let again = gianduja(&["design", "--resume", copy.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&again.stderr);
-    assert!(!again.status.success() && e.contains("is already written") && e.contains("give -o"), "{e}");
+    assert!(!again.status.success() && e.contains("copy or the move of a checkpoint") && e.contains("give -o"), "{e}");
     let elsewhere = dir.join("other/again.gfsm");
     let again = gianduja(&["design", "--resume", copy.to_str().unwrap(), "-o", elsewhere.to_str().unwrap()]);
     assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
     assert_eq!(std::fs::read(&elsewhere).unwrap(), designed, "the same design, written elsewhere");
     assert_eq!(std::fs::read(&out).unwrap(), designed, "the first one untouched");
     assert!(dir.join("other/again.gfsm.log").is_file() && !copy.exists());
+    // A new design over an earlier one's controller, interrupted, resumes where it began.
+    let cut = gianduja(&[
+        "design",
+        "--mission",
+        mission.to_str().unwrap(),
+        "--method",
+        "chocolate",
+        "--budget",
+        "1500",
+        "--seed",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+        "--stop-after",
+        "300",
+    ]);
+    assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_ne!(std::fs::read(&out).unwrap(), designed, "the new design's controller");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -118,7 +118,7 @@
 //! | `flash --runtime` installed any program (`/bin/ls`) or ran a text file as a script on the robot | `swarm_cli.rs::flash_start_status_stop_and_roll_back_three_robots` |
 //! | a robot printing without end filled this machine's memory and one row of the table | `fleet/swarm.rs::a_remote_step_keeps_the_start_of_its_output_and_the_end_of_its_errors`, `fleet/swarm.rs::tables_align_and_mark_failures` |
 //! | `bench --compare` and `--distributions` waited for ever on an older binary that hangs; a failure without a message said "failed: " | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` (the bench's limit of a minute and two seconds per run: checked by hand) |
-//! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `experiment/mod.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` (the reused number; the zombie's state is read, untested) |
+//! | a lock of a process killed but not yet reaped, or of a later process given the same number, held its design | `lock.rs::a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over` (the reused number; the zombie's state is read, untested) |
 //! | `experiment --slurm` ignored `--only` and `--mpi` | [`options_a_command_would_ignore_are_refused`] |
 //! | `score-tracking` said a step "does not list every robot" without which (robots numbered from 1); `--import-real` did not name the manifest's line of an unreadable tracking file; the report's plan line counted the real runs as the plan's evaluations; a tick beyond any step was "no tick"; `replay --frames` removed old frames without a word | `experiment/tracking.rs::malformed_files_say_where`, `view/replay.rs::bad_traces_are_refused_naming_the_line` (the line, the plan line and the warning: checked by hand) |
 //!
@@ -497,9 +497,11 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     std::fs::remove_dir(figures.join("boxplot-stop.png")).unwrap();
     std::fs::write(figures.join("controller-0099.svg"), "<svg/>").unwrap();
     std::fs::write(figures.join("notes.txt"), "mine").unwrap();
+    std::fs::write(figures.join("controller-0003-annotated.svg"), "<svg/>").unwrap();
     succeeded(&gianduja(&["report", root.to_str().unwrap()]));
     assert!(!figures.join("controller-0099.svg").exists(), "a figure of no design of this report");
-    assert!(figures.join("notes.txt").exists() && figures.join("boxplot-stop.png").is_file());
+    assert!(figures.join("notes.txt").exists() && figures.join("controller-0003-annotated.svg").exists());
+    assert!(figures.join("boxplot-stop.png").is_file());
     let left: Vec<String> = std::fs::read_dir(&figures)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -1292,7 +1294,7 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     // Two designs of one output ran at once, over each other's checkpoint and log.
     let held = dir.join("held.gfsm");
     let host = hal::host::hostname().unwrap_or_default().trim().to_string();
-    std::fs::write(dir.join("held.gfsm.checkpoint.lock"), format!("{} {host}\n", std::process::id())).unwrap();
+    std::fs::write(dir.join("held.gfsm.lock"), format!("{} {host}\n", std::process::id())).unwrap();
     let design = ["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "--threads", "1", "-o"];
     let mut args = design.to_vec();
     args.push(held.to_str().unwrap());
@@ -1305,6 +1307,16 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     let out = gianduja(&["evaluate", controller, "--mission", &cramped, "--runs", "10", "--threads", "1"]);
     refused(&out, "run seed 17027085370592858547: cannot place robot 19");
     assert!(stderr(&out).contains("cover 40% of the start area: placing them may fail"), "{}", stderr(&out));
+    // A tracking file naming robot 255 on every step grew a table by 256 robots a step: 1.2 GB
+    // for this 3 MB file, before its error. Under an 800 MB limit of address space it must give
+    // the error, not fail to allocate.
+    let mut amplified = String::from("step,robot,x_m,y_m\n");
+    (1..=200_000).for_each(|s| amplified.push_str(&format!("{s},255,0,0\n")));
+    let amplified = write(&dir, "amplified.csv", &amplified);
+    let bin = gianduja_bin();
+    let limited = ["-c", "ulimit -v 800000 && exec \"$0\" \"$@\"", bin.to_str().unwrap(), "score-tracking"];
+    let out = run(Path::new("/bin/sh"), &[&limited[..], &[&amplified, "--mission", "stop"]].concat());
+    refused(&out, "step 1 does not list robot 0");
     // A byte-order mark hid an `.automode` file's method line.
     let marked = write(&dir, "marked.automode", "\u{feff}# method: chocolate\r\n--nstates 1 --s0 1\r\n");
     let shown = gianduja(&["controller", "show", &marked]);

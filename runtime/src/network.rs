@@ -81,7 +81,7 @@ pub fn input_names(method: Method) -> Vec<String> {
     names
 }
 
-/// Most outputs (EvoCom3: 2 wheels, 3 bits), as lanes.
+/// Lanes of the widest networks' sums: EvoCom3's 5 outputs (2 wheels, 3 bits) rounded up.
 const MAX_OUTPUTS: usize = 8;
 
 /// The weighted sums of all outputs at once: `columns` holds, input by input, the weight of each

@@ -86,29 +86,7 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     // (the checkpoint keeps these paths).
     let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
     if let Some(path) = &a.resume {
-        let mut request = design::read_checkpoint(path)?;
-        match &a.output {
-            Some(output) => {
-                request.output = absolute(output)?;
-                request.log = Some(match &a.log {
-                    Some(log) => absolute(log)?,
-                    None => appended(&request.output, ".log"),
-                });
-            }
-            // A design writes its controller when it ends, and removes its checkpoint: a
-            // controller already there is of a finished design, and this checkpoint a copy.
-            None if request.output.is_file() => bail!(
-                "{} is already written, by the design this checkpoint was taken from (or a copy of it): \
-                 give -o to write the resumed design elsewhere",
-                request.output.display()
-            ),
-            None => {
-                if let Some(log) = &a.log {
-                    request.log = Some(absolute(log)?);
-                }
-            }
-        }
-        return Ok((request, path.clone(), true));
+        return Ok((resumed(a, path)?, path.clone(), true));
     }
     let output = absolute(a.output.as_deref().expect("required without --resume"))?;
     let request = Request {
@@ -134,13 +112,53 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     Ok((request, checkpoint, false))
 }
 
+/// The request of the checkpoint `path` (`--resume`), written where `-o` and `--log` say if given.
+fn resumed(a: &Design, path: &Path) -> Result<Request> {
+    let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
+    let saved = design::read_checkpoint(path)?;
+    let mut request = saved.request;
+    if let Some(output) = &a.output {
+        request.output = absolute(output)?;
+        request.log = Some(match &a.log {
+            Some(log) => absolute(log)?,
+            None => appended(&request.output, ".log"),
+        });
+        return Ok(request);
+    }
+    if let Some(log) = &a.log {
+        request.log = Some(absolute(log)?);
+    }
+    // A design writes its controller when it ends, and then removes its checkpoint: a copy or a
+    // move of the checkpoint, resumed where the controller is already written, would replace it.
+    let moved = saved.written_at.is_some_and(|at| at != absolute(path).unwrap_or_default());
+    if moved && request.output.is_file() {
+        bail!(
+            "{} is the copy or the move of a checkpoint of the design that wrote {}: give -o to write the \
+             resumed design elsewhere",
+            path.display(),
+            request.output.display()
+        );
+    }
+    Ok(request)
+}
+
+/// The lock of the design that writes `output`, or why it cannot be had.
+fn lock_output(output: &Path) -> Result<crate::lock::DesignLock> {
+    match crate::lock::DesignLock::take(&appended(output, ".lock"))? {
+        Ok(lock) => Ok(lock),
+        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
+    }
+}
+
 /// Refuses a design whose controller, log or checkpoint could not be written at its end, or
 /// would be written over the mission, the model or each other (found by a hostile-input probe:
 /// `--checkpoint` equal to `-o` deleted the finished controller, `-o` a directory failed only
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
-    let mut outputs = vec![("the controller (-o)", request.output.as_path()), ("the checkpoint", checkpoint)];
+    let lock = appended(&request.output, ".lock");
+    let mut outputs =
+        vec![("the controller (-o)", request.output.as_path()), ("the checkpoint", checkpoint), ("its lock", &lock)];
     outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
     crate::files::check_outputs(&inputs, &outputs)
 }
@@ -178,7 +196,7 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = request(&a)?;
     let checked = check_files(&request, &checkpoint);
-    if resume {
+    if resume && a.output.is_none() {
         checked.context("the design cannot go on where it began: give -o (and --log) to write it elsewhere")?;
     } else {
         checked?;
@@ -192,19 +210,26 @@ pub(super) fn run(a: Design) -> Result<()> {
         return worker.serve(local);
     }
     // Two designs of one output would write over each other's checkpoint and log.
-    let mut lock_path = checkpoint.clone().into_os_string();
-    lock_path.push(".lock");
-    let lock = match crate::lock::DesignLock::take(Path::new(&lock_path))? {
+    let ready = lock_output(&request.output).and_then(|lock| {
+        if !resume && checkpoint.exists() {
+            bail!(
+                "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
+                checkpoint.display(),
+                crate::text::shell_word(&checkpoint.to_string_lossy())
+            );
+        }
+        Ok(lock)
+    });
+    let lock = match ready {
         Ok(lock) => lock,
-        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", request.output.display()),
+        Err(e) => {
+            // The other ranks wait for work: they are told there is none.
+            if let Some(m) = &ranks {
+                m.stop_workers();
+            }
+            return Err(e);
+        }
     };
-    if !resume && checkpoint.exists() {
-        bail!(
-            "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
-            checkpoint.display(),
-            crate::text::shell_word(&checkpoint.to_string_lossy())
-        );
-    }
     let tty = std::io::stderr().is_terminal();
     announce(&request, &checkpoint, ranks.as_ref());
     let mut progress = Line::new(tty);
@@ -247,6 +272,8 @@ pub(super) fn run(a: Design) -> Result<()> {
     {
         tracing::warn!("could not remove the finished design's checkpoint {}: {e}", checkpoint.display());
     }
+    // Released before printing: a standard output that cannot be written ends the process.
+    drop(lock);
     print_outcome(&request, &outcome);
     report_time(&outcome, &local, ranks.is_some());
     Ok(())

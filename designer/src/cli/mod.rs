@@ -75,10 +75,12 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            // Help and the version go to stdout, usage errors to stderr: either may fail.
-            return match e.print().and_then(|()| std::io::Write::flush(&mut std::io::stdout())) {
-                Ok(()) => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
-                Err(why) => unwritable_stdout(&why.to_string()),
+            // Help and the version go to stdout, and a failed write there is an error; a usage
+            // error goes to stderr, where a failure could be told to no one.
+            let printed = e.print().and_then(|()| std::io::Write::flush(&mut std::io::stdout()));
+            return match printed {
+                Err(why) if !e.use_stderr() => unwritable_stdout(&why),
+                _ => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
             };
         }
     };
@@ -99,7 +101,11 @@ pub fn main() -> ExitCode {
         Command::Irace(i) => irace::run(i),
     };
     // What `print!` left in the buffer: its write error would otherwise be lost at exit.
-    let result = result.and_then(|()| std::io::Write::flush(&mut std::io::stdout()).map_err(Into::into));
+    if result.is_ok()
+        && let Err(why) = std::io::Write::flush(&mut std::io::stdout())
+    {
+        return unwritable_stdout(&why);
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -141,8 +147,12 @@ fn hangup_ignored() -> bool {
     ignored.and_then(|mask| u64::from_str_radix(mask, 16).ok()).is_some_and(|mask| mask & 1 != 0)
 }
 
-/// Says that standard output cannot be written (a full disk, `> /dev/full`), as an error.
-fn unwritable_stdout(why: &str) -> ExitCode {
+/// The end of a command whose standard output cannot be written: quietly with status 141 for a
+/// reader gone (`| head`), as if killed by SIGPIPE; else (a full disk, `> /dev/full`) an error.
+fn unwritable_stdout(why: &std::io::Error) -> ExitCode {
+    if why.kind() == std::io::ErrorKind::BrokenPipe {
+        return ExitCode::from(141);
+    }
     eprintln!("gianduja: error: cannot write to standard output: {why}");
     ExitCode::FAILURE
 }
@@ -164,7 +174,7 @@ fn stdout_failures_end_plainly() {
             if why.contains("Broken pipe") {
                 std::process::exit(141);
             }
-            unwritable_stdout(why.trim_start_matches([':', ' ']));
+            eprintln!("gianduja: error: cannot write to standard output{why}");
             std::process::exit(1);
         }
         default(info);

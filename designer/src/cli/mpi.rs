@@ -59,6 +59,12 @@ impl Mpi {
         (self.world.rank() != 0).then_some(Worker(self))
     }
 
+    /// Tells the other ranks, waiting for work, that there will be none (a design refused
+    /// before it began).
+    pub(super) fn stop_workers(&self) {
+        crate::evaluate::mpi::stop_workers(&self.world);
+    }
+
     pub(super) fn design(
         &self,
         request: &Request,
@@ -93,6 +99,10 @@ impl Mpi {
     }
 
     pub(super) fn worker(&self) -> Option<Worker<'_>> {
+        match *self {}
+    }
+
+    pub(super) fn stop_workers(&self) {
         match *self {}
     }
 

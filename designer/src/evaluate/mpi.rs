@@ -109,9 +109,14 @@ impl Engine for MpiEngine<'_> {
 
 impl Drop for MpiEngine<'_> {
     fn drop(&mut self) {
-        for r in 1..self.ranks() {
-            let _ = send(self.world, r as i32, &Message::Stop);
-        }
+        stop_workers(self.world);
+    }
+}
+
+/// Tells every rank but 0 to stop serving (best effort: a dead rank cannot be told).
+pub fn stop_workers(world: &SimpleCommunicator) {
+    for r in 1..world.size() {
+        let _ = send(world, r, &Message::Stop);
     }
 }
 

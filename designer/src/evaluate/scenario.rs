@@ -1,5 +1,6 @@
 //! What an evaluation runs in: a mission and a simulation model, loaded by name or from files.
 
+use std::collections::BTreeSet;
 use std::path::Path;
 
 use anyhow::{Result, bail};
@@ -47,7 +48,12 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     }
     let text = crate::files::read_text(Path::new(path), crate::files::limit::CONFIG, "mission file")?;
     let mission = Mission::parse(&text, path, variant)?;
-    if let Some(share) = crowded_start(&mission) {
+    // Said once per file, however often a command reads it.
+    static WARNED: std::sync::Mutex<BTreeSet<String>> = std::sync::Mutex::new(BTreeSet::new());
+    let first = || WARNED.lock().map_or(true, |mut warned| warned.insert(path.to_string()));
+    if let Some(share) = crowded_start(&mission)
+        && first()
+    {
         tracing::warn!(
             "{path}: the robots' bodies cover {:.0}% of the start area: placing them may fail on some \
              run seeds (a design fails at the first); the built-in missions cover at most 10%",

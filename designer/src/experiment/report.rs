@@ -566,11 +566,13 @@ impl Figures {
     }
 }
 
-/// Whether `name` in `figures/` is one of the kinds a report writes (the others are left alone).
+/// Whether `name` in `figures/` has the name of a figure a report writes: `boxplot-*` and
+/// `friedman-*` in SVG and PNG, `controller-NNNN.svg` (any other file is left alone).
 fn is_report_figure(name: &str) -> bool {
-    let drawn = ["boxplot-", "friedman-"].iter().any(|p| name.starts_with(p))
+    let plot = ["boxplot-", "friedman-"].iter().any(|p| name.starts_with(p))
         && (name.ends_with(".svg") || name.ends_with(".png"));
-    drawn || (name.starts_with("controller-") && name.ends_with(".svg"))
+    let design = name.strip_prefix("controller-").and_then(|n| n.strip_suffix(".svg"));
+    plot || design.is_some_and(|id| !id.is_empty() && id.bytes().all(|b| b.is_ascii_digit()))
 }
 
 fn markdown_table(md: &mut String, t: &Table) {

@@ -35,9 +35,11 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     {
         bail!("{origin}: header must be `step,robot,x_m,y_m` or `step,robot,x_m,y_m,heading_rad`, found `{header}`");
     }
-    // Each step's robots as listed, with their lines: as large as the file, whatever ids it
-    // gives (a table indexed by id would grow with the largest id on every step).
-    let mut steps: Vec<Vec<(usize, Vector2<f64>, usize)>> = Vec::new();
+    // Each step's robots as listed, and which ids it has (a bit each): a few times the file's
+    // size at most, whatever ids it gives (a table indexed by id would grow with the largest
+    // id on every step).
+    let mut steps: Vec<Vec<(u8, Vector2<f64>)>> = Vec::new();
+    let mut listed: Vec<[u64; 4]> = Vec::new();
     for (n, line) in lines {
         let at = || format!("{origin}, line {}", n + 1);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -71,20 +73,21 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         }
         if steps.len() < step {
             steps.resize(step, Vec::new());
+            listed.resize(step, [0; 4]);
         }
-        steps[step - 1].push((robot, p, n + 1));
+        let bits = &mut listed[step - 1][robot / 64];
+        if *bits & (1 << (robot % 64)) != 0 {
+            bail!("{}: robot {robot} appears twice in step {step}", at());
+        }
+        *bits |= 1 << (robot % 64);
+        steps[step - 1].push((robot as u8, p));
     }
     if steps.is_empty() {
         bail!("{origin}: the tracking file has a header but no positions");
     }
-    for (s, row) in steps.iter_mut().enumerate() {
-        row.sort_by_key(|&(robot, _, line)| (robot, line));
-        if let Some(w) = row.windows(2).find(|w| w[0].0 == w[1].0) {
-            bail!("{origin}, line {}: robot {} appears twice in step {}", w[1].2, w[1].0, s + 1);
-        }
-    }
+    steps.iter_mut().for_each(|row| row.sort_by_key(|&(robot, _)| robot));
     // Robots are numbered from 0; the highest id of step 1 says how many there are.
-    let robots = steps[0].last().map_or(0, |&(robot, _, _)| robot + 1);
+    let robots = steps[0].last().map_or(0, |&(robot, _)| usize::from(robot) + 1);
     steps
         .into_iter()
         .enumerate()
@@ -93,13 +96,13 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
                 bail!("{origin}: step {} lists no robot (steps run from 1 without gaps)", s + 1);
             }
             // Sorted and without repeats: places 0 to `gap` − 1 hold robots 0 to `gap` − 1.
-            let gap = row.iter().enumerate().position(|(k, &(robot, _, _))| robot != k).unwrap_or(row.len());
+            let gap = row.iter().enumerate().position(|(k, &(robot, _))| usize::from(robot) != k).unwrap_or(row.len());
             let (what, k) = if gap < robots {
                 ("does not list", gap)
             } else if row.len() > robots {
-                ("lists", row[robots].0)
+                ("lists", usize::from(row[robots].0))
             } else {
-                return Ok(row.into_iter().map(|(_, p, _)| p).collect());
+                return Ok(row.into_iter().map(|(_, p)| p).collect());
             };
             let (step, last) = (s + 1, robots - 1);
             bail!(
@@ -239,12 +242,6 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("step 2 lists robot 3"), "the smallest extra id: {e}");
-        // Found by the eighth probe: robot 255 on each of 864,000 steps took 5 GB before this
-        // error; the table is now as large as the file.
-        let mut amplified = String::from("step,robot,x_m,y_m\n");
-        (1..=200_000).for_each(|s| amplified.push_str(&format!("{s},255,0,0\n")));
-        let e = read(&amplified, "t.csv").unwrap_err().to_string();
-        assert!(e.contains("step 1 does not list robot 0"), "{e}");
     }
 
     #[test]

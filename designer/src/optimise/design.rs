@@ -206,8 +206,10 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
 const MAGIC: &[u8; 4] = b"GDCK";
 /// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
 /// version 3 appends a fingerprint of the mission and model files after that (u32, see
-/// [`inputs_fingerprint`]). Version 1 and 2 files still resume.
-const JOURNAL_VERSION: u32 = 3;
+/// [`inputs_fingerprint`]); version 4 then the checkpoint's own absolute path, where it was
+/// written (a string: a copy or a move is told from the file its design wrote). Versions 1 to 3
+/// still resume.
+const JOURNAL_VERSION: u32 = 4;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
 /// overflow when this process's time is added.
@@ -229,9 +231,28 @@ struct Checkpoint {
     evaluations: Vec<(u32, u32, f64)>,
 }
 
+/// A checkpoint's request, and where the checkpoint was written (when it says: version 4 on).
+#[derive(Debug, Clone)]
+pub struct Saved {
+    /// The design it continues.
+    pub request: Request,
+    /// The checkpoint's absolute path when it was written: another path means a copy or a move.
+    pub written_at: Option<PathBuf>,
+}
+
 /// Reads the request of a checkpoint file.
-pub fn read_checkpoint(path: &Path) -> Result<Request> {
-    Ok(load_checkpoint(path)?.0.request)
+pub fn read_checkpoint(path: &Path) -> Result<Saved> {
+    let loaded = load_checkpoint(path)?;
+    Ok(Saved { request: loaded.checkpoint.request, written_at: loaded.written_at })
+}
+
+/// A checkpoint file, read and checked.
+struct Loaded {
+    checkpoint: Checkpoint,
+    /// The design's wall time before.
+    earlier: Duration,
+    fingerprint: Option<u32>,
+    written_at: Option<PathBuf>,
 }
 
 /// A CRC-32 of what the design's mission and model say: the bytes of each that is a file, the
@@ -252,7 +273,7 @@ fn inputs_fingerprint(request: &Request) -> u32 {
 }
 
 /// A checkpoint, the wall time it records, and the fingerprint of its inputs (version 3 on).
-fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
+fn load_checkpoint(path: &Path) -> Result<Loaded> {
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
     // The magic bytes are looked at first: a wrong file is refused before it is read whole.
     let bytes = crate::files::read_checked(path, crate::files::limit::DATA, "checkpoint", |head| {
@@ -266,12 +287,16 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
         return Err(bad("checksum mismatch (corrupt or truncated)"));
     }
     let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(&e.to_string()))?;
-    let (earlier_s, fingerprint) = match checkpoint.version {
-        1 if rest.is_empty() => (0.0, None),
-        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?, None),
+    let (earlier_s, fingerprint, written_at) = match checkpoint.version {
+        1 if rest.is_empty() => (0.0, None, None),
+        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?, None, None),
         3 => {
             let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(&e.to_string()))?;
-            (s, Some(f))
+            (s, Some(f), None)
+        }
+        4 => {
+            let (s, f, at) = postcard::from_bytes::<(f64, u32, String)>(rest).map_err(|e| bad(&e.to_string()))?;
+            (s, Some(f), Some(PathBuf::from(at)))
         }
         v => return Err(bad(&format!("version {v}, this build reads 1 to {JOURNAL_VERSION}"))),
     };
@@ -280,7 +305,7 @@ fn load_checkpoint(path: &Path) -> Result<(Checkpoint, Duration, Option<u32>)> {
     }
     check_contents(&checkpoint).map_err(|why| bad(&why))?;
     let earlier = Duration::from_secs_f64(earlier_s);
-    Ok((checkpoint, earlier, fingerprint))
+    Ok(Loaded { checkpoint, earlier, fingerprint, written_at })
 }
 
 /// What the CRC cannot vouch for (a checkpoint written by hand, or by a tool): a budget the
@@ -335,7 +360,7 @@ impl Journal {
             fingerprint: inputs_fingerprint(request),
         };
         if resume {
-            let (c, earlier, fingerprint) = load_checkpoint(&journal.path)?;
+            let Loaded { checkpoint: c, earlier, fingerprint, .. } = load_checkpoint(&journal.path)?;
             journal.earlier = earlier;
             if !c.request.same_design(request) {
                 bail!(
@@ -372,7 +397,8 @@ impl Journal {
             evaluations,
         })?;
         let wall_s = (self.earlier + self.opened.elapsed()).as_secs_f64();
-        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, self.fingerprint))?);
+        let at = std::path::absolute(&self.path).unwrap_or_else(|_| self.path.clone());
+        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, self.fingerprint, at.to_string_lossy()))?);
         write_atomic(&self.path, &framed(&body))?;
         self.last_save = Instant::now();
         Ok(())
@@ -518,9 +544,9 @@ impl Scorer for Runner<'_> {
     }
 }
 
-/// Writes the JSON Lines log, truncated at the start of a (re)run.
-/// The design's log (`--log`), if any: one JSON object per line. A log that cannot be written
-/// (a full disk) is given up with a warning naming it; the design goes on.
+/// The design's log (`--log`), if any: one JSON object per line, truncated at the start of a
+/// (re)run. A log that cannot be written (a full disk) is given up with a warning naming it; the
+/// design goes on.
 struct Log(Option<(std::fs::File, PathBuf)>);
 
 impl Log {
@@ -824,6 +850,20 @@ mod tests {
         std::fs::write(&path, framed(&body)).unwrap();
         let journal = Journal::open(path.clone(), &request, true).unwrap();
         assert_eq!((journal.known.get(&(1, 2)), journal.earlier), (Some(&3.0), Duration::ZERO));
+        assert!(read_checkpoint(&path).unwrap().written_at.is_none(), "version 1 does not say");
+        // Version 3: the wall time and the fingerprint, not where it was written.
+        let mut body =
+            postcard::to_allocvec(&Checkpoint { version: 3, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
+                .unwrap();
+        body.extend(postcard::to_allocvec(&(2.5f64, inputs_fingerprint(&request))).unwrap());
+        std::fs::write(&path, framed(&body)).unwrap();
+        let journal = Journal::open(path.clone(), &request, true).unwrap();
+        assert_eq!(journal.earlier, Duration::from_secs_f64(2.5));
+        assert!(read_checkpoint(&path).unwrap().written_at.is_none());
+        // This build's version says where it was written.
+        let mut journal = Journal::open(path.clone(), &request, true).unwrap();
+        journal.save().unwrap();
+        assert_eq!(read_checkpoint(&path).unwrap().written_at, Some(std::path::absolute(&path).unwrap()));
         // A version this build does not know is refused by name.
         let body =
             postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
