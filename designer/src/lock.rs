@@ -5,24 +5,45 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 /// The claim of a process on a design it runs: a lock file (`lock` in an experiment's design
-/// directory; `OUTPUT.checkpoint.lock` beside a single design's checkpoint) holding the process
-/// id and the host's name, removed when the design ends (or fails, or is interrupted). Two
-/// processes on one experiment directory (two terminals, two machines on a shared disk) so share
-/// its designs instead of both running each one, and two designs of one output cannot run at
-/// once.
+/// directory; `OUTPUT.lock` and `CHECKPOINT.lock` beside a single design's files, the first also
+/// in an experiment's) holding the process id, the host's name and the process's start time,
+/// removed when the design ends (or fails, or is interrupted). Two processes on one experiment
+/// directory (two terminals, two machines on a shared disk) so share its designs instead of both
+/// running each one, and two designs of one output or one checkpoint cannot run at once.
 #[derive(Debug)]
 pub struct DesignLock {
     path: PathBuf,
 }
 
+/// What a lock file that is there says.
+enum Holder {
+    /// It was removed between the two looks.
+    Vanished,
+    /// Empty: a claim an older build was cut short writing (this one links claims in whole).
+    Empty,
+    /// Not a lock at all (a controller written under the lock's name).
+    Other,
+    /// Process `pid` on `host`, started at `started` clock ticks when it says.
+    Claim { pid: u32, host: String, started: Option<u64> },
+}
+
 impl DesignLock {
+    /// The lock of the design that writes the controller `output`: `OUTPUT.lock`.
+    pub fn of_output(output: &Path) -> PathBuf {
+        let mut name = output.as_os_str().to_owned();
+        name.push(".lock");
+        PathBuf::from(name)
+    }
+
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL) or an empty one is taken
-    /// over; a file there that is not a lock is an error.
+    /// over; a file there that is not a lock is an error, and stays. Left: two processes that
+    /// find the same dead process's lock at the same instant may both take it over.
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
-        use std::io::Write as _;
         let path = path.to_path_buf();
-        let host = hal::host::hostname().unwrap_or_default().trim().to_string();
+        // A host without a name still writes a word, so that the claim reads back.
+        let host = hal::host::hostname().map(|h| h.trim().to_string()).unwrap_or_default();
+        let host = if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host };
         // The start time tells this process from a later one given the same number.
         let started = match process_state("self") {
             Process::Started(ticks) => format!(" {ticks}"),
@@ -30,36 +51,78 @@ impl DesignLock {
         };
         let me = format!("{} {host}{started}\n", std::process::id());
         for _ in 0..3 {
-            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut file) => {
-                    file.write_all(me.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
-                    return Ok(Ok(DesignLock { path }));
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
-                    let mut words = holder.split_whitespace();
-                    let (pid, their_host) = (words.next().and_then(|w| w.parse::<u32>().ok()), words.next());
-                    let started = words.next().and_then(|w| w.parse::<u64>().ok());
-                    let gone = match (pid, their_host) {
-                        (Some(pid), Some(h)) if h == host => !process_alive(pid, started),
-                        (Some(_), Some(_)) => false,
-                        // A claim cut short while it was written.
-                        _ if holder.trim().is_empty() => true,
-                        // Some other file under the lock's name (a controller `-o X.lock`).
-                        _ => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
-                    };
-                    if !gone {
-                        let (pid, h) = (pid.unwrap_or(0), their_host.unwrap_or(""));
-                        return Ok(Err(format!("process {pid} on {h} (if it is gone, remove {})", path.display())));
-                    }
-                    tracing::warn!("taking over {}: its process ({}) is gone", path.display(), holder.trim());
-                    let _ = std::fs::remove_file(&path);
-                }
+            match claim(&path, &me) {
+                Ok(()) => return Ok(Ok(DesignLock { path })),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
+            }
+            let gone = match holder(&path)? {
+                Holder::Vanished => continue,
+                Holder::Empty => true,
+                Holder::Other => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
+                Holder::Claim { pid, host: theirs, started } => {
+                    if theirs != host || process_alive(pid, started) {
+                        return Ok(Err(format!(
+                            "process {pid} on {theirs} (if it is gone, remove {})",
+                            path.display()
+                        )));
+                    }
+                    true
+                }
+            };
+            if gone {
+                tracing::warn!("taking over {}: the process that wrote it is gone", path.display());
+                let _ = std::fs::remove_file(&path);
             }
         }
         bail!("cannot take {}: other processes keep taking it", path.display())
     }
+}
+
+/// Creates `path` holding `text`, whole or not at all: written beside it, then linked into place
+/// (a link fails where `path` exists), so that no other process reads a claim cut short. Where
+/// the file system has no hard links, the file is created, then written.
+fn claim(path: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let name = path.file_name().map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = hal::host::directory_of(path).join(format!(".{name}.claim-{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    let linked = std::fs::hard_link(&tmp, path);
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Err(e) if matches!(e.kind(), std::io::ErrorKind::Unsupported | std::io::ErrorKind::PermissionDenied) => {
+            let mut file = std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
+            file.write_all(text.as_bytes())
+        }
+        linked => linked,
+    }
+}
+
+/// Reads the lock file `path` (its first bytes: a lock is one short line).
+fn holder(path: &Path) -> Result<Holder> {
+    use std::io::Read as _;
+    let mut bytes = Vec::new();
+    match std::fs::File::open(path) {
+        Ok(file) => {
+            file.take(256).read_to_end(&mut bytes).with_context(|| format!("cannot read {}", path.display()))?
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Holder::Vanished),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    if bytes.is_empty() {
+        return Ok(Holder::Empty);
+    }
+    let Ok(text) = std::str::from_utf8(&bytes) else { return Ok(Holder::Other) };
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let pid = words.first().and_then(|w| w.parse::<u32>().ok());
+    let started = words.get(2).map(|w| w.parse::<u64>().ok());
+    Ok(match (pid, words.get(1), started, words.len()) {
+        (Some(pid), Some(host), None, 2) => Holder::Claim { pid, host: host.to_string(), started: None },
+        (Some(pid), Some(host), Some(Some(ticks)), 3) => {
+            Holder::Claim { pid, host: host.to_string(), started: Some(ticks) }
+        }
+        _ => Holder::Other,
+    })
 }
 
 impl Drop for DesignLock {
@@ -129,12 +192,21 @@ mod tests {
             let lock = DesignLock::take(&dir.join("lock")).unwrap().expect("taken over");
             drop(lock);
         }
-        // A file of another kind under the lock's name is neither taken over nor removed.
-        std::fs::write(dir.join("lock"), "GFSM\u{1}binary controller").unwrap();
-        let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
-        assert!(e.contains("is not a design's lock"), "{e}");
-        assert_eq!(std::fs::read(dir.join("lock")).unwrap(), b"GFSM\x01binary controller");
+        // A file of another kind under the lock's name (binary, or text that is no claim) is
+        // neither taken over nor removed.
+        for other in [&b"GFSM\x01\x00\xae\xff"[..], b"--nstates 1 --s0 1\n", b"12 host 34 extra\n"] {
+            std::fs::write(dir.join("lock"), other).unwrap();
+            let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
+            assert!(e.contains("is not a design's lock"), "{e}");
+            assert_eq!(std::fs::read(dir.join("lock")).unwrap(), other);
+        }
         std::fs::remove_file(dir.join("lock")).unwrap();
+        // The claim goes in whole: no temporary file is left beside it.
+        let lock = DesignLock::take(&dir.join("lock")).unwrap().unwrap();
+        let names: Vec<String> =
+            std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, ["lock"]);
+        drop(lock);
         // A claim with this process's number but another start time is of a process gone since
         // (its number given again to this one); with its own, it holds.
         let Process::Started(started) = process_state("self") else { panic!("no start time of this process") };

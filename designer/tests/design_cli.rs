@@ -274,7 +274,12 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         "300",
     ]);
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
-    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    // Named through `..`: the same file, not a move.
+    let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .current_dir(dir.join("other"))
+        .args(["design", "--resume", "../c.gfsm.checkpoint"])
+        .output()
+        .unwrap();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_ne!(std::fs::read(&out).unwrap(), designed, "the new design's controller");
     std::fs::remove_dir_all(&dir).unwrap();

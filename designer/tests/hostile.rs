@@ -498,9 +498,11 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     std::fs::write(figures.join("controller-0099.svg"), "<svg/>").unwrap();
     std::fs::write(figures.join("notes.txt"), "mine").unwrap();
     std::fs::write(figures.join("controller-0003-annotated.svg"), "<svg/>").unwrap();
+    std::fs::write(figures.join("boxplot-stop.annotated.png"), "mine").unwrap();
     succeeded(&gianduja(&["report", root.to_str().unwrap()]));
     assert!(!figures.join("controller-0099.svg").exists(), "a figure of no design of this report");
     assert!(figures.join("notes.txt").exists() && figures.join("controller-0003-annotated.svg").exists());
+    assert!(figures.join("boxplot-stop.annotated.png").exists(), "no report writes that name");
     assert!(figures.join("boxplot-stop.png").is_file());
     let left: Vec<String> = std::fs::read_dir(&figures)
         .unwrap()
@@ -1270,6 +1272,21 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     ] {
         refused(&gianduja_to_full_disk(&args), "cannot write to standard output: No space left on device");
     }
+    // A reader gone (`| head`) ends a command quietly with 141, as SIGPIPE would, help included.
+    for args in [vec!["--help"], vec!["controller", "show", controller]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let child = Command::new(gianduja_bin())
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(writer)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let out = wait_limited(child, LIMIT, &args.join(" "));
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).is_empty(), "{args:?}: {}", stderr(&out));
+    }
     // A design log that cannot be written was given up without a word.
     let out = dir.join("logged.gfsm");
     let logged = gianduja(&[
@@ -1306,7 +1323,12 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     let cramped = write(&dir, "cramped.toml", &cramped);
     let out = gianduja(&["evaluate", controller, "--mission", &cramped, "--runs", "10", "--threads", "1"]);
     refused(&out, "run seed 17027085370592858547: cannot place robot 19");
-    assert!(stderr(&out).contains("cover 40% of the start area: placing them may fail"), "{}", stderr(&out));
+    assert_eq!(
+        stderr(&out).matches("cover 40% of the start area: placing them may fail").count(),
+        1,
+        "{}",
+        stderr(&out)
+    );
     // A tracking file naming robot 255 on every step grew a table by 256 robots a step: 1.2 GB
     // for this 3 MB file, before its error. Under an 800 MB limit of address space it must give
     // the error, not fail to allocate.

@@ -10,6 +10,7 @@ use fsm_format::{Method, automode, describe};
 
 use super::mpi;
 use super::progress::Line;
+use crate::lock::DesignLock;
 use crate::optimise::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
@@ -130,7 +131,8 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
     }
     // A design writes its controller when it ends, and then removes its checkpoint: a copy or a
     // move of the checkpoint, resumed where the controller is already written, would replace it.
-    let moved = saved.written_at.is_some_and(|at| at != absolute(path).unwrap_or_default());
+    // The same file under another name (`..`, a symbolic link) is not a move.
+    let moved = saved.written_at.is_some_and(|at| hal::host::distinct_files(&[("", &at), ("", path)]).is_ok());
     if moved && request.output.is_file() {
         bail!(
             "{} is the copy or the move of a checkpoint of the design that wrote {}: give -o to write the \
@@ -142,12 +144,14 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
     Ok(request)
 }
 
-/// The lock of the design that writes `output`, or why it cannot be had.
-fn lock_output(output: &Path) -> Result<crate::lock::DesignLock> {
-    match crate::lock::DesignLock::take(&appended(output, ".lock"))? {
+/// The locks of the design that writes `output` with the checkpoint `checkpoint`, or why they
+/// cannot be had: two designs of one output, or of one checkpoint, would write over each other.
+fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
+    let take = |path: &Path, what: &Path| match DesignLock::take(path)? {
         Ok(lock) => Ok(lock),
-        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
-    }
+        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", what.display()),
+    };
+    Ok([take(&DesignLock::of_output(output), output)?, take(&appended(checkpoint, ".lock"), checkpoint)?])
 }
 
 /// Refuses a design whose controller, log or checkpoint could not be written at its end, or
@@ -156,9 +160,13 @@ fn lock_output(output: &Path) -> Result<crate::lock::DesignLock> {
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
-    let lock = appended(&request.output, ".lock");
-    let mut outputs =
-        vec![("the controller (-o)", request.output.as_path()), ("the checkpoint", checkpoint), ("its lock", &lock)];
+    let locks = [DesignLock::of_output(&request.output), appended(checkpoint, ".lock")];
+    let mut outputs = vec![
+        ("the controller (-o)", request.output.as_path()),
+        ("the checkpoint", checkpoint),
+        ("the controller's lock", &locks[0]),
+        ("the checkpoint's lock", &locks[1]),
+    ];
     outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
     crate::files::check_outputs(&inputs, &outputs)
 }
@@ -210,7 +218,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         return worker.serve(local);
     }
     // Two designs of one output would write over each other's checkpoint and log.
-    let ready = lock_output(&request.output).and_then(|lock| {
+    let ready = lock_design(&request.output, &checkpoint).and_then(|lock| {
         if !resume && checkpoint.exists() {
             bail!(
                 "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",

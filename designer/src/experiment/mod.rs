@@ -628,6 +628,12 @@ fn run_design(
     // The directory is made by `run`, which claims the design there first.
     let dir = layout.design_dir(p);
     let checkpoint = dir.join("design.checkpoint");
+    // Also the lock `gianduja design --resume` of this checkpoint takes.
+    let output = dir.join("controller.gfsm");
+    let _output_lock = match DesignLock::take(&DesignLock::of_output(&output))? {
+        Ok(lock) => lock,
+        Err(holder) => bail!("design {}'s controller is being written by {holder}: not run", p.id),
+    };
     let request = Request {
         mission: p.mission.clone(),
         method: p.method,
@@ -635,7 +641,7 @@ fn run_design(
         seed: derive_seed(plan.seed, p.id as u64),
         model: "design".into(),
         optimizer: Optimizer::Method,
-        output: dir.join("controller.gfsm"),
+        output,
         log: Some(dir.join("design.jsonl")),
     };
     let start = Instant::now();

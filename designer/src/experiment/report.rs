@@ -566,13 +566,22 @@ impl Figures {
     }
 }
 
-/// Whether `name` in `figures/` has the name of a figure a report writes: `boxplot-*` and
-/// `friedman-*` in SVG and PNG, `controller-NNNN.svg` (any other file is left alone).
+/// Whether `name` in `figures/` has the name of a figure a report writes: `boxplot-STEM` and
+/// `friedman-STEM` in SVG and PNG (a [`file_stem`]: letters, digits, `-` and `_`), and
+/// `controller-NNNN.svg`. Any other file is left alone.
 fn is_report_figure(name: &str) -> bool {
-    let plot = ["boxplot-", "friedman-"].iter().any(|p| name.starts_with(p))
-        && (name.ends_with(".svg") || name.ends_with(".png"));
-    let design = name.strip_prefix("controller-").and_then(|n| n.strip_suffix(".svg"));
-    plot || design.is_some_and(|id| !id.is_empty() && id.bytes().all(|b| b.is_ascii_digit()))
+    let stem_of = |prefix: &str, extension: &str| name.strip_prefix(prefix).and_then(|n| n.strip_suffix(extension));
+    let plain = |stem: &str, digits: bool| {
+        !stem.is_empty()
+            && stem
+                .bytes()
+                .all(|b| if digits { b.is_ascii_digit() } else { b.is_ascii_alphanumeric() || b == b'-' || b == b'_' })
+    };
+    let plot = ["boxplot-", "friedman-"]
+        .iter()
+        .flat_map(|p| [stem_of(p, ".svg"), stem_of(p, ".png")])
+        .any(|stem| stem.is_some_and(|s| plain(s, false)));
+    plot || stem_of("controller-", ".svg").is_some_and(|s| plain(s, true))
 }
 
 fn markdown_table(md: &mut String, t: &Table) {

@@ -35,9 +35,9 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     {
         bail!("{origin}: header must be `step,robot,x_m,y_m` or `step,robot,x_m,y_m,heading_rad`, found `{header}`");
     }
-    // Each step's robots as listed, and which ids it has (a bit each): a few times the file's
-    // size at most, whatever ids it gives (a table indexed by id would grow with the largest
-    // id on every step).
+    // Each step's robots as listed, and which ids it has (a bit each): memory grows with the
+    // lines and the steps (at most `MAX_STEPS`), whatever ids they give (a table indexed by id
+    // grew by the largest id on every step: 5 GB for a 13 MB file).
     let mut steps: Vec<Vec<(u8, Vector2<f64>)>> = Vec::new();
     let mut listed: Vec<[u64; 4]> = Vec::new();
     for (n, line) in lines {
