@@ -27,23 +27,39 @@ enum Holder {
     Claim { pid: u32, host: String, started: Option<u64> },
 }
 
-impl DesignLock {
-    /// The lock of the design that writes the controller `output`: `OUTPUT.lock`.
-    pub fn of_output(output: &Path) -> PathBuf {
-        let mut name = output.as_os_str().to_owned();
-        name.push(".lock");
-        PathBuf::from(name)
-    }
+/// The name a claim gives its host: the host's name, or `?` where it has none (such a claim is
+/// never taken over: its process cannot be looked for).
+pub fn this_host() -> String {
+    let host = hal::host::hostname().map(|h| h.trim().to_string()).unwrap_or_default();
+    if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host }
+}
 
+/// The lock of the file `path` (a controller, a checkpoint): `PATH.lock`.
+pub fn lock_of(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".lock");
+    PathBuf::from(name)
+}
+
+/// The locks of a design's controller `output` and of its `checkpoint` (besides an
+/// experiment's `lock`), or who holds one: two designs of one output, or of one checkpoint,
+/// would write over each other.
+pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLock; 2], String>> {
+    let output = match DesignLock::take(&lock_of(output))? {
+        Ok(lock) => lock,
+        Err(holder) => return Ok(Err(holder)),
+    };
+    Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [output, checkpoint]))
+}
+
+impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL) or an empty one is taken
     /// over; a file there that is not a lock is an error, and stays. Left: two processes that
     /// find the same dead process's lock at the same instant may both take it over.
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         let path = path.to_path_buf();
-        // A host without a name still writes a word, so that the claim reads back.
-        let host = hal::host::hostname().map(|h| h.trim().to_string()).unwrap_or_default();
-        let host = if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host };
+        let host = this_host();
         // The start time tells this process from a later one given the same number.
         let started = match process_state("self") {
             Process::Started(ticks) => format!(" {ticks}"),
@@ -61,7 +77,7 @@ impl DesignLock {
                 Holder::Empty => true,
                 Holder::Other => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
                 Holder::Claim { pid, host: theirs, started } => {
-                    if theirs != host || process_alive(pid, started) {
+                    if theirs != host || theirs == "?" || process_alive(pid, started) {
                         return Ok(Err(format!(
                             "process {pid} on {theirs} (if it is gone, remove {})",
                             path.display()
@@ -84,10 +100,9 @@ impl DesignLock {
 /// the file system has no hard links, the file is created, then written.
 fn claim(path: &Path, text: &str) -> std::io::Result<()> {
     use std::io::Write as _;
-    let name = path.file_name().map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = hal::host::directory_of(path).join(format!(".{name}.claim-{}", std::process::id()));
-    std::fs::write(&tmp, text)?;
-    let linked = std::fs::hard_link(&tmp, path);
+    let tmp = fresh_beside(path)?;
+    let written = std::fs::write(&tmp, text);
+    let linked = written.and_then(|()| std::fs::hard_link(&tmp, path));
     let _ = std::fs::remove_file(&tmp);
     match linked {
         Err(e) if matches!(e.kind(), std::io::ErrorKind::Unsupported | std::io::ErrorKind::PermissionDenied) => {
@@ -98,9 +113,32 @@ fn claim(path: &Path, text: &str) -> std::io::Result<()> {
     }
 }
 
+/// A new empty file beside `path` for its claim, named for this host, process and moment (two
+/// hosts on a shared disk may run processes of one number).
+fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
+    let name = path.file_name().map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
+    let host: String = this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').collect();
+    loop {
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
+        let tmp = hal::host::directory_of(path).join(format!(".{name}.claim-{host}-{}-{nanos}", std::process::id()));
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(_) => return Ok(tmp),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
 /// Reads the lock file `path` (its first bytes: a lock is one short line).
 fn holder(path: &Path) -> Result<Holder> {
     use std::io::Read as _;
+    // Not a regular file (a FIFO would block the read): not a lock.
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) if !meta.is_file() => return Ok(Holder::Other),
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Holder::Vanished),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    }
     let mut bytes = Vec::new();
     match std::fs::File::open(path) {
         Ok(file) => {
@@ -186,7 +224,7 @@ mod tests {
         drop(first);
         assert!(!dir.join("lock").exists(), "released when dropped");
         // A claim of a process of this host that is gone, or an empty one, is taken over.
-        let host = hal::host::hostname().unwrap_or_default().trim().to_string();
+        let host = this_host();
         for stale in [format!("4000000000 {host}\n"), String::new()] {
             std::fs::write(dir.join("lock"), stale).unwrap();
             let lock = DesignLock::take(&dir.join("lock")).unwrap().expect("taken over");
@@ -207,6 +245,17 @@ mod tests {
             std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         assert_eq!(names, ["lock"]);
         drop(lock);
+        // A design's two locks: where the checkpoint's is held, the output's is given back.
+        let (output, checkpoint) = (dir.join("c.gfsm"), dir.join("c.gfsm.checkpoint"));
+        let held = DesignLock::take(&lock_of(&checkpoint)).unwrap().unwrap();
+        let holder = take_design(&output, &checkpoint).unwrap().expect_err("the checkpoint's lock is held");
+        assert!(holder.contains("c.gfsm.checkpoint.lock"), "{holder}");
+        assert!(!lock_of(&output).exists(), "the output's lock was released");
+        drop(held);
+        let both = take_design(&output, &checkpoint).unwrap().unwrap();
+        assert!(lock_of(&output).exists() && lock_of(&checkpoint).exists());
+        drop(both);
+        assert!(!lock_of(&output).exists() && !lock_of(&checkpoint).exists());
         // A claim with this process's number but another start time is of a process gone since
         // (its number given again to this one); with its own, it holds.
         let Process::Started(started) = process_state("self") else { panic!("no start time of this process") };

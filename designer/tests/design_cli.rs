@@ -225,7 +225,7 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         .output()
         .unwrap();
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
-    assert!(!dir.join("c.gfsm.lock").exists(), "an interrupted design keeps no lock");
+    assert!(!dir.join("c.gfsm.lock").exists() && !dir.join("c.gfsm.checkpoint.lock").exists(), "no lock kept");
     std::fs::write(&mission, stop.replace("robots = 20", "robots = 3")).unwrap();
     let checkpoint = dir.join("c.gfsm.checkpoint");
     let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
@@ -237,11 +237,15 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     std::fs::create_dir_all(dir.join("other")).unwrap();
     let copy = dir.join("other/copy.checkpoint");
     std::fs::copy(&checkpoint, &copy).unwrap();
-    let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
-        .current_dir(dir.join("other"))
-        .args(["design", "--resume", "../c.gfsm.checkpoint"])
-        .output()
-        .unwrap();
+    // Resumed from `other/`, the checkpoint named through `..`.
+    let resume_from_other = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
+            .current_dir(dir.join("other"))
+            .args(["design", "--resume", "../c.gfsm.checkpoint"])
+            .output()
+            .unwrap()
+    };
+    let resumed = resume_from_other();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(!String::from_utf8_lossy(&resumed.stderr).contains("taking over"), "no lock was left to take over");
     assert!(out.exists() && !dir.join("other/c.gfsm").exists() && !checkpoint.exists());
@@ -275,11 +279,7 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     ]);
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
     // Named through `..`: the same file, not a move.
-    let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
-        .current_dir(dir.join("other"))
-        .args(["design", "--resume", "../c.gfsm.checkpoint"])
-        .output()
-        .unwrap();
+    let resumed = resume_from_other();
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_ne!(std::fs::read(&out).unwrap(), designed, "the new design's controller");
     std::fs::remove_dir_all(&dir).unwrap();

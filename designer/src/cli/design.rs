@@ -10,7 +10,7 @@ use fsm_format::{Method, automode, describe};
 
 use super::mpi;
 use super::progress::Line;
-use crate::lock::DesignLock;
+use crate::lock::{DesignLock, lock_of};
 use crate::optimise::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
@@ -147,11 +147,10 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
 /// The locks of the design that writes `output` with the checkpoint `checkpoint`, or why they
 /// cannot be had: two designs of one output, or of one checkpoint, would write over each other.
 fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
-    let take = |path: &Path, what: &Path| match DesignLock::take(path)? {
-        Ok(lock) => Ok(lock),
-        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", what.display()),
-    };
-    Ok([take(&DesignLock::of_output(output), output)?, take(&appended(checkpoint, ".lock"), checkpoint)?])
+    match crate::lock::take_design(output, checkpoint)? {
+        Ok(locks) => Ok(locks),
+        Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
+    }
 }
 
 /// Refuses a design whose controller, log or checkpoint could not be written at its end, or
@@ -160,7 +159,7 @@ fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
-    let locks = [DesignLock::of_output(&request.output), appended(checkpoint, ".lock")];
+    let locks = [lock_of(&request.output), lock_of(checkpoint)];
     let mut outputs = vec![
         ("the controller (-o)", request.output.as_path()),
         ("the checkpoint", checkpoint),

@@ -565,6 +565,10 @@ impl Share {
     }
 }
 
+/// A design's controller and checkpoint, in its directory.
+const CONTROLLER: &str = "controller.gfsm";
+const CHECKPOINT: &str = "design.checkpoint";
+
 /// Runs `plan` in `layout` (the designs of `share`), skipping finished designs and resuming
 /// interrupted ones.
 pub fn run(
@@ -591,9 +595,17 @@ pub fn run(
         if layout.result(p).exists() {
             continue;
         }
-        std::fs::create_dir_all(layout.design_dir(p))?;
-        let _lock = match DesignLock::take(&layout.design_dir(p).join("lock"))? {
-            Ok(lock) => lock,
+        let dir = layout.design_dir(p);
+        std::fs::create_dir_all(&dir)?;
+        // The experiment's claim, then those `gianduja design --resume` of its checkpoint takes.
+        let claims = match DesignLock::take(&dir.join("lock"))? {
+            Ok(lock) => {
+                crate::lock::take_design(&dir.join(CONTROLLER), &dir.join(CHECKPOINT))?.map(|files| (lock, files))
+            }
+            Err(holder) => Err(holder),
+        };
+        let _locks = match claims {
+            Ok(locks) => locks,
             // The one design a cluster task was given is not done: its task must not succeed
             // (a requeued task whose node died would otherwise end as if it had run it).
             Err(holder) if matches!(share, Share::Only(_)) => {
@@ -627,13 +639,7 @@ fn run_design(
 ) -> Result<()> {
     // The directory is made by `run`, which claims the design there first.
     let dir = layout.design_dir(p);
-    let checkpoint = dir.join("design.checkpoint");
-    // Also the lock `gianduja design --resume` of this checkpoint takes.
-    let output = dir.join("controller.gfsm");
-    let _output_lock = match DesignLock::take(&DesignLock::of_output(&output))? {
-        Ok(lock) => lock,
-        Err(holder) => bail!("design {}'s controller is being written by {holder}: not run", p.id),
-    };
+    let (output, checkpoint) = (dir.join(CONTROLLER), dir.join(CHECKPOINT));
     let request = Request {
         mission: p.mission.clone(),
         method: p.method,
@@ -667,7 +673,7 @@ fn run_design(
         index: p.index,
         seed: request.seed,
         budget: plan.budget,
-        controller: "controller.gfsm".into(),
+        controller: CONTROLLER.into(),
         design_mean_score: outcome.mean_score,
         scores,
         seconds: (outcome.earlier + start.elapsed()).as_secs_f64(),
@@ -696,7 +702,7 @@ pub fn robot_schedule(plan: &Plan, layout: &Layout) -> RobotSchedule {
     rng.shuffle(&mut designs);
     let mut csv = String::from("order,design,method,mission,run,controller\n");
     for (order, p) in designs.iter().enumerate() {
-        let controller = layout.design_dir(p).join("controller.gfsm").display().to_string();
+        let controller = layout.design_dir(p).join(CONTROLLER).display().to_string();
         let (mission, controller) = (report::csv_field(&p.mission), report::csv_field(&controller));
         csv.push_str(&format!("{order},{},{},{mission},0,{controller}\n", p.id, p.method));
     }

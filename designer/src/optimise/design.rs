@@ -397,7 +397,13 @@ impl Journal {
             evaluations,
         })?;
         let wall_s = (self.earlier + self.opened.elapsed()).as_secs_f64();
-        let at = std::path::absolute(&self.path).unwrap_or_else(|_| self.path.clone());
+        // Its directory's real path (no `..`, no link): a directory removed since cannot make
+        // the same file look moved.
+        let real_dir = std::fs::canonicalize(hal::host::directory_of(&self.path)).ok();
+        let at = match (real_dir, self.path.file_name()) {
+            (Some(dir), Some(name)) => dir.join(name),
+            _ => std::path::absolute(&self.path).unwrap_or_else(|_| self.path.clone()),
+        };
         body.extend_from_slice(&postcard::to_allocvec(&(wall_s, self.fingerprint, at.to_string_lossy()))?);
         write_atomic(&self.path, &framed(&body))?;
         self.last_save = Instant::now();
@@ -863,7 +869,7 @@ mod tests {
         // This build's version says where it was written.
         let mut journal = Journal::open(path.clone(), &request, true).unwrap();
         journal.save().unwrap();
-        assert_eq!(read_checkpoint(&path).unwrap().written_at, Some(std::path::absolute(&path).unwrap()));
+        assert_eq!(read_checkpoint(&path).unwrap().written_at, Some(std::fs::canonicalize(&path).unwrap()));
         // A version this build does not know is refused by name.
         let body =
             postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
