@@ -5,8 +5,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 /// The claim of a process on a design it runs: a lock file (`lock` in an experiment's design
-/// directory; `OUTPUT.lock` and `CHECKPOINT.lock` beside a single design's files, the first also
-/// in an experiment's) holding the process id, the host's name and the process's start time,
+/// directory; `OUTPUT.lock` and `CHECKPOINT.lock` beside a design's controller and checkpoint,
+/// in an experiment's directory too) holding the process id, the host's name and the process's
+/// start time,
 /// removed when the design ends (or fails, or is interrupted). Two processes on one experiment
 /// directory (two terminals, two machines on a shared disk) so share its designs instead of both
 /// running each one, and two designs of one output or one checkpoint cannot run at once.
@@ -43,19 +44,21 @@ pub fn lock_of(path: &Path) -> PathBuf {
 
 /// The locks of a design's controller `output` and of its `checkpoint` (besides an
 /// experiment's `lock`), or who holds one: two designs of one output, or of one checkpoint,
-/// would write over each other.
+/// would write over each other. They are given back (dropped, element by element) in the
+/// reverse of the order they were taken, so that a process that gets the first finds the second
+/// free.
 pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLock; 2], String>> {
     let output = match DesignLock::take(&lock_of(output))? {
         Ok(lock) => lock,
         Err(holder) => return Ok(Err(holder)),
     };
-    Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [output, checkpoint]))
+    Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [checkpoint, output]))
 }
 
 impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
-    /// this host, no longer running: a process killed with SIGKILL) or an empty one is taken
-    /// over; a file there that is not a lock is an error, and stays. Left: two processes that
+    /// this host, no longer running: a process killed with SIGKILL; not of a host without a
+    /// name, `?`, whose processes cannot be told from another's) or an empty one is taken over; a file there that is not a lock is an error, and stays. Left: two processes that
     /// find the same dead process's lock at the same instant may both take it over.
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         let path = path.to_path_buf();
@@ -116,17 +119,23 @@ fn claim(path: &Path, text: &str) -> std::io::Result<()> {
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
 /// hosts on a shared disk may run processes of one number).
 fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
+    static TAKEN: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
     let name = path.file_name().map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
-    let host: String = this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').collect();
-    loop {
+    // Short, so that the name stays within the file system's limit beside a long one.
+    let host: String = this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect();
+    let mut last = None;
+    for _ in 0..100 {
         let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
-        let tmp = hal::host::directory_of(path).join(format!(".{name}.claim-{host}-{}-{nanos}", std::process::id()));
+        let n = TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp =
+            hal::host::directory_of(path).join(format!(".{name}.claim-{host}-{}-{n}-{nanos}", std::process::id()));
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(_) => return Ok(tmp),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
             Err(e) => return Err(e),
         }
     }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free name for a claim")))
 }
 
 /// Reads the lock file `path` (its first bytes: a lock is one short line).
@@ -245,6 +254,15 @@ mod tests {
             std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         assert_eq!(names, ["lock"]);
         drop(lock);
+        // A claim of a host without a name is held, even with a number no process has here; a
+        // FIFO under the lock's name is not read (it would block).
+        std::fs::write(dir.join("lock"), "4000000000 ?\n").unwrap();
+        assert!(DesignLock::take(&dir.join("lock")).unwrap().is_err(), "a nameless host's claim is held");
+        std::fs::remove_file(dir.join("lock")).unwrap();
+        assert!(std::process::Command::new("mkfifo").arg(dir.join("lock")).status().unwrap().success());
+        let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
+        assert!(e.contains("is not a design's lock"), "{e}");
+        std::fs::remove_file(dir.join("lock")).unwrap();
         // A design's two locks: where the checkpoint's is held, the output's is given back.
         let (output, checkpoint) = (dir.join("c.gfsm"), dir.join("c.gfsm.checkpoint"));
         let held = DesignLock::take(&lock_of(&checkpoint)).unwrap().unwrap();

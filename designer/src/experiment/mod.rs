@@ -600,7 +600,8 @@ pub fn run(
         // The experiment's claim, then those `gianduja design --resume` of its checkpoint takes.
         let claims = match DesignLock::take(&dir.join("lock"))? {
             Ok(lock) => {
-                crate::lock::take_design(&dir.join(CONTROLLER), &dir.join(CHECKPOINT))?.map(|files| (lock, files))
+                // (files, lock): dropped in that order, the reverse of the taking.
+                crate::lock::take_design(&dir.join(CONTROLLER), &dir.join(CHECKPOINT))?.map(|files| (files, lock))
             }
             Err(holder) => Err(holder),
         };
