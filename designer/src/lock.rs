@@ -7,10 +7,10 @@ use anyhow::{Context, Result, bail};
 /// The claim of a process on a design it runs: a lock file (`lock` in an experiment's design
 /// directory; `OUTPUT.lock` and `CHECKPOINT.lock` beside a design's controller and checkpoint,
 /// in an experiment's directory too) holding the process id, the host's name and the process's
-/// start time,
-/// removed when the design ends (or fails, or is interrupted). Two processes on one experiment
-/// directory (two terminals, two machines on a shared disk) so share its designs instead of both
-/// running each one, and two designs of one output or one checkpoint cannot run at once.
+/// start time, removed when the design ends (or fails, or is interrupted). Two processes on one
+/// experiment directory (two terminals, two machines on a shared disk) so share its designs
+/// instead of both running each one, and two designs of one output or one checkpoint cannot run
+/// at once.
 #[derive(Debug)]
 pub struct DesignLock {
     path: PathBuf,
@@ -37,9 +37,7 @@ pub fn this_host() -> String {
 
 /// The lock of the file `path` (a controller, a checkpoint): `PATH.lock`.
 pub fn lock_of(path: &Path) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".lock");
-    PathBuf::from(name)
+    crate::files::appended(path, ".lock")
 }
 
 /// The locks of a design's controller `output` and of its `checkpoint` (besides an
@@ -58,8 +56,9 @@ pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLoc
 impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
-    /// name, `?`, whose processes cannot be told from another's) or an empty one is taken over; a file there that is not a lock is an error, and stays. Left: two processes that
-    /// find the same dead process's lock at the same instant may both take it over.
+    /// name, `?`, whose processes cannot be told from another's) or an empty one is taken over;
+    /// a file there that is not a lock is an error, and stays. Left: two processes that find the
+    /// same dead process's lock at the same instant may both take it over.
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         let path = path.to_path_buf();
         let host = this_host();
@@ -75,9 +74,9 @@ impl DesignLock {
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
             }
-            let gone = match holder(&path)? {
+            match holder(&path)? {
                 Holder::Vanished => continue,
-                Holder::Empty => true,
+                Holder::Empty => {}
                 Holder::Other => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
                 Holder::Claim { pid, host: theirs, started } => {
                     if theirs != host || theirs == "?" || process_alive(pid, started) {
@@ -86,13 +85,10 @@ impl DesignLock {
                             path.display()
                         )));
                     }
-                    true
                 }
-            };
-            if gone {
-                tracing::warn!("taking over {}: the process that wrote it is gone", path.display());
-                let _ = std::fs::remove_file(&path);
             }
+            tracing::warn!("taking over {}: the process that wrote it is gone", path.display());
+            let _ = std::fs::remove_file(&path);
         }
         bail!("cannot take {}: other processes keep taking it", path.display())
     }
@@ -201,8 +197,7 @@ fn process_state(pid: &str) -> Process {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Process::Gone,
         Err(_) => return Process::Unknown,
     };
-    // The fields after the command's name, `(...)`: the state first, the start time 20th.
-    let fields: Vec<&str> = stat.rsplit_once(')').map_or(vec![], |(_, rest)| rest.split_whitespace().collect());
+    let fields = crate::process::stat_fields(&stat);
     if matches!(fields.first(), Some(&"Z" | &"X")) {
         return Process::Gone;
     }

@@ -71,16 +71,22 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
     Ok(Finished { status, stdout, stderr })
 }
 
+/// The fields of a `/proc/PID/stat` text after the command's name, which may hold spaces and
+/// parentheses and so ends at the last `)`: the state first, the parent second, the start time
+/// (in clock ticks after boot) 20th.
+pub fn stat_fields(stat: &str) -> Vec<&str> {
+    stat.rsplit_once(')').map_or(vec![], |(_, rest)| rest.split_whitespace().collect())
+}
+
 /// Kills every process descended from process `pid` (not `pid` itself), as /proc lists them.
 pub fn kill_descendants(pid: u32) {
     let Ok(entries) = std::fs::read_dir("/proc") else { return };
-    // (parent, child) of every process: the parent is the field after the name in `stat`, whose
-    // name may hold spaces and parentheses, so it is read after the last `)`.
+    // (parent, child) of every process.
     let links: Vec<(u32, u32)> = entries
         .filter_map(|e| {
             let child: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
             let stat = std::fs::read_to_string(format!("/proc/{child}/stat")).ok()?;
-            let parent = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?.parse().ok()?;
+            let parent = stat_fields(&stat).get(1)?.parse().ok()?;
             Some((parent, child))
         })
         .collect();

@@ -10,6 +10,7 @@ use fsm_format::{Method, automode, describe};
 
 use super::mpi;
 use super::progress::Line;
+use crate::files::appended;
 use crate::lock::{DesignLock, lock_of};
 use crate::optimise::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
@@ -74,18 +75,14 @@ enum OptimizerArg {
     Random,
 }
 
-/// `path` with `suffix` appended to its file name (`stop.gfsm` → `stop.gfsm.log`).
-fn appended(path: &std::path::Path, suffix: &str) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(suffix);
-    PathBuf::from(name)
+/// `p` made absolute, so that `design --resume` from another directory writes where the design
+/// began (the checkpoint keeps these paths).
+fn absolute(p: &Path) -> Result<PathBuf> {
+    std::path::absolute(p).with_context(|| format!("locating {}", p.display()))
 }
 
 /// The request, its checkpoint's path, and whether it resumes one.
 fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
-    // Absolute, so that `design --resume` from another directory writes where the design began
-    // (the checkpoint keeps these paths).
-    let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
     if let Some(path) = &a.resume {
         return Ok((resumed(a, path)?, path.clone(), true));
     }
@@ -115,7 +112,6 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
 
 /// The request of the checkpoint `path` (`--resume`), written where `-o` and `--log` say if given.
 fn resumed(a: &Design, path: &Path) -> Result<Request> {
-    let absolute = |p: &Path| std::path::absolute(p).with_context(|| format!("locating {}", p.display()));
     let saved = design::read_checkpoint(path)?;
     let mut request = saved.request;
     if let Some(output) = &a.output {

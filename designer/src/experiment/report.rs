@@ -572,10 +572,7 @@ impl Figures {
 fn is_report_figure(name: &str) -> bool {
     let stem_of = |prefix: &str, extension: &str| name.strip_prefix(prefix).and_then(|n| n.strip_suffix(extension));
     let plain = |stem: &str, digits: bool| {
-        !stem.is_empty()
-            && stem
-                .bytes()
-                .all(|b| if digits { b.is_ascii_digit() } else { b.is_ascii_alphanumeric() || b == b'-' || b == b'_' })
+        !stem.is_empty() && stem.chars().all(|c| if digits { c.is_ascii_digit() } else { plain_in_stem(c) })
     };
     let plot = ["boxplot-", "friedman-"]
         .iter()
@@ -829,11 +826,10 @@ fn remove_stale_figures(dir: &Path, figures: &Figures) {
 /// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
 /// (mission and model names may be paths).
 pub(crate) fn file_stem(name: &str) -> String {
-    let plain = |c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_';
-    let stem: String = name.chars().map(|c| if plain(c) { c } else { '-' }).collect();
+    let stem: String = name.chars().map(|c| if plain_in_stem(c) { c } else { '-' }).collect();
     // A built-in name and its `@` variant stay as they read (`stop-reference`); a path gets a
     // checksum too, so that `a/b.toml`, `a-b.toml` and `a-b-toml` do not share a figure.
-    let as_read = name.chars().all(|c| plain(c) || c == '@');
+    let as_read = name.chars().all(|c| plain_in_stem(c) || c == '@');
     if as_read && stem.len() <= MAX_STEM {
         return stem;
     }
@@ -842,6 +838,11 @@ pub(crate) fn file_stem(name: &str) -> String {
     // keeps its end, where the file's own name is.
     let keep = stem.len().min(MAX_STEM - 9);
     format!("{}-{checksum:08x}", &stem[stem.len() - keep..])
+}
+
+/// Whether `c` stays as it is in a [`file_stem`] (the others become `-`).
+fn plain_in_stem(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '-' || c == '_'
 }
 
 /// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
