@@ -57,8 +57,8 @@ impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
     /// name, `?`, whose processes cannot be told from another's) or an empty one is taken over;
-    /// a file there that is not a lock is an error, and stays. Left: two processes that find the
-    /// same dead process's lock at the same instant may both take it over.
+    /// a file there that is not a lock is an error, and stays. Of processes that find the
+    /// same dead process's lock at once, one takes it over (see [`remove_if_unchanged`]).
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         let path = path.to_path_buf();
         let host = this_host();
@@ -68,13 +68,15 @@ impl DesignLock {
             _ => String::new(),
         };
         let me = format!("{} {host}{started}\n", std::process::id());
-        for _ in 0..3 {
+        // Enough tries for a crowd of takers of one dead claim, each waiting its turn a moment.
+        for _ in 0..200 {
             match claim(&path, &me) {
                 Ok(()) => return Ok(Ok(DesignLock { path })),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
             }
-            match holder(&path)? {
+            let (holder, seen) = holder(&path)?;
+            match holder {
                 Holder::Vanished => continue,
                 Holder::Empty => {}
                 Holder::Other => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
@@ -87,8 +89,13 @@ impl DesignLock {
                     }
                 }
             }
-            tracing::warn!("taking over {}: the process that wrote it is gone", path.display());
-            let _ = std::fs::remove_file(&path);
+            match remove_if_unchanged(&path, &seen)? {
+                TakeOver::Removed => {
+                    tracing::warn!("taking over {}: the process that wrote it is gone", path.display())
+                }
+                TakeOver::Gone => {}
+                TakeOver::Busy => std::thread::sleep(std::time::Duration::from_millis(5)),
+            }
         }
         bail!("cannot take {}: other processes keep taking it", path.display())
     }
@@ -110,6 +117,48 @@ fn claim(path: &Path, text: &str) -> std::io::Result<()> {
         }
         linked => linked,
     }
+}
+
+/// What [`remove_if_unchanged`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TakeOver {
+    /// This process removed the dead claim.
+    Removed,
+    /// Another process removed it first (and may have claimed the lock since).
+    Gone,
+    /// Another process holds the take-over: try again in a moment.
+    Busy,
+}
+
+/// How long a take-over may hold its guard: a few file operations take far less, so an older
+/// guard was left by a process killed in between.
+const TAKE_OVER_GUARD_LIFE: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Removes the lock file `path` if it still reads `seen` (a dead process's claim, or empty).
+/// Its takers may be many at once (processes started together on a directory after a crash):
+/// each first creates the guard `PATH.takeover`, which one at a time can, and only with it
+/// looks again and removes. Without the guard, one taker could remove the claim another had
+/// just made after its own removal, and both would run the design.
+fn remove_if_unchanged(path: &Path, seen: &[u8]) -> Result<TakeOver> {
+    let guard = crate::files::appended(path, ".takeover");
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&guard) {
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            let age = std::fs::metadata(&guard).and_then(|m| m.modified()).map(|t| t.elapsed().unwrap_or_default());
+            if age.is_ok_and(|age| age > TAKE_OVER_GUARD_LIFE) {
+                tracing::warn!("removing {}, left by a process killed while it took a lock over", guard.display());
+                let _ = std::fs::remove_file(&guard);
+            }
+            return Ok(TakeOver::Busy);
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot take over {}", path.display())),
+    }
+    let removed = match first_bytes(path) {
+        Ok(now) if now == seen => std::fs::remove_file(path).map(|()| TakeOver::Removed),
+        _ => Ok(TakeOver::Gone),
+    };
+    let _ = std::fs::remove_file(&guard);
+    removed.with_context(|| format!("cannot take over {}", path.display()))
 }
 
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
@@ -134,38 +183,47 @@ fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
     Err(last.unwrap_or_else(|| std::io::Error::other("no free name for a claim")))
 }
 
-/// Reads the lock file `path` (its first bytes: a lock is one short line).
-fn holder(path: &Path) -> Result<Holder> {
+/// The first bytes of the file `path`: all of a lock, which is one short line.
+fn first_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read as _;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(256).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Reads the lock file `path`: who holds it, and the bytes that say so.
+fn holder(path: &Path) -> Result<(Holder, Vec<u8>)> {
     // Not a regular file (a FIFO would block the read): not a lock.
     match std::fs::symlink_metadata(path) {
-        Ok(meta) if !meta.is_file() => return Ok(Holder::Other),
+        Ok(meta) if !meta.is_file() => return Ok((Holder::Other, Vec::new())),
         Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Holder::Vanished),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Vec::new())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     }
-    let mut bytes = Vec::new();
-    match std::fs::File::open(path) {
-        Ok(file) => {
-            file.take(256).read_to_end(&mut bytes).with_context(|| format!("cannot read {}", path.display()))?
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Holder::Vanished),
+    let bytes = match first_bytes(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Vec::new())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     };
+    Ok((parse_claim(&bytes), bytes))
+}
+
+/// What the bytes of a lock file say.
+fn parse_claim(bytes: &[u8]) -> Holder {
     if bytes.is_empty() {
-        return Ok(Holder::Empty);
+        return Holder::Empty;
     }
-    let Ok(text) = std::str::from_utf8(&bytes) else { return Ok(Holder::Other) };
+    let Ok(text) = std::str::from_utf8(bytes) else { return Holder::Other };
     let words: Vec<&str> = text.split_whitespace().collect();
     let pid = words.first().and_then(|w| w.parse::<u32>().ok());
     let started = words.get(2).map(|w| w.parse::<u64>().ok());
-    Ok(match (pid, words.get(1), started, words.len()) {
+    match (pid, words.get(1), started, words.len()) {
         (Some(pid), Some(host), None, 2) => Holder::Claim { pid, host: host.to_string(), started: None },
         (Some(pid), Some(host), Some(Some(ticks)), 3) => {
             Holder::Claim { pid, host: host.to_string(), started: Some(ticks) }
         }
         _ => Holder::Other,
-    })
+    }
 }
 
 impl Drop for DesignLock {
@@ -282,6 +340,57 @@ mod tests {
         std::fs::write(dir.join("lock"), "12 some-other-host\n").unwrap();
         let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("held elsewhere");
         assert!(held.contains("process 12 on some-other-host") && held.contains("remove"), "{held}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn of_the_takers_of_a_dead_claim_at_once_one_takes_it() {
+        let dir = std::env::temp_dir().join(format!("gianduja-lock-race-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let lock = dir.join("lock");
+        let dead = format!("4000000000 {}\n", this_host());
+        // Another taker got there first: removed it, and claimed the lock or not.
+        std::fs::write(&lock, "1 living-claim 2\n").unwrap();
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Gone);
+        assert_eq!(std::fs::read_to_string(&lock).unwrap(), "1 living-claim 2\n");
+        std::fs::remove_file(&lock).unwrap();
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Gone);
+        // Still the dead claim: removed.
+        std::fs::write(&lock, &dead).unwrap();
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Removed);
+        assert!(!lock.exists());
+        // Another taker's guard: wait; a guard left long ago by a killed taker is removed.
+        let guard = dir.join("lock.takeover");
+        std::fs::write(&lock, &dead).unwrap();
+        std::fs::write(&guard, "").unwrap();
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Busy);
+        assert!(lock.exists() && guard.exists());
+        let long_ago = std::time::SystemTime::now() - 2 * TAKE_OVER_GUARD_LIFE;
+        std::fs::File::options().write(true).open(&guard).unwrap().set_modified(long_ago).unwrap();
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Busy);
+        assert!(!guard.exists());
+        assert!(DesignLock::take(&lock).unwrap().is_ok(), "taken over once the stale guard is gone");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        // Eight threads at a dead process's claim together, many times over: one holds it each
+        // time (the others see this living process's claim).
+        for _ in 0..40 {
+            std::fs::write(&lock, &dead).unwrap();
+            let start = std::sync::Barrier::new(8);
+            let taken: Vec<Option<DesignLock>> = std::thread::scope(|scope| {
+                let takers: Vec<_> = (0..8)
+                    .map(|_| {
+                        scope.spawn(|| {
+                            start.wait();
+                            DesignLock::take(&lock).unwrap().ok()
+                        })
+                    })
+                    .collect();
+                takers.into_iter().map(|t| t.join().unwrap()).collect()
+            });
+            assert_eq!(taken.iter().flatten().count(), 1, "one taker holds the lock");
+            drop(taken);
+            assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "the lock given back, nothing left beside");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -142,6 +142,15 @@
 //! | a copied checkpoint, resumed, wrote over the finished design's controller; a moved one could not be resumed (`-o` refused with `--resume`) | `design_cli.rs::a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint` |
 //! | a byte-order mark before an `.automode` file hid its `# method:` line | `fsm-format/tests/errors.rs::an_automode_file_may_begin_with_a_byte_order_mark`, [`the_eighth_probe_stdout_logs_locks_and_marks`] |
 //! | a start area the robots fill on most seeds only failed late, naming no run | [`the_eighth_probe_stdout_logs_locks_and_marks`] |
+//!
+//! Left from the eighth probe, fixed in a later session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | `evaluate --trace` of a 100,000 s mission built gigabytes of trace in memory | [`the_eighth_probes_leftovers`] |
+//! | a field no design writes in `result.json` was ignored | [`reports_refuse_results_the_plan_would_not_have_written`] |
+//! | `--rwm0 -0.5` was named `-0` | `fsm-format/tests/errors.rs::integer_parameters_are_truncated_as_the_reference_casts_them` |
+//! | processes that found one dead process's lock at once could all take it over | `lock.rs::of_the_takers_of_a_dead_claim_at_once_one_takes_it` |
 
 mod common;
 
@@ -895,6 +904,8 @@ fn reports_refuse_results_the_plan_would_not_have_written() {
     refused(&edit(&|r| r["scores"] = serde_json::json!({})), "no scores under `design`");
     refused(&edit(&|r| r["scores"]["<b>m</b>"] = serde_json::json!([1.0])), "a model the plan does not evaluate in");
     refused(&edit(&|r| r["seconds"] = (-5.0).into()), "not a design's");
+    // Left from the eighth probe: a field no design writes (a typo, another tool's) was ignored.
+    refused(&edit(&|r| r["design_mean_scores"] = 1.0.into()), "unknown field `design_mean_scores`");
     // Found by the sixth probe: the report followed a controller path out of the experiment.
     for path in ["../../../../etc/passwd", "/etc/passwd", "..", "sub/controller.gfsm"] {
         refused(&edit(&|r| r["controller"] = path.into()), "expected a file name in the design's directory");
@@ -1344,5 +1355,20 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     let shown = gianduja(&["controller", "show", &marked]);
     succeeded(&shown);
     assert!(!stderr(&shown).contains('\u{feff}'), "{}", stderr(&shown));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_eighth_probes_leftovers() {
+    let dir = temp_dir("hostile-eighth-left");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // A trace of a 100,000 s mission was built in memory, gigabytes of it, before being written.
+    let long = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 100000");
+    let long = write(&dir, "long.toml", &long);
+    let trace = dir.join("long.trace");
+    let out =
+        gianduja(&["evaluate", &controller, "--mission", &long, "--runs", "1", "--trace", trace.to_str().unwrap()]);
+    refused(&out, "would hold 20000000 poses (20 bodies × 1000000 steps)");
+    assert!(!trace.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -361,13 +361,16 @@ impl<'a> Reader<'a> {
                 Domain::Real { .. } => self.real(v)?,
                 Domain::Integer { .. } => {
                     let x = self.real(v)?;
+                    // Adding 0 turns the -0 of a small negative value into 0, so that it is
+                    // named 0 (and refused as such where 0 is out of range).
+                    let truncated = x.trunc() + 0.0;
                     if x.fract() != 0.0 {
                         self.warn(
                             v,
-                            format!("`{key}` {x} truncated to {} (AutoMoDe stores it as an integer)", x.trunc()),
+                            format!("`{key}` {x} truncated to {truncated} (AutoMoDe stores it as an integer)"),
                         )?;
                     }
-                    x.trunc()
+                    truncated
                 }
                 Domain::Message { with_none, .. } => {
                     let byte = self.integer(v, "a message byte")?;

@@ -134,6 +134,9 @@ fn integer_parameters_are_truncated_as_the_reference_casts_them() {
     assert!(p.warnings[0].message.contains("truncated to 7"));
     let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 0");
     assert!(e.contains("parameter `rwm` is 0, expected an integer in [1, 100]"), "{e}");
+    // A small negative value truncates to 0, not to "-0".
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 -0.5");
+    assert!(e.contains("`-0.5`") && e.contains("parameter `rwm` is 0, expected"), "{e}");
 }
 
 #[test]

@@ -76,6 +76,26 @@ enum Format {
 
 /// Refuses a trace or replay page that would be written over the controller, the mission, the
 /// model or each other, or cannot be written, before any run.
+/// Most bodies × steps a trace may hold: 400 times a paper mission's (20 robots, 1,200 steps),
+/// about 700 MB of trace. A trace is built in memory, and a page of more could not be played.
+const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
+
+/// Refuses, before any run, a trace of `mission` too long to hold and replay.
+fn check_trace_length(mission: &sim_hal::Mission) -> Result<()> {
+    let bodies = mission.robots as u64 + u64::from(mission.beacon.is_some());
+    let body_steps = bodies * u64::from(mission.steps);
+    if body_steps > MAX_TRACE_BODY_STEPS {
+        bail!(
+            "a trace of mission {} would hold {body_steps} poses ({bodies} bodies × {} steps), more than the {} \
+             a trace may hold (about 700 MB): trace a shorter copy of the mission",
+            mission.name.escape_debug(),
+            mission.steps,
+            MAX_TRACE_BODY_STEPS
+        );
+    }
+    Ok(())
+}
+
 fn check_files(a: &Evaluate) -> Result<()> {
     let inputs = [
         ("the controller", a.controller.as_path()),
@@ -105,6 +125,9 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     check_files(&a)?;
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
+    if a.trace.is_some() || a.replay.is_some() {
+        check_trace_length(&scenario.mission)?;
+    }
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {
         tracing::warn!("{why}");
     }

@@ -106,8 +106,10 @@ fn design_directory(id: usize, mission: &str, method: Method, index: u32) -> Str
     format!("{id:04}-{}-{}-{index}", stem.replace('@', "-"), method.name())
 }
 
-/// A design's result file.
+/// A design's result file. A field it does not have is refused: only a hand edit or another
+/// tool would write one, and the report would otherwise ignore it without a word.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DesignResult {
     /// Design id.
     pub id: usize,
