@@ -21,35 +21,104 @@ pub fn appended(path: &Path, suffix: &str) -> PathBuf {
 /// written straight to, never replaced: its reader gets the bytes, and a write that fails
 /// (/dev/full) is an error. A directory is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_all_atomic(&[(path, bytes)])
+}
+
+/// Writes several files as [`write_atomic`] does, all or none: every one is written beside its
+/// place and flushed before any is renamed into it, so that a full disk or a failed write
+/// leaves every file as it was (and no temporary file behind). Files that are not regular
+/// (devices, FIFOs) are written to last.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut staged: Vec<Staged> = Vec::new();
+    let mut straight = Vec::new();
+    for &(path, bytes) in files {
+        match stage(path, bytes) {
+            Ok(Some(file)) => staged.push(file),
+            Ok(None) => straight.push((path, bytes)),
+            Err(e) => {
+                staged.iter().for_each(Staged::discard);
+                return Err(e);
+            }
+        }
+    }
+    for (i, file) in staged.iter().enumerate() {
+        if let Err(e) = fs::rename(&file.tmp, &file.path) {
+            staged[i..].iter().for_each(Staged::discard);
+            return Err(e).with_context(|| format!("cannot move {} to {}", file.tmp.display(), file.path.display()));
+        }
+    }
+    for (path, bytes) in straight {
+        let mut f = fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .with_context(|| format!("cannot open {} for writing", path.display()))?;
+        f.write_all(bytes).and_then(|()| f.flush()).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// A file written and flushed beside its place, `path`, under the name `tmp`.
+struct Staged {
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl Staged {
+    fn discard(&self) {
+        let _ = fs::remove_file(&self.tmp);
+    }
+}
+
+/// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
+/// file (to be written straight to).
+fn stage(path: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     if let Ok(meta) = fs::metadata(path) {
         if meta.is_dir() {
             bail!("{} is a directory, not a file to write", path.display());
         }
         if !meta.is_file() {
-            let mut f = fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .with_context(|| format!("cannot open {} for writing", path.display()))?;
-            f.write_all(bytes).and_then(|()| f.flush()).with_context(|| format!("cannot write {}", path.display()))?;
-            return Ok(());
+            return Ok(None);
         }
     }
-    let dir = hal::host::directory_of(path);
-    let name = path.file_name().ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
-    let tmp: PathBuf = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
+    let tmp = temporary_beside(path)?;
+    let written = (|| {
         let mut f = fs::File::create(&tmp).with_context(|| {
             // The user named the file, not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
         f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().with_context(|| format!("cannot flush {}", tmp.display()))?;
-        fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
+        f.sync_all().with_context(|| format!("cannot flush {}", tmp.display()))
     })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
+    let file = Staged { tmp, path: path.to_path_buf() };
+    match written {
+        Ok(()) => Ok(Some(file)),
+        Err(e) => {
+            file.discard();
+            Err(e)
+        }
     }
-    result
+}
+
+/// A name beside `path` for its new contents: hidden, naming the file (cut short, so that the
+/// name stays within the file system's 255 bytes beside a long one), this process and a count.
+fn temporary_beside(path: &Path) -> Result<PathBuf> {
+    static WRITTEN: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    if path.file_name().is_none() {
+        bail!("{}: not a file name", path.display());
+    }
+    let n = WRITTEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    Ok(hal::host::directory_of(path).join(format!(".{}.tmp-{}-{n}", name_start(path), std::process::id())))
+}
+
+/// The start of `path`'s file name, at most 160 bytes of it: room for a temporary file's
+/// suffix within the 255 bytes a file system allows a name.
+pub fn name_start(path: &Path) -> String {
+    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let mut end = name.len().min(160);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    name[..end].to_string()
 }
 
 /// Refuses an output whose extension says it holds something else than it will (`--svg
@@ -267,6 +336,20 @@ mod tests {
         let names: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "{names:?}");
         assert!(write_atomic(&dir.join("missing/c.toml"), b"x").is_err());
+        // Several files: where one cannot be written, none is replaced (found by the ninth probe:
+        // a report on a full disk replaced its table and a figure, then stopped).
+        let other = dir.join("d.csv");
+        write_atomic(&other, b"old").unwrap();
+        let failed = write_all_atomic(&[(&path, b"three"), (&other, b"new"), (&dir.join("missing/e"), b"x")]);
+        assert!(failed.is_err());
+        assert_eq!((fs::read(&path).unwrap(), fs::read(&other).unwrap()), (b"two".to_vec(), b"old".to_vec()));
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 2, "no temporary file left");
+        write_all_atomic(&[(&path, b"three"), (&other, b"new")]).unwrap();
+        assert_eq!((fs::read(&path).unwrap(), fs::read(&other).unwrap()), (b"three".to_vec(), b"new".to_vec()));
+        // A name of 250 bytes, legal, has room for its temporary neighbour.
+        let long = dir.join("é".repeat(125));
+        write_atomic(&long, b"long").unwrap();
+        assert_eq!(fs::read(&long).unwrap(), b"long");
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -165,7 +165,7 @@ fn remove_if_unchanged(path: &Path, seen: &[u8]) -> Result<TakeOver> {
 /// hosts on a shared disk may run processes of one number).
 fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
     static TAKEN: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let name = path.file_name().map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
+    let name = crate::files::name_start(path);
     // Short, so that the name stays within the file system's limit beside a long one.
     let host: String = this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect();
     let mut last = None;

@@ -17,18 +17,19 @@ pub struct Finished {
     pub stderr: Vec<u8>,
 }
 
-/// Why a program gave no [`Finished`].
+/// Why a program gave no [`Finished`]. The causes are in the messages, not sources, so that an
+/// error chain (`{:#}`) says each once.
 #[derive(Debug, thiserror::Error)]
 pub enum Unfinished {
     /// It could not be started (`NotFound`: no such program).
     #[error("cannot run it: {0}")]
-    Spawn(#[source] std::io::Error),
+    Spawn(std::io::Error),
     /// It ran past the limit, or a program it started held its output open past it: stopped.
     #[error("it had not finished in {} s: stopped", .0.as_secs_f64())]
     TimedOut(Duration),
     /// Waiting for it failed.
     #[error("waiting for it failed: {0}")]
-    Wait(#[source] std::io::Error),
+    Wait(std::io::Error),
 }
 
 /// Runs `command` with `input` on its standard input, within `limit`. Both output pipes are

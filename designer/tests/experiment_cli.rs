@@ -256,7 +256,7 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
     // name the shell reads as code ran that code. `#SBATCH` lines cannot quote: a space is refused.
     let spaced = experiment(&plan, &dir.join("my exp"), &["--slurm"]);
     let e = String::from_utf8_lossy(&spaced.stderr);
-    assert!(!spaced.status.success() && e.contains("cannot name a directory with ' '"), "{e}");
+    assert!(!spaced.status.success() && e.contains("cannot name a directory with ` ` in its path"), "{e}");
     let out_dir = dir.join("exp;$(touch${IFS}pwned)");
     let out = experiment(&plan, &out_dir, &["--slurm", "--cpus-per-task", "2"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -151,6 +151,23 @@
 //! | a field no design writes in `result.json` was ignored | [`reports_refuse_results_the_plan_would_not_have_written`] |
 //! | `--rwm0 -0.5` was named `-0` | `fsm-format/tests/errors.rs::integer_parameters_are_truncated_as_the_reference_casts_them` |
 //! | processes that found one dead process's lock at once could all take it over | `lock.rs::of_the_takers_of_a_dead_claim_at_once_one_takes_it` |
+//!
+//! The ninth probe (2026-12-24, a later session: plans, reports, parity, the lockstep link):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `inputs.toml` removed after designs began let an edited mission through | [`the_ninth_probe_plans_reports_and_links`] |
+//! | `report` on a full disk replaced some files and kept others | `files.rs::atomic_write_replaces_and_leaves_no_temporary` |
+//! | `parity` took `[stop@reference ...]` groups, then failed after the earlier groups' ARGoS runs | `evaluate/parity.rs::groups_are_read_with_their_missions_and_limited` |
+//! | a plan's mission beside it, run from elsewhere, was "no such file"; Slurm tasks read missions from wherever they ran | [`the_ninth_probe_plans_reports_and_links`] |
+//! | `irace export` took a method for a mission its robots cannot hear | [`the_ninth_probe_plans_reports_and_links`] |
+//! | a design's directory renamed by hand was run again in full, then refused | [`the_ninth_probe_plans_reports_and_links`] |
+//! | a long mission file name: "File name too long" naming nothing; outputs of 240-255 bytes could not be written | [`the_ninth_probe_plans_reports_and_links`], `files.rs::atomic_write_replaces_and_leaves_no_temporary` |
+//! | with `--log-format json`, the error that ended the run was plain text | [`the_ninth_probe_plans_reports_and_links`] |
+//! | a tracked run listed twice through a hard link (or a copy) was imported twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
+//! | a stop threshold of 1e300, a disc of 1e-300 m, a light 100 km away or of intensity 1e308 were taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | `epuck-runtime` printed a simulator's NaN score as the run's, and its refusal's line breaks raw | [`the_ninth_probe_plans_reports_and_links`] |
+//! | `bench` timed a mission named twice, took `--rounds` without `--compare`, said a cause twice; `epuck-runtime --duration 0.15` ran 1 step; a heading of 1e300 rad was taken | [`the_ninth_probe_plans_reports_and_links`], `runtime/tests/robot_binary.rs` (the run options' test), `experiment/tracking.rs::malformed_files_say_where` |
 
 mod common;
 
@@ -1024,7 +1041,11 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     let real = dir.join("real");
     std::fs::create_dir_all(&real).unwrap();
     std::fs::copy(&good, real.join("good.csv")).unwrap();
-    std::fs::copy(&good, real.join("again.csv")).unwrap();
+    // Another run (its text differs), a hard link to the first and a copy of it.
+    std::fs::write(real.join("again.csv"), format!("# another run\n{}", std::fs::read_to_string(&good).unwrap()))
+        .unwrap();
+    std::fs::hard_link(real.join("good.csv"), real.join("linked.csv")).unwrap();
+    std::fs::copy(&good, real.join("copied.csv")).unwrap();
     let import_real = |rows: &str| {
         std::fs::write(real.join("runs.csv"), format!("design,file,case,beacon_start_step\n{rows}")).unwrap();
         gianduja(&["experiment", &plan, "-o", root.to_str().unwrap(), "--import-real", real.to_str().unwrap()])
@@ -1036,6 +1057,9 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     assert_eq!(std::fs::read_to_string(&result).unwrap(), before, "design 0's result was changed");
     refused(&import_real("0,good.csv,,\n0,good.csv,,\n"), "the tracked run good.csv is listed twice");
     refused(&import_real("0,good.csv,,\n1,./good.csv,,\n"), "the tracked run ./good.csv is listed twice");
+    // Found by the ninth probe: a hard link was imported as a second run.
+    refused(&import_real("0,good.csv,,\n0,linked.csv,,\n"), "the tracked run linked.csv is listed twice");
+    refused(&import_real("0,good.csv,,\n0,copied.csv,,\n"), "listed twice (the same file, or a copy of it)");
     // The header first (without it the first run was taken for it, and dropped), then runs.
     for (manifest, needle) in [
         ("0,good.csv,,\n", "line 1: expected the header `design,file,case,beacon_start_step`, found `0,good.csv,,`"),
@@ -1125,6 +1149,10 @@ fn edited_missions_and_locked_designs_are_refused(dir: &Path) {
     let record = std::fs::read_to_string(&inputs).unwrap();
     std::fs::write(&inputs, "").unwrap();
     refused(&experiment(&[]), "does not record");
+    // The record removed, once designs have begun (found by the ninth probe).
+    std::fs::remove_file(&inputs).unwrap();
+    refused(&experiment(&[]), "inputs.toml is missing, but designs have begun");
+    assert!(!inputs.exists());
     std::fs::write(&inputs, record).unwrap();
     // A cluster task whose one design is locked by another host fails.
     std::fs::write(&mission, &short_stop).unwrap();
@@ -1370,5 +1398,123 @@ fn the_eighth_probes_leftovers() {
         gianduja(&["evaluate", &controller, "--mission", &long, "--runs", "1", "--trace", trace.to_str().unwrap()]);
     refused(&out, "would hold 20000000 poses (20 bodies × 1000000 steps)");
     assert!(!trace.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs `gianduja args` from the directory `cwd`, within [`LIMIT`].
+fn gianduja_in(cwd: &Path, args: &[&str]) -> Output {
+    let child = Command::new(gianduja_bin())
+        .current_dir(cwd)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_limited(child, LIMIT, &args.join(" "))
+}
+
+#[test]
+fn the_ninth_probe_plans_reports_and_links() {
+    let dir = temp_dir("hostile-ninth");
+    // A plan beside its mission file, run from elsewhere: its path is read from where the
+    // command runs, which the error now says; the Slurm scripts run from where the experiment
+    // began, so that submit.sh may be run from anywhere.
+    let plans = dir.join("pf");
+    std::fs::create_dir_all(&plans).unwrap();
+    let short_stop = with_line(&builtin("missions", "stop"), "duration_s", "duration_s = 5");
+    write(&plans, "m.toml", &short_stop);
+    let plan = "methods = [\"chocolate\"]\nmissions = [\"m.toml\"]\ndesigns = 1\nbudget = 1350\nseed = 7\nevaluations = 2\nmodels = [\"design\"]\n";
+    write(&plans, "plan.toml", plan);
+    let out = gianduja_in(&dir, &["experiment", "pf/plan.toml", "-o", "e", "--slurm"]);
+    refused(&out, "m.toml is read from the directory you run in");
+    succeeded(&gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e", "--slurm"]));
+    let elsewhere = dir.join("other");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let task = Command::new("bash")
+        .current_dir(&elsewhere)
+        .arg(dir.join("e/slurm/designs.sh"))
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("SLURM_CPUS_PER_TASK", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    succeeded(&wait_limited(task, LIMIT, "designs.sh"));
+    assert!(dir.join("e/designs/0000-m-chocolate-0/result.json").exists());
+    // The record of the experiment's inputs removed: refused as an emptied one is (in
+    // `edited_missions_and_locked_designs_are_refused`).
+    let record = std::fs::read(dir.join("e/inputs.toml")).unwrap();
+    std::fs::remove_file(dir.join("e/inputs.toml")).unwrap();
+    let out = gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e"]);
+    refused(&out, "inputs.toml is missing, but designs have begun");
+    std::fs::write(dir.join("e/inputs.toml"), record).unwrap();
+    // A finished design's directory renamed by hand: refused before the design is run again.
+    let design = dir.join("e/designs/0000-m-chocolate-0");
+    std::fs::rename(&design, design.with_extension("bak")).unwrap();
+    let out = gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e"]);
+    refused(&out, "holds the result of design 0, whose directory is");
+    assert!(!design.exists(), "not run again");
+    // A mission file of a long name: its design directories' names would be too long for the
+    // file system ("File name too long", naming nothing), and the Slurm scripts were written.
+    let long = format!("{}.toml", "m".repeat(240));
+    write(&plans, &long, &short_stop);
+    write(&plans, "long-plan.toml", &plan.replace("m.toml", &long));
+    for extra in [&[][..], &["--slurm"]] {
+        let mut args = vec!["experiment", "long-plan.toml", "-o", "../long"];
+        args.extend_from_slice(extra);
+        refused(&gianduja_in(&plans, &args), "more than a file system allows (255): give its file a shorter name");
+    }
+    assert!(!dir.join("long").exists());
+    // With JSON diagnostics, the error that ends the run is a JSON object too.
+    let out = gianduja(&["--log-format", "json", "evaluate", "--mission", "stop", "nosuch.gfsm"]);
+    refused(&out, "nosuch.gfsm");
+    let line: serde_json::Value = serde_json::from_str(stderr(&out).trim()).expect("one JSON object");
+    assert_eq!(line["level"], "ERROR", "{line}");
+    assert!(line["fields"]["message"].as_str().unwrap().contains("cannot read controller nosuch.gfsm"), "{line}");
+    // `bench`: a mission named twice was timed twice, `--rounds` alone ignored, a cause said twice.
+    refused(&gianduja(&["bench", "--mission", "stop", "--mission", "stop"]), "names one mission twice");
+    refused(&gianduja(&["bench", "--rounds", "5"]), "--compare");
+    let out = gianduja(&["bench", "--compare", dir.to_str().unwrap(), "--runs", "1", "--mission", "stop"]);
+    refused(&out, "cannot run it: Permission denied");
+    assert_eq!(stderr(&out).matches("Permission denied").count(), 1, "{}", stderr(&out));
+    // A simulator that lies: a final score of NaN was printed as the run's, with success; a
+    // line break in a refusal forged a log line of its own.
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    for answers in [
+        vec![
+            ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
+            ServerMessage::End { score: f64::NAN },
+        ],
+        vec![ServerMessage::Refused { reason: "full\nerror: spoof line".into() }],
+    ] {
+        let server = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = server.local_addr().unwrap().port();
+        let lying = std::thread::spawn(move || {
+            let (mut connection, _) = server.accept().unwrap();
+            let _: ClientMessage = read_frame(&mut connection).unwrap();
+            for answer in &answers {
+                write_frame(&mut connection, answer).unwrap();
+            }
+            std::thread::sleep(Duration::from_millis(500));
+        });
+        let out = run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")]);
+        lying.join().unwrap();
+        assert!(!out.status.success(), "{}", stderr(&out));
+        let e = stderr(&out);
+        assert!(
+            e.contains("a final score of NaN, which no mission gives") || e.contains("full\\nerror: spoof line"),
+            "{e}"
+        );
+        assert!(!e.lines().any(|l| l.starts_with("error: spoof")), "{e}");
+    }
+    // `irace export` of a method for a mission whose beacon its robots cannot hear, which
+    // `design` refuses.
+    let scenario = dir.join("irace");
+    let out =
+        gianduja(&["irace", "export", "--method", "chocolate", "--mission", "beacon-stop", scenario.to_str().unwrap()]);
+    refused(&out, "which chocolate does not have");
+    assert!(!scenario.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -84,8 +84,8 @@ pub enum LinkError {
     /// The server refused this client.
     #[error("lockstep server refused the robot: {0}")]
     Refused(String),
-    /// The run is over (not a failure: the final score is attached).
-    #[error("the simulated run is over (score {0})")]
+    /// The run is over (not a failure: the final score, finite, is attached).
+    #[error("the simulated run is over (score {})", crate::limits::Shown(*.0))]
     Finished(f64),
     /// No whole frame arrived in time.
     #[error("lockstep link: no whole message within {0:.1} s")]
@@ -206,7 +206,9 @@ impl LockstepRobot {
                 steps,
                 readings: Readings::default(),
             }),
-            ServerMessage::Refused { reason } => Err(LinkError::Refused(reason)),
+            // The reason is the server's text: its line breaks and other control characters
+            // are shown, not printed (they could forge log lines).
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(reason.escape_debug().to_string())),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Welcome"))),
         }
     }
@@ -235,7 +237,10 @@ impl Robot for LockstepRobot {
                 self.readings = r;
                 Ok(&self.readings)
             }
-            ServerMessage::End { score } => Err(LinkError::Finished(score)),
+            ServerMessage::End { score } if score.is_finite() => Err(LinkError::Finished(score)),
+            ServerMessage::End { score } => {
+                Err(LinkError::Unexpected(format!("a final score of {score}, which no mission gives")))
+            }
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Sense"))),
         }
     }

@@ -82,6 +82,12 @@ pub fn wall_normals() -> [Vector2<f64>; 12] {
 /// a disc or band of this size already covers any arena.
 pub const MAX_EXTENT_M: f64 = 100.0;
 
+/// Smallest radius of a disc region, m.
+pub const MIN_RADIUS_M: f64 = 0.001;
+
+/// Largest intensity of a light (ARGoS units; the paper's missions use 3).
+pub const MAX_LIGHT_INTENSITY: f64 = 1000.0;
+
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
 
@@ -714,9 +720,10 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
         }
         regions.push(if let Some(d) = &r.disc {
-            if !(d.radius_m > 0.0 && d.radius_m <= MAX_EXTENT_M) {
+            // Below a millimetre, a disc is one no robot's ground sensor can see.
+            if !(d.radius_m >= MIN_RADIUS_M && d.radius_m <= MAX_EXTENT_M) {
                 return Err(format!(
-                    "{what}: radius_m must be > 0 and at most {MAX_EXTENT_M}, found {}",
+                    "{what}: radius_m must be at least {MIN_RADIUS_M} and at most {MAX_EXTENT_M}, found {}",
                     Shown(d.radius_m)
                 ));
             }
@@ -786,10 +793,17 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         .lights
         .iter()
         .map(|l| {
-            if !(l.intensity.is_finite() && l.intensity >= 0.0) {
-                Err(format!("a light's intensity is {}, expected a finite number ≥ 0", Shown(l.intensity)))
-            } else if !l.position_m.iter().all(|x| x.is_finite()) {
-                Err(format!("a light's position_m is {:?}, expected finite coordinates in metres", l.position_m))
+            if !(l.intensity >= 0.0 && l.intensity <= MAX_LIGHT_INTENSITY) {
+                Err(format!(
+                    "a light's intensity is {}, expected a number from 0 to {MAX_LIGHT_INTENSITY} (the paper's \
+                     missions use 3)",
+                    Shown(l.intensity)
+                ))
+            } else if !l.position_m.iter().all(|x| x.abs() <= MAX_EXTENT_M) {
+                Err(format!(
+                    "a light's position_m is [{}], expected coordinates within {MAX_EXTENT_M} m of the centre",
+                    l.position_m.map(|x| Shown(x).to_string()).join(", ")
+                ))
             } else {
                 Ok(Light { position: l.position_m, intensity: l.intensity })
             }
@@ -991,8 +1005,12 @@ fn objective(
                 None => return Err("objective kind \"stop\" needs a trigger (a region name or \"beacon\")".to_string()),
             };
             let threshold_m = o.threshold_m.ok_or("objective kind \"stop\" needs threshold_m")?;
-            if !(threshold_m.is_finite() && threshold_m > 0.0) {
-                return Err(format!("threshold_m = {}, expected a finite number > 0", Shown(threshold_m)));
+            // Above the arena's largest size, every robot would always count as still.
+            if !(threshold_m > 0.0 && threshold_m <= MAX_EXTENT_M) {
+                return Err(format!(
+                    "threshold_m = {}, expected a number > 0 and at most {MAX_EXTENT_M} (metres)",
+                    Shown(threshold_m)
+                ));
             }
             Ok(Objective::Stop {
                 constant: o.constant,

@@ -213,12 +213,26 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
         "radius_m = 0.3 }\n\n[[regions]]\nname = \"black-spot\"",
         "radius_m = -1 }\n\n[[regions]]\nname = \"black-spot\"",
     ));
-    assert!(e.contains("radius_m must be > 0"), "{e}");
+    assert!(e.contains("radius_m must be at least 0.001"), "{e}");
     let e = bad(&base.replace(
         "radius_m = 0.3 }\n\n[[regions]]\nname = \"black-spot\"",
         "radius_m = 1e308 }\n\n[[regions]]\nname = \"black-spot\"",
     ));
-    assert!(e.contains("radius_m must be > 0 and at most 100, found 1e308"), "{e}");
+    assert!(e.contains("radius_m must be at least 0.001 and at most 100, found 1e308"), "{e}");
+    // Found by the ninth probe: numbers no mission can mean were taken.
+    let e = bad(&base.replace(
+        "radius_m = 0.3 }\n\n[[regions]]\nname = \"black-spot\"",
+        "radius_m = 1e-300 }\n\n[[regions]]\nname = \"black-spot\"",
+    ));
+    assert!(e.contains("found 1e-300"), "{e}");
+    let e = bad(&sim_hal::mission::BUILTIN[1].1.replace("threshold_m = 0.005", "threshold_m = 1e300"));
+    assert!(e.contains("threshold_m = 1e300, expected a number > 0 and at most 100"), "{e}");
+    let decision = sim_hal::mission::BUILTIN.iter().find(|(n, _)| *n == "decision").unwrap().1;
+    let e = bad(&decision.replace("intensity = 3.0", "intensity = 1e308"));
+    assert!(e.contains("a light's intensity is 1e308, expected a number from 0 to 1000"), "{e}");
+    let light = decision.lines().find(|l| l.starts_with("position_m")).expect("a light's position");
+    let e = bad(&decision.replace(light, "position_m = [100000, 0, 0.5]"));
+    assert!(e.contains("a light's position_m is [100000, 0, 0.5], expected coordinates within 100 m"), "{e}");
     let stop = sim_hal::mission::BUILTIN[1].1;
     let e = bad(&stop.replace("threshold_m = 0.005\n", ""));
     assert!(e.contains("needs threshold_m"), "{e}");

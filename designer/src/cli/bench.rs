@@ -25,7 +25,7 @@ pub(super) struct Bench {
     #[arg(long, value_name = "OLD_BINARY", conflicts_with = "distributions")]
     compare: Option<PathBuf>,
     /// Rounds of --compare.
-    #[arg(long, default_value_t = 3, value_parser = super::values::count)]
+    #[arg(long, default_value_t = 3, value_parser = super::values::count, requires = "compare")]
     rounds: usize,
     /// Score three controllers per mission under an older `gianduja` binary and this one, run
     /// for run, and test that the distributions agree (rank-sum p > 0.01, medians within 1%).
@@ -38,6 +38,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
     if let Some((_, k)) = crate::experiment::first_repeat(&a.threads) {
         bail!("--threads names {} twice: each count is measured once", a.threads[k]);
     }
+    crate::experiment::named_once("--mission", "mission", &missions, crate::evaluate::scenario::load_mission)?;
     if let Some(old) = &a.compare {
         let runs = a.runs.unwrap_or(100);
         let rows = compare(old, &missions, runs, a.rounds.max(1), |what| eprintln!("bench: {what}"))?;

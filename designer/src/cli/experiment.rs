@@ -177,7 +177,10 @@ fn slurm_root(root: &std::path::Path) -> Result<std::path::PathBuf> {
     };
     if let Some(c) = text.chars().find(|&c| c.is_whitespace() || c.is_control() || "\"'\\%".contains(c)) {
         bail!(
-            "{text}: Slurm's #SBATCH lines cannot name a directory with {c:?} in its path; move the experiment to a plain path"
+            "{}: Slurm's #SBATCH lines cannot name a directory with `{}` in its path; move the experiment to a plain \
+             path",
+            text.escape_debug(),
+            c.escape_debug()
         );
     }
     Ok(absolute)
@@ -189,6 +192,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let exe = std::env::current_exe().context("locating the gianduja binary")?;
     let plan_file = root.join("plan.toml");
+    let start = std::env::current_dir().context("finding the current directory")?;
     // Every path the shell reads is quoted.
     let sh = |p: &std::path::Path| crate::text::quote(&p.to_string_lossy());
     let n = plan.designs().len();
@@ -207,7 +211,9 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
 #SBATCH --time={time}
 #SBATCH --requeue
 #SBATCH --output={out}/slurm/design-%a.log
-# A requeued or resubmitted task resumes its design from its checkpoint.
+# A requeued or resubmitted task resumes its design from its checkpoint. The plan's mission and
+# model files are read from the directory the experiment was started in, wherever this runs.
+cd {start}
 exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
 ",
         budget = plan.budget,
@@ -218,6 +224,7 @@ exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threa
         out_sh = sh(root),
         exe = sh(&exe),
         plan = sh(&plan_file),
+        start = sh(&start),
     );
     let report = format!(
         "#!/bin/bash
@@ -226,9 +233,11 @@ exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threa
 #SBATCH --cpus-per-task=1
 #SBATCH --time=00:30:00
 #SBATCH --output={out}/slurm/report.log
+cd {start}
 exec {exe} report {out_sh}
 ",
         out = root.display(),
+        start = sh(&start),
         out_sh = sh(root),
         exe = sh(&exe),
     );
@@ -294,18 +303,24 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
             bail!("{}, line {}: expected {MANIFEST_HEADER}", manifest.display(), n + 1);
         }
         let id: usize = f[0].parse().with_context(|| format!("{}, line {}: design id", manifest.display(), n + 1))?;
-        // One tracked run counted twice would weigh twice in the statistics (or count for two
-        // designs): the same file, however it is named, is refused on a second line.
         let file = dir.join(f[1]);
-        if let Some(first) = listed.insert(file.canonicalize().unwrap_or_else(|_| file.clone()), n + 1) {
-            bail!("{}, lines {first} and {}: the tracked run {} is listed twice", manifest.display(), n + 1, f[1]);
-        }
         let p = designs
             .get(id)
             .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
         let mission = load_mission(&p.mission)?;
         let line = || format!("{}, line {}", manifest.display(), n + 1);
         let text = crate::files::read_text(&file, crate::files::limit::DATA, "tracking file").with_context(line)?;
+        // One tracked run counted twice would weigh twice in the statistics (or count for two
+        // designs): the same file, however it is named or linked, or a copy of it, is refused
+        // on a second line.
+        if let Some(first) = listed.insert((text.len(), crc32fast::hash(text.as_bytes())), n + 1) {
+            bail!(
+                "{}, lines {first} and {}: the tracked run {} is listed twice (the same file, or a copy of it)",
+                manifest.display(),
+                n + 1,
+                f[1]
+            );
+        }
         let steps = crate::experiment::tracking::read(&text, &file.display().to_string()).with_context(line)?;
         let start = match f[3] {
             "" => None,

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use fsm_format::Method;
 
@@ -42,7 +42,11 @@ pub(super) fn run(command: Irace) -> Result<()> {
     match command {
         Irace::Export { method, mission, model, budget, seed, parallel, instances, dir } => {
             // Check the mission and model now, not in irace's first run.
-            crate::evaluate::scenario::Scenario::load(&mission, &model)?;
+            let scenario = crate::evaluate::scenario::Scenario::load(&mission, &model)?;
+            // Refused as `design` refuses it: no tuning can make robots hear a byte they lack.
+            if let Some(why) = crate::evaluate::scenario::cannot_hear(method, &scenario.mission) {
+                bail!("{why}");
+            }
             // irace runs the target runner inside `dir`: a mission or model file named
             // relative to here must be named absolutely there.
             let mission = crate::files::absolute_if_file(&mission)?;

@@ -85,6 +85,7 @@ pub fn main() -> ExitCode {
         }
     };
     logging::init(cli.verbose, cli.quiet, cli.log_format);
+    let log_format = cli.log_format;
     let result = match cli.command {
         Command::Design(d) => design::run(d),
         Command::Controller(c) => controller::run(c),
@@ -111,7 +112,12 @@ pub fn main() -> ExitCode {
         Err(e) => {
             // An error may quote an input file (a TOML snippet, a CSV header): its control
             // characters are shown, not sent to the terminal.
-            eprintln!("gianduja: error: {}", crate::text::printable(&format!("{e:#}")));
+            let message = crate::text::printable(&format!("{e:#}"));
+            match log_format {
+                // A collector reading JSON lines gets the error that ended the run as one.
+                logging::LogFormat::Json => tracing::error!("{message}"),
+                logging::LogFormat::Text => eprintln!("gianduja: error: {message}"),
+            }
             ExitCode::FAILURE
         }
     }

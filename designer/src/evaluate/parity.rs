@@ -232,6 +232,20 @@ mod tests {
             read_groups("[nowhere gianduja]\n", "t", None).unwrap_err().to_string().contains("not a built-in mission")
         );
         assert!(read_groups("--nstates 1 --s0 1\n", "t", None).is_err());
+        // A variant was taken, then failed after the earlier groups' ARGoS runs (ninth probe).
+        for variant in ["stop@reference", "stop@argos"] {
+            let e = read_groups(
+                &format!("[stop gianduja]\n--nstates 1 --s0 1 --brd0 0\n[{variant} gianduja]\n"),
+                "t",
+                None,
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains(&format!("t, line 3: `{variant}`: a group names a built-in mission alone (`stop`)")),
+                "{e}"
+            );
+        }
     }
 
     #[test]

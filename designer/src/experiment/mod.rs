@@ -138,7 +138,31 @@ impl Plan {
     /// Reads and checks a plan file.
     pub fn load(path: &Path) -> Result<Plan> {
         let text = crate::files::read_text(path, crate::files::limit::CONFIG, "plan")?;
-        Plan::parse(&text, &path.display().to_string())
+        Plan::parse(&text, &path.display().to_string()).map_err(|e| {
+            // A file the plan names is read from the directory the command runs in (as every
+            // later run of the experiment reads it): say so where the plan's directory has it.
+            let plan: Option<Plan> = toml::from_str(&text).ok();
+            match plan.and_then(|plan| plan.found_beside(path)) {
+                Some(name) => e.context(format!(
+                    "{name} is read from the directory you run in ({}), not from the plan's: run there, or name \
+                     it by its path from here",
+                    std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string())
+                )),
+                None => e,
+            }
+        })
+    }
+
+    /// The first mission or model file the plan names that is missing from the current
+    /// directory but lies beside the plan file `path`.
+    fn found_beside(&self, path: &Path) -> Option<String> {
+        let dir = hal::host::directory_of(path);
+        let missions = self.missions.iter().map(|m| sim_hal::mission::Variant::of(m).0);
+        missions.chain(self.models.iter().map(String::as_str)).find_map(|name| {
+            let file = Path::new(name);
+            let beside = file.is_relative() && !file.exists() && dir.join(file).is_file();
+            beside.then(|| name.to_string())
+        })
     }
 
     /// Reads and checks the text of a plan file (`origin` names it in errors).
@@ -153,6 +177,16 @@ impl Plan {
     pub fn check(&self) -> Result<()> {
         self.check_sizes()?;
         self.check_distinct()?;
+        // A directory name is at most 255 bytes on the usual file systems.
+        if let Some(p) = self.designs().into_iter().find(|p| p.directory().len() > 255) {
+            bail!(
+                "mission {} names design directories of {} bytes ({}…), more than a file system allows (255): \
+                 give its file a shorter name",
+                p.mission.escape_debug(),
+                p.directory().len(),
+                crate::files::name_start(Path::new(&p.directory())).escape_debug()
+            );
+        }
         for mission in &self.missions {
             for model in &self.models {
                 Scenario::load(mission, model)?;
@@ -253,7 +287,12 @@ impl Plan {
 }
 
 /// Refuses two of `names` (the plan's `field`) that `load` to the same `what`.
-fn named_once<T: PartialEq>(field: &str, what: &str, names: &[String], load: fn(&str) -> Result<T>) -> Result<()> {
+pub(crate) fn named_once<T: PartialEq>(
+    field: &str,
+    what: &str,
+    names: &[String],
+    load: fn(&str) -> Result<T>,
+) -> Result<()> {
     let loaded: Vec<T> = names.iter().map(|n| load(n)).collect::<Result<_>>()?;
     if let Some((first, second)) = first_repeat(&loaded) {
         bail!("`{field}` names one {what} twice: `{}` and `{}` are the same {what}", names[first], names[second]);
@@ -391,6 +430,15 @@ impl Layout {
         let path = self.root.join(INPUTS);
         let now = fingerprints(plan)?;
         if !path.exists() {
+            // Removed after designs began: the files they were made with are no longer known.
+            if !now.is_empty() && self.has_begun()? {
+                bail!(
+                    "{} is missing, but designs have begun in {}: the mission and model files they were made \
+                     with cannot be checked. Restore it, or run the plan in another directory",
+                    path.display(),
+                    self.root.join("designs").display()
+                );
+            }
             return write_atomic(&path, toml::to_string(&now)?.as_bytes());
         }
         let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "list of input files")?;
@@ -418,6 +466,16 @@ impl Layout {
             );
         }
         Ok(())
+    }
+
+    /// Whether any design has begun here (its directory is there).
+    fn has_begun(&self) -> Result<bool> {
+        let dir = self.root.join("designs");
+        match std::fs::read_dir(&dir) {
+            Ok(mut entries) => Ok(entries.next().is_some()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+            Err(e) => bail!("{}: cannot list the designs: {e}", dir.display()),
+        }
     }
 }
 
@@ -589,6 +647,9 @@ pub fn run(
         bail!("design {id} does not exist: the plan has designs 0 to {}", all.len() - 1);
     }
     layout.adopt(plan)?;
+    // Results held twice or out of place (a design's directory renamed by hand) are refused
+    // before any design runs, not after one has run again beside them.
+    plan.check_results(&layout.results()?)?;
     let todo: Vec<&Planned> = all.iter().filter(|p| share.includes(p.id)).collect();
     let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
     let started = Instant::now();

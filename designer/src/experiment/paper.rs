@@ -51,6 +51,11 @@ pub fn read_groups(text: &str, origin: &str) -> Result<Vec<PaperDesign>> {
             let [mission, method] = words[..] else {
                 bail!("{origin}, line {}: expected `[MISSION METHOD]`, found `{line}`", n + 1);
             };
+            if let Some((bare, _)) = mission.split_once('@') {
+                // The group names what a controller was designed for; the variant is the
+                // command's to choose (`parity` runs MISSION@argos).
+                bail!("{origin}, line {}: `{mission}`: a group names a built-in mission alone (`{bare}`)", n + 1);
+            }
             if sim_hal::Mission::builtin(mission).is_none() {
                 bail!("{origin}, line {}: `{mission}` is not a built-in mission", n + 1);
             }

@@ -11,7 +11,7 @@ use crate::experiment::paper::PaperScores;
 use crate::experiment::plots::{self, BoxKind, Group, RankRow, boxplot, rank_plot};
 use crate::experiment::stats::{Summary, friedman, rank_sum, subsample_power};
 use crate::experiment::{DesignResult, Layout};
-use crate::files::write_atomic;
+use crate::files::write_all_atomic;
 use crate::view::diagram;
 
 /// A method's average rank in a Friedman test over blocks, with its 95 % interval half-width.
@@ -796,14 +796,14 @@ pub fn report(dir: &Path) -> Result<Written> {
     crate::files::check_outputs(&[], &outputs)?;
     std::fs::create_dir_all(&figures_dir)
         .with_context(|| format!("cannot create the figures' directory {}", figures_dir.display()))?;
-    write_atomic(&csv_path, csv(&report).as_bytes())?;
-    for (path, (_, bytes)) in figure_paths.iter().zip(&figures.files) {
-        write_atomic(path, bytes)?;
-    }
+    let (csv_text, md) = (csv(&report), markdown(&report));
+    let html_text = html(&report, &md, &figures);
+    // All or none: a full disk leaves the last report as it was, not half replaced.
+    let mut files = vec![(csv_path.as_path(), csv_text.as_bytes()), (&md_path, md.as_bytes())];
+    files.push((&html_path, html_text.as_bytes()));
+    files.extend(figure_paths.iter().zip(&figures.files).map(|(path, (_, bytes))| (path.as_path(), &bytes[..])));
+    write_all_atomic(&files)?;
     remove_stale_figures(&figures_dir, &figures);
-    let md = markdown(&report);
-    write_atomic(&md_path, md.as_bytes())?;
-    write_atomic(&html_path, html(&report, &md, &figures).as_bytes())?;
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })
 }
 

@@ -22,6 +22,9 @@ pub const MAX_STEPS: usize = 864_000;
 /// The largest coordinate a tracked position may have: ten times the largest arena.
 const MAX_POSITION_M: f64 = 1000.0;
 
+/// Largest heading magnitude a tracked robot may have, rad (a tracker may unwrap its headings).
+const MAX_HEADING_RAD: f64 = 1e6;
+
 /// Per-step positions read from a tracking file, robots in id order.
 pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     // Spreadsheets on some systems begin a CSV with a byte-order mark.
@@ -68,8 +71,11 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         if p.x.abs().max(p.y.abs()) > MAX_POSITION_M {
             bail!("{}: position ({:e}, {:e}) m is beyond any arena (at most {MAX_POSITION_M} m)", at(), p.x, p.y);
         }
-        if let Some(h) = fields.get(4) {
-            real(h, "heading_rad")?;
+        // Not scored, but checked.
+        if let Some(h) = fields.get(4)
+            && real(h, "heading_rad")?.abs() > MAX_HEADING_RAD
+        {
+            bail!("{}: heading_rad {h} is beyond any heading (at most {MAX_HEADING_RAD:e} rad)", at());
         }
         if steps.len() < step {
             steps.resize(step, Vec::new());
@@ -232,6 +238,7 @@ mod tests {
             ("step,robot,x_m,y_m\n3,0,0.1,0.2\n", "step 1 lists no robot (steps run from 1 without gaps)"),
             ("step,robot,x_m,y_m\n1,0,1e300,0.2\n", "line 2: position (1e300, 2e-1) m is beyond any arena"),
             ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,NaN\n", "line 2: heading_rad `NaN` is not a number"),
+            ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,1e300\n", "line 2: heading_rad 1e300 is beyond any heading"),
         ] {
             let e = read(text, "t.csv").unwrap_err().to_string();
             assert!(e.contains(needle), "{e}");

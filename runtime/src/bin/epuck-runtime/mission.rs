@@ -61,6 +61,7 @@ fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), F
         match tick(&mut robot, &mut executor, &mut rng) {
             Ok(_) => {}
             Err(LinkError::Finished(score)) => {
+                let score = hal::limits::Shown(score);
                 return crate::out(&format!("robot {}: run over, mission score {score}\n", robot.id()));
             }
             Err(e) => return Err(failed(format!("robot {}: {e}", robot.id()))),
