@@ -24,10 +24,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_all_atomic(&[(path, bytes)])
 }
 
-/// Writes several files as [`write_atomic`] does, all or none: every one is written beside its
-/// place and flushed before any is renamed into it, so that a full disk or a failed write
-/// leaves every file as it was (and no temporary file behind). Files that are not regular
-/// (devices, FIFOs) are written to last.
+/// Writes several files as [`write_atomic`] does, all or none as far as writing goes: every
+/// one is written beside its place and flushed before any is renamed into it, so that a full
+/// disk or a failed write leaves every file as it was (and no temporary file behind). Only a
+/// rename that fails midway (renames take no space) leaves the files before it replaced; files
+/// that are not regular (devices, FIFOs) are written to last, after the renames.
 pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();

@@ -22,6 +22,9 @@ enum Holder {
     Vanished,
     /// Empty: a claim an older build was cut short writing (this one links claims in whole).
     Empty,
+    /// Empty, and made within [`CLAIM_WRITE_TIME`]: a claim being written, where the file system
+    /// has no hard links (see [`claim`]).
+    Writing,
     /// Not a lock at all (a controller written under the lock's name).
     Other,
     /// Process `pid` on `host`, started at `started` clock ticks when it says.
@@ -56,7 +59,8 @@ pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLoc
 impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
-    /// name, `?`, whose processes cannot be told from another's) or an empty one is taken over;
+    /// name, `?`, whose processes cannot be told from another's) or an empty one older than
+    /// [`CLAIM_WRITE_TIME`] is taken over;
     /// a file there that is not a lock is an error, and stays. Of processes that find the
     /// same dead process's lock at once, one takes it over (see [`remove_if_unchanged`]).
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
@@ -78,6 +82,7 @@ impl DesignLock {
             let (holder, seen) = holder(&path)?;
             match holder {
                 Holder::Vanished => continue,
+                Holder::Writing => return Ok(Err(format!("a process writing its claim {} just now", path.display()))),
                 Holder::Empty => {}
                 Holder::Other => bail!("{} is there and is not a design's lock: rename or remove it", path.display()),
                 Holder::Claim { pid, host: theirs, started } => {
@@ -130,35 +135,59 @@ enum TakeOver {
     Busy,
 }
 
-/// How long a take-over may hold its guard: a few file operations take far less, so an older
-/// guard was left by a process killed in between.
-const TAKE_OVER_GUARD_LIFE: std::time::Duration = std::time::Duration::from_secs(10);
+/// The guard of the take-over of the lock file `path`: `.NAME.takeover` beside it (its name's
+/// start only, within the file system's 255 bytes).
+fn guard_of(path: &Path) -> PathBuf {
+    hal::host::directory_of(path).join(format!(".{}.takeover", crate::files::name_start(path)))
+}
 
 /// Removes the lock file `path` if it still reads `seen` (a dead process's claim, or empty).
 /// Its takers may be many at once (processes started together on a directory after a crash):
-/// each first creates the guard `PATH.takeover`, which one at a time can, and only with it
-/// looks again and removes. Without the guard, one taker could remove the claim another had
-/// just made after its own removal, and both would run the design.
+/// each first locks the guard file ([`guard_of`]; `flock`, which the system gives back when its
+/// process dies), and only with it looks again and removes. Without the guard, one taker could
+/// remove the claim another had just made after its own removal, and both would run the design.
+/// A file system that cannot lock files (an NFS mount without its lock service) takes over
+/// unguarded.
 fn remove_if_unchanged(path: &Path, seen: &[u8]) -> Result<TakeOver> {
-    let guard = crate::files::appended(path, ".takeover");
-    match std::fs::OpenOptions::new().write(true).create_new(true).open(&guard) {
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            let age = std::fs::metadata(&guard).and_then(|m| m.modified()).map(|t| t.elapsed().unwrap_or_default());
-            if age.is_ok_and(|age| age > TAKE_OVER_GUARD_LIFE) {
-                tracing::warn!("removing {}, left by a process killed while it took a lock over", guard.display());
-                let _ = std::fs::remove_file(&guard);
-            }
+    use nix::errno::Errno;
+    use nix::fcntl::{Flock, FlockArg};
+    let guard_path = guard_of(path);
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&guard_path)
+        .with_context(|| format!("cannot take over {}: cannot open {}", path.display(), guard_path.display()))?;
+    let guard = match Flock::lock(file, FlockArg::LockExclusiveNonblock) {
+        Ok(guard) => Some(guard),
+        Err((_, Errno::EWOULDBLOCK)) => return Ok(TakeOver::Busy),
+        Err((_, Errno::ENOLCK | Errno::EOPNOTSUPP | Errno::ENOSYS)) => None,
+        Err((_, e)) => bail!("cannot take over {}: cannot lock {}: {e}", path.display(), guard_path.display()),
+    };
+    if let Some(guard) = &guard {
+        // The taker before this one removes the guard file once done: a lock on the file it
+        // removed guards nothing (a later taker made a new one), so look again.
+        if !same_file(guard, &guard_path) {
             return Ok(TakeOver::Busy);
         }
-        Err(e) => return Err(e).with_context(|| format!("cannot take over {}", path.display())),
     }
     let removed = match first_bytes(path) {
         Ok(now) if now == seen => std::fs::remove_file(path).map(|()| TakeOver::Removed),
         _ => Ok(TakeOver::Gone),
     };
-    let _ = std::fs::remove_file(&guard);
+    // Removed while still locked, so that no taker locks it after this one and still finds it.
+    let _ = std::fs::remove_file(&guard_path);
+    drop(guard);
     removed.with_context(|| format!("cannot take over {}", path.display()))
+}
+
+/// Whether the open file `file` is the one `path` names now.
+fn same_file(file: &std::fs::File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+        _ => false,
+    }
 }
 
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
@@ -205,7 +234,21 @@ fn holder(path: &Path) -> Result<(Holder, Vec<u8>)> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Vec::new())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     };
-    Ok((parse_claim(&bytes), bytes))
+    let holder = match parse_claim(&bytes) {
+        Holder::Empty if modified_within(path, CLAIM_WRITE_TIME) => Holder::Writing,
+        holder => holder,
+    };
+    Ok((holder, bytes))
+}
+
+/// How long an empty lock file is taken for a claim being written, not one cut short.
+const CLAIM_WRITE_TIME: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Whether the file `path` was modified less than `time` ago (or its time cannot be read).
+fn modified_within(path: &Path, time: std::time::Duration) -> bool {
+    let modified = std::fs::metadata(path).and_then(|m| m.modified());
+    // A time ahead of this clock (another host's, on a shared disk) is just now.
+    modified.map_or(true, |t| t.elapsed().map_or(true, |age| age < time))
 }
 
 /// What the bytes of a lock file say.
@@ -287,11 +330,18 @@ mod tests {
         assert!(!dir.join("lock").exists(), "released when dropped");
         // A claim of a process of this host that is gone, or an empty one, is taken over.
         let host = this_host();
+        let long_ago = std::time::SystemTime::now() - 2 * CLAIM_WRITE_TIME;
         for stale in [format!("4000000000 {host}\n"), String::new()] {
             std::fs::write(dir.join("lock"), stale).unwrap();
+            std::fs::File::options().write(true).open(dir.join("lock")).unwrap().set_modified(long_ago).unwrap();
             let lock = DesignLock::take(&dir.join("lock")).unwrap().expect("taken over");
             drop(lock);
         }
+        // An empty one made just now is a claim being written (where there are no hard links).
+        std::fs::write(dir.join("lock"), "").unwrap();
+        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("being written");
+        assert!(held.contains("a process writing its claim"), "{held}");
+        std::fs::remove_file(dir.join("lock")).unwrap();
         // A file of another kind under the lock's name (binary, or text that is no claim) is
         // neither taken over nor removed.
         for other in [&b"GFSM\x01\x00\xae\xff"[..], b"--nstates 1 --s0 1\n", b"12 host 34 extra\n"] {
@@ -359,18 +409,18 @@ mod tests {
         std::fs::write(&lock, &dead).unwrap();
         assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Removed);
         assert!(!lock.exists());
-        // Another taker's guard: wait; a guard left long ago by a killed taker is removed.
-        let guard = dir.join("lock.takeover");
+        // Another taker holding the guard: wait. A guard file left by a taker killed inside (its
+        // lock given back by the system) guards nothing.
+        let guard = guard_of(&lock);
+        assert_eq!(guard, dir.join(".lock.takeover"));
         std::fs::write(&lock, &dead).unwrap();
-        std::fs::write(&guard, "").unwrap();
+        let file = std::fs::File::create(&guard).unwrap();
+        let held = nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusive).unwrap();
         assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Busy);
         assert!(lock.exists() && guard.exists());
-        let long_ago = std::time::SystemTime::now() - 2 * TAKE_OVER_GUARD_LIFE;
-        std::fs::File::options().write(true).open(&guard).unwrap().set_modified(long_ago).unwrap();
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Busy);
-        assert!(!guard.exists());
-        assert!(DesignLock::take(&lock).unwrap().is_ok(), "taken over once the stale guard is gone");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        drop(held);
+        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Removed);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "the guard removed too");
         // Eight threads at a dead process's claim together, many times over: one holds it each
         // time (the others see this living process's claim).
         for _ in 0..40 {

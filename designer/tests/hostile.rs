@@ -1059,7 +1059,7 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
     refused(&import_real("0,good.csv,,\n1,./good.csv,,\n"), "the tracked run ./good.csv is listed twice");
     // Found by the ninth probe: a hard link was imported as a second run.
     refused(&import_real("0,good.csv,,\n0,linked.csv,,\n"), "the tracked run linked.csv is listed twice");
-    refused(&import_real("0,good.csv,,\n0,copied.csv,,\n"), "listed twice (the same file, or a copy of it)");
+    refused(&import_real("0,good.csv,,\n0,copied.csv,,\n"), "hold the same run (one file, or a copy of it)");
     // The header first (without it the first run was taken for it, and dropped), then runs.
     for (manifest, needle) in [
         ("0,good.csv,,\n", "line 1: expected the header `design,file,case,beacon_start_step`, found `0,good.csv,,`"),
@@ -1427,7 +1427,7 @@ fn the_ninth_probe_plans_reports_and_links() {
     let plan = "methods = [\"chocolate\"]\nmissions = [\"m.toml\"]\ndesigns = 1\nbudget = 1350\nseed = 7\nevaluations = 2\nmodels = [\"design\"]\n";
     write(&plans, "plan.toml", plan);
     let out = gianduja_in(&dir, &["experiment", "pf/plan.toml", "-o", "e", "--slurm"]);
-    refused(&out, "m.toml is read from the directory you run in");
+    refused(&out, "m.toml: no such file in the directory you run in");
     succeeded(&gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e", "--slurm"]));
     let elsewhere = dir.join("other");
     std::fs::create_dir_all(&elsewhere).unwrap();
@@ -1449,7 +1449,9 @@ fn the_ninth_probe_plans_reports_and_links() {
     std::fs::remove_file(dir.join("e/inputs.toml")).unwrap();
     let out = gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e"]);
     refused(&out, "inputs.toml is missing, but designs have begun");
-    std::fs::write(dir.join("e/inputs.toml"), record).unwrap();
+    // The way on for an experiment begun before the record existed: record the files anew.
+    succeeded(&gianduja_in(&plans, &["experiment", "plan.toml", "-o", "../e", "--record-inputs"]));
+    assert_eq!(std::fs::read(dir.join("e/inputs.toml")).unwrap(), record);
     // A finished design's directory renamed by hand: refused before the design is run again.
     let design = dir.join("e/designs/0000-m-chocolate-0");
     std::fs::rename(&design, design.with_extension("bak")).unwrap();
@@ -1482,12 +1484,15 @@ fn the_ninth_probe_plans_reports_and_links() {
     // A simulator that lies: a final score of NaN was printed as the run's, with success; a
     // line break in a refusal forged a log line of its own.
     let controller = import(&dir, "c", "gianduja", EXPLORER);
-    for answers in [
-        vec![
-            ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
-            ServerMessage::End { score: f64::NAN },
-        ],
-        vec![ServerMessage::Refused { reason: "full\nerror: spoof line".into() }],
+    for (answers, needle) in [
+        (
+            vec![
+                ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
+                ServerMessage::End { score: f64::NAN },
+            ],
+            "a final score of NaN, which no mission gives",
+        ),
+        (vec![ServerMessage::Refused { reason: "full\nerror: spoof line".into() }], "full\\nerror: spoof line"),
     ] {
         let server = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
         let port = server.local_addr().unwrap().port();
@@ -1501,13 +1506,8 @@ fn the_ninth_probe_plans_reports_and_links() {
         });
         let out = run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")]);
         lying.join().unwrap();
-        assert!(!out.status.success(), "{}", stderr(&out));
-        let e = stderr(&out);
-        assert!(
-            e.contains("a final score of NaN, which no mission gives") || e.contains("full\\nerror: spoof line"),
-            "{e}"
-        );
-        assert!(!e.lines().any(|l| l.starts_with("error: spoof")), "{e}");
+        refused(&out, needle);
+        assert!(!stderr(&out).lines().any(|l| l.starts_with("error: spoof")), "{}", stderr(&out));
     }
     // `irace export` of a method for a mission whose beacon its robots cannot hear, which
     // `design` refuses.

@@ -57,6 +57,19 @@ pub fn within(what: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Refused> {
     }
 }
 
+/// `seconds` if it is a whole number of control steps ([`crate::CONTROL_PERIOD`] each): how long
+/// a run may last, on a robot as in a mission file.
+pub fn whole_steps(what: &str, seconds: f64) -> Result<f64, Refused> {
+    let exact = seconds * f64::from(crate::STEPS_PER_SECOND);
+    let steps = exact.round();
+    if seconds.is_finite() && steps >= 1.0 && (exact - steps).abs() <= 1e-6 * steps {
+        Ok(seconds)
+    } else {
+        let step = 1.0 / f64::from(crate::STEPS_PER_SECOND);
+        Err(refuse(what, Shown(seconds), format!("a whole number of control steps ({step} s each)")))
+    }
+}
+
 /// `v` if it is finite and above 0.
 pub fn positive(what: &str, v: f64) -> Result<f64, Refused> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(refuse(what, Shown(v), "a finite number above 0")) }

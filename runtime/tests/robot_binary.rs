@@ -261,7 +261,11 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     // Found by the ninth probe: 0.15 s ran one step without a word.
     let out = run(&["run", &controller, "--backend", "null", "--duration", "0.15"]);
     let e = text(&out.stderr);
-    assert!(out.status.code() == Some(2) && e.contains("not a whole number of 0.1 s control steps"), "{e}");
+    assert!(
+        out.status.code() == Some(2)
+            && e.contains("--duration is 0.15, expected a whole number of control steps (0.1 s each)"),
+        "{e}"
+    );
     // Found by a hostile-input probe: each of these ran, and lost a file or ignored a flag.
     let before = std::fs::read(&controller).unwrap();
     for flag in ["--status", "--steps"] {

@@ -686,12 +686,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             Shown(f.duration_s)
         ));
     }
-    if (exact_steps - steps).abs() > 1e-6 * steps {
-        return Err(format!(
-            "duration_s = {}, expected a whole number of control steps (0.1 s each)",
-            Shown(f.duration_s)
-        ));
-    }
+    hal::limits::whole_steps("duration_s", f.duration_s).map_err(|e| e.to_string())?;
     let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
     if let Some((k, name)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {
         return Err(format!(
@@ -801,7 +796,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
                 ))
             } else if !l.position_m.iter().all(|x| x.abs() <= MAX_EXTENT_M) {
                 Err(format!(
-                    "a light's position_m is [{}], expected coordinates within {MAX_EXTENT_M} m of the centre",
+                    "a light's position_m is [{}], expected each coordinate at most {MAX_EXTENT_M} m from 0",
                     l.position_m.map(|x| Shown(x).to_string()).join(", ")
                 ))
             } else {

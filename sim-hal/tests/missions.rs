@@ -232,7 +232,10 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     assert!(e.contains("a light's intensity is 1e308, expected a number from 0 to 1000"), "{e}");
     let light = decision.lines().find(|l| l.starts_with("position_m")).expect("a light's position");
     let e = bad(&decision.replace(light, "position_m = [100000, 0, 0.5]"));
-    assert!(e.contains("a light's position_m is [100000, 0, 0.5], expected coordinates within 100 m"), "{e}");
+    assert!(
+        e.contains("a light's position_m is [100000, 0, 0.5], expected each coordinate at most 100 m from 0"),
+        "{e}"
+    );
     let stop = sim_hal::mission::BUILTIN[1].1;
     let e = bad(&stop.replace("threshold_m = 0.005\n", ""));
     assert!(e.contains("needs threshold_m"), "{e}");

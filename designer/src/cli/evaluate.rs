@@ -74,8 +74,6 @@ enum Format {
     Csv,
 }
 
-/// Refuses a trace or replay page that would be written over the controller, the mission, the
-/// model or each other, or cannot be written, before any run.
 /// Most bodies × steps a trace may hold: 400 times a paper mission's (20 robots, 1,200 steps),
 /// about 700 MB of trace. A trace is built in memory, and a page of more could not be played.
 const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
@@ -96,6 +94,8 @@ fn check_trace_length(mission: &sim_hal::Mission) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a trace or replay page that would be written over the controller, the mission, the
+/// model or each other, or cannot be written, before any run.
 fn check_files(a: &Evaluate) -> Result<()> {
     let inputs = [
         ("the controller", a.controller.as_path()),

@@ -47,6 +47,11 @@ pub(super) struct Experiment {
     /// With --slurm: cores per task.
     #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::cores)]
     cpus_per_task: usize,
+    /// Record the plan's mission and model files as they are now as this experiment's inputs
+    /// (DIR/inputs.toml), instead of refusing files that differ from the record or a record
+    /// that is missing: only once you know they are the files its designs were made with.
+    #[arg(long)]
+    record_inputs: bool,
 }
 
 struct Display {
@@ -78,7 +83,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         PathBuf::from("experiments")
             .join(a.plan.file_stem().map_or("experiment".into(), |s| s.to_string_lossy().into_owned()))
     });
-    let layout = Layout { root: root.clone() };
+    let layout = Layout { record_inputs: a.record_inputs, ..Layout::at(root.clone()) };
     if a.robot_schedule {
         layout.adopt(&plan)?;
         let path = root.join("robot-schedule.csv");
@@ -213,7 +218,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
 #SBATCH --output={out}/slurm/design-%a.log
 # A requeued or resubmitted task resumes its design from its checkpoint. The plan's mission and
 # model files are read from the directory the experiment was started in, wherever this runs.
-cd {start}
+cd {start} || exit 1
 exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
 ",
         budget = plan.budget,
@@ -233,7 +238,7 @@ exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threa
 #SBATCH --cpus-per-task=1
 #SBATCH --time=00:30:00
 #SBATCH --output={out}/slurm/report.log
-cd {start}
+cd {start} || exit 1
 exec {exe} report {out_sh}
 ",
         out = root.display(),
@@ -313,14 +318,24 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
         // One tracked run counted twice would weigh twice in the statistics (or count for two
         // designs): the same file, however it is named or linked, or a copy of it, is refused
         // on a second line.
-        if let Some(first) = listed.insert((text.len(), crc32fast::hash(text.as_bytes())), n + 1) {
-            bail!(
-                "{}, lines {first} and {}: the tracked run {} is listed twice (the same file, or a copy of it)",
-                manifest.display(),
-                n + 1,
-                f[1]
-            );
+        let earlier: &mut Vec<(usize, PathBuf)> =
+            listed.entry((text.len(), crc32fast::hash(text.as_bytes()))).or_default();
+        for (first, path) in earlier.iter() {
+            // The checksums agree: the texts decide (a file read again is as it was read).
+            let same = crate::files::read_text(path, crate::files::limit::DATA, "tracking file")?;
+            if same == text {
+                bail!(
+                    "{}, lines {first} and {}: the tracked run {} is listed twice: {} and {} hold the same run (one \
+                     file, or a copy of it)",
+                    manifest.display(),
+                    n + 1,
+                    f[1],
+                    path.display(),
+                    file.display()
+                );
+            }
         }
+        earlier.push((n + 1, file.clone()));
         let steps = crate::experiment::tracking::read(&text, &file.display().to_string()).with_context(line)?;
         let start = match f[3] {
             "" => None,

@@ -113,10 +113,12 @@ pub fn main() -> ExitCode {
             // An error may quote an input file (a TOML snippet, a CSV header): its control
             // characters are shown, not sent to the terminal.
             let message = crate::text::printable(&format!("{e:#}"));
-            match log_format {
-                // A collector reading JSON lines gets the error that ended the run as one.
-                logging::LogFormat::Json => tracing::error!("{message}"),
-                logging::LogFormat::Text => eprintln!("gianduja: error: {message}"),
+            // A collector reading JSON lines gets the error that ended the run as one (unless
+            // RUST_LOG=off silences every diagnostic: the error is still said).
+            if log_format == logging::LogFormat::Json && tracing::enabled!(tracing::Level::ERROR) {
+                tracing::error!("{message}");
+            } else {
+                eprintln!("gianduja: error: {message}");
             }
             ExitCode::FAILURE
         }

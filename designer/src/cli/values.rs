@@ -75,7 +75,8 @@ pub(super) fn start_delay(text: &str) -> Result<f64, String> {
 /// How long a robot runs: one control step (0.1 s) to a week, what the robot accepts
 /// (`epuck-runtime run --duration`).
 pub(super) fn run_duration(text: &str) -> Result<f64, String> {
-    seconds_within(text, 0.1, limits::MAX_SECONDS)
+    let s = seconds_within(text, 0.1, limits::MAX_SECONDS)?;
+    limits::whole_steps("the value", s).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -88,6 +89,7 @@ mod tests {
         assert!(start_delay("100000").unwrap_err().contains("from 0 to 86400"));
         assert!(run_duration("0").unwrap_err().contains("from 0.1 to"));
         assert_eq!(run_duration("120"), Ok(120.0));
+        assert!(run_duration("0.15").unwrap_err().contains("a whole number of control steps (0.1 s each)"));
     }
 
     #[test]

@@ -138,27 +138,40 @@ impl Plan {
     /// Reads and checks a plan file.
     pub fn load(path: &Path) -> Result<Plan> {
         let text = crate::files::read_text(path, crate::files::limit::CONFIG, "plan")?;
-        Plan::parse(&text, &path.display().to_string()).map_err(|e| {
-            // A file the plan names is read from the directory the command runs in (as every
-            // later run of the experiment reads it): say so where the plan's directory has it.
-            let plan: Option<Plan> = toml::from_str(&text).ok();
-            match plan.and_then(|plan| plan.found_beside(path)) {
-                Some(name) => e.context(format!(
-                    "{name} is read from the directory you run in ({}), not from the plan's: run there, or name \
-                     it by its path from here",
-                    std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string())
-                )),
-                None => e,
-            }
-        })
+        let origin = path.display().to_string();
+        // A file the plan names is read from the directory the command runs in (as every later
+        // run of the experiment reads it): say so where the plan's directory has it.
+        if let Ok(plan) = toml::from_str::<Plan>(&text)
+            && let Some(name) = plan.found_beside(path)
+        {
+            bail!(
+                "plan {origin}: {name}: no such file in the directory you run in ({}), though the plan's directory \
+                 has one: a plan's files are read from where the experiment runs; run there, or name it by its path \
+                 from here",
+                std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string())
+            );
+        }
+        Plan::parse(&text, &origin)
+    }
+
+    /// The mission and model files the plan names, as they are read. A mission file may carry
+    /// a variant after its path (`m.toml@reference`); a built-in name is never read from a
+    /// file, even where a file of that name lies about.
+    fn input_files(&self) -> impl Iterator<Item = &str> {
+        let missions = self
+            .missions
+            .iter()
+            .filter(|m| sim_hal::Mission::builtin(m).is_none())
+            .map(|m| sim_hal::mission::Variant::of(m).0);
+        let models = self.models.iter().filter(|m| sim_hal::SimulationModel::builtin(m).is_none());
+        missions.chain(models.map(String::as_str))
     }
 
     /// The first mission or model file the plan names that is missing from the current
     /// directory but lies beside the plan file `path`.
     fn found_beside(&self, path: &Path) -> Option<String> {
         let dir = hal::host::directory_of(path);
-        let missions = self.missions.iter().map(|m| sim_hal::mission::Variant::of(m).0);
-        missions.chain(self.models.iter().map(String::as_str)).find_map(|name| {
+        self.input_files().find_map(|name| {
             let file = Path::new(name);
             let beside = file.is_relative() && !file.exists() && dir.join(file).is_file();
             beside.then(|| name.to_string())
@@ -180,11 +193,11 @@ impl Plan {
         // A directory name is at most 255 bytes on the usual file systems.
         if let Some(p) = self.designs().into_iter().find(|p| p.directory().len() > 255) {
             bail!(
-                "mission {} names design directories of {} bytes ({}…), more than a file system allows (255): \
+                "mission {} names design directories of {} bytes ({}), more than a file system allows (255): \
                  give its file a shorter name",
-                p.mission.escape_debug(),
+                crate::text::shortened(&p.mission.escape_debug().to_string(), 80),
                 p.directory().len(),
-                crate::files::name_start(Path::new(&p.directory())).escape_debug()
+                crate::text::shortened(&p.directory().escape_debug().to_string(), 40)
             );
         }
         for mission in &self.missions {
@@ -316,9 +329,17 @@ pub fn mean_score(scores: &BTreeMap<String, Vec<f64>>, model: &str) -> Option<f6
 pub struct Layout {
     /// The experiment directory.
     pub root: PathBuf,
+    /// Record the plan's mission and model files as they are now in `inputs.toml`, instead of
+    /// checking them against it (`experiment --record-inputs`).
+    pub record_inputs: bool,
 }
 
 impl Layout {
+    /// The experiment directory `root`.
+    pub fn at(root: impl Into<PathBuf>) -> Layout {
+        Layout { root: root.into(), record_inputs: false }
+    }
+
     /// The directory of design `p`.
     pub fn design_dir(&self, p: &Planned) -> PathBuf {
         self.root.join("designs").join(p.directory())
@@ -431,14 +452,23 @@ impl Layout {
         let now = fingerprints(plan)?;
         if !path.exists() {
             // Removed after designs began: the files they were made with are no longer known.
-            if !now.is_empty() && self.has_begun()? {
+            // (Unless another process starting beside this one has just written both.)
+            if !now.is_empty() && self.has_begun()? && !path.exists() && !self.record_inputs {
                 bail!(
                     "{} is missing, but designs have begun in {}: the mission and model files they were made \
-                     with cannot be checked. Restore it, or run the plan in another directory",
+                     with cannot be checked. Restore it, or run the plan in another directory (or, if you know \
+                     the files are those the designs were made with, an experiment begun before this record \
+                     existed, say so with --record-inputs)",
                     path.display(),
                     self.root.join("designs").display()
                 );
             }
+            if !path.exists() {
+                return write_atomic(&path, toml::to_string(&now)?.as_bytes());
+            }
+        }
+        if self.record_inputs {
+            tracing::warn!("recording the plan's files anew in {}, as --record-inputs asks", path.display());
             return write_atomic(&path, toml::to_string(&now)?.as_bytes());
         }
         let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "list of input files")?;
@@ -488,15 +518,7 @@ pub const REAL_MODEL: &str = "real";
 /// "1234 bytes, crc32 0a1b2c3d" for each mission and model of `plan` that is a file.
 fn fingerprints(plan: &Plan) -> Result<BTreeMap<String, String>> {
     let mut out = BTreeMap::new();
-    // A mission file may carry a variant after its path (`m.toml@reference`); a built-in name
-    // is never read from a file, even where a file of that name lies about.
-    let missions = plan
-        .missions
-        .iter()
-        .filter(|m| sim_hal::Mission::builtin(m).is_none())
-        .map(|m| sim_hal::mission::Variant::of(m).0);
-    let models = plan.models.iter().filter(|m| sim_hal::SimulationModel::builtin(m).is_none());
-    for name in missions.chain(models.map(String::as_str)) {
+    for name in plan.input_files() {
         if Path::new(name).is_file() {
             let bytes = crate::files::read_bounded(Path::new(name), crate::files::limit::CONFIG, "mission or model")?;
             out.insert(name.to_string(), format!("{} bytes, crc32 {:08x}", bytes.len(), crc32fast::hash(&bytes)));
@@ -649,7 +671,7 @@ pub fn run(
     layout.adopt(plan)?;
     // Results held twice or out of place (a design's directory renamed by hand) are refused
     // before any design runs, not after one has run again beside them.
-    plan.check_results(&layout.results()?)?;
+    plan.check_results(&layout.results()?).with_context(|| format!("experiment {}", layout.root.display()))?;
     let todo: Vec<&Planned> = all.iter().filter(|p| share.includes(p.id)).collect();
     let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
     let started = Instant::now();
@@ -783,7 +805,7 @@ mod tests {
         let text = "name = \"p\"\nmethods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 3\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n";
         let plan = Plan::parse(text, "test").unwrap();
         let root = std::env::temp_dir().join(format!("gianduja-schedule-{},\"x\"", std::process::id()));
-        let layout = Layout { root: root.clone() };
+        let layout = Layout::at(root.clone());
         let schedule = robot_schedule(&plan, &layout);
         assert_eq!((schedule.runs, schedule.undesigned), (3, 3));
         let rows: Vec<&str> = schedule.csv.lines().skip(1).collect();

@@ -256,7 +256,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("gianduja-paper-scores-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let plan = one_run_plan("gianduja", "stop@reference");
-        let layout = Layout { root: dir.clone() };
+        let layout = Layout::at(dir.clone());
         // `stop@reference` is STOP: the paper's 14 Gianduja designs, one run each.
         let scored = score(&plan, &layout, 1, |_| {}).unwrap();
         assert_eq!(scored.len(), 1);
@@ -300,7 +300,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("gianduja-paper-none-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let plan = one_run_plan("evocom", "stop");
-        let e = format!("{:#}", score(&plan, &Layout { root: dir.clone() }, 1, |_| {}).unwrap_err());
+        let e = format!("{:#}", score(&plan, &Layout::at(dir.clone()), 1, |_| {}).unwrap_err());
         assert!(e.contains("the paper has no designs for any method and mission of this plan"), "{e}");
         assert!(!dir.exists(), "nothing is left behind");
     }

@@ -192,7 +192,7 @@ pub struct RunRow {
 impl Report {
     /// Computes the report of the experiment in `dir` from whatever result files exist.
     pub fn build(dir: &Path) -> Result<Report> {
-        let layout = Layout { root: dir.to_path_buf() };
+        let layout = Layout::at(dir);
         let plan = layout.plan()?;
         let results = layout.results()?;
         plan.check_results(&results).with_context(|| format!("{}", dir.display()))?;

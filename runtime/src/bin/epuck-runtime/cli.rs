@@ -243,14 +243,7 @@ impl Flags {
                     let s =
                         limits::within("--duration", s, 0.1, limits::MAX_SECONDS).map_err(|e| usage(e.to_string()))?;
                     // As mission files: a run lasts whole control steps.
-                    let steps = s / hal::CONTROL_PERIOD.as_secs_f64();
-                    if (steps - steps.round()).abs() > 1e-6 {
-                        let period = hal::CONTROL_PERIOD.as_secs_f64();
-                        return Err(usage(format!(
-                            "--duration {s} is not a whole number of {period} s control steps (e.g. {:.1})",
-                            steps.round().max(1.0) * period
-                        )));
-                    }
+                    let s = limits::whole_steps("--duration", s).map_err(|e| usage(e.to_string()))?;
                     f.duration = Some(s);
                 }
                 Long("id") => f.board.id = Some(number(parser, "--id", "a robot id from 0 to 255")?),
