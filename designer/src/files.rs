@@ -49,13 +49,42 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
         }
     }
     for (path, bytes) in straight {
+        if is_standard_output(path) {
+            // Through this process's own descriptor, so that what it prints before and after
+            // follows in order (a new opening of a file behind it would write from its start).
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes)
+                .and_then(|()| out.flush())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            continue;
+        }
+        // Created where a link leads nowhere yet.
         let mut f = fs::OpenOptions::new()
             .write(true)
+            .create(true)
+            .truncate(false)
             .open(path)
             .with_context(|| format!("cannot open {} for writing", path.display()))?;
         f.write_all(bytes).and_then(|()| f.flush()).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
+}
+
+/// Whether `path` names this process's standard output (`/dev/stdout`, or a link to it).
+fn is_standard_output(path: &Path) -> bool {
+    let names = ["/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"];
+    let mut path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    // A few links at most lead there (`/dev/stdout` → `/proc/self/fd/1`).
+    for _ in 0..8 {
+        if names.iter().any(|n| path == Path::new(n)) {
+            return true;
+        }
+        match fs::read_link(&path) {
+            Ok(to) => path = hal::host::directory_of(&path).join(to),
+            Err(_) => return false,
+        }
+    }
+    false
 }
 
 /// A file written and flushed beside its place, `path`, under the name `tmp`.
@@ -72,15 +101,17 @@ impl Staged {
 
 /// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
 /// file (to be written straight to).
-fn stage(path: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
-    if let Ok(meta) = fs::metadata(path) {
+fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
+    if let Ok(meta) = fs::metadata(named) {
         if meta.is_dir() {
-            bail!("{} is a directory, not a file to write", path.display());
+            bail!("{} is a directory, not a file to write", named.display());
         }
         if !meta.is_file() {
             return Ok(None);
         }
     }
+    let Some(path) = through_links(named) else { return Ok(None) };
+    let path = path.as_path();
     let tmp = temporary_beside(path)?;
     let written = (|| {
         let mut f = fs::File::create(&tmp).with_context(|| {
@@ -98,6 +129,24 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             Err(e)
         }
     }
+}
+
+/// The file to replace for a write of `path`: `path` itself, or the file a symbolic link there
+/// leads to, so that the link stays a link. `None` where the link is to be written through
+/// instead: one of `/dev` or `/proc` (`/dev/stdout` leads to the descriptor's own file, which the
+/// shell opened: replacing it would lose what else the command prints) or one that leads
+/// nowhere yet.
+fn through_links(path: &Path) -> Option<PathBuf> {
+    let is_link = fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    if !is_link {
+        return Some(path.to_path_buf());
+    }
+    let system = |p: &Path| p.starts_with("/dev") || p.starts_with("/proc");
+    let absolute = std::path::absolute(path).ok()?;
+    if system(&absolute) || fs::read_link(path).is_ok_and(|to| system(&to)) {
+        return None;
+    }
+    fs::canonicalize(path).ok().filter(|target| !system(target))
 }
 
 /// A name beside `path` for its new contents: hidden, naming the file (cut short, so that the

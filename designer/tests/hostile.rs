@@ -168,6 +168,16 @@
 //! | a stop threshold of 1e300, a disc of 1e-300 m, a light 100 km away or of intensity 1e308 were taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | `epuck-runtime` printed a simulator's NaN score as the run's, and its refusal's line breaks raw | [`the_ninth_probe_plans_reports_and_links`] |
 //! | `bench` timed a mission named twice, took `--rounds` without `--compare`, said a cause twice; `epuck-runtime --duration 0.15` ran 1 step; a heading of 1e300 rad was taken | [`the_ninth_probe_plans_reports_and_links`], `runtime/tests/robot_binary.rs` (the run options' test), `experiment/tracking.rs::malformed_files_say_where` |
+//!
+//! The tenth probe (2026-12-24, the same session: every method, interruptions, links, names):
+//!
+//! | defect | test |
+//! |---|---|
+//! | an output that was a symbolic link was replaced by a file (as root, `--svg /dev/stdout` replaced `/dev/stdout`); a trace to standard output came out of order | [`the_tenth_probe_links_fifos_and_names`] |
+//! | `design --log FIFO` (or `-o FIFO`) waited for a reader, deaf to signals; a device as `--checkpoint` was "already there, remove it"; a file name not in UTF-8 failed after the first checkpoint | [`the_tenth_probe_links_fifos_and_names`] |
+//! | `evaluate --engine argos` ran the built-in STOP for an edited copy that kept its name | [`the_tenth_probe_links_fifos_and_names`] |
+//! | control characters in a controller's file name reached the terminal from `evaluate`, `verify`, `inspect` | [`the_tenth_probe_links_fifos_and_names`] |
+//! | with `--log-format json`, progress lines were plain text | [`the_tenth_probe_links_fifos_and_names`] |
 
 mod common;
 
@@ -1256,11 +1266,7 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
     };
     let out = show("auto");
     succeeded(&out);
-    assert!(
-        String::from_utf8_lossy(&out.stdout).contains("Graphviz's `dot -V` failed"),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
+    assert!(stderr(&out).contains("Graphviz's `dot -V` failed"), "{}", stderr(&out));
     refused(&show("graphviz"), "Graphviz's `dot` failed (exit status: 3)");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -1517,4 +1523,106 @@ fn the_ninth_probe_plans_reports_and_links() {
     refused(&out, "which chocolate does not have");
     assert!(!scenario.exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_tenth_probe_links_fifos_and_names() {
+    use std::os::unix::fs::symlink;
+    let dir = temp_dir("hostile-tenth");
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
+    // An output that is a symbolic link stays one: the file it leads to is replaced...
+    let (link, target) = (dir.join("out.svg"), dir.join("real.svg"));
+    symlink(&target, &link).unwrap();
+    succeeded(&gianduja(&["controller", "show", "--svg", link.to_str().unwrap(), &controller]));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+    assert!(std::fs::read_to_string(&target).unwrap().contains("<svg"));
+    // ...and one to standard output is written through it, in order with what else is printed
+    // there (the trace, then the scores' CSV).
+    let fd_link = dir.join("stdout.jsonl");
+    symlink("/proc/self/fd/1", &fd_link).unwrap();
+    for trace in [fd_link.to_str().unwrap(), "/dev/stdout"] {
+        let out = gianduja(&[
+            "evaluate",
+            &controller,
+            "--mission",
+            "stop",
+            "--runs",
+            "1",
+            "--format",
+            "csv",
+            "--trace",
+            trace,
+        ]);
+        succeeded(&out);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\nrun,seed,score\n0,"), "{trace}");
+    }
+    assert!(std::fs::symlink_metadata(&fd_link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata("/dev/stdout").unwrap().file_type().is_symlink());
+    // A design into a FIFO waited for a reader, deaf to signals; a device as its checkpoint was
+    // "already there"; a file name that is not UTF-8 failed after the first checkpoint.
+    let fifo = dir.join("log.fifo");
+    mkfifo(&fifo);
+    let output = dir.join("d.gfsm");
+    let design = |extra: &[&std::ffi::OsStr]| {
+        let mut command = Command::new(gianduja_bin());
+        command.args(["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "-o"]);
+        command.arg(&output).args(extra).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+        wait_limited(command.spawn().unwrap(), LIMIT, "design")
+    };
+    refused(&design(&["--log".as_ref(), fifo.as_os_str()]), "is not a regular file (a FIFO or a device)");
+    refused(
+        &design(&["--checkpoint".as_ref(), "/dev/null".as_ref()]),
+        "the checkpoint /dev/null is not a regular file",
+    );
+    use std::os::unix::ffi::OsStrExt;
+    let odd = dir.join(std::ffi::OsStr::from_bytes(b"bad\xff.log"));
+    refused(&design(&["--log".as_ref(), odd.as_os_str()]), "a design's file names must be UTF-8");
+    assert!(!lock_path(&output).exists() && !output.exists());
+    // ARGoS3 ran its own STOP for an edited copy of it that kept the name.
+    let missions = dir.join("missions");
+    std::fs::create_dir_all(&missions).unwrap();
+    std::fs::write(missions.join("stop.argos"), "<argos-configuration/>\n").unwrap();
+    let runner = write(&dir, "am.sh", "#!/bin/sh\necho 'Score 1'\n");
+    Command::new("chmod").args(["+x", &runner]).status().unwrap();
+    let config = write(&dir, "argos.toml", "automode_main = \"am.sh\"\nmissions = \"missions\"\n");
+    let edited = write(&dir, "s5.toml", &with_line(&builtin("missions", "stop"), "robots", "robots = 5"));
+    let out =
+        gianduja(&["evaluate", &controller, "--mission", &edited, "--engine", "argos", "--argos-config", &config]);
+    refused(&out, "this file is named `stop` but is not that mission");
+    // Control characters in a file's name reach the terminal shown, not raw.
+    let marked = dir.join("x\u{1b}[31mRED\nl2.gfsm");
+    std::fs::copy(&controller, &marked).unwrap();
+    let out = gianduja(&["evaluate", "--mission", "stop", "--runs", "1", marked.to_str().unwrap()]);
+    succeeded(&out);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains('\u{1b}'));
+    for command in ["verify", "inspect"] {
+        let out = run(&runtime_bin(), &[command, marked.to_str().unwrap()]);
+        succeeded(&out);
+        assert!(!String::from_utf8_lossy(&out.stdout).contains('\u{1b}'), "{command}");
+    }
+    // With JSON diagnostics, the progress lines are JSON objects too.
+    let out = gianduja(&[
+        "--log-format",
+        "json",
+        "design",
+        "--mission",
+        "stop",
+        "--method",
+        "chocolate",
+        "--budget",
+        "1350",
+        "-o",
+        output.to_str().unwrap(),
+    ]);
+    succeeded(&out);
+    for line in stderr(&out).lines() {
+        assert!(serde_json::from_str::<serde_json::Value>(line).is_ok(), "not JSON: {line}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The lock file of a design's output.
+fn lock_path(output: &Path) -> PathBuf {
+    PathBuf::from(format!("{}.lock", output.display()))
 }

@@ -167,7 +167,7 @@ fn frames_and_diagrams_are_drawn() {
     let svg = dir.join("d.svg");
     let out = gianduja(&["controller", "show", &c, "--svg", svg.to_str().unwrap(), "--renderer", "own"]);
     assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("drawn by gianduja's own layout"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("drawn by gianduja's own layout"));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.contains("S0: exploration") && text.contains("S1: stop"), "{text}");
     assert_eq!(text.matches("marker-end").count(), 1);

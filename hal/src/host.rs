@@ -93,6 +93,12 @@ pub fn unix_ms() -> u64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64)
 }
 
+/// `text` with its control characters (line breaks, escapes) shown as `\n`, `\u{1b}`, for a
+/// terminal or a log line: a file name or a peer's message cannot forge lines or colours.
+pub fn printable(text: &str) -> String {
+    text.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -208,12 +208,7 @@ impl LockstepRobot {
             }),
             // The reason is the server's text: its line breaks and other control characters
             // are shown, not printed (they could forge log lines).
-            ServerMessage::Refused { reason } => Err(LinkError::Refused(
-                reason
-                    .chars()
-                    .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
-                    .collect(),
-            )),
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(crate::host::printable(&reason))),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Welcome"))),
         }
     }

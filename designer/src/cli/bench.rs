@@ -41,7 +41,8 @@ pub(super) fn run(a: Bench) -> Result<()> {
     crate::experiment::named_once("--mission", "mission", &missions, crate::evaluate::scenario::load_mission)?;
     if let Some(old) = &a.compare {
         let runs = a.runs.unwrap_or(100);
-        let rows = compare(old, &missions, runs, a.rounds.max(1), |what| eprintln!("bench: {what}"))?;
+        let rows =
+            compare(old, &missions, runs, a.rounds.max(1), |what| super::progress::say(&format!("bench: {what}")))?;
         println!("{runs} runs per mission and round, {} rounds, one core each, interleaved", a.rounds.max(1));
         println!("older binary: {}", old.display());
         println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
@@ -109,7 +110,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
 
 /// `--distributions`: the table of [`distributions`], and an error when any pair differs.
 fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usize) -> Result<()> {
-    let rows = distributions(old, missions, runs, threads, |what| eprintln!("bench: {what}"))?;
+    let rows = distributions(old, missions, runs, threads, |what| super::progress::say(&format!("bench: {what}")))?;
     println!("{runs} runs per controller (evaluation seed 1, the same run seeds under both binaries)");
     println!("older binary: {}", old.display());
     println!(

@@ -154,6 +154,7 @@ fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
 /// `--checkpoint` equal to `-o` deleted the finished controller, `-o` a directory failed only
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
+    use std::os::unix::fs::FileTypeExt as _;
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
     let locks = [lock_of(&request.output), lock_of(checkpoint)];
     let mut outputs = vec![
@@ -163,6 +164,19 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
         ("the checkpoint's lock", &locks[1]),
     ];
     outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
+    for &(what, path) in &outputs {
+        // The checkpoint records where the design writes, in UTF-8.
+        if path.to_str().is_none() {
+            bail!("{what} {}: a design's file names must be UTF-8 (the checkpoint records them)", path.display());
+        }
+        // A FIFO would hold the design (deaf to signals) until a reader came; a controller or a
+        // checkpoint on a device could not be replaced, nor have its checkpoint and locks beside
+        // it. The log may go to a device (/dev/null, /dev/stderr).
+        let Ok(meta) = std::fs::metadata(path) else { continue };
+        if meta.file_type().is_fifo() || (!meta.is_file() && !meta.is_dir() && what != "the log") {
+            bail!("{what} {} is not a regular file (a FIFO or a device): a design writes files", path.display());
+        }
+    }
     crate::files::check_outputs(&inputs, &outputs)
 }
 
@@ -254,11 +268,10 @@ pub(super) fn run(a: Design) -> Result<()> {
                 eprintln!();
             }
             if let Some(i) = e.downcast_ref::<Interrupted>() {
-                eprintln!("{i}");
-                eprintln!(
-                    "continue with: gianduja design --resume {}",
+                super::progress::say(&format!(
+                    "{i}\ncontinue with: gianduja design --resume {}",
                     crate::text::shell_word(&i.checkpoint.to_string_lossy())
-                );
+                ));
                 drop(lock);
                 std::process::exit(130);
             }

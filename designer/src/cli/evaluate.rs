@@ -186,7 +186,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         Format::Text => {
             println!(
                 "{} ({}) on {} under the {} model, {} runs, seed {}",
-                a.controller.display(),
+                crate::text::printable_line(&a.controller.display().to_string()),
                 controller.method,
                 scenario.mission.name,
                 scenario.model.name,
@@ -267,7 +267,7 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
         Format::Text => {
             println!(
                 "{} ({}) on {mission} in ARGoS3 (engine: argos3; scored by ARGoS's loop functions: compare with {compare_with}), {} runs, seed {}",
-                a.controller.display(),
+                crate::text::printable_line(&a.controller.display().to_string()),
                 controller.method,
                 a.runs,
                 a.seed

@@ -61,7 +61,7 @@ struct Display {
 impl Status for Display {
     fn starting(&mut self, p: &Planned, done: usize, total: usize, eta: Option<f64>) {
         self.line.restart();
-        eprintln!(
+        super::progress::say(&format!(
             "\ndesign {} ({} on {}, #{}): {done} done, 1 running, {} left{}",
             p.id,
             p.method,
@@ -69,7 +69,7 @@ impl Status for Display {
             p.index,
             total - done - 1,
             eta.map_or(String::new(), |s| format!(", experiment ETA {}", clock(s)))
-        );
+        ));
     }
 
     fn design(&mut self) -> &mut dyn Progress {
@@ -103,7 +103,9 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         return import_real(&plan, &layout, dir);
     }
     if a.paper {
-        let scored = experiment::paper::score(&plan, &layout, a.threads, |what| eprintln!("scoring {what}"))?;
+        let scored = experiment::paper::score(&plan, &layout, a.threads, |what| {
+            super::progress::say(&format!("scoring {what}"))
+        })?;
         let runs: usize =
             scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
         if scored.is_empty() {
@@ -133,13 +135,13 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     let total = plan.designs().len();
     let lead = mpi.as_ref().is_none_or(|m| m.rank() == 0);
     if lead {
-        eprintln!(
+        super::progress::say(&format!(
             "experiment {} in {}: {total} designs of {} simulations{}",
             a.plan.display(),
             root.display(),
             plan.budget,
             mpi.as_ref().map_or(String::new(), |m| format!(", spread over {} MPI ranks", m.ranks()))
-        );
+        ));
     }
     let mut display = Display { line: Line::new(std::io::stderr().is_terminal()) };
     let outcome = experiment::run(&plan, &layout, share, a.threads, &INTERRUPT, &mut display);
@@ -157,13 +159,15 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     match outcome {
         Ok(()) => {}
         Err(e) if e.downcast_ref::<crate::optimise::design::Interrupted>().is_some() => {
-            eprintln!("\n{e}\nrun the same command again to continue");
+            super::progress::say(&format!("\n{e}\nrun the same command again to continue"));
             std::process::exit(130);
         }
         Err(e) => return Err(e),
     }
     let done = layout.results()?.len();
-    eprintln!();
+    if !super::logging::json() {
+        eprintln!();
+    }
     println!(
         "{done} of {total} designs finished in {}; `gianduja report {}` merges them",
         root.display(),

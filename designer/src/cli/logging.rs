@@ -38,8 +38,17 @@ fn level(verbose: u8, quiet: bool) -> LevelFilter {
     }
 }
 
+/// Whether diagnostics are JSON lines ([`init`] with [`LogFormat::Json`]).
+static JSON: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether stderr carries JSON lines, in which progress lines must be JSON too.
+pub(super) fn json() -> bool {
+    JSON.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Installs the subscriber; later calls do nothing.
 pub(super) fn init(verbose: u8, quiet: bool, format: LogFormat) {
+    JSON.store(format == LogFormat::Json, std::sync::atomic::Ordering::Relaxed);
     let builder = tracing_subscriber::fmt()
         .with_max_level(level(verbose, quiet))
         .with_writer(std::io::stderr)

@@ -70,7 +70,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
         a.runs,
         a.seed,
         threads,
-        |k, e| eprintln!("parity: {}/{total} {}", k + 1, e.label),
+        |k, e| super::progress::say(&format!("parity: {}/{total} {}", k + 1, e.label)),
         &mut |w| {
             warnings.insert(w.to_string());
         },

@@ -30,20 +30,31 @@ impl Progress for Line {
             clock(elapsed),
             clock(eta)
         );
-        let mut err = std::io::stderr();
         if self.tty {
+            let mut err = std::io::stderr();
             let _ = write!(err, "\r{text}\x1b[K");
+            let _ = err.flush();
         } else {
-            let _ = writeln!(err, "{text}");
+            say(&text);
         }
-        let _ = err.flush();
+    }
+}
+
+/// A progress line on stderr: as it reads, or as a JSON object where diagnostics are JSON lines
+/// (`--log-format json`), so that a collector reads every line.
+pub(super) fn say(text: &str) {
+    if super::logging::json() {
+        tracing::info!(progress = true, "{}", text.trim());
+    } else {
+        eprintln!("{text}");
     }
 }
 
 impl Line {
     /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
     pub(super) fn new(tty: bool) -> Line {
-        Line { start: Instant::now(), last: None, tty }
+        // Redrawn in place is no JSON line.
+        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json() }
     }
 
     /// Restarts the clock (a new design of an experiment).

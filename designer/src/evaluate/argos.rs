@@ -265,6 +265,15 @@ pub fn evaluate(
     warn: &mut dyn FnMut(&str),
 ) -> Result<(Vec<ArgosRun>, Duration)> {
     let file = config.mission_file(&mission.name)?;
+    // ARGoS3 runs its own file of the built-in mission: a mission file that only bears its name
+    // (an edited copy) would be scored as the built-in without a word.
+    if Mission::builtin(&mission.name).is_none_or(|builtin| builtin.as_ref().ok() != Some(mission)) {
+        bail!(
+            "the ARGoS3 engine runs the built-in missions only; this file is named `{}` but is not that mission \
+             (an edited copy?)",
+            mission.name.escape_debug()
+        );
+    }
     let tokens = fsm_tokens(controller)?;
     let (binary, warning) = config.binary(controller.method);
     if let Some(w) = warning {

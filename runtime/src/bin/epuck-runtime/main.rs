@@ -84,11 +84,16 @@ fn dispatch(command: Cmd) -> Result<(), Failure> {
         Cmd::Help => out(&format!("{USAGE}\n")),
         Cmd::Verify { file, method } => {
             let controller = load(&file, method)?;
-            out(&format!("ok: {file}: {}\n", summary(&controller)))
+            out(&format!("ok: {}: {}\n", hal::host::printable(&file), summary(&controller)))
         }
         Cmd::Inspect { file, method } => {
             let controller = load(&file, method)?;
-            out(&format!("{file}: {}\n{}", summary(&controller), describe::describe(&controller)))
+            out(&format!(
+                "{}: {}\n{}",
+                hal::host::printable(&file),
+                summary(&controller),
+                describe::describe(&controller)
+            ))
         }
         Cmd::Run(args) => mission::run(&args),
         Cmd::Selftest(args) => board::selftest(&args),

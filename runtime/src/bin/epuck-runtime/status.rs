@@ -158,9 +158,12 @@ impl Status {
                 "it is not a regular file (a status file is replaced at every update)",
             ));
         }
-        let tmp = path.with_extension("tmp");
+        // A symbolic link stays one: the file it leads to is replaced.
+        let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+        let target = if is_link { std::fs::canonicalize(path)? } else { path.to_path_buf() };
+        let tmp = target.with_extension("tmp");
         std::fs::write(&tmp, self.render())?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     }
 }
 
