@@ -17,9 +17,11 @@ pub fn appended(path: &Path, suffix: &str) -> PathBuf {
 /// Writes `bytes` to `path` atomically: to a temporary file beside it, flushed to disk, then
 /// renamed over `path`. A crash leaves either the old file or the new one, never a mix.
 ///
-/// A `path` that is not a regular file (a device such as /dev/stdout, a FIFO, a socket) is
-/// written straight to, never replaced: its reader gets the bytes, and a write that fails
-/// (/dev/full) is an error. A directory is refused.
+/// A `path` that is not a regular file (a device, a FIFO, a socket) is written straight to,
+/// never replaced: its reader gets the bytes, and a write that fails (/dev/full) is an error. A
+/// path that leads to this process's standard output or error (`/dev/stdout`, a link to it, the
+/// file the shell sent it to) is written through that stream. A symbolic link stays a link: the
+/// file it leads to is replaced. A directory is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_all_atomic(&[(path, bytes)])
 }
@@ -33,6 +35,10 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();
     for &(path, bytes) in files {
+        if standard_stream(path).is_some() {
+            straight.push((path, bytes));
+            continue;
+        }
         match stage(path, bytes) {
             Ok(Some(file)) => staged.push(file),
             Ok(None) => straight.push((path, bytes)),
@@ -49,42 +55,49 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
         }
     }
     for (path, bytes) in straight {
-        if is_standard_output(path) {
+        let written = match standard_stream(path) {
             // Through this process's own descriptor, so that what it prints before and after
-            // follows in order (a new opening of a file behind it would write from its start).
-            let mut out = std::io::stdout().lock();
-            out.write_all(bytes)
-                .and_then(|()| out.flush())
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            continue;
-        }
-        // Created where a link leads nowhere yet.
-        let mut f = fs::OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(path)
-            .with_context(|| format!("cannot open {} for writing", path.display()))?;
-        f.write_all(bytes).and_then(|()| f.flush()).with_context(|| format!("cannot write {}", path.display()))?;
+            // follows in order (a new opening of the file behind it would write from its start).
+            Some(Stream::Out) => {
+                let mut out = std::io::stdout().lock();
+                out.write_all(bytes).and_then(|()| out.flush())
+            }
+            Some(Stream::Err) => std::io::stderr().lock().write_all(bytes),
+            None => fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .with_context(|| format!("cannot open {} for writing", path.display()))?
+                .write_all(bytes),
+        };
+        written.with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
 }
 
-/// Whether `path` names this process's standard output (`/dev/stdout`, or a link to it).
-fn is_standard_output(path: &Path) -> bool {
-    let names = ["/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"];
-    let mut path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    // A few links at most lead there (`/dev/stdout` → `/proc/self/fd/1`).
-    for _ in 0..8 {
-        if names.iter().any(|n| path == Path::new(n)) {
-            return true;
-        }
-        match fs::read_link(&path) {
-            Ok(to) => path = hal::host::directory_of(&path).join(to),
-            Err(_) => return false,
-        }
+/// This process's standard output or error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stream {
+    Out,
+    Err,
+}
+
+/// Which of this process's standard streams `path` leads to, if one (`/dev/stdout`, a link to
+/// it, or the very file the shell sent the output to): the same file, by device and inode.
+fn standard_stream(path: &Path) -> Option<Stream> {
+    use std::os::fd::AsFd;
+    use std::os::unix::fs::MetadataExt;
+    let id = |m: fs::Metadata| (m.dev(), m.ino());
+    let target = fs::metadata(path).ok().map(id)?;
+    let of = |fd: std::os::fd::BorrowedFd<'_>| {
+        fd.try_clone_to_owned().ok().and_then(|fd| fs::File::from(fd).metadata().ok()).map(id)
+    };
+    if of(std::io::stdout().as_fd()) == Some(target) {
+        Some(Stream::Out)
+    } else if of(std::io::stderr().as_fd()) == Some(target) {
+        Some(Stream::Err)
+    } else {
+        None
     }
-    false
 }
 
 /// A file written and flushed beside its place, `path`, under the name `tmp`.
@@ -110,7 +123,7 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             return Ok(None);
         }
     }
-    let Some(path) = through_links(named) else { return Ok(None) };
+    let path = through_links(named);
     let path = path.as_path();
     let tmp = temporary_beside(path)?;
     let written = (|| {
@@ -132,21 +145,25 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
 }
 
 /// The file to replace for a write of `path`: `path` itself, or the file a symbolic link there
-/// leads to, so that the link stays a link. `None` where the link is to be written through
-/// instead: one of `/dev` or `/proc` (`/dev/stdout` leads to the descriptor's own file, which the
-/// shell opened: replacing it would lose what else the command prints) or one that leads
-/// nowhere yet.
-fn through_links(path: &Path) -> Option<PathBuf> {
+/// leads to (through any chain of links, or where it would be made if it leads nowhere yet), so
+/// that the link stays a link.
+fn through_links(path: &Path) -> PathBuf {
     let is_link = fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
     if !is_link {
-        return Some(path.to_path_buf());
+        return path.to_path_buf();
     }
-    let system = |p: &Path| p.starts_with("/dev") || p.starts_with("/proc");
-    let absolute = std::path::absolute(path).ok()?;
-    if system(&absolute) || fs::read_link(path).is_ok_and(|to| system(&to)) {
-        return None;
+    if let Ok(target) = fs::canonicalize(path) {
+        return target;
     }
-    fs::canonicalize(path).ok().filter(|target| !system(target))
+    // Dangling: the last link's target, from its own directory.
+    let mut at = path.to_path_buf();
+    for _ in 0..40 {
+        match fs::read_link(&at) {
+            Ok(to) => at = hal::host::directory_of(&at).join(to),
+            Err(_) => break,
+        }
+    }
+    at
 }
 
 /// A name beside `path` for its new contents: hidden, naming the file (cut short, so that the
@@ -396,6 +413,24 @@ mod tests {
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 2, "no temporary file left");
         write_all_atomic(&[(&path, b"three"), (&other, b"new")]).unwrap();
         assert_eq!((fs::read(&path).unwrap(), fs::read(&other).unwrap()), (b"three".to_vec(), b"new".to_vec()));
+        // Symbolic links stay links, their files replaced: a relative one, one to a link, and one
+        // that leads nowhere yet (found by the tenth probe: the link itself was replaced).
+        fs::create_dir_all(dir.join("sub")).unwrap();
+        std::os::unix::fs::symlink("sub/target.csv", dir.join("relative.csv")).unwrap();
+        std::os::unix::fs::symlink("relative.csv", dir.join("chain.csv")).unwrap();
+        for (link, text) in [("relative.csv", &b"first"[..]), ("chain.csv", b"second")] {
+            write_atomic(&dir.join(link), text).unwrap();
+            assert!(fs::symlink_metadata(dir.join(link)).unwrap().file_type().is_symlink());
+            assert_eq!(fs::read(dir.join("sub/target.csv")).unwrap(), text);
+        }
+        fs::remove_file(dir.join("sub/target.csv")).unwrap();
+        write_atomic(&dir.join("chain.csv"), b"made").unwrap();
+        assert_eq!(fs::read(dir.join("sub/target.csv")).unwrap(), b"made");
+        assert_eq!(fs::read_dir(dir.join("sub")).unwrap().count(), 1, "no temporary file left");
+        for name in ["relative.csv", "chain.csv", "sub"] {
+            let _ = fs::remove_file(dir.join(name));
+        }
+        fs::remove_dir_all(dir.join("sub")).unwrap();
         // A name of 250 bytes, legal, has room for its temporary neighbour.
         let long = dir.join("é".repeat(125));
         write_atomic(&long, b"long").unwrap();

@@ -148,7 +148,7 @@ fn guard_of(path: &Path) -> PathBuf {
 /// remove the claim another had just made after its own removal, and both would run the design.
 /// A file system that cannot lock files (an NFS mount without its lock service) takes over
 /// unguarded.
-fn remove_if_unchanged(path: &Path, seen: &[u8]) -> Result<TakeOver> {
+fn remove_if_unchanged(path: &Path, seen: &Seen) -> Result<TakeOver> {
     use nix::errno::Errno;
     use nix::fcntl::{Flock, FlockArg};
     let guard_path = guard_of(path);
@@ -171,10 +171,10 @@ fn remove_if_unchanged(path: &Path, seen: &[u8]) -> Result<TakeOver> {
             return Ok(TakeOver::Busy);
         }
     }
-    let removed = match first_bytes(path) {
-        Ok(now) if now == seen => std::fs::remove_file(path).map(|()| TakeOver::Removed),
-        _ => Ok(TakeOver::Gone),
-    };
+    // The same bytes in the same file: an empty claim made since (where there are no hard
+    // links) is empty too, but another file.
+    let unchanged = first_bytes(path).is_ok_and(|now| now == seen.bytes) && file_id(path) == seen.file;
+    let removed = if unchanged { std::fs::remove_file(path).map(|()| TakeOver::Removed) } else { Ok(TakeOver::Gone) };
     // Removed while still locked, so that no taker locks it after this one and still finds it.
     let _ = std::fs::remove_file(&guard_path);
     drop(guard);
@@ -220,25 +220,39 @@ fn first_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// Reads the lock file `path`: who holds it, and the bytes that say so.
-fn holder(path: &Path) -> Result<(Holder, Vec<u8>)> {
+/// What a look at a lock file found: its bytes, and which file held them (device and inode).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+struct Seen {
+    bytes: Vec<u8>,
+    file: Option<(u64, u64)>,
+}
+
+/// The device and inode of the file `path`.
+fn file_id(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+/// Reads the lock file `path`: who holds it, and what says so.
+fn holder(path: &Path) -> Result<(Holder, Seen)> {
     // Not a regular file (a FIFO would block the read): not a lock.
     match std::fs::symlink_metadata(path) {
-        Ok(meta) if !meta.is_file() => return Ok((Holder::Other, Vec::new())),
+        Ok(meta) if !meta.is_file() => return Ok((Holder::Other, Seen::default())),
         Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Vec::new())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Seen::default())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     }
+    let file = file_id(path);
     let bytes = match first_bytes(path) {
         Ok(bytes) => bytes,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Vec::new())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Seen::default())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     };
     let holder = match parse_claim(&bytes) {
         Holder::Empty if modified_within(path, CLAIM_WRITE_TIME) => Holder::Writing,
         holder => holder,
     };
-    Ok((holder, bytes))
+    Ok((holder, Seen { bytes, file }))
 }
 
 /// How long an empty lock file is taken for a claim being written, not one cut short.
@@ -399,15 +413,28 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let lock = dir.join("lock");
         let dead = format!("4000000000 {}\n", this_host());
+        // What a look found: `text`, in the file there now if it holds it.
+        let seen = |lock: &Path, text: &str| Seen {
+            bytes: text.as_bytes().to_vec(),
+            file: file_id(lock).filter(|_| std::fs::read(lock).is_ok_and(|b| b == text.as_bytes())),
+        };
         // Another taker got there first: removed it, and claimed the lock or not.
         std::fs::write(&lock, "1 living-claim 2\n").unwrap();
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Gone);
+        assert_eq!(remove_if_unchanged(&lock, &seen(&lock, &dead)).unwrap(), TakeOver::Gone);
         assert_eq!(std::fs::read_to_string(&lock).unwrap(), "1 living-claim 2\n");
         std::fs::remove_file(&lock).unwrap();
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Gone);
+        assert_eq!(remove_if_unchanged(&lock, &seen(&lock, &dead)).unwrap(), TakeOver::Gone);
+        // An empty claim seen, another made since in its place (no hard links): not removed.
+        std::fs::write(&lock, "").unwrap();
+        let before = seen(&lock, "");
+        std::fs::write(dir.join("other"), "").unwrap();
+        std::fs::rename(dir.join("other"), &lock).unwrap();
+        assert_eq!(remove_if_unchanged(&lock, &before).unwrap(), TakeOver::Gone);
+        assert!(lock.exists());
+        std::fs::remove_file(&lock).unwrap();
         // Still the dead claim: removed.
         std::fs::write(&lock, &dead).unwrap();
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Removed);
+        assert_eq!(remove_if_unchanged(&lock, &seen(&lock, &dead)).unwrap(), TakeOver::Removed);
         assert!(!lock.exists());
         // Another taker holding the guard: wait. A guard file left by a taker killed inside (its
         // lock given back by the system) guards nothing.
@@ -416,10 +443,10 @@ mod tests {
         std::fs::write(&lock, &dead).unwrap();
         let file = std::fs::File::create(&guard).unwrap();
         let held = nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusive).unwrap();
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Busy);
+        assert_eq!(remove_if_unchanged(&lock, &seen(&lock, &dead)).unwrap(), TakeOver::Busy);
         assert!(lock.exists() && guard.exists());
         drop(held);
-        assert_eq!(remove_if_unchanged(&lock, dead.as_bytes()).unwrap(), TakeOver::Removed);
+        assert_eq!(remove_if_unchanged(&lock, &seen(&lock, &dead)).unwrap(), TakeOver::Removed);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "the guard removed too");
         // Eight threads at a dead process's claim together, many times over: one holds it each
         // time (the others see this living process's claim).

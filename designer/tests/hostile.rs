@@ -166,7 +166,7 @@
 //! | with `--log-format json`, the error that ended the run was plain text | [`the_ninth_probe_plans_reports_and_links`] |
 //! | a tracked run listed twice through a hard link (or a copy) was imported twice | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | a stop threshold of 1e300, a disc of 1e-300 m, a light 100 km away or of intensity 1e308 were taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
-//! | `epuck-runtime` printed a simulator's NaN score as the run's, and its refusal's line breaks raw | [`the_ninth_probe_plans_reports_and_links`] |
+//! | `epuck-runtime` printed a simulator's NaN score as the run's, and its refusal's line breaks raw | [`a_lying_simulator_is_not_believed`] |
 //! | `bench` timed a mission named twice, took `--rounds` without `--compare`, said a cause twice; `epuck-runtime --duration 0.15` ran 1 step; a heading of 1e300 rad was taken | [`the_ninth_probe_plans_reports_and_links`], `runtime/tests/robot_binary.rs` (the run options' test), `experiment/tracking.rs::malformed_files_say_where` |
 //!
 //! The tenth probe (2026-12-24, the same session: every method, interruptions, links, names):
@@ -1111,18 +1111,30 @@ fn failed_commands_change_nothing_and_inputs_stay_what_they_were() {
         refused(&gianduja(&["experiment", &twice, "-o", &d("twice")]), needle);
     }
     edited_missions_and_locked_designs_are_refused(&dir);
+    contradicting_and_ignored_options_are_refused(&dir, &plan);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Options that contradict a file or would be ignored (part of
+/// [`failed_commands_change_nothing_and_inputs_stay_what_they_were`]; `plan` an experiment's).
+fn contradicting_and_ignored_options_are_refused(dir: &Path, plan: &str) {
     // A method given for a file that names another; settings given with --resume.
-    let chocolate = write(&dir, "c.automode", "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n");
+    let chocolate = write(dir, "c.automode", "# method: chocolate\n--nstates 1 --s0 0 --rwm0 5\n");
     refused(&gianduja(&["controller", "show", "--method", "gianduja", &chocolate]), "holds a chocolate controller");
     refused(&run(&runtime_bin(), &["verify", &chocolate, "--method", "gianduja"]), "holds a chocolate controller");
-    refused(&gianduja(&["design", "--resume", &d("none.checkpoint"), "--seed", "9"]), "cannot be used with '--seed");
+    refused(
+        &gianduja(&["design", "--resume", dir.join("none.checkpoint").to_str().unwrap(), "--seed", "9"]),
+        "cannot be used with '--seed",
+    );
     // Options that would be ignored: a run to trace without a trace, a schedule for one design.
     refused(&gianduja(&["evaluate", &chocolate, "--mission", "stop", "--trace-run", "1"]), "--trace");
-    refused(&gianduja(&["experiment", &plan, "-o", &d("sched"), "--robot-schedule", "--only", "0"]), "--only");
+    refused(
+        &gianduja(&["experiment", plan, "-o", dir.join("sched").to_str().unwrap(), "--robot-schedule", "--only", "0"]),
+        "--only",
+    );
     // A thread count `bench` would measure twice, or a count of none.
     refused(&gianduja(&["bench", "--threads", "1,1", "--runs", "1"]), "--threads names 1 twice");
     refused(&gianduja(&["bench", "--threads", "0"]), "from 1 to 4096");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A mission file edited between two runs of an experiment, and a cluster task whose one design
@@ -1487,41 +1499,6 @@ fn the_ninth_probe_plans_reports_and_links() {
     let out = gianduja(&["bench", "--compare", dir.to_str().unwrap(), "--runs", "1", "--mission", "stop"]);
     refused(&out, "cannot run it: Permission denied");
     assert_eq!(stderr(&out).matches("Permission denied").count(), 1, "{}", stderr(&out));
-    // A simulator that lies: a final score of NaN was printed as the run's, with success; a
-    // line break in a refusal forged a log line of its own.
-    let controller = import(&dir, "c", "gianduja", EXPLORER);
-    for (answers, needle) in [
-        (
-            vec![
-                ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
-                ServerMessage::End { score: f64::NAN },
-            ],
-            "a final score of NaN, which no mission gives",
-        ),
-        (vec![ServerMessage::Refused { reason: "full\nerror: spoof line".into() }], "full\\nerror: spoof line"),
-    ] {
-        let server = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-        let port = server.local_addr().unwrap().port();
-        let lying = std::thread::spawn(move || {
-            let (mut connection, _) = server.accept().unwrap();
-            let _: ClientMessage = read_frame(&mut connection).unwrap();
-            for answer in &answers {
-                write_frame(&mut connection, answer).unwrap();
-            }
-            std::thread::sleep(Duration::from_millis(500));
-        });
-        let out = run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")]);
-        lying.join().unwrap();
-        refused(&out, needle);
-        assert!(!stderr(&out).lines().any(|l| l.starts_with("error: spoof")), "{}", stderr(&out));
-    }
-    // `irace export` of a method for a mission whose beacon its robots cannot hear, which
-    // `design` refuses.
-    let scenario = dir.join("irace");
-    let out =
-        gianduja(&["irace", "export", "--method", "chocolate", "--mission", "beacon-stop", scenario.to_str().unwrap()]);
-    refused(&out, "which chocolate does not have");
-    assert!(!scenario.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -1570,7 +1547,10 @@ fn the_tenth_probe_links_fifos_and_names() {
         command.arg(&output).args(extra).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
         wait_limited(command.spawn().unwrap(), LIMIT, "design")
     };
-    refused(&design(&["--log".as_ref(), fifo.as_os_str()]), "is not a regular file (a FIFO or a device)");
+    refused(&design(&["--log".as_ref(), fifo.as_os_str()]), "is a FIFO that no process reads");
+    let fifo_output = dir.join("out.fifo");
+    mkfifo(&fifo_output);
+    refused(&design(&["--checkpoint".as_ref(), fifo_output.as_os_str()]), "is not a regular file (a FIFO or a device)");
     refused(
         &design(&["--checkpoint".as_ref(), "/dev/null".as_ref()]),
         "the checkpoint /dev/null is not a regular file",
@@ -1602,19 +1582,7 @@ fn the_tenth_probe_links_fifos_and_names() {
         assert!(!String::from_utf8_lossy(&out.stdout).contains('\u{1b}'), "{command}");
     }
     // With JSON diagnostics, the progress lines are JSON objects too.
-    let out = gianduja(&[
-        "--log-format",
-        "json",
-        "design",
-        "--mission",
-        "stop",
-        "--method",
-        "chocolate",
-        "--budget",
-        "1350",
-        "-o",
-        output.to_str().unwrap(),
-    ]);
+    let out = short_design(&output, &["--log-format", "json"], &[]);
     succeeded(&out);
     for line in stderr(&out).lines() {
         assert!(serde_json::from_str::<serde_json::Value>(line).is_ok(), "not JSON: {line}");
@@ -1625,4 +1593,82 @@ fn the_tenth_probe_links_fifos_and_names() {
 /// The lock file of a design's output.
 fn lock_path(output: &Path) -> PathBuf {
     PathBuf::from(format!("{}.lock", output.display()))
+}
+
+#[test]
+fn the_tenth_probes_fixes_reviewed() {
+    let dir = temp_dir("hostile-tenth-reviewed");
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
+    // A trace to /dev/stdout while standard output is a file: written through the process's own
+    // descriptor, so the CSV printed after it follows it instead of writing over its start.
+    let captured = dir.join("captured.txt");
+    let mut command = Command::new(gianduja_bin());
+    command.args(["evaluate", &controller, "--mission", "stop", "--runs", "1", "--format", "csv"]);
+    command.args(["--trace", "/dev/stdout"]).stdin(Stdio::null()).stderr(Stdio::piped());
+    command.stdout(std::fs::File::create(&captured).unwrap());
+    succeeded(&wait_limited(command.spawn().unwrap(), LIMIT, "evaluate --trace /dev/stdout"));
+    let text = std::fs::read_to_string(&captured).unwrap();
+    assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\nrun,seed,score\n0,"), "{text:.200}");
+    // The log may go to standard error when that is a pipe (`2>&1 | tee`): a pipe has a reader.
+    let output = dir.join("d.gfsm");
+    let out = short_design(&output, &[], &["--log", "/dev/stderr"]);
+    succeeded(&out);
+    assert!(stderr(&out).contains("\"iteration\""), "the log went to stderr: {}", stderr(&out));
+    // Progress lines stay under -q with JSON diagnostics, as they do in text.
+    std::fs::remove_file(&output).unwrap();
+    let out = short_design(&output, &["--log-format", "json", "-q"], &[]);
+    succeeded(&out);
+    assert!(stderr(&out).lines().any(|l| l.contains("\"progress\":true")), "{}", stderr(&out));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_lying_simulator_is_not_believed() {
+    let dir = temp_dir("hostile-lying");
+    // A simulator that lies: a final score of NaN was printed as the run's, with success; a
+    // line break in a refusal forged a log line of its own.
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    for (answers, needle) in [
+        (
+            vec![
+                ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
+                ServerMessage::End { score: f64::NAN },
+            ],
+            "a final score of NaN, which no mission gives",
+        ),
+        (vec![ServerMessage::Refused { reason: "full\nerror: spoof line".into() }], "full\\nerror: spoof line"),
+    ] {
+        let server = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = server.local_addr().unwrap().port();
+        let lying = std::thread::spawn(move || {
+            let (mut connection, _) = server.accept().unwrap();
+            let _: ClientMessage = read_frame(&mut connection).unwrap();
+            for answer in &answers {
+                write_frame(&mut connection, answer).unwrap();
+            }
+            std::thread::sleep(Duration::from_millis(500));
+        });
+        let out = run(&runtime_bin(), &["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")]);
+        lying.join().unwrap();
+        refused(&out, needle);
+        assert!(!stderr(&out).lines().any(|l| l.starts_with("error: spoof")), "{}", stderr(&out));
+    }
+    // `irace export` of a method for a mission whose beacon its robots cannot hear, which
+    // `design` refuses.
+    let scenario = dir.join("irace");
+    let out =
+        gianduja(&["irace", "export", "--method", "chocolate", "--mission", "beacon-stop", scenario.to_str().unwrap()]);
+    refused(&out, "which chocolate does not have");
+    assert!(!scenario.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A short Chocolate design of STOP into `output`: `global` options before the command, `extra`
+/// after it.
+fn short_design(output: &Path, global: &[&str], extra: &[&str]) -> Output {
+    let mut args = global.to_vec();
+    args.extend(["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "-o"]);
+    args.push(output.to_str().unwrap());
+    args.extend_from_slice(extra);
+    gianduja(&args)
 }

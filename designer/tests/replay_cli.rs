@@ -174,6 +174,6 @@ fn frames_and_diagrams_are_drawn() {
     let net = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/golden/evocom2-v1.gfsm");
     let out = gianduja(&["controller", "show", net.to_str().unwrap(), "--svg", dir.join("net.svg").to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("heat map"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("heat map"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -62,7 +62,8 @@ pub fn within(what: &str, v: f64, lo: f64, hi: f64) -> Result<f64, Refused> {
 pub fn whole_steps(what: &str, seconds: f64) -> Result<f64, Refused> {
     let exact = seconds * f64::from(crate::STEPS_PER_SECOND);
     let steps = exact.round();
-    if seconds.is_finite() && steps >= 1.0 && (exact - steps).abs() <= 1e-6 * steps {
+    // Absolute: a week's 6 million steps still resolve to the step.
+    if seconds.is_finite() && steps >= 1.0 && (exact - steps).abs() <= 1e-6 {
         Ok(seconds)
     } else {
         let step = 1.0 / f64::from(crate::STEPS_PER_SECOND);

@@ -256,16 +256,11 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let out = run(&["run", &controller, "--backend", "null", "--start-at", "1765600000000000"]);
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("more than a day away") && e.contains("milliseconds"), "{e}");
-    let out = run(&["run", &controller, "--backend", "null", "--duration", "-1"]);
-    assert_eq!(out.status.code(), Some(2));
-    // Found by the ninth probe: 0.15 s ran one step without a word.
-    let out = run(&["run", &controller, "--backend", "null", "--duration", "0.15"]);
-    let e = text(&out.stderr);
-    assert!(
-        out.status.code() == Some(2)
-            && e.contains("--duration is 0.15, expected a whole number of control steps (0.1 s each)"),
-        "{e}"
-    );
+    // 0.15 s ran one step without a word (found by the ninth probe).
+    for (duration, needle) in [("-1", "--duration"), ("0.15", "0.15, expected a whole number of control steps")] {
+        let out = run(&["run", &controller, "--backend", "null", "--duration", duration]);
+        assert!(out.status.code() == Some(2) && text(&out.stderr).contains(needle), "{}", text(&out.stderr));
+    }
     // Found by a hostile-input probe: each of these ran, and lost a file or ignored a flag.
     let before = std::fs::read(&controller).unwrap();
     for flag in ["--status", "--steps"] {

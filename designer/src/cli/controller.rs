@@ -174,7 +174,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             if let Some(out) = svg {
                 let (text, by) = draw_svg(&c, renderer)?;
                 crate::files::write_atomic(&out, text.as_bytes())?;
-                // On stderr, as every other command's: the drawing may go to standard output.
+                // On stderr, as `convert` says it: the drawing may go to standard output.
                 tracing::info!("wrote {} (drawn by {by})", crate::text::printable_line(&out.display().to_string()));
                 return Ok(());
             }

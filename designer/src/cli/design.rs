@@ -169,15 +169,27 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
         if path.to_str().is_none() {
             bail!("{what} {}: a design's file names must be UTF-8 (the checkpoint records them)", path.display());
         }
-        // A FIFO would hold the design (deaf to signals) until a reader came; a controller or a
-        // checkpoint on a device could not be replaced, nor have its checkpoint and locks beside
-        // it. The log may go to a device (/dev/null, /dev/stderr).
+        // A controller or a checkpoint on a device or a FIFO could not be replaced, nor have
+        // its checkpoint and locks beside it. The log may go to a device (/dev/null) or a pipe
+        // (/dev/stderr into `tee`), but not to a FIFO no process reads: the design would wait
+        // there for a reader, deaf to signals.
         let Ok(meta) = std::fs::metadata(path) else { continue };
-        if meta.file_type().is_fifo() || (!meta.is_file() && !meta.is_dir() && what != "the log") {
+        if what != "the log" && !meta.is_file() && !meta.is_dir() {
             bail!("{what} {} is not a regular file (a FIFO or a device): a design writes files", path.display());
+        }
+        if what == "the log" && meta.file_type().is_fifo() && !has_reader(path) {
+            bail!("the log {} is a FIFO that no process reads: the design would wait for one", path.display());
         }
     }
     crate::files::check_outputs(&inputs, &outputs)
+}
+
+/// Whether a process has the FIFO `path` open for reading: opening it to write without waiting
+/// fails (ENXIO) when none has.
+fn has_reader(path: &Path) -> bool {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let opened = std::fs::OpenOptions::new().write(true).custom_flags(nix::fcntl::OFlag::O_NONBLOCK.bits()).open(path);
+    !matches!(opened, Err(e) if e.raw_os_error() == Some(nix::errno::Errno::ENXIO as i32))
 }
 
 /// What is about to happen, and what a good score is on this mission.
@@ -247,7 +259,8 @@ pub(super) fn run(a: Design) -> Result<()> {
             return Err(e);
         }
     };
-    let tty = std::io::stderr().is_terminal();
+    // A progress line redrawn in place, ended by a line break (not with JSON diagnostics).
+    let tty = std::io::stderr().is_terminal() && !super::logging::json();
     announce(&request, &checkpoint, ranks.as_ref());
     let mut progress = Line::new(tty);
     let options = RunOptions {

@@ -46,7 +46,7 @@ pub(super) fn json() -> bool {
     JSON.load(std::sync::atomic::Ordering::Relaxed)
 }
 
-/// Installs the subscriber; later calls do nothing.
+/// Installs the subscriber (later calls install nothing, but set the format [`json`] says).
 pub(super) fn init(verbose: u8, quiet: bool, format: LogFormat) {
     JSON.store(format == LogFormat::Json, std::sync::atomic::Ordering::Relaxed);
     let builder = tracing_subscriber::fmt()

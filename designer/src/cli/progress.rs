@@ -43,11 +43,14 @@ impl Progress for Line {
 /// A progress line on stderr: as it reads, or as a JSON object where diagnostics are JSON lines
 /// (`--log-format json`), so that a collector reads every line.
 pub(super) fn say(text: &str) {
-    if super::logging::json() {
-        tracing::info!(progress = true, "{}", text.trim());
+    // Written here, not through `tracing`: progress stays under -q, as in text. A stderr that
+    // cannot be written (a closed pipe) must not end a design.
+    let line = if super::logging::json() {
+        serde_json::json!({"level": "INFO", "fields": {"message": text.trim(), "progress": true}}).to_string()
     } else {
-        eprintln!("{text}");
-    }
+        text.to_string()
+    };
+    let _ = writeln!(std::io::stderr(), "{line}");
 }
 
 impl Line {

@@ -160,7 +160,12 @@ impl Status {
         }
         // A symbolic link stays one: the file it leads to is replaced.
         let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
-        let target = if is_link { std::fs::canonicalize(path)? } else { path.to_path_buf() };
+        let target = match (is_link, std::fs::canonicalize(path)) {
+            (false, _) => path.to_path_buf(),
+            (true, Ok(target)) => target,
+            // Leading nowhere yet: to where it leads.
+            (true, Err(_)) => hal::host::directory_of(path).join(std::fs::read_link(path)?),
+        };
         let tmp = target.with_extension("tmp");
         std::fs::write(&tmp, self.render())?;
         std::fs::rename(&tmp, &target)
