@@ -30,7 +30,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// one is written beside its place and flushed before any is renamed into it, so that a full
 /// disk or a failed write leaves every file as it was (and no temporary file behind). Only a
 /// rename that fails midway (renames take no space) leaves the files before it replaced; files
-/// that are not regular (devices, FIFOs) are written to last, after the renames.
+/// that are not regular (devices, FIFOs) and the standard streams are written to last.
 pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();
@@ -123,12 +123,12 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             return Ok(None);
         }
     }
-    let path = through_links(named);
+    let path = hal::host::through_links(named).with_context(|| format!("cannot write {}", named.display()))?;
     let path = path.as_path();
     let tmp = temporary_beside(path)?;
     let written = (|| {
         let mut f = fs::File::create(&tmp).with_context(|| {
-            // The user named the file, not its temporary neighbour.
+            // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
         f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
@@ -142,28 +142,6 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             Err(e)
         }
     }
-}
-
-/// The file to replace for a write of `path`: `path` itself, or the file a symbolic link there
-/// leads to (through any chain of links, or where it would be made if it leads nowhere yet), so
-/// that the link stays a link.
-fn through_links(path: &Path) -> PathBuf {
-    let is_link = fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
-    if !is_link {
-        return path.to_path_buf();
-    }
-    if let Ok(target) = fs::canonicalize(path) {
-        return target;
-    }
-    // Dangling: the last link's target, from its own directory.
-    let mut at = path.to_path_buf();
-    for _ in 0..40 {
-        match fs::read_link(&at) {
-            Ok(to) => at = hal::host::directory_of(&at).join(to),
-            Err(_) => break,
-        }
-    }
-    at
 }
 
 /// A name beside `path` for its new contents: hidden, naming the file (cut short, so that the
@@ -427,7 +405,13 @@ mod tests {
         write_atomic(&dir.join("chain.csv"), b"made").unwrap();
         assert_eq!(fs::read(dir.join("sub/target.csv")).unwrap(), b"made");
         assert_eq!(fs::read_dir(dir.join("sub")).unwrap().count(), 1, "no temporary file left");
-        for name in ["relative.csv", "chain.csv", "sub"] {
+        // A loop of links is an error, and stays a loop.
+        std::os::unix::fs::symlink("loop-b", dir.join("loop-a")).unwrap();
+        std::os::unix::fs::symlink("loop-a", dir.join("loop-b")).unwrap();
+        let e = format!("{:#}", write_atomic(&dir.join("loop-a"), b"x").unwrap_err());
+        assert!(e.contains("a loop of symbolic links"), "{e}");
+        assert!(fs::symlink_metadata(dir.join("loop-a")).unwrap().file_type().is_symlink());
+        for name in ["relative.csv", "chain.csv", "loop-a", "loop-b"] {
             let _ = fs::remove_file(dir.join(name));
         }
         fs::remove_dir_all(dir.join("sub")).unwrap();

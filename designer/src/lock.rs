@@ -60,9 +60,9 @@ impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
     /// name, `?`, whose processes cannot be told from another's) or an empty one older than
-    /// [`CLAIM_WRITE_TIME`] is taken over;
+    /// 10 s is taken over;
     /// a file there that is not a lock is an error, and stays. Of processes that find the
-    /// same dead process's lock at once, one takes it over (see [`remove_if_unchanged`]).
+    /// same dead process's lock at once, one takes it over (see `remove_if_unchanged`).
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
         let path = path.to_path_buf();
         let host = this_host();

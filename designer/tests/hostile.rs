@@ -1547,7 +1547,10 @@ fn the_tenth_probe_links_fifos_and_names() {
         command.arg(&output).args(extra).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
         wait_limited(command.spawn().unwrap(), LIMIT, "design")
     };
-    refused(&design(&["--log".as_ref(), fifo.as_os_str()]), "is a FIFO that no process reads");
+    refused(
+        &design(&["--log".as_ref(), fifo.as_os_str()]),
+        "is a named FIFO: the design would wait there for a reader",
+    );
     let fifo_output = dir.join("out.fifo");
     mkfifo(&fifo_output);
     refused(&design(&["--checkpoint".as_ref(), fifo_output.as_os_str()]), "is not a regular file (a FIFO or a device)");

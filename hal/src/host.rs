@@ -93,6 +93,28 @@ pub fn unix_ms() -> u64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64)
 }
 
+/// The file a write of `path` should replace: `path` itself, or the file a symbolic link there
+/// leads to, through any chain of links (where it would be made, if the last leads nowhere
+/// yet), so that a link stays a link. A loop of links is an error.
+pub fn through_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
+    let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
+    if !is_link(path) {
+        return Ok(path.to_path_buf());
+    }
+    if let Ok(target) = std::fs::canonicalize(path) {
+        return Ok(target);
+    }
+    // Dangling: the last link's target, from its own directory.
+    let mut at = path.to_path_buf();
+    for _ in 0..40 {
+        if !is_link(&at) {
+            return Ok(at);
+        }
+        at = directory_of(&at).join(std::fs::read_link(&at)?);
+    }
+    Err(std::io::Error::other(format!("{}: a loop of symbolic links", path.display())))
+}
+
 /// `text` with its control characters (line breaks, escapes) shown as `\n`, `\u{1b}`, for a
 /// terminal or a log line: a file name or a peer's message cannot forge lines or colours.
 pub fn printable(text: &str) -> String {

@@ -170,26 +170,21 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
             bail!("{what} {}: a design's file names must be UTF-8 (the checkpoint records them)", path.display());
         }
         // A controller or a checkpoint on a device or a FIFO could not be replaced, nor have
-        // its checkpoint and locks beside it. The log may go to a device (/dev/null) or a pipe
-        // (/dev/stderr into `tee`), but not to a FIFO no process reads: the design would wait
-        // there for a reader, deaf to signals.
+        // its checkpoint and locks beside it. The log may go to a device (/dev/null) or to a
+        // pipe this process was given (/dev/stderr into `tee`, which is no file of the file
+        // system), but not to a named FIFO: opening it waits for a reader, deaf to signals.
         let Ok(meta) = std::fs::metadata(path) else { continue };
         if what != "the log" && !meta.is_file() && !meta.is_dir() {
             bail!("{what} {} is not a regular file (a FIFO or a device): a design writes files", path.display());
         }
-        if what == "the log" && meta.file_type().is_fifo() && !has_reader(path) {
-            bail!("the log {} is a FIFO that no process reads: the design would wait for one", path.display());
+        if what == "the log" && meta.file_type().is_fifo() && std::fs::canonicalize(path).is_ok() {
+            bail!(
+                "the log {} is a named FIFO: the design would wait there for a reader; give it a file",
+                path.display()
+            );
         }
     }
     crate::files::check_outputs(&inputs, &outputs)
-}
-
-/// Whether a process has the FIFO `path` open for reading: opening it to write without waiting
-/// fails (ENXIO) when none has.
-fn has_reader(path: &Path) -> bool {
-    use std::os::unix::fs::OpenOptionsExt as _;
-    let opened = std::fs::OpenOptions::new().write(true).custom_flags(nix::fcntl::OFlag::O_NONBLOCK.bits()).open(path);
-    !matches!(opened, Err(e) if e.raw_os_error() == Some(nix::errno::Errno::ENXIO as i32))
 }
 
 /// What is about to happen, and what a good score is on this mission.

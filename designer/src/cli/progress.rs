@@ -46,7 +46,13 @@ pub(super) fn say(text: &str) {
     // Written here, not through `tracing`: progress stays under -q, as in text. A stderr that
     // cannot be written (a closed pipe) must not end a design.
     let line = if super::logging::json() {
-        serde_json::json!({"level": "INFO", "fields": {"message": text.trim(), "progress": true}}).to_string()
+        use tracing_subscriber::fmt::time::FormatTime as _;
+        let mut timestamp = String::new();
+        let _ = tracing_subscriber::fmt::time::SystemTime
+            .format_time(&mut tracing_subscriber::fmt::format::Writer::new(&mut timestamp));
+        let fields = serde_json::json!({"message": text.trim(), "progress": true});
+        serde_json::json!({"timestamp": timestamp, "level": "INFO", "fields": fields, "target": "gianduja::progress"})
+            .to_string()
     } else {
         text.to_string()
     };

@@ -68,7 +68,7 @@ pub(super) enum Swarm {
         /// day).
         #[arg(long = "in", value_name = "SECONDS", default_value_t = 5.0, value_parser = super::values::start_delay)]
         delay_s: f64,
-        /// Stop after this long (default: until `gianduja swarm stop`).
+        /// Stop after this long, in whole 0.1 s steps (default: until `gianduja swarm stop`).
         #[arg(long, value_name = "SECONDS", value_parser = super::values::run_duration)]
         duration: Option<f64>,
         /// The swarm seed (robot i draws from robot_seed(S, i), as robot i of a simulated run).

@@ -72,8 +72,8 @@ pub(super) fn start_delay(text: &str) -> Result<f64, String> {
     seconds_within(text, 0.0, 24.0 * 3600.0)
 }
 
-/// How long a robot runs: one control step (0.1 s) to a week, what the robot accepts
-/// (`epuck-runtime run --duration`).
+/// How long a robot runs: one control step (0.1 s) to a week, in whole steps, what the robot
+/// accepts (`epuck-runtime run --duration`).
 pub(super) fn run_duration(text: &str) -> Result<f64, String> {
     let s = seconds_within(text, 0.1, limits::MAX_SECONDS)?;
     limits::whole_steps("the value", s).map_err(|e| e.to_string())

@@ -21,7 +21,8 @@ commands:
                                and --steps are refused there
       --backend null           no hardware: zero readings, commands dropped (dry run)
       --seed S                 swarm seed: robot i draws from robot_seed(S, i) (default 0)
-      --duration SECONDS       stop after this long (default: until SIGINT or SIGTERM)
+      --duration SECONDS       stop after this long, whole 0.1 s steps (default: until SIGINT
+                               or SIGTERM)
       --id N                   robot id (default: NN of the hostname epuckNN; 0 for null)
       --start-at UNIX_TIME_MS  start the controller at this time, robot still until then
       --status FILE            keep a status file (pid, controller checksum, state, step); if it

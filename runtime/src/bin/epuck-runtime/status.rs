@@ -147,8 +147,9 @@ impl Status {
         s
     }
 
-    /// Writes the file atomically (a temporary file next to it, then a rename). A path that
-    /// is there but is not a regular file (a directory, a device) is refused, not replaced.
+    /// Writes the file atomically (a temporary file next to it, then a rename; a symbolic link's
+    /// target is replaced, the link kept). A path that is there but is not a regular file (a
+    /// directory, a device) is refused, not replaced.
     pub(crate) fn write(&self, path: &Path) -> std::io::Result<()> {
         if let Ok(meta) = std::fs::metadata(path)
             && !meta.is_file()
@@ -159,14 +160,10 @@ impl Status {
             ));
         }
         // A symbolic link stays one: the file it leads to is replaced.
-        let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
-        let target = match (is_link, std::fs::canonicalize(path)) {
-            (false, _) => path.to_path_buf(),
-            (true, Ok(target)) => target,
-            // Leading nowhere yet: to where it leads.
-            (true, Err(_)) => hal::host::directory_of(path).join(std::fs::read_link(path)?),
-        };
-        let tmp = target.with_extension("tmp");
+        let target = hal::host::through_links(path)?;
+        let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        // Hidden and this process's: never the file itself, nor a neighbour of the user's.
+        let tmp = hal::host::directory_of(&target).join(format!(".{name}.tmp-{}", std::process::id()));
         std::fs::write(&tmp, self.render())?;
         std::fs::rename(&tmp, &target)
     }
@@ -200,6 +197,14 @@ mod tests {
         s.write(&path).unwrap();
         assert!(std::fs::read_to_string(&path).unwrap().starts_with("pid = 42\n"));
         assert!(!path.with_extension("tmp").exists());
+        // A status named *.tmp is still replaced whole; a link stays a link (found by probes).
+        let tmp_named = dir.join("run.tmp");
+        s.write(&tmp_named).unwrap();
+        assert!(std::fs::read_to_string(&tmp_named).unwrap().starts_with("pid = 42\n"));
+        std::os::unix::fs::symlink("status.toml", dir.join("link.toml")).unwrap();
+        s.write(&dir.join("link.toml")).unwrap();
+        assert!(std::fs::symlink_metadata(dir.join("link.toml")).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3, "no temporary file left");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
