@@ -85,11 +85,9 @@ enum Stream {
 /// it, or the very file the shell sent the output to): the same file, by device and inode.
 fn standard_stream(path: &Path) -> Option<Stream> {
     use std::os::fd::AsFd;
-    use std::os::unix::fs::MetadataExt;
-    let id = |m: fs::Metadata| (m.dev(), m.ino());
-    let target = fs::metadata(path).ok().map(id)?;
+    let target = hal::host::file_id(path)?;
     let of = |fd: std::os::fd::BorrowedFd<'_>| {
-        fd.try_clone_to_owned().ok().and_then(|fd| fs::File::from(fd).metadata().ok()).map(id)
+        fd.try_clone_to_owned().ok().and_then(|fd| hal::host::open_file_id(&fs::File::from(fd)))
     };
     if of(std::io::stdout().as_fd()) == Some(target) {
         Some(Stream::Out)

@@ -173,7 +173,7 @@ fn remove_if_unchanged(path: &Path, seen: &Seen) -> Result<TakeOver> {
     }
     // The same bytes in the same file: an empty claim made since (where there are no hard
     // links) is empty too, but another file.
-    let unchanged = first_bytes(path).is_ok_and(|now| now == seen.bytes) && file_id(path) == seen.file;
+    let unchanged = first_bytes(path).is_ok_and(|now| now == seen.bytes) && hal::host::file_id(path) == seen.file;
     let removed = if unchanged { std::fs::remove_file(path).map(|()| TakeOver::Removed) } else { Ok(TakeOver::Gone) };
     // Removed while still locked, so that no taker locks it after this one and still finds it.
     let _ = std::fs::remove_file(&guard_path);
@@ -183,11 +183,7 @@ fn remove_if_unchanged(path: &Path, seen: &Seen) -> Result<TakeOver> {
 
 /// Whether the open file `file` is the one `path` names now.
 fn same_file(file: &std::fs::File, path: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    match (file.metadata(), std::fs::metadata(path)) {
-        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
-        _ => false,
-    }
+    hal::host::open_file_id(file).is_some_and(|id| hal::host::file_id(path) == Some(id))
 }
 
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
@@ -227,12 +223,6 @@ struct Seen {
     file: Option<(u64, u64)>,
 }
 
-/// The device and inode of the file `path`.
-fn file_id(path: &Path) -> Option<(u64, u64)> {
-    use std::os::unix::fs::MetadataExt;
-    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
-}
-
 /// Reads the lock file `path`: who holds it, and what says so.
 fn holder(path: &Path) -> Result<(Holder, Seen)> {
     // Not a regular file (a FIFO would block the read): not a lock.
@@ -242,7 +232,7 @@ fn holder(path: &Path) -> Result<(Holder, Seen)> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Seen::default())),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     }
-    let file = file_id(path);
+    let file = hal::host::file_id(path);
     let bytes = match first_bytes(path) {
         Ok(bytes) => bytes,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Holder::Vanished, Seen::default())),
@@ -416,7 +406,7 @@ mod tests {
         // What a look found: `text`, in the file there now if it holds it.
         let seen = |lock: &Path, text: &str| Seen {
             bytes: text.as_bytes().to_vec(),
-            file: file_id(lock).filter(|_| std::fs::read(lock).is_ok_and(|b| b == text.as_bytes())),
+            file: hal::host::file_id(lock).filter(|_| std::fs::read(lock).is_ok_and(|b| b == text.as_bytes())),
         };
         // Another taker got there first: removed it, and claimed the lock or not.
         std::fs::write(&lock, "1 living-claim 2\n").unwrap();

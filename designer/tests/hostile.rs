@@ -1561,7 +1561,7 @@ fn the_tenth_probe_links_fifos_and_names() {
     use std::os::unix::ffi::OsStrExt;
     let odd = dir.join(std::ffi::OsStr::from_bytes(b"bad\xff.log"));
     refused(&design(&["--log".as_ref(), odd.as_os_str()]), "a design's file names must be UTF-8");
-    assert!(!lock_path(&output).exists() && !output.exists());
+    assert!(!designer::lock::lock_of(&output).exists() && !output.exists());
     // ARGoS3 ran its own STOP for an edited copy of it that kept the name.
     let missions = dir.join("missions");
     std::fs::create_dir_all(&missions).unwrap();
@@ -1591,11 +1591,6 @@ fn the_tenth_probe_links_fifos_and_names() {
         assert!(serde_json::from_str::<serde_json::Value>(line).is_ok(), "not JSON: {line}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// The lock file of a design's output.
-fn lock_path(output: &Path) -> PathBuf {
-    PathBuf::from(format!("{}.lock", output.display()))
 }
 
 #[test]

@@ -32,7 +32,7 @@ pub fn read_bounded_from(reader: impl Read, limit: u64) -> std::io::Result<Vec<u
 /// link) are the same file.
 pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
     let resolved: Vec<Option<std::path::PathBuf>> = files.iter().map(|(_, p)| resolve(p)).collect();
-    let inodes: Vec<Option<(u64, u64)>> = files.iter().map(|(_, p)| inode(p)).collect();
+    let inodes: Vec<Option<(u64, u64)>> = files.iter().map(|(_, p)| file_id(p)).collect();
     for i in 0..files.len() {
         for j in i + 1..files.len() {
             let same_name = resolved[i].is_some() && resolved[i] == resolved[j];
@@ -51,9 +51,18 @@ pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
 }
 
 /// The device and inode of an existing file: the same for every name of it.
-fn inode(path: &Path) -> Option<(u64, u64)> {
+pub fn file_id(path: &Path) -> Option<(u64, u64)> {
+    std::fs::metadata(path).ok().map(|m| id_of(&m))
+}
+
+/// The device and inode of the open file `file`.
+pub fn open_file_id(file: &std::fs::File) -> Option<(u64, u64)> {
+    file.metadata().ok().map(|m| id_of(&m))
+}
+
+fn id_of(m: &std::fs::Metadata) -> (u64, u64) {
     use std::os::unix::fs::MetadataExt;
-    std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    (m.dev(), m.ino())
 }
 
 /// `path` made absolute with its links followed, or its directory's if it does not exist yet.
