@@ -63,15 +63,32 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
                 out.write_all(bytes).and_then(|()| out.flush())
             }
             Some(Stream::Err) => std::io::stderr().lock().write_all(bytes),
-            None => fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .with_context(|| format!("cannot open {} for writing", path.display()))?
-                .write_all(bytes),
+            None => open_special(path)?.write_all(bytes),
         };
         written.with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(())
+}
+
+/// Opens the file `path` that is not a regular one (a device, a FIFO) for writing. A FIFO no
+/// process reads is refused at once: opening it would wait for a reader, deaf to Ctrl-C.
+fn open_special(path: &Path) -> Result<fs::File> {
+    use nix::fcntl::{FcntlArg, OFlag, fcntl};
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let shown = || hal::host::printable(&path.display().to_string());
+    let file = match fs::OpenOptions::new().write(true).custom_flags(OFlag::O_NONBLOCK.bits()).open(path) {
+        Ok(file) => file,
+        Err(e) if e.raw_os_error() == Some(nix::errno::Errno::ENXIO as i32) => {
+            bail!("{} is a FIFO that no process reads: start its reader first, or give a file", shown())
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot open {} for writing", shown())),
+    };
+    // Written to as any file: a full pipe waits for its reader rather than failing.
+    let flags = fcntl(&file, FcntlArg::F_GETFL).map(OFlag::from_bits_truncate);
+    flags
+        .and_then(|flags| fcntl(&file, FcntlArg::F_SETFL(flags - OFlag::O_NONBLOCK)))
+        .with_context(|| format!("cannot write {}", shown()))?;
+    Ok(file)
 }
 
 /// This process's standard output or error.

@@ -38,9 +38,12 @@ pub fn this_host() -> String {
     if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host }
 }
 
-/// The lock of the file `path` (a controller, a checkpoint): `PATH.lock`.
+/// The lock of the file `path` (a controller, a checkpoint): `PATH.lock`, beside the file a write
+/// of `path` replaces (through its links, so that two links to one file share one lock; a loop
+/// of links, which no write gets through, keeps the name given).
 pub fn lock_of(path: &Path) -> PathBuf {
-    crate::files::appended(path, ".lock")
+    let file = hal::host::through_links(path).unwrap_or_else(|_| path.to_path_buf());
+    crate::files::appended(&file, ".lock")
 }
 
 /// The locks of a design's controller `output` and of its `checkpoint` (besides an

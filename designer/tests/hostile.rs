@@ -178,6 +178,19 @@
 //! | `evaluate --engine argos` ran the built-in STOP for an edited copy that kept its name | [`the_tenth_probe_links_fifos_and_names`] |
 //! | control characters in a controller's file name reached the terminal from `evaluate`, `verify`, `inspect` | [`the_tenth_probe_links_fifos_and_names`] |
 //! | with `--log-format json`, progress lines were plain text | [`the_tenth_probe_links_fifos_and_names`] |
+//!
+//! Left from the tenth probe, fixed in the next session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | a FIFO no process reads held `show --svg` and `evaluate --trace` until a signal | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
+//! | `replay --frames` onto a file said "File exists"; a `dot` that printed nothing left an empty SVG | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
+//! | `--engine argos` refused a copy of a built-in mission that differed in a comment, created a missing `TMPDIR`, read an empty `GIANDUJA_ARGOS` as a file named "" | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
+//! | direction overrides in file names reached the terminal from `epuck-runtime` | [`the_tenth_probes_leftovers_fifos_frames_and_argos`], `hal/src/host.rs::what_acts_on_a_terminal_is_shown_not_sent` |
+//! | two links to one output took two locks; a dangling `--checkpoint` link to the coming controller was not caught | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
+//! | `sim-serve`'s surviving robots printed a score with success when others had failed | `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
+//! | Ctrl-C on an EvoCom design waited for the whole generation; a crash lost it | `optimise/design.rs::an_interrupt_ends_a_large_batch_after_a_part_and_keeps_that_part` |
+//! | `replay` took a trace whose steps or header disagreed with its own mission (swarm size, length, beacon) | `view/replay.rs::a_trace_must_agree_with_its_own_mission` |
 
 mod common;
 
@@ -1620,6 +1633,87 @@ fn the_tenth_probes_fixes_reviewed() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `gianduja` with `env` set (and `PATH` put first with `path_first`).
+fn gianduja_with(env: &[(&str, &str)], args: &[&str]) -> Output {
+    let mut command = Command::new(gianduja_bin());
+    command.args(args).envs(env.iter().copied()).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    wait_limited(command.spawn().unwrap(), LIMIT, &args.join(" "))
+}
+
+#[test]
+fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
+    use std::os::unix::fs::symlink;
+    let dir = temp_dir("hostile-tenth-left");
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
+    // A FIFO no process reads held `show --svg` and `evaluate --trace` until a signal.
+    let (picture, fifo) = (dir.join("nobody.svg"), dir.join("nobody.jsonl"));
+    mkfifo(&picture);
+    mkfifo(&fifo);
+    let (picture, fifo) = (picture.to_str().unwrap(), fifo.to_str().unwrap());
+    refused(&gianduja(&["controller", "show", "--svg", picture, &controller]), "is a FIFO that no process reads");
+    refused(
+        &gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", fifo]),
+        "is a FIFO that no process reads",
+    );
+    // `replay --frames` onto a file said "File exists".
+    let trace = dir.join("t.jsonl");
+    let out =
+        gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", trace.to_str().unwrap()]);
+    succeeded(&out);
+    let file = write(&dir, "frames.txt", "mine\n");
+    refused(&gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]), "--frames");
+    refused(&gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]), "not a directory");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine\n");
+    // A `dot` that succeeds without a picture left an empty SVG.
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let dot = write(&bin, "dot", "#!/bin/sh\n[ \"$1\" = -V ] && echo 'dot - graphviz version 9' >&2\nexit 0\n");
+    Command::new("chmod").args(["+x", &dot]).status().unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let svg = dir.join("c.svg");
+    let out = gianduja_with(&[("PATH", &path)], &["controller", "show", "--svg", svg.to_str().unwrap(), &controller]);
+    refused(&out, "wrote no SVG");
+    assert!(!svg.exists());
+    // ARGoS3: a copy of a built-in mission that differs only in a comment is that mission; a
+    // TMPDIR that does not exist is not created; an empty GIANDUJA_ARGOS is no setting.
+    let missions = dir.join("missions");
+    std::fs::create_dir_all(&missions).unwrap();
+    std::fs::write(missions.join("stop.argos"), "<argos-configuration/>\n").unwrap();
+    let runner = write(&dir, "am.sh", "#!/bin/sh\necho 'Score 1'\n");
+    Command::new("chmod").args(["+x", &runner]).status().unwrap();
+    let config = write(&dir, "argos.toml", "automode_main = \"am.sh\"\nmissions = \"missions\"\n");
+    let commented = write(&dir, "s.toml", &format!("# my copy\n{}", builtin("missions", "stop")));
+    let argos = ["evaluate", &controller, "--engine", "argos", "--argos-config", &config, "--runs", "1", "--mission"];
+    succeeded(&gianduja(&[&argos[..], &[commented.as_str()]].concat()));
+    let missing = dir.join("no-such-tmp");
+    let out = gianduja_with(&[("TMPDIR", missing.to_str().unwrap())], &[&argos[..], &["stop"]].concat());
+    refused(&out, "(TMPDIR) is not a directory");
+    assert!(!missing.exists(), "TMPDIR was created");
+    let home = dir.display().to_string();
+    let out = gianduja_with(
+        &[("GIANDUJA_ARGOS", ""), ("HOME", &home)],
+        &["evaluate", &controller, "--engine", "argos", "--runs", "1", "--mission", "stop"],
+    );
+    refused(&out, &format!("no ARGoS3 configuration at {home}/.config/gianduja/argos.toml"));
+    // A direction override in a file name is shown, not sent (it reversed what was read).
+    let reversed = dir.join("x\u{202e}mfsg.exe.gfsm");
+    std::fs::copy(&controller, &reversed).unwrap();
+    let out = run(&runtime_bin(), &["verify", reversed.to_str().unwrap()]);
+    succeeded(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("x\\u{202e}mfsg"), "{out:?}");
+    // Two links to one file are one output, and so is a dangling link to the coming controller.
+    let output = dir.join("d.gfsm");
+    let ahead = dir.join("ahead.checkpoint");
+    symlink(&output, &ahead).unwrap();
+    refused(&short_design(&output, &[], &["--checkpoint", ahead.to_str().unwrap()]), "are the same file");
+    let (one, two) = (dir.join("one.gfsm"), dir.join("two.gfsm"));
+    symlink(&output, &one).unwrap();
+    symlink(&output, &two).unwrap();
+    assert_eq!(designer::lock::lock_of(&one), designer::lock::lock_of(&two));
+    assert_eq!(designer::lock::lock_of(&one), dir.join("d.gfsm.lock"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn a_lying_simulator_is_not_believed() {
     let dir = temp_dir("hostile-lying");
@@ -1630,7 +1724,7 @@ fn a_lying_simulator_is_not_believed() {
         (
             vec![
                 ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
-                ServerMessage::End { score: f64::NAN },
+                ServerMessage::End { score: f64::NAN, failed: 0 },
             ],
             "a final score of NaN, which no mission gives",
         ),

@@ -106,15 +106,21 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
         .map(|_| {
             Command::new(epuck_runtime())
                 .args(["run", &controller, "--backend", &address])
-                .stdout(Stdio::null())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
                 .spawn()
                 .unwrap()
         })
         .collect();
     dead.join().unwrap();
     garbled.join().unwrap();
-    for mut r in robots {
-        assert!(r.wait().unwrap().success());
+    // The survivors are told, and fail as the server does (they passed with a score before).
+    for r in robots {
+        let out = r.wait_with_output().unwrap();
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{said}");
+        assert!(said.contains("2 other robot(s) failed during it"), "{said}");
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("mission score"));
     }
     let out = server.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);

@@ -42,7 +42,7 @@ pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
                     "{} and {} are the same file, {}: writing one would destroy the other",
                     files[i].0,
                     files[j].0,
-                    files[j].1.display()
+                    printable(&files[j].1.display().to_string())
                 ));
             }
         }
@@ -65,12 +65,14 @@ fn id_of(m: &std::fs::Metadata) -> (u64, u64) {
     (m.dev(), m.ino())
 }
 
-/// `path` made absolute with its links followed, or its directory's if it does not exist yet.
-fn resolve(path: &Path) -> Option<std::path::PathBuf> {
+/// `path` made absolute with its links followed, or, if it does not exist yet, where it would be
+/// made (a dangling link's last target, in its directory's absolute path).
+pub fn resolve(path: &Path) -> Option<std::path::PathBuf> {
     if let Ok(p) = path.canonicalize() {
         return Some(p);
     }
-    Some(directory_of(path).canonicalize().ok()?.join(path.file_name()?))
+    let path = through_links(path).ok()?;
+    Some(directory_of(&path).canonicalize().ok()?.join(path.file_name()?))
 }
 
 /// The directory a file `path` is in: its parent, or `.` for a bare file name.
@@ -124,10 +126,18 @@ pub fn through_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
     Err(std::io::Error::other(format!("{}: a loop of symbolic links", path.display())))
 }
 
-/// `text` with its control characters (line breaks, escapes) shown as `\n`, `\u{1b}`, for a
-/// terminal or a log line: a file name or a peer's message cannot forge lines or colours.
+/// Whether `c` would act on a terminal instead of being read: a control character, or an
+/// override of the direction of bidirectional text (which shows text in another order than it
+/// is).
+pub fn acts_on_terminal(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `text` with what [acts on a terminal](acts_on_terminal) (line breaks, escapes, direction
+/// overrides) shown as `\n`, `\u{1b}`, `\u{202e}`, for a terminal or a log line: a file name or
+/// a peer's message cannot forge lines, colours or the order of what is read.
 pub fn printable(text: &str) -> String {
-    text.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
+    text.chars().map(|c| if acts_on_terminal(c) { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 #[cfg(test)]
@@ -176,6 +186,14 @@ mod tests {
         // A directory that does not exist resolves to nothing, and nothing is compared.
         assert!(distinct_files(&[("a", Path::new("/no/such/x")), ("b", Path::new("/no/such/x"))]).is_ok());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn what_acts_on_a_terminal_is_shown_not_sent() {
+        assert_eq!(printable("a\nb\u{1b}[31m"), "a\\nb\\u{1b}[31m");
+        // A right-to-left override would show `gfsm.exe` for `exe.mfsg`.
+        assert_eq!(printable("x\u{202e}exe.mfsg"), "x\\u{202e}exe.mfsg");
+        assert_eq!(printable("élan, 名前"), "élan, 名前");
     }
 
     #[test]

@@ -11,7 +11,7 @@
 //! server → client  Sense(readings)
 //! client → server  Act(command)
 //! at the end:
-//! server → client  End { score }
+//! server → client  End { score, failed }
 //! ```
 //! The server derives robot ids and controller seeds exactly as the in-process evaluation does,
 //! so a swarm of processes reproduces its score. [`LockstepRobot`] is the client side, a
@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::{Command, Readings, Robot};
 
 /// Version of this protocol.
-pub const PROTOCOL: u16 = 1;
+pub const PROTOCOL: u16 = 2;
 
 /// Largest frame accepted, bytes (a step's readings with hundreds of packets fit easily).
 pub const MAX_FRAME: u32 = 64 * 1024;
@@ -54,6 +54,9 @@ pub enum ServerMessage {
     End {
         /// The mission's score.
         score: f64,
+        /// How many robots failed during the run (their links broke, they stood still from
+        /// then on): where any did, the score does not reflect the controller.
+        failed: u16,
     },
 }
 
@@ -87,6 +90,19 @@ pub enum LinkError {
     /// The run is over (not a failure: the final score, finite, is attached).
     #[error("the simulated run is over (score {})", crate::limits::Shown(*.0))]
     Finished(f64),
+    /// The run is over, but other robots failed during it: its score (attached) is not the
+    /// controller's.
+    #[error(
+        "the simulated run is over, but {failed} other robot(s) failed during it: its score ({}) does not \
+         reflect the controller",
+        crate::limits::Shown(*score)
+    )]
+    Spoiled {
+        /// The world's final score.
+        score: f64,
+        /// How many robots failed.
+        failed: u16,
+    },
     /// No whole frame arrived in time.
     #[error("lockstep link: no whole message within {0:.1} s")]
     TimedOut(f64),
@@ -237,8 +253,9 @@ impl Robot for LockstepRobot {
                 self.readings = r;
                 Ok(&self.readings)
             }
-            ServerMessage::End { score } if score.is_finite() => Err(LinkError::Finished(score)),
-            ServerMessage::End { score } => {
+            ServerMessage::End { score, failed: 0 } if score.is_finite() => Err(LinkError::Finished(score)),
+            ServerMessage::End { score, failed } if score.is_finite() => Err(LinkError::Spoiled { score, failed }),
+            ServerMessage::End { score, .. } => {
                 Err(LinkError::Unexpected(format!("a final score of {score}, which no mission gives")))
             }
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Sense"))),

@@ -62,12 +62,7 @@ pub enum SimError {
     },
 }
 
-/// Whether `c` would act on a terminal instead of being read: a control character, or an
-/// override of the direction of bidirectional text (which shows text in another order than it
-/// is).
-pub fn acts_on_terminal(c: char) -> bool {
-    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
-}
+pub use hal::host::acts_on_terminal;
 
 /// The first character of `text` that [acts on a terminal](acts_on_terminal), line breaks and
 /// tabs left out where `lines`: names and descriptions (of missions, models, plans) reach

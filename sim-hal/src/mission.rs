@@ -558,6 +558,12 @@ fn unit(v: [f64; 2], what: &str) -> Result<Vector2<f64>, String> {
 }
 
 impl Mission {
+    /// Whether `self` and `other` simulate alike: the same in every field but the text they were
+    /// read from (which may differ in comments, order or spelling of numbers).
+    pub fn simulates_as(&self, other: &Mission) -> bool {
+        *self == Mission { source: self.source.clone(), ..other.clone() }
+    }
+
     /// The names of the built-in missions, without and with `@reference` (where they have a
     /// reference objective); every one also takes `@argos`.
     pub fn builtin_names() -> Vec<String> {

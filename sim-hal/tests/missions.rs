@@ -50,6 +50,17 @@ fn every_builtin_mission_loads_with_its_reference_variant() {
 }
 
 #[test]
+fn a_copy_that_differs_only_in_its_text_simulates_as_the_builtin() {
+    let stop = builtin("stop");
+    let parse = |text: &str| Mission::parse(text, "copy.toml", sim_hal::mission::Variant::Paper).unwrap();
+    let commented = parse(&format!("# my copy\n{}", stop.source.replace("robots = 20", "robots = 20 # as the paper")));
+    assert_ne!(commented, stop, "the texts differ");
+    assert!(commented.simulates_as(&stop) && stop.simulates_as(&commented));
+    assert!(!parse(&stop.source.replace("robots = 20", "robots = 19")).simulates_as(&stop));
+    assert!(!builtin("beacon-stop").simulates_as(&stop));
+}
+
+#[test]
 fn standing_still_scores_zero_where_robots_start_off_target() {
     for name in ["aggregation", "stop", "beacon-aggregation"] {
         let mission = builtin(name);

@@ -229,7 +229,13 @@ const GRAPHVIZ_TIMEOUT: Duration = Duration::from_secs(30);
 /// `dot`'s SVG of the graph `dot`.
 fn svg_by_graphviz(dot: &str) -> Result<String> {
     let out = graphviz(&["-Tsvg"], dot, GRAPHVIZ_TIMEOUT)?;
-    String::from_utf8(out).context("Graphviz wrote something that is not UTF-8")
+    let svg = String::from_utf8(out).context("Graphviz wrote something that is not UTF-8")?;
+    // A `dot` that succeeds without a picture (a wrapper, a broken plugin) must not leave an
+    // empty file under the picture's name.
+    if !svg.contains("<svg") {
+        bail!("Graphviz's `dot` succeeded but wrote no SVG ({} bytes); try --renderer own", svg.len());
+    }
+    Ok(svg)
 }
 
 /// Runs Graphviz's `dot` with `args` and `input` on its standard input, within `limit`: its

@@ -56,7 +56,8 @@ impl ArgosConfig {
     pub fn load(explicit: Option<&Path>) -> Result<ArgosConfig> {
         let path = match explicit {
             Some(p) => p.to_path_buf(),
-            None => match std::env::var_os("GIANDUJA_ARGOS") {
+            // Set but empty is unset, as for PATH-like variables (`GIANDUJA_ARGOS= gianduja ...`).
+            None => match std::env::var_os("GIANDUJA_ARGOS").filter(|p| !p.is_empty()) {
                 Some(p) => PathBuf::from(p),
                 None => match std::env::var_os("HOME") {
                     Some(home) => Path::new(&home).join(DEFAULT_CONFIG),
@@ -267,7 +268,7 @@ pub fn evaluate(
     let file = config.mission_file(&mission.name)?;
     // ARGoS3 runs its own file of the built-in mission: a mission file that only bears its name
     // (an edited copy) would be scored as the built-in without a word.
-    if Mission::builtin(&mission.name).is_none_or(|builtin| builtin.as_ref().ok() != Some(mission)) {
+    if Mission::builtin(&mission.name).is_none_or(|builtin| !builtin.is_ok_and(|b| b.simulates_as(mission))) {
         bail!(
             "the ARGoS3 engine runs the built-in missions only; this file is named `{}` but is not that mission \
              (an edited copy?)",
@@ -279,7 +280,7 @@ pub fn evaluate(
     if let Some(w) = warning {
         warn(&w);
     }
-    let scratch = std::env::temp_dir().join(format!("gianduja-argos-{}", std::process::id()));
+    let scratch = scratch_root()?.join(format!("gianduja-argos-{}", std::process::id()));
     let timeout = Duration::from_secs_f64(config.timeout_s);
     let cpu_before = children_cpu();
     let next = AtomicUsize::new(0);
@@ -313,6 +314,19 @@ pub fn evaluate(
         .map(|r| r.expect("every run ran"))
         .collect::<Result<Vec<_>>>()?;
     Ok((runs, children_cpu().saturating_sub(cpu_before)))
+}
+
+/// The system's directory for temporary files, which must exist: the runs' scratch directories
+/// are made inside it, and a `TMPDIR` naming no directory (a typo) is not created.
+fn scratch_root() -> Result<PathBuf> {
+    let root = std::env::temp_dir();
+    if !root.is_dir() {
+        bail!(
+            "the directory for temporary files {} (TMPDIR) is not a directory: create it or set TMPDIR",
+            hal::host::printable(&root.display().to_string())
+        );
+    }
+    Ok(root)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -29,6 +29,8 @@ pub trait Engine {
     fn scenario(&self) -> &Scenario;
     /// The score of every task, in task order.
     fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>>;
+    /// How many simulations it runs at once (threads, over all ranks).
+    fn workers(&self) -> usize;
 }
 
 /// Runs tasks on this machine's threads.
@@ -62,6 +64,10 @@ impl Threads {
 impl Engine for Threads {
     fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+
+    fn workers(&self) -> usize {
+        self.threads
     }
 
     fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {

@@ -71,6 +71,11 @@ impl Engine for MpiEngine<'_> {
         self.local.scenario()
     }
 
+    fn workers(&self) -> usize {
+        // Every rank runs as many threads as rank 0 (the same command line).
+        self.ranks() * self.local.threads()
+    }
+
     fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {
         let ranks = self.ranks();
         if ranks == 1 || tasks.len() < 2 {

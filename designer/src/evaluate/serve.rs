@@ -206,8 +206,10 @@ pub fn serve(
         refuse_latecomers(listener, robots, log)?;
     }
     let score = world.score();
+    // The survivors learn that the run was spoiled, as this server's exit status says.
+    let failed = u16::try_from(failures.len()).unwrap_or(u16::MAX);
     for c in clients.iter_mut().filter(|c| c.alive) {
-        let _ = write_frame(&mut c.stream, &ServerMessage::End { score });
+        let _ = write_frame(&mut c.stream, &ServerMessage::End { score, failed });
     }
     Ok(Served { score, failures })
 }

@@ -211,6 +211,10 @@ const MAGIC: &[u8; 4] = b"GDCK";
 /// still resume.
 const JOURNAL_VERSION: u32 = 4;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
+
+/// Simulations per worker in one part of a batch: enough that the workers' waiting at the end
+/// of a part stays below a percent of it, few enough that a part lasts seconds.
+const PART_PER_WORKER: usize = 128;
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
 /// overflow when this process's time is added.
 const MAX_WALL_S: f64 = 3.2e8;
@@ -470,15 +474,34 @@ impl Runner<'_> {
                 Interrupted { used: self.used, budget: self.budget, checkpoint: self.journal.path.clone() }.into()
             );
         }
-        let tasks: Vec<Task<'_>> =
-            todo.iter().map(|&i| Task { controller: &items[i].1, run_seed: items[i].2 }).collect();
-        let start = Instant::now();
-        let scores = self.engine.scores(&tasks)?;
-        self.simulating += start.elapsed();
-        for (&i, s) in todo.iter().zip(scores) {
-            out[i] = s;
-            if let Some(m) = machines[i] {
-                self.repeats.record(m, items[i].2, s);
+        // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
+        // ends: Ctrl-C waits for one part, not for the generation, and a crash loses one part.
+        for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
+            if n > 0 && self.interrupt.load(Ordering::SeqCst) {
+                self.journal.save()?;
+                return Err(Interrupted {
+                    used: self.used,
+                    budget: self.budget,
+                    checkpoint: self.journal.path.clone(),
+                }
+                .into());
+            }
+            let tasks: Vec<Task<'_>> =
+                part.iter().map(|&i| Task { controller: &items[i].1, run_seed: items[i].2 }).collect();
+            let start = Instant::now();
+            let scores = self.engine.scores(&tasks)?;
+            self.simulating += start.elapsed();
+            for (&i, s) in part.iter().zip(scores) {
+                out[i] = s;
+                if let Some(m) = machines[i] {
+                    self.repeats.record(m, items[i].2, s);
+                }
+                let key = items[i].0;
+                self.journal.evaluations.push((key.0, key.1, s));
+                self.journal.known.insert(key, s);
+            }
+            if self.journal.last_save.elapsed() > SAVE_EVERY {
+                self.journal.save()?;
             }
         }
         for &(i, first) in &copies {
@@ -730,6 +753,10 @@ mod tests {
             self.runs.set(self.runs.get() + tasks.len());
             self.threads.scores(tasks)
         }
+
+        fn workers(&self) -> usize {
+            self.threads.workers()
+        }
     }
 
     /// A fresh directory for a test, and a STOP design of `method` that writes into it.
@@ -749,17 +776,21 @@ mod tests {
         (dir, request)
     }
 
-    #[test]
-    fn a_repeated_candidate_takes_the_scores_of_its_earlier_runs() {
-        let (dir, request) = design_in("repeats", Method::Gianduja);
-        let engine = Counting { threads: Threads::new(check(&request).unwrap(), 2), runs: 0.into() };
-        let interrupt = AtomicBool::new(false);
-        let mut progress = Silent;
-        let mut runner = Runner {
-            engine: &engine,
-            journal: Journal::open(dir.join("design.checkpoint"), &request, false).unwrap(),
-            interrupt: &interrupt,
-            progress: &mut progress,
+    /// A runner of `request`'s simulations on `engine`, its journal at `checkpoint` (resumed
+    /// from it where `resume`).
+    fn runner_of<'a>(
+        engine: &'a dyn Engine,
+        request: &Request,
+        checkpoint: PathBuf,
+        resume: bool,
+        interrupt: &'a AtomicBool,
+        progress: &'a mut Silent,
+    ) -> Runner<'a> {
+        Runner {
+            engine,
+            journal: Journal::open(checkpoint, request, resume).unwrap(),
+            interrupt,
+            progress,
             space: None,
             method: request.method,
             budget: request.budget,
@@ -769,7 +800,16 @@ mod tests {
             simulating: Duration::ZERO,
             repeats: Repeats::default(),
             reused: 0,
-        };
+        }
+    }
+
+    #[test]
+    fn a_repeated_candidate_takes_the_scores_of_its_earlier_runs() {
+        let (dir, request) = design_in("repeats", Method::Gianduja);
+        let engine = Counting { threads: Threads::new(check(&request).unwrap(), 2), runs: 0.into() };
+        let interrupt = AtomicBool::new(false);
+        let mut progress = Silent;
+        let mut runner = runner_of(&engine, &request, dir.join("design.checkpoint"), false, &interrupt, &mut progress);
         let space = Space::of(Method::Gianduja).unwrap();
         let mut rng = generator(5);
         let (a, b) = (
@@ -797,6 +837,58 @@ mod tests {
             .scores(&[Task { controller: &a, run_seed: 10 }, Task { controller: &b, run_seed: 10 }])
             .unwrap();
         assert_eq!([scores[2], again[0]], [simulated[0], simulated[1]]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// An engine that raises an interrupt once it has run its first batch.
+    struct InterruptedAfterOne<'a> {
+        counting: Counting,
+        interrupt: &'a AtomicBool,
+    }
+
+    impl Engine for InterruptedAfterOne<'_> {
+        fn scenario(&self) -> &Scenario {
+            self.counting.scenario()
+        }
+
+        fn scores(&self, tasks: &[Task<'_>]) -> Result<Vec<f64>> {
+            let scores = self.counting.scores(tasks);
+            self.interrupt.store(true, Ordering::SeqCst);
+            scores
+        }
+
+        fn workers(&self) -> usize {
+            self.counting.workers()
+        }
+    }
+
+    #[test]
+    fn an_interrupt_ends_a_large_batch_after_a_part_and_keeps_that_part() {
+        let (dir, request) = design_in("parts", Method::EvoCom2);
+        let checkpoint = dir.join("design.checkpoint");
+        let counting = || Counting { threads: Threads::new(check(&request).unwrap(), 1), runs: 0.into() };
+        let interrupt = AtomicBool::new(false);
+        let engine = InterruptedAfterOne { counting: counting(), interrupt: &interrupt };
+        // A generation's worth of different runs: one part is 128 of them on one worker.
+        let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/evocom2-v1.gfsm");
+        let network = crate::files::read_controller(Path::new(golden), None, false).unwrap();
+        let items: Vec<_> = (0..300).map(|i| ((i, 0), network.clone(), u64::from(i) + 1)).collect();
+        let mut progress = Silent;
+        let mut runner = runner_of(&engine, &request, checkpoint.clone(), false, &interrupt, &mut progress);
+        let e = runner.scores(items.clone(), "test", None).unwrap_err();
+        assert!(e.downcast_ref::<Interrupted>().is_some(), "{e:#}");
+        assert_eq!(engine.counting.runs.get(), PART_PER_WORKER, "one part, then the interrupt");
+        // Resumed, the part is taken from the checkpoint and the rest simulated: the scores are
+        // those of one uninterrupted batch.
+        let calm = AtomicBool::new(false);
+        let again = counting();
+        let mut progress = Silent;
+        let mut resumed = runner_of(&again, &request, checkpoint, true, &calm, &mut progress);
+        assert_eq!(resumed.journal.known.len(), PART_PER_WORKER);
+        let scores = resumed.scores(items.clone(), "test", None).unwrap();
+        assert_eq!(again.runs.get(), 300 - PART_PER_WORKER);
+        let tasks: Vec<Task<'_>> = items.iter().map(|(_, c, s)| Task { controller: c, run_seed: *s }).collect();
+        assert_eq!(scores, counting().scores(&tasks).unwrap());
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -181,9 +181,35 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
             Some(_) => {}
         },
     }
+    agrees_with_mission(&header, &steps, &mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
     let trace = Trace { mission, case, method, header, steps };
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
     Ok(trace)
+}
+
+/// Whether a trace's header and first step agree with the trace's own copy of its mission: its
+/// swarm size, its length, its beacon (a header or steps edited by hand, or a mission copy pasted
+/// from another trace, would draw one mission's arena under another's run).
+fn agrees_with_mission(header: &Value, steps: &[Step], mission: &Mission) -> Result<(), String> {
+    let robots = steps.first().map_or(0, |s| s.robots.len());
+    if robots != mission.robots {
+        return Err(format!("the steps have {robots} robots, its mission `{}` has {}", mission.name, mission.robots));
+    }
+    if let Some(n) = header["steps"].as_u64()
+        && n != u64::from(mission.steps)
+    {
+        return Err(format!("the header says {n} steps, its mission `{}` lasts {}", mission.name, mission.steps));
+    }
+    let beacon_steps = steps.first().is_some_and(|s| s.beacon.is_some());
+    if beacon_steps != mission.beacon.is_some() {
+        let has = if mission.beacon.is_some() { "has a" } else { "has no" };
+        let steps_have = if beacon_steps { "have a" } else { "have no" };
+        return Err(format!("the steps {steps_have} beacon, its mission `{}` {has} beacon", mission.name));
+    }
+    if !header["beacon_start_step"].is_null() && mission.beacon.is_none() {
+        return Err(format!("the header has a beacon start, its mission `{}` has no beacon", mission.name));
+    }
+    Ok(())
 }
 
 impl Trace {
@@ -557,7 +583,11 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
         bail!("--every must be at least 1");
     }
     trace.checked()?;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let shown = || hal::host::printable(&dir.display().to_string());
+    if dir.exists() && !dir.is_dir() {
+        bail!("--frames {}: not a directory (PNG frames go into a directory, made if missing)", shown());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create the frames' directory {}", shown()))?;
     // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's).
     let mut removed = 0;
     for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
@@ -608,9 +638,11 @@ mod tests {
         let e = read("{\"format\": \"other\"}\n", "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("not a gianduja trace"), "{e}");
         let mission = Mission::builtin("stop").unwrap().unwrap();
+        // A swarm of two, as the steps below have.
+        let source = mission.source.replace("robots = 20", "robots = 2");
         let header = |version: u32, case: &str| {
             serde_json::json!({"format": "gianduja-trace", "version": version, "case": case,
-                "mission": {"name": "stop", "toml": mission.source}})
+                "mission": {"name": "stop", "toml": source}})
         };
         let case = mission.cases[0].name.as_str();
         let e = read(&format!("{}\n", header(1, case)), "t.jsonl").unwrap_err().to_string();
@@ -636,7 +668,7 @@ mod tests {
         let e = read(&format!("{declared}\n{{\"tick\": 1, \"robots\": []}}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("line 1: the header's robots is \"20\", not a count"), "{e:#}");
         // The header's steps: a count within a mission's length, not fewer than the trace holds.
-        let one = "{\"tick\": 1, \"robots\": []}";
+        let one = "{\"tick\": 1, \"robots\": [[0.1, 0.2, 0.0, 0, \"stop\", 0], [0.3, 0.2, 0.0, 0, \"stop\", 0]]}";
         let mut counted = header(1, case);
         counted["steps"] = serde_json::json!(1e15);
         let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
@@ -678,17 +710,43 @@ mod tests {
         let far = serde_json::json!({"tick": 1, "score": 0.0, "robots": [[1e308, 0.0, 0.0, 0, "stop", 0]]});
         let e = read(&format!("{h}\n{far}\n"), "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("line 2: 1e+308 is not a position"), "{e}");
-        let huge = serde_json::json!({"tick": 1, "score": 1e308, "robots": [[0.1, 0.2, 0.0, 0, "stop", 0]]});
+        let huge = serde_json::json!({"tick": 1, "score": 1e308, "robots": vec![[0.1, 0.2, 0.0]; 2]});
+        let huge = huge.to_string().replace("0.0]", "0.0, 0, \"stop\", 0]");
         let page = html(&read(&format!("{h}\n{huge}\n"), "t.jsonl").unwrap()).unwrap();
         assert!(page.contains("\"scores\":[null]") && !page.contains("inf"), "the score is written as null");
+    }
+
+    #[test]
+    fn a_trace_must_agree_with_its_own_mission() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let pair = serde_json::json!([[0.1, 0.2, 0.0, 0, "stop", 0], [0.3, 0.2, 0.0, 0, "stop", 0]]);
+        let read_with = |source: &str, extra: serde_json::Value, step: serde_json::Value| {
+            let mut header = serde_json::json!({"format": "gianduja-trace", "version": 1,
+                "case": mission.cases[0].name, "mission": {"name": "stop", "toml": source}});
+            header.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
+            read(&format!("{header}\n{step}\n"), "t.jsonl").map(|t| t.steps.len()).map_err(|e| e.to_string())
+        };
+        let two = mission.source.replace("robots = 20", "robots = 2");
+        let step = serde_json::json!({"tick": 1, "robots": pair});
+        assert_eq!(read_with(&two, serde_json::json!({}), step.clone()), Ok(1));
+        let e = read_with(&mission.source, serde_json::json!({}), step.clone()).unwrap_err();
+        assert!(e.contains("the steps have 2 robots, its mission `stop` has 20"), "{e}");
+        let e = read_with(&two, serde_json::json!({"steps": 600}), step.clone()).unwrap_err();
+        assert!(e.contains("the header says 600 steps, its mission `stop` lasts 1200"), "{e}");
+        let e = read_with(&two, serde_json::json!({"beacon_start_step": 40}), step.clone()).unwrap_err();
+        assert!(e.contains("a beacon start, its mission `stop` has no beacon"), "{e}");
+        let beacon = serde_json::json!({"tick": 1, "robots": pair, "beacon": [0.0, 0.0, 85]});
+        let e = read_with(&two, serde_json::json!({}), beacon).unwrap_err();
+        assert!(e.contains("the steps have a beacon, its mission `stop` has no beacon"), "{e}");
     }
 
     #[test]
     fn the_trace_texts_reach_the_page_as_data_only() {
         let mission = Mission::builtin("stop").unwrap().unwrap();
         let evil = "</script><script>alert(1)</script> & <b>";
+        let alone = mission.source.replace("robots = 20", "robots = 1");
         let header = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": mission.cases[0].name,
-            "mission": {"name": "stop", "toml": mission.source}, "controller": {"file": evil}});
+            "mission": {"name": "stop", "toml": alone}, "controller": {"file": evil}});
         let step = serde_json::json!({"tick": 1, "score": 0.0, "robots": [[0.1, 0.2, 0.0, 0, "stop", 0]]});
         let page = html(&read(&format!("{header}\n{step}\n"), "t.jsonl").unwrap()).unwrap();
         assert!(!page.contains("alert(1)</script>") && !page.contains("<b>"), "markup from the trace reached the page");

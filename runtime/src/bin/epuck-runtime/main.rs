@@ -117,18 +117,20 @@ const MAX_CONTROLLER_BYTES: u64 = 1 << 20;
 
 /// Reads and decodes a controller file, printing its warnings.
 pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Failure> {
+    // The name as it may be shown: a file name's line breaks or escapes are not sent on.
+    let shown = hal::host::printable(path);
     if !Path::new(path).exists() {
-        return Err(failed(format!("{path}: no such file")));
+        return Err(failed(format!("{shown}: no such file")));
     }
     let form = fsm_format::Form::from_path(path)
-        .ok_or_else(|| failed(format!("{path}: unknown extension (expected .gfsm, .toml or .automode)")))?;
+        .ok_or_else(|| failed(format!("{shown}: unknown extension (expected .gfsm, .toml or .automode)")))?;
     // Bounded: a path to /dev/zero or a huge file is refused, not read into memory.
     let bytes =
-        hal::host::read_bounded(Path::new(path), MAX_CONTROLLER_BYTES).map_err(|e| failed(format!("{path}: {e}")))?;
+        hal::host::read_bounded(Path::new(path), MAX_CONTROLLER_BYTES).map_err(|e| failed(format!("{shown}: {e}")))?;
     let decoded = fsm_format::decode(form, &bytes, method, automode::Options::default())
-        .map_err(|e| failed(format!("{path}: {e}")))?;
+        .map_err(|e| failed(format!("{shown}: {e}")))?;
     for w in &decoded.warnings {
-        tracing::warn!("{path}: {w}");
+        tracing::warn!("{shown}: {w}");
     }
     Ok(decoded.controller)
 }

@@ -64,6 +64,7 @@ fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), F
                 let score = hal::limits::Shown(score);
                 return crate::out(&format!("robot {}: run over, mission score {score}\n", robot.id()));
             }
+            // Not a score to report: scripts that read the robots' output must not take it.
             Err(e) => return Err(failed(format!("robot {}: {e}", robot.id()))),
         }
     }
@@ -116,10 +117,9 @@ impl Run {
         files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
         hal::host::distinct_files(&files).map_err(usage)?;
         let steps_log = match &a.steps_log {
-            Some(path) => Some(RefCell::new(
-                StepLog::create(path)
-                    .map_err(|e| failed(format!("cannot create the step log {}: {e}", path.display())))?,
-            )),
+            Some(path) => Some(RefCell::new(StepLog::create(path).map_err(|e| {
+                failed(format!("cannot create the step log {}: {e}", hal::host::printable(&path.display().to_string())))
+            })?)),
             None => None,
         };
         let status = Status {
@@ -162,7 +162,10 @@ impl Run {
             && let Err(e) = status.write(path)
             && self.status_broken.borrow().is_none()
         {
-            *self.status_broken.borrow_mut() = Some(format!("cannot write the status file {}: {e}", path.display()));
+            *self.status_broken.borrow_mut() = Some(format!(
+                "cannot write the status file {}: {e}",
+                hal::host::printable(&path.display().to_string())
+            ));
             STOP.store(true, Ordering::SeqCst);
         }
     }
