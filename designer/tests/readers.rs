@@ -43,8 +43,10 @@ fn tracking_file() -> String {
 
 fn trace_file() -> String {
     let mission = sim_hal::Mission::builtin("stop").unwrap().unwrap();
+    // A swarm of two, as the steps have.
+    let source = mission.source.replace("robots = 20", "robots = 2");
     let header = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": mission.cases[0].name,
-        "mission": {"name": "stop", "toml": mission.source}, "run": 0, "seed": 1});
+        "mission": {"name": "stop", "toml": source}, "run": 0, "seed": 1});
     let mut t = format!("{header}\n");
     for tick in 1..=3 {
         let robot = serde_json::json!([0.1, 0.2, 0.3, 0, "stop", 0]);
