@@ -78,7 +78,8 @@ fn open_special(path: &Path) -> Result<fs::File> {
     let shown = || hal::host::printable(&path.display().to_string());
     let file = match fs::OpenOptions::new().write(true).custom_flags(OFlag::O_NONBLOCK.bits()).open(path) {
         Ok(file) => file,
-        Err(e) if e.raw_os_error() == Some(nix::errno::Errno::ENXIO as i32) => {
+        // ENXIO is also a socket's or an absent device's answer: those are not told "no reader".
+        Err(e) if e.raw_os_error() == Some(nix::errno::Errno::ENXIO as i32) && hal::host::named_fifo(path) => {
             bail!("{} is a FIFO that no process reads: start its reader first, or give a file", shown())
         }
         Err(e) => return Err(e).with_context(|| format!("cannot open {} for writing", shown())),
@@ -168,6 +169,23 @@ fn temporary_beside(path: &Path) -> Result<PathBuf> {
     }
     let n = WRITTEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     Ok(hal::host::directory_of(path).join(format!(".{}.tmp-{}-{n}", name_start(path), std::process::id())))
+}
+
+/// The system's directory for temporary files, where scratch directories are made: `TMPDIR`
+/// (set but empty is unset: `/tmp`), which must exist; one that does not (a typo) is not
+/// created.
+pub fn temp_root() -> Result<PathBuf> {
+    let root = match std::env::var_os("TMPDIR") {
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir),
+        _ => PathBuf::from("/tmp"),
+    };
+    if !root.is_dir() {
+        bail!(
+            "the directory for temporary files {} (TMPDIR) is not a directory: create it or set TMPDIR",
+            hal::host::printable(&root.display().to_string())
+        );
+    }
+    Ok(root)
 }
 
 /// The start of `path`'s file name, at most 160 bytes of it: room for a temporary file's

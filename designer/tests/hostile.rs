@@ -186,7 +186,7 @@
 //! | a FIFO no process reads held `show --svg` and `evaluate --trace` until a signal | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
 //! | `replay --frames` onto a file said "File exists"; a `dot` that printed nothing left an empty SVG | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
 //! | `--engine argos` refused a copy of a built-in mission that differed in a comment, created a missing `TMPDIR`, read an empty `GIANDUJA_ARGOS` as a file named "" | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
-//! | direction overrides in file names reached the terminal from `epuck-runtime` | [`the_tenth_probes_leftovers_fifos_frames_and_argos`], `hal/src/host.rs::what_acts_on_a_terminal_is_shown_not_sent` |
+//! | direction overrides in file names reached the terminal from `epuck-runtime`, and its errors' paths raw; a FIFO as its `--steps` held it, deaf to SIGTERM | [`the_tenth_probes_leftovers_fifos_frames_and_argos`], `hal/src/host.rs::what_acts_on_a_terminal_is_shown_not_sent` |
 //! | two links to one output took two locks; a dangling `--checkpoint` link to the coming controller was not caught | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] |
 //! | `sim-serve`'s surviving robots printed a score with success when others had failed | `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | Ctrl-C on an EvoCom design waited for the whole generation; a crash lost it | `optimise/design.rs::an_interrupt_ends_a_large_batch_after_a_part_and_keeps_that_part` |
@@ -1662,7 +1662,8 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
     succeeded(&out);
     let file = write(&dir, "frames.txt", "mine\n");
     refused(&gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]), "--frames");
-    refused(&gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]), "not a directory");
+    let out = gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]);
+    assert!(stderr(&out).contains("not a directory"), "{}", stderr(&out));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine\n");
     // A `dot` that succeeds without a picture left an empty SVG.
     let bin = dir.join("bin");
@@ -1701,6 +1702,19 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
     let out = run(&runtime_bin(), &["verify", reversed.to_str().unwrap()]);
     succeeded(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("x\\u{202e}mfsg"), "{out:?}");
+    // ...and so are the paths of the robot's own errors (its serial port here), and a FIFO as
+    // its step log, which held the robot, deaf to SIGTERM, until someone read it, is refused.
+    let port = dir.join("tty\u{1b}[2J");
+    let out = run(
+        &runtime_bin(),
+        &["run", &controller, "--backend", "epuck", "--id", "3", "--serial", port.to_str().unwrap()],
+    );
+    refused(&out, "tty\\u{1b}[2J");
+    assert!(!stderr(&out).contains('\u{1b}'));
+    let steps = dir.join("steps.fifo");
+    mkfifo(&steps);
+    let out = run(&runtime_bin(), &["run", &controller, "--backend", "null", "--steps", steps.to_str().unwrap()]);
+    refused(&out, "is a named FIFO: the robot would wait there for a reader");
     // Two links to one file are one output, and so is a dangling link to the coming controller.
     let output = dir.join("d.gfsm");
     let ahead = dir.join("ahead.checkpoint");

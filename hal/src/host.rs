@@ -130,14 +130,34 @@ pub fn through_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
 /// override of the direction of bidirectional text (which shows text in another order than it
 /// is).
 pub fn acts_on_terminal(c: char) -> bool {
-    c.is_control() || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    c.is_control()
+        || matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
 }
 
 /// `text` with what [acts on a terminal](acts_on_terminal) (line breaks, escapes, direction
 /// overrides) shown as `\n`, `\u{1b}`, `\u{202e}`, for a terminal or a log line: a file name or
 /// a peer's message cannot forge lines, colours or the order of what is read.
 pub fn printable(text: &str) -> String {
-    text.chars().map(|c| if acts_on_terminal(c) { c.escape_default().to_string() } else { c.to_string() }).collect()
+    escaped_but(text, |_| false)
+}
+
+/// [`printable`], but line breaks and tabs kept: a message of several lines (a parser's, with
+/// its caret under the mistake) that may hold a name from the input.
+pub fn printable_lines(text: &str) -> String {
+    escaped_but(text, |c| c == '\n' || c == '\t')
+}
+
+fn escaped_but(text: &str, kept: impl Fn(char) -> bool) -> String {
+    text.chars()
+        .map(|c| if acts_on_terminal(c) && !kept(c) { c.escape_default().to_string() } else { c.to_string() })
+        .collect()
+}
+
+/// Whether `path` is a named FIFO (one of the file system: opening it for writing waits for a
+/// reader, deaf to signals), not a pipe this process was given (`/dev/stdout` into `tee`).
+pub fn named_fifo(path: &Path) -> bool {
+    use std::os::unix::fs::FileTypeExt as _;
+    std::fs::metadata(path).is_ok_and(|m| m.file_type().is_fifo()) && std::fs::canonicalize(path).is_ok()
 }
 
 #[cfg(test)]
@@ -194,6 +214,7 @@ mod tests {
         // A right-to-left override would show `gfsm.exe` for `exe.mfsg`.
         assert_eq!(printable("x\u{202e}exe.mfsg"), "x\\u{202e}exe.mfsg");
         assert_eq!(printable("élan, 名前"), "élan, 名前");
+        assert_eq!(printable_lines("line 1\n\tx\u{1b}\u{061c}"), "line 1\n\tx\\u{1b}\\u{61c}");
     }
 
     #[test]

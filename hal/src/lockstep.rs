@@ -281,7 +281,7 @@ mod tests {
             ..Readings::default()
         };
         write_frame(&mut buf, &ServerMessage::Sense(r.clone())).unwrap();
-        // The wire form of protocol 1: the enum tag, then the fields in order, varint lengths.
+        // The wire form (protocols 1 and 2 alike): the enum tag, then the fields in order, varint lengths.
         assert_eq!(buf[4], 2, "Sense is the third message");
         let back: ServerMessage = read_frame(&mut buf.as_slice()).unwrap();
         assert_eq!(back, ServerMessage::Sense(r));

@@ -154,7 +154,6 @@ fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
 /// `--checkpoint` equal to `-o` deleted the finished controller, `-o` a directory failed only
 /// after the whole budget).
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
-    use std::os::unix::fs::FileTypeExt as _;
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
     let locks = [lock_of(&request.output), lock_of(checkpoint)];
     let mut outputs = vec![
@@ -177,7 +176,7 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
         if what != "the log" && !meta.is_file() && !meta.is_dir() {
             bail!("{what} {} is not a regular file (a FIFO or a device): a design writes files", path.display());
         }
-        if what == "the log" && meta.file_type().is_fifo() && std::fs::canonicalize(path).is_ok() {
+        if what == "the log" && hal::host::named_fifo(path) {
             bail!(
                 "the log {} is a named FIFO: the design would wait there for a reader; give it a file",
                 path.display()

@@ -280,7 +280,7 @@ pub fn evaluate(
     if let Some(w) = warning {
         warn(&w);
     }
-    let scratch = scratch_root()?.join(format!("gianduja-argos-{}", std::process::id()));
+    let scratch = crate::files::temp_root()?.join(format!("gianduja-argos-{}", std::process::id()));
     let timeout = Duration::from_secs_f64(config.timeout_s);
     let cpu_before = children_cpu();
     let next = AtomicUsize::new(0);
@@ -314,19 +314,6 @@ pub fn evaluate(
         .map(|r| r.expect("every run ran"))
         .collect::<Result<Vec<_>>>()?;
     Ok((runs, children_cpu().saturating_sub(cpu_before)))
-}
-
-/// The system's directory for temporary files, which must exist: the runs' scratch directories
-/// are made inside it, and a `TMPDIR` naming no directory (a typo) is not created.
-fn scratch_root() -> Result<PathBuf> {
-    let root = std::env::temp_dir();
-    if !root.is_dir() {
-        bail!(
-            "the directory for temporary files {} (TMPDIR) is not a directory: create it or set TMPDIR",
-            hal::host::printable(&root.display().to_string())
-        );
-    }
-    Ok(root)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -313,7 +313,7 @@ pub fn distributions(
     threads: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Distributions>> {
-    let dir = std::env::temp_dir().join(format!("gianduja-distributions-{}", std::process::id()));
+    let dir = crate::files::temp_root()?.join(format!("gianduja-distributions-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let result = (|| {
         let mut out = Vec::new();

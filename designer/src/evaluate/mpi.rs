@@ -72,7 +72,8 @@ impl Engine for MpiEngine<'_> {
     }
 
     fn workers(&self) -> usize {
-        // Every rank runs as many threads as rank 0 (the same command line).
+        // As if every rank ran as many threads as rank 0 (the same command line; with
+        // `--threads 0` each takes its own node's cores): only the parts' size depends on it.
         self.ranks() * self.local.threads()
     }
 

@@ -738,6 +738,12 @@ mod tests {
         let beacon = serde_json::json!({"tick": 1, "robots": pair, "beacon": [0.0, 0.0, 85]});
         let e = read_with(&two, serde_json::json!({}), beacon).unwrap_err();
         assert!(e.contains("the steps have a beacon, its mission `stop` has no beacon"), "{e}");
+        let with_beacon = Mission::builtin("beacon-stop").unwrap().unwrap();
+        let (source, case) = (with_beacon.source.replace("robots = 20", "robots = 2"), &with_beacon.cases[0].name);
+        let header = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case,
+            "mission": {"name": "beacon-stop", "toml": source}});
+        let e = read(&format!("{header}\n{step}\n"), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("the steps have no beacon, its mission `beacon-stop` has a beacon"), "{e}");
     }
 
     #[test]

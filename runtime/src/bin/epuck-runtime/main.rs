@@ -30,7 +30,10 @@ fn main() -> ExitCode {
         Ok(i) => i,
         Err(f) => {
             // Before the logger exists (its level is one of the flags being read).
-            eprintln!("epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)", f.message);
+            eprintln!(
+                "epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)",
+                hal::host::printable_lines(&f.message)
+            );
             return ExitCode::from(f.code);
         }
     };
@@ -38,7 +41,8 @@ fn main() -> ExitCode {
     match dispatch(invocation.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            tracing::error!("{}", f.message);
+            // Paths, arguments and peers' words are in it: shown, not sent to the terminal.
+            tracing::error!("{}", hal::host::printable_lines(&f.message));
             ExitCode::from(f.code)
         }
     }

@@ -116,6 +116,12 @@ impl Run {
         files.extend(a.status.as_deref().map(|p| ("--status", p)));
         files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
         hal::host::distinct_files(&files).map_err(usage)?;
+        if let Some(path) = a.steps_log.as_deref().filter(|p| hal::host::named_fifo(p)) {
+            return Err(usage(format!(
+                "--steps {} is a named FIFO: the robot would wait there for a reader; give a file",
+                hal::host::printable(&path.display().to_string())
+            )));
+        }
         let steps_log = match &a.steps_log {
             Some(path) => Some(RefCell::new(StepLog::create(path).map_err(|e| {
                 failed(format!("cannot create the step log {}: {e}", hal::host::printable(&path.display().to_string())))
