@@ -195,6 +195,26 @@ fn a_garbled_first_frame_fails_at_once_and_resets_the_base() {
 }
 
 #[test]
+fn a_signal_while_waking_a_silent_base_ends_the_wait() {
+    let dir = temp_dir("wake-signal");
+    let controller = explorer(&dir);
+    // Found by a hostile-input probe: with a second per byte, a silent base held the process
+    // 12 s after SIGTERM (`gianduja swarm stop` gives up after 5).
+    let (_master, _keep, path) = pty();
+    let mut args = bare_epuck(&controller, &path, "1", &dir);
+    *args.last_mut().unwrap() = "1";
+    let child = spawn(&args);
+    std::thread::sleep(Duration::from_millis(1500));
+    let stopped_at = Instant::now();
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let e = text(&out.stderr);
+    assert!(stopped_at.elapsed() < Duration::from_secs(4), "{:?} after SIGTERM: {e}", stopped_at.elapsed());
+    assert!(e.contains("stopped by a signal while waking the base up"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_missing_base_or_bus_is_reported_clearly() {
     let dir = temp_dir("missing");
     let controller = explorer(&dir);

@@ -151,14 +151,21 @@ GIANDUJA=${{GIANDUJA:-{exe}}}
 config=$1; instance=${{4##*/}}
 shift 4
 file=c$config-$instance-$$.automode
+said=c$config-$instance-$$.stderr
 printf '# method: %s\\n%s\\n' {method} \"$*\" > \"$file\"
-if ! out=$(\"$GIANDUJA\" evaluate \"$file\" --mission {mission} --model {model} --runs 1 --seed \"$instance\" --threads 1 --format csv 2>&1); then
-  rm -f \"$file\"
-  echo \"gianduja evaluate failed on configuration $config: $out\" >&2
+# The score is read from the CSV alone: warnings go to their own file, said only on failure.
+if ! out=$(\"$GIANDUJA\" evaluate \"$file\" --mission {mission} --model {model} --runs 1 --seed \"$instance\" --threads 1 --format csv 2>\"$said\"); then
+  echo \"gianduja evaluate failed on configuration $config: $(cat \"$said\")\" >&2
+  rm -f \"$file\" \"$said\"
   exit 1
 fi
-rm -f \"$file\"
-printf '%s\\n' \"$out\" | awk -F, 'NR == 2 {{ print -$3 }}'
+rm -f \"$file\" \"$said\"
+cost=$(printf '%s\\n' \"$out\" | awk -F, '$1 == \"0\" {{ print -$3 }}')
+if [ -z \"$cost\" ]; then
+  echo \"gianduja evaluate printed no score for configuration $config: $out\" >&2
+  exit 1
+fi
+printf '%s\\n' \"$cost\"
 ",
         exe = quote(&gianduja.display().to_string()),
         method = quote(e.method.name()),

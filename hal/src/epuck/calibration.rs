@@ -173,14 +173,24 @@ pub struct CalibrationError {
 /// The file names of a calibration directory.
 pub const FILES: [&str; 4] = ["proximity.toml", "light.toml", "ground.toml", "range-and-bearing.toml"];
 
+/// Most bytes a calibration file may have (they are a few lines).
+const MAX_CALIBRATION_BYTES: u64 = 64 * 1024;
+
 fn read<T: for<'de> Deserialize<'de>>(
     dir: &Path,
     name: &'static str,
     missing: &mut Vec<&'static str>,
 ) -> Result<Option<T>, CalibrationError> {
     let path = dir.join(name);
-    let file = path.display().to_string();
-    match std::fs::read_to_string(&path) {
+    let file = crate::host::printable(&path.display().to_string());
+    // A FIFO would hold the robot in `open`, deaf to signals, and /dev/zero fill its memory.
+    if std::fs::metadata(&path).is_ok_and(|m| !m.is_file()) {
+        return Err(CalibrationError { file, message: "not a regular file".into() });
+    }
+    let text = crate::host::read_bounded(&path, MAX_CALIBRATION_BYTES).and_then(|bytes| {
+        String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    });
+    match text {
         Ok(text) => toml::from_str(&text)
             .map(Some)
             .map_err(|e| CalibrationError { file, message: e.to_string().trim_end().replace('\n', " ") }),
@@ -467,6 +477,21 @@ mod tests {
         let text = "base = [-3, 0, 0, 0, 0, 0, 0, 0]\nmax = [3600, 3600, 3600, 3600, 3600, 3600, 3600, 3600]\n";
         std::fs::write(dir.join("proximity.toml"), text).unwrap();
         assert_eq!(Calibration::load(&dir).unwrap().0.proximity.base[0], -3.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn calibration_files_are_regular_and_small() {
+        let dir = std::env::temp_dir().join(format!("hal-calibration-odd-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // Found by a hostile-input probe: /dev/zero filled the memory, a FIFO held the robot.
+        std::os::unix::fs::symlink("/dev/zero", dir.join("light.toml")).unwrap();
+        let e = Calibration::load(&dir).unwrap_err().to_string();
+        assert!(e.contains("light.toml") && e.contains("not a regular file"), "{e}");
+        std::fs::remove_file(dir.join("light.toml")).unwrap();
+        std::fs::write(dir.join("light.toml"), vec![b'#'; 100_000]).unwrap();
+        let e = Calibration::load(&dir).unwrap_err().to_string();
+        assert!(e.contains("light.toml") && e.contains("longer than 65536 bytes"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

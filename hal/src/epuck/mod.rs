@@ -48,7 +48,7 @@ use boards::{Board, Device, I2cFailure};
 use calibration::Calibration;
 
 /// How a robot talks to its boards.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct Settings {
     /// The robot id sent in payload byte 0.
     pub id: u8,
@@ -62,6 +62,9 @@ pub struct Settings {
     pub i2c_attempts: u32,
     /// Show the message on the RGB LEDs.
     pub leds: bool,
+    /// Whether the process has been asked to stop (a signal): waking the base up, which can
+    /// take seconds, gives up between bytes when it says so.
+    pub stopped: fn() -> bool,
 }
 
 impl Default for Settings {
@@ -72,6 +75,7 @@ impl Default for Settings {
             frame_timeout: Duration::from_millis(300),
             i2c_attempts: 3,
             leds: true,
+            stopped: || false,
         }
     }
 }
@@ -112,6 +116,9 @@ pub enum Error {
         /// How long we waited in all.
         waited: Duration,
     },
+    /// Asked to stop (a signal) while waking the base up.
+    #[error("stopped by a signal while waking the base up")]
+    Stopped,
     /// A sensor frame with impossible values.
     #[error("garbled sensor frame from the dsPIC base: {0} (corrupted bytes, or the link is out of step)")]
     Garbled(Garbled),
@@ -217,6 +224,9 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
     fn wake_up(&mut self) -> Result<SensorFrame, Error> {
         let started = Instant::now();
         for _ in 0..ACTUATOR_FRAME_LEN {
+            if (self.settings.stopped)() {
+                return Err(Error::Stopped);
+            }
             self.write_all(&[0], "waking the base up")?;
             match self.read_frame(self.settings.probe_wait) {
                 Ok(frame) => return Ok(frame),

@@ -107,7 +107,12 @@ mod linux {
     /// The link's settings for robot `id`, with `--serial-wait` if given.
     fn settings(id: u8, serial_wait: Option<Duration>) -> Settings {
         let defaults = Settings::default();
-        Settings { id, probe_wait: serial_wait.unwrap_or(defaults.probe_wait), ..defaults }
+        Settings {
+            id,
+            probe_wait: serial_wait.unwrap_or(defaults.probe_wait),
+            stopped: || crate::signals::STOP.load(std::sync::atomic::Ordering::SeqCst),
+            ..defaults
+        }
     }
 
     /// `epuck-runtime stop-wheels`: the base stopped and reset, whatever a killed run left.
