@@ -179,6 +179,22 @@
 //! | control characters in a controller's file name reached the terminal from `evaluate`, `verify`, `inspect` | [`the_tenth_probe_links_fifos_and_names`] |
 //! | with `--log-format json`, progress lines were plain text | [`the_tenth_probe_links_fifos_and_names`] |
 //!
+//! The eleventh probe (2026-12-24, fourth session: controller imports, the fleet commands, the
+//! robot binary's options, irace):
+//!
+//! | defect | test |
+//! |---|---|
+//! | irace's target runner took a warning line for the CSV: every cost 0 | [`the_eleventh_probe_imports_and_irace`] |
+//! | calibration files read whole (/dev/zero filled the robot's memory) or opened blocking (a FIFO held it) | `hal/src/epuck/calibration.rs::calibration_files_are_regular_and_small` |
+//! | SIGTERM ignored while waking a silent base (12 s at `--serial-wait 1`) | `runtime/tests/robot_binary.rs::a_signal_while_waking_a_silent_base_ends_the_wait` |
+//! | `flash`/`swarm` took a robot whose ssh ran nothing and exited 0 as done | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | a status file's `pfsm_state` added rows to `swarm status`; direction overrides in hosts | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | `controller import` ignored the file's `# method:` line | [`the_eleventh_probe_imports_and_irace`] |
+//! | `--strict` ignored with `--irace-line`; its error columns counted from after the id | `optimise/interop.rs::irace_lines_become_controllers` |
+//! | `swarm start` called a run that finished at once FAILED; a rollback without the runtime blamed the controller | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | `epuck-runtime`'s usage errors echoed arguments raw | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] (its errors, escaped where printed) |
+//! | SIGTERM to `flash`/`swarm` left their ssh processes running | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//!
 //! Left from the tenth probe, fixed in the next session:
 //!
 //! | defect | test |
@@ -1725,6 +1741,130 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
     symlink(&output, &two).unwrap();
     assert_eq!(designer::lock::lock_of(&one), designer::lock::lock_of(&two));
     assert_eq!(designer::lock::lock_of(&one), dir.join("d.gfsm.lock"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A fake `ssh` in `dir/NAME/` whose body is `body` (after `--` its next argument is the step's
+/// script); the `PATH` that puts it first.
+fn fake_ssh(dir: &Path, name: &str, body: &str) -> String {
+    let bin = dir.join(name);
+    std::fs::create_dir_all(&bin).unwrap();
+    let ssh = write(
+        &bin,
+        "ssh",
+        &format!("#!/bin/sh\nwhile [ $# -gt 0 ] && [ \"$1\" != \"--\" ]; do shift; done; shift\n{body}\n"),
+    );
+    Command::new("chmod").args(["+x", &ssh]).status().unwrap();
+    format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default())
+}
+
+#[test]
+fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
+    let dir = temp_dir("hostile-eleventh-fleet");
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 1");
+    let runtime = runtime_bin().display().to_string();
+    // A robot whose ssh runs nothing and exits 0 (a forced command) was "installed" and "stopped".
+    let silent = fake_ssh(&dir, "silent", "exit 0");
+    for args in [
+        &["flash", &controller, "--robot", "10.0.1.7", "--runtime", &runtime][..],
+        &["swarm", "status", "--robot", "10.0.1.7"],
+        &["swarm", "stop", "--robot", "10.0.1.7"],
+    ] {
+        let out = gianduja_with(&[("PATH", &silent)], args);
+        refused(&out, "every robot failed");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("answered without running the step"), "{out:?}");
+    }
+    // A robot that is a local directory: its status file tried to add rows to the table.
+    let local = fake_ssh(&dir, "local", "exec sh -c \"$1\"");
+    let robot_dir = dir.join("robot");
+    let robots = write(
+        &dir,
+        "robots.toml",
+        &format!(
+            "[[robots]]\nname = \"epuck01\"\nhost = \"10.0.1.1\"\nbackend = \"null\"\ninstall_dir = {:?}\n",
+            robot_dir
+        ),
+    );
+    let with_local = [("PATH", local.as_str())];
+    succeeded(&gianduja_with(&with_local, &["flash", &controller, "--robots", &robots, "--runtime", &runtime]));
+    let forged = "pid = 1\nstate = \"stopped\"\npfsm_state = \"1\\nepuck02  FAILED: forged\\u202e\"\n";
+    write(&robot_dir, "status.toml", forged);
+    let out = gianduja_with(&with_local, &["swarm", "status", "--robots", &robots]);
+    succeeded(&out);
+    let table = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(!table.lines().any(|l| l.starts_with("epuck02")) && !table.contains('\u{202e}'), "{table}");
+    // A run over before the start loop saw it running was called FAILED.
+    let out = gianduja_with(&with_local, &["swarm", "start", "--robots", &robots, "--in", "0", "--duration", "0.1"]);
+    succeeded(&out);
+    // A rollback on a robot without the runtime blamed the previous controller.
+    std::fs::copy(robot_dir.join("controller.gfsm"), robot_dir.join("controller.previous.gfsm")).unwrap();
+    std::fs::remove_file(robot_dir.join("epuck-runtime")).unwrap();
+    let out = gianduja_with(&with_local, &["flash", "--rollback", "--robots", &robots]);
+    refused(&out, "every robot failed");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("no epuck-runtime installed"), "{out:?}");
+    // A direction override in a host reached the table raw.
+    refused(&gianduja(&["swarm", "status", "--robot", "h\u{202e}1"]), "direction overrides");
+    // SIGTERM left the steps' ssh processes running.
+    let pid_file = dir.join("ssh.pid");
+    let hang = fake_ssh(&dir, "hang", &format!("echo $$ > {:?}; exec sleep 1000", pid_file));
+    let mut command = Command::new(gianduja_bin());
+    command.args(["swarm", "status", "--robot", "10.0.1.9"]).env("PATH", &hang);
+    let child = command.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let started = Instant::now();
+    while !pid_file.exists() && started.elapsed() < LIMIT {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    refused(&wait_limited(child, LIMIT, "swarm status"), "stopped by SIGTERM");
+    let ssh_pid = std::fs::read_to_string(&pid_file).unwrap().trim().to_string();
+    let gone = || {
+        !Path::new(&format!("/proc/{ssh_pid}")).exists()
+            || std::fs::read_to_string(format!("/proc/{ssh_pid}/stat")).is_ok_and(|s| s.contains(") Z "))
+    };
+    let started = Instant::now();
+    while !gone() && started.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(gone(), "the robot's ssh outlived gianduja");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_eleventh_probe_imports_and_irace() {
+    let dir = temp_dir("hostile-eleventh-imports");
+    // A warning on stderr became irace's cost: 0 for every configuration.
+    let crowd = builtin("missions", "aggregation")
+        .lines()
+        .map(|l| match l {
+            l if l.starts_with("x_m =") => "x_m = [0.3, 0.7]",
+            l if l.starts_with("y_m =") => "y_m = [0.3, 0.7]",
+            "name = \"aggregation\"" => "name = \"crowd\"",
+            l => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let crowd = write(&dir, "crowd.toml", &crowd);
+    let scenario = dir.join("ir");
+    let export = ["irace", "export", "--method", "chocolate", "--mission", &crowd, "--budget", "1350"];
+    succeeded(&gianduja(&[&export[..], &["--instances", "10", scenario.to_str().unwrap()]].concat()));
+    let cost = Command::new(scenario.join("target-runner"))
+        .current_dir(&scenario)
+        .args(["1", "1", "1", "1234", "--nstates", "1", "--s0", "1"])
+        .output()
+        .unwrap();
+    succeeded(&cost);
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 1");
+    let direct =
+        gianduja(&["evaluate", &controller, "--mission", &crowd, "--runs", "1", "--seed", "1234", "--format", "csv"]);
+    assert!(stderr(&direct).contains("cover"), "the mission warns: {}", stderr(&direct));
+    let score = String::from_utf8_lossy(&direct.stdout).lines().nth(1).unwrap().rsplit(',').next().unwrap().to_string();
+    assert_eq!(String::from_utf8_lossy(&cost.stdout).trim(), format!("-{score}"));
+    // An import under another method than the file's `# method:` line dropped its parameters.
+    let file = write(&dir, "g2e.automode", "# method: gianduja2-e\n--nstates 1 --s0 0 --rwm0 5 --brd0 0\n");
+    let out =
+        gianduja(&["controller", "import", "--method", "gianduja2", &file, "-o", dir.join("x.gfsm").to_str().unwrap()]);
+    refused(&out, "the file holds a gianduja2-e controller (its `# method:` line), not a gianduja2 one");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

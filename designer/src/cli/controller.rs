@@ -96,7 +96,9 @@ pub(super) enum ExportFormat {
 
 /// The AutoMoDe string that `file` holds (`-`: standard input): its one line that is neither
 /// blank nor a `#` comment.
-fn string_in(file: &std::path::Path) -> Result<String> {
+/// The one AutoMoDe string of `file` (`-` for standard input), and the method its `# method:`
+/// line names, if it has one.
+fn string_in(file: &std::path::Path) -> Result<(String, Option<Method>)> {
     let limit = crate::files::limit::CONFIG;
     let text = if file.as_os_str() == "-" {
         let bytes = hal::host::read_bounded_from(std::io::stdin(), limit).context("cannot read standard input")?;
@@ -107,8 +109,16 @@ fn string_in(file: &std::path::Path) -> Result<String> {
     // Editors on some systems begin a text file with a byte-order mark.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
+    let mut named = text.lines().filter_map(|l| l.trim().strip_prefix('#')?.trim().strip_prefix("method:"));
+    let method = match (named.next(), named.next()) {
+        (Some(_), Some(_)) => bail!("{}: two `# method:` lines; keep one", file.display()),
+        (Some(name), None) => {
+            Some(name.trim().parse::<Method>().with_context(|| format!("{}: its `# method:` line", file.display()))?)
+        }
+        (None, _) => None,
+    };
     match lines[..] {
-        [line] => Ok(line.to_string()),
+        [line] => Ok((line.to_string(), method)),
         [] => bail!("{}: no AutoMoDe string in it (only blank lines and # comments)", file.display()),
         _ => bail!(
             "{}: {} lines, expected one AutoMoDe string (blank lines and # comments aside); \
@@ -126,7 +136,17 @@ pub(super) fn run(command: Command) -> Result<()> {
                 (Some(s), _) => Some(s),
                 (None, Some(file)) => {
                     crate::files::check_outputs(&[("the string file", &file)], &[("-o", &output)])?;
-                    Some(string_in(&file)?)
+                    let (string, named) = string_in(&file)?;
+                    // As `convert` and `show` refuse it: the string would be read under
+                    // another method's grammar, its parameters silently dropped.
+                    if let Some(named) = named.filter(|&named| named != method) {
+                        bail!(
+                            "{}: the file holds a {named} controller (its `# method:` line), not a {method} one: \
+                             import it with --method {named}",
+                            file.display()
+                        );
+                    }
+                    Some(string)
                 }
                 (None, None) => None,
             };
@@ -137,7 +157,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                     strict,
                     "cannot import the AutoMoDe string",
                 )?,
-                (None, Some(line)) => crate::optimise::interop::from_irace_line(method, &line)?,
+                (None, Some(line)) => crate::optimise::interop::from_irace_line(method, &line, strict)?,
                 (None, None) => unreachable!("clap requires one"),
             };
             write_controller(&output, &controller)?;

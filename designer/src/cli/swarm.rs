@@ -91,13 +91,29 @@ pub(super) enum Swarm {
     },
 }
 
+/// The first of SIGTERM, SIGINT and SIGHUP this process gets, by name.
+async fn a_signal() -> &'static str {
+    use tokio::signal::unix::{SignalKind, signal};
+    let (Ok(mut term), Ok(mut int), Ok(mut hup)) =
+        (signal(SignalKind::terminate()), signal(SignalKind::interrupt()), signal(SignalKind::hangup()))
+    else {
+        // Without handlers the signals end this process as before.
+        return std::future::pending().await;
+    };
+    tokio::select! {
+        _ = term.recv() => "SIGTERM",
+        _ = int.recv() => "SIGINT",
+        _ = hup.recv() => "SIGHUP",
+    }
+}
+
 /// Runs `operation` with a progress line, prints the table, fails if any robot failed.
 fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) -> Result<()> {
     let board = RobotProgress::new(robots.len());
     let names: Vec<String> = robots.iter().map(|r| r.name.clone()).collect();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting tokio")?;
     let tty = std::io::stderr().is_terminal();
-    let rows: Vec<Row> = runtime.block_on(async {
+    let rows: Result<Vec<Row>, &str> = runtime.block_on(async {
         // The progress line, on a terminal only.
         let ticker = tty.then(|| {
             let board = board.clone();
@@ -124,7 +140,12 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
                 }
             })
         });
-        let rows = swarm::run_all(robots, operation, jobs, board.clone()).await;
+        // A signal drops the steps under way, and with them their ssh processes (killed on
+        // drop), which would otherwise go on driving the robots after this process.
+        let rows = tokio::select! {
+            rows = swarm::run_all(robots, operation, jobs, board.clone()) => Ok(rows),
+            signal = a_signal() => Err(signal),
+        };
         if let Some(t) = ticker {
             t.abort();
         }
@@ -133,6 +154,13 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
     if tty {
         eprintln!("\r\x1b[K");
     }
+    let rows = match rows {
+        Ok(rows) => rows,
+        Err(signal) => bail!(
+            "{what}: stopped by {signal}; the steps under way on the robots were cut off (their ssh ended): \
+             see `gianduja swarm status`"
+        ),
+    };
     print!("{}", swarm::table(&rows));
     let failed = rows.iter().filter(|r| !r.ok).count();
     if failed > 0 {

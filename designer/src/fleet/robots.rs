@@ -120,10 +120,11 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     for (what, value) in [("name", &name), ("host", &host), ("user", &user)] {
         if value.is_empty()
             || value.starts_with('-')
-            || value.chars().any(|c| c.is_whitespace() || c.is_control() || c == '@')
+            || value.chars().any(|c| c.is_whitespace() || hal::host::acts_on_terminal(c) || c == '@')
         {
             bail!(
-                "robot {name:?}: {what} {value:?} is refused: it must not be empty, start with `-`, or hold spaces, `@` or control characters"
+                "robot {name:?}: {what} {value:?} is refused: it must not be empty, start with `-`, or hold spaces, `@`, \
+                 control characters or direction overrides"
             );
         }
     }

@@ -83,7 +83,7 @@ pub struct Row {
 
 /// Prints the rows as an aligned table.
 pub fn table(rows: &[Row]) -> String {
-    let width = rows.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
+    let width = rows.iter().map(|r| r.robot.chars().count()).max().unwrap_or(5).max(5);
     let mut out = format!("{:width$}  result\n", "robot");
     for r in rows {
         let text = crate::text::shortened(&r.text, crate::text::LINE_CHARS);
@@ -105,6 +105,10 @@ async fn remote(
     board: &RobotProgress,
     index: usize,
 ) -> Result<String, Failed> {
+    // The step runs in a subshell (its `exit`s end only it), and the marker follows only if it
+    // ended well: a robot whose ssh runs nothing (a forced command, a restricted shell) and exits
+    // 0 is not taken to have done it.
+    let script = format!("( {script} ) && echo {STEP_DONE}");
     let mut ssh = Command::new("ssh");
     ssh.args(["-p", &robot.port.to_string()])
         .args(["-o", "BatchMode=yes", "-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5"])
@@ -113,7 +117,7 @@ async fn remote(
         .args(["-l", &robot.user])
         .arg(&robot.host)
         .arg("--")
-        .arg(script)
+        .arg(&script)
         .stdin(if input.is_some() { std::process::Stdio::piped() } else { std::process::Stdio::null() })
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -148,7 +152,15 @@ async fn remote(
     };
     // What a robot prints reaches the user's terminal: no escape sequences from it.
     if output.status.success() {
-        return Ok(printable(&String::from_utf8_lossy(&output.stdout)));
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        return match stdout.trim_end().strip_suffix(STEP_DONE) {
+            Some(said) => Ok(printable(said)),
+            None => Err(Failed(
+                "the robot's ssh answered without running the step (exit 0, no end marker): a forced command \
+                 or a restricted shell for this user?"
+                    .into(),
+            )),
+        };
     }
     let stderr = printable(&String::from_utf8_lossy(&output.stderr));
     let message = stderr
@@ -165,6 +177,9 @@ async fn remote(
         _ => message,
     }))
 }
+
+/// The line a remote step prints last, once it has run to its end.
+const STEP_DONE: &str = "gianduja-step-done";
 
 /// The most of a remote step's output kept: far more than any step prints.
 const KEPT_BYTES: usize = 64 * 1024;
@@ -324,6 +339,7 @@ async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Res
         "set -e; cd {dir}; \
          if [ ! -e controller.previous.gfsm ]; then echo 'no previous controller to roll back to' >&2; exit 3; fi; \
          if [ ! -e controller.gfsm ]; then echo 'no current controller (a broken install?): flash one' >&2; exit 3; fi; \
+         if [ ! -x epuck-runtime ]; then echo 'no epuck-runtime installed to check the previous controller: flash with --runtime' >&2; exit 3; fi; \
          cp -p controller.previous.gfsm .p.tmp.gfsm; cp -p controller.gfsm .c.tmp.gfsm; \
          if ! out=$(./epuck-runtime verify .p.tmp.gfsm 2>&1); then rm -f .p.tmp.gfsm .c.tmp.gfsm; \
          echo \"the previous controller is damaged: $out\" >&2; exit 3; fi; \
@@ -396,9 +412,13 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
            case \"$s\" in \
              waiting|running) [ -n \"$pid\" ] && kill -0 \"$pid\" 2>/dev/null && break;; \
              starting) ;; \
-             failed|finished|stopped) echo \"the runtime ended at once: $(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
+             finished) pid=finished; break;; \
+             failed|stopped) echo \"the runtime ended at once: $(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
            esac; \
-           if ! kill -0 $sup 2>/dev/null; then echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; fi; \
+           if ! kill -0 $sup 2>/dev/null; then \
+             if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
+             echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
+           fi; \
            i=$((i+1)); if [ $i -gt 30 ]; then \
              kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
              echo 'the runtime wrote no status in 3 s: stopped it' >&2; exit 5; \
@@ -410,8 +430,14 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     let out = remote(robot, &script, None, board, i).await?;
     let mut lines = out.lines();
     let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
-    let pid = lines.next().unwrap_or("?").trim().to_string();
+    let pid = lines.next().unwrap_or("").trim().to_string();
     let now_ms = hal::host::unix_ms();
+    if pid == "finished" {
+        return Ok("ran its whole duration already (it started on arrival; status: finished)".into());
+    }
+    if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return Err(Failed(format!("the robot started the runtime but named no process id ({pid:?})")));
+    }
     let mut text = if now_ms > start.at_unix_ms {
         format!(
             "pid {pid}, reached {} ms after the start time: it started on arrival (give more time with --in)",
@@ -495,8 +521,11 @@ async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Resul
         state
     };
     let mut text = format!("{installed}; {shown}: {} {} at step {}", get("method"), get("checksum"), get("step"));
-    if let Some(p) = table.get("pfsm_state") {
-        text.push_str(&format!(", state S{p}"));
+    // A number, written by the runtime; anything else is shown as text, never as markup.
+    match table.get("pfsm_state") {
+        Some(toml::Value::Integer(p)) => text.push_str(&format!(", state S{p}")),
+        Some(_) => text.push_str(&format!(", state `{}`", get("pfsm_state"))),
+        None => {}
     }
     let message = get("message");
     if !message.is_empty() {

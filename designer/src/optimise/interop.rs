@@ -183,17 +183,24 @@ printf '%s\\n' \"$cost\"
 }
 
 /// A controller from one of irace's printed configuration lines: an optional configuration id,
-/// then the command line (`1234  --nstates 2 --s0 ...`).
-pub fn from_irace_line(method: Method, line: &str) -> Result<Controller> {
-    let line = line.trim();
-    let string = match line.split_once(char::is_whitespace) {
-        Some((first, rest)) if first.chars().all(|c| c.is_ascii_digit()) => rest.trim(),
-        _ => line,
+/// then the command line (`1234  --nstates 2 --s0 ...`); `strict` as for an AutoMoDe string.
+pub fn from_irace_line(method: Method, line: &str, strict: bool) -> Result<Controller> {
+    let start = line.trim_start();
+    let string = match start.split_once(char::is_whitespace) {
+        Some((first, _)) if first.chars().all(|c| c.is_ascii_digit()) => &start[first.len()..],
+        _ => start,
     };
-    if !string.starts_with("--") {
-        bail!("not an irace configuration line (expected `[ID] --nstates ...`): {line}");
+    if !string.trim_start().starts_with("--") {
+        bail!("not an irace configuration line (expected `[ID] --nstates ...`): {}", line.trim());
     }
-    crate::files::controller_from_automode(method, string, false, "cannot read the configuration as an AutoMoDe string")
+    // Blanks where the id was, so that the columns of errors are the line's as given.
+    let string = format!("{}{string}", " ".repeat(line.len() - string.len()));
+    crate::files::controller_from_automode(
+        method,
+        &string,
+        strict,
+        "cannot read the configuration as an AutoMoDe string",
+    )
 }
 
 #[cfg(test)]
@@ -223,10 +230,19 @@ mod tests {
 
     #[test]
     fn irace_lines_become_controllers() {
-        let c = from_irace_line(Method::Gianduja, "  17   --nstates 1 --s0 0 --rwm0 5 --brd0 85").unwrap();
+        let c = from_irace_line(Method::Gianduja, "  17   --nstates 1 --s0 0 --rwm0 5 --brd0 85", true).unwrap();
         assert_eq!(fsm_format::automode::write(&c).unwrap(), "--nstates 1 --s0 0 --rwm0 5 --brd0 85");
-        assert!(from_irace_line(Method::Gianduja, "--nstates 1 --s0 1 --brd0 0").is_ok());
-        let e = from_irace_line(Method::Gianduja, "Best configurations:").unwrap_err();
+        assert!(from_irace_line(Method::Gianduja, "--nstates 1 --s0 1 --brd0 0", true).is_ok());
+        let e = from_irace_line(Method::Gianduja, "Best configurations:", false).unwrap_err();
         assert!(e.to_string().contains("not an irace configuration line"), "{e}");
+        // Found by a hostile-input probe: `--strict` was ignored, and columns counted from the
+        // string after the id.
+        let extra = "12 --nstates 1 --s0 1 --brd0 0 --extra 5";
+        assert!(from_irace_line(Method::Gianduja, extra, false).is_ok());
+        let e = format!("{:#}", from_irace_line(Method::Gianduja, extra, true).unwrap_err());
+        assert!(e.contains("--extra"), "{e}");
+        let line = "12 --nstates 2 --s0 0 --rwm0 NA --s1 1";
+        let e = format!("{:#}", from_irace_line(Method::Chocolate, line, false).unwrap_err());
+        assert!(e.contains(&format!("column {}", line.find("NA").unwrap() + 1)), "{e}");
     }
 }
