@@ -191,7 +191,8 @@
 //! | a status file's `pfsm_state` added rows to `swarm status`; direction overrides in hosts | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
 //! | `controller import` ignored the file's `# method:` line | [`the_eleventh_probe_imports_and_irace`] |
 //! | `--strict` ignored with `--irace-line`; its error columns counted from after the id | `optimise/interop.rs::irace_lines_become_controllers` |
-//! | `swarm start` called a run that finished at once FAILED; a rollback without the runtime blamed the controller | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | `swarm start` called a run that finished at once FAILED; a rollback without the runtime blamed the controller | [`the_eleventh_probe_robots_left_in_odd_states`] |
+//! | (the review of those fixes) the end marker's `&&` turned the steps' `set -e` off | [`the_eleventh_probe_robots_left_in_odd_states`] |
 //! | `epuck-runtime`'s usage errors echoed arguments raw | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] (its errors, escaped where printed) |
 //! | SIGTERM to `flash`/`swarm` left their ssh processes running | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
 //!
@@ -1775,16 +1776,7 @@ fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("answered without running the step"), "{out:?}");
     }
     // A robot that is a local directory: its status file tried to add rows to the table.
-    let local = fake_ssh(&dir, "local", "exec sh -c \"$1\"");
-    let robot_dir = dir.join("robot");
-    let robots = write(
-        &dir,
-        "robots.toml",
-        &format!(
-            "[[robots]]\nname = \"epuck01\"\nhost = \"10.0.1.1\"\nbackend = \"null\"\ninstall_dir = {:?}\n",
-            robot_dir
-        ),
-    );
+    let (local, robots, robot_dir) = local_robot(&dir);
     let with_local = [("PATH", local.as_str())];
     succeeded(&gianduja_with(&with_local, &["flash", &controller, "--robots", &robots, "--runtime", &runtime]));
     let forged = "pid = 1\nstate = \"stopped\"\npfsm_state = \"1\\nepuck02  FAILED: forged\\u202e\"\n";
@@ -1793,15 +1785,6 @@ fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
     succeeded(&out);
     let table = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(!table.lines().any(|l| l.starts_with("epuck02")) && !table.contains('\u{202e}'), "{table}");
-    // A run over before the start loop saw it running was called FAILED.
-    let out = gianduja_with(&with_local, &["swarm", "start", "--robots", &robots, "--in", "0", "--duration", "0.1"]);
-    succeeded(&out);
-    // A rollback on a robot without the runtime blamed the previous controller.
-    std::fs::copy(robot_dir.join("controller.gfsm"), robot_dir.join("controller.previous.gfsm")).unwrap();
-    std::fs::remove_file(robot_dir.join("epuck-runtime")).unwrap();
-    let out = gianduja_with(&with_local, &["flash", "--rollback", "--robots", &robots]);
-    refused(&out, "every robot failed");
-    assert!(String::from_utf8_lossy(&out.stdout).contains("no epuck-runtime installed"), "{out:?}");
     // A direction override in a host reached the table raw.
     refused(&gianduja(&["swarm", "status", "--robot", "h\u{202e}1"]), "direction overrides");
     // SIGTERM left the steps' ssh processes running.
@@ -1827,6 +1810,49 @@ fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert!(gone(), "the robot's ssh outlived gianduja");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A robot that is the directory `dir/robot`, reached by a fake ssh that runs each step here:
+/// the `PATH` for it, the robots file, the robot's directory.
+fn local_robot(dir: &Path) -> (String, String, PathBuf) {
+    let local = fake_ssh(dir, "local", "exec sh -c \"$1\"");
+    let robot_dir = dir.join("robot");
+    let robots = format!(
+        "[[robots]]\nname = \"epuck01\"\nhost = \"10.0.1.1\"\nbackend = \"null\"\ninstall_dir = {robot_dir:?}\n"
+    );
+    (local, write(dir, "robots.toml", &robots), robot_dir)
+}
+
+#[test]
+fn the_eleventh_probe_robots_left_in_odd_states() {
+    let dir = temp_dir("hostile-eleventh-states");
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 1");
+    let runtime = runtime_bin().display().to_string();
+    let (local, robots, robot_dir) = local_robot(&dir);
+    let with_local = [("PATH", local.as_str())];
+    let row = |out: &Output| String::from_utf8_lossy(&out.stdout).into_owned();
+    succeeded(&gianduja_with(&with_local, &["flash", &controller, "--robots", &robots, "--runtime", &runtime]));
+    // A rollback on a robot without the runtime blamed the previous controller.
+    std::fs::copy(robot_dir.join("controller.gfsm"), robot_dir.join("controller.previous.gfsm")).unwrap();
+    std::fs::remove_file(robot_dir.join("epuck-runtime")).unwrap();
+    let out = gianduja_with(&with_local, &["flash", "--rollback", "--robots", &robots]);
+    refused(&out, "every robot failed");
+    assert!(row(&out).contains("no epuck-runtime installed"), "{out:?}");
+    // A run over before the start loop saw it running was called FAILED.
+    let finishing = "#!/bin/sh\nprintf 'pid = %s\\nstate = \"finished\"\\n' $$ > status.toml\n";
+    let fake = write(&robot_dir, "epuck-runtime", finishing);
+    Command::new("chmod").args(["+x", &fake]).status().unwrap();
+    let out = gianduja_with(&with_local, &["swarm", "start", "--robots", &robots, "--in", "0", "--duration", "0.1"]);
+    succeeded(&out);
+    assert!(row(&out).contains("ran its whole duration already"), "{out:?}");
+    // The steps' `set -e` held no more behind the end marker: a controller that could not be
+    // kept as the previous one was "installed" into the directory in its place.
+    std::fs::remove_file(robot_dir.join("controller.gfsm")).unwrap();
+    std::fs::create_dir(robot_dir.join("controller.gfsm")).unwrap();
+    let out = gianduja_with(&with_local, &["flash", &controller, "--robots", &robots, "--runtime", &runtime]);
+    refused(&out, "every robot failed");
+    assert!(std::fs::read_dir(robot_dir.join("controller.gfsm")).unwrap().next().is_none(), "moved into it");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -1860,6 +1886,8 @@ fn the_eleventh_probe_imports_and_irace() {
     assert!(stderr(&direct).contains("cover"), "the mission warns: {}", stderr(&direct));
     let score = String::from_utf8_lossy(&direct.stdout).lines().nth(1).unwrap().rsplit(',').next().unwrap().to_string();
     assert_eq!(String::from_utf8_lossy(&cost.stdout).trim(), format!("-{score}"));
+    let left: Vec<_> = std::fs::read_dir(&scenario).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 4, "the runner's files are gone: {left:?}");
     // An import under another method than the file's `# method:` line dropped its parameters.
     let file = write(&dir, "g2e.automode", "# method: gianduja2-e\n--nstates 1 --s0 0 --rwm0 5 --brd0 0\n");
     let out =

@@ -201,8 +201,10 @@ fn a_signal_while_waking_a_silent_base_ends_the_wait() {
     // Found by a hostile-input probe: with a second per byte, a silent base held the process
     // 12 s after SIGTERM (`gianduja swarm stop` gives up after 5).
     let (_master, _keep, path) = pty();
+    let status_file = dir.join("status.toml");
     let mut args = bare_epuck(&controller, &path, "1", &dir);
     *args.last_mut().unwrap() = "1";
+    args.extend(["--status", status_file.to_str().unwrap()]);
     let child = spawn(&args);
     std::thread::sleep(Duration::from_millis(1500));
     let stopped_at = Instant::now();
@@ -211,6 +213,7 @@ fn a_signal_while_waking_a_silent_base_ends_the_wait() {
     let e = text(&out.stderr);
     assert!(stopped_at.elapsed() < Duration::from_secs(4), "{:?} after SIGTERM: {e}", stopped_at.elapsed());
     assert!(e.contains("stopped by a signal while waking the base up"), "{e}");
+    assert!(status(&status_file).contains("state = \"stopped\""), "stopped, not failed");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

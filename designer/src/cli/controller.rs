@@ -94,10 +94,8 @@ pub(super) enum ExportFormat {
     Text,
 }
 
-/// The AutoMoDe string that `file` holds (`-`: standard input): its one line that is neither
-/// blank nor a `#` comment.
-/// The one AutoMoDe string of `file` (`-` for standard input), and the method its `# method:`
-/// line names, if it has one.
+/// The AutoMoDe string that `file` holds (`-`: standard input), its one line that is neither
+/// blank nor a `#` comment, and the method its `# method:` line names, if it has one.
 fn string_in(file: &std::path::Path) -> Result<(String, Option<Method>)> {
     let limit = crate::files::limit::CONFIG;
     let text = if file.as_os_str() == "-" {

@@ -91,19 +91,25 @@ pub(super) enum Swarm {
     },
 }
 
-/// The first of SIGTERM, SIGINT and SIGHUP this process gets, by name.
-async fn a_signal() -> &'static str {
+/// The first of SIGTERM, SIGINT and SIGHUP this process gets: its name and number. A SIGHUP
+/// that is ignored (`nohup gianduja flash ...`) stays ignored.
+async fn a_signal() -> (&'static str, i32) {
     use tokio::signal::unix::{SignalKind, signal};
-    let (Ok(mut term), Ok(mut int), Ok(mut hup)) =
-        (signal(SignalKind::terminate()), signal(SignalKind::interrupt()), signal(SignalKind::hangup()))
-    else {
+    let (Ok(mut term), Ok(mut int)) = (signal(SignalKind::terminate()), signal(SignalKind::interrupt())) else {
         // Without handlers the signals end this process as before.
         return std::future::pending().await;
     };
+    let mut hup = if super::hangup_ignored() { None } else { signal(SignalKind::hangup()).ok() };
+    let hangup = async {
+        match &mut hup {
+            Some(hup) => hup.recv().await,
+            None => std::future::pending().await,
+        }
+    };
     tokio::select! {
-        _ = term.recv() => "SIGTERM",
-        _ = int.recv() => "SIGINT",
-        _ = hup.recv() => "SIGHUP",
+        _ = term.recv() => ("SIGTERM", 15),
+        _ = int.recv() => ("SIGINT", 2),
+        _ = hangup => ("SIGHUP", 1),
     }
 }
 
@@ -113,7 +119,7 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
     let names: Vec<String> = robots.iter().map(|r| r.name.clone()).collect();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting tokio")?;
     let tty = std::io::stderr().is_terminal();
-    let rows: Result<Vec<Row>, &str> = runtime.block_on(async {
+    let rows: Result<Vec<Row>, (&str, i32)> = runtime.block_on(async {
         // The progress line, on a terminal only.
         let ticker = tty.then(|| {
             let board = board.clone();
@@ -142,9 +148,12 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
         });
         // A signal drops the steps under way, and with them their ssh processes (killed on
         // drop), which would otherwise go on driving the robots after this process.
+        // Signal first: Ctrl-C at a terminal also ends the steps' ssh (one process group), and
+        // the signal, not those ends, is what happened.
         let rows = tokio::select! {
-            rows = swarm::run_all(robots, operation, jobs, board.clone()) => Ok(rows),
+            biased;
             signal = a_signal() => Err(signal),
+            rows = swarm::run_all(robots, operation, jobs, board.clone()) => Ok(rows),
         };
         if let Some(t) = ticker {
             t.abort();
@@ -154,12 +163,18 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
     if tty {
         eprintln!("\r\x1b[K");
     }
+    // The robots' steps are tasks of this runtime: shutting it down ends them and their ssh.
+    drop(runtime);
     let rows = match rows {
         Ok(rows) => rows,
-        Err(signal) => bail!(
-            "{what}: stopped by {signal}; the steps under way on the robots were cut off (their ssh ended): \
-             see `gianduja swarm status`"
-        ),
+        Err((signal, number)) => {
+            eprintln!(
+                "gianduja: error: {what}: stopped by {signal}; the steps under way on the robots were cut off \
+                 (their ssh ended): see `gianduja swarm status`"
+            );
+            // As a process ended by the signal would (the steps' ssh processes are gone).
+            std::process::exit(128 + number);
+        }
     };
     print!("{}", swarm::table(&rows));
     let failed = rows.iter().filter(|r| !r.ok).count();

@@ -105,10 +105,14 @@ async fn remote(
     board: &RobotProgress,
     index: usize,
 ) -> Result<String, Failed> {
-    // The step runs in a subshell (its `exit`s end only it), and the marker follows only if it
-    // ended well: a robot whose ssh runs nothing (a forced command, a restricted shell) and exits
-    // 0 is not taken to have done it.
-    let script = format!("( {script} ) && echo {STEP_DONE}");
+    // The step runs in a subshell (its `exit`s end only it; `set -e` holds in it, which it would
+    // not as the left side of `&&`), and the marker line follows only if it ended well: a robot
+    // whose ssh runs nothing (a forced command, a restricted shell) and exits 0 is not taken to
+    // have done it. The marker is printed in two halves, so that a shell echoing the command
+    // back does not print it.
+    let (first, second) = STEP_DONE.split_once('-').expect("a marker in two halves");
+    let script =
+        format!("( {script} ); c=$?; if [ $c -eq 0 ]; then printf '\\n%s-%s\\n' {first} {second}; fi; exit $c");
     let mut ssh = Command::new("ssh");
     ssh.args(["-p", &robot.port.to_string()])
         .args(["-o", "BatchMode=yes", "-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5"])
@@ -152,15 +156,7 @@ async fn remote(
     };
     // What a robot prints reaches the user's terminal: no escape sequences from it.
     if output.status.success() {
-        let stdout = String::from_utf8_lossy(&output.stdout);
-        return match stdout.trim_end().strip_suffix(STEP_DONE) {
-            Some(said) => Ok(printable(said)),
-            None => Err(Failed(
-                "the robot's ssh answered without running the step (exit 0, no end marker): a forced command \
-                 or a restricted shell for this user?"
-                    .into(),
-            )),
-        };
+        return step_output(&output.stdout).map(printable);
     }
     let stderr = printable(&String::from_utf8_lossy(&output.stderr));
     let message = stderr
@@ -180,6 +176,25 @@ async fn remote(
 
 /// The line a remote step prints last, once it has run to its end.
 const STEP_DONE: &str = "gianduja-step-done";
+
+/// What a step that exited 0 printed before its marker line, or why it did not run.
+fn step_output(stdout: &[u8]) -> Result<&str, Failed> {
+    if stdout.len() >= KEPT_BYTES {
+        return Err(Failed(format!(
+            "the robot printed more than {KEPT_BYTES} bytes for one step: not a step's answer"
+        )));
+    }
+    let stdout =
+        std::str::from_utf8(stdout).map_err(|_| Failed("the robot answered with bytes that are not text".into()))?;
+    match stdout.strip_suffix(&format!("\n{STEP_DONE}\n")) {
+        Some(said) => Ok(said),
+        None => Err(Failed(
+            "the robot's ssh answered without running the step (exit 0, no end marker): a forced command or a \
+             restricted shell for this user?"
+                .into(),
+        )),
+    }
+}
 
 /// The most of a remote step's output kept: far more than any step prints.
 const KEPT_BYTES: usize = 64 * 1024;

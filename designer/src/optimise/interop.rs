@@ -152,15 +152,22 @@ config=$1; instance=${{4##*/}}
 shift 4
 file=c$config-$instance-$$.automode
 said=c$config-$instance-$$.stderr
+# Whatever ends this runner (irace's timeout, Ctrl-C) takes its two files with it.
+trap 'rm -f \"$file\" \"$said\"' EXIT
+trap 'exit 1' INT TERM HUP
 printf '# method: %s\\n%s\\n' {method} \"$*\" > \"$file\"
 # The score is read from the CSV alone: warnings go to their own file, said only on failure.
 if ! out=$(\"$GIANDUJA\" evaluate \"$file\" --mission {mission} --model {model} --runs 1 --seed \"$instance\" --threads 1 --format csv 2>\"$said\"); then
   echo \"gianduja evaluate failed on configuration $config: $(cat \"$said\")\" >&2
-  rm -f \"$file\" \"$said\"
   exit 1
 fi
-rm -f \"$file\" \"$said\"
-cost=$(printf '%s\\n' \"$out\" | awk -F, '$1 == \"0\" {{ print -$3 }}')
+# The score as written, negated as text (awk's arithmetic would round it to 6 digits).
+score=$(printf '%s\\n' \"$out\" | awk -F, '$1 == \"0\" {{ print $3 }}')
+case \"$score\" in
+  '') cost= ;;
+  -*) cost=${{score#-}} ;;
+  *) cost=-$score ;;
+esac
 if [ -z \"$cost\" ]; then
   echo \"gianduja evaluate printed no score for configuration $config: $out\" >&2
   exit 1
@@ -194,7 +201,7 @@ pub fn from_irace_line(method: Method, line: &str, strict: bool) -> Result<Contr
         bail!("not an irace configuration line (expected `[ID] --nstates ...`): {}", line.trim());
     }
     // Blanks where the id was, so that the columns of errors are the line's as given.
-    let string = format!("{}{string}", " ".repeat(line.len() - string.len()));
+    let string = format!("{}{string}", " ".repeat(line[..line.len() - string.len()].chars().count()));
     crate::files::controller_from_automode(
         method,
         &string,

@@ -34,8 +34,14 @@ pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
             run.go(&mut robot, &controller)
         }
         Backend::Epuck => {
-            let mut robot = crate::board::start(&a.board, run.id, Some(&controller))
-                .inspect_err(|f| run.record_failure(&f.message))?;
+            let mut robot = crate::board::start(&a.board, run.id, Some(&controller)).inspect_err(|f| {
+                // A signal while the base was being woken up stopped the run; it did not fail.
+                if crate::signals::STOP.load(Ordering::SeqCst) {
+                    run.record_stop(&f.message);
+                } else {
+                    run.record_failure(&f.message);
+                }
+            })?;
             run.go(&mut robot, &controller)
             // Dropping the robot sends the base its reset frame.
         }
@@ -180,6 +186,13 @@ impl Run {
     fn record_failure(&self, message: &str) {
         self.update(|s| {
             s.state = State::Failed;
+            s.message = message.to_string();
+        });
+    }
+
+    fn record_stop(&self, message: &str) {
+        self.update(|s| {
+            s.state = State::Stopped;
             s.message = message.to_string();
         });
     }
