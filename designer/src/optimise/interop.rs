@@ -140,8 +140,22 @@ seed = {seed}
         seed = e.seed % 2_147_483_647,
     );
     write_atomic(&dir.join("scenario.txt"), scenario.as_bytes())?;
+    let runner = target_runner(e, gianduja);
+    let path = dir.join("target-runner");
+    write_atomic(&path, runner.as_bytes())?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
+    }
+    Ok(())
+}
+
+/// The target runner's shell script: `gianduja evaluate` of one configuration on one instance,
+/// printing the negated score.
+fn target_runner(e: &Export, gianduja: &Path) -> String {
     let quote = crate::text::quote;
-    let runner = format!(
+    format!(
         "#!/bin/sh
 # irace target runner written by gianduja: evaluates one configuration on one instance.
 # Arguments: configuration id, instance id, irace's seed, the instance (our simulation seed),
@@ -178,15 +192,7 @@ printf '%s\\n' \"$cost\"
         method = quote(e.method.name()),
         mission = quote(&e.mission),
         model = quote(&e.model),
-    );
-    let path = dir.join("target-runner");
-    write_atomic(&path, runner.as_bytes())?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
-    }
-    Ok(())
+    )
 }
 
 /// A controller from one of irace's printed configuration lines: an optional configuration id,
