@@ -13,18 +13,18 @@ pub fn shell_word(s: &str) -> String {
 }
 
 /// `text` with every control character but newlines and tabs, and every bidirectional-text
-/// override, shown as `\u{..}`, so that a robot's (or a program's, or an input file's) text
-/// cannot move the cursor, recolour the user's terminal, or show itself in another order than
-/// it is.
+/// override, shown escaped (`\u{1b}`, `\u{202e}`), so that a robot's (or a program's, or an
+/// input file's) text cannot move the cursor, recolour the user's terminal, or show itself in
+/// another order than it is: [`hal::host::printable_lines`].
 pub fn printable(text: &str) -> String {
-    escaped_except(text, |c| c == '\n' || c == '\t')
+    hal::host::printable_lines(text)
 }
 
-/// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too,
-/// so that a status file's message cannot add rows of its own.
+/// [`printable`] for a value shown on one line of a table: newlines and tabs are escaped too
+/// (`\n`, `\t`), so that a status file's message cannot add rows of its own.
 pub fn printable_line(text: &str) -> String {
     // The line ends that ssh and shells leave at the end are not part of the message.
-    escaped_except(text.trim_end_matches(['\r', '\n']), |_| false)
+    hal::host::printable(text.trim_end_matches(['\r', '\n']))
 }
 
 /// The longest a message of another program (a robot's, ARGoS3's) is shown on one line.
@@ -39,15 +39,6 @@ pub fn shortened(text: &str, chars: usize) -> String {
     }
 }
 
-/// `text` with its control characters and bidi overrides escaped, but those `kept`.
-fn escaped_except(text: &str, kept: impl Fn(char) -> bool) -> String {
-    text.chars()
-        .flat_map(|c| {
-            if sim_hal::acts_on_terminal(c) && !kept(c) { c.escape_unicode().collect::<Vec<_>>() } else { vec![c] }
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -57,7 +48,7 @@ mod tests {
         assert_eq!(printable("a\u{1b}[31mb\nc\td"), "a\\u{1b}[31mb\nc\td");
         assert_eq!(printable("x\u{202e}yz"), "x\\u{202e}yz", "a right-to-left override");
         let forged = "stalled\nepuck02  running";
-        assert_eq!(printable_line(forged), "stalled\\u{a}epuck02  running");
+        assert_eq!(printable_line(forged), "stalled\\nepuck02  running");
         assert!(!printable_line("a\tb\rc").contains(['\t', '\r']));
         // ssh's own line end is not shown as an escape.
         assert_eq!(printable_line("Connection refused\r\n"), "Connection refused");

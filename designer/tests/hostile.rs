@@ -71,7 +71,7 @@
 //! | names went raw into report.md (a heading, a tag, a link) | `experiment/report.rs::names_reach_markdown_as_text_and_html_unchanged` |
 //! | `evaluate --trace-run` without a trace, `experiment --robot-schedule --only` ignored an option | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | `report` wrote some files before failing on another; paper scores with a model the plan lacks were taken; a frame with bytes after its message was read | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `experiment/paper.rs` (the scores file's test), `hal/src/lockstep.rs::frames_round_trip_and_oversized_ones_are_refused` |
-//! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\u{d}`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
+//! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\r`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |
 //!
 //! Left from the fourth probe, fixed in a later session:
 //!
@@ -187,14 +187,14 @@
 //! | irace's target runner took a warning line for the CSV: every cost 0 | [`the_eleventh_probe_imports_and_irace`] |
 //! | calibration files read whole (/dev/zero filled the robot's memory) or opened blocking (a FIFO held it) | `hal/src/epuck/calibration.rs::calibration_files_are_regular_and_small` |
 //! | SIGTERM ignored while waking a silent base (12 s at `--serial-wait 1`) | `runtime/tests/robot_binary.rs::a_signal_while_waking_a_silent_base_ends_the_wait` |
-//! | `flash`/`swarm` took a robot whose ssh ran nothing and exited 0 as done | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
-//! | a status file's `pfsm_state` added rows to `swarm status`; direction overrides in hosts | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | `flash`/`swarm` took a robot whose ssh ran nothing and exited 0 as done | [`the_eleventh_probe_robots_that_answer_nothing_forge_rows_or_hang`] |
+//! | a status file's `pfsm_state` added rows to `swarm status`; direction overrides in hosts | [`the_eleventh_probe_robots_that_answer_nothing_forge_rows_or_hang`] |
 //! | `controller import` ignored the file's `# method:` line | [`the_eleventh_probe_imports_and_irace`] |
 //! | `--strict` ignored with `--irace-line`; its error columns counted from after the id | `optimise/interop.rs::irace_lines_become_controllers` |
 //! | `swarm start` called a run that finished at once FAILED; a rollback without the runtime blamed the controller | [`the_eleventh_probe_robots_left_in_odd_states`] |
 //! | (the review of those fixes) the end marker's `&&` turned the steps' `set -e` off | [`the_eleventh_probe_robots_left_in_odd_states`] |
 //! | `epuck-runtime`'s usage errors echoed arguments raw | [`the_tenth_probes_leftovers_fifos_frames_and_argos`] (its errors, escaped where printed) |
-//! | SIGTERM to `flash`/`swarm` left their ssh processes running | [`the_eleventh_probe_robots_that_answer_nothing_or_too_much`] |
+//! | SIGTERM to `flash`/`swarm` left their ssh processes running | [`the_eleventh_probe_robots_that_answer_nothing_forge_rows_or_hang`] |
 //!
 //! Left from the tenth probe, fixed in the next session:
 //!
@@ -1678,8 +1678,8 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
         gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", trace.to_str().unwrap()]);
     succeeded(&out);
     let file = write(&dir, "frames.txt", "mine\n");
-    refused(&gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]), "--frames");
     let out = gianduja(&["replay", trace.to_str().unwrap(), "--frames", &file]);
+    refused(&out, "--frames");
     assert!(stderr(&out).contains("not a directory"), "{}", stderr(&out));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine\n");
     // A `dot` that succeeds without a picture left an empty SVG.
@@ -1728,6 +1728,10 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
     );
     refused(&out, "tty\\u{1b}[2J");
     assert!(!stderr(&out).contains('\u{1b}'));
+    // Its usage errors, which echo the arguments, likewise.
+    let out = run(&runtime_bin(), &["run", &controller, "--backend", "\u{1b}[31mX"]);
+    refused(&out, "unknown backend `\\u{1b}[31mX`");
+    assert!(!stderr(&out).contains('\u{1b}'));
     let steps = dir.join("steps.fifo");
     mkfifo(&steps);
     let out = run(&runtime_bin(), &["run", &controller, "--backend", "null", "--steps", steps.to_str().unwrap()]);
@@ -1760,7 +1764,7 @@ fn fake_ssh(dir: &Path, name: &str, body: &str) -> String {
 }
 
 #[test]
-fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
+fn the_eleventh_probe_robots_that_answer_nothing_forge_rows_or_hang() {
     let dir = temp_dir("hostile-eleventh-fleet");
     let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 1");
     let runtime = runtime_bin().display().to_string();
@@ -1799,7 +1803,9 @@ fn the_eleventh_probe_robots_that_answer_nothing_or_too_much() {
     }
     std::thread::sleep(Duration::from_millis(200));
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
-    refused(&wait_limited(child, LIMIT, "swarm status"), "stopped by SIGTERM");
+    let out = wait_limited(child, LIMIT, "swarm status");
+    refused(&out, "stopped by SIGTERM");
+    assert_eq!(out.status.code(), Some(143), "128 + SIGTERM's 15");
     let ssh_pid = std::fs::read_to_string(&pid_file).unwrap().trim().to_string();
     let gone = || {
         !Path::new(&format!("/proc/{ssh_pid}")).exists()

@@ -67,7 +67,7 @@ fn id_of(m: &std::fs::Metadata) -> (u64, u64) {
 
 /// `path` made absolute with its links followed, or, if it does not exist yet, where it would be
 /// made (a dangling link's last target, in its directory's absolute path).
-pub fn resolve(path: &Path) -> Option<std::path::PathBuf> {
+fn resolve(path: &Path) -> Option<std::path::PathBuf> {
     if let Ok(p) = path.canonicalize() {
         return Some(p);
     }

@@ -212,7 +212,8 @@ fn a_signal_while_waking_a_silent_base_ends_the_wait() {
     let out = child.wait_with_output().unwrap();
     let e = text(&out.stderr);
     assert!(stopped_at.elapsed() < Duration::from_secs(4), "{:?} after SIGTERM: {e}", stopped_at.elapsed());
-    assert!(e.contains("stopped by a signal while waking the base up"), "{e}");
+    assert!(out.status.success(), "a stop, as one before the start time: {e}");
+    assert!(text(&out.stdout).contains("robot 1: stopped by a signal while waking the base up"), "{out:?}");
     assert!(status(&status_file).contains("state = \"stopped\""), "stopped, not failed");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -156,7 +156,7 @@ async fn remote(
     };
     // What a robot prints reaches the user's terminal: no escape sequences from it.
     if output.status.success() {
-        return step_output(&output.stdout).map(printable);
+        return step_output(&output.stdout).map(|said| printable(&said));
     }
     let stderr = printable(&String::from_utf8_lossy(&output.stderr));
     let message = stderr
@@ -178,16 +178,16 @@ async fn remote(
 const STEP_DONE: &str = "gianduja-step-done";
 
 /// What a step that exited 0 printed before its marker line, or why it did not run.
-fn step_output(stdout: &[u8]) -> Result<&str, Failed> {
+fn step_output(stdout: &[u8]) -> Result<String, Failed> {
     if stdout.len() >= KEPT_BYTES {
         return Err(Failed(format!(
             "the robot printed more than {KEPT_BYTES} bytes for one step: not a step's answer"
         )));
     }
-    let stdout =
-        std::str::from_utf8(stdout).map_err(|_| Failed("the robot answered with bytes that are not text".into()))?;
+    // Lossy: a login script printing Latin-1 must not fail every step.
+    let stdout = String::from_utf8_lossy(stdout);
     match stdout.strip_suffix(&format!("\n{STEP_DONE}\n")) {
-        Some(said) => Ok(said),
+        Some(said) => Ok(said.to_string()),
         None => Err(Failed(
             "the robot's ssh answered without running the step (exit 0, no end marker): a forced command or a \
              restricted shell for this user?"
@@ -636,6 +636,23 @@ mod tests {
     }
 
     #[test]
+    fn a_step_is_done_only_when_its_marker_is_its_last_line() {
+        assert_eq!(step_output(b"checksum 1a2b3c4d\n\ngianduja-step-done\n"), Ok("checksum 1a2b3c4d\n".into()));
+        assert_eq!(step_output(b"no newline\ngianduja-step-done\n"), Ok("no newline".into()));
+        assert_eq!(
+            step_output(b"caf\xe9\ngianduja-step-done\n"),
+            Ok("caf\u{fffd}".into()),
+            "Latin-1 from a login script"
+        );
+        // Nothing ran, the marker echoed inside other text, or a step printing without end.
+        for refused in [&b""[..], b"gianduja-step-done; ls\n", b"\ngianduja-step-done\nmore\n"] {
+            assert!(step_output(refused).unwrap_err().0.contains("without running the step"), "{refused:?}");
+        }
+        let long = vec![b'x'; KEPT_BYTES];
+        assert!(step_output(&long).unwrap_err().0.contains("more than 65536 bytes"));
+    }
+
+    #[test]
     fn cksum_is_posix_cksum() {
         // Values from coreutils' `cksum`.
         assert_eq!(cksum(b""), "4294967295 0");
@@ -660,7 +677,7 @@ mod tests {
         let forged = "\"ok\"\nepuck99  stopped: FORGED ROW\n";
         assert_eq!(stopped(forged), "stopped: ok");
         assert_eq!(stopped("\"a\\u001b[2Jb\"\n"), "stopped: a\\u{1b}[2Jb", "a TOML escape decoded, then shown");
-        assert_eq!(stopped("not toml\tat all\n"), "stopped: not toml\\u{9}at all");
+        assert_eq!(stopped("not toml\tat all\n"), "stopped: not toml\\tat all");
     }
 
     #[test]

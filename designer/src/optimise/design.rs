@@ -475,7 +475,8 @@ impl Runner<'_> {
             );
         }
         // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
-        // ends: Ctrl-C waits for one part, not for the generation, and a crash loses one part.
+        // ends: Ctrl-C waits for one part, not for the generation, and a crash loses at most
+        // the runs since the last save (every SAVE_EVERY), not a whole generation.
         for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
             if n > 0 && self.interrupt.load(Ordering::SeqCst) {
                 self.journal.save()?;

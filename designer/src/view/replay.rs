@@ -84,8 +84,9 @@ fn tick_of(v: &Value) -> Result<u32> {
 
 /// Reads a trace written by `gianduja evaluate --trace` (`origin` names it in errors). Every
 /// step must follow the one before (tick + 1) with the same robots and the same beacon presence,
-/// so that a step's index and its tick agree in the page and in the frames, and the steps have as
-/// many robots as the header's `robots` says, when it says.
+/// so that a step's index and its tick agree in the page and in the frames; the steps have as
+/// many robots as the header's `robots` says, when it says, and the swarm size, the length and
+/// the beacon of the trace's own mission.
 pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let Some((h, first)) = lines.next() else { bail!("{origin}: empty trace") };

@@ -34,14 +34,20 @@ pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
             run.go(&mut robot, &controller)
         }
         Backend::Epuck => {
-            let mut robot = crate::board::start(&a.board, run.id, Some(&controller)).inspect_err(|f| {
-                // A signal while the base was being woken up stopped the run; it did not fail.
-                if crate::signals::STOP.load(Ordering::SeqCst) {
-                    run.record_stop(&f.message);
-                } else {
-                    run.record_failure(&f.message);
+            let mut robot = match crate::board::start(&a.board, run.id, Some(&controller)) {
+                Ok(robot) => robot,
+                // A signal while the base was being woken up stopped the run, as one before the
+                // start time does; it did not fail.
+                Err(_) if STOP.load(Ordering::SeqCst) => {
+                    let message = format!("robot {}: stopped by a signal while waking the base up", run.id);
+                    run.record_stop(&message);
+                    return crate::out(&format!("{message}\n"));
                 }
-            })?;
+                Err(f) => {
+                    run.record_failure(&f.message);
+                    return Err(f);
+                }
+            };
             run.go(&mut robot, &controller)
             // Dropping the robot sends the base its reset frame.
         }
@@ -216,10 +222,7 @@ impl Run {
                 return Err(failed(format!("robot {}: {why}, while waiting to start; wheels stopped", self.id)));
             }
             let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
-            self.update(|s| {
-                s.state = State::Stopped;
-                s.message = message.clone();
-            });
+            self.record_stop(&message);
             crate::out(&format!("{message}\n"))?;
             return Ok(None);
         }
