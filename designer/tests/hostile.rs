@@ -1532,6 +1532,17 @@ fn the_ninth_probe_plans_reports_and_links() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// An ARGoS3 configuration in `dir` whose `automode_main` scores every run 1, with STOP's
+/// mission file: its path.
+fn fake_argos(dir: &Path) -> String {
+    let missions = dir.join("missions");
+    std::fs::create_dir_all(&missions).unwrap();
+    std::fs::write(missions.join("stop.argos"), "<argos-configuration/>\n").unwrap();
+    let runner = write(dir, "am.sh", "#!/bin/sh\necho 'Score 1'\n");
+    Command::new("chmod").args(["+x", &runner]).status().unwrap();
+    write(dir, "argos.toml", "automode_main = \"am.sh\"\nmissions = \"missions\"\n")
+}
+
 #[test]
 fn the_tenth_probe_links_fifos_and_names() {
     use std::os::unix::fs::symlink;
@@ -1593,12 +1604,7 @@ fn the_tenth_probe_links_fifos_and_names() {
     refused(&design(&["--log".as_ref(), odd.as_os_str()]), "a design's file names must be UTF-8");
     assert!(!designer::lock::lock_of(&output).exists() && !output.exists());
     // ARGoS3 ran its own STOP for an edited copy of it that kept the name.
-    let missions = dir.join("missions");
-    std::fs::create_dir_all(&missions).unwrap();
-    std::fs::write(missions.join("stop.argos"), "<argos-configuration/>\n").unwrap();
-    let runner = write(&dir, "am.sh", "#!/bin/sh\necho 'Score 1'\n");
-    Command::new("chmod").args(["+x", &runner]).status().unwrap();
-    let config = write(&dir, "argos.toml", "automode_main = \"am.sh\"\nmissions = \"missions\"\n");
+    let config = fake_argos(&dir);
     let edited = write(&dir, "s5.toml", &with_line(&builtin("missions", "stop"), "robots", "robots = 5"));
     let out =
         gianduja(&["evaluate", &controller, "--mission", &edited, "--engine", "argos", "--argos-config", &config]);
@@ -1694,12 +1700,7 @@ fn the_tenth_probes_leftovers_fifos_frames_and_argos() {
     assert!(!svg.exists());
     // ARGoS3: a copy of a built-in mission that differs only in a comment is that mission; a
     // TMPDIR that does not exist is not created; an empty GIANDUJA_ARGOS is no setting.
-    let missions = dir.join("missions");
-    std::fs::create_dir_all(&missions).unwrap();
-    std::fs::write(missions.join("stop.argos"), "<argos-configuration/>\n").unwrap();
-    let runner = write(&dir, "am.sh", "#!/bin/sh\necho 'Score 1'\n");
-    Command::new("chmod").args(["+x", &runner]).status().unwrap();
-    let config = write(&dir, "argos.toml", "automode_main = \"am.sh\"\nmissions = \"missions\"\n");
+    let config = fake_argos(&dir);
     let commented = write(&dir, "s.toml", &format!("# my copy\n{}", builtin("missions", "stop")));
     let argos = ["evaluate", &controller, "--engine", "argos", "--argos-config", &config, "--runs", "1", "--mission"];
     succeeded(&gianduja(&[&argos[..], &[commented.as_str()]].concat()));
