@@ -72,7 +72,7 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
 
 /// Opens the file `path` that is not a regular one (a device, a FIFO) for writing. A FIFO no
 /// process reads is refused at once: opening it would wait for a reader, deaf to Ctrl-C.
-fn open_special(path: &Path) -> Result<fs::File> {
+pub fn open_special(path: &Path) -> Result<fs::File> {
     use nix::fcntl::{FcntlArg, OFlag, fcntl};
     use std::os::unix::fs::OpenOptionsExt as _;
     let shown = || hal::host::printable(&path.display().to_string());

@@ -1588,10 +1588,13 @@ fn the_tenth_probe_links_fifos_and_names() {
         command.arg(&output).args(extra).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
         wait_limited(command.spawn().unwrap(), LIMIT, "design")
     };
-    refused(
-        &design(&["--log".as_ref(), fifo.as_os_str()]),
-        "is a named FIFO: the design would wait there for a reader",
-    );
+    refused(&design(&["--log".as_ref(), fifo.as_os_str()]), "is a FIFO that no process reads");
+    // One with a reader gets the log, as a pipe does.
+    let reader = drain(&fifo);
+    std::thread::sleep(Duration::from_millis(100));
+    succeeded(&design(&["--log".as_ref(), fifo.as_os_str()]));
+    assert!(String::from_utf8_lossy(&drained(&fifo, reader)).contains("\"iteration\":1"), "the log's lines");
+    std::fs::remove_file(&output).unwrap();
     let fifo_output = dir.join("out.fifo");
     mkfifo(&fifo_output);
     refused(&design(&["--checkpoint".as_ref(), fifo_output.as_os_str()]), "is not a regular file (a FIFO or a device)");

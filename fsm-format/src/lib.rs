@@ -118,6 +118,32 @@ pub struct Decoded {
     pub warnings: Vec<automode::Warning>,
 }
 
+/// The parts of an `.automode` file's `text`: its AutoMoDe string (the lines that are not `#`
+/// comments, joined by spaces) and the method its `# method: NAME` line names, if it has one.
+/// A byte-order mark at the start (some editors write one) is not part of it.
+pub fn automode_file(text: &str) -> Result<(String, Option<Method>), DecodeError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut named: Option<(usize, Method)> = None;
+    let mut string = String::new();
+    for (i, line) in text.lines().enumerate() {
+        match line.trim_start().strip_prefix('#') {
+            Some(comment) => {
+                if let Some(name) = comment.trim().strip_prefix("method:") {
+                    if let Some((first, _)) = named {
+                        return Err(DecodeError::TwoMethods { first: first + 1, second: i + 1 });
+                    }
+                    named = Some((i, name.trim().parse::<Method>()?));
+                }
+            }
+            None => {
+                string.push_str(line);
+                string.push(' ');
+            }
+        }
+    }
+    Ok((string, named.map(|(_, m)| m)))
+}
+
 /// Decodes the bytes of a file of form `form`. For `.automode` files the method comes from
 /// `method`, else from a `# method: NAME` comment line in the file. A `method` other than the
 /// one the file names (its `# method:` line, or the controller's own in the other forms) is an
@@ -133,28 +159,8 @@ pub fn decode(
         Form::Binary => binary::decode(bytes)?,
         Form::Text => text::parse(text()?)?,
         Form::AutoMoDe => {
-            // An editor on some systems begins a text file with a byte-order mark.
-            let text = text()?;
-            let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-            let mut named: Option<(usize, Method)> = None;
-            let mut string = String::new();
-            for (i, line) in text.lines().enumerate() {
-                match line.trim_start().strip_prefix('#') {
-                    Some(comment) => {
-                        if let Some(name) = comment.trim().strip_prefix("method:") {
-                            if let Some((first, _)) = named {
-                                return Err(DecodeError::TwoMethods { first: first + 1, second: i + 1 });
-                            }
-                            named = Some((i, name.trim().parse::<Method>()?));
-                        }
-                    }
-                    None => {
-                        string.push_str(line);
-                        string.push(' ');
-                    }
-                }
-            }
-            let method = match (method, named.map(|(_, m)| m)) {
+            let (string, named) = automode_file(text()?)?;
+            let method = match (method, named) {
                 (Some(given), Some(file)) if given != file => return Err(DecodeError::OtherMethod { given, file }),
                 (given, file) => given.or(file).ok_or(DecodeError::NoMethod)?,
             };

@@ -107,14 +107,8 @@ fn string_in(file: &std::path::Path) -> Result<(String, Option<Method>)> {
     // Editors on some systems begin a text file with a byte-order mark.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
-    let mut named = text.lines().filter_map(|l| l.trim().strip_prefix('#')?.trim().strip_prefix("method:"));
-    let method = match (named.next(), named.next()) {
-        (Some(_), Some(_)) => bail!("{}: two `# method:` lines; keep one", file.display()),
-        (Some(name), None) => {
-            Some(name.trim().parse::<Method>().with_context(|| format!("{}: its `# method:` line", file.display()))?)
-        }
-        (None, _) => None,
-    };
+    // The `# method:` line as a controller file's reader takes it.
+    let (_, method) = fsm_format::automode_file(text).with_context(|| format!("{}", file.display()))?;
     match lines[..] {
         [line] => Ok((line.to_string(), method)),
         [] => bail!("{}: no AutoMoDe string in it (only blank lines and # comments)", file.display()),

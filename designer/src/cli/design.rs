@@ -169,18 +169,11 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
             bail!("{what} {}: a design's file names must be UTF-8 (the checkpoint records them)", path.display());
         }
         // A controller or a checkpoint on a device or a FIFO could not be replaced, nor have
-        // its checkpoint and locks beside it. The log may go to a device (/dev/null) or to a
-        // pipe this process was given (/dev/stderr into `tee`, which is no file of the file
-        // system), but not to a named FIFO: opening it waits for a reader, deaf to signals.
+        // its checkpoint and locks beside it. The log may go to a device (/dev/null), a pipe or
+        // a FIFO that has a reader (`Log::open` refuses one without, rather than wait).
         let Ok(meta) = std::fs::metadata(path) else { continue };
         if what != "the log" && !meta.is_file() && !meta.is_dir() {
             bail!("{what} {} is not a regular file (a FIFO or a device): a design writes files", path.display());
-        }
-        if what == "the log" && hal::host::named_fifo(path) {
-            bail!(
-                "the log {} is a named FIFO: the design would wait there for a reader; give it a file",
-                path.display()
-            );
         }
     }
     crate::files::check_outputs(&inputs, &outputs)

@@ -581,11 +581,16 @@ struct Log(Option<(std::fs::File, PathBuf)>);
 
 impl Log {
     fn open(path: Option<&Path>) -> Result<Log> {
+        let open = |p: &Path| {
+            // A FIFO is written to if some process reads it, refused at once if none does.
+            if hal::host::named_fifo(p) {
+                crate::files::open_special(p)
+            } else {
+                std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))
+            }
+        };
         Ok(Log(match path {
-            Some(p) => Some((
-                std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))?,
-                p.to_path_buf(),
-            )),
+            Some(p) => Some((open(p)?, p.to_path_buf())),
             None => None,
         }))
     }
