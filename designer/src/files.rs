@@ -35,13 +35,13 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();
     for &(path, bytes) in files {
-        if standard_stream(path).is_some() {
-            straight.push((path, bytes));
+        if let Some(stream) = standard_stream(path) {
+            straight.push((path, bytes, Some(stream)));
             continue;
         }
         match stage(path, bytes) {
             Ok(Some(file)) => staged.push(file),
-            Ok(None) => straight.push((path, bytes)),
+            Ok(None) => straight.push((path, bytes, None)),
             Err(e) => {
                 staged.iter().for_each(Staged::discard);
                 return Err(e);
@@ -54,8 +54,8 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
             return Err(e).with_context(|| format!("cannot move {} to {}", file.tmp.display(), file.path.display()));
         }
     }
-    for (path, bytes) in straight {
-        let written = match standard_stream(path) {
+    for (path, bytes, stream) in straight {
+        let written = match stream {
             // Through this process's own descriptor, so that what it prints before and after
             // follows in order (a new opening of the file behind it would write from its start).
             Some(Stream::Out) => {
@@ -75,7 +75,7 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
 pub fn open_special(path: &Path) -> Result<fs::File> {
     use nix::fcntl::{FcntlArg, OFlag, fcntl};
     use std::os::unix::fs::OpenOptionsExt as _;
-    let shown = || hal::host::printable(&path.display().to_string());
+    let shown = || hal::host::shown(path);
     let file = match fs::OpenOptions::new().write(true).custom_flags(OFlag::O_NONBLOCK.bits()).open(path) {
         Ok(file) => file,
         // ENXIO is also a socket's or an absent device's answer: those are not told "no reader".
@@ -182,7 +182,7 @@ pub fn temp_root() -> Result<PathBuf> {
     if !root.is_dir() {
         bail!(
             "the directory for temporary files {} (TMPDIR) is not a directory: create it or set TMPDIR",
-            hal::host::printable(&root.display().to_string())
+            hal::host::shown(&root)
         );
     }
     Ok(root)

@@ -42,7 +42,7 @@ pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
                     "{} and {} are the same file, {}: writing one would destroy the other",
                     files[i].0,
                     files[j].0,
-                    printable(&files[j].1.display().to_string())
+                    shown(files[j].1)
                 ));
             }
         }
@@ -139,6 +139,11 @@ pub fn acts_on_terminal(c: char) -> bool {
 /// a peer's message cannot forge lines, colours or the order of what is read.
 pub fn printable(text: &str) -> String {
     escaped_but(text, |_| false)
+}
+
+/// The path `path` as it may be shown: [`printable`] of its display form.
+pub fn shown(path: &Path) -> String {
+    printable(&path.display().to_string())
 }
 
 /// [`printable`], but line breaks and tabs kept: a message of several lines (a parser's, with

@@ -584,7 +584,7 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
         bail!("--every must be at least 1");
     }
     trace.checked()?;
-    let shown = || hal::host::printable(&dir.display().to_string());
+    let shown = || hal::host::shown(dir);
     if dir.exists() && !dir.is_dir() {
         bail!("--frames {}: not a directory (PNG frames go into a directory, made if missing)", shown());
     }

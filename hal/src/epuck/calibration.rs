@@ -182,7 +182,7 @@ fn read<T: for<'de> Deserialize<'de>>(
     missing: &mut Vec<&'static str>,
 ) -> Result<Option<T>, CalibrationError> {
     let path = dir.join(name);
-    let file = crate::host::printable(&path.display().to_string());
+    let file = crate::host::shown(&path);
     // A FIFO would hold the robot in `open`, deaf to signals, and /dev/zero fill its memory.
     if std::fs::metadata(&path).is_ok_and(|m| !m.is_file()) {
         return Err(CalibrationError { file, message: "not a regular file".into() });

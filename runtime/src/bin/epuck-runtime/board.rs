@@ -34,7 +34,7 @@ mod linux {
             if !missing.is_empty() {
                 tracing::warn!(
                     "{} has no {}: those sensors use uncalibrated defaults (docs/robot.md)",
-                    hal::host::printable(&dir.display().to_string()),
+                    hal::host::shown(&dir),
                     missing.join(", ")
                 );
             }
@@ -42,14 +42,11 @@ mod linux {
         } else if dir.exists() {
             // A file where the directory should be is a mistake, not a robot left uncalibrated
             // (which `gianduja swarm start`, naming every robot's directory, must allow).
-            return Err(failed(format!(
-                "calibration directory {}: not a directory",
-                hal::host::printable(&dir.display().to_string())
-            )));
+            return Err(failed(format!("calibration directory {}: not a directory", hal::host::shown(&dir))));
         } else {
             tracing::warn!(
                 "no calibration directory {}: every sensor uses uncalibrated defaults (docs/robot.md)",
-                hal::host::printable(&dir.display().to_string())
+                hal::host::shown(&dir)
             );
             Calibration::default()
         };

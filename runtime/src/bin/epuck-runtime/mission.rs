@@ -131,13 +131,14 @@ impl Run {
         if let Some(path) = a.steps_log.as_deref().filter(|p| hal::host::named_fifo(p)) {
             return Err(usage(format!(
                 "--steps {} is a named FIFO: the robot would wait there for a reader; give a file",
-                hal::host::printable(&path.display().to_string())
+                hal::host::shown(path)
             )));
         }
         let steps_log = match &a.steps_log {
-            Some(path) => Some(RefCell::new(StepLog::create(path).map_err(|e| {
-                failed(format!("cannot create the step log {}: {e}", hal::host::printable(&path.display().to_string())))
-            })?)),
+            Some(path) => Some(RefCell::new(
+                StepLog::create(path)
+                    .map_err(|e| failed(format!("cannot create the step log {}: {e}", hal::host::shown(path))))?,
+            )),
             None => None,
         };
         let status = Status {
@@ -180,10 +181,8 @@ impl Run {
             && let Err(e) = status.write(path)
             && self.status_broken.borrow().is_none()
         {
-            *self.status_broken.borrow_mut() = Some(format!(
-                "cannot write the status file {}: {e}",
-                hal::host::printable(&path.display().to_string())
-            ));
+            *self.status_broken.borrow_mut() =
+                Some(format!("cannot write the status file {}: {e}", hal::host::shown(path)));
             STOP.store(true, Ordering::SeqCst);
         }
     }
