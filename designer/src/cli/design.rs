@@ -20,8 +20,9 @@ pub(super) static INTERRUPT: AtomicBool = AtomicBool::new(false);
 #[derive(Debug, Args)]
 #[command(after_help = minimum_budgets_text())]
 pub(super) struct Design {
-    /// The mission: aggregation, stop, decision, beacon-aggregation, beacon-stop, beacon-decision
-    /// (each also NAME@reference), or a mission file.
+    /// The mission: aggregation, stop, decision, beacon-aggregation, beacon-stop, beacon-decision;
+    /// NAME@reference for the published scores' objective (stop and the beacon missions);
+    /// NAME@argos for the objective of the ARGoS3 stack; or a mission file.
     #[arg(long, required_unless_present = "resume")]
     mission: Option<String>,
     /// The design method: chocolate, gianduja, gianduja-e, gianduja2, gianduja2-e, gianduja3,

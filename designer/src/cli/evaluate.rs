@@ -18,8 +18,9 @@ use crate::view::trace::Recorder;
 pub(super) struct Evaluate {
     /// The controller file (.gfsm, .toml or .automode).
     controller: PathBuf,
-    /// A built-in mission (aggregation, stop, decision, beacon-aggregation, beacon-stop,
-    /// beacon-decision, each also with @reference) or a mission file.
+    /// The mission: aggregation, stop, decision, beacon-aggregation, beacon-stop, beacon-decision;
+    /// NAME@reference for the published scores' objective (stop and the beacon missions);
+    /// NAME@argos for the objective of the ARGoS3 stack; or a mission file.
     #[arg(long)]
     mission: String,
     /// The simulation model: design, pseudo-reality, or a model file.

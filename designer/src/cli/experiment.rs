@@ -33,7 +33,7 @@ pub(super) struct Experiment {
     /// (`design,file,case,beacon_start_step`) as the model "real", and stop.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["only", "slurm", "mpi"])]
     import_real: Option<PathBuf>,
-    /// Score the paper's own designs (data/paper-designs.txt) for the plan's methods and
+    /// Score the paper's own designs (designer/data/paper-designs.txt) for the plan's methods and
     /// missions on the runs that score the plan's designs, as a reference group for `report`,
     /// and stop. Groups scored before are kept.
     #[arg(long, conflicts_with_all = ["only", "robot_schedule", "import_real", "slurm", "mpi"])]

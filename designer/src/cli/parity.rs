@@ -98,7 +98,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
             doc.push_str(&format!(
                 "Each controller ran {} times in each engine: in gianduja on `MISSION@argos` (the objective as the \
                  stack's loop functions compute it) under the design model; in ARGoS3 3.0.0-beta48 + argos3-epuck + \
-                 AutoMoDe-Gianduja (giandujaNeo) with the mission files of argos-anchor.md, {} processes at a time. \
+                 AutoMoDe-Gianduja (giandujaNeo) with the mission files of docs/argos.md, {} processes at a time. \
                  The engines draw from different random streams, so runs are compared as distributions: medians, means, \
                  their ratio (ours over ARGoS3's), the two-sided rank-sum p-value, and CPU milliseconds per run.\n\n",
                 a.runs, threads
@@ -143,7 +143,7 @@ the ARGoS3 comparison).
 
 ## Setting up ARGoS3, regenerating
 
-Build the reference stack outside this repository as `argos-anchor.md` says (ARGoS3
+Build the reference stack outside this repository as [argos.md](argos.md) says (ARGoS3
 3.0.0-beta48, argos3-epuck v48, demiurge-epuck-dao, experiments-loop-functions 02333bd,
 AutoMoDe-Gianduja `giandujaNeo` e1593bd; a second AutoMoDe build with the E rule
 `if (n > m_unThreshold)` for the E methods), then describe it in a TOML file:

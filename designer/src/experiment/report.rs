@@ -295,7 +295,7 @@ fn mission_section(
     let power = if paper.len() < 2 {
         Vec::new()
     } else {
-        models.iter().map(|model| (model.clone(), power_table(&paper, model, designs))).collect()
+        models.iter().filter_map(|model| Some((model.clone(), power_table(&paper, model, designs)?))).collect()
     };
     // The reality gap: from the first model (the design model) to each other one.
     let transfer = match models.split_first() {
@@ -314,12 +314,17 @@ const POWER_DRAWS: usize = 2000;
 /// studies with n designs per method, drawn from the paper's designs, in which the first is
 /// significantly better (two-sided rank-sum p < 0.05). Columns: the plan's number of designs and
 /// 5, 8 and 10, each below the smaller group's size (a subsample of a whole group is no draw).
-fn power_table(paper: &[&PaperScores], model: &str, designs: usize) -> Table {
+/// None where no group has more than one design under `model` (the paper's designs never ran
+/// on the robots of model `real`): no study size can be drawn.
+fn power_table(paper: &[&PaperScores], model: &str, designs: usize) -> Option<Table> {
     let groups: Vec<(&str, Vec<f64>)> = paper.iter().map(|p| (p.method.paper_name(), p.means(model))).collect();
     let smallest = groups.iter().map(|(_, v)| v.len()).min().unwrap_or(0);
     let mut sizes: Vec<usize> = [designs, 5, 8, 10].into_iter().filter(|&n| n > 0 && n < smallest).collect();
     sizes.sort_unstable();
     sizes.dedup();
+    if sizes.is_empty() {
+        return None;
+    }
     let median = |v: &[f64]| Summary::of(v).map_or(f64::NEG_INFINITY, |s| s.median);
     let mut rows = Vec::new();
     for (i, a) in groups.iter().enumerate() {
@@ -333,12 +338,12 @@ fn power_table(paper: &[&PaperScores], model: &str, designs: usize) -> Table {
             rows.push(std::iter::once(format!("{} over {}", better.0, worse.0)).chain(cells).collect());
         }
     }
-    Table {
+    Some(Table {
         header: std::iter::once("the paper's designs".to_string())
             .chain(sizes.iter().map(|n| format!("{n} designs per method")))
             .collect(),
         rows,
-    }
+    })
 }
 
 /// The seed of the power tables' subsamples: fixed, so that a report depends on its data only.
@@ -619,7 +624,7 @@ pub fn markdown(report: &Report) -> String {
         });
         captioned(&mut md, &section.versus_paper, |model| {
             format!(
-                "Against the paper's own designs (data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):"
+                "Against the paper's own designs (designer/data/paper-designs.txt), {model}, on the same runs (two-sided rank-sum):"
             )
         });
         captioned(&mut md, &section.transfer, |model| {
@@ -1027,8 +1032,13 @@ mod tests {
         assert_eq!(table.rows[0][0], "Gianduja over Chocolate");
         let shares: Vec<f64> = table.rows[0][1..].iter().map(|c| c.trim_end_matches(" %").parse().unwrap()).collect();
         assert!(shares.windows(2).all(|w| w[0] <= w[1]) && shares[0] > 0.0 && shares[3] <= 100.0, "{shares:?}");
-        // A group alone has no pair; the table is in the Markdown.
-        assert!(mission_section(&[], &[gianduja], &[], &models, "stop", 7).power.is_empty());
+        // A group alone has no pair; a model the paper's designs never ran in (the robots'
+        // `real`) has no table at all, not one without columns.
+        assert!(mission_section(&[], &[gianduja.clone()], &[], &models, "stop", 7).power.is_empty());
+        let with_real = ["design".to_string(), "real".to_string()];
+        let both = mission_section(&[], &[chocolate, gianduja], &[], &with_real, "stop", 7);
+        assert_eq!(both.power.iter().map(|(m, _)| m.as_str()).collect::<Vec<_>>(), ["design"]);
+        // The table is in the Markdown.
         let report = Report {
             title: "t".into(),
             plan: String::new(),
