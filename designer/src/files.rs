@@ -53,6 +53,7 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
             staged[i..].iter().for_each(Staged::discard);
             return Err(e).with_context(|| format!("cannot move {} to {}", file.tmp.display(), file.path.display()));
         }
+        live_temporaries().retain(|t| *t != file.tmp);
     }
     for (path, bytes, stream) in straight {
         let written = match stream {
@@ -125,7 +126,29 @@ struct Staged {
 impl Staged {
     fn discard(&self) {
         let _ = fs::remove_file(&self.tmp);
+        live_temporaries().retain(|t| *t != self.tmp);
     }
+}
+
+/// The temporary files of this process's atomic writes that are neither renamed into place nor
+/// removed yet: what [`end_by_signal`] removes.
+fn live_temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    static LIVE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Ends this process as `signal` would have ended it without a handler, after removing the
+/// temporary files of the atomic writes under way: they would otherwise stay beside their
+/// files for good (a `report` interrupted midway left a dozen). A write that starts meanwhile
+/// waits for the end.
+pub fn end_by_signal(signal: i32) -> ! {
+    let live = live_temporaries();
+    for tmp in live.iter() {
+        let _ = fs::remove_file(tmp);
+    }
+    let _ = signal_hook::low_level::emulate_default_handler(signal);
+    // Only a signal whose default is not to end the process gets here.
+    std::process::exit(128 + signal)
 }
 
 /// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
@@ -142,6 +165,8 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     let path = hal::host::through_links(named).with_context(|| format!("cannot write {}", named.display()))?;
     let path = path.as_path();
     let tmp = temporary_beside(path)?;
+    // Known before it exists, so that a signal cannot end the process between the two.
+    live_temporaries().push(tmp.clone());
     let written = (|| {
         let mut f = fs::File::create(&tmp).with_context(|| {
             // The file to write (a link's target), not its temporary neighbour.

@@ -59,9 +59,22 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));
     assert_eq!(a, std::fs::read(dir.join("cut.gfsm")).unwrap());
-    // A finished design leaves no checkpoint behind, so the same command runs again.
+    // A finished design leaves no checkpoint behind. The same command again would empty its log
+    // at once and replace its controller (found by the twelfth probe): refused, naming both,
+    // unless --force says to replace them.
     assert!(!checkpoint.exists() && !dir.join("one.gfsm.checkpoint").exists());
+    let log = std::fs::read(dir.join("one.gfsm.log")).unwrap();
     let rerun = design(&dir, "one.gfsm", &["--threads", "2"]);
+    let said = String::from_utf8_lossy(&rerun.stderr);
+    assert_eq!(rerun.status.code(), Some(1), "{said}");
+    assert!(
+        said.contains("one.gfsm is already there (and ") && said.contains("one.gfsm.log the log of its design)"),
+        "{said}"
+    );
+    assert!(said.contains("give another -o, or --force"), "{said}");
+    assert_eq!(std::fs::read(dir.join("one.gfsm.log")).unwrap(), log, "the log untouched");
+    assert_eq!(a, std::fs::read(dir.join("one.gfsm")).unwrap());
+    let rerun = design(&dir, "one.gfsm", &["--threads", "2", "--force"]);
     assert!(rerun.status.success(), "{}", String::from_utf8_lossy(&rerun.stderr));
     assert_eq!(a, std::fs::read(dir.join("one.gfsm")).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -274,6 +287,7 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         "2",
         "-o",
         out.to_str().unwrap(),
+        "--force",
         "--stop-after",
         "300",
     ]);

@@ -208,6 +208,18 @@
 //! | `sim-serve`'s surviving robots printed a score with success when others had failed | `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | Ctrl-C on an EvoCom design waited for the whole generation; a crash lost it | `optimise/design.rs::an_interrupt_ends_a_large_batch_after_a_part_and_keeps_that_part` |
 //! | `replay` took a trace whose steps or header disagreed with its own mission (swarm size, length, beacon) | `view/replay.rs::a_trace_must_agree_with_its_own_mission` |
+//!
+//! The twelfth probe (2026-12-24, fifth session: fuzzed controller files, strings and missions,
+//! kills at random moments, full disks, lying simulators):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a new design onto a finished one's controller emptied its log at once (and replaced the controller at its end) | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller` |
+//! | Ctrl-C or SIGTERM during `report` (and any command without a checkpoint) left its temporary files for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
+//! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | `epuck-runtime` left its status file's temporary when the rename failed | `runtime/src/bin/epuck-runtime/status.rs::status_files_are_toml_with_quoted_strings` |
+//! | the robot's lockstep client believed a run shorter or longer than its `Welcome`, of 0 steps, or of NaN readings | `hal/src/lockstep.rs::a_server_that_contradicts_its_welcome_is_not_believed` |
+//! | `paper/MISSION-METHOD.json` took fields no version writes | `experiment/paper.rs::paper_scores_are_kept_and_checked_against_the_plan` |
 
 mod common;
 
@@ -504,6 +516,52 @@ fn fabricated_experiment(dir: &Path, name: &str, models: &[&str]) -> PathBuf {
         }
     }
     root
+}
+
+/// The files under `dir` (at any depth) whose names are those of an atomic write's temporary.
+fn temporaries_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            found.extend(temporaries_under(&path));
+        } else if path.file_name().unwrap().to_string_lossy().contains(".tmp-") {
+            found.push(path);
+        }
+    }
+    found
+}
+
+#[test]
+fn the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file() {
+    use std::os::unix::process::ExitStatusExt as _;
+    let dir = temp_dir("hostile-12-report");
+    let root = fabricated_experiment(&dir, "signals", &["design"]);
+    succeeded(&gianduja(&["report", root.to_str().unwrap()]));
+    // Signals at moments from the start to past the end: wherever one lands, no temporary
+    // stays, and the report ends as the signal ends a process.
+    let mut ended_by_signal = 0;
+    for k in 0..24u64 {
+        let child = Command::new(gianduja_bin())
+            .args(["report", root.to_str().unwrap()])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(2 * k));
+        let signal = if k % 2 == 0 { "-TERM" } else { "-INT" };
+        let _ = Command::new("kill").args([signal, &child.id().to_string()]).status();
+        let out = wait_limited(child, LIMIT, "an interrupted report");
+        if let Some(number) = out.status.signal() {
+            assert!([2, 15].contains(&number), "{:?}", out.status);
+            ended_by_signal += 1;
+        }
+        let left = temporaries_under(&root);
+        assert!(left.is_empty(), "after {signal} at {} ms: {left:?}\n{}", 2 * k, stderr(&out));
+    }
+    assert!(ended_by_signal > 0, "no report was interrupted: the test saw nothing");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -196,6 +196,9 @@ pub struct LockstepRobot {
     id: u8,
     controller_seed: u64,
     steps: u32,
+    /// The steps sensed so far: the server announced `steps`, and a run that ends before them,
+    /// or goes on after, is not the run it announced.
+    sensed: u32,
     readings: Readings,
 }
 
@@ -214,12 +217,16 @@ impl LockstepRobot {
             e => e,
         })?;
         match first {
+            ServerMessage::Welcome { steps: 0, .. } => {
+                Err(LinkError::Unexpected("a Welcome to a run of 0 steps, which no mission lasts".into()))
+            }
             ServerMessage::Welcome { robot_id, controller_seed, steps } => Ok(LockstepRobot {
                 stream,
                 timeout,
                 id: robot_id,
                 controller_seed,
                 steps,
+                sensed: 0,
                 readings: Readings::default(),
             }),
             // The reason is the server's text: its line breaks and other control characters
@@ -248,11 +255,25 @@ impl Robot for LockstepRobot {
     }
 
     fn sense(&mut self) -> Result<&Readings, LinkError> {
+        let (sensed, steps) = (self.sensed, self.steps);
         match read_frame_by(&mut self.stream, Instant::now() + self.timeout)? {
+            ServerMessage::Sense(_) if sensed == steps => {
+                Err(LinkError::Unexpected(format!("a step beyond the {steps} the run was announced to last")))
+            }
             ServerMessage::Sense(r) => {
+                if let Some(what) = not_finite(&r) {
+                    return Err(LinkError::BadFrame(format!(
+                        "{what} at step {}, which no simulator gives",
+                        sensed + 1
+                    )));
+                }
+                self.sensed += 1;
                 self.readings = r;
                 Ok(&self.readings)
             }
+            ServerMessage::End { .. } if sensed != steps => Err(LinkError::Unexpected(format!(
+                "the end of the run after {sensed} of the {steps} steps it was announced to last"
+            ))),
             ServerMessage::End { score, failed: 0 } if score.is_finite() => Err(LinkError::Finished(score)),
             ServerMessage::End { score, failed } if score.is_finite() => Err(LinkError::Spoiled { score, failed }),
             ServerMessage::End { score, .. } => {
@@ -267,10 +288,83 @@ impl Robot for LockstepRobot {
     }
 }
 
+/// The first number of `r` that is not finite, named, if one is not.
+fn not_finite(r: &Readings) -> Option<String> {
+    let sensors = [("proximity", &r.proximity[..]), ("light", &r.light[..]), ("ground", &r.ground[..])];
+    for (sensor, values) in sensors {
+        if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+            return Some(format!("a {sensor} reading of {x}"));
+        }
+    }
+    let packet = r.packets.iter().find(|p| !(p.range_cm.is_finite() && p.bearing_rad.is_finite()))?;
+    Some(format!("a packet at range {} cm, bearing {} rad", packet.range_cm, packet.bearing_rad))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::RabPacket;
+
+    /// A client of a server that sends `frames` after its Hello: the error that ended its robot
+    /// (the end of the run, if all went well), or the one that kept it from joining.
+    fn client_of(frames: Vec<ServerMessage>) -> Result<LinkError, LinkError> {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let address = listener.local_addr().unwrap().to_string();
+        let server = std::thread::spawn(move || {
+            let (mut stream, _) = listener.accept().unwrap();
+            let _: ClientMessage = read_frame(&mut stream).unwrap();
+            // The robot may give up at any frame: the rest then goes nowhere.
+            for frame in &frames {
+                let sent = write_frame(&mut stream, frame);
+                if sent.is_err()
+                    || matches!(frame, ServerMessage::Sense(_)) && read_frame::<ClientMessage>(&mut stream).is_err()
+                {
+                    break;
+                }
+            }
+        });
+        let mut robot = match LockstepRobot::connect(&address, Duration::from_secs(5)) {
+            Ok(robot) => robot,
+            Err(e) => {
+                server.join().unwrap();
+                return Err(e);
+            }
+        };
+        let end = loop {
+            match robot.sense() {
+                Ok(_) => robot.act(&Command::STOP).unwrap(),
+                Err(e) => break e,
+            }
+        };
+        drop(robot);
+        server.join().unwrap();
+        Ok(end)
+    }
+
+    #[test]
+    fn a_server_that_contradicts_its_welcome_is_not_believed() {
+        // Found by the twelfth probe: a run that ended early, went on past its length, or was
+        // announced with no steps, or readings no simulator gives, all ended in a score.
+        let welcome = |steps| ServerMessage::Welcome { robot_id: 3, controller_seed: 9, steps };
+        let sense = |x: f32| ServerMessage::Sense(Readings { proximity: [x; 8], ..Readings::default() });
+        let end = ServerMessage::End { score: 7.0, failed: 0 };
+        let said = |frames| client_of(frames).unwrap().to_string();
+        assert_eq!(said(vec![welcome(2), sense(0.1), sense(0.2), end.clone()]), "the simulated run is over (score 7)");
+        let e = said(vec![welcome(100), sense(0.1), end.clone()]);
+        assert!(e.contains("the end of the run after 1 of the 100 steps"), "{e}");
+        let e = said(vec![welcome(1), sense(0.1), sense(0.1), end.clone()]);
+        assert!(e.contains("a step beyond the 1 the run was announced to last"), "{e}");
+        let e = said(vec![welcome(3), sense(0.1), sense(f32::NAN), end.clone()]);
+        assert!(e.contains("a proximity reading of NaN at step 2, which no simulator gives"), "{e}");
+        let far = Readings {
+            packets: vec![RabPacket { payload: [1, 85, 0, 0], range_cm: f32::INFINITY, bearing_rad: 0.0 }],
+            ..Readings::default()
+        };
+        let e = said(vec![welcome(3), ServerMessage::Sense(far), end.clone()]);
+        assert!(e.contains("a packet at range inf cm"), "{e}");
+        let e = client_of(vec![welcome(0)]).unwrap_err().to_string();
+        assert!(e.contains("a run of 0 steps"), "{e}");
+    }
 
     #[test]
     fn frames_round_trip_and_oversized_ones_are_refused() {

@@ -884,14 +884,18 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         cases.push(Case { name: "default".to_string(), floor: Vec::new(), beacon_message: None });
     }
     let name = format!("{}{}", f.name, variant.suffix());
-    let objective_file = match (variant, f.argos_objective, f.reference_objective) {
-        (Variant::Paper, _, _) => f.objective,
-        (Variant::Reference, _, Some(r)) => r,
-        (Variant::Reference, _, None) => return Err(format!("mission {} has no [reference_objective]", f.name)),
-        (Variant::Argos, Some(a), _) | (Variant::Argos, None, Some(a)) => a,
-        (Variant::Argos, None, None) => f.objective,
+    // Every objective section is checked, not only the one `variant` selects: a mistake in
+    // `[reference_objective]` is found when the file is read, not at the first `@reference` run.
+    let check = |o: ObjectiveFile| objective(o, &names, &cases, &f.messages, beacon.is_some());
+    let within = |section: &'static str| move |e: String| format!("[{section}]: {e}");
+    let paper = check(f.objective)?;
+    let reference = f.reference_objective.map(check).transpose().map_err(within("reference_objective"))?;
+    let argos = f.argos_objective.map(check).transpose().map_err(within("argos_objective"))?;
+    let objective = match variant {
+        Variant::Paper => paper,
+        Variant::Reference => reference.ok_or_else(|| format!("mission {} has no [reference_objective]", f.name))?,
+        Variant::Argos => argos.or(reference).unwrap_or(paper),
     };
-    let objective = objective(objective_file, &names, &cases, &f.messages, beacon.is_some())?;
     Ok(Mission {
         name,
         description: f.description,

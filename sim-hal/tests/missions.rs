@@ -295,6 +295,17 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     // Escape sequences would act on the terminal that prints the name.
     let e = bad(&stop.replacen("name = \"stop\"", "name = \"\\u001b[31mRED\\u0007\"", 1));
     assert!(e.contains("the mission's name \"\\u{1b}[31mRED\\u{7}\" holds the control character '\\u{1b}'"), "{e}");
+    // Found by the twelfth probe: the sections a name's suffix does not select were checked only
+    // when selected, so a file went through designs and failed at its first `@reference` run.
+    let e = bad(&stop.replace("threshold_m = 0.0005\naccounting", "threshold_m = nan\naccounting"));
+    assert!(e.contains("[reference_objective]: ") && e.contains("threshold_m = NaN"), "{e}");
+    let e = bad(&stop.replace(
+        "[reference_objective]\nkind = \"stop\"\nconstant = 48000",
+        "[reference_objective]\nkind = \"stop\"\nconstant = 1e13",
+    ));
+    assert!(e.contains("[reference_objective]: objective constant is 1e13"), "{e}");
+    let e = bad(&stop.replace("[argos_objective]\nkind = \"stop\"", "[argos_objective]\nkind = \"foraging\""));
+    assert!(e.contains("[argos_objective]: objective kind `foraging` is not known"), "{e}");
     // A huge number given by mistake is shown in scientific notation, not as 300 digits.
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");

@@ -44,9 +44,13 @@ pub(super) struct Design {
     /// The search: the method's own (iterated F-race or evolution) or uniform random search.
     #[arg(long, value_enum, default_value_t = OptimizerArg::Method)]
     optimizer: OptimizerArg,
-    /// Where to write the controller (.gfsm, .toml or .automode).
+    /// Where to write the controller (.gfsm, .toml or .automode). A file that is already there
+    /// (an earlier design's controller) is refused unless --force is given.
     #[arg(short, long, required_unless_present = "resume")]
     output: Option<PathBuf>,
+    /// Replace the controller at -o, and its log, with this design's.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
     /// The log: one JSON line per iteration or generation (elites and scores), as irace keeps
     /// one (default: the output file with `.log` appended).
     #[arg(long)]
@@ -180,6 +184,19 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     crate::files::check_outputs(&inputs, &outputs)
 }
 
+/// Refuses a new design onto the controller of an earlier one: the design would empty that
+/// one's log at its start and replace the controller at its end (found by the twelfth probe:
+/// a second design, interrupted, left the first's controller beside its own log).
+fn refuse_finished(request: &Request) -> Result<()> {
+    let shown = |p: &Path| hal::host::shown(p);
+    let log = request.log.as_deref().filter(|l| std::fs::metadata(l).is_ok_and(|m| m.is_file() && m.len() > 0));
+    let with_log = log.map_or_else(String::new, |l| format!(" (and {} the log of its design)", shown(l)));
+    bail!(
+        "{} is already there{with_log}: give another -o, or --force to replace it with this design",
+        shown(&request.output)
+    )
+}
+
 /// What is about to happen, and what a good score is on this mission.
 fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
     if let Some(m) = ranks {
@@ -235,6 +252,9 @@ pub(super) fn run(a: Design) -> Result<()> {
                 crate::text::shell_word(&checkpoint.to_string_lossy())
             );
         }
+        if !resume && !a.force && std::fs::metadata(&request.output).is_ok_and(|m| m.is_file()) {
+            refuse_finished(&request)?;
+        }
         Ok(lock)
     });
     let lock = match ready {
@@ -262,6 +282,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         Some(m) => m.design(&request, options, &mut progress, local.clone()),
         None => design::design_on(&request, options, &mut progress, &local),
     };
+    progress.finish();
     let outcome = match result {
         Ok(o) => o,
         Err(e) => {

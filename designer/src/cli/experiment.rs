@@ -60,6 +60,8 @@ struct Display {
 
 impl Status for Display {
     fn starting(&mut self, p: &Planned, done: usize, total: usize, eta: Option<f64>) {
+        // The design before ends on its last state.
+        self.line.finish();
         self.line.restart();
         super::progress::say(&format!(
             "\ndesign {} ({} on {}, #{}): {done} done, 1 running, {} left{}",

@@ -86,6 +86,12 @@ pub fn main() -> ExitCode {
     };
     logging::init(cli.verbose, cli.quiet, cli.log_format);
     let log_format = cli.log_format;
+    // A design or an experiment stops at a signal with a checkpoint, and flash and swarm end
+    // their ssh sessions: their own handlers. Every other command ends as the signal would end
+    // it, its temporary files removed first.
+    if !matches!(cli.command, Command::Design(_) | Command::Experiment(_) | Command::Flash(_) | Command::Swarm(_)) {
+        end_tidily_on_signals();
+    }
     let result = match cli.command {
         Command::Design(d) => design::run(d),
         Command::Controller(c) => controller::run(c),
@@ -144,6 +150,27 @@ pub(super) fn interrupt_on_signals(flag: &'static std::sync::atomic::AtomicBool,
         tracing::warn!(
             "Ctrl-C, SIGTERM or SIGHUP will end the {job} without a last checkpoint (the handler failed: {e})"
         );
+    }
+}
+
+/// Makes SIGINT, SIGTERM and SIGHUP (unless ignored, as under `nohup`) end this process as
+/// they would, after removing the temporary files of its atomic writes
+/// ([`crate::files::end_by_signal`]).
+fn end_tidily_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = vec![SIGINT, SIGTERM];
+    if !hangup_ignored() {
+        signals.push(SIGHUP);
+    }
+    match signal_hook::iterator::Signals::new(&signals) {
+        Ok(mut caught) => {
+            std::thread::spawn(move || {
+                if let Some(signal) = caught.forever().next() {
+                    crate::files::end_by_signal(signal);
+                }
+            });
+        }
+        Err(e) => tracing::debug!("a signal will leave the temporary files of unfinished writes: {e}"),
     }
 }
 

@@ -10,32 +10,54 @@ pub(super) struct Line {
     start: Instant,
     last: Option<Instant>,
     tty: bool,
+    /// The last update, where it was not shown (too soon after the one before).
+    unshown: Option<String>,
 }
 
 impl Progress for Line {
     fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>) {
         let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
+        let text = self.text(used, budget, phase, best);
         if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
+            self.unshown = Some(text);
             return;
         }
         self.last = Some(Instant::now());
+        self.show(&text);
+    }
+}
+
+impl Line {
+    fn text(&self, used: u64, budget: u64, phase: &str, best: Option<Best>) -> String {
         let fraction = used as f64 / budget.max(1) as f64;
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
         let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
         let best = best_text(best);
-        let text = format!(
+        format!(
             "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
             fraction * 100.0,
             clock(elapsed),
             clock(eta)
-        );
+        )
+    }
+
+    fn show(&mut self, text: &str) {
+        self.unshown = None;
         if self.tty {
             let mut err = std::io::stderr();
             let _ = write!(err, "\r{text}\x1b[K");
             let _ = err.flush();
         } else {
-            say(&text);
+            say(text);
+        }
+    }
+
+    /// Shows the last update if it was held back, so that the line ends on the job's last
+    /// state (a design may end short of its budget, where no update is held back).
+    pub(super) fn finish(&mut self) {
+        if let Some(text) = self.unshown.take() {
+            self.show(&text);
         }
     }
 }
@@ -63,13 +85,14 @@ impl Line {
     /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
     pub(super) fn new(tty: bool) -> Line {
         // Redrawn in place is no JSON line.
-        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json() }
+        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json(), unshown: None }
     }
 
     /// Restarts the clock (a new design of an experiment).
     pub(super) fn restart(&mut self) {
         self.start = Instant::now();
         self.last = None;
+        self.unshown = None;
     }
 }
 

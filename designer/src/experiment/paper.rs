@@ -82,8 +82,10 @@ pub fn of(mission: &str, method: Method) -> Result<Vec<PaperDesign>> {
 
 /// The paper's designs of one (mission, method) of a plan, scored as the plan scores its own:
 /// design k on the evaluation runs of the plan's design index k, so that both groups meet the
-/// same initial conditions.
+/// same initial conditions. A field this build does not know is an error, as in a result file:
+/// a file edited by hand or written by another version is not read as something it is not.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PaperScores {
     /// The mission.
     pub mission: String,
@@ -286,6 +288,12 @@ mod tests {
         std::fs::write(&file, other.to_string()).unwrap();
         let e = format!("{:#}", read_scores(&layout, &plan).unwrap_err());
         assert!(e.contains("runs under pseudo-reality, a model the plan does not evaluate in"), "{e}");
+        // Found by the twelfth probe: a field no version writes was ignored.
+        let mut extra: serde_json::Value = serde_json::from_str(&text).unwrap();
+        extra["evaluations"] = serde_json::json!(99);
+        std::fs::write(&file, extra.to_string()).unwrap();
+        let e = format!("{:#}", read_scores(&layout, &plan).unwrap_err());
+        assert!(e.contains("unknown field `evaluations`"), "{e}");
         std::fs::write(&file, "{").unwrap();
         assert!(format!("{:#}", read_scores(&layout, &plan).unwrap_err()).contains("not a paper scores file"));
         // A hand-edited plan with no methods is refused when read back, not left to panic later.

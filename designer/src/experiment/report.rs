@@ -1034,7 +1034,7 @@ mod tests {
         assert!(shares.windows(2).all(|w| w[0] <= w[1]) && shares[0] > 0.0 && shares[3] <= 100.0, "{shares:?}");
         // A group alone has no pair; a model the paper's designs never ran in (the robots'
         // `real`) has no table at all, not one without columns.
-        assert!(mission_section(&[], &[gianduja.clone()], &[], &models, "stop", 7).power.is_empty());
+        assert!(mission_section(&[], std::slice::from_ref(&gianduja), &[], &models, "stop", 7).power.is_empty());
         let with_real = ["design".to_string(), "real".to_string()];
         let both = mission_section(&[], &[chocolate, gianduja], &[], &with_real, "stop", 7);
         assert_eq!(both.power.iter().map(|(m, _)| m.as_str()).collect::<Vec<_>>(), ["design"]);

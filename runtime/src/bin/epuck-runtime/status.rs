@@ -164,8 +164,12 @@ impl Status {
         let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         // Hidden and this process's: never the file itself, nor a neighbour of the user's.
         let tmp = hal::host::directory_of(&target).join(format!(".{name}.tmp-{}", std::process::id()));
-        std::fs::write(&tmp, self.render())?;
-        std::fs::rename(&tmp, &target)
+        let written = std::fs::write(&tmp, self.render()).and_then(|()| std::fs::rename(&tmp, &target));
+        if written.is_err() {
+            // A full disk, or a name no file can have (`st/`): nothing of this write stays.
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written
     }
 }
 
@@ -205,6 +209,11 @@ mod tests {
         s.write(&dir.join("link.toml")).unwrap();
         assert!(std::fs::symlink_metadata(dir.join("link.toml")).unwrap().file_type().is_symlink());
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3, "no temporary file left");
+        // Found by the twelfth probe: a status that cannot be renamed into place (a name with a
+        // trailing slash) left its temporary behind, one more at each try.
+        let e = s.write(&dir.join("gone/")).unwrap_err();
+        assert_eq!(e.raw_os_error(), Some(20), "ENOTDIR: {e}");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3, "no temporary file left: {e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
