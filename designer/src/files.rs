@@ -146,8 +146,9 @@ pub fn end_by_signal(signal: i32) -> ! {
     for tmp in live.iter() {
         let _ = fs::remove_file(tmp);
     }
+    // For the signals it is given (SIGINT, SIGTERM, SIGHUP) this does not return: it raises the
+    // signal with its default action, or aborts. An exit with the shell's code is the fallback.
     let _ = signal_hook::low_level::emulate_default_handler(signal);
-    // Only a signal whose default is not to end the process gets here.
     std::process::exit(128 + signal)
 }
 
@@ -165,10 +166,14 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     let path = hal::host::through_links(named).with_context(|| format!("cannot write {}", named.display()))?;
     let path = path.as_path();
     let tmp = temporary_beside(path)?;
-    // Known before it exists, so that a signal cannot end the process between the two.
-    live_temporaries().push(tmp.clone());
     let written = (|| {
-        let mut f = fs::File::create(&tmp).with_context(|| {
+        // Made and known under one lock: a signal's removal sees it, or waits for it.
+        let created = {
+            let mut live = live_temporaries();
+            live.push(tmp.clone());
+            fs::File::create(&tmp)
+        };
+        let mut f = created.with_context(|| {
             // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
@@ -426,6 +431,24 @@ mod tests {
         // Two inputs may be one file; distinct outputs beside the inputs are fine.
         assert!(check_outputs(&[("a", &mission), ("b", &mission)], &[("-o", &out), ("--log", &dir.join("l"))]).is_ok());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_temporaries_a_signal_would_remove_are_exactly_those_still_beside_their_files() {
+        let dir = std::env::temp_dir().join(format!("gianduja-files-live-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let known = |dir: &Path| live_temporaries().iter().filter(|t| t.starts_with(dir)).count();
+        let staged = stage(&dir.join("a.csv"), b"a").unwrap().expect("a regular file");
+        assert!(staged.tmp.exists());
+        assert_eq!(live_temporaries().iter().filter(|t| **t == staged.tmp).count(), 1);
+        staged.discard();
+        assert_eq!(known(&dir), 0, "a discarded temporary is forgotten");
+        write_all_atomic(&[(&dir.join("b.csv"), b"b"), (&dir.join("c.csv"), b"c")]).unwrap();
+        assert_eq!(known(&dir), 0, "a renamed one too");
+        assert!(write_all_atomic(&[(&dir.join("d.csv"), b"d"), (&dir.join("missing/e.csv"), b"e")]).is_err());
+        assert_eq!(known(&dir), 0, "and those of a write that failed");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 2);
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

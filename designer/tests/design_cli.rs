@@ -52,9 +52,14 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     assert!(stderr.contains("continue with: gianduja design --resume"), "{stderr}");
     let checkpoint = dir.join("cut.gfsm.checkpoint");
     assert!(checkpoint.exists() && !dir.join("cut.gfsm").exists());
-    // Starting over on top of it is refused; resuming finishes with the same controller.
+    // Starting over on top of it is refused; resuming finishes with the same controller, but not
+    // written with -o over a finished design's (found by the review of the twelfth probe's fixes).
     let again = design(&dir, "cut.gfsm", &[]);
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    let onto = dir.join("one.gfsm");
+    let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "-o", onto.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && said.contains("one.gfsm is already there"), "{said}");
     let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "--threads", "2"]);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));

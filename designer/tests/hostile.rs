@@ -215,7 +215,7 @@
 //! | defect | test |
 //! |---|---|
 //! | a new design onto a finished one's controller emptied its log at once (and replaced the controller at its end) | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller` |
-//! | Ctrl-C or SIGTERM during `report` (and any command without a checkpoint) left its temporary files for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
+//! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
 //! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | `epuck-runtime` left its status file's temporary when the rename failed | `runtime/src/bin/epuck-runtime/status.rs::status_files_are_toml_with_quoted_strings` |
 //! | the robot's lockstep client believed a run shorter or longer than its `Welcome`, of 0 steps, or of NaN readings | `hal/src/lockstep.rs::a_server_that_contradicts_its_welcome_is_not_believed` |
@@ -1973,7 +1973,8 @@ fn a_lying_simulator_is_not_believed() {
     for (answers, needle) in [
         (
             vec![
-                ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 10 },
+                ServerMessage::Welcome { robot_id: 0, controller_seed: 1, steps: 1 },
+                ServerMessage::Sense(hal::Readings::default()),
                 ServerMessage::End { score: f64::NAN, failed: 0 },
             ],
             "a final score of NaN, which no mission gives",

@@ -350,6 +350,8 @@ mod tests {
         let end = ServerMessage::End { score: 7.0, failed: 0 };
         let said = |frames| client_of(frames).unwrap().to_string();
         assert_eq!(said(vec![welcome(2), sense(0.1), sense(0.2), end.clone()]), "the simulated run is over (score 7)");
+        let e = said(vec![welcome(1), sense(0.1), ServerMessage::End { score: f64::NAN, failed: 0 }]);
+        assert!(e.contains("a final score of NaN, which no mission gives"), "{e}");
         let e = said(vec![welcome(100), sense(0.1), end.clone()]);
         assert!(e.contains("the end of the run after 1 of the 100 steps"), "{e}");
         let e = said(vec![welcome(1), sense(0.1), sense(0.1), end.clone()]);

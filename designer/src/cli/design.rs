@@ -49,7 +49,7 @@ pub(super) struct Design {
     #[arg(short, long, required_unless_present = "resume")]
     output: Option<PathBuf>,
     /// Replace the controller at -o, and its log, with this design's.
-    #[arg(long, conflicts_with = "resume")]
+    #[arg(long)]
     force: bool,
     /// The log: one JSON line per iteration or generation (elites and scores), as irace keeps
     /// one (default: the output file with `.log` appended).
@@ -188,12 +188,11 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
 /// one's log at its start and replace the controller at its end (found by the twelfth probe:
 /// a second design, interrupted, left the first's controller beside its own log).
 fn refuse_finished(request: &Request) -> Result<()> {
-    let shown = |p: &Path| hal::host::shown(p);
     let log = request.log.as_deref().filter(|l| std::fs::metadata(l).is_ok_and(|m| m.is_file() && m.len() > 0));
-    let with_log = log.map_or_else(String::new, |l| format!(" (and {} the log of its design)", shown(l)));
+    let with_log = log.map_or_else(String::new, |l| format!(" (and {} the log of its design)", hal::host::shown(l)));
     bail!(
         "{} is already there{with_log}: give another -o, or --force to replace it with this design",
-        shown(&request.output)
+        hal::host::shown(&request.output)
     )
 }
 
@@ -252,7 +251,10 @@ pub(super) fn run(a: Design) -> Result<()> {
                 crate::text::shell_word(&checkpoint.to_string_lossy())
             );
         }
-        if !resume && !a.force && std::fs::metadata(&request.output).is_ok_and(|m| m.is_file()) {
+        // A resumed design writes where it began unless -o says otherwise: only a new place is
+        // checked (the design that began there may have been given --force).
+        let new_place = !resume || a.output.is_some();
+        if new_place && !a.force && std::fs::metadata(&request.output).is_ok_and(|m| m.is_file() && m.len() > 0) {
             refuse_finished(&request)?;
         }
         Ok(lock)
@@ -303,8 +305,8 @@ pub(super) fn run(a: Design) -> Result<()> {
     if tty {
         eprintln!();
     }
-    // The controller is written: the checkpoint has served, and keeping it would make the same
-    // command refuse to run again.
+    // The controller is written: the checkpoint has served (a design of this output again
+    // is refused for the controller, not for a stale checkpoint).
     if let Err(e) = std::fs::remove_file(&checkpoint)
         && e.kind() != std::io::ErrorKind::NotFound
     {

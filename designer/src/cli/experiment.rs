@@ -79,6 +79,43 @@ impl Status for Display {
     }
 }
 
+/// `experiment --robot-schedule`: the real runs of the plan's controllers, in random order.
+fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
+    layout.adopt(plan)?;
+    let path = layout.root.join("robot-schedule.csv");
+    let schedule = experiment::robot_schedule(plan, layout);
+    write_atomic(&path, schedule.csv.as_bytes())?;
+    println!("wrote {} ({} runs in random order)", path.display(), schedule.runs);
+    if schedule.undesigned > 0 {
+        tracing::warn!(
+            "{} of the {} controllers it lists are not designed yet (no result.json): run the experiment before the robots",
+            schedule.undesigned,
+            schedule.runs
+        );
+    }
+    Ok(())
+}
+
+/// `experiment --paper`: the paper's own designs, scored on the plan's evaluation runs.
+fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> {
+    let scored =
+        experiment::paper::score(plan, layout, threads, |what| super::progress::say(&format!("scoring {what}")))?;
+    let runs: usize =
+        scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
+    let (root, paper) = (&layout.root, layout.root.join("paper"));
+    if scored.is_empty() {
+        println!("the paper's designs were scored before, in {}; nothing to do", paper.display());
+    } else {
+        println!(
+            "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
+            scored.len(),
+            paper.display(),
+            root.display()
+        );
+    }
+    Ok(())
+}
+
 pub(super) fn run(a: Experiment) -> Result<()> {
     let plan = Plan::load(&a.plan)?;
     let root = a.output.clone().unwrap_or_else(|| {
@@ -86,41 +123,18 @@ pub(super) fn run(a: Experiment) -> Result<()> {
             .join(a.plan.file_stem().map_or("experiment".into(), |s| s.to_string_lossy().into_owned()))
     });
     let layout = Layout { record_inputs: a.record_inputs, ..Layout::at(root.clone()) };
+    if a.robot_schedule || a.import_real.is_some() || a.paper || a.slurm {
+        // These keep no checkpoint: a signal ends them, their temporary files removed.
+        super::end_tidily_on_signals();
+    }
     if a.robot_schedule {
-        layout.adopt(&plan)?;
-        let path = root.join("robot-schedule.csv");
-        let schedule = experiment::robot_schedule(&plan, &layout);
-        write_atomic(&path, schedule.csv.as_bytes())?;
-        println!("wrote {} ({} runs in random order)", path.display(), schedule.runs);
-        if schedule.undesigned > 0 {
-            tracing::warn!(
-                "{} of the {} controllers it lists are not designed yet (no result.json): run the experiment before the robots",
-                schedule.undesigned,
-                schedule.runs
-            );
-        }
-        return Ok(());
+        return robot_schedule(&plan, &layout);
     }
     if let Some(dir) = &a.import_real {
         return import_real(&plan, &layout, dir);
     }
     if a.paper {
-        let scored = experiment::paper::score(&plan, &layout, a.threads, |what| {
-            super::progress::say(&format!("scoring {what}"))
-        })?;
-        let runs: usize =
-            scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
-        if scored.is_empty() {
-            println!("the paper's designs were scored before, in {}; nothing to do", root.join("paper").display());
-        } else {
-            println!(
-                "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
-                scored.len(),
-                root.join("paper").display(),
-                root.display()
-            );
-        }
-        return Ok(());
+        return score_the_papers(&plan, &layout, a.threads);
     }
     if a.slurm {
         let root = slurm_root(&root)?;
@@ -147,6 +161,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     }
     let mut display = Display { line: Line::new(std::io::stderr().is_terminal()) };
     let outcome = experiment::run(&plan, &layout, share, a.threads, &INTERRUPT, &mut display);
+    display.line.finish();
     if let Some(m) = &mpi {
         if let Err(e) = &outcome {
             // A failed rank must not leave the others waiting at the barrier.

@@ -89,6 +89,7 @@ pub fn main() -> ExitCode {
     // A design or an experiment stops at a signal with a checkpoint, and flash and swarm end
     // their ssh sessions: their own handlers. Every other command ends as the signal would end
     // it, its temporary files removed first.
+    // (`experiment`'s other modes, which keep no checkpoint, install it themselves.)
     if !matches!(cli.command, Command::Design(_) | Command::Experiment(_) | Command::Flash(_) | Command::Swarm(_)) {
         end_tidily_on_signals();
     }
@@ -138,7 +139,7 @@ pub(super) fn interrupt_on_signals(flag: &'static std::sync::atomic::AtomicBool,
     use signal_hook::consts::{SIGHUP, SIGTERM};
     let set = || flag.store(true, std::sync::atomic::Ordering::SeqCst);
     let mut signals = vec![SIGTERM];
-    if !hangup_ignored() {
+    if !ignored(SIGHUP) {
         signals.push(SIGHUP);
     }
     let installed = ctrlc::set_handler(set).map_err(|e| e.to_string()).and_then(|()| {
@@ -153,15 +154,13 @@ pub(super) fn interrupt_on_signals(flag: &'static std::sync::atomic::AtomicBool,
     }
 }
 
-/// Makes SIGINT, SIGTERM and SIGHUP (unless ignored, as under `nohup`) end this process as
-/// they would, after removing the temporary files of its atomic writes
-/// ([`crate::files::end_by_signal`]).
-fn end_tidily_on_signals() {
+/// Makes SIGINT, SIGTERM and SIGHUP end this process as they would, after removing the
+/// temporary files of its atomic writes ([`crate::files::end_by_signal`]). A signal this process
+/// was started ignoring (SIGHUP under `nohup`, SIGINT for a job a script put in the background)
+/// stays ignored.
+pub(super) fn end_tidily_on_signals() {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let mut signals = vec![SIGINT, SIGTERM];
-    if !hangup_ignored() {
-        signals.push(SIGHUP);
-    }
+    let signals: Vec<i32> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|&s| !ignored(s)).collect();
     match signal_hook::iterator::Signals::new(&signals) {
         Ok(mut caught) => {
             std::thread::spawn(move || {
@@ -174,12 +173,14 @@ fn end_tidily_on_signals() {
     }
 }
 
-/// Whether this process ignores SIGHUP (as `nohup` starts it), from /proc/self/status.
-fn hangup_ignored() -> bool {
+/// Whether this process ignores `signal` (as `nohup` starts it for SIGHUP), from
+/// /proc/self/status.
+fn ignored(signal: i32) -> bool {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     let ignored = status.lines().find_map(|l| l.strip_prefix("SigIgn:")).map(str::trim);
-    // Signal n is bit n − 1; SIGHUP is signal 1.
-    ignored.and_then(|mask| u64::from_str_radix(mask, 16).ok()).is_some_and(|mask| mask & 1 != 0)
+    // Signal n is bit n − 1.
+    let bit = 1u64.checked_shl(signal as u32 - 1).unwrap_or(0);
+    ignored.and_then(|mask| u64::from_str_radix(mask, 16).ok()).is_some_and(|mask| mask & bit != 0)
 }
 
 /// The end of a command whose standard output cannot be written: quietly with status 141 for a

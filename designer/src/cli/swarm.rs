@@ -99,7 +99,7 @@ async fn a_signal() -> (&'static str, i32) {
         // Without handlers the signals end this process as before.
         return std::future::pending().await;
     };
-    let mut hup = if super::hangup_ignored() { None } else { signal(SignalKind::hangup()).ok() };
+    let mut hup = if super::ignored(signal_hook::consts::SIGHUP) { None } else { signal(SignalKind::hangup()).ok() };
     let hangup = async {
         match &mut hup {
             Some(hup) => hup.recv().await,
