@@ -131,7 +131,7 @@ impl Staged {
 }
 
 /// The temporary files of this process's atomic writes that are neither renamed into place nor
-/// removed yet: what [`end_by_signal`] removes.
+/// removed yet, and its [`Scratch`] directories: what [`end_by_signal`] removes.
 fn live_temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     static LIVE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
     LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -144,7 +144,11 @@ fn live_temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 pub fn end_by_signal(signal: i32) -> ! {
     let live = live_temporaries();
     for tmp in live.iter() {
-        let _ = fs::remove_file(tmp);
+        if fs::symlink_metadata(tmp).is_ok_and(|m| m.is_dir()) {
+            let _ = fs::remove_dir_all(tmp);
+        } else {
+            let _ = fs::remove_file(tmp);
+        }
     }
     // For the signals it is given (SIGINT, SIGTERM, SIGHUP) this does not return: it raises the
     // signal with its default action, or aborts. An exit with the shell's code is the fallback.
@@ -216,6 +220,36 @@ pub fn temp_root() -> Result<PathBuf> {
         );
     }
     Ok(root)
+}
+
+/// A scratch directory of this process, `NAME-PID` under [`temp_root`] (made by its user when
+/// needed), removed with everything in it when dropped, or by [`end_by_signal`] when a signal
+/// ends the process first.
+#[derive(Debug)]
+pub struct Scratch {
+    path: PathBuf,
+}
+
+impl Scratch {
+    /// The scratch directory `name`-PID (not made yet).
+    pub fn new(name: &str) -> Result<Scratch> {
+        let path = temp_root()?.join(format!("{name}-{}", std::process::id()));
+        live_temporaries().push(path.clone());
+        Ok(Scratch { path })
+    }
+
+    /// Where it is.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let mut live = live_temporaries();
+        let _ = fs::remove_dir_all(&self.path);
+        live.retain(|t| *t != self.path);
+    }
 }
 
 /// The start of `path`'s file name, at most 160 bytes of it: room for a temporary file's
@@ -326,7 +360,7 @@ fn read_text_with(path: &Path, limit: u64, what: &str, check: impl FnOnce(&[u8])
 pub fn read_checked(path: &Path, limit: u64, what: &str, check: impl FnOnce(&[u8]) -> Result<()>) -> Result<Vec<u8>> {
     use std::io::Read as _;
     let cannot = || format!("cannot read {what} {}", path.display());
-    let mut reader = std::fs::File::open(path).with_context(cannot)?.take(limit.saturating_add(1));
+    let mut reader = hal::host::open_input(path).with_context(cannot)?.take(limit.saturating_add(1));
     let mut bytes = Vec::new();
     (&mut reader).take(4096).read_to_end(&mut bytes).with_context(cannot)?;
     check(&bytes)?;
@@ -448,6 +482,13 @@ mod tests {
         assert!(write_all_atomic(&[(&dir.join("d.csv"), b"d"), (&dir.join("missing/e.csv"), b"e")]).is_err());
         assert_eq!(known(&dir), 0, "and those of a write that failed");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 2);
+        // A scratch directory is known until it is dropped, and goes with it.
+        let scratch = Scratch::new("gianduja-files-live-scratch").unwrap();
+        fs::create_dir_all(scratch.path().join("run")).unwrap();
+        let path = scratch.path().to_path_buf();
+        assert!(live_temporaries().contains(&path));
+        drop(scratch);
+        assert!(!path.exists() && !live_temporaries().contains(&path));
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -30,7 +30,15 @@ pub enum Unfinished {
     /// Waiting for it failed.
     #[error("waiting for it failed: {0}")]
     Wait(std::io::Error),
+    /// It printed more than [`MAX_OUTPUT`] bytes on its standard output, more than any program
+    /// we run has to say: the rest was not read (and its pipe closed).
+    #[error("it printed more than {} MiB: not read", MAX_OUTPUT >> 20)]
+    TooLong,
 }
+
+/// Most bytes of a program's standard output (or error) that are read: a Graphviz diagram or
+/// an older gianduja's scores are far smaller.
+pub const MAX_OUTPUT: u64 = 64 << 20;
 
 /// Runs `command` with `input` on its standard input, within `limit`. Both output pipes are
 /// drained beside the wait (neither side can fill one and stall), and a pipe that a child of the
@@ -68,7 +76,11 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
     // What is left of the limit, and at least a second for the pipes of a program that just ended.
     let left = || limit.saturating_sub(start.elapsed()).max(Duration::from_secs(1));
     let stdout = stdout.recv_timeout(left()).map_err(|_| Unfinished::TimedOut(limit))?;
-    let stderr = stderr.recv_timeout(left()).unwrap_or_default();
+    let mut stderr = stderr.recv_timeout(left()).unwrap_or_default();
+    if stdout.len() as u64 > MAX_OUTPUT {
+        return Err(Unfinished::TooLong);
+    }
+    stderr.truncate(MAX_OUTPUT as usize);
     Ok(Finished { status, stdout, stderr })
 }
 
@@ -100,12 +112,14 @@ pub fn kill_descendants(pid: u32) {
     }
 }
 
-/// Reads `pipe` to its end on a thread of its own; the bytes arrive on the receiver.
-fn drain(mut pipe: Box<dyn Read + Send>) -> Receiver<Vec<u8>> {
+/// Reads `pipe` to its end, or to one byte past [`MAX_OUTPUT`], on a thread of its own; the
+/// bytes arrive on the receiver. The pipe is closed then, so that a program with more to say
+/// ends on a broken pipe instead of waiting for ever.
+fn drain(pipe: Box<dyn Read + Send>) -> Receiver<Vec<u8>> {
     let (sender, receiver) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let mut bytes = Vec::new();
-        let _ = pipe.read_to_end(&mut bytes);
+        let _ = pipe.take(MAX_OUTPUT + 1).read_to_end(&mut bytes);
         let _ = sender.send(bytes);
     });
     receiver
@@ -142,6 +156,9 @@ mod tests {
         let held = run_within(Command::new("sh").args(["-c", "(sleep 5 &); echo hi"]), b"", Duration::from_millis(300));
         assert!(matches!(held, Err(Unfinished::TimedOut(_))), "{held:?}");
         assert!(start.elapsed() < Duration::from_secs(15));
+        // Found by the thirteenth probe: a `dot` that printed gigabytes was read whole.
+        let flood = run_within(Command::new("sh").args(["-c", "yes 0123456789abcdef"]), b"", Duration::from_secs(60));
+        assert!(matches!(flood, Err(Unfinished::TooLong)), "{flood:?}");
         let missing = run_within(&mut Command::new("/no/such/program"), b"", Duration::from_secs(1));
         assert!(matches!(missing, Err(Unfinished::Spawn(ref e)) if e.kind() == std::io::ErrorKind::NotFound));
     }

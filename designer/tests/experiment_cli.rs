@@ -105,10 +105,35 @@ fn import_simulated_real_runs(plan: &Path, cut: &Path, dir: &Path, dirs: &[PathB
     std::fs::write(real.join("runs.csv"), manifest).unwrap();
     let out = experiment(plan, cut, &["--import-real", real.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for (k, d) in dirs.iter().enumerate() {
+    let real_of = |d: &PathBuf| {
         let result: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("result.json")).unwrap()).unwrap();
-        assert_eq!(result["scores"]["real"][0].as_f64(), Some(simulated[k]), "{}", d.display());
+        result["scores"]["real"][0].as_f64()
+    };
+    for (k, d) in dirs.iter().enumerate() {
+        assert_eq!(real_of(d), Some(simulated[k]), "{}", d.display());
+    }
+    // Found by the thirteenth probe: a later manifest mixed with the earlier one, and one run
+    // could count for two designs across two imports. A manifest lists every real run: the
+    // designs it leaves out have none.
+    let partial = dir.join("partial");
+    std::fs::create_dir_all(&partial).unwrap();
+    std::fs::copy(real.join("run-0.csv"), partial.join("run-0.csv")).unwrap();
+    std::fs::write(partial.join("runs.csv"), "design,file,case,beacon_start_step\n1,run-0.csv,,\n").unwrap();
+    let out = experiment(plan, cut, &["--import-real", partial.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("design 0: no real runs"));
+    assert_eq!((real_of(&dirs[0]), real_of(&dirs[2])), (None, None));
+    assert!(real_of(&dirs[1]).is_some());
+    // And into a directory that holds no experiment, nothing is imported.
+    let none = dir.join("no-experiment");
+    let out = experiment(plan, &none, &["--import-real", real.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds no experiment (no plan.toml)"));
+    assert!(!none.exists());
+    let out = experiment(plan, cut, &["--import-real", real.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (k, d) in dirs.iter().enumerate() {
+        assert_eq!(real_of(d), Some(simulated[k]), "{}", d.display());
     }
 }
 
@@ -199,8 +224,21 @@ fn a_killed_experiment_resumes_to_the_same_results_and_reports() {
     let out = experiment(&other, &cut, &[]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("already holds another plan"));
 
+    // Another plan cannot import into it either (found by the thirteenth probe).
+    let out = experiment(&other, &cut, &["--import-real", dir.to_str().unwrap()]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("already holds another plan"));
+
     import_simulated_real_runs(&plan, &cut, &dir, &dirs);
     assert_report(&cut);
+    // A controller swapped in by hand, of the same method, is not shown as the design's (found
+    // by the thirteenth probe): the result records its checksum.
+    let (first, second) = (dirs[0].join("controller.gfsm"), dirs[1].join("controller.gfsm"));
+    let kept = std::fs::read(&first).unwrap();
+    std::fs::copy(&second, &first).unwrap();
+    let out = gianduja(&["report", cut.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not the controller design 0 made"));
+    std::fs::write(&first, kept).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -215,11 +215,23 @@
 //! | defect | test |
 //! |---|---|
 //! | a new design onto a finished one's controller emptied its log at once (and replaced the controller at its end) | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller` |
-//! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
+//! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files (and `--engine argos` its scratch directory) for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
 //! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | `epuck-runtime` left its status file's temporary when the rename failed | `runtime/src/bin/epuck-runtime/status.rs::status_files_are_toml_with_quoted_strings` |
 //! | the robot's lockstep client believed a run shorter or longer than its `Welcome`, of 0 steps, or of NaN readings | `hal/src/lockstep.rs::a_server_that_contradicts_its_welcome_is_not_believed` |
 //! | `paper/MISSION-METHOD.json` took fields no version writes | `experiment/paper.rs::paper_scores_are_kept_and_checked_against_the_plan` |
+//!
+//! The thirteenth probe (2026-12-24, fifth session: experiment directories, imports, standard
+//! streams, environment):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `--import-real` checked neither the plan nor the mission files (real runs scored on an edited mission) | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` |
+//! | one tracked run could count for two designs across two imports; real scores a mix of two manifests | `experiment_cli.rs` (`import_simulated_real_runs`) |
+//! | both binaries panicked when standard error could not be written (a full disk under a robot's log) | [`the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr`] |
+//! | a controller of the same method swapped into an experiment was shown as the design's | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` |
+//! | a named FIFO as an input (a result, a plan, a controller, a manifest) waited for a writer | [`the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr`] |
+//! | Graphviz's output was read whole, however large | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` |
 
 mod common;
 
@@ -516,6 +528,42 @@ fn fabricated_experiment(dir: &Path, name: &str, models: &[&str]) -> PathBuf {
         }
     }
     root
+}
+
+#[test]
+fn the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr() {
+    let dir = temp_dir("hostile-13");
+    let fifo = dir.join("waits.gfsm");
+    mkfifo(&fifo);
+    let fifo = fifo.to_str().unwrap();
+    refused(&gianduja(&["controller", "show", fifo]), "is a named FIFO, which would be waited on for a writer");
+    refused(&run(&runtime_bin(), &["verify", fifo]), "is a named FIFO");
+    let plan = dir.join("plan.toml");
+    mkfifo(&plan);
+    refused(&gianduja(&["experiment", plan.to_str().unwrap(), "-o", dir.join("x").to_str().unwrap()]), "named FIFO");
+    // A standard error that cannot be written: the error is lost, the exit status is not, and
+    // nothing panics.
+    let full = |program: &Path, args: &[&str]| {
+        let mut child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::options().write(true).open("/dev/full").unwrap())
+            .spawn()
+            .unwrap();
+        let started = Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            assert!(started.elapsed() < LIMIT, "{} {}: a hang", program.display(), args.join(" "));
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        child.wait().unwrap().code()
+    };
+    assert_eq!(full(&runtime_bin(), &["verify", "missing.gfsm"]), Some(1));
+    assert_eq!(full(&runtime_bin(), &["bogus"]), Some(2));
+    assert_eq!(full(&gianduja_bin(), &["evaluate", "missing.gfsm", "--mission", "stop"]), Some(1));
+    let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
+    assert_eq!(full(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.3", "-v"]), Some(0));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The files under `dir` (at any depth) whose names are those of an atomic write's temporary.

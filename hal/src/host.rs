@@ -9,7 +9,50 @@ use std::time::{SystemTime, UNIX_EPOCH};
 /// Reads at most `limit` bytes of `path`; a longer file (or `/dev/zero`) is an `InvalidData`
 /// error saying so, not an allocation without bound.
 pub fn read_bounded(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    read_bounded_from(std::fs::File::open(path)?, limit)
+    read_bounded_from(open_input(path)?, limit)
+}
+
+/// Opens the file `path` to read it whole. A named FIFO is refused (`InvalidInput`): opening
+/// one waits for a writer, and none of the files a user hands us is one (a pipe from the shell,
+/// `<(...)`, is no named FIFO and is read).
+pub fn open_input(path: &Path) -> std::io::Result<std::fs::File> {
+    if named_fifo(path) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "it is a named FIFO, which would be waited on for a writer: give a file",
+        ));
+    }
+    std::fs::File::open(path)
+}
+
+/// Standard error for diagnostics, whose write errors (a full disk, a closed descriptor) are
+/// dropped: a process must neither fail nor panic because what it says about itself cannot be
+/// written. Give it to a `tracing` subscriber as its writer.
+pub fn diagnostics() -> Diagnostics {
+    Diagnostics(std::io::stderr())
+}
+
+/// See [`diagnostics`].
+#[derive(Debug)]
+pub struct Diagnostics(std::io::Stderr);
+
+impl std::io::Write for Diagnostics {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        let _ = self.0.write_all(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let _ = self.0.flush();
+        Ok(())
+    }
+}
+
+/// Writes `text` to standard error as `eprint!` does, but drops a write error instead of
+/// panicking (see [`diagnostics`]).
+pub fn say_on_stderr(text: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let _ = std::io::stderr().write_fmt(text);
 }
 
 /// [`read_bounded`] from any reader (standard input, a pipe).

@@ -289,7 +289,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         Ok(o) => o,
         Err(e) => {
             if tty {
-                eprintln!();
+                hal::host::say_on_stderr(format_args!("\n"));
             }
             if let Some(i) = e.downcast_ref::<Interrupted>() {
                 super::progress::say(&format!(
@@ -303,7 +303,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         }
     };
     if tty {
-        eprintln!();
+        hal::host::say_on_stderr(format_args!("\n"));
     }
     // The controller is written: the checkpoint has served (a design of this output again
     // is refused for the controller, not for a stale checkpoint).

@@ -183,7 +183,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     }
     let done = layout.results()?.len();
     if !super::logging::json() {
-        eprintln!();
+        hal::host::say_on_stderr(format_args!("\n"));
     }
     println!(
         "{done} of {total} designs finished in {}; `gianduja report {}` merges them",
@@ -300,6 +300,13 @@ echo \"submitted designs (job $array) and the report after them\"
 const MANIFEST_HEADER: &str = "design,file,case,beacon_start_step";
 
 fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()> {
+    // The experiment's own plan and mission files, as its other modes check them (found by the
+    // thirteenth probe): real runs scored on a mission edited since would sit beside simulated
+    // runs of the original, or go into an experiment of another plan.
+    if !layout.root.join("plan.toml").is_file() {
+        bail!("{} holds no experiment (no plan.toml): run the experiment first", layout.root.display());
+    }
+    layout.adopt(plan)?;
     let manifest = dir.join("runs.csv");
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     // Spreadsheets on some systems begin a CSV with a byte-order mark: no part of the header.
@@ -372,17 +379,39 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
     if scores.is_empty() {
         bail!("{}: no runs listed after the header", manifest.display());
     }
-    // Every row scored and every result read before any is written: an import that fails on
-    // its input changes nothing.
+    replace_real_scores(layout, &designs, scores)
+}
+
+/// Gives each design of `scores` those real scores, and every other design none: every row
+/// scored and every result read before any is written, so that an import that fails on its
+/// input changes nothing. The manifest lists every real run of the experiment (so that no run
+/// counts for two designs across two imports, and real scores are never a mix of two
+/// manifests).
+fn replace_real_scores(
+    layout: &Layout,
+    designs: &[Planned],
+    scores: std::collections::BTreeMap<usize, Vec<f64>>,
+) -> Result<()> {
     let mut results = Vec::new();
     for (id, real) in scores {
         let mut result = layout.read_result(&designs[id])?;
         result.scores.insert(REAL_MODEL.into(), real);
         results.push((id, result));
     }
+    let dropped: Vec<crate::experiment::DesignResult> = layout
+        .results()?
+        .into_iter()
+        .filter(|r| r.scores.contains_key(REAL_MODEL) && results.iter().all(|(id, _)| *id != r.id))
+        .collect();
     for (id, result) in results {
         layout.write_result(&designs[id], &result)?;
         println!("design {id}: real scores {:?}", result.scores[REAL_MODEL]);
+    }
+    for mut result in dropped {
+        result.scores.remove(REAL_MODEL);
+        let planned = designs.get(result.id).with_context(|| format!("design {}: not in the plan", result.id))?;
+        layout.write_result(planned, &result)?;
+        println!("design {}: no real runs (the manifest lists none; its earlier ones are removed)", result.id);
     }
     Ok(())
 }

@@ -51,7 +51,7 @@ pub(super) fn init(verbose: u8, quiet: bool, format: LogFormat) {
     JSON.store(format == LogFormat::Json, std::sync::atomic::Ordering::Relaxed);
     let builder = tracing_subscriber::fmt()
         .with_max_level(level(verbose, quiet))
-        .with_writer(std::io::stderr)
+        .with_writer(hal::host::diagnostics)
         .with_ansi(std::io::stderr().is_terminal());
     let _ = match format {
         LogFormat::Text => builder.event_format(Plain).try_init(),

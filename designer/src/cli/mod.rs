@@ -125,7 +125,7 @@ pub fn main() -> ExitCode {
             if log_format == logging::LogFormat::Json && tracing::enabled!(tracing::Level::ERROR) {
                 tracing::error!("{message}");
             } else {
-                eprintln!("gianduja: error: {message}");
+                hal::host::say_on_stderr(format_args!("gianduja: error: {message}\n"));
             }
             ExitCode::FAILURE
         }
@@ -189,7 +189,7 @@ fn unwritable_stdout(why: &std::io::Error) -> ExitCode {
     if why.kind() == std::io::ErrorKind::BrokenPipe {
         return ExitCode::from(141);
     }
-    eprintln!("gianduja: error: cannot write to standard output: {why}");
+    hal::host::say_on_stderr(format_args!("gianduja: error: cannot write to standard output: {why}\n"));
     ExitCode::FAILURE
 }
 
@@ -210,7 +210,7 @@ fn stdout_failures_end_plainly() {
             if why.contains("Broken pipe") {
                 std::process::exit(141);
             }
-            eprintln!("gianduja: error: cannot write to standard output{why}");
+            hal::host::say_on_stderr(format_args!("gianduja: error: cannot write to standard output{why}\n"));
             std::process::exit(1);
         }
         default(info);

@@ -141,7 +141,9 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
                             .collect::<Vec<_>>()
                             .join(", ")
                     };
-                    eprint!("\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K");
+                    hal::host::say_on_stderr(format_args!(
+                        "\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K"
+                    ));
                     let _ = std::io::stderr().flush();
                 }
             })
@@ -161,17 +163,17 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
         rows
     });
     if tty {
-        eprintln!("\r\x1b[K");
+        hal::host::say_on_stderr(format_args!("\r\x1b[K\n"));
     }
     // The robots' steps are tasks of this runtime: shutting it down ends them and their ssh.
     drop(runtime);
     let rows = match rows {
         Ok(rows) => rows,
         Err((signal, number)) => {
-            eprintln!(
+            hal::host::say_on_stderr(format_args!(
                 "gianduja: error: {what}: stopped by {signal}; the steps under way on the robots were cut off \
-                 (their ssh ended): see `gianduja swarm status`"
-            );
+                 (their ssh ended): see `gianduja swarm status`\n"
+            ));
             // As a process ended by the signal would (the steps' ssh processes are gone).
             std::process::exit(128 + number);
         }

@@ -280,7 +280,7 @@ pub fn evaluate(
     if let Some(w) = warning {
         warn(&w);
     }
-    let scratch = crate::files::temp_root()?.join(format!("gianduja-argos-{}", std::process::id()));
+    let scratch = crate::files::Scratch::new("gianduja-argos")?;
     let timeout = Duration::from_secs_f64(config.timeout_s);
     let cpu_before = children_cpu();
     let next = AtomicUsize::new(0);
@@ -294,7 +294,7 @@ pub fn evaluate(
                     let run = one_run(
                         binary,
                         &file,
-                        &scratch.join(i.to_string()),
+                        &scratch.path().join(i.to_string()),
                         run_seed,
                         controller.method,
                         &tokens,
@@ -306,7 +306,7 @@ pub fn evaluate(
             });
         }
     });
-    let _ = std::fs::remove_dir_all(&scratch);
+    drop(scratch);
     let runs = results
         .into_inner()
         .expect("workers finished")

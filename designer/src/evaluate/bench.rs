@@ -313,8 +313,9 @@ pub fn distributions(
     threads: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Distributions>> {
-    let dir = crate::files::temp_root()?.join(format!("gianduja-distributions-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let scratch = crate::files::Scratch::new("gianduja-distributions")?;
+    let dir = scratch.path();
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let result = (|| {
         let mut out = Vec::new();
         for mission in missions {
@@ -337,7 +338,7 @@ pub fn distributions(
         }
         Ok(out)
     })();
-    let _ = std::fs::remove_dir_all(&dir);
+    drop(scratch);
     result
 }
 

@@ -125,6 +125,11 @@ pub struct DesignResult {
     pub budget: u64,
     /// Controller file (relative to the design's directory).
     pub controller: String,
+    /// The controller's checksum (`fsm_format::binary::checksum`), so that a controller file
+    /// swapped in by hand is not taken for the design's (absent from results of builds before
+    /// it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_checksum: Option<u32>,
     /// Mean score over its design runs.
     pub design_mean_score: f64,
     /// Evaluation scores per model (`design`, `pseudo-reality`, and `real` once imported).
@@ -760,6 +765,7 @@ fn run_design(
         seed: request.seed,
         budget: plan.budget,
         controller: CONTROLLER.into(),
+        controller_checksum: Some(fsm_format::binary::checksum(&outcome.controller)),
         design_mean_score: outcome.mean_score,
         scores,
         seconds: (outcome.earlier + start.elapsed()).as_secs_f64(),

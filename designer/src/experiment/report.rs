@@ -492,14 +492,18 @@ fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[D
         .filter_map(|r| {
             let p = planned.get(r.id)?;
             let path = layout.design_dir(p).join(&r.controller);
-            let read = std::fs::read(&path).map_err(anyhow::Error::from);
+            let read = crate::files::read_bounded(&path, crate::files::limit::CONFIG, "controller");
             let decoded = read.and_then(|bytes| Ok(fsm_format::binary::decode(&bytes)?));
-            // A controller of another method is not the one this design made (a file swapped in).
+            // A controller of another method, or of another checksum than the result records, is
+            // not the one this design made (a file swapped in).
             let controller = match decoded.and_then(|c| {
-                if c.method == r.method {
-                    Ok(c)
-                } else {
+                let checksum = fsm_format::binary::checksum(&c);
+                if c.method != r.method {
                     Err(anyhow::anyhow!("its method is {}, design {}'s is {}", c.method, r.id, r.method))
+                } else if r.controller_checksum.is_some_and(|recorded| recorded != checksum) {
+                    Err(anyhow::anyhow!("it is not the controller design {} made (its checksum differs)", r.id))
+                } else {
+                    Ok(c)
                 }
             }) {
                 Ok(c) => c,
@@ -964,6 +968,7 @@ mod tests {
             seed: 1,
             budget: 1350,
             controller: "controller.gfsm".into(),
+            controller_checksum: None,
             design_mean_score: 0.0,
             scores: [("design".to_string(), design_runs.to_vec())].into(),
             seconds: 1.0,

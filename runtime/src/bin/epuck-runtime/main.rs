@@ -30,10 +30,10 @@ fn main() -> ExitCode {
         Ok(i) => i,
         Err(f) => {
             // Before the logger exists (its level is one of the flags being read).
-            eprintln!(
-                "epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)",
+            hal::host::say_on_stderr(format_args!(
+                "epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)\n",
                 hal::host::printable_lines(&f.message)
-            );
+            ));
             return ExitCode::from(f.code);
         }
     };
@@ -67,7 +67,7 @@ fn logging(i: &Invocation) {
     };
     let builder = tracing_subscriber::fmt()
         .with_max_level(level)
-        .with_writer(std::io::stderr)
+        .with_writer(hal::host::diagnostics)
         .with_ansi(std::io::stderr().is_terminal())
         .with_target(false);
     let _ = match i.log_format {
