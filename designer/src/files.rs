@@ -222,20 +222,34 @@ pub fn temp_root() -> Result<PathBuf> {
     Ok(root)
 }
 
-/// A scratch directory of this process, `NAME-PID` under [`temp_root`] (made by its user when
-/// needed), removed with everything in it when dropped, or by [`end_by_signal`] when a signal
-/// ends the process first.
+/// A scratch directory of this process, `NAME-PID-N` under [`temp_root`], made afresh (a
+/// directory already there, left by another process of that id or put there by another user,
+/// is never used) and readable by this user alone; removed with everything in it when dropped,
+/// or by [`end_by_signal`] when a signal ends the process first.
 #[derive(Debug)]
 pub struct Scratch {
     path: PathBuf,
 }
 
 impl Scratch {
-    /// The scratch directory `name`-PID (not made yet).
+    /// Makes a scratch directory `name`-PID-N.
     pub fn new(name: &str) -> Result<Scratch> {
-        let path = temp_root()?.join(format!("{name}-{}", std::process::id()));
-        live_temporaries().push(path.clone());
-        Ok(Scratch { path })
+        use std::os::unix::fs::DirBuilderExt as _;
+        static MADE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let root = temp_root()?;
+        loop {
+            let n = MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let path = root.join(format!("{name}-{}-{n}", std::process::id()));
+            let mut live = live_temporaries();
+            match fs::DirBuilder::new().mode(0o700).create(&path) {
+                Ok(()) => {
+                    live.push(path.clone());
+                    return Ok(Scratch { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1000 => continue,
+                Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
+            }
+        }
     }
 
     /// Where it is.

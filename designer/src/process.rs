@@ -30,20 +30,32 @@ pub enum Unfinished {
     /// Waiting for it failed.
     #[error("waiting for it failed: {0}")]
     Wait(std::io::Error),
-    /// It printed more than [`MAX_OUTPUT`] bytes on its standard output, more than any program
-    /// we run has to say: the rest was not read (and its pipe closed).
-    #[error("it printed more than {} MiB: not read", MAX_OUTPUT >> 20)]
-    TooLong,
+    /// It printed more on its standard output than its caller allowed (attached, bytes), more
+    /// than it has to say: the rest was not read, and its pipe closed.
+    #[error("it printed more than {} MiB: not read", .0 >> 20)]
+    TooLong(u64),
 }
 
-/// Most bytes of a program's standard output (or error) that are read: a Graphviz diagram or
-/// an older gianduja's scores are far smaller.
+/// The most of a program's standard output that [`run_within`] reads (a Graphviz diagram, an
+/// ARGoS3 run's lines); [`run_within_capped`] takes another. Its standard error is kept to this
+/// size too, and the rest read and dropped.
 pub const MAX_OUTPUT: u64 = 64 << 20;
 
 /// Runs `command` with `input` on its standard input, within `limit`. Both output pipes are
 /// drained beside the wait (neither side can fill one and stall), and a pipe that a child of the
 /// program keeps open after it ends is given up at the limit too.
 pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Result<Finished, Unfinished> {
+    run_within_capped(command, input, limit, MAX_OUTPUT)
+}
+
+/// [`run_within`], reading at most `cap` bytes of the program's standard output (a longer one
+/// is [`Unfinished::TooLong`]).
+pub fn run_within_capped(
+    command: &mut Command,
+    input: &[u8],
+    limit: Duration,
+    cap: u64,
+) -> Result<Finished, Unfinished> {
     let start = Instant::now();
     let mut child = command
         .stdin(Stdio::piped())
@@ -55,8 +67,8 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
     let input = input.to_vec();
     // A program that does not read its input ends the write with a broken pipe: nothing to do.
     std::thread::spawn(move || stdin.write_all(&input));
-    let stdout = drain(Box::new(child.stdout.take().expect("piped")));
-    let stderr = drain(Box::new(child.stderr.take().expect("piped")));
+    let stdout = drain(Box::new(child.stdout.take().expect("piped")), cap, false);
+    let stderr = drain(Box::new(child.stderr.take().expect("piped")), MAX_OUTPUT, true);
     let status = loop {
         match child.try_wait() {
             Ok(Some(status)) => break status,
@@ -76,11 +88,10 @@ pub fn run_within(command: &mut Command, input: &[u8], limit: Duration) -> Resul
     // What is left of the limit, and at least a second for the pipes of a program that just ended.
     let left = || limit.saturating_sub(start.elapsed()).max(Duration::from_secs(1));
     let stdout = stdout.recv_timeout(left()).map_err(|_| Unfinished::TimedOut(limit))?;
-    let mut stderr = stderr.recv_timeout(left()).unwrap_or_default();
-    if stdout.len() as u64 > MAX_OUTPUT {
-        return Err(Unfinished::TooLong);
+    let stderr = stderr.recv_timeout(left()).unwrap_or_default();
+    if stdout.len() as u64 > cap {
+        return Err(Unfinished::TooLong(cap));
     }
-    stderr.truncate(MAX_OUTPUT as usize);
     Ok(Finished { status, stdout, stderr })
 }
 
@@ -112,14 +123,19 @@ pub fn kill_descendants(pid: u32) {
     }
 }
 
-/// Reads `pipe` to its end, or to one byte past [`MAX_OUTPUT`], on a thread of its own; the
-/// bytes arrive on the receiver. The pipe is closed then, so that a program with more to say
-/// ends on a broken pipe instead of waiting for ever.
-fn drain(pipe: Box<dyn Read + Send>) -> Receiver<Vec<u8>> {
+/// Reads `pipe` on a thread of its own, up to `cap` bytes (and one more, which tells a longer
+/// output); the bytes arrive on the receiver. Then the rest is read and dropped (`keep_reading`:
+/// a program merely talkative on its standard error must not fail), or the pipe is closed, so
+/// that a program with more to say ends on a broken pipe instead of waiting for ever.
+fn drain(mut pipe: Box<dyn Read + Send>, cap: u64, keep_reading: bool) -> Receiver<Vec<u8>> {
     let (sender, receiver) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let mut bytes = Vec::new();
-        let _ = pipe.take(MAX_OUTPUT + 1).read_to_end(&mut bytes);
+        let _ = (&mut pipe).take(cap.saturating_add(1)).read_to_end(&mut bytes);
+        if keep_reading {
+            bytes.truncate(cap as usize);
+            let _ = std::io::copy(&mut pipe, &mut std::io::sink());
+        }
         let _ = sender.send(bytes);
     });
     receiver
@@ -158,7 +174,14 @@ mod tests {
         assert!(start.elapsed() < Duration::from_secs(15));
         // Found by the thirteenth probe: a `dot` that printed gigabytes was read whole.
         let flood = run_within(Command::new("sh").args(["-c", "yes 0123456789abcdef"]), b"", Duration::from_secs(60));
-        assert!(matches!(flood, Err(Unfinished::TooLong)), "{flood:?}");
+        assert!(matches!(flood, Err(Unfinished::TooLong(MAX_OUTPUT))), "{flood:?}");
+        // A program merely talkative on its standard error is heard out.
+        let talkative = "head -c 70000000 /dev/zero >&2; echo done";
+        let done = run_within(Command::new("sh").args(["-c", talkative]), b"", Duration::from_secs(60)).unwrap();
+        assert_eq!(
+            (done.status.code(), &done.stdout[..], done.stderr.len() as u64),
+            (Some(0), &b"done\n"[..], MAX_OUTPUT)
+        );
         let missing = run_within(&mut Command::new("/no/such/program"), b"", Duration::from_secs(1));
         assert!(matches!(missing, Err(Unfinished::Spawn(ref e)) if e.kind() == std::io::ErrorKind::NotFound));
     }

@@ -128,7 +128,9 @@ fn import_simulated_real_runs(plan: &Path, cut: &Path, dir: &Path, dirs: &[PathB
     // And into a directory that holds no experiment, nothing is imported.
     let none = dir.join("no-experiment");
     let out = experiment(plan, &none, &["--import-real", real.to_str().unwrap()]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("holds no experiment (no plan.toml)"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("no such directory (an experiment directory holds plan.toml)")
+    );
     assert!(!none.exists());
     let out = experiment(plan, cut, &["--import-real", real.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -215,7 +215,7 @@
 //! | defect | test |
 //! |---|---|
 //! | a new design onto a finished one's controller emptied its log at once (and replaced the controller at its end) | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller` |
-//! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files (and `--engine argos` its scratch directory) for good | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
+//! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files for good (and `--engine argos` its scratch directory: `files.rs::the_temporaries_a_signal_would_remove_are_exactly_those_still_beside_their_files`) | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
 //! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | `epuck-runtime` left its status file's temporary when the rename failed | `runtime/src/bin/epuck-runtime/status.rs::status_files_are_toml_with_quoted_strings` |
 //! | the robot's lockstep client believed a run shorter or longer than its `Welcome`, of 0 steps, or of NaN readings | `hal/src/lockstep.rs::a_server_that_contradicts_its_welcome_is_not_believed` |
@@ -226,7 +226,7 @@
 //!
 //! | defect | test |
 //! |---|---|
-//! | `--import-real` checked neither the plan nor the mission files (real runs scored on an edited mission) | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` |
+//! | `--import-real` checked neither the plan nor the mission files (real runs scored on an edited mission) | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` (another plan), `experiment/mod.rs::an_import_checks_the_experiment_and_writes_nothing_else` (an edited mission) |
 //! | one tracked run could count for two designs across two imports; real scores a mix of two manifests | `experiment_cli.rs` (`import_simulated_real_runs`) |
 //! | both binaries panicked when standard error could not be written (a full disk under a robot's log) | [`the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr`] |
 //! | a controller of the same method swapped into an experiment was shown as the design's | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` |

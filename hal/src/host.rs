@@ -52,7 +52,7 @@ impl std::io::Write for Diagnostics {
 /// panicking (see [`diagnostics`]).
 pub fn say_on_stderr(text: std::fmt::Arguments<'_>) {
     use std::io::Write as _;
-    let _ = std::io::stderr().write_fmt(text);
+    let _ = diagnostics().write_fmt(text);
 }
 
 /// [`read_bounded`] from any reader (standard input, a pipe).

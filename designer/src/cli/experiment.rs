@@ -86,6 +86,13 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     let schedule = experiment::robot_schedule(plan, layout);
     write_atomic(&path, schedule.csv.as_bytes())?;
     println!("wrote {} ({} runs in random order)", path.display(), schedule.runs);
+    // The robots would run a controller swapped in by hand, and its runs be credited to the design.
+    let designs = plan.designs();
+    for r in layout.results()? {
+        if let Some(e) = designs.get(r.id).and_then(|p| layout.design_controller(p, &r).err()) {
+            tracing::warn!("{e:#}: do not run it on the robots as design {}", r.id);
+        }
+    }
     if schedule.undesigned > 0 {
         tracing::warn!(
             "{} of the {} controllers it lists are not designed yet (no result.json): run the experiment before the robots",
@@ -303,10 +310,7 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
     // The experiment's own plan and mission files, as its other modes check them (found by the
     // thirteenth probe): real runs scored on a mission edited since would sit beside simulated
     // runs of the original, or go into an experiment of another plan.
-    if !layout.root.join("plan.toml").is_file() {
-        bail!("{} holds no experiment (no plan.toml): run the experiment first", layout.root.display());
-    }
-    layout.adopt(plan)?;
+    layout.check(plan)?;
     let manifest = dir.join("runs.csv");
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     // Spreadsheets on some systems begin a CSV with a byte-order mark: no part of the header.
@@ -392,26 +396,29 @@ fn replace_real_scores(
     designs: &[Planned],
     scores: std::collections::BTreeMap<usize, Vec<f64>>,
 ) -> Result<()> {
-    let mut results = Vec::new();
-    for (id, real) in scores {
-        let mut result = layout.read_result(&designs[id])?;
-        result.scores.insert(REAL_MODEL.into(), real);
-        results.push((id, result));
+    let mut changed = Vec::new();
+    for (id, real) in &scores {
+        let mut result = layout.read_result(&designs[*id])?;
+        result.scores.insert(REAL_MODEL.into(), real.clone());
+        changed.push((*id, result, format!("design {id}: real scores {real:?}")));
     }
-    let dropped: Vec<crate::experiment::DesignResult> = layout
-        .results()?
-        .into_iter()
-        .filter(|r| r.scores.contains_key(REAL_MODEL) && results.iter().all(|(id, _)| *id != r.id))
-        .collect();
-    for (id, result) in results {
-        layout.write_result(&designs[id], &result)?;
-        println!("design {id}: real scores {:?}", result.scores[REAL_MODEL]);
+    for mut result in layout.results()? {
+        if scores.contains_key(&result.id) || result.scores.remove(REAL_MODEL).is_none() {
+            continue;
+        }
+        let said =
+            format!("design {}: no real runs (the manifest lists none; its earlier ones are removed)", result.id);
+        changed.push((result.id, result, said));
     }
-    for mut result in dropped {
-        result.scores.remove(REAL_MODEL);
-        let planned = designs.get(result.id).with_context(|| format!("design {}: not in the plan", result.id))?;
-        layout.write_result(planned, &result)?;
-        println!("design {}: no real runs (the manifest lists none; its earlier ones are removed)", result.id);
+    let mut files = Vec::new();
+    for (id, result, _) in &changed {
+        let planned = designs.get(*id).with_context(|| format!("design {id}: not in the plan"))?;
+        files.push((layout.result(planned), serde_json::to_string_pretty(result)?));
+    }
+    let staged: Vec<(&std::path::Path, &[u8])> = files.iter().map(|(p, t)| (p.as_path(), t.as_bytes())).collect();
+    crate::files::write_all_atomic(&staged)?;
+    for (_, _, said) in changed {
+        println!("{said}");
     }
     Ok(())
 }

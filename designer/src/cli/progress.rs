@@ -78,7 +78,7 @@ pub(super) fn say(text: &str) {
     } else {
         text.to_string()
     };
-    let _ = writeln!(std::io::stderr(), "{line}");
+    hal::host::say_on_stderr(format_args!("{line}\n"));
 }
 
 impl Line {

@@ -44,7 +44,7 @@ pub(super) fn run(a: SimServe) -> Result<()> {
     let address = listener.local_addr()?;
     println!("listening on {address}");
     let timeouts = Timeouts { join: a.join_timeout, step: a.step_timeout };
-    let served = serve(&listener, &scenario, a.seed, a.run, timeouts, &mut std::io::stderr())?;
+    let served = serve(&listener, &scenario, a.seed, a.run, timeouts, &mut hal::host::diagnostics())?;
     // A run whose robots failed has no score to give: stdout, which scripts read, says nothing.
     if !served.failures.is_empty() {
         bail!(

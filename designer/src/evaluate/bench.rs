@@ -190,7 +190,10 @@ fn older_limit(runs: u64) -> std::time::Duration {
 
 /// Runs the older binary's `command` within [`older_limit`] of `runs`.
 fn run_older(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::process::Finished> {
-    crate::process::run_within(command, b"", older_limit(runs)).with_context(|| format!("{}", binary.display()))
+    // Its JSON is about 130 bytes a run: room for four times that.
+    let cap = runs.saturating_mul(512).saturating_add(crate::process::MAX_OUTPUT);
+    crate::process::run_within_capped(command, b"", older_limit(runs), cap)
+        .with_context(|| format!("{}", binary.display()))
 }
 
 /// How a program ended and the last it said, on one line: `(exit status: 1): the message`.

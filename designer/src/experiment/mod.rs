@@ -28,7 +28,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use fsm_format::Method;
+use fsm_format::{Controller, Method};
 use hal::rng::{Draw, derive_seed, generator};
 use serde::{Deserialize, Serialize};
 
@@ -434,16 +434,58 @@ impl Layout {
             .with_context(|| format!("cannot create {}", self.root.display()))?;
         let path = self.root.join("plan.toml");
         if path.exists() {
-            let held = self.plan()?;
-            if held != *plan {
-                bail!(
-                    "{} already holds another plan (it differs in {}); use another directory",
-                    self.root.display(),
-                    differing_fields(&held, plan)?.join(", ")
-                );
-            }
+            self.holds(plan)?;
         } else {
             write_atomic(&path, toml::to_string(plan)?.as_bytes())?;
+        }
+        self.check_inputs(plan)
+    }
+
+    /// The controller design `p` made, whose result is `r`. A controller of another method, or
+    /// of another checksum than the result records, is not it (a file swapped in by hand).
+    pub fn design_controller(&self, p: &Planned, r: &DesignResult) -> Result<Controller> {
+        let path = self.design_dir(p).join(&r.controller);
+        let bytes = crate::files::read_bounded(&path, crate::files::limit::CONFIG, "controller")?;
+        let c = fsm_format::binary::decode(&bytes).with_context(|| format!("{}", path.display()))?;
+        if c.method != r.method {
+            bail!("{}: its method is {}, design {}'s is {}", path.display(), c.method, r.id, r.method);
+        }
+        if r.controller_checksum.is_some_and(|recorded| recorded != fsm_format::binary::checksum(&c)) {
+            bail!("{}: it is not the controller design {} made (its checksum differs)", path.display(), r.id);
+        }
+        Ok(c)
+    }
+
+    /// Refuses `plan` unless this directory holds it.
+    fn holds(&self, plan: &Plan) -> Result<()> {
+        let held = self.plan()?;
+        if held != *plan {
+            bail!(
+                "{} already holds another plan (it differs in {}); use another directory",
+                self.root.display(),
+                differing_fields(&held, plan)?.join(", ")
+            );
+        }
+        Ok(())
+    }
+
+    /// What [`Layout::adopt`] checks, for a command that adds to a finished experiment
+    /// (`--import-real`), writing nothing: the directory holds `plan`, and the mission and model
+    /// files are those it began with. Where it has no record of them (an experiment begun
+    /// before the record existed) and the plan names files, it is refused, unless
+    /// `--record-inputs` says to record them now.
+    pub fn check(&self, plan: &Plan) -> Result<()> {
+        self.holds(plan)?;
+        let path = self.root.join(INPUTS);
+        if !path.exists() && !self.record_inputs {
+            if fingerprints(plan)?.is_empty() {
+                return Ok(());
+            }
+            bail!(
+                "{} is missing: the mission and model files this experiment was made with cannot be checked \
+                 (if you know they are, say so with --record-inputs)",
+                path.display()
+            );
         }
         self.check_inputs(plan)
     }
@@ -822,6 +864,40 @@ mod tests {
         std::fs::write(layout.result(done), "{}").unwrap();
         assert_eq!(robot_schedule(&plan, &layout).undesigned, 2, "a result file counts as designed");
         assert_eq!(robot_schedule(&plan, &layout).csv, schedule.csv, "the same order before and after");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn an_import_checks_the_experiment_and_writes_nothing_else() {
+        // Found by the thirteenth probe: `--import-real` scored real runs on a mission edited
+        // since the experiment began; checking it first must not write a record either.
+        let root = std::env::temp_dir().join(format!("gianduja-check-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(&root).unwrap();
+        let mission = root.join("my-stop.toml");
+        let stop = sim_hal::mission::BUILTIN[1].1;
+        std::fs::write(&mission, stop).unwrap();
+        let text = |mission: &str| {
+            format!(
+                "name = \"p\"\nmethods = [\"gianduja\"]\nmissions = [{mission:?}]\ndesigns = 1\nbudget = 1350\nseed = 3\nevaluations = 1\nmodels = [\"design\"]\n"
+            )
+        };
+        let plan = Plan::parse(&text(mission.to_str().unwrap()), "test").unwrap();
+        let layout = Layout::at(root.join("exp"));
+        assert!(format!("{:#}", layout.check(&plan).unwrap_err()).contains("no such directory"));
+        assert!(!layout.root.exists(), "nothing made");
+        layout.adopt(&plan).unwrap();
+        layout.check(&plan).unwrap();
+        std::fs::write(&mission, stop.replace("constant = 48000", "constant = 99000")).unwrap();
+        let e = format!("{:#}", layout.check(&plan).unwrap_err());
+        assert!(e.contains("is not the file this experiment began with"), "{e}");
+        std::fs::write(&mission, stop).unwrap();
+        let other = Plan::parse(&text(mission.to_str().unwrap()).replace("seed = 3", "seed = 4"), "test").unwrap();
+        assert!(format!("{:#}", layout.check(&other).unwrap_err()).contains("already holds another plan"));
+        // No record of the files: refused, and none written.
+        std::fs::remove_file(layout.root.join(INPUTS)).unwrap();
+        assert!(format!("{:#}", layout.check(&plan).unwrap_err()).contains("is missing"));
+        assert!(!layout.root.join(INPUTS).exists());
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

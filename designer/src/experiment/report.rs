@@ -491,24 +491,10 @@ fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[D
         .iter()
         .filter_map(|r| {
             let p = planned.get(r.id)?;
-            let path = layout.design_dir(p).join(&r.controller);
-            let read = crate::files::read_bounded(&path, crate::files::limit::CONFIG, "controller");
-            let decoded = read.and_then(|bytes| Ok(fsm_format::binary::decode(&bytes)?));
-            // A controller of another method, or of another checksum than the result records, is
-            // not the one this design made (a file swapped in).
-            let controller = match decoded.and_then(|c| {
-                let checksum = fsm_format::binary::checksum(&c);
-                if c.method != r.method {
-                    Err(anyhow::anyhow!("its method is {}, design {}'s is {}", c.method, r.id, r.method))
-                } else if r.controller_checksum.is_some_and(|recorded| recorded != checksum) {
-                    Err(anyhow::anyhow!("it is not the controller design {} made (its checksum differs)", r.id))
-                } else {
-                    Ok(c)
-                }
-            }) {
+            let controller = match layout.design_controller(p, r) {
                 Ok(c) => c,
                 Err(e) => {
-                    tracing::warn!("{}: {e}; the report leaves design {} out of its controllers", path.display(), r.id);
+                    tracing::warn!("{e:#}; the report leaves design {} out of its controllers", r.id);
                     return None;
                 }
             };
