@@ -184,11 +184,16 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     crate::files::check_outputs(&inputs, &outputs)
 }
 
-/// Refuses a new design onto the controller of an earlier one: the design would empty that
-/// one's log at its start and replace the controller at its end (found by the twelfth probe:
-/// a second design, interrupted, left the first's controller beside its own log).
+/// Refuses a new design onto the controller of an earlier one (a file at -o that is not empty):
+/// the design would empty that one's log at its start and replace the controller at its end
+/// (found by the twelfth probe: a second design, interrupted, left the first's controller beside
+/// its own log).
 fn refuse_finished(request: &Request) -> Result<()> {
-    let log = request.log.as_deref().filter(|l| std::fs::metadata(l).is_ok_and(|m| m.is_file() && m.len() > 0));
+    let holds_something = |path: &Path| std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0);
+    if !holds_something(&request.output) {
+        return Ok(());
+    }
+    let log = request.log.as_deref().filter(|l| holds_something(l));
     let with_log = log.map_or_else(String::new, |l| format!(" (and {} the log of its design)", hal::host::shown(l)));
     bail!(
         "{} is already there{with_log}: give another -o, or --force to replace it with this design",
@@ -254,7 +259,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         // A resumed design writes where it began unless -o says otherwise: only a new place is
         // checked (the design that began there may have been given --force).
         let new_place = !resume || a.output.is_some();
-        if new_place && !a.force && std::fs::metadata(&request.output).is_ok_and(|m| m.is_file() && m.len() > 0) {
+        if new_place && !a.force {
             refuse_finished(&request)?;
         }
         Ok(lock)

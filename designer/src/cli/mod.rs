@@ -87,9 +87,9 @@ pub fn main() -> ExitCode {
     logging::init(cli.verbose, cli.quiet, cli.log_format);
     let log_format = cli.log_format;
     // A design or an experiment stops at a signal with a checkpoint, and flash and swarm end
-    // their ssh sessions: their own handlers. Every other command ends as the signal would end
-    // it, its temporary files removed first.
-    // (`experiment`'s other modes, which keep no checkpoint, install it themselves.)
+    // their ssh sessions: their own handlers (experiment's modes that keep no checkpoint install
+    // this one themselves). Every other command ends as the signal would end it, its temporary
+    // files removed first.
     if !matches!(cli.command, Command::Design(_) | Command::Experiment(_) | Command::Flash(_) | Command::Swarm(_)) {
         end_tidily_on_signals();
     }

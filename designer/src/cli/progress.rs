@@ -1,6 +1,5 @@
 //! A progress line on stderr for long commands.
 
-use std::io::Write;
 use std::time::{Duration, Instant};
 
 use crate::optimise::design::{Best, Progress};
@@ -45,9 +44,7 @@ impl Line {
     fn show(&mut self, text: &str) {
         self.unshown = None;
         if self.tty {
-            let mut err = std::io::stderr();
-            let _ = write!(err, "\r{text}\x1b[K");
-            let _ = err.flush();
+            hal::host::say_on_stderr(format_args!("\r{text}\x1b[K"));
         } else {
             say(text);
         }

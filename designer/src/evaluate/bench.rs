@@ -318,7 +318,6 @@ pub fn distributions(
 ) -> Result<Vec<Distributions>> {
     let scratch = crate::files::Scratch::new("gianduja-distributions")?;
     let dir = scratch.path();
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let result = (|| {
         let mut out = Vec::new();
         for mission in missions {
