@@ -159,6 +159,7 @@ pub fn end_by_signal(signal: i32) -> ! {
 /// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
 /// file (to be written straight to).
 fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
+    hal::host::not_a_dash("the output", named).map_err(|e| anyhow!(e))?;
     if let Ok(meta) = fs::metadata(named) {
         if meta.is_dir() {
             bail!("{} is a directory, not a file to write", named.display());
@@ -294,6 +295,7 @@ pub fn check_extension(path: &Path, kind: &str, extensions: &[&str]) -> Result<(
 /// names. An input that is no file (a built-in mission's name, `stop`) is left out.
 pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     for &(what, path) in outputs {
+        hal::host::not_a_dash(what, path).map_err(|e| anyhow!(e))?;
         if path.is_dir() {
             bail!("{what} {} is a directory, not a file to write", path.display());
         }
@@ -472,6 +474,8 @@ mod tests {
         assert!(e.contains("the mission and -o are the same file"), "{e}");
         let e = check_outputs(&[], &[("-o", &out), ("--checkpoint", &out)]).unwrap_err().to_string();
         assert!(e.contains("-o and --checkpoint are the same file"), "{e}");
+        let e = check_outputs(&[], &[("--trace", Path::new("-"))]).unwrap_err().to_string();
+        assert!(e.contains("--trace -") && e.contains("/dev/stdout"), "{e}");
         let e = check_outputs(&[], &[("-o", &dir)]).unwrap_err().to_string();
         assert!(e.contains("is a directory"), "{e}");
         let e = check_outputs(&[], &[("--log", &dir.join("no/such/run.log"))]).unwrap_err().to_string();

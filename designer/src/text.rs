@@ -1,4 +1,7 @@
-//! Text that reaches a terminal or a shell: made printable, or quoted as one shell word.
+//! Text that reaches a terminal or a shell: made printable, or quoted as one shell word; and
+//! the fields of a CSV line, as spreadsheets write them.
+
+use std::borrow::Cow;
 
 /// Single-quotes `s` for a POSIX shell.
 pub fn quote(s: &str) -> String {
@@ -39,6 +42,54 @@ pub fn shortened(text: &str, chars: usize) -> String {
     }
 }
 
+/// The fields of one line of CSV, each trimmed of spaces: separated by commas, where a field in
+/// double quotes may hold commas and doubled quotes (`"a,""b"""` is `a,"b"`), as spreadsheets
+/// and data-frame libraries write a field that needs it (RFC 4180, one line per record). The
+/// error says what is wrong, for the caller to place.
+pub fn csv_fields(line: &str) -> Result<Vec<Cow<'_, str>>, String> {
+    if !line.contains('"') {
+        return Ok(line.split(',').map(|f| Cow::Borrowed(f.trim())).collect());
+    }
+    let mut fields = Vec::new();
+    let mut rest = line;
+    loop {
+        let field = rest.trim_start();
+        let (value, after) = match field.strip_prefix('"') {
+            Some(quoted) => {
+                let mut value = String::new();
+                let mut chars = quoted.char_indices();
+                let after = loop {
+                    match chars.next() {
+                        Some((i, '"')) if quoted[i + 1..].starts_with('"') => {
+                            value.push('"');
+                            chars.next();
+                        }
+                        Some((i, '"')) => break quoted[i + 1..].trim_start(),
+                        Some((_, c)) => value.push(c),
+                        None => return Err(format!("field {} opens a quote it does not close", fields.len() + 1)),
+                    }
+                };
+                if !after.is_empty() && !after.starts_with(',') {
+                    return Err(format!("field {}: text after its closing quote", fields.len() + 1));
+                }
+                (Cow::Owned(value), after)
+            }
+            None => {
+                let end = field.find(',').unwrap_or(field.len());
+                if field[..end].contains('"') {
+                    return Err(format!("field {}: a quote inside an unquoted field", fields.len() + 1));
+                }
+                (Cow::Borrowed(field[..end].trim_end()), &field[end..])
+            }
+        };
+        fields.push(value);
+        match after.strip_prefix(',') {
+            Some(next) => rest = next,
+            None => return Ok(fields),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +117,18 @@ mod tests {
     fn long_text_is_cut_on_a_character() {
         assert_eq!(shortened("abc", 3), "abc");
         assert_eq!(shortened("ééééé", 2), "éé … (cut)");
+    }
+
+    #[test]
+    fn csv_fields_take_quotes_as_spreadsheets_write_them() {
+        assert_eq!(csv_fields(" 17, run-17.csv ,white,").unwrap(), ["17", "run-17.csv", "white", ""]);
+        assert_eq!(
+            csv_fields(r#""17","run 17, robot 3.csv", "a""b" ,"""#).unwrap(),
+            ["17", "run 17, robot 3.csv", r#"a"b"#, ""]
+        );
+        assert_eq!(csv_fields(r#"1,"""#).unwrap(), ["1", ""]);
+        assert!(csv_fields(r#"1,"open"#).unwrap_err().contains("field 2 opens a quote"));
+        assert!(csv_fields(r#""a"b,c"#).unwrap_err().contains("field 1: text after its closing quote"));
+        assert!(csv_fields(r#"1,a"b"#).unwrap_err().contains("field 2: a quote inside an unquoted field"));
     }
 }

@@ -118,8 +118,10 @@ fn import_simulated_real_runs(plan: &Path, cut: &Path, dir: &Path, dirs: &[PathB
     // designs it leaves out have none.
     let partial = dir.join("partial");
     std::fs::create_dir_all(&partial).unwrap();
-    std::fs::copy(real.join("run-0.csv"), partial.join("run-0.csv")).unwrap();
-    std::fs::write(partial.join("runs.csv"), "design,file,case,beacon_start_step\n1,run-0.csv,,\n").unwrap();
+    // Its fields quoted, as spreadsheets write them: a file name may hold a comma.
+    std::fs::copy(real.join("run-0.csv"), partial.join("run 0, lab.csv")).unwrap();
+    let quoted = "\"design\",\"file\",\"case\",\"beacon_start_step\"\n1,\"run 0, lab.csv\",\"\",\n";
+    std::fs::write(partial.join("runs.csv"), quoted).unwrap();
     let out = experiment(plan, cut, &["--import-real", partial.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("design 0: no real runs"));

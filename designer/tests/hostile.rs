@@ -232,6 +232,13 @@
 //! | a controller of the same method swapped into an experiment was shown as the design's | `experiment_cli.rs::a_killed_experiment_resumes_to_the_same_results_and_reports` |
 //! | a named FIFO as an input (a result, a plan, a controller, a manifest) waited for a writer | [`the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr`] |
 //! | Graphviz's output was read whole, however large | `process.rs::a_program_is_heard_out_or_stopped_at_the_limit` |
+//!
+//! Left from the twelfth and thirteenth probes, fixed in the next session (2026-12-24, sixth):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `evaluate --trace -`, `replay -o -` (and the robot's `--status -`) made a file named `-` | [`an_output_named_dash_is_refused_not_made`] |
+//! | `runs.csv` and tracking files took no quoted fields (a spreadsheet's `"17","run 17.csv"`) | `text.rs::csv_fields_take_quotes_as_spreadsheets_write_them`, `experiment_cli.rs` (`import_simulated_real_runs`) |
 
 mod common;
 
@@ -1008,6 +1015,37 @@ fn outputs_never_replace_the_file_they_read() {
     let text = std::fs::read(&trace).unwrap();
     refused(&gianduja(&["replay", trace.to_str().unwrap(), "-o", trace.to_str().unwrap()]), "are the same file");
     assert_eq!(std::fs::read(&trace).unwrap(), text, "the trace was written over");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_named_dash_is_refused_not_made() {
+    // Left from the probes: `evaluate --trace -` and `replay -o -` made a file named `-` (and
+    // said "wrote ... to -"); `--status -` and `--steps -` of the robot likewise.
+    let dir = temp_dir("hostile-dash");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let in_dir = |program: PathBuf, args: &[&str]| {
+        let child = Command::new(&program)
+            .args(args)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_limited(child, LIMIT, &args.join(" "))
+    };
+    let evaluate = ["evaluate", &controller, "--mission", "stop", "--runs", "1", "--threads", "1"];
+    refused(&in_dir(gianduja_bin(), &[&evaluate[..], &["--trace", "-"]].concat()), "--trace -: `-` is no file name");
+    refused(&in_dir(gianduja_bin(), &[&evaluate[..], &["--replay", "-"]].concat()), "/dev/stdout");
+    succeeded(&in_dir(gianduja_bin(), &[&evaluate[..], &["--trace", "t.jsonl"]].concat()));
+    refused(&in_dir(gianduja_bin(), &["replay", "t.jsonl", "-o", "-"]), "-o -: `-` is no file name");
+    refused(&in_dir(gianduja_bin(), &["controller", "convert", &controller, "-"]), "`-` is no file name");
+    for flag in ["--status", "--steps"] {
+        let out = in_dir(runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "1", flag, "-"]);
+        refused(&out, &format!("{flag} -: `-` is no file name"));
+    }
+    assert!(!dir.join("-").exists(), "a file named - was made");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

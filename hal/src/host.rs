@@ -118,6 +118,16 @@ fn resolve(path: &Path) -> Option<std::path::PathBuf> {
     Some(directory_of(&path).canonicalize().ok()?.join(path.file_name()?))
 }
 
+/// Refuses an output file named `-`, which these programs would make as a file of that name:
+/// `-` stands for standard output only where a command says so. `what` names the output's role
+/// (`-o`, `--status`).
+pub fn not_a_dash(what: &str, path: &Path) -> Result<(), String> {
+    if path.as_os_str() == "-" {
+        return Err(format!("{what} -: `-` is no file name here; give a file (standard output is /dev/stdout)"));
+    }
+    Ok(())
+}
+
 /// The directory a file `path` is in: its parent, or `.` for a bare file name.
 pub fn directory_of(path: &Path) -> &Path {
     path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))

@@ -322,7 +322,8 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
     // would be taken for one and dropped.
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     match lines.next() {
-        Some((_, header)) if header.split(',').map(str::trim).eq(MANIFEST_HEADER.split(',')) => {}
+        Some((_, header)) if crate::text::csv_fields(header).is_ok_and(|f| f.iter().eq(MANIFEST_HEADER.split(','))) => {
+        }
         Some((n, found)) => bail!(
             "{}, line {}: expected the header `{MANIFEST_HEADER}`, found `{}`",
             manifest.display(),
@@ -335,7 +336,9 @@ fn import_real(plan: &Plan, layout: &Layout, dir: &std::path::Path) -> Result<()
         ),
     }
     for (n, line) in lines {
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let owned = crate::text::csv_fields(line)
+            .map_err(|e| anyhow::anyhow!("{}, line {}: {e}", manifest.display(), n + 1))?;
+        let f: Vec<&str> = owned.iter().map(|f| f.as_ref()).collect();
         if f.len() != 4 {
             bail!("{}, line {}: expected {MANIFEST_HEADER}", manifest.display(), n + 1);
         }

@@ -31,7 +31,7 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
     let Some((_, header)) = lines.next() else { bail!("{origin}: empty tracking file") };
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    let columns = crate::text::csv_fields(header).map_err(|e| anyhow::anyhow!("{origin}: the header: {e}"))?;
     if columns[..columns.len().min(4)] != ["step", "robot", "x_m", "y_m"]
         || columns.len() > 5
         || (columns.len() == 5 && columns[4] != "heading_rad")
@@ -45,7 +45,8 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
     let mut listed: Vec<[u64; 4]> = Vec::new();
     for (n, line) in lines {
         let at = || format!("{origin}, line {}", n + 1);
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let owned = crate::text::csv_fields(line).map_err(|e| anyhow::anyhow!("{}: {e}", at()))?;
+        let fields: Vec<&str> = owned.iter().map(|f| f.as_ref()).collect();
         if fields.len() != columns.len() {
             bail!("{}: {} fields, expected {}", at(), fields.len(), columns.len());
         }
@@ -209,6 +210,10 @@ mod tests {
     fn malformed_files_say_where() {
         let e = read("step,robot,x,y\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("header must be"), "{e}");
+        let e = read("step,robot,x_m,y_m\n1,0,\"0.1,abc\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("t.csv, line 2: field 3 opens a quote it does not close"), "{e}");
+        // Quoted fields, as spreadsheets write them, are read.
+        assert_eq!(read("\"step\",\"robot\",x_m,y_m\n\"1\",0,\"0.5\",0\n", "t.csv").unwrap()[0][0].x, 0.5);
         let e = read("step,robot,x_m,y_m\n1,0,0.1,abc\n", "t.csv").unwrap_err().to_string();
         assert!(e.contains("t.csv, line 2") && e.contains("y_m `abc`"), "{e}");
         let e = read("step,robot,x_m,y_m\n1,0,0.1,0.2\n1,1,0.1,0.2\n2,0,0.1,0.2\n", "t.csv").unwrap_err().to_string();

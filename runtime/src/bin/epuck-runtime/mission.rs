@@ -127,6 +127,9 @@ impl Run {
         let mut files: Vec<(&str, &std::path::Path)> = vec![("the controller", std::path::Path::new(&a.file))];
         files.extend(a.status.as_deref().map(|p| ("--status", p)));
         files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
+        for &(what, path) in &files[1..] {
+            hal::host::not_a_dash(what, path).map_err(usage)?;
+        }
         hal::host::distinct_files(&files).map_err(usage)?;
         if let Some(path) = a.steps_log.as_deref().filter(|p| hal::host::named_fifo(p)) {
             return Err(usage(format!(
