@@ -1,8 +1,8 @@
 //! The paper's protocol. This folder holds: [`report`] (an experiment's tables, figures and
 //! report), [`stats`] (Wilcoxon, Friedman, summaries), [`plots`] (boxplots and average-rank
-//! plots), [`tracking`] (scoring tracked runs of real robots) and [`paper`] (the paper's own
-//! designs). This file:
-//!
+//! plots), [`tracking`] (scoring tracked runs of real robots), [`real`] (importing those runs
+//! into an experiment) and [`paper`] (the paper's own designs). This file: the plan, the
+//! experiment directory's layout, and running its designs and evaluations.
 //!
 //! Experiments: the paper's protocol from one plan file.
 //!
@@ -18,6 +18,7 @@
 
 pub mod paper;
 pub mod plots;
+pub mod real;
 pub mod report;
 pub mod stats;
 pub mod tracking;
@@ -33,7 +34,7 @@ use hal::rng::{Draw, derive_seed, generator};
 use serde::{Deserialize, Serialize};
 
 use crate::evaluate::engine::{Engine, Task, Threads};
-use crate::evaluate::scenario::{Scenario, cannot_hear};
+use crate::evaluate::scenario::Scenario;
 use crate::files::write_atomic;
 use crate::lock::DesignLock;
 use crate::optimise::design::{self, Optimizer, Progress, Request, RunOptions};
@@ -211,13 +212,7 @@ impl Plan {
             }
             let mission = crate::evaluate::scenario::load_mission(mission)?;
             for &method in &self.methods {
-                if let Some(why) = cannot_hear(method, &mission) {
-                    bail!("{why}");
-                }
-                let minimum = design::minimum_budget(method, Optimizer::Method);
-                if self.budget < minimum {
-                    bail!("budget {} is below the {minimum} simulations {method} needs", self.budget);
-                }
+                design::check_method(method, Optimizer::Method, self.budget, &mission)?;
             }
         }
         Ok(())

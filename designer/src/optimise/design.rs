@@ -24,9 +24,10 @@ use serde_json::json;
 
 use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::scenario::{Scenario, cannot_hear};
-use crate::files::write_atomic;
 use crate::optimise::evolution::{self, Individual, Run, Scorer};
 use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
+use crate::optimise::journal::Journal;
+pub use crate::optimise::journal::{Saved, read_checkpoint};
 use crate::optimise::repeats::Repeats;
 use crate::optimise::space::Space;
 
@@ -146,7 +147,7 @@ impl Progress for Silent {
 /// The smallest budget `optimizer` accepts for `method`.
 pub fn minimum_budget(method: Method, optimizer: Optimizer) -> u64 {
     match (optimizer, method.architecture()) {
-        (Optimizer::Random, _) => 10,
+        (Optimizer::Random, _) => RANDOM_RUNS,
         (Optimizer::Method, Architecture::Network) => evolution::minimum_budget(),
         (Optimizer::Method, Architecture::Pfsm) => {
             let d = Space::of(method).expect("PFSM methods have spaces").dimension();
@@ -160,7 +161,7 @@ pub fn minimum_budgets_text() -> String {
     let lines: Vec<String> = Method::ALL
         .iter()
         .map(|&m| {
-            let how = if m.architecture() == Architecture::Pfsm { "iterated F-race" } else { "evolution" };
+            let how = search_name(m, Optimizer::Method);
             format!("  {:<12} {:>6} simulations ({how})", m.name(), minimum_budget(m, Optimizer::Method))
         })
         .collect();
@@ -175,25 +176,37 @@ pub fn check(request: &Request) -> Result<Scenario> {
     Ok(scenario)
 }
 
-/// [`check`] against a scenario already loaded.
-fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
-    if let Some(why) = cannot_hear(request.method, &scenario.mission) {
-        bail!("cannot design {} controllers for {}: {why}", request.method, scenario.mission.name);
+/// How `optimizer` searches for `method`: "iterated F-race", "evolution" or "random search".
+fn search_name(method: Method, optimizer: Optimizer) -> &'static str {
+    match (optimizer, method.architecture()) {
+        (Optimizer::Method, Architecture::Pfsm) => "iterated F-race",
+        (Optimizer::Method, Architecture::Network) => "evolution",
+        (Optimizer::Random, _) => "random search",
     }
-    let minimum = minimum_budget(request.method, request.optimizer);
-    if request.budget < minimum {
+}
+
+/// Whether `method` can be designed for `mission` by `optimizer` on `budget` simulations: its
+/// robots must hear the mission's messages, and the budget reach the optimiser's minimum (for
+/// evolution: one generation and the final re-evaluation). A design and an experiment's plan
+/// check the same.
+pub fn check_method(method: Method, optimizer: Optimizer, budget: u64, mission: &sim_hal::Mission) -> Result<()> {
+    if let Some(why) = cannot_hear(method, mission) {
+        bail!("cannot design {method} controllers for {}: {why}", mission.name);
+    }
+    let minimum = minimum_budget(method, optimizer);
+    if budget < minimum {
         bail!(
-            "budget {} is too small: {} needs at least {minimum} simulations for {}\n{}",
-            request.budget,
-            match request.optimizer {
-                Optimizer::Method if request.method.architecture() == Architecture::Pfsm => "iterated F-race",
-                Optimizer::Method => "evolution (one generation and the final re-evaluation)",
-                Optimizer::Random => "random search",
-            },
-            request.method,
+            "budget {budget} is too small: {} needs at least {minimum} simulations for {method}\n{}",
+            search_name(method, optimizer),
             minimum_budgets_text()
         );
     }
+    Ok(())
+}
+
+/// [`check`] against a scenario already loaded.
+fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
+    check_method(request.method, request.optimizer, request.budget, &scenario.mission)?;
     let form = crate::files::form_of(&request.output)?;
     if form == fsm_format::Form::AutoMoDe && request.method.architecture() == Architecture::Network {
         bail!("{}: networks have no AutoMoDe form; write .gfsm or .toml", request.output.display());
@@ -201,219 +214,9 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
     Ok(())
 }
 
-// ---- the journal ---------------------------------------------------------------------------
-
-const MAGIC: &[u8; 4] = b"GDCK";
-/// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
-/// version 3 appends a fingerprint of the mission and model files after that (u32, see
-/// [`inputs_fingerprint`]); version 4 then the checkpoint's own absolute path, where it was
-/// written (a string: a copy or a move is told from the file its design wrote). Versions 1 to 3
-/// still resume.
-const JOURNAL_VERSION: u32 = 4;
-const SAVE_EVERY: Duration = Duration::from_secs(5);
-
 /// Simulations per worker in one part of a batch: enough that the workers' waiting at the end
 /// of a part stays below a percent of it, few enough that a part lasts seconds.
 const PART_PER_WORKER: usize = 128;
-/// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
-/// overflow when this process's time is added.
-const MAX_WALL_S: f64 = 3.2e8;
-
-/// A checkpoint file's bytes: the magic, `body`, and the body's CRC-32.
-fn framed(body: &[u8]) -> Vec<u8> {
-    let mut bytes = MAGIC.to_vec();
-    bytes.extend_from_slice(body);
-    bytes.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
-    bytes
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-struct Checkpoint {
-    version: u32,
-    request: Request,
-    /// (candidate, run index, score), in the order they were run.
-    evaluations: Vec<(u32, u32, f64)>,
-}
-
-/// A checkpoint's request, and where the checkpoint was written (when it says: version 4 on).
-#[derive(Debug, Clone)]
-pub struct Saved {
-    /// The design it continues.
-    pub request: Request,
-    /// The checkpoint's absolute path when it was written: another path means a copy or a move.
-    pub written_at: Option<PathBuf>,
-}
-
-/// Reads the request of a checkpoint file.
-pub fn read_checkpoint(path: &Path) -> Result<Saved> {
-    let loaded = load_checkpoint(path)?;
-    Ok(Saved { request: loaded.checkpoint.request, written_at: loaded.written_at })
-}
-
-/// A checkpoint file, read and checked.
-struct Loaded {
-    checkpoint: Checkpoint,
-    /// The design's wall time before.
-    earlier: Duration,
-    fingerprint: Option<u32>,
-    written_at: Option<PathBuf>,
-}
-
-/// A CRC-32 of what the design's mission and model say: the bytes of each that is a file, the
-/// name of each that is built in. A resumed design whose mission file was edited since its
-/// checkpoint would otherwise mix the runs of two missions without a word.
-fn inputs_fingerprint(request: &Request) -> u32 {
-    let mut hasher = crc32fast::Hasher::new();
-    for name in [&request.mission, &request.model] {
-        let path = Path::new(name);
-        let bytes = path.is_file().then(|| crate::files::read_bounded(path, crate::files::limit::CONFIG, "file").ok());
-        match bytes.flatten() {
-            Some(bytes) => hasher.update(&bytes),
-            None => hasher.update(name.as_bytes()),
-        }
-        hasher.update(&[0]);
-    }
-    hasher.finalize()
-}
-
-/// A checkpoint, the wall time it records, and the fingerprint of its inputs (version 3 on).
-fn load_checkpoint(path: &Path) -> Result<Loaded> {
-    let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
-    // The magic bytes are looked at first: a wrong file is refused before it is read whole.
-    let bytes = crate::files::read_checked(path, crate::files::limit::DATA, "checkpoint", |head| {
-        if head.starts_with(MAGIC) { Ok(()) } else { Err(bad("wrong magic bytes")) }
-    })?;
-    if bytes.len() < 8 {
-        return Err(bad("truncated"));
-    }
-    let (body, crc) = bytes[4..].split_at(bytes.len() - 8);
-    if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().expect("4 bytes")) {
-        return Err(bad("checksum mismatch (corrupt or truncated)"));
-    }
-    let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(&e.to_string()))?;
-    let (earlier_s, fingerprint, written_at) = match checkpoint.version {
-        1 if rest.is_empty() => (0.0, None, None),
-        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?, None, None),
-        3 => {
-            let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(&e.to_string()))?;
-            (s, Some(f), None)
-        }
-        4 => {
-            let (s, f, at) = postcard::from_bytes::<(f64, u32, String)>(rest).map_err(|e| bad(&e.to_string()))?;
-            (s, Some(f), Some(PathBuf::from(at)))
-        }
-        v => return Err(bad(&format!("version {v}, this build reads 1 to {JOURNAL_VERSION}"))),
-    };
-    if !(0.0..=MAX_WALL_S).contains(&earlier_s) {
-        return Err(bad(&format!("wall time {} s, expected 0 to {MAX_WALL_S} s", hal::limits::Shown(earlier_s))));
-    }
-    check_contents(&checkpoint).map_err(|why| bad(&why))?;
-    let earlier = Duration::from_secs_f64(earlier_s);
-    Ok(Loaded { checkpoint, earlier, fingerprint, written_at })
-}
-
-/// What the CRC cannot vouch for (a checkpoint written by hand, or by a tool): a budget the
-/// command line would refuse, a score no simulation gives, one run recorded with two scores
-/// (runs are deterministic: a run recorded twice has one score).
-fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
-    let budget = checkpoint.request.budget;
-    if !(1..=crate::experiment::MAX_BUDGET).contains(&budget) {
-        return Err(format!("budget {budget}, expected 1 to {}", crate::experiment::MAX_BUDGET));
-    }
-    let mut seen = HashMap::new();
-    for &(candidate, run, score) in &checkpoint.evaluations {
-        if !(score.abs() <= crate::experiment::MAX_SCORE) {
-            return Err(format!(
-                "candidate {candidate}, run {run}: score {}, not a simulation's",
-                hal::limits::Shown(score)
-            ));
-        }
-        if let Some(first) = seen.insert((candidate, run), score).filter(|&first| first != score) {
-            return Err(format!("candidate {candidate}, run {run} is recorded with two scores, {first} and {score}"));
-        }
-    }
-    Ok(())
-}
-
-struct Journal {
-    path: PathBuf,
-    request: Request,
-    known: HashMap<(u32, u32), f64>,
-    evaluations: Vec<(u32, u32, f64)>,
-    last_save: Instant,
-    replayed: u64,
-    /// Wall time of the processes before this one, and when this one opened the journal.
-    earlier: Duration,
-    opened: Instant,
-    /// [`inputs_fingerprint`] of the request when the journal was opened, which every save
-    /// records: the files the design runs on, not any later edit of them.
-    fingerprint: u32,
-}
-
-impl Journal {
-    fn open(path: PathBuf, request: &Request, resume: bool) -> Result<Journal> {
-        let mut journal = Journal {
-            path,
-            request: request.clone(),
-            known: HashMap::new(),
-            evaluations: Vec::new(),
-            last_save: Instant::now(),
-            replayed: 0,
-            earlier: Duration::ZERO,
-            opened: Instant::now(),
-            fingerprint: inputs_fingerprint(request),
-        };
-        if resume {
-            let Loaded { checkpoint: c, earlier, fingerprint, .. } = load_checkpoint(&journal.path)?;
-            journal.earlier = earlier;
-            if !c.request.same_design(request) {
-                bail!(
-                    "checkpoint {} belongs to another design ({}), not this one ({}): remove it to start this \
-                     design afresh",
-                    journal.path.display(),
-                    c.request.summary(),
-                    request.summary()
-                );
-            }
-            if fingerprint.is_some_and(|f| f != journal.fingerprint) {
-                bail!(
-                    "the mission `{}` or the model `{}` has changed since checkpoint {} was written: the \
-                     resumed design would mix runs of both. Restore the file, or remove the checkpoint to \
-                     start over",
-                    request.mission,
-                    request.model,
-                    journal.path.display()
-                );
-            }
-            journal.known = c.evaluations.iter().map(|&(a, b, s)| ((a, b), s)).collect();
-        }
-        Ok(journal)
-    }
-
-    fn save(&mut self) -> Result<()> {
-        // Everything known, replayed or new, so that a resumed design can be resumed again.
-        let mut evaluations = self.evaluations.clone();
-        let fresh: std::collections::HashSet<(u32, u32)> = evaluations.iter().map(|&(a, b, _)| (a, b)).collect();
-        evaluations.extend(self.known.iter().filter(|(k, _)| !fresh.contains(k)).map(|(&(a, b), &s)| (a, b, s)));
-        let mut body = postcard::to_allocvec(&Checkpoint {
-            version: JOURNAL_VERSION,
-            request: self.request.clone(),
-            evaluations,
-        })?;
-        let wall_s = (self.earlier + self.opened.elapsed()).as_secs_f64();
-        // Its directory's real path (no `..`, no link): a directory removed since cannot make
-        // the same file look moved.
-        let real_dir = std::fs::canonicalize(hal::host::directory_of(&self.path)).ok();
-        let at = match (real_dir, self.path.file_name()) {
-            (Some(dir), Some(name)) => dir.join(name),
-            _ => std::path::absolute(&self.path).unwrap_or_else(|_| self.path.clone()),
-        };
-        body.extend_from_slice(&postcard::to_allocvec(&(wall_s, self.fingerprint, at.to_string_lossy()))?);
-        write_atomic(&self.path, &framed(&body))?;
-        self.last_save = Instant::now();
-        Ok(())
-    }
-}
 
 /// Runs the simulations of a design through the engine and the journal.
 struct Runner<'a> {
@@ -432,7 +235,40 @@ struct Runner<'a> {
     reused: u64,
 }
 
-impl Runner<'_> {
+impl<'a> Runner<'a> {
+    /// A runner of `request`'s simulations on `engine`, journaled in `journal`, searching `space`
+    /// (a PFSM method's; none for networks).
+    fn new(
+        engine: &'a dyn Engine,
+        journal: Journal,
+        interrupt: &'a AtomicBool,
+        progress: &'a mut dyn Progress,
+        request: &Request,
+        space: Option<Space>,
+    ) -> Runner<'a> {
+        Runner {
+            engine,
+            journal,
+            interrupt,
+            progress,
+            space,
+            method: request.method,
+            budget: request.budget,
+            used: 0,
+            controllers: HashMap::new(),
+            stop_after: None,
+            simulating: Duration::ZERO,
+            repeats: Repeats::default(),
+            reused: 0,
+        }
+    }
+
+    /// Saves the journal and gives the error that ends the design where it stands.
+    fn interrupted(&mut self) -> Result<anyhow::Error> {
+        self.journal.save()?;
+        Ok(Interrupted { used: self.used, budget: self.budget, checkpoint: self.journal.path.clone() }.into())
+    }
+
     /// Scores of `(key, controller, run seed)` items: from the journal when known, from an
     /// earlier candidate's run when the controller repeats it, and otherwise simulated (once
     /// for repeats within the batch).
@@ -469,23 +305,14 @@ impl Runner<'_> {
             }
         }
         if !todo.is_empty() && interrupted {
-            self.journal.save()?;
-            return Err(
-                Interrupted { used: self.used, budget: self.budget, checkpoint: self.journal.path.clone() }.into()
-            );
+            return Err(self.interrupted()?);
         }
         // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
         // ends: Ctrl-C waits for one part, not for the generation, and a crash loses at most
         // the runs since the last save (every SAVE_EVERY), not a whole generation.
         for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
             if n > 0 && self.interrupt.load(Ordering::SeqCst) {
-                self.journal.save()?;
-                return Err(Interrupted {
-                    used: self.used,
-                    budget: self.budget,
-                    checkpoint: self.journal.path.clone(),
-                }
-                .into());
+                return Err(self.interrupted()?);
             }
             let tasks: Vec<Task<'_>> =
                 part.iter().map(|&i| Task { controller: &items[i].1, run_seed: items[i].2 }).collect();
@@ -497,13 +324,9 @@ impl Runner<'_> {
                 if let Some(m) = machines[i] {
                     self.repeats.record(m, items[i].2, s);
                 }
-                let key = items[i].0;
-                self.journal.evaluations.push((key.0, key.1, s));
-                self.journal.known.insert(key, s);
+                self.journal.record(items[i].0, s);
             }
-            if self.journal.last_save.elapsed() > SAVE_EVERY {
-                self.journal.save()?;
-            }
+            self.journal.save_if_due()?;
         }
         for &(i, first) in &copies {
             out[i] = out[first];
@@ -512,14 +335,11 @@ impl Runner<'_> {
         // Every score is journaled, spared or not: a resumed design replays them all.
         for (i, (key, _, _)) in items.iter().enumerate() {
             if !self.journal.known.contains_key(key) {
-                self.journal.evaluations.push((key.0, key.1, out[i]));
-                self.journal.known.insert(*key, out[i]);
+                self.journal.record(*key, out[i]);
             }
         }
         self.used += items.len() as u64;
-        if self.journal.last_save.elapsed() > SAVE_EVERY {
-            self.journal.save()?;
-        }
+        self.journal.save_if_due()?;
         self.progress.update(self.used, self.budget, phase, best);
         Ok(out)
     }
@@ -642,21 +462,8 @@ pub fn design_on(
     check_with(request, engine.scenario())?;
     let journal = Journal::open(options.checkpoint, request, options.resume)?;
     let space = (request.method.architecture() == Architecture::Pfsm).then(|| Space::of(request.method)).transpose()?;
-    let mut runner = Runner {
-        engine,
-        journal,
-        interrupt: options.interrupt,
-        progress,
-        space,
-        method: request.method,
-        budget: request.budget,
-        used: 0,
-        controllers: HashMap::new(),
-        stop_after: options.stop_after,
-        simulating: Duration::ZERO,
-        repeats: Repeats::default(),
-        reused: 0,
-    };
+    let mut runner = Runner::new(engine, journal, options.interrupt, progress, request, space);
+    runner.stop_after = options.stop_after;
     let start = Instant::now();
     let mut log = Log::open(request.log.as_deref())?;
     let (controller, mean_score) = match (request.optimizer, request.method.architecture()) {
@@ -706,13 +513,15 @@ fn evolve(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(
     Ok((Controller { method, body: Body::Network(Network { weights: best.weights }) }, score))
 }
 
+/// Runs per candidate of random search (its minimum budget: one candidate).
+const RANDOM_RUNS: u64 = 10;
+
 fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Controller, f64)> {
-    const RUNS: u64 = 10;
     let method = request.method;
     let mut rng = generator(derive_seed(request.seed, 1));
-    let seeds: Vec<u64> = (0..RUNS).map(|r| derive_seed(derive_seed(request.seed, 2), r)).collect();
+    let seeds: Vec<u64> = (0..RANDOM_RUNS).map(|r| derive_seed(derive_seed(request.seed, 2), r)).collect();
     let mut best: Option<(Controller, f64)> = None;
-    let candidates = request.budget / RUNS;
+    let candidates = request.budget / RANDOM_RUNS;
     for k in 0..candidates {
         let controller = match &runner.space {
             Some(space) => space.controller(&space.sample_uniform(&mut rng))?,
@@ -727,15 +536,15 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
         let items = seeds.iter().enumerate().map(|(r, &s)| ((k as u32, r as u32), controller.clone(), s)).collect();
         let phase = format!("candidate {}/{candidates}", k + 1);
         let mean = runner
-            .scores(items, &phase, best.as_ref().map(|&(_, score)| Best { score, runs: RUNS as usize }))?
+            .scores(items, &phase, best.as_ref().map(|&(_, score)| Best { score, runs: RANDOM_RUNS as usize }))?
             .iter()
             .sum::<f64>()
-            / RUNS as f64;
+            / RANDOM_RUNS as f64;
         if best.as_ref().is_none_or(|(_, b)| mean > *b) {
             best = Some((controller, mean));
         }
     }
-    let (controller, score) = best.ok_or_else(|| anyhow!("no candidate"))?;
+    let (controller, score) = best.expect("the minimum budget, RANDOM_RUNS, gives a candidate");
     log.line(json!({"candidates": candidates, "used": runner.used, "best_mean_score": score, "automode": automode::write(&controller).ok()}));
     Ok((controller, score))
 }
@@ -792,21 +601,7 @@ mod tests {
         interrupt: &'a AtomicBool,
         progress: &'a mut Silent,
     ) -> Runner<'a> {
-        Runner {
-            engine,
-            journal: Journal::open(checkpoint, request, resume).unwrap(),
-            interrupt,
-            progress,
-            space: None,
-            method: request.method,
-            budget: request.budget,
-            used: 0,
-            controllers: HashMap::new(),
-            stop_after: None,
-            simulating: Duration::ZERO,
-            repeats: Repeats::default(),
-            reused: 0,
-        }
+        Runner::new(engine, Journal::open(checkpoint, request, resume).unwrap(), interrupt, progress, request, None)
     }
 
     #[test]
@@ -904,90 +699,5 @@ mod tests {
         assert_eq!(phase_text(&phase(3, 9)), "iteration 3/9");
         assert_eq!(phase_text(&phase(11, 9)), "iteration 11 (past the 9 planned)");
         assert_eq!(best_of(&phase(1, 9)), Some(Best { score: 3.0, runs: 5 }));
-    }
-
-    #[test]
-    fn a_checkpoint_resumes_wherever_its_directory_went_but_not_for_another_design() {
-        let dir = std::env::temp_dir().join(format!("gianduja-moved-checkpoint-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let at = |place: &str| Request {
-            mission: "stop".into(),
-            method: Method::Gianduja,
-            budget: 20_000,
-            seed: 7,
-            model: "design".into(),
-            optimizer: Optimizer::Method,
-            output: PathBuf::from(place).join("controller.gfsm"),
-            log: Some(PathBuf::from(place).join("design.jsonl")),
-        };
-        let path = dir.join("design.checkpoint");
-        let mut journal = Journal::open(path.clone(), &at("/cluster/scratch/study"), false).unwrap();
-        journal.evaluations.push((3, 0, 1234.5));
-        journal.save().unwrap();
-        let mut moved = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
-        assert_eq!(moved.known.get(&(3, 0)), Some(&1234.5));
-        // The wall time adds up over the processes.
-        moved.earlier = Duration::from_secs(600);
-        moved.save().unwrap();
-        let again = Journal::open(path.clone(), &at("/home/me/study"), true).unwrap();
-        assert!(
-            again.earlier >= Duration::from_secs(600) && again.earlier < Duration::from_secs(660),
-            "{:?}",
-            again.earlier
-        );
-        assert_eq!(again.request.output, PathBuf::from("/home/me/study/controller.gfsm"));
-        let other = Request { seed: 8, ..at("/home/me/study") };
-        let refused = Journal::open(path, &other, true).err().expect("another seed is another design");
-        assert!(refused.to_string().contains("belongs to another design"), "{refused}");
-        let text = refused.to_string();
-        assert!(text.contains("seed 7") && text.contains("seed 8") && text.contains("remove it"), "{text}");
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn a_version_1_checkpoint_resumes_without_a_wall_time() {
-        let (dir, request) = design_in("v1-checkpoint", Method::Chocolate);
-        let body =
-            postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
-                .unwrap();
-        let path = dir.join("old.checkpoint");
-        std::fs::write(&path, framed(&body)).unwrap();
-        let journal = Journal::open(path.clone(), &request, true).unwrap();
-        assert_eq!((journal.known.get(&(1, 2)), journal.earlier), (Some(&3.0), Duration::ZERO));
-        assert!(read_checkpoint(&path).unwrap().written_at.is_none(), "version 1 does not say");
-        // Version 3: the wall time and the fingerprint, not where it was written.
-        let mut body =
-            postcard::to_allocvec(&Checkpoint { version: 3, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
-                .unwrap();
-        body.extend(postcard::to_allocvec(&(2.5f64, inputs_fingerprint(&request))).unwrap());
-        std::fs::write(&path, framed(&body)).unwrap();
-        let journal = Journal::open(path.clone(), &request, true).unwrap();
-        assert_eq!(journal.earlier, Duration::from_secs_f64(2.5));
-        assert!(read_checkpoint(&path).unwrap().written_at.is_none());
-        // This build's version says where it was written.
-        let mut journal = Journal::open(path.clone(), &request, true).unwrap();
-        journal.save().unwrap();
-        assert_eq!(read_checkpoint(&path).unwrap().written_at, Some(std::fs::canonicalize(&path).unwrap()));
-        // A version this build does not know is refused by name.
-        let body =
-            postcard::to_allocvec(&Checkpoint { version: 9, request: request.clone(), evaluations: vec![] }).unwrap();
-        std::fs::write(&path, framed(&body)).unwrap();
-        let refused = Journal::open(path.clone(), &request, true).err().expect("version 9");
-        assert!(refused.to_string().contains("version 9"), "{refused}");
-        // What the CRC cannot vouch for: a budget the command line refuses (it was allocated
-        // for), a score no simulation gives, one run with two scores.
-        let too_big = Request { budget: 1_000_000_000_000_000_000, ..request.clone() };
-        for (request, evaluations, needle) in [
-            (too_big, vec![], "budget 1000000000000000000, expected 1 to 1000000000"),
-            (request.clone(), vec![(1, 2, f64::NAN)], "candidate 1, run 2: score NaN"),
-            (request.clone(), vec![(1, 2, 3.0), (1, 2, 4.0)], "recorded with two scores, 3 and 4"),
-        ] {
-            let body =
-                postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations }).unwrap();
-            std::fs::write(&path, framed(&body)).unwrap();
-            let refused = Journal::open(path.clone(), &request, true).err().expect(needle);
-            assert!(refused.to_string().contains(needle), "{refused}");
-        }
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
