@@ -158,6 +158,47 @@ pub fn end_by_signal(signal: i32) -> ! {
 
 /// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
 /// file (to be written straight to).
+/// Removes what processes killed mid-write (SIGKILL, a power cut) left beside `path`: its
+/// temporaries (`.NAME.tmp-PID-N`, see [`temporary_beside`]) and, beside a lock file, the claims
+/// of its takers (`.NAME.claim-HOST-PID-…`), once they are a minute old and their process no
+/// longer runs on this host (found by the fourteenth probe: they stayed for good). A write
+/// lasts seconds, and two processes never write one file at once (the designs' locks), so
+/// none of these is a live write's. Looked for once per file per process.
+pub fn remove_stale_beside(path: &Path) {
+    static LOOKED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    {
+        let mut looked = LOOKED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if looked.iter().any(|p| p == path) {
+            return;
+        }
+        looked.push(path.to_path_buf());
+    }
+    let name = name_start(path);
+    let (tmp, claim) = (format!(".{name}.tmp-"), format!(".{name}.claim-"));
+    let Ok(entries) = fs::read_dir(hal::host::directory_of(path)) else { return };
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some(file) = file.to_str() else { continue };
+        // The process id: the first number of a temporary's tail, the one after the host in a
+        // claim's (`HOST-PID-N-NANOS`, the host's own dashes before it).
+        let pid = if let Some(rest) = file.strip_prefix(&tmp) {
+            rest.split('-').next()
+        } else if let Some(rest) = file.strip_prefix(&claim) {
+            rest.strip_prefix(&format!("{}-", crate::lock::claim_host())).and_then(|r| r.split('-').next())
+        } else {
+            None
+        };
+        let Some(pid) = pid.and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let old = entry.metadata().ok().and_then(|m| m.modified().ok()).and_then(|t| t.elapsed().ok());
+        if old.is_some_and(|age| age > std::time::Duration::from_secs(60)) && !crate::lock::process_alive(pid, None) {
+            match fs::remove_file(entry.path()) {
+                Ok(()) => tracing::info!("removed {}, left by a process that ended mid-write", entry.path().display()),
+                Err(e) => tracing::debug!("cannot remove {}: {e}", entry.path().display()),
+            }
+        }
+    }
+}
+
 fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     hal::host::not_a_dash("the output", named).map_err(|e| anyhow!(e))?;
     if let Ok(meta) = fs::metadata(named) {
@@ -170,6 +211,7 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     }
     let path = hal::host::through_links(named).with_context(|| format!("cannot write {}", named.display()))?;
     let path = path.as_path();
+    remove_stale_beside(path);
     let tmp = temporary_beside(path)?;
     let written = (|| {
         // Made and known under one lock: a signal's removal sees it, or waits for it.
@@ -182,8 +224,10 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
-        f.write_all(bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().with_context(|| format!("cannot flush {}", tmp.display()))
+        // The file the user named first: the temporary is ours.
+        f.write_all(bytes)
+            .with_context(|| format!("cannot write {} (its temporary {})", path.display(), tmp.display()))?;
+        f.sync_all().with_context(|| format!("cannot flush {} (its temporary {})", path.display(), tmp.display()))
     })();
     let file = Staged { tmp, path: path.to_path_buf() };
     match written {
@@ -193,6 +237,30 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             Err(e)
         }
     }
+}
+
+/// Writes `bytes` to `path` whole, only if no file is there yet: a temporary, flushed, then
+/// linked into place (a link fails where the name is taken), so that of two processes making
+/// one new file at once (two experiments of two plans in one new directory: found by the
+/// fourteenth probe) one makes it and the other is told it is there. Returns whether this call
+/// made it. On a file system without hard links, the temporary is renamed into place if the
+/// name is free when looked at.
+pub fn create_atomic(path: &Path, bytes: &[u8]) -> Result<bool> {
+    if fs::symlink_metadata(path).is_ok() {
+        return Ok(false);
+    }
+    let Some(file) = stage(path, bytes)? else { return Ok(false) };
+    let linked = match fs::hard_link(&file.tmp, &file.path) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+        Err(_) if !file.path.exists() => {
+            fs::rename(&file.tmp, &file.path).with_context(|| format!("cannot write {}", file.path.display()))?;
+            Ok(true)
+        }
+        Err(e) => Err(e).with_context(|| format!("cannot write {}", file.path.display())),
+    };
+    file.discard();
+    linked
 }
 
 /// A name beside `path` for its new contents: hidden, naming the file (cut short, so that the
@@ -461,6 +529,18 @@ mod tests {
         let all = controller_from_automode(Method::Chocolate, "--nstates 1 --s0 1", false, "test").unwrap();
         assert_eq!(unreachable_warning(&all, "y"), None);
         assert!(fsm_format::describe::describe(&c).contains("state 2 (unreachable: no transition leads here"));
+    }
+
+    #[test]
+    fn a_new_file_is_made_once_of_two_tries() {
+        let dir = std::env::temp_dir().join(format!("gianduja-create-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let plan = dir.join("plan.toml");
+        assert!(create_atomic(&plan, b"seed = 7\n").unwrap());
+        assert!(!create_atomic(&plan, b"seed = 8\n").unwrap(), "the second try is told the file is there");
+        assert_eq!(std::fs::read(&plan).unwrap(), b"seed = 7\n");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary left");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -59,6 +59,20 @@ pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLoc
     Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [checkpoint, output]))
 }
 
+/// The lock of the controller file `path`, for a command other than a design that writes it
+/// (`controller import`, `convert`), or why it cannot be had: a design running onto `path`
+/// would replace at its end what the command wrote (found by the fourteenth probe). A path that
+/// is not a regular file (a device, `/dev/stdout`) has no lock beside it.
+pub fn hold_controller(path: &Path) -> Result<Option<DesignLock>> {
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Ok(None);
+    }
+    match DesignLock::take(&lock_of(path))? {
+        Ok(lock) => Ok(Some(lock)),
+        Err(holder) => bail!("{} is the output of a design being run by {holder}: write elsewhere", path.display()),
+    }
+}
+
 impl DesignLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
@@ -67,6 +81,7 @@ impl DesignLock {
     /// a file there that is not a lock is an error, and stays. Of processes that find the
     /// same dead process's lock at once, one takes it over (see `remove_if_unchanged`).
     pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
+        crate::files::remove_stale_beside(path);
         let path = path.to_path_buf();
         let host = this_host();
         // The start time tells this process from a later one given the same number.
@@ -189,13 +204,18 @@ fn same_file(file: &std::fs::File, path: &Path) -> bool {
     hal::host::open_file_id(file).is_some_and(|id| hal::host::file_id(path) == Some(id))
 }
 
+/// This host's name as a claim's file name holds it: short, so that the name stays within the
+/// file system's limit beside a long one, and only letters, digits and dashes.
+pub(crate) fn claim_host() -> String {
+    this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect()
+}
+
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
 /// hosts on a shared disk may run processes of one number).
 fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
     static TAKEN: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
     let name = crate::files::name_start(path);
-    // Short, so that the name stays within the file system's limit beside a long one.
-    let host: String = this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect();
+    let host = claim_host();
     let mut last = None;
     for _ in 0..100 {
         let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
@@ -314,7 +334,7 @@ fn process_state(pid: &str) -> Process {
 
 /// Whether the process that wrote a lock of this host, `pid` started at `started` (when the
 /// lock says), still runs: always true where /proc cannot tell.
-fn process_alive(pid: u32, started: Option<u64>) -> bool {
+pub(crate) fn process_alive(pid: u32, started: Option<u64>) -> bool {
     match process_state(&pid.to_string()) {
         Process::Unknown => true,
         Process::Gone => false,

@@ -239,6 +239,19 @@
 //! |---|---|
 //! | `evaluate --trace -`, `replay -o -` (and the robot's `--status -`) made a file named `-` | [`an_output_named_dash_is_refused_not_made`] |
 //! | `runs.csv` and tracking files took no quoted fields (a spreadsheet's `"17","run 17.csv"`) | `text.rs::csv_fields_take_quotes_as_spreadsheets_write_them`, `experiment_cli.rs` (`import_simulated_real_runs`) |
+//!
+//! The fourteenth probe (2026-12-24, sixth session: kills at random moments and at exact system
+//! calls, full disks, two commands at once):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `design --log` onto a controller, or onto another design's checkpoint, replaced it (and two designs shared one log) | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
+//! | two `epuck-runtime run` on one `--status` or `--steps` took turns in it; `swarm stop` stopped one of them | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
+//! | two experiments of two plans, started at once on a new directory, both ran (and mixed it) | `files.rs::a_new_file_is_made_once_of_two_tries` |
+//! | `replay --frames` on a full disk left a cut PNG, and showed a debug dump | manual (a tmpfs full: whole frames and `cannot write FRAME`); frames are drawn in memory and written atomically |
+//! | `controller convert`/`import` onto a design's output while it ran was replaced at its end | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
+//! | temporaries and lock claims left by SIGKILL stayed for good | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
+//! | a design whose log was cut by a full disk ended with no word of it; step-log errors named no file; `--checkpoint` onto a controller said to resume it; `--resume` of a finished design said only "No such file"; "1 designs merged" | `cli/design.rs` (`log_cut`), the same test |
 
 mod common;
 
@@ -570,6 +583,74 @@ fn the_thirteenth_probe_named_fifos_as_inputs_and_a_full_stderr() {
     assert_eq!(full(&gianduja_bin(), &["evaluate", "missing.gfsm", "--mission", "stop"]), Some(1));
     let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
     assert_eq!(full(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.3", "-v"]), Some(0));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design() {
+    let dir = temp_dir("hostile-14");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let before = std::fs::read(&controller).unwrap();
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let design = |extra: &[&str]| {
+        let base = ["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "--threads", "1"];
+        gianduja(&[&base[..], extra].concat())
+    };
+    // A log onto a controller (or a checkpoint) replaced it without a word; --force does not
+    // make it a log.
+    refused(&design(&["-o", &at("new.gfsm"), "--log", &controller]), "is not a design's log");
+    refused(&design(&["-o", &at("new.gfsm"), "--log", &controller, "--force"]), "is not a design's log");
+    assert_eq!(std::fs::read(&controller).unwrap(), before, "the controller was written over");
+    // A checkpoint onto a controller was taken for a checkpoint to resume.
+    refused(&design(&["-o", &at("new.gfsm"), "--checkpoint", &controller]), "is not a design's checkpoint");
+    // A finished design's checkpoint is gone: the resume says why.
+    refused(&gianduja(&["design", "--resume", &format!("{controller}.checkpoint")]), "its design has finished");
+    // Two robots' runs onto one status file took turns in it (and `swarm stop` stopped one).
+    let status = at("status.toml");
+    let first = Command::new(runtime_bin())
+        .args(["run", &controller, "--backend", "null", "--duration", "30", "--status", &status])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(&status).is_ok_and(|t| t.contains("state = \"running\"")) {
+        assert!(started.elapsed() < LIMIT, "the first run never ran");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second =
+        run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "1", "--status", &status]);
+    refused(&second, "is written by another epuck-runtime that is still running");
+    // A controller written where a design is writing its own was replaced by it at its end.
+    let running = Command::new(gianduja_bin())
+        .args(["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"])
+        .args(["-o", &at("designed.gfsm")])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    while !dir.join("designed.gfsm.lock").exists() {
+        assert!(started.elapsed() < LIMIT, "the design never took its lock");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    refused(&gianduja(&["controller", "convert", &controller, &at("designed.gfsm")]), "is the output of a design");
+    for mut child in [first, running] {
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    // What a killed process left mid-write is removed by the next write of that file, once it is
+    // a minute old and its process is gone (no process has an id above 2²² on Linux).
+    let left = dir.join(".c.gfsm.tmp-4194305-0");
+    let stale = std::fs::File::create(&left).unwrap();
+    stale.set_modified(std::time::SystemTime::now() - Duration::from_secs(120)).unwrap();
+    let fresh = dir.join(".c.gfsm.tmp-4194305-1");
+    std::fs::File::create(&fresh).unwrap();
+    succeeded(&gianduja(&["controller", "convert", &controller, &controller.replace("c.gfsm", "copy.gfsm")]));
+    succeeded(&gianduja(&["controller", "import", "--method", "gianduja", "--automode", EXPLORER, "-o", &controller]));
+    assert!(!left.exists(), "a dead process's temporary was left");
+    assert!(fresh.exists(), "a temporary of a minute ago may be a live write's");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

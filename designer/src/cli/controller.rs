@@ -152,7 +152,9 @@ pub(super) fn run(command: Command) -> Result<()> {
                 (None, Some(line)) => crate::optimise::interop::from_irace_line(method, &line, strict)?,
                 (None, None) => unreachable!("clap requires one"),
             };
+            let lock = crate::lock::hold_controller(&output)?;
             write_controller(&output, &controller)?;
+            drop(lock);
             tracing::info!("wrote {} ({})", output.display(), summary(&controller));
             crate::files::warn_unreachable(&controller, &output.display().to_string());
             Ok(())
@@ -173,7 +175,9 @@ pub(super) fn run(command: Command) -> Result<()> {
         Command::Convert { input, output, method } => {
             crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
             let c = read_controller(&input, method, false)?;
+            let lock = crate::lock::hold_controller(&output)?;
             write_controller(&output, &c)?;
+            drop(lock);
             tracing::info!("wrote {} ({})", output.display(), summary(&c));
             Ok(())
         }

@@ -117,6 +117,18 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
 
 /// The request of the checkpoint `path` (`--resume`), written where `-o` and `--log` say if given.
 fn resumed(a: &Design, path: &Path) -> Result<Request> {
+    // A design removes its checkpoint once its controller is written (by default beside it).
+    let controller = path.to_str().and_then(|p| p.strip_suffix(".checkpoint")).map(Path::new);
+    if !path.exists()
+        && let Some(controller) = controller.filter(|c| c.is_file())
+    {
+        bail!(
+            "there is no checkpoint {}: its design has finished, and wrote {} (a design removes its checkpoint \
+             when it writes its controller)",
+            path.display(),
+            controller.display()
+        );
+    }
     let saved = design::read_checkpoint(path)?;
     let mut request = saved.request;
     if let Some(output) = &a.output {
@@ -145,13 +157,44 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
     Ok(request)
 }
 
-/// The locks of the design that writes `output` with the checkpoint `checkpoint`, or why they
-/// cannot be had: two designs of one output, or of one checkpoint, would write over each other.
-fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
-    match crate::lock::take_design(output, checkpoint)? {
-        Ok(locks) => Ok(locks),
+/// The locks of the design that writes `output` with the checkpoint `checkpoint` and the log
+/// `log`, or why they cannot be had: two designs of one output, one checkpoint or one log would
+/// write over each other. A log that is no regular file (`/dev/null`, a pipe) is not locked.
+fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<([DesignLock; 2], Option<DesignLock>)> {
+    let files = match crate::lock::take_design(output, checkpoint)? {
+        Ok(locks) => locks,
         Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
+    };
+    let Some(log) = log.filter(|l| std::fs::metadata(l).map_or(true, |m| m.is_file())) else {
+        return Ok((files, None));
+    };
+    match DesignLock::take(&lock_of(log))? {
+        Ok(lock) => Ok((files, Some(lock))),
+        Err(holder) => bail!("the log {} is being written by {holder}: give this design another --log", log.display()),
     }
+}
+
+/// Refuses a log that holds something a design's log does not begin with: a design empties its
+/// log when it starts (found by the fourteenth probe: `--log` onto a controller or onto another
+/// design's checkpoint replaced it, without a word). A design's log is JSON lines, so it begins
+/// with `{`, or is empty. Neither `--force` nor a resume writes over such a file.
+fn refuse_foreign_log(log: &Path) -> Result<()> {
+    use std::io::Read as _;
+    let Ok(meta) = std::fs::metadata(log) else { return Ok(()) };
+    if !meta.is_file() || meta.len() == 0 {
+        return Ok(());
+    }
+    let mut first = [0u8; 4];
+    let read = std::fs::File::open(log).and_then(|mut f| f.read(&mut first)).unwrap_or(0);
+    if first[..read].first() == Some(&b'{') {
+        return Ok(());
+    }
+    bail!(
+        "the log {} holds something that is not a design's log (it begins with {:?}): a design would write over it; \
+         give another --log",
+        hal::host::shown(log),
+        String::from_utf8_lossy(&first[..read])
+    )
 }
 
 /// Refuses a design whose controller, log or checkpoint could not be written at its end, or
@@ -161,6 +204,7 @@ fn lock_design(output: &Path, checkpoint: &Path) -> Result<[DesignLock; 2]> {
 fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     let inputs = [("the mission", Path::new(&request.mission)), ("the model", Path::new(&request.model))];
     let locks = [lock_of(&request.output), lock_of(checkpoint)];
+    let log_lock = request.log.as_deref().map(lock_of);
     let mut outputs = vec![
         ("the controller (-o)", request.output.as_path()),
         ("the checkpoint", checkpoint),
@@ -168,6 +212,7 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
         ("the checkpoint's lock", &locks[1]),
     ];
     outputs.extend(request.log.as_deref().map(|l| ("the log", l)));
+    outputs.extend(log_lock.as_deref().map(|l| ("the log's lock", l)));
     for &(what, path) in &outputs {
         // The checkpoint records where the design writes, in UTF-8.
         if path.to_str().is_none() {
@@ -248,7 +293,16 @@ pub(super) fn run(a: Design) -> Result<()> {
         return worker.serve(local);
     }
     // Two designs of one output would write over each other's checkpoint and log.
-    let ready = lock_design(&request.output, &checkpoint).and_then(|lock| {
+    let ready = lock_design(&request.output, &checkpoint, request.log.as_deref()).and_then(|lock| {
+        if let Some(log) = &request.log {
+            refuse_foreign_log(log)?;
+        }
+        if !resume && checkpoint.exists() && !crate::optimise::journal::is_checkpoint(&checkpoint) {
+            bail!(
+                "the checkpoint {} is there and is not a design's checkpoint: give another --checkpoint",
+                checkpoint.display()
+            );
+        }
         if !resume && checkpoint.exists() {
             bail!(
                 "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
@@ -335,6 +389,13 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
         outcome.mean_score
     );
     crate::files::warn_unreachable(c, &request.output.display().to_string());
+    if let Some(log) = &outcome.log_cut {
+        tracing::warn!(
+            "the design log {} stops where it could not be written (see the warning above): the controller is whole, \
+             its log is not",
+            log.display()
+        );
+    }
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");

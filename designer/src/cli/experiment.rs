@@ -315,8 +315,8 @@ pub(super) struct Report {
 pub(super) fn report(a: Report) -> Result<()> {
     let w = crate::experiment::report::report(&a.dir)?;
     println!(
-        "{} designs merged: {}, {}, {}, {} figures",
-        w.designs,
+        "{} merged: {}, {}, {}, {} figures",
+        if w.designs == 1 { "1 design".to_string() } else { format!("{} designs", w.designs) },
         w.markdown.display(),
         w.html.display(),
         w.csv.display(),

@@ -427,11 +427,10 @@ impl Layout {
     pub fn adopt(&self, plan: &Plan) -> Result<()> {
         std::fs::create_dir_all(self.root.join("designs"))
             .with_context(|| format!("cannot create {}", self.root.display()))?;
-        let path = self.root.join("plan.toml");
-        if path.exists() {
+        // Made only if absent: of two processes of two plans starting on one new directory,
+        // one records its plan and the other is refused by it.
+        if !crate::files::create_atomic(&self.root.join("plan.toml"), toml::to_string(plan)?.as_bytes())? {
             self.holds(plan)?;
-        } else {
-            write_atomic(&path, toml::to_string(plan)?.as_bytes())?;
         }
         self.check_inputs(plan)
     }

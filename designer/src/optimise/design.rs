@@ -98,13 +98,15 @@ pub struct Outcome {
     /// Simulations not run because the same PFSM, an earlier candidate, had run on the seed
     /// (module `optimise::repeats`).
     pub reused: u64,
-    /// Wall time spent simulating, and in total, by this process.
+    /// Wall time spent simulating, by this process.
     pub simulating: Duration,
     /// Wall time of the whole design, by this process.
     pub total: Duration,
     /// Wall time of the earlier processes that the checkpoint resumed from (zero without a
     /// resume, and for checkpoints of version 1, which did not record it).
     pub earlier: Duration,
+    /// The log, if it could not be written to the end (a full disk): it stops where it failed.
+    pub log_cut: Option<PathBuf>,
 }
 
 /// The design stopped on Ctrl-C; the checkpoint holds everything done.
@@ -397,7 +399,8 @@ impl Scorer for Runner<'_> {
 /// The design's log (`--log`), if any: one JSON object per line, truncated at the start of a
 /// (re)run. A log that cannot be written (a full disk) is given up with a warning naming it; the
 /// design goes on.
-struct Log(Option<(std::fs::File, PathBuf)>);
+/// The design's log, and the path of one that could not be written to the end.
+struct Log(Option<(std::fs::File, PathBuf)>, Option<PathBuf>);
 
 impl Log {
     fn open(path: Option<&Path>) -> Result<Log> {
@@ -409,10 +412,13 @@ impl Log {
                 std::fs::File::create(p).with_context(|| format!("cannot write log {}", p.display()))
             }
         };
-        Ok(Log(match path {
-            Some(p) => Some((open(p)?, p.to_path_buf())),
-            None => None,
-        }))
+        Ok(Log(
+            match path {
+                Some(p) => Some((open(p)?, p.to_path_buf())),
+                None => None,
+            },
+            None,
+        ))
     }
 
     fn line(&mut self, value: serde_json::Value) {
@@ -423,6 +429,7 @@ impl Log {
                 "the design log {} could not be written ({e}); the design goes on without it",
                 path.display()
             );
+            self.1 = Some(path.clone());
             self.0 = None;
         }
     }
@@ -482,6 +489,7 @@ pub fn design_on(
         simulating: runner.simulating,
         total: start.elapsed(),
         earlier: runner.journal.earlier,
+        log_cut: log.1,
     })
 }
 

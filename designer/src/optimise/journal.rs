@@ -27,6 +27,13 @@ const SAVE_EVERY: Duration = Duration::from_secs(5);
 /// overflow when this process's time is added.
 const MAX_WALL_S: f64 = 3.2e8;
 
+/// Whether the file `path` begins as a design's checkpoint does (its magic bytes).
+pub fn is_checkpoint(path: &Path) -> bool {
+    use std::io::Read as _;
+    let mut head = [0u8; 4];
+    std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head)).is_ok() && &head == MAGIC
+}
+
 /// A checkpoint file's bytes: the magic, `body`, and the body's CRC-32.
 pub(super) fn framed(body: &[u8]) -> Vec<u8> {
     let mut bytes = MAGIC.to_vec();

@@ -514,16 +514,25 @@ pub fn html(trace: &Trace) -> Result<String> {
     Ok(PAGE.replacen("/*DATA*/", &json, 1))
 }
 
-/// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it.
+/// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it:
+/// drawn in memory, then written whole or not at all (a full disk left a cut frame that a
+/// video's glob then took: found by the fourteenth probe).
 pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<()> {
+    let mut rgb = vec![0u8; (SIZE * SIZE * 3) as usize];
+    draw_frame(trace, index, floor_rgb, &mut rgb, trails).with_context(|| format!("drawing {}", path.display()))?;
+    crate::files::write_atomic(path, &png_bytes(&rgb, (SIZE, SIZE))?)
+}
+
+/// Draws frame `index` of `trace` into `buffer` (RGB, `SIZE` × `SIZE`).
+fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], trails: bool) -> Result<()> {
     if index >= trace.steps.len() {
         bail!("the trace has {} steps, not a step {index}", trace.steps.len());
     }
     register_font()?;
     let view = View::of(&trace.mission, SIZE);
-    let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e}", path.display());
+    let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("{e}");
     let rgb = |c: [u8; 3]| RGBColor(c[0], c[1], c[2]);
-    let mut backend = BitMapBackend::new(path, (SIZE, SIZE));
+    let mut backend = BitMapBackend::with_buffer(buffer, (SIZE, SIZE));
     backend.blit_bitmap((0, 0), (SIZE, SIZE), floor_rgb).map_err(|e| anyhow::anyhow!("{e:?}"))?;
     let area = backend.into_drawing_area();
     let r = sim_hal::world::BODY_RADIUS_M * view.scale;

@@ -16,7 +16,7 @@ use runtime::{Executor, tick};
 
 use crate::cli::{Backend, Failure, RunArgs, failed, usage};
 use crate::signals::STOP;
-use crate::status::{MAX_START_DELAY, State, Status, idle_until};
+use crate::status::{Claim, MAX_START_DELAY, State, Status, idle_until};
 use crate::steplog::StepLog;
 
 /// `epuck-runtime run`.
@@ -94,6 +94,8 @@ struct Run {
     /// whose status nobody can read must not keep moving).
     status_broken: RefCell<Option<String>>,
     steps_log: Option<RefCell<StepLog>>,
+    /// This run's hold on its status file and step log.
+    _claims: Vec<Claim>,
 }
 
 impl Run {
@@ -137,6 +139,11 @@ impl Run {
                 hal::host::shown(path)
             )));
         }
+        // Held for the run: no other run may write these files meanwhile.
+        let mut claims = Vec::new();
+        for (what, path) in files.iter().skip(1) {
+            claims.push(Claim::take(what, path).map_err(usage)?);
+        }
         let steps_log = match &a.steps_log {
             Some(path) => Some(RefCell::new(
                 StepLog::create(path)
@@ -165,6 +172,7 @@ impl Run {
             status: RefCell::new(status),
             status_broken: RefCell::new(None),
             steps_log,
+            _claims: claims,
         };
         run.update(|_| {});
         if let Some(why) = run.status_broken.borrow().as_ref() {
@@ -271,7 +279,7 @@ impl Run {
                 && let Err(e) =
                     log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command)
             {
-                tracing::warn!("the step log stopped: {e}");
+                tracing::warn!("the step log {} stopped: {e}", hal::host::shown(&log.borrow().path));
                 log_failed = Some(e);
             }
             if let Some(late) = done.late {
@@ -325,7 +333,10 @@ impl Run {
         crate::out(&format!("{message}\n"))?;
         // The run went on without its log (the wheels matter more), but the bench asked for one.
         match log_failed {
-            Some(e) => Err(failed(format!("robot {}: the step log (--steps) could not be written: {e}", self.id))),
+            Some(e) => {
+                let path = self.steps_log.as_ref().map(|l| hal::host::shown(&l.borrow().path)).unwrap_or_default();
+                Err(failed(format!("robot {}: the step log (--steps) {path} could not be written: {e}", self.id)))
+            }
             None => Ok(()),
         }
     }

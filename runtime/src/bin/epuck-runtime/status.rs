@@ -36,6 +36,40 @@ pub(crate) fn idle_until<R: Robot + ?Sized>(
     Ok(true)
 }
 
+/// A run's hold on one of its files (`--status`, `--steps`), for as long as it runs: two runs
+/// writing one status file would take turns in it, so that `swarm stop` signalled one and left
+/// the other going (found by the fourteenth probe). The hold is an exclusive `flock` on a
+/// hidden `.NAME.lock` beside the file (the status file itself is replaced at every update, so
+/// it cannot hold a lock); the kernel gives it back when the process ends, however it ends, so
+/// the lock file left behind claims nothing.
+pub(crate) struct Claim {
+    _lock: nix::fcntl::Flock<std::fs::File>,
+}
+
+impl Claim {
+    /// Claims the file `path`, given as `what`, or says that another run holds it.
+    pub(crate) fn take(what: &str, path: &Path) -> Result<Claim, String> {
+        let shown = hal::host::shown(path);
+        let target = hal::host::through_links(path).map_err(|e| format!("{what} {shown}: {e}"))?;
+        let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let lock = hal::host::directory_of(&target).join(format!(".{name}.lock"));
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock)
+            .map_err(|e| format!("{what} {shown}: cannot make its lock {}: {e}", hal::host::shown(&lock)))?;
+        match nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusiveNonblock) {
+            Ok(lock) => Ok(Claim { _lock: lock }),
+            Err((_, nix::errno::Errno::EWOULDBLOCK)) => Err(format!(
+                "{what} {shown} is written by another epuck-runtime that is still running: stop that one \
+                 first, or give another file"
+            )),
+            Err((_, e)) => Err(format!("{what} {shown}: cannot lock {}: {e}", hal::host::shown(&lock))),
+        }
+    }
+}
+
 /// Where a run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum State {

@@ -13,12 +13,15 @@ use hal::{Command, Readings};
 pub(crate) struct StepLog {
     out: std::io::BufWriter<std::fs::File>,
     line: String,
+    /// Where it is, for messages.
+    pub(crate) path: std::path::PathBuf,
 }
 
 impl StepLog {
     /// Creates (or truncates) the log at `path`.
     pub(crate) fn create(path: &Path) -> std::io::Result<StepLog> {
-        Ok(StepLog { out: std::io::BufWriter::new(std::fs::File::create(path)?), line: String::new() })
+        let out = std::io::BufWriter::new(std::fs::File::create(path)?);
+        Ok(StepLog { out, line: String::new(), path: path.to_path_buf() })
     }
 
     /// Appends step `step`.
