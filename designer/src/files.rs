@@ -159,7 +159,7 @@ pub fn end_by_signal(signal: i32) -> ! {
 /// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
 /// file (to be written straight to).
 /// Removes what processes killed mid-write (SIGKILL, a power cut) left beside `path`: its
-/// temporaries (`.NAME.tmp-PID-N`, see [`temporary_beside`]) and, beside a lock file, the claims
+/// temporaries (`.NAME.tmp-PID-N`, as [`write_atomic`] names them) and, beside a lock file, the claims
 /// of its takers (`.NAME.claim-HOST-PID-…`), once they are a minute old and their process no
 /// longer runs on this host (found by the fourteenth probe: they stayed for good). A write
 /// lasts seconds, and two processes never write one file at once (the designs' locks), so

@@ -1,5 +1,5 @@
-//! Text that reaches a terminal or a shell: made printable, or quoted as one shell word; and
-//! the fields of a CSV line, as spreadsheets write them.
+//! Text that reaches a terminal or a shell (made printable, or quoted as one shell word), or
+//! Markdown (escaped); and the fields of a CSV line, read and written as spreadsheets do.
 
 use std::borrow::Cow;
 
@@ -90,6 +90,68 @@ pub fn csv_fields(line: &str) -> Result<Vec<Cow<'_, str>>, String> {
     }
 }
 
+/// The characters of a name that Markdown could act on (a tag, a link, an image, a table cell,
+/// code, emphasis, an entity).
+const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|', '*', '_', '&', '!'];
+
+/// `text` (a name from the plan or the results) as literal Markdown: its special characters
+/// escaped with a backslash, line breaks and other control characters made spaces.
+pub fn md_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.push(' ');
+            continue;
+        }
+        if MARKDOWN_SPECIAL.contains(&c) {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `md` cut at each `separator` that no backslash escapes.
+pub fn split_unescaped(md: &str, separator: char) -> Vec<&str> {
+    let mut parts = Vec::new();
+    let (mut start, mut escaped) = (0, false);
+    for (i, c) in md.char_indices() {
+        if c == separator && !escaped {
+            parts.push(&md[start..i]);
+            start = i + c.len_utf8();
+        }
+        escaped = c == '\\' && !escaped;
+    }
+    parts.push(&md[start..]);
+    parts
+}
+
+/// The text [`md_text`] escaped.
+pub fn md_unescape(md: &str) -> String {
+    let mut out = String::with_capacity(md.len());
+    let mut chars = md.chars().peekable();
+    while let Some(c) = chars.next() {
+        match chars.peek() {
+            Some(&next) if c == '\\' && MARKDOWN_SPECIAL.contains(&next) => {
+                out.push(next);
+                chars.next();
+            }
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
+/// break (a mission's path may).
+pub fn csv_field(text: &str) -> Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,5 +192,11 @@ mod tests {
         assert!(csv_fields(r#"1,"open"#).unwrap_err().contains("field 2 opens a quote"));
         assert!(csv_fields(r#""a"b,c"#).unwrap_err().contains("field 1: text after its closing quote"));
         assert!(csv_fields(r#"1,a"b"#).unwrap_err().contains("field 2: a quote inside an unquoted field"));
+    }
+
+    #[test]
+    fn csv_fields_with_commas_quotes_or_line_breaks_are_quoted() {
+        assert_eq!(csv_field("stop"), "stop");
+        assert_eq!(csv_field("my,\"odd\"\nmission"), "\"my,\"\"odd\"\"\nmission\"");
     }
 }

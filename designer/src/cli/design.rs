@@ -276,6 +276,41 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
     }
 }
 
+/// The design's files, locked and checked before it starts: two designs of one output would
+/// write over each other's checkpoint and log; a checkpoint or a log that is something else is
+/// not written over; a new design onto a finished one needs --force.
+fn take_the_files(
+    a: &Design,
+    request: &Request,
+    checkpoint: &Path,
+    resume: bool,
+) -> Result<([DesignLock; 2], Option<DesignLock>)> {
+    let lock = lock_design(&request.output, checkpoint, request.log.as_deref())?;
+    if let Some(log) = &request.log {
+        refuse_foreign_log(log)?;
+    }
+    if !resume && checkpoint.exists() && !crate::optimise::journal::is_checkpoint(checkpoint) {
+        bail!(
+            "the checkpoint {} is there and is not a design's checkpoint: give another --checkpoint",
+            checkpoint.display()
+        );
+    }
+    if !resume && checkpoint.exists() {
+        bail!(
+            "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
+            checkpoint.display(),
+            crate::text::shell_word(&checkpoint.to_string_lossy())
+        );
+    }
+    // A resumed design writes where it began unless -o says otherwise: only a new place is
+    // checked (the design that began there may have been given --force).
+    let new_place = !resume || a.output.is_some();
+    if new_place && !a.force {
+        refuse_finished(request)?;
+    }
+    Ok(lock)
+}
+
 pub(super) fn run(a: Design) -> Result<()> {
     let (request, checkpoint, resume) = request(&a)?;
     let checked = check_files(&request, &checkpoint);
@@ -292,32 +327,7 @@ pub(super) fn run(a: Design) -> Result<()> {
         // Not rank 0: simulate what rank 0 asks, until it is done.
         return worker.serve(local);
     }
-    // Two designs of one output would write over each other's checkpoint and log.
-    let ready = lock_design(&request.output, &checkpoint, request.log.as_deref()).and_then(|lock| {
-        if let Some(log) = &request.log {
-            refuse_foreign_log(log)?;
-        }
-        if !resume && checkpoint.exists() && !crate::optimise::journal::is_checkpoint(&checkpoint) {
-            bail!(
-                "the checkpoint {} is there and is not a design's checkpoint: give another --checkpoint",
-                checkpoint.display()
-            );
-        }
-        if !resume && checkpoint.exists() {
-            bail!(
-                "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
-                checkpoint.display(),
-                crate::text::shell_word(&checkpoint.to_string_lossy())
-            );
-        }
-        // A resumed design writes where it began unless -o says otherwise: only a new place is
-        // checked (the design that began there may have been given --force).
-        let new_place = !resume || a.output.is_some();
-        if new_place && !a.force {
-            refuse_finished(&request)?;
-        }
-        Ok(lock)
-    });
+    let ready = take_the_files(&a, &request, &checkpoint, resume);
     let lock = match ready {
         Ok(lock) => lock,
         Err(e) => {

@@ -17,7 +17,8 @@ use crate::optimise::design::Progress;
 pub(super) struct Experiment {
     /// The plan file (see plans/study-a.toml).
     plan: PathBuf,
-    /// The experiment directory (default: experiments/<plan name>).
+    /// The experiment directory (default: experiments/ and the plan file's name without its
+    /// extension: experiments/study-a for plans/study-a.toml).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Run only this design (for one cluster job per design).
@@ -54,11 +55,11 @@ pub(super) struct Experiment {
     record_inputs: bool,
 }
 
-struct Display {
+struct ExperimentProgress {
     line: Line,
 }
 
-impl Status for Display {
+impl Status for ExperimentProgress {
     fn starting(&mut self, p: &Planned, done: usize, total: usize, eta: Option<f64>) {
         // The design before ends on its last state.
         self.line.finish();
@@ -74,7 +75,7 @@ impl Status for Display {
         ));
     }
 
-    fn design(&mut self) -> &mut dyn Progress {
+    fn design_progress(&mut self) -> &mut dyn Progress {
         &mut self.line
     }
 }
@@ -169,7 +170,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
             mpi.as_ref().map_or(String::new(), |m| format!(", spread over {} MPI ranks", m.ranks()))
         ));
     }
-    let mut display = Display { line: Line::new(std::io::stderr().is_terminal()) };
+    let mut display = ExperimentProgress { line: Line::new(std::io::stderr().is_terminal()) };
     let outcome = experiment::run(&plan, &layout, share, a.threads, &INTERRUPT, &mut display);
     display.line.finish();
     if let Some(m) = &mpi {
@@ -227,7 +228,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
     let dir = root.join("slurm");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let exe = std::env::current_exe().context("locating the gianduja binary")?;
-    let plan_file = root.join("plan.toml");
+    let plan_file = Layout::at(root).plan_file();
     let start = std::env::current_dir().context("finding the current directory")?;
     // Every path the shell reads is quoted.
     let sh = |p: &std::path::Path| crate::text::quote(&p.to_string_lossy());
@@ -313,7 +314,7 @@ pub(super) struct Report {
 }
 
 pub(super) fn report(a: Report) -> Result<()> {
-    let w = crate::experiment::report::report(&a.dir)?;
+    let w = crate::experiment::report::write_report(&a.dir)?;
     println!(
         "{} merged: {}, {}, {}, {} figures",
         if w.designs == 1 { "1 design".to_string() } else { format!("{} designs", w.designs) },

@@ -16,8 +16,8 @@ use crate::evaluate::argos::{self, ArgosConfig};
 use crate::evaluate::engine::{Engine, Threads};
 use crate::evaluate::run_seed;
 use crate::evaluate::scenario::Scenario;
-use crate::experiment::report::md_text;
 use crate::experiment::stats::{Summary, rank_sum};
+use crate::text::md_text;
 
 /// A controller to compare, with the mission it was made for.
 #[derive(Debug, Clone)]

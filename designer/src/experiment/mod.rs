@@ -69,7 +69,7 @@ fn one() -> u32 {
 }
 
 fn default_models() -> Vec<String> {
-    vec!["design".into(), "pseudo-reality".into()]
+    vec![DESIGN_MODEL.into(), PSEUDO_REALITY_MODEL.into()]
 }
 
 /// One design of a plan.
@@ -297,6 +297,66 @@ impl Plan {
         let base = derive_seed(derive_seed(self.seed, 1 << 40), mission_index as u64 * 100_000 + u64::from(index));
         derive_seed(derive_seed(base, model as u64), u64::from(run))
     }
+
+    /// Refuses any of `results` that is not what the plan's design of its id would have written: another
+    /// design, budget or seed, a model the plan does not evaluate in, or not the plan's number
+    /// of evaluation runs per model (a hand-edited or misplaced file would otherwise move the
+    /// statistics without a word). The `real` model, imported from tracked runs, may hold any
+    /// number of runs but none.
+    pub fn check_results(&self, results: &[DesignResult]) -> Result<()> {
+        let planned = self.designs();
+        results.iter().try_for_each(|r| self.check_result(&planned, r))
+    }
+
+    /// [`check_results`](Self::check_results) for one result, `planned` being this plan's designs.
+    fn check_result(&self, planned: &[Planned], r: &DesignResult) -> Result<()> {
+        let fits =
+            planned.get(r.id).is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
+        if !fits {
+            bail!(
+                "a result for design {} ({} on {}, #{}), which is not that design of this plan",
+                r.id,
+                r.method,
+                r.mission,
+                r.index
+            );
+        }
+        let what = format!("the result of design {}", r.id);
+        // A path would lead the report out of the design's directory.
+        let file = Path::new(&r.controller);
+        if file.file_name().is_none_or(|name| name != file.as_os_str()) {
+            bail!("{what} names its controller {:?}: expected a file name in the design's directory", r.controller);
+        }
+        if r.budget != self.budget {
+            bail!("{what} was designed with {} simulations, the plan says {}", r.budget, self.budget);
+        }
+        if r.seed != derive_seed(self.seed, r.id as u64) {
+            bail!("{what} was designed with seed {}, not the one the plan gives it", r.seed);
+        }
+        for model in &self.models {
+            match r.scores.get(model).map(Vec::len) {
+                Some(n) if n == self.evaluations as usize => {}
+                Some(n) => bail!("{what} has {n} runs under `{model}`, the plan says {}", self.evaluations),
+                None => bail!("{what} has no scores under `{model}`"),
+            }
+        }
+        if let Some(model) = r.scores.keys().find(|m| !self.models.contains(m) && *m != REAL_MODEL) {
+            bail!("{what} has scores under `{}`, a model the plan does not evaluate in", model.escape_debug());
+        }
+        if r.scores.get(REAL_MODEL).is_some_and(Vec::is_empty) {
+            bail!("{what} has an empty list of real-robot runs");
+        }
+        let plausible = r.seconds.is_finite() && r.seconds >= 0.0 && r.design_mean_score.abs() <= MAX_SCORE;
+        if !plausible {
+            bail!(
+                "{what} records {} s and a mean of {:e}: not a design's (expected finite seconds ≥ 0 and a mean of at \
+                 most {MAX_SCORE:e} in magnitude)",
+                r.seconds,
+                r.design_mean_score
+            );
+        }
+        Ok(())
+    }
 }
 
 /// Refuses two of `names` (the plan's `field`) that `load` to the same `what`.
@@ -340,19 +400,29 @@ impl Layout {
         Layout { root: root.into(), record_inputs: false }
     }
 
+    /// The directory of every design's directory.
+    pub fn designs_dir(&self) -> PathBuf {
+        self.root.join("designs")
+    }
+
+    /// The plan the experiment runs, as it recorded it.
+    pub fn plan_file(&self) -> PathBuf {
+        self.root.join("plan.toml")
+    }
+
     /// The directory of design `p`.
     pub fn design_dir(&self, p: &Planned) -> PathBuf {
-        self.root.join("designs").join(p.directory())
+        self.designs_dir().join(p.directory())
     }
 
     /// The result file of design `p`.
     pub fn result(&self, p: &Planned) -> PathBuf {
-        self.design_dir(p).join("result.json")
+        self.design_dir(p).join(RESULT)
     }
 
     /// Every result present.
     pub fn results(&self) -> Result<Vec<DesignResult>> {
-        let dir = self.root.join("designs");
+        let dir = self.designs_dir();
         let mut out = Vec::new();
         let entries = match std::fs::read_dir(&dir) {
             Ok(entries) => entries,
@@ -360,7 +430,7 @@ impl Layout {
             Err(e) => bail!("{}: cannot list the designs: {e}", dir.display()),
         };
         let mut paths: Vec<PathBuf> =
-            entries.filter_map(|e| e.ok()).map(|e| e.path().join("result.json")).filter(|p| p.exists()).collect();
+            entries.filter_map(|e| e.ok()).map(|e| e.path().join(RESULT)).filter(|p| p.exists()).collect();
         paths.sort();
         let mut seen: BTreeMap<usize, PathBuf> = BTreeMap::new();
         for p in paths {
@@ -407,7 +477,7 @@ impl Layout {
 
     /// The plan the directory holds.
     pub fn plan(&self) -> Result<Plan> {
-        let path = self.root.join("plan.toml");
+        let path = self.plan_file();
         if !path.exists() {
             if self.root.is_file() {
                 bail!("{} is a file, not an experiment directory (which holds plan.toml)", self.root.display());
@@ -425,11 +495,11 @@ impl Layout {
 
     /// The plan the directory holds, after checking that it is `plan` (or recording it).
     pub fn adopt(&self, plan: &Plan) -> Result<()> {
-        std::fs::create_dir_all(self.root.join("designs"))
+        std::fs::create_dir_all(self.designs_dir())
             .with_context(|| format!("cannot create {}", self.root.display()))?;
         // Made only if absent: of two processes of two plans starting on one new directory,
         // one records its plan and the other is refused by it.
-        if !crate::files::create_atomic(&self.root.join("plan.toml"), toml::to_string(plan)?.as_bytes())? {
+        if !crate::files::create_atomic(&self.plan_file(), toml::to_string(plan)?.as_bytes())? {
             self.holds(plan)?;
         }
         self.check_inputs(plan)
@@ -501,7 +571,7 @@ impl Layout {
                      the files are those the designs were made with, an experiment begun before this record \
                      existed, say so with --record-inputs)",
                     path.display(),
-                    self.root.join("designs").display()
+                    self.designs_dir().display()
                 );
             }
             if !path.exists() {
@@ -541,7 +611,7 @@ impl Layout {
 
     /// Whether any design has begun here (its directory is there).
     fn has_begun(&self) -> Result<bool> {
-        let dir = self.root.join("designs");
+        let dir = self.designs_dir();
         match std::fs::read_dir(&dir) {
             Ok(mut entries) => Ok(entries.next().is_some()),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
@@ -555,6 +625,10 @@ const INPUTS: &str = "inputs.toml";
 
 /// The model name under which results hold real-robot runs (imported from tracked runs).
 pub const REAL_MODEL: &str = "real";
+/// The built-in design model's name: the model designs are made in.
+pub const DESIGN_MODEL: &str = "design";
+/// The built-in pseudo-reality's name: the model the paper's transfer is measured in.
+pub const PSEUDO_REALITY_MODEL: &str = "pseudo-reality";
 
 /// "1234 bytes, crc32 0a1b2c3d" for each mission and model of `plan` that is a file.
 fn fingerprints(plan: &Plan) -> Result<BTreeMap<String, String>> {
@@ -583,63 +657,6 @@ fn read_result_file(path: &Path) -> Result<DesignResult> {
     Ok(result)
 }
 
-impl Plan {
-    /// Refuses any of `results` that is not what the plan's design of its id would have written: another
-    /// design, budget or seed, a model the plan does not evaluate in, or not the plan's number
-    /// of evaluation runs per model (a hand-edited or misplaced file would otherwise move the
-    /// statistics without a word). The `real` model, imported from tracked runs, may hold any
-    /// number of runs but none.
-    pub fn check_results(&self, results: &[DesignResult]) -> Result<()> {
-        let planned = self.designs();
-        results.iter().try_for_each(|r| self.check_result(&planned, r))
-    }
-
-    /// [`check_results`](Self::check_results) for one result, `planned` being this plan's designs.
-    fn check_result(&self, planned: &[Planned], r: &DesignResult) -> Result<()> {
-        let fits =
-            planned.get(r.id).is_some_and(|p| p.method == r.method && p.mission == r.mission && p.index == r.index);
-        if !fits {
-            bail!(
-                "a result for design {} ({} on {}, #{}), which is not that design of this plan",
-                r.id,
-                r.method,
-                r.mission,
-                r.index
-            );
-        }
-        let what = format!("the result of design {}", r.id);
-        // A path would lead the report out of the design's directory.
-        let file = Path::new(&r.controller);
-        if file.file_name().is_none_or(|name| name != file.as_os_str()) {
-            bail!("{what} names its controller {:?}: expected a file name in the design's directory", r.controller);
-        }
-        if r.budget != self.budget {
-            bail!("{what} was designed with {} simulations, the plan says {}", r.budget, self.budget);
-        }
-        if r.seed != derive_seed(self.seed, r.id as u64) {
-            bail!("{what} was designed with seed {}, not the one the plan gives it", r.seed);
-        }
-        for model in &self.models {
-            match r.scores.get(model).map(Vec::len) {
-                Some(n) if n == self.evaluations as usize => {}
-                Some(n) => bail!("{what} has {n} runs under `{model}`, the plan says {}", self.evaluations),
-                None => bail!("{what} has no scores under `{model}`"),
-            }
-        }
-        if let Some(model) = r.scores.keys().find(|m| !self.models.contains(m) && *m != REAL_MODEL) {
-            bail!("{what} has scores under `{}`, a model the plan does not evaluate in", model.escape_debug());
-        }
-        if r.scores.get(REAL_MODEL).is_some_and(Vec::is_empty) {
-            bail!("{what} has an empty list of real-robot runs");
-        }
-        let plausible = r.seconds.is_finite() && r.seconds >= 0.0 && r.design_mean_score.abs() <= MAX_SCORE;
-        if !plausible {
-            bail!("{what} records {} s and a mean of {:e}: not a design's", r.seconds, r.design_mean_score);
-        }
-        Ok(())
-    }
-}
-
 /// Largest score magnitude a result may hold: far above any mission's (tens of thousands), far
 /// below where sums and plot scales overflow.
 pub const MAX_SCORE: f64 = 1e12;
@@ -659,7 +676,7 @@ pub trait Status {
     /// Design `p` starts; `done` designs are finished out of `total`.
     fn starting(&mut self, p: &Planned, done: usize, total: usize, eta_seconds: Option<f64>);
     /// Progress inside the current design.
-    fn design(&mut self) -> &mut dyn Progress;
+    fn design_progress(&mut self) -> &mut dyn Progress;
 }
 
 /// Which designs of a plan a process runs.
@@ -688,9 +705,10 @@ impl Share {
     }
 }
 
-/// A design's controller and checkpoint, in its directory.
+/// A design's controller, checkpoint and result, in its directory.
 const CONTROLLER: &str = "controller.gfsm";
 const CHECKPOINT: &str = "design.checkpoint";
+const RESULT: &str = "result.json";
 
 /// Runs `plan` in `layout` (the designs of `share`), skipping finished designs and resuming
 /// interrupted ones.
@@ -749,7 +767,7 @@ pub fn run(
         }
         let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done) as f64);
         status.starting(p, done, todo.len(), eta);
-        run_design(plan, layout, p, threads, interrupt, status.design())?;
+        run_design(plan, layout, p, threads, interrupt, status.design_progress())?;
         done += 1;
         ran += 1;
     }
@@ -831,12 +849,37 @@ pub fn robot_schedule(plan: &Plan, layout: &Layout) -> RobotSchedule {
     let mut csv = String::from("order,design,method,mission,run,controller\n");
     for (order, p) in designs.iter().enumerate() {
         let controller = layout.design_dir(p).join(CONTROLLER).display().to_string();
-        let (mission, controller) = (report::csv_field(&p.mission), report::csv_field(&controller));
+        let (mission, controller) = (crate::text::csv_field(&p.mission), crate::text::csv_field(&controller));
         csv.push_str(&format!("{order},{},{},{mission},0,{controller}\n", p.id, p.method));
     }
     let undesigned = designs.iter().filter(|p| !layout.result(p).is_file()).count();
     RobotSchedule { csv, runs: designs.len(), undesigned }
 }
+
+/// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
+/// (mission and model names may be paths).
+pub fn file_stem(name: &str) -> String {
+    let stem: String = name.chars().map(|c| if plain_in_stem(c) { c } else { '-' }).collect();
+    // A built-in name and its `@` variant stay as they read (`stop-reference`); a path gets a
+    // checksum too, so that `a/b.toml`, `a-b.toml` and `a-b-toml` do not share a figure.
+    let as_read = name.chars().all(|c| plain_in_stem(c) || c == '@');
+    if as_read && stem.len() <= MAX_STEM {
+        return stem;
+    }
+    let checksum = crc32fast::hash(name.as_bytes());
+    // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
+    // keeps its end, where the file's own name is.
+    let keep = stem.len().min(MAX_STEM - 9);
+    format!("{}-{checksum:08x}", &stem[stem.len() - keep..])
+}
+
+/// Whether `c` stays as it is in a [`file_stem`] (the others become `-`).
+pub(crate) fn plain_in_stem(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '-' || c == '_'
+}
+
+/// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
+const MAX_STEM: usize = 120;
 
 #[cfg(test)]
 mod tests {
@@ -893,5 +936,24 @@ mod tests {
         assert!(format!("{:#}", layout.check(&plan).unwrap_err()).contains("is missing"));
         assert!(!layout.root.join(INPUTS).exists());
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn file_stems_are_plain_and_short_enough_for_any_file_system() {
+        assert_eq!(file_stem("stop"), "stop");
+        assert_eq!(file_stem("stop@reference"), "stop-reference");
+        let path = file_stem("../my missions/stop.toml");
+        assert!(path.starts_with("---my-missions-stop-toml-") && path.len() == 24 + 9, "{path}");
+        for n in 100..=130 {
+            let stem = file_stem(&format!("{}.toml", "m".repeat(n)));
+            assert!(stem.len() <= MAX_STEM && stem.contains("-toml-"), "{n}: {stem}");
+        }
+        let names = ["a/b.toml", "a-b.toml", "a-b-toml", "a.b.toml"];
+        let stems: std::collections::BTreeSet<String> = names.iter().map(|n| file_stem(n)).collect();
+        assert_eq!(stems.len(), names.len(), "names that differ only in punctuation keep apart: {stems:?}");
+        let deep = format!("{}/stop.toml", "very-long-folder/".repeat(20));
+        let stem = file_stem(&deep);
+        assert!(stem.len() == MAX_STEM && stem[..MAX_STEM - 9].ends_with("-stop-toml"), "{stem}");
+        assert_ne!(stem, file_stem(&deep.replacen("very", "vary", 1)), "the checksum tells long names apart");
     }
 }

@@ -151,7 +151,7 @@ fn read_scores_file(file: &std::path::Path, plan: &Plan, mission: &str, method: 
 
 /// Where an experiment keeps the scores of the paper's designs for (mission, method).
 fn scores_file(layout: &Layout, mission: &str, method: Method) -> PathBuf {
-    layout.root.join("paper").join(format!("{}-{}.json", crate::experiment::report::file_stem(mission), method.name()))
+    layout.root.join("paper").join(format!("{}-{}.json", crate::experiment::file_stem(mission), method.name()))
 }
 
 /// Scores the paper's designs for every (mission, method) of `plan` that the data file has,

@@ -35,7 +35,7 @@ impl BoxKind {
     /// The kind for a model name.
     pub fn of(model: &str) -> BoxKind {
         match model {
-            "design" => BoxKind::Design,
+            super::DESIGN_MODEL => BoxKind::Design,
             super::REAL_MODEL => BoxKind::Real,
             _ => BoxKind::PseudoReality,
         }

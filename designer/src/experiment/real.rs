@@ -13,8 +13,8 @@ use crate::evaluate::scenario::load_mission;
 const MANIFEST_HEADER: &str = "design,file,case,beacon_start_step";
 
 /// Scores the tracked runs that `dir/runs.csv` lists and makes them the real scores of the
-/// experiment's designs, all or none (see [`replace_real_scores`]). Gives one line per design
-/// changed, to show.
+/// experiment's designs, all or none (every row scored, every result read, before any is
+/// written). Gives one line per design changed, to show.
 pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
     // The experiment's own plan and mission files, as its other modes check them (found by the
     // thirteenth probe): real runs scored on a mission edited since would sit beside simulated
@@ -49,9 +49,11 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
             .map_err(|e| anyhow::anyhow!("{}, line {}: {e}", manifest.display(), n + 1))?;
         let f: Vec<&str> = owned.iter().map(|f| f.as_ref()).collect();
         if f.len() != 4 {
-            bail!("{}, line {}: expected {MANIFEST_HEADER}", manifest.display(), n + 1);
+            bail!("{}, line {}: {} fields, expected the 4 of {MANIFEST_HEADER}", manifest.display(), n + 1, f.len());
         }
-        let id: usize = f[0].parse().with_context(|| format!("{}, line {}: design id", manifest.display(), n + 1))?;
+        let id: usize = f[0].parse().with_context(|| {
+            format!("{}, line {}: design id `{}` is not a number", manifest.display(), n + 1, f[0].escape_debug())
+        })?;
         let file = dir.join(f[1]);
         let p = designs
             .get(id)

@@ -9,46 +9,11 @@ use fsm_format::{Method, automode};
 
 use crate::experiment::paper::PaperScores;
 use crate::experiment::plots::{self, BoxKind, Group, RankRow, boxplot, rank_plot};
-use crate::experiment::stats::{Summary, friedman, rank_sum, subsample_power};
-use crate::experiment::{DesignResult, Layout};
+use crate::experiment::stats::{AverageRanks, Summary, average_ranks, rank_sum, subsample_power};
+use crate::experiment::{DesignResult, Layout, file_stem, plain_in_stem};
 use crate::files::write_all_atomic;
+use crate::text::{csv_field, md_text, md_unescape, split_unescaped};
 use crate::view::diagram;
-
-/// A method's average rank in a Friedman test over blocks, with its 95 % interval half-width.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AverageRanks {
-    /// Methods in plan order.
-    pub methods: Vec<Method>,
-    /// Average rank of each (1 = best).
-    pub ranks: Vec<f64>,
-    /// Half-width of each interval: CD / (2b).
-    pub half_width: f64,
-    /// Blocks used.
-    pub blocks: usize,
-    /// Friedman p-value.
-    pub p_value: f64,
-}
-
-/// The Friedman aggregate over `blocks` (each: one score per method, higher is better), with
-/// the intervals the paper plots: r̄_j ± CD/(2b), CD = t_{0.975,(b−1)(k−1)} ·
-/// sqrt(2(bA − ΣR²)/((b−1)(k−1))) on rank sums.
-pub fn average_ranks(methods: &[Method], blocks: &[Vec<f64>]) -> Option<AverageRanks> {
-    let b = blocks.len();
-    let k = methods.len();
-    if b < 2 || k < 2 {
-        return None;
-    }
-    let costs: Vec<Vec<f64>> = blocks.iter().map(|row| row.iter().map(|s| -s).collect()).collect();
-    let f = friedman(&costs);
-    let cd = f.critical_difference(0.05);
-    Some(AverageRanks {
-        methods: methods.to_vec(),
-        ranks: f.rank_sums.iter().map(|r| r / b as f64).collect(),
-        half_width: cd / (2.0 * b as f64),
-        blocks: b,
-        p_value: f.p_value,
-    })
-}
 
 /// What the report was built from, and the files it wrote.
 #[derive(Debug, Clone)]
@@ -151,7 +116,7 @@ pub struct DesignSection {
     pub messages: Vec<String>,
 }
 
-/// An experiment's report as data: everything [`report`] renders, computed from the result
+/// An experiment's report as data: everything [`write_report`] renders, computed from the result
 /// files and nothing else.
 #[derive(Debug, Clone)]
 pub struct Report {
@@ -280,13 +245,16 @@ fn mission_section(
             })
             .collect(),
     };
-    let samples = |model: &str, paper_too: bool| -> Vec<(String, Vec<f64>)> {
-        let ours = methods.iter().map(|&m| (m.paper_name().to_string(), scores_of(results, m, mission, model)));
-        let theirs = paper.iter().map(|p| (format!("{} (paper)", p.method.paper_name()), p.means(model)));
-        ours.chain(theirs.filter(|_| paper_too)).collect()
-    };
-    let tests =
-        models.iter().map(|model| (model.clone(), pairwise_tests(&samples(model, !paper.is_empty())))).collect();
+    // Under each model, every group (ours, then the paper's) against every other.
+    let tests = models
+        .iter()
+        .enumerate()
+        .map(|(j, model)| {
+            let samples: Vec<(String, Vec<f64>)> =
+                groups.iter().map(|(name, boxes)| (name.clone(), boxes[j].1.clone())).collect();
+            (model.clone(), pairwise_tests(&samples))
+        })
+        .collect();
     let versus_paper = if paper.is_empty() {
         Vec::new()
     } else {
@@ -391,7 +359,7 @@ fn ours_against_the_papers(
                     let t = rank_sum(&ours, &theirs);
                     let ours_better = (a.median >= b.median) == higher_is_better;
                     let better = if ours_better { "ours" } else { "the paper's" };
-                    if t.p_value < 0.05 { format!("{}* ({better})", p_text(t.p_value)) } else { p_text(t.p_value) }
+                    significance_cell(t.p_value, better)
                 }
                 _ => String::new(),
             };
@@ -409,6 +377,14 @@ fn ours_against_the_papers(
     }
 }
 
+/// The level below which the report calls a difference significant.
+const ALPHA: f64 = 0.05;
+
+/// A test's cell: its p-value, with `*` and the better group where p < [`ALPHA`].
+fn significance_cell(p: f64, better: &str) -> String {
+    if p < ALPHA { format!("{}* ({better})", p_text(p)) } else { p_text(p) }
+}
+
 /// Two-sided rank-sum p-values of every pair of named samples; `*` and the better one where
 /// p < 0.05.
 fn pairwise_tests(samples: &[(String, Vec<f64>)]) -> Table {
@@ -423,7 +399,7 @@ fn pairwise_tests(samples: &[(String, Vec<f64>)]) -> Table {
                 }
                 let t = rank_sum(x, y);
                 let better = if sx.median >= sy.median { a } else { b };
-                if t.p_value < 0.05 { format!("{}* ({better})", p_text(t.p_value)) } else { p_text(t.p_value) }
+                significance_cell(t.p_value, better)
             });
             std::iter::once(a.clone()).chain(cells).collect()
         })
@@ -459,7 +435,8 @@ fn relative_medians(
     missions: &[String],
     models: &[String],
 ) -> (String, Table) {
-    let model = if models.iter().any(|m| m == "pseudo-reality") { "pseudo-reality" } else { models[0].as_str() };
+    let pseudo_reality = crate::experiment::PSEUDO_REALITY_MODEL;
+    let model = if models.iter().any(|m| m == pseudo_reality) { pseudo_reality } else { models[0].as_str() };
     let references: Vec<Method> = {
         let r: Vec<Method> =
             [Method::Gianduja2, Method::Gianduja2E].into_iter().filter(|m| methods.contains(m)).collect();
@@ -669,58 +646,6 @@ pub fn markdown(report: &Report) -> String {
     md
 }
 
-/// The characters of a name that Markdown could act on (a tag, a link, an image, a table cell,
-/// code, emphasis, an entity).
-const MARKDOWN_SPECIAL: &[char] = &['\\', '`', '<', '>', '[', ']', '|', '*', '_', '&', '!'];
-
-/// `text` (a name from the plan or the results) as literal Markdown: its special characters
-/// escaped with a backslash, line breaks and other control characters made spaces.
-pub(crate) fn md_text(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        if c.is_control() {
-            out.push(' ');
-            continue;
-        }
-        if MARKDOWN_SPECIAL.contains(&c) {
-            out.push('\\');
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// `md` cut at each `separator` that no backslash escapes.
-fn split_unescaped(md: &str, separator: char) -> Vec<&str> {
-    let mut parts = Vec::new();
-    let (mut start, mut escaped) = (0, false);
-    for (i, c) in md.char_indices() {
-        if c == separator && !escaped {
-            parts.push(&md[start..i]);
-            start = i + c.len_utf8();
-        }
-        escaped = c == '\\' && !escaped;
-    }
-    parts.push(&md[start..]);
-    parts
-}
-
-/// The text [`md_text`] escaped.
-fn md_unescape(md: &str) -> String {
-    let mut out = String::with_capacity(md.len());
-    let mut chars = md.chars().peekable();
-    while let Some(c) = chars.next() {
-        match chars.peek() {
-            Some(&next) if c == '\\' && MARKDOWN_SPECIAL.contains(&next) => {
-                out.push(next);
-                chars.next();
-            }
-            _ => out.push(c),
-        }
-    }
-    out
-}
-
 /// The report as one HTML page, readable offline: the Markdown's text, then every figure
 /// inline. Every text from the plan or the results is escaped.
 fn html(report: &Report, md: &str, figures: &Figures) -> String {
@@ -762,19 +687,9 @@ fn csv(report: &Report) -> String {
     csv
 }
 
-/// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
-/// break (a mission's path may).
-pub(crate) fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\"")).into()
-    } else {
-        text.into()
-    }
-}
-
 /// Builds the report of the experiment in `dir` ([`Report::build`]) and writes it:
 /// `results.csv`, the figures, `report.md` and `report.html`.
-pub fn report(dir: &Path) -> Result<Written> {
+pub fn write_report(dir: &Path) -> Result<Written> {
     let report = Report::build(dir)?;
     let (csv_path, md_path, html_path) = (dir.join("results.csv"), dir.join("report.md"), dir.join("report.html"));
     let figures_dir = dir.join("figures");
@@ -817,31 +732,6 @@ fn remove_stale_figures(dir: &Path, figures: &Figures) {
         }
     }
 }
-
-/// A name made safe as a file name: anything but letters, digits, `-` and `_` becomes `-`
-/// (mission and model names may be paths).
-pub(crate) fn file_stem(name: &str) -> String {
-    let stem: String = name.chars().map(|c| if plain_in_stem(c) { c } else { '-' }).collect();
-    // A built-in name and its `@` variant stay as they read (`stop-reference`); a path gets a
-    // checksum too, so that `a/b.toml`, `a-b.toml` and `a-b-toml` do not share a figure.
-    let as_read = name.chars().all(|c| plain_in_stem(c) || c == '@');
-    if as_read && stem.len() <= MAX_STEM {
-        return stem;
-    }
-    let checksum = crc32fast::hash(name.as_bytes());
-    // File names have a limit (255 bytes on most systems): a long name (a mission's deep path)
-    // keeps its end, where the file's own name is.
-    let keep = stem.len().min(MAX_STEM - 9);
-    format!("{}-{checksum:08x}", &stem[stem.len() - keep..])
-}
-
-/// Whether `c` stays as it is in a [`file_stem`] (the others become `-`).
-fn plain_in_stem(c: char) -> bool {
-    c.is_ascii_alphanumeric() || c == '-' || c == '_'
-}
-
-/// The longest stem [`file_stem`] gives: room for a prefix such as `boxplot-` and an extension.
-const MAX_STEM: usize = 120;
 
 /// A small Markdown-to-HTML conversion for the report's own Markdown: headings, tables, lists,
 /// paragraphs and inline code. Images are skipped (the HTML has the figures inline).
@@ -925,24 +815,6 @@ mod tests {
         );
         assert!(html.contains("<td>T &lt;img"), "{html}");
         assert_eq!(html.matches("<td>").count(), 2, "{html}");
-    }
-
-    #[test]
-    fn average_ranks_and_intervals_worked_by_hand() {
-        // Three blocks, A always best, C always worst: ranks 1, 2, 3; no within-block spread:
-        // bA − ΣR² = 3·42 − (9 + 36 + 81) = 0, so the intervals have zero width.
-        let methods = [Method::Gianduja, Method::Chocolate, Method::EvoCom];
-        let blocks = vec![vec![30.0, 20.0, 10.0]; 3];
-        let r = average_ranks(&methods, &blocks).unwrap();
-        assert_eq!(r.ranks, [1.0, 2.0, 3.0]);
-        assert_eq!(r.half_width, 0.0);
-        // Swap A and B in one block: R = (4, 5, 9), A = 42, bA − ΣR² = 126 − 122 = 4, df = 4:
-        // CD = t_{0.975,4}·sqrt(2·4/4) = 2.776445·1.414214; half = CD/6.
-        let mut blocks = blocks;
-        blocks[0] = vec![20.0, 30.0, 10.0];
-        let r = average_ranks(&methods, &blocks).unwrap();
-        assert!((r.ranks[0] - 4.0 / 3.0).abs() < 1e-12 && (r.ranks[1] - 5.0 / 3.0).abs() < 1e-12);
-        assert!((r.half_width - 2.776445 * 2f64.sqrt() / 6.0).abs() < 1e-5, "{}", r.half_width);
     }
 
     fn result(index: u32, design_runs: &[f64]) -> DesignResult {
@@ -1042,31 +914,6 @@ mod tests {
             runs: Vec::new(),
         };
         assert!(markdown(&report).contains("| Gianduja over Chocolate |"));
-    }
-
-    #[test]
-    fn csv_fields_with_commas_quotes_or_line_breaks_are_quoted() {
-        assert_eq!(csv_field("stop"), "stop");
-        assert_eq!(csv_field("my,\"odd\"\nmission"), "\"my,\"\"odd\"\"\nmission\"");
-    }
-
-    #[test]
-    fn file_stems_are_plain_and_short_enough_for_any_file_system() {
-        assert_eq!(file_stem("stop"), "stop");
-        assert_eq!(file_stem("stop@reference"), "stop-reference");
-        let path = file_stem("../my missions/stop.toml");
-        assert!(path.starts_with("---my-missions-stop-toml-") && path.len() == 24 + 9, "{path}");
-        for n in 100..=130 {
-            let stem = file_stem(&format!("{}.toml", "m".repeat(n)));
-            assert!(stem.len() <= MAX_STEM && stem.contains("-toml-"), "{n}: {stem}");
-        }
-        let names = ["a/b.toml", "a-b.toml", "a-b-toml", "a.b.toml"];
-        let stems: std::collections::BTreeSet<String> = names.iter().map(|n| file_stem(n)).collect();
-        assert_eq!(stems.len(), names.len(), "names that differ only in punctuation keep apart: {stems:?}");
-        let deep = format!("{}/stop.toml", "very-long-folder/".repeat(20));
-        let stem = file_stem(&deep);
-        assert!(stem.len() == MAX_STEM && stem[..MAX_STEM - 9].ends_with("-stop-toml"), "{stem}");
-        assert_ne!(stem, file_stem(&deep.replacen("very", "vary", 1)), "the checksum tells long names apart");
     }
 
     #[test]

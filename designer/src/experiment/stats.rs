@@ -4,6 +4,7 @@
 //! Ranks are ascending (rank 1 = smallest value) with ties averaged; feed negated scores where
 //! rank 1 must be the best.
 
+use fsm_format::Method;
 use hal::rng::{Draw, generator};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
@@ -284,6 +285,42 @@ pub fn subsample_power(better: &[f64], worse: &[f64], n: usize, draws: usize, se
     Some(found as f64 / draws as f64)
 }
 
+/// A method's average rank in a Friedman test over blocks, with its 95 % interval half-width.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AverageRanks {
+    /// Methods in plan order.
+    pub methods: Vec<Method>,
+    /// Average rank of each (1 = best).
+    pub ranks: Vec<f64>,
+    /// Half-width of each interval: CD / (2b).
+    pub half_width: f64,
+    /// Blocks used.
+    pub blocks: usize,
+    /// Friedman p-value.
+    pub p_value: f64,
+}
+
+/// The Friedman aggregate over `blocks` (each: one score per method, higher is better), with
+/// the intervals the paper plots: r̄_j ± CD/(2b), CD = t_{0.975,(b−1)(k−1)} ·
+/// sqrt(2(bA − ΣR²)/((b−1)(k−1))) on rank sums.
+pub fn average_ranks(methods: &[Method], blocks: &[Vec<f64>]) -> Option<AverageRanks> {
+    let b = blocks.len();
+    let k = methods.len();
+    if b < 2 || k < 2 {
+        return None;
+    }
+    let costs: Vec<Vec<f64>> = blocks.iter().map(|row| row.iter().map(|s| -s).collect()).collect();
+    let f = friedman(&costs);
+    let cd = f.critical_difference(0.05);
+    Some(AverageRanks {
+        methods: methods.to_vec(),
+        ranks: f.rank_sums.iter().map(|r| r / b as f64).collect(),
+        half_width: cd / (2.0 * b as f64),
+        blocks: b,
+        p_value: f.p_value,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -409,5 +446,23 @@ mod tests {
         assert_eq!(subsample_power(&better, &worse, 15, 10, 7), None);
         assert_eq!(subsample_power(&better, &worse, 0, 10, 7), None);
         assert_eq!(subsample_power(&better, &worse, 5, 0, 7), None);
+    }
+
+    #[test]
+    fn average_ranks_and_intervals_worked_by_hand() {
+        // Three blocks, A always best, C always worst: ranks 1, 2, 3; no within-block spread:
+        // bA − ΣR² = 3·42 − (9 + 36 + 81) = 0, so the intervals have zero width.
+        let methods = [Method::Gianduja, Method::Chocolate, Method::EvoCom];
+        let blocks = vec![vec![30.0, 20.0, 10.0]; 3];
+        let r = average_ranks(&methods, &blocks).unwrap();
+        assert_eq!(r.ranks, [1.0, 2.0, 3.0]);
+        assert_eq!(r.half_width, 0.0);
+        // Swap A and B in one block: R = (4, 5, 9), A = 42, bA − ΣR² = 126 − 122 = 4, df = 4:
+        // CD = t_{0.975,4}·sqrt(2·4/4) = 2.776445·1.414214; half = CD/6.
+        let mut blocks = blocks;
+        blocks[0] = vec![20.0, 30.0, 10.0];
+        let r = average_ranks(&methods, &blocks).unwrap();
+        assert!((r.ranks[0] - 4.0 / 3.0).abs() < 1e-12 && (r.ranks[1] - 5.0 / 3.0).abs() < 1e-12);
+        assert!((r.half_width - 2.776445 * 2f64.sqrt() / 6.0).abs() < 1e-5, "{}", r.half_width);
     }
 }

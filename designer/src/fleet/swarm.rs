@@ -25,7 +25,7 @@ const STEP_TIMEOUT: Duration = Duration::from_secs(300);
 
 /// POSIX `cksum` of `data`: the CRC the robot's coreutils or busybox print, as
 /// `"CRC LENGTH"`.
-pub fn cksum(data: &[u8]) -> String {
+fn cksum(data: &[u8]) -> String {
     fn feed(crc: u32, byte: u8) -> u32 {
         let mut c = crc ^ (u32::from(byte) << 24);
         for _ in 0..8 {
@@ -81,7 +81,7 @@ pub struct Row {
     pub text: String,
 }
 
-/// Prints the rows as an aligned table.
+/// The rows as an aligned table, to print.
 pub fn table(rows: &[Row]) -> String {
     let width = rows.iter().map(|r| r.robot.chars().count()).max().unwrap_or(5).max(5);
     let mut out = format!("{:width$}  result\n", "robot");

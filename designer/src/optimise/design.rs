@@ -77,7 +77,7 @@ impl Request {
 
     /// Whether `other` asks for the same design: everything but where the results go, so that
     /// an experiment directory moved to another place or machine resumes from its checkpoints.
-    pub fn same_design(&self, other: &Request) -> bool {
+    pub(crate) fn same_design(&self, other: &Request) -> bool {
         let Request { mission, method, budget, seed, model, optimizer, output: _, log: _ } = self;
         (mission, method, budget, seed, model, optimizer)
             == (&other.mission, &other.method, &other.budget, &other.seed, &other.model, &other.optimizer)
