@@ -611,6 +611,8 @@ fn steps_are_logged_for_the_bench() {
         .output()
         .unwrap();
     let e = text(&out.stderr);
-    assert!(out.status.code() == Some(1) && e.contains("the step log (--steps) could not be written"), "{e}");
+    assert!(out.status.code() == Some(1) && e.contains("the step log (--steps) /dev/full could not be written"), "{e}");
+    // A device is no run's file: no lock is made beside it (found making this one).
+    assert!(!Path::new("/dev/.full.lock").exists(), "a lock beside /dev/full");
     std::fs::remove_dir_all(&dir).unwrap();
 }

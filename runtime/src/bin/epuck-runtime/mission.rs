@@ -142,7 +142,7 @@ impl Run {
         // Held for the run: no other run may write these files meanwhile.
         let mut claims = Vec::new();
         for (what, path) in files.iter().skip(1) {
-            claims.push(Claim::take(what, path).map_err(usage)?);
+            claims.extend(Claim::take(what, path).map_err(usage)?);
         }
         let steps_log = match &a.steps_log {
             Some(path) => Some(RefCell::new(

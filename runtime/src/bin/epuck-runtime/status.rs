@@ -47,8 +47,13 @@ pub(crate) struct Claim {
 }
 
 impl Claim {
-    /// Claims the file `path`, given as `what`, or says that another run holds it.
-    pub(crate) fn take(what: &str, path: &Path) -> Result<Claim, String> {
+    /// Claims the file `path`, given as `what`, or says that another run holds it. A path that
+    /// is there and is not a regular file (`/dev/null`, a device) is no one's: nothing is
+    /// claimed, and no lock is made beside it.
+    pub(crate) fn take(what: &str, path: &Path) -> Result<Option<Claim>, String> {
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            return Ok(None);
+        }
         let shown = hal::host::shown(path);
         let target = hal::host::through_links(path).map_err(|e| format!("{what} {shown}: {e}"))?;
         let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -60,7 +65,7 @@ impl Claim {
             .open(&lock)
             .map_err(|e| format!("{what} {shown}: cannot make its lock {}: {e}", hal::host::shown(&lock)))?;
         match nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusiveNonblock) {
-            Ok(lock) => Ok(Claim { _lock: lock }),
+            Ok(lock) => Ok(Some(Claim { _lock: lock })),
             Err((_, nix::errno::Errno::EWOULDBLOCK)) => Err(format!(
                 "{what} {shown} is written by another epuck-runtime that is still running: stop that one \
                  first, or give another file"
