@@ -156,41 +156,35 @@ pub fn end_by_signal(signal: i32) -> ! {
     std::process::exit(128 + signal)
 }
 
-/// Writes `bytes` beside `path` for [`write_all_atomic`]; `None` where `path` is not a regular
-/// file (to be written straight to).
-/// Removes what processes killed mid-write (SIGKILL, a power cut) left beside `path`: its
-/// temporaries (`.NAME.tmp-PID-N`, as [`write_atomic`] names them) and, beside a lock file, the claims
-/// of its takers (`.NAME.claim-HOST-PID-…`), once they are a minute old and their process no
-/// longer runs on this host (found by the fourteenth probe: they stayed for good). A write
-/// lasts seconds, and two processes never write one file at once (the designs' locks), so
-/// none of these is a live write's. Looked for once per file per process.
+/// Removes what processes of this host killed mid-write (SIGKILL, a power cut) left in the
+/// directory of `path`: atomic writes' temporaries (`.NAME.tmp-HOST-PID-N`, as [`write_atomic`]
+/// names them) and lock takers' claims (`.NAME.claim-HOST-PID-…`), once they are a minute old
+/// and their process no longer runs (found by the fourteenth probe: they stayed for good). A
+/// write lasts seconds and a claim microseconds; another host's are left alone (its processes
+/// cannot be looked for from here). Each directory is looked through once per process.
 pub fn remove_stale_beside(path: &Path) {
-    static LOOKED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    static LOOKED: std::sync::Mutex<Option<std::collections::HashSet<PathBuf>>> = std::sync::Mutex::new(None);
+    let dir = hal::host::directory_of(path).to_path_buf();
     {
         let mut looked = LOOKED.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if looked.iter().any(|p| p == path) {
+        if !looked.get_or_insert_with(Default::default).insert(dir.clone()) {
             return;
         }
-        looked.push(path.to_path_buf());
     }
-    let name = name_start(path);
-    let (tmp, claim) = (format!(".{name}.tmp-"), format!(".{name}.claim-"));
-    let Ok(entries) = fs::read_dir(hal::host::directory_of(path)) else { return };
+    let host = crate::lock::claim_host();
+    let (tmp, claim) = (format!(".tmp-{host}-"), format!(".claim-{host}-"));
+    let Ok(entries) = fs::read_dir(&dir) else { return };
     for entry in entries.flatten() {
         let file = entry.file_name();
-        let Some(file) = file.to_str() else { continue };
-        // The process id: the first number of a temporary's tail, the one after the host in a
-        // claim's (`HOST-PID-N-NANOS`, the host's own dashes before it).
-        let pid = if let Some(rest) = file.strip_prefix(&tmp) {
-            rest.split('-').next()
-        } else if let Some(rest) = file.strip_prefix(&claim) {
-            rest.strip_prefix(&format!("{}-", crate::lock::claim_host())).and_then(|r| r.split('-').next())
-        } else {
-            None
-        };
-        let Some(pid) = pid.and_then(|p| p.parse::<u32>().ok()) else { continue };
-        let old = entry.metadata().ok().and_then(|m| m.modified().ok()).and_then(|t| t.elapsed().ok());
-        if old.is_some_and(|age| age > std::time::Duration::from_secs(60)) && !crate::lock::process_alive(pid, None) {
+        let Some(file) = file.to_str().filter(|f| f.starts_with('.')) else { continue };
+        // The process id follows the host.
+        let rest = file
+            .rfind(&tmp)
+            .map(|i| &file[i + tmp.len()..])
+            .or_else(|| file.rfind(&claim).map(|i| &file[i + claim.len()..]));
+        let Some(pid) = rest.and_then(|r| r.split('-').next()).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let age = entry.metadata().ok().and_then(|m| m.modified().ok()).and_then(|t| t.elapsed().ok());
+        if age.is_some_and(|age| age > std::time::Duration::from_secs(60)) && !crate::lock::process_alive(pid, None) {
             match fs::remove_file(entry.path()) {
                 Ok(()) => tracing::info!("removed {}, left by a process that ended mid-write", entry.path().display()),
                 Err(e) => tracing::debug!("cannot remove {}: {e}", entry.path().display()),
@@ -199,6 +193,8 @@ pub fn remove_stale_beside(path: &Path) {
     }
 }
 
+/// Writes `bytes` beside `named` (through its links) for [`write_all_atomic`]; `None` where it
+/// is not a regular file (to be written straight to).
 fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
     hal::host::not_a_dash("the output", named).map_err(|e| anyhow!(e))?;
     if let Ok(meta) = fs::metadata(named) {
@@ -250,6 +246,12 @@ pub fn create_atomic(path: &Path, bytes: &[u8]) -> Result<bool> {
         return Ok(false);
     }
     let Some(file) = stage(path, bytes)? else { return Ok(false) };
+    link_into_place(file)
+}
+
+/// Links the staged `file` into its place if no file is there, and removes the temporary:
+/// whether it made the file.
+fn link_into_place(file: Staged) -> Result<bool> {
     let linked = match fs::hard_link(&file.tmp, &file.path) {
         Ok(()) => Ok(true),
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
@@ -271,7 +273,8 @@ fn temporary_beside(path: &Path) -> Result<PathBuf> {
         bail!("{}: not a file name", path.display());
     }
     let n = WRITTEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    Ok(hal::host::directory_of(path).join(format!(".{}.tmp-{}-{n}", name_start(path), std::process::id())))
+    let (name, host) = (name_start(path), crate::lock::claim_host());
+    Ok(hal::host::directory_of(path).join(format!(".{name}.tmp-{host}-{}-{n}", std::process::id())))
 }
 
 /// The system's directory for temporary files, where scratch directories are made: `TMPDIR`
@@ -539,6 +542,13 @@ mod tests {
         assert!(create_atomic(&plan, b"seed = 7\n").unwrap());
         assert!(!create_atomic(&plan, b"seed = 8\n").unwrap(), "the second try is told the file is there");
         assert_eq!(std::fs::read(&plan).unwrap(), b"seed = 7\n");
+        // Two at once: the other made the file between this one's look and its link.
+        let other = dir.join("other.toml");
+        let staged = stage(&other, b"seed = 9\n").unwrap().unwrap();
+        std::fs::write(&other, b"seed = 10\n").unwrap();
+        assert!(!link_into_place(staged).unwrap(), "the link finds the name taken");
+        assert_eq!(std::fs::read(&other).unwrap(), b"seed = 10\n");
+        std::fs::remove_file(&other).unwrap();
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary left");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -69,7 +69,11 @@ pub fn hold_controller(path: &Path) -> Result<Option<DesignLock>> {
     }
     match DesignLock::take(&lock_of(path))? {
         Ok(lock) => Ok(Some(lock)),
-        Err(holder) => bail!("{} is the output of a design being run by {holder}: write elsewhere", path.display()),
+        Err(holder) => bail!(
+            "{} is locked by {holder} (a design writing its controller there, or another command writing it): \
+             write elsewhere, or wait",
+            path.display()
+        ),
     }
 }
 

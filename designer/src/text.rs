@@ -42,8 +42,9 @@ pub fn shortened(text: &str, chars: usize) -> String {
     }
 }
 
-/// The fields of one line of CSV, each trimmed of spaces: separated by commas, where a field in
-/// double quotes may hold commas and doubled quotes (`"a,""b"""` is `a,"b"`), as spreadsheets
+/// The fields of one line of CSV: separated by commas, each unquoted one trimmed of spaces (a
+/// quoted one keeps what its quotes hold), where a field in double quotes may hold commas and
+/// doubled quotes (`"a,""b"""` is `a,"b"`), as spreadsheets
 /// and data-frame libraries write a field that needs it (RFC 4180, one line per record). The
 /// error says what is wrong, for the caller to place.
 pub fn csv_fields(line: &str) -> Result<Vec<Cow<'_, str>>, String> {

@@ -251,7 +251,7 @@
 //! | `replay --frames` on a full disk left a cut PNG, and showed a debug dump | manual (a tmpfs full: whole frames and `cannot write FRAME`); frames are drawn in memory and written atomically |
 //! | `controller convert`/`import` onto a design's output while it ran was replaced at its end | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
 //! | temporaries and lock claims left by SIGKILL stayed for good | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
-//! | a design whose log was cut by a full disk ended with no word of it; step-log errors named no file; `--checkpoint` onto a controller said to resume it; `--resume` of a finished design said only "No such file"; "1 designs merged" | `cli/design.rs` (`log_cut`), the same test |
+//! | a design whose log was cut by a full disk ended with no word of it; step-log errors named no file; `--checkpoint` onto a controller said to resume it; `--resume` of a finished design said only "No such file"; "1 designs merged" | manual (a full tmpfs, then space freed: `Outcome::log_cut`), `robot_binary.rs::steps_are_logged_for_the_bench`, the same test |
 
 mod common;
 
@@ -604,7 +604,15 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
     // A checkpoint onto a controller was taken for a checkpoint to resume.
     refused(&design(&["-o", &at("new.gfsm"), "--checkpoint", &controller]), "is not a design's checkpoint");
     // A finished design's checkpoint is gone: the resume says why.
-    refused(&gianduja(&["design", "--resume", &format!("{controller}.checkpoint")]), "its design has finished");
+    refused(&gianduja(&["design", "--resume", &format!("{controller}.checkpoint")]), "has probably finished");
+    // A log given by name that is another design's log is not emptied without --force; a trace
+    // (JSON lines too) is no design's log at all.
+    let earlier_log = at("earlier.log");
+    std::fs::write(&earlier_log, "{\"iteration\":1,\"used\":90}\n").unwrap();
+    refused(&design(&["-o", &at("new.gfsm"), "--log", &earlier_log]), "holds an earlier design's log");
+    let trace = at("trace.jsonl");
+    std::fs::write(&trace, "{\"format\":\"gianduja-trace\"}\n").unwrap();
+    refused(&design(&["-o", &at("new.gfsm"), "--log", &trace, "--force"]), "is not a design's log");
     // Two robots' runs onto one status file took turns in it (and `swarm stop` stopped one).
     let status = at("status.toml");
     let first = Command::new(runtime_bin())
@@ -625,7 +633,7 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
     // A controller written where a design is writing its own was replaced by it at its end.
     let running = Command::new(gianduja_bin())
         .args(["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"])
-        .args(["-o", &at("designed.gfsm")])
+        .args(["-o", &at("designed.gfsm"), "--log", &at("shared.log")])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -635,22 +643,39 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
         assert!(started.elapsed() < LIMIT, "the design never took its lock");
         std::thread::sleep(Duration::from_millis(20));
     }
-    refused(&gianduja(&["controller", "convert", &controller, &at("designed.gfsm")]), "is the output of a design");
+    refused(&gianduja(&["controller", "convert", &controller, &at("designed.gfsm")]), "is locked by");
+    // Two designs of two outputs shared one log, its lines interleaved.
+    refused(&design(&["-o", &at("other.gfsm"), "--log", &at("shared.log"), "--force"]), "is being written by");
     for mut child in [first, running] {
         child.kill().unwrap();
         child.wait().unwrap();
     }
     // What a killed process left mid-write is removed by the next write of that file, once it is
     // a minute old and its process is gone (no process has an id above 2²² on Linux).
-    let left = dir.join(".c.gfsm.tmp-4194305-0");
-    let stale = std::fs::File::create(&left).unwrap();
-    stale.set_modified(std::time::SystemTime::now() - Duration::from_secs(120)).unwrap();
-    let fresh = dir.join(".c.gfsm.tmp-4194305-1");
+    let host: String = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == '-')
+        .take(16)
+        .collect();
+    let aged = |name: String| {
+        let path = dir.join(name);
+        let file = std::fs::File::create(&path).unwrap();
+        file.set_modified(std::time::SystemTime::now() - Duration::from_secs(120)).unwrap();
+        path
+    };
+    let left = aged(format!(".c.gfsm.tmp-{host}-4194305-0"));
+    let claim = aged(format!(".c.gfsm.lock.claim-{host}-4194305-0-0"));
+    // Another host's may be a live write there (a shared disk): it stays.
+    let elsewhere = aged(".c.gfsm.tmp-elsewhere0-4194305-0".to_string());
+    let fresh = dir.join(format!(".c.gfsm.tmp-{host}-4194305-1"));
     std::fs::File::create(&fresh).unwrap();
     succeeded(&gianduja(&["controller", "convert", &controller, &controller.replace("c.gfsm", "copy.gfsm")]));
     succeeded(&gianduja(&["controller", "import", "--method", "gianduja", "--automode", EXPLORER, "-o", &controller]));
-    assert!(!left.exists(), "a dead process's temporary was left");
+    assert!(!left.exists() && !claim.exists(), "a dead process's temporary or claim was left");
     assert!(fresh.exists(), "a temporary of a minute ago may be a live write's");
+    assert!(elsewhere.exists(), "another host's temporary was removed");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

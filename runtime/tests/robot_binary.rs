@@ -607,11 +607,13 @@ fn steps_are_logged_for_the_bench() {
     assert!(sent > 0 && moving > 0, "{sent} moving frames, {moving} moving steps");
     // A log that cannot be written fails the run (after it ends, wheels stopped).
     let out = Command::new(bin())
-        .args(["run", &controller, "--backend", "null", "--duration", "0.5", "--steps", "/dev/full"])
+        // Past a second: the log is flushed during the run too (a panic there was found by a review).
+        .args(["run", &controller, "--backend", "null", "--duration", "1.5", "--steps", "/dev/full"])
         .output()
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("the step log (--steps) /dev/full could not be written"), "{e}");
+    assert!(e.contains("the step log /dev/full stopped") && !e.contains("panicked"), "{e}");
     // A device is no run's file: no lock is made beside it (found making this one).
     assert!(!Path::new("/dev/.full.lock").exists(), "a lock beside /dev/full");
     std::fs::remove_dir_all(&dir).unwrap();

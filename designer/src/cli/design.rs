@@ -123,8 +123,8 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
         && let Some(controller) = controller.filter(|c| c.is_file())
     {
         bail!(
-            "there is no checkpoint {}: its design has finished, and wrote {} (a design removes its checkpoint \
-             when it writes its controller)",
+            "there is no checkpoint {}, and {} is there: a design removes its checkpoint once it has written its \
+             controller, so this one has probably finished",
             path.display(),
             controller.display()
         );
@@ -159,41 +159,54 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
 
 /// The locks of the design that writes `output` with the checkpoint `checkpoint` and the log
 /// `log`, or why they cannot be had: two designs of one output, one checkpoint or one log would
-/// write over each other. A log that is no regular file (`/dev/null`, a pipe) is not locked.
-fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<([DesignLock; 2], Option<DesignLock>)> {
+/// write over each other. They are given back in the reverse of the order they were taken (the
+/// log's first). A log that is no regular file (`/dev/null`, a pipe) is not locked, nor one
+/// whose lock cannot be made (a directory this user may not write in: the log itself decides).
+fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(Option<DesignLock>, [DesignLock; 2])> {
     let files = match crate::lock::take_design(output, checkpoint)? {
         Ok(locks) => locks,
         Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
     };
     let Some(log) = log.filter(|l| std::fs::metadata(l).map_or(true, |m| m.is_file())) else {
-        return Ok((files, None));
+        return Ok((None, files));
     };
-    match DesignLock::take(&lock_of(log))? {
-        Ok(lock) => Ok((files, Some(lock))),
-        Err(holder) => bail!("the log {} is being written by {holder}: give this design another --log", log.display()),
+    match DesignLock::take(&lock_of(log)) {
+        Ok(Ok(lock)) => Ok((Some(lock), files)),
+        Ok(Err(holder)) => {
+            bail!("the log {} is being written by {holder}: give this design another --log", log.display())
+        }
+        Err(e) => {
+            tracing::warn!("the log {} is not locked ({e:#}); another design could write it too", log.display());
+            Ok((None, files))
+        }
     }
 }
 
-/// Refuses a log that holds something a design's log does not begin with: a design empties its
-/// log when it starts (found by the fourteenth probe: `--log` onto a controller or onto another
-/// design's checkpoint replaced it, without a word). A design's log is JSON lines, so it begins
-/// with `{`, or is empty. Neither `--force` nor a resume writes over such a file.
+/// Refuses a log that holds something other than a design's log: a design empties its log
+/// when it starts (found by the fourteenth probe: `--log` onto a controller or onto another
+/// design's checkpoint replaced it, without a word). A design's log is JSON lines whose every
+/// record counts the simulations `used`; an empty file is no one's. Neither `--force` nor a
+/// resume writes over another file (a controller, a checkpoint, a trace).
 fn refuse_foreign_log(log: &Path) -> Result<()> {
-    use std::io::Read as _;
+    use std::io::BufRead as _;
     let Ok(meta) = std::fs::metadata(log) else { return Ok(()) };
     if !meta.is_file() || meta.len() == 0 {
         return Ok(());
     }
-    let mut first = [0u8; 4];
-    let read = std::fs::File::open(log).and_then(|mut f| f.read(&mut first)).unwrap_or(0);
-    if first[..read].first() == Some(&b'{') {
+    // The first line, at most 1 MiB of it: a record lists a few elites.
+    let mut first = Vec::new();
+    let file = std::fs::File::open(log).with_context(|| format!("cannot read the log {}", log.display()))?;
+    std::io::Read::take(std::io::BufReader::new(file), 1 << 20).read_until(b'\n', &mut first)?;
+    let record: Option<serde_json::Value> = serde_json::from_slice(&first).ok();
+    if record.is_some_and(|r| r.get("used").is_some_and(serde_json::Value::is_u64)) {
         return Ok(());
     }
+    let start: String = String::from_utf8_lossy(&first[..first.len().min(16)]).into_owned();
     bail!(
         "the log {} holds something that is not a design's log (it begins with {:?}): a design would write over it; \
          give another --log",
         hal::host::shown(log),
-        String::from_utf8_lossy(&first[..read])
+        start
     )
 }
 
@@ -284,7 +297,7 @@ fn take_the_files(
     request: &Request,
     checkpoint: &Path,
     resume: bool,
-) -> Result<([DesignLock; 2], Option<DesignLock>)> {
+) -> Result<(Option<DesignLock>, [DesignLock; 2])> {
     let lock = lock_design(&request.output, checkpoint, request.log.as_deref())?;
     if let Some(log) = &request.log {
         refuse_foreign_log(log)?;
@@ -307,6 +320,18 @@ fn take_the_files(
     let new_place = !resume || a.output.is_some();
     if new_place && !a.force {
         refuse_finished(request)?;
+    }
+    // A new design's log given by name that holds an earlier design's log (the default one is
+    // the controller's, which refuse_finished looks at).
+    let holds_something = |l: &&Path| std::fs::metadata(l).is_ok_and(|m| m.is_file() && m.len() > 0);
+    if !resume
+        && !a.force
+        && let Some(log) = a.log.as_deref().filter(holds_something)
+    {
+        bail!(
+            "the log {} holds an earlier design's log: give another --log, or --force to replace it",
+            hal::host::shown(log)
+        );
     }
     Ok(lock)
 }

@@ -398,8 +398,7 @@ impl Scorer for Runner<'_> {
 
 /// The design's log (`--log`), if any: one JSON object per line, truncated at the start of a
 /// (re)run. A log that cannot be written (a full disk) is given up with a warning naming it; the
-/// design goes on.
-/// The design's log, and the path of one that could not be written to the end.
+/// design goes on, and the path of such a log is kept (the second field) for the design's end.
 struct Log(Option<(std::fs::File, PathBuf)>, Option<PathBuf>);
 
 impl Log {

@@ -276,11 +276,14 @@ impl Run {
             );
             if let Some(log) = &self.steps_log
                 && log_failed.is_none()
-                && let Err(e) =
-                    log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command)
             {
-                tracing::warn!("the step log {} stopped: {e}", hal::host::shown(&log.borrow().path));
-                log_failed = Some(e);
+                // The log's borrow ends with this statement: the warning below borrows it again.
+                let written =
+                    log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command);
+                if let Err(e) = written {
+                    tracing::warn!("the step log {} stopped: {e}", hal::host::shown(&log.borrow().path));
+                    log_failed = Some(e);
+                }
             }
             if let Some(late) = done.late {
                 overruns += 1;

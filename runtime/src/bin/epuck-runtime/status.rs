@@ -49,7 +49,9 @@ pub(crate) struct Claim {
 impl Claim {
     /// Claims the file `path`, given as `what`, or says that another run holds it. A path that
     /// is there and is not a regular file (`/dev/null`, a device) is no one's: nothing is
-    /// claimed, and no lock is made beside it.
+    /// claimed, and no lock is made beside it. Where no lock can be made or taken (a directory
+    /// the robot may not write in, a file system without `flock`), the run goes on unclaimed,
+    /// with a warning: the file itself decides whether it can be written.
     pub(crate) fn take(what: &str, path: &Path) -> Result<Option<Claim>, String> {
         if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
             return Ok(None);
@@ -58,19 +60,21 @@ impl Claim {
         let target = hal::host::through_links(path).map_err(|e| format!("{what} {shown}: {e}"))?;
         let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         let lock = hal::host::directory_of(&target).join(format!(".{name}.lock"));
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock)
-            .map_err(|e| format!("{what} {shown}: cannot make its lock {}: {e}", hal::host::shown(&lock)))?;
+        let unclaimed = |why: String| {
+            tracing::warn!("{what} {shown}: {why}; another run could write it at the same time");
+            Ok(None)
+        };
+        let file = match std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&lock) {
+            Ok(file) => file,
+            Err(e) => return unclaimed(format!("cannot make its lock {}: {e}", hal::host::shown(&lock))),
+        };
         match nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusiveNonblock) {
             Ok(lock) => Ok(Some(Claim { _lock: lock })),
             Err((_, nix::errno::Errno::EWOULDBLOCK)) => Err(format!(
                 "{what} {shown} is written by another epuck-runtime that is still running: stop that one \
                  first, or give another file"
             )),
-            Err((_, e)) => Err(format!("{what} {shown}: cannot lock {}: {e}", hal::host::shown(&lock))),
+            Err((_, e)) => unclaimed(format!("cannot lock {}: {e}", hal::host::shown(&lock))),
         }
     }
 }
