@@ -128,19 +128,7 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
                 loop {
                     tokio::time::sleep(Duration::from_millis(200)).await;
                     let (done, failed, running) = board.counts();
-                    let busy = {
-                        let phases = board.phases.lock().expect("board");
-                        let finished = board.finished.lock().expect("board");
-                        phases
-                            .iter()
-                            .zip(&names)
-                            .zip(finished.iter())
-                            .filter(|((p, _), f)| f.is_none() && p.as_str() != "waiting")
-                            .map(|((p, n), _)| format!("{n}: {p}"))
-                            .take(3)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    };
+                    let busy = board.busy(&names, 3).join(", ");
                     hal::host::say_on_stderr(format_args!(
                         "\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K"
                     ));

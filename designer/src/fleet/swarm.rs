@@ -46,19 +46,42 @@ fn cksum(data: &[u8]) -> String {
 #[derive(Debug, Default)]
 pub struct RobotProgress {
     /// Per robot, in the order given: its current step.
-    pub phases: Mutex<Vec<String>>,
+    phases: Mutex<Vec<String>>,
     /// Per robot: `Some(ok)` once finished.
-    pub finished: Mutex<Vec<Option<bool>>>,
+    finished: Mutex<Vec<Option<bool>>>,
 }
+
+/// The phase of a robot not yet worked on.
+const WAITING: &str = "waiting";
 
 impl RobotProgress {
     /// A board for `n` robots, all waiting.
     pub fn new(n: usize) -> Arc<RobotProgress> {
-        Arc::new(RobotProgress { phases: Mutex::new(vec!["waiting".into(); n]), finished: Mutex::new(vec![None; n]) })
+        Arc::new(RobotProgress { phases: Mutex::new(vec![WAITING.into(); n]), finished: Mutex::new(vec![None; n]) })
     }
 
     fn set(&self, i: usize, phase: impl Into<String>) {
         self.phases.lock().expect("board")[i] = phase.into();
+    }
+
+    /// Robot `i` is done, well or not.
+    fn finish(&self, i: usize, ok: bool) {
+        self.finished.lock().expect("board")[i] = Some(ok);
+        self.set(i, if ok { "done" } else { "failed" });
+    }
+
+    /// "NAME: PHASE" of the first `max` robots being worked on, `names` in the board's order.
+    pub fn busy(&self, names: &[String], max: usize) -> Vec<String> {
+        let phases = self.phases.lock().expect("board");
+        let finished = self.finished.lock().expect("board");
+        phases
+            .iter()
+            .zip(names)
+            .zip(finished.iter())
+            .filter(|((p, _), f)| f.is_none() && p.as_str() != WAITING)
+            .map(|((p, n), _)| format!("{n}: {p}"))
+            .take(max)
+            .collect()
     }
 
     /// (done, failed, running) counts.
@@ -580,8 +603,7 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
                 Operation::Stop => stop_one(&robot, &board, i).await,
                 Operation::Status => status_one(&robot, &board, i).await,
             };
-            board.finished.lock().expect("board")[i] = Some(result.is_ok());
-            board.set(i, if result.is_ok() { "done" } else { "failed" });
+            board.finish(i, result.is_ok());
             let (ok, text) = match result {
                 Ok(t) => (true, t),
                 Err(Failed(t)) => (false, t),
