@@ -1130,17 +1130,7 @@ fn an_output_named_dash_is_refused_not_made() {
     // said "wrote ... to -"); `--status -` and `--steps -` of the robot likewise.
     let dir = temp_dir("hostile-dash");
     let controller = import(&dir, "c", "gianduja", EXPLORER);
-    let in_dir = |program: PathBuf, args: &[&str]| {
-        let child = Command::new(&program)
-            .args(args)
-            .current_dir(&dir)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        wait_limited(child, LIMIT, &args.join(" "))
-    };
+    let in_dir = |program: PathBuf, args: &[&str]| run_in(&program, &dir, args);
     let evaluate = ["evaluate", &controller, "--mission", "stop", "--runs", "1", "--threads", "1"];
     refused(&in_dir(gianduja_bin(), &[&evaluate[..], &["--trace", "-"]].concat()), "--trace -: `-` is no file name");
     refused(&in_dir(gianduja_bin(), &[&evaluate[..], &["--replay", "-"]].concat()), "/dev/stdout");
@@ -1701,7 +1691,12 @@ fn the_eighth_probes_leftovers() {
 
 /// Runs `gianduja args` from the directory `cwd`, within [`LIMIT`].
 fn gianduja_in(cwd: &Path, args: &[&str]) -> Output {
-    let child = Command::new(gianduja_bin())
+    run_in(&gianduja_bin(), cwd, args)
+}
+
+/// Runs `program args` from the directory `cwd`, with stdin closed, within [`LIMIT`].
+fn run_in(program: &Path, cwd: &Path, args: &[&str]) -> Output {
+    let child = Command::new(program)
         .current_dir(cwd)
         .args(args)
         .stdin(Stdio::null())
