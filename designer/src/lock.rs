@@ -59,12 +59,18 @@ pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLoc
     Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [checkpoint, output]))
 }
 
+/// Whether a lock can sit beside `path`: a regular file, or none yet. A device, a FIFO or a
+/// standard stream (`/dev/null`, `/dev/stdout`) has none (its lock would be made in `/dev`).
+pub fn lockable(path: &Path) -> bool {
+    std::fs::metadata(path).map_or(true, |m| m.is_file())
+}
+
 /// The lock of the controller file `path`, for a command other than a design that writes it
 /// (`controller import`, `convert`), or why it cannot be had: a design running onto `path`
 /// would replace at its end what the command wrote (found by the fourteenth probe). A path that
 /// is not a regular file (a device, `/dev/stdout`) has no lock beside it.
 pub fn hold_controller(path: &Path) -> Result<Option<DesignLock>> {
-    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+    if !lockable(path) {
         return Ok(None);
     }
     match DesignLock::take(&lock_of(path))? {

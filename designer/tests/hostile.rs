@@ -615,13 +615,12 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
     refused(&design(&["-o", &at("new.gfsm"), "--log", &trace, "--force"]), "is not a design's log");
     // Two robots' runs onto one status file took turns in it (and `swarm stop` stopped one).
     let status = at("status.toml");
-    let first = Command::new(runtime_bin())
-        .args(["run", &controller, "--backend", "null", "--duration", "30", "--status", &status])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let quiet = |program: PathBuf, args: &[&str]| {
+        Command::new(program).args(args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null()).spawn()
+    };
+    let first =
+        quiet(runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "30", "--status", &status])
+            .unwrap();
     let started = Instant::now();
     while !std::fs::read_to_string(&status).is_ok_and(|t| t.contains("state = \"running\"")) {
         assert!(started.elapsed() < LIMIT, "the first run never ran");
@@ -631,14 +630,9 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
         run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "1", "--status", &status]);
     refused(&second, "is written by another epuck-runtime that is still running");
     // A controller written where a design is writing its own was replaced by it at its end.
-    let running = Command::new(gianduja_bin())
-        .args(["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"])
-        .args(["-o", &at("designed.gfsm"), "--log", &at("shared.log")])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let (designed, shared) = (at("designed.gfsm"), at("shared.log"));
+    let long = ["design", "--mission", "stop", "--method", "gianduja", "--budget", "200000", "--threads", "1"];
+    let running = quiet(gianduja_bin(), &[&long[..], &["-o", &designed, "--log", &shared]].concat()).unwrap();
     while !dir.join("designed.gfsm.lock").exists() {
         assert!(started.elapsed() < LIMIT, "the design never took its lock");
         std::thread::sleep(Duration::from_millis(20));

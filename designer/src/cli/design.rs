@@ -167,7 +167,7 @@ fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(
         Ok(locks) => locks,
         Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
     };
-    let Some(log) = log.filter(|l| std::fs::metadata(l).map_or(true, |m| m.is_file())) else {
+    let Some(log) = log.filter(|l| crate::lock::lockable(l)) else {
         return Ok((None, files));
     };
     match DesignLock::take(&lock_of(log)) {
@@ -242,12 +242,16 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
     crate::files::check_outputs(&inputs, &outputs)
 }
 
+/// Whether `path` is a regular file that is not empty: an earlier design's controller or log.
+fn holds_something(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0)
+}
+
 /// Refuses a new design onto the controller of an earlier one (a file at -o that is not empty):
 /// the design would empty that one's log at its start and replace the controller at its end
 /// (found by the twelfth probe: a second design, interrupted, left the first's controller beside
 /// its own log).
 fn refuse_finished(request: &Request) -> Result<()> {
-    let holds_something = |path: &Path| std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0);
     if !holds_something(&request.output) {
         return Ok(());
     }
@@ -323,10 +327,9 @@ fn take_the_files(
     }
     // A new design's log given by name that holds an earlier design's log (the default one is
     // the controller's, which refuse_finished looks at).
-    let holds_something = |l: &&Path| std::fs::metadata(l).is_ok_and(|m| m.is_file() && m.len() > 0);
     if !resume
         && !a.force
-        && let Some(log) = a.log.as_deref().filter(holds_something)
+        && let Some(log) = a.log.as_deref().filter(|l| holds_something(l))
     {
         bail!(
             "the log {} holds an earlier design's log: give another --log, or --force to replace it",

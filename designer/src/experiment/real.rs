@@ -44,23 +44,25 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
             manifest.display()
         ),
     }
+    // Each mission read once, however many runs it has.
+    let mut missions: BTreeMap<&str, sim_hal::Mission> = BTreeMap::new();
     for (n, line) in lines {
-        let owned = crate::text::csv_fields(line)
-            .map_err(|e| anyhow::anyhow!("{}, line {}: {e}", manifest.display(), n + 1))?;
+        let at = format!("{}, line {}", manifest.display(), n + 1);
+        let owned = crate::text::csv_fields(line).map_err(|e| anyhow::anyhow!("{at}: {e}"))?;
         let f: Vec<&str> = owned.iter().map(|f| f.as_ref()).collect();
         if f.len() != 4 {
-            bail!("{}, line {}: {} fields, expected the 4 of {MANIFEST_HEADER}", manifest.display(), n + 1, f.len());
+            bail!("{at}: {} fields, expected the 4 of {MANIFEST_HEADER}", f.len());
         }
-        let id: usize = f[0].parse().with_context(|| {
-            format!("{}, line {}: design id `{}` is not a number", manifest.display(), n + 1, f[0].escape_debug())
-        })?;
+        let id: usize =
+            f[0].parse().with_context(|| format!("{at}: design id `{}` is not a number", f[0].escape_debug()))?;
         let file = dir.join(f[1]);
-        let p = designs
-            .get(id)
-            .with_context(|| format!("{}, line {}: no design {id} in the plan", manifest.display(), n + 1))?;
-        let mission = load_mission(&p.mission)?;
-        let line = || format!("{}, line {}", manifest.display(), n + 1);
-        let text = crate::files::read_text(&file, crate::files::limit::DATA, "tracking file").with_context(line)?;
+        let p = designs.get(id).with_context(|| format!("{at}: no design {id} in the plan"))?;
+        if !missions.contains_key(p.mission.as_str()) {
+            missions.insert(&p.mission, load_mission(&p.mission)?);
+        }
+        let mission = &missions[p.mission.as_str()];
+        let text =
+            crate::files::read_text(&file, crate::files::limit::DATA, "tracking file").with_context(|| at.clone())?;
         // One tracked run counted twice would weigh twice in the statistics (or count for two
         // designs): the same file, however it is named or linked, or a copy of it, is refused
         // on a second line.
@@ -82,16 +84,16 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
             }
         }
         earlier.push((n + 1, file.clone()));
-        let steps = tracking::read(&text, &file.display().to_string()).with_context(line)?;
+        let steps = tracking::read(&text, &file.display().to_string()).with_context(|| at.clone())?;
         let start = match f[3] {
             "" => None,
-            step => Some(step.parse().with_context(|| {
-                format!("{}, line {}: beacon_start_step {step:?} is not a step number", manifest.display(), n + 1)
-            })?),
+            step => {
+                Some(step.parse().with_context(|| format!("{at}: beacon_start_step {step:?} is not a step number"))?)
+            }
         };
         let case = if f[2].is_empty() { None } else { Some(f[2]) };
-        let score = tracking::score(&mission, &steps, case, start)
-            .with_context(|| format!("{}, line {}: {}", manifest.display(), n + 1, file.display()))?;
+        let score =
+            tracking::score(mission, &steps, case, start).with_context(|| format!("{at}: {}", file.display()))?;
         scores.entry(id).or_default().push(score);
     }
     if scores.is_empty() {
