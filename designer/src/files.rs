@@ -71,6 +71,27 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     Ok(())
 }
 
+/// Writes `files` as [`write_all_atomic`] does, in the directory `dir`, made first where it is
+/// missing (with its missing parents). Where the writing fails (a full disk), the directories
+/// made here are removed again: a failed command leaves no empty directory behind.
+pub fn write_all_atomic_in(dir: &Path, files: &[(&Path, &[u8])]) -> Result<()> {
+    let missing: Vec<&Path> = dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).collect();
+    fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_all_atomic(files).inspect_err(|_| {
+        // Leaf first; one that is not empty (another process wrote in it) stays.
+        for made in &missing {
+            let _ = fs::remove_dir(made);
+        }
+    })
+}
+
+/// Makes the script at `path` executable by all (mode 0755).
+pub fn make_executable(path: &Path) -> Result<()> {
+    use std::os::unix::fs::PermissionsExt as _;
+    fs::set_permissions(path, fs::Permissions::from_mode(0o755))
+        .with_context(|| format!("cannot make {} executable", path.display()))
+}
+
 /// Opens the file `path` that is not a regular one (a device, a FIFO) for writing. A FIFO no
 /// process reads is refused at once: opening it would wait for a reader, deaf to Ctrl-C.
 pub fn open_special(path: &Path) -> Result<fs::File> {
@@ -550,6 +571,26 @@ mod tests {
         assert_eq!(std::fs::read(&other).unwrap(), b"seed = 10\n");
         std::fs::remove_file(&other).unwrap();
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary left");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_write_into_a_new_directory_leaves_no_directory() {
+        let dir = std::env::temp_dir().join(format!("gianduja-into-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let new = dir.join("slurm").join("scripts");
+        // The second file cannot be written (its place is a directory): neither is, and the two
+        // directories made for them are gone again.
+        let refused = write_all_atomic_in(&new, &[(&new.join("a.sh"), b"echo a\n"), (&dir, b"x")]);
+        assert!(refused.is_err());
+        assert!(!dir.join("slurm").exists(), "the directories made for the files are removed");
+        write_all_atomic_in(&new, &[(&new.join("a.sh"), b"echo a\n")]).unwrap();
+        make_executable(&new.join("a.sh")).unwrap();
+        use std::os::unix::fs::PermissionsExt as _;
+        assert_eq!(std::fs::metadata(new.join("a.sh")).unwrap().permissions().mode() & 0o777, 0o755);
+        // A directory that was there stays, though the write fails.
+        assert!(write_all_atomic_in(&new, &[(&dir, b"x")]).is_err());
+        assert!(new.join("a.sh").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -68,7 +68,7 @@
 //! | control characters in mission names reached the terminal; a region 100 m away was accepted | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
 //! | a robot that said Hello and left kept its place in `sim-serve`; a failed run printed a score on stdout | [`a_robot_that_leaves_before_the_run_frees_its_place`], `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | a step log that could not be written (`--steps /dev/full`) ended the run with success | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
-//! | names went raw into report.md (a heading, a tag, a link) | `experiment/report.rs::names_reach_markdown_as_text_and_html_unchanged` |
+//! | names went raw into report.md (a heading, a tag, a link) | `experiment/report/render.rs::names_reach_markdown_as_text_and_html_unchanged` |
 //! | `evaluate --trace-run` without a trace, `experiment --robot-schedule --only` ignored an option | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | `report` wrote some files before failing on another; paper scores with a model the plan lacks were taken; a frame with bytes after its message was read | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `experiment/paper.rs` (the scores file's test), `hal/src/lockstep.rs::frames_round_trip_and_oversized_ones_are_refused` |
 //! | a checkpoint of another design was named by a Rust debug dump; ssh's CR shown as `\r`; port 0 taken | `optimise/design.rs` (the journal's test), `fleet/swarm.rs`, `fleet/robots.rs::mistakes_are_named` |

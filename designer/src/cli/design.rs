@@ -185,8 +185,9 @@ fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(
 /// Refuses a log that holds something other than a design's log: a design empties its log
 /// when it starts (found by the fourteenth probe: `--log` onto a controller or onto another
 /// design's checkpoint replaced it, without a word). A design's log is JSON lines whose every
-/// record counts the simulations `used`; an empty file is no one's. Neither `--force` nor a
-/// resume writes over another file (a controller, a checkpoint, a trace).
+/// record counts the simulations `used`; an empty file is no one's, and a file that is only the
+/// beginning of a design's first record is that design's, cut by a full disk or a crash. Neither
+/// `--force` nor a resume writes over another file (a controller, a checkpoint, a trace).
 fn refuse_foreign_log(log: &Path) -> Result<()> {
     use std::io::BufRead as _;
     let Ok(meta) = std::fs::metadata(log) else { return Ok(()) };
@@ -197,8 +198,7 @@ fn refuse_foreign_log(log: &Path) -> Result<()> {
     let mut first = Vec::new();
     let file = std::fs::File::open(log).with_context(|| format!("cannot read the log {}", log.display()))?;
     std::io::Read::take(std::io::BufReader::new(file), 1 << 20).read_until(b'\n', &mut first)?;
-    let record: Option<serde_json::Value> = serde_json::from_slice(&first).ok();
-    if record.is_some_and(|r| r.get("used").is_some_and(serde_json::Value::is_u64)) {
+    if is_design_record(&first, first.len() as u64 == meta.len()) {
         return Ok(());
     }
     let start: String = String::from_utf8_lossy(&first[..first.len().min(16)]).into_owned();
@@ -208,6 +208,22 @@ fn refuse_foreign_log(log: &Path) -> Result<()> {
         hal::host::shown(log),
         start
     )
+}
+
+/// Whether `line`, the first line of a log, is a design's record: a JSON object counting the
+/// simulations `used`, or, where it is the whole file (`whole`) and has no end of line, the
+/// beginning of one, as a design writes it (its first field names the iteration, the generation
+/// or the candidates).
+fn is_design_record(line: &[u8], whole: bool) -> bool {
+    let record: Option<serde_json::Value> = serde_json::from_slice(line).ok();
+    if record.is_some_and(|r| r.get("used").is_some_and(serde_json::Value::is_u64)) {
+        return true;
+    }
+    let cut = whole && !line.ends_with(b"\n");
+    cut && ["{\"iteration\":", "{\"generation\":", "{\"candidates\":"].iter().any(|key| {
+        let n = line.len().min(key.len());
+        line[..n] == key.as_bytes()[..n]
+    })
 }
 
 /// Refuses a design whose controller, log or checkpoint could not be written at its end, or
@@ -483,4 +499,25 @@ fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threa
         (total - inside).max(0.0),
         (inside - ideal).max(0.0)
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_design_record;
+
+    #[test]
+    fn a_design_s_first_record_cut_short_is_still_its_log() {
+        let record = br#"{"iteration":1,"configurations":1024,"used":5392,"elites":[]}"#;
+        assert!(is_design_record(&[record.as_slice(), b"\n"].concat(), false));
+        assert!(is_design_record(record, true));
+        // Cut by a full disk: the beginning of a record, with no end of line, and nothing after.
+        assert!(is_design_record(&record[..30], true));
+        assert!(is_design_record(br#"{"generation":3,"of""#, true));
+        assert!(is_design_record(br#"{"candid"#, true));
+        // The same bytes followed by more lines are no record; neither is a controller or a trace.
+        assert!(!is_design_record(&record[..30], false));
+        assert!(!is_design_record(b"format = \"gianduja-pfsm\"\n", false));
+        assert!(!is_design_record(b"{\"robot\":3,\"step\":", true));
+        assert!(!is_design_record(b"--nstates 2 --s0 0", true));
+    }
 }

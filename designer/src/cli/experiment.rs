@@ -226,7 +226,6 @@ fn slurm_root(root: &std::path::Path) -> Result<std::path::PathBuf> {
 /// The Slurm job array of a plan (in `root`, absolute): one design per task, then the merge.
 fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()> {
     let dir = root.join("slurm");
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let exe = std::env::current_exe().context("locating the gianduja binary")?;
     let plan_file = Layout::at(root).plan_file();
     let start = std::env::current_dir().context("finding the current directory")?;
@@ -289,14 +288,13 @@ echo \"submitted designs (job $array) and the report after them\"
         designs = sh(&dir.join("designs.sh")),
         report = sh(&dir.join("report.sh")),
     );
-    for (file, text) in [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)] {
-        let path = dir.join(file);
-        write_atomic(&path, text.as_bytes())?;
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
-        }
+    // All three or none (a full disk), and no empty directory left.
+    let scripts =
+        [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)].map(|(f, t)| (dir.join(f), t));
+    let writes: Vec<(&std::path::Path, &[u8])> = scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes())).collect();
+    crate::files::write_all_atomic_in(&dir, &writes)?;
+    for (path, _) in &scripts {
+        crate::files::make_executable(path)?;
     }
     println!(
         "wrote {}/{{designs,report,submit}}.sh: {n} tasks of {} cores, at most {time} each; run {}",

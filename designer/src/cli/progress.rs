@@ -11,12 +11,16 @@ pub(super) struct Line {
     tty: bool,
     /// The last update, where it was not shown (too soon after the one before).
     unshown: Option<String>,
+    /// The simulations done at the first update since the clock started: a resumed design
+    /// starts part way, and its rate counts only what this process ran.
+    first_used: Option<u64>,
 }
 
 impl Progress for Line {
     fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>) {
+        let first_used = *self.first_used.get_or_insert(used);
         let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
-        let text = self.text(used, budget, phase, best);
+        let text = self.text(used.saturating_sub(first_used), used, budget, phase, best);
         if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
             self.unshown = Some(text);
             return;
@@ -27,17 +31,29 @@ impl Progress for Line {
 }
 
 impl Line {
-    fn text(&self, used: u64, budget: u64, phase: &str, best: Option<Best>) -> String {
+    /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
+    pub(super) fn new(tty: bool) -> Line {
+        // Redrawn in place is no JSON line.
+        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json(), unshown: None, first_used: None }
+    }
+
+    /// Restarts the clock (a new design of an experiment).
+    pub(super) fn restart(&mut self) {
+        *self = Line { tty: self.tty, ..Line::new(false) };
+    }
+
+    /// The line after `ran` simulations of this process, `used` of `budget` in all.
+    fn text(&self, ran: u64, used: u64, budget: u64, phase: &str, best: Option<Best>) -> String {
         let fraction = used as f64 / budget.max(1) as f64;
         let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = if fraction > 0.0 { elapsed * (1.0 - fraction) / fraction } else { 0.0 };
+        let eta = eta(elapsed, ran, budget.saturating_sub(used));
         let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
         let best = best_text(best);
         format!(
             "[{bar}] {:>5.1}% {used}/{budget} sims  {phase}  best {best}  elapsed {}  ETA {}",
             fraction * 100.0,
             clock(elapsed),
-            clock(eta)
+            eta.map_or_else(|| "-".to_string(), clock)
         )
     }
 
@@ -78,19 +94,11 @@ pub(super) fn say(text: &str) {
     hal::host::say_on_stderr(format_args!("{line}\n"));
 }
 
-impl Line {
-    /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
-    pub(super) fn new(tty: bool) -> Line {
-        // Redrawn in place is no JSON line.
-        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json(), unshown: None }
-    }
-
-    /// Restarts the clock (a new design of an experiment).
-    pub(super) fn restart(&mut self) {
-        self.start = Instant::now();
-        self.last = None;
-        self.unshown = None;
-    }
+/// The seconds left at the rate of this process so far: `ran` simulations in `elapsed` seconds,
+/// `left` to run. None before the first simulation (a resumed design starts part way, so its
+/// rate is not the fraction done over the time taken).
+fn eta(elapsed: f64, ran: u64, left: u64) -> Option<f64> {
+    (ran > 0).then(|| elapsed / ran as f64 * left as f64)
 }
 
 /// "best 31293.4 (mean of 24 runs)": the elite's mean, which moves as it gets more runs.
@@ -120,5 +128,16 @@ mod tests {
         assert_eq!(best_text(Some(Best { score: 5.0, runs: 1 })), "5.0 (1 run)");
         assert_eq!(clock(3725.0), "1h02m");
         assert_eq!(clock(61.0), "1m01s");
+    }
+
+    #[test]
+    fn a_resumed_design_s_eta_counts_only_what_this_process_ran() {
+        assert_eq!(eta(10.0, 0, 500), None);
+        assert_eq!(eta(10.0, 100, 500), Some(50.0));
+        // Resumed at 900 of 1000: the first line has run nothing yet and shows no ETA.
+        let mut line = Line::new(false);
+        line.first_used = Some(900);
+        assert!(line.text(0, 900, 1000, "iteration 3", None).ends_with("ETA -"));
+        assert!(!line.text(50, 950, 1000, "iteration 3", None).ends_with("ETA -"));
     }
 }

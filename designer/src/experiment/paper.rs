@@ -13,7 +13,6 @@ use serde::{Deserialize, Serialize};
 use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::scenario::Scenario;
 use crate::experiment::{Layout, Plan};
-use crate::files::write_atomic;
 
 /// The data file: `[mission method]` groups of AutoMoDe strings, `#` comments.
 pub const TEXT: &str = include_str!("../../data/paper-designs.txt");
@@ -202,8 +201,8 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
             }
         }
         let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
-        std::fs::create_dir_all(file.parent().expect("in paper/"))?;
-        write_atomic(&file, serde_json::to_string_pretty(&scores)?.as_bytes())?;
+        let text = serde_json::to_string_pretty(&scores)?;
+        crate::files::write_all_atomic_in(file.parent().expect("in paper/"), &[(&file, text.as_bytes())])?;
         scored.push(scores);
     }
     Ok(scored)

@@ -10,13 +10,12 @@
 //!   irace minimises.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use fsm_format::{Controller, Method};
 use hal::rng::derive_seed;
 
-use crate::files::write_atomic;
 use crate::optimise::space::{Condition, Kind, Param, Role, Space};
 
 /// The values irace sees for parameter `p`: message ids become payload bytes, since irace's
@@ -107,18 +106,29 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         bail!("{} is a file, not a directory for the scenario", dir.display());
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    // Every file checked before any is written: a failed export leaves the directory as it was.
+    // Every file checked before any is written (in a directory that is there: a new one holds
+    // none): a failed export leaves the directory as it was.
     let files = FILES.map(|name| dir.join(name));
-    let outputs: Vec<(&str, &Path)> = FILES.iter().zip(&files).map(|(name, path)| (*name, path.as_path())).collect();
-    crate::files::check_outputs(&[], &outputs)?;
-    write_atomic(&dir.join("parameters.txt"), parameters(&space).as_bytes())?;
+    if dir.is_dir() {
+        let outputs: Vec<(&str, &Path)> =
+            FILES.iter().zip(&files).map(|(name, path)| (*name, path.as_path())).collect();
+        crate::files::check_outputs(&[], &outputs)?;
+    }
     // irace seeds and instance names are integers below 2^31.
     let instances: String = (0..e.instances)
         .map(|i| format!("{}\n", derive_seed(derive_seed(e.seed, 7), i as u64) % 2_147_483_647 + 1))
         .collect();
-    write_atomic(&dir.join("instances.txt"), instances.as_bytes())?;
-    let scenario = format!(
+    let contents = [parameters(&space), instances, scenario(e, &space), target_runner(e, gianduja)];
+    // All four or none (a full disk): irace would run a scenario with some files missing.
+    let writes: Vec<(&Path, &[u8])> =
+        files.iter().map(PathBuf::as_path).zip(contents.iter().map(String::as_bytes)).collect();
+    crate::files::write_all_atomic_in(dir, &writes)?;
+    crate::files::make_executable(&files[3])
+}
+
+/// irace's `scenario.txt`: the files beside it, the budget, the seed.
+fn scenario(e: &Export, space: &Space) -> String {
+    format!(
         "## irace scenario written by gianduja: {method} on {mission} under the {model} model.
 ## Run it here: irace --scenario scenario.txt (Debian: /usr/lib/R/site-library/irace/bin/irace).
 parameterFile = \"parameters.txt\"
@@ -138,17 +148,7 @@ seed = {seed}
         digits = space.digits,
         parallel = e.parallel.max(1),
         seed = e.seed % 2_147_483_647,
-    );
-    write_atomic(&dir.join("scenario.txt"), scenario.as_bytes())?;
-    let runner = target_runner(e, gianduja);
-    let path = dir.join("target-runner");
-    write_atomic(&path, runner.as_bytes())?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
-    }
-    Ok(())
+    )
 }
 
 /// The target runner's shell script: `gianduja evaluate` of one configuration on one instance,

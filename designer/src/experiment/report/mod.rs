@@ -1,0 +1,265 @@
+//! `gianduja report`: merges an experiment's result files into tables, figures and a report
+//! (`report.md`, and `report.html` with every figure inline, readable offline).
+//!
+//! The report is data first ([`Report`], computed from the result files by [`Report::build`]):
+//! `tables` turns the scores into its tables and tests, `render` draws its figures and writes it
+//! as Markdown, HTML and CSV.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fsm_format::{Method, automode};
+
+use crate::experiment::plots::Group;
+use crate::experiment::stats::AverageRanks;
+use crate::experiment::{DesignResult, Layout};
+use crate::view::diagram;
+
+mod render;
+mod tables;
+
+pub use render::markdown;
+use render::{Figures, csv, html, is_report_figure};
+use tables::{aggregate, mission_section, relative_medians};
+
+/// What the report was built from, and the files it wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// `report.md`.
+    pub markdown: PathBuf,
+    /// `report.html`.
+    pub html: PathBuf,
+    /// `results.csv`.
+    pub csv: PathBuf,
+    /// Every figure (SVG and PNG).
+    pub figures: Vec<PathBuf>,
+    /// Designs found.
+    pub designs: usize,
+}
+
+/// A table of text cells, as both renderings show it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// The first row.
+    pub header: Vec<String>,
+    /// The other rows, each as long as the header.
+    pub rows: Vec<Vec<String>>,
+}
+
+/// One mission's section: its scores per method and model, their medians and the pairwise
+/// Wilcoxon rank-sum tests per model.
+#[derive(Debug, Clone)]
+pub struct MissionSection {
+    /// The mission's name (a built-in name or a path, as the plan gives it).
+    pub mission: String,
+    /// Per method: the design scores per model, as the boxplot draws them.
+    pub groups: Vec<Group>,
+    /// Median per method and model.
+    pub medians: Table,
+    /// Per model: the p-value of each pair of methods, the better one named where significant.
+    pub tests: Vec<(String, Table)>,
+    /// Per model, when the experiment scored the paper's designs (`experiment --paper`): each
+    /// method's designs against the paper's of the same method, on the same runs.
+    pub versus_paper: Vec<(String, Table)>,
+    /// Per model after the first, when the paper's designs were scored: what each design loses
+    /// from the first model (the design model) to it, ours against the paper's.
+    pub transfer: Vec<(String, Table)>,
+    /// Per model, when the paper's designs of two methods or more were scored: how often a
+    /// study of a few designs per method would see the difference between the paper's groups
+    /// (a share per pair of groups and number of designs, from subsamples of the paper's designs).
+    pub power: Vec<(String, Table)>,
+}
+
+/// The Friedman test over missions under one model (blocks: mission × design index).
+#[derive(Debug, Clone)]
+pub struct Aggregate {
+    /// The model.
+    pub model: String,
+    /// The test, when there are enough complete blocks.
+    pub ranks: Option<AverageRanks>,
+}
+
+/// A designed controller, as the report shows it.
+#[derive(Debug, Clone)]
+pub struct DesignSection {
+    /// The design's id in the plan.
+    pub id: usize,
+    /// "Design 3 — Gianduja on stop (#1)".
+    pub heading: String,
+    /// The controller.
+    pub controller: fsm_format::Controller,
+    /// Its AutoMoDe string, for a PFSM.
+    pub automode: Option<String>,
+    /// What each of its messages means (see [`diagram::message_account`]).
+    pub messages: Vec<String>,
+}
+
+/// An experiment's report as data: everything [`write_report`] renders, computed from the result
+/// files and nothing else.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The plan's name, or "Experiment report".
+    pub title: String,
+    /// One line on the plan: methods, missions, designs, budget, seed, evaluation.
+    pub plan: String,
+    /// Designs finished and planned.
+    pub finished: (usize, usize),
+    /// The plan's models, then `real` if any result has real-robot scores.
+    pub models: Vec<String>,
+    /// One section per mission.
+    pub missions: Vec<MissionSection>,
+    /// One Friedman test per model.
+    pub aggregates: Vec<Aggregate>,
+    /// The paper's Table 4: under which model, and the table.
+    pub relative: (String, Table),
+    /// The designed controllers that could be read.
+    pub designs: Vec<DesignSection>,
+    /// Every run's score, one row per run.
+    pub runs: Vec<RunRow>,
+}
+
+/// One evaluation run, as `results.csv` holds it.
+#[derive(Debug, Clone)]
+pub struct RunRow {
+    /// Design id, method, mission, design index.
+    pub design: usize,
+    pub method: Method,
+    pub mission: String,
+    pub index: u32,
+    /// The model, the run's number and its score.
+    pub model: String,
+    pub run: usize,
+    pub score: f64,
+}
+
+impl Report {
+    /// Computes the report of the experiment in `dir` from whatever result files exist.
+    pub fn build(dir: &Path) -> Result<Report> {
+        let layout = Layout::at(dir);
+        let plan = layout.plan()?;
+        let results = layout.results()?;
+        plan.check_results(&results).with_context(|| format!("{}", dir.display()))?;
+        let paper = crate::experiment::paper::read_scores(&layout, &plan)?;
+        if results.is_empty() && paper.is_empty() {
+            bail!("{} has no finished designs yet (and no scores of the paper's designs)", dir.display());
+        }
+        let mut models: Vec<String> = plan.models.clone();
+        let real = results.iter().any(|r| r.scores.contains_key(super::REAL_MODEL));
+        if real {
+            models.push(super::REAL_MODEL.into());
+        }
+        // Real runs are as many as were tracked, not the plan's evaluations.
+        let evaluated = plan.models.join(", ") + if real { "; and the runs of the real robots" } else { "" };
+        let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
+        let plan_line = format!(
+            "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
+            names(&plan.methods),
+            plan.missions.join(", "),
+            plan.designs,
+            plan.budget,
+            plan.seed,
+            plan.evaluations,
+            evaluated
+        );
+        let runs = results
+            .iter()
+            .flat_map(|r| {
+                r.scores.iter().flat_map(move |(model, scores)| {
+                    scores.iter().enumerate().map(move |(run, &score)| RunRow {
+                        design: r.id,
+                        method: r.method,
+                        mission: r.mission.clone(),
+                        index: r.index,
+                        model: model.clone(),
+                        run,
+                        score,
+                    })
+                })
+            })
+            .collect();
+        Ok(Report {
+            title: if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
+            plan: plan_line,
+            finished: (results.len(), plan.designs().len()),
+            missions: plan
+                .missions
+                .iter()
+                .map(|m| mission_section(&results, &paper, &plan.methods, &models, m, plan.designs as usize))
+                .collect(),
+            aggregates: models.iter().map(|model| aggregate(&results, &plan, model)).collect(),
+            relative: relative_medians(&results, &plan.methods, &plan.missions, &models),
+            designs: design_sections(&layout, &plan, &results),
+            models,
+            runs,
+        })
+    }
+}
+
+/// The finished designs whose controller file reads back.
+fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[DesignResult]) -> Vec<DesignSection> {
+    let planned = plan.designs();
+    results
+        .iter()
+        .filter_map(|r| {
+            let p = planned.get(r.id)?;
+            let controller = match layout.design_controller(p, r) {
+                Ok(c) => c,
+                Err(e) => {
+                    tracing::warn!("{e:#}; the report leaves design {} out of its controllers", r.id);
+                    return None;
+                }
+            };
+            Some(DesignSection {
+                id: r.id,
+                heading: format!("Design {} — {} on {} (#{})", r.id, r.method.paper_name(), r.mission, r.index),
+                automode: automode::write(&controller).ok(),
+                messages: diagram::message_account(&controller),
+                controller,
+            })
+        })
+        .collect()
+}
+
+/// Builds the report of the experiment in `dir` ([`Report::build`]) and writes it:
+/// `results.csv`, the figures, `report.md` and `report.html`.
+pub fn write_report(dir: &Path) -> Result<Written> {
+    let report = Report::build(dir)?;
+    let (csv_path, md_path, html_path) = (dir.join("results.csv"), dir.join("report.md"), dir.join("report.html"));
+    let figures_dir = dir.join("figures");
+    if figures_dir.exists() && !figures_dir.is_dir() {
+        bail!("cannot create the figures' directory {}: a file of that name is there", figures_dir.display());
+    }
+    let figures = Figures::draw(&report)?;
+    let figure_paths: Vec<PathBuf> = figures.files.iter().map(|(name, _)| figures_dir.join(name)).collect();
+    // All checked before any is written: a report that fails leaves the last one whole.
+    let mut outputs = vec![("results.csv", csv_path.as_path()), ("report.md", &md_path), ("report.html", &html_path)];
+    if figures_dir.is_dir() {
+        outputs.extend(figure_paths.iter().map(|p| ("figure", p.as_path())));
+    }
+    crate::files::check_outputs(&[], &outputs)?;
+    let (csv_text, md) = (csv(&report), markdown(&report));
+    let html_text = html(&report, &md, &figures);
+    // All or none: a full disk leaves the last report as it was, not half replaced.
+    let mut files = vec![(csv_path.as_path(), csv_text.as_bytes()), (&md_path, md.as_bytes())];
+    files.push((&html_path, html_text.as_bytes()));
+    files.extend(figure_paths.iter().zip(&figures.files).map(|(path, (_, bytes))| (path.as_path(), &bytes[..])));
+    crate::files::write_all_atomic_in(&figures_dir, &files)?;
+    remove_stale_figures(&figures_dir, &figures);
+    Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })
+}
+
+/// Removes the figures of an earlier report that this one did not draw (a design whose result
+/// was removed since, a test no longer possible), so that `figures/` shows this report only.
+fn remove_stale_figures(dir: &Path, figures: &Figures) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let drawn = figures.files.iter().any(|(n, _)| *n == name);
+        if !drawn && is_report_figure(&name) && entry.path().is_file() {
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => tracing::info!("removed {}: this report has no such figure", entry.path().display()),
+                Err(e) => tracing::warn!("could not remove the old figure {}: {e}", entry.path().display()),
+            }
+        }
+    }
+}
