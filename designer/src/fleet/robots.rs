@@ -76,10 +76,39 @@ pub struct RobotSpec {
     pub install_dir: String,
     /// The robot's calibration directory.
     pub calibration_dir: String,
-    /// `epuck` or `null`.
-    pub backend: String,
+    /// What its runtime drives.
+    pub backend: Backend,
     /// Extra ssh options.
     pub ssh_options: Vec<String>,
+}
+
+/// What a robot's runtime drives (`epuck-runtime run --backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// The real e-puck: its base, ground sensor and range-and-bearing boards.
+    Epuck,
+    /// No hardware: a dry run of the swarm's commands.
+    Null,
+}
+
+impl Backend {
+    /// Its name in a robots file and on the runtime's command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Epuck => "epuck",
+            Backend::Null => "null",
+        }
+    }
+
+    /// Whether the robot has wheels and boards: only these have a calibration, and wheels that
+    /// keep turning if the runtime dies.
+    pub fn has_hardware(self) -> bool {
+        self == Backend::Epuck
+    }
+
+    fn parse(name: &str) -> Option<Backend> {
+        [Backend::Epuck, Backend::Null].into_iter().find(|b| b.name() == name)
+    }
 }
 
 /// The robot id a name or host implies: `epuckNN` → NN, else the last number in the host
@@ -109,10 +138,10 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
             );
         }
     }
-    let backend = pick(&own.backend, &defaults.backend, "epuck");
-    if backend != "epuck" && backend != "null" {
+    let backend = pick(&own.backend, &defaults.backend, Backend::Epuck.name());
+    let Some(backend) = Backend::parse(&backend) else {
         bail!("robot {name}: backend `{backend}` is not `epuck` or `null`");
-    }
+    };
     let user = pick(&own.user, &defaults.user, "root");
     // The user and host go to ssh as arguments: one starting with `-` would be read as an
     // option (`-oProxyCommand=...`), and spaces, `@` or control characters have no business in
@@ -244,7 +273,7 @@ backend = "null"
             (robots[0].install_dir.as_str(), robots[0].calibration_dir.as_str()),
             ("/opt/g", "/opt/g/calibration")
         );
-        assert_eq!((robots[1].id, robots[1].port, robots[1].backend.as_str()), (31, 2222, "null"));
+        assert_eq!((robots[1].id, robots[1].port, robots[1].backend), (31, 2222, Backend::Null));
         assert_eq!(robots[1].install_dir, "/data/g");
         assert_eq!(robots[1].ssh_options, ["-i", "key"]);
         assert_eq!(from_hosts(&["10.0.1.12".into()]).unwrap()[0].id, 12);

@@ -17,7 +17,7 @@ use std::time::Duration;
 use tokio::io::AsyncWriteExt;
 use tokio::process::Command;
 
-use crate::fleet::robots::RobotSpec;
+use crate::fleet::robots::{Backend, RobotSpec};
 use crate::text::{printable, printable_line, quote};
 
 /// How long one remote step may take before it is abandoned.
@@ -403,15 +403,17 @@ pub struct Start {
     pub seed: Option<u64>,
 }
 
-/// The shell script that runs `./epuck-runtime "$@"` on a robot and, if the runtime dies by a
-/// signal it cannot catch (SIGKILL, the OOM killer) on the real `backend`, stops the wheels the
-/// dsPIC would otherwise keep turning (docs/robot.md). It exits with the runtime's status.
-fn supervisor(backend: &str) -> String {
-    format!(
-        "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] && [ {backend} = epuck ]; then \
-         echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c",
-        backend = quote(backend)
-    )
+/// The shell script that runs `./epuck-runtime "$@"` on a robot and, on a robot with wheels
+/// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer), stops
+/// the wheels the dsPIC would otherwise keep turning (docs/robot.md). It exits with the
+/// runtime's status.
+fn supervisor(backend: Backend) -> String {
+    if !backend.has_hardware() {
+        return "./epuck-runtime \"$@\"".to_string();
+    }
+    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ]; then \
+     echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c"
+        .to_string()
 }
 
 async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
@@ -419,13 +421,13 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     board.set(i, "starting");
     let mut args = format!(
         "run controller.gfsm --backend {} --id {} --start-at {} --status {}",
-        quote(&robot.backend),
+        robot.backend.name(),
         robot.id,
         start.at_unix_ms,
         quote("status.toml")
     );
     // Only the real robot has boards to calibrate (the runtime refuses the option otherwise).
-    if robot.backend == "epuck" {
+    if robot.backend.has_hardware() {
         args.push_str(&format!(" --calibration {}", quote(&robot.calibration_dir)));
     }
     if let Some(d) = start.duration_s {
@@ -434,7 +436,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     if let Some(s) = start.seed {
         args.push_str(&format!(" --seed {s}"));
     }
-    let supervisor = quote(&supervisor(&robot.backend));
+    let supervisor = quote(&supervisor(robot.backend));
     let script = format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
@@ -641,7 +643,7 @@ mod tests {
         )
         .unwrap();
         std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-        let supervise = |backend: &str, command: &str| {
+        let supervise = |backend: Backend, command: &str| {
             let _ = std::fs::remove_file(dir.join("wheels"));
             let status = std::process::Command::new("sh")
                 .current_dir(&dir)
@@ -651,9 +653,9 @@ mod tests {
                 .unwrap();
             (status.code(), dir.join("wheels").exists())
         };
-        assert_eq!(supervise("epuck", "run"), (Some(137), true), "killed on a real robot: wheels stopped");
-        assert_eq!(supervise("null", "run"), (Some(137), false), "no wheels to stop without a base");
-        assert_eq!(supervise("epuck", "ok"), (Some(0), false), "a clean exit stopped them itself");
+        assert_eq!(supervise(Backend::Epuck, "run"), (Some(137), true), "killed on a real robot: wheels stopped");
+        assert_eq!(supervise(Backend::Null, "run"), (Some(137), false), "no wheels to stop without a base");
+        assert_eq!(supervise(Backend::Epuck, "ok"), (Some(0), false), "a clean exit stopped them itself");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
