@@ -185,6 +185,16 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     }
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
     let controller = read_controller(path, None, false)?;
+    let checksum = fsm_format::binary::checksum(&controller);
+    // Real runs are imported as the runs of the design that made the controller: one changed
+    // since would have its runs counted as that design's.
+    if let Some(recorded) = crate::experiment::recorded_checksum(path).filter(|&r| r != checksum) {
+        tracing::warn!(
+            "{} is not the controller its design made (its result records checksum {recorded:08x}, the file's is \
+             {checksum:08x}): runs of it imported into the experiment would count as that design's",
+            path.display()
+        );
+    }
     let runtime = match &a.runtime {
         Some(p) => {
             let bytes = crate::files::read_bounded(p, crate::files::limit::BINARY, "the runtime")?;
@@ -196,11 +206,7 @@ pub(super) fn flash(a: Flash) -> Result<()> {
         }
         None => None,
     };
-    let payload = Payload {
-        controller: fsm_format::binary::encode(&controller),
-        checksum: fsm_format::binary::checksum(&controller),
-        runtime,
-    };
+    let payload = Payload { controller: fsm_format::binary::encode(&controller), checksum, runtime };
     println!(
         "flashing {} ({} {}, checksum {:08x}) to {} robots",
         path.display(),

@@ -706,6 +706,14 @@ impl Share {
 }
 
 /// A design's controller, checkpoint and result, in its directory.
+/// Where `controller` is a design's controller in an experiment (beside the `result.json` that
+/// names it), the checksum that result records for it; None elsewhere, or where the result
+/// cannot be read or records none (results from before the checksum).
+pub fn recorded_checksum(controller: &Path) -> Option<u32> {
+    let result = read_result_file(&controller.parent()?.join(RESULT)).ok()?;
+    (Path::new(&result.controller).file_name() == controller.file_name()).then_some(result.controller_checksum?)
+}
+
 const CONTROLLER: &str = "controller.gfsm";
 const CHECKPOINT: &str = "design.checkpoint";
 const RESULT: &str = "result.json";
@@ -902,6 +910,34 @@ mod tests {
         assert_eq!(robot_schedule(&plan, &layout).undesigned, 2, "a result file counts as designed");
         assert_eq!(robot_schedule(&plan, &layout).csv, schedule.csv, "the same order before and after");
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_design_s_controller_is_known_by_the_checksum_its_result_records() {
+        let dir = std::env::temp_dir().join(format!("gianduja-recorded-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let result = DesignResult {
+            id: 0,
+            method: Method::Gianduja,
+            mission: "stop".into(),
+            index: 0,
+            seed: 1,
+            budget: 1350,
+            controller: CONTROLLER.into(),
+            controller_checksum: Some(0x1a2b_3c4d),
+            design_mean_score: 0.0,
+            scores: BTreeMap::new(),
+            seconds: 1.0,
+        };
+        std::fs::write(dir.join(RESULT), serde_json::to_string(&result).unwrap()).unwrap();
+        assert_eq!(recorded_checksum(&dir.join(CONTROLLER)), Some(0x1a2b_3c4d));
+        assert_eq!(recorded_checksum(&dir.join("other.gfsm")), None, "the result names another file");
+        let older = DesignResult { controller_checksum: None, ..result };
+        std::fs::write(dir.join(RESULT), serde_json::to_string(&older).unwrap()).unwrap();
+        assert_eq!(recorded_checksum(&dir.join(CONTROLLER)), None, "a result from before the checksum");
+        std::fs::write(dir.join(RESULT), "not json").unwrap();
+        assert_eq!(recorded_checksum(&dir.join(CONTROLLER)), None);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
