@@ -294,11 +294,15 @@ impl<'s> Irace<'s> {
         self.elites
             .iter()
             .map(|&id| {
-                let costs: Vec<f64> = self.results.iter().filter(|((c, _), _)| *c == id).map(|(_, v)| *v).collect();
+                let mut costs: Vec<(usize, f64)> =
+                    self.results.iter().filter(|((c, _), _)| *c == id).map(|(&(_, row), &v)| (row, v)).collect();
+                // Summed in the order of the instances, as irace's means are: a hash map's
+                // order changes from one process to the next, and the sum's last bits with it.
+                costs.sort_unstable_by_key(|&(row, _)| row);
                 Elite {
                     id,
                     command_line: self.space.command_line(&self.configs[id].values),
-                    mean_cost: costs.iter().sum::<f64>() / costs.len().max(1) as f64,
+                    mean_cost: costs.iter().map(|&(_, v)| v).sum::<f64>() / costs.len().max(1) as f64,
                     runs: costs.len(),
                 }
             })
@@ -696,6 +700,36 @@ fn normalise(p: &mut [f64]) {
     if total > 0.0 {
         for q in p.iter_mut() {
             *q /= total;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_elite_s_mean_is_summed_in_the_order_of_its_instances() {
+        // Found by a review: the costs were summed in a hash map's order, which differs from
+        // one map to the next, so the last bits of a design's mean score could too.
+        let space = Space::of(fsm_format::Method::Chocolate).unwrap();
+        let costs: Vec<f64> = (0..64).map(|k| f64::from(k) * 0.1 + 1.0 / 3.0 - 1e-7 * f64::from(k * k)).collect();
+        let in_order = costs.iter().sum::<f64>() / costs.len() as f64;
+        for reversed in [false, true] {
+            let mut irace = Irace::new(&space, Settings::new(10_000), 1);
+            let values = space.sample_uniform(&mut generator(3));
+            let id = irace.push_config(values, None);
+            irace.elites = vec![id];
+            let mut rows: Vec<usize> = (0..costs.len()).collect();
+            if reversed {
+                rows.reverse();
+            }
+            for row in rows {
+                irace.results.insert((id, row), costs[row]);
+            }
+            let elite = &irace.elite_report()[0];
+            assert_eq!(elite.mean_cost.to_bits(), in_order.to_bits(), "reversed: {reversed}");
+            assert_eq!(elite.runs, costs.len());
         }
     }
 }
