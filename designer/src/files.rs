@@ -1,4 +1,12 @@
-//! Files: controllers in any form, and atomic writes (nothing half-written survives a crash).
+//! Files, as every command reads and writes them:
+//! - atomic writes, of one file or of several all or none ([`write_atomic`],
+//!   [`write_all_atomic`], [`create_atomic`]), whose temporaries a signal removes
+//!   ([`end_by_signal`]) and a later write removes if a killed process left them
+//!   ([`remove_stale_beside`]), and the removal of an earlier run's outputs ([`remove_stale`]);
+//! - the checks before a command writes ([`check_outputs`], [`check_extension`]);
+//! - bounded reads ([`read_bounded`], [`read_text`], the sizes in [`limit`]);
+//! - scratch directories ([`Scratch`], [`temp_root`]);
+//! - controllers in any form ([`read_controller`], [`write_controller`]).
 
 use std::fs;
 use std::io::Write;
@@ -71,10 +79,11 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
     Ok(())
 }
 
-/// Writes `files` as [`write_all_atomic`] does, in the directory `dir`, made first where it is
-/// missing (with its missing parents). Where the writing fails (a full disk), the directories
-/// made here are removed again: a failed command leaves no empty directory behind.
-pub fn write_all_atomic_in(dir: &Path, files: &[(&Path, &[u8])]) -> Result<()> {
+/// Writes `files` as [`write_all_atomic`] does, after making the directory `dir` (some or all of
+/// them go into it) where it is missing, with its missing parents. Where the writing fails (a
+/// full disk), the directories made here are removed again: a failed command leaves no empty
+/// directory behind.
+pub fn write_all_atomic_making(dir: &Path, files: &[(&Path, &[u8])]) -> Result<()> {
     let missing: Vec<&Path> = dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).collect();
     fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_all_atomic(files).inspect_err(|_| {
@@ -83,6 +92,26 @@ pub fn write_all_atomic_in(dir: &Path, files: &[(&Path, &[u8])]) -> Result<()> {
             let _ = fs::remove_dir(made);
         }
     })
+}
+
+/// Removes the files in `dir` that a command of ours wrote there earlier (`ours`, by name) and
+/// that its latest run did not write again (`kept`), so that the directory shows that run only
+/// (a glob of frames, a report's figures). Returns the files removed; one that cannot be removed
+/// is left, with a warning.
+pub fn remove_stale(dir: &Path, ours: impl Fn(&str) -> bool, kept: &[PathBuf]) -> Vec<PathBuf> {
+    let Ok(entries) = fs::read_dir(dir) else { return Vec::new() };
+    let mut removed = Vec::new();
+    for path in entries.filter_map(|e| e.ok()).map(|e| e.path()) {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !ours(name) || kept.contains(&path) || !path.is_file() {
+            continue;
+        }
+        match fs::remove_file(&path) {
+            Ok(()) => removed.push(path),
+            Err(e) => tracing::warn!("could not remove {} of an earlier run: {e}", path.display()),
+        }
+    }
+    removed
 }
 
 /// Makes the script at `path` executable by all (mode 0755).
@@ -581,15 +610,15 @@ mod tests {
         let new = dir.join("slurm").join("scripts");
         // The second file cannot be written (its place is a directory): neither is, and the two
         // directories made for them are gone again.
-        let refused = write_all_atomic_in(&new, &[(&new.join("a.sh"), b"echo a\n"), (&dir, b"x")]);
+        let refused = write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n"), (&dir, b"x")]);
         assert!(refused.is_err());
         assert!(!dir.join("slurm").exists(), "the directories made for the files are removed");
-        write_all_atomic_in(&new, &[(&new.join("a.sh"), b"echo a\n")]).unwrap();
+        write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n")]).unwrap();
         make_executable(&new.join("a.sh")).unwrap();
         use std::os::unix::fs::PermissionsExt as _;
         assert_eq!(std::fs::metadata(new.join("a.sh")).unwrap().permissions().mode() & 0o777, 0o755);
         // A directory that was there stays, though the write fails.
-        assert!(write_all_atomic_in(&new, &[(&dir, b"x")]).is_err());
+        assert!(write_all_atomic_making(&new, &[(&dir, b"x")]).is_err());
         assert!(new.join("a.sh").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }

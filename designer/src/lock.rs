@@ -1,18 +1,21 @@
-//! Locks on designs: one process runs a design at a time (see [`DesignLock`]).
+//! Locks on the files a command writes: one process at a time runs a design of one output, one
+//! checkpoint or one log, converts onto one controller, or runs one design of an experiment
+//! (see [`FileLock`]).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-/// The claim of a process on a design it runs: a lock file (`lock` in an experiment's design
-/// directory; `OUTPUT.lock` and `CHECKPOINT.lock` beside a design's controller and checkpoint,
-/// in an experiment's directory too) holding the process id, the host's name and the process's
+/// The claim of a process on a file it writes: a lock file (`lock` in an experiment's design
+/// directory; `OUTPUT.lock`, `CHECKPOINT.lock` and `LOG.lock` beside a design's controller,
+/// checkpoint and log, in an experiment's directory too; `OUTPUT.lock` beside the output of
+/// `controller convert` and `import`) holding the process id, the host's name and the process's
 /// start time, removed when the design ends (or fails, or is interrupted). Two processes on one
 /// experiment directory (two terminals, two machines on a shared disk) so share its designs
 /// instead of both running each one, and two designs of one output or one checkpoint cannot run
 /// at once.
 #[derive(Debug)]
-pub struct DesignLock {
+pub struct FileLock {
     path: PathBuf,
 }
 
@@ -20,7 +23,8 @@ pub struct DesignLock {
 enum Holder {
     /// It was removed between the two looks.
     Vanished,
-    /// Empty: a claim an older build was cut short writing (this one links claims in whole).
+    /// Empty and older than [`CLAIM_WRITE_TIME`]: a claim cut short (by an older build, which
+    /// wrote claims in place, or where the file system has no hard links).
     Empty,
     /// Empty, and made within [`CLAIM_WRITE_TIME`]: a claim being written, where the file system
     /// has no hard links (see [`claim`]).
@@ -51,12 +55,12 @@ pub fn lock_of(path: &Path) -> PathBuf {
 /// would write over each other. They are given back (dropped, element by element) in the
 /// reverse of the order they were taken, so that a process that gets the first finds the second
 /// free.
-pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[DesignLock; 2], String>> {
-    let output = match DesignLock::take(&lock_of(output))? {
+pub fn take_design(output: &Path, checkpoint: &Path) -> Result<Result<[FileLock; 2], String>> {
+    let output = match FileLock::take(&lock_of(output))? {
         Ok(lock) => lock,
         Err(holder) => return Ok(Err(holder)),
     };
-    Ok(DesignLock::take(&lock_of(checkpoint))?.map(|checkpoint| [checkpoint, output]))
+    Ok(FileLock::take(&lock_of(checkpoint))?.map(|checkpoint| [checkpoint, output]))
 }
 
 /// Whether a lock can sit beside `path`: a regular file, or none yet. A device, a FIFO or a
@@ -69,11 +73,11 @@ pub fn lockable(path: &Path) -> bool {
 /// (`controller import`, `convert`), or why it cannot be had: a design running onto `path`
 /// would replace at its end what the command wrote (found by the fourteenth probe). A path that
 /// is not a regular file (a device, `/dev/stdout`) has no lock beside it.
-pub fn hold_controller(path: &Path) -> Result<Option<DesignLock>> {
+pub fn hold_controller(path: &Path) -> Result<Option<FileLock>> {
     if !lockable(path) {
         return Ok(None);
     }
-    match DesignLock::take(&lock_of(path))? {
+    match FileLock::take(&lock_of(path))? {
         Ok(lock) => Ok(Some(lock)),
         Err(holder) => bail!(
             "{} is locked by {holder} (a design writing its controller there, or another command writing it): \
@@ -83,14 +87,14 @@ pub fn hold_controller(path: &Path) -> Result<Option<DesignLock>> {
     }
 }
 
-impl DesignLock {
+impl FileLock {
     /// Takes the lock file `path`, or says who holds it. A lock whose process is gone (one of
     /// this host, no longer running: a process killed with SIGKILL; not of a host without a
     /// name, `?`, whose processes cannot be told from another's) or an empty one older than
     /// 10 s is taken over;
     /// a file there that is not a lock is an error, and stays. Of processes that find the
     /// same dead process's lock at once, one takes it over (see `remove_if_unchanged`).
-    pub fn take(path: &Path) -> Result<Result<DesignLock, String>> {
+    pub fn take(path: &Path) -> Result<Result<FileLock, String>> {
         crate::files::remove_stale_beside(path);
         let path = path.to_path_buf();
         let host = this_host();
@@ -103,7 +107,7 @@ impl DesignLock {
         // Enough tries for a crowd of takers of one dead claim, each waiting its turn a moment.
         for _ in 0..200 {
             match claim(&path, &me) {
-                Ok(()) => return Ok(Ok(DesignLock { path })),
+                Ok(()) => return Ok(Ok(FileLock { path })),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e).with_context(|| format!("cannot create {}", path.display())),
             }
@@ -306,7 +310,7 @@ fn parse_claim(bytes: &[u8]) -> Holder {
     }
 }
 
-impl Drop for DesignLock {
+impl Drop for FileLock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
     }
@@ -360,8 +364,8 @@ mod tests {
     fn a_design_is_run_by_one_process_at_a_time_and_a_dead_ones_claim_is_taken_over() {
         let dir = std::env::temp_dir().join(format!("gianduja-lock-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let first = DesignLock::take(&dir.join("lock")).unwrap().expect("free");
-        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("held by this (living) process");
+        let first = FileLock::take(&dir.join("lock")).unwrap().expect("free");
+        let held = FileLock::take(&dir.join("lock")).unwrap().expect_err("held by this (living) process");
         assert!(held.starts_with(&format!("process {} on ", std::process::id())), "{held}");
         drop(first);
         assert!(!dir.join("lock").exists(), "released when dropped");
@@ -371,25 +375,25 @@ mod tests {
         for stale in [format!("4000000000 {host}\n"), String::new()] {
             std::fs::write(dir.join("lock"), stale).unwrap();
             std::fs::File::options().write(true).open(dir.join("lock")).unwrap().set_modified(long_ago).unwrap();
-            let lock = DesignLock::take(&dir.join("lock")).unwrap().expect("taken over");
+            let lock = FileLock::take(&dir.join("lock")).unwrap().expect("taken over");
             drop(lock);
         }
         // An empty one made just now is a claim being written (where there are no hard links).
         std::fs::write(dir.join("lock"), "").unwrap();
-        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("being written");
+        let held = FileLock::take(&dir.join("lock")).unwrap().expect_err("being written");
         assert!(held.contains("a process writing its claim"), "{held}");
         std::fs::remove_file(dir.join("lock")).unwrap();
         // A file of another kind under the lock's name (binary, or text that is no claim) is
         // neither taken over nor removed.
         for other in [&b"GFSM\x01\x00\xae\xff"[..], b"--nstates 1 --s0 1\n", b"12 host 34 extra\n"] {
             std::fs::write(dir.join("lock"), other).unwrap();
-            let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
+            let e = FileLock::take(&dir.join("lock")).unwrap_err().to_string();
             assert!(e.contains("is not a design's lock"), "{e}");
             assert_eq!(std::fs::read(dir.join("lock")).unwrap(), other);
         }
         std::fs::remove_file(dir.join("lock")).unwrap();
         // The claim goes in whole: no temporary file is left beside it.
-        let lock = DesignLock::take(&dir.join("lock")).unwrap().unwrap();
+        let lock = FileLock::take(&dir.join("lock")).unwrap().unwrap();
         let names: Vec<String> =
             std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         assert_eq!(names, ["lock"]);
@@ -397,15 +401,15 @@ mod tests {
         // A claim of a host without a name is held, even with a number no process has here; a
         // FIFO under the lock's name is not read (it would block).
         std::fs::write(dir.join("lock"), "4000000000 ?\n").unwrap();
-        assert!(DesignLock::take(&dir.join("lock")).unwrap().is_err(), "a nameless host's claim is held");
+        assert!(FileLock::take(&dir.join("lock")).unwrap().is_err(), "a nameless host's claim is held");
         std::fs::remove_file(dir.join("lock")).unwrap();
         assert!(std::process::Command::new("mkfifo").arg(dir.join("lock")).status().unwrap().success());
-        let e = DesignLock::take(&dir.join("lock")).unwrap_err().to_string();
+        let e = FileLock::take(&dir.join("lock")).unwrap_err().to_string();
         assert!(e.contains("is not a design's lock"), "{e}");
         std::fs::remove_file(dir.join("lock")).unwrap();
         // A design's two locks: where the checkpoint's is held, the output's is given back.
         let (output, checkpoint) = (dir.join("c.gfsm"), dir.join("c.gfsm.checkpoint"));
-        let held = DesignLock::take(&lock_of(&checkpoint)).unwrap().unwrap();
+        let held = FileLock::take(&lock_of(&checkpoint)).unwrap().unwrap();
         let holder = take_design(&output, &checkpoint).unwrap().expect_err("the checkpoint's lock is held");
         assert!(holder.contains("c.gfsm.checkpoint.lock"), "{holder}");
         assert!(!lock_of(&output).exists(), "the output's lock was released");
@@ -419,13 +423,13 @@ mod tests {
         let Process::Started(started) = process_state("self") else { panic!("no start time of this process") };
         let me = std::process::id();
         std::fs::write(dir.join("lock"), format!("{me} {host} {}\n", started + 1)).unwrap();
-        drop(DesignLock::take(&dir.join("lock")).unwrap().expect("taken over from a process of the same number"));
+        drop(FileLock::take(&dir.join("lock")).unwrap().expect("taken over from a process of the same number"));
         std::fs::write(dir.join("lock"), format!("{me} {host} {started}\n")).unwrap();
-        assert!(DesignLock::take(&dir.join("lock")).unwrap().is_err(), "this process's own claim");
+        assert!(FileLock::take(&dir.join("lock")).unwrap().is_err(), "this process's own claim");
         std::fs::remove_file(dir.join("lock")).unwrap();
         // Another host's claim is left alone: nothing here can tell whether it still runs.
         std::fs::write(dir.join("lock"), "12 some-other-host\n").unwrap();
-        let held = DesignLock::take(&dir.join("lock")).unwrap().expect_err("held elsewhere");
+        let held = FileLock::take(&dir.join("lock")).unwrap().expect_err("held elsewhere");
         assert!(held.contains("process 12 on some-other-host") && held.contains("remove"), "{held}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -476,12 +480,12 @@ mod tests {
         for _ in 0..40 {
             std::fs::write(&lock, &dead).unwrap();
             let start = std::sync::Barrier::new(8);
-            let taken: Vec<Option<DesignLock>> = std::thread::scope(|scope| {
+            let taken: Vec<Option<FileLock>> = std::thread::scope(|scope| {
                 let takers: Vec<_> = (0..8)
                     .map(|_| {
                         scope.spawn(|| {
                             start.wait();
-                            DesignLock::take(&lock).unwrap().ok()
+                            FileLock::take(&lock).unwrap().ok()
                         })
                     })
                     .collect();

@@ -1,7 +1,8 @@
 //! Iterated racing on a synthetic target with a known optimum (no simulation): it finds the
 //! optimum within a small budget and beats uniform random search at equal budget.
 
-use designer::optimise::irace::{Configuration, Evaluator, Irace, Job, Phase, Settings, minimum_budget};
+use designer::optimise::Phase;
+use designer::optimise::irace::{Configuration, Evaluator, Irace, Job, Settings, minimum_budget};
 use designer::optimise::space::{Space, Values};
 use fsm_format::{Behaviour, Condition, Controller, Method};
 use hal::rng::{Draw, derive_seed, generator};

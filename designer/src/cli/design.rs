@@ -11,7 +11,7 @@ use fsm_format::{Method, automode, describe};
 use super::mpi;
 use super::progress::Line;
 use crate::files::appended;
-use crate::lock::{DesignLock, lock_of};
+use crate::lock::{FileLock, lock_of};
 use crate::optimise::design::{self, Interrupted, Optimizer, Request, RunOptions, minimum_budgets_text};
 
 /// Set by Ctrl-C; the design saves its checkpoint and stops at the next batch.
@@ -162,7 +162,7 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
 /// write over each other. They are given back in the reverse of the order they were taken (the
 /// log's first). A log that is no regular file (`/dev/null`, a pipe) is not locked, nor one
 /// whose lock cannot be made (a directory this user may not write in: the log itself decides).
-fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(Option<DesignLock>, [DesignLock; 2])> {
+fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(Option<FileLock>, [FileLock; 2])> {
     let files = match crate::lock::take_design(output, checkpoint)? {
         Ok(locks) => locks,
         Err(holder) => bail!("a design of {} is being run by {holder}: one at a time", output.display()),
@@ -170,7 +170,7 @@ fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(
     let Some(log) = log.filter(|l| crate::lock::lockable(l)) else {
         return Ok((None, files));
     };
-    match DesignLock::take(&lock_of(log)) {
+    match FileLock::take(&lock_of(log)) {
         Ok(Ok(lock)) => Ok((Some(lock), files)),
         Ok(Err(holder)) => {
             bail!("the log {} is being written by {holder}: give this design another --log", log.display())
@@ -317,7 +317,7 @@ fn take_the_files(
     request: &Request,
     checkpoint: &Path,
     resume: bool,
-) -> Result<(Option<DesignLock>, [DesignLock; 2])> {
+) -> Result<(Option<FileLock>, [FileLock; 2])> {
     let lock = lock_design(&request.output, checkpoint, request.log.as_deref())?;
     if let Some(log) = &request.log {
         refuse_foreign_log(log)?;

@@ -292,7 +292,7 @@ echo \"submitted designs (job $array) and the report after them\"
     let scripts =
         [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)].map(|(f, t)| (dir.join(f), t));
     let writes: Vec<(&std::path::Path, &[u8])> = scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes())).collect();
-    crate::files::write_all_atomic_in(&dir, &writes)?;
+    crate::files::write_all_atomic_making(&dir, &writes)?;
     for (path, _) in &scripts {
         crate::files::make_executable(path)?;
     }

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::scenario::Scenario;
 use crate::files::write_atomic;
-use crate::lock::DesignLock;
+use crate::lock::FileLock;
 use crate::optimise::design::{self, Optimizer, Progress, Request, RunOptions};
 
 /// A plan file.
@@ -750,7 +750,7 @@ pub fn run(
         let dir = layout.design_dir(p);
         std::fs::create_dir_all(&dir)?;
         // The experiment's claim, then those `gianduja design --resume` of its checkpoint takes.
-        let claims = match DesignLock::take(&dir.join("lock"))? {
+        let claims = match FileLock::take(&dir.join("lock"))? {
             Ok(lock) => {
                 // (files, lock): dropped in that order, the reverse of the taking.
                 crate::lock::take_design(&dir.join(CONTROLLER), &dir.join(CHECKPOINT))?.map(|files| (files, lock))

@@ -202,7 +202,7 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
         }
         let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
         let text = serde_json::to_string_pretty(&scores)?;
-        crate::files::write_all_atomic_in(file.parent().expect("in paper/"), &[(&file, text.as_bytes())])?;
+        crate::files::write_all_atomic_making(file.parent().expect("in paper/"), &[(&file, text.as_bytes())])?;
         scored.push(scores);
     }
     Ok(scored)

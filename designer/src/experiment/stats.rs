@@ -9,6 +9,9 @@ use hal::rng::{Draw, generator};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
 
+/// The level below which the experiment's tests call a difference significant (the paper's 95 %).
+pub const ALPHA: f64 = 0.05;
+
 /// 2·min(Φ(z), 1 − Φ(z)).
 fn two_sided_normal(z: f64) -> f64 {
     let phi = Normal::new(0.0, 1.0).expect("standard normal").cdf(z);
@@ -258,7 +261,7 @@ pub fn rank_sum(x: &[f64], y: &[f64]) -> Test {
 }
 
 /// How often a study with `n` designs per group would find the group `better` significantly
-/// better than `worse` (two-sided rank-sum p < 0.05, `better`'s median the higher), if its
+/// better than `worse` (two-sided rank-sum p < [`ALPHA`], `better`'s median the higher), if its
 /// designs were like these: the share of `draws` subsamples, `n` of each group drawn without
 /// replacement, that do. `None` unless 0 < `n` ≤ both groups' sizes and `draws` > 0.
 ///
@@ -279,7 +282,7 @@ pub fn subsample_power(better: &[f64], worse: &[f64], n: usize, draws: usize, se
                 (Some(sx), Some(sy)) => sx.median > sy.median,
                 _ => false,
             };
-            higher && rank_sum(x, y).p_value < 0.05
+            higher && rank_sum(x, y).p_value < ALPHA
         })
         .count();
     Some(found as f64 / draws as f64)
@@ -311,7 +314,7 @@ pub fn average_ranks(methods: &[Method], blocks: &[Vec<f64>]) -> Option<AverageR
     }
     let costs: Vec<Vec<f64>> = blocks.iter().map(|row| row.iter().map(|s| -s).collect()).collect();
     let f = friedman(&costs);
-    let cd = f.critical_difference(0.05);
+    let cd = f.critical_difference(ALPHA);
     Some(AverageRanks {
         methods: methods.to_vec(),
         ranks: f.rank_sums.iter().map(|r| r / b as f64).collect(),

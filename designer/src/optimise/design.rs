@@ -24,8 +24,9 @@ use serde_json::json;
 
 use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::scenario::{Scenario, cannot_hear};
+use crate::optimise::Phase;
 use crate::optimise::evolution::{self, Individual, Run, Scorer};
-use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Phase, Settings};
+use crate::optimise::irace::{self, Configuration, Evaluator, Irace, Job, Settings};
 use crate::optimise::journal::Journal;
 pub use crate::optimise::journal::{Saved, read_checkpoint};
 use crate::optimise::repeats::Repeats;

@@ -9,7 +9,7 @@
 use anyhow::Result;
 use hal::rng::{Draw, Generator, derive_seed, generator};
 
-use crate::optimise::irace::Phase;
+use crate::optimise::Phase;
 
 /// Individuals per generation.
 pub const POPULATION: usize = 100;

@@ -122,7 +122,7 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     // All four or none (a full disk): irace would run a scenario with some files missing.
     let writes: Vec<(&Path, &[u8])> =
         files.iter().map(PathBuf::as_path).zip(contents.iter().map(String::as_bytes)).collect();
-    crate::files::write_all_atomic_in(dir, &writes)?;
+    crate::files::write_all_atomic_making(dir, &writes)?;
     crate::files::make_executable(&files[3])
 }
 

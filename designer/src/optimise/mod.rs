@@ -11,3 +11,19 @@ pub mod irace;
 pub mod journal;
 pub(crate) mod repeats;
 pub mod space;
+
+/// Where an optimiser is, for progress displays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// "iteration" or "generation".
+    pub name: &'static str,
+    /// 1-based.
+    pub index: usize,
+    /// Planned (an iterated race may add iterations while budget is left).
+    pub of: usize,
+    /// Best mean cost known so far (lower is better).
+    pub best_cost: Option<f64>,
+    /// How many runs that mean is over (it moves as runs are added: an elite's mean over more
+    /// instances can fall).
+    pub best_runs: usize,
+}

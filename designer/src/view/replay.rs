@@ -270,7 +270,9 @@ pub fn body_colour(behaviour: Option<&str>) -> [u8; 3] {
     palette_index(behaviour).map_or(BODY_COLOURS[8], |i| BODY_COLOURS[i])
 }
 
-/// The ring colour of a broadcast byte (the colours of the robots' LEDs, black for 120).
+/// The ring colour of a broadcast byte in a replay: the hue the robot's LEDs show for it
+/// (`hal::epuck::boards::message_colour`), darkened to stand out on the floor; black for 120
+/// (white on the LEDs, which the floor would hide) and for any byte no method uses.
 pub fn ring_colour(byte: u8) -> [u8; 3] {
     match byte {
         85 | 10 => [0, 160, 0],
@@ -598,19 +600,6 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
         bail!("--frames {}: not a directory (PNG frames go into a directory, made if missing)", shown());
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create the frames' directory {}", shown()))?;
-    // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's).
-    let mut removed = 0;
-    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if name.starts_with("frame-") && name.ends_with(".png") {
-            std::fs::remove_file(&path).with_context(|| format!("cannot remove the old frame {}", path.display()))?;
-            removed += 1;
-        }
-    }
-    if removed > 0 {
-        tracing::warn!("removed {removed} frame-*.png of an earlier replay from {}", dir.display());
-    }
     let view = View::of(&trace.mission, SIZE);
     let floor_rgb = floor(&trace.mission, trace.case, view);
     let last = trace.steps.len() - 1;
@@ -626,12 +615,33 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
         frame(trace, index, &floor_rgb, &path, trails)?;
         written.push(path);
     }
+    // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's): they
+    // are removed once these are all written, so that a failed call leaves the earlier ones.
+    let removed = crate::files::remove_stale(dir, is_frame, &written);
+    if !removed.is_empty() {
+        tracing::warn!("removed {} frame-*.png of an earlier replay from {}", removed.len(), dir.display());
+    }
     Ok(written)
+}
+
+/// Whether `name` is a frame's, as [`frames`] names them: `frame-TICK.png`, TICK in digits.
+fn is_frame(name: &str) -> bool {
+    name.strip_prefix("frame-")
+        .and_then(|n| n.strip_suffix(".png"))
+        .is_some_and(|tick| !tick.is_empty() && tick.bytes().all(|b| b.is_ascii_digit()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_frames_are_frames() {
+        assert!(is_frame("frame-0042.png") && is_frame("frame-120000.png"));
+        for other in ["frame-notes.png", "frame-.png", "frame-12.svg", "myframe-12.png", "frame-1 2.png"] {
+            assert!(!is_frame(other), "{other}");
+        }
+    }
 
     #[test]
     fn base64_matches_the_rfc_vectors() {

@@ -2,8 +2,8 @@
 //! (`report.md`, and `report.html` with every figure inline, readable offline).
 //!
 //! The report is data first ([`Report`], computed from the result files by [`Report::build`]):
-//! `tables` turns the scores into its tables and tests, `render` draws its figures and writes it
-//! as Markdown, HTML and CSV.
+//! `tables` turns the scores into its tables and tests, `render` draws its figures and renders
+//! it as Markdown, HTML and CSV, and [`write_report`] writes them all.
 
 use std::path::{Path, PathBuf};
 
@@ -121,14 +121,19 @@ pub struct Report {
 /// One evaluation run, as `results.csv` holds it.
 #[derive(Debug, Clone)]
 pub struct RunRow {
-    /// Design id, method, mission, design index.
+    /// The design's id in the plan.
     pub design: usize,
+    /// Its method.
     pub method: Method,
+    /// Its mission.
     pub mission: String,
+    /// Its index within (method, mission).
     pub index: u32,
-    /// The model, the run's number and its score.
+    /// The model the run was simulated in (or `real`).
     pub model: String,
+    /// The run's number under that model.
     pub run: usize,
+    /// Its score.
     pub score: f64,
 }
 
@@ -148,38 +153,9 @@ impl Report {
         if real {
             models.push(super::REAL_MODEL.into());
         }
-        // Real runs are as many as were tracked, not the plan's evaluations.
-        let evaluated = plan.models.join(", ") + if real { "; and the runs of the real robots" } else { "" };
-        let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
-        let plan_line = format!(
-            "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
-            names(&plan.methods),
-            plan.missions.join(", "),
-            plan.designs,
-            plan.budget,
-            plan.seed,
-            plan.evaluations,
-            evaluated
-        );
-        let runs = results
-            .iter()
-            .flat_map(|r| {
-                r.scores.iter().flat_map(move |(model, scores)| {
-                    scores.iter().enumerate().map(move |(run, &score)| RunRow {
-                        design: r.id,
-                        method: r.method,
-                        mission: r.mission.clone(),
-                        index: r.index,
-                        model: model.clone(),
-                        run,
-                        score,
-                    })
-                })
-            })
-            .collect();
         Ok(Report {
             title: if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
-            plan: plan_line,
+            plan: plan_line(&plan, real),
             finished: (results.len(), plan.designs().len()),
             missions: plan
                 .missions
@@ -190,9 +166,47 @@ impl Report {
             relative: relative_medians(&results, &plan.methods, &plan.missions, &models),
             designs: design_sections(&layout, &plan, &results),
             models,
-            runs,
+            runs: run_rows(&results),
         })
     }
+}
+
+/// One line on `plan`: methods, missions, designs, budget, seed, evaluation (and the real
+/// robots' runs, where some were imported: `real`).
+fn plan_line(plan: &crate::experiment::Plan, real: bool) -> String {
+    // Real runs are as many as were tracked, not the plan's evaluations.
+    let evaluated = plan.models.join(", ") + if real { "; and the runs of the real robots" } else { "" };
+    let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
+    format!(
+        "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
+        names(&plan.methods),
+        plan.missions.join(", "),
+        plan.designs,
+        plan.budget,
+        plan.seed,
+        plan.evaluations,
+        evaluated
+    )
+}
+
+/// Every evaluation run of `results`, one row each.
+fn run_rows(results: &[DesignResult]) -> Vec<RunRow> {
+    results
+        .iter()
+        .flat_map(|r| {
+            r.scores.iter().flat_map(move |(model, scores)| {
+                scores.iter().enumerate().map(move |(run, &score)| RunRow {
+                    design: r.id,
+                    method: r.method,
+                    mission: r.mission.clone(),
+                    index: r.index,
+                    model: model.clone(),
+                    run,
+                    score,
+                })
+            })
+        })
+        .collect()
 }
 
 /// The finished designs whose controller file reads back.
@@ -243,23 +257,15 @@ pub fn write_report(dir: &Path) -> Result<Written> {
     let mut files = vec![(csv_path.as_path(), csv_text.as_bytes()), (&md_path, md.as_bytes())];
     files.push((&html_path, html_text.as_bytes()));
     files.extend(figure_paths.iter().zip(&figures.files).map(|(path, (_, bytes))| (path.as_path(), &bytes[..])));
-    crate::files::write_all_atomic_in(&figures_dir, &files)?;
-    remove_stale_figures(&figures_dir, &figures);
+    crate::files::write_all_atomic_making(&figures_dir, &files)?;
+    remove_stale_figures(&figures_dir, &figure_paths);
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })
 }
 
 /// Removes the figures of an earlier report that this one did not draw (a design whose result
 /// was removed since, a test no longer possible), so that `figures/` shows this report only.
-fn remove_stale_figures(dir: &Path, figures: &Figures) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    for entry in entries.filter_map(|e| e.ok()) {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let drawn = figures.files.iter().any(|(n, _)| *n == name);
-        if !drawn && is_report_figure(&name) && entry.path().is_file() {
-            match std::fs::remove_file(entry.path()) {
-                Ok(()) => tracing::info!("removed {}: this report has no such figure", entry.path().display()),
-                Err(e) => tracing::warn!("could not remove the old figure {}: {e}", entry.path().display()),
-            }
-        }
+fn remove_stale_figures(dir: &Path, drawn: &[PathBuf]) {
+    for path in crate::files::remove_stale(dir, is_report_figure, drawn) {
+        tracing::info!("removed {}: this report has no such figure", path.display());
     }
 }

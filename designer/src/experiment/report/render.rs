@@ -1,5 +1,5 @@
-//! A report drawn and written: its figures (boxplots, rank plots, controller diagrams), its
-//! Markdown, its HTML page and its CSV of every run.
+//! A report drawn and rendered as text: its figures (boxplots, rank plots, controller diagrams)
+//! and their names in `figures/`, its Markdown, its HTML page and its CSV of every run.
 
 use std::fmt::Write as _;
 
@@ -8,6 +8,7 @@ use anyhow::Result;
 use super::tables::{POWER_DRAWS, p_text};
 use super::{Report, Table};
 use crate::experiment::plots::{self, RankRow, boxplot, rank_plot};
+use crate::experiment::stats::ALPHA;
 use crate::experiment::{file_stem, plain_in_stem};
 use crate::text::{csv_field, md_text, md_unescape, split_unescaped};
 use crate::view::diagram;
@@ -36,7 +37,7 @@ impl Figures {
         let mut boxplots = Vec::new();
         for section in &report.missions {
             let drawn = boxplot(&section.mission, &section.groups)?;
-            boxplots.push(both(format!("boxplot-{}", file_stem(&section.mission)), drawn));
+            boxplots.push(both(boxplot_stem(&section.mission), drawn));
         }
         let mut ranks = Vec::new();
         for a in &report.aggregates {
@@ -52,31 +53,51 @@ impl Figures {
                 .collect();
             let title = format!("Friedman, {} ({} blocks)", a.model, r.blocks);
             let drawn = rank_plot(&title, &rows, r.methods.len())?;
-            ranks.push(Some(both(format!("friedman-{}", file_stem(&a.model)), drawn)));
+            ranks.push(Some(both(friedman_stem(&a.model), drawn)));
         }
         let mut diagrams = Vec::new();
         for d in &report.designs {
             let svg = diagram::svg_with_ids(&d.controller, &format!("arrow-{}", d.id));
-            files.push((format!("controller-{:04}.svg", d.id), svg.clone().into_bytes()));
+            files.push((diagram_file(d.id), svg.clone().into_bytes()));
             diagrams.push(svg);
         }
         Ok(Figures { boxplots, ranks, diagrams, files })
     }
 }
 
-/// Whether `name` in `figures/` has the name of a figure a report writes: `boxplot-STEM` and
-/// `friedman-STEM` in SVG and PNG (a [`file_stem`]: letters, digits, `-` and `_`), and
-/// `controller-NNNN.svg`. Any other file is left alone.
+/// The first part of the name of each kind of figure in `figures/`.
+const BOXPLOT: &str = "boxplot-";
+const FRIEDMAN: &str = "friedman-";
+const DIAGRAM: &str = "controller-";
+
+/// A mission's boxplot, without its extension (`.svg` and `.png`).
+fn boxplot_stem(mission: &str) -> String {
+    format!("{BOXPLOT}{}", file_stem(mission))
+}
+
+/// A model's Friedman rank plot, without its extension (`.svg` and `.png`).
+fn friedman_stem(model: &str) -> String {
+    format!("{FRIEDMAN}{}", file_stem(model))
+}
+
+/// A design's controller diagram.
+fn diagram_file(id: usize) -> String {
+    format!("{DIAGRAM}{id:04}.svg")
+}
+
+/// Whether `name` in `figures/` has the name of a figure a report writes: a boxplot or a
+/// Friedman plot in SVG and PNG (the stem a [`file_stem`]: letters, digits, `-` and `_`), and a
+/// controller's diagram. Any other file is left alone.
 pub(super) fn is_report_figure(name: &str) -> bool {
     let stem_of = |prefix: &str, extension: &str| name.strip_prefix(prefix).and_then(|n| n.strip_suffix(extension));
     let plain = |stem: &str, digits: bool| {
         !stem.is_empty() && stem.chars().all(|c| if digits { c.is_ascii_digit() } else { plain_in_stem(c) })
     };
-    let plot = ["boxplot-", "friedman-"]
+    let plot = [BOXPLOT, FRIEDMAN]
         .iter()
         .flat_map(|p| [stem_of(p, ".svg"), stem_of(p, ".png")])
         .any(|stem| stem.is_some_and(|s| plain(s, false)));
-    plot || stem_of("controller-", ".svg").is_some_and(|s| plain(s, true))
+    plot || stem_of(DIAGRAM, ".svg").is_some_and(|s| plain(s, true))
 }
 
 fn markdown_table(md: &mut String, t: &Table) {
@@ -109,11 +130,14 @@ pub fn markdown(report: &Report) -> String {
     for section in &report.missions {
         let mission = md_text(&section.mission);
         let _ = writeln!(md, "## {mission}\n");
-        let _ = writeln!(md, "![{mission}](figures/boxplot-{}.png)\n", file_stem(&section.mission));
+        let _ = writeln!(md, "![{mission}](figures/{}.png)\n", boxplot_stem(&section.mission));
         markdown_table(&mut md, &section.medians);
         let from = report.models.first().map_or("", String::as_str);
         captioned(&mut md, &section.tests, |model| {
-            format!("Wilcoxon rank-sum tests, {model} (two-sided; * = significant at 95 %, the better method named):")
+            format!(
+                "Wilcoxon rank-sum tests, {model} (two-sided; * = significant at {:.0} %, the better method named):",
+                100.0 * (1.0 - ALPHA)
+            )
         });
         captioned(&mut md, &section.versus_paper, |model| {
             format!(
@@ -127,7 +151,7 @@ pub fn markdown(report: &Report) -> String {
         });
         captioned(&mut md, &section.power, |model| {
             format!(
-                "How often a study would see the paper's difference, {model}: the share of {POWER_DRAWS} studies, their designs drawn from the paper's without replacement, in which the first group is significantly better (p < 0.05):"
+                "How often a study would see the paper's difference, {model}: the share of {POWER_DRAWS} studies, their designs drawn from the paper's without replacement, in which the first group is significantly better (p < {ALPHA}):"
             )
         });
     }
@@ -138,7 +162,7 @@ pub fn markdown(report: &Report) -> String {
             let _ = writeln!(md, "{model}: not enough complete blocks for a Friedman test.\n");
             continue;
         };
-        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/friedman-{}.png)\n", file_stem(&a.model));
+        let _ = writeln!(md, "### {model}\n\n![Friedman {model}](figures/{}.png)\n", friedman_stem(&a.model));
         let _ = writeln!(
             md,
             "{} complete blocks, Friedman p = {}. Average ranks (lower is better) ± {:.3}:\n",
@@ -160,7 +184,7 @@ pub fn markdown(report: &Report) -> String {
     markdown_table(&mut md, table);
     let _ = writeln!(md, "## Designed controllers\n");
     for d in &report.designs {
-        let _ = writeln!(md, "### {}\n\n![design {}](figures/controller-{:04}.svg)\n", md_text(&d.heading), d.id, d.id);
+        let _ = writeln!(md, "### {}\n\n![design {}](figures/{})\n", md_text(&d.heading), d.id, diagram_file(d.id));
         if let Some(s) = &d.automode {
             let _ = writeln!(md, "`{s}`\n");
         }

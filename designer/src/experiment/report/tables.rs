@@ -8,7 +8,7 @@ use super::{Aggregate, MissionSection, Table};
 use crate::experiment::DesignResult;
 use crate::experiment::paper::PaperScores;
 use crate::experiment::plots::{BoxKind, Group};
-use crate::experiment::stats::{Summary, average_ranks, rank_sum, subsample_power};
+use crate::experiment::stats::{ALPHA, Summary, average_ranks, rank_sum, subsample_power};
 
 /// A designed controller's score under `model`: the mean of its evaluation runs. The statistics
 /// compare design instances, so a design counts once however many runs the plan gives it.
@@ -102,7 +102,7 @@ pub(super) const POWER_DRAWS: usize = 2000;
 
 /// For each pair of the paper's groups (the one with the higher median first): the share of
 /// studies with n designs per method, drawn from the paper's designs, in which the first is
-/// significantly better (two-sided rank-sum p < 0.05). Columns: the plan's number of designs and
+/// significantly better (two-sided rank-sum p < [`ALPHA`]). Columns: the plan's number of designs and
 /// 5, 8 and 10, each below the smaller group's size (a subsample of a whole group is no draw).
 /// None where no group has more than one design under `model` (the paper's designs never ran
 /// on the robots of model `real`): no study size can be drawn.
@@ -165,7 +165,7 @@ fn transfer_versus_paper(
 }
 
 /// One row per paper group: the method, the medians of our sample and the paper's (from
-/// `samples`), the two-sided rank-sum p-value, and which group is better where p < 0.05 (the
+/// `samples`), the two-sided rank-sum p-value, and which group is better where p < [`ALPHA`] (the
 /// higher median if `higher_is_better`, else the lower).
 fn ours_against_the_papers(
     paper: &[&PaperScores],
@@ -199,16 +199,13 @@ fn ours_against_the_papers(
     }
 }
 
-/// The level below which the report calls a difference significant.
-const ALPHA: f64 = 0.05;
-
 /// A test's cell: its p-value, with `*` and the better group where p < [`ALPHA`].
 fn significance_cell(p: f64, better: &str) -> String {
     if p < ALPHA { format!("{}* ({better})", p_text(p)) } else { p_text(p) }
 }
 
 /// Two-sided rank-sum p-values of every pair of named samples; `*` and the better one where
-/// p < 0.05.
+/// p < [`ALPHA`].
 fn pairwise_tests(samples: &[(String, Vec<f64>)]) -> Table {
     let rows = samples
         .iter()

@@ -13,6 +13,7 @@ use std::collections::{HashMap, HashSet};
 use anyhow::Result;
 use hal::rng::{Draw, Generator, derive_seed, generator};
 
+use crate::optimise::Phase;
 use crate::optimise::space::{Kind, Space, Values};
 
 /// irace's settings (defaults of irace 3.5; `digits` comes from the space).
@@ -92,22 +93,6 @@ pub struct Job {
     pub row: usize,
     /// Seed of the simulation run for that row.
     pub run_seed: u64,
-}
-
-/// Where an optimiser is, for progress displays.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Phase {
-    /// "iteration" or "generation".
-    pub name: &'static str,
-    /// 1-based.
-    pub index: usize,
-    /// Planned (an iterated race may add iterations while budget is left).
-    pub of: usize,
-    /// Best mean cost known so far (lower is better).
-    pub best_cost: Option<f64>,
-    /// How many runs that mean is over (it moves as runs are added: an elite's mean over more
-    /// instances can fall).
-    pub best_runs: usize,
 }
 
 /// Evaluates batches of jobs: the cost (−score) of each, in order.
