@@ -114,6 +114,12 @@ pub fn remove_stale(dir: &Path, ours: impl Fn(&str) -> bool, kept: &[PathBuf]) -
     removed
 }
 
+/// This host's name as the names of temporaries and lock claims hold it: short, so that a name
+/// stays within the file system's limit beside a long one, and only letters, digits and dashes.
+pub(crate) fn host_in_names() -> String {
+    crate::process::this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect()
+}
+
 /// Makes the script at `path` executable by all (mode 0755).
 pub fn make_executable(path: &Path) -> Result<()> {
     use std::os::unix::fs::PermissionsExt as _;
@@ -221,20 +227,14 @@ pub fn remove_stale_beside(path: &Path) {
             return;
         }
     }
-    let host = crate::lock::claim_host();
-    let (tmp, claim) = (format!(".tmp-{host}-"), format!(".claim-{host}-"));
+    let host = host_in_names();
     let Ok(entries) = fs::read_dir(&dir) else { return };
     for entry in entries.flatten() {
         let file = entry.file_name();
-        let Some(file) = file.to_str().filter(|f| f.starts_with('.')) else { continue };
-        // The process id follows the host.
-        let rest = file
-            .rfind(&tmp)
-            .map(|i| &file[i + tmp.len()..])
-            .or_else(|| file.rfind(&claim).map(|i| &file[i + claim.len()..]));
-        let Some(pid) = rest.and_then(|r| r.split('-').next()).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let Some(pid) = file.to_str().and_then(|f| hidden_owner(f, &host)) else { continue };
         let age = entry.metadata().ok().and_then(|m| m.modified().ok()).and_then(|t| t.elapsed().ok());
-        if age.is_some_and(|age| age > std::time::Duration::from_secs(60)) && !crate::lock::process_alive(pid, None) {
+        if age.is_some_and(|age| age > std::time::Duration::from_secs(60)) && !crate::process::process_alive(pid, None)
+        {
             match fs::remove_file(entry.path()) {
                 Ok(()) => tracing::info!("removed {}, left by a process that ended mid-write", entry.path().display()),
                 Err(e) => tracing::debug!("cannot remove {}: {e}", entry.path().display()),
@@ -299,13 +299,20 @@ pub fn create_atomic(path: &Path, bytes: &[u8]) -> Result<bool> {
     link_into_place(file)
 }
 
+/// Whether a hard link failed because the file system makes none (vfat, some network and FUSE
+/// file systems answer EPERM or EOPNOTSUPP): a file made once, by a link, is then made another
+/// way ([`create_atomic`], the lock claims).
+pub(crate) fn lacks_hard_links(e: &std::io::Error) -> bool {
+    matches!(e.kind(), std::io::ErrorKind::Unsupported | std::io::ErrorKind::PermissionDenied)
+}
+
 /// Links the staged `file` into its place if no file is there, and removes the temporary:
 /// whether it made the file.
 fn link_into_place(file: Staged) -> Result<bool> {
     let linked = match fs::hard_link(&file.tmp, &file.path) {
         Ok(()) => Ok(true),
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
-        Err(_) if !file.path.exists() => {
+        Err(e) if lacks_hard_links(&e) && !file.path.exists() => {
             fs::rename(&file.tmp, &file.path).with_context(|| format!("cannot write {}", file.path.display()))?;
             Ok(true)
         }
@@ -323,8 +330,33 @@ fn temporary_beside(path: &Path) -> Result<PathBuf> {
         bail!("{}: not a file name", path.display());
     }
     let n = WRITTEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let (name, host) = (name_start(path), crate::lock::claim_host());
-    Ok(hal::host::directory_of(path).join(format!(".{name}.tmp-{host}-{}-{n}", std::process::id())))
+    Ok(hidden_beside(path, TEMPORARY, &n.to_string()))
+}
+
+/// The kinds of hidden file a process makes beside a file it writes: an atomic write's
+/// temporary, and a lock taker's claim.
+const TEMPORARY: &str = "tmp";
+pub(crate) const CLAIM: &str = "claim";
+
+/// A hidden file of `kind` beside `path`, named for this host and process and `unique` among
+/// this process's own: `.NAME.KIND-HOST-PID-UNIQUE` (two hosts on a shared disk may run
+/// processes of one number).
+pub(crate) fn hidden_beside(path: &Path, kind: &str, unique: &str) -> PathBuf {
+    let (name, host) = (name_start(path), host_in_names());
+    hal::host::directory_of(path).join(format!(".{name}.{kind}-{host}-{}-{unique}", std::process::id()))
+}
+
+/// The process of host `host` that made the hidden file named `file` ([`hidden_beside`]), if it
+/// is one.
+fn hidden_owner(file: &str, host: &str) -> Option<u32> {
+    if !file.starts_with('.') {
+        return None;
+    }
+    [TEMPORARY, CLAIM].iter().find_map(|kind| {
+        let mark = format!(".{kind}-{host}-");
+        let rest = &file[file.rfind(&mark)? + mark.len()..];
+        rest.split('-').next()?.parse().ok()
+    })
 }
 
 /// The system's directory for temporary files, where scratch directories are made: `TMPDIR`
@@ -601,6 +633,20 @@ mod tests {
         std::fs::remove_file(&other).unwrap();
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary left");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_hidden_file_names_the_process_that_made_it() {
+        let host = host_in_names();
+        for kind in [TEMPORARY, CLAIM] {
+            let made = hidden_beside(Path::new("/x/stop-1.gfsm"), kind, "7-123");
+            let name = made.file_name().unwrap().to_str().unwrap();
+            assert!(name.starts_with(".stop-1.gfsm."), "{name}");
+            assert_eq!(hidden_owner(name, &host), Some(std::process::id()), "{name}");
+            assert_eq!(hidden_owner(name, "otherhost"), None, "another host's is not looked for");
+        }
+        assert_eq!(hidden_owner("stop.gfsm.tmp-h-12-0", "h"), None, "not hidden");
+        assert_eq!(hidden_owner(".stop.gfsm.tmp-h-x-0", "h"), None, "no process id");
     }
 
     #[test]

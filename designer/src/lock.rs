@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use crate::process::{Process, process_alive, process_state, this_host};
+
 /// The claim of a process on a file it writes: a lock file (`lock` in an experiment's design
 /// directory; `OUTPUT.lock`, `CHECKPOINT.lock` and `LOG.lock` beside a design's controller,
 /// checkpoint and log, in an experiment's directory too; `OUTPUT.lock` beside the output of
@@ -33,13 +35,6 @@ enum Holder {
     Other,
     /// Process `pid` on `host`, started at `started` clock ticks when it says.
     Claim { pid: u32, host: String, started: Option<u64> },
-}
-
-/// The name a claim gives its host: the host's name, or `?` where it has none (such a claim is
-/// never taken over: its process cannot be looked for).
-pub fn this_host() -> String {
-    let host = hal::host::hostname().map(|h| h.trim().to_string()).unwrap_or_default();
-    if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host }
 }
 
 /// The lock of the file `path` (a controller, a checkpoint): `PATH.lock`, beside the file a write
@@ -148,7 +143,7 @@ fn claim(path: &Path, text: &str) -> std::io::Result<()> {
     let linked = written.and_then(|()| std::fs::hard_link(&tmp, path));
     let _ = std::fs::remove_file(&tmp);
     match linked {
-        Err(e) if matches!(e.kind(), std::io::ErrorKind::Unsupported | std::io::ErrorKind::PermissionDenied) => {
+        Err(e) if crate::files::lacks_hard_links(&e) => {
             let mut file = std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
             file.write_all(text.as_bytes())
         }
@@ -218,24 +213,15 @@ fn same_file(file: &std::fs::File, path: &Path) -> bool {
     hal::host::open_file_id(file).is_some_and(|id| hal::host::file_id(path) == Some(id))
 }
 
-/// This host's name as a claim's file name holds it: short, so that the name stays within the
-/// file system's limit beside a long one, and only letters, digits and dashes.
-pub(crate) fn claim_host() -> String {
-    this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect()
-}
-
 /// A new empty file beside `path` for its claim, named for this host, process and moment (two
 /// hosts on a shared disk may run processes of one number).
 fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
     static TAKEN: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let name = crate::files::name_start(path);
-    let host = claim_host();
     let mut last = None;
     for _ in 0..100 {
         let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
         let n = TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp =
-            hal::host::directory_of(path).join(format!(".{name}.claim-{host}-{}-{n}-{nanos}", std::process::id()));
+        let tmp = crate::files::hidden_beside(path, crate::files::CLAIM, &format!("{n}-{nanos}"));
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(_) => return Ok(tmp),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
@@ -313,46 +299,6 @@ fn parse_claim(bytes: &[u8]) -> Holder {
 impl Drop for FileLock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// What /proc says of a process of this host.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Process {
-    /// Nothing to ask, or not allowed to (no /proc, or one that hides others' processes).
-    Unknown,
-    /// No such process, or one killed and not yet reaped (a zombie).
-    Gone,
-    /// It runs, started at this many clock ticks after boot: two processes given the same
-    /// number one after the other differ in it.
-    Started(u64),
-}
-
-/// What /proc says of process `pid` (a number, or `self`).
-fn process_state(pid: &str) -> Process {
-    let proc = Path::new("/proc");
-    if !proc.join("self").exists() {
-        return Process::Unknown;
-    }
-    let stat = match std::fs::read_to_string(proc.join(pid).join("stat")) {
-        Ok(stat) => stat,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Process::Gone,
-        Err(_) => return Process::Unknown,
-    };
-    let fields = crate::process::stat_fields(&stat);
-    if matches!(fields.first(), Some(&"Z" | &"X")) {
-        return Process::Gone;
-    }
-    fields.get(19).and_then(|t| t.parse().ok()).map_or(Process::Unknown, Process::Started)
-}
-
-/// Whether the process that wrote a lock of this host, `pid` started at `started` (when the
-/// lock says), still runs: always true where /proc cannot tell.
-pub(crate) fn process_alive(pid: u32, started: Option<u64>) -> bool {
-    match process_state(&pid.to_string()) {
-        Process::Unknown => true,
-        Process::Gone => false,
-        Process::Started(now) => started.is_none_or(|s| s == now),
     }
 }
 

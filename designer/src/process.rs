@@ -1,7 +1,10 @@
-//! Programs this one runs (Graphviz, an older gianduja for a benchmark), given a time limit, so
-//! that one that hangs is stopped instead of holding the command for ever.
+//! Processes: programs this one runs (Graphviz, an older gianduja for a benchmark), given a
+//! time limit, so that one that hangs is stopped instead of holding the command for ever; and
+//! what this host says of its own processes (`/proc`: alive, gone, when started), by which a
+//! lock or a temporary left by a killed process is known.
 
 use std::io::{Read, Write};
+use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
@@ -139,6 +142,53 @@ fn drain(mut pipe: Box<dyn Read + Send>, cap: u64, keep_reading: bool) -> Receiv
         let _ = sender.send(bytes);
     });
     receiver
+}
+
+/// The name a claim gives its host: the host's name, or `?` where it has none (such a claim is
+/// never taken over: its process cannot be looked for).
+pub fn this_host() -> String {
+    let host = hal::host::hostname().map(|h| h.trim().to_string()).unwrap_or_default();
+    if host.is_empty() || host.contains(char::is_whitespace) { "?".to_string() } else { host }
+}
+
+/// What /proc says of a process of this host.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Process {
+    /// Nothing to ask, or not allowed to (no /proc, or one that hides others' processes).
+    Unknown,
+    /// No such process, or one killed and not yet reaped (a zombie).
+    Gone,
+    /// It runs, started at this many clock ticks after boot: two processes given the same
+    /// number one after the other differ in it.
+    Started(u64),
+}
+
+/// What /proc says of process `pid` (a number, or `self`).
+pub(crate) fn process_state(pid: &str) -> Process {
+    let proc = Path::new("/proc");
+    if !proc.join("self").exists() {
+        return Process::Unknown;
+    }
+    let stat = match std::fs::read_to_string(proc.join(pid).join("stat")) {
+        Ok(stat) => stat,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Process::Gone,
+        Err(_) => return Process::Unknown,
+    };
+    let fields = stat_fields(&stat);
+    if matches!(fields.first(), Some(&"Z" | &"X")) {
+        return Process::Gone;
+    }
+    fields.get(19).and_then(|t| t.parse().ok()).map_or(Process::Unknown, Process::Started)
+}
+
+/// Whether the process that wrote a lock of this host, `pid` started at `started` (when the
+/// lock says), still runs: always true where /proc cannot tell.
+pub(crate) fn process_alive(pid: u32, started: Option<u64>) -> bool {
+    match process_state(&pid.to_string()) {
+        Process::Unknown => true,
+        Process::Gone => false,
+        Process::Started(now) => started.is_none_or(|s| s == now),
+    }
 }
 
 #[cfg(test)]

@@ -1631,7 +1631,7 @@ fn the_eighth_probe_stdout_logs_locks_and_marks() {
     assert!(stderr(&logged).contains("the design log /dev/full could not be written"), "{}", stderr(&logged));
     // Two designs of one output ran at once, over each other's checkpoint and log.
     let held = dir.join("held.gfsm");
-    let host = designer::lock::this_host();
+    let host = designer::process::this_host();
     std::fs::write(dir.join("held.gfsm.lock"), format!("{} {host}\n", std::process::id())).unwrap();
     let design = ["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "--threads", "1", "-o"];
     let mut args = design.to_vec();
