@@ -45,10 +45,8 @@ fn cksum(data: &[u8]) -> String {
 /// What each robot is doing, for a progress display.
 #[derive(Debug, Default)]
 pub struct RobotProgress {
-    /// Per robot, in the order given: its current step.
-    phases: Mutex<Vec<String>>,
-    /// Per robot: `Some(ok)` once finished.
-    finished: Mutex<Vec<Option<bool>>>,
+    /// Per robot, in the order given: its current step, and `Some(ok)` once finished.
+    robots: Mutex<Vec<(String, Option<bool>)>>,
 }
 
 /// The phase of a robot not yet worked on.
@@ -57,39 +55,39 @@ const WAITING: &str = "waiting";
 impl RobotProgress {
     /// A board for `n` robots, all waiting.
     pub fn new(n: usize) -> Arc<RobotProgress> {
-        Arc::new(RobotProgress { phases: Mutex::new(vec![WAITING.into(); n]), finished: Mutex::new(vec![None; n]) })
+        Arc::new(RobotProgress { robots: Mutex::new(vec![(WAITING.into(), None); n]) })
+    }
+
+    fn robots(&self) -> std::sync::MutexGuard<'_, Vec<(String, Option<bool>)>> {
+        self.robots.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     fn set(&self, i: usize, phase: impl Into<String>) {
-        self.phases.lock().expect("board")[i] = phase.into();
+        self.robots()[i].0 = phase.into();
     }
 
     /// Robot `i` is done, well or not.
     fn finish(&self, i: usize, ok: bool) {
-        self.finished.lock().expect("board")[i] = Some(ok);
-        self.set(i, if ok { "done" } else { "failed" });
+        self.robots()[i] = ((if ok { "done" } else { "failed" }).into(), Some(ok));
     }
 
     /// "NAME: PHASE" of the first `max` robots being worked on, `names` in the board's order.
     pub fn busy(&self, names: &[String], max: usize) -> Vec<String> {
-        let phases = self.phases.lock().expect("board");
-        let finished = self.finished.lock().expect("board");
-        phases
+        self.robots()
             .iter()
             .zip(names)
-            .zip(finished.iter())
-            .filter(|((p, _), f)| f.is_none() && p.as_str() != WAITING)
-            .map(|((p, n), _)| format!("{n}: {p}"))
+            .filter(|((phase, finished), _)| finished.is_none() && phase.as_str() != WAITING)
+            .map(|((phase, _), name)| format!("{name}: {phase}"))
             .take(max)
             .collect()
     }
 
     /// (done, failed, running) counts.
     pub fn counts(&self) -> (usize, usize, usize) {
-        let f = self.finished.lock().expect("board");
-        let done = f.iter().filter(|x| **x == Some(true)).count();
-        let failed = f.iter().filter(|x| **x == Some(false)).count();
-        (done, failed, f.len() - done - failed)
+        let robots = self.robots();
+        let done = robots.iter().filter(|(_, f)| *f == Some(true)).count();
+        let failed = robots.iter().filter(|(_, f)| *f == Some(false)).count();
+        (done, failed, robots.len() - done - failed)
     }
 }
 
@@ -265,9 +263,10 @@ fn ssh_hint(message: &str) -> &'static str {
     }
 }
 
-/// The shell function `active`: true when status.toml names a live epuck-runtime process
-/// (its pid in `$p`).
-const ACTIVE: &str = r#"active() { [ -e status.toml ] || return 1; p=$(sed -n 's/^pid = //p' status.toml); s=$(sed -n 's/^state = "\(.*\)"/\1/p' status.toml); case "$s" in starting|waiting|running) ;; *) return 1;; esac; [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
+/// The shell functions that read the robot's status.toml: `status_state` and `status_pid`
+/// print its state and its process id (nothing where there is no such file), and `active` is
+/// true when it names a live epuck-runtime process (its pid in `$p`).
+const ACTIVE: &str = r#"status_state() { sed -n 's/^state = "\(.*\)"/\1/p' status.toml 2>/dev/null; }; status_pid() { sed -n 's/^pid = //p' status.toml 2>/dev/null; }; active() { [ -e status.toml ] || return 1; p=$(status_pid); s=$(status_state); case "$s" in starting|waiting|running) ;; *) return 1;; esac; [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
 
 /// What to install.
 #[derive(Debug, Clone)]
@@ -304,11 +303,22 @@ fn verified_checksum(out: &str) -> Option<&str> {
     digits.bytes().all(|b| b.is_ascii_hexdigit()).then_some(digits)
 }
 
+/// The hidden files a flash or a rollback writes on the robot before moving them into place
+/// (nothing named so is the robot's own): the new runtime and controller, the previous
+/// controller on its way, and a rollback's two copies. A flash first removes any that a cut
+/// connection left.
+const NEW_RUNTIME: &str = ".epuck-runtime.new";
+const NEW_CONTROLLER: &str = ".controller.new.gfsm";
+const PREVIOUS_ON_ITS_WAY: &str = ".controller.previous.tmp";
+const ROLLBACK_PREVIOUS: &str = ".p.tmp.gfsm";
+const ROLLBACK_CURRENT: &str = ".c.tmp.gfsm";
+
 async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "connecting");
+    let leftovers = [NEW_RUNTIME, NEW_CONTROLLER, PREVIOUS_ON_ITS_WAY, ROLLBACK_PREVIOUS, ROLLBACK_CURRENT].join(" ");
     let prepare = format!(
-        "set -e; mkdir -p {dir}; cd {dir}; {ACTIVE}; rm -f .epuck-runtime.new .controller.new.gfsm .controller.previous.tmp .p.tmp.gfsm .c.tmp.gfsm; \
+        "set -e; mkdir -p {dir}; cd {dir}; {ACTIVE}; rm -f {leftovers}; \
          if [ -e epuck-runtime ]; then cksum < epuck-runtime; else echo none; fi; \
          if active; then echo active; else echo idle; fi"
     );
@@ -319,21 +329,8 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, 
     let mut notes = Vec::new();
     match &payload.runtime {
         Some(runtime) if runtime.cksum != installed => {
-            let script = format!(
-                "set -e; cd {dir}; cat > .epuck-runtime.new; \
-                 if [ \"$(cksum < .epuck-runtime.new)\" != {} ]; then rm -f .epuck-runtime.new; \
-                 echo 'the runtime arrived corrupted (cksum differs); nothing changed' >&2; exit 3; fi; \
-                 chmod 755 .epuck-runtime.new; \
-                 if ! v=$(./.epuck-runtime.new --version 2>&1); then rm -f .epuck-runtime.new; \
-                 echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
-                 v=$(printf '%s\\n' \"$v\" | head -n 1); \
-                 case \"$v\" in 'epuck-runtime '*) ;; *) rm -f .epuck-runtime.new; \
-                 echo \"not an epuck-runtime (its --version says: $v); nothing changed\" >&2; exit 3;; esac; \
-                 sync 2>/dev/null || true; mv -f .epuck-runtime.new epuck-runtime; echo \"$v\"",
-                quote(&runtime.cksum)
-            );
-            let version = remote(robot, &script, Some((&runtime.bytes, "uploading the runtime")), board, i).await?;
-            notes.push(format!("runtime updated ({})", version.lines().next().unwrap_or("").trim()));
+            let version = upload_runtime(robot, &dir, runtime, board, i).await?;
+            notes.push(format!("runtime updated ({version})"));
         }
         Some(_) => notes.push("runtime unchanged".into()),
         None if installed == "none" => {
@@ -344,22 +341,7 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, 
         }
         None => {}
     }
-    let want = format!("checksum {:08x}", payload.checksum);
-    let script = format!(
-        "set -e; cd {dir}; cat > .controller.new.gfsm; \
-         if ! out=$(./epuck-runtime verify .controller.new.gfsm 2>&1); then rm -f .controller.new.gfsm; \
-         echo \"the controller arrived corrupted, nothing changed: $out\" >&2; exit 3; fi; \
-         case \"$out\" in *{}*) ;; *) rm -f .controller.new.gfsm; \
-         echo \"the controller arrived altered ($out), nothing changed\" >&2; exit 3;; esac; \
-         if [ -e controller.gfsm ] && ! cmp -s controller.gfsm .controller.new.gfsm; then \
-         cp -p controller.gfsm .controller.previous.tmp; \
-         mv -f .controller.previous.tmp controller.previous.gfsm; fi; \
-         mv -f .controller.new.gfsm controller.gfsm; sync 2>/dev/null || true; echo \"$out\"",
-        quote(&want)
-    );
-    if let Err(Failed(why)) =
-        remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await
-    {
+    if let Err(Failed(why)) = upload_controller(robot, &dir, payload, board, i).await {
         // The runtime may have been replaced already: say so, the robot is not as it was.
         return Err(Failed(if notes.is_empty() { why } else { format!("{why} (but {})", notes.join("; ")) }));
     }
@@ -370,6 +352,58 @@ async fn flash_one(robot: &RobotSpec, payload: &Payload, board: &RobotProgress, 
     Ok(notes.join("; "))
 }
 
+/// Uploads `runtime` into the robot's directory `dir` (quoted) and moves it into place once it
+/// has arrived whole and runs there as an epuck-runtime; returns the version it prints.
+async fn upload_runtime(
+    robot: &RobotSpec,
+    dir: &str,
+    runtime: &RobotBinary,
+    board: &RobotProgress,
+    i: usize,
+) -> Result<String, Failed> {
+    let script = format!(
+        "set -e; cd {dir}; cat > {NEW_RUNTIME}; \
+         if [ \"$(cksum < {NEW_RUNTIME})\" != {} ]; then rm -f {NEW_RUNTIME}; \
+         echo 'the runtime arrived corrupted (cksum differs); nothing changed' >&2; exit 3; fi; \
+         chmod 755 {NEW_RUNTIME}; \
+         if ! v=$(./{NEW_RUNTIME} --version 2>&1); then rm -f {NEW_RUNTIME}; \
+         echo \"the new runtime does not run on this robot: $v\" >&2; exit 3; fi; \
+         v=$(printf '%s\\n' \"$v\" | head -n 1); \
+         case \"$v\" in 'epuck-runtime '*) ;; *) rm -f {NEW_RUNTIME}; \
+         echo \"not an epuck-runtime (its --version says: $v); nothing changed\" >&2; exit 3;; esac; \
+         sync 2>/dev/null || true; mv -f {NEW_RUNTIME} epuck-runtime; echo \"$v\"",
+        quote(&runtime.cksum)
+    );
+    let version = remote(robot, &script, Some((&runtime.bytes, "uploading the runtime")), board, i).await?;
+    Ok(version.lines().next().unwrap_or("").trim().to_string())
+}
+
+/// Uploads the controller of `payload` into the robot's directory `dir` (quoted) and moves it
+/// into place once `epuck-runtime verify` finds it whole and of its checksum, keeping the one it
+/// replaces as `controller.previous.gfsm`.
+async fn upload_controller(
+    robot: &RobotSpec,
+    dir: &str,
+    payload: &Payload,
+    board: &RobotProgress,
+    i: usize,
+) -> Result<String, Failed> {
+    let want = format!("checksum {:08x}", payload.checksum);
+    let script = format!(
+        "set -e; cd {dir}; cat > {NEW_CONTROLLER}; \
+         if ! out=$(./epuck-runtime verify {NEW_CONTROLLER} 2>&1); then rm -f {NEW_CONTROLLER}; \
+         echo \"the controller arrived corrupted, nothing changed: $out\" >&2; exit 3; fi; \
+         case \"$out\" in *{}*) ;; *) rm -f {NEW_CONTROLLER}; \
+         echo \"the controller arrived altered ($out), nothing changed\" >&2; exit 3;; esac; \
+         if [ -e controller.gfsm ] && ! cmp -s controller.gfsm {NEW_CONTROLLER}; then \
+         cp -p controller.gfsm {PREVIOUS_ON_ITS_WAY}; \
+         mv -f {PREVIOUS_ON_ITS_WAY} controller.previous.gfsm; fi; \
+         mv -f {NEW_CONTROLLER} controller.gfsm; sync 2>/dev/null || true; echo \"$out\"",
+        quote(&want)
+    );
+    remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await
+}
+
 async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "rolling back");
@@ -378,10 +412,10 @@ async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Res
          if [ ! -e controller.previous.gfsm ]; then echo 'no previous controller to roll back to' >&2; exit 3; fi; \
          if [ ! -e controller.gfsm ]; then echo 'no current controller (a broken install?): flash one' >&2; exit 3; fi; \
          if [ ! -x epuck-runtime ]; then echo 'no epuck-runtime installed to check the previous controller: flash with --runtime' >&2; exit 3; fi; \
-         cp -p controller.previous.gfsm .p.tmp.gfsm; cp -p controller.gfsm .c.tmp.gfsm; \
-         if ! out=$(./epuck-runtime verify .p.tmp.gfsm 2>&1); then rm -f .p.tmp.gfsm .c.tmp.gfsm; \
+         cp -p controller.previous.gfsm {ROLLBACK_PREVIOUS}; cp -p controller.gfsm {ROLLBACK_CURRENT}; \
+         if ! out=$(./epuck-runtime verify {ROLLBACK_PREVIOUS} 2>&1); then rm -f {ROLLBACK_PREVIOUS} {ROLLBACK_CURRENT}; \
          echo \"the previous controller is damaged: $out\" >&2; exit 3; fi; \
-         mv -f .p.tmp.gfsm controller.gfsm; mv -f .c.tmp.gfsm controller.previous.gfsm; echo \"$out\""
+         mv -f {ROLLBACK_PREVIOUS} controller.gfsm; mv -f {ROLLBACK_CURRENT} controller.previous.gfsm; echo \"$out\""
     );
     let out = remote(robot, &script, None, board, i).await?;
     Ok(match verified_checksum(&out) {
@@ -447,8 +481,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
          $d nohup sh -c {supervisor} supervise {args} > run.log 2>&1 < /dev/null & \
          sup=$!; i=0; \
          while :; do \
-           s=$(sed -n 's/^state = \"\\(.*\\)\"/\\1/p' status.toml 2>/dev/null); \
-           pid=$(sed -n 's/^pid = //p' status.toml 2>/dev/null); \
+           s=$(status_state); pid=$(status_pid); \
            case \"$s\" in \
              waiting|running) [ -n \"$pid\" ] && kill -0 \"$pid\" 2>/dev/null && break;; \
              starting) ;; \
@@ -594,9 +627,11 @@ pub enum Operation {
 pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, board: Arc<RobotProgress>) -> Vec<Row> {
     let permits = Arc::new(tokio::sync::Semaphore::new(jobs.max(1)));
     let mut tasks = tokio::task::JoinSet::new();
+    // Which robot each task works on, for a task that panics (its row says so).
+    let mut robot_of = std::collections::HashMap::new();
     for (i, robot) in robots.iter().cloned().enumerate() {
         let (permits, board, operation) = (permits.clone(), board.clone(), operation.clone());
-        tasks.spawn(async move {
+        let task = tasks.spawn(async move {
             let _permit = permits.acquire_owned().await.expect("semaphore open");
             let result = match &operation {
                 Operation::Flash(p) => flash_one(&robot, p, &board, i).await,
@@ -612,12 +647,19 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
             };
             (i, Row { robot: robot.name.clone(), ok, text })
         });
+        robot_of.insert(task.id(), i);
     }
     let mut rows: Vec<Option<Row>> = vec![None; robots.len()];
     while let Some(done) = tasks.join_next().await {
         match done {
             Ok((i, row)) => rows[i] = Some(row),
-            Err(e) => tracing::error!("internal error in a robot's task: {e}"),
+            Err(e) => {
+                let text = format!("internal error, the robot's state unknown: {e}");
+                match robot_of.get(&e.id()) {
+                    Some(&i) => rows[i] = Some(Row { robot: robots[i].name.clone(), ok: false, text }),
+                    None => tracing::error!("{text}"),
+                }
+            }
         }
     }
     rows.into_iter()
