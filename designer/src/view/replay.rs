@@ -90,9 +90,55 @@ fn tick_of(v: &Value) -> Result<u32> {
 pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let Some((h, first)) = lines.next() else { bail!("{origin}: empty trace") };
-    let header: Value = serde_json::from_str(first).with_context(|| format!("{origin}, line {}: not JSON", h + 1))?;
+    let header_at = format!("{origin}, line {}", h + 1);
+    let (header, mission, case, method) = read_header(first, origin, h + 1)?;
+    let mut steps: Vec<Step> = Vec::new();
+    let mut line_of = Vec::new();
+    for (n, line) in lines {
+        steps.push(read_step(line, &format!("{origin}, line {}", n + 1))?);
+        line_of.push(n + 1);
+    }
+    if steps.is_empty() {
+        bail!("{origin}: the trace has a header but no steps");
+    }
+    match &header["robots"] {
+        Value::Null => {}
+        declared => {
+            let Some(declared) = declared.as_u64() else {
+                bail!("{header_at}: the header's robots is {declared}, not a count");
+            };
+            if steps[0].robots.len() as u64 != declared {
+                bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
+            }
+        }
+    }
+    match &header["steps"] {
+        Value::Null => {}
+        declared => match declared.as_u64().filter(|&n| n <= u64::from(sim_hal::mission::MAX_STEPS)) {
+            None => bail!("{header_at}: the header's steps is {declared}, not a mission's length"),
+            Some(n) if steps.len() as u64 > n => {
+                bail!("{origin}: {} steps, more than the {n} the header says", steps.len())
+            }
+            // A run stopped early (or a file cut short) can still be watched, but not unawares.
+            Some(n) if (steps.len() as u64) < n => tracing::warn!(
+                "{origin} holds {} of the {n} steps its header says: the run was stopped early, or the file cut short",
+                steps.len()
+            ),
+            Some(_) => {}
+        },
+    }
+    agrees_with_mission(&header, &steps, &mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+    let trace = Trace { mission, case, method, header, steps };
+    trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
+    Ok(trace)
+}
+
+/// A trace's header, line `number` of `origin`: the header itself, the trace's own copy of its
+/// mission, the index of its case, and the controller's method where it names one.
+fn read_header(line: &str, origin: &str, number: usize) -> Result<(Value, Mission, usize, Option<Method>)> {
+    let header: Value = serde_json::from_str(line).with_context(|| format!("{origin}, line {number}: not JSON"))?;
     if header["format"] != "gianduja-trace" {
-        bail!("{origin}: not a gianduja trace (line {} has no \"format\": \"gianduja-trace\")", h + 1);
+        bail!("{origin}: not a gianduja trace (line {number} has no \"format\": \"gianduja-trace\")");
     }
     if header["version"].as_u64() != Some(u64::from(TRACE_VERSION)) {
         bail!("{origin}: trace version {} is not one this gianduja reads ({TRACE_VERSION})", header["version"]);
@@ -109,83 +155,49 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
         Some(m) => Some(m.parse::<Method>().map_err(|e| anyhow::anyhow!("{origin}: the header's method: {e}"))?),
         None => None,
     };
-    let mut steps: Vec<Step> = Vec::new();
-    let mut line_of = Vec::new();
-    for (n, line) in lines {
-        let at = || format!("{origin}, line {}", n + 1);
-        let v: Value = serde_json::from_str(line).with_context(at)?;
-        let num = |v: &Value| v.as_f64().with_context(|| format!("{}: {v} is not a number", at()));
-        // Positions and headings go into the page as millimetres and milliradians in 32 bits.
-        let coordinate = |v: &Value| {
-            let x = num(v)?;
-            if !x.is_finite() || x.abs() > MAX_COORDINATE_M {
-                bail!("{}: {v} is not a position or heading (at most {MAX_COORDINATE_M} in size)", at());
-            }
-            Ok(x)
-        };
-        let byte = |v: &Value| match v {
-            Value::Null => Ok(0),
-            v => v.as_u64().and_then(|b| u8::try_from(b).ok()).with_context(|| format!("{}: {v} is not a byte", at())),
-        };
-        let robots = v["robots"]
-            .as_array()
-            .with_context(|| format!("{}: no \"robots\" array", at()))?
-            .iter()
-            .map(|r| {
-                if r.as_array().is_none_or(|r| r.len() != 6) {
-                    bail!("{}: a robot is {r}, not [x, y, heading, state, behaviour, byte]", at());
-                }
-                Ok(RobotAt {
-                    x: coordinate(&r[0])?,
-                    y: coordinate(&r[1])?,
-                    heading: coordinate(&r[2])?,
-                    behaviour: r[4].as_str().map(str::to_string),
-                    byte: byte(&r[5])?,
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let beacon = match &v["beacon"] {
-            Value::Array(b) if b.len() == 3 => Some((coordinate(&b[0])?, coordinate(&b[1])?, byte(&b[2])?)),
-            Value::Array(_) => bail!("{}: the beacon is {}, not [x, y, byte]", at(), v["beacon"]),
-            _ => None,
-        };
-        let tick = tick_of(&v).with_context(at)?;
-        steps.push(Step { tick, score: v["score"].as_f64().unwrap_or(f64::NAN), robots, beacon });
-        line_of.push(n + 1);
-    }
-    if steps.is_empty() {
-        bail!("{origin}: the trace has a header but no steps");
-    }
-    match &header["robots"] {
-        Value::Null => {}
-        declared => {
-            let Some(declared) = declared.as_u64() else {
-                bail!("{origin}, line {}: the header's robots is {declared}, not a count", h + 1);
-            };
-            if steps[0].robots.len() as u64 != declared {
-                bail!("{origin}, line {}: {} robots, the header says {declared}", line_of[0], steps[0].robots.len());
-            }
+    Ok((header, mission, case, method))
+}
+
+/// One step's line of a trace (`at` names it in errors): its tick, score, robots and beacon.
+fn read_step(line: &str, at: &str) -> Result<Step> {
+    let v: Value = serde_json::from_str(line).with_context(|| at.to_string())?;
+    let num = |v: &Value| v.as_f64().with_context(|| format!("{at}: {v} is not a number"));
+    // Positions and headings go into the page as millimetres and milliradians in 32 bits.
+    let coordinate = |v: &Value| {
+        let x = num(v)?;
+        if !x.is_finite() || x.abs() > MAX_COORDINATE_M {
+            bail!("{at}: {v} is not a position or heading (at most {MAX_COORDINATE_M} in size)");
         }
-    }
-    match &header["steps"] {
-        Value::Null => {}
-        declared => match declared.as_u64().filter(|&n| n <= u64::from(sim_hal::mission::MAX_STEPS)) {
-            None => bail!("{origin}, line {}: the header's steps is {declared}, not a mission's length", h + 1),
-            Some(n) if steps.len() as u64 > n => {
-                bail!("{origin}: {} steps, more than the {n} the header says", steps.len())
+        Ok(x)
+    };
+    let byte = |v: &Value| match v {
+        Value::Null => Ok(0),
+        v => v.as_u64().and_then(|b| u8::try_from(b).ok()).with_context(|| format!("{at}: {v} is not a byte")),
+    };
+    let robots = v["robots"]
+        .as_array()
+        .with_context(|| format!("{at}: no \"robots\" array"))?
+        .iter()
+        .map(|r| {
+            if r.as_array().is_none_or(|r| r.len() != 6) {
+                bail!("{at}: a robot is {r}, not [x, y, heading, state, behaviour, byte]");
             }
-            // A run stopped early (or a file cut short) can still be watched, but not unawares.
-            Some(n) if (steps.len() as u64) < n => tracing::warn!(
-                "{origin} holds {} of the {n} steps its header says: the run was stopped early, or the file cut short",
-                steps.len()
-            ),
-            Some(_) => {}
-        },
-    }
-    agrees_with_mission(&header, &steps, &mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
-    let trace = Trace { mission, case, method, header, steps };
-    trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
-    Ok(trace)
+            Ok(RobotAt {
+                x: coordinate(&r[0])?,
+                y: coordinate(&r[1])?,
+                heading: coordinate(&r[2])?,
+                behaviour: r[4].as_str().map(str::to_string),
+                byte: byte(&r[5])?,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let beacon = match &v["beacon"] {
+        Value::Array(b) if b.len() == 3 => Some((coordinate(&b[0])?, coordinate(&b[1])?, byte(&b[2])?)),
+        Value::Array(_) => bail!("{at}: the beacon is {}, not [x, y, byte]", v["beacon"]),
+        _ => None,
+    };
+    let tick = tick_of(&v).with_context(|| at.to_string())?;
+    Ok(Step { tick, score: v["score"].as_f64().unwrap_or(f64::NAN), robots, beacon })
 }
 
 /// Whether a trace's header and first step agree with the trace's own copy of its mission: its
@@ -252,8 +264,11 @@ fn palette_index(behaviour: Option<&str>) -> Option<usize> {
     BehaviourKind::ALL.iter().position(|b| b.name() == name)
 }
 
+/// The index in [`BODY_COLOURS`] of a network-controlled robot's colour (after the behaviours').
+pub const NETWORK_COLOUR: usize = BehaviourKind::ALL.len();
+
 /// Body colour of each behaviour (by AutoMoDe code), then of a network-controlled robot.
-pub const BODY_COLOURS: [[u8; 3]; 9] = [
+pub const BODY_COLOURS: [[u8; 3]; NETWORK_COLOUR + 1] = [
     [67, 99, 216],  // exploration: blue
     [230, 25, 75],  // stop: red
     [255, 200, 25], // phototaxis: yellow
@@ -267,7 +282,7 @@ pub const BODY_COLOURS: [[u8; 3]; 9] = [
 
 /// The body colour of a robot running `behaviour`.
 pub fn body_colour(behaviour: Option<&str>) -> [u8; 3] {
-    palette_index(behaviour).map_or(BODY_COLOURS[8], |i| BODY_COLOURS[i])
+    palette_index(behaviour).map_or(BODY_COLOURS[NETWORK_COLOUR], |i| BODY_COLOURS[i])
 }
 
 /// The ring colour of a broadcast byte in a replay: the hue the robot's LEDs show for it
@@ -397,7 +412,7 @@ struct PageData {
     cx: f64,
     cy: f64,
     radius: f64,
-    /// Body colour per behaviour (index 8: a network).
+    /// Body colour per behaviour (index [`NETWORK_COLOUR`]: a network).
     colours: Vec<String>,
     /// Ring colour per payload byte.
     rings: Vec<String>,
@@ -436,7 +451,7 @@ impl PageData {
         let mut behaviours_seen: Vec<usize> = Vec::new();
         for s in &trace.steps {
             for r in &s.robots {
-                let b = palette_index(r.behaviour.as_deref()).unwrap_or(8);
+                let b = palette_index(r.behaviour.as_deref()).unwrap_or(NETWORK_COLOUR);
                 if !behaviours_seen.contains(&b) {
                     behaviours_seen.push(b);
                 }
@@ -795,7 +810,7 @@ mod tests {
         let p = view.world(360, 100);
         assert!((p.x - 0.5 / view.scale).abs() < 1e-12 && p.y > 0.9);
         assert_eq!(body_colour(Some("stop")), [230, 25, 75]);
-        assert_eq!(body_colour(None), BODY_COLOURS[8]);
+        assert_eq!(body_colour(None), BODY_COLOURS[NETWORK_COLOUR]);
         for k in BehaviourKind::ALL {
             assert_eq!(body_colour(Some(k.name())), BODY_COLOURS[usize::from(k.code())], "{}", k.name());
         }
