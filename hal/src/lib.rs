@@ -190,6 +190,13 @@ pub trait Robot {
     /// Applies `command` until the next call. Speeds outside ±0.12 m/s are clamped by the caller
     /// ([`Command::clamped`]); a back end may clamp again to its own hardware limits.
     fn act(&mut self, command: &Command) -> Result<(), Self::Error>;
+
+    /// Stops the wheels, as soon as the robot can: what ends every run. [`Command::STOP`] by
+    /// default; a back end whose other actuators could delay it (the e-puck's boards on a stuck
+    /// I2C bus) sends the wheels' stop alone.
+    fn halt(&mut self) -> Result<(), Self::Error> {
+        self.act(&Command::STOP)
+    }
 }
 
 impl<R: Robot + ?Sized> Robot for &mut R {
@@ -209,6 +216,10 @@ impl<R: Robot + ?Sized> Robot for &mut R {
 
     fn act(&mut self, command: &Command) -> Result<(), Self::Error> {
         (**self).act(command)
+    }
+
+    fn halt(&mut self) -> Result<(), Self::Error> {
+        (**self).halt()
     }
 }
 

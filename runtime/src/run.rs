@@ -1,7 +1,9 @@
 //! The control loop: [`tick`] once, or [`run`] every 100 ms until told to stop.
 //!
 //! Whatever ends a run (the step budget, the stop flag, an error of the robot, a panic), the
-//! last thing sent to the robot is [`Command::STOP`]: a guard sends it when the loop unwinds.
+//! last thing sent to the robot is a stop of its wheels ([`Robot::halt`]); a run that ends
+//! says whether it was sent ([`RunError::wheels_stopped`]), and a guard sends it when a panic
+//! unwinds the loop.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -99,18 +101,26 @@ pub struct RunReport {
     pub ended: Ended,
 }
 
-/// A run that ended on a robot error; the wheels were sent a stop command.
+/// A run that ended on a robot error, or whose last stop could not be sent.
 #[derive(Debug)]
 pub struct RunError<E> {
     /// The step at which it failed.
     pub step: u64,
     /// What the robot reported.
     pub source: E,
+    /// Whether the stop that ends every run reached the robot ([`Robot::halt`]). Where it did
+    /// not (the link that failed the step failed the stop too), the wheels may still turn.
+    pub wheels_stopped: bool,
 }
 
 impl<E: std::fmt::Display> std::fmt::Display for RunError<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "robot failed at step {}: {}", self.step, self.source)
+        write!(f, "step {}: {}", self.step, self.source)?;
+        if self.wheels_stopped {
+            write!(f, "; wheels stopped")
+        } else {
+            write!(f, "; the stop could not be sent either: the wheels may still be turning")
+        }
     }
 }
 
@@ -120,13 +130,27 @@ impl<E: std::error::Error + 'static> std::error::Error for RunError<E> {
     }
 }
 
-/// Sends [`Command::STOP`] to the robot when dropped, on every exit path including panics.
-struct StopGuard<'a, R: Robot + ?Sized>(&'a mut R);
+/// Stops the robot's wheels ([`Robot::halt`]) when dropped, on every exit path including
+/// panics; a run that ends by itself stops them through [`StopGuard::halt`], which says whether
+/// the stop was sent.
+struct StopGuard<'a, R: Robot + ?Sized> {
+    robot: &'a mut R,
+    halted: bool,
+}
+
+impl<R: Robot + ?Sized> StopGuard<'_, R> {
+    fn halt(&mut self) -> Result<(), R::Error> {
+        self.halted = true;
+        self.robot.halt()
+    }
+}
 
 impl<R: Robot + ?Sized> Drop for StopGuard<'_, R> {
     fn drop(&mut self) {
-        // Best effort: if the link is dead the error was already reported.
-        let _ = self.0.act(&Command::STOP);
+        if !self.halted {
+            // A panic: nothing is left to report the stop to.
+            let _ = self.robot.halt();
+        }
     }
 }
 
@@ -180,7 +204,32 @@ where
     G: Draw + ?Sized,
     C: Clock + ?Sized,
 {
-    let guard = StopGuard(robot);
+    let mut guard = StopGuard { robot, halted: false };
+    let ran = steps(guard.robot, executor, rng, clock, options, stop, observe);
+    let halted = guard.halt();
+    match (ran, halted) {
+        (Ok(report), Ok(())) => Ok(report),
+        (Ok(report), Err(source)) => Err(RunError { step: report.steps, source, wheels_stopped: false }),
+        (Err((step, source)), halted) => Err(RunError { step, source, wheels_stopped: halted.is_ok() }),
+    }
+}
+
+/// The steps of [`run_observed`], until the step budget, the stop flag or a robot error (the
+/// step it failed at, and why).
+fn steps<R, G, C>(
+    robot: &mut R,
+    executor: &mut Executor,
+    rng: &mut G,
+    clock: &C,
+    options: RunOptions,
+    stop: &AtomicBool,
+    observe: &mut dyn FnMut(&StepDone<'_>),
+) -> Result<RunReport, (u64, R::Error)>
+where
+    R: Robot + ?Sized,
+    G: Draw + ?Sized,
+    C: Clock + ?Sized,
+{
     let mut report = RunReport { steps: 0, overruns: 0, worst_overrun: Duration::ZERO, ended: Ended::Steps };
     let mut origin = clock.now();
     let mut k: u32 = 0;
@@ -188,18 +237,18 @@ where
     loop {
         if options.max_steps.is_some_and(|max| report.steps >= max) {
             report.ended = Ended::Steps;
-            break;
+            return Ok(report);
         }
         if stop.load(Ordering::SeqCst) {
             report.ended = Ended::Stopped;
-            break;
+            return Ok(report);
         }
         // tick(), keeping the readings for `observe`.
         let at = report.steps;
-        let sensed = guard.0.sense_for(executor.needs()).map_err(|source| RunError { step: at, source })?;
+        let sensed = robot.sense_for(executor.needs()).map_err(|source| (at, source))?;
         readings.clone_from(sensed);
         let command = executor.step(&readings, rng);
-        guard.0.act(&command).map_err(|source| RunError { step: at, source })?;
+        robot.act(&command).map_err(|source| (at, source))?;
         report.steps += 1;
         k += 1;
         let deadline = origin + options.period * k;
@@ -217,6 +266,4 @@ where
             clock.sleep_until(deadline);
         }
     }
-    drop(guard);
-    Ok(report)
 }

@@ -171,7 +171,7 @@ fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
     let (out, waited) = finish(child);
     let e = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{e}");
-    assert!(e.contains("robot 2: robot failed at step 12: the dsPIC base sent 0 of 72 bytes"), "{e}");
+    assert!(e.contains("robot 2: step 12: the dsPIC base sent 0 of 72 bytes"), "{e}");
     assert!(e.contains("the serial link stalled; wheels stopped"), "{e}");
     assert!(waited < Duration::from_secs(5), "{waited:?}");
     assert_stopped_and_reset(&frames);
@@ -567,16 +567,20 @@ fn stop_wheels_stops_a_base_left_turning() {
     assert!(waited < Duration::from_secs(10), "{waited:?}");
     // Nobody there: a clear failure, not a hang.
     let (_master, _keep, path) = pty();
-    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.01"]).output().unwrap();
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.03"]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("does not answer"), "{e}");
-    // The wait is a floor: 12 bytes 0.01 s apart take at least 0.12 s, and at least 1.2 s at the
+    // The wait is a floor: 12 bytes 0.03 s apart take at least 0.36 s, and at least 1.2 s at the
     // default 0.1 s, however loaded the machine.
     let waited: f64 = e.split("after 12 bytes in ").nth(1).and_then(|t| t.split(' ').next()).unwrap().parse().unwrap();
     assert!((0.1..1.2).contains(&waited), "the flag's wait was not used: {e}");
     let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0"]).output().unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("--serial-wait is 0, expected a number of seconds"), "{e}");
+    // Shorter than a frame on the line and an adapter's latency: an answer would come too late.
+    let out = Command::new(bin()).args(["stop-wheels", "--serial", &path, "--serial-wait", "0.01"]).output().unwrap();
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("--serial-wait"), "{e}");
 }
 
 #[test]

@@ -41,6 +41,8 @@ struct Mock<'c> {
     fail_at: Option<usize>,
     panic_at: Option<usize>,
     raise_stop_at: Option<(usize, &'c AtomicBool)>,
+    /// The link is dead for the final stop too.
+    halt_fails: bool,
 }
 
 impl<'c> Mock<'c> {
@@ -54,6 +56,7 @@ impl<'c> Mock<'c> {
             fail_at: None,
             panic_at: None,
             raise_stop_at: None,
+            halt_fails: false,
         }
     }
 }
@@ -84,6 +87,12 @@ impl Robot for Mock<'_> {
     fn act(&mut self, command: &Command) -> Result<(), LinkLost> {
         self.acted.borrow_mut().push(*command);
         Ok(())
+    }
+    fn halt(&mut self) -> Result<(), LinkLost> {
+        if self.halt_fails {
+            return Err(LinkLost);
+        }
+        self.act(&Command::STOP)
     }
 }
 
@@ -152,10 +161,35 @@ fn a_robot_error_ends_the_run_with_the_wheels_stopped() {
     let err =
         run(&mut robot, &mut explorer(), &mut generator(1), &clock, RunOptions::default(), &AtomicBool::new(false))
             .unwrap_err();
-    assert_eq!(err.to_string(), "robot failed at step 2: link lost");
+    assert_eq!(err.to_string(), "step 2: link lost; wheels stopped");
+    assert!(err.wheels_stopped);
     let acted = robot.acted.borrow();
     assert_eq!(acted.len(), 3);
     assert_eq!(acted[2], Command::STOP);
+}
+
+#[test]
+fn a_stop_that_cannot_be_sent_is_not_called_sent() {
+    // Found by a review: the stop's own failure was dropped, and the run said "wheels stopped".
+    let clock = FakeClock::default();
+    let mut robot = Mock::new(&clock, vec![ms(1)]);
+    robot.fail_at = Some(2);
+    robot.halt_fails = true;
+    let err =
+        run(&mut robot, &mut explorer(), &mut generator(1), &clock, RunOptions::default(), &AtomicBool::new(false))
+            .unwrap_err();
+    assert!(!err.wheels_stopped);
+    assert_eq!(
+        err.to_string(),
+        "step 2: link lost; the stop could not be sent either: the wheels may still be turning"
+    );
+    // A run that ends by itself and cannot stop the wheels fails too.
+    let mut robot = Mock::new(&clock, vec![ms(1)]);
+    robot.halt_fails = true;
+    let options = RunOptions { period: ms(100), max_steps: Some(3) };
+    let err =
+        run(&mut robot, &mut explorer(), &mut generator(1), &clock, options, &AtomicBool::new(false)).unwrap_err();
+    assert_eq!((err.step, err.wheels_stopped), (3, false));
 }
 
 #[test]

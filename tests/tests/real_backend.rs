@@ -346,7 +346,7 @@ fn assert_stopped_and_reset(frames: &[ActuatorFrame]) {
 fn a_stalled_link_stops_the_wheels_within_the_frame_timeout() {
     let started = Instant::now();
     let (message, frames) = run_until_failure(Fault::Stall, 20, None);
-    assert!(message.contains("robot failed at step 20") && message.contains("the serial link stalled"), "{message}");
+    assert!(message.contains("step 20: ") && message.contains("the serial link stalled"), "{message}");
     assert!(message.contains("sent 0 of 72 bytes"), "{message}");
     assert_stopped_and_reset(&frames);
     assert_eq!(frames.len(), 20 + 2);
@@ -356,7 +356,7 @@ fn a_stalled_link_stops_the_wheels_within_the_frame_timeout() {
 #[test]
 fn a_garbled_frame_stops_the_wheels() {
     let (message, frames) = run_until_failure(Fault::Garbage, 15, None);
-    assert!(message.contains("robot failed at step 15") && message.contains("garbled sensor frame"), "{message}");
+    assert!(message.contains("step 15: ") && message.contains("garbled sensor frame"), "{message}");
     assert_stopped_and_reset(&frames);
 }
 
@@ -366,7 +366,7 @@ fn a_dead_i2c_board_stops_the_wheels_and_is_named() {
     // then dies in step 11, on its 4th transaction: the read of register 1.
     let started = Instant::now();
     let (message, frames) = run_until_failure(Fault::None, 0, Some(10 * 12 + 3));
-    assert!(message.contains("robot failed at step 10"), "{message}");
+    assert!(message.contains("step 10: "), "{message}");
     assert!(message.contains("ground sensor module (I2C 0x60): reading register 1 failed 3 times"), "{message}");
     assert!(started.elapsed() < Duration::from_secs(10), "took {:?}", started.elapsed());
     assert_stopped_and_reset(&frames);
@@ -502,6 +502,40 @@ fn a_board_that_loses_acknowledgements_corrupts_nothing() {
     }
 }
 
+/// A serial port that never falls quiet (another device, line noise).
+#[derive(Debug)]
+struct Chatter;
+
+impl std::io::Read for Chatter {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        std::thread::sleep(Duration::from_millis(5));
+        buf.fill(0x55);
+        Ok(buf.len().min(16))
+    }
+}
+
+impl std::io::Write for Chatter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_port_that_never_falls_quiet_is_reported_not_waited_on() {
+    // Found by a review: the drain before the wake-up had no end, and no signal ended it.
+    let started = Instant::now();
+    let e = EpuckRobot::start(Chatter, Some(EmulatedBus::default()), calibration(), Settings::default()).unwrap_err();
+    assert!(matches!(e, Error::Noisy { .. }), "{e}");
+    assert!(e.to_string().contains("is it the dsPIC base's port (--serial)"), "{e}");
+    assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+    let stopped = Settings { stopped: || true, ..Settings::default() };
+    let e = EpuckRobot::start(Chatter, Some(EmulatedBus::default()), calibration(), stopped).unwrap_err();
+    assert!(matches!(e, Error::Stopped { .. }), "{e}");
+}
+
 #[test]
 fn a_base_that_never_answers_is_reported() {
     let (master, slave, _) = pty();
@@ -545,4 +579,34 @@ fn the_self_test_reports_what_the_boards_see_and_spins_each_wheel() {
     assert_eq!(wheels[35..45], [(0, 384); 10]);
     assert_eq!(wheels[45..55], [(-384, -384); 10]);
     assert_eq!(frames[55..], [ActuatorFrame { reset: NORMAL, ..ActuatorFrame::RESET }, ActuatorFrame::RESET]);
+}
+
+/// Raised by the test below, read by its robot's settings.
+static SELFTEST_STOPPED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[test]
+fn a_signal_ends_the_self_test_with_the_wheels_stopped() {
+    // Found by a review: the self-test ignored Ctrl-C until it had spun every wheel.
+    let (master, slave, _) = pty();
+    let _keep = slave.try_clone_native().expect("a second handle on the pty");
+    let bus = EmulatedBus::default();
+    let boards = bus.0.clone();
+    let stopped = || SELFTEST_STOPPED.load(std::sync::atomic::Ordering::SeqCst);
+    let (result, frames) = std::thread::scope(|scope| {
+        let base = scope.spawn(move || base_side(master, boards, Fault::None, 0));
+        let mut robot = EpuckRobot::start(slave, Some(bus), calibration(), Settings { stopped, ..settings() }).unwrap();
+        // A second in: the test is still reading its sensors (its wheels turn from 2.5 s on).
+        scope.spawn(|| {
+            std::thread::sleep(Duration::from_secs(1));
+            SELFTEST_STOPPED.store(true, std::sync::atomic::Ordering::SeqCst);
+        });
+        let result = hal::epuck::selftest::selftest(&mut robot, &mut std::io::sink());
+        drop(robot);
+        (result, base.join().unwrap())
+    });
+    let e = result.unwrap_err();
+    assert!(matches!(e, Error::Stopped { .. }), "{e}");
+    assert!(e.to_string().contains("running the self-test"), "{e}");
+    assert!(frames.iter().all(|f| f.left_steps_s == 0 && f.right_steps_s == 0), "{frames:?}");
+    assert_eq!(frames.last(), Some(&ActuatorFrame::RESET));
 }

@@ -438,15 +438,16 @@ pub struct Start {
 }
 
 /// The shell script that runs `./epuck-runtime "$@"` on a robot and, on a robot with wheels
-/// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer), stops
-/// the wheels the dsPIC would otherwise keep turning (docs/robot.md). It exits with the
-/// runtime's status.
+/// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer) or
+/// ends with status 3 (its own stop could not be sent), stops the wheels the dsPIC would
+/// otherwise keep turning (docs/robot.md). It exits with the runtime's status.
 fn supervisor(backend: Backend) -> String {
     if !backend.has_hardware() {
         return "./epuck-runtime \"$@\"".to_string();
     }
-    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ]; then \
-     echo \"epuck-runtime died (status $c): stopping the wheels\" >&2; ./epuck-runtime stop-wheels; fi; exit $c"
+    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] || [ $c -eq 3 ]; then \
+     echo \"epuck-runtime ended with status $c, its wheels perhaps turning: stopping them\" >&2; \
+     ./epuck-runtime stop-wheels; fi; exit $c"
         .to_string()
 }
 
@@ -677,11 +678,12 @@ mod tests {
         use std::os::unix::fs::PermissionsExt;
         let dir = std::env::temp_dir().join(format!("gianduja-supervisor-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        // A stand-in runtime: `stop-wheels` leaves a mark; `run` dies by SIGKILL, `ok` exits 0.
+        // A stand-in runtime: `stop-wheels` leaves a mark; `run` dies by SIGKILL, `lost` fails
+        // without its stop (status 3), `fail` fails with its wheels stopped, `ok` exits 0.
         let fake = dir.join("epuck-runtime");
         std::fs::write(
             &fake,
-            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; *) exit 0;; esac\n",
+            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; lost) exit 3;; fail) exit 1;; *) exit 0;; esac\n",
         )
         .unwrap();
         std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
@@ -698,6 +700,8 @@ mod tests {
         assert_eq!(supervise(Backend::Epuck, "run"), (Some(137), true), "killed on a real robot: wheels stopped");
         assert_eq!(supervise(Backend::Null, "run"), (Some(137), false), "no wheels to stop without a base");
         assert_eq!(supervise(Backend::Epuck, "ok"), (Some(0), false), "a clean exit stopped them itself");
+        assert_eq!(supervise(Backend::Epuck, "lost"), (Some(3), true), "its own stop was not sent");
+        assert_eq!(supervise(Backend::Epuck, "fail"), (Some(1), false), "a failure that stopped them");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

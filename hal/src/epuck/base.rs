@@ -183,7 +183,7 @@ impl SensorFrame {
             }
         }
         if self.battery_ok > 1 {
-            return Err(Garbled { field: "battery_low", index: 0, value: self.battery_ok.into(), min: 0, max: 1 });
+            return Err(Garbled { field: "battery_ok", index: 0, value: self.battery_ok.into(), min: 0, max: 1 });
         }
         Ok(())
     }
@@ -336,7 +336,7 @@ mod tests {
         assert_eq!(SensorFrame::decode(&b).check().unwrap_err().field, "proximity");
         let mut b = hand_built();
         b[24] = 2;
-        assert_eq!(SensorFrame::decode(&b).check().unwrap_err().field, "battery_low");
+        assert_eq!(SensorFrame::decode(&b).check().unwrap_err().field, "battery_ok");
         // Random bytes essentially never pass.
         let mut x: u32 = 12345;
         let passed = (0..1000)

@@ -116,9 +116,24 @@ pub enum Error {
         /// How long we waited in all.
         waited: Duration,
     },
-    /// Asked to stop (a signal) while waking the base up.
-    #[error("stopped by a signal while waking the base up")]
-    Stopped,
+    /// Asked to stop (a signal) while waking the base up, or during the self-test.
+    #[error("stopped by a signal while {during}")]
+    Stopped {
+        /// What was being done.
+        during: &'static str,
+    },
+    /// The serial port never fell quiet before the wake-up: the base sends nothing unasked, so
+    /// another device, or line noise, is talking.
+    #[error(
+        "the serial port kept sending for {:.1} s without a quiet {} ms before the base was woken up: \
+         is it the dsPIC base's port (--serial), and is its cable sound?",
+        waited.as_secs_f64(),
+        DRAIN_QUIET.as_millis()
+    )]
+    Noisy {
+        /// How long we listened.
+        waited: Duration,
+    },
     /// A sensor frame with impossible values.
     #[error("garbled sensor frame from the dsPIC base: {0} (corrupted bytes, or the link is out of step)")]
     Garbled(Garbled),
@@ -185,7 +200,7 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
             readings: Readings::default(),
             shown: None,
         };
-        robot.discard_input(Duration::from_millis(50))?;
+        robot.discard_input()?;
         robot.pending = Some(robot.wake_up()?);
         if let Some(bus) = &mut robot.bus {
             boards::init_rab(bus, &robot.rab, robot.calibration.range_and_bearing.tx_power, || {
@@ -225,7 +240,7 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
         let started = Instant::now();
         for _ in 0..ACTUATOR_FRAME_LEN {
             if (self.settings.stopped)() {
-                return Err(Error::Stopped);
+                return Err(Error::Stopped { during: "waking the base up" });
             }
             self.write_all(&[0], "waking the base up")?;
             match self.read_frame(self.settings.probe_wait) {
@@ -250,11 +265,19 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
         self.write_all(&frame.encode(), "sending an actuator frame")
     }
 
-    /// Reads and drops whatever is waiting (a previous process's last frame), for `quiet`.
-    fn discard_input(&mut self, quiet: Duration) -> Result<(), Error> {
+    /// Reads and drops whatever is waiting (a previous process's last frame) until the port has
+    /// been quiet for [`DRAIN_QUIET`]; gives up after [`DRAIN_LIMIT`] of input, or at a signal.
+    fn discard_input(&mut self) -> Result<(), Error> {
         let mut buf = [0u8; 256];
-        let mut last = Instant::now();
-        while last.elapsed() < quiet {
+        let started = Instant::now();
+        let mut last = started;
+        while last.elapsed() < DRAIN_QUIET {
+            if (self.settings.stopped)() {
+                return Err(Error::Stopped { during: "waking the base up" });
+            }
+            if started.elapsed() >= DRAIN_LIMIT {
+                return Err(Error::Noisy { waited: started.elapsed() });
+            }
             match self.serial.read(&mut buf) {
                 Ok(0) => std::thread::sleep(Duration::from_millis(1)),
                 Ok(_) => last = Instant::now(),
@@ -307,6 +330,14 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
     }
 }
 
+/// How long the serial port must stay quiet before the base is woken up: what it sent to a
+/// killed process has arrived by then.
+const DRAIN_QUIET: Duration = Duration::from_millis(50);
+
+/// The longest the wake-up listens for the port to fall quiet: a base sends one frame per frame
+/// it is sent, so input for longer is not the base's.
+const DRAIN_LIMIT: Duration = Duration::from_secs(2);
+
 /// Read errors that only mean "nothing yet".
 fn transient(e: &std::io::Error) -> bool {
     matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted)
@@ -346,10 +377,18 @@ impl<S: Read + Write, B: I2c> Robot for EpuckRobot<S, B> {
 
     fn act(&mut self, command: &Command) -> Result<(), Error> {
         let command = command.clamped();
-        // The wheels come first in importance: the frame goes out whatever the boards did.
+        // The step's messages go out before its frame, which ends the step for the base; the
+        // frame goes out whatever the boards did. (The stop that ends a run does not wait on
+        // the boards: see `halt`.)
         let boards = self.show_and_send(command.broadcast);
         self.write_frame(&ActuatorFrame::wheels(command.left_m_s, command.right_m_s))?;
         boards
+    }
+
+    fn halt(&mut self) -> Result<(), Error> {
+        // The wheels alone, so that a stuck I2C bus (each transfer waits for the kernel's
+        // timeout) does not delay them; the boards (LEDs off) are left to the reset at the end.
+        self.write_frame(&ActuatorFrame::wheels(0.0, 0.0))
     }
 }
 

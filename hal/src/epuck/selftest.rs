@@ -6,6 +6,10 @@ use std::io::Write;
 use super::{EpuckRobot, Error, I2c};
 use crate::{Command, Robot};
 
+/// The operation of an [`Error::Serial`] that is the self-test's own output failing (a closed
+/// pipe), not the serial link.
+pub const PRINTING: &str = "printing the self-test";
+
 /// Checks a robot for a technician: reads every sensor for a second and prints raw and
 /// calibrated values and the packets heard, shows each message colour on the LEDs, then spins
 /// the left wheel, the right wheel, and both backwards, one second each, saying what it does.
@@ -15,7 +19,12 @@ where
     B: I2c,
 {
     let period = crate::CONTROL_PERIOD;
+    // A signal (Ctrl-C) ends the test at the next step, with the wheels stopped.
     let step = |robot: &mut EpuckRobot<S, B>, command: &Command| -> Result<crate::Readings, Error> {
+        if (robot.settings.stopped)() {
+            robot.halt()?;
+            return Err(Error::Stopped { during: "running the self-test (wheels stopped)" });
+        }
         let readings = robot.sense()?.clone();
         robot.act(command)?;
         std::thread::sleep(period);
@@ -44,7 +53,7 @@ where
     }
     let list = |v: &[f32]| v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(" ");
     let raw_list = |v: &[f64]| v.iter().map(|x| format!("{x:.0}")).collect::<Vec<_>>().join(" ");
-    let io = |e: std::io::Error| Error::Serial { operation: "printing the self-test", source: e };
+    let io = |e: std::io::Error| Error::Serial { operation: PRINTING, source: e };
     writeln!(out, "robot {}: battery {}", robot.id(), if robot.battery_low() { "LOW" } else { "ok" }).map_err(io)?;
     writeln!(out, "proximity raw (base order IR0..IR7): {}", raw_list(&sums.1)).map_err(io)?;
     writeln!(out, "proximity (readings 0..7, front left, counter-clockwise): {}", list(&sums.0.proximity))

@@ -95,10 +95,17 @@ mod linux {
         crate::signals::install().map_err(failed)?;
         let id = a.id.or_else(|| hostname().and_then(|h| id_from_hostname(&h))).unwrap_or(0);
         let mut robot = start(a, id, None)?;
-        let mut text = Vec::new();
-        let result = hal::epuck::selftest::selftest(&mut robot, &mut text);
-        crate::out(&String::from_utf8_lossy(&text))?;
-        result.map_err(|e| failed(format!("self-test: {e}")))
+        // Each line as it happens ("wheels: left wheel forward ..."), not all at the end.
+        match hal::epuck::selftest::selftest(&mut robot, &mut std::io::stdout()) {
+            Ok(()) => Ok(()),
+            // A closed stdout (`| head`, a dropped ssh session): quietly, as `out` ends.
+            Err(hal::epuck::Error::Serial { operation: hal::epuck::selftest::PRINTING, source })
+                if source.kind() == std::io::ErrorKind::BrokenPipe =>
+            {
+                Err(Failure { code: 141, message: String::new() })
+            }
+            Err(e) => Err(failed(format!("self-test: {e}"))),
+        }
     }
 
     /// The link's settings for robot `id`, with `--serial-wait` if given.

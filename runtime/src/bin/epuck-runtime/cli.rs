@@ -32,7 +32,8 @@ commands:
       --calibration DIR        the robot's calibration files (default ~/gianduja/calibration)
       --serial PATH            the dsPIC base's serial port (default /dev/ttyS0)
       --serial-wait SECONDS    how long to wait for the base's answer to each byte sent to
-                               wake it up (default 0.1; a dsPIC answers within milliseconds)
+                               wake it up (default 0.1, at least 0.03; a dsPIC answers within
+                               milliseconds)
       --i2c PATH|none          the extension boards' I2C bus (default /dev/i2c-3); `none` for a
                                bare e-puck, allowed for controllers that read no ground sensor,
                                hear nothing and send nothing
@@ -50,12 +51,21 @@ FILE is .gfsm (binary), .toml (text) or .automode (AutoMoDe string; --method nam
 when the file has no `# method:` line). Exit status: 0 done or stopped by a signal, 1 failure,
 2 bad usage.";
 
-/// A failure with its exit code: 1 for a bad controller or a failed run, 2 for bad usage.
+/// A failure with its exit code: 1 for a bad controller or a failed run, 2 for bad usage, 3 for a
+/// failed run whose wheels may still be turning ([`WHEELS_MAY_TURN`]), 141 for a closed stdout.
 #[derive(Debug)]
 pub(crate) struct Failure {
     pub(crate) code: u8,
     pub(crate) message: String,
 }
+
+/// The exit status of a run whose last stop could not be sent to the base (the link that
+/// failed the run failed the stop too): its wheels may still be turning, and whoever started it
+/// should try `epuck-runtime stop-wheels` (the supervisor of `gianduja swarm start` does).
+pub(crate) const WHEELS_MAY_TURN: u8 = 3;
+
+/// The shortest `--serial-wait`, seconds.
+const MIN_SERIAL_WAIT_S: f64 = 0.03;
 
 pub(crate) fn usage(message: impl Into<String>) -> Failure {
     Failure { code: 2, message: message.into() }
@@ -262,8 +272,13 @@ impl Flags {
                 Long("serial") => f.board.serial = Some(value(parser, "--serial")?),
                 Long("serial-wait") => {
                     let s: f64 = number(parser, "--serial-wait", "a number of seconds")?;
-                    f.board.serial_wait =
-                        Some(limits::seconds("--serial-wait", s, 0.001, 10.0).map_err(|e| usage(e.to_string()))?);
+                    // At least a sensor frame's time on the line (6.3 ms at 115200 baud) and a
+                    // USB adapter's latency (16 ms): an answer later than the wait would be
+                    // taken for silence, and one byte too many would put the link out of step.
+                    f.board.serial_wait = Some(
+                        limits::seconds("--serial-wait", s, MIN_SERIAL_WAIT_S, 10.0)
+                            .map_err(|e| usage(e.to_string()))?,
+                    );
                 }
                 Long("i2c") => f.board.i2c = Some(value(parser, "--i2c")?),
                 Value(v) => f.words.push(v.into_string().map_err(|_| usage("arguments must be UTF-8"))?),

@@ -41,8 +41,11 @@ fn main() -> ExitCode {
     match dispatch(invocation.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            // Paths, arguments and peers' words are in it: shown, not sent to the terminal.
-            tracing::error!("{}", hal::host::printable_lines(&f.message));
+            // Paths, arguments and peers' words are in it: shown, not sent to the terminal. A
+            // closed stdout has nothing to say.
+            if !f.message.is_empty() {
+                tracing::error!("{}", hal::host::printable_lines(&f.message));
+            }
             ExitCode::from(f.code)
         }
     }
@@ -105,13 +108,15 @@ fn dispatch(command: Cmd) -> Result<(), Failure> {
     }
 }
 
-/// Prints `text` on stdout; a closed pipe (`... | head`) ends the process quietly, with the
-/// status of a process killed by SIGPIPE, as command-line tools do.
+/// Prints `text` on stdout; a closed pipe (`... | head`, a dropped ssh session) ends the command
+/// quietly, with the status of a process killed by SIGPIPE, as command-line tools do. It ends
+/// by returning, not by exiting here, so that a robot still open is dropped first (its base
+/// reset, its LEDs off).
 pub(crate) fn out(text: &str) -> Result<(), Failure> {
     let mut stdout = std::io::stdout().lock();
     match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
         Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(141),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure { code: 141, message: String::new() }),
         Err(e) => Err(failed(format!("cannot write to stdout: {e}"))),
     }
 }

@@ -14,7 +14,7 @@ use hal::rng::{generator, robot_seed};
 use runtime::run::{Ended, RunOptions, StepDone, SystemClock};
 use runtime::{Executor, tick};
 
-use crate::cli::{Backend, Failure, RunArgs, failed, usage};
+use crate::cli::{Backend, Failure, RunArgs, WHEELS_MAY_TURN, failed, usage};
 use crate::signals::STOP;
 use crate::status::{Claim, MAX_START_DELAY, State, Status, idle_until};
 use crate::steplog::StepLog;
@@ -120,7 +120,8 @@ impl Run {
             }
             if at > now + MAX_START_DELAY.as_millis() as u64 {
                 return Err(usage(format!(
-                    "--start-at {at} is more than a day away (it is now {now}): is it in milliseconds?"
+                    "--start-at {at} is more than a day away (it is now {now} by this robot's clock): is it in \
+                     milliseconds, and is this robot's clock set (NTP)?"
                 )));
             }
         }
@@ -254,14 +255,18 @@ impl Run {
             self.record_failure(&e);
             failed(e)
         };
+        // Before the wait: a controller this robot cannot run fails now, recorded, not at the
+        // start time with the others moving.
+        let mut executor = Executor::new(controller, self.id)
+            .map_err(|e| fail(format!("robot {}: cannot run its controller: {e}", self.id)))?;
         let Some(late_note) = self.wait_for_start(robot)? else { return Ok(()) };
-        let mut executor = Executor::new(controller, self.id).map_err(|e| failed(e.to_string()))?;
         self.update(|s| {
             s.state = State::Running;
             s.started_unix_ms = unix_ms();
             s.message = late_note.clone();
         });
         tracing::info!(robot = self.id, method = controller.method.name(), "running");
+        let options = RunOptions { period: hal::CONTROL_PERIOD, max_steps: self.max_steps };
         let mut overruns = 0u64;
         let mut log_failed = None;
         let mut observe = |done: &StepDone<'_>| {
@@ -290,8 +295,9 @@ impl Run {
                 // The first ten, then one in a hundred: enough to see a pattern, not a flood.
                 if overruns <= 10 || overruns.is_multiple_of(100) {
                     tracing::warn!(
-                        "step {} overran its 100 ms period by {} ms ({overruns} overruns so far)",
+                        "step {} overran its {} ms period by {} ms ({overruns} overruns so far)",
                         done.steps,
+                        options.period.as_millis(),
                         late.as_millis()
                     );
                 }
@@ -304,10 +310,13 @@ impl Run {
             }
         };
         let rng = &mut generator(robot_seed(self.seed, u64::from(self.id)));
-        let options = RunOptions { period: hal::CONTROL_PERIOD, max_steps: self.max_steps };
         let report =
             runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
-                .map_err(|e| fail(format!("robot {}: {e}; wheels stopped", self.id)))?;
+                .map_err(|e| {
+                    let failure = fail(format!("robot {}: {e}", self.id));
+                    // The supervisor of `gianduja swarm start` then tries `stop-wheels` itself.
+                    if e.wheels_stopped { failure } else { Failure { code: WHEELS_MAY_TURN, ..failure } }
+                })?;
         if let Some(log) = &self.steps_log
             && let Err(e) = log.borrow_mut().flush()
         {

@@ -1,7 +1,8 @@
-//! What stops a run: SIGINT, SIGTERM and SIGHUP, and every other signal that would otherwise
-//! end the process without stopping the wheels (SIGUSR1, SIGUSR2, SIGQUIT, SIGALRM, SIGVTALRM,
-//! SIGPROF, SIGXCPU, SIGXFSZ). Each raises [`STOP`]; the run loop then stops the wheels and
-//! ends. (SIGKILL cannot be caught: `gianduja swarm start` runs the runtime under a supervisor
+//! What stops a run: SIGINT, SIGTERM and SIGHUP, every other signal that would otherwise end
+//! the process without stopping the wheels (SIGUSR1, SIGUSR2, SIGQUIT, SIGALRM, SIGVTALRM,
+//! SIGPROF, SIGXCPU, SIGXFSZ), and those that would freeze it with the wheels turning (Ctrl-Z's
+//! SIGTSTP, and SIGTTIN and SIGTTOU from a terminal). Each raises [`STOP`]; the run loop then
+//! stops the wheels and ends. (SIGKILL cannot be caught: `gianduja swarm start` runs the runtime under a supervisor
 //! that calls `epuck-runtime stop-wheels` when it dies so, see docs/robot.md.)
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,8 +12,8 @@ use nix::sys::signal::{SigSet, Signal};
 /// Raised by a signal.
 pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
-/// Signals that end a process by default, caught here beyond ctrlc's three.
-const OTHERS: [Signal; 8] = [
+/// Signals that end or stop a process by default, caught here beyond ctrlc's three.
+const OTHERS: [Signal; 11] = [
     Signal::SIGUSR1,
     Signal::SIGUSR2,
     Signal::SIGQUIT,
@@ -21,9 +22,12 @@ const OTHERS: [Signal; 8] = [
     Signal::SIGPROF,
     Signal::SIGXCPU,
     Signal::SIGXFSZ,
+    Signal::SIGTSTP,
+    Signal::SIGTTIN,
+    Signal::SIGTTOU,
 ];
 
-/// Makes every catchable terminating signal raise [`STOP`]. Call it before any other thread
+/// Makes every catchable terminating or stopping signal raise [`STOP`]. Call it before any other thread
 /// starts (threads inherit the signal mask). An error means a signal could end the run with the
 /// wheels turning: the caller must not start the robot.
 pub(crate) fn install() -> Result<(), String> {
