@@ -191,6 +191,13 @@ pub trait Robot {
     /// ([`Command::clamped`]); a back end may clamp again to its own hardware limits.
     fn act(&mut self, command: &Command) -> Result<(), Self::Error>;
 
+    /// Whether the robot's battery is low, as of the last readings (the e-puck's base says so in
+    /// every frame): a robot with a flat battery stalls and loses its boards, which would
+    /// otherwise look like faults of their own. False where nothing says so.
+    fn battery_low(&self) -> bool {
+        false
+    }
+
     /// Stops the wheels, as soon as the robot can: what ends every run. [`Command::STOP`] by
     /// default; a back end whose other actuators could delay it (the e-puck's boards on a stuck
     /// I2C bus) sends the wheels' stop alone.
@@ -220,6 +227,10 @@ impl<R: Robot + ?Sized> Robot for &mut R {
 
     fn halt(&mut self) -> Result<(), Self::Error> {
         (**self).halt()
+    }
+
+    fn battery_low(&self) -> bool {
+        (**self).battery_low()
     }
 }
 

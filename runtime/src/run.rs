@@ -167,6 +167,8 @@ pub struct StepDone<'a> {
     pub executor: &'a Executor,
     /// How late the step ended, if it overran its period.
     pub late: Option<Duration>,
+    /// Whether the robot said its battery was low ([`Robot::battery_low`]).
+    pub battery_low: bool,
 }
 
 /// Runs `executor` on `robot`, one [`tick`] per period, on absolute deadlines (start + k·period)
@@ -254,7 +256,8 @@ where
         let deadline = origin + options.period * k;
         let now = clock.now();
         let late = (now > deadline).then(|| now - deadline);
-        observe(&StepDone { steps: report.steps, readings: &readings, command, executor, late });
+        let battery_low = robot.battery_low();
+        observe(&StepDone { steps: report.steps, readings: &readings, command, executor, late, battery_low });
         if let Some(late) = late {
             report.overruns += 1;
             report.worst_overrun = report.worst_overrun.max(late);

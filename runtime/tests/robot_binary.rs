@@ -78,12 +78,23 @@ fn text(b: &[u8]) -> String {
 /// A base that answers `frames` exchanges with a wall ahead, then does `then`, then answers on
 /// if `serve_on`; returns the frames it received.
 fn base(master: TTYPort, frames: usize, then: impl FnOnce(&mut Dspic<TTYPort>), serve_on: bool) -> Vec<ActuatorFrame> {
+    base_with_battery(master, frames, then, serve_on, 1)
+}
+
+/// [`base`], its frames' battery flag `battery_ok` (0: low).
+fn base_with_battery(
+    master: TTYPort,
+    frames: usize,
+    then: impl FnOnce(&mut Dspic<TTYPort>),
+    serve_on: bool,
+    battery_ok: u16,
+) -> Vec<ActuatorFrame> {
     let mut dspic = Dspic::new(master);
     dspic.handshake(Duration::from_secs(10)).expect("the wake-up");
     let readings = Readings { proximity: [0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.4], ..Readings::default() };
     let frame = SensorFrame {
         proximity: Calibration::default().proximity_raw(&readings.proximity),
-        battery_ok: 1,
+        battery_ok,
         ..SensorFrame::default()
     };
     let mut then = Some(then);
@@ -156,6 +167,33 @@ fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
     let verify = Command::new(bin()).args(["verify", &controller]).output().unwrap();
     let checksum = text(&verify.stdout).split("checksum ").nth(1).unwrap()[..8].to_string();
     assert!(s.contains(&format!("checksum = \"{checksum}\"")), "{s}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_low_battery_is_said_once_and_kept_in_the_status() {
+    // Found by a review: the base's battery flag was read only by the self-test, so a flat
+    // battery's stalls looked like faults of the boards.
+    let dir = temp_dir("battery");
+    let controller = explorer(&dir);
+    let status_file = dir.join("status.toml");
+    let (master, _keep, path) = pty();
+    let child =
+        spawn(&[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
+    let pid = child.id().to_string();
+    let frames = base_with_battery(
+        master,
+        30,
+        |_| assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success()),
+        true,
+        0,
+    );
+    let (out, _) = finish(child);
+    let e = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{e}");
+    assert_eq!(e.matches("reports a low battery").count(), 1, "{e}");
+    assert!(status(&status_file).contains("battery_low = true"), "{}", status(&status_file));
+    assert_stopped_and_reset(&frames);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

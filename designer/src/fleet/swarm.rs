@@ -582,7 +582,13 @@ async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Resul
     if status.trim().is_empty() {
         return Ok(format!("{installed}; never run"));
     }
-    let table: toml::Table = toml::from_str(&status)
+    status_line(&installed, alive, &status)
+}
+
+/// The row of a robot that has a status file (its text `status`), the controller `installed`,
+/// its process `alive` or not.
+fn status_line(installed: &str, alive: bool, status: &str) -> Result<String, Failed> {
+    let table: toml::Table = toml::from_str(status)
         .map_err(|e| Failed(printable_line(&format!("unreadable status file: {}", e.message()))))?;
     // TOML escapes (`\u001b`) decode to control characters: make the values printable too.
     let get = |k: &str| {
@@ -600,6 +606,9 @@ async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Resul
         Some(toml::Value::Integer(p)) => text.push_str(&format!(", state S{p}")),
         Some(_) => text.push_str(&format!(", state `{}`", get("pfsm_state"))),
         None => {}
+    }
+    if table.get("battery_low") == Some(&toml::Value::Boolean(true)) {
+        text.push_str(", battery LOW");
     }
     let message = get("message");
     if !message.is_empty() {
@@ -703,6 +712,17 @@ mod tests {
         assert_eq!(supervise(Backend::Epuck, "lost"), (Some(3), true), "its own stop was not sent");
         assert_eq!(supervise(Backend::Epuck, "fail"), (Some(1), false), "a failure that stopped them");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_status_row_says_what_runs_and_a_low_battery() {
+        let status = "pid = 12\nrobot = 7\nmethod = \"gianduja\"\nchecksum = \"1a2b3c4d\"\nstate = \"running\"\nstep = 40\npfsm_state = 1\nmessage = \"\"\n";
+        let row = status_line("installed 1a2b3c4d", true, status).unwrap();
+        assert_eq!(row, "installed 1a2b3c4d; running: gianduja 1a2b3c4d at step 40, state S1");
+        let low = status.replace("step = 40\n", "step = 40\nbattery_low = true\n");
+        assert!(status_line("installed 1a2b3c4d", true, &low).unwrap().ends_with("state S1, battery LOW"));
+        let gone = status_line("installed 1a2b3c4d", false, status).unwrap();
+        assert!(gone.contains("running in the status file but its process is gone"), "{gone}");
     }
 
     #[test]

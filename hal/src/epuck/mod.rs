@@ -230,11 +230,6 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
         &self.raw
     }
 
-    /// Whether the base reported a low battery in the last frame.
-    pub fn battery_low(&self) -> bool {
-        self.raw.frame.battery_ok == 0
-    }
-
     /// Sends zero bytes one at a time until the base answers (see [`EpuckRobot::start`]).
     fn wake_up(&mut self) -> Result<SensorFrame, Error> {
         let started = Instant::now();
@@ -383,6 +378,10 @@ impl<S: Read + Write, B: I2c> Robot for EpuckRobot<S, B> {
         let boards = self.show_and_send(command.broadcast);
         self.write_frame(&ActuatorFrame::wheels(command.left_m_s, command.right_m_s))?;
         boards
+    }
+
+    fn battery_low(&self) -> bool {
+        self.raw.frame.battery_ok == 0
     }
 
     fn halt(&mut self) -> Result<(), Error> {

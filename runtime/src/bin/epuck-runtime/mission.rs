@@ -163,6 +163,7 @@ impl Run {
             pfsm_state: None,
             started_unix_ms: a.start_at_ms.unwrap_or_else(unix_ms),
             message: String::new(),
+            battery_low: false,
         };
         let run = Run {
             id,
@@ -290,6 +291,15 @@ impl Run {
                     log_failed = Some(e);
                 }
             }
+            if done.battery_low && !self.status.borrow().battery_low {
+                tracing::warn!(
+                    "robot {}: the base reports a low battery at step {}: expect stalls and failing boards; \
+                     charge it",
+                    self.id,
+                    done.steps
+                );
+                self.update(|s| s.battery_low = true);
+            }
             if let Some(late) = done.late {
                 overruns += 1;
                 // The first ten, then one in a hundred: enough to see a pattern, not a flood.
@@ -313,7 +323,8 @@ impl Run {
         let report =
             runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
                 .map_err(|e| {
-                    let failure = fail(format!("robot {}: {e}", self.id));
+                    let battery = if self.status.borrow().battery_low { " (its battery was low)" } else { "" };
+                    let failure = fail(format!("robot {}: {e}{battery}", self.id));
                     // The supervisor of `gianduja swarm start` then tries `stop-wheels` itself.
                     if e.wheels_stopped { failure } else { Failure { code: WHEELS_MAY_TURN, ..failure } }
                 })?;

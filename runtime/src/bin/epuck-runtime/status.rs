@@ -122,6 +122,7 @@ impl State {
 /// state = "running"      # starting | waiting | running | finished | stopped | failed
 /// step = 532
 /// pfsm_state = 1
+/// battery_low = true     # only once the base has reported a low battery
 /// started_unix_ms = 1765600000000
 /// updated_unix_ms = 1765600053200
 /// message = ""
@@ -148,6 +149,8 @@ pub(crate) struct Status {
     pub(crate) started_unix_ms: u64,
     /// Why it failed, or how it ended.
     pub(crate) message: String,
+    /// Whether the base has reported a low battery during the run (written only once it has).
+    pub(crate) battery_low: bool,
 }
 
 fn quoted(s: &str) -> String {
@@ -180,6 +183,9 @@ impl Status {
         );
         if let Some(p) = self.pfsm_state {
             s.push_str(&format!("pfsm_state = {p}\n"));
+        }
+        if self.battery_low {
+            s.push_str("battery_low = true\n");
         }
         s.push_str(&format!(
             "started_unix_ms = {}\nupdated_unix_ms = {}\nmessage = {}\n",
@@ -233,8 +239,11 @@ mod tests {
             pfsm_state: Some(2),
             started_unix_ms: 1000,
             message: "the dsPIC base stalled\nsecond line".into(),
+            battery_low: false,
         };
         let text = s.render();
+        assert!(!text.contains("battery_low"), "written only once the battery is low: {text}");
+        assert!(Status { battery_low: true, ..s.clone() }.render().contains("pfsm_state = 2\nbattery_low = true\n"));
         assert!(text.contains("controller = \"/home/root/a \\\"b\\\".gfsm\"\n"), "{text}");
         assert!(text.contains("checksum = \"deadbeef\"\nstate = \"failed\"\nstep = 12\npfsm_state = 2\n"), "{text}");
         assert!(text.contains("message = \"the dsPIC base stalled\\nsecond line\"\n"), "{text}");
