@@ -481,7 +481,8 @@ pub fn absolute_if_file(name: &str) -> Result<String> {
 pub mod limit {
     /// Controllers, missions, models, plans, robots files: a few kilobytes each.
     pub const CONFIG: u64 = 1 << 20;
-    /// Lists and manifests naming many files.
+    /// Lists and manifests naming many files, and the scores of results (a design's, the paper's
+    /// designs'): at most a few megabytes each.
     pub const LIST: u64 = 64 << 20;
     /// Traces, tracking files and checkpoints: the largest a long run of 255 robots writes.
     pub const DATA: u64 = 4 << 30;

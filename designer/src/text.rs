@@ -33,14 +33,7 @@ pub fn printable_line(text: &str) -> String {
 /// The longest a message of another program (a robot's, ARGoS3's) is shown on one line.
 pub const LINE_CHARS: usize = 400;
 
-/// `text` cut to its first `chars` characters, marked as cut, if it is longer: what a robot or
-/// another program says, shown on one line of a table or an error.
-pub fn shortened(text: &str, chars: usize) -> String {
-    match text.char_indices().nth(chars) {
-        Some((cut, _)) => format!("{} … (cut)", &text[..cut]),
-        None => text.to_string(),
-    }
-}
+pub use hal::host::shortened;
 
 /// The fields of one line of CSV: separated by commas, each unquoted one trimmed of spaces (a
 /// quoted one keeps what its quotes hold), where a field in double quotes may hold commas and

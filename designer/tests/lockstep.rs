@@ -192,3 +192,42 @@ fn a_signal_ends_a_simulated_robot_cleanly_and_a_robot_too_many_is_refused() {
     let _ = server.wait();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn connections_that_never_say_hello_hold_up_no_robot() {
+    // Found by the fifteenth probe: each silent connection held the door for two seconds, so
+    // thirty of them made the robots miss the join, and twenty during the run stalled its steps
+    // until the robots timed out.
+    let dir = temp_dir("lockstep-idle");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
+    let mission = dir.join("two.toml");
+    let two = sim_hal::mission::BUILTIN[1]
+        .1
+        .replace("robots = 20", "robots = 2")
+        .replace("duration_s = 120", "duration_s = 2000");
+    std::fs::write(&mission, two).unwrap();
+    let (server, port) = serve(&["--mission", mission.to_str().unwrap(), "--join-timeout", "10"]);
+    let idle: Vec<TcpStream> = (0..30).map(|_| TcpStream::connect(("127.0.0.1", port)).unwrap()).collect();
+    let robots: Vec<Child> = (0..2)
+        .map(|_| {
+            Command::new(epuck_runtime())
+                .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "10"])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    // More arrive once the run has begun (20,000 steps in lockstep take a few seconds).
+    std::thread::sleep(Duration::from_millis(500));
+    let late: Vec<TcpStream> = (0..20).map(|_| TcpStream::connect(("127.0.0.1", port)).unwrap()).collect();
+    for r in robots {
+        let out = r.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let out = server.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("score "));
+    drop((idle, late));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -99,8 +99,14 @@ struct Reader<'a> {
     used: Vec<bool>,
     end_column: usize,
     warnings: Vec<Warning>,
+    /// Warnings past [`MAX_WARNINGS`], counted, not kept.
+    more_warnings: usize,
     strict: bool,
 }
+
+/// The most warnings a string gets one by one; the rest are counted in one more (a string of
+/// 90,000 unknown keys would otherwise print 90,000 lines onto the robot's console).
+pub const MAX_WARNINGS: usize = 20;
 
 /// Reads `string` as a controller of `method`.
 pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, ParseError> {
@@ -128,11 +134,23 @@ pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, P
     }
     refuse_repeated_keys(&tokens)?;
     let used = vec![false; tokens.len()];
-    let mut reader = Reader { method, tokens, used, end_column: column, warnings: Vec::new(), strict: options.strict };
+    let mut reader = Reader {
+        method,
+        tokens,
+        used,
+        end_column: column,
+        warnings: Vec::new(),
+        more_warnings: 0,
+        strict: options.strict,
+    };
     let pfsm = reader.fsm()?;
     reader.warn_unused()?;
     let controller = Controller { method, body: Body::Pfsm(pfsm) };
     controller.validate().map_err(|e| ParseError { at: reader.end(), message: e.to_string() })?;
+    if reader.more_warnings > 0 {
+        let message = format!("and {} more warnings like those above, not shown", reader.more_warnings);
+        reader.warnings.push(Warning { at: reader.end(), message });
+    }
     Ok(Parsed { controller, warnings: reader.warnings })
 }
 
@@ -177,7 +195,11 @@ impl<'a> Reader<'a> {
         if self.strict {
             return self.error(i, format!("{message} (strict mode)"));
         }
-        self.warnings.push(Warning { at: self.at(i), message });
+        if self.warnings.len() >= MAX_WARNINGS {
+            self.more_warnings += 1;
+        } else {
+            self.warnings.push(Warning { at: self.at(i), message });
+        }
         Ok(())
     }
 

@@ -153,6 +153,17 @@ fn unknown_tokens_are_reported_with_their_position() {
 }
 
 #[test]
+fn a_flood_of_unknown_tokens_is_told_in_a_few_lines() {
+    // Found by the fifteenth probe: 90,000 unknown keys printed 90,000 warnings.
+    let keys: Vec<String> = (0..1000).map(|i| format!("--x{i} 1")).collect();
+    let p = parse(Method::Chocolate, &format!("--nstates 1 --s0 1 {}", keys.join(" "))).unwrap();
+    assert_eq!(p.warnings.len(), automode::MAX_WARNINGS + 1);
+    assert!(p.warnings[0].to_string().contains("`--x0 1` ignored"), "{}", p.warnings[0]);
+    let last = p.warnings.last().unwrap().to_string();
+    assert!(last.contains(&format!("and {} more warnings", 1000 - automode::MAX_WARNINGS)), "{last}");
+}
+
+#[test]
 fn binary_refusals_say_why() {
     let c = parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 85").unwrap().controller;
     let good = binary::encode(&c);

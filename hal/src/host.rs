@@ -199,6 +199,24 @@ pub fn shown(path: &Path) -> String {
     printable(&path.display().to_string())
 }
 
+/// `text` cut to its first `chars` characters, marked as cut, if it is longer: what a robot or
+/// another program says, shown on one line of a table or an error.
+pub fn shortened(text: &str, chars: usize) -> String {
+    match text.char_indices().nth(chars) {
+        Some((cut, _)) => format!("{} … (cut)", &text[..cut]),
+        None => text.to_string(),
+    }
+}
+
+/// `text` with each of its lines [`shortened`] to `chars` characters: an error that quotes a
+/// line of its input (a TOML parser's, under a 600,000-character line) stays readable.
+pub fn lines_shortened(text: &str, chars: usize) -> String {
+    text.split('\n').map(|line| shortened(line, chars)).collect::<Vec<_>>().join("\n")
+}
+
+/// The longest line of an error message this project prints: longer ones quote an input.
+pub const ERROR_LINE_CHARS: usize = 1000;
+
 /// [`printable`], but line breaks and tabs kept: a message of several lines (a parser's, with
 /// its caret under the mistake) that may hold a name from the input.
 pub fn printable_lines(text: &str) -> String {
@@ -221,6 +239,17 @@ pub fn named_fifo(path: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_lines_of_a_message_are_cut() {
+        let long = format!("foo = {}", "[".repeat(5000));
+        let shown = lines_shortened(&format!("TOML parse error at line 9\n{long}\n  |     ^"), 100);
+        let lines: Vec<&str> = shown.lines().collect();
+        assert_eq!(lines[0], "TOML parse error at line 9");
+        assert!(lines[1].starts_with("foo = [[[") && lines[1].ends_with("… (cut)") && lines[1].chars().count() < 110);
+        assert_eq!(lines[2], "  |     ^");
+        assert_eq!(shortened("é".repeat(3).as_str(), 2), "éé … (cut)");
+    }
 
     #[test]
     fn reads_are_bounded() {

@@ -91,6 +91,9 @@ pub const MAX_LIGHT_INTENSITY: f64 = 1000.0;
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
 
+/// The most regions a mission may have.
+pub const MAX_REGIONS: usize = 256;
+
 /// The largest objective constant a mission may give, in magnitude. With at most 200 robots and
 /// 10⁶ steps every score then stays within ±2·10⁹, well inside what result files accept
 /// (designer's `MAX_SCORE`, 10¹²); the paper's constants are below 10⁵.
@@ -693,6 +696,14 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         ));
     }
     hal::limits::whole_steps("duration_s", f.duration_s).map_err(|e| e.to_string())?;
+    // The paper's missions have a few regions; thousands chained by `outside` would make
+    // loading (the checks below compare every pair) and every floor reading slow, for nothing.
+    if f.regions.len() > MAX_REGIONS {
+        return Err(format!(
+            "{} regions, at most {MAX_REGIONS} (the paper's missions have at most 5)",
+            f.regions.len()
+        ));
+    }
     let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
     if let Some((k, name)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {
         return Err(format!(

@@ -289,6 +289,11 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
          [[regions]]\nname = \"c\"\noutside = \"b\"\n",
     ));
     assert!(e.ends_with("regions `outside` each other in a cycle: b → c → b"), "{e}");
+    // Found by the fifteenth probe: a chain of 20,000 `outside` regions took minutes to load.
+    let chain: String =
+        (0..300).map(|i| format!("[[regions]]\nname = \"r{i}\"\noutside = \"white-spot\"\n\n")).collect();
+    let e = bad(&format!("{stop}\n{chain}"));
+    assert!(e.contains("regions, at most 256"), "{e}");
     // A region no robot can reach.
     let e = bad(&stop.replace("center_m = [0.6, 0.8], radius_m = 0.1", "center_m = [60, 80], radius_m = 0.1"));
     assert!(e.contains("region `white-spot` lies wholly outside the arena"), "{e}");

@@ -8,7 +8,10 @@
 //! of the run; the server never hangs.
 
 use std::io::Write;
-use std::net::{TcpListener, TcpStream};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -46,10 +49,88 @@ struct Client {
 /// The longest a joining client may take to say Hello.
 const HELLO_WAIT: Duration = Duration::from_secs(2);
 
+/// The most connections whose Hello is awaited at once; more are refused at once.
+const MAX_GREETINGS: usize = 64;
+
+/// A connection, and the first message it sent (or why it sent none in time).
+struct Arrival {
+    stream: TcpStream,
+    peer: SocketAddr,
+    hello: Result<ClientMessage, String>,
+}
+
+/// Accepts connections on a thread of its own and awaits each one's Hello on a thread of its
+/// own (at most [`MAX_GREETINGS`] at once), so that clients that connect and stay silent cost
+/// the others nothing: neither the robots joining behind them nor, once the run has begun, its
+/// steps (found by the fifteenth probe: 20 idle connections stalled a run until its robots
+/// timed out). Stops, and lets its thread end, when dropped.
+struct Doorman {
+    arrivals: Receiver<Arrival>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Doorman {
+    fn open(listener: &TcpListener, step: Duration) -> Result<Doorman> {
+        let listener = listener.try_clone().context("listening for robots")?;
+        listener.set_nonblocking(true)?;
+        let (send, arrivals) = std::sync::mpsc::channel();
+        let stop = Arc::new(AtomicBool::new(false));
+        let stopped = stop.clone();
+        let greeting = Arc::new(AtomicUsize::new(0));
+        let thread = std::thread::Builder::new()
+            .name("sim-serve doorman".into())
+            .spawn(move || {
+                while !stopped.load(Ordering::SeqCst) {
+                    let Ok((stream, peer)) = listener.accept() else {
+                        std::thread::sleep(Duration::from_millis(5));
+                        continue;
+                    };
+                    let send = send.clone();
+                    if greeting.fetch_add(1, Ordering::SeqCst) >= MAX_GREETINGS {
+                        greeting.fetch_sub(1, Ordering::SeqCst);
+                        let hello = Err(format!("more than {MAX_GREETINGS} connections at once are saying Hello"));
+                        let _ = send.send(Arrival { stream, peer, hello });
+                        continue;
+                    }
+                    let greeting = greeting.clone();
+                    let _ = std::thread::Builder::new().name("sim-serve hello".into()).spawn(move || {
+                        let mut stream = stream;
+                        let hello = await_hello(&mut stream, step);
+                        greeting.fetch_sub(1, Ordering::SeqCst);
+                        let _ = send.send(Arrival { stream, peer, hello });
+                    });
+                }
+            })
+            .context("starting the thread that accepts robots")?;
+        Ok(Doorman { arrivals, stop, thread: Some(thread) })
+    }
+}
+
+impl Drop for Doorman {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// Sets a new connection up and reads its first message: a robot says Hello as soon as it
+/// connects, so one silent for longer than [`HELLO_WAIT`] (or a step's timeout) is not one.
+fn await_hello(stream: &mut TcpStream, step: Duration) -> Result<ClientMessage, String> {
+    stream
+        .set_nonblocking(false)
+        .and_then(|()| stream.set_nodelay(true))
+        .and_then(|()| stream.set_write_timeout(Some(step)))
+        .map_err(|e| e.to_string())?;
+    read_frame_by::<ClientMessage>(stream, Instant::now() + step.min(HELLO_WAIT)).map_err(|e| e.to_string())
+}
+
 /// Accepts the mission's robots, one Hello each, before the join deadline; refuses (and logs)
 /// clients that stall, trickle, reset or speak another protocol.
 fn join(
-    listener: &TcpListener,
+    doorman: &Doorman,
     scenario: &Scenario,
     run_seed: u64,
     timeouts: Timeouts,
@@ -59,7 +140,6 @@ fn join(
     // One place per robot id; a robot that leaves before the run frees its place (and its id)
     // for the next to join.
     let mut places: Vec<Option<Client>> = (0..robots).map(|_| None).collect();
-    listener.set_nonblocking(true)?;
     let deadline = Instant::now() + timeouts.join;
     loop {
         for (id, place) in places.iter_mut().enumerate() {
@@ -69,54 +149,35 @@ fn join(
             }
         }
         let Some(id) = places.iter().position(Option::is_none) else { break };
-        match listener.accept() {
-            Ok((mut stream, peer)) => {
-                // A client that cannot be set up, stalls, trickles its Hello or resets is
-                // refused; the others keep joining. Its Hello must come whole before the join
-                // deadline and within a step's timeout.
-                let setup = stream
-                    .set_nonblocking(false)
-                    .and_then(|()| stream.set_nodelay(true))
-                    .and_then(|()| stream.set_write_timeout(Some(timeouts.step)));
-                if let Err(e) = setup {
-                    writeln!(log, "refused {peer}: {e}")?;
+        let now = Instant::now();
+        if now > deadline {
+            let joined = places.iter().filter(|p| p.is_some()).count();
+            bail!("only {joined} of {robots} robots joined within {:?}", timeouts.join);
+        }
+        let wait = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
+        let Ok(Arrival { mut stream, peer, hello }) = doorman.arrivals.recv_timeout(wait) else { continue };
+        let id = id as u8;
+        match hello {
+            Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
+                let welcome = ServerMessage::Welcome {
+                    robot_id: id,
+                    controller_seed: robot_seed(run_seed, u64::from(id)),
+                    steps: scenario.mission.steps,
+                };
+                if let Err(e) = write_frame(&mut stream, &welcome) {
+                    writeln!(log, "refused {peer}: it left before its welcome: {e}")?;
                     continue;
                 }
-                let id = id as u8;
-                // A robot says Hello as soon as it connects: a connection that stays silent
-                // longer is not one, and must not hold the door for the robots behind it.
-                let by = deadline.min(Instant::now() + timeouts.step.min(HELLO_WAIT));
-                match read_frame_by::<ClientMessage>(&mut stream, by) {
-                    Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
-                        let welcome = ServerMessage::Welcome {
-                            robot_id: id,
-                            controller_seed: robot_seed(run_seed, u64::from(id)),
-                            steps: scenario.mission.steps,
-                        };
-                        if let Err(e) = write_frame(&mut stream, &welcome) {
-                            writeln!(log, "refused {peer}: it left before its welcome: {e}")?;
-                            continue;
-                        }
-                        writeln!(log, "robot {id} joined from {peer}")?;
-                        places[usize::from(id)] = Some(Client { stream, alive: true });
-                    }
-                    Ok(ClientMessage::Hello { protocol }) => {
-                        let reason = format!("protocol {protocol}, this server speaks {PROTOCOL}");
-                        let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
-                        writeln!(log, "refused {peer}: {reason}")?;
-                    }
-                    Ok(other) => writeln!(log, "refused {peer}: {other:?} instead of Hello")?,
-                    Err(e) => writeln!(log, "refused {peer}: {e}")?,
-                }
+                writeln!(log, "robot {id} joined from {peer}")?;
+                places[usize::from(id)] = Some(Client { stream, alive: true });
             }
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                if Instant::now() > deadline {
-                    let joined = places.iter().filter(|p| p.is_some()).count();
-                    bail!("only {joined} of {robots} robots joined within {:?}", timeouts.join);
-                }
-                std::thread::sleep(Duration::from_millis(5));
+            Ok(ClientMessage::Hello { protocol }) => {
+                let reason = format!("protocol {protocol}, this server speaks {PROTOCOL}");
+                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
+                writeln!(log, "refused {peer}: {reason}")?;
             }
-            Err(e) => return Err(e).context("accepting robots"),
+            Ok(other) => writeln!(log, "refused {peer}: {other:?} instead of Hello")?,
+            Err(e) => writeln!(log, "refused {peer}: {e}")?,
         }
     }
     Ok(places.into_iter().flatten().collect())
@@ -137,16 +198,14 @@ fn has_left(stream: &TcpStream) -> bool {
 }
 
 /// Tells a robot that connects once the run has begun that the world is full, instead of
-/// leaving it to wait for a welcome until its timeout. (The listener is non-blocking since
-/// [`join`].)
-fn refuse_latecomers(listener: &TcpListener, robots: usize, log: &mut impl Write) -> Result<()> {
-    while let Ok((mut stream, peer)) = listener.accept() {
+/// leaving it to wait for a welcome until its timeout. Its Hello was read first (by the
+/// [`Doorman`]): closing with it unread would reset the connection, and the robot could see the
+/// reset before the refusal.
+fn refuse_latecomers(doorman: &Doorman, robots: usize, log: &mut impl Write) -> Result<()> {
+    for Arrival { mut stream, peer, hello } in doorman.arrivals.try_iter() {
         let reason = format!("the world is full: its {robots} robots joined and the run has begun");
-        let setup = stream.set_nonblocking(false).and_then(|()| stream.set_write_timeout(Some(Duration::from_secs(1))));
-        let refused = setup.map_err(|e| e.to_string()).and_then(|()| {
-            // Its Hello is read first: closing with it unread would reset the connection, and
-            // the robot could see the reset before the refusal.
-            let _ = read_frame_by::<ClientMessage>(&mut stream, Instant::now() + HELLO_WAIT);
+        let refused = hello.and_then(|_| {
+            stream.set_write_timeout(Some(Duration::from_millis(100))).map_err(|e| e.to_string())?;
             write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() }).map_err(|e| e.to_string())
         });
         match refused {
@@ -170,7 +229,8 @@ pub fn serve(
     let run_seed = run_seed(seed, run);
     let robots = scenario.mission.robots;
     let mut world = World::new(&scenario.mission, &scenario.model, run_seed)?;
-    let mut clients = join(listener, scenario, run_seed, timeouts, log)?;
+    let doorman = Doorman::open(listener, timeouts.step)?;
+    let mut clients = join(&doorman, scenario, run_seed, timeouts, log)?;
     writeln!(log, "all {robots} robots joined; running {} steps of {}", scenario.mission.steps, scenario.mission.name)?;
     let mut failures = Vec::new();
     while !world.is_done() {
@@ -203,7 +263,7 @@ pub fn serve(
         for (id, step, why) in failures.iter().filter(|(_, step, _)| *step == tick) {
             writeln!(log, "robot {id} failed at step {step}: {why}; it stands still from now on")?;
         }
-        refuse_latecomers(listener, robots, log)?;
+        refuse_latecomers(&doorman, robots, log)?;
     }
     let score = world.score();
     // The survivors learn that the run was spoiled, as this server's exit status says.

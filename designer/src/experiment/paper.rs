@@ -134,7 +134,7 @@ fn of_mission(mission: &str, method: Method) -> Result<Vec<PaperDesign>> {
 
 /// Reads the scores file of (mission, method), refusing one that does not match the plan.
 fn read_scores_file(file: &std::path::Path, plan: &Plan, mission: &str, method: Method) -> Result<PaperScores> {
-    let text = crate::files::read_text(file, crate::files::limit::DATA, "paper scores")?;
+    let text = crate::files::read_text(file, crate::files::limit::LIST, "paper scores")?;
     let scores: PaperScores =
         serde_json::from_str(&text).with_context(|| format!("{} is not a paper scores file", file.display()))?;
     let designs = of_mission(mission, method)?.len();

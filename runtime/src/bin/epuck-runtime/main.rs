@@ -32,7 +32,7 @@ fn main() -> ExitCode {
             // Before the logger exists (its level is one of the flags being read).
             hal::host::say_on_stderr(format_args!(
                 "epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)\n",
-                hal::host::printable_lines(&f.message)
+                hal::host::printable_lines(&hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS))
             ));
             return ExitCode::from(f.code);
         }
@@ -44,7 +44,8 @@ fn main() -> ExitCode {
             // Paths, arguments and peers' words are in it: shown, not sent to the terminal. A
             // closed stdout has nothing to say.
             if !f.message.is_empty() {
-                tracing::error!("{}", hal::host::printable_lines(&f.message));
+                let message = hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS);
+                tracing::error!("{}", hal::host::printable_lines(&message));
             }
             ExitCode::from(f.code)
         }
