@@ -13,6 +13,55 @@ use crate::experiment::stats::Summary;
 use crate::files::{read_controller, write_atomic};
 use crate::view::trace::Recorder;
 
+/// `evaluate --format json`: written as it is serialised, run by run, so that 10⁷ runs take
+/// their scores' memory, not a document's (found by the fifteenth probe: 12.9 GB).
+#[derive(serde::Serialize)]
+struct Evaluated<'a> {
+    controller: String,
+    method: &'a str,
+    mission: &'a str,
+    model: &'a str,
+    seed: u64,
+    runs: Runs<'a>,
+    scores: &'a [f64],
+    summary: Summary,
+}
+
+/// Each run's number, seed and score, as a JSON array of objects.
+struct Runs<'a> {
+    seeds: &'a [u64],
+    scores: &'a [f64],
+}
+
+impl serde::Serialize for Runs<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(serde::Serialize)]
+        struct Run {
+            run: usize,
+            seed: u64,
+            score: f64,
+        }
+        let runs = self.seeds.iter().zip(self.scores).enumerate();
+        serializer.collect_seq(runs.map(|(run, (&seed, &score))| Run { run, seed, score }))
+    }
+}
+
+/// Writes `value` as pretty JSON and a newline to stdout, as it is serialised. A closed stdout
+/// (`| head`) ends the command quietly, as `println!` does here (status 141).
+fn print_json(value: &impl serde::Serialize) -> Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let written = serde_json::to_writer_pretty(&mut out, value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| writeln!(out))
+        .and_then(|()| out.flush());
+    match written {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(141),
+        Err(e) => Err(e).context("cannot write to standard output"),
+    }
+}
+
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("traced").args(["trace", "replay"]).multiple(true)))]
 pub(super) struct Evaluate {
@@ -75,26 +124,6 @@ enum Format {
     Csv,
 }
 
-/// Most bodies × steps a trace may hold: 400 times a paper mission's (20 robots, 1,200 steps),
-/// about 700 MB of trace. A trace is built in memory, and a page of more could not be played.
-const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
-
-/// Refuses, before any run, a trace of `mission` too long to hold and replay.
-fn check_trace_length(mission: &sim_hal::Mission) -> Result<()> {
-    let bodies = mission.robots as u64 + u64::from(mission.beacon.is_some());
-    let body_steps = bodies * u64::from(mission.steps);
-    if body_steps > MAX_TRACE_BODY_STEPS {
-        bail!(
-            "a trace of mission {} would hold {body_steps} poses ({bodies} bodies × {} steps), more than the {} \
-             a trace may hold (about 700 MB): trace a shorter copy of the mission",
-            mission.name.escape_debug(),
-            mission.steps,
-            MAX_TRACE_BODY_STEPS
-        );
-    }
-    Ok(())
-}
-
 /// Refuses a trace or replay page that would be written over the controller, the mission, the
 /// model or each other, or cannot be written, before any run.
 fn check_files(a: &Evaluate) -> Result<()> {
@@ -127,7 +156,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if a.trace.is_some() || a.replay.is_some() {
-        check_trace_length(&scenario.mission)?;
+        crate::view::trace::check_length(&scenario.mission)?;
     }
     if let Some(why) = cannot_hear(controller.method, &scenario.mission) {
         tracing::warn!("{why}");
@@ -164,19 +193,17 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     let summary = Summary::of(&scores).expect("at least one run");
     match a.format {
         Format::Json => {
-            let runs: Vec<_> =
-                (0..a.runs as usize).map(|i| json!({"run": i, "seed": seeds[i], "score": scores[i]})).collect();
-            let out = json!({
-                "controller": a.controller.display().to_string(),
-                "method": controller.method.name(),
-                "mission": scenario.mission.name,
-                "model": scenario.model.name,
-                "seed": a.seed,
-                "runs": runs,
-                "scores": scores,
-                "summary": summary,
-            });
-            println!("{}", serde_json::to_string_pretty(&out)?);
+            let out = Evaluated {
+                controller: a.controller.display().to_string(),
+                method: controller.method.name(),
+                mission: &scenario.mission.name,
+                model: &scenario.model.name,
+                seed: a.seed,
+                runs: Runs { seeds: &seeds, scores: &scores },
+                scores: &scores,
+                summary,
+            };
+            print_json(&out)?;
         }
         Format::Csv => {
             println!("run,seed,score");

@@ -92,9 +92,15 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     let Some((h, first)) = lines.next() else { bail!("{origin}: empty trace") };
     let header_at = format!("{origin}, line {}", h + 1);
     let (header, mission, case, method) = read_header(first, origin, h + 1)?;
+    // Held in memory and drawn whole: no longer than a trace may be written (found by the
+    // fifteenth probe: a hand-lengthened trace of 14 million poses took 3.3 GB).
+    crate::view::trace::check_length(&mission).with_context(|| format!("{origin}: its mission"))?;
     let mut steps: Vec<Step> = Vec::new();
     let mut line_of = Vec::new();
     for (n, line) in lines {
+        if steps.len() > mission.steps as usize {
+            bail!("{origin}, line {}: more steps than its mission's {} (and the starting poses)", n + 1, mission.steps);
+        }
         steps.push(read_step(line, &format!("{origin}, line {}", n + 1))?);
         line_of.push(n + 1);
     }
@@ -708,6 +714,18 @@ mod tests {
         counted["steps"] = serde_json::json!(1e15);
         let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("line 1: the header's steps is"), "{e}");
+        // Found by the fifteenth probe: no longer than a trace may be written, and no more steps
+        // than its mission's, read before the rest is held.
+        let long = source.replace("robots = 2", "robots = 200").replace("duration_s = 120", "duration_s = 10000");
+        let big = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case,
+            "mission": {"name": "stop", "toml": long}});
+        let e = read(&format!("{big}\n{one}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("more than the 10000000 a trace may hold"), "{e:#}");
+        let short = source.replace("duration_s = 120", "duration_s = 0.1");
+        let tiny = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case,
+            "mission": {"name": "stop", "toml": short}});
+        let e = read(&format!("{tiny}\n{one}\n{one}\n{one}\n"), "t.jsonl").unwrap_err();
+        assert!(format!("{e:#}").contains("line 4: more steps than its mission's 1"), "{e:#}");
         counted["steps"] = serde_json::json!(0);
         let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("1 steps, more than the 0 the header says"), "{e}");

@@ -61,6 +61,27 @@ fn color_name(c: Color) -> &'static str {
     }
 }
 
+/// Most bodies × steps a trace may hold: 400 times a paper mission's (20 robots, 1,200 steps),
+/// about 700 MB of trace. A trace is built in memory, and a page of more could not be played.
+pub const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
+
+/// Refuses a trace of `mission` too long to hold and replay: before any run is traced, and
+/// before a trace is read (a hand-made one, or a mission edited inside one).
+pub fn check_length(mission: &sim_hal::Mission) -> anyhow::Result<()> {
+    let bodies = mission.robots as u64 + u64::from(mission.beacon.is_some());
+    let body_steps = bodies * u64::from(mission.steps);
+    if body_steps > MAX_TRACE_BODY_STEPS {
+        anyhow::bail!(
+            "a trace of mission {} would hold {body_steps} poses ({bodies} bodies × {} steps), more than the {} \
+             a trace may hold (about 700 MB): trace a shorter copy of the mission",
+            mission.name.escape_debug(),
+            mission.steps,
+            MAX_TRACE_BODY_STEPS
+        );
+    }
+    Ok(())
+}
+
 /// The geometry of run case `case` of the scenario's mission.
 pub fn geometry(scenario: &Scenario, case: usize) -> Value {
     let m = &scenario.mission;
