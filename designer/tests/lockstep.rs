@@ -231,3 +231,31 @@ fn connections_that_never_say_hello_hold_up_no_robot() {
     drop((idle, late));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_robot_that_sends_commands_ahead_of_its_readings_is_failed() {
+    // Found by the fifteenth probe: commands sent ahead were taken one a step, so a robot whose
+    // commands answered no reading ran to a valid score.
+    let dir = temp_dir("lockstep-ahead");
+    let mission = dir.join("one.toml");
+    std::fs::write(&mission, sim_hal::mission::BUILTIN[1].1.replace("robots = 20", "robots = 1")).unwrap();
+    let (server, port) = serve(&["--mission", mission.to_str().unwrap(), "--step-timeout", "2"]);
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    s.set_nodelay(true).unwrap();
+    write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+    let _: ServerMessage = read_frame(&mut s).unwrap();
+    for _ in 0..5 {
+        write_frame(&mut s, &ClientMessage::Act(hal::Command { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 })).unwrap();
+    }
+    let out = server.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    // Found at the first step whose answer has more behind it (the first, unless the commands
+    // reached the server one by one).
+    assert!(
+        stderr.contains("robot 0 failed at step") && stderr.contains("sent commands ahead of its readings"),
+        "{stderr}"
+    );
+    drop(s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

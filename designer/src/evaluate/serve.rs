@@ -143,7 +143,7 @@ fn join(
     let deadline = Instant::now() + timeouts.join;
     loop {
         for (id, place) in places.iter_mut().enumerate() {
-            if place.as_ref().is_some_and(|c| has_left(&c.stream)) {
+            if place.as_ref().is_some_and(|c| unread(&c.stream) == Unread::End) {
                 writeln!(log, "robot {id} left before the run began: its place is free again")?;
                 *place = None;
             }
@@ -183,18 +183,26 @@ fn join(
     Ok(places.into_iter().flatten().collect())
 }
 
-/// Whether the peer of `stream` has closed it (or it failed): a robot that said Hello and left.
-fn has_left(stream: &TcpStream) -> bool {
+/// What the peer of `stream` has sent that is not read yet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unread {
+    Nothing,
+    Bytes,
+    /// The peer closed the connection, or it failed.
+    End,
+}
+
+fn unread(stream: &TcpStream) -> Unread {
     if stream.set_nonblocking(true).is_err() {
-        return true;
+        return Unread::End;
     }
-    let peeked = stream.peek(&mut [0u8; 1]);
-    let left = match peeked {
-        Ok(0) => true,
-        Ok(_) => false,
-        Err(e) => e.kind() != std::io::ErrorKind::WouldBlock,
+    let peeked = match stream.peek(&mut [0u8; 1]) {
+        Ok(0) => Unread::End,
+        Ok(_) => Unread::Bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => Unread::Nothing,
+        Err(_) => Unread::End,
     };
-    stream.set_nonblocking(false).is_err() || left
+    if stream.set_nonblocking(false).is_err() { Unread::End } else { peeked }
 }
 
 /// Tells a robot that connects once the run has begun that the world is full, instead of
@@ -243,6 +251,13 @@ pub fn serve(
                 let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
                     .and_then(|()| read_frame_by::<ClientMessage>(&mut client.stream, Instant::now() + timeouts.step));
                 match exchange {
+                    // A robot answers each reading once: bytes already waiting after its answer
+                    // are commands sent ahead of their readings (found by the fifteenth probe).
+                    Ok(ClientMessage::Act(_)) if unread(&client.stream) == Unread::Bytes => {
+                        client.alive = false;
+                        failures.push((i as u8, tick, "sent commands ahead of its readings".to_string()));
+                        Command::STOP
+                    }
                     Ok(ClientMessage::Act(command)) => command,
                     Ok(other) => {
                         client.alive = false;

@@ -351,7 +351,7 @@ impl Plan {
             bail!(
                 "{what} records {} s and a mean of {:e}: not a design's (expected finite seconds ≥ 0 and a mean of at \
                  most {MAX_SCORE:e} in magnitude)",
-                r.seconds,
+                hal::limits::Shown(r.seconds),
                 r.design_mean_score
             );
         }
