@@ -244,9 +244,13 @@ fn a_robot_that_sends_commands_ahead_of_its_readings_is_failed() {
     s.set_nodelay(true).unwrap();
     write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
     let _: ServerMessage = read_frame(&mut s).unwrap();
+    // Five commands in one write, so that they arrive together, before the first reading.
+    let mut ahead = Vec::new();
     for _ in 0..5 {
-        write_frame(&mut s, &ClientMessage::Act(hal::Command { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 })).unwrap();
+        let act = ClientMessage::Act(hal::Command { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 });
+        write_frame(&mut ahead, &act).unwrap();
     }
+    std::io::Write::write_all(&mut s, &ahead).unwrap();
     let out = server.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
