@@ -129,72 +129,55 @@ fn status(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap()
 }
 
-#[test]
-fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
-    let dir = temp_dir("signal");
+/// Runs the explorer as robot 4 on a bare e-puck with a status file, against a base whose
+/// frames say `battery_ok`, and SIGTERMs it after 30 frames, as `kill` or a swarm tool would.
+/// Returns its output, the frames the base received and the status file's text.
+fn signalled_run(name: &str, battery_ok: u16) -> (Output, Vec<ActuatorFrame>, String, String) {
+    let dir = temp_dir(name);
     let controller = explorer(&dir);
     let status_file = dir.join("status.toml");
     let (master, _keep, path) = pty();
     let child =
         spawn(&[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
     let pid = child.id().to_string();
-    let frames = std::thread::scope(|scope| {
-        let base = scope.spawn(|| {
-            base(
-                master,
-                30,
-                |_| {
-                    // A running robot: SIGTERM it, as `kill` or a swarm tool would.
-                    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
-                },
-                true,
-            )
-        });
-        base.join().unwrap()
-    });
+    let sigterm =
+        |_: &mut Dspic<TTYPort>| assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    let frames = base_with_battery(master, 30, sigterm, true, battery_ok);
     let (out, _) = finish(child);
+    let verify = Command::new(bin()).args(["verify", &controller]).output().unwrap();
+    let checksum = text(&verify.stdout).split("checksum ").nth(1).unwrap()[..8].to_string();
+    let status = status(&status_file);
+    std::fs::remove_dir_all(&dir).unwrap();
+    (out, frames, status, checksum)
+}
+
+#[test]
+fn a_signal_stops_the_wheels_resets_the_base_and_records_the_end() {
+    let (out, frames, s, checksum) = signalled_run("signal", 1);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     assert!(text(&out.stdout).contains("robot 4: stopped by a signal"), "{}", text(&out.stdout));
     assert!(text(&out.stderr).contains("uncalibrated defaults"), "{}", text(&out.stderr));
     assert_stopped_and_reset(&frames);
     // The explorer drove before the signal.
     assert!(frames.iter().any(|f| f.left_steps_s != f.right_steps_s || f.left_steps_s > 0));
-    let s = status(&status_file);
     assert!(
         s.contains("robot = 4\n") && s.contains("state = \"stopped\"") && s.contains("method = \"chocolate\""),
         "{s}"
     );
-    let verify = Command::new(bin()).args(["verify", &controller]).output().unwrap();
-    let checksum = text(&verify.stdout).split("checksum ").nth(1).unwrap()[..8].to_string();
     assert!(s.contains(&format!("checksum = \"{checksum}\"")), "{s}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(!s.contains("battery_low"), "{s}");
 }
 
 #[test]
 fn a_low_battery_is_said_once_and_kept_in_the_status() {
     // Found by a review: the base's battery flag was read only by the self-test, so a flat
     // battery's stalls looked like faults of the boards.
-    let dir = temp_dir("battery");
-    let controller = explorer(&dir);
-    let status_file = dir.join("status.toml");
-    let (master, _keep, path) = pty();
-    let child =
-        spawn(&[bare_epuck(&controller, &path, "4", &dir), vec!["--status", status_file.to_str().unwrap()]].concat());
-    let pid = child.id().to_string();
-    let frames = base_with_battery(
-        master,
-        30,
-        |_| assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success()),
-        true,
-        0,
-    );
-    let (out, _) = finish(child);
+    let (out, frames, s, _) = signalled_run("battery", 0);
     let e = text(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{e}");
     assert_eq!(e.matches("reports a low battery").count(), 1, "{e}");
-    assert!(status(&status_file).contains("battery_low = true"), "{}", status(&status_file));
+    assert!(s.contains("battery_low = true"), "{s}");
     assert_stopped_and_reset(&frames);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

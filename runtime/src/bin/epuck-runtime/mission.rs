@@ -268,57 +268,8 @@ impl Run {
         });
         tracing::info!(robot = self.id, method = controller.method.name(), "running");
         let options = RunOptions { period: hal::CONTROL_PERIOD, max_steps: self.max_steps };
-        let mut overruns = 0u64;
-        let mut log_failed = None;
-        let mut observe = |done: &StepDone<'_>| {
-            tracing::debug!(
-                step = done.steps,
-                state = done.executor.current_state(),
-                left_m_s = done.command.left_m_s,
-                right_m_s = done.command.right_m_s,
-                broadcast = done.command.broadcast,
-                packets = done.readings.packets.len(),
-                "step"
-            );
-            if let Some(log) = &self.steps_log
-                && log_failed.is_none()
-            {
-                // The log's borrow ends with this statement: the warning below borrows it again.
-                let written =
-                    log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command);
-                if let Err(e) = written {
-                    tracing::warn!("the step log {} stopped: {e}", hal::host::shown(&log.borrow().path));
-                    log_failed = Some(e);
-                }
-            }
-            if done.battery_low && !self.status.borrow().battery_low {
-                tracing::warn!(
-                    "robot {}: the base reports a low battery at step {}: expect stalls and failing boards; \
-                     charge it",
-                    self.id,
-                    done.steps
-                );
-                self.update(|s| s.battery_low = true);
-            }
-            if let Some(late) = done.late {
-                overruns += 1;
-                // The first ten, then one in a hundred: enough to see a pattern, not a flood.
-                if overruns <= 10 || overruns.is_multiple_of(100) {
-                    tracing::warn!(
-                        "step {} overran its {} ms period by {} ms ({overruns} overruns so far)",
-                        done.steps,
-                        options.period.as_millis(),
-                        late.as_millis()
-                    );
-                }
-            }
-            if done.steps.is_multiple_of(10) {
-                self.update(|s| {
-                    s.step = done.steps;
-                    s.pfsm_state = done.executor.current_state();
-                });
-            }
-        };
+        let (mut overruns, mut log_failed) = (0u64, None);
+        let mut observe = |done: &StepDone<'_>| self.after_step(done, options.period, &mut overruns, &mut log_failed);
         let rng = &mut generator(robot_seed(self.seed, u64::from(self.id)));
         let report =
             runtime::run::run_observed(robot, &mut executor, rng, &SystemClock::new(), options, &STOP, &mut observe)
@@ -361,6 +312,64 @@ impl Run {
                 Err(failed(format!("robot {}: the step log (--steps) {path} could not be written: {e}", self.id)))
             }
             None => Ok(()),
+        }
+    }
+
+    /// What a run does after each step: the debug line, the step log (given up, once, where it
+    /// cannot be written), a low battery said once, overruns, and the status every ten steps.
+    fn after_step(
+        &self,
+        done: &StepDone<'_>,
+        period: std::time::Duration,
+        overruns: &mut u64,
+        log_failed: &mut Option<std::io::Error>,
+    ) {
+        tracing::debug!(
+            step = done.steps,
+            state = done.executor.current_state(),
+            left_m_s = done.command.left_m_s,
+            right_m_s = done.command.right_m_s,
+            broadcast = done.command.broadcast,
+            packets = done.readings.packets.len(),
+            "step"
+        );
+        if let Some(log) = &self.steps_log
+            && log_failed.is_none()
+        {
+            // The log's borrow ends with this statement: the warning below borrows it again.
+            let written =
+                log.borrow_mut().write(done.steps, done.executor.current_state(), done.readings, &done.command);
+            if let Err(e) = written {
+                tracing::warn!("the step log {} stopped: {e}", hal::host::shown(&log.borrow().path));
+                *log_failed = Some(e);
+            }
+        }
+        if done.battery_low && !self.status.borrow().battery_low {
+            tracing::warn!(
+                "robot {}: the base reports a low battery at step {}: expect stalls and failing boards; \
+                 charge it",
+                self.id,
+                done.steps
+            );
+            self.update(|s| s.battery_low = true);
+        }
+        if let Some(late) = done.late {
+            *overruns += 1;
+            // The first ten, then one in a hundred: enough to see a pattern, not a flood.
+            if *overruns <= 10 || overruns.is_multiple_of(100) {
+                tracing::warn!(
+                    "step {} overran its {} ms period by {} ms ({overruns} overruns so far)",
+                    done.steps,
+                    period.as_millis(),
+                    late.as_millis()
+                );
+            }
+        }
+        if done.steps.is_multiple_of(10) {
+            self.update(|s| {
+                s.step = done.steps;
+                s.pfsm_state = done.executor.current_state();
+            });
         }
     }
 }
