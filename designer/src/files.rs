@@ -34,20 +34,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_all_atomic(&[(path, bytes)])
 }
 
+/// Whether a file a write makes is a program (a script: mode 0755, set on its temporary before
+/// it is renamed into place, so that no script is ever there without it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// A file to read (the umask's mode).
+    Data,
+    /// A script to run.
+    Executable,
+}
+
 /// Writes several files as [`write_atomic`] does, all or none as far as writing goes: every
 /// one is written beside its place and flushed before any is renamed into it, so that a full
 /// disk or a failed write leaves every file as it was (and no temporary file behind). Only a
 /// rename that fails midway (renames take no space) leaves the files before it replaced; files
 /// that are not regular (devices, FIFOs) and the standard streams are written to last.
 pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let data: Vec<(&Path, &[u8], Mode)> = files.iter().map(|&(path, bytes)| (path, bytes, Mode::Data)).collect();
+    write_all_atomic_as(&data)
+}
+
+/// [`write_all_atomic`] of files each of its [`Mode`].
+fn write_all_atomic_as(files: &[(&Path, &[u8], Mode)]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();
-    for &(path, bytes) in files {
+    for &(path, bytes, mode) in files {
         if let Some(stream) = standard_stream(path) {
             straight.push((path, bytes, Some(stream)));
             continue;
         }
-        match stage(path, bytes) {
+        match stage(path, bytes, mode) {
             Ok(Some(file)) => staged.push(file),
             Ok(None) => straight.push((path, bytes, None)),
             Err(e) => {
@@ -83,10 +99,10 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
 /// them go into it) where it is missing, with its missing parents. Where the writing fails (a
 /// full disk), the directories made here are removed again: a failed command leaves no empty
 /// directory behind.
-pub fn write_all_atomic_making(dir: &Path, files: &[(&Path, &[u8])]) -> Result<()> {
+pub fn write_all_atomic_making(dir: &Path, files: &[(&Path, &[u8], Mode)]) -> Result<()> {
     let missing: Vec<&Path> = dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).collect();
     fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_all_atomic(files).inspect_err(|_| {
+    write_all_atomic_as(files).inspect_err(|_| {
         // Leaf first; one that is not empty (another process wrote in it) stays.
         for made in &missing {
             let _ = fs::remove_dir(made);
@@ -100,6 +116,7 @@ pub fn write_all_atomic_making(dir: &Path, files: &[(&Path, &[u8])]) -> Result<(
 /// is left, with a warning.
 pub fn remove_stale(dir: &Path, ours: impl Fn(&str) -> bool, kept: &[PathBuf]) -> Vec<PathBuf> {
     let Ok(entries) = fs::read_dir(dir) else { return Vec::new() };
+    let kept: std::collections::HashSet<&PathBuf> = kept.iter().collect();
     let mut removed = Vec::new();
     for path in entries.filter_map(|e| e.ok()).map(|e| e.path()) {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
@@ -118,13 +135,6 @@ pub fn remove_stale(dir: &Path, ours: impl Fn(&str) -> bool, kept: &[PathBuf]) -
 /// stays within the file system's limit beside a long one, and only letters, digits and dashes.
 pub(crate) fn host_in_names() -> String {
     crate::process::this_host().chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-').take(16).collect()
-}
-
-/// Makes the script at `path` executable by all (mode 0755).
-pub fn make_executable(path: &Path) -> Result<()> {
-    use std::os::unix::fs::PermissionsExt as _;
-    fs::set_permissions(path, fs::Permissions::from_mode(0o755))
-        .with_context(|| format!("cannot make {} executable", path.display()))
 }
 
 /// Opens the file `path` that is not a regular one (a device, a FIFO) for writing. A FIFO no
@@ -245,7 +255,7 @@ pub fn remove_stale_beside(path: &Path) {
 
 /// Writes `bytes` beside `named` (through its links) for [`write_all_atomic`]; `None` where it
 /// is not a regular file (to be written straight to).
-fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
+fn stage(named: &Path, bytes: &[u8], mode: Mode) -> Result<Option<Staged>> {
     hal::host::not_a_dash("the output", named).map_err(|e| anyhow!(e))?;
     if let Ok(meta) = fs::metadata(named) {
         if meta.is_dir() {
@@ -270,6 +280,12 @@ fn stage(named: &Path, bytes: &[u8]) -> Result<Option<Staged>> {
             // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
+        if mode == Mode::Executable {
+            use std::os::unix::fs::PermissionsExt as _;
+            f.set_permissions(fs::Permissions::from_mode(0o755)).with_context(|| {
+                format!("cannot make {} executable (its temporary {})", path.display(), tmp.display())
+            })?;
+        }
         // The file the user named first: the temporary is ours.
         f.write_all(bytes)
             .with_context(|| format!("cannot write {} (its temporary {})", path.display(), tmp.display()))?;
@@ -295,7 +311,7 @@ pub fn create_atomic(path: &Path, bytes: &[u8]) -> Result<bool> {
     if fs::symlink_metadata(path).is_ok() {
         return Ok(false);
     }
-    let Some(file) = stage(path, bytes)? else { return Ok(false) };
+    let Some(file) = stage(path, bytes, Mode::Data)? else { return Ok(false) };
     link_into_place(file)
 }
 
@@ -627,7 +643,7 @@ mod tests {
         assert_eq!(std::fs::read(&plan).unwrap(), b"seed = 7\n");
         // Two at once: the other made the file between this one's look and its link.
         let other = dir.join("other.toml");
-        let staged = stage(&other, b"seed = 9\n").unwrap().unwrap();
+        let staged = stage(&other, b"seed = 9\n", Mode::Data).unwrap().unwrap();
         std::fs::write(&other, b"seed = 10\n").unwrap();
         assert!(!link_into_place(staged).unwrap(), "the link finds the name taken");
         assert_eq!(std::fs::read(&other).unwrap(), b"seed = 10\n");
@@ -657,15 +673,16 @@ mod tests {
         let new = dir.join("slurm").join("scripts");
         // The second file cannot be written (its place is a directory): neither is, and the two
         // directories made for them are gone again.
-        let refused = write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n"), (&dir, b"x")]);
+        let script = Mode::Executable;
+        let refused =
+            write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n", script), (&dir, b"x", Mode::Data)]);
         assert!(refused.is_err());
         assert!(!dir.join("slurm").exists(), "the directories made for the files are removed");
-        write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n")]).unwrap();
-        make_executable(&new.join("a.sh")).unwrap();
+        write_all_atomic_making(&new, &[(&new.join("a.sh"), b"echo a\n", script)]).unwrap();
         use std::os::unix::fs::PermissionsExt as _;
         assert_eq!(std::fs::metadata(new.join("a.sh")).unwrap().permissions().mode() & 0o777, 0o755);
         // A directory that was there stays, though the write fails.
-        assert!(write_all_atomic_making(&new, &[(&dir, b"x")]).is_err());
+        assert!(write_all_atomic_making(&new, &[(&dir, b"x", Mode::Data)]).is_err());
         assert!(new.join("a.sh").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -697,7 +714,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("gianduja-files-live-{}", std::process::id()));
         fs::create_dir_all(&dir).unwrap();
         let known = |dir: &Path| live_temporaries().iter().filter(|t| t.starts_with(dir)).count();
-        let staged = stage(&dir.join("a.csv"), b"a").unwrap().expect("a regular file");
+        let staged = stage(&dir.join("a.csv"), b"a", Mode::Data).unwrap().expect("a regular file");
         assert!(staged.tmp.exists());
         assert_eq!(live_temporaries().iter().filter(|t| **t == staged.tmp).count(), 1);
         staged.discard();

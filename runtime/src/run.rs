@@ -111,10 +111,19 @@ pub struct RunError<E> {
     /// Whether the stop that ends every run reached the robot ([`Robot::halt`]). Where it did
     /// not (the link that failed the step failed the stop too), the wheels may still turn.
     pub wheels_stopped: bool,
+    /// Whether the steps all went well and only that stop failed (`source` is its error).
+    pub only_the_stop: bool,
 }
 
 impl<E: std::fmt::Display> std::fmt::Display for RunError<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.only_the_stop {
+            return write!(
+                f,
+                "after {} steps, the stop could not be sent: {}: the wheels may still be turning",
+                self.step, self.source
+            );
+        }
         write!(f, "step {}: {}", self.step, self.source)?;
         if self.wheels_stopped {
             write!(f, "; wheels stopped")
@@ -211,8 +220,12 @@ where
     let halted = guard.halt();
     match (ran, halted) {
         (Ok(report), Ok(())) => Ok(report),
-        (Ok(report), Err(source)) => Err(RunError { step: report.steps, source, wheels_stopped: false }),
-        (Err((step, source)), halted) => Err(RunError { step, source, wheels_stopped: halted.is_ok() }),
+        (Ok(report), Err(source)) => {
+            Err(RunError { step: report.steps, source, wheels_stopped: false, only_the_stop: true })
+        }
+        (Err((step, source)), halted) => {
+            Err(RunError { step, source, wheels_stopped: halted.is_ok(), only_the_stop: false })
+        }
     }
 }
 

@@ -189,7 +189,11 @@ fn a_stop_that_cannot_be_sent_is_not_called_sent() {
     let options = RunOptions { period: ms(100), max_steps: Some(3) };
     let err =
         run(&mut robot, &mut explorer(), &mut generator(1), &clock, options, &AtomicBool::new(false)).unwrap_err();
-    assert_eq!((err.step, err.wheels_stopped), (3, false));
+    assert_eq!((err.step, err.wheels_stopped, err.only_the_stop), (3, false, true));
+    assert_eq!(
+        err.to_string(),
+        "after 3 steps, the stop could not be sent: link lost: the wheels may still be turning"
+    );
 }
 
 #[test]

@@ -91,8 +91,15 @@ pub const MAX_LIGHT_INTENSITY: f64 = 1000.0;
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
 
-/// The most regions a mission may have.
+/// The most regions a mission may have, and the most entries each floor list (the mission's,
+/// each case's) may have: the floor map tests each cell against each entry.
 pub const MAX_REGIONS: usize = 256;
+
+/// The longest chain of `outside` regions: every reading of the floor walks it.
+pub const MAX_OUTSIDE_DEPTH: usize = 8;
+
+/// The most per-run cases a mission may have (the paper's have two).
+pub const MAX_CASES: usize = 64;
 
 /// The largest objective constant a mission may give, in magnitude. With at most 200 robots and
 /// 10⁶ steps every score then stays within ±2·10⁹, well inside what result files accept
@@ -796,10 +803,23 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             }
             path.push(next);
         }
+        if path.len() > MAX_OUTSIDE_DEPTH + 1 {
+            return Err(format!(
+                "region `{}` is outside a chain of {} regions, at most {MAX_OUTSIDE_DEPTH}",
+                names[k],
+                path.len() - 1
+            ));
+        }
     }
     let floor_of = |list: &[FloorFile], what: &str| -> Result<Vec<(usize, Color)>, String> {
+        if list.len() > MAX_REGIONS {
+            return Err(format!("{} floor entries ({what}), at most {MAX_REGIONS}", list.len()));
+        }
         list.iter().map(|fl| Ok((find(&fl.region, what)?, fl.color))).collect()
     };
+    if f.cases.len() > MAX_CASES {
+        return Err(format!("{} cases, at most {MAX_CASES} (the paper's missions have at most 2)", f.cases.len()));
+    }
     let floor = floor_of(&f.floor, "a floor entry")?;
     let lights = f
         .lights

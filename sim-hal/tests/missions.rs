@@ -294,6 +294,19 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
         (0..300).map(|i| format!("[[regions]]\nname = \"r{i}\"\noutside = \"white-spot\"\n\n")).collect();
     let e = bad(&format!("{stop}\n{chain}"));
     assert!(e.contains("regions, at most 256"), "{e}");
+    // A deep chain, or a floor list of thousands (the reviewer's 20,000 entries ran for minutes).
+    let chain: String = (0..10)
+        .map(|i| {
+            let of = if i == 0 { "white-spot".to_string() } else { format!("d{}", i - 1) };
+            format!("[[regions]]\nname = \"d{i}\"\noutside = \"{of}\"\n\n")
+        })
+        .collect();
+    let e = bad(&format!("{stop}\n{chain}"));
+    assert!(e.contains("is outside a chain of 9 regions, at most 8"), "{e}");
+    let floors: String =
+        (0..300).map(|_| "[[floor]]\nregion = \"white-spot\"\ncolor = \"white\"\n\n".to_string()).collect();
+    let e = bad(&format!("{stop}\n{floors}"));
+    assert!(e.contains("floor entries (a floor entry), at most 256"), "{e}");
     // A region no robot can reach.
     let e = bad(&stop.replace("center_m = [0.6, 0.8], radius_m = 0.1", "center_m = [60, 80], radius_m = 0.1"));
     assert!(e.contains("region `white-spot` lies wholly outside the arena"), "{e}");

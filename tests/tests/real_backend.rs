@@ -80,6 +80,12 @@ impl<R: Robot> Robot for Recording<R> {
         self.commands.push(*command);
         self.inner.act(command)
     }
+    fn halt(&mut self) -> Result<(), R::Error> {
+        self.inner.halt()
+    }
+    fn battery_low(&self) -> bool {
+        self.inner.battery_low()
+    }
 }
 
 fn scenario() -> (Mission, SimulationModel) {
@@ -387,6 +393,9 @@ fn a_panic_in_the_loop_still_stops_the_wheels_and_resets_the_base() {
         }
         fn act(&mut self, c: &Command) -> Result<(), R::Error> {
             self.0.act(c)
+        }
+        fn halt(&mut self) -> Result<(), R::Error> {
+            self.0.halt()
         }
     }
     let (master, slave, _) = pty();

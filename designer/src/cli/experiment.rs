@@ -291,11 +291,9 @@ echo \"submitted designs (job $array) and the report after them\"
     // All three or none (a full disk), and no empty directory left.
     let scripts =
         [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)].map(|(f, t)| (dir.join(f), t));
-    let writes: Vec<(&std::path::Path, &[u8])> = scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes())).collect();
+    let writes: Vec<_> =
+        scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes(), crate::files::Mode::Executable)).collect();
     crate::files::write_all_atomic_making(&dir, &writes)?;
-    for (path, _) in &scripts {
-        crate::files::make_executable(path)?;
-    }
     println!(
         "wrote {}/{{designs,report,submit}}.sh: {n} tasks of {} cores, at most {time} each; run {}",
         dir.display(),

@@ -11,16 +11,12 @@ pub(super) struct Line {
     tty: bool,
     /// The last update, where it was not shown (too soon after the one before).
     unshown: Option<String>,
-    /// The simulations done at the first update since the clock started: a resumed design
-    /// starts part way, and its rate counts only what this process ran.
-    first_used: Option<u64>,
 }
 
 impl Progress for Line {
-    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>) {
-        let first_used = *self.first_used.get_or_insert(used);
+    fn update(&mut self, used: u64, budget: u64, simulated: u64, phase: &str, best: Option<Best>) {
         let every = if self.tty { Duration::from_millis(200) } else { Duration::from_secs(15) };
-        let text = self.text(used.saturating_sub(first_used), used, budget, phase, best);
+        let text = self.text(simulated, used, budget, phase, best);
         if self.last.is_some_and(|t| t.elapsed() < every) && used < budget {
             self.unshown = Some(text);
             return;
@@ -34,7 +30,7 @@ impl Line {
     /// A line that redraws in place on a terminal (`tty`), or prints every 15 s otherwise.
     pub(super) fn new(tty: bool) -> Line {
         // Redrawn in place is no JSON line.
-        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json(), unshown: None, first_used: None }
+        Line { start: Instant::now(), last: None, tty: tty && !super::logging::json(), unshown: None }
     }
 
     /// Restarts the clock (a new design of an experiment).
@@ -42,11 +38,11 @@ impl Line {
         *self = Line { tty: self.tty, ..Line::new(false) };
     }
 
-    /// The line after `ran` simulations of this process, `used` of `budget` in all.
-    fn text(&self, ran: u64, used: u64, budget: u64, phase: &str, best: Option<Best>) -> String {
+    /// The line after `simulated` simulations of this process, `used` of `budget` in all.
+    fn text(&self, simulated: u64, used: u64, budget: u64, phase: &str, best: Option<Best>) -> String {
         let fraction = used as f64 / budget.max(1) as f64;
         let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = eta(elapsed, ran, budget.saturating_sub(used));
+        let eta = eta(elapsed, simulated, budget.saturating_sub(used));
         let bar: String = (0..30).map(|i| if (i as f64) < fraction * 30.0 { '#' } else { '.' }).collect();
         let best = best_text(best);
         format!(
@@ -94,11 +90,11 @@ pub(super) fn say(text: &str) {
     hal::host::say_on_stderr(format_args!("{line}\n"));
 }
 
-/// The seconds left at the rate of this process so far: `ran` simulations in `elapsed` seconds,
-/// `left` to run. None before the first simulation (a resumed design starts part way, so its
-/// rate is not the fraction done over the time taken).
-fn eta(elapsed: f64, ran: u64, left: u64) -> Option<f64> {
-    (ran > 0).then(|| elapsed / ran as f64 * left as f64)
+/// The seconds left at the rate of this process so far: `simulated` simulations in `elapsed`
+/// seconds, `left` to run. None before the first simulation (a resumed design replays its
+/// checkpoint's runs in no time, so its rate is not the fraction done over the time taken).
+fn eta(elapsed: f64, simulated: u64, left: u64) -> Option<f64> {
+    (simulated > 0).then(|| elapsed / simulated as f64 * left as f64)
 }
 
 /// "best 31293.4 (mean of 24 runs)": the elite's mean, which moves as it gets more runs.
@@ -134,9 +130,8 @@ mod tests {
     fn a_resumed_design_s_eta_counts_only_what_this_process_ran() {
         assert_eq!(eta(10.0, 0, 500), None);
         assert_eq!(eta(10.0, 100, 500), Some(50.0));
-        // Resumed at 900 of 1000: the first line has run nothing yet and shows no ETA.
-        let mut line = Line::new(false);
-        line.first_used = Some(900);
+        // Resumed at 900 of 1000 (replayed, none simulated yet): no ETA yet.
+        let line = Line::new(false);
         assert!(line.text(0, 900, 1000, "iteration 3", None).ends_with("ETA -"));
         assert!(!line.text(50, 950, 1000, "iteration 3", None).ends_with("ETA -"));
     }

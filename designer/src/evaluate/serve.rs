@@ -49,7 +49,7 @@ struct Client {
 /// The longest a joining client may take to say Hello.
 const HELLO_WAIT: Duration = Duration::from_secs(2);
 
-/// The most connections whose Hello is awaited at once; more are refused at once.
+/// The most connections whose Hello is awaited at once; more wait in the kernel's backlog.
 const MAX_GREETINGS: usize = 64;
 
 /// A connection, and the first message it sent (or why it sent none in time).
@@ -65,7 +65,8 @@ struct Arrival {
 /// steps (found by the fifteenth probe: 20 idle connections stalled a run until its robots
 /// timed out). Stops, and lets its thread end, when dropped.
 struct Doorman {
-    arrivals: Receiver<Arrival>,
+    /// Connections as their Hello comes (or not), or why no more can be accepted.
+    arrivals: Receiver<Result<Arrival, String>>,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -82,24 +83,38 @@ impl Doorman {
             .name("sim-serve doorman".into())
             .spawn(move || {
                 while !stopped.load(Ordering::SeqCst) {
-                    let Ok((stream, peer)) = listener.accept() else {
+                    // At the limit, later connections wait in the backlog, not refused: a
+                    // robot behind 64 silent connections still joins once they time out.
+                    if greeting.load(Ordering::SeqCst) >= MAX_GREETINGS {
                         std::thread::sleep(Duration::from_millis(5));
                         continue;
-                    };
-                    let send = send.clone();
-                    if greeting.fetch_add(1, Ordering::SeqCst) >= MAX_GREETINGS {
-                        greeting.fetch_sub(1, Ordering::SeqCst);
-                        let hello = Err(format!("more than {MAX_GREETINGS} connections at once are saying Hello"));
-                        let _ = send.send(Arrival { stream, peer, hello });
-                        continue;
                     }
-                    let greeting = greeting.clone();
-                    let _ = std::thread::Builder::new().name("sim-serve hello".into()).spawn(move || {
+                    let (stream, peer) = match listener.accept() {
+                        Ok(accepted) => accepted,
+                        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                            std::thread::sleep(Duration::from_millis(5));
+                            continue;
+                        }
+                        Err(e) => {
+                            let _ = send.send(Err(format!("accepting robots: {e}")));
+                            return;
+                        }
+                    };
+                    greeting.fetch_add(1, Ordering::SeqCst);
+                    let (send, greeting) = (send.clone(), greeting.clone());
+                    let (given_back, lost) = (greeting.clone(), send.clone());
+                    let spawned = std::thread::Builder::new().name("sim-serve hello".into()).spawn(move || {
                         let mut stream = stream;
                         let hello = await_hello(&mut stream, step);
                         greeting.fetch_sub(1, Ordering::SeqCst);
-                        let _ = send.send(Arrival { stream, peer, hello });
+                        let _ = send.send(Ok(Arrival { stream, peer, hello }));
                     });
+                    if let Err(e) = spawned {
+                        // The connection went with the thread that could not start.
+                        given_back.fetch_sub(1, Ordering::SeqCst);
+                        let _ = lost.send(Err(format!("awaiting the Hello of {peer}: cannot start a thread: {e}")));
+                        return;
+                    }
                 }
             })
             .context("starting the thread that accepts robots")?;
@@ -155,7 +170,8 @@ fn join(
             bail!("only {joined} of {robots} robots joined within {:?}", timeouts.join);
         }
         let wait = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
-        let Ok(Arrival { mut stream, peer, hello }) = doorman.arrivals.recv_timeout(wait) else { continue };
+        let Ok(arrival) = doorman.arrivals.recv_timeout(wait) else { continue };
+        let Arrival { mut stream, peer, hello } = arrival.map_err(anyhow::Error::msg)?;
         let id = id as u8;
         match hello {
             Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
@@ -210,7 +226,15 @@ fn unread(stream: &TcpStream) -> Unread {
 /// [`Doorman`]): closing with it unread would reset the connection, and the robot could see the
 /// reset before the refusal.
 fn refuse_latecomers(doorman: &Doorman, robots: usize, log: &mut impl Write) -> Result<()> {
-    for Arrival { mut stream, peer, hello } in doorman.arrivals.try_iter() {
+    for arrival in doorman.arrivals.try_iter() {
+        // The run goes on whether or not more connections can be accepted.
+        let Arrival { mut stream, peer, hello } = match arrival {
+            Ok(arrival) => arrival,
+            Err(why) => {
+                writeln!(log, "{why}: later robots are not told the world is full")?;
+                continue;
+            }
+        };
         let reason = format!("the world is full: its {robots} robots joined and the run has begun");
         let refused = hello.and_then(|_| {
             stream.set_write_timeout(Some(Duration::from_millis(100))).map_err(|e| e.to_string())?;

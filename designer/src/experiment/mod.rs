@@ -705,7 +705,6 @@ impl Share {
     }
 }
 
-/// A design's controller, checkpoint and result, in its directory.
 /// Where `controller` is a design's controller in an experiment (beside the `result.json` that
 /// names it), the checksum that result records for it; None elsewhere, or where the result
 /// cannot be read or records none (results from before the checksum).
@@ -714,6 +713,7 @@ pub fn recorded_checksum(controller: &Path) -> Option<u32> {
     (Path::new(&result.controller).file_name() == controller.file_name()).then_some(result.controller_checksum?)
 }
 
+/// A design's controller, checkpoint and result, in its directory.
 const CONTROLLER: &str = "controller.gfsm";
 const CHECKPOINT: &str = "design.checkpoint";
 const RESULT: &str = "result.json";

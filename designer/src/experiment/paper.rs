@@ -202,7 +202,8 @@ pub fn score(plan: &Plan, layout: &Layout, threads: usize, mut progress: impl Fn
         }
         let scores = PaperScores { mission: mission.clone(), method, seed: plan.seed, designs };
         let text = serde_json::to_string_pretty(&scores)?;
-        crate::files::write_all_atomic_making(file.parent().expect("in paper/"), &[(&file, text.as_bytes())])?;
+        let written = [(file.as_path(), text.as_bytes(), crate::files::Mode::Data)];
+        crate::files::write_all_atomic_making(file.parent().expect("in paper/"), &written)?;
         scored.push(scores);
     }
     Ok(scored)

@@ -438,14 +438,15 @@ pub struct Start {
 }
 
 /// The shell script that runs `./epuck-runtime "$@"` on a robot and, on a robot with wheels
-/// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer) or
-/// ends with status 3 (its own stop could not be sent), stops the wheels the dsPIC would
-/// otherwise keep turning (docs/robot.md). It exits with the runtime's status.
+/// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer), ends
+/// with status 3 (its own stop could not be sent) or panics (status 101: its stop was tried, but
+/// nothing says whether it was sent), stops the wheels the dsPIC would otherwise keep turning
+/// (docs/robot.md). It exits with the runtime's status.
 fn supervisor(backend: Backend) -> String {
     if !backend.has_hardware() {
         return "./epuck-runtime \"$@\"".to_string();
     }
-    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] || [ $c -eq 3 ]; then \
+    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] || [ $c -eq 3 ] || [ $c -eq 101 ]; then \
      echo \"epuck-runtime ended with status $c, its wheels perhaps turning: stopping them\" >&2; \
      ./epuck-runtime stop-wheels; fi; exit $c"
         .to_string()
@@ -692,7 +693,7 @@ mod tests {
         let fake = dir.join("epuck-runtime");
         std::fs::write(
             &fake,
-            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; lost) exit 3;; fail) exit 1;; *) exit 0;; esac\n",
+            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; lost) exit 3;; bug) exit 101;; fail) exit 1;; *) exit 0;; esac\n",
         )
         .unwrap();
         std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
@@ -710,6 +711,7 @@ mod tests {
         assert_eq!(supervise(Backend::Null, "run"), (Some(137), false), "no wheels to stop without a base");
         assert_eq!(supervise(Backend::Epuck, "ok"), (Some(0), false), "a clean exit stopped them itself");
         assert_eq!(supervise(Backend::Epuck, "lost"), (Some(3), true), "its own stop was not sent");
+        assert_eq!(supervise(Backend::Epuck, "bug"), (Some(101), true), "a panic: its stop may not have been sent");
         assert_eq!(supervise(Backend::Epuck, "fail"), (Some(1), false), "a failure that stopped them");
         std::fs::remove_dir_all(&dir).unwrap();
     }

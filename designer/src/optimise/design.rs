@@ -124,9 +124,11 @@ pub struct Interrupted {
 
 /// Where a design reports progress.
 pub trait Progress {
-    /// `used` of `budget` simulations done; `phase` says which iteration or generation; `best`
-    /// is the best mean score so far, with the number of runs it is the mean of.
-    fn update(&mut self, used: u64, budget: u64, phase: &str, best: Option<Best>);
+    /// `used` of `budget` simulations done, `simulated` of them by this process (not replayed
+    /// from a checkpoint, nor a repeat's score taken); `phase` says which iteration or
+    /// generation; `best` is the best mean score so far, with the number of runs it is the mean
+    /// of.
+    fn update(&mut self, used: u64, budget: u64, simulated: u64, phase: &str, best: Option<Best>);
 }
 
 /// The best candidate's mean score, and over how many runs: an elite's mean over more
@@ -144,7 +146,7 @@ pub struct Best {
 pub struct Silent;
 
 impl Progress for Silent {
-    fn update(&mut self, _: u64, _: u64, _: &str, _: Option<Best>) {}
+    fn update(&mut self, _: u64, _: u64, _: u64, _: &str, _: Option<Best>) {}
 }
 
 /// The smallest budget `optimizer` accepts for `method`.
@@ -234,6 +236,8 @@ struct Runner<'a> {
     controllers: HashMap<usize, Controller>,
     stop_after: Option<u64>,
     simulating: Duration,
+    /// Simulations this process ran (not replayed from the journal, nor repeats).
+    simulated: u64,
     repeats: Repeats,
     reused: u64,
 }
@@ -261,6 +265,7 @@ impl<'a> Runner<'a> {
             controllers: HashMap::new(),
             stop_after: None,
             simulating: Duration::ZERO,
+            simulated: 0,
             repeats: Repeats::default(),
             reused: 0,
         }
@@ -322,6 +327,7 @@ impl<'a> Runner<'a> {
             let start = Instant::now();
             let scores = self.engine.scores(&tasks)?;
             self.simulating += start.elapsed();
+            self.simulated += part.len() as u64;
             for (&i, s) in part.iter().zip(scores) {
                 out[i] = s;
                 if let Some(m) = machines[i] {
@@ -343,7 +349,7 @@ impl<'a> Runner<'a> {
         }
         self.used += items.len() as u64;
         self.journal.save_if_due()?;
-        self.progress.update(self.used, self.budget, phase, best);
+        self.progress.update(self.used, self.budget, self.simulated, phase, best);
         Ok(out)
     }
 
@@ -639,7 +645,7 @@ mod tests {
         assert_eq!(again[0], scores[1]);
         // Every run counts in the budget and is journaled, spared or not; and the spared scores
         // are what simulating gives.
-        assert_eq!((runner.used, runner.reused), (6, 2));
+        assert_eq!((runner.used, runner.reused, runner.simulated), (6, 2, 4));
         assert_eq!(runner.journal.known.len(), 6);
         let simulated = engine
             .threads
@@ -696,6 +702,8 @@ mod tests {
         assert_eq!(resumed.journal.known.len(), PART_PER_WORKER);
         let scores = resumed.scores(items.clone(), "test", None).unwrap();
         assert_eq!(again.runs.get(), 300 - PART_PER_WORKER);
+        // The progress line's rate counts only these: the replayed part took no time.
+        assert_eq!((resumed.used, resumed.simulated), (300, (300 - PART_PER_WORKER) as u64));
         let tasks: Vec<Task<'_>> = items.iter().map(|(_, c, s)| Task { controller: c, run_seed: *s }).collect();
         assert_eq!(scores, counting().scores(&tasks).unwrap());
         let _ = std::fs::remove_dir_all(&dir);

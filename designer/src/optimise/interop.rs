@@ -10,12 +10,13 @@
 //!   irace minimises.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Result, bail};
 use fsm_format::{Controller, Method};
 use hal::rng::derive_seed;
 
+use crate::files::Mode;
 use crate::optimise::space::{Condition, Kind, Param, Role, Space};
 
 /// The values irace sees for parameter `p`: message ids become payload bytes, since irace's
@@ -120,10 +121,14 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
         .collect();
     let contents = [parameters(&space), instances, scenario(e, &space), target_runner(e, gianduja)];
     // All four or none (a full disk): irace would run a scenario with some files missing.
-    let writes: Vec<(&Path, &[u8])> =
-        files.iter().map(PathBuf::as_path).zip(contents.iter().map(String::as_bytes)).collect();
-    crate::files::write_all_atomic_making(dir, &writes)?;
-    crate::files::make_executable(&files[3])
+    let modes = [Mode::Data, Mode::Data, Mode::Data, Mode::Executable];
+    let writes: Vec<(&Path, &[u8], Mode)> = files
+        .iter()
+        .zip(&contents)
+        .zip(modes)
+        .map(|((path, text), mode)| (path.as_path(), text.as_bytes(), mode))
+        .collect();
+    crate::files::write_all_atomic_making(dir, &writes)
 }
 
 /// irace's `scenario.txt`: the files beside it, the budget, the seed.

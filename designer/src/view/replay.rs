@@ -97,9 +97,20 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     crate::view::trace::check_length(&mission).with_context(|| format!("{origin}: its mission"))?;
     let mut steps: Vec<Step> = Vec::new();
     let mut line_of = Vec::new();
+    // A step's line holds its robots' poses (and the beacon's): one far longer is no step of this
+    // mission, and is refused before it is parsed whole.
+    let longest = (mission.robots + 2) * MAX_POSE_CHARS;
     for (n, line) in lines {
         if steps.len() > mission.steps as usize {
             bail!("{origin}, line {}: more steps than its mission's {} (and the starting poses)", n + 1, mission.steps);
+        }
+        if line.len() > longest {
+            bail!(
+                "{origin}, line {}: {} bytes, more than a step of {} robots takes ({longest} at most)",
+                n + 1,
+                line.len(),
+                mission.robots
+            );
         }
         steps.push(read_step(line, &format!("{origin}, line {}", n + 1))?);
         line_of.push(n + 1);
@@ -138,6 +149,10 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
     Ok(trace)
 }
+
+/// The most bytes one robot's pose may take in a trace's step line, with room to spare (a pose
+/// is written in about 60).
+const MAX_POSE_CHARS: usize = 512;
 
 /// A trace's header, line `number` of `origin`: the header itself, the trace's own copy of its
 /// mission, the index of its case, and the controller's method where it names one.
@@ -726,6 +741,12 @@ mod tests {
             "mission": {"name": "stop", "toml": short}});
         let e = read(&format!("{tiny}\n{one}\n{one}\n{one}\n"), "t.jsonl").unwrap_err();
         assert!(format!("{e:#}").contains("line 4: more steps than its mission's 1"), "{e:#}");
+        let padded = one.replace("\"stop\"", &format!("\"stop{}\"", " ".repeat(4000)));
+        let e = read(&format!("{tiny}\n{padded}\n"), "t.jsonl").unwrap_err();
+        assert!(
+            format!("{e:#}").contains("line 2: ") && format!("{e:#}").contains("more than a step of 2 robots takes"),
+            "{e:#}"
+        );
         counted["steps"] = serde_json::json!(0);
         let e = read(&format!("{counted}\n{one}\n"), "t.jsonl").unwrap_err().to_string();
         assert!(e.contains("1 steps, more than the 0 the header says"), "{e}");

@@ -201,7 +201,10 @@ impl<S: Read + Write, B: I2c> EpuckRobot<S, B> {
             shown: None,
         };
         robot.discard_input()?;
-        robot.pending = Some(robot.wake_up()?);
+        let first = robot.wake_up()?;
+        // The wake-up's answer is the first reading: the battery flag says something from now.
+        robot.raw.frame = first;
+        robot.pending = Some(first);
         if let Some(bus) = &mut robot.bus {
             boards::init_rab(bus, &robot.rab, robot.calibration.range_and_bearing.tx_power, || {
                 std::thread::sleep(Duration::from_millis(20))

@@ -257,6 +257,7 @@ pub fn write_report(dir: &Path) -> Result<Written> {
     let mut files = vec![(csv_path.as_path(), csv_text.as_bytes()), (&md_path, md.as_bytes())];
     files.push((&html_path, html_text.as_bytes()));
     files.extend(figure_paths.iter().zip(&figures.files).map(|(path, (_, bytes))| (path.as_path(), &bytes[..])));
+    let files: Vec<_> = files.into_iter().map(|(path, bytes)| (path, bytes, crate::files::Mode::Data)).collect();
     crate::files::write_all_atomic_making(&figures_dir, &files)?;
     remove_stale_figures(&figures_dir, &figure_paths);
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })

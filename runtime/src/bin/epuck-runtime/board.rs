@@ -104,6 +104,8 @@ mod linux {
             {
                 Err(Failure { code: 141, message: String::new() })
             }
+            // Ctrl-C: the test ends with its wheels stopped, as a run stopped by a signal does.
+            Err(e @ hal::epuck::Error::Stopped { .. }) => crate::out(&format!("self-test: {e}\n")),
             Err(e) => Err(failed(format!("self-test: {e}"))),
         }
     }
