@@ -252,6 +252,21 @@
 //! | `controller convert`/`import` onto a design's output while it ran was replaced at its end | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
 //! | temporaries and lock claims left by SIGKILL stayed for good | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
 //! | a design whose log was cut by a full disk ended with no word of it; step-log errors named no file; `--checkpoint` onto a controller said to resume it; `--resume` of a finished design said only "No such file"; "1 designs merged" | manual (a full tmpfs, then space freed: `Outcome::log_cut`), `robot_binary.rs::steps_are_logged_for_the_bench`, the same test |
+//!
+//! Left from the fourteenth probe, and the fifteenth probe (2026-12-24, seventh session:
+//! resource use, hangs, sim-serve against hostile clients):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a design log cut inside its first record was "not a design's log" on a resume | `cli/design.rs::a_design_s_first_record_cut_short_is_still_its_log` |
+//! | `irace export`, `--slurm` and `--paper` on a full disk left some files, or empty directories | `files.rs::a_failed_write_into_a_new_directory_leaves_no_directory`; manual for `irace export` (a full tmpfs) |
+//! | a few silent TCP connections stalled `sim-serve`'s join and its run | `lockstep.rs::connections_that_never_say_hello_hold_up_no_robot` |
+//! | a robot sending commands ahead of its readings ran to a valid score | `lockstep.rs::a_robot_that_sends_commands_ahead_of_its_readings_is_failed` |
+//! | a mission with a 20,000-region `outside` chain (or 20,000 floor entries) took minutes to load | `sim-hal/tests/missions.rs` (the limits on regions, floor lists and chains) |
+//! | `evaluate --format json` of 10⁷ runs took 12.9 GB | manual (`/usr/bin/time`: 1.3 GB → 53 MB for 10⁶ runs, the same bytes) |
+//! | `replay` held traces longer than `evaluate --trace` may write | `view/replay.rs::bad_traces_are_refused_naming_the_line` |
+//! | a TOML error quoted a 600,000-character line; 90,000 unknown AutoMoDe keys gave 90,000 warnings | `hal/src/host.rs::long_lines_of_a_message_are_cut`, `fsm-format/tests/errors.rs::a_flood_of_unknown_tokens_is_told_in_a_few_lines` |
+//! | a paper scores file was read without a size cap; absurd `seconds` printed as 301 digits | none of its own: the cap is `files::read_text`'s, as for result files; `hal::limits::Shown` |
 
 mod common;
 
