@@ -511,8 +511,9 @@ fn a_status_that_cannot_be_written_stops_the_robot() {
 #[test]
 fn every_terminating_signal_stops_the_wheels() {
     // Issue 15, item 14: SIGUSR1 (and the other signals whose default is to terminate) killed
-    // the process with the wheels turning and the status left at "running".
-    for signal in ["USR1", "QUIT", "ALRM"] {
+    // the process with the wheels turning and the status left at "running". SIGTSTP (Ctrl-Z)
+    // froze it with them turning (found by a review, seventh session).
+    for signal in ["USR1", "QUIT", "ALRM", "TSTP"] {
         let dir = temp_dir(&format!("signal-{signal}"));
         let controller = explorer(&dir);
         let status_file = dir.join("status.toml");
