@@ -566,7 +566,9 @@ pub fn form_of(path: &Path) -> Result<Form> {
 
 /// Reads a controller file of any form. Warnings of the AutoMoDe reader go to stderr.
 pub fn read_controller(path: &Path, method: Option<Method>, strict: bool) -> Result<Controller> {
-    let form = form_of(path)?;
+    // A missing file is missing, whatever its name ends with.
+    let form =
+        form_of(path).map_err(|e| if path.exists() { e } else { anyhow!("{}: no such file", path.display()) })?;
     let bytes = read_bounded(path, limit::CONFIG, "controller")?;
     let decoded = fsm_format::decode(form, &bytes, method, automode::Options { strict })
         .with_context(|| format!("{} is not a valid controller", path.display()))?;

@@ -267,6 +267,19 @@
 //! | `replay` held traces longer than `evaluate --trace` may write | `view/replay.rs::bad_traces_are_refused_naming_the_line` |
 //! | a TOML error quoted a 600,000-character line; 90,000 unknown AutoMoDe keys gave 90,000 warnings | `hal/src/host.rs::long_lines_of_a_message_are_cut`, `fsm-format/tests/errors.rs::a_flood_of_unknown_tokens_is_told_in_a_few_lines` |
 //! | a paper scores file was read without a size cap; absurd `seconds` printed as 301 digits | none of its own: the cap is `files::read_text`'s, as for result files; `hal::limits::Shown` |
+//!
+//! The sixteenth probe (2026-12-24, eighth session: outputs, statistics, benchmarks):
+//!
+//! | defect | test |
+//! |---|---|
+//! | the rank-sum test called samples that tie throughout significant (p = 0), and moved a statistic at its mean (R's `sign(0)` is 0): `report`, `parity`, `bench --distributions` | `experiment/stats.rs::rank_sum_matches_r_with_and_without_ties`, [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
+//! | `controller import` and `convert` replaced any file their output named (a plan, a mission, a design) | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
+//! | ssh's CR shown as `\r` in the fleet's tables again (escaped before the line was trimmed) | `fleet/swarm.rs::a_failure_is_its_last_line_without_ssh_line_ends` |
+//! | `bench --compare` of a mission file blamed the older binary; `--rounds` with `--distributions` and `--threads` with `--compare` were ignored | `evaluate/bench.rs::bench_lines_are_read_back_with_their_missions_and_times`, [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
+//! | a beacon of range 0 (never heard) or 1e308 was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | `irace export --seed` was taken modulo 2³¹ − 1 (two seeds, one scenario) | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
+//! | a missing controller was "an unknown controller file extension" | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
+//! | `epuck-runtime --backend sim=127.0.0.1:99999` was tried, and failed with exit 1 | `runtime/tests/robot_binary.rs::a_simulator_address_that_cannot_be_is_bad_usage` |
 
 mod common;
 
@@ -681,7 +694,17 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
     let fresh = dir.join(format!(".c.gfsm.tmp-{host}-4194305-1"));
     std::fs::File::create(&fresh).unwrap();
     succeeded(&gianduja(&["controller", "convert", &controller, &controller.replace("c.gfsm", "copy.gfsm")]));
-    succeeded(&gianduja(&["controller", "import", "--method", "gianduja", "--automode", EXPLORER, "-o", &controller]));
+    succeeded(&gianduja(&[
+        "controller",
+        "import",
+        "--method",
+        "gianduja",
+        "--automode",
+        EXPLORER,
+        "-o",
+        &controller,
+        "--force",
+    ]));
     assert!(!left.exists() && !claim.exists(), "a dead process's temporary or claim was left");
     assert!(fresh.exists(), "a temporary of a minute ago may be a live write's");
     assert!(elsewhere.exists(), "another host's temporary was removed");
@@ -2210,4 +2233,77 @@ fn short_design(output: &Path, global: &[&str], extra: &[&str]) -> Output {
     args.push(output.to_str().unwrap());
     args.extend_from_slice(extra);
     gianduja(&args)
+}
+
+/// A three-robot mission of two seconds: small enough for benchmarks of one run.
+const TINY_MISSION: &str = "name = \"tiny\"\ndescription = \"small\"\nrobots = 3\nduration_s = 2\n\
+    [arena]\nkind = \"dodecagon\"\n[[regions]]\nname = \"spot\"\n\
+    disc = { center_m = [0.0, 0.0], radius_m = 0.3 }\n[start]\nx_m = [-0.8, 0.8]\ny_m = [-1.0, 1.0]\n\
+    [objective]\nkind = \"in-region\"\nconstant = 100\ntarget = \"spot\"\n";
+
+#[test]
+fn the_sixteenth_probe_outputs_replaced_benches_and_seeds() {
+    let dir = temp_dir("hostile-16");
+    let at = |name: &str| dir.join(name).display().to_string();
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // `import` and `convert` replaced whatever file the output named: a plan, a mission, a design.
+    let plan = write(&dir, "plan.toml", "name = \"mine\"\n");
+    let mission = write(&dir, "tiny.toml", TINY_MISSION);
+    let import_onto = |output: &str, extra: &[&str]| {
+        let args = ["controller", "import", "--method", "chocolate", "--automode", "--nstates 1 --s0 1", "-o", output];
+        gianduja(&[&args[..], extra].concat())
+    };
+    refused(&import_onto(&plan, &[]), "plan.toml is already there: give another output, or --force");
+    refused(&gianduja(&["controller", "convert", &controller, &mission]), "tiny.toml is already there");
+    assert_eq!(std::fs::read_to_string(&plan).unwrap(), "name = \"mine\"\n");
+    assert_eq!(std::fs::read_to_string(&mission).unwrap(), TINY_MISSION);
+    let copy = at("copy.toml");
+    succeeded(&gianduja(&["controller", "convert", &controller, &copy]));
+    succeeded(&gianduja(&["controller", "convert", &controller, &copy, "--force"]));
+    succeeded(&import_onto(&copy, &["--force"]));
+    assert!(std::fs::read_to_string(&copy).unwrap().contains("chocolate"));
+    // A missing controller was "an unknown controller file extension".
+    let missing = at("nosuch");
+    for command in [&["controller", "show"][..], &["evaluate", "--mission", "stop", "--runs", "1"][..]] {
+        refused(&gianduja(&[command, &[missing.as_str()][..]].concat()), "nosuch: no such file");
+    }
+    // `irace export --seed` was taken modulo 2³¹ − 1: 2147483648 became seed 1.
+    for seed in ["2147483647", "2147483648", "18446744073709551615"] {
+        let out =
+            gianduja(&["irace", "export", "--method", "gianduja", "--mission", "stop", "--seed", seed, &at("ir")]);
+        refused(&out, "expected a whole number from 0 to 2147483646 (irace's seeds)");
+        assert_eq!(out.status.code(), Some(2));
+    }
+    succeeded(&gianduja(&[
+        "irace",
+        "export",
+        "--method",
+        "gianduja",
+        "--mission",
+        "stop",
+        "--seed",
+        "2147483646",
+        &at("ir"),
+    ]));
+    assert!(std::fs::read_to_string(dir.join("ir/scenario.txt")).unwrap().contains("seed = 2147483646\n"));
+    // `bench` options its mode ignores.
+    let me = gianduja_bin().display().to_string();
+    let bench = |extra: &[&str]| gianduja(&[&["bench", "--runs", "1", "--mission", &mission][..], extra].concat());
+    let out = bench(&["--distributions", &me, "--rounds", "7"]);
+    refused(&out, "--rounds");
+    assert_eq!(out.status.code(), Some(2));
+    let out = bench(&["--compare", &me, "--threads", "1,2"]);
+    refused(&out, "--threads");
+    assert_eq!(out.status.code(), Some(2));
+    // `--compare` on a mission file blamed the older binary for printing no line of it.
+    let out = bench(&["--compare", &me, "--rounds", "1"]);
+    succeeded(&out);
+    let table = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(table.lines().any(|l| l.starts_with("tiny ") && l.contains("gianduja")), "{table}");
+    // A binary against itself: scores that tie throughout were "p 0.000 NO", and exit 1.
+    let out = gianduja(&["bench", "--runs", "1", "--mission", "stop", "--distributions", &me]);
+    succeeded(&out);
+    let table = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(table.contains("3 of 3 agree") && !table.contains(" NO"), "{table}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -10,8 +10,9 @@
 //! 12      n     body: postcard encoding of `Body`
 //! 12+n    4     CRC-32 (IEEE) of bytes 0..12+n, little-endian
 //! ```
-//! Decoding checks, in order: length, magic, version, checksum, kind and method, the body, and
-//! finally that the controller is valid for its method.
+//! Decoding checks, in order: the magic, the minimum length, the version, the declared length
+//! (no bytes missing, none after), the checksum, the method and the kind, the body, and finally
+//! that the controller is valid for its method.
 
 use crate::controller::{Body, Controller};
 use crate::method::{Architecture, Method};

@@ -48,9 +48,10 @@ pub struct State {
 /// behaviour runs (always 0 under Chocolate); `message` is the id behaviours 6/7 follow.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Behaviour {
-    /// 0: random walk; after an obstacle in front, turn on the spot for up to `rwm` steps.
+    /// 0: random walk; after an obstacle in front, turn on the spot for max(k, 1) steps, k
+    /// drawn uniformly from [0, `rwm`) (so at most max(`rwm` − 1, 1)).
     Exploration {
-        /// Bound of the random number of turning steps, 1..=100.
+        /// The exclusive bound of the random number of turning steps, 1..=100.
         rwm: u8,
         /// Message broadcast.
         broadcast: u8,

@@ -1,6 +1,7 @@
-//! The machine a robot's process runs on: its hostname, the robot id the hostname gives
-//! (`epuckNN`), the wall clock in Unix milliseconds, by which a swarm agrees on a start time, and
-//! bounded reads of the files users hand us.
+//! The machine a process runs on, and what it shows a user: its hostname, the robot id the
+//! hostname gives (`epuckNN`), the wall clock in Unix milliseconds, by which a swarm agrees on a
+//! start time; bounded reads of the files users hand us, and which names two of them share;
+//! text made safe for a terminal (`printable`, `unprintable`, `shortened`).
 
 use std::io::Read;
 use std::path::Path;
@@ -185,6 +186,13 @@ pub fn through_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
 pub fn acts_on_terminal(c: char) -> bool {
     c.is_control()
         || matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// The first character of `text` that [acts on a terminal](acts_on_terminal), line breaks and
+/// tabs left out where `lines`: names and descriptions (of missions, models, plans) reach
+/// terminals, logs and reports, and are refused with one.
+pub fn unprintable(text: &str, lines: bool) -> Option<char> {
+    text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
 }
 
 /// `text` with what [acts on a terminal](acts_on_terminal) (line breaks, escapes, direction

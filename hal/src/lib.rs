@@ -23,7 +23,8 @@
 //! - [`sensors`]: the fixed sensor layout (the angles the e-puck reports).
 //! - [`rng`]: the seeded generator every random draw comes from, and how seeds are derived.
 //! - [`limits`]: numbers from users, checked where they are read.
-//! - [`host`]: the robot's machine: hostname, the robot id it gives, Unix time; bounded file reads.
+//! - [`host`]: the machine: hostname, the robot id it gives, Unix time; bounded file reads; text
+//!   made safe for a terminal.
 //! - [`null`]: a robot without hardware, for dry runs.
 //! - `lockstep` (feature `lockstep`): the wire protocol between the simulator and robot processes.
 //! - `epuck` (feature `epuck`): the real robot's boards, calibration and Linux transports.
@@ -43,8 +44,9 @@ use std::time::Duration;
 /// Period of the control loop: 100 ms, as on the e-puck and in the reference experiments.
 pub const CONTROL_PERIOD: Duration = Duration::from_millis(100);
 
-/// Control steps per second of simulated or real time.
-pub const STEPS_PER_SECOND: u32 = 10;
+/// Control steps per second of simulated or real time (10).
+pub const STEPS_PER_SECOND: u32 = (1000 / CONTROL_PERIOD.as_millis()) as u32;
+const _: () = assert!(STEPS_PER_SECOND as u128 * CONTROL_PERIOD.as_millis() == 1000);
 
 /// Fastest wheel speed a controller may command, in cm/s (AutoMoDe's 12 cm/s): the unit of the
 /// reference models' behaviours.
@@ -187,8 +189,9 @@ pub trait Robot {
         self.sense()
     }
 
-    /// Applies `command` until the next call. Speeds outside ±0.12 m/s are clamped by the caller
-    /// ([`Command::clamped`]); a back end may clamp again to its own hardware limits.
+    /// Applies `command` until the next call. Every back end clamps speeds outside ±0.12 m/s
+    /// itself ([`Command::clamped`]), and may clamp again to its own hardware's limits: a caller
+    /// need not.
     fn act(&mut self, command: &Command) -> Result<(), Self::Error>;
 
     /// Whether the robot's battery is low, as of the last readings (the e-puck's base says so in

@@ -10,10 +10,6 @@ use crate::{Command, Readings, Robot};
 pub struct NullRobot {
     id: u8,
     readings: Readings,
-    /// Commands received, counted (for dry-run reports).
-    pub commands: u64,
-    /// The last command received.
-    pub last: Command,
 }
 
 impl NullRobot {
@@ -34,9 +30,7 @@ impl Robot for NullRobot {
         Ok(&self.readings)
     }
 
-    fn act(&mut self, command: &Command) -> Result<(), Infallible> {
-        self.commands += 1;
-        self.last = *command;
+    fn act(&mut self, _command: &Command) -> Result<(), Infallible> {
         Ok(())
     }
 }

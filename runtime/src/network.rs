@@ -203,6 +203,12 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_input_buffer_holds_every_methods_inputs() {
+        let most = [Method::EvoCom, Method::EvoCom2, Method::EvoCom3].map(Method::network_inputs);
+        assert_eq!(most.into_iter().max(), Some(MAX_INPUTS));
+    }
+
+    #[test]
     fn the_shortcuts_give_what_the_exponentials_give() {
         for count in [0, 1, 2, 7, 20, 255, 256, 300, 5000] {
             assert_eq!(squash_count(count), squash(f64::from(count)), "{count}");

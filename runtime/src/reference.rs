@@ -57,8 +57,8 @@ pub struct Perception {
 impl Perception {
     /// b(h) and V_h of message `h` (1-based); zero for h = 0 or beyond the method's messages.
     pub fn message(&self, h: u8) -> MessageStats {
-        match h {
-            1..=7 => self.messages[usize::from(h) - 1],
+        match usize::from(h) {
+            h @ 1..=MAX_MESSAGES => self.messages[h - 1],
             _ => MessageStats::default(),
         }
     }

@@ -104,7 +104,8 @@ pub struct RunReport {
 /// A run that ended on a robot error, or whose last stop could not be sent.
 #[derive(Debug)]
 pub struct RunError<E> {
-    /// The step at which it failed.
+    /// The step at which it failed, counted from 1 as the status file and the step log count
+    /// them (where only the last stop failed: the steps run).
     pub step: u64,
     /// What the robot reported.
     pub source: E,
@@ -258,8 +259,8 @@ where
             report.ended = Ended::Stopped;
             return Ok(report);
         }
-        // tick(), keeping the readings for `observe`.
-        let at = report.steps;
+        // tick(), keeping the readings for `observe`; this step's number, from 1.
+        let at = report.steps + 1;
         let sensed = robot.sense_for(executor.needs()).map_err(|source| (at, source))?;
         readings.clone_from(sensed);
         let command = executor.step(&readings, rng);

@@ -192,7 +192,7 @@ fn a_stalled_link_fails_the_process_with_the_wheels_stopped() {
     let (out, waited) = finish(child);
     let e = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{e}");
-    assert!(e.contains("robot 2: step 12: the dsPIC base sent 0 of 72 bytes"), "{e}");
+    assert!(e.contains("robot 2: step 13: the dsPIC base sent 0 of 72 bytes"), "{e}");
     assert!(e.contains("the serial link stalled; wheels stopped"), "{e}");
     assert!(waited < Duration::from_secs(5), "{waited:?}");
     assert_stopped_and_reset(&frames);
@@ -274,6 +274,25 @@ fn a_missing_base_or_bus_is_reported_clearly() {
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("cannot open the I2C bus /dev/i2c-99"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_simulator_address_that_cannot_be_is_bad_usage() {
+    // Found by the sixteenth probe: such an address was tried, and failed with exit 1.
+    let dir = temp_dir("sim-address");
+    let controller = explorer(&dir);
+    for (address, why) in [
+        ("127.0.0.1:99999", "the port is not a number from 1 to 65535"),
+        ("localhost:0", "the port is not a number from 1 to 65535"),
+        ("", "no port"),
+        (":8000", "no host"),
+    ] {
+        let out =
+            Command::new(bin()).args(["run", &controller, "--backend", &format!("sim={address}")]).output().unwrap();
+        let e = text(&out.stderr);
+        assert!(out.status.code() == Some(2) && e.contains(why) && e.contains("expected HOST:PORT"), "{address}: {e}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -161,7 +161,7 @@ fn a_robot_error_ends_the_run_with_the_wheels_stopped() {
     let err =
         run(&mut robot, &mut explorer(), &mut generator(1), &clock, RunOptions::default(), &AtomicBool::new(false))
             .unwrap_err();
-    assert_eq!(err.to_string(), "step 2: link lost; wheels stopped");
+    assert_eq!(err.to_string(), "step 3: link lost; wheels stopped");
     assert!(err.wheels_stopped);
     let acted = robot.acted.borrow();
     assert_eq!(acted.len(), 3);
@@ -181,7 +181,7 @@ fn a_stop_that_cannot_be_sent_is_not_called_sent() {
     assert!(!err.wheels_stopped);
     assert_eq!(
         err.to_string(),
-        "step 2: link lost; the stop could not be sent either: the wheels may still be turning"
+        "step 3: link lost; the stop could not be sent either: the wheels may still be turning"
     );
     // A run that ends by itself and cannot stop the wheels fails too.
     let mut robot = Mock::new(&clock, vec![ms(1)]);

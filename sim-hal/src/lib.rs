@@ -62,15 +62,6 @@ pub enum SimError {
     },
 }
 
-pub use hal::host::acts_on_terminal;
-
-/// The first character of `text` that [acts on a terminal](acts_on_terminal), line breaks and
-/// tabs left out where `lines`: names and descriptions (of missions, models, plans) reach
-/// terminals, logs and reports, and are refused with one.
-pub fn unprintable(text: &str, lines: bool) -> Option<char> {
-    text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
-}
-
 impl SimError {
     pub(crate) fn file(origin: &str, e: impl std::fmt::Display) -> SimError {
         SimError::File { origin: origin.to_string(), message: e.to_string().trim_end().to_string() }

@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use crate::SimError;
 use crate::floor::{FloorMap, Grid};
-use crate::model::{SimulationModel, merge};
+use crate::model::{MAX_RAB_RANGE_M, SimulationModel, merge};
 
 /// The built-in missions, by name, with their TOML text.
 pub const BUILTIN: [(&str, &str); 6] = [
@@ -87,6 +87,11 @@ pub const MIN_RADIUS_M: f64 = 0.001;
 
 /// Largest intensity of a light (ARGoS units; the paper's missions use 3).
 pub const MAX_LIGHT_INTENSITY: f64 = 1000.0;
+
+/// The most robots a mission may have. Their ids, and the beacon's after them, must stay below
+/// [`crate::world::BEACON_ID`]; the noise's counters hold body numbers below 256.
+pub const MAX_ROBOTS: usize = 200;
+const _: () = assert!(MAX_ROBOTS < crate::world::BEACON_ID as usize);
 
 /// The most control steps a mission may last (100,000 s).
 pub const MAX_STEPS: u32 = 1_000_000;
@@ -669,11 +674,11 @@ fn check_text(f: &MissionFile) -> Result<(), String> {
         .chain(f.regions.iter().map(|r| ("a region's name", &r.name)))
         .chain(f.cases.iter().map(|c| ("a case's name", &c.name)));
     for (what, name) in names {
-        if let Some(c) = crate::unprintable(name, false) {
+        if let Some(c) = hal::host::unprintable(name, false) {
             return Err(format!("{what} {name:?} holds the control character {c:?}"));
         }
     }
-    if let Some(c) = crate::unprintable(&f.description, true) {
+    if let Some(c) = hal::host::unprintable(&f.description, true) {
         return Err(format!("the description holds the control character {c:?}"));
     }
     Ok(())
@@ -691,8 +696,8 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             Shown(apothem_m)
         ));
     }
-    if f.robots == 0 || f.robots > 200 {
-        return Err(format!("robots = {}, expected 1 to 200", f.robots));
+    if f.robots == 0 || f.robots > MAX_ROBOTS {
+        return Err(format!("robots = {}, expected 1 to {MAX_ROBOTS}", f.robots));
     }
     let exact_steps = f.duration_s * f64::from(hal::STEPS_PER_SECOND);
     let steps = exact_steps.round();
@@ -867,8 +872,12 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
                 StepFile::Uniform([lo, hi]) if lo < hi => StartStep::Uniform(lo, hi),
                 StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
             };
-            if !(b.range_m.is_finite() && b.range_m >= 0.0) {
-                return Err(format!("beacon.range_m is {}, expected a finite number ≥ 0", Shown(b.range_m)));
+            // A beacon of range 0 would never be heard: a beacon that never speaks.
+            if !(b.range_m > 0.0 && b.range_m <= MAX_RAB_RANGE_M) {
+                return Err(format!(
+                    "beacon.range_m is {}, expected a number above 0, at most {MAX_RAB_RANGE_M}",
+                    Shown(b.range_m)
+                ));
             }
             check_beacon_steps(start_step, b.switch_step, steps as u32)?;
             let position = point(b.position_m, "beacon.position_m")?;

@@ -6,6 +6,9 @@ use serde::Deserialize;
 
 use crate::SimError;
 
+/// The longest range-and-bearing range a model or a beacon may have, m (the board's is 0.5-0.7).
+pub const MAX_RAB_RANGE_M: f64 = 300.0;
+
 /// The design model's file (values of the reference Gianduja experiment files).
 pub const DESIGN: &str = include_str!("../models/design.toml");
 /// The pseudo-reality's file.
@@ -153,10 +156,10 @@ impl SimulationModel {
     fn check(&self) -> Result<(), String> {
         // Names and descriptions reach terminals and reports, where a control character would
         // act instead of being read.
-        if let Some(c) = crate::unprintable(&self.name, false) {
+        if let Some(c) = hal::host::unprintable(&self.name, false) {
             return Err(format!("the model's name {:?} holds the control character {c:?}", self.name));
         }
-        if let Some(c) = crate::unprintable(&self.description, true) {
+        if let Some(c) = hal::host::unprintable(&self.description, true) {
             return Err(format!("the description holds the control character {c:?}"));
         }
         // Upper bounds far beyond any real robot's, low enough to keep every pose a finite,
@@ -167,7 +170,7 @@ impl SimulationModel {
             ("proximity.noise_level", self.proximity.noise_level, 1.0),
             ("light.noise_level", self.light.noise_level, 1.0),
             ("ground.noise_level", self.ground.noise_level, 1.0),
-            ("rab.range_m", self.rab.range_m, 300.0),
+            ("rab.range_m", self.rab.range_m, MAX_RAB_RANGE_M),
             ("rab.noise_std_dev_m", self.rab.noise_std_dev_m, 10.0),
         ];
         for (name, v, most) in bounded {

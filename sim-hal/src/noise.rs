@@ -103,8 +103,8 @@ impl StepKey {
     }
 
     /// Two independent standard normals (Box–Muller) from the value at `counter`. The radius
-    /// comes from a uniform in [2⁻²⁴, 1], so |z| ≤ 5.8: tails beyond that (a probability of
-    /// 7·10⁻⁹) are cut.
+    /// comes from a uniform in [2⁻²⁴, 1], so |z| ≤ 5.8 ([`NORMAL_MOST`]): tails beyond that (a
+    /// probability of 7·10⁻⁹) are cut.
     #[inline(always)]
     pub(crate) fn normal_pair(self, counter: u32) -> (f32, f32) {
         let b = self.bits(counter);
@@ -114,6 +114,10 @@ impl StepKey {
         (r * c, r * s)
     }
 }
+
+/// No normal of [`StepKey::normal_pair`] is larger than this in magnitude (the largest radius,
+/// √(−2 ln 2⁻²⁴) = 5.77, with room for the polynomial logarithm's error).
+pub(crate) const NORMAL_MOST: f64 = 5.8;
 
 /// The eight 16-bit fields of two words, low to high: the first word's four, then the second's.
 #[inline(always)]
@@ -317,6 +321,13 @@ mod tests {
             (0..50_000).map(|c| (f64::from(a.uniform_pair(c).0), f64::from(b.uniform_pair(c).0))).collect();
         let cov = pairs.iter().map(|(x, y)| (x - 0.5) * (y - 0.5)).sum::<f64>() / pairs.len() as f64;
         assert!((cov * 12.0).abs() < 0.02, "{}", cov * 12.0);
+    }
+
+    #[test]
+    fn no_normal_is_beyond_its_bound() {
+        // The smallest uniform the radius is drawn from, 2⁻²⁴, gives the largest radius.
+        let largest = (-2.0 * crate::fastmath::ln_f32(1.0 - to_unit(u32::MAX))).sqrt();
+        assert!(f64::from(largest) > 5.7 && f64::from(largest) <= NORMAL_MOST, "{largest}");
     }
 
     #[test]

@@ -278,6 +278,15 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
         assert!(e.contains("start_step") && e.contains(needle), "{shape}: {e}");
         assert!(!e.contains("StepFile"), "{e}");
     }
+    // Found by the sixteenth probe: a beacon range of 0 (never heard) or 1e308 was taken.
+    assert!(beacon_stop.contains("range_m = 0.7"));
+    for range in ["0", "-1", "1e308", "nan"] {
+        let e = bad(&beacon_stop.replace("range_m = 0.7", &format!("range_m = {range}")));
+        assert!(
+            e.contains("beacon.range_m is") && e.contains("expected a number above 0, at most 300"),
+            "{range}: {e}"
+        );
+    }
     let messages = beacon_stop.lines().find(|l| l.starts_with("messages = ")).expect("beacon-stop's messages");
     let first = messages.trim_start_matches("messages = [").split(',').next().unwrap();
     let e = bad(&beacon_stop.replace(messages, &format!("messages = [{first}, {first}]")));

@@ -120,6 +120,28 @@ fn two_robots_driving_into_each_other_never_overlap() {
 }
 
 #[test]
+fn robots_faster_than_a_step_of_12_mm_still_never_overlap() {
+    // Regression (a reviewer's find): under a wheel noise the model files allow (up to 10),
+    // robots move many times a step's 12 mm, and a pair that met within one step was never
+    // listed for separation: the two robots below drove into each other.
+    // They start 15 cm apart, 2 cm beyond the distance that lists a pair under the built-in
+    // models, and face each other.
+    let mission = mission(2, "");
+    let mut model = sim_hal::SimulationModel::design();
+    model.wheels.noise_std_dev = 10.0;
+    for seed in 1..=100 {
+        let mut world = World::new(&mission, &model, seed).unwrap();
+        world.set_pose(0, pose(-0.075, 0.0, 0.0));
+        world.set_pose(1, pose(0.075, 0.0, 180.0));
+        for _ in 0..3 {
+            world.step(drive(wheels(0.12, 0.12)));
+            let [a, b] = [world.poses()[0].position, world.poses()[1].position];
+            assert!((a - b).norm() >= 2.0 * BODY_RADIUS_M - 1e-9, "seed {seed}: {a:?} {b:?}");
+        }
+    }
+}
+
+#[test]
 fn a_crowded_swarm_keeps_bodies_apart_and_inside() {
     // 20 noisy robots turning and driving for two minutes: no pair overlaps by more than a
     // millimetre, nobody leaves the arena.

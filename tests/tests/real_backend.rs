@@ -352,7 +352,7 @@ fn assert_stopped_and_reset(frames: &[ActuatorFrame]) {
 fn a_stalled_link_stops_the_wheels_within_the_frame_timeout() {
     let started = Instant::now();
     let (message, frames) = run_until_failure(Fault::Stall, 20, None);
-    assert!(message.contains("step 20: ") && message.contains("the serial link stalled"), "{message}");
+    assert!(message.contains("step 21: ") && message.contains("the serial link stalled"), "{message}");
     assert!(message.contains("sent 0 of 72 bytes"), "{message}");
     assert_stopped_and_reset(&frames);
     assert_eq!(frames.len(), 20 + 2);
@@ -362,7 +362,7 @@ fn a_stalled_link_stops_the_wheels_within_the_frame_timeout() {
 #[test]
 fn a_garbled_frame_stops_the_wheels() {
     let (message, frames) = run_until_failure(Fault::Garbage, 15, None);
-    assert!(message.contains("step 15: ") && message.contains("garbled sensor frame"), "{message}");
+    assert!(message.contains("step 16: ") && message.contains("garbled sensor frame"), "{message}");
     assert_stopped_and_reset(&frames);
 }
 
@@ -372,7 +372,7 @@ fn a_dead_i2c_board_stops_the_wheels_and_is_named() {
     // then dies in step 11, on its 4th transaction: the read of register 1.
     let started = Instant::now();
     let (message, frames) = run_until_failure(Fault::None, 0, Some(10 * 12 + 3));
-    assert!(message.contains("step 10: "), "{message}");
+    assert!(message.contains("step 11: "), "{message}");
     assert!(message.contains("ground sensor module (I2C 0x60): reading register 1 failed 3 times"), "{message}");
     assert!(started.elapsed() < Duration::from_secs(10), "took {:?}", started.elapsed());
     assert_stopped_and_reset(&frames);

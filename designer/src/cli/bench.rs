@@ -17,16 +17,23 @@ pub(super) struct Bench {
     /// Missions to time (default: the six of the paper).
     #[arg(long)]
     mission: Vec<String>,
-    /// Worker threads; several (1,2,4) print how throughput scales.
-    #[arg(long, value_delimiter = ',', default_value = "1", value_parser = super::values::some_threads)]
+    /// Worker threads; several (1,2,4) print how throughput scales (with --distributions, the
+    /// largest is used; --compare runs every process on one core).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1",
+        value_parser = super::values::some_threads,
+        conflicts_with = "compare"
+    )]
     threads: Vec<usize>,
     /// Time an older `gianduja` binary and this one alternately, one process each per mission
     /// and round, and print the speed-up per mission.
     #[arg(long, value_name = "OLD_BINARY", conflicts_with = "distributions")]
     compare: Option<PathBuf>,
-    /// Rounds of --compare.
-    #[arg(long, default_value_t = 3, value_parser = super::values::count, requires = "compare")]
-    rounds: usize,
+    /// Rounds of --compare [default: 3].
+    #[arg(long, value_parser = super::values::count, requires = "compare", conflicts_with = "distributions")]
+    rounds: Option<usize>,
     /// Score three controllers per mission under an older `gianduja` binary and this one, run
     /// for run, and test that the distributions agree (rank-sum p > 0.01, medians within 1%).
     #[arg(long, value_name = "OLD_BINARY")]
@@ -41,9 +48,9 @@ pub(super) fn run(a: Bench) -> Result<()> {
     crate::experiment::named_once("--mission", "mission", &missions, crate::evaluate::scenario::load_mission)?;
     if let Some(old) = &a.compare {
         let runs = a.runs.unwrap_or(100);
-        let rows =
-            compare(old, &missions, runs, a.rounds.max(1), |what| super::progress::say(&format!("bench: {what}")))?;
-        println!("{runs} runs per mission and round, {} rounds, one core each, interleaved", a.rounds.max(1));
+        let rounds = a.rounds.unwrap_or(3);
+        let rows = compare(old, &missions, runs, rounds, |what| super::progress::say(&format!("bench: {what}")))?;
+        println!("{runs} runs per mission and round, {rounds} rounds, one core each, interleaved");
         println!("older binary: {}", old.display());
         println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
         for c in &rows {

@@ -1,7 +1,7 @@
 //! `gianduja controller ...`: controller files in and out of every form.
 
 use std::io::ErrorKind;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
@@ -28,12 +28,16 @@ pub(super) enum Command {
         /// A configuration line as irace prints its best ones (`ID  --nstates ...`).
         #[arg(long, allow_hyphen_values = true, conflicts_with = "automode")]
         irace_line: Option<String>,
-        /// Output file; the extension chooses the form (.gfsm, .toml, .automode).
+        /// Output file; the extension chooses the form (.gfsm, .toml, .automode). A file already
+        /// there is refused unless --force is given.
         #[arg(short, long)]
         output: PathBuf,
         /// Refuse keys the method does not use, instead of ignoring them with a warning.
         #[arg(long)]
         strict: bool,
+        /// Replace the output if it is already there.
+        #[arg(long)]
+        force: bool,
     },
     /// Print a controller file as an AutoMoDe string or in the text form.
     Export {
@@ -50,11 +54,14 @@ pub(super) enum Command {
     Convert {
         /// Input file.
         input: PathBuf,
-        /// Output file.
+        /// Output file; a file already there is refused unless --force is given.
         output: PathBuf,
         /// Method of an .automode input without a `# method:` line.
         #[arg(long)]
         method: Option<Method>,
+        /// Replace the output if it is already there.
+        #[arg(long)]
+        force: bool,
     },
     /// Describe a controller: its states, transitions and what each module does.
     Show {
@@ -121,9 +128,19 @@ fn string_in(file: &std::path::Path) -> Result<(String, Option<Method>)> {
     }
 }
 
+/// Refuses to replace a file already at `output` (a mission, a plan, a finished design's
+/// controller: whatever its extension says, it may be the user's work) unless `force`. A special
+/// file (a FIFO, a terminal) is written to, not replaced, and stays allowed.
+fn refuse_to_replace(output: &Path, force: bool) -> Result<()> {
+    if !force && std::fs::metadata(output).is_ok_and(|m| m.is_file()) {
+        bail!("{} is already there: give another output, or --force to replace it", output.display());
+    }
+    Ok(())
+}
+
 pub(super) fn run(command: Command) -> Result<()> {
     match command {
-        Command::Import { method, file, automode: string, irace_line, output, strict } => {
+        Command::Import { method, file, automode: string, irace_line, output, strict, force } => {
             let string = match (string, file) {
                 (Some(s), _) => Some(s),
                 (None, Some(file)) => {
@@ -153,6 +170,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                 (None, None) => unreachable!("clap requires one"),
             };
             let lock = crate::lock::hold_controller(&output)?;
+            refuse_to_replace(&output, force)?;
             write_controller(&output, &controller)?;
             drop(lock);
             tracing::info!("wrote {} ({})", output.display(), summary(&controller));
@@ -172,10 +190,11 @@ pub(super) fn run(command: Command) -> Result<()> {
             }
             Ok(())
         }
-        Command::Convert { input, output, method } => {
+        Command::Convert { input, output, method, force } => {
             crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
             let c = read_controller(&input, method, false)?;
             let lock = crate::lock::hold_controller(&output)?;
+            refuse_to_replace(&output, force)?;
             write_controller(&output, &c)?;
             drop(lock);
             tracing::info!("wrote {} ({})", output.display(), summary(&c));

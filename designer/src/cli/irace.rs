@@ -24,8 +24,8 @@ pub(super) enum Irace {
         /// irace's maxExperiments (simulations).
         #[arg(long, default_value_t = 200_000, value_parser = super::values::budget)]
         budget: u64,
-        /// irace's seed.
-        #[arg(long, default_value_t = 1)]
+        /// irace's seed (0 to 2147483646), and the seed the instances are drawn from.
+        #[arg(long, default_value_t = 1, value_parser = super::values::irace_seed)]
         seed: u64,
         /// Target runs at once (irace's `parallel`).
         #[arg(long, default_value_t = 1, value_parser = super::values::cores)]

@@ -49,6 +49,18 @@ pub(super) fn cores(text: &str) -> Result<usize, String> {
     some_threads(text)
 }
 
+/// irace's seed: a whole number from 0 to 2^31 − 2 (irace keeps its seeds below 2^31 − 1; a
+/// larger one would have to be reduced, and two seeds would then be one).
+pub(super) fn irace_seed(text: &str) -> Result<u64, String> {
+    let max = crate::optimise::interop::MAX_IRACE_SEED;
+    let expected = format!("a whole number from 0 to {max} (irace's seeds)");
+    let n: u64 = limits::parse("the value", text, &expected).map_err(|e| e.to_string())?;
+    if n > max {
+        return Err(format!("the value is {n}, expected {expected}"));
+    }
+    Ok(n)
+}
+
 /// A positive count of at most a million (rounds, instances, frames...).
 pub(super) fn count(text: &str) -> Result<usize, String> {
     whole(text, 1_000_000).map(|n| n as usize)

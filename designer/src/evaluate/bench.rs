@@ -157,13 +157,14 @@ impl Comparison {
     }
 }
 
-/// The (mission, method, ms/run) lines of a `gianduja bench` output.
-fn parse_bench(text: &str) -> Vec<(String, String, f64)> {
+/// The (mission, method, ms/run) lines of a `gianduja bench` output of the mission named
+/// `mission` (a built-in's name, or the `name` a mission file gives).
+fn parse_bench(text: &str, mission: &str) -> Vec<(String, String, f64)> {
     text.lines()
         .filter_map(|line| {
             let mut words = line.split_whitespace();
-            let (mission, method, ms) = (words.next()?, words.next()?, words.next()?.parse().ok()?);
-            (MISSIONS.contains(&mission.split('@').next()?)).then(|| (mission.to_string(), method.to_string(), ms))
+            let (name, method, ms) = (words.next()?, words.next()?, words.next()?.parse().ok()?);
+            (name == mission).then(|| (name.to_string(), method.to_string(), ms))
         })
         .collect()
 }
@@ -204,15 +205,16 @@ fn how_it_failed(out: &crate::process::Finished) -> String {
     if last.is_empty() { format!("({})", out.status) } else { format!("({}): {last}", out.status) }
 }
 
-fn bench_process(binary: &Path, mission: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
+/// The benchmark lines of `binary bench --mission mission`, whose rows name the mission `name`.
+fn bench_process(binary: &Path, mission: &str, name: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
     let out =
         run_older(binary, older(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]), runs)?;
     if !out.status.success() {
         bail!("{} bench --mission {mission} failed {}", binary.display(), how_it_failed(&out));
     }
-    let rows = parse_bench(&String::from_utf8_lossy(&out.stdout));
+    let rows = parse_bench(&String::from_utf8_lossy(&out.stdout), name);
     if rows.is_empty() {
-        bail!("{} bench --mission {mission} printed no benchmark line", binary.display());
+        bail!("{} bench --mission {mission} printed no benchmark line for the mission {name}", binary.display());
     }
     if let Some((m, method, ms)) = rows.iter().find(|(_, _, ms)| !(*ms > 0.0 && *ms <= MAX_MS_PER_RUN)) {
         bail!(
@@ -235,10 +237,12 @@ pub fn compare(
 ) -> Result<Vec<Comparison>> {
     let new = std::env::current_exe().context("cannot find this binary")?;
     let mut out: Vec<Comparison> = Vec::new();
+    let names =
+        missions.iter().map(|m| Ok(Scenario::load(m, "design")?.mission.name)).collect::<Result<Vec<String>>>()?;
     for round in 0..rounds {
-        for mission in missions {
+        for (mission, name) in missions.iter().zip(&names) {
             progress(&format!("round {}/{rounds}: {mission}", round + 1));
-            let (o, n) = (bench_process(old, mission, runs)?, bench_process(&new, mission, runs)?);
+            let (o, n) = (bench_process(old, mission, name, runs)?, bench_process(&new, mission, name, runs)?);
             for (mission, method, ms) in o {
                 let Some((_, _, new_ms)) = n.iter().find(|(m, k, _)| *m == mission && *k == method) else {
                     bail!("this binary's bench has no line for {mission} {method}");
@@ -277,15 +281,18 @@ impl Distributions {
         rank_sum(&self.old, &self.new).p_value
     }
 
-    /// New median over old median, less 1.
+    /// New median over old median, less 1 (0 when they are equal, zeros included).
     pub fn median_change(&self) -> f64 {
         let median = |v: &[f64]| Summary::of(v).map_or(f64::NAN, |s| s.median);
-        median(&self.new) / median(&self.old) - 1.0
+        let (old, new) = (median(&self.old), median(&self.new));
+        if old == new { 0.0 } else { new / old - 1.0 }
     }
 
-    /// Whether the distributions agree: p > 0.01 and medians within 1%.
+    /// Whether the distributions agree: p > 0.01 (or no p at all because every score ties: the
+    /// same value throughout) and medians within 1%.
     pub fn agree(&self) -> bool {
-        self.p() > 0.01 && self.median_change().abs() <= 0.01
+        let p = self.p();
+        (p > 0.01 || p.is_nan()) && self.median_change().abs() <= 0.01
     }
 }
 
@@ -372,10 +379,13 @@ mod tests {
     #[test]
     fn bench_lines_are_read_back_with_their_missions_and_times() {
         let text = "200 runs per line, one core\nmission method ms/run\nstop                   gianduja           6.58          3646436          88x      34456\naggregation evocom 9.49 2529652 61x 102\nresident memory: 4.6 MiB\n";
-        assert_eq!(
-            parse_bench(text),
-            [("stop".to_string(), "gianduja".to_string(), 6.58), ("aggregation".into(), "evocom".into(), 9.49)]
-        );
+        assert_eq!(parse_bench(text, "stop"), [("stop".to_string(), "gianduja".to_string(), 6.58)]);
+        assert_eq!(parse_bench(text, "aggregation"), [("aggregation".to_string(), "evocom".to_string(), 9.49)]);
+        // A mission file's rows carry its own name (regression: they were dropped, and
+        // `--compare` blamed the older binary for printing nothing).
+        let text = "mission method ms/run\ntiny gianduja 0.10 1 1x 1\ntiny evocom 0.20 1 1x 1\n";
+        assert_eq!(parse_bench(text, "tiny").len(), 2);
+        assert!(parse_bench(text, "stop").is_empty());
     }
 
     #[test]
@@ -406,7 +416,7 @@ mod tests {
             [("nan", "stop gianduja NaN"), ("negative", "stop evocom -5"), ("huge", "stop evocom 1e300")]
         {
             let old = fake_binary(&dir, name, line);
-            let e = format!("{:#}", bench_process(&old, "stop", 2).unwrap_err());
+            let e = format!("{:#}", bench_process(&old, "stop", "stop", 2).unwrap_err());
             assert!(e.contains("ms per run, not a time"), "{name}: {e}");
         }
         let controller = dir.join("c.gfsm");

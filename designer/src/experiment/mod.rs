@@ -229,7 +229,7 @@ impl Plan {
     /// nothing empty, every size within bounds.
     fn check_sizes(&self) -> Result<()> {
         // The name is the report's title and the progress lines' label.
-        if let Some(c) = sim_hal::unprintable(&self.name, false) {
+        if let Some(c) = hal::host::unprintable(&self.name, false) {
             bail!("the plan's name {:?} holds the control character {c:?}", self.name);
         }
         for (field, empty) in [

@@ -13,6 +13,12 @@ use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
 pub const ALPHA: f64 = 0.05;
 
 /// 2·min(Φ(z), 1 − Φ(z)).
+/// A statistic's distance from its mean, half a unit nearer zero (the continuity correction);
+/// no nearer than zero itself: R's `sign(0)` is 0, where Rust's `0f64.signum()` is 1.
+fn continuity_corrected(diff: f64) -> f64 {
+    if diff == 0.0 { 0.0 } else { diff - 0.5 * diff.signum() }
+}
+
 fn two_sided_normal(z: f64) -> f64 {
     let phi = Normal::new(0.0, 1.0).expect("standard normal").cdf(z);
     2.0 * phi.min(1.0 - phi)
@@ -196,8 +202,7 @@ pub fn signed_rank(d: &[f64]) -> Test {
     let mean = nf * (nf + 1.0) / 4.0;
     let correction = tie_term(&ties) / 48.0;
     let sigma = (nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - correction).sqrt();
-    let diff = v - mean;
-    let z = (diff - 0.5 * diff.signum()) / sigma;
+    let z = continuity_corrected(v - mean) / sigma;
     Test { statistic: v, p_value: two_sided_normal(z), exact: false }
 }
 
@@ -255,8 +260,8 @@ pub fn rank_sum(x: &[f64], y: &[f64]) -> Test {
     let mean = nxf * nyf / 2.0;
     let correction = tie_term(&ties) / (n * (n - 1.0));
     let sigma = (nxf * nyf / 12.0 * ((n + 1.0) - correction)).sqrt();
-    let diff = w - mean;
-    let z = (diff - 0.5 * diff.signum()) / sigma;
+    // When every value ties, σ = 0 and the statistic is its mean: z = 0/0 and p is NaN, as R's.
+    let z = continuity_corrected(w - mean) / sigma;
     Test { statistic: w, p_value: two_sided_normal(z), exact: false }
 }
 
@@ -370,6 +375,12 @@ mod tests {
         let y5: Vec<f64> = (0..).map(|i| 3.0 + 2.1 * i as f64).take_while(|&v| v <= 120.0 + 1e-9).collect();
         assert!(x5.len() >= 50);
         matches_r("ranksum-large", rank_sum(&x5, &y5));
+        // Regression: a statistic at its mean was corrected away from it (p 0.665, R's 1), and
+        // samples that all tie gave p = 0, "significant", where R gives NaN.
+        matches_r("ranksum-at-mean", rank_sum(&[60.0, 40.0], &[60.0, 40.0]));
+        let tied = rank_sum(&[100.0; 3], &[100.0; 3]);
+        assert!(tied.p_value.is_nan() && r_vector("ranksum-all-tied").1.is_nan(), "{tied:?}");
+        assert!(!(tied.p_value < ALPHA));
     }
 
     #[test]
@@ -411,6 +422,7 @@ mod tests {
         let d: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a - b).collect();
         matches_r("signedrank-exact", signed_rank(&d));
         matches_r("signedrank-ties", signed_rank(&[1.0, 1.0, 2.0, -3.0, 4.0, 0.0, 2.0]));
+        matches_r("signedrank-at-mean", signed_rank(&[1.0, -1.0, 2.0, -2.0]));
     }
 
     #[test]

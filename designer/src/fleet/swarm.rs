@@ -179,20 +179,26 @@ async fn remote(
     if output.status.success() {
         return step_output(&output.stdout).map(|said| printable(&said));
     }
-    let stderr = printable(&String::from_utf8_lossy(&output.stderr));
-    let message = stderr
-        .lines()
-        .map(str::trim)
-        .rev()
-        .find(|l| !l.is_empty() && !l.starts_with("@@@") && !l.starts_with("Warning: Permanently added"))
-        .unwrap_or("")
-        .to_string();
+    let message = last_complaint(&output.stderr);
     Err(Failed(match output.status.code() {
         Some(255) if message.is_empty() => "ssh could not connect".into(),
         Some(255) => format!("ssh: {}{}", message.trim_start_matches("ssh: "), ssh_hint(&message)),
         Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
         _ => message,
     }))
+}
+
+/// The last line of a failed step's `stderr` that says something (not ssh's banner of a changed
+/// or added host key), printable. Lines are cut and trimmed before they are escaped: ssh ends its
+/// own with CR LF, and an escaped CR is no longer white space.
+fn last_complaint(stderr: &[u8]) -> String {
+    String::from_utf8_lossy(stderr)
+        .lines()
+        .map(str::trim)
+        .rev()
+        .find(|l| !l.is_empty() && !l.starts_with("@@@") && !l.starts_with("Warning: Permanently added"))
+        .map(printable)
+        .unwrap_or_default()
 }
 
 /// The line a remote step prints last, once it has run to its end.
@@ -742,6 +748,17 @@ mod tests {
         }
         let long = vec![b'x'; KEPT_BYTES];
         assert!(step_output(&long).unwrap_err().0.contains("more than 65536 bytes"));
+    }
+
+    #[test]
+    fn a_failure_is_its_last_line_without_ssh_line_ends() {
+        // Regression: the CR of ssh's CR LF was escaped before the line was trimmed, and the
+        // tables showed "Connection refused\r".
+        let said = b"ssh: connect to host 127.0.0.1 port 22: Connection refused\r\n";
+        assert_eq!(last_complaint(said), "ssh: connect to host 127.0.0.1 port 22: Connection refused");
+        let said = b"real trouble \x1b[31m\r\n@@@@ WARNING @@@@\r\nWarning: Permanently added 'x'\r\n\r\n";
+        assert_eq!(last_complaint(said), "real trouble \\u{1b}[31m");
+        assert_eq!(last_complaint(b""), "");
     }
 
     #[test]

@@ -79,6 +79,9 @@ pub struct Export {
 }
 
 /// The files of a scenario.
+/// The largest seed irace takes as its own: its seeds are integers below 2^31 − 1.
+pub const MAX_IRACE_SEED: u64 = 2_147_483_646;
+
 const FILES: [&str; 4] = ["parameters.txt", "instances.txt", "scenario.txt", "target-runner"];
 
 /// Writes the scenario into `dir`; `gianduja` is the binary the target runner calls.
@@ -89,7 +92,7 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     // The names reach irace's scenario (R code) in comments and the runner (a shell script,
     // quoted): a newline would start a line of R. Refuse any control character.
     for (what, name) in [("mission", &e.mission), ("model", &e.model)] {
-        if let Some(c) = sim_hal::unprintable(name, false) {
+        if let Some(c) = hal::host::unprintable(name, false) {
             bail!(
                 "the {what} name {name:?} holds the control character {c:?}: refused, since it would reach irace's R scenario file"
             );
@@ -117,7 +120,7 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
     }
     // irace seeds and instance names are integers below 2^31.
     let instances: String = (0..e.instances)
-        .map(|i| format!("{}\n", derive_seed(derive_seed(e.seed, 7), i as u64) % 2_147_483_647 + 1))
+        .map(|i| format!("{}\n", derive_seed(derive_seed(e.seed, 7), i as u64) % (MAX_IRACE_SEED + 1) + 1))
         .collect();
     let contents = [parameters(&space), instances, scenario(e, &space), target_runner(e, gianduja)];
     // All four or none (a full disk): irace would run a scenario with some files missing.
@@ -152,7 +155,7 @@ seed = {seed}
         budget = e.budget,
         digits = space.digits,
         parallel = e.parallel.max(1),
-        seed = e.seed % 2_147_483_647,
+        seed = e.seed,
     )
 }
 

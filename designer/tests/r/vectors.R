@@ -20,6 +20,10 @@ out("ranksum-exact-2", wilcox.test(x4, y4))
 x5 <- seq(1, 100, by = 1.7)
 y5 <- seq(3, 120, by = 2.1)
 out("ranksum-large", wilcox.test(x5, y5))
+# Ties with the statistic at its mean (no continuity correction: sign(0) is 0), and every value
+# tied (σ = 0: p is NaN).
+out("ranksum-at-mean", suppressWarnings(wilcox.test(c(60, 40), c(60, 40))))
+out("ranksum-all-tied", suppressWarnings(wilcox.test(c(100, 100, 100), c(100, 100, 100))))
 
 # Friedman tests (rows = blocks, columns = treatments).
 m1 <- matrix(c(5.40, 5.50, 5.55, 5.85, 5.70, 5.75, 5.20, 5.60, 5.50, 5.55, 5.50, 5.40, 5.90, 5.85, 5.70,
@@ -43,6 +47,7 @@ out("friedman-5", friedman.test(m3))
 out("signedrank-exact", wilcox.test(c(1.83, 0.50, 1.62, 2.48, 1.68, 1.88, 1.55, 3.06, 1.30),
                                     c(0.878, 0.647, 0.598, 2.05, 1.06, 1.29, 1.06, 3.14, 1.29), paired = TRUE))
 out("signedrank-ties", suppressWarnings(wilcox.test(c(1, 1, 2, -3, 4, 0, 2), paired = FALSE, mu = 0)))
+out("signedrank-at-mean", suppressWarnings(wilcox.test(c(1, -1, 2, -2), paired = FALSE, mu = 0)))
 
 # Student t quantiles for the rank-interval widths.
 cat("qt-0.975-6", format(qt(0.975, 6), digits = 17), "\n")

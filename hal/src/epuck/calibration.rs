@@ -213,8 +213,7 @@ impl Calibration {
             ground: read(dir, FILES[2], &mut missing)?.unwrap_or_default(),
             range_and_bearing: read(dir, FILES[3], &mut missing)?.unwrap_or_default(),
         };
-        c.check()
-            .map_err(|(file, message)| CalibrationError { file: dir.join(file).display().to_string(), message })?;
+        c.check().map_err(|(file, message)| CalibrationError { file: crate::host::shown(&dir.join(file)), message })?;
         Ok((c, missing))
     }
 
@@ -236,7 +235,10 @@ impl Calibration {
             within(FILES[0], "base", i, b, proximity)?;
             within(FILES[0], "max", i, m, proximity)?;
             if !(m > b) {
-                return Err((FILES[0], format!("max[{i}] = {m} must be greater than base[{i}] = {b}")));
+                return Err((
+                    FILES[0],
+                    format!("max[{i}] = {} must be greater than base[{i}] = {}", Shown(m), Shown(b)),
+                ));
             }
             within(FILES[1], "base", i, self.light.base[i], (0, i32::from(MAX_RAW_LIGHT)))?;
         }
@@ -245,7 +247,10 @@ impl Calibration {
             within(FILES[2], "black", i, b, (0, i32::from(u16::MAX)))?;
             within(FILES[2], "white", i, w, (0, i32::from(u16::MAX)))?;
             if !(w > b) {
-                return Err((FILES[2], format!("white[{i}] = {w} must be greater than black[{i}] = {b}")));
+                return Err((
+                    FILES[2],
+                    format!("white[{i}] = {} must be greater than black[{i}] = {}", Shown(w), Shown(b)),
+                ));
             }
         }
         let rab = &self.range_and_bearing;

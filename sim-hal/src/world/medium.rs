@@ -20,8 +20,8 @@ use crate::fastmath::{atan2, atan2_f32};
 use crate::model::Warp;
 use crate::noise::{StepKey, counter, sixteen_bit_lanes, truncated_normal};
 
-/// Most chunks of lanes a world has (200 robots and a beacon).
-const MAX_CHUNKS: usize = 201usize.div_ceil(LANES);
+/// Most chunks of lanes a world has (its robots and a beacon).
+const MAX_CHUNKS: usize = (crate::mission::MAX_ROBOTS + 1).div_ceil(LANES);
 
 /// The packets robot `receiver` hears this step, into `packets`; `order` and `near` are
 /// scratch.

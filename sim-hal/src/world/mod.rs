@@ -46,7 +46,7 @@ use nalgebra::Vector2;
 
 use crate::SimError;
 use crate::mission::{Mission, StartStep, WALL_THICKNESS_M};
-use crate::model::SimulationModel;
+use crate::model::{SimulationModel, Warp};
 use crate::noise::{Kind, Noise, StepKey};
 use crate::objective::{Account, BeaconSchedule, StepContext};
 
@@ -68,12 +68,12 @@ pub const RAB_RANGE_OFFSET_CM: f64 = 7.0;
 pub const GROUND_SENSORS_M: [[f64; 2]; 3] = [[0.03, 0.009], [0.03, 0.0], [0.03, -0.009]];
 /// The beacon's robot id: one no robot has (the reference's 0 collides with robot 0).
 pub const BEACON_ID: u8 = 255;
-/// Control period, s.
-pub const STEP_S: f64 = 0.1;
+/// Control period, s ([`hal::CONTROL_PERIOD`]: 0.1).
+pub const STEP_S: f64 = hal::CONTROL_PERIOD.as_secs_f64();
 /// Placement tries per robot before giving up, as the reference loop functions.
 pub const PLACEMENT_TRIES: u32 = 1000;
 /// Bodies closer than this can be seen by proximity rays (ring + ray + body radius = 0.121 m)
-/// or touch within the next step (2 radii + twice a step's 12 mm, with margin).
+/// or, under the built-in models, touch within the next step (see [`contact_distance`]).
 const CLOSE_M: f64 = 0.13;
 
 /// A body's pose.
@@ -123,6 +123,9 @@ struct Arena<'a> {
     light_angles: [wide::f32x8; 8],
     warps: Vec<RobotWarps>,
     noise: Noise,
+    /// Pairs of bodies closer than this after a step may touch in the next
+    /// ([`contact_distance`]), m.
+    contact_m: f32,
 }
 
 /// A light as the sensors use it.
@@ -391,6 +394,7 @@ impl<'a> World<'a> {
             light_angles,
             warps: Vec::new(),
             noise,
+            contact_m: CLOSE_M as f32,
         };
         let ([x0, x1], [y0, y1]) = mission.start;
         for robot in 0..robots {
@@ -415,6 +419,7 @@ impl<'a> World<'a> {
             placed.rotate_left(1);
         }
         arena.warps = (0..robots).map(|_| draw_warps(model, &mut perturbation)).collect();
+        arena.contact_m = contact_distance(model, &arena.warps) as f32;
         let starts: Vec<Vector2<f64>> = placed.iter().map(|p| p.position).collect();
         let mut world = World {
             keys: StepKeys::new(&arena.noise, 0),
@@ -635,7 +640,7 @@ impl<'a> World<'a> {
     /// Copies the bodies into the sensors' lanes and lists the pairs that may touch next step.
     fn update_bodies(&mut self) {
         self.bodies.update(&self.poses, &self.turns, &self.arena);
-        self.bodies.contacts(CLOSE_M as f32, &mut self.contacts);
+        self.bodies.contacts(self.arena.contact_m, &mut self.contacts);
     }
 
     // ---- beacon and objective ----------------------------------------------------------
@@ -676,6 +681,25 @@ impl Arena<'_> {
     fn wall_clearance(&self, p: Vector2<f64>) -> f64 {
         self.faces.iter().map(|n| self.inner_apothem - n.dot(&p)).fold(f64::INFINITY, f64::min)
     }
+}
+
+/// The distance within which two bodies may touch after one more step: two radii, twice the
+/// most a robot's centre moves in a step (its fastest wheel at the largest noise draw, through
+/// its warp), and a centimetre for the pushes of the overlaps resolved; at least [`CLOSE_M`]
+/// (which the built-in models keep: the design model's fastest step is 15.5 mm, the
+/// pseudo-reality's 22.8 mm). A larger distance lists more pairs and changes nothing else: pairs
+/// apart are skipped.
+fn contact_distance(model: &SimulationModel, warps: &[RobotWarps]) -> f64 {
+    let noisy = f64::from(hal::MAX_WHEEL_SPEED_M_S) * (1.0 + model.wheels.noise_std_dev * crate::noise::NORMAL_MOST);
+    let fastest = match model.perturbation.wheels {
+        None => noisy,
+        Some(w) => warps
+            .iter()
+            .flat_map(|r| r.wheels)
+            .map(|(alpha, convex)| Warp::apply(alpha, convex, w.scale_m_s.unwrap_or(1.0), noisy))
+            .fold(0.0, f64::max),
+    };
+    CLOSE_M.max(2.0 * BODY_RADIUS_M + 2.0 * fastest * STEP_S + 0.01)
 }
 
 fn draw_warps(model: &SimulationModel, rng: &mut Generator) -> RobotWarps {

@@ -6,7 +6,7 @@ use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f32x8};
 
-use super::geometry::{LANES, for_each_bit, mask};
+use super::geometry::{LANES, bit_of, for_each_bit, mask};
 use super::{BODY_HEIGHT_M, BODY_RADIUS_M, CLOSE_M, GROUND_SENSORS_M, PROXIMITY_RANGE_M, PROXIMITY_RING_M, Scene};
 use crate::mission::WALL_HEIGHT_M;
 use crate::model::Warp;
@@ -25,12 +25,6 @@ pub(super) fn ray_directions() -> (f32x8, f32x8) {
     )
 }
 
-/// The lane of body `k` in its chunk, as a bit, if that chunk is `chunk`.
-#[inline(always)]
-fn own(k: usize, chunk: usize) -> u32 {
-    if k / LANES == chunk { 1 << (k % LANES) } else { 0 }
-}
-
 /// Where each of the 8 rays of every robot in `lanes` of chunk `chunk` first meets another body
 /// or a wall (∞ for none), m from the ring: per lane (robot), the rays in lanes.
 fn ray_hits(scene: &Scene<'_>, chunk: usize, lanes: u32) -> [f32x8; LANES] {
@@ -42,7 +36,7 @@ fn ray_hits(scene: &Scene<'_>, chunk: usize, lanes: u32) -> [f32x8; LANES] {
     let ring = f32x8::splat(RING);
     for k in 0..bodies.count {
         let (dx, dy) = (f32x8::splat(bodies.xs[k]) - px, f32x8::splat(bodies.ys[k]) - py);
-        let close = mask((dx * dx + dy * dy).cmp_lt(close2)) & lanes & !own(k, chunk);
+        let close = mask((dx * dx + dy * dy).cmp_lt(close2)) & lanes & !bit_of(k, chunk);
         if close == 0 {
             continue;
         }
@@ -179,7 +173,7 @@ fn blocked(
             & along.cmp_le(body_reach)
             & (along - radius).cmp_le(horizontal);
         // Most bodies are nowhere near the ray: the height test only for those that are.
-        let candidates = mask(beside) & !own(k, chunk) & !hit_lanes;
+        let candidates = mask(beside) & !bit_of(k, chunk) & !hit_lanes;
         if candidates == 0 {
             continue;
         }

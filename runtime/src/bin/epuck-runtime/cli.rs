@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use fsm_format::Method;
-use hal::limits;
+use hal::{host, limits};
 
 pub(crate) const USAGE: &str = "\
 usage: epuck-runtime [-v|-q] [--log-format text|json] <command> [options]
@@ -67,6 +67,20 @@ pub(crate) const WHEELS_MAY_TURN: u8 = 3;
 
 /// The shortest `--serial-wait`, seconds.
 const MIN_SERIAL_WAIT_S: f64 = 0.03;
+
+/// The simulator's address of `--backend sim=HOST:PORT`, checked for its form (a host, a port
+/// from 1 to 65535) before anything tries to connect: a mistyped address is bad usage.
+fn sim_address(address: &str) -> Result<String, Failure> {
+    let bad = |why: &str| usage(format!("--backend sim={}: {why}, expected HOST:PORT", host::printable(address)));
+    let Some((host, port)) = address.rsplit_once(':') else { return Err(bad("no port")) };
+    if host.is_empty() {
+        return Err(bad("no host"));
+    }
+    match port.parse::<u16>() {
+        Ok(1..) => Ok(address.to_string()),
+        _ => Err(bad("the port is not a number from 1 to 65535")),
+    }
+}
 
 pub(crate) fn usage(message: impl Into<String>) -> Failure {
     Failure { code: 2, message: message.into() }
@@ -344,7 +358,7 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
             let backend = match backend.as_deref() {
                 Some("epuck") => Backend::Epuck,
                 Some("null") => Backend::Null,
-                Some(b) if b.starts_with("sim=") => Backend::Sim(b["sim=".len()..].to_string()),
+                Some(b) if b.starts_with("sim=") => Backend::Sim(sim_address(&b["sim=".len()..])?),
                 Some(other) => {
                     return Err(usage(format!("unknown backend `{other}` (expected epuck, sim=HOST:PORT or null)")));
                 }
