@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Behaviour, Body, Controller, Network, Pfsm, State, Transition};
+use crate::controller::{Behaviour, Body, Controller, Network, ParamError, Pfsm, State, Transition, shown};
 use crate::method::{Architecture, Method};
 use crate::modules::{BehaviourKind, ConditionKind, Key};
 use crate::validate::Invalid;
@@ -287,11 +287,7 @@ fn state(method: Method, i: usize, s: &TextState) -> Result<State, TextError> {
     }
     let lookup = |key: Key| fields.iter().find(|(name, _)| *name == behaviour_field(key)).and_then(|(_, v)| *v);
     let behaviour = Behaviour::from_params(method, kind, lookup).map_err(|e| {
-        TextError::Content(format!(
-            "state {i}: behaviour `{}`: {}",
-            kind.name(),
-            field_names(&e.to_string(), behaviour_field)
-        ))
+        TextError::Content(format!("state {i}: behaviour `{}`: {}", kind.name(), field_names(&e, behaviour_field)))
     })?;
     let mut transitions = Vec::new();
     for (j, t) in s.transitions.iter().enumerate() {
@@ -335,13 +331,17 @@ fn transition(method: Method, i: usize, j: usize, t: &TextTransition) -> Result<
         TextError::Content(format!(
             "{at}: condition `{}`: {}",
             kind.name(),
-            field_names(&e.to_string(), |k| condition_field(kind, k))
+            field_names(&e, |k| condition_field(kind, k))
         ))
     })
 }
 
-/// Rewrites the AutoMoDe key names in a parameter error into the text form's field names.
-fn field_names(message: &str, field: impl Fn(Key) -> &'static str) -> String {
-    let keys = [Key::Rwm, Key::Att, Key::Rep, Key::Brd, Key::Mes, Key::P, Key::W, Key::M, Key::T];
-    keys.iter().fold(message.to_string(), |m, &k| m.replace(&format!("`{}`", k.automode()), &format!("`{}`", field(k))))
+/// A parameter error as the text form names its fields (the error itself names AutoMoDe keys).
+fn field_names(e: &ParamError, field: impl Fn(Key) -> &'static str) -> String {
+    match *e {
+        ParamError::Missing(key) => format!("missing parameter `{}`", field(key)),
+        ParamError::OutOfDomain { key, value, domain } => {
+            format!("parameter `{}` is {}, expected {domain}", field(key), shown(value))
+        }
+    }
 }

@@ -35,9 +35,18 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
     splitmix64(seed ^ splitmix64(stream))
 }
 
+/// SplitMix64's golden gamma: the step between the states it mixes.
+pub const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
 /// One round of the SplitMix64 output function on `x + golden gamma`.
 fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    mix64(x.wrapping_add(GOLDEN_GAMMA))
+}
+
+/// SplitMix64's output mix of the state `z`: a bijection of 64-bit words whose every output
+/// bit depends on every input bit (the simulator's counter-based noise reads it too).
+#[inline(always)]
+pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

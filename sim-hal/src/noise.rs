@@ -62,10 +62,7 @@ impl StepKey {
     /// The 64 random bits at `counter`.
     #[inline(always)]
     pub(crate) fn bits(self, counter: u32) -> u64 {
-        let mut z = self.0.wrapping_add(u64::from(counter).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        hal::rng::mix64(self.0.wrapping_add(u64::from(counter).wrapping_mul(hal::rng::GOLDEN_GAMMA)))
     }
 
     /// Two uniforms in [0, 1), 24 random bits each, from the value at `counter`.

@@ -5,7 +5,7 @@
 //! second; if it cannot be written, the run does not start, or stops at once with its wheels
 //! stopped, and the process ends as a failure (a robot nobody can see must not move).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -57,9 +57,7 @@ impl Claim {
             return Ok(None);
         }
         let shown = hal::host::shown(path);
-        let target = hal::host::through_links(path).map_err(|e| format!("{what} {shown}: {e}"))?;
-        let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        let lock = hal::host::directory_of(&target).join(format!(".{name}.lock"));
+        let lock = hidden_beside(path, "lock").map_err(|e| format!("{what} {shown}: {e}"))?;
         let unclaimed = |why: String| {
             tracing::warn!("{what} {shown}: {why}; another run could write it at the same time");
             Ok(None)
@@ -210,9 +208,8 @@ impl Status {
         }
         // A symbolic link stays one: the file it leads to is replaced.
         let target = hal::host::through_links(path)?;
-        let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         // Hidden and this process's: never the file itself, nor a neighbour of the user's.
-        let tmp = hal::host::directory_of(&target).join(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = hidden_beside(&target, &format!("tmp-{}", std::process::id()))?;
         let written = std::fs::write(&tmp, self.render()).and_then(|()| std::fs::rename(&tmp, &target));
         if written.is_err() {
             // A full disk, or a name no file can have (`st/`): nothing of this write stays.
@@ -220,6 +217,14 @@ impl Status {
         }
         written
     }
+}
+
+/// The hidden file `.NAME.SUFFIX` beside the file `path` leads to (through its symbolic links):
+/// a status file's lock, or its temporary.
+fn hidden_beside(path: &Path, suffix: &str) -> std::io::Result<PathBuf> {
+    let target = hal::host::through_links(path)?;
+    let name = target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    Ok(hal::host::directory_of(&target).join(format!(".{name}.{suffix}")))
 }
 
 #[cfg(test)]
