@@ -48,6 +48,14 @@ pub enum SimError {
         /// What is wrong.
         problem: String,
     },
+    /// Recorded positions that do not fit their mission ([`objective::score_positions`]).
+    #[error("a tracked run of {mission}: {problem}")]
+    Tracked {
+        /// The mission.
+        mission: String,
+        /// What does not fit.
+        problem: String,
+    },
     /// No free start pose for a robot after many tries.
     #[error(
         "cannot place robot {robot} in the start area of mission {mission} after {tries} tries (is the start area too small for the robots, or mostly outside the arena?)"

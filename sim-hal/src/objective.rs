@@ -40,12 +40,27 @@ impl BeaconSchedule {
 /// Scores a run from recorded robot positions, one slice per step (robots in id order), with the
 /// same accounting as the simulator: for tracked runs of real robots. The beacon, if the mission
 /// has one, stands at its position; `case` and `start_step` say what it broadcast and when.
+/// Every step must hold the mission's number of robots, at finite positions, and `case` must be
+/// one of its cases.
 pub fn score_positions<'a>(
     mission: &Mission,
     case: usize,
     start_step: u32,
     steps: impl IntoIterator<Item = &'a [Vector2<f64>]>,
-) -> f64 {
+) -> Result<f64, crate::SimError> {
+    let unfit = |problem: String| crate::SimError::Tracked { mission: mission.name.clone(), problem };
+    if case >= mission.cases.len() {
+        return Err(unfit(format!("case {case}, but the mission has {}", mission.cases.len())));
+    }
+    let steps: Vec<&[Vector2<f64>]> = steps.into_iter().collect();
+    for (k, positions) in steps.iter().enumerate() {
+        if positions.len() != mission.robots {
+            return Err(unfit(format!("step {} lists {} robots, not {}", k + 1, positions.len(), mission.robots)));
+        }
+        if let Some(i) = positions.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(unfit(format!("step {}: robot {i} is at no finite position", k + 1)));
+        }
+    }
     let mut steps = steps.into_iter().peekable();
     let beacon = mission.beacon.as_ref().map(|b| b.position);
     let with_beacon = |p: &[Vector2<f64>]| -> Vec<Vector2<f64>> { p.iter().copied().chain(beacon).collect() };
@@ -67,7 +82,7 @@ pub fn score_positions<'a>(
             s.end_of_step(mission, tick);
         }
     }
-    account.score()
+    Ok(account.score())
 }
 
 /// What the objective needs to know about one step.
@@ -188,5 +203,27 @@ impl Account {
     /// Whether a stop objective's second phase has begun.
     pub fn second_phase(&self) -> bool {
         self.second_phase
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracked_positions_that_do_not_fit_the_mission_are_refused() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let swarm: Vec<Vector2<f64>> = (0..mission.robots).map(|i| Vector2::new(0.05 * i as f64, 0.0)).collect();
+        let steps = [swarm.as_slice(); 3];
+        assert!(score_positions(&mission, 0, 0, steps).is_ok());
+        let fewer = [&swarm[1..]];
+        let e = score_positions(&mission, 0, 0, fewer).unwrap_err().to_string();
+        assert!(e.contains("step 1 lists 19 robots, not 20"), "{e}");
+        let mut lost = swarm.clone();
+        lost[3].x = f64::NAN;
+        let e = score_positions(&mission, 0, 0, [swarm.as_slice(), lost.as_slice()]).unwrap_err().to_string();
+        assert!(e.contains("step 2: robot 3 is at no finite position"), "{e}");
+        let e = score_positions(&mission, 5, 0, steps).unwrap_err().to_string();
+        assert!(e.contains("case 5, but the mission has 1"), "{e}");
     }
 }

@@ -196,7 +196,7 @@ pub fn score(
             }
         }
     }
-    Ok(sim_hal::objective::score_positions(mission, case, start, steps.iter().map(Vec::as_slice)))
+    Ok(sim_hal::objective::score_positions(mission, case, start, steps.iter().map(Vec::as_slice))?)
 }
 
 /// How far beyond the walls a tracked position may lie (tracker error), m.
