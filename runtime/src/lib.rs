@@ -42,7 +42,14 @@ use crate::reference::{Perceiver, Perception};
 /// behaviours, the count conditions and the E gates.
 pub fn sensing(controller: &Controller) -> Sensing {
     let Some(pfsm) = controller.pfsm() else { return Sensing::ALL };
-    pfsm.states.iter().map(|s| behaviour_sensing(&s.behaviour)).fold(history_sensing(pfsm), Sensing::union)
+    state_needs(pfsm).into_iter().fold(Sensing::NONE, Sensing::union)
+}
+
+/// What each state of `pfsm` reads in a step it runs: its behaviour's sensors and the
+/// histories the reference model keeps ([`history_sensing`]).
+fn state_needs(pfsm: &fsm_format::Pfsm) -> Vec<Sensing> {
+    let history = history_sensing(pfsm);
+    pfsm.states.iter().map(|s| behaviour_sensing(&s.behaviour).union(history)).collect()
 }
 
 /// What a behaviour reads in the step it runs. Proximity and light are read afresh each step;
@@ -129,8 +136,7 @@ impl Executor {
         let perceiver = Perceiver::new(method, robot_id);
         let (architecture, needs, perceiver) = match &controller.body {
             Body::Pfsm(p) => {
-                let history = history_sensing(p);
-                let needs = p.states.iter().map(|s| behaviour_sensing(&s.behaviour).union(history)).collect();
+                let needs = state_needs(p);
                 let perceiver = if p.states.iter().any(|s| reads_vectors(&s.behaviour)) {
                     perceiver
                 } else {

@@ -319,7 +319,7 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     }
     let out = run(&["run", &controller, "--backend", "null", "--start-at", "1765600000000000"]);
     let e = text(&out.stderr);
-    assert!(out.status.code() == Some(2) && e.contains("more than a day away") && e.contains("milliseconds"), "{e}");
+    assert!(out.status.code() == Some(2) && e.contains("more than 24 hours away") && e.contains("milliseconds"), "{e}");
     // 0.15 s ran one step without a word (found by the ninth probe).
     for (duration, needle) in [("-1", "--duration"), ("0.15", "0.15, expected a whole number of control steps")] {
         let out = run(&["run", &controller, "--backend", "null", "--duration", duration]);

@@ -98,60 +98,80 @@ struct Run {
     _claims: Vec<Claim>,
 }
 
+/// The robot's id: `--id`, 0 for a dry run, else the number of its `epuckNN` hostname.
+fn robot_id(a: &RunArgs) -> Result<u8, Failure> {
+    match (a.board.id, &a.backend) {
+        (Some(id), _) => Ok(id),
+        (None, Backend::Null) => Ok(0),
+        (None, _) => {
+            let name = hostname().unwrap_or_default();
+            id_from_hostname(&name).ok_or_else(|| {
+                usage(format!("cannot tell the robot id from the hostname `{name}` (expected epuckNN): give --id"))
+            })
+        }
+    }
+}
+
+/// Refuses a `--start-at` (Unix milliseconds) that is no time in milliseconds, or further away
+/// than [`MAX_START_DELAY`] by this robot's clock.
+fn check_start_at(at: u64) -> Result<(), Failure> {
+    let now = unix_ms();
+    // 10¹² ms is September 2001: a smaller number is a time in seconds, or no time.
+    if at < 1_000_000_000_000 {
+        return Err(usage(format!(
+            "--start-at {at} is before September 2001 in milliseconds (it is now {now}): is it in seconds?"
+        )));
+    }
+    if at > now + MAX_START_DELAY.as_millis() as u64 {
+        return Err(usage(format!(
+            "--start-at {at} is more than {} hours away (it is now {now} by this robot's clock): is it in \
+             milliseconds, and is this robot's clock set (NTP)?",
+            MAX_START_DELAY.as_secs() / 3600
+        )));
+    }
+    Ok(())
+}
+
+/// Checks the run's output files (the status file, the step log) against the controller and
+/// each other, claims them for the run (no other run may write them meanwhile), and creates
+/// the step log.
+fn claim_outputs(a: &RunArgs) -> Result<(Vec<Claim>, Option<RefCell<StepLog>>), Failure> {
+    // A status file or step log written over the controller (or over each other) would
+    // destroy it.
+    let mut files: Vec<(&str, &std::path::Path)> = vec![("the controller", std::path::Path::new(&a.file))];
+    files.extend(a.status.as_deref().map(|p| ("--status", p)));
+    files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
+    for &(what, path) in &files[1..] {
+        hal::host::not_a_dash(what, path).map_err(usage)?;
+    }
+    hal::host::distinct_files(&files).map_err(usage)?;
+    if let Some(path) = a.steps_log.as_deref().filter(|p| hal::host::named_fifo(p)) {
+        return Err(usage(format!(
+            "--steps {} is a named FIFO: the robot would wait there for a reader; give a file",
+            hal::host::shown(path)
+        )));
+    }
+    let mut claims = Vec::new();
+    for (what, path) in files.iter().skip(1) {
+        claims.extend(Claim::take(what, path).map_err(usage)?);
+    }
+    let steps_log = match &a.steps_log {
+        Some(path) => Some(RefCell::new(
+            StepLog::create(path)
+                .map_err(|e| failed(format!("cannot create the step log {}: {e}", hal::host::shown(path))))?,
+        )),
+        None => None,
+    };
+    Ok((claims, steps_log))
+}
+
 impl Run {
     fn new(a: &RunArgs, controller: &Controller) -> Result<Run, Failure> {
-        let id = match (a.board.id, &a.backend) {
-            (Some(id), _) => id,
-            (None, Backend::Null) => 0,
-            (None, _) => {
-                let name = hostname().unwrap_or_default();
-                id_from_hostname(&name).ok_or_else(|| {
-                    usage(format!("cannot tell the robot id from the hostname `{name}` (expected epuckNN): give --id"))
-                })?
-            }
-        };
+        let id = robot_id(a)?;
         if let Some(at) = a.start_at_ms {
-            let now = unix_ms();
-            // 10¹² ms is September 2001: a smaller number is a time in seconds, or no time.
-            if at < 1_000_000_000_000 {
-                return Err(usage(format!(
-                    "--start-at {at} is before September 2001 in milliseconds (it is now {now}): is it in seconds?"
-                )));
-            }
-            if at > now + MAX_START_DELAY.as_millis() as u64 {
-                return Err(usage(format!(
-                    "--start-at {at} is more than a day away (it is now {now} by this robot's clock): is it in \
-                     milliseconds, and is this robot's clock set (NTP)?"
-                )));
-            }
+            check_start_at(at)?;
         }
-        // A status file or step log written over the controller (or over each other) would
-        // destroy it.
-        let mut files: Vec<(&str, &std::path::Path)> = vec![("the controller", std::path::Path::new(&a.file))];
-        files.extend(a.status.as_deref().map(|p| ("--status", p)));
-        files.extend(a.steps_log.as_deref().map(|p| ("--steps", p)));
-        for &(what, path) in &files[1..] {
-            hal::host::not_a_dash(what, path).map_err(usage)?;
-        }
-        hal::host::distinct_files(&files).map_err(usage)?;
-        if let Some(path) = a.steps_log.as_deref().filter(|p| hal::host::named_fifo(p)) {
-            return Err(usage(format!(
-                "--steps {} is a named FIFO: the robot would wait there for a reader; give a file",
-                hal::host::shown(path)
-            )));
-        }
-        // Held for the run: no other run may write these files meanwhile.
-        let mut claims = Vec::new();
-        for (what, path) in files.iter().skip(1) {
-            claims.extend(Claim::take(what, path).map_err(usage)?);
-        }
-        let steps_log = match &a.steps_log {
-            Some(path) => Some(RefCell::new(
-                StepLog::create(path)
-                    .map_err(|e| failed(format!("cannot create the step log {}: {e}", hal::host::shown(path))))?,
-            )),
-            None => None,
-        };
+        let (claims, steps_log) = claim_outputs(a)?;
         let status = Status {
             pid: std::process::id(),
             robot: id,
