@@ -686,6 +686,55 @@ fn check_text(f: &MissionFile) -> Result<(), String> {
 
 fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, String> {
     check_text(&f)?;
+    let (apothem_m, steps) = arena_and_length(&f)?;
+    // A region or a start area beyond the arena's corners can never hold a robot.
+    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
+    let (names, regions) = compile_regions(&f.regions, corner)?;
+    if f.cases.len() > MAX_CASES {
+        return Err(format!("{} cases, at most {MAX_CASES} (the paper's missions have at most 2)", f.cases.len()));
+    }
+    let floor = floor_of(&f.floor, &names, "a floor entry")?;
+    let lights = f.lights.iter().map(compile_light).collect::<Result<Vec<_>, _>>()?;
+    check_start(&f.start, corner)?;
+    let beacon = f.beacon.as_ref().map(|b| compile_beacon(b, apothem_m, steps)).transpose()?;
+    let cases = compile_cases(&f, &names, beacon.as_ref())?;
+    let name = format!("{}{}", f.name, variant.suffix());
+    // Every objective section is checked, not only the one `variant` selects: a mistake in
+    // `[reference_objective]` is found when the file is read, not at the first `@reference` run.
+    let check = |o: ObjectiveFile| objective(o, &names, &cases, &f.messages, beacon.is_some());
+    let within = |section: &'static str| move |e: String| format!("[{section}]: {e}");
+    let paper = check(f.objective)?;
+    let reference = f.reference_objective.map(check).transpose().map_err(within("reference_objective"))?;
+    let argos = f.argos_objective.map(check).transpose().map_err(within("argos_objective"))?;
+    let objective = match variant {
+        Variant::Paper => paper,
+        Variant::Reference => reference.ok_or_else(|| format!("mission {} has no [reference_objective]", f.name))?,
+        Variant::Argos => argos.or(reference).unwrap_or(paper),
+    };
+    Ok(Mission {
+        name,
+        description: f.description,
+        robots: f.robots,
+        steps,
+        messages: f.messages,
+        apothem_m,
+        regions,
+        region_names: names,
+        floor,
+        lights,
+        start: (f.start.x_m, f.start.y_m),
+        beacon,
+        cases,
+        model_overrides: f.model,
+        objective,
+        source: source.to_string(),
+        floor_maps: FloorMaps::default(),
+    })
+}
+
+/// The arena's apothem (m) and the mission's length in control steps, checked with its number
+/// of robots.
+fn arena_and_length(f: &MissionFile) -> Result<(f64, u32), String> {
     if f.arena.kind != "dodecagon" {
         return Err(format!("arena kind `{}` is not known (expected \"dodecagon\")", f.arena.kind));
     }
@@ -703,20 +752,41 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     let steps = exact_steps.round();
     if !(1.0..=f64::from(MAX_STEPS)).contains(&steps) {
         return Err(format!(
-            "duration_s = {}, expected from 0.1 s (one control step) to 100000 s",
-            Shown(f.duration_s)
+            "duration_s = {}, expected from 0.1 s (one control step) to {} s",
+            Shown(f.duration_s),
+            MAX_STEPS / hal::STEPS_PER_SECOND
         ));
     }
     hal::limits::whole_steps("duration_s", f.duration_s).map_err(|e| e.to_string())?;
+    Ok((apothem_m, steps as u32))
+}
+
+/// A point of a mission file (`what` names it in errors).
+fn point(v: [f64; 2], what: &str) -> Result<Vector2<f64>, String> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vector2::from(v))
+    } else {
+        Err(format!("{what} is [{}, {}], expected finite coordinates in metres", Shown(v[0]), Shown(v[1])))
+    }
+}
+
+/// The index of region `name` among `names`, which `what` names.
+fn region_index(names: &[String], name: &str, what: &str) -> Result<usize, String> {
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| format!("{what} names region `{name}`, which is not defined (regions: {})", names.join(", ")))
+}
+
+/// The regions' names and shapes, checked: each defined once and of one kind, within the
+/// arena's `corner` distance, and `outside` chains that end, at most [`MAX_OUTSIDE_DEPTH`] long.
+fn compile_regions(files: &[RegionFile], corner: f64) -> Result<(Vec<String>, Vec<Region>), String> {
     // The paper's missions have a few regions; thousands chained by `outside` would make
     // loading (the checks below compare every pair) and every floor reading slow, for nothing.
-    if f.regions.len() > MAX_REGIONS {
-        return Err(format!(
-            "{} regions, at most {MAX_REGIONS} (the paper's missions have at most 5)",
-            f.regions.len()
-        ));
+    if files.len() > MAX_REGIONS {
+        return Err(format!("{} regions, at most {MAX_REGIONS} (the paper's missions have at most 5)", files.len()));
     }
-    let names: Vec<String> = f.regions.iter().map(|r| r.name.clone()).collect();
+    let names: Vec<String> = files.iter().map(|r| r.name.clone()).collect();
     if let Some((k, name)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {
         return Err(format!(
             "region `{name}` is defined twice (regions {} and {})",
@@ -724,63 +794,8 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             k + 1
         ));
     }
-    let point = |v: [f64; 2], what: &str| -> Result<Vector2<f64>, String> {
-        if v.iter().all(|x| x.is_finite()) {
-            Ok(Vector2::from(v))
-        } else {
-            Err(format!("{what} is [{}, {}], expected finite coordinates in metres", Shown(v[0]), Shown(v[1])))
-        }
-    };
-    let find = |name: &str, what: &str| {
-        names.iter().position(|n| n == name).ok_or_else(|| {
-            format!("{what} names region `{name}`, which is not defined (regions: {})", names.join(", "))
-        })
-    };
-    let mut regions = Vec::new();
-    for r in &f.regions {
-        let what = format!("region `{}`", r.name);
-        let kinds = [r.disc.is_some(), r.half_plane.is_some(), r.band.is_some(), r.outside.is_some()];
-        if kinds.iter().filter(|&&k| k).count() != 1 {
-            return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
-        }
-        regions.push(if let Some(d) = &r.disc {
-            // Below a millimetre, a disc is one no robot's ground sensor can see.
-            if !(d.radius_m >= MIN_RADIUS_M && d.radius_m <= MAX_EXTENT_M) {
-                return Err(format!(
-                    "{what}: radius_m must be at least {MIN_RADIUS_M} and at most {MAX_EXTENT_M}, found {}",
-                    Shown(d.radius_m)
-                ));
-            }
-            Region::Disc { center: point(d.center_m, &format!("{what}: center_m"))?, radius: d.radius_m }
-        } else if let Some(h) = &r.half_plane {
-            Region::HalfPlane {
-                point: point(h.point_m, &format!("{what}: point_m"))?,
-                normal: unit(h.normal, &what)?,
-                inclusive: h.inclusive,
-            }
-        } else if let Some(b) = &r.band {
-            if !(b.width_m > 0.0 && b.width_m <= MAX_EXTENT_M) {
-                return Err(format!(
-                    "{what}: width_m must be > 0 and at most {MAX_EXTENT_M}, found {}",
-                    Shown(b.width_m)
-                ));
-            }
-            Region::Band {
-                point: point(b.point_m, &format!("{what}: point_m"))?,
-                normal: unit(b.normal, &what)?,
-                width: b.width_m,
-            }
-        } else {
-            let other = find(r.outside.as_deref().unwrap_or_default(), &what)?;
-            if names[other] == r.name {
-                return Err(format!("{what} cannot be outside itself"));
-            }
-            Region::Outside(other)
-        });
-    }
-    // A region beyond the arena's corners can never hold a robot: a mistake in its numbers.
-    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
-    for (r, region) in f.regions.iter().zip(&regions) {
+    let regions = files.iter().map(|r| compile_region(r, &names)).collect::<Result<Vec<_>, _>>()?;
+    for (r, region) in files.iter().zip(&regions) {
         let beyond = match *region {
             Region::Disc { center, radius } => center.norm() - radius >= corner,
             Region::HalfPlane { point, normal, .. } => point.dot(&normal) >= corner,
@@ -816,87 +831,131 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
             ));
         }
     }
-    let floor_of = |list: &[FloorFile], what: &str| -> Result<Vec<(usize, Color)>, String> {
-        if list.len() > MAX_REGIONS {
-            return Err(format!("{} floor entries ({what}), at most {MAX_REGIONS}", list.len()));
-        }
-        list.iter().map(|fl| Ok((find(&fl.region, what)?, fl.color))).collect()
-    };
-    if f.cases.len() > MAX_CASES {
-        return Err(format!("{} cases, at most {MAX_CASES} (the paper's missions have at most 2)", f.cases.len()));
+    Ok((names, regions))
+}
+
+/// One region's shape, of the regions named `names`.
+fn compile_region(r: &RegionFile, names: &[String]) -> Result<Region, String> {
+    let what = format!("region `{}`", r.name);
+    let kinds = [r.disc.is_some(), r.half_plane.is_some(), r.band.is_some(), r.outside.is_some()];
+    if kinds.iter().filter(|&&k| k).count() != 1 {
+        return Err(format!("{what} must have exactly one of disc, half_plane, band, outside"));
     }
-    let floor = floor_of(&f.floor, "a floor entry")?;
-    let lights = f
-        .lights
-        .iter()
-        .map(|l| {
-            if !(l.intensity >= 0.0 && l.intensity <= MAX_LIGHT_INTENSITY) {
-                Err(format!(
-                    "a light's intensity is {}, expected a number from 0 to {MAX_LIGHT_INTENSITY} (the paper's \
-                     missions use 3)",
-                    Shown(l.intensity)
-                ))
-            } else if !l.position_m.iter().all(|x| x.abs() <= MAX_EXTENT_M) {
-                Err(format!(
-                    "a light's position_m is [{}], expected each coordinate at most {MAX_EXTENT_M} m from 0",
-                    l.position_m.map(|x| Shown(x).to_string()).join(", ")
-                ))
-            } else {
-                Ok(Light { position: l.position_m, intensity: l.intensity })
-            }
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    for (axis, [lo, hi]) in [("x_m", f.start.x_m), ("y_m", f.start.y_m)] {
+    Ok(if let Some(d) = &r.disc {
+        // Below a millimetre, a disc is one no robot's ground sensor can see.
+        if !(d.radius_m >= MIN_RADIUS_M && d.radius_m <= MAX_EXTENT_M) {
+            return Err(format!(
+                "{what}: radius_m must be at least {MIN_RADIUS_M} and at most {MAX_EXTENT_M}, found {}",
+                Shown(d.radius_m)
+            ));
+        }
+        Region::Disc { center: point(d.center_m, &format!("{what}: center_m"))?, radius: d.radius_m }
+    } else if let Some(h) = &r.half_plane {
+        Region::HalfPlane {
+            point: point(h.point_m, &format!("{what}: point_m"))?,
+            normal: unit(h.normal, &what)?,
+            inclusive: h.inclusive,
+        }
+    } else if let Some(b) = &r.band {
+        if !(b.width_m > 0.0 && b.width_m <= MAX_EXTENT_M) {
+            return Err(format!("{what}: width_m must be > 0 and at most {MAX_EXTENT_M}, found {}", Shown(b.width_m)));
+        }
+        Region::Band {
+            point: point(b.point_m, &format!("{what}: point_m"))?,
+            normal: unit(b.normal, &what)?,
+            width: b.width_m,
+        }
+    } else {
+        let other = region_index(names, r.outside.as_deref().unwrap_or_default(), &what)?;
+        if names[other] == r.name {
+            return Err(format!("{what} cannot be outside itself"));
+        }
+        Region::Outside(other)
+    })
+}
+
+/// The floor colours `list` gives (`what` names it), by region index.
+fn floor_of(list: &[FloorFile], names: &[String], what: &str) -> Result<Vec<(usize, Color)>, String> {
+    if list.len() > MAX_REGIONS {
+        return Err(format!("{} floor entries ({what}), at most {MAX_REGIONS}", list.len()));
+    }
+    list.iter().map(|fl| Ok((region_index(names, &fl.region, what)?, fl.color))).collect()
+}
+
+fn compile_light(l: &LightFile) -> Result<Light, String> {
+    if !(l.intensity >= 0.0 && l.intensity <= MAX_LIGHT_INTENSITY) {
+        Err(format!(
+            "a light's intensity is {}, expected a number from 0 to {MAX_LIGHT_INTENSITY} (the paper's \
+             missions use 3)",
+            Shown(l.intensity)
+        ))
+    } else if !l.position_m.iter().all(|x| x.abs() <= MAX_EXTENT_M) {
+        Err(format!(
+            "a light's position_m is [{}], expected each coordinate at most {MAX_EXTENT_M} m from 0",
+            l.position_m.map(|x| Shown(x).to_string()).join(", ")
+        ))
+    } else {
+        Ok(Light { position: l.position_m, intensity: l.intensity })
+    }
+}
+
+/// Checks the start area: finite ranges, its point nearest the centre inside the arena's
+/// `corner` distance at least.
+fn check_start(start: &StartFile, corner: f64) -> Result<(), String> {
+    for (axis, [lo, hi]) in [("x_m", start.x_m), ("y_m", start.y_m)] {
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
             return Err(format!("start.{axis} = [{}, {}], expected a finite range with lo < hi", Shown(lo), Shown(hi)));
         }
     }
-    // The start area's point nearest the centre must be inside the arena's corners at least.
     let nearest = |[lo, hi]: [f64; 2]| 0f64.clamp(lo, hi);
-    let gap = nearest(f.start.x_m).hypot(nearest(f.start.y_m));
+    let gap = nearest(start.x_m).hypot(nearest(start.y_m));
     if gap >= corner {
         return Err(format!(
             "start.x_m = [{}, {}] and start.y_m = [{}, {}] lie outside the arena: their nearest point is {} m from the centre, the arena's corners {corner:.3} m",
-            Shown(f.start.x_m[0]),
-            Shown(f.start.x_m[1]),
-            Shown(f.start.y_m[0]),
-            Shown(f.start.y_m[1]),
+            Shown(start.x_m[0]),
+            Shown(start.x_m[1]),
+            Shown(start.y_m[0]),
+            Shown(start.y_m[1]),
             Shown((gap * 1000.0).round() / 1000.0),
         ));
     }
-    let beacon = match f.beacon {
-        None => None,
-        Some(b) => {
-            let start_step = match b.start_step {
-                StepFile::Fixed(s) => StartStep::Fixed(s),
-                StepFile::Uniform([lo, hi]) if lo < hi => StartStep::Uniform(lo, hi),
-                StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
-            };
-            // A beacon of range 0 would never be heard: a beacon that never speaks.
-            if !(b.range_m > 0.0 && b.range_m <= MAX_RAB_RANGE_M) {
-                return Err(format!(
-                    "beacon.range_m is {}, expected a number above 0, at most {MAX_RAB_RANGE_M}",
-                    Shown(b.range_m)
-                ));
-            }
-            check_beacon_steps(start_step, b.switch_step, steps as u32)?;
-            let position = point(b.position_m, "beacon.position_m")?;
-            // Inside every wall face (each `apothem_m` from the centre).
-            let inside = wall_normals().iter().all(|n| n.dot(&position) < apothem_m);
-            if !inside {
-                return Err(format!(
-                    "beacon.position_m = [{}, {}] is outside the arena's walls ({apothem_m} m from the centre)",
-                    Shown(position.x),
-                    Shown(position.y)
-                ));
-            }
-            Some(Beacon { position, range_m: b.range_m, start_step, switch_step: b.switch_step })
-        }
+    Ok(())
+}
+
+/// The beacon, checked against the arena (apothem `apothem_m`) and the mission's `steps`.
+fn compile_beacon(b: &BeaconFile, apothem_m: f64, steps: u32) -> Result<Beacon, String> {
+    let start_step = match b.start_step {
+        StepFile::Fixed(s) => StartStep::Fixed(s),
+        StepFile::Uniform([lo, hi]) if lo < hi => StartStep::Uniform(lo, hi),
+        StepFile::Uniform([lo, hi]) => return Err(format!("beacon.start_step = [{lo}, {hi}] is empty")),
     };
+    // A beacon of range 0 would never be heard: a beacon that never speaks.
+    if !(b.range_m > 0.0 && b.range_m <= MAX_RAB_RANGE_M) {
+        return Err(format!(
+            "beacon.range_m is {}, expected a number above 0, at most {MAX_RAB_RANGE_M}",
+            Shown(b.range_m)
+        ));
+    }
+    check_beacon_steps(start_step, b.switch_step, steps)?;
+    let position = point(b.position_m, "beacon.position_m")?;
+    // Inside every wall face (each `apothem_m` from the centre).
+    if !wall_normals().iter().all(|n| n.dot(&position) < apothem_m) {
+        return Err(format!(
+            "beacon.position_m = [{}, {}] is outside the arena's walls ({apothem_m} m from the centre)",
+            Shown(position.x),
+            Shown(position.y)
+        ));
+    }
+    Ok(Beacon { position, range_m: b.range_m, start_step, switch_step: b.switch_step })
+}
+
+/// The mission's cases (one default case where it lists none), checked against its messages
+/// and its beacon.
+fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> Result<Vec<Case>, String> {
     if let Some(m) = f.messages.iter().enumerate().find_map(|(k, m)| f.messages[..k].contains(m).then_some(m)) {
         return Err(format!("`messages` names {m} twice: each of the beacon's messages once"));
     }
-    if beacon.as_ref().is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
+    if beacon.is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
         return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());
     }
     let mut cases = Vec::new();
@@ -915,7 +974,11 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         } else if beacon.is_some() {
             return Err(format!("{what} must set beacon_message (the mission has a beacon)"));
         }
-        cases.push(Case { name: c.name.clone(), floor: floor_of(&c.floor, &what)?, beacon_message: c.beacon_message });
+        cases.push(Case {
+            name: c.name.clone(),
+            floor: floor_of(&c.floor, names, &what)?,
+            beacon_message: c.beacon_message,
+        });
     }
     if cases.is_empty() {
         if beacon.is_some() {
@@ -923,38 +986,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
         }
         cases.push(Case { name: "default".to_string(), floor: Vec::new(), beacon_message: None });
     }
-    let name = format!("{}{}", f.name, variant.suffix());
-    // Every objective section is checked, not only the one `variant` selects: a mistake in
-    // `[reference_objective]` is found when the file is read, not at the first `@reference` run.
-    let check = |o: ObjectiveFile| objective(o, &names, &cases, &f.messages, beacon.is_some());
-    let within = |section: &'static str| move |e: String| format!("[{section}]: {e}");
-    let paper = check(f.objective)?;
-    let reference = f.reference_objective.map(check).transpose().map_err(within("reference_objective"))?;
-    let argos = f.argos_objective.map(check).transpose().map_err(within("argos_objective"))?;
-    let objective = match variant {
-        Variant::Paper => paper,
-        Variant::Reference => reference.ok_or_else(|| format!("mission {} has no [reference_objective]", f.name))?,
-        Variant::Argos => argos.or(reference).unwrap_or(paper),
-    };
-    Ok(Mission {
-        name,
-        description: f.description,
-        robots: f.robots,
-        steps: steps as u32,
-        messages: f.messages,
-        apothem_m,
-        regions,
-        region_names: names,
-        floor,
-        lights,
-        start: (f.start.x_m, f.start.y_m),
-        beacon,
-        cases,
-        model_overrides: f.model,
-        objective,
-        source: source.to_string(),
-        floor_maps: FloorMaps::default(),
-    })
+    Ok(cases)
 }
 
 fn objective(
