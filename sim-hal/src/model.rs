@@ -27,11 +27,11 @@ pub struct SimulationModel {
     /// Wheel actuation.
     pub wheels: Wheels,
     /// Proximity sensors.
-    pub proximity: Noise,
+    pub proximity: SensorNoise,
     /// Light sensors.
-    pub light: Noise,
+    pub light: SensorNoise,
     /// Ground sensors.
-    pub ground: Noise,
+    pub ground: SensorNoise,
     /// Range-and-bearing board.
     pub rab: Rab,
     /// Per-run perturbations (pseudo-realities only).
@@ -53,7 +53,7 @@ pub struct Wheels {
 /// Uniform sensor noise.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Noise {
+pub struct SensorNoise {
     /// L: U(−L, L) added to every reading every step, then clamped to [0, 1].
     pub noise_level: f64,
 }

@@ -104,16 +104,15 @@ pub struct I2cFailure {
 /// Access to one board, with bounded retries.
 #[derive(Debug, Clone, Copy)]
 pub struct Device {
-    /// Which board.
-    pub board: Board,
-    /// Its 7-bit address.
-    pub address: u8,
-    /// Attempts per transaction before giving up (at least 1).
-    pub attempts: u32,
+    board: Board,
+    /// Its 7-bit address ([`Board::address`]).
+    address: u8,
+    /// Attempts per transaction before giving up: at least 1.
+    attempts: u32,
 }
 
 impl Device {
-    /// The device of `board` with `attempts` attempts per transaction.
+    /// The device of `board` with `attempts` attempts per transaction (at least 1).
     pub fn new(board: Board, attempts: u32) -> Device {
         Device { board, address: board.address(), attempts: attempts.max(1) }
     }
@@ -209,7 +208,7 @@ pub fn init_rab<I: I2c>(bus: &mut I, device: &Device, tx_power: u8, mut pause: i
 /// the whole sequence starts again from byte 3, which resets the buffer.
 pub fn send_rab<I: I2c>(bus: &mut I, device: &Device, payload: [u8; 4]) -> Result<(), I2cFailure> {
     use rab_register::*;
-    let once = Device { attempts: 1, ..*device };
+    let once = Device::new(device.board, 1);
     let mut last = None;
     for _ in 0..device.attempts {
         let attempt = once
