@@ -52,7 +52,7 @@
 //! | `controller show --svg out.png` wrote SVG under a PNG's name | [`outputs_never_replace_the_file_they_read`] |
 //! | `--argos-config /dev/zero` or a directory was called a missing configuration | `argos_cli.rs::a_missing_installation_says_what_is_missing` |
 //! | `epuck-runtime run --backend null --calibration DIR` ignored the board option | `runtime/tests/robot_binary.rs` (the run options' test) |
-//! | a region radius or a warp scale of 1e308 was taken; a cycle of `outside` regions was named twice round | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place`, `sim-hal/src/model.rs::unknown_and_bad_fields_are_refused_with_their_name` |
+//! | a region radius or a warp scale of 1e308 was taken; a cycle of `outside` regions was named twice round | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place`, `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused`, `sim-hal/src/model.rs::unknown_and_bad_fields_are_refused_with_their_name` |
 //!
 //! Found by a fourth probe (issue 13's second session):
 //!
@@ -65,7 +65,7 @@
 //! | `--method` read over a file's own `# method:`; settings given with `--resume` ignored | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], `fsm-format/tests/errors.rs::a_method_other_than_the_files_is_refused` |
 //! | `--only` of a design locked by a dead host's process exited 0 | [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | ARGoS: relative paths run from the scratch directory, a wrapper's child outlived the timeout, absurd or repeated scores taken | `argos_cli.rs::a_relative_configuration_works_from_its_directory_and_a_timeout_stops_the_whole_run`, `evaluate/argos.rs::the_score_and_the_case_are_read_from_the_output` |
-//! | control characters in mission names reached the terminal; a region 100 m away was accepted | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | control characters in mission names reached the terminal; a region 100 m away was accepted | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place`, `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused` |
 //! | a robot that said Hello and left kept its place in `sim-serve`; a failed run printed a score on stdout | [`a_robot_that_leaves_before_the_run_frees_its_place`], `lockstep.rs::dead_and_garbled_robots_are_reported_and_the_run_still_ends` |
 //! | a step log that could not be written (`--steps /dev/full`) ended the run with success | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
 //! | names went raw into report.md (a heading, a tag, a link) | `experiment/report/render.rs::names_reach_markdown_as_text_and_html_unchanged` |
@@ -105,7 +105,7 @@
 //! | Graphviz's `dot` was waited for without a limit; one that failed was called not installed | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] (the time limit: checked by hand, 30 s) |
 //! | calibration values no board reports (`k = 1e308`, raw values beyond 0..4095) were taken | `hal/src/epuck/calibration.rs::files_load_with_defaults_for_missing_ones_and_errors_name_the_file` |
 //! | `epuck-runtime run --timeout` was taken with `--backend null` or `epuck`, and by `selftest`; a calibration "directory" that is a file ran the robot uncalibrated | `runtime/tests/robot_binary.rs::bad_runs_are_refused_before_touching_the_robot` |
-//! | a beacon's `start_step` of the wrong shape was "data did not match any variant of untagged enum StepFile"; a message listed twice was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | a beacon's `start_step` of the wrong shape was "data did not match any variant of untagged enum StepFile"; a message listed twice was taken | `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused` |
 //! | a probability of `-0` was written back as `-0` | `fsm-format/tests/errors.rs::a_negative_zero_is_read_as_zero` |
 //! | `irace export --budget 1` was taken; an emptied `inputs.toml` let edited missions pass; a result's controller path led `report` out of the experiment | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`], [`reports_refuse_results_the_plan_would_not_have_written`] |
 //!
@@ -216,7 +216,7 @@
 //! |---|---|
 //! | a new design onto a finished one's controller emptied its log at once (and replaced the controller at its end) | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller` |
 //! | Ctrl-C or SIGTERM during `report` (and the other commands without a checkpoint) left its atomic writes' temporary files for good (and `--engine argos` its scratch directory: `files.rs::the_temporaries_a_signal_would_remove_are_exactly_those_still_beside_their_files`) | [`the_twelfth_probe_an_interrupted_report_leaves_no_temporary_file`] |
-//! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | a mission's `[reference_objective]` and `[argos_objective]` were checked only when selected | `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused` |
 //! | `epuck-runtime` left its status file's temporary when the rename failed | `runtime/src/bin/epuck-runtime/status.rs::status_files_are_toml_with_quoted_strings` |
 //! | the robot's lockstep client believed a run shorter or longer than its `Welcome`, of 0 steps, or of NaN readings | `hal/src/lockstep.rs::a_server_that_contradicts_its_welcome_is_not_believed` |
 //! | `paper/MISSION-METHOD.json` took fields no version writes | `experiment/paper.rs::paper_scores_are_kept_and_checked_against_the_plan` |
@@ -276,7 +276,7 @@
 //! | `controller import` and `convert` replaced any file their output named (a plan, a mission, a design) | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
 //! | ssh's CR shown as `\r` in the fleet's tables again (escaped before the line was trimmed) | `fleet/swarm.rs::a_failure_is_its_last_line_without_ssh_line_ends` |
 //! | `bench --compare` of a mission file blamed the older binary; `--rounds` with `--distributions` and `--threads` with `--compare` were ignored | `evaluate/bench.rs::bench_lines_are_read_back_with_their_missions_and_times`, [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
-//! | a beacon of range 0 (never heard) or 1e308 was taken | `sim-hal/tests/missions.rs::mission_files_with_mistakes_are_refused_with_their_place` |
+//! | a beacon of range 0 (never heard) or 1e308 was taken | `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused` |
 //! | `irace export --seed` was taken modulo 2³¹ − 1 (two seeds, one scenario) | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
 //! | a missing controller was "an unknown controller file extension" | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
 //! | `epuck-runtime --backend sim=127.0.0.1:99999` was tried, and failed with exit 1 | `runtime/tests/robot_binary.rs::a_simulator_address_that_cannot_be_is_bad_usage` |

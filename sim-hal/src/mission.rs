@@ -996,12 +996,7 @@ fn objective(
     messages: &[u8],
     has_beacon: bool,
 ) -> Result<Objective, String> {
-    let find = |name: &str| {
-        names
-            .iter()
-            .position(|n| n == name)
-            .ok_or_else(|| format!("objective names region `{name}`, which is not defined"))
-    };
+    let find = |name: &str| region_index(names, name, "objective");
     if o.count_beacon && !has_beacon {
         return Err("objective.count_beacon is set, but the mission has no beacon".to_string());
     }
@@ -1029,46 +1024,7 @@ fn objective(
                 return Err(format!("objective kind \"in-region\" takes no `{field}`"));
             }
             let target =
-                match (o.target, o.target_by_case, o.target_by_message) {
-                    (Some(t), None, None) => Target::Fixed(find(&t)?),
-                    (None, Some(by_case), None) => {
-                        let mut v = Vec::new();
-                        for c in cases {
-                            let region = by_case
-                                .get(&c.name)
-                                .ok_or_else(|| format!("target_by_case has no entry for case `{}`", c.name))?;
-                            v.push(find(region)?);
-                        }
-                        if let Some(extra) = by_case.keys().find(|k| !cases.iter().any(|c| &c.name == *k)) {
-                            return Err(format!("target_by_case names case `{extra}`, which is not defined"));
-                        }
-                        Target::ByCase(v)
-                    }
-                    (None, None, Some(by_message)) => {
-                        if !has_beacon {
-                            return Err("target_by_message needs a [beacon]".to_string());
-                        }
-                        let mut v = Vec::new();
-                        for (byte, region) in &by_message {
-                            let b: u8 =
-                                byte.parse().map_err(|_| format!("target_by_message key `{byte}` is not a byte"))?;
-                            if !messages.contains(&b) {
-                                return Err(format!(
-                                    "target_by_message key {b} is not among the mission's messages {messages:?}"
-                                ));
-                            }
-                            v.push((b, find(region)?));
-                        }
-                        if let Some(m) = messages.iter().find(|m| !v.iter().any(|(b, _)| b == *m)) {
-                            return Err(format!("target_by_message has no entry for message {m}"));
-                        }
-                        Target::ByMessage(v)
-                    }
-                    _ => return Err(
-                        "objective kind \"in-region\" needs exactly one of target, target_by_case, target_by_message"
-                            .to_string(),
-                    ),
-                };
+                in_region_target(o.target, o.target_by_case, o.target_by_message, names, cases, messages, has_beacon)?;
             Ok(Objective::InRegion { constant: o.constant, target, count_beacon: o.count_beacon })
         }
         "stop" => {
@@ -1100,5 +1056,55 @@ fn objective(
             })
         }
         other => Err(format!("objective kind `{other}` is not known (expected \"in-region\" or \"stop\")")),
+    }
+}
+
+/// The region an in-region objective counts robots in: one region, one per case, or one per
+/// beacon message (exactly one of `target`, `by_case`, `by_message`).
+fn in_region_target(
+    target: Option<String>,
+    by_case: Option<BTreeMap<String, String>>,
+    by_message: Option<BTreeMap<String, String>>,
+    names: &[String],
+    cases: &[Case],
+    messages: &[u8],
+    has_beacon: bool,
+) -> Result<Target, String> {
+    let find = |name: &str| region_index(names, name, "objective");
+    match (target, by_case, by_message) {
+        (Some(t), None, None) => Ok(Target::Fixed(find(&t)?)),
+        (None, Some(by_case), None) => {
+            let mut v = Vec::new();
+            for c in cases {
+                let region =
+                    by_case.get(&c.name).ok_or_else(|| format!("target_by_case has no entry for case `{}`", c.name))?;
+                v.push(find(region)?);
+            }
+            if let Some(extra) = by_case.keys().find(|k| !cases.iter().any(|c| &c.name == *k)) {
+                return Err(format!("target_by_case names case `{extra}`, which is not defined"));
+            }
+            Ok(Target::ByCase(v))
+        }
+        (None, None, Some(by_message)) => {
+            if !has_beacon {
+                return Err("target_by_message needs a [beacon]".to_string());
+            }
+            let mut v = Vec::new();
+            for (byte, region) in &by_message {
+                let b: u8 = byte.parse().map_err(|_| format!("target_by_message key `{byte}` is not a byte"))?;
+                if !messages.contains(&b) {
+                    return Err(format!("target_by_message key {b} is not among the mission's messages {messages:?}"));
+                }
+                v.push((b, find(region)?));
+            }
+            if let Some(m) = messages.iter().find(|m| !v.iter().any(|(b, _)| b == *m)) {
+                return Err(format!("target_by_message has no entry for message {m}"));
+            }
+            Ok(Target::ByMessage(v))
+        }
+        _ => {
+            Err("objective kind \"in-region\" needs exactly one of target, target_by_case, target_by_message"
+                .to_string())
+        }
     }
 }

@@ -212,7 +212,7 @@ fn the_beacon_speaks_from_step_three_with_its_own_id() {
 
 #[test]
 fn mission_files_with_mistakes_are_refused_with_their_place() {
-    let bad = |text: &str| Mission::parse(text, "my.toml", sim_hal::mission::Variant::Paper).unwrap_err().to_string();
+    let bad = refusal;
     let base = sim_hal::mission::BUILTIN[0].1;
     let e = bad(&base.replace("robots = 20", "robots = 20\nrobot_count = 3"));
     assert!(e.contains("my.toml") && e.contains("unknown field `robot_count`"), "{e}");
@@ -264,6 +264,17 @@ fn mission_files_with_mistakes_are_refused_with_their_place() {
     );
     let e = bad(&base.replace("x_m = [-0.8, 0.8]", "x_m = [50, 60]"));
     assert!(e.contains("start.x_m = [50, 60]") && e.contains("lie outside the arena"), "{e}");
+}
+
+/// A mission file's text, refused: the error.
+fn refusal(text: &str) -> String {
+    Mission::parse(text, "my.toml", sim_hal::mission::Variant::Paper).unwrap_err().to_string()
+}
+
+#[test]
+fn beacons_region_chains_and_objective_sections_with_mistakes_are_refused() {
+    let bad = refusal;
+    let stop = sim_hal::mission::BUILTIN[1].1;
     // Found by a hostile-input probe: a start step of the wrong shape was "data did not match
     // any variant of untagged enum StepFile".
     let beacon_stop = sim_hal::mission::BUILTIN.iter().find(|(n, _)| *n == "beacon-stop").unwrap().1;
