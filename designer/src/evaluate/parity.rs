@@ -98,10 +98,12 @@ impl Comparison {
     }
 
     /// p > 0.01 and means within 5% (of the larger absolute mean, so that scores near 0 do
-    /// not make any difference look huge).
+    /// not make any difference look huge). Runs that all tie (no p: every score the same, in
+    /// both engines) agree; a single run on either side cannot.
     pub fn agree(&self) -> bool {
         let scale = self.mean.0.abs().max(self.mean.1.abs()).max(1.0);
-        self.p > 0.01 && (self.mean.0 - self.mean.1).abs() <= 0.05 * scale
+        let all_tied = self.p.is_nan() && self.n.0 > 1 && self.n.1 > 1;
+        (self.p > 0.01 || all_tied) && (self.mean.0 - self.mean.1).abs() <= 0.05 * scale
     }
 }
 
@@ -258,5 +260,9 @@ mod tests {
         let shifted: Vec<f64> = a.iter().map(|x| x + 30.0).collect();
         let c = Comparison::of(&a, &shifted).unwrap();
         assert!(c.p < 0.01 && !c.agree(), "{c:?}");
+        // Regression: two engines whose runs all score 0 were called different (p = 0).
+        let zeros = [0.0; 20];
+        assert!(Comparison::of(&zeros, &zeros).unwrap().agree());
+        assert!(!Comparison::of(&[0.0], &[0.0]).unwrap().agree(), "one run is no comparison");
     }
 }
