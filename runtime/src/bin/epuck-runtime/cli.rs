@@ -332,6 +332,40 @@ fn refuse_what_does_not_apply(name: &str, file: Option<&str>, given: &[(&str, bo
     }
 }
 
+/// Refuses a flag of the `given` ones that `run` on `backend` would ignore without a word: the
+/// simulator gives each robot its id, seed and duration and records the run; only the real
+/// e-puck has boards to open; only the simulator is waited for.
+fn refuse_for_backend(backend: &Backend, given: &[(&str, bool)]) -> Result<(), Failure> {
+    let (sim, epuck) = (matches!(backend, Backend::Sim(_)), matches!(backend, Backend::Epuck));
+    let name = if sim {
+        "sim"
+    } else if epuck {
+        "epuck"
+    } else {
+        "null"
+    };
+    let rules: [(bool, &[&str], &str); 3] = [
+        (
+            sim,
+            &["--id", "--seed", "--duration", "--start-at", "--status", "--steps"],
+            "the simulator (gianduja sim-serve) gives each robot its id, seed and duration, and records the run",
+        ),
+        (
+            !epuck,
+            &["--calibration", "--serial", "--serial-wait", "--i2c"],
+            "only the real e-puck (--backend epuck) has boards to open",
+        ),
+        (!sim, &["--timeout"], "it bounds the wait for the simulator (--backend sim=HOST:PORT)"),
+    ];
+    for (applies, flags, why) in rules {
+        let given_here = flags.iter().find(|f| given.iter().any(|(g, on)| *on && g == *f));
+        if let (true, Some(flag)) = (applies, given_here) {
+            return Err(usage(format!("{flag} does not apply to --backend {name}: {why}")));
+        }
+    }
+    Ok(())
+}
+
 /// The command the words name, with the flags it takes.
 fn command(f: Flags) -> Result<Cmd, Failure> {
     let given = f.given();
@@ -364,48 +398,7 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                 }
                 None => return Err(usage("run needs --backend (epuck, sim=HOST:PORT or null)")),
             };
-            if let Backend::Sim(_) = backend {
-                // The simulator gives each robot its id, seed and duration, and keeps the
-                // account of the run: a flag here would be ignored without a word.
-                let given = [
-                    ("--id", board.id.is_some()),
-                    ("--seed", seed.is_some()),
-                    ("--duration", duration.is_some()),
-                    ("--start-at", start_at_ms.is_some()),
-                    ("--status", status.is_some()),
-                    ("--steps", steps_log.is_some()),
-                ];
-                if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
-                    return Err(usage(format!(
-                        "{flag} does not apply to --backend sim: the simulator (gianduja sim-serve) gives each \
-                         robot its id, seed and duration, and records the run"
-                    )));
-                }
-            }
-            if !matches!(backend, Backend::Epuck) {
-                // Only the real robot has boards: a calibration or a port given to a dry run or a
-                // simulated one would be ignored without a word.
-                let given = [
-                    ("--calibration", board.calibration.is_some()),
-                    ("--serial", board.serial.is_some()),
-                    ("--serial-wait", board.serial_wait.is_some()),
-                    ("--i2c", board.i2c.is_some()),
-                ];
-                if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
-                    let name = if let Backend::Null = backend { "null" } else { "sim" };
-                    return Err(usage(format!(
-                        "{flag} does not apply to --backend {name}: only the real e-puck (--backend epuck) has \
-                         boards to open"
-                    )));
-                }
-            }
-            if timeout.is_some() && !matches!(backend, Backend::Sim(_)) {
-                let name = if let Backend::Null = backend { "null" } else { "epuck" };
-                return Err(usage(format!(
-                    "--timeout does not apply to --backend {name}: it bounds the wait for the simulator \
-                     (--backend sim=HOST:PORT)"
-                )));
-            }
+            refuse_for_backend(&backend, &given)?;
             let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
             Cmd::Run(RunArgs {
                 file: needs_file("run")?,
