@@ -118,7 +118,10 @@ pub(super) fn run(a: Bench) -> Result<()> {
 /// `--distributions`: the table of [`distributions`], and an error when any pair differs.
 fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usize) -> Result<()> {
     let rows = distributions(old, missions, runs, threads, |what| super::progress::say(&format!("bench: {what}")))?;
-    println!("{runs} runs per controller (evaluation seed 1, the same run seeds under both binaries)");
+    println!(
+        "{} per controller (evaluation seed 1, the same run seeds under both binaries)",
+        crate::text::counted(runs as usize, "run")
+    );
     println!("older binary: {}", old.display());
     println!(
         "{:<20} {:<24} {:>10} {:>10} {:>8} {:>10} {:>10} {:>8}  agree",

@@ -313,7 +313,7 @@ pub(super) fn report(a: Report) -> Result<()> {
     let w = crate::experiment::report::write_report(&a.dir)?;
     println!(
         "{} merged: {}, {}, {}, {} figures",
-        if w.designs == 1 { "1 design".to_string() } else { format!("{} designs", w.designs) },
+        crate::text::counted(w.designs, "design"),
         w.markdown.display(),
         w.html.display(),
         w.csv.display(),

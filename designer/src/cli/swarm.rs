@@ -173,7 +173,7 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
             bail!("{what}: every robot failed ({failed}, see above)");
         }
         let others = if rows.len() - failed == 1 { "the other is done" } else { "the others are done" };
-        bail!("{what}: {failed} of {} robots failed (see above); {others}", rows.len());
+        bail!("{what}: {failed} of {} failed (see above); {others}", crate::text::counted(rows.len(), "robot"));
     }
     Ok(())
 }
@@ -208,12 +208,12 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     };
     let payload = Payload { controller: fsm_format::binary::encode(&controller), checksum, runtime };
     println!(
-        "flashing {} ({} {}, checksum {:08x}) to {} robots",
+        "flashing {} ({} {}, checksum {:08x}) to {}",
         path.display(),
         controller.method,
         if controller.pfsm().is_some() { "PFSM" } else { "network" },
         payload.checksum,
-        robots.len()
+        crate::text::counted(robots.len(), "robot")
     );
     execute("flash", &robots, Operation::Flash(Arc::new(payload)), a.jobs.at_once)
 }
@@ -226,7 +226,7 @@ pub(super) fn swarm(s: Swarm) -> Result<()> {
                 bail!("--in needs a number of seconds, not {delay_s}");
             }
             let at_unix_ms = hal::host::unix_ms() + (delay_s * 1000.0) as u64;
-            println!("starting {} robots at {at_unix_ms} (in {delay_s} s)", robots.len());
+            println!("starting {} at {at_unix_ms} (in {delay_s} s)", crate::text::counted(robots.len(), "robot"));
             let start = Start { at_unix_ms, duration_s: duration, seed };
             // Every robot at once: a start must not wait for a batch ahead of it.
             execute("start", &robots, Operation::Start(start), robots.len())
