@@ -154,7 +154,7 @@ impl Report {
             models.push(super::REAL_MODEL.into());
         }
         Ok(Report {
-            title: if plan.name.is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
+            title: if plan.name.trim().is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
             plan: plan_line(&plan, real),
             finished: (results.len(), plan.designs().len()),
             missions: plan
