@@ -2307,3 +2307,86 @@ fn the_sixteenth_probe_outputs_replaced_benches_and_seeds() {
     assert!(table.contains("3 of 3 agree") && !table.contains(" NO"), "{table}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces() {
+    let dir = temp_dir("hostile-17");
+    let at = |name: &str| dir.join(name).display().to_string();
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let mission = write(&dir, "tiny.toml", TINY_MISSION);
+    let evaluate = |extra: &[&str]| {
+        gianduja(
+            &[&["evaluate", &controller, "--mission", &mission, "--runs", "1", "--threads", "1"][..], extra].concat(),
+        )
+    };
+    // A trace, a replay page or the robot's logs named after another file replaced it.
+    let other = at("other.gfsm");
+    std::fs::copy(&controller, &other).unwrap();
+    let before = std::fs::read(&other).unwrap();
+    refused(&evaluate(&["--trace", &other]), "holds something that is not a trace");
+    let page = write(&dir, "page.html", "<html>my notes</html>\n");
+    refused(&evaluate(&["--replay", &page]), "holds something that is not a replay page");
+    let trace = at("t.jsonl");
+    succeeded(&evaluate(&["--trace", &trace]));
+    succeeded(&evaluate(&["--trace", &trace, "--replay", &at("r.html")]));
+    succeeded(&evaluate(&["--replay", &at("r.html")]));
+    refused(&gianduja(&["replay", &trace, "-o", &page]), "holds something that is not a replay page");
+    let runtime =
+        |flag: &str| run(&runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "0.2", flag, &other]);
+    for flag in ["--steps", "--status"] {
+        let out = runtime(flag);
+        refused(&out, &format!("{flag} {other} holds something that is not a"));
+        assert_eq!(out.status.code(), Some(2));
+    }
+    assert_eq!(std::fs::read(&other).unwrap(), before, "the controller was written over");
+    assert_eq!(std::fs::read_to_string(&page).unwrap(), "<html>my notes</html>\n");
+    // A right-to-left override in a controller's name reached the page's title raw.
+    let bidi = dir.join("a\u{202e}lmth.exe.gfsm");
+    std::fs::copy(&controller, &bidi).unwrap();
+    let out = gianduja(&[
+        "evaluate",
+        bidi.to_str().unwrap(),
+        "--mission",
+        &mission,
+        "--runs",
+        "1",
+        "--replay",
+        &at("bidi.html"),
+    ]);
+    succeeded(&out);
+    let html = std::fs::read_to_string(dir.join("bidi.html")).unwrap();
+    assert!(!html.contains('\u{202e}') && html.contains("a\\\\u{202e}lmth.exe.gfsm"), "the title is not escaped");
+    // Edited traces: ticks no step of the mission has, a score or a behaviour that is none.
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let edited = |name: &str, edit: &dyn Fn(&mut Vec<serde_json::Value>)| {
+        let mut steps: Vec<serde_json::Value> = lines.iter().map(|l| serde_json::from_str(l).unwrap()).collect();
+        edit(&mut steps);
+        let body: Vec<String> = steps.iter().map(|s| s.to_string()).collect();
+        write(&dir, name, &format!("{}\n", body.join("\n")))
+    };
+    // (Line 0 is the header.)
+    let far = edited("far.jsonl", &|lines| {
+        for (k, s) in lines[1..].iter_mut().enumerate() {
+            s["tick"] = serde_json::json!(4_000_000_000u32 + k as u32);
+        }
+    });
+    refused(&gianduja(&["replay", &far, "-o", &at("far.html")]), "the first step is tick 4000000000");
+    let longer = edited("longer.jsonl", &|lines| {
+        // Without the header's count of steps, which would catch it first.
+        lines[0].as_object_mut().unwrap().remove("steps");
+        let mut last = lines.last().unwrap().clone();
+        last["tick"] = serde_json::json!(last["tick"].as_u64().unwrap() + 1);
+        lines.push(last);
+    });
+    refused(
+        &gianduja(&["replay", &longer, "-o", &at("l.html")]),
+        "the last step is tick 21, its mission `tiny` lasts 20",
+    );
+    let lots = edited("lots.jsonl", &|lines| lines[3]["score"] = serde_json::json!("lots"));
+    refused(&gianduja(&["replay", &lots, "-o", &at("s.html")]), "the score \"lots\" is not a number");
+    let script = edited("script.jsonl", &|lines| lines[1]["robots"][0][4] = serde_json::json!("<script>"));
+    refused(&gianduja(&["replay", &script, "-o", &at("b.html")]), "\"<script>\" is not a behaviour");
+    assert!(!dir.join("far.html").exists() && !dir.join("b.html").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -237,6 +237,29 @@ fn escaped_but(text: &str, kept: impl Fn(char) -> bool) -> String {
         .collect()
 }
 
+/// Refuses to replace the regular file at `path`, given as `what`, unless it is empty or its
+/// first 4 KiB show it to be `kind` (`ours`): an output named after an input by mistake (a
+/// controller, a plan, a mission) would otherwise be lost without a word. Anything else at
+/// `path` (nothing, a device, a FIFO) is for the writer to decide.
+pub fn refuse_anothers(what: &str, path: &Path, kind: &str, ours: impl Fn(&[u8]) -> bool) -> Result<(), String> {
+    let Ok(meta) = std::fs::metadata(path) else { return Ok(()) };
+    if !meta.is_file() || meta.len() == 0 {
+        return Ok(());
+    }
+    let mut head = Vec::new();
+    let read = std::fs::File::open(path).and_then(|f| f.take(4096).read_to_end(&mut head));
+    read.map_err(|e| format!("{what} {}: {e}", shown(path)))?;
+    if ours(&head) {
+        return Ok(());
+    }
+    let start = printable(&String::from_utf8_lossy(&head[..head.len().min(16)]));
+    Err(format!(
+        "{what} {} holds something that is not {kind} (it begins with \"{start}\"): it would be written over; \
+         give another file, or remove it first",
+        shown(path)
+    ))
+}
+
 /// Whether `path` is a named FIFO (one of the file system: opening it for writing waits for a
 /// reader, deaf to signals), not a pipe this process was given (`/dev/stdout` into `tee`).
 pub fn named_fifo(path: &Path) -> bool {

@@ -136,7 +136,14 @@ fn check_files(a: &Evaluate) -> Result<()> {
         .into_iter()
         .filter_map(|(w, p)| Some((w, p.as_deref()?)))
         .collect();
-    crate::files::check_outputs(&inputs, &outputs)
+    crate::files::check_outputs(&inputs, &outputs)?;
+    if let Some(trace) = &a.trace {
+        crate::view::trace::refuse_anothers("--trace", trace)?;
+    }
+    if let Some(page) = &a.replay {
+        crate::view::replay::refuse_anothers("--replay", page)?;
+    }
+    Ok(())
 }
 
 pub(super) fn run(a: Evaluate) -> Result<()> {
@@ -213,12 +220,12 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         }
         Format::Text => {
             println!(
-                "{} ({}) on {} under the {} model, {} runs, seed {}",
+                "{} ({}) on {} under the {} model, {}, seed {}",
                 crate::text::printable_line(&a.controller.display().to_string()),
                 controller.method,
                 scenario.mission.name,
                 scenario.model.name,
-                a.runs,
+                crate::text::counted(a.runs as usize, "run"),
                 a.seed
             );
             for (i, score) in scores.iter().enumerate() {
@@ -294,10 +301,10 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
         }
         Format::Text => {
             println!(
-                "{} ({}) on {mission} in ARGoS3 (engine: argos3; scored by ARGoS's loop functions: compare with {compare_with}), {} runs, seed {}",
+                "{} ({}) on {mission} in ARGoS3 (engine: argos3; scored by ARGoS's loop functions: compare with {compare_with}), {}, seed {}",
                 crate::text::printable_line(&a.controller.display().to_string()),
                 controller.method,
-                a.runs,
+                crate::text::counted(a.runs as usize, "run"),
                 a.seed
             );
             for (i, r) in runs.iter().enumerate() {

@@ -30,6 +30,7 @@ pub(super) fn run(a: Replay) -> Result<()> {
     let origin = a.trace.display().to_string();
     if let Some(page) = &a.output {
         crate::files::check_outputs(&[("the trace", &a.trace)], &[("-o", page)])?;
+        replay::refuse_anothers("-o", page)?;
     }
     let text = crate::files::read_text_starting_with(&a.trace, b'{', crate::files::limit::DATA, "trace")?;
     let trace = replay::read(&text, &origin)?;
@@ -62,9 +63,9 @@ pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Resul
     write_atomic(path, page.as_bytes())?;
     // On stderr: `evaluate --format json --replay` keeps stdout for its JSON.
     tracing::info!(
-        "wrote {} ({} ticks, {} KiB); open it in a browser",
+        "wrote {} ({}, {} KiB); open it in a browser",
         path.display(),
-        trace.steps.len(),
+        crate::text::counted(trace.steps.len(), "tick"),
         page.len() / 1024
     );
     Ok(())

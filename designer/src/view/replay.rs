@@ -191,6 +191,12 @@ fn read_step(line: &str, at: &str) -> Result<Step> {
         }
         Ok(x)
     };
+    // A network's robots have none; a PFSM's one of the behaviour modules.
+    let behaviour = |v: &Value| match v {
+        Value::Null => Ok(None),
+        Value::String(name) if BehaviourKind::from_name(name).is_some() => Ok(Some(name.clone())),
+        v => bail!("{at}: {v} is not a behaviour (one of the modules' names, or null for a network)"),
+    };
     let byte = |v: &Value| match v {
         Value::Null => Ok(0),
         v => v.as_u64().and_then(|b| u8::try_from(b).ok()).with_context(|| format!("{at}: {v} is not a byte")),
@@ -207,7 +213,7 @@ fn read_step(line: &str, at: &str) -> Result<Step> {
                 x: coordinate(&r[0])?,
                 y: coordinate(&r[1])?,
                 heading: coordinate(&r[2])?,
-                behaviour: r[4].as_str().map(str::to_string),
+                behaviour: behaviour(&r[4])?,
                 byte: byte(&r[5])?,
             })
         })
@@ -218,7 +224,11 @@ fn read_step(line: &str, at: &str) -> Result<Step> {
         _ => None,
     };
     let tick = tick_of(&v).with_context(|| at.to_string())?;
-    Ok(Step { tick, score: v["score"].as_f64().unwrap_or(f64::NAN), robots, beacon })
+    let score = match &v["score"] {
+        Value::Null => f64::NAN,
+        s => s.as_f64().with_context(|| format!("{at}: the score {s} is not a number"))?,
+    };
+    Ok(Step { tick, score, robots, beacon })
 }
 
 /// Whether a trace's header and first step agree with the trace's own copy of its mission: its
@@ -233,6 +243,18 @@ fn agrees_with_mission(header: &Value, steps: &[Step], mission: &Mission) -> Res
         && n != u64::from(mission.steps)
     {
         return Err(format!("the header says {n} steps, its mission `{}` lasts {}", mission.name, mission.steps));
+    }
+    // The steps run from the first (tick 1, or 0 for the start) to at most the mission's last.
+    if let (Some(first), Some(last)) = (steps.first(), steps.last()) {
+        if first.tick > 1 {
+            return Err(format!("the first step is tick {}: a trace begins at its run's first step", first.tick));
+        }
+        if last.tick > mission.steps {
+            return Err(format!(
+                "the last step is tick {}, its mission `{}` lasts {}",
+                last.tick, mission.name, mission.steps
+            ));
+        }
     }
     let beacon_steps = steps.first().is_some_and(|s| s.beacon.is_some());
     if beacon_steps != mission.beacon.is_some() {
@@ -511,7 +533,9 @@ impl PageData {
         );
         let (cx, cy) = view.pixel(0.0, 0.0);
         Ok(PageData {
-            title,
+            // File and model names may hold what acts on a terminal, or reorders text (a
+            // right-to-left override): shown escaped, as on the terminal.
+            title: hal::host::printable(&title),
             case: trace.mission.cases[trace.case].name.clone(),
             size: SIZE,
             n: robots,
@@ -550,6 +574,14 @@ pub fn html(trace: &Trace) -> Result<String> {
     let json = serde_json::to_string(&PageData::of(trace)?)?;
     let json = json.replace('<', "\\u003c").replace('>', "\\u003e").replace('&', "\\u0026");
     Ok(PAGE.replacen("/*DATA*/", &json, 1))
+}
+
+/// Refuses to write a page (given as `what`) over a file at `path` that is not a replay page
+/// ([`hal::host::refuse_anothers`]).
+pub fn refuse_anothers(what: &str, path: &Path) -> Result<()> {
+    const MARK: &[u8] = b"The replay page of `gianduja replay`";
+    let ours = |head: &[u8]| head.windows(MARK.len()).any(|w| w == MARK);
+    hal::host::refuse_anothers(what, path, "a replay page", ours).map_err(anyhow::Error::msg)
 }
 
 /// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it:

@@ -65,6 +65,16 @@ fn color_name(c: Color) -> &'static str {
 /// about 700 MB of trace. A trace is built in memory, and a page of more could not be played.
 pub const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
 
+/// Refuses to write a trace (given as `what`) over a file at `path` that holds something else
+/// ([`hal::host::refuse_anothers`]).
+pub fn refuse_anothers(what: &str, path: &std::path::Path) -> anyhow::Result<()> {
+    let ours = |head: &[u8]| head.windows(MARK.len()).any(|w| w == MARK);
+    hal::host::refuse_anothers(what, path, "a trace", ours).map_err(anyhow::Error::msg)
+}
+
+/// What the first line of every trace holds (its header's first field).
+const MARK: &[u8] = b"\"format\":\"gianduja-trace\"";
+
 /// Refuses a trace of `mission` too long to hold and replay: before any run is traced, and
 /// before a trace is read (a hand-made one, or a mission edited inside one).
 pub fn check_length(mission: &sim_hal::Mission) -> anyhow::Result<()> {
