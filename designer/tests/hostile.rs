@@ -280,6 +280,16 @@
 //! | `irace export --seed` was taken modulo 2³¹ − 1 (two seeds, one scenario) | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
 //! | a missing controller was "an unknown controller file extension" | [`the_sixteenth_probe_outputs_replaced_benches_and_seeds`] |
 //! | `epuck-runtime --backend sim=127.0.0.1:99999` was tried, and failed with exit 1 | `runtime/tests/robot_binary.rs::a_simulator_address_that_cannot_be_is_bad_usage` |
+//!
+//! The seventeenth probe (the same session: replays, experiments, sim-serve, resuming):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `evaluate --trace` (and `--replay`, `replay -o`, the robot's `--steps` and `--status`) replaced any file it named: a controller, a plan | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
+//! | a right-to-left override in a controller's file name reordered the replay page's title | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
+//! | `replay` took ticks beyond the mission, a score of `"lots"`, a behaviour of `"<script>"` | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
+//! | `sim-serve` dropped a late robot, or all when the swarm never filled, without telling them why | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` (a late robot's message: checked by hand) |
+//! | "1 ticks", "1 runs" | none: `text::counted` |
 
 mod common;
 

@@ -136,18 +136,32 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
 
 #[test]
 fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
+    let dir = temp_dir("lockstep-alone");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
     let (server, port) = serve(&["--mission", "stop", "--join-timeout", "1"]);
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
     write_frame(&mut s, &ClientMessage::Hello { protocol: 99 }).unwrap();
     let reply: ServerMessage = read_frame(&mut s).unwrap();
     assert!(matches!(reply, ServerMessage::Refused { ref reason } if reason.contains("protocol 99")), "{reply:?}");
+    // The one robot that came is told why the run is off (found by the seventeenth probe: "the
+    // other side closed the connection").
+    let alone = Command::new(epuck_runtime())
+        .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&alone.stderr);
+    assert!(
+        !alone.status.success() && said.contains("refused the robot: only 1 of 20 robots joined within 1s: no run"),
+        "{said}"
+    );
     let out = server.wait_with_output().unwrap();
     assert!(!out.status.success());
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("only 0 of 20 robots joined"),
+        String::from_utf8_lossy(&out.stderr).contains("only 1 of 20 robots joined"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -279,6 +279,8 @@ impl Robot for LockstepRobot {
             ServerMessage::End { score, .. } => {
                 Err(LinkError::Unexpected(format!("a final score of {score}, which no mission gives")))
             }
+            // The server gave up on this robot (it was late, or the swarm never filled).
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(crate::host::printable(&reason))),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Sense"))),
         }
     }

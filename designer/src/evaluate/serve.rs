@@ -167,7 +167,12 @@ fn join(
         let now = Instant::now();
         if now > deadline {
             let joined = places.iter().filter(|p| p.is_some()).count();
-            bail!("only {joined} of {robots} robots joined within {:?}", timeouts.join);
+            let reason = format!("only {joined} of {robots} robots joined within {:?}: no run", timeouts.join);
+            // The robots that came are told why the link closes.
+            for client in places.iter_mut().flatten() {
+                let _ = write_frame(&mut client.stream, &ServerMessage::Refused { reason: reason.clone() });
+            }
+            bail!("{reason}");
         }
         let wait = deadline.saturating_duration_since(now).min(Duration::from_millis(50));
         let Ok(arrival) = doorman.arrivals.recv_timeout(wait) else { continue };
@@ -274,26 +279,25 @@ pub fn serve(
                 let readings = robot.sense().expect("simulated sensing cannot fail").clone();
                 let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
                     .and_then(|()| read_frame_by::<ClientMessage>(&mut client.stream, Instant::now() + timeouts.step));
-                match exchange {
+                let answer = match exchange {
                     // A robot answers each reading once: bytes already waiting after its answer
                     // are commands sent ahead of their readings (found by the fifteenth probe).
                     Ok(ClientMessage::Act(_)) if unread(&client.stream) == Unread::Bytes => {
-                        client.alive = false;
-                        failures.push((i as u8, tick, "sent commands ahead of its readings".to_string()));
-                        Command::STOP
+                        Err("sent commands ahead of its readings".to_string())
                     }
-                    Ok(ClientMessage::Act(command)) => command,
-                    Ok(other) => {
-                        client.alive = false;
-                        failures.push((i as u8, tick, format!("sent {other:?} instead of a command")));
-                        Command::STOP
-                    }
-                    Err(e) => {
-                        client.alive = false;
-                        failures.push((i as u8, tick, e.to_string()));
-                        Command::STOP
-                    }
-                }
+                    Ok(ClientMessage::Act(command)) => Ok(command),
+                    Ok(other) => Err(format!("sent {other:?} instead of a command")),
+                    Err(e) => Err(e.to_string()),
+                };
+                answer.unwrap_or_else(|why| {
+                    client.alive = false;
+                    // Told why, if it still listens: its own error then says more than a
+                    // closed link (found by the seventeenth probe).
+                    let reason = format!("robot {i} failed at step {tick}: {why}; the run goes on without it");
+                    let _ = write_frame(&mut client.stream, &ServerMessage::Refused { reason });
+                    failures.push((i as u8, tick, why));
+                    Command::STOP
+                })
             } else {
                 Command::STOP
             };
