@@ -288,7 +288,7 @@
 //! | `evaluate --trace` (and `--replay`, `replay -o`, the robot's `--steps` and `--status`) replaced any file it named: a controller, a plan | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
 //! | a right-to-left override in a controller's file name reordered the replay page's title | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
 //! | `replay` took ticks beyond the mission, a score of `"lots"`, a behaviour of `"<script>"` | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
-//! | `sim-serve` dropped a late robot, or all when the swarm never filled, without telling them why | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` (a late robot's message: checked by hand) |
+//! | `sim-serve` dropped a late robot, or all when the swarm never filled, without telling them why | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` (a late robot's message: checked by hand, SIGSTOP for 3 s under `--step-timeout 1`: "lockstep server refused the robot: robot 18 failed at step 924: ...") |
 //! | "1 ticks", "1 runs" | none: `text::counted` |
 
 mod common;

@@ -286,7 +286,14 @@ impl Robot for LockstepRobot {
     }
 
     fn act(&mut self, command: &Command) -> Result<(), LinkError> {
-        write_frame(&mut self.stream, &ClientMessage::Act(command.clamped()))
+        write_frame(&mut self.stream, &ClientMessage::Act(command.clamped())).map_err(|e| {
+            // A server that gave up on this robot (too late) said why before it closed: that is
+            // the error, not the broken link.
+            match read_frame_by(&mut self.stream, Instant::now() + Duration::from_millis(100)) {
+                Ok(ServerMessage::Refused { reason }) => LinkError::Refused(crate::host::printable(&reason)),
+                _ => e,
+            }
+        })
     }
 }
 
