@@ -289,6 +289,7 @@
 //! | a right-to-left override in a controller's file name reordered the replay page's title | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
 //! | `replay` took ticks beyond the mission, a score of `"lots"`, a behaviour of `"<script>"` | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`] |
 //! | `sim-serve` dropped a late robot, or all when the swarm never filled, without telling them why | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` (a late robot's message: checked by hand, SIGSTOP for 3 s under `--step-timeout 1`: "lockstep server refused the robot: robot 18 failed at step 924: ...") |
+//! | an edited result's index said "move it back" to a directory no design has; a record of a file the plan does not read called it "not there" | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | "1 ticks", "1 runs" | none: `text::counted` |
 
 mod common;
@@ -1487,6 +1488,9 @@ fn edited_missions_and_locked_designs_are_refused(dir: &Path) {
     std::fs::remove_file(&inputs).unwrap();
     refused(&experiment(&[]), "inputs.toml is missing, but designs have begun");
     assert!(!inputs.exists());
+    // A record of a file there that the plan does not read was "not there" (the seventeenth probe).
+    std::fs::write(&inputs, format!("{record}{:?} = \"1 bytes, crc32 00000000\"\n", edited_plan)).unwrap();
+    refused(&experiment(&[]), "a file the plan does not read: the record or the plan was edited");
     std::fs::write(&inputs, record).unwrap();
     // A cluster task whose one design is locked by another host fails.
     std::fs::write(&mission, &short_stop).unwrap();
@@ -2398,5 +2402,14 @@ fn the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces() {
     let script = edited("script.jsonl", &|lines| lines[1]["robots"][0][4] = serde_json::json!("<script>"));
     refused(&gianduja(&["replay", &script, "-o", &at("b.html")]), "\"<script>\" is not a behaviour");
     assert!(!dir.join("far.html").exists() && !dir.join("b.html").exists());
+    // A result's index edited was "move it back there", to a directory no design has.
+    let experiment = fabricated_experiment(&dir, "edited", &["design"]);
+    let result = experiment.join("designs/0000-stop-chocolate-0/result.json");
+    let text = std::fs::read_to_string(&result).unwrap();
+    std::fs::write(&result, text.replace("\"index\":0", "\"index\":1")).unwrap();
+    refused(
+        &gianduja(&["report", experiment.to_str().unwrap()]),
+        "says design 0 is stop chocolate #1, which its directory 0000-stop-chocolate-0 is not: the file was edited",
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -449,7 +449,21 @@ impl Layout {
         for result in &out {
             let path = &seen[&result.id];
             let own = design_directory(result.id, &result.mission, result.method, result.index);
-            if path.parent().and_then(Path::file_name).is_none_or(|name| *name != *own) {
+            let here = path.parent().and_then(Path::file_name).map(|n| n.to_string_lossy().into_owned());
+            // In its design's directory (the id first), but not that design's: the file was
+            // edited, not moved (found by the seventeenth probe).
+            if let Some(here) = here.as_deref().filter(|h| *h != own && h.starts_with(&format!("{:04}-", result.id))) {
+                bail!(
+                    "{} says design {} is {} {} #{}, which its directory {here} is not: the file was edited; \
+                     restore it, or remove the directory to design it again",
+                    path.display(),
+                    result.id,
+                    result.mission,
+                    result.method,
+                    result.index
+                );
+            }
+            if here.is_none_or(|name| name != own) {
                 bail!(
                     "{} holds the result of design {}, whose directory is {}: move it back there",
                     path.display(),
@@ -591,6 +605,12 @@ impl Layout {
                 Some(is) => bail!(
                     "{name} is not the file this experiment began with ({was}; now {is}): its designs would be \
                      scored on two different files. Restore it, or run the changed plan in another directory"
+                ),
+                // There, but not read by the plan: the record (or the plan) was edited.
+                None if Path::new(name).exists() => bail!(
+                    "{} records {name}, a file the plan does not read: the record or the plan was edited, so this \
+                     experiment's inputs cannot be checked. Restore it, or run the plan in another directory",
+                    path.display()
                 ),
                 None => bail!(
                     "{name}, a file this experiment began with ({was}), is not there (from this directory); run from \
