@@ -147,7 +147,24 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     agrees_with_mission(&header, &steps, &mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
     let trace = Trace { mission, case, method, header, steps };
     trace.check().map_err(|(k, e)| anyhow::anyhow!("{origin}, line {}: {e}", line_of[k]))?;
+    within_mission(&trace.steps, &trace.mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
     Ok(trace)
+}
+
+/// Whether the steps, one after the other, run from the first (tick 1, or 0 for the start) to
+/// at most the mission's last (found by the seventeenth probe: ticks of 4·10⁹ were drawn).
+fn within_mission(steps: &[Step], mission: &Mission) -> Result<(), String> {
+    let (Some(first), Some(last)) = (steps.first(), steps.last()) else { return Ok(()) };
+    if first.tick > 1 {
+        return Err(format!("the first step is tick {}: a trace begins at its run's first step", first.tick));
+    }
+    if last.tick > mission.steps {
+        return Err(format!(
+            "the last step is tick {}, its mission `{}` lasts {}",
+            last.tick, mission.name, mission.steps
+        ));
+    }
+    Ok(())
 }
 
 /// The most bytes one robot's pose may take in a trace's step line, with room to spare (a pose
@@ -243,18 +260,6 @@ fn agrees_with_mission(header: &Value, steps: &[Step], mission: &Mission) -> Res
         && n != u64::from(mission.steps)
     {
         return Err(format!("the header says {n} steps, its mission `{}` lasts {}", mission.name, mission.steps));
-    }
-    // The steps run from the first (tick 1, or 0 for the start) to at most the mission's last.
-    if let (Some(first), Some(last)) = (steps.first(), steps.last()) {
-        if first.tick > 1 {
-            return Err(format!("the first step is tick {}: a trace begins at its run's first step", first.tick));
-        }
-        if last.tick > mission.steps {
-            return Err(format!(
-                "the last step is tick {}, its mission `{}` lasts {}",
-                last.tick, mission.name, mission.steps
-            ));
-        }
     }
     let beacon_steps = steps.first().is_some_and(|s| s.beacon.is_some());
     if beacon_steps != mission.beacon.is_some() {

@@ -336,8 +336,8 @@ pub struct World<'a> {
     audible: Vec<u32>,
     beacon: Option<BeaconState>,
     account: Account,
-    /// Pairs closer than `CLOSE_M` after the last step: the only ones that can touch in the
-    /// next (a step moves a robot by 12 mm at most).
+    /// Pairs closer than the arena's `contact_m` after the last step: the only ones that can
+    /// touch in the next.
     contacts: Vec<(usize, usize)>,
     /// The bodies in f32 lanes, for the sensors, as they stand after the physics.
     bodies: Bodies,
@@ -686,9 +686,9 @@ impl Arena<'_> {
 /// The distance within which two bodies may touch after one more step: two radii, twice the
 /// most a robot's centre moves in a step (its fastest wheel at the largest noise draw, through
 /// its warp), and a centimetre for the pushes of the overlaps resolved; at least [`CLOSE_M`]
-/// (which the built-in models keep: the design model's fastest step is 15.5 mm, the
-/// pseudo-reality's 22.8 mm). A larger distance lists more pairs and changes nothing else: pairs
-/// apart are skipped.
+/// (which the design model keeps: its fastest step is 15.5 mm; the pseudo-reality's wheel warps
+/// reach 25 mm, 13.03 cm). A larger distance lists more pairs, which changes no value where the
+/// narrower one missed no contact.
 fn contact_distance(model: &SimulationModel, warps: &[RobotWarps]) -> f64 {
     let noisy = f64::from(hal::MAX_WHEEL_SPEED_M_S) * (1.0 + model.wheels.noise_std_dev * crate::noise::NORMAL_MOST);
     let fastest = match model.perturbation.wheels {
