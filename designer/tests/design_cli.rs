@@ -86,7 +86,7 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
 }
 
 /// Starts a design of the paper's budget into `dir/name.gfsm` (`nohup` first, if `nohup`), and
-/// lets it run a moment.
+/// waits until it runs: its log made (after its signal handlers are in place), then a moment.
 fn long_design(dir: &std::path::Path, name: &str, nohup: bool) -> std::process::Child {
     let out = dir.join(format!("{name}.gfsm"));
     let gianduja = env!("CARGO_BIN_EXE_gianduja");
@@ -102,7 +102,13 @@ fn long_design(dir: &std::path::Path, name: &str, nohup: bool) -> std::process::
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Not a fixed wait: on a machine busy with the rest of the suite, starting can take longer.
+    let log = dir.join(format!("{name}.gfsm.log"));
+    let start = std::time::Instant::now();
+    while !log.exists() && start.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
     child
 }
 
@@ -139,7 +145,10 @@ fn a_terminating_signal_saves_the_checkpoint_as_ctrl_c_does() {
     let mut child = long_design(&dir, "nohup", true);
     send(&child, Signal::SIGHUP);
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    assert!(child.try_wait().unwrap().is_none(), "a hangup ended a design under nohup");
+    if let Some(status) = child.try_wait().unwrap() {
+        let out = child.wait_with_output().unwrap();
+        panic!("a hangup ended a design under nohup ({status}): {}", String::from_utf8_lossy(&out.stderr));
+    }
     send(&child, Signal::SIGTERM);
     assert_eq!(ended(child, "SIGTERM under nohup").status.code(), Some(130));
     std::fs::remove_dir_all(&dir).unwrap();
