@@ -102,6 +102,14 @@ impl Planned {
 }
 
 /// The directory name of design `id`, the `index`th of `method` on `mission`.
+/// Whether `name` has the shape of a [`design_directory`]: `ID-MISSION-METHOD-INDEX`.
+fn names_a_design(name: &str) -> bool {
+    let Some((rest, index)) = name.rsplit_once('-') else { return false };
+    !index.is_empty()
+        && index.bytes().all(|b| b.is_ascii_digit())
+        && Method::ALL.iter().any(|m| rest.ends_with(&format!("-{}", m.name())))
+}
+
 fn design_directory(id: usize, mission: &str, method: Method, index: u32) -> String {
     let stem = Path::new(mission).file_stem().map_or(mission.to_string(), |s| s.to_string_lossy().into_owned());
     format!("{id:04}-{}-{}-{index}", stem.replace('@', "-"), method.name())
@@ -450,9 +458,10 @@ impl Layout {
             let path = &seen[&result.id];
             let own = design_directory(result.id, &result.mission, result.method, result.index);
             let here = path.parent().and_then(Path::file_name).map(|n| n.to_string_lossy().into_owned());
-            // In its design's directory (the id first), but not that design's: the file was
-            // edited, not moved (found by the seventeenth probe).
-            if let Some(here) = here.as_deref().filter(|h| *h != own && h.starts_with(&format!("{:04}-", result.id))) {
+            // In a directory named as the design's of its id, but for another mission, method or
+            // index: the file was edited, not moved (found by the seventeenth probe).
+            let edited = |h: &&str| *h != own && h.starts_with(&format!("{:04}-", result.id)) && names_a_design(h);
+            if let Some(here) = here.as_deref().filter(edited) {
                 bail!(
                     "{} says design {} is {} {} #{}, which its directory {here} is not: the file was edited; \
                      restore it, or remove the directory to design it again",
