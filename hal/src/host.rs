@@ -260,6 +260,11 @@ pub fn refuse_anothers(what: &str, path: &Path, kind: &str, ours: impl Fn(&[u8])
     ))
 }
 
+/// [`refuse_anothers`] of files of a kind whose first 4 KiB hold `mark`.
+pub fn refuse_unmarked(what: &str, path: &Path, kind: &str, mark: &[u8]) -> Result<(), String> {
+    refuse_anothers(what, path, kind, |head| head.windows(mark.len()).any(|w| w == mark))
+}
+
 /// Whether `path` is a named FIFO (one of the file system: opening it for writing waits for a
 /// reader, deaf to signals), not a pipe this process was given (`/dev/stdout` into `tee`).
 pub fn named_fifo(path: &Path) -> bool {

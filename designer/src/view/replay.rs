@@ -584,9 +584,9 @@ pub fn html(trace: &Trace) -> Result<String> {
 /// Refuses to write a page (given as `what`) over a file at `path` that is not a replay page
 /// ([`hal::host::refuse_anothers`]).
 pub fn refuse_anothers(what: &str, path: &Path) -> Result<()> {
+    // The comment that opens the page's template.
     const MARK: &[u8] = b"The replay page of `gianduja replay`";
-    let ours = |head: &[u8]| head.windows(MARK.len()).any(|w| w == MARK);
-    hal::host::refuse_anothers(what, path, "a replay page", ours).map_err(anyhow::Error::msg)
+    hal::host::refuse_unmarked(what, path, "a replay page", MARK).map_err(anyhow::Error::msg)
 }
 
 /// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it:

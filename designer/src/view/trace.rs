@@ -68,8 +68,7 @@ pub const MAX_TRACE_BODY_STEPS: u64 = 10_000_000;
 /// Refuses to write a trace (given as `what`) over a file at `path` that holds something else
 /// ([`hal::host::refuse_anothers`]).
 pub fn refuse_anothers(what: &str, path: &std::path::Path) -> anyhow::Result<()> {
-    let ours = |head: &[u8]| head.windows(MARK.len()).any(|w| w == MARK);
-    hal::host::refuse_anothers(what, path, "a trace", ours).map_err(anyhow::Error::msg)
+    hal::host::refuse_unmarked(what, path, "a trace", MARK).map_err(anyhow::Error::msg)
 }
 
 /// What the first line of every trace holds (its header's first field).

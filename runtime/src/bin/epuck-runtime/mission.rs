@@ -153,12 +153,10 @@ fn claim_outputs(a: &RunArgs) -> Result<(Vec<Claim>, Option<RefCell<StepLog>>), 
     }
     // A step log or a status file is replaced by the run: never a file of another kind.
     if let Some(path) = a.steps_log.as_deref() {
-        hal::host::refuse_anothers("--steps", path, "a step log", |head| head.starts_with(b"{\"step\":"))
-            .map_err(usage)?;
+        hal::host::refuse_anothers("--steps", path, "a step log", StepLog::is_one).map_err(usage)?;
     }
     if let Some(path) = a.status.as_deref() {
-        hal::host::refuse_anothers("--status", path, "a status file", |head| head.starts_with(b"pid = "))
-            .map_err(usage)?;
+        hal::host::refuse_anothers("--status", path, "a status file", Status::is_one).map_err(usage)?;
     }
     let mut claims = Vec::new();
     for (what, path) in files.iter().skip(1) {

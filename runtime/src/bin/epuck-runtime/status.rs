@@ -167,6 +167,12 @@ fn quoted(s: &str) -> String {
 }
 
 impl Status {
+    /// Whether `head`, the first bytes of a file, are a status file's (its text begins with the
+    /// process id, as [`render`](Self::render) writes it).
+    pub(crate) fn is_one(head: &[u8]) -> bool {
+        head.starts_with(b"pid = ")
+    }
+
     /// The file's text.
     pub(crate) fn render(&self) -> String {
         let mut s = format!(

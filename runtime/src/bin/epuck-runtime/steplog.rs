@@ -9,6 +9,9 @@ use std::path::Path;
 
 use hal::{Command, Readings};
 
+/// How every line of a step log begins.
+const LINE_START: &str = "{\"step\":";
+
 /// An open step log.
 pub(crate) struct StepLog {
     out: std::io::BufWriter<std::fs::File>,
@@ -18,6 +21,12 @@ pub(crate) struct StepLog {
 }
 
 impl StepLog {
+    /// Whether `head`, the first bytes of a file, are a step log's (every line of one begins
+    /// as [`write`](Self::write) begins it).
+    pub(crate) fn is_one(head: &[u8]) -> bool {
+        head.starts_with(LINE_START.as_bytes())
+    }
+
     /// Creates (or truncates) the log at `path`.
     pub(crate) fn create(path: &Path) -> std::io::Result<StepLog> {
         let out = std::io::BufWriter::new(std::fs::File::create(path)?);
@@ -28,7 +37,7 @@ impl StepLog {
     pub(crate) fn write(&mut self, step: u64, state: Option<usize>, r: &Readings, c: &Command) -> std::io::Result<()> {
         let list = |v: &[f32]| v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(",");
         self.line.clear();
-        let _ = write!(self.line, "{{\"step\":{step},\"state\":");
+        let _ = write!(self.line, "{LINE_START}{step},\"state\":");
         let _ = match state {
             Some(s) => write!(self.line, "{s}"),
             None => write!(self.line, "null"),
