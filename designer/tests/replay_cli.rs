@@ -68,7 +68,7 @@ fn robots_drawn(image: &(u32, u32, Vec<u8>), trace: &Trace, index: usize) -> usi
         .iter()
         .filter(|r| {
             let (x, y) = view.pixel(r.x, r.y);
-            near(pixel(image, x, y), replay::body_colour(r.behaviour.as_deref()))
+            near(pixel(image, x, y), replay::body_colour(r.behaviour))
         })
         .count()
 }

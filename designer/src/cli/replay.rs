@@ -32,8 +32,10 @@ pub(super) fn run(a: Replay) -> Result<()> {
         crate::files::check_outputs(&[("the trace", &a.trace)], &[("-o", page)])?;
         replay::refuse_anothers("-o", page)?;
     }
+    // The text is dropped once read: a long trace's steps take memory enough on their own.
     let text = crate::files::read_text_starting_with(&a.trace, b'{', crate::files::limit::DATA, "trace")?;
     let trace = replay::read(&text, &origin)?;
+    drop(text);
     if let Some(path) = &a.output {
         write_page(&trace, path)?;
     }

@@ -35,7 +35,7 @@ pub struct RobotAt {
     /// Heading, rad.
     pub heading: f64,
     /// The behaviour it runs (None for networks).
-    pub behaviour: Option<String>,
+    pub behaviour: Option<BehaviourKind>,
     /// The byte it broadcasts (0: none).
     pub byte: u8,
 }
@@ -211,7 +211,7 @@ fn read_step(line: &str, at: &str) -> Result<Step> {
     // A network's robots have none; a PFSM's one of the behaviour modules.
     let behaviour = |v: &Value| match v {
         Value::Null => Ok(None),
-        Value::String(name) if BehaviourKind::from_name(name).is_some() => Ok(Some(name.clone())),
+        Value::String(name) if let Some(kind) = BehaviourKind::from_name(name) => Ok(Some(kind)),
         v => bail!("{at}: {v} is not a behaviour (one of the modules' names, or null for a network)"),
     };
     let byte = |v: &Value| match v {
@@ -305,11 +305,10 @@ impl Trace {
     }
 }
 
-/// A behaviour's place in the palette (its AutoMoDe code), from its name in a trace; None for a
+/// The index in [`BODY_COLOURS`] of a robot running `behaviour` (its AutoMoDe code), or of a
 /// network-controlled robot.
-fn palette_index(behaviour: Option<&str>) -> Option<usize> {
-    let name = behaviour?;
-    BehaviourKind::ALL.iter().position(|b| b.name() == name)
+fn palette_index(behaviour: Option<BehaviourKind>) -> usize {
+    behaviour.map_or(NETWORK_COLOUR, |b| usize::from(b.code()))
 }
 
 /// The index in [`BODY_COLOURS`] of a network-controlled robot's colour (after the behaviours').
@@ -329,8 +328,8 @@ pub const BODY_COLOURS: [[u8; 3]; NETWORK_COLOUR + 1] = [
 ];
 
 /// The body colour of a robot running `behaviour`.
-pub fn body_colour(behaviour: Option<&str>) -> [u8; 3] {
-    palette_index(behaviour).map_or(BODY_COLOURS[NETWORK_COLOUR], |i| BODY_COLOURS[i])
+pub fn body_colour(behaviour: Option<BehaviourKind>) -> [u8; 3] {
+    BODY_COLOURS[palette_index(behaviour)]
 }
 
 /// The ring colour of a broadcast byte in a replay: the hue the robot's LEDs show for it
@@ -468,9 +467,9 @@ struct PageData {
     lights: Vec<[f64; 2]>,
     legend: Vec<LegendEntry>,
     /// Per step, per robot: x, y (mm), heading (mrad), behaviour, byte.
-    frames: Vec<i64>,
+    frames: Vec<i32>,
     /// Per step: the beacon's x, y (mm) and byte; empty without a beacon.
-    beacon: Vec<i64>,
+    beacon: Vec<i32>,
     /// Per step, to 0.1; null where not finite.
     scores: Vec<Option<f64>>,
     /// The floor, a base64 PNG.
@@ -485,8 +484,10 @@ struct LegendEntry {
     label: String,
 }
 
-fn millis(v: f64) -> i64 {
-    (v * 1000.0).round() as i64
+/// `v` (m or rad) in thousandths: 32 bits hold them, since a trace's coordinates are at most
+/// [`MAX_COORDINATE_M`] in size (checked as it is read).
+fn millis(v: f64) -> i32 {
+    (v * 1000.0).round() as i32
 }
 
 impl PageData {
@@ -499,20 +500,20 @@ impl PageData {
         let mut behaviours_seen: Vec<usize> = Vec::new();
         for s in &trace.steps {
             for r in &s.robots {
-                let b = palette_index(r.behaviour.as_deref()).unwrap_or(NETWORK_COLOUR);
+                let b = palette_index(r.behaviour);
                 if !behaviours_seen.contains(&b) {
                     behaviours_seen.push(b);
                 }
                 if r.byte != 0 && !bytes_seen.contains(&r.byte) {
                     bytes_seen.push(r.byte);
                 }
-                frames.extend([millis(r.x), millis(r.y), millis(r.heading), b as i64, i64::from(r.byte)]);
+                frames.extend([millis(r.x), millis(r.y), millis(r.heading), b as i32, i32::from(r.byte)]);
             }
             if let Some((x, y, byte)) = s.beacon {
                 if byte != 0 && !bytes_seen.contains(&byte) {
                     bytes_seen.push(byte);
                 }
-                beacon.extend([millis(x), millis(y), i64::from(byte)]);
+                beacon.extend([millis(x), millis(y), i32::from(byte)]);
             }
         }
         bytes_seen.sort_unstable();
@@ -576,9 +577,36 @@ impl PageData {
 /// end the script element.
 pub fn html(trace: &Trace) -> Result<String> {
     trace.checked()?;
-    let json = serde_json::to_string(&PageData::of(trace)?)?;
-    let json = json.replace('<', "\\u003c").replace('>', "\\u003e").replace('&', "\\u0026");
-    Ok(PAGE.replacen("/*DATA*/", &json, 1))
+    let (before, after) = PAGE.split_once("/*DATA*/").context("the page template has no data marker")?;
+    // Written straight into the page, escaped on the way: a long trace's JSON is hundreds of
+    // megabytes, and one copy of it is enough.
+    let mut page = ScriptText(before.as_bytes().to_vec());
+    serde_json::to_writer(&mut page, &PageData::of(trace)?)?;
+    let mut page = page.0;
+    page.extend_from_slice(after.as_bytes());
+    Ok(String::from_utf8(page)?)
+}
+
+/// Bytes of JSON put into a script element, with `<`, `>` and `&` written as `\u` escapes (all
+/// three are ASCII, so no UTF-8 sequence is cut).
+struct ScriptText(Vec<u8>);
+
+impl std::io::Write for ScriptText {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        for &b in buf {
+            match b {
+                b'<' => self.0.extend_from_slice(b"\\u003c"),
+                b'>' => self.0.extend_from_slice(b"\\u003e"),
+                b'&' => self.0.extend_from_slice(b"\\u0026"),
+                b => self.0.push(b),
+            }
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Refuses to write a page (given as `what`) over a file at `path` that is not a replay page
@@ -636,8 +664,7 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
             area.draw(&Circle::new(p, (r * 1.45).round() as i32, rgb(ring_colour(robot.byte)).stroke_width(3)))
                 .map_err(e)?;
         }
-        area.draw(&Circle::new(p, r.round() as i32, rgb(body_colour(robot.behaviour.as_deref())).filled()))
-            .map_err(e)?;
+        area.draw(&Circle::new(p, r.round() as i32, rgb(body_colour(robot.behaviour)).filled())).map_err(e)?;
         let (c, s) = (robot.heading.cos(), robot.heading.sin());
         let tip = |f: f64| {
             at(robot.x + f * sim_hal::world::BODY_RADIUS_M * c, robot.y + f * sim_hal::world::BODY_RADIUS_M * s)
@@ -885,10 +912,10 @@ mod tests {
         assert!(top > 0.0 && top < 40.0, "{top}");
         let p = view.world(360, 100);
         assert!((p.x - 0.5 / view.scale).abs() < 1e-12 && p.y > 0.9);
-        assert_eq!(body_colour(Some("stop")), [230, 25, 75]);
+        assert_eq!(body_colour(Some(BehaviourKind::Stop)), [230, 25, 75]);
         assert_eq!(body_colour(None), BODY_COLOURS[NETWORK_COLOUR]);
         for k in BehaviourKind::ALL {
-            assert_eq!(body_colour(Some(k.name())), BODY_COLOURS[usize::from(k.code())], "{}", k.name());
+            assert_eq!(body_colour(Some(k)), BODY_COLOURS[usize::from(k.code())], "{}", k.name());
         }
     }
 }
