@@ -291,6 +291,13 @@
 //! | `sim-serve` dropped a late robot, or all when the swarm never filled, without telling them why | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` (a late robot's message: checked by hand, SIGSTOP for 3 s under `--step-timeout 1`: "lockstep server refused the robot: robot 18 failed at step 924: ...") |
 //! | an edited result's index said "move it back" to a directory no design has; a record of a file the plan does not read called it "not there" | [`the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces`], [`failed_commands_change_nothing_and_inputs_stay_what_they_were`] |
 //! | "1 ticks", "1 runs" | none: `text::counted` |
+//!
+//! Left from the seventeenth probe, fixed in the next session (2026-12-24, ninth):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `controller show --svg` replaced any SVG (a report's figure) | [`outputs_never_replace_the_file_they_read`] |
+//! | `replay` held about 240 MB per million robot-steps | manual (`/usr/bin/time -v`: 273 MB → 129 MB for 10⁶ robot-steps, the same page, `cmp`) |
 
 mod common;
 
@@ -1146,6 +1153,22 @@ fn outputs_never_replace_the_file_they_read() {
         "this output is an SVG drawing; name it .svg",
     );
     assert!(!png.exists());
+    // Another's SVG (a report's figure) is not replaced; a drawing of `show` is.
+    let figure = write(&dir, "figure.svg", "<svg xmlns=\"http://www.w3.org/2000/svg\"><circle r=\"9\"/></svg>\n");
+    refused(&gianduja(&["controller", "show", &controller, "--svg", &figure]), "is not a drawing of `controller show`");
+    assert!(std::fs::read_to_string(&figure).unwrap().contains("<circle"), "the figure was written over");
+    let drawing = dir.join("drawing.svg");
+    for _ in 0..2 {
+        succeeded(&gianduja(&[
+            "controller",
+            "show",
+            &controller,
+            "--svg",
+            drawing.to_str().unwrap(),
+            "--renderer",
+            "own",
+        ]));
+    }
     let trace = dir.join("t.html");
     let out = gianduja(&[
         "evaluate",

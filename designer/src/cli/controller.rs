@@ -204,11 +204,15 @@ pub(super) fn run(command: Command) -> Result<()> {
             if let Some(out) = &svg {
                 crate::files::check_outputs(&[("the controller", &file)], &[("--svg", out)])?;
                 crate::files::check_extension(out, "an SVG drawing", &["svg"])?;
+                // Not over another SVG (a report's figure, a hand-made drawing): only over one
+                // this command drew, which carries its mark.
+                hal::host::refuse_unmarked("--svg", out, "a drawing of `controller show`", SVG_MARK.as_bytes())
+                    .map_err(anyhow::Error::msg)?;
             }
             let c = read_controller(&file, method, false)?;
             if let Some(out) = svg {
                 let (text, by) = draw_svg(&c, renderer)?;
-                crate::files::write_atomic(&out, text.as_bytes())?;
+                crate::files::write_atomic(&out, marked(&text).as_bytes())?;
                 // On stderr, as `convert` says it: the drawing may go to standard output.
                 tracing::info!("wrote {} (drawn by {by})", crate::text::printable_line(&out.display().to_string()));
                 return Ok(());
@@ -230,6 +234,16 @@ pub(super) fn run(command: Command) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The comment that marks an SVG drawn by `controller show`, which a later one may replace.
+const SVG_MARK: &str = "<!-- A controller drawn by `gianduja controller show` -->";
+
+/// `svg` with [`SVG_MARK`] before its `<svg` element (after Graphviz's XML declaration and
+/// comments, which must come first).
+fn marked(svg: &str) -> String {
+    let at = svg.find("<svg").unwrap_or(0);
+    format!("{}{SVG_MARK}\n{}", &svg[..at], &svg[at..])
 }
 
 /// The controller's SVG and who drew it.
