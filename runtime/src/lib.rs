@@ -75,6 +75,21 @@ fn reads_vectors(behaviour: &Behaviour) -> bool {
     )
 }
 
+/// Whether `behaviour` steers by the attraction of every neighbour heard.
+fn reads_neighbour_vector(behaviour: &Behaviour) -> bool {
+    matches!(behaviour, Behaviour::Attraction { .. } | Behaviour::Repulsion { .. })
+}
+
+/// The message whose vector `behaviour` steers by, if it steers by one.
+fn steered_by_message(behaviour: &Behaviour) -> Option<u8> {
+    match *behaviour {
+        Behaviour::AttractionToMessage { message, .. } | Behaviour::RepulsionFromMessage { message, .. } => {
+            Some(message)
+        }
+        _ => None,
+    }
+}
+
 /// Whether `condition` counts every neighbour heard (not only those of a message).
 fn counts_neighbours(condition: &Condition) -> bool {
     matches!(condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. })
@@ -167,22 +182,25 @@ impl Executor {
     }
 
     /// The payload bytes whose packets can change what this controller does, or `None` when
-    /// every packet can: a network, a PFSM that counts neighbours, or one that steers by any
-    /// vector. A PFSM that reads only the counts of some messages (conditions and gates) ignores
-    /// every packet of another byte, so a simulator may leave those out: the counts it reads
-    /// are integers of those packets alone. (A vector would not be exact: the reference model's
-    /// running sums are reset to zero only when its buffer empties, which other packets delay,
-    /// so their rounding would differ.)
+    /// every packet can: a network, or a PFSM that counts neighbours or steers by the attraction
+    /// of them all. A PFSM that reads only some messages (the counts of its conditions and
+    /// gates, the vectors its behaviours steer by) ignores every packet of another byte, so a
+    /// simulator may leave those out: the reference model's count and vector of a message are
+    /// those of its packets alone, bit for bit (a vector is reset to zero when its message's
+    /// last packet leaves the buffer, so no rounding of other packets stays in it).
     pub fn heard_bytes(&self) -> Option<[bool; 256]> {
         let Architecture::Pfsm(p) = &self.architecture else { return None };
         let pfsm = p.pfsm();
         let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
         if transitions().any(|t| counts_neighbours(&t.condition))
-            || pfsm.states.iter().any(|s| reads_vectors(&s.behaviour))
+            || pfsm.states.iter().any(|s| reads_neighbour_vector(&s.behaviour))
         {
             return None;
         }
-        let counted = transitions().flat_map(|t| counted_message(&t.condition).into_iter().chain(Some(t.gate.message)));
+        let steered_by = pfsm.states.iter().filter_map(|s| steered_by_message(&s.behaviour));
+        let counted = transitions()
+            .flat_map(|t| counted_message(&t.condition).into_iter().chain(Some(t.gate.message)))
+            .chain(steered_by);
         let ids: Vec<u8> = counted.filter(|&h| h > 0).collect();
         let mut read = [false; 256];
         for byte in 0..=u8::MAX {

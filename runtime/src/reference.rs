@@ -104,7 +104,8 @@ impl Slot {
         self.attraction = self.attraction - other.attraction;
         for (total, m) in self.messages[..messages].iter_mut().zip(&other.messages) {
             total.count -= m.count;
-            total.vector = total.vector - m.vector;
+            // A message none of whose packets is left has no vector, whatever the rounding.
+            total.vector = if total.count == 0 { Vec2::ZERO } else { total.vector - m.vector };
         }
     }
 }
@@ -126,8 +127,9 @@ pub struct Perceiver {
     ground_black: u8,
     ground_white: u8,
     slots: [Slot; BUFFER_STEPS],
-    /// Σ of the slots, kept up to date as slots enter and leave (reset to exact zeros whenever
-    /// the buffer empties, so rounding never leaves a phantom vector).
+    /// Σ of the slots, kept up to date as slots enter and leave (a message's vector reset to
+    /// zero when its last packet leaves, the attraction when the buffer empties, so rounding
+    /// never leaves a phantom vector, and a message's sums depend on its packets alone).
     total: Slot,
     clock: usize,
     kept: Vec<Kept>,

@@ -279,11 +279,13 @@ fn a_pfsm_that_reads_some_messages_hears_only_their_bytes() {
     let messages = "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 7 --w0x0 2 --m0x0 160 \
                     --s1 1 --brd1 170 --n1 1 --n1x0 0 --c1x0 6 --w1x0 2 --m1x0 170";
     assert_eq!(heard(Method::Gianduja2, messages), Some(vec![160, 170]));
-    // Steering by a message's vector reads every packet: the reference model's sums are reset
-    // when its whole buffer empties, which the other packets delay.
+    // Steering by a message's vector reads that message's packets (its vector is theirs alone:
+    // `reference_model.rs::a_message_s_count_and_vector_do_not_depend_on_the_other_packets`).
     let vector = "--nstates 2 --s0 6 --att0 3 --mes0 160 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 \
                   --s1 1 --brd1 170 --n1 1 --n1x0 0 --c1x0 6 --w1x0 2 --m1x0 170";
-    assert_eq!(heard(Method::Gianduja2, vector), None);
+    assert_eq!(heard(Method::Gianduja2, vector), Some(vec![160, 170]));
+    let away = "--nstates 2 --s0 7 --rep0 2 --mes0 10 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 --s1 1 --brd1 170";
+    assert_eq!(heard(Method::Gianduja2, away), Some(vec![10]));
     // Gianduja2E: a floor condition gated on message 1 (byte 10).
     let gated =
         "--nstates 2 --s0 0 --rwm0 20 --brd0 0 --n0 1 --n0x0 0 --c0x0 0 --p0x0 1 --m0x0 10 --t0x0 0 --s1 1 --brd1 170";

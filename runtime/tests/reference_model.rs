@@ -172,3 +172,34 @@ fn a_counts_only_model_counts_as_the_full_one_and_sums_no_vector() {
         assert!(f.attraction.length() > 0.0, "the full model did sum vectors: {:?}", f.attraction);
     }
 }
+
+#[test]
+fn a_message_s_count_and_vector_do_not_depend_on_the_other_packets() {
+    // What lets a simulator leave out the packets of messages a PFSM does not read (docs/
+    // semantics.md, R7): fed every packet or only those of message 1 (byte 85), the model
+    // perceives message 1 the same, bit for bit, step after step. Without the reset of a
+    // message's vector when its last packet leaves, rounding left a vector behind while the
+    // other packets kept the buffer from emptying.
+    let mut state = 0x9e37_79b9_u32;
+    let mut next = |n: u32| {
+        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (state >> 8) % n
+    };
+    let mut all = Perceiver::new(Method::Gianduja, OWN_ID);
+    let mut only = Perceiver::new(Method::Gianduja, OWN_ID);
+    let mut left_out = 0;
+    for step in 0..2000 {
+        let packets: Vec<RabPacket> = (0..next(6) as u8)
+            .map(|sender| {
+                let byte = if next(3) == 0 { 85 } else { 0 };
+                packet(10 + sender, byte, 3.0 + next(9000) as f32 / 100.0, next(3600) as f32 / 10.0 - 180.0)
+            })
+            .collect();
+        let heard: Vec<RabPacket> = packets.iter().copied().filter(|p| p.payload[1] == 85).collect();
+        left_out += packets.len() - heard.len();
+        let (a, b) = (all.perceive(&with_packets(packets)), only.perceive(&with_packets(heard)));
+        assert_eq!(a.message(1).count, b.message(1).count, "step {step}");
+        assert_eq!(a.message(1).vector, b.message(1).vector, "step {step}");
+    }
+    assert!(left_out > 1000, "{left_out}");
+}
