@@ -223,7 +223,16 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
     // Refused before any run: the list itself, the configuration or the program it names, a
     // directory, a directory that does not exist.
     std::fs::create_dir_all(dir.join("a-dir")).unwrap();
+    // A plan, notes, or a plan behind a link named .md (found by the eighteenth probe): not a
+    // parity report, so not replaced.
+    let plan = dir.join("plan.toml");
+    std::fs::write(&plan, "name = \"p\"\n").unwrap();
+    std::fs::write(dir.join("notes.md"), "# my notes\n").unwrap();
+    std::os::unix::fs::symlink(&plan, dir.join("link.md")).unwrap();
     for (markdown, needle) in [
+        (plan.clone(), "this output is a Markdown report"),
+        (dir.join("notes.md"), "is not a parity report"),
+        (dir.join("link.md"), "is not a parity report"),
         (list.clone(), "same file"),
         (config.clone(), "same file"),
         (dir.join("automode_main"), "same file"),
@@ -236,6 +245,7 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
         assert!(!log.exists(), "{}: ARGoS3 ran before the refusal", markdown.display());
     }
     assert_eq!(std::fs::read_to_string(&list).unwrap(), text, "the list was written over");
+    assert_eq!(std::fs::read_to_string(&plan).unwrap(), "name = \"p\"\n", "the plan was written over");
     assert!(!dir.join("no").exists(), "a missing directory was created");
     let report = dir.join("parity.md");
     let out = parity(&report);
@@ -248,5 +258,7 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
     assert!(command.contains("'") && command.contains("--markdown"), "{command}");
     let raw = |l: &str| !l.starts_with("    ") && l.replace(r"\<", "").contains('<');
     assert!(!md.lines().any(raw), "raw markup:\n{md}");
+    // An earlier report is replaced.
+    assert!(parity(&report).status.success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
