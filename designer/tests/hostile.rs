@@ -2436,3 +2436,66 @@ fn the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_eighteenth_probe_files_of_others_are_not_replaced() {
+    let dir = temp_dir("hostile-18");
+    let plan_text = "methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n";
+    let plan = write(&dir, "plan.toml", plan_text);
+    // irace export: a scenario edited by hand, or a plan behind one of its names, was replaced
+    // with a warning; an earlier export of ours is replaced, another's only with --force.
+    let scenario = dir.join("scenario");
+    succeeded(&irace_export("stop", &[], &scenario));
+    succeeded(&irace_export("stop", &["--budget", "5000"], &scenario));
+    std::fs::write(scenario.join("scenario.txt"), "maxExperiments = 99 # tuned by hand\n").unwrap();
+    refused(&irace_export("stop", &[], &scenario), "scenario.txt");
+    assert!(std::fs::read_to_string(scenario.join("scenario.txt")).unwrap().contains("by hand"));
+    succeeded(&irace_export("stop", &["--force"], &scenario));
+    let linked = dir.join("linked");
+    std::fs::create_dir_all(&linked).unwrap();
+    std::os::unix::fs::symlink(Path::new(&plan), linked.join("parameters.txt")).unwrap();
+    refused(&irace_export("stop", &[], &linked), "is not a file of `irace export`");
+    assert_eq!(std::fs::read_to_string(&plan).unwrap(), plan_text, "the plan was written over");
+    // experiment --slurm: scripts edited for a site (as docs/cluster.md invites) were replaced
+    // by the next --slurm without a word.
+    let ex = dir.join("ex");
+    let slurm = |extra: &[&str]| {
+        gianduja(&[&["experiment", plan.as_str(), "-o", ex.to_str().unwrap(), "--slurm"][..], extra].concat())
+    };
+    succeeded(&slurm(&[]));
+    succeeded(&slurm(&[]));
+    let designs = ex.join("slurm/designs.sh");
+    let edited = format!("{}#SBATCH --partition=long\n", std::fs::read_to_string(&designs).unwrap());
+    std::fs::write(&designs, &edited).unwrap();
+    refused(&slurm(&["--cpus-per-task", "4"]), "designs.sh differs from the script this would write");
+    assert_eq!(std::fs::read_to_string(&designs).unwrap(), edited);
+    succeeded(&slurm(&["--cpus-per-task", "4", "--force"]));
+    assert!(std::fs::read_to_string(&designs).unwrap().contains("--cpus-per-task=4"));
+    // replay --frames removed files named like frames that were not (a text file, another's
+    // picture), and a name it could not write failed only after earlier frames were written.
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let trace = dir.join("t.jsonl");
+    succeeded(&gianduja(&[
+        "evaluate",
+        &controller,
+        "--mission",
+        "stop",
+        "--runs",
+        "1",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]));
+    let frames = dir.join("frames");
+    let replay =
+        || gianduja(&["replay", trace.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "600"]);
+    succeeded(&replay());
+    std::fs::write(frames.join("frame-9999.png"), "my notes\n").unwrap();
+    succeeded(&replay());
+    assert!(frames.join("frame-9999.png").exists(), "a file named like a frame was removed");
+    std::fs::remove_file(frames.join("frame-0001.png")).unwrap();
+    std::fs::create_dir(frames.join("frame-0001.png")).unwrap();
+    std::fs::remove_file(frames.join("frame-0601.png")).unwrap();
+    refused(&replay(), "frame-0001.png is there and is not a frame of `replay`");
+    assert!(!frames.join("frame-0601.png").exists(), "a frame was written before the refusal");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -48,6 +48,10 @@ pub(super) struct Experiment {
     /// With --slurm: cores per task.
     #[arg(long, default_value_t = 16, requires = "slurm", value_parser = super::values::cores)]
     cpus_per_task: usize,
+    /// With --slurm: replace scripts that differ from the ones this would write (edited for a
+    /// site, or written with other settings).
+    #[arg(long, requires = "slurm")]
+    force: bool,
     /// Record the plan's mission and model files as they are now as this experiment's inputs
     /// (DIR/inputs.toml), instead of refusing files that differ from the record or a record
     /// that is missing: only once you know they are the files its designs were made with.
@@ -291,6 +295,11 @@ echo \"submitted designs (job $array) and the report after them\"
     // All three or none (a full disk), and no empty directory left.
     let scripts =
         [("designs.sh", designs), ("report.sh", report), ("submit.sh", submit)].map(|(f, t)| (dir.join(f), t));
+    if !a.force {
+        for (path, text) in &scripts {
+            refuse_edited_script(path, text)?;
+        }
+    }
     let writes: Vec<_> =
         scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes(), crate::files::Mode::Executable)).collect();
     crate::files::write_all_atomic_making(&dir, &writes)?;
@@ -300,6 +309,25 @@ echo \"submitted designs (job $array) and the report after them\"
         a.cpus_per_task,
         crate::text::shell_word(&dir.join("submit.sh").to_string_lossy())
     );
+    Ok(())
+}
+
+/// Refuses to replace the Slurm script at `path` unless it holds `text` already: the scripts are
+/// meant to be edited for a site (partition, account, modules), and a second `--slurm` lost the
+/// edits without a word (found by the eighteenth probe).
+fn refuse_edited_script(path: &std::path::Path, text: &str) -> Result<()> {
+    if std::fs::symlink_metadata(path).is_err() {
+        return Ok(());
+    }
+    let same =
+        crate::files::read_checked(path, 1 << 20, "Slurm script", |_| Ok(())).is_ok_and(|old| old == text.as_bytes());
+    if !same {
+        bail!(
+            "{} differs from the script this would write (edited by hand, or written with other settings): \
+             give --force to replace it, or remove it first",
+            path.display()
+        );
+    }
     Ok(())
 }
 

@@ -35,12 +35,16 @@ pub(super) enum Irace {
         instances: usize,
         /// The scenario directory.
         dir: PathBuf,
+        /// Replace files in DIR that an earlier export did not write (a scenario edited by
+        /// hand).
+        #[arg(long)]
+        force: bool,
     },
 }
 
 pub(super) fn run(command: Irace) -> Result<()> {
     match command {
-        Irace::Export { method, mission, model, budget, seed, parallel, instances, dir } => {
+        Irace::Export { method, mission, model, budget, seed, parallel, instances, dir, force } => {
             // Check the mission and model now, not in irace's first run.
             let scenario = crate::evaluate::scenario::Scenario::load(&mission, &model)?;
             // Refused as `design` refuses it: no tuning can make robots hear a byte they lack.
@@ -53,7 +57,7 @@ pub(super) fn run(command: Irace) -> Result<()> {
             let model = crate::files::absolute_if_file(&model)?;
             let exe = std::env::current_exe().context("locating the gianduja binary")?;
             let e = Export { method, mission, model, budget, seed, parallel, instances };
-            interop::export(&dir, &e, &exe)?;
+            interop::export(&dir, &e, &exe, force)?;
             println!(
                 "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: cd -- {} && irace --scenario scenario.txt",
                 dir.display(),

@@ -66,7 +66,8 @@ pub(super) fn run(a: Parity) -> Result<()> {
         crate::files::check_extension(path, "a Markdown report", &["md"])?;
         // Over an earlier report (docs/fidelity.md, regenerated), never over a file of another
         // kind: a plan, notes.
-        hal::host::refuse_unmarked("--markdown", path, "a parity report", TITLE.as_bytes()).map_err(anyhow::Error::msg)?;
+        hal::host::refuse_unmarked("--markdown", path, "a parity report", TITLE.as_bytes())
+            .map_err(anyhow::Error::msg)?;
     }
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
     let total = entries.len();

@@ -84,8 +84,9 @@ pub const MAX_IRACE_SEED: u64 = 2_147_483_646;
 
 const FILES: [&str; 4] = ["parameters.txt", "instances.txt", "scenario.txt", "target-runner"];
 
-/// Writes the scenario into `dir`; `gianduja` is the binary the target runner calls.
-pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
+/// Writes the scenario into `dir`; `gianduja` is the binary the target runner calls. Files of
+/// an earlier export are replaced, any other file of the same name only if `force`.
+pub fn export(dir: &Path, e: &Export, gianduja: &Path, force: bool) -> Result<()> {
     if e.method.architecture() != fsm_format::Architecture::Pfsm {
         bail!("{}: irace tunes the PFSM methods; EvoCom's networks are designed by evolution", e.method);
     }
@@ -104,9 +105,6 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
         bail!("budget {} is too small: irace needs at least {minimum} simulations to tune {}", e.budget, e.method);
     }
     let space = Space::of(e.method)?;
-    if dir.join("scenario.txt").exists() {
-        tracing::warn!("{} holds a scenario already: its files are replaced", dir.display());
-    }
     if dir.exists() && !dir.is_dir() {
         bail!("{} is a file, not a directory for the scenario", dir.display());
     }
@@ -117,6 +115,18 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
         let outputs: Vec<(&str, &Path)> =
             FILES.iter().zip(&files).map(|(name, path)| (*name, path.as_path())).collect();
         crate::files::check_outputs(&[], &outputs)?;
+        // A scenario tuned by hand, or a file behind a link, is not lost (found by the
+        // eighteenth probe: a warning, then a plan behind `parameters.txt` was replaced).
+        if !force {
+            for (name, path) in FILES.iter().zip(&files) {
+                let kind = "a file of `irace export` (give --force to replace it)";
+                hal::host::refuse_anothers(name, path, kind, |head| exported(name, head))
+                    .map_err(anyhow::Error::msg)?;
+            }
+        }
+        if dir.join("scenario.txt").exists() {
+            tracing::info!("{} holds a scenario already: its files are replaced", dir.display());
+        }
     }
     // irace seeds and instance names are integers below 2^31.
     let instances: String = (0..e.instances)
@@ -132,6 +142,16 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path) -> Result<()> {
         .map(|((path, text), mode)| (path.as_path(), text.as_bytes(), mode))
         .collect();
     crate::files::write_all_atomic_making(dir, &writes)
+}
+
+/// Whether the first 4 KiB of the scenario's file `name` are of one this command wrote: the
+/// instances are integers alone, the other files say who wrote them in their first line.
+fn exported(name: &str, head: &[u8]) -> bool {
+    const MARK: &[u8] = b"written by gianduja";
+    match name {
+        "instances.txt" => head.iter().all(|b| b.is_ascii_digit() || b.is_ascii_whitespace()),
+        _ => head.windows(MARK.len()).any(|w| w == MARK),
+    }
 }
 
 /// irace's `scenario.txt`: the files beside it, the budget, the seed.

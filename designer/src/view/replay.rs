@@ -709,19 +709,45 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     if indices.last() != Some(&last) {
         indices.push(last); // the final step, with the final score
     }
+    let paths: Vec<_> =
+        indices.iter().map(|&index| dir.join(format!("frame-{:0digits$}.png", trace.steps[index].tick))).collect();
+    // Every name checked before any frame is drawn: a failed call writes nothing, and what is
+    // there under a frame's name (a directory, a picture of another's) is not replaced.
+    for path in &paths {
+        if std::fs::symlink_metadata(path).is_ok() && !holds_a_frame(path) {
+            bail!(
+                "--frames: {} is there and is not a frame of `replay` (a {SIZE}×{SIZE} PNG): \
+                 give another directory, or remove it first",
+                hal::host::shown(path)
+            );
+        }
+    }
     let mut written = Vec::new();
-    for index in indices {
-        let path = dir.join(format!("frame-{:0digits$}.png", trace.steps[index].tick));
+    for (index, path) in indices.into_iter().zip(paths) {
         frame(trace, index, &floor_rgb, &path, trails)?;
         written.push(path);
     }
     // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's): they
     // are removed once these are all written, so that a failed call leaves the earlier ones.
-    let removed = crate::files::remove_stale(dir, is_frame, &written);
+    // Only frames: a file named like one that is not a frame's PNG is another's, and stays.
+    let removed = crate::files::remove_stale(dir, |name| is_frame(name) && holds_a_frame(&dir.join(name)), &written);
     if !removed.is_empty() {
         tracing::warn!("removed {} frame-*.png of an earlier replay from {}", removed.len(), dir.display());
     }
     Ok(written)
+}
+
+/// Whether `path` is a regular file that begins as [`frame`] writes them: a PNG of
+/// [`SIZE`] × [`SIZE`] pixels (its signature, then its header chunk).
+fn holds_a_frame(path: &Path) -> bool {
+    use std::io::Read as _;
+    let mut head = [0u8; 24];
+    std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file())
+        && std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head)).is_ok()
+        && head[..8] == *b"\x89PNG\r\n\x1a\n"
+        && head[12..16] == *b"IHDR"
+        && head[16..20] == SIZE.to_be_bytes()
+        && head[20..24] == SIZE.to_be_bytes()
 }
 
 /// Whether `name` is a frame's, as [`frames`] names them: `frame-TICK.png`, TICK in digits.
