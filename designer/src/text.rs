@@ -3,10 +3,7 @@
 
 use std::borrow::Cow;
 
-/// `n` things: "1 robot", "3 robots" (`noun` is the singular; its plural adds an s).
-pub fn counted(n: usize, noun: &str) -> String {
-    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
-}
+pub use hal::host::counted;
 
 /// Single-quotes `s` for a POSIX shell.
 pub fn quote(s: &str) -> String {

@@ -2462,7 +2462,11 @@ fn the_eighteenth_probe_files_of_others_are_not_replaced() {
     let slurm = |extra: &[&str]| {
         gianduja(&[&["experiment", plan.as_str(), "-o", ex.to_str().unwrap(), "--slurm"][..], extra].concat())
     };
-    succeeded(&slurm(&[]));
+    let first = slurm(&[]);
+    succeeded(&first);
+    // One design, said as one ("1 tasks of 16 cores" before).
+    let said = String::from_utf8_lossy(&first.stdout).to_string();
+    assert!(said.contains(": 1 task of 16 cores"), "{said}");
     succeeded(&slurm(&[]));
     let designs = ex.join("slurm/designs.sh");
     let edited = format!("{}#SBATCH --partition=long\n", std::fs::read_to_string(&designs).unwrap());

@@ -197,7 +197,7 @@ fn a_signal_ends_a_simulated_robot_cleanly_and_a_robot_too_many_is_refused() {
         .output()
         .unwrap();
     let e = String::from_utf8_lossy(&late.stderr);
-    assert!(late.status.code() == Some(1) && e.contains("the world is full: its 1 robots joined"), "{e}");
+    assert!(late.status.code() == Some(1) && e.contains("the world is full: its 1 robot joined"), "{e}");
     assert!(Command::new("kill").args(["-TERM", &robot.id().to_string()]).status().unwrap().success());
     let out = robot.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));

@@ -195,6 +195,11 @@ pub fn unprintable(text: &str, lines: bool) -> Option<char> {
     text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
 }
 
+/// `n` things: "1 robot", "3 robots" (`noun` is the singular; its plural adds an s).
+pub fn counted(n: usize, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}
+
 /// `text` with what [acts on a terminal](acts_on_terminal) (line breaks, escapes, direction
 /// overrides) shown as `\n`, `\u{1b}`, `\u{202e}`, for a terminal or a log line: a file name or
 /// a peer's message cannot forge lines, colours or the order of what is read.

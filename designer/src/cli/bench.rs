@@ -75,7 +75,11 @@ pub(super) fn run(a: Bench) -> Result<()> {
         all.push(bench(&missions, runs, threads)?);
     }
     let first = &all[0];
-    println!("{runs} runs per line, design model; {} thread(s)", a.threads[0]);
+    println!(
+        "{} per line, design model; {}",
+        crate::text::counted(runs as usize, "run"),
+        crate::text::counted(a.threads[0], "thread")
+    );
     println!(
         "{:<22} {:<12} {:>10} {:>16} {:>10} {:>7} {:>7}",
         "mission", "method", "ms/run", "robot-steps/s", "median", "robots", "s/run"

@@ -90,7 +90,7 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     let path = layout.root.join("robot-schedule.csv");
     let schedule = experiment::robot_schedule(plan, layout);
     write_atomic(&path, schedule.csv.as_bytes())?;
-    println!("wrote {} ({} runs in random order)", path.display(), schedule.runs);
+    println!("wrote {} ({} in random order)", path.display(), crate::text::counted(schedule.runs, "run"));
     // The robots would run a controller swapped in by hand, and its runs be credited to the design.
     let designs = plan.designs();
     for r in layout.results()? {
@@ -100,9 +100,10 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     }
     if schedule.undesigned > 0 {
         tracing::warn!(
-            "{} of the {} controllers it lists are not designed yet (no result.json): run the experiment before the robots",
+            "{} of the {} it lists {} not designed yet (no result.json): run the experiment before the robots",
             schedule.undesigned,
-            schedule.runs
+            crate::text::counted(schedule.runs, "controller"),
+            if schedule.undesigned == 1 { "is" } else { "are" }
         );
     }
     Ok(())
@@ -167,9 +168,10 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     let lead = mpi.as_ref().is_none_or(|m| m.rank() == 0);
     if lead {
         super::progress::say(&format!(
-            "experiment {} in {}: {total} designs of {} simulations{}",
+            "experiment {} in {}: {} of {} simulations{}",
             a.plan.display(),
             root.display(),
+            crate::text::counted(total, "design"),
             plan.budget,
             mpi.as_ref().map_or(String::new(), |m| format!(", spread over {} MPI ranks", m.ranks()))
         ));
@@ -201,7 +203,8 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         hal::host::say_on_stderr(format_args!("\n"));
     }
     println!(
-        "{done} of {total} designs finished in {}; `gianduja report {}` merges them",
+        "{done} of {} finished in {}; `gianduja report {}` merges them",
+        crate::text::counted(total, "design"),
         root.display(),
         crate::text::shell_word(&root.to_string_lossy())
     );
@@ -243,7 +246,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
     let name = if name.is_empty() { "gianduja".to_string() } else { name };
     let designs = format!(
         "#!/bin/bash
-# One design of the plan per task: {n} designs of {budget} simulations. Written by
+# One design of the plan per task: {designs} of {budget} simulations. Written by
 # `gianduja experiment --slurm`; submit with {submit}.
 #SBATCH --job-name={name}
 #SBATCH --array=0-{last}
@@ -256,6 +259,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
 cd {start} || exit 1
 exec {exe} experiment {plan} -o {out_sh} --only \"$SLURM_ARRAY_TASK_ID\" --threads \"$SLURM_CPUS_PER_TASK\"
 ",
+        designs = crate::text::counted(n, "design"),
         budget = plan.budget,
         submit = dir.join("submit.sh").display(),
         last = n - 1,
@@ -304,8 +308,9 @@ echo \"submitted designs (job $array) and the report after them\"
         scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes(), crate::files::Mode::Executable)).collect();
     crate::files::write_all_atomic_making(&dir, &writes)?;
     println!(
-        "wrote {}/{{designs,report,submit}}.sh: {n} tasks of {} cores, at most {time} each; run {}",
+        "wrote {}/{{designs,report,submit}}.sh: {} of {} cores, at most {time} each; run {}",
         dir.display(),
+        crate::text::counted(n, "task"),
         a.cpus_per_task,
         crate::text::shell_word(&dir.join("submit.sh").to_string_lossy())
     );

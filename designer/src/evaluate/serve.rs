@@ -240,7 +240,8 @@ fn refuse_latecomers(doorman: &Doorman, robots: usize, log: &mut impl Write) -> 
                 continue;
             }
         };
-        let reason = format!("the world is full: its {robots} robots joined and the run has begun");
+        let reason =
+            format!("the world is full: its {} joined and the run has begun", crate::text::counted(robots, "robot"));
         let refused = hello.and_then(|_| {
             stream.set_write_timeout(Some(Duration::from_millis(100))).map_err(|e| e.to_string())?;
             write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() }).map_err(|e| e.to_string())
@@ -268,7 +269,9 @@ pub fn serve(
     let mut world = World::new(&scenario.mission, &scenario.model, run_seed)?;
     let doorman = Doorman::open(listener, timeouts.step)?;
     let mut clients = join(&doorman, scenario, run_seed, timeouts, log)?;
-    writeln!(log, "all {robots} robots joined; running {} steps of {}", scenario.mission.steps, scenario.mission.name)?;
+    let joined = if robots == 1 { "the robot joined".to_string() } else { format!("all {robots} robots joined") };
+    let steps = crate::text::counted(scenario.mission.steps as usize, "step");
+    writeln!(log, "{joined}; running {steps} of {}", scenario.mission.name)?;
     let mut failures = Vec::new();
     while !world.is_done() {
         let tick = world.steps_done() + 1;

@@ -271,10 +271,12 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// Saves the journal and gives the error that ends the design where it stands.
-    fn interrupted(&mut self) -> Result<anyhow::Error> {
+    /// Saves the journal and gives the error that ends the design where it stands, `in_batch`
+    /// simulations into a batch (the parts of a generation already journaled).
+    fn interrupted(&mut self, in_batch: u64) -> Result<anyhow::Error> {
         self.journal.save()?;
-        Ok(Interrupted { used: self.used, budget: self.budget, checkpoint: self.journal.path.clone() }.into())
+        let used = self.used + in_batch;
+        Ok(Interrupted { used, budget: self.budget, checkpoint: self.journal.path.clone() }.into())
     }
 
     /// Scores of `(key, controller, run seed)` items: from the journal when known, from an
@@ -313,15 +315,19 @@ impl<'a> Runner<'a> {
             }
         }
         if !todo.is_empty() && interrupted {
-            return Err(self.interrupted()?);
+            return Err(self.interrupted(0)?);
         }
         // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
         // ends: Ctrl-C waits for one part, not for the generation, and a crash loses at most
         // the runs since the last save (every SAVE_EVERY), not a whole generation.
-        for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
-            if n > 0 && self.interrupt.load(Ordering::SeqCst) {
-                return Err(self.interrupted()?);
+        let mut done = 0;
+        for part in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)) {
+            // Counted as the checkpoint holds them (found by the eighteenth probe: an EvoCom
+            // generation stopped after 768 runs said "after 0 simulations").
+            if done > 0 && self.interrupt.load(Ordering::SeqCst) {
+                return Err(self.interrupted(done)?);
             }
+            done += part.len() as u64;
             let tasks: Vec<Task<'_>> =
                 part.iter().map(|&i| Task { controller: &items[i].1, run_seed: items[i].2 }).collect();
             let start = Instant::now();

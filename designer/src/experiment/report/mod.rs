@@ -178,13 +178,13 @@ fn plan_line(plan: &crate::experiment::Plan, real: bool) -> String {
     let evaluated = plan.models.join(", ") + if real { "; and the runs of the real robots" } else { "" };
     let names = |methods: &[Method]| methods.iter().map(|m| m.paper_name()).collect::<Vec<_>>().join(", ");
     format!(
-        "Plan: methods {}; missions {}; {} designs per pair, {} simulations each, seed {}; {} evaluation run(s) per model ({}); a design's score is the mean of its runs.",
+        "Plan: methods {}; missions {}; {} per pair, {} simulations each, seed {}; {} per model ({}); a design's score is the mean of its runs.",
         names(&plan.methods),
         plan.missions.join(", "),
-        plan.designs,
+        crate::text::counted(plan.designs as usize, "design"),
         plan.budget,
         plan.seed,
-        plan.evaluations,
+        crate::text::counted(plan.evaluations as usize, "evaluation run"),
         evaluated
     )
 }

@@ -319,10 +319,10 @@ impl Run {
             Ended::Stopped => (State::Stopped, "stopped by a signal"),
         };
         let message = format!(
-            "robot {}: {late_note}{how}: {} steps, {} overruns (worst {} ms); wheels stopped",
+            "robot {}: {late_note}{how}: {}, {} (worst {} ms); wheels stopped",
             self.id,
-            report.steps,
-            report.overruns,
+            hal::host::counted(report.steps as usize, "step"),
+            hal::host::counted(report.overruns as usize, "overrun"),
             report.worst_overrun.as_millis()
         );
         self.update(|s| {
