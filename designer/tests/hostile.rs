@@ -2501,5 +2501,30 @@ fn the_eighteenth_probe_files_of_others_are_not_replaced() {
     std::fs::remove_file(frames.join("frame-0601.png")).unwrap();
     refused(&replay(), "frame-0001.png is there and is not a frame of `replay`");
     assert!(!frames.join("frame-0601.png").exists(), "a frame was written before the refusal");
+    // A resumed design whose mission file has moved: the checkpoint named it, and says so.
+    let mission = write(&dir, "my.toml", TINY_MISSION);
+    let design = dir.join("d.gfsm");
+    let out = gianduja(&[
+        "design",
+        "--mission",
+        &mission,
+        "--method",
+        "gianduja",
+        "--budget",
+        "1400",
+        "--seed",
+        "5",
+        "--threads",
+        "1",
+        "-o",
+        design.to_str().unwrap(),
+        "--stop-after",
+        "100",
+    ]);
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    std::fs::rename(&mission, dir.join("moved.toml")).unwrap();
+    let checkpoint = format!("{}.checkpoint", design.display());
+    let out = gianduja(&["design", "--resume", &checkpoint]);
+    refused(&out, &format!("the design of checkpoint {checkpoint} (mission {mission}, model design) cannot go on"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -363,8 +363,19 @@ pub(super) fn run(a: Design) -> Result<()> {
     } else {
         checked?;
     }
-    // Refuse bad requests before anything starts.
-    let local = crate::evaluate::engine::Threads::new(design::check(&request)?, a.threads);
+    // Refuse bad requests before anything starts. A resumed one's mission and model are named
+    // by its checkpoint (found by the eighteenth probe: a mission file moved since was "unknown",
+    // with no word of where the name came from).
+    let workers = match design::check(&request) {
+        Err(e) if resume => Err(e.context(format!(
+            "the design of checkpoint {} (mission {}, model {}) cannot go on",
+            checkpoint.display(),
+            hal::host::printable(&request.mission),
+            hal::host::printable(&request.model)
+        ))),
+        checked => checked,
+    }?;
+    let local = crate::evaluate::engine::Threads::new(workers, a.threads);
     super::interrupt_on_signals(&INTERRUPT, "design");
     let ranks = mpi::start(a.mpi)?;
     if let Some(worker) = ranks.as_ref().and_then(|m| m.worker()) {
