@@ -2526,5 +2526,13 @@ fn the_eighteenth_probe_files_of_others_are_not_replaced() {
     let checkpoint = format!("{}.checkpoint", design.display());
     let out = gianduja(&["design", "--resume", &checkpoint]);
     refused(&out, &format!("the design of checkpoint {checkpoint} (mission {mission}, model design) cannot go on"));
+    // bench named a mission file's rows by the built-in it copies, and the file nowhere.
+    let short =
+        with_line(&with_line(&builtin("missions", "stop"), "robots", "robots = 2"), "duration_s", "duration_s = 2");
+    let short = write(&dir, "s1.toml", &short);
+    let out = gianduja(&["bench", "--runs", "1", "--mission", &short]);
+    succeeded(&out);
+    let said = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(said.contains(&format!("{short}: the mission file of the rows named stop")), "{said}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -50,7 +50,11 @@ pub(super) fn run(a: Bench) -> Result<()> {
         let runs = a.runs.unwrap_or(100);
         let rounds = a.rounds.unwrap_or(3);
         let rows = compare(old, &missions, runs, rounds, |what| super::progress::say(&format!("bench: {what}")))?;
-        println!("{runs} runs per mission and round, {rounds} rounds, one core each, interleaved");
+        println!(
+            "{} per mission and round, {}, one core each, interleaved",
+            crate::text::counted(runs as usize, "run"),
+            crate::text::counted(rounds, "round")
+        );
         println!("older binary: {}", old.display());
         println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
         for c in &rows {
@@ -63,7 +67,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
                 c.ratio()
             );
         }
-        return Ok(());
+        return name_mission_files(&missions);
     }
     if let Some(old) = &a.distributions {
         return check_distributions(old, &missions, a.runs.unwrap_or(1000), *a.threads.iter().max().unwrap_or(&1));
@@ -115,6 +119,21 @@ pub(super) fn run(a: Bench) -> Result<()> {
     }
     if let (Some(before), Some(after)) = (before, rss_mib()) {
         println!("resident memory: {before:.1} MiB before, {after:.1} MiB after");
+    }
+    name_mission_files(&missions)
+}
+
+/// Under a table, which of its rows are of mission files: a row is named by the mission's own
+/// `name`, which a file copies from the built-in it changes (found by the eighteenth probe: two
+/// rows `stop`, one of them a file of 1 robot, with no word of the file).
+fn name_mission_files(missions: &[String]) -> Result<()> {
+    for given in missions.iter().filter(|m| sim_hal::Mission::builtin(m).is_none()) {
+        let mission = crate::evaluate::scenario::load_mission(given)?;
+        println!(
+            "{}: the mission file of the rows named {}",
+            hal::host::printable(given),
+            hal::host::printable(&mission.name)
+        );
     }
     Ok(())
 }
