@@ -5,6 +5,21 @@ use std::borrow::Cow;
 
 pub use hal::host::counted;
 
+/// A CSV field that holds a count or an id (`what`, named in the error): a whole number from 0,
+/// or why it is not one: negative, too large, or no whole number at all (found by the
+/// eighteenth probe: `-1` and `99999999999999999999` were both "not an integer").
+pub fn whole_number_field(field: &str, what: &str) -> Result<usize, String> {
+    use std::num::IntErrorKind;
+    let shown = field.escape_debug();
+    field.parse::<usize>().map_err(|e| match e.kind() {
+        IntErrorKind::PosOverflow => format!("{what} `{shown}` is too large to be one"),
+        _ if field.strip_prefix('-').is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())) => {
+            format!("{what} `{shown}` is negative")
+        }
+        _ => format!("{what} `{shown}` is not a whole number"),
+    })
+}
+
 /// Single-quotes `s` for a POSIX shell.
 pub fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))

@@ -143,6 +143,11 @@ fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
     write_frame(&mut s, &ClientMessage::Hello { protocol: 99 }).unwrap();
     let reply: ServerMessage = read_frame(&mut s).unwrap();
     assert!(matches!(reply, ServerMessage::Refused { ref reason } if reason.contains("protocol 99")), "{reply:?}");
+    // A command before any Hello is refused in words too (found by the eighteenth probe).
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write_frame(&mut s, &ClientMessage::Act(hal::Command::default())).unwrap();
+    let reply: ServerMessage = read_frame(&mut s).unwrap();
+    assert!(matches!(reply, ServerMessage::Refused { ref reason } if reason.contains("before its Hello")), "{reply:?}");
     // The one robot that came is told why the run is off (found by the seventeenth probe: "the
     // other side closed the connection").
     let alone = Command::new(epuck_runtime())

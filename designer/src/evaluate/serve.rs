@@ -197,7 +197,13 @@ fn join(
                 let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
                 writeln!(log, "refused {peer}: {reason}")?;
             }
-            Ok(other) => writeln!(log, "refused {peer}: {other:?} instead of Hello")?,
+            // A command before its Hello: the robot is told, in words (found by the eighteenth
+            // probe: the log held a debug dump, and the robot only saw the connection close).
+            Ok(ClientMessage::Act(_)) => {
+                let reason = "a command before its Hello: a robot says Hello first".to_string();
+                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
+                writeln!(log, "refused {peer}: {reason}")?;
+            }
             Err(e) => writeln!(log, "refused {peer}: {e}")?,
         }
     }

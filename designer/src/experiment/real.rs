@@ -53,8 +53,7 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
         if f.len() != 4 {
             bail!("{at}: {} fields, expected the 4 of {MANIFEST_HEADER}", f.len());
         }
-        let id: usize =
-            f[0].parse().with_context(|| format!("{at}: design id `{}` is not a number", f[0].escape_debug()))?;
+        let id = crate::text::whole_number_field(f[0], "design id").map_err(|e| anyhow::anyhow!("{at}: {e}"))?;
         let file = dir.join(f[1]);
         let p = designs.get(id).with_context(|| format!("{at}: no design {id} in the plan"))?;
         if !missions.contains_key(p.mission.as_str()) {

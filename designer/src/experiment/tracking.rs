@@ -51,7 +51,7 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
             bail!("{}: {} fields, expected {}", at(), fields.len(), columns.len());
         }
         let int = |s: &str, what: &str| {
-            s.parse::<usize>().map_err(|_| anyhow::anyhow!("{}: {what} `{s}` is not an integer", at()))
+            crate::text::whole_number_field(s, what).map_err(|e| anyhow::anyhow!("{}: {e}", at()))
         };
         let real = |s: &str, what: &str| match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
@@ -243,6 +243,12 @@ mod tests {
             ("step,robot,x_m,y_m\n3,0,0.1,0.2\n", "step 1 lists no robot (steps run from 1 without gaps)"),
             ("step,robot,x_m,y_m\n1,0,1e300,0.2\n", "line 2: position (1e300, 2e-1) m is beyond any arena"),
             ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,NaN\n", "line 2: heading_rad `NaN` is not a number"),
+            ("step,robot,x_m,y_m\n1,-1,0.1,0.2\n", "line 2: robot `-1` is negative"),
+            (
+                "step,robot,x_m,y_m\n99999999999999999999,1,0.1,0.2\n",
+                "line 2: step `99999999999999999999` is too large",
+            ),
+            ("step,robot,x_m,y_m\n1,one,0.1,0.2\n", "line 2: robot `one` is not a whole number"),
             ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,1e300\n", "line 2: heading_rad 1e300 is beyond any heading"),
         ] {
             let e = read(text, "t.csv").unwrap_err().to_string();
