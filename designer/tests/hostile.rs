@@ -2534,5 +2534,14 @@ fn the_eighteenth_probe_files_of_others_are_not_replaced() {
     succeeded(&out);
     let said = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(said.contains(&format!("{short}: the mission file of the rows named stop")), "{said}");
+    // Usage errors under --log-format json were plain text, unlike every other error.
+    let evaluate = gianduja(&["--log-format", "json", "evaluate", &controller, "--mission", "stop", "--runs", "0"]);
+    let robot = run(&runtime_bin(), &["--log-format=json", "run", &controller, "--backend", "null", "--duration", "0"]);
+    for (out, needle) in [(evaluate, "--runs"), (robot, "--duration is 0")] {
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        let line: serde_json::Value = serde_json::from_str(stderr(&out).trim()).expect("one JSON object");
+        assert_eq!(line["level"], "ERROR");
+        assert!(line["fields"]["message"].as_str().unwrap().contains(needle), "{line}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -195,6 +195,13 @@ pub fn unprintable(text: &str, lines: bool) -> Option<char> {
     text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
 }
 
+/// Whether the command line `args` (without the program) asks for JSON diagnostics, as read
+/// before it is parsed: a usage error, found while the options are read, is then said as one
+/// JSON object like any other error (found by the eighteenth probe: it was plain text).
+pub fn asks_for_json_logs(args: &[String]) -> bool {
+    args.iter().any(|a| a == "--log-format=json") || args.windows(2).any(|w| w[0] == "--log-format" && w[1] == "json")
+}
+
 /// `n` things: "1 robot", "3 robots" (`noun` is the singular; its plural adds an s).
 pub fn counted(n: usize, noun: &str) -> String {
     if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }

@@ -75,6 +75,13 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
+            if e.use_stderr() && hal::host::asks_for_json_logs(&std::env::args().skip(1).collect::<Vec<_>>()) {
+                logging::init(0, false, logging::LogFormat::Json);
+                let said = e.render().to_string();
+                let said = said.trim().strip_prefix("error: ").unwrap_or(said.trim());
+                tracing::error!("{}", crate::text::printable(said));
+                return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+            }
             // Help and the version go to stdout, and a failed write there is an error; a usage
             // error goes to stderr, where a failure could be told to no one.
             let printed = e.print().and_then(|()| std::io::Write::flush(&mut std::io::stdout()));

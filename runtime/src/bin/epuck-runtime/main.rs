@@ -23,11 +23,19 @@ use std::process::ExitCode;
 
 use fsm_format::{Controller, Method, automode, binary, describe};
 
-use crate::cli::{Cmd, Failure, Invocation, LogFormat, USAGE, failed};
+use crate::cli::{Cmd, Failure, LogFormat, USAGE, failed};
 
 fn main() -> ExitCode {
     let invocation = match cli::parse() {
         Ok(i) => i,
+        Err(f) if hal::host::asks_for_json_logs(&std::env::args().skip(1).collect::<Vec<_>>()) => {
+            logging(0, LogFormat::Json);
+            tracing::error!(
+                "{}",
+                hal::host::printable_lines(&hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS))
+            );
+            return ExitCode::from(f.code);
+        }
         Err(f) => {
             // Before the logger exists (its level is one of the flags being read).
             hal::host::say_on_stderr(format_args!(
@@ -37,7 +45,7 @@ fn main() -> ExitCode {
             return ExitCode::from(f.code);
         }
     };
-    logging(&invocation);
+    logging(invocation.verbosity, invocation.log_format);
     match dispatch(invocation.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
@@ -55,10 +63,10 @@ fn main() -> ExitCode {
 /// Diagnostics on stderr through `tracing`: warnings by default, `-v` info, `-vv` debug, `-q`
 /// errors only, or `RUST_LOG`; one line per event, or JSON objects with `--log-format json`
 /// (a robot's journal, a cluster's collector).
-fn logging(i: &Invocation) {
+fn logging(verbosity: i8, log_format: LogFormat) {
     use std::io::IsTerminal;
     use tracing_subscriber::filter::LevelFilter;
-    let from_flags = match i.verbosity {
+    let from_flags = match verbosity {
         ..0 => LevelFilter::ERROR,
         0 => LevelFilter::WARN,
         1 => LevelFilter::INFO,
@@ -66,7 +74,7 @@ fn logging(i: &Invocation) {
     };
     // RUST_LOG as a plain level (error, warn, info, debug, trace) when no flag is given.
     let level = match std::env::var("RUST_LOG").ok().and_then(|v| v.trim().parse::<LevelFilter>().ok()) {
-        Some(env) if i.verbosity == 0 => env,
+        Some(env) if verbosity == 0 => env,
         _ => from_flags,
     };
     let builder = tracing_subscriber::fmt()
@@ -74,7 +82,7 @@ fn logging(i: &Invocation) {
         .with_writer(hal::host::diagnostics)
         .with_ansi(std::io::stderr().is_terminal())
         .with_target(false);
-    let _ = match i.log_format {
+    let _ = match log_format {
         LogFormat::Text => builder.without_time().try_init(),
         LogFormat::Json => builder.json().try_init(),
     };
