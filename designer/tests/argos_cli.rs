@@ -262,3 +262,55 @@ fn a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text() {
     assert!(parity(&report).status.success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_interrupted_parity_resumes_from_the_argos_runs_it_kept() {
+    // Found by the eighteenth probe: an interrupted `parity` (an hour of ARGoS3 for the full
+    // comparison) lost every run. The runs of each controller are kept as they end.
+    let dir = temp_dir("parity-resume");
+    let config = installation(&dir, false);
+    // The second controller's ARGoS3 run fails while `fail` is there: the call ends after the
+    // first controller's runs, as an interrupted one would.
+    let main = dir.join("automode_main");
+    let script = std::fs::read_to_string(&main).unwrap();
+    let failing = format!("case \"$*\" in *rwm0*) [ -e {} ] && exit 3;; esac\n", dir.join("fail").display());
+    std::fs::write(&main, script.replacen('\n', &format!("\n{failing}"), 1)).unwrap();
+    std::fs::write(dir.join("fail"), "").unwrap();
+    let list = dir.join("l.txt");
+    std::fs::write(&list, "[stop gianduja]\n--nstates 1 --s0 1 --brd0 0\n--nstates 1 --s0 0 --rwm0 5 --brd0 0\n")
+        .unwrap();
+    let report = dir.join("parity.md");
+    let journal = dir.join("parity.md.argos-runs.jsonl");
+    let parity = || {
+        gianduja(&[
+            "parity",
+            list.to_str().unwrap(),
+            "--runs",
+            "2",
+            "--threads",
+            "1",
+            "--argos-config",
+            config.to_str().unwrap(),
+            "--markdown",
+            report.to_str().unwrap(),
+        ])
+    };
+    assert!(!parity().status.success());
+    assert_eq!(std::fs::read_to_string(&journal).unwrap().lines().count(), 1, "the first controller's runs");
+    std::fs::remove_file(dir.join("fail")).unwrap();
+    let out = parity();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("holds the ARGoS3 runs of 1 controller from an interrupted call")
+    );
+    let log = std::fs::read_to_string(dir.join("automode_main.log")).unwrap();
+    assert_eq!(log.lines().filter(|l| l.contains("--s0 1")).count(), 2, "the first controller ran again:\n{log}");
+    assert!(std::fs::read_to_string(&report).unwrap().contains("stop gianduja #2"));
+    assert!(!journal.exists(), "the journal outlived its report");
+    // A journal that is not one is refused, not replaced.
+    std::fs::write(&journal, "my notes\n").unwrap();
+    let out = parity();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a parity journal line"));
+    assert_eq!(std::fs::read_to_string(&journal).unwrap(), "my notes\n");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

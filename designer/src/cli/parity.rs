@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::evaluate::argos::ArgosConfig;
-use crate::evaluate::parity::{Entry, compare, markdown, read_groups};
+use crate::evaluate::parity::{ArgosJournal, Entry, compare, markdown, read_groups};
 use crate::files::{check_outputs, write_atomic};
 use crate::text::shell_word;
 
@@ -71,6 +71,12 @@ pub(super) fn run(a: Parity) -> Result<()> {
     }
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
     let total = entries.len();
+    // Beside the report, the ARGoS3 runs as they end: an interrupted call (the full comparison
+    // takes an hour) resumes from them.
+    let mut journal = match &a.markdown {
+        Some(path) => Some(open_journal(path, total)?),
+        None => None,
+    };
     let mut warnings = std::collections::BTreeSet::new();
     let rows = compare(
         &config,
@@ -78,6 +84,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
         a.runs,
         a.seed,
         threads,
+        journal.as_mut(),
         |k, e| super::progress::say(&format!("parity: {}/{total} {}", k + 1, e.label)),
         &mut |w| {
             warnings.insert(w.to_string());
@@ -119,9 +126,32 @@ pub(super) fn run(a: Parity) -> Result<()> {
             body.push_str(FOOTER);
             write_atomic(path, body.as_bytes())?;
             tracing::info!("wrote {} ({summary})", path.display());
+            journal.map_or(Ok(()), ArgosJournal::remove)?;
         }
     }
     Ok(())
+}
+
+/// The journal of the ARGoS3 runs of the report `path` (`path.argos-runs.jsonl`), with what an
+/// interrupted call kept there, said on stderr.
+fn open_journal(path: &Path, total: usize) -> Result<ArgosJournal> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".argos-runs.jsonl");
+    let journal_path = PathBuf::from(name);
+    let journal = ArgosJournal::open(&journal_path)?;
+    if journal.is_empty() {
+        tracing::info!(
+            "the ARGoS3 runs are kept in {} as they end: an interrupted call resumes",
+            journal_path.display()
+        );
+    } else {
+        tracing::info!(
+            "{} holds the ARGoS3 runs of {} from an interrupted call: those of this call's {total} are taken from it",
+            journal_path.display(),
+            crate::text::counted(journal.len(), "controller")
+        );
+    }
+    Ok(journal)
 }
 
 /// This process's command line for the report's indented code block, where Markdown acts on

@@ -7,9 +7,11 @@
 //! their scores apart (p > 0.01) and their means are within 5%; on DECISION and BEACON
 //! DECISION, whose runs succeed or fail on the case drawn, the test is made per case.
 
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use fsm_format::Controller;
 
 use crate::evaluate::argos::{self, ArgosConfig};
@@ -143,12 +145,16 @@ impl Row {
 }
 
 /// Scores every entry `runs` times in both engines (ARGoS runs `threads` processes at a time).
+/// Scores every entry in both engines; the ARGoS3 side of an entry `journal` holds (from an
+/// interrupted call) is taken from it, and every other is added to it as it ends.
+#[allow(clippy::too_many_arguments)]
 pub fn compare(
     config: &ArgosConfig,
     entries: &[Entry],
     runs: u64,
     seed: u64,
     threads: usize,
+    mut journal: Option<&mut ArgosJournal>,
     mut progress: impl FnMut(usize, &Entry),
     warn: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>> {
@@ -158,15 +164,109 @@ pub fn compare(
         progress(k, entry);
         let scenario = Scenario::load(&format!("{}{}", entry.mission, sim_hal::mission::ARGOS_SUFFIX), "design")?;
         let ours = ours(&scenario, &entry.controller, &seeds, threads)?;
-        let (argos_runs, cpu) = argos::evaluate(config, &entry.controller, &scenario.mission, &seeds, threads, warn)
-            .with_context(|| entry.label.clone())?;
-        let argos = Scores {
-            runs: argos_runs.into_iter().map(|r| (r.printed.score, r.printed.case)).collect(),
-            cpu_per_run: cpu / runs.max(1) as u32,
+        let key = ArgosJournal::key(config, entry, runs, seed);
+        let argos = match journal.as_ref().and_then(|j| j.known.get(&key)) {
+            Some(kept) => kept.clone(),
+            None => {
+                let (argos_runs, cpu) =
+                    argos::evaluate(config, &entry.controller, &scenario.mission, &seeds, threads, warn)
+                        .with_context(|| entry.label.clone())?;
+                let argos = Scores {
+                    runs: argos_runs.into_iter().map(|r| (r.printed.score, r.printed.case)).collect(),
+                    cpu_per_run: cpu / runs.max(1) as u32,
+                };
+                if let Some(j) = journal.as_mut() {
+                    j.record(key, &argos)?;
+                }
+                argos
+            }
         };
         rows.push(Row { entry: entry.clone(), ours, argos });
     }
     Ok(rows)
+}
+
+/// The ARGoS3 scores of the controllers a `parity` call has run, kept beside its report (one
+/// JSON object per controller, the file rewritten whole after each), so that a call stopped
+/// after an hour of ARGoS3 resumes where it stopped: a controller is taken again only with the
+/// same ARGoS3 program, mission, controller, runs and seed.
+#[derive(Debug)]
+pub struct ArgosJournal {
+    path: PathBuf,
+    known: HashMap<String, Scores>,
+    text: String,
+}
+
+/// The mark of each line of an [`ArgosJournal`].
+const JOURNAL_FORMAT: &str = "gianduja-parity-argos-runs";
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct JournalLine {
+    format: String,
+    key: String,
+    runs: Vec<(f64, Option<String>)>,
+    cpu_per_run_ns: u64,
+}
+
+impl ArgosJournal {
+    /// The journal at `path`, with what an earlier call kept there (none if it is not there).
+    pub fn open(path: &Path) -> Result<ArgosJournal> {
+        let mut journal = ArgosJournal { path: path.to_path_buf(), known: HashMap::new(), text: String::new() };
+        if std::fs::symlink_metadata(path).is_err() {
+            return Ok(journal);
+        }
+        journal.text = crate::files::read_text(path, crate::files::limit::DATA, "parity journal")?;
+        for (n, line) in journal.text.lines().enumerate() {
+            let at = || format!("{}, line {}", path.display(), n + 1);
+            let kept: JournalLine =
+                serde_json::from_str(line).with_context(|| format!("{}: not a parity journal line", at()))?;
+            if kept.format != JOURNAL_FORMAT || kept.runs.iter().any(|(s, _)| !s.is_finite()) {
+                bail!("{}: not a line of `parity`'s ARGoS3 journal: remove the file to start over", at());
+            }
+            let cpu_per_run = Duration::from_nanos(kept.cpu_per_run_ns);
+            journal.known.insert(kept.key, Scores { runs: kept.runs, cpu_per_run });
+        }
+        Ok(journal)
+    }
+
+    /// How many controllers it holds.
+    pub fn len(&self) -> usize {
+        self.known.len()
+    }
+
+    /// Whether it holds none.
+    pub fn is_empty(&self) -> bool {
+        self.known.is_empty()
+    }
+
+    /// What identifies an entry's ARGoS3 runs.
+    fn key(config: &ArgosConfig, entry: &Entry, runs: u64, seed: u64) -> String {
+        let controller =
+            fsm_format::automode::write(&entry.controller).unwrap_or_else(|_| format!("{:?}", entry.controller));
+        let programs = format!("{:?} {:?}", config.automode_main, config.automode_main_e);
+        format!("{programs}|{}|{}|{runs}|{seed}|{controller}", entry.mission, entry.controller.method)
+    }
+
+    fn record(&mut self, key: String, scores: &Scores) -> Result<()> {
+        let cpu_per_run_ns = u64::try_from(scores.cpu_per_run.as_nanos()).unwrap_or(u64::MAX);
+        let line =
+            JournalLine { format: JOURNAL_FORMAT.into(), key: key.clone(), runs: scores.runs.clone(), cpu_per_run_ns };
+        self.text.push_str(&serde_json::to_string(&line)?);
+        self.text.push('\n');
+        crate::files::write_atomic(&self.path, self.text.as_bytes())?;
+        self.known.insert(key, scores.clone());
+        Ok(())
+    }
+
+    /// Removes the file once its report is written.
+    pub fn remove(self) -> Result<()> {
+        match std::fs::remove_file(&self.path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(anyhow::anyhow!("cannot remove {}: {e}", self.path.display()))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 fn ours(scenario: &Scenario, controller: &Controller, seeds: &[u64], threads: usize) -> Result<Scores> {
