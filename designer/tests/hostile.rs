@@ -304,15 +304,15 @@
 //! | defect | test |
 //! |---|---|
 //! | `parity --markdown` replaced any file (a plan, notes, a plan behind a link) | `argos_cli.rs::a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text` |
-//! | `irace export` replaced a scenario tuned by hand, and a plan behind one of its names | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
-//! | `experiment --slurm` replaced scripts edited for a site without a word | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
+//! | `irace export` replaced a scenario tuned by hand, and a plan behind one of its names | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | `experiment --slurm` replaced scripts edited for a site without a word | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
 //! | an interrupted `parity` lost every ARGoS3 run | `argos_cli.rs::an_interrupted_parity_resumes_from_the_argos_runs_it_kept` |
-//! | `replay --frames` removed files named like frames that were not, and wrote frames before failing on a name | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
+//! | `replay --frames` removed files named like frames that were not, and wrote frames before failing on a name | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
 //! | an EvoCom design stopped inside a generation said "after 0 simulations" | manual (SIGTERM after 6 s: "after 768 of 2200 simulations") |
-//! | "1 designs", "1 tasks", "1 runs", "1 steps", "all 1 robots", "1 thread(s)" | [`the_eighteenth_probe_files_of_others_are_not_replaced`] (the Slurm line); `text::counted` elsewhere |
-//! | `design --resume` of a checkpoint whose mission file moved called the mission unknown, not the checkpoint's | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
-//! | `bench` named a mission file's rows by the built-in it copies, and the file nowhere | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
-//! | usage errors under `--log-format json` were plain text (both binaries) | [`the_eighteenth_probe_files_of_others_are_not_replaced`] |
+//! | "1 designs", "1 tasks", "1 runs", "1 steps", "all 1 robots", "1 thread(s)" | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] (the Slurm line); `text::counted` elsewhere |
+//! | `design --resume` of a checkpoint whose mission file moved called the mission unknown, not the checkpoint's | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | `bench` named a mission file's rows by the built-in it copies, and the file nowhere | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | usage errors under `--log-format json` were plain text (both binaries) | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
 //! | `sim-serve` logged a debug dump for a command before Hello, and told the robot nothing | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` |
 //! | a robot `-1` or a step of 20 digits was "not an integer" in a tracking file; a design `-1` in runs.csv "not a number: invalid digit" | `experiment/tracking.rs` (the bad files' test) |
 
@@ -2455,7 +2455,7 @@ fn the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces() {
 }
 
 #[test]
-fn the_eighteenth_probe_files_of_others_are_not_replaced() {
+fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
     let dir = temp_dir("hostile-18");
     let plan_text = "methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n";
     let plan = write(&dir, "plan.toml", plan_text);
