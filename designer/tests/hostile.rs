@@ -314,6 +314,7 @@
 //! | `bench` named a mission file's rows by the built-in it copies, and the file nowhere | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
 //! | usage errors under `--log-format json` were plain text (both binaries) | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
 //! | `sim-serve` logged a debug dump for a command before Hello, and told the robot nothing | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` |
+//! | `report` wrote through a link at `DIR/report.md` onto its target (a plan) | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
 //! | a robot `-1` or a step of 20 digits was "not an integer" in a tracking file; a design `-1` in runs.csv "not a number: invalid digit" | `experiment/tracking.rs` (the bad files' test) |
 
 mod common;
@@ -862,6 +863,13 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
         .filter(|n| n.contains("tmp"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    // Found by the eighteenth probe: a `report.md` that links to a plan was written through.
+    let plan = write(&dir, "plan-outside.toml", "name = \"p\"\n");
+    std::fs::remove_file(root.join("report.md")).unwrap();
+    std::os::unix::fs::symlink(&plan, root.join("report.md")).unwrap();
+    refused(&gianduja(&["report", root.to_str().unwrap()]), "report.md is a symbolic link");
+    assert_eq!(std::fs::read_to_string(&plan).unwrap(), "name = \"p\"\n");
+    std::fs::remove_file(root.join("report.md")).unwrap();
     // A figures "directory" that is a file, and a directory that does not exist, are named.
     std::fs::remove_dir_all(root.join("figures")).unwrap();
     std::fs::write(root.join("figures"), "").unwrap();

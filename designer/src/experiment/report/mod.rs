@@ -251,6 +251,14 @@ pub fn write_report(dir: &Path) -> Result<Written> {
         outputs.extend(figure_paths.iter().map(|p| ("figure", p.as_path())));
     }
     crate::files::check_outputs(&[], &outputs)?;
+    // The report's files are its own: one that is a link would be written through, onto
+    // whatever it points at (found by the eighteenth probe: a plan behind `report.md`).
+    if let Some((_, link)) = outputs.iter().find(|(_, p)| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_symlink())) {
+        bail!(
+            "{} is a symbolic link: the report writes its own files there, and would write through it; remove the link",
+            hal::host::shown(link)
+        );
+    }
     let (csv_text, md) = (csv(&report), markdown(&report));
     let html_text = html(&report, &md, &figures);
     // All or none: a full disk leaves the last report as it was, not half replaced.
