@@ -300,13 +300,19 @@ fn an_interrupted_parity_resumes_from_the_argos_runs_it_kept() {
     std::fs::remove_file(dir.join("fail")).unwrap();
     let out = parity();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("holds the ARGoS3 runs of 1 controller from an interrupted call")
-    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds the ARGoS3 runs of 1 of this call's 2 controllers"));
     let log = std::fs::read_to_string(dir.join("automode_main.log")).unwrap();
     assert_eq!(log.lines().filter(|l| l.contains("--s0 1")).count(), 2, "the first controller ran again:\n{log}");
     assert!(std::fs::read_to_string(&report).unwrap().contains("stop gianduja #2"));
     assert!(!journal.exists(), "the journal outlived its report");
+    // The runs of an ARGoS3 program rebuilt since are run again, not taken.
+    std::fs::write(dir.join("fail"), "").unwrap();
+    assert!(!parity().status.success());
+    std::fs::write(&main, std::fs::read_to_string(&main).unwrap() + "# rebuilt\n").unwrap();
+    std::fs::remove_file(dir.join("fail")).unwrap();
+    assert!(parity().status.success());
+    let log = std::fs::read_to_string(dir.join("automode_main.log")).unwrap();
+    assert_eq!(log.lines().filter(|l| l.contains("--s0 1")).count(), 6, "kept runs of another program:\n{log}");
     // A journal that is not one is refused, not replaced.
     std::fs::write(&journal, "my notes\n").unwrap();
     let out = parity();

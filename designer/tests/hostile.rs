@@ -304,15 +304,15 @@
 //! | defect | test |
 //! |---|---|
 //! | `parity --markdown` replaced any file (a plan, notes, a plan behind a link) | `argos_cli.rs::a_parity_report_is_checked_before_its_runs_and_quotes_names_as_text` |
-//! | `irace export` replaced a scenario tuned by hand, and a plan behind one of its names | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
-//! | `experiment --slurm` replaced scripts edited for a site without a word | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | `irace export` replaced a scenario tuned by hand, and a plan behind one of its names | [`irace_scenarios_and_slurm_scripts_edited_by_hand_are_kept`] |
+//! | `experiment --slurm` replaced scripts edited for a site without a word | [`irace_scenarios_and_slurm_scripts_edited_by_hand_are_kept`] |
 //! | an interrupted `parity` lost every ARGoS3 run | `argos_cli.rs::an_interrupted_parity_resumes_from_the_argos_runs_it_kept` |
-//! | `replay --frames` removed files named like frames that were not, and wrote frames before failing on a name | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | `replay --frames` removed files named like frames that were not, and wrote frames before failing on a name | [`replay_frames_replace_and_remove_only_frames`] |
 //! | an EvoCom design stopped inside a generation said "after 0 simulations" | manual (SIGTERM after 6 s: "after 768 of 2200 simulations") |
-//! | "1 designs", "1 tasks", "1 runs", "1 steps", "all 1 robots", "1 thread(s)" | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] (the Slurm line); `text::counted` elsewhere |
-//! | `design --resume` of a checkpoint whose mission file moved called the mission unknown, not the checkpoint's | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
-//! | `bench` named a mission file's rows by the built-in it copies, and the file nowhere | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
-//! | usage errors under `--log-format json` were plain text (both binaries) | [`the_eighteenth_probe_outputs_of_others_resumes_and_messages`] |
+//! | "1 designs", "1 tasks", "1 runs", "1 steps", "all 1 robots", "1 thread(s)" | [`irace_scenarios_and_slurm_scripts_edited_by_hand_are_kept`] (the Slurm line); `text::counted` elsewhere |
+//! | `design --resume` of a checkpoint whose mission file moved called the mission unknown, not the checkpoint's | [`a_resumed_design_says_its_checkpoint_names_a_mission_file_gone`] |
+//! | `bench` named a mission file's rows by the built-in it copies, and the file nowhere | [`bench_names_mission_files_and_usage_errors_speak_json`] |
+//! | usage errors under `--log-format json` were plain text (both binaries) | [`bench_names_mission_files_and_usage_errors_speak_json`] |
 //! | `sim-serve` logged a debug dump for a command before Hello, and told the robot nothing | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` |
 //! | `report` wrote through a link at `DIR/report.md` onto its target (a plan) | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
 //! | a robot `-1` or a step of 20 digits was "not an integer" in a tracking file; a design `-1` in runs.csv "not a number: invalid digit" | `experiment/tracking.rs` (the bad files' test) |
@@ -2236,7 +2236,7 @@ fn the_eleventh_probe_imports_and_irace() {
     let score = String::from_utf8_lossy(&direct.stdout).lines().nth(1).unwrap().rsplit(',').next().unwrap().to_string();
     assert_eq!(String::from_utf8_lossy(&cost.stdout).trim(), format!("-{score}"));
     let left: Vec<_> = std::fs::read_dir(&scenario).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left.len(), 4, "the runner's files are gone: {left:?}");
+    assert_eq!(left.len(), 5, "the runner's files are gone (the scenario and its record stay): {left:?}");
     // An import under another method than the file's `# method:` line dropped its parameters.
     let file = write(&dir, "g2e.automode", "# method: gianduja2-e\n--nstates 1 --s0 0 --rwm0 5 --brd0 0\n");
     let out =
@@ -2463,8 +2463,8 @@ fn the_seventeenth_probe_outputs_of_other_kinds_and_edited_traces() {
 }
 
 #[test]
-fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
-    let dir = temp_dir("hostile-18");
+fn irace_scenarios_and_slurm_scripts_edited_by_hand_are_kept() {
+    let dir = temp_dir("hostile-18-scripts");
     let plan_text = "methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n";
     let plan = write(&dir, "plan.toml", plan_text);
     // irace export: a scenario edited by hand, or a plan behind one of its names, was replaced
@@ -2472,14 +2472,20 @@ fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
     let scenario = dir.join("scenario");
     succeeded(&irace_export("stop", &[], &scenario));
     succeeded(&irace_export("stop", &["--budget", "5000"], &scenario));
+    // An exported file edited by hand (its first line kept) is known by the export's record.
+    let tuned = std::fs::read_to_string(scenario.join("scenario.txt")).unwrap().replace("parallel = 1", "parallel = 8");
+    std::fs::write(scenario.join("scenario.txt"), &tuned).unwrap();
+    refused(&irace_export("stop", &[], &scenario), "scenario.txt: edited since `irace export` wrote it");
+    assert_eq!(std::fs::read_to_string(scenario.join("scenario.txt")).unwrap(), tuned);
     std::fs::write(scenario.join("scenario.txt"), "maxExperiments = 99 # tuned by hand\n").unwrap();
-    refused(&irace_export("stop", &[], &scenario), "scenario.txt");
+    std::fs::remove_file(scenario.join(".gianduja-export")).unwrap();
+    refused(&irace_export("stop", &[], &scenario), "scenario.txt: not a file of `irace export`");
     assert!(std::fs::read_to_string(scenario.join("scenario.txt")).unwrap().contains("by hand"));
     succeeded(&irace_export("stop", &["--force"], &scenario));
     let linked = dir.join("linked");
     std::fs::create_dir_all(&linked).unwrap();
     std::os::unix::fs::symlink(Path::new(&plan), linked.join("parameters.txt")).unwrap();
-    refused(&irace_export("stop", &[], &linked), "is not a file of `irace export`");
+    refused(&irace_export("stop", &[], &linked), "parameters.txt: not a file of `irace export`");
     assert_eq!(std::fs::read_to_string(&plan).unwrap(), plan_text, "the plan was written over");
     // experiment --slurm: scripts edited for a site (as docs/cluster.md invites) were replaced
     // by the next --slurm without a word.
@@ -2500,9 +2506,15 @@ fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
     assert_eq!(std::fs::read_to_string(&designs).unwrap(), edited);
     succeeded(&slurm(&["--cpus-per-task", "4", "--force"]));
     assert!(std::fs::read_to_string(&designs).unwrap().contains("--cpus-per-task=4"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn replay_frames_replace_and_remove_only_frames() {
+    let dir = temp_dir("hostile-18-frames");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
     // replay --frames removed files named like frames that were not (a text file, another's
     // picture), and a name it could not write failed only after earlier frames were written.
-    let controller = import(&dir, "c", "gianduja", EXPLORER);
     let trace = dir.join("t.jsonl");
     succeeded(&gianduja(&[
         "evaluate",
@@ -2526,6 +2538,12 @@ fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
     std::fs::remove_file(frames.join("frame-0601.png")).unwrap();
     refused(&replay(), "frame-0001.png is there and is not a frame of `replay`");
     assert!(!frames.join("frame-0601.png").exists(), "a frame was written before the refusal");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_resumed_design_says_its_checkpoint_names_a_mission_file_gone() {
+    let dir = temp_dir("hostile-18-resume");
     // A resumed design whose mission file has moved: the checkpoint named it, and says so.
     let mission = write(&dir, "my.toml", TINY_MISSION);
     let design = dir.join("d.gfsm");
@@ -2551,6 +2569,13 @@ fn the_eighteenth_probe_outputs_of_others_resumes_and_messages() {
     let checkpoint = format!("{}.checkpoint", design.display());
     let out = gianduja(&["design", "--resume", &checkpoint]);
     refused(&out, &format!("the design of checkpoint {checkpoint} (mission {mission}, model design) cannot go on"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_names_mission_files_and_usage_errors_speak_json() {
+    let dir = temp_dir("hostile-18-bench");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
     // bench named a mission file's rows by the built-in it copies, and the file nowhere.
     let short =
         with_line(&with_line(&builtin("missions", "stop"), "robots", "robots = 2"), "duration_s", "duration_s = 2");

@@ -198,7 +198,10 @@ pub fn unprintable(text: &str, lines: bool) -> Option<char> {
 /// Whether the command line `args` (without the program) asks for JSON diagnostics, as read
 /// before it is parsed: a usage error, found while the options are read, is then said as one
 /// JSON object like any other error (found by the eighteenth probe: it was plain text).
-pub fn asks_for_json_logs(args: &[String]) -> bool {
+pub fn asks_for_json_logs() -> bool {
+    // As the OS gave them: an argument that is not UTF-8 is still an argument (and the usage
+    // error it may cause is said, not a panic).
+    let args: Vec<std::ffi::OsString> = std::env::args_os().skip(1).collect();
     args.iter().any(|a| a == "--log-format=json") || args.windows(2).any(|w| w[0] == "--log-format" && w[1] == "json")
 }
 

@@ -63,51 +63,57 @@ fn behaviour_sensing(behaviour: &Behaviour) -> Sensing {
     }
 }
 
-/// Whether `behaviour` steers by the attraction or a message's vector (conditions read only
-/// counts).
-fn reads_vectors(behaviour: &Behaviour) -> bool {
-    matches!(
-        behaviour,
-        Behaviour::Attraction { .. }
-            | Behaviour::Repulsion { .. }
-            | Behaviour::AttractionToMessage { .. }
-            | Behaviour::RepulsionFromMessage { .. }
-    )
+/// Which packets a module reads: none, every neighbour's (a count or the attraction of them
+/// all), or one message's (its count, its vector). Every module says it in an exhaustive match,
+/// so that a new one cannot be left out of [`Executor::heard_bytes`]'s filter by mistake.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Packets {
+    None,
+    Neighbours,
+    Message(u8),
 }
 
-/// Whether `behaviour` steers by the attraction of every neighbour heard.
-fn reads_neighbour_vector(behaviour: &Behaviour) -> bool {
-    matches!(behaviour, Behaviour::Attraction { .. } | Behaviour::Repulsion { .. })
-}
-
-/// The message whose vector `behaviour` steers by, if it steers by one.
-fn steered_by_message(behaviour: &Behaviour) -> Option<u8> {
+/// The packets `behaviour` steers by.
+fn behaviour_packets(behaviour: &Behaviour) -> Packets {
     match *behaviour {
+        Behaviour::Exploration { .. }
+        | Behaviour::Stop { .. }
+        | Behaviour::Phototaxis { .. }
+        | Behaviour::AntiPhototaxis { .. } => Packets::None,
+        Behaviour::Attraction { .. } | Behaviour::Repulsion { .. } => Packets::Neighbours,
         Behaviour::AttractionToMessage { message, .. } | Behaviour::RepulsionFromMessage { message, .. } => {
-            Some(message)
+            Packets::Message(message)
         }
-        _ => None,
     }
 }
 
-/// Whether `condition` counts every neighbour heard (not only those of a message).
-fn counts_neighbours(condition: &Condition) -> bool {
-    matches!(condition, Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. })
-}
-
-/// The message whose packets `condition` counts, if it counts one.
-fn counted_message(condition: &Condition) -> Option<u8> {
+/// The packets `condition` counts (its E gate aside).
+fn condition_packets(condition: &Condition) -> Packets {
     match *condition {
-        Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => Some(message),
-        _ => None,
+        Condition::BlackFloor { .. }
+        | Condition::GrayFloor { .. }
+        | Condition::WhiteFloor { .. }
+        | Condition::FixedProbability { .. } => Packets::None,
+        Condition::NeighborCount { .. } | Condition::InvertedNeighborCount { .. } => Packets::Neighbours,
+        Condition::MessageCount { message, .. } | Condition::InvertedMessageCount { message, .. } => {
+            Packets::Message(message)
+        }
     }
+}
+
+/// The packets the modules of `pfsm` read: its behaviours', its conditions' and its gates'.
+fn pfsm_packets(pfsm: &fsm_format::Pfsm) -> impl Iterator<Item = Packets> + '_ {
+    let behaviours = pfsm.states.iter().map(|s| behaviour_packets(&s.behaviour));
+    let transitions = pfsm.states.iter().flat_map(|s| &s.transitions);
+    let conditions = transitions.clone().map(|t| condition_packets(&t.condition));
+    let gates = transitions.filter(|t| t.gate.message > 0).map(|t| Packets::Message(t.gate.message));
+    behaviours.chain(conditions).chain(gates)
 }
 
 /// The sensors whose readings the reference model keeps across steps (the floor filter's 5
 /// readings, the 11-step packet buffer): a machine that reads them anywhere reads them every
 /// step, so that the state that needs them sees the same history as on the robot.
 fn history_sensing(pfsm: &fsm_format::Pfsm) -> Sensing {
-    let behaviours = || pfsm.states.iter().map(|s| &s.behaviour);
     let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
     Sensing {
         proximity: false,
@@ -118,10 +124,7 @@ fn history_sensing(pfsm: &fsm_format::Pfsm) -> Sensing {
                 Condition::BlackFloor { .. } | Condition::GrayFloor { .. } | Condition::WhiteFloor { .. }
             )
         }),
-        packets: behaviours().any(reads_vectors)
-            || transitions().any(|t| {
-                t.gate.message > 0 || counts_neighbours(&t.condition) || counted_message(&t.condition).is_some()
-            }),
+        packets: pfsm_packets(pfsm).any(|p| p != Packets::None),
     }
 }
 
@@ -152,7 +155,7 @@ impl Executor {
         let (architecture, needs, perceiver) = match &controller.body {
             Body::Pfsm(p) => {
                 let needs = state_needs(p);
-                let perceiver = if p.states.iter().any(|s| reads_vectors(&s.behaviour)) {
+                let perceiver = if p.states.iter().any(|s| behaviour_packets(&s.behaviour) != Packets::None) {
                     perceiver
                 } else {
                     perceiver.counts_only()
@@ -187,21 +190,21 @@ impl Executor {
     /// gates, the vectors its behaviours steer by) ignores every packet of another byte, so a
     /// simulator may leave those out: the reference model's count and vector of a message are
     /// those of its packets alone, bit for bit (a vector is reset to zero when its message's
-    /// last packet leaves the buffer, so no rounding of other packets stays in it).
+    /// last packet leaves the buffer, so no rounding of other packets stays in it; docs/
+    /// semantics.md, R7). That holds for readings with at most one packet per sender, as a
+    /// simulator's are: the model keeps a sender's last packet of a step, so a left-out packet
+    /// could otherwise have replaced a read one. The perception's n and V then count only the
+    /// senders heard, which such a PFSM never reads.
     pub fn heard_bytes(&self) -> Option<[bool; 256]> {
         let Architecture::Pfsm(p) = &self.architecture else { return None };
-        let pfsm = p.pfsm();
-        let transitions = || pfsm.states.iter().flat_map(|s| &s.transitions);
-        if transitions().any(|t| counts_neighbours(&t.condition))
-            || pfsm.states.iter().any(|s| reads_neighbour_vector(&s.behaviour))
-        {
-            return None;
+        let mut ids = Vec::new();
+        for packets in pfsm_packets(p.pfsm()) {
+            match packets {
+                Packets::Neighbours => return None,
+                Packets::Message(h) => ids.push(h),
+                Packets::None => {}
+            }
         }
-        let steered_by = pfsm.states.iter().filter_map(|s| steered_by_message(&s.behaviour));
-        let counted = transitions()
-            .flat_map(|t| counted_message(&t.condition).into_iter().chain(Some(t.gate.message)))
-            .chain(steered_by);
-        let ids: Vec<u8> = counted.filter(|&h| h > 0).collect();
         let mut read = [false; 256];
         for byte in 0..=u8::MAX {
             read[usize::from(byte)] = self.method.message_id(byte).is_some_and(|h| ids.contains(&h));

@@ -176,30 +176,50 @@ fn a_counts_only_model_counts_as_the_full_one_and_sums_no_vector() {
 #[test]
 fn a_message_s_count_and_vector_do_not_depend_on_the_other_packets() {
     // What lets a simulator leave out the packets of messages a PFSM does not read (docs/
-    // semantics.md, R7): fed every packet or only those of message 1 (byte 85), the model
-    // perceives message 1 the same, bit for bit, step after step. Without the reset of a
-    // message's vector when its last packet leaves, rounding left a vector behind while the
-    // other packets kept the buffer from emptying.
+    // semantics.md, R7): fed every packet, or only those of the messages read (here 1 and 3 of
+    // Gianduja3's seven), the model perceives those messages the same, bit for bit, step after
+    // step. Without the reset of a message's vector when its last packet leaves, rounding left a
+    // vector behind while the other packets kept the buffer from emptying. One packet per
+    // sender and step, as a simulator gives them.
+    let method = Method::Gianduja3;
+    let read = [1u8, 3];
+    let bytes: Vec<u8> = (0..=method.max_message()).map(|h| method.message_byte(h).unwrap()).collect();
     let mut state = 0x9e37_79b9_u32;
     let mut next = |n: u32| {
         state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
         (state >> 8) % n
     };
-    let mut all = Perceiver::new(Method::Gianduja, OWN_ID);
-    let mut only = Perceiver::new(Method::Gianduja, OWN_ID);
+    let mut all = Perceiver::new(method, OWN_ID);
+    let mut only = Perceiver::new(method, OWN_ID);
     let mut left_out = 0;
-    for step in 0..2000 {
-        let packets: Vec<RabPacket> = (0..next(6) as u8)
+    for step in 0..3000 {
+        let packets: Vec<RabPacket> = (0..next(8) as u8)
             .map(|sender| {
-                let byte = if next(3) == 0 { 85 } else { 0 };
+                let byte = bytes[next(bytes.len() as u32) as usize];
                 packet(10 + sender, byte, 3.0 + next(9000) as f32 / 100.0, next(3600) as f32 / 10.0 - 180.0)
             })
             .collect();
-        let heard: Vec<RabPacket> = packets.iter().copied().filter(|p| p.payload[1] == 85).collect();
+        let heard: Vec<RabPacket> = packets
+            .iter()
+            .copied()
+            .filter(|p| read.iter().any(|&h| method.message_byte(h) == Some(p.payload[1])))
+            .collect();
         left_out += packets.len() - heard.len();
         let (a, b) = (all.perceive(&with_packets(packets)), only.perceive(&with_packets(heard)));
-        assert_eq!(a.message(1).count, b.message(1).count, "step {step}");
-        assert_eq!(a.message(1).vector, b.message(1).vector, "step {step}");
+        for h in read {
+            assert_eq!(a.message(h).count, b.message(h).count, "step {step}, message {h}");
+            assert_eq!(a.message(h).vector, b.message(h).vector, "step {step}, message {h}");
+        }
     }
-    assert!(left_out > 1000, "{left_out}");
+    assert!(left_out > 5000, "{left_out}");
+}
+
+#[test]
+fn a_sender_s_last_packet_of_a_step_is_the_one_kept() {
+    // Why a filter needs one packet per sender: of two packets of one sender in a step, the
+    // model keeps the last, so leaving out the second (another message's) would change what
+    // it perceives of the first's message.
+    let mut model = Perceiver::new(Method::Gianduja, OWN_ID);
+    let p = model.perceive(&with_packets(vec![packet(1, 85, 10.0, 90.0), packet(1, 0, 20.0, 45.0)]));
+    assert_eq!((p.neighbours, p.message(1).count), (1, 0));
 }

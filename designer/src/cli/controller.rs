@@ -206,7 +206,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                 crate::files::check_extension(out, "an SVG drawing", &["svg"])?;
                 // Not over another SVG (a report's figure, a hand-made drawing): only over one
                 // this command drew, which carries its mark.
-                hal::host::refuse_unmarked("--svg", out, "a drawing of `controller show`", SVG_MARK.as_bytes())
+                hal::host::refuse_anothers("--svg", out, "a drawing of `controller show`", drawn_by_show)
                     .map_err(anyhow::Error::msg)?;
             }
             let c = read_controller(&file, method, false)?;
@@ -239,11 +239,20 @@ pub(super) fn run(command: Command) -> Result<()> {
 /// The comment that marks an SVG drawn by `controller show`, which a later one may replace.
 const SVG_MARK: &str = "<!-- A controller drawn by `gianduja controller show` -->";
 
-/// `svg` with [`SVG_MARK`] before its `<svg` element (after Graphviz's XML declaration and
-/// comments, which must come first).
+/// Whether an SVG's first 4 KiB are of a drawing of `controller show`: its mark, or (drawings
+/// made before it had one) the opening of gianduja's own layout, whose fonts no other drawing
+/// names so.
+fn drawn_by_show(head: &[u8]) -> bool {
+    const OWN_LAYOUT: &[u8] = b"font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\"";
+    let holds = |mark: &[u8]| head.windows(mark.len()).any(|w| w == mark);
+    holds(SVG_MARK.as_bytes()) || (head.starts_with(b"<svg xmlns=") && holds(OWN_LAYOUT))
+}
+
+/// `svg` with [`SVG_MARK`] just inside its `<svg …>` element, so that the file still begins as
+/// it did (with `<svg`, or Graphviz's XML declaration).
 fn marked(svg: &str) -> String {
-    let at = svg.find("<svg").unwrap_or(0);
-    format!("{}{SVG_MARK}\n{}", &svg[..at], &svg[at..])
+    let at = svg.find("<svg").and_then(|start| svg[start..].find('>').map(|end| start + end + 1)).unwrap_or(0);
+    format!("{}{SVG_MARK}{}", &svg[..at], &svg[at..])
 }
 
 /// The controller's SVG and who drew it.

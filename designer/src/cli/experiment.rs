@@ -324,9 +324,9 @@ fn refuse_edited_script(path: &std::path::Path, text: &str) -> Result<()> {
     if std::fs::symlink_metadata(path).is_err() {
         return Ok(());
     }
-    let same =
-        crate::files::read_checked(path, 1 << 20, "Slurm script", |_| Ok(())).is_ok_and(|old| old == text.as_bytes());
-    if !same {
+    // A script that cannot be read (a directory, no permission, a broken link) is said as such.
+    let old = crate::files::read_checked(path, 1 << 20, "Slurm script", |_| Ok(()))?;
+    if old != text.as_bytes() {
         bail!(
             "{} differs from the script this would write (edited by hand, or written with other settings): \
              give --force to replace it, or remove it first",

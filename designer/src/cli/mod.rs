@@ -75,7 +75,7 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            if e.use_stderr() && hal::host::asks_for_json_logs(&std::env::args().skip(1).collect::<Vec<_>>()) {
+            if e.use_stderr() && hal::host::asks_for_json_logs() {
                 logging::init(0, false, logging::LogFormat::Json);
                 let said = e.render().to_string();
                 let said = said.trim().strip_prefix("error: ").unwrap_or(said.trim());

@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::evaluate::argos::ArgosConfig;
-use crate::evaluate::parity::{ArgosJournal, Entry, compare, markdown, read_groups};
+use crate::evaluate::parity::{ArgosJournal, Entry, Sampling, compare, markdown, read_groups};
 use crate::files::{check_outputs, write_atomic};
 use crate::text::shell_word;
 
@@ -64,26 +64,22 @@ pub(super) fn run(a: Parity) -> Result<()> {
         inputs.extend(config.automode_main_e.as_deref().map(|e| ("automode_main_e", e)));
         check_outputs(&inputs, &[("--markdown", path)])?;
         crate::files::check_extension(path, "a Markdown report", &["md"])?;
-        // Over an earlier report (docs/fidelity.md, regenerated), never over a file of another
-        // kind: a plan, notes.
-        hal::host::refuse_unmarked("--markdown", path, "a parity report", TITLE.as_bytes())
-            .map_err(anyhow::Error::msg)?;
+        refuse_to_replace(path)?;
     }
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
     let total = entries.len();
     // Beside the report, the ARGoS3 runs as they end: an interrupted call (the full comparison
     // takes an hour) resumes from them.
+    let sampling = Sampling { runs: a.runs, seed: a.seed, threads };
     let mut journal = match &a.markdown {
-        Some(path) => Some(open_journal(path, total)?),
+        Some(path) => Some(open_journal(path, &config, &entries, sampling)?),
         None => None,
     };
     let mut warnings = std::collections::BTreeSet::new();
     let rows = compare(
         &config,
         &entries,
-        a.runs,
-        a.seed,
-        threads,
+        sampling,
         journal.as_mut(),
         |k, e| super::progress::say(&format!("parity: {}/{total} {}", k + 1, e.label)),
         &mut |w| {
@@ -124,6 +120,8 @@ pub(super) fn run(a: Parity) -> Result<()> {
             doc.push_str(&table);
             let mut body = doc;
             body.push_str(FOOTER);
+            // Checked again: the runs took an hour, in which the file may have been replaced.
+            refuse_to_replace(path)?;
             write_atomic(path, body.as_bytes())?;
             tracing::info!("wrote {} ({summary})", path.display());
             journal.map_or(Ok(()), ArgosJournal::remove)?;
@@ -132,24 +130,28 @@ pub(super) fn run(a: Parity) -> Result<()> {
     Ok(())
 }
 
+/// Refuses to write the report over a file at `path` that is not an earlier report (one whose
+/// first line is [`TITLE`]: docs/fidelity.md, regenerated): a plan, notes.
+fn refuse_to_replace(path: &Path) -> Result<()> {
+    let ours = |head: &[u8]| head.starts_with(TITLE.as_bytes());
+    hal::host::refuse_anothers("--markdown", path, "a parity report", ours).map_err(anyhow::Error::msg)
+}
+
 /// The journal of the ARGoS3 runs of the report `path` (`path.argos-runs.jsonl`), with what an
-/// interrupted call kept there, said on stderr.
-fn open_journal(path: &Path, total: usize) -> Result<ArgosJournal> {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".argos-runs.jsonl");
-    let journal_path = PathBuf::from(name);
+/// interrupted call kept there of `entries`, said on stderr.
+fn open_journal(path: &Path, config: &ArgosConfig, entries: &[Entry], sampling: Sampling) -> Result<ArgosJournal> {
+    let journal_path = crate::files::appended(path, ".argos-runs.jsonl");
     let journal = ArgosJournal::open(&journal_path)?;
-    if journal.is_empty() {
-        tracing::info!(
+    match journal.holds(config, entries, sampling) {
+        0 => tracing::info!(
             "the ARGoS3 runs are kept in {} as they end: an interrupted call resumes",
             journal_path.display()
-        );
-    } else {
-        tracing::info!(
-            "{} holds the ARGoS3 runs of {} from an interrupted call: those of this call's {total} are taken from it",
+        ),
+        kept => tracing::info!(
+            "{} holds the ARGoS3 runs of {kept} of this call's {} from an interrupted call: they are taken from it",
             journal_path.display(),
-            crate::text::counted(journal.len(), "controller")
-        );
+            crate::text::counted(entries.len(), "controller")
+        ),
     }
     Ok(journal)
 }

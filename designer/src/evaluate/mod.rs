@@ -132,6 +132,9 @@ mod tests {
         }
         // Some runs did coast, and some controllers heard only some packets: the test covers both.
         assert!(frozen_steps > 100, "{frozen_steps}");
-        assert!(filtered >= 6, "{filtered} controllers ignore some packets");
+        assert!(filtered >= 7, "{filtered} controllers ignore some packets");
+        // Among them AGGREGATION's benchmark PFSM, which steers by a message's vector.
+        let attracted = crate::evaluate::bench::representative("aggregation");
+        assert!(Executor::new(&attracted, 0).unwrap().heard_bytes().is_some());
     }
 }

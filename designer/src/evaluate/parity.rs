@@ -144,27 +144,41 @@ impl Row {
     }
 }
 
-/// Scores every entry `runs` times in both engines (ARGoS runs `threads` processes at a time).
-/// Scores every entry in both engines; the ARGoS3 side of an entry `journal` holds (from an
-/// interrupted call) is taken from it, and every other is added to it as it ends.
-#[allow(clippy::too_many_arguments)]
+/// How each controller is run: `runs` times in each engine, from the run seeds of `seed`, on
+/// `threads` threads (ARGoS3 processes at a time).
+#[derive(Debug, Clone, Copy)]
+pub struct Sampling {
+    /// Runs per controller and engine.
+    pub runs: u64,
+    /// The evaluation seed.
+    pub seed: u64,
+    /// Threads, and ARGoS3 processes at a time.
+    pub threads: usize,
+}
+
+/// Scores every entry in both engines as `sampling` says. The ARGoS3 side of an entry that
+/// `journal` holds (from an interrupted call) is taken from it, and every other is added to it
+/// as it ends.
 pub fn compare(
     config: &ArgosConfig,
     entries: &[Entry],
-    runs: u64,
-    seed: u64,
-    threads: usize,
+    sampling: Sampling,
     mut journal: Option<&mut ArgosJournal>,
     mut progress: impl FnMut(usize, &Entry),
     warn: &mut dyn FnMut(&str),
 ) -> Result<Vec<Row>> {
+    let Sampling { runs, seed, threads } = sampling;
     let mut rows = Vec::new();
     let seeds: Vec<u64> = (0..runs).map(|i| run_seed(seed, i)).collect();
     for (k, entry) in entries.iter().enumerate() {
         progress(k, entry);
         let scenario = Scenario::load(&format!("{}{}", entry.mission, sim_hal::mission::ARGOS_SUFFIX), "design")?;
         let ours = ours(&scenario, &entry.controller, &seeds, threads)?;
-        let key = ArgosJournal::key(config, entry, runs, seed);
+        // Said for kept runs too: the report tells how they were made.
+        if let Some(w) = config.binary(entry.controller.method).1 {
+            warn(&w);
+        }
+        let key = ArgosJournal::key(config, entry, sampling)?;
         let argos = match journal.as_ref().and_then(|j| j.known.get(&key)) {
             Some(kept) => kept.clone(),
             None => {
@@ -188,8 +202,10 @@ pub fn compare(
 
 /// The ARGoS3 scores of the controllers a `parity` call has run, kept beside its report (one
 /// JSON object per controller, the file rewritten whole after each), so that a call stopped
-/// after an hour of ARGoS3 resumes where it stopped: a controller is taken again only with the
-/// same ARGoS3 program, mission, controller, runs and seed.
+/// after an hour of ARGoS3 resumes where it stopped. A controller's runs are taken again only
+/// for the same controller, runs, seed and threads, by the same gianduja version, with the same
+/// ARGoS3 program and mission file (each known by its path, size and modification time: one
+/// rebuilt or edited since is run again).
 #[derive(Debug)]
 pub struct ArgosJournal {
     path: PathBuf,
@@ -229,22 +245,31 @@ impl ArgosJournal {
         Ok(journal)
     }
 
-    /// How many controllers it holds.
-    pub fn len(&self) -> usize {
-        self.known.len()
+    /// How many of `entries` it holds the ARGoS3 runs of, run as `sampling` says.
+    pub fn holds(&self, config: &ArgosConfig, entries: &[Entry], sampling: Sampling) -> usize {
+        entries
+            .iter()
+            .filter(|e| ArgosJournal::key(config, e, sampling).is_ok_and(|k| self.known.contains_key(&k)))
+            .count()
     }
 
-    /// Whether it holds none.
-    pub fn is_empty(&self) -> bool {
-        self.known.is_empty()
-    }
-
-    /// What identifies an entry's ARGoS3 runs.
-    fn key(config: &ArgosConfig, entry: &Entry, runs: u64, seed: u64) -> String {
+    /// What identifies an entry's ARGoS3 runs (see [`ArgosJournal`]).
+    fn key(config: &ArgosConfig, entry: &Entry, sampling: Sampling) -> Result<String> {
+        let identity = |path: &Path| -> Result<String> {
+            let meta = std::fs::metadata(path).with_context(|| format!("cannot read {}", path.display()))?;
+            let modified = meta.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok());
+            Ok(format!("{} ({} bytes, {:?})", path.display(), meta.len(), modified.unwrap_or_default()))
+        };
+        let program = identity(config.binary(entry.controller.method).0)?;
+        let mission = identity(&config.mission_file(&entry.mission)?)?;
         let controller =
             fsm_format::automode::write(&entry.controller).unwrap_or_else(|_| format!("{:?}", entry.controller));
-        let programs = format!("{:?} {:?}", config.automode_main, config.automode_main_e);
-        format!("{programs}|{}|{}|{runs}|{seed}|{controller}", entry.mission, entry.controller.method)
+        let Sampling { runs, seed, threads } = sampling;
+        Ok(format!(
+            "gianduja {}|{program}|{mission}|{}|{runs} runs|seed {seed}|{threads} threads|{controller}",
+            env!("CARGO_PKG_VERSION"),
+            entry.controller.method
+        ))
     }
 
     fn record(&mut self, key: String, scores: &Scores) -> Result<()> {

@@ -295,9 +295,12 @@ impl<'a> Runner<'a> {
         let mut todo = Vec::new();
         let mut copies = Vec::new();
         let mut first_of = HashMap::new();
+        // What the checkpoint holds of this batch: its replayed scores, then each part simulated.
+        let mut done = 0;
         for (i, ((key, _, seed), machine)) in items.iter().zip(&machines).enumerate() {
             if let Some(&s) = self.journal.known.get(key) {
                 out[i] = s;
+                done += 1;
                 self.journal.replayed += 1;
                 if let Some(m) = *machine {
                     self.repeats.record(m, *seed, s);
@@ -315,16 +318,15 @@ impl<'a> Runner<'a> {
             }
         }
         if !todo.is_empty() && interrupted {
-            return Err(self.interrupted(0)?);
+            return Err(self.interrupted(done)?);
         }
         // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
         // ends: Ctrl-C waits for one part, not for the generation, and a crash loses at most
         // the runs since the last save (every SAVE_EVERY), not a whole generation.
-        let mut done = 0;
-        for part in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)) {
+        for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
             // Counted as the checkpoint holds them (found by the eighteenth probe: an EvoCom
             // generation stopped after 768 runs said "after 0 simulations").
-            if done > 0 && self.interrupt.load(Ordering::SeqCst) {
+            if n > 0 && self.interrupt.load(Ordering::SeqCst) {
                 return Err(self.interrupted(done)?);
             }
             done += part.len() as u64;

@@ -118,10 +118,9 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path, force: bool) -> Result<()
         // A scenario tuned by hand, or a file behind a link, is not lost (found by the
         // eighteenth probe: a warning, then a plan behind `parameters.txt` was replaced).
         if !force {
+            let recorded = recorded_sums(dir);
             for (name, path) in FILES.iter().zip(&files) {
-                let kind = "a file of `irace export` (give --force to replace it)";
-                hal::host::refuse_anothers(name, path, kind, |head| exported(name, head))
-                    .map_err(anyhow::Error::msg)?;
+                refuse_edited(name, path, recorded.get(*name).copied())?;
             }
         }
         if dir.join("scenario.txt").exists() {
@@ -133,15 +132,52 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path, force: bool) -> Result<()
         .map(|i| format!("{}\n", derive_seed(derive_seed(e.seed, 7), i as u64) % (MAX_IRACE_SEED + 1) + 1))
         .collect();
     let contents = [parameters(&space), instances, scenario(e, &space), target_runner(e, gianduja)];
-    // All four or none (a full disk): irace would run a scenario with some files missing.
+    // All four or none (a full disk): irace would run a scenario with some files missing. With
+    // them, the record of what they hold, by which a later export knows an edited one.
     let modes = [Mode::Data, Mode::Data, Mode::Data, Mode::Executable];
-    let writes: Vec<(&Path, &[u8], Mode)> = files
+    let sums: String = FILES
+        .iter()
+        .zip(&contents)
+        .map(|(name, text)| format!("{:08x} {name}\n", crc32fast::hash(text.as_bytes())))
+        .collect();
+    let record = dir.join(SUMS);
+    let mut writes: Vec<(&Path, &[u8], Mode)> = files
         .iter()
         .zip(&contents)
         .zip(modes)
         .map(|((path, text), mode)| (path.as_path(), text.as_bytes(), mode))
         .collect();
+    writes.push((&record, sums.as_bytes(), Mode::Data));
     crate::files::write_all_atomic_making(dir, &writes)
+}
+
+/// The file beside a scenario's that records the CRC-32 of each as the export wrote it.
+const SUMS: &str = ".gianduja-export";
+
+/// The CRC-32 of each file of the scenario in `dir` as its export wrote it (none before exports
+/// kept the record, or if it is not there).
+fn recorded_sums(dir: &Path) -> std::collections::HashMap<String, u32> {
+    let text = crate::files::read_text(&dir.join(SUMS), 1 << 12, "export record").unwrap_or_default();
+    text.lines()
+        .filter_map(|l| l.split_once(' '))
+        .filter_map(|(sum, name)| Some((name.to_string(), u32::from_str_radix(sum, 16).ok()?)))
+        .collect()
+}
+
+/// Refuses to replace the scenario's file `name` at `path` unless it is as an export wrote it:
+/// as its record says (`recorded`), or, without a record, a file that says it was exported.
+fn refuse_edited(name: &str, path: &Path, recorded: Option<u32>) -> Result<()> {
+    if std::fs::symlink_metadata(path).is_err() {
+        return Ok(());
+    }
+    let refuse = |how: &str| bail!("{}: {how}: give --force to replace it, or remove it first", hal::host::shown(path));
+    let bytes = crate::files::read_checked(path, 1 << 24, name, |_| Ok(()))?;
+    match recorded {
+        Some(sum) if crc32fast::hash(&bytes) == sum => Ok(()),
+        Some(_) => refuse("edited since `irace export` wrote it"),
+        None if exported(name, &bytes[..bytes.len().min(4096)]) => Ok(()),
+        None => refuse("not a file of `irace export`"),
+    }
 }
 
 /// Whether the first 4 KiB of the scenario's file `name` are of one this command wrote: the

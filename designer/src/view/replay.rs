@@ -939,9 +939,13 @@ mod tests {
         let p = view.world(360, 100);
         assert!((p.x - 0.5 / view.scale).abs() < 1e-12 && p.y > 0.9);
         assert_eq!(body_colour(Some(BehaviourKind::Stop)), [230, 25, 75]);
+        assert_eq!(body_colour(Some(BehaviourKind::RepulsionFromMessage)), [240, 50, 230]);
         assert_eq!(body_colour(None), BODY_COLOURS[NETWORK_COLOUR]);
-        for k in BehaviourKind::ALL {
-            assert_eq!(body_colour(Some(k)), BODY_COLOURS[usize::from(k.code())], "{}", k.name());
-        }
+        // Every behaviour and a network, each its own colour.
+        let mut colours: Vec<[u8; 3]> = BehaviourKind::ALL.iter().map(|&k| body_colour(Some(k))).collect();
+        colours.push(body_colour(None));
+        colours.sort_unstable();
+        colours.dedup();
+        assert_eq!(colours.len(), NETWORK_COLOUR + 1);
     }
 }

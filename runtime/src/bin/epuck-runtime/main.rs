@@ -28,7 +28,7 @@ use crate::cli::{Cmd, Failure, LogFormat, USAGE, failed};
 fn main() -> ExitCode {
     let invocation = match cli::parse() {
         Ok(i) => i,
-        Err(f) if hal::host::asks_for_json_logs(&std::env::args().skip(1).collect::<Vec<_>>()) => {
+        Err(f) if hal::host::asks_for_json_logs() => {
             logging(0, LogFormat::Json);
             tracing::error!(
                 "{}",
