@@ -367,6 +367,12 @@ fn bad_runs_are_refused_before_touching_the_robot() {
         (&["stop-wheels", "extra"][..], "unexpected argument `extra`: stop-wheels takes no FILE"),
         (&["stop-wheels", "--id", "3", "--serial", "/no/such/tty"][..], "--id does not apply to stop-wheels"),
         (&["verify", &controller, "--duration", "5"][..], "--duration does not apply to verify"),
+        // Found by the nineteenth probe: the version took a whole run after it and exited 0, and
+        // an empty file name failed only when opened, with a blank name.
+        (&["--version", "run", &controller, "--backend", "epuck"][..], "unexpected argument `run`: --version takes"),
+        (&["--version", "--backend", "null"][..], "--backend does not apply to --version"),
+        (&["run", &controller, "--backend", "null", "--status", ""][..], "--status is empty"),
+        (&["run", &controller, "--backend", "null", "--steps", ""][..], "--steps is empty"),
     ] {
         let out = run(args);
         let e = text(&out.stderr);

@@ -677,6 +677,10 @@ fn check_text(f: &MissionFile) -> Result<(), String> {
         if let Some(c) = hal::host::unprintable(name, false) {
             return Err(format!("{what} {name:?} holds the control character {c:?}"));
         }
+        // Shown in every result and report, as "on  under ..." (found by the nineteenth probe).
+        if name.trim().is_empty() {
+            return Err(format!("{what} is empty: give it a name"));
+        }
     }
     if let Some(c) = hal::host::unprintable(&f.description, true) {
         return Err(format!("the description holds the control character {c:?}"));

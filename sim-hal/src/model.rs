@@ -159,6 +159,9 @@ impl SimulationModel {
         if let Some(c) = hal::host::unprintable(&self.name, false) {
             return Err(format!("the model's name {:?} holds the control character {c:?}", self.name));
         }
+        if self.name.trim().is_empty() {
+            return Err("the model's name is empty: give it a name".into());
+        }
         if let Some(c) = hal::host::unprintable(&self.description, true) {
             return Err(format!("the description holds the control character {c:?}"));
         }
@@ -289,6 +292,9 @@ mod tests {
         assert_ne!(named, DESIGN);
         let e = SimulationModel::parse(&named, "named.toml").unwrap_err().to_string();
         assert!(e.contains("the model's name \"a\\u{1b}[2J\" holds the control character '\\u{1b}'"), "{e}");
+        let unnamed = DESIGN.replace("name = \"design\"", "name = \" \"");
+        let e = SimulationModel::parse(&unnamed, "unnamed.toml").unwrap_err().to_string();
+        assert!(e.contains("the model's name is empty"), "{e}");
         let described = DESIGN.replace("description = \"", "description = \"two\\nlines, \\u202e reversed? ");
         let e = SimulationModel::parse(&described, "described.toml").unwrap_err().to_string();
         assert!(e.contains("the description holds the control character '\\u{202e}'"), "{e}");

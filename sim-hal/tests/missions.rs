@@ -333,6 +333,9 @@ fn beacons_region_chains_and_objective_sections_with_mistakes_are_refused() {
     // Escape sequences would act on the terminal that prints the name.
     let e = bad(&stop.replacen("name = \"stop\"", "name = \"\\u001b[31mRED\\u0007\"", 1));
     assert!(e.contains("the mission's name \"\\u{1b}[31mRED\\u{7}\" holds the control character '\\u{1b}'"), "{e}");
+    // Found by the nineteenth probe: an empty name was shown as "on  under the design model".
+    let e = bad(&stop.replacen("name = \"stop\"", "name = \"\"", 1));
+    assert!(e.contains("the mission's name is empty"), "{e}");
     // Found by the twelfth probe: the sections a name's suffix does not select were checked only
     // when selected, so a file went through designs and failed at its first `@reference` run.
     let e = bad(&stop.replace("threshold_m = 0.0005\naccounting", "threshold_m = nan\naccounting"));

@@ -20,7 +20,12 @@ struct Evaluated<'a> {
     controller: String,
     method: &'a str,
     mission: &'a str,
+    /// The mission file given, where one was: its `name` may be a built-in's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mission_file: Option<&'a str>,
     model: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model_file: Option<&'a str>,
     seed: u64,
     runs: Runs<'a>,
     scores: &'a [f64],
@@ -204,7 +209,9 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
                 controller: a.controller.display().to_string(),
                 method: controller.method.name(),
                 mission: &scenario.mission.name,
+                mission_file: given_mission_file(&a.mission),
                 model: &scenario.model.name,
+                model_file: given_model_file(&a.model),
                 seed: a.seed,
                 runs: Runs { seeds: &seeds, scores: &scores },
                 scores: &scores,
@@ -220,11 +227,13 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         }
         Format::Text => {
             println!(
-                "{} ({}) on {} under the {} model, {}, seed {}",
+                "{} ({}) on {}{} under the {} model{}, {}, seed {}",
                 crate::text::printable_line(&a.controller.display().to_string()),
                 controller.method,
                 scenario.mission.name,
+                from_file(given_mission_file(&a.mission)),
                 scenario.model.name,
+                from_file(given_model_file(&a.model)),
                 crate::text::counted(a.runs as usize, "run"),
                 a.seed
             );
@@ -319,4 +328,21 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
         }
     }
     Ok(())
+}
+
+/// The mission file `--mission` names, if it names one rather than a built-in mission: a file
+/// is shown as itself, since its `name` may be a built-in's (found by the nineteenth probe: an
+/// edited copy of STOP was reported as `stop`, a renamed one as `aggregation`).
+fn given_mission_file(mission: &str) -> Option<&str> {
+    sim_hal::Mission::builtin(mission).is_none().then_some(mission)
+}
+
+/// The model file `--model` names, if it names one rather than a built-in model.
+fn given_model_file(model: &str) -> Option<&str> {
+    sim_hal::SimulationModel::builtin(model).is_none().then_some(model)
+}
+
+/// ` (file PATH)` for a file given, or nothing.
+fn from_file(file: Option<&str>) -> String {
+    file.map_or(String::new(), |f| format!(" (file {})", crate::text::printable_line(f)))
 }

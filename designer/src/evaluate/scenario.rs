@@ -36,7 +36,12 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     if let Some(builtin) = Mission::builtin(name) {
         return Ok(builtin?);
     }
-    let (path, variant) = Variant::of(name);
+    let (path, variant) = match Variant::of(name) {
+        // A file whose own name ends in `@reference` (found by the nineteenth probe: it was
+        // "no such file"): taken as it is named when no file of the shorter name is there.
+        (base, _) if !Path::new(base).exists() && Path::new(name).is_file() => (name, Variant::Paper),
+        split => split,
+    };
     if !Path::new(path).exists() {
         let names = Mission::builtin_names();
         bail!(

@@ -226,7 +226,13 @@ impl Flags {
         };
         fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
             let v = parser.value().map_err(|e| usage(e.to_string()))?;
-            v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))
+            let v = v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))?;
+            // An empty file name or bus failed only when opened, as "cannot open ... : No such
+            // file" with a blank name (found by the nineteenth probe).
+            if v.is_empty() {
+                return Err(usage(format!("{name} is empty: give a value")));
+            }
+            Ok(v)
         }
         fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
             let text = value(parser, name)?;
@@ -370,7 +376,18 @@ fn refuse_for_backend(backend: &Backend, given: &[(&str, bool)]) -> Result<(), F
 fn command(f: Flags) -> Result<Cmd, Failure> {
     let given = f.given();
     let Flags { mut words, method, backend, seed, duration, start_at_ms, timeout, status, steps_log, board, .. } = f;
-    if matches!(words.first().map(String::as_str), Some("help" | "version")) {
+    // The version takes nothing else (found by the nineteenth probe: `--version run FILE
+    // --backend epuck` printed it and exited 0, the run silently not done); help is given
+    // whatever else the line holds.
+    if words.first().map(String::as_str) == Some("version") {
+        if let Some(extra) = words.get(1) {
+            return Err(usage(format!("unexpected argument `{extra}`: --version takes no command or FILE")));
+        }
+        if let Some((flag, _)) = given.iter().find(|(_, on)| *on) {
+            return Err(usage(format!("{flag} does not apply to --version")));
+        }
+    }
+    if words.first().map(String::as_str) == Some("help") {
         words.truncate(1);
     }
     let mut words = words.into_iter();
