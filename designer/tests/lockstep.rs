@@ -119,7 +119,7 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
         let out = r.wait_with_output().unwrap();
         let said = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{said}");
-        assert!(said.contains("2 other robot(s) failed during it"), "{said}");
+        assert!(said.contains("2 other robots failed during it"), "{said}");
         assert!(!String::from_utf8_lossy(&out.stdout).contains("mission score"));
     }
     let out = server.wait_with_output().unwrap();
@@ -127,10 +127,10 @@ fn dead_and_garbled_robots_are_reported_and_the_run_still_ends() {
     assert!(!out.status.success(), "a run with failed robots must not pass as valid");
     assert!(stderr.contains("robot 0 failed at step 11"), "{stderr}");
     assert!(stderr.contains("robot 1 failed at step 21") && stderr.contains("bad frame"), "{stderr}");
-    assert!(stderr.contains("2 robot(s) failed"), "{stderr}");
+    assert!(stderr.contains("2 robots failed"), "{stderr}");
     // The score of such a run is in the message, not on stdout, where scripts read scores.
     assert!(!String::from_utf8_lossy(&out.stdout).contains("score "));
-    assert!(stderr.contains("its score ("), "{stderr}");
+    assert!(stderr.contains("the run's score ("), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -148,6 +148,12 @@ fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
     write_frame(&mut s, &ClientMessage::Act(hal::Command::default())).unwrap();
     let reply: ServerMessage = read_frame(&mut s).unwrap();
     assert!(matches!(reply, ServerMessage::Refused { ref reason } if reason.contains("before its Hello")), "{reply:?}");
+    // Bytes that decode as no message: told in words, not the decoder's (the nineteenth probe).
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    std::io::Write::write_all(&mut s, &[3, 0, 0, 0, 0xff, 0xff, 0xff]).unwrap();
+    let reply: ServerMessage = read_frame(&mut s).unwrap();
+    let said = |r: &ServerMessage| matches!(r, ServerMessage::Refused { reason } if reason.contains("3 bytes that are no lockstep message"));
+    assert!(said(&reply), "{reply:?}");
     // The one robot that came is told why the run is off (found by the seventeenth probe: "the
     // other side closed the connection").
     let alone = Command::new(epuck_runtime())

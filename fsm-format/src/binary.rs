@@ -56,7 +56,7 @@ pub enum BinaryError {
     #[error("controller file format version 0 is not a valid version")]
     BadVersion,
     /// Bytes after the trailer.
-    #[error("controller file has {0} unexpected bytes after its checksum")]
+    #[error("controller file has {0} unexpected {noun} after its checksum", noun = if *.0 == 1 { "byte" } else { "bytes" })]
     TrailingBytes(usize),
     /// The content does not match its checksum.
     #[error("controller file is corrupt: checksum {found:08x}, content gives {computed:08x}")]
@@ -175,7 +175,8 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
     let (body, rest): (Body, &[u8]) =
         postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| foreign(e.to_string()))?;
     if !rest.is_empty() {
-        return Err(foreign(format!("{} bytes left after the controller", rest.len())));
+        let bytes = if rest.len() == 1 { "byte" } else { "bytes" };
+        return Err(foreign(format!("{} {bytes} left after the controller", rest.len())));
     }
     let controller = Controller { method, body };
     if kind_code(controller.architecture()) != kind {

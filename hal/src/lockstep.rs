@@ -93,8 +93,9 @@ pub enum LinkError {
     /// The run is over, but other robots failed during it: its score (attached) is not the
     /// controller's.
     #[error(
-        "the simulated run is over, but {failed} other robot(s) failed during it: its score ({}) does not \
-         reflect the controller",
+        "the simulated run is over, but {} failed during it: the run's score ({}) does not reflect the \
+         controller",
+        crate::host::counted(*failed as usize, "other robot"),
         crate::limits::Shown(*score)
     )]
     Spoiled {
@@ -146,7 +147,13 @@ fn decode<T: for<'de> Deserialize<'de>>(body: &[u8]) -> Result<T, LinkError> {
     match postcard::take_from_bytes(body) {
         Ok((message, [])) => Ok(message),
         Ok((_, rest)) => Err(LinkError::BadFrame(format!("{} bytes after the message", rest.len()))),
-        Err(e) => Err(LinkError::BadFrame(e.to_string())),
+        // The decoder's own words ("Serde Deserialization Error", "a varint that didn't
+        // terminate") say nothing to a user: what is wrong is the message (found by the
+        // nineteenth probe).
+        Err(e) => Err(LinkError::BadFrame(format!(
+            "{} bytes that are no lockstep message of protocol {PROTOCOL} ({e})",
+            body.len()
+        ))),
     }
 }
 

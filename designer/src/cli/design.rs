@@ -501,10 +501,10 @@ fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threa
     let ideal = local.busy().as_secs_f64() / threads;
     let overhead = (total - ideal).max(0.0);
     tracing::info!(
-        "time: {total:.1} s wall on {} thread(s); the simulations took {:.1} core-s, {ideal:.1} s per thread; \
+        "time: {total:.1} s wall on {}; the simulations took {:.1} core-s, {ideal:.1} s per thread; \
          overhead {overhead:.1} s ({:.1} % of the wall time): optimiser and bookkeeping {:.1} s, threads \
          waiting at the ends of batches {:.1} s",
-        local.threads(),
+        crate::text::counted(local.threads(), "thread"),
         local.busy().as_secs_f64(),
         100.0 * overhead / total.max(1e-9),
         (total - inside).max(0.0),

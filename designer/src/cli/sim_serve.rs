@@ -48,8 +48,8 @@ pub(super) fn run(a: SimServe) -> Result<()> {
     // A run whose robots failed has no score to give: stdout, which scripts read, says nothing.
     if !served.failures.is_empty() {
         bail!(
-            "{} robot(s) failed during the run; its score ({}) does not reflect the controller",
-            served.failures.len(),
+            "{} failed during the run; the run's score ({}) does not reflect the controller",
+            crate::text::counted(served.failures.len(), "robot"),
             served.score
         );
     }

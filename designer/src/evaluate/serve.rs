@@ -204,7 +204,12 @@ fn join(
                 let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
                 writeln!(log, "refused {peer}: {reason}")?;
             }
-            Err(e) => writeln!(log, "refused {peer}: {e}")?,
+            Err(e) => {
+                // Told, as every robot refused is (found by the nineteenth probe: the connection
+                // was only closed).
+                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: format!("no Hello: {e}") });
+                writeln!(log, "refused {peer}: {e}")?;
+            }
         }
     }
     Ok(places.into_iter().flatten().collect())
@@ -295,7 +300,7 @@ pub fn serve(
                         Err("sent commands ahead of its readings".to_string())
                     }
                     Ok(ClientMessage::Act(command)) => Ok(command),
-                    Ok(other) => Err(format!("sent {other:?} instead of a command")),
+                    Ok(ClientMessage::Hello { .. }) => Err("sent a second Hello instead of a command".to_string()),
                     Err(e) => Err(e.to_string()),
                 };
                 answer.unwrap_or_else(|why| {
