@@ -178,7 +178,9 @@ fn binary_refusals_say_why() {
     assert!(binary::decode(&corrupt).unwrap_err().to_string().contains("corrupt: checksum"));
     let mut longer = good.clone();
     longer.push(0);
-    assert!(binary::decode(&longer).unwrap_err().to_string().contains("unexpected bytes"));
+    assert!(binary::decode(&longer).unwrap_err().to_string().contains("has 1 unexpected byte after"));
+    longer.push(0);
+    assert!(binary::decode(&longer).unwrap_err().to_string().contains("has 2 unexpected bytes after"));
     // An intact file (its checksum recomputed) whose body is not this format's: the error says
     // that the file is not damaged but foreign, not only postcard's own words.
     let mut foreign = good.clone();
