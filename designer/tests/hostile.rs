@@ -316,6 +316,21 @@
 //! | `sim-serve` logged a debug dump for a command before Hello, and told the robot nothing | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` |
 //! | `report` wrote through a link at `DIR/report.md` onto its target (a plan) | [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
 //! | a robot `-1` or a step of 20 digits was "not an integer" in a tracking file; a design `-1` in runs.csv "not a number: invalid digit" | `experiment/tracking.rs` (the bad files' test) |
+//!
+//! The nineteenth probe (the same session: controller formats fuzzed — 12,500 flipped files,
+//! every truncation —, the e-puck back end against a pty, lockstep clients, fleets; no crash):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `evaluate` reported a mission or model file by its `name`, a built-in's for an edited copy | [`the_nineteenth_probe_files_are_named_as_files`] |
+//! | a mission or model named `""` was taken | [`the_nineteenth_probe_files_are_named_as_files`], `sim-hal/src/model.rs` tests |
+//! | a mission file named `x@reference` was "no such file" | [`the_nineteenth_probe_files_are_named_as_files`] |
+//! | "1 robot(s)", "1 bytes", "1 thread(s)"; "its score" of a run | `lockstep.rs`, `fsm-format/tests/errors.rs::binary_refusals_say_why` |
+//! | sim-serve: a debug dump for a second Hello, the decoder's words for a bad frame, a bad Hello closed without a word | `lockstep.rs::a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out` |
+//! | a seed past 64 bits was "too large to fit in target type" | [`item_12_absurd_numbers_are_refused_at_parse_time`] |
+//! | `epuck-runtime --version run FILE --backend epuck` exited 0, the run not done | `robot_binary.rs` (the options' test) |
+//! | `--status ''`, `--steps ''` failed when opened, with a blank name | `robot_binary.rs` (the options' test) |
+//! | `evaluate --trace /dev/full` said "cannot write" twice | [`the_nineteenth_probe_files_are_named_as_files`] |
 
 mod common;
 
@@ -1055,6 +1070,12 @@ fn item_12_absurd_numbers_are_refused_at_parse_time() {
     let out = run(&runtime, &["run", &controller, "--backend", "sim=127.0.0.1:9", "--timeout", "inf"]);
     refused(&out, "--timeout");
     assert_eq!(out.status.code(), Some(2), "bad usage");
+    // Found by the nineteenth probe: a seed past 64 bits was "too large to fit in target type".
+    let past = "18446744073709551616";
+    let range = "expected a whole number from 0 to 18446744073709551615";
+    refused(&gianduja(&["evaluate", &controller, "--mission", "stop", "--seed", past]), range);
+    refused(&gianduja(&["sim-serve", "--mission", "stop", "--port", "0", "--run", past]), range);
+    refused(&run(&runtime, &["run", &controller, "--backend", "null", "--seed", past]), range);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -2592,6 +2613,45 @@ fn bench_names_mission_files_and_usage_errors_speak_json() {
         let line: serde_json::Value = serde_json::from_str(stderr(&out).trim()).expect("one JSON object");
         assert_eq!(line["level"], "ERROR");
         assert!(line["fields"]["message"].as_str().unwrap().contains(needle), "{line}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_nineteenth_probe_files_are_named_as_files() {
+    let dir = temp_dir("hostile-19");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // An edited copy of STOP renamed `aggregation` was reported as the built-in `aggregation`.
+    let renamed = builtin("missions", "stop").replacen("name = \"stop\"", "name = \"aggregation\"", 1);
+    let renamed = with_line(&renamed, "duration_s", "duration_s = 2");
+    let file = write(&dir, "renamed.toml", &renamed);
+    let evaluate = |mission: &str, extra: &[&str]| {
+        gianduja(
+            &[&["evaluate", &controller, "--mission", mission, "--runs", "1", "--threads", "1"][..], extra].concat(),
+        )
+    };
+    let out = evaluate(&file, &[]);
+    succeeded(&out);
+    let said = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(said.contains(&format!("on aggregation (file {file}) under the design model")), "{said}");
+    let out = evaluate(&file, &["--format", "json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["mission_file"], file.as_str());
+    let out = evaluate("stop", &["--format", "json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(json.get("mission_file").is_none(), "a built-in has no file: {json}");
+    // A file whose name ends in `@reference` was "no such file".
+    let at = dir.join("m@reference");
+    std::fs::copy(&file, &at).unwrap();
+    succeeded(&evaluate(at.to_str().unwrap(), &[]));
+    // An empty name was taken: "on  under the design model".
+    let unnamed = write(&dir, "unnamed.toml", &renamed.replacen("name = \"aggregation\"", "name = \"\"", 1));
+    refused(&evaluate(&unnamed, &[]), "the mission's name is empty");
+    // A trace that cannot be written says so once.
+    if Path::new("/dev/full").exists() {
+        let out = evaluate("stop", &["--trace", "/dev/full"]);
+        refused(&out, "--trace: cannot write /dev/full");
+        assert_eq!(stderr(&out).matches("cannot write").count(), 1, "{}", stderr(&out));
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

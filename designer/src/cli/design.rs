@@ -33,7 +33,7 @@ pub(super) struct Design {
     #[arg(long, default_value_t = 200_000, value_parser = super::values::budget)]
     budget: u64,
     /// Seed of every random choice of the design.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::values::seed)]
     seed: u64,
     /// Worker threads (0 = one per core); the result does not depend on it.
     #[arg(long, default_value_t = 0, value_parser = super::values::threads)]

@@ -84,7 +84,7 @@ pub(super) struct Evaluate {
     #[arg(long, default_value_t = 10, value_parser = super::values::runs)]
     runs: u64,
     /// Evaluation seed: run i uses run seed derive_seed(seed, i).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::values::seed)]
     seed: u64,
     /// Worker threads (0 = one per core). The scores do not depend on it.
     #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
@@ -96,7 +96,7 @@ pub(super) struct Evaluate {
     #[arg(long)]
     trace: Option<PathBuf>,
     /// The run to trace (or to replay).
-    #[arg(long, default_value_t = 0, requires = "traced")]
+    #[arg(long, default_value_t = 0, requires = "traced", value_parser = super::values::seed)]
     trace_run: u64,
     /// Write an animated replay of that run (a self-contained HTML page).
     #[arg(long, value_name = "PAGE")]
@@ -193,7 +193,8 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         debug_assert_eq!(score, scores[a.trace_run as usize]);
         let text = recorder.into_text();
         if let Some(path) = &a.trace {
-            write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write trace {}", path.display()))?;
+            // write_atomic's error names the file and the cause: said once, as the trace's.
+            write_atomic(path, text.as_bytes()).context("--trace")?;
             tracing::info!("wrote trace of run {} to {}", a.trace_run, path.display());
         }
         if let Some(page) = &a.replay {

@@ -22,7 +22,7 @@ pub(super) struct Parity {
     #[arg(long, default_value_t = 100, value_parser = super::values::runs)]
     runs: u64,
     /// Evaluation seed (ARGoS's seeds are made from the same run seeds).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::values::seed)]
     seed: u64,
     /// Threads of our simulator, and ARGoS3 processes at a time.
     #[arg(long, default_value_t = 0, value_parser = super::values::threads)]

@@ -18,10 +18,10 @@ pub(super) struct SimServe {
     #[arg(long, default_value = "design")]
     model: String,
     /// Evaluation seed; the run is run `--run` of it, as in `gianduja evaluate`.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::values::seed)]
     seed: u64,
     /// Which run of the seed.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = super::values::seed)]
     run: u64,
     /// TCP port (0 = any free one; the chosen port is printed).
     #[arg(long)]

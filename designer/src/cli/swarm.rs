@@ -72,7 +72,7 @@ pub(super) enum Swarm {
         #[arg(long, value_name = "SECONDS", value_parser = super::values::run_duration)]
         duration: Option<f64>,
         /// The swarm seed (robot i draws from robot_seed(S, i), as robot i of a simulated run).
-        #[arg(long)]
+        #[arg(long, value_parser = super::values::seed)]
         seed: Option<u64>,
     },
     /// Stop every robot (SIGTERM: the wheels stop, the base is reset).

@@ -269,7 +269,9 @@ impl Flags {
                     )
                 }
                 Long("backend") => f.backend = Some(value(parser, "--backend")?),
-                Long("seed") => f.seed = Some(number(parser, "--seed", "a whole number")?),
+                Long("seed") => {
+                    f.seed = Some(number(parser, "--seed", &format!("a whole number from 0 to {}", u64::MAX))?);
+                }
                 Long("duration") => {
                     let s: f64 = number(parser, "--duration", "a number of seconds")?;
                     let s =
