@@ -297,6 +297,27 @@ fn a_simulator_address_that_cannot_be_is_bad_usage() {
 }
 
 #[test]
+fn the_version_takes_nothing_else_and_option_values_are_not_empty() {
+    // Found by the nineteenth probe: the version took a whole run after it and exited 0, and an
+    // empty file name failed only when opened, with a blank name.
+    let dir = temp_dir("robot-version");
+    let controller = explorer(&dir);
+    let run = |args: &[&str]| Command::new(bin()).args(args).output().unwrap();
+    for (args, needle) in [
+        (&["--version", "run", &controller, "--backend", "epuck"][..], "unexpected argument `run`: --version takes"),
+        (&["--version", "--backend", "null"][..], "--backend does not apply to --version"),
+        (&["run", &controller, "--backend", "null", "--status", ""][..], "--status is empty"),
+        (&["run", &controller, "--backend", "null", "--steps", ""][..], "--steps is empty"),
+    ] {
+        let out = run(args);
+        let e = text(&out.stderr);
+        assert!(out.status.code() == Some(2) && e.contains(needle), "{args:?}: {e}");
+    }
+    assert!(run(&["--version"]).status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bad_runs_are_refused_before_touching_the_robot() {
     let dir = temp_dir("refused");
     let floor = dir.join("floor.automode");
@@ -367,12 +388,6 @@ fn bad_runs_are_refused_before_touching_the_robot() {
         (&["stop-wheels", "extra"][..], "unexpected argument `extra`: stop-wheels takes no FILE"),
         (&["stop-wheels", "--id", "3", "--serial", "/no/such/tty"][..], "--id does not apply to stop-wheels"),
         (&["verify", &controller, "--duration", "5"][..], "--duration does not apply to verify"),
-        // Found by the nineteenth probe: the version took a whole run after it and exited 0, and
-        // an empty file name failed only when opened, with a blank name.
-        (&["--version", "run", &controller, "--backend", "epuck"][..], "unexpected argument `run`: --version takes"),
-        (&["--version", "--backend", "null"][..], "--backend does not apply to --version"),
-        (&["run", &controller, "--backend", "null", "--status", ""][..], "--status is empty"),
-        (&["run", &controller, "--backend", "null", "--steps", ""][..], "--steps is empty"),
     ] {
         let out = run(args);
         let e = text(&out.stderr);

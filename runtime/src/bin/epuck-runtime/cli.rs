@@ -224,20 +224,6 @@ impl Flags {
             steps_log: None,
             board: BoardArgs::default(),
         };
-        fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
-            let v = parser.value().map_err(|e| usage(e.to_string()))?;
-            let v = v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))?;
-            // An empty file name or bus failed only when opened, as "cannot open ... : No such
-            // file" with a blank name (found by the nineteenth probe).
-            if v.is_empty() {
-                return Err(usage(format!("{name} is empty: give a value")));
-            }
-            Ok(v)
-        }
-        fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
-            let text = value(parser, name)?;
-            limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
-        }
         // An option given twice is refused, not settled by the last one: `--backend null
         // --backend epuck` must not quietly turn a dry run into a run of the real robot.
         let mut given: Vec<String> = Vec::new();
@@ -310,6 +296,24 @@ impl Flags {
         }
         Ok(f)
     }
+}
+
+/// The value of option `name`, which must not be empty: an empty file name or bus failed only
+/// when opened, as "cannot open ... : No such file" with a blank name (found by the nineteenth
+/// probe).
+fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
+    let v = parser.value().map_err(|e| usage(e.to_string()))?;
+    let v = v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))?;
+    if v.is_empty() {
+        return Err(usage(format!("{name} is empty: give a value")));
+    }
+    Ok(v)
+}
+
+/// The value of option `name` as a number, `what` saying which numbers it takes.
+fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
+    let text = value(parser, name)?;
+    limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
 }
 
 /// Reads the command line.
