@@ -165,15 +165,16 @@ pub fn score(
     if let Some(first) = steps.first()
         && first.len() != mission.robots
     {
-        bail!("the tracking file has {} robots, mission {} has {}", first.len(), mission.name, mission.robots);
+        let robots = crate::text::counted(first.len(), "robot");
+        bail!("the tracking file has {robots}, mission {} has {}", mission.name, mission.robots);
     }
     // A short file would score the missing steps as perfect: refuse it, and a long one too
     // (which steps would count is not for us to guess).
     if steps.len() != mission.steps as usize {
         bail!(
-            "the tracking file has {} steps, mission {} lasts {}: a tracked run must cover the whole mission, \
+            "the tracking file has {}, mission {} lasts {}: a tracked run must cover the whole mission, \
              one line per robot for each step 1 to {}",
-            steps.len(),
+            crate::text::counted(steps.len(), "step"),
             mission.name,
             mission.steps,
             mission.steps
@@ -267,6 +268,6 @@ mod tests {
         let mission = Mission::builtin("stop").unwrap().unwrap();
         let one_step = vec![vec![Vector2::new(0.0, 0.0); 20]];
         let e = score(&mission, &one_step, None, None).unwrap_err().to_string();
-        assert!(e.contains("has 1 steps, mission stop lasts 1200"), "{e}");
+        assert!(e.contains("has 1 step, mission stop lasts 1200"), "{e}");
     }
 }
