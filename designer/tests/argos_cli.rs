@@ -313,6 +313,15 @@ fn an_interrupted_parity_resumes_from_the_argos_runs_it_kept() {
     assert!(parity().status.success());
     let log = std::fs::read_to_string(dir.join("automode_main.log")).unwrap();
     assert_eq!(log.lines().filter(|l| l.contains("--s0 1")).count(), 6, "kept runs of another program:\n{log}");
+    // Kept runs are taken only as ARGoS3's own output would be: of the mission's cases.
+    std::fs::write(dir.join("fail"), "").unwrap();
+    assert!(!parity().status.success());
+    std::fs::remove_file(dir.join("fail")).unwrap();
+    let kept = std::fs::read_to_string(&journal).unwrap();
+    assert!(kept.contains("null]"), "{kept}");
+    std::fs::write(&journal, kept.replacen("null]", "\"<b>\"]", 1)).unwrap();
+    let out = parity();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("are not this call's"));
     // A journal that is not one is refused, not replaced.
     std::fs::write(&journal, "my notes\n").unwrap();
     let out = parity();

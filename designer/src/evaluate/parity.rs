@@ -179,8 +179,12 @@ pub fn compare(
             warn(&w);
         }
         let key = ArgosJournal::key(config, entry, sampling)?;
-        let argos = match journal.as_ref().and_then(|j| j.known.get(&key)) {
-            Some(kept) => kept.clone(),
+        let kept = match journal.as_ref() {
+            Some(j) => j.kept(&key, runs, &scenario.mission, &entry.label)?,
+            None => None,
+        };
+        let argos = match kept {
+            Some(kept) => kept,
             None => {
                 let (argos_runs, cpu) =
                     argos::evaluate(config, &entry.controller, &scenario.mission, &seeds, threads, warn)
@@ -243,6 +247,17 @@ impl ArgosJournal {
             journal.known.insert(kept.key, Scores { runs: kept.runs, cpu_per_run });
         }
         Ok(journal)
+    }
+
+    /// The runs it holds under `key`, checked as ARGoS3's own output is: `runs` of them, each of
+    /// a case of `mission` (a case name reaches the report's table). `label` names the entry.
+    fn kept(&self, key: &str, runs: u64, mission: &sim_hal::Mission, label: &str) -> Result<Option<Scores>> {
+        let Some(kept) = self.known.get(key) else { return Ok(None) };
+        let of_its_cases = kept.runs.iter().all(|(_, c)| c.as_ref().is_none_or(|c| mission.case_index(c).is_some()));
+        if kept.runs.len() as u64 != runs || !of_its_cases {
+            bail!("{}: its runs of {label} are not this call's: remove the file to start over", self.path.display());
+        }
+        Ok(Some(kept.clone()))
     }
 
     /// How many of `entries` it holds the ARGoS3 runs of, run as `sampling` says.
