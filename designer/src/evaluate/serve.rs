@@ -178,7 +178,9 @@ fn join(
         let Ok(arrival) = doorman.arrivals.recv_timeout(wait) else { continue };
         let Arrival { mut stream, peer, hello } = arrival.map_err(anyhow::Error::msg)?;
         let id = id as u8;
-        match hello {
+        // Every robot refused is told why, in words, before its link closes (found by the
+        // eighteenth and nineteenth probes: a debug dump in the log, a link only closed).
+        let reason = match hello {
             Ok(ClientMessage::Hello { protocol: PROTOCOL }) => {
                 let welcome = ServerMessage::Welcome {
                     robot_id: id,
@@ -191,26 +193,14 @@ fn join(
                 }
                 writeln!(log, "robot {id} joined from {peer}")?;
                 places[usize::from(id)] = Some(Client { stream, alive: true });
+                continue;
             }
-            Ok(ClientMessage::Hello { protocol }) => {
-                let reason = format!("protocol {protocol}, this server speaks {PROTOCOL}");
-                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
-                writeln!(log, "refused {peer}: {reason}")?;
-            }
-            // A command before its Hello: the robot is told, in words (found by the eighteenth
-            // probe: the log held a debug dump, and the robot only saw the connection close).
-            Ok(ClientMessage::Act(_)) => {
-                let reason = "a command before its Hello: a robot says Hello first".to_string();
-                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
-                writeln!(log, "refused {peer}: {reason}")?;
-            }
-            Err(e) => {
-                // Told, as every robot refused is (found by the nineteenth probe: the connection
-                // was only closed).
-                let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: format!("no Hello: {e}") });
-                writeln!(log, "refused {peer}: {e}")?;
-            }
-        }
+            Ok(ClientMessage::Hello { protocol }) => format!("protocol {protocol}, this server speaks {PROTOCOL}"),
+            Ok(ClientMessage::Act(_)) => "a command before its Hello: a robot says Hello first".to_string(),
+            Err(e) => format!("no Hello: {e}"),
+        };
+        let _ = write_frame(&mut stream, &ServerMessage::Refused { reason: reason.clone() });
+        writeln!(log, "refused {peer}: {reason}")?;
     }
     Ok(places.into_iter().flatten().collect())
 }
