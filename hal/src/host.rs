@@ -195,8 +195,8 @@ pub fn unprintable(text: &str, lines: bool) -> Option<char> {
     text.chars().find(|&c| acts_on_terminal(c) && !(lines && (c == '\n' || c == '\t')))
 }
 
-/// Whether the command line `args` (without the program) asks for JSON diagnostics, as read
-/// before it is parsed: a usage error, found while the options are read, is then said as one
+/// Whether this process's command line asks for JSON diagnostics, as read before it is parsed:
+/// a usage error, found while the options are read, is then said as one
 /// JSON object like any other error (found by the eighteenth probe: it was plain text).
 pub fn asks_for_json_logs() -> bool {
     // As the OS gave them: an argument that is not UTF-8 is still an argument (and the usage

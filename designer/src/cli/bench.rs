@@ -127,7 +127,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
 /// `name`, which a file copies from the built-in it changes (found by the eighteenth probe: two
 /// rows `stop`, one of them a file of 1 robot, with no word of the file).
 fn name_mission_files(missions: &[String]) -> Result<()> {
-    for given in missions.iter().filter(|m| sim_hal::Mission::builtin(m).is_none()) {
+    for given in missions.iter().filter_map(|m| crate::evaluate::scenario::given_mission_file(m)) {
         let mission = crate::evaluate::scenario::load_mission(given)?;
         println!(
             "{}: the mission file of the rows named {}",

@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 use serde_json::json;
 
 use crate::evaluate::engine::{Engine, Task, Threads};
-use crate::evaluate::scenario::{Scenario, cannot_hear};
+use crate::evaluate::scenario::{Scenario, cannot_hear, given_mission_file, given_model_file};
 use crate::evaluate::{run_observed, run_seed};
 use crate::experiment::stats::Summary;
 use crate::files::{read_controller, write_atomic};
@@ -329,18 +329,6 @@ fn run_argos(a: &Evaluate, controller: &fsm_format::Controller, scenario: &Scena
         }
     }
     Ok(())
-}
-
-/// The mission file `--mission` names, if it names one rather than a built-in mission: a file
-/// is shown as itself, since its `name` may be a built-in's (found by the nineteenth probe: an
-/// edited copy of STOP was reported as `stop`, a renamed one as `aggregation`).
-fn given_mission_file(mission: &str) -> Option<&str> {
-    sim_hal::Mission::builtin(mission).is_none().then_some(mission)
-}
-
-/// The model file `--model` names, if it names one rather than a built-in model.
-fn given_model_file(model: &str) -> Option<&str> {
-    sim_hal::SimulationModel::builtin(model).is_none().then_some(model)
 }
 
 /// ` (file PATH)` for a file given, or nothing.

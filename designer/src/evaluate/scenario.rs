@@ -30,6 +30,18 @@ impl Scenario {
     }
 }
 
+/// The mission file `mission` names, if it names one rather than a built-in mission: a file is
+/// shown as itself, since its `name` may be a built-in's (found by the eighteenth and nineteenth
+/// probes: an edited copy of STOP was reported as `stop`, a renamed one as `aggregation`).
+pub fn given_mission_file(mission: &str) -> Option<&str> {
+    Mission::builtin(mission).is_none().then_some(mission)
+}
+
+/// The model file `model` names, if it names one rather than a built-in model.
+pub fn given_model_file(model: &str) -> Option<&str> {
+    SimulationModel::builtin(model).is_none().then_some(model)
+}
+
 /// A built-in mission (`stop`, `beacon-stop@reference`, `stop@argos`, ...) or a mission file
 /// (optionally with `@reference` or `@argos` after the path).
 pub fn load_mission(name: &str) -> Result<Mission> {
