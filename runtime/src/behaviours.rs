@@ -95,6 +95,12 @@ impl BehaviourState {
     pub fn reset(&mut self) {
         self.mode = Mode::RandomWalk;
     }
+
+    /// Whether Exploration is turning on the spot: its next step reads nothing (it counts the
+    /// turn down and sets the wheels), unless the state is entered afresh.
+    pub fn is_turning(&self) -> bool {
+        matches!(self.mode, Mode::Avoiding { .. })
+    }
 }
 
 /// One step of `behaviour`. Draws from `rng` only when Exploration starts a turn.

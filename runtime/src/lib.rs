@@ -174,12 +174,16 @@ impl Executor {
         self.method
     }
 
-    /// The sensors the next [`step`](Self::step) reads: the current state's behaviour's, plus
-    /// the floor and packets every step if the machine reads them anywhere (their history is
-    /// kept); everything for a network. A simulator may leave the others out for that step.
+    /// The sensors the next [`step`](Self::step) reads: the current state's behaviour's (none
+    /// while Exploration turns on the spot), plus the floor and packets every step if the
+    /// machine reads them anywhere (their history is kept); everything for a network. A
+    /// simulator may leave the others out for that step.
     pub fn needs(&self) -> Sensing {
         match &self.architecture {
-            Architecture::Pfsm(p) => self.needs[p.current_state()],
+            Architecture::Pfsm(p) => {
+                let state = self.needs[p.current_state()];
+                if p.behaviour_reads_nothing() { Sensing { proximity: false, light: false, ..state } } else { state }
+            }
             Architecture::Network(_) => Sensing::ALL,
         }
     }

@@ -51,6 +51,12 @@ impl PfsmExecutor {
         !self.entering && state.transitions.is_empty() && matches!(state.behaviour, fsm_format::Behaviour::Stop { .. })
     }
 
+    /// Whether the next step's behaviour reads nothing afresh: an Exploration turning on the
+    /// spot (its transitions still read what the reference model keeps).
+    pub fn behaviour_reads_nothing(&self) -> bool {
+        !self.entering && self.behaviour.is_turning()
+    }
+
     /// The machine.
     pub fn pfsm(&self) -> &Pfsm {
         &self.pfsm

@@ -177,20 +177,26 @@ impl Perceiver {
     /// every step if any step reads them (as [`Executor::needs`](crate::Executor::needs) does).
     #[inline]
     pub fn perceive_into(&mut self, readings: &Readings, needs: Sensing, out: &mut Perception) {
-        if needs.proximity || needs.light {
-            // One pass for both sums: cheaper than two, even where only one is read.
+        if needs.light {
+            // One pass for both sums where both are read (every behaviour that reads the light
+            // reads the proximity too): cheaper than two.
             let mut proximity = Vec2::ZERO;
             let mut light = Vec2::ZERO;
             for (i, &axis) in self.sensor_axes.iter().enumerate() {
                 proximity += f64::from(readings.proximity[i]) * axis;
                 light += f64::from(readings.light[i]) * axis;
             }
-            let length = proximity.length();
-            out.proximity = if length > 1.0 { (1.0 / length) * proximity } else { proximity };
+            out.proximity = capped(proximity);
             // polar(light₇, angle(Σ)); the angle of the zero vector is 0.
             let sum_length = light.length();
             let direction = if sum_length > 0.0 { (1.0 / sum_length) * light } else { Vec2 { x: 1.0, y: 0.0 } };
             out.light = f64::from(readings.light[7]) * direction;
+        } else if needs.proximity {
+            let mut proximity = Vec2::ZERO;
+            for (&value, &axis) in readings.proximity.iter().zip(&self.sensor_axes) {
+                proximity += f64::from(value) * axis;
+            }
+            out.proximity = capped(proximity);
         }
         if needs.ground {
             out.ground = self.filter_ground(readings.ground);
@@ -272,6 +278,12 @@ impl Perceiver {
         self.clock += 1;
         self.kept.len() as u32
     }
+}
+
+/// The proximity sum with its length capped at 1.
+fn capped(proximity: Vec2) -> Vec2 {
+    let length = proximity.length();
+    if length > 1.0 { (1.0 / length) * proximity } else { proximity }
 }
 
 /// Payload byte → message id h of `method` (0 = none), as [`Method::message_id`] maps them, from

@@ -299,3 +299,26 @@ fn a_pfsm_that_reads_some_messages_hears_only_their_bytes() {
     let network = Controller { method: Method::EvoCom, body: Body::Network(Network::zeros(Method::EvoCom)) };
     assert!(Executor::new(&network, ID).unwrap().heard_bytes().is_none());
 }
+
+#[test]
+fn an_exploration_turning_on_the_spot_reads_no_proximity() {
+    // One Exploration state (rwm 5) with no transitions: an obstacle in front starts a turn of
+    // ⌊0.9·5⌋ = 4 steps, during which the behaviour reads nothing.
+    let mut e = pfsm(Method::Gianduja, "--nstates 1 --s0 0 --rwm0 5 --brd0 0");
+    let mut obstacle = Readings::default();
+    obstacle.proximity[0] = 0.9;
+    assert!(e.needs().proximity);
+    e.step(&obstacle, &mut Scripted::new(&[0.9]));
+    let mut turns = Vec::new();
+    while !e.needs().proximity {
+        // Whatever the proximity readings say while it turns, the turn goes on as drawn.
+        let c = e.step(&obstacle, &mut Scripted::none());
+        turns.push(wheels(c));
+        assert!(turns.len() <= 5, "the turn never ends");
+    }
+    // The obstacle at sensor 0 (+18°, on the left) turns the robot clockwise: 4 steps.
+    assert_eq!(turns, vec![(0.12, -0.12); 4]);
+    // Then the random walk reads the proximity again, and the obstacle starts another turn.
+    e.step(&obstacle, &mut Scripted::new(&[0.0]));
+    assert!(!e.needs().proximity);
+}
