@@ -175,7 +175,7 @@ impl Perceiver {
     /// `needs` says: the vectors of sensors it does not read are left as they were. The floor's
     /// and the packets' histories advance whenever they are read, so `needs` must name them
     /// every step if any step reads them (as [`Executor::needs`](crate::Executor::needs) does).
-    #[inline]
+    #[inline(always)]
     pub fn perceive_into(&mut self, readings: &Readings, needs: Sensing, out: &mut Perception) {
         if needs.light {
             // One pass for both sums where both are read (every behaviour that reads the light

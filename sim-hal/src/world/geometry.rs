@@ -7,7 +7,7 @@
 
 use wide::{CmpLt, f32x8};
 
-use super::{Arena, BODY_RADIUS_M, Pose};
+use super::{Arena, Pose};
 
 /// Bodies tested together (one SIMD vector).
 pub(super) const LANES: usize = 8;
@@ -40,9 +40,6 @@ pub(super) struct Bodies {
     real: Vec<u32>,
     /// The beacon's index, if the mission has one.
     pub(super) beacon: Option<usize>,
-    /// The largest emission range plus a body radius: only bodies this close to a receiver can
-    /// stand between it and a sender.
-    pub(super) near: f32,
 }
 
 /// The bit of body `k` in the mask of chunk `chunk` (0 if it is in another chunk).
@@ -146,7 +143,6 @@ impl Bodies {
                 })
                 .collect();
             self.beacon = arena.mission.beacon.as_ref().map(|_| arena.robots);
-            self.near = (robot.max(beacon) + BODY_RADIUS_M) as f32;
         }
     }
 

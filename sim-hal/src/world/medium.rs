@@ -14,7 +14,7 @@ use nalgebra::Vector2;
 
 use wide::{CmpGt, CmpLt, f32x8, i16x8};
 
-use super::geometry::{LANES, bit_of, for_each_bit, mask};
+use super::geometry::{Bodies, LANES, bit_of, for_each_bit, mask};
 use super::{BEACON_ID, BODY_RADIUS_M, RAB_RANGE_OFFSET_CM, Scene};
 use crate::fastmath::{atan2, atan2_f32};
 use crate::model::Warp;
@@ -23,80 +23,54 @@ use crate::noise::{StepKey, counter, sixteen_bit_lanes, truncated_normal};
 /// Most chunks of lanes a world has (its robots and a beacon).
 const MAX_CHUNKS: usize = (crate::mission::MAX_ROBOTS + 1).div_ceil(LANES);
 
-/// The packets robot `receiver` hears this step, into `packets`; `order` and `near` are
-/// scratch.
+/// The packets robot `receiver` hears this step, into `packets`; `order` is scratch.
 ///
 /// Per chunk of senders at once: in range (a sender's own range decides: the beacon's may be
-/// longer, and counts only while it speaks) and lost. Then each sender left is tested against
-/// the bodies near the receiver: every body that can cut the line of sight to a sender in range
-/// is within the largest range plus a radius of the receiver.
-pub(super) fn receive(
-    scene: &Scene<'_>,
-    receiver: usize,
-    packets: &mut Vec<RabPacket>,
-    order: &mut Vec<usize>,
-    near: &mut Vec<(f32x8, f32x8)>,
-) {
+/// longer, and counts only while it speaks) and lost. Then the line of sight to each sender
+/// left is tested against every body, a chunk at a time: most receivers hear no sender that
+/// survives its loss, so testing the few lines of sight against every body costs less than
+/// first finding the bodies near enough to cut one.
+pub(super) fn receive(scene: &Scene<'_>, receiver: usize, packets: &mut Vec<RabPacket>, order: &mut Vec<usize>) {
     packets.clear();
     if scene.silent {
         return;
     }
-    let arena = scene.arena;
-    let rab = &arena.model.rab;
+    let rab = &scene.arena.model.rab;
     let bodies = scene.bodies;
     let (xr, yr) = (bodies.xs[receiver], bodies.ys[receiver]);
     let chunks = bodies.x.len();
-    let near2 = f32x8::splat(bodies.near * bodies.near);
     let beacon_silent = u32::from(scene.beacon_on_air.is_none());
     let mut in_range = [0u32; MAX_CHUNKS];
     let in_range = &mut in_range[..chunks];
-    // The bodies near the receiver, relative to it, gathered into lanes; padding lanes sit at
-    // the receiver itself, which cuts no segment (see below).
-    near.clear();
-    let mut gathered = 0;
+    let mut heard_any = 0;
     for ((chunk, heard), &audible) in in_range.iter_mut().enumerate().zip(scene.audible) {
         let (dx, dy) = bodies.relative(chunk, xr, yr);
         let d2 = dx * dx + dy * dy;
         let others = !bit_of(receiver, chunk) & bodies.real(chunk);
         *heard = mask(d2.cmp_lt(bodies.range2[chunk])) & others & !(beacon_silent * bodies.beacon_bit(chunk)) & audible;
-        let (xs, ys) = (dx.as_array_ref(), dy.as_array_ref());
-        for_each_bit(mask(d2.cmp_lt(near2)) & others, 0, |lane| {
-            if gathered % LANES == 0 {
-                near.push((f32x8::ZERO, f32x8::ZERO));
-            }
-            let last = near.len() - 1;
-            near[last].0.as_array_mut()[gathered % LANES] = xs[lane];
-            near[last].1.as_array_mut()[gathered % LANES] = ys[lane];
-            gathered += 1;
-        });
+        heard_any |= *heard;
     }
-    let r2 = (BODY_RADIUS_M * BODY_RADIUS_M) as f32;
-    // Whether a near body cuts the segment from the receiver to `sender`. Bodies stand at least
-    // two radii apart (less the physics' fraction of a millimetre), so a body can only cut the
-    // segment where it projects strictly between its ends: there, at a distance |k × j| / |j|
-    // from it. The sender projects onto its own end, the receiver onto the other: neither
-    // counts.
-    let near = &near[..];
-    let occluded = |sender: usize| {
-        let (jx, jy) = (bodies.xs[sender] - xr, bodies.ys[sender] - yr);
-        let length2 = jx * jx + jy * jy;
-        let (length2, reach) = (f32x8::splat(length2), f32x8::splat(r2 * length2));
-        near.iter().any(|&(kx, ky)| {
-            let along = kx * jx + ky * jy;
-            let across = kx * jy - ky * jx;
-            mask(along.cmp_gt(f32x8::ZERO) & along.cmp_lt(length2) & (across * across).cmp_lt(reach)) != 0
-        })
-    };
+    if heard_any == 0 {
+        return;
+    }
     let threshold = loss_threshold(rab.loss_probability);
     let loss = scene.keys.loss;
     if rab.max_packets == 0 {
-        for (chunk, &heard) in in_range.iter().enumerate() {
-            if heard == 0 {
-                continue;
+        // Without a budget, a lost packet takes nothing: the losses first, lines of sight only
+        // for the packets that survive them.
+        let mut survived = 0;
+        for (chunk, heard) in in_range.iter_mut().enumerate() {
+            if *heard != 0 {
+                *heard &= !lost(loss, receiver, chunk, threshold);
+                survived |= *heard;
             }
-            let survivors = heard & !lost(loss, receiver, chunk, threshold);
+        }
+        if survived == 0 {
+            return;
+        }
+        for (chunk, &survivors) in in_range.iter().enumerate() {
             for_each_bit(survivors, chunk, |sender| {
-                if !occluded(sender) {
+                if !occluded(bodies, (xr, yr), sender) {
                     packets.push(packet(scene, sender, receiver));
                 }
             });
@@ -113,7 +87,7 @@ pub(super) fn receive(
         if left == 0 {
             break;
         }
-        if occluded(sender) {
+        if occluded(bodies, (xr, yr), sender) {
             continue;
         }
         left -= 1;
@@ -123,6 +97,29 @@ pub(super) fn receive(
         }
         packets.push(packet(scene, sender, receiver));
     }
+}
+
+/// Whether a body cuts the segment from the receiver at `(xr, yr)` to `sender`, testing every
+/// body, a chunk at a time.
+///
+/// Bodies stand at least two radii apart (less the physics' fraction of a millimetre), so a
+/// body can only cut the segment where it projects strictly between its ends: there, at a
+/// distance |k × j| / |j| from it. The sender projects onto its own end, the receiver onto the
+/// other: neither counts. A body that passes is within √(|j|² + r²) of the receiver (as
+/// (k·j)² + (k × j)² = |k|²|j|²), so the far bodies and the padding lanes cut nothing, whatever
+/// the rounding.
+#[inline(always)]
+fn occluded(bodies: &Bodies, (xr, yr): (f32, f32), sender: usize) -> bool {
+    let r2 = (BODY_RADIUS_M * BODY_RADIUS_M) as f32;
+    let (jx, jy) = (bodies.xs[sender] - xr, bodies.ys[sender] - yr);
+    let length2 = jx * jx + jy * jy;
+    let (length2, reach) = (f32x8::splat(length2), f32x8::splat(r2 * length2));
+    (0..bodies.x.len()).any(|chunk| {
+        let (kx, ky) = bodies.relative(chunk, xr, yr);
+        let along = kx * jx + ky * jy;
+        let across = kx * jy - ky * jx;
+        mask(along.cmp_gt(f32x8::ZERO) & along.cmp_lt(length2) & (across * across).cmp_lt(reach)) != 0
+    })
 }
 
 /// The loss probability in 16-bit steps: a packet is lost when its 16-bit uniform is below this
@@ -202,4 +199,63 @@ fn packet(scene: &Scene<'_>, sender: usize, receiver: usize) -> RabPacket {
         bearing = normalize_angle(bearing + offset_deg.to_radians());
     }
     RabPacket { payload, range_cm: range_cm as f32, bearing_rad: bearing as f32 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` bodies at least two radii apart in a square of side `side` m, in lanes.
+    fn scattered(n: usize, side: f64, seed: u64) -> Bodies {
+        let mut rng = generator(seed);
+        let mut at: Vec<(f32, f32)> = Vec::new();
+        while at.len() < n {
+            let p = ((rng.uniform() * side) as f32, (rng.uniform() * side) as f32);
+            let apart = |q: &(f32, f32)| (p.0 - q.0).hypot(p.1 - q.1) >= 2.0 * BODY_RADIUS_M as f32;
+            if at.iter().all(apart) {
+                at.push(p);
+            }
+        }
+        let lanes = |pick: fn(&(f32, f32)) -> f32| -> Vec<f32x8> {
+            at.chunks(LANES).map(|c| f32x8::new(std::array::from_fn(|l| c.get(l).map_or(1000.0, pick)))).collect()
+        };
+        let mut bodies = Bodies::default();
+        bodies.count = n;
+        (bodies.x, bodies.y) = (lanes(|p| p.0), lanes(|p| p.1));
+        bodies.xs = at.iter().map(|p| p.0).collect();
+        bodies.ys = at.iter().map(|p| p.1).collect();
+        bodies
+    }
+
+    #[test]
+    fn every_body_tested_cuts_the_same_lines_of_sight_as_the_bodies_within_reach() {
+        // The rule before: only the bodies within the range plus a radius of the receiver,
+        // one at a time. Crowded and sparse swarms, every pair in range.
+        let (range, r) = (0.5f32, BODY_RADIUS_M as f32);
+        let mut cut = 0;
+        for (seed, side) in [(1, 0.6), (2, 0.9), (3, 1.5)] {
+            let bodies = scattered(20, side, seed);
+            for receiver in 0..bodies.count {
+                let (xr, yr) = (bodies.xs[receiver], bodies.ys[receiver]);
+                for sender in (0..bodies.count).filter(|&s| s != receiver) {
+                    let (jx, jy) = (bodies.xs[sender] - xr, bodies.ys[sender] - yr);
+                    let length2 = jx * jx + jy * jy;
+                    if length2 >= range * range {
+                        continue;
+                    }
+                    let near = (0..bodies.count).filter(|&k| k != receiver).any(|k| {
+                        let (kx, ky) = (bodies.xs[k] - xr, bodies.ys[k] - yr);
+                        let (along, across) = (kx * jx + ky * jy, kx * jy - ky * jx);
+                        kx * kx + ky * ky < (range + r) * (range + r)
+                            && along > 0.0
+                            && along < length2
+                            && across * across < r * r * length2
+                    });
+                    assert_eq!(occluded(&bodies, (xr, yr), sender), near, "seed {seed}, {receiver} → {sender}");
+                    cut += usize::from(near);
+                }
+            }
+        }
+        assert!(cut > 100, "only {cut} lines of sight cut: the test would not see a difference");
+    }
 }

@@ -190,18 +190,11 @@ struct Slot {
     command: Command,
     /// Scratch for the medium.
     order: Vec<usize>,
-    near: Vec<(wide::f32x8, wide::f32x8)>,
 }
 
 impl Default for Slot {
     fn default() -> Self {
-        Slot {
-            readings: Readings::default(),
-            sensed: Sensing::NONE,
-            command: Command::STOP,
-            order: Vec::new(),
-            near: Vec::new(),
-        }
+        Slot { readings: Readings::default(), sensed: Sensing::NONE, command: Command::STOP, order: Vec::new() }
     }
 }
 
@@ -294,7 +287,7 @@ fn sense_chunk(scene: &Scene<'_>, chunk: usize, lanes: [u32; 3], slots: &mut [Sl
 
 /// The packets robot `i` receives at this step, into its slot.
 fn receive(scene: &Scene<'_>, i: usize, slot: &mut Slot) {
-    medium::receive(scene, i, &mut slot.readings.packets, &mut slot.order, &mut slot.near);
+    medium::receive(scene, i, &mut slot.readings.packets, &mut slot.order);
     slot.sensed.packets = true;
 }
 
@@ -771,7 +764,7 @@ mod costs {
             let t = Instant::now();
             for k in 0..rounds {
                 let i = k as usize % robots;
-                medium::receive(&scene, i, &mut slot.readings.packets, &mut slot.order, &mut slot.near);
+                medium::receive(&scene, i, &mut slot.readings.packets, &mut slot.order);
                 heard += slot.readings.packets.len();
             }
             per(t, rounds)
