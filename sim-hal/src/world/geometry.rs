@@ -76,6 +76,12 @@ impl Bodies {
         self.real[chunk]
     }
 
+    /// The masks of real bodies, chunk by chunk.
+    #[inline(always)]
+    pub(super) fn reals(&self) -> &[u32] {
+        &self.real
+    }
+
     /// The bit of the beacon in chunk `chunk` (0 if it is not there, or there is none).
     #[inline(always)]
     pub(super) fn beacon_bit(&self, chunk: usize) -> u32 {

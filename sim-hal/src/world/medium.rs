@@ -35,25 +35,26 @@ pub(super) fn receive(scene: &Scene<'_>, receiver: usize, packets: &mut Vec<RabP
     if scene.silent {
         return;
     }
-    let rab = &scene.arena.model.rab;
     let bodies = scene.bodies;
     let (xr, yr) = (bodies.xs[receiver], bodies.ys[receiver]);
+    let (px, py) = (f32x8::splat(xr), f32x8::splat(yr));
     let chunks = bodies.x.len();
     let beacon_silent = u32::from(scene.beacon_on_air.is_none());
     let mut in_range = [0u32; MAX_CHUNKS];
     let in_range = &mut in_range[..chunks];
     let mut heard_any = 0;
-    for ((chunk, heard), &audible) in in_range.iter_mut().enumerate().zip(scene.audible) {
-        let (dx, dy) = bodies.relative(chunk, xr, yr);
-        let d2 = dx * dx + dy * dy;
-        let others = !bit_of(receiver, chunk) & bodies.real(chunk);
-        *heard = mask(d2.cmp_lt(bodies.range2[chunk])) & others & !(beacon_silent * bodies.beacon_bit(chunk)) & audible;
+    let per_chunk = bodies.x.iter().zip(&bodies.y).zip(&bodies.range2).zip(bodies.reals()).zip(scene.audible);
+    for (chunk, (heard, ((((&x, &y), &range2), &real), &audible))) in in_range.iter_mut().zip(per_chunk).enumerate() {
+        let (dx, dy) = (x - px, y - py);
+        let others = !bit_of(receiver, chunk) & real & !(beacon_silent * bodies.beacon_bit(chunk));
+        *heard = mask((dx * dx + dy * dy).cmp_lt(range2)) & others & audible;
         heard_any |= *heard;
     }
     if heard_any == 0 {
         return;
     }
-    let threshold = loss_threshold(rab.loss_probability);
+    let rab = &scene.arena.model.rab;
+    let threshold = scene.arena.loss_threshold;
     let loss = scene.keys.loss;
     if rab.max_packets == 0 {
         // Without a budget, a lost packet takes nothing: the losses first, lines of sight only
@@ -124,7 +125,7 @@ fn occluded(bodies: &Bodies, (xr, yr): (f32, f32), sender: usize) -> bool {
 
 /// The loss probability in 16-bit steps: a packet is lost when its 16-bit uniform is below this
 /// (so probabilities are resolved to 1/65536).
-fn loss_threshold(p: f64) -> u32 {
+pub(super) fn loss_threshold(p: f64) -> u32 {
     (p.clamp(0.0, 1.0) * 65536.0 + 0.5) as u32
 }
 
@@ -148,27 +149,31 @@ fn lost(key: StepKey, receiver: usize, chunk: usize, threshold: u32) -> u32 {
 
 /// The packet `receiver` gets from `sender`: range and bearing with the model's noise and the
 /// pseudo-reality's warps, the sender's payload.
+#[inline(always)]
 fn packet(scene: &Scene<'_>, sender: usize, receiver: usize) -> RabPacket {
     let arena = scene.arena;
-    let model = arena.model;
-    let bodies = scene.bodies;
     let (id, byte) = if sender < arena.robots {
         (sender as u8, scene.payloads[sender])
     } else {
         (BEACON_ID, scene.beacon_on_air.unwrap_or(0))
     };
     let payload = [id, byte, 0, 0];
+    if arena.rab_perturbed {
+        return perturbed_packet(scene, sender, receiver, payload);
+    }
+    // The design model: the exact range, and the bearing in the receiver's frame.
+    let bodies = scene.bodies;
     let (vx, vy) = (bodies.xs[sender] - bodies.xs[receiver], bodies.ys[sender] - bodies.ys[receiver]);
     let (s, c) = (bodies.sin[receiver], bodies.cos[receiver]);
-    let perturbed = model.rab.noise_std_dev_m > 0.0
-        || model.perturbation.rab_range.is_some()
-        || model.perturbation.rab_bearing.is_some();
-    if !perturbed {
-        // The design model: the exact range, and the bearing in the receiver's frame.
-        let range_cm = 100.0 * (vx * vx + vy * vy).sqrt() - RAB_RANGE_OFFSET_CM as f32;
-        let bearing_rad = atan2_f32(c * vy - s * vx, c * vx + s * vy);
-        return RabPacket { payload, range_cm, bearing_rad };
-    }
+    let range_cm = 100.0 * (vx * vx + vy * vy).sqrt() - RAB_RANGE_OFFSET_CM as f32;
+    let bearing_rad = atan2_f32(c * vy - s * vx, c * vx + s * vy);
+    RabPacket { payload, range_cm, bearing_rad }
+}
+
+/// [`packet`] under a model with range-and-bearing noise or warps ([`Arena::rab_perturbed`]).
+fn perturbed_packet(scene: &Scene<'_>, sender: usize, receiver: usize, payload: [u8; 4]) -> RabPacket {
+    let arena = scene.arena;
+    let model = arena.model;
     let key = scene.keys.packet;
     // Value 0: the noise's normal; 1: its inclination and azimuth; 2: the bearing offset.
     let draw = |k: usize| key.uniform_pair(counter(receiver, sender, k));

@@ -126,6 +126,10 @@ struct Arena<'a> {
     /// Pairs of bodies closer than this after a step may touch in the next
     /// ([`contact_distance`]), m.
     contact_m: f32,
+    /// The model's packet loss probability in 16-bit steps ([`medium::loss_threshold`]).
+    loss_threshold: u32,
+    /// Whether packets carry the model's noise or the pseudo-reality's warps.
+    rab_perturbed: bool,
 }
 
 /// A light as the sensors use it.
@@ -388,6 +392,10 @@ impl<'a> World<'a> {
             warps: Vec::new(),
             noise,
             contact_m: CLOSE_M as f32,
+            loss_threshold: medium::loss_threshold(model.rab.loss_probability),
+            rab_perturbed: model.rab.noise_std_dev_m > 0.0
+                || model.perturbation.rab_range.is_some()
+                || model.perturbation.rab_bearing.is_some(),
         };
         let ([x0, x1], [y0, y1]) = mission.start;
         for robot in 0..robots {
