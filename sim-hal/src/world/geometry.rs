@@ -70,12 +70,6 @@ impl Bodies {
         (self.x[chunk] - f32x8::splat(px), self.y[chunk] - f32x8::splat(py))
     }
 
-    /// The mask of real bodies in chunk `chunk`.
-    #[inline(always)]
-    pub(super) fn real(&self, chunk: usize) -> u32 {
-        self.real[chunk]
-    }
-
     /// The masks of real bodies, chunk by chunk.
     #[inline(always)]
     pub(super) fn reals(&self) -> &[u32] {
@@ -156,13 +150,17 @@ impl Bodies {
     pub(super) fn contacts(&self, close: f32, out: &mut Vec<(usize, usize)>) {
         out.clear();
         let close2 = f32x8::splat(close * close);
-        for i in 0..self.count {
+        let chunks = self.x.len();
+        let (x, y, real) = (&self.x[..chunks], &self.y[..chunks], &self.real[..chunks]);
+        for (i, (&xi, &yi)) in self.xs.iter().zip(&self.ys).enumerate() {
+            let (px, py) = (f32x8::splat(xi), f32x8::splat(yi));
             // Only chunks from i's on, and in i's chunk only the lanes after i: each pair once.
-            for chunk in i / LANES..self.x.len() {
-                let (dx, dy) = self.relative(chunk, self.xs[i], self.ys[i]);
-                let after = if chunk == i / LANES { !((2 << (i % LANES)) - 1) } else { u32::MAX };
-                let near = mask((dx * dx + dy * dy).cmp_lt(close2)) & after & self.real(chunk);
+            let mut after = !((2u32 << (i % LANES)) - 1);
+            for chunk in i / LANES..chunks {
+                let (dx, dy) = (x[chunk] - px, y[chunk] - py);
+                let near = mask((dx * dx + dy * dy).cmp_lt(close2)) & after & real[chunk];
                 for_each_bit(near, chunk, |j| out.push((i, j)));
+                after = u32::MAX;
             }
         }
     }
