@@ -34,8 +34,8 @@ fn ray_hits(scene: &Scene<'_>, chunk: usize, lanes: u32) -> [f32x8; LANES] {
     let (px, py) = (bodies.x[chunk], bodies.y[chunk]);
     let close2 = f32x8::splat((CLOSE_M * CLOSE_M) as f32);
     let ring = f32x8::splat(RING);
-    for k in 0..bodies.count {
-        let (dx, dy) = (f32x8::splat(bodies.xs[k]) - px, f32x8::splat(bodies.ys[k]) - py);
+    for (k, (&xk, &yk)) in bodies.xs.iter().zip(&bodies.ys).enumerate() {
+        let (dx, dy) = (f32x8::splat(xk) - px, f32x8::splat(yk) - py);
         let close = mask((dx * dx + dy * dy).cmp_lt(close2)) & lanes & !bit_of(k, chunk);
         if close == 0 {
             continue;
@@ -164,8 +164,8 @@ fn blocked(
     let body_reach = run * BODY_HEIGHT_M as f32 + RADIUS;
     let (radius, body_height) = (f32x8::splat(RADIUS), f32x8::splat(BODY_HEIGHT_M as f32));
     let mut hit_lanes = 0;
-    for k in 0..bodies.count {
-        let (ox, oy) = (f32x8::splat(bodies.xs[k]) - px, f32x8::splat(bodies.ys[k]) - py);
+    for (k, (&xk, &yk)) in bodies.xs.iter().zip(&bodies.ys).enumerate() {
+        let (ox, oy) = (f32x8::splat(xk) - px, f32x8::splat(yk) - py);
         let along = ox * ux + oy * uy;
         let across = oy * ux - ox * uy;
         let beside = across.abs().cmp_lt(radius)
