@@ -51,10 +51,16 @@ impl PfsmExecutor {
         !self.entering && state.transitions.is_empty() && matches!(state.behaviour, fsm_format::Behaviour::Stop { .. })
     }
 
-    /// Whether the next step's behaviour reads nothing afresh: an Exploration turning on the
-    /// spot (its transitions still read what the reference model keeps).
+    /// Whether the next step's behaviour reads no proximity and no light: an Exploration turning
+    /// on the spot (its transitions still read the floor and the packets, whose histories the
+    /// reference model keeps). A state entered afresh starts its random walk, which reads them.
     pub fn behaviour_reads_nothing(&self) -> bool {
-        !self.entering && self.behaviour.is_turning()
+        let turning = !self.entering && self.behaviour.is_turning();
+        debug_assert!(
+            !turning || matches!(self.pfsm.states[self.current].behaviour, fsm_format::Behaviour::Exploration { .. }),
+            "only Exploration turns on the spot"
+        );
+        turning
     }
 
     /// The machine.

@@ -309,16 +309,46 @@ fn an_exploration_turning_on_the_spot_reads_no_proximity() {
     obstacle.proximity[0] = 0.9;
     assert!(e.needs().proximity);
     e.step(&obstacle, &mut Scripted::new(&[0.9]));
+    let seen = e.last_perception().proximity;
+    // Whatever the proximity readings say while it turns (an obstacle on the other side, noise,
+    // nonsense), the turn goes on as drawn and the perception is not recomputed.
+    let mut elsewhere = Readings::default();
+    elsewhere.proximity[5] = 0.8;
+    let nonsense = Readings { proximity: [f32::NAN; 8], ..Readings::default() };
     let mut turns = Vec::new();
-    while !e.needs().proximity {
-        // Whatever the proximity readings say while it turns, the turn goes on as drawn.
-        let c = e.step(&obstacle, &mut Scripted::none());
-        turns.push(wheels(c));
-        assert!(turns.len() <= 5, "the turn never ends");
+    for readings in [&elsewhere, &nonsense, &Readings::default(), &obstacle, &elsewhere] {
+        if e.needs().proximity {
+            break;
+        }
+        turns.push(wheels(e.step(readings, &mut Scripted::none())));
+        assert_eq!(e.last_perception().proximity, seen);
     }
     // The obstacle at sensor 0 (+18°, on the left) turns the robot clockwise: 4 steps.
     assert_eq!(turns, vec![(0.12, -0.12); 4]);
     // Then the random walk reads the proximity again, and the obstacle starts another turn.
+    assert!(e.needs().proximity);
     e.step(&obstacle, &mut Scripted::new(&[0.0]));
     assert!(!e.needs().proximity);
+}
+
+#[test]
+fn a_state_entered_during_a_turn_reads_the_proximity_again() {
+    // Exploration in state 0 leaves for state 1 (another Exploration) with probability 1: the
+    // transition fires while the robot turns, and the state entered starts its random walk,
+    // which reads the proximity at once.
+    let mut e = pfsm(
+        Method::Gianduja,
+        "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 1 --s1 0 --rwm1 5 --brd1 0",
+    );
+    let mut obstacle = Readings::default();
+    obstacle.proximity[0] = 0.9;
+    // Entering state 0: the obstacle starts a turn; no transition is tried on entering.
+    e.step(&obstacle, &mut Scripted::new(&[0.9]));
+    assert!(!e.needs().proximity);
+    // Turning, then the transition fires.
+    e.step(&obstacle, &mut Scripted::new(&[0.5, 0.5]));
+    assert_eq!(e.current_state(), Some(1));
+    assert!(e.needs().proximity, "the state entered walks, and reads the proximity");
+    let c = e.step(&obstacle, &mut Scripted::new(&[0.0, 0.5]));
+    assert_eq!(wheels(c), STRAIGHT);
 }

@@ -14,7 +14,7 @@ pub(super) const LANES: usize = 8;
 
 /// Where padding lanes sit: far from everything, so that no distance, ray or segment test
 /// passes on them.
-const FAR_M: f32 = 1000.0;
+pub(super) const FAR_M: f32 = 1000.0;
 
 /// The bodies (robots, then the beacon) in chunks of lanes.
 #[derive(Debug, Clone, Default)]
@@ -151,7 +151,7 @@ impl Bodies {
         out.clear();
         let close2 = f32x8::splat(close * close);
         let chunks = self.x.len();
-        let (x, y, real) = (&self.x[..chunks], &self.y[..chunks], &self.real[..chunks]);
+        let (x, y, real) = (&self.x, &self.y, &self.real[..chunks]);
         for (i, (&xi, &yi)) in self.xs.iter().zip(&self.ys).enumerate() {
             let (px, py) = (f32x8::splat(xi), f32x8::splat(yi));
             // Only chunks from i's on, and in i's chunk only the lanes after i: each pair once.

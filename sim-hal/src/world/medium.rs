@@ -27,9 +27,9 @@ const MAX_CHUNKS: usize = (crate::mission::MAX_ROBOTS + 1).div_ceil(LANES);
 ///
 /// Per chunk of senders at once: in range (a sender's own range decides: the beacon's may be
 /// longer, and counts only while it speaks) and lost. Then the line of sight to each sender
-/// left is tested against every body, a chunk at a time: most receivers hear no sender that
-/// survives its loss, so testing the few lines of sight against every body costs less than
-/// first finding the bodies near enough to cut one.
+/// left is tested against every body, a chunk at a time: with the models' losses (0.8, 0.9),
+/// most receivers hear no sender that survives, so testing the few lines of sight left against
+/// every body costs less than first finding the bodies near enough to cut one.
 pub(super) fn receive(scene: &Scene<'_>, receiver: usize, packets: &mut Vec<RabPacket>, order: &mut Vec<usize>) {
     packets.clear();
     if scene.silent {
@@ -107,8 +107,9 @@ pub(super) fn receive(scene: &Scene<'_>, receiver: usize, packets: &mut Vec<RabP
 /// body can only cut the segment where it projects strictly between its ends: there, at a
 /// distance |k × j| / |j| from it. The sender projects onto its own end, the receiver onto the
 /// other: neither counts. A body that passes is within √(|j|² + r²) of the receiver (as
-/// (k·j)² + (k × j)² = |k|²|j|²), so the far bodies and the padding lanes cut nothing, whatever
-/// the rounding.
+/// (k·j)² + (k × j)² = |k|²|j|²), and |j| is below the sender's range: far inside the largest
+/// range plus a radius (a margin of centimetres, far beyond f32's rounding), the bodies the
+/// test once gathered. The far bodies and the padding lanes cut nothing.
 #[inline(always)]
 fn occluded(bodies: &Bodies, (xr, yr): (f32, f32), sender: usize) -> bool {
     let r2 = (BODY_RADIUS_M * BODY_RADIUS_M) as f32;
@@ -170,7 +171,7 @@ fn packet(scene: &Scene<'_>, sender: usize, receiver: usize) -> RabPacket {
     RabPacket { payload, range_cm, bearing_rad }
 }
 
-/// [`packet`] under a model with range-and-bearing noise or warps ([`Arena::rab_perturbed`]).
+/// [`packet`] under a model with range-and-bearing noise or warps (`Arena::rab_perturbed`).
 fn perturbed_packet(scene: &Scene<'_>, sender: usize, receiver: usize, payload: [u8; 4]) -> RabPacket {
     let arena = scene.arena;
     let model = arena.model;
@@ -209,6 +210,7 @@ fn perturbed_packet(scene: &Scene<'_>, sender: usize, receiver: usize, payload: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::world::geometry::FAR_M;
 
     /// `n` bodies at least two radii apart in a square of side `side` m, in lanes.
     fn scattered(n: usize, side: f64, seed: u64) -> Bodies {
@@ -222,7 +224,7 @@ mod tests {
             }
         }
         let lanes = |pick: fn(&(f32, f32)) -> f32| -> Vec<f32x8> {
-            at.chunks(LANES).map(|c| f32x8::new(std::array::from_fn(|l| c.get(l).map_or(1000.0, pick)))).collect()
+            at.chunks(LANES).map(|c| f32x8::new(std::array::from_fn(|l| c.get(l).map_or(FAR_M, pick)))).collect()
         };
         let mut bodies = Bodies::default();
         bodies.count = n;
@@ -235,10 +237,11 @@ mod tests {
     #[test]
     fn every_body_tested_cuts_the_same_lines_of_sight_as_the_bodies_within_reach() {
         // The rule before: only the bodies within the range plus a radius of the receiver,
-        // one at a time. Crowded and sparse swarms, every pair in range.
-        let (range, r) = (0.5f32, BODY_RADIUS_M as f32);
+        // one at a time. Crowded and sparse swarms, every pair in range: a robot's 0.5 m, and a
+        // beacon's longer range.
+        let r = BODY_RADIUS_M as f32;
         let mut cut = 0;
-        for (seed, side) in [(1, 0.6), (2, 0.9), (3, 1.5)] {
+        for (seed, side, range) in [(1, 0.6, 0.5f32), (2, 0.9, 0.5), (3, 1.5, 0.5), (4, 1.5, 0.9)] {
             let bodies = scattered(20, side, seed);
             for receiver in 0..bodies.count {
                 let (xr, yr) = (bodies.xs[receiver], bodies.ys[receiver]);

@@ -30,17 +30,14 @@ fn main() -> ExitCode {
         Ok(i) => i,
         Err(f) if hal::host::asks_for_json_logs() => {
             logging(0, LogFormat::Json);
-            tracing::error!(
-                "{}",
-                hal::host::printable_lines(&hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS))
-            );
+            tracing::error!("{}", hal::host::printable_lines(&hal::host::error_lines(&f.message)));
             return ExitCode::from(f.code);
         }
         Err(f) => {
             // Before the logger exists (its level is one of the flags being read).
             hal::host::say_on_stderr(format_args!(
                 "epuck-runtime: {}\n(`epuck-runtime --help` lists the commands and options)\n",
-                hal::host::printable_lines(&hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS))
+                hal::host::printable_lines(&hal::host::error_lines(&f.message))
             ));
             return ExitCode::from(f.code);
         }
@@ -52,7 +49,7 @@ fn main() -> ExitCode {
             // Paths, arguments and peers' words are in it: shown, not sent to the terminal. A
             // closed stdout has nothing to say.
             if !f.message.is_empty() {
-                let message = hal::host::lines_shortened(&f.message, hal::host::ERROR_LINE_CHARS);
+                let message = hal::host::error_lines(&f.message);
                 tracing::error!("{}", hal::host::printable_lines(&message));
             }
             ExitCode::from(f.code)
