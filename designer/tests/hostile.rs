@@ -1081,7 +1081,7 @@ fn item_12_absurd_numbers_are_refused_at_parse_time() {
 
 #[test]
 fn item_13_nonsense_in_files_is_refused() {
-    let dir = temp_dir("hostile-13");
+    let dir = temp_dir("hostile-item-13");
     let controller = import(&dir, "c", "gianduja", EXPLORER);
     let stop = builtin("missions", "stop");
     let missions = [
@@ -1134,7 +1134,7 @@ fn item_13_nonsense_in_files_is_refused() {
 
 #[test]
 fn item_14_messages_say_what_happened_once() {
-    let dir = temp_dir("hostile-14");
+    let dir = temp_dir("hostile-item-14");
     // A chain that repeated itself: "at most 4: state 0: 5 outgoing ...".
     let controller = import(&dir, "c", "chocolate", "--nstates 2 --s0 1 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.3 --s1 1");
     let text = dir.join("c.toml");
@@ -2654,4 +2654,21 @@ fn the_nineteenth_probe_files_are_named_as_files() {
         assert_eq!(stderr(&out).matches("cannot write").count(), 1, "{}", stderr(&out));
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_integer_beyond_64_bits_in_a_file_is_said_to_be_out_of_range() {
+    // Named after the ninth session's closing note: TOML's "invalid type: integer as i128".
+    let dir = temp_dir("hostile-integers");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let design = builtin("models", "design");
+    for number in ["99999999999999999999", "10000000000000000000", "-99999999999999999999"] {
+        let model = write(&dir, "big.toml", &with_line(&design, "max_packets", &format!("max_packets = {number}")));
+        let out = evaluate(&controller, "stop", &model);
+        refused(&out, "out of range: TOML integers have 64 bits");
+        assert!(stderr(&out).contains("max_packets") && !stderr(&out).contains("i128"), "{}", stderr(&out));
+    }
+    let mission =
+        write(&dir, "m.toml", &with_line(&builtin("missions", "stop"), "robots", "robots = 99999999999999999999"));
+    refused(&evaluate(&controller, &mission, "design"), "integer `99999999999999999999` is out of range");
 }

@@ -240,6 +240,33 @@ pub fn lines_shortened(text: &str, chars: usize) -> String {
 /// The longest line of an error message this project prints: longer ones quote an input.
 pub const ERROR_LINE_CHARS: usize = 1000;
 
+/// An error message as the binaries print it: each line [`shortened`] to [`ERROR_LINE_CHARS`],
+/// and the TOML parser's words for an integer beyond 64 bits ("invalid type: integer `N` as
+/// i128, expected any valid TOML value", "u64 value was too large", "integer number
+/// overflowed") said plainly.
+pub fn error_lines(text: &str) -> String {
+    let plain = text.split('\n').map(plain_toml_integer).collect::<Vec<_>>().join("\n");
+    lines_shortened(&plain, ERROR_LINE_CHARS)
+}
+
+/// `line` with the TOML parser's words for an integer it cannot hold replaced (see
+/// [`error_lines`]).
+fn plain_toml_integer(line: &str) -> String {
+    let range = format!("TOML integers have 64 bits, from {} to {}", i64::MIN, i64::MAX);
+    for said in ["u64 value was too large", "integer number overflowed"] {
+        if let Some(before) = line.strip_suffix(said) {
+            return format!("{before}an integer out of range: {range}");
+        }
+    }
+    const SAID: &str = "invalid type: integer `";
+    let Some(start) = line.find(SAID) else { return line.to_string() };
+    let rest = &line[start + SAID.len()..];
+    let Some(end) = rest.find("` as i128, expected ").or_else(|| rest.find("` as u128, expected ")) else {
+        return line.to_string();
+    };
+    format!("{}integer `{}` is out of range: {range}", &line[..start], &rest[..end])
+}
+
 /// [`printable`], but line breaks and tabs kept: a message of several lines (a parser's, with
 /// its caret under the mistake) that may hold a name from the input.
 pub fn printable_lines(text: &str) -> String {
@@ -300,6 +327,28 @@ mod tests {
         assert!(lines[1].starts_with("foo = [[[") && lines[1].ends_with("… (cut)") && lines[1].chars().count() < 110);
         assert_eq!(lines[2], "  |     ^");
         assert_eq!(shortened("é".repeat(3).as_str(), 2), "éé … (cut)");
+    }
+
+    #[test]
+    fn an_integer_beyond_64_bits_is_said_to_be_out_of_range() {
+        let range = "TOML integers have 64 bits, from -9223372036854775808 to 9223372036854775807";
+        let parser = "m.toml: TOML parse error at line 31, column 15\n   |\n31 | max_packets = 99999999999999999999\n   |               ^^^^\ninvalid type: integer `99999999999999999999` as i128, expected any valid TOML value";
+        let said = error_lines(parser);
+        assert!(said.starts_with("m.toml: TOML parse error at line 31, column 15\n"), "{said}");
+        assert!(said.ends_with(&format!("\ninteger `99999999999999999999` is out of range: {range}")), "{said}");
+        // A typed field, a negative number, beyond i128, from 2^63 to 2^64 - 1, beyond u128.
+        for (parser, number) in [
+            ("invalid type: integer `99999999999999999999` as i128, expected usize", "`99999999999999999999` "),
+            ("invalid type: integer `-99999999999999999999` as i128, expected u32", "`-99999999999999999999` "),
+            ("invalid type: integer `340282366920938463463374607431768211455` as u128, expected u32", "`3402"),
+            ("u64 value was too large", "an integer "),
+            ("integer number overflowed", "an integer "),
+        ] {
+            let said = error_lines(parser);
+            assert!(said.contains(number) && said.ends_with(range) && !said.contains("128"), "{parser}: {said}");
+        }
+        let other = "invalid value: integer `-3`, expected u32\nin `rab.max_packets`";
+        assert_eq!(error_lines(other), other);
     }
 
     #[test]

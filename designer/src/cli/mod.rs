@@ -126,8 +126,7 @@ pub fn main() -> ExitCode {
         Err(e) => {
             // An error may quote an input file (a TOML snippet, a CSV header): its control
             // characters are shown, not sent to the terminal.
-            let message =
-                crate::text::printable(&hal::host::lines_shortened(&format!("{e:#}"), hal::host::ERROR_LINE_CHARS));
+            let message = crate::text::printable(&hal::host::error_lines(&format!("{e:#}")));
             // A collector reading JSON lines gets the error that ended the run as one (unless
             // RUST_LOG=off silences every diagnostic: the error is still said).
             if log_format == logging::LogFormat::Json && tracing::enabled!(tracing::Level::ERROR) {
