@@ -54,12 +54,13 @@ impl Drop for Sshd {
     }
 }
 
-/// The test's swarm: a user key, a known_hosts file, and servers.
+/// The test's swarm: a user key, a known_hosts file, and servers. The servers are stopped
+/// before their directory is removed (fields drop in order).
 struct Lab {
-    dir: PathBuf,
     user_key: PathBuf,
     known_hosts: PathBuf,
     servers: Vec<Sshd>,
+    dir: common::TempDir,
 }
 
 impl Lab {
@@ -77,7 +78,7 @@ impl Lab {
         std::fs::write(dir.join("authorized_keys"), format!("{public}\n")).unwrap();
         let known_hosts = dir.join("known_hosts");
         std::fs::write(&known_hosts, "").unwrap();
-        Lab { dir, user_key, known_hosts, servers: Vec::new() }
+        Lab { user_key, known_hosts, servers: Vec::new(), dir }
     }
 
     /// Starts a server (`extra` lines appended to its configuration), trusted in known_hosts.
