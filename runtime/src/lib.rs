@@ -143,6 +143,8 @@ pub struct Executor {
     perception: Perception,
     /// What each PFSM state's step reads (one entry, everything, for a network).
     needs: Vec<Sensing>,
+    /// What the next step reads ([`Executor::needs`]), set after each step.
+    next: Sensing,
 }
 
 impl Executor {
@@ -166,7 +168,10 @@ impl Executor {
                 (Architecture::Network(NetworkExecutor::new(method, n.clone())), vec![Sensing::ALL], perceiver)
             }
         };
-        Ok(Executor { method, perceiver, architecture, perception: Perception::default(), needs })
+        let mut executor =
+            Executor { method, perceiver, architecture, perception: Perception::default(), needs, next: Sensing::ALL };
+        executor.next = executor.next_needs();
+        Ok(executor)
     }
 
     /// The method of the running controller.
@@ -179,6 +184,11 @@ impl Executor {
     /// machine reads them anywhere (their history is kept); everything for a network. A
     /// simulator may leave the others out for that step.
     pub fn needs(&self) -> Sensing {
+        self.next
+    }
+
+    /// [`needs`](Self::needs), worked out from the machine's state.
+    fn next_needs(&self) -> Sensing {
         match &self.architecture {
             Architecture::Pfsm(p) => {
                 let state = self.needs[p.current_state()];
@@ -228,11 +238,12 @@ impl Executor {
 
     /// One control step. Every random draw comes from `rng`.
     pub fn step<R: Draw + ?Sized>(&mut self, readings: &Readings, rng: &mut R) -> Command {
-        self.perceiver.perceive_into(readings, self.needs(), &mut self.perception);
+        self.perceiver.perceive_into(readings, self.next, &mut self.perception);
         let (wheels, h) = match &mut self.architecture {
             Architecture::Pfsm(p) => p.step(&self.perception, rng),
             Architecture::Network(n) => n.step(readings, &self.perception),
         };
+        self.next = self.next_needs();
         self.command(wheels, h)
     }
 
