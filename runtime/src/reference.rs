@@ -131,7 +131,8 @@ pub struct Perceiver {
     /// zero when its last packet leaves, the attraction when the buffer empties, so rounding
     /// never leaves a phantom vector, and a message's sums depend on its packets alone).
     total: Slot,
-    clock: usize,
+    /// The slot this step's packets go into (the oldest: its packets leave).
+    next_slot: usize,
     kept: Vec<Kept>,
     /// Whether the attraction and message vectors are summed (a machine none of whose
     /// behaviours reads them leaves them at zero and keeps only the counts).
@@ -152,7 +153,7 @@ impl Perceiver {
             ground_white: 0,
             slots: [Slot::default(); BUFFER_STEPS],
             total: Slot::default(),
-            clock: 0,
+            next_slot: 0,
             kept: Vec::with_capacity(32),
             vectors: true,
         }
@@ -228,6 +229,7 @@ impl Perceiver {
     }
 
     /// Keeps one packet per sender, writes this step's slot of the buffer, returns n.
+    #[inline(always)]
     fn ingest_packets(&mut self, readings: &Readings) -> u32 {
         self.kept.clear();
         for p in &readings.packets {
@@ -248,7 +250,8 @@ impl Perceiver {
             }
         }
         // Overwriting the oldest slot drops the packets of 11 steps ago.
-        let index = self.clock % BUFFER_STEPS;
+        let index = self.next_slot;
+        self.next_slot = if index + 1 == BUFFER_STEPS { 0 } else { index + 1 };
         let messages = self.messages;
         let slot = &mut self.slots[index];
         if slot.packets > 0 {
@@ -275,7 +278,6 @@ impl Perceiver {
         if self.total.packets == 0 {
             self.total.clear(messages);
         }
-        self.clock += 1;
         self.kept.len() as u32
     }
 }
