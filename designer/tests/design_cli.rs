@@ -60,6 +60,15 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "-o", onto.to_str().unwrap()]);
     let said = String::from_utf8_lossy(&again.stderr);
     assert!(!again.status.success() && said.contains("one.gfsm is already there"), "{said}");
+    // A file put where the controller goes since is not a controller: resuming would have
+    // replaced it without a word when it ended (found by the twentieth probe).
+    let notes = dir.join("cut.gfsm");
+    std::fs::write(&notes, "my notes\n").unwrap();
+    let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && said.contains("holds something that is not a gianduja controller"), "{said}");
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes\n");
+    std::fs::remove_file(&notes).unwrap();
     let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "--threads", "2"]);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));

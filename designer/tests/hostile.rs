@@ -2672,3 +2672,23 @@ fn an_integer_beyond_64_bits_in_a_file_is_said_to_be_out_of_range() {
         write(&dir, "m.toml", &with_line(&builtin("missions", "stop"), "robots", "robots = 99999999999999999999"));
     refused(&evaluate(&controller, &mission, "design"), "integer `99999999999999999999` is out of range");
 }
+
+#[test]
+fn the_twentieth_probe_a_mission_cannot_relabel_its_model_or_list_messages_nobody_sends() {
+    let dir = temp_dir("hostile-20");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let stop = builtin("missions", "stop");
+    // `[model] name = ...` relabelled the design model's runs as the pseudo-reality's.
+    for key in ["name = \"pseudo-reality\"", "description = \"x\""] {
+        let mission = write(&dir, "m.toml", &format!("{stop}\n[model]\n{key}\n"));
+        refused(&evaluate(&controller, &mission, "design"), "overrides the model's physics only");
+    }
+    // `messages` without a beacon to send them, and a method that hears none of them: the
+    // error ended in "methods that can: " and nothing.
+    let lonely = write(&dir, "lonely.toml", &format!("messages = [200]\n{stop}"));
+    refused(&evaluate(&controller, &lonely, "design"), "no [beacon] to broadcast them");
+    // A start area that cannot hold the robots: every run failed after a warning.
+    let crowd = with_line(&with_line(&stop, "x_m", "x_m = [-0.1, 0.1]"), "y_m", "y_m = [-0.1, 0.1]");
+    let crowd = write(&dir, "crowd.toml", &with_line(&crowd, "robots", "robots = 200"));
+    refused(&evaluate(&controller, &crowd, "design"), "they cannot all be placed");
+}

@@ -697,6 +697,14 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     if f.cases.len() > MAX_CASES {
         return Err(format!("{} cases, at most {MAX_CASES} (the paper's missions have at most 2)", f.cases.len()));
     }
+    // The overrides change the physics, not which model the runs are said to use (found by the
+    // twentieth probe: `[model] name = "pseudo-reality"` relabelled the design model's runs).
+    if let Some(key) = ["name", "description"].into_iter().find(|k| f.model.contains_key(*k)) {
+        return Err(format!(
+            "[model] sets `{key}`: a mission's [model] table overrides the model's physics only (its \
+             sensors, wheels, range-and-bearing, perturbations); the model keeps its own {key}"
+        ));
+    }
     let floor = floor_of(&f.floor, &names, "a floor entry")?;
     let lights = f.lights.iter().map(compile_light).collect::<Result<Vec<_>, _>>()?;
     check_start(&f.start, corner)?;
@@ -958,6 +966,13 @@ fn compile_beacon(b: &BeaconFile, apothem_m: f64, steps: u32) -> Result<Beacon, 
 fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> Result<Vec<Case>, String> {
     if let Some(m) = f.messages.iter().enumerate().find_map(|(k, m)| f.messages[..k].contains(m).then_some(m)) {
         return Err(format!("`messages` names {m} twice: each of the beacon's messages once"));
+    }
+    if beacon.is_none() && !f.messages.is_empty() {
+        return Err(format!(
+            "`messages` lists {:?}, but the mission has no [beacon] to broadcast them: give a [beacon], or \
+             leave `messages` out",
+            f.messages
+        ));
     }
     if beacon.is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
         return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());

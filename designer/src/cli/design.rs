@@ -279,6 +279,31 @@ fn refuse_finished(request: &Request) -> Result<()> {
     )
 }
 
+/// Refuses to resume a design where its controller is to be written when the file there now is
+/// neither empty nor a controller of its method (found by the twentieth probe: a mission copied
+/// there was replaced without a word when the resumed design ended). The controller a design
+/// began over with --force is one, and is replaced as that design was told.
+fn refuse_foreign_output(request: &Request) -> Result<()> {
+    let output = &request.output;
+    if !holds_something(output) {
+        return Ok(());
+    }
+    let form = crate::files::form_of(output)?;
+    let bytes = crate::files::read_bounded(output, crate::files::limit::CONFIG, "controller");
+    let controller = bytes.ok().filter(|b| {
+        fsm_format::decode(form, b, Some(request.method), fsm_format::automode::Options { strict: false }).is_ok()
+    });
+    if controller.is_some() {
+        return Ok(());
+    }
+    bail!(
+        "{} holds something that is not a {} controller, and the resumed design would replace it when it \
+         ends: move it away, give -o, or --force to replace it",
+        hal::host::shown(output),
+        request.method
+    )
+}
+
 /// What is about to happen, and what a good score is on this mission.
 fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
     if let Some(m) = ranks {
@@ -340,6 +365,9 @@ fn take_the_files(
     let new_place = !resume || a.output.is_some();
     if new_place && !a.force {
         refuse_finished(request)?;
+    }
+    if !new_place && !a.force {
+        refuse_foreign_output(request)?;
     }
     // A new design's log given by name that holds an earlier design's log (the default one is
     // the controller's, which refuse_finished looks at).

@@ -65,6 +65,13 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     }
     let text = crate::files::read_text(Path::new(path), crate::files::limit::CONFIG, "mission file")?;
     let mission = Mission::parse(&text, path, variant)?;
+    if let Some(share) = crowded_start(&mission).filter(|&share| share > 1.0) {
+        bail!(
+            "{path}: the robots' bodies would cover {:.0}% of the start area: they cannot all be placed; \
+             give a larger [start] area or fewer robots",
+            100.0 * share
+        );
+    }
     // Said once per file, however often a command reads it.
     static WARNED: std::sync::Mutex<BTreeSet<String>> = std::sync::Mutex::new(BTreeSet::new());
     let first = || WARNED.lock().map_or(true, |mut warned| warned.insert(path.to_string()));
@@ -118,12 +125,16 @@ pub fn cannot_hear(method: Method, mission: &Mission) -> Option<String> {
         .filter(|m| mission.messages.iter().all(|&b| m.message_id(b).is_some()))
         .map(|m| m.name())
         .collect();
+    let others = if capable.is_empty() {
+        "no method's robots hear them all".to_string()
+    } else {
+        format!("methods that can: {}", capable.join(", "))
+    };
     Some(format!(
-        "mission {} needs robots that hear message bytes {:?}, which {method} does not have (its bytes: {:?}); methods that can: {}",
+        "mission {} needs robots that hear message bytes {:?}, which {method} does not have (its bytes: {:?}); {others}",
         mission.name,
         missing,
         method.message_bytes(),
-        capable.join(", ")
     ))
 }
 
@@ -178,5 +189,18 @@ mod tests {
         assert!(e.contains("(did you mean `pseudo-reality`?)"), "{e}");
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(edit_distance("ab", "ba"), 1);
+    }
+
+    #[test]
+    fn a_method_that_cannot_hear_the_beacon_is_told_which_can() {
+        let beacon_stop = load_mission("beacon-stop").unwrap();
+        let why = cannot_hear(Method::Gianduja, &beacon_stop).unwrap();
+        assert!(why.contains("bytes [10, 160]") && why.contains("methods that can: gianduja2"), "{why}");
+        assert!(cannot_hear(Method::Gianduja2, &beacon_stop).is_none());
+        // Bytes no method's robots hear: the list of those that can was empty.
+        let mut unheard = beacon_stop.clone();
+        unheard.messages = vec![200];
+        let why = cannot_hear(Method::Gianduja, &unheard).unwrap();
+        assert!(why.ends_with("no method's robots hear them all"), "{why}");
     }
 }
