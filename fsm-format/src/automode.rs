@@ -493,7 +493,7 @@ pub fn write(controller: &Controller) -> Result<String, NotAPfsm> {
     let value = |spec: &ParamSpec, v: f64| match spec.domain {
         Domain::Message { .. } => method.message_byte(v as u8).unwrap_or(0).to_string(),
         Domain::Integer { .. } => format!("{}", v as i64),
-        Domain::Real { .. } => format!("{v}"),
+        Domain::Real { .. } => crate::controller::shown(v),
     };
     for (i, state) in pfsm.states.iter().enumerate() {
         out.push(format!("--s{i}"));

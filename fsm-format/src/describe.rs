@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::controller::{Behaviour, Body, Condition, Controller, Gate, Transition};
+use crate::controller::{Behaviour, Body, Condition, Controller, Gate, Transition, shown};
 use crate::method::{MessageCounting, Method};
 
 fn message(method: Method, h: u8) -> String {
@@ -60,31 +60,37 @@ pub fn behaviour(method: Method, b: &Behaviour) -> String {
 /// One line saying when a condition fires, with its parameters and gate.
 pub fn condition(method: Method, t: &Transition) -> String {
     let when = match t.condition {
-        Condition::BlackFloor { p } => format!("black-floor: on black floor, with probability {p}"),
-        Condition::GrayFloor { p } => format!("gray-floor: on gray floor, with probability {p}"),
-        Condition::WhiteFloor { p } => format!("white-floor: on white floor, with probability {p}"),
-        Condition::FixedProbability { p } => format!("fixed-probability: with probability {p}"),
+        Condition::BlackFloor { p } => format!("black-floor: on black floor, with probability {}", shown(p)),
+        Condition::GrayFloor { p } => format!("gray-floor: on gray floor, with probability {}", shown(p)),
+        Condition::WhiteFloor { p } => format!("white-floor: on white floor, with probability {}", shown(p)),
+        Condition::FixedProbability { p } => format!("fixed-probability: with probability {}", shown(p)),
         Condition::NeighborCount { xi, eta } => {
-            format!("neighbor-count: with probability 1/(1+e^({eta}·({xi}−n))), n = neighbours heard now")
+            format!("neighbor-count: with probability 1/(1+e^({}·({xi}−n))), n = neighbours heard now", shown(eta))
         }
         Condition::InvertedNeighborCount { xi, eta } => {
-            format!("inverted-neighbor-count: with probability 1 − 1/(1+e^({eta}·({xi}−n)))")
+            format!("inverted-neighbor-count: with probability 1 − 1/(1+e^({}·({xi}−n)))", shown(eta))
         }
         Condition::MessageCount { xi, eta, message: m } => match method.message_counting() {
             MessageCounting::Threshold => {
-                format!("message-count: when more than {eta} recent packets carry {}", message(method, m))
+                format!("message-count: when more than {} recent packets carry {}", shown(eta), message(method, m))
             }
             _ => format!(
-                "message-count: with probability 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}",
+                "message-count: with probability 1/(1+e^({}·({xi}−b))), b = recent packets with {}",
+                shown(eta),
                 message(method, m)
             ),
         },
         Condition::InvertedMessageCount { xi, eta, message: m } => match method.message_counting() {
             MessageCounting::Threshold => {
-                format!("inverted-message-count: when fewer than {eta} recent packets carry {}", message(method, m))
+                format!(
+                    "inverted-message-count: when fewer than {} recent packets carry {}",
+                    shown(eta),
+                    message(method, m)
+                )
             }
             _ => format!(
-                "inverted-message-count: with probability 1 − 1/(1+e^({eta}·({xi}−b))), b = recent packets with {}",
+                "inverted-message-count: with probability 1 − 1/(1+e^({}·({xi}−b))), b = recent packets with {}",
+                shown(eta),
                 message(method, m)
             ),
         },

@@ -83,3 +83,18 @@ fn a_machine_tells_its_size_in_words() {
         "2 states, 2 transitions"
     );
 }
+
+#[test]
+fn numbers_far_from_one_are_written_in_scientific_notation_and_read_back() {
+    // `p = 5e-324` was printed as 0.000…0005, 330 characters (found by the twentieth probe).
+    let s = "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 5 --p0x0 5e-324 --s1 1 --brd1 0 \
+             --n1 1 --n1x0 0 --c1x0 3 --p1x0 2 --w1x0 0.00001";
+    let c = automode::parse(Method::Gianduja, s, automode::Options { strict: true }).unwrap().controller;
+    let written = automode::write(&c).unwrap();
+    assert!(written.contains("--p0x0 5e-324") && written.contains("--w1x0 1e-5"), "{written}");
+    let back = automode::parse(Method::Gianduja, &written, automode::Options { strict: true }).unwrap().controller;
+    assert_eq!(back, c);
+    let shown = fsm_format::describe::describe(&c);
+    assert!(shown.contains("with probability 5e-324") && shown.contains("e^(1e-5·"), "{shown}");
+    assert!(shown.lines().all(|l| l.len() < 200), "{shown}");
+}
