@@ -2674,7 +2674,7 @@ fn an_integer_beyond_64_bits_in_a_file_is_said_to_be_out_of_range() {
 }
 
 #[test]
-fn the_twentieth_probe_a_mission_cannot_relabel_its_model_or_list_messages_nobody_sends() {
+fn the_twentieth_probe_missions_that_mislabel_or_cannot_run_are_refused() {
     let dir = temp_dir("hostile-20");
     let controller = import(&dir, "c", "gianduja", EXPLORER);
     let stop = builtin("missions", "stop");
@@ -2691,4 +2691,16 @@ fn the_twentieth_probe_a_mission_cannot_relabel_its_model_or_list_messages_nobod
     let crowd = with_line(&with_line(&stop, "x_m", "x_m = [-0.1, 0.1]"), "y_m", "y_m = [-0.1, 0.1]");
     let crowd = write(&dir, "crowd.toml", &with_line(&crowd, "robots", "robots = 200"));
     refused(&evaluate(&controller, &crowd, "design"), "they cannot all be placed");
+    // Two missions of one name were benchmarked as one, and a name with a space broke
+    // `--compare`.
+    let tiny = with_line(&with_line(&stop, "robots", "robots = 4"), "duration_s", "duration_s = 10");
+    let copy = write(&dir, "tiny.toml", &tiny);
+    refused(&gianduja(&["bench", "--runs", "1", "--mission", "stop", "--mission", &copy]), "are both named `stop`");
+    let spaced = write(&dir, "spaced.toml", &tiny.replacen("name = \"stop\"", "name = \"my stop\"", 1));
+    let me = gianduja_bin();
+    let out =
+        gianduja(&["bench", "--runs", "1", "--rounds", "1", "--mission", &spaced, "--compare", me.to_str().unwrap()]);
+    succeeded(&out);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(table.lines().filter(|l| l.starts_with("my stop ")).count(), 2, "{table}");
 }

@@ -46,6 +46,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
         bail!("--threads names {} twice: each count is measured once", a.threads[k]);
     }
     crate::experiment::named_once("--mission", "mission", &missions, crate::evaluate::scenario::load_mission)?;
+    distinct_names(&missions)?;
     if let Some(old) = &a.compare {
         let runs = a.runs.unwrap_or(100);
         let rounds = a.rounds.unwrap_or(3);
@@ -126,6 +127,26 @@ pub(super) fn run(a: Bench) -> Result<()> {
 /// Under a table, which of its rows are of mission files: a row is named by the mission's own
 /// `name`, which a file copies from the built-in it changes (found by the eighteenth probe: two
 /// rows `stop`, one of them a file of 1 robot, with no word of the file).
+/// Refuses two missions of one `name` (a file copying a built-in, changed): a benchmark row is
+/// named by its mission's name, and `--compare` pairs the rows of two binaries by it (found by
+/// the twentieth probe: a 4-robot copy of STOP and STOP itself were timed as one mission).
+fn distinct_names(missions: &[String]) -> Result<()> {
+    let names = missions
+        .iter()
+        .map(|m| Ok(crate::evaluate::scenario::load_mission(m)?.name))
+        .collect::<Result<Vec<String>>>()?;
+    if let Some((first, second)) = crate::experiment::first_repeat(&names) {
+        bail!(
+            "`--mission` {} and {} are both named `{}`: a benchmark names its rows by the mission's name; \
+             give one of them another `name`",
+            missions[first],
+            missions[second],
+            names[first]
+        );
+    }
+    Ok(())
+}
+
 fn name_mission_files(missions: &[String]) -> Result<()> {
     for given in missions.iter().filter_map(|m| crate::evaluate::scenario::given_mission_file(m)) {
         let mission = crate::evaluate::scenario::load_mission(given)?;

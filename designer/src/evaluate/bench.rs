@@ -162,9 +162,11 @@ impl Comparison {
 fn parse_bench(text: &str, mission: &str) -> Vec<(String, String, f64)> {
     text.lines()
         .filter_map(|line| {
-            let mut words = line.split_whitespace();
-            let (name, method, ms) = (words.next()?, words.next()?, words.next()?.parse().ok()?);
-            (name == mission).then(|| (name.to_string(), method.to_string(), ms))
+            // The name as it begins the row, spaces and all, then the method and the time.
+            let rest = line.strip_prefix(mission).filter(|rest| rest.starts_with(char::is_whitespace))?;
+            let mut words = rest.split_whitespace();
+            let (method, ms) = (words.next()?, words.next()?.parse().ok()?);
+            Some((mission.to_string(), method.to_string(), ms))
         })
         .collect()
 }
