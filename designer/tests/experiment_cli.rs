@@ -298,7 +298,11 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
     // name the shell reads as code ran that code. `#SBATCH` lines cannot quote: a space is refused.
     let spaced = experiment(&plan, &dir.join("my exp"), &["--slurm"]);
     let e = String::from_utf8_lossy(&spaced.stderr);
-    assert!(!spaced.status.success() && e.contains("cannot name a directory with ` ` in its path"), "{e}");
+    assert!(!spaced.status.success() && e.contains("cannot name a directory with a space in its path"), "{e}");
+    // Said as typed, not escaped as Rust's debug format does (`x5\'q`; the twentieth probe).
+    let quoted = experiment(&plan, &dir.join("x5'q"), &["--slurm"]);
+    let e = String::from_utf8_lossy(&quoted.stderr);
+    assert!(!quoted.status.success() && e.contains("x5'q: Slurm's") && e.contains("with `'` in"), "{e}");
     let out_dir = dir.join("exp;$(touch${IFS}pwned)");
     let out = experiment(&plan, &out_dir, &["--slurm", "--cpus-per-task", "2"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -2703,4 +2703,8 @@ fn the_twentieth_probe_missions_that_mislabel_or_cannot_run_are_refused() {
     succeeded(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert_eq!(table.lines().filter(|l| l.starts_with("my stop ")).count(), 2, "{table}");
+    // "cannot import the AutoMoDe string: AutoMoDe string, token 2": said once, of the option.
+    let out = gianduja(&["controller", "import", "--method", "gianduja", "--automode", "--nstates 5", "-o", &copy]);
+    refused(&out, "--automode: AutoMoDe string, token 2");
+    assert_eq!(stderr(&out).matches("AutoMoDe string").count(), 1, "{}", stderr(&out));
 }

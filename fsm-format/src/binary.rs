@@ -84,7 +84,7 @@ pub enum BinaryError {
     #[error("controller file body does not decode: {0}")]
     Body(String),
     /// The controller decodes but its method does not allow it.
-    #[error("controller file holds an invalid controller: {0}")]
+    #[error("{0}")]
     Invalid(Invalid),
 }
 

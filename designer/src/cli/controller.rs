@@ -141,6 +141,8 @@ fn refuse_to_replace(output: &Path, force: bool) -> Result<()> {
 pub(super) fn run(command: Command) -> Result<()> {
     match command {
         Command::Import { method, file, automode: string, irace_line, output, strict, force } => {
+            // What the string's errors are said of (they begin "AutoMoDe string, token k").
+            let source = file.as_ref().map_or_else(|| "--automode".to_string(), |f| f.display().to_string());
             let string = match (string, file) {
                 (Some(s), _) => Some(s),
                 (None, Some(file)) => {
@@ -160,12 +162,7 @@ pub(super) fn run(command: Command) -> Result<()> {
                 (None, None) => None,
             };
             let controller = match (string, irace_line) {
-                (Some(string), _) => crate::files::controller_from_automode(
-                    method,
-                    &string,
-                    strict,
-                    "cannot import the AutoMoDe string",
-                )?,
+                (Some(string), _) => crate::files::controller_from_automode(method, &string, strict, &source)?,
                 (None, Some(line)) => crate::optimise::interop::from_irace_line(method, &line, strict)?,
                 (None, None) => unreachable!("clap requires one"),
             };

@@ -220,11 +220,16 @@ fn slurm_root(root: &std::path::Path) -> Result<std::path::PathBuf> {
         bail!("{}: Slurm's #SBATCH lines need a path in UTF-8", absolute.display());
     };
     if let Some(c) = text.chars().find(|&c| c.is_whitespace() || c.is_control() || "\"'\\%".contains(c)) {
+        // Said as the user typed it (found by the twentieth probe: `x5\'q` for x5'q).
+        let which = match c {
+            ' ' => "a space".to_string(),
+            c if c.is_whitespace() || c.is_control() => format!("the character {}", c.escape_default()),
+            c => format!("`{c}`"),
+        };
         bail!(
-            "{}: Slurm's #SBATCH lines cannot name a directory with `{}` in its path; move the experiment to a plain \
-             path",
-            text.escape_debug(),
-            c.escape_debug()
+            "{}: Slurm's #SBATCH lines cannot name a directory with {which} in its path; move the experiment to a \
+             plain path",
+            hal::host::printable(text)
         );
     }
     Ok(absolute)

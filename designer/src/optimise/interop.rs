@@ -272,12 +272,7 @@ pub fn from_irace_line(method: Method, line: &str, strict: bool) -> Result<Contr
     }
     // Blanks where the id was, so that the columns of errors are the line's as given.
     let string = format!("{}{string}", " ".repeat(line[..line.len() - string.len()].chars().count()));
-    crate::files::controller_from_automode(
-        method,
-        &string,
-        strict,
-        "cannot read the configuration as an AutoMoDe string",
-    )
+    crate::files::controller_from_automode(method, &string, strict, "the irace configuration line")
 }
 
 #[cfg(test)]
