@@ -2707,4 +2707,21 @@ fn the_twentieth_probe_missions_that_mislabel_or_cannot_run_are_refused() {
     let out = gianduja(&["controller", "import", "--method", "gianduja", "--automode", "--nstates 5", "-o", &copy]);
     refused(&out, "--automode: AutoMoDe string, token 2");
     assert_eq!(stderr(&out).matches("AutoMoDe string").count(), 1, "{}", stderr(&out));
+    // Options whose numbers were parsed by Rust's own words ("invalid digit found in string").
+    for (args, range) in [
+        (&["experiment", "plan.toml", "--only", "abc"][..], "from 0 to 4294967295"),
+        (&["sim-serve", "--mission", "stop", "--port", "70000"][..], "from 0 to 65535"),
+        (
+            &["score-tracking", "--mission", "stop", "t.csv", "--beacon-start", "99999999999"][..],
+            "from 0 to 4294967295",
+        ),
+    ] {
+        let out = gianduja(args);
+        refused(&out, &format!("expected a whole number {range}"));
+        assert!(!stderr(&out).contains("digit") && !stderr(&out).contains("not in 0..="), "{}", stderr(&out));
+    }
+    // Files' numbers too: "expected u32" said what Rust would have stored it as.
+    let model = write(&dir, "m.toml", &with_line(&builtin("models", "design"), "max_packets", "max_packets = -1"));
+    let out = evaluate(&controller, "stop", &model);
+    refused(&out, "integer `-1`, expected a whole number from 0 to 4294967295");
 }

@@ -250,8 +250,11 @@ pub fn error_lines(text: &str) -> String {
 }
 
 /// `line` with the TOML parser's words for an integer it cannot hold replaced (see
-/// [`error_lines`]).
+/// [`error_lines`]), and the Rust type a value was expected as said as the values it takes
+/// ("expected u8": "expected a whole number from 0 to 255"; found by the twentieth probe).
 fn plain_toml_integer(line: &str) -> String {
+    let line = plain_type_names(line);
+    let line = line.as_str();
     let range = format!("TOML integers have 64 bits, from {} to {}", i64::MIN, i64::MAX);
     for said in ["u64 value was too large", "integer number overflowed"] {
         if let Some(before) = line.strip_suffix(said) {
@@ -265,6 +268,35 @@ fn plain_toml_integer(line: &str) -> String {
         return line.to_string();
     };
     format!("{}integer `{}` is out of range: {range}", &line[..start], &rest[..end])
+}
+
+/// `line` with "expected T", for T a Rust number type at the end of a clause, said in words.
+fn plain_type_names(line: &str) -> String {
+    let words = |t: &str| -> Option<String> {
+        Some(match t {
+            "u8" => format!("a whole number from 0 to {}", u8::MAX),
+            "u16" => format!("a whole number from 0 to {}", u16::MAX),
+            "u32" => format!("a whole number from 0 to {}", u32::MAX),
+            "u64" | "usize" => format!("a whole number from 0 to {}", u64::MAX),
+            "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number".to_string(),
+            "f32" | "f64" => "a number".to_string(),
+            _ => return None,
+        })
+    };
+    let mut out = String::with_capacity(line.len());
+    let mut rest = line;
+    while let Some(at) = rest.find("expected ") {
+        let (before, after) = rest.split_at(at + "expected ".len());
+        out.push_str(before);
+        let end = after.find(|c: char| !c.is_ascii_alphanumeric()).unwrap_or(after.len());
+        match words(&after[..end]) {
+            Some(plain) => out.push_str(&plain),
+            None => out.push_str(&after[..end]),
+        }
+        rest = &after[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// [`printable`], but line breaks and tabs kept: a message of several lines (a parser's, with
@@ -347,8 +379,16 @@ mod tests {
             let said = error_lines(parser);
             assert!(said.contains(number) && said.ends_with(range) && !said.contains("128"), "{parser}: {said}");
         }
-        let other = "invalid value: integer `-3`, expected u32\nin `rab.max_packets`";
-        assert_eq!(error_lines(other), other);
+        let typed = "invalid value: integer `-3`, expected u32\nin `rab.max_packets`";
+        assert_eq!(
+            error_lines(typed),
+            "invalid value: integer `-3`, expected a whole number from 0 to 4294967295\nin `rab.max_packets`"
+        );
+        let float = "invalid type: string \"120\", expected f64; and expected u8s, expected up to u8";
+        assert_eq!(
+            error_lines(float),
+            "invalid type: string \"120\", expected a number; and expected u8s, expected up to u8"
+        );
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub(super) struct Experiment {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Run only this design (for one cluster job per design).
-    #[arg(long)]
+    #[arg(long, value_parser = super::values::index)]
     only: Option<usize>,
     /// Worker threads per design (0 = one per core).
     #[arg(long, default_value_t = 0, value_parser = super::values::threads)]
@@ -371,7 +371,7 @@ pub(super) struct ScoreTracking {
     #[arg(long)]
     case: Option<String>,
     /// The step after which the beacon started broadcasting (beacon-stop).
-    #[arg(long)]
+    #[arg(long, value_parser = super::values::step)]
     beacon_start: Option<u32>,
 }
 

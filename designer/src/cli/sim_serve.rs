@@ -24,7 +24,7 @@ pub(super) struct SimServe {
     #[arg(long, default_value_t = 0, value_parser = super::values::seed)]
     run: u64,
     /// TCP port (0 = any free one; the chosen port is printed).
-    #[arg(long)]
+    #[arg(long, value_parser = super::values::port)]
     port: u16,
     /// Address to listen on.
     #[arg(long, default_value = "127.0.0.1")]

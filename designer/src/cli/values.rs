@@ -68,6 +68,28 @@ pub(super) fn seed(text: &str) -> Result<u64, String> {
     limits::parse("the value", text, &expected).map_err(|e| e.to_string())
 }
 
+/// A whole number from 0 to `T`'s largest, the range said when it is not one (found by the
+/// twentieth probe: "invalid digit found in string" for `--only abc`).
+fn from_zero<T: std::str::FromStr + std::fmt::Display>(text: &str, largest: T) -> Result<T, String> {
+    let expected = format!("a whole number from 0 to {largest}");
+    limits::parse("the value", text, &expected).map_err(|e| e.to_string())
+}
+
+/// A design's index in a plan (`experiment --only`).
+pub(super) fn index(text: &str) -> Result<usize, String> {
+    from_zero(text, u32::MAX).map(|n| n as usize)
+}
+
+/// A TCP port (0: any free one).
+pub(super) fn port(text: &str) -> Result<u16, String> {
+    from_zero(text, u16::MAX)
+}
+
+/// A control step of a run.
+pub(super) fn step(text: &str) -> Result<u32, String> {
+    from_zero(text, u32::MAX)
+}
+
 /// A positive count of at most a million (rounds, instances, frames...).
 pub(super) fn count(text: &str) -> Result<usize, String> {
     whole(text, 1_000_000).map(|n| n as usize)
