@@ -92,6 +92,13 @@ fn import_simulated_real_runs(plan: &Path, cut: &Path, dir: &Path, dirs: &[PathB
     assert_ne!(ids, (0..6).collect::<Vec<_>>(), "not shuffled");
     ids.sort_unstable();
     assert_eq!(ids, (0..6).collect::<Vec<_>>());
+    // Written again over itself, but not over notes kept there (the twentieth probe).
+    assert!(experiment(plan, cut, &["--robot-schedule"]).status.success());
+    std::fs::write(cut.join("robot-schedule.csv"), "notes\n").unwrap();
+    let out = experiment(plan, cut, &["--robot-schedule"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("holds something that is not a robot schedule"), "{e}");
+    std::fs::write(cut.join("robot-schedule.csv"), &schedule).unwrap();
     let real = dir.join("real");
     std::fs::create_dir_all(&real).unwrap();
     let mut manifest = String::from("design,file,case,beacon_start_step\n");

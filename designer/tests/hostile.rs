@@ -2725,3 +2725,30 @@ fn the_twentieth_probe_missions_that_mislabel_or_cannot_run_are_refused() {
     let out = evaluate(&controller, "stop", &model);
     refused(&out, "integer `-1`, expected a whole number from 0 to 4294967295");
 }
+
+#[test]
+fn the_twentieth_probe_a_report_writes_only_over_its_own_files() {
+    let dir = temp_dir("hostile-20-report");
+    let root = fabricated_experiment(&dir, "own", &["design", "pseudo-reality"]);
+    let report = || gianduja(&["report", root.to_str().unwrap()]);
+    succeeded(&report());
+    // Its own files, from the report before, are its to replace.
+    succeeded(&report());
+    let figure = std::fs::read_dir(root.join("figures")).unwrap().next().unwrap().unwrap().path();
+    for (path, needle) in [
+        (root.join("report.md"), "holds something that is not a report"),
+        (root.join("results.csv"), "holds something that is not a report's results"),
+        (figure.clone(), "holds something that is not a figure"),
+    ] {
+        let before = std::fs::read(&path).unwrap();
+        std::fs::write(&path, "my notes\n").unwrap();
+        refused(&report(), needle);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "my notes\n");
+        std::fs::write(&path, before).unwrap();
+    }
+    // A `figures` that is a link was written through, onto the files it points at.
+    let elsewhere = dir.join("elsewhere");
+    std::fs::rename(root.join("figures"), &elsewhere).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, root.join("figures")).unwrap();
+    refused(&report(), "is a symbolic link");
+}

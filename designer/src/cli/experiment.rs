@@ -89,6 +89,10 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     layout.adopt(plan)?;
     let path = layout.root.join("robot-schedule.csv");
     let schedule = experiment::robot_schedule(plan, layout);
+    // Only an earlier schedule is replaced (found by the twentieth probe: notes kept there were).
+    let header = schedule.csv.lines().next().unwrap_or_default().as_bytes();
+    hal::host::refuse_anothers("--robot-schedule", &path, "a robot schedule", |head| head.starts_with(header))
+        .map_err(anyhow::Error::msg)?;
     write_atomic(&path, schedule.csv.as_bytes())?;
     println!("wrote {} ({} in random order)", path.display(), crate::text::counted(schedule.runs, "run"));
     // The robots would run a controller swapped in by hand, and its runs be credited to the design.

@@ -19,7 +19,7 @@ mod render;
 mod tables;
 
 pub use render::markdown;
-use render::{Figures, csv, html, is_report_figure};
+use render::{Figures, HTML_START, RESULTS_HEADER, csv, html, is_report_figure};
 use tables::{aggregate, mission_section, relative_medians};
 
 /// What the report was built from, and the files it wrote.
@@ -252,13 +252,16 @@ pub fn write_report(dir: &Path) -> Result<Written> {
     }
     crate::files::check_outputs(&[], &outputs)?;
     // The report's files are its own: one that is a link would be written through, onto
-    // whatever it points at (found by the eighteenth probe: a plan behind `report.md`).
-    if let Some((_, link)) = outputs.iter().find(|(_, p)| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_symlink())) {
+    // whatever it points at (found by the eighteenth probe: a plan behind `report.md`; by the
+    // twentieth: a `figures` directory that is a link).
+    let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_symlink());
+    if let Some(link) = outputs.iter().map(|(_, p)| *p).chain([figures_dir.as_path()]).find(|p| is_link(p)) {
         bail!(
             "{} is a symbolic link: the report writes its own files there, and would write through it; remove the link",
             hal::host::shown(link)
         );
     }
+    refuse_foreign_outputs(&csv_path, &md_path, &html_path, &figure_paths)?;
     let (csv_text, md) = (csv(&report), markdown(&report));
     let html_text = html(&report, &md, &figures);
     // All or none: a full disk leaves the last report as it was, not half replaced.
@@ -269,6 +272,28 @@ pub fn write_report(dir: &Path) -> Result<Written> {
     crate::files::write_all_atomic_making(&figures_dir, &files)?;
     remove_stale_figures(&figures_dir, &figure_paths);
     Ok(Written { markdown: md_path, html: html_path, csv: csv_path, figures: figure_paths, designs: report.finished.0 })
+}
+
+/// Refuses to write over a file at one of the report's paths that is not an earlier report's
+/// (found by the twentieth probe: notes kept as `report.md`, a drawing of one's own at
+/// `figures/boxplot-stop.svg`, were replaced without a word).
+fn refuse_foreign_outputs(csv: &Path, md: &Path, html: &Path, figures: &[PathBuf]) -> Result<()> {
+    let refuse = |what: &str, path: &Path, kind: &str, ours: &dyn Fn(&[u8]) -> bool| {
+        hal::host::refuse_anothers(what, path, kind, ours).map_err(anyhow::Error::msg)
+    };
+    refuse("the results", csv, "a report's results", &|head| head.starts_with(RESULTS_HEADER.as_bytes()))?;
+    refuse("the report", md, "a report", &|head| head.starts_with(b"# ") && contains(head, b"\nPlan: "))?;
+    refuse("the report", html, "a report", &|head| head.starts_with(HTML_START.as_bytes()))?;
+    for figure in figures {
+        refuse("the figure", figure, "a figure (SVG or PNG)", &|head| {
+            head.starts_with(b"<svg") || head.starts_with(b"\x89PNG\r\n\x1a\n")
+        })?;
+    }
+    Ok(())
+}
+
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
 }
 
 /// Removes the figures of an earlier report that this one did not draw (a design whose result

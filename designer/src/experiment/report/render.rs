@@ -228,8 +228,14 @@ pub(super) fn html(report: &Report, md: &str, figures: &Figures) -> String {
     )
 }
 
+/// The first line of `results.csv`.
+pub(super) const RESULTS_HEADER: &str = "design,method,mission,index,model,run,score\n";
+
+/// How `report.html` begins.
+pub(super) const HTML_START: &str = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>";
+
 pub(super) fn csv(report: &Report) -> String {
-    let mut csv = String::from("design,method,mission,index,model,run,score\n");
+    let mut csv = String::from(RESULTS_HEADER);
     for r in &report.runs {
         let (mission, model) = (csv_field(&r.mission), csv_field(&r.model));
         let _ = writeln!(csv, "{},{},{mission},{},{model},{},{}", r.design, r.method, r.index, r.run, r.score);
