@@ -241,18 +241,18 @@ pub fn lines_shortened(text: &str, chars: usize) -> String {
 pub const ERROR_LINE_CHARS: usize = 1000;
 
 /// An error message as the binaries print it: each line [`shortened`] to [`ERROR_LINE_CHARS`],
-/// and the TOML parser's words for an integer beyond 64 bits ("invalid type: integer `N` as
-/// i128, expected any valid TOML value", "u64 value was too large", "integer number
-/// overflowed") said plainly.
+/// and the parsers' words for a number said plainly: an integer beyond 64 bits ("invalid type:
+/// integer `N` as i128, expected any valid TOML value", "u64 value was too large", "integer
+/// number overflowed"), a Rust type ("expected u8").
 pub fn error_lines(text: &str) -> String {
-    let plain = text.split('\n').map(plain_toml_integer).collect::<Vec<_>>().join("\n");
+    let plain = text.split('\n').map(plain_parser_words).collect::<Vec<_>>().join("\n");
     lines_shortened(&plain, ERROR_LINE_CHARS)
 }
 
 /// `line` with the TOML parser's words for an integer it cannot hold replaced (see
 /// [`error_lines`]), and the Rust type a value was expected as said as the values it takes
 /// ("expected u8": "expected a whole number from 0 to 255"; found by the twentieth probe).
-fn plain_toml_integer(line: &str) -> String {
+fn plain_parser_words(line: &str) -> String {
     let line = plain_type_names(line);
     let line = line.as_str();
     let range = format!("TOML integers have 64 bits, from {} to {}", i64::MIN, i64::MAX);

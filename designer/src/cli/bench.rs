@@ -124,9 +124,6 @@ pub(super) fn run(a: Bench) -> Result<()> {
     name_mission_files(&missions)
 }
 
-/// Under a table, which of its rows are of mission files: a row is named by the mission's own
-/// `name`, which a file copies from the built-in it changes (found by the eighteenth probe: two
-/// rows `stop`, one of them a file of 1 robot, with no word of the file).
 /// Refuses two missions of one `name` (a file copying a built-in, changed): a benchmark row is
 /// named by its mission's name, and `--compare` pairs the rows of two binaries by it (found by
 /// the twentieth probe: a 4-robot copy of STOP and STOP itself were timed as one mission).
@@ -147,6 +144,9 @@ fn distinct_names(missions: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// Under a table, which of its rows are of mission files: a row is named by the mission's own
+/// `name`, which a file copies from the built-in it changes (found by the eighteenth probe: two
+/// rows `stop`, one of them a file of 1 robot, with no word of the file).
 fn name_mission_files(missions: &[String]) -> Result<()> {
     for given in missions.iter().filter_map(|m| crate::evaluate::scenario::given_mission_file(m)) {
         let mission = crate::evaluate::scenario::load_mission(given)?;
