@@ -360,14 +360,12 @@ fn take_the_files(
             crate::text::shell_word(&checkpoint.to_string_lossy())
         );
     }
-    // A resumed design writes where it began unless -o says otherwise: only a new place is
-    // checked (the design that began there may have been given --force).
+    // A resumed design writes where it began unless -o says otherwise. A new place must hold
+    // nothing; the old one may hold the controller the design began over with --force, and
+    // nothing else.
     let new_place = !resume || a.output.is_some();
-    if new_place && !a.force {
-        refuse_finished(request)?;
-    }
-    if !new_place && !a.force {
-        refuse_foreign_output(request)?;
+    if !a.force {
+        if new_place { refuse_finished(request)? } else { refuse_foreign_output(request)? }
     }
     // A new design's log given by name that holds an earlier design's log (the default one is
     // the controller's, which refuse_finished looks at).

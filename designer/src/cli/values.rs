@@ -64,8 +64,7 @@ pub(super) fn irace_seed(text: &str) -> Result<u64, String> {
 /// A seed, or a run's index: any whole number a 64-bit word holds, the range said when it is
 /// not one (found by the nineteenth probe: "number too large to fit in target type").
 pub(super) fn seed(text: &str) -> Result<u64, String> {
-    let expected = format!("a whole number from 0 to {}", u64::MAX);
-    limits::parse("the value", text, &expected).map_err(|e| e.to_string())
+    from_zero(text, u64::MAX)
 }
 
 /// A whole number from 0 to `T`'s largest, the range said when it is not one (found by the

@@ -65,7 +65,8 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     }
     let text = crate::files::read_text(Path::new(path), crate::files::limit::CONFIG, "mission file")?;
     let mission = Mission::parse(&text, path, variant)?;
-    if let Some(share) = crowded_start(&mission).filter(|&share| share > 1.0) {
+    let crowded = crowded_start(&mission);
+    if let Some(share) = crowded.filter(|&share| share > 1.0) {
         bail!(
             "{path}: the robots' bodies would cover {:.0}% of the start area: they cannot all be placed; \
              give a larger [start] area or fewer robots",
@@ -75,7 +76,7 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     // Said once per file, however often a command reads it.
     static WARNED: std::sync::Mutex<BTreeSet<String>> = std::sync::Mutex::new(BTreeSet::new());
     let first = || WARNED.lock().map_or(true, |mut warned| warned.insert(path.to_string()));
-    if let Some(share) = crowded_start(&mission)
+    if let Some(share) = crowded
         && first()
     {
         tracing::warn!(
