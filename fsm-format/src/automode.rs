@@ -191,9 +191,11 @@ impl<'a> Reader<'a> {
         Err(ParseError { at: self.at(i), message: message.into() })
     }
 
-    fn warn(&mut self, i: usize, message: String) -> Result<(), ParseError> {
+    /// Lets pass what the reference accepts, with `message` as a warning; in strict mode refuses
+    /// it, saying `refusal` (which must not claim it was ignored or changed).
+    fn warn(&mut self, i: usize, message: String, refusal: impl FnOnce() -> String) -> Result<(), ParseError> {
         if self.strict {
-            return self.error(i, format!("{message} (strict mode)"));
+            return self.error(i, format!("{}; refused in strict mode", refusal()));
         }
         if self.warnings.len() >= MAX_WARNINGS {
             self.more_warnings += 1;
@@ -390,6 +392,7 @@ impl<'a> Reader<'a> {
                         self.warn(
                             v,
                             format!("`{key}` {x} truncated to {truncated} (AutoMoDe stores it as an integer)"),
+                            || format!("`{key}` {x} is not an integer"),
                         )?;
                     }
                     truncated
@@ -466,12 +469,13 @@ impl<'a> Reader<'a> {
                 && self.tokens.get(i + 1).is_some_and(|t| !t.text.starts_with("--"))
                 && !self.used[i + 1];
             if pair {
-                let message =
-                    format!("`{text} {}` ignored: {} does not use it here", self.tokens[i + 1].text, self.method);
-                self.warn(i, message)?;
+                let (value, method) = (self.tokens[i + 1].text, self.method);
+                let message = format!("`{text} {value}` ignored: {method} does not use it here");
+                self.warn(i, message, || format!("`{text} {value}`: {method} does not use it here"))?;
                 i += 2;
             } else {
-                self.warn(i, format!("`{text}` ignored: not part of the grammar"))?;
+                let message = format!("`{text}` ignored: not part of the grammar");
+                self.warn(i, message, || format!("`{text}` is not part of the grammar"))?;
                 i += 1;
             }
         }

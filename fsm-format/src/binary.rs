@@ -172,8 +172,8 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
              AutoMoDe string with this gianduja)"
         ))
     };
-    let (body, rest): (Body, &[u8]) =
-        postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len]).map_err(|e| foreign(e.to_string()))?;
+    let (body, rest): (Body, &[u8]) = postcard::take_from_bytes(&bytes[HEADER_LEN..HEADER_LEN + body_len])
+        .map_err(|e| foreign(postcard_problem(&e).to_string()))?;
     if !rest.is_empty() {
         let bytes = if rest.len() == 1 { "byte" } else { "bytes" };
         return Err(foreign(format!("{} {bytes} left after the controller", rest.len())));
@@ -187,6 +187,22 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
     }
     controller.validate()?;
     Ok(controller)
+}
+
+/// What went wrong decoding postcard bytes, in words (postcard's own texts name its internals:
+/// "Serde Deserialization Error", "varint").
+pub fn postcard_problem(error: &postcard::Error) -> &'static str {
+    use postcard::Error as E;
+    match error {
+        E::DeserializeUnexpectedEnd => "the data ends before its last field",
+        E::DeserializeBadVarint => "a number's encoding runs past its largest length",
+        E::DeserializeBadBool => "a yes/no field holds neither 0 nor 1",
+        E::DeserializeBadChar | E::DeserializeBadUtf8 => "a text field is not UTF-8",
+        E::DeserializeBadOption => "an optional field's marker is neither 0 nor 1",
+        E::DeserializeBadEnum => "a field's kind number is beyond any kind",
+        E::SerdeDeCustom => "a field holds a value or kind number this build does not know",
+        _ => "the data is not in the layout this build reads",
+    }
 }
 
 /// The CRC-32 that identifies a controller's encoding (the file's trailer): what `verify` prints

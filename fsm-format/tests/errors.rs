@@ -72,7 +72,15 @@ fn brd_is_mandatory_in_gianduja_and_absent_in_chocolate() {
     assert_eq!(p.warnings.len(), 1);
     assert!(p.warnings[0].to_string().contains("`--brd0 0` ignored: chocolate does not use it"), "{}", p.warnings[0]);
     let strict = automode::parse(Method::Chocolate, "--nstates 1 --s0 1 --brd0 0", Options { strict: true });
-    assert!(strict.unwrap_err().to_string().contains("strict mode"));
+    // Found by the twentieth probe: the refusal said "ignored ... (strict mode)".
+    let e = strict.unwrap_err().to_string();
+    assert!(e.contains("`--brd0 0`: chocolate does not use it here; refused in strict mode"), "{e}");
+    assert!(!e.contains("ignored"), "{e}");
+    let strict = |s: &str| automode::parse(Method::Chocolate, s, Options { strict: true }).unwrap_err().to_string();
+    let e = strict("--nstates 1 --s0 0 --rwm0 2.5");
+    assert!(e.contains("`--rwm0` 2.5 is not an integer; refused in strict mode"), "{e}");
+    let e = strict("--nstates 1 --s0 1 extra");
+    assert!(e.contains("`extra` is not part of the grammar; refused in strict mode"), "{e}");
 }
 
 #[test]
@@ -190,6 +198,9 @@ fn binary_refusals_say_why() {
     foreign[body_end..].copy_from_slice(&crc.to_le_bytes());
     let message = binary::decode(&foreign).unwrap_err().to_string();
     assert!(message.contains("does not decode") && message.contains("correct checksum"), "{message}");
+    // ...in words: postcard's own ("Serde Deserialization Error") said nothing (twentieth probe).
+    assert!(!message.contains("Serde") && !message.contains("varint"), "{message}");
+    assert!(message.contains("decode: a field holds a value or kind number this build does not know ("), "{message}");
 }
 
 #[test]

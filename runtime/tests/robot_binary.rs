@@ -308,6 +308,9 @@ fn the_version_takes_nothing_else_and_option_values_are_not_empty() {
         (&["--version", "--backend", "null"][..], "--backend does not apply to --version"),
         (&["run", &controller, "--backend", "null", "--status", ""][..], "--status is empty"),
         (&["run", &controller, "--backend", "null", "--steps", ""][..], "--steps is empty"),
+        // Found by the twentieth probe: a bare `run` asked for --backend only.
+        (&["run"][..], "run needs a controller FILE and --backend (epuck"),
+        (&["run", &controller][..], "run needs --backend (epuck"),
     ] {
         let out = run(args);
         let e = text(&out.stderr);

@@ -720,7 +720,9 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     let argos = f.argos_objective.map(check).transpose().map_err(within("argos_objective"))?;
     let objective = match variant {
         Variant::Paper => paper,
-        Variant::Reference => reference.ok_or_else(|| format!("mission {} has no [reference_objective]", f.name))?,
+        Variant::Reference => reference.ok_or_else(|| {
+            format!("no [reference_objective] section: `{}{REFERENCE_SUFFIX}` scores runs with one", f.name)
+        })?,
         Variant::Argos => argos.or(reference).unwrap_or(paper),
     };
     Ok(Mission {

@@ -351,3 +351,14 @@ fn beacons_region_chains_and_objective_sections_with_mistakes_are_refused() {
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");
 }
+
+#[test]
+fn a_reference_variant_without_its_section_is_refused_naming_the_mission_once() {
+    // Found by the twentieth probe: "built-in mission aggregation: mission aggregation has no
+    // [reference_objective]".
+    let e = Mission::builtin(&format!("aggregation{REFERENCE_SUFFIX}")).unwrap().unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "built-in mission aggregation: no [reference_objective] section: `aggregation@reference` scores runs with one"
+    );
+}

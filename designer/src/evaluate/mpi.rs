@@ -39,7 +39,9 @@ fn send(world: &SimpleCommunicator, rank: i32, message: &Message) -> Result<()> 
 
 fn receive(world: &SimpleCommunicator, rank: i32) -> Result<Message> {
     let (bytes, _) = world.process_at_rank(rank).receive_vec::<u8>();
-    postcard::from_bytes(&bytes).with_context(|| format!("a garbled MPI message from rank {rank}"))
+    postcard::from_bytes(&bytes).map_err(|e| {
+        anyhow::anyhow!("a garbled MPI message from rank {rank}: {}", fsm_format::binary::postcard_problem(&e))
+    })
 }
 
 /// Rank 0's engine: shares every batch with the other ranks.

@@ -93,6 +93,7 @@ fn inputs_fingerprint(request: &Request) -> u32 {
 
 /// A checkpoint, the wall time it records, and the fingerprint of its inputs (version 3 on).
 fn load_checkpoint(path: &Path) -> Result<Loaded> {
+    use fsm_format::binary::postcard_problem;
     let bad = |why: &str| anyhow!("{} is not a usable design checkpoint: {why}", path.display());
     // The magic bytes are looked at first: a wrong file is refused before it is read whole.
     let bytes = crate::files::read_checked(path, crate::files::limit::DATA, "checkpoint", |head| {
@@ -105,16 +106,16 @@ fn load_checkpoint(path: &Path) -> Result<Loaded> {
     if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().expect("4 bytes")) {
         return Err(bad("checksum mismatch (corrupt or truncated)"));
     }
-    let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(&e.to_string()))?;
+    let (checkpoint, rest): (Checkpoint, _) = postcard::take_from_bytes(body).map_err(|e| bad(postcard_problem(&e)))?;
     let (earlier_s, fingerprint, written_at) = match checkpoint.version {
         1 if rest.is_empty() => (0.0, None, None),
-        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(&e.to_string()))?, None, None),
+        2 => (postcard::from_bytes::<f64>(rest).map_err(|e| bad(postcard_problem(&e)))?, None, None),
         3 => {
-            let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(&e.to_string()))?;
+            let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(postcard_problem(&e)))?;
             (s, Some(f), None)
         }
         4 => {
-            let (s, f, at) = postcard::from_bytes::<(f64, u32, String)>(rest).map_err(|e| bad(&e.to_string()))?;
+            let (s, f, at) = postcard::from_bytes::<(f64, u32, String)>(rest).map_err(|e| bad(postcard_problem(&e)))?;
             (s, Some(f), Some(PathBuf::from(at)))
         }
         v => return Err(bad(&format!("version {v}, this build reads 1 to {JOURNAL_VERSION}"))),

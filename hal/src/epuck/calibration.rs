@@ -193,7 +193,9 @@ fn read<T: for<'de> Deserialize<'de>>(
     match text {
         Ok(text) => toml::from_str(&text)
             .map(Some)
-            .map_err(|e| CalibrationError { file, message: e.to_string().trim_end().replace('\n', " ") }),
+            // The parser's lines (the place, the line quoted, a caret under the mistake) stay
+            // lines: flattened, they ran together with their `|` gutters (twentieth probe).
+            .map_err(|e| CalibrationError { file, message: e.to_string().trim_end().to_string() }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             missing.push(name);
             Ok(None)
@@ -450,6 +452,11 @@ mod tests {
         std::fs::write(dir.join("light.toml"), "base = [0, 0, 0, 0, 0, 0, 0, 0]\nbias = 3\n").unwrap();
         let e = Calibration::load(&dir).unwrap_err().to_string();
         assert!(e.contains("light.toml") && e.contains("unknown field `bias`"), "{e}");
+        std::fs::write(dir.join("light.toml"), "base = [0, 0\n").unwrap();
+        let e = Calibration::load(&dir).unwrap_err().to_string();
+        let lines: Vec<&str> = e.lines().collect();
+        assert!(lines[0].contains("light.toml") && lines[0].contains("line 1"), "{e}");
+        assert!(lines.iter().any(|l| l.ends_with("| base = [0, 0")), "{e}");
         std::fs::remove_file(dir.join("light.toml")).unwrap();
         std::fs::write(dir.join("ground.toml"), "black = [300, 310, 320]\nwhite = [900, 910, 920]\n").unwrap();
         // Found by a hostile-input probe: values no board reports were taken (a k of 1e308 made

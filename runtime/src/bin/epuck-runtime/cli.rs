@@ -419,7 +419,10 @@ fn command(f: Flags) -> Result<Cmd, Failure> {
                 Some(other) => {
                     return Err(usage(format!("unknown backend `{other}` (expected epuck, sim=HOST:PORT or null)")));
                 }
-                None => return Err(usage("run needs --backend (epuck, sim=HOST:PORT or null)")),
+                None => {
+                    let what = if file.is_none() { "a controller FILE and --backend" } else { "--backend" };
+                    return Err(usage(format!("run needs {what} (epuck, sim=HOST:PORT or null)")));
+                }
             };
             refuse_for_backend(&backend, &given)?;
             let max_steps = duration.map(|s| (s / hal::CONTROL_PERIOD.as_secs_f64()).round() as u64);
