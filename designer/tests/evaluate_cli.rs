@@ -166,3 +166,23 @@ fn bad_arguments_are_refused_clearly() {
     assert!(out.status.success() && e.contains("needs robots that hear message bytes [10, 160]"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
+    let out = gianduja(&["bench", "--mission", "stop", "--threads", "1,2", "--runs", "2"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let header = text.lines().find(|l| l.contains("scaling")).unwrap_or_else(|| panic!("no scaling table: {text}"));
+    assert!(header.contains("2 procs") && header.contains("ceiling"), "{header}");
+    for method in ["gianduja", "evocom"] {
+        let row = text
+            .lines()
+            .skip_while(|l| !l.contains("scaling"))
+            .find(|l| l.split_whitespace().nth(1) == Some(method))
+            .unwrap_or_else(|| panic!("no {method} row: {text}"));
+        // mission, method, 1 thr, 2 thr, scaling, 2 procs, ceiling: every figure a positive number.
+        let figures: Vec<f64> =
+            row.split_whitespace().skip(2).map(|w| w.trim_end_matches('x').parse().unwrap()).collect();
+        assert!(figures.len() == 5 && figures.iter().all(|&f| f > 0.0), "{row}");
+    }
+}

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use clap::Args;
 
-use crate::evaluate::bench::{MISSIONS, bench, compare, distributions, rss_mib};
+use crate::evaluate::bench::{MISSIONS, bench, compare, distributions, rss_mib, side_by_side};
 
 #[derive(Debug, Args)]
 pub(super) struct Bench {
@@ -102,26 +102,56 @@ pub(super) fn run(a: Bench) -> Result<()> {
         );
     }
     if all.len() > 1 {
-        println!();
-        println!("throughput by threads (runs per second of wall time, all threads together)");
-        print!("{:<22} {:<12}", "mission", "method");
-        for &t in &a.threads {
-            print!(" {:>9}", format!("{t} thr"));
-        }
-        println!(" {:>10}", "scaling");
-        for (k, r) in first.iter().enumerate() {
-            print!("{:<22} {:<12}", r.mission, r.method.name());
-            for rows in &all {
-                print!(" {:>9.1}", rows[k].runs_per_s);
-            }
-            let last = &all[all.len() - 1][k];
-            println!(" {:>9.2}x", last.runs_per_s / r.runs_per_s);
-        }
+        print_scaling(&a.threads, &all, &missions, runs)?;
     }
     if let (Some(before), Some(after)) = (before, rss_mib()) {
         println!("resident memory: {before:.1} MiB before, {after:.1} MiB after");
     }
     name_mission_files(&missions)
+}
+
+/// The throughput of every thread count, its scaling from the first, and beside it what as many
+/// separate one-thread processes give together: the machine's own ceiling for that scaling.
+fn print_scaling(
+    threads: &[usize],
+    all: &[Vec<crate::evaluate::bench::Row>],
+    missions: &[String],
+    runs: u64,
+) -> Result<()> {
+    let most = *threads.iter().max().expect("at least one thread count");
+    let mut apart: Vec<(String, String, f64)> = Vec::new();
+    for mission in missions {
+        let name = crate::evaluate::scenario::Scenario::load(mission, "design")?.mission.name;
+        super::progress::say(&format!("bench: {most} processes side by side: {mission}"));
+        for (method, runs_per_s) in side_by_side(mission, &name, runs, most)? {
+            apart.push((name.clone(), method, runs_per_s));
+        }
+    }
+    println!();
+    println!("throughput by threads (runs per second of wall time, all threads together)");
+    print!("{:<22} {:<12}", "mission", "method");
+    for &t in threads {
+        print!(" {:>9}", format!("{t} thr"));
+    }
+    println!(" {:>9} {:>10} {:>10}", "scaling", format!("{most} procs"), "ceiling");
+    let first = &all[0];
+    for (k, r) in first.iter().enumerate() {
+        print!("{:<22} {:<12}", r.mission, r.method.name());
+        for rows in all {
+            print!(" {:>9.1}", rows[k].runs_per_s);
+        }
+        let last = &all[all.len() - 1][k];
+        print!(" {:>8.2}x", last.runs_per_s / r.runs_per_s);
+        match apart.iter().find(|(m, method, _)| *m == r.mission && method == r.method.name()) {
+            Some((_, _, runs_per_s)) => println!(" {:>10.1} {:>9.2}x", runs_per_s, runs_per_s / r.runs_per_s),
+            None => println!(),
+        }
+    }
+    println!(
+        "({most} procs: {most} one-thread processes of this binary started together; ceiling: their \
+         throughput over the first column's, what this machine allows threads to scale to)"
+    );
+    Ok(())
 }
 
 /// Refuses two missions of one `name` (a file copying a built-in, changed): a benchmark row is

@@ -262,6 +262,31 @@ pub fn compare(
     Ok(out)
 }
 
+/// Runs per second of wall time, per method, of `processes` copies of this binary's one-thread
+/// bench of `mission` (whose rows name the mission `name`) started together: what this machine
+/// gives separate processes, and so the most that threads can scale to on it (a virtual machine
+/// whose host shares its cores with other work gives less than `processes` times one).
+pub fn side_by_side(mission: &str, name: &str, runs: u64, processes: usize) -> Result<Vec<(String, f64)>> {
+    let this = std::env::current_exe().context("cannot find this binary")?;
+    let outputs = std::thread::scope(|scope| {
+        let started: Vec<_> =
+            (0..processes).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs))).collect();
+        started
+            .into_iter()
+            .map(|p| p.join().expect("a bench process's thread does not panic"))
+            .collect::<Result<Vec<_>>>()
+    })?;
+    // A process's ms per run are of its one core: it ran 1000 / ms runs a second.
+    let mut total: Vec<(String, f64)> = Vec::new();
+    for (_, method, ms) in outputs.into_iter().flatten() {
+        match total.iter_mut().find(|(m, _)| *m == method) {
+            Some((_, runs_per_s)) => *runs_per_s += 1000.0 / ms,
+            None => total.push((method, 1000.0 / ms)),
+        }
+    }
+    Ok(total)
+}
+
 // ---- score distributions against an older binary ------------------------------------------
 
 /// One controller's scores under two binaries, run for run (same seeds).
