@@ -341,3 +341,39 @@ fn a_slurm_array_task_runs_one_design_and_the_merge_step_reports() {
     assert!(!dir.join("pwned").exists() && !Path::new("pwned").exists(), "the path ran as code");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn ctrl_c_while_a_design_is_evaluated_stops_the_experiment_and_keeps_its_checkpoint() {
+    use nix::sys::signal::{Signal, kill};
+    use nix::unistd::Pid;
+    // Found by the twenty-first probe: the evaluation ran to its end, and the process exited 0.
+    let dir = temp_dir("experiment-evaluation-signal");
+    let plan = dir.join("long.toml");
+    let text = "name = \"long\"\nmethods = [\"gianduja\"]\nmissions = [\"stop\"]\nseed = 1\nbudget = 1350\n\
+                designs = 1\nevaluations = 100000\nmodels = [\"design\"]\n";
+    std::fs::write(&plan, text).unwrap();
+    let root = dir.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_gianduja"))
+        .args(["experiment", plan.to_str().unwrap(), "-o", root.to_str().unwrap(), "--threads", "2"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let design = root.join("designs/0000-stop-gianduja-0");
+    let started = Instant::now();
+    // The controller is written when the design ends and its evaluation begins.
+    while !design.join("controller.gfsm").exists() {
+        assert!(started.elapsed() < Duration::from_secs(600), "the design never ended");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    kill(Pid::from_raw(child.id() as i32), Signal::SIGINT).unwrap();
+    let asked = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{said}");
+    assert!(said.contains("design 0 interrupted while its controller was evaluated under the design model"), "{said}");
+    // 100,000 runs take minutes: it stopped within a part of them.
+    assert!(asked.elapsed() < Duration::from_secs(60), "it took {:?} to stop", asked.elapsed());
+    assert!(design.join("design.checkpoint").exists() && !design.join("result.json").exists());
+}

@@ -196,7 +196,10 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     }
     match outcome {
         Ok(()) => {}
-        Err(e) if e.downcast_ref::<crate::optimise::design::Interrupted>().is_some() => {
+        Err(e)
+            if e.downcast_ref::<crate::optimise::design::Interrupted>().is_some()
+                || e.downcast_ref::<crate::experiment::EvaluationInterrupted>().is_some() =>
+        {
             super::progress::say(&format!("\n{e}\nrun the same command again to continue"));
             std::process::exit(130);
         }

@@ -742,6 +742,24 @@ pub fn recorded_checksum(controller: &Path) -> Option<u32> {
     (Path::new(&result.controller).file_name() == controller.file_name()).then_some(result.controller_checksum?)
 }
 
+/// An experiment stopped on Ctrl-C while it evaluated a designed controller: the design's
+/// checkpoint is kept, and running the experiment again takes the design from it and evaluates
+/// the controller anew.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error(
+    "design {design} interrupted while its controller was evaluated under the {model} model; its \
+     checkpoint {} is kept, and the evaluation starts again from its first run",
+    checkpoint.display()
+)]
+pub struct EvaluationInterrupted {
+    /// The design's id.
+    pub design: usize,
+    /// The model being evaluated under.
+    pub model: String,
+    /// The design's checkpoint.
+    pub checkpoint: std::path::PathBuf,
+}
+
 /// A design's controller, checkpoint and result, in its directory.
 const CONTROLLER: &str = "controller.gfsm";
 const CHECKPOINT: &str = "design.checkpoint";
@@ -846,7 +864,21 @@ fn run_design(
             (0..plan.evaluations).map(|e| plan.evaluation_seed(p.mission_index, p.index, m, e)).collect();
         let tasks: Vec<Task<'_>> =
             seeds.iter().map(|&s| Task { controller: &outcome.controller, run_seed: s }).collect();
-        scores.insert(model.clone(), engine.scores(&tasks)?);
+        // In parts, so that Ctrl-C (or a cluster's SIGTERM) stops the evaluation within one
+        // (found by the twenty-first probe: it ran to its end, and the process exited 0).
+        let mut model_scores = Vec::with_capacity(tasks.len());
+        for part in tasks.chunks(crate::optimise::design::PART_PER_WORKER * engine.workers().max(1)) {
+            if interrupt.load(std::sync::atomic::Ordering::SeqCst) {
+                return Err(EvaluationInterrupted {
+                    design: p.id,
+                    model: model.clone(),
+                    checkpoint: checkpoint.clone(),
+                }
+                .into());
+            }
+            model_scores.extend(engine.scores(part)?);
+        }
+        scores.insert(model.clone(), model_scores);
     }
     let result = DesignResult {
         id: p.id,

@@ -221,7 +221,7 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
 
 /// Simulations per worker in one part of a batch: enough that the workers' waiting at the end
 /// of a part stays below a percent of it, few enough that a part lasts seconds.
-const PART_PER_WORKER: usize = 128;
+pub(crate) const PART_PER_WORKER: usize = 128;
 
 /// Runs the simulations of a design through the engine and the journal.
 struct Runner<'a> {
