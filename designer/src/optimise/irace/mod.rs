@@ -146,6 +146,9 @@ pub struct Irace<'s> {
     /// Every configuration ever created, by id.
     pub configs: Vec<Configuration>,
     results: HashMap<(usize, usize), f64>,
+    /// Per configuration id, its (row, cost) results in the order they came: what the rankings
+    /// and the elites' means read, without walking every result.
+    results_of: Vec<Vec<(usize, f64)>>,
     rows_total: usize,
     rows_seen: usize,
     models: HashMap<usize, Vec<Entry>>,
@@ -179,6 +182,7 @@ impl<'s> Irace<'s> {
             nb_iterations: iterations(d),
             configs: Vec::new(),
             results: HashMap::new(),
+            results_of: Vec::new(),
             rows_total: 0,
             rows_seen: 0,
             models: HashMap::new(),
@@ -279,10 +283,9 @@ impl<'s> Irace<'s> {
         self.elites
             .iter()
             .map(|&id| {
-                let mut costs: Vec<(usize, f64)> =
-                    self.results.iter().filter(|((c, _), _)| *c == id).map(|(&(_, row), &v)| (row, v)).collect();
-                // Summed in the order of the instances, as irace's means are: a hash map's
-                // order changes from one process to the next, and the sum's last bits with it.
+                let mut costs = self.results_of(id).to_vec();
+                // Summed in the order of the instances, as irace's means are (not in the order
+                // the results came, which depends on the races).
                 costs.sort_unstable_by_key(|&(row, _)| row);
                 Elite {
                     id,
@@ -517,9 +520,23 @@ impl<'s> Irace<'s> {
         })
     }
 
+    /// Records configuration `config`'s cost on row `row`.
+    fn record(&mut self, config: usize, row: usize, cost: f64) {
+        self.results.insert((config, row), cost);
+        if self.results_of.len() <= config {
+            self.results_of.resize_with(config + 1, Vec::new);
+        }
+        self.results_of[config].push((row, cost));
+    }
+
+    /// Configuration `config`'s (row, cost) results.
+    fn results_of(&self, config: usize) -> &[(usize, f64)] {
+        self.results_of.get(config).map_or(&[], Vec::as_slice)
+    }
+
     /// The rows of iteration j's race: new rows, then the rows seen before (shuffled), then the
     /// rest; more rows are generated when the unseen ones run short.
-    fn race_order(&mut self, j: usize, remaining: u64) -> Vec<usize> {
+    fn race_order(&mut self, j: usize, remaining: u64) -> RaceOrder {
         let wanted = remaining.div_ceil(self.min_survival as u64) as usize;
         if self.rows_total == 0 {
             self.rows_total = (self.settings.budget.div_ceil(self.min_survival as u64) as usize).max(wanted);
@@ -528,22 +545,21 @@ impl<'s> Irace<'s> {
             self.rows_total = self.rows_seen + wanted;
         }
         if j == 1 {
-            return (0..self.rows_total).collect();
+            return RaceOrder { listed: Vec::new(), rest: 0..self.rows_total };
         }
         let new_end = (self.rows_seen + self.new_instances).min(self.rows_total);
-        let mut order: Vec<usize> = (self.rows_seen..new_end).collect();
+        let mut listed: Vec<usize> = (self.rows_seen..new_end).collect();
         let mut old: Vec<usize> = (0..self.rows_seen).collect();
         self.rng.shuffle(&mut old);
-        order.extend(old);
-        order.extend(new_end..self.rows_total);
-        order
+        listed.extend(old);
+        RaceOrder { listed, rest: new_end..self.rows_total }
     }
 
     /// One elitist race; returns the survivors ranked best first.
     fn race(
         &mut self,
         set: &[usize],
-        order: &[usize],
+        order: &RaceOrder,
         budget: u64,
         evaluator: &mut impl Evaluator,
         phase: Phase,
@@ -554,17 +570,14 @@ impl<'s> Irace<'s> {
         let mut protected: Vec<usize> = set
             .iter()
             .map(|&c| {
-                if self.elites.contains(&c) {
-                    order.iter().filter(|&&r| self.results.contains_key(&(c, r))).count()
-                } else {
-                    0
-                }
+                // Every row with a result is in the order: it is all the rows planned.
+                if self.elites.contains(&c) { self.results_of(c).len() } else { 0 }
             })
             .collect();
         let mut no_elimination = 0;
         let mut used = 0u64;
         let mut ran = vec![false; set.len()];
-        for (t0, &row) in order.iter().enumerate() {
+        for (t0, row) in order.rows().enumerate() {
             let t = t0 + 1;
             let to_run: Vec<usize> =
                 (0..set.len()).filter(|&i| alive[i] && !self.results.contains_key(&(set[i], row))).collect();
@@ -594,7 +607,7 @@ impl<'s> Irace<'s> {
                 to_run.iter().map(|&i| Job { config: set[i], row, run_seed: self.row_seed(row) }).collect();
             let costs = evaluator.costs(&jobs, &self.configs, phase)?;
             for (job, cost) in jobs.iter().zip(costs) {
-                self.results.insert((job.config, row), cost);
+                self.record(job.config, row, cost);
             }
             used += jobs.len() as u64;
             self.used += jobs.len() as u64;
@@ -608,8 +621,11 @@ impl<'s> Irace<'s> {
             }
             if t >= s.first_test && t % s.each_test == 0 && nb_alive > 1 {
                 let columns: Vec<usize> = (0..set.len()).filter(|&i| alive[i]).collect();
-                let matrix: Vec<Vec<f64>> =
-                    order[..t].iter().map(|&r| columns.iter().map(|&i| self.results[&(set[i], r)]).collect()).collect();
+                let matrix: Vec<Vec<f64>> = order
+                    .rows()
+                    .take(t)
+                    .map(|r| columns.iter().map(|&i| self.results[&(set[i], r)]).collect())
+                    .collect();
                 let keep: Vec<bool> = if columns.len() == 2 {
                     let a: Vec<f64> = matrix.iter().map(|row| row[0]).collect();
                     let b: Vec<f64> = matrix.iter().map(|row| row[1]).collect();
@@ -631,9 +647,9 @@ impl<'s> Irace<'s> {
 
     /// irace's final ranking: more rows evaluated first; within equal counts, by rank sum over
     /// the rows all of them have; ties keep the race order.
-    fn rank(&self, set: &[usize], alive: &[bool], order: &[usize]) -> Vec<usize> {
+    fn rank(&self, set: &[usize], alive: &[bool], order: &RaceOrder) -> Vec<usize> {
         let survivors: Vec<usize> = set.iter().zip(alive).filter(|(_, a)| **a).map(|(&c, _)| c).collect();
-        let count = |c: usize| order.iter().filter(|&&r| self.results.contains_key(&(c, r))).count();
+        let count = |c: usize| self.results_of(c).len();
         let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
         for &c in &survivors {
             let n = count(c);
@@ -645,8 +661,10 @@ impl<'s> Irace<'s> {
         groups.sort_by_key(|g| std::cmp::Reverse(g.0));
         let mut ranked = Vec::new();
         for (_, group) in groups {
-            let rows: Vec<usize> =
-                order.iter().copied().filter(|&r| group.iter().all(|&c| self.results.contains_key(&(c, r)))).collect();
+            let rows: Vec<usize> = order
+                .rows_before(self.rows_seen)
+                .filter(|&r| group.iter().all(|&c| self.results.contains_key(&(c, r))))
+                .collect();
             if group.len() == 1 || rows.is_empty() {
                 ranked.extend(group);
                 continue;
@@ -673,6 +691,30 @@ impl<'s> Irace<'s> {
             }
         }
         self.elites = elites;
+    }
+}
+
+/// A race's rows in the order it takes them: some listed (the new rows, then the rows seen
+/// before, shuffled), then the rest in increasing order, kept as a range. A budget of 10⁹ plans
+/// 2·10⁸ rows, which a list would hold in 1.6 GB and every ranking would walk (found by the
+/// twenty-first probe: such a design sat for minutes in its bookkeeping, deaf to Ctrl-C).
+#[derive(Debug, Clone)]
+struct RaceOrder {
+    listed: Vec<usize>,
+    rest: std::ops::Range<usize>,
+}
+
+impl RaceOrder {
+    /// Every row, in the race's order.
+    fn rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.listed.iter().copied().chain(self.rest.clone())
+    }
+
+    /// The rows in the race's order, leaving out those of the rest from `seen` on (rows that no
+    /// configuration has run yet).
+    fn rows_before(&self, seen: usize) -> impl Iterator<Item = usize> + '_ {
+        let rest = self.rest.start..self.rest.end.min(seen.max(self.rest.start));
+        self.listed.iter().copied().chain(rest)
     }
 }
 
@@ -710,11 +752,30 @@ mod tests {
                 rows.reverse();
             }
             for row in rows {
-                irace.results.insert((id, row), costs[row]);
+                irace.record(id, row, costs[row]);
             }
             let elite = &irace.elite_report()[0];
             assert_eq!(elite.mean_cost.to_bits(), in_order.to_bits(), "reversed: {reversed}");
             assert_eq!(elite.runs, costs.len());
         }
+    }
+
+    #[test]
+    fn a_race_takes_every_planned_row_once_and_ranks_over_the_rows_run() {
+        let space = Space::of(fsm_format::Method::Chocolate).unwrap();
+        let mut irace = Irace::new(&space, Settings::new(10_000), 1);
+        let first = irace.race_order(1, 10_000);
+        assert!(first.listed.is_empty(), "the first race's rows are a range, not a list");
+        assert!(first.rows().eq(0..irace.rows_total));
+        irace.rows_seen = 7;
+        let later = irace.race_order(2, 5_000);
+        let mut rows: Vec<usize> = later.rows().collect();
+        rows.sort_unstable();
+        assert!(rows.into_iter().eq(0..irace.rows_total), "a permutation of every planned row");
+        // The new rows first, then the rows seen (shuffled); the rest only up to what was run.
+        let new = irace.new_instances.min(irace.rows_total - 7);
+        assert!(later.rows().take(new).eq(7..7 + new));
+        assert_eq!(later.rows_before(7).count(), 7 + new);
+        assert_eq!(later.rows_before(7 + new + 3).count(), 7 + new + 3);
     }
 }
