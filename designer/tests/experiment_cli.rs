@@ -377,3 +377,20 @@ fn ctrl_c_while_a_design_is_evaluated_stops_the_experiment_and_keeps_its_checkpo
     assert!(asked.elapsed() < Duration::from_secs(60), "it took {:?} to stop", asked.elapsed());
     assert!(design.join("design.checkpoint").exists() && !design.join("result.json").exists());
 }
+
+#[test]
+fn a_plan_whose_name_gives_no_directory_of_its_own_is_refused() {
+    // Found by the twenty-first probe: `...toml` put its experiment in `experiments/..`.
+    let dir = temp_dir("experiment-dots");
+    for name in ["...toml", "..toml"] {
+        std::fs::write(dir.join(name), SMOKE).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_gianduja"))
+            .args(["experiment", name, "--robot-schedule"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && said.contains("name one with -o DIR"), "{name}: {said}");
+        assert!(!dir.join("plan.toml").exists() && !dir.join("robot-schedule.csv").exists(), "{name}");
+    }
+}

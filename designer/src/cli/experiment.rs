@@ -1,7 +1,7 @@
 //! `gianduja experiment`, `gianduja report` and `gianduja score-tracking`.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -133,12 +133,27 @@ fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> 
     Ok(())
 }
 
+/// `experiments/STEM` for a plan file `STEM.toml`; refused where the stem would name another
+/// directory than one of its own (found by the twenty-first probe: a plan `...toml` put its
+/// experiment in `experiments/..`, the current directory).
+fn default_root(plan: &Path) -> Result<PathBuf> {
+    let stem = plan.file_stem().map_or("experiment".into(), |s| s.to_string_lossy().into_owned());
+    if stem == "." || stem == ".." {
+        bail!(
+            "the plan's file name {} gives its experiment no directory of its own (experiments/{stem}): \
+             name one with -o DIR",
+            plan.display()
+        );
+    }
+    Ok(PathBuf::from("experiments").join(stem))
+}
+
 pub(super) fn run(a: Experiment) -> Result<()> {
     let plan = Plan::load(&a.plan)?;
-    let root = a.output.clone().unwrap_or_else(|| {
-        PathBuf::from("experiments")
-            .join(a.plan.file_stem().map_or("experiment".into(), |s| s.to_string_lossy().into_owned()))
-    });
+    let root = match &a.output {
+        Some(root) => root.clone(),
+        None => default_root(&a.plan)?,
+    };
     let layout = Layout { record_inputs: a.record_inputs, ..Layout::at(root.clone()) };
     if a.robot_schedule || a.import_real.is_some() || a.paper || a.slurm {
         // These keep no checkpoint: a signal ends them, their temporary files removed.
