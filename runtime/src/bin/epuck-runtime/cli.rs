@@ -301,11 +301,24 @@ impl Flags {
 /// The value of option `name`, which must not be empty: an empty file name or bus failed only
 /// when opened, as "cannot open ... : No such file" with a blank name (found by the nineteenth
 /// probe).
+///
+/// A separate value that looks like an option is refused: `--steps --duration 10` wrote the step
+/// log to a file named `--duration` and ran without a time limit (found by the twenty-first
+/// probe). Such a value is still taken when attached (`--steps=--duration`) or as `./--duration`.
 fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
-    let v = parser.value().map_err(|e| usage(e.to_string()))?;
+    let (v, attached) = match parser.optional_value() {
+        Some(v) => (v, true),
+        None => (parser.value().map_err(|e| usage(e.to_string()))?, false),
+    };
     let v = v.into_string().map_err(|_| usage(format!("{name} must be UTF-8")))?;
     if v.is_empty() {
         return Err(usage(format!("{name} is empty: give a value")));
+    }
+    let looks_like_an_option = v.starts_with("--") || (v.starts_with('-') && v[1..].starts_with(char::is_alphabetic));
+    if !attached && looks_like_an_option {
+        return Err(usage(format!(
+            "{name} needs a value, and `{v}` is an option (for a value that begins with a dash, write {name}={v})"
+        )));
     }
     Ok(v)
 }
