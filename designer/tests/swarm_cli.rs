@@ -477,3 +477,34 @@ fn hostile_robots_are_stopped_and_their_text_made_printable() {
     drop(lab.servers);
     std::fs::remove_dir_all(&lab.dir).unwrap();
 }
+
+#[test]
+fn a_robot_slow_to_wake_its_base_is_waited_for() {
+    // Found by the twenty-first probe: a runtime whose status said "starting" for 3.5 s (the
+    // base's wake-up may take 3.2 s by default) was stopped as one that "wrote no status in 3 s".
+    let mut lab = Lab::new("slow-start");
+    let port = lab.server("");
+    let entries = vec![lab.entry("sleepy", 1, port)];
+    let robots = lab.robots_file(&entries);
+    let (c1, _, _) = controller(&lab.dir, "c1", C1);
+    let runtime = epuck_runtime().display().to_string();
+    let out = gianduja(&["flash", &c1, "--robots", &robots, "--runtime", &runtime]);
+    assert!(out.status.success(), "{}", stdout(&out));
+    let dir = lab.install_dir("sleepy");
+    std::fs::rename(dir.join("epuck-runtime"), dir.join("epuck-runtime.real")).unwrap();
+    let stand_in = "#!/bin/sh\nprintf 'robot = 1\\npid = %s\\nstate = \"starting\"\\n' $$ > status.toml\nsleep 3.5\nrm status.toml\n\
+                    exec ./epuck-runtime.real \"$@\"\n";
+    std::fs::write(dir.join("epuck-runtime"), stand_in).unwrap();
+    std::fs::set_permissions(dir.join("epuck-runtime"), std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let out = gianduja(&["swarm", "start", "--robots", &robots, "--in", "8", "--duration", "1"]);
+    let table = stdout(&out);
+    assert!(out.status.success(), "{table}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(row(&table, "sleepy").contains("pid "), "{table}");
+    let started = Instant::now();
+    while !processes_in(&dir).is_empty() {
+        assert!(started.elapsed() < Duration::from_secs(30), "left running: {:?}", processes_in(&dir));
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    drop(lab.servers);
+    std::fs::remove_dir_all(&lab.dir).unwrap();
+}

@@ -458,6 +458,13 @@ fn supervisor(backend: Backend) -> String {
         .to_string()
 }
 
+/// How long `swarm start` lets a runtime say it is starting (waking the base, which takes up to
+/// 2 s of waiting for a quiet port and 12 tries of `--serial-wait`, 3.2 s by default, and up to
+/// 122 s at its largest wait), in checks 0.1 s apart. Found by the twenty-first probe: a
+/// robot still waking its base was stopped after 3 s as one that "wrote no status".
+const STARTING_S: u32 = 130;
+const STARTING_CHECKS: u32 = STARTING_S * 10;
+
 async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "starting");
@@ -487,7 +494,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
          rm -f status.toml; \
          if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
          $d nohup sh -c {supervisor} supervise {args} > run.log 2>&1 < /dev/null & \
-         sup=$!; i=0; \
+         sup=$!; i=0; w=0; \
          while :; do \
            s=$(status_state); pid=$(status_pid); \
            case \"$s\" in \
@@ -500,9 +507,12 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
              if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
              echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
            fi; \
-           i=$((i+1)); if [ $i -gt 30 ]; then \
+           if [ \"$s\" = starting ]; then w=$((w+1)); else i=$((i+1)); fi; \
+           if [ $i -gt 30 ] || [ $w -gt {STARTING_CHECKS} ]; then \
              kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
-             echo 'the runtime wrote no status in 3 s: stopped it' >&2; exit 5; \
+             if [ $i -gt 30 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
+             else echo 'the runtime was still starting (waking the base) after {STARTING_S} s: stopped it' >&2; fi; \
+             exit 5; \
            fi; \
            sleep 0.1 2>/dev/null || sleep 1; \
          done; \
