@@ -186,3 +186,30 @@ fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
         assert!(figures.len() == 5 && figures.iter().all(|&f| f > 0.0), "{row}");
     }
 }
+
+#[test]
+fn a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output() {
+    // Found by the twenty-first probe: `--trace /dev/stdout --format json` interleaved the two.
+    let dir = temp_dir("evaluate-trace-stdout");
+    let c = controller(&dir);
+    for format in ["json", "csv"] {
+        let out = gianduja(&[
+            "evaluate",
+            &c,
+            "--mission",
+            "stop",
+            "--runs",
+            "1",
+            "--trace",
+            "/dev/stdout",
+            "--format",
+            format,
+        ]);
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && said.contains("--trace is the standard output, where the"), "{said}");
+        assert!(out.stdout.is_empty(), "{format}: {}", String::from_utf8_lossy(&out.stdout));
+    }
+    // A table for people may have the trace beside it.
+    let out = gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "1", "--trace", "/dev/stdout"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

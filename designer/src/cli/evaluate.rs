@@ -119,7 +119,7 @@ enum EngineKind {
     Argos,
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Format {
     /// A table and a summary.
     Text,
@@ -142,6 +142,14 @@ fn check_files(a: &Evaluate) -> Result<()> {
         .filter_map(|(w, p)| Some((w, p.as_deref()?)))
         .collect();
     crate::files::check_outputs(&inputs, &outputs)?;
+    // The report goes to the standard output: in JSON or CSV, a trace or page there too would
+    // leave neither readable (found by the twenty-first probe).
+    if a.format != Format::Text
+        && let Some((what, _)) = outputs.iter().find(|(_, p)| crate::files::is_standard_output(p))
+    {
+        let report = if a.format == Format::Json { "JSON" } else { "CSV" };
+        bail!("{what} is the standard output, where the {report} report goes: give it a file");
+    }
     if let Some(trace) = &a.trace {
         crate::view::trace::refuse_anothers("--trace", trace)?;
     }
