@@ -2752,3 +2752,31 @@ fn the_twentieth_probe_a_report_writes_only_over_its_own_files() {
     std::os::unix::fs::symlink(&elsewhere, root.join("figures")).unwrap();
     refused(&report(), "is a symbolic link");
 }
+
+#[test]
+fn the_twenty_first_probe_paths_said_on_the_standard_output_are_printable() {
+    // `experiment -o`, `irace export` and the other "wrote" lines printed a name's escape
+    // sequences and line breaks raw, where errors showed them escaped.
+    let dir = temp_dir("hostile-21-stdout");
+    let weird = dir.join("ex\u{1b}[31mRED\nl2");
+    let plan = dir.join("plan.toml");
+    std::fs::write(&plan, include_str!("../../plans/smoke.toml")).unwrap();
+    let outputs = [
+        gianduja(&["experiment", plan.to_str().unwrap(), "-o", weird.to_str().unwrap(), "--robot-schedule"]),
+        gianduja(&[
+            "irace",
+            "export",
+            "--method",
+            "gianduja",
+            "--mission",
+            "stop",
+            weird.join("irace").to_str().unwrap(),
+        ]),
+    ];
+    for out in outputs {
+        succeeded(&out);
+        let said = String::from_utf8_lossy(&out.stdout);
+        assert!(!said.contains('\u{1b}') && said.contains("ex\\u{1b}[31mRED\\nl2"), "{said:?}");
+        assert_eq!(said.lines().count(), 1, "{said:?}");
+    }
+}

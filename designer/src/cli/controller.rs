@@ -170,7 +170,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             refuse_to_replace(&output, force)?;
             write_controller(&output, &controller)?;
             drop(lock);
-            tracing::info!("wrote {} ({})", output.display(), summary(&controller));
+            tracing::info!("wrote {} ({})", hal::host::shown(&output), summary(&controller));
             crate::files::warn_unreachable(&controller, &output.display().to_string());
             Ok(())
         }
@@ -194,7 +194,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             refuse_to_replace(&output, force)?;
             write_controller(&output, &c)?;
             drop(lock);
-            tracing::info!("wrote {} ({})", output.display(), summary(&c));
+            tracing::info!("wrote {} ({})", hal::host::shown(&output), summary(&c));
             Ok(())
         }
         Command::Show { file, dot, svg, renderer, method } => {

@@ -474,7 +474,7 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
     let c = &outcome.controller;
     println!(
         "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
-        request.output.display(),
+        hal::host::shown(&request.output),
         outcome.used,
         spared_text(outcome),
         outcome.mean_score

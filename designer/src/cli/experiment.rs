@@ -94,7 +94,7 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     hal::host::refuse_anothers("--robot-schedule", &path, "a robot schedule", |head| head.starts_with(header))
         .map_err(anyhow::Error::msg)?;
     write_atomic(&path, schedule.csv.as_bytes())?;
-    println!("wrote {} ({} in random order)", path.display(), crate::text::counted(schedule.runs, "run"));
+    println!("wrote {} ({} in random order)", hal::host::shown(&path), crate::text::counted(schedule.runs, "run"));
     // The robots would run a controller swapped in by hand, and its runs be credited to the design.
     let designs = plan.designs();
     for r in layout.results()? {
@@ -121,13 +121,13 @@ fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> 
         scored.iter().map(|s| s.designs.len()).sum::<usize>() * plan.models.len() * plan.evaluations as usize;
     let (root, paper) = (&layout.root, layout.root.join("paper"));
     if scored.is_empty() {
-        println!("the paper's designs were scored before, in {}; nothing to do", paper.display());
+        println!("the paper's designs were scored before, in {}; nothing to do", hal::host::shown(&paper));
     } else {
         println!(
             "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
             scored.len(),
-            paper.display(),
-            root.display()
+            hal::host::shown(&paper),
+            hal::host::shown(&root)
         );
     }
     Ok(())
@@ -227,8 +227,8 @@ pub(super) fn run(a: Experiment) -> Result<()> {
     println!(
         "{done} of {} finished in {}; `gianduja report {}` merges them",
         crate::text::counted(total, "design"),
-        root.display(),
-        crate::text::shell_word(&root.to_string_lossy())
+        hal::host::shown(&root),
+        crate::text::printable_line(&crate::text::shell_word(&root.to_string_lossy()))
     );
     Ok(())
 }
@@ -336,10 +336,10 @@ echo \"submitted designs (job $array) and the report after them\"
     crate::files::write_all_atomic_making(&dir, &writes)?;
     println!(
         "wrote {}/{{designs,report,submit}}.sh: {} of {} cores, at most {time} each; run {}",
-        dir.display(),
+        hal::host::shown(&dir),
         crate::text::counted(n, "task"),
         a.cpus_per_task,
-        crate::text::shell_word(&dir.join("submit.sh").to_string_lossy())
+        crate::text::printable_line(&crate::text::shell_word(&dir.join("submit.sh").to_string_lossy()))
     );
     Ok(())
 }
@@ -374,9 +374,9 @@ pub(super) fn report(a: Report) -> Result<()> {
     println!(
         "{} merged: {}, {}, {}, {} figures",
         crate::text::counted(w.designs, "design"),
-        w.markdown.display(),
-        w.html.display(),
-        w.csv.display(),
+        hal::host::shown(&w.markdown),
+        hal::host::shown(&w.html),
+        hal::host::shown(&w.csv),
         w.figures.len()
     );
     Ok(())

@@ -60,8 +60,8 @@ pub(super) fn run(command: Irace) -> Result<()> {
             interop::export(&dir, &e, &exe, force)?;
             println!(
                 "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: cd -- {} && irace --scenario scenario.txt",
-                dir.display(),
-                crate::text::quote(&dir.to_string_lossy())
+                hal::host::shown(&dir),
+                crate::text::printable_line(&crate::text::quote(&dir.to_string_lossy()))
             );
             Ok(())
         }
