@@ -56,7 +56,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
             crate::text::counted(runs as usize, "run"),
             crate::text::counted(rounds, "round")
         );
-        println!("older binary: {}", hal::host::shown(&old));
+        println!("older binary: {}", hal::host::shown(old));
         println!("{:<22} {:<12} {:>12} {:>12} {:>9}", "mission", "method", "old ms/run", "new ms/run", "speed-up");
         for c in &rows {
             println!(
@@ -196,7 +196,7 @@ fn check_distributions(old: &Path, missions: &[String], runs: u64, threads: usiz
         "{} per controller (evaluation seed 1, the same run seeds under both binaries)",
         crate::text::counted(runs as usize, "run")
     );
-    println!("older binary: {}", hal::host::shown(&old));
+    println!("older binary: {}", hal::host::shown(old));
     println!(
         "{:<20} {:<24} {:>10} {:>10} {:>8} {:>10} {:>10} {:>8}  agree",
         "mission", "controller", "old med", "new med", "change", "old mean", "new mean", "p"

@@ -203,7 +203,7 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
         if let Some(path) = &a.trace {
             // write_atomic's error names the file and the cause: said once, as the trace's.
             write_atomic(path, text.as_bytes()).context("--trace")?;
-            tracing::info!("wrote trace of run {} to {}", a.trace_run, hal::host::shown(&path));
+            tracing::info!("wrote trace of run {} to {}", a.trace_run, hal::host::shown(path));
         }
         if let Some(page) = &a.replay {
             let trace = crate::view::replay::read(&text, "the traced run")?;

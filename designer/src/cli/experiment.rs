@@ -127,7 +127,7 @@ fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> 
             "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
             scored.len(),
             hal::host::shown(&paper),
-            hal::host::shown(&root)
+            hal::host::shown(root)
         );
     }
     Ok(())

@@ -123,7 +123,7 @@ pub(super) fn run(a: Parity) -> Result<()> {
             // Checked again: the runs took an hour, in which the file may have been replaced.
             refuse_to_replace(path)?;
             write_atomic(path, body.as_bytes())?;
-            tracing::info!("wrote {} ({summary})", hal::host::shown(&path));
+            tracing::info!("wrote {} ({summary})", hal::host::shown(path));
             journal.map_or(Ok(()), ArgosJournal::remove)?;
         }
     }

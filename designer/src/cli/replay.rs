@@ -46,7 +46,7 @@ pub(super) fn run(a: Replay) -> Result<()> {
             written.len(),
             replay::SIZE,
             replay::SIZE,
-            hal::host::shown(&dir),
+            hal::host::shown(dir),
             crate::text::printable_line(&crate::text::quote(&format!("{}/frame-*.png", dir.to_string_lossy())))
         );
     }
@@ -66,7 +66,7 @@ pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Resul
     // On stderr: `evaluate --format json --replay` keeps stdout for its JSON.
     tracing::info!(
         "wrote {} ({}, {} KiB); open it in a browser",
-        hal::host::shown(&path),
+        hal::host::shown(path),
         crate::text::counted(trace.steps.len(), "tick"),
         page.len() / 1024
     );

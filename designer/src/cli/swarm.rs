@@ -209,7 +209,7 @@ pub(super) fn flash(a: Flash) -> Result<()> {
     let payload = Payload { controller: fsm_format::binary::encode(&controller), checksum, runtime };
     println!(
         "flashing {} ({} {}, checksum {:08x}) to {}",
-        hal::host::shown(&path),
+        hal::host::shown(path),
         controller.method,
         if controller.pfsm().is_some() { "PFSM" } else { "network" },
         payload.checksum,
