@@ -242,7 +242,10 @@ impl<F: FnMut(Key) -> Option<f64>> ParamReader<F> {
                 Domain::Real { min, .. } => min,
             });
         }
-        let value = (self.lookup)(key).ok_or(ParamError::Missing(key))?;
+        // −0 is taken as 0: the two are one parameter, and every form must encode it alike (found
+        // by the twenty-first probe: a text file's `p = -0.0` gave another checksum than the
+        // AutoMoDe string written from it, which reads `-0` back as 0).
+        let value = (self.lookup)(key).ok_or(ParamError::Missing(key))? + 0.0;
         if spec.domain.contains(value) {
             Ok(value)
         } else {

@@ -283,3 +283,23 @@ fn an_automode_file_may_begin_with_a_byte_order_mark() {
         fsm_format::decode(fsm_format::Form::AutoMoDe, bare.as_bytes(), Some(Method::Chocolate), Default::default());
     assert!(decoded.is_ok_and(|d| d.warnings.is_empty()));
 }
+
+#[test]
+fn a_negative_zero_is_zero_in_every_form() {
+    // Found by the twenty-first probe: `p = -0.0` in the text form gave another checksum than the
+    // AutoMoDe string written from it (`--p1x0 -0`, read back as 0).
+    let text = |p: &str| {
+        format!(
+            "method = \"chocolate\"\n[[state]]\nbehaviour = \"exploration\"\nrwm = 5\n\
+             [[state.transition]]\nto = 1\ncondition = \"fixed-probability\"\np = {p}\n\
+             [[state]]\nbehaviour = \"stop\"\n"
+        )
+    };
+    let negative = text::parse(&text("-0.0")).unwrap();
+    let positive = text::parse(&text("0.0")).unwrap();
+    assert_eq!(binary::checksum(&negative), binary::checksum(&positive));
+    let string = automode::write(&negative).unwrap();
+    assert!(!string.contains("-0"), "{string}");
+    let again = automode::parse(Method::Chocolate, &string, Options::default()).unwrap().controller;
+    assert_eq!(binary::checksum(&again), binary::checksum(&negative));
+}
