@@ -2780,3 +2780,24 @@ fn the_twenty_first_probe_paths_said_on_the_standard_output_are_printable() {
         assert_eq!(said.lines().count(), 1, "{said:?}");
     }
 }
+
+#[test]
+fn the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly() {
+    // `replay` named both outputs as required; either one is.
+    let dir = temp_dir("hostile-21-usage");
+    let trace = dir.join("t.jsonl");
+    for args in [&["replay", trace.to_str().unwrap()][..], &["replay", trace.to_str().unwrap(), "--every", "5"]] {
+        refused(&gianduja(args), "<--output <OUTPUT>|--frames <DIR>>");
+    }
+    // A directory as the older binary was "cannot run it: Permission denied".
+    for option in ["--compare", "--distributions"] {
+        let out = gianduja(&["bench", option, dir.to_str().unwrap(), "--mission", "stop", "--runs", "1"]);
+        refused(&out, "is a directory: give the older `gianduja` binary itself");
+    }
+    // A file that is no terminal device as the serial port was "Not a typewriter".
+    let out = run(&runtime_bin(), &["stop-wheels", "--serial", trace.with_extension("toml").to_str().unwrap()]);
+    std::fs::write(trace.with_extension("toml"), "not a port\n").unwrap();
+    let out_file = run(&runtime_bin(), &["stop-wheels", "--serial", trace.with_extension("toml").to_str().unwrap()]);
+    refused(&out_file, "it is not a serial port (a terminal device such as /dev/ttyS0");
+    refused(&out, "cannot open the serial port");
+}

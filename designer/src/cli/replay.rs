@@ -9,11 +9,12 @@ use crate::files::write_atomic;
 use crate::view::replay;
 
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("written").args(["output", "frames"]).required(true).multiple(true)))]
 pub(super) struct Replay {
     /// The trace (`gianduja evaluate ... --trace FILE`).
     trace: PathBuf,
     /// Write the self-contained animated page here.
-    #[arg(short, long, required_unless_present = "frames")]
+    #[arg(short, long)]
     output: Option<PathBuf>,
     /// Write PNG frames (frame-TICK.png) into this directory.
     #[arg(long, value_name = "DIR")]

@@ -191,6 +191,15 @@ fn older_limit(runs: u64) -> std::time::Duration {
     std::time::Duration::from_secs(60 + 2 * runs)
 }
 
+/// Refuses an older binary that is a directory (which the system would only say it has no
+/// permission to run; found by the twenty-first probe).
+fn refuse_a_directory(binary: &Path) -> Result<()> {
+    if binary.is_dir() {
+        bail!("{} is a directory: give the older `gianduja` binary itself", binary.display());
+    }
+    Ok(())
+}
+
 /// Runs the older binary's `command` within [`older_limit`] of `runs`.
 fn run_older(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::process::Finished> {
     // Its JSON is about 130 bytes a run: room for four times that.
@@ -237,6 +246,7 @@ pub fn compare(
     rounds: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Comparison>> {
+    refuse_a_directory(old)?;
     let new = std::env::current_exe().context("cannot find this binary")?;
     let mut out: Vec<Comparison> = Vec::new();
     let names =
@@ -350,6 +360,7 @@ pub fn distributions(
     threads: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Distributions>> {
+    refuse_a_directory(old)?;
     let scratch = crate::files::Scratch::new("gianduja-distributions")?;
     let dir = scratch.path();
     let result = (|| {

@@ -33,7 +33,15 @@ pub fn open_serial(path: &str) -> Result<TTYPort, OpenError> {
         .flow_control(serialport::FlowControl::None)
         .timeout(Duration::from_millis(10))
         .open_native()
-        .map_err(|e| OpenError { what: "the serial port", path: path.into(), message: e.to_string() })
+        .map_err(|e| {
+            let mut message = e.to_string();
+            // The kernel's answer (ENOTTY) when the file is no terminal device (found by the
+            // twenty-first probe: a controller file given as --serial was "Not a typewriter").
+            if message.contains("Not a typewriter") || message.contains("Inappropriate ioctl") {
+                message = format!("it is not a serial port (a terminal device such as {SERIAL_PORT} or /dev/ttyUSB0)");
+            }
+            OpenError { what: "the serial port", path: path.into(), message }
+        })
 }
 
 /// Opens the I2C bus.
