@@ -163,7 +163,13 @@ fn bad_arguments_are_refused_clearly() {
     assert!(!out.status.success() && e.contains("unknown field `nois_std_deviation`"), "{e}");
     let out = gianduja(&["evaluate", &c, "--mission", "beacon-stop", "--runs", "1"]);
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && e.contains("needs robots that hear message bytes [10, 160]"), "{e}");
+    assert!(
+        out.status.success()
+            && e.contains(
+                "needs robots that hear message bytes 10, 160, which gianduja does not have (its bytes are 85)"
+            ),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -192,7 +198,13 @@ fn a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output() 
     // Found by the twenty-first probe: `--trace /dev/stdout --format json` interleaved the two.
     let dir = temp_dir("evaluate-trace-stdout");
     let c = controller(&dir);
-    for format in ["json", "csv"] {
+    let json = ["evaluate", &c, "--mission", "stop", "--runs", "1", "--trace", "/dev/stdout", "--format", "json"];
+    let out = gianduja(&json);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && said.contains("--trace is the standard output, where the JSON"), "{said}");
+    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
+    // A table or CSV comes after the trace, whole.
+    for format in ["text", "csv"] {
         let out = gianduja(&[
             "evaluate",
             &c,
@@ -205,11 +217,6 @@ fn a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output() 
             "--format",
             format,
         ]);
-        let said = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success() && said.contains("--trace is the standard output, where the"), "{said}");
-        assert!(out.stdout.is_empty(), "{format}: {}", String::from_utf8_lossy(&out.stdout));
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
-    // A table for people may have the trace beside it.
-    let out = gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "1", "--trace", "/dev/stdout"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -1887,8 +1887,8 @@ fn the_ninth_probe_plans_reports_and_links() {
     refused(&gianduja(&["bench", "--mission", "stop", "--mission", "stop"]), "names one mission twice");
     refused(&gianduja(&["bench", "--rounds", "5"]), "--compare");
     let out = gianduja(&["bench", "--compare", dir.to_str().unwrap(), "--runs", "1", "--mission", "stop"]);
-    refused(&out, "cannot run it: Permission denied");
-    assert_eq!(stderr(&out).matches("Permission denied").count(), 1, "{}", stderr(&out));
+    // (a directory: said so since the twenty-first probe, where it was "Permission denied").
+    refused(&out, "is a directory: give the older `gianduja` binary itself");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -2304,6 +2304,8 @@ fn a_lying_simulator_is_not_believed() {
     let out =
         gianduja(&["irace", "export", "--method", "chocolate", "--mission", "beacon-stop", scenario.to_str().unwrap()]);
     refused(&out, "which chocolate does not have");
+    // In words, not a debug list ("(its bytes: [])"; found by the twenty-first probe).
+    refused(&out, "does not have (it has none); methods that can:");
     assert!(!scenario.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -2800,4 +2802,23 @@ fn the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly() {
     let out_file = run(&runtime_bin(), &["stop-wheels", "--serial", trace.with_extension("toml").to_str().unwrap()]);
     refused(&out_file, "it is not a serial port (a terminal device such as /dev/ttyS0");
     refused(&out, "cannot open the serial port");
+}
+
+#[test]
+fn the_twenty_first_probe_model_mistakes_have_their_line() {
+    let dir = temp_dir("hostile-21-model");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    // A model file's mistake named its key only, where a mission file's had its line.
+    let model = dir.join("m.toml");
+    std::fs::write(&model, builtin("models", "pseudo-reality").replace("max_packets = 0", "max_packets = 1e3"))
+        .unwrap();
+    let out = gianduja(&["evaluate", &controller, "--mission", "stop", "--model", model.to_str().unwrap()]);
+    refused(&out, "m.toml: TOML parse error at line");
+    refused(&out, "| max_packets = 1e3");
+    // A count was said to take up to 18446744073709551615, where its own check allows 1 to 200.
+    let mission = dir.join("two.toml");
+    std::fs::write(&mission, builtin("missions", "stop").replacen("robots = 20", "robots = \"two\"", 1)).unwrap();
+    let out = gianduja(&["evaluate", &controller, "--mission", mission.to_str().unwrap()]);
+    refused(&out, "invalid type: string \"two\", expected a whole number");
+    assert!(!stderr(&out).contains("18446744073709551615"), "{}", stderr(&out));
 }

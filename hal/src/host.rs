@@ -277,7 +277,9 @@ fn plain_type_names(line: &str) -> String {
             "u8" => format!("a whole number from 0 to {}", u8::MAX),
             "u16" => format!("a whole number from 0 to {}", u16::MAX),
             "u32" => format!("a whole number from 0 to {}", u32::MAX),
-            "u64" | "usize" => format!("a whole number from 0 to {}", u64::MAX),
+            "u64" => format!("a whole number from 0 to {}", u64::MAX),
+            // A count (robots, steps): its own check gives the range that makes sense.
+            "usize" => "a whole number".to_string(),
             "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number".to_string(),
             "f32" | "f64" => "a number".to_string(),
             _ => return None,

@@ -141,6 +141,10 @@ impl SimulationModel {
     /// Reads a model from TOML text; `origin` names the file in errors.
     pub fn parse(text: &str, origin: &str) -> Result<SimulationModel, SimError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
+        // Read from the text, where a mistake has its line and column (from the table, where
+        // `from_table` reads a mission's overrides, it has only its key; found by the
+        // twenty-first probe).
+        toml::from_str::<SimulationModel>(text).map_err(|e| SimError::file(origin, e))?;
         SimulationModel::from_table(table, origin)
     }
 

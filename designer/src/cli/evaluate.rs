@@ -142,13 +142,13 @@ fn check_files(a: &Evaluate) -> Result<()> {
         .filter_map(|(w, p)| Some((w, p.as_deref()?)))
         .collect();
     crate::files::check_outputs(&inputs, &outputs)?;
-    // The report goes to the standard output: in JSON or CSV, a trace or page there too would
-    // leave neither readable (found by the twenty-first probe).
-    if a.format != Format::Text
+    // The JSON report is written run by run, as the runs end, and the trace or page after them:
+    // on the standard output both, they would interleave, and neither be read (found by the
+    // twenty-first probe). A table or CSV comes after the trace, whole.
+    if a.format == Format::Json
         && let Some((what, _)) = outputs.iter().find(|(_, p)| crate::files::is_standard_output(p))
     {
-        let report = if a.format == Format::Json { "JSON" } else { "CSV" };
-        bail!("{what} is the standard output, where the {report} report goes: give it a file");
+        bail!("{what} is the standard output, where the JSON report goes as the runs end: give it a file");
     }
     if let Some(trace) = &a.trace {
         crate::view::trace::refuse_anothers("--trace", trace)?;

@@ -131,11 +131,15 @@ pub fn cannot_hear(method: Method, mission: &Mission) -> Option<String> {
     } else {
         format!("methods that can: {}", capable.join(", "))
     };
+    let listed = |bytes: &[u8]| bytes.iter().map(u8::to_string).collect::<Vec<_>>().join(", ");
+    let has = match method.message_bytes().as_slice() {
+        [] => "it has none".to_string(),
+        bytes => format!("its bytes are {}", listed(bytes)),
+    };
+    let (noun, missing) = (if missing.len() == 1 { "byte" } else { "bytes" }, listed(&missing));
     Some(format!(
-        "mission {} needs robots that hear message bytes {:?}, which {method} does not have (its bytes: {:?}); {others}",
-        mission.name,
-        missing,
-        method.message_bytes(),
+        "mission {} needs robots that hear message {noun} {missing}, which {method} does not have ({has}); {others}",
+        mission.name
     ))
 }
 
