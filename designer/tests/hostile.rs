@@ -331,6 +331,22 @@
 //! | `epuck-runtime --version run FILE --backend epuck` exited 0, the run not done | `robot_binary.rs` (the options' test) |
 //! | `--status ''`, `--steps ''` failed when opened, with a blank name | `robot_binary.rs` (the options' test) |
 //! | `evaluate --trace /dev/full` said "cannot write" twice | [`the_nineteenth_probe_files_are_named_as_files`] |
+//!
+//! The twenty-first probe (2026-12-25, eleventh session of issue 13):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `experiment` ran its evaluation to the end after Ctrl-C, and exited 0 | `experiment_cli.rs::ctrl_c_while_a_design_is_evaluated_stops_the_experiment_and_keeps_its_checkpoint` |
+//! | a budget of 10⁸ sat for minutes in the race's bookkeeping, deaf to Ctrl-C | `optimise/irace` (`a_race_takes_every_planned_row_once_and_ranks_over_the_rows_run`); manual: 10⁶ on a 2-robot mission, bookkeeping 60.7 s → 4.1 s, the same controller |
+//! | a plan `...toml` put its experiment in `experiments/..` | `experiment_cli.rs::a_plan_whose_name_gives_no_directory_of_its_own_is_refused` |
+//! | `epuck-runtime --steps --duration 1` took `--duration` for the log's name | `robot_binary.rs` (the options' test) |
+//! | `swarm start` stopped a runtime still waking its base after 3 s | `swarm_cli.rs::a_robot_slow_to_wake_its_base_is_waited_for` |
+//! | `replay` said both outputs were required | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
+//! | "wrote" lines printed a path's escapes and line breaks raw | [`the_twenty_first_probe_paths_said_on_the_standard_output_are_printable`] |
+//! | `p = -0.0` gave another checksum than its AutoMoDe string | `fsm-format/tests/errors.rs::a_negative_zero_is_zero_in_every_form` |
+//! | a model file's mistake had no line; a count "from 0 to 18446744073709551615"; "(its bytes: [])" | [`the_twenty_first_probe_model_mistakes_have_their_line`] |
+//! | "Not a typewriter" for a file as --serial; a directory as the older binary "Permission denied" | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
+//! | `--trace /dev/stdout --format json` interleaved the two | `evaluate_cli.rs::a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output` |
 
 mod common;
 
