@@ -179,17 +179,17 @@ fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
     assert!(out.status.success(), "{out:?}");
     let text = String::from_utf8_lossy(&out.stdout);
     let header = text.lines().find(|l| l.contains("scaling")).unwrap_or_else(|| panic!("no scaling table: {text}"));
-    assert!(header.contains("2 procs") && header.contains("ceiling"), "{header}");
+    assert!(header.contains("2 procs"), "{header}");
     for method in ["gianduja", "evocom"] {
         let row = text
             .lines()
             .skip_while(|l| !l.contains("scaling"))
             .find(|l| l.split_whitespace().nth(1) == Some(method))
             .unwrap_or_else(|| panic!("no {method} row: {text}"));
-        // mission, method, 1 thr, 2 thr, scaling, 2 procs, ceiling: every figure a positive number.
+        // mission, method, 1 thr, 2 thr, scaling, 2 procs: every figure a positive number.
         let figures: Vec<f64> =
             row.split_whitespace().skip(2).map(|w| w.trim_end_matches('x').parse().unwrap()).collect();
-        assert!(figures.len() == 5 && figures.iter().all(|&f| f > 0.0), "{row}");
+        assert!(figures.len() == 4 && figures.iter().all(|&f| f > 0.0), "{row}");
     }
 }
 

@@ -75,10 +75,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
     }
     let runs = a.runs.unwrap_or(200);
     let before = rss_mib();
-    let mut all = Vec::new();
-    for &threads in &a.threads {
-        all.push(bench(&missions, runs, threads)?);
-    }
+    let all = bench(&missions, runs, &a.threads)?;
     let first = &all[0];
     println!(
         "{} per line, design model; {}",
@@ -110,8 +107,9 @@ pub(super) fn run(a: Bench) -> Result<()> {
     name_mission_files(&missions)
 }
 
-/// The throughput of every thread count, its scaling from the first, and beside it what as many
-/// separate one-thread processes give together: the machine's own ceiling for that scaling.
+/// The throughput of every thread count and its scaling from the first, and beside it how much
+/// more as many separate one-thread processes do together than one alone: the machine's own
+/// ceiling for that scaling.
 fn print_scaling(
     threads: &[usize],
     all: &[Vec<crate::evaluate::bench::Row>],
@@ -122,9 +120,9 @@ fn print_scaling(
     let mut apart: Vec<(String, String, f64)> = Vec::new();
     for mission in missions {
         let name = crate::evaluate::scenario::Scenario::load(mission, "design")?.mission.name;
-        super::progress::say(&format!("bench: {most} processes side by side: {mission}"));
-        for (method, runs_per_s) in side_by_side(mission, &name, runs, most)? {
-            apart.push((name.clone(), method, runs_per_s));
+        super::progress::say(&format!("bench: 1 process alone, then {most} side by side: {mission}"));
+        for (method, ratio) in side_by_side(mission, &name, runs, most)? {
+            apart.push((name.clone(), method, ratio));
         }
     }
     println!();
@@ -133,7 +131,7 @@ fn print_scaling(
     for &t in threads {
         print!(" {:>9}", format!("{t} thr"));
     }
-    println!(" {:>9} {:>10} {:>10}", "scaling", format!("{most} procs"), "ceiling");
+    println!(" {:>9} {:>9}", "scaling", format!("{most} procs"));
     let first = &all[0];
     for (k, r) in first.iter().enumerate() {
         print!("{:<22} {:<12}", r.mission, r.method.name());
@@ -143,13 +141,15 @@ fn print_scaling(
         let last = &all[all.len() - 1][k];
         print!(" {:>8.2}x", last.runs_per_s / r.runs_per_s);
         match apart.iter().find(|(m, method, _)| *m == r.mission && method == r.method.name()) {
-            Some((_, _, runs_per_s)) => println!(" {:>10.1} {:>9.2}x", runs_per_s, runs_per_s / r.runs_per_s),
+            Some((_, _, ratio)) => println!(" {ratio:>8.2}x"),
             None => println!(),
         }
     }
     println!(
-        "({most} procs: {most} one-thread processes of this binary started together; ceiling: their \
-         throughput over the first column's, what this machine allows threads to scale to)"
+        "(scaling: the last column of threads over the first; {most} procs: {most} one-thread processes of \
+         this binary started together over one alone, the median of {} rounds: what this machine lets \
+         threads scale to)",
+        crate::evaluate::bench::SIDE_BY_SIDE_ROUNDS
     );
     Ok(())
 }

@@ -119,19 +119,28 @@ pub fn rss_mib() -> Option<f64> {
 }
 
 /// Times `runs` runs of each mission with its representative controller, plus the EvoCom
-/// network on the first mission, on `threads` threads.
-pub fn bench(missions: &[String], runs: u64, threads: usize) -> Result<Vec<Row>> {
-    let mut rows = Vec::new();
+/// network on the first mission, on each of `threads` (the rows of each count, in that order).
+/// A line's thread counts are timed one after the other, so that their ratio is of moments
+/// close together on a machine whose speed moves.
+pub fn bench(missions: &[String], runs: u64, threads: &[usize]) -> Result<Vec<Vec<Row>>> {
+    let mut lines = Vec::new();
     for name in missions {
         let scenario = Scenario::load(name, "design")?;
         // By the mission's own name: a mission file is benchmarked as the built-in it copies.
         let base = scenario.mission.name.split('@').next().unwrap_or(name).to_string();
-        rows.push(time(&scenario, &representative(&base), runs, threads)?);
+        let controller = representative(&base);
+        lines.push((scenario, controller));
     }
     if let Some(first) = missions.first() {
-        rows.push(time(&Scenario::load(first, "design")?, &network(), runs, threads)?);
+        lines.push((Scenario::load(first, "design")?, network()));
     }
-    Ok(rows)
+    let mut all = vec![Vec::new(); threads.len()];
+    for (scenario, controller) in &lines {
+        for (rows, &t) in all.iter_mut().zip(threads) {
+            rows.push(time(scenario, controller, runs, t)?);
+        }
+    }
+    Ok(all)
 }
 
 // ---- against an older binary ---------------------------------------------------------------
@@ -272,29 +281,48 @@ pub fn compare(
     Ok(out)
 }
 
-/// Runs per second of wall time, per method, of `processes` copies of this binary's one-thread
-/// bench of `mission` (whose rows name the mission `name`) started together: what this machine
-/// gives separate processes, and so the most that threads can scale to on it (a virtual machine
-/// whose host shares its cores with other work gives less than `processes` times one).
+/// Rounds of [`side_by_side`]: this machine's speed moves from one minute to the next, so a
+/// round's ratio is of two measurements made one after the other, and the median is kept.
+pub const SIDE_BY_SIDE_ROUNDS: usize = 3;
+
+/// How much more `processes` copies of this binary's one-thread bench of `mission` (whose rows
+/// name the mission `name`) do together than one alone, per method: what this machine gives
+/// separate processes, and so the most that threads can scale to on it (a virtual machine whose
+/// host shares its cores with other work gives less than `processes`). Each round times one
+/// process alone, then the copies started together; the median of the rounds' ratios is kept.
 pub fn side_by_side(mission: &str, name: &str, runs: u64, processes: usize) -> Result<Vec<(String, f64)>> {
     let this = std::env::current_exe().context("cannot find this binary")?;
-    let outputs = std::thread::scope(|scope| {
-        let started: Vec<_> =
-            (0..processes).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs))).collect();
-        started
-            .into_iter()
-            .map(|p| p.join().expect("a bench process's thread does not panic"))
-            .collect::<Result<Vec<_>>>()
-    })?;
-    // A process's ms per run are of its one core: it ran 1000 / ms runs a second.
-    let mut total: Vec<(String, f64)> = Vec::new();
-    for (_, method, ms) in outputs.into_iter().flatten() {
-        match total.iter_mut().find(|(m, _)| *m == method) {
-            Some((_, runs_per_s)) => *runs_per_s += 1000.0 / ms,
-            None => total.push((method, 1000.0 / ms)),
+    let throughput = |copies: usize| -> Result<Vec<(String, f64)>> {
+        let outputs = std::thread::scope(|scope| {
+            let started: Vec<_> =
+                (0..copies).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs))).collect();
+            started
+                .into_iter()
+                .map(|p| p.join().expect("a bench process's thread does not panic"))
+                .collect::<Result<Vec<_>>>()
+        })?;
+        // A process's ms per run are of its one core: it ran 1000 / ms runs a second.
+        let mut total: Vec<(String, f64)> = Vec::new();
+        for (_, method, ms) in outputs.into_iter().flatten() {
+            match total.iter_mut().find(|(m, _)| *m == method) {
+                Some((_, runs_per_s)) => *runs_per_s += 1000.0 / ms,
+                None => total.push((method, 1000.0 / ms)),
+            }
+        }
+        Ok(total)
+    };
+    let mut ratios: Vec<(String, Vec<f64>)> = Vec::new();
+    for _ in 0..SIDE_BY_SIDE_ROUNDS {
+        let (alone, together) = (throughput(1)?, throughput(processes)?);
+        for (method, one) in alone {
+            let Some((_, all)) = together.iter().find(|(m, _)| *m == method) else { continue };
+            match ratios.iter_mut().find(|(m, _)| *m == method) {
+                Some((_, r)) => r.push(all / one),
+                None => ratios.push((method, vec![all / one])),
+            }
         }
     }
-    Ok(total)
+    Ok(ratios.into_iter().map(|(method, r)| (method, Summary::of(&r).map_or(f64::NAN, |s| s.median))).collect())
 }
 
 // ---- score distributions against an older binary ------------------------------------------
