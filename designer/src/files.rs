@@ -166,14 +166,14 @@ enum Stream {
     Err,
 }
 
-/// Which of this process's standard streams `path` leads to, if one (`/dev/stdout`, a link to
-/// it, or the very file the shell sent the output to): the same file, by device and inode.
 /// Whether `path` is this process's standard output (`/dev/stdout`, `/proc/self/fd/1`, or the
 /// file or pipe it was sent to).
 pub fn is_standard_output(path: &Path) -> bool {
     matches!(standard_stream(path), Some(Stream::Out))
 }
 
+/// Which of this process's standard streams `path` leads to, if one (`/dev/stdout`, a link to
+/// it, or the very file the shell sent the output to): the same file, by device and inode.
 fn standard_stream(path: &Path) -> Option<Stream> {
     use std::os::fd::AsFd;
     let target = hal::host::file_id(path)?;

@@ -195,28 +195,22 @@ fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
 
 #[test]
 fn a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output() {
-    // Found by the twenty-first probe: `--trace /dev/stdout --format json` interleaved the two.
+    // Found by the twenty-first probe: `--trace /dev/stdout --format json` put the trace before
+    // the JSON, which no parser then reads.
     let dir = temp_dir("evaluate-trace-stdout");
     let c = controller(&dir);
-    let json = ["evaluate", &c, "--mission", "stop", "--runs", "1", "--trace", "/dev/stdout", "--format", "json"];
-    let out = gianduja(&json);
-    let said = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && said.contains("--trace is the standard output, where the JSON"), "{said}");
-    assert!(out.stdout.is_empty(), "{}", String::from_utf8_lossy(&out.stdout));
-    // A table or CSV comes after the trace, whole.
-    for format in ["text", "csv"] {
-        let out = gianduja(&[
-            "evaluate",
-            &c,
-            "--mission",
-            "stop",
-            "--runs",
-            "1",
-            "--trace",
-            "/dev/stdout",
-            "--format",
-            format,
-        ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let traced = |format: &str| {
+        gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "1", "--trace", "/dev/stdout", "--format", format])
+    };
+    for (format, name) in [("json", "JSON"), ("csv", "CSV")] {
+        let out = traced(format);
+        let said = String::from_utf8_lossy(&out.stderr);
+        let needle = format!("--trace is the standard output, which the {name} report must have to itself");
+        assert!(!out.status.success() && said.contains(&needle), "{said}");
+        assert!(out.stdout.is_empty(), "{format}: {}", String::from_utf8_lossy(&out.stdout));
     }
+    // A table for people may follow the trace.
+    let out = traced("text");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("{\"format\":\"gianduja-trace\""));
 }

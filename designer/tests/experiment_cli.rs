@@ -391,6 +391,8 @@ fn a_plan_whose_name_gives_no_directory_of_its_own_is_refused() {
             .unwrap();
         let said = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && said.contains("name one with -o DIR"), "{name}: {said}");
-        assert!(!dir.join("plan.toml").exists() && !dir.join("robot-schedule.csv").exists(), "{name}");
+        for written in [dir.to_path_buf(), dir.join("experiments")] {
+            assert!(!written.join("plan.toml").exists() && !written.join("robot-schedule.csv").exists(), "{name}");
+        }
     }
 }

@@ -337,7 +337,7 @@
 //! | defect | test |
 //! |---|---|
 //! | `experiment` ran its evaluation to the end after Ctrl-C, and exited 0 | `experiment_cli.rs::ctrl_c_while_a_design_is_evaluated_stops_the_experiment_and_keeps_its_checkpoint` |
-//! | a budget of 10⁸ sat for minutes in the race's bookkeeping, deaf to Ctrl-C | `optimise/irace` (`a_race_takes_every_planned_row_once_and_ranks_over_the_rows_run`); manual: 10⁶ on a 2-robot mission, bookkeeping 60.7 s → 4.1 s, the same controller |
+//! | budgets of 10⁸ and 10⁹ sat for minutes in the race's bookkeeping, deaf to Ctrl-C | `irace_synthetic.rs::a_seeded_race_gives_the_same_elites_as_before_its_bookkeeping_changed`, `optimise/irace` (`a_race_order_holds_every_planned_row_once_and_leaves_out_the_rows_not_run`); manual: 10⁶ on a 2-robot mission, bookkeeping 60.7 s → 4.1 s, the same controller |
 //! | a plan `...toml` put its experiment in `experiments/..` | `experiment_cli.rs::a_plan_whose_name_gives_no_directory_of_its_own_is_refused` |
 //! | `epuck-runtime --steps --duration 1` took `--duration` for the log's name | `robot_binary.rs` (the options' test) |
 //! | `swarm start` stopped a runtime still waking its base after 3 s | `swarm_cli.rs::a_robot_slow_to_wake_its_base_is_waited_for` |
@@ -346,7 +346,7 @@
 //! | `p = -0.0` gave another checksum than its AutoMoDe string | `fsm-format/tests/errors.rs::a_negative_zero_is_zero_in_every_form` |
 //! | a model file's mistake had no line; a count "from 0 to 18446744073709551615"; "(its bytes: [])" | [`the_twenty_first_probe_model_mistakes_have_their_line`] |
 //! | "Not a typewriter" for a file as --serial; a directory as the older binary "Permission denied" | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
-//! | `--trace /dev/stdout --format json` interleaved the two | `evaluate_cli.rs::a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output` |
+//! | `--trace /dev/stdout --format json` put the trace before the JSON, which no parser then reads | `evaluate_cli.rs::a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output` |
 
 mod common;
 
@@ -1935,21 +1935,11 @@ fn the_tenth_probe_links_fifos_and_names() {
     let fd_link = dir.join("stdout.jsonl");
     symlink("/proc/self/fd/1", &fd_link).unwrap();
     for trace in [fd_link.to_str().unwrap(), "/dev/stdout"] {
-        let out = gianduja(&[
-            "evaluate",
-            &controller,
-            "--mission",
-            "stop",
-            "--runs",
-            "1",
-            "--format",
-            "csv",
-            "--trace",
-            trace,
-        ]);
+        let out = gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", trace]);
         succeeded(&out);
+        // The table after the trace (a JSON or CSV report must have the standard output to itself).
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\nrun,seed,score\n0,"), "{trace}");
+        assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\n  run    0  score "), "{trace}");
     }
     assert!(std::fs::symlink_metadata(&fd_link).unwrap().file_type().is_symlink());
     assert!(std::fs::symlink_metadata("/dev/stdout").unwrap().file_type().is_symlink());
@@ -2013,15 +2003,15 @@ fn the_tenth_probes_fixes_reviewed() {
     let dir = temp_dir("hostile-tenth-reviewed");
     let controller = import(&dir, "c", "chocolate", "--nstates 1 --s0 0 --rwm0 5");
     // A trace to /dev/stdout while standard output is a file: written through the process's own
-    // descriptor, so the CSV printed after it follows it instead of writing over its start.
+    // descriptor, so the table printed after it follows it instead of writing over its start.
     let captured = dir.join("captured.txt");
     let mut command = Command::new(gianduja_bin());
-    command.args(["evaluate", &controller, "--mission", "stop", "--runs", "1", "--format", "csv"]);
+    command.args(["evaluate", &controller, "--mission", "stop", "--runs", "1"]);
     command.args(["--trace", "/dev/stdout"]).stdin(Stdio::null()).stderr(Stdio::piped());
     command.stdout(std::fs::File::create(&captured).unwrap());
     succeeded(&wait_limited(command.spawn().unwrap(), LIMIT, "evaluate --trace /dev/stdout"));
     let text = std::fs::read_to_string(&captured).unwrap();
-    assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\nrun,seed,score\n0,"), "{text:.200}");
+    assert!(text.starts_with("{\"format\":\"gianduja-trace\"") && text.contains("\n  run    0  score "), "{text:.200}");
     // The log may go to standard error when that is a pipe (`2>&1 | tee`): a pipe has a reader.
     let output = dir.join("d.gfsm");
     let out = short_design(&output, &[], &["--log", "/dev/stderr"]);

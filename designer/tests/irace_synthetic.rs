@@ -109,3 +109,109 @@ fn same_seed_same_race_and_the_budget_is_respected() {
     assert_eq!(run(4), run(4));
     assert_ne!(run(4).0, run(5).0);
 }
+
+/// What a seeded race on the synthetic target gives: per iteration (its number, configurations
+/// raced, runs used so far), then the final elites (id, runs, mean cost's bits).
+type RaceTrace = (Vec<(usize, usize, u64)>, Vec<(usize, usize, u64)>);
+
+fn seeded_race(method: Method, budget: u64, seed: u64) -> RaceTrace {
+    let space = Space::of(method).unwrap();
+    let mut objective = Synthetic { space: &space, runs: 0 };
+    let mut irace = Irace::new(&space, Settings::new(budget), seed);
+    let mut iterations = Vec::new();
+    let elites = irace.run(&mut objective, |r| iterations.push((r.iteration, r.configurations, r.used))).unwrap();
+    (iterations, elites.iter().map(|e| (e.id, e.runs, e.mean_cost.to_bits())).collect())
+}
+
+#[test]
+fn a_seeded_race_gives_the_same_elites_as_before_its_bookkeeping_changed() {
+    // Since the twenty-first probe the race keeps its results per configuration and the rows no
+    // race has reached as a range; the iterations and elites (their mean costs to the bit) are
+    // those the build before (9e36e90) gave, as every later change must keep them.
+    let mut differ = Vec::new();
+    for (method, budget, seed, expected) in golden_races() {
+        let got = seeded_race(method, budget, seed);
+        if got != expected {
+            differ.push(format!("{method}, budget {budget}, seed {seed}: {got:?}"));
+        }
+    }
+    assert!(differ.is_empty(), "races that differ:\n{}", differ.join("\n"));
+}
+
+fn golden_races() -> Vec<(Method, u64, u64, RaceTrace)> {
+    vec![
+        (
+            Method::Gianduja,
+            6000,
+            11,
+            (
+                vec![
+                    (1, 111, 565),
+                    (2, 98, 1047),
+                    (3, 95, 1501),
+                    (4, 86, 1923),
+                    (5, 86, 2331),
+                    (6, 91, 2770),
+                    (7, 96, 3228),
+                    (8, 114, 3787),
+                    (9, 166, 4594),
+                    (10, 95, 5061),
+                    (11, 62, 5359),
+                    (12, 43, 5562),
+                    (13, 30, 5690),
+                    (14, 22, 5778),
+                    (15, 16, 5838),
+                    (16, 13, 5883),
+                    (17, 11, 5914),
+                    (18, 43, 5988),
+                ],
+                vec![
+                    (741, 22, 4608767854547524568),
+                    (693, 22, 4609740283702969632),
+                    (920, 19, 4614978658976837544),
+                    (977, 19, 4615271620424766796),
+                    (991, 18, 4601814516791661250),
+                    (1025, 18, 4601978690369091833),
+                    (1157, 2, 4609532585470160258),
+                    (1153, 2, 4616323587972920308),
+                    (1155, 2, 4619010087385197312),
+                ],
+            ),
+        ),
+        (
+            Method::Chocolate,
+            3000,
+            12,
+            (
+                vec![
+                    (1, 55, 275),
+                    (2, 52, 511),
+                    (3, 51, 738),
+                    (4, 43, 945),
+                    (5, 44, 1153),
+                    (6, 51, 1384),
+                    (7, 54, 1630),
+                    (8, 64, 1931),
+                    (9, 90, 2354),
+                    (10, 54, 2596),
+                    (11, 35, 2753),
+                    (12, 17, 2830),
+                    (13, 12, 2882),
+                    (14, 10, 2918),
+                    (15, 41, 2995),
+                ],
+                vec![
+                    (423, 18, 4617313540299599513),
+                    (505, 18, 4618543957979127260),
+                    (530, 13, 4616826723860484010),
+                    (546, 9, 4616344194197912535),
+                    (557, 2, 4613657549955248082),
+                    (576, 2, 4615557411151935280),
+                    (572, 2, 4618753384484860057),
+                    (561, 2, 4619571013723500708),
+                    (566, 2, 4619811014572899930),
+                ],
+            ),
+        ),
+    ]
+}

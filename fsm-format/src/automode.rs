@@ -193,9 +193,9 @@ impl<'a> Reader<'a> {
 
     /// Lets pass what the reference accepts, with `message` as a warning; in strict mode refuses
     /// it, saying `refusal` (which must not claim it was ignored or changed).
-    fn warn(&mut self, i: usize, message: String, refusal: impl FnOnce() -> String) -> Result<(), ParseError> {
+    fn warn(&mut self, i: usize, message: String, refusal: String) -> Result<(), ParseError> {
         if self.strict {
-            return self.error(i, format!("{}; refused in strict mode", refusal()));
+            return self.error(i, format!("{refusal}; refused in strict mode"));
         }
         if self.warnings.len() >= MAX_WARNINGS {
             self.more_warnings += 1;
@@ -392,7 +392,7 @@ impl<'a> Reader<'a> {
                         self.warn(
                             v,
                             format!("`{key}` {x} truncated to {truncated} (AutoMoDe stores it as an integer)"),
-                            || format!("`{key}` {x} is not an integer"),
+                            format!("`{key}` {x} is not an integer"),
                         )?;
                     }
                     truncated
@@ -471,11 +471,11 @@ impl<'a> Reader<'a> {
             if pair {
                 let (value, method) = (self.tokens[i + 1].text, self.method);
                 let message = format!("`{text} {value}` ignored: {method} does not use it here");
-                self.warn(i, message, || format!("`{text} {value}`: {method} does not use it here"))?;
+                self.warn(i, message, format!("`{text} {value}`: {method} does not use it here"))?;
                 i += 2;
             } else {
                 let message = format!("`{text}` ignored: not part of the grammar");
-                self.warn(i, message, || format!("`{text}` is not part of the grammar"))?;
+                self.warn(i, message, format!("`{text}` is not part of the grammar"))?;
                 i += 1;
             }
         }

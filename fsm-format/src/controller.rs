@@ -242,9 +242,11 @@ impl<F: FnMut(Key) -> Option<f64>> ParamReader<F> {
                 Domain::Real { min, .. } => min,
             });
         }
-        // −0 is taken as 0: the two are one parameter, and every form must encode it alike (found
-        // by the twenty-first probe: a text file's `p = -0.0` gave another checksum than the
-        // AutoMoDe string written from it, which reads `-0` back as 0).
+        // −0 is taken as 0: the two are one parameter, and the text form, the AutoMoDe string and
+        // the designer's values (all read through here) must encode it alike (found by the
+        // twenty-first probe: a text file's `p = -0.0` gave another checksum than the AutoMoDe
+        // string written from it, which reads `-0` back as 0). A binary file written with −0 by
+        // an older build keeps it, and its checksum.
         let value = (self.lookup)(key).ok_or(ParamError::Missing(key))? + 0.0;
         if spec.domain.contains(value) {
             Ok(value)

@@ -279,7 +279,7 @@ fn plain_type_names(line: &str) -> String {
             "u32" => format!("a whole number from 0 to {}", u32::MAX),
             "u64" => format!("a whole number from 0 to {}", u64::MAX),
             // A count (robots, steps): its own check gives the range that makes sense.
-            "usize" => "a whole number".to_string(),
+            "usize" => "a whole number from 0".to_string(),
             "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number".to_string(),
             "f32" | "f64" => "a number".to_string(),
             _ => return None,

@@ -314,12 +314,12 @@ fn the_version_takes_nothing_else_and_option_values_are_not_empty() {
         // Found by the twenty-first probe: the next option was taken for the step log's name.
         (
             &["run", &controller, "--backend", "null", "--steps", "--duration", "1"][..],
-            "--steps needs a value, and `--duration` is an option",
+            "--steps needs a value, and `--duration` looks like an option",
         ),
         (&["stop-wheels", "--serial", "--serial-wait", "0.03"][..], "--serial needs a value, and `--serial-wait`"),
         (
             &["run", &controller, "--backend", "null", "--status", "-v"][..],
-            "--status needs a value, and `-v` is an option",
+            "--status needs a value, and `-v` looks like an option",
         ),
     ] {
         let out = run(args);

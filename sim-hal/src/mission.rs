@@ -721,7 +721,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     let objective = match variant {
         Variant::Paper => paper,
         Variant::Reference => reference.ok_or_else(|| {
-            format!("no [reference_objective] section: `{}{REFERENCE_SUFFIX}` scores runs with one", f.name)
+            format!("no [reference_objective] section, which `{}{REFERENCE_SUFFIX}` needs to score its runs", f.name)
         })?,
         Variant::Argos => argos.or(reference).unwrap_or(paper),
     };

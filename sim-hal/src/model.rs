@@ -141,20 +141,25 @@ impl SimulationModel {
     /// Reads a model from TOML text; `origin` names the file in errors.
     pub fn parse(text: &str, origin: &str) -> Result<SimulationModel, SimError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
-        // Read from the text, where a mistake has its line and column (from the table, where
-        // `from_table` reads a mission's overrides, it has only its key; found by the
-        // twenty-first probe).
-        toml::from_str::<SimulationModel>(text).map_err(|e| SimError::file(origin, e))?;
-        SimulationModel::from_table(table, origin)
+        // Read from the text, where a mistake has its line and column (from the table it has only
+        // its key; found by the twenty-first probe).
+        let model: SimulationModel = toml::from_str(text).map_err(|e| SimError::file(origin, e))?;
+        model.checked(table, origin)
     }
 
-    /// Reads a model from a TOML table, then checks its values.
+    /// Reads a model from a TOML table (a model with a mission's overrides), then checks its
+    /// values.
     pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<SimulationModel, SimError> {
-        let mut model: SimulationModel =
+        let model: SimulationModel =
             SimulationModel::deserialize(table.clone()).map_err(|e| SimError::file(origin, e))?;
-        model.table = table;
-        model.check().map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })?;
-        Ok(model)
+        model.checked(table, origin)
+    }
+
+    /// This model, read from `table`, once its values are checked.
+    fn checked(mut self, table: toml::Table, origin: &str) -> Result<SimulationModel, SimError> {
+        self.table = table;
+        self.check().map_err(|problem| SimError::Invalid { origin: origin.to_string(), problem })?;
+        Ok(self)
     }
 
     fn check(&self) -> Result<(), String> {

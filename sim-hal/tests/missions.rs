@@ -359,6 +359,7 @@ fn a_reference_variant_without_its_section_is_refused_naming_the_mission_once() 
     let e = Mission::builtin(&format!("aggregation{REFERENCE_SUFFIX}")).unwrap().unwrap_err().to_string();
     assert_eq!(
         e,
-        "built-in mission aggregation: no [reference_objective] section: `aggregation@reference` scores runs with one"
+        "built-in mission aggregation: no [reference_objective] section, which `aggregation@reference` needs to score \
+         its runs"
     );
 }

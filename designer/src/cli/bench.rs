@@ -107,8 +107,8 @@ pub(super) fn run(a: Bench) -> Result<()> {
     name_mission_files(&missions)
 }
 
-/// The throughput of every thread count and its scaling from the first, and beside it how much
-/// more as many separate one-thread processes do together than one alone: the machine's own
+/// The throughput of every thread count and its scaling from the first to the last, and beside
+/// it how much more as many separate one-thread processes do together: the machine's own
 /// ceiling for that scaling.
 fn print_scaling(
     threads: &[usize],
@@ -116,12 +116,12 @@ fn print_scaling(
     missions: &[String],
     runs: u64,
 ) -> Result<()> {
-    let most = *threads.iter().max().expect("at least one thread count");
+    let (first, last) = (threads[0], threads[threads.len() - 1]);
     let mut apart: Vec<(String, String, f64)> = Vec::new();
     for mission in missions {
         let name = crate::evaluate::scenario::Scenario::load(mission, "design")?.mission.name;
-        super::progress::say(&format!("bench: 1 process alone, then {most} side by side: {mission}"));
-        for (method, ratio) in side_by_side(mission, &name, runs, most)? {
+        super::progress::say(&format!("bench: {first} then {last} processes side by side: {mission}"));
+        for (method, ratio) in side_by_side(mission, &name, runs, (first, last))? {
             apart.push((name.clone(), method, ratio));
         }
     }
@@ -131,24 +131,21 @@ fn print_scaling(
     for &t in threads {
         print!(" {:>9}", format!("{t} thr"));
     }
-    println!(" {:>9} {:>9}", "scaling", format!("{most} procs"));
-    let first = &all[0];
-    for (k, r) in first.iter().enumerate() {
+    println!(" {:>9} {:>9}", "scaling", format!("{last} procs"));
+    for (k, r) in all[0].iter().enumerate() {
         print!("{:<22} {:<12}", r.mission, r.method.name());
         for rows in all {
             print!(" {:>9.1}", rows[k].runs_per_s);
         }
-        let last = &all[all.len() - 1][k];
-        print!(" {:>8.2}x", last.runs_per_s / r.runs_per_s);
+        print!(" {:>8.2}x", all[all.len() - 1][k].runs_per_s / r.runs_per_s);
         match apart.iter().find(|(m, method, _)| *m == r.mission && method == r.method.name()) {
             Some((_, _, ratio)) => println!(" {ratio:>8.2}x"),
             None => println!(),
         }
     }
     println!(
-        "(scaling: the last column of threads over the first; {most} procs: {most} one-thread processes of \
-         this binary started together over one alone, the median of {} rounds: what this machine lets \
-         threads scale to)",
+        "(scaling: {last} threads over {first}; {last} procs: {last} one-thread processes of this binary \
+         started together over {first}, the median of {} rounds: what this machine lets threads scale to)",
         crate::evaluate::bench::SIDE_BY_SIDE_ROUNDS
     );
     Ok(())

@@ -142,13 +142,14 @@ fn check_files(a: &Evaluate) -> Result<()> {
         .filter_map(|(w, p)| Some((w, p.as_deref()?)))
         .collect();
     crate::files::check_outputs(&inputs, &outputs)?;
-    // The JSON report is written run by run, as the runs end, and the trace or page after them:
-    // on the standard output both, they would interleave, and neither be read (found by the
-    // twenty-first probe). A table or CSV comes after the trace, whole.
-    if a.format == Format::Json
+    // A JSON or CSV report is for a program to read, and must be all of the standard output:
+    // the trace or page before it there would leave it unreadable (found by the twenty-first
+    // probe). A table for people may follow a trace.
+    if a.format != Format::Text
         && let Some((what, _)) = outputs.iter().find(|(_, p)| crate::files::is_standard_output(p))
     {
-        bail!("{what} is the standard output, where the JSON report goes as the runs end: give it a file");
+        let report = if a.format == Format::Json { "JSON" } else { "CSV" };
+        bail!("{what} is the standard output, which the {report} report must have to itself: give it a file");
     }
     if let Some(trace) = &a.trace {
         crate::view::trace::refuse_anothers("--trace", trace)?;

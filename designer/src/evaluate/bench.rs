@@ -184,9 +184,9 @@ fn parse_bench(text: &str, mission: &str) -> Vec<(String, String, f64)> {
 /// milliseconds, so more than an hour is no time a bench measured.
 const MAX_MS_PER_RUN: f64 = 3.6e6;
 
-/// A command for the older binary `path`: a bare name of a file here runs that file, as the
-/// user means, not a program of that name on `PATH`.
-fn older(path: &Path) -> Command {
+/// A command for the `gianduja` binary `path` (an older one, or this one): a bare name of a file
+/// here runs that file, as the user means, not a program of that name on `PATH`.
+fn command_for(path: &Path) -> Command {
     if path.components().count() == 1 && path.is_file() {
         Command::new(Path::new(".").join(path))
     } else {
@@ -194,9 +194,9 @@ fn older(path: &Path) -> Command {
     }
 }
 
-/// How long an older binary may take for `runs` runs: a minute, and two seconds per run (a bench
+/// How long a binary's bench or evaluation may take for `runs` runs: a minute, and two seconds per run (a bench
 /// times two controllers), fifty times what a run takes on a slow machine.
-fn older_limit(runs: u64) -> std::time::Duration {
+fn time_limit(runs: u64) -> std::time::Duration {
     std::time::Duration::from_secs(60 + 2 * runs)
 }
 
@@ -209,11 +209,11 @@ fn refuse_a_directory(binary: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Runs the older binary's `command` within [`older_limit`] of `runs`.
-fn run_older(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::process::Finished> {
+/// Runs a binary's `command` within [`time_limit`] of `runs`.
+fn run_binary(binary: &Path, command: &mut Command, runs: u64) -> Result<crate::process::Finished> {
     // Its JSON is about 130 bytes a run: room for four times that.
     let cap = runs.saturating_mul(512).saturating_add(crate::process::MAX_OUTPUT);
-    crate::process::run_within_capped(command, b"", older_limit(runs), cap)
+    crate::process::run_within_capped(command, b"", time_limit(runs), cap)
         .with_context(|| format!("{}", binary.display()))
 }
 
@@ -227,8 +227,11 @@ fn how_it_failed(out: &crate::process::Finished) -> String {
 
 /// The benchmark lines of `binary bench --mission mission`, whose rows name the mission `name`.
 fn bench_process(binary: &Path, mission: &str, name: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
-    let out =
-        run_older(binary, older(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]), runs)?;
+    let out = run_binary(
+        binary,
+        command_for(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]),
+        runs,
+    )?;
     if !out.status.success() {
         bail!("{} bench --mission {mission} failed {}", binary.display(), how_it_failed(&out));
     }
@@ -285,12 +288,14 @@ pub fn compare(
 /// round's ratio is of two measurements made one after the other, and the median is kept.
 pub const SIDE_BY_SIDE_ROUNDS: usize = 3;
 
-/// How much more `processes` copies of this binary's one-thread bench of `mission` (whose rows
-/// name the mission `name`) do together than one alone, per method: what this machine gives
-/// separate processes, and so the most that threads can scale to on it (a virtual machine whose
-/// host shares its cores with other work gives less than `processes`). Each round times one
-/// process alone, then the copies started together; the median of the rounds' ratios is kept.
-pub fn side_by_side(mission: &str, name: &str, runs: u64, processes: usize) -> Result<Vec<(String, f64)>> {
+/// How much more `more` copies of this binary's one-thread bench of `mission` (whose rows name
+/// the mission `name`) do together than `fewer` copies, per method: what this machine gives
+/// separate processes, and so the most that threads can scale to on it from `fewer` to `more`
+/// (a virtual machine whose host shares its cores with other work gives less than their ratio).
+/// Each round times the `fewer` copies, then the `more`, each set started together (with a
+/// hundred runs or more, their runs overlap all but for the milliseconds of their starts); the
+/// median of the rounds' ratios is kept.
+pub fn side_by_side(mission: &str, name: &str, runs: u64, (fewer, more): (usize, usize)) -> Result<Vec<(String, f64)>> {
     let this = std::env::current_exe().context("cannot find this binary")?;
     let throughput = |copies: usize| -> Result<Vec<(String, f64)>> {
         let outputs = std::thread::scope(|scope| {
@@ -313,7 +318,7 @@ pub fn side_by_side(mission: &str, name: &str, runs: u64, processes: usize) -> R
     };
     let mut ratios: Vec<(String, Vec<f64>)> = Vec::new();
     for _ in 0..SIDE_BY_SIDE_ROUNDS {
-        let (alone, together) = (throughput(1)?, throughput(processes)?);
+        let (alone, together) = (throughput(fewer)?, throughput(more)?);
         for (method, one) in alone {
             let Some((_, all)) = together.iter().find(|(m, _)| *m == method) else { continue };
             match ratios.iter_mut().find(|(m, _)| *m == method) {
@@ -418,9 +423,9 @@ pub fn distributions(
 }
 
 fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usize) -> Result<Vec<f64>> {
-    let mut command = older(old);
+    let mut command = command_for(old);
     command.arg("evaluate").arg(file).args(["--mission", mission, "--runs", &runs.to_string(), "--seed", "1"]);
-    let out = run_older(old, command.args(["--threads", &threads.to_string(), "--format", "json"]), runs)?;
+    let out = run_binary(old, command.args(["--threads", &threads.to_string(), "--format", "json"]), runs)?;
     if !out.status.success() {
         bail!("{} evaluate failed {}", old.display(), how_it_failed(&out));
     }

@@ -200,7 +200,7 @@ mod tests {
     fn a_method_that_cannot_hear_the_beacon_is_told_which_can() {
         let beacon_stop = load_mission("beacon-stop").unwrap();
         let why = cannot_hear(Method::Gianduja, &beacon_stop).unwrap();
-        assert!(why.contains("bytes [10, 160]") && why.contains("methods that can: gianduja2"), "{why}");
+        assert!(why.contains("bytes 10, 160, which gianduja") && why.contains("methods that can: gianduja2"), "{why}");
         assert!(cannot_hear(Method::Gianduja2, &beacon_stop).is_none());
         // Bytes no method's robots hear: the list of those that can was empty.
         let mut unheard = beacon_stop.clone();

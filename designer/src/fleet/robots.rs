@@ -9,6 +9,11 @@
 //! calibration_dir = "/home/root/gianduja/calibration"
 //! backend = "epuck"                              # "null" for a dry run without hardware
 //! ssh_options = ["-i", "~/.ssh/epuck"]           # extra options for ssh, e.g. a key
+//! # The real e-puck's board options (epuck-runtime's --serial, --serial-wait, --i2c), where the
+//! # defaults (/dev/ttyS0, 0.1 s, /dev/i2c-3) do not fit: a USB-serial adapter, a bare e-puck.
+//! # serial = "/dev/ttyUSB0"
+//! # serial_wait_s = 0.5
+//! # i2c = "none"
 //!
 //! [[robots]]
 //! name = "epuck07"
@@ -33,6 +38,9 @@ struct Settings {
     calibration_dir: Option<String>,
     backend: Option<String>,
     ssh_options: Option<Vec<String>>,
+    serial: Option<String>,
+    serial_wait_s: Option<f64>,
+    i2c: Option<String>,
 }
 
 /// A `[[robots]]` entry: its name, host and id, and any setting of its own. (Spelled out
@@ -49,6 +57,9 @@ struct RobotEntry {
     calibration_dir: Option<String>,
     backend: Option<String>,
     ssh_options: Option<Vec<String>>,
+    serial: Option<String>,
+    serial_wait_s: Option<f64>,
+    i2c: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -60,7 +71,7 @@ struct File {
 }
 
 /// One robot of the swarm, every setting resolved.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RobotSpec {
     /// Its name in tables (the hostname, e.g. `epuck07`).
     pub name: String,
@@ -80,6 +91,43 @@ pub struct RobotSpec {
     pub backend: Backend,
     /// Extra ssh options.
     pub ssh_options: Vec<String>,
+    /// The real e-puck's board options, where they differ from the runtime's defaults.
+    pub board: Board,
+}
+
+/// `epuck-runtime`'s options for the real e-puck's boards, each `None` for the runtime's default.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Board {
+    /// `--serial`: the base's serial port.
+    pub serial: Option<String>,
+    /// `--serial-wait`: seconds to wait for each byte of the base's answer.
+    pub serial_wait_s: Option<f64>,
+    /// `--i2c`: the extension boards' bus, or `none` for a bare e-puck.
+    pub i2c: Option<String>,
+}
+
+impl Board {
+    /// The options that reach the base (`run` and `stop-wheels` both take them), each shell
+    /// quoted, each with a space before it.
+    pub fn serial_options(&self) -> String {
+        let mut out = String::new();
+        if let Some(serial) = &self.serial {
+            out.push_str(&format!(" --serial {}", crate::text::quote(serial)));
+        }
+        if let Some(wait) = self.serial_wait_s {
+            out.push_str(&format!(" --serial-wait {wait}"));
+        }
+        out
+    }
+
+    /// Every option, for `run`.
+    pub fn run_options(&self) -> String {
+        let mut out = self.serial_options();
+        if let Some(i2c) = &self.i2c {
+            out.push_str(&format!(" --i2c {}", crate::text::quote(i2c)));
+        }
+        out
+    }
 }
 
 /// What a robot's runtime drives (`epuck-runtime run --backend`).
@@ -165,6 +213,7 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
         Some(id) => id,
         None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
     };
+    let board = board(&name, backend, own, defaults)?;
     Ok(RobotSpec {
         port,
         user,
@@ -173,9 +222,44 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
         calibration_dir,
         backend,
         ssh_options: own.ssh_options.clone().or_else(|| defaults.ssh_options.clone()).unwrap_or_default(),
+        board,
         name,
         host,
     })
+}
+
+/// Robot `name`'s board options, its own or the defaults, checked as the runtime would check
+/// them (before any robot is reached): devices as absolute paths, a wait the runtime takes.
+fn board(name: &str, backend: Backend, own: &Settings, defaults: &Settings) -> Result<Board> {
+    let board = Board {
+        serial: own.serial.clone().or_else(|| defaults.serial.clone()),
+        serial_wait_s: own.serial_wait_s.or(defaults.serial_wait_s),
+        i2c: own.i2c.clone().or_else(|| defaults.i2c.clone()),
+    };
+    if board == Board::default() {
+        return Ok(board);
+    }
+    if !backend.has_hardware() {
+        bail!(
+            "robot {name}: serial, serial_wait_s and i2c are the real e-puck's (backend `epuck`), not `{}`'s",
+            backend.name()
+        );
+    }
+    for (what, device) in [("serial", &board.serial), ("i2c", &board.i2c)] {
+        let Some(device) = device else { continue };
+        let fits = (device.starts_with('/') || (what == "i2c" && device == "none"))
+            && !device.chars().any(hal::host::acts_on_terminal);
+        if !fits {
+            let none = if what == "i2c" { ", or `none` for a bare e-puck" } else { "" };
+            bail!("robot {name}: {what} {device:?} must be a device's absolute path{none}");
+        }
+    }
+    if let Some(wait) = board.serial_wait_s
+        && !(0.03..=10.0).contains(&wait)
+    {
+        bail!("robot {name}: serial_wait_s = {} must be from 0.03 to 10 seconds", hal::limits::Shown(wait));
+    }
+    Ok(board)
 }
 
 /// Reads a robots file.
@@ -200,6 +284,9 @@ pub fn parse(text: &str, origin: &str) -> Result<Vec<RobotSpec>> {
             calibration_dir: r.calibration_dir,
             backend: r.backend,
             ssh_options: r.ssh_options,
+            serial: r.serial,
+            serial_wait_s: r.serial_wait_s,
+            i2c: r.i2c,
         };
         let spec =
             resolve(r.name, r.host, r.id, &own, &file.defaults).with_context(|| format!("robots file {origin}"))?;
@@ -276,6 +363,12 @@ backend = "null"
         assert_eq!((robots[1].id, robots[1].port, robots[1].backend), (31, 2222, Backend::Null));
         assert_eq!(robots[1].install_dir, "/data/g");
         assert_eq!(robots[1].ssh_options, ["-i", "key"]);
+        assert_eq!(robots[0].board, Board::default());
+        let slow = "[defaults]\nserial_wait_s = 0.5\n[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n\
+                    serial = \"/dev/tty USB0\"\ni2c = \"none\"\n";
+        let board = &parse(slow, "r.toml").unwrap()[0].board;
+        assert_eq!(board.serial_options(), " --serial '/dev/tty USB0' --serial-wait 0.5");
+        assert_eq!(board.run_options(), " --serial '/dev/tty USB0' --serial-wait 0.5 --i2c 'none'");
         assert_eq!(from_hosts(&["10.0.1.12".into()]).unwrap()[0].id, 12);
         let e = from_hosts(&["10.0.1.7".into(), "10.0.2.7".into()]).unwrap_err();
         assert!(format!("{e:#}").contains("both have id 7"), "{e:#}");
@@ -298,6 +391,18 @@ backend = "null"
         let e = parse(same, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");
         assert!(from_hosts(&["10.0.1.3".into(), "10.0.1.3".into()]).is_err());
+        // Board options: the real e-puck's, as the runtime takes them.
+        let robot = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n";
+        for (extra, needle) in [
+            ("backend = \"null\"\ni2c = \"none\"\n", "are the real e-puck's (backend `epuck`), not `null`'s"),
+            ("serial = \"ttyUSB0\"\n", "serial \"ttyUSB0\" must be a device's absolute path"),
+            ("i2c = \"/dev/i2c-3\\u001b[2J\"\n", "must be a device's absolute path, or `none`"),
+            ("serial_wait_s = 0.001\n", "serial_wait_s = 0.001 must be from 0.03 to 10 seconds"),
+            ("serial_wait_s = nan\n", "serial_wait_s = NaN must be"),
+        ] {
+            let e = parse(&format!("{robot}{extra}"), "r.toml").unwrap_err();
+            assert!(format!("{e:#}").contains(needle), "{extra}: {e:#}");
+        }
         let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\nport = 0\n", "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("port 0 is no ssh port"), "{e:#}");
     }

@@ -447,23 +447,26 @@ pub struct Start {
 /// (`backend`), if the runtime dies by a signal it cannot catch (SIGKILL, the OOM killer), ends
 /// with status 3 (its own stop could not be sent) or panics (status 101: its stop was tried, but
 /// nothing says whether it was sent), stops the wheels the dsPIC would otherwise keep turning
-/// (docs/robot.md). It exits with the runtime's status.
-fn supervisor(backend: Backend) -> String {
+/// (docs/robot.md), through the robot's own serial options (`stop_options`, shell quoted). It
+/// exits with the runtime's status.
+fn supervisor(backend: Backend, stop_options: &str) -> String {
     if !backend.has_hardware() {
         return "./epuck-runtime \"$@\"".to_string();
     }
-    "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] || [ $c -eq 3 ] || [ $c -eq 101 ]; then \
-     echo \"epuck-runtime ended with status $c, its wheels perhaps turning: stopping them\" >&2; \
-     ./epuck-runtime stop-wheels; fi; exit $c"
-        .to_string()
+    format!(
+        "./epuck-runtime \"$@\"; c=$?; if [ $c -gt 128 ] || [ $c -eq 3 ] || [ $c -eq 101 ]; then \
+         echo \"epuck-runtime ended with status $c, its wheels perhaps turning: stopping them\" >&2; \
+         ./epuck-runtime stop-wheels{stop_options}; fi; exit $c"
+    )
 }
 
-/// How long `swarm start` lets a runtime say it is starting (waking the base, which takes up to
-/// 2 s of waiting for a quiet port and 12 tries of `--serial-wait`, 3.2 s by default, and up to
-/// 122 s at its largest wait), in checks 0.1 s apart. Found by the twenty-first probe: a
-/// robot still waking its base was stopped after 3 s as one that "wrote no status".
+/// How long, in seconds from its start by the robot's clock, `swarm start` lets a runtime say it
+/// is starting (waking the base, which takes up to 2 s of waiting for a quiet port and 12 tries
+/// of `--serial-wait`: 3.2 s by default, 122 s at its largest wait); within [`STEP_TIMEOUT`].
+/// Found by the twenty-first probe: a robot still waking its base was stopped after 3 s as one
+/// that "wrote no status".
 const STARTING_S: u32 = 130;
-const STARTING_CHECKS: u32 = STARTING_S * 10;
+const _: () = assert!((STARTING_S as u64) < STEP_TIMEOUT.as_secs(), "the wait must end before ssh's");
 
 async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
@@ -478,6 +481,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     // Only the real robot has boards to calibrate (the runtime refuses the option otherwise).
     if robot.backend.has_hardware() {
         args.push_str(&format!(" --calibration {}", quote(&robot.calibration_dir)));
+        args.push_str(&robot.board.run_options());
     }
     if let Some(d) = start.duration_s {
         args.push_str(&format!(" --duration {d}"));
@@ -485,7 +489,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     if let Some(s) = start.seed {
         args.push_str(&format!(" --seed {s}"));
     }
-    let supervisor = quote(&supervisor(robot.backend));
+    let supervisor = quote(&supervisor(robot.backend, &robot.board.serial_options()));
     let script = format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
@@ -494,7 +498,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
          rm -f status.toml; \
          if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
          $d nohup sh -c {supervisor} supervise {args} > run.log 2>&1 < /dev/null & \
-         sup=$!; i=0; w=0; \
+         sup=$!; t0=$(date +%s); \
          while :; do \
            s=$(status_state); pid=$(status_pid); \
            case \"$s\" in \
@@ -507,10 +511,10 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
              if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
              echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
            fi; \
-           if [ \"$s\" = starting ]; then w=$((w+1)); else i=$((i+1)); fi; \
-           if [ $i -gt 30 ] || [ $w -gt {STARTING_CHECKS} ]; then \
+           if [ \"$s\" = starting ]; then limit={STARTING_S}; else limit=3; fi; \
+           if [ $(( $(date +%s) - t0 )) -gt $limit ]; then \
              kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
-             if [ $i -gt 30 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
+             if [ $limit = 3 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
              else echo 'the runtime was still starting (waking the base) after {STARTING_S} s: stopped it' >&2; fi; \
              exit 5; \
            fi; \
@@ -709,7 +713,7 @@ mod tests {
         let fake = dir.join("epuck-runtime");
         std::fs::write(
             &fake,
-            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo stopped > wheels;; run) kill -9 $$;; lost) exit 3;; bug) exit 101;; fail) exit 1;; *) exit 0;; esac\n",
+            "#!/bin/sh\ncase \"$1\" in stop-wheels) echo \"$@\" > wheels;; run) kill -9 $$;; lost) exit 3;; bug) exit 101;; fail) exit 1;; *) exit 0;; esac\n",
         )
         .unwrap();
         std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
@@ -717,13 +721,15 @@ mod tests {
             let _ = std::fs::remove_file(dir.join("wheels"));
             let status = std::process::Command::new("sh")
                 .current_dir(&dir)
-                .args(["-c", &supervisor(backend), "supervise", command])
+                .args(["-c", &supervisor(backend, " --serial /dev/ttyUSB0"), "supervise", command])
                 .stderr(std::process::Stdio::null())
                 .status()
                 .unwrap();
             (status.code(), dir.join("wheels").exists())
         };
         assert_eq!(supervise(Backend::Epuck, "run"), (Some(137), true), "killed on a real robot: wheels stopped");
+        // Through the robot's own serial port (the robots file's `serial`).
+        assert_eq!(std::fs::read_to_string(dir.join("wheels")).unwrap(), "stop-wheels --serial /dev/ttyUSB0\n");
         assert_eq!(supervise(Backend::Null, "run"), (Some(137), false), "no wheels to stop without a base");
         assert_eq!(supervise(Backend::Epuck, "ok"), (Some(0), false), "a clean exit stopped them itself");
         assert_eq!(supervise(Backend::Epuck, "lost"), (Some(3), true), "its own stop was not sent");

@@ -38,7 +38,9 @@ pub fn open_serial(path: &str) -> Result<TTYPort, OpenError> {
             // The kernel's answer (ENOTTY) when the file is no terminal device (found by the
             // twenty-first probe: a controller file given as --serial was "Not a typewriter").
             if message.contains("Not a typewriter") || message.contains("Inappropriate ioctl") {
-                message = format!("it is not a serial port (a terminal device such as {SERIAL_PORT} or /dev/ttyUSB0)");
+                message = format!(
+                    "it is not a serial port (a terminal device such as {SERIAL_PORT} or /dev/ttyUSB0): {message}"
+                );
             }
             OpenError { what: "the serial port", path: path.into(), message }
         })

@@ -522,7 +522,8 @@ impl<'s> Irace<'s> {
 
     /// Records configuration `config`'s cost on row `row`.
     fn record(&mut self, config: usize, row: usize, cost: f64) {
-        self.results.insert((config, row), cost);
+        let before = self.results.insert((config, row), cost);
+        debug_assert!(before.is_none(), "configuration {config} run twice on row {row}");
         if self.results_of.len() <= config {
             self.results_of.resize_with(config + 1, Vec::new);
         }
@@ -695,9 +696,10 @@ impl<'s> Irace<'s> {
 }
 
 /// A race's rows in the order it takes them: some listed (the new rows, then the rows seen
-/// before, shuffled), then the rest in increasing order, kept as a range. A budget of 10⁹ plans
-/// 2·10⁸ rows, which a list would hold in 1.6 GB and every ranking would walk (found by the
-/// twenty-first probe: such a design sat for minutes in its bookkeeping, deaf to Ctrl-C).
+/// before, shuffled), then the rest in increasing order, kept as a range. A race plans a row for
+/// every `min_survival` runs of the budget (10⁸ rows for a Gianduja budget of 10⁹, which a list
+/// would hold in 0.8 GB and every ranking would walk; found by the twenty-first probe: budgets of
+/// 10⁸ and more sat for minutes in their bookkeeping, deaf to Ctrl-C).
 #[derive(Debug, Clone)]
 struct RaceOrder {
     listed: Vec<usize>,
@@ -761,7 +763,7 @@ mod tests {
     }
 
     #[test]
-    fn a_race_takes_every_planned_row_once_and_ranks_over_the_rows_run() {
+    fn a_race_order_holds_every_planned_row_once_and_leaves_out_the_rows_not_run() {
         let space = Space::of(fsm_format::Method::Chocolate).unwrap();
         let mut irace = Irace::new(&space, Settings::new(10_000), 1);
         let first = irace.race_order(1, 10_000);

@@ -306,6 +306,20 @@ impl Flags {
 /// log to a file named `--duration` and ran without a time limit (found by the twenty-first
 /// probe). Such a value is still taken when attached (`--steps=--duration`) or as `./--duration`.
 fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
+    let (v, attached) = any_value(parser, name)?;
+    let looks_like_an_option =
+        v.strip_prefix('-').is_some_and(|r| r.starts_with('-') || r.starts_with(char::is_alphabetic));
+    if !attached && looks_like_an_option {
+        return Err(usage(format!(
+            "{name} needs a value, and `{v}` looks like an option (for a value that begins with a dash, write \
+             {name}={v})"
+        )));
+    }
+    Ok(v)
+}
+
+/// The value of option `name`, not empty, and whether it was attached (`--name=VALUE`).
+fn any_value(parser: &mut lexopt::Parser, name: &str) -> Result<(String, bool), Failure> {
     let (v, attached) = match parser.optional_value() {
         Some(v) => (v, true),
         None => (parser.value().map_err(|e| usage(e.to_string()))?, false),
@@ -314,18 +328,13 @@ fn value(parser: &mut lexopt::Parser, name: &str) -> Result<String, Failure> {
     if v.is_empty() {
         return Err(usage(format!("{name} is empty: give a value")));
     }
-    let looks_like_an_option = v.starts_with("--") || (v.starts_with('-') && v[1..].starts_with(char::is_alphabetic));
-    if !attached && looks_like_an_option {
-        return Err(usage(format!(
-            "{name} needs a value, and `{v}` is an option (for a value that begins with a dash, write {name}={v})"
-        )));
-    }
-    Ok(v)
+    Ok((v, attached))
 }
 
-/// The value of option `name` as a number, `what` saying which numbers it takes.
+/// The value of option `name` as a number, `what` saying which numbers it takes (an option in
+/// its place, `-inf` or `--seed`, is refused as no such number).
 fn number<T: std::str::FromStr>(parser: &mut lexopt::Parser, name: &str, what: &str) -> Result<T, Failure> {
-    let text = value(parser, name)?;
+    let (text, _) = any_value(parser, name)?;
     limits::parse(name, &text, what).map_err(|e| usage(e.to_string()))
 }
 
