@@ -207,7 +207,7 @@ fn bad_requests_are_refused_before_any_work() {
     fails(&["design", "--mission", "foraging", "--method", "gianduja", "-o", o], "unknown mission `foraging`");
     fails(
         &["design", "--mission", "beacon-stop", "--method", "gianduja", "-o", o],
-        "needs robots that hear message bytes [10, 160]",
+        "needs robots that hear message bytes 10, 160, which gianduja does not have",
     );
     fails(
         &["design", "--mission", "stop", "--method", "gianduja", "--budget", "1000", "-o", o],
