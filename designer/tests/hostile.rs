@@ -2827,4 +2827,13 @@ fn the_twenty_first_probe_model_mistakes_have_their_line() {
     let out = gianduja(&["evaluate", &controller, "--mission", mission.to_str().unwrap()]);
     refused(&out, "invalid type: string \"two\", expected a whole number");
     assert!(!stderr(&out).contains("18446744073709551615"), "{}", stderr(&out));
+    // A mistake in a mission file's [model] table named the mission, not the file.
+    let beacon = dir.join("bs.toml");
+    let text = builtin("missions", "beacon-stop").replacen("rab = { range_m = 0.6 }", "rab = { range_m = -1 }", 1);
+    std::fs::write(&beacon, text).unwrap();
+    let out = gianduja(&["evaluate", &controller, "--mission", beacon.to_str().unwrap()]);
+    refused(
+        &out,
+        &format!("mission file {}: model design with the overrides of mission beacon-stop", beacon.display()),
+    );
 }

@@ -26,7 +26,13 @@ impl Scenario {
 
     /// Loads a mission (built-in name or file) and a model (built-in name or file).
     pub fn load(mission: &str, model: &str) -> Result<Scenario> {
-        Scenario::new(load_mission(mission)?, &load_model(model)?)
+        let (loaded, model) = (load_mission(mission)?, load_model(model)?);
+        // A mistake in a mission file's [model] table is the file's: say which (found by the
+        // twenty-first probe: the error named the mission only).
+        match Scenario::new(loaded, &model) {
+            Err(e) if Mission::builtin(mission).is_none() => Err(e.context(format!("mission file {mission}"))),
+            scenario => scenario,
+        }
     }
 }
 
