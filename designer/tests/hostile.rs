@@ -344,7 +344,7 @@
 //! | `replay` said both outputs were required | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
 //! | "wrote" lines printed a path's escapes and line breaks raw | [`the_twenty_first_probe_paths_said_on_the_standard_output_are_printable`] |
 //! | `p = -0.0` gave another checksum than its AutoMoDe string | `fsm-format/tests/errors.rs::a_negative_zero_is_zero_in_every_form` |
-//! | a model file's mistake had no line; a count "from 0 to 18446744073709551615"; "(its bytes: [])" | [`the_twenty_first_probe_model_mistakes_have_their_line`] |
+//! | a model file's mistake had no line, a mission file's `[model]` mistake no file; a count "from 0 to 18446744073709551615"; "(its bytes: [])" | [`the_twenty_first_probe_model_mistakes_have_their_line`] |
 //! | "Not a typewriter" for a file as --serial; a directory as the older binary "Permission denied" | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
 //! | `--trace /dev/stdout --format json` put the trace before the JSON, which no parser then reads | `evaluate_cli.rs::a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output` |
 
