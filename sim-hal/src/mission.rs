@@ -971,9 +971,9 @@ fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> 
     }
     if beacon.is_none() && !f.messages.is_empty() {
         return Err(format!(
-            "`messages` lists {:?}, but the mission has no [beacon] to broadcast them: give a [beacon], or \
+            "`messages` lists {}, but the mission has no [beacon] to broadcast them: give a [beacon], or \
              leave `messages` out",
-            f.messages
+            f.messages.iter().map(u8::to_string).collect::<Vec<_>>().join(", ")
         ));
     }
     if beacon.is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {

@@ -118,8 +118,9 @@ fn print_scaling(
 ) -> Result<()> {
     let (first, last) = (threads[0], threads[threads.len() - 1]);
     let mut apart: Vec<(String, String, f64)> = Vec::new();
-    for mission in missions {
-        let name = crate::evaluate::scenario::Scenario::load(mission, "design")?.mission.name;
+    // The first rows are the missions', in their order, named as the processes' rows are.
+    for (mission, row) in missions.iter().zip(&all[0]) {
+        let name = row.mission.clone();
         super::progress::say(&format!("bench: {first} then {last} processes side by side: {mission}"));
         for (method, ratio) in side_by_side(mission, &name, runs, (first, last))? {
             apart.push((name.clone(), method, ratio));

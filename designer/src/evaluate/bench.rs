@@ -2,6 +2,7 @@
 //! threads, and how a build compares with an older one (speed, interleaved; score
 //! distributions, run for run).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -194,8 +195,8 @@ fn command_for(path: &Path) -> Command {
     }
 }
 
-/// How long a binary's bench or evaluation may take for `runs` runs: a minute, and two seconds per run (a bench
-/// times two controllers), fifty times what a run takes on a slow machine.
+/// How long a binary's bench or evaluation may take for `runs` runs: a minute, and two seconds
+/// per run (a bench times two controllers), fifty times what a run takes on a slow machine.
 fn time_limit(runs: u64) -> std::time::Duration {
     std::time::Duration::from_secs(60 + 2 * runs)
 }
@@ -297,7 +298,7 @@ pub const SIDE_BY_SIDE_ROUNDS: usize = 3;
 /// median of the rounds' ratios is kept.
 pub fn side_by_side(mission: &str, name: &str, runs: u64, (fewer, more): (usize, usize)) -> Result<Vec<(String, f64)>> {
     let this = std::env::current_exe().context("cannot find this binary")?;
-    let throughput = |copies: usize| -> Result<Vec<(String, f64)>> {
+    let throughput = |copies: usize| -> Result<BTreeMap<String, f64>> {
         let outputs = std::thread::scope(|scope| {
             let started: Vec<_> =
                 (0..copies).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs))).collect();
@@ -307,23 +308,18 @@ pub fn side_by_side(mission: &str, name: &str, runs: u64, (fewer, more): (usize,
                 .collect::<Result<Vec<_>>>()
         })?;
         // A process's ms per run are of its one core: it ran 1000 / ms runs a second.
-        let mut total: Vec<(String, f64)> = Vec::new();
+        let mut total: BTreeMap<String, f64> = BTreeMap::new();
         for (_, method, ms) in outputs.into_iter().flatten() {
-            match total.iter_mut().find(|(m, _)| *m == method) {
-                Some((_, runs_per_s)) => *runs_per_s += 1000.0 / ms,
-                None => total.push((method, 1000.0 / ms)),
-            }
+            *total.entry(method).or_default() += 1000.0 / ms;
         }
         Ok(total)
     };
-    let mut ratios: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut ratios: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for _ in 0..SIDE_BY_SIDE_ROUNDS {
         let (alone, together) = (throughput(fewer)?, throughput(more)?);
         for (method, one) in alone {
-            let Some((_, all)) = together.iter().find(|(m, _)| *m == method) else { continue };
-            match ratios.iter_mut().find(|(m, _)| *m == method) {
-                Some((_, r)) => r.push(all / one),
-                None => ratios.push((method, vec![all / one])),
+            if let Some(all) = together.get(&method) {
+                ratios.entry(method).or_default().push(all / one);
             }
         }
     }
