@@ -460,9 +460,10 @@ fn supervisor(backend: Backend, stop_options: &str) -> String {
     )
 }
 
-/// How long, in seconds from its start by the robot's clock, `swarm start` lets a runtime say it
-/// is starting (waking the base, which takes up to 2 s of waiting for a quiet port and 12 tries
-/// of `--serial-wait`: 3.2 s by default, 122 s at its largest wait); within [`STEP_TIMEOUT`].
+/// How long, in seconds from its start by the robot's clock, `swarm start` lets a runtime that
+/// has written its status say it is starting (waking the base, which takes up to 2 s of waiting
+/// for a quiet port and 12 tries of `--serial-wait`: 3.2 s by default, 122 s at its largest
+/// wait); within [`STEP_TIMEOUT`].
 /// Found by the twenty-first probe: a robot still waking its base was stopped after 3 s as one
 /// that "wrote no status".
 const STARTING_S: u32 = 130;
@@ -498,7 +499,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
          rm -f status.toml; \
          if command -v setsid >/dev/null 2>&1; then d=setsid; else d=; fi; \
          $d nohup sh -c {supervisor} supervise {args} > run.log 2>&1 < /dev/null & \
-         sup=$!; t0=$(date +%s); \
+         sup=$!; t0=$(date +%s); seen=; \
          while :; do \
            s=$(status_state); pid=$(status_pid); \
            case \"$s\" in \
@@ -511,7 +512,8 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
              if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
              echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
            fi; \
-           if [ \"$s\" = starting ]; then limit={STARTING_S}; else limit=3; fi; \
+           if [ -n \"$s\" ]; then seen=1; fi; \
+           if [ -n \"$seen\" ]; then limit={STARTING_S}; else limit=3; fi; \
            if [ $(( $(date +%s) - t0 )) -gt $limit ]; then \
              kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
              if [ $limit = 3 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
