@@ -175,22 +175,33 @@ fn bad_arguments_are_refused_clearly() {
 
 #[test]
 fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
-    let out = gianduja(&["bench", "--mission", "stop", "--threads", "1,2", "--runs", "2"]);
+    let out = gianduja(&["bench", "--mission", "stop", "--mission", "decision", "--threads", "1,2", "--runs", "2"]);
     assert!(out.status.success(), "{out:?}");
     let text = String::from_utf8_lossy(&out.stdout);
     let header = text.lines().find(|l| l.contains("scaling")).unwrap_or_else(|| panic!("no scaling table: {text}"));
     assert!(header.contains("2 procs"), "{header}");
-    for method in ["gianduja", "evocom"] {
-        let row = text
-            .lines()
-            .skip_while(|l| !l.contains("scaling"))
-            .find(|l| l.split_whitespace().nth(1) == Some(method))
-            .unwrap_or_else(|| panic!("no {method} row: {text}"));
+    let table: Vec<&str> = text.lines().skip_while(|l| !l.contains("scaling")).skip(1).collect();
+    // Both missions' PFSMs and the first mission's network, each with every column.
+    for (mission, method) in [("stop", "gianduja"), ("decision", "gianduja"), ("stop", "evocom")] {
+        let row = table
+            .iter()
+            .find(|l| l.split_whitespace().take(2).eq([mission, method]))
+            .unwrap_or_else(|| panic!("no {mission} {method} row: {text}"));
         // mission, method, 1 thr, 2 thr, scaling, 2 procs: every figure a positive number.
         let figures: Vec<f64> =
             row.split_whitespace().skip(2).map(|w| w.trim_end_matches('x').parse().unwrap()).collect();
         assert!(figures.len() == 4 && figures.iter().all(|&f| f > 0.0), "{row}");
     }
+}
+
+#[test]
+fn the_processes_of_the_scaling_table_can_leave_the_network_out() {
+    let out = gianduja(&["bench", "--mission", "stop", "--runs", "2", "--without-network"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let methods: Vec<&str> =
+        text.lines().filter(|l| l.starts_with("stop ")).filter_map(|l| l.split_whitespace().nth(1)).collect();
+    assert_eq!(methods, ["gianduja"], "{text}");
 }
 
 #[test]

@@ -38,6 +38,9 @@ pub(super) struct Bench {
     /// for run, and test that the distributions agree (rank-sum p > 0.01, medians within 1%).
     #[arg(long, value_name = "OLD_BINARY")]
     distributions: Option<PathBuf>,
+    /// Leaves out the EvoCom line (for the one-thread processes the scaling table starts).
+    #[arg(long, hide = true, conflicts_with_all = ["compare", "distributions"])]
+    without_network: bool,
 }
 
 pub(super) fn run(a: Bench) -> Result<()> {
@@ -75,7 +78,7 @@ pub(super) fn run(a: Bench) -> Result<()> {
     }
     let runs = a.runs.unwrap_or(200);
     let before = rss_mib();
-    let all = bench(&missions, runs, &a.threads)?;
+    let all = bench(&missions, runs, &a.threads, !a.without_network)?;
     let first = &all[0];
     println!(
         "{} per line, design model; {}",
@@ -119,10 +122,11 @@ fn print_scaling(
     let (first, last) = (threads[0], threads[threads.len() - 1]);
     let mut apart: Vec<(String, String, f64)> = Vec::new();
     // The first rows are the missions', in their order, named as the processes' rows are.
-    for (mission, row) in missions.iter().zip(&all[0]) {
+    // EvoCom's line is the first mission's: the processes time it there only.
+    for (k, (mission, row)) in missions.iter().zip(&all[0]).enumerate() {
         let name = row.mission.clone();
         super::progress::say(&format!("bench: {first} then {last} processes side by side: {mission}"));
-        for (method, ratio) in side_by_side(mission, &name, runs, (first, last))? {
+        for (method, ratio) in side_by_side(mission, &name, runs, (first, last), k == 0)? {
             apart.push((name.clone(), method, ratio));
         }
     }

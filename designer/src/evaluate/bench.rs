@@ -119,11 +119,11 @@ pub fn rss_mib() -> Option<f64> {
     Some(pages * 4096.0 / (1024.0 * 1024.0))
 }
 
-/// Times `runs` runs of each mission with its representative controller, plus the EvoCom
-/// network on the first mission, on each of `threads` (the rows of each count, in that order).
-/// A line's thread counts are timed one after the other, so that their ratio is of moments
-/// close together on a machine whose speed moves.
-pub fn bench(missions: &[String], runs: u64, threads: &[usize]) -> Result<Vec<Vec<Row>>> {
+/// Times `runs` runs of each mission with its representative controller, plus (with `network`)
+/// the EvoCom network on the first mission, on each of `threads` (the rows of each count, in
+/// that order). A line's thread counts are timed one after the other, so that their ratio is of
+/// moments close together on a machine whose speed moves.
+pub fn bench(missions: &[String], runs: u64, threads: &[usize], network: bool) -> Result<Vec<Vec<Row>>> {
     let mut lines = Vec::new();
     for name in missions {
         let scenario = Scenario::load(name, "design")?;
@@ -132,8 +132,8 @@ pub fn bench(missions: &[String], runs: u64, threads: &[usize]) -> Result<Vec<Ve
         let controller = representative(&base);
         lines.push((scenario, controller));
     }
-    if let Some(first) = missions.first() {
-        lines.push((Scenario::load(first, "design")?, network()));
+    if let Some(first) = missions.first().filter(|_| network) {
+        lines.push((Scenario::load(first, "design")?, self::network()));
     }
     let mut all = vec![Vec::new(); threads.len()];
     for (scenario, controller) in &lines {
@@ -228,9 +228,20 @@ fn how_it_failed(out: &crate::process::Finished) -> String {
 
 /// The benchmark lines of `binary bench --mission mission`, whose rows name the mission `name`.
 fn bench_process(binary: &Path, mission: &str, name: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
+    bench_process_with(binary, mission, name, runs, &[])
+}
+
+/// As [`bench_process`], with `extra` arguments for the bench (options only this binary has).
+fn bench_process_with(
+    binary: &Path,
+    mission: &str,
+    name: &str,
+    runs: u64,
+    extra: &[&str],
+) -> Result<Vec<(String, String, f64)>> {
     let out = run_binary(
         binary,
-        command_for(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]),
+        command_for(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]).args(extra),
         runs,
     )?;
     if !out.status.success() {
@@ -295,13 +306,21 @@ pub const SIDE_BY_SIDE_ROUNDS: usize = 3;
 /// (a virtual machine whose host shares its cores with other work gives less than their ratio).
 /// Each round times the `fewer` copies, then the `more`, each set started together (with a
 /// hundred runs or more, their runs overlap all but for the milliseconds of their starts); the
-/// median of the rounds' ratios is kept.
-pub fn side_by_side(mission: &str, name: &str, runs: u64, (fewer, more): (usize, usize)) -> Result<Vec<(String, f64)>> {
+/// median of the rounds' ratios is kept. The copies time the EvoCom network too only with
+/// `network` (the scaling table has its line on the first mission alone).
+pub fn side_by_side(
+    mission: &str,
+    name: &str,
+    runs: u64,
+    (fewer, more): (usize, usize),
+    network: bool,
+) -> Result<Vec<(String, f64)>> {
     let this = std::env::current_exe().context("cannot find this binary")?;
+    let extra: &[&str] = if network { &[] } else { &["--without-network"] };
     let throughput = |copies: usize| -> Result<BTreeMap<String, f64>> {
         let outputs = std::thread::scope(|scope| {
             let started: Vec<_> =
-                (0..copies).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs))).collect();
+                (0..copies).map(|_| scope.spawn(|| bench_process_with(&this, mission, name, runs, extra))).collect();
             started
                 .into_iter()
                 .map(|p| p.join().expect("a bench process's thread does not panic"))
