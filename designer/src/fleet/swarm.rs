@@ -469,6 +469,32 @@ fn supervisor(backend: Backend, stop_options: &str) -> String {
 const STARTING_S: u32 = 130;
 const _: () = assert!((STARTING_S as u64) < STEP_TIMEOUT.as_secs(), "the wait must end before ssh's");
 
+/// How `swarm start`'s step begins its complaint of a runtime that failed or stopped before it
+/// ran, followed by its status file's `message` as the file quotes it.
+const ENDED_AT_ONCE: &str = "the runtime ended at once: ";
+
+/// [`ENDED_AT_ONCE`]'s message in words: the status file's quoted string (`\n` for a line break)
+/// read back, its lines on one line, without the lines of carets and bars that point into a
+/// quoted file.
+fn status_message_in_words(Failed(text): Failed) -> Failed {
+    let Some(quoted) = text.strip_prefix(ENDED_AT_ONCE) else { return Failed(text) };
+    let Ok(message) = toml::from_str::<toml::Table>(&format!("message = {quoted}")).map(|mut t| t.remove("message"))
+    else {
+        return Failed(text);
+    };
+    let Some(toml::Value::String(message)) = message else { return Failed(text) };
+    let lines: Vec<String> = message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.chars().all(|c| matches!(c, '|' | '^' | ' ')))
+        .map(crate::text::printable_line)
+        .collect();
+    if lines.is_empty() {
+        return Failed(format!("{ENDED_AT_ONCE}(its status file gives no reason)"));
+    }
+    Failed(format!("{ENDED_AT_ONCE}{}", lines.join(" / ")))
+}
+
 async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
     let dir = quote(&robot.install_dir);
     board.set(i, "starting");
@@ -506,7 +532,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
              waiting|running) [ -n \"$pid\" ] && kill -0 \"$pid\" 2>/dev/null && break;; \
              starting) ;; \
              finished) pid=finished; break;; \
-             failed|stopped) echo \"the runtime ended at once: $(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
+             failed|stopped) echo \"{ENDED_AT_ONCE}$(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
            esac; \
            if ! kill -0 $sup 2>/dev/null; then \
              if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
@@ -524,7 +550,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
          done; \
          date +%s; echo $pid"
     );
-    let out = remote(robot, &script, None, board, i).await?;
+    let out = remote(robot, &script, None, board, i).await.map_err(status_message_in_words)?;
     let mut lines = out.lines();
     let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
     let pid = lines.next().unwrap_or("").trim().to_string();
@@ -704,6 +730,29 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_runtime_s_message_of_several_lines_is_told_on_one_line_in_words() {
+        // As the status file quotes a calibration file's parse error, and the shell passes it on.
+        let quoted = r#""calibration file /c/light.toml: TOML parse error at line 1, column 13\n  |\n1 | base = [0, 0\n  |             ^\ninvalid array\nexpected `]`\n""#;
+        let Failed(told) = status_message_in_words(Failed(format!("{ENDED_AT_ONCE}{quoted}")));
+        assert_eq!(
+            told,
+            "the runtime ended at once: calibration file /c/light.toml: TOML parse error at line 1, column 13 \
+             / 1 | base = [0, 0 / invalid array / expected `]`"
+        );
+        // Quotes and escapes in the message read back; what acts on a terminal stays escaped.
+        let Failed(told) = status_message_in_words(Failed(format!(r#"{ENDED_AT_ONCE}"a \"b\" c:\\d \u001b[2J""#)));
+        assert_eq!(told, r#"the runtime ended at once: a "b" c:\d \u{1b}[2J"#);
+        // Anything else, or a message that is not a quoted string, as it came.
+        assert_eq!(
+            status_message_in_words(Failed(format!("{ENDED_AT_ONCE}\"\""))).0,
+            "the runtime ended at once: (its status file gives no reason)"
+        );
+        for other in ["ssh: connection refused", "the runtime ended at once: \"cut", "the runtime ended at once: 3"] {
+            assert_eq!(status_message_in_words(Failed(other.into())).0, other);
+        }
+    }
 
     #[test]
     fn the_supervisor_stops_the_wheels_when_the_runtime_is_killed() {
