@@ -200,7 +200,37 @@ pub fn write(controller: &Controller) -> String {
         method.paper_name(),
         method.message_bytes()
     );
-    header + &toml::to_string(&text).expect("controller text serialises")
+    header + &short_floats(&toml::to_string(&text).expect("controller text serialises"))
+}
+
+/// A number as long as this or longer is written in exponent form where that is shorter.
+const LONG_NUMBER: usize = 24;
+
+/// `toml`'s text with its long decimals in exponent form: the serializer writes every float in
+/// full, so a weight or probability of 5e-324 would take 330 characters (the same value, read
+/// back bit for bit). Only numbers are touched: the text's strings are names and the method,
+/// without digits and points, and its comments lead the text, before this.
+fn short_floats(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        let (before, from) = rest.split_at(start);
+        let len = from
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-')))
+            .unwrap_or(from.len());
+        let (number, after) = from.split_at(len);
+        out.push_str(before);
+        match number.parse::<f64>() {
+            Ok(v) if number.len() >= LONG_NUMBER && number.contains('.') => {
+                let exponent = format!("{v:e}");
+                out.push_str(if exponent.len() < number.len() { &exponent } else { number });
+            }
+            _ => out.push_str(number),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Reads a controller from the text form and validates it.
@@ -343,5 +373,25 @@ fn field_names(e: &ParamError, field: impl Fn(Key) -> &'static str) -> String {
         ParamError::OutOfDomain { key, value, domain } => {
             format!("parameter `{}` is {}, expected {domain}", field(key), shown(value))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_decimals_are_written_in_exponent_form_and_read_back_exactly() {
+        assert_eq!(
+            short_floats("p = 0.5\nxi = 3\nw = [1.25, -0.000001]\n"),
+            "p = 0.5\nxi = 3\nw = [1.25, -0.000001]\n"
+        );
+        let tiny = format!("p = {}\nw = [-{}, 2.5]\n", 5e-324f64, 1.5e-30f64);
+        assert!(tiny.len() > 350, "{tiny}");
+        assert_eq!(short_floats(&tiny), "p = 5e-324\nw = [-1.5e-30, 2.5]\n");
+        // The exponent form is TOML, and the same number.
+        let table: toml::Table = toml::from_str(&short_floats(&tiny)).unwrap();
+        assert_eq!(table["p"].as_float().unwrap().to_bits(), 5e-324f64.to_bits());
+        assert_eq!(table["w"][0].as_float().unwrap(), -1.5e-30);
     }
 }
