@@ -1649,6 +1649,31 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
     let out = gianduja(&["experiment", &plan, "-o", dir.join("ex").to_str().unwrap()]);
     refused(&out, "the plan's name \"a\\u{1b}[2Jb\" holds the control character");
     assert!(!acts_on_a_terminal(&out.stderr));
+    // Nor its missions and models, which name directories, figures and report rows (twenty-second
+    // probe): a mission file named with an ESC, refused before anything is made.
+    let copy = dir.join("e\u{1b}[31mred.toml");
+    std::fs::copy(&mission, &copy).unwrap();
+    let plan = write(
+        &dir,
+        "p2.toml",
+        &format!(
+            "methods = [\"gianduja\"]\nmissions = [\"{}/e\\u001b[31mred.toml\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n",
+            dir.display()
+        ),
+    );
+    let out = gianduja(&["experiment", &plan, "-o", dir.join("ex2").to_str().unwrap()]);
+    refused(&out, "e\\u{1b}[31mred.toml\", which holds the control character");
+    assert!(!acts_on_a_terminal(&out.stderr) && !dir.join("ex2").exists());
+    // A plan's counts are said with one range, whatever is wrong with them.
+    for designs in ["0", "-1", "4294967297", "100001"] {
+        let plan = write(
+            &dir,
+            "p3.toml",
+            &format!("methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = {designs}\nbudget = 1400\nseed = 1\n"),
+        );
+        let out = gianduja(&["experiment", &plan, "-o", dir.join("ex3").to_str().unwrap()]);
+        refused(&out, &format!("{designs}: expected a whole number from 1 to 100000"));
+    }
     // Hints to copy into a shell quote what the shell would act on.
     let trace = dir.join("run.jsonl");
     let args = ["evaluate", &controller, "--mission", "stop", "--runs", "1", "--trace", trace.to_str().unwrap()];

@@ -51,13 +51,14 @@ pub struct Plan {
     /// Missions (built-in names or files).
     pub missions: Vec<String>,
     /// Independent designs per (method, mission) (the paper: 14).
+    #[serde(deserialize_with = "plan_count")]
     pub designs: u32,
     /// Simulations per design (the paper: 200000).
     pub budget: u64,
     /// Seed of the whole experiment.
     pub seed: u64,
     /// Evaluation runs per designed controller and model (the paper: 1).
-    #[serde(default = "one")]
+    #[serde(default = "one", deserialize_with = "plan_count")]
     pub evaluations: u32,
     /// Models to evaluate in (the paper: design, pseudo-reality).
     #[serde(default = "default_models")]
@@ -66,6 +67,18 @@ pub struct Plan {
 
 fn one() -> u32 {
     1
+}
+
+/// `designs` or `evaluations` as a plan file gives it: a whole number from 1 to
+/// [`MAX_DESIGNS`], said alike for 0, a negative number and one too large (the type's own range
+/// was said before: "from 0 to 4294967295" for one number, "from 1 to 100000" for another).
+fn plan_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    const _: () = assert!(MAX_DESIGNS == MAX_EVALUATIONS && MAX_DESIGNS <= u32::MAX as u64);
+    let n = i64::deserialize(d)?;
+    match u32::try_from(n) {
+        Ok(n) if (1..=MAX_DESIGNS).contains(&u64::from(n)) => Ok(n),
+        _ => Err(serde::de::Error::custom(format!("{n}: expected a whole number from 1 to {MAX_DESIGNS}"))),
+    }
 }
 
 fn default_models() -> Vec<String> {
@@ -240,6 +253,14 @@ impl Plan {
         if let Some(c) = hal::host::unprintable(&self.name, false) {
             bail!("the plan's name {:?} holds the control character {c:?}", self.name);
         }
+        // Missions and models name the designs' directories, the progress lines, the report's
+        // tables and its figures' files and titles (an SVG cannot even hold most control
+        // characters): found by the twenty-second probe, a mission file's ESC reached them all.
+        for (field, names) in [("missions", &self.missions), ("models", &self.models)] {
+            if let Some((name, c)) = names.iter().find_map(|n| hal::host::unprintable(n, false).map(|c| (n, c))) {
+                bail!("`{field}` names {name:?}, which holds the control character {c:?}: rename the file");
+            }
+        }
         for (field, empty) in [
             ("methods", self.methods.is_empty()),
             ("missions", self.missions.is_empty()),
@@ -247,11 +268,6 @@ impl Plan {
         ] {
             if empty {
                 bail!("`{field}` is empty: a plan needs at least one");
-            }
-        }
-        for (field, value) in [("designs", self.designs), ("evaluations", self.evaluations)] {
-            if value == 0 {
-                bail!("`{field}` is 0: a plan needs at least 1");
             }
         }
         for (field, names) in [
