@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use fsm_format::{Controller, Form, Method, automode};
+use hal::host::{Stream, standard_stream};
 
 /// `path` with `suffix` appended to its file name (`stop.gfsm` → `stop.gfsm.log`).
 pub fn appended(path: &Path, suffix: &str) -> PathBuf {
@@ -159,34 +160,10 @@ pub fn open_special(path: &Path) -> Result<fs::File> {
     Ok(file)
 }
 
-/// This process's standard output or error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Stream {
-    Out,
-    Err,
-}
-
 /// Whether `path` is this process's standard output (`/dev/stdout`, `/proc/self/fd/1`, or the
 /// file or pipe it was sent to).
 pub fn is_standard_output(path: &Path) -> bool {
     matches!(standard_stream(path), Some(Stream::Out))
-}
-
-/// Which of this process's standard streams `path` leads to, if one (`/dev/stdout`, a link to
-/// it, or the very file the shell sent the output to): the same file, by device and inode.
-fn standard_stream(path: &Path) -> Option<Stream> {
-    use std::os::fd::AsFd;
-    let target = hal::host::file_id(path)?;
-    let of = |fd: std::os::fd::BorrowedFd<'_>| {
-        fd.try_clone_to_owned().ok().and_then(|fd| hal::host::open_file_id(&fs::File::from(fd)))
-    };
-    if of(std::io::stdout().as_fd()) == Some(target) {
-        Some(Stream::Out)
-    } else if of(std::io::stderr().as_fd()) == Some(target) {
-        Some(Stream::Err)
-    } else {
-        None
-    }
 }
 
 /// A file written and flushed beside its place, `path`, under the name `tmp`.

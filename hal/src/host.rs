@@ -94,6 +94,32 @@ pub fn distinct_files(files: &[(&str, &Path)]) -> Result<(), String> {
     Ok(())
 }
 
+/// One of this process's standard streams.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    /// Standard output.
+    Out,
+    /// Standard error.
+    Err,
+}
+
+/// Which of this process's standard streams `path` leads to, if one (`/dev/stdout`, a link to
+/// it, or the very file the shell sent the output to): the same file, by device and inode.
+pub fn standard_stream(path: &Path) -> Option<Stream> {
+    use std::os::fd::AsFd;
+    let target = file_id(path)?;
+    let of = |fd: std::os::fd::BorrowedFd<'_>| {
+        fd.try_clone_to_owned().ok().and_then(|fd| open_file_id(&std::fs::File::from(fd)))
+    };
+    if of(std::io::stdout().as_fd()) == Some(target) {
+        Some(Stream::Out)
+    } else if of(std::io::stderr().as_fd()) == Some(target) {
+        Some(Stream::Err)
+    } else {
+        None
+    }
+}
+
 /// The device and inode of an existing file: the same for every name of it.
 pub fn file_id(path: &Path) -> Option<(u64, u64)> {
     std::fs::metadata(path).ok().map(|m| id_of(&m))

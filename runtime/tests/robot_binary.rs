@@ -697,3 +697,24 @@ fn steps_are_logged_for_the_bench() {
     assert!(!Path::new("/dev/.full.lock").exists(), "a lock beside /dev/full");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_step_log_on_standard_output_keeps_it_to_itself() {
+    // Found by the twenty-second probe: the run's closing line ended the JSON Lines.
+    let dir = temp_dir("robot-steps-stdout");
+    let controller = explorer(&dir);
+    let args = ["run", &controller, "--backend", "null", "--duration", "0.3", "--steps", "/dev/stdout"];
+    let out = Command::new(bin()).args(args).output().unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let lines: Vec<String> = text(&out.stdout).lines().map(String::from).collect();
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    for line in &lines {
+        assert!(line.starts_with("{\"") && line.ends_with('}'), "not a step's JSON object: {line}");
+    }
+    assert!(text(&out.stderr).contains("robot 0: ran its duration: 3 steps"), "{}", text(&out.stderr));
+    // Elsewhere the line stays on standard output.
+    let log = dir.join("steps.jsonl");
+    let out = Command::new(bin()).args(&args[..6]).args(["--steps", log.to_str().unwrap()]).output().unwrap();
+    assert!(text(&out.stdout).contains("robot 0: ran its duration: 3 steps"), "{}", text(&out.stdout));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

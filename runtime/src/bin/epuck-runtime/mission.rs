@@ -41,7 +41,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
                 Err(_) if STOP.load(Ordering::SeqCst) => {
                     let message = format!("robot {}: stopped by a signal while waking the base up", run.id);
                     run.record_stop(&message);
-                    return crate::out(&format!("{message}\n"));
+                    return run.say(&message);
                 }
                 Err(f) => {
                     run.record_failure(&f.message);
@@ -173,6 +173,19 @@ fn claim_outputs(a: &RunArgs) -> Result<(Vec<Claim>, Option<RefCell<StepLog>>), 
 }
 
 impl Run {
+    /// Prints how the run ended: on standard output, or on standard error where the step log or
+    /// the status file is standard output (found by the twenty-second probe: the line ended
+    /// `--steps /dev/stdout`'s JSON Lines).
+    fn say(&self, message: &str) -> Result<(), Failure> {
+        let logs = self.status_path.iter().cloned().chain(self.steps_log.iter().map(|l| l.borrow().path.clone()));
+        if logs.into_iter().any(|p| hal::host::standard_stream(&p) == Some(hal::host::Stream::Out)) {
+            eprintln!("{message}");
+            Ok(())
+        } else {
+            crate::out(&format!("{message}\n"))
+        }
+    }
+
     fn new(a: &RunArgs, controller: &Controller) -> Result<Run, Failure> {
         let id = robot_id(a)?;
         if let Some(at) = a.start_at_ms {
@@ -262,7 +275,7 @@ impl Run {
             }
             let message = format!("robot {}: stopped by a signal before its start time; wheels stopped", self.id);
             self.record_stop(&message);
-            crate::out(&format!("{message}\n"))?;
+            self.say(&message)?;
             return Ok(None);
         }
         let late = unix_ms().saturating_sub(at);
@@ -331,7 +344,7 @@ impl Run {
             s.pfsm_state = executor.current_state();
             s.message = message.clone();
         });
-        crate::out(&format!("{message}\n"))?;
+        self.say(&message)?;
         // The run went on without its log (the wheels matter more), but the bench asked for one.
         match log_failed {
             Some(e) => {
