@@ -2584,9 +2584,12 @@ fn replay_frames_replace_and_remove_only_frames() {
     let replay =
         || gianduja(&["replay", trace.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "600"]);
     succeeded(&replay());
+    // A file named like a frame that is not one stays, and is not left among the frames either
+    // (twenty-second probe: the video's glob took it in).
     std::fs::write(frames.join("frame-9999.png"), "my notes\n").unwrap();
-    succeeded(&replay());
+    refused(&replay(), "frame-9999.png is there and is not a frame of `replay`");
     assert!(frames.join("frame-9999.png").exists(), "a file named like a frame was removed");
+    std::fs::remove_file(frames.join("frame-9999.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0001.png")).unwrap();
     std::fs::create_dir(frames.join("frame-0001.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0601.png")).unwrap();

@@ -712,13 +712,18 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     let paths: Vec<_> =
         indices.iter().map(|&index| dir.join(format!("frame-{:0digits$}.png", trace.steps[index].tick))).collect();
     // Every name checked before any frame is drawn: a failed call writes nothing, and what is
-    // there under a frame's name (a directory, a picture of another's) is not replaced.
-    for path in &paths {
-        if std::fs::symlink_metadata(path).is_ok() && !holds_a_frame(path) {
+    // there under a frame's name (a directory, a picture of another's) is not replaced. Nor is
+    // it left beside the frames, where the video's glob would take it in (found by the
+    // twenty-second probe).
+    let entries = std::fs::read_dir(dir).with_context(|| format!("cannot read the frames' directory {}", shown()))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let path = dir.join(&name);
+        if name.to_str().is_some_and(is_frame) && !holds_a_frame(&path) {
             bail!(
-                "--frames: {} is there and is not a frame of `replay` (a {SIZE}×{SIZE} PNG): \
-                 give another directory, or remove it first",
-                hal::host::shown(path)
+                "--frames: {} is there and is not a frame of `replay` (a {SIZE}×{SIZE} PNG), and a video's glob \
+                 of frame-*.png would take it in: give another directory, or move it first",
+                hal::host::shown(&path)
             );
         }
     }
