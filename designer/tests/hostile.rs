@@ -708,6 +708,8 @@ fn the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_und
     let trace = at("trace.jsonl");
     std::fs::write(&trace, "{\"format\":\"gianduja-trace\"}\n").unwrap();
     refused(&design(&["-o", &at("new.gfsm"), "--log", &trace, "--force"]), "is not a design's log");
+    // A kernel's file says it is empty and is not (twenty-second probe: the records went into it).
+    refused(&design(&["-o", &at("new.gfsm"), "--log", "/proc/version"]), "is not a design's log");
     // Two robots' runs onto one status file took turns in it (and `swarm stop` stopped one).
     let status = at("status.toml");
     let quiet = |program: PathBuf, args: &[&str]| {

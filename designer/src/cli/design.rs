@@ -191,14 +191,16 @@ fn lock_design(output: &Path, checkpoint: &Path, log: Option<&Path>) -> Result<(
 fn refuse_foreign_log(log: &Path) -> Result<()> {
     use std::io::BufRead as _;
     let Ok(meta) = std::fs::metadata(log) else { return Ok(()) };
-    if !meta.is_file() || meta.len() == 0 {
+    if !meta.is_file() {
         return Ok(());
     }
-    // The first line, at most 1 MiB of it: a record lists a few elites.
+    // The first line, at most 1 MiB of it: a record lists a few elites. Read even where the
+    // size is 0: a kernel's file (`/proc/version`, `/proc/sys/...`) says 0 and holds text (found
+    // by the twenty-second probe, which had a design's records sent into one).
     let mut first = Vec::new();
     let file = std::fs::File::open(log).with_context(|| format!("cannot read the log {}", log.display()))?;
     std::io::Read::take(std::io::BufReader::new(file), 1 << 20).read_until(b'\n', &mut first)?;
-    if is_design_record(&first, first.len() as u64 == meta.len()) {
+    if first.is_empty() || is_design_record(&first, first.len() as u64 == meta.len()) {
         return Ok(());
     }
     let start: String = String::from_utf8_lossy(&first[..first.len().min(16)]).into_owned();
