@@ -589,9 +589,23 @@ pub fn controller_from_automode(method: Method, string: &str, strict: bool, what
     Ok(parsed.controller)
 }
 
+/// The form of the controller file to write at `path`, from its extension: `-` and standard
+/// output have none, and are refused with the command that prints a controller (found by the
+/// twenty-second probe: `-` was sent to /dev/stdout, which then had "an unknown extension").
+pub fn output_form(path: &Path) -> Result<Form> {
+    if path.as_os_str() == "-" || is_standard_output(path) {
+        bail!(
+            "{}: a controller file's form comes from its extension (.gfsm, .toml or .automode), and standard output \
+             has none: to print a controller, use `gianduja controller export FILE --format automode` (or text)",
+            hal::host::shown(path)
+        );
+    }
+    form_of(path)
+}
+
 /// Writes `controller` to `path` in the form its extension names, atomically.
 pub fn write_controller(path: &Path, controller: &Controller) -> Result<()> {
-    let form = form_of(path)?;
+    let form = output_form(path)?;
     let bytes = fsm_format::encode(form, controller).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     if form == Form::AutoMoDe && controller.pfsm().is_none() {
         bail!("{}: networks have no AutoMoDe form; use .gfsm or .toml", path.display());

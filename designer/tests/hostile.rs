@@ -2867,3 +2867,50 @@ fn the_twenty_first_probe_model_mistakes_have_their_line() {
         &format!("mission file {}: model design with the overrides of mission beacon-stop", beacon.display()),
     );
 }
+
+#[test]
+fn the_twenty_second_probe_ignored_options_standard_output_and_older_binaries() {
+    let dir = temp_dir("hostile-22");
+    let controller = import(&dir, "c", "gianduja", EXPLORER);
+    let config = write(&dir, "argos.toml", "bogus = 1\n");
+    // --argos-config without --engine argos was ignored, even when the file was wrong.
+    refused(
+        &gianduja(&["evaluate", &controller, "--mission", "stop", "--runs", "1", "--argos-config", &config]),
+        "--argos-config applies only with --engine argos",
+    );
+    // `-` and standard output as a controller output were sent from one message to another.
+    let automode = "--nstates 1 --s0 1 --brd0 0 --n0 0";
+    for output in ["-", "/dev/stdout"] {
+        for args in [
+            &["controller", "convert", &controller, output][..],
+            &["controller", "import", "--method", "gianduja", "--automode", automode, "-o", output, "--force"],
+            &["design", "--mission", "stop", "--method", "gianduja", "--budget", "2000", "-o", output],
+        ] {
+            refused(
+                &gianduja(args),
+                "standard output has none: to print a controller, use `gianduja controller export",
+            );
+        }
+    }
+    // What is no older gianduja binary is said to be one before any round.
+    let runtime = runtime_bin();
+    for (old, said) in [
+        ("/bin/true", "/bin/true is not a `gianduja` binary: its --version said `true"),
+        (runtime.to_str().unwrap(), "is not a `gianduja` binary: its --version said `epuck-runtime"),
+        ("/nonexistent/gianduja", "the older binary /nonexistent/gianduja: cannot run it"),
+    ] {
+        for option in ["--compare", "--distributions"] {
+            let out = gianduja(&["bench", option, old, "--mission", "stop", "--runs", "2"]);
+            refused(&out, said);
+            assert!(!stderr(&out).contains("round 1"), "{}", stderr(&out));
+        }
+    }
+    // A robot's id: what is wrong with its number, and where to give one.
+    refused(
+        &gianduja(&["swarm", "status", "--robot", "10.0.1.256"]),
+        "robot 10.0.1.256: cannot tell its id from its name or host (256 is beyond the ids 0 to 255): give `id` in \
+         a robots file",
+    );
+    refused(&gianduja(&["swarm", "status"]), "<--robot <HOST>|--robots <FILE>>");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -162,7 +162,7 @@ fn a_robot_of_another_protocol_is_refused_and_a_missing_swarm_times_out() {
         .unwrap();
     let said = String::from_utf8_lossy(&alone.stderr);
     assert!(
-        !alone.status.success() && said.contains("refused the robot: only 1 of 20 robots joined within 1s: no run"),
+        !alone.status.success() && said.contains("refused the robot: only 1 of 20 robots joined within 1 s: no run"),
         "{said}"
     );
     let out = server.wait_with_output().unwrap();

@@ -425,8 +425,9 @@ impl<'a> Reader<'a> {
                             return self.error(
                                 v,
                                 format!(
-                                    "`{key}` {byte} is not a message byte of {} (allowed: {allowed:?})",
-                                    self.method
+                                    "`{key}` {byte} is not a message byte of {} (allowed: {})",
+                                    self.method,
+                                    allowed.iter().map(u8::to_string).collect::<Vec<_>>().join(", ")
                                 ),
                             );
                         }

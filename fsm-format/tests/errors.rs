@@ -100,7 +100,7 @@ fn message_bytes_become_ids_and_foreign_bytes_are_refused() {
     assert!(automode::parse(Method::Gianduja, "--nstates 1 --s0 1 --brd0 1", Options { strict: true }).is_ok());
     assert_eq!(automode::write(&legacy).unwrap(), "--nstates 1 --s0 1 --brd0 85");
     let e = err(Method::Gianduja2, "--nstates 1 --s0 1 --brd0 85");
-    assert!(e.contains("85 is not a message byte of gianduja2 (allowed: [0, 10, 160, 170])"), "{e}");
+    assert!(e.contains("85 is not a message byte of gianduja2 (allowed: 0, 10, 160, 170)"), "{e}");
     let c = parse(Method::Gianduja3, "--nstates 1 --s0 7 --rep0 2.5 --mes0 120").unwrap().controller;
     assert_eq!(c.pfsm().unwrap().states[0].behaviour, Behaviour::RepulsionFromMessage { rep: 2.5, message: 7 });
     let e = err(Method::Gianduja3, "--nstates 1 --s0 7 --rep0 2.5 --mes0 0");

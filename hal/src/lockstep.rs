@@ -149,9 +149,10 @@ fn decode<T: for<'de> Deserialize<'de>>(body: &[u8]) -> Result<T, LinkError> {
         Ok((_, rest)) => Err(LinkError::BadFrame(format!("{} bytes after the message", rest.len()))),
         // The decoder's own words ("Serde Deserialization Error", "a varint that didn't
         // terminate") say nothing to a user: what is wrong is the message (found by the
-        // nineteenth probe).
-        Err(e) => Err(LinkError::BadFrame(format!(
-            "{} bytes that are no lockstep message of protocol {PROTOCOL} ({e})",
+        // nineteenth probe; the twenty-second found them still in brackets).
+        Err(_) => Err(LinkError::BadFrame(format!(
+            "{} bytes that are no lockstep message of protocol {PROTOCOL} (another program, or another version \
+             of gianduja or epuck-runtime)",
             body.len()
         ))),
     }

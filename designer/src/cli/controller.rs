@@ -141,6 +141,7 @@ fn refuse_to_replace(output: &Path, force: bool) -> Result<()> {
 pub(super) fn run(command: Command) -> Result<()> {
     match command {
         Command::Import { method, file, automode: string, irace_line, output, strict, force } => {
+            crate::files::output_form(&output)?;
             // What the string's errors are said of (they begin "AutoMoDe string, token k").
             let source = file.as_ref().map_or_else(|| "--automode".to_string(), |f| f.display().to_string());
             let string = match (string, file) {
@@ -188,6 +189,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Convert { input, output, method, force } => {
+            crate::files::output_form(&output)?;
             crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
             let c = read_controller(&input, method, false)?;
             let lock = crate::lock::hold_controller(&output)?;

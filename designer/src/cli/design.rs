@@ -91,7 +91,9 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
     if let Some(path) = &a.resume {
         return Ok((resumed(a, path)?, path.clone(), true));
     }
-    let output = absolute(a.output.as_deref().expect("required without --resume"))?;
+    let given = a.output.as_deref().expect("required without --resume");
+    crate::files::output_form(given)?;
+    let output = absolute(given)?;
     let request = Request {
         mission: crate::files::absolute_if_file(a.mission.as_deref().expect("required without --resume"))?,
         method: a.method.expect("required without --resume"),

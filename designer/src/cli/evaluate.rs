@@ -164,6 +164,10 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
+    // Not ignored without a word (found by the twenty-second probe).
+    if a.argos_config.is_some() && a.engine != EngineKind::Argos {
+        bail!("--argos-config applies only with --engine argos: our simulator needs no ARGoS3");
+    }
     // Checked before the runs, so that a mistake costs nothing and leaves no trace file behind.
     if a.trace.is_some() || a.replay.is_some() {
         if a.trace_run >= a.runs {

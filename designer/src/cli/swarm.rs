@@ -13,14 +13,15 @@ use crate::files::read_controller;
 use crate::fleet::robots::{self, RobotSpec};
 use crate::fleet::swarm::{self, Operation, Payload, RobotBinary, RobotProgress, Row, Start};
 
-/// Which robots.
+/// Which robots: named one by one, or by a robots file (either is said to be needed).
 #[derive(Debug, Args)]
+#[group(id = "which", required = true, multiple = false)]
 pub(super) struct Which {
     /// A robot's host (repeatable); it gets the default settings (docs/robot.md).
-    #[arg(long = "robot", value_name = "HOST", required_unless_present = "robots")]
+    #[arg(long = "robot", value_name = "HOST")]
     hosts: Vec<String>,
     /// The robots file (TOML): names, hosts, ids, directories, ssh options.
-    #[arg(long, value_name = "FILE", conflicts_with = "hosts")]
+    #[arg(long, value_name = "FILE")]
     robots: Option<PathBuf>,
 }
 

@@ -203,9 +203,27 @@ fn time_limit(runs: u64) -> std::time::Duration {
 
 /// Refuses an older binary that is a directory (which the system would only say it has no
 /// permission to run; found by the twenty-first probe).
-fn refuse_a_directory(binary: &Path) -> Result<()> {
+/// Refuses, before any round, what is not an older `gianduja` binary: a directory, nothing at
+/// all, or another program (its `--version` does not begin "gianduja "; found by the
+/// twenty-second probe: `/bin/true` failed on "EOF while parsing", the runtime binary on its
+/// last hint line, a missing file only once a round had begun).
+fn check_older_binary(binary: &Path) -> Result<()> {
+    let shown = hal::host::shown(binary);
     if binary.is_dir() {
-        bail!("{} is a directory: give the older `gianduja` binary itself", binary.display());
+        bail!("{shown} is a directory: give the older `gianduja` binary itself");
+    }
+    let finished = crate::process::run_within_capped(
+        command_for(binary).arg("--version"),
+        b"",
+        std::time::Duration::from_secs(60),
+        crate::process::MAX_OUTPUT,
+    )
+    .with_context(|| format!("the older binary {shown}"))?;
+    let said = String::from_utf8_lossy(&finished.stdout);
+    if !(finished.status.success() && said.starts_with("gianduja ")) {
+        let first = crate::text::printable_line(said.lines().next().unwrap_or("").trim());
+        let what = if first.is_empty() { "nothing".to_string() } else { format!("`{first}`") };
+        bail!("{shown} is not a `gianduja` binary: its --version said {what}");
     }
     Ok(())
 }
@@ -270,7 +288,7 @@ pub fn compare(
     rounds: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Comparison>> {
-    refuse_a_directory(old)?;
+    check_older_binary(old)?;
     let new = std::env::current_exe().context("cannot find this binary")?;
     let mut out: Vec<Comparison> = Vec::new();
     let names =
@@ -408,7 +426,7 @@ pub fn distributions(
     threads: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Distributions>> {
-    refuse_a_directory(old)?;
+    check_older_binary(old)?;
     let scratch = crate::files::Scratch::new("gianduja-distributions")?;
     let dir = scratch.path();
     let result = (|| {
@@ -444,7 +462,8 @@ fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usi
     if !out.status.success() {
         bail!("{} evaluate failed {}", old.display(), how_it_failed(&out));
     }
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).context("the older binary's JSON")?;
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .with_context(|| format!("{} evaluate --format json printed no JSON report", old.display()))?;
     let scores: Vec<f64> = json["scores"]
         .as_array()
         .context("no scores in the older binary's JSON")?

@@ -167,7 +167,10 @@ fn join(
         let now = Instant::now();
         if now > deadline {
             let joined = places.iter().filter(|p| p.is_some()).count();
-            let reason = format!("only {joined} of {robots} robots joined within {:?}: no run", timeouts.join);
+            let reason = format!(
+                "only {joined} of {robots} robots joined within {} s: no run",
+                hal::limits::Shown(timeouts.join.as_secs_f64())
+            );
             // The robots that came are told why the link closes.
             for client in places.iter_mut().flatten() {
                 let _ = write_frame(&mut client.stream, &ServerMessage::Refused { reason: reason.clone() });

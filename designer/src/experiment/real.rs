@@ -111,7 +111,14 @@ fn replace_real_scores(layout: &Layout, designs: &[Planned], scores: BTreeMap<us
     for (id, real) in &scores {
         let mut result = layout.read_result(&designs[*id])?;
         result.scores.insert(REAL_MODEL.into(), real.clone());
-        changed.push((*id, result, format!("design {id}: real scores {real:?}")));
+        changed.push((
+            *id,
+            result,
+            format!(
+                "design {id}: real scores {}",
+                real.iter().map(|s| hal::limits::Shown(*s).to_string()).collect::<Vec<_>>().join(", ")
+            ),
+        ));
     }
     for mut result in layout.results()? {
         if scores.contains_key(&result.id) || result.scores.remove(REAL_MODEL).is_none() {

@@ -211,7 +211,17 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     }
     let id = match id.or_else(|| implied_id(&name, &host)) {
         Some(id) => id,
-        None => bail!("robot {name}: cannot tell its id from its name or host: give `id`"),
+        None => {
+            // The digits a name or host ends with, when there are some: too many for an id.
+            let ending = |s: &str| -> String { s.chars().rev().take_while(char::is_ascii_digit).collect() };
+            let digits = Some(ending(&host)).filter(|d| !d.is_empty()).unwrap_or_else(|| ending(&name));
+            let why = if digits.is_empty() {
+                "neither ends in a number".to_string()
+            } else {
+                format!("{} is beyond the ids 0 to 255", digits.chars().rev().collect::<String>())
+            };
+            bail!("robot {name}: cannot tell its id from its name or host ({why}): give `id` in a robots file")
+        }
     };
     let board = board(&name, backend, own, defaults)?;
     Ok(RobotSpec {

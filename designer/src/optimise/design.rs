@@ -212,7 +212,7 @@ pub fn check_method(method: Method, optimizer: Optimizer, budget: u64, mission: 
 /// [`check`] against a scenario already loaded.
 fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
     check_method(request.method, request.optimizer, request.budget, &scenario.mission)?;
-    let form = crate::files::form_of(&request.output)?;
+    let form = crate::files::output_form(&request.output)?;
     if form == fsm_format::Form::AutoMoDe && request.method.architecture() == Architecture::Network {
         bail!("{}: networks have no AutoMoDe form; write .gfsm or .toml", request.output.display());
     }
