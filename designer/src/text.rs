@@ -77,7 +77,12 @@ pub fn csv_fields(line: &str) -> Result<Vec<Cow<'_, str>>, String> {
                         }
                         Some((i, '"')) => break quoted[i + 1..].trim_start(),
                         Some((_, c)) => value.push(c),
-                        None => return Err(format!("field {} opens a quote it does not close", fields.len() + 1)),
+                        None => {
+                            return Err(format!(
+                                "field {} opens a quote it does not close on its line (a field here holds no line break)",
+                                fields.len() + 1
+                            ));
+                        }
                     }
                 };
                 if !after.is_empty() && !after.starts_with(',') {

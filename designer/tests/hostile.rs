@@ -347,6 +347,20 @@
 //! | a model file's mistake had no line, a mission file's `[model]` mistake no file; a count "from 0 to 18446744073709551615"; "(its bytes: [])" | [`the_twenty_first_probe_model_mistakes_have_their_line`] |
 //! | "Not a typewriter" for a file as --serial; a directory as the older binary "Permission denied" | [`the_twenty_first_probe_usage_and_device_mistakes_are_said_plainly`] |
 //! | `--trace /dev/stdout --format json` put the trace before the JSON, which no parser then reads | `evaluate_cli.rs::a_trace_is_not_mixed_into_a_machine_readable_report_on_the_standard_output` |
+//!
+//! The twenty-second probe (2026-12-25, twelfth session of issue 13):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a plan's mission file named with an ESC reached the terminal, the designs' directories, the report and its SVG figures (no longer XML) | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
+//! | `epuck-runtime run --steps /dev/stdout` ended the JSON Lines with its closing line | `robot_binary.rs::a_step_log_on_standard_output_keeps_it_to_itself` |
+//! | `replay --frames DIR` left another's `frame-0010.png` among the frames, for the video's glob to take | [`replay_frames_replace_and_remove_only_frames`] |
+//! | `design --log /proc/version` was taken for an empty file (its size is 0) and written into | [`the_fourteenth_probe_logs_onto_controllers_shared_status_files_and_writes_under_a_design`] |
+//! | `evaluate --argos-config FILE` was ignored without `--engine argos`; `-` and `/dev/stdout` as a controller output got two other messages; bench's older binary `/bin/true`, the runtime, a missing file failed late or on the wrong line; a robot id above 255 and `swarm`'s required robots were said wrongly | [`the_twenty_second_probe_ignored_options_standard_output_and_older_binaries`] |
+//! | a plan's `designs` was "from 0 to 4294967295" or "from 1 to 100000" by its size | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
+//! | debug forms: `real scores [1.0, 2.0]`, "within 500ms", "(Serde Deserialization Error)", "(allowed: [0, 85])"; `epuck-runtime`'s "ERROR" beside "epuck-runtime:"; "2 tasks of 1 cores", "1 group(s)", "(1e300, 2e-1) m"; a newline raw in an unknown mission's name | `fsm-format/tests/errors.rs`, `lockstep.rs`, `experiment/tracking.rs::malformed_files_say_where` (the others by hand) |
+//! | a swarm's two spellings of one install_dir (`/x/`, `/x`) were two robots | `fleet/robots.rs::mistakes_are_named` |
+//! | ARGoS3's case of another mission was recorded (`black` for STOP) | `evaluate/argos.rs::the_score_and_the_case_are_read_from_the_output` |
 
 mod common;
 

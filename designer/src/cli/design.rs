@@ -321,11 +321,12 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
     tracing::info!(
         "designing {} for {} under the {} model: {} simulations, seed {} (checkpoint {})",
         request.method,
-        request.mission,
-        request.model,
+        // Escaped as every other message escapes (tracing's own escape would say `\x1b`).
+        hal::host::printable(&request.mission),
+        hal::host::printable(&request.model),
         request.budget,
         request.seed,
-        checkpoint.display()
+        hal::host::shown(checkpoint)
     );
     if let Ok(mission) = crate::evaluate::scenario::load_mission(&request.mission) {
         tracing::info!(

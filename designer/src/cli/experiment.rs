@@ -124,8 +124,9 @@ fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> 
         println!("the paper's designs were scored before, in {}; nothing to do", hal::host::shown(&paper));
     } else {
         println!(
-            "scored {} group(s) of the paper's designs ({runs} runs) in {}; `gianduja report {}` shows them",
-            scored.len(),
+            "scored {} of the paper's designs ({}) in {}; `gianduja report {}` shows them",
+            crate::text::counted(scored.len(), "group"),
+            crate::text::counted(runs, "run"),
             hal::host::shown(&paper),
             hal::host::shown(root)
         );
@@ -335,10 +336,10 @@ echo \"submitted designs (job $array) and the report after them\"
         scripts.iter().map(|(p, t)| (p.as_path(), t.as_bytes(), crate::files::Mode::Executable)).collect();
     crate::files::write_all_atomic_making(&dir, &writes)?;
     println!(
-        "wrote {}/{{designs,report,submit}}.sh: {} of {} cores, at most {time} each; run {}",
+        "wrote {}/{{designs,report,submit}}.sh: {} of {}, at most {time} each; run {}",
         hal::host::shown(&dir),
         crate::text::counted(n, "task"),
-        a.cpus_per_task,
+        crate::text::counted(a.cpus_per_task, "core"),
         crate::text::printable_line(&crate::text::shell_word(&dir.join("submit.sh").to_string_lossy()))
     );
     Ok(())

@@ -238,6 +238,15 @@ pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
             mission.cases.iter().find(|c| c.beacon_message == Some(byte)).map(|c| c.name.clone())
         })
     };
+    // A case the mission does not have is not this mission's run (found by the twenty-second
+    // probe: STOP's run was recorded with DECISION's case "black").
+    if let Some(case) = case.as_ref().filter(|&c| !mission.cases.iter().any(|m| &m.name == c)) {
+        bail!(
+            "ARGoS3 printed the case `{case}`, which {} does not have ({}): is it another mission's experiment file?",
+            mission.name,
+            mission.cases.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+        );
+    }
     Ok(Printed { score, case })
 }
 
@@ -417,6 +426,9 @@ mod tests {
         let decision = Mission::builtin("decision").unwrap().unwrap();
         let out = "[INFO] Loaded\nCostI :840 / CostO :0\nCCWHITE\n23160\nScore 23160\n";
         assert_eq!(parse_output(out, &decision).unwrap(), Printed { score: 23160.0, case: Some("white".into()) });
+        let stop = Mission::builtin("stop").unwrap().unwrap();
+        let e = parse_output(out, &stop).unwrap_err().to_string();
+        assert!(e.contains("ARGoS3 printed the case `white`, which stop does not have"), "{e}");
         let beacon = Mission::builtin("beacon-decision").unwrap().unwrap();
         let out = "becmes: 160\ntime1 triggered.\nbecmes: 10\n13127\nScore 13127\n";
         let case = parse_output(out, &beacon).unwrap().case.unwrap();

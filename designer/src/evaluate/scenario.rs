@@ -63,8 +63,9 @@ pub fn load_mission(name: &str) -> Result<Mission> {
     if !Path::new(path).exists() {
         let names = Mission::builtin_names();
         bail!(
-            "unknown mission `{name}`{}: not a built-in mission ({}; each also with @argos, ARGoS3's \
+            "unknown mission `{}`{}: not a built-in mission ({}; each also with @argos, ARGoS3's \
              objective) and no such file",
+            crate::text::printable_line(name),
             did_you_mean(path, names.iter().map(String::as_str)),
             names.join(", ")
         );
@@ -112,7 +113,8 @@ pub fn load_model(name: &str) -> Result<SimulationModel> {
     }
     if !Path::new(name).exists() {
         bail!(
-            "unknown model `{name}`{}: expected design, pseudo-reality or a model file",
+            "unknown model `{}`{}: expected design, pseudo-reality or a model file",
+            crate::text::printable_line(name),
             did_you_mean(name, ["design", "pseudo-reality"])
         );
     }

@@ -70,7 +70,8 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         }
         let p = Vector2::new(real(fields[2], "x_m")?, real(fields[3], "y_m")?);
         if p.x.abs().max(p.y.abs()) > MAX_POSITION_M {
-            bail!("{}: position ({:e}, {:e}) m is beyond any arena (at most {MAX_POSITION_M} m)", at(), p.x, p.y);
+            let (x, y) = (hal::limits::Shown(p.x), hal::limits::Shown(p.y));
+            bail!("{}: position ({x}, {y}) m is beyond any arena (at most {MAX_POSITION_M} m)", at());
         }
         // Not scored, but checked.
         if let Some(h) = fields.get(4)
@@ -242,7 +243,7 @@ mod tests {
         // and a NaN heading were scored.
         for (text, needle) in [
             ("step,robot,x_m,y_m\n3,0,0.1,0.2\n", "step 1 lists no robot (steps run from 1 without gaps)"),
-            ("step,robot,x_m,y_m\n1,0,1e300,0.2\n", "line 2: position (1e300, 2e-1) m is beyond any arena"),
+            ("step,robot,x_m,y_m\n1,0,1e300,0.2\n", "line 2: position (1e300, 0.2) m is beyond any arena"),
             ("step,robot,x_m,y_m,heading_rad\n1,0,0.1,0.2,NaN\n", "line 2: heading_rad `NaN` is not a number"),
             ("step,robot,x_m,y_m\n1,-1,0.1,0.2\n", "line 2: robot `-1` is negative"),
             (

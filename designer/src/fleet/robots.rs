@@ -169,6 +169,13 @@ fn implied_id(name: &str, host: &str) -> Option<u8> {
     })
 }
 
+/// Whether two absolute directories on a robot are one, as its shell reads them: `/a/b/`,
+/// `/a//b` and `/a/./b` are `/a/b` (found by the twenty-second probe: two robots in one place).
+fn same_dir(a: &str, b: &str) -> bool {
+    let parts = |d: &str| d.split('/').filter(|p| !p.is_empty() && *p != ".").map(str::to_string).collect::<Vec<_>>();
+    parts(a) == parts(b)
+}
+
 fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults: &Settings) -> Result<RobotSpec> {
     let pick = |a: &Option<String>, b: &Option<String>, default: &str| {
         a.clone().or_else(|| b.clone()).unwrap_or_else(|| default.to_string())
@@ -303,10 +310,9 @@ pub fn parse(text: &str, origin: &str) -> Result<Vec<RobotSpec>> {
         if out.iter().any(|o: &RobotSpec| o.name == spec.name) {
             bail!("robots file {origin}: robot {} is listed twice", spec.name);
         }
-        if let Some(o) = out
-            .iter()
-            .find(|o: &&RobotSpec| (&o.host, o.port, &o.install_dir) == (&spec.host, spec.port, &spec.install_dir))
-        {
+        if let Some(o) = out.iter().find(|o: &&RobotSpec| {
+            (&o.host, o.port) == (&spec.host, spec.port) && same_dir(&o.install_dir, &spec.install_dir)
+        }) {
             bail!(
                 "robots file {origin}: robots {} and {} are the same robot (host, port and install_dir)",
                 o.name,
@@ -399,6 +405,9 @@ backend = "null"
         assert!(format!("{e:#}").contains("must be an absolute path"), "{e:#}");
         let same = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n[[robots]]\nname = \"epuck02\"\nhost = \"a\"\n";
         let e = parse(same, "r.toml").unwrap_err();
+        assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");
+        let spelled = same.replace("host = \"a\"\n[", "host = \"a\"\ninstall_dir = \"/home/root//gianduja/./\"\n[");
+        let e = parse(&spelled, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");
         assert!(from_hosts(&["10.0.1.3".into(), "10.0.1.3".into()]).is_err());
         // Board options: the real e-puck's, as the runtime takes them.

@@ -49,8 +49,13 @@ fn main() -> ExitCode {
             // Paths, arguments and peers' words are in it: shown, not sent to the terminal. A
             // closed stdout has nothing to say.
             if !f.message.is_empty() {
-                let message = hal::host::error_lines(&f.message);
-                tracing::error!("{}", hal::host::printable_lines(&message));
+                let message = hal::host::printable_lines(&hal::host::error_lines(&f.message));
+                match invocation.log_format {
+                    LogFormat::Json => tracing::error!("{message}"),
+                    // As a usage error begins, not tracing's "ERROR" (found by the twenty-second
+                    // probe: two forms for errors of one exit status).
+                    LogFormat::Text => hal::host::say_on_stderr(format_args!("epuck-runtime: {message}\n")),
+                }
             }
             ExitCode::from(f.code)
         }
@@ -136,6 +141,9 @@ pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Fai
     let shown = hal::host::printable(path);
     if !Path::new(path).exists() {
         return Err(failed(format!("{shown}: no such file")));
+    }
+    if Path::new(path).is_dir() {
+        return Err(failed(format!("{shown} is a directory, not a controller file (.gfsm, .toml or .automode)")));
     }
     let form = fsm_format::Form::from_path(path)
         .ok_or_else(|| failed(format!("{shown}: unknown extension (expected .gfsm, .toml or .automode)")))?;
