@@ -590,17 +590,21 @@ pub fn controller_from_automode(method: Method, string: &str, strict: bool, what
 }
 
 /// The form of the controller file to write at `path`, from its extension: `-` and standard
-/// output have none, and are refused with the command that prints a controller (found by the
-/// twenty-second probe: `-` was sent to /dev/stdout, which then had "an unknown extension").
+/// output (`/dev/stdout`) have none, and are refused with the command that prints a controller
+/// (found by the twenty-second probe: `-` was sent to /dev/stdout, which then had "an unknown
+/// extension").
 pub fn output_form(path: &Path) -> Result<Form> {
-    if path.as_os_str() == "-" || is_standard_output(path) {
+    // A file of a known extension is written as it names, even where it is standard output too
+    // (`convert a.gfsm b.toml > b.toml`).
+    let form = form_of(path);
+    if form.is_err() && (path.as_os_str() == "-" || is_standard_output(path)) {
         bail!(
             "{}: a controller file's form comes from its extension (.gfsm, .toml or .automode), and standard output \
              has none: to print a controller, use `gianduja controller export FILE --format automode` (or text)",
             hal::host::shown(path)
         );
     }
-    form_of(path)
+    form
 }
 
 /// Writes `controller` to `path` in the form its extension names, atomically.

@@ -1280,7 +1280,7 @@ fn an_output_named_dash_is_refused_not_made() {
     refused(&in_dir(gianduja_bin(), &[&evaluate[..], &["--replay", "-"]].concat()), "/dev/stdout");
     succeeded(&in_dir(gianduja_bin(), &[&evaluate[..], &["--trace", "t.jsonl"]].concat()));
     refused(&in_dir(gianduja_bin(), &["replay", "t.jsonl", "-o", "-"]), "-o -: `-` is no file name");
-    refused(&in_dir(gianduja_bin(), &["controller", "convert", &controller, "-"]), "`-` is no file name");
+    refused(&in_dir(gianduja_bin(), &["controller", "convert", &controller, "-"]), "-: a controller file's form");
     for flag in ["--status", "--steps"] {
         let out = in_dir(runtime_bin(), &["run", &controller, "--backend", "null", "--duration", "1", flag, "-"]);
         refused(&out, &format!("{flag} -: `-` is no file name"));
@@ -2606,6 +2606,9 @@ fn replay_frames_replace_and_remove_only_frames() {
     refused(&replay(), "frame-9999.png is there and is not a frame of `replay`");
     assert!(frames.join("frame-9999.png").exists(), "a file named like a frame was removed");
     std::fs::remove_file(frames.join("frame-9999.png")).unwrap();
+    std::fs::write(frames.join("frame-notes.png"), "my notes\n").unwrap();
+    refused(&replay(), "frame-notes.png is there and is not a frame of `replay`");
+    std::fs::remove_file(frames.join("frame-notes.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0001.png")).unwrap();
     std::fs::create_dir(frames.join("frame-0001.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0601.png")).unwrap();
@@ -2898,7 +2901,6 @@ fn the_twenty_second_probe_ignored_options_standard_output_and_older_binaries() 
         for args in [
             &["controller", "convert", &controller, output][..],
             &["controller", "import", "--method", "gianduja", "--automode", automode, "-o", output, "--force"],
-            &["design", "--mission", "stop", "--method", "gianduja", "--budget", "2000", "-o", output],
         ] {
             refused(
                 &gianduja(args),
@@ -2906,11 +2908,24 @@ fn the_twenty_second_probe_ignored_options_standard_output_and_older_binaries() 
             );
         }
     }
-    // What is no older gianduja binary is said to be one before any round.
+    let design = ["design", "--mission", "stop", "--method", "gianduja", "--budget", "2000", "-o"];
+    refused(&gianduja(&[&design[..], &["-"]].concat()), "-: a controller file's form comes from its extension");
+    refused(&gianduja(&[&design[..], &["/dev/stdout"]].concat()), "is not a regular file (a FIFO or a device)");
+    // What is no older gianduja binary is said to be one before any round (the probe's
+    // `/bin/true`, and an older build that cannot start).
     let runtime = runtime_bin();
+    let script = |name: &str, text: &str| {
+        use std::os::unix::fs::PermissionsExt;
+        let path = write(&dir, name, text);
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+        path
+    };
+    let banner = script("banner", "#!/bin/sh\necho 'a banner'\n");
+    let broken = script("broken", "#!/bin/sh\necho 'libfoo.so: cannot open shared object' >&2\nexit 127\n");
     for (old, said) in [
-        ("/bin/true", "/bin/true is not a `gianduja` binary: its --version said `true"),
-        (runtime.to_str().unwrap(), "is not a `gianduja` binary: its --version said `epuck-runtime"),
+        (banner.as_str(), "is not a `gianduja` binary (its --version says: a banner)"),
+        (broken.as_str(), "--version failed (exit status: 127): libfoo.so: cannot open shared object"),
+        (runtime.to_str().unwrap(), "is not a `gianduja` binary (its --version says: epuck-runtime"),
         ("/nonexistent/gianduja", "the older binary /nonexistent/gianduja: cannot run it"),
     ] {
         for option in ["--compare", "--distributions"] {
@@ -2922,8 +2937,8 @@ fn the_twenty_second_probe_ignored_options_standard_output_and_older_binaries() 
     // A robot's id: what is wrong with its number, and where to give one.
     refused(
         &gianduja(&["swarm", "status", "--robot", "10.0.1.256"]),
-        "robot 10.0.1.256: cannot tell its id from its name or host (256 is beyond the ids 0 to 255): give `id` in \
-         a robots file",
+        "robot 10.0.1.256: cannot tell its id from its name or host (256 is beyond the ids 0 to 255): give it an \
+         `id` in a robots file",
     );
     refused(&gianduja(&["swarm", "status"]), "<--robot <HOST>|--robots <FILE>>");
     std::fs::remove_dir_all(&dir).unwrap();

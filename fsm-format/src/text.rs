@@ -208,18 +208,25 @@ const LONG_NUMBER: usize = 24;
 
 /// `toml`'s text with its long decimals in exponent form: the serializer writes every float in
 /// full, so a weight or probability of 5e-324 would take 330 characters (the same value, read
-/// back bit for bit). Only numbers are touched: the text's strings are names and the method,
-/// without digits and points, and its comments lead the text, before this.
+/// back bit for bit). Only numbers outside quotes are touched (the text's strings are the
+/// method's and the modules' names; the header comment leads the text, after this).
 fn short_floats(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
-    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+    // The next digit or quote, whichever comes first; a basic string is copied whole.
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '"') {
         let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        if from.starts_with('"') {
+            let end = string_end(from);
+            out.push_str(&from[..end]);
+            rest = &from[end..];
+            continue;
+        }
         let len = from
             .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '+' | '-')))
             .unwrap_or(from.len());
         let (number, after) = from.split_at(len);
-        out.push_str(before);
         match number.parse::<f64>() {
             Ok(v) if number.len() >= LONG_NUMBER && number.contains('.') => {
                 let exponent = format!("{v:e}");
@@ -231,6 +238,21 @@ fn short_floats(text: &str) -> String {
     }
     out.push_str(rest);
     out
+}
+
+/// The length of the basic string `text` begins with, its quotes included (all of `text` if
+/// it does not end).
+fn string_end(text: &str) -> usize {
+    let mut escaped = false;
+    for (i, c) in text.char_indices().skip(1) {
+        match c {
+            _ if escaped => escaped = false,
+            '\\' => escaped = true,
+            '"' => return i + 1,
+            _ => {}
+        }
+    }
+    text.len()
 }
 
 /// Reads a controller from the text form and validates it.
@@ -393,5 +415,18 @@ mod tests {
         let table: toml::Table = toml::from_str(&short_floats(&tiny)).unwrap();
         assert_eq!(table["p"].as_float().unwrap().to_bits(), 5e-324f64.to_bits());
         assert_eq!(table["w"][0].as_float().unwrap(), -1.5e-30);
+        // Strings are left as they are, escaped quotes and all.
+        let quoted = format!("name = \"a \\\" {}\"\np = {}\n", 1e-30f64, 1e-30f64);
+        assert_eq!(short_floats(&quoted), format!("name = \"a \\\" {}\"\np = 1e-30\n", 1e-30f64));
+    }
+
+    #[test]
+    fn a_controller_with_the_smallest_numbers_is_written_short_and_read_back_exactly() {
+        let string =
+            "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 0 --p0x0 5e-324 --s1 1 --brd1 0 --n1 0";
+        let controller = crate::automode::parse(Method::Gianduja, string, Default::default()).unwrap().controller;
+        let text = write(&controller);
+        assert!(text.contains("p = 5e-324\n") && text.len() < 400, "{text}");
+        assert_eq!(parse(&text).unwrap(), controller);
     }
 }

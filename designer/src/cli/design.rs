@@ -92,7 +92,10 @@ fn request(a: &Design) -> Result<(Request, PathBuf, bool)> {
         return Ok((resumed(a, path)?, path.clone(), true));
     }
     let given = a.output.as_deref().expect("required without --resume");
-    crate::files::output_form(given)?;
+    // `-` is refused as itself: made absolute, it would be a file named `-`.
+    if given.as_os_str() == "-" {
+        crate::files::output_form(given)?;
+    }
     let output = absolute(given)?;
     let request = Request {
         mission: crate::files::absolute_if_file(a.mission.as_deref().expect("required without --resume"))?,
@@ -199,9 +202,14 @@ fn refuse_foreign_log(log: &Path) -> Result<()> {
     // The first line, at most 1 MiB of it: a record lists a few elites. Read even where the
     // size is 0: a kernel's file (`/proc/version`, `/proc/sys/...`) says 0 and holds text (found
     // by the twenty-second probe, which had a design's records sent into one).
+    // Without waiting: such a file may have nothing to say yet (`/proc/kmsg`).
     let mut first = Vec::new();
-    let file = std::fs::File::open(log).with_context(|| format!("cannot read the log {}", log.display()))?;
-    std::io::Read::take(std::io::BufReader::new(file), 1 << 20).read_until(b'\n', &mut first)?;
+    let cannot = || format!("cannot read the log {} to check that it is a design's", hal::host::shown(log));
+    let file = {
+        use std::os::unix::fs::OpenOptionsExt as _;
+        std::fs::OpenOptions::new().read(true).custom_flags(nix::libc::O_NONBLOCK).open(log).with_context(cannot)?
+    };
+    std::io::Read::take(std::io::BufReader::new(file), 1 << 20).read_until(b'\n', &mut first).with_context(cannot)?;
     if first.is_empty() || is_design_record(&first, first.len() as u64 == meta.len()) {
         return Ok(());
     }

@@ -201,10 +201,9 @@ fn time_limit(runs: u64) -> std::time::Duration {
     std::time::Duration::from_secs(60 + 2 * runs)
 }
 
-/// Refuses an older binary that is a directory (which the system would only say it has no
-/// permission to run; found by the twenty-first probe).
-/// Refuses, before any round, what is not an older `gianduja` binary: a directory, nothing at
-/// all, or another program (its `--version` does not begin "gianduja "; found by the
+/// Refuses, before any round, what is not an older `gianduja` binary: a directory (which the
+/// system would only say it has no permission to run; twenty-first probe), nothing at all, a
+/// binary that fails to start, or another program (its `--version` does not begin "gianduja ";
 /// twenty-second probe: `/bin/true` failed on "EOF while parsing", the runtime binary on its
 /// last hint line, a missing file only once a round had begun).
 fn check_older_binary(binary: &Path) -> Result<()> {
@@ -219,11 +218,14 @@ fn check_older_binary(binary: &Path) -> Result<()> {
         crate::process::MAX_OUTPUT,
     )
     .with_context(|| format!("the older binary {shown}"))?;
+    if !finished.status.success() {
+        bail!("the older binary {shown} --version failed {}", how_it_failed(&finished));
+    }
     let said = String::from_utf8_lossy(&finished.stdout);
-    if !(finished.status.success() && said.starts_with("gianduja ")) {
+    if !said.starts_with("gianduja ") {
         let first = crate::text::printable_line(said.lines().next().unwrap_or("").trim());
-        let what = if first.is_empty() { "nothing".to_string() } else { format!("`{first}`") };
-        bail!("{shown} is not a `gianduja` binary: its --version said {what}");
+        let what = if first.is_empty() { "nothing".to_string() } else { first };
+        bail!("{shown} is not a `gianduja` binary (its --version says: {what})");
     }
     Ok(())
 }
@@ -463,7 +465,7 @@ fn old_scores(old: &Path, file: &PathBuf, mission: &str, runs: u64, threads: usi
         bail!("{} evaluate failed {}", old.display(), how_it_failed(&out));
     }
     let json: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .with_context(|| format!("{} evaluate --format json printed no JSON report", old.display()))?;
+        .with_context(|| format!("{} evaluate --format json printed no JSON report", hal::host::shown(old)))?;
     let scores: Vec<f64> = json["scores"]
         .as_array()
         .context("no scores in the older binary's JSON")?

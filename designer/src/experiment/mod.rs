@@ -258,7 +258,9 @@ impl Plan {
         // characters): found by the twenty-second probe, a mission file's ESC reached them all.
         for (field, names) in [("missions", &self.missions), ("models", &self.models)] {
             if let Some((name, c)) = names.iter().find_map(|n| hal::host::unprintable(n, false).map(|c| (n, c))) {
-                bail!("`{field}` names {name:?}, which holds the control character {c:?}: rename the file");
+                bail!(
+                    "`{field}` names {name:?}, which holds the control character {c:?}: rename the file, and its entry in the plan"
+                );
             }
         }
         for (field, empty) in [

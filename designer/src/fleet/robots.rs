@@ -162,11 +162,18 @@ impl Backend {
 /// The robot id a name or host implies: `epuckNN` → NN, else the last number in the host
 /// (robots sit at 10.0.1.N, N the number on the robot).
 fn implied_id(name: &str, host: &str) -> Option<u8> {
-    hal::host::id_from_hostname(name).or_else(|| {
-        let digits: String =
-            host.chars().rev().take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
-        digits.parse().ok()
-    })
+    hal::host::id_from_hostname(name).or_else(|| trailing_digits(host)?.parse().ok())
+}
+
+/// The number of an `epuckNN` name, as written.
+fn epuck_digits(name: &str) -> Option<&str> {
+    name.trim().strip_prefix("epuck").filter(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The digits `text` ends with, if it ends with one.
+fn trailing_digits(text: &str) -> Option<&str> {
+    let digits = text.len() - text.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    (digits > 0).then(|| &text[text.len() - digits..])
 }
 
 /// Whether two absolute directories on a robot are one, as its shell reads them: `/a/b/`,
@@ -219,15 +226,11 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     let id = match id.or_else(|| implied_id(&name, &host)) {
         Some(id) => id,
         None => {
-            // The digits a name or host ends with, when there are some: too many for an id.
-            let ending = |s: &str| -> String { s.chars().rev().take_while(char::is_ascii_digit).collect() };
-            let digits = Some(ending(&host)).filter(|d| !d.is_empty()).unwrap_or_else(|| ending(&name));
-            let why = if digits.is_empty() {
-                "neither ends in a number".to_string()
-            } else {
-                format!("{} is beyond the ids 0 to 255", digits.chars().rev().collect::<String>())
+            let why = match (epuck_digits(&name), trailing_digits(&host)) {
+                (Some(digits), _) | (None, Some(digits)) => format!("{digits} is beyond the ids 0 to 255"),
+                (None, None) => "its name is not epuckNN and its host does not end in a number".to_string(),
             };
-            bail!("robot {name}: cannot tell its id from its name or host ({why}): give `id` in a robots file")
+            bail!("robot {name}: cannot tell its id from its name or host ({why}): give it an `id` in a robots file")
         }
     };
     let board = board(&name, backend, own, defaults)?;
@@ -396,6 +399,14 @@ backend = "null"
         assert!(format!("{e:#}").contains("unknown field `install_dri`"), "{e:#}");
         let e = parse("[[robots]]\nname = \"a\"\nhost = \"h\"\n", "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("robot a: cannot tell its id"), "{e:#}");
+        for (name, host, why) in [
+            ("robot7", "lab-pi", "its name is not epuckNN and its host does not end in a number"),
+            ("epuck300", "lab-pi", "300 is beyond the ids 0 to 255"),
+            ("robot7", "10.0.1.256", "256 is beyond the ids 0 to 255"),
+        ] {
+            let e = parse(&format!("[[robots]]\nname = \"{name}\"\nhost = \"{host}\"\n"), "r.toml").unwrap_err();
+            assert!(format!("{e:#}").contains(why), "{e:#}");
+        }
         let two = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n[[robots]]\nname = \"b\"\nhost = \"c\"\nid = 1\n";
         let e = parse(two, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("both have id 1"), "{e:#}");

@@ -473,6 +473,13 @@ const _: () = assert!((STARTING_S as u64) < STEP_TIMEOUT.as_secs(), "the wait mu
 /// ran, followed by its status file's `message` as the file quotes it.
 const ENDED_AT_ONCE: &str = "the runtime ended at once: ";
 
+/// The shell command that prints that complaint from `status.toml`: `printf`, as `dash`'s
+/// `echo` would turn the quoted message's `\n` into line breaks, of which only the last would
+/// be told (found reviewing the change that reads the message back).
+fn ended_line() -> String {
+    format!("printf '%s%s\\n' '{ENDED_AT_ONCE}' \"$(sed -n 's/^message = //p' status.toml)\"")
+}
+
 /// [`ENDED_AT_ONCE`]'s message in words: the status file's quoted string (`\n` for a line break)
 /// read back, its lines on one line, without the lines of carets and bars that point into a
 /// quoted file.
@@ -517,6 +524,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
         args.push_str(&format!(" --seed {s}"));
     }
     let supervisor = quote(&supervisor(robot.backend, &robot.board.serial_options()));
+    let ended = ended_line();
     let script = format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
@@ -532,11 +540,11 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
              waiting|running) [ -n \"$pid\" ] && kill -0 \"$pid\" 2>/dev/null && break;; \
              starting) ;; \
              finished) pid=finished; break;; \
-             failed|stopped) echo \"{ENDED_AT_ONCE}$(sed -n 's/^message = //p' status.toml)\" >&2; exit 5;; \
+             failed|stopped) {ended} >&2; exit 5;; \
            esac; \
            if ! kill -0 $sup 2>/dev/null; then \
              if grep -q '^state = \"finished\"' status.toml 2>/dev/null; then pid=finished; break; fi; \
-             echo \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
+             printf '%s\\n' \"the runtime exited at once: $(tail -n 1 run.log)\" >&2; exit 5; \
            fi; \
            if [ -n \"$s\" ]; then seen=1; fi; \
            if [ -n \"$seen\" ]; then limit={STARTING_S}; else limit=3; fi; \
@@ -730,6 +738,26 @@ pub async fn run_all(robots: &[RobotSpec], operation: Operation, jobs: usize, bo
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shell_passes_a_runtime_s_message_on_as_its_status_file_quotes_it() {
+        // Through the robots' `sh` (dash on Debian, whose `echo` expands `\n`), then read back.
+        let dir = std::env::temp_dir().join(format!("gianduja-ended-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let quoted = r#""calibration file /c/light.toml: line 1\n  |\n1 | base = [0, 0\ninvalid \\ array""#;
+        std::fs::write(dir.join("status.toml"), format!("state = \"failed\"\nmessage = {quoted}\n")).unwrap();
+        let out = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("cd '{}' && {} >&2", dir.display(), ended_line()))
+            .output()
+            .unwrap();
+        let Failed(told) = status_message_in_words(Failed(last_complaint(&out.stderr)));
+        assert_eq!(
+            told,
+            r#"the runtime ended at once: calibration file /c/light.toml: line 1 / 1 | base = [0, 0 / invalid \ array"#
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_runtime_s_message_of_several_lines_is_told_on_one_line_in_words() {

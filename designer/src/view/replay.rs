@@ -719,7 +719,8 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     for entry in entries.flatten() {
         let name = entry.file_name();
         let path = dir.join(&name);
-        if name.to_str().is_some_and(is_frame) && !holds_a_frame(&path) {
+        let globbed = name.to_str().is_some_and(|n| n.starts_with("frame-") && n.ends_with(".png"));
+        if globbed && !holds_a_frame(&path) {
             bail!(
                 "--frames: {} is there and is not a frame of `replay` (a {SIZE}×{SIZE} PNG), and a video's glob \
                  of frame-*.png would take it in: give another directory, or move it first",

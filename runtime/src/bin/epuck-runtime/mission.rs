@@ -177,9 +177,9 @@ impl Run {
     /// the status file is standard output (found by the twenty-second probe: the line ended
     /// `--steps /dev/stdout`'s JSON Lines).
     fn say(&self, message: &str) -> Result<(), Failure> {
-        let logs = self.status_path.iter().cloned().chain(self.steps_log.iter().map(|l| l.borrow().path.clone()));
-        if logs.into_iter().any(|p| hal::host::standard_stream(&p) == Some(hal::host::Stream::Out)) {
-            eprintln!("{message}");
+        let mut logs = self.status_path.iter().cloned().chain(self.steps_log.iter().map(|l| l.borrow().path.clone()));
+        if logs.any(|p| hal::host::standard_stream(&p) == Some(hal::host::Stream::Out)) {
+            hal::host::say_on_stderr(format_args!("{message}\n"));
             Ok(())
         } else {
             crate::out(&format!("{message}\n"))
