@@ -241,12 +241,9 @@ pub fn parse_output(stdout: &str, mission: &Mission) -> Result<Printed> {
     // A case the mission does not have is not this mission's run (found by the twenty-second
     // probe: STOP's run was recorded with DECISION's case "black").
     if let Some(case) = case.as_ref().filter(|&c| !mission.cases.iter().any(|m| &m.name == c)) {
-        let cases = match &mission.cases[..] {
-            [] => "it has none".to_string(),
-            cases => format!("its cases: {}", cases.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")),
-        };
+        let cases = mission.cases.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ");
         bail!(
-            "ARGoS3 printed the case `{case}`, which {} does not have ({cases}): is it another mission's experiment file?",
+            "ARGoS3 printed the case `{case}`, which {} does not have (its cases: {cases}): is it another mission's experiment file?",
             mission.name
         );
     }
@@ -431,7 +428,7 @@ mod tests {
         assert_eq!(parse_output(out, &decision).unwrap(), Printed { score: 23160.0, case: Some("white".into()) });
         let stop = Mission::builtin("stop").unwrap().unwrap();
         let e = parse_output(out, &stop).unwrap_err().to_string();
-        assert!(e.contains("ARGoS3 printed the case `white`, which stop does not have (it has none)"), "{e}");
+        assert!(e.contains("ARGoS3 printed the case `white`, which stop does not have (its cases: default)"), "{e}");
         let beacon = Mission::builtin("beacon-decision").unwrap().unwrap();
         let out = "becmes: 160\ntime1 triggered.\nbecmes: 10\n13127\nScore 13127\n";
         let case = parse_output(out, &beacon).unwrap().case.unwrap();
