@@ -361,6 +361,17 @@
 //! | debug forms: `real scores [1.0, 2.0]`, "within 500ms", "(Serde Deserialization Error)", "(allowed: [0, 85])"; `epuck-runtime`'s "ERROR" beside "epuck-runtime:"; "2 tasks of 1 cores", "1 group(s)", "(1e300, 2e-1) m"; a newline raw in an unknown mission's name | `fsm-format/tests/errors.rs`, `lockstep.rs`, `experiment/tracking.rs::malformed_files_say_where` (the others by hand) |
 //! | a swarm's two spellings of one install_dir (`/x/`, `/x`) were two robots | `fleet/robots.rs::mistakes_are_named` |
 //! | ARGoS3's case of another mission was recorded (`black` for STOP) | `evaluate/argos.rs::the_score_and_the_case_are_read_from_the_output` |
+//!
+//! The twenty-third probe (2026-12-25, twelfth session of issue 13):
+//!
+//! | defect | test |
+//! |---|---|
+//! | two missions of one figure stem (`mini2.toml`, a file `mini2-toml-e8dedf7a`) drew one boxplot over the other | [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
+//! | `report` replaced or removed SVG and PNG files of one's own under its figures' names | [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`], [`reports_refuse_a_result_held_twice_and_say_which_controller_is_missing`] |
+//! | a `result.json` that is a link to nowhere was left out of the report without a word | [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
+//! | the exported `target-runner` put an unchecked configuration id in its file names | [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
+//! | `parity --markdown /dev/stdout` made `/dev/stdout.argos-runs.jsonl`; its runs were kept "as they end" (per controller) and keyed by the thread count | by hand (the message and key changed; see `evaluate/parity.rs`) |
+//! | scores of a billion ran into the boxplot's axis title; tiny probabilities filled the graph's labels; `1e400` was "not a number"; `sim-serve --host [::1]` failed | `experiment/plots.rs::large_scores_are_labelled_in_exponent_form`, `fsm-format/src/describe.rs::the_graph_s_labels_show_tiny_numbers_short`, `fsm-format/tests/errors.rs::malformed_numbers_name_the_token_and_column` (the host by hand) |
 
 mod common;
 
@@ -895,7 +906,12 @@ fn reports_refuse_a_result_held_twice_and_say_which_controller_is_missing() {
     refused(&gianduja(&["report", root.to_str().unwrap()]), "figures/boxplot-stop.png is a directory");
     assert!(!root.join("results.csv").exists(), "written before the refusal");
     std::fs::remove_dir(figures.join("boxplot-stop.png")).unwrap();
-    std::fs::write(figures.join("controller-0099.svg"), "<svg/>").unwrap();
+    // An earlier report's diagram of a design gone since (a drawing of its own, as a report
+    // removes only those).
+    let drawn = std::fs::read_dir(&figures).unwrap().flatten().map(|e| e.path()).find(|p| {
+        p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("controller-") && n.ends_with(".svg"))
+    });
+    std::fs::copy(drawn.expect("a diagram drawn"), figures.join("controller-0099.svg")).unwrap();
     std::fs::write(figures.join("notes.txt"), "mine").unwrap();
     std::fs::write(figures.join("controller-0003-annotated.svg"), "<svg/>").unwrap();
     std::fs::write(figures.join("boxplot-stop.annotated.png"), "mine").unwrap();
@@ -2793,7 +2809,7 @@ fn the_twentieth_probe_a_report_writes_only_over_its_own_files() {
     for (path, needle) in [
         (root.join("report.md"), "holds something that is not a report"),
         (root.join("results.csv"), "holds something that is not a report's results"),
-        (figure.clone(), "holds something that is not a figure"),
+        (figure.clone(), "holds something that is not a report's figure"),
     ] {
         let before = std::fs::read(&path).unwrap();
         std::fs::write(&path, "my notes\n").unwrap();
@@ -2941,5 +2957,49 @@ fn the_twenty_second_probe_ignored_options_standard_output_and_older_binaries() 
          `id` in a robots file",
     );
     refused(&gianduja(&["swarm", "status"]), "<--robot <HOST>|--robots <FILE>>");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s() {
+    let dir = temp_dir("hostile-23");
+    // Two missions whose figures had one file name: the second's boxplot drew over the first's
+    // (the stem of `mini2.toml` is `mini2-toml-` and its checksum, a file name of its own).
+    write(&dir, "mini2.toml", TINY_MISSION);
+    write(&dir, "mini2-toml-e8dedf7a", &TINY_MISSION.replace("robots = 3", "robots = 4"));
+    write(
+        &dir,
+        "twins.toml",
+        "methods = [\"gianduja\"]\nmissions = [\"mini2.toml\", \"mini2-toml-e8dedf7a\"]\ndesigns = 1\nbudget = 1400\nseed = 1\n",
+    );
+    let out = run_in(&gianduja_bin(), &dir, &["experiment", "twins.toml", "-o", "ex"]);
+    refused(&out, "whose figures would have one file name");
+    // A report replaced, or removed as stale, a drawing of one's own under a figure's name.
+    let root = fabricated_experiment(&dir, "own", &["design"]);
+    let report = || gianduja(&["report", root.to_str().unwrap()]);
+    succeeded(&report());
+    let figures = root.join("figures");
+    let mine = "<svg xmlns=\"http://www.w3.org/2000/svg\"><circle r=\"4\"/></svg>\n";
+    std::fs::write(figures.join("controller-0099.svg"), mine).unwrap();
+    succeeded(&report());
+    assert_eq!(std::fs::read_to_string(figures.join("controller-0099.svg")).unwrap(), mine, "removed as stale");
+    std::fs::write(figures.join("controller-0000.svg"), mine).unwrap();
+    refused(&report(), "controller-0000.svg holds something that is not a report's figure");
+    assert_eq!(std::fs::read_to_string(figures.join("controller-0000.svg")).unwrap(), mine, "replaced");
+    std::fs::remove_file(figures.join("controller-0000.svg")).unwrap();
+    // A result that is a link to nowhere was left out of the report without a word.
+    let result = std::fs::read_dir(root.join("designs")).unwrap().next().unwrap().unwrap().path().join("result.json");
+    std::fs::remove_file(&result).unwrap();
+    std::os::unix::fs::symlink("nowhere.json", &result).unwrap();
+    refused(&report(), "result.json");
+    // The exported irace runner names its files after its first arguments: numbers only.
+    let scenario = dir.join("irace");
+    succeeded(&gianduja(&["irace", "export", "--mission", "stop", "--method", "gianduja", scenario.to_str().unwrap()]));
+    let out = Command::new(scenario.join("target-runner"))
+        .current_dir(&scenario)
+        .args(["/../../evil", "1", "123", "380290308", "--nstates", "1", "--s0", "1", "--brd0", "0"])
+        .output()
+        .unwrap();
+    refused(&out, "the configuration id and the instance must be numbers, not /../../evil and 380290308");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -157,11 +157,16 @@ fn frames_and_diagrams_are_drawn() {
     assert!(robots_drawn(&image, &trace, 400) >= 19);
     // Another stride replaces the frames instead of mixing with them; other files stay.
     std::fs::write(frames.join("notes.txt"), "mine").unwrap();
+    // A file named like a frame is refused, as a video's glob would take it in.
     std::fs::write(frames.join("frame-notes.png"), "mine too").unwrap();
-    let out =
-        gianduja(&["replay", trace_file.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "600"]);
+    let every_600 =
+        || gianduja(&["replay", trace_file.to_str().unwrap(), "--frames", frames.to_str().unwrap(), "--every", "600"]);
+    let out = every_600();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("frame-notes.png is there and is not a frame"));
+    std::fs::remove_file(frames.join("frame-notes.png")).unwrap();
+    let out = every_600();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(names(), ["frame-0001.png", "frame-0601.png", "frame-1200.png", "frame-notes.png", "notes.txt"]);
+    assert_eq!(names(), ["frame-0001.png", "frame-0601.png", "frame-1200.png", "notes.txt"]);
 
     // Diagrams: a PFSM by our own layout, a network as its weights.
     let c = common::import(&dir, "d", "gianduja2", STRING);

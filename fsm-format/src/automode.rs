@@ -235,6 +235,10 @@ impl<'a> Reader<'a> {
         match text.parse::<f64>() {
             // `-0` is 0 (adding +0 clears the sign), so that it is written back as `0`.
             Ok(v) if v.is_finite() && !text.contains(['i', 'I', 'n', 'N']) => Ok(v + 0.0),
+            // Written as a number, but beyond any (found by the twenty-third probe).
+            Ok(_) if !text.contains(['i', 'I', 'n', 'N']) => {
+                self.error(i, format!("`{text}` is beyond the largest number (about 1.8e308)"))
+            }
             _ => self.error(i, format!("expected a number, found `{text}`")),
         }
     }

@@ -158,7 +158,7 @@ pub fn behaviour_label(method: Method, index: usize, b: &Behaviour) -> String {
             crate::Key::Brd if v == 0.0 => continue,
             crate::Key::Brd => format!("sends {}", short_message(method, v as u8)),
             crate::Key::Mes => format!("follows {}", short_message(method, v as u8)),
-            key => format!("{} = {v}", key.automode()),
+            key => format!("{} = {}", key.automode(), shown(v)),
         });
     }
     lines.join("\\n")
@@ -173,8 +173,8 @@ pub fn condition_label(method: Method, t: &Transition) -> String {
         .map(|(spec, v)| match (t.condition.kind().counts_messages(), spec.key) {
             (true, crate::Key::M) => short_message(method, v as u8),
             (_, crate::Key::P) if matches!(spec.domain, crate::Domain::Integer { .. }) => format!("ξ = {v}"),
-            (_, crate::Key::W) => format!("η = {v}"),
-            (_, key) => format!("{} = {v}", key.automode()),
+            (_, crate::Key::W) => format!("η = {}", shown(v)),
+            (_, key) => format!("{} = {}", key.automode(), shown(v)),
         })
         .collect();
     let mut label = format!("{} {}", t.condition.kind().name(), params.join(", "));
@@ -229,5 +229,15 @@ mod tests {
         assert!(r.starts_with("repulsion (α = 3, from rep = 3.98 truncated):"), "{r}");
         let r = behaviour(m, &Behaviour::Repulsion { rep: 3.0, broadcast: 0 });
         assert!(r.starts_with("repulsion (α = 3):"), "{r}");
+    }
+
+    #[test]
+    fn the_graph_s_labels_show_tiny_numbers_short() {
+        // Found by the twenty-third probe: 5e-324 as 330 characters, a drawing 2559 px wide.
+        let string =
+            "--nstates 2 --s0 0 --rwm0 5 --brd0 0 --n0 1 --n0x0 0 --c0x0 0 --p0x0 5e-324 --s1 1 --brd1 0 --n1 0";
+        let c = crate::automode::parse(Method::Gianduja, string, Default::default()).unwrap().controller;
+        let dot = dot(&c).unwrap();
+        assert!(dot.contains("p = 5e-324") && dot.len() < 600, "{dot}");
     }
 }

@@ -48,6 +48,8 @@ fn malformed_numbers_name_the_token_and_column() {
     assert!(e.contains("token 2 `two`") && e.contains("number of states"), "{e}");
     let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 nan");
     assert!(e.contains("expected a number, found `nan`"), "{e}");
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 1e400");
+    assert!(e.contains("`1e400` is beyond the largest number (about 1.8e308)"), "{e}");
 }
 
 #[test]

@@ -242,9 +242,8 @@ const SVG_MARK: &str = "<!-- A controller drawn by `gianduja controller show` --
 /// made before it had one) the opening of gianduja's own layout, whose fonts no other drawing
 /// names so.
 fn drawn_by_show(head: &[u8]) -> bool {
-    const OWN_LAYOUT: &[u8] = b"font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\"";
-    let holds = |mark: &[u8]| head.windows(mark.len()).any(|w| w == mark);
-    holds(SVG_MARK.as_bytes()) || (head.starts_with(b"<svg xmlns=") && holds(OWN_LAYOUT))
+    let mark = SVG_MARK.as_bytes();
+    head.windows(mark.len()).any(|w| w == mark) || crate::view::diagram::is_own_drawing(head)
 }
 
 /// `svg` with [`SVG_MARK`] just inside its `<svg …>` element, so that the file still begins as

@@ -64,12 +64,21 @@ pub(super) fn run(a: Parity) -> Result<()> {
         inputs.extend(config.automode_main_e.as_deref().map(|e| ("automode_main_e", e)));
         check_outputs(&inputs, &[("--markdown", path)])?;
         crate::files::check_extension(path, "a Markdown report", &["md"])?;
+        // Its ARGoS3 runs are kept in a file beside it: there is none beside a device (found by
+        // the twenty-third probe: `/dev/stdout.argos-runs.jsonl`).
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) || crate::files::is_standard_output(path) {
+            bail!(
+                "--markdown {}: not a regular file; the report's ARGoS3 runs are kept beside it, so it must be one \
+                 (leave --markdown out to print the table)",
+                hal::host::shown(path)
+            );
+        }
         refuse_to_replace(path)?;
     }
     let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
     let total = entries.len();
-    // Beside the report, the ARGoS3 runs as they end: an interrupted call (the full comparison
-    // takes an hour) resumes from them.
+    // Beside the report, each controller's ARGoS3 runs once they have all ended: an interrupted
+    // call (the full comparison takes an hour) resumes from them.
     let sampling = Sampling { runs: a.runs, seed: a.seed, threads };
     let mut journal = match &a.markdown {
         Some(path) => Some(open_journal(path, &config, &entries, sampling)?),
@@ -144,7 +153,8 @@ fn open_journal(path: &Path, config: &ArgosConfig, entries: &[Entry], sampling: 
     let journal = ArgosJournal::open(&journal_path)?;
     match journal.holds(config, entries, sampling) {
         0 => tracing::info!(
-            "the ARGoS3 runs are kept in {} as they end: an interrupted call resumes",
+            "each controller's ARGoS3 runs are kept in {} once they have all ended: an interrupted call resumes \
+             from the controllers done",
             journal_path.display()
         ),
         kept => tracing::info!(

@@ -39,8 +39,10 @@ pub(super) struct SimServe {
 
 pub(super) fn run(a: SimServe) -> Result<()> {
     let scenario = Scenario::load(&a.mission, &a.model)?;
-    let listener = TcpListener::bind((a.host.as_str(), a.port))
-        .with_context(|| format!("cannot listen on {}:{}", a.host, a.port))?;
+    // `[::1]` as the robots' `sim=[::1]:PORT` writes it (found by the twenty-third probe).
+    let host = a.host.strip_prefix('[').and_then(|h| h.strip_suffix(']')).unwrap_or(&a.host);
+    let listener =
+        TcpListener::bind((host, a.port)).with_context(|| format!("cannot listen on {}:{}", a.host, a.port))?;
     let address = listener.local_addr()?;
     println!("listening on {address}");
     let timeouts = Timeouts { join: a.join_timeout, step: a.step_timeout };

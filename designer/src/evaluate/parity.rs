@@ -207,7 +207,7 @@ pub fn compare(
 /// The ARGoS3 scores of the controllers a `parity` call has run, kept beside its report (one
 /// JSON object per controller, the file rewritten whole after each), so that a call stopped
 /// after an hour of ARGoS3 resumes where it stopped. A controller's runs are taken again only
-/// for the same controller, runs, seed and threads, by the same gianduja version, with the same
+/// for the same controller, runs and seed (any threads), by the same gianduja version, with the same
 /// ARGoS3 program and mission file (each known by its path, size and modification time: one
 /// rebuilt or edited since is run again).
 #[derive(Debug)]
@@ -279,9 +279,11 @@ impl ArgosJournal {
         let mission = identity(&config.mission_file(&entry.mission)?)?;
         let controller =
             fsm_format::automode::write(&entry.controller).unwrap_or_else(|_| format!("{:?}", entry.controller));
-        let Sampling { runs, seed, threads } = sampling;
+        // Not the threads: a run's score is its seed's, whatever else runs beside it (found by
+        // the twenty-third probe: a call resumed with another --threads ran everything again).
+        let Sampling { runs, seed, .. } = sampling;
         Ok(format!(
-            "gianduja {}|{program}|{mission}|{}|{runs} runs|seed {seed}|{threads} threads|{controller}",
+            "gianduja {}|{program}|{mission}|{}|{runs} runs|seed {seed}|{controller}",
             env!("CARGO_PKG_VERSION"),
             entry.controller.method
         ))

@@ -274,9 +274,13 @@ where
     area.draw(&Text::new(text.to_string(), at, style)).map_err(|e| anyhow!("{e}"))
 }
 
-/// A score axis label: whole numbers when the scores span more than a hundred.
+/// A score axis label: whole numbers when the scores span more than a hundred, in exponent form
+/// from a million (found by the twenty-third probe: `-1000000000` ran into the axis title, and
+/// wider ones off the figure).
 fn score_label(y: f64, span: f64) -> String {
-    if span > 100.0 {
+    if y.abs() >= 1e6 {
+        format!("{y:.2e}")
+    } else if span > 100.0 {
         format!("{y:.0}")
     } else if span > 1.0 {
         format!("{y:.1}")
@@ -287,6 +291,20 @@ fn score_label(y: f64, span: f64) -> String {
 
 const BOX_SIZE: (u32, u32) = (1000, 600);
 const RANK_SIZE: (u32, u32) = (900, 420);
+
+/// Whether a file's first bytes are of a plot of this module: an SVG opened as `plotters` opens
+/// one of a plot's sizes, or a PNG of one of them (what a report may replace or remove).
+pub(crate) fn is_plot(head: &[u8]) -> bool {
+    [BOX_SIZE, RANK_SIZE].iter().any(|&(w, h)| {
+        let svg = format!("<svg width=\"{w}\" height=\"{h}\"");
+        let png = head.len() >= 24
+            && head[..8] == *b"\x89PNG\r\n\x1a\n"
+            && head[12..16] == *b"IHDR"
+            && head[16..20] == w.to_be_bytes()
+            && head[20..24] == h.to_be_bytes();
+        head.starts_with(svg.as_bytes()) || png
+    })
+}
 
 /// A figure drawn in memory, as SVG text and as PNG bytes, for the caller to write (all of a
 /// report's files are checked before any is written).
@@ -333,4 +351,17 @@ pub(crate) fn png_bytes(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>> {
         encoder.write_header()?.write_image_data(rgb)?;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_scores_are_labelled_in_exponent_form() {
+        // Found by the twenty-third probe: `-1000000000` ran into the axis title.
+        assert_eq!(score_label(-1e9, 2e9), "-1.00e9");
+        assert_eq!(score_label(23160.0, 5000.0), "23160");
+        assert_eq!(score_label(0.25, 0.5), "0.250");
+    }
 }

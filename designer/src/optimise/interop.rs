@@ -227,6 +227,10 @@ fn target_runner(e: &Export, gianduja: &Path) -> String {
 GIANDUJA=${{GIANDUJA:-{exe}}}
 # The instance is a seed; strip any directory irace may have put in front.
 config=$1; instance=${{4##*/}}
+# Both name this runner's files: numbers, as irace gives them, and nothing else.
+case \"$config:$instance\" in
+  *[!0-9:]*|:*|*:) echo \"the configuration id and the instance must be numbers, not $config and $instance\" >&2; exit 1 ;;
+esac
 shift 4
 file=c$config-$instance-$$.automode
 said=c$config-$instance-$$.stderr

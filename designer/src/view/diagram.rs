@@ -29,6 +29,13 @@ pub fn svg_with_ids(controller: &Controller, marker_id: &str) -> String {
     }
 }
 
+/// Whether an SVG's first bytes are of a drawing of this module (its own layout, whose fonts
+/// no other drawing names so): what `controller show --svg` and a report may replace.
+pub fn is_own_drawing(head: &[u8]) -> bool {
+    const OWN_LAYOUT: &[u8] = b"font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\"";
+    head.starts_with(b"<svg xmlns=") && head.windows(OWN_LAYOUT.len()).any(|w| w == OWN_LAYOUT)
+}
+
 /// Wide enough for the footnote under a one-state machine.
 const MIN_WIDTH: f64 = 700.0;
 /// Width of a character of the 13 px font, an upper estimate, for sizing boxes around text.

@@ -284,12 +284,18 @@ fn refuse_foreign_outputs(csv: &Path, md: &Path, html: &Path, figures: &[PathBuf
     refuse("the results", csv, "a report's results", &|head| head.starts_with(RESULTS_HEADER.as_bytes()))?;
     refuse("the report", md, "a report", &|head| head.starts_with(b"# ") && contains(head, b"\nPlan: "))?;
     refuse("the report", html, "a report", &|head| head.starts_with(HTML_START.as_bytes()))?;
+    // A figure of one's own under a report's figure name is not replaced either (found by the
+    // twenty-third probe: a drawing at `figures/controller-0000.svg`).
     for figure in figures {
-        refuse("the figure", figure, "a figure (SVG or PNG)", &|head| {
-            head.starts_with(b"<svg") || head.starts_with(b"\x89PNG\r\n\x1a\n")
-        })?;
+        refuse("the figure", figure, "a report's figure", &drawn_by_a_report)?;
     }
     Ok(())
+}
+
+/// Whether a file's first bytes are of a figure a report draws: a plot, or a controller's
+/// diagram.
+fn drawn_by_a_report(head: &[u8]) -> bool {
+    crate::experiment::plots::is_plot(head) || crate::view::diagram::is_own_drawing(head)
 }
 
 fn contains(haystack: &[u8], needle: &[u8]) -> bool {
@@ -299,7 +305,13 @@ fn contains(haystack: &[u8], needle: &[u8]) -> bool {
 /// Removes the figures of an earlier report that this one did not draw (a design whose result
 /// was removed since, a test no longer possible), so that `figures/` shows this report only.
 fn remove_stale_figures(dir: &Path, drawn: &[PathBuf]) {
-    for path in crate::files::remove_stale(dir, is_report_figure, drawn) {
+    let ours = |name: &str| {
+        let mut head = Vec::new();
+        let read = std::fs::File::open(dir.join(name))
+            .and_then(|f| std::io::Read::read_to_end(&mut std::io::Read::take(f, 4096), &mut head));
+        is_report_figure(name) && read.is_ok() && drawn_by_a_report(&head)
+    };
+    for path in crate::files::remove_stale(dir, ours, drawn) {
         tracing::info!("removed {}: this report has no such figure", path.display());
     }
 }
