@@ -160,7 +160,9 @@ fn check_files(a: &Evaluate) -> Result<()> {
     Ok(())
 }
 
-pub(super) fn run(a: Evaluate) -> Result<()> {
+/// Refuses options that cannot go together, before the runs: a mistake costs nothing and leaves
+/// no trace file behind.
+fn check_options(a: &Evaluate) -> Result<()> {
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
@@ -168,7 +170,6 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
     if a.argos_config.is_some() && a.engine != EngineKind::Argos {
         bail!("--argos-config applies only with --engine argos: our simulator needs no ARGoS3");
     }
-    // Checked before the runs, so that a mistake costs nothing and leaves no trace file behind.
     if a.trace.is_some() || a.replay.is_some() {
         if a.trace_run >= a.runs {
             bail!("--trace-run {} is not one of the {} runs", a.trace_run, a.runs);
@@ -177,7 +178,11 @@ pub(super) fn run(a: Evaluate) -> Result<()> {
             super::replay::check_page_name(page)?;
         }
     }
-    check_files(&a)?;
+    check_files(a)
+}
+
+pub(super) fn run(a: Evaluate) -> Result<()> {
+    check_options(&a)?;
     let controller = read_controller(&a.controller, None, false)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if a.trace.is_some() || a.replay.is_some() {
