@@ -257,17 +257,6 @@ impl Plan {
         // tables and its figures' files and titles (an SVG cannot even hold most control
         // characters): found by the twenty-second probe, a mission file's ESC reached them all.
         for (field, names) in [("missions", &self.missions), ("models", &self.models)] {
-            // Each names the report's figures of it (`boxplot-STEM`, `friedman-STEM`): two of one
-            // stem would draw into one file (found by the twenty-third probe: `mini2.toml` and a
-            // file named `mini2-toml-e8dedf7a`, its stem).
-            for (k, name) in names.iter().enumerate() {
-                if let Some(other) = names[..k].iter().find(|o| file_stem(o) == file_stem(name)) {
-                    bail!(
-                        "`{field}` names {other:?} and {name:?}, whose figures would have one file name ({}): rename one",
-                        file_stem(name)
-                    );
-                }
-            }
             if let Some((name, c)) = names.iter().find_map(|n| hal::host::unprintable(n, false).map(|c| (n, c))) {
                 bail!(
                     "`{field}` names {name:?}, which holds the control character {c:?}: rename the file, and its entry in the plan"
@@ -290,6 +279,19 @@ impl Plan {
         ] {
             if let Some((_, second)) = first_repeat(&names) {
                 bail!("`{field}` names {} twice", names[second]);
+            }
+        }
+        // Each mission and model names the report's figures of it (`boxplot-STEM`,
+        // `friedman-STEM`): two of one stem would draw into one file (found by the twenty-third
+        // probe: `mini2.toml` and a file named `mini2-toml-e8dedf7a`, its stem).
+        for (field, names) in [("missions", &self.missions), ("models", &self.models)] {
+            for (k, name) in names.iter().enumerate() {
+                if let Some(other) = names[..k].iter().find(|o| file_stem(o) == file_stem(name)) {
+                    bail!(
+                        "`{field}` names {other:?} and {name:?}, whose figures would have one file name ({}): rename one",
+                        file_stem(name)
+                    );
+                }
             }
         }
         // Results key real-robot runs by `real`: a model of that name would pass its simulated
