@@ -233,10 +233,7 @@ fn fresh_beside(path: &Path) -> std::io::Result<PathBuf> {
 
 /// The first bytes of the file `path`: all of a lock, which is one short line.
 fn first_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
-    use std::io::Read as _;
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)?.take(256).read_to_end(&mut bytes)?;
-    Ok(bytes)
+    hal::host::head(path, 256)
 }
 
 /// What a look at a lock file found: its bytes, and which file held them (device and inode).

@@ -163,11 +163,12 @@ pub fn directory_of(path: &Path) -> &Path {
 /// The robot id in a hostname of the form `epuckNN` (AutoMoDe takes the characters after the
 /// fifth): `epuck07` → 7. `None` for other hostnames or numbers above 255.
 pub fn id_from_hostname(hostname: &str) -> Option<u8> {
-    let digits = hostname.trim().strip_prefix("epuck")?;
-    if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
-        return None;
-    }
-    digits.parse().ok()
+    epuck_number(hostname)?.parse().ok()
+}
+
+/// The number of an `epuckNN` name as written, whatever its size (`epuck300` gives `300`).
+pub fn epuck_number(hostname: &str) -> Option<&str> {
+    hostname.trim().strip_prefix("epuck").filter(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// This machine's hostname.
@@ -339,6 +340,13 @@ fn escaped_but(text: &str, kept: impl Fn(char) -> bool) -> String {
         .collect()
 }
 
+/// The first `bytes` bytes of the file `path` (all of it if it is shorter).
+pub fn head(path: &Path, bytes: u64) -> std::io::Result<Vec<u8>> {
+    let mut head = Vec::new();
+    std::fs::File::open(path)?.take(bytes).read_to_end(&mut head)?;
+    Ok(head)
+}
+
 /// Refuses to replace the regular file at `path`, given as `what`, unless it is empty or its
 /// first 4 KiB show it to be `kind` (`ours`): an output named after an input by mistake (a
 /// controller, a plan, a mission) would otherwise be lost without a word. Anything else at
@@ -348,9 +356,7 @@ pub fn refuse_anothers(what: &str, path: &Path, kind: &str, ours: impl Fn(&[u8])
     if !meta.is_file() || meta.len() == 0 {
         return Ok(());
     }
-    let mut head = Vec::new();
-    let read = std::fs::File::open(path).and_then(|f| f.take(4096).read_to_end(&mut head));
-    read.map_err(|e| format!("{what} {}: {e}", shown(path)))?;
+    let head = head(path, 4096).map_err(|e| format!("{what} {}: {e}", shown(path)))?;
     if ours(&head) {
         return Ok(());
     }

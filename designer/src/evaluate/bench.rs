@@ -214,7 +214,7 @@ fn check_older_binary(binary: &Path) -> Result<()> {
     let finished = crate::process::run_within_capped(
         command_for(binary).arg("--version"),
         b"",
-        std::time::Duration::from_secs(60),
+        time_limit(0),
         crate::process::MAX_OUTPUT,
     )
     .with_context(|| format!("the older binary {shown}"))?;
@@ -246,13 +246,9 @@ fn how_it_failed(out: &crate::process::Finished) -> String {
     if last.is_empty() { format!("({})", out.status) } else { format!("({}): {last}", out.status) }
 }
 
-/// The benchmark lines of `binary bench --mission mission`, whose rows name the mission `name`.
-fn bench_process(binary: &Path, mission: &str, name: &str, runs: u64) -> Result<Vec<(String, String, f64)>> {
-    bench_process_with(binary, mission, name, runs, &[])
-}
-
-/// As [`bench_process`], with `extra` arguments for the bench (options only this binary has).
-fn bench_process_with(
+/// The benchmark lines of `binary bench --mission mission`, with `extra` arguments for the bench
+/// (options only this binary has), whose rows name the mission `name`.
+fn bench_process(
     binary: &Path,
     mission: &str,
     name: &str,
@@ -298,7 +294,8 @@ pub fn compare(
     for round in 0..rounds {
         for (mission, name) in missions.iter().zip(&names) {
             progress(&format!("round {}/{rounds}: {mission}", round + 1));
-            let (o, n) = (bench_process(old, mission, name, runs)?, bench_process(&new, mission, name, runs)?);
+            let (o, n) =
+                (bench_process(old, mission, name, runs, &[])?, bench_process(&new, mission, name, runs, &[])?);
             for (mission, method, ms) in o {
                 let Some((_, _, new_ms)) = n.iter().find(|(m, k, _)| *m == mission && *k == method) else {
                     bail!("this binary's bench has no line for {mission} {method}");
@@ -340,7 +337,7 @@ pub fn side_by_side(
     let throughput = |copies: usize| -> Result<BTreeMap<String, f64>> {
         let outputs = std::thread::scope(|scope| {
             let started: Vec<_> =
-                (0..copies).map(|_| scope.spawn(|| bench_process_with(&this, mission, name, runs, extra))).collect();
+                (0..copies).map(|_| scope.spawn(|| bench_process(&this, mission, name, runs, extra))).collect();
             started
                 .into_iter()
                 .map(|p| p.join().expect("a bench process's thread does not panic"))
@@ -523,7 +520,7 @@ mod tests {
             [("nan", "stop gianduja NaN"), ("negative", "stop evocom -5"), ("huge", "stop evocom 1e300")]
         {
             let old = fake_binary(&dir, name, line);
-            let e = format!("{:#}", bench_process(&old, "stop", "stop", 2).unwrap_err());
+            let e = format!("{:#}", bench_process(&old, "stop", "stop", 2, &[]).unwrap_err());
             assert!(e.contains("ms per run, not a time"), "{name}: {e}");
         }
         let controller = dir.join("c.gfsm");

@@ -165,11 +165,6 @@ fn implied_id(name: &str, host: &str) -> Option<u8> {
     hal::host::id_from_hostname(name).or_else(|| trailing_digits(host)?.parse().ok())
 }
 
-/// The number of an `epuckNN` name, as written.
-fn epuck_digits(name: &str) -> Option<&str> {
-    name.trim().strip_prefix("epuck").filter(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
-}
-
 /// The digits `text` ends with, if it ends with one.
 fn trailing_digits(text: &str) -> Option<&str> {
     let digits = text.len() - text.trim_end_matches(|c: char| c.is_ascii_digit()).len();
@@ -226,7 +221,7 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     let id = match id.or_else(|| implied_id(&name, &host)) {
         Some(id) => id,
         None => {
-            let why = match (epuck_digits(&name), trailing_digits(&host)) {
+            let why = match (hal::host::epuck_number(&name), trailing_digits(&host)) {
                 (Some(digits), _) | (None, Some(digits)) => format!("{digits} is beyond the ids 0 to 255"),
                 (None, None) => "its name is not epuckNN and its host does not end in a number".to_string(),
             };

@@ -306,10 +306,7 @@ fn contains(haystack: &[u8], needle: &[u8]) -> bool {
 /// was removed since, a test no longer possible), so that `figures/` shows this report only.
 fn remove_stale_figures(dir: &Path, drawn: &[PathBuf]) {
     let ours = |name: &str| {
-        let mut head = Vec::new();
-        let read = std::fs::File::open(dir.join(name))
-            .and_then(|f| std::io::Read::read_to_end(&mut std::io::Read::take(f, 4096), &mut head));
-        is_report_figure(name) && read.is_ok() && drawn_by_a_report(&head)
+        is_report_figure(name) && hal::host::head(&dir.join(name), 4096).is_ok_and(|head| drawn_by_a_report(&head))
     };
     for path in crate::files::remove_stale(dir, ours, drawn) {
         tracing::info!("removed {}: this report has no such figure", path.display());
