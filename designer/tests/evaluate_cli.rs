@@ -175,9 +175,21 @@ fn bad_arguments_are_refused_clearly() {
 
 #[test]
 fn bench_sets_the_threads_scaling_beside_what_separate_processes_give() {
-    let out = gianduja(&["bench", "--mission", "stop", "--mission", "decision", "--threads", "1,2", "--runs", "2"]);
+    let out =
+        gianduja(&["bench", "--mission", "stop", "--mission", "decision", "--threads", "1,2", "--runs", "2", "-v"]);
     assert!(out.status.success(), "{out:?}");
     let text = String::from_utf8_lossy(&out.stdout);
+    // The processes time the network on the first mission only: the table has no other line of it.
+    let timing: Vec<String> = String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter_map(|l| l.split_once("timing ").map(|(_, t)| t.to_string()))
+        .collect();
+    let of = |mission: &str| timing.iter().filter(|t| t.contains(&format!("--mission {mission} "))).collect::<Vec<_>>();
+    assert!(!of("stop").is_empty() && of("stop").iter().all(|t| !t.contains("--without-network")), "{timing:?}");
+    assert!(
+        !of("decision").is_empty() && of("decision").iter().all(|t| t.ends_with("--without-network")),
+        "{timing:?}"
+    );
     let header = text.lines().find(|l| l.contains("scaling")).unwrap_or_else(|| panic!("no scaling table: {text}"));
     assert!(header.contains("2 procs"), "{header}");
     let table: Vec<&str> = text.lines().skip_while(|l| !l.contains("scaling")).skip(1).collect();

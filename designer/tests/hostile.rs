@@ -372,6 +372,16 @@
 //! | the exported `target-runner` put an unchecked configuration id in its file names | [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
 //! | `parity --markdown /dev/stdout` made `/dev/stdout.argos-runs.jsonl`; its runs were kept "as they end" (per controller) and keyed by the thread count | by hand (the message and key changed; see `evaluate/parity.rs`) |
 //! | scores of a billion ran into the boxplot's axis title; tiny probabilities filled the graph's labels; `1e400` was "not a number"; `sim-serve --host [::1]` failed | `experiment/plots.rs::large_scores_are_labelled_in_exponent_form`, `fsm-format/src/describe.rs::the_graph_s_labels_show_tiny_numbers_short`, `fsm-format/tests/errors.rs::malformed_numbers_name_the_token_and_column` (the host by hand) |
+//!
+//! Its leftovers, mended in the thirteenth session:
+//!
+//! | defect | test |
+//! |---|---|
+//! | `parity --paper 15` ran the paper's 14 designs per group without a word | [`the_twenty_third_probe_s_leftovers`] |
+//! | an `.automode` file of several lines was placed by its column in the lines joined; `--rwm0 0.5` was said to be "0" alone; a `--brd0` outside its state's block was "needed" | `fsm-format/tests/errors.rs::an_automode_file_of_several_lines_is_placed_by_line_and_column`, `integer_parameters_are_truncated_as_the_reference_casts_them`, `a_key_outside_its_block_is_said_to_be`, [`the_twenty_third_probe_s_leftovers`] |
+//! | a file that is not a controller "starts with [68, 65, 6c, 6c]" | `fsm-format/tests/errors.rs::binary_refusals_say_why`, [`the_twenty_third_probe_s_leftovers`] |
+//! | EvoCom's and random search's first line gave the budget, not the simulations they run, and their progress ended short of 100% | `optimise/design.rs::a_design_in_whole_steps_tells_what_it_will_run_and_runs_it` |
+//! | Table 4's "–" stood both for no runs and for a reference median of 0 | `experiment/report/tables.rs::a_relative_median_against_a_reference_of_zero_says_so` |
 
 mod common;
 
@@ -3001,5 +3011,28 @@ fn the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s() {
         .output()
         .unwrap();
     refused(&out, "the configuration id and the instance must be numbers, not /../../evil and 380290308");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_twenty_third_probe_s_leftovers() {
+    let dir = temp_dir("hostile-23b");
+    // `--paper 15` is more designs than the paper has: said before any ARGoS3 configuration is read.
+    refused(
+        &gianduja(&["parity", "--paper", "15"]),
+        "--paper 15: the paper gives at most 14 designs per mission and method",
+    );
+    // An `.automode` file of several lines: the token's line and column in the file.
+    let file = write(&dir, "lines.automode", "# method: gianduja\n--nstates 1\n--s0 0 --rwm0 0.5\n--brd0 0\n");
+    let out = gianduja(&["controller", "convert", &file, dir.join("out.toml").to_str().unwrap()]);
+    refused(&out, "token 6 `0.5` (line 3, column 15)");
+    refused(&out, "parameter `rwm` is 0, expected an integer in [1, 100] (`0.5` truncated");
+    // A key before `--nstates` is outside every state's block.
+    let file = write(&dir, "early.automode", "# method: gianduja\n--brd0 0 --nstates 1 --s0 0 --rwm0 5\n");
+    let out = gianduja(&["controller", "convert", &file, dir.join("out.toml").to_str().unwrap()]);
+    refused(&out, "needs `--brd0` in its block; the `--brd0` at token 1 is outside it");
+    // Not a controller: its first bytes in hex and as text.
+    let file = write(&dir, "text.gfsm", "hello\n");
+    refused(&gianduja(&["controller", "show", &file]), "it starts with the bytes 68 65 6c 6c (`hell`)");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -39,17 +39,25 @@ pub struct Options {
 pub struct Position {
     /// 1-based token index, or `None` for the end of the string.
     pub token: Option<usize>,
-    /// 1-based character column of the token (one past the end for the end).
+    /// 1-based character column of the token (one past the end for the end), in its line where
+    /// `line` is given, else in the string.
     pub column: usize,
+    /// 1-based line of the file the string was read from, for a file of several lines
+    /// ([`crate::decode`] sets it; the string's own reader does not know of lines).
+    pub line: Option<usize>,
     /// The token text (empty for the end).
     pub text: String,
 }
 
 impl fmt::Display for Position {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let place = match self.line {
+            Some(line) => format!("line {line}, column {}", self.column),
+            None => format!("column {}", self.column),
+        };
         match self.token {
-            Some(i) => write!(f, "token {i} `{}` (column {})", self.text, self.column),
-            None => write!(f, "end of string (column {})", self.column),
+            Some(i) => write!(f, "token {i} `{}` ({place})", self.text),
+            None => write!(f, "end of string ({place})"),
         }
     }
 }
@@ -112,7 +120,7 @@ pub const MAX_WARNINGS: usize = 20;
 pub fn parse(method: Method, string: &str, options: Options) -> Result<Parsed, ParseError> {
     if method.architecture() != crate::Architecture::Pfsm {
         return Err(ParseError {
-            at: Position { token: None, column: 1, text: String::new() },
+            at: Position { token: None, column: 1, line: None, text: String::new() },
             message: format!("{method} designs networks; AutoMoDe strings describe PFSMs"),
         });
     }
@@ -161,7 +169,7 @@ fn refuse_repeated_keys(tokens: &[Token<'_>]) -> Result<(), ParseError> {
     for (i, token) in tokens.iter().enumerate().filter(|(_, t)| t.text.starts_with("--")) {
         if let Some(&earlier) = first.get(token.text) {
             return Err(ParseError {
-                at: Position { token: Some(i + 1), column: token.column, text: token.text.to_string() },
+                at: Position { token: Some(i + 1), column: token.column, line: None, text: token.text.to_string() },
                 message: format!(
                     "`{}` is given twice (tokens {} and {}); AutoMoDe would read the first silently, so keep one",
                     token.text,
@@ -178,13 +186,13 @@ fn refuse_repeated_keys(tokens: &[Token<'_>]) -> Result<(), ParseError> {
 impl<'a> Reader<'a> {
     fn at(&self, i: usize) -> Position {
         match self.tokens.get(i) {
-            Some(t) => Position { token: Some(i + 1), column: t.column, text: t.text.to_string() },
+            Some(t) => Position { token: Some(i + 1), column: t.column, line: None, text: t.text.to_string() },
             None => self.end(),
         }
     }
 
     fn end(&self) -> Position {
-        Position { token: None, column: self.end_column, text: String::new() }
+        Position { token: None, column: self.end_column, line: None, text: String::new() }
     }
 
     fn error<T>(&self, i: usize, message: impl Into<String>) -> Result<T, ParseError> {
@@ -453,11 +461,28 @@ impl<'a> Reader<'a> {
     ) -> Result<T, ParseError> {
         match *e {
             ParamError::Missing(key) => {
-                self.error(module_token, format!("{module} needs `--{}{suffix}`", key.automode()))
+                let key = format!("--{}{suffix}", key.automode());
+                // A key written outside its block is found by no search; say where it is
+                // (found by the twenty-third probe: "needs `--brd0`" when `--brd0` led the string).
+                let elsewhere = match self.find(0..self.tokens.len(), &key) {
+                    Some(k) => format!(" in its block; the `{key}` at token {} is outside it", k + 1),
+                    None => String::new(),
+                };
+                self.error(module_token, format!("{module} needs `{key}`{elsewhere}"))
             }
             ParamError::OutOfDomain { key, .. } => {
-                let at = values.get(&key).map_or(module_token, |&(_, v)| v);
-                self.error(at, format!("{module}: {e}"))
+                let Some(&(value, at)) = values.get(&key) else {
+                    return self.error(module_token, format!("{module}: {e}"));
+                };
+                // A value truncated on reading is named as written too: "rwm is 0" alone, for
+                // `--rwm0 0.5`, reads as a contradiction (found by the twenty-third probe).
+                let written = self.real(at).unwrap_or(value);
+                let truncated = if written == value {
+                    String::new()
+                } else {
+                    format!(" (`{}` truncated: AutoMoDe stores it as an integer)", self.tokens[at].text)
+                };
+                self.error(at, format!("{module}: {e}{truncated}"))
             }
         }
     }

@@ -24,6 +24,20 @@ pub const MAGIC: [u8; 4] = *b"GFSM";
 /// The format version this build writes; it reads this one and every older one.
 pub const FORMAT_VERSION: u16 = 1;
 
+/// The bytes 68 65 6c 6c (`hell`): in hex, and as text where they are printable ASCII.
+fn first_bytes(bytes: &[u8]) -> String {
+    if bytes.is_empty() {
+        return "nothing".into();
+    }
+    let hex: Vec<String> = bytes.iter().map(|b| format!("{b:02x}")).collect();
+    let noun = if bytes.len() == 1 { "byte" } else { "bytes" };
+    if bytes.iter().all(|b| b.is_ascii_graphic() || *b == b' ') {
+        format!("the {noun} {} (`{}`)", hex.join(" "), String::from_utf8_lossy(bytes))
+    } else {
+        format!("the {noun} {}", hex.join(" "))
+    }
+}
+
 const HEADER_LEN: usize = 12;
 const TRAILER_LEN: usize = 4;
 
@@ -39,7 +53,7 @@ pub enum BinaryError {
         expected: usize,
     },
     /// The file does not start with the magic bytes.
-    #[error("not a gianduja controller file (starts with {found:02x?}, expected \"GFSM\")")]
+    #[error("not a gianduja controller file (it starts with {}, where one starts with `GFSM`)", first_bytes(found))]
     NotAController {
         /// The first bytes found.
         found: Vec<u8>,

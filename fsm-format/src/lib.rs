@@ -122,10 +122,42 @@ pub struct Decoded {
 /// comments, joined by spaces) and the method its `# method: NAME` line names, if it has one.
 /// A byte-order mark at the start (some editors write one) is not part of it.
 pub fn automode_file(text: &str) -> Result<(String, Option<Method>), DecodeError> {
+    let (string, method, _) = automode_lines(text)?;
+    Ok((string, method))
+}
+
+/// Where the lines of an `.automode` file's string begin: (column in the joined string, line of
+/// the file, both 1-based; its length in characters), in order; and how many lines the file has.
+struct LineStarts {
+    starts: Vec<(usize, usize, usize)>,
+    lines: usize,
+}
+
+impl LineStarts {
+    /// `at`, a position in the joined string, as a line and column of the file (left as it is
+    /// for a file of one line, where the two agree).
+    fn place(&self, at: &mut automode::Position) {
+        if self.lines < 2 {
+            return;
+        }
+        let column = at.column;
+        if let Some(&(start, line, length)) = self.starts.iter().rev().find(|&&(start, ..)| start <= column) {
+            at.line = Some(line);
+            // The end of the string is one past its last line (not past the space joining it).
+            at.column = (column - start + 1).min(length + 1);
+        }
+    }
+}
+
+/// [`automode_file`], with where each line begins in the joined string.
+fn automode_lines(text: &str) -> Result<(String, Option<Method>, LineStarts), DecodeError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut named: Option<(usize, Method)> = None;
     let mut string = String::new();
+    let mut starts = LineStarts { starts: Vec::new(), lines: 0 };
+    let mut column = 1;
     for (i, line) in text.lines().enumerate() {
+        starts.lines = i + 1;
         match line.trim_start().strip_prefix('#') {
             Some(comment) => {
                 if let Some(name) = comment.trim().strip_prefix("method:") {
@@ -136,12 +168,15 @@ pub fn automode_file(text: &str) -> Result<(String, Option<Method>), DecodeError
                 }
             }
             None => {
+                let length = line.chars().count();
+                starts.starts.push((column, i + 1, length));
+                column += length + 1;
                 string.push_str(line);
                 string.push(' ');
             }
         }
     }
-    Ok((string, named.map(|(_, m)| m)))
+    Ok((string, named.map(|(_, m)| m), starts))
 }
 
 /// Decodes the bytes of a file of form `form`. For `.automode` files the method comes from
@@ -159,12 +194,20 @@ pub fn decode(
         Form::Binary => binary::decode(bytes)?,
         Form::Text => text::parse(text()?)?,
         Form::AutoMoDe => {
-            let (string, named) = automode_file(text()?)?;
+            let (string, named, starts) = automode_lines(text()?)?;
             let method = match (method, named) {
                 (Some(given), Some(file)) if given != file => return Err(DecodeError::OtherMethod { given, file }),
                 (given, file) => given.or(file).ok_or(DecodeError::NoMethod)?,
             };
-            let parsed = automode::parse(method, &string, options)?;
+            // Positions are told in the file's lines, not in the string they were joined into
+            // (found by the twenty-third probe: "column 57" of a file of 20-column lines).
+            let mut parsed = automode::parse(method, &string, options).map_err(|mut e| {
+                starts.place(&mut e.at);
+                e
+            })?;
+            for warning in &mut parsed.warnings {
+                starts.place(&mut warning.at);
+            }
             return Ok(Decoded { controller: parsed.controller, warnings: parsed.warnings });
         }
     };

@@ -147,6 +147,24 @@ fn integer_parameters_are_truncated_as_the_reference_casts_them() {
     // A small negative value truncates to 0, not to "-0".
     let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 -0.5");
     assert!(e.contains("`-0.5`") && e.contains("parameter `rwm` is 0, expected"), "{e}");
+    // A value out of range only once truncated is named as written too.
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 0.5");
+    assert!(
+        e.ends_with(
+            "parameter `rwm` is 0, expected an integer in [1, 100] (`0.5` truncated: AutoMoDe stores it as an integer)"
+        ),
+        "{e}"
+    );
+    let e = err(Method::Chocolate, "--nstates 1 --s0 0 --rwm0 0");
+    assert!(!e.contains("truncated"), "{e}");
+}
+
+#[test]
+fn a_key_outside_its_block_is_said_to_be() {
+    let e = err(Method::Gianduja, "--brd0 1 --nstates 1 --s0 0 --rwm0 5 --n0 0");
+    assert!(e.ends_with("needs `--brd0` in its block; the `--brd0` at token 1 is outside it"), "{e}");
+    let e = err(Method::Gianduja, "--nstates 1 --s0 0 --rwm0 5 --n0 0");
+    assert!(e.ends_with("needs `--brd0`"), "{e}");
 }
 
 #[test]
@@ -182,7 +200,14 @@ fn binary_refusals_say_why() {
     assert!(binary::decode(&future).unwrap_err().to_string().contains("version 9 is newer"));
     assert!(binary::decode(&good[..good.len() - 1]).unwrap_err().to_string().contains("truncated"));
     let png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR";
-    assert!(binary::decode(png).unwrap_err().to_string().contains("not a gianduja controller file"));
+    assert_eq!(
+        binary::decode(png).unwrap_err().to_string(),
+        "not a gianduja controller file (it starts with the bytes 89 50 4e 47, where one starts with `GFSM`)"
+    );
+    let text = binary::decode(b"hello\n").unwrap_err().to_string();
+    assert!(text.ends_with("(it starts with the bytes 68 65 6c 6c (`hell`), where one starts with `GFSM`)"), "{text}");
+    let one = binary::decode(b"x").unwrap_err().to_string();
+    assert!(one.ends_with("(it starts with the byte 78 (`x`), where one starts with `GFSM`)"), "{one}");
     let mut corrupt = good.clone();
     corrupt[13] ^= 0xff;
     assert!(binary::decode(&corrupt).unwrap_err().to_string().contains("corrupt: checksum"));
@@ -284,6 +309,31 @@ fn an_automode_file_may_begin_with_a_byte_order_mark() {
     let decoded =
         fsm_format::decode(fsm_format::Form::AutoMoDe, bare.as_bytes(), Some(Method::Chocolate), Default::default());
     assert!(decoded.is_ok_and(|d| d.warnings.is_empty()));
+}
+
+#[test]
+fn an_automode_file_of_several_lines_is_placed_by_line_and_column() {
+    // Found by the twenty-third probe: columns were counted in the lines joined into one string.
+    let decode = |file: &str| fsm_format::decode(fsm_format::Form::AutoMoDe, file.as_bytes(), None, Default::default());
+    let e = decode("# method: gianduja\n--nstates 1\n--s0 0 --rwm0 0.5\n--brd0 0\n").unwrap_err().to_string();
+    assert!(e.contains("token 6 `0.5` (line 3, column 15)"), "{e}");
+    let e = decode("# method: gianduja\n--nstates 2\n--s0 0 --rwm0 5\n--brd0 0\n").unwrap_err().to_string();
+    assert!(e.contains("end of string (line 4, column 9)"), "{e}");
+    let w = decode("# method: gianduja\n--nstates 1 --s0 0 --rwm0 5\n  --brd0 0 --bogus 3").unwrap().warnings;
+    assert_eq!(
+        w[0].to_string(),
+        "token 9 `--bogus` (line 3, column 12): `--bogus 3` ignored: gianduja does not use it here"
+    );
+    // A file of one line keeps the string's columns, which are the line's.
+    let e = fsm_format::decode(
+        fsm_format::Form::AutoMoDe,
+        b"--nstates 1 --s0 0 --rwm0 0.5 --brd0 0",
+        Some(Method::Gianduja),
+        Default::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("token 6 `0.5` (column 27)"), "{e}");
 }
 
 #[test]

@@ -326,8 +326,11 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
             crate::text::shell_word(&checkpoint.to_string_lossy())
         );
     }
+    // Found by the twenty-third probe: EvoCom said "1500 simulations" and ran 1200.
+    let used = crate::optimise::design::simulations_planned(request)
+        .map_or(String::new(), |(used, how)| format!(" ({used} of them used: {how})"));
     tracing::info!(
-        "designing {} for {} under the {} model: {} simulations, seed {} (checkpoint {})",
+        "designing {} for {} under the {} model: {} simulations{used}, seed {} (checkpoint {})",
         request.method,
         // Escaped as every other message escapes (tracing's own escape would say `\x1b`).
         hal::host::printable(&request.mission),

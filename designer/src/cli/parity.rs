@@ -47,6 +47,11 @@ pub(super) fn run(a: Parity) -> Result<()> {
         entries.extend(read_groups(&text, &name, None)?);
     }
     if let Some(n) = a.paper {
+        let largest = crate::experiment::paper::designs()?.iter().map(|d| d.index + 1).max().unwrap_or(0);
+        if n > largest {
+            // Found by the twenty-third probe: 15 ran the paper's 14 without a word.
+            bail!("--paper {n}: the paper gives at most {largest} designs per mission and method");
+        }
         entries.extend(read_groups(crate::experiment::paper::TEXT, "paper", Some(n))?);
     }
     if entries.is_empty() {

@@ -255,11 +255,14 @@ fn bench_process(
     runs: u64,
     extra: &[&str],
 ) -> Result<Vec<(String, String, f64)>> {
-    let out = run_binary(
-        binary,
-        command_for(binary).args(["bench", "--mission", mission, "--runs", &runs.to_string()]).args(extra),
-        runs,
-    )?;
+    let runs_text = runs.to_string();
+    let args = [&["bench", "--mission", mission, "--runs", &runs_text][..], extra].concat();
+    tracing::debug!(
+        "timing {} {}",
+        hal::host::shown(binary),
+        args.iter().map(|a| crate::text::shell_word(a)).collect::<Vec<_>>().join(" ")
+    );
+    let out = run_binary(binary, command_for(binary).args(&args), runs)?;
     if !out.status.success() {
         bail!("{} bench --mission {mission} failed {}", binary.display(), how_it_failed(&out));
     }

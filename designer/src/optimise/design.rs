@@ -161,6 +161,35 @@ pub fn minimum_budget(method: Method, optimizer: Optimizer) -> u64 {
     }
 }
 
+/// What a design of `request` will run where its optimiser spends its budget in whole steps:
+/// the simulations, and how they fall ("2 generations of 1000 runs and the final
+/// re-evaluation's 200"). `None` where it is given the whole budget (the race spends what it
+/// can of it, as irace does).
+pub fn simulations_planned(request: &Request) -> Option<(u64, String)> {
+    let budget = request.budget;
+    let (used, how) = match (request.optimizer, request.method.architecture()) {
+        (Optimizer::Random, _) => {
+            let candidates = budget / RANDOM_RUNS;
+            (
+                candidates * RANDOM_RUNS,
+                format!("{} of {RANDOM_RUNS} runs", hal::host::counted(candidates as usize, "candidate")),
+            )
+        }
+        (Optimizer::Method, Architecture::Network) => {
+            let generations = evolution::generations(budget);
+            let runs = (evolution::POPULATION * evolution::RUNS) as u64;
+            let how = format!(
+                "{} of {runs} runs and the final re-evaluation's {}",
+                hal::host::counted(generations as usize, "generation"),
+                evolution::POST_EVALUATION
+            );
+            (generations * runs + evolution::POST_EVALUATION, how)
+        }
+        (Optimizer::Method, Architecture::Pfsm) => return None,
+    };
+    (used < budget).then_some((used, how))
+}
+
 /// One line per method: its minimum budget, for `--help` and errors.
 pub fn minimum_budgets_text() -> String {
     let lines: Vec<String> = Method::ALL
@@ -260,7 +289,8 @@ impl<'a> Runner<'a> {
             progress,
             space,
             method: request.method,
-            budget: request.budget,
+            // The progress is told against what will run.
+            budget: simulations_planned(request).map_or(request.budget, |(used, _)| used),
             used: 0,
             controllers: HashMap::new(),
             stop_after: None,
@@ -660,6 +690,47 @@ mod tests {
             .scores(&[Task { controller: &a, run_seed: 10 }, Task { controller: &b, run_seed: 10 }])
             .unwrap();
         assert_eq!([scores[2], again[0]], [simulated[0], simulated[1]]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The last (used, budget) a design told its progress.
+    struct LastProgress(Option<(u64, u64)>);
+
+    impl Progress for LastProgress {
+        fn update(&mut self, used: u64, budget: u64, _: u64, _: &str, _: Option<Best>) {
+            self.0 = Some((used, budget));
+        }
+    }
+
+    #[test]
+    fn a_design_in_whole_steps_tells_what_it_will_run_and_runs_it() {
+        // EvoCom's budget goes in generations of 1000 runs after the re-evaluation's 200.
+        let (dir, mut request) = design_in("planned", Method::EvoCom);
+        for (budget, planned) in [(1500, Some(1200)), (2200, None), (3199, Some(2200))] {
+            request.budget = budget;
+            assert_eq!(simulations_planned(&request).map(|(used, _)| used), planned, "budget {budget}");
+        }
+        request.budget = 1500;
+        let how = simulations_planned(&request).unwrap().1;
+        assert_eq!(how, "1 generation of 1000 runs and the final re-evaluation's 200");
+        // Random search's in candidates of 10 runs: a budget of 25 runs 20, and its progress
+        // reaches what it runs.
+        request.method = Method::Gianduja;
+        request.optimizer = Optimizer::Random;
+        request.budget = 25;
+        assert_eq!(simulations_planned(&request), Some((20, "2 candidates of 10 runs".to_string())));
+        let interrupt = AtomicBool::new(false);
+        let options = RunOptions {
+            threads: 1,
+            checkpoint: dir.join("c.checkpoint"),
+            resume: false,
+            interrupt: &interrupt,
+            stop_after: None,
+        };
+        let mut progress = LastProgress(None);
+        let outcome = design(&request, options, &mut progress).unwrap();
+        assert_eq!(outcome.used, 20);
+        assert_eq!(progress.0, Some((20, 20)));
         let _ = std::fs::remove_dir_all(&dir);
     }
 

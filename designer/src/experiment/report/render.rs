@@ -179,7 +179,8 @@ pub fn markdown(report: &Report) -> String {
     let _ = writeln!(md, "## Relative medians ({})\n", md_text(model));
     let _ = writeln!(
         md,
-        "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4.\n"
+        "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4; \
+         – where either has no runs.\n"
     );
     markdown_table(&mut md, table);
     let _ = writeln!(md, "## Designed controllers\n");

@@ -272,6 +272,8 @@ pub(super) fn relative_medians(
         .map(|mission| {
             let cells = pairs.iter().map(|&(m, r)| match (median(m, mission), median(r, mission)) {
                 (Some(v), Some(r)) if r != 0.0 => format!("{:+.2} %", 100.0 * (v - r) / r.abs()),
+                // A difference relative to nothing has no value, but the runs are there.
+                (Some(_), Some(_)) => "reference median 0".into(),
                 _ => "–".into(),
             });
             std::iter::once(mission.clone()).chain(cells).collect()
@@ -335,6 +337,25 @@ mod tests {
         assert!(table.rows[0][3].ends_with("* (the paper's)"), "{:?}", table.rows[0]);
         // Without the paper's scores, no such table.
         assert!(mission_section(&results, &[], &[Method::Gianduja], &models, "stop", 5).versus_paper.is_empty());
+    }
+
+    #[test]
+    fn a_relative_median_against_a_reference_of_zero_says_so() {
+        let with = |method, mission: &str, v: f64| DesignResult { method, mission: mission.into(), ..result(0, &[v]) };
+        let results = [
+            with(Method::Gianduja, "stop", 150.0),
+            with(Method::Gianduja2, "stop", 100.0),
+            with(Method::Gianduja, "aggregation", 5.0),
+            with(Method::Gianduja2, "aggregation", 0.0),
+            with(Method::Gianduja, "decision", 5.0),
+        ];
+        let missions = ["stop".to_string(), "aggregation".to_string(), "decision".to_string()];
+        let (model, table) =
+            relative_medians(&results, &[Method::Gianduja, Method::Gianduja2], &missions, &["design".to_string()]);
+        assert_eq!(model, "design");
+        assert_eq!(table.header, ["mission", "Gianduja vs Gianduja2"]);
+        let cells: Vec<&str> = table.rows.iter().map(|r| r[1].as_str()).collect();
+        assert_eq!(cells, ["+50.00 %", "reference median 0", "–"]);
     }
 
     #[test]
