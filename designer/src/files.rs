@@ -80,6 +80,7 @@ fn write_all_atomic_as(files: &[(&Path, &[u8], Mode)]) -> Result<()> {
         }
         live_temporaries().retain(|t| *t != file.tmp);
     }
+    sync_directories(staged.iter().map(|f| f.path.as_path()));
     for (path, bytes, stream) in straight {
         let written = match stream {
             // Through this process's own descriptor, so that what it prints before and after
@@ -263,10 +264,10 @@ fn stage(named: &Path, bytes: &[u8], mode: Mode) -> Result<Option<Staged>> {
             // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
-        if mode == Mode::Executable {
+        if let Some(bits) = mode_of_replacement(path, mode) {
             use std::os::unix::fs::PermissionsExt as _;
-            f.set_permissions(fs::Permissions::from_mode(0o755)).with_context(|| {
-                format!("cannot make {} executable (its temporary {})", path.display(), tmp.display())
+            f.set_permissions(fs::Permissions::from_mode(bits)).with_context(|| {
+                format!("cannot set the mode of {} (its temporary {})", path.display(), tmp.display())
             })?;
         }
         // The file the user named first: the temporary is ours.
@@ -281,6 +282,37 @@ fn stage(named: &Path, bytes: &[u8], mode: Mode) -> Result<Option<Staged>> {
             file.discard();
             Err(e)
         }
+    }
+}
+
+/// Flushes the directories of `paths` to disk, so that the names just renamed into them outlive
+/// a power cut before whatever the caller does next (a design removes its checkpoint once its
+/// controller is in place: found by the twenty-fourth probe). A file system whose directories
+/// cannot be flushed this way is left to its own order.
+fn sync_directories<'a>(paths: impl Iterator<Item = &'a Path>) {
+    let mut done: Vec<&Path> = Vec::new();
+    for path in paths {
+        let dir = hal::host::directory_of(path);
+        if done.contains(&dir) {
+            continue;
+        }
+        done.push(dir);
+        if let Err(e) = fs::File::open(dir).and_then(|d| d.sync_all()) {
+            tracing::debug!("cannot flush the directory {}: {e}", dir.display());
+        }
+    }
+}
+
+/// The permission bits the new contents of `path` are given: those of the file they replace (a
+/// file kept private, 0600, stays private: found by the twenty-fourth probe), a script's with
+/// its owner's execute bit; `None` for a new data file (the umask's mode).
+fn mode_of_replacement(path: &Path, mode: Mode) -> Option<u32> {
+    use std::os::unix::fs::PermissionsExt as _;
+    let existing = fs::metadata(path).ok().filter(fs::Metadata::is_file).map(|m| m.permissions().mode() & 0o7777);
+    match (mode, existing) {
+        (Mode::Data, existing) => existing,
+        (Mode::Executable, Some(bits)) if bits & 0o100 != 0 => Some(bits),
+        (Mode::Executable, _) => Some(0o755),
     }
 }
 
@@ -453,7 +485,9 @@ pub fn check_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Res
         }
         let dir = hal::host::directory_of(path);
         if !dir.is_dir() {
-            bail!("{what} {}: the directory {} does not exist", path.display(), dir.display());
+            // Found by the twenty-fourth probe: `afile/x.toml` said `afile` did not exist.
+            let why = if dir.exists() { "is not a directory" } else { "does not exist" };
+            bail!("{what} {}: {} {why}", path.display(), dir.display());
         }
     }
     hal::host::distinct_files(outputs).map_err(|e| anyhow!(e))?;
@@ -706,7 +740,9 @@ mod tests {
         let e = check_outputs(&[], &[("-o", &dir)]).unwrap_err().to_string();
         assert!(e.contains("is a directory"), "{e}");
         let e = check_outputs(&[], &[("--log", &dir.join("no/such/run.log"))]).unwrap_err().to_string();
-        assert!(e.contains("does not exist"), "{e}");
+        assert!(e.ends_with("no/such does not exist"), "{e}");
+        let e = check_outputs(&[], &[("-o", &mission.join("c.gfsm"))]).unwrap_err().to_string();
+        assert!(e.ends_with(&format!("{} is not a directory", mission.display())), "{e}");
         // Two inputs may be one file; distinct outputs beside the inputs are fine.
         assert!(check_outputs(&[("a", &mission), ("b", &mission)], &[("-o", &out), ("--log", &dir.join("l"))]).is_ok());
         std::fs::remove_dir_all(&dir).unwrap();
@@ -734,6 +770,30 @@ mod tests {
         assert!(live_temporaries().contains(&path));
         drop(scratch);
         assert!(!path.exists() && !live_temporaries().contains(&path));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_replaced_file_keeps_its_mode() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = std::env::temp_dir().join(format!("gianduja-files-mode-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        let private = dir.join("private.toml");
+        write_atomic(&private, b"one").unwrap();
+        fs::set_permissions(&private, fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic(&private, b"two").unwrap();
+        assert_eq!((fs::read(&private).unwrap(), mode(&private)), (b"two".to_vec(), 0o600));
+        // A script stays runnable, in its owner's mode; a new one is 0755.
+        let script = dir.join("run.sh");
+        write_all_atomic_as(&[(&script, b"#!/bin/sh\n", Mode::Executable)]).unwrap();
+        assert_eq!(mode(&script), 0o755);
+        fs::set_permissions(&script, fs::Permissions::from_mode(0o700)).unwrap();
+        write_all_atomic_as(&[(&script, b"#!/bin/sh\ntrue\n", Mode::Executable)]).unwrap();
+        assert_eq!(mode(&script), 0o700);
+        fs::set_permissions(&script, fs::Permissions::from_mode(0o644)).unwrap();
+        write_all_atomic_as(&[(&script, b"#!/bin/sh\n", Mode::Executable)]).unwrap();
+        assert_eq!(mode(&script), 0o755);
         fs::remove_dir_all(&dir).unwrap();
     }
 

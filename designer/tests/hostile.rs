@@ -382,6 +382,29 @@
 //! | a file that is not a controller "starts with [68, 65, 6c, 6c]" | `fsm-format/tests/errors.rs::binary_refusals_say_why`, [`the_twenty_third_probe_s_leftovers`] |
 //! | EvoCom's and random search's first line gave the budget, not the simulations they run, and their progress ended short of 100% | `optimise/design.rs::a_design_in_whole_steps_tells_what_it_will_run_and_runs_it` |
 //! | Table 4's "–" stood both for no runs and for a reference median of 0 | `experiment/report/tables.rs::a_relative_median_against_a_reference_of_zero_says_so` |
+//!
+//! The twenty-fourth probe (2026-12-25, thirteenth session of issue 13: full disks, kills, odd
+//! destinations; every resume after SIGKILL, SIGTERM and SIGINT gave the same controller):
+//!
+//! | defect | test |
+//! |---|---|
+//! | `replay --frames` that failed midway (a full disk) left this trace's first frames beside an earlier one's last | by hand on a 1 MiB tmpfs (the frames are now written all or none, as `files.rs::atomic_write_replaces_and_leaves_no_temporary` checks) |
+//! | a rewritten file lost its mode (0600 became 0644) | `files.rs::a_replaced_file_keeps_its_mode` |
+//! | an output under a regular file (`afile/x.toml`) was said to be in a directory that "does not exist" | `files.rs::outputs_may_not_overwrite_inputs_or_each_other` |
+//! | no directory was flushed after a rename, nor the design log at the end, before the checkpoint went | by hand (strace) |
+//! | `design --force` empties the earlier log as it starts, the controller only at the end | decided and said in `--force`'s help: the log is written as the design goes, and its resume rewrites it |
+//! | temporaries of a killed process stay for a minute; a report killed between its renames mixes two | decided (a minute guards against a process on another machine of one name; `files::write_all_atomic` says a rename that fails midway does so) |
+//! | `epuck-runtime` leaves its empty `.NAME.lock` files | decided: removing a flock'd file races with the next run's lock (`status.rs::Claim`) |
+//!
+//! The thirteenth session's review of `experiment/mod.rs` and `sim-hal/src/mission.rs`:
+//!
+//! | defect | test |
+//! |---|---|
+//! | a beacon's `switch_step` no scored step sees (from the mission's steps − 2) was taken | `sim-hal/tests/missions.rs::beacons_region_chains_and_objective_sections_with_mistakes_are_refused` |
+//! | `target_by_message` gave one byte two regions under two spellings (`"1"`, `"01"`) | the same |
+//! | `experiment --robot-schedule` read a result's controller path (`../../x`) unchecked | [`reports_refuse_results_the_plan_would_not_have_written`] |
+//! | a design directory that could not be looked at was left out of the results without a word | not tested: these machines run the suite as root, who can look at every directory |
+//! | a plan's `budget` was "from 0 to 18446744073709551615", `1e20` a float's type | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
 
 mod common;
 
@@ -1374,9 +1397,22 @@ fn reports_refuse_results_the_plan_would_not_have_written() {
     // Left from the eighth probe: a field no design writes (a typo, another tool's) was ignored.
     refused(&edit(&|r| r["design_mean_scores"] = 1.0.into()), "unknown field `design_mean_scores`");
     // Found by the sixth probe: the report followed a controller path out of the experiment.
-    for path in ["../../../../etc/passwd", "/etc/passwd", "..", "sub/controller.gfsm"] {
-        refused(&edit(&|r| r["controller"] = path.into()), "expected a file name in the design's directory");
+    for path in ["../../../../etc/passwd", "/etc/passwd", "..", "sub/controller.gfsm", "other.gfsm"] {
+        refused(&edit(&|r| r["controller"] = path.into()), "every design's is controller.gfsm");
     }
+    // The robots' schedule reads the results too (found by the thirteenth session's review: it
+    // read `../../x` as design 1's controller). Its plan must be one an experiment may run.
+    let plan = root.join("plan.toml");
+    std::fs::write(&plan, std::fs::read_to_string(&plan).unwrap().replace("budget = 1000", "budget = 1400")).unwrap();
+    let runnable = original.replace("\"budget\":1000", "\"budget\":1400");
+    std::fs::write(&file, runnable.replace("\"controller.gfsm\"", "\"../../x.gfsm\"")).unwrap();
+    let schedule = |plan: &Path| {
+        gianduja(&["experiment", plan.to_str().unwrap(), "-o", root.to_str().unwrap(), "--robot-schedule"])
+    };
+    refused(&schedule(&plan), "names its controller \"../../x.gfsm\": every design's is controller.gfsm");
+    std::fs::write(&file, &runnable).unwrap();
+    succeeded(&schedule(&plan));
+    std::fs::write(&plan, std::fs::read_to_string(&plan).unwrap().replace("budget = 1400", "budget = 1000")).unwrap();
     // Real-robot runs, imported later, may number anything but none.
     succeeded(&edit(&|r| r["scores"]["real"] = serde_json::json!([1.0, 2.0, 3.0])));
     refused(&edit(&|r| r["scores"]["real"] = serde_json::json!([])), "empty list of real-robot runs");
@@ -1715,6 +1751,17 @@ fn input_text_reaches_the_terminal_printable_and_hints_are_quoted() {
         );
         let out = gianduja(&["experiment", &plan, "-o", dir.join("ex3").to_str().unwrap()]);
         refused(&out, &format!("{designs}: expected a whole number from 1 to 100000"));
+    }
+    // So are its budget's (found by the thirteenth session's review: "from 0 to
+    // 18446744073709551615", and a float's type for `1e20`).
+    for (budget, said) in [("-1", "-1"), ("0", "0"), ("1e20", "1e20"), ("2.5", "2.5"), ("1000000001", "1000000001")] {
+        let plan = write(
+            &dir,
+            "p4.toml",
+            &format!("methods = [\"gianduja\"]\nmissions = [\"stop\"]\ndesigns = 1\nbudget = {budget}\nseed = 1\n"),
+        );
+        let out = gianduja(&["experiment", &plan, "-o", dir.join("ex4").to_str().unwrap()]);
+        refused(&out, &format!("{said}: expected a whole number from 1 to 1000000000"));
     }
     // Hints to copy into a shell quote what the shell would act on.
     let trace = dir.join("run.jsonl");

@@ -395,10 +395,11 @@ pub struct Beacon {
     pub position: Vector2<f64>,
     /// Its emission range, m.
     pub range_m: f64,
-    /// TBar.
+    /// When it starts broadcasting (the paper's t̄): see [`StartStep`].
     pub start_step: StartStep,
-    /// If set, at the objective step t > this (t from 0) the message flips to the other of the
-    /// mission's two messages.
+    /// If set, the message flips to the other of the mission's two messages at the end of the
+    /// first step whose t (from 0) exceeds this: steps from switch_step + 3 on (ticks from 1)
+    /// are scored with it.
     pub switch_step: Option<u32>,
 }
 
@@ -498,7 +499,7 @@ impl Objective {
 /// A mission, ready to simulate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
-    /// Its name (with `@reference` when the reference objective was selected).
+    /// Its name, with the suffix of the variant selected (`@reference`, `@argos`).
     pub name: String,
     /// One line saying what the robots must do.
     pub description: String,
@@ -656,11 +657,16 @@ fn check_beacon_steps(start: StartStep, switch: Option<u32>, steps: u32) -> Resu
             "beacon.start_step reaches step {latest}, but the mission lasts {steps} steps: the beacon would not speak"
         ));
     }
+    // The message flips at the end of the step whose t = tick − 1 exceeds the switch step, so
+    // step switch + 3 is the first to be scored with it: a switch from steps − 2 on is never seen
+    // (found by the thirteenth session's review).
     if let Some(switch) = switch
-        && !(latest < switch && switch < steps)
+        && !(latest < switch && switch.saturating_add(2) < steps)
     {
         return Err(format!(
-            "beacon.switch_step = {switch}, expected after the latest start step ({latest}) and before the end ({steps} steps)"
+            "beacon.switch_step = {switch}, expected after the latest start step ({latest}) and below {} (the \
+             message flips after step switch_step + 2, and the mission lasts {steps} steps)",
+            steps.saturating_sub(2)
         ));
     }
     Ok(())
@@ -1114,7 +1120,17 @@ fn in_region_target(
             for (byte, region) in &by_message {
                 let b: u8 = byte.parse().map_err(|_| format!("target_by_message key `{byte}` is not a byte"))?;
                 if !messages.contains(&b) {
-                    return Err(format!("target_by_message key {b} is not among the mission's messages {messages:?}"));
+                    let list: Vec<String> = messages.iter().map(u8::to_string).collect();
+                    return Err(format!(
+                        "target_by_message key {b} is not among the mission's messages ({})",
+                        list.join(", ")
+                    ));
+                }
+                // `"01"` and `"1"` are one byte: the first in the file's order would win silently.
+                if v.iter().any(|&(earlier, _)| earlier == b) {
+                    return Err(format!(
+                        "target_by_message names message {b} twice (as `{byte}` and another spelling)"
+                    ));
                 }
                 v.push((b, find(region)?));
             }

@@ -347,6 +347,35 @@ fn beacons_region_chains_and_objective_sections_with_mistakes_are_refused() {
     assert!(e.contains("[reference_objective]: objective constant is 1e13"), "{e}");
     let e = bad(&stop.replace("[argos_objective]\nkind = \"stop\"", "[argos_objective]\nkind = \"foraging\""));
     assert!(e.contains("[argos_objective]: objective kind `foraging` is not known"), "{e}");
+    // Found by the thirteenth session's review: a switch no step is scored after (the message
+    // flips at the end of step switch + 2), and one byte under two spellings.
+    let beacon_decision = sim_hal::mission::BUILTIN.iter().find(|(n, _)| *n == "beacon-decision").unwrap().1;
+    assert!(beacon_decision.contains("switch_step = 600") && beacon_decision.contains("duration_s = 120"));
+    for (switch, taken) in [("1197", true), ("1198", false), ("1199", false), ("0", false)] {
+        let text = beacon_decision.replace("switch_step = 600", &format!("switch_step = {switch}"));
+        match Mission::parse(&text, "my.toml", sim_hal::mission::Variant::Paper) {
+            Ok(_) => assert!(taken, "switch_step = {switch} taken"),
+            Err(e) => {
+                assert!(!taken, "switch_step = {switch}: {e}");
+                let e = e.to_string();
+                assert!(
+                    e.contains(&format!(
+                        "beacon.switch_step = {switch}, expected after the latest start step (0) and below 1198"
+                    )),
+                    "{e}"
+                );
+            }
+        }
+    }
+    let twice = "target_by_message = { \"10\" = \"gray-part\", \"160\" = \"black-band\", \"010\" = \"black-band\" }";
+    let e = bad(&beacon_decision.replacen(
+        "target_by_message = { \"10\" = \"gray-part\", \"160\" = \"black-band\" }",
+        twice,
+        1,
+    ));
+    assert!(e.contains("target_by_message names message 10 twice"), "{e}");
+    let e = bad(&beacon_decision.replacen("\"160\" = \"black-band\"", "\"161\" = \"black-band\"", 1));
+    assert!(e.contains("target_by_message key 161 is not among the mission's messages (10, 160)"), "{e}");
     // A huge number given by mistake is shown in scientific notation, not as 300 digits.
     let e = bad(&stop.replace("duration_s = 120", "duration_s = 1e300"));
     assert!(e.contains("duration_s = 1e300, expected"), "{e}");

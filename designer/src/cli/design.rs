@@ -48,7 +48,9 @@ pub(super) struct Design {
     /// (an earlier design's controller) is refused unless --force is given.
     #[arg(short, long, required_unless_present = "resume")]
     output: Option<PathBuf>,
-    /// Replace the controller at -o, and its log, with this design's.
+    /// Replace the controller at -o, and its log, with this design's: the log as the design
+    /// starts (it is written as the design goes), the controller once it ends. An interrupted
+    /// design leaves the earlier controller beside its own log and checkpoint until resumed.
     #[arg(long)]
     force: bool,
     /// The log: one JSON line per iteration or generation (elites and scores), as irace keeps

@@ -51,14 +51,15 @@ pub struct Plan {
     /// Missions (built-in names or files).
     pub missions: Vec<String>,
     /// Independent designs per (method, mission) (the paper: 14).
-    #[serde(deserialize_with = "plan_count")]
+    #[serde(deserialize_with = "plan_count::<_, u32, MAX_DESIGNS>")]
     pub designs: u32,
     /// Simulations per design (the paper: 200000).
+    #[serde(deserialize_with = "plan_count::<_, u64, MAX_BUDGET>")]
     pub budget: u64,
     /// Seed of the whole experiment.
     pub seed: u64,
     /// Evaluation runs per designed controller and model (the paper: 1).
-    #[serde(default = "one", deserialize_with = "plan_count")]
+    #[serde(default = "one", deserialize_with = "plan_count::<_, u32, MAX_EVALUATIONS>")]
     pub evaluations: u32,
     /// Models to evaluate in (the paper: design, pseudo-reality).
     #[serde(default = "default_models")]
@@ -69,16 +70,21 @@ fn one() -> u32 {
     1
 }
 
-/// `designs` or `evaluations` as a plan file gives it: a whole number from 1 to
-/// [`MAX_DESIGNS`], said alike for 0, a negative number and one too large (the type's own range
-/// was said before: "from 0 to 4294967295" for one number, "from 1 to 100000" for another).
-fn plan_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    const _: () = assert!(MAX_DESIGNS == MAX_EVALUATIONS && MAX_DESIGNS <= u32::MAX as u64);
-    let n = i64::deserialize(d)?;
-    match u32::try_from(n) {
-        Ok(n) if (1..=MAX_DESIGNS).contains(&u64::from(n)) => Ok(n),
-        _ => Err(serde::de::Error::custom(format!("{n}: expected a whole number from 1 to {MAX_DESIGNS}"))),
-    }
+/// A count as a plan file gives it (`designs`, `evaluations`, `budget`): a whole number from 1
+/// to `MAX`, said alike for 0, a negative number, a fraction and one too large (the type's own
+/// range was said before: "from 0 to 4294967295" for one number, "from 0 to
+/// 18446744073709551615" for a budget, "from 1 to 100000" for another).
+fn plan_count<'de, D: serde::Deserializer<'de>, T: TryFrom<u64>, const MAX: u64>(d: D) -> Result<T, D::Error> {
+    // As a float, so that `1e20` and `2.5` get the same words as `-1` (the counts' largest,
+    // a billion, is exact in one).
+    let n = f64::deserialize(d)?;
+    let whole = (n.fract() == 0.0 && (1.0..=MAX as f64).contains(&n)).then_some(n as u64);
+    whole.and_then(|n| T::try_from(n).ok()).ok_or_else(|| {
+        // A whole number as written (`4294967297`); others short (`1e20`, `2.5`).
+        let shown =
+            if n.fract() == 0.0 && n.abs() < 1e16 { (n as i64).to_string() } else { hal::limits::Shown(n).to_string() };
+        serde::de::Error::custom(format!("{shown}: expected a whole number from 1 to {MAX}"))
+    })
 }
 
 fn default_models() -> Vec<String> {
@@ -114,7 +120,6 @@ impl Planned {
     }
 }
 
-/// The directory name of design `id`, the `index`th of `method` on `mission`.
 /// Whether `name` has the shape of a [`design_directory`]: `ID-MISSION-METHOD-INDEX`.
 fn names_a_design(name: &str) -> bool {
     let Some((rest, index)) = name.rsplit_once('-') else { return false };
@@ -123,6 +128,7 @@ fn names_a_design(name: &str) -> bool {
         && Method::ALL.iter().any(|m| rest.ends_with(&format!("-{}", m.name())))
 }
 
+/// The directory name of design `id`, the `index`th of `method` on `mission`.
 fn design_directory(id: usize, mission: &str, method: Method, index: u32) -> String {
     let stem = Path::new(mission).file_stem().map_or(mission.to_string(), |s| s.to_string_lossy().into_owned());
     format!("{id:04}-{}-{}-{index}", stem.replace('@', "-"), method.name())
@@ -285,13 +291,14 @@ impl Plan {
         // `friedman-STEM`): two of one stem would draw into one file (found by the twenty-third
         // probe: `mini2.toml` and a file named `mini2-toml-e8dedf7a`, its stem).
         for (field, names) in [("missions", &self.missions), ("models", &self.models)] {
-            for (k, name) in names.iter().enumerate() {
-                if let Some(other) = names[..k].iter().find(|o| file_stem(o) == file_stem(name)) {
-                    bail!(
-                        "`{field}` names {other:?} and {name:?}, whose figures would have one file name ({}): rename one",
-                        file_stem(name)
-                    );
-                }
+            let stems: Vec<String> = names.iter().map(|n| file_stem(n)).collect();
+            if let Some((first, second)) = first_repeat(&stems) {
+                bail!(
+                    "`{field}` names {:?} and {:?}, whose figures would have one file name ({}): rename one",
+                    names[first],
+                    names[second],
+                    stems[second]
+                );
             }
         }
         // Results key real-robot runs by `real`: a model of that name would pass its simulated
@@ -331,10 +338,12 @@ impl Plan {
     }
 
     /// The seed of evaluation run `run` of design index `index` on mission `mission_index`
-    /// under model `model` (common to every method).
-    pub fn evaluation_seed(&self, mission_index: usize, index: u32, model: usize, run: u32) -> u64 {
+    /// under model `model_index` (common to every method).
+    pub fn evaluation_seed(&self, mission_index: usize, index: u32, model_index: usize, run: u32) -> u64 {
+        // Distinct for every (mission, index) while a plan has at most 100,000 designs per pair.
+        const _: () = assert!(MAX_DESIGNS <= 100_000);
         let base = derive_seed(derive_seed(self.seed, 1 << 40), mission_index as u64 * 100_000 + u64::from(index));
-        derive_seed(derive_seed(base, model as u64), u64::from(run))
+        derive_seed(derive_seed(base, model_index as u64), u64::from(run))
     }
 
     /// Refuses any of `results` that is not what the plan's design of its id would have written: another
@@ -361,11 +370,6 @@ impl Plan {
             );
         }
         let what = format!("the result of design {}", r.id);
-        // A path would lead the report out of the design's directory.
-        let file = Path::new(&r.controller);
-        if file.file_name().is_none_or(|name| name != file.as_os_str()) {
-            bail!("{what} names its controller {:?}: expected a file name in the design's directory", r.controller);
-        }
         if r.budget != self.budget {
             bail!("{what} was designed with {} simulations, the plan says {}", r.budget, self.budget);
         }
@@ -468,10 +472,19 @@ impl Layout {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
             Err(e) => bail!("{}: cannot list the designs: {e}", dir.display()),
         };
-        let mut paths: Vec<PathBuf> =
-            // A link that leads nowhere is read, and said to be broken, not skipped (found by the
-            // twenty-third probe: a design left out of the report without a word).
-            entries.filter_map(|e| e.ok()).map(|e| e.path().join(RESULT)).filter(|p| p.symlink_metadata().is_ok()).collect();
+        // A link that leads nowhere is read, and said to be broken, not skipped (found by the
+        // twenty-third probe: a design left out of the report without a word); so is a result
+        // that cannot be looked at (a directory this user may not read).
+        let mut paths: Vec<PathBuf> = Vec::new();
+        for entry in entries {
+            let entry = entry.with_context(|| format!("{}: cannot list the designs", dir.display()))?;
+            let path = entry.path().join(RESULT);
+            match path.symlink_metadata() {
+                Ok(_) => paths.push(path),
+                Err(e) if matches!(e.kind(), std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory) => {}
+                Err(e) => bail!("cannot look at {}: {e}", path.display()),
+            }
+        }
         paths.sort();
         let mut seen: BTreeMap<usize, PathBuf> = BTreeMap::new();
         for p in paths {
@@ -549,7 +562,8 @@ impl Layout {
         Ok(plan)
     }
 
-    /// The plan the directory holds, after checking that it is `plan` (or recording it).
+    /// Makes this directory `plan`'s experiment: records the plan where it holds none, refuses
+    /// another plan, then checks (or first records) the plan's mission and model files.
     pub fn adopt(&self, plan: &Plan) -> Result<()> {
         std::fs::create_dir_all(self.designs_dir())
             .with_context(|| format!("cannot create {}", self.root.display()))?;
@@ -716,6 +730,16 @@ fn read_result_file(path: &Path) -> Result<DesignResult> {
     let result: DesignResult =
         serde_json::from_str(&text).with_context(|| format!("{} is not a result file", path.display()))?;
     check_scores(&result.scores).with_context(|| format!("{}", path.display()))?;
+    // Checked for every reader, not only the report's: a path would lead out of the design's
+    // directory (`experiment --robot-schedule` read `../../x`; found by the thirteenth
+    // session's review), and the robot schedule lists the file every design writes.
+    if result.controller != CONTROLLER {
+        bail!(
+            "{}: names its controller {:?}: every design's is {CONTROLLER}, in the design's directory",
+            path.display(),
+            result.controller
+        );
+    }
     Ok(result)
 }
 
@@ -878,7 +902,7 @@ fn run_design(
         method: p.method,
         budget: plan.budget,
         seed: derive_seed(plan.seed, p.id as u64),
-        model: "design".into(),
+        model: DESIGN_MODEL.into(),
         optimizer: Optimizer::Method,
         output,
         log: Some(dir.join("design.jsonl")),
@@ -900,7 +924,7 @@ fn run_design(
         // In parts, so that Ctrl-C (or a cluster's SIGTERM) stops the evaluation within one
         // (found by the twenty-first probe: it ran to its end, and the process exited 0).
         let mut model_scores = Vec::with_capacity(tasks.len());
-        for part in tasks.chunks(crate::optimise::design::PART_PER_WORKER * engine.workers().max(1)) {
+        for part in tasks.chunks(crate::optimise::design::part_size(&engine)) {
             if interrupt.load(std::sync::atomic::Ordering::SeqCst) {
                 return Err(EvaluationInterrupted {
                     design: p.id,

@@ -252,6 +252,11 @@ fn check_with(request: &Request, scenario: &Scenario) -> Result<()> {
 /// of a part stays below a percent of it, few enough that a part lasts seconds.
 pub(crate) const PART_PER_WORKER: usize = 128;
 
+/// Simulations in one part of a batch on `engine`: [`PART_PER_WORKER`] for each of its workers.
+pub(crate) fn part_size(engine: &dyn Engine) -> usize {
+    PART_PER_WORKER * engine.workers().max(1)
+}
+
 /// Runs the simulations of a design through the engine and the journal.
 struct Runner<'a> {
     engine: &'a dyn Engine,
@@ -353,7 +358,7 @@ impl<'a> Runner<'a> {
         // A large batch (an EvoCom generation) is simulated in parts, each journaled as it
         // ends: Ctrl-C waits for one part, not for the generation, and a crash loses at most
         // the runs since the last save (every SAVE_EVERY), not a whole generation.
-        for (n, part) in todo.chunks(PART_PER_WORKER * self.engine.workers().max(1)).enumerate() {
+        for (n, part) in todo.chunks(part_size(self.engine)).enumerate() {
             // Counted as the checkpoint holds them (found by the eighteenth probe: an EvoCom
             // generation stopped after 768 runs said "after 0 simulations").
             if n > 0 && self.interrupt.load(Ordering::SeqCst) {
@@ -465,6 +470,16 @@ impl Log {
         ))
     }
 
+    /// Flushes the log to disk: it is the design's record once its checkpoint is gone.
+    fn sync(&mut self) {
+        if let Some((f, path)) = &self.0
+            && let Err(e) = f.sync_all()
+            && f.metadata().is_ok_and(|m| m.is_file())
+        {
+            tracing::warn!("the design log {} could not be flushed to disk ({e})", path.display());
+        }
+    }
+
     fn line(&mut self, value: serde_json::Value) {
         if let Some((f, path)) = &mut self.0
             && let Err(e) = writeln!(f, "{value}").and_then(|()| f.flush())
@@ -523,6 +538,7 @@ pub fn design_on(
         (Optimizer::Random, _) => random_search(request, &mut runner, &mut log)?,
     };
     runner.journal.save()?;
+    log.sync();
     crate::files::write_controller(&request.output, &controller)?;
     Ok(Outcome {
         controller,

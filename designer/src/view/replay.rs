@@ -11,7 +11,7 @@
 //! tick; a coloured ring marks a robot while it broadcasts, one colour per message. The page
 //! honours `#tick=N`: it opens paused at tick N (1 = the first step).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fsm_format::{BehaviourKind, Method};
@@ -617,13 +617,13 @@ pub fn refuse_anothers(what: &str, path: &Path) -> Result<()> {
     hal::host::refuse_unmarked(what, path, "a replay page", MARK).map_err(anyhow::Error::msg)
 }
 
-/// Writes frame `index` of `trace` (its step `index`) as a PNG, drawn as the page draws it:
-/// drawn in memory, then written whole or not at all (a full disk left a cut frame that a
-/// video's glob then took: found by the fourteenth probe).
-pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<()> {
+/// Frame `index` of `trace` (its step `index`) as a PNG's bytes, drawn as the page draws it;
+/// `path`, where it goes, names it in errors. [`frames`] writes them whole or not at all (a
+/// full disk left a cut frame that a video's glob then took: found by the fourteenth probe).
+pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<Vec<u8>> {
     let mut rgb = vec![0u8; (SIZE * SIZE * 3) as usize];
     draw_frame(trace, index, floor_rgb, &mut rgb, trails).with_context(|| format!("drawing {}", path.display()))?;
-    crate::files::write_atomic(path, &png_bytes(&rgb, (SIZE, SIZE))?)
+    png_bytes(&rgb, (SIZE, SIZE))
 }
 
 /// Draws frame `index` of `trace` into `buffer` (RGB, `SIZE` × `SIZE`).
@@ -690,7 +690,7 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
 
 /// Writes every `every`-th step of `trace` (from the first) as `DIR/frame-TTTT.png`, TTTT the
 /// tick; returns the files.
-pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<Vec<std::path::PathBuf>> {
+pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<Vec<PathBuf>> {
     if every == 0 {
         bail!("--every must be at least 1");
     }
@@ -728,11 +728,18 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
             );
         }
     }
-    let mut written = Vec::new();
-    for (index, path) in indices.into_iter().zip(paths) {
-        frame(trace, index, &floor_rgb, &path, trails)?;
-        written.push(path);
-    }
+    // Drawn first (some 40 kB each), then written all or none: a write that fails midway (a
+    // full disk) left the frames before it of this trace and those after of an earlier one, for
+    // a video of two runs (found by the twenty-fourth probe).
+    let pictures = indices
+        .into_iter()
+        .zip(&paths)
+        .map(|(index, path)| frame(trace, index, &floor_rgb, path, trails))
+        .collect::<Result<Vec<_>>>()?;
+    let files: Vec<(&Path, &[u8])> =
+        paths.iter().map(PathBuf::as_path).zip(pictures.iter().map(Vec::as_slice)).collect();
+    crate::files::write_all_atomic(&files)?;
+    let written = paths;
     // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's): they
     // are removed once these are all written, so that a failed call leaves the earlier ones.
     // Only frames: a file named like one that is not a frame's PNG is another's, and stays.
