@@ -969,9 +969,9 @@ fn compile_beacon(b: &BeaconFile, apothem_m: f64, steps: u32) -> Result<Beacon, 
     Ok(Beacon { position, range_m: b.range_m, start_step, switch_step: b.switch_step })
 }
 
-/// The mission's cases (one default case where it lists none), checked against its messages
-/// and its beacon.
-fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> Result<Vec<Case>, String> {
+/// Refuses a mission's `messages` that its beacon cannot broadcast as listed: one named twice,
+/// any without a beacon, other than two for a beacon that switches.
+fn check_messages(f: &MissionFile, beacon: Option<&Beacon>) -> Result<(), String> {
     if let Some(m) = f.messages.iter().enumerate().find_map(|(k, m)| f.messages[..k].contains(m).then_some(m)) {
         return Err(format!("`messages` names {m} twice: each of the beacon's messages once"));
     }
@@ -985,6 +985,13 @@ fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> 
     if beacon.is_some_and(|b| b.switch_step.is_some()) && f.messages.len() != 2 {
         return Err("a beacon that switches needs exactly two `messages` to switch between".to_string());
     }
+    Ok(())
+}
+
+/// The mission's cases (one default case where it lists none), checked against its messages
+/// and its beacon.
+fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> Result<Vec<Case>, String> {
+    check_messages(f, beacon)?;
     let mut cases = Vec::new();
     for (k, c) in f.cases.iter().enumerate() {
         let what = format!("case `{}`", c.name);
@@ -996,7 +1003,11 @@ fn compile_cases(f: &MissionFile, names: &[String], beacon: Option<&Beacon>) -> 
                 return Err(format!("{what} sets a beacon message, but the mission has no [beacon]"));
             }
             if !f.messages.contains(&m) {
-                return Err(format!("{what}: beacon_message {m} is not among the mission's messages {:?}", f.messages));
+                let list: Vec<String> = f.messages.iter().map(u8::to_string).collect();
+                return Err(format!(
+                    "{what}: beacon_message {m} is not among the mission's messages ({})",
+                    list.join(", ")
+                ));
             }
         } else if beacon.is_some() {
             return Err(format!("{what} must set beacon_message (the mission has a beacon)"));

@@ -96,7 +96,7 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
     write_atomic(&path, schedule.csv.as_bytes())?;
     println!("wrote {} ({} in random order)", hal::host::shown(&path), crate::text::counted(schedule.runs, "run"));
     // The robots would run a controller swapped in by hand, and its runs be credited to the design.
-    let designs = plan.designs();
+    let designs = plan.planned();
     for r in layout.results()? {
         if let Some(e) = designs.get(r.id).and_then(|p| layout.design_controller(p, &r).err()) {
             tracing::warn!("{e:#}: do not run it on the robots as design {}", r.id);
@@ -184,7 +184,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         (None, Some(id)) => experiment::Share::Only(id),
         (None, None) => experiment::Share::All,
     };
-    let total = plan.designs().len();
+    let total = plan.planned().len();
     let lead = mpi.as_ref().is_none_or(|m| m.rank() == 0);
     if lead {
         super::progress::say(&format!(
@@ -266,7 +266,7 @@ fn write_slurm(a: &Experiment, plan: &Plan, root: &std::path::Path) -> Result<()
     let start = std::env::current_dir().context("finding the current directory")?;
     // Every path the shell reads is quoted.
     let sh = |p: &std::path::Path| crate::text::quote(&p.to_string_lossy());
-    let n = plan.designs().len();
+    let n = plan.planned().len();
     // A generous bound: 15 ms per simulation on one core, plus the evaluations, doubled.
     let seconds = (plan.budget as f64 * 0.015 * 2.0 / a.cpus_per_task as f64).max(600.0) as u64 + 600;
     let time = format!("{:02}:{:02}:00", seconds / 3600, (seconds % 3600) / 60);

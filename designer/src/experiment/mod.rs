@@ -224,7 +224,7 @@ impl Plan {
         self.check_sizes()?;
         self.check_distinct()?;
         // A directory name is at most 255 bytes on the usual file systems.
-        if let Some(p) = self.designs().into_iter().find(|p| p.directory().len() > 255) {
+        if let Some(p) = self.planned().into_iter().find(|p| p.directory().len() > 255) {
             bail!(
                 "mission {} names design directories of {} bytes ({}), more than a file system allows (255): \
                  give its file a shorter name",
@@ -325,7 +325,7 @@ impl Plan {
     }
 
     /// Every design of the plan, in id order.
-    pub fn designs(&self) -> Vec<Planned> {
+    pub fn planned(&self) -> Vec<Planned> {
         let mut out = Vec::new();
         for (mission_index, mission) in self.missions.iter().enumerate() {
             for &method in &self.methods {
@@ -352,7 +352,7 @@ impl Plan {
     /// statistics without a word). The `real` model, imported from tracked runs, may hold any
     /// number of runs but none.
     pub fn check_results(&self, results: &[DesignResult]) -> Result<()> {
-        let planned = self.designs();
+        let planned = self.planned();
         results.iter().try_for_each(|r| self.check_result(&planned, r))
     }
 
@@ -631,58 +631,30 @@ impl Layout {
     pub fn check_inputs(&self, plan: &Plan) -> Result<()> {
         let path = self.root.join(INPUTS);
         let now = fingerprints(plan)?;
-        if !path.exists() {
-            // Removed after designs began: the files they were made with are no longer known.
-            // (Unless another process starting beside this one has just written both.)
-            if !now.is_empty() && self.has_begun()? && !path.exists() && !self.record_inputs {
-                bail!(
-                    "{} is missing, but designs have begun in {}: the mission and model files they were made \
-                     with cannot be checked. Restore it, or run the plan in another directory (or, if you know \
-                     the files are those the designs were made with, an experiment begun before this record \
-                     existed, say so with --record-inputs)",
-                    path.display(),
-                    self.designs_dir().display()
-                );
-            }
-            if !path.exists() {
-                return write_atomic(&path, toml::to_string(&now)?.as_bytes());
-            }
-        }
+        let record = || write_atomic(&path, toml::to_string(&now)?.as_bytes());
         if self.record_inputs {
-            tracing::warn!("recording the plan's files anew in {}, as --record-inputs asks", path.display());
-            return write_atomic(&path, toml::to_string(&now)?.as_bytes());
-        }
-        let text = crate::files::read_text(&path, crate::files::limit::CONFIG, "list of input files")?;
-        let then: BTreeMap<String, String> =
-            toml::from_str(&text).with_context(|| format!("{} is not a list of input files", path.display()))?;
-        for (name, was) in &then {
-            match now.get(name) {
-                Some(is) if is == was => {}
-                Some(is) => bail!(
-                    "{name} is not the file this experiment began with ({was}; now {is}): its designs would be \
-                     scored on two different files. Restore it, or run the changed plan in another directory"
-                ),
-                // There, but not read by the plan: the record (or the plan) was edited.
-                None if Path::new(name).exists() => bail!(
-                    "{} records {name}, a file the plan does not read: the record or the plan was edited, so this \
-                     experiment's inputs cannot be checked. Restore it, or run the plan in another directory",
-                    path.display()
-                ),
-                None => bail!(
-                    "{name}, a file this experiment began with ({was}), is not there (from this directory); run from \
-                     the directory the experiment was started in"
-                ),
+            if path.exists() {
+                tracing::warn!("recording the plan's files anew in {}, as --record-inputs asks", path.display());
             }
+            return record();
         }
-        // An entry missing (an emptied or edited record) would let that file change unseen.
-        if let Some(name) = now.keys().find(|n| !then.contains_key(*n)) {
+        if path.exists() {
+            return compare_inputs(&path, &now);
+        }
+        // Removed after designs began: the files they were made with are no longer known.
+        // (Looked at again after the designs: another process starting beside this one may
+        // have just written both.)
+        if !now.is_empty() && self.has_begun()? && !path.exists() {
             bail!(
-                "{} does not record {name}, a file the plan reads: the record was edited, so this experiment's \
-                 inputs cannot be checked. Restore it, or run the plan in another directory",
-                path.display()
+                "{} is missing, but designs have begun in {}: the mission and model files they were made \
+                 with cannot be checked. Restore it, or run the plan in another directory (or, if you know \
+                 the files are those the designs were made with, an experiment begun before this record \
+                 existed, say so with --record-inputs)",
+                path.display(),
+                self.designs_dir().display()
             );
         }
-        Ok(())
+        if path.exists() { compare_inputs(&path, &now) } else { record() }
     }
 
     /// Whether any design has begun here (its directory is there).
@@ -723,6 +695,42 @@ fn differing_fields(a: &Plan, b: &Plan) -> Result<Vec<String>> {
     let (a, b) = (toml::Table::try_from(a)?, toml::Table::try_from(b)?);
     let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
     Ok(keys.into_iter().filter(|k| a.get(*k) != b.get(*k)).map(|k| format!("`{k}`")).collect())
+}
+
+/// Refuses to go on unless `now`, the plan's input files as they are, is what the record at
+/// `path` (`inputs.toml`) says the experiment began with.
+fn compare_inputs(path: &Path, now: &BTreeMap<String, String>) -> Result<()> {
+    let text = crate::files::read_text(path, crate::files::limit::CONFIG, "list of input files")?;
+    let then: BTreeMap<String, String> =
+        toml::from_str(&text).with_context(|| format!("{} is not a list of input files", path.display()))?;
+    for (name, was) in &then {
+        match now.get(name) {
+            Some(is) if is == was => {}
+            Some(is) => bail!(
+                "{name} is not the file this experiment began with ({was}; now {is}): its designs would be \
+                 scored on two different files. Restore it, or run the changed plan in another directory"
+            ),
+            // There, but not read by the plan: the record (or the plan) was edited.
+            None if Path::new(name).exists() => bail!(
+                "{} records {name}, a file the plan does not read: the record or the plan was edited, so this \
+                 experiment's inputs cannot be checked. Restore it, or run the plan in another directory",
+                path.display()
+            ),
+            None => bail!(
+                "{name}, a file this experiment began with ({was}), is not there (from this directory); run from \
+                 the directory the experiment was started in"
+            ),
+        }
+    }
+    // An entry missing (an emptied or edited record) would let that file change unseen.
+    if let Some(name) = now.keys().find(|n| !then.contains_key(*n)) {
+        bail!(
+            "{} does not record {name}, a file the plan reads: the record was edited, so this experiment's \
+             inputs cannot be checked. Restore it, or run the plan in another directory",
+            path.display()
+        );
+    }
+    Ok(())
 }
 
 fn read_result_file(path: &Path) -> Result<DesignResult> {
@@ -833,7 +841,7 @@ pub fn run(
     status: &mut dyn Status,
 ) -> Result<()> {
     plan.check()?;
-    let all = plan.designs();
+    let all = plan.planned();
     if let Share::Only(id) = share
         && id >= all.len()
     {
@@ -969,7 +977,7 @@ pub struct RobotSchedule {
 /// The randomized list of real-robot runs: one per design of the plan, in a random order fixed
 /// by the plan's seed (so that it can be written before the designs end, and is the same after).
 pub fn robot_schedule(plan: &Plan, layout: &Layout) -> RobotSchedule {
-    let mut designs = plan.designs();
+    let mut designs = plan.planned();
     let mut rng = generator(derive_seed(plan.seed, 1 << 41));
     rng.shuffle(&mut designs);
     let mut csv = String::from("order,design,method,mission,run,controller\n");
@@ -1022,7 +1030,7 @@ mod tests {
         let rows: Vec<&str> = schedule.csv.lines().skip(1).collect();
         assert_eq!(rows.len(), 3);
         assert!(rows.iter().all(|r| r.ends_with("controller.gfsm\"") && r.contains(",\"\"x\"\"/designs/")), "{rows:?}");
-        let done = &plan.designs()[1];
+        let done = &plan.planned()[1];
         std::fs::create_dir_all(layout.design_dir(done)).unwrap();
         std::fs::write(layout.result(done), "{}").unwrap();
         assert_eq!(robot_schedule(&plan, &layout).undesigned, 2, "a result file counts as designed");

@@ -24,7 +24,7 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
     let text = crate::files::read_text(&manifest, crate::files::limit::LIST, "manifest")?;
     // Spreadsheets on some systems begin a CSV with a byte-order mark: no part of the header.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let designs = plan.designs();
+    let designs = plan.planned();
     let mut scores: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
     let mut listed = BTreeMap::new();
     // Blank lines and `#` comments aside, the header comes first: without it, the first run

@@ -156,7 +156,7 @@ impl Report {
         Ok(Report {
             title: if plan.name.trim().is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
             plan: plan_line(&plan, real),
-            finished: (results.len(), plan.designs().len()),
+            finished: (results.len(), plan.planned().len()),
             missions: plan
                 .missions
                 .iter()
@@ -211,7 +211,7 @@ fn run_rows(results: &[DesignResult]) -> Vec<RunRow> {
 
 /// The finished designs whose controller file reads back.
 fn design_sections(layout: &Layout, plan: &crate::experiment::Plan, results: &[DesignResult]) -> Vec<DesignSection> {
-    let planned = plan.designs();
+    let planned = plan.planned();
     results
         .iter()
         .filter_map(|r| {
