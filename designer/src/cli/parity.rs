@@ -40,23 +40,7 @@ pub(super) struct Parity {
 const TITLE: &str = "# Fidelity: the same controllers in gianduja and in ARGoS3";
 
 pub(super) fn run(a: Parity) -> Result<()> {
-    let mut entries: Vec<Entry> = Vec::new();
-    for list in &a.lists {
-        let text = crate::files::read_text(list, crate::files::limit::LIST, "controller list")?;
-        let name = list.file_name().map_or_else(|| list.display().to_string(), |n| n.to_string_lossy().into_owned());
-        entries.extend(read_groups(&text, &name, None)?);
-    }
-    if let Some(n) = a.paper {
-        let largest = crate::experiment::paper::designs()?.iter().map(|d| d.index + 1).max().unwrap_or(0);
-        if n > largest {
-            // Found by the twenty-third probe: 15 ran the paper's 14 without a word.
-            bail!("--paper {n}: the paper gives at most {largest} designs per mission and method");
-        }
-        entries.extend(read_groups(crate::experiment::paper::TEXT, "paper", Some(n))?);
-    }
-    if entries.is_empty() {
-        bail!("no controllers: give lists of `[MISSION METHOD]` groups, or --paper N");
-    }
+    let entries = controllers(&a)?;
     if a.runs < 2 {
         bail!("--runs must be at least 2");
     }
@@ -142,6 +126,28 @@ pub(super) fn run(a: Parity) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The controllers `a` names: those of its lists, then the paper's it asks for.
+fn controllers(a: &Parity) -> Result<Vec<Entry>> {
+    let mut entries: Vec<Entry> = Vec::new();
+    for list in &a.lists {
+        let text = crate::files::read_text(list, crate::files::limit::LIST, "controller list")?;
+        let name = list.file_name().map_or_else(|| list.display().to_string(), |n| n.to_string_lossy().into_owned());
+        entries.extend(read_groups(&text, &name, None)?);
+    }
+    if let Some(n) = a.paper {
+        let largest = crate::experiment::paper::designs()?.iter().map(|d| d.index + 1).max().unwrap_or(0);
+        if n > largest {
+            // Found by the twenty-third probe: 15 ran the paper's 14 without a word.
+            bail!("--paper {n}: the paper gives at most {largest} designs per mission and method");
+        }
+        entries.extend(read_groups(crate::experiment::paper::TEXT, "paper", Some(n))?);
+    }
+    if entries.is_empty() {
+        bail!("no controllers: give lists of `[MISSION METHOD]` groups, or --paper N");
+    }
+    Ok(entries)
 }
 
 /// Refuses to write the report over a file at `path` that is not an earlier report (one whose

@@ -151,11 +151,13 @@ pub struct DesignResult {
     pub seed: u64,
     /// Budget.
     pub budget: u64,
-    /// Controller file (relative to the design's directory).
+    /// Controller file: `controller.gfsm`, in the design's directory (every reader refuses
+    /// another name).
     pub controller: String,
     /// The controller's checksum (`fsm_format::binary::checksum`), so that a controller file
-    /// swapped in by hand is not taken for the design's (absent from results of builds before
-    /// it was recorded).
+    /// swapped in by hand is not taken for the design's. Absent from results of builds before
+    /// it was recorded, whose controllers are then taken unchecked (as is one whose result was
+    /// edited to leave it out: the check guards against mistakes, not against forgery).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller_checksum: Option<u32>,
     /// Mean score over its design runs.
