@@ -8,6 +8,7 @@
 //! - scratch directories ([`Scratch`], [`temp_root`]);
 //! - controllers in any form ([`read_controller`], [`write_controller`]).
 
+use std::borrow::Cow;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -57,20 +58,40 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
 
 /// [`write_all_atomic`] of files each of its [`Mode`].
 fn write_all_atomic_as(files: &[(&Path, &[u8], Mode)]) -> Result<()> {
+    write_staged(files.len(), |k| Ok((files[k].0, Cow::Borrowed(files[k].1), files[k].2)))
+}
+
+/// Writes the files at `paths` as [`write_all_atomic`] does, the bytes of the `k`th made by
+/// `bytes_of(k)` just before it is staged, so that one file's bytes at a time are in memory
+/// (a replay's thousands of frames: found by the thirteenth session's review). A file that
+/// cannot be made leaves every one as it was.
+pub fn write_all_atomic_made(paths: &[PathBuf], mut bytes_of: impl FnMut(usize) -> Result<Vec<u8>>) -> Result<()> {
+    write_staged(paths.len(), |k| Ok((paths[k].as_path(), Cow::Owned(bytes_of(k)?), Mode::Data)))
+}
+
+/// The work of [`write_all_atomic_as`] and [`write_all_atomic_made`]: the `count` files `file`
+/// gives, staged one by one, then renamed into place.
+fn write_staged<'a>(
+    count: usize,
+    mut file: impl FnMut(usize) -> Result<(&'a Path, Cow<'a, [u8]>, Mode)>,
+) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
     let mut straight = Vec::new();
-    for &(path, bytes, mode) in files {
-        if let Some(stream) = standard_stream(path) {
-            straight.push((path, bytes, Some(stream)));
-            continue;
-        }
-        match stage(path, bytes, mode) {
-            Ok(Some(file)) => staged.push(file),
-            Ok(None) => straight.push((path, bytes, None)),
-            Err(e) => {
-                staged.iter().for_each(Staged::discard);
-                return Err(e);
+    for k in 0..count {
+        let made = file(k).and_then(|(path, bytes, mode)| {
+            if let Some(stream) = standard_stream(path) {
+                straight.push((path, bytes, Some(stream)));
+                return Ok(());
             }
+            match stage(path, &bytes, mode)? {
+                Some(file) => staged.push(file),
+                None => straight.push((path, bytes, None)),
+            }
+            Ok(())
+        });
+        if let Err(e) = made {
+            staged.iter().for_each(Staged::discard);
+            return Err(e);
         }
     }
     for (i, file) in staged.iter().enumerate() {
@@ -87,10 +108,10 @@ fn write_all_atomic_as(files: &[(&Path, &[u8], Mode)]) -> Result<()> {
             // follows in order (a new opening of the file behind it would write from its start).
             Some(Stream::Out) => {
                 let mut out = std::io::stdout().lock();
-                out.write_all(bytes).and_then(|()| out.flush())
+                out.write_all(&bytes).and_then(|()| out.flush())
             }
-            Some(Stream::Err) => std::io::stderr().lock().write_all(bytes),
-            None => open_special(path)?.write_all(bytes),
+            Some(Stream::Err) => std::io::stderr().lock().write_all(&bytes),
+            None => open_special(path)?.write_all(&bytes),
         };
         written.with_context(|| format!("cannot write {}", path.display()))?;
     }

@@ -405,6 +405,19 @@
 //! | `experiment --robot-schedule` read a result's controller path (`../../x`) unchecked | [`reports_refuse_results_the_plan_would_not_have_written`] |
 //! | a design directory that could not be looked at was left out of the results without a word | not tested: these machines run the suite as root, who can look at every directory |
 //! | a plan's `budget` was "from 0 to 18446744073709551615", `1e20` a float's type | [`input_text_reaches_the_terminal_printable_and_hints_are_quoted`] |
+//!
+//! The thirteenth session's review of `fleet/swarm.rs`, `fleet/robots.rs` and `view/replay.rs`:
+//!
+//! | defect | test |
+//! |---|---|
+//! | a login script's greeting was read as the step's answer (status unreadable, the pid a date) | `fleet/swarm.rs::a_step_is_done_only_when_its_marker_is_its_last_line` |
+//! | `ssh_options` could not override the timeouts (ssh keeps an option's first value) | by hand (the order in `swarm.rs::remote`, said in docs/robot.md) |
+//! | a runtime killed while `starting` was not said to be gone; without `setsid` a stopped start left the runtime running | `fleet/swarm.rs::the_shell_and_the_status_row_count_the_same_states_as_a_live_run` (the kill by hand) |
+//! | ssh killed by a signal gave an empty row; a robot's clock line of any number overflowed | by hand |
+//! | a rollback did not `sync`, as a flash does | by hand |
+//! | an `install_dir` with escapes reached the terminal; a bad name was printed raw before it was refused | `fleet/robots.rs::mistakes_are_named` |
+//! | a frame's picture under another name (`frame-0001-edited.png`) was neither refused nor removed; all the frames were held in memory | [`replay_frames_replace_and_remove_only_frames`] |
+//! | a trace whose starting poses (tick 0) lead its steps was refused when its header counts them | `view/replay.rs::bad_traces_are_refused_naming_the_line` |
 
 mod common;
 
@@ -2682,6 +2695,11 @@ fn replay_frames_replace_and_remove_only_frames() {
     std::fs::write(frames.join("frame-notes.png"), "my notes\n").unwrap();
     refused(&replay(), "frame-notes.png is there and is not a frame of `replay`");
     std::fs::remove_file(frames.join("frame-notes.png")).unwrap();
+    // A frame's picture under another name was neither refused nor removed (the thirteenth
+    // session's review).
+    std::fs::copy(frames.join("frame-0001.png"), frames.join("frame-0001-edited.png")).unwrap();
+    refused(&replay(), "frame-0001-edited.png is there and is not a frame of `replay`");
+    std::fs::remove_file(frames.join("frame-0001-edited.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0001.png")).unwrap();
     std::fs::create_dir(frames.join("frame-0001.png")).unwrap();
     std::fs::remove_file(frames.join("frame-0601.png")).unwrap();

@@ -98,7 +98,7 @@ fn cover(regions: &[Region], region: &Region, [x0, x1]: [f64; 2], [y0, y1]: [f64
 impl Grid {
     /// The map of case `case` of `mission`.
     pub(crate) fn new(mission: &Mission, case: usize) -> Grid {
-        let half = mission.apothem_m / (std::f64::consts::PI / 12.0).cos() + CELL_M;
+        let half = crate::mission::corner_distance(mission.apothem_m) + CELL_M;
         let side = (2.0 * half / CELL_M).ceil() as usize;
         let mut levels: Vec<f32> = Vec::new();
         let mut cells = Vec::with_capacity(side * side);

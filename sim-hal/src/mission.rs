@@ -64,6 +64,12 @@ impl Variant {
     }
 }
 
+/// The distance from the centre to a corner of the dodecagonal arena of inner apothem
+/// `apothem_m` (its circumradius).
+pub fn corner_distance(apothem_m: f64) -> f64 {
+    apothem_m / (std::f64::consts::PI / 12.0).cos()
+}
+
 /// Apothem of the reference arena's walls (their centres), metres.
 pub const DODECAGON_APOTHEM_M: f64 = 1.231;
 /// Thickness of the reference arena's walls, metres.
@@ -698,7 +704,7 @@ fn compile(f: MissionFile, source: &str, variant: Variant) -> Result<Mission, St
     check_text(&f)?;
     let (apothem_m, steps) = arena_and_length(&f)?;
     // A region or a start area beyond the arena's corners can never hold a robot.
-    let corner = apothem_m / (std::f64::consts::PI / 12.0).cos();
+    let corner = corner_distance(apothem_m);
     let (names, regions) = compile_regions(&f.regions, corner)?;
     if f.cases.len() > MAX_CASES {
         return Err(format!("{} cases, at most {MAX_CASES} (the paper's missions have at most 2)", f.cases.len()));

@@ -182,23 +182,6 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
     let pick = |a: &Option<String>, b: &Option<String>, default: &str| {
         a.clone().or_else(|| b.clone()).unwrap_or_else(|| default.to_string())
     };
-    let install_dir = pick(&own.install_dir, &defaults.install_dir, "/home/root/gianduja");
-    let calibration_dir = own
-        .calibration_dir
-        .clone()
-        .or_else(|| defaults.calibration_dir.clone())
-        .unwrap_or_else(|| format!("{install_dir}/calibration"));
-    for (what, dir) in [("install_dir", &install_dir), ("calibration_dir", &calibration_dir)] {
-        if !dir.starts_with('/') {
-            bail!(
-                "robot {name}: {what} `{dir}` must be an absolute path (no `~`: the robot's shell does not expand it here)"
-            );
-        }
-    }
-    let backend = pick(&own.backend, &defaults.backend, Backend::Epuck.name());
-    let Some(backend) = Backend::parse(&backend) else {
-        bail!("robot {name}: backend `{backend}` is not `epuck` or `null`");
-    };
     let user = pick(&own.user, &defaults.user, "root");
     // The user and host go to ssh as arguments: one starting with `-` would be read as an
     // option (`-oProxyCommand=...`), and spaces, `@` or control characters have no business in
@@ -214,6 +197,27 @@ fn resolve(name: String, host: String, id: Option<u8>, own: &Settings, defaults:
             );
         }
     }
+    let install_dir = pick(&own.install_dir, &defaults.install_dir, "/home/root/gianduja");
+    let calibration_dir = own
+        .calibration_dir
+        .clone()
+        .or_else(|| defaults.calibration_dir.clone())
+        .unwrap_or_else(|| format!("{install_dir}/calibration"));
+    for (what, dir) in [("install_dir", &install_dir), ("calibration_dir", &calibration_dir)] {
+        if !dir.starts_with('/') {
+            bail!(
+                "robot {name}: {what} {dir:?} must be an absolute path (no `~`: the robot's shell does not expand it here)"
+            );
+        }
+        // It reaches this terminal in the robots' rows ("no epuck-runtime in DIR").
+        if dir.chars().any(hal::host::acts_on_terminal) {
+            bail!("robot {name}: {what} {dir:?} holds control characters or direction overrides");
+        }
+    }
+    let backend = pick(&own.backend, &defaults.backend, Backend::Epuck.name());
+    let Some(backend) = Backend::parse(&backend) else {
+        bail!("robot {name}: backend {backend:?} is not `epuck` or `null`");
+    };
     let port = own.port.or(defaults.port).unwrap_or(22);
     if port == 0 {
         bail!("robot {name}: port 0 is no ssh port (give 1 to 65535, or leave it out for 22)");
@@ -406,9 +410,20 @@ backend = "null"
         let e = parse(two, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("both have id 1"), "{e:#}");
         let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\nbackend = \"sim\"\n", "r.toml").unwrap_err();
-        assert!(format!("{e:#}").contains("backend `sim`"), "{e:#}");
+        assert!(format!("{e:#}").contains("backend \"sim\""), "{e:#}");
         let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\ninstall_dir = \"~/g\"\n", "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("must be an absolute path"), "{e:#}");
+        // Found by the thirteenth session's review: a directory's escapes reached the terminal,
+        // and a name's, before the name itself was checked.
+        let e = parse("[[robots]]\nname = \"epuck01\"\nhost = \"a\"\ninstall_dir = \"/g\\u001b[2J\"\n", "r.toml")
+            .unwrap_err();
+        assert!(format!("{e:#}").contains("install_dir \"/g\\u{1b}[2J\" holds control characters"), "{e:#}");
+        let e =
+            parse("[[robots]]\nname = \"e\\u001b[2J\"\nhost = \"a\"\ninstall_dir = \"~/g\"\n", "r.toml").unwrap_err();
+        assert!(
+            !format!("{e:#}").contains('\u{1b}') && format!("{e:#}").contains("name \"e\\u{1b}[2J\" is refused"),
+            "{e:#}"
+        );
         let same = "[[robots]]\nname = \"epuck01\"\nhost = \"a\"\n[[robots]]\nname = \"epuck02\"\nhost = \"a\"\n";
         let e = parse(same, "r.toml").unwrap_err();
         assert!(format!("{e:#}").contains("are the same robot"), "{e:#}");

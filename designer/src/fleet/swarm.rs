@@ -131,15 +131,23 @@ async fn remote(
     // whose ssh runs nothing (a forced command, a restricted shell) and exits 0 is not taken to
     // have done it. The marker is printed in two halves, so that a shell echoing the command
     // back does not print it.
+    // A line marks where the step's own output begins, after whatever a login script printed
+    // (a `.bashrc` that greets: found by the thirteenth session's review, every answer read by
+    // its lines was then read wrongly).
     let (first, second) = STEP_DONE.split_once('-').expect("a marker in two halves");
-    let script =
-        format!("( {script} ); c=$?; if [ $c -eq 0 ]; then printf '\\n%s-%s\\n' {first} {second}; fi; exit $c");
+    let (begin_first, begin_second) = STEP_BEGIN.split_once('-').expect("a marker in two halves");
+    let script = format!(
+        "printf '%s-%s\\n' {begin_first} {begin_second}; ( {script} ); c=$?; if [ $c -eq 0 ]; then printf \
+         '\\n%s-%s\\n' {first} {second}; fi; exit $c"
+    );
     let mut ssh = Command::new("ssh");
-    ssh.args(["-p", &robot.port.to_string()])
-        .args(["-o", "BatchMode=yes", "-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5"])
-        .args(["-o", "ServerAliveCountMax=3"])
+    // ssh keeps the first value given for an option: BatchMode (no step may wait for a
+    // password), the robots file's port and user, then its `ssh_options`, so that they override
+    // the timeouts after them (found by the thirteenth session's review: `-o
+    // ConnectTimeout=30` was ignored).
+    ssh.args(["-o", "BatchMode=yes", "-p", &robot.port.to_string(), "-l", &robot.user])
         .args(&robot.ssh_options)
-        .args(["-l", &robot.user])
+        .args(["-o", "ConnectTimeout=10", "-o", "ServerAliveInterval=5", "-o", "ServerAliveCountMax=3"])
         .arg(&robot.host)
         .arg("--")
         .arg(&script)
@@ -184,6 +192,10 @@ async fn remote(
         Some(255) if message.is_empty() => "ssh could not connect".into(),
         Some(255) => format!("ssh: {}{}", message.trim_start_matches("ssh: "), ssh_hint(&message)),
         Some(code) if message.is_empty() => format!("the robot's shell failed (exit {code})"),
+        None if message.is_empty() => {
+            use std::os::unix::process::ExitStatusExt as _;
+            format!("ssh was killed by signal {}", output.status.signal().unwrap_or(0))
+        }
         _ => message,
     }))
 }
@@ -204,7 +216,10 @@ fn last_complaint(stderr: &[u8]) -> String {
 /// The line a remote step prints last, once it has run to its end.
 const STEP_DONE: &str = "gianduja-step-done";
 
-/// What a step that exited 0 printed before its marker line, or why it did not run.
+/// The line a remote step prints first, before its own output.
+const STEP_BEGIN: &str = "gianduja-step-begin";
+
+/// What a step that exited 0 printed between its marker lines, or why it did not run.
 fn step_output(stdout: &[u8]) -> Result<String, Failed> {
     if stdout.len() >= KEPT_BYTES {
         return Err(Failed(format!(
@@ -213,7 +228,12 @@ fn step_output(stdout: &[u8]) -> Result<String, Failed> {
     }
     // Lossy: a login script printing Latin-1 must not fail every step.
     let stdout = String::from_utf8_lossy(stdout);
-    match stdout.strip_suffix(&format!("\n{STEP_DONE}\n")) {
+    let begin = format!("{STEP_BEGIN}\n");
+    let own = match stdout.strip_prefix(&begin) {
+        Some(own) => own,
+        None => stdout.split_once(&format!("\n{begin}")).map_or("", |(_, own)| own),
+    };
+    match own.strip_suffix(&format!("\n{STEP_DONE}\n")) {
         Some(said) => Ok(said.to_string()),
         None => Err(Failed(
             "the robot's ssh answered without running the step (exit 0, no end marker): a forced command or a \
@@ -269,9 +289,13 @@ fn ssh_hint(message: &str) -> &'static str {
     }
 }
 
+/// The status file's states of a run that is not over: [`ACTIVE`]'s `case` lists the same.
+const LIVE_STATES: [&str; 3] = ["starting", "waiting", "running"];
+
 /// The shell functions that read the robot's status.toml: `status_state` and `status_pid`
 /// print its state and its process id (nothing where there is no such file), and `active` is
-/// true when it names a live epuck-runtime process (its pid in `$p`).
+/// true when it names a live epuck-runtime process in one of the [`LIVE_STATES`] (its pid in
+/// `$p`).
 const ACTIVE: &str = r#"status_state() { sed -n 's/^state = "\(.*\)"/\1/p' status.toml 2>/dev/null; }; status_pid() { sed -n 's/^pid = //p' status.toml 2>/dev/null; }; active() { [ -e status.toml ] || return 1; p=$(status_pid); s=$(status_state); case "$s" in starting|waiting|running) ;; *) return 1;; esac; [ -n "$p" ] && kill -0 "$p" 2>/dev/null && grep -q epuck-runtime "/proc/$p/cmdline" 2>/dev/null; }"#;
 
 /// What to install.
@@ -421,7 +445,8 @@ async fn rollback_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Res
          cp -p controller.previous.gfsm {ROLLBACK_PREVIOUS}; cp -p controller.gfsm {ROLLBACK_CURRENT}; \
          if ! out=$(./epuck-runtime verify {ROLLBACK_PREVIOUS} 2>&1); then rm -f {ROLLBACK_PREVIOUS} {ROLLBACK_CURRENT}; \
          echo \"the previous controller is damaged: $out\" >&2; exit 3; fi; \
-         mv -f {ROLLBACK_PREVIOUS} controller.gfsm; mv -f {ROLLBACK_CURRENT} controller.previous.gfsm; echo \"$out\""
+         mv -f {ROLLBACK_PREVIOUS} controller.gfsm; mv -f {ROLLBACK_CURRENT} controller.previous.gfsm; \
+         sync 2>/dev/null || true; echo \"$out\""
     );
     let out = remote(robot, &script, None, board, i).await?;
     Ok(match verified_checksum(&out) {
@@ -485,11 +510,7 @@ fn ended_line() -> String {
 /// quoted file.
 fn status_message_in_words(Failed(text): Failed) -> Failed {
     let Some(quoted) = text.strip_prefix(ENDED_AT_ONCE) else { return Failed(text) };
-    let Ok(message) = toml::from_str::<toml::Table>(&format!("message = {quoted}")).map(|mut t| t.remove("message"))
-    else {
-        return Failed(text);
-    };
-    let Some(toml::Value::String(message)) = message else { return Failed(text) };
+    let Some(message) = toml_string(quoted) else { return Failed(text) };
     let lines: Vec<String> = message
         .lines()
         .map(str::trim)
@@ -549,7 +570,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
            if [ -n \"$s\" ]; then seen=1; fi; \
            if [ -n \"$seen\" ]; then limit={STARTING_S}; else limit=3; fi; \
            if [ $(( $(date +%s) - t0 )) -gt $limit ]; then \
-             kill -- -$sup 2>/dev/null || kill $sup 2>/dev/null; \
+             kill -- -$sup 2>/dev/null || {{ kill $sup; [ -n \"$pid\" ] && kill \"$pid\"; }} 2>/dev/null; \
              if [ $limit = 3 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
              else echo 'the runtime was still starting (waking the base) after {STARTING_S} s: stopped it' >&2; fi; \
              exit 5; \
@@ -579,8 +600,11 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     };
     if let Some(remote_s) = clock {
         let local_s = (now_ms / 1000) as i64;
-        let offset = remote_s - local_s;
-        if offset.abs() > 2 {
+        // A clock line of any number the robot printed: beyond a day off is no clock to read.
+        let offset = remote_s.checked_sub(local_s).filter(|o| o.abs() <= 86_400);
+        if let Some(offset) = offset
+            && offset.abs() > 2
+        {
             text.push_str(&format!(
                 "; WARNING: its clock is {offset:+} s off this machine's: it will start that much off (sync it with NTP)"
             ));
@@ -609,11 +633,18 @@ async fn stop_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<
 /// the first only, decoded as the TOML string it is, on one line (one robot, one row).
 fn stopped(messages: &str) -> String {
     let line = messages.trim().lines().next().unwrap_or_default();
-    let message = toml::from_str::<toml::Table>(&format!("message = {line}"))
-        .ok()
-        .and_then(|t| t.get("message").and_then(|v| v.as_str().map(str::to_string)))
-        .unwrap_or_else(|| line.to_string());
+    let message = toml_string(line).unwrap_or_else(|| line.to_string());
     format!("stopped: {}", printable_line(&message))
+}
+
+/// The string a status file's `message = "..."` line quotes (`quoted`, what follows `= `),
+/// decoded as TOML decodes it; `None` if it is not one TOML string.
+fn toml_string(quoted: &str) -> Option<String> {
+    let mut table = toml::from_str::<toml::Table>(&format!("message = {quoted}")).ok()?;
+    match table.remove("message") {
+        Some(toml::Value::String(message)) => Some(message),
+        _ => None,
+    }
 }
 
 async fn status_one(robot: &RobotSpec, board: &RobotProgress, i: usize) -> Result<String, Failed> {
@@ -652,7 +683,8 @@ fn status_line(installed: &str, alive: bool, status: &str) -> Result<String, Fai
         printable_line(&table.get(k).map(|v| v.as_str().map_or(v.to_string(), str::to_string)).unwrap_or_default())
     };
     let state = get("state");
-    let shown = if !alive && (state == "running" || state == "waiting") {
+    // The states `ACTIVE` counts as a live run (a runtime killed while waking the base is one).
+    let shown = if !alive && LIVE_STATES.contains(&state.as_str()) {
         format!("{state} in the status file but its process is gone (killed?)")
     } else {
         state
@@ -829,16 +861,35 @@ mod tests {
     }
 
     #[test]
+    fn the_shell_and_the_status_row_count_the_same_states_as_a_live_run() {
+        assert!(ACTIVE.contains(&format!("case \"$s\" in {}) ;;", LIVE_STATES.join("|"))), "{ACTIVE}");
+        let starting = "pid = 7\nstate = \"starting\"\nmethod = \"gianduja\"\nchecksum = \"1a2b3c4d\"\nstep = 0\n";
+        let gone = status_line("installed 1a2b3c4d", false, starting).unwrap();
+        assert!(gone.contains("starting in the status file but its process is gone"), "{gone}");
+    }
+
+    #[test]
     fn a_step_is_done_only_when_its_marker_is_its_last_line() {
-        assert_eq!(step_output(b"checksum 1a2b3c4d\n\ngianduja-step-done\n"), Ok("checksum 1a2b3c4d\n".into()));
-        assert_eq!(step_output(b"no newline\ngianduja-step-done\n"), Ok("no newline".into()));
+        let begun = |said: &[u8]| [&b"gianduja-step-begin\n"[..], said].concat();
+        assert_eq!(step_output(&begun(b"checksum 1a2b3c4d\n\ngianduja-step-done\n")), Ok("checksum 1a2b3c4d\n".into()));
+        assert_eq!(step_output(&begun(b"no newline\ngianduja-step-done\n")), Ok("no newline".into()));
         assert_eq!(
-            step_output(b"caf\xe9\ngianduja-step-done\n"),
+            step_output(&begun(b"caf\xe9\ngianduja-step-done\n")),
             Ok("caf\u{fffd}".into()),
             "Latin-1 from a login script"
         );
+        // What a login script prints before the step is not its answer.
+        let greeted = [&b"Welcome to the e-puck\nalive\n"[..], &begun(b"alive\n\ngianduja-step-done\n")].concat();
+        assert_eq!(step_output(&greeted), Ok("alive\n".into()));
         // Nothing ran, the marker echoed inside other text, or a step printing without end.
-        for refused in [&b""[..], b"gianduja-step-done; ls\n", b"\ngianduja-step-done\nmore\n"] {
+        let no_begin = b"alive\n\ngianduja-step-done\n".to_vec();
+        for refused in [
+            &b""[..],
+            &begun(b"gianduja-step-done; ls\n"),
+            &begun(b"\ngianduja-step-done\nmore\n"),
+            &no_begin,
+            b"x gianduja-step-begin\nalive\n\ngianduja-step-done\n",
+        ] {
             assert!(step_output(refused).unwrap_err().0.contains("without running the step"), "{refused:?}");
         }
         let long = vec![b'x'; KEPT_BYTES];

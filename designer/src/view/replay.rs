@@ -131,18 +131,23 @@ pub fn read(text: &str, origin: &str) -> Result<Trace> {
     }
     match &header["steps"] {
         Value::Null => {}
-        declared => match declared.as_u64().filter(|&n| n <= u64::from(sim_hal::mission::MAX_STEPS)) {
-            None => bail!("{header_at}: the header's steps is {declared}, not a mission's length"),
-            Some(n) if steps.len() as u64 > n => {
-                bail!("{origin}: {} steps, more than the {n} the header says", steps.len())
+        declared => {
+            // The starting poses, where a trace gives them (tick 0), are no step of the run
+            // (found by the thirteenth session's review: such a trace was refused whole).
+            let run_steps = steps.len() as u64 - u64::from(steps[0].tick == 0);
+            match declared.as_u64().filter(|&n| n <= u64::from(sim_hal::mission::MAX_STEPS)) {
+                None => bail!("{header_at}: the header's steps is {declared}, not a mission's length"),
+                Some(n) if run_steps > n => {
+                    bail!("{origin}: {run_steps} steps, more than the {n} the header says")
+                }
+                // A run stopped early (or a file cut short) can still be watched, but not unawares.
+                Some(n) if run_steps < n => tracing::warn!(
+                    "{origin} holds {run_steps} of the {n} steps its header says: the run was stopped early, or the \
+                     file cut short"
+                ),
+                Some(_) => {}
             }
-            // A run stopped early (or a file cut short) can still be watched, but not unawares.
-            Some(n) if (steps.len() as u64) < n => tracing::warn!(
-                "{origin} holds {} of the {n} steps its header says: the run was stopped early, or the file cut short",
-                steps.len()
-            ),
-            Some(_) => {}
-        },
+        }
     }
     agrees_with_mission(&header, &steps, &mission).map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
     let trace = Trace { mission, case, method, header, steps };
@@ -359,7 +364,7 @@ pub struct View {
 impl View {
     /// The view of `mission` in `size` pixels: the arena, its lights and its beacon, with a margin.
     pub fn of(mission: &Mission, size: u32) -> View {
-        let circumradius = mission.apothem_m / (std::f64::consts::PI / 12.0).cos();
+        let circumradius = sim_hal::mission::corner_distance(mission.apothem_m);
         let mut extent = circumradius;
         for l in &mission.lights {
             extent = extent.max(l.position[0].hypot(l.position[1]));
@@ -620,7 +625,7 @@ pub fn refuse_anothers(what: &str, path: &Path) -> Result<()> {
 /// Frame `index` of `trace` (its step `index`) as a PNG's bytes, drawn as the page draws it;
 /// `path`, where it goes, names it in errors. [`frames`] writes them whole or not at all (a
 /// full disk left a cut frame that a video's glob then took: found by the fourteenth probe).
-pub fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<Vec<u8>> {
+fn frame(trace: &Trace, index: usize, floor_rgb: &[u8], path: &Path, trails: bool) -> Result<Vec<u8>> {
     let mut rgb = vec![0u8; (SIZE * SIZE * 3) as usize];
     draw_frame(trace, index, floor_rgb, &mut rgb, trails).with_context(|| format!("drawing {}", path.display()))?;
     png_bytes(&rgb, (SIZE, SIZE))
@@ -719,8 +724,11 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
     for entry in entries.flatten() {
         let name = entry.file_name();
         let path = dir.join(&name);
-        let globbed = name.to_str().is_some_and(|n| n.starts_with("frame-") && n.ends_with(".png"));
-        if globbed && !holds_a_frame(&path) {
+        let name = name.to_string_lossy();
+        // One test for what may stay and what is removed (found by the thirteenth session's
+        // review: a frame's picture named `frame-0042-edited.png` passed this check and was
+        // not removed either, for the glob to take).
+        if name.starts_with("frame-") && name.ends_with(".png") && !frame_of_ours(dir, &name) {
             bail!(
                 "--frames: {} is there and is not a frame of `replay` (a {SIZE}×{SIZE} PNG), and a video's glob \
                  of frame-*.png would take it in: give another directory, or move it first",
@@ -728,22 +736,15 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
             );
         }
     }
-    // Drawn first (some 40 kB each), then written all or none: a write that fails midway (a
-    // full disk) left the frames before it of this trace and those after of an earlier one, for
-    // a video of two runs (found by the twenty-fourth probe).
-    let pictures = indices
-        .into_iter()
-        .zip(&paths)
-        .map(|(index, path)| frame(trace, index, &floor_rgb, path, trails))
-        .collect::<Result<Vec<_>>>()?;
-    let files: Vec<(&Path, &[u8])> =
-        paths.iter().map(PathBuf::as_path).zip(pictures.iter().map(Vec::as_slice)).collect();
-    crate::files::write_all_atomic(&files)?;
+    // Written all or none, each drawn as it is staged: a write that failed midway (a full disk)
+    // left the frames before it of this trace and those after of an earlier one, for a video of
+    // two runs (found by the twenty-fourth probe).
+    crate::files::write_all_atomic_made(&paths, |k| frame(trace, indices[k], &floor_rgb, &paths[k], trails))?;
     let written = paths;
     // Frames of an earlier call would mix with these in a glob (ffmpeg's, a slide deck's): they
     // are removed once these are all written, so that a failed call leaves the earlier ones.
     // Only frames: a file named like one that is not a frame's PNG is another's, and stays.
-    let removed = crate::files::remove_stale(dir, |name| is_frame(name) && holds_a_frame(&dir.join(name)), &written);
+    let removed = crate::files::remove_stale(dir, |name| frame_of_ours(dir, name), &written);
     if !removed.is_empty() {
         tracing::warn!("removed {} frame-*.png of an earlier replay from {}", removed.len(), dir.display());
     }
@@ -753,14 +754,20 @@ pub fn frames(trace: &Trace, dir: &Path, every: usize, trails: bool) -> Result<V
 /// Whether `path` is a regular file that begins as [`frame`] writes them: a PNG of
 /// [`SIZE`] × [`SIZE`] pixels (its signature, then its header chunk).
 fn holds_a_frame(path: &Path) -> bool {
-    use std::io::Read as _;
-    let mut head = [0u8; 24];
     std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file())
-        && std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head)).is_ok()
-        && head[..8] == *b"\x89PNG\r\n\x1a\n"
-        && head[12..16] == *b"IHDR"
-        && head[16..20] == SIZE.to_be_bytes()
-        && head[20..24] == SIZE.to_be_bytes()
+        && hal::host::head(path, 24).is_ok_and(|head| {
+            head.len() == 24
+                && head[..8] == *b"\x89PNG\r\n\x1a\n"
+                && head[12..16] == *b"IHDR"
+                && head[16..20] == SIZE.to_be_bytes()
+                && head[20..24] == SIZE.to_be_bytes()
+        })
+}
+
+/// Whether the file `name` in a frames' directory is one of [`frames`]' own: named as a frame
+/// and holding one. Only these are replaced or removed.
+fn frame_of_ours(dir: &Path, name: &str) -> bool {
+    is_frame(name) && holds_a_frame(&dir.join(name))
 }
 
 /// Whether `name` is a frame's, as [`frames`] names them: `frame-TICK.png`, TICK in digits.
@@ -874,6 +881,12 @@ mod tests {
             read(&format!("{h}\n{}\n", body.join("\n")), "t.jsonl").map(|t| t.steps.len())
         };
         assert_eq!(trace(&[step(1, 2, 0), step(2, 2, 85)]).unwrap(), 2);
+        // The starting poses (tick 0) may lead the steps of a header that counts them.
+        let short = source.replace("duration_s = 120", "duration_s = 0.2");
+        let counted = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case, "steps": 2,
+            "mission": {"name": "stop", "toml": short}});
+        let body: Vec<String> = [step(0, 2, 0), step(1, 2, 0), step(2, 2, 85)].iter().map(|s| s.to_string()).collect();
+        assert_eq!(read(&format!("{counted}\n{}\n", body.join("\n")), "t.jsonl").unwrap().steps.len(), 3);
         // Found by designer/tests/readers.rs: the last tick a u32 holds has no next one.
         let e = trace(&[step(u32::MAX, 2, 0), step(0, 2, 0)]).unwrap_err().to_string();
         assert!(e.contains("tick 0 follows tick 4294967295"), "{e}");
