@@ -524,8 +524,16 @@ fn status_message_in_words(Failed(text): Failed) -> Failed {
 }
 
 async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: usize) -> Result<String, Failed> {
-    let dir = quote(&robot.install_dir);
     board.set(i, "starting");
+    let out = remote(robot, &start_script(robot, start), None, board, i).await.map_err(status_message_in_words)?;
+    started_row(&out, start, hal::host::unix_ms())
+}
+
+/// The script that starts `robot`'s runtime as `start` says, waits until it runs (or waits for
+/// its start time), and prints the robot's clock (Unix seconds) and the runtime's pid (or
+/// `finished`, for a run that ended before it was looked at).
+fn start_script(robot: &RobotSpec, start: &Start) -> String {
+    let dir = quote(&robot.install_dir);
     let mut args = format!(
         "run controller.gfsm --backend {} --id {} --start-at {} --status {}",
         robot.backend.name(),
@@ -546,7 +554,7 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     }
     let supervisor = quote(&supervisor(robot.backend, &robot.board.serial_options()));
     let ended = ended_line();
-    let script = format!(
+    format!(
         "cd {dir} || exit 3; {ACTIVE}; \
          [ -e controller.gfsm ] || {{ echo 'no controller installed: run gianduja flash first' >&2; exit 3; }}; \
          [ -x epuck-runtime ] || {{ echo 'no epuck-runtime installed: flash with --runtime' >&2; exit 3; }}; \
@@ -578,12 +586,15 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
            sleep 0.1 2>/dev/null || sleep 1; \
          done; \
          date +%s; echo $pid"
-    );
-    let out = remote(robot, &script, None, board, i).await.map_err(status_message_in_words)?;
+    )
+}
+
+/// The row of a started robot from what [`start_script`] printed (`out`), `now_ms` this
+/// machine's clock.
+fn started_row(out: &str, start: &Start, now_ms: u64) -> Result<String, Failed> {
     let mut lines = out.lines();
     let clock: Option<i64> = lines.next().and_then(|l| l.trim().parse().ok());
     let pid = lines.next().unwrap_or("").trim().to_string();
-    let now_ms = hal::host::unix_ms();
     if pid == "finished" {
         return Ok("ran its whole duration already (it started on arrival; status: finished)".into());
     }
@@ -600,14 +611,14 @@ async fn start_one(robot: &RobotSpec, start: &Start, board: &RobotProgress, i: u
     };
     if let Some(remote_s) = clock {
         let local_s = (now_ms / 1000) as i64;
-        // A clock line of any number the robot printed: beyond a day off is no clock to read.
-        let offset = remote_s.checked_sub(local_s).filter(|o| o.abs() <= 86_400);
-        if let Some(offset) = offset
-            && offset.abs() > 2
-        {
-            text.push_str(&format!(
+        // Any number the robot printed (a robot without a clock battery boots in 1970: a
+        // difference of decades is said as any other).
+        match remote_s.checked_sub(local_s) {
+            Some(offset) if offset.abs() > 2 => text.push_str(&format!(
                 "; WARNING: its clock is {offset:+} s off this machine's: it will start that much off (sync it with NTP)"
-            ));
+            )),
+            Some(_) => {}
+            None => text.push_str(&format!("; WARNING: its clock reads {remote_s}, no time (sync it with NTP)")),
         }
     }
     Ok(text)
@@ -858,6 +869,26 @@ mod tests {
         assert!(status_line("installed 1a2b3c4d", true, &low).unwrap().ends_with("state S1, battery LOW"));
         let gone = status_line("installed 1a2b3c4d", false, status).unwrap();
         assert!(gone.contains("running in the status file but its process is gone"), "{gone}");
+    }
+
+    #[test]
+    fn a_started_robot_s_row_says_its_pid_and_a_clock_off() {
+        let start = Start { at_unix_ms: 1_000_000_000_000, duration_s: None, seed: None };
+        let before = start.at_unix_ms - 5_000;
+        assert_eq!(started_row("999999995\n42\n", &start, before).unwrap(), "pid 42, starts at 1000000000000");
+        let late = started_row("1000000001\n42\n", &start, start.at_unix_ms + 1_500).unwrap();
+        assert!(late.starts_with("pid 42, reached 1500 ms after the start time"), "{late}");
+        let off = started_row("0\n42\n", &start, before).unwrap();
+        assert!(
+            off.ends_with(
+                "its clock is -999999995 s off this machine's: it will start that much off (sync it with NTP)"
+            ),
+            "{off}"
+        );
+        let absurd = started_row(&format!("{}\n42\n", i64::MIN), &start, before).unwrap();
+        assert!(absurd.contains(&format!("its clock reads {}, no time", i64::MIN)), "{absurd}");
+        assert_eq!(started_row("1\nfinished\n", &start, before).unwrap().split(' ').next(), Some("ran"));
+        assert!(started_row("1\n\n", &start, before).unwrap_err().0.contains("named no process id"));
     }
 
     #[test]
