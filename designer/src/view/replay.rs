@@ -799,6 +799,25 @@ mod tests {
     }
 
     #[test]
+    fn starting_poses_may_lead_the_steps_a_header_counts() {
+        let mission = Mission::builtin("stop").unwrap().unwrap();
+        let short = mission.source.replace("robots = 20", "robots = 2").replace("duration_s = 120", "duration_s = 0.2");
+        let case = mission.cases[0].name.as_str();
+        let counted = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case, "steps": 2,
+            "mission": {"name": "stop", "toml": short}});
+        let step = |tick: u32| {
+            let robot = serde_json::json!([0.1, 0.2, 0.0, 0, "stop", 0]);
+            serde_json::json!({"tick": tick, "score": 0.0, "robots": vec![robot; 2], "beacon": null})
+        };
+        let lines = |ticks: &[u32]| ticks.iter().map(|&t| step(t).to_string()).collect::<Vec<_>>().join("\n");
+        // The starting poses (tick 0) are no step of the run (found by the thirteenth session's
+        // review: such a trace was refused when its header counts the run's steps).
+        assert_eq!(read(&format!("{counted}\n{}\n", lines(&[0, 1, 2])), "t.jsonl").unwrap().steps.len(), 3);
+        let e = read(&format!("{counted}\n{}\n", lines(&[1, 2, 3])), "t.jsonl").unwrap_err().to_string();
+        assert!(e.contains("3 steps, more than the 2 the header says"), "{e}");
+    }
+
+    #[test]
     fn bad_traces_are_refused_naming_the_line() {
         assert!(read("", "t.jsonl").unwrap_err().to_string().contains("empty trace"));
         let e = read("{\"format\": \"other\"}\n", "t.jsonl").unwrap_err().to_string();
@@ -881,12 +900,6 @@ mod tests {
             read(&format!("{h}\n{}\n", body.join("\n")), "t.jsonl").map(|t| t.steps.len())
         };
         assert_eq!(trace(&[step(1, 2, 0), step(2, 2, 85)]).unwrap(), 2);
-        // The starting poses (tick 0) may lead the steps of a header that counts them.
-        let short = source.replace("duration_s = 120", "duration_s = 0.2");
-        let counted = serde_json::json!({"format": "gianduja-trace", "version": 1, "case": case, "steps": 2,
-            "mission": {"name": "stop", "toml": short}});
-        let body: Vec<String> = [step(0, 2, 0), step(1, 2, 0), step(2, 2, 85)].iter().map(|s| s.to_string()).collect();
-        assert_eq!(read(&format!("{counted}\n{}\n", body.join("\n")), "t.jsonl").unwrap().steps.len(), 3);
         // Found by designer/tests/readers.rs: the last tick a u32 holds has no next one.
         let e = trace(&[step(u32::MAX, 2, 0), step(0, 2, 0)]).unwrap_err().to_string();
         assert!(e.contains("tick 0 follows tick 4294967295"), "{e}");
