@@ -128,10 +128,10 @@ fn execute(what: &str, robots: &[RobotSpec], operation: Operation, jobs: usize) 
             tokio::spawn(async move {
                 loop {
                     tokio::time::sleep(Duration::from_millis(200)).await;
-                    let (done, failed, running) = board.counts();
+                    let (done, failed, to_go) = board.counts();
                     let busy = board.busy(&names, 3).join(", ");
                     hal::host::say_on_stderr(format_args!(
-                        "\r{what}: {done} done, {failed} failed, {running} to go  {busy}\x1b[K"
+                        "\r{what}: {done} done, {failed} failed, {to_go} to go  {busy}\x1b[K"
                     ));
                     let _ = std::io::stderr().flush();
                 }

@@ -82,7 +82,7 @@ impl RobotProgress {
             .collect()
     }
 
-    /// (done, failed, running) counts.
+    /// How many robots have succeeded, failed, and are not finished yet (working or waiting).
     pub fn counts(&self) -> (usize, usize, usize) {
         let robots = self.robots();
         let done = robots.iter().filter(|(_, f)| *f == Some(true)).count();
@@ -113,7 +113,9 @@ pub fn table(rows: &[Row]) -> String {
     out
 }
 
-/// A remote step that failed: the last meaningful line of its error output.
+/// Why a robot's operation failed, as its row says it: the last meaningful line of its
+/// remote step's error output, or what went wrong on this side (no answer, no ssh, an
+/// answer that could not be read).
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Failed(String);
 
