@@ -479,7 +479,18 @@ struct PageData {
     scores: Vec<Option<f64>>,
     /// The floor, a base64 PNG.
     floor: String,
+    /// Steps of a trail ([`TRAIL_STEPS`]), steps per second, and the rings' radii in body radii
+    /// (a robot's, the beacon's): the page draws as [`frame`] does.
+    trail: usize,
+    hz: u32,
+    rings_at: [f64; 2],
 }
+
+/// Steps a trail reaches back (15 s).
+const TRAIL_STEPS: usize = 150;
+
+/// The radius of a robot's ring (its message) and of the beacon's, in body radii.
+const RINGS_AT: [f64; 2] = [1.45, 1.8];
 
 #[derive(Serialize)]
 struct LegendEntry {
@@ -567,6 +578,9 @@ impl PageData {
             legend: behaviours.chain(broadcasts).collect(),
             frames,
             beacon,
+            trail: TRAIL_STEPS,
+            hz: hal::STEPS_PER_SECOND,
+            rings_at: RINGS_AT,
             scores: trace
                 .steps
                 .iter()
@@ -656,7 +670,7 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
     let step = &trace.steps[index];
     if trails {
         for i in 0..step.robots.len() {
-            let points: Vec<(i32, i32)> = trace.steps[index.saturating_sub(150)..=index]
+            let points: Vec<(i32, i32)> = trace.steps[index.saturating_sub(TRAIL_STEPS)..=index]
                 .iter()
                 .map(|s| at(s.robots[i].x, s.robots[i].y))
                 .collect();
@@ -666,7 +680,7 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
     for robot in &step.robots {
         let p = at(robot.x, robot.y);
         if robot.byte != 0 {
-            area.draw(&Circle::new(p, (r * 1.45).round() as i32, rgb(ring_colour(robot.byte)).stroke_width(3)))
+            area.draw(&Circle::new(p, (r * RINGS_AT[0]).round() as i32, rgb(ring_colour(robot.byte)).stroke_width(3)))
                 .map_err(e)?;
         }
         area.draw(&Circle::new(p, r.round() as i32, rgb(body_colour(robot.behaviour)).filled())).map_err(e)?;
@@ -679,7 +693,7 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
     if let Some((x, y, byte)) = step.beacon {
         let (cx, cy) = at(x, y);
         if byte != 0 {
-            area.draw(&Circle::new((cx, cy), (r * 1.8).round() as i32, rgb(ring_colour(byte)).stroke_width(3)))
+            area.draw(&Circle::new((cx, cy), (r * RINGS_AT[1]).round() as i32, rgb(ring_colour(byte)).stroke_width(3)))
                 .map_err(e)?;
         }
         let ri = r.round() as i32;
@@ -687,7 +701,11 @@ fn draw_frame(trace: &Trace, index: usize, floor_rgb: &[u8], buffer: &mut [u8], 
             .map_err(e)?;
     }
     let score = if step.score.is_finite() { format!("{:.1}", step.score) } else { "–".into() };
-    let text = format!("tick {}   t = {:.1} s   score {score}", step.tick, f64::from(step.tick) / 10.0);
+    let text = format!(
+        "tick {}   t = {:.1} s   score {score}",
+        step.tick,
+        f64::from(step.tick) / f64::from(hal::STEPS_PER_SECOND)
+    );
     area.draw(&Text::new(text, (10, 8), ("sans-serif", 18).into_font().color(&BLACK))).map_err(e)?;
     area.present().map_err(e)?;
     Ok(())
