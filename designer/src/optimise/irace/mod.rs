@@ -40,6 +40,12 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// irace's `max(mu, firstTest)`: the runs its budget formulas give a new configuration
+    /// (the same, 5, with the defaults).
+    fn mu_or_first_test(&self) -> u64 {
+        self.mu.max(self.first_test as u64)
+    }
+
     /// The defaults, for `budget` runs.
     pub fn new(budget: u64) -> Settings {
         Settings {
@@ -66,10 +72,11 @@ pub fn minimum_budget(d: usize, s: &Settings) -> u64 {
     let i = iterations(d) as u64;
     let survival = iterations(d) as u64;
     let (te, tn) = (s.each_test as u64, s.elitist_new_instances as u64);
+    let mu = s.mu_or_first_test();
     if i > 5 {
-        (survival + 1) * i * (s.mu + te + (i - 5) * tn + 5 * te.max(tn))
+        (survival + 1) * i * (mu + te + (i - 5) * tn + 5 * te.max(tn))
     } else {
-        (survival + 1) * i * (s.mu + te + (i - 1) * te.max(tn))
+        (survival + 1) * i * (mu + te + (i - 1) * te.max(tn))
     }
 }
 
@@ -239,7 +246,7 @@ impl<'s> Irace<'s> {
                 self.nb_iterations = j;
             }
             let b_j = remaining / (self.nb_iterations - j + 1) as u64;
-            let mut mu = self.settings.mu;
+            let mut mu = self.settings.mu_or_first_test();
             let mut n_j = self.n_configurations(b_j, j, mu, self.new_instances);
             if j > 1 && n_j <= self.min_survival as u64 {
                 self.new_instances = 0;
