@@ -417,7 +417,19 @@
 //! | a rollback did not `sync`, as a flash does | by hand |
 //! | an `install_dir` with escapes reached the terminal; a bad name was printed raw before it was refused | `fleet/robots.rs::mistakes_are_named` |
 //! | a frame's picture under another name (`frame-0001-edited.png`) was neither refused nor removed; all the frames were held in memory | [`replay_frames_replace_and_remove_only_frames`] |
-//! | a trace whose starting poses (tick 0) lead its steps was refused when its header counts them | `view/replay.rs::bad_traces_are_refused_naming_the_line` |
+//! | a trace whose starting poses (tick 0) lead its steps was refused when its header counts them | `view/replay.rs::starting_poses_may_lead_the_steps_a_header_counts` |
+//!
+//! The twenty-fifth probe (2026-12-25, thirteenth session: the robot runtime and the lockstep
+//! server; controller files, odd outputs and bad clients were all refused cleanly):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a `--backend sim` robot heeded SIGINT only after its whole `--timeout` (a swarm filling, a silent server); its connection waited the kernel's two minutes, its writes for ever | `lockstep.rs::a_signal_while_the_swarm_fills_ends_the_robot_at_once` (connect and write bounds by hand) |
+//! | a step log that could not be written left the status file saying `finished` beside an exit of 1 | `runtime/tests/robot_binary.rs::steps_are_logged_for_the_bench` |
+//! | `--start-at` 25 years ago ran at once (one a day ahead is refused) | `runtime/tests/robot_binary.rs` (its usage test) |
+//! | "141 when its standard output was closed": `>&-` exits 0 | decided and said in docs/robot.md: Rust's standard output drops what is written to a descriptor never open |
+//! | a hard link to a running step log, or a removed `.NAME.lock`, got round the one-run-per-file claim | not fixed: the claim is a lock beside the file's name (docs/robot.md) |
+//! | a robot's Act before its first Sense, sent while the swarm fills, is not failed | not fixed |
 
 mod common;
 

@@ -219,6 +219,33 @@ fn a_signal_ends_a_simulated_robot_cleanly_and_a_robot_too_many_is_refused() {
 }
 
 #[test]
+fn a_signal_while_the_swarm_fills_ends_the_robot_at_once() {
+    // Found by the twenty-fifth probe: a robot waiting for the others to join, or for a
+    // silent server, took its whole --timeout to heed SIGINT, and then failed.
+    let dir = temp_dir("lockstep-waiting");
+    let controller = import(&dir, "stop", "gianduja", STOP_CONTROLLER);
+    let (mut server, port) = serve(&["--mission", "stop", "--join-timeout", "60"]);
+    let robot = Command::new(epuck_runtime())
+        .args(["run", &controller, "--backend", &format!("sim=127.0.0.1:{port}"), "--timeout", "60"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // In: its handlers installed and its Hello sent, it waits for 19 robots that never come.
+    std::thread::sleep(Duration::from_secs(1));
+    let signalled = std::time::Instant::now();
+    assert!(Command::new("kill").args(["-INT", &robot.id().to_string()]).status().unwrap().success());
+    let out = robot.wait_with_output().unwrap();
+    let waited = signalled.elapsed();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"), "{out:?}");
+    assert!(waited < Duration::from_secs(5), "it waited {waited:?} after the signal");
+    let _ = server.kill();
+    let _ = server.wait();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn connections_that_never_say_hello_hold_up_no_robot() {
     // Found by the fifteenth probe: each silent connection held the door for two seconds, so
     // thirty of them made the robots miss the join, and twenty during the run stalled its steps

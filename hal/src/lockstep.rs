@@ -18,7 +18,8 @@
 //! [`Robot`]: `sense` waits for the next `Sense` (or reports the end), `act` sends `Act`.
 
 use std::io::{self, Read, Write};
-use std::net::TcpStream;
+use std::net::{TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -110,6 +111,9 @@ pub enum LinkError {
     /// The peer closed the connection.
     #[error("lockstep link: the other side closed the connection")]
     Closed,
+    /// This process was asked to stop (a signal) while it waited on the link.
+    #[error("stopped by a signal")]
+    Stopped,
 }
 
 // Not `#[from]`, which would make the message also the source and say it twice in `{:#}` chains.
@@ -161,26 +165,48 @@ fn decode<T: for<'de> Deserialize<'de>>(body: &[u8]) -> Result<T, LinkError> {
 /// Reads one frame from `stream`, all of it by `deadline`, however slowly its bytes come: a
 /// peer that trickles a frame cannot hold the reader past the deadline.
 pub fn read_frame_by<T: for<'de> Deserialize<'de>>(stream: &mut TcpStream, deadline: Instant) -> Result<T, LinkError> {
+    read_frame_stoppable(stream, deadline, None)
+}
+
+/// [`read_frame_by`], giving up with [`LinkError::Stopped`] within a tenth of a second of
+/// `stop` being raised (a robot's signal must not wait for its server).
+fn read_frame_stoppable<T: for<'de> Deserialize<'de>>(
+    stream: &mut TcpStream,
+    deadline: Instant,
+    stop: Option<&AtomicBool>,
+) -> Result<T, LinkError> {
     let waited = deadline.saturating_duration_since(Instant::now()).as_secs_f64();
     let mut len = [0u8; 4];
-    read_exact_by(stream, &mut len, deadline, waited)?;
+    read_exact_by(stream, &mut len, deadline, waited, stop)?;
     let len = u32::from_le_bytes(len);
     if len > MAX_FRAME {
         return Err(LinkError::BadFrame(format!("{len} bytes, more than the {MAX_FRAME} allowed")));
     }
     let mut body = vec![0u8; len as usize];
-    read_exact_by(stream, &mut body, deadline, waited)?;
+    read_exact_by(stream, &mut body, deadline, waited, stop)?;
     decode(&body)
 }
 
-fn read_exact_by(stream: &mut TcpStream, buf: &mut [u8], deadline: Instant, waited: f64) -> Result<(), LinkError> {
+/// How long a stoppable read waits before it looks at its stop flag again.
+const STOP_POLL: Duration = Duration::from_millis(100);
+
+fn read_exact_by(
+    stream: &mut TcpStream,
+    buf: &mut [u8],
+    deadline: Instant,
+    waited: f64,
+    stop: Option<&AtomicBool>,
+) -> Result<(), LinkError> {
     let mut filled = 0;
     while filled < buf.len() {
+        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            return Err(LinkError::Stopped);
+        }
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
             return Err(LinkError::TimedOut(waited));
         }
-        stream.set_read_timeout(Some(left))?;
+        stream.set_read_timeout(Some(if stop.is_some() { left.min(STOP_POLL) } else { left }))?;
         match stream.read(&mut buf[filled..]) {
             Ok(0) => return Err(LinkError::Closed),
             Ok(n) => filled += n,
@@ -193,6 +219,22 @@ fn read_exact_by(stream: &mut TcpStream, buf: &mut [u8], deadline: Instant, wait
         }
     }
     Ok(())
+}
+
+/// A connection to `address` (a host and port), to the first of its addresses that answers
+/// within `timeout`.
+fn connect_within(address: &str, timeout: Duration) -> Result<TcpStream, LinkError> {
+    let mut last = None;
+    for addr in address.to_socket_addrs()? {
+        match TcpStream::connect_timeout(&addr, timeout) {
+            Ok(stream) => return Ok(stream),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.map_or_else(
+        || LinkError::Io(io::Error::new(io::ErrorKind::NotFound, format!("{address} names no address"))),
+        LinkError::Io,
+    ))
 }
 
 /// A simulated robot driven over the lockstep protocol.
@@ -208,16 +250,31 @@ pub struct LockstepRobot {
     /// or goes on after, is not the run it announced.
     sensed: u32,
     readings: Readings,
+    /// Raised to give up the wait for the server (a signal to this process).
+    stop: Option<&'static AtomicBool>,
 }
 
 impl LockstepRobot {
-    /// Connects to a `sim-serve` at `address` and completes the handshake. Every later read
-    /// waits at most `timeout`.
+    /// Connects to a `sim-serve` at `address` and completes the handshake. The connection,
+    /// every later read and every write waits at most `timeout`.
     pub fn connect(address: &str, timeout: Duration) -> Result<LockstepRobot, LinkError> {
-        let mut stream = TcpStream::connect(address)?;
+        LockstepRobot::connect_stoppable(address, timeout, None)
+    }
+
+    /// [`connect`](Self::connect), every wait for the server also ending, with
+    /// [`LinkError::Stopped`], within a tenth of a second of `stop` being raised.
+    pub fn connect_stoppable(
+        address: &str,
+        timeout: Duration,
+        stop: Option<&'static AtomicBool>,
+    ) -> Result<LockstepRobot, LinkError> {
+        // Bounded (found by the twenty-fifth probe: a host that drops the connection's first
+        // packets held the robot for the kernel's two minutes, whatever --timeout said).
+        let mut stream = connect_within(address, timeout)?;
         stream.set_nodelay(true)?;
+        stream.set_write_timeout(Some(timeout))?;
         write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL })?;
-        let first = read_frame_by(&mut stream, Instant::now() + timeout).map_err(|e| match e {
+        let first = read_frame_stoppable(&mut stream, Instant::now() + timeout, stop).map_err(|e| match e {
             // Another kind of server (HTTP answers `HTTP/1.1 ...`, which reads as a huge length).
             LinkError::BadFrame(why) => LinkError::BadFrame(format!(
                 "{why}: {address} does not speak the lockstep protocol; is it a `gianduja sim-serve`?"
@@ -236,6 +293,7 @@ impl LockstepRobot {
                 steps,
                 sensed: 0,
                 readings: Readings::default(),
+                stop,
             }),
             // The reason is the server's text: its line breaks and other control characters
             // are shown, not printed (they could forge log lines).
@@ -264,7 +322,7 @@ impl Robot for LockstepRobot {
 
     fn sense(&mut self) -> Result<&Readings, LinkError> {
         let (sensed, steps) = (self.sensed, self.steps);
-        match read_frame_by(&mut self.stream, Instant::now() + self.timeout)? {
+        match read_frame_stoppable(&mut self.stream, Instant::now() + self.timeout, self.stop)? {
             ServerMessage::Sense(_) if sensed == steps => {
                 Err(LinkError::Unexpected(format!("a step beyond the {steps} the run was announced to last")))
             }

@@ -354,6 +354,10 @@ fn bad_runs_are_refused_before_touching_the_robot() {
     let out = run(&["run", &controller, "--backend", "null", "--start-at", "1765600000000000"]);
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(2) && e.contains("more than 24 hours away") && e.contains("milliseconds"), "{e}");
+    // And as far the other way (the twenty-fifth probe: 25 years ago ran at once).
+    let out = run(&["run", &controller, "--backend", "null", "--start-at", "1000000000001"]);
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("is more than 24 hours ago") && e.contains("NTP"), "{e}");
     // 0.15 s ran one step without a word (found by the ninth probe).
     for (duration, needle) in [("-1", "--duration"), ("0.15", "0.15, expected a whole number of control steps")] {
         let out = run(&["run", &controller, "--backend", "null", "--duration", duration]);
@@ -685,14 +689,22 @@ fn steps_are_logged_for_the_bench() {
     let moving = lines.iter().filter(|l| !l.contains("\"left_m_s\":0,\"right_m_s\":0,")).count();
     assert!(sent > 0 && moving > 0, "{sent} moving frames, {moving} moving steps");
     // A log that cannot be written fails the run (after it ends, wheels stopped).
+    let status = dir.join("full.toml");
     let out = Command::new(bin())
         // Past a second: the log is flushed during the run too (a panic there was found by a review).
         .args(["run", &controller, "--backend", "null", "--duration", "1.5", "--steps", "/dev/full"])
+        .args(["--status", status.to_str().unwrap()])
         .output()
         .unwrap();
     let e = text(&out.stderr);
     assert!(out.status.code() == Some(1) && e.contains("the step log (--steps) /dev/full could not be written"), "{e}");
     assert!(e.contains("the step log /dev/full stopped") && !e.contains("panicked"), "{e}");
+    // The status file says so too (found by the twenty-fifth probe: "finished" beside the exit of 1).
+    let said = std::fs::read_to_string(&status).unwrap();
+    assert!(
+        said.contains("state = \"failed\"") && said.contains("but its step log /dev/full could not be written"),
+        "{said}"
+    );
     // A device is no run's file: no lock is made beside it (found making this one).
     assert!(!Path::new("/dev/.full.lock").exists(), "a lock beside /dev/full");
     std::fs::remove_dir_all(&dir).unwrap();

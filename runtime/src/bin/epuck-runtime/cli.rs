@@ -50,7 +50,7 @@ commands:
 FILE is .gfsm (binary), .toml (text) or .automode (AutoMoDe string; --method names its method
 when the file has no `# method:` line). Exit status: 0 done or stopped by a signal, 1 failure,
 2 bad usage, 3 a failure whose stop could not be sent (the wheels may still be turning: run
-stop-wheels), 141 a closed standard output.";
+stop-wheels), 141 a standard output whose pipe's reader has gone.";
 
 /// A failure with its exit code: 1 for a bad controller or a failed run, 2 for bad usage, 3 for a
 /// failed run whose wheels may still be turning ([`WHEELS_MAY_TURN`]), 141 for a closed stdout.

@@ -59,8 +59,12 @@ pub(crate) fn run(a: &RunArgs) -> Result<(), Failure> {
 fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), Failure> {
     // A signal ends this robot's part between steps, with exit status 0 as on a real robot.
     crate::signals::install().map_err(failed)?;
-    let mut robot = LockstepRobot::connect(address, a.timeout)
-        .map_err(|e| failed(format!("cannot join the simulator at {address}: {e}")))?;
+    let mut robot = match LockstepRobot::connect_stoppable(address, a.timeout, Some(&STOP)) {
+        Ok(robot) => robot,
+        // A signal while the swarm fills: this robot leaves before the run began.
+        Err(LinkError::Stopped) => return crate::out("stopped by a signal before the run began\n"),
+        Err(e) => return Err(failed(format!("cannot join the simulator at {address}: {e}"))),
+    };
     let mut executor = Executor::new(controller, robot.id()).map_err(|e| failed(e.to_string()))?;
     let mut rng = generator(robot.controller_seed());
     loop {
@@ -72,6 +76,13 @@ fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), F
         }
         match tick(&mut robot, &mut executor, &mut rng) {
             Ok(_) => {}
+            // Raised while waiting for the server: the same as between steps.
+            Err(LinkError::Stopped) => {
+                return crate::out(&format!(
+                    "robot {}: stopped by a signal; the simulator goes on without it\n",
+                    robot.id()
+                ));
+            }
             Err(LinkError::Finished(score)) => {
                 let score = hal::limits::Shown(score);
                 return crate::out(&format!("robot {}: run over, mission score {score}\n", robot.id()));
@@ -126,6 +137,15 @@ fn check_start_at(at: u64) -> Result<(), Failure> {
         return Err(usage(format!(
             "--start-at {at} is more than {} hours away (it is now {now} by this robot's clock): is it in \
              milliseconds, and is this robot's clock set (NTP)?",
+            MAX_START_DELAY.as_secs() / 3600
+        )));
+    }
+    // As far the other way (found by the twenty-fifth probe: 25 years ago ran at once): a
+    // start agreed a day ago is no start to keep, or this robot's clock is wrong.
+    if at + (MAX_START_DELAY.as_millis() as u64) < now {
+        return Err(usage(format!(
+            "--start-at {at} is more than {} hours ago (it is now {now} by this robot's clock): is this robot's \
+             clock set (NTP)?",
             MAX_START_DELAY.as_secs() / 3600
         )));
     }
@@ -331,13 +351,23 @@ impl Run {
             Ended::Steps => (State::Finished, "ran its duration"),
             Ended::Stopped => (State::Stopped, "stopped by a signal"),
         };
+        // The status file says what the exit status says (found by the twenty-fifth probe:
+        // "finished" beside an exit of 1 for a step log that could not be written).
+        let log_note = match &log_failed {
+            Some(e) => {
+                let path = self.steps_log.as_ref().map(|l| hal::host::shown(&l.borrow().path)).unwrap_or_default();
+                format!("; but its step log {path} could not be written: {e}")
+            }
+            None => String::new(),
+        };
         let message = format!(
-            "robot {}: {late_note}{how}: {}, {} (worst {} ms); wheels stopped",
+            "robot {}: {late_note}{how}: {}, {} (worst {} ms); wheels stopped{log_note}",
             self.id,
             hal::host::counted(report.steps as usize, "step"),
             hal::host::counted(report.overruns as usize, "overrun"),
             report.worst_overrun.as_millis()
         );
+        let state = if log_failed.is_some() { State::Failed } else { state };
         self.update(|s| {
             s.state = state;
             s.step = report.steps;
