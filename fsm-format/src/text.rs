@@ -69,6 +69,19 @@ fn default_version() -> u32 {
     TEXT_VERSION
 }
 
+/// An integer parameter as written: a whole number, or said short where it is not (found by the
+/// twenty-fifth probe: `rwm = 1e308` was told as an integer of 309 digits, serde's own words).
+/// Its range is the module's to check.
+fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error> {
+    let x = f64::deserialize(d)?;
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        Ok(Some(x as i64))
+    } else {
+        let shown = if x.is_finite() && (1e-4..1e15).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") };
+        Err(serde::de::Error::custom(format!("{shown} is not a whole number")))
+    }
+}
+
 fn is_default_version(v: &u32) -> bool {
     *v == TEXT_VERSION
 }
@@ -77,7 +90,7 @@ fn is_default_version(v: &u32) -> bool {
 #[serde(deny_unknown_fields)]
 struct TextState {
     behaviour: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "whole", skip_serializing_if = "Option::is_none")]
     rwm: Option<i64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     att: Option<f64>,
@@ -98,7 +111,7 @@ struct TextTransition {
     condition: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     p: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "whole", skip_serializing_if = "Option::is_none")]
     xi: Option<i64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     eta: Option<f64>,

@@ -221,6 +221,12 @@ fn read_exact_by(
     Ok(())
 }
 
+/// A server's reason for refusing a robot, as it is told: printable, and cut to a few lines'
+/// worth (found by the twenty-fifth probe: a 60 kB reason was printed whole).
+fn refusal(reason: &str) -> String {
+    crate::host::shortened(&crate::host::printable(reason), 500)
+}
+
 /// A connection to `address` (a host and port), to the first of its addresses that answers
 /// within `timeout`.
 fn connect_within(address: &str, timeout: Duration) -> Result<TcpStream, LinkError> {
@@ -297,7 +303,7 @@ impl LockstepRobot {
             }),
             // The reason is the server's text: its line breaks and other control characters
             // are shown, not printed (they could forge log lines).
-            ServerMessage::Refused { reason } => Err(LinkError::Refused(crate::host::printable(&reason))),
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(refusal(&reason))),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Welcome"))),
         }
     }
@@ -346,7 +352,7 @@ impl Robot for LockstepRobot {
                 Err(LinkError::Unexpected(format!("a final score of {score}, which no mission gives")))
             }
             // The server gave up on this robot (it was late, or the swarm never filled).
-            ServerMessage::Refused { reason } => Err(LinkError::Refused(crate::host::printable(&reason))),
+            ServerMessage::Refused { reason } => Err(LinkError::Refused(refusal(&reason))),
             other => Err(LinkError::Unexpected(format!("{other:?} instead of Sense"))),
         }
     }
@@ -356,7 +362,7 @@ impl Robot for LockstepRobot {
             // A server that gave up on this robot (too late) said why before it closed: that is
             // the error, not the broken link.
             match read_frame_by(&mut self.stream, Instant::now() + Duration::from_millis(100)) {
-                Ok(ServerMessage::Refused { reason }) => LinkError::Refused(crate::host::printable(&reason)),
+                Ok(ServerMessage::Refused { reason }) => LinkError::Refused(refusal(&reason)),
                 _ => e,
             }
         })
@@ -379,6 +385,13 @@ fn not_finite(r: &Readings) -> Option<String> {
 mod tests {
     use super::*;
     use crate::RabPacket;
+
+    #[test]
+    fn a_refusal_is_told_printable_and_short() {
+        assert_eq!(refusal("the world is full\n"), "the world is full\\n");
+        let long = refusal(&"x".repeat(60_000));
+        assert!(long.ends_with(" … (cut)") && long.chars().count() < 520, "{}", long.len());
+    }
 
     /// A client of a server that sends `frames` after its Hello: the error that ended its robot
     /// (the end of the run, if all went well), or the one that kept it from joining.

@@ -331,6 +331,27 @@ fn the_version_takes_nothing_else_and_option_values_are_not_empty() {
 }
 
 #[test]
+fn a_start_time_a_day_or_more_from_now_is_refused() {
+    let dir = temp_dir("start-at");
+    let controller = dir.join("c.automode");
+    std::fs::write(&controller, "# method: chocolate\n--nstates 1 --s0 1\n").unwrap();
+    let run = |at: &str| {
+        Command::new(bin())
+            .args(["run", controller.to_str().unwrap(), "--backend", "null", "--start-at", at])
+            .output()
+            .unwrap()
+    };
+    let out = run("1765600000000000");
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("more than 24 hours away") && e.contains("milliseconds"), "{e}");
+    // And as far the other way (the twenty-fifth probe: 25 years ago ran at once).
+    let out = run("1000000000001");
+    let e = text(&out.stderr);
+    assert!(out.status.code() == Some(2) && e.contains("is more than 24 hours ago") && e.contains("NTP"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bad_runs_are_refused_before_touching_the_robot() {
     let dir = temp_dir("refused");
     let floor = dir.join("floor.automode");
@@ -351,13 +372,6 @@ fn bad_runs_are_refused_before_touching_the_robot() {
         let e = text(&out.stderr);
         assert!(out.status.code() == Some(2) && e.contains("cannot tell the robot id from the hostname"), "{e}");
     }
-    let out = run(&["run", &controller, "--backend", "null", "--start-at", "1765600000000000"]);
-    let e = text(&out.stderr);
-    assert!(out.status.code() == Some(2) && e.contains("more than 24 hours away") && e.contains("milliseconds"), "{e}");
-    // And as far the other way (the twenty-fifth probe: 25 years ago ran at once).
-    let out = run(&["run", &controller, "--backend", "null", "--start-at", "1000000000001"]);
-    let e = text(&out.stderr);
-    assert!(out.status.code() == Some(2) && e.contains("is more than 24 hours ago") && e.contains("NTP"), "{e}");
     // 0.15 s ran one step without a word (found by the ninth probe).
     for (duration, needle) in [("-1", "--duration"), ("0.15", "0.15, expected a whole number of control steps")] {
         let out = run(&["run", &controller, "--backend", "null", "--duration", duration]);

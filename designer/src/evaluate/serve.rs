@@ -294,6 +294,9 @@ pub fn serve(
                     }
                     Ok(ClientMessage::Act(command)) => Ok(command),
                     Ok(ClientMessage::Hello { .. }) => Err("sent a second Hello instead of a command".to_string()),
+                    // A robot stopped by a signal, or killed, closes its end: said as a close,
+                    // not as the write's "Broken pipe" (found by the twenty-fifth probe).
+                    Err(e) if closed(&e) => Err("its connection closed (the robot stopped, or was killed)".to_string()),
                     Err(e) => Err(e.to_string()),
                 };
                 answer.unwrap_or_else(|why| {
@@ -322,4 +325,15 @@ pub fn serve(
         let _ = write_frame(&mut c.stream, &ServerMessage::End { score, failed });
     }
     Ok(Served { score, failures })
+}
+
+/// Whether a robot's link failed because the robot closed its end (a signal, a kill).
+fn closed(e: &hal::lockstep::LinkError) -> bool {
+    match e {
+        hal::lockstep::LinkError::Closed => true,
+        hal::lockstep::LinkError::Io(e) => {
+            matches!(e.kind(), std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::ConnectionReset)
+        }
+        _ => false,
+    }
 }
