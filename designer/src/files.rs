@@ -31,16 +31,18 @@ pub fn appended(path: &Path, suffix: &str) -> PathBuf {
 /// never replaced: its reader gets the bytes, and a write that fails (/dev/full) is an error. A
 /// path that leads to this process's standard output or error (`/dev/stdout`, a link to it, the
 /// file the shell sent it to) is written through that stream. A symbolic link stays a link: the
-/// file it leads to is replaced. A directory is refused.
+/// file it leads to is replaced. A directory is refused. A file replaced keeps its mode, and the
+/// directory is flushed to disk after the rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_all_atomic(&[(path, bytes)])
 }
 
-/// Whether a file a write makes is a program (a script: mode 0755, set on its temporary before
-/// it is renamed into place, so that no script is ever there without it).
+/// Whether a file a write makes is a program. A new file gets the umask's mode, 0755 for a
+/// script; a file replaced keeps its mode (a script its owner's, with the execute bit), set on
+/// its temporary before it is renamed into place, so that no script is ever there without it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
-    /// A file to read (the umask's mode).
+    /// A file to read.
     Data,
     /// A script to run.
     Executable,
@@ -791,6 +793,21 @@ mod tests {
         assert!(live_temporaries().contains(&path));
         drop(scratch);
         assert!(!path.exists() && !live_temporaries().contains(&path));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn files_made_one_at_a_time_are_written_all_or_none() {
+        let dir = std::env::temp_dir().join(format!("gianduja-files-made-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let paths = [dir.join("frame-1.png"), dir.join("frame-2.png")];
+        write_all_atomic_made(&paths, |k| Ok(format!("old {k}").into_bytes())).unwrap();
+        let failed = write_all_atomic_made(&paths, |k| if k == 0 { Ok(b"new".to_vec()) } else { bail!("cannot draw") });
+        assert!(failed.is_err());
+        assert_eq!(fs::read(&paths[0]).unwrap(), b"old 0", "the first replaced before the second was made");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 2, "a temporary left");
+        write_all_atomic_made(&paths, |k| Ok(format!("new {k}").into_bytes())).unwrap();
+        assert_eq!(fs::read(&paths[1]).unwrap(), b"new 1");
         fs::remove_dir_all(&dir).unwrap();
     }
 

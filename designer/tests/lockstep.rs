@@ -238,7 +238,7 @@ fn a_signal_while_the_swarm_fills_ends_the_robot_at_once() {
     let out = robot.wait_with_output().unwrap();
     let waited = signalled.elapsed();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal"), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("stopped by a signal before the run began"), "{out:?}");
     assert!(waited < Duration::from_secs(5), "it waited {waited:?} after the signal");
     let _ = server.kill();
     let _ = server.wait();

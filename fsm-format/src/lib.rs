@@ -169,7 +169,10 @@ fn automode_lines(text: &str) -> Result<(String, Option<Method>, LineStarts), De
             }
             None => {
                 let length = line.chars().count();
-                starts.starts.push((column, i + 1, length));
+                // A blank line holds no token and is no end of the string.
+                if !line.trim().is_empty() {
+                    starts.starts.push((column, i + 1, length));
+                }
                 column += length + 1;
                 string.push_str(line);
                 string.push(' ');

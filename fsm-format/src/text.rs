@@ -73,13 +73,31 @@ fn default_version() -> u32 {
 /// twenty-fifth probe: `rwm = 1e308` was told as an integer of 309 digits, serde's own words).
 /// Its range is the module's to check.
 fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error> {
-    let x = f64::deserialize(d)?;
-    if x.fract() == 0.0 && x.abs() < 1e15 {
-        Ok(Some(x as i64))
-    } else {
-        let shown = if x.is_finite() && (1e-4..1e15).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") };
-        Err(serde::de::Error::custom(format!("{shown} is not a whole number")))
+    struct Whole;
+    impl serde::de::Visitor<'_> for Whole {
+        type Value = i64;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a whole number")
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<i64, E> {
+            Ok(v)
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<i64, E> {
+            i64::try_from(v).map_err(|_| E::custom(format!("{v} is beyond the numbers a parameter takes")))
+        }
+        fn visit_f64<E: serde::de::Error>(self, x: f64) -> Result<i64, E> {
+            let shown = if x.is_finite() && (1e-4..1e15).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") };
+            if !x.is_finite() || x.fract() != 0.0 {
+                Err(E::custom(format!("{shown} is not a whole number")))
+            } else if x.abs() >= 1e15 {
+                Err(E::custom(format!("{shown} is beyond the numbers a parameter takes")))
+            } else {
+                // A whole value written as a float (`rwm = 7.0`), as plans take them.
+                Ok(x as i64)
+            }
+        }
     }
+    d.deserialize_any(Whole).map(Some)
 }
 
 fn is_default_version(v: &u32) -> bool {

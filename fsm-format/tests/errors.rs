@@ -239,12 +239,16 @@ fn text_refusals_name_the_field() {
         text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\nbroadcast = 0\nrwm = 3\n").unwrap_err();
     assert!(e.to_string().contains("state 0: behaviour `stop` takes no `rwm`"), "{e}");
     // An integer parameter given a huge or fractional number is said short, where it is.
-    for (rwm, said) in [("1e308", "1e308 is not a whole number"), ("7.5", "7.5 is not a whole number")] {
+    for (rwm, said) in
+        [("1e308", "1e308 is beyond the numbers a parameter takes"), ("7.5", "7.5 is not a whole number")]
+    {
         let e = text::parse(&format!("method = \"chocolate\"\n[[state]]\nbehaviour = \"exploration\"\nrwm = {rwm}\n"))
             .unwrap_err()
             .to_string();
         assert!(e.contains(said) && e.contains("line 4") && e.len() < 400, "{e}");
     }
+    // A whole value written as a float is that number.
+    assert!(text::parse("method = \"chocolate\"\n[[state]]\nbehaviour = \"exploration\"\nrwm = 7.0\n").is_ok());
     let e = text::parse("method = \"gianduja\"\n[[state]]\nbehaviour = \"stop\"\n").unwrap_err();
     assert!(e.to_string().contains("missing parameter `broadcast`"), "{e}");
     let e = text::parse("method = \"vanilla\"\n").unwrap_err();

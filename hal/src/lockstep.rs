@@ -227,6 +227,17 @@ fn refusal(reason: &str) -> String {
     crate::host::shortened(&crate::host::printable(reason), 500)
 }
 
+/// `e`, a write's error, as the timeout it is where the write timed out (the OS says "Resource
+/// temporarily unavailable").
+fn timed_out(e: LinkError, timeout: Duration) -> LinkError {
+    match e {
+        LinkError::Io(io) if matches!(io.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+            LinkError::TimedOut(timeout.as_secs_f64())
+        }
+        e => e,
+    }
+}
+
 /// A connection to `address` (a host and port), to the first of its addresses that answers
 /// within `timeout`.
 fn connect_within(address: &str, timeout: Duration) -> Result<TcpStream, LinkError> {
@@ -261,14 +272,16 @@ pub struct LockstepRobot {
 }
 
 impl LockstepRobot {
-    /// Connects to a `sim-serve` at `address` and completes the handshake. The connection,
-    /// every later read and every write waits at most `timeout`.
+    /// Connects to a `sim-serve` at `address` and completes the handshake. The connection waits
+    /// at most `timeout` for each address the name gives, every later read and every write at
+    /// most `timeout`.
     pub fn connect(address: &str, timeout: Duration) -> Result<LockstepRobot, LinkError> {
         LockstepRobot::connect_stoppable(address, timeout, None)
     }
 
-    /// [`connect`](Self::connect), every wait for the server also ending, with
-    /// [`LinkError::Stopped`], within a tenth of a second of `stop` being raised.
+    /// [`connect`](Self::connect), every read of the server also ending, with
+    /// [`LinkError::Stopped`], within a tenth of a second of `stop` being raised (the connection
+    /// itself and a write blocked by a full buffer end only at their timeout).
     pub fn connect_stoppable(
         address: &str,
         timeout: Duration,
@@ -279,7 +292,7 @@ impl LockstepRobot {
         let mut stream = connect_within(address, timeout)?;
         stream.set_nodelay(true)?;
         stream.set_write_timeout(Some(timeout))?;
-        write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL })?;
+        write_frame(&mut stream, &ClientMessage::Hello { protocol: PROTOCOL }).map_err(|e| timed_out(e, timeout))?;
         let first = read_frame_stoppable(&mut stream, Instant::now() + timeout, stop).map_err(|e| match e {
             // Another kind of server (HTTP answers `HTTP/1.1 ...`, which reads as a huge length).
             LinkError::BadFrame(why) => LinkError::BadFrame(format!(
@@ -316,6 +329,11 @@ impl LockstepRobot {
     /// Steps of the run.
     pub fn steps(&self) -> u32 {
         self.steps
+    }
+
+    /// Steps sensed so far (0 until the swarm has filled and the run begun).
+    pub fn sensed(&self) -> u32 {
+        self.sensed
     }
 }
 
@@ -363,7 +381,7 @@ impl Robot for LockstepRobot {
             // the error, not the broken link.
             match read_frame_by(&mut self.stream, Instant::now() + Duration::from_millis(100)) {
                 Ok(ServerMessage::Refused { reason }) => LinkError::Refused(refusal(&reason)),
-                _ => e,
+                _ => timed_out(e, self.timeout),
             }
         })
     }

@@ -139,7 +139,7 @@ async fn remote(
     let (first, second) = STEP_DONE.split_once('-').expect("a marker in two halves");
     let (begin_first, begin_second) = STEP_BEGIN.split_once('-').expect("a marker in two halves");
     let script = format!(
-        "printf '%s-%s\\n' {begin_first} {begin_second}; ( {script} ); c=$?; if [ $c -eq 0 ]; then printf \
+        "printf '\\n%s-%s\\n' {begin_first} {begin_second}; ( {script} ); c=$?; if [ $c -eq 0 ]; then printf \
          '\\n%s-%s\\n' {first} {second}; fi; exit $c"
     );
     let mut ssh = Command::new("ssh");
@@ -230,11 +230,9 @@ fn step_output(stdout: &[u8]) -> Result<String, Failed> {
     }
     // Lossy: a login script printing Latin-1 must not fail every step.
     let stdout = String::from_utf8_lossy(stdout);
-    let begin = format!("{STEP_BEGIN}\n");
-    let own = match stdout.strip_prefix(&begin) {
-        Some(own) => own,
-        None => stdout.split_once(&format!("\n{begin}")).map_or("", |(_, own)| own),
-    };
+    // On a line of its own, whatever a login script printed before it (a greeting without a
+    // line break too).
+    let own = stdout.split_once(&format!("\n{STEP_BEGIN}\n")).map_or("", |(_, own)| own);
     match own.strip_suffix(&format!("\n{STEP_DONE}\n")) {
         Some(said) => Ok(said.to_string()),
         None => Err(Failed(
@@ -580,7 +578,8 @@ fn start_script(robot: &RobotSpec, start: &Start) -> String {
            if [ -n \"$s\" ]; then seen=1; fi; \
            if [ -n \"$seen\" ]; then limit={STARTING_S}; else limit=3; fi; \
            if [ $(( $(date +%s) - t0 )) -gt $limit ]; then \
-             kill -- -$sup 2>/dev/null || {{ kill $sup; [ -n \"$pid\" ] && kill \"$pid\"; }} 2>/dev/null; \
+             kill -- -$sup 2>/dev/null || {{ for c in $(cat /proc/$sup/task/*/children); do kill $c; done; \
+               kill $sup; [ -n \"$pid\" ] && kill \"$pid\"; }} 2>/dev/null; \
              if [ $limit = 3 ]; then echo 'the runtime wrote no status in 3 s: stopped it' >&2; \
              else echo 'the runtime was still starting (waking the base) after {STARTING_S} s: stopped it' >&2; fi; \
              exit 5; \
@@ -616,7 +615,7 @@ fn started_row(out: &str, start: &Start, now_ms: u64) -> Result<String, Failed> 
         // Any number the robot printed (a robot without a clock battery boots in 1970: a
         // difference of decades is said as any other).
         match remote_s.checked_sub(local_s) {
-            Some(offset) if offset.abs() > 2 => text.push_str(&format!(
+            Some(offset) if offset.unsigned_abs() > 2 => text.push_str(&format!(
                 "; WARNING: its clock is {offset:+} s off this machine's: it will start that much off (sync it with NTP)"
             )),
             Some(_) => {}
@@ -903,7 +902,7 @@ mod tests {
 
     #[test]
     fn a_step_is_done_only_when_its_marker_is_its_last_line() {
-        let begun = |said: &[u8]| [&b"gianduja-step-begin\n"[..], said].concat();
+        let begun = |said: &[u8]| [&b"\ngianduja-step-begin\n"[..], said].concat();
         assert_eq!(step_output(&begun(b"checksum 1a2b3c4d\n\ngianduja-step-done\n")), Ok("checksum 1a2b3c4d\n".into()));
         assert_eq!(step_output(&begun(b"no newline\ngianduja-step-done\n")), Ok("no newline".into()));
         assert_eq!(
@@ -914,6 +913,8 @@ mod tests {
         // What a login script prints before the step is not its answer.
         let greeted = [&b"Welcome to the e-puck\nalive\n"[..], &begun(b"alive\n\ngianduja-step-done\n")].concat();
         assert_eq!(step_output(&greeted), Ok("alive\n".into()));
+        let unended = [&b"Welcome"[..], &begun(b"alive\n\ngianduja-step-done\n")].concat();
+        assert_eq!(step_output(&unended), Ok("alive\n".into()), "a greeting without a line break");
         // Nothing ran, the marker echoed inside other text, or a step printing without end.
         let no_begin = b"alive\n\ngianduja-step-done\n".to_vec();
         for refused in [
@@ -921,7 +922,7 @@ mod tests {
             &begun(b"gianduja-step-done; ls\n"),
             &begun(b"\ngianduja-step-done\nmore\n"),
             &no_begin,
-            b"x gianduja-step-begin\nalive\n\ngianduja-step-done\n",
+            b"\nx gianduja-step-begin\nalive\n\ngianduja-step-done\n",
         ] {
             assert!(step_output(refused).unwrap_err().0.contains("without running the step"), "{refused:?}");
         }

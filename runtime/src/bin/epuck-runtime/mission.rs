@@ -61,28 +61,25 @@ fn lockstep(address: &str, a: &RunArgs, controller: &Controller) -> Result<(), F
     crate::signals::install().map_err(failed)?;
     let mut robot = match LockstepRobot::connect_stoppable(address, a.timeout, Some(&STOP)) {
         Ok(robot) => robot,
-        // A signal while the swarm fills: this robot leaves before the run began.
+        // A signal while a server that took the connection has not welcomed it.
         Err(LinkError::Stopped) => return crate::out("stopped by a signal before the run began\n"),
         Err(e) => return Err(failed(format!("cannot join the simulator at {address}: {e}"))),
     };
     let mut executor = Executor::new(controller, robot.id()).map_err(|e| failed(e.to_string()))?;
     let mut rng = generator(robot.controller_seed());
+    // Between steps, or while waiting for the server (its first reading comes once the swarm
+    // has filled: a robot stopped before it leaves a place the server frees).
+    let stopped = |robot: &LockstepRobot| {
+        let how = if robot.sensed() == 0 { " before the run began" } else { "; the simulator goes on without it" };
+        crate::out(&format!("robot {}: stopped by a signal{how}\n", robot.id()))
+    };
     loop {
         if STOP.load(Ordering::SeqCst) {
-            return crate::out(&format!(
-                "robot {}: stopped by a signal; the simulator goes on without it\n",
-                robot.id()
-            ));
+            return stopped(&robot);
         }
         match tick(&mut robot, &mut executor, &mut rng) {
             Ok(_) => {}
-            // Raised while waiting for the server: the same as between steps.
-            Err(LinkError::Stopped) => {
-                return crate::out(&format!(
-                    "robot {}: stopped by a signal; the simulator goes on without it\n",
-                    robot.id()
-                ));
-            }
+            Err(LinkError::Stopped) => return stopped(&robot),
             Err(LinkError::Finished(score)) => {
                 let score = hal::limits::Shown(score);
                 return crate::out(&format!("robot {}: run over, mission score {score}\n", robot.id()));
@@ -353,11 +350,9 @@ impl Run {
         };
         // The status file says what the exit status says (found by the twenty-fifth probe:
         // "finished" beside an exit of 1 for a step log that could not be written).
+        let log_path = self.steps_log.as_ref().map(|l| hal::host::shown(&l.borrow().path)).unwrap_or_default();
         let log_note = match &log_failed {
-            Some(e) => {
-                let path = self.steps_log.as_ref().map(|l| hal::host::shown(&l.borrow().path)).unwrap_or_default();
-                format!("; but its step log {path} could not be written: {e}")
-            }
+            Some(e) => format!("; but its step log {log_path} could not be written: {e}"),
             None => String::new(),
         };
         let message = format!(
@@ -378,8 +373,7 @@ impl Run {
         // The run went on without its log (the wheels matter more), but the bench asked for one.
         match log_failed {
             Some(e) => {
-                let path = self.steps_log.as_ref().map(|l| hal::host::shown(&l.borrow().path)).unwrap_or_default();
-                Err(failed(format!("robot {}: the step log (--steps) {path} could not be written: {e}", self.id)))
+                Err(failed(format!("robot {}: the step log (--steps) {log_path} could not be written: {e}", self.id)))
             }
             None => Ok(()),
         }
