@@ -264,7 +264,8 @@ pub fn remove_stale_beside(path: &Path) {
 /// is not a regular file (to be written straight to).
 fn stage(named: &Path, bytes: &[u8], mode: Mode) -> Result<Option<Staged>> {
     hal::host::not_a_dash("the output", named).map_err(|e| anyhow!(e))?;
-    if let Ok(meta) = fs::metadata(named) {
+    let existing = fs::metadata(named).ok();
+    if let Some(meta) = &existing {
         if meta.is_dir() {
             bail!("{} is a directory, not a file to write", named.display());
         }
@@ -287,7 +288,7 @@ fn stage(named: &Path, bytes: &[u8], mode: Mode) -> Result<Option<Staged>> {
             // The file to write (a link's target), not its temporary neighbour.
             format!("cannot write {} (creating {} beside it failed)", path.display(), tmp.display())
         })?;
-        if let Some(bits) = mode_of_replacement(path, mode) {
+        if let Some(bits) = mode_of_replacement(existing.as_ref(), mode) {
             use std::os::unix::fs::PermissionsExt as _;
             f.set_permissions(fs::Permissions::from_mode(bits)).with_context(|| {
                 format!("cannot set the mode of {} (its temporary {})", path.display(), tmp.display())
@@ -326,12 +327,12 @@ fn sync_directories<'a>(paths: impl Iterator<Item = &'a Path>) {
     }
 }
 
-/// The permission bits the new contents of `path` are given: those of the file they replace (a
-/// file kept private, 0600, stays private: found by the twenty-fourth probe), a script's with
-/// its owner's execute bit; `None` for a new data file (the umask's mode).
-fn mode_of_replacement(path: &Path, mode: Mode) -> Option<u32> {
+/// The permission bits new contents are given: those of the file they replace (`existing`, its
+/// metadata; a file kept private, 0600, stays private: found by the twenty-fourth probe), a
+/// script's with its owner's execute bit; `None` for a new data file (the umask's mode).
+fn mode_of_replacement(existing: Option<&fs::Metadata>, mode: Mode) -> Option<u32> {
     use std::os::unix::fs::PermissionsExt as _;
-    let existing = fs::metadata(path).ok().filter(fs::Metadata::is_file).map(|m| m.permissions().mode() & 0o7777);
+    let existing = existing.filter(|m| m.is_file()).map(|m| m.permissions().mode() & 0o7777);
     match (mode, existing) {
         (Mode::Data, existing) => existing,
         (Mode::Executable, Some(bits)) if bits & 0o100 != 0 => Some(bits),

@@ -86,7 +86,7 @@ fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error
             i64::try_from(v).map_err(|_| E::custom(format!("{v} is beyond the numbers a parameter takes")))
         }
         fn visit_f64<E: serde::de::Error>(self, x: f64) -> Result<i64, E> {
-            let shown = if x.is_finite() && (1e-4..1e15).contains(&x.abs()) { x.to_string() } else { format!("{x:e}") };
+            let shown = crate::controller::shown(x);
             if !x.is_finite() || x.fract() != 0.0 {
                 Err(E::custom(format!("{shown} is not a whole number")))
             } else if x.abs() >= 1e15 {

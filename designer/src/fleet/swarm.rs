@@ -131,17 +131,11 @@ async fn remote(
     // The step runs in a subshell (its `exit`s end only it; `set -e` holds in it, which it would
     // not as the left side of `&&`), and the marker line follows only if it ended well: a robot
     // whose ssh runs nothing (a forced command, a restricted shell) and exits 0 is not taken to
-    // have done it. The marker is printed in two halves, so that a shell echoing the command
-    // back does not print it.
-    // A line marks where the step's own output begins, after whatever a login script printed
-    // (a `.bashrc` that greets: found by the thirteenth session's review, every answer read by
-    // its lines was then read wrongly).
-    let (first, second) = STEP_DONE.split_once('-').expect("a marker in two halves");
-    let (begin_first, begin_second) = STEP_BEGIN.split_once('-').expect("a marker in two halves");
-    let script = format!(
-        "printf '\\n%s-%s\\n' {begin_first} {begin_second}; ( {script} ); c=$?; if [ $c -eq 0 ]; then printf \
-         '\\n%s-%s\\n' {first} {second}; fi; exit $c"
-    );
+    // have done it. A line marks where the step's own output begins, after whatever a login
+    // script printed (a `.bashrc` that greets: found by the thirteenth session's review, every
+    // answer read by its lines was then read wrongly).
+    let (begin, done) = (print_marker(STEP_BEGIN), print_marker(STEP_DONE));
+    let script = format!("{begin}; ( {script} ); c=$?; if [ $c -eq 0 ]; then {done}; fi; exit $c");
     let mut ssh = Command::new("ssh");
     // ssh keeps the first value given for an option: BatchMode (no step may wait for a
     // password), the robots file's port and user, then its `ssh_options`, so that they override
@@ -213,6 +207,13 @@ fn last_complaint(stderr: &[u8]) -> String {
         .find(|l| !l.is_empty() && !l.starts_with("@@@") && !l.starts_with("Warning: Permanently added"))
         .map(printable)
         .unwrap_or_default()
+}
+
+/// The shell command that prints `marker` on a line of its own, in two halves, so that a shell
+/// echoing the command back does not print it.
+fn print_marker(marker: &str) -> String {
+    let (first, second) = marker.split_once('-').expect("a marker in two halves");
+    format!("printf '\\n%s-%s\\n' {first} {second}")
 }
 
 /// The line a remote step prints last, once it has run to its end.
