@@ -58,8 +58,9 @@ fn racing_finds_the_optimum_and_beats_random_search() {
     let space = Space::of(Method::Gianduja).unwrap();
     let budget = 6000;
     assert!(budget >= minimum_budget(space.dimension(), &Settings::new(budget)));
-    let mut wins = 0;
-    for seed in 0..3 {
+    let seeds = 0..8;
+    let mut raced_distances = Vec::new();
+    for seed in seeds.clone() {
         let mut objective = Synthetic { space: &space, runs: 0 };
         let mut irace = Irace::new(&space, Settings::new(budget), seed);
         let elites = irace.run(&mut objective, |_| {}).unwrap();
@@ -77,12 +78,14 @@ fn racing_finds_the_optimum_and_beats_random_search() {
             }
         }
         eprintln!("seed {seed}: raced distance {raced:.2}, random search {:.2}", best_random.1);
-        assert!(raced < 3.0, "racing should get near the optimum, got {raced}");
-        if raced < best_random.1 {
-            wins += 1;
-        }
+        assert!(raced < best_random.1, "seed {seed}: racing {raced} should beat random search {}", best_random.1);
+        raced_distances.push(raced);
     }
-    assert_eq!(wins, 3);
+    // A race of this budget ends near the optimum, but not always (on 120 seeds: median 1.4,
+    // mean 1.9, worst 9): its median is the measure. Random search's best is 3.7 to 14.9 here.
+    raced_distances.sort_by(f64::total_cmp);
+    let median = raced_distances[raced_distances.len() / 2];
+    assert!(median < 3.0, "racing should get near the optimum, got {raced_distances:?}");
 }
 
 #[test]
@@ -124,10 +127,12 @@ fn seeded_race(method: Method, budget: u64, seed: u64) -> RaceTrace {
 }
 
 #[test]
-fn a_seeded_race_gives_the_same_elites_as_before_its_bookkeeping_changed() {
-    // Since the twenty-first probe the race keeps its results per configuration and the rows no
-    // race has reached as a range; the iterations and elites (their mean costs to the bit) are
-    // those the build before (9e36e90) gave, as every later change must keep them.
+fn a_seeded_race_gives_the_same_iterations_and_elites_as_before() {
+    // The iterations and elites (their mean costs to the bit) of the race since it follows
+    // irace 3.5's rules (docs/semantics.md, D12-D16; the fourteenth session): a change that
+    // means to keep every design must keep them. The race now ends where irace 3.5 stops
+    // (iteration 17 of the first, with 84 runs of its budget left; before, a last race of 43
+    // configurations with mu = 1 spent 74 of them), and the first's elites have 9 to 22 runs.
     let mut differ = Vec::new();
     for (method, budget, seed, expected) in golden_races() {
         let got = seeded_race(method, budget, seed);
@@ -148,33 +153,29 @@ fn golden_races() -> Vec<(Method, u64, u64, RaceTrace)> {
                 vec![
                     (1, 111, 565),
                     (2, 98, 1047),
-                    (3, 95, 1501),
-                    (4, 86, 1923),
-                    (5, 86, 2331),
-                    (6, 91, 2770),
-                    (7, 96, 3228),
-                    (8, 114, 3787),
-                    (9, 166, 4594),
-                    (10, 95, 5061),
-                    (11, 62, 5359),
-                    (12, 43, 5562),
-                    (13, 30, 5690),
-                    (14, 22, 5778),
-                    (15, 16, 5838),
-                    (16, 13, 5883),
-                    (17, 11, 5914),
-                    (18, 43, 5988),
+                    (3, 94, 1504),
+                    (4, 91, 1933),
+                    (5, 82, 2339),
+                    (6, 89, 2766),
+                    (7, 98, 3249),
+                    (8, 114, 3796),
+                    (9, 165, 4598),
+                    (10, 95, 5065),
+                    (11, 61, 5361),
+                    (12, 41, 5554),
+                    (13, 28, 5684),
+                    (14, 20, 5772),
+                    (15, 15, 5832),
+                    (16, 12, 5879),
+                    (17, 11, 5916),
                 ],
                 vec![
-                    (741, 22, 4608767854547524568),
-                    (693, 22, 4609740283702969632),
-                    (920, 19, 4614978658976837544),
-                    (977, 19, 4615271620424766796),
-                    (991, 18, 4601814516791661250),
-                    (1025, 18, 4601978690369091833),
-                    (1157, 2, 4609532585470160258),
-                    (1153, 2, 4616323587972920308),
-                    (1155, 2, 4619010087385197312),
+                    (475, 22, 4606959320038850417),
+                    (788, 22, 4608272234634628755),
+                    (989, 22, 4609471875692172781),
+                    (977, 22, 4612684359038196250),
+                    (1120, 14, 4611520381634383515),
+                    (1133, 9, 4612217213759753580),
                 ],
             ),
         ),
@@ -186,30 +187,32 @@ fn golden_races() -> Vec<(Method, u64, u64, RaceTrace)> {
                 vec![
                     (1, 55, 275),
                     (2, 52, 511),
-                    (3, 51, 738),
-                    (4, 43, 945),
-                    (5, 44, 1153),
-                    (6, 51, 1384),
-                    (7, 54, 1630),
-                    (8, 64, 1931),
-                    (9, 90, 2354),
-                    (10, 54, 2596),
-                    (11, 35, 2753),
-                    (12, 17, 2830),
-                    (13, 12, 2882),
-                    (14, 10, 2918),
-                    (15, 41, 2995),
+                    (3, 51, 734),
+                    (4, 48, 941),
+                    (5, 41, 1142),
+                    (6, 48, 1376),
+                    (7, 51, 1621),
+                    (8, 62, 1920),
+                    (9, 88, 2338),
+                    (10, 54, 2578),
+                    (11, 35, 2731),
+                    (12, 25, 2824),
+                    (13, 18, 2900),
+                    (14, 14, 2935),
+                    (15, 11, 2954),
+                    (16, 10, 2969),
+                    (17, 10, 2984),
                 ],
                 vec![
-                    (423, 18, 4617313540299599513),
-                    (505, 18, 4618543957979127260),
-                    (530, 13, 4616826723860484010),
-                    (546, 9, 4616344194197912535),
-                    (557, 2, 4613657549955248082),
-                    (576, 2, 4615557411151935280),
-                    (572, 2, 4618753384484860057),
-                    (561, 2, 4619571013723500708),
-                    (566, 2, 4619811014572899930),
+                    (174, 21, 13814943521708306831),
+                    (300, 21, 4591903442569797204),
+                    (325, 21, 4602760531380981369),
+                    (418, 21, 4607733248511303392),
+                    (450, 21, 4609959520381500084),
+                    (208, 21, 4609667416370481891),
+                    (276, 21, 4611875885464987606),
+                    (266, 21, 4611941047904684330),
+                    (514, 20, 4590786188167381389),
                 ],
             ),
         ),

@@ -18,9 +18,16 @@ const MAGIC: &[u8; 4] = b"GDCK";
 /// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
 /// version 3 appends a fingerprint of the mission and model files after that (u32, see
 /// [`inputs_fingerprint`]); version 4 then the checkpoint's own absolute path, where it was
-/// written (a string: a copy or a move is told from the file its design wrote). Versions 1 to 3
-/// still resume.
-const JOURNAL_VERSION: u32 = 4;
+/// written (a string: a copy or a move is told from the file its design wrote). Version 5 is
+/// version 4's layout, written by the iterated F-race of irace 3.5's rules ([`RACE_REVISED`]).
+/// Versions 1 to 4 still resume, but not an iterated F-race's.
+const JOURNAL_VERSION: u32 = 5;
+
+/// The first version whose iterated F-race follows irace 3.5 where docs/semantics.md's D12-D16
+/// say (the fourteenth session). A race before it sampled other candidates after its first
+/// iteration, and a journal is keyed by candidate number: resumed, it would hand one
+/// candidate's scores to another.
+const RACE_REVISED: u32 = 5;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
@@ -114,7 +121,7 @@ fn load_checkpoint(path: &Path) -> Result<Loaded> {
             let (s, f) = postcard::from_bytes::<(f64, u32)>(rest).map_err(|e| bad(postcard_problem(&e)))?;
             (s, Some(f), None)
         }
-        4 => {
+        4 | 5 => {
             let (s, f, at) = postcard::from_bytes::<(f64, u32, String)>(rest).map_err(|e| bad(postcard_problem(&e)))?;
             (s, Some(f), Some(PathBuf::from(at)))
         }
@@ -149,6 +156,12 @@ fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// Whether `request` designs by iterated F-race (a PFSM method, not random search).
+fn races(request: &Request) -> bool {
+    request.optimizer == crate::optimise::design::Optimizer::Method
+        && request.method.architecture() == fsm_format::Architecture::Pfsm
 }
 
 /// The evaluations of a design, known from its checkpoint or run since, and the checkpoint they
@@ -187,6 +200,15 @@ impl Journal {
         if resume {
             let Loaded { checkpoint: c, earlier, fingerprint, .. } = load_checkpoint(&journal.path)?;
             journal.earlier = earlier;
+            if c.version < RACE_REVISED && races(&c.request) {
+                bail!(
+                    "checkpoint {} was written by an earlier build, whose iterated F-race sampled other \
+                     candidates (docs/semantics.md, D12-D16): its scores would be given to the wrong ones. \
+                     Finish the design with the build that wrote it, or remove the checkpoint to start \
+                     it afresh",
+                    journal.path.display()
+                );
+            }
             if !c.request.same_design(request) {
                 bail!(
                     "checkpoint {} belongs to another design ({}), not this one ({}): remove it to start this \
@@ -301,7 +323,9 @@ mod tests {
     fn a_version_1_checkpoint_resumes_without_a_wall_time() {
         let dir = std::env::temp_dir().join(format!("gianduja-v1-checkpoint-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let request = Request { method: Method::Chocolate, ..request_at(dir.to_str().unwrap()) };
+        // Random search: an iterated F-race's old checkpoints are refused (the next test).
+        let request =
+            Request { method: Method::Chocolate, optimizer: Optimizer::Random, ..request_at(dir.to_str().unwrap()) };
         let body =
             postcard::to_allocvec(&Checkpoint { version: 1, request: request.clone(), evaluations: vec![(1, 2, 3.0)] })
                 .unwrap();
@@ -342,6 +366,44 @@ mod tests {
             std::fs::write(&path, framed(&body)).unwrap();
             let refused = Journal::open(path.clone(), &request, true).err().expect(needle);
             assert!(refused.to_string().contains(needle), "{refused}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_iterated_f_race_s_checkpoint_from_before_irace_3_5_s_rules_is_refused() {
+        let dir = std::env::temp_dir().join(format!("gianduja-race-revision-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("design.checkpoint");
+        let write = |version: u32, request: &Request| {
+            let mut body = postcard::to_allocvec(&Checkpoint {
+                version,
+                request: request.clone(),
+                evaluations: vec![(1, 2, 3.0)],
+            })
+            .unwrap();
+            body.extend(postcard::to_allocvec(&(2.5f64, inputs_fingerprint(request), "/x")).unwrap());
+            std::fs::write(&path, framed(&body)).unwrap();
+        };
+        let raced = Request { method: Method::Gianduja, ..request_at(dir.to_str().unwrap()) };
+        write(4, &raced);
+        let refused = Journal::open(path.clone(), &raced, true).err().expect("version 4 of a race");
+        let text = refused.to_string();
+        assert!(
+            text.contains("earlier build") && text.contains("D12-D16") && text.contains("remove the checkpoint"),
+            "{text}"
+        );
+        // Its file is left as it was, for the build that wrote it.
+        assert!(read_checkpoint(&path).is_ok());
+        // This version resumes; so does an older random search, and an older evolution.
+        write(RACE_REVISED, &raced);
+        assert_eq!(Journal::open(path.clone(), &raced, true).unwrap().known.get(&(1, 2)), Some(&3.0));
+        for request in [
+            Request { optimizer: Optimizer::Random, ..raced.clone() },
+            Request { method: Method::EvoCom, ..raced.clone() },
+        ] {
+            write(4, &request);
+            assert!(Journal::open(path.clone(), &request, true).is_ok(), "{}", request.summary());
         }
         let _ = std::fs::remove_dir_all(&dir);
     }

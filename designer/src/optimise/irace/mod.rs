@@ -162,7 +162,6 @@ pub struct Irace<'s> {
     initial_sd: Vec<f64>,
     elites: Vec<usize>,
     used: u64,
-    new_instances: usize,
 }
 
 impl<'s> Irace<'s> {
@@ -196,7 +195,6 @@ impl<'s> Irace<'s> {
             initial_sd,
             elites: Vec::new(),
             used: 0,
-            new_instances: settings.elitist_new_instances,
         }
     }
 
@@ -215,6 +213,7 @@ impl<'s> Irace<'s> {
         self.nb_iterations
     }
 
+    /// irace's `computeNbConfigurations`: with elites, their old rows count as budget saved.
     fn n_configurations(&self, b_j: u64, j: usize, mu: u64, new: usize) -> u64 {
         let te = self.settings.each_test as u64;
         let per_config = mu + te * j.min(5) as u64;
@@ -246,21 +245,17 @@ impl<'s> Irace<'s> {
                 self.nb_iterations = j;
             }
             let b_j = remaining / (self.nb_iterations - j + 1) as u64;
-            let mut mu = self.settings.mu_or_first_test();
-            let mut n_j = self.n_configurations(b_j, j, mu, self.new_instances);
-            if j > 1 && n_j <= self.min_survival as u64 {
-                self.new_instances = 0;
-                n_j = self.n_configurations(b_j, j, mu, 0);
-                if n_j <= self.min_survival as u64 {
-                    mu = 1;
-                    n_j = self.n_configurations(b_j, 1, mu, 0);
-                }
-            }
+            let mu = self.settings.mu_or_first_test();
+            let new_instances = self.settings.elitist_new_instances;
+            let n_j = self.n_configurations(b_j, j, mu, new_instances);
+            // irace 3.5's three reasons to stop before the budget is spent (docs/semantics.md,
+            // D12): no more configurations than survive a race, none new beside the elites, or
+            // not enough budget to run them all up to the first test.
             let n_elite = self.elites.len() as u64;
             if n_j <= self.min_survival as u64 || (j > 1 && n_j <= n_elite) {
                 break;
             }
-            let needed = (n_j - n_elite) * mu + n_elite * (self.new_instances as u64).min(mu);
+            let needed = (n_j - n_elite) * mu + n_elite * (new_instances as u64).min(mu);
             if needed > b_j {
                 break;
             }
@@ -318,10 +313,12 @@ impl<'s> Irace<'s> {
         let parents = self.draw_parents(new);
         let mut fresh: Vec<usize> = parents.iter().map(|&p| self.sample_from(p)).collect();
         if self.settings.soft_restart && self.soft_restart(&fresh, new) {
-            // Every new configuration is drawn again once, from the restarted models.
-            for (slot, &p) in fresh.iter_mut().zip(&parents) {
-                let values = self.sample_values(p);
-                self.configs[*slot].values = values;
+            // Every new configuration is drawn again once from the restarted models, its
+            // parent too (docs/semantics.md, D16), under the same id.
+            let parents = self.draw_parents(new);
+            for (&slot, &parent) in fresh.iter().zip(&parents) {
+                let values = self.sample_values(parent);
+                self.configs[slot] = Configuration { id: slot, values, parent: Some(parent) };
             }
         }
         let mut set = self.elites.clone();
@@ -383,15 +380,19 @@ impl<'s> Irace<'s> {
                     }
                     levels[pick]
                 }
-                (Kind::Real { lo, hi }, Entry::Numeric { sd, mean: Some(m) }) => {
+                (Kind::Real { lo, hi }, Entry::Numeric { sd, mean: Some(m) }) if (*lo..=*hi).contains(m) => {
                     space.round(tnorm::sample(&mut self.rng, *m, *sd, *lo, *hi)).clamp(*lo, *hi)
                 }
-                (Kind::Integer { .. }, Entry::Numeric { sd, mean: Some(m) }) => {
+                (Kind::Integer { .. }, Entry::Numeric { sd, mean: Some(m) })
+                    if space.bounds(k, &values).is_some_and(|(lo, hi)| (lo..=hi).contains(m)) =>
+                {
                     let (lo, hi) = space.bounds(k, &values).expect("numeric");
                     let sd = if p.dependent { sd * (hi - lo) } else { *sd };
                     (tnorm::sample(&mut self.rng, m + 0.5, sd, lo, hi + 1.0).floor()).clamp(lo, hi)
                 }
-                // The lineage never had this parameter active: uniform.
+                // The lineage never had this parameter active, or its value lies outside this
+                // configuration's domain (a transition to a state it lacks: docs/semantics.md,
+                // D14): uniform, as irace's `sampleModel` does.
                 _ => {
                     self.uniform_one(k, &mut values);
                     values[k].expect("drawn")
@@ -448,9 +449,10 @@ impl<'s> Irace<'s> {
             let values = self.configs[id].values.clone();
             let model = self.models.get_mut(&id).expect("just inserted");
             for (k, entry) in model.iter_mut().enumerate() {
-                let Some(v) = values[k] else { continue };
-                match entry {
-                    Entry::Categorical(probs) => {
+                match (entry, values[k]) {
+                    // An inactive categorical keeps its probabilities.
+                    (Entry::Categorical(_), None) => {}
+                    (Entry::Categorical(probs), Some(v)) => {
                         let Kind::Categorical(levels) = &self.space.params[k].kind else { continue };
                         let chosen = levels.iter().position(|&l| l == v).expect("a level");
                         for q in probs.iter_mut() {
@@ -463,9 +465,11 @@ impl<'s> Irace<'s> {
                         }
                         normalise(probs);
                     }
-                    Entry::Numeric { sd, mean } => {
+                    // Every numeric sd shrinks, active or not (docs/semantics.md, D13); an
+                    // inactive one keeps the mean it had.
+                    (Entry::Numeric { sd, mean }, v) => {
                         *sd *= shrink;
-                        *mean = Some(v);
+                        *mean = v.or(*mean);
                     }
                 }
             }
@@ -555,7 +559,7 @@ impl<'s> Irace<'s> {
         if j == 1 {
             return RaceOrder { listed: Vec::new(), rest: 0..self.rows_total };
         }
-        let new_end = (self.rows_seen + self.new_instances).min(self.rows_total);
+        let new_end = (self.rows_seen + self.settings.elitist_new_instances).min(self.rows_total);
         let mut listed: Vec<usize> = (self.rows_seen..new_end).collect();
         let mut old: Vec<usize> = (0..self.rows_seen).collect();
         self.rng.shuffle(&mut old);
@@ -654,7 +658,8 @@ impl<'s> Irace<'s> {
     }
 
     /// irace's final ranking: more rows evaluated first; within equal counts, by rank sum over
-    /// the rows all of them have; ties keep the race order.
+    /// the rows all of them have; ties by id, as irace's `extractElites` orders them
+    /// (docs/semantics.md, D15).
     fn rank(&self, set: &[usize], alive: &[bool], order: &RaceOrder) -> Vec<usize> {
         let survivors: Vec<usize> = set.iter().zip(alive).filter(|(_, a)| **a).map(|(&c, _)| c).collect();
         let count = |c: usize| self.results_of(c).len();
@@ -674,6 +679,9 @@ impl<'s> Irace<'s> {
                 .filter(|&r| group.iter().all(|&c| self.results.contains_key(&(c, r))))
                 .collect();
             if group.len() == 1 || rows.is_empty() {
+                // No row they all have: every rank sum is 0, a tie.
+                let mut group = group;
+                group.sort_unstable();
                 ranked.extend(group);
                 continue;
             }
@@ -681,23 +689,22 @@ impl<'s> Irace<'s> {
                 rows.iter().map(|&r| group.iter().map(|&c| self.results[&(c, r)]).collect()).collect();
             let sums = elimination::friedman(&matrix).rank_sums;
             let mut order: Vec<usize> = (0..group.len()).collect();
-            order.sort_by(|&a, &b| sums[a].total_cmp(&sums[b]));
+            order.sort_by(|&a, &b| sums[a].total_cmp(&sums[b]).then(group[a].cmp(&group[b])));
             ranked.extend(order.into_iter().map(|i| group[i]));
         }
         ranked
     }
 
+    /// The best `min_survival` of the `ranked` survivors, one of each set of equal
+    /// configurations: the lowest id, wherever it ranks, as irace's `extractElites` keeps.
     fn select_elites(&mut self, ranked: &[usize]) {
-        let mut elites: Vec<usize> = Vec::new();
-        for &c in ranked {
-            if elites.iter().any(|&e| self.configs[e].values == self.configs[c].values) {
-                continue;
-            }
-            elites.push(c);
-            if elites.len() == self.min_survival {
-                break;
-            }
-        }
+        let values = |c: usize| &self.configs[c].values;
+        let elites: Vec<usize> = ranked
+            .iter()
+            .copied()
+            .filter(|&c| !ranked.iter().any(|&d| d < c && values(d) == values(c)))
+            .take(self.min_survival)
+            .collect();
         self.elites = elites;
     }
 }
@@ -769,6 +776,78 @@ mod tests {
         }
     }
 
+    /// A uniform point of Gianduja's space whose values at the named parameters are `wanted`
+    /// (`None`: inactive), found by drawing.
+    fn point_where(space: &Space, wanted: &[(&str, Option<f64>)]) -> Values {
+        let k = |n: &str| space.params.iter().position(|p| p.name == n).unwrap();
+        let mut rng = generator(5);
+        loop {
+            let v = space.sample_uniform(&mut rng);
+            if wanted.iter().all(|&(name, value)| v[k(name)] == value) {
+                return v;
+            }
+        }
+    }
+
+    #[test]
+    fn an_inactive_numeric_parameter_s_sd_shrinks_as_irace_3_5_s_does() {
+        // docs/semantics.md, D13: irace's `updateModel` shrinks every numeric sd of an elite's
+        // model, whether the elite has the parameter active or not.
+        let space = Space::of(fsm_format::Method::Gianduja).unwrap();
+        let rwm1 = space.params.iter().position(|p| p.name == "RWM1").unwrap();
+        let mut irace = Irace::new(&space, Settings::new(10_000), 1);
+        let id = irace.push_config(point_where(&space, &[("NumStates", Some(1.0))]), None);
+        irace.elites = vec![id];
+        irace.update_models(2, 10);
+        let shrink = (1.0f64 / 10.0).powf(1.0 / space.dimension() as f64);
+        let Entry::Numeric { sd, mean } = irace.models[&id][rwm1] else { panic!("numeric") };
+        assert_eq!((sd, mean), (irace.initial_sd[rwm1] * shrink, None));
+    }
+
+    #[test]
+    fn a_transition_target_outside_the_child_s_states_is_drawn_uniformly() {
+        // docs/semantics.md, D14: a parent of 4 states whose transition goes to its last other
+        // state (target 2), a child of 3 states (targets 0 and 1): irace's `sampleModel` draws
+        // the child's target uniformly. A normal at 2.5 cut to [0, 2) gives 0 about once in two
+        // hundred.
+        let space = Space::of(fsm_format::Method::Gianduja).unwrap();
+        let k = |n: &str| space.params.iter().position(|p| p.name == n).unwrap();
+        let mut irace = Irace::new(&space, Settings::new(10_000), 1);
+        let parent = point_where(&space, &[("NumStates", Some(4.0)), ("N0x0", Some(2.0))]);
+        let id = irace.push_config(parent, None);
+        let mut model = irace.initial_entry(id);
+        model[k("NumStates")] = Entry::Numeric { sd: 1e-6, mean: Some(3.0) };
+        irace.models.insert(id, model);
+        let targets: Vec<f64> = (0..400).filter_map(|_| irace.sample_values(id)[k("N0x0")]).collect();
+        assert!(targets.len() > 300, "the first transition is drawn in most children");
+        let zeros = targets.iter().filter(|&&t| t == 0.0).count() as f64 / targets.len() as f64;
+        assert!((0.4..0.6).contains(&zeros), "target 0 in {zeros} of the children");
+    }
+
+    #[test]
+    fn ties_rank_by_id_and_equal_elites_keep_the_lowest_id() {
+        // docs/semantics.md, D15: irace's `extractElites` orders by id before it orders by rank,
+        // and keeps the first of equal configurations.
+        let space = Space::of(fsm_format::Method::Chocolate).unwrap();
+        let mut irace = Irace::new(&space, Settings::new(10_000), 1);
+        let values = space.sample_uniform(&mut generator(3));
+        let other = space.sample_uniform(&mut generator(4));
+        let ids: Vec<usize> =
+            [&values, &other, &values].into_iter().map(|v| irace.push_config(v.clone(), None)).collect();
+        for row in 0..5 {
+            for &id in &ids {
+                irace.record(id, row, row as f64);
+            }
+        }
+        irace.rows_seen = 5;
+        let order = RaceOrder { listed: Vec::new(), rest: 0..5 };
+        let raced = [ids[2], ids[1], ids[0]];
+        let ranked = irace.rank(&raced, &[true; 3], &order);
+        assert_eq!(ranked, ids, "tied on every row: by id, not in the race's order");
+        irace.select_elites(&[ids[2], ids[1], ids[0]]);
+        assert_eq!(irace.elites, [ids[1], ids[0]], "of two equal configurations the lower id stays");
+    }
+
     #[test]
     fn a_race_order_holds_every_planned_row_once_and_leaves_out_the_rows_not_run() {
         let space = Space::of(fsm_format::Method::Chocolate).unwrap();
@@ -782,7 +861,7 @@ mod tests {
         rows.sort_unstable();
         assert!(rows.into_iter().eq(0..irace.rows_total), "a permutation of every planned row");
         // The new rows first, then the rows seen (shuffled); the rest only up to what was run.
-        let new = irace.new_instances.min(irace.rows_total - 7);
+        let new = irace.settings.elitist_new_instances.min(irace.rows_total - 7);
         assert!(later.rows().take(new).eq(7..7 + new));
         assert_eq!(later.rows_before(7).count(), 7 + new);
         assert_eq!(later.rows_before(7 + new + 3).count(), 7 + new + 3);
