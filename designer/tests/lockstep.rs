@@ -285,6 +285,40 @@ fn connections_that_never_say_hello_hold_up_no_robot() {
 }
 
 #[test]
+fn a_command_sent_while_the_swarm_fills_fails_its_robot() {
+    // Found by the twenty-fifth probe: a command sent before the first reading, while the
+    // other robots joined, was taken as the answer to that reading, and every later command a
+    // step late.
+    let dir = temp_dir("lockstep-early");
+    let mission = dir.join("two.toml");
+    std::fs::write(&mission, sim_hal::mission::BUILTIN[1].1.replace("robots = 20", "robots = 2")).unwrap();
+    let (server, port) = serve(&["--mission", mission.to_str().unwrap(), "--step-timeout", "2"]);
+    let act = ClientMessage::Act(hal::Command { left_m_s: 0.1, right_m_s: 0.1, broadcast: 0 });
+    let join = || {
+        let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        s.set_nodelay(true).unwrap();
+        write_frame(&mut s, &ClientMessage::Hello { protocol: PROTOCOL }).unwrap();
+        let _: ServerMessage = read_frame(&mut s).unwrap();
+        s
+    };
+    let mut early = join();
+    write_frame(&mut early, &act).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    // The second robot answers every reading, once each, until the run ends.
+    let mut second = join();
+    while let Ok(ServerMessage::Sense(_)) = read_frame::<ServerMessage>(&mut second) {
+        write_frame(&mut second, &act).unwrap();
+    }
+    let out = server.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("robot 0 failed at step 1: sent a command before its first readings"), "{stderr}");
+    assert!(!stderr.contains("robot 1 failed"), "{stderr}");
+    drop(early);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_robot_that_sends_commands_ahead_of_its_readings_is_failed() {
     // Found by the fifteenth probe: commands sent ahead were taken one a step, so a robot whose
     // commands answered no reading ran to a valid score.
@@ -306,10 +340,11 @@ fn a_robot_that_sends_commands_ahead_of_its_readings_is_failed() {
     let out = server.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
-    // Found at the first step whose answer has more behind it (the first, unless the commands
-    // reached the server one by one).
+    // Found before the first reading when they are there by then; otherwise at the first step
+    // whose answer has more behind it.
     assert!(
-        stderr.contains("robot 0 failed at step") && stderr.contains("sent commands ahead of its readings"),
+        stderr.contains("robot 0 failed at step 1: sent a command before its first readings")
+            || stderr.contains("robot 0 failed at step") && stderr.contains("sent commands ahead of its readings"),
         "{stderr}"
     );
     drop(s);

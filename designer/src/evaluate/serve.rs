@@ -283,23 +283,8 @@ pub fn serve(
             use hal::Robot;
             let client = &mut clients[i];
             let command = if client.alive {
-                let readings = robot.sense().expect("simulated sensing cannot fail").clone();
-                let exchange = write_frame(&mut client.stream, &ServerMessage::Sense(readings))
-                    .and_then(|()| read_frame_by::<ClientMessage>(&mut client.stream, Instant::now() + timeouts.step));
-                let answer = match exchange {
-                    // A robot answers each reading once: bytes already waiting after its answer
-                    // are commands sent ahead of their readings (found by the fifteenth probe).
-                    Ok(ClientMessage::Act(_)) if unread(&client.stream) == Unread::Bytes => {
-                        Err("sent commands ahead of its readings".to_string())
-                    }
-                    Ok(ClientMessage::Act(command)) => Ok(command),
-                    Ok(ClientMessage::Hello { .. }) => Err("sent a second Hello instead of a command".to_string()),
-                    // A robot stopped by a signal, or killed, closes its end: said as a close,
-                    // not as the write's "Broken pipe" (found by the twenty-fifth probe).
-                    Err(e) if closed(&e) => Err("its connection closed (the robot stopped, or was killed)".to_string()),
-                    Err(e) => Err(e.to_string()),
-                };
-                answer.unwrap_or_else(|why| {
+                let readings = robot.sense().expect("simulated sensing cannot fail");
+                answer(&mut client.stream, readings, tick, timeouts.step).unwrap_or_else(|why| {
                     client.alive = false;
                     // Told why, if it still listens: its own error then says more than a
                     // closed link (found by the seventeenth probe).
@@ -325,6 +310,31 @@ pub fn serve(
         let _ = write_frame(&mut c.stream, &ServerMessage::End { score, failed });
     }
     Ok(Served { score, failures })
+}
+
+/// A robot's command in answer to step `tick`'s `readings`, or why it gave none.
+fn answer(stream: &mut TcpStream, readings: &hal::Readings, tick: u32, step: Duration) -> Result<Command, String> {
+    // Nothing may wait before the first reading: a command sent while the swarm filled would
+    // be taken as the answer to it, and every later one a step late (found by the twenty-fifth
+    // probe).
+    if tick == 1 && unread(stream) == Unread::Bytes {
+        return Err("sent a command before its first readings".to_string());
+    }
+    let exchange = write_frame(stream, &ServerMessage::Sense(readings.clone()))
+        .and_then(|()| read_frame_by::<ClientMessage>(stream, Instant::now() + step));
+    match exchange {
+        // A robot answers each reading once: bytes already waiting after its answer are
+        // commands sent ahead of their readings (found by the fifteenth probe).
+        Ok(ClientMessage::Act(_)) if unread(stream) == Unread::Bytes => {
+            Err("sent commands ahead of its readings".to_string())
+        }
+        Ok(ClientMessage::Act(command)) => Ok(command),
+        Ok(ClientMessage::Hello { .. }) => Err("sent a second Hello instead of a command".to_string()),
+        // A robot stopped by a signal, or killed, closes its end: said as a close, not as the
+        // write's "Broken pipe" (found by the twenty-fifth probe).
+        Err(e) if closed(&e) => Err("its connection closed (the robot stopped, or was killed)".to_string()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// Whether a robot's link failed because the robot closed its end (a signal, a kill).
