@@ -429,7 +429,7 @@
 //! | `--start-at` 25 years ago ran at once (one a day ahead is refused) | `runtime/tests/robot_binary.rs::a_start_time_a_day_or_more_from_now_is_refused` |
 //! | `sim-serve` said a robot stopped by a signal had a "Broken pipe"; a server's 60 kB refusal was printed whole; `rwm = 1e308` was told as 309 digits | by hand; `hal/src/lockstep.rs::a_refusal_is_told_printable_and_short`; `fsm-format/tests/errors.rs::text_refusals_name_the_field` |
 //! | "141 when its standard output was closed": `>&-` exits 0 | decided and said in docs/robot.md: Rust's standard output drops what is written to a descriptor never open |
-//! | a hard link to a running step log, or a removed `.NAME.lock`, got round the one-run-per-file claim | not fixed: the claim is a lock beside the file's name (docs/robot.md) |
+//! | a hard link to a running step log, or a removed `.NAME.lock`, got round the one-run-per-file claim | `runtime/tests/robot_binary.rs::a_running_step_log_is_claimed_under_every_name` (fixed in the fourteenth session for step logs; a status file, replaced at every update, is claimed by its name alone: docs/robot.md) |
 //! | a robot's Act before its first Sense, sent while the swarm fills, was taken as the answer to it | `lockstep.rs::a_command_sent_while_the_swarm_fills_fails_its_robot` (fixed in the fourteenth session) |
 
 mod common;

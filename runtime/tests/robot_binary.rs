@@ -725,6 +725,53 @@ fn steps_are_logged_for_the_bench() {
 }
 
 #[test]
+fn a_running_step_log_is_claimed_under_every_name() {
+    // Found by the twenty-fifth probe: the claim was a lock beside the log's name, so a second
+    // run given a hard link to a running run's log, or the same name once its `.NAME.lock` was
+    // removed, emptied that log and wrote into it.
+    let dir = temp_dir("steps-claimed");
+    let controller = explorer(&dir);
+    let (log, link) = (dir.join("steps.jsonl"), dir.join("link.jsonl"));
+    let status = dir.join("status.toml");
+    let first = spawn(&[
+        "run",
+        &controller,
+        "--backend",
+        "null",
+        "--duration",
+        "30",
+        "--steps",
+        log.to_str().unwrap(),
+        "--status",
+        status.to_str().unwrap(),
+    ]);
+    wait_for_state(&status, "running");
+    let started = Instant::now();
+    while std::fs::metadata(&log).map_or(0, |m| m.len()) == 0 {
+        assert!(started.elapsed() < Duration::from_secs(20), "no step was logged");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::fs::hard_link(&log, &link).unwrap();
+    std::fs::remove_file(dir.join(".steps.jsonl.lock")).unwrap();
+    for name in [&link, &log] {
+        let (before, second) = (
+            std::fs::metadata(&log).unwrap().len(),
+            spawn(&["run", &controller, "--backend", "null", "--duration", "1", "--steps", name.to_str().unwrap()]),
+        );
+        let (out, _) = finish(second);
+        let e = text(&out.stderr);
+        assert!(out.status.code() == Some(2) && e.contains("is written by another epuck-runtime"), "{e}");
+        assert!(std::fs::metadata(&log).unwrap().len() >= before, "{} emptied the running log", name.display());
+    }
+    assert!(Command::new("kill").args(["-TERM", &first.id().to_string()]).status().unwrap().success());
+    let (out, _) = finish(first);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.starts_with("{\"step\":1,") && text.ends_with("}\n"), "one run's log, whole");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_step_log_on_standard_output_keeps_it_to_itself() {
     // Found by the twenty-second probe: the run's closing line ended the JSON Lines.
     let dir = temp_dir("robot-steps-stdout");

@@ -180,10 +180,17 @@ fn claim_outputs(a: &RunArgs) -> Result<(Vec<Claim>, Option<RefCell<StepLog>>), 
         claims.extend(Claim::take(what, path).map_err(usage)?);
     }
     let steps_log = match &a.steps_log {
-        Some(path) => Some(RefCell::new(
-            StepLog::create(path)
-                .map_err(|e| failed(format!("cannot create the step log {}: {e}", hal::host::shown(path))))?,
-        )),
+        Some(path) => Some(RefCell::new(StepLog::create(path).map_err(|e| {
+            let shown = hal::host::shown(path);
+            if e.kind() == std::io::ErrorKind::WouldBlock {
+                usage(format!(
+                    "--steps {shown} is written by another epuck-runtime that is still running (under this \
+                     name or another: a hard link): stop that one first, or give another file"
+                ))
+            } else {
+                failed(format!("cannot create the step log {shown}: {e}"))
+            }
+        })?)),
         None => None,
     };
     Ok((claims, steps_log))

@@ -15,6 +15,8 @@ const LINE_START: &str = "{\"step\":";
 /// An open step log.
 pub(crate) struct StepLog {
     out: std::io::BufWriter<std::fs::File>,
+    /// A `flock` on the log itself, held for the run (see [`create`](Self::create)).
+    _held: Option<nix::fcntl::Flock<std::fs::File>>,
     line: String,
     /// Where it is, for messages.
     pub(crate) path: std::path::PathBuf,
@@ -27,10 +29,30 @@ impl StepLog {
         head.starts_with(LINE_START.as_bytes())
     }
 
-    /// Creates (or truncates) the log at `path`.
+    /// Creates (or empties) the log at `path`. A regular file is locked (`flock`) before it is
+    /// emptied, and stays locked for the run: the `.NAME.lock` beside a name cannot see the same
+    /// file under another name (a hard link), nor survive its own removal, and such a second run
+    /// emptied a running one's log (found by the twenty-fifth probe). That run is now refused
+    /// with an error of kind [`std::io::ErrorKind::WouldBlock`]. A file system without `flock`
+    /// leaves the log unlocked, as the name's claim says.
     pub(crate) fn create(path: &Path) -> std::io::Result<StepLog> {
-        let out = std::io::BufWriter::new(std::fs::File::create(path)?);
-        Ok(StepLog { out, line: String::new(), path: path.to_path_buf() })
+        let file = std::fs::OpenOptions::new().write(true).create(true).truncate(false).open(path)?;
+        let out = file.try_clone()?;
+        let mut held = None;
+        if file.metadata()?.is_file() {
+            held = match nix::fcntl::Flock::lock(file, nix::fcntl::FlockArg::LockExclusiveNonblock) {
+                Ok(lock) => Some(lock),
+                Err((_, nix::errno::Errno::EWOULDBLOCK)) => {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::WouldBlock,
+                        "another epuck-runtime that is still running writes it",
+                    ));
+                }
+                Err(_) => None,
+            };
+            out.set_len(0)?;
+        }
+        Ok(StepLog { out: std::io::BufWriter::new(out), _held: held, line: String::new(), path: path.to_path_buf() })
     }
 
     /// Appends step `step`.
