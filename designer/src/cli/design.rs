@@ -491,9 +491,9 @@ pub(super) fn run(a: Design) -> Result<()> {
 fn print_outcome(request: &Request, outcome: &design::Outcome) {
     let c = &outcome.controller;
     println!(
-        "wrote {} ({} simulations{}; mean score {:.1} over its design runs)",
+        "wrote {} ({}{}; mean score {:.1} over its design runs)",
         hal::host::shown(&request.output),
-        outcome.used,
+        used_text(request, outcome),
         spared_text(outcome),
         outcome.mean_score
     );
@@ -508,6 +508,23 @@ fn print_outcome(request: &Request, outcome: &design::Outcome) {
     print!("{}", describe::describe(c));
     if let Ok(s) = automode::write(c) {
         println!("AutoMoDe string: {s}");
+    }
+}
+
+/// "19950 of the 20000 simulations: ...": the simulations used, and why an iterated F-race
+/// left some of its budget (evolution and random search say what they will use as they start).
+fn used_text(request: &Request, outcome: &design::Outcome) -> String {
+    let races = request.optimizer == design::Optimizer::Method
+        && request.method.architecture() == fsm_format::Architecture::Pfsm;
+    if races && outcome.used < request.budget {
+        format!(
+            "{} of the {} simulations: the {} left were too few for another race, where irace stops",
+            outcome.used,
+            request.budget,
+            request.budget - outcome.used
+        )
+    } else {
+        format!("{} simulations", outcome.used)
     }
 }
 

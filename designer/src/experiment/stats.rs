@@ -19,9 +19,10 @@ fn continuity_corrected(diff: f64) -> f64 {
     if diff == 0.0 { 0.0 } else { diff - 0.5 * diff.signum() }
 }
 
+/// From the upper tail at |z|, not 1 − Φ(z): that rounds to 0 beyond z ≈ 8.3, so one order
+/// of a pair's arguments gave p = 0 and the other R's 3.6e-21 (found by a review against R).
 fn two_sided_normal(z: f64) -> f64 {
-    let phi = Normal::new(0.0, 1.0).expect("standard normal").cdf(z);
-    2.0 * phi.min(1.0 - phi)
+    2.0 * Normal::new(0.0, 1.0).expect("standard normal").sf(z.abs())
 }
 
 /// Five-number summary and mean. Quartiles use R's default (type 7) interpolation.
@@ -46,6 +47,11 @@ pub struct Summary {
 pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     let h = (sorted.len() - 1) as f64 * p;
     let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    // Equal neighbours are the quantile, as R takes them: interpolating between two infinities
+    // would give NaN.
+    if sorted[lo] == sorted[hi] {
+        return sorted[lo];
+    }
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
@@ -381,6 +387,13 @@ mod tests {
         let tied = rank_sum(&[100.0; 3], &[100.0; 3]);
         assert!(tied.p_value.is_nan() && r_vector("ranksum-all-tied").1.is_nan(), "{tied:?}");
         assert!(!(tied.p_value < ALPHA));
+        // Far in the tail, either order (found by a review: 1 − Φ(z) rounded one order to 0).
+        // R: wilcox.test(101:160, 1:60)$p.value = 3.5565709749847715e-21, either order.
+        let (high, low): (Vec<f64>, Vec<f64>) =
+            ((101..=160).map(f64::from).collect(), (1..=60).map(f64::from).collect());
+        for p in [rank_sum(&high, &low).p_value, rank_sum(&low, &high).p_value] {
+            assert!((p / 3.5565709749847715e-21 - 1.0).abs() < 1e-9, "{p:e}");
+        }
     }
 
     #[test]
@@ -442,6 +455,9 @@ mod tests {
         let s = Summary::of(&[4.0, 3.0, 2.0, 1.0]).unwrap();
         assert_eq!((s.q1, s.median, s.q3), (1.75, 2.5, 3.25));
         assert!(Summary::of(&[]).is_none());
+        // R: quantile(c(1, Inf, Inf)) gives 1 Inf Inf Inf Inf (interpolating gave NaN).
+        let s = Summary::of(&[1.0, f64::INFINITY, f64::INFINITY]).unwrap();
+        assert_eq!((s.min, s.q1, s.median, s.q3), (1.0, f64::INFINITY, f64::INFINITY, f64::INFINITY));
     }
 
     #[test]

@@ -179,8 +179,11 @@ fn ours_against_the_papers(
             let test = match (Summary::of(&ours), Summary::of(&theirs)) {
                 (Some(a), Some(b)) => {
                     let t = rank_sum(&ours, &theirs);
-                    let ours_better = (a.median >= b.median) == higher_is_better;
-                    let better = if ours_better { "ours" } else { "the paper's" };
+                    let better = match higher(&a, &b) {
+                        Some(ours_higher) if ours_higher == higher_is_better => "ours",
+                        Some(_) => "the paper's",
+                        None => EVEN,
+                    };
                     significance_cell(t.p_value, better)
                 }
                 _ => String::new(),
@@ -196,6 +199,19 @@ fn ours_against_the_papers(
     Table {
         header: ["method", "ours: median (designs)", "the paper's: median (designs)", "p"].map(String::from).to_vec(),
         rows,
+    }
+}
+
+/// What a significant difference's cell says where the medians and the means are equal.
+const EVEN: &str = "medians and means equal";
+
+/// Whether `a` is higher than `b`, by median and, where the medians are equal, by mean; `None`
+/// where both are equal. By the medians alone, two samples of one median both read as the
+/// better one in a table's two cells of the pair (found by a review against R).
+fn higher(a: &Summary, b: &Summary) -> Option<bool> {
+    match a.median.total_cmp(&b.median).then(a.mean.total_cmp(&b.mean)) {
+        std::cmp::Ordering::Equal => None,
+        order => Some(order == std::cmp::Ordering::Greater),
     }
 }
 
@@ -217,7 +233,11 @@ fn pairwise_tests(samples: &[(String, Vec<f64>)]) -> Table {
                     return String::new();
                 }
                 let t = rank_sum(x, y);
-                let better = if sx.median >= sy.median { a } else { b };
+                let better = match higher(&sx, &sy) {
+                    Some(true) => a.as_str(),
+                    Some(false) => b.as_str(),
+                    None => EVEN,
+                };
                 significance_cell(t.p_value, better)
             });
             std::iter::once(a.clone()).chain(cells).collect()
@@ -337,6 +357,18 @@ mod tests {
         assert!(table.rows[0][3].ends_with("* (the paper's)"), "{:?}", table.rows[0]);
         // Without the paper's scores, no such table.
         assert!(mission_section(&results, &[], &[Method::Gianduja], &models, "stop", 5).versus_paper.is_empty());
+    }
+
+    #[test]
+    fn a_pair_of_one_median_is_told_apart_by_its_means_in_both_cells() {
+        // Found by a review against R: p = 4.0e-5 and both medians 0, so each cell of the pair
+        // named its own row the better one.
+        let x: Vec<f64> = std::iter::repeat_n(0.0, 10).chain((1..=9).map(f64::from)).collect();
+        let y: Vec<f64> = (1..=9).map(|v| -f64::from(v)).chain(std::iter::repeat_n(0.0, 10)).collect();
+        let table = pairwise_tests(&[("x".to_string(), x.clone()), ("y".to_string(), y)]);
+        assert!(table.rows[0][2].ends_with("* (x)") && table.rows[1][1].ends_with("* (x)"), "{:?}", table.rows);
+        let table = pairwise_tests(&[("x".to_string(), x.clone()), ("again".to_string(), x)]);
+        assert!(!table.rows[0][2].contains('*'), "{:?}", table.rows);
     }
 
     #[test]
