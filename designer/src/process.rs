@@ -191,6 +191,20 @@ pub(crate) fn process_alive(pid: u32, started: Option<u64>) -> bool {
     }
 }
 
+/// CPU time (user + system) used so far by `who` (this process, or its waited-for children);
+/// zero where the system does not say.
+pub(crate) fn cpu_time(who: nix::sys::resource::UsageWho) -> std::time::Duration {
+    match nix::sys::resource::getrusage(who) {
+        Ok(u) => {
+            let t = |tv: nix::sys::time::TimeVal| {
+                std::time::Duration::new(tv.tv_sec().max(0) as u64, (tv.tv_usec().clamp(0, 999_999) as u32) * 1000)
+            };
+            t(u.user_time()) + t(u.system_time())
+        }
+        Err(_) => std::time::Duration::ZERO,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

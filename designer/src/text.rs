@@ -32,6 +32,14 @@ pub fn shell_word(s: &str) -> String {
     if plain { s.to_string() } else { quote(s) }
 }
 
+/// A path as one word of a command to paste: [`shell_word`], and `./` before a relative path
+/// that begins with a dash, which a program would take for an option (found by the
+/// twenty-sixth probe: `continue with: gianduja design --resume -x.gfsm.checkpoint`).
+pub fn path_word(path: &std::path::Path) -> String {
+    let text = path.to_string_lossy();
+    if text.starts_with('-') { shell_word(&format!("./{text}")) } else { shell_word(&text) }
+}
+
 /// `text` with every control character but newlines and tabs, and every bidirectional-text
 /// override, shown escaped (`\u{1b}`, `\u{202e}`), so that a robot's (or a program's, or an
 /// input file's) text cannot move the cursor, recolour the user's terminal, or show itself in

@@ -33,6 +33,12 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     // What a good score is, and what the best on the progress line is a mean of.
     assert!(said.contains("a run scores at most 48000 (higher is better"), "{said}");
     assert!(said.contains(" runs)  elapsed"), "{said}");
+    // The budget an iterated F-race could not spend is said, with why (irace 3.5 stops there).
+    let wrote = String::from_utf8_lossy(&one.stdout);
+    assert!(
+        wrote.contains(" of the 1500 simulations: the ") && wrote.contains(" left were too few for another race"),
+        "{wrote}"
+    );
     // A log by default, next to the output, as irace keeps one.
     assert!(std::fs::read_to_string(dir.join("one.gfsm.log")).unwrap().lines().count() >= 1);
     let two = design(&dir, "two.gfsm", &["--threads", "2", "--log", dir.join("two.log").to_str().unwrap()]);
@@ -273,6 +279,12 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     std::fs::create_dir_all(dir.join("other")).unwrap();
     let copy = dir.join("other/copy.checkpoint");
     std::fs::copy(&checkpoint, &copy).unwrap();
+    // The copy, resumed without -o while the original waits, would write beside the original
+    // (found by the twenty-sixth probe): refused.
+    let early = gianduja(&["design", "--resume", copy.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&early.stderr);
+    assert!(!early.status.success() && e.contains("copy or the move of a checkpoint") && e.contains("give -o"), "{e}");
+    assert!(copy.exists() && checkpoint.exists() && !out.exists(), "nothing written, nothing removed");
     // Resumed from `other/`, the checkpoint named through `..`.
     let resume_from_other = || {
         std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))

@@ -396,3 +396,61 @@ fn a_plan_whose_name_gives_no_directory_of_its_own_is_refused() {
         }
     }
 }
+
+/// Rewrites the checkpoint at `path` as an earlier build's journal version 4 would have it (the
+/// same layout; the version, then the CRC-32 of the body).
+fn as_version_4(path: &Path) {
+    let mut bytes = std::fs::read(path).unwrap();
+    assert!(bytes.starts_with(b"GDCK") && bytes[4] == 5, "a version 5 checkpoint");
+    bytes[4] = 4;
+    let end = bytes.len() - 4;
+    let crc = crc32fast::hash(&bytes[4..end]).to_le_bytes();
+    bytes[end..].copy_from_slice(&crc);
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn a_design_an_earlier_build_began_is_left_and_the_others_go_on() {
+    // Found by the twenty-sixth probe: an iterated F-race's checkpoint of an earlier build ended
+    // the experiment at its design, and `design` sent its user round in a circle (a new design
+    // said to resume it, the resume said to start anew).
+    let dir = temp_dir("experiment-outdated");
+    let plan = dir.join("two.toml");
+    std::fs::write(
+        &plan,
+        "name = \"two\"\nmethods = [\"chocolate\"]\nmissions = [\"stop\"]\ndesigns = 2\nbudget = 1350\nseed = 3\n\
+         evaluations = 1\nmodels = [\"design\"]\n",
+    )
+    .unwrap();
+    let (c, stale) = (dir.join("c.gfsm"), dir.join("c.gfsm.checkpoint"));
+    let base = ["design", "--mission", "stop", "--method", "chocolate", "--budget", "1350", "-o"];
+    let cut = gianduja(&[&base[..], &[c.to_str().unwrap(), "--stop-after", "100"]].concat());
+    assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    as_version_4(&stale);
+    let before = std::fs::read(&stale).unwrap();
+    let resumed = gianduja(&["design", "--resume", stale.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&resumed.stderr);
+    assert!(!resumed.status.success() && e.contains("earlier build (journal version 4)"), "{e}");
+    assert!(
+        e.contains("start the design again: gianduja design --mission stop --method chocolate --budget 1350"),
+        "{e}"
+    );
+    assert!(!e.contains("designing"), "refused before the design's banner: {e}");
+    let anew = gianduja(&[&base[..], &[c.to_str().unwrap()]].concat());
+    let e = String::from_utf8_lossy(&anew.stderr);
+    assert!(!anew.status.success() && e.contains("remove it to start this design afresh"), "{e}");
+    assert_eq!(std::fs::read(&stale).unwrap(), before, "the checkpoint is left as it was");
+    // In an experiment, that design is left and the other runs; the exit says which was not.
+    let root = dir.join("exp");
+    assert!(experiment(&plan, &root, &["--slurm"]).status.success());
+    let first = root.join("designs/0000-stop-chocolate-0");
+    std::fs::create_dir_all(&first).unwrap();
+    std::fs::copy(&stale, first.join("design.checkpoint")).unwrap();
+    let out = experiment(&plan, &root, &[]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("not run, begun by an earlier build (see above): design 0."), "{e}");
+    assert!(root.join("designs/0001-stop-chocolate-1/result.json").is_file(), "the other design ran: {e}");
+    assert_eq!(std::fs::read(first.join("design.checkpoint")).unwrap(), before);
+    assert!(!first.join("result.json").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

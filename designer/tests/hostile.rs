@@ -431,6 +431,35 @@
 //! | "141 when its standard output was closed": `>&-` exits 0 | decided and said in docs/robot.md: Rust's standard output drops what is written to a descriptor never open |
 //! | a hard link to a running step log, or a removed `.NAME.lock`, got round the one-run-per-file claim | `runtime/tests/robot_binary.rs::a_running_step_log_is_claimed_under_every_name` (fixed in the fourteenth session for step logs; a status file, replaced at every update, is claimed by its name alone: docs/robot.md) |
 //! | a robot's Act before its first Sense, sent while the swarm fills, was taken as the answer to it | `lockstep.rs::a_command_sent_while_the_swarm_fills_fails_its_robot` (fixed in the fourteenth session) |
+//!
+//! The twenty-sixth probe (2026-12-25, fourteenth session: resuming across the optimisers'
+//! revision, interruptions, the irace export under the real irace 3.5):
+//!
+//! | defect | test |
+//! |---|---|
+//! | the exported target runner failed `irace --check` (irace names its test configurations `testConfig1`) | `irace_interop.rs::irace_tunes_through_our_target_runner_and_its_best_configuration_imports`, [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
+//! | a copied checkpoint, resumed without `-o` before the original finished, wrote beside the original | `design_cli.rs::a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint` |
+//! | an experiment's checkpoint held paths relative to where the experiment ran: `design --resume` of it from elsewhere wrote there | by hand (`experiment/mod.rs::run_design` makes them absolute) |
+//! | an earlier build's race checkpoint: the resume said to start anew, the new design said to resume; an experiment stopped at it | `experiment_cli.rs::a_design_an_earlier_build_began_is_left_and_the_others_go_on` |
+//! | the design's "core-s" were the threads' wall time | by hand: said as the threads' time, beside the process's CPU |
+//! | `continue with: gianduja design --resume -x.gfsm.checkpoint` could not be pasted | `text.rs::path_word` (by hand) |
+//! | `irace export` into a directory with a newline offered a command naming another; its hint named an `irace` not on PATH | by hand |
+//! | `bench --mission A --mission B` times EvoCom on A only, unsaid | said in `--help` |
+//! | a resumed design's "not run" counts repeats spared before the interruption as read from the checkpoint | decided: both are runs not simulated by this process, each counted once |
+//!
+//! The fourteenth session's reviews: of the irace changes against irace 3.5 (no defect), of
+//! EvoCom against the code of the paper's results (KenN7/ARGoS3-NEAT: the mutation's gene order,
+//! D8, and the floor inputs, E2, fixed; the rest recorded in docs/semantics.md), and of the
+//! statistics against R:
+//!
+//! | defect | test |
+//! |---|---|
+//! | a rank-sum p-value far in the tail was 0 in one order of the pair | `experiment/stats.rs::rank_sum_matches_r_with_and_without_ties` |
+//! | a quartile between two infinities was NaN | `experiment/stats.rs::quartiles_follow_r_type_7` |
+//! | a significant pair of one median named each row the better in its own cell | `experiment/report/tables.rs::a_pair_of_one_median_is_told_apart_by_its_means_in_both_cells` |
+//! | an EvoCom network's ground inputs were each sensor's reading thresholded, not the reference model's floor | `runtime/tests/executor.rs::evocom_ground_inputs_are_the_reference_model_s_floor` |
+//! | EvoStick's mild last fifth of the genes was the last output's row | `optimise/evolution.rs::the_mild_last_fifth_is_the_last_inputs_weights_to_every_output` |
+//! | an individual whose score is NaN would rank first | `optimise/evolution.rs::a_score_that_is_no_number_ranks_last` |
 
 mod common;
 
@@ -3080,7 +3109,7 @@ fn the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s() {
     std::fs::remove_file(&result).unwrap();
     std::os::unix::fs::symlink("nowhere.json", &result).unwrap();
     refused(&report(), "result.json");
-    // The exported irace runner names its files after its first arguments: numbers only.
+    // The exported irace runner names its files after its first arguments: no path.
     let scenario = dir.join("irace");
     succeeded(&gianduja(&["irace", "export", "--mission", "stop", "--method", "gianduja", scenario.to_str().unwrap()]));
     let out = Command::new(scenario.join("target-runner"))
@@ -3088,7 +3117,13 @@ fn the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s() {
         .args(["/../../evil", "1", "123", "380290308", "--nstates", "1", "--s0", "1", "--brd0", "0"])
         .output()
         .unwrap();
-    refused(&out, "the configuration id and the instance must be numbers, not /../../evil and 380290308");
+    refused(&out, "the configuration id must be letters, digits or _, not /../../evil");
+    let out = Command::new(scenario.join("target-runner"))
+        .current_dir(&scenario)
+        .args(["1", "1", "123", "12;x", "--nstates", "1", "--s0", "1", "--brd0", "0"])
+        .output()
+        .unwrap();
+    refused(&out, "the instance must be a number (a simulation seed), not 12;x");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -65,6 +65,12 @@ fn irace_tunes_through_our_target_runner_and_its_best_configuration_imports() {
     let direct = gianduja(&["evaluate", &c, "--mission", "stop", "--runs", "1", "--seed", "12345", "--format", "csv"]);
     assert_eq!(cost, -score(&direct.stdout));
 
+    // irace's own check of the scenario passes (found by the twenty-sixth probe: it runs the
+    // target runner with the configuration ids testConfig1 and testConfig2, which were refused).
+    let check =
+        Command::new(irace()).current_dir(&scenario).args(["--scenario", "scenario.txt", "--check"]).output().unwrap();
+    assert!(check.status.success(), "irace --check failed:\n{}", String::from_utf8_lossy(&check.stdout));
+
     // irace itself, at the smallest budget it accepts.
     let run = Command::new(irace()).current_dir(&scenario).args(["--scenario", "scenario.txt"]).output().unwrap();
     let log = String::from_utf8_lossy(&run.stdout).into_owned();

@@ -2,7 +2,8 @@
 //!
 //! Inputs, in order (30 / 35 / 40 for ℓ = 1 / 2 / 3):
 //! - 8 proximity readings, 8 light readings (raw, in [0, 1]);
-//! - 3 ground values, each 0 (≤ 0.1), 1 (≥ 0.95) or 0.5;
+//! - 3 ground values: the reference model's filtered floor colour, 0 (black), 0.5 (gray) or 1
+//!   (white), the same in all three (docs/semantics.md, E2);
 //! - z(n) = 1 − 2 / (1 + eⁿ), then V projected on the unit vectors at 45°, 135°, 225°, 315°;
 //! - for each bit p < ℓ: z(γ_p), where γ_p = Σ b(h) over the messages h with bit p set; then for
 //!   each bit p: the 4 projections of Γ_p = Σ V_h over the same messages;
@@ -55,22 +56,14 @@ fn projection_axes() -> [Vec2; 4] {
     [45.0f64, 135.0, 225.0, 315.0].map(|deg| Vec2::polar(1.0, deg.to_radians()))
 }
 
-fn ground_level(v: f32) -> f64 {
-    if v <= 0.1 {
-        0.0
-    } else if v >= 0.95 {
-        1.0
-    } else {
-        0.5
-    }
-}
-
 /// The names of a `method` network's inputs, in the order [`NetworkExecutor::inputs`] fills
 /// them (for diagrams and logs).
 pub fn input_names(method: Method) -> Vec<String> {
     let mut names: Vec<String> = (0..8).map(|i| format!("prox{i}")).collect();
     names.extend((0..8).map(|i| format!("light{i}")));
-    names.extend(["ground L", "ground C", "ground R", "z(n)"].map(String::from));
+    // The three ground inputs each hold the filtered floor colour (E2), named by the sensor
+    // whose place they take.
+    names.extend(["floor (L)", "floor (C)", "floor (R)", "z(n)"].map(String::from));
     names.extend(["V·45°", "V·135°", "V·225°", "V·315°"].map(String::from));
     let bits = usize::from(method.message_bits());
     names.extend((0..bits).map(|p| format!("z(γ{p})")));
@@ -155,7 +148,9 @@ impl NetworkExecutor {
         };
         readings.proximity.iter().for_each(|&v| push(f64::from(v)));
         readings.light.iter().for_each(|&v| push(f64::from(v)));
-        readings.ground.iter().for_each(|&v| push(ground_level(v)));
+        // The floor as RM2 gives it, as the paper's networks read it (the reference code copies
+        // the filtered colour to the three inputs), not each sensor's own reading.
+        (0..3).for_each(|_| push(p.ground));
         push(squash_count(p.neighbours));
         self.axes.iter().for_each(|a| push(p.attraction.dot(*a)));
         let mut gamma = [0u32; 3];
@@ -263,12 +258,11 @@ mod tests {
             let exec = NetworkExecutor::new(method, Network::zeros(method));
             let mut readings = Readings::default();
             readings.light[3] = 0.75;
-            readings.ground[2] = 1.0;
-            let p = Perception { neighbours: 0, ..Perception::default() };
+            let p = Perception { neighbours: 0, ground: 1.0, ..Perception::default() };
             let x = exec.inputs(&readings, &p);
             let at = |name: &str| x[names.iter().position(|n| n == name).unwrap()];
             assert_eq!(at("light3"), 0.75);
-            assert_eq!(at("ground R"), 1.0);
+            assert_eq!(at("floor (R)"), 1.0);
             assert_eq!(at("bias"), 1.0);
             assert_eq!(names.last().map(String::as_str), Some("bias"));
         }

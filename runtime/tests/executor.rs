@@ -150,8 +150,32 @@ fn projections(x: f64, y: f64) -> [f64; 4] {
 fn sensor_inputs() -> Vec<f64> {
     let mut v: Vec<f64> = (0..8).map(|i| f64::from(0.1 * i as f32)).collect();
     v.extend((0..8).map(|i| f64::from(0.05 * i as f32)));
-    v.extend([0.0, 0.5, 1.0]);
+    // One step of readings: the floor filter says gray until it holds more than 10 black or
+    // white values.
+    v.extend([0.5, 0.5, 0.5]);
     v
+}
+
+#[test]
+fn evocom_ground_inputs_are_the_reference_model_s_floor() {
+    // docs/semantics.md, E2: the filtered floor colour in all three inputs, as the code of the
+    // paper's EvoCom reads it, not each sensor's reading thresholded.
+    let method = Method::EvoCom;
+    let mut perceiver = Perceiver::new(method, ID);
+    let net = NetworkExecutor::new(method, Network::zeros(method));
+    let mut r = readings(vec![]);
+    r.ground = [0.02, 0.99, 0.99];
+    let mut ground = |r: &Readings| net.inputs(r, &perceiver.perceive(r))[16..19].to_vec();
+    // Two white values a step fill the 5-step window with 10, never more than 10: gray, where
+    // each sensor thresholded would give black, white, white.
+    let seen: Vec<Vec<f64>> = (0..6).map(|_| ground(&r)).collect();
+    assert!(seen.iter().all(|g| g == &[0.5; 3]), "{seen:?}");
+    r.ground = [0.99; 3];
+    let white: Vec<Vec<f64>> = (0..4).map(|_| ground(&r)).collect();
+    assert_eq!(white.last().unwrap(), &[1.0; 3], "{white:?}");
+    r.ground = [0.01; 3];
+    let black: Vec<Vec<f64>> = (0..4).map(|_| ground(&r)).collect();
+    assert_eq!(black.last().unwrap(), &[0.0; 3], "{black:?}");
 }
 
 fn assert_inputs(actual: &[f64], expected: &[f64]) {

@@ -14,7 +14,8 @@ pub(super) struct Bench {
     /// the default is 1000).
     #[arg(long, value_parser = super::values::runs)]
     runs: Option<u64>,
-    /// Missions to time (default: the six of the paper).
+    /// Missions to time (default: the six of the paper), each with a PFSM; EvoCom's network is
+    /// timed on the first mission only.
     #[arg(long)]
     mission: Vec<String>,
     /// Worker threads; several (1,2,4) print how throughput scales (with --distributions, the

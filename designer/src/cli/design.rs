@@ -137,6 +137,14 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
         );
     }
     let saved = design::read_checkpoint(path)?;
+    // Said before the design's banner: it cannot begin.
+    if let Some(outdated) = crate::optimise::journal::outdated(path, saved.version, &saved.request) {
+        bail!(
+            "{outdated}. Finish the design with the build that wrote it, or remove the checkpoint and start the \
+             design again: {}",
+            command_of(&saved.request)
+        );
+    }
     let mut request = saved.request;
     if let Some(output) = &a.output {
         request.output = absolute(output)?;
@@ -149,19 +157,41 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
     if let Some(log) = &a.log {
         request.log = Some(absolute(log)?);
     }
-    // A design writes its controller when it ends, and then removes its checkpoint: a copy or a
-    // move of the checkpoint, resumed where the controller is already written, would replace it.
-    // The same file under another name (`..`, a symbolic link) is not a move.
-    let moved = saved.written_at.is_some_and(|at| hal::host::distinct_files(&[("", &at), ("", path)]).is_ok());
-    if moved && request.output.is_file() {
+    // A copy or a move of the checkpoint would write where the design began: over the
+    // controller that design wrote, or beside its own checkpoint, which would then resume to
+    // replace it (found by the eighth and the twenty-sixth probes). The same file under another
+    // name (`..`, a symbolic link) is not a move.
+    let moved = saved.written_at.as_ref().filter(|at| hal::host::distinct_files(&[("", at), ("", path)]).is_ok());
+    if let Some(at) = moved {
         bail!(
-            "{} is the copy or the move of a checkpoint of the design that wrote {}: give -o to write the \
-             resumed design elsewhere",
+            "{} is the copy or the move of a checkpoint written as {}, of the design that writes {}: give -o to \
+             say where this one writes its controller",
             path.display(),
+            at.display(),
             request.output.display()
         );
     }
     Ok(request)
+}
+
+/// The command that begins `request`'s design afresh.
+fn command_of(request: &Request) -> String {
+    use crate::text::{path_word, shell_word};
+    let mut words = vec![
+        format!("gianduja design --mission {}", shell_word(&request.mission)),
+        format!("--method {} --budget {} --seed {}", request.method.name(), request.budget, request.seed),
+    ];
+    if request.model != "design" {
+        words.push(format!("--model {}", shell_word(&request.model)));
+    }
+    if request.optimizer == Optimizer::Random {
+        words.push("--optimizer random".into());
+    }
+    words.push(format!("-o {}", path_word(&request.output)));
+    if let Some(log) = request.log.as_deref().filter(|&l| l != appended(&request.output, ".log")) {
+        words.push(format!("--log {}", path_word(log)));
+    }
+    words.join(" ")
 }
 
 /// The locks of the design that writes `output` with the checkpoint `checkpoint` and the log
@@ -372,10 +402,18 @@ fn take_the_files(
         );
     }
     if !resume && checkpoint.exists() {
+        // One an earlier build's optimiser wrote cannot be continued (found by the twenty-sixth
+        // probe: this said to resume what the resume refuses).
+        let saved = crate::optimise::journal::read_checkpoint(checkpoint).ok();
+        if let Some(outdated) =
+            saved.and_then(|s| crate::optimise::journal::outdated(checkpoint, s.version, &s.request))
+        {
+            bail!("{outdated}: remove it to start this design afresh, or finish it with the build that wrote it");
+        }
         bail!(
             "{} already exists: continue it with `gianduja design --resume {}`, or remove it to start over",
             checkpoint.display(),
-            crate::text::shell_word(&checkpoint.to_string_lossy())
+            crate::text::path_word(checkpoint)
         );
     }
     // A resumed design writes where it began unless -o says otherwise. A new place must hold
@@ -462,7 +500,7 @@ pub(super) fn run(a: Design) -> Result<()> {
             if let Some(i) = e.downcast_ref::<Interrupted>() {
                 super::progress::say(&format!(
                     "{i}\ncontinue with: gianduja design --resume {}",
-                    crate::text::shell_word(&i.checkpoint.to_string_lossy())
+                    crate::text::path_word(&i.checkpoint)
                 ));
                 drop(lock);
                 std::process::exit(130);
@@ -561,10 +599,14 @@ fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threa
     let threads = local.threads() as f64;
     let ideal = local.busy().as_secs_f64() / threads;
     let overhead = (total - ideal).max(0.0);
+    // The threads' time in simulations is wall time: on a machine shared with other work it is
+    // more than the CPU the process was given, which is said beside it (found by the
+    // twenty-sixth probe: it was called core-seconds).
+    let cpu = crate::process::cpu_time(nix::sys::resource::UsageWho::RUSAGE_SELF).as_secs_f64();
     tracing::info!(
-        "time: {total:.1} s wall on {}; the simulations took {:.1} core-s, {ideal:.1} s per thread; \
-         overhead {overhead:.1} s ({:.1} % of the wall time): optimiser and bookkeeping {:.1} s, threads \
-         waiting at the ends of batches {:.1} s",
+        "time: {total:.1} s wall on {}; the simulations took {:.1} s of the threads' time, {ideal:.1} s per \
+         thread (the process had {cpu:.1} s of CPU); overhead {overhead:.1} s ({:.1} % of the wall time): \
+         optimiser and bookkeeping {:.1} s, threads waiting at the ends of batches {:.1} s",
         crate::text::counted(local.threads(), "thread"),
         local.busy().as_secs_f64(),
         100.0 * overhead / total.max(1e-9),

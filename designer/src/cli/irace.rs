@@ -58,10 +58,16 @@ pub(super) fn run(command: Irace) -> Result<()> {
             let exe = std::env::current_exe().context("locating the gianduja binary")?;
             let e = Export { method, mission, model, budget, seed, parallel, instances };
             interop::export(&dir, &e, &exe, force)?;
+            // A directory name with a control character cannot be pasted as shown (found by the
+            // twenty-sixth probe: `new\nline` read as another name): no command is offered for it.
+            let quoted = crate::text::quote(&dir.to_string_lossy());
+            let shown = crate::text::printable_line(&quoted);
+            let run =
+                if shown == quoted { format!("cd -- {quoted} && irace") } else { "in that directory, irace".into() };
             println!(
-                "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: cd -- {} && irace --scenario scenario.txt",
+                "wrote {}/{{parameters.txt,scenario.txt,instances.txt,target-runner}}; run: {run} --scenario \
+                 scenario.txt (irace is the R package's bin/irace; Debian: /usr/lib/R/site-library/irace/bin/irace)",
                 hal::host::shown(&dir),
-                crate::text::printable_line(&crate::text::quote(&dir.to_string_lossy()))
             );
             Ok(())
         }

@@ -372,13 +372,7 @@ fn one_run(
 
 /// CPU time (user + system) of this process's waited-for children so far.
 fn children_cpu() -> Duration {
-    match nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_CHILDREN) {
-        Ok(u) => {
-            let t = |tv: nix::sys::time::TimeVal| Duration::new(tv.tv_sec() as u64, tv.tv_usec() as u32 * 1000);
-            t(u.user_time()) + t(u.system_time())
-        }
-        Err(_) => Duration::ZERO,
-    }
+    crate::process::cpu_time(nix::sys::resource::UsageWho::RUSAGE_CHILDREN)
 }
 
 #[cfg(test)]

@@ -857,6 +857,7 @@ pub fn run(
     let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
     let started = Instant::now();
     let mut ran = 0;
+    let mut outdated = Vec::new();
     for p in todo.iter().copied() {
         if layout.result(p).exists() {
             continue;
@@ -889,9 +890,26 @@ pub fn run(
         }
         let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done) as f64);
         status.starting(p, done, todo.len(), eta);
-        run_design(plan, layout, p, threads, interrupt, status.design_progress())?;
+        match run_design(plan, layout, p, threads, interrupt, status.design_progress()) {
+            // One an earlier build began cannot go on, but the others can (found by the
+            // twenty-sixth probe: the first such design ended the whole experiment).
+            Err(e) if e.downcast_ref::<crate::optimise::journal::Outdated>().is_some() => {
+                tracing::error!("design {}: {e}; left as it is, the others go on", p.id);
+                outdated.push(p.id);
+                continue;
+            }
+            ran_one => ran_one?,
+        }
         done += 1;
         ran += 1;
+    }
+    if !outdated.is_empty() {
+        let ids: Vec<String> = outdated.iter().map(usize::to_string).collect();
+        bail!(
+            "not run, begun by an earlier build (see above): design {}. Remove the design.checkpoint in a design's \
+             directory to design it afresh with this build, or finish the experiment with the build that began it",
+            ids.join(", ")
+        );
     }
     Ok(())
 }
@@ -905,7 +923,11 @@ fn run_design(
     progress: &mut dyn Progress,
 ) -> Result<()> {
     // The directory is made by `run`, which claims the design there first.
-    let dir = layout.design_dir(p);
+    // Absolute, as `design` makes them: the checkpoint keeps them, and `design --resume` of it
+    // from another directory wrote under that one, where a likewise named path was (found by the
+    // twenty-sixth probe).
+    let dir = std::path::absolute(layout.design_dir(p))
+        .with_context(|| format!("locating {}", layout.design_dir(p).display()))?;
     let (output, checkpoint) = (dir.join(CONTROLLER), dir.join(CHECKPOINT));
     let request = Request {
         mission: p.mission.clone(),

@@ -572,8 +572,8 @@ fn race(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Co
 
 fn evolve(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(Controller, f64)> {
     let method = request.method;
-    let genes = method.network_inputs() * method.network_outputs();
-    let (best, score) = evolution::evolve(genes, request.budget, request.seed, runner, |g| {
+    let (outputs, genes) = (method.network_outputs(), method.network_inputs() * method.network_outputs());
+    let (best, score) = evolution::evolve(genes, outputs, request.budget, request.seed, runner, |g| {
         let elites: Vec<serde_json::Value> =
             g.elites.iter().map(|&(id, s)| json!({"id": id, "mean_score": s})).collect();
         log.line(json!({"generation": g.generation, "of": g.of, "used": g.used, "elites": elites}));

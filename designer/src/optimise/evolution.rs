@@ -76,10 +76,17 @@ pub struct Generation {
 /// EvoStick's weight mutation: per genome, "severe" with probability ½; per gene
 /// δ = ±U(0, 1): severe genes get w += δ (70 %), w = δ (20 %) or nothing; mild genes in the
 /// last fifth the same with 50 % / 20 %; other mild genes w += δ; then clip to [−5, 5].
-pub fn mutate<R: Draw + ?Sized>(weights: &mut [f64], rng: &mut R) {
+///
+/// `weights` is a network's, one row of inputs per output (`outputs` rows). The genes are
+/// taken in the genome's order, input by input (each input's weight to every output, as
+/// NEAT numbers them), so that the last fifth is the last inputs' weights to every output (the
+/// message inputs and the bias), not the last output's row (docs/semantics.md, D8).
+pub fn mutate<R: Draw + ?Sized>(weights: &mut [f64], outputs: usize, rng: &mut R) {
     let severe = rng.bernoulli(0.5);
     let endpart = 0.8 * weights.len() as f64;
-    for (num, w) in weights.iter_mut().enumerate() {
+    let inputs = weights.len() / outputs.max(1);
+    for num in 0..weights.len() {
+        let w = &mut weights[(num % outputs.max(1)) * inputs + num / outputs.max(1)];
         let sign = if rng.bernoulli(0.5) { 1.0 } else { -1.0 };
         let delta = sign * rng.uniform();
         if severe {
@@ -103,10 +110,17 @@ pub fn mutate<R: Draw + ?Sized>(weights: &mut [f64], rng: &mut R) {
     }
 }
 
-/// Evolves networks of `genes` weights for `budget` runs; `report` after each generation.
-/// Returns the answer and its re-evaluated mean score.
+/// A mean score as the ranking takes it: NaN below every number (`total_cmp` would put it
+/// above +∞, making it the best).
+fn rank_key(score: f64) -> f64 {
+    if score.is_nan() { f64::NEG_INFINITY } else { score }
+}
+
+/// Evolves networks of `genes` weights in `outputs` rows for `budget` runs; `report` after
+/// each generation. Returns the answer and its re-evaluated mean score.
 pub fn evolve(
     genes: usize,
+    outputs: usize,
     budget: u64,
     seed: u64,
     scorer: &mut impl Scorer,
@@ -145,8 +159,8 @@ pub fn evolve(
             .enumerate()
             .map(|(p, _)| (p, scores[p * RUNS..(p + 1) * RUNS].iter().sum::<f64>() / RUNS as f64))
             .collect();
-        // Best first; ties keep population order.
-        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        // Best first; ties keep population order; a score that is no number, last.
+        ranked.sort_by(|a, b| rank_key(b.1).total_cmp(&rank_key(a.1)));
         report(&Generation {
             generation: g + 1,
             of: g_max,
@@ -161,7 +175,7 @@ pub fn evolve(
         while next.len() < POPULATION {
             let parent = &elites[rng.below(ELITES as u32) as usize];
             let mut weights = parent.weights.clone();
-            mutate(&mut weights, &mut rng);
+            mutate(&mut weights, outputs, &mut rng);
             next.push(Individual { id: next_id, weights });
             next_id += 1;
         }
@@ -189,8 +203,9 @@ pub fn evolve(
     let means: Vec<f64> = (0..finalists.len())
         .map(|f| scores[f * POST_RUNS..(f + 1) * POST_RUNS].iter().sum::<f64>() / POST_RUNS as f64)
         .collect();
-    let best =
-        (0..finalists.len()).max_by(|&a, &b| means[a].total_cmp(&means[b]).then(b.cmp(&a))).expect("20 finalists");
+    let best = (0..finalists.len())
+        .max_by(|&a, &b| rank_key(means[a]).total_cmp(&rank_key(means[b])).then(b.cmp(&a)))
+        .expect("20 finalists");
     Ok((finalists[best].clone(), means[best]))
 }
 
@@ -213,11 +228,40 @@ mod unit {
         let mut changed = 0;
         for _ in 0..50 {
             let before = w.clone();
-            mutate(&mut w, &mut g);
+            mutate(&mut w, 4, &mut g);
             assert!(w.iter().all(|x| (-5.0..=5.0).contains(x)));
             changed += w.iter().zip(&before).filter(|(a, b)| a != b).count();
         }
         assert!(changed > 50 * 70, "{changed}");
+    }
+
+    #[test]
+    fn the_mild_last_fifth_is_the_last_inputs_weights_to_every_output() {
+        // EvoCom: 3 outputs of 30 inputs. The last fifth of the genes in NEAT's order (input by
+        // input) are those of inputs 24 (its last two) to 29, to every output. A gene there is
+        // left as it is in 10 % of severe and 30 % of mild mutations, 20 % in all; any other
+        // in 5 % (severe only).
+        let (outputs, inputs) = (3, 30);
+        let mut g = generator(2);
+        let mut unchanged = vec![0u32; outputs * inputs];
+        let trials = 4000;
+        for _ in 0..trials {
+            let mut w = vec![0.0; outputs * inputs];
+            mutate(&mut w, outputs, &mut g);
+            w.iter().zip(&mut unchanged).filter(|(v, _)| **v == 0.0).for_each(|(_, n)| *n += 1);
+        }
+        let rate = |o: usize, k: usize| f64::from(unchanged[o * inputs + k]) / f64::from(trials);
+        for (o, k, expected) in [(0, 29, 0.2), (2, 29, 0.2), (1, 24, 0.2), (0, 24, 0.05), (2, 20, 0.05), (2, 0, 0.05)] {
+            assert!((rate(o, k) - expected).abs() < 0.025, "output {o}, input {k}: {} unchanged", rate(o, k));
+        }
+    }
+
+    #[test]
+    fn a_score_that_is_no_number_ranks_last() {
+        let mut scores = [3.0, f64::NAN, 5.0];
+        scores.sort_by(|a, b| rank_key(*b).total_cmp(&rank_key(*a)));
+        assert_eq!(scores[..2], [5.0, 3.0]);
+        assert!(scores[2].is_nan());
     }
 
     /// A synthetic scorer: −distance to a target weight vector, plus seed noise.
@@ -240,12 +284,12 @@ mod unit {
     fn evolution_approaches_a_target_and_is_deterministic() {
         let target: Vec<f64> = (0..20).map(|k| (k as f64 / 4.0) - 2.5).collect();
         let start: f64 = target.iter().map(|t| t * t).sum::<f64>().sqrt();
-        let (best, score) = evolve(20, 30_200, 7, &mut Target(target.clone()), |_| {}).unwrap();
+        let (best, score) = evolve(20, 2, 30_200, 7, &mut Target(target.clone()), |_| {}).unwrap();
         let d: f64 = best.weights.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
         // EvoStick's mutation perturbs nearly every gene by up to ±1: progress is steady but coarse.
         assert!(d < start / 2.0, "distance {d} from {start}");
         assert!(score > -start / 2.0);
-        let (again, _) = evolve(20, 30_200, 7, &mut Target(target), |_| {}).unwrap();
+        let (again, _) = evolve(20, 2, 30_200, 7, &mut Target(target), |_| {}).unwrap();
         assert_eq!(again, best);
     }
 }

@@ -227,9 +227,13 @@ fn target_runner(e: &Export, gianduja: &Path) -> String {
 GIANDUJA=${{GIANDUJA:-{exe}}}
 # The instance is a seed; strip any directory irace may have put in front.
 config=$1; instance=${{4##*/}}
-# Both name this runner's files: numbers, as irace gives them, and nothing else.
-case \"$config:$instance\" in
-  *[!0-9:]*|:*|*:) echo \"the configuration id and the instance must be numbers, not $config and $instance\" >&2; exit 1 ;;
+# Both name this runner's files: letters, digits and _ (irace's ids are numbers, and
+# testConfig1 when it checks a scenario), and the instance a number, our simulation seed.
+case \"$config\" in
+  ''|*[!0-9A-Za-z_]*) echo \"the configuration id must be letters, digits or _, not $config\" >&2; exit 1 ;;
+esac
+case \"$instance\" in
+  ''|*[!0-9]*) echo \"the instance must be a number (a simulation seed), not $instance\" >&2; exit 1 ;;
 esac
 shift 4
 file=c$config-$instance-$$.automode

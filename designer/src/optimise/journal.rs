@@ -12,22 +12,22 @@ use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::files::write_atomic;
-use crate::optimise::design::Request;
+use crate::optimise::design::{Optimizer, Request};
 
 const MAGIC: &[u8; 4] = b"GDCK";
 /// Version 2 appends the design's wall time so far (seconds, f64) after the checkpoint's body;
 /// version 3 appends a fingerprint of the mission and model files after that (u32, see
 /// [`inputs_fingerprint`]); version 4 then the checkpoint's own absolute path, where it was
 /// written (a string: a copy or a move is told from the file its design wrote). Version 5 is
-/// version 4's layout, written by the iterated F-race of irace 3.5's rules ([`RACE_REVISED`]).
-/// Versions 1 to 4 still resume, but not an iterated F-race's.
+/// version 4's layout, written by the revised optimisers ([`OPTIMISERS_REVISED`]). Versions 1
+/// to 4 still resume, but not an iterated F-race's or an evolution's.
 const JOURNAL_VERSION: u32 = 5;
 
 /// The first version whose iterated F-race follows irace 3.5 where docs/semantics.md's D12-D16
-/// say (the fourteenth session). A race before it sampled other candidates after its first
-/// iteration, and a journal is keyed by candidate number: resumed, it would hand one
-/// candidate's scores to another.
-const RACE_REVISED: u32 = 5;
+/// say, and whose evolution mutates EvoStick's genes (D8; both the fourteenth session). Before
+/// it, both drew other candidates after their first iteration or generation, and a journal is
+/// keyed by candidate number: resumed, it would hand one candidate's scores to another.
+const OPTIMISERS_REVISED: u32 = 5;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would
@@ -62,6 +62,8 @@ pub(super) struct Checkpoint {
 pub struct Saved {
     /// The design it continues.
     pub request: Request,
+    /// The journal version it was written in.
+    pub version: u32,
     /// The checkpoint's absolute path when it was written: another path means a copy or a move.
     pub written_at: Option<PathBuf>,
 }
@@ -69,7 +71,7 @@ pub struct Saved {
 /// Reads the request of a checkpoint file.
 pub fn read_checkpoint(path: &Path) -> Result<Saved> {
     let loaded = load_checkpoint(path)?;
-    Ok(Saved { request: loaded.checkpoint.request, written_at: loaded.written_at })
+    Ok(Saved { version: loaded.checkpoint.version, request: loaded.checkpoint.request, written_at: loaded.written_at })
 }
 
 /// A checkpoint file, read and checked.
@@ -158,10 +160,35 @@ fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
     Ok(())
 }
 
-/// Whether `request` designs by iterated F-race (a PFSM method, not random search).
-fn races(request: &Request) -> bool {
-    request.optimizer == crate::optimise::design::Optimizer::Method
-        && request.method.architecture() == fsm_format::Architecture::Pfsm
+/// A checkpoint an earlier build's optimiser wrote (a journal version before 5):
+/// its candidates are not this build's, so it cannot be resumed. Each command says what to do.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error(
+    "checkpoint {} was written by an earlier build (journal version {version}), whose {search} drew other \
+     candidates (docs/semantics.md, {rows}): its scores would be given to the wrong ones",
+    path.display()
+)]
+pub struct Outdated {
+    /// The checkpoint.
+    pub path: PathBuf,
+    /// Its version.
+    pub version: u32,
+    /// "iterated F-race" or "evolution".
+    pub search: &'static str,
+    /// Where docs/semantics.md says what changed.
+    pub rows: &'static str,
+}
+
+/// Whether the checkpoint `path` of `version`, for `request`, is [`Outdated`].
+pub fn outdated(path: &Path, version: u32, request: &Request) -> Option<Outdated> {
+    if version >= OPTIMISERS_REVISED || request.optimizer != Optimizer::Method {
+        return None;
+    }
+    let (search, rows) = match request.method.architecture() {
+        fsm_format::Architecture::Pfsm => ("iterated F-race", "D12-D16"),
+        fsm_format::Architecture::Network => ("evolution", "D8"),
+    };
+    Some(Outdated { path: path.to_path_buf(), version, search, rows })
 }
 
 /// The evaluations of a design, known from its checkpoint or run since, and the checkpoint they
@@ -200,14 +227,8 @@ impl Journal {
         if resume {
             let Loaded { checkpoint: c, earlier, fingerprint, .. } = load_checkpoint(&journal.path)?;
             journal.earlier = earlier;
-            if c.version < RACE_REVISED && races(&c.request) {
-                bail!(
-                    "checkpoint {} was written by an earlier build, whose iterated F-race sampled other \
-                     candidates (docs/semantics.md, D12-D16): its scores would be given to the wrong ones. \
-                     Finish the design with the build that wrote it, or remove the checkpoint to start \
-                     it afresh",
-                    journal.path.display()
-                );
+            if let Some(outdated) = outdated(&journal.path, c.version, &c.request) {
+                return Err(outdated.into());
             }
             if !c.request.same_design(request) {
                 bail!(
@@ -274,7 +295,7 @@ mod tests {
     use fsm_format::Method;
 
     use super::*;
-    use crate::optimise::design::{Optimizer, read_checkpoint};
+    use crate::optimise::design::read_checkpoint;
 
     /// A design of `stop` whose files are in the directory `place`.
     fn request_at(place: &str) -> Request {
@@ -371,7 +392,7 @@ mod tests {
     }
 
     #[test]
-    fn an_iterated_f_race_s_checkpoint_from_before_irace_3_5_s_rules_is_refused() {
+    fn a_checkpoint_of_an_optimiser_before_its_revision_is_refused() {
         let dir = std::env::temp_dir().join(format!("gianduja-race-revision-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("design.checkpoint");
@@ -389,22 +410,21 @@ mod tests {
         write(4, &raced);
         let refused = Journal::open(path.clone(), &raced, true).err().expect("version 4 of a race");
         let text = refused.to_string();
-        assert!(
-            text.contains("earlier build") && text.contains("D12-D16") && text.contains("remove the checkpoint"),
-            "{text}"
-        );
+        assert!(text.contains("earlier build (journal version 4)") && text.contains("D12-D16"), "{text}");
+        assert!(refused.downcast_ref::<Outdated>().is_some(), "each command says what to do about it");
         // Its file is left as it was, for the build that wrote it.
-        assert!(read_checkpoint(&path).is_ok());
-        // This version resumes; so does an older random search, and an older evolution.
-        write(RACE_REVISED, &raced);
+        assert!(read_checkpoint(&path).is_ok_and(|saved| saved.version == 4));
+        // So is an evolution's (its mutation changed: D8).
+        let evolved = Request { method: Method::EvoCom, ..raced.clone() };
+        write(4, &evolved);
+        let refused = Journal::open(path.clone(), &evolved, true).err().expect("version 4 of an evolution");
+        assert!(refused.to_string().contains("evolution drew other candidates") && refused.to_string().contains("D8"));
+        // This version resumes; so does an older random search.
+        write(OPTIMISERS_REVISED, &raced);
         assert_eq!(Journal::open(path.clone(), &raced, true).unwrap().known.get(&(1, 2)), Some(&3.0));
-        for request in [
-            Request { optimizer: Optimizer::Random, ..raced.clone() },
-            Request { method: Method::EvoCom, ..raced.clone() },
-        ] {
-            write(4, &request);
-            assert!(Journal::open(path.clone(), &request, true).is_ok(), "{}", request.summary());
-        }
+        let random = Request { optimizer: Optimizer::Random, ..raced.clone() };
+        write(4, &random);
+        assert!(Journal::open(path.clone(), &random, true).is_ok());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
