@@ -167,6 +167,13 @@ pub struct DesignResult {
     /// Wall time of the design and its evaluations, seconds, summed over the processes that
     /// resumed it (checkpoints from before version 2 of the journal did not record theirs).
     pub seconds: f64,
+    /// The revision of the optimisers that designed it: the design checkpoint's version since
+    /// which they draw their candidates as this build does (5: irace 3.5's rules, EvoStick's
+    /// gene order; docs/semantics.md, D8 and D12-D16). Absent from results of earlier builds,
+    /// which the report tells apart (found by the twenty-sixth probe: an experiment finished by
+    /// two builds mixed their designs without a word).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimisers: Option<u32>,
 }
 
 impl Plan {
@@ -981,6 +988,7 @@ fn run_design(
         design_mean_score: outcome.mean_score,
         scores,
         seconds: (outcome.earlier + start.elapsed()).as_secs_f64(),
+        optimisers: Some(crate::optimise::journal::OPTIMISERS_REVISED),
     };
     layout.write_result(p, &result)?;
     let _ = std::fs::remove_file(&checkpoint);
@@ -1078,6 +1086,7 @@ mod tests {
             design_mean_score: 0.0,
             scores: BTreeMap::new(),
             seconds: 1.0,
+            optimisers: Some(5),
         };
         std::fs::write(dir.join(RESULT), serde_json::to_string(&result).unwrap()).unwrap();
         assert_eq!(recorded_checksum(&dir.join(CONTROLLER)), Some(0x1a2b_3c4d));

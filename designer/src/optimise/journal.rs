@@ -27,7 +27,7 @@ const JOURNAL_VERSION: u32 = 5;
 /// say, and whose evolution mutates EvoStick's genes (D8; both the fourteenth session). Before
 /// it, both drew other candidates after their first iteration or generation, and a journal is
 /// keyed by candidate number: resumed, it would hand one candidate's scores to another.
-const OPTIMISERS_REVISED: u32 = 5;
+pub const OPTIMISERS_REVISED: u32 = 5;
 const SAVE_EVERY: Duration = Duration::from_secs(5);
 
 /// The longest wall time a checkpoint may record (ten years): more is a corrupt file, and would

@@ -153,9 +153,14 @@ impl Report {
         if real {
             models.push(super::REAL_MODEL.into());
         }
+        let mut plan_text = plan_line(&plan, real);
+        if let Some(mixed) = mixed_optimisers(&results) {
+            tracing::warn!("{mixed}");
+            plan_text = format!("{plan_text} {mixed}");
+        }
         Ok(Report {
             title: if plan.name.trim().is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
-            plan: plan_line(&plan, real),
+            plan: plan_text,
             finished: (results.len(), plan.planned().len()),
             missions: plan
                 .missions
@@ -187,6 +192,35 @@ fn plan_line(plan: &crate::experiment::Plan, real: bool) -> String {
         crate::text::counted(plan.evaluations as usize, "evaluation run"),
         evaluated
     )
+}
+
+/// What the report says where `results` were designed by optimisers of different revisions
+/// (an experiment finished by two builds: [`DesignResult::optimisers`]), naming the designs of
+/// each; `None` where all are of one.
+fn mixed_optimisers(results: &[DesignResult]) -> Option<String> {
+    let mut by: std::collections::BTreeMap<Option<u32>, Vec<String>> = Default::default();
+    for r in results {
+        by.entry(r.optimisers).or_default().push(r.id.to_string());
+    }
+    if by.len() < 2 {
+        return None;
+    }
+    let groups: Vec<String> = by
+        .iter()
+        .map(|(revision, ids)| match revision {
+            Some(v) => format!("revision {v}: design {}", ids.join(", ")),
+            None => format!(
+                "before revision {} (not recorded): design {}",
+                crate::optimise::journal::OPTIMISERS_REVISED,
+                ids.join(", ")
+            ),
+        })
+        .collect();
+    Some(format!(
+        "Warning: the designs were made by optimisers of different revisions, which draw other candidates \
+         (docs/semantics.md, D8 and D12-D16); {}.",
+        groups.join("; ")
+    ))
 }
 
 /// Every evaluation run of `results`, one row each.
@@ -310,5 +344,21 @@ fn remove_stale_figures(dir: &Path, drawn: &[PathBuf]) {
     };
     for path in crate::files::remove_stale(dir, ours, drawn) {
         tracing::info!("removed {}: this report has no such figure", path.display());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn designs_of_optimisers_of_two_revisions_are_said_to_be() {
+        let of = |id: u32, optimisers| DesignResult { optimisers, ..tables::tests::result(id, &[1.0]) };
+        assert_eq!(mixed_optimisers(&[of(0, Some(5)), of(1, Some(5))]), None);
+        let said = mixed_optimisers(&[of(0, None), of(1, Some(5)), of(2, None)]).expect("two revisions");
+        assert!(
+            said.contains("before revision 5 (not recorded): design 0, 2") && said.contains("revision 5: design 1"),
+            "{said}"
+        );
     }
 }

@@ -303,13 +303,13 @@ pub(super) fn relative_medians(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use std::collections::BTreeMap;
 
     use super::super::{Report, markdown};
     use super::*;
 
-    fn result(index: u32, design_runs: &[f64]) -> DesignResult {
+    pub(in crate::experiment::report) fn result(index: u32, design_runs: &[f64]) -> DesignResult {
         DesignResult {
             id: index as usize,
             method: Method::Gianduja,
@@ -322,6 +322,7 @@ mod tests {
             design_mean_score: 0.0,
             scores: [("design".to_string(), design_runs.to_vec())].into(),
             seconds: 1.0,
+            optimisers: Some(5),
         }
     }
 
