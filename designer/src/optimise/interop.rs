@@ -112,8 +112,7 @@ pub fn export(dir: &Path, e: &Export, gianduja: &Path, force: bool) -> Result<()
     // none): a failed export leaves the directory as it was.
     let files = FILES.map(|name| dir.join(name));
     if dir.is_dir() {
-        let outputs: Vec<(&str, &Path)> =
-            files.iter().map(|path| ("the scenario's file", path.as_path())).collect();
+        let outputs: Vec<(&str, &Path)> = files.iter().map(|path| ("the scenario's file", path.as_path())).collect();
         crate::files::check_outputs(&[], &outputs)?;
         // A scenario tuned by hand, or a file behind a link, is not lost (found by the
         // eighteenth probe: a warning, then a plan behind `parameters.txt` was replaced).
