@@ -36,7 +36,7 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     // The budget an iterated F-race could not spend is said, with why (irace 3.5 stops there).
     let wrote = String::from_utf8_lossy(&one.stdout);
     assert!(
-        wrote.contains(" of the 1500 simulations: the ") && wrote.contains(" left were too few for another race"),
+        wrote.contains(" of the 1500 simulations (the ") && wrote.contains(" left were too few for another race"),
         "{wrote}"
     );
     // A log by default, next to the output, as irace keeps one.

@@ -439,7 +439,7 @@
 //! |---|---|
 //! | the exported target runner failed `irace --check` (irace names its test configurations `testConfig1`) | `irace_interop.rs::irace_tunes_through_our_target_runner_and_its_best_configuration_imports`, [`the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s`] |
 //! | a copied checkpoint, resumed without `-o` before the original finished, wrote beside the original | `design_cli.rs::a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint` |
-//! | an experiment's checkpoint held paths relative to where the experiment ran: `design --resume` of it from elsewhere wrote there | by hand (`experiment/mod.rs::run_design` makes them absolute) |
+//! | an experiment's checkpoint held its controller's, log's and checkpoint's paths relative to where the experiment ran: `design --resume` of it from elsewhere wrote there | by hand (`experiment/mod.rs::run_design` makes them absolute; a mission file stays as the plan names it) |
 //! | an earlier build's race checkpoint: the resume said to start anew, the new design said to resume; an experiment stopped at it | `experiment_cli.rs::a_design_an_earlier_build_began_is_left_and_the_others_go_on` |
 //! | the design's "core-s" were the threads' wall time | by hand: said as the threads' time, beside the process's CPU |
 //! | `continue with: gianduja design --resume -x.gfsm.checkpoint` could not be pasted | `text.rs::path_word` (by hand) |
@@ -3112,18 +3112,15 @@ fn the_twenty_third_probe_figures_of_one_name_and_figures_not_a_report_s() {
     // The exported irace runner names its files after its first arguments: no path.
     let scenario = dir.join("irace");
     succeeded(&gianduja(&["irace", "export", "--mission", "stop", "--method", "gianduja", scenario.to_str().unwrap()]));
-    let out = Command::new(scenario.join("target-runner"))
-        .current_dir(&scenario)
-        .args(["/../../evil", "1", "123", "380290308", "--nstates", "1", "--s0", "1", "--brd0", "0"])
-        .output()
-        .unwrap();
-    refused(&out, "the configuration id must be letters, digits or _, not /../../evil");
-    let out = Command::new(scenario.join("target-runner"))
-        .current_dir(&scenario)
-        .args(["1", "1", "123", "12;x", "--nstates", "1", "--s0", "1", "--brd0", "0"])
-        .output()
-        .unwrap();
-    refused(&out, "the instance must be a number (a simulation seed), not 12;x");
+    let runner = |config: &str, instance: &str| {
+        Command::new(scenario.join("target-runner"))
+            .current_dir(&scenario)
+            .args([config, "1", "123", instance, "--nstates", "1", "--s0", "1", "--brd0", "0"])
+            .output()
+            .unwrap()
+    };
+    refused(&runner("/../../evil", "380290308"), "the configuration id must be letters, digits or _, not /../../evil");
+    refused(&runner("1", "12;x"), "the instance must be a number (a simulation seed), not 12;x");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

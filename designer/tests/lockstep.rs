@@ -344,7 +344,7 @@ fn a_robot_that_sends_commands_ahead_of_its_readings_is_failed() {
     // whose answer has more behind it.
     assert!(
         stderr.contains("robot 0 failed at step 1: sent a command before its first readings")
-            || stderr.contains("robot 0 failed at step") && stderr.contains("sent commands ahead of its readings"),
+            || (stderr.contains("robot 0 failed at step") && stderr.contains("sent commands ahead of its readings")),
         "{stderr}"
     );
     drop(s);

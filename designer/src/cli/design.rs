@@ -137,25 +137,28 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
         );
     }
     let saved = design::read_checkpoint(path)?;
-    // Said before the design's banner: it cannot begin.
-    if let Some(outdated) = crate::optimise::journal::outdated(path, saved.version, &saved.request) {
-        bail!(
-            "{outdated}. Finish the design with the build that wrote it, or remove the checkpoint and start the \
-             design again: {}",
-            command_of(&saved.request)
-        );
-    }
-    let mut request = saved.request;
+    let mut request = saved.request.clone();
     if let Some(output) = &a.output {
         request.output = absolute(output)?;
         request.log = Some(match &a.log {
             Some(log) => absolute(log)?,
             None => appended(&request.output, ".log"),
         });
-        return Ok(request);
-    }
-    if let Some(log) = &a.log {
+    } else if let Some(log) = &a.log {
         request.log = Some(absolute(log)?);
+    }
+    // Said before the design's banner: it cannot begin. The command writes where this resume
+    // would have; an experiment's design is designed afresh by the experiment.
+    if let Some(outdated) = crate::optimise::journal::outdated(path, saved.version, &saved.request) {
+        bail!(
+            "{outdated}. Finish the design with the build that wrote it, or remove the checkpoint and start the \
+             design again: {} (a design of an experiment: remove its design.checkpoint and run the experiment \
+             again)",
+            command_of(&request)
+        );
+    }
+    if a.output.is_some() {
+        return Ok(request);
     }
     // A copy or a move of the checkpoint would write where the design began: over the
     // controller that design wrote, or beside its own checkpoint, which would then resume to
@@ -556,7 +559,7 @@ fn used_text(request: &Request, outcome: &design::Outcome) -> String {
         && request.method.architecture() == fsm_format::Architecture::Pfsm;
     if races && outcome.used < request.budget {
         format!(
-            "{} of the {} simulations: the {} left were too few for another race, where irace stops",
+            "{} of the {} simulations (the {} left were too few for another race, where irace stops)",
             outcome.used,
             request.budget,
             request.budget - outcome.used
@@ -578,7 +581,7 @@ fn spared_text(outcome: &design::Outcome) -> String {
     text
 }
 
-/// Where the design's wall time went: the simulations themselves (core time over threads),
+/// Where the design's wall time went: the simulations themselves (the threads' time over the threads),
 /// the optimiser and bookkeeping, and threads waiting for each other at the end of a batch.
 fn report_time(outcome: &design::Outcome, local: &crate::evaluate::engine::Threads, mpi: bool) {
     let (inside, total) = (outcome.simulating.as_secs_f64(), outcome.total.as_secs_f64());

@@ -930,11 +930,12 @@ fn run_design(
     progress: &mut dyn Progress,
 ) -> Result<()> {
     // The directory is made by `run`, which claims the design there first.
-    // Absolute, as `design` makes them: the checkpoint keeps them, and `design --resume` of it
-    // from another directory wrote under that one, where a likewise named path was (found by the
-    // twenty-sixth probe).
-    let dir = std::path::absolute(layout.design_dir(p))
-        .with_context(|| format!("locating {}", layout.design_dir(p).display()))?;
+    // The controller's, the log's and the checkpoint's paths absolute, as `design` makes them:
+    // the checkpoint keeps them, and `design --resume` of it from another directory wrote under
+    // that one, where a likewise named path was (found by the twenty-sixth probe). The mission
+    // stays as the plan names it (a moved experiment resumes with it).
+    let relative = layout.design_dir(p);
+    let dir = std::path::absolute(&relative).with_context(|| format!("locating {}", relative.display()))?;
     let (output, checkpoint) = (dir.join(CONTROLLER), dir.join(CHECKPOINT));
     let request = Request {
         mission: p.mission.clone(),

@@ -608,7 +608,7 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
             .iter()
             .sum::<f64>()
             / RANDOM_RUNS as f64;
-        if best.as_ref().is_none_or(|(_, b)| mean > *b) {
+        if best.as_ref().is_none_or(|(_, b)| evolution::rank_key(mean) > evolution::rank_key(*b)) {
             best = Some((controller, mean));
         }
     }

@@ -82,11 +82,13 @@ pub struct Generation {
 /// NEAT numbers them), so that the last fifth is the last inputs' weights to every output (the
 /// message inputs and the bias), not the last output's row (docs/semantics.md, D8).
 pub fn mutate<R: Draw + ?Sized>(weights: &mut [f64], outputs: usize, rng: &mut R) {
+    let outputs = outputs.max(1);
+    debug_assert_eq!(weights.len() % outputs, 0, "whole rows");
     let severe = rng.bernoulli(0.5);
     let endpart = 0.8 * weights.len() as f64;
-    let inputs = weights.len() / outputs.max(1);
+    let inputs = weights.len() / outputs;
     for num in 0..weights.len() {
-        let w = &mut weights[(num % outputs.max(1)) * inputs + num / outputs.max(1)];
+        let w = &mut weights[(num % outputs) * inputs + num / outputs];
         let sign = if rng.bernoulli(0.5) { 1.0 } else { -1.0 };
         let delta = sign * rng.uniform();
         if severe {
@@ -110,9 +112,10 @@ pub fn mutate<R: Draw + ?Sized>(weights: &mut [f64], outputs: usize, rng: &mut R
     }
 }
 
-/// A mean score as the ranking takes it: NaN below every number (`total_cmp` would put it
-/// above +∞, making it the best).
-fn rank_key(score: f64) -> f64 {
+/// A mean score as a ranking takes it: NaN below every number (`total_cmp` would put it above
+/// +∞, making it the best; `>` would keep a NaN first candidate for ever). No simulation gives
+/// NaN, and a checkpoint holding one is refused: this keeps a scorer's mistake from winning.
+pub(crate) fn rank_key(score: f64) -> f64 {
     if score.is_nan() { f64::NEG_INFINITY } else { score }
 }
 

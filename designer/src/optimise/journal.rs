@@ -164,8 +164,8 @@ fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
 /// its candidates are not this build's, so it cannot be resumed. Each command says what to do.
 #[derive(Debug, Clone, thiserror::Error)]
 #[error(
-    "checkpoint {} was written by an earlier build (journal version {version}), whose {search} drew other \
-     candidates (docs/semantics.md, {rows}): its scores would be given to the wrong ones",
+    "checkpoint {} was written by an earlier build (journal version {version}), whose {search} \
+     (docs/semantics.md, {rows}): its scores are not this build's",
     path.display()
 )]
 pub struct Outdated {
@@ -173,20 +173,27 @@ pub struct Outdated {
     pub path: PathBuf,
     /// Its version.
     pub version: u32,
-    /// "iterated F-race" or "evolution".
+    /// What changed: "iterated F-race drew other candidates", ...
     pub search: &'static str,
     /// Where docs/semantics.md says what changed.
     pub rows: &'static str,
 }
 
-/// Whether the checkpoint `path` of `version`, for `request`, is [`Outdated`].
+/// Whether the checkpoint `path` of `version`, for `request`, is [`Outdated`]: an iterated
+/// F-race's or an evolution's, which drew other candidates, and any network design's, whose
+/// scores were those of the networks' earlier ground inputs (E2). A PFSM's random search drew
+/// and scored as it does.
 pub fn outdated(path: &Path, version: u32, request: &Request) -> Option<Outdated> {
-    if version >= OPTIMISERS_REVISED || request.optimizer != Optimizer::Method {
+    if version >= OPTIMISERS_REVISED {
         return None;
     }
-    let (search, rows) = match request.method.architecture() {
-        fsm_format::Architecture::Pfsm => ("iterated F-race", "D12-D16"),
-        fsm_format::Architecture::Network => ("evolution", "D8"),
+    let (search, rows) = match (request.optimizer, request.method.architecture()) {
+        (Optimizer::Method, fsm_format::Architecture::Pfsm) => ("iterated F-race drew other candidates", "D12-D16"),
+        (Optimizer::Method, fsm_format::Architecture::Network) => {
+            ("evolution drew other candidates and its networks read the floor otherwise", "D8 and E2")
+        }
+        (Optimizer::Random, fsm_format::Architecture::Network) => ("networks read the floor otherwise", "E2"),
+        (Optimizer::Random, fsm_format::Architecture::Pfsm) => return None,
     };
     Some(Outdated { path: path.to_path_buf(), version, search, rows })
 }
@@ -414,12 +421,16 @@ mod tests {
         assert!(refused.downcast_ref::<Outdated>().is_some(), "each command says what to do about it");
         // Its file is left as it was, for the build that wrote it.
         assert!(read_checkpoint(&path).is_ok_and(|saved| saved.version == 4));
-        // So is an evolution's (its mutation changed: D8).
+        // So is an evolution's (its mutation changed: D8), and a random search of networks (their
+        // ground inputs changed: E2).
         let evolved = Request { method: Method::EvoCom, ..raced.clone() };
-        write(4, &evolved);
-        let refused = Journal::open(path.clone(), &evolved, true).err().expect("version 4 of an evolution");
-        assert!(refused.to_string().contains("evolution drew other candidates") && refused.to_string().contains("D8"));
-        // This version resumes; so does an older random search.
+        let random_networks = Request { optimizer: Optimizer::Random, ..evolved.clone() };
+        for (request, needle) in [(&evolved, "D8 and E2"), (&random_networks, "(docs/semantics.md, E2)")] {
+            write(4, request);
+            let refused = Journal::open(path.clone(), request, true).err().expect("version 4 of networks");
+            assert!(refused.to_string().contains(needle), "{refused}");
+        }
+        // This version resumes; so does an older random search of PFSMs.
         write(OPTIMISERS_REVISED, &raced);
         assert_eq!(Journal::open(path.clone(), &raced, true).unwrap().known.get(&(1, 2)), Some(&3.0));
         let random = Request { optimizer: Optimizer::Random, ..raced.clone() };

@@ -155,7 +155,7 @@ impl Report {
         }
         let mut plan_text = plan_line(&plan, real);
         if let Some(mixed) = mixed_optimisers(&results) {
-            tracing::warn!("{mixed}");
+            tracing::warn!("{}", mixed.trim_start_matches("Warning: "));
             plan_text = format!("{plan_text} {mixed}");
         }
         Ok(Report {
@@ -218,7 +218,7 @@ fn mixed_optimisers(results: &[DesignResult]) -> Option<String> {
         .collect();
     Some(format!(
         "Warning: the designs were made by optimisers of different revisions, which draw other candidates \
-         (docs/semantics.md, D8 and D12-D16); {}.",
+         (docs/semantics.md, D8, D12-D16 and, for networks, E2); {}.",
         groups.join("; ")
     ))
 }

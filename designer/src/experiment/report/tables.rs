@@ -209,7 +209,9 @@ const EVEN: &str = "medians and means equal";
 /// where both are equal. By the medians alone, two samples of one median both read as the
 /// better one in a table's two cells of the pair (found by a review against R).
 fn higher(a: &Summary, b: &Summary) -> Option<bool> {
-    match a.median.total_cmp(&b.median).then(a.mean.total_cmp(&b.mean)) {
+    // −0 and 0 are one median (`total_cmp` would tell them apart); NaN ranks as equal.
+    let cmp = |x: f64, y: f64| x.partial_cmp(&y).unwrap_or(std::cmp::Ordering::Equal);
+    match cmp(a.median, b.median).then(cmp(a.mean, b.mean)) {
         std::cmp::Ordering::Equal => None,
         order => Some(order == std::cmp::Ordering::Greater),
     }

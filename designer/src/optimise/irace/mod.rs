@@ -213,8 +213,10 @@ impl<'s> Irace<'s> {
         self.nb_iterations
     }
 
-    /// irace's `computeNbConfigurations`: with elites, their old rows count as budget saved.
-    fn n_configurations(&self, b_j: u64, j: usize, mu: u64, new: usize) -> u64 {
+    /// irace's `computeNbConfigurations` for iteration `j` and its budget `b_j`: with elites,
+    /// their old rows count as budget saved.
+    fn n_configurations(&self, b_j: u64, j: usize) -> u64 {
+        let (mu, new) = (self.settings.mu_or_first_test(), self.settings.elitist_new_instances);
         let te = self.settings.each_test as u64;
         let per_config = mu + te * j.min(5) as u64;
         let n = if j == 1 || self.elites.is_empty() {
@@ -247,10 +249,11 @@ impl<'s> Irace<'s> {
             let b_j = remaining / (self.nb_iterations - j + 1) as u64;
             let mu = self.settings.mu_or_first_test();
             let new_instances = self.settings.elitist_new_instances;
-            let n_j = self.n_configurations(b_j, j, mu, new_instances);
+            let n_j = self.n_configurations(b_j, j);
             // irace 3.5's three reasons to stop before the budget is spent (docs/semantics.md,
-            // D12): no more configurations than survive a race, none new beside the elites, or
-            // not enough budget to run them all up to the first test.
+            // D12): no more configurations than survive a race, none new beside the elites (after
+            // the first race, irace's `firstRace`), or not enough budget to run them all up to the
+            // first test.
             let n_elite = self.elites.len() as u64;
             if n_j <= self.min_survival as u64 || (j > 1 && n_j <= n_elite) {
                 break;

@@ -45,7 +45,7 @@ impl StepLog {
                 Err((_, nix::errno::Errno::EWOULDBLOCK)) => {
                     return Err(std::io::Error::new(
                         std::io::ErrorKind::WouldBlock,
-                        "another epuck-runtime that is still running writes it",
+                        "another process holds it (an epuck-runtime that is still running)",
                     ));
                 }
                 Err(_) => None,
