@@ -137,7 +137,8 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
         );
     }
     let saved = design::read_checkpoint(path)?;
-    let mut request = saved.request.clone();
+    let outdated = crate::optimise::journal::outdated(path, saved.version, &saved.request);
+    let mut request = saved.request;
     if let Some(output) = &a.output {
         request.output = absolute(output)?;
         request.log = Some(match &a.log {
@@ -149,7 +150,7 @@ fn resumed(a: &Design, path: &Path) -> Result<Request> {
     }
     // Said before the design's banner: it cannot begin. The command writes where this resume
     // would have; an experiment's design is designed afresh by the experiment.
-    if let Some(outdated) = crate::optimise::journal::outdated(path, saved.version, &saved.request) {
+    if let Some(outdated) = outdated {
         bail!(
             "{outdated}. Finish the design with the build that wrote it, or remove the checkpoint and start the \
              design again: {} (a design of an experiment: remove its design.checkpoint and run the experiment \

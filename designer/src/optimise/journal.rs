@@ -164,7 +164,7 @@ fn check_contents(checkpoint: &Checkpoint) -> Result<(), String> {
 /// its candidates are not this build's, so it cannot be resumed. Each command says what to do.
 #[derive(Debug, Clone, thiserror::Error)]
 #[error(
-    "checkpoint {} was written by an earlier build (journal version {version}), whose {search} \
+    "checkpoint {} was written by an earlier build (journal version {version}), whose {change} \
      (docs/semantics.md, {rows}): its scores are not this build's",
     path.display()
 )]
@@ -173,8 +173,8 @@ pub struct Outdated {
     pub path: PathBuf,
     /// Its version.
     pub version: u32,
-    /// What changed: "iterated F-race drew other candidates", ...
-    pub search: &'static str,
+    /// What changed since: "iterated F-race drew other candidates", ...
+    pub change: &'static str,
     /// Where docs/semantics.md says what changed.
     pub rows: &'static str,
 }
@@ -187,7 +187,7 @@ pub fn outdated(path: &Path, version: u32, request: &Request) -> Option<Outdated
     if version >= OPTIMISERS_REVISED {
         return None;
     }
-    let (search, rows) = match (request.optimizer, request.method.architecture()) {
+    let (change, rows) = match (request.optimizer, request.method.architecture()) {
         (Optimizer::Method, fsm_format::Architecture::Pfsm) => ("iterated F-race drew other candidates", "D12-D16"),
         (Optimizer::Method, fsm_format::Architecture::Network) => {
             ("evolution drew other candidates and its networks read the floor otherwise", "D8 and E2")
@@ -195,7 +195,7 @@ pub fn outdated(path: &Path, version: u32, request: &Request) -> Option<Outdated
         (Optimizer::Random, fsm_format::Architecture::Network) => ("networks read the floor otherwise", "E2"),
         (Optimizer::Random, fsm_format::Architecture::Pfsm) => return None,
     };
-    Some(Outdated { path: path.to_path_buf(), version, search, rows })
+    Some(Outdated { path: path.to_path_buf(), version, change, rows })
 }
 
 /// The evaluations of a design, known from its checkpoint or run since, and the checkpoint they

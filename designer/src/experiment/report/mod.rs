@@ -155,8 +155,8 @@ impl Report {
         }
         let mut plan_text = plan_line(&plan, real);
         if let Some(mixed) = mixed_optimisers(&results) {
-            tracing::warn!("{}", mixed.trim_start_matches("Warning: "));
-            plan_text = format!("{plan_text} {mixed}");
+            tracing::warn!("{mixed}");
+            plan_text = format!("{plan_text} Warning: {mixed}");
         }
         Ok(Report {
             title: if plan.name.trim().is_empty() { "Experiment report".to_string() } else { plan.name.clone() },
@@ -217,7 +217,7 @@ fn mixed_optimisers(results: &[DesignResult]) -> Option<String> {
         })
         .collect();
     Some(format!(
-        "Warning: the designs were made by optimisers of different revisions, which draw other candidates \
+        "the designs were made by optimisers of different revisions, which draw other candidates \
          (docs/semantics.md, D8, D12-D16 and, for networks, E2); {}.",
         groups.join("; ")
     ))
