@@ -153,9 +153,11 @@ fn assert_report(cut: &Path) {
     let out = gianduja(&["report", cut.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(cut.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().next(), Some("design,method,mission,index,model,run,score"));
-    // 6 designs × 2 models × 2 evaluations, and 6 real runs.
+    assert_eq!(csv.lines().next(), Some("design,method,mission,index,model,run,score,optimisers"));
+    // 6 designs × 2 models × 2 evaluations, and 6 real runs, each saying the optimisers' revision.
     assert_eq!(csv.lines().count(), 1 + 24 + 6);
+    let revision = format!(",{}", designer::optimise::journal::OPTIMISERS_REVISED);
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(&revision)), "{csv}");
     assert_eq!(csv.lines().filter(|l| l.contains(",real,")).count(), 6);
     for figure in ["boxplot-stop", "friedman-design", "friedman-pseudo-reality", "friedman-real"] {
         let png = std::fs::read(cut.join("figures").join(format!("{figure}.png"))).unwrap();

@@ -1449,6 +1449,9 @@ fn reports_refuse_results_the_plan_would_not_have_written() {
     refused(&edit(&|r| r["scores"] = serde_json::json!({})), "no scores under `design`");
     refused(&edit(&|r| r["scores"]["<b>m</b>"] = serde_json::json!([1.0])), "a model the plan does not evaluate in");
     refused(&edit(&|r| r["seconds"] = (-5.0).into()), "not a design's");
+    // A revision of the optimisers from before they were recorded is not any build's.
+    refused(&edit(&|r| r["optimisers"] = 2.into()), "records optimisers of revision 2, which no build writes");
+    refused(&edit(&|r| r["optimisers"] = (-1).into()), "integer `-1`, expected a whole number from 0");
     // Left from the eighth probe: a field no design writes (a typo, another tool's) was ignored.
     refused(&edit(&|r| r["design_mean_scores"] = 1.0.into()), "unknown field `design_mean_scores`");
     // Found by the sixth probe: the report followed a controller path out of the experiment.
@@ -2920,8 +2923,20 @@ fn the_twentieth_probe_a_report_writes_only_over_its_own_files() {
     let root = fabricated_experiment(&dir, "own", &["design", "pseudo-reality"]);
     let report = || gianduja(&["report", root.to_str().unwrap()]);
     succeeded(&report());
-    // Its own files, from the report before, are its to replace.
+    // Its own files, from the report before, are its to replace, and so are an earlier build's
+    // results, written before the `optimisers` column.
     succeeded(&report());
+    std::fs::write(
+        root.join("results.csv"),
+        "design,method,mission,index,model,run,score\n0,gianduja,stop,0,design,0,1\n",
+    )
+    .unwrap();
+    succeeded(&report());
+    assert!(
+        std::fs::read_to_string(root.join("results.csv"))
+            .unwrap()
+            .starts_with("design,method,mission,index,model,run,score,optimisers\n")
+    );
     let figure = std::fs::read_dir(root.join("figures")).unwrap().next().unwrap().unwrap().path();
     for (path, needle) in [
         (root.join("report.md"), "holds something that is not a report"),

@@ -398,6 +398,13 @@ impl Plan {
         if r.scores.get(REAL_MODEL).is_some_and(Vec::is_empty) {
             bail!("{what} has an empty list of real-robot runs");
         }
+        if let Some(revision) = r.optimisers.filter(|&v| v < crate::optimise::journal::OPTIMISERS_REVISED) {
+            bail!(
+                "{what} records optimisers of revision {revision}, which no build writes (the revision is recorded \
+                 since {}; a result without it was made before)",
+                crate::optimise::journal::OPTIMISERS_REVISED
+            );
+        }
         let plausible = r.seconds.is_finite() && r.seconds >= 0.0 && r.design_mean_score.abs() <= MAX_SCORE;
         if !plausible {
             bail!(
@@ -865,6 +872,9 @@ pub fn run(
     let started = Instant::now();
     let mut ran = 0;
     let mut outdated = Vec::new();
+    // Designs this process leaves (to another process, or to the build that began them): not
+    // in its ETA.
+    let mut left = 0;
     for p in todo.iter().copied() {
         if layout.result(p).exists() {
             continue;
@@ -888,14 +898,16 @@ pub fn run(
             }
             Err(holder) => {
                 tracing::warn!("design {} is being run by {holder}: left to it", p.id);
+                left += 1;
                 continue;
             }
         };
         // Another process may have finished it between the two looks.
         if layout.result(p).exists() {
+            done += 1;
             continue;
         }
-        let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done) as f64);
+        let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done - left) as f64);
         status.starting(p, done, todo.len(), eta);
         match run_design(plan, layout, p, threads, interrupt, status.design_progress()) {
             // One an earlier build began cannot go on, but the others can (found by the
@@ -903,6 +915,7 @@ pub fn run(
             Err(e) if e.downcast_ref::<crate::optimise::journal::Outdated>().is_some() => {
                 tracing::error!("design {}: {e}; left as it is, the others go on", p.id);
                 outdated.push(p.id);
+                left += 1;
                 continue;
             }
             ran_one => ran_one?,

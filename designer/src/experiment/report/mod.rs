@@ -19,7 +19,7 @@ mod render;
 mod tables;
 
 pub use render::markdown;
-use render::{Figures, HTML_START, RESULTS_HEADER, csv, html, is_report_figure};
+use render::{Figures, HTML_START, RESULTS_START, csv, html, is_report_figure};
 use tables::{aggregate, mission_section, relative_medians};
 
 /// What the report was built from, and the files it wrote.
@@ -135,6 +135,8 @@ pub struct RunRow {
     pub run: usize,
     /// Its score.
     pub score: f64,
+    /// The revision of the optimisers that made the design, where recorded.
+    pub optimisers: Option<u32>,
 }
 
 impl Report {
@@ -237,6 +239,7 @@ fn run_rows(results: &[DesignResult]) -> Vec<RunRow> {
                     model: model.clone(),
                     run,
                     score,
+                    optimisers: r.optimisers,
                 })
             })
         })
@@ -315,7 +318,7 @@ fn refuse_foreign_outputs(csv: &Path, md: &Path, html: &Path, figures: &[PathBuf
     let refuse = |what: &str, path: &Path, kind: &str, ours: &dyn Fn(&[u8]) -> bool| {
         hal::host::refuse_anothers(what, path, kind, ours).map_err(anyhow::Error::msg)
     };
-    refuse("the results", csv, "a report's results", &|head| head.starts_with(RESULTS_HEADER.as_bytes()))?;
+    refuse("the results", csv, "a report's results", &|head| head.starts_with(RESULTS_START.as_bytes()))?;
     refuse("the report", md, "a report", &|head| head.starts_with(b"# ") && contains(head, b"\nPlan: "))?;
     refuse("the report", html, "a report", &|head| head.starts_with(HTML_START.as_bytes()))?;
     // A figure of one's own under a report's figure name is not replaced either (found by the

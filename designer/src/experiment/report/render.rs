@@ -229,8 +229,14 @@ pub(super) fn html(report: &Report, md: &str, figures: &Figures) -> String {
     )
 }
 
-/// The first line of `results.csv`.
-pub(super) const RESULTS_HEADER: &str = "design,method,mission,index,model,run,score\n";
+/// The first line of `results.csv`. `optimisers` is the revision of the optimisers that made
+/// the run's design ([`crate::experiment::DesignResult::optimisers`]; empty where an earlier
+/// build made it, which did not record it).
+pub(super) const RESULTS_HEADER: &str = "design,method,mission,index,model,run,score,optimisers\n";
+
+/// What every report's `results.csv` begins with, this build's and the earlier builds' (which
+/// had no `optimisers` column).
+pub(super) const RESULTS_START: &str = "design,method,mission,index,model,run,score";
 
 /// How `report.html` begins.
 pub(super) const HTML_START: &str = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>";
@@ -239,7 +245,9 @@ pub(super) fn csv(report: &Report) -> String {
     let mut csv = String::from(RESULTS_HEADER);
     for r in &report.runs {
         let (mission, model) = (csv_field(&r.mission), csv_field(&r.model));
-        let _ = writeln!(csv, "{},{},{mission},{},{model},{},{}", r.design, r.method, r.index, r.run, r.score);
+        let optimisers = r.optimisers.map(|v| v.to_string()).unwrap_or_default();
+        let _ =
+            writeln!(csv, "{},{},{mission},{},{model},{},{},{optimisers}", r.design, r.method, r.index, r.run, r.score);
     }
     csv
 }
