@@ -3,26 +3,41 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic "GFSM"
-//! 4       2     format version, little-endian (this build writes and reads 1)
+//! 4       2     format version, little-endian (this build writes 1 and 2, and reads both)
 //! 6       1     kind: 0 = PFSM, 1 = network
 //! 7       1     method code (Method::code)
 //! 8       4     body length n, little-endian
 //! 12      n     body: postcard encoding of `Body`
 //! 12+n    4     CRC-32 (IEEE) of bytes 0..12+n, little-endian
 //! ```
+//! The versions have one layout. Version 2 says that a network's ground inputs read the filtered
+//! floor ([`FloorInputs::Filtered`], docs/semantics.md E2); a network of version 1 was designed
+//! by an earlier build and reads each sensor's own level ([`FloorInputs::EachSensor`]), as it
+//! was designed to. A PFSM is written as version 1, which earlier builds read; a network as
+//! version 2, which they refuse rather than run it with other inputs than it was designed with.
+//!
 //! Decoding checks, in order: the magic, the minimum length, the version, the declared length
 //! (no bytes missing, none after), the checksum, the method and the kind, the body, and finally
 //! that the controller is valid for its method.
 
-use crate::controller::{Body, Controller};
+use crate::controller::{Body, Controller, FloorInputs};
 use crate::method::{Architecture, Method};
 use crate::validate::Invalid;
 
 /// First bytes of every controller file.
 pub const MAGIC: [u8; 4] = *b"GFSM";
 
-/// The format version this build writes; it reads this one and every older one.
-pub const FORMAT_VERSION: u16 = 1;
+/// The newest format version this build writes; it reads this one and every older one.
+pub const FORMAT_VERSION: u16 = 2;
+
+/// The format version `controller` is written as: the oldest that says what it is (see the
+/// module's documentation).
+pub fn version_of(controller: &Controller) -> u16 {
+    match &controller.body {
+        Body::Network(network) if network.floor == FloorInputs::Filtered => 2,
+        _ => 1,
+    }
+}
 
 /// The bytes 68 65 6c 6c (`hell`): in hex, and as text where they are printable ASCII.
 fn first_bytes(bytes: &[u8]) -> String {
@@ -123,7 +138,7 @@ pub fn encode(controller: &Controller) -> Vec<u8> {
     let body = postcard::to_allocvec(&controller.body).expect("postcard encodes every Body into a Vec");
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + TRAILER_LEN);
     out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&version_of(controller).to_le_bytes());
     out.push(kind_code(controller.architecture()));
     out.push(controller.method.code());
     out.extend_from_slice(&(body.len() as u32).to_le_bytes());
@@ -192,7 +207,10 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
         let bytes = if rest.len() == 1 { "byte" } else { "bytes" };
         return Err(foreign(format!("{} {bytes} left after the controller", rest.len())));
     }
-    let controller = Controller { method, body };
+    let mut controller = Controller { method, body };
+    if let (Body::Network(network), 1) = (&mut controller.body, version) {
+        network.floor = FloorInputs::EachSensor;
+    }
     if kind_code(controller.architecture()) != kind {
         return Err(BinaryError::Mismatch {
             header: format!("kind {kind}"),

@@ -194,6 +194,32 @@ impl Gate {
 pub struct Network {
     /// outputs × inputs weights in [−5, 5].
     pub weights: Vec<f64>,
+    /// How its three ground inputs read the floor. Not in the binary body: the file's format
+    /// version says it (see [`crate::binary`]).
+    #[serde(skip)]
+    pub floor: FloorInputs,
+}
+
+/// How a network's three ground inputs read the floor (docs/semantics.md, E2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FloorInputs {
+    /// The reference model's filtered floor colour, 0, 0.5 or 1, in all three: what the code of
+    /// the paper's results feeds, and what this build designs with.
+    #[default]
+    Filtered,
+    /// Each sensor's own reading as 0 (≤ 0.1), 1 (≥ 0.95) or 0.5: what builds before
+    /// 2026-12-25 fed, so that the networks they designed run as designed.
+    EachSensor,
+}
+
+impl FloorInputs {
+    /// Its name in the text form (`floor = "..."`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FloorInputs::Filtered => "filtered",
+            FloorInputs::EachSensor => "each-sensor",
+        }
+    }
 }
 
 /// A number as an error shows it: as written at everyday sizes, in scientific notation beyond
@@ -468,7 +494,13 @@ impl Pfsm {
 impl Network {
     /// A network of `method`'s shape with every weight 0.
     pub fn zeros(method: Method) -> Network {
-        Network { weights: vec![0.0; method.network_inputs() * method.network_outputs()] }
+        Network::new(vec![0.0; method.network_inputs() * method.network_outputs()])
+    }
+
+    /// A network of these weights that reads the floor as this build designs
+    /// ([`FloorInputs::Filtered`]).
+    pub fn new(weights: Vec<f64>) -> Network {
+        Network { weights, floor: FloorInputs::Filtered }
     }
 }
 

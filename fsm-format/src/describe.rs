@@ -136,6 +136,12 @@ pub fn describe(controller: &Controller) -> String {
                 method.paper_name(),
                 method.message_bits()
             );
+            if net.floor == crate::FloorInputs::EachSensor {
+                let _ = writeln!(
+                    out,
+                    "designed by a build before 2026-12-25: its ground inputs are each sensor's level, as it was designed with"
+                );
+            }
             for (o, row) in net.weights.chunks(inputs).enumerate() {
                 let weights: Vec<String> = row.iter().map(|w| format!("{w:+.2}")).collect();
                 let _ = writeln!(out, "output {o}: {}", weights.join(" "));

@@ -30,7 +30,7 @@ pub mod modules;
 pub mod text;
 pub mod validate;
 
-pub use controller::{Behaviour, Body, Condition, Controller, Gate, Network, Pfsm, State, Transition};
+pub use controller::{Behaviour, Body, Condition, Controller, FloorInputs, Gate, Network, Pfsm, State, Transition};
 pub use method::{Architecture, MessageCounting, Method};
 pub use modules::{BehaviourKind, ConditionKind, Domain, Key, ParamSpec};
 pub use validate::{Invalid, Location};

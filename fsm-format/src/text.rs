@@ -23,7 +23,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Behaviour, Body, Controller, Network, ParamError, Pfsm, State, Transition, shown};
+use crate::controller::{
+    Behaviour, Body, Controller, FloorInputs, Network, ParamError, Pfsm, State, Transition, shown,
+};
 use crate::method::{Architecture, Method};
 use crate::modules::{BehaviourKind, ConditionKind, Key};
 use crate::validate::Invalid;
@@ -150,6 +152,10 @@ struct TextGate {
 #[serde(deny_unknown_fields)]
 struct TextNetwork {
     weights: Vec<Vec<f64>>,
+    /// How the ground inputs read the floor ([`FloorInputs::name`]); absent in the texts of
+    /// builds before 2026-12-25, whose networks read each sensor ([`FloorInputs::EachSensor`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    floor: Option<String>,
 }
 
 /// The text field that holds parameter `key` of a behaviour (`broadcast`, `message`, ...).
@@ -223,7 +229,10 @@ pub fn write(controller: &Controller) -> String {
         }
         Body::Network(network) => {
             let inputs = method.network_inputs();
-            text.network = Some(TextNetwork { weights: network.weights.chunks(inputs).map(<[f64]>::to_vec).collect() });
+            text.network = Some(TextNetwork {
+                weights: network.weights.chunks(inputs).map(<[f64]>::to_vec).collect(),
+                floor: Some(network.floor.name().to_string()),
+            });
         }
     }
     let header = format!(
@@ -334,7 +343,20 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
                     row.len()
                 )));
             }
-            Body::Network(Network { weights: net.weights.concat() })
+            let floor = match net.floor.as_deref() {
+                None => FloorInputs::EachSensor,
+                Some(name) => [FloorInputs::Filtered, FloorInputs::EachSensor]
+                    .into_iter()
+                    .find(|f| f.name() == name)
+                    .ok_or_else(|| {
+                    TextError::Content(format!(
+                        "network: floor is `{}`, expected `filtered` (the reference model's floor, as this \
+                             build designs) or `each-sensor` (each sensor's level, as builds before 2026-12-25 did)",
+                        name.escape_debug()
+                    ))
+                })?,
+            };
+            Body::Network(Network { weights: net.weights.concat(), floor })
         }
     };
     let controller = Controller { method, body };

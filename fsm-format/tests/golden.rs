@@ -2,12 +2,12 @@
 //! controllers they were written from. Regenerate (only when the format version changes, keeping
 //! the old files too) with `GIANDUJA_BLESS=1 cargo test -p fsm-format --test golden`.
 
-use fsm_format::{Body, Controller, Method, Network, automode, binary};
+use fsm_format::{Body, Controller, FloorInputs, Method, Network, automode, binary};
 
 fn golden() -> Vec<(&'static str, Controller)> {
     let pfsm = |method: Method, s: &str| automode::parse(method, s, Default::default()).unwrap().controller;
-    let network = |method: Method| {
-        let mut net = Network::zeros(method);
+    let network = |method: Method, floor: FloorInputs| {
+        let mut net = Network { floor, ..Network::zeros(method) };
         for (k, w) in net.weights.iter_mut().enumerate() {
             *w = ((k * 37) % 101) as f64 / 10.1 - 5.0;
         }
@@ -42,7 +42,10 @@ fn golden() -> Vec<(&'static str, Controller)> {
                 "--nstates 2 --s0 7 --rep0 3.5 --mes0 120 --n0 1 --n0x0 0 --c0x0 7 --w0x0 2.5 --m0x0 50 --s1 0 --rwm1 12 --brd1 100",
             ),
         ),
-        ("evocom2-v1", network(Method::EvoCom2)),
+        // Version 1: a network of a build before 2026-12-25, which reads each ground sensor;
+        // version 2: the same weights, reading the filtered floor (docs/semantics.md, E2).
+        ("evocom2-v1", network(Method::EvoCom2, FloorInputs::EachSensor)),
+        ("evocom2-v2", network(Method::EvoCom2, FloorInputs::Filtered)),
     ]
 }
 

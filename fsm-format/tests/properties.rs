@@ -4,7 +4,8 @@
 use std::collections::HashMap;
 
 use fsm_format::{
-    Architecture, Body, Controller, Domain, Key, Method, Network, Pfsm, State, Transition, automode, binary, text,
+    Architecture, Body, Controller, Domain, FloorInputs, Key, Method, Network, Pfsm, State, Transition, automode,
+    binary, text,
 };
 use fsm_format::{Behaviour, Form};
 use proptest::prelude::*;
@@ -48,6 +49,9 @@ fn random_controller(method: Method, seed: u64) -> Controller {
     let body = match method.architecture() {
         Architecture::Network => {
             let mut net = Network::zeros(method);
+            if src.below(2) == 1 {
+                net.floor = FloorInputs::EachSensor;
+            }
             for w in &mut net.weights {
                 *w = -5.0 + 10.0 * src.unit();
             }
@@ -166,4 +170,33 @@ proptest! {
     fn random_text_never_panics(s in "[ -~\n]{0,300}") {
         let _ = text::parse(&s);
     }
+}
+
+#[test]
+fn a_network_s_floor_inputs_are_said_by_its_version_and_its_text() {
+    // A network reading the filtered floor is version 2, which earlier builds refuse; one of an
+    // earlier build's, and every PFSM, stay version 1, byte for byte what those builds wrote.
+    let filtered = random_controller(Method::EvoCom2, 7);
+    let Body::Network(net) = &filtered.body else { panic!("a network") };
+    let earlier = Controller {
+        body: Body::Network(Network { floor: FloorInputs::EachSensor, ..net.clone() }),
+        ..filtered.clone()
+    };
+    let filtered =
+        Controller { body: Body::Network(Network { floor: FloorInputs::Filtered, ..net.clone() }), ..filtered };
+    assert_eq!(binary::encode(&filtered)[4..6], [2, 0]);
+    assert_eq!(binary::encode(&earlier)[4..6], [1, 0]);
+    assert_eq!(binary::encode(&random_controller(Method::Gianduja, 7))[4..6], [1, 0]);
+    for c in [&filtered, &earlier] {
+        assert_eq!(&binary::decode(&binary::encode(c)).unwrap(), c);
+    }
+    // The text says it; a text without it is an earlier build's, whose networks read each sensor.
+    let text_of = text::write(&filtered);
+    assert!(text_of.contains("floor = \"filtered\""), "{text_of}");
+    assert!(text::write(&earlier).contains("floor = \"each-sensor\""));
+    let without: String = text_of.lines().filter(|l| !l.starts_with("floor")).map(|l| format!("{l}\n")).collect();
+    assert_eq!(text::parse(&without).unwrap(), earlier);
+    let wrong = text_of.replace("floor = \"filtered\"", "floor = \"<b>raw</b>\"");
+    let e = text::parse(&wrong).unwrap_err().to_string();
+    assert!(e.contains("network: floor is `<b>raw</b>`, expected `filtered`"), "{e}");
 }

@@ -3,7 +3,9 @@
 //! Inputs, in order (30 / 35 / 40 for ℓ = 1 / 2 / 3):
 //! - 8 proximity readings, 8 light readings (raw, in [0, 1]);
 //! - 3 ground values: the reference model's filtered floor colour, 0 (black), 0.5 (gray) or 1
-//!   (white), the same in all three (docs/semantics.md, E2);
+//!   (white), the same in all three (docs/semantics.md, E2); in a network an earlier build
+//!   designed ([`FloorInputs::EachSensor`]), each sensor's own level, 0 (≤ 0.1), 1 (≥ 0.95) or
+//!   0.5, as it was designed with;
 //! - z(n) = 1 − 2 / (1 + eⁿ), then V projected on the unit vectors at 45°, 135°, 225°, 315°;
 //! - for each bit p < ℓ: z(γ_p), where γ_p = Σ b(h) over the messages h with bit p set; then for
 //!   each bit p: the 4 projections of Γ_p = Σ V_h over the same messages;
@@ -15,7 +17,7 @@
 
 use std::sync::LazyLock;
 
-use fsm_format::{Method, Network};
+use fsm_format::{FloorInputs, Method, Network};
 
 use crate::behaviours::{MAX_SPEED_CM_S, Wheels};
 use crate::reference::Perception;
@@ -51,19 +53,36 @@ fn above_half(s: f64) -> bool {
     }
 }
 
+/// A ground sensor's level as the networks of builds before 2026-12-25 read it
+/// ([`FloorInputs::EachSensor`]).
+fn ground_level(v: f32) -> f64 {
+    if v <= 0.1 {
+        0.0
+    } else if v >= 0.95 {
+        1.0
+    } else {
+        0.5
+    }
+}
+
 /// The unit vectors the neighbour and message vectors are projected on.
 fn projection_axes() -> [Vec2; 4] {
     [45.0f64, 135.0, 225.0, 315.0].map(|deg| Vec2::polar(1.0, deg.to_radians()))
 }
 
-/// The names of a `method` network's inputs, in the order [`NetworkExecutor::inputs`] fills
-/// them (for diagrams and logs).
-pub fn input_names(method: Method) -> Vec<String> {
+/// The names of the inputs of a `method` network that reads the floor as `floor`, in the order
+/// [`NetworkExecutor::inputs`] fills them (for diagrams and logs).
+pub fn input_names(method: Method, floor: FloorInputs) -> Vec<String> {
     let mut names: Vec<String> = (0..8).map(|i| format!("prox{i}")).collect();
     names.extend((0..8).map(|i| format!("light{i}")));
     // The three ground inputs each hold the filtered floor colour (E2), named by the sensor
-    // whose place they take.
-    names.extend(["floor (L)", "floor (C)", "floor (R)", "z(n)"].map(String::from));
+    // whose place they take; or, in an earlier build's network, that sensor's own level.
+    let ground = match floor {
+        FloorInputs::Filtered => ["floor (L)", "floor (C)", "floor (R)"],
+        FloorInputs::EachSensor => ["ground L", "ground C", "ground R"],
+    };
+    names.extend(ground.map(String::from));
+    names.push("z(n)".into());
     names.extend(["V·45°", "V·135°", "V·225°", "V·315°"].map(String::from));
     let bits = usize::from(method.message_bits());
     names.extend((0..bits).map(|p| format!("z(γ{p})")));
@@ -148,9 +167,12 @@ impl NetworkExecutor {
         };
         readings.proximity.iter().for_each(|&v| push(f64::from(v)));
         readings.light.iter().for_each(|&v| push(f64::from(v)));
-        // The floor as RM2 gives it, as the paper's networks read it (the reference code copies
-        // the filtered colour to the three inputs), not each sensor's own reading.
-        (0..3).for_each(|_| push(p.ground));
+        match self.network.floor {
+            // The floor as RM2 gives it, as the paper's networks read it (the reference code
+            // copies the filtered colour to the three inputs), not each sensor's own reading.
+            FloorInputs::Filtered => (0..3).for_each(|_| push(p.ground)),
+            FloorInputs::EachSensor => readings.ground.iter().for_each(|&v| push(ground_level(v))),
+        }
         push(squash_count(p.neighbours));
         self.axes.iter().for_each(|a| push(p.attraction.dot(*a)));
         let mut gamma = [0u32; 3];
@@ -253,7 +275,7 @@ mod tests {
     #[test]
     fn the_names_follow_the_inputs() {
         for method in [Method::EvoCom, Method::EvoCom2, Method::EvoCom3] {
-            let names = input_names(method);
+            let names = input_names(method, FloorInputs::Filtered);
             assert_eq!(names.len(), method.network_inputs(), "{method}");
             let exec = NetworkExecutor::new(method, Network::zeros(method));
             let mut readings = Readings::default();

@@ -1,6 +1,6 @@
 //! The PFSM step rules and the EvoCom network, through the public executor.
 
-use fsm_format::{Body, Controller, Method, Network, automode};
+use fsm_format::{Body, Controller, FloorInputs, Method, Network, automode};
 use hal::rng::Scripted;
 use hal::{Command, RabPacket, Readings};
 use runtime::Executor;
@@ -115,7 +115,7 @@ fn message_behaviours_hear_the_bytes_of_their_method() {
 
 #[test]
 fn an_invalid_controller_is_refused() {
-    let c = Controller { method: Method::EvoCom, body: Body::Network(Network { weights: vec![0.0; 3] }) };
+    let c = Controller { method: Method::EvoCom, body: Body::Network(Network::new(vec![0.0; 3])) };
     assert!(Executor::new(&c, 0).unwrap_err().to_string().contains("expected 3 outputs × 30 inputs"));
 }
 
@@ -176,6 +176,21 @@ fn evocom_ground_inputs_are_the_reference_model_s_floor() {
     r.ground = [0.01; 3];
     let black: Vec<Vec<f64>> = (0..4).map(|_| ground(&r)).collect();
     assert_eq!(black.last().unwrap(), &[0.0; 3], "{black:?}");
+}
+
+#[test]
+fn an_earlier_build_s_network_reads_each_ground_sensor_as_it_was_designed_with() {
+    // A network of format version 1 (FloorInputs::EachSensor): each sensor's own level, 0 up to
+    // 0.1, 1 from 0.95, 0.5 between, from the first step, whatever the filtered floor says.
+    let method = Method::EvoCom;
+    let mut perceiver = Perceiver::new(method, ID);
+    let earlier = Network { floor: FloorInputs::EachSensor, ..Network::zeros(method) };
+    let net = NetworkExecutor::new(method, earlier);
+    let mut r = readings(vec![]);
+    for (ground, expected) in [([0.02, 0.99, 0.5], [0.0, 1.0, 0.5]), ([0.1, 0.95, 0.94], [0.0, 1.0, 0.5])] {
+        r.ground = ground;
+        assert_eq!(net.inputs(&r, &perceiver.perceive(&r))[16..19], expected, "{ground:?}");
+    }
 }
 
 fn assert_inputs(actual: &[f64], expected: &[f64]) {

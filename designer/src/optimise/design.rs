@@ -438,7 +438,7 @@ impl Scorer for Runner<'_> {
             .iter()
             .map(|r| {
                 let ind = population.iter().find(|i| i.id == r.individual).expect("run of a member");
-                let c = Controller { method, body: Body::Network(Network { weights: ind.weights.clone() }) };
+                let c = Controller { method, body: Body::Network(Network::new(ind.weights.clone())) };
                 ((r.individual as u32, r.seed_index as u32), c, r.run_seed)
             })
             .collect();
@@ -578,7 +578,7 @@ fn evolve(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> Result<(
             g.elites.iter().map(|&(id, s)| json!({"id": id, "mean_score": s})).collect();
         log.line(json!({"generation": g.generation, "of": g.of, "used": g.used, "elites": elites}));
     })?;
-    Ok((Controller { method, body: Body::Network(Network { weights: best.weights }) }, score))
+    Ok((Controller { method, body: Body::Network(Network::new(best.weights)) }, score))
 }
 
 /// Runs per candidate of random search (its minimum budget: one candidate).
@@ -597,7 +597,7 @@ fn random_search(request: &Request, runner: &mut Runner<'_>, log: &mut Log) -> R
                 let n = method.network_inputs() * method.network_outputs();
                 Controller {
                     method,
-                    body: Body::Network(Network { weights: (0..n).map(|_| rng.uniform_in(-5.0, 5.0)).collect() }),
+                    body: Body::Network(Network::new((0..n).map(|_| rng.uniform_in(-5.0, 5.0)).collect())),
                 }
             }
         };

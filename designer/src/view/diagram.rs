@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use fsm_format::describe::{behaviour_label, condition_label};
-use fsm_format::{Behaviour, Body, Condition, Controller, Method};
+use fsm_format::{Behaviour, Body, Condition, Controller, FloorInputs, Method, Network};
 
 /// `s` as XML/HTML text or attribute value.
 pub(crate) fn escape(s: &str) -> String {
@@ -25,7 +25,7 @@ pub fn svg(controller: &Controller) -> String {
 pub fn svg_with_ids(controller: &Controller, marker_id: &str) -> String {
     match &controller.body {
         Body::Pfsm(_) => pfsm_svg(controller, marker_id),
-        Body::Network(n) => network_svg(controller.method, &n.weights),
+        Body::Network(n) => network_svg(controller.method, n),
     }
 }
 
@@ -339,13 +339,14 @@ fn pfsm_svg(c: &Controller, marker_id: &str) -> String {
     render(&layout(c), marker_id)
 }
 
-/// Input names of an EvoCom network, in order (the runtime's, which computes them).
-pub fn network_inputs(method: Method) -> Vec<String> {
-    runtime::network::input_names(method)
+/// Input names of an EvoCom network that reads the floor as `floor`, in order (the runtime's,
+/// which computes them).
+pub fn network_inputs(method: Method, floor: FloorInputs) -> Vec<String> {
+    runtime::network::input_names(method, floor)
 }
 
-fn network_svg(method: Method, weights: &[f64]) -> String {
-    let inputs = network_inputs(method);
+fn network_svg(method: Method, network: &Network) -> String {
+    let (weights, inputs) = (&network.weights, network_inputs(method, network.floor));
     let outputs: Vec<String> = ["left wheel".to_string(), "right wheel".to_string()]
         .into_iter()
         .chain((0..method.message_bits()).map(|p| format!("bit {p}")))
@@ -416,7 +417,7 @@ pub fn message_account(c: &Controller) -> Vec<String> {
     }
     let pfsm = match &c.body {
         Body::Pfsm(p) => p,
-        Body::Network(n) => return network_account(method, &n.weights),
+        Body::Network(n) => return network_account(method, n),
     };
     let name = |i: usize| format!("S{i} ({})", pfsm.states[i].behaviour.kind().name());
     let mut lines = Vec::new();
@@ -491,8 +492,8 @@ pub fn message_account(c: &Controller) -> Vec<String> {
 
 /// For each output of a network, the share of its weight magnitude (bias excluded) on the inputs
 /// that come from messages (z(γ) and the Γ projections): 0 % means the output ignores messages.
-fn network_account(method: Method, weights: &[f64]) -> Vec<String> {
-    let inputs = network_inputs(method);
+fn network_account(method: Method, network: &Network) -> Vec<String> {
+    let (weights, inputs) = (&network.weights, network_inputs(method, network.floor));
     let heard = |name: &str| name.starts_with("z(γ") || name.starts_with('Γ');
     let outputs: Vec<String> = ["the left wheel".to_string(), "the right wheel".to_string()]
         .into_iter()
@@ -558,7 +559,7 @@ mod tests {
         assert!(silent[0].starts_with("No state sends a message"), "{silent:?}");
         // A network whose left wheel listens only to messages, the rest to nothing but light.
         let mut n = fsm_format::Network::zeros(Method::EvoCom);
-        let inputs = network_inputs(Method::EvoCom);
+        let inputs = network_inputs(Method::EvoCom, FloorInputs::Filtered);
         let at = |o: usize, name: &str| o * inputs.len() + inputs.iter().position(|i| i == name).unwrap();
         n.weights[at(0, "z(γ0)")] = 2.0;
         n.weights[at(1, "light3")] = 1.0;
@@ -620,6 +621,6 @@ mod tests {
             Controller { method: Method::EvoCom2, body: Body::Network(fsm_format::Network::zeros(Method::EvoCom2)) };
         let s = svg(&net);
         assert_eq!(s.matches("<rect x=").count(), 35 * 4);
-        assert_eq!(network_inputs(Method::EvoCom3).len(), 40);
+        assert_eq!(network_inputs(Method::EvoCom3, FloorInputs::Filtered).len(), 40);
     }
 }

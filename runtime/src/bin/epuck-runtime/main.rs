@@ -162,10 +162,16 @@ pub(crate) fn load(path: &str, method: Option<Method>) -> Result<Controller, Fai
 fn summary(c: &Controller) -> String {
     let body = match (c.pfsm(), c.network()) {
         (Some(p), _) => format!("PFSM, {}", p.size_text()),
-        (None, Some(_)) => {
-            format!("network, {} inputs × {} outputs", c.method.network_inputs(), c.method.network_outputs())
+        (None, Some(n)) => {
+            let earlier = match n.floor {
+                fsm_format::FloorInputs::Filtered => "",
+                fsm_format::FloorInputs::EachSensor => {
+                    ", ground inputs each sensor's level (an earlier build's design)"
+                }
+            };
+            format!("network, {} inputs × {} outputs{earlier}", c.method.network_inputs(), c.method.network_outputs())
         }
         (None, None) => unreachable!("a controller is a PFSM or a network"),
     };
-    format!("{} {body}, checksum {:08x} (format v{})", c.method, binary::checksum(c), binary::FORMAT_VERSION)
+    format!("{} {body}, checksum {:08x} (format v{})", c.method, binary::checksum(c), binary::version_of(c))
 }
