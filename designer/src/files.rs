@@ -665,6 +665,23 @@ pub fn output_form(path: &Path) -> Result<Form> {
     form
 }
 
+/// A regular file as it stands, to tell later whether it was replaced or written since: its
+/// device, inode, size and modification time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Held {
+    device: u64,
+    inode: u64,
+    len: u64,
+    modified: (i64, i64),
+}
+
+/// What `path` holds: `None` where there is no file there, or an empty one.
+pub fn held(path: &Path) -> Option<Held> {
+    use std::os::unix::fs::MetadataExt as _;
+    let m = fs::metadata(path).ok().filter(|m| m.is_file() && m.len() > 0)?;
+    Some(Held { device: m.dev(), inode: m.ino(), len: m.len(), modified: (m.mtime(), m.mtime_nsec()) })
+}
+
 /// Writes `controller` to `path` in the form its extension names, atomically.
 pub fn write_controller(path: &Path, controller: &Controller) -> Result<()> {
     let form = output_form(path)?;

@@ -66,16 +66,28 @@ fn one_and_two_threads_and_an_interrupted_design_give_the_same_controller() {
     let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "-o", onto.to_str().unwrap()]);
     let said = String::from_utf8_lossy(&again.stderr);
     assert!(!again.status.success() && said.contains("one.gfsm is already there"), "{said}");
-    // A file put where the controller goes since is not a controller: resuming would have
-    // replaced it without a word when it ended (found by the twentieth probe).
+    // A file put where the controller goes since, notes or a controller of the method: resuming
+    // would have replaced it without a word when it ended (found by the twentieth probe, and by
+    // the twenty-seventh for a controller imported there). Only --force replaces it.
     let notes = dir.join("cut.gfsm");
-    std::fs::write(&notes, "my notes\n").unwrap();
-    let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
-    let said = String::from_utf8_lossy(&again.stderr);
-    assert!(!again.status.success() && said.contains("holds something that is not a gianduja controller"), "{said}");
-    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my notes\n");
-    std::fs::remove_file(&notes).unwrap();
-    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "--threads", "2"]);
+    let imported = gianduja(
+        &["controller", "import", "--method", "gianduja", "--automode", "--nstates 1 --s0 0 --rwm0 5 --brd0 0"]
+            .into_iter()
+            .chain(["-o", notes.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+    );
+    assert!(imported.status.success(), "{}", String::from_utf8_lossy(&imported.stderr));
+    let placed = std::fs::read(&notes).unwrap();
+    for (what, bytes) in [("a controller", placed.clone()), ("notes", b"my notes\n".to_vec())] {
+        std::fs::write(&notes, &bytes).unwrap();
+        let again = gianduja(&["design", "--resume", checkpoint.to_str().unwrap()]);
+        let said = String::from_utf8_lossy(&again.stderr);
+        assert!(!again.status.success(), "{what}: {said}");
+        assert!(said.contains("cut.gfsm is there, and the resumed design would replace it"), "{what}: {said}");
+        assert!(said.contains("resume with --force"), "{what}: {said}");
+        assert_eq!(std::fs::read(&notes).unwrap(), bytes, "{what}");
+    }
+    let resumed = gianduja(&["design", "--resume", checkpoint.to_str().unwrap(), "--threads", "2", "--force"]);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("read from the checkpoint"));
     assert_eq!(a, std::fs::read(dir.join("cut.gfsm")).unwrap());
@@ -286,14 +298,15 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
     assert!(!early.status.success() && e.contains("copy or the move of a checkpoint") && e.contains("give -o"), "{e}");
     assert!(copy.exists() && checkpoint.exists() && !out.exists(), "nothing written, nothing removed");
     // Resumed from `other/`, the checkpoint named through `..`.
-    let resume_from_other = || {
+    let resume_from_other = |extra: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_gianduja"))
             .current_dir(dir.join("other"))
             .args(["design", "--resume", "../c.gfsm.checkpoint"])
+            .args(extra)
             .output()
             .unwrap()
     };
-    let resumed = resume_from_other();
+    let resumed = resume_from_other(&[]);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert!(!String::from_utf8_lossy(&resumed.stderr).contains("taking over"), "no lock was left to take over");
     assert!(out.exists() && !dir.join("other/c.gfsm").exists() && !checkpoint.exists());
@@ -327,8 +340,15 @@ fn a_design_does_not_resume_on_a_mission_file_edited_since_its_checkpoint() {
         "300",
     ]);
     assert_eq!(cut.status.code(), Some(130), "{}", String::from_utf8_lossy(&cut.stderr));
+    // Its resume replaces that controller as it was told, when told again (a file put there
+    // since would have been replaced without a word: the twenty-seventh probe); the hint says so.
+    let said = String::from_utf8_lossy(&cut.stderr);
+    assert!(said.contains("c.gfsm.checkpoint --force"), "{said}");
+    let refused = resume_from_other(&[]);
+    assert!(!refused.status.success() && String::from_utf8_lossy(&refused.stderr).contains("resume with --force"));
+    assert_eq!(std::fs::read(&out).unwrap(), designed, "not replaced unasked");
     // Named through `..`: the same file, not a move.
-    let resumed = resume_from_other();
+    let resumed = resume_from_other(&["--force"]);
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_ne!(std::fs::read(&out).unwrap(), designed, "the new design's controller");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -50,7 +50,8 @@ pub(super) struct Design {
     output: Option<PathBuf>,
     /// Replace the controller at -o, and its log, with this design's: the log as the design
     /// starts (it is written as the design goes), the controller once it ends. An interrupted
-    /// design leaves the earlier controller beside its own log and checkpoint until resumed.
+    /// design leaves the earlier controller beside its own log and checkpoint until resumed,
+    /// with --force again. A file put at -o while the design runs is never replaced.
     #[arg(long)]
     force: bool,
     /// The log: one JSON line per iteration or generation (elites and scores), as irace keeps
@@ -327,28 +328,21 @@ fn refuse_finished(request: &Request) -> Result<()> {
     )
 }
 
-/// Refuses to resume a design where its controller is to be written when the file there now is
-/// neither empty nor a controller of its method (found by the twentieth probe: a mission copied
-/// there was replaced without a word when the resumed design ended). The controller a design
-/// began over with --force is one, and is replaced as that design was told.
+/// Refuses to resume a design where its controller is to be written when a file is there now,
+/// unless --force says to replace it. A design writes its controller only as it ends, so the file
+/// was put there since the design began, or was there when it began over it with --force (found
+/// by the twentieth probe: a mission copied there was replaced without a word when the resumed
+/// design ended; by the twenty-seventh: a controller imported there, too).
 fn refuse_foreign_output(request: &Request) -> Result<()> {
     let output = &request.output;
     if !holds_something(output) {
         return Ok(());
     }
-    let form = crate::files::form_of(output)?;
-    let bytes = crate::files::read_bounded(output, crate::files::limit::CONFIG, "controller");
-    let controller = bytes.ok().filter(|b| {
-        fsm_format::decode(form, b, Some(request.method), fsm_format::automode::Options { strict: false }).is_ok()
-    });
-    if controller.is_some() {
-        return Ok(());
-    }
     bail!(
-        "{} holds something that is not a {} controller, and the resumed design would replace it when it \
-         ends: move it away, give -o, or --force to replace it",
-        hal::host::shown(output),
-        request.method
+        "{} is there, and the resumed design would replace it when it ends. A design writes its controller only \
+         as it ends: if the design began over that file with --force (or ended before it could remove its \
+         checkpoint), resume with --force; otherwise move it away, or give -o",
+        hal::host::shown(output)
     )
 }
 
@@ -483,12 +477,15 @@ pub(super) fn run(a: Design) -> Result<()> {
     let tty = std::io::stderr().is_terminal() && !super::logging::json();
     announce(&request, &checkpoint, ranks.as_ref());
     let mut progress = Line::new(tty);
+    // Checked above: nothing, or what --force says to replace.
+    let replaces = crate::files::held(&request.output);
     let options = RunOptions {
         threads: a.threads,
         checkpoint: checkpoint.clone(),
         resume,
         interrupt: &INTERRUPT,
         stop_after: a.stop_after,
+        replaces,
     };
     let result = match &ranks {
         Some(m) => m.design(&request, options, &mut progress, local.clone()),
@@ -502,8 +499,12 @@ pub(super) fn run(a: Design) -> Result<()> {
                 hal::host::say_on_stderr(format_args!("\n"));
             }
             if let Some(i) = e.downcast_ref::<Interrupted>() {
+                // A design begun over a file with --force resumes with it (not over one put
+                // there since, which the resume refuses, saying why).
+                let same = replaces.is_some() && crate::files::held(&request.output) == replaces;
+                let force = if same { " --force" } else { "" };
                 super::progress::say(&format!(
-                    "{i}\ncontinue with: gianduja design --resume {}",
+                    "{i}\ncontinue with: gianduja design --resume {}{force}",
                     crate::text::path_word(&i.checkpoint)
                 ));
                 drop(lock);

@@ -962,9 +962,12 @@ fn run_design(
     };
     let start = Instant::now();
     let resume = checkpoint.exists();
+    // The design's directory is the experiment's: what its controller's file holds (a design that
+    // ended before its result was written) is the design's to replace.
+    let replaces = crate::files::held(&request.output);
     let outcome = design::design(
         &request,
-        RunOptions { threads, checkpoint: checkpoint.clone(), resume, interrupt, stop_after: None },
+        RunOptions { threads, checkpoint: checkpoint.clone(), resume, interrupt, stop_after: None, replaces },
         progress,
     )?;
     let mut scores = std::collections::BTreeMap::new();

@@ -122,6 +122,23 @@ pub struct Interrupted {
     pub checkpoint: PathBuf,
 }
 
+/// A file was put where the design writes its controller while it ran: it is not replaced, and
+/// the design is whole in its checkpoint (found by the twenty-seventh probe: a controller
+/// imported there after an interruption was replaced by the resumed design without a word).
+#[derive(Debug, Clone, thiserror::Error)]
+#[error(
+    "{} was put there while the design ran, and is not replaced: the design is whole in its checkpoint; \
+     move that file away (or give -o), then `gianduja design --resume {}` writes the design at once",
+    hal::host::shown(output),
+    crate::text::path_word(checkpoint)
+)]
+pub struct Appeared {
+    /// Where the controller was to be written.
+    pub output: PathBuf,
+    /// The design's checkpoint.
+    pub checkpoint: PathBuf,
+}
+
 /// Where a design reports progress.
 pub trait Progress {
     /// `used` of `budget` simulations done, `simulated` of them by this process (not replayed
@@ -507,6 +524,9 @@ pub struct RunOptions<'a> {
     pub interrupt: &'a AtomicBool,
     /// Stop (as on Ctrl-C) once this many simulations are done: for testing resumption.
     pub stop_after: Option<u64>,
+    /// What the controller's file held as the design began (`--force` told it to replace that):
+    /// anything else there when it ends is not replaced ([`Appeared`]).
+    pub replaces: Option<crate::files::Held>,
 }
 
 /// Designs a controller as `request` says and writes it to `request.output`, simulating on
@@ -539,6 +559,9 @@ pub fn design_on(
     };
     runner.journal.save()?;
     log.sync();
+    if crate::files::held(&request.output).is_some_and(|now| Some(now) != options.replaces) {
+        return Err(Appeared { output: request.output.clone(), checkpoint: runner.journal.path.clone() }.into());
+    }
     crate::files::write_controller(&request.output, &controller)?;
     Ok(Outcome {
         controller,
@@ -742,6 +765,7 @@ mod tests {
             resume: false,
             interrupt: &interrupt,
             stop_after: None,
+            replaces: None,
         };
         let mut progress = LastProgress(None);
         let outcome = design(&request, options, &mut progress).unwrap();
@@ -801,6 +825,36 @@ mod tests {
         assert_eq!((resumed.used, resumed.simulated), (300, (300 - PART_PER_WORKER) as u64));
         let tasks: Vec<Task<'_>> = items.iter().map(|(_, c, s)| Task { controller: c, run_seed: *s }).collect();
         assert_eq!(scores, counting().scores(&tasks).unwrap());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_put_at_the_output_while_the_design_runs_is_not_replaced() {
+        // The design began with nothing there (`replaces: None`); a file there as it ends was put
+        // there since: kept, with the design whole in its checkpoint, which resumes to write it.
+        let (dir, mut request) = design_in("appeared", Method::Gianduja);
+        request.optimizer = Optimizer::Random;
+        request.budget = 20;
+        std::fs::write(&request.output, "mine\n").unwrap();
+        let interrupt = AtomicBool::new(false);
+        let checkpoint = dir.join("c.checkpoint");
+        let options = |resume, replaces| RunOptions {
+            threads: 1,
+            checkpoint: checkpoint.clone(),
+            resume,
+            interrupt: &interrupt,
+            stop_after: None,
+            replaces,
+        };
+        let e = design(&request, options(false, None), &mut Silent).unwrap_err();
+        let appeared = e.downcast_ref::<Appeared>().unwrap_or_else(|| panic!("{e:#}"));
+        assert_eq!(appeared.output, request.output);
+        assert_eq!(std::fs::read_to_string(&request.output).unwrap(), "mine\n");
+        assert!(e.to_string().contains("was put there while the design ran, and is not replaced"), "{e}");
+        // Told to replace what is there, the resume replays the journal and writes the design.
+        let outcome = design(&request, options(true, crate::files::held(&request.output)), &mut Silent).unwrap();
+        assert_eq!(outcome.replayed, 20);
+        assert_eq!(crate::files::read_controller(&request.output, None, false).unwrap(), outcome.controller);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
