@@ -210,11 +210,26 @@ fn live_temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+/// What [`end_by_signal`] says before it ends the process: what the interrupted command kept.
+fn last_word() -> std::sync::MutexGuard<'static, Option<String>> {
+    static WORD: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+    WORD.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Has [`end_by_signal`] say `text` on stderr if a signal ends the process (found by the
+/// twenty-seventh probe: `experiment --paper`, interrupted, ended without a word).
+pub fn say_if_interrupted(text: String) {
+    *last_word() = Some(text);
+}
+
 /// Ends this process as `signal` would have ended it without a handler, after removing the
 /// temporary files of the atomic writes under way: they would otherwise stay beside their
 /// files for good (a `report` interrupted midway left a dozen). A write that starts meanwhile
 /// waits for the end.
 pub fn end_by_signal(signal: i32) -> ! {
+    if let Some(text) = last_word().as_deref() {
+        hal::host::say_on_stderr(format_args!("\n{text}\n"));
+    }
     let live = live_temporaries();
     for tmp in live.iter() {
         if fs::symlink_metadata(tmp).is_ok_and(|m| m.is_dir()) {
@@ -663,6 +678,24 @@ pub fn output_form(path: &Path) -> Result<Form> {
         );
     }
     form
+}
+
+/// [`read_controller`] for a command that takes no `--method`: an AutoMoDe file says its method
+/// itself (found by the twenty-seventh probe: `evaluate` and `flash` said to give `--method`,
+/// which they do not take).
+pub fn read_controller_of_its_method(path: &Path) -> Result<Controller> {
+    read_controller(path, None, false).map_err(|e| {
+        let no_method = e.chain().any(|c| matches!(c.downcast_ref(), Some(fsm_format::DecodeError::NoMethod)));
+        if no_method {
+            anyhow!(
+                "{}: an AutoMoDe string that does not say its method: start the file with a line `# method: NAME` \
+                 (`# method: gianduja`, for one)",
+                path.display()
+            )
+        } else {
+            e
+        }
+    })
 }
 
 /// A regular file as it stands, to tell later whether it was replaced or written since: its

@@ -460,6 +460,22 @@
 //! | an EvoCom network's ground inputs were each sensor's reading thresholded, not the reference model's floor | `runtime/tests/executor.rs::evocom_ground_inputs_are_the_reference_model_s_floor` |
 //! | EvoStick's mild last fifth of the genes was the last output's row | `optimise/evolution.rs::the_mild_last_fifth_is_the_last_inputs_weights_to_every_output` |
 //! | an individual whose score is NaN would rank first | `optimise/evolution.rs::a_score_that_is_no_number_ranks_last` |
+//!
+//! The twenty-seventh probe (2026-12-25, fifteenth session: combinations of commands, less
+//! travelled options, hints to paste):
+//!
+//! | defect | test |
+//! |---|---|
+//! | a controller put at a design's `-o` after an interruption (or while it ran) was replaced by the resumed design without a word | `design_cli.rs::one_and_two_threads_and_an_interrupted_design_give_the_same_controller`, `optimise/design.rs::a_file_put_at_the_output_while_the_design_runs_is_not_replaced` |
+//! | `experiment --paper`'s `gianduja report DIR` hint was the directory unquoted (`q$(id)` ran `id`); the experiment's own hint could not be pasted for a directory starting with a dash | by hand (`text::path_word`) |
+//! | `replay --frames`'s ffmpeg glob took the directory's `*` and `[` as patterns, and other directories' frames | `cli/replay.rs::the_frames_glob_matches_only_its_directory` |
+//! | `evaluate` and `flash` said to give `--method`, which they do not take | [`the_twenty_seventh_probe_messages_name_what_the_command_takes`] |
+//! | `--import-real` asked for `--case` and `--beacon-start`, options of `score-tracking` | `experiment/tracking.rs::what_a_run_does_not_say_is_asked_for_where_it_is_given` |
+//! | a model file was named by its `name` in a mission's `[model]` error | [`the_twenty_seventh_probe_messages_name_what_the_command_takes`] |
+//! | random search's too-small budget listed the other searches' minimums | [`the_twenty_seventh_probe_messages_name_what_the_command_takes`] |
+//! | `experiment --paper`, interrupted, ended without a word | by hand: it says what it kept |
+//! | a one-method report's Table 4 was a column of missions | by hand: said in a sentence |
+//! | `epuck-runtime run --steps /dev/stdout \| head` exits 1, not 141 | decided: the step log is a file the user names, and one that cannot be written stops the robot with its reason |
 
 mod common;
 
@@ -3159,5 +3175,35 @@ fn the_twenty_third_probe_s_leftovers() {
     // Not a controller: its first bytes in hex and as text.
     let file = write(&dir, "text.gfsm", "hello\n");
     refused(&gianduja(&["controller", "show", &file]), "it starts with the bytes 68 65 6c 6c (`hell`)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_twenty_seventh_probe_messages_name_what_the_command_takes() {
+    let dir = temp_dir("hostile-27");
+    let golden = |name: &str| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/golden").join(name).display().to_string()
+    };
+    // An AutoMoDe file without its method: `evaluate` takes no --method.
+    let exported = gianduja(&["controller", "export", "--format", "automode", &golden("chocolate-v1.gfsm")]);
+    succeeded(&exported);
+    let bare = write(&dir, "bare.automode", &String::from_utf8_lossy(&exported.stdout));
+    let out = gianduja(&["evaluate", "--mission", "aggregation", "--runs", "1", &bare]);
+    refused(&out, "start the file with a line `# method: NAME`");
+    assert!(!stderr(&out).contains("--method"), "{}", stderr(&out));
+    // A model file is named as itself in a mission's [model] error, its `name` being a built-in's.
+    let model = write(&dir, "mymodel.toml", &builtin("models", "pseudo-reality"));
+    let mission = write(&dir, "st.toml", &(builtin("missions", "stop") + "\n[model]\nrab = { range_m = nan }\n"));
+    let out = evaluate(&golden("gianduja3-v1.gfsm"), &mission, &model);
+    refused(&out, &format!("model pseudo-reality (file {model}) with the overrides of mission stop"));
+    // Random search's minimum alone, not the table of the methods' own searches.
+    let out = gianduja(
+        &["design", "--mission", "aggregation", "--method", "chocolate", "--optimizer", "random"]
+            .into_iter()
+            .chain(["--budget", "5", "-o", &dir.join("z.gfsm").display().to_string()])
+            .collect::<Vec<_>>(),
+    );
+    refused(&out, "random search needs at least 10 simulations for chocolate");
+    assert!(!stderr(&out).contains("Smallest budgets"), "{}", stderr(&out));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -614,12 +614,18 @@ impl Mission {
 
     /// `model` with this mission's overrides applied (e.g. beacon stop's 0.6 m range).
     pub fn effective_model(&self, model: &SimulationModel) -> Result<SimulationModel, SimError> {
+        self.effective_model_of(model, &format!("model {}", model.name))
+    }
+
+    /// [`effective_model`](Self::effective_model), its errors naming the model as `shown`
+    /// (`model pseudo-reality (file my.toml)`: a model file's `name` may be a built-in's).
+    pub fn effective_model_of(&self, model: &SimulationModel, shown: &str) -> Result<SimulationModel, SimError> {
         if self.model_overrides.is_empty() {
             return Ok(model.clone());
         }
         let mut table = model.table.clone();
         merge(&mut table, &self.model_overrides);
-        SimulationModel::from_table(table, &format!("model {} with the overrides of mission {}", model.name, self.name))
+        SimulationModel::from_table(table, &format!("{shown} with the overrides of mission {}", self.name))
     }
 
     /// The region index named `name`.

@@ -353,7 +353,7 @@ fn announce(request: &Request, checkpoint: &Path, ranks: Option<&mpi::Mpi>) {
             "MPI: {} ranks (rank 0 runs the optimizer); if a rank dies, mpirun stops the job: \
              resume with gianduja design --resume {}",
             m.ranks(),
-            crate::text::shell_word(&checkpoint.to_string_lossy())
+            crate::text::path_word(checkpoint)
         );
     }
     // Found by the twenty-third probe: EvoCom said "1500 simulations" and ran 1200.

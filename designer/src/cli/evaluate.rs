@@ -10,7 +10,7 @@ use crate::evaluate::engine::{Engine, Task, Threads};
 use crate::evaluate::scenario::{Scenario, cannot_hear, given_mission_file, given_model_file};
 use crate::evaluate::{run_observed, run_seed};
 use crate::experiment::stats::Summary;
-use crate::files::{read_controller, write_atomic};
+use crate::files::write_atomic;
 use crate::view::trace::Recorder;
 
 /// `evaluate --format json`: written as it is serialised, run by run, so that 10⁷ runs take
@@ -183,7 +183,7 @@ fn check_options(a: &Evaluate) -> Result<()> {
 
 pub(super) fn run(a: Evaluate) -> Result<()> {
     check_options(&a)?;
-    let controller = read_controller(&a.controller, None, false)?;
+    let controller = crate::files::read_controller_of_its_method(&a.controller)?;
     let scenario = Scenario::load(&a.mission, &a.model)?;
     if a.trace.is_some() || a.replay.is_some() {
         crate::view::trace::check_length(&scenario.mission)?;

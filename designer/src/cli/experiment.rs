@@ -115,6 +115,10 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
 
 /// `experiment --paper`: the paper's own designs, scored on the plan's evaluation runs.
 fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> {
+    crate::files::say_if_interrupted(format!(
+        "interrupted: the groups of the paper's designs scored so far are kept in {}; the same command scores the rest",
+        hal::host::shown(&layout.root.join("paper"))
+    ));
     let scored =
         experiment::paper::score(plan, layout, threads, |what| super::progress::say(&format!("scoring {what}")))?;
     let runs: usize =
@@ -128,7 +132,8 @@ fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> 
             crate::text::counted(scored.len(), "group"),
             crate::text::counted(runs, "run"),
             hal::host::shown(&paper),
-            hal::host::shown(root)
+            // A word to paste (found by the twenty-seventh probe: `q$(id)` ran `id`).
+            crate::text::printable_line(&crate::text::path_word(root))
         );
     }
     Ok(())
@@ -229,7 +234,7 @@ pub(super) fn run(a: Experiment) -> Result<()> {
         "{done} of {} finished in {}; `gianduja report {}` merges them",
         crate::text::counted(total, "design"),
         hal::host::shown(&root),
-        crate::text::printable_line(&crate::text::shell_word(&root.to_string_lossy()))
+        crate::text::printable_line(&crate::text::path_word(&root))
     );
     Ok(())
 }
@@ -405,8 +410,14 @@ pub(super) fn score_tracking(a: ScoreTracking) -> Result<()> {
         &crate::files::read_text(&a.track, crate::files::limit::DATA, "tracking file")?,
         &origin,
     )?;
-    let score = crate::experiment::tracking::score(&mission, &steps, a.case.as_deref(), a.beacon_start)
-        .with_context(|| origin.clone())?;
+    let score = crate::experiment::tracking::score(
+        &mission,
+        &steps,
+        a.case.as_deref(),
+        a.beacon_start,
+        crate::experiment::tracking::Given::OPTIONS,
+    )
+    .with_context(|| origin.clone())?;
     println!("score {score}");
     Ok(())
 }

@@ -9,7 +9,6 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use crate::files::read_controller;
 use crate::fleet::robots::{self, RobotSpec};
 use crate::fleet::swarm::{self, Operation, Payload, RobotBinary, RobotProgress, Row, Start};
 
@@ -185,7 +184,7 @@ pub(super) fn flash(a: Flash) -> Result<()> {
         return execute("rollback", &robots, Operation::Rollback, a.jobs.at_once);
     }
     let path = a.controller.as_ref().expect("clap requires it without --rollback");
-    let controller = read_controller(path, None, false)?;
+    let controller = crate::files::read_controller_of_its_method(path)?;
     let checksum = fsm_format::binary::checksum(&controller);
     // Real runs are imported as the runs of the design that made the controller: one changed
     // since would have its runs counted as that design's.

@@ -26,12 +26,22 @@ impl Scenario {
 
     /// Loads a mission (built-in name or file) and a model (built-in name or file).
     pub fn load(mission: &str, model: &str) -> Result<Scenario> {
-        let (loaded, model) = (load_mission(mission)?, load_model(model)?);
+        let (loaded, model_name) = (load_mission(mission)?, model);
+        let model = load_model(model_name)?;
+        // A model file is named as itself, its `name` may be a built-in's (found by the
+        // twenty-seventh probe, as the nineteenth found it elsewhere).
+        let shown = match given_model_file(model_name) {
+            Some(file) => format!("model {} (file {})", model.name, hal::host::printable(file)),
+            None => format!("model {}", model.name),
+        };
         // A mistake in a mission file's [model] table is the file's: say which (found by the
         // twenty-first probe: the error named the mission only).
-        match Scenario::new(loaded, &model) {
-            Err(e) if Mission::builtin(mission).is_none() => Err(e.context(format!("mission file {mission}"))),
-            scenario => scenario,
+        match loaded.effective_model_of(&model, &shown) {
+            Err(e) if Mission::builtin(mission).is_none() => {
+                Err(anyhow::Error::new(e).context(format!("mission file {mission}")))
+            }
+            Err(e) => Err(e.into()),
+            Ok(effective) => Ok(Scenario { mission: loaded, model: effective }),
         }
     }
 }

@@ -91,8 +91,8 @@ pub fn import(plan: &Plan, layout: &Layout, dir: &Path) -> Result<Vec<String>> {
             }
         };
         let case = if f[2].is_empty() { None } else { Some(f[2]) };
-        let score =
-            tracking::score(mission, &steps, case, start).with_context(|| format!("{at}: {}", file.display()))?;
+        let score = tracking::score(mission, &steps, case, start, tracking::Given::MANIFEST)
+            .with_context(|| format!("{at}: {}", file.display()))?;
         scores.entry(id).or_default().push(score);
     }
     if scores.is_empty() {

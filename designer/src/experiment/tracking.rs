@@ -121,13 +121,31 @@ pub fn read(text: &str, origin: &str) -> Result<Vec<Vec<Vector2<f64>>>> {
         .collect()
 }
 
+/// Where a tracked run's case and beacon start are given, as the errors name them.
+#[derive(Debug, Clone, Copy)]
+pub struct Given {
+    /// Where the case is given.
+    pub case: &'static str,
+    /// Where the beacon's start step is given.
+    pub beacon_start: &'static str,
+}
+
+impl Given {
+    /// `score-tracking`'s options.
+    pub const OPTIONS: Given = Given { case: "--case", beacon_start: "--beacon-start" };
+    /// The columns of an `--import-real` manifest (found by the twenty-seventh probe: its errors
+    /// named the options of another command).
+    pub const MANIFEST: Given = Given { case: "the `case` column", beacon_start: "the `beacon_start_step` column" };
+}
+
 /// The score of a tracked run of `mission` in case `case` (its name), the beacon (if any)
-/// starting after `beacon_start` steps.
+/// starting after `beacon_start` steps; `given` says where those two were given.
 pub fn score(
     mission: &Mission,
     steps: &[Vec<Vector2<f64>>],
     case: Option<&str>,
     beacon_start: Option<u32>,
+    given: Given,
 ) -> Result<f64> {
     let names: Vec<&str> = mission.cases.iter().map(|c| c.name.as_str()).collect();
     let case = match case {
@@ -136,8 +154,9 @@ pub fn score(
         })?,
         None if names.len() == 1 => 0,
         None => bail!(
-            "mission {} varies between runs: say which case this run was (--case {})",
+            "mission {} varies between runs: say which case this run was ({}: {})",
             mission.name,
+            given.case,
             names.join(" or ")
         ),
     };
@@ -147,7 +166,7 @@ pub fn score(
         (Some(b), None) => match b.start_step {
             StartStep::Fixed(s) => s,
             StartStep::Uniform(..) => {
-                bail!("mission {}'s beacon starts at a random step: give it with --beacon-start", mission.name)
+                bail!("mission {}'s beacon starts at a random step: give it with {}", mission.name, given.beacon_start)
             }
         },
         // The run must have been one the mission can produce.
@@ -268,7 +287,22 @@ mod tests {
     fn a_truncated_run_is_refused_not_scored_as_perfect() {
         let mission = Mission::builtin("stop").unwrap().unwrap();
         let one_step = vec![vec![Vector2::new(0.0, 0.0); 20]];
-        let e = score(&mission, &one_step, None, None).unwrap_err().to_string();
+        let e = score(&mission, &one_step, None, None, Given::OPTIONS).unwrap_err().to_string();
         assert!(e.contains("has 1 step, mission stop lasts 1200"), "{e}");
+    }
+
+    #[test]
+    fn what_a_run_does_not_say_is_asked_for_where_it_is_given() {
+        let beacon_stop = Mission::builtin("beacon-stop").unwrap().unwrap();
+        let steps = vec![vec![Vector2::new(0.0, 0.0); beacon_stop.robots]; beacon_stop.steps as usize];
+        for (given, case, start) in [
+            (Given::OPTIONS, "(--case: black or white)", "give it with --beacon-start"),
+            (Given::MANIFEST, "(the `case` column: black or white)", "give it with the `beacon_start_step` column"),
+        ] {
+            let e = score(&beacon_stop, &steps, None, None, given).unwrap_err().to_string();
+            assert!(e.contains(case), "{e}");
+            let e = score(&beacon_stop, &steps, Some("white"), None, given).unwrap_err().to_string();
+            assert!(e.contains(start), "{e}");
+        }
     }
 }

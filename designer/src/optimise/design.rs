@@ -246,10 +246,15 @@ pub fn check_method(method: Method, optimizer: Optimizer, budget: u64, mission: 
     }
     let minimum = minimum_budget(method, optimizer);
     if budget < minimum {
+        // The table is of the methods' own searches; random search's minimum is said alone
+        // (found by the twenty-seventh probe: its error listed the others').
+        let table = match optimizer {
+            Optimizer::Method => format!("\n{}", minimum_budgets_text()),
+            Optimizer::Random => String::new(),
+        };
         bail!(
-            "budget {budget} is too small: {} needs at least {minimum} simulations for {method}\n{}",
-            search_name(method, optimizer),
-            minimum_budgets_text()
+            "budget {budget} is too small: {} needs at least {minimum} simulations for {method}{table}",
+            search_name(method, optimizer)
         );
     }
     Ok(())

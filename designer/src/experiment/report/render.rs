@@ -177,12 +177,18 @@ pub fn markdown(report: &Report) -> String {
     }
     let (model, table) = &report.relative;
     let _ = writeln!(md, "## Relative medians ({})\n", md_text(model));
-    let _ = writeln!(
-        md,
-        "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4; \
-         – where either has no runs.\n"
-    );
-    markdown_table(&mut md, table);
+    if table.header.len() > 1 {
+        let _ = writeln!(
+            md,
+            "(median of the method − median of the reference) / |median of the reference|, as the paper's Table 4; \
+             – where either has no runs.\n"
+        );
+        markdown_table(&mut md, table);
+    } else {
+        // One method: no pair to compare (found by the twenty-seventh probe: a table of
+        // missions without a column).
+        let _ = writeln!(md, "The plan has one method: there is no other to compare its medians with.\n");
+    }
     let _ = writeln!(md, "## Designed controllers\n");
     for d in &report.designs {
         let _ = writeln!(md, "### {}\n\n![design {}](figures/{})\n", md_text(&d.heading), d.id, diagram_file(d.id));
