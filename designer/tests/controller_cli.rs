@@ -171,3 +171,36 @@ fn a_reader_that_stops_early_ends_gianduja_quietly() {
     assert!(matches!(out.status.code(), Some(0) | Some(141)), "{:?}", out.status);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_network_s_floor_inputs_are_marked_by_convert() {
+    // A network a build from a1e2b42 to 075f1e1 designed with the filtered floor, written as a
+    // version-1 file (each sensor's level): `convert --floor filtered` marks it, as version 2.
+    let dir = temp_dir("controller-floor");
+    let golden = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/evocom2-v1.gfsm");
+    let show = |file: &str| String::from_utf8_lossy(&gianduja(&["controller", "show", file]).stdout).into_owned();
+    assert!(show(golden).contains("ground inputs: each sensor's level"), "{}", show(golden));
+    let marked = dir.join("marked.gfsm").display().to_string();
+    let out = gianduja(&["controller", "convert", golden, &marked, "--floor", "filtered"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&marked).unwrap();
+    assert_eq!(bytes[4..6], [2, 0], "version 2");
+    assert!(!show(&marked).contains("each sensor"), "{}", show(&marked));
+    // The same weights, the other floor.
+    let (a, b) = (
+        fsm_format::binary::decode(&std::fs::read(golden).unwrap()).unwrap(),
+        fsm_format::binary::decode(&bytes).unwrap(),
+    );
+    assert_eq!(a.network().unwrap().weights, b.network().unwrap().weights);
+    // And back; a PFSM has no floor to mark.
+    let back = dir.join("back.gfsm").display().to_string();
+    assert!(gianduja(&["controller", "convert", &marked, &back, "--floor", "each-sensor"]).status.success());
+    assert_eq!(std::fs::read(&back).unwrap(), std::fs::read(golden).unwrap());
+    let pfsm = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/gianduja-v1.gfsm");
+    let out =
+        gianduja(&["controller", "convert", pfsm, &dir.join("p.gfsm").display().to_string(), "--floor", "filtered"]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--floor marks a network's ground inputs, and this is a PFSM")
+    );
+}

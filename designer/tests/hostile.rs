@@ -2953,6 +2953,14 @@ fn the_twentieth_probe_a_report_writes_only_over_its_own_files() {
             .unwrap()
             .starts_with("design,method,mission,index,model,run,score,optimisers\n")
     );
+    // One's own table that begins with the same columns is not a report's (found by the
+    // fifteenth session's review: the header was matched as a prefix of the line).
+    let mine = "design,method,mission,index,model,run,score,notes\n0,gianduja,stop,0,design,0,1,good\n";
+    std::fs::write(root.join("results.csv"), mine).unwrap();
+    refused(&report(), "holds something that is not a report's results");
+    assert_eq!(std::fs::read_to_string(root.join("results.csv")).unwrap(), mine);
+    std::fs::remove_file(root.join("results.csv")).unwrap();
+    succeeded(&report());
     let figure = std::fs::read_dir(root.join("figures")).unwrap().next().unwrap().unwrap().path();
     for (path, needle) in [
         (root.join("report.md"), "holds something that is not a report"),

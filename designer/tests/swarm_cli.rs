@@ -407,6 +407,29 @@ fn each_failure_stays_with_its_robot_and_leaves_it_as_it_was() {
     assert!(!out.status.success());
     assert!(row(&table, "corrupting").contains("FAILED: the controller arrived corrupted, nothing changed"), "{table}");
     assert_eq!(std::fs::read(lab.install_dir("corrupting").join("controller.gfsm")).unwrap(), c1_bytes);
+
+    // A network (format version 2) onto a robot whose runtime, of an earlier build, refuses its
+    // version: said as that, with what to do, not as a corruption (found by the fifteenth
+    // session's review).
+    let dir = lab.install_dir("good");
+    std::fs::rename(dir.join("epuck-runtime"), dir.join("epuck-runtime.real")).unwrap();
+    let stand_in = "#!/bin/sh\nif [ \"$1\" = verify ]; then echo \"epuck-runtime: $2: controller file format version 2 is \
+                    newer than this build reads (version 1); update gianduja\" >&2; exit 1; fi\n\
+                    exec ./epuck-runtime.real \"$@\"\n";
+    std::fs::write(dir.join("epuck-runtime"), stand_in).unwrap();
+    std::fs::set_permissions(dir.join("epuck-runtime"), std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let network = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/evocom2-v2.gfsm");
+    let file = lab.robots_file(&[lab.entry("good", 1, good)]);
+    let out = gianduja(&["flash", network, "--robots", &file]);
+    let table = stdout(&out);
+    assert!(!out.status.success(), "{table}");
+    assert!(
+        row(&table, "good")
+            .contains("FAILED: the robot's epuck-runtime is older than the controller's format, nothing changed"),
+        "{table}"
+    );
+    assert!(row(&table, "good").contains("flash with --runtime"), "{table}");
+    assert_eq!(std::fs::read(dir.join("controller.gfsm")).unwrap(), c2_bytes, "unchanged");
     drop(lab.servers);
     std::fs::remove_dir_all(&lab.dir).unwrap();
 }

@@ -11,10 +11,12 @@
 //! 12+n    4     CRC-32 (IEEE) of bytes 0..12+n, little-endian
 //! ```
 //! The versions have one layout. Version 2 says that a network's ground inputs read the filtered
-//! floor ([`FloorInputs::Filtered`], docs/semantics.md E2); a network of version 1 was designed
-//! by an earlier build and reads each sensor's own level ([`FloorInputs::EachSensor`]), as it
-//! was designed to. A PFSM is written as version 1, which earlier builds read; a network as
-//! version 2, which they refuse rather than run it with other inputs than it was designed with.
+//! floor ([`FloorInputs::Filtered`], docs/semantics.md E2); a network of version 1 reads each
+//! sensor's own level ([`FloorInputs::EachSensor`]), as the builds before a1e2b42 designed them
+//! (the builds from a1e2b42 to 075f1e1 designed with the filtered floor and still wrote version
+//! 1: docs/formats.md says how to mark such a file). A PFSM is written as version 1, which
+//! earlier builds read; a network as version 2, which they refuse rather than run it with other
+//! inputs than it was designed with. No build writes a PFSM of version 2, and none is read.
 //!
 //! Decoding checks, in order: the magic, the minimum length, the version, the declared length
 //! (no bytes missing, none after), the checksum, the method and the kind, the body, and finally
@@ -208,8 +210,12 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, BinaryError> {
         return Err(foreign(format!("{} {bytes} left after the controller", rest.len())));
     }
     let mut controller = Controller { method, body };
-    if let (Body::Network(network), 1) = (&mut controller.body, version) {
-        network.floor = FloorInputs::EachSensor;
+    match (&mut controller.body, version) {
+        (Body::Network(network), 1) => network.floor = FloorInputs::EachSensor,
+        (Body::Pfsm(_), 2..) => {
+            return Err(foreign(format!("a PFSM of format version {version}, which only networks have")));
+        }
+        _ => {}
     }
     if kind_code(controller.architecture()) != kind {
         return Err(BinaryError::Mismatch {

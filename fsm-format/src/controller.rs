@@ -207,8 +207,8 @@ pub enum FloorInputs {
     /// the paper's results feeds, and what this build designs with.
     #[default]
     Filtered,
-    /// Each sensor's own reading as 0 (≤ 0.1), 1 (≥ 0.95) or 0.5: what builds before
-    /// 2026-12-25 fed, so that the networks they designed run as designed.
+    /// Each sensor's own reading as 0 (≤ 0.1), 1 (≥ 0.95) or 0.5: what builds before a1e2b42
+    /// fed, so that the networks they designed run as designed.
     EachSensor,
 }
 

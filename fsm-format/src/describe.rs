@@ -139,7 +139,9 @@ pub fn describe(controller: &Controller) -> String {
             if net.floor == crate::FloorInputs::EachSensor {
                 let _ = writeln!(
                     out,
-                    "designed by a build before 2026-12-25: its ground inputs are each sensor's level, as it was designed with"
+                    "ground inputs: each sensor's level, as networks of builds before a1e2b42 were designed (format \
+                     version 1; one designed by a build from a1e2b42 to 075f1e1 read the filtered floor: mark it with \
+                     `gianduja controller convert --floor filtered`)"
                 );
             }
             for (o, row) in net.weights.chunks(inputs).enumerate() {

@@ -15,9 +15,12 @@
 //! eta = 9.67
 //! # gate = { message = 1, threshold = 3 }   (E methods only)
 //!
-//! # or, for EvoCom:
+//! # or, for EvoCom (`version = 2` at the top: a network of the filtered floor, docs/formats.md):
 //! # [network]
 //! # weights = [[...], [...], [...]]         one row per output, one column per input
+//! # floor = "filtered"                      or "each-sensor"; without it, a version-1 text's
+//! #                                          network reads each sensor, a version-2 text's the
+//! #                                          filtered floor
 //! ```
 //! Unknown fields are errors, as are fields the module does not take.
 
@@ -30,8 +33,10 @@ use crate::method::{Architecture, Method};
 use crate::modules::{BehaviourKind, ConditionKind, Key};
 use crate::validate::Invalid;
 
-/// Version of the text form this build reads and writes.
-pub const TEXT_VERSION: u32 = 1;
+/// The newest version of the text form this build reads and writes: 2 for a network of the
+/// filtered floor (which earlier builds refuse rather than run it with other inputs), 1 for
+/// everything else (as earlier builds wrote it, the version left out).
+pub const TEXT_VERSION: u32 = 2;
 
 /// Why a text is not a controller.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,7 +73,7 @@ struct TextController {
 }
 
 fn default_version() -> u32 {
-    TEXT_VERSION
+    1
 }
 
 /// An integer parameter as written: a whole number, or said short where it is not (found by the
@@ -103,7 +108,7 @@ fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<i64>, D::Error
 }
 
 fn is_default_version(v: &u32) -> bool {
-    *v == TEXT_VERSION
+    *v == default_version()
 }
 
 #[derive(Debug, Default, Serialize, Deserialize)]
@@ -152,8 +157,9 @@ struct TextGate {
 #[serde(deny_unknown_fields)]
 struct TextNetwork {
     weights: Vec<Vec<f64>>,
-    /// How the ground inputs read the floor ([`FloorInputs::name`]); absent in the texts of
-    /// builds before 2026-12-25, whose networks read each sensor ([`FloorInputs::EachSensor`]).
+    /// How the ground inputs read the floor ([`FloorInputs::name`]). Absent, version 1's networks
+    /// read each sensor ([`FloorInputs::EachSensor`], as the texts of earlier builds), version
+    /// 2's the filtered floor. This build writes it for the filtered floor only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     floor: Option<String>,
 }
@@ -188,7 +194,7 @@ fn condition_field(kind: ConditionKind, key: Key) -> &'static str {
 /// Writes `controller` in the text form.
 pub fn write(controller: &Controller) -> String {
     let method = controller.method;
-    let mut text = TextController { version: TEXT_VERSION, method, states: Vec::new(), network: None };
+    let mut text = TextController { version: default_version(), method, states: Vec::new(), network: None };
     match &controller.body {
         Body::Pfsm(pfsm) => {
             for state in &pfsm.states {
@@ -229,9 +235,13 @@ pub fn write(controller: &Controller) -> String {
         }
         Body::Network(network) => {
             let inputs = method.network_inputs();
+            let filtered = network.floor == FloorInputs::Filtered;
+            if filtered {
+                text.version = TEXT_VERSION;
+            }
             text.network = Some(TextNetwork {
                 weights: network.weights.chunks(inputs).map(<[f64]>::to_vec).collect(),
-                floor: Some(network.floor.name().to_string()),
+                floor: filtered.then(|| network.floor.name().to_string()),
             });
         }
     }
@@ -344,14 +354,15 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
                 )));
             }
             let floor = match net.floor.as_deref() {
-                None => FloorInputs::EachSensor,
+                None if t.version == 1 => FloorInputs::EachSensor,
+                None => FloorInputs::Filtered,
                 Some(name) => [FloorInputs::Filtered, FloorInputs::EachSensor]
                     .into_iter()
                     .find(|f| f.name() == name)
                     .ok_or_else(|| {
                     TextError::Content(format!(
                         "network: floor is `{}`, expected `filtered` (the reference model's floor, as this \
-                             build designs) or `each-sensor` (each sensor's level, as builds before 2026-12-25 did)",
+                             build designs) or `each-sensor` (each sensor's level, as builds before a1e2b42 did)",
                         name.escape_debug()
                     ))
                 })?,

@@ -42,7 +42,7 @@ fn golden() -> Vec<(&'static str, Controller)> {
                 "--nstates 2 --s0 7 --rep0 3.5 --mes0 120 --n0 1 --n0x0 0 --c0x0 7 --w0x0 2.5 --m0x0 50 --s1 0 --rwm1 12 --brd1 100",
             ),
         ),
-        // Version 1: a network of a build before 2026-12-25, which reads each ground sensor;
+        // Version 1: a network of a build before a1e2b42, which reads each ground sensor;
         // version 2: the same weights, reading the filtered floor (docs/semantics.md, E2).
         ("evocom2-v1", network(Method::EvoCom2, FloorInputs::EachSensor)),
         ("evocom2-v2", network(Method::EvoCom2, FloorInputs::Filtered)),
@@ -61,5 +61,8 @@ fn golden_files_keep_decoding() {
         }
         let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         assert_eq!(binary::decode(&bytes).unwrap_or_else(|e| panic!("{path}: {e}")), controller, "{path}");
+        // And encodes back to those bytes: a version-1 file stays what the builds before wrote,
+        // checksum and all.
+        assert_eq!(binary::encode(&controller), bytes, "{path}");
     }
 }

@@ -190,12 +190,26 @@ fn a_network_s_floor_inputs_are_said_by_its_version_and_its_text() {
     for c in [&filtered, &earlier] {
         assert_eq!(&binary::decode(&binary::encode(c)).unwrap(), c);
     }
-    // The text says it; a text without it is an earlier build's, whose networks read each sensor.
+    // The text says it for the filtered floor, as version 2; an earlier build's network is written
+    // as those builds wrote it (no floor, version 1), which they read.
     let text_of = text::write(&filtered);
-    assert!(text_of.contains("floor = \"filtered\""), "{text_of}");
-    assert!(text::write(&earlier).contains("floor = \"each-sensor\""));
+    assert!(text_of.contains("floor = \"filtered\"") && text_of.contains("version = 2"), "{text_of}");
+    let earlier_text = text::write(&earlier);
+    assert!(!earlier_text.contains("floor") && !earlier_text.contains("version"), "{earlier_text}");
+    assert_eq!(text::parse(&earlier_text).unwrap(), earlier);
+    // Without `floor`, a version-2 text's network reads the filtered floor, a version-1 text's
+    // each sensor.
     let without: String = text_of.lines().filter(|l| !l.starts_with("floor")).map(|l| format!("{l}\n")).collect();
-    assert_eq!(text::parse(&without).unwrap(), earlier);
+    assert_eq!(text::parse(&without).unwrap(), filtered);
+    assert_eq!(text::parse(&without.replace("version = 2\n", "")).unwrap(), earlier);
+    // No build writes a PFSM of version 2: one is refused, not said to be of version 1.
+    let mut bytes = binary::encode(&random_controller(Method::Gianduja, 7));
+    bytes[4] = 2;
+    let n = bytes.len();
+    let crc = crc32fast::hash(&bytes[..n - 4]);
+    bytes[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    let e = binary::decode(&bytes).unwrap_err().to_string();
+    assert!(e.contains("a PFSM of format version 2, which only networks have"), "{e}");
     let wrong = text_of.replace("floor = \"filtered\"", "floor = \"<b>raw</b>\"");
     let e = text::parse(&wrong).unwrap_err().to_string();
     assert!(e.contains("network: floor is `<b>raw</b>`, expected `filtered`"), "{e}");

@@ -53,7 +53,7 @@ fn above_half(s: f64) -> bool {
     }
 }
 
-/// A ground sensor's level as the networks of builds before 2026-12-25 read it
+/// A ground sensor's level as the networks of builds before a1e2b42 read it
 /// ([`FloorInputs::EachSensor`]).
 fn ground_level(v: f32) -> f64 {
     if v <= 0.1 {

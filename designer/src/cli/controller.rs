@@ -62,6 +62,11 @@ pub(super) enum Command {
         /// Replace the output if it is already there.
         #[arg(long)]
         force: bool,
+        /// Mark a network's ground inputs: `filtered` for one designed with the filtered floor
+        /// that its file calls each-sensor (written by a build from a1e2b42 to 075f1e1, see
+        /// docs/formats.md); `each-sensor` for the other way round.
+        #[arg(long, value_enum)]
+        floor: Option<FloorArg>,
     },
     /// Describe a controller: its states, transitions and what each module does.
     Show {
@@ -91,6 +96,14 @@ pub(super) enum Renderer {
     Graphviz,
     /// gianduja's own layout.
     Own,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub(super) enum FloorArg {
+    /// The reference model's filtered floor in all three ground inputs (this build's designs).
+    Filtered,
+    /// Each ground sensor's own level (the designs of builds before a1e2b42).
+    EachSensor,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -188,10 +201,19 @@ pub(super) fn run(command: Command) -> Result<()> {
             }
             Ok(())
         }
-        Command::Convert { input, output, method, force } => {
+        Command::Convert { input, output, method, force, floor } => {
             crate::files::output_form(&output)?;
             crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
-            let c = read_controller(&input, method, false)?;
+            let mut c = read_controller(&input, method, false)?;
+            if let Some(floor) = floor {
+                let fsm_format::Body::Network(network) = &mut c.body else {
+                    bail!("{}: --floor marks a network's ground inputs, and this is a PFSM", input.display());
+                };
+                network.floor = match floor {
+                    FloorArg::Filtered => fsm_format::FloorInputs::Filtered,
+                    FloorArg::EachSensor => fsm_format::FloorInputs::EachSensor,
+                };
+            }
             let lock = crate::lock::hold_controller(&output)?;
             refuse_to_replace(&output, force)?;
             write_controller(&output, &c)?;

@@ -477,8 +477,9 @@ pub(super) fn run(a: Design) -> Result<()> {
     let tty = std::io::stderr().is_terminal() && !super::logging::json();
     announce(&request, &checkpoint, ranks.as_ref());
     let mut progress = Line::new(tty);
-    // Checked above: nothing, or what --force says to replace.
-    let replaces = crate::files::held(&request.output);
+    // What --force says to replace; without it the checks above found nothing there, and a file
+    // put there since is not replaced.
+    let replaces = if a.force { crate::files::held(&request.output) } else { None };
     let options = RunOptions {
         threads: a.threads,
         checkpoint: checkpoint.clone(),

@@ -116,7 +116,7 @@ fn robot_schedule(plan: &Plan, layout: &Layout) -> Result<()> {
 /// `experiment --paper`: the paper's own designs, scored on the plan's evaluation runs.
 fn score_the_papers(plan: &Plan, layout: &Layout, threads: usize) -> Result<()> {
     crate::files::say_if_interrupted(format!(
-        "interrupted: the groups of the paper's designs scored so far are kept in {}; the same command scores the rest",
+        "interrupted: the groups of the paper's designs scored before this one are kept in {}; the same command scores the rest",
         hal::host::shown(&layout.root.join("paper"))
     ));
     let scored =

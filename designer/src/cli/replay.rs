@@ -75,13 +75,13 @@ pub(super) fn write_page(trace: &replay::Trace, path: &std::path::Path) -> Resul
 }
 
 /// The glob of the frames in `dir` for ffmpeg's `-pattern_type glob`: the directory's own `*`,
-/// `?`, `[`, `]` and `\` escaped, so that it matches these frames and no other directory's (found
+/// `?`, `[`, `]`, `{`, `}` (ffmpeg's glob expands braces) and `\` escaped, so that it matches these frames and no other directory's (found
 /// by the twenty-seventh probe: frames in `f*[x]` were offered as `f*[x]/frame-*.png`, which
 /// takes those of `fx`).
 fn frames_pattern(dir: &std::path::Path) -> String {
     let mut pattern = String::new();
     for c in dir.to_string_lossy().chars() {
-        if "*?[]\\".contains(c) {
+        if "*?[]{}\\".contains(c) {
             pattern.push('\\');
         }
         pattern.push(c);
@@ -93,8 +93,8 @@ fn frames_pattern(dir: &std::path::Path) -> String {
 mod tests {
     #[test]
     fn the_frames_glob_matches_only_its_directory() {
-        let pattern = super::frames_pattern(std::path::Path::new("out/f*[x]?\\"));
-        assert_eq!(pattern, "out/f\\*\\[x\\]\\?\\\\/frame-*.png");
+        let pattern = super::frames_pattern(std::path::Path::new("out/f*[x]?{a,b}\\"));
+        assert_eq!(pattern, "out/f\\*\\[x\\]\\?\\{a,b\\}\\\\/frame-*.png");
         assert_eq!(super::frames_pattern(std::path::Path::new("plain dir")), "plain dir/frame-*.png");
     }
 }

@@ -418,6 +418,46 @@ impl Plan {
     }
 }
 
+/// [`Layout::design_controller`]'s checks and reading of `c`, the controller read from `path`,
+/// against its result `r`.
+fn as_designed(path: &Path, mut c: Controller, r: &DesignResult) -> Result<Controller> {
+    if c.method != r.method {
+        bail!("{}: its method is {}, design {}'s is {}", path.display(), c.method, r.id, r.method);
+    }
+    let checksum = fsm_format::binary::checksum;
+    let marked_otherwise = with_other_floor(&c).map(|other| checksum(&other));
+    if r.controller_checksum.is_some_and(|recorded| recorded != checksum(&c) && Some(recorded) != marked_otherwise) {
+        bail!("{}: it is not the controller design {} made (its checksum differs)", path.display(), r.id);
+    }
+    if let fsm_format::Body::Network(network) = &mut c.body
+        && network.floor == fsm_format::FloorInputs::EachSensor
+        && r.optimisers.is_some()
+    {
+        network.floor = fsm_format::FloorInputs::Filtered;
+        tracing::warn!(
+            "design {}'s network {} was designed with the filtered floor by a build (from a1e2b42 to 075f1e1) that \
+             wrote it as a network of each sensor's level: read here as designed, but `evaluate`, `flash` and the \
+             robots read the file; mark it with `gianduja controller convert {} NEW.gfsm --floor filtered`, then \
+             move NEW.gfsm over it",
+            r.id,
+            hal::host::shown(&path),
+            crate::text::printable_line(&crate::text::path_word(&path))
+        );
+    }
+    Ok(c)
+}
+
+/// `controller` with a network's other floor inputs, if it is a network.
+fn with_other_floor(controller: &Controller) -> Option<Controller> {
+    let fsm_format::Body::Network(network) = &controller.body else { return None };
+    let floor = match network.floor {
+        fsm_format::FloorInputs::Filtered => fsm_format::FloorInputs::EachSensor,
+        fsm_format::FloorInputs::EachSensor => fsm_format::FloorInputs::Filtered,
+    };
+    let network = fsm_format::Network { floor, ..network.clone() };
+    Some(Controller { body: fsm_format::Body::Network(network), ..controller.clone() })
+}
+
 /// Refuses two of `names` (the plan's `field`) that `load` to the same `what`.
 pub(crate) fn named_once<T: PartialEq>(
     field: &str,
@@ -592,18 +632,19 @@ impl Layout {
     }
 
     /// The controller design `p` made, whose result is `r`. A controller of another method, or
-    /// of another checksum than the result records, is not it (a file swapped in by hand).
+    /// of another checksum than the result records, is not it (a file swapped in by hand); a
+    /// network's file marked since for its other floor inputs (`controller convert --floor`)
+    /// still is.
+    ///
+    /// A network of each sensor's level whose result records the optimisers' revision was
+    /// designed with the filtered floor, by a build from a1e2b42 to 075f1e1 that wrote it as
+    /// version 1 (docs/formats.md): it is returned as designed, and a warning says how to mark
+    /// its file (found by the fifteenth session's review).
     pub fn design_controller(&self, p: &Planned, r: &DesignResult) -> Result<Controller> {
         let path = self.design_dir(p).join(&r.controller);
         let bytes = crate::files::read_bounded(&path, crate::files::limit::CONFIG, "controller")?;
         let c = fsm_format::binary::decode(&bytes).with_context(|| format!("{}", path.display()))?;
-        if c.method != r.method {
-            bail!("{}: its method is {}, design {}'s is {}", path.display(), c.method, r.id, r.method);
-        }
-        if r.controller_checksum.is_some_and(|recorded| recorded != fsm_format::binary::checksum(&c)) {
-            bail!("{}: it is not the controller design {} made (its checksum differs)", path.display(), r.id);
-        }
-        Ok(c)
+        as_designed(&path, c, r)
     }
 
     /// Refuses `plan` unless this directory holds it.
@@ -868,15 +909,20 @@ pub fn run(
     // before any design runs, not after one has run again beside them.
     plan.check_results(&layout.results()?).with_context(|| format!("experiment {}", layout.root.display()))?;
     let todo: Vec<&Planned> = all.iter().filter(|p| share.includes(p.id)).collect();
-    let mut done = todo.iter().filter(|p| layout.result(p).exists()).count();
+    let finished: Vec<bool> = todo.iter().map(|p| layout.result(p).exists()).collect();
+    let mut done = finished.iter().filter(|&&f| f).count();
     let started = Instant::now();
     let mut ran = 0;
     let mut outdated = Vec::new();
+    // Designs whose controller's place another file took while they ran.
+    let mut kept = Vec::new();
     // Designs this process leaves (to another process, or to the build that began them): not
     // in its ETA.
     let mut left = 0;
-    for p in todo.iter().copied() {
+    for (k, p) in todo.iter().copied().enumerate() {
         if layout.result(p).exists() {
+            // Finished by another process since the start: done too.
+            done += usize::from(!finished[k]);
             continue;
         }
         let dir = layout.design_dir(p);
@@ -918,10 +964,33 @@ pub fn run(
                 left += 1;
                 continue;
             }
+            // A file put at its controller's place while it ran is not replaced; its checkpoint
+            // is kept, and writes the design at once when the experiment runs again (found by
+            // the fifteenth session's review: the design's own hint said `design --resume`,
+            // which writes no result, so the experiment then designed it again).
+            Err(e) if e.downcast_ref::<design::Appeared>().is_some() => {
+                let output = e.downcast_ref::<design::Appeared>().map(|a| hal::host::shown(&a.output));
+                tracing::error!(
+                    "design {}: {} was put there while the design ran, and is not replaced; the others go on",
+                    p.id,
+                    output.unwrap_or_default()
+                );
+                kept.push(p.id);
+                left += 1;
+                continue;
+            }
             ran_one => ran_one?,
         }
         done += 1;
         ran += 1;
+    }
+    if !kept.is_empty() {
+        let ids: Vec<String> = kept.iter().map(usize::to_string).collect();
+        bail!(
+            "not finished, a file is where its controller goes (see above): design {}. Move that file away and run \
+             the experiment again: the design's checkpoint writes it at once",
+            ids.join(", ")
+        );
     }
     if !outdated.is_empty() {
         let ids: Vec<String> = outdated.iter().map(usize::to_string).collect();
@@ -1148,6 +1217,54 @@ mod tests {
         assert!(format!("{:#}", layout.check(&plan).unwrap_err()).contains("is missing"));
         assert!(!layout.root.join(INPUTS).exists());
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_network_the_window_s_builds_designed_is_read_as_designed_and_may_be_marked() {
+        // The builds from a1e2b42 to 075f1e1 designed networks with the filtered floor and wrote
+        // them as version 1, the version of each sensor's level; their results record the
+        // optimisers' revision, which the builds before did not.
+        let path = Path::new("designs/0000-stop-evocom-1/controller.gfsm");
+        let mut network = fsm_format::Network::zeros(Method::EvoCom);
+        network.weights[3] = 1.5;
+        let written = Controller {
+            method: Method::EvoCom,
+            body: fsm_format::Body::Network(fsm_format::Network {
+                floor: fsm_format::FloorInputs::EachSensor,
+                ..network.clone()
+            }),
+        };
+        let result = DesignResult {
+            id: 0,
+            method: Method::EvoCom,
+            mission: "stop".into(),
+            index: 0,
+            seed: 1,
+            budget: 1200,
+            controller: CONTROLLER.into(),
+            controller_checksum: Some(fsm_format::binary::checksum(&written)),
+            design_mean_score: 0.0,
+            scores: BTreeMap::new(),
+            seconds: 1.0,
+            optimisers: Some(5),
+        };
+        let floor = |c: &Controller| c.network().map(|n| n.floor);
+        let read = as_designed(path, written.clone(), &result).unwrap();
+        assert_eq!(floor(&read), Some(fsm_format::FloorInputs::Filtered));
+        // Marked since (`controller convert --floor filtered`): still the design's, as designed.
+        let marked = with_other_floor(&written).unwrap();
+        assert_eq!(floor(&as_designed(path, marked, &result).unwrap()), Some(fsm_format::FloorInputs::Filtered));
+        // A result of a build before a1e2b42 (no revision): each sensor, as it was designed.
+        let before = DesignResult { optimisers: None, ..result.clone() };
+        assert_eq!(
+            floor(&as_designed(path, written.clone(), &before).unwrap()),
+            Some(fsm_format::FloorInputs::EachSensor)
+        );
+        // Another network is not the design's.
+        network.weights[3] = 2.5;
+        let other = Controller { method: Method::EvoCom, body: fsm_format::Body::Network(network) };
+        let e = as_designed(path, other, &result).unwrap_err().to_string();
+        assert!(e.contains("it is not the controller design 0 made"), "{e}");
     }
 
     #[test]

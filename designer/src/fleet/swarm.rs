@@ -420,16 +420,24 @@ async fn upload_controller(
     i: usize,
 ) -> Result<String, Failed> {
     let want = format!("checksum {:08x}", payload.checksum);
+    // Whole (its cksum), then read by the robot's runtime: one of an earlier build refuses a
+    // newer format, which is not a corruption (found by the fifteenth session's review).
     let script = format!(
         "set -e; cd {dir}; cat > {NEW_CONTROLLER}; \
+         if [ \"$(cksum < {NEW_CONTROLLER})\" != {} ]; then rm -f {NEW_CONTROLLER}; \
+         echo 'the controller arrived corrupted, nothing changed (cksum differs)' >&2; exit 3; fi; \
          if ! out=$(./epuck-runtime verify {NEW_CONTROLLER} 2>&1); then rm -f {NEW_CONTROLLER}; \
-         echo \"the controller arrived corrupted, nothing changed: $out\" >&2; exit 3; fi; \
+         case \"$out\" in *'newer than this build reads'*) \
+         echo \"the robot's epuck-runtime is older than the controller's format, nothing changed ($out): flash with \
+         --runtime to install this build's\" >&2; exit 3;; esac; \
+         echo \"the robot's epuck-runtime refuses the controller, nothing changed: $out\" >&2; exit 3; fi; \
          case \"$out\" in *{}*) ;; *) rm -f {NEW_CONTROLLER}; \
          echo \"the controller arrived altered ($out), nothing changed\" >&2; exit 3;; esac; \
          if [ -e controller.gfsm ] && ! cmp -s controller.gfsm {NEW_CONTROLLER}; then \
          cp -p controller.gfsm {PREVIOUS_ON_ITS_WAY}; \
          mv -f {PREVIOUS_ON_ITS_WAY} controller.previous.gfsm; fi; \
          mv -f {NEW_CONTROLLER} controller.gfsm; sync 2>/dev/null || true; echo \"$out\"",
+        quote(&cksum(&payload.controller)),
         quote(&want)
     );
     remote(robot, &script, Some((&payload.controller, "uploading the controller")), board, i).await

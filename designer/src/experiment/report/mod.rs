@@ -19,7 +19,7 @@ mod render;
 mod tables;
 
 pub use render::markdown;
-use render::{Figures, HTML_START, RESULTS_START, csv, html, is_report_figure};
+use render::{EARLIER_RESULTS_HEADER, Figures, HTML_START, RESULTS_HEADER, csv, html, is_report_figure};
 use tables::{aggregate, mission_section, relative_medians};
 
 /// What the report was built from, and the files it wrote.
@@ -318,7 +318,9 @@ fn refuse_foreign_outputs(csv: &Path, md: &Path, html: &Path, figures: &[PathBuf
     let refuse = |what: &str, path: &Path, kind: &str, ours: &dyn Fn(&[u8]) -> bool| {
         hal::host::refuse_anothers(what, path, kind, ours).map_err(anyhow::Error::msg)
     };
-    refuse("the results", csv, "a report's results", &|head| head.starts_with(RESULTS_START.as_bytes()))?;
+    refuse("the results", csv, "a report's results", &|head| {
+        [RESULTS_HEADER, EARLIER_RESULTS_HEADER].iter().any(|h| head.starts_with(h.as_bytes()))
+    })?;
     refuse("the report", md, "a report", &|head| head.starts_with(b"# ") && contains(head, b"\nPlan: "))?;
     refuse("the report", html, "a report", &|head| head.starts_with(HTML_START.as_bytes()))?;
     // A figure of one's own under a report's figure name is not replaced either (found by the

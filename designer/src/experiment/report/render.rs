@@ -240,9 +240,8 @@ pub(super) fn html(report: &Report, md: &str, figures: &Figures) -> String {
 /// build made it, which did not record it).
 pub(super) const RESULTS_HEADER: &str = "design,method,mission,index,model,run,score,optimisers\n";
 
-/// What every report's `results.csv` begins with, this build's and the earlier builds' (which
-/// had no `optimisers` column).
-pub(super) const RESULTS_START: &str = "design,method,mission,index,model,run,score";
+/// The first line of the `results.csv` of earlier builds, which had no `optimisers` column.
+pub(super) const EARLIER_RESULTS_HEADER: &str = "design,method,mission,index,model,run,score\n";
 
 /// How `report.html` begins.
 pub(super) const HTML_START: &str = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>";

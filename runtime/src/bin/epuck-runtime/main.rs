@@ -166,7 +166,7 @@ fn summary(c: &Controller) -> String {
             let earlier = match n.floor {
                 fsm_format::FloorInputs::Filtered => "",
                 fsm_format::FloorInputs::EachSensor => {
-                    ", ground inputs each sensor's level (an earlier build's design)"
+                    ", ground inputs each sensor's level (an earlier build's network)"
                 }
             };
             format!("network, {} inputs × {} outputs{earlier}", c.method.network_inputs(), c.method.network_outputs())
