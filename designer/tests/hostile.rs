@@ -476,6 +476,21 @@
 //! | `experiment --paper`, interrupted, ended without a word | by hand: it says what it kept |
 //! | a one-method report's Table 4 was a column of missions | by hand: said in a sentence |
 //! | `epuck-runtime run --steps /dev/stdout \| head` exits 1, not 141 | decided: the step log is a file the user names, and one that cannot be written stops the robot with its reason |
+//!
+//! The fifteenth session's review of its own change:
+//!
+//! | defect | test |
+//! |---|---|
+//! | networks the builds from a1e2b42 to 075f1e1 designed with the filtered floor are version-1 files, read as each sensor's level | `experiment/mod.rs::a_network_the_window_s_builds_designed_is_read_as_designed_and_may_be_marked`, `controller_cli.rs::a_network_s_floor_inputs_are_marked_by_convert` |
+//! | a network flashed onto a robot whose runtime is of an earlier build was said to have arrived corrupted | `swarm_cli.rs::a_network_onto_a_runtime_of_an_earlier_build_is_said_to_need_this_one` |
+//! | a design whose controller's place a file took, in an experiment, said to `design --resume`, which writes no result | by hand: the experiment leaves it, runs the others, and says to run it again |
+//! | braces in a frames directory were a pattern of ffmpeg's glob | `cli/replay.rs::the_frames_glob_matches_only_its_directory` |
+//! | each-sensor texts written with a `floor` earlier builds refuse; filtered ones of version 1 | `fsm-format/tests/properties.rs::a_network_s_floor_inputs_are_said_by_its_version_and_its_text` |
+//! | a PFSM of format version 2 was read and said to be of version 1 | the same |
+//! | one's own CSV beginning with a report's columns was taken for a report's results | [`the_twentieth_probe_a_report_writes_only_over_its_own_files`] |
+//! | a file put at `-o` between the checks and the design's start was recorded as the one to replace | by hand: without `--force` nothing is |
+//! | the ETA counted designs another process finished since the start | by hand |
+//! | the golden files were only decoded, not encoded back to their bytes | `fsm-format/tests/golden.rs` |
 
 mod common;
 

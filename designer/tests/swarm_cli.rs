@@ -407,29 +407,6 @@ fn each_failure_stays_with_its_robot_and_leaves_it_as_it_was() {
     assert!(!out.status.success());
     assert!(row(&table, "corrupting").contains("FAILED: the controller arrived corrupted, nothing changed"), "{table}");
     assert_eq!(std::fs::read(lab.install_dir("corrupting").join("controller.gfsm")).unwrap(), c1_bytes);
-
-    // A network (format version 2) onto a robot whose runtime, of an earlier build, refuses its
-    // version: said as that, with what to do, not as a corruption (found by the fifteenth
-    // session's review).
-    let dir = lab.install_dir("good");
-    std::fs::rename(dir.join("epuck-runtime"), dir.join("epuck-runtime.real")).unwrap();
-    let stand_in = "#!/bin/sh\nif [ \"$1\" = verify ]; then echo \"epuck-runtime: $2: controller file format version 2 is \
-                    newer than this build reads (version 1); update gianduja\" >&2; exit 1; fi\n\
-                    exec ./epuck-runtime.real \"$@\"\n";
-    std::fs::write(dir.join("epuck-runtime"), stand_in).unwrap();
-    std::fs::set_permissions(dir.join("epuck-runtime"), std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
-    let network = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/evocom2-v2.gfsm");
-    let file = lab.robots_file(&[lab.entry("good", 1, good)]);
-    let out = gianduja(&["flash", network, "--robots", &file]);
-    let table = stdout(&out);
-    assert!(!out.status.success(), "{table}");
-    assert!(
-        row(&table, "good")
-            .contains("FAILED: the robot's epuck-runtime is older than the controller's format, nothing changed"),
-        "{table}"
-    );
-    assert!(row(&table, "good").contains("flash with --runtime"), "{table}");
-    assert_eq!(std::fs::read(dir.join("controller.gfsm")).unwrap(), c2_bytes, "unchanged");
     drop(lab.servers);
     std::fs::remove_dir_all(&lab.dir).unwrap();
 }
@@ -497,6 +474,39 @@ fn hostile_robots_are_stopped_and_their_text_made_printable() {
         assert!(started.elapsed() < Duration::from_secs(10), "left running: {:?}", processes_in(&blocked));
         std::thread::sleep(Duration::from_millis(100));
     }
+    drop(lab.servers);
+    std::fs::remove_dir_all(&lab.dir).unwrap();
+}
+
+#[test]
+fn a_network_onto_a_runtime_of_an_earlier_build_is_said_to_need_this_one() {
+    // A network (format version 2) onto a robot whose runtime, of an earlier build, refuses its
+    // version: said as that, with what to do, not as a corruption (found by the fifteenth
+    // session's review).
+    let mut lab = Lab::new("older-runtime");
+    let port = lab.server("");
+    let robots = lab.robots_file(&[lab.entry("older", 1, port)]);
+    let (c1, c1_bytes, _) = controller(&lab.dir, "c1", C1);
+    let runtime = epuck_runtime().display().to_string();
+    assert!(gianduja(&["flash", &c1, "--robots", &robots, "--runtime", &runtime]).status.success());
+    let dir = lab.install_dir("older");
+    std::fs::rename(dir.join("epuck-runtime"), dir.join("epuck-runtime.real")).unwrap();
+    let stand_in = "#!/bin/sh\nif [ \"$1\" = verify ]; then echo \"epuck-runtime: $2: controller file format version 2 is \
+                    newer than this build reads (version 1); update gianduja\" >&2; exit 1; fi\n\
+                    exec ./epuck-runtime.real \"$@\"\n";
+    std::fs::write(dir.join("epuck-runtime"), stand_in).unwrap();
+    std::fs::set_permissions(dir.join("epuck-runtime"), std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
+    let network = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden/evocom2-v2.gfsm");
+    let out = gianduja(&["flash", network, "--robots", &robots]);
+    let table = stdout(&out);
+    assert!(!out.status.success(), "{table}");
+    let said = row(&table, "older");
+    assert!(
+        said.contains("FAILED: the robot's epuck-runtime is older than the controller's format, nothing changed"),
+        "{table}"
+    );
+    assert!(said.contains("flash with --runtime"), "{table}");
+    assert_eq!(std::fs::read(dir.join("controller.gfsm")).unwrap(), c1_bytes, "unchanged");
     drop(lab.servers);
     std::fs::remove_dir_all(&lab.dir).unwrap();
 }

@@ -201,26 +201,7 @@ pub(super) fn run(command: Command) -> Result<()> {
             }
             Ok(())
         }
-        Command::Convert { input, output, method, force, floor } => {
-            crate::files::output_form(&output)?;
-            crate::files::check_outputs(&[("the input", &input)], &[("the output", &output)])?;
-            let mut c = read_controller(&input, method, false)?;
-            if let Some(floor) = floor {
-                let fsm_format::Body::Network(network) = &mut c.body else {
-                    bail!("{}: --floor marks a network's ground inputs, and this is a PFSM", input.display());
-                };
-                network.floor = match floor {
-                    FloorArg::Filtered => fsm_format::FloorInputs::Filtered,
-                    FloorArg::EachSensor => fsm_format::FloorInputs::EachSensor,
-                };
-            }
-            let lock = crate::lock::hold_controller(&output)?;
-            refuse_to_replace(&output, force)?;
-            write_controller(&output, &c)?;
-            drop(lock);
-            tracing::info!("wrote {} ({})", hal::host::shown(&output), summary(&c));
-            Ok(())
-        }
+        Command::Convert { input, output, method, force, floor } => convert(&input, &output, method, force, floor),
         Command::Show { file, dot, svg, renderer, method } => {
             if let Some(out) = &svg {
                 crate::files::check_outputs(&[("the controller", &file)], &[("--svg", out)])?;
@@ -340,4 +321,27 @@ fn summary(c: &fsm_format::Controller) -> String {
         Some(p) => format!("{} PFSM, {}", c.method, p.size_text()),
         None => format!("{} network", c.method),
     }
+}
+
+/// `controller convert`: `input` written as `output`'s extension says, its network's floor
+/// inputs marked as `floor` says.
+fn convert(input: &Path, output: &Path, method: Option<Method>, force: bool, floor: Option<FloorArg>) -> Result<()> {
+    crate::files::output_form(output)?;
+    crate::files::check_outputs(&[("the input", input)], &[("the output", output)])?;
+    let mut c = read_controller(input, method, false)?;
+    if let Some(floor) = floor {
+        let fsm_format::Body::Network(network) = &mut c.body else {
+            bail!("{}: --floor marks a network's ground inputs, and this is a PFSM", input.display());
+        };
+        network.floor = match floor {
+            FloorArg::Filtered => fsm_format::FloorInputs::Filtered,
+            FloorArg::EachSensor => fsm_format::FloorInputs::EachSensor,
+        };
+    }
+    let lock = crate::lock::hold_controller(output)?;
+    refuse_to_replace(output, force)?;
+    write_controller(output, &c)?;
+    drop(lock);
+    tracing::info!("wrote {} ({})", hal::host::shown(output), summary(&c));
+    Ok(())
 }

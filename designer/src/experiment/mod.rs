@@ -440,8 +440,8 @@ fn as_designed(path: &Path, mut c: Controller, r: &DesignResult) -> Result<Contr
              robots read the file; mark it with `gianduja controller convert {} NEW.gfsm --floor filtered`, then \
              move NEW.gfsm over it",
             r.id,
-            hal::host::shown(&path),
-            crate::text::printable_line(&crate::text::path_word(&path))
+            hal::host::shown(path),
+            crate::text::printable_line(&crate::text::path_word(path))
         );
     }
     Ok(c)
@@ -984,20 +984,25 @@ pub fn run(
         done += 1;
         ran += 1;
     }
+    refuse_left(&kept, &outdated)
+}
+
+/// The end of an experiment that left designs: `kept`, whose controller's place a file took
+/// while they ran, and `outdated`, begun by an earlier build.
+fn refuse_left(kept: &[usize], outdated: &[usize]) -> Result<()> {
+    let ids = |designs: &[usize]| designs.iter().map(usize::to_string).collect::<Vec<_>>().join(", ");
     if !kept.is_empty() {
-        let ids: Vec<String> = kept.iter().map(usize::to_string).collect();
         bail!(
             "not finished, a file is where its controller goes (see above): design {}. Move that file away and run \
              the experiment again: the design's checkpoint writes it at once",
-            ids.join(", ")
+            ids(kept)
         );
     }
     if !outdated.is_empty() {
-        let ids: Vec<String> = outdated.iter().map(usize::to_string).collect();
         bail!(
             "not run, begun by an earlier build (see above): design {}. Remove the design.checkpoint in a design's \
              directory to design it afresh with this build, or finish the experiment with the build that began it",
-            ids.join(", ")
+            ids(outdated)
         );
     }
     Ok(())
