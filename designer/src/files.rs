@@ -717,12 +717,22 @@ pub fn held(path: &Path) -> Option<Held> {
 
 /// Writes `controller` to `path` in the form its extension names, atomically.
 pub fn write_controller(path: &Path, controller: &Controller) -> Result<()> {
+    write_atomic(path, &controller_bytes(path, controller)?)
+}
+
+/// [`write_controller`] only if no file is at `path` ([`create_atomic`]): whether it wrote it.
+pub fn create_controller(path: &Path, controller: &Controller) -> Result<bool> {
+    create_atomic(path, &controller_bytes(path, controller)?)
+}
+
+/// `controller` in the form `path`'s extension names.
+fn controller_bytes(path: &Path, controller: &Controller) -> Result<Vec<u8>> {
     let form = output_form(path)?;
     let bytes = fsm_format::encode(form, controller).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     if form == Form::AutoMoDe && controller.pfsm().is_none() {
         bail!("{}: networks have no AutoMoDe form; use .gfsm or .toml", path.display());
     }
-    write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
 #[cfg(test)]

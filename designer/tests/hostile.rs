@@ -488,7 +488,7 @@
 //! | each-sensor texts written with a `floor` earlier builds refuse; filtered ones of version 1 | `fsm-format/tests/properties.rs::a_network_s_floor_inputs_are_said_by_its_version_and_its_text` |
 //! | a PFSM of format version 2 was read and said to be of version 1 | the same |
 //! | one's own CSV beginning with a report's columns was taken for a report's results | [`the_twentieth_probe_a_report_writes_only_over_its_own_files`] |
-//! | a file put at `-o` between the checks and the design's start was recorded as the one to replace | by hand: without `--force` nothing is |
+//! | a file put at `-o` between the checks and the design's start was recorded as the one to replace, and one put there between the last look and the write was replaced | by hand: without `--force` nothing is, and a controller where nothing was is made only if nothing is there (`files::create_controller`) |
 //! | the ETA counted designs another process finished since the start | by hand |
 //! | the golden files were only decoded, not encoded back to their bytes | `fsm-format/tests/golden.rs` |
 

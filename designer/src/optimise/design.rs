@@ -564,10 +564,20 @@ pub fn design_on(
     };
     runner.journal.save()?;
     log.sync();
+    let appeared = || Appeared { output: request.output.clone(), checkpoint: runner.journal.path.clone() };
     if crate::files::held(&request.output).is_some_and(|now| Some(now) != options.replaces) {
-        return Err(Appeared { output: request.output.clone(), checkpoint: runner.journal.path.clone() }.into());
+        return Err(appeared().into());
     }
-    crate::files::write_controller(&request.output, &controller)?;
+    // Where nothing is there, made only if nothing is there yet: a file put there after the look
+    // is not replaced either.
+    let nothing_there = options.replaces.is_none() && std::fs::symlink_metadata(&request.output).is_err();
+    if nothing_there {
+        if !crate::files::create_controller(&request.output, &controller)? {
+            return Err(appeared().into());
+        }
+    } else {
+        crate::files::write_controller(&request.output, &controller)?;
+    }
     Ok(Outcome {
         controller,
         mean_score,
