@@ -213,11 +213,27 @@ pub enum FloorInputs {
 }
 
 impl FloorInputs {
+    /// Both ways.
+    pub const ALL: [FloorInputs; 2] = [FloorInputs::Filtered, FloorInputs::EachSensor];
+
     /// Its name in the text form (`floor = "..."`).
     pub fn name(self) -> &'static str {
         match self {
             FloorInputs::Filtered => "filtered",
             FloorInputs::EachSensor => "each-sensor",
+        }
+    }
+
+    /// The way named `name` ([`name`](Self::name)).
+    pub fn from_name(name: &str) -> Option<FloorInputs> {
+        FloorInputs::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// The other way.
+    pub fn other(self) -> FloorInputs {
+        match self {
+            FloorInputs::Filtered => FloorInputs::EachSensor,
+            FloorInputs::EachSensor => FloorInputs::Filtered,
         }
     }
 }

@@ -356,10 +356,7 @@ pub fn parse(text: &str) -> Result<Controller, TextError> {
             let floor = match net.floor.as_deref() {
                 None if t.version == 1 => FloorInputs::EachSensor,
                 None => FloorInputs::Filtered,
-                Some(name) => [FloorInputs::Filtered, FloorInputs::EachSensor]
-                    .into_iter()
-                    .find(|f| f.name() == name)
-                    .ok_or_else(|| {
+                Some(name) => FloorInputs::from_name(name).ok_or_else(|| {
                     TextError::Content(format!(
                         "network: floor is `{}`, expected `filtered` (the reference model's floor, as this \
                              build designs) or `each-sensor` (each sensor's level, as builds before a1e2b42 did)",

@@ -309,7 +309,7 @@ fn check_files(request: &Request, checkpoint: &Path) -> Result<()> {
 
 /// Whether `path` is a regular file that is not empty: an earlier design's controller or log.
 fn holds_something(path: &Path) -> bool {
-    std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0)
+    crate::files::held(path).is_some()
 }
 
 /// Refuses a new design onto the controller of an earlier one (a file at -o that is not empty):

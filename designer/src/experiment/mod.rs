@@ -450,11 +450,7 @@ fn as_designed(path: &Path, mut c: Controller, r: &DesignResult) -> Result<Contr
 /// `controller` with a network's other floor inputs, if it is a network.
 fn with_other_floor(controller: &Controller) -> Option<Controller> {
     let fsm_format::Body::Network(network) = &controller.body else { return None };
-    let floor = match network.floor {
-        fsm_format::FloorInputs::Filtered => fsm_format::FloorInputs::EachSensor,
-        fsm_format::FloorInputs::EachSensor => fsm_format::FloorInputs::Filtered,
-    };
-    let network = fsm_format::Network { floor, ..network.clone() };
+    let network = fsm_format::Network { floor: network.floor.other(), ..network.clone() };
     Some(Controller { body: fsm_format::Body::Network(network), ..controller.clone() })
 }
 
@@ -956,9 +952,10 @@ pub fn run(
         let eta = (ran > 0).then(|| started.elapsed().as_secs_f64() / ran as f64 * (todo.len() - done - left) as f64);
         status.starting(p, done, todo.len(), eta);
         match run_design(plan, layout, p, threads, interrupt, status.design_progress()) {
+            Ok(()) => {}
             // One an earlier build began cannot go on, but the others can (found by the
             // twenty-sixth probe: the first such design ended the whole experiment).
-            Err(e) if e.downcast_ref::<crate::optimise::journal::Outdated>().is_some() => {
+            Err(e) if e.is::<crate::optimise::journal::Outdated>() => {
                 tracing::error!("design {}: {e}; left as it is, the others go on", p.id);
                 outdated.push(p.id);
                 left += 1;
@@ -968,18 +965,17 @@ pub fn run(
             // is kept, and writes the design at once when the experiment runs again (found by
             // the fifteenth session's review: the design's own hint said `design --resume`,
             // which writes no result, so the experiment then designed it again).
-            Err(e) if e.downcast_ref::<design::Appeared>().is_some() => {
-                let output = e.downcast_ref::<design::Appeared>().map(|a| hal::host::shown(&a.output));
+            Err(e) => {
+                let appeared = e.downcast::<design::Appeared>()?;
                 tracing::error!(
                     "design {}: {} was put there while the design ran, and is not replaced; the others go on",
                     p.id,
-                    output.unwrap_or_default()
+                    hal::host::shown(&appeared.output)
                 );
                 kept.push(p.id);
                 left += 1;
                 continue;
             }
-            ran_one => ran_one?,
         }
         done += 1;
         ran += 1;
